@@ -1,0 +1,34 @@
+# Set-up and entry points. `make demo` and `make test` each do all set-up on a fresh machine.
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test install system-deps lint bench clean
+
+system-deps:
+	@command -v dot >/dev/null 2>&1 || { \
+	  echo "installing graphviz (Debian package)"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq graphviz >/dev/null) \
+	  || echo "warning: could not install graphviz; tree.svg/tree.png will be skipped"; }
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q -e '.[test]'
+	@touch $(STAMP)
+
+install: system-deps $(STAMP)
+
+demo: install
+	$(VENV)/bin/hybrid-nav show scenarios/lecture.yaml --out out/demo
+	$(VENV)/bin/hybrid-nav perceive scenarios/lecture.yaml --samples 50 --seed 0 --out out/demo
+
+test: install
+	$(PY) -m pytest
+
+lint: install
+	$(VENV)/bin/ruff check hybrid_nav tests bench
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

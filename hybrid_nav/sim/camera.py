@@ -1,0 +1,163 @@
+"""The robot's cameras: an omnidirectional panorama from the mast and a forward perspective view.
+
+The panorama is equirectangular (default 256x64, bearings -180..180, elevations -40..40 degrees),
+assembled from four 90-degree perspective faces rendered headless with TinyRenderer and one
+precomputed remap. The robot's own links are hidden while its cameras render (they would block
+the view and cost most of the render time). Both cameras can return the segmentation mask
+(object id per pixel, -1 for background), the ground truth for perception tests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import pybullet as p
+
+from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel
+from hybrid_nav.sim.robot import Robot
+
+# A tiny tilt keeps every view off exact axis alignment (TinyRenderer can hang otherwise).
+_TILT = 1e-3
+_NEAR, _FAR = 0.05, 25.0
+
+
+@dataclass
+class Frame:
+    """One camera image: RGB (HxWx3 uint8) and optionally the segmentation (HxW int32 body ids)."""
+
+    rgb: np.ndarray
+    segmentation: np.ndarray | None = None
+
+
+def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
+    """Object ids from PyBullet's packed mask (obj = v & 0xFFFFFF); -1 stays background."""
+    seg = np.asarray(seg, dtype=np.int64)
+    out = np.where(seg < 0, -1, seg & 0xFFFFFF)
+    return out.astype(np.int32)
+
+
+def _render(client: int, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, width: int,
+            height: int, vfov_deg: float, segmentation: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+    proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, _NEAR, _FAR)
+    flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
+    _, _, rgba, _, seg = p.getCameraImage(width, height, view, proj, shadow=0,
+                                          renderer=p.ER_TINY_RENDERER, flags=flags,
+                                          physicsClientId=client)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+    mask = _decode_segmentation(np.asarray(seg).reshape(height, width)) if segmentation else None
+    return rgb, mask
+
+
+class OmniCamera:
+    """Equirectangular panorama from four faces; bearings follow :class:`PanoramaModel`."""
+
+    def __init__(self, robot: Robot, model: PanoramaModel | None = None,
+                 face_width: int = 72) -> None:
+        self.robot = robot
+        self.model = model or PanoramaModel()
+        m = self.model
+        self.face_w = face_width
+        # Vertical half-FOV of a face so that the panorama's elevation range is covered even at
+        # the faces' corners (azimuth 45 degrees off the face axis): tan(v) = tan(el) / cos(45).
+        el = math.radians(max(abs(m.el_min_deg), abs(m.el_max_deg)))
+        tan_v = math.tan(el) / math.cos(math.radians(45.0)) * 1.02
+        self.face_h = int(math.ceil(face_width * tan_v))
+        self.vfov_deg = math.degrees(2 * math.atan(tan_v))
+        self._tan_v = tan_v
+        self._build_maps()
+
+    def _build_maps(self) -> None:
+        m = self.model
+        u = np.arange(m.width) + 0.5
+        v = np.arange(m.height) + 0.5
+        bearing = np.radians(180.0 - u * 360.0 / m.width)
+        elev = np.radians(m.el_max_deg - v * (m.el_max_deg - m.el_min_deg) / m.height)
+        b, e = np.meshgrid(bearing, elev)
+        # face k looks along bearing k*90 degrees (0 ahead, 1 left, 2 behind, 3 right)
+        k = np.mod(np.round(b / (math.pi / 2)).astype(int), 4)
+        local_b = b - k * (math.pi / 2)
+        fx = np.cos(e) * np.cos(local_b)
+        fy = np.cos(e) * np.sin(local_b)
+        fz = np.sin(e)
+        w, h = self.face_w, self.face_h
+        col = (w / 2) * (1 - (fy / fx)) - 0.5  # tan(hfov/2) = 1
+        row = (h / 2) * (1 - (fz / fx) / self._tan_v) - 0.5
+        col = np.clip(col, 0, w - 1) + k * w
+        row = np.clip(row, 0, h - 1)
+        self.map_x = col.astype(np.float32)
+        self.map_y = row.astype(np.float32)
+        self.idx_x = np.clip(np.round(col), 0, 4 * w - 1).astype(np.intp)
+        self.idx_y = np.clip(np.round(row), 0, h - 1).astype(np.intp)
+
+    def render(self, segmentation: bool = False) -> Frame:
+        """Render the panorama from the mast (the robot hidden from its own view)."""
+        robot = self.robot
+        cam, _ = robot.link_pose(robot.omni_link)
+        _, _, yaw = robot.pose()
+        rgbs, segs = [], []
+        robot.set_hidden(True)
+        try:
+            for k in range(4):
+                a = yaw + k * math.pi / 2 + _TILT
+                fwd = np.array([math.cos(a), math.sin(a), _TILT])
+                rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
+                                   self.face_w, self.face_h, self.vfov_deg, segmentation)
+                rgbs.append(rgb)
+                segs.append(seg)
+        finally:
+            robot.set_hidden(False)
+        atlas = np.ascontiguousarray(np.concatenate(rgbs, axis=1))
+        pano = cv2.remap(atlas, self.map_x, self.map_y, cv2.INTER_LINEAR)
+        seg_pano = None
+        if segmentation:
+            seg_atlas = np.concatenate(segs, axis=1)
+            seg_pano = seg_atlas[self.idx_y, self.idx_x]
+        return Frame(pano, seg_pano)
+
+
+class ForwardCamera:
+    """A perspective camera at the front of the base, pitched slightly down."""
+
+    def __init__(self, robot: Robot, width: int = 160, height: int = 120,
+                 hfov_deg: float = 70.0) -> None:
+        self.robot = robot
+        self.model = PinholeModel(width, height, hfov_deg)
+        self.width, self.height = width, height
+        tan_h = math.tan(math.radians(hfov_deg / 2))
+        self.vfov_deg = math.degrees(2 * math.atan(tan_h * height / width))
+
+    def render(self, segmentation: bool = False) -> Frame:
+        robot = self.robot
+        cam, _ = robot.link_pose(robot.forward_link)
+        _, _, yaw = robot.pose()
+        pitch = math.radians(robot.geometry.forward_camera_pitch_deg)
+        a = yaw + _TILT
+        fwd = np.array([math.cos(a) * math.cos(pitch), math.sin(a) * math.cos(pitch),
+                        -math.sin(pitch) + _TILT])
+        up = np.array([math.cos(a) * math.sin(pitch), math.sin(a) * math.sin(pitch),
+                       math.cos(pitch)])
+        robot.set_hidden(True)
+        try:
+            rgb, seg = _render(robot.client, cam, fwd, up, self.width, self.height,
+                               self.vfov_deg, segmentation)
+        finally:
+            robot.set_hidden(False)
+        return Frame(rgb, seg)
+
+
+def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 480) -> np.ndarray:
+    """A top-down image of the whole arena (robot visible), for ``hybrid-nav show``."""
+    half = 0.5 * max(arena_size) + 0.3
+    height = 12.0
+    fov = math.degrees(2 * math.atan(half / height))
+    eye = np.array([0.0, 0.0, height])
+    view = p.computeViewMatrix(eye.tolist(), [0.0, 1e-3, 0.0], [0.0, 1.0, 0.0])
+    proj = p.computeProjectionMatrixFOV(fov, 1.0, 1.0, 20.0)
+    _, _, rgba, _, _ = p.getCameraImage(pixels, pixels, view, proj, shadow=0,
+                                        renderer=p.ER_TINY_RENDERER,
+                                        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    return np.asarray(rgba, dtype=np.uint8).reshape(pixels, pixels, 4)[:, :, :3]

@@ -1,0 +1,257 @@
+"""One PyBullet world built from a scenario's ``world:`` part.
+
+A walled arena (origin at the centre), a solid table carrying the coloured landmark and a can
+(radius 3 cm, height 12 cm), box obstacles, coloured distractors and the robot. Headless by
+default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from hybrid_nav.perception.colours import resolve_colour
+from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.robot import Robot
+
+CAN_RADIUS = 0.03
+CAN_HEIGHT = 0.12
+CAN_MASS = 0.25
+FLOOR_RGBA = (0.55, 0.55, 0.55, 1.0)
+WALL_RGBA = (0.78, 0.78, 0.76, 1.0)
+TABLE_RGBA = (0.52, 0.48, 0.45, 1.0)
+OBSTACLE_RGBA = (0.35, 0.35, 0.38, 1.0)
+CAN_RGBA = (0.85, 0.85, 0.88, 1.0)
+
+
+@dataclass
+class WorldConfig:
+    """Physics settings. 120 Hz with 20 solver iterations keeps grasps stable and runs fast."""
+
+    physics_hz: float = 120.0
+    solver_iterations: int = 20
+    gravity: float = -9.81
+
+
+@dataclass
+class TableFrame:
+    """The table's pose and size, and the docking geometry derived from it."""
+
+    x: float
+    y: float
+    yaw: float
+    depth: float
+    width: float
+    height: float
+
+    def to_world(self, lx: float, ly: float) -> tuple[float, float]:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return self.x + c * lx - s * ly, self.y + s * lx + c * ly
+
+    def to_local(self, wx: float, wy: float) -> tuple[float, float]:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        dx, dy = wx - self.x, wy - self.y
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def docked_pose(self, base_half_length: float, gap: float = 0.02) -> tuple[float, float, float]:
+        """Base pose facing the table's front (its local -x side), ``gap`` metres from the edge."""
+        lx = -(self.depth / 2 + gap + base_half_length)
+        x, y = self.to_world(lx, 0.0)
+        return x, y, self.yaw
+
+
+@dataclass
+class Bodies:
+    floor: int = -1
+    walls: list[int] = field(default_factory=list)
+    table: int = -1
+    landmark: int = -1
+    can: int = -1
+    obstacles: list[int] = field(default_factory=list)
+    distractors: list[int] = field(default_factory=list)
+
+
+class World:
+    """The simulated world: bodies, robot, clock. Every random choice takes a Generator."""
+
+    def __init__(self, spec: WorldSpec, config: WorldConfig | None = None,
+                 gui: bool = False) -> None:
+        self.spec = spec
+        self.config = config or WorldConfig()
+        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        c = self.client
+        p.resetSimulation(physicsClientId=c)
+        p.setGravity(0, 0, self.config.gravity, physicsClientId=c)
+        self.dt = 1.0 / self.config.physics_hz
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt,
+                                    numSolverIterations=self.config.solver_iterations,
+                                    deterministicOverlappingPairs=1, physicsClientId=c)
+        if gui:
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=c)
+        self.bodies = Bodies()
+        self.landmark_rgb = resolve_colour(spec.landmark.colour)
+        t = spec.table
+        self.table = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg),
+                                t.size[0], t.size[1], t.size[2])
+        self._build_static()
+        self.robot = Robot(c)
+        self.steps = 0
+        offset = spec.can.offset
+        self._can_offset = (0.15, 0.0) if offset == "random" else tuple(offset)
+        self.place_can()
+
+    # ------------------------------------------------------------------------------- building
+    def _box(self, size: tuple[float, float, float], pos: tuple[float, float, float],
+             rgba: tuple[float, float, float, float], yaw: float = 0.0, mass: float = 0.0) -> int:
+        half = [s / 2 for s in size]
+        c = self.client
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=c)
+        return p.createMultiBody(mass, col, vis, basePosition=pos,
+                                 baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
+                                 physicsClientId=c)
+
+    def _build_static(self) -> None:
+        s = self.spec
+        w, d = s.arena.size
+        h = s.arena.wall_height
+        b = self.bodies
+        b.floor = self._box((w + 1.0, d + 1.0, 0.1), (0, 0, -0.05), FLOOR_RGBA)
+        th = 0.1
+        b.walls = [
+            self._box((w + 2 * th, th, h), (0, d / 2 + th / 2, h / 2), WALL_RGBA),
+            self._box((w + 2 * th, th, h), (0, -d / 2 - th / 2, h / 2), WALL_RGBA),
+            self._box((th, d, h), (w / 2 + th / 2, 0, h / 2), WALL_RGBA),
+            self._box((th, d, h), (-w / 2 - th / 2, 0, h / 2), WALL_RGBA),
+        ]
+        t = self.table
+        b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
+                            yaw=t.yaw)
+        ld, lw, lh = s.landmark.size
+        lx, ly = t.to_world(t.depth / 2 - ld / 2 - 0.02, 0.0)
+        b.landmark = self._box((ld, lw, lh), (lx, ly, t.height + lh / 2),
+                               (*self.landmark_rgb, 1.0), yaw=t.yaw)
+        for ob in s.obstacles:
+            b.obstacles.append(self._box(ob.size, (ob.position[0], ob.position[1], ob.size[2] / 2),
+                                         OBSTACLE_RGBA, yaw=math.radians(ob.yaw_deg)))
+        for dis in s.distractors:
+            rgb = resolve_colour(dis.colour)
+            b.distractors.append(self._box(dis.size, (dis.position[0], dis.position[1],
+                                                      dis.size[2] / 2), (*rgb, 1.0)))
+        c = self.client
+        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT,
+                                     physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, length=CAN_HEIGHT,
+                                  rgbaColor=CAN_RGBA, physicsClientId=c)
+        b.can = p.createMultiBody(CAN_MASS, col, vis, basePosition=[0, 0, 1], physicsClientId=c)
+        p.changeDynamics(b.can, -1, lateralFriction=1.2, spinningFriction=0.005,
+                         rollingFriction=0.0005, physicsClientId=c)
+
+    @property
+    def landmark_centre(self) -> np.ndarray:
+        pos, _ = p.getBasePositionAndOrientation(self.bodies.landmark, physicsClientId=self.client)
+        return np.array(pos)
+
+    @property
+    def static_bodies(self) -> list[int]:
+        b = self.bodies
+        return [*b.walls, b.table, b.landmark, *b.obstacles, *b.distractors]
+
+    # ------------------------------------------------------------------------------- can
+    def place_can(self, offset: tuple[float, float] | None = None) -> np.ndarray:
+        """Put the can upright on the table: ``offset`` = (behind front edge, lateral) metres."""
+        if offset is not None:
+            self._can_offset = offset
+        back, lat = self._can_offset
+        t = self.table
+        x, y = t.to_world(-t.depth / 2 + back, lat)
+        pos = [x, y, t.height + CAN_HEIGHT / 2 + 1e-4]
+        p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1],
+                                          physicsClientId=self.client)
+        p.resetBaseVelocity(self.bodies.can, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        return np.array(pos)
+
+    def random_can_offset(self, rng: np.random.Generator) -> tuple[float, float]:
+        """A can placement within the arm's reach from the docked pose."""
+        return float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
+
+    def can_position(self) -> np.ndarray:
+        pos, _ = p.getBasePositionAndOrientation(self.bodies.can, physicsClientId=self.client)
+        return np.array(pos)
+
+    def can_lift_height(self) -> float:
+        """How far the can's bottom is above the table top (m)."""
+        return float(self.can_position()[2] - CAN_HEIGHT / 2 - self.table.height)
+
+    # ------------------------------------------------------------------------------- clock
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the world was built (or reset)."""
+        return self.steps * self.dt
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=self.client)
+        self.steps += n
+
+    def reset_clock(self) -> None:
+        self.steps = 0
+
+    # ------------------------------------------------------------------------------- poses
+    def robot_in_collision(self, margin: float = 0.05) -> bool:
+        """Whether the robot is within ``margin`` of any static body or the can."""
+        c = self.client
+        p.performCollisionDetection(physicsClientId=c)
+        for body in [*self.static_bodies, self.bodies.can]:
+            if p.getClosestPoints(self.robot.body, body, margin, physicsClientId=c):
+                return True
+        return False
+
+    def random_robot_pose(self, rng: np.random.Generator, clearance: float = 0.1,
+                          max_tries: int = 500) -> tuple[float, float, float]:
+        """A collision-free base pose, uniform over the arena (landmark not guaranteed visible)."""
+        w, d = self.spec.arena.size
+        r = self.robot.geometry.footprint_radius
+        for _ in range(max_tries):
+            x = float(rng.uniform(-w / 2 + r, w / 2 - r))
+            y = float(rng.uniform(-d / 2 + r, d / 2 - r))
+            yaw = float(rng.uniform(-math.pi, math.pi))
+            self.robot.reset_pose(x, y, yaw)
+            if not self.robot_in_collision(clearance):
+                return x, y, yaw
+        raise RuntimeError("could not find a collision-free robot pose: arena too cluttered")
+
+    def reset_robot(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        """Place the robot as the scenario's ``robot.start`` says."""
+        start = self.spec.robot.start
+        if start == "random":
+            return self.random_robot_pose(rng)
+        x, y, yaw_deg = start
+        self.robot.reset_pose(x, y, math.radians(yaw_deg))
+        return x, y, math.radians(yaw_deg)
+
+    def landmark_bearing(self) -> tuple[float, float]:
+        """Ground truth: bearing (deg, robot frame) and horizontal distance from the omni camera."""
+        cam, _ = self.robot.link_pose(self.robot.omni_link)
+        lm = self.landmark_centre
+        _, _, yaw = self.robot.pose()
+        dx, dy = lm[0] - cam[0], lm[1] - cam[1]
+        b = math.degrees(math.atan2(dy, dx) - yaw)
+        return (b + 180.0) % 360.0 - 180.0, math.hypot(dx, dy)
+
+    def close(self) -> None:
+        if self.client >= 0:
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except p.error:
+                pass
+            self.client = -1
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
