@@ -1,0 +1,402 @@
+"""Colour-landmark detection: HSV threshold -> morphology -> blob -> Canny outline -> observation.
+
+The pipeline follows the lecture:
+
+1. ``cv2.cvtColor`` RGB -> HSV and ``cv2.inRange`` with a hue window around the target hue
+   (handling the red wrap-around at hue 0/180) plus saturation / value minimums.
+2. Optional opening (removes speckles; off by default so 2 px wide landmarks survive) and a
+   closing (fills holes / specular gaps); a panorama is padded with wrap-around at the seam.
+3. ``cv2.connectedComponentsWithStats``; the landmark is the largest blob with
+   ``area >= min_area_px``. For a 360 degree panorama, blobs touching the left and right image
+   borders are merged (an object straddling bearing +/-180 is one object) and the bearing is a
+   circular mean over the blob's pixels.
+4. ``cv2.Canny`` on the cleaned mask gives the outline image; the observation's ``outline`` is the
+   largest external contour of the chosen blob.
+
+Range estimate (horizontal distance, metres). Two cues are available:
+
+* *elevation cue*: the blob centre sits at ``landmark_centre_z_m`` while the camera is at
+  ``camera_z_m``, so ``range = (camera_z - centre_z) / tan(-elevation)``. It uses the sub-pixel
+  centroid and is therefore precise at mid / long range, but degenerates when the elevation is
+  near 0 (far away or camera at landmark height) and is biased when the blob is clipped by the
+  top / bottom image border.
+* *size cue*: a vertical landmark of height ``H`` spanning elevations ``e_bot..e_top`` is at
+  ``range = H / (tan(e_top) - tan(e_bot))``. It works at any elevation but is quantised to whole
+  pixel rows (a 4 px tall blob has ~25 % error).
+
+The detector uses the elevation cue when ``|elevation| > 3 deg``, its sign agrees with the camera /
+landmark height difference and the blob does not touch the top or bottom image border; otherwise
+it falls back to the size cue.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from hybrid_nav.perception.colours import resolve_colour, rgb_to_hsv_target
+from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
+
+CameraModel = PanoramaModel | PinholeModel
+
+_MIN_ELEVATION_CUE_DEG = 3.0
+
+
+@dataclass
+class DetectorConfig:
+    """Tuning of :class:`LandmarkDetector`.
+
+    ``colour`` is the landmark's rgb in ``0..1`` (a colour name or list is resolved on init).
+    ``hue_tol`` is in OpenCV hue units (``0..180``). Kernel sizes ``0`` or ``1`` disable the step.
+    """
+
+    colour: tuple[float, float, float]
+    hue_tol: float = 12
+    sat_min: int = 110
+    val_min: int = 50
+    open_kernel: int = 1
+    close_kernel: int = 3
+    min_area_px: int = 3
+    canny_low: int = 50
+    canny_high: int = 150
+    landmark_height_m: float = 0.4
+    landmark_centre_z_m: float = 0.65
+    camera_z_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.colour = resolve_colour(self.colour)
+
+
+@dataclass
+class LandmarkObservation:
+    """What the detector reports about the landmark in one image.
+
+    Angles are degrees in the robot frame (bearing: left positive; elevation: up positive).
+    ``apparent_size`` is the fraction of image pixels covered by the blob, ``outline`` an
+    ``N x 2`` int32 array of contour points ``(x=col, y=row)``, ``bbox_px`` ``(x, y, w, h)``
+    (for a blob straddling the panorama seam ``x + w`` exceeds the image width).
+    """
+
+    in_sight: bool
+    bearing_deg: float
+    elevation_deg: float
+    apparent_size: float
+    width_deg: float
+    height_deg: float
+    range_m: float
+    centroid_px: tuple[float, float]
+    bbox_px: tuple[int, int, int, int]
+    outline: np.ndarray = field(repr=False)
+    pixels: int
+
+    def as_vector(self) -> np.ndarray:
+        """Fixed-size float32 feature vector for learned controllers.
+
+        ``[in_sight, sin(bearing), cos(bearing), elevation / 90, clip(apparent_size * 100, 0, 1),
+        range / 10 (0 if nan)]``; all zeros when the landmark is not in sight (so that no fake
+        "straight ahead" bearing is reported).
+        """
+        if not self.in_sight:
+            return np.zeros(6, dtype=np.float32)
+        b = math.radians(self.bearing_deg)
+        rng = 0.0 if math.isnan(self.range_m) else self.range_m / 10.0
+        return np.array(
+            [
+                1.0,
+                math.sin(b),
+                math.cos(b),
+                self.elevation_deg / 90.0,
+                min(max(self.apparent_size * 100.0, 0.0), 1.0),
+                rng,
+            ],
+            dtype=np.float32,
+        )
+
+    @staticmethod
+    def not_seen() -> LandmarkObservation:
+        """Observation for an image without the landmark."""
+        return LandmarkObservation(
+            in_sight=False,
+            bearing_deg=0.0,
+            elevation_deg=0.0,
+            apparent_size=0.0,
+            width_deg=0.0,
+            height_deg=0.0,
+            range_m=float("nan"),
+            centroid_px=(float("nan"), float("nan")),
+            bbox_px=(0, 0, 0, 0),
+            outline=np.zeros((0, 2), dtype=np.int32),
+            pixels=0,
+        )
+
+
+@dataclass
+class DetectionStages:
+    """Intermediate images of the pipeline (for figures / debugging)."""
+
+    mask: np.ndarray
+    edges: np.ndarray
+    observation: LandmarkObservation
+
+
+class LandmarkDetector:
+    """Detects one colour landmark in an RGB image taken with ``camera``."""
+
+    def __init__(self, config: DetectorConfig, camera: CameraModel) -> None:
+        self.config = config
+        self.camera = camera
+        self._panorama = isinstance(camera, PanoramaModel)
+        hue, _, _ = rgb_to_hsv_target(config.colour)
+        self.target_hue = hue
+        self._ranges = self._hue_ranges(hue, float(config.hue_tol))
+        self._open = self._kernel(config.open_kernel)
+        self._close = self._kernel(config.close_kernel)
+        w, h = camera.width, camera.height
+        if self._panorama:
+            cols = np.radians([camera.bearing_of_column(u) for u in range(w)])
+            self._col_sin = np.sin(cols)
+            self._col_cos = np.cos(cols)
+        # 16-bit labels are ~2x faster; 8-connected blobs number at most ceil(w/2)*ceil(h/2).
+        self._ltype = cv2.CV_16U if ((w + 1) // 2) * ((h + 1) // 2) < 65535 else cv2.CV_32S
+        self._n_pixels = float(w * h)
+
+    # ------------------------------------------------------------------ set-up helpers
+    def _hue_ranges(self, hue: float, tol: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        sat, val = int(self.config.sat_min), int(self.config.val_min)
+        lo, hi = math.ceil(hue - tol), math.floor(hue + tol)
+        spans: list[tuple[int, int]]
+        if hi - lo >= 179:
+            spans = [(0, 179)]
+        elif lo < 0:
+            spans = [(0, hi), (180 + lo, 179)]
+        elif hi > 179:
+            spans = [(lo, 179), (0, hi - 180)]
+        else:
+            spans = [(lo, hi)]
+        return [
+            (np.array([a, sat, val], np.uint8), np.array([b, 255, 255], np.uint8))
+            for a, b in spans
+            if a <= b
+        ]
+
+    @staticmethod
+    def _kernel(size: int) -> np.ndarray | None:
+        if size <= 1:
+            return None
+        return cv2.getStructuringElement(cv2.MORPH_RECT, (int(size), int(size)))
+
+    # ------------------------------------------------------------------ pipeline
+    def _prepare(self, rgb: np.ndarray) -> np.ndarray:
+        if rgb.ndim != 3 or rgb.shape[2] not in (3, 4):
+            raise ValueError(f"expected an HxWx3 RGB image, got shape {rgb.shape}")
+        if rgb.shape[0] != self.camera.height or rgb.shape[1] != self.camera.width:
+            raise ValueError(
+                f"image is {rgb.shape[1]}x{rgb.shape[0]} but the camera model is "
+                f"{self.camera.width}x{self.camera.height}"
+            )
+        if rgb.dtype != np.uint8:
+            raise TypeError(f"expected a uint8 image, got {rgb.dtype}")
+        if rgb.shape[2] == 4:
+            rgb = rgb[..., :3]
+        return np.ascontiguousarray(rgb)
+
+    def threshold(self, rgb: np.ndarray) -> np.ndarray:
+        """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour."""
+        hsv = cv2.cvtColor(self._prepare(rgb), cv2.COLOR_RGB2HSV)
+        mask = None
+        for lo, hi in self._ranges:
+            m = cv2.inRange(hsv, lo, hi)
+            mask = m if mask is None else cv2.bitwise_or(mask, m)
+        if mask is None:
+            mask = np.zeros(hsv.shape[:2], np.uint8)
+        if self._open is not None:
+            mask = self._morph(mask, cv2.MORPH_OPEN, self._open, cv2.BORDER_REPLICATE)
+        if self._close is not None:
+            mask = self._morph(mask, cv2.MORPH_CLOSE, self._close, cv2.BORDER_CONSTANT)
+        return mask
+
+    def _morph(self, mask: np.ndarray, op: int, kernel: np.ndarray, border: int) -> np.ndarray:
+        """Morphology with explicit padding.
+
+        OpenCV's default borders make a closing grow blobs that are one pixel from the image edge
+        onto the edge. We pad instead: across the 360 degree seam of a panorama with wrap-around
+        (the image is periodic there), elsewhere with zeros for a closing (never invent pixels)
+        and replicated pixels for an opening (objects cut by the frame are not eroded away).
+        """
+        p = kernel.shape[0]
+        side = cv2.BORDER_WRAP if self._panorama else border
+        padded = cv2.copyMakeBorder(mask, p, p, 0, 0, border, value=0)
+        padded = cv2.copyMakeBorder(padded, 0, 0, p, p, side, value=0)
+        out = cv2.morphologyEx(padded, op, kernel)
+        return np.ascontiguousarray(out[p:-p, p:-p])
+
+    def detect(self, rgb: np.ndarray) -> LandmarkObservation:
+        """Detect the landmark in ``rgb`` (uint8 HxWx3, RGBA accepted)."""
+        return self._observe(self.threshold(rgb))
+
+    def detect_stages(self, rgb: np.ndarray) -> DetectionStages:
+        """Like :meth:`detect` but also returns the cleaned mask and its Canny outline image."""
+        mask = self.threshold(rgb)
+        edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
+        return DetectionStages(mask=mask, edges=edges, observation=self._observe(mask))
+
+    def _seam_groups(self, labels: np.ndarray, n: int) -> list[list[int]]:
+        """Groups (>= 2 labels) of components joined across the 360 degree seam (8-connected)."""
+        left, right = labels[:, 0], labels[:, -1]
+        if not (left.any() and right.any()):
+            return []
+        pairs: set[tuple[int, int]] = set()
+        for lft, rgt in ((left, right), (left[:-1], right[1:]), (left[1:], right[:-1])):
+            both = (lft > 0) & (rgt > 0)
+            if both.any():
+                pairs.update(zip(lft[both].tolist(), rgt[both].tolist(), strict=True))
+        if not pairs:
+            return []
+        parent: dict[int, int] = {}
+
+        def find(a: int) -> int:
+            parent.setdefault(a, a)
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        for a, b in pairs:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[rb] = ra
+        groups: dict[int, list[int]] = {}
+        for lab in list(parent):
+            groups.setdefault(find(lab), []).append(lab)
+        return [sorted(g) for g in groups.values() if len(g) > 1]
+
+    def _observe(self, mask: np.ndarray) -> LandmarkObservation:
+        n, labels, stats, centroids = cv2.connectedComponentsWithStats(
+            mask, connectivity=8, ltype=self._ltype
+        )
+        if n <= 1:
+            return LandmarkObservation.not_seen()
+        areas = stats[:, cv2.CC_STAT_AREA]
+        merged = self._seam_groups(labels, n) if self._panorama else []
+        singles = areas.copy()
+        singles[0] = 0
+        for g in merged:
+            singles[g] = 0
+        best = int(np.argmax(singles))
+        group, area = [best], int(singles[best])
+        for g in merged:
+            total = int(areas[g].sum())
+            if total > area:
+                group, area = g, total
+        if area < self.config.min_area_px:
+            return LandmarkObservation.not_seen()
+
+        cam = self.camera
+        # Work on each component's bounding box only (no full-image passes).
+        cols = np.zeros(cam.width, np.float64) if self._panorama else None
+        best_outline: np.ndarray | None = None
+        best_key = (-1.0, -1)
+        y_top, y_end = cam.height, 0
+        for lab in group:
+            x0, y0, w, h = (int(v) for v in stats[lab, :4])
+            blob = (labels[y0 : y0 + h, x0 : x0 + w] == lab).astype(np.uint8)
+            if cols is not None:
+                cols[x0 : x0 + w] += blob.sum(axis=0)
+            y_top, y_end = min(y_top, y0), max(y_end, y0 + h)
+            found = cv2.findContours(
+                blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=(x0, y0)
+            )
+            for ct in found[-2]:
+                key = (float(cv2.contourArea(ct)), len(ct))
+                if key > best_key:
+                    best_key, best_outline = key, ct
+        outline = (
+            np.zeros((0, 2), np.int32)
+            if best_outline is None
+            else best_outline.reshape(-1, 2).astype(np.int32)
+        )
+        weights = areas[group].astype(np.float64)
+        cu, cv = (weights @ centroids[group]) / area
+        y0, h = y_top, y_end - y_top
+
+        if cols is not None:
+            s = float(cols @ self._col_sin)
+            c = float(cols @ self._col_cos)
+            bearing = math.degrees(math.atan2(s, c))
+            if len(group) > 1:  # straddles the seam: centroid / extent from the circular data
+                cu = cam.column_of_bearing(bearing)
+                x0, w = self._circular_extent(cols)
+            else:
+                x0, w = (int(v) for v in stats[group[0], [0, 2]])
+            width_deg = w * cam.deg_per_col
+        else:
+            x0, w = (int(v) for v in stats[group[0], [0, 2]])
+            bearing = cam.bearing_of_column(cu)
+            width_deg = cam.bearing_of_column(x0 - 0.5) - cam.bearing_of_column(x0 + w - 0.5)
+        cu, cv = float(cu), float(cv)
+        elevation = cam.elevation_of_pixel(cu, cv)
+        e_top = cam.elevation_of_pixel(cu, y0 - 0.5)
+        e_bot = cam.elevation_of_pixel(cu, y0 + h - 0.5)
+        height_deg = e_top - e_bot
+        clipped = y0 == 0 or y0 + h >= cam.height
+        range_m = self._estimate_range(elevation, e_top, e_bot, clipped)
+
+        return LandmarkObservation(
+            in_sight=True,
+            bearing_deg=wrap_deg(bearing),
+            elevation_deg=elevation,
+            apparent_size=area / self._n_pixels,
+            width_deg=width_deg,
+            height_deg=height_deg,
+            range_m=range_m,
+            centroid_px=(cu, cv),
+            bbox_px=(x0, y0, w, h),
+            outline=outline,
+            pixels=area,
+        )
+
+    @staticmethod
+    def _circular_extent(cols: np.ndarray) -> tuple[int, int]:
+        """Start column and width of the occupied columns of a blob wrapping around the seam."""
+        idx = np.flatnonzero(cols)
+        width = cols.shape[0]
+        if idx.size == width:
+            return 0, width
+        gaps = np.diff(np.append(idx, idx[0] + width)) - 1
+        k = int(np.argmax(gaps))
+        start = int(idx[(k + 1) % idx.size])
+        return start, width - int(gaps[k])
+
+    def _estimate_range(self, elevation: float, e_top: float, e_bot: float, clipped: bool) -> float:
+        cfg = self.config
+        dz = cfg.camera_z_m - cfg.landmark_centre_z_m
+        if abs(elevation) > _MIN_ELEVATION_CUE_DEG and dz * elevation < 0.0 and not clipped:
+            return dz / math.tan(math.radians(-elevation))
+        span = math.tan(math.radians(e_top)) - math.tan(math.radians(e_bot))
+        if span <= 0.0:
+            return float("nan")
+        return cfg.landmark_height_m / span
+
+    # ------------------------------------------------------------------ visualisation
+    def draw(self, rgb: np.ndarray, obs: LandmarkObservation) -> np.ndarray:
+        """Copy of ``rgb`` with the outline (complementary colour) and a bearing marker."""
+        out = np.ascontiguousarray(self._prepare(rgb)).copy()
+        if not obs.in_sight:
+            return out
+        r, g, b = self.config.colour
+        contrast = tuple(int(round(255 * (1.0 - c))) for c in (r, g, b))
+        if obs.outline.size:
+            cv2.polylines(out, [obs.outline.reshape(-1, 1, 2)], True, contrast, 1)
+        u = self.camera.column_of_bearing(obs.bearing_deg)
+        col = int(round(u)) % self.camera.width
+        tick = max(2, self.camera.height // 8)
+        white = (255, 255, 255)
+        cv2.line(out, (col, 0), (col, tick), white, 1)
+        cv2.line(out, (col, self.camera.height - 1 - tick), (col, self.camera.height - 1), white, 1)
+        cv_row = obs.centroid_px[1]
+        if not math.isnan(cv_row):
+            cv2.drawMarker(out, (col, int(round(cv_row))), white, cv2.MARKER_CROSS, 5, 1)
+        return out
