@@ -88,8 +88,9 @@ class TableSpec(_Strict):
 
 class LandmarkSpec(_Strict):
     colour: Colour = "red"
-    size: tuple[float, float, float] = (0.2, 0.4, 0.4)
-    """Depth, width, height of the coloured block standing on the back of the table."""
+    size: tuple[float, float, float] = (0.25, 0.4, 0.4)
+    """Hood depth, plate width and plate height (m) of the landmark on the back of the table:
+    a coloured plate facing the table's front, set back in a grey hood of this depth."""
 
     @field_validator("colour")
     @classmethod

@@ -43,7 +43,7 @@ class Robot:
 
     MAX_SPEED = 0.8  # m/s
     MAX_TURN = 1.5  # rad/s
-    RAY_BEARINGS_DEG = np.array([-90.0, -60.0, -30.0, -15.0, 0.0, 15.0, 30.0, 60.0, 90.0])
+    RAY_BEARINGS_DEG = np.arange(-90.0, 91.0, 10.0)
     RAY_RANGE = 2.0
 
     def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY) -> None:

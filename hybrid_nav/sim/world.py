@@ -69,6 +69,7 @@ class Bodies:
     walls: list[int] = field(default_factory=list)
     table: int = -1
     landmark: int = -1
+    landmark_hood: list[int] = field(default_factory=list)
     can: int = -1
     obstacles: list[int] = field(default_factory=list)
     distractors: list[int] = field(default_factory=list)
@@ -130,10 +131,7 @@ class World:
         t = self.table
         b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
                             yaw=t.yaw)
-        ld, lw, lh = s.landmark.size
-        lx, ly = t.to_world(t.depth / 2 - ld / 2 - 0.02, 0.0)
-        b.landmark = self._box((ld, lw, lh), (lx, ly, t.height + lh / 2),
-                               (*self.landmark_rgb, 1.0), yaw=t.yaw)
+        b.landmark, b.landmark_hood = self._build_landmark()
         for ob in s.obstacles:
             b.obstacles.append(self._box(ob.size, (ob.position[0], ob.position[1], ob.size[2] / 2),
                                          OBSTACLE_RGBA, yaw=math.radians(ob.yaw_deg)))
@@ -150,6 +148,35 @@ class World:
         p.changeDynamics(b.can, -1, lateralFriction=1.2, spinningFriction=0.005,
                          rollingFriction=0.0005, physicsClientId=c)
 
+    def _build_landmark(self) -> tuple[int, list[int]]:
+        """A coloured plate facing the table's front, set back in a grey hood.
+
+        The hood's side panels make the plate visible only from the front half-plane (fading
+        out beyond about 60 degrees off the table's normal), so a robot that sees the landmark
+        is in front of the table, where it can dock.
+        """
+        t = self.table
+        depth, lw, lh = self.spec.landmark.size
+        plate = 0.02
+        back = t.depth / 2 - 0.02  # the stand's back face, in table coordinates
+        stand = 0.04
+        lx = back - stand - plate / 2
+        self.landmark_setback = lx + t.depth / 2
+        """How far the plate stands behind the table's front face (m)."""
+        x_plate, y_plate = t.to_world(lx, 0.0)
+        landmark = self._box((plate, lw, lh), (x_plate, y_plate, t.height + lh / 2),
+                             (*self.landmark_rgb, 1.0), yaw=t.yaw)
+        hood_h = lh + 0.03
+        sx, sy = t.to_world(back - stand / 2, 0.0)
+        hood = [self._box((stand, lw + 0.06, hood_h), (sx, sy, t.height + hood_h / 2),
+                          TABLE_RGBA, yaw=t.yaw)]
+        lx_panel = back - stand - depth / 2
+        for side in (-1, 1):
+            px, py = t.to_world(lx_panel, side * (lw / 2 + 0.015))
+            hood.append(self._box((depth, 0.03, hood_h), (px, py, t.height + hood_h / 2),
+                                  TABLE_RGBA, yaw=t.yaw))
+        return landmark, hood
+
     @property
     def landmark_centre(self) -> np.ndarray:
         pos, _ = p.getBasePositionAndOrientation(self.bodies.landmark, physicsClientId=self.client)
@@ -158,7 +185,7 @@ class World:
     @property
     def static_bodies(self) -> list[int]:
         b = self.bodies
-        return [*b.walls, b.table, b.landmark, *b.obstacles, *b.distractors]
+        return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors]
 
     # ------------------------------------------------------------------------------- can
     def place_can(self, offset: tuple[float, float] | None = None) -> np.ndarray:

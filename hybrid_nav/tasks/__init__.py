@@ -1,0 +1,30 @@
+"""Gymnasium environments per phase, registered (lazily, by entry point) on import of hybrid_nav.
+
+======================  ==========================================
+``hybrid_nav/Approach-v0``  :class:`hybrid_nav.tasks.navigation.ApproachEnv`
+``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
+``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
+``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
+======================  ==========================================
+"""
+
+from __future__ import annotations
+
+ENVS = {
+    "hybrid_nav/Approach-v0": ("hybrid_nav.tasks.navigation:ApproachEnv", 600),
+    "hybrid_nav/Dock-v0": ("hybrid_nav.tasks.navigation:DockEnv", 300),
+    "hybrid_nav/Reach-v0": ("hybrid_nav.tasks.arm:ReachEnv", 100),
+    "hybrid_nav/Grasp-v0": ("hybrid_nav.tasks.arm:GraspEnv", 400),
+}
+
+TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
+            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0"}
+
+
+def register_envs() -> None:
+    """Register the four tasks with Gymnasium (idempotent; modules load on ``gym.make``)."""
+    import gymnasium as gym
+
+    for env_id, (entry, _) in ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry)

@@ -1,0 +1,146 @@
+"""Scripted (hand-written) controllers for the approach and dock phases.
+
+Both output normalised base commands ``[v, omega]`` in [-1, 1] (scaled by the robot's maximum
+speed and turn rate), from the observations defined in :mod:`hybrid_nav.tasks.sensing`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_nav.controllers.base import Controller, register
+from hybrid_nav.sim.robot import Robot
+from hybrid_nav.tasks.sensing import FaceEstimate
+
+_RAYS = slice(6, 25)
+_RAY_BEARINGS = np.radians(np.arange(-90.0, 91.0, 10.0))
+
+
+@dataclass
+class ApproachGains:
+    k_bearing: float = 1.6
+    """Turn-rate gain on the landmark bearing (normalised omega per radian)."""
+    cruise: float = 0.7
+    """Forward speed (fraction of the maximum) when the way is clear and the bearing small."""
+    stop_range_m: float = 1.45
+    """Stop when the landmark's estimated range falls below this (docking zone)."""
+    avoid_distance: float = 0.55
+    """Rays shorter than this (x ray range) push the robot away (obstacle avoidance)."""
+    k_avoid: float = 1.2
+
+
+def avoidance_turn(rays: np.ndarray, threshold: float, gain: float) -> tuple[float, float]:
+    """Braitenberg-style avoidance from normalised rays: (turn command, speed factor).
+
+    Each ray shorter than ``threshold`` pushes the heading away from its side, more strongly the
+    nearer and the more frontal it is; the speed factor falls with the nearest frontal ray.
+    """
+    push = np.clip(1.0 - rays / threshold, 0.0, 1.0) * np.cos(_RAY_BEARINGS)
+    turn = -gain * float(np.sum(push * np.sign(np.sin(_RAY_BEARINGS) + 1e-9)))
+    frontal = rays[np.abs(_RAY_BEARINGS) <= math.radians(35)]
+    speed = float(np.clip((frontal.min() - 0.12) / threshold, 0.0, 1.0))
+    return turn, speed
+
+
+@register("approach", "scripted")
+class ScriptedApproach(Controller):
+    """Visual servoing on the landmark bearing with reactive obstacle avoidance.
+
+    Turn towards the landmark (omega = k * bearing), drive forward when roughly facing it and
+    the way is clear, slow down near obstacles and stop inside the docking zone (estimated
+    landmark range below ``stop_range_m``). Without the landmark in sight it turns on the spot.
+    """
+
+    def __init__(self, gains: ApproachGains | None = None) -> None:
+        self.gains = gains or ApproachGains()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        g = self.gains
+        in_sight = obs[0] > 0.5
+        rays = np.asarray(obs[_RAYS], dtype=float)
+        turn_avoid, speed = avoidance_turn(rays, g.avoid_distance, g.k_avoid)
+        if not in_sight:
+            return np.array([0.0, 0.5], dtype=np.float32)
+        bearing = math.atan2(float(obs[1]), float(obs[2]))
+        range_m = float(obs[5]) * 10.0
+        omega = g.k_bearing * bearing
+        v = g.cruise * max(0.0, math.cos(bearing)) ** 4 * speed
+        if range_m < g.stop_range_m:
+            v = 0.0
+        elif range_m < g.stop_range_m + 0.6:
+            v *= 0.4 + (range_m - g.stop_range_m) / 0.6 * 0.6
+        # near the goal the table itself trips the rays: trust the servo there
+        if range_m > g.stop_range_m + 0.4:
+            omega += turn_avoid * (1.0 - abs(bearing) / math.pi)
+        return np.clip(np.array([v, omega], dtype=np.float32), -1.0, 1.0)
+
+
+@dataclass
+class DockGains:
+    """Gains of the polar-coordinate pose controller (Siegwart et al., Introduction to
+    Autonomous Mobile Robots, sec. 3.6.2.4): stable when k_rho > 0, k_beta < 0,
+    k_alpha - k_rho > 0."""
+
+    k_rho: float = 0.6
+    k_alpha: float = 3.0
+    k_beta: float = -1.5
+    pre_dock_gap: float = 0.12
+    """The pre-dock pose: this far (m) between the base's front and the face."""
+    max_v: float = 0.3
+    creep_v: float = 0.1
+    half_length: float = 0.30
+
+
+@register("dock", "scripted")
+class ScriptedDock(Controller):
+    """Align at a pre-dock pose, then creep straight into contact (the lecture's Phase III
+    done by hand).
+
+    The pre-dock goal (``pre_dock_gap`` in front of the face, in line with the landmark, facing
+    the face) is computed in the robot frame from the dock observation; the polar-coordinate law
+    drives ``rho`` (distance to the goal), ``alpha`` (angle to the goal direction) and ``beta``
+    (goal heading error) to zero: v = k_rho * rho, omega = k_alpha * alpha + k_beta * beta
+    (reversing when the goal is behind). Inside the pre-dock gap it squares up and creeps until
+    the bumper touches.
+    """
+
+    def __init__(self, gains: DockGains | None = None) -> None:
+        self.gains = gains or DockGains()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        g = self.gains
+        gap, normal, bearing, seen, offset, bump = (float(x) for x in obs[:6])
+        if gap >= 1.9:  # face not found: turn towards the landmark
+            return np.array([0.0, np.clip(1.5 * bearing, -1, 1) if seen else 0.4],
+                            dtype=np.float32)
+        if bump > 0.5:
+            return np.array([0.0, 0.0], dtype=np.float32)
+        face = FaceEstimate(True, normal, gap + g.half_length, offset if seen else 0.0, 2)
+        gx, gy, gth = face.goal_in_robot_frame(g.half_length + g.pre_dock_gap)
+        rho = math.hypot(gx, gy)
+        if abs(normal) > math.radians(35):
+            # facing well away from the face: turn on the spot towards it first
+            v, omega = 0.0, 2.0 * normal
+        elif gap < g.pre_dock_gap + 0.03 and abs(normal) < math.radians(4):
+            # creep: square up on the face and roll into contact
+            v = g.creep_v if abs(normal) < math.radians(6) else 0.0
+            omega = 3.0 * normal
+        else:
+            direction = math.atan2(gy, gx)
+            backwards = abs(direction) > math.pi / 2
+            alpha = _wrap(direction + (math.pi if backwards else 0.0))
+            beta = _wrap(gth - direction - (math.pi if backwards else 0.0))
+            v = g.k_rho * rho * (-1.0 if backwards else 1.0)
+            omega = g.k_alpha * alpha + g.k_beta * beta
+            if rho < 0.03:  # at the pre-dock point: turn on the spot to face the face
+                v, omega = 0.0, 4.0 * normal
+        v = float(np.clip(v, -g.max_v, g.max_v))
+        return np.clip(np.array([v / Robot.MAX_SPEED, omega / Robot.MAX_TURN],
+                                dtype=np.float32), -1.0, 1.0)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,235 @@
+"""Gymnasium tasks for the navigation phases: ``approach`` and ``dock``.
+
+Both drive the same :class:`~hybrid_nav.sim.world.World` the behaviour tree drives, through the
+same observations (:mod:`hybrid_nav.tasks.sensing`), so a controller trained here runs unchanged
+in the tree.
+
+Approach (``hybrid_nav/Approach-v0``)
+    Start: a random collision-free pose from which the landmark is in sight (omni camera).
+    Observation: 26 floats (see :func:`~hybrid_nav.tasks.sensing.approach_observation`), from
+    perception; ``ground_truth=True`` substitutes the true landmark bearing and range.
+    Action: ``[v, omega]`` in [-1, 1], scaled by the robot's maximum speed and turn rate.
+    Control at 10 Hz (one panorama per step).
+    Reward: progress towards the docking zone (metres gained), -0.01 a step, -0.1 a step in
+    contact with something, +10 on success.
+    Success (terminates): :func:`~hybrid_nav.tasks.sensing.in_docking_zone`.
+    Truncation: 600 steps (60 s).
+
+Dock (``hybrid_nav/Dock-v0``)
+    Start: a random pose in the staging area in front of the table (0.3-0.9 m from the face,
+    +-0.25 m laterally, heading +-25 degrees), as Phases I and II of the lecture's charging
+    example leave it.
+    Observation: 6 floats (see :func:`~hybrid_nav.tasks.sensing.dock_observation`).
+    Action: ``[v, omega]`` in [-1, 1]. Control at 10 Hz.
+    Reward: decrease of the docking error (distance + lateral + 0.3 x heading), -0.01 a step,
+    +10 on success, -5 when the base touches the table badly misaligned (> 10 degrees).
+    Success (terminates): docked within 4 cm and 5 degrees, base touching the table.
+    Truncation: 300 steps (30 s).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario
+from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sim.world import World
+from hybrid_nav.tasks.sensing import (
+    APPROACH_OBS_DIM,
+    DOCK_OBS_DIM,
+    NavSensors,
+    approach_observation,
+    dock_observation,
+    docking_error,
+    in_docking_zone,
+    is_docked,
+    table_local_pose,
+)
+
+CONTROL_HZ = 10.0
+
+
+def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> WorldSpec:
+    """The world of a scenario (path or object); the lecture scenario's world by default."""
+    if scenario is None:
+        default = Path(__file__).resolve().parents[2] / "scenarios" / "lecture.yaml"
+        return load_scenario(default).world if default.exists() else WorldSpec()
+    if isinstance(scenario, WorldSpec):
+        return scenario
+    if isinstance(scenario, Scenario):
+        return scenario.world
+    return load_scenario(scenario).world
+
+
+def apply_base_action(robot: Robot, action: np.ndarray) -> None:
+    """Normalised ``[v, omega]`` in [-1, 1] to a velocity command."""
+    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    robot.drive(a[0] * Robot.MAX_SPEED, a[1] * Robot.MAX_TURN)
+
+
+class _BaseNavEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
+
+    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
+                 ground_truth: bool = False, max_steps: int = 600,
+                 render_mode: str | None = None) -> None:
+        self.world = World(world_spec_from(scenario))
+        self.sensors = NavSensors(self.world, ground_truth=ground_truth)
+        self.max_steps = max_steps
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._substeps = int(round(1.0 / (CONTROL_HZ * self.world.dt)))
+        self._steps = 0
+        self._percept = None
+
+    def _advance(self, action: np.ndarray) -> None:
+        apply_base_action(self.world.robot, action)
+        self.world.step(self._substeps)
+        self._steps += 1
+        self._percept = self.sensors.sense(forward=self.uses_forward_camera)
+
+    uses_forward_camera = False
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array":
+            return self.sensors.omni.render().rgb
+        return None
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class ApproachEnv(_BaseNavEnv):
+    """Phase II: from landmark in sight to the docking zone (module docstring has details)."""
+
+    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
+                 ground_truth: bool = False, max_steps: int = 600,
+                 render_mode: str | None = None) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode)
+        self.observation_space = spaces.Box(-1.0, 1.0, shape=(APPROACH_OBS_DIM,),
+                                            dtype=np.float32)
+        self._progress = 0.0
+
+    def _zone_distance(self) -> float:
+        t = self.world.table
+        lx, ly, _ = table_local_pose(self.world)
+        staging = -t.depth / 2 - 0.8
+        return math.hypot(lx - staging, ly)
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        w = self.world
+        w.place_can()
+        for _ in range(300):
+            w.random_robot_pose(rng)
+            self._percept = self.sensors.sense()
+            if self._percept.landmark.in_sight and not in_docking_zone(w):
+                break
+        w.reset_clock()
+        self._steps = 0
+        self._progress = self._zone_distance()
+        return self._obs(), self._info()
+
+    def _obs(self) -> np.ndarray:
+        return np.clip(approach_observation(self._percept), -1.0, 1.0).astype(np.float32)
+
+    def _info(self) -> dict[str, Any]:
+        return {"is_success": in_docking_zone(self.world),
+                "distance_m": self._zone_distance(),
+                "landmark_in_sight": bool(self._percept.landmark.in_sight)}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._advance(action)
+        d = self._zone_distance()
+        reward = (self._progress - d) - 0.01
+        self._progress = d
+        if self._percept.bumper:
+            reward -= 0.1
+        info = self._info()
+        terminated = bool(info["is_success"])
+        if terminated:
+            reward += 10.0
+        truncated = self._steps >= self.max_steps
+        return self._obs(), float(reward), terminated, truncated, info
+
+
+class DockEnv(_BaseNavEnv):
+    """Phase III: from the staging area to the docked pose (module docstring has details)."""
+
+    uses_forward_camera = True
+
+    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
+                 ground_truth: bool = False, max_steps: int = 300,
+                 render_mode: str | None = None) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode)
+        high = np.array([2.0, math.pi, math.pi, 1.0, 2.0, 1.0], dtype=np.float32)
+        self.observation_space = spaces.Box(-high, high, shape=(DOCK_OBS_DIM,), dtype=np.float32)
+        self._err = 0.0
+
+    def _error(self) -> float:
+        along, lateral, yaw = docking_error(self.world)
+        return abs(along) + abs(lateral) + 0.3 * abs(yaw)
+
+    def sample_staging_pose(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        t = self.world.table
+        half = self.world.robot.geometry.base_length / 2
+        gap = float(rng.uniform(0.3, 0.9))
+        lateral = float(rng.uniform(-0.25, 0.25))
+        heading = float(rng.uniform(-math.radians(25), math.radians(25)))
+        x, y = t.to_world(-t.depth / 2 - gap - half, lateral)
+        return x, y, t.yaw + heading
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        w = self.world
+        w.place_can()
+        pose = (options or {}).get("pose")
+        if pose is None:
+            for _ in range(100):
+                pose = self.sample_staging_pose(self.np_random)
+                w.robot.reset_pose(*pose)
+                if not w.robot_in_collision(0.02):
+                    break
+        else:
+            w.robot.reset_pose(*pose)
+        w.step(1)
+        w.reset_clock()
+        self._steps = 0
+        self._percept = self.sensors.sense(forward=True)
+        self._err = self._error()
+        return self._obs(), self._info()
+
+    def _obs(self) -> np.ndarray:
+        obs = dock_observation(self.world, self._percept)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
+    def _info(self) -> dict[str, Any]:
+        along, lateral, yaw = docking_error(self.world)
+        touching = self.world.bodies.table in self._percept.bumper
+        return {"is_success": bool(is_docked(self.world) and touching),
+                "distance_m": math.hypot(along, lateral), "heading_error_deg": math.degrees(yaw),
+                "touching": touching}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._advance(action)
+        err = self._error()
+        reward = (self._err - err) - 0.01
+        self._err = err
+        info = self._info()
+        terminated = bool(info["is_success"])
+        if terminated:
+            reward += 10.0
+        elif info["touching"] and abs(info["heading_error_deg"]) > 10:
+            reward -= 5.0
+            terminated = True
+        truncated = self._steps >= self.max_steps
+        return self._obs(), float(reward), terminated, truncated, info
