@@ -1,0 +1,95 @@
+"""Grasp benchmark: the ``ik`` controller in ``hybrid_nav/Grasp-v0`` over seeded can placements.
+
+Episode ``i`` resets the env with ``seed = base_seed + i`` (the can at
+``world.random_can_offset``, within reach of the docked arm) and gives the controller
+``numpy.random.default_rng(seed)``. Prints one JSON object on stdout.
+
+    python bench/bench_grasp.py --episodes 50 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.controllers.base import ControlContext  # noqa: E402
+from hybrid_nav.controllers.ik_grasp import IKGraspController  # noqa: E402
+from hybrid_nav.tasks.arm import GraspEnv  # noqa: E402
+
+
+def run_episode(env: GraspEnv, ctl: IKGraspController, seed: int) -> dict:
+    """One seeded episode; the controller plans at reset and then drives the env."""
+    obs, _ = env.reset(seed=seed)
+    ctl.reset(ControlContext(rng=np.random.default_rng(seed), world=env.unwrapped.world))
+    info: dict = {"is_success": False, "lift": 0.0}
+    steps, max_lift = 0, 0.0
+    t0 = time.perf_counter()
+    while ctl.failure is None:
+        obs, _, terminated, truncated, info = env.step(ctl.act(obs))
+        steps += 1
+        max_lift = max(max_lift, info["lift"])
+        if terminated or truncated or ctl.done:
+            break
+    return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
+            "steps": steps, "sim_seconds": steps / 20.0, "max_lift": max_lift,
+            "exec_wall_s": time.perf_counter() - t0, "can_offset": env.can_offset,
+            "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--per-episode", action="store_true", help="include every episode")
+    args = ap.parse_args(argv)
+    env = GraspEnv()
+    ctl = IKGraspController()
+    run_episode(env, ctl, 10**6)  # warm-up (imports, caches); not counted
+    t0 = time.perf_counter()
+    eps = [run_episode(env, ctl, args.seed + i) for i in range(args.episodes)]
+    wall = time.perf_counter() - t0
+    env.close()
+    ok = [e for e in eps if e["failure"] is None]
+    ik_ms = [m for e in eps for m in e.pop("ik_ms_all")]
+
+    def med(key: str, rows: list[dict]) -> float:
+        return float(np.median([r[key] for r in rows])) if rows else float("nan")
+
+    out = {
+        "episodes": len(eps),
+        "success_rate": float(np.mean([e["success"] for e in eps])),
+        "plan_found_rate": len(ok) / len(eps),
+        "failures": {f: sum(e["failure"] == f for e in eps)
+                     for f in sorted({str(e["failure"]) for e in eps if e["failure"]})},
+        "median_plan_s": med("plan_seconds", ok),
+        "p90_plan_s": float(np.percentile([e["plan_seconds"] for e in ok], 90)) if ok else None,
+        "max_plan_s": max((e["plan_seconds"] for e in ok), default=None),
+        "median_rrt_s": med("rrt_seconds", ok),
+        "median_simplify_s": med("simplify_seconds", ok),
+        "median_reset_s": med("total_seconds", eps),
+        "ik_solve_rate": float(np.sum([e["ik_solve_rate"] * e["ik_calls"] for e in eps])
+                               / max(1, sum(e["ik_calls"] for e in eps))),
+        "median_ik_ms": float(np.median(ik_ms)),
+        "p90_ik_ms": float(np.percentile(ik_ms, 90)),
+        "median_ik_calls": med("ik_calls", eps),
+        "median_candidates_tried": med("candidates_tried", eps),
+        "median_collision_checks": med("collision_checks", eps),
+        "median_sim_seconds": med("sim_seconds", eps),
+        "median_max_lift_m": med("max_lift", eps),
+        "wall_seconds": wall,
+    }
+    if args.per_episode:
+        out["per_episode"] = eps
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
