@@ -1,7 +1,7 @@
 """``hybrid-nav``: the command line.
 
-Sub-commands live beside the code they drive: :mod:`hybrid_nav.runner.tools` (show, perceive,
-eval) and :mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
+Sub-commands live beside the code they drive: :mod:`hybrid_nav.runner.tools` (show, perceive),
+:mod:`hybrid_nav.runner.evaluate` (eval) and :mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
 ``add_parsers(subparsers)`` adds its commands and sets ``func`` on them. A user's mistake
 (:class:`hybrid_nav.scenario.ScenarioError` or :class:`UsageError`) prints one line and exits 2.
 """
@@ -20,7 +20,7 @@ class UsageError(Exception):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, tools
+    from hybrid_nav.runner import commands, evaluate, tools
 
     parser = argparse.ArgumentParser(
         prog="hybrid-nav",
@@ -32,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     commands.add_parsers(sub)
     tools.add_parsers(sub)
+    evaluate.add_parsers(sub)
     return parser
 
 

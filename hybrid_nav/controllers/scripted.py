@@ -54,18 +54,37 @@ class ScriptedApproach(Controller):
     landmark range below ``stop_range_m``). Without the landmark in sight it turns on the spot.
     """
 
+    escape_steps: int = 15
+    """Steps driven clear in the escape manoeuvre once blocked (after turning away)."""
+
     def __init__(self, gains: ApproachGains | None = None) -> None:
         self.gains = gains or ApproachGains()
+        self._escape = 0
+        self._escape_turn = 1.0
+
+    def reset(self, context) -> None:  # noqa: ANN001 - see Controller.reset
+        super().reset(context)
+        self._escape = 0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         g = self.gains
         in_sight = obs[0] > 0.5
         rays = np.asarray(obs[_RAYS], dtype=float)
         turn_avoid, speed = avoidance_turn(rays, g.avoid_distance, g.k_avoid)
+        range_m = float(obs[5]) * 10.0 if in_sight else np.inf
+        blocked = speed < 0.15 and range_m > g.stop_range_m + 0.4
+        if blocked and self._escape == 0:
+            # a local minimum between servo and avoidance: turn away, then drive clear
+            self._escape = self.escape_steps
+            self._escape_turn = 1.0 if turn_avoid >= 0 else -1.0
+        if self._escape > 0:
+            if speed < 0.6:  # still facing the obstacle: keep turning away
+                return np.array([0.0, 0.8 * self._escape_turn], dtype=np.float32)
+            self._escape -= 1  # clear ahead: drive on to get past it
+            return np.array([0.6 * speed, 0.3 * turn_avoid], dtype=np.float32)
         if not in_sight:
             return np.array([0.0, 0.5], dtype=np.float32)
         bearing = math.atan2(float(obs[1]), float(obs[2]))
-        range_m = float(obs[5]) * 10.0
         omega = g.k_bearing * bearing
         v = g.cruise * max(0.0, math.cos(bearing)) ** 4 * speed
         if range_m < g.stop_range_m:

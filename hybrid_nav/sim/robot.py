@@ -111,7 +111,7 @@ class Robot:
         p.setJointMotorControlArray(
             self.body, self.base_joints, p.VELOCITY_CONTROL,
             targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), omega],
-            forces=[400.0, 400.0, 150.0], physicsClientId=c,
+            forces=[600.0, 600.0, 500.0], physicsClientId=c,
         )
 
     def pose(self) -> tuple[float, float, float]:

@@ -170,6 +170,10 @@ class World:
         sx, sy = t.to_world(back - stand / 2, 0.0)
         hood = [self._box((stand, lw + 0.06, hood_h), (sx, sy, t.height + hood_h / 2),
                           TABLE_RGBA, yaw=t.yaw)]
+        # a roof, so the plate's top edge does not show from the side
+        rx, ry = t.to_world(back - (depth + stand) / 2, 0.0)
+        hood.append(self._box((depth + stand, lw + 0.06, 0.02), (rx, ry, t.height + hood_h + 0.01),
+                              TABLE_RGBA, yaw=t.yaw))
         lx_panel = back - stand - depth / 2
         for side in (-1, 1):
             px, py = t.to_world(lx_panel, side * (lw / 2 + 0.015))

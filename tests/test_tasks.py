@@ -1,0 +1,112 @@
+"""The navigation phase tasks: Gymnasium conformance, scripted approach and dock, eval CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import hybrid_nav  # noqa: F401 - registers the environments
+from hybrid_nav.cli import main
+from hybrid_nav.controllers.base import ControlContext, make_controller
+from hybrid_nav.tasks.sensing import docking_error, fit_face
+
+
+@pytest.fixture(scope="module")
+def approach_env():
+    env = gym.make("hybrid_nav/Approach-v0").unwrapped
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def dock_env():
+    env = gym.make("hybrid_nav/Dock-v0").unwrapped
+    yield env
+    env.close()
+
+
+def _run(env, controller, seed):
+    obs, info = env.reset(seed=seed)
+    controller.reset(ControlContext(np.random.default_rng(seed), env.world))
+    for _ in range(env.max_steps):
+        obs, _, term, trunc, info = env.step(controller.act(obs))
+        if term or trunc:
+            break
+    return info
+
+
+@pytest.mark.parametrize("env_id", ["hybrid_nav/Approach-v0", "hybrid_nav/Dock-v0"])
+def test_env_checker(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_reset_is_reproducible(approach_env):
+    a, _ = approach_env.reset(seed=7)
+    pose_a = approach_env.world.robot.pose()
+    b, _ = approach_env.reset(seed=7)
+    assert np.array_equal(a, b)
+    assert pose_a == approach_env.world.robot.pose()
+
+
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_scripted_approach_reaches_docking_zone(approach_env, seed):
+    info = _run(approach_env, make_controller("approach", "scripted"), seed)
+    assert info["is_success"], info
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scripted_dock_docks(dock_env, seed):
+    info = _run(dock_env, make_controller("dock", "scripted"), seed)
+    assert info["is_success"], info
+    along, lateral, yaw = docking_error(dock_env.world)
+    assert abs(lateral) < 0.04 and abs(math.degrees(yaw)) < 5
+
+
+def test_face_fit_measures_the_table(dock_env):
+    """The ray line fit recovers the face distance and orientation the truth says."""
+    for seed in range(5):
+        dock_env.reset(seed=seed)
+        p = dock_env._percept
+        g = dock_env.world.robot.geometry
+        face = fit_face(p.ranges, p.landmark.bearing_deg, g.base_length / 2, g.base_width / 2,
+                        camera_x=g.mast_x, setback=dock_env.world.landmark_setback)
+        along, lateral, yaw = docking_error(dock_env.world)
+        assert face.found
+        assert abs(face.normal + yaw) < math.radians(3)
+        assert abs((face.distance - g.base_length / 2) - (along + 0.02)) < 0.03
+
+
+def test_sb3_runs_unchanged_on_dock():
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    env = gym.make("hybrid_nav/Dock-v0")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, verbose=0)
+    model.learn(total_timesteps=128)
+    env.close()
+
+
+def test_eval_cli_writes_summary(tmp_path, capsys):
+    out = tmp_path / "dock.json"
+    rc = main(["eval", "dock", "--controller", "scripted", "--episodes", "2", "--seed", "0",
+               "--json", str(out), "--no-progress"])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    for key in ("success_rate", "episodes", "mean_steps", "mean_final_distance_m"):
+        assert key in data
+    assert data["episodes"] == 2
+
+
+def test_eval_cli_unknown_controller_exits_2(capsys):
+    rc = main(["eval", "dock", "--controller", "nope", "--episodes", "1"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nope" in err[0]
