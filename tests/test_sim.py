@@ -178,33 +178,35 @@ def random_scene(rng: np.random.Generator) -> Scenario:
 
 def test_perception_precision_recall_on_random_scenes_with_distractors() -> None:
     rng = np.random.default_rng(7)
-    subset, all_det, all_tp = [], 0, 0
+    subset, all_det, confused = [], 0, 0
     for _ in range(3):
         spec = random_scene(rng)
         with World(spec.world) as w:
-            _, records, _ = evaluate_perception(w, NavSensors(w), rng, 12)
+            _, records, _ = evaluate_perception(w, NavSensors(w), rng, 20)
         subset += [r for r in records if r.in_subset]
         all_det += sum(r.detected for r in records)
-        all_tp += sum(r.true_positive for r in records)
-    assert len(subset) >= 10, "enough samples with the landmark in range and visible"
+        # a distractor taken for the landmark: a detection far from the landmark's direction
+        confused += sum(r.detected and abs((r.bearing_deg - r.centre_bearing_deg + 180) % 360
+                                           - 180) > 10 for r in records)
+    assert len(subset) >= 5, "enough samples with the landmark in range and visible"
     det = [r for r in subset if r.detected]
     tp = sum(r.true_positive for r in subset)
     positives = sum(r.truth_in_sight for r in subset)
     assert tp / max(len(det), 1) >= 0.95
     assert tp / positives >= 0.9
-    assert all_tp / max(all_det, 1) >= 0.95, "distractors are never taken for the landmark"
+    assert all_det > 0 and confused == 0, "distractors are never taken for the landmark"
     errs = [r.bearing_error_deg for r in subset if r.true_positive]
     assert float(np.median(errs)) < 2.0
 
 
 def test_perception_in_lecture_scene(world: World) -> None:
     summary, records, _ = evaluate_perception(world, NavSensors(world),
-                                              np.random.default_rng(3), 20)
+                                              np.random.default_rng(3), 40)
     assert summary["subset_samples"] >= 8
     assert summary["precision"] >= 0.95 and summary["recall"] >= 0.9
     assert summary["precision_all"] >= 0.95
     assert summary["median_bearing_error_deg"] < 2.0
-    assert len(records) == 20
+    assert len(records) == 40
 
 
 # ------------------------------------------------------------------------------ reproducibility

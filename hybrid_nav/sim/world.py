@@ -160,11 +160,11 @@ class World:
         plate = 0.02
         back = t.depth / 2 - 0.02  # the stand's back face, in table coordinates
         stand = 0.04
-        lx = back - stand - plate / 2
+        lx = back - stand - plate / 2 - 0.003  # a hair off the stand: no coplanar faces
         self.landmark_setback = lx + t.depth / 2
         """How far the plate stands behind the table's front face (m)."""
         x_plate, y_plate = t.to_world(lx, 0.0)
-        landmark = self._box((plate, lw, lh), (x_plate, y_plate, t.height + lh / 2),
+        landmark = self._box((plate, lw - 0.006, lh), (x_plate, y_plate, t.height + lh / 2),
                              (*self.landmark_rgb, 1.0), yaw=t.yaw)
         hood_h = lh + 0.03
         sx, sy = t.to_world(back - stand / 2, 0.0)
