@@ -1,0 +1,62 @@
+"""Episode loop, recording (results.json, ticks.jsonl), tree dumps and plots.
+
+``run_scenario(scenario, episodes, seed, out)`` runs the episodes of a loaded scenario and
+writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from hybrid_nav.scenario import Scenario
+
+
+def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
+                 out: str | Path | None = None, gui: bool = False, progress: bool = True,
+                 record_ticks: bool = True, plots: bool = True) -> dict[str, Any]:
+    """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
+    returns the results document and, with ``out``, writes every output there."""
+    from tqdm import tqdm
+
+    from hybrid_nav.behaviours import scenario_tree
+    from hybrid_nav.runner.episode import episode_seeds, run_episode
+    from hybrid_nav.runner.plots import write_timeline
+    from hybrid_nav.runner.recording import (
+        results_document,
+        write_results,
+        write_ticks,
+        write_tree_files,
+    )
+
+    n = scenario.episodes if episodes is None else int(episodes)
+    base_seed = scenario.seed if seed is None else int(seed)
+    seeds = episode_seeds(base_seed, n)
+    out_dir = Path(out) if out is not None else None
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        write_tree_files(scenario_tree(scenario), out_dir)
+    results: list[dict[str, Any]] = []
+    ticks: list[dict[str, Any]] = []
+    successes = 0
+    bar = tqdm(total=n, desc=scenario.name, unit="ep", disable=not progress, file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        for i, s in enumerate(seeds):
+            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks)
+            results.append(res.as_dict())
+            ticks.extend(res.ticks)
+            successes += int(res.success)
+            if out_dir is not None:
+                write_results(out_dir, results_document(scenario.name, results))
+                if record_ticks:
+                    write_ticks(out_dir, ticks)
+                if plots:
+                    write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
+            bar.set_postfix(success=f"{successes}/{i + 1}", last=res.failure or "ok",
+                            rtf=f"{res.real_time_factor:.1f}")
+            bar.update(1)
+    finally:
+        bar.close()
+    return results_document(scenario.name, results)

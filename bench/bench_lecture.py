@@ -1,0 +1,58 @@
+"""The lecture scenario end to end: success rate and real-time factor over seeded episodes.
+
+Runs ``scenarios/lecture.yaml`` (scripted approach and dock, ``ik`` grasp, omnidirectional
+camera every 10 Hz tick) for ``--episodes`` random starts derived from ``--seed``. Prints one
+JSON line on stdout (the progress bar goes to stderr). Targets: success >= 0.95, median
+real-time factor >= 10.
+
+    python bench/bench_lecture.py --episodes 50 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid_nav.runner import run_scenario  # noqa: E402
+from hybrid_nav.scenario import load_scenario  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default=None, help="also write the run outputs here")
+    args = ap.parse_args(argv)
+    scenario = load_scenario(args.scenario)
+    t0 = time.perf_counter()
+    doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=args.out,
+                       record_ticks=args.out is not None, plots=args.out is not None)
+    wall = time.perf_counter() - t0
+    eps = doc["episodes"]
+    rtf = [e["real_time_factor"] for e in eps]
+    sim = [e["sim_seconds"] for e in eps if e["success"]]
+    failures = collections.Counter(e["failure"] for e in eps if not e["success"])
+    print(json.dumps({
+        "bench": "lecture_end_to_end", "scenario": scenario.name, "episodes": len(eps),
+        "seed": args.seed, "success_rate": doc["success_rate"],
+        "median_real_time_factor": round(statistics.median(rtf), 2),
+        "min_real_time_factor": round(min(rtf), 2),
+        "median_sim_seconds_success": round(statistics.median(sim), 2) if sim else None,
+        "failures": dict(failures), "wall_seconds": round(wall, 1),
+        "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
+        "ok": doc["success_rate"] >= 0.95 and statistics.median(rtf) >= 10.0,
+    }))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

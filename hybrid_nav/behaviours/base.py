@@ -1,0 +1,99 @@
+"""Base classes of the library's behaviours: blackboard access, phase bookkeeping, failures.
+
+Blackboard keys (all absolute):
+
+``/episode``          the :class:`~hybrid_nav.behaviours.context.EpisodeContext` (read by all)
+``/percept``          the latest :class:`~hybrid_nav.tasks.sensing.NavPercept`
+``/landmark``         summary of the omni landmark observation ``{in_sight, bearing_deg, range_m}``
+``/forward_landmark`` summary of the forward-camera landmark observation (docking)
+``/phase``            name of the phase whose behaviour ran last
+``/failure``          the last semantic failure code (``None`` until something fails)
+``/sensor_check``     the last Phase IV verdict ``{ok, reasons, distance_m, face_deg, bearing_deg}``
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import py_trees
+from py_trees.common import Access, Status
+
+from hybrid_nav.behaviours.context import EpisodeContext
+from hybrid_nav.behaviours.registry import BehaviourParams
+
+KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "sensor_check")
+
+
+def reset_blackboard(context: EpisodeContext | None = None) -> None:
+    """Clear the (process-global) blackboard and set the keys every behaviour may read."""
+    py_trees.blackboard.Blackboard.clear()
+    storage = py_trees.blackboard.Blackboard
+    for key in KEYS:
+        storage.set("/" + key, None)
+    storage.set("/episode", context)
+
+
+class LibraryBehaviour(py_trees.behaviour.Behaviour):
+    """A library behaviour: typed params, the episode context, the common blackboard keys."""
+
+    Params: ClassVar[type[BehaviourParams]] = BehaviourParams
+    phase: ClassVar[str | None] = None
+    """Name of the phase this behaviour represents in the episode's timeline (None: none)."""
+    registry_name: ClassVar[str] = ""
+
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name=name)
+        self.params: Any = params if params is not None else self.Params()
+        self.bb = self.attach_blackboard_client(name=name)
+        for key in KEYS:
+            self.bb.register_key(key="/" + key, access=Access.WRITE)
+
+    # --------------------------------------------------------------------- helpers
+    @property
+    def ctx(self) -> Any:
+        return self.bb.get("/episode")
+
+    def fail(self, code: str, message: str = "") -> Status:
+        """Record the semantic failure ``code`` and return FAILURE."""
+        self.bb.set("/failure", code)
+        self.feedback_message = f"{code}: {message}" if message else code
+        return Status.FAILURE
+
+    def percept(self) -> Any:
+        return self.bb.get("/percept")
+
+    # --------------------------------------------------------------------- phase bookkeeping
+    def initialise(self) -> None:
+        if self.phase is not None:
+            self.ctx.phase_start(self.phase)
+        self.on_start()
+
+    def terminate(self, new_status: Status) -> None:
+        if self.phase is not None and self.ctx is not None:
+            status = "INTERRUPTED" if new_status == Status.INVALID else new_status.name
+            self.ctx.phase_end(self.phase, status)
+        self.on_stop(new_status)
+
+    def update(self) -> Status:
+        if self.phase is not None:
+            self.bb.set("/phase", self.phase)
+        return self.step()
+
+    def on_start(self) -> None:
+        """Called when the behaviour starts (the sim time is ``self.ctx.time``)."""
+
+    def on_stop(self, new_status: Status) -> None:
+        """Called when the behaviour finishes or is interrupted (``Status.INVALID``)."""
+
+    def step(self) -> Status:
+        raise NotImplementedError
+
+
+class Condition(LibraryBehaviour):
+    """A condition: SUCCESS or FAILURE in one tick, never RUNNING, no side effects."""
+
+    def step(self) -> Status:
+        return Status.SUCCESS if self.check() else Status.FAILURE
+
+    def check(self) -> bool:
+        raise NotImplementedError

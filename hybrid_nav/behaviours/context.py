@@ -1,0 +1,318 @@
+"""The episode context: what the behaviours act on, kept on the blackboard under ``/episode``.
+
+Behaviours never call PyBullet: they go through an :class:`EpisodeContext`, whose simulated
+implementation (:class:`SimEpisode`) wraps the world, the sensors and the controllers. Tests
+drive the same behaviours with a fake context (scripted percepts, recorded commands), so the
+tree's control flow is tested without physics.
+
+The context also keeps the episode's bookkeeping: the simulated clock, the phase segments
+(``{name, start_s, end_s, status}``), counters (false positives, wander time) and the failure code.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.perception import LandmarkObservation
+
+FAILURE_CODES = (
+    "LANDMARK_NOT_FOUND",
+    "APPROACH_TIMEOUT",
+    "DOCK_FAILED",
+    "SENSOR_CHECK_FAILED",
+    "NO_GRASP_PLAN",
+    "GRASP_FAILED",
+    "GRASP_SLIPPED",
+    "SIM_TIMEOUT",
+)
+
+
+@dataclass
+class PhaseSegment:
+    name: str
+    start_s: float
+    end_s: float | None = None
+    status: str = "RUNNING"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "start_s": round(self.start_s, 4),
+                "end_s": None if self.end_s is None else round(self.end_s, 4),
+                "status": self.status}
+
+
+@dataclass
+class EpisodeContext:
+    """Base context: the clock, a seeded generator, bookkeeping. Subclasses add the robot.
+
+    Methods a behaviour may call (the sim or a fake implements them):
+    ``sense(omni, forward)``, ``advance(seconds)``, ``drive(v, omega)`` (normalised -1..1),
+    ``controller(phase)``, ``control_context()``, ``approach_obs(percept)``,
+    ``dock_obs(percept)``, ``face(percept)``, ``bumper_on_table(percept)``,
+    ``grasp_obs()``, ``apply_grasp(action)``, ``can_lift_height()``, ``can_held()``.
+    """
+
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+    tick_period: float = 0.1
+    max_speed: float = 0.8
+    """m/s at a normalised forward command of 1 (for distance-by-time manoeuvres)."""
+    segments: list[PhaseSegment] = field(default_factory=list)
+    counters: dict[str, float] = field(default_factory=dict)
+
+    # --------------------------------------------------------------------- clock
+    @property
+    def time(self) -> float:
+        raise NotImplementedError
+
+    # --------------------------------------------------------------------- bookkeeping
+    def phase_start(self, name: str) -> None:
+        self.segments.append(PhaseSegment(name, self.time))
+
+    def phase_end(self, name: str, status: str) -> None:
+        for seg in reversed(self.segments):
+            if seg.name == name and seg.end_s is None:
+                seg.end_s = self.time
+                seg.status = status
+                return
+
+    def close_segments(self, status: str) -> None:
+        for seg in self.segments:
+            if seg.end_s is None:
+                seg.end_s = self.time
+                seg.status = status
+
+    def count(self, key: str, by: float = 1.0) -> float:
+        self.counters[key] = self.counters.get(key, 0.0) + by
+        return self.counters[key]
+
+    # --------------------------------------------------------------------- the robot
+    def begin_tick(self) -> None:
+        """Called by the runner before each tick."""
+
+    def advance(self, seconds: float) -> None:
+        """Run physics for ``seconds`` inside a tick (for controllers faster than the tick)."""
+        raise NotImplementedError
+
+    def sense(self, omni: bool = True, forward: bool = False) -> Any:
+        """A NavPercept: omni landmark (re-rendered when ``omni``, else the last one), rays,
+        bumper, and the forward-camera landmark when ``forward``."""
+        raise NotImplementedError
+
+    def drive(self, v: float, omega: float) -> None:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        self.drive(0.0, 0.0)
+
+    def controller(self, phase: str) -> Any:
+        raise NotImplementedError
+
+    def control_context(self) -> Any:
+        from hybrid_nav.controllers.base import ControlContext
+
+        return ControlContext(rng=self.rng, world=getattr(self, "world", None))
+
+    def approach_obs(self, percept: Any) -> np.ndarray:
+        raise NotImplementedError
+
+    def dock_obs(self, percept: Any) -> np.ndarray:
+        raise NotImplementedError
+
+    def face(self, percept: Any) -> tuple[float, float, bool]:
+        """(gap from the base's front to the table face in m, face-normal direction in rad,
+        whether the face was found), from the range rays."""
+        raise NotImplementedError
+
+    def bumper_on_table(self, percept: Any) -> bool:
+        raise NotImplementedError
+
+    def odometry(self) -> tuple[float, float, float]:
+        """The base pose (x, y, yaw) from the robot's odometry (for short manoeuvres)."""
+        raise NotImplementedError
+
+    def staging_goal(self, percept: Any, standoff: float) -> tuple[float, float, float] | None:
+        """The odometry-frame pose ``standoff`` m in front of the table face seen by the rays,
+        in line with the landmark and facing the face; None when no face is found."""
+        raise NotImplementedError
+
+    def grasp_obs(self) -> Any:
+        raise NotImplementedError
+
+    def apply_grasp(self, action: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def can_lift_height(self) -> float:
+        raise NotImplementedError
+
+    def can_held(self) -> bool:
+        raise NotImplementedError
+
+
+class SimEpisode(EpisodeContext):
+    """The context of one simulated episode: a :class:`World`, its sensors and controllers."""
+
+    def __init__(self, world: Any, controllers: dict[str, str] | None = None,
+                 rng: np.random.Generator | None = None, tick_period: float = 0.1,
+                 sensors: Any = None) -> None:
+        super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
+                         tick_period=tick_period)
+        from hybrid_nav.sim.robot import Robot
+        from hybrid_nav.tasks.sensing import NavSensors
+
+        self.max_speed = Robot.MAX_SPEED
+        self.world = world
+        self.sensors = sensors if sensors is not None else NavSensors(world)
+        self.controller_names = dict(controllers or {})
+        self._controllers: dict[str, Any] = {}
+        self._last_landmark = LandmarkObservation.not_seen()
+        self.steps_this_tick = 0
+
+    @property
+    def time(self) -> float:
+        return self.world.time
+
+    def begin_tick(self) -> None:
+        self.steps_this_tick = 0
+
+    def advance(self, seconds: float) -> None:
+        n = max(1, int(round(seconds / self.world.dt)))
+        self.world.step(n)
+        self.steps_this_tick += n
+
+    def sense(self, omni: bool = True, forward: bool = False) -> Any:
+        from hybrid_nav.tasks.sensing import NavPercept
+
+        if omni:
+            percept = self.sensors.sense(forward=forward)
+            self._last_landmark = percept.landmark
+            return percept
+        robot = self.world.robot
+        fwd = self.sensors.forward_landmark() if forward else None
+        return NavPercept(self._last_landmark, robot.ranges(), robot.bumper(), self.world.time,
+                          None, fwd)
+
+    def drive(self, v: float, omega: float) -> None:
+        from hybrid_nav.sim.robot import Robot
+
+        v = float(np.clip(v, -1.0, 1.0))
+        omega = float(np.clip(omega, -1.0, 1.0))
+        self.world.robot.drive(v * Robot.MAX_SPEED, omega * Robot.MAX_TURN)
+
+    def controller(self, phase: str) -> Any:
+        if phase not in self._controllers:
+            from hybrid_nav.controllers.base import make_controller
+
+            name = self.controller_names.get(phase)
+            if name is None:
+                raise KeyError(f"no controller configured for phase '{phase}'")
+            self._controllers[phase] = make_controller(phase, name)
+        return self._controllers[phase]
+
+    def approach_obs(self, percept: Any) -> np.ndarray:
+        from hybrid_nav.tasks.sensing import approach_observation
+
+        return approach_observation(percept)
+
+    def dock_obs(self, percept: Any) -> np.ndarray:
+        from hybrid_nav.tasks.sensing import dock_observation
+
+        obs = dock_observation(self.world, percept)
+        high = np.array([2.0, math.pi, math.pi, 1.0, 2.0, 1.0], dtype=np.float32)
+        return np.clip(obs, -high, high)  # as the Dock task clips it
+
+    def face(self, percept: Any) -> tuple[float, float, bool]:
+        obs = self.dock_obs(percept)
+        found = float(obs[0]) < percept.ranges.max_range - 1e-6
+        return float(obs[0]), float(obs[1]), found
+
+    def bumper_on_table(self, percept: Any) -> bool:
+        return self.world.bodies.table in percept.bumper
+
+    def odometry(self) -> tuple[float, float, float]:
+        return self.world.robot.pose()
+
+    def staging_goal(self, percept: Any, standoff: float) -> tuple[float, float, float] | None:
+        from hybrid_nav.tasks.sensing import FaceEstimate
+
+        gap, normal, found = self.face(percept)
+        if not found:
+            return None
+        obs = self.dock_obs(percept)
+        half = self.world.robot.geometry.base_length / 2
+        face = FaceEstimate(True, normal, gap + half, float(obs[4]) if obs[3] > 0.5 else 0.0, 2)
+        lx, ly, lth = face.goal_in_robot_frame(half + standoff)
+        x, y, yaw = self.odometry()
+        c, s = math.cos(yaw), math.sin(yaw)
+        return x + c * lx - s * ly, y + s * lx + c * ly, yaw + lth
+
+    def grasp_obs(self) -> Any:
+        return grasp_observation(self.world)
+
+    def apply_grasp(self, action: np.ndarray) -> None:
+        apply_grasp_action(self.world, action)
+
+    def can_lift_height(self) -> float:
+        return self.world.can_lift_height()
+
+    def can_held(self) -> bool:
+        return self.world.robot.finger_contacts(self.world.bodies.can) >= 1
+
+
+# ------------------------------------------------------------------ Grasp-v0 adapter
+def _arm_api(name: str) -> Any:
+    import hybrid_nav.tasks.arm as arm
+
+    return getattr(arm, name, None)
+
+
+def grasp_observation(world: Any) -> np.ndarray:
+    """The Grasp-v0 observation (19 floats, ``hybrid_nav.tasks.arm.GRASP_OBS_LAYOUT``) of the
+    world as it is: positions in the arm base frame. Uses ``tasks.arm.grasp_observation`` when
+    that module provides one."""
+    fn = _arm_api("grasp_observation")
+    if fn is not None:
+        return fn(world)
+    robot = world.robot
+    t, q = robot.arm_base_pose()
+    x, y, z, w = (float(v) for v in q)
+    rot = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+    ee = rot.T @ (robot.link_pose(robot.grasp_link)[0] - t)
+    can = rot.T @ (world.can_position() - t)
+    return np.concatenate([robot.arm_q(), [robot.gripper_opening()], ee, can, can - ee,
+                           [world.can_lift_height()],
+                           [robot.finger_contacts(world.bodies.can)]]).astype(np.float32)
+
+
+def apply_grasp_action(world: Any, action: np.ndarray) -> None:
+    """Apply a Grasp-v0 action (7 joint deltas x ``JOINT_STEP`` rad from the measured q, and the
+    gripper: > 0 open, <= 0 close) without stepping physics. Uses
+    ``tasks.arm.apply_grasp_action`` when that module provides one."""
+    fn = _arm_api("apply_grasp_action")
+    if fn is not None:
+        fn(world, action)
+        return
+    from hybrid_nav.sim.robot import FINGER_CLOSED, FINGER_OPEN
+    from hybrid_nav.tasks.arm import JOINT_STEP
+
+    robot = world.robot
+    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    target = np.clip(robot.arm_q() + JOINT_STEP * a[:7], robot.arm_lower, robot.arm_upper)
+    robot.set_arm_targets(target)
+    robot.set_gripper(FINGER_OPEN if a[7] > 0 else FINGER_CLOSED)
+
+
+def landmark_summary(obs: LandmarkObservation | None) -> dict[str, Any] | None:
+    """The landmark observation as JSON-friendly numbers (for the blackboard and ticks.jsonl)."""
+    if obs is None:
+        return None
+    if not obs.in_sight:
+        return {"in_sight": False}
+    rng = None if math.isnan(obs.range_m) else round(float(obs.range_m), 3)
+    return {"in_sight": True, "bearing_deg": round(float(obs.bearing_deg), 2), "range_m": rng}

@@ -1,0 +1,572 @@
+"""The behaviour library: the lecture's perception, wandering, approach, docking and grasping.
+
+Every behaviour is registered by name (``hybrid-nav behaviours`` lists them with their
+parameters), reads the episode context from ``/episode`` and reads or writes the keys its
+docstring names. Timers and timeouts read the simulation clock (``ctx.time``), never wall time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from py_trees.common import Status
+from pydantic import Field
+
+from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
+from hybrid_nav.behaviours.context import landmark_summary
+from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+
+
+# ================================================================================ perception
+@behaviour("take_omni_picture")
+class TakeOmniPicture(LibraryBehaviour):
+    """Take an omnidirectional picture and detect the landmark (pseudo-code line 2).
+
+    Reads /episode. Writes /percept (landmark, range rays, bumper) and /landmark (summary).
+    Always SUCCESS.
+    """
+
+    class Params(BehaviourParams):
+        pass
+
+    def step(self) -> Status:
+        percept = self.ctx.sense(omni=True)
+        self.bb.set("/percept", percept)
+        self.bb.set("/landmark", landmark_summary(percept.landmark))
+        return Status.SUCCESS
+
+
+@behaviour("landmark_in_sight")
+class LandmarkInSight(Condition):
+    """Condition: the landmark is in the latest omnidirectional picture (lines 3-4, 8).
+
+    Reads /percept. SUCCESS when the landmark blob has at least ``min_pixels`` pixels.
+    """
+
+    class Params(BehaviourParams):
+        min_pixels: int = Field(1, ge=1, description="smallest landmark blob that counts")
+
+    def check(self) -> bool:
+        p = self.percept()
+        return p is not None and p.landmark.in_sight and p.landmark.pixels >= self.params.min_pixels
+
+
+@behaviour("at_table")
+class AtTable(Condition):
+    """Condition: the robot is at the table, judged from its own omni landmark range and bearing.
+
+    Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
+    landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
+    the running approach's timeline segment then ends as SUCCESS.
+    """
+
+    class Params(BehaviourParams):
+        max_range_m: float = Field(
+            1.6, gt=0, description="landmark range that counts as at the table")
+        max_bearing_deg: float = Field(
+            30.0, gt=0, le=180, description="landmark within this of ahead")
+
+    def check(self) -> bool:
+        p = self.percept()
+        if p is None or not p.landmark.in_sight:
+            return False
+        lm = p.landmark
+        if math.isnan(lm.range_m):
+            return False
+        prm = self.params
+        ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
+        if ok:  # the approach that brought the robot here has done its job
+            self.ctx.phase_end("approach", "SUCCESS")
+        return ok
+
+
+# ================================================================================ Phase I
+@behaviour("wander")
+class Wander(LibraryBehaviour):
+    """Wander and avoid obstacles with the range rays and bumper; random turns from the seeded rng.
+
+    Reads /percept (rays, bumper). Writes /phase. RUNNING while wandering; FAILURE with
+    LANDMARK_NOT_FOUND once the episode's total wandering time exceeds ``max_seconds``.
+    """
+
+    phase = "wander"
+
+    class Params(BehaviourParams):
+        speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed in the open")
+        turn: float = Field(0.5, ge=0, le=1, description="largest normalised random turn rate")
+        avoid_distance_m: float = Field(
+            0.6, gt=0, description="turn away from obstacles nearer than this")
+        turn_period_s: float = Field(
+            1.5, gt=0, description="sim seconds between random turn changes")
+        escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
+        max_seconds: float | None = Field(
+            120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")
+
+    def on_start(self) -> None:
+        self._omega = 0.0
+        self._next_turn = self.ctx.time
+        self._escape_until = -1.0
+        self._escape_dir = 1.0
+
+    def step(self) -> Status:
+        ctx, prm = self.ctx, self.params
+        total = ctx.count("wander_s", ctx.tick_period)
+        if prm.max_seconds is not None and total > prm.max_seconds:
+            ctx.stop()
+            return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
+        p = self.percept()
+        t = ctx.time
+        b = p.ranges.bearings_deg
+        d = p.ranges.distances
+        left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
+        right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
+        if p.bumper and t >= self._escape_until:
+            self._escape_until = t + prm.escape_s
+            self._escape_dir = 1.0 if left >= right else -1.0
+        if t < self._escape_until:
+            ctx.drive(-0.3, 0.8 * self._escape_dir)
+            return Status.RUNNING
+        front = float(np.min(d[np.abs(b) <= 30.0]))
+        if front < prm.avoid_distance_m:
+            # turn towards the more open side, creeping only if there is room
+            omega = 1.0 if left >= right else -1.0
+            v = 0.15 if front > 0.5 * prm.avoid_distance_m else 0.0
+            self._next_turn = t  # pick a fresh random turn once clear
+            ctx.drive(v, 0.8 * omega)
+            return Status.RUNNING
+        if t >= self._next_turn:
+            self._omega = float(ctx.rng.uniform(-prm.turn, prm.turn))
+            self._next_turn = t + prm.turn_period_s
+        # keep off side walls: bias away from the nearer side
+        side = (float(np.min(d[b >= 45])) if np.any(b >= 45) else 9.0,
+                float(np.min(d[b <= -45])) if np.any(b <= -45) else 9.0)
+        bias = 0.0
+        if min(side) < 0.5 * prm.avoid_distance_m:
+            bias = -0.4 if side[0] < side[1] else 0.4
+        slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
+        ctx.drive(prm.speed * slow, float(np.clip(self._omega + bias, -1, 1)))
+        return Status.RUNNING
+
+
+# ================================================================================ Phase II
+@behaviour("approach")
+class Approach(LibraryBehaviour):
+    """Hand control to the approach controller (line 7: the neural actor-critic's place).
+
+    Reads /percept. Writes /phase. Each tick: approach observation -> controller -> drive.
+    Always RUNNING: the tree decides when the approach is over (at_table) or lost.
+    """
+
+    phase = "approach"
+
+    class Params(BehaviourParams):
+        controller: str = Field("approach", description="controller phase to delegate to")
+
+    def on_start(self) -> None:
+        self._ctrl = self.ctx.controller(self.params.controller)
+        self._ctrl.reset(self.ctx.control_context())
+
+    def step(self) -> Status:
+        obs = self.ctx.approach_obs(self.percept())
+        a = np.asarray(self._ctrl.act(obs), dtype=float)
+        self.ctx.drive(float(a[0]), float(a[1]))
+        return Status.RUNNING
+
+
+@behaviour("phase1_approach_staging")
+class ApproachStaging(LibraryBehaviour):
+    """Hard-coded Phase I of the charging example: head for the landmark up to a staging range.
+
+    Reads /percept (landmark, rays). Writes /phase. SUCCESS at ``staging_range_m``; FAILURE with
+    LANDMARK_NOT_FOUND when the landmark is not in sight.
+    """
+
+    phase = "staging"
+
+    class Params(BehaviourParams):
+        staging_range_m: float = Field(1.7, gt=0, description="stop at this landmark range")
+        speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed")
+        gain: float = Field(1.5, gt=0, description="turn rate per radian of bearing")
+
+    def step(self) -> Status:
+        p = self.percept()
+        lm = p.landmark
+        if not lm.in_sight:
+            self.ctx.stop()
+            return self.fail("LANDMARK_NOT_FOUND", "landmark not in sight for staging")
+        if not math.isnan(lm.range_m) and lm.range_m <= self.params.staging_range_m:
+            self.ctx.stop()
+            return Status.SUCCESS
+        bearing = math.radians(lm.bearing_deg)
+        omega = float(np.clip(self.params.gain * bearing, -1, 1))
+        front = float(np.min(p.ranges.distances[np.abs(p.ranges.bearings_deg) <= 15.0]))
+        v = self.params.speed * max(0.0, math.cos(bearing)) ** 2 * min(1.0, front / 0.6)
+        self.ctx.drive(v, omega)
+        return Status.RUNNING
+
+
+@behaviour("phase2_align")
+class Align(LibraryBehaviour):
+    """Hard-coded Phase II: move to the staging pose square in front of the table, in line with
+    the landmark (the charging example's "parallel to the wall, looking at the landmarks").
+
+    Reads /episode (rays, landmark, odometry). Writes /percept, /phase. Measures the table
+    face (range rays) and the landmark once, then turns, drives and turns on odometry to the
+    pose ``standoff_m`` in front of the face. SUCCESS there; FAILURE with DOCK_FAILED when no
+    face is found or after ``timeout_s`` sim seconds.
+    """
+
+    phase = "align"
+
+    class Params(BehaviourParams):
+        standoff_m: float = Field(0.5, gt=0, description="gap between base front and face")
+        tolerance_deg: float = Field(3.0, gt=0, description="final heading tolerance")
+        position_tolerance_m: float = Field(0.04, gt=0, description="goal position tolerance")
+        speed: float = Field(0.3, gt=0, le=1, description="normalised driving speed")
+        search_turn: float = Field(0.3, gt=0, le=1, description="turn rate while no face is seen")
+        timeout_s: float = Field(25.0, gt=0, description="DOCK_FAILED after this many sim seconds")
+
+    def on_start(self) -> None:
+        self._t0 = self.ctx.time
+        self._goal: tuple[float, float, float] | None = None
+        self._state = "measure"
+
+    def step(self) -> Status:
+        ctx, prm = self.ctx, self.params
+        if ctx.time - self._t0 > prm.timeout_s:
+            ctx.stop()
+            return self.fail("DOCK_FAILED", "alignment timed out")
+        if self._state == "measure":
+            percept = ctx.sense(omni=True, forward=True)
+            self.bb.set("/percept", percept)
+            goal = ctx.staging_goal(percept, prm.standoff_m)
+            if goal is None:
+                lm = percept.landmark
+                ctx.drive(0.0, float(np.clip(1.5 * math.radians(lm.bearing_deg), -1, 1))
+                          if lm.in_sight else prm.search_turn)
+                return Status.RUNNING
+            self._goal = goal
+            self._state = "turn"
+        x, y, yaw = ctx.odometry()
+        gx, gy, gth = self._goal
+        dx, dy = gx - x, gy - y
+        dist = math.hypot(dx, dy)
+        if self._state in ("turn", "drive") and dist < prm.position_tolerance_m:
+            self._state = "face"
+        if self._state in ("turn", "drive"):
+            direction = math.atan2(dy, dx)
+            backwards = abs(_wrap(direction - yaw)) > math.pi / 2
+            err = _wrap(direction + (math.pi if backwards else 0.0) - yaw)
+            if self._state == "turn":
+                if abs(err) < math.radians(3.0):
+                    self._state = "drive"
+                else:
+                    ctx.drive(0.0, _turn(err))
+                    return Status.RUNNING
+            v = min(prm.speed, 1.5 * dist) * (-1.0 if backwards else 1.0)
+            ctx.drive(v, float(np.clip(2.0 * err, -0.5, 0.5)))
+            return Status.RUNNING
+        err = _wrap(gth - yaw)
+        if abs(math.degrees(err)) <= prm.tolerance_deg:
+            ctx.stop()
+            return Status.SUCCESS
+        ctx.drive(0.0, _turn(err))
+        return Status.RUNNING
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _turn(err: float) -> float:
+    """Normalised turn command towards a heading error (rad), with a floor against stalling."""
+    omega = float(np.clip(1.2 * err, -0.5, 0.5))
+    return math.copysign(max(abs(omega), 0.06), err)
+
+
+# ================================================================================ Phase III
+@behaviour("dock")
+class Dock(LibraryBehaviour):
+    """Phase III: hand control to the dock controller with the forward camera and range rays.
+
+    Reads /episode. Writes /percept (rays, bumper), /forward_landmark, /phase. SUCCESS when the
+    controller says done or the rays show the base square at ``done_distance_m`` from the face;
+    FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. ``early_success_distance_m``
+    (for false-positive scenarios) makes the first ``early_success_attempts`` docks report
+    success as soon as the face is that close: a false positive for Phase IV to catch.
+    """
+
+    phase = "dock"
+
+    class Params(BehaviourParams):
+        controller: str = Field("dock", description="controller phase to delegate to")
+        timeout_s: float = Field(40.0, gt=0, description="DOCK_FAILED after this many sim seconds")
+        done_angle_deg: float = Field(4.0, gt=0, description="face angle that counts as docked")
+        done_distance_m: float = Field(
+            0.01, ge=0, description="gap that counts as docked without contact")
+        settle_ticks: int = Field(2, ge=1, description="ticks the docked reading must hold")
+        omni: bool = Field(
+            True, description="re-render the omni camera each tick (bearing fallback)")
+        forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
+        early_success_distance_m: float | None = Field(
+            None, gt=0, description="false positive: report success at this face distance")
+        early_success_attempts: int = Field(1, ge=0, description="how many docks report early")
+
+    def on_start(self) -> None:
+        self._t0 = self.ctx.time
+        self._ticks = 0
+        self._settled = 0
+        self._forward = None
+        self._attempt = int(self.ctx.count("dock_attempts"))
+        self._ctrl = self.ctx.controller(self.params.controller)
+        self._ctrl.reset(self.ctx.control_context())
+
+    def step(self) -> Status:
+        ctx, prm = self.ctx, self.params
+        if ctx.time - self._t0 > prm.timeout_s:
+            ctx.stop()
+            return self.fail("DOCK_FAILED", f"not docked after {prm.timeout_s:.0f} s")
+        render_forward = self._ticks % prm.forward_every == 0
+        percept = ctx.sense(omni=prm.omni, forward=render_forward)
+        if render_forward:
+            self._forward = percept.forward
+            self.bb.set("/forward_landmark", landmark_summary(self._forward))
+        else:
+            percept.forward = self._forward
+        self.bb.set("/percept", percept)
+        if prm.omni:
+            self.bb.set("/landmark", landmark_summary(percept.landmark))
+        self._ticks += 1
+        obs = ctx.dock_obs(percept)
+        gap, normal = float(obs[0]), float(obs[1])
+        early = prm.early_success_distance_m
+        if early is not None and self._attempt <= prm.early_success_attempts and gap <= early:
+            ctx.stop()
+            self.feedback_message = "docked (early report)"
+            return Status.SUCCESS
+        square = abs(math.degrees(normal)) <= prm.done_angle_deg
+        touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
+        self._settled = self._settled + 1 if (square and touching) else 0
+        if self._ctrl.done or self._settled >= prm.settle_ticks:
+            ctx.stop()
+            return Status.SUCCESS
+        a = np.asarray(self._ctrl.act(obs), dtype=float)
+        ctx.drive(float(a[0]), float(a[1]))
+        return Status.RUNNING
+
+
+# ================================================================================ Phase IV
+@behaviour("sensor_check")
+class SensorCheck(LibraryBehaviour):
+    """Phase IV: verify the docked pose from the robot's own sensors; recover from false positives.
+
+    Reads /episode (rays, bumper, forward camera). Writes /percept, /forward_landmark,
+    /sensor_check, /phase. After ``settle_s`` at rest it checks: bumper on the table or face
+    within ``max_gap_m``; face angle (rays) within ``max_face_angle_deg``; landmark bearing in
+    the forward camera within ``max_bearing_deg``. SUCCESS when all hold. A false positive
+    backs off ``backoff_m`` (pose correction) when the base is close to the face, then FAILS with
+    SENSOR_CHECK_FAILED so that an enclosing retry returns to Phase III (bounded retries).
+    """
+
+    phase = "check"
+
+    class Params(BehaviourParams):
+        settle_s: float = Field(0.3, ge=0, description="wait at rest before measuring")
+        max_gap_m: float = Field(0.06, gt=0, description="largest face distance without contact")
+        max_face_angle_deg: float = Field(5.0, gt=0, description="largest face angle (rays)")
+        max_bearing_deg: float = Field(
+            8.0, gt=0, description="largest forward-camera landmark bearing")
+        require_landmark: bool = Field(True, description="the forward camera must see the landmark")
+        backoff_m: float = Field(0.3, ge=0, description="pose correction: back off this far")
+        backoff_speed: float = Field(0.3, gt=0, le=1, description="normalised back-off speed")
+
+    def on_start(self) -> None:
+        self._t0 = self.ctx.time
+        self._state = "settle"
+        self._backoff_until = 0.0
+        self.ctx.stop()
+
+    def step(self) -> Status:
+        ctx, prm = self.ctx, self.params
+        if self._state == "settle":
+            ctx.stop()
+            if ctx.time - self._t0 < prm.settle_s:
+                return Status.RUNNING
+            verdict = self.measure()
+            self.bb.set("/sensor_check", verdict)
+            if verdict["ok"]:
+                return Status.SUCCESS
+            ctx.count("false_positives")
+            if prm.backoff_m > 0 and verdict["distance_m"] < prm.backoff_m:
+                self._state = "backoff"
+                speed = prm.backoff_speed * ctx.max_speed
+                self._backoff_until = ctx.time + prm.backoff_m / speed
+            else:
+                return self.fail("SENSOR_CHECK_FAILED", ", ".join(verdict["reasons"]))
+        if self._state == "backoff":
+            if ctx.time < self._backoff_until:
+                ctx.drive(-prm.backoff_speed, 0.0)
+                return Status.RUNNING
+            ctx.stop()
+            reasons = self.bb.get("/sensor_check")["reasons"]
+            return self.fail("SENSOR_CHECK_FAILED", ", ".join(reasons))
+        return Status.FAILURE  # pragma: no cover
+
+    def measure(self) -> dict:
+        ctx, prm = self.ctx, self.params
+        percept = ctx.sense(omni=False, forward=True)
+        self.bb.set("/percept", percept)
+        forward = percept.forward
+        self.bb.set("/forward_landmark", landmark_summary(forward))
+        dist, angle, found = ctx.face(percept)
+        contact = ctx.bumper_on_table(percept)
+        reasons = []
+        if not found:
+            reasons.append("no table face in the range rays")
+        elif not contact and dist > prm.max_gap_m:
+            reasons.append(f"gap {dist:.3f} m")
+        if abs(math.degrees(angle)) > prm.max_face_angle_deg:
+            reasons.append(f"face angle {math.degrees(angle):.1f} deg")
+        bearing = forward.bearing_deg if forward is not None and forward.in_sight else None
+        if bearing is None:
+            if prm.require_landmark:
+                reasons.append("landmark not in forward camera")
+        elif abs(bearing) > prm.max_bearing_deg:
+            reasons.append(f"landmark bearing {bearing:.1f} deg")
+        return {"ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
+                "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
+                "bearing_deg": None if bearing is None else round(float(bearing), 2)}
+
+
+# ================================================================================ grasping
+@behaviour("grasp")
+class Grasp(LibraryBehaviour):
+    """Hand control to the grasp controller (``ik`` now, learned graspers later).
+
+    Reads /episode. Writes /phase. The controller plans on reset (the robot must be docked);
+    SUCCESS when it reports done; FAILURE with its failure code (e.g. NO_GRASP_PLAN) or
+    GRASP_FAILED after ``timeout_s`` sim seconds.
+    """
+
+    phase = "grasp"
+
+    class Params(BehaviourParams):
+        controller: str = Field("grasp", description="controller phase to delegate to")
+        timeout_s: float = Field(30.0, gt=0, description="GRASP_FAILED after this many sim seconds")
+        control_hz: float = Field(20.0, gt=0, description="controller rate (Grasp-v0: 20 Hz)")
+
+    def on_start(self) -> None:
+        self._t0 = self.ctx.time
+        self.ctx.stop()
+        self._ctrl = self.ctx.controller(self.params.controller)
+        self._ctrl.reset(self.ctx.control_context())
+
+    def step(self) -> Status:
+        ctrl = self._ctrl
+        if ctrl.failure:
+            return self.fail(str(ctrl.failure))
+        if ctrl.done:
+            return Status.SUCCESS
+        if self.ctx.time - self._t0 > self.params.timeout_s:
+            return self.fail("GRASP_FAILED", f"not done after {self.params.timeout_s:.0f} s")
+        # The controller runs faster than the tick: all but the last control period of this
+        # tick are simulated here, the last one by the runner after the tick.
+        ctx = self.ctx
+        substeps = max(1, int(round(ctx.tick_period * self.params.control_hz)))
+        for i in range(substeps):
+            if ctrl.done:
+                break
+            ctx.apply_grasp(np.asarray(ctrl.act(ctx.grasp_obs()), dtype=float))
+            if i < substeps - 1:
+                ctx.advance(1.0 / self.params.control_hz)
+        return Status.RUNNING
+
+
+@behaviour("verify_lift")
+class VerifyLift(LibraryBehaviour):
+    """Verify the can is lifted at least ``min_height_m`` and held for ``hold_s`` sim seconds.
+
+    Reads /episode (can height, finger contacts). Writes /phase. SUCCESS once held; FAILURE
+    with GRASP_SLIPPED when the can is not held within ``timeout_s``.
+    """
+
+    phase = "verify"
+
+    class Params(BehaviourParams):
+        min_height_m: float = Field(0.05, gt=0, description="lift above the table top")
+        hold_s: float = Field(1.0, ge=0, description="how long it must stay lifted and held")
+        timeout_s: float = Field(4.0, gt=0, description="GRASP_SLIPPED after this many sim seconds")
+
+    def on_start(self) -> None:
+        self._t0 = self.ctx.time
+        self._since: float | None = None
+
+    def step(self) -> Status:
+        ctx, prm = self.ctx, self.params
+        t = ctx.time
+        if ctx.can_lift_height() >= prm.min_height_m and ctx.can_held():
+            if self._since is None:
+                self._since = t
+            if t - self._since >= prm.hold_s - 1e-9:
+                return Status.SUCCESS
+        else:
+            self._since = None
+        if t - self._t0 > prm.timeout_s:
+            return self.fail("GRASP_SLIPPED", f"can at {ctx.can_lift_height():.3f} m")
+        return Status.RUNNING
+
+
+@behaviour("retreat")
+class Retreat(LibraryBehaviour):
+    """Back away from the table by ``distance_m`` (sim-clock timed), then stop.
+
+    Reads /episode. Writes /phase. SUCCESS when done.
+    """
+
+    phase = "retreat"
+
+    class Params(BehaviourParams):
+        distance_m: float = Field(0.4, gt=0, description="how far to back off")
+        speed: float = Field(0.25, gt=0, le=1, description="normalised reverse speed")
+
+    def on_start(self) -> None:
+        prm = self.params
+        self._until = self.ctx.time + prm.distance_m / (prm.speed * self.ctx.max_speed)
+
+    def step(self) -> Status:
+        if self.ctx.time >= self._until - 1e-9:
+            self.ctx.stop()
+            return Status.SUCCESS
+        self.ctx.drive(-self.params.speed, 0.0)
+        return Status.RUNNING
+
+
+# ================================================================================ utilities
+@behaviour("wait")
+class Wait(LibraryBehaviour):
+    """A simulation-clock timer: RUNNING for ``seconds`` sim seconds, then SUCCESS.
+
+    Reads /episode. Writes nothing. (py_trees' own Timer reads wall time.)
+    """
+
+    class Params(BehaviourParams):
+        seconds: float = Field(1.0, ge=0, description="sim seconds to wait")
+
+    def on_start(self) -> None:
+        self._until = self.ctx.time + self.params.seconds
+
+    def step(self) -> Status:
+        return Status.SUCCESS if self.ctx.time >= self._until - 1e-9 else Status.RUNNING
+
+
+@behaviour("stop_robot")
+class StopRobot(LibraryBehaviour):
+    """Command the base to stand still. Reads /episode. Always SUCCESS."""
+
+    class Params(BehaviourParams):
+        pass
+
+    def step(self) -> Status:
+        self.ctx.stop()
+        return Status.SUCCESS

@@ -1,0 +1,126 @@
+"""Built-in trees: the lecture's hybrid approaching loop and the four-phase charging example.
+
+``lecture`` (seed 000, "Hybrid approaching: neural code in symbolic control algorithm")::
+
+    lecture                                   Sequence (memory)
+      reach table (timeout)                   SimTimeout: APPROACH_TIMEOUT
+        reach table   [Phases I-II]           Sequence (reactive: re-ticked from the top)
+          take omni picture                   line 2
+          at table or go there                Selector (reactive)
+            at table?                         line 10 -> leave the loop
+            approach while in sight           Sequence (reactive)
+              landmark in sight?              lines 3, 8
+              approach                        line 7 (the approach controller)
+            wander                            lines 5, 9 (LANDMARK_NOT_FOUND)
+      dock and check (retry)  [II-IV]         Retry(dock_attempts)
+        align                                 Phase II: staging pose in front of the face
+        dock                                  line 11
+        sensor check                          Phase IV (false positive -> back off, re-dock)
+      grasp
+      verify lift
+
+The selectors and the loop sequence have no memory: every tick starts from the top, so the
+tick the landmark is lost, ``landmark in sight?`` fails, the running approach is interrupted
+and ``wander`` runs in the same tick.
+"""
+
+from __future__ import annotations
+
+import py_trees
+from pydantic import Field
+
+from hybrid_nav.behaviours.decorators import SimTimeout
+from hybrid_nav.behaviours.library import (
+    Align,
+    Approach,
+    ApproachStaging,
+    AtTable,
+    Dock,
+    Grasp,
+    LandmarkInSight,
+    Retreat,
+    SensorCheck,
+    TakeOmniPicture,
+    VerifyLift,
+    Wander,
+)
+from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
+
+
+class LectureParams(BehaviourParams):
+    approach_timeout_s: float = Field(
+        150.0, gt=0, description="APPROACH_TIMEOUT when the table is not reached in this time")
+    dock_attempts: int = Field(3, ge=1, description="dock + sensor check attempts")
+    retreat: bool = Field(False, description="back away holding the can at the end")
+    stage: bool = Field(True, description="Phase II alignment to the staging pose before docking")
+    align: Align.Params = Field(default_factory=Align.Params)
+    at_table: AtTable.Params = Field(default_factory=AtTable.Params)
+    landmark_in_sight: LandmarkInSight.Params = Field(default_factory=LandmarkInSight.Params)
+    wander: Wander.Params = Field(default_factory=Wander.Params)
+    approach: Approach.Params = Field(default_factory=Approach.Params)
+    dock: Dock.Params = Field(default_factory=Dock.Params)
+    sensor_check: SensorCheck.Params = Field(default_factory=SensorCheck.Params)
+    grasp: Grasp.Params = Field(default_factory=Grasp.Params)
+    verify_lift: VerifyLift.Params = Field(default_factory=VerifyLift.Params)
+    retreat_params: Retreat.Params = Field(default_factory=Retreat.Params)
+
+
+def dock_and_check(prm: LectureParams | ChargingParams) -> py_trees.behaviour.Behaviour:
+    kids = [Dock("dock", prm.dock), SensorCheck("sensor check", prm.sensor_check)]
+    if getattr(prm, "stage", True):
+        kids.insert(0, Align("align", prm.align))
+    seq = py_trees.composites.Sequence("dock then check", memory=True, children=kids)
+    return py_trees.decorators.Retry("dock and check", seq, prm.dock_attempts)
+
+
+def _manipulate(prm: LectureParams | ChargingParams) -> list[py_trees.behaviour.Behaviour]:
+    out: list[py_trees.behaviour.Behaviour] = [Grasp("grasp", prm.grasp),
+                                                VerifyLift("verify lift", prm.verify_lift)]
+    if prm.retreat:
+        out.append(Retreat("retreat", prm.retreat_params))
+    return out
+
+
+@builtin_tree("lecture", LectureParams)
+def lecture_tree(label: str, prm: LectureParams) -> py_trees.behaviour.Behaviour:
+    """The lecture's loop: wander until the landmark is seen, approach, dock, check, grasp,
+    verify."""
+    in_sight = py_trees.composites.Sequence("approach while in sight", memory=False, children=[
+        LandmarkInSight("landmark in sight?", prm.landmark_in_sight),
+        Approach("approach", prm.approach)])
+    navigate = py_trees.composites.Selector("at table or go there", memory=False, children=[
+        AtTable("at table?", prm.at_table), in_sight, Wander("wander", prm.wander)])
+    reach = SimTimeout("reach table (timeout)", py_trees.composites.Sequence(
+        "reach table", memory=False, children=[TakeOmniPicture("take omni picture"), navigate]),
+        prm.approach_timeout_s, "APPROACH_TIMEOUT")
+    return py_trees.composites.Sequence(label, memory=True, children=[
+        reach, dock_and_check(prm), *_manipulate(prm)])
+
+
+class ChargingParams(BehaviourParams):
+    dock_attempts: int = Field(3, ge=1, description="dock + sensor check attempts")
+    retreat: bool = Field(False, description="back away holding the can at the end")
+    wander: Wander.Params = Field(default_factory=Wander.Params)
+    staging: ApproachStaging.Params = Field(default_factory=ApproachStaging.Params)
+    align: Align.Params = Field(default_factory=Align.Params)
+    dock: Dock.Params = Field(default_factory=Dock.Params)
+    sensor_check: SensorCheck.Params = Field(default_factory=SensorCheck.Params)
+    grasp: Grasp.Params = Field(default_factory=Grasp.Params)
+    verify_lift: VerifyLift.Params = Field(default_factory=VerifyLift.Params)
+    retreat_params: Retreat.Params = Field(default_factory=Retreat.Params)
+
+
+@builtin_tree("charging", ChargingParams)
+def charging_tree(label: str, prm: ChargingParams) -> py_trees.behaviour.Behaviour:
+    """The charging example's Phases I-IV (hard-coded staging and alignment), then grasp, verify.
+
+    Phase I: wander until the landmark is seen, then head for it to the staging range; Phase II:
+    align at the staging pose; Phase III: dock; Phase IV: sensor check (retried)."""
+    staging = py_trees.composites.Sequence("stage while in sight", memory=False, children=[
+        LandmarkInSight("landmark in sight?"), ApproachStaging("phase I staging", prm.staging)])
+    phase1 = py_trees.composites.Sequence("phase I", memory=False, children=[
+        TakeOmniPicture("take omni picture"),
+        py_trees.composites.Selector("stage or search", memory=False, children=[
+            staging, Wander("wander", prm.wander)])])
+    return py_trees.composites.Sequence(label, memory=True, children=[
+        phase1, dock_and_check(prm), *_manipulate(prm)])

@@ -1,0 +1,200 @@
+"""Trees from a scenario's ``tree:`` value: a built-in name or an inline tree.
+
+A node is either a name (a library behaviour or built-in tree, with default parameters) or a
+one-key mapping ``KIND: BODY``::
+
+    tree:
+      sequence:                       # composites: sequence, selector, parallel
+        name: my tree                 # optional label, on any node
+        memory: true                  # sequence default true, selector default false
+        children:
+          - take_omni_picture
+          - selector:
+              children:
+                - at_table
+                - timeout: {seconds: 60, failure: APPROACH_TIMEOUT, child: approach}
+                - wander: {speed: 0.5}        # a behaviour with parameters
+          - retry: {attempts: 3, child: {sequence: {children: [dock, sensor_check]}}}
+
+``parallel`` takes ``policy: success_on_all | success_on_one`` (and ``synchronise``).
+Decorators take ``child:`` and their own keys: ``retry {attempts}``, ``repeat {count}``,
+``timeout {seconds, failure}`` and ``rate {hz}`` (simulation clock), ``inverter``,
+``failure_is_success``, ``success_is_failure``, ``failure_is_running``, ``success_is_running``,
+``running_is_failure``, ``running_is_success``.
+
+Every mistake raises :class:`~hybrid_nav.scenario.ScenarioError` naming the key path and line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import py_trees
+from pydantic import ValidationError
+
+from hybrid_nav.behaviours import registry
+from hybrid_nav.behaviours.context import FAILURE_CODES
+from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
+from hybrid_nav.scenario import ScenarioError, error_line
+
+COMPOSITES = ("sequence", "selector", "parallel")
+_SIMPLE_DECORATORS: dict[str, Callable[..., py_trees.behaviour.Behaviour]] = {
+    "inverter": py_trees.decorators.Inverter,
+    "failure_is_success": py_trees.decorators.FailureIsSuccess,
+    "success_is_failure": py_trees.decorators.SuccessIsFailure,
+    "failure_is_running": py_trees.decorators.FailureIsRunning,
+    "success_is_running": py_trees.decorators.SuccessIsRunning,
+    "running_is_failure": py_trees.decorators.RunningIsFailure,
+    "running_is_success": py_trees.decorators.RunningIsSuccess,
+}
+DECORATORS = ("retry", "repeat", "timeout", "rate", *_SIMPLE_DECORATORS)
+LEAVES = {"success": py_trees.behaviours.Success, "failure": py_trees.behaviours.Failure,
+          "running": py_trees.behaviours.Running}
+
+
+class _Builder:
+    def __init__(self, source: str, raw: Any) -> None:
+        self.source = source
+        self.raw = raw
+
+    def error(self, loc: tuple[Any, ...], msg: str) -> ScenarioError:
+        return ScenarioError(error_line(self.source, loc, msg, self.raw))
+
+    # ------------------------------------------------------------------------------ nodes
+    def node(self, spec: Any, loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+        if isinstance(spec, str):
+            return self.leaf(spec, None, loc)
+        if not isinstance(spec, dict) or len(spec) != 1:
+            raise self.error(loc, "expected a behaviour name or a one-key mapping "
+                                  "{sequence|selector|parallel|DECORATOR|BEHAVIOUR: ...}")
+        kind, body = next(iter(spec.items()))
+        if not isinstance(kind, str):
+            raise self.error(loc, "expected a node kind (a string key)")
+        loc = (*loc, kind)
+        if body is not None and not isinstance(body, dict):
+            raise self.error(loc, f"expected a mapping of '{kind}' settings")
+        body = dict(body or {})
+        if kind in COMPOSITES:
+            return self.composite(kind, body, loc)
+        if kind in DECORATORS:
+            return self.decorator(kind, body, loc)
+        return self.leaf(kind, body, loc)
+
+    def _label(self, body: dict[str, Any], default: str, loc: tuple[Any, ...]) -> str:
+        label = body.pop("name", default)
+        if not isinstance(label, str) or not label:
+            raise self.error((*loc, "name"), "expected a non-empty string label")
+        return label
+
+    def _check_keys(self, body: dict[str, Any], allowed: tuple[str, ...], loc: tuple[Any, ...],
+                    kind: str) -> None:
+        for key in body:
+            if key not in allowed:
+                expected = ", ".join(("name", *allowed))
+                raise self.error((*loc, key), f"unknown key for '{kind}'; expected {expected}")
+
+    def composite(self, kind: str, body: dict[str, Any],
+                  loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+        label = self._label(body, kind, loc)
+        allowed = ("children", "policy", "synchronise") if kind == "parallel" \
+            else ("children", "memory")
+        self._check_keys(body, allowed, loc, kind)
+        children = body.get("children")
+        if not isinstance(children, list) or not children:
+            raise self.error((*loc, "children") if "children" in body else loc,
+                             f"expected '{kind}' to have a non-empty list of children")
+        kids = [self.node(c, (*loc, "children", i)) for i, c in enumerate(children)]
+        if kind == "parallel":
+            policy = body.get("policy", "success_on_all")
+            sync = body.get("synchronise", True)
+            if not isinstance(sync, bool):
+                raise self.error((*loc, "synchronise"), "expected true or false")
+            if policy == "success_on_all":
+                pol = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=sync)
+            elif policy == "success_on_one":
+                pol = py_trees.common.ParallelPolicy.SuccessOnOne()
+            else:
+                raise self.error((*loc, "policy"), "expected success_on_all or success_on_one")
+            return py_trees.composites.Parallel(label, policy=pol, children=kids)
+        memory = body.get("memory", kind == "sequence")
+        if not isinstance(memory, bool):
+            raise self.error((*loc, "memory"), "expected true or false")
+        cls = py_trees.composites.Sequence if kind == "sequence" else py_trees.composites.Selector
+        return cls(label, memory=memory, children=kids)
+
+    def decorator(self, kind: str, body: dict[str, Any],
+                  loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+        label = self._label(body, kind, loc)
+        own = {"retry": ("attempts",), "repeat": ("count",), "timeout": ("seconds", "failure"),
+               "rate": ("hz",)}.get(kind, ())
+        self._check_keys(body, ("child", *own), loc, kind)
+        if "child" not in body:
+            raise self.error(loc, f"expected '{kind}' to have a child")
+        child = self.node(body["child"], (*loc, "child"))
+
+        def number(key: str, integer: bool, default: Any = None) -> Any:
+            value = body.get(key, default)
+            if value is None:
+                raise self.error((*loc, key) if key in body else loc,
+                                 f"expected '{kind}' to have '{key}'")
+            ok = isinstance(value, int) if integer else isinstance(value, int | float)
+            if isinstance(value, bool) or not ok or value <= 0:
+                what = "a positive integer" if integer else "a positive number"
+                raise self.error((*loc, key), f"expected {what}")
+            return value
+
+        if kind == "retry":
+            return py_trees.decorators.Retry(label, child, number("attempts", True))
+        if kind == "repeat":
+            return py_trees.decorators.Repeat(label, child, number("count", True))
+        if kind == "timeout":
+            seconds = float(number("seconds", False))
+            failure = body.get("failure")
+            if failure is not None and failure not in FAILURE_CODES:
+                codes = ", ".join(FAILURE_CODES)
+                raise self.error((*loc, "failure"),
+                                 f"unknown failure code; expected one of {codes}")
+            return SimTimeout(label, child, seconds, failure)
+        if kind == "rate":
+            return SimRate(label, child, float(number("hz", False)))
+        return _SIMPLE_DECORATORS[kind](name=label, child=child)
+
+    def leaf(self, kind: str, body: dict[str, Any] | None,
+             loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+        body = dict(body or {})
+        label = self._label(body, kind, loc) if body else kind
+        if kind in LEAVES:
+            self._check_keys(body, (), loc, kind)
+            return LEAVES[kind](name=label)
+        entry = registry.lookup(kind)
+        if entry is None:
+            names = [e.name for e in registry.all_entries()]
+            raise self.error(loc, f"unknown behaviour '{kind}'; expected one of "
+                                  f"{', '.join([*COMPOSITES, *DECORATORS, *LEAVES, *names])}")
+        try:
+            params = entry.params.model_validate(body)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            ploc = tuple(err["loc"])
+            if err["type"] == "extra_forbidden":
+                fields = ", ".join(entry.params.model_fields) or "none"
+                msg = f"unknown parameter of '{kind}'; expected {fields}"
+            else:
+                msg = str(err["msg"]).removeprefix("Value error, ")
+            raise self.error((*loc, *ploc), msg) from None
+        return entry.build(params, label)
+
+
+def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = None,
+               loc: tuple[Any, ...] = ("tree",)) -> py_trees.behaviour.Behaviour:
+    """Build the root behaviour from a ``tree:`` value (a name or an inline node).
+
+    ``raw`` is the whole YAML document as loaded (for line numbers), ``loc`` the value's key path.
+    """
+    return _Builder(source, raw).node(spec, loc)
+
+
+def scenario_tree(scenario: Any) -> py_trees.behaviour.Behaviour:
+    """Build the tree of a loaded :class:`~hybrid_nav.scenario.Scenario`."""
+    return build_tree(scenario.tree, scenario.source, scenario.raw)

@@ -1,0 +1,155 @@
+"""``run``, ``tree``, ``behaviours``, ``validate``: the orchestration's sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from hybrid_nav.scenario import Scenario, load_scenario
+
+
+def _load(path: str) -> tuple[Scenario, object]:
+    """Load a scenario and build its tree (both raise ScenarioError: exit 2)."""
+    from hybrid_nav.behaviours import scenario_tree
+
+    scenario = load_scenario(path)
+    root = scenario_tree(scenario)
+    _check_controllers(scenario)
+    return scenario, root
+
+
+def _check_controllers(scenario: Scenario) -> None:
+    from hybrid_nav.controllers.base import available
+    from hybrid_nav.scenario import ScenarioError, error_line
+
+    for phase, name in scenario.controllers.model_dump().items():
+        names = [n for p, n in available(phase)]
+        if names and name not in names:
+            raise ScenarioError(error_line(
+                scenario.source, ("controllers", phase),
+                f"unknown {phase} controller '{name}'; expected one of {', '.join(names)}",
+                scenario.raw))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from hybrid_nav.cli import UsageError
+    from hybrid_nav.runner import run_scenario
+
+    scenario, _ = _load(args.scenario)
+    if args.episodes is not None and args.episodes < 1:
+        raise UsageError("--episodes: expected a positive integer")
+    out = Path(args.out) if args.out else Path("out") / scenario.name
+    doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
+                       progress=not args.quiet)
+    n = len(doc["episodes"])
+    ok = sum(e["success"] for e in doc["episodes"])
+    print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
+          f" outputs in {out}")
+    return 0
+
+
+def cmd_tree(args: argparse.Namespace) -> int:
+    from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
+    from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
+
+    _, root = _load(args.scenario)
+    fmt = args.format
+    if fmt in ("ascii", "dot"):
+        text = tree_ascii(root) if fmt == "ascii" else tree_dot(root)
+        if args.out:
+            atomic_write_text(args.out, text)
+            print(f"wrote {args.out}")
+        else:
+            sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        return 0
+    from hybrid_nav.cli import UsageError
+
+    out = args.out or f"tree.{fmt}"
+    try:
+        data = tree_image(root, fmt)
+    except RuntimeError as exc:
+        raise UsageError(f"--format {fmt}: {exc}") from None
+    atomic_write_bytes(out, data)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_behaviours(args: argparse.Namespace) -> int:
+    from hybrid_nav.behaviours import describe
+
+    entries = describe()
+    if args.json:
+        print(json.dumps(entries, indent=2, default=str))
+        return 0
+    print(format_library(entries, markdown=args.markdown))
+    return 0
+
+
+def format_library(entries: list[dict], markdown: bool = False) -> str:
+    """The behaviour library as text (or Markdown, for the README)."""
+    lines: list[str] = []
+    for e in entries:
+        kind = "tree" if e["kind"] == "tree" else "behaviour"
+        if markdown:
+            lines.append(f"### `{e['name']}` ({kind})\n\n{e['summary']}\n")
+            if e["params"]:
+                lines.append("| parameter | type | default | meaning |")
+                lines.append("| --- | --- | --- | --- |")
+                for p in e["params"]:
+                    default = json.dumps(p["default"], default=str)
+                    if len(default) > 40:
+                        default = "(see `hybrid-nav behaviours --json`)"
+                    lines.append(f"| `{p['name']}` | {p['type']} | `{default}` | "
+                                 f"{p['description']} |")
+                lines.append("")
+            continue
+        lines.append(f"{e['name']}  [{kind}]  {e['summary']}")
+        for p in e["params"]:
+            default = p["default"]
+            shown = json.dumps(default, default=str) if not isinstance(default, dict) else "{...}"
+            desc = f"  {p['description']}" if p["description"] else ""
+            lines.append(f"    {p['name']}: {p['type']} = {shown}{desc}")
+    return "\n".join(lines)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    scenario, root = _load(args.scenario)
+    nodes = sum(1 for _ in root.iterate())
+    from hybrid_nav.behaviours.registry import TREES
+
+    if isinstance(scenario.tree, str):
+        tree = scenario.tree
+    elif len(scenario.tree) == 1 and next(iter(scenario.tree)) in TREES:
+        tree = f"{next(iter(scenario.tree))} (with parameters)"
+    else:
+        tree = "inline"
+    print(f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes)")
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run a scenario's episodes and write results")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: file)")
+    p.add_argument("--seed", type=int, default=None, help="base seed (default: file)")
+    p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
+    p.add_argument("--gui", action="store_true", help="open a PyBullet window")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--format", choices=("ascii", "dot", "svg", "png"), default="ascii")
+    p.add_argument("--out", default=None, help="output file (default: stdout; tree.svg/png)")
+    p.set_defaults(func=cmd_tree)
+
+    p = sub.add_parser("behaviours", help="list the behaviour library with parameters")
+    p.add_argument("--json", action="store_true", help="as JSON")
+    p.add_argument("--markdown", action="store_true", help="as Markdown (for the README)")
+    p.set_defaults(func=cmd_behaviours)
+
+    p = sub.add_parser("validate", help="check a scenario file and its tree")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.set_defaults(func=cmd_validate)

@@ -1,0 +1,174 @@
+"""The episode loop: a scenario's tree ticking at a fixed simulated rate over one PyBullet world.
+
+Each tick (10 Hz by default): the tree is ticked once (its ``take_omni_picture`` leaf renders
+the panorama, the active leaf commands the robot), then physics runs for the rest of the tick
+period (``world.step``; a leaf whose controller runs faster, like the 20 Hz grasp, may run part
+of the period itself). Everything reads the simulated clock, and every random choice comes from
+the episode's seeded generator, so an episode is reproduced exactly by its seed.
+
+Success rule (ground truth, independent of what the tree believes): the can's bottom at least
+5 cm above the table top with a finger on it, continuously for 1 s of simulated time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from hybrid_nav.behaviours import SimEpisode, landmark_summary, reset_blackboard, scenario_tree
+from hybrid_nav.scenario import Scenario
+
+LIFT_SUCCESS_M = 0.05
+HOLD_SUCCESS_S = 1.0
+TICK_HZ = 10.0
+
+
+def episode_seeds(seed: int, episodes: int) -> list[int]:
+    """Per-episode seeds derived from the scenario seed (stable across runs and machines)."""
+    return [int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0])
+            for i in range(episodes)]
+
+
+@dataclass
+class EpisodeResult:
+    index: int
+    seed: int
+    success: bool
+    phases: list[dict[str, Any]]
+    sim_seconds: float
+    wall_seconds: float
+    failure: str | None
+    ticks: list[dict[str, Any]] = field(default_factory=list, repr=False)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_seconds / self.wall_seconds if self.wall_seconds > 0 else math.inf
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "success": self.success,
+            "phases": self.phases,
+            "sim_seconds": round(self.sim_seconds, 4),
+            "wall_seconds": round(self.wall_seconds, 4),
+            "real_time_factor": round(self.real_time_factor, 3),
+            "failure": self.failure,
+        }
+
+
+def running_path(root: py_trees.behaviour.Behaviour) -> str | None:
+    """``root/.../leaf`` names down to the running tip (None when nothing runs)."""
+    tip = root.tip()
+    if tip is None or tip.status != Status.RUNNING:
+        return None
+    names = []
+    node: Any = tip
+    while node is not None:
+        names.append(node.name)
+        node = node.parent
+    return "/".join(reversed(names))
+
+
+def _round(v: Any) -> Any:
+    if isinstance(v, float):
+        return round(v, 4)
+    if isinstance(v, dict):
+        return {k: _round(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_round(x) for x in v]
+    return v
+
+
+def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
+                tick_hz: float = TICK_HZ, record_ticks: bool = True,
+                tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
+                ) -> EpisodeResult:
+    """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error."""
+    from hybrid_nav.sim.world import World
+
+    rng = np.random.default_rng(seed)
+    wall0 = time.perf_counter()
+    world = World(scenario.world, gui=gui)
+    try:
+        world.reset_robot(rng)
+        if scenario.world.can.offset == "random":
+            world.place_can(world.random_can_offset(rng))
+        world.step(1)
+        world.reset_clock()
+        period = 1.0 / tick_hz
+        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period)
+        reset_blackboard(ctx)
+        root = (tree_factory or scenario_tree)(scenario)
+        tree = py_trees.trees.BehaviourTree(root)
+        steps_per_tick = max(1, int(round(period / world.dt)))
+        bb = py_trees.blackboard.Blackboard
+        max_sim = scenario.limits.max_sim_seconds
+        ticks: list[dict[str, Any]] = []
+        lifted_since: float | None = None
+        success = False
+        failure: str | None = None
+        status = Status.INVALID
+        k = 0
+        while True:
+            t = world.time
+            if t >= max_sim - 1e-9:
+                tree.interrupt()
+                failure = "SIM_TIMEOUT"
+                break
+            ctx.begin_tick()
+            tree.tick()
+            status = root.status
+            if record_ticks:
+                x, y, yaw = world.robot.pose()
+                ticks.append({
+                    "episode": index, "tick": k, "t": round(t, 4), "status": status.name,
+                    "running": running_path(root), "phase": bb.get("/phase"),
+                    "landmark": _round(bb.get("/landmark")),
+                    "forward_landmark": _round(bb.get("/forward_landmark")),
+                    "failure": bb.get("/failure"),
+                    "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
+                })
+            k += 1
+            world.step(max(0, steps_per_tick - ctx.steps_this_tick))
+            # the success rule, on ground truth after the physics of this tick
+            if ctx.can_lift_height() >= LIFT_SUCCESS_M and ctx.can_held():
+                lifted_since = world.time if lifted_since is None else lifted_since
+                if world.time - lifted_since >= HOLD_SUCCESS_S - 1e-9:
+                    success = True
+            else:
+                lifted_since = None
+            if gui:
+                _pace(wall0, world.time)
+            if status in (Status.SUCCESS, Status.FAILURE):
+                break
+        if status == Status.FAILURE:
+            failure = bb.get("/failure") or "UNKNOWN"
+        ctx.close_segments("INTERRUPTED" if failure == "SIM_TIMEOUT" else status.name)
+        if success:
+            failure = None
+        elif failure is None:
+            failure = "GRASP_SLIPPED"
+        sim_s = world.time
+        phases = [seg.as_dict() for seg in ctx.segments]
+    finally:
+        world.close()
+        reset_blackboard(None)
+    return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
+                         failure, ticks)
+
+
+def _pace(wall0: float, sim_t: float) -> None:
+    """With a window open, do not run faster than real time."""
+    ahead = sim_t - (time.perf_counter() - wall0)
+    if ahead > 0:
+        time.sleep(ahead)
+
+
+__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path"]

@@ -1,0 +1,113 @@
+"""The runner end to end: seeded episodes in PyBullet with the scripted / ik controllers.
+
+Short scenarios (the robot starts in sight of the landmark) keep this file well under 90 s.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from hybrid_nav.runner import run_scenario
+from hybrid_nav.runner.episode import episode_seeds, run_episode
+from hybrid_nav.runner.recording import WALL_FIELDS, strip_wall_fields
+from hybrid_nav.scenario import load_scenario
+
+SCENARIO = """
+name: {name}
+seed: 7
+world:
+  arena: {{size: [6.0, 6.0]}}
+  robot: {{start: [0.2, 0.4, 10.0]}}
+  table: {{position: [2.0, 0.0], yaw_deg: 0}}
+  landmark: {{colour: red}}
+  obstacles:
+    - {{position: [-1.0, 1.5], size: [0.4, 0.4, 0.5]}}
+tree: {tree}
+controllers: {{approach: scripted, dock: scripted, grasp: ik}}
+episodes: 1
+limits: {{max_sim_seconds: 90}}
+"""
+
+
+def write(tmp_path: Path, name: str = "short", tree: str = "lecture") -> Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(SCENARIO.format(name=name, tree=tree))
+    return path
+
+
+def test_episode_seeds_are_derived_and_stable():
+    assert episode_seeds(0, 3) == episode_seeds(0, 3)
+    assert episode_seeds(0, 3)[:2] == episode_seeds(0, 2)
+    assert episode_seeds(0, 2) != episode_seeds(1, 2)
+
+
+def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys):
+    from hybrid_nav.cli import main
+
+    out = tmp_path / "out"
+    assert main(["run", str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert set(doc) == {"scenario", "success_rate", "episodes"}
+    ep = doc["episodes"][0]
+    assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
+                       "real_time_factor", "failure"}
+    assert ep["success"] is True and ep["failure"] is None, ep
+    assert doc["success_rate"] == 1.0
+    names = [p["name"] for p in ep["phases"]]
+    assert names[-4:] == ["dock", "check", "grasp", "verify"]
+    assert all(set(p) == {"name", "start_s", "end_s", "status"} for p in ep["phases"])
+    assert ep["phases"][-1]["status"] == "SUCCESS"
+    ticks = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
+    assert len(ticks) == round(ep["sim_seconds"] * 10)
+    assert {"t", "status", "running", "phase", "landmark"} <= set(ticks[0])
+    assert ticks[0]["running"].startswith("lecture/")
+    assert ticks[-1]["status"] == "SUCCESS"
+    for name in ("tree.dot", "timeline_0.png"):
+        assert (out / name).stat().st_size > 0
+    import shutil
+
+    if shutil.which("dot"):
+        assert (out / "tree.svg").stat().st_size > 0 and (out / "tree.png").stat().st_size > 0
+
+
+def test_same_seed_same_results(tmp_path: Path):
+    scenario = load_scenario(write(tmp_path, "det"))
+    a = run_scenario(scenario, progress=False, record_ticks=False)
+    b = run_scenario(scenario, progress=False, record_ticks=False)
+    assert strip_wall_fields(a) == strip_wall_fields(b)
+    assert all(k in a["episodes"][0] for k in WALL_FIELDS)
+
+
+def test_false_positive_is_caught_by_the_sensor_check(tmp_path: Path):
+    tree = "{lecture: {dock: {early_success_distance_m: 0.25}}}"
+    scenario = load_scenario(write(tmp_path, "fp", tree))
+    res = run_episode(scenario, seed=episode_seeds(scenario.seed, 1)[0], record_ticks=False)
+    phases = [(p["name"], p["status"]) for p in res.phases]
+    first_check = phases.index(("check", "FAILURE"))
+    assert ("dock", "SUCCESS") in phases[first_check + 1:]
+    assert ("check", "SUCCESS") in phases[first_check + 1:]
+    assert res.success, phases
+
+
+def test_sim_timeout_is_a_result_not_an_error(tmp_path: Path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(SCENARIO.format(name="tiny", tree="lecture").replace(
+        "max_sim_seconds: 90", "max_sim_seconds: 1.0"))
+    res = run_episode(load_scenario(path), seed=1, record_ticks=False)
+    assert not res.success and res.failure == "SIM_TIMEOUT"
+    assert res.sim_seconds == pytest.approx(1.0)
+    assert res.phases and res.phases[-1]["status"] == "INTERRUPTED"
+
+
+def test_bad_scenario_exit_2(tmp_path: Path, capsys):
+    from hybrid_nav.cli import main
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("tree:\n  lecture: {dock: {timeout: 3}}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "tree.lecture.dock.timeout (line 2)" in err
+    assert not (tmp_path / "o").exists()
