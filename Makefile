@@ -22,7 +22,7 @@ install: system-deps $(STAMP)
 
 demo: install
 	$(VENV)/bin/hybrid-nav show scenarios/lecture.yaml --out out/demo
-	$(VENV)/bin/hybrid-nav perceive scenarios/lecture.yaml --samples 50 --seed 0 --out out/demo
+	$(VENV)/bin/hybrid-nav run scenarios/lecture.yaml --episodes 3 --out out/demo
 
 test: install
 	$(PY) -m pytest
