@@ -89,6 +89,12 @@ class BenchEpisode(EpisodeContext):
     def bumper_on_table(self, percept):
         return False
 
+    def odometry(self):
+        return (0.0, 0.0, 0.0)
+
+    def staging_goal(self, percept, standoff):
+        return (0.0, 0.0, 0.0)
+
 
 def seen(bearing: float, range_m: float) -> LandmarkObservation:
     obs = LandmarkObservation.not_seen()

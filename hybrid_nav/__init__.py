@@ -1,4 +1,4 @@
-"""hybrid_nav: hybrid behaviour orchestration (py_trees + learned/classical controllers) in PyBullet.
+"""hybrid_nav: hybrid behaviour orchestration (py_trees + learned and classical controllers).
 
 Importing the package registers its Gymnasium tasks (``hybrid_nav/Approach-v0``, ``Dock-v0``,
 ``Reach-v0``, ``Grasp-v0``).

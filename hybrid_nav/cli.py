@@ -1,7 +1,9 @@
 """``hybrid-nav``: the command line.
 
-Sub-commands live beside the code they drive: :mod:`hybrid_nav.runner.tools` (show, perceive),
-:mod:`hybrid_nav.runner.evaluate` (eval) and :mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
+Sub-commands live beside the code they drive:
+:mod:`hybrid_nav.runner.tools` (show, perceive),
+:mod:`hybrid_nav.runner.evaluate` (eval) and
+:mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
 ``add_parsers(subparsers)`` adds its commands and sets ``func`` on them. A user's mistake
 (:class:`hybrid_nav.scenario.ScenarioError` or :class:`UsageError`) prints one line and exits 2.
 """

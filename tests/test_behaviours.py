@@ -252,7 +252,7 @@ def test_wander_gives_up_with_landmark_not_found(ctx):
 
 def test_approach_timeout_on_sim_clock(ctx):
     ctx.script = lambda t: {"landmark": landmark(10.0, 5.0)}
-    root = lecture(approach_timeout_s=2.0)
+    root = lecture(approach_timeout_s=2.0, dock_attempts=1)
     trace = ticker(root, ctx, 40)
     assert trace[-1][1] == Status.FAILURE
     assert trace[-1][0] == pytest.approx(2.1)
@@ -423,7 +423,7 @@ def test_inline_yaml_tree_builds_and_runs(ctx):
 
 def test_builtin_tree_with_params_inline():
     root = build_tree({"lecture": {"dock_attempts": 5, "dock": {"timeout_s": 9}}})
-    retry = next(n for n in root.iterate() if n.name == "dock and check")
+    retry = next(n for n in root.iterate() if n.name == "attempts")
     assert retry.num_failures == 5
     dock = next(n for n in root.iterate() if n.name == "dock")
     assert dock.params.timeout_s == 9

@@ -3,6 +3,8 @@
 ``lecture`` (seed 000, "Hybrid approaching: neural code in symbolic control algorithm")::
 
     lecture                                   Sequence (memory)
+     attempts                                 Retry(dock_attempts): a false positive found in
+      reach, dock, check                      Phase IV goes back round the loop (Sequence)
       reach table (timeout)                   SimTimeout: APPROACH_TIMEOUT
         reach table   [Phases I-II]           Sequence (reactive: re-ticked from the top)
           take omni picture                   line 2
@@ -12,10 +14,9 @@
               landmark in sight?              lines 3, 8
               approach                        line 7 (the approach controller)
             wander                            lines 5, 9 (LANDMARK_NOT_FOUND)
-      dock and check (retry)  [II-IV]         Retry(dock_attempts)
-        align                                 Phase II: staging pose in front of the face
-        dock                                  line 11
-        sensor check                          Phase IV (false positive -> back off, re-dock)
+      align                                   Phase II: staging pose in front of the face
+      dock                                    line 11 (Phase III)
+      sensor check                            Phase IV (false positive -> back off, retry)
       grasp
       verify lift
 
@@ -93,8 +94,12 @@ def lecture_tree(label: str, prm: LectureParams) -> py_trees.behaviour.Behaviour
     reach = SimTimeout("reach table (timeout)", py_trees.composites.Sequence(
         "reach table", memory=False, children=[TakeOmniPicture("take omni picture"), navigate]),
         prm.approach_timeout_s, "APPROACH_TIMEOUT")
+    kids = [reach, Dock("dock", prm.dock), SensorCheck("sensor check", prm.sensor_check)]
+    if prm.stage:
+        kids.insert(1, Align("align", prm.align))
+    attempt = py_trees.composites.Sequence("reach, dock, check", memory=True, children=kids)
     return py_trees.composites.Sequence(label, memory=True, children=[
-        reach, dock_and_check(prm), *_manipulate(prm)])
+        py_trees.decorators.Retry("attempts", attempt, prm.dock_attempts), *_manipulate(prm)])
 
 
 class ChargingParams(BehaviourParams):

@@ -40,10 +40,12 @@ def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
 
 
 def _render(client: int, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, width: int,
-            height: int, vfov_deg: float, segmentation: bool) -> tuple[np.ndarray, np.ndarray | None]:
+            height: int, vfov_deg: float,
+            segmentation: bool) -> tuple[np.ndarray, np.ndarray | None]:
     view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
     proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, _NEAR, _FAR)
-    flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
+    flags = (p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation
+             else p.ER_NO_SEGMENTATION_MASK)
     _, _, rgba, _, seg = p.getCameraImage(width, height, view, proj, shadow=0,
                                           renderer=p.ER_TINY_RENDERER, flags=flags,
                                           physicsClientId=client)
