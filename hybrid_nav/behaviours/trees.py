@@ -48,17 +48,13 @@ from hybrid_nav.behaviours.library import (
 from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
 
 
-class LectureParams(BehaviourParams):
-    approach_timeout_s: float = Field(
-        150.0, gt=0, description="APPROACH_TIMEOUT when the table is not reached in this time")
+class _FetchParams(BehaviourParams):
+    """What both built-in trees share: docking attempts and the dock-check-grasp leaves."""
+
     dock_attempts: int = Field(3, ge=1, description="dock + sensor check attempts")
     retreat: bool = Field(False, description="back away holding the can at the end")
-    stage: bool = Field(True, description="Phase II alignment to the staging pose before docking")
-    align: Align.Params = Field(default_factory=Align.Params)
-    at_table: AtTable.Params = Field(default_factory=AtTable.Params)
-    landmark_in_sight: LandmarkInSight.Params = Field(default_factory=LandmarkInSight.Params)
     wander: Wander.Params = Field(default_factory=Wander.Params)
-    approach: Approach.Params = Field(default_factory=Approach.Params)
+    align: Align.Params = Field(default_factory=Align.Params)
     dock: Dock.Params = Field(default_factory=Dock.Params)
     sensor_check: SensorCheck.Params = Field(default_factory=SensorCheck.Params)
     grasp: Grasp.Params = Field(default_factory=Grasp.Params)
@@ -66,15 +62,29 @@ class LectureParams(BehaviourParams):
     retreat_params: Retreat.Params = Field(default_factory=Retreat.Params)
 
 
-def dock_and_check(prm: LectureParams | ChargingParams) -> py_trees.behaviour.Behaviour:
-    kids = [Dock("dock", prm.dock), SensorCheck("sensor check", prm.sensor_check)]
-    if getattr(prm, "stage", True):
-        kids.insert(0, Align("align", prm.align))
-    seq = py_trees.composites.Sequence("dock then check", memory=True, children=kids)
-    return py_trees.decorators.Retry("dock and check", seq, prm.dock_attempts)
+class LectureParams(_FetchParams):
+    approach_timeout_s: float = Field(
+        150.0, gt=0, description="APPROACH_TIMEOUT when the table is not reached in this time")
+    stage: bool = Field(True, description="Phase II alignment to the staging pose before docking")
+    at_table: AtTable.Params = Field(default_factory=AtTable.Params)
+    landmark_in_sight: LandmarkInSight.Params = Field(default_factory=LandmarkInSight.Params)
+    approach: Approach.Params = Field(default_factory=Approach.Params)
 
 
-def _manipulate(prm: LectureParams | ChargingParams) -> list[py_trees.behaviour.Behaviour]:
+class ChargingParams(_FetchParams):
+    staging: ApproachStaging.Params = Field(default_factory=ApproachStaging.Params)
+
+
+def _dock_steps(prm: _FetchParams, align: bool) -> list[py_trees.behaviour.Behaviour]:
+    """[Phase II align,] Phase III dock, Phase IV sensor check."""
+    steps: list[py_trees.behaviour.Behaviour] = [
+        Dock("dock", prm.dock), SensorCheck("sensor check", prm.sensor_check)]
+    if align:
+        steps.insert(0, Align("align", prm.align))
+    return steps
+
+
+def _manipulate(prm: _FetchParams) -> list[py_trees.behaviour.Behaviour]:
     out: list[py_trees.behaviour.Behaviour] = [Grasp("grasp", prm.grasp),
                                                 VerifyLift("verify lift", prm.verify_lift)]
     if prm.retreat:
@@ -94,25 +104,10 @@ def lecture_tree(label: str, prm: LectureParams) -> py_trees.behaviour.Behaviour
     reach = SimTimeout("reach table (timeout)", py_trees.composites.Sequence(
         "reach table", memory=False, children=[TakeOmniPicture("take omni picture"), navigate]),
         prm.approach_timeout_s, "APPROACH_TIMEOUT")
-    kids = [reach, Dock("dock", prm.dock), SensorCheck("sensor check", prm.sensor_check)]
-    if prm.stage:
-        kids.insert(1, Align("align", prm.align))
-    attempt = py_trees.composites.Sequence("reach, dock, check", memory=True, children=kids)
+    attempt = py_trees.composites.Sequence("reach, dock, check", memory=True,
+                                           children=[reach, *_dock_steps(prm, prm.stage)])
     return py_trees.composites.Sequence(label, memory=True, children=[
         py_trees.decorators.Retry("attempts", attempt, prm.dock_attempts), *_manipulate(prm)])
-
-
-class ChargingParams(BehaviourParams):
-    dock_attempts: int = Field(3, ge=1, description="dock + sensor check attempts")
-    retreat: bool = Field(False, description="back away holding the can at the end")
-    wander: Wander.Params = Field(default_factory=Wander.Params)
-    staging: ApproachStaging.Params = Field(default_factory=ApproachStaging.Params)
-    align: Align.Params = Field(default_factory=Align.Params)
-    dock: Dock.Params = Field(default_factory=Dock.Params)
-    sensor_check: SensorCheck.Params = Field(default_factory=SensorCheck.Params)
-    grasp: Grasp.Params = Field(default_factory=Grasp.Params)
-    verify_lift: VerifyLift.Params = Field(default_factory=VerifyLift.Params)
-    retreat_params: Retreat.Params = Field(default_factory=Retreat.Params)
 
 
 @builtin_tree("charging", ChargingParams)
@@ -127,5 +122,8 @@ def charging_tree(label: str, prm: ChargingParams) -> py_trees.behaviour.Behavio
         TakeOmniPicture("take omni picture"),
         py_trees.composites.Selector("stage or search", memory=False, children=[
             staging, Wander("wander", prm.wander)])])
+    dock_check = py_trees.composites.Sequence("dock then check", memory=True,
+                                              children=_dock_steps(prm, align=True))
     return py_trees.composites.Sequence(label, memory=True, children=[
-        phase1, dock_and_check(prm), *_manipulate(prm)])
+        phase1, py_trees.decorators.Retry("dock and check", dock_check, prm.dock_attempts),
+        *_manipulate(prm)])

@@ -33,7 +33,12 @@ from typing import Any
 import numpy as np
 
 from hybrid_nav.controllers.base import ControlContext, Controller, register
-from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, grasp_candidates
+from hybrid_nav.planning.kinematics import (
+    ArmKinematics,
+    ArmSpec,
+    grasp_candidates,
+    pose_from_pos_quat,
+)
 from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
@@ -130,20 +135,10 @@ def arm_kinematics(urdf_path: str) -> ArmKinematics:
     return ArmKinematics(ArmSpec(urdf_path))
 
 
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = (float(v) for v in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 def can_in_arm_base(world) -> np.ndarray:
     """The can's centre in the arm base frame: ``R^T (p_can - t_base)``."""
     t, q = world.robot.arm_base_pose()
-    return _quat_matrix(q).T @ (world.can_position() - t)
+    return pose_from_pos_quat(t, q)[:3, :3].T @ (world.can_position() - t)
 
 
 class GraspPlanner:

@@ -12,11 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid_nav.controllers.base import Controller, register
+from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.tasks.sensing import FaceEstimate
 
-_RAYS = slice(6, 25)
-_RAY_BEARINGS = np.radians(np.arange(-90.0, 91.0, 10.0))
+_RAY_BEARINGS = np.radians(Robot.RAY_BEARINGS_DEG)
+_RAYS = slice(6, 6 + len(_RAY_BEARINGS))  # layout of approach_observation
 
 
 @dataclass
@@ -110,7 +111,7 @@ class DockGains:
     """The pre-dock pose: this far (m) between the base's front and the face."""
     max_v: float = 0.3
     creep_v: float = 0.1
-    half_length: float = 0.30
+    half_length: float = GEOMETRY.base_length / 2
 
 
 @register("dock", "scripted")

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -153,7 +152,3 @@ def robot_urdf_path(g: RobotGeometry = GEOMETRY) -> str:
     if not path.exists():
         atomic_write_text(path, text)
     return str(path)
-
-
-def link_names(urdf_text: str) -> list[str]:
-    return re.findall(r'<link name="([^"]+)"', urdf_text)

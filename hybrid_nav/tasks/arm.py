@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from hybrid_nav.planning.kinematics import pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.collision import WorldSnapshot, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
@@ -107,7 +108,7 @@ class DockedArm:
         w.reset_clock()
         base_p, base_q = r.arm_base_pose()
         self._base_p = base_p
-        self._base_R = _quat_matrix(base_q)
+        self._base_R = pose_from_pos_quat(base_p, base_q)[:3, :3]
 
     def to_base(self, p_world: np.ndarray) -> np.ndarray:
         """A world point in the arm base frame: ``R^T (p - t)``."""
@@ -133,16 +134,6 @@ class DockedArm:
 
     def close(self) -> None:
         self.world.close()
-
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = (float(v) for v in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 # ----------------------------------------------------------------------------------- tasks
