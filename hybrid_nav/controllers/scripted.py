@@ -111,6 +111,10 @@ class DockGains:
     """The pre-dock pose: this far (m) between the base's front and the face."""
     max_v: float = 0.3
     creep_v: float = 0.1
+    lateral_tol: float = 0.025
+    """Creep into contact only when the landmark is in line within this (m)."""
+    backoff_margin: float = 0.08
+    """Back off until this much room beyond the need (m) before curving in again."""
     half_length: float = GEOMETRY.base_length / 2
 
 
@@ -123,12 +127,18 @@ class ScriptedDock(Controller):
     the face) is computed in the robot frame from the dock observation; the polar-coordinate law
     drives ``rho`` (distance to the goal), ``alpha`` (angle to the goal direction) and ``beta``
     (goal heading error) to zero: v = k_rho * rho, omega = k_alpha * alpha + k_beta * beta
-    (reversing when the goal is behind). Inside the pre-dock gap it squares up and creeps until
-    the bumper touches.
+    (reversing when the goal is behind). Inside the pre-dock gap, once in line with the
+    landmark, it squares up and creeps until the bumper touches. Too close to the face to
+    correct a lateral offset (or touching it out of line), it backs off straight first.
     """
 
     def __init__(self, gains: DockGains | None = None) -> None:
         self.gains = gains or DockGains()
+        self._backing = False
+
+    def reset(self, context) -> None:  # noqa: ANN001 - see Controller.reset
+        super().reset(context)
+        self._backing = False
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -136,19 +146,29 @@ class ScriptedDock(Controller):
         if gap >= 1.9:  # face not found: turn towards the landmark
             return np.array([0.0, np.clip(1.5 * bearing, -1, 1) if seen else 0.4],
                             dtype=np.float32)
-        if bump > 0.5:
-            return np.array([0.0, 0.0], dtype=np.float32)
-        face = FaceEstimate(True, normal, gap + g.half_length, offset if seen else 0.0, 2)
-        gx, gy, gth = face.goal_in_robot_frame(g.half_length + g.pre_dock_gap)
-        rho = math.hypot(gx, gy)
-        if abs(normal) > math.radians(35):
+        offset = offset if seen else 0.0
+        in_line = abs(offset) < g.lateral_tol
+        square = abs(normal) < math.radians(3)
+        if bump > 0.5 and in_line and square:
+            return np.array([0.0, 0.0], dtype=np.float32)  # docked
+        # room needed to remove the lateral offset with a curve (about 1.5x the offset)
+        room = gap - g.pre_dock_gap
+        if bump > 0.5 or (not in_line and room < 1.5 * abs(offset)):
+            self._backing = True
+        elif self._backing and room > 1.5 * abs(offset) + g.backoff_margin:
+            self._backing = False
+        if self._backing and abs(normal) < math.radians(35):
+            v, omega = -g.creep_v * 1.5, 3.0 * normal
+        elif abs(normal) > math.radians(35):
             # facing well away from the face: turn on the spot towards it first
             v, omega = 0.0, 2.0 * normal
-        elif gap < g.pre_dock_gap + 0.03 and abs(normal) < math.radians(4):
+        elif gap < g.pre_dock_gap + 0.03 and abs(normal) < math.radians(4) and in_line:
             # creep: square up on the face and roll into contact
-            v = g.creep_v if abs(normal) < math.radians(6) else 0.0
-            omega = 3.0 * normal
+            v, omega = g.creep_v, 3.0 * normal
         else:
+            face = FaceEstimate(True, normal, gap + g.half_length, offset, 2)
+            gx, gy, gth = face.goal_in_robot_frame(g.half_length + g.pre_dock_gap)
+            rho = math.hypot(gx, gy)
             direction = math.atan2(gy, gx)
             backwards = abs(direction) > math.pi / 2
             alpha = _wrap(direction + (math.pi if backwards else 0.0))
