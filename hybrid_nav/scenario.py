@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any
 
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -37,9 +38,11 @@ from pydantic import (
     model_validator,
 )
 
-from hybrid_nav.perception.colours import NAMED_COLOURS
+from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour
 
-Colour = str | list[float]
+ROBOT_BASE_SIZE = (0.60, 0.50)
+"""Length and width (m) of the robot's base (``sim.assets.GEOMETRY``; a test keeps them equal),
+for checking a fixed ``robot.start`` against the bodies in the arena."""
 
 
 class ScenarioError(Exception):
@@ -50,81 +53,142 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=False)
 
 
-def _check_colour(value: Colour) -> Colour:
+def _kind(value: Any) -> str:
+    """How YAML spelled a value, for error messages: ``'6'`` is a string, ``true`` a boolean."""
+    if isinstance(value, bool):
+        return f"boolean {str(value).lower()}"
     if isinstance(value, str):
-        if value not in NAMED_COLOURS:
-            raise ValueError(
-                f"unknown colour '{value}'; expected one of {', '.join(NAMED_COLOURS)} "
-                "or [r, g, b] in 0..1"
-            )
+        return f"string {value!r}"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list | tuple):
+        odd = [v for v in value if not _is_number(v)]
+        return f"a list of {len(value)}" + (f" holding {_kind(odd[0])}" if odd else "")
+    if value is None:
+        return "nothing (null)"
+    return repr(value)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _number(value: Any) -> Any:
+    """A YAML number (int or float; not a boolean, not a quoted string)."""
+    if not _is_number(value):
+        raise ValueError(f"expected a number, got {_kind(value)}")
+    return value
+
+
+def _integer(value: Any) -> Any:
+    """A YAML integer (not a boolean, a float or a quoted string)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"expected an integer, got {_kind(value)}")
+    return value
+
+
+def _string(value: Any) -> Any:
+    if not isinstance(value, str):
+        raise ValueError(f"expected a name (string), got {_kind(value)}")
+    return value
+
+
+Num = Annotated[float, BeforeValidator(_number)]
+"""A float field that takes ints and floats but not ``"6"`` or ``true``."""
+Int = Annotated[int, BeforeValidator(_integer)]
+Name = Annotated[str, BeforeValidator(_string)]
+
+
+def _pair_or_random(what: str) -> Any:
+    def check(value: Any) -> Any:
+        if value == "random":
+            return value
+        if isinstance(value, list | tuple) and len(value) == 2 and all(map(_is_number, value)):
+            return (float(value[0]), float(value[1]))
+        raise ValueError(f"expected 'random' or {what}, got {_kind(value)}")
+    return check
+
+
+def _start(value: Any) -> Any:
+    if value == "random":
         return value
-    if len(value) != 3 or not all(0.0 <= float(c) <= 1.0 for c in value):
-        raise ValueError("expected a colour name or [r, g, b] with each value in 0..1")
-    return [float(c) for c in value]
+    if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_number, value)):
+        return tuple(float(v) for v in value)
+    raise ValueError(f"expected 'random' or [x, y, yaw_deg], got {_kind(value)}")
+
+
+def _colour(value: Any) -> Any:
+    """A colour name (case-insensitive, as ``resolve_colour``), stored lower-case, or [r, g, b]."""
+    if isinstance(value, str):
+        resolve_colour(value)  # ValueError: unknown colour '...'; expected one of ...
+        return value.strip().lower()
+    if isinstance(value, list | tuple) and all(map(_is_number, value)):
+        resolve_colour(value)  # ValueError for a wrong length or a value outside 0..1
+        return [float(c) for c in value]
+    raise ValueError(f"expected a colour name ({', '.join(NAMED_COLOURS)}) or [r, g, b] in "
+                     f"0..1, got {_kind(value)}")
+
+
+Colour = Annotated[str | list[float], BeforeValidator(_colour)]
+Start = Annotated[Any, BeforeValidator(_start)]
+CanOffset = Annotated[Any, BeforeValidator(_pair_or_random("[behind, lateral]"))]
 
 
 class ArenaSpec(_Strict):
-    size: tuple[float, float] = (6.0, 6.0)
-    wall_height: float = Field(0.5, gt=0)
+    size: tuple[Num, Num] = (6.0, 6.0)
+    wall_height: Num = Field(0.5, gt=0)
 
     @field_validator("size")
     @classmethod
-    def _positive(cls, v: tuple[float, float]) -> tuple[float, float]:
+    def _positive(cls, v: tuple[Num, Num]) -> tuple[Num, Num]:
         if min(v) < 2.0 or max(v) > 50.0:
             raise ValueError("expected [width, depth] in metres, each between 2 and 50")
         return v
 
 
 class RobotSpec(_Strict):
-    start: Literal["random"] | tuple[float, float, float] = "random"
+    start: Start = "random"
 
 
 class TableSpec(_Strict):
-    position: tuple[float, float] = (2.0, 0.0)
-    yaw_deg: float = 0.0
-    size: tuple[float, float, float] = (0.6, 0.8, 0.45)
+    position: tuple[Num, Num] = (2.0, 0.0)
+    yaw_deg: Num = 0.0
+    size: tuple[Num, Num, Num] = (0.6, 0.8, 0.45)
     """Depth (along the table's own x, towards the robot when docked), width, height in metres."""
 
 
 class LandmarkSpec(_Strict):
     colour: Colour = "red"
-    size: tuple[float, float, float] = (0.25, 0.4, 0.4)
+    size: tuple[Num, Num, Num] = (0.25, 0.4, 0.4)
     """Hood depth, plate width and plate height (m) of the landmark on the back of the table:
     a coloured plate facing the table's front, set back in a grey hood of this depth."""
 
-    @field_validator("colour")
-    @classmethod
-    def _colour(cls, v: Colour) -> Colour:
-        return _check_colour(v)
-
 
 class CanSpec(_Strict):
-    offset: tuple[float, float] | Literal["random"] = (0.15, 0.0)
+    offset: CanOffset = (0.15, 0.0)
     """Can position on the table top: distance behind the front edge and lateral offset (m)."""
 
 
 class ObstacleSpec(_Strict):
-    position: tuple[float, float]
-    size: tuple[float, float, float] = (0.4, 0.4, 0.5)
-    yaw_deg: float = 0.0
+    position: tuple[Num, Num]
+    size: tuple[Num, Num, Num] = (0.4, 0.4, 0.5)
+    yaw_deg: Num = 0.0
 
 
 class DistractorSpec(_Strict):
-    position: tuple[float, float]
+    position: tuple[Num, Num]
     colour: Colour
-    size: tuple[float, float, float] = (0.3, 0.3, 0.6)
-
-    @field_validator("colour")
-    @classmethod
-    def _colour(cls, v: Colour) -> Colour:
-        return _check_colour(v)
+    size: tuple[Num, Num, Num] = (0.3, 0.3, 0.6)
 
 
-class FalsePositiveSpec(_Strict):
-    """A decoy docking station: a grey block in front of which a dock looks done but is not."""
+class DecoySpec(_Strict):
+    """A false-positive docking station: a grey block, table-coloured but lower than the table,
+    that a robot can dock against by mistake (Phase IV must catch it)."""
 
-    position: tuple[float, float]
-    yaw_deg: float = 0.0
+    position: tuple[Num, Num]
+    yaw_deg: Num = 0.0
+    size: tuple[Num, Num, Num] = (0.6, 0.8, 0.3)
+    """Depth, width, height (m), as the table's."""
 
 
 class WorldSpec(_Strict):
@@ -135,54 +199,111 @@ class WorldSpec(_Strict):
     can: CanSpec = Field(default_factory=CanSpec)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     distractors: list[DistractorSpec] = Field(default_factory=list)
+    decoys: list[DecoySpec] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _geometry(self) -> WorldSpec:
         half_w, half_d = self.arena.size[0] / 2, self.arena.size[1] / 2
+
+        def outside(pos: tuple[float, float], size: tuple[float, ...]) -> bool:
+            r = _footprint_radius(size[0], size[1])
+            return abs(pos[0]) + r > half_w or abs(pos[1]) + r > half_d
+
         t = self.table
         tr = _footprint_radius(t.size[0], t.size[1])
-        if abs(t.position[0]) + tr > half_w or abs(t.position[1]) + tr > half_d:
+        table = _Rect(t.position, t.size, t.yaw_deg)
+        if outside(t.position, t.size):
             raise _GeomError(("table", "position"), "expected the table to lie inside the arena")
-        if isinstance(self.robot.start, tuple):
-            x, y, _ = self.robot.start
-            if abs(x) > half_w - 0.35 or abs(y) > half_d - 0.35:
-                raise _GeomError(("robot", "start"), "expected a start inside the arena")
+        obstacles = [_Rect(o.position, o.size, o.yaw_deg) for o in self.obstacles]
         for i, ob in enumerate(self.obstacles):
-            r = _footprint_radius(ob.size[0], ob.size[1])
-            if abs(ob.position[0]) + r > half_w or abs(ob.position[1]) + r > half_d:
+            if outside(ob.position, ob.size):
                 raise _GeomError(("obstacles", i, "position"),
                                  "expected the obstacle to lie inside the arena")
-            if math.dist(ob.position, t.position) < r + tr:
+            if math.dist(ob.position, t.position) < _footprint_radius(*ob.size[:2]) + tr:
                 raise _GeomError(("obstacles", i, "position"),
                                  "expected the obstacle not to overlap the table")
+        decoys = [_Rect(d.position, d.size, d.yaw_deg) for d in self.decoys]
+        for i, rect in enumerate(decoys):
+            loc = ("decoys", i, "position")
+            if outside(self.decoys[i].position, self.decoys[i].size):
+                raise _GeomError(loc, "expected the decoy to lie inside the arena")
+            if rect.overlaps(table):
+                raise _GeomError(loc, "expected the decoy not to overlap the table")
+            for j, ob in enumerate(obstacles):
+                if rect.overlaps(ob):
+                    raise _GeomError(loc, f"expected the decoy not to overlap obstacles[{j}]")
+        distractors = [_Rect(d.position, d.size, 0.0) for d in self.distractors]
         for i, d in enumerate(self.distractors):
-            r = _footprint_radius(d.size[0], d.size[1])
-            if abs(d.position[0]) + r > half_w or abs(d.position[1]) + r > half_d:
-                raise _GeomError(("distractors", i, "position"),
-                                 "expected the distractor to lie inside the arena")
-            if math.dist(d.position, t.position) < r + tr:
-                raise _GeomError(("distractors", i, "position"),
-                                 "expected the distractor not to overlap the table")
+            loc = ("distractors", i, "position")
+            if outside(d.position, d.size):
+                raise _GeomError(loc, "expected the distractor to lie inside the arena")
+            if math.dist(d.position, t.position) < _footprint_radius(*d.size[:2]) + tr:
+                raise _GeomError(loc, "expected the distractor not to overlap the table")
+            for what, rects in (("obstacles", obstacles), ("decoys", decoys)):
+                for j, other in enumerate(rects):
+                    if distractors[i].overlaps(other):
+                        raise _GeomError(loc, f"expected the distractor not to overlap "
+                                              f"{what}[{j}]")
+        if isinstance(self.robot.start, tuple):
+            x, y, yaw = self.robot.start
+            loc = ("robot", "start")
+            if abs(x) > half_w - 0.35 or abs(y) > half_d - 0.35:
+                raise _GeomError(loc, "expected a start inside the arena")
+            robot = _Rect((x, y), ROBOT_BASE_SIZE, yaw, margin=0.02)
+            if robot.overlaps(table):
+                raise _GeomError(loc, "expected a start clear of the table (the robot's base "
+                                      f"is {ROBOT_BASE_SIZE[0]} x {ROBOT_BASE_SIZE[1]} m)")
+            for what, rects in (("obstacles", obstacles), ("distractors", distractors),
+                                ("decoys", decoys)):
+                for j, other in enumerate(rects):
+                    if robot.overlaps(other):
+                        raise _GeomError(loc, f"expected a start clear of {what}[{j}] (the "
+                                              f"robot's base is {ROBOT_BASE_SIZE[0]} x "
+                                              f"{ROBOT_BASE_SIZE[1]} m)")
         return self
 
 
+class _Rect:
+    """An oriented rectangle on the floor (centre, depth x width, yaw), for overlap checks."""
+
+    def __init__(self, centre: tuple[float, float], size: tuple[float, ...], yaw_deg: float,
+                 margin: float = 0.0) -> None:
+        self.centre = (float(centre[0]), float(centre[1]))
+        self.half = (size[0] / 2 + margin, size[1] / 2 + margin)
+        a = math.radians(yaw_deg)
+        self.axes = ((math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a)))
+
+    def _radius_along(self, axis: tuple[float, float]) -> float:
+        return sum(h * abs(ax[0] * axis[0] + ax[1] * axis[1])
+                   for h, ax in zip(self.half, self.axes, strict=True))
+
+    def overlaps(self, other: _Rect) -> bool:
+        """Separating-axis test: overlapping unless some edge normal separates the two."""
+        d = (other.centre[0] - self.centre[0], other.centre[1] - self.centre[1])
+        for axis in (*self.axes, *other.axes):
+            gap = abs(d[0] * axis[0] + d[1] * axis[1])
+            if gap >= self._radius_along(axis) + other._radius_along(axis) - 1e-9:
+                return False
+        return True
+
+
 class LimitsSpec(_Strict):
-    max_sim_seconds: float = Field(180.0, gt=0)
+    max_sim_seconds: Num = Field(180.0, gt=0)
 
 
 class ControllersSpec(_Strict):
-    approach: str = "scripted"
-    dock: str = "scripted"
-    grasp: str = "ik"
+    approach: Name = "scripted"
+    dock: Name = "scripted"
+    grasp: Name = "ik"
 
 
 class Scenario(_Strict):
-    name: str = "scenario"
-    seed: int = 0
+    name: Name = "scenario"
+    seed: Int = 0
     world: WorldSpec = Field(default_factory=WorldSpec)
     tree: str | dict[str, Any] = "lecture"
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
-    episodes: int = Field(1, ge=1)
+    episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)

@@ -50,12 +50,12 @@ BAD_CASES = {
                     "world.arena.colour", "arena:", "unknown key"),
     "unknown_top_key": ("episodes: 10", "episode: 10", "episode", "episode:", "unknown key"),
     "wrong_type_int": ("episodes: 10", "episodes: ten", "episodes", "episodes:",
-                       "valid integer"),
+                       "expected an integer, got string 'ten'"),
     "wrong_type_tuple": ("size: [6.0, 6.0]", "size: big", "world.arena.size", "arena:",
                          "valid tuple"),
     "wrong_type_nested": ("position: [0.5, 1.0]", "position: [0.5, one]",
                           "world.obstacles[0].position[1]", "position: [0.5, one]",
-                          "valid number"),
+                          "expected a number, got string 'one'"),
     "table_outside": ("table: {position: [2.0, 0.0]", "table: {position: [2.9, 0.0]",
                       "world.table.position", "table:", "table to lie inside the arena"),
     "obstacle_outside": ("position: [0.5, 1.0]", "position: [3.5, 1.0]",
@@ -69,6 +69,82 @@ BAD_CASES = {
     "colour_out_of_range": ("colour: blue}", "colour: [0.1, 2.0, 0.3]}",
                             "world.distractors[0].colour", "[0.1, 2.0, 0.3]", "0..1"),
 }
+
+
+DECOY = "  decoys:\n    - {position: [%s]}\n  distractors:"
+
+# Through `hybrid-nav validate`: no coercion of quoted numbers or booleans, one message for a
+# bad start, geometry of fixed starts, distractors and decoys.
+VALIDATE_CASES = {
+    "seed_bool": ("seed: 0", "seed: true", "seed", "seed:",
+                  "expected an integer, got boolean true"),
+    "episodes_quoted": ("episodes: 10", 'episodes: "10"', "episodes", "episodes:",
+                        "expected an integer, got string '10'"),
+    "arena_size_quoted": ("size: [6.0, 6.0]", 'size: ["6", "6"]', "world.arena.size[0]",
+                          "arena:", "expected a number, got string '6'"),
+    "table_yaw_bool": ("yaw_deg: 0}", "yaw_deg: no}", "world.table.yaw_deg", "table:",
+                       "expected a number, got boolean false"),
+    "name_not_string": ("name: lecture", "name: 12", "name", "name:",
+                        "expected a name (string), got 12"),
+    "start_pair": ("start: random", "start: [0, 0]", "world.robot.start", "robot:",
+                   "expected 'random' or [x, y, yaw_deg], got a list of 2"),
+    "start_typo": ("start: random", "start: randm", "world.robot.start", "robot:",
+                   "expected 'random' or [x, y, yaw_deg], got string 'randm'"),
+    "start_on_obstacle": ("start: random", "start: [0.3, 0.6, 45]", "world.robot.start",
+                          "robot:", "expected a start clear of obstacles[0]"),
+    "start_on_table": ("start: random", "start: [1.5, 0.2, 0]", "world.robot.start", "robot:",
+                       "expected a start clear of the table"),
+    "distractor_on_obstacle": ("position: [-1.5, -2.0], colour: blue",
+                               "position: [0.7, 1.2], colour: blue",
+                               "world.distractors[0].position", "[0.7, 1.2], colour: blue",
+                               "expected the distractor not to overlap obstacles[0]"),
+    "decoy_on_table": ("  distractors:", DECOY % "1.5, 0.2", "world.decoys[0].position",
+                       "- {position: [1.5, 0.2]}", "expected the decoy not to overlap the table"),
+    "decoy_on_obstacle": ("  distractors:", DECOY % "0.5, 0.5", "world.decoys[0].position",
+                          "- {position: [0.5, 0.5]}",
+                          "expected the decoy not to overlap obstacles[0]"),
+    "decoy_outside": ("  distractors:", DECOY % "-2.9, 0.0", "world.decoys[0].position",
+                      "- {position: [-2.9, 0.0]}", "expected the decoy to lie inside the arena"),
+    "decoy_unknown_key": ("  distractors:", DECOY % "0.5, -1.0], colour: [1, 0, 0",
+                          "world.decoys[0].colour", "- {position: [0.5, -1.0]", "unknown key"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(VALIDATE_CASES))
+def test_validate_rejects_with_one_line(case: str, tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    old, new, key, marker, expected = VALIDATE_CASES[case]
+    path = variant(tmp_path, old, new)
+    rc = main(["validate", str(path)])
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and captured.out == "", captured
+    assert "Traceback" not in captured.err
+    line = line_of(path, marker)
+    assert lines[0].startswith(f"hybrid-nav: error: {path}: {key} (line {line}): "), lines[0]
+    assert expected in lines[0], lines[0]
+
+
+def test_validate_accepts_colour_names_in_any_case_and_clear_starts(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = variant(tmp_path, "colour: red}", "colour: Red}", "ok.yaml")
+    text = path.read_text().replace("colour: blue}", "colour: BLUE}")
+    text = text.replace("start: random", "start: [-0.5, 1.0, 0]")  # beside the obstacle
+    text = text.replace("size: [6.0, 6.0]", "size: [6, 6]")  # ints where floats are expected
+    path.write_text(text.replace("  distractors:", DECOY % "1.0, -1.2"))
+    assert main(["validate", str(path)]) == 0, capsys.readouterr().err
+    assert ": ok (" in capsys.readouterr().out
+    s = load_scenario(path)
+    assert s.world.landmark.colour == "red" and s.world.distractors[0].colour == "blue"
+    assert s.world.robot.start == (-0.5, 1.0, 0.0) and s.world.arena.size == (6.0, 6.0)
+    assert [(d.position, d.size) for d in s.world.decoys] == [((1.0, -1.2), (0.6, 0.8, 0.3))]
+
+
+def test_robot_base_size_matches_the_robot() -> None:
+    from hybrid_nav.scenario import ROBOT_BASE_SIZE
+    from hybrid_nav.sim.assets import GEOMETRY
+
+    assert ROBOT_BASE_SIZE == (GEOMETRY.base_length, GEOMETRY.base_width)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_CASES))

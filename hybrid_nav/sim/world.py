@@ -1,7 +1,8 @@
 """One PyBullet world built from a scenario's ``world:`` part.
 
 A walled arena (origin at the centre), a solid table carrying the coloured landmark and a can
-(radius 3 cm, height 12 cm), box obstacles, coloured distractors and the robot. Headless by
+(radius 3 cm, height 12 cm), box obstacles, coloured distractors, decoys (table-grey blocks,
+lower than the table: false-positive docking stations) and the robot. Headless by
 default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock.
 """
 
@@ -73,6 +74,7 @@ class Bodies:
     can: int = -1
     obstacles: list[int] = field(default_factory=list)
     distractors: list[int] = field(default_factory=list)
+    decoys: list[int] = field(default_factory=list)
 
 
 class World:
@@ -135,6 +137,10 @@ class World:
         for ob in s.obstacles:
             b.obstacles.append(self._box(ob.size, (ob.position[0], ob.position[1], ob.size[2] / 2),
                                          OBSTACLE_RGBA, yaw=math.radians(ob.yaw_deg)))
+        for dec in s.decoys:  # false-positive docking stations: table-grey, lower
+            b.decoys.append(self._box(dec.size, (dec.position[0], dec.position[1],
+                                                 dec.size[2] / 2), TABLE_RGBA,
+                                      yaw=math.radians(dec.yaw_deg)))
         for dis in s.distractors:
             rgb = resolve_colour(dis.colour)
             b.distractors.append(self._box(dis.size, (dis.position[0], dis.position[1],
@@ -189,7 +195,8 @@ class World:
     @property
     def static_bodies(self) -> list[int]:
         b = self.bodies
-        return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors]
+        return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors,
+                *b.decoys]
 
     # ------------------------------------------------------------------------------- can
     def place_can(self, offset: tuple[float, float] | None = None) -> np.ndarray:
