@@ -1,7 +1,15 @@
-# A false-positive dock that Phase IV must catch: the first dock reports success while the
-# base is still 25 cm from the table face (as a bumper tripped by something else would). The
-# sensor check measures the gap, face angle and landmark bearing itself, rejects the pose,
-# backs off (pose correction) and hands control back to Phase III, which docks properly.
+# A false-positive dock that Phase IV must catch. The first dock reports success while the base
+# is still 25 cm from the face it docked at (as a bumper tripped by something else would). The
+# sensor check measures the gap (bumper on the table, or the face within 6 cm), the face angle
+# from the range rays and the landmark bearing in the forward camera itself, rejects the pose
+# (SENSOR_CHECK_FAILED), backs off (pose correction) and hands control back to Phase III,
+# which docks properly.
+#
+# The decoy beside the table is a table-grey block, lower than the table and without a
+# landmark: a look-alike docking station in the range rays, which the robot passes close by on
+# its way in. (A decoy placed where the dock actually ends against it also blocks the way to
+# the table, so that no retry can succeed with the scripted controllers; hence the
+# early-success report above makes the false positive, and the decoy adds clutter at the dock.)
 name: false_positive
 seed: 4
 world:
@@ -11,6 +19,8 @@ world:
   landmark: {colour: red}
   obstacles:
     - {position: [0.5, 1.0], size: [0.4, 0.4, 0.5]}
+  decoys:
+    - {position: [1.25, 0.75], yaw_deg: 20}
 tree:
   lecture:
     dock_attempts: 3

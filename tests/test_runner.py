@@ -81,15 +81,21 @@ def test_same_seed_same_results(tmp_path: Path):
     assert all(k in a["episodes"][0] for k in WALL_FIELDS)
 
 
-def test_false_positive_is_caught_by_the_sensor_check(tmp_path: Path):
-    tree = "{lecture: {dock: {early_success_distance_m: 0.25}}}"
-    scenario = load_scenario(write(tmp_path, "fp", tree))
-    res = run_episode(scenario, seed=episode_seeds(scenario.seed, 1)[0], record_ticks=False)
+def test_false_positive_is_caught_by_the_sensor_check():
+    """scenarios/false_positive.yaml as shipped (decoy beside the table, early dock report)."""
+    scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios"
+                             / "false_positive.yaml")
+    assert scenario.world.decoys, "the shipped scenario has a decoy"
+    index = 3  # a seeded episode that reaches the table quickly (about 3 s wall)
+    res = run_episode(scenario, seed=episode_seeds(scenario.seed, scenario.episodes)[index],
+                      index=index)
     phases = [(p["name"], p["status"]) for p in res.phases]
     first_check = phases.index(("check", "FAILURE"))
+    assert ("dock", "SUCCESS") in phases[:first_check]
     assert ("dock", "SUCCESS") in phases[first_check + 1:]
     assert ("check", "SUCCESS") in phases[first_check + 1:]
-    assert res.success, phases
+    assert "SENSOR_CHECK_FAILED" in {t["failure"] for t in res.ticks}
+    assert res.success and res.failure is None, phases
 
 
 def test_sim_timeout_is_a_result_not_an_error(tmp_path: Path):
