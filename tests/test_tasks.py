@@ -110,3 +110,30 @@ def test_eval_cli_unknown_controller_exits_2(capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nope" in err[0]
+
+
+def test_odometry_integrates_a_circle():
+    from hybrid_nav.controllers.scripted import Odometry
+
+    odo = Odometry()
+    for _ in range(100):  # 0.5 m/s, 0.5 rad/s for 4 pi seconds: one full circle of radius 1
+        odo.integrate(0.5, 0.5, 4 * math.pi / 100)
+    assert abs(odo.x) < 1e-3 and abs(odo.y) < 1e-3
+    assert abs(odo.yaw - 2 * math.pi) < 1e-9
+    assert odo.to_robot(odo.x + 1.0, odo.y) == pytest.approx((1.0, 0.0), abs=1e-9)
+
+
+def test_scripted_approach_recovers_a_lost_landmark(approach_env):
+    """From the edge of the hood's view cone the landmark is lost on the way; dead reckoning
+    takes the robot round to the front, where it is seen again and the approach succeeds."""
+    controller = make_controller("approach", "scripted")
+    obs, info = approach_env.reset(seed=1017)
+    controller.reset(ControlContext(np.random.default_rng(0), approach_env.world))
+    lost = 0
+    for _ in range(approach_env.max_steps):
+        obs, _, term, trunc, info = approach_env.step(controller.act(obs))
+        lost += obs[0] < 0.5
+        if term or trunc:
+            break
+    assert lost > 0, "the landmark was lost at some point"
+    assert info["is_success"], info

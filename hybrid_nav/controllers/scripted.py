@@ -31,6 +31,36 @@ class ApproachGains:
     avoid_distance: float = 0.55
     """Rays shorter than this (x ray range) push the robot away (obstacle avoidance)."""
     k_avoid: float = 1.2
+    control_dt: float = 0.1
+    """Control period (s), for dead reckoning from the controller's own commands."""
+    recover_swing_deg: float = 60.0
+    """When the landmark is lost, head for a point this far round the landmark towards where
+    it was seen from (the front of its hood)."""
+    recover_radius_m: float = 1.7
+    recover_steps: int = 200
+    """Give up recovering (turn on the spot) after this many steps without the landmark."""
+
+
+@dataclass
+class Odometry:
+    """Dead reckoning of the base pose from the velocity commands actually sent (odom frame)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def integrate(self, v: float, omega: float, dt: float) -> None:
+        """Unicycle model: x' = v cos(yaw), y' = v sin(yaw), yaw' = omega (midpoint rule)."""
+        mid = self.yaw + 0.5 * omega * dt
+        self.x += v * math.cos(mid) * dt
+        self.y += v * math.sin(mid) * dt
+        self.yaw += omega * dt
+
+    def to_robot(self, px: float, py: float) -> tuple[float, float]:
+        """An odometry-frame point in the robot frame."""
+        dx, dy = px - self.x, py - self.y
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return c * dx + s * dy, -s * dx + c * dy
 
 
 def avoidance_turn(rays: np.ndarray, threshold: float, gain: float) -> tuple[float, float]:
@@ -52,7 +82,13 @@ class ScriptedApproach(Controller):
 
     Turn towards the landmark (omega = k * bearing), drive forward when roughly facing it and
     the way is clear, slow down near obstacles and stop inside the docking zone (estimated
-    landmark range below ``stop_range_m``). Without the landmark in sight it turns on the spot.
+    landmark range below ``stop_range_m``).
+
+    The landmark is seen only from the front of its hood, so a robot that loses it on the way
+    has drifted out of the hood's view cone, sideways. Dead reckoning from its own commands
+    remembers where the landmark is and from which side it was seen; the robot then heads for a
+    point ``recover_swing_deg`` further round the landmark towards that side, facing it, until
+    the landmark is back in sight. Never seen, it turns on the spot.
     """
 
     escape_steps: int = 15
@@ -60,17 +96,56 @@ class ScriptedApproach(Controller):
 
     def __init__(self, gains: ApproachGains | None = None) -> None:
         self.gains = gains or ApproachGains()
+        self._clear()
+
+    def _clear(self) -> None:
         self._escape = 0
         self._escape_turn = 1.0
+        self._odom = Odometry()
+        self._last = np.zeros(2)
+        self._landmark: np.ndarray | None = None  # odometry-frame estimate
+        self._seen_dir: np.ndarray | None = None  # mean direction landmark -> robot while seen
+        self._lost = 0
 
     def reset(self, context) -> None:  # noqa: ANN001 - see Controller.reset
         super().reset(context)
-        self._escape = 0
+        self._clear()
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         g = self.gains
+        self._odom.integrate(self._last[0] * Robot.MAX_SPEED, self._last[1] * Robot.MAX_TURN,
+                             g.control_dt)
+        action = self._decide(np.asarray(obs, dtype=float))
+        self._last = action.astype(float)
+        return action
+
+    def _remember(self, bearing: float, range_m: float) -> None:
+        """Update the landmark estimate and the side it is seen from (odometry frame)."""
+        o = self._odom
+        cam_x = o.x + GEOMETRY.mast_x * math.cos(o.yaw)
+        cam_y = o.y + GEOMETRY.mast_x * math.sin(o.yaw)
+        a = o.yaw + bearing
+        est = np.array([cam_x + range_m * math.cos(a), cam_y + range_m * math.sin(a)])
+        self._landmark = est if self._landmark is None else 0.7 * self._landmark + 0.3 * est
+        d = np.array([-math.cos(a), -math.sin(a)])
+        self._seen_dir = d if self._seen_dir is None else 0.9 * self._seen_dir + 0.1 * d
+
+    def _recover_goal(self) -> tuple[float, float, float, float]:
+        """Recovery waypoint and landmark, both in the robot frame."""
+        g, o, lm = self.gains, self._odom, self._landmark
+        assert lm is not None and self._seen_dir is not None
+        here = math.atan2(o.y - lm[1], o.x - lm[0])
+        seen = math.atan2(self._seen_dir[1], self._seen_dir[0])
+        side = 1.0 if _wrap(seen - here) >= 0 else -1.0
+        target = here + side * math.radians(g.recover_swing_deg)
+        tx = lm[0] + g.recover_radius_m * math.cos(target)
+        ty = lm[1] + g.recover_radius_m * math.sin(target)
+        return (*o.to_robot(tx, ty), *o.to_robot(lm[0], lm[1]))
+
+    def _decide(self, obs: np.ndarray) -> np.ndarray:
+        g = self.gains
         in_sight = obs[0] > 0.5
-        rays = np.asarray(obs[_RAYS], dtype=float)
+        rays = obs[_RAYS]
         turn_avoid, speed = avoidance_turn(rays, g.avoid_distance, g.k_avoid)
         range_m = float(obs[5]) * 10.0 if in_sight else np.inf
         blocked = speed < 0.15 and range_m > g.stop_range_m + 0.4
@@ -84,8 +159,14 @@ class ScriptedApproach(Controller):
             self._escape -= 1  # clear ahead: drive on to get past it
             return np.array([0.6 * speed, 0.3 * turn_avoid], dtype=np.float32)
         if not in_sight:
-            return np.array([0.0, 0.5], dtype=np.float32)
+            self._lost += 1
+            if self._landmark is None or self._lost > g.recover_steps:
+                return np.array([0.0, 0.5], dtype=np.float32)
+            return self._go_round(turn_avoid, speed)
+        self._lost = 0
         bearing = math.atan2(float(obs[1]), float(obs[2]))
+        if math.isfinite(range_m) and range_m > 0:
+            self._remember(bearing, range_m)
         omega = g.k_bearing * bearing
         v = g.cruise * max(0.0, math.cos(bearing)) ** 4 * speed
         if range_m < g.stop_range_m:
@@ -95,6 +176,18 @@ class ScriptedApproach(Controller):
         # near the goal the table itself trips the rays: trust the servo there
         if range_m > g.stop_range_m + 0.4:
             omega += turn_avoid * (1.0 - abs(bearing) / math.pi)
+        return np.clip(np.array([v, omega], dtype=np.float32), -1.0, 1.0)
+
+    def _go_round(self, turn_avoid: float, speed: float) -> np.ndarray:
+        """Head for the recovery waypoint, then face the remembered landmark."""
+        g = self.gains
+        wx, wy, lx, ly = self._recover_goal()
+        if math.hypot(wx, wy) > 0.15:
+            b = math.atan2(wy, wx)
+            v = g.cruise * max(0.0, math.cos(b)) ** 4 * speed
+            omega = g.k_bearing * b + turn_avoid * (1.0 - abs(b) / math.pi)
+        else:
+            v, omega = 0.0, g.k_bearing * math.atan2(ly, lx)
         return np.clip(np.array([v, omega], dtype=np.float32), -1.0, 1.0)
 
 
