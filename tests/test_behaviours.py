@@ -188,6 +188,23 @@ def test_no_landmark_wanders(ctx):
     assert ctx.segments[0].name == "wander"
 
 
+def test_wander_hands_the_wheel_to_a_searching_approach_controller(ctx):
+    """Landmark lost: the wander branch runs (within one tick), and while the approach
+    controller says it is searching for the lost landmark, wandering lets it steer."""
+    searcher = FakeController(action=(0.2, -0.7))
+    searcher.searching = True
+    ctx.controllers["approach"] = searcher
+    ctx.script = lambda t: {}
+    root = lecture()
+    trace = ticker(root, ctx, 3)
+    assert all(leaf == "wander" for _, _, leaf in trace)
+    assert searcher.acts == 3
+    assert ctx.drives[-1][1:] == (0.2, -0.7)
+    searcher.searching = False  # gave up: wander on its own again
+    ticker(root, ctx, 2)
+    assert searcher.acts == 3
+
+
 def test_landmark_in_sight_approaches_with_controller(ctx):
     ctx.script = lambda t: {"landmark": landmark(20.0, 4.0)}
     root = lecture()

@@ -137,3 +137,16 @@ def test_scripted_approach_recovers_a_lost_landmark(approach_env):
             break
     assert lost > 0, "the landmark was lost at some point"
     assert info["is_success"], info
+
+
+def test_face_fit_tells_the_front_from_the_side_at_a_corner(dock_env):
+    """Near the table's corner the landmark's bearing enters through the side face; the table's
+    known shape (landmark setback behind the front, half the width inside the sides) picks the
+    front face all the same."""
+    from hybrid_nav.tasks.sensing import dock_observation
+
+    w = dock_env.world
+    w.robot.reset_pose(1.286, -0.778, math.radians(73.2))
+    obs = dock_observation(w, dock_env.sensors.sense(forward=True))
+    # the front face's normal points along the table's +x: -73.2 degrees from the heading
+    assert abs(math.degrees(float(obs[1])) + 73.2) < 4.0

@@ -88,6 +88,9 @@ class Wander(LibraryBehaviour):
 
     Reads /percept (rays, bumper). Writes /phase. RUNNING while wandering; FAILURE with
     LANDMARK_NOT_FOUND once the episode's total wandering time exceeds ``max_seconds``.
+    When ``search`` is on and the approach controller has just lost the landmark and can search
+    for it (``Controller.searching``: the scripted one heads round to where it was seen from),
+    wandering hands it the wheel until it gives up, then wanders at random.
     """
 
     phase = "wander"
@@ -102,8 +105,15 @@ class Wander(LibraryBehaviour):
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
             120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")
+        search: bool = Field(
+            True, description="let a searching approach controller look for a lost landmark")
 
     def on_start(self) -> None:
+        self._searcher = None
+        if self.params.search:
+            ctrl = self.ctx.controller("approach")
+            if getattr(ctrl, "searching", False):
+                self._searcher = ctrl
         self._omega = 0.0
         self._next_turn = self.ctx.time
         self._escape_until = -1.0
@@ -116,6 +126,10 @@ class Wander(LibraryBehaviour):
             ctx.stop()
             return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
         p = self.percept()
+        if self._searcher is not None and self._searcher.searching:
+            a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
+            ctx.drive(float(a[0]), float(a[1]))
+            return Status.RUNNING
         t = ctx.time
         b = p.ranges.bearings_deg
         d = p.ranges.distances

@@ -55,6 +55,12 @@ class Controller:
         return False
 
     @property
+    def searching(self) -> bool:
+        """A controller that can carry on without its cue (e.g. head back to where a lost
+        landmark was seen from) says so here; a wandering behaviour may then hand it the wheel."""
+        return False
+
+    @property
     def failure(self) -> str | None:
         """A semantic failure code when the controller gave up (e.g. ``NO_GRASP_PLAN``)."""
         return None

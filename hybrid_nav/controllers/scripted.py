@@ -111,6 +111,11 @@ class ScriptedApproach(Controller):
         super().reset(context)
         self._clear()
 
+    @property
+    def searching(self) -> bool:
+        """A landmark was seen and lost, and the recovery has not given up yet."""
+        return self._landmark is not None and self._lost < self.gains.recover_steps
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         g = self.gains
         self._odom.integrate(self._last[0] * Robot.MAX_SPEED, self._last[1] * Robot.MAX_TURN,

@@ -153,7 +153,7 @@ def ray_points(ranges: RangeReading, half_length: float, half_width: float) -> n
 
 def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_length: float,
              half_width: float, camera_x: float = 0.0, setback: float = 0.0,
-             tol: float = 0.03) -> FaceEstimate:
+             tol: float = 0.03, table_half_width: float | None = None) -> FaceEstimate:
     """Find the table face: the straight run of ray hits that the landmark's bearing crosses.
 
     A deterministic RANSAC: every pair of hit points proposes a line; lines crossed by the
@@ -161,6 +161,13 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     most inliers wins and is refitted by total least squares (SVD). The landmark's bearing is
     measured from the camera at ``(camera_x, 0)`` in the robot frame; the landmark stands
     ``setback`` metres behind the face (where its bearing line is intersected).
+
+    Near a corner of the table the bearing may cross the side face rather than the front. When
+    the rays also see a second face at right angles, the table's known shape decides: the
+    landmark stands ``setback`` behind the front face and ``table_half_width`` inside the side
+    faces, so under each hypothesis (this face is the front, the other a side) the bearing
+    fixes the landmark on the first condition and the second is checked; the hypothesis with
+    the smaller residual wins.
     """
     cam = np.array([camera_x, 0.0])
     pts = ray_points(ranges, half_length, half_width)
@@ -170,7 +177,7 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     if landmark_bearing_deg is not None:
         lb = math.radians(landmark_bearing_deg)
         lm_dir = np.array([math.cos(lb), math.sin(lb)])
-    best: tuple[int, np.ndarray] | None = None
+    candidates: list[tuple[int, np.ndarray, np.ndarray]] = []  # (inliers, mask, normal)
     for i in range(len(pts)):
         for j in range(i + 1, len(pts)):
             d = pts[j] - pts[i]
@@ -180,15 +187,46 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
             nrm = np.array([-d[1], d[0]]) / norm
             inl = np.abs((pts - pts[i]) @ nrm) < tol
             count = int(inl.sum())
-            if count < 2 or (best is not None and count <= best[0]):
+            if count < 2:
                 continue
             if lm_dir is not None and not _ray_crosses(cam, lm_dir, pts[inl], nrm, pts[i]):
                 continue
-            best = (count, inl)
-    if best is None:
+            candidates.append((count, inl, nrm))
+    if not candidates:
         return FaceEstimate(False)
-    count, inl = best
-    sel = pts[inl]
+    # the most inliers, first found on ties (as a plain RANSAC would keep)
+    best = max(candidates, key=lambda c: c[0])
+    if table_half_width is not None and lm_dir is not None and best[0] >= 3:
+        # the other face of a corner: at right angles (within 15 degrees)
+        others = [c for c in candidates
+                  if abs(float(c[2] @ best[2])) < math.sin(math.radians(15)) and c[0] >= 3]
+        if others:
+            other = max(others, key=lambda c: c[0])
+            f1 = _refit(pts[best[1]], cam, lm_dir, setback, best[0])
+            f2 = _refit(pts[other[1]], cam, lm_dir, setback, other[0])
+            r1 = _corner_residual(f1, f2, cam, lm_dir, setback, table_half_width)
+            r2 = _corner_residual(f2, f1, cam, lm_dir, setback, table_half_width)
+            return f2 if r2 < r1 else f1
+    return _refit(pts[best[1]], cam, lm_dir, setback, best[0])
+
+
+def _corner_residual(front: FaceEstimate, side: FaceEstimate, cam: np.ndarray,
+                     lm_dir: np.ndarray, setback: float, half_width: float) -> float:
+    """How badly "``front`` is the front face, ``side`` a side face" explains the bearing:
+    the landmark placed ``setback`` behind ``front`` on the bearing line should stand
+    ``half_width`` inside ``side``."""
+    nf = np.array([math.cos(front.normal), math.sin(front.normal)])
+    ns = np.array([math.cos(side.normal), math.sin(side.normal)])
+    denom = float(lm_dir @ nf)
+    if denom < 1e-6:
+        return math.inf
+    landmark = cam + lm_dir * ((front.distance + setback - float(cam @ nf)) / denom)
+    return abs(float(landmark @ ns) - side.distance - half_width)
+
+
+def _refit(sel: np.ndarray, cam: np.ndarray, lm_dir: np.ndarray | None, setback: float,
+           count: int) -> FaceEstimate:
+    """Total-least-squares line through ``sel``; the landmark's offset along it."""
     centre = sel.mean(axis=0)
     _, _, vt = np.linalg.svd(sel - centre)
     normal = np.array([-vt[0][1], vt[0][0]])
@@ -228,7 +266,7 @@ def dock_observation(world: World, percept: NavPercept) -> np.ndarray:
         lm, cam_x = percept.forward, g.forward_camera_x
     face = fit_face(percept.ranges, lm.bearing_deg if lm.in_sight else None,
                     g.base_length / 2, g.base_width / 2, camera_x=cam_x,
-                    setback=world.landmark_setback)
+                    setback=world.landmark_setback, table_half_width=world.table.width / 2)
     bearing = math.radians(lm.bearing_deg) if lm.in_sight else 0.0
     bump = 1.0 if percept.bumper else 0.0
     if not face.found:
