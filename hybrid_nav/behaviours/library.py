@@ -169,7 +169,8 @@ class Approach(LibraryBehaviour):
     """Hand control to the approach controller (line 7: the neural actor-critic's place).
 
     Reads /percept. Writes /phase. Each tick: approach observation -> controller -> drive.
-    Always RUNNING: the tree decides when the approach is over (at_table) or lost.
+    Always RUNNING: the tree decides when the approach is over (at_table) or lost. The
+    controller is reset on entry unless it is searching for the landmark it just lost.
     """
 
     phase = "approach"
@@ -179,7 +180,10 @@ class Approach(LibraryBehaviour):
 
     def on_start(self) -> None:
         self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context())
+        # back from a search the wander branch handed to this controller: it keeps its memory
+        # of the landmark (a flickering sighting must not wipe it); otherwise start afresh
+        if not getattr(self._ctrl, "searching", False):
+            self._ctrl.reset(self.ctx.control_context())
 
     def step(self) -> Status:
         obs = self.ctx.approach_obs(self.percept())
