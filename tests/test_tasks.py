@@ -150,3 +150,18 @@ def test_face_fit_tells_the_front_from_the_side_at_a_corner(dock_env):
     obs = dock_observation(w, dock_env.sensors.sense(forward=True))
     # the front face's normal points along the table's +x: -73.2 degrees from the heading
     assert abs(math.degrees(float(obs[1])) + 73.2) < 4.0
+
+
+def test_face_fit_ignores_a_box_standing_in_line_with_the_face():
+    """A distractor 2 m away whose face lies (almost) on the table face's line must not join
+    the fit: the face is an unbroken run of hits (rays measured in the distractors scene)."""
+    from hybrid_nav.sim.robot import RangeReading, Robot
+
+    near = [2.0, 2.0, 2.0, 2.0, 2.0, 1.923, 0.489, 0.493, 0.51, 0.542, 0.595] + [2.0] * 8
+    with_box = list(near)
+    with_box[1] = 1.988  # the ray at -80 degrees hits the distractor
+    fits = [fit_face(RangeReading(Robot.RAY_BEARINGS_DEG.copy(), np.array(d), 2.0),
+                     math.degrees(-0.172), 0.3, 0.25, camera_x=-0.18, setback=0.527,
+                     table_half_width=0.4) for d in (near, with_box)]
+    assert fits[0].inliers == fits[1].inliers == 5
+    assert fits[1].normal == pytest.approx(fits[0].normal, abs=1e-9)

@@ -156,7 +156,8 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
              tol: float = 0.03, table_half_width: float | None = None) -> FaceEstimate:
     """Find the table face: the straight run of ray hits that the landmark's bearing crosses.
 
-    A deterministic RANSAC: every pair of hit points proposes a line; lines crossed by the
+    A deterministic RANSAC: every pair of hit points proposes a line, whose inliers are the hits
+    within ``tol`` of it in one unbroken run (:func:`_contiguous_run`); lines crossed by the
     landmark bearing (when one is given) within the span of their inliers are kept; the one with
     most inliers wins and is refitted by total least squares (SVD). The landmark's bearing is
     measured from the camera at ``(camera_x, 0)`` in the robot frame; the landmark stands
@@ -185,7 +186,7 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
             if norm < 0.05:
                 continue
             nrm = np.array([-d[1], d[0]]) / norm
-            inl = np.abs((pts - pts[i]) @ nrm) < tol
+            inl = _contiguous_run(pts, np.abs((pts - pts[i]) @ nrm) < tol, nrm, i)
             count = int(inl.sum())
             if count < 2:
                 continue
@@ -208,6 +209,27 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
             r2 = _corner_residual(f2, f1, cam, lm_dir, setback, table_half_width)
             return f2 if r2 < r1 else f1
     return _refit(pts[best[1]], cam, lm_dir, setback, best[0])
+
+
+def _contiguous_run(pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray,
+                    seed: int) -> np.ndarray:
+    """The inliers in one unbroken run with point ``seed``: a line through the table's face and
+    a box that happens to stand in line with it are two runs, not one face.
+
+    Neighbouring hits along the line may be apart by the rays' spacing (10 degrees) at their
+    range, doubled for oblique incidence: a gap wider than 0.2 + 0.4 x range breaks the run.
+    """
+    idx = np.flatnonzero(inliers)
+    tangent = np.array([-nrm[1], nrm[0]])
+    order = idx[np.argsort(pts[idx] @ tangent)]
+    along = pts[order] @ tangent
+    ranges = np.hypot(pts[order, 0], pts[order, 1])
+    breaks = np.diff(along) > 0.2 + 0.4 * np.maximum(ranges[1:], ranges[:-1])
+    run_id = np.concatenate([[0], np.cumsum(breaks)])
+    mine = run_id[int(np.flatnonzero(order == seed)[0])]
+    out = np.zeros_like(inliers)
+    out[order[run_id == mine]] = True
+    return out
 
 
 def _corner_residual(front: FaceEstimate, side: FaceEstimate, cam: np.ndarray,
