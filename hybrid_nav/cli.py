@@ -5,7 +5,7 @@ Sub-commands live beside the code they drive:
 :mod:`hybrid_nav.runner.evaluate` (eval) and
 :mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
 ``add_parsers(subparsers)`` adds its commands and sets ``func`` on them. A user's mistake
-(:class:`hybrid_nav.scenario.ScenarioError` or :class:`UsageError`) prints one line and exits 2.
+(any :class:`hybrid_nav.errors.HybridNavError`) prints one line and exits 2.
 """
 
 from __future__ import annotations
@@ -14,11 +14,9 @@ import argparse
 import sys
 
 from hybrid_nav import __version__
-from hybrid_nav.scenario import ScenarioError
+from hybrid_nav.errors import HybridNavError, UsageError
 
-
-class UsageError(Exception):
-    """A user's mistake on the command line: one line, exit status 2."""
+__all__ = ["UsageError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ScenarioError, UsageError) as exc:
+    except HybridNavError as exc:
         print(f"hybrid-nav: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

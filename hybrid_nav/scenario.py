@@ -38,6 +38,7 @@ from pydantic import (
     model_validator,
 )
 
+from hybrid_nav.errors import HybridNavError
 from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour
 
 ROBOT_BASE_SIZE = (0.60, 0.50)
@@ -45,7 +46,7 @@ ROBOT_BASE_SIZE = (0.60, 0.50)
 for checking a fixed ``robot.start`` against the bodies in the arena."""
 
 
-class ScenarioError(Exception):
+class ScenarioError(HybridNavError):
     """A user's mistake in a scenario file: the message is one line naming file, key and line."""
 
 

@@ -34,7 +34,7 @@ def _check_controllers(scenario: Scenario) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from hybrid_nav.cli import UsageError
+    from hybrid_nav.errors import UsageError
     from hybrid_nav.runner import run_scenario
 
     scenario, _ = _load(args.scenario)
@@ -64,7 +64,7 @@ def cmd_tree(args: argparse.Namespace) -> int:
         else:
             sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return 0
-    from hybrid_nav.cli import UsageError
+    from hybrid_nav.errors import UsageError
 
     out = args.out or f"tree.{fmt}"
     try:

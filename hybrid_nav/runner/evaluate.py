@@ -81,7 +81,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from hybrid_nav.cli import UsageError
+    from hybrid_nav.errors import UsageError
 
     names = [n for p, n in available(args.task)]
     if args.controller not in names:

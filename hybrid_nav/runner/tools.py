@@ -74,7 +74,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
 # ------------------------------------------------------------------------------------ helpers
 def _usage(msg: str) -> Exception:
-    from hybrid_nav.cli import UsageError
+    from hybrid_nav.errors import UsageError
 
     return UsageError(msg)
 

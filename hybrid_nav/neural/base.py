@@ -1,0 +1,165 @@
+"""The learner contract, and the registry of learners by name.
+
+A learner is one class in one file of ``neural/``, readable top to bottom, with a config
+dataclass at the top whose defaults are the shipped configuration (a comment on every choice the
+seed leaves open). The trainer (``neural/train.py``, behind ``hybrid-nav train``) and the learned
+controller (``neural/controller.py``, behind the controller registry) drive every learner through
+this interface only::
+
+    learner = SomeLearner(config, obs_layout, rng)
+    learner.reset()                                    # an episode starts
+    action = learner.act(obs, explore=True)            # the env's action (np.ndarray)
+    learner.observe(Transition(obs, action, r, obs2, terminated, truncated, info))
+    learner.end_episode(info)
+    weights = learner.state_dict(); learner.load_state_dict(weights)
+    extra = learner.extra_state(); learner.load_extra_state(extra)   # JSON: rng, schedules
+
+Learners never read ground truth: ``info`` carries only what the task reports for scoring
+(``is_success``); shaping a learner with privileged ``info`` keys is for ``*_oracle`` learners.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import yaml
+
+from hybrid_nav.errors import ConfigError, UsageError
+
+LEARNERS: dict[str, str] = {
+    # name: "module:Class" (imported only when used, so listing names imports no torch)
+}
+"""Learner name -> entry point. A new learner is one class and one line here."""
+
+
+@dataclass
+class Transition:
+    """One environment step as the learner sees it."""
+
+    obs: np.ndarray
+    action: np.ndarray
+    reward: float
+    next_obs: np.ndarray
+    terminated: bool
+    truncated: bool
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class Learner:
+    """Base class of every learner (see the module docstring for the call sequence)."""
+
+    name: ClassVar[str] = ""
+    tasks: ClassVar[tuple[str, ...]] = ()
+    """The tasks (``approach``, ``dock``, ...) this learner can be trained on."""
+    Config: ClassVar[type] = object
+    """A dataclass; its defaults reproduce the shipped checkpoint."""
+
+    def __init__(self, config: Any, obs_layout: list[str], rng: np.random.Generator) -> None:
+        self.config = config
+        self.obs_layout = list(obs_layout)
+        self.rng = rng
+
+    def reset(self) -> None:
+        """An episode starts (clear traces, remember nothing of the last one)."""
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        raise NotImplementedError
+
+    def observe(self, t: Transition) -> dict[str, float]:
+        """Learn from one step (online). Returns scalars worth logging (e.g. ``td_error``)."""
+        return {}
+
+    def end_episode(self, info: dict[str, Any]) -> None:
+        """An episode ended (decay schedules, off-line updates)."""
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
+        raise NotImplementedError
+
+    def extra_state(self) -> dict[str, Any]:
+        """JSON-able state beyond the weights that resuming needs (generator, schedules)."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_extra_state(self, extra: dict[str, Any]) -> None:
+        if "rng" in extra:
+            self.rng.bit_generator.state = extra["rng"]
+
+
+def learner_class(name: str) -> type[Learner]:
+    """The learner registered as ``name``; a one-line :class:`UsageError` names the choices."""
+    try:
+        entry = LEARNERS[name]
+    except KeyError:
+        raise UsageError(f"unknown learner '{name}'; expected one of "
+                         f"{', '.join(sorted(LEARNERS)) or 'none'}") from None
+    module, cls = entry.split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(cls: type, values: dict[str, Any], where: str = "config") -> Any:
+    """Build config dataclass ``cls`` from ``values`` (unknown keys are a ConfigError)."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{unknown[0]}' for {cls.__name__}; expected one "
+                          f"of {', '.join(sorted(names))}")
+    return cls(**values)
+
+
+def apply_overrides(config: Any, overrides: list[str]) -> Any:
+    """``--set KEY=VALUE`` on a config dataclass: VALUE is YAML (``0.1``, ``true``, ``[1, 2]``)
+    and must match the field's current type; an unknown key or a wrong type is a ConfigError."""
+    fields = {f.name: f for f in dataclasses.fields(config)}
+    changes: dict[str, Any] = {}
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"--set {item}: expected KEY=VALUE")
+        if key not in fields:
+            raise ConfigError(f"--set {key}: unknown option of {type(config).__name__}; "
+                              f"expected one of {', '.join(sorted(fields))}")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: could not read value '{raw}'") from None
+        current = getattr(config, key)
+        value = _coerce(key, value, current)
+        changes[key] = value
+    return dataclasses.replace(config, **changes)
+
+
+def _coerce(key: str, value: Any, current: Any) -> Any:
+    if current is None or value is None:
+        return value
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"--set {key}: expected true or false, got {value!r}")
+        return value
+    if isinstance(current, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"--set {key}: expected an integer, got {value!r}")
+        return value
+    if isinstance(current, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"--set {key}: expected a number, got {value!r}")
+        return float(value)
+    if isinstance(current, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"--set {key}: expected a string, got {value!r}")
+        return value
+    if isinstance(current, (list, tuple)):
+        if not isinstance(value, list):
+            raise ConfigError(f"--set {key}: expected a list, got {value!r}")
+        return type(current)(value)
+    return value
