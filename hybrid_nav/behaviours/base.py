@@ -8,6 +8,7 @@ Blackboard keys (all absolute):
 ``/forward_landmark`` summary of the forward-camera landmark observation (docking)
 ``/phase``            name of the phase whose behaviour ran last
 ``/failure``          the last semantic failure code (``None`` until something fails)
+``/failure_detail``   why: the failing behaviour's reason string (e.g. ``not docked after 40 s``)
 ``/sensor_check``     the last Phase IV verdict ``{ok, reasons, distance_m, face_deg, bearing_deg}``
 """
 
@@ -21,7 +22,8 @@ from py_trees.common import Access, Status
 from hybrid_nav.behaviours.context import EpisodeContext
 from hybrid_nav.behaviours.registry import BehaviourParams
 
-KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "sensor_check")
+KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
+        "sensor_check")
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:
@@ -54,8 +56,10 @@ class LibraryBehaviour(py_trees.behaviour.Behaviour):
         return self.bb.get("/episode")
 
     def fail(self, code: str, message: str = "") -> Status:
-        """Record the semantic failure ``code`` and return FAILURE."""
+        """Record the semantic failure ``code`` and its reason (``/failure_detail``: the message,
+        else the code) and return FAILURE."""
         self.bb.set("/failure", code)
+        self.bb.set("/failure_detail", message or code)
         self.feedback_message = f"{code}: {message}" if message else code
         return Status.FAILURE
 

@@ -41,9 +41,11 @@ class SimTimeout(py_trees.decorators.Decorator):
             self.timed_out = True
             if self.decorated.status == Status.RUNNING:
                 self.decorated.stop(Status.INVALID)
+            self.feedback_message = f"timed out after {self.seconds:g} sim s"
             if self.failure:
                 py_trees.blackboard.Blackboard.set("/failure", self.failure)
-            self.feedback_message = f"timed out after {self.seconds:g} sim s"
+                py_trees.blackboard.Blackboard.set(
+                    "/failure_detail", f"{self.name}: {self.feedback_message}")
             self.stop(Status.FAILURE)
             yield self
             return

@@ -1,7 +1,9 @@
 """Episode loop, recording (results.json, ticks.jsonl), tree dumps and plots.
 
 ``run_scenario(scenario, episodes, seed, out)`` runs the episodes of a loaded scenario and
-writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`).
+writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`); with ``plots`` also
+``timeline_I.png`` (phases over time) and ``path_I.png`` (the robot's path from above, coloured
+by phase, faults marked) per episode.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
 
     from hybrid_nav.behaviours import scenario_tree
     from hybrid_nav.runner.episode import episode_seeds, run_episode
-    from hybrid_nav.runner.plots import write_timeline
+    from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
         write_results,
@@ -44,7 +46,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                dynamic_ncols=True)
     try:
         for i, s in enumerate(seeds):
-            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks)
+            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
+                              top_view=plots and out_dir is not None)
             results.append(res.as_dict())
             ticks.extend(res.ticks)
             successes += int(res.success)
@@ -54,6 +57,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                     write_ticks(out_dir, ticks)
                 if plots:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
+                    write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
+                                   res.top_view, scenario.world.arena.size, scenario.name)
             bar.set_postfix(success=f"{successes}/{i + 1}", last=res.failure or "ok",
                             rtf=f"{res.real_time_factor:.1f}")
             bar.update(1)

@@ -47,6 +47,41 @@ def cmd_run(args: argparse.Namespace) -> int:
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
           f" outputs in {out}")
+    summary = failure_summary(doc["episodes"])
+    if summary:
+        print(summary)
+    return 0
+
+
+def failure_summary(episodes: list[dict]) -> str:
+    """Failed episodes counted per failure code and, under each, per reason (failure_detail)."""
+    from collections import Counter
+
+    failed = [e for e in episodes if not e["success"]]
+    if not failed:
+        return ""
+    lines = ["failures:"]
+    codes = Counter(e["failure"] for e in failed)
+    for code, n in codes.most_common():
+        lines.append(f"  {code}: {n}")
+        reasons = Counter(e.get("failure_detail") or code for e in failed if e["failure"] == code)
+        for reason, m in reasons.most_common():
+            lines.append(f"    {m} x {reason}")
+    return "\n".join(lines)
+
+
+def cmd_sample_worlds(args: argparse.Namespace) -> int:
+    from hybrid_nav.errors import UsageError
+    from hybrid_nav.sim.sampling import sample_scenarios, write_scenarios
+
+    if args.n < 1:
+        raise UsageError("--n: expected a positive number of worlds")
+    if args.episodes < 1:
+        raise UsageError("--episodes: expected a positive number of episodes")
+    scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
+    paths = write_scenarios(scenarios, args.out)
+    print(f"wrote {len(paths)} sampled scenarios (sampler seeds {args.seed}.."
+          f"{args.seed + args.n - 1}) to {args.out}")
     return 0
 
 
@@ -149,6 +184,16 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="as JSON")
     p.add_argument("--markdown", action="store_true", help="as Markdown (for the README)")
     p.set_defaults(func=cmd_behaviours)
+
+    p = sub.add_parser("sample-worlds", help="write N random valid scenario files",
+                       description="Sample N random worlds (arena, table pose, landmark colour, "
+                       "obstacles, distractors, decoys) as scenario YAML files; world i comes "
+                       "from sampler seed S + i.")
+    p.add_argument("--n", type=int, required=True, help="number of worlds")
+    p.add_argument("--seed", type=int, default=0, help="first sampler seed (default 0)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--episodes", type=int, default=1, help="episodes per scenario file")
+    p.set_defaults(func=cmd_sample_worlds)
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")
     p.add_argument("scenario", help="scenario YAML file")

@@ -46,6 +46,12 @@ class EpisodeResult:
     wall_seconds: float
     failure: str | None
     ticks: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    failure_detail: str | None = None
+    """Why it failed: the failing behaviour's reason string (``/failure_detail``)."""
+    path: list[tuple[float, float, float, str | None]] = field(default_factory=list, repr=False)
+    """The robot's true path, one ``(t, x, y, phase)`` per tick (ground truth, for figures)."""
+    top_view: Any = field(default=None, repr=False)
+    """A top-down image of the arena at the start (``run_episode(top_view=True)``)."""
 
     @property
     def real_time_factor(self) -> float:
@@ -60,6 +66,7 @@ class EpisodeResult:
             "wall_seconds": round(self.wall_seconds, 4),
             "real_time_factor": round(self.real_time_factor, 3),
             "failure": self.failure,
+            "failure_detail": self.failure_detail,
         }
 
 
@@ -89,8 +96,11 @@ def _round(v: Any) -> Any:
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                ) -> EpisodeResult:
-    """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error."""
+                top_view: bool = False) -> EpisodeResult:
+    """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
+
+    With ``top_view`` the result carries a top-down image of the arena at the start (for the
+    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`)."""
     from hybrid_nav.sim.world import World
 
     rng = np.random.default_rng(seed)
@@ -102,6 +112,11 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             world.place_can(world.random_can_offset(rng))
         world.step(1)
         world.reset_clock()
+        top_image = None
+        if top_view:
+            from hybrid_nav.sim.camera import render_top_view
+
+            top_image = render_top_view(world.client, scenario.world.arena.size)
         period = 1.0 / tick_hz
         ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period)
         reset_blackboard(ctx)
@@ -111,6 +126,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
         ticks: list[dict[str, Any]] = []
+        path: list[tuple[float, float, float, str | None]] = []
         lifted_since: float | None = None
         success = False
         failure: str | None = None
@@ -125,8 +141,9 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             ctx.begin_tick()
             tree.tick()
             status = root.status
+            x, y, yaw = world.robot.pose()
+            path.append((round(t, 3), round(x, 4), round(y, 4), bb.get("/phase")))
             if record_ticks:
-                x, y, yaw = world.robot.pose()
                 ticks.append({
                     "episode": index, "tick": k, "t": round(t, 4), "status": status.name,
                     "running": running_path(root), "phase": bb.get("/phase"),
@@ -148,20 +165,26 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 _pace(wall0, world.time)
             if status in (Status.SUCCESS, Status.FAILURE):
                 break
+        detail: str | None = None
         if status == Status.FAILURE:
             failure = bb.get("/failure") or "UNKNOWN"
+            detail = bb.get("/failure_detail")
+        elif failure == "SIM_TIMEOUT":
+            detail = f"{max_sim:g} sim s reached in phase {bb.get('/phase')}"
         ctx.close_segments("INTERRUPTED" if failure == "SIM_TIMEOUT" else status.name)
         if success:
-            failure = None
+            failure = detail = None
         elif failure is None:
             failure = "GRASP_SLIPPED"
+            detail = "the tree finished but the can was not held lifted for 1 s"
         sim_s = world.time
         phases = [seg.as_dict() for seg in ctx.segments]
     finally:
         world.close()
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
-                         failure, ticks)
+                         failure, ticks, failure_detail=detail or failure, path=path,
+                         top_view=top_image)
 
 
 def _pace(wall0: float, sim_t: float) -> None:

@@ -2,7 +2,8 @@
 
 ``results.json``: ``scenario``, ``success_rate`` and ``episodes`` (per episode ``seed``,
 ``success``, ``phases`` ``[{name, start_s, end_s, status}]``, ``sim_seconds``,
-``wall_seconds``, ``real_time_factor``, ``failure``).
+``wall_seconds``, ``real_time_factor``, ``failure``, ``failure_detail``: the failing
+behaviour's reason, e.g. ``DOCK_FAILED`` / ``not docked after 40 s``; None on success).
 ``ticks.jsonl``: one JSON object per tick (episode, tick, t, status, running, phase,
 landmark, forward_landmark, failure, pose).
 ``tree.dot`` / ``tree.svg`` / ``tree.png``: the py_trees display of the tree (svg and png need

@@ -1,0 +1,110 @@
+"""The lecture tree on freshly sampled worlds (issue 7): does it work where it was not tuned?
+
+Samples ``--worlds`` scenarios with :mod:`hybrid_nav.sim.sampling` (world ``i`` from sampler
+seed ``--seed + i``), runs ``--episodes`` episodes in each (random robot starts from the
+world's own seeds) with the given controllers, and prints one JSON document: success rate,
+episodes, a count per failure code and per failure reason (``failure_detail``, numbers
+replaced by ``#``), median real-time factor and the per-world results. ``--jobs 2`` runs worlds
+in two processes (wall time only; every figure is the same).
+
+Tuned on sampler seeds 0-199; report on held-out seeds from 1000:
+
+    python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 1000 --jobs 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import re
+import statistics
+import sys
+import time
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
+
+
+def reason_class(detail: str | None) -> str | None:
+    """A failure reason with its numbers replaced by ``#``, for counting."""
+    if detail is None:
+        return None
+    return re.sub(r"-?\d+(\.\d+)?", "#", detail)
+
+
+def run_world(job: tuple[int, int, dict[str, str]]) -> dict[str, Any]:
+    """All episodes of one sampled world (a worker process's unit of work)."""
+    from hybrid_nav.runner.episode import episode_seeds, run_episode
+
+    seed, episodes, controllers = job
+    data = sample_scenario(seed, controllers=controllers, episodes=episodes)
+    scenario = to_scenario(data)
+    eps = []
+    for i, s in enumerate(episode_seeds(seed, episodes)):
+        res = run_episode(scenario, s, index=i, record_ticks=False)
+        eps.append({"seed": s, "success": res.success, "failure": res.failure,
+                    "failure_detail": res.failure_detail,
+                    "sim_seconds": round(res.sim_seconds, 2),
+                    "real_time_factor": round(res.real_time_factor, 2)})
+    w = data["world"]
+    return {"world_seed": seed, "arena": w["arena"]["size"], "table": w["table"],
+            "landmark": w["landmark"]["colour"],
+            "counts": {k: len(w.get(k, [])) for k in ("obstacles", "distractors", "decoys")},
+            "successes": sum(e["success"] for e in eps), "episodes": eps}
+
+
+def parse_controllers(text: str) -> dict[str, str]:
+    out = {"approach": "scripted", "dock": "scripted", "grasp": "ik"}
+    for part in filter(None, text.split(",")):
+        phase, _, name = part.partition("=")
+        if phase not in out or not name:
+            raise SystemExit(f"--controllers: expected phase=name pairs for approach, dock, "
+                             f"grasp; got {part!r}")
+        out[phase] = name
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--worlds", type=int, default=50)
+    ap.add_argument("--episodes", type=int, default=2, help="episodes per world")
+    ap.add_argument("--seed", type=int, default=1000, help="first sampler seed")
+    ap.add_argument("--controllers", default="approach=scripted,dock=scripted,grasp=ik")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    args = ap.parse_args(argv)
+    controllers = parse_controllers(args.controllers)
+    jobs = [(world_seed(args.seed, i), args.episodes, controllers) for i in range(args.worlds)]
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with get_context("spawn").Pool(args.jobs) as pool:
+            worlds = pool.map(run_world, jobs, chunksize=1)
+    else:
+        worlds = [run_world(j) for j in jobs]
+    eps = [e for w in worlds for e in w["episodes"]]
+    ok = sum(e["success"] for e in eps)
+    rtf = [e["real_time_factor"] for e in eps]
+    fails = [e for e in eps if not e["success"]]
+    print(json.dumps({
+        "bench": "generalise", "sampler_seeds": [args.seed, args.seed + args.worlds - 1],
+        "worlds": args.worlds, "episodes": len(eps), "controllers": controllers,
+        "success_rate": round(ok / len(eps), 4) if eps else 0.0,
+        "failures": dict(collections.Counter(e["failure"] for e in fails)),
+        "failure_reasons": dict(collections.Counter(
+            f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
+        "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
+        "wall_seconds": round(time.perf_counter() - t0, 1),
+        "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
+        "per_world": worlds,
+    }, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

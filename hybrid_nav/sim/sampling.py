@@ -1,0 +1,285 @@
+"""A seeded sampler of valid random worlds (scenario dicts), for testing where nothing was tuned.
+
+Pure Python and numpy (no PyBullet): :func:`sample_scenario` draws one scenario from a seeded
+``numpy.random.Generator`` and checks it with :func:`hybrid_nav.scenario.parse_scenario`, so
+every sampled world passes the same validation a user's file does. World ``i`` of a run seeded
+``S`` is drawn from seed ``S + i`` alone (:func:`world_seed`), so a world does not depend on
+how many were asked for, and "sampler seeds 0-199" names exactly 200 worlds.
+
+What is drawn (:class:`SamplerConfig`):
+
+* the arena, each side independently in 4.5..10 m;
+* the table anywhere at any yaw, its footprint at least 0.8 m from every wall, and its
+  *docking area* (the floor in front of its face where the robot stages, turns and docks)
+  inside the arena and free of every other body;
+* the landmark: a named colour or a random saturated RGB;
+* 0-6 obstacles, 0-4 distractors, 0-2 decoys (table-grey blocks lower than the table), each
+  kept a robot's width clear of the others so the table stays reachable;
+* distractor colours: about half are *near hues* of the landmark (orange or pink beside red,
+  teal beside green or cyan...), the rest any hue. None is closer in hue to the landmark than
+  :attr:`SamplerConfig.min_hue_separation` (OpenCV hue units, 0..180): the landmark detector
+  accepts ``hue_tol = 12`` units either side of the landmark's hue, and 8 units more keep a
+  distractor out of that window under shading and anti-aliased edges. A colour closer than that
+  would be the landmark's colour to any camera: it is a decoy, not a distractor;
+* the robot start is ``random`` (each episode draws a collision-free pose from its own seed).
+"""
+
+from __future__ import annotations
+
+import colorsys
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour, rgb_to_hsv_target
+from hybrid_nav.scenario import Scenario, _Rect, parse_scenario
+
+
+@dataclass
+class SamplerConfig:
+    """Bounds of the sampled worlds (metres, degrees, counts)."""
+
+    arena_side_m: tuple[float, float] = (4.5, 10.0)
+    table_wall_margin_m: float = 0.8
+    """Smallest gap between the table's footprint and any wall."""
+    table_size: tuple[float, float, float] = (0.6, 0.8, 0.45)
+    dock_area_depth_m: float = 1.4
+    """Depth of the free floor in front of the table's face (staging at 0.5 m from the face,
+    plus room for the base to turn there)."""
+    dock_area_margin_m: float = 0.3
+    """How much wider than the table the free docking area is, on each side."""
+    dock_area_wall_margin_m: float = 0.1
+    obstacles: tuple[int, int] = (0, 6)
+    obstacle_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = (
+        (0.2, 0.7), (0.2, 0.7), (0.3, 0.8))
+    distractors: tuple[int, int] = (0, 4)
+    distractor_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = (
+        (0.2, 0.4), (0.2, 0.4), (0.4, 0.8))
+    decoys: tuple[int, int] = (0, 2)
+    decoy_height_m: tuple[float, float] = (0.2, 0.35)
+    passage_m: float = 0.7
+    """Smallest gap between any two bodies on the floor (the base is 0.5 m wide)."""
+    named_landmark_p: float = 0.5
+    """Probability that the landmark is a named colour (else a random saturated RGB)."""
+    near_hue_p: float = 0.5
+    """Probability that a distractor takes a hue near the landmark's."""
+    min_hue_separation: float = 20.0
+    """OpenCV hue units (0..180) between a distractor's hue and the landmark's, at least."""
+    near_hue_band: float = 14.0
+    """A near hue lies within this many units beyond ``min_hue_separation``."""
+    max_tries: int = 200
+    max_sim_seconds: float = 180.0
+
+
+def world_seed(seed: int, index: int) -> int:
+    """The sampler seed of world ``index`` in a run seeded ``seed``: ``seed + index``."""
+    return int(seed) + int(index)
+
+
+def hue_distance(a: float, b: float) -> float:
+    """Circular distance between two OpenCV hues (0..180)."""
+    d = abs(a - b) % 180.0
+    return min(d, 180.0 - d)
+
+
+def _hsv_rgb(hue_cv: float, s: float, v: float) -> list[float]:
+    r, g, b = colorsys.hsv_to_rgb((hue_cv % 180.0) / 180.0, s, v)
+    return [round(float(c), 3) for c in (r, g, b)]
+
+
+def _landmark_colour(rng: np.random.Generator, cfg: SamplerConfig) -> str | list[float]:
+    if rng.random() < cfg.named_landmark_p:
+        return str(rng.choice(list(NAMED_COLOURS)))
+    return _hsv_rgb(rng.uniform(0, 180), rng.uniform(0.8, 0.92), rng.uniform(0.8, 0.92))
+
+
+def _distractor_colour(rng: np.random.Generator, landmark_hue: float,
+                       cfg: SamplerConfig) -> list[float]:
+    """A saturated colour whose hue is at least ``min_hue_separation`` from the landmark's:
+    near (just beyond the margin, either side) or anywhere else."""
+    sep = cfg.min_hue_separation
+    if rng.random() < cfg.near_hue_p:
+        hue = landmark_hue + rng.choice([-1.0, 1.0]) * (sep + rng.uniform(0, cfg.near_hue_band))
+    else:
+        hue = landmark_hue + sep + rng.uniform(0, 180.0 - 2 * sep)
+    return _hsv_rgb(hue, rng.uniform(0.6, 0.92), rng.uniform(0.7, 0.92))
+
+
+def _inside(rect: _Rect, half_w: float, half_d: float, margin: float) -> bool:
+    """Whether an oriented rectangle lies inside the arena with ``margin`` to every wall."""
+    ex = rect._radius_along((1.0, 0.0))
+    ey = rect._radius_along((0.0, 1.0))
+    cx, cy = rect.centre
+    return abs(cx) + ex <= half_w - margin and abs(cy) + ey <= half_d - margin
+
+
+def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
+                  cfg: SamplerConfig) -> tuple[dict[str, Any], _Rect, _Rect] | None:
+    depth, width, _ = cfg.table_size
+    for _ in range(cfg.max_tries):
+        yaw = float(rng.uniform(-180.0, 180.0))
+        x = float(rng.uniform(-half_w, half_w))
+        y = float(rng.uniform(-half_d, half_d))
+        table = _Rect((x, y), (depth, width), yaw)
+        if not _inside(table, half_w, half_d, cfg.table_wall_margin_m):
+            continue
+        # the docking area: the floor in front of the face (the table's local -x side)
+        a = math.radians(yaw)
+        along = depth / 2 + cfg.dock_area_depth_m / 2
+        centre = (x - along * math.cos(a), y - along * math.sin(a))
+        area = _Rect(centre, (cfg.dock_area_depth_m, width + 2 * cfg.dock_area_margin_m), yaw)
+        if not _inside(area, half_w, half_d, cfg.dock_area_wall_margin_m):
+            continue
+        # the validator checks the table by its footprint circle
+        r = 0.5 * math.hypot(depth, width)
+        if abs(x) + r > half_w or abs(y) + r > half_d:
+            continue
+        spec = {"position": [round(x, 3), round(y, 3)], "yaw_deg": round(yaw, 2)}
+        return spec, table, area
+    return None
+
+
+def _place(rng: np.random.Generator, half_w: float, half_d: float, size: tuple[float, ...],
+           yawed: bool, keep_clear: list[_Rect], cfg: SamplerConfig,
+           table_centre: tuple[float, float], table_radius: float) -> tuple[_Rect, float] | None:
+    """A free floor position for a body of ``size``: inside the arena, ``passage_m`` clear of
+    every rectangle in ``keep_clear`` and of the table's footprint circle (as validated)."""
+    radius = 0.5 * math.hypot(size[0], size[1]) + 0.01  # + rounding to mm
+    for _ in range(cfg.max_tries):
+        yaw = float(rng.uniform(-180.0, 180.0)) if yawed else 0.0
+        x = float(rng.uniform(-half_w + radius, half_w - radius))
+        y = float(rng.uniform(-half_d + radius, half_d - radius))
+        if math.dist((x, y), table_centre) < radius + table_radius + 0.05:
+            continue
+        grown = _Rect((x, y), size, yaw, margin=cfg.passage_m / 2)
+        if any(grown.overlaps(_grow(o, cfg.passage_m / 2)) for o in keep_clear):
+            continue
+        return _Rect((x, y), size, yaw), yaw
+    return None
+
+
+def _grow(rect: _Rect, margin: float) -> _Rect:
+    out = _Rect(rect.centre, (0.0, 0.0), 0.0)
+    out.half = (rect.half[0] + margin, rect.half[1] + margin)
+    out.axes = rect.axes
+    return out
+
+
+def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> dict[str, Any]:
+    """One random world (the ``world:`` mapping of a scenario), drawn from ``rng``."""
+    cfg = cfg or SamplerConfig()
+    for _ in range(cfg.max_tries):
+        w = float(rng.uniform(*cfg.arena_side_m))
+        d = float(rng.uniform(*cfg.arena_side_m))
+        placed = _sample_table(rng, w / 2, d / 2, cfg)
+        if placed is not None:
+            break
+    else:  # pragma: no cover - the bounds always admit a table
+        raise RuntimeError("could not place the table")
+    table_spec, table, area = placed
+    t_centre = table.centre
+    t_radius = 0.5 * math.hypot(cfg.table_size[0], cfg.table_size[1])
+    landmark = _landmark_colour(rng, cfg)
+    lm_hue = rgb_to_hsv_target(resolve_colour(landmark))[0]
+    keep_clear = [table, area]
+    world: dict[str, Any] = {
+        "arena": {"size": [round(w, 3), round(d, 3)]},
+        "robot": {"start": "random"},
+        "table": table_spec,
+        "landmark": {"colour": landmark},
+        "obstacles": [], "distractors": [], "decoys": [],
+    }
+
+    def size_from(bounds: Any) -> list[float]:
+        return [round(float(rng.uniform(*b)), 3) for b in bounds]
+
+    for _ in range(int(rng.integers(cfg.decoys[0], cfg.decoys[1] + 1))):
+        size = [cfg.table_size[0], cfg.table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)),
+                                                            3)]
+        got = _place(rng, w / 2, d / 2, size, True, keep_clear, cfg, t_centre, t_radius)
+        if got is not None:
+            rect, yaw = got
+            keep_clear.append(rect)
+            world["decoys"].append({"position": [round(rect.centre[0], 3),
+                                                 round(rect.centre[1], 3)],
+                                    "yaw_deg": round(yaw, 2), "size": size})
+    for _ in range(int(rng.integers(cfg.obstacles[0], cfg.obstacles[1] + 1))):
+        size = size_from(cfg.obstacle_size)
+        got = _place(rng, w / 2, d / 2, size, True, keep_clear, cfg, t_centre, t_radius)
+        if got is not None:
+            rect, yaw = got
+            keep_clear.append(rect)
+            world["obstacles"].append({"position": [round(rect.centre[0], 3),
+                                                    round(rect.centre[1], 3)],
+                                       "size": size, "yaw_deg": round(yaw, 2)})
+    for _ in range(int(rng.integers(cfg.distractors[0], cfg.distractors[1] + 1))):
+        size = size_from(cfg.distractor_size)
+        got = _place(rng, w / 2, d / 2, size, False, keep_clear, cfg, t_centre, t_radius)
+        if got is not None:
+            rect, _ = got
+            keep_clear.append(rect)
+            world["distractors"].append({"position": [round(rect.centre[0], 3),
+                                                      round(rect.centre[1], 3)],
+                                         "colour": _distractor_colour(rng, lm_hue, cfg),
+                                         "size": size})
+    for key in ("obstacles", "distractors", "decoys"):
+        if not world[key]:
+            del world[key]
+    return world
+
+
+def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | None = None,
+                    episodes: int = 1, controllers: dict[str, str] | None = None,
+                    tree: str | dict[str, Any] = "lecture") -> dict[str, Any]:
+    """The scenario of sampler seed ``seed`` as a plain dict (YAML-ready), validated."""
+    cfg = cfg or SamplerConfig()
+    rng = np.random.default_rng(int(seed))
+    data = {
+        "name": name or f"sampled_{int(seed)}",
+        "seed": int(seed),
+        "world": sample_world(rng, cfg),
+        "tree": tree,
+        "controllers": dict(controllers or {"approach": "scripted", "dock": "scripted",
+                                            "grasp": "ik"}),
+        "episodes": int(episodes),
+        "limits": {"max_sim_seconds": float(cfg.max_sim_seconds)},
+    }
+    parse_scenario(data, f"<sampled world {seed}>")  # a sampler bug is a ScenarioError here
+    return data
+
+
+def sample_scenarios(n: int, seed: int, cfg: SamplerConfig | None = None,
+                     **kwargs: Any) -> list[dict[str, Any]]:
+    """``n`` scenarios: world ``i`` from sampler seed ``seed + i``."""
+    return [sample_scenario(world_seed(seed, i), cfg, **kwargs) for i in range(int(n))]
+
+
+def to_scenario(data: dict[str, Any]) -> Scenario:
+    return parse_scenario(data, f"<{data.get('name', 'sampled')}>")
+
+
+def scenario_yaml(data: dict[str, Any]) -> str:
+    """The scenario as YAML (short lists inline), with a header naming its sampler seed."""
+    body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+    return f"# sampled by hybrid-nav sample-worlds (sampler seed {data['seed']})\n{body}"
+
+
+def write_scenarios(scenarios: list[dict[str, Any]], out: str | Path) -> list[Path]:
+    """Write each scenario to ``out/NAME.yaml`` (atomically)."""
+    from hybrid_nav.fileio import atomic_write_text
+
+    out = Path(out)
+    paths = []
+    for data in scenarios:
+        path = out / f"{data['name']}.yaml"
+        atomic_write_text(path, scenario_yaml(data))
+        paths.append(path)
+    return paths
+
+
+__all__ = ["SamplerConfig", "hue_distance", "sample_scenario", "sample_scenarios",
+           "sample_world", "scenario_yaml", "to_scenario", "world_seed", "write_scenarios"]
