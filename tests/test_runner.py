@@ -53,8 +53,9 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     assert set(doc) == {"scenario", "success_rate", "episodes"}
     ep = doc["episodes"][0]
     assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
-                       "real_time_factor", "failure"}
+                       "real_time_factor", "failure", "failure_detail"}
     assert ep["success"] is True and ep["failure"] is None, ep
+    assert ep["failure_detail"] is None
     assert doc["success_rate"] == 1.0
     names = [p["name"] for p in ep["phases"]]
     assert names[-4:] == ["dock", "check", "grasp", "verify"]
@@ -65,7 +66,7 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     assert {"t", "status", "running", "phase", "landmark"} <= set(ticks[0])
     assert ticks[0]["running"].startswith("lecture/")
     assert ticks[-1]["status"] == "SUCCESS"
-    for name in ("tree.dot", "timeline_0.png"):
+    for name in ("tree.dot", "timeline_0.png", "path_0.png"):
         assert (out / name).stat().st_size > 0
     import shutil
 
@@ -106,6 +107,38 @@ def test_sim_timeout_is_a_result_not_an_error(tmp_path: Path):
     assert not res.success and res.failure == "SIM_TIMEOUT"
     assert res.sim_seconds == pytest.approx(1.0)
     assert res.phases and res.phases[-1]["status"] == "INTERRUPTED"
+
+
+def test_failure_detail_reaches_results_and_summary(tmp_path: Path, capsys):
+    """A dock that must finish in 0.5 s fails: results.json says why, the run prints it, and the
+    episode's top-view path figure is written."""
+    from hybrid_nav.cli import main
+
+    path = tmp_path / "quick.yaml"
+    path.write_text(SCENARIO.format(
+        name="quick", tree="{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}"))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    ep = json.loads((out / "results.json").read_text())["episodes"][0]
+    assert ep["failure"] == "DOCK_FAILED"
+    assert ep["failure_detail"] == "not docked after 0 s" or "not docked" in ep["failure_detail"]
+    printed = capsys.readouterr().out
+    assert "DOCK_FAILED: 1" in printed and ep["failure_detail"] in printed
+    from PIL import Image
+
+    img = Image.open(out / "path_0.png")
+    assert img.size[0] >= 400 and img.size[1] >= 400
+
+
+def test_path_figure_marks_faults():
+    from hybrid_nav.runner.plots import top_path_png
+
+    episode = {"seed": 1, "success": False, "failure": "DOCK_FAILED",
+               "failure_detail": "x", "faults": [{"kind": "push", "t_s": 1.0}]}
+    path = [(0.1 * k, 0.1 * k, 0.0, "approach" if k < 10 else "dock") for k in range(20)]
+    with_fault = top_path_png(episode, path, None, (6.0, 6.0))
+    without = top_path_png({**episode, "faults": []}, path, None, (6.0, 6.0))
+    assert with_fault[:8] == b"\x89PNG\r\n\x1a\n" and with_fault != without
 
 
 def test_bad_scenario_exit_2(tmp_path: Path, capsys):
