@@ -1,24 +1,59 @@
-"""Scripted approach and dock over seeded episodes (issue 3's figures). Prints JSON.
+"""Scripted approach and dock over seeded episodes (issue 3's figures; issue 7: sampled worlds).
+Prints JSON.
 
     python bench/bench_nav.py --episodes 100 --seed 1000
+    python bench/bench_nav.py --worlds 50 --episodes 2 --seed 1000   # held-out sampled worlds
+
+With ``--worlds N`` each task runs ``--episodes`` episodes in each of N worlds sampled by
+:mod:`hybrid_nav.sim.sampling` (world ``i`` from sampler seed ``--seed + i``; the scripted
+controllers were tuned on sampler seeds 0-199), and reports the pooled success rate, the
+worlds where something failed, and per-world results.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
-from hybrid_nav.runner.evaluate import evaluate
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.runner.evaluate import evaluate  # noqa: E402
+
+
+def on_sampled_worlds(task: str, worlds: int, episodes: int, seed: int) -> dict:
+    from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
+
+    per_world = []
+    for i in range(worlds):
+        ws = world_seed(seed, i)
+        spec = to_scenario(sample_scenario(ws)).world
+        r = evaluate(task, "scripted", episodes, ws, progress=False, world=spec)
+        per_world.append({"world_seed": ws, "success_rate": r["success_rate"],
+                          "mean_steps": r["mean_steps"]})
+    n = worlds * episodes
+    ok = sum(round(w["success_rate"] * episodes) for w in per_world)
+    return {"task": task, "controller": "scripted", "sampler_seeds": [seed, seed + worlds - 1],
+            "worlds": worlds, "episodes": n, "success_rate": round(ok / n, 4) if n else 0.0,
+            "failed_worlds": [w["world_seed"] for w in per_world if w["success_rate"] < 1.0],
+            "per_world": per_world}
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--episodes", type=int, default=100)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episodes", type=int, default=100, help="episodes (per world)")
     ap.add_argument("--seed", type=int, default=1000)
+    ap.add_argument("--worlds", type=int, default=None, help="sampled worlds (default: the "
+                    "lecture world)")
     ap.add_argument("--tasks", nargs="+", default=["approach", "dock"])
     args = ap.parse_args()
-    out = {task: evaluate(task, "scripted", args.episodes, args.seed, progress=False)
-           for task in args.tasks}
+    if args.worlds:
+        out = {t: on_sampled_worlds(t, args.worlds, args.episodes, args.seed) for t in args.tasks}
+    else:
+        out = {task: evaluate(task, "scripted", args.episodes, args.seed, progress=False)
+               for task in args.tasks}
     print(json.dumps(out, indent=2))
 
 

@@ -24,11 +24,16 @@ from hybrid_nav.tasks import TASK_IDS
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
-             scenario: str | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run ``episodes`` seeded episodes of ``task`` with ``controller``; return the summary."""
+             scenario: str | None = None, progress: bool = True,
+             world: Any = None) -> dict[str, Any]:
+    """Run ``episodes`` seeded episodes of ``task`` with ``controller``; return the summary.
+
+    The world is ``world`` (a ``WorldSpec``, e.g. a sampled one) or that of the ``scenario``
+    file (default: the task's own)."""
     kwargs: dict[str, Any] = {}
-    if scenario is not None:
+    if world is None and scenario is not None:
         world = load_scenario(scenario).world
+    if world is not None:
         kwargs["world_spec" if task in ("reach", "grasp") else "scenario"] = world
     env = gym.make(TASK_IDS[task], **kwargs).unwrapped
     ctrl = make_controller(task, controller)

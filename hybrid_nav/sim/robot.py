@@ -45,6 +45,8 @@ class Robot:
     MAX_TURN = 1.5  # rad/s
     RAY_BEARINGS_DEG = np.arange(-90.0, 91.0, 10.0)
     RAY_RANGE = 2.0
+    RAY_INSET = 0.03
+    """Rays start this far inside the base outline (m): see :meth:`ranges`."""
 
     def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY) -> None:
         self.client = client
@@ -133,21 +135,27 @@ class Robot:
         return sorted({pt[2] for pt in pts if pt[2] != self.body and pt[2] not in ignore})
 
     def ranges(self) -> RangeReading:
-        """Cast horizontal rays from the base edge at bearings :attr:`RAY_BEARINGS_DEG`."""
+        """Cast horizontal rays from the base edge at bearings :attr:`RAY_BEARINGS_DEG`.
+
+        Distances are measured from just outside the base outline (0 = touching). The rays are
+        cast from ``RAY_INSET`` inside the base (the sensors sit behind the bumper shell): a ray
+        that starts inside a body does not see it, so a ray starting on the outline would miss
+        a face the bumper is pressed against."""
         x, y, yaw = self.pose()
         g = self.geometry
         z = g.ground_clearance + g.base_height * 0.5
         starts, ends = [], []
         r0 = 0.5 * min(g.base_length, g.base_width) - 0.01
+        inset = self.RAY_INSET
         for b in np.radians(self.RAY_BEARINGS_DEG):
             a = yaw + b
             d = np.array([math.cos(a), math.sin(a), 0.0])
-            # start just inside the base outline along the ray
-            s = np.array([x, y, z]) + d * self._edge_distance(b, r0)
+            s = np.array([x, y, z]) + d * (self._edge_distance(b, r0) - inset)
             starts.append(s.tolist())
-            ends.append((s + d * self.RAY_RANGE).tolist())
+            ends.append((s + d * (self.RAY_RANGE + inset)).tolist())
         hits = p.rayTestBatch(starts, ends, physicsClientId=self.client)
-        dist = np.array([h[2] * self.RAY_RANGE if h[0] >= 0 else self.RAY_RANGE for h in hits])
+        dist = np.array([max(0.0, h[2] * (self.RAY_RANGE + inset) - inset) if h[0] >= 0
+                         else self.RAY_RANGE for h in hits])
         return RangeReading(self.RAY_BEARINGS_DEG.copy(), dist, self.RAY_RANGE)
 
     def _edge_distance(self, bearing: float, fallback: float) -> float:
