@@ -82,11 +82,22 @@ def main(argv: list[str] | None = None) -> int:
     controllers = parse_controllers(args.controllers)
     jobs = [(world_seed(args.seed, i), args.episodes, controllers) for i in range(args.worlds)]
     t0 = time.perf_counter()
+    worlds = []
+
+    def progress(w: dict[str, Any]) -> None:
+        worlds.append(w)
+        bad = [f"{e['failure']}: {e['failure_detail']}" for e in w["episodes"] if not e["success"]]
+        print(f"[{len(worlds)}/{len(jobs)}] world {w['world_seed']}: {w['successes']}/"
+              f"{len(w['episodes'])} {'; '.join(bad)}", file=sys.stderr, flush=True)
+
     if args.jobs > 1:
         with get_context("spawn").Pool(args.jobs) as pool:
-            worlds = pool.map(run_world, jobs, chunksize=1)
+            for w in pool.imap_unordered(run_world, jobs, chunksize=1):
+                progress(w)
     else:
-        worlds = [run_world(j) for j in jobs]
+        for j in jobs:
+            progress(run_world(j))
+    worlds.sort(key=lambda w: w["world_seed"])
     eps = [e for w in worlds for e in w["episodes"]]
     ok = sum(e["success"] for e in eps)
     rtf = [e["real_time_factor"] for e in eps]

@@ -260,9 +260,7 @@ class Align(LibraryBehaviour):
             self.bb.set("/percept", percept)
             goal = ctx.staging_goal(percept, prm.standoff_m)
             if goal is None:
-                lm = percept.landmark
-                ctx.drive(0.0, float(np.clip(1.5 * math.radians(lm.bearing_deg), -1, 1))
-                          if lm.in_sight else prm.search_turn)
+                ctx.drive(*self._find_face(percept))
                 return Status.RUNNING
             self._goal = goal
             self._state = "turn"
@@ -291,6 +289,20 @@ class Align(LibraryBehaviour):
             return Status.SUCCESS
         ctx.drive(0.0, _turn(err))
         return Status.RUNNING
+
+    def _find_face(self, percept) -> tuple[float, float]:  # noqa: ANN001 - a NavPercept
+        """No face in the rays yet: turn towards the landmark; once facing it, move so that
+        more rays reach its face (back off when something is very close ahead, else creep in).
+        Without a landmark, turn on the spot to look for it."""
+        lm = percept.landmark
+        if not lm.in_sight:
+            return 0.0, self.params.search_turn
+        omega = float(np.clip(1.5 * math.radians(lm.bearing_deg), -1, 1))
+        if abs(lm.bearing_deg) > 10.0:
+            return 0.0, omega
+        r = percept.ranges
+        front = float(np.min(r.distances[np.abs(r.bearings_deg) <= 30.0]))
+        return (-0.15 if front < 0.3 else 0.15), omega
 
 
 def _wrap(a: float) -> float:
