@@ -2,7 +2,7 @@
 
 Sub-commands live beside the code they drive:
 :mod:`hybrid_nav.runner.tools` (show, perceive),
-:mod:`hybrid_nav.runner.evaluate` (eval) and
+:mod:`hybrid_nav.runner.evaluate` (eval), :mod:`hybrid_nav.runner.training` (train) and
 :mod:`hybrid_nav.runner.commands` (run, tree, behaviours, validate). Each module's
 ``add_parsers(subparsers)`` adds its commands and sets ``func`` on them. A user's mistake
 (any :class:`hybrid_nav.errors.HybridNavError`) prints one line and exits 2.
@@ -20,7 +20,7 @@ __all__ = ["UsageError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, evaluate, tools
+    from hybrid_nav.runner import commands, evaluate, tools, training
 
     parser = argparse.ArgumentParser(
         prog="hybrid-nav",
@@ -33,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parsers(sub)
     tools.add_parsers(sub)
     evaluate.add_parsers(sub)
+    training.add_parsers(sub)
     return parser
 
 

@@ -49,6 +49,16 @@ class Transition:
     info: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass
+class EpisodeStats:
+    """What one episode gave: its length, return, success and the learner's last logs."""
+
+    steps: int
+    ret: float
+    success: bool
+    logs: dict[str, float] = field(default_factory=dict)
+
+
 class Learner:
     """Base class of every learner (see the module docstring for the call sequence)."""
 
@@ -89,6 +99,35 @@ class Learner:
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         if "rng" in extra:
             self.rng.bit_generator.state = extra["rng"]
+
+    def pretrain(self, env: Any) -> dict[str, Any]:
+        """Called once before the first training episode of a fresh run (not on resume): off-line
+        stages such as teacher trials, forward-kinematics pre-training or a PCA episode. Its
+        effect must live in the weights or :meth:`extra_state`. Returns figures to log."""
+        return {}
+
+    def run_episode(self, env: Any, seed: int, explore: bool = True,
+                    learn: bool = True) -> EpisodeStats:
+        """One episode of ``env`` from ``env.reset(seed=seed)``: act, and when ``learn``,
+        observe every transition. Learners with another loop (several collecting agents,
+        hindsight relabelling at the end) override this."""
+        obs, info = env.reset(seed=seed)
+        self.reset()
+        total, steps, logs = 0.0, 0, {}
+        while True:
+            action = self.act(obs, explore=explore)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            if learn:
+                logs = self.observe(Transition(obs, action, float(reward), next_obs,
+                                               bool(terminated), bool(truncated), info))
+            total += float(reward)
+            steps += 1
+            obs = next_obs
+            if terminated or truncated:
+                break
+        if learn:
+            self.end_episode(info)
+        return EpisodeStats(steps, total, bool(info.get("is_success", False)), dict(logs))
 
 
 def learner_class(name: str) -> type[Learner]:

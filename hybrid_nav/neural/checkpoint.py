@@ -114,3 +114,16 @@ def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str 
                               f"(hash {ckpt.obs_layout_hash}, this version "
                               f"{layout_hash(obs_layout)}); retrain it")
     return ckpt
+
+
+def shipped_checkpoint(learner: str, phase: str) -> Path:
+    """The checkpoint shipped in the package for ``learner`` on ``phase``
+    (``hybrid_nav/checkpoints/LEARNER_PHASE.npz``, found through importlib.resources)."""
+    from importlib.resources import files
+
+    path = Path(str(files("hybrid_nav") / "checkpoints" / f"{learner}_{phase}.npz"))
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no shipped checkpoint for learner '{learner}' on "
+                              f"'{phase}'; train one with hybrid-nav train {learner} "
+                              f"--task {phase}")
+    return path

@@ -13,24 +13,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
 from hybrid_nav.controllers.base import ControlContext, available, make_controller
 from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.scenario import load_scenario
-from hybrid_nav.tasks import TASK_IDS
+from hybrid_nav.tasks import TASK_IDS, make_env
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
              scenario: str | None = None, progress: bool = True) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller``; return the summary."""
-    kwargs: dict[str, Any] = {}
-    if scenario is not None:
-        world = load_scenario(scenario).world
-        kwargs["world_spec" if task in ("reach", "grasp") else "scenario"] = world
-    env = gym.make(TASK_IDS[task], **kwargs).unwrapped
+    world = load_scenario(scenario).world if scenario is not None else None
+    env = make_env(task, world)
     ctrl = make_controller(task, controller)
     successes, steps, distances = [], [], []
     ik_solved: list[bool] = []

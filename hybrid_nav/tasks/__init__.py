@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 ENVS = {
     "hybrid_nav/Approach-v0": ("hybrid_nav.tasks.navigation:ApproachEnv", 600),
     "hybrid_nav/Dock-v0": ("hybrid_nav.tasks.navigation:DockEnv", 300),
@@ -28,3 +30,19 @@ def register_envs() -> None:
     for env_id, (entry, _) in ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry)
+
+
+WORLD_KWARG = {"approach": "scenario", "dock": "scenario", "reach": "world_spec",
+               "grasp": "world_spec"}
+"""The constructor keyword each task takes its world under (tasks without a world: absent)."""
+
+
+def make_env(task: str, world: Any = None, **kwargs: Any) -> Any:
+    """The unwrapped Gymnasium env of ``task`` (``approach``, ``dock``, ...), on ``world`` (a
+    :class:`~hybrid_nav.scenario.WorldSpec`) when given and the task has a world."""
+    import gymnasium as gym
+
+    register_envs()
+    if world is not None and task in WORLD_KWARG:
+        kwargs[WORLD_KWARG[task]] = world
+    return gym.make(TASK_IDS[task], **kwargs).unwrapped

@@ -1,0 +1,277 @@
+"""The training loop behind ``hybrid-nav train``: episodes, metrics, held-out evaluation, resume.
+
+One run writes into its output folder:
+
+- ``checkpoint.npz``: the learner's weights and metadata (every ``checkpoint_every`` episodes and
+  at the end, atomically), with the trainer's own state in ``extra`` so ``--resume`` can go on;
+- ``metrics.jsonl``: one line per training episode, ``episode``, ``steps``, ``return``,
+  ``success``, ``wall_s`` (plus the learner's logged scalars);
+- ``eval.jsonl``: every ``eval_every`` episodes, the success rate (and mean steps, return) of the
+  greedy policy on a fixed set of held-out seeds, never used for training;
+- ``learning_curve.png``: return and success (moving averages) over episodes, eval success;
+- ``config.yaml``: the learner's config and the run's options.
+
+Seeds: training episode ``e`` of a run with seed ``S`` resets its env with the seed derived from
+``(S, e)``; evaluation uses seeds derived from ``(S, 10**6 + i)``, disjoint from training. The
+learner's generator is derived from ``S`` and saved in the checkpoint, so a run stopped and
+resumed from its last checkpoint ends with the same metrics as one run straight through (as far
+as the environment itself is deterministic after a reset; the pure-numpy tasks are).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from hybrid_nav.errors import CheckpointError, UsageError
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
+from hybrid_nav.neural.base import (
+    Learner,
+    apply_overrides,
+    config_from_dict,
+    config_to_dict,
+    learner_class,
+)
+from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+
+EVAL_SEED_OFFSET = 10**6
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    """The env seed of training episode ``episode`` (``EVAL_SEED_OFFSET + i`` for eval)."""
+    return int(np.random.SeedSequence([int(seed), int(episode)]).generate_state(1)[0])
+
+
+@dataclass
+class TrainOptions:
+    """One ``hybrid-nav train`` run."""
+
+    learner: str
+    task: str
+    out: Path
+    episodes: int | None = None
+    """Training episodes (default: the learner config's ``episodes``)."""
+    seed: int = 0
+    overrides: list[str] = field(default_factory=list)
+    resume: bool = False
+    eval_every: int | None = None
+    """Evaluate every this many episodes (default: the config's ``eval_every``, else 50)."""
+    eval_episodes: int | None = None
+    """Held-out episodes per evaluation (default: the config's ``eval_episodes``, else 20)."""
+    checkpoint_every: int = 50
+    progress: bool = True
+    worlds: list[Any] | None = None
+    """World specs to train on (``--scenario`` gives one, ``--worlds N`` N sampled ones): training
+    episode ``e`` runs on world ``e % len(worlds)``, evaluation episode ``i`` on ``i % len``."""
+    max_episode_steps: int | None = None
+    """Episode limit passed to the task (default: the task's own)."""
+
+
+def checkpoint_path(out: Path) -> Path:
+    return Path(out) / "checkpoint.npz"
+
+
+def obs_layout_of(env: Any) -> list[str]:
+    """The env's observation layout (its ``obs_layout`` names, else ``obs[i]`` per entry)."""
+    layout = getattr(env, "obs_layout", None)
+    if layout:
+        return list(layout)
+    space = env.observation_space
+    if hasattr(space, "spaces"):  # a Dict space (goal-conditioned tasks)
+        return [f"{k}[{i}]" for k, sub in space.spaces.items()
+                for i in range(int(np.prod(sub.shape)))]
+    return [f"obs[{i}]" for i in range(int(np.prod(space.shape)))]
+
+
+class _Envs:
+    """One env per world, built on first use (PyBullet worlds are costly to build)."""
+
+    def __init__(self, task: str, worlds: list[Any] | None, max_steps: int | None) -> None:
+        self.task, self.worlds, self.max_steps = task, worlds or [None], max_steps
+        self._envs: dict[int, Any] = {}
+
+    def get(self, index: int) -> Any:
+        from hybrid_nav.tasks import make_env
+
+        k = index % len(self.worlds)
+        if k not in self._envs:
+            kwargs = {} if self.max_steps is None else {"max_steps": self.max_steps}
+            self._envs[k] = make_env(self.task, self.worlds[k], **kwargs)
+        return self._envs[k]
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+
+
+def evaluate_learner(learner: Learner, env_for: Callable[[int], Any], seed: int,
+                     episodes: int) -> dict[str, float]:
+    """Greedy policy (no exploration, no learning) on ``episodes`` held-out seeds."""
+    stats = [learner.run_episode(env_for(i), episode_seed(seed, EVAL_SEED_OFFSET + i),
+                                 explore=False, learn=False) for i in range(episodes)]
+    return {"success": float(np.mean([s.success for s in stats])),
+            "mean_steps": float(np.mean([s.steps for s in stats])),
+            "mean_return": float(np.mean([s.ret for s in stats]))}
+
+
+def _read_jsonl(path: Path, below: int) -> list[dict[str, Any]]:
+    """The lines of ``path`` whose ``episode`` is below ``below`` (what a checkpoint covers)."""
+    if not path.exists():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        if line.strip():
+            row = json.loads(line)
+            if row["episode"] < below:
+                rows.append(row)
+    return rows
+
+
+def _jsonl(rows: list[dict[str, Any]]) -> str:
+    return "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
+
+
+def train(opts: TrainOptions) -> dict[str, Any]:
+    """Run (or resume) a training run; returns the summary also stored in the checkpoint."""
+    cls = learner_class(opts.learner)
+    if opts.task not in cls.tasks:
+        raise UsageError(f"--task {opts.task}: learner '{opts.learner}' trains on "
+                         f"{', '.join(cls.tasks)}")
+    out = Path(opts.out)
+    ckpt_file = checkpoint_path(out)
+    config = cls.Config()
+    resumed: Checkpoint | None = None
+    if opts.resume:
+        if not ckpt_file.exists():
+            raise UsageError(f"--resume: no checkpoint in {out} to resume from")
+        resumed = load_checkpoint(ckpt_file, learner=opts.learner, phase=opts.task)
+        config = config_from_dict(cls.Config, resumed.config, where=str(ckpt_file))
+    config = apply_overrides(config, opts.overrides)
+    episodes = int(opts.episodes if opts.episodes is not None
+                   else getattr(config, "episodes", 500))
+    eval_every = int(opts.eval_every or getattr(config, "eval_every", 50))
+    eval_episodes = int(opts.eval_episodes or getattr(config, "eval_episodes", 20))
+    if episodes < 1 or eval_every < 1 or eval_episodes < 1:
+        raise UsageError("--episodes: expected a positive number of episodes")
+
+    envs = _Envs(opts.task, opts.worlds, opts.max_episode_steps)
+    layout = obs_layout_of(envs.get(0))
+    learner = cls(config, layout, np.random.default_rng(np.random.SeedSequence([opts.seed, 7])))
+    start, wall0 = 0, 0.0
+    pretrain_logs: dict[str, Any] = {}
+    if resumed is not None:
+        if resumed.obs_layout != layout:
+            raise CheckpointError(f"{ckpt_file}: trained on another observation layout")
+        learner.load_state_dict(resumed.weights)
+        learner.load_extra_state(resumed.extra.get("learner", {}))
+        start = int(resumed.extra["trainer"]["episode"])
+        wall0 = float(resumed.extra["trainer"]["wall_s"])
+        pretrain_logs = dict(resumed.extra["trainer"].get("pretrain", {}))
+    out.mkdir(parents=True, exist_ok=True)
+    metrics_file, eval_file = out / "metrics.jsonl", out / "eval.jsonl"
+    metrics = _read_jsonl(metrics_file, start)
+    evals = _read_jsonl(eval_file, start + 1)
+    atomic_write_text(metrics_file, _jsonl(metrics))
+    atomic_write_text(eval_file, _jsonl(evals))
+    atomic_write_text(out / "config.yaml", yaml.safe_dump({
+        "learner": opts.learner, "task": opts.task, "seed": opts.seed, "episodes": episodes,
+        "eval_every": eval_every, "eval_episodes": eval_episodes,
+        "worlds": len(opts.worlds or [None]), "config": config_to_dict(config)},
+        sort_keys=False))
+
+    t0 = time.perf_counter() - wall0
+    if resumed is None:
+        pretrain_logs = learner.pretrain(envs.get(0)) or {}
+
+    def save(episode: int) -> None:
+        recent = metrics[-100:]
+        summary = {"episodes": episode,
+                   "steps": int(sum(m["steps"] for m in metrics)),
+                   "success_last_100": float(np.mean([m["success"] for m in recent]))
+                   if recent else 0.0,
+                   "eval": evals[-1] if evals else None,
+                   "wall_s": round(time.perf_counter() - t0, 3)}
+        save_checkpoint(ckpt_file, Checkpoint(
+            learner=opts.learner, phase=opts.task, weights=learner.state_dict(),
+            obs_layout=layout, config=config_to_dict(config), seed=opts.seed, metrics=summary,
+            extra={"learner": learner.extra_state(),
+                   "trainer": {"episode": episode, "wall_s": summary["wall_s"],
+                               "pretrain": pretrain_logs}}))
+
+    from tqdm import tqdm
+
+    bar = tqdm(range(start, episodes), initial=start, total=episodes, disable=not opts.progress,
+               desc=f"train {opts.learner}/{opts.task}", unit="ep")
+    with open(metrics_file, "a") as mf, open(eval_file, "a") as ef:
+        for ep in bar:
+            stats = learner.run_episode(envs.get(ep), episode_seed(opts.seed, ep))
+            row = {"episode": ep, "steps": stats.steps, "return": round(stats.ret, 6),
+                   "success": stats.success, "wall_s": round(time.perf_counter() - t0, 3)}
+            row.update({k: round(float(v), 6) for k, v in stats.logs.items()})
+            metrics.append(row)
+            mf.write(json.dumps(row, sort_keys=True) + "\n")
+            mf.flush()
+            done = ep + 1
+            if done % eval_every == 0 or done == episodes:
+                ev = {"episode": done, **evaluate_learner(learner, envs.get, opts.seed,
+                                                           eval_episodes)}
+                evals.append(ev)
+                ef.write(json.dumps(ev, sort_keys=True) + "\n")
+                ef.flush()
+            if done % opts.checkpoint_every == 0 or done == episodes:
+                save(done)
+            recent = metrics[-50:]
+            bar.set_postfix(success=f"{np.mean([m['success'] for m in recent]):.2f}",
+                            eval=f"{evals[-1]['success']:.2f}" if evals else "-")
+    envs.close()
+    if start >= episodes:
+        save(episodes)
+    plot_learning_curve(metrics, evals, out / "learning_curve.png",
+                        f"{opts.learner} on {opts.task}")
+    return load_checkpoint(ckpt_file).metrics
+
+
+def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any]],
+                        path: Path, title: str, window: int = 50) -> None:
+    """Return and success (moving averages over ``window`` episodes) and held-out success."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    eps = np.array([m["episode"] + 1 for m in metrics])
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    if len(eps):
+        ret = np.array([m["return"] for m in metrics], dtype=float)
+        suc = np.array([m["success"] for m in metrics], dtype=float)
+        k = max(1, min(window, len(eps)))
+        kernel = np.ones(k) / k
+        ax1.plot(eps, ret, color="0.8", lw=0.6, label="episode")
+        ax1.plot(eps[k - 1:], np.convolve(ret, kernel, "valid"), color="C0",
+                 label=f"mean of {k}")
+        ax2.plot(eps[k - 1:], np.convolve(suc, kernel, "valid"), color="C0",
+                 label=f"training (mean of {k})")
+    if evals:
+        ax2.plot([e["episode"] for e in evals], [e["success"] for e in evals], "o-",
+                 color="C3", label="held-out eval (greedy)")
+    ax1.set_ylabel("return")
+    ax1.legend(loc="lower right", fontsize=8)
+    ax2.set_ylabel("success rate")
+    ax2.set_ylim(-0.05, 1.05)
+    ax2.set_xlabel("episode")
+    ax2.legend(loc="lower right", fontsize=8)
+    ax1.set_title(title)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())

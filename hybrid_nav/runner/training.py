@@ -1,0 +1,72 @@
+"""``hybrid-nav train LEARNER --task TASK --out DIR``: the CLI of :mod:`hybrid_nav.neural.train`.
+
+torch and the learners are imported only when the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.errors import UsageError
+
+
+def training_worlds(n: int, seed: int) -> list[Any]:
+    """``n`` seeded sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`)."""
+    from hybrid_nav.sim.sampling import sample_worlds
+
+    return sample_worlds(n, np.random.default_rng(np.random.SeedSequence([seed, 3])))
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.train import TrainOptions, train
+    from hybrid_nav.scenario import load_scenario
+
+    if args.learner not in LEARNERS:
+        raise UsageError(f"unknown learner '{args.learner}'; expected one of "
+                         f"{', '.join(sorted(LEARNERS)) or 'none'}")
+    if args.episodes is not None and args.episodes < 1:
+        raise UsageError("--episodes: expected a positive number of episodes")
+    worlds = None
+    if args.scenario is not None:
+        worlds = [load_scenario(args.scenario).world]
+    elif args.worlds is not None:
+        if args.worlds < 1:
+            raise UsageError("--worlds: expected a positive number of worlds")
+        worlds = training_worlds(args.worlds, args.seed)
+    summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
+                                 episodes=args.episodes, seed=args.seed,
+                                 overrides=list(args.set or []), resume=args.resume,
+                                 eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                                 progress=not args.quiet, worlds=worlds))
+    ev = summary.get("eval") or {}
+    print(f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
+          f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
+          f"checkpoint {Path(args.out) / 'checkpoint.npz'}")
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a learner on a phase task",
+                       description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
+                       "eval.jsonl, learning_curve.png and config.yaml into --out.")
+    p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
+    p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="training episodes (default: the learner's config)")
+    p.add_argument("--seed", type=int, default=0)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scenario", help="train on this scenario's world")
+    g.add_argument("--worlds", type=int, help="train on N sampled worlds")
+    p.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a learner option (repeatable)")
+    p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_train)
