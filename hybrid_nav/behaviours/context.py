@@ -212,16 +212,16 @@ class SimEpisode(EpisodeContext):
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:
-        from hybrid_nav.tasks.sensing import approach_observation
+        """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds)."""
+        from hybrid_nav.tasks.spec import APPROACH
 
-        return approach_observation(percept)
+        return APPROACH.encode(percept)
 
     def dock_obs(self, percept: Any) -> np.ndarray:
-        from hybrid_nav.tasks.sensing import dock_observation
+        """The Dock-v0 observation of ``percept`` (the task's own encoding and bounds)."""
+        from hybrid_nav.tasks.spec import DOCK
 
-        obs = dock_observation(self.world, percept)
-        high = np.array([2.0, math.pi, math.pi, 1.0, 2.0, 1.0], dtype=np.float32)
-        return np.clip(obs, -high, high)  # as the Dock task clips it
+        return DOCK.encode(self.world, percept)
 
     def face(self, percept: Any) -> tuple[float, float, bool]:
         obs = self.dock_obs(percept)

@@ -6,8 +6,9 @@ in the tree.
 
 Approach (``hybrid_nav/Approach-v0``)
     Start: a random collision-free pose from which the landmark is in sight (omni camera).
-    Observation: 26 floats (see :func:`~hybrid_nav.tasks.sensing.approach_observation`), from
-    perception; ``ground_truth=True`` substitutes the true landmark bearing and range.
+    Observation: 26 floats (``hybrid_nav.tasks.spec.APPROACH``: layout, bounds [-1, 1] and
+    encoding shared with the tree; ``env.obs_layout`` names them), from perception;
+    ``ground_truth=True`` substitutes the true landmark bearing and range.
     Action: ``[v, omega]`` in [-1, 1], scaled by the robot's maximum speed and turn rate.
     Control at 10 Hz (one panorama per step).
     Reward: progress towards the docking zone (metres gained), -0.01 a step, -0.1 a step in
@@ -19,7 +20,7 @@ Dock (``hybrid_nav/Dock-v0``)
     Start: a random pose in the staging area in front of the table (0.3-0.9 m from the face,
     +-0.25 m laterally, heading +-25 degrees), as Phases I and II of the lecture's charging
     example leave it.
-    Observation: 6 floats (see :func:`~hybrid_nav.tasks.sensing.dock_observation`).
+    Observation: 6 floats (``hybrid_nav.tasks.spec.DOCK``, shared with the tree).
     Action: ``[v, omega]`` in [-1, 1]. Control at 10 Hz.
     Reward: decrease of the docking error (distance + lateral + 0.3 x heading), -0.01 a step,
     +10 on success, -5 when the base touches the table badly misaligned (> 10 degrees).
@@ -35,22 +36,18 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import (
-    APPROACH_OBS_DIM,
-    DOCK_OBS_DIM,
     NavSensors,
-    approach_observation,
-    dock_observation,
     docking_error,
     in_docking_zone,
     is_docked,
     table_local_pose,
 )
+from hybrid_nav.tasks.spec import APPROACH, DOCK, PhaseSpec
 
 CONTROL_HZ = 10.0
 
@@ -75,6 +72,8 @@ def apply_base_action(robot: Robot, action: np.ndarray) -> None:
 
 class _BaseNavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
+    spec_phase: PhaseSpec
+    """The phase's observation and action (shared with the behaviour tree)."""
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
@@ -83,7 +82,9 @@ class _BaseNavEnv(gym.Env):
         self.sensors = NavSensors(self.world, ground_truth=ground_truth)
         self.max_steps = max_steps
         self.render_mode = render_mode
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.action_space = self.spec_phase.action_space()
+        self.observation_space = self.spec_phase.observation_space()
+        self.obs_layout = list(self.spec_phase.obs_layout)
         self._substeps = int(round(1.0 / (CONTROL_HZ * self.world.dt)))
         self._steps = 0
         self._percept = None
@@ -108,12 +109,12 @@ class _BaseNavEnv(gym.Env):
 class ApproachEnv(_BaseNavEnv):
     """Phase II: from landmark in sight to the docking zone (module docstring has details)."""
 
+    spec_phase = APPROACH
+
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
                  render_mode: str | None = None) -> None:
         super().__init__(scenario, ground_truth, max_steps, render_mode)
-        self.observation_space = spaces.Box(-1.0, 1.0, shape=(APPROACH_OBS_DIM,),
-                                            dtype=np.float32)
         self._progress = 0.0
 
     def _zone_distance(self) -> float:
@@ -139,7 +140,7 @@ class ApproachEnv(_BaseNavEnv):
         return self._obs(), self._info()
 
     def _obs(self) -> np.ndarray:
-        return np.clip(approach_observation(self._percept), -1.0, 1.0).astype(np.float32)
+        return APPROACH.encode(self._percept)
 
     def _info(self) -> dict[str, Any]:
         return {"is_success": in_docking_zone(self.world),
@@ -165,13 +166,12 @@ class DockEnv(_BaseNavEnv):
     """Phase III: from the staging area to the docked pose (module docstring has details)."""
 
     uses_forward_camera = True
+    spec_phase = DOCK
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 300,
                  render_mode: str | None = None) -> None:
         super().__init__(scenario, ground_truth, max_steps, render_mode)
-        high = np.array([2.0, math.pi, math.pi, 1.0, 2.0, 1.0], dtype=np.float32)
-        self.observation_space = spaces.Box(-high, high, shape=(DOCK_OBS_DIM,), dtype=np.float32)
         self._err = 0.0
 
     def _error(self) -> float:
@@ -209,8 +209,7 @@ class DockEnv(_BaseNavEnv):
         return self._obs(), self._info()
 
     def _obs(self) -> np.ndarray:
-        obs = dock_observation(self.world, self._percept)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return DOCK.encode(self.world, self._percept)
 
     def _info(self) -> dict[str, Any]:
         along, lateral, yaw = docking_error(self.world)

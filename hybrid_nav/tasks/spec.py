@@ -1,0 +1,171 @@
+"""Each navigation phase's observation and action, defined once (a :class:`PhaseSpec`).
+
+The Gymnasium task (``hybrid_nav/Approach-v0``, ``hybrid_nav/Dock-v0``) and the behaviour tree
+(:class:`hybrid_nav.behaviours.context.SimEpisode`) both turn what the robot senses into numbers
+with the same :meth:`PhaseSpec.encode`, so a policy sees the same numbers in training and in the
+tree (bounds applied in both: the approach observation is clipped to [-1, 1] everywhere).
+
+A spec holds:
+
+- ``obs_layout``: the ordered name of every observation entry. A checkpoint stores it and its
+  hash (:func:`hybrid_nav.neural.checkpoint.layout_hash`); a checkpoint trained on another
+  layout is refused;
+- ``low``/``high``: the observation bounds (the task's ``observation_space``);
+- ``action_layout`` and its bounds: normalised ``[v, omega]`` in [-1, 1] for both phases,
+  scaled by the robot's maximum speed and turn rate when applied;
+- :meth:`PhaseSpec.sensed_reward`: a reward computed from two successive observations only
+  (the robot's own sensors, never ground truth), for learners that keep learning in the tree
+  (``learning: true``). The tasks' training rewards use ground truth (that is what scoring is
+  for); the tree has none, so online learning uses this one. A learner may define its own
+  ``sensed_reward(obs, next_obs) -> (reward, goal)`` instead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+RAY_BEARINGS_DEG = tuple(range(-90, 91, 10))
+"""The range rays' bearings (``Robot.RAY_BEARINGS_DEG``; a test keeps them equal)."""
+
+
+@dataclass(frozen=True)
+class PhaseSpec:
+    """One phase's observation layout, bounds, encoding, action and sensed reward."""
+
+    phase: str
+    obs_layout: tuple[str, ...]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    _encode: Callable[..., np.ndarray]
+    _reward: Callable[[np.ndarray, np.ndarray], tuple[float, bool]]
+    action_layout: tuple[str, ...] = ("v", "omega")
+    action_low: tuple[float, ...] = (-1.0, -1.0)
+    action_high: tuple[float, ...] = (1.0, 1.0)
+
+    @property
+    def obs_dim(self) -> int:
+        return len(self.obs_layout)
+
+    def encode(self, *args: Any) -> np.ndarray:
+        """The observation (float32, within bounds) of what the robot sensed: the approach
+        phase takes a ``NavPercept``, the dock phase ``(world, percept)``."""
+        raw = np.asarray(self._encode(*args), dtype=np.float32)
+        return np.clip(raw, np.asarray(self.low, np.float32), np.asarray(self.high, np.float32))
+
+    def clip_action(self, action: Any) -> np.ndarray:
+        return np.clip(np.asarray(action, dtype=float), self.action_low, self.action_high)
+
+    def observation_space(self) -> Any:
+        from gymnasium import spaces
+
+        return spaces.Box(np.asarray(self.low, np.float32), np.asarray(self.high, np.float32),
+                          shape=(self.obs_dim,), dtype=np.float32)
+
+    def action_space(self) -> Any:
+        from gymnasium import spaces
+
+        return spaces.Box(np.asarray(self.action_low, np.float32),
+                          np.asarray(self.action_high, np.float32),
+                          shape=(len(self.action_layout),), dtype=np.float32)
+
+    def index(self, name: str) -> int:
+        return self.obs_layout.index(name)
+
+    def sensed_reward(self, obs: np.ndarray, next_obs: np.ndarray) -> tuple[float, bool]:
+        """(reward, goal reached) of the step ``obs -> next_obs``, from the observations only."""
+        return self._reward(np.asarray(obs, dtype=float), np.asarray(next_obs, dtype=float))
+
+
+# ------------------------------------------------------------------------------------ approach
+_LANDMARK = ("landmark.in_sight", "landmark.sin_bearing", "landmark.cos_bearing",
+             "landmark.elevation_per_90", "landmark.size_x100", "landmark.range_per_10m")
+APPROACH_LAYOUT = (_LANDMARK + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG)
+                   + ("bumper",))
+
+APPROACH_GOAL_RANGE_M = 1.4
+"""Sensed approach goal: the landmark at most this far (its range estimate), within
+:data:`APPROACH_GOAL_BEARING_DEG` of straight ahead (the docking zone, as the robot sees it)."""
+APPROACH_GOAL_BEARING_DEG = 35.0
+
+
+def _encode_approach(percept: Any) -> np.ndarray:
+    from hybrid_nav.tasks.sensing import approach_observation
+
+    return approach_observation(percept)
+
+
+def _approach_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+    """Metres of perceived landmark range gained (the task rewards metres gained towards the
+    docking zone), -0.01 a step, -0.1 in contact, -0.05 with the landmark out of sight, +10 at
+    the sensed goal."""
+    seen, seen2 = obs[0] > 0.5, nxt[0] > 0.5
+    reward = -0.01 - (0.1 if nxt[-1] > 0.5 else 0.0)
+    if seen and seen2 and obs[5] > 0 and nxt[5] > 0:
+        reward += 10.0 * float(obs[5] - nxt[5])
+    if not seen2:
+        return reward - 0.05, False
+    bearing = math.degrees(math.atan2(nxt[1], nxt[2]))
+    goal = 0 < 10.0 * nxt[5] <= APPROACH_GOAL_RANGE_M and abs(bearing) <= APPROACH_GOAL_BEARING_DEG
+    return reward + (10.0 if goal else 0.0), bool(goal)
+
+
+APPROACH = PhaseSpec(
+    phase="approach", obs_layout=APPROACH_LAYOUT,
+    low=(-1.0,) * len(APPROACH_LAYOUT), high=(1.0,) * len(APPROACH_LAYOUT),
+    _encode=_encode_approach, _reward=_approach_reward)
+
+# ---------------------------------------------------------------------------------------- dock
+DOCK_LAYOUT = ("face.gap_m", "face.normal_rad", "landmark.bearing_rad", "landmark.in_sight",
+               "face.landmark_offset_m", "bumper")
+DOCK_HIGH = (2.0, math.pi, math.pi, 1.0, 2.0, 1.0)
+
+DOCK_GOAL_GAP_M = 0.01
+DOCK_GOAL_ANGLE_DEG = 4.0
+"""Sensed dock goal (the ``dock`` behaviour's rule): square on the face within this angle and
+touching it (bumper) or within :data:`DOCK_GOAL_GAP_M` of it."""
+
+
+def _encode_dock(world: Any, percept: Any) -> np.ndarray:
+    from hybrid_nav.tasks.sensing import dock_observation
+
+    return dock_observation(world, percept)
+
+
+def _dock_error(obs: np.ndarray) -> float:
+    return abs(float(obs[0])) + abs(float(obs[4])) + 0.3 * abs(float(obs[1]))
+
+
+def _dock_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+    """Decrease of the sensed docking error (face gap + landmark offset + 0.3 x face angle; the
+    task's error on ground truth has the same terms), -0.01 a step, +10 at the sensed goal,
+    -5 touching the table more than 10 degrees out of square."""
+    reward = _dock_error(obs) - _dock_error(nxt) - 0.01
+    square = abs(math.degrees(nxt[1])) <= DOCK_GOAL_ANGLE_DEG
+    touching = nxt[5] > 0.5 or nxt[0] <= DOCK_GOAL_GAP_M
+    if square and touching:
+        return reward + 10.0, True
+    if nxt[5] > 0.5 and abs(math.degrees(nxt[1])) > 10.0:
+        return reward - 5.0, False
+    return reward, False
+
+
+DOCK = PhaseSpec(
+    phase="dock", obs_layout=DOCK_LAYOUT,
+    low=tuple(-h for h in DOCK_HIGH), high=DOCK_HIGH,
+    _encode=_encode_dock, _reward=_dock_reward)
+
+PHASE_SPECS: dict[str, PhaseSpec] = {"approach": APPROACH, "dock": DOCK}
+"""The phases whose observation the tree and the tasks share (learned controllers need one)."""
+
+
+def phase_spec(phase: str) -> PhaseSpec:
+    try:
+        return PHASE_SPECS[phase]
+    except KeyError:
+        raise KeyError(f"no PhaseSpec for phase '{phase}'; expected one of "
+                       f"{', '.join(PHASE_SPECS)}") from None
