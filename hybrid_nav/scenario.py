@@ -13,6 +13,8 @@ A scenario file is YAML::
       distractors: [{position: [-1.5, -2.0], colour: blue}]
     tree: lecture
     controllers: {approach: scripted, dock: scripted, grasp: ik}
+    # or, a learned controller:   approach: actor_critic   (its shipped checkpoint), or
+    #   approach: {name: actor_critic, checkpoint: PATH, learning: true}
     episodes: 10
     limits: {max_sim_seconds: 180}
 
@@ -292,10 +294,35 @@ class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
 
 
+def _controller_choice(value: Any) -> Any:
+    if isinstance(value, str):
+        return {"name": value}
+    if not isinstance(value, dict):
+        raise ValueError(f"expected a controller name or a mapping {{name: NAME, ...}}, got "
+                         f"{_kind(value)}")
+    return value
+
+
+class ControllerChoice(_Strict):
+    """A controller as a scenario names it: ``NAME`` or ``{name: NAME, PARAM: VALUE, ...}``.
+    The parameters (``checkpoint``, ``learning``, ...) are checked against the controller's
+    ``Params`` once the whole scenario is read (:func:`_check_controllers`)."""
+
+    model_config = ConfigDict(extra="allow")
+    name: Name
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+Choice = Annotated[ControllerChoice, BeforeValidator(_controller_choice)]
+
+
 class ControllersSpec(_Strict):
-    approach: Name = "scripted"
-    dock: Name = "scripted"
-    grasp: Name = "ik"
+    approach: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    dock: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    grasp: Choice = Field(default_factory=lambda: ControllerChoice(name="ik"))
 
 
 class Scenario(_Strict):
@@ -426,7 +453,38 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         raise ScenarioError(error_line(source, loc, _pydantic_message(first), data)) from None
     scenario.source = source
     scenario._raw = data
+    _check_controllers(scenario, data, source)
     return scenario
+
+
+def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
+    """Each phase's controller: a name registered for that phase, parameters its ``Params``
+    accepts, a checkpoint file that exists (relative paths are relative to the scenario's
+    folder) and fits. Names are checked without importing the controllers."""
+    from hybrid_nav.controllers.base import ChoiceError, check_choice
+    from hybrid_nav.errors import CheckpointError
+
+    raw = data.get("controllers") if isinstance(data, dict) else None
+    for phase in ControllersSpec.model_fields:
+        choice: ControllerChoice = getattr(scenario.controllers, phase)
+        mapping = isinstance(raw, dict) and isinstance(raw.get(phase), dict)
+        base = ("controllers", phase)
+        ckpt = choice.params.get("checkpoint")
+        if isinstance(ckpt, str):
+            path = Path(ckpt).expanduser()
+            if not path.is_absolute() and source != "<memory>":
+                path = Path(source).parent / path
+            if not path.is_file():
+                raise ScenarioError(error_line(source, (*base, "checkpoint"),
+                                               f"no such checkpoint file '{ckpt}' ({path})",
+                                               data))
+            choice.checkpoint = str(path)
+        try:
+            check_choice(phase, choice.name, choice.params)
+        except ChoiceError as exc:
+            loc = base + (exc.loc if exc.loc else (("name",) if mapping else ()))
+            line = error_line(source, loc, exc.msg, data)
+            raise (CheckpointError(line) if exc.checkpoint else ScenarioError(line)) from None
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -208,7 +208,7 @@ def test_lecture_scenario_loads() -> None:
     assert [(d.position, d.colour) for d in w.distractors][0] == ((-1.5, -2.0), "blue")
     assert {d.colour for d in w.distractors} >= {"blue", "green"}
     assert s.tree == "lecture"
-    assert (s.controllers.approach, s.controllers.dock, s.controllers.grasp) == \
+    assert (s.controllers.approach.name, s.controllers.dock.name, s.controllers.grasp.name) == \
         ("scripted", "scripted", "ik")
     assert s.episodes == 10 and s.limits.max_sim_seconds == 180
 

@@ -154,9 +154,12 @@ class EpisodeContext:
 class SimEpisode(EpisodeContext):
     """The context of one simulated episode: a :class:`World`, its sensors and controllers."""
 
-    def __init__(self, world: Any, controllers: dict[str, str] | None = None,
+    def __init__(self, world: Any, controllers: dict[str, Any] | None = None,
                  rng: np.random.Generator | None = None, tick_period: float = 0.1,
-                 sensors: Any = None) -> None:
+                 sensors: Any = None, kept: dict[str, Any] | None = None) -> None:
+        """``controllers``: phase -> ``name`` or ``{name: NAME, PARAM: VALUE}`` (a scenario's
+        choice). ``kept``: a run's controllers that live across episodes (``persistent`` ones,
+        such as a learner learning online), shared by the episodes of one run."""
         super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
                          tick_period=tick_period)
         from hybrid_nav.sim.robot import Robot
@@ -167,6 +170,7 @@ class SimEpisode(EpisodeContext):
         self.sensors = sensors if sensors is not None else NavSensors(world)
         self.controller_names = dict(controllers or {})
         self._controllers: dict[str, Any] = {}
+        self.kept = kept
         self._last_landmark = LandmarkObservation.not_seen()
         self.steps_this_tick = 0
 
@@ -203,12 +207,19 @@ class SimEpisode(EpisodeContext):
 
     def controller(self, phase: str) -> Any:
         if phase not in self._controllers:
-            from hybrid_nav.controllers.base import make_controller
+            from hybrid_nav.controllers.base import make_controller, split_choice
 
-            name = self.controller_names.get(phase)
-            if name is None:
+            choice = self.controller_names.get(phase)
+            if choice is None:
                 raise KeyError(f"no controller configured for phase '{phase}'")
-            self._controllers[phase] = make_controller(phase, name)
+            if self.kept is not None and phase in self.kept:
+                ctrl = self.kept[phase]
+            else:
+                name, params = split_choice(choice)
+                ctrl = make_controller(phase, name, **params)
+                if self.kept is not None and ctrl.persistent:
+                    self.kept[phase] = ctrl
+            self._controllers[phase] = ctrl
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:

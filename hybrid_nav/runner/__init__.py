@@ -42,9 +42,11 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     successes = 0
     bar = tqdm(total=n, desc=scenario.name, unit="ep", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
+    kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
     try:
         for i, s in enumerate(seeds):
-            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks)
+            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
+                              kept=kept)
             results.append(res.as_dict())
             ticks.extend(res.ticks)
             successes += int(res.success)
@@ -59,4 +61,26 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             bar.update(1)
     finally:
         bar.close()
-    return results_document(scenario.name, results)
+    doc = results_document(scenario.name, results)
+    if out_dir is not None:
+        saved = save_learned(kept, out_dir)
+        if saved:
+            doc["checkpoints"] = saved
+            write_results(out_dir, doc)
+    return doc
+
+
+def save_learned(kept: dict[str, Any], out_dir: Path) -> dict[str, str]:
+    """Write the checkpoint of every controller that learned online during the run into
+    ``out_dir`` (``LEARNER_PHASE.npz``); returns phase -> file."""
+    if not kept:
+        return {}
+    from hybrid_nav.neural.controller import online_checkpoint_name
+
+    saved = {}
+    for phase, ctrl in sorted(kept.items()):
+        if getattr(ctrl, "learning", False):
+            path = out_dir / online_checkpoint_name(ctrl.name, phase)
+            ctrl.save(path)
+            saved[phase] = str(path)
+    return saved

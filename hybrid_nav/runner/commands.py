@@ -11,26 +11,13 @@ from hybrid_nav.scenario import Scenario, load_scenario
 
 
 def _load(path: str) -> tuple[Scenario, object]:
-    """Load a scenario and build its tree (both raise ScenarioError: exit 2)."""
+    """Load a scenario (its controllers checked too) and build its tree (ScenarioError or
+    CheckpointError: exit 2)."""
     from hybrid_nav.behaviours import scenario_tree
 
     scenario = load_scenario(path)
     root = scenario_tree(scenario)
-    _check_controllers(scenario)
     return scenario, root
-
-
-def _check_controllers(scenario: Scenario) -> None:
-    from hybrid_nav.controllers.base import available
-    from hybrid_nav.scenario import ScenarioError, error_line
-
-    for phase, name in scenario.controllers.model_dump().items():
-        names = [n for p, n in available(phase)]
-        if names and name not in names:
-            raise ScenarioError(error_line(
-                scenario.source, ("controllers", phase),
-                f"unknown {phase} controller '{name}'; expected one of {', '.join(names)}",
-                scenario.raw))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -47,6 +34,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
           f" outputs in {out}")
+    for phase, path in doc.get("checkpoints", {}).items():
+        print(f"{phase}: updated checkpoint (learned online) {path}")
     return 0
 
 

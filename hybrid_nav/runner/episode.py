@@ -89,8 +89,9 @@ def _round(v: Any) -> Any:
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                ) -> EpisodeResult:
-    """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error."""
+                kept: dict[str, Any] | None = None) -> EpisodeResult:
+    """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
+    ``kept`` holds the run's controllers that live across episodes (learning online)."""
     from hybrid_nav.sim.world import World
 
     rng = np.random.default_rng(seed)
@@ -103,7 +104,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         world.step(1)
         world.reset_clock()
         period = 1.0 / tick_hz
-        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period)
+        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period,
+                         kept=kept)
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
         tree = py_trees.trees.BehaviourTree(root)

@@ -1,4 +1,6 @@
-"""``hybrid-nav eval TASK --controller NAME``: run a controller on a phase task for N episodes.
+"""``hybrid-nav eval TASK --controller NAME [--checkpoint PATH]``: run a controller on a phase
+task for N episodes. A learned controller (any learner of the task) uses its shipped checkpoint
+or ``--checkpoint`` (one of that learner, for that task, on the task's observation layout).
 
 Writes a JSON summary (atomically): ``success_rate``, ``episodes``, ``mean_steps``,
 ``mean_final_distance_m`` (where the task reports a distance) and, for controllers that keep
@@ -23,11 +25,13 @@ from hybrid_nav.tasks import TASK_IDS, make_env
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
-             scenario: str | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run ``episodes`` seeded episodes of ``task`` with ``controller``; return the summary."""
+             scenario: str | None = None, progress: bool = True,
+             checkpoint: str | None = None) -> dict[str, Any]:
+    """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
+    from ``checkpoint`` when given); return the summary."""
     world = load_scenario(scenario).world if scenario is not None else None
+    ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
-    ctrl = make_controller(task, controller)
     successes, steps, distances = [], [], []
     ik_solved: list[bool] = []
     ik_ms: list[float] = []
@@ -62,6 +66,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
         "controller": controller,
         "seed": seed,
         "episodes": episodes,
+        "checkpoint": checkpoint,
         "success_rate": float(np.mean(successes)) if successes else 0.0,
         "mean_steps": float(np.mean(steps)) if steps else 0.0,
         "wall_seconds": time.perf_counter() - t0,
@@ -77,7 +82,8 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from hybrid_nav.errors import UsageError
+    from hybrid_nav.controllers.base import ChoiceError, check_choice
+    from hybrid_nav.errors import CheckpointError, UsageError
 
     names = [n for p, n in available(args.task)]
     if args.controller not in names:
@@ -85,8 +91,18 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                          f"expected one of {', '.join(names) or 'none'}")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    if args.checkpoint is not None:
+        if not Path(args.checkpoint).is_file():
+            raise UsageError(f"--checkpoint {args.checkpoint}: no such file")
+        try:
+            check_choice(args.task, args.controller, {"checkpoint": args.checkpoint})
+        except ChoiceError as exc:
+            if exc.checkpoint:
+                raise CheckpointError(f"--checkpoint {exc.msg}") from None
+            raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' takes "
+                             "no checkpoint") from None
     summary = evaluate(args.task, args.controller, args.episodes, args.seed, args.scenario,
-                       progress=not args.no_progress)
+                       progress=not args.no_progress, checkpoint=args.checkpoint)
     if args.json:
         atomic_write_json(Path(args.json), summary)
     print(f"{args.task}/{args.controller}: success {summary['success_rate']:.1%} over "
@@ -99,7 +115,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                        description="Run N seeded episodes of a phase task with a controller and "
                        "write a JSON summary.")
     p.add_argument("task", choices=sorted(TASK_IDS))
-    p.add_argument("--controller", required=True, help="registered controller name")
+    p.add_argument("--controller", required=True,
+                   help="registered controller name (scripted, ik, or a learner's name)")
+    p.add_argument("--checkpoint", default=None,
+                   help="a learned controller's checkpoint (default: the shipped one)")
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="write the summary here")

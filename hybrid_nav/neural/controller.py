@@ -1,0 +1,203 @@
+"""The learned controller: any learner of :data:`~hybrid_nav.neural.base.LEARNERS`, as a
+controller of the phases it trains on, behind the controller registry.
+
+A learner whose ``tasks`` include a phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec`
+(``approach``, ``dock``) is the controller of that phase under the learner's name. In a
+scenario::
+
+    controllers: {approach: actor_critic}          # the checkpoint shipped in the package
+    controllers:
+      approach: {name: actor_critic, checkpoint: out/ac/checkpoint.npz, learning: true}
+
+The checkpoint must be one of this learner, for this phase, trained on the phase's observation
+layout (its hash is stored), else a one-line :class:`~hybrid_nav.errors.CheckpointError`.
+
+With ``learning: true`` the learner keeps learning while the tree runs, as the lecture's robots
+learned in place: every step it observes the transition from its last observation, with the
+reward sensed by the robot itself (:meth:`PhaseSpec.sensed_reward`, or the learner's own
+``sensed_reward(obs, next_obs) -> (reward, goal)``: never ground truth); reaching the sensed
+goal ends a learning episode, and so does leaving the phase. The controller then lives for the
+whole run (not rebuilt each episode) and ``hybrid-nav run`` writes its updated checkpoint into
+``--out`` (:func:`online_checkpoint_name`).
+
+Listing the learned controllers reads each learner's ``tasks`` from its source (without
+importing it), so ``validate``, ``tree`` and ``behaviours`` import no torch.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.controllers.base import (
+    ChoiceError,
+    ControlContext,
+    Controller,
+    ControllerEntry,
+    ControllerParams,
+)
+from hybrid_nav.errors import CheckpointError, ConfigError
+from hybrid_nav.neural.base import LEARNERS, Transition, config_from_dict, learner_class
+from hybrid_nav.neural.checkpoint import (
+    Checkpoint,
+    load_checkpoint,
+    save_checkpoint,
+    shipped_checkpoint,
+)
+
+
+def learner_tasks(name: str) -> tuple[str, ...]:
+    """The ``tasks`` of learner ``name``, read from its class body in the source when it is a
+    literal (no import: listing must not pull torch in), else from the imported class."""
+    module, _, cls_name = LEARNERS[name].partition(":")
+    try:
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+        if origin and origin.endswith(".py"):
+            tree = ast.parse(Path(origin).read_text(encoding="utf-8"))
+            for node in tree.body:
+                if isinstance(node, ast.ClassDef) and node.name == cls_name:
+                    for stmt in node.body:
+                        target = (stmt.targets[0] if isinstance(stmt, ast.Assign)
+                                  and len(stmt.targets) == 1 else
+                                  stmt.target if isinstance(stmt, ast.AnnAssign) else None)
+                        if (isinstance(target, ast.Name) and target.id == "tasks"
+                                and stmt.value is not None):
+                            return tuple(ast.literal_eval(stmt.value))
+    except (ImportError, OSError, SyntaxError, ValueError):
+        pass
+    return tuple(learner_class(name).tasks)
+
+
+def learned_controllers() -> list[ControllerEntry]:
+    """A controller entry per (learner, phase) for every phase with a PhaseSpec it trains on."""
+    from hybrid_nav.tasks.spec import PHASE_SPECS
+
+    return [ControllerEntry(phase, name, LearnedController,
+                            {"learner": name, "phase": phase})
+            for name in sorted(LEARNERS) for phase in learner_tasks(name)
+            if phase in PHASE_SPECS]
+
+
+def online_checkpoint_name(learner: str, phase: str) -> str:
+    """The file ``hybrid-nav run`` writes a learning controller's checkpoint to (in ``--out``);
+    the shipped checkpoints are named the same way."""
+    return f"{learner}_{phase}.npz"
+
+
+def read_checkpoint(learner: str, phase: str, path: str | Path | None) -> Checkpoint:
+    """The checkpoint at ``path`` (default: the shipped one), checked for ``learner``,
+    ``phase``, the phase's observation layout and a config the learner accepts."""
+    from hybrid_nav.tasks.spec import phase_spec
+
+    spec = phase_spec(phase)
+    path = Path(path) if path is not None else shipped_checkpoint(learner, phase)
+    ckpt = load_checkpoint(path, learner=learner, phase=phase, obs_layout=spec.obs_layout)
+    try:
+        config_from_dict(learner_class(learner).Config, ckpt.config, where=str(path))
+    except (ConfigError, TypeError) as exc:
+        raise CheckpointError(f"{path}: config does not fit learner '{learner}' ({exc})") from None
+    return ckpt
+
+
+class LearnedController(Controller):
+    """A trained learner acting greedily (or, when ``learning``, exploring and learning online
+    from the sensed reward). See the module docstring."""
+
+    class Params(ControllerParams):
+        checkpoint: str | None = None
+        """Checkpoint file (default: the one shipped in the package)."""
+        learning: bool = False
+        """Keep learning online in the tree (the reward sensed by the robot)."""
+        explore: bool | None = None
+        """Sample actions as in training (default: when learning)."""
+
+    persistent = True
+
+    @classmethod
+    def check_params(cls, phase: str, name: str, params: ControllerParams) -> None:
+        try:
+            read_checkpoint(name, phase, params.checkpoint)  # type: ignore[attr-defined]
+        except CheckpointError as exc:
+            raise ChoiceError(("checkpoint",) if params.checkpoint else (), str(exc),
+                              checkpoint=True) from None
+
+    def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
+                 learning: bool = False, explore: bool | None = None) -> None:
+        from hybrid_nav.tasks.spec import phase_spec
+
+        self.name, self.phase = learner, phase
+        self.spec = phase_spec(phase)
+        self.learning = bool(learning)
+        self.explore = self.learning if explore is None else bool(explore)
+        self.source = checkpoint
+        self.ckpt = read_checkpoint(learner, phase, checkpoint)
+        cls = learner_class(learner)
+        config = config_from_dict(cls.Config, self.ckpt.config, where=str(checkpoint))
+        self.learner = cls(config, list(self.spec.obs_layout), np.random.default_rng(0))
+        try:
+            self.learner.load_state_dict(self.ckpt.weights)
+        except (KeyError, ValueError, TypeError, IndexError) as exc:
+            raise CheckpointError(f"{checkpoint or 'shipped checkpoint'}: weights do not fit "
+                                  f"learner '{learner}' ({type(exc).__name__}: {exc})") from None
+        self.learner.load_extra_state(self.ckpt.extra.get("learner", {}))
+        self._reward = getattr(self.learner, "sensed_reward", None) or self.spec.sensed_reward
+        self._seeded = False
+        self._prev: tuple[np.ndarray, np.ndarray] | None = None
+        self._ret = 0.0
+        self.online = {"steps": 0, "episodes": 0, "goals": 0, "returns": []}
+
+    def reset(self, context: ControlContext) -> None:
+        """The phase starts: a learning episode in progress ends (unfinished), a new one
+        begins. The first reset seeds the learner's exploration from the episode's generator."""
+        super().reset(context)
+        if not self._seeded and context is not None and self.explore:
+            seed = int(context.rng.integers(2**63))
+            self.learner.rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+            self._seeded = True
+        self._end_episode(success=False)
+        self.learner.reset()
+
+    def _end_episode(self, success: bool) -> None:
+        if self.learning and self._prev is not None:
+            self.learner.end_episode({"is_success": success})
+            self.online["episodes"] += 1
+            self.online["goals"] += int(success)
+            self.online["returns"].append(round(self._ret, 4))
+        self._prev, self._ret = None, 0.0
+
+    def act(self, obs: Any) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        if self.learning and self._prev is not None:
+            prev_obs, prev_action = self._prev
+            reward, goal = self._reward(prev_obs, obs)
+            self.learner.observe(Transition(prev_obs, prev_action, float(reward), obs,
+                                            bool(goal), False, {"is_success": bool(goal)}))
+            self.online["steps"] += 1
+            self._ret += float(reward)
+            if goal:
+                self._end_episode(success=True)
+                self.learner.reset()
+        action = np.asarray(self.learner.act(obs, explore=self.explore), dtype=np.float32)
+        if self.learning:
+            self._prev = (obs, action)
+        return self.spec.clip_action(action)
+
+    def save(self, path: str | Path) -> None:
+        """Write the learner as it is now (with what it learned online) as a checkpoint."""
+        c = self.ckpt
+        online = {k: v for k, v in self.online.items() if k != "returns"}
+        save_checkpoint(path, Checkpoint(
+            learner=self.name, phase=self.phase, weights=self.learner.state_dict(),
+            obs_layout=list(self.spec.obs_layout), config=c.config, seed=c.seed,
+            metrics={**c.metrics, "online": online},
+            extra={"learner": self.learner.extra_state(), "online": dict(self.online),
+                   "trained_from": str(self.source or "shipped")}))
+
+    def load(self, path: str | Path) -> None:
+        fresh = LearnedController(self.name, self.phase, path, self.learning, self.explore)
+        self.__dict__.update(fresh.__dict__)
