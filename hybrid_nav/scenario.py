@@ -487,9 +487,23 @@ def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
             raise (CheckpointError(line) if exc.checkpoint else ScenarioError(line)) from None
 
 
+def packaged_scenario(name: str) -> Path | None:
+    """The scenario ``NAME`` (or ``NAME.yaml``) shipped in the package (``hybrid_nav/scenarios``,
+    found through importlib.resources, so an installed wheel has them), or None."""
+    from importlib.resources import files
+
+    stem = name[:-5] if name.endswith(".yaml") else name
+    path = Path(str(files("hybrid_nav") / "scenarios" / f"{stem}.yaml"))
+    return path if path.is_file() else None
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`."""
+    """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`.
+    A bare name that is not a file (``lecture``, ``learned.yaml``) is looked up among the
+    scenarios shipped in the package."""
     path = Path(path)
+    if not path.exists() and len(path.parts) == 1:
+        path = packaged_scenario(path.name) or path
     source = str(path)
     try:
         text = path.read_text(encoding="utf-8")

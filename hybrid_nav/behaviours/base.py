@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
@@ -97,3 +98,35 @@ class Condition(LibraryBehaviour):
 
     def check(self) -> bool:
         raise NotImplementedError
+
+
+class ControllerLeaf(LibraryBehaviour):
+    """A leaf that hands control to a phase's controller (the lecture's neural leaves).
+
+    On start: the episode's controller of ``params.controller`` (the phase it delegates to),
+    reset with the control context unless :meth:`keeps_memory` says otherwise. Each step the
+    subclass encodes an observation and calls :meth:`act`: controller -> action ->
+    :meth:`command` (normalised ``[v, omega]`` to the base by default).
+    """
+
+    def on_start(self) -> None:
+        self._ctrl = self.ctx.controller(self.params.controller)
+        if not self.keeps_memory(self._ctrl):
+            self._ctrl.reset(self.ctx.control_context())
+
+    def keeps_memory(self, controller: Any) -> bool:
+        """Whether the controller carries on without a reset (default: never)."""
+        return False
+
+    @property
+    def controller(self) -> Any:
+        return self._ctrl
+
+    def act(self, obs: Any) -> np.ndarray:
+        """Controller action on ``obs``, sent to the robot through :meth:`command`."""
+        action = np.asarray(self._ctrl.act(obs), dtype=float)
+        self.command(action)
+        return action
+
+    def command(self, action: np.ndarray) -> None:
+        self.ctx.drive(float(action[0]), float(action[1]))

@@ -13,7 +13,7 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
+from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehaviour
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 
@@ -165,7 +165,7 @@ class Wander(LibraryBehaviour):
 
 # ================================================================================ Phase II
 @behaviour("approach")
-class Approach(LibraryBehaviour):
+class Approach(ControllerLeaf):
     """Hand control to the approach controller (line 7: the neural actor-critic's place).
 
     Reads /percept. Writes /phase. Each tick: approach observation -> controller -> drive.
@@ -178,17 +178,13 @@ class Approach(LibraryBehaviour):
     class Params(BehaviourParams):
         controller: str = Field("approach", description="controller phase to delegate to")
 
-    def on_start(self) -> None:
-        self._ctrl = self.ctx.controller(self.params.controller)
+    def keeps_memory(self, controller) -> bool:  # noqa: ANN001 - a Controller
         # back from a search the wander branch handed to this controller: it keeps its memory
         # of the landmark (a flickering sighting must not wipe it); otherwise start afresh
-        if not getattr(self._ctrl, "searching", False):
-            self._ctrl.reset(self.ctx.control_context())
+        return bool(getattr(controller, "searching", False))
 
     def step(self) -> Status:
-        obs = self.ctx.approach_obs(self.percept())
-        a = np.asarray(self._ctrl.act(obs), dtype=float)
-        self.ctx.drive(float(a[0]), float(a[1]))
+        self.act(self.ctx.approach_obs(self.percept()))
         return Status.RUNNING
 
 
@@ -305,7 +301,7 @@ def _turn(err: float) -> float:
 
 # ================================================================================ Phase III
 @behaviour("dock")
-class Dock(LibraryBehaviour):
+class Dock(ControllerLeaf):
     """Phase III: hand control to the dock controller with the forward camera and range rays.
 
     Reads /episode. Writes /percept (rays, bumper), /forward_landmark, /phase. SUCCESS when the
@@ -337,8 +333,7 @@ class Dock(LibraryBehaviour):
         self._settled = 0
         self._forward = None
         self._attempt = int(self.ctx.count("dock_attempts"))
-        self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context())
+        super().on_start()
 
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
@@ -366,11 +361,10 @@ class Dock(LibraryBehaviour):
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
-        if self._ctrl.done or self._settled >= prm.settle_ticks:
+        if self.controller.done or self._settled >= prm.settle_ticks:
             ctx.stop()
             return Status.SUCCESS
-        a = np.asarray(self._ctrl.act(obs), dtype=float)
-        ctx.drive(float(a[0]), float(a[1]))
+        self.act(obs)
         return Status.RUNNING
 
 
@@ -459,7 +453,7 @@ class SensorCheck(LibraryBehaviour):
 
 # ================================================================================ grasping
 @behaviour("grasp")
-class Grasp(LibraryBehaviour):
+class Grasp(ControllerLeaf):
     """Hand control to the grasp controller (``ik`` now, learned graspers later).
 
     Reads /episode. Writes /phase. The controller plans on reset (the robot must be docked);
@@ -477,11 +471,13 @@ class Grasp(LibraryBehaviour):
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self.ctx.stop()
-        self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context())
+        super().on_start()
+
+    def command(self, action: np.ndarray) -> None:
+        self.ctx.apply_grasp(action)
 
     def step(self) -> Status:
-        ctrl = self._ctrl
+        ctrl = self.controller
         if ctrl.failure:
             return self.fail(str(ctrl.failure))
         if ctrl.done:
@@ -495,7 +491,7 @@ class Grasp(LibraryBehaviour):
         for i in range(substeps):
             if ctrl.done:
                 break
-            ctx.apply_grasp(np.asarray(ctrl.act(ctx.grasp_obs()), dtype=float))
+            self.act(ctx.grasp_obs())
             if i < substeps - 1:
                 ctx.advance(1.0 / self.params.control_hz)
         return Status.RUNNING

@@ -37,7 +37,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario
+from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import (
@@ -55,8 +55,8 @@ CONTROL_HZ = 10.0
 def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> WorldSpec:
     """The world of a scenario (path or object); the lecture scenario's world by default."""
     if scenario is None:
-        default = Path(__file__).resolve().parents[2] / "scenarios" / "lecture.yaml"
-        return load_scenario(default).world if default.exists() else WorldSpec()
+        default = packaged_scenario("lecture")
+        return load_scenario(default).world if default is not None else WorldSpec()
     if isinstance(scenario, WorldSpec):
         return scenario
     if isinstance(scenario, Scenario):
