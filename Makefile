@@ -23,6 +23,7 @@ install: system-deps $(STAMP)
 demo: install
 	$(VENV)/bin/hybrid-nav show scenarios/lecture.yaml --out out/demo
 	$(VENV)/bin/hybrid-nav run scenarios/lecture.yaml --episodes 3 --out out/demo
+	$(VENV)/bin/hybrid-nav run scenarios/learned.yaml --episodes 2 --out out/demo_learned
 
 test: install
 	$(PY) -m pytest

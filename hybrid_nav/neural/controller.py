@@ -50,9 +50,8 @@ from hybrid_nav.neural.checkpoint import (
 )
 
 
-def learner_tasks(name: str) -> tuple[str, ...]:
-    """The ``tasks`` of learner ``name``, read from its class body in the source when it is a
-    literal (no import: listing must not pull torch in), else from the imported class."""
+def _class_node(name: str) -> ast.ClassDef | None:
+    """The class statement of learner ``name`` in its module's source (None when not found)."""
     module, _, cls_name = LEARNERS[name].partition(":")
     try:
         spec = importlib.util.find_spec(module)
@@ -61,16 +60,32 @@ def learner_tasks(name: str) -> tuple[str, ...]:
             tree = ast.parse(Path(origin).read_text(encoding="utf-8"))
             for node in tree.body:
                 if isinstance(node, ast.ClassDef) and node.name == cls_name:
-                    for stmt in node.body:
-                        target = (stmt.targets[0] if isinstance(stmt, ast.Assign)
-                                  and len(stmt.targets) == 1 else
-                                  stmt.target if isinstance(stmt, ast.AnnAssign) else None)
-                        if (isinstance(target, ast.Name) and target.id == "tasks"
-                                and stmt.value is not None):
-                            return tuple(ast.literal_eval(stmt.value))
+                    return node
     except (ImportError, OSError, SyntaxError, ValueError):
         pass
+    return None
+
+
+def learner_tasks(name: str) -> tuple[str, ...]:
+    """The ``tasks`` of learner ``name``, read from its class body in the source when it is a
+    literal (no import: listing must not pull torch in), else from the imported class."""
+    node = _class_node(name)
+    for stmt in node.body if node is not None else []:
+        target = (stmt.targets[0] if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1
+                  else stmt.target if isinstance(stmt, ast.AnnAssign) else None)
+        if isinstance(target, ast.Name) and target.id == "tasks" and stmt.value is not None:
+            try:
+                return tuple(ast.literal_eval(stmt.value))
+            except ValueError:
+                break
     return tuple(learner_class(name).tasks)
+
+
+def learner_summary(name: str) -> str:
+    """The first line of learner ``name``'s class docstring (read without importing it)."""
+    node = _class_node(name)
+    doc = ast.get_docstring(node) if node is not None else None
+    return doc.strip().splitlines()[0] if doc else ""
 
 
 def learned_controllers() -> list[ControllerEntry]:

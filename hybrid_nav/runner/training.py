@@ -50,7 +50,39 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_learners(args: argparse.Namespace) -> int:
+    """List the learners: tasks, whether a checkpoint ships, the controllers they provide."""
+    from hybrid_nav.controllers.base import available
+    from hybrid_nav.errors import CheckpointError
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.neural.controller import learner_summary, learner_tasks
+
+    if not LEARNERS:
+        print("no learners registered (hybrid_nav.neural.base.LEARNERS)")
+    for name in sorted(LEARNERS):
+        tasks = learner_tasks(name)
+        print(f"{name}  [{', '.join(tasks)}]  {learner_summary(name)}")
+        for task in tasks:
+            try:
+                path = shipped_checkpoint(name, task)
+                m = load_checkpoint(path).metrics
+                ev = (m.get("eval") or {}).get("success")
+                shown = f"{ev:.0%} held-out success" if isinstance(ev, float) else "no eval"
+                print(f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
+                      f"episodes, {shown})")
+            except CheckpointError:
+                print(f"    {task}: no shipped checkpoint")
+    print("controllers: " + "; ".join(
+        f"{phase}: {', '.join(n for p, n in available(phase))}"
+        for phase in ("approach", "dock", "grasp")))
+    return 0
+
+
 def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
+    p.set_defaults(func=_cmd_learners)
+
     p = sub.add_parser("train", help="train a learner on a phase task",
                        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
                        "eval.jsonl, learning_curve.png and config.yaml into --out.")

@@ -1,0 +1,244 @@
+"""Learned controllers: every learner of a controller phase, through the registry, the tree
+(fake context), scenario and CLI errors for bad checkpoints, online learning and ``run --out``.
+
+Parametrised over the learners registered in ``hybrid_nav.neural.base.LEARNERS`` whose tasks
+include a phase with a PhaseSpec (``actor_critic`` for approach, ``sarsa`` for dock); a
+checkpoint is written from the learner itself (its real initial weights) or is the shipped one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_behaviours import FakeEpisode, landmark, ticker
+
+from hybrid_nav.behaviours import make, reset_blackboard
+from hybrid_nav.cli import main
+from hybrid_nav.controllers.base import available, make_controller
+from hybrid_nav.errors import CheckpointError
+from hybrid_nav.neural.base import config_to_dict, learner_class
+from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.neural.controller import (
+    LearnedController,
+    learned_controllers,
+    online_checkpoint_name,
+)
+from hybrid_nav.tasks.spec import APPROACH, phase_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+ENTRIES = [(e.phase, e.name) for e in learned_controllers()]
+if not ENTRIES:
+    pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
+
+
+def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0, **meta) -> Path:
+    """A checkpoint of the learner as built (its own initial weights and config)."""
+    cls = learner_class(name)
+    spec = phase_spec(phase)
+    learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
+    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | meta
+    save_checkpoint(path, Checkpoint(weights=learner.state_dict(),
+                                     config=config_to_dict(learner.config), seed=seed,
+                                     extra={"learner": learner.extra_state()}, **fields))
+    return path
+
+
+def obs_for(phase: str, rng: np.random.Generator) -> np.ndarray:
+    spec = phase_spec(phase)
+    lo, hi = np.asarray(spec.low), np.asarray(spec.high)
+    obs = rng.uniform(lo, hi).astype(np.float32)
+    if phase == "approach":  # landmark in sight at a plausible bearing and range
+        b = rng.uniform(-1.0, 1.0)
+        obs[:6] = [1.0, math.sin(b), math.cos(b), 0.05, 0.2, rng.uniform(0.15, 0.4)]
+    return obs
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_registered_under_the_learner_name(phase, name):
+    assert (phase, name) in available(phase)
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_checkpoint_round_trip_through_the_controller(tmp_path, phase, name):
+    path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
+    ctrl = make_controller(phase, name, checkpoint=str(path))
+    assert isinstance(ctrl, LearnedController) and (ctrl.phase, ctrl.name) == (phase, name)
+    ctrl.reset(None)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        a = ctrl.act(obs_for(phase, rng))
+        assert a.shape == (2,) and np.all(np.abs(a) <= 1.0)
+    ctrl.save(tmp_path / "again.npz")
+    back = load_checkpoint(tmp_path / "again.npz", learner=name, phase=phase,
+                           obs_layout=phase_spec(phase).obs_layout)
+    for k, v in ctrl.learner.state_dict().items():
+        np.testing.assert_array_equal(back.weights[k], v)
+
+
+BAD = ["corrupt", "learner", "phase", "layout"]
+
+
+def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
+    path = tmp_path / f"{case}.npz"
+    if case == "corrupt":
+        good = fresh_checkpoint(tmp_path / "good.npz", name, phase).read_bytes()
+        path.write_bytes(good[: len(good) // 3])
+    elif case == "learner":
+        fresh_checkpoint(path, name, phase, learner="someone_else")
+    elif case == "phase":
+        other = "dock" if phase == "approach" else "approach"
+        fresh_checkpoint(path, name, phase, phase=other)
+    else:
+        layout = list(phase_spec(phase).obs_layout)
+        fresh_checkpoint(path, name, phase, obs_layout=layout[:-1] + ["bumper_renamed"])
+    return path
+
+
+MESSAGES = {"corrupt": "corrupt checkpoint", "learner": "a checkpoint of learner 'someone_else'",
+            "phase": "a checkpoint for phase", "layout": "trained on another observation layout"}
+
+
+@pytest.mark.parametrize("case", BAD)
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_bad_checkpoint_is_one_line_exit_2(tmp_path, capsys, phase, name, case):
+    path = bad_checkpoint(tmp_path, case, name, phase)
+    with pytest.raises(CheckpointError, match=MESSAGES[case]):
+        make_controller(phase, name, checkpoint=str(path))
+    scen = tmp_path / "s.yaml"
+    scen.write_text(f"name: s\ncontrollers:\n  {phase}:\n    name: {name}\n"
+                    f"    checkpoint: {path.name}\n")
+    assert main(["validate", str(scen)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0, err
+    assert f"s.yaml: controllers.{phase}.checkpoint (line 5): " in err and MESSAGES[case] in err
+    assert main(["eval", phase, "--controller", name, "--checkpoint", str(path),
+                 "--episodes", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and MESSAGES[case] in err, err
+
+
+# ------------------------------------------------------------------------------ in the tree
+class LearnedFake(FakeEpisode):
+    """The fake context with the tasks' own observation encoding (PhaseSpec), recording every
+    observation a leaf hands its controller."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        self.seen: list[tuple[str, np.ndarray]] = []
+
+    def approach_obs(self, percept):
+        obs = APPROACH.encode(percept)
+        self.seen.append(("approach", obs))
+        return obs
+
+    def dock_obs(self, percept):
+        obs = super().dock_obs(percept).astype(np.float32)
+        self.seen.append(("dock", obs))
+        return obs
+
+
+def approaching(t: float) -> dict:
+    """The landmark in sight, coming closer and swinging across the view (approach only)."""
+    return {"landmark": landmark(25.0 * math.sin(t), max(2.0, 4.0 - 0.3 * t))}
+
+
+def docking(t: float) -> dict:
+    """At the table from the start, the face closing slowly, never square (dock runs on)."""
+    return {"landmark": landmark(3.0, 1.2), "gap": max(0.05, 0.5 - 0.02 * t),
+            "normal_deg": 12.0}
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_learned_leaf_drives_the_tree_through_the_fake_context(tmp_path, phase, name):
+    path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
+    ctx = LearnedFake(script=approaching if phase == "approach" else docking)
+    reset_blackboard(ctx)
+    try:
+        ctrl = make_controller(phase, name, checkpoint=str(path))
+        ctx.controllers[phase] = ctrl
+        trace = ticker(make("lecture"), ctx, 40)
+    finally:
+        reset_blackboard(None)
+    leaves = [leaf for _, _, leaf in trace]
+    assert leaves.count(phase) >= 10, leaves
+    seen = [o for p, o in ctx.seen if p == phase]
+    assert seen
+    # the drives are the learned policy's greedy actions on exactly the observations it got
+    twin = make_controller(phase, name, checkpoint=str(path))
+    twin.reset(None)
+    expected = [tuple(float(x) for x in twin.act(o)) for o in seen]
+    got = [(v, w) for _, v, w in ctx.drives]
+    for action in expected[-5:]:
+        assert pytest.approx(action, abs=1e-6) in got
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, name):
+    path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
+    before = load_checkpoint(path).weights
+    ctx = LearnedFake(script=approaching if phase == "approach" else docking)
+    reset_blackboard(ctx)
+    try:
+        ctrl = make_controller(phase, name, checkpoint=str(path), learning=True)
+        assert ctrl.learning and ctrl.explore and ctrl.persistent
+        ctx.controllers[phase] = ctrl
+        ticker(make("lecture"), ctx, 60)
+    finally:
+        reset_blackboard(None)
+    assert ctrl.online["steps"] >= 20
+    after = ctrl.learner.state_dict()
+    assert any(not np.array_equal(before[k], after[k]) for k in before), "nothing learned"
+    ctrl.save(tmp_path / "online.npz")
+    ck = load_checkpoint(tmp_path / "online.npz", learner=name, phase=phase,
+                         obs_layout=phase_spec(phase).obs_layout)
+    assert ck.metrics["online"]["steps"] == ctrl.online["steps"]
+
+
+@pytest.mark.parametrize("phase, name", [e for e in ENTRIES if e[0] == "approach"][:1])
+def test_run_writes_the_updated_checkpoint_into_out(tmp_path, capsys, phase, name):
+    """A short real episode: the robot starts facing the landmark, the learned approach learns
+    online; run writes LEARNER_PHASE.npz into --out and names it in results.json."""
+    ckpt = fresh_checkpoint(tmp_path / "start.npz", name, phase)
+    scen = tmp_path / "learn.yaml"
+    scen.write_text(f"""name: learn
+seed: 1
+world:
+  robot: {{start: [0.4, 0.0, 0.0]}}
+  table: {{position: [2.0, 0.0], yaw_deg: 0}}
+controllers:
+  {phase}: {{name: {name}, checkpoint: start.npz, learning: true}}
+episodes: 1
+limits: {{max_sim_seconds: 4}}
+""")
+    out = tmp_path / "out"
+    assert main(["run", str(scen), "--out", str(out), "--quiet"]) == 0
+    saved = out / online_checkpoint_name(name, phase)
+    assert f"updated checkpoint (learned online) {saved}" in capsys.readouterr().out
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["checkpoints"] == {phase: str(saved)}
+    ck = load_checkpoint(saved, learner=name, phase=phase, obs_layout=APPROACH.obs_layout)
+    assert ck.metrics["online"]["steps"] > 0
+    assert ck.extra["trained_from"] == str(ckpt)
+
+
+SHIPPED = [(p, n) for p, n in ENTRIES
+           if (ROOT / "hybrid_nav" / "checkpoints" / f"{n}_{p}.npz").is_file()]
+
+
+@pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
+                    reason="the actor_critic and sarsa checkpoints are not shipped yet")
+def test_learned_scenario_validates_without_torch():
+    code = ("import sys\nfrom hybrid_nav.cli import main\n"
+            f"assert main(['validate', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
+            "assert main(['validate', 'learned.yaml']) == 0\n"
+            "print('HEAVY', sorted(m for m in sys.modules if m.split('.')[0] == 'torch'))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "HEAVY []" in out.stdout
