@@ -9,16 +9,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hybrid_nav.errors import UsageError
+
+TRAINING_WORLD_SEEDS = 100_000
+"""``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
+range no benchmark reports on (benchmarks tune on sampler seeds 0-999 and report on 1000+ below
+this)."""
 
 
 def training_worlds(n: int, seed: int) -> list[Any]:
-    """``n`` seeded sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`)."""
-    from hybrid_nav.sim.sampling import sample_worlds
+    """``n`` sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`), from their own range."""
+    from hybrid_nav.sim.sampling import sample_scenarios, to_scenario
 
-    return sample_worlds(n, np.random.default_rng(np.random.SeedSequence([seed, 3])))
+    return [to_scenario(d).world
+            for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))]
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
