@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import (
@@ -176,10 +176,18 @@ class ObstacleSpec(_Strict):
     yaw_deg: Num = 0.0
 
 
+DISTRACTOR_SHAPES = ("box", "cylinder", "sphere")
+
+
 class DistractorSpec(_Strict):
+    """A coloured object that is not the landmark, standing on the floor."""
+
     position: tuple[Num, Num]
     colour: Colour
     size: tuple[Num, Num, Num] = (0.3, 0.3, 0.6)
+    """Box: depth, width, height (m). Cylinder: diameter = max(depth, width), height. Sphere:
+    diameter = max of the three."""
+    shape: Literal["box", "cylinder", "sphere"] = "box"
 
 
 class DecoySpec(_Strict):
@@ -190,6 +198,16 @@ class DecoySpec(_Strict):
     yaw_deg: Num = 0.0
     size: tuple[Num, Num, Num] = (0.6, 0.8, 0.3)
     """Depth, width, height (m), as the table's."""
+    landmark: bool = False
+    """Carry a look-alike plate: the landmark's colour and size, in the same hood, on the
+    decoy's back edge (so it stands lower than the real one by the height difference)."""
+
+    @field_validator("landmark", mode="before")
+    @classmethod
+    def _boolean(cls, v: Any) -> Any:
+        if not isinstance(v, bool):
+            raise ValueError(f"expected true or false, got {_kind(v)}")
+        return v
 
 
 class WorldSpec(_Strict):
@@ -288,6 +306,56 @@ class _Rect:
         return True
 
 
+FAULT_KINDS = ("kidnap", "push", "occlude", "camera_dropout")
+PHASES = ("wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
+          "retreat")
+"""The phase segment names the behaviours record (``LibraryBehaviour.phase``; a test keeps
+them equal): a fault is triggered ``after_s`` sim seconds into a segment of its ``phase``."""
+
+
+class FaultSpec(_Strict):
+    """A fault the world makes during an episode (``hybrid_nav.sim.faults``), once, when a
+    segment of ``phase`` has run for ``after_s`` simulated seconds:
+
+    * ``kidnap``: the robot is teleported to a random free pose (drawn from the episode seed);
+    * ``push``: a horizontal force of ``force_n`` newtons on the base for ``duration_s``, at
+      ``direction_deg`` in the robot frame (0 = from behind, pushing it forward; 90 = to its
+      left);
+    * ``occlude``: an opaque panel stands between the robot and the landmark for
+      ``duration_s``;
+    * ``camera_dropout``: both cameras give black images for ``duration_s``.
+    """
+
+    kind: Literal["kidnap", "push", "occlude", "camera_dropout"]
+    phase: Literal["wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
+                   "retreat"]
+    after_s: Num = Field(0.0, ge=0)
+    duration_s: Num | None = Field(None, ge=0)
+    force_n: Num | None = Field(None, gt=0)
+    direction_deg: Num | None = None
+
+    @model_validator(mode="after")
+    def _params(self) -> FaultSpec:
+        extra = {"kidnap": ("duration_s", "force_n", "direction_deg"),
+                 "occlude": ("force_n", "direction_deg"),
+                 "camera_dropout": ("force_n", "direction_deg"),
+                 "push": ()}[self.kind]
+        for key in extra:
+            if getattr(self, key) is not None:
+                raise _GeomError((key,), f"not a parameter of a {self.kind} fault")
+        defaults = {"push": {"duration_s": 0.2, "force_n": 150.0, "direction_deg": 90.0},
+                    "occlude": {"duration_s": 6.0}, "camera_dropout": {"duration_s": 3.0}}
+        for key, val in defaults.get(self.kind, {}).items():
+            if getattr(self, key) is None:
+                setattr(self, key, val)
+        return self
+
+    def params(self) -> dict[str, float]:
+        """The kind's parameters (for results.json)."""
+        keys = ("after_s", "duration_s", "force_n", "direction_deg")
+        return {k: float(getattr(self, k)) for k in keys if getattr(self, k) is not None}
+
+
 class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
 
@@ -306,6 +374,7 @@ class Scenario(_Strict):
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
+    faults: list[FaultSpec] = Field(default_factory=list)
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 
@@ -391,6 +460,9 @@ def _pydantic_message(err: dict[str, Any]) -> str:
         return "unknown key"
     if kind == "missing":
         return "required key is missing"
+    if kind == "literal_error":
+        expected = str(err.get("ctx", {}).get("expected", "")).replace("'", "")
+        return f"expected one of {expected}, got {_kind(err.get('input'))}"
     msg = str(err.get("msg", "invalid value"))
     msg = msg.removeprefix("Value error, ")
     return msg

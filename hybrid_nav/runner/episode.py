@@ -46,6 +46,18 @@ class EpisodeResult:
     wall_seconds: float
     failure: str | None
     ticks: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    faults: list[dict[str, Any]] = field(default_factory=list)
+    """The faults the world made (``hybrid_nav.sim.faults``): kind, phase, t_s, params."""
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    """Each Phase IV verdict with where the robot really was (ground truth, for scoring):
+    ``{t_s, station: table | decoys[i] | null, accepted}``."""
+    grasps: list[dict[str, Any]] = field(default_factory=list)
+    """Each grasp attempt's start with where the robot really was: ``{t_s, station}``."""
+
+    @property
+    def recovered(self) -> bool | None:
+        """Whether the episode succeeded after a fault (None without faults)."""
+        return (self.success if self.faults else None)
 
     @property
     def real_time_factor(self) -> float:
@@ -60,6 +72,10 @@ class EpisodeResult:
             "wall_seconds": round(self.wall_seconds, 4),
             "real_time_factor": round(self.real_time_factor, 3),
             "failure": self.failure,
+            "faults": self.faults,
+            "recovered": self.recovered,
+            "checks": self.checks,
+            "grasps": self.grasps,
         }
 
 
@@ -86,11 +102,31 @@ def _round(v: Any) -> Any:
     return v
 
 
+DOCKED_REACH_M = 0.25
+"""How far the base's front may be from a station's face to count as docked at it (scoring)."""
+
+
+def station_at(world: Any) -> str | None:
+    """Ground truth, for scoring only: the station (``table`` or ``decoys[i]``) whose front
+    face the base's front is at (within ``DOCKED_REACH_M``, within its width), else None."""
+    x, y, yaw = world.robot.pose()
+    half = world.robot.geometry.base_length / 2
+    fx, fy = x + half * math.cos(yaw), y + half * math.sin(yaw)
+    for name, frame in [("table", world.table),
+                        *((f"decoys[{i}]", f) for i, f in enumerate(world.decoy_frames))]:
+        lx, ly = frame.to_local(fx, fy)
+        gap = -frame.depth / 2 - lx
+        if -0.05 <= gap <= DOCKED_REACH_M and abs(ly) <= frame.width / 2 + 0.1:
+            return name
+    return None
+
+
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
                 ) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error."""
+    from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
     rng = np.random.default_rng(seed)
@@ -104,6 +140,13 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         world.reset_clock()
         period = 1.0 / tick_hz
         ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period)
+        # the world's faults draw from their own generator: the episode's other random
+        # choices are the same with and without them
+        faults = FaultInjector(world, list(scenario.faults),
+                               np.random.default_rng(np.random.SeedSequence([int(seed), 7])))
+        checks: list[dict[str, Any]] = []
+        grasps: list[dict[str, Any]] = []
+        scored: dict[int, dict[str, Any]] = {}
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
         tree = py_trees.trees.BehaviourTree(root)
@@ -122,9 +165,11 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tree.interrupt()
                 failure = "SIM_TIMEOUT"
                 break
+            faults.update(ctx.segments)
             ctx.begin_tick()
             tree.tick()
             status = root.status
+            _score(ctx.segments, world, scored, checks, grasps)
             if record_ticks:
                 x, y, yaw = world.robot.pose()
                 ticks.append({
@@ -151,6 +196,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         if status == Status.FAILURE:
             failure = bb.get("/failure") or "UNKNOWN"
         ctx.close_segments("INTERRUPTED" if failure == "SIM_TIMEOUT" else status.name)
+        _score(ctx.segments, world, scored, checks, grasps)
         if success:
             failure = None
         elif failure is None:
@@ -161,7 +207,27 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         world.close()
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
-                         failure, ticks)
+                         failure, ticks, faults.log, checks, grasps)
+
+
+def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
+           checks: list[dict[str, Any]], grasps: list[dict[str, Any]]) -> None:
+    """Ground-truth scoring of Phase IV and grasps: where the robot really stands when a sensor
+    check or a grasp starts (the docked pose), and the check's verdict when it ends."""
+    for i, seg in enumerate(segments):
+        if seg.name not in ("check", "grasp"):
+            continue
+        if i not in scored:
+            entry = {"t_s": round(seg.start_s, 4), "station": station_at(world)}
+            if seg.name == "check":
+                entry["accepted"] = None
+                checks.append(entry)
+            else:
+                grasps.append(entry)
+            scored[i] = entry
+        entry = scored[i]
+        if seg.name == "check" and entry["accepted"] is None and seg.end_s is not None:
+            entry["accepted"] = seg.status == "SUCCESS"
 
 
 def _pace(wall0: float, sim_t: float) -> None:
@@ -171,4 +237,5 @@ def _pace(wall0: float, sim_t: float) -> None:
         time.sleep(ahead)
 
 
-__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path"]
+__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path",
+           "station_at"]

@@ -96,8 +96,11 @@ class OmniCamera:
         self.idx_y = np.clip(np.round(row), 0, h - 1).astype(np.intp)
 
     def render(self, segmentation: bool = False) -> Frame:
-        """Render the panorama from the mast (the robot hidden from its own view)."""
+        """Render the panorama from the mast (the robot hidden from its own view); black while
+        the camera drops out (``robot.camera_blind``; the segmentation stays ground truth)."""
         robot = self.robot
+        if robot.camera_blind and not segmentation:
+            return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8))
         cam, _ = robot.link_pose(robot.omni_link)
         _, _, yaw = robot.pose()
         rgbs, segs = [], []
@@ -114,6 +117,8 @@ class OmniCamera:
             robot.set_hidden(False)
         atlas = np.ascontiguousarray(np.concatenate(rgbs, axis=1))
         pano = cv2.remap(atlas, self.map_x, self.map_y, cv2.INTER_LINEAR)
+        if robot.camera_blind:
+            pano = np.zeros_like(pano)
         seg_pano = None
         if segmentation:
             seg_atlas = np.concatenate(segs, axis=1)
@@ -133,7 +138,10 @@ class ForwardCamera:
         self.vfov_deg = math.degrees(2 * math.atan(tan_h * height / width))
 
     def render(self, segmentation: bool = False) -> Frame:
+        """Render the forward view; black while the camera drops out (``robot.camera_blind``)."""
         robot = self.robot
+        if robot.camera_blind and not segmentation:
+            return Frame(np.zeros((self.height, self.width, 3), np.uint8))
         cam, _ = robot.link_pose(robot.forward_link)
         _, _, yaw = robot.pose()
         pitch = math.radians(robot.geometry.forward_camera_pitch_deg)
@@ -148,6 +156,8 @@ class ForwardCamera:
                                self.vfov_deg, segmentation)
         finally:
             robot.set_hidden(False)
+        if robot.camera_blind:
+            rgb = np.zeros_like(rgb)
         return Frame(rgb, seg)
 
 

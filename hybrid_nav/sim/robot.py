@@ -85,6 +85,8 @@ class Robot:
             v[1]: v[7] for v in p.getVisualShapeData(self.body, physicsClientId=client)
         }
         self._hidden = False
+        self.camera_blind = False
+        """Set by a ``camera_dropout`` fault: both cameras give black images."""
         self.reset_pose(0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------------------- base

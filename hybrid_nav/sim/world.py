@@ -75,6 +75,11 @@ class Bodies:
     obstacles: list[int] = field(default_factory=list)
     distractors: list[int] = field(default_factory=list)
     decoys: list[int] = field(default_factory=list)
+    decoy_landmarks: list[int] = field(default_factory=list)
+    """Look-alike plates on decoys (``decoys[].landmark``), in their own hoods."""
+    decoy_hoods: list[int] = field(default_factory=list)
+    panel: int = -1
+    """The occluding panel of an ``occlude`` fault (parked below the floor when not in use)."""
 
 
 class World:
@@ -102,6 +107,7 @@ class World:
         self._build_static()
         self.robot = Robot(c)
         self.steps = 0
+        self._push: tuple[np.ndarray, int] | None = None  # (world force, last step)
         offset = spec.can.offset
         self._can_offset = (0.15, 0.0) if offset == "random" else tuple(offset)
         self.place_can()
@@ -133,7 +139,9 @@ class World:
         t = self.table
         b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
                             yaw=t.yaw)
-        b.landmark, b.landmark_hood = self._build_landmark()
+        b.landmark, b.landmark_hood = self._build_landmark(t)
+        self.landmark_setback = self._plate_x(t) + t.depth / 2
+        """How far the plate stands behind the table's front face (m)."""
         for ob in s.obstacles:
             b.obstacles.append(self._box(ob.size, (ob.position[0], ob.position[1], ob.size[2] / 2),
                                          OBSTACLE_RGBA, yaw=math.radians(ob.yaw_deg)))
@@ -141,10 +149,15 @@ class World:
             b.decoys.append(self._box(dec.size, (dec.position[0], dec.position[1],
                                                  dec.size[2] / 2), TABLE_RGBA,
                                       yaw=math.radians(dec.yaw_deg)))
+            if dec.landmark:  # a look-alike plate in a hood, on the decoy's lower top
+                frame = TableFrame(dec.position[0], dec.position[1], math.radians(dec.yaw_deg),
+                                   dec.size[0], dec.size[1], dec.size[2])
+                plate, hood = self._build_landmark(frame)
+                b.decoy_landmarks.append(plate)
+                b.decoy_hoods.extend(hood)
         for dis in s.distractors:
             rgb = resolve_colour(dis.colour)
-            b.distractors.append(self._box(dis.size, (dis.position[0], dis.position[1],
-                                                      dis.size[2] / 2), (*rgb, 1.0)))
+            b.distractors.append(self._shape(dis.shape, dis.size, dis.position, (*rgb, 1.0)))
         c = self.client
         col = p.createCollisionShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT,
                                      physicsClientId=c)
@@ -154,21 +167,46 @@ class World:
         p.changeDynamics(b.can, -1, lateralFriction=1.2, spinningFriction=0.005,
                          rollingFriction=0.0005, physicsClientId=c)
 
-    def _build_landmark(self) -> tuple[int, list[int]]:
-        """A coloured plate facing the table's front, set back in a grey hood.
+    def _shape(self, shape: str, size: tuple[float, float, float], xy: tuple[float, float],
+               rgba: tuple[float, float, float, float]) -> int:
+        """A static box, upright cylinder or sphere standing on the floor at ``xy``."""
+        if shape == "box":
+            return self._box(size, (xy[0], xy[1], size[2] / 2), rgba)
+        c = self.client
+        if shape == "cylinder":
+            r, h = max(size[0], size[1]) / 2, size[2]
+            col = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=h, rgbaColor=rgba,
+                                      physicsClientId=c)
+            z = h / 2
+        else:
+            r = max(size) / 2
+            col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
+            z = r
+        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z),
+                                 physicsClientId=c)
+
+    _PLATE = 0.02
+    _STAND = 0.04
+
+    def _plate_x(self, t: TableFrame) -> float:
+        """The plate's centre along the frame's x (a hair off the stand: no coplanar faces)."""
+        return t.depth / 2 - 0.02 - self._STAND - self._PLATE / 2 - 0.003
+
+    def _build_landmark(self, t: TableFrame) -> tuple[int, list[int]]:
+        """A coloured plate facing the front of ``t`` (the table, or a decoy carrying a
+        look-alike), set back in a grey hood.
 
         The hood's side panels make the plate visible only from the front half-plane (fading
         out beyond about 60 degrees off the table's normal), so a robot that sees the landmark
         is in front of the table, where it can dock.
         """
-        t = self.table
         depth, lw, lh = self.spec.landmark.size
-        plate = 0.02
+        plate = self._PLATE
         back = t.depth / 2 - 0.02  # the stand's back face, in table coordinates
-        stand = 0.04
-        lx = back - stand - plate / 2 - 0.003  # a hair off the stand: no coplanar faces
-        self.landmark_setback = lx + t.depth / 2
-        """How far the plate stands behind the table's front face (m)."""
+        stand = self._STAND
+        lx = self._plate_x(t)
         x_plate, y_plate = t.to_world(lx, 0.0)
         landmark = self._box((plate, lw - 0.006, lh), (x_plate, y_plate, t.height + lh / 2),
                              (*self.landmark_rgb, 1.0), yaw=t.yaw)
@@ -196,7 +234,35 @@ class World:
     def static_bodies(self) -> list[int]:
         b = self.bodies
         return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors,
-                *b.decoys]
+                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods]
+
+    @property
+    def decoy_frames(self) -> list[TableFrame]:
+        """Each decoy's pose and size, as a :class:`TableFrame` (for scoring dockings)."""
+        return [TableFrame(d.position[0], d.position[1], math.radians(d.yaw_deg), *d.size)
+                for d in self.spec.decoys]
+
+    # ------------------------------------------------------------------------------- faults
+    def push(self, force_xy: tuple[float, float], duration_s: float) -> None:
+        """Push the base with a horizontal world-frame force (N) for ``duration_s`` sim seconds
+        (applied at every physics step, as PyBullet clears external forces after each)."""
+        last = self.steps + max(1, int(round(duration_s / self.dt)))
+        self._push = (np.array([force_xy[0], force_xy[1], 0.0]), last)
+
+    def show_panel(self, centre: tuple[float, float], yaw: float, size: tuple[float, float, float]
+                   ) -> None:
+        """Stand the opaque (and solid) occluding panel at ``centre``, facing ``yaw``."""
+        c = self.client
+        if self.bodies.panel < 0:
+            self.bodies.panel = self._box(size, (0.0, 0.0, -5.0), WALL_RGBA)
+        p.resetBasePositionAndOrientation(self.bodies.panel, (centre[0], centre[1], size[2] / 2),
+                                          p.getQuaternionFromEuler([0, 0, yaw]),
+                                          physicsClientId=c)
+
+    def hide_panel(self) -> None:
+        if self.bodies.panel >= 0:
+            p.resetBasePositionAndOrientation(self.bodies.panel, (0.0, 0.0, -5.0), (0, 0, 0, 1),
+                                              physicsClientId=self.client)
 
     # ------------------------------------------------------------------------------- can
     def place_can(self, offset: tuple[float, float] | None = None) -> np.ndarray:
@@ -232,8 +298,17 @@ class World:
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
+            if self._push is not None:
+                force, last = self._push
+                if self.steps >= last:
+                    self._push = None
+                else:
+                    robot = self.robot
+                    at, _ = robot.link_pose(robot.base_link)
+                    p.applyExternalForce(robot.body, robot.base_link, force.tolist(),
+                                         at.tolist(), p.WORLD_FRAME, physicsClientId=self.client)
             p.stepSimulation(physicsClientId=self.client)
-        self.steps += n
+            self.steps += 1
 
     def reset_clock(self) -> None:
         self.steps = 0
