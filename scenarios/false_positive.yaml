@@ -1,15 +1,14 @@
-# A false-positive dock that Phase IV must catch. The first dock reports success while the base
-# is still 25 cm from the face it docked at (as a bumper tripped by something else would). The
-# sensor check measures the gap (bumper on the table, or the face within 6 cm), the face angle
-# from the range rays and the landmark bearing in the forward camera itself, rejects the pose
-# (SENSOR_CHECK_FAILED), backs off (pose correction) and hands control back to Phase III,
-# which docks properly.
+# A false positive made by the world: a look-alike docking station. The decoy on the left is a
+# table-grey block 15 cm lower than the table, carrying a plate of the landmark's own colour,
+# size and outline in the same hood. From afar the omni camera cannot tell the two apart, and a
+# robot that sees the decoy's plate first approaches, aligns and docks against it.
 #
-# The decoy beside the table is a table-grey block, lower than the table and without a
-# landmark: a look-alike docking station in the range rays, which the robot passes close by on
-# its way in. (A decoy placed where the dock actually ends against it also blocks the way to
-# the table, so that no retry can succeed with the scripted controllers; hence the
-# early-success report above makes the false positive, and the decoy adds clutter at the dock.)
+# Phase IV catches it from the robot's own sensors: the range rays give the distance to the
+# face it docked at, the forward camera the elevation of the plate behind it, and together they
+# put the plate's centre 0.50 m above the floor where the station's design says 0.65 m. The
+# check rejects the pose (SENSOR_CHECK_FAILED), remembers the look-alike (the omni detector
+# ignores it from then on), backs off and hands control back to the approach, which finds the
+# real table. No grasp is attempted at the decoy.
 name: false_positive
 seed: 4
 world:
@@ -20,11 +19,8 @@ world:
   obstacles:
     - {position: [0.5, 1.0], size: [0.4, 0.4, 0.5]}
   decoys:
-    - {position: [1.25, 0.75], yaw_deg: 20}
-tree:
-  lecture:
-    dock_attempts: 3
-    dock: {early_success_distance_m: 0.25, early_success_attempts: 1}
+    - {position: [-2.0, -1.2], yaw_deg: 180, landmark: true}
+tree: lecture
 controllers: {approach: scripted, dock: scripted, grasp: ik}
 episodes: 5
 limits: {max_sim_seconds: 180}

@@ -138,6 +138,16 @@ class EpisodeContext:
         in line with the landmark and facing the face; None when no face is found."""
         raise NotImplementedError
 
+    def landmark_height(self, percept: Any) -> tuple[float, float] | None:
+        """(measured, expected) height in m of the landmark plate's centre above the floor, from
+        the forward camera's elevation of the plate and the plate's distance given by the range
+        rays; the expected height is the station's design. None when it cannot be measured."""
+        return None
+
+    def reject_station(self, percept: Any) -> None:
+        """Remember the landmark the forward camera sees now as a look-alike (Phase IV): the omni
+        detector ignores landmarks in its direction from then on."""
+
     def grasp_obs(self) -> Any:
         raise NotImplementedError
 
@@ -169,6 +179,8 @@ class SimEpisode(EpisodeContext):
         self._controllers: dict[str, Any] = {}
         self._last_landmark = LandmarkObservation.not_seen()
         self.steps_this_tick = 0
+        self.rejected: list[tuple[float, float]] = []
+        """Look-alike stations Phase IV rejected: plate positions in the odometry frame."""
 
     @property
     def time(self) -> float:
@@ -186,7 +198,12 @@ class SimEpisode(EpisodeContext):
         from hybrid_nav.tasks.sensing import NavPercept
 
         if omni:
-            percept = self.sensors.sense(forward=forward)
+            percept = self.sensors.sense(keep_image=bool(self.rejected), forward=forward)
+            if self.rejected:  # the best plate-shaped blob not at a rejected station
+                percept.landmark = next(
+                    (c for c in self.sensors.detector.detect_all(percept.panorama)
+                     if not self._at_rejected(c)), LandmarkObservation.not_seen())
+                percept.panorama = None
             self._last_landmark = percept.landmark
             return percept
         robot = self.world.robot
@@ -229,7 +246,8 @@ class SimEpisode(EpisodeContext):
         return float(obs[0]), float(obs[1]), found
 
     def bumper_on_table(self, percept: Any) -> bool:
-        return self.world.bodies.table in percept.bumper
+        # a bumper switch cannot tell what it touched: a decoy presses it as the table does
+        return bool(percept.bumper)
 
     def odometry(self) -> tuple[float, float, float]:
         return self.world.robot.pose()
@@ -247,6 +265,72 @@ class SimEpisode(EpisodeContext):
         x, y, yaw = self.odometry()
         c, s = math.cos(yaw), math.sin(yaw)
         return x + c * lx - s * ly, y + s * lx + c * ly, yaw + lth
+
+    def _forward_ray(self, obs: LandmarkObservation) -> tuple[float, float]:
+        """Bearing and elevation (rad, robot frame) of the forward camera's ray through the
+        blob centre: the camera is pitched down ``forward_camera_pitch_deg``."""
+        model = self.sensors.forward.model
+        pitch = math.radians(self.world.robot.geometry.forward_camera_pitch_deg)
+        cu, cv = obs.centroid_px
+        dx = 0.5 * model.width - (cu + 0.5)
+        dy = 0.5 * model.height - (cv + 0.5)
+        f = model.focal_px
+        up = dy * math.cos(pitch) - f * math.sin(pitch)
+        ahead = f * math.cos(pitch) + dy * math.sin(pitch)
+        return math.atan2(dx, ahead), math.atan2(up, math.hypot(ahead, dx))
+
+    def _plate_distance(self, percept: Any, bearing: float) -> float | None:
+        """Horizontal distance (m) from the forward camera to the plate along ``bearing``: the
+        face the rays see (0 when the bumper is pressed: rays that start inside the face do
+        not see it), plus the plate's known setback behind it."""
+        gap, normal, found = self.face(percept)
+        if percept.bumper:
+            gap, normal, found = 0.0, 0.0, True
+        if not found:
+            return None
+        g = self.world.robot.geometry
+        along = g.base_length / 2 + gap - g.forward_camera_x + self.world.landmark_setback
+        return along / max(0.2, math.cos(bearing - normal))
+
+    def landmark_height(self, percept: Any) -> tuple[float, float] | None:
+        fwd = percept.forward
+        if fwd is None or not fwd.in_sight:
+            return None
+        bearing, elevation = self._forward_ray(fwd)
+        dist = self._plate_distance(percept, bearing)
+        if dist is None:
+            return None
+        g = self.world.robot.geometry
+        measured = g.forward_camera_height + dist * math.tan(elevation)
+        expected = self.world.table.height + self.world.spec.landmark.size[2] / 2
+        return measured, expected
+
+    def reject_station(self, percept: Any) -> None:
+        fwd = percept.forward
+        if fwd is None or not fwd.in_sight:
+            return
+        bearing, _ = self._forward_ray(fwd)
+        dist = self._plate_distance(percept, bearing)
+        if dist is None:
+            return
+        x, y, yaw = self.odometry()
+        cx = x + self.world.robot.geometry.forward_camera_x * math.cos(yaw)
+        cy = y + self.world.robot.geometry.forward_camera_x * math.sin(yaw)
+        self.rejected.append((cx + dist * math.cos(yaw + bearing),
+                              cy + dist * math.sin(yaw + bearing)))
+
+    def _at_rejected(self, obs: LandmarkObservation) -> bool:
+        """Whether an omni sighting points at a rejected station (within its half-width)."""
+        x, y, yaw = self.odometry()
+        mx = self.world.robot.geometry.mast_x
+        cx, cy = x + mx * math.cos(yaw), y + mx * math.sin(yaw)
+        for px, py in self.rejected:
+            dist = math.hypot(px - cx, py - cy)
+            expected = math.degrees(math.atan2(py - cy, px - cx) - yaw)
+            tol = max(6.0, math.degrees(math.atan2(0.5, max(dist, 1e-3))))
+            if abs((obs.bearing_deg - expected + 180.0) % 360.0 - 180.0) <= tol:
+                return True
+        return False
 
     def grasp_obs(self) -> Any:
         return grasp_observation(self.world)

@@ -310,9 +310,8 @@ class Dock(LibraryBehaviour):
 
     Reads /episode. Writes /percept (rays, bumper), /forward_landmark, /phase. SUCCESS when the
     controller says done or the rays show the base square at ``done_distance_m`` from the face;
-    FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. ``early_success_distance_m``
-    (for false-positive scenarios) makes the first ``early_success_attempts`` docks report
-    success as soon as the face is that close: a false positive for Phase IV to catch.
+    FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. (Its false positives come from
+    the world: a decoy with a look-alike plate, a push, a bumper tripped by something else.)
     """
 
     phase = "dock"
@@ -327,16 +326,13 @@ class Dock(LibraryBehaviour):
         omni: bool = Field(
             True, description="re-render the omni camera each tick (bearing fallback)")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
-        early_success_distance_m: float | None = Field(
-            None, gt=0, description="false positive: report success at this face distance")
-        early_success_attempts: int = Field(1, ge=0, description="how many docks report early")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._ticks = 0
         self._settled = 0
         self._forward = None
-        self._attempt = int(self.ctx.count("dock_attempts"))
+        self.ctx.count("dock_attempts")
         self._ctrl = self.ctx.controller(self.params.controller)
         self._ctrl.reset(self.ctx.control_context())
 
@@ -358,11 +354,6 @@ class Dock(LibraryBehaviour):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
-        early = prm.early_success_distance_m
-        if early is not None and self._attempt <= prm.early_success_attempts and gap <= early:
-            ctx.stop()
-            self.feedback_message = "docked (early report)"
-            return Status.SUCCESS
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
@@ -382,7 +373,11 @@ class SensorCheck(LibraryBehaviour):
     Reads /episode (rays, bumper, forward camera). Writes /percept, /forward_landmark,
     /sensor_check, /phase. After ``settle_s`` at rest it checks: bumper on the table or face
     within ``max_gap_m``; face angle (rays) within ``max_face_angle_deg``; landmark bearing in
-    the forward camera within ``max_bearing_deg``. SUCCESS when all hold. A false positive
+    the forward camera within ``max_bearing_deg``; the plate's height above the floor (forward
+    camera elevation x the distance the rays give, ``ctx.landmark_height``) within
+    ``max_height_error_m`` of the station's design: a look-alike plate on a lower decoy fails
+    this, and the station is rejected (``ctx.reject_station``: the omni detector ignores it from
+    then on, so the retry heads for another landmark). SUCCESS when all hold. A false positive
     backs off ``backoff_m`` (pose correction) when the base is close to the face, then FAILS with
     SENSOR_CHECK_FAILED so that an enclosing retry returns to Phase III (bounded retries).
     """
@@ -396,6 +391,8 @@ class SensorCheck(LibraryBehaviour):
         max_bearing_deg: float = Field(
             8.0, gt=0, description="largest forward-camera landmark bearing")
         require_landmark: bool = Field(True, description="the forward camera must see the landmark")
+        max_height_error_m: float = Field(
+            0.07, gt=0, description="largest error of the plate's height above the floor")
         backoff_m: float = Field(0.3, ge=0, description="pose correction: back off this far")
         backoff_speed: float = Field(0.3, gt=0, le=1, description="normalised back-off speed")
 
@@ -416,6 +413,9 @@ class SensorCheck(LibraryBehaviour):
             if verdict["ok"]:
                 return Status.SUCCESS
             ctx.count("false_positives")
+            if verdict["look_alike"]:
+                ctx.count("look_alikes")
+                ctx.reject_station(self.percept())
             if prm.backoff_m > 0 and verdict["distance_m"] < prm.backoff_m:
                 self._state = "backoff"
                 speed = prm.backoff_speed * ctx.max_speed
@@ -452,9 +452,16 @@ class SensorCheck(LibraryBehaviour):
                 reasons.append("landmark not in forward camera")
         elif abs(bearing) > prm.max_bearing_deg:
             reasons.append(f"landmark bearing {bearing:.1f} deg")
+        height = ctx.landmark_height(percept) if bearing is not None and found else None
+        look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
+        if look_alike:
+            reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
+                           f"(a look-alike station)")
         return {"ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
                 "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
-                "bearing_deg": None if bearing is None else round(float(bearing), 2)}
+                "bearing_deg": None if bearing is None else round(float(bearing), 2),
+                "plate_height_m": None if height is None else round(float(height[0]), 3),
+                "look_alike": look_alike}
 
 
 # ================================================================================ grasping

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -273,27 +274,49 @@ class LandmarkDetector:
             groups.setdefault(find(lab), []).append(lab)
         return [sorted(g) for g in groups.values() if len(g) > 1]
 
-    def _observe(self, mask: np.ndarray) -> LandmarkObservation:
+    def _groups(self, mask: np.ndarray) -> tuple[list[tuple[int, list[int]]], Any]:
+        """The mask's blobs (seam-joined in a panorama) as ``(area, labels)``, largest first."""
         n, labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask, connectivity=8, ltype=self._ltype
         )
         if n <= 1:
-            return LandmarkObservation.not_seen()
+            return [], None
         areas = stats[:, cv2.CC_STAT_AREA]
         merged = self._seam_groups(labels, n) if self._panorama else []
-        singles = areas.copy()
-        singles[0] = 0
-        for g in merged:
-            singles[g] = 0
-        best = int(np.argmax(singles))
-        group, area = [best], int(singles[best])
-        for g in merged:
-            total = int(areas[g].sum())
-            if total > area:
-                group, area = g, total
-        if area < self.config.min_area_px:
-            return LandmarkObservation.not_seen()
+        joined = {lab for g in merged for lab in g}
+        groups = [(int(areas[g].sum()), g) for g in merged]
+        groups += [(int(areas[lab]), [lab]) for lab in range(1, n) if lab not in joined]
+        groups = [g for g in groups if g[0] >= self.config.min_area_px]
+        groups.sort(key=lambda g: (-g[0], g[1][0]))  # largest first, then first found
+        return groups, (labels, stats, centroids)
 
+    def _observe(self, mask: np.ndarray) -> LandmarkObservation:
+        """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
+        groups, parts = self._groups(mask)
+        for area, group in groups:
+            obs = self._observation(parts, group, area)
+            if self.plate_like(obs):
+                return obs
+        return LandmarkObservation.not_seen()
+
+    def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
+        """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
+        caller that must skip some, e.g. look-alike stations it has rejected)."""
+        groups, parts = self._groups(self.threshold(rgb))
+        out = []
+        for area, group in groups:
+            obs = self._observation(parts, group, area)
+            if self.plate_like(obs):
+                out.append(obs)
+        return out
+
+    def plate_like(self, obs: LandmarkObservation) -> bool:
+        """Whether a blob's outline is the landmark plate's (straight sides, four corners)."""
+        return True
+
+    def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
+        labels, stats, centroids = parts
+        areas = stats[:, cv2.CC_STAT_AREA]
         cam = self.camera
         # Work on each component's bounding box only (no full-image passes).
         cols = np.zeros(cam.width, np.float64) if self._panorama else None
