@@ -23,7 +23,9 @@ from hybrid_nav.behaviours import (
     describe,
     make,
     reset_blackboard,
+    scenario_tree,
 )
+from hybrid_nav.behaviours.library import Dock
 from hybrid_nav.behaviours.yaml_tree import DECORATORS
 from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.scenario import ScenarioError, parse_scenario
@@ -303,6 +305,36 @@ def test_wander_is_seeded(ctx):
 
 
 # ------------------------------------------------------------------------------ Phase IV
+class EarlyDock(Dock):
+    """Test-only wrapper: the first ``early_attempts`` docks report success as soon as the face
+    is within ``early_m`` (a bumper tripped by something else), a false positive for Phase IV.
+    The production Dock has no such parameter: in a real episode false positives come from the
+    world (a look-alike decoy)."""
+
+    early_m = 0.25
+    early_attempts = 1
+
+    def on_start(self) -> None:
+        super().on_start()
+        self._attempt = int(self.ctx.counters.get("dock_attempts", 0))
+
+    def step(self) -> Status:
+        gap = float(self.ctx.dock_obs(self.ctx.sense(omni=False))[0])
+        if self._attempt <= self.early_attempts and gap <= self.early_m:
+            self.ctx.stop()
+            return Status.SUCCESS
+        return super().step()
+
+
+@pytest.fixture
+def early_dock(monkeypatch):
+    import hybrid_nav.behaviours.trees as trees
+
+    monkeypatch.setattr(trees, "Dock", EarlyDock)
+    yield EarlyDock
+    EarlyDock.early_m, EarlyDock.early_attempts = 0.25, 1
+
+
 def false_positive_script(t):
     # the first dock ends early (gap 0.2 m: the dock reports success at 0.25 m); after the
     # back-off the second dock reaches contact
@@ -312,10 +344,17 @@ def false_positive_script(t):
             "bumper": [] if t < 3.0 else ["table"]}
 
 
-def test_sensor_check_catches_false_positive_and_redocks(ctx):
+def test_production_dock_has_no_false_positive_parameter():
+    assert "early_success_distance_m" not in Dock.Params.model_fields
+    with pytest.raises(ScenarioError, match="early_success_distance_m: unknown parameter"):
+        scenario_tree(parse_scenario(
+            {"tree": {"lecture": {"dock": {"early_success_distance_m": 0.25}}}}))
+
+
+def test_sensor_check_catches_false_positive_and_redocks(ctx, early_dock):
     ctx.script = false_positive_script
     ctx.held, ctx.lift = True, 0.08
-    root = lecture(dock={"early_success_distance_m": 0.25})
+    root = lecture()
     ticker(root, ctx, 60)
     names = [(s.name, s.status) for s in ctx.segments if s.name != "align"]
     assert names[:4] == [("approach", "SUCCESS"), ("dock", "SUCCESS"), ("check", "FAILURE"),
@@ -327,14 +366,44 @@ def test_sensor_check_catches_false_positive_and_redocks(ctx):
     assert any(v < 0 for _, v, _ in ctx.drives)
 
 
-def test_sensor_check_bounded_retries(ctx):
+def test_sensor_check_bounded_retries(ctx, early_dock):
+    early_dock.early_m, early_dock.early_attempts = 0.35, 99
     ctx.script = lambda t: {"landmark": landmark(0.0, 1.4), "gap": 0.3}
-    root = lecture(dock={"early_success_distance_m": 0.35, "early_success_attempts": 99},
-                   dock_attempts=2)
+    root = lecture(dock_attempts=2)
     trace = ticker(root, ctx, 200)
     assert trace[-1][1] == Status.FAILURE
     assert py_trees.blackboard.Blackboard.get("/failure") == "SENSOR_CHECK_FAILED"
     assert [s.name for s in ctx.segments].count("check") == 2
+
+
+class LookAlikeEpisode(FakeEpisode):
+    """A fake context whose forward camera puts the plate at ``plate_m`` above the floor until
+    the station is rejected (then the approach finds the real one at 0.65 m)."""
+
+    plate_m: float = 0.50
+
+    def landmark_height(self, percept):
+        return (self.plate_m if not self.counters.get("rejected") else 0.65), 0.65
+
+    def reject_station(self, percept) -> None:
+        self.count("rejected")
+
+
+def test_sensor_check_catches_a_look_alike_and_no_grasp_is_tried_there():
+    c = LookAlikeEpisode()
+    c.script = lambda t: {"landmark": landmark(0.0, 1.4), "gap": 0.0, "bumper": ["decoy"]}
+    c.held, c.lift = True, 0.08
+    reset_blackboard(c)
+    try:
+        ticker(lecture(), c, 80)
+        checks = [s.status for s in c.segments if s.name == "check"]
+        grasps = [s.start_s for s in c.segments if s.name == "grasp"]
+        first_check_end = next(s.end_s for s in c.segments if s.name == "check")
+    finally:
+        reset_blackboard(None)
+    assert checks[:2] == ["FAILURE", "SUCCESS"]
+    assert c.counters["look_alikes"] == 1 and c.counters["rejected"] == 1
+    assert grasps and min(grasps) > first_check_end  # the grasp only after the real check
 
 
 def test_sensor_check_rejects_misaligned_and_accepts_docked(ctx):

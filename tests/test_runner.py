@@ -53,7 +53,10 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     assert set(doc) == {"scenario", "success_rate", "episodes"}
     ep = doc["episodes"][0]
     assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
-                       "real_time_factor", "failure"}
+                       "real_time_factor", "failure", "faults", "recovered", "checks", "grasps"}
+    assert ep["faults"] == [] and ep["recovered"] is None
+    assert [c["station"] for c in ep["checks"]] == ["table"] and ep["checks"][0]["accepted"]
+    assert [g["station"] for g in ep["grasps"]] == ["table"]
     assert ep["success"] is True and ep["failure"] is None, ep
     assert doc["success_rate"] == 1.0
     names = [p["name"] for p in ep["phases"]]
@@ -82,11 +85,12 @@ def test_same_seed_same_results(tmp_path: Path):
 
 
 def test_false_positive_is_caught_by_the_sensor_check():
-    """scenarios/false_positive.yaml as shipped (decoy beside the table, early dock report)."""
+    """scenarios/false_positive.yaml as shipped (a look-alike decoy): an episode that docks at
+    the decoy first is caught by Phase IV, backs off, and succeeds at the table."""
     scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios"
                              / "false_positive.yaml")
-    assert scenario.world.decoys, "the shipped scenario has a decoy"
-    index = 3  # a seeded episode that reaches the table quickly (about 3 s wall)
+    assert scenario.world.decoys and scenario.world.decoys[0].landmark
+    index = 0
     res = run_episode(scenario, seed=episode_seeds(scenario.seed, scenario.episodes)[index],
                       index=index)
     phases = [(p["name"], p["status"]) for p in res.phases]
@@ -95,6 +99,7 @@ def test_false_positive_is_caught_by_the_sensor_check():
     assert ("dock", "SUCCESS") in phases[first_check + 1:]
     assert ("check", "SUCCESS") in phases[first_check + 1:]
     assert "SENSOR_CHECK_FAILED" in {t["failure"] for t in res.ticks}
+    assert [c["station"] for c in res.checks] == ["decoys[0]", "table"]
     assert res.success and res.failure is None, phases
 
 
