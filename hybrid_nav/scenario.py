@@ -13,6 +13,8 @@ A scenario file is YAML::
       distractors: [{position: [-1.5, -2.0], colour: blue}]
     tree: lecture
     controllers: {approach: scripted, dock: scripted, grasp: ik}
+    # or, a learned controller:   approach: actor_critic   (its shipped checkpoint), or
+    #   approach: {name: actor_critic, checkpoint: PATH, learning: true}
     episodes: 10
     limits: {max_sim_seconds: 180}
 
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import (
@@ -176,10 +178,18 @@ class ObstacleSpec(_Strict):
     yaw_deg: Num = 0.0
 
 
+DISTRACTOR_SHAPES = ("box", "cylinder", "sphere")
+
+
 class DistractorSpec(_Strict):
+    """A coloured object that is not the landmark, standing on the floor."""
+
     position: tuple[Num, Num]
     colour: Colour
     size: tuple[Num, Num, Num] = (0.3, 0.3, 0.6)
+    """Box: depth, width, height (m). Cylinder: diameter = max(depth, width), height. Sphere:
+    diameter = max of the three."""
+    shape: Literal["box", "cylinder", "sphere"] = "box"
 
 
 class DecoySpec(_Strict):
@@ -190,6 +200,16 @@ class DecoySpec(_Strict):
     yaw_deg: Num = 0.0
     size: tuple[Num, Num, Num] = (0.6, 0.8, 0.3)
     """Depth, width, height (m), as the table's."""
+    landmark: bool = False
+    """Carry a look-alike plate: the landmark's colour and size, in the same hood, on the
+    decoy's back edge (so it stands lower than the real one by the height difference)."""
+
+    @field_validator("landmark", mode="before")
+    @classmethod
+    def _boolean(cls, v: Any) -> Any:
+        if not isinstance(v, bool):
+            raise ValueError(f"expected true or false, got {_kind(v)}")
+        return v
 
 
 class WorldSpec(_Strict):
@@ -288,14 +308,89 @@ class _Rect:
         return True
 
 
+FAULT_KINDS = ("kidnap", "push", "occlude", "camera_dropout")
+PHASES = ("wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
+          "retreat")
+"""The phase segment names the behaviours record (``LibraryBehaviour.phase``; a test keeps
+them equal): a fault is triggered ``after_s`` sim seconds into a segment of its ``phase``."""
+
+
+class FaultSpec(_Strict):
+    """A fault the world makes during an episode (``hybrid_nav.sim.faults``), once, when a
+    segment of ``phase`` has run for ``after_s`` simulated seconds:
+
+    * ``kidnap``: the robot is teleported to a random free pose (drawn from the episode seed);
+    * ``push``: a horizontal force of ``force_n`` newtons on the base for ``duration_s``, at
+      ``direction_deg`` in the robot frame (0 = from behind, pushing it forward; 90 = to its
+      left);
+    * ``occlude``: an opaque panel stands between the robot and the landmark for
+      ``duration_s``;
+    * ``camera_dropout``: both cameras give black images for ``duration_s``.
+    """
+
+    kind: Literal["kidnap", "push", "occlude", "camera_dropout"]
+    phase: Literal["wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
+                   "retreat"]
+    after_s: Num = Field(0.0, ge=0)
+    duration_s: Num | None = Field(None, ge=0)
+    force_n: Num | None = Field(None, gt=0)
+    direction_deg: Num | None = None
+
+    @model_validator(mode="after")
+    def _params(self) -> FaultSpec:
+        extra = {"kidnap": ("duration_s", "force_n", "direction_deg"),
+                 "occlude": ("force_n", "direction_deg"),
+                 "camera_dropout": ("force_n", "direction_deg"),
+                 "push": ()}[self.kind]
+        for key in extra:
+            if getattr(self, key) is not None:
+                raise _GeomError((key,), f"not a parameter of a {self.kind} fault")
+        defaults = {"push": {"duration_s": 0.2, "force_n": 150.0, "direction_deg": 90.0},
+                    "occlude": {"duration_s": 6.0}, "camera_dropout": {"duration_s": 3.0}}
+        for key, val in defaults.get(self.kind, {}).items():
+            if getattr(self, key) is None:
+                setattr(self, key, val)
+        return self
+
+    def params(self) -> dict[str, float]:
+        """The kind's parameters (for results.json)."""
+        keys = ("after_s", "duration_s", "force_n", "direction_deg")
+        return {k: float(getattr(self, k)) for k in keys if getattr(self, k) is not None}
+
+
 class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
 
 
+def _controller_choice(value: Any) -> Any:
+    if isinstance(value, str):
+        return {"name": value}
+    if not isinstance(value, dict):
+        raise ValueError(f"expected a controller name or a mapping {{name: NAME, ...}}, got "
+                         f"{_kind(value)}")
+    return value
+
+
+class ControllerChoice(_Strict):
+    """A controller as a scenario names it: ``NAME`` or ``{name: NAME, PARAM: VALUE, ...}``.
+    The parameters (``checkpoint``, ``learning``, ...) are checked against the controller's
+    ``Params`` once the whole scenario is read (:func:`_check_controllers`)."""
+
+    model_config = ConfigDict(extra="allow")
+    name: Name
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+Choice = Annotated[ControllerChoice, BeforeValidator(_controller_choice)]
+
+
 class ControllersSpec(_Strict):
-    approach: Name = "scripted"
-    dock: Name = "scripted"
-    grasp: Name = "ik"
+    approach: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    dock: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    grasp: Choice = Field(default_factory=lambda: ControllerChoice(name="ik"))
 
 
 class Scenario(_Strict):
@@ -306,6 +401,7 @@ class Scenario(_Strict):
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
+    faults: list[FaultSpec] = Field(default_factory=list)
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 
@@ -391,6 +487,9 @@ def _pydantic_message(err: dict[str, Any]) -> str:
         return "unknown key"
     if kind == "missing":
         return "required key is missing"
+    if kind == "literal_error":
+        expected = str(err.get("ctx", {}).get("expected", "")).replace("'", "")
+        return f"expected one of {expected}, got {_kind(err.get('input'))}"
     msg = str(err.get("msg", "invalid value"))
     msg = msg.removeprefix("Value error, ")
     return msg
@@ -426,12 +525,57 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         raise ScenarioError(error_line(source, loc, _pydantic_message(first), data)) from None
     scenario.source = source
     scenario._raw = data
+    _check_controllers(scenario, data, source)
     return scenario
 
 
+def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
+    """Each phase's controller: a name registered for that phase, parameters its ``Params``
+    accepts, a checkpoint file that exists (relative paths are relative to the scenario's
+    folder) and fits. Names are checked without importing the controllers."""
+    from hybrid_nav.controllers.base import ChoiceError, check_choice
+    from hybrid_nav.errors import CheckpointError
+
+    raw = data.get("controllers") if isinstance(data, dict) else None
+    for phase in ControllersSpec.model_fields:
+        choice: ControllerChoice = getattr(scenario.controllers, phase)
+        mapping = isinstance(raw, dict) and isinstance(raw.get(phase), dict)
+        base = ("controllers", phase)
+        ckpt = choice.params.get("checkpoint")
+        if isinstance(ckpt, str):
+            path = Path(ckpt).expanduser()
+            if not path.is_absolute() and source != "<memory>":
+                path = Path(source).parent / path
+            if not path.is_file():
+                raise ScenarioError(error_line(source, (*base, "checkpoint"),
+                                               f"no such checkpoint file '{ckpt}' ({path})",
+                                               data))
+            choice.checkpoint = str(path)
+        try:
+            check_choice(phase, choice.name, choice.params)
+        except ChoiceError as exc:
+            loc = base + (exc.loc if exc.loc else (("name",) if mapping else ()))
+            line = error_line(source, loc, exc.msg, data)
+            raise (CheckpointError(line) if exc.checkpoint else ScenarioError(line)) from None
+
+
+def packaged_scenario(name: str) -> Path | None:
+    """The scenario ``NAME`` (or ``NAME.yaml``) shipped in the package (``hybrid_nav/scenarios``,
+    found through importlib.resources, so an installed wheel has them), or None."""
+    from importlib.resources import files
+
+    stem = name[:-5] if name.endswith(".yaml") else name
+    path = Path(str(files("hybrid_nav") / "scenarios" / f"{stem}.yaml"))
+    return path if path.is_file() else None
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`."""
+    """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`.
+    A bare name that is not a file (``lecture``, ``learned.yaml``) is looked up among the
+    scenarios shipped in the package."""
     path = Path(path)
+    if not path.exists() and len(path.parts) == 1:
+        path = packaged_scenario(path.name) or path
     source = str(path)
     try:
         text = path.read_text(encoding="utf-8")

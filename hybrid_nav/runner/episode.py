@@ -52,6 +52,18 @@ class EpisodeResult:
     """The robot's true path, one ``(t, x, y, phase)`` per tick (ground truth, for figures)."""
     top_view: Any = field(default=None, repr=False)
     """A top-down image of the arena at the start (``run_episode(top_view=True)``)."""
+    faults: list[dict[str, Any]] = field(default_factory=list)
+    """The faults the world made (``hybrid_nav.sim.faults``): kind, phase, t_s, params."""
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    """Each Phase IV verdict with where the robot really was (ground truth, for scoring):
+    ``{t_s, station: table | decoys[i] | null, accepted}``."""
+    grasps: list[dict[str, Any]] = field(default_factory=list)
+    """Each grasp attempt's start with where the robot really was: ``{t_s, station}``."""
+
+    @property
+    def recovered(self) -> bool | None:
+        """Whether the episode succeeded after a fault (None without faults)."""
+        return (self.success if self.faults else None)
 
     @property
     def real_time_factor(self) -> float:
@@ -67,6 +79,10 @@ class EpisodeResult:
             "real_time_factor": round(self.real_time_factor, 3),
             "failure": self.failure,
             "failure_detail": self.failure_detail,
+            "faults": self.faults,
+            "recovered": self.recovered,
+            "checks": self.checks,
+            "grasps": self.grasps,
         }
 
 
@@ -93,14 +109,35 @@ def _round(v: Any) -> Any:
     return v
 
 
+DOCKED_REACH_M = 0.25
+"""How far the base's front may be from a station's face to count as docked at it (scoring)."""
+
+
+def station_at(world: Any) -> str | None:
+    """Ground truth, for scoring only: the station (``table`` or ``decoys[i]``) whose front
+    face the base's front is at (within ``DOCKED_REACH_M``, within its width), else None."""
+    x, y, yaw = world.robot.pose()
+    half = world.robot.geometry.base_length / 2
+    fx, fy = x + half * math.cos(yaw), y + half * math.sin(yaw)
+    for name, frame in [("table", world.table),
+                        *((f"decoys[{i}]", f) for i, f in enumerate(world.decoy_frames))]:
+        lx, ly = frame.to_local(fx, fy)
+        gap = -frame.depth / 2 - lx
+        if -0.05 <= gap <= DOCKED_REACH_M and abs(ly) <= frame.width / 2 + 0.1:
+            return name
+    return None
+
+
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                top_view: bool = False) -> EpisodeResult:
+                kept: dict[str, Any] | None = None, top_view: bool = False) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
-    With ``top_view`` the result carries a top-down image of the arena at the start (for the
+    ``kept`` holds the run's controllers that live across episodes (learning online). With
+    ``top_view`` the result carries a top-down image of the arena at the start (for the
     per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`)."""
+    from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
     rng = np.random.default_rng(seed)
@@ -118,7 +155,15 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
 
             top_image = render_top_view(world.client, scenario.world.arena.size)
         period = 1.0 / tick_hz
-        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period)
+        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period,
+                         kept=kept)
+        # the world's faults draw from their own generator: the episode's other random
+        # choices are the same with and without them
+        faults = FaultInjector(world, list(scenario.faults),
+                               np.random.default_rng(np.random.SeedSequence([int(seed), 7])))
+        checks: list[dict[str, Any]] = []
+        grasps: list[dict[str, Any]] = []
+        scored: dict[int, dict[str, Any]] = {}
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
         tree = py_trees.trees.BehaviourTree(root)
@@ -138,11 +183,13 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tree.interrupt()
                 failure = "SIM_TIMEOUT"
                 break
+            faults.update(ctx.segments)
             ctx.begin_tick()
             tree.tick()
             status = root.status
             x, y, yaw = world.robot.pose()
             path.append((round(t, 3), round(x, 4), round(y, 4), bb.get("/phase")))
+            _score(ctx.segments, world, scored, checks, grasps)
             if record_ticks:
                 ticks.append({
                     "episode": index, "tick": k, "t": round(t, 4), "status": status.name,
@@ -172,6 +219,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         elif failure == "SIM_TIMEOUT":
             detail = f"{max_sim:g} sim s reached in phase {bb.get('/phase')}"
         ctx.close_segments("INTERRUPTED" if failure == "SIM_TIMEOUT" else status.name)
+        _score(ctx.segments, world, scored, checks, grasps)
         if success:
             failure = detail = None
         elif failure is None:
@@ -184,7 +232,27 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
-                         top_view=top_image)
+                         top_view=top_image, faults=faults.log, checks=checks, grasps=grasps)
+
+
+def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
+           checks: list[dict[str, Any]], grasps: list[dict[str, Any]]) -> None:
+    """Ground-truth scoring of Phase IV and grasps: where the robot really stands when a sensor
+    check or a grasp starts (the docked pose), and the check's verdict when it ends."""
+    for i, seg in enumerate(segments):
+        if seg.name not in ("check", "grasp"):
+            continue
+        if i not in scored:
+            entry = {"t_s": round(seg.start_s, 4), "station": station_at(world)}
+            if seg.name == "check":
+                entry["accepted"] = None
+                checks.append(entry)
+            else:
+                grasps.append(entry)
+            scored[i] = entry
+        entry = scored[i]
+        if seg.name == "check" and entry["accepted"] is None and seg.end_s is not None:
+            entry["accepted"] = seg.status == "SUCCESS"
 
 
 def _pace(wall0: float, sim_t: float) -> None:
@@ -194,4 +262,5 @@ def _pace(wall0: float, sim_t: float) -> None:
         time.sleep(ahead)
 
 
-__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path"]
+__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path",
+           "station_at"]
