@@ -85,6 +85,21 @@ def test_near_hues_are_sampled():
     assert near >= 20
 
 
+def test_shapes_and_options_do_not_move_the_layout():
+    plain = sample_scenario(3)["world"]
+    cfg = SamplerConfig(same_colour_p=1.0, lookalike_decoy_p=1.0)
+    dressed = [sample_scenario(s, cfg)["world"] for s in range(3, 40)]
+    assert [d["position"] for d in dressed[0].get("distractors", [])] == [
+        d["position"] for d in plain.get("distractors", [])]
+    distractors = [d for w in dressed for d in w.get("distractors", [])]
+    assert {d.get("shape", "box") for d in distractors} == {"box", "cylinder", "sphere"}
+    assert all(d["colour"] == w["landmark"]["colour"] for w in dressed
+               for d in w.get("distractors", []))
+    assert all(dec["landmark"] is True for w in dressed for dec in w.get("decoys", []))
+    for w in dressed:
+        parse_scenario({"world": w})
+
+
 def test_sample_worlds_command_writes_files_that_validate(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 

@@ -97,11 +97,11 @@ class Wander(LibraryBehaviour):
 
     class Params(BehaviourParams):
         speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed in the open")
-        turn: float = Field(0.5, ge=0, le=1, description="largest normalised random turn rate")
+        turn: float = Field(0.2, ge=0, le=1, description="largest normalised random turn rate")
         avoid_distance_m: float = Field(
             0.6, gt=0, description="turn away from obstacles nearer than this")
         turn_period_s: float = Field(
-            1.5, gt=0, description="sim seconds between random turn changes")
+            3.0, gt=0, description="sim seconds between random turn changes")
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
             120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")

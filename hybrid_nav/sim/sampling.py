@@ -21,6 +21,9 @@ What is drawn (:class:`SamplerConfig`):
   accepts ``hue_tol = 12`` units either side of the landmark's hue, and 8 units more keep a
   distractor out of that window under shading and anti-aliased edges. A colour closer than that
   would be the landmark's colour to any camera: it is a decoy, not a distractor;
+* distractor shapes: box, cylinder or sphere (:attr:`SamplerConfig.distractor_shapes`);
+  optionally distractors of the landmark's own colour and decoys with a look-alike plate
+  (:attr:`SamplerConfig.same_colour_p`, :attr:`SamplerConfig.lookalike_decoy_p`, off by default);
 * the robot start is ``random`` (each episode draws a collision-free pose from its own seed).
 """
 
@@ -71,6 +74,15 @@ class SamplerConfig:
     """OpenCV hue units (0..180) between a distractor's hue and the landmark's, at least."""
     near_hue_band: float = 14.0
     """A near hue lies within this many units beyond ``min_hue_separation``."""
+    distractor_shapes: tuple[str, ...] = ("box", "cylinder", "sphere")
+    """Shapes a distractor may take (a sphere's or cylinder's diameter is the smaller side of
+    the footprint it was placed with)."""
+    same_colour_p: float = 0.0
+    """Probability that a distractor takes the landmark's own colour (another shape than the
+    plate: only the outline tells them apart). Off by default."""
+    lookalike_decoy_p: float = 0.0
+    """Probability that a decoy carries a look-alike plate (``decoys[].landmark``). Off by
+    default."""
     max_tries: int = 200
     max_sim_seconds: float = 180.0
 
@@ -226,10 +238,29 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
                                                       round(rect.centre[1], 3)],
                                          "colour": _distractor_colour(rng, lm_hue, cfg),
                                          "size": size})
+    _dress(world, landmark, cfg, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     for key in ("obstacles", "distractors", "decoys"):
         if not world[key]:
             del world[key]
     return world
+
+
+def _dress(world: dict[str, Any], landmark: Any, cfg: SamplerConfig,
+           rng: np.random.Generator) -> None:
+    """Distractor shapes (and optionally the landmark's colour), look-alike decoy plates, drawn
+    from their own generator so the layout of a seed does not depend on these options."""
+    for d in world["distractors"]:
+        shape = str(rng.choice(list(cfg.distractor_shapes)))
+        if shape != "box":
+            d["shape"] = shape
+            diameter = min(d["size"][:2])  # shrink, never grow: stays where it was placed
+            d["size"] = ([diameter] * 3 if shape == "sphere"
+                         else [diameter, diameter, d["size"][2]])
+        if rng.random() < cfg.same_colour_p:
+            d["colour"] = landmark
+    for dec in world["decoys"]:
+        if rng.random() < cfg.lookalike_decoy_p:
+            dec["landmark"] = True
 
 
 def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | None = None,
