@@ -91,6 +91,12 @@ class Wander(LibraryBehaviour):
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
     wandering hands it the wheel until it gives up, then wanders at random.
+
+    With ``follow_walls`` the wandering is a patrol: straight legs across the open floor, and
+    along a wall met on the way, kept on the right at ``follow_distance_m`` (the side rays), for
+    up to ``follow_max_s`` before breaking off across the room. The landmark is seen from a wedge
+    in front of the table that always reaches some wall, so a patrol along the walls crosses it;
+    a random walk may circle elsewhere for minutes.
     """
 
     phase = "wander"
@@ -107,8 +113,17 @@ class Wander(LibraryBehaviour):
             120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
+        follow_walls: bool = Field(True, description="patrol along walls (kept on the right)")
+        follow_distance_m: float = Field(
+            0.6, gt=0, description="gap kept to a followed wall (side rays)")
+        follow_max_s: float = Field(
+            40.0, gt=0, description="break off across the room after following this long")
+        break_off_s: float = Field(
+            6.0, gt=0, description="how long a break-off leg ignores walls on the side")
 
     def on_start(self) -> None:
+        self._follow_since: float | None = None
+        self._break_until = -1.0
         self._searcher = None
         if self.params.search:
             ctrl = self.ctx.controller("approach")
@@ -142,13 +157,31 @@ class Wander(LibraryBehaviour):
             ctx.drive(-0.3, 0.8 * self._escape_dir)
             return Status.RUNNING
         front = float(np.min(d[np.abs(b) <= 30.0]))
+        side_r = float(np.min(d[b <= -50])) if np.any(b <= -50) else p.ranges.max_range
+        patrol = prm.follow_walls and t >= self._break_until
         if front < prm.avoid_distance_m:
-            # turn towards the more open side, creeping only if there is room
-            omega = 1.0 if left >= right else -1.0
+            # turn towards the more open side (patrolling: left, keeping the wall on the
+            # right), creeping only if there is room
+            omega = 1.0 if (patrol or left >= right) else -1.0
             v = 0.15 if front > 0.5 * prm.avoid_distance_m else 0.0
             self._next_turn = t  # pick a fresh random turn once clear
             ctx.drive(v, 0.8 * omega)
             return Status.RUNNING
+        if patrol and side_r < 2.0 * prm.follow_distance_m:
+            if self._follow_since is None:
+                self._follow_since = t
+            if t - self._follow_since <= prm.follow_max_s:
+                slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
+                err = prm.follow_distance_m - side_r  # > 0: too close, turn left
+                ctx.drive(prm.speed * slow, float(np.clip(1.5 * err, -0.5, 0.5)))
+                return Status.RUNNING
+            # followed long enough (perhaps round an obstacle): a leg across the room
+            self._follow_since = None
+            self._break_until = t + prm.break_off_s
+            self._omega = float(ctx.rng.uniform(0.0, prm.turn))
+            self._next_turn = t + prm.break_off_s
+        elif patrol:
+            self._follow_since = None
         if t >= self._next_turn:
             self._omega = float(ctx.rng.uniform(-prm.turn, prm.turn))
             self._next_turn = t + prm.turn_period_s
