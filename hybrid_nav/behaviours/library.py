@@ -58,7 +58,8 @@ class AtTable(Condition):
 
     Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
     landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
-    the running approach's timeline segment then ends as SUCCESS.
+    the running approach's timeline segment then ends as SUCCESS. A blob much shorter than a
+    plate at its range (``min_size_ratio``) does not count.
     """
 
     class Params(BehaviourParams):
@@ -66,6 +67,9 @@ class AtTable(Condition):
             1.6, gt=0, description="landmark range that counts as at the table")
         max_bearing_deg: float = Field(
             30.0, gt=0, le=180, description="landmark within this of ahead")
+        plate_height_m: float = Field(0.4, gt=0, description="the landmark plate's height")
+        min_size_ratio: float = Field(
+            0.5, ge=0, description="blob height at least this fraction of a plate's at its range")
 
     def check(self) -> bool:
         p = self.percept()
@@ -75,6 +79,12 @@ class AtTable(Condition):
         if math.isnan(lm.range_m):
             return False
         prm = self.params
+        # a plate this near spans 2 atan(h / 2r) in elevation; a sliver of mixed pixels at the
+        # edge between two other colours (whose blend has the landmark's hue) is far smaller,
+        # and its range (from the elevation cue) is wrong: it is not the table
+        expected = math.degrees(2.0 * math.atan(prm.plate_height_m / (2.0 * lm.range_m)))
+        if lm.height_deg < prm.min_size_ratio * expected:
+            return False
         ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
         if ok:  # the approach that brought the robot here has done its job
             self.ctx.phase_end("approach", "SUCCESS")
