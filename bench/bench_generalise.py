@@ -4,7 +4,9 @@ Samples ``--worlds`` scenarios with :mod:`hybrid_nav.sim.sampling` (world ``i`` 
 seed ``--seed + i``), runs ``--episodes`` episodes in each (random robot starts from the
 world's own seeds) with the given controllers, and prints one JSON document: success rate,
 episodes, a count per failure code and per failure reason (``failure_detail``, numbers
-replaced by ``#``), median real-time factor and the per-world results. ``--jobs 2`` runs worlds
+replaced by ``#``), median real-time factor (simulated over wall seconds) and, since a shared
+machine's load changes wall time, the median simulated seconds per CPU second of the episode's
+process, the 1-minute load average, and the per-world results. ``--jobs 2`` runs worlds
 in two processes (wall time only; every figure is the same).
 
 Tuned on sampler seeds 0-199; report on held-out seeds from 1000:
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import os
 import re
 import statistics
 import sys
@@ -47,11 +50,14 @@ def run_world(job: tuple[int, int, dict[str, str]]) -> dict[str, Any]:
     scenario = to_scenario(data)
     eps = []
     for i, s in enumerate(episode_seeds(seed, episodes)):
+        cpu0 = time.process_time()
         res = run_episode(scenario, s, index=i, record_ticks=False)
+        cpu = time.process_time() - cpu0
         eps.append({"seed": s, "success": res.success, "failure": res.failure,
                     "failure_detail": res.failure_detail,
                     "sim_seconds": round(res.sim_seconds, 2),
-                    "real_time_factor": round(res.real_time_factor, 2)})
+                    "real_time_factor": round(res.real_time_factor, 2),
+                    "cpu_real_time_factor": round(res.sim_seconds / max(cpu, 1e-9), 2)})
     w = data["world"]
     return {"world_seed": seed, "arena": w["arena"]["size"], "table": w["table"],
             "landmark": w["landmark"]["colour"],
@@ -110,6 +116,9 @@ def main(argv: list[str] | None = None) -> int:
         "failure_reasons": dict(collections.Counter(
             f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
         "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
+        "median_cpu_real_time_factor": round(statistics.median(
+            e["cpu_real_time_factor"] for e in eps), 2) if eps else None,
+        "load_average_1min": round(os.getloadavg()[0], 1),
         "wall_seconds": round(time.perf_counter() - t0, 1),
         "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
         "per_world": worlds,
