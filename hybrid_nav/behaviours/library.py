@@ -127,7 +127,7 @@ class Wander(LibraryBehaviour):
         follow_distance_m: float = Field(
             0.6, gt=0, description="gap kept to a followed wall (side rays)")
         follow_max_s: float = Field(
-            40.0, gt=0, description="break off across the room after following this long")
+            20.0, gt=0, description="break off across the room after following this long")
         break_off_s: float = Field(
             6.0, gt=0, description="how long a break-off leg ignores walls on the side")
 
@@ -177,13 +177,15 @@ class Wander(LibraryBehaviour):
             self._next_turn = t  # pick a fresh random turn once clear
             ctx.drive(v, 0.8 * omega)
             return Status.RUNNING
-        if patrol and side_r < 2.0 * prm.follow_distance_m:
+        if patrol and side_r < 1.5 * prm.follow_distance_m:
             if self._follow_since is None:
                 self._follow_since = t
             if t - self._follow_since <= prm.follow_max_s:
                 slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
-                err = prm.follow_distance_m - side_r  # > 0: too close, turn left
-                ctx.drive(prm.speed * slow, float(np.clip(1.5 * err, -0.5, 0.5)))
+                # > 0: too close, turn left; towards the wall only gently (a sharp turn
+                # towards a small obstacle on the right would circle round it)
+                err = prm.follow_distance_m - side_r
+                ctx.drive(prm.speed * slow, float(np.clip(1.5 * err, -0.15, 0.5)))
                 return Status.RUNNING
             # followed long enough (perhaps round an obstacle): a leg across the room
             self._follow_since = None
