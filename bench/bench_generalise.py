@@ -12,6 +12,8 @@ in two processes (wall time only; every figure is the same).
 Tuned on sampler seeds 0-199; report on held-out seeds from 1000:
 
     python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 1000 --jobs 2
+
+``--merge A.json B.json`` pools runs over disjoint seed ranges into one document.
 """
 
 from __future__ import annotations
@@ -65,6 +67,31 @@ def run_world(job: tuple[int, int, dict[str, str]]) -> dict[str, Any]:
             "successes": sum(e["success"] for e in eps), "episodes": eps}
 
 
+def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
+              wall_seconds: float) -> dict[str, Any]:
+    """The figures over all episodes of ``worlds`` (per-world results from :func:`run_world`)."""
+    eps = [e for w in worlds for e in w["episodes"]]
+    ok = sum(e["success"] for e in eps)
+    rtf = [e["real_time_factor"] for e in eps]
+    cpu = [e["cpu_real_time_factor"] for e in eps if "cpu_real_time_factor" in e]
+    fails = [e for e in eps if not e["success"]]
+    seeds = sorted(w["world_seed"] for w in worlds)
+    return {
+        "bench": "generalise", "sampler_seeds": [seeds[0], seeds[-1]] if seeds else [],
+        "worlds": len(worlds), "episodes": len(eps), "controllers": controllers,
+        "success_rate": round(ok / len(eps), 4) if eps else 0.0,
+        "failures": dict(collections.Counter(e["failure"] for e in fails)),
+        "failure_reasons": dict(collections.Counter(
+            f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
+        "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
+        "median_cpu_real_time_factor": round(statistics.median(cpu), 2) if cpu else None,
+        "load_average_1min": round(os.getloadavg()[0], 1),
+        "wall_seconds": round(wall_seconds, 1),
+        "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
+        "per_world": worlds,
+    }
+
+
 def parse_controllers(text: str) -> dict[str, str]:
     out = {"approach": "scripted", "dock": "scripted", "grasp": "ik"}
     for part in filter(None, text.split(",")):
@@ -84,8 +111,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1000, help="first sampler seed")
     ap.add_argument("--controllers", default="approach=scripted,dock=scripted,grasp=ik")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--merge", nargs="+", metavar="JSON", default=None,
+                    help="instead of running: pool the per-world results of earlier runs")
     args = ap.parse_args(argv)
     controllers = parse_controllers(args.controllers)
+    if args.merge:
+        docs = [json.loads(Path(f).read_text()) for f in args.merge]
+        worlds = sorted((w for d in docs for w in d["per_world"]), key=lambda w: w["world_seed"])
+        out = summarise(worlds, docs[0]["controllers"], sum(d["wall_seconds"] for d in docs))
+        out["merged_from"] = list(args.merge)
+        print(json.dumps(out, indent=1))
+        return 0
     jobs = [(world_seed(args.seed, i), args.episodes, controllers) for i in range(args.worlds)]
     t0 = time.perf_counter()
     worlds = []
@@ -104,25 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         for j in jobs:
             progress(run_world(j))
     worlds.sort(key=lambda w: w["world_seed"])
-    eps = [e for w in worlds for e in w["episodes"]]
-    ok = sum(e["success"] for e in eps)
-    rtf = [e["real_time_factor"] for e in eps]
-    fails = [e for e in eps if not e["success"]]
-    print(json.dumps({
-        "bench": "generalise", "sampler_seeds": [args.seed, args.seed + args.worlds - 1],
-        "worlds": args.worlds, "episodes": len(eps), "controllers": controllers,
-        "success_rate": round(ok / len(eps), 4) if eps else 0.0,
-        "failures": dict(collections.Counter(e["failure"] for e in fails)),
-        "failure_reasons": dict(collections.Counter(
-            f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
-        "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
-        "median_cpu_real_time_factor": round(statistics.median(
-            e["cpu_real_time_factor"] for e in eps), 2) if eps else None,
-        "load_average_1min": round(os.getloadavg()[0], 1),
-        "wall_seconds": round(time.perf_counter() - t0, 1),
-        "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
-        "per_world": worlds,
-    }, indent=1))
+    print(json.dumps(summarise(worlds, controllers, time.perf_counter() - t0), indent=1))
     return 0
 
 
