@@ -17,6 +17,7 @@ from hybrid_nav.controllers.base import (
     ChoiceError,
     available,
     check_choice,
+    controller_from_choice,
     make_controller,
     split_choice,
 )
@@ -143,11 +144,16 @@ def scenario(tmp_path: Path, controllers: str) -> Path:
                          "'nope'; expected one of"),
     ("  approach: {name: nope}", "controllers.approach.name (line 4): unknown approach"),
     ("  approach: {name: scripted, speed: 2}",
-     "controllers.approach.speed (line 4): unknown key for approach controller 'scripted'"),
+     "controllers.approach.speed (line 4): unknown key for approach controller 'scripted'; "
+     "expected one of name, k_bearing, cruise"),
     ("  dock: [scripted]", "controllers.dock (line 4): expected a controller name or a mapping"),
     ("  dock:\n    name: scripted\n    checkpoint: nowhere.npz",
      "controllers.dock.checkpoint (line 6): no such checkpoint file 'nowhere.npz'"),
     ("  grasp: {learning: true}", "controllers.grasp.name (line 4): required key is missing"),
+    ("  approach: {name: scripted, cruise: fast}",
+     "controllers.approach.cruise (line 4): expected a number, got string 'fast'"),
+    ("  grasp: {name: ik, n_yaw: 2.5}",
+     "controllers.grasp.n_yaw (line 4): expected an integer, got float 2.5"),
 ])
 def test_bad_controller_choices_are_one_line_with_key_and_line(tmp_path, capsys, controllers,
                                                                expected):
@@ -159,10 +165,17 @@ def test_bad_controller_choices_are_one_line_with_key_and_line(tmp_path, capsys,
     assert err.count("\n") == 0 and expected in err, err
 
 
-def test_both_controller_forms_parse(tmp_path):
-    s = load_scenario(scenario(tmp_path, "  approach: scripted\n  dock: {name: scripted}"))
+def test_both_controller_forms_parse_and_params_reach_the_controller(tmp_path):
+    s = load_scenario(scenario(tmp_path, "  approach: scripted\n  dock: {name: scripted, "
+                                         "max_v: 0.2}"))
     assert s.controllers.approach.name == s.controllers.dock.name == "scripted"
-    assert s.controllers.model_dump()["dock"] == {"name": "scripted"}
+    assert s.controllers.model_dump()["dock"] == {"name": "scripted", "max_v": 0.2}
+    choices = s.controllers.model_dump()
+    kept: dict = {}
+    dock = controller_from_choice("dock", choices["dock"], kept)
+    assert dock.gains.max_v == 0.2 and not kept  # scripted ones are rebuilt every episode
+    assert controller_from_choice("approach", choices["approach"]).gains.cruise == 0.7
+    assert make_controller("approach", "scripted", cruise=0.5).gains.cruise == 0.5
 
 
 def test_eval_checkpoint_errors_are_one_line(tmp_path, capsys):

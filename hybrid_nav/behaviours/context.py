@@ -207,19 +207,12 @@ class SimEpisode(EpisodeContext):
 
     def controller(self, phase: str) -> Any:
         if phase not in self._controllers:
-            from hybrid_nav.controllers.base import make_controller, split_choice
+            from hybrid_nav.controllers.base import controller_from_choice
 
             choice = self.controller_names.get(phase)
             if choice is None:
                 raise KeyError(f"no controller configured for phase '{phase}'")
-            if self.kept is not None and phase in self.kept:
-                ctrl = self.kept[phase]
-            else:
-                name, params = split_choice(choice)
-                ctrl = make_controller(phase, name, **params)
-                if self.kept is not None and ctrl.persistent:
-                    self.kept[phase] = ctrl
-            self._controllers[phase] = ctrl
+            self._controllers[phase] = controller_from_choice(phase, choice, self.kept)
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:

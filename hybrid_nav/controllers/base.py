@@ -57,6 +57,20 @@ class ControllerParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
 
+def config_params(config_cls: type) -> type[ControllerParams]:
+    """A ``Params`` model with the fields (names, types, defaults) of the config dataclass
+    ``config_cls``, so a scenario can set any of them: ``{name: scripted, cruise: 0.5}``."""
+    import dataclasses
+    import typing
+
+    from pydantic import create_model
+
+    hints = typing.get_type_hints(config_cls)
+    fields: dict[str, Any] = {f.name: (hints[f.name], f.default)
+                              for f in dataclasses.fields(config_cls)}
+    return create_model(f"{config_cls.__name__}Params", __base__=ControllerParams, **fields)
+
+
 class Controller:
     """Observation to action. Subclasses override :meth:`act` and, when they keep state,
     :meth:`reset`; learned ones :meth:`train`, :meth:`save` and :meth:`load`."""
@@ -68,6 +82,11 @@ class Controller:
     """Kept for a whole run rather than rebuilt each episode (a learner that keeps learning)."""
     learning: bool = False
     """Updating online while it runs (its checkpoint is then worth saving after a run)."""
+
+    @classmethod
+    def from_params(cls, params: ControllerParams, **kwargs: Any) -> Controller:
+        """Build from validated scenario parameters (default: as keyword arguments)."""
+        return cls(**kwargs, **params.model_dump(exclude_unset=True))
 
     @classmethod
     def check_params(cls, phase: str, name: str, params: ControllerParams) -> None:
@@ -194,6 +213,19 @@ def controller_entry(phase: str, name: str) -> ControllerEntry:
                               f"{names}") from None
 
 
+_KINDS = {float: "a number", int: "an integer", bool: "true or false", str: "a string",
+          type(None): "null"}
+
+
+def _expected(annotation: Any) -> str:
+    import typing
+
+    args = typing.get_args(annotation)
+    if args and type(None) in args:
+        return " or ".join(_expected(a) for a in args)
+    return _KINDS.get(annotation, getattr(annotation, "__name__", None) or str(annotation))
+
+
 def _describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"boolean {str(value).lower()}"
@@ -224,9 +256,8 @@ def check_choice(phase: str, name: str, params: dict[str, Any]) -> ControllerPar
             raise ChoiceError(loc, f"unknown key for {phase} controller '{name}'; expected "
                                    f"one of {fields}") from None
         field_ = cls.Params.model_fields.get(str(loc[0])) if loc else None
-        kind = getattr(field_, "annotation", None)
-        want = getattr(kind, "__name__", None) or str(kind).replace("typing.", "")
-        raise ChoiceError(loc, f"expected {want}, got {_describe(err.get('input'))}") from None
+        raise ChoiceError(loc, f"expected {_expected(getattr(field_, 'annotation', None))}, "
+                               f"got {_describe(err.get('input'))}") from None
     cls.check_params(phase, name, validated)
     return validated
 
@@ -237,7 +268,7 @@ def make_controller(phase: str, name: str, **params: Any) -> Controller:
     entry = controller_entry(phase, name)
     cls = entry.load()
     validated = (check_choice(phase, name, params) if params else None) or cls.Params()
-    ctrl = cls(**entry.kwargs, **validated.model_dump(exclude_unset=True))
+    ctrl = cls.from_params(validated, **entry.kwargs)
     if not ctrl.name:
         ctrl.phase, ctrl.name = phase, name
     return ctrl
@@ -249,3 +280,16 @@ def split_choice(choice: str | dict[str, Any]) -> tuple[str, dict[str, Any]]:
         return choice, {}
     params = dict(choice)
     return str(params.pop("name")), params
+
+
+def controller_from_choice(phase: str, choice: str | dict[str, Any],
+                           kept: dict[str, Controller] | None = None) -> Controller:
+    """The controller of a scenario's choice for ``phase``; a ``persistent`` one is kept in
+    (and reused from) ``kept``, the controllers one run shares across its episodes."""
+    if kept is not None and phase in kept:
+        return kept[phase]
+    name, params = split_choice(choice)
+    ctrl = make_controller(phase, name, **params)
+    if kept is not None and ctrl.persistent:
+        kept[phase] = ctrl
+    return ctrl

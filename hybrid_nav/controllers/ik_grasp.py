@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.controllers.base import ControlContext, Controller, register
+from hybrid_nav.controllers.base import ControlContext, Controller, config_params, register
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
     ArmSpec,
@@ -271,6 +271,9 @@ class IKGraspController(Controller):
     ``stats`` (a :class:`GraspStats`, also ``stats.as_dict()``) records ``ik_solve_ms``,
     ``ik_solved`` and ``plan_seconds`` for the eval.
     """
+
+    Params = config_params(IKGraspConfig)
+    """A scenario may set any :class:`IKGraspConfig` field: ``grasp: {name: ik, n_yaw: 8}``."""
 
     def __init__(self, config: IKGraspConfig | None = None, **overrides: Any) -> None:
         cfg = config or IKGraspConfig()

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_nav.controllers.base import Controller, register
+from hybrid_nav.controllers.base import Controller, ControllerParams, config_params, register
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.tasks.sensing import FaceEstimate
@@ -93,6 +93,12 @@ class ScriptedApproach(Controller):
 
     escape_steps: int = 15
     """Steps driven clear in the escape manoeuvre once blocked (after turning away)."""
+    Params = config_params(ApproachGains)
+    """A scenario may set any gain: ``approach: {name: scripted, cruise: 0.5}``."""
+
+    @classmethod
+    def from_params(cls, params: ControllerParams, **kwargs: object) -> ScriptedApproach:
+        return cls(ApproachGains(**params.model_dump()))
 
     def __init__(self, gains: ApproachGains | None = None) -> None:
         self.gains = gains or ApproachGains()
@@ -229,6 +235,13 @@ class ScriptedDock(Controller):
     landmark, it squares up and creeps until the bumper touches. Too close to the face to
     correct a lateral offset (or touching it out of line), it backs off straight first.
     """
+
+    Params = config_params(DockGains)
+    """A scenario may set any gain: ``dock: {name: scripted, max_v: 0.2}``."""
+
+    @classmethod
+    def from_params(cls, params: ControllerParams, **kwargs: object) -> ScriptedDock:
+        return cls(DockGains(**params.model_dump()))
 
     def __init__(self, gains: DockGains | None = None) -> None:
         self.gains = gains or DockGains()
