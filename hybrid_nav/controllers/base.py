@@ -264,10 +264,18 @@ def check_choice(phase: str, name: str, params: dict[str, Any]) -> ControllerPar
 
 def make_controller(phase: str, name: str, **params: Any) -> Controller:
     """Build the controller registered as ``name`` for ``phase`` with scenario ``params``
-    (ValueError names the choices or the bad parameter)."""
+    (:class:`ChoiceError`, a ValueError, names the choices or the bad parameter; a checkpoint
+    that does not fit is a :class:`~hybrid_nav.errors.CheckpointError`)."""
+    from hybrid_nav.errors import CheckpointError
+
     entry = controller_entry(phase, name)
     cls = entry.load()
-    validated = (check_choice(phase, name, params) if params else None) or cls.Params()
+    try:
+        validated = (check_choice(phase, name, params) if params else None) or cls.Params()
+    except ChoiceError as exc:
+        if exc.checkpoint:
+            raise CheckpointError(exc.msg) from None
+        raise
     ctrl = cls.from_params(validated, **entry.kwargs)
     if not ctrl.name:
         ctrl.phase, ctrl.name = phase, name
