@@ -37,12 +37,14 @@ if not ENTRIES:
     pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
 
 
-def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0, **meta) -> Path:
-    """A checkpoint of the learner as built (its own initial weights and config)."""
+def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
+                     meta: dict | None = None) -> Path:
+    """A checkpoint of the learner as built (its own initial weights and config); ``meta``
+    overrides the learner, phase or observation layout it claims."""
     cls = learner_class(name)
     spec = phase_spec(phase)
     learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
-    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | meta
+    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | (meta or {})
     save_checkpoint(path, Checkpoint(weights=learner.state_dict(),
                                      config=config_to_dict(learner.config), seed=seed,
                                      extra={"learner": learner.extra_state()}, **fields))
@@ -90,13 +92,13 @@ def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
         good = fresh_checkpoint(tmp_path / "good.npz", name, phase).read_bytes()
         path.write_bytes(good[: len(good) // 3])
     elif case == "learner":
-        fresh_checkpoint(path, name, phase, learner="someone_else")
+        fresh_checkpoint(path, name, phase, meta={"learner": "someone_else"})
     elif case == "phase":
         other = "dock" if phase == "approach" else "approach"
-        fresh_checkpoint(path, name, phase, phase=other)
+        fresh_checkpoint(path, name, phase, meta={"phase": other})
     else:
         layout = list(phase_spec(phase).obs_layout)
-        fresh_checkpoint(path, name, phase, obs_layout=layout[:-1] + ["bumper_renamed"])
+        fresh_checkpoint(path, name, phase, meta={"obs_layout": layout[:-1] + ["bumper_renamed"]})
     return path
 
 
