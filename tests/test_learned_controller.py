@@ -180,20 +180,30 @@ def test_learned_leaf_drives_the_tree_through_the_fake_context(tmp_path, phase, 
         assert pytest.approx(action, abs=1e-6) in got
 
 
+def docked_in_the_end(t: float) -> dict:
+    """At the table, the face closing and squaring up until the bumper touches (the sensed
+    dock goal, which ends a learning episode: SARSA learns from its goal reward)."""
+    gap = max(0.0, 0.5 - 0.1 * t)
+    return {"landmark": landmark(2.0, 1.2), "gap": gap, "normal_deg": max(0.0, 12.0 - 3.0 * t),
+            "bumper": ["table"] if gap == 0.0 else []}
+
+
 @pytest.mark.parametrize("phase, name", ENTRIES)
 def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, name):
     path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
     before = load_checkpoint(path).weights
-    ctx = LearnedFake(script=approaching if phase == "approach" else docking)
+    ctx = LearnedFake(script=approaching if phase == "approach" else docked_in_the_end)
     reset_blackboard(ctx)
     try:
         ctrl = make_controller(phase, name, checkpoint=str(path), learning=True)
         assert ctrl.learning and ctrl.explore and ctrl.persistent
         ctx.controllers[phase] = ctrl
-        ticker(make("lecture"), ctx, 60)
+        ticker(make("lecture"), ctx, 80)
     finally:
         reset_blackboard(None)
     assert ctrl.online["steps"] >= 20
+    if phase == "dock":
+        assert ctrl.online["goals"] == 1  # the sensed goal, once
     after = ctrl.learner.state_dict()
     assert any(not np.array_equal(before[k], after[k]) for k in before), "nothing learned"
     ctrl.save(tmp_path / "online.npz")
