@@ -254,3 +254,24 @@ def test_learned_scenario_validates_without_torch():
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "HEAVY []" in out.stdout
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_a_kept_controller_starts_each_episode_afresh(tmp_path, phase, name):
+    """A run keeps a learned controller across episodes; the next episode resets it first (a
+    learning episode in progress ends; no search for the last world's landmark goes on)."""
+    from hybrid_nav.controllers.base import controller_from_choice
+
+    path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
+    choice = {"name": name, "checkpoint": str(path), "learning": True}
+    kept: dict = {}
+    ctrl = controller_from_choice(phase, choice, kept)
+    assert kept == {phase: ctrl}
+    ctrl.reset(None)
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        ctrl.act(obs_for(phase, rng))
+    assert ctrl.online["episodes"] == 0
+    assert controller_from_choice(phase, choice, kept) is ctrl
+    assert ctrl.online["episodes"] == 1 and not ctrl.searching
+    assert ctrl.searching == bool(getattr(ctrl.learner, "searching", False))

@@ -212,7 +212,8 @@ class SimEpisode(EpisodeContext):
             choice = self.controller_names.get(phase)
             if choice is None:
                 raise KeyError(f"no controller configured for phase '{phase}'")
-            self._controllers[phase] = controller_from_choice(phase, choice, self.kept)
+            self._controllers[phase] = controller_from_choice(phase, choice, self.kept,
+                                                              self.control_context())
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:

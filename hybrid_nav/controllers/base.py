@@ -291,10 +291,14 @@ def split_choice(choice: str | dict[str, Any]) -> tuple[str, dict[str, Any]]:
 
 
 def controller_from_choice(phase: str, choice: str | dict[str, Any],
-                           kept: dict[str, Controller] | None = None) -> Controller:
+                           kept: dict[str, Controller] | None = None,
+                           context: ControlContext | None = None) -> Controller:
     """The controller of a scenario's choice for ``phase``; a ``persistent`` one is kept in
-    (and reused from) ``kept``, the controllers one run shares across its episodes."""
+    (and reused from) ``kept``, the controllers one run shares across its episodes. A kept
+    controller taken up by a new episode is reset with that episode's ``context`` first, so
+    nothing of the last world (a landmark it was searching for) carries over."""
     if kept is not None and phase in kept:
+        kept[phase].reset(context)
         return kept[phase]
     name, params = split_choice(choice)
     ctrl = make_controller(phase, name, **params)

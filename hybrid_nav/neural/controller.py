@@ -166,7 +166,21 @@ class LearnedController(Controller):
         self._ret = 0.0
         self.online = {"steps": 0, "episodes": 0, "goals": 0, "returns": []}
 
-    def reset(self, context: ControlContext) -> None:
+    # what the tree asks a controller, answered by the learner when it knows (e.g. the
+    # actor-critic's search layer going round to find a lost landmark)
+    @property
+    def searching(self) -> bool:
+        return bool(getattr(self.learner, "searching", False))
+
+    @property
+    def done(self) -> bool:
+        return bool(getattr(self.learner, "done", False))
+
+    @property
+    def failure(self) -> str | None:
+        return getattr(self.learner, "failure", None)
+
+    def reset(self, context: ControlContext | None) -> None:
         """The phase starts: a learning episode in progress ends (unfinished), a new one
         begins. The first reset seeds the learner's exploration from the episode's generator."""
         super().reset(context)
