@@ -102,7 +102,7 @@ class FakeEpisode(EpisodeContext):
     def controller(self, phase: str):
         return self.controllers.setdefault(phase, FakeController())
 
-    def control_context(self):
+    def control_context(self, controller=None):
         return None
 
     def approach_obs(self, percept):

@@ -116,7 +116,7 @@ class ControllerLeaf(LibraryBehaviour):
     def on_start(self) -> None:
         self._ctrl = self.ctx.controller(self.params.controller)
         if not self.keeps_memory(self._ctrl):
-            self._ctrl.reset(self.ctx.control_context())
+            self._ctrl.reset(self.ctx.control_context(self._ctrl))
 
     def keeps_memory(self, controller: Any) -> bool:
         """Whether the controller carries on without a reset (default: never)."""

@@ -110,7 +110,8 @@ class EpisodeContext:
     def controller(self, phase: str) -> Any:
         raise NotImplementedError
 
-    def control_context(self) -> Any:
+    def control_context(self, controller: Any = None) -> Any:
+        """What ``controller`` may use besides its observation."""
         from hybrid_nav.controllers.base import ControlContext
 
         return ControlContext(rng=self.rng, world=getattr(self, "world", None))
@@ -230,7 +231,7 @@ class SimEpisode(EpisodeContext):
             if choice is None:
                 raise KeyError(f"no controller configured for phase '{phase}'")
             self._controllers[phase] = controller_from_choice(phase, choice, self.kept,
-                                                              self.control_context())
+                                                              self.control_context)
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:

@@ -5,26 +5,12 @@ a :class:`ControlContext` (a seeded random generator and, for controllers that p
 simulator like the classical ``ik`` grasp, the world). Learned controllers may also be trained
 and saved; the behaviour that holds a controller knows nothing of how it was made.
 
-A new controller is one class and one line in :data:`CONTROLLERS` (its entry point,
-``"module:Class"``, imported only when the controller is built or its parameters checked, as
-Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating names
-imports neither OMPL nor torch). A class registered at import with ``@register(phase, name)``
-works too. Every learner of ``neural/`` whose ``tasks`` include a phase with a
-:class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's name
-(:mod:`hybrid_nav.neural.controller`, found through :data:`PROVIDERS`)::
+A new controller is one class and one registry entry::
 
+    @register("approach", "my_servo")
     class MyServo(Controller):
-        class Params(ControllerParams):
-            gain: float = 0.5
-
-        def __init__(self, gain: float = 0.5) -> None:
-            self.gain = gain
-
         def act(self, obs):
-            return np.array([0.3, -self.gain * obs[1]])
-
-A scenario names a controller as ``name`` or ``{name: NAME, PARAM: VALUE, ...}``; the
-parameters are validated against the controller's ``Params`` (unknown key, wrong type).
+            return np.array([0.3, -0.5 * obs[1]])
 """
 
 from __future__ import annotations
@@ -36,7 +22,9 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import ValidationError
+
+from hybrid_nav.controllers.params import ControllerParams, config_params  # noqa: F401
 
 PHASES = ("approach", "dock", "reach", "grasp")
 
@@ -51,47 +39,12 @@ class ControlContext:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-class ControllerParams(BaseModel):
-    """A controller's parameters in a scenario (``{name: NAME, ...}``); none by default."""
-
-    model_config = ConfigDict(extra="forbid", strict=True)
-
-
-def config_params(config_cls: type) -> type[ControllerParams]:
-    """A ``Params`` model with the fields (names, types, defaults) of the config dataclass
-    ``config_cls``, so a scenario can set any of them: ``{name: scripted, cruise: 0.5}``."""
-    import dataclasses
-    import typing
-
-    from pydantic import create_model
-
-    hints = typing.get_type_hints(config_cls)
-    fields: dict[str, Any] = {f.name: (hints[f.name], f.default)
-                              for f in dataclasses.fields(config_cls)}
-    return create_model(f"{config_cls.__name__}Params", __base__=ControllerParams, **fields)
-
-
 class Controller:
     """Observation to action. Subclasses override :meth:`act` and, when they keep state,
     :meth:`reset`; learned ones :meth:`train`, :meth:`save` and :meth:`load`."""
 
     phase: str = ""
     name: str = ""
-    Params: ClassVar[type[ControllerParams]] = ControllerParams
-    persistent: ClassVar[bool] = False
-    """Kept for a whole run rather than rebuilt each episode (a learner that keeps learning)."""
-    learning: bool = False
-    """Updating online while it runs (its checkpoint is then worth saving after a run)."""
-
-    @classmethod
-    def from_params(cls, params: ControllerParams, **kwargs: Any) -> Controller:
-        """Build from validated scenario parameters (default: as keyword arguments)."""
-        return cls(**kwargs, **params.model_dump(exclude_unset=True))
-
-    @classmethod
-    def check_params(cls, phase: str, name: str, params: ControllerParams) -> None:
-        """Further checks of validated parameters (e.g. that a checkpoint fits): raise
-        :class:`ChoiceError` naming the key."""
 
     def reset(self, context: ControlContext) -> None:
         """Start a new episode."""
@@ -125,8 +78,45 @@ class Controller:
     def load(self, path: str | Path) -> None:
         raise NotImplementedError(f"controller '{self.name}' has no checkpoint")
 
+    # ------------------------------------------------------------------ scenario parameters
+    Params: ClassVar[type[ControllerParams]] = ControllerParams
+    persistent: ClassVar[bool] = False
+    """Kept for a whole run rather than rebuilt each episode (a learner that keeps learning)."""
+    learning: bool = False
+    """Updating online while it runs (its checkpoint is then worth saving after a run)."""
+
+    @classmethod
+    def from_params(cls, params: ControllerParams, **kwargs: Any) -> Controller:
+        """Build from validated scenario parameters (default: as keyword arguments)."""
+        return cls(**kwargs, **params.model_dump(exclude_unset=True))
+
+    @classmethod
+    def check_params(cls, phase: str, name: str, params: ControllerParams) -> None:
+        """Further checks of validated parameters (e.g. that a checkpoint fits): raise
+        :class:`ChoiceError` naming the key."""
+
 
 # ------------------------------------------------------------------------------ the registry
+# A new controller is one class and one line in :data:`CONTROLLERS` (its entry point,
+# ``"module:Class"``, imported only when the controller is built or its parameters checked, as
+# Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating names
+# imports neither OMPL nor torch). A class registered at import with ``@register(phase, name)``
+# works too. Every learner of ``neural/`` whose ``tasks`` include a phase with a
+# :class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's name
+# (:mod:`hybrid_nav.neural.controller`, found through :data:`PROVIDERS`)::
+#
+#     class MyServo(Controller):
+#         class Params(ControllerParams):
+#             gain: float = 0.5
+#
+#         def __init__(self, gain: float = 0.5) -> None:
+#             self.gain = gain
+#
+#         def act(self, obs):
+#             return np.array([0.3, -self.gain * obs[1]])
+#
+# A scenario names a controller as ``name`` or ``{name: NAME, PARAM: VALUE, ...}``; the
+# parameters are validated against the controller's ``Params`` (unknown key, wrong type).
 CONTROLLERS: dict[tuple[str, str], str] = {
     ("approach", "scripted"): "hybrid_nav.controllers.scripted:ScriptedApproach",
     ("dock", "scripted"): "hybrid_nav.controllers.scripted:ScriptedDock",
@@ -292,14 +282,17 @@ def split_choice(choice: str | dict[str, Any]) -> tuple[str, dict[str, Any]]:
 
 def controller_from_choice(phase: str, choice: str | dict[str, Any],
                            kept: dict[str, Controller] | None = None,
-                           context: ControlContext | None = None) -> Controller:
+                           context_for: Callable[[Controller], ControlContext] | None = None,
+                           ) -> Controller:
     """The controller of a scenario's choice for ``phase``; a ``persistent`` one is kept in
     (and reused from) ``kept``, the controllers one run shares across its episodes. A kept
-    controller taken up by a new episode is reset with that episode's ``context`` first, so
-    nothing of the last world (a landmark it was searching for) carries over."""
+    controller taken up by a new episode is reset first with ``context_for(controller)`` (the
+    new episode's control context), so nothing of the last world (a landmark it was searching
+    for) carries over."""
     if kept is not None and phase in kept:
-        kept[phase].reset(context)
-        return kept[phase]
+        ctrl = kept[phase]
+        ctrl.reset(context_for(ctrl) if context_for is not None else None)
+        return ctrl
     name, params = split_choice(choice)
     ctrl = make_controller(phase, name, **params)
     if kept is not None and ctrl.persistent:
