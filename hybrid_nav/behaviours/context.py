@@ -111,7 +111,6 @@ class EpisodeContext:
         raise NotImplementedError
 
     def control_context(self, controller: Any = None) -> Any:
-        """What ``controller`` may use besides its observation."""
         from hybrid_nav.controllers.base import ControlContext
 
         return ControlContext(rng=self.rng, world=getattr(self, "world", None))
