@@ -275,3 +275,29 @@ def test_a_kept_controller_starts_each_episode_afresh(tmp_path, phase, name):
     assert controller_from_choice(phase, choice, kept) is ctrl
     assert ctrl.online["episodes"] == 1 and not ctrl.searching
     assert ctrl.searching == bool(getattr(ctrl.learner, "searching", False))
+
+
+@pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
+                    reason="the actor_critic and sarsa checkpoints are not shipped yet")
+def test_lecture_tree_end_to_end_with_the_shipped_learned_leaves(tmp_path):
+    """controllers: {approach: actor_critic, dock: sarsa, grasp: ik} with the shipped
+    checkpoints, one real episode from a start in sight of the landmark."""
+    from hybrid_nav.runner import run_scenario
+    from hybrid_nav.scenario import load_scenario
+
+    path = tmp_path / "learned_short.yaml"
+    path.write_text("""name: learned_short
+seed: 7
+world:
+  robot: {start: [0.2, 0.4, 10.0]}
+  table: {position: [2.0, 0.0], yaw_deg: 0}
+  obstacles:
+    - {position: [-1.0, 1.5], size: [0.4, 0.4, 0.5]}
+controllers: {approach: actor_critic, dock: sarsa, grasp: ik}
+limits: {max_sim_seconds: 120}
+""")
+    doc = run_scenario(load_scenario(path), progress=False, record_ticks=False)
+    ep = doc["episodes"][0]
+    names = [p["name"] for p in ep["phases"]]
+    assert {"approach", "dock", "grasp"} <= set(names), names
+    assert ep["success"], ep
