@@ -53,6 +53,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             ticks.extend(res.ticks)
             successes += int(res.success)
             if out_dir is not None:
+                save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
                 write_results(out_dir, results_document(scenario.name, results))
                 if record_ticks:
                     write_ticks(out_dir, ticks)
