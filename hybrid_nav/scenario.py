@@ -507,8 +507,10 @@ def _clean_loc(loc: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(out)
 
 
-def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
-    """Validate already-loaded YAML data, raising :class:`ScenarioError` on the first problem."""
+def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True) -> Scenario:
+    """Validate already-loaded YAML data, raising :class:`ScenarioError` on the first problem.
+    ``controllers=False`` skips checking the controller choices against the registry (for
+    callers that use only the world: training, a task's world)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: <top>: expected a mapping of scenario keys")
     try:
@@ -525,7 +527,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         raise ScenarioError(error_line(source, loc, _pydantic_message(first), data)) from None
     scenario.source = source
     scenario._raw = data
-    _check_controllers(scenario, data, source)
+    if controllers:
+        _check_controllers(scenario, data, source)
     return scenario
 
 
@@ -569,7 +572,7 @@ def packaged_scenario(name: str) -> Path | None:
     return path if path.is_file() else None
 
 
-def load_scenario(path: str | Path) -> Scenario:
+def load_scenario(path: str | Path, controllers: bool = True) -> Scenario:
     """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`.
     A bare name that is not a file (``lecture``, ``learned.yaml``) is looked up among the
     scenarios shipped in the package."""
@@ -590,4 +593,4 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{source}: <yaml>{where}: malformed YAML: {problem}") from None
     if data is None:
         data = {}
-    return parse_scenario(data, source)
+    return parse_scenario(data, source, controllers)

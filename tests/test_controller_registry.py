@@ -187,3 +187,15 @@ def test_eval_checkpoint_errors_are_one_line(tmp_path, capsys):
     assert main(["eval", "approach", "--controller", "scripted", "--checkpoint",
                  str(tmp_path / "none.npz")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_world_only_callers_do_not_need_the_controllers(tmp_path):
+    """Training or a task's world reads a scenario's world only: a controller that is not
+    available yet (a checkpoint still to be trained) does not stop them."""
+    from hybrid_nav.tasks.navigation import world_spec_from
+
+    path = scenario(tmp_path, "  approach: {name: actor_critic_next, checkpoint: later.npz}")
+    with pytest.raises(ScenarioError):
+        load_scenario(path)
+    assert load_scenario(path, controllers=False).world.table.position == (2.0, 0.0)
+    assert world_spec_from(str(path)).table.position == (2.0, 0.0)

@@ -29,7 +29,8 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
              checkpoint: str | None = None) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
     from ``checkpoint`` when given); return the summary."""
-    world = load_scenario(scenario).world if scenario is not None else None
+    world = (load_scenario(scenario, controllers=False).world
+             if scenario is not None else None)
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
     successes, steps, distances = [], [], []

@@ -37,7 +37,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise UsageError("--episodes: expected a positive number of episodes")
     worlds = None
     if args.scenario is not None:
-        worlds = [load_scenario(args.scenario).world]
+        worlds = [load_scenario(args.scenario, controllers=False).world]
     elif args.worlds is not None:
         if args.worlds < 1:
             raise UsageError("--worlds: expected a positive number of worlds")

@@ -56,12 +56,13 @@ def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> World
     """The world of a scenario (path or object); the lecture scenario's world by default."""
     if scenario is None:
         default = packaged_scenario("lecture")
-        return load_scenario(default).world if default is not None else WorldSpec()
+        return (load_scenario(default, controllers=False).world if default is not None
+                else WorldSpec())
     if isinstance(scenario, WorldSpec):
         return scenario
     if isinstance(scenario, Scenario):
         return scenario.world
-    return load_scenario(scenario).world
+    return load_scenario(scenario, controllers=False).world
 
 
 def apply_base_action(robot: Robot, action: np.ndarray) -> None:
