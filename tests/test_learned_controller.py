@@ -45,7 +45,8 @@ def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
     spec = phase_spec(phase)
     learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
     fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | (meta or {})
-    save_checkpoint(path, Checkpoint(weights=learner.state_dict(),
+    weights = fields.pop("weights", None)
+    save_checkpoint(path, Checkpoint(weights=learner.state_dict() if weights is None else weights,
                                      config=config_to_dict(learner.config), seed=seed,
                                      extra={"learner": learner.extra_state()}, **fields))
     return path
@@ -83,7 +84,7 @@ def test_checkpoint_round_trip_through_the_controller(tmp_path, phase, name):
         np.testing.assert_array_equal(back.weights[k], v)
 
 
-BAD = ["corrupt", "learner", "phase", "layout"]
+BAD = ["corrupt", "learner", "phase", "layout", "weights"]
 
 
 def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
@@ -96,6 +97,8 @@ def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
     elif case == "phase":
         other = "dock" if phase == "approach" else "approach"
         fresh_checkpoint(path, name, phase, meta={"phase": other})
+    elif case == "weights":  # right metadata, no weights in it
+        fresh_checkpoint(path, name, phase, meta={"weights": {}})
     else:
         layout = list(phase_spec(phase).obs_layout)
         fresh_checkpoint(path, name, phase, meta={"obs_layout": layout[:-1] + ["bumper_renamed"]})
@@ -103,7 +106,8 @@ def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
 
 
 MESSAGES = {"corrupt": "corrupt checkpoint", "learner": "a checkpoint of learner 'someone_else'",
-            "phase": "a checkpoint for phase", "layout": "trained on another observation layout"}
+            "phase": "a checkpoint for phase", "layout": "trained on another observation layout",
+            "weights": "weights.npz: "}
 
 
 @pytest.mark.parametrize("case", BAD)

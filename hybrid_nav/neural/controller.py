@@ -119,6 +119,26 @@ def read_checkpoint(learner: str, phase: str, path: str | Path | None) -> Checkp
     return ckpt
 
 
+def build_learner(learner: str, phase: str, ckpt: Checkpoint, path: str | Path | None) -> Any:
+    """The learner of ``ckpt`` with its weights and state loaded (weights that do not fit the
+    learner's config are a CheckpointError naming the file)."""
+    from hybrid_nav.tasks.spec import phase_spec
+
+    cls = learner_class(learner)
+    config = config_from_dict(cls.Config, ckpt.config, where=str(path))
+    agent = cls(config, list(phase_spec(phase).obs_layout), np.random.default_rng(0))
+    where = path or f"shipped checkpoint of {learner}"
+    try:
+        agent.load_state_dict(ckpt.weights)
+    except CheckpointError as exc:
+        raise CheckpointError(f"{where}: {exc}") from None
+    except (KeyError, ValueError, TypeError, IndexError) as exc:
+        raise CheckpointError(f"{where}: weights do not fit learner '{learner}' "
+                              f"({type(exc).__name__}: {exc})") from None
+    agent.load_extra_state(ckpt.extra.get("learner", {}))
+    return agent
+
+
 class LearnedController(Controller):
     """A trained learner acting greedily (or, when ``learning``, exploring and learning online
     from the sensed reward). See the module docstring."""
@@ -136,7 +156,8 @@ class LearnedController(Controller):
     @classmethod
     def check_params(cls, phase: str, name: str, params: ControllerParams) -> None:
         try:
-            read_checkpoint(name, phase, params.checkpoint)  # type: ignore[attr-defined]
+            path = params.checkpoint  # type: ignore[attr-defined]
+            build_learner(name, phase, read_checkpoint(name, phase, path), path)
         except CheckpointError as exc:
             raise ChoiceError(("checkpoint",) if params.checkpoint else (), str(exc),
                               checkpoint=True) from None
@@ -151,15 +172,7 @@ class LearnedController(Controller):
         self.explore = self.learning if explore is None else bool(explore)
         self.source = checkpoint
         self.ckpt = read_checkpoint(learner, phase, checkpoint)
-        cls = learner_class(learner)
-        config = config_from_dict(cls.Config, self.ckpt.config, where=str(checkpoint))
-        self.learner = cls(config, list(self.spec.obs_layout), np.random.default_rng(0))
-        try:
-            self.learner.load_state_dict(self.ckpt.weights)
-        except (KeyError, ValueError, TypeError, IndexError) as exc:
-            raise CheckpointError(f"{checkpoint or 'shipped checkpoint'}: weights do not fit "
-                                  f"learner '{learner}' ({type(exc).__name__}: {exc})") from None
-        self.learner.load_extra_state(self.ckpt.extra.get("learner", {}))
+        self.learner = build_learner(learner, phase, self.ckpt, checkpoint)
         self._reward = getattr(self.learner, "sensed_reward", None) or self.spec.sensed_reward
         self._seeded = False
         self._prev: tuple[np.ndarray, np.ndarray] | None = None
