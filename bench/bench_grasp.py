@@ -1,10 +1,13 @@
-"""Grasp benchmark: the ``ik`` controller in ``hybrid_nav/Grasp-v0`` over seeded can placements.
+"""Grasp benchmark: a classical grasp controller in ``hybrid_nav/Grasp-v0`` over seeded can
+placements.
 
 Episode ``i`` resets the env with ``seed = base_seed + i`` (the can at
-``world.random_can_offset``, within reach of the docked arm) and gives the controller
-``numpy.random.default_rng(seed)``. Prints one JSON object on stdout.
+``world.random_can_offset``, within reach of the docked arm, clear of any clutter) and gives the
+controller ``numpy.random.default_rng(seed)``. ``--controller ik`` (default) perceives the can
+and the clutter with its wrist depth camera; ``ik_oracle`` plans on the true scene. Prints one
+JSON object on stdout; for ``ik`` it includes the can pose error against ground truth.
 
-    python bench/bench_grasp.py --episodes 50 --seed 0
+    python bench/bench_grasp.py --episodes 50 --seed 1000 --scenario scenarios/clutter.yaml
 """
 
 from __future__ import annotations
@@ -19,25 +22,36 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hybrid_nav.controllers.base import ControlContext  # noqa: E402
-from hybrid_nav.controllers.ik_grasp import IKGraspController  # noqa: E402
+from hybrid_nav.controllers.base import (
+    ControlContext,  # noqa: E402
+    make_controller,  # noqa: E402
+)
+from hybrid_nav.scenario import load_scenario  # noqa: E402
 from hybrid_nav.tasks.arm import GraspEnv  # noqa: E402
 
 
-def run_episode(env: GraspEnv, ctl: IKGraspController, seed: int) -> dict:
+def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     """One seeded episode; the controller plans at reset and then drives the env."""
     obs, _ = env.reset(seed=seed)
     ctl.reset(ControlContext(rng=np.random.default_rng(seed), world=env.unwrapped.world))
     info: dict = {"is_success": False, "lift": 0.0}
     steps, max_lift = 0, 0.0
     t0 = time.perf_counter()
+    seen_truth = None  # the can's true position when the controller perceived it (figure only)
     while ctl.failure is None:
-        obs, _, terminated, truncated, info = env.step(ctl.act(obs))
+        action = ctl.act(obs)
+        if seen_truth is None and getattr(ctl, "perceived_can", None) is not None:
+            seen_truth = env.unwrapped.sim.can_position()
+        obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         max_lift = max(max_lift, info["lift"])
         if terminated or truncated or ctl.done:
             break
+    seen = getattr(ctl, "perceived_can", None)
+    err = (float(np.linalg.norm(seen - seen_truth))
+           if seen is not None and seen_truth is not None else None)
     return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
+            "can_error_m": err,
             "steps": steps, "sim_seconds": steps / 20.0, "max_lift": max_lift,
             "exec_wall_s": time.perf_counter() - t0, "can_offset": env.can_offset,
             "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
@@ -48,9 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--per-episode", action="store_true", help="include every episode")
+    ap.add_argument("--controller", default="ik", choices=("ik", "ik_oracle"))
+    ap.add_argument("--scenario", default=None, help="scenario whose world to use (clutter)")
     args = ap.parse_args(argv)
-    env = GraspEnv()
-    ctl = IKGraspController()
+    spec = load_scenario(args.scenario).world if args.scenario else None
+    env = GraspEnv(world_spec=spec)
+    ctl = make_controller("grasp", args.controller)
     run_episode(env, ctl, 10**6)  # warm-up (imports, caches); not counted
     t0 = time.perf_counter()
     eps = [run_episode(env, ctl, args.seed + i) for i in range(args.episodes)]
@@ -62,7 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     def med(key: str, rows: list[dict]) -> float:
         return float(np.median([r[key] for r in rows])) if rows else float("nan")
 
+    errs = np.array([e["can_error_m"] for e in eps if e["can_error_m"] is not None])
+    kinds = [k for e in eps for k in ("direct",) * e["plans_direct"] + ("rrt",) * e["plans_rrt"]]
     out = {
+        "controller": args.controller,
+        "scenario": args.scenario,
+        "seeds": [args.seed, args.seed + args.episodes - 1],
         "episodes": len(eps),
         "success_rate": float(np.mean([e["success"] for e in eps])),
         "plan_found_rate": len(ok) / len(eps),
@@ -77,6 +99,12 @@ def main(argv: list[str] | None = None) -> int:
         "ik_solve_rate": float(np.sum([e["ik_solve_rate"] * e["ik_calls"] for e in eps])
                                / max(1, sum(e["ik_calls"] for e in eps))),
         "median_ik_ms": float(np.median(ik_ms)),
+        "median_pregrasp_ik_ms": med("median_pregrasp_ik_ms", eps),
+        "median_cartesian_ik_ms": med("median_cartesian_ik_ms", eps),
+        "plans": len(kinds),
+        "rrt_plan_share": kinds.count("rrt") / len(kinds) if kinds else 0.0,
+        "can_error_median_mm": float(np.median(errs) * 1e3) if len(errs) else None,
+        "can_error_p95_mm": float(np.percentile(errs, 95) * 1e3) if len(errs) else None,
         "p90_ik_ms": float(np.percentile(ik_ms, 90)),
         "median_ik_calls": med("ik_calls", eps),
         "median_candidates_tried": med("candidates_tried", eps),

@@ -212,6 +212,34 @@ class DecoySpec(_Strict):
         return v
 
 
+CLUTTER_SHAPES = ("box", "cylinder")
+CAN_RADIUS_M = 0.03
+"""The can's radius (``sim.world.CAN_RADIUS``; a test keeps them equal), for clutter checks."""
+
+
+class ClutterSpec(_Strict):
+    """An object on the table top beside or behind the can (the arm must plan around it)."""
+
+    offset: tuple[Num, Num]
+    """Behind the table's front edge and lateral (m), in the table frame like ``can.offset``."""
+    size: tuple[Num, Num, Num] = (0.06, 0.06, 0.15)
+    """Depth, width, height (m); a cylinder's diameter is max(depth, width)."""
+    shape: Literal["box", "cylinder"] = "box"
+
+    @field_validator("size")
+    @classmethod
+    def _positive(cls, v: tuple[Num, Num, Num]) -> tuple[Num, Num, Num]:
+        if min(v) <= 0 or max(v) > 0.5:
+            raise ValueError("expected [depth, width, height] in metres, each in (0, 0.5]")
+        return v
+
+    def footprint(self) -> tuple[float, float]:
+        if self.shape == "cylinder":
+            d = max(self.size[0], self.size[1])
+            return d, d
+        return float(self.size[0]), float(self.size[1])
+
+
 class WorldSpec(_Strict):
     arena: ArenaSpec = Field(default_factory=ArenaSpec)
     robot: RobotSpec = Field(default_factory=RobotSpec)
@@ -221,9 +249,12 @@ class WorldSpec(_Strict):
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     distractors: list[DistractorSpec] = Field(default_factory=list)
     decoys: list[DecoySpec] = Field(default_factory=list)
+    clutter: list[ClutterSpec] = Field(default_factory=list)
+    """Objects on the table top (table frame offsets, like ``can.offset``)."""
 
     @model_validator(mode="after")
     def _geometry(self) -> WorldSpec:
+        self._check_clutter()
         half_w, half_d = self.arena.size[0] / 2, self.arena.size[1] / 2
 
         def outside(pos: tuple[float, float], size: tuple[float, ...]) -> bool:
@@ -282,6 +313,30 @@ class WorldSpec(_Strict):
                                               f"robot's base is {ROBOT_BASE_SIZE[0]} x "
                                               f"{ROBOT_BASE_SIZE[1]} m)")
         return self
+
+
+    def _check_clutter(self) -> None:
+        """Clutter lies on the table top and clear of a fixed can (and of each other)."""
+        t = self.table
+        depth, width = t.size[0], t.size[1]
+        rects = []
+        for i, c in enumerate(self.clutter):
+            loc = ("clutter", i, "offset")
+            back, lat = c.offset
+            d, w = c.footprint()
+            if back - d / 2 < 0 or back + d / 2 > depth or abs(lat) + w / 2 > width / 2:
+                raise _GeomError(loc, f"expected the clutter on the table top (0..{depth:g} m "
+                                      f"behind the front edge, within +-{width / 2:g} m)")
+            rect = _Rect((back, lat), (d, w), 0.0)
+            if self.can.offset != "random":
+                can = _Rect(tuple(self.can.offset), (2 * CAN_RADIUS_M,) * 2, 0.0, margin=0.01)
+                if rect.overlaps(can):
+                    raise _GeomError(loc, "expected the clutter not to overlap the can "
+                                          "(1 cm clear of it)")
+            for j, other in enumerate(rects):
+                if rect.overlaps(other):
+                    raise _GeomError(loc, f"expected the clutter not to overlap clutter[{j}]")
+            rects.append(rect)
 
 
 class _Rect:

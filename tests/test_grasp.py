@@ -12,6 +12,9 @@ from hybrid_nav.controllers.ik_grasp import (
     GraspPlanner,
     GraspStats,
     IKGraspController,
+    IKGraspOracle,
+    arm_kinematics,
+    can_in_arm_base,
     arm_kinematics,
 )
 from hybrid_nav.planning.kinematics import pose_error, pose_from_pos_quat
@@ -84,9 +87,9 @@ def test_planned_path_is_collision_free(docked_world):
     world = docked_world
     checker = ArmCollisionChecker(world, margin=0.01)
     exact = ArmCollisionChecker(world, margin=0.0)
-    planner = GraspPlanner(world, checker=checker)
+    planner = GraspPlanner(arm_kinematics(world.robot.urdf_path), checker)
     stats = GraspStats()
-    plan = planner.plan(ARM_STOW, np.random.default_rng(0), stats)
+    plan = planner.plan(ARM_STOW, can_in_arm_base(world), np.random.default_rng(0), stats)
     assert plan is not None
     kin = planner.kin
     with checker.preserved_state():
@@ -132,10 +135,12 @@ def test_time_parameterise_respects_limits():
     assert any(np.allclose(q, path[1]) for q in traj)  # stops at the via point
 
 
-def test_ik_controller_lifts_and_holds(grasp_env):
+@pytest.mark.parametrize("name", ["ik", "ik_oracle"])
+def test_ik_controller_lifts_and_holds(grasp_env, name):
     env = grasp_env
-    ctl = make_controller("grasp", "ik")
-    assert isinstance(ctl, IKGraspController)
+    ctl = make_controller("grasp", name)
+    assert isinstance(ctl, IKGraspOracle)
+    assert ctl.privileged == (name == "ik_oracle")
     obs, _ = env.reset(seed=5)
     ctl.reset(ControlContext(rng=np.random.default_rng(5), world=env.unwrapped.world))
     assert ctl.failure is None
@@ -153,10 +158,19 @@ def test_ik_controller_reports_no_plan(grasp_env):
     env = grasp_env
     obs, _ = env.reset(seed=0)
     q0 = obs[:7].copy()
-    ctl = IKGraspController(lift_height=1.5)  # no candidate can lift the can that high
+    ctl = IKGraspOracle(lift_height=1.5)  # no candidate can lift the can that high
     ctl.reset(ControlContext(rng=np.random.default_rng(0), world=env.unwrapped.world))
     assert ctl.failure == NO_GRASP_PLAN and ctl.done
     np.testing.assert_allclose(env.unwrapped.world.robot.arm_q(), q0, atol=1e-6)
+    np.testing.assert_allclose(ctl.act(obs)[:7], 0.0)
+    # the perceiving one finds out after its look, and then holds still
+    ctl = IKGraspController(lift_height=1.5)
+    ctl.reset(ControlContext(rng=np.random.default_rng(0), world=env.unwrapped.world))
+    for _ in range(200):
+        obs, *_ = env.step(ctl.act(obs))
+        if ctl.done:
+            break
+    assert ctl.failure == NO_GRASP_PLAN and ctl.perceived_can is not None
     np.testing.assert_allclose(ctl.act(obs)[:7], 0.0)
 
 

@@ -112,6 +112,7 @@ CONTROLLERS: dict[tuple[str, str], str] = {
     ("approach", "scripted"): "hybrid_nav.controllers.scripted:ScriptedApproach",
     ("dock", "scripted"): "hybrid_nav.controllers.scripted:ScriptedDock",
     ("grasp", "ik"): "hybrid_nav.controllers.ik_grasp:IKGraspController",
+    ("grasp", "ik_oracle"): "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
 }
 """(phase, name) -> ``"module:Class"``: the built-in controllers, imported when used."""
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.controllers.base import ControlContext, Controller, register
+from hybrid_nav.controllers.base import ControlContext, Controller
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
     ArmSpec,
@@ -41,6 +41,7 @@ from hybrid_nav.planning.kinematics import (
 )
 from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
+from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
 
 NO_GRASP_PLAN = "NO_GRASP_PLAN"
@@ -93,6 +94,10 @@ class GraspPlan:
     q_pregrasp: np.ndarray
     q_grasp: np.ndarray
     q_lift: np.ndarray
+    close_start: int = 0
+    """Sample index where the gripper starts closing (at the grasp pose)."""
+    lift_start: int = 0
+    """Sample index where the lift begins."""
 
 
 @dataclass
@@ -101,6 +106,11 @@ class GraspStats:
 
     ik_solve_ms: list[float] = field(default_factory=list)
     ik_solved: list[bool] = field(default_factory=list)
+    ik_kind: list[str] = field(default_factory=list)
+    """Per IK call: ``pregrasp`` (a free solve with restarts) or ``cartesian`` (one step of a
+    straight approach or lift, seeded by the previous solution)."""
+    plan_kinds: list[str] = field(default_factory=list)
+    """Per motion-planning query: ``direct`` (the straight joint path was free) or ``rrt``."""
     plan_seconds: float = 0.0
     """Planning wall time: RRT-Connect plus simplification, over all queries."""
     rrt_seconds: float = 0.0
@@ -114,10 +124,20 @@ class GraspStats:
 
     def as_dict(self) -> dict[str, Any]:
         ms = np.asarray(self.ik_solve_ms, dtype=float)
+        kinds = np.asarray(self.ik_kind)
+
+        def median_of(kind: str) -> float:
+            sel = ms[kinds == kind] if len(kinds) == len(ms) else ms[:0]
+            return float(np.median(sel)) if len(sel) else 0.0
+
         return {
             "ik_calls": len(self.ik_solve_ms),
             "ik_solve_rate": float(np.mean(self.ik_solved)) if self.ik_solved else 0.0,
             "median_ik_ms": float(np.median(ms)) if len(ms) else 0.0,
+            "median_pregrasp_ik_ms": median_of("pregrasp"),
+            "median_cartesian_ik_ms": median_of("cartesian"),
+            "plans_direct": self.plan_kinds.count("direct"),
+            "plans_rrt": self.plan_kinds.count("rrt"),
             "plan_seconds": self.plan_seconds,
             "rrt_seconds": self.rrt_seconds,
             "simplify_seconds": self.simplify_seconds,
@@ -142,22 +162,24 @@ def can_in_arm_base(world) -> np.ndarray:
 
 
 class GraspPlanner:
-    """Plans :class:`GraspPlan` s for the docked robot (see the module docstring)."""
+    """Plans :class:`GraspPlan` s for the docked robot (see the module docstring) around a can
+    at a given position, collision-checked by ``checker`` (on the true world for ``ik_oracle``,
+    on the perceived :class:`~hybrid_nav.sim.planning_scene.PlanningScene` for ``ik``)."""
 
-    def __init__(self, world, config: IKGraspConfig | None = None,
-                 checker: ArmCollisionChecker | None = None) -> None:
-        self.world = world
+    def __init__(self, kin: ArmKinematics, checker: ArmCollisionChecker,
+                 config: IKGraspConfig | None = None) -> None:
         self.config = config or IKGraspConfig()
-        self.kin = arm_kinematics(world.robot.urdf_path)
-        self.checker = checker or shared_checker(world)
+        self.kin = kin
+        self.checker = checker
 
     # ----------------------------------------------------------------------------- IK
     def _ik(self, T: np.ndarray, seed: np.ndarray, rng: np.random.Generator,
-            stats: GraspStats, max_restarts: int = 20) -> np.ndarray | None:
+            stats: GraspStats, max_restarts: int = 20, kind: str = "pregrasp") -> np.ndarray | None:
         res = self.kin.ik(T, q_seed=seed, rng=rng, time_budget=self.config.ik_time_budget,
                           max_restarts=max_restarts)
         stats.ik_solve_ms.append(res.seconds * 1e3)
         stats.ik_solved.append(bool(res.success))
+        stats.ik_kind.append(kind)
         return res.q if res.success else None
 
     def _cartesian(self, T_from: np.ndarray, T_to: np.ndarray, q_from: np.ndarray,
@@ -169,21 +191,23 @@ class GraspPlanner:
         for s in np.linspace(0.0, 1.0, cfg.approach_steps + 1)[1:]:
             T = T_to.copy()
             T[:3, 3] = (1 - s) * T_from[:3, 3] + s * T_to[:3, 3]
-            q = self._ik(T, qs[-1], rng, stats, max_restarts=0)
+            q = self._ik(T, qs[-1], rng, stats, max_restarts=0, kind="cartesian")
             if q is None or np.max(np.abs(q - qs[-1])) > 0.35:
                 return None
             qs.append(q)
         return np.array(qs)
 
     # ----------------------------------------------------------------------------- plan
-    def plan(self, q_start: np.ndarray, rng: np.random.Generator,
-             stats: GraspStats) -> GraspPlan | None:
-        """Try candidates in order of preference; the first complete plan wins."""
+    def plan(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
+             stats: GraspStats, ik_seed: np.ndarray | None = None) -> GraspPlan | None:
+        """Try candidates in order of preference around the can centre ``can`` (arm base
+        frame); the first complete plan wins. Pre-grasp IK starts from ``ik_seed`` (default
+        ``q_start``): the posture the solutions tend to keep."""
+        seed = q_start if ik_seed is None else ik_seed
         cfg = self.config
         t0 = time.perf_counter()
         checker = self.checker
         checks0 = checker.stats.checks
-        can = can_in_arm_base(self.world)
         cands = grasp_candidates(can, CAN_RADIUS, CAN_HEIGHT, n_yaw=cfg.n_yaw,
                                  n_pitch=cfg.n_pitch, rng=rng)[: cfg.max_candidates]
         lower, upper = self.kin.lower, self.kin.upper
@@ -196,7 +220,7 @@ class GraspPlanner:
                 approach = T_grasp[:3, 2]
                 T_pre = T_grasp.copy()
                 T_pre[:3, 3] -= cfg.pregrasp_distance * approach
-                q_pre = self._ik(T_pre, q_start, rng, stats)
+                q_pre = self._ik(T_pre, seed, rng, stats)
                 if q_pre is None or not checker.is_valid(q_pre):
                     continue
                 approach_path = self._cartesian(T_pre, T_grasp, q_pre, rng, stats)
@@ -215,6 +239,7 @@ class GraspPlanner:
                     q_start, q_pre, lower, upper, checker.is_valid,
                     rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
                     resolution=cfg.resolution, simplify_steps=cfg.simplify_steps)
+                stats.plan_kinds.append("direct" if res.message == "direct" else "rrt")
                 stats.rrt_seconds += res.plan_seconds
                 stats.simplify_seconds += res.simplify_seconds
                 stats.plan_seconds += res.total_seconds
@@ -245,8 +270,9 @@ class GraspPlanner:
                  np.repeat(q_lift[None], n_hold, axis=0)]
         grip = [np.ones(len(seg_move) + n_settle), np.ones(len(seg_in) - 1), -np.ones(n_close),
                 -np.ones(len(seg_up) - 1), -np.ones(n_hold)]
+        close_start = len(seg_move) + n_settle + len(seg_in) - 1
         return GraspPlan(np.concatenate(parts), np.concatenate(grip), T_grasp, k,
-                         free_path[-1], q_grasp, q_lift)
+                         free_path[-1], q_grasp, q_lift, close_start, close_start + n_close)
 
 
 def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray:
@@ -264,13 +290,15 @@ def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray
                     axis=1)
 
 
-@register("grasp", "ik")
-class IKGraspController(Controller):
-    """Classical grasp by IK and RRT-Connect, planned at reset (see the module docstring).
+class IKGraspOracle(Controller):
+    """Classical grasp by IK and RRT-Connect, planned at reset on the simulator's TRUE can pose
+    and TRUE scene (privileged: a baseline for comparison, see ``ik`` for the perceiving one).
 
     ``stats`` (a :class:`GraspStats`, also ``stats.as_dict()``) records ``ik_solve_ms``,
     ``ik_solved`` and ``plan_seconds`` for the eval.
     """
+
+    privileged = True
 
     def __init__(self, config: IKGraspConfig | None = None, **overrides: Any) -> None:
         cfg = config or IKGraspConfig()
@@ -288,17 +316,18 @@ class IKGraspController(Controller):
         super().reset(context)
         world = context.world
         if world is None:
-            raise ValueError("the ik grasp controller needs context.world")
+            raise ValueError(f"the {self.name} grasp controller needs context.world")
         self.stats = GraspStats()
         self._k = 0
-        planner = GraspPlanner(world, self.config)
-        self.plan = planner.plan(world.robot.arm_q(), context.rng, self.stats)
+        planner = GraspPlanner(arm_kinematics(world.robot.urdf_path), shared_checker(world),
+                               self.config)
+        self.plan = planner.plan(world.robot.arm_q(), can_in_arm_base(world), context.rng,
+                                 self.stats)
         self._failure = None if self.plan is not None else NO_GRASP_PLAN
 
-    def act(self, obs: Any) -> np.ndarray:
-        q = np.asarray(obs, dtype=float)[:7]
-        if self.plan is None:
-            return np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
+    def _follow(self, q: np.ndarray) -> np.ndarray:
+        """The joint-delta action towards the plan's reference (one sample per call)."""
+        assert self.plan is not None
         n = len(self.plan.q_ref)
         k = min(self._k, n - 1)
         self._k += 1
@@ -307,6 +336,12 @@ class IKGraspController(Controller):
         return np.concatenate([np.clip(dq, -1.0, 1.0), [self.plan.gripper[k]]]).astype(
             np.float32)
 
+    def act(self, obs: Any) -> np.ndarray:
+        q = np.asarray(obs, dtype=float)[:7]
+        if self.plan is None:
+            return np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
+        return self._follow(q)
+
     @property
     def done(self) -> bool:
         return self.plan is None or self._k >= len(self.plan.q_ref)
@@ -314,3 +349,169 @@ class IKGraspController(Controller):
     @property
     def failure(self) -> str | None:
         return self._failure
+
+
+@dataclass
+class PerceivingGraspConfig(IKGraspConfig):
+    """The ``ik`` grasp's parameters: the oracle's, plus how it looks and closes."""
+
+    n_yaw: int = 24
+    n_pitch: int = 4
+    max_candidates: int = 96
+    """More candidates than the oracle: the perceived scene is more conservative than the true
+    one (unseen space below top faces is full), so fewer of them are free."""
+    look_position: tuple[float, float, float] = (0.25, 0.0, 0.65)
+    """Where the wrist camera looks from (arm base frame, m): about 0.5 m above the table top
+    of a docked robot."""
+    look_pitch_deg: float = 25.0
+    """The view is tilted this much forward from straight down, so the table's far half is in
+    view too (what the arm reaches over must have been seen)."""
+    look_vel: float = 0.8
+    """Joint speed bound of the move to the look pose (rad/s)."""
+    look_settle_seconds: float = 0.3
+    stall_m: float = 0.0005
+    """Gripper feedback: the opening (m) changing less than this in a control period counts
+    as stalled; after ``stall_periods`` stalled periods the grasp lifts."""
+    stall_periods: int = 3
+    closed_by_m: float = 0.005
+    """...counted only once the fingers have closed at least this much (they are moving)."""
+
+
+@lru_cache(maxsize=2)
+def planning_scene(geometry: Any) -> Any:
+    """One :class:`~hybrid_nav.sim.planning_scene.PlanningScene` per robot geometry and
+    process (building its robot and self-collision pairs costs ~0.1 s)."""
+    from hybrid_nav.sim.planning_scene import PlanningScene
+
+    return PlanningScene(geometry, CAN_RADIUS, CAN_HEIGHT)
+
+
+def wrist_depth_frame(context: ControlContext) -> Any:
+    """A wrist-camera depth frame: from the context's sensors when they provide one, else from
+    the robot's own camera (never the world's bodies)."""
+    sensors = getattr(context, "sensors", None)
+    if sensors is not None and hasattr(sensors, "wrist_depth"):
+        return sensors.wrist_depth()
+    from hybrid_nav.sim.camera import WristCamera
+
+    return WristCamera(context.world.robot).render()
+
+
+class IKGraspController(IKGraspOracle):
+    """The classical grasp on what the robot sees (``ik``): move the wrist camera to a look
+    pose, perceive the table, the can and the objects beside it in the depth image
+    (:func:`~hybrid_nav.perception.tabletop.perceive_tabletop`), plan the grasp (IK +
+    RRT-Connect) in a planning scene built from that perception, follow it, and close on
+    gripper feedback (lift as soon as the fingers stall on the can).
+
+    ``perceived_can`` is the can centre it planned on (arm base frame), for the error figure.
+    """
+
+    privileged = False
+
+    def __init__(self, config: PerceivingGraspConfig | None = None, **overrides: Any) -> None:
+        super().__init__(config or PerceivingGraspConfig(), **overrides)
+        self.perceived_can: np.ndarray | None = None
+        self.scene: Any = None
+
+    def reset(self, context: ControlContext) -> None:
+        Controller.reset(self, context)
+        self.stats = GraspStats()
+        self.plan = None
+        self.perceived_can = None
+        self._failure = None
+        self._stage = "look"
+        self._look: np.ndarray | None = None
+        self._k = 0
+        self._last_opening: float | None = None
+        self._opening_at_close = np.inf
+        self._stalled = 0
+
+    def _look_trajectory(self, q: np.ndarray, kin: ArmKinematics) -> np.ndarray:
+        cfg = self.config
+        T = np.eye(4)
+        # approach axis (hand z) down, pitched forward by look_pitch_deg towards the table
+        a = -np.radians(cfg.look_pitch_deg)
+        R_down = np.diag([1.0, -1.0, -1.0])
+        R_pitch = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+        T[:3, :3] = R_pitch @ R_down
+        T[:3, 3] = cfg.look_position
+        res = kin.ik(T, q_seed=q, rng=self.context.rng, time_budget=0.05)
+        q_look = res.q if res.success else q
+        move = time_parameterise(np.stack([q, q_look]), cfg.look_vel, cfg.max_acc, CONTROL_DT)
+        settle = np.repeat(q_look[None], int(round(cfg.look_settle_seconds / CONTROL_DT)), 0)
+        return np.concatenate([move, settle])
+
+    def _perceive_and_plan(self, q: np.ndarray) -> None:
+        from hybrid_nav.perception.tabletop import perceive_tabletop
+
+        frame = wrist_depth_frame(self.context)
+        seen = perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam)
+        if seen.can is None:
+            self._failure = NO_GRASP_PLAN
+            self.stats.message = "no can in the wrist camera's view"
+            return
+        self.perceived_can = seen.can
+        scene = planning_scene(robot_geometry(self.context))
+        scene.update(seen)
+        self.scene = seen
+        planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
+                               self.config)
+        # pre-grasp IK seeded from the stowed posture (elbow up, as the oracle plans from it)
+        self.plan = planner.plan(q, seen.can, self.context.rng, self.stats, ik_seed=ARM_STOW)
+        if self.plan is None:
+            self._failure = NO_GRASP_PLAN
+
+    def act(self, obs: Any) -> np.ndarray:
+        o = np.asarray(obs, dtype=float)
+        q, opening = o[:7], float(o[7])
+        hold = np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
+        if self._failure is not None:
+            return hold
+        if self._stage == "look":
+            if self._look is None:
+                urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
+                self._look = self._look_trajectory(q, arm_kinematics(urdf))
+            if self._k < len(self._look):
+                q_cmd = self._look[min(self._k + self.config.lookahead, len(self._look) - 1)]
+                self._k += 1
+                return np.concatenate([np.clip((q_cmd - q) / JOINT_STEP, -1, 1),
+                                       [1.0]]).astype(np.float32)
+            self._perceive_and_plan(q)
+            self._stage, self._k = "grasp", 0
+            if self.plan is None:
+                return hold
+        assert self.plan is not None
+        self._close_on_feedback(opening)
+        return self._follow(q)
+
+    def _close_on_feedback(self, opening: float) -> None:
+        """While closing, skip to the lift once the fingers have stalled (on the can)."""
+        plan = self.plan
+        k = self._k
+        closing = plan.close_start <= k < plan.lift_start
+        if k == plan.close_start:
+            self._opening_at_close = opening
+        moved = closing and opening < self._opening_at_close - self.config.closed_by_m
+        if moved and self._last_opening is not None and \
+                abs(opening - self._last_opening) < self.config.stall_m:
+            self._stalled += 1
+            if self._stalled >= self.config.stall_periods:
+                self._k = plan.lift_start
+        elif not closing:
+            self._stalled = 0
+        self._last_opening = opening
+
+    @property
+    def done(self) -> bool:
+        if self._failure is not None:
+            return True
+        return self.plan is not None and self._k >= len(self.plan.q_ref)
+
+
+def robot_geometry(context: ControlContext) -> Any:
+    """The robot's own dimensions (its self-model), from its sensors or its body."""
+    sensors = getattr(context, "sensors", None)
+    if sensors is not None and hasattr(sensors, "geometry"):
+        return sensors.geometry
+    return context.world.robot.geometry

@@ -173,3 +173,70 @@ def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 
                                         renderer=p.ER_TINY_RENDERER,
                                         flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
     return np.asarray(rgba, dtype=np.uint8).reshape(pixels, pixels, 4)[:, :, :3]
+
+
+@dataclass
+class DepthFrame:
+    """A wrist-camera image: RGB, depth (m along the optical axis), the pinhole intrinsics and
+    the camera pose ``T_base_cam`` in the arm base frame (from the robot's own link frames,
+    i.e. forward kinematics of the measured joints)."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    focal_px: float
+    T_base_cam: np.ndarray
+    """4x4; camera axes: x right in the image, y down, z along the view (OpenCV convention)."""
+
+
+class WristCamera:
+    """An eye-in-hand depth camera on the Panda's hand, looking along the gripper's approach axis
+    (the hand's z), offset ``offset_m`` along the hand's x so the fingers stay out of the view.
+
+    The robot's links are hidden while it renders, as for the other cameras: the equivalent of
+    a self-filter that removes the robot's own points from the depth image.
+    """
+
+    def __init__(self, robot: Robot, width: int = 160, height: int = 120,
+                 hfov_deg: float = 70.0, offset_m: float = 0.06) -> None:
+        self.robot = robot
+        self.width, self.height = width, height
+        self.model = PinholeModel(width, height, hfov_deg)
+        self.offset_m = offset_m
+
+    def render(self) -> DepthFrame:
+        from hybrid_nav.planning.kinematics import pose_from_pos_quat
+
+        robot = self.robot
+        hp, hq = robot.link_pose(robot.hand_link)
+        R_hand = pose_from_pos_quat(hp, hq)[:3, :3]
+        eye = np.asarray(hp) + R_hand @ np.array([self.offset_m, 0.0, 0.0])
+        fwd = R_hand[:, 2] + np.array([_TILT, _TILT, 0.0])
+        fwd /= np.linalg.norm(fwd)
+        up = R_hand[:, 0]
+        W, H = self.width, self.height
+        vfov = self.model.vfov_deg
+        view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
+        proj = p.computeProjectionMatrixFOV(vfov, W / H, _NEAR, _FAR)
+        if robot.camera_blind:
+            return DepthFrame(np.zeros((H, W, 3), np.uint8), np.full((H, W), np.inf),
+                              self.model.focal_px, np.eye(4))
+        robot.set_hidden(True)
+        try:
+            _, _, rgba, zbuf, _ = p.getCameraImage(W, H, view, proj, shadow=0,
+                                                   renderer=p.ER_TINY_RENDERER,
+                                                   flags=p.ER_NO_SEGMENTATION_MASK,
+                                                   physicsClientId=robot.client)
+        finally:
+            robot.set_hidden(False)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(H, W, 4)[:, :, :3]
+        zb = np.asarray(zbuf, dtype=float).reshape(H, W)
+        depth = _FAR * _NEAR / (_FAR - (_FAR - _NEAR) * zb)  # OpenGL depth buffer -> metres
+        # camera frame (OpenCV): x right = -left, y down = -up, z forward
+        left = np.cross(up, fwd)
+        left /= np.linalg.norm(left)
+        R_wc = np.stack([-left, -np.cross(fwd, left), fwd], axis=1)
+        bp, bq = robot.arm_base_pose()
+        T_wb = pose_from_pos_quat(bp, bq)
+        T_wc = np.eye(4)
+        T_wc[:3, :3], T_wc[:3, 3] = R_wc, eye
+        return DepthFrame(rgb, depth, self.model.focal_px, np.linalg.inv(T_wb) @ T_wc)

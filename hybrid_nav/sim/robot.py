@@ -74,6 +74,11 @@ class Robot:
                                    for j in self.arm_joints])
         self.arm_upper = np.array([p.getJointInfo(self.body, j, physicsClientId=client)[9]
                                    for j in self.arm_joints])
+        # motor limits as the Panda's URDF gives them (effort: 87 / 12 N m, fingers 20 N)
+        self.arm_effort = [float(p.getJointInfo(self.body, j, physicsClientId=client)[10])
+                           for j in self.arm_joints]
+        self.finger_effort = float(min(p.getJointInfo(self.body, j, physicsClientId=client)[10]
+                                       for j in self.finger_joints))
         for link in self.finger_links:
             p.changeDynamics(self.body, link, lateralFriction=1.5, spinningFriction=0.01,
                              frictionAnchor=True, physicsClientId=client)
@@ -169,13 +174,15 @@ class Robot:
         kwargs = {}
         if max_velocity is not None:
             kwargs["maxVelocity"] = max_velocity
-        for j, val in zip(self.arm_joints, q, strict=True):
+        for j, val, effort in zip(self.arm_joints, q, self.arm_effort, strict=True):
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=float(val),
-                                    force=200.0, positionGain=0.3, velocityGain=1.0,
+                                    force=effort, positionGain=0.3, velocityGain=1.0,
                                     physicsClientId=self.client, **kwargs)
 
-    def set_gripper(self, opening: float, force: float = 40.0) -> None:
-        """Command each finger to ``opening`` metres from the centre (0 closed, 0.04 open)."""
+    def set_gripper(self, opening: float, force: float | None = None) -> None:
+        """Command each finger to ``opening`` metres from the centre (0 closed, 0.04 open),
+        with the URDF's finger effort unless ``force`` is given."""
+        force = self.finger_effort if force is None else force
         for j in self.finger_joints:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=opening,
                                     force=force, physicsClientId=self.client)

@@ -26,6 +26,7 @@ WALL_RGBA = (0.78, 0.78, 0.76, 1.0)
 TABLE_RGBA = (0.52, 0.48, 0.45, 1.0)
 OBSTACLE_RGBA = (0.35, 0.35, 0.38, 1.0)
 CAN_RGBA = (0.85, 0.85, 0.88, 1.0)
+CLUTTER_RGBA = (0.25, 0.45, 0.75, 1.0)
 
 
 @dataclass
@@ -74,6 +75,7 @@ class Bodies:
     can: int = -1
     obstacles: list[int] = field(default_factory=list)
     distractors: list[int] = field(default_factory=list)
+    clutter: list[int] = field(default_factory=list)
     decoys: list[int] = field(default_factory=list)
     decoy_landmarks: list[int] = field(default_factory=list)
     """Look-alike plates on decoys (``decoys[].landmark``), in their own hoods."""
@@ -158,6 +160,11 @@ class World:
         for dis in s.distractors:
             rgb = resolve_colour(dis.colour)
             b.distractors.append(self._shape(dis.shape, dis.size, dis.position, (*rgb, 1.0)))
+        t = self.table
+        for item in s.clutter:  # objects on the table top, in the table frame
+            xy = t.to_world(-t.depth / 2 + item.offset[0], item.offset[1])
+            b.clutter.append(self._shape(item.shape, item.size, xy, CLUTTER_RGBA, z0=t.height,
+                                         yaw=t.yaw))
         c = self.client
         col = p.createCollisionShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT,
                                      physicsClientId=c)
@@ -168,10 +175,12 @@ class World:
                          rollingFriction=0.0005, physicsClientId=c)
 
     def _shape(self, shape: str, size: tuple[float, float, float], xy: tuple[float, float],
-               rgba: tuple[float, float, float, float]) -> int:
-        """A static box, upright cylinder or sphere standing on the floor at ``xy``."""
+               rgba: tuple[float, float, float, float], z0: float = 0.0,
+               yaw: float = 0.0) -> int:
+        """A static box, upright cylinder or sphere standing at height ``z0`` (the floor) at
+        ``xy``."""
         if shape == "box":
-            return self._box(size, (xy[0], xy[1], size[2] / 2), rgba)
+            return self._box(size, (xy[0], xy[1], z0 + size[2] / 2), rgba, yaw=yaw)
         c = self.client
         if shape == "cylinder":
             r, h = max(size[0], size[1]) / 2, size[2]
@@ -184,7 +193,7 @@ class World:
             col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=c)
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
             z = r
-        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z),
+        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z0 + z),
                                  physicsClientId=c)
 
     _PLATE = 0.02
@@ -234,7 +243,7 @@ class World:
     def static_bodies(self) -> list[int]:
         b = self.bodies
         return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors,
-                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods]
+                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods, *b.clutter]
 
     @property
     def decoy_frames(self) -> list[TableFrame]:
@@ -279,8 +288,15 @@ class World:
         return np.array(pos)
 
     def random_can_offset(self, rng: np.random.Generator) -> tuple[float, float]:
-        """A can placement within the arm's reach from the docked pose."""
-        return float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
+        """A can placement within the arm's reach from the docked pose, 2 cm clear of the
+        clutter on the table."""
+        for _ in range(200):
+            back, lat = float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
+            if all(abs(back - c.offset[0]) > c.footprint()[0] / 2 + CAN_RADIUS + 0.02
+                   or abs(lat - c.offset[1]) > c.footprint()[1] / 2 + CAN_RADIUS + 0.02
+                   for c in self.spec.clutter):
+                return back, lat
+        return back, lat
 
     def can_position(self) -> np.ndarray:
         pos, _ = p.getBasePositionAndOrientation(self.bodies.can, physicsClientId=self.client)

@@ -1,0 +1,198 @@
+"""What the wrist depth camera sees on the table: the table plane, the can and other objects.
+
+Pure numpy/OpenCV (no simulator): a depth image, the camera's intrinsics and its pose in the
+arm base frame in; a :class:`TabletopScene` out, in the arm base frame.
+
+1. Back-project every pixel: ``p_cam = depth * ((u + 0.5 - W/2) / f, (v + 0.5 - H/2) / f, 1)``
+   and move it into the arm base frame with ``T_base_cam``.
+2. The table plane is the most populated 1 cm height bin of points that face up (the view is
+   from above), refined to the median height of the points within ``plane_tolerance_m``.
+3. Points more than ``min_object_height_m`` above the plane, binned on a 1 cm grid, give
+   objects as connected components (segmentation by shape: height and footprint).
+4. The can is the component whose footprint and height match a can (radius 3 cm, height
+   12 cm) best; its centre is the centre of its top disc (the points near its top), which the
+   camera sees whole from above. A component whose top is a disc is an upright cylinder; other
+   components are obstacles covered by upright boxes,
+   one per occupied 3 cm cell, each from the table plane up to the highest point seen in it:
+   what the camera cannot see below a top face is assumed full.
+5. The table itself: the plane's points' extent (its front edge is where they stop towards
+   the robot); behind the far edge of the view it is assumed to go on (``table_beyond_m``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class Box:
+    """An upright oriented box in the arm base frame: centre, size (x, y, z) and yaw (rad);
+    with ``shape == "cylinder"`` an upright cylinder of diameter ``size[0]``."""
+
+    centre: np.ndarray
+    size: np.ndarray
+    yaw: float = 0.0
+    shape: str = "box"
+
+
+@dataclass
+class TabletopScene:
+    table_z: float | None
+    """Height of the table top in the arm base frame (None: no table seen)."""
+    can: np.ndarray | None
+    """The can's centre (x, y, z) in the arm base frame, None when no can was found."""
+    can_points: int = 0
+    table: Box | None = None
+    obstacles: list[Box] = field(default_factory=list)
+
+
+@dataclass
+class TabletopConfig:
+    can_radius_m: float = 0.03
+    can_height_m: float = 0.12
+    plane_tolerance_m: float = 0.006
+    min_object_height_m: float = 0.012
+    cell_m: float = 0.01
+    max_range_m: float = 2.0
+    can_height_tolerance_m: float = 0.03
+    can_radius_tolerance_m: float = 0.015
+    top_band_m: float = 0.01
+    """Points within this of a component's highest point form its top face."""
+    box_cell_m: float = 0.015
+    """Obstacles are covered by one box per occupied cell of this size."""
+    min_disc_fill: float = 0.72
+    """A top face is a disc when its convex hull covers this much of its enclosing circle."""
+    circle_tolerance_m: float = 0.004
+    """...and every point of the component lies inside that circle, give or take this."""
+    max_cylinder_radius_m: float = 0.1
+    grow_m: float = 0.008
+    """Obstacle boxes are this much larger than their points' footprint."""
+    table_beyond_m: float = 0.6
+    """How far the table is assumed to go on past what the camera saw."""
+
+
+def back_project(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
+                 max_range: float) -> np.ndarray:
+    """Every valid pixel of ``depth`` as a point (N x 3) in the arm base frame."""
+    h, w = depth.shape
+    u, v = np.meshgrid(np.arange(w) + 0.5 - w / 2, np.arange(h) + 0.5 - h / 2)
+    ok = np.isfinite(depth) & (depth > 0) & (depth < max_range)
+    z = depth[ok]
+    pts = np.stack([u[ok] / focal_px * z, v[ok] / focal_px * z, z], axis=1)
+    return pts @ T_base_cam[:3, :3].T + T_base_cam[:3, 3]
+
+
+def perceive_tabletop(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
+                      cfg: TabletopConfig | None = None) -> TabletopScene:
+    """The scene on the table as seen in one depth image (see the module docstring)."""
+    cfg = cfg or TabletopConfig()
+    pts = back_project(depth, focal_px, T_base_cam, cfg.max_range_m)
+    if len(pts) < 50:
+        return TabletopScene(None, None)
+    # 2. the table plane: the most populated height bin, refined
+    z = pts[:, 2]
+    bins = np.floor(z / 0.01).astype(int)
+    vals, counts = np.unique(bins, return_counts=True)
+    z0 = (vals[np.argmax(counts)] + 0.5) * 0.01
+    on_plane = np.abs(z - z0) < 0.01
+    table_z = float(np.median(z[on_plane]))
+    on_plane = np.abs(z - table_z) < cfg.plane_tolerance_m
+    plane = pts[on_plane]
+    table = _table_box(plane, table_z, cfg)
+    # 3. objects above the plane, as connected components on a grid
+    above = pts[z > table_z + cfg.min_object_height_m]
+    if table is not None and len(above):  # only what stands on the table (not the floor)
+        lo = table.centre[:2] - table.size[:2] / 2 - 0.02
+        above = above[np.all(above[:, :2] >= lo, axis=1)]
+    comps = _components(above, cfg.cell_m)
+    # 4. the can: the component that looks most like one (height and top-disc radius)
+    scores = [_can_score(c, table_z, cfg) for c in comps]
+    k = int(np.argmin(scores)) if comps and min(scores) < np.inf else -1
+    can, n_can = None, 0
+    if k >= 0:
+        top = _top(comps[k], cfg)
+        cx, cy = top[:, :2].mean(axis=0)
+        can, n_can = np.array([cx, cy, table_z + cfg.can_height_m / 2]), len(comps[k])
+    obstacles = [b for i, c in enumerate(comps) if i != k for b in _shapes_of(c, table_z, cfg)]
+    return TabletopScene(table_z, can, n_can, table, obstacles)
+
+
+def _top(comp: np.ndarray, cfg: TabletopConfig) -> np.ndarray:
+    return comp[comp[:, 2] > comp[:, 2].max() - cfg.top_band_m]
+
+
+def _can_score(comp: np.ndarray, table_z: float, cfg: TabletopConfig) -> float:
+    """How far a component is from a can's height and top radius (inf: not a can)."""
+    top = _top(comp, cfg)
+    centre = top[:, :2].mean(axis=0)
+    radius = float(np.percentile(np.linalg.norm(top[:, :2] - centre, axis=1), 95))
+    dh = abs(float(comp[:, 2].max()) - table_z - cfg.can_height_m)
+    dr = abs(radius - cfg.can_radius_m)
+    if dh > cfg.can_height_tolerance_m or dr > cfg.can_radius_tolerance_m:
+        return np.inf
+    return dh / cfg.can_height_tolerance_m + dr / cfg.can_radius_tolerance_m
+
+
+def _components(points: np.ndarray, cell: float) -> list[np.ndarray]:
+    """Connected components (8-neighbour) of the points' occupied grid cells."""
+    if len(points) == 0:
+        return []
+    ij = np.floor(points[:, :2] / cell).astype(int)
+    lo = ij.min(axis=0)
+    ij -= lo
+    grid = np.zeros(ij.max(axis=0) + 1, dtype=np.uint8)
+    grid[ij[:, 0], ij[:, 1]] = 1
+    n, labels = cv2.connectedComponents(grid, connectivity=8)
+    lab = labels[ij[:, 0], ij[:, 1]]
+    return [points[lab == k] for k in range(1, n) if np.count_nonzero(lab == k) >= 5]
+
+
+def _shapes_of(comp: np.ndarray, table_z: float, cfg: TabletopConfig) -> list[Box]:
+    """A component whose top face is a disc (its convex hull fills its smallest enclosing
+    circle: a square fills 2/pi of it) is one upright cylinder; anything else is covered by
+    boxes (:func:`_boxes_of`)."""
+    top = _top(comp, cfg)
+    if len(top) >= 12:
+        xy = top[:, :2].astype(np.float32)
+        (a, b), r = cv2.minEnclosingCircle(xy)
+        fill = cv2.contourArea(cv2.convexHull(xy)) / (np.pi * r * r) if r > 0 else 0.0
+        inside = np.hypot(comp[:, 0] - a, comp[:, 1] - b) <= r + cfg.circle_tolerance_m
+        if r < cfg.max_cylinder_radius_m and fill > cfg.min_disc_fill and np.all(inside):
+            z = float(comp[:, 2].max())
+            d = 2 * r + cfg.grow_m
+            return [Box(np.array([a, b, (z + table_z) / 2]), np.array([d, d, z - table_z]),
+                        shape="cylinder")]
+    return _boxes_of(comp, table_z, cfg)
+
+
+def _boxes_of(comp: np.ndarray, table_z: float, cfg: TabletopConfig) -> list[Box]:
+    """Upright boxes covering a component: one per occupied ``box_cell_m`` cell, each the
+    extent of its points grown by ``grow_m``, from the table plane up to its highest point
+    (so two objects side by side stay two shapes, not one box over the free space between)."""
+    ij = np.floor(comp[:, :2] / cfg.box_cell_m).astype(int)
+    cells, inverse = np.unique(ij, axis=0, return_inverse=True)
+    boxes = []
+    for k in range(len(cells)):
+        pts = comp[inverse.ravel() == k]
+        lo = pts[:, :2].min(axis=0) - cfg.grow_m / 2
+        hi = pts[:, :2].max(axis=0) + cfg.grow_m / 2
+        z = float(pts[:, 2].max())
+        boxes.append(Box(np.array([*(lo + hi) / 2, (z + table_z) / 2]),
+                         np.array([*(hi - lo), z - table_z])))
+    return boxes
+
+
+def _table_box(plane: np.ndarray, table_z: float, cfg: TabletopConfig) -> Box | None:
+    """The table top's slab: from where its points start (its front edge) to past the view."""
+    if len(plane) < 50:
+        return None
+    x0 = float(np.percentile(plane[:, 0], 1))
+    x1 = float(plane[:, 0].max()) + cfg.table_beyond_m
+    y0 = float(plane[:, 1].min()) - cfg.table_beyond_m
+    y1 = float(plane[:, 1].max()) + cfg.table_beyond_m
+    thick = 0.05
+    return Box(np.array([(x0 + x1) / 2, (y0 + y1) / 2, table_z - thick / 2]),
+               np.array([x1 - x0, y1 - y0, thick]))

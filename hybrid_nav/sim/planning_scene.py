@@ -1,0 +1,93 @@
+"""The planning scene (as MoveIt keeps one): what the arm's planner believes is around it.
+
+A :class:`PlanningScene` is a PyBullet client of its own holding a copy of the robot (the same
+URDF, base at the origin), the floor the robot stands on, and the objects perception reported
+(:class:`~hybrid_nav.perception.tabletop.TabletopScene`: the table top, the can, obstacles),
+each placed from the arm base frame. :class:`~hybrid_nav.sim.collision.ArmCollisionChecker`
+runs on it exactly as on the real world (it needs ``robot``, ``client``, ``bodies.floor``,
+``bodies.can`` and ``static_bodies``), so a planner that plans here knows only what the robot's
+camera saw: nothing of the simulator's true scene.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from hybrid_nav.planning.kinematics import pose_from_pos_quat
+from hybrid_nav.sim.assets import GEOMETRY, RobotGeometry
+from hybrid_nav.sim.robot import Robot
+
+_PARK = (0.0, 0.0, -40.0)
+
+
+@dataclass
+class _Bodies:
+    floor: int = -1
+    can: int = -1
+    objects: list[int] = field(default_factory=list)
+
+
+class PlanningScene:
+    """A collision world for the planner, rebuilt from each perception (see the module doc)."""
+
+    def __init__(self, geometry: RobotGeometry = GEOMETRY, can_radius: float = 0.03,
+                 can_height: float = 0.12, margin: float = 0.006) -> None:
+        from hybrid_nav.sim.collision import ArmCollisionChecker
+
+        self.client = p.connect(p.DIRECT)
+        c = self.client
+        self.robot = Robot(c, geometry)
+        self.bodies = _Bodies()
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[20, 20, 0.05], physicsClientId=c)
+        self.bodies.floor = p.createMultiBody(0.0, col, -1, basePosition=[0, 0, -0.05],
+                                              physicsClientId=c)
+        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=can_radius, height=can_height,
+                                     physicsClientId=c)
+        self.bodies.can = p.createMultiBody(0.0, col, -1, basePosition=_PARK, physicsClientId=c)
+        bp, bq = self.robot.arm_base_pose()
+        self._T_wb = pose_from_pos_quat(bp, bq)
+        # perceived shapes are already grown by the pixel footprint, so the clearance asked of
+        # them is smaller than the true-scene checker's 1 cm
+        self.checker = ArmCollisionChecker(self, margin=margin)
+
+    @property
+    def static_bodies(self) -> list[int]:
+        return list(self.bodies.objects)
+
+    def _to_world(self, p_base: np.ndarray) -> list[float]:
+        return (self._T_wb[:3, :3] @ np.asarray(p_base, dtype=float) + self._T_wb[:3, 3]).tolist()
+
+    def _yaw_quat(self, yaw: float) -> list[float]:
+        base_yaw = float(np.arctan2(self._T_wb[1, 0], self._T_wb[0, 0]))
+        return list(p.getQuaternionFromEuler([0.0, 0.0, base_yaw + yaw]))
+
+    def update(self, scene: Any) -> None:
+        """Replace the scene's objects with those of a perceived ``TabletopScene``."""
+        c = self.client
+        for b in self.bodies.objects:
+            p.removeBody(b, physicsClientId=c)
+        self.bodies.objects = []
+        boxes = ([scene.table] if scene.table is not None else []) + list(scene.obstacles)
+        for box in boxes:
+            half = [max(float(s) / 2, 0.005) for s in box.size]
+            if box.shape == "cylinder":
+                col = p.createCollisionShape(p.GEOM_CYLINDER, radius=half[0],
+                                             height=2 * half[2], physicsClientId=c)
+            else:
+                col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            self.bodies.objects.append(p.createMultiBody(
+                0.0, col, -1, basePosition=self._to_world(box.centre),
+                baseOrientation=self._yaw_quat(box.yaw), physicsClientId=c))
+        pos = self._to_world(scene.can) if scene.can is not None else list(_PARK)
+        p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=c)
+        self.checker.sync()
+
+    def close(self) -> None:
+        try:
+            p.disconnect(self.client)
+        except p.error:
+            pass
