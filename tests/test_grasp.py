@@ -15,7 +15,6 @@ from hybrid_nav.controllers.ik_grasp import (
     IKGraspOracle,
     arm_kinematics,
     can_in_arm_base,
-    arm_kinematics,
 )
 from hybrid_nav.planning.kinematics import pose_error, pose_from_pos_quat
 from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
