@@ -50,11 +50,20 @@ def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     seen = getattr(ctl, "perceived_can", None)
     err = (float(np.linalg.norm(seen - seen_truth))
            if seen is not None and seen_truth is not None else None)
+    first = getattr(ctl, "first_look_can", None)
+    err1 = (float(np.linalg.norm(first - seen_truth))
+            if first is not None and seen_truth is not None else None)
     return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
-            "can_error_m": err,
+            "can_error_m": err, "first_look_error_m": err1,
+            "look_again_points": getattr(ctl, "look_again_points", 0),
             "steps": steps, "sim_seconds": steps / 20.0, "max_lift": max_lift,
             "exec_wall_s": time.perf_counter() - t0, "can_offset": env.can_offset,
             "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
+
+
+def _median_mm(values: list) -> float | None:
+    v = [x for x in values if x is not None]
+    return float(np.median(v) * 1e3) if v else None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         "rrt_plan_share": kinds.count("rrt") / len(kinds) if kinds else 0.0,
         "can_error_median_mm": float(np.median(errs) * 1e3) if len(errs) else None,
         "can_error_p95_mm": float(np.percentile(errs, 95) * 1e3) if len(errs) else None,
+        "first_look_error_median_mm": _median_mm([e["first_look_error_m"] for e in eps]),
         "p90_ik_ms": float(np.percentile(ik_ms, 90)),
         "median_ik_calls": med("ik_calls", eps),
         "median_candidates_tried": med("candidates_tried", eps),

@@ -94,6 +94,8 @@ class GraspPlan:
     q_pregrasp: np.ndarray
     q_grasp: np.ndarray
     q_lift: np.ndarray
+    approach_start: int = 0
+    """Sample index where the straight approach from the pre-grasp pose begins."""
     close_start: int = 0
     """Sample index where the gripper starts closing (at the grasp pose)."""
     lift_start: int = 0
@@ -270,9 +272,34 @@ class GraspPlanner:
                  np.repeat(q_lift[None], n_hold, axis=0)]
         grip = [np.ones(len(seg_move) + n_settle), np.ones(len(seg_in) - 1), -np.ones(n_close),
                 -np.ones(len(seg_up) - 1), -np.ones(n_hold)]
-        close_start = len(seg_move) + n_settle + len(seg_in) - 1
+        approach_start = len(seg_move) + n_settle
+        close_start = approach_start + len(seg_in) - 1
         return GraspPlan(np.concatenate(parts), np.concatenate(grip), T_grasp, k,
-                         free_path[-1], q_grasp, q_lift, close_start, close_start + n_close)
+                         free_path[-1], q_grasp, q_lift, approach_start, close_start,
+                         close_start + n_close)
+
+    def replan_approach(self, plan: GraspPlan, shift: np.ndarray, rng: np.random.Generator,
+                        stats: GraspStats) -> GraspPlan | None:
+        """The plan's approach, close, lift and hold again from its pre-grasp configuration,
+        to the grasp pose moved by ``shift`` (arm base frame, m); None when the new straight
+        approach or lift has no IK or is not clear."""
+        cfg, checker = self.config, self.checker
+        T_grasp = plan.grasp_pose.copy()
+        T_grasp[:3, 3] += shift
+        T_pre = plan.grasp_pose.copy()
+        T_pre[:3, 3] -= cfg.pregrasp_distance * T_pre[:3, 2]
+        with checker.preserved_state():
+            approach = self._cartesian(T_pre, T_grasp, plan.q_pregrasp, rng, stats)
+            if approach is None or not checker.path_is_valid(approach, cfg.resolution,
+                                                             can_margin=None):
+                return None
+            T_lift = T_grasp.copy()
+            T_lift[2, 3] += cfg.lift_height
+            lift = self._cartesian(T_grasp, T_lift, approach[-1], rng, stats)
+            if lift is None or not checker.path_is_valid(lift, cfg.resolution,
+                                                         can_margin=None):
+                return None
+        return self._trajectory(plan.q_pregrasp[None], approach, lift, T_grasp, plan.candidate)
 
 
 def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray:
@@ -371,6 +398,15 @@ class PerceivingGraspConfig(IKGraspConfig):
     look_vel: float = 0.8
     """Joint speed bound of the move to the look pose (rad/s)."""
     look_settle_seconds: float = 0.3
+    dense_retry: bool = True
+    """When no candidate gives a plan, try once more with twice the headings, two more
+    pitches and four times the candidates."""
+    look_again: bool = True
+    """Look again from the pre-grasp pose (the can close, ahead along the approach) and move
+    the grasp by the correction when it exceeds ``look_again_min_m``."""
+    look_again_min_m: float = 0.002
+    look_again_max_m: float = 0.02
+    """A larger correction is distrusted (a wrong point set): the first estimate stands."""
     stall_m: float = 0.0005
     """Gripper feedback: the opening (m) changing less than this in a control period counts
     as stalled; after ``stall_periods`` stalled periods the grasp lifts."""
@@ -421,9 +457,10 @@ class IKGraspController(IKGraspOracle):
         Controller.reset(self, context)
         self.stats = GraspStats()
         self.plan = None
-        self.perceived_can = None
+        self.perceived_can = self.first_look_can = None
         self._failure = None
         self._stage = "look"
+        self.look_again_points = 0
         self._look: np.ndarray | None = None
         self._k = 0
         self._last_opening: float | None = None
@@ -454,14 +491,26 @@ class IKGraspController(IKGraspOracle):
             self._failure = NO_GRASP_PLAN
             self.stats.message = "no can in the wrist camera's view"
             return
-        self.perceived_can = seen.can
+        self.perceived_can = self.first_look_can = seen.can
         scene = planning_scene(robot_geometry(self.context))
         scene.update(seen)
         self.scene = seen
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
+        self._planner = planner
         # pre-grasp IK seeded from the stowed posture (elbow up, as the oracle plans from it)
         self.plan = planner.plan(q, seen.can, self.context.rng, self.stats, ik_seed=ARM_STOW)
+        if self.plan is None and self.config.dense_retry:
+            # no way in among the usual candidates: a denser set (headings x pitches)
+            from dataclasses import replace
+
+            cfg = self.config
+            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
+                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
+            planner = GraspPlanner(planner.kin, planner.checker, dense)
+            self._planner = planner
+            self.plan = planner.plan(q, seen.can, self.context.rng, self.stats,
+                                     ik_seed=ARM_STOW)
         if self.plan is None:
             self._failure = NO_GRASP_PLAN
 
@@ -485,8 +534,33 @@ class IKGraspController(IKGraspOracle):
             if self.plan is None:
                 return hold
         assert self.plan is not None
+        if self._stage == "grasp" and self._k == self.plan.approach_start:
+            self._stage = "approach"
+            if self.config.look_again:
+                self._look_again()
         self._close_on_feedback(opening)
         return self._follow(q)
+
+    def _look_again(self) -> None:
+        """The second look (at the pre-grasp pose, settled): refine the can, re-plan the
+        straight approach onto the correction."""
+        from hybrid_nav.perception.tabletop import refine_can
+
+        frame = wrist_depth_frame(self.context)
+        refined, n = refine_can(frame.depth, frame.focal_px, frame.T_base_cam,
+                                self.perceived_can, self.scene.table_z)
+        self.look_again_points = n
+        if refined is None:
+            return
+        shift = refined - self.perceived_can
+        shift[2] = 0.0
+        if not self.config.look_again_min_m < np.linalg.norm(shift) < \
+                self.config.look_again_max_m:
+            return
+        new = self._planner.replan_approach(self.plan, shift, self.context.rng, self.stats)
+        if new is not None:
+            self.perceived_can = refined
+            self.plan, self._k = new, new.approach_start
 
     def _close_on_feedback(self, opening: float) -> None:
         """While closing, skip to the lift once the fingers have stalled (on the can)."""

@@ -196,3 +196,31 @@ def _table_box(plane: np.ndarray, table_z: float, cfg: TabletopConfig) -> Box | 
     thick = 0.05
     return Box(np.array([(x0 + x1) / 2, (y0 + y1) / 2, table_z - thick / 2]),
                np.array([x1 - x0, y1 - y0, thick]))
+
+
+def refine_can(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray, can: np.ndarray,
+               table_z: float, cfg: TabletopConfig | None = None,
+               window_m: float = 0.06) -> tuple[np.ndarray | None, int]:
+    """A second, close look at the can (from the pre-grasp pose, along the approach): fit a
+    circle of the can's known radius to the xy of the surface points near the first estimate
+    ``can`` (Gauss-Newton on ``|p - c| - r``). Returns the refined centre (None when too few
+    points) and the number of points used."""
+    cfg = cfg or TabletopConfig()
+    pts = back_project(depth, focal_px, T_base_cam, cfg.max_range_m)
+    near = (np.linalg.norm(pts[:, :2] - can[:2], axis=1) < window_m) & \
+        (pts[:, 2] > table_z + cfg.min_object_height_m) & \
+        (pts[:, 2] < table_z + cfg.can_height_m + cfg.top_band_m)
+    xy = pts[near, :2]
+    if len(xy) < 30:
+        return None, len(xy)
+    c = can[:2].astype(float).copy()
+    for _ in range(10):
+        d = xy - c
+        dist = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+        resid = dist - cfg.can_radius_m
+        J = -d / dist[:, None]
+        step, *_ = np.linalg.lstsq(J, -resid, rcond=None)
+        c += step
+        if np.linalg.norm(step) < 1e-5:
+            break
+    return np.array([c[0], c[1], can[2]]), len(xy)
