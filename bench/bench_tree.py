@@ -74,7 +74,7 @@ class BenchEpisode(EpisodeContext):
     def controller(self, phase):
         return self.ctrl
 
-    def control_context(self):
+    def control_context(self, controller=None):
         return None
 
     def approach_obs(self, percept):

@@ -147,8 +147,32 @@ class ArenaSpec(_Strict):
         return v
 
 
+def _base(value: Any) -> Any:
+    if value not in ("diff_drive", "planar"):
+        raise ValueError(f"expected 'diff_drive' or 'planar', got {_kind(value)}")
+    return value
+
+
+Base = Annotated[str, BeforeValidator(_base)]
+
+
+class NoiseSpec(_Strict):
+    """Seeded sensor noise (``hybrid_nav.sim.sensors.SensorNoise``); 0 switches one off."""
+
+    rays_m: Num = Field(0.005, ge=0)
+    """Standard deviation of the range rays' noise (m)."""
+    image: Num = Field(2.0, ge=0)
+    """Standard deviation of the cameras' pixel noise (8-bit levels)."""
+    odometry: Num = Field(0.01, ge=0)
+    """Relative wheel-travel error (each wheel's radius off by N(0, odometry) per episode,
+    and every encoder reading jittered by as much)."""
+
+
 class RobotSpec(_Strict):
     start: Start = "random"
+    base: Base = "planar"
+    """``diff_drive`` (two wheels, casters, slip) or ``planar`` (virtual joints, fast)."""
+    noise: NoiseSpec = Field(default_factory=NoiseSpec)
 
 
 class TableSpec(_Strict):

@@ -100,7 +100,7 @@ class FakeEpisode(EpisodeContext):
     def controller(self, phase: str):
         return self.controllers.setdefault(phase, FakeController())
 
-    def control_context(self):
+    def control_context(self, controller=None):
         return None
 
     def approach_obs(self, percept):
@@ -135,6 +135,12 @@ class FakeEpisode(EpisodeContext):
 
     def can_held(self) -> bool:
         return self.held
+
+    def gripper(self):
+        from hybrid_nav.sim.sensors import GripperReading
+
+        # held: fingers stalled on the 6 cm can and loaded; otherwise closed on nothing
+        return GripperReading(0.058, (20.0, 20.0)) if self.held else GripperReading(0.0, (0.3, 0.3))
 
 
 def ticker(root, ctx: FakeEpisode, n: int, period: float = 0.1):

@@ -137,11 +137,18 @@ def test_panorama_covers_360_degrees(world: World, expected: float) -> None:
 
 
 def test_unoccluded_ground_truth_restores_colours(world: World) -> None:
+    from hybrid_nav.sim.sensors import NO_NOISE
+
     sensors = NavSensors(world)
     world.robot.reset_pose(0.0, -1.0, 0.0)
-    before = sensors.omni.render(segmentation=True)
-    alone = unoccluded_segmentation(world, sensors.omni, world.bodies.landmark)
-    after = sensors.omni.render(segmentation=True)
+    noise = world.robot.sensors.noise
+    world.robot.sensors.reseed(np.random.default_rng(0), NO_NOISE)  # compare images exactly
+    try:
+        before = sensors.omni.render(segmentation=True)
+        alone = unoccluded_segmentation(world, sensors.omni, world.bodies.landmark)
+        after = sensors.omni.render(segmentation=True)
+    finally:
+        world.robot.sensors.reseed(np.random.default_rng(0), noise)
     assert set(np.unique(alone)) <= {-1, world.bodies.landmark}
     assert (alone == world.bodies.landmark).sum() >= (before.segmentation ==
                                                       world.bodies.landmark).sum() > 0

@@ -9,6 +9,7 @@ Blackboard keys (all absolute):
 ``/phase``            name of the phase whose behaviour ran last
 ``/failure``          the last semantic failure code (``None`` until something fails)
 ``/sensor_check``     the last Phase IV verdict ``{ok, reasons, distance_m, face_deg, bearing_deg}``
+``/grasp_check``      the last gripper reading of ``verify_lift`` ``{width_m, forces_n}``
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from py_trees.common import Access, Status
 from hybrid_nav.behaviours.context import EpisodeContext
 from hybrid_nav.behaviours.registry import BehaviourParams
 
-KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "sensor_check")
+KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "sensor_check",
+        "grasp_check")
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:

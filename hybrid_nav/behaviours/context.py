@@ -50,9 +50,12 @@ class EpisodeContext:
 
     Methods a behaviour may call (the sim or a fake implements them):
     ``sense(omni, forward)``, ``advance(seconds)``, ``drive(v, omega)`` (normalised -1..1),
-    ``controller(phase)``, ``control_context()``, ``approach_obs(percept)``,
-    ``dock_obs(percept)``, ``face(percept)``, ``bumper_on_table(percept)``,
-    ``grasp_obs()``, ``apply_grasp(action)``, ``can_lift_height()``, ``can_held()``.
+    ``controller(phase)``, ``control_context(controller)``, ``approach_obs(percept)``,
+    ``dock_obs(percept)``, ``face(percept)``, ``bumper_on_table(percept)``, ``odometry()``,
+    ``gripper()``, ``grasp_obs()``, ``apply_grasp(action)``.
+
+    ``can_lift_height()`` and ``can_held()`` are the scorer's ground truth (the episode's
+    success rule); no behaviour decides from them.
     """
 
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
@@ -110,10 +113,13 @@ class EpisodeContext:
     def controller(self, phase: str) -> Any:
         raise NotImplementedError
 
-    def control_context(self) -> Any:
-        from hybrid_nav.controllers.base import ControlContext
+    def control_context(self, controller: Any = None) -> Any:
+        """What ``controller`` may use besides its observation: the seeded generator and the
+        sensor facade; the world only for a privileged controller (``*_oracle``)."""
+        from hybrid_nav.controllers.base import ControlContext, is_privileged
 
-        return ControlContext(rng=self.rng, world=getattr(self, "world", None))
+        world = getattr(self, "world", None) if is_privileged(controller) else None
+        return ControlContext(rng=self.rng, sensors=getattr(self, "facade", None), world=world)
 
     def approach_obs(self, percept: Any) -> np.ndarray:
         raise NotImplementedError
@@ -127,10 +133,16 @@ class EpisodeContext:
         raise NotImplementedError
 
     def bumper_on_table(self, percept: Any) -> bool:
+        """Whether the bumper is pressed at the base's front (where the table is when docking),
+        from the contacts' points and directions."""
         raise NotImplementedError
 
     def odometry(self) -> tuple[float, float, float]:
-        """The base pose (x, y, yaw) from the robot's odometry (for short manoeuvres)."""
+        """The base pose (x, y, yaw) from the wheel odometry (odometry frame; it drifts)."""
+        raise NotImplementedError
+
+    def gripper(self) -> Any:
+        """The gripper's own sensors: ``width`` (m) and ``forces`` (N, per finger motor)."""
         raise NotImplementedError
 
     def staging_goal(self, percept: Any, standoff: float) -> tuple[float, float, float] | None:
@@ -145,10 +157,24 @@ class EpisodeContext:
         raise NotImplementedError
 
     def can_lift_height(self) -> float:
+        """Ground truth, for the scorer only."""
         raise NotImplementedError
 
     def can_held(self) -> bool:
+        """Ground truth, for the scorer only."""
         raise NotImplementedError
+
+
+def front_contact(contacts: Any, half_length: float, tol: float = 0.03,
+                  max_angle_deg: float = 30.0) -> bool:
+    """Whether any bumper contact is on the base's front face, pushed back roughly square
+    (the contact point within ``tol`` of the front edge, the push within ``max_angle_deg`` of
+    straight back)."""
+    cos_max = math.cos(math.radians(max_angle_deg))
+    for c in contacts:
+        if c.point[0] >= half_length - tol and -c.normal[0] >= cos_max:
+            return True
+    return False
 
 
 class SimEpisode(EpisodeContext):
@@ -160,11 +186,15 @@ class SimEpisode(EpisodeContext):
         super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
                          tick_period=tick_period)
         from hybrid_nav.sim.robot import Robot
+        from hybrid_nav.sim.sensors import RobotSensors
         from hybrid_nav.tasks.sensing import NavSensors
 
         self.max_speed = Robot.MAX_SPEED
         self.world = world
         self.sensors = sensors if sensors is not None else NavSensors(world)
+        robot = world.robot
+        self.facade = RobotSensors(robot.sensors, robot.urdf_path, robot.geometry)
+        """What non-privileged controllers get (:class:`~hybrid_nav.sim.sensors.RobotSensors`)."""
         self.controller_names = dict(controllers or {})
         self._controllers: dict[str, Any] = {}
         self._last_landmark = LandmarkObservation.not_seen()
@@ -185,14 +215,19 @@ class SimEpisode(EpisodeContext):
     def sense(self, omni: bool = True, forward: bool = False) -> Any:
         from hybrid_nav.tasks.sensing import NavPercept
 
+        sensors = self.sensors
         if omni:
-            percept = self.sensors.sense(forward=forward)
+            percept = sensors.sense(forward=forward)
             self._last_landmark = percept.landmark
-            return percept
-        robot = self.world.robot
-        fwd = self.sensors.forward_landmark() if forward else None
-        return NavPercept(self._last_landmark, robot.ranges(), robot.bumper(), self.world.time,
-                          None, fwd)
+        else:
+            robot = self.world.robot
+            fwd = sensors.forward_landmark() if forward else None
+            percept = NavPercept(self._last_landmark, robot.ranges(), robot.bumper_contacts(),
+                                 self.world.time, None, fwd)
+        self.facade.publish(getattr(sensors, "last_omni_frame", None) if omni else None,
+                            getattr(sensors, "last_forward_frame", None) if forward else None,
+                            percept.landmark if omni else None, percept.forward)
+        return percept
 
     def drive(self, v: float, omega: float) -> None:
         from hybrid_nav.sim.robot import Robot
@@ -229,10 +264,13 @@ class SimEpisode(EpisodeContext):
         return float(obs[0]), float(obs[1]), found
 
     def bumper_on_table(self, percept: Any) -> bool:
-        return self.world.bodies.table in percept.bumper
+        return front_contact(percept.bumper, self.world.robot.geometry.base_length / 2)
 
     def odometry(self) -> tuple[float, float, float]:
-        return self.world.robot.pose()
+        return self.world.robot.odometry()
+
+    def gripper(self) -> Any:
+        return self.world.robot.gripper()
 
     def staging_goal(self, percept: Any, standoff: float) -> tuple[float, float, float] | None:
         from hybrid_nav.tasks.sensing import FaceEstimate
@@ -254,10 +292,10 @@ class SimEpisode(EpisodeContext):
     def apply_grasp(self, action: np.ndarray) -> None:
         apply_grasp_action(self.world, action)
 
-    def can_lift_height(self) -> float:
+    def can_lift_height(self) -> float:  # the scorer's ground truth
         return self.world.can_lift_height()
 
-    def can_held(self) -> bool:
+    def can_held(self) -> bool:  # the scorer's ground truth
         return self.world.robot.finger_contacts(self.world.bodies.can) >= 1
 
 

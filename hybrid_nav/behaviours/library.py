@@ -183,7 +183,7 @@ class Approach(LibraryBehaviour):
         # back from a search the wander branch handed to this controller: it keeps its memory
         # of the landmark (a flickering sighting must not wipe it); otherwise start afresh
         if not getattr(self._ctrl, "searching", False):
-            self._ctrl.reset(self.ctx.control_context())
+            self._ctrl.reset(self.ctx.control_context(self._ctrl))
 
     def step(self) -> Status:
         obs = self.ctx.approach_obs(self.percept())
@@ -338,7 +338,7 @@ class Dock(LibraryBehaviour):
         self._forward = None
         self._attempt = int(self.ctx.count("dock_attempts"))
         self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context())
+        self._ctrl.reset(self.ctx.control_context(self._ctrl))
 
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
@@ -478,7 +478,7 @@ class Grasp(LibraryBehaviour):
         self._t0 = self.ctx.time
         self.ctx.stop()
         self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context())
+        self._ctrl.reset(self.ctx.control_context(self._ctrl))
 
     def step(self) -> Status:
         ctrl = self._ctrl
@@ -503,27 +503,54 @@ class Grasp(LibraryBehaviour):
 
 @behaviour("verify_lift")
 class VerifyLift(LibraryBehaviour):
-    """Verify the can is lifted at least ``min_height_m`` and held for ``hold_s`` sim seconds.
+    """Verify the grasp from the gripper's own sensors: the can is held for ``hold_s`` sim seconds.
 
-    Reads /episode (can height, finger contacts). Writes /phase. SUCCESS once held; FAILURE
-    with GRASP_SLIPPED when the can is not held within ``timeout_s``.
+    Reads /episode (gripper width and finger forces). Writes /phase, /grasp_check. Held means
+    the fingers stalled on something about the can's width (``object_width_m``
+    -``width_below_m``/+``width_above_m``: not closed on nothing, not blocked open) with both
+    finger motors loaded (at least ``min_force_n``), as a robot checks a grasp without seeing
+    the can. SUCCESS once held for ``hold_s``; FAILURE with GRASP_SLIPPED when not within
+    ``timeout_s``. (The episode's success rule, can height and can contacts, is the scorer's
+    ground truth and is not read here.)
     """
 
     phase = "verify"
 
     class Params(BehaviourParams):
-        min_height_m: float = Field(0.05, gt=0, description="lift above the table top")
-        hold_s: float = Field(1.0, ge=0, description="how long it must stay lifted and held")
+        object_width_m: float = Field(0.06, gt=0, description="width of the grasped object")
+        width_below_m: float = Field(
+            0.012, ge=0, description="fingers this much narrower than the object: slipped")
+        width_above_m: float = Field(
+            0.012, ge=0, description="fingers this much wider than the object: not closed")
+        min_force_n: float = Field(5.0, gt=0, description="finger motor force that counts as "
+                                   "loaded")
+        hold_s: float = Field(1.0, ge=0, description="how long it must stay held")
         timeout_s: float = Field(4.0, gt=0, description="GRASP_SLIPPED after this many sim seconds")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._since: float | None = None
 
+    def held(self) -> tuple[bool, str]:
+        """(held, why not) from one gripper reading."""
+        prm = self.params
+        g = self.ctx.gripper()
+        lo, hi = prm.object_width_m - prm.width_below_m, prm.object_width_m + prm.width_above_m
+        self.bb.set("/grasp_check", {"width_m": round(float(g.width), 4),
+                                     "forces_n": [round(float(f), 2) for f in g.forces]})
+        if g.width < lo:
+            return False, f"fingers closed to {g.width * 1000:.0f} mm: nothing held"
+        if g.width > hi:
+            return False, f"fingers at {g.width * 1000:.0f} mm: not closed on the object"
+        if min(g.forces) < prm.min_force_n:
+            return False, f"finger forces {min(g.forces):.1f} N: not loaded"
+        return True, ""
+
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
         t = ctx.time
-        if ctx.can_lift_height() >= prm.min_height_m and ctx.can_held():
+        ok, why = self.held()
+        if ok:
             if self._since is None:
                 self._since = t
             if t - self._since >= prm.hold_s - 1e-9:
@@ -531,7 +558,7 @@ class VerifyLift(LibraryBehaviour):
         else:
             self._since = None
         if t - self._t0 > prm.timeout_s:
-            return self.fail("GRASP_SLIPPED", f"can at {ctx.can_lift_height():.3f} m")
+            return self.fail("GRASP_SLIPPED", why)
         return Status.RUNNING
 
 

@@ -1,9 +1,13 @@
 """The controller protocol and the registry.
 
 A controller maps an observation to an action. It is reset at the start of every episode with
-a :class:`ControlContext` (a seeded random generator and, for controllers that plan in the
-simulator like the classical ``ik`` grasp, the world). Learned controllers may also be trained
-and saved; the behaviour that holds a controller knows nothing of how it was made.
+a :class:`ControlContext`: a seeded random generator and the robot's sensor facade
+(:class:`~hybrid_nav.sim.sensors.RobotSensors`: rays, bumper contacts, wheel odometry, camera
+frames and detections, joint states, gripper). Only a *privileged* controller (registered
+under a name ending in ``_oracle``, or a class with ``privileged = True``) also gets the
+simulator's :class:`~hybrid_nav.sim.world.World`: ground truth is for oracles and baselines.
+Learned controllers may also be trained and saved; the behaviour that holds a controller
+knows nothing of how it was made.
 
 A new controller is one class and one registry entry::
 
@@ -30,9 +34,33 @@ class ControlContext:
     """What a controller may use besides its observation."""
 
     rng: np.random.Generator
+    sensors: Any = None
+    """The robot's sensor facade (:class:`hybrid_nav.sim.sensors.RobotSensors`)."""
     world: Any = None
-    """The :class:`hybrid_nav.sim.world.World`, for controllers that plan in the simulator."""
+    """The :class:`hybrid_nav.sim.world.World`: set only for privileged controllers
+    (:func:`is_privileged`), None for every other."""
     info: dict[str, Any] = field(default_factory=dict)
+
+
+def is_privileged(controller: Any) -> bool:
+    """Whether ``controller`` (an instance or class) may see the world: a name ending in
+    ``_oracle`` or a class attribute ``privileged = True``."""
+    if controller is None:
+        return False
+    return bool(getattr(controller, "privileged", False)
+                or str(getattr(controller, "name", "")).endswith("_oracle"))
+
+def context_for(controller: Any, rng: np.random.Generator, world: Any = None) -> ControlContext:
+    """The :class:`ControlContext` for ``controller`` over ``world``: the robot's sensor facade,
+    and the world itself only when the controller is privileged."""
+    sensors = None
+    if world is not None:
+        from hybrid_nav.sim.sensors import RobotSensors
+
+        robot = world.robot
+        sensors = RobotSensors(robot.sensors, robot.urdf_path, robot.geometry)
+    return ControlContext(rng=rng, sensors=sensors,
+                          world=world if is_privileged(controller) else None)
 
 
 class Controller:
@@ -41,6 +69,8 @@ class Controller:
 
     phase: str = ""
     name: str = ""
+    privileged: bool = False
+    """True for a controller that reads the simulator's ground truth (it gets the world)."""
 
     def reset(self, context: ControlContext) -> None:
         """Start a new episode."""

@@ -268,6 +268,11 @@ def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray
 class IKGraspController(Controller):
     """Classical grasp by IK and RRT-Connect, planned at reset (see the module docstring).
 
+    Privileged until can perception lands (#9): it plans on the can's true pose and
+    collision-checks against the world's bodies, so it is handed the world
+    (``privileged = True``). The same planner is registered as ``ik_oracle``, the name it keeps
+    once ``ik`` perceives the can.
+
     ``stats`` (a :class:`GraspStats`, also ``stats.as_dict()``) records ``ik_solve_ms``,
     ``ik_solved`` and ``plan_seconds`` for the eval.
     """
@@ -284,11 +289,15 @@ class IKGraspController(Controller):
         self._k = 0
         self._failure: str | None = None
 
+    privileged = True
+    """Privileged until can perception lands (#9): reads the can's true pose and the world."""
+
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
         world = context.world
         if world is None:
-            raise ValueError("the ik grasp controller needs context.world")
+            raise ValueError(f"the {self.name} grasp controller is privileged and needs "
+                             "context.world")
         self.stats = GraspStats()
         self._k = 0
         planner = GraspPlanner(world, self.config)
@@ -314,3 +323,10 @@ class IKGraspController(Controller):
     @property
     def failure(self) -> str | None:
         return self._failure
+
+
+@register("grasp", "ik_oracle")
+class IKGraspOracle(IKGraspController):
+    """The ``ik`` grasp planned on the can's true pose and the world: a privileged baseline."""
+
+    privileged = True

@@ -97,6 +97,9 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     wall0 = time.perf_counter()
     world = World(scenario.world, gui=gui)
     try:
+        # the sensors' noise has its own stream, so noise settings do not change the episode's
+        # other random choices (start pose, can, wander turns)
+        world.seed_sensors(np.random.default_rng(np.random.SeedSequence([int(seed), 1])))
         world.reset_robot(rng)
         if scenario.world.can.offset == "random":
             world.place_can(world.random_can_offset(rng))

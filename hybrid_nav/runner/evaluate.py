@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from hybrid_nav.controllers.base import ControlContext, available, make_controller
+from hybrid_nav.controllers.base import available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.scenario import load_scenario
 from hybrid_nav.tasks import TASK_IDS
@@ -42,7 +42,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     for ep in bar:
         ep_seed = seed + ep
         obs, info = env.reset(seed=ep_seed)
-        ctrl.reset(ControlContext(np.random.default_rng(ep_seed), getattr(env, "world", None)))
+        ctrl.reset(context_for(ctrl, np.random.default_rng(ep_seed), getattr(env, "world", None)))
         n = 0
         while True:
             obs, _, terminated, truncated, info = env.step(ctrl.act(obs))

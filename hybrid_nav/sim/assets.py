@@ -1,8 +1,17 @@
-"""The robot's URDF: a planar mobile base with a mast, two cameras and a Franka Panda arm.
+"""The robot's URDF: a mobile base with a mast, two cameras and a Franka Panda arm.
 
-The base moves through physics on three virtual joints (``base_x``, ``base_y`` prismatic and
-``base_yaw`` revolute) driven by velocity motors with bounded force, so it stops when it bumps
-into something. The arm is pybullet_data's ``franka_panda/panda.urdf`` merged into the same file
+Two bases (``RobotGeometry.base``):
+
+``planar``
+    The base moves through physics on three virtual joints (``base_x``, ``base_y`` prismatic
+    and ``base_yaw`` revolute) driven by velocity motors with bounded force, so it stops when
+    it bumps into something. No wheels, no slip: fast, for training.
+``diff_drive``
+    A free-floating base on two driven wheels (``wheel_left``, ``wheel_right``, continuous
+    joints on the base's lateral axis) and two ball casters (frictionless spheres fore and
+    aft). The wheels are velocity motors with a bounded torque and rubber friction on the
+    floor, so the base slips when pushed hard or stalled against a wall.
+ The arm is pybullet_data's ``franka_panda/panda.urdf`` merged into the same file
 by a fixed joint (``arm_mount``), so PyBullet and Pinocchio load exactly the same kinematics.
 
 The merged file is generated once per process into a cache directory (its name carries a hash of
@@ -40,6 +49,14 @@ class RobotGeometry:
     forward_camera_height: float = 0.8
     forward_camera_pitch_deg: float = 15.0
     """Downward pitch of the forward camera."""
+    base: str = "planar"
+    """``planar`` (virtual joints) or ``diff_drive`` (two wheels and casters)."""
+    wheel_radius: float = 0.06
+    wheel_track: float = 0.42
+    """Distance between the two wheels' contact points (m)."""
+    wheel_width: float = 0.04
+    caster_x: float = 0.24
+    """Casters at +-caster_x on the base's centre line."""
 
     @property
     def base_top(self) -> float:
@@ -79,11 +96,13 @@ def _box_link(name: str, size: tuple[float, float, float], xyz: tuple[float, flo
     )
 
 
-def _base_urdf(g: RobotGeometry) -> str:
+WHEEL_JOINTS = ("wheel_left", "wheel_right")
+BASES = ("diff_drive", "planar")
+
+
+def _planar_joints() -> list[str]:
     tiny = _inertial(0.5, 1e-3, 1e-3, 1e-3)
-    zc = g.ground_clearance + g.base_height / 2
-    mast_len = g.camera_height - g.base_top
-    parts = [
+    return [
         f'<link name="odom">{_inertial(0.0, 0.0, 0.0, 0.0)}</link>',
         f'<link name="base_x_link">{tiny}</link>',
         f'<link name="base_y_link">{tiny}</link>',
@@ -94,6 +113,46 @@ def _base_urdf(g: RobotGeometry) -> str:
         '<limit lower="-50" upper="50" effort="400" velocity="2"/></joint>',
         '<joint name="base_yaw" type="continuous"><parent link="base_y_link"/>'
         '<child link="base_link"/><axis xyz="0 0 1"/><limit effort="200" velocity="3"/></joint>',
+    ]
+
+
+def _wheels(g: RobotGeometry) -> list[str]:
+    """Two driven wheels (axis = the base's y) and two ball casters, children of base_link."""
+    r, w = g.wheel_radius, g.wheel_width
+    m = 1.5
+    ixx = m * (3 * r * r + w * w) / 12
+    parts = []
+    for name, side in (("left", 1), ("right", -1)):
+        geom = f'<geometry><cylinder radius="{r}" length="{w}"/></geometry>'
+        origin = '<origin rpy="1.5707963 0 0"/>'
+        parts += [
+            f'<link name="wheel_{name}_link">{_inertial(m, ixx, m * r * r / 2, ixx)}'
+            f'<visual>{origin}{geom}<material name="wheel_m"><color rgba="0.1 0.1 0.1 1"/>'
+            f"</material></visual><collision>{origin}{geom}</collision></link>",
+            f'<joint name="wheel_{name}" type="continuous"><parent link="base_link"/>'
+            f'<child link="wheel_{name}_link"/><origin xyz="0 {side * g.wheel_track / 2} {r}"/>'
+            '<axis xyz="0 1 0"/><limit effort="12" velocity="20"/></joint>',
+        ]
+    rc = 0.025
+    for name, x in (("front", g.caster_x), ("rear", -g.caster_x)):
+        geom = f'<geometry><sphere radius="{rc}"/></geometry>'
+        parts += [
+            f'<link name="caster_{name}_link">{_inertial(0.2, 1e-4, 1e-4, 1e-4)}'
+            f"<visual>{geom}</visual><collision>{geom}</collision></link>",
+            f'<joint name="caster_{name}" type="fixed"><parent link="base_link"/>'
+            f'<child link="caster_{name}_link"/><origin xyz="{x} 0 {rc}"/></joint>',
+        ]
+    return parts
+
+
+def _base_urdf(g: RobotGeometry) -> str:
+    tiny = _inertial(0.5, 1e-3, 1e-3, 1e-3)
+    zc = g.ground_clearance + g.base_height / 2
+    mast_len = g.camera_height - g.base_top
+    if g.base not in BASES:
+        raise ValueError(f"unknown base '{g.base}'; expected one of {', '.join(BASES)}")
+    parts = [
+        *(_planar_joints() if g.base == "planar" else []),
         _box_link("base_link", (g.base_length, g.base_width, g.base_height), (0, 0, zc),
                   "0.25 0.27 0.30 1", 30.0),
         f'<link name="mast_link">{_inertial(0.5, 1e-3, 1e-3, 1e-4, mast_len / 2)}'
@@ -113,6 +172,7 @@ def _base_urdf(g: RobotGeometry) -> str:
         f'{g.forward_camera_height}"/></joint>',
         '<joint name="arm_mount" type="fixed"><parent link="base_link"/>'
         f'<child link="panda_link0"/><origin xyz="{g.arm_mount_x} 0 {g.base_top}"/></joint>',
+        *(_wheels(g) if g.base == "diff_drive" else []),
     ]
     return "\n".join(parts)
 

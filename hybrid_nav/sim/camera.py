@@ -113,7 +113,8 @@ class OmniCamera:
         finally:
             robot.set_hidden(False)
         atlas = np.ascontiguousarray(np.concatenate(rgbs, axis=1))
-        pano = cv2.remap(atlas, self.map_x, self.map_y, cv2.INTER_LINEAR)
+        pano = robot.sensors.image_noise(cv2.remap(atlas, self.map_x, self.map_y,
+                                                   cv2.INTER_LINEAR))
         seg_pano = None
         if segmentation:
             seg_atlas = np.concatenate(segs, axis=1)
@@ -148,7 +149,7 @@ class ForwardCamera:
                                self.vfov_deg, segmentation)
         finally:
             robot.set_hidden(False)
-        return Frame(rgb, seg)
+        return Frame(robot.sensors.image_noise(rgb), seg)
 
 
 def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 480) -> np.ndarray:

@@ -271,10 +271,14 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
     n_joints = p.getNumJoints(body, physicsClientId=c)
     info = {j: p.getJointInfo(body, j, physicsClientId=c) for j in range(n_joints)}
     names = {j: inf[12].decode() for j, inf in info.items()}
+    names[-1] = p.getBodyInfo(body, physicsClientId=c)[0].decode()  # the root (diff drive)
     parent = {j: inf[16] for j, inf in info.items()}
+    parent[-1] = -1
     has_col = {j: bool(p.getCollisionShapeData(body, j, physicsClientId=c)) for j in info}
 
     def col_parent(link: int) -> int:
+        if link < 0:
+            return -2
         q = parent[link]
         while q >= 0 and not has_col.get(q, False):
             q = parent[q]

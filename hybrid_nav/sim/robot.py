@@ -1,15 +1,21 @@
 """The mobile manipulator: base driven by velocity commands, bumper, range rays, arm and gripper.
 
-All of the robot's PyBullet calls live here. The base is commanded in its own frame
-(forward speed ``v`` in m/s, turn rate ``omega`` in rad/s); the velocity motors of the virtual
-planar joints have bounded force, so the robot stops when it bumps into an obstacle and the
-bumper reports the contact.
+All of the robot's PyBullet calls live here and in :mod:`hybrid_nav.sim.sensors`. The base is
+commanded in its own frame (forward speed ``v`` in m/s, turn rate ``omega`` in rad/s):
+
+* ``planar``: the velocity motors of the virtual planar joints have bounded force, so the robot
+  stops when it bumps into an obstacle and the bumper reports the contact;
+* ``diff_drive``: the command becomes two wheel speeds ``(v -+ omega * track / 2) / r``, tracked
+  by velocity motors with a bounded torque (:attr:`Robot.WHEEL_TORQUE`); the wheels grip the
+  floor by friction, so a stalled or pushed base slips and its encoders (the odometry) drift.
+
+:meth:`Robot.pose` is the simulator's truth (for scoring, cameras' placement and figures); the
+robot's decision path reads :attr:`Robot.sensors` (:class:`~hybrid_nav.sim.sensors.BodySensors`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
@@ -19,8 +25,18 @@ from hybrid_nav.sim.assets import (
     FINGER_JOINTS,
     GEOMETRY,
     PANDA_JOINTS,
+    WHEEL_JOINTS,
     RobotGeometry,
     robot_urdf_path,
+)
+from hybrid_nav.sim.sensors import (
+    NO_NOISE,
+    BodySensors,
+    BumperContact,
+    GripperReading,
+    RangeReading,
+    SensorNoise,
+    _Layout,
 )
 
 # A stowed arm pose: hand folded above the base, clear of the mast and the cameras' views.
@@ -29,13 +45,7 @@ FINGER_OPEN = 0.04
 FINGER_CLOSED = 0.0
 
 
-@dataclass
-class RangeReading:
-    """Distances (m) along horizontal rays from the base, at bearings in degrees (robot frame)."""
-
-    bearings_deg: np.ndarray
-    distances: np.ndarray
-    max_range: float
+__all__ = ["ARM_STOW", "BumperContact", "GripperReading", "RangeReading", "Robot", "SensorNoise"]
 
 
 class Robot:
@@ -43,15 +53,24 @@ class Robot:
 
     MAX_SPEED = 0.8  # m/s
     MAX_TURN = 1.5  # rad/s
-    RAY_BEARINGS_DEG = np.arange(-90.0, 91.0, 10.0)
-    RAY_RANGE = 2.0
+    RAY_BEARINGS_DEG = BodySensors.RAY_BEARINGS_DEG
+    RAY_RANGE = BodySensors.RAY_RANGE
+    WHEEL_TORQUE = 8.0
+    """Torque limit of each wheel motor (N m): about 130 N of traction per wheel, 2.6 m/s^2
+    for the 60 kg robot."""
+    WHEEL_FRICTION = 1.0
+    """Tyres on a smooth floor: PyBullet multiplies the two bodies' coefficients, 0.5 on the
+    0.5 floor; about 115 N of grip per wheel, less than the motor's 133 N, so a stalled wheel
+    spins (and its encoder counts travel that did not happen)."""
 
-    def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY) -> None:
+    def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY,
+                 noise: SensorNoise = NO_NOISE, rng: np.random.Generator | None = None) -> None:
         self.client = client
         self.geometry = geometry
+        self.planar = geometry.base == "planar"
         self.urdf_path = robot_urdf_path(geometry)
         self.body = p.loadURDF(
-            self.urdf_path, basePosition=[0, 0, 0], useFixedBase=True,
+            self.urdf_path, basePosition=[0, 0, 0], useFixedBase=self.planar,
             flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client,
         )
         self.joint_index: dict[str, int] = {}
@@ -60,10 +79,11 @@ class Robot:
             info = p.getJointInfo(self.body, j, physicsClientId=client)
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
-        self.base_joints = [self.joint_index[n] for n in BASE_JOINTS]
+        self.base_joints = ([self.joint_index[n] for n in BASE_JOINTS] if self.planar else [])
+        self.wheel_joints = ([] if self.planar else [self.joint_index[n] for n in WHEEL_JOINTS])
         self.arm_joints = [self.joint_index[n] for n in PANDA_JOINTS]
         self.finger_joints = [self.joint_index[n] for n in FINGER_JOINTS]
-        self.base_link = self.link_index["base_link"]
+        self.base_link = self.link_index.get("base_link", -1)  # the root on a diff drive
         self.omni_link = self.link_index["omni_camera_link"]
         self.forward_link = self.link_index["forward_camera_link"]
         self.hand_link = self.link_index["panda_hand"]
@@ -85,14 +105,49 @@ class Robot:
             v[1]: v[7] for v in p.getVisualShapeData(self.body, physicsClientId=client)
         }
         self._hidden = False
+        self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1,
+                                                        physicsClientId=client)[3])
+        if not self.planar:
+            self._setup_wheels()
+        g = geometry
+        self.sensors = BodySensors(_Layout(
+            client, self.body, self.base_link, self.base_joints, self.wheel_joints,
+            self.arm_joints, self.finger_joints, g.base_length / 2, g.base_width / 2,
+            g.ground_clearance + g.base_height * 0.5, g.wheel_radius, g.wheel_track,
+            self._inertial_offset, self.planar), noise, rng)
+        """The robot's own sensors: the only thing its decision path reads."""
         self.reset_pose(0.0, 0.0, 0.0)
 
-    # ------------------------------------------------------------------------------- base
-    def reset_pose(self, x: float, y: float, yaw: float, arm: np.ndarray | None = None) -> None:
-        """Teleport the base (and put the arm in ``arm`` or the stowed pose), at rest."""
+    def _setup_wheels(self) -> None:
         c = self.client
-        for j, val in zip(self.base_joints, (x, y, yaw), strict=True):
-            p.resetJointState(self.body, j, val, 0.0, physicsClientId=c)
+        for j in self.wheel_joints:
+            p.changeDynamics(self.body, j, lateralFriction=self.WHEEL_FRICTION,
+                             rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
+            p.changeDynamics(self.body, j, jointDamping=0.0, physicsClientId=c)
+        for name in ("caster_front_link", "caster_rear_link"):
+            # a ball caster: rolls freely in every direction
+            p.changeDynamics(self.body, self.link_index[name], lateralFriction=0.0,
+                             rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
+
+    # ------------------------------------------------------------------------------- base
+    def reset_pose(self, x: float, y: float, yaw: float, arm: np.ndarray | None = None,
+                   reset_odometry: bool = True) -> None:
+        """Teleport the base (and put the arm in ``arm`` or the stowed pose), at rest.
+
+        The odometry starts afresh at (0, 0, 0) unless ``reset_odometry`` is False (a kidnapped
+        robot does not know it was moved)."""
+        c = self.client
+        if self.planar:
+            for j, val in zip(self.base_joints, (x, y, yaw), strict=True):
+                p.resetJointState(self.body, j, val, 0.0, physicsClientId=c)
+        else:
+            orn = p.getQuaternionFromEuler([0.0, 0.0, yaw])
+            rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            com = np.array([x, y, 0.0]) + rot @ np.asarray(self._inertial_offset)
+            p.resetBasePositionAndOrientation(self.body, com.tolist(), orn, physicsClientId=c)
+            p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            for j in self.wheel_joints:
+                p.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=c)
         q = ARM_STOW if arm is None else arm
         for j, val in zip(self.arm_joints, q, strict=True):
             p.resetJointState(self.body, j, float(val), 0.0, physicsClientId=c)
@@ -101,13 +156,23 @@ class Robot:
         self.drive(0.0, 0.0)
         self.set_arm_targets(q)
         self.set_gripper(FINGER_OPEN)
+        if reset_odometry:
+            self.sensors.reset_odometry()
 
     def drive(self, v: float, omega: float) -> None:
         """Command forward speed ``v`` (m/s) and turn rate ``omega`` (rad/s) in the base frame."""
         v = float(np.clip(v, -self.MAX_SPEED, self.MAX_SPEED))
         omega = float(np.clip(omega, -self.MAX_TURN, self.MAX_TURN))
-        yaw = self.pose()[2]
         c = self.client
+        if not self.planar:
+            g = self.geometry
+            half = 0.5 * g.wheel_track * omega
+            targets = [(v - half) / g.wheel_radius, (v + half) / g.wheel_radius]
+            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
+                                        targetVelocities=targets,
+                                        forces=[self.WHEEL_TORQUE] * 2, physicsClientId=c)
+            return
+        yaw = self.pose()[2]
         p.setJointMotorControlArray(
             self.body, self.base_joints, p.VELOCITY_CONTROL,
             targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), omega],
@@ -115,47 +180,39 @@ class Robot:
         )
 
     def pose(self) -> tuple[float, float, float]:
-        """Base pose ``(x, y, yaw)`` in the world (metres, radians)."""
-        states = p.getJointStates(self.body, self.base_joints, physicsClientId=self.client)
-        x, y, yaw = (s[0] for s in states)
-        return float(x), float(y), float(math.atan2(math.sin(yaw), math.cos(yaw)))
+        """Ground truth: base pose ``(x, y, yaw)`` in the world (metres, radians)."""
+        return self.sensors._frame()
 
     def velocity(self) -> tuple[float, float, float]:
-        """World-frame base velocity ``(vx, vy, omega)``."""
-        states = p.getJointStates(self.body, self.base_joints, physicsClientId=self.client)
-        return tuple(float(s[1]) for s in states)  # type: ignore[return-value]
+        """Ground truth: world-frame base velocity ``(vx, vy, omega)``."""
+        if self.planar:
+            states = p.getJointStates(self.body, self.base_joints, physicsClientId=self.client)
+            return tuple(float(s[1]) for s in states)  # type: ignore[return-value]
+        lin, ang = p.getBaseVelocity(self.body, physicsClientId=self.client)
+        return float(lin[0]), float(lin[1]), float(ang[2])
+
+    def odometry(self) -> tuple[float, float, float]:
+        """The wheel odometry's pose estimate (odometry frame: (0, 0, 0) where it was reset)."""
+        return self.sensors.odometry.pose()
+
+    def update_sensors(self, dt: float) -> None:
+        """Read the wheel encoders (the world calls this after every physics step)."""
+        self.sensors.update(dt)
+
+    def bumper_contacts(self) -> list[BumperContact]:
+        """The bumper as the robot feels it: contact points and directions, no body ids."""
+        return self.sensors.bumper()
 
     def bumper(self, ignore: set[int] | None = None) -> list[int]:
-        """Bodies touching the base (the bumper), excluding ``ignore``."""
+        """Ground truth: bodies touching the base, excluding ``ignore`` (for scoring/rewards)."""
         pts = p.getContactPoints(bodyA=self.body, linkIndexA=self.base_link,
                                  physicsClientId=self.client)
         ignore = ignore or set()
         return sorted({pt[2] for pt in pts if pt[2] != self.body and pt[2] not in ignore})
 
     def ranges(self) -> RangeReading:
-        """Cast horizontal rays from the base edge at bearings :attr:`RAY_BEARINGS_DEG`."""
-        x, y, yaw = self.pose()
-        g = self.geometry
-        z = g.ground_clearance + g.base_height * 0.5
-        starts, ends = [], []
-        r0 = 0.5 * min(g.base_length, g.base_width) - 0.01
-        for b in np.radians(self.RAY_BEARINGS_DEG):
-            a = yaw + b
-            d = np.array([math.cos(a), math.sin(a), 0.0])
-            # start just inside the base outline along the ray
-            s = np.array([x, y, z]) + d * self._edge_distance(b, r0)
-            starts.append(s.tolist())
-            ends.append((s + d * self.RAY_RANGE).tolist())
-        hits = p.rayTestBatch(starts, ends, physicsClientId=self.client)
-        dist = np.array([h[2] * self.RAY_RANGE if h[0] >= 0 else self.RAY_RANGE for h in hits])
-        return RangeReading(self.RAY_BEARINGS_DEG.copy(), dist, self.RAY_RANGE)
-
-    def _edge_distance(self, bearing: float, fallback: float) -> float:
-        hx, hy = self.geometry.base_length / 2 + 0.005, self.geometry.base_width / 2 + 0.005
-        c, s = abs(math.cos(bearing)), abs(math.sin(bearing))
-        tx = hx / c if c > 1e-6 else math.inf
-        ty = hy / s if s > 1e-6 else math.inf
-        return min(tx, ty) if min(tx, ty) < math.inf else fallback
+        """Cast horizontal rays from the base edge at :attr:`RAY_BEARINGS_DEG` (with noise)."""
+        return self.sensors.ranges()
 
     # ------------------------------------------------------------------------------- arm
     def arm_q(self) -> np.ndarray:
@@ -182,8 +239,16 @@ class Robot:
         states = p.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)
         return float(sum(s[0] for s in states))
 
+    def gripper(self) -> GripperReading:
+        """The gripper's own sensors: width and finger motor forces."""
+        return self.sensors.gripper()
+
     def link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
         """World pose of a link's URDF frame: position and quaternion (x, y, z, w)."""
+        if link == -1:
+            pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+            rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            return np.asarray(pos) - rot @ np.asarray(self._inertial_offset), np.asarray(orn)
         st = p.getLinkState(self.body, link, computeForwardKinematics=True,
                             physicsClientId=self.client)
         return np.array(st[4]), np.array(st[5])
@@ -192,7 +257,7 @@ class Robot:
         return self.link_pose(self.link_index["panda_link0"])
 
     def finger_contacts(self, body: int) -> int:
-        """Number of fingers touching ``body``."""
+        """Ground truth: number of fingers touching ``body`` (for scoring)."""
         n = 0
         for link in self.finger_links:
             if p.getContactPoints(bodyA=self.body, bodyB=body, linkIndexA=link,

@@ -9,14 +9,16 @@ default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulati
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as p
 
 from hybrid_nav.perception.colours import resolve_colour
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sim.sensors import SensorNoise
 
 CAN_RADIUS = 0.03
 CAN_HEIGHT = 0.12
@@ -100,7 +102,10 @@ class World:
         self.table = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg),
                                 t.size[0], t.size[1], t.size[2])
         self._build_static()
-        self.robot = Robot(c)
+        rs = spec.robot
+        self.robot = Robot(c, replace(GEOMETRY, base=rs.base),
+                           SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
+                           np.random.default_rng(0))
         self.steps = 0
         offset = spec.can.offset
         self._can_offset = (0.15, 0.0) if offset == "random" else tuple(offset)
@@ -231,9 +236,15 @@ class World:
         return self.steps * self.dt
 
     def step(self, n: int = 1) -> None:
+        robot = self.robot
         for _ in range(n):
             p.stepSimulation(physicsClientId=self.client)
+            robot.update_sensors(self.dt)  # the wheel encoders tick with the physics
         self.steps += n
+
+    def seed_sensors(self, rng: np.random.Generator) -> None:
+        """Draw the robot's sensor noise (and its wheel miscalibration) from ``rng``."""
+        self.robot.sensors.reseed(rng)
 
     def reset_clock(self) -> None:
         self.steps = 0

@@ -96,6 +96,11 @@ class _BaseNavEnv(gym.Env):
 
     uses_forward_camera = False
 
+    def _seed_sensors(self, seed: int | None) -> None:
+        """Sensor noise from its own stream of the episode seed (start poses unchanged)."""
+        if seed is not None:
+            self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
+
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             return self.sensors.omni.render().rgb
@@ -125,6 +130,7 @@ class ApproachEnv(_BaseNavEnv):
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        self._seed_sensors(seed)
         rng = self.np_random
         w = self.world
         w.place_can()
@@ -190,6 +196,7 @@ class DockEnv(_BaseNavEnv):
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        self._seed_sensors(seed)
         w = self.world
         w.place_can()
         pose = (options or {}).get("pose")
@@ -214,7 +221,7 @@ class DockEnv(_BaseNavEnv):
 
     def _info(self) -> dict[str, Any]:
         along, lateral, yaw = docking_error(self.world)
-        touching = self.world.bodies.table in self._percept.bumper
+        touching = self.world.bodies.table in self.world.robot.bumper()  # truth, for the reward
         return {"is_success": bool(is_docked(self.world) and touching),
                 "distance_m": math.hypot(along, lateral), "heading_error_deg": math.degrees(yaw),
                 "touching": touching}

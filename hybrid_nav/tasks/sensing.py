@@ -30,7 +30,7 @@ import numpy as np
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
-from hybrid_nav.sim.robot import RangeReading
+from hybrid_nav.sim.robot import BumperContact, RangeReading
 from hybrid_nav.sim.world import World
 
 APPROACH_OBS_DIM = 6 + 19 + 1
@@ -39,11 +39,15 @@ DOCK_OBS_DIM = 6
 
 @dataclass
 class NavPercept:
-    """One sensing step: omnidirectional landmark, range rays, bumper, simulated time."""
+    """One sensing step: omnidirectional landmark, range rays, bumper, simulated time.
+
+    ``bumper`` holds the base's contacts as the robot feels them (point and direction in the
+    robot frame, :class:`~hybrid_nav.sim.sensors.BumperContact`), never which body touched it.
+    """
 
     landmark: LandmarkObservation
     ranges: RangeReading
-    bumper: list[int]
+    bumper: list[BumperContact]
     time: float
     panorama: np.ndarray | None = None
     forward: LandmarkObservation | None = None
@@ -56,6 +60,8 @@ class NavSensors:
     def __init__(self, world: World, ground_truth: bool = False) -> None:
         self.world = world
         self.ground_truth = ground_truth
+        self.last_omni_frame = None
+        self.last_forward_frame = None
         self.omni = OmniCamera(world.robot)
         self.forward = ForwardCamera(world.robot)
         g = world.robot.geometry
@@ -73,23 +79,26 @@ class NavSensors:
         """Render and detect (omni camera, and the forward camera when ``forward``), cast the
         range rays and read the bumper."""
         w = self.world
+        frame = self.omni.render(segmentation=self.ground_truth)
+        self.last_omni_frame = frame
         if self.ground_truth:
-            landmark = self._ground_truth_landmark()
-            pano = None
+            landmark = self._ground_truth_landmark(frame.segmentation)
         else:
-            frame = self.omni.render()
             landmark = self.detector.detect(frame.rgb)
-            pano = frame.rgb if keep_image else None
+        pano = frame.rgb if keep_image else None
         fwd = self.forward_landmark() if forward else None
-        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper(), w.time, pano, fwd)
+        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper_contacts(), w.time, pano,
+                          fwd)
 
-    def _ground_truth_landmark(self) -> LandmarkObservation:
-        """The landmark as a perfect detector would report it (for ablations)."""
+    def _ground_truth_landmark(self, segmentation: np.ndarray) -> LandmarkObservation:
+        """The landmark as a perfect detector would report it (for ablations): seen when its
+        plate shows in the rendered panorama's segmentation mask (so not through the hood or
+        an obstacle), then with the true bearing and range."""
         w = self.world
-        bearing, dist = w.landmark_bearing()
-        visible = in_front_of_table(w) and abs(bearing) <= 180
-        if not visible:
+        pixels = int(np.count_nonzero(segmentation == w.bodies.landmark))
+        if pixels == 0:
             return LandmarkObservation.not_seen()
+        bearing, dist = w.landmark_bearing()
         obs = LandmarkObservation.not_seen()
         obs.in_sight = True
         obs.bearing_deg = bearing
@@ -97,10 +106,13 @@ class NavSensors:
         obs.elevation_deg = math.degrees(math.atan2(w.landmark_centre[2] - cam_z, dist))
         obs.range_m = dist
         obs.apparent_size = 0.05 / max(dist, 0.3) ** 2
+        obs.pixels = pixels
         return obs
 
     def forward_landmark(self) -> LandmarkObservation:
-        return self.forward_detector.detect(self.forward.render().rgb)
+        frame = self.forward.render()
+        self.last_forward_frame = frame
+        return self.forward_detector.detect(frame.rgb)
 
 
 def approach_observation(percept: NavPercept) -> np.ndarray:

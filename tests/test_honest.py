@@ -1,0 +1,316 @@
+"""The honest decision path and the wheeled base: wheel odometry that drifts, slip, bumper
+direction, the grasp check from the gripper, the sensor facade, the segmentation-mask ground
+truth and the scenario keys ``world.robot.base`` / ``world.robot.noise``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import pytest
+from py_trees.common import Status
+
+from hybrid_nav.behaviours import SimEpisode, make, reset_blackboard
+from hybrid_nav.behaviours.context import apply_grasp_action, front_contact, grasp_observation
+from hybrid_nav.controllers.base import context_for, is_privileged, make_controller
+from hybrid_nav.scenario import ScenarioError, WorldSpec, load_scenario, parse_scenario
+from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, Robot
+from hybrid_nav.sim.world import Bodies, World
+from hybrid_nav.tasks.sensing import NavSensors
+
+
+def _world(base: str = "diff_drive", **noise: float) -> World:
+    spec = WorldSpec()
+    spec.robot.base = base
+    for k, v in noise.items():
+        setattr(spec.robot.noise, k, v)
+    return World(spec)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _relative(p0: tuple[float, float, float], p1: tuple[float, float, float]
+              ) -> tuple[float, float, float]:
+    """``p1`` in the frame of ``p0``."""
+    c, s = math.cos(p0[2]), math.sin(p0[2])
+    dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+    return c * dx + s * dy, -s * dx + c * dy, _wrap(p1[2] - p0[2])
+
+
+# ------------------------------------------------------------------------------ wheel odometry
+def test_diff_drive_odometry_drifts_but_tracks() -> None:
+    with _world("diff_drive", odometry=0.02) as w:
+        w.seed_sensors(np.random.default_rng(5))
+        r = w.robot
+        r.reset_pose(-1.5, -1.5, 0.0)
+        w.step(30)
+        r.sensors.reset_odometry()
+        true0 = r.pose()
+        # a loop: ahead, turn, ahead, turn, ahead (about 3.5 m and 200 degrees)
+        for v, om, secs in ((0.5, 0.0, 3.0), (0.0, 1.0, 1.5), (0.5, 0.0, 2.0),
+                            (0.2, 0.6, 2.0), (0.4, 0.0, 1.5)):
+            for _ in range(int(secs * 120)):
+                r.drive(v, om)
+                w.step(1)
+        truth = _relative(true0, r.pose())
+        odom = r.odometry()
+        err = math.hypot(truth[0] - odom[0], truth[1] - odom[1])
+        travelled = r.sensors.odometry.distance
+        assert travelled > 3.0
+        assert err > 0.005, "noisy encoders should not reproduce the true pose exactly"
+        assert err < 0.1 * travelled, (truth, odom)
+        assert abs(_wrap(truth[2] - odom[2])) < math.radians(10)
+
+
+def test_odometry_is_not_the_simulator_pose() -> None:
+    """The odometry frame starts at (0, 0, 0) wherever the robot is put down."""
+    with _world("planar") as w:
+        w.robot.reset_pose(1.0, -2.0, 1.0)
+        w.step(5)
+        assert np.allclose(w.robot.odometry(), 0.0, atol=1e-3)
+
+
+def test_diff_drive_slips_when_pushed_and_when_stalled() -> None:
+    with _world("diff_drive", odometry=0.0) as w:
+        r = w.robot
+        r.reset_pose(-1.5, -1.5, 0.0)
+        w.step(30)
+        r.sensors.reset_odometry()
+        before = r.pose()
+        # a hard sideways shove (wheels holding still): the tyres slide, the encoders see nothing
+        for _ in range(36):
+            r.drive(0.0, 0.0)
+            p.applyExternalForce(r.body, -1, [0.0, 900.0, 0.0], [0.0, 0.0, 0.0],
+                                 p.LINK_FRAME, physicsClientId=w.client)
+            w.step(1)
+        w.step(60)
+        moved = _relative(before, r.pose())
+        assert abs(moved[1]) > 0.03
+        assert math.hypot(*r.odometry()[:2]) < 0.01
+        # stalled against the wall: the wheels spin, the base stays, the odometry runs on
+        half = r.geometry.base_length / 2
+        r.reset_pose(3.0 - half - 0.05, 0.0, 0.0)  # 5 cm from the east wall, facing it
+        w.step(30)
+        x0 = r.pose()[0]
+        for _ in range(360):
+            r.drive(0.6, 0.0)
+            w.step(1)
+        moved = r.pose()[0] - x0
+        assert moved < 0.08
+        assert r.odometry()[0] > moved + 0.1  # travel that did not happen
+
+
+# ------------------------------------------------------------------------------ bumper
+@pytest.mark.parametrize("base", ["planar", "diff_drive"])
+def test_bumper_reports_where_the_base_was_hit_from(base: str) -> None:
+    with _world(base) as w:
+        r = w.robot
+        t = w.table
+        half = r.geometry.base_length / 2
+        r.reset_pose(t.x - t.depth / 2 - half - 0.15, t.y, 0.0)  # facing the table's front
+        w.step(10)
+        for _ in range(180):
+            r.drive(0.3, 0.0)
+            w.step(1)
+        contacts = r.bumper_contacts()
+        assert contacts and front_contact(contacts, half)
+        assert all(abs(c.bearing_deg) < 20 for c in contacts)
+        assert not hasattr(contacts[0], "body")
+        # backing into the table: hit from behind
+        r.reset_pose(t.x - t.depth / 2 - half - 0.15, t.y, math.pi)
+        w.step(10)
+        for _ in range(180):
+            r.drive(-0.3, 0.0)
+            w.step(1)
+        contacts = r.bumper_contacts()
+        assert contacts and not front_contact(contacts, half)
+        assert all(abs(c.bearing_deg) > 160 for c in contacts)
+
+
+# ------------------------------------------------------------------------------ both bases
+def test_diff_drive_cameras_and_rays_work() -> None:
+    with _world("diff_drive") as w:
+        r = w.robot
+        r.reset_pose(0.0, 0.0, 0.0)  # facing the table at x = 2 (lecture defaults)
+        w.step(30)
+        percept = NavSensors(w).sense(forward=True)
+        assert percept.landmark.in_sight and abs(percept.landmark.bearing_deg) < 5
+        assert percept.forward is not None and percept.forward.in_sight
+        front = percept.ranges.distances[np.abs(percept.ranges.bearings_deg) < 1][0]
+        face = w.table.x - w.table.depth / 2 - r.geometry.base_length / 2
+        assert abs(front - face) < 0.05
+
+
+# ------------------------------------------------------------------------------ VerifyLift
+def _docked_episode(base: str) -> tuple[World, SimEpisode]:
+    w = _world(base)
+    r = w.robot
+    r.reset_pose(*w.table.docked_pose(r.geometry.base_length / 2), arm=ARM_STOW)
+    w.place_can((0.15, 0.05))
+    w.step(30)
+    ctx = SimEpisode(w, {"grasp": "ik"}, np.random.default_rng(0))
+    reset_blackboard(ctx)
+    return w, ctx
+
+
+def _verify(ctx: SimEpisode, ticks: int = 60) -> Status:
+    b = make("verify_lift", timeout_s=3.0)
+    for _ in range(ticks):
+        b.tick_once()
+        if b.status in (Status.SUCCESS, Status.FAILURE):
+            return b.status
+        ctx.advance(0.1)
+    return b.status
+
+
+def test_verify_lift_from_the_gripper_real_lift_succeeds() -> None:
+    w, ctx = _docked_episode("diff_drive")
+    try:
+        ctrl = ctx.controller("grasp")
+        ctrl.reset(ctx.control_context(ctrl))
+        assert ctrl.plan is not None
+        while not ctrl.done:
+            apply_grasp_action(w, ctrl.act(grasp_observation(w)))
+            w.step(6)
+        assert w.can_lift_height() > 0.05  # the scorer agrees
+        assert _verify(ctx) == Status.SUCCESS
+    finally:
+        w.close()
+        reset_blackboard(None)
+
+
+def test_verify_lift_from_the_gripper_empty_close_fails() -> None:
+    w, ctx = _docked_episode("planar")
+    try:
+        w.place_can((0.15, 0.38))  # out of the hand's way
+        w.robot.set_gripper(FINGER_CLOSED)
+        w.step(60)
+        assert w.robot.gripper().width < 0.005  # closed fully: nothing between the fingers
+        assert _verify(ctx) == Status.FAILURE
+        from py_trees.blackboard import Blackboard
+
+        assert Blackboard.get("/failure") == "GRASP_SLIPPED"
+    finally:
+        w.close()
+        reset_blackboard(None)
+
+
+# ------------------------------------------------------------------------------ the facade
+def _reachable(root: object, limit: int = 20000) -> list[object]:
+    """Everything reachable from ``root`` through attributes, slots, containers, closures and
+    bound methods (what a controller could get at without importing the simulator)."""
+    seen: set[int] = set()
+    out: list[object] = []
+    stack = [root]
+    while stack and len(out) < limit:
+        obj = stack.pop()
+        if id(obj) in seen or isinstance(obj, (int, float, str, bytes, bool, type(None))):
+            continue
+        seen.add(id(obj))
+        out.append(obj)
+        if isinstance(obj, np.ndarray) or isinstance(obj, type):
+            continue
+        if isinstance(obj, dict):
+            stack.extend(obj.values())
+            continue
+        if isinstance(obj, (list, tuple, set, frozenset)):
+            stack.extend(obj)
+            continue
+        for name in getattr(type(obj), "__slots__", ()):
+            if hasattr(obj, name):
+                stack.append(getattr(obj, name))
+        if hasattr(obj, "__dict__"):
+            stack.extend(vars(obj).values())
+        for attr in ("__self__", "__closure__", "__func__", "cell_contents"):
+            if hasattr(obj, attr):
+                stack.append(getattr(obj, attr))
+        for name in dir(type(obj)):  # bound methods of the object
+            if not name.startswith("__"):
+                try:
+                    val = getattr(obj, name)
+                except Exception:  # noqa: BLE001 - a property may refuse
+                    continue
+                if callable(val):
+                    stack.append(val)
+    return out
+
+
+def test_facade_hides_the_world_from_non_privileged_controllers() -> None:
+    with _world("planar") as w:
+        ctx = SimEpisode(w, {"approach": "scripted", "grasp": "ik"}, np.random.default_rng(0))
+        ctx.sense(forward=True)
+        ctrl = ctx.controller("approach")
+        assert not is_privileged(ctrl)
+        cc = ctx.control_context(ctrl)
+        assert cc.world is None
+        reach = _reachable(cc)
+        banned = (World, Robot, Bodies, SimEpisode, NavSensors)
+        assert not [o for o in reach if isinstance(o, banned)]
+        # but it does read the robot's sensors
+        s = cc.sensors
+        assert s.ranges().distances.shape == (19,)
+        assert s.omni_landmark() is not None and s.forward_landmark() is not None
+        assert s.omni_frame() is not None and s.omni_frame().rgb.ndim == 3
+        assert len(s.arm_q()) == 7 and s.gripper().width > 0.07
+        assert Path(s.arm_urdf).exists()
+        assert not hasattr(s, "world") and not hasattr(s, "robot")
+        with pytest.raises(AttributeError):
+            s.world = w  # slots: nothing can be hung on the facade either
+        # the evaluation path builds the same context
+        assert context_for(ctrl, np.random.default_rng(0), w).world is None
+        # a privileged controller (the grasp planner, until #9) does get the world
+        ik = ctx.controller("grasp")
+        assert is_privileged(ik) and ctx.control_context(ik).world is w
+        oracle = make_controller("grasp", "ik_oracle")
+        assert is_privileged(oracle) and context_for(oracle, np.random.default_rng(0),
+                                                     w).world is w
+
+
+# ------------------------------------------------------------------------------ ground truth
+def test_ground_truth_ablation_respects_occlusion() -> None:
+    spec = WorldSpec.model_validate({"obstacles": [{"position": [0.6, 0.0],
+                                                    "size": [0.3, 1.0, 1.6]}]})
+    spec.robot.base = "planar"
+    with World(spec) as w:
+        gt = NavSensors(w, ground_truth=True)
+        r = w.robot
+        r.reset_pose(-0.5, 0.0, 0.0)  # the tall box stands between the robot and the landmark
+        w.step(2)
+        assert not gt.sense().landmark.in_sight
+        r.reset_pose(0.3, 1.3, -0.5)  # off to the side, a clear view of the table's front
+        w.step(2)
+        seen = gt.sense().landmark
+        assert seen.in_sight and seen.pixels > 0
+        bearing, _ = w.landmark_bearing()
+        assert abs(seen.bearing_deg - bearing) < 1e-6
+        r.reset_pose(2.9 - 0.35, 0.0, math.pi)  # behind the table: the hood hides the plate
+        w.step(2)
+        assert not gt.sense().landmark.in_sight
+
+
+# ------------------------------------------------------------------------------ scenario keys
+def test_scenario_base_and_noise_keys(tmp_path: Path) -> None:
+    ok = parse_scenario({"world": {"robot": {"base": "diff_drive",
+                                             "noise": {"rays_m": 0.0, "image": 1.5}}}})
+    assert ok.world.robot.base == "diff_drive"
+    assert ok.world.robot.noise.rays_m == 0.0 and ok.world.robot.noise.odometry == 0.01
+    cases = [
+        ("world:\n  robot:\n    base: tank\n", "world.robot.base (line 3): expected "
+         "'diff_drive' or 'planar', got string 'tank'"),
+        ("world:\n  robot:\n    noise: {rays_m: -0.1}\n", "world.robot.noise.rays_m (line 3)"),
+        ("world:\n  robot:\n    noise:\n      odometry: true\n",
+         "world.robot.noise.odometry (line 4): expected a number, got boolean true"),
+        ("world:\n  robot:\n    noise: {wheels: 1}\n",
+         "world.robot.noise.wheels (line 3): unknown key"),
+    ]
+    for text, expected in cases:
+        path = tmp_path / "bad.yaml"
+        path.write_text(text)
+        with pytest.raises(ScenarioError) as exc:
+            load_scenario(path)
+        msg = str(exc.value)
+        assert "\n" not in msg and msg.startswith(str(path)) and expected in msg, msg
