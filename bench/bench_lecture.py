@@ -5,7 +5,7 @@ camera every 10 Hz tick) for ``--episodes`` random starts derived from ``--seed`
 JSON line on stdout (the progress bar goes to stderr). Targets: success >= 0.95, median
 real-time factor >= 10.
 
-    python bench/bench_lecture.py --episodes 50 --seed 0
+    python bench/bench_lecture.py --episodes 50 --seed 0 [--base diff_drive] [--no-noise]
 """
 
 from __future__ import annotations
@@ -31,8 +31,16 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="also write the run outputs here")
+    ap.add_argument("--base", choices=["diff_drive", "planar"], default=None,
+                    help="override world.robot.base")
+    ap.add_argument("--no-noise", action="store_true", help="switch the sensor noise off")
     args = ap.parse_args(argv)
     scenario = load_scenario(args.scenario)
+    robot = scenario.world.robot
+    if args.base is not None:
+        robot.base = args.base
+    if args.no_noise:
+        robot.noise.rays_m = robot.noise.image = robot.noise.odometry = 0.0
     t0 = time.perf_counter()
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=args.out,
                        record_ticks=args.out is not None, plots=args.out is not None)
@@ -43,7 +51,8 @@ def main(argv=None) -> int:
     failures = collections.Counter(e["failure"] for e in eps if not e["success"])
     print(json.dumps({
         "bench": "lecture_end_to_end", "scenario": scenario.name, "episodes": len(eps),
-        "seed": args.seed, "success_rate": doc["success_rate"],
+        "seed": args.seed, "base": robot.base, "noise": robot.noise.model_dump(),
+        "success_rate": doc["success_rate"],
         "median_real_time_factor": round(statistics.median(rtf), 2),
         "min_real_time_factor": round(min(rtf), 2),
         "median_sim_seconds_success": round(statistics.median(sim), 2) if sim else None,

@@ -93,7 +93,7 @@ def test_diff_drive_slips_when_pushed_and_when_stalled() -> None:
         assert math.hypot(*r.odometry()[:2]) < 0.01
         # stalled against the wall: the wheels spin, the base stays, the odometry runs on
         half = r.geometry.base_length / 2
-        r.reset_pose(3.0 - half - 0.05, 0.0, 0.0)  # 5 cm from the east wall, facing it
+        r.reset_pose(3.0 - half - 0.02, 0.0, 0.0)  # 2 cm from the east wall, facing it
         w.step(30)
         x0 = r.pose()[0]
         for _ in range(360):
@@ -101,7 +101,7 @@ def test_diff_drive_slips_when_pushed_and_when_stalled() -> None:
             w.step(1)
         moved = r.pose()[0] - x0
         assert moved < 0.08
-        assert r.odometry()[0] > moved + 0.1  # travel that did not happen
+        assert r.odometry()[0] > moved + 1.0  # travel that did not happen
 
 
 # ------------------------------------------------------------------------------ bumper

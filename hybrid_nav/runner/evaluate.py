@@ -19,16 +19,16 @@ from tqdm import tqdm
 
 from hybrid_nav.controllers.base import available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
-from hybrid_nav.scenario import load_scenario
+from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
-             scenario: str | None = None, progress: bool = True) -> dict[str, Any]:
+             scenario: str | Scenario | None = None, progress: bool = True) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller``; return the summary."""
     kwargs: dict[str, Any] = {}
     if scenario is not None:
-        world = load_scenario(scenario).world
+        world = (scenario if isinstance(scenario, Scenario) else load_scenario(scenario)).world
         kwargs["world_spec" if task in ("reach", "grasp") else "scenario"] = world
     env = gym.make(TASK_IDS[task], **kwargs).unwrapped
     ctrl = make_controller(task, controller)

@@ -57,6 +57,9 @@ class RobotGeometry:
     wheel_width: float = 0.04
     caster_x: float = 0.24
     """Casters at +-caster_x on the base's centre line."""
+    diff_drive_mass: float = 90.0
+    """Mass of the wheeled base's body (kg): drives and batteries under a Panda, as on the
+    wheeled bases that carry one (the planar base keeps 30 kg)."""
 
     @property
     def base_top(self) -> float:
@@ -125,10 +128,14 @@ def _wheels(g: RobotGeometry) -> list[str]:
     for name, side in (("left", 1), ("right", -1)):
         geom = f'<geometry><cylinder radius="{r}" length="{w}"/></geometry>'
         origin = '<origin rpy="1.5707963 0 0"/>'
+        # the tyre touches the floor at one point under the axle (a sphere of the wheel's
+        # radius): a cylinder's flat tread would scrub when turning, at two points that
+        # Bullet picks at its edges
+        tyre = f'<geometry><sphere radius="{r}"/></geometry>'
         parts += [
             f'<link name="wheel_{name}_link">{_inertial(m, ixx, m * r * r / 2, ixx)}'
             f'<visual>{origin}{geom}<material name="wheel_m"><color rgba="0.1 0.1 0.1 1"/>'
-            f"</material></visual><collision>{origin}{geom}</collision></link>",
+            f"</material></visual><collision>{tyre}</collision></link>",
             f'<joint name="wheel_{name}" type="continuous"><parent link="base_link"/>'
             f'<child link="wheel_{name}_link"/><origin xyz="0 {side * g.wheel_track / 2} {r}"/>'
             '<axis xyz="0 1 0"/><limit effort="12" velocity="20"/></joint>',
@@ -154,7 +161,7 @@ def _base_urdf(g: RobotGeometry) -> str:
     parts = [
         *(_planar_joints() if g.base == "planar" else []),
         _box_link("base_link", (g.base_length, g.base_width, g.base_height), (0, 0, zc),
-                  "0.25 0.27 0.30 1", 30.0),
+                  "0.25 0.27 0.30 1", 30.0 if g.base == "planar" else g.diff_drive_mass),
         f'<link name="mast_link">{_inertial(0.5, 1e-3, 1e-3, 1e-4, mast_len / 2)}'
         f'<visual><origin xyz="0 0 {mast_len / 2}"/><geometry><cylinder radius="0.02" '
         f'length="{mast_len}"/></geometry><material name="mast_m"><color rgba="0.6 0.6 0.6 1"/>'

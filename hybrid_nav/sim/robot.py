@@ -55,13 +55,15 @@ class Robot:
     MAX_TURN = 1.5  # rad/s
     RAY_BEARINGS_DEG = BodySensors.RAY_BEARINGS_DEG
     RAY_RANGE = BodySensors.RAY_RANGE
-    WHEEL_TORQUE = 8.0
-    """Torque limit of each wheel motor (N m): about 130 N of traction per wheel, 2.6 m/s^2
-    for the 60 kg robot."""
+    WHEEL_ACCEL = 1.5
+    """The wheel speed controller's ramp (m/s^2 at the tyre), as a motor driver limits it:
+    a step in the command would spin the tyres on the floor."""
+    WHEEL_TORQUE = 18.0
+    """Torque limit of each wheel motor (N m): 300 N at the tyre, more than its grip (about
+    0.5 x 520 N), so a stalled base's wheels spin; a shove beyond the grip slides the base."""
     WHEEL_FRICTION = 1.0
     """Tyres on a smooth floor: PyBullet multiplies the two bodies' coefficients, 0.5 on the
-    0.5 floor; about 115 N of grip per wheel, less than the motor's 133 N, so a stalled wheel
-    spins (and its encoder counts travel that did not happen)."""
+    0.5 floor; a stalled wheel spins (and its encoder counts travel that did not happen)."""
 
     def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY,
                  noise: SensorNoise = NO_NOISE, rng: np.random.Generator | None = None) -> None:
@@ -107,6 +109,7 @@ class Robot:
         self._hidden = False
         self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1,
                                                         physicsClientId=client)[3])
+        self._wheel_target = self._wheel_cmd = (0.0, 0.0)
         if not self.planar:
             self._setup_wheels()
         g = geometry
@@ -148,6 +151,10 @@ class Robot:
             p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
             for j in self.wheel_joints:
                 p.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=c)
+            self._wheel_target = self._wheel_cmd = (0.0, 0.0)
+            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
+                                        targetVelocities=[0.0, 0.0],
+                                        forces=[self.WHEEL_TORQUE] * 2, physicsClientId=c)
         q = ARM_STOW if arm is None else arm
         for j, val in zip(self.arm_joints, q, strict=True):
             p.resetJointState(self.body, j, float(val), 0.0, physicsClientId=c)
@@ -167,10 +174,7 @@ class Robot:
         if not self.planar:
             g = self.geometry
             half = 0.5 * g.wheel_track * omega
-            targets = [(v - half) / g.wheel_radius, (v + half) / g.wheel_radius]
-            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=targets,
-                                        forces=[self.WHEEL_TORQUE] * 2, physicsClientId=c)
+            self._wheel_target = ((v - half) / g.wheel_radius, (v + half) / g.wheel_radius)
             return
         yaw = self.pose()[2]
         p.setJointMotorControlArray(
@@ -195,9 +199,19 @@ class Robot:
         """The wheel odometry's pose estimate (odometry frame: (0, 0, 0) where it was reset)."""
         return self.sensors.odometry.pose()
 
-    def update_sensors(self, dt: float) -> None:
-        """Read the wheel encoders (the world calls this after every physics step)."""
+    def after_step(self, dt: float) -> None:
+        """Read the wheel encoders and ramp the wheel speed commands (the world calls this
+        after every physics step)."""
         self.sensors.update(dt)
+        if not self.planar and self._wheel_cmd != self._wheel_target:
+            step = self.WHEEL_ACCEL * dt / self.geometry.wheel_radius
+            self._wheel_cmd = tuple(
+                c + float(np.clip(t - c, -step, step))
+                for c, t in zip(self._wheel_cmd, self._wheel_target, strict=True))
+            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
+                                        targetVelocities=list(self._wheel_cmd),
+                                        forces=[self.WHEEL_TORQUE] * 2,
+                                        physicsClientId=self.client)
 
     def bumper_contacts(self) -> list[BumperContact]:
         """The bumper as the robot feels it: contact points and directions, no body ids."""

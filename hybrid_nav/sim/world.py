@@ -239,7 +239,7 @@ class World:
         robot = self.robot
         for _ in range(n):
             p.stepSimulation(physicsClientId=self.client)
-            robot.update_sensors(self.dt)  # the wheel encoders tick with the physics
+            robot.after_step(self.dt)  # encoders and wheel speed ramps tick with the physics
         self.steps += n
 
     def seed_sensors(self, rng: np.random.Generator) -> None:
