@@ -13,7 +13,7 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
+from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehaviour
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 
@@ -165,7 +165,7 @@ class Wander(LibraryBehaviour):
 
 # ================================================================================ Phase II
 @behaviour("approach")
-class Approach(LibraryBehaviour):
+class Approach(ControllerLeaf):
     """Hand control to the approach controller (line 7: the neural actor-critic's place).
 
     Reads /percept. Writes /phase. Each tick: approach observation -> controller -> drive.
@@ -178,17 +178,13 @@ class Approach(LibraryBehaviour):
     class Params(BehaviourParams):
         controller: str = Field("approach", description="controller phase to delegate to")
 
-    def on_start(self) -> None:
-        self._ctrl = self.ctx.controller(self.params.controller)
+    def keeps_memory(self, controller) -> bool:  # noqa: ANN001 - a Controller
         # back from a search the wander branch handed to this controller: it keeps its memory
         # of the landmark (a flickering sighting must not wipe it); otherwise start afresh
-        if not getattr(self._ctrl, "searching", False):
-            self._ctrl.reset(self.ctx.control_context(self._ctrl))
+        return bool(getattr(controller, "searching", False))
 
     def step(self) -> Status:
-        obs = self.ctx.approach_obs(self.percept())
-        a = np.asarray(self._ctrl.act(obs), dtype=float)
-        self.ctx.drive(float(a[0]), float(a[1]))
+        self.act(self.ctx.approach_obs(self.percept()))
         return Status.RUNNING
 
 
@@ -305,14 +301,13 @@ def _turn(err: float) -> float:
 
 # ================================================================================ Phase III
 @behaviour("dock")
-class Dock(LibraryBehaviour):
+class Dock(ControllerLeaf):
     """Phase III: hand control to the dock controller with the forward camera and range rays.
 
     Reads /episode. Writes /percept (rays, bumper), /forward_landmark, /phase. SUCCESS when the
     controller says done or the rays show the base square at ``done_distance_m`` from the face;
-    FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. ``early_success_distance_m``
-    (for false-positive scenarios) makes the first ``early_success_attempts`` docks report
-    success as soon as the face is that close: a false positive for Phase IV to catch.
+    FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. (Its false positives come from
+    the world: a decoy with a look-alike plate, a push, a bumper tripped by something else.)
     """
 
     phase = "dock"
@@ -327,18 +322,14 @@ class Dock(LibraryBehaviour):
         omni: bool = Field(
             True, description="re-render the omni camera each tick (bearing fallback)")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
-        early_success_distance_m: float | None = Field(
-            None, gt=0, description="false positive: report success at this face distance")
-        early_success_attempts: int = Field(1, ge=0, description="how many docks report early")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._ticks = 0
         self._settled = 0
         self._forward = None
-        self._attempt = int(self.ctx.count("dock_attempts"))
-        self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context(self._ctrl))
+        self.ctx.count("dock_attempts")
+        super().on_start()
 
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
@@ -358,19 +349,13 @@ class Dock(LibraryBehaviour):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
-        early = prm.early_success_distance_m
-        if early is not None and self._attempt <= prm.early_success_attempts and gap <= early:
-            ctx.stop()
-            self.feedback_message = "docked (early report)"
-            return Status.SUCCESS
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
-        if self._ctrl.done or self._settled >= prm.settle_ticks:
+        if self.controller.done or self._settled >= prm.settle_ticks:
             ctx.stop()
             return Status.SUCCESS
-        a = np.asarray(self._ctrl.act(obs), dtype=float)
-        ctx.drive(float(a[0]), float(a[1]))
+        self.act(obs)
         return Status.RUNNING
 
 
@@ -382,7 +367,11 @@ class SensorCheck(LibraryBehaviour):
     Reads /episode (rays, bumper, forward camera). Writes /percept, /forward_landmark,
     /sensor_check, /phase. After ``settle_s`` at rest it checks: bumper on the table or face
     within ``max_gap_m``; face angle (rays) within ``max_face_angle_deg``; landmark bearing in
-    the forward camera within ``max_bearing_deg``. SUCCESS when all hold. A false positive
+    the forward camera within ``max_bearing_deg``; the plate's height above the floor (forward
+    camera elevation x the distance the rays give, ``ctx.landmark_height``) within
+    ``max_height_error_m`` of the station's design: a look-alike plate on a lower decoy fails
+    this, and the station is rejected (``ctx.reject_station``: the omni detector ignores it from
+    then on, so the retry heads for another landmark). SUCCESS when all hold. A false positive
     backs off ``backoff_m`` (pose correction) when the base is close to the face, then FAILS with
     SENSOR_CHECK_FAILED so that an enclosing retry returns to Phase III (bounded retries).
     """
@@ -396,6 +385,8 @@ class SensorCheck(LibraryBehaviour):
         max_bearing_deg: float = Field(
             8.0, gt=0, description="largest forward-camera landmark bearing")
         require_landmark: bool = Field(True, description="the forward camera must see the landmark")
+        max_height_error_m: float = Field(
+            0.07, gt=0, description="largest error of the plate's height above the floor")
         backoff_m: float = Field(0.3, ge=0, description="pose correction: back off this far")
         backoff_speed: float = Field(0.3, gt=0, le=1, description="normalised back-off speed")
 
@@ -416,6 +407,9 @@ class SensorCheck(LibraryBehaviour):
             if verdict["ok"]:
                 return Status.SUCCESS
             ctx.count("false_positives")
+            if verdict["look_alike"]:
+                ctx.count("look_alikes")
+                ctx.reject_station(self.percept())
             if prm.backoff_m > 0 and verdict["distance_m"] < prm.backoff_m:
                 self._state = "backoff"
                 speed = prm.backoff_speed * ctx.max_speed
@@ -452,14 +446,21 @@ class SensorCheck(LibraryBehaviour):
                 reasons.append("landmark not in forward camera")
         elif abs(bearing) > prm.max_bearing_deg:
             reasons.append(f"landmark bearing {bearing:.1f} deg")
+        height = ctx.landmark_height(percept) if bearing is not None and found else None
+        look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
+        if look_alike:
+            reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
+                           f"(a look-alike station)")
         return {"ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
                 "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
-                "bearing_deg": None if bearing is None else round(float(bearing), 2)}
+                "bearing_deg": None if bearing is None else round(float(bearing), 2),
+                "plate_height_m": None if height is None else round(float(height[0]), 3),
+                "look_alike": look_alike}
 
 
 # ================================================================================ grasping
 @behaviour("grasp")
-class Grasp(LibraryBehaviour):
+class Grasp(ControllerLeaf):
     """Hand control to the grasp controller (``ik`` now, learned graspers later).
 
     Reads /episode. Writes /phase. The controller plans on reset (the robot must be docked);
@@ -477,11 +478,13 @@ class Grasp(LibraryBehaviour):
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self.ctx.stop()
-        self._ctrl = self.ctx.controller(self.params.controller)
-        self._ctrl.reset(self.ctx.control_context(self._ctrl))
+        super().on_start()
+
+    def command(self, action: np.ndarray) -> None:
+        self.ctx.apply_grasp(action)
 
     def step(self) -> Status:
-        ctrl = self._ctrl
+        ctrl = self.controller
         if ctrl.failure:
             return self.fail(str(ctrl.failure))
         if ctrl.done:
@@ -495,7 +498,7 @@ class Grasp(LibraryBehaviour):
         for i in range(substeps):
             if ctrl.done:
                 break
-            ctx.apply_grasp(np.asarray(ctrl.act(ctx.grasp_obs()), dtype=float))
+            self.act(ctx.grasp_obs())
             if i < substeps - 1:
                 ctx.advance(1.0 / self.params.control_hz)
         return Status.RUNNING

@@ -119,6 +119,8 @@ class Robot:
             g.ground_clearance + g.base_height * 0.5, g.wheel_radius, g.wheel_track,
             self._inertial_offset, self.planar), noise, rng)
         """The robot's own sensors: the only thing its decision path reads."""
+        self.camera_blind = False
+        """Set by a ``camera_dropout`` fault: both cameras give black images."""
         self.reset_pose(0.0, 0.0, 0.0)
 
     def _setup_wheels(self) -> None:
@@ -165,6 +167,8 @@ class Robot:
         self.set_gripper(FINGER_OPEN)
         if reset_odometry:
             self.sensors.reset_odometry()
+        else:
+            self.sensors.resync()
 
     def drive(self, v: float, omega: float) -> None:
         """Command forward speed ``v`` (m/s) and turn rate ``omega`` (rad/s) in the base frame."""
@@ -212,6 +216,14 @@ class Robot:
                                         targetVelocities=list(self._wheel_cmd),
                                         forces=[self.WHEEL_TORQUE] * 2,
                                         physicsClientId=self.client)
+
+    def base_com(self) -> np.ndarray:
+        """Ground truth: the base body's centre of mass in the world (where a push acts)."""
+        if self.planar:
+            return np.asarray(p.getLinkState(self.body, self.base_link,
+                                             physicsClientId=self.client)[0])
+        return np.asarray(p.getBasePositionAndOrientation(self.body,
+                                                          physicsClientId=self.client)[0])
 
     def bumper_contacts(self) -> list[BumperContact]:
         """The bumper as the robot feels it: contact points and directions, no body ids."""

@@ -245,6 +245,10 @@ class BodySensors:
 
     def reset_odometry(self) -> None:
         self.odometry.reset()
+        self.resync()
+
+    def resync(self) -> None:
+        """Take the encoders' present counts as the reference (after the wheels were reset)."""
         self._last_enc = None
         self._wheel_travel(0.0)
 

@@ -1,0 +1,108 @@
+"""``hybrid-nav train LEARNER --task TASK --out DIR``: the CLI of :mod:`hybrid_nav.neural.train`.
+
+torch and the learners are imported only when the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from hybrid_nav.errors import UsageError
+
+TRAINING_WORLD_SEEDS = 100_000
+"""``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
+range no benchmark reports on (benchmarks tune on sampler seeds 0-999 and report on 1000+ below
+this)."""
+
+
+def training_worlds(n: int, seed: int) -> list[Any]:
+    """``n`` sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`), from their own range."""
+    from hybrid_nav.sim.sampling import sample_scenarios, to_scenario
+
+    return [to_scenario(d).world
+            for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))]
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.train import TrainOptions, train
+    from hybrid_nav.scenario import load_scenario
+
+    if args.learner not in LEARNERS:
+        raise UsageError(f"unknown learner '{args.learner}'; expected one of "
+                         f"{', '.join(sorted(LEARNERS)) or 'none'}")
+    if args.episodes is not None and args.episodes < 1:
+        raise UsageError("--episodes: expected a positive number of episodes")
+    worlds = None
+    if args.scenario is not None:
+        worlds = [load_scenario(args.scenario).world]
+    elif args.worlds is not None:
+        if args.worlds < 1:
+            raise UsageError("--worlds: expected a positive number of worlds")
+        worlds = training_worlds(args.worlds, args.seed)
+    summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
+                                 episodes=args.episodes, seed=args.seed,
+                                 overrides=list(args.set or []), resume=args.resume,
+                                 eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                                 progress=not args.quiet, worlds=worlds))
+    ev = summary.get("eval") or {}
+    print(f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
+          f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
+          f"checkpoint {Path(args.out) / 'checkpoint.npz'}")
+    return 0
+
+
+def _cmd_learners(args: argparse.Namespace) -> int:
+    """List the learners: tasks, whether a checkpoint ships, the controllers they provide."""
+    from hybrid_nav.controllers.base import available
+    from hybrid_nav.errors import CheckpointError
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.neural.controller import learner_summary, learner_tasks
+
+    if not LEARNERS:
+        print("no learners registered (hybrid_nav.neural.base.LEARNERS)")
+    for name in sorted(LEARNERS):
+        tasks = learner_tasks(name)
+        print(f"{name}  [{', '.join(tasks)}]  {learner_summary(name)}")
+        for task in tasks:
+            try:
+                path = shipped_checkpoint(name, task)
+                m = load_checkpoint(path).metrics
+                ev = (m.get("eval") or {}).get("success")
+                shown = f"{ev:.0%} held-out success" if isinstance(ev, float) else "no eval"
+                print(f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
+                      f"episodes, {shown})")
+            except CheckpointError:
+                print(f"    {task}: no shipped checkpoint")
+    print("controllers: " + "; ".join(
+        f"{phase}: {', '.join(n for p, n in available(phase))}"
+        for phase in ("approach", "dock", "grasp")))
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
+    p.set_defaults(func=_cmd_learners)
+
+    p = sub.add_parser("train", help="train a learner on a phase task",
+                       description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
+                       "eval.jsonl, learning_curve.png and config.yaml into --out.")
+    p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
+    p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="training episodes (default: the learner's config)")
+    p.add_argument("--seed", type=int, default=0)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scenario", help="train on this scenario's world")
+    g.add_argument("--worlds", type=int, help="train on N sampled worlds")
+    p.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a learner option (repeatable)")
+    p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_train)
