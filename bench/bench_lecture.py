@@ -3,7 +3,9 @@
 Runs ``scenarios/lecture.yaml`` (scripted approach and dock, ``ik`` grasp, omnidirectional
 camera every 10 Hz tick) for ``--episodes`` random starts derived from ``--seed``. Prints one
 JSON line on stdout (the progress bar goes to stderr). Targets: success >= 0.95, median
-real-time factor >= 10.
+real-time factor >= 10. ``cpu_real_time_factor`` (all sim seconds over the process's CPU
+seconds) is what the real-time factor would be on an idle core: wall-clock figures on a
+shared, loaded machine say more about the load than the code.
 
     python bench/bench_lecture.py --episodes 50 --seed 0 [--base diff_drive] [--no-noise]
 """
@@ -41,10 +43,10 @@ def main(argv=None) -> int:
         robot.base = args.base
     if args.no_noise:
         robot.noise.rays_m = robot.noise.image = robot.noise.odometry = 0.0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=args.out,
                        record_ticks=args.out is not None, plots=args.out is not None)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     eps = doc["episodes"]
     rtf = [e["real_time_factor"] for e in eps]
     sim = [e["sim_seconds"] for e in eps if e["success"]]
@@ -55,6 +57,7 @@ def main(argv=None) -> int:
         "success_rate": doc["success_rate"],
         "median_real_time_factor": round(statistics.median(rtf), 2),
         "min_real_time_factor": round(min(rtf), 2),
+        "cpu_real_time_factor": round(sum(e["sim_seconds"] for e in eps) / cpu, 2),
         "median_sim_seconds_success": round(statistics.median(sim), 2) if sim else None,
         "failures": dict(failures), "wall_seconds": round(wall, 1),
         "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},

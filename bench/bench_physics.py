@@ -7,7 +7,7 @@ stowed pose under position control. Reports simulated seconds per wall-clock sec
 
 Prints only a JSON line on stdout.
 
-    python bench/bench_physics.py --seconds 120
+    python bench/bench_physics.py --seconds 120 [--base diff_drive]
 """
 
 from __future__ import annotations
@@ -35,9 +35,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds")
+    ap.add_argument("--base", choices=["diff_drive", "planar"], default=None,
+                    help="override world.robot.base")
     args = ap.parse_args(argv)
 
     scenario = load_scenario(args.scenario)
+    if args.base is not None:
+        scenario.world.robot.base = args.base
     rng = np.random.default_rng(args.seed)
     with World(scenario.world) as world:
         robot = world.robot
@@ -46,17 +50,19 @@ def main(argv: list[str] | None = None) -> int:
         per_command = int(round(1.0 / world.dt))
         bumps = 0
         v = omega = 0.0
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for i in range(steps):
             if i % per_command == 0:
                 v, omega = float(rng.uniform(-0.3, 0.8)), float(rng.uniform(-1.0, 1.0))
                 bumps += bool(robot.bumper())
             robot.drive(v, omega)
             world.step()
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         x, y, _ = robot.pose()
     out = {
         "bench": "physics", "scenario": os.path.relpath(args.scenario, ROOT), "seed": args.seed,
+        "base": scenario.world.robot.base, "cpu_seconds": round(cpu, 3),
+        "cpu_real_time_factor": round(steps * world.dt / cpu, 2),
         "physics_hz": round(1.0 / world.dt, 3), "sim_seconds": round(steps * world.dt, 3),
         "wall_seconds": round(wall, 3), "steps_per_second": round(steps / wall, 1),
         "real_time_factor": round(steps * world.dt / wall, 2),

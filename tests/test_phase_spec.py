@@ -27,7 +27,11 @@ def test_layouts_match_the_sensors():
 @pytest.mark.parametrize("task", ["approach", "dock"])
 def test_task_and_tree_see_the_same_numbers(task):
     """The same world state through the task's observation and through the tree's context."""
+    from hybrid_nav.sim.sensors import NO_NOISE
+
     env = make_env(task)
+    # sensing twice must give the same numbers: no fresh noise draws in between
+    env.world.robot.sensors.reseed(np.random.default_rng(0), NO_NOISE)
     try:
         spec = env.spec_phase
         assert env.obs_layout == list(spec.obs_layout)
