@@ -172,8 +172,9 @@ class NoiseSpec(_Strict):
 
 class RobotSpec(_Strict):
     start: Start = "random"
-    base: Base = "planar"
-    """``diff_drive`` (two wheels, casters, slip) or ``planar`` (virtual joints, fast)."""
+    base: Base = "diff_drive"
+    """``diff_drive`` (two wheels, casters, slip; the default) or ``planar`` (virtual joints,
+    no slip: faster, for training)."""
     noise: NoiseSpec = Field(default_factory=NoiseSpec)
 
 

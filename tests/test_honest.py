@@ -84,7 +84,7 @@ def test_diff_drive_slips_when_pushed_and_when_stalled() -> None:
         # a hard sideways shove (wheels holding still): the tyres slide, the encoders see nothing
         for _ in range(36):
             r.drive(0.0, 0.0)
-            p.applyExternalForce(r.body, -1, [0.0, 900.0, 0.0], [0.0, 0.0, 0.0],
+            p.applyExternalForce(r.body, -1, [0.0, 1800.0, 0.0], [0.0, 0.0, 0.0],
                                  p.LINK_FRAME, physicsClientId=w.client)
             w.step(1)
         w.step(60)
@@ -132,6 +132,33 @@ def test_bumper_reports_where_the_base_was_hit_from(base: str) -> None:
 
 
 # ------------------------------------------------------------------------------ both bases
+def test_diff_drive_follows_commands_and_holds_still_under_the_arm() -> None:
+    with _world("diff_drive", odometry=0.0) as w:
+        r = w.robot
+        r.reset_pose(-1.5, -0.5, math.radians(30))
+        w.step(30)
+        p0 = r.pose()
+        for _ in range(240):  # 0.5 m/s for 2 s: 1 m, less the 1.5 m/s^2 speed ramp
+            r.drive(0.5, 0.0)
+            w.step(1)
+        moved = _relative(p0, r.pose())
+        assert 0.85 < moved[0] < 1.0 and abs(moved[1]) < 0.03 and abs(moved[2]) < 0.03
+        p0 = r.pose()
+        for _ in range(120):  # turn at 1 rad/s for 1 s
+            r.drive(0.0, 1.0)
+            w.step(1)
+        turned = _relative(p0, r.pose())
+        assert math.hypot(turned[0], turned[1]) < 0.12  # still coasting from the straight
+        assert math.radians(30) < turned[2] < math.radians(57)  # ramping down, then round
+        r.drive(0.0, 0.0)
+        w.step(120)
+        p0 = r.pose()
+        r.set_arm_targets(np.array([0.4, -0.4, 0.3, -2.1, 0.2, 1.9, 0.3]))  # a sudden swing
+        w.step(240)
+        moved = _relative(p0, r.pose())
+        assert math.hypot(moved[0], moved[1]) < 0.03 and abs(moved[2]) < math.radians(2)
+
+
 def test_diff_drive_cameras_and_rays_work() -> None:
     with _world("diff_drive") as w:
         r = w.robot
@@ -314,3 +341,17 @@ def test_scenario_base_and_noise_keys(tmp_path: Path) -> None:
             load_scenario(path)
         msg = str(exc.value)
         assert "\n" not in msg and msg.startswith(str(path)) and expected in msg, msg
+
+
+def test_validate_reports_a_bad_base_as_a_user_sees_it(tmp_path: Path, capsys) -> None:
+    from hybrid_nav.cli import main
+
+    good = tmp_path / "good.yaml"
+    good.write_text("world:\n  robot:\n    base: diff_drive\n    noise: {odometry: 0.02}\n")
+    assert main(["validate", str(good)]) == 0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("world:\n  robot:\n    base: diff_drive\n    noise: {image: -1}\n")
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"{bad}: world.robot.noise.image (line 4)" in err

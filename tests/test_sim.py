@@ -28,7 +28,11 @@ def scenario() -> Scenario:
 
 @pytest.fixture(scope="module")
 def world(scenario: Scenario) -> Iterator[World]:
-    with World(scenario.world) as w:
+    # the planar base: its motion is exact, so these tests pin it down to the centimetre (the
+    # wheeled base, which ramps and slips, is tested in test_honest.py)
+    spec = scenario.world.model_copy(deep=True)
+    spec.robot.base = "planar"
+    with World(spec) as w:
         yield w
 
 

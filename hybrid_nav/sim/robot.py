@@ -58,10 +58,10 @@ class Robot:
     WHEEL_ACCEL = 1.5
     """The wheel speed controller's ramp (m/s^2 at the tyre), as a motor driver limits it:
     a step in the command would spin the tyres on the floor."""
-    WHEEL_TORQUE = 18.0
+    WHEEL_TORQUE = 30.0
     """Torque limit of each wheel motor (N m): 300 N at the tyre, more than its grip (about
     0.5 x 520 N), so a stalled base's wheels spin; a shove beyond the grip slides the base."""
-    WHEEL_FRICTION = 1.0
+    WHEEL_FRICTION = 1.6
     """Tyres on a smooth floor: PyBullet multiplies the two bodies' coefficients, 0.5 on the
     0.5 floor; a stalled wheel spins (and its encoder counts travel that did not happen)."""
 
@@ -96,6 +96,9 @@ class Robot:
                                    for j in self.arm_joints])
         self.arm_upper = np.array([p.getJointInfo(self.body, j, physicsClientId=client)[9]
                                    for j in self.arm_joints])
+        self.arm_effort = np.array([p.getJointInfo(self.body, j, physicsClientId=client)[10]
+                                    for j in self.arm_joints])
+        """The Panda's joint torque limits (N m: 87 for joints 1-4, 12 for 5-7)."""
         for link in self.finger_links:
             p.changeDynamics(self.body, link, lateralFriction=1.5, spinningFriction=0.01,
                              frictionAnchor=True, physicsClientId=client)
@@ -107,6 +110,8 @@ class Robot:
             v[1]: v[7] for v in p.getVisualShapeData(self.body, physicsClientId=client)
         }
         self._hidden = False
+        self._arm_forces = (np.full(7, 200.0) if self.planar
+                            else np.minimum(200.0, self.arm_effort))
         self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1,
                                                         physicsClientId=client)[3])
         self._wheel_target = self._wheel_cmd = (0.0, 0.0)
@@ -250,9 +255,12 @@ class Robot:
         kwargs = {}
         if max_velocity is not None:
             kwargs["maxVelocity"] = max_velocity
-        for j, val in zip(self.arm_joints, q, strict=True):
+        # on the planar base the motors may be stronger than the Panda's (as they were tuned);
+        # on wheels the arm's reaction would slide the base, so the real limits apply
+        forces = self._arm_forces
+        for j, val, f in zip(self.arm_joints, q, forces, strict=True):
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=float(val),
-                                    force=200.0, positionGain=0.3, velocityGain=1.0,
+                                    force=float(f), positionGain=0.3, velocityGain=1.0,
                                     physicsClientId=self.client, **kwargs)
 
     def set_gripper(self, opening: float, force: float = 40.0) -> None:
