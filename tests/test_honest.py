@@ -197,9 +197,8 @@ def _verify(ctx: SimEpisode, ticks: int = 60) -> Status:
 def test_verify_lift_from_the_gripper_real_lift_succeeds() -> None:
     w, ctx = _docked_episode("diff_drive")
     try:
-        ctrl = ctx.controller("grasp")
+        ctrl = ctx.controller("grasp")  # the perceiving ik, through the sensor facade
         ctrl.reset(ctx.control_context(ctrl))
-        assert ctrl.plan is not None
         while not ctrl.done:
             apply_grasp_action(w, ctrl.act(grasp_observation(w)))
             w.step(6)
@@ -289,9 +288,11 @@ def test_facade_hides_the_world_from_non_privileged_controllers() -> None:
             s.world = w  # slots: nothing can be hung on the facade either
         # the evaluation path builds the same context
         assert context_for(ctrl, np.random.default_rng(0), w).world is None
-        # a privileged controller (the grasp planner, until #9) does get the world
+        # the perceiving grasp is not privileged: it sees the can with the wrist camera
         ik = ctx.controller("grasp")
-        assert is_privileged(ik) and ctx.control_context(ik).world is w
+        assert not is_privileged(ik) and ctx.control_context(ik).world is None
+        assert ctx.control_context(ik).sensors.wrist_depth().depth.ndim == 2
+        # a privileged baseline does get the world
         oracle = make_controller("grasp", "ik_oracle")
         assert is_privileged(oracle) and context_for(oracle, np.random.default_rng(0),
                                                      w).world is w

@@ -32,7 +32,8 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     if isinstance(scenario, Scenario):
         world = scenario.world
     else:
-        world = load_scenario(scenario).world if scenario is not None else None
+        world = (load_scenario(scenario, controllers=False).world
+                 if scenario is not None else None)
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
     successes, steps, distances = [], [], []

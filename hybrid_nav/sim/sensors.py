@@ -20,8 +20,11 @@ Sensor noise (:class:`SensorNoise`, the scenario's ``world.robot.noise``) is dra
 
 from __future__ import annotations
 
+import itertools
 import math
+import weakref
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -296,6 +299,12 @@ class _Latest:
     extra: dict = field(default_factory=dict)
 
 
+_ROBOTS: weakref.WeakValueDictionary[int, Any] = weakref.WeakValueDictionary()
+"""The robots whose cameras a facade may render on demand (the wrist camera), by token: a
+facade holds the token, not the robot (whose pose is the simulator's truth)."""
+_TOKENS = itertools.count(1)
+
+
 class RobotSensors:
     """The sensor facade a non-privileged controller gets (``ControlContext.sensors``).
 
@@ -303,15 +312,25 @@ class RobotSensors:
     robot frame), :meth:`odometry` (wheel encoders), :meth:`arm_q` (joint states),
     :meth:`gripper` (width, finger forces), the latest omni/forward camera frames and landmark
     detections the episode rendered (:meth:`omni_frame`, :meth:`forward_frame`,
-    :meth:`omni_landmark`, :meth:`forward_landmark`) and the arm's own kinematics model
-    (:attr:`arm_urdf`, for building a Pinocchio model). No attribute leads to the world, the
-    robot object or another body's id.
+    :meth:`omni_landmark`, :meth:`forward_landmark`), a wrist depth image on demand
+    (:meth:`wrist_depth`) and the robot's own model (:attr:`arm_urdf` for a Pinocchio model,
+    :attr:`geometry`). No attribute leads to the world, the robot object or another body's id.
     """
 
-    __slots__ = ("_body", "_latest", "arm_urdf", "geometry")
+    __slots__ = ("_body", "_latest", "_token", "arm_urdf", "geometry")
+
+    @classmethod
+    def of(cls, robot: Any) -> RobotSensors:
+        """The facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
+        token = next(_TOKENS)
+        _ROBOTS[token] = robot
+        facade = cls(robot.sensors, robot.urdf_path, robot.geometry)
+        facade._token = token
+        return facade
 
     def __init__(self, body: BodySensors, arm_urdf: str, geometry: object) -> None:
         self._body = body
+        self._token = 0
         self._latest = _Latest()
         self.arm_urdf = arm_urdf
         """Path of the robot's URDF (its own kinematics; the arm chain is panda_link0..hand)."""
@@ -332,6 +351,15 @@ class RobotSensors:
 
     def gripper(self) -> GripperReading:
         return self._body.gripper()
+
+    def wrist_depth(self) -> Any:
+        """Render the wrist depth camera now (:class:`~hybrid_nav.sim.camera.WristCamera`)."""
+        from hybrid_nav.sim.camera import WristCamera
+
+        robot = _ROBOTS.get(self._token)
+        if robot is None:
+            raise RuntimeError("this facade has no wrist camera (its robot is gone)")
+        return WristCamera(robot).render()
 
     def omni_frame(self) -> object:
         return self._latest.omni

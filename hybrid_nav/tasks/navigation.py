@@ -38,6 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
+from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import (
@@ -53,15 +54,19 @@ CONTROL_HZ = 10.0
 
 
 def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> WorldSpec:
-    """The world of a scenario (path or object); the lecture scenario's world by default."""
+    """The world of a scenario (path or object); by default the lecture scenario's world on the
+    ``planar`` base (fast, no slip: for training; pass a scenario for its own base)."""
     if scenario is None:
         default = packaged_scenario("lecture")
-        return load_scenario(default).world if default is not None else WorldSpec()
+        world = (load_scenario(default, controllers=False).world if default is not None
+                 else WorldSpec())
+        world.robot.base = "planar"
+        return world
     if isinstance(scenario, WorldSpec):
         return scenario
     if isinstance(scenario, Scenario):
         return scenario.world
-    return load_scenario(scenario).world
+    return load_scenario(scenario, controllers=False).world
 
 
 def apply_base_action(robot: Robot, action: np.ndarray) -> None:
@@ -88,6 +93,18 @@ class _BaseNavEnv(gym.Env):
         self._substeps = int(round(1.0 / (CONTROL_HZ * self.world.dt)))
         self._steps = 0
         self._percept = None
+        self._snapshot: WorldSnapshot | None = None
+
+    def _restore_physics(self) -> None:
+        """Start every episode from the same physics state, contact caches included, so that a
+        seed reproduces its episode (the wheels' floor contacts would carry over otherwise)."""
+        if self._snapshot is None:
+            self._snapshot = WorldSnapshot(self.world)
+            return
+        try:
+            self._snapshot.restore()
+        except Exception:  # noqa: BLE001 - pybullet.error: a body was added since, take anew
+            self._snapshot = WorldSnapshot(self.world)
 
     def _advance(self, action: np.ndarray) -> None:
         apply_base_action(self.world.robot, action)
@@ -99,6 +116,7 @@ class _BaseNavEnv(gym.Env):
 
     def _seed_sensors(self, seed: int | None) -> None:
         """Sensor noise from its own stream of the episode seed (start poses unchanged)."""
+        self._restore_physics()
         if seed is not None:
             self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
 
