@@ -138,6 +138,12 @@ class FakeEpisode(EpisodeContext):
     def can_held(self) -> bool:
         return self.held
 
+    def gripper(self):
+        from hybrid_nav.sim.sensors import GripperReading
+
+        # held: fingers stalled on the 6 cm can and loaded; otherwise closed on nothing
+        return GripperReading(0.058, (20.0, 20.0)) if self.held else GripperReading(0.0, (0.3, 0.3))
+
 
 def ticker(root, ctx: FakeEpisode, n: int, period: float = 0.1):
     """Tick ``n`` times, advancing the fake clock; returns [(t, status, running leaf name)]."""

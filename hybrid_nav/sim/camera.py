@@ -119,6 +119,7 @@ class OmniCamera:
         pano = cv2.remap(atlas, self.map_x, self.map_y, cv2.INTER_LINEAR)
         if robot.camera_blind:
             pano = np.zeros_like(pano)
+        pano = robot.sensors.image_noise(pano)
         seg_pano = None
         if segmentation:
             seg_atlas = np.concatenate(segs, axis=1)
@@ -158,7 +159,7 @@ class ForwardCamera:
             robot.set_hidden(False)
         if robot.camera_blind:
             rgb = np.zeros_like(rgb)
-        return Frame(rgb, seg)
+        return Frame(robot.sensors.image_noise(rgb), seg)
 
 
 def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 480) -> np.ndarray:
