@@ -162,6 +162,14 @@ class ForwardCamera:
         return Frame(robot.sensors.image_noise(rgb), seg)
 
 
+def pose_matrix(pos: object, quat: object) -> np.ndarray:
+    """The 4x4 pose of a PyBullet position and quaternion (x, y, z, w)."""
+    T = np.eye(4)
+    T[:3, :3] = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    T[:3, 3] = np.asarray(pos, dtype=float)
+    return T
+
+
 def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 480) -> np.ndarray:
     """A top-down image of the whole arena (robot visible), for ``hybrid-nav show``."""
     half = 0.5 * max(arena_size) + 0.3
@@ -205,11 +213,9 @@ class WristCamera:
         self.offset_m = offset_m
 
     def render(self) -> DepthFrame:
-        from hybrid_nav.planning.kinematics import pose_from_pos_quat
-
         robot = self.robot
         hp, hq = robot.link_pose(robot.hand_link)
-        R_hand = pose_from_pos_quat(hp, hq)[:3, :3]
+        R_hand = pose_matrix(hp, hq)[:3, :3]
         eye = np.asarray(hp) + R_hand @ np.array([self.offset_m, 0.0, 0.0])
         fwd = R_hand[:, 2] + np.array([_TILT, _TILT, 0.0])
         fwd /= np.linalg.norm(fwd)
@@ -237,7 +243,7 @@ class WristCamera:
         left /= np.linalg.norm(left)
         R_wc = np.stack([-left, -np.cross(fwd, left), fwd], axis=1)
         bp, bq = robot.arm_base_pose()
-        T_wb = pose_from_pos_quat(bp, bq)
+        T_wb = pose_matrix(bp, bq)
         T_wc = np.eye(4)
         T_wc[:3, :3], T_wc[:3, 3] = R_wc, eye
         return DepthFrame(rgb, depth, self.model.focal_px, np.linalg.inv(T_wb) @ T_wc)

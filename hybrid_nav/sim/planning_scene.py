@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from hybrid_nav.planning.kinematics import pose_from_pos_quat
 from hybrid_nav.sim.assets import GEOMETRY, RobotGeometry
+from hybrid_nav.sim.camera import pose_matrix
 from hybrid_nav.sim.robot import Robot
 
 _PARK = (0.0, 0.0, -40.0)
@@ -49,7 +49,7 @@ class PlanningScene:
                                      physicsClientId=c)
         self.bodies.can = p.createMultiBody(0.0, col, -1, basePosition=_PARK, physicsClientId=c)
         bp, bq = self.robot.arm_base_pose()
-        self._T_wb = pose_from_pos_quat(bp, bq)
+        self._T_wb = pose_matrix(bp, bq)
         # perceived shapes are already grown by the pixel footprint, so the clearance asked of
         # them is smaller than the true-scene checker's 1 cm
         self.checker = ArmCollisionChecker(self, margin=margin)
