@@ -26,14 +26,15 @@ from hybrid_nav.tasks import TASK_IDS, make_env
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
              scenario: str | Scenario | None = None, progress: bool = True,
-             checkpoint: str | None = None) -> dict[str, Any]:
+             checkpoint: str | None = None, world: Any = None) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
-    from ``checkpoint`` when given); return the summary."""
-    if isinstance(scenario, Scenario):
+    from ``checkpoint`` when given); return the summary. The world is ``world`` (a
+    ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` (a file or a
+    :class:`Scenario`; default: the task's)."""
+    if world is None and isinstance(scenario, Scenario):
         world = scenario.world
-    else:
-        world = (load_scenario(scenario, controllers=False).world
-                 if scenario is not None else None)
+    elif world is None and scenario is not None:
+        world = load_scenario(scenario, controllers=False).world
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
     successes, steps, distances = [], [], []

@@ -136,6 +136,8 @@ class BodySensors:
 
     RAY_BEARINGS_DEG = np.arange(-90.0, 91.0, 10.0)
     RAY_RANGE = 2.0
+    RAY_INSET = 0.03
+    """Rays start this far inside the base outline (m): see :meth:`ranges`."""
 
     def __init__(self, layout: _Layout, noise: SensorNoise = NO_NOISE,
                  rng: np.random.Generator | None = None) -> None:
@@ -171,19 +173,26 @@ class BodySensors:
 
     # ------------------------------------------------------------------ range rays
     def ranges(self) -> RangeReading:
-        """Horizontal rays from the base's edge at :attr:`RAY_BEARINGS_DEG`, with range noise."""
+        """Horizontal rays from the base's edge at :attr:`RAY_BEARINGS_DEG`, with range noise.
+
+        Distances are measured from just outside the base outline (0 = touching). The rays are
+        cast from ``RAY_INSET`` inside the base (the sensors sit behind the bumper shell): a ray
+        that starts inside a body does not see it, so a ray starting on the outline would miss
+        a face the bumper is pressed against."""
         lay = self._l
         x, y, yaw = self._frame()
         starts, ends = [], []
+        inset = self.RAY_INSET
         for b in np.radians(self.RAY_BEARINGS_DEG):
             a = yaw + b
             d = np.array([math.cos(a), math.sin(a), 0.0])
-            s = np.array([x, y, lay.ray_z]) + d * _edge_distance(b, lay.half_length,
-                                                                lay.half_width)
+            s = np.array([x, y, lay.ray_z]) + d * (_edge_distance(b, lay.half_length,
+                                                                 lay.half_width) - inset)
             starts.append(s.tolist())
-            ends.append((s + d * self.RAY_RANGE).tolist())
+            ends.append((s + d * (self.RAY_RANGE + inset)).tolist())
         hits = p.rayTestBatch(starts, ends, physicsClientId=lay.client)
-        dist = np.array([h[2] * self.RAY_RANGE if h[0] >= 0 else self.RAY_RANGE for h in hits])
+        dist = np.array([max(0.0, h[2] * (self.RAY_RANGE + inset) - inset) if h[0] >= 0
+                         else self.RAY_RANGE for h in hits])
         if self.noise.rays_m > 0:
             hit = dist < self.RAY_RANGE
             dist = np.where(hit, dist + self._rng.normal(0.0, self.noise.rays_m, dist.shape),
