@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 
 import hybrid_nav  # noqa: F401 - registers the environments
 from hybrid_nav.cli import main
-from hybrid_nav.controllers.base import ControlContext, make_controller
+from hybrid_nav.controllers.base import context_for, make_controller
 from hybrid_nav.tasks.sensing import docking_error, fit_face
 
 
@@ -32,7 +32,7 @@ def dock_env():
 
 def _run(env, controller, seed):
     obs, info = env.reset(seed=seed)
-    controller.reset(ControlContext(np.random.default_rng(seed), env.world))
+    controller.reset(context_for(controller, np.random.default_rng(seed), env.world))
     for _ in range(env.max_steps):
         obs, _, term, trunc, info = env.step(controller.act(obs))
         if term or trunc:
@@ -128,7 +128,7 @@ def test_scripted_approach_recovers_a_lost_landmark(approach_env):
     takes the robot round to the front, where it is seen again and the approach succeeds."""
     controller = make_controller("approach", "scripted")
     obs, info = approach_env.reset(seed=1017)
-    controller.reset(ControlContext(np.random.default_rng(0), approach_env.world))
+    controller.reset(context_for(controller, np.random.default_rng(0), approach_env.world))
     lost = 0
     for _ in range(approach_env.max_steps):
         obs, _, term, trunc, info = approach_env.step(controller.act(obs))

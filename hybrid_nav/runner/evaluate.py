@@ -18,20 +18,23 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from hybrid_nav.controllers.base import ControlContext, available, make_controller
+from hybrid_nav.controllers.base import available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
-from hybrid_nav.scenario import load_scenario
+from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
-             scenario: str | None = None, progress: bool = True,
+             scenario: str | Scenario | None = None, progress: bool = True,
              checkpoint: str | None = None, world: Any = None) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
     from ``checkpoint`` when given); return the summary. The world is ``world`` (a
-    ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` file (default: the task's)."""
-    if world is None and scenario is not None:
-        world = load_scenario(scenario).world
+    ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` (a file or a
+    :class:`Scenario`; default: the task's)."""
+    if world is None and isinstance(scenario, Scenario):
+        world = scenario.world
+    elif world is None and scenario is not None:
+        world = load_scenario(scenario, controllers=False).world
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
     successes, steps, distances = [], [], []
@@ -44,7 +47,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     for ep in bar:
         ep_seed = seed + ep
         obs, info = env.reset(seed=ep_seed)
-        ctrl.reset(ControlContext(np.random.default_rng(ep_seed), getattr(env, "world", None)))
+        ctrl.reset(context_for(ctrl, np.random.default_rng(ep_seed), getattr(env, "world", None)))
         n = 0
         while True:
             obs, _, terminated, truncated, info = env.step(ctrl.act(obs))

@@ -80,7 +80,8 @@ class FaultInjector:
         w = self.world
         robot = w.robot
         if spec.kind == "kidnap":
-            x, y, yaw = w.random_robot_pose(self.rng, clearance=0.15)
+            # the odometry does not learn of the teleport: a kidnapped robot does not know
+            x, y, yaw = w.random_robot_pose(self.rng, clearance=0.15, reset_odometry=False)
             return {"to": [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]}
         if spec.kind == "push":
             _, _, yaw = robot.pose()
