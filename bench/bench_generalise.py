@@ -112,13 +112,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controllers", default="approach=scripted,dock=scripted,grasp=ik")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--merge", nargs="+", metavar="JSON", default=None,
-                    help="instead of running: pool the per-world results of earlier runs")
+                    help="instead of running: pool the per-world results of earlier runs "
+                    "(their JSON documents or --partial files)")
+    ap.add_argument("--partial", default=None, metavar="JSONL",
+                    help="also append each world's results to this file as it finishes")
     args = ap.parse_args(argv)
     controllers = parse_controllers(args.controllers)
     if args.merge:
-        docs = [json.loads(Path(f).read_text()) for f in args.merge]
-        worlds = sorted((w for d in docs for w in d["per_world"]), key=lambda w: w["world_seed"])
-        out = summarise(worlds, docs[0]["controllers"], sum(d["wall_seconds"] for d in docs))
+        worlds, wall = [], 0.0
+        for f in args.merge:
+            text = Path(f).read_text()
+            if f.endswith(".jsonl"):
+                worlds += [json.loads(line) for line in text.splitlines() if line.strip()]
+            else:
+                doc = json.loads(text)
+                worlds += doc["per_world"]
+                wall += doc["wall_seconds"]
+        worlds.sort(key=lambda w: w["world_seed"])
+        out = summarise(worlds, controllers, wall)
         out["merged_from"] = list(args.merge)
         print(json.dumps(out, indent=1))
         return 0
@@ -128,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def progress(w: dict[str, Any]) -> None:
         worlds.append(w)
+        if args.partial:
+            with open(args.partial, "a", encoding="utf-8") as fh:
+                fh.write(json.dumps(w) + "\n")
         bad = [f"{e['failure']}: {e['failure_detail']}" for e in w["episodes"] if not e["success"]]
         print(f"[{len(worlds)}/{len(jobs)}] world {w['world_seed']}: {w['successes']}/"
               f"{len(w['episodes'])} {'; '.join(bad)}", file=sys.stderr, flush=True)
