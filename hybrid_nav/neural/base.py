@@ -32,6 +32,7 @@ from hybrid_nav.errors import ConfigError, UsageError
 
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
+    "sac_her": "hybrid_nav.neural.sac_her:SacHer",
 }
 """Learner name -> entry point. A new learner is one class and one line here."""
 
@@ -67,6 +68,14 @@ class Learner:
     """The tasks (``approach``, ``dock``, ...) this learner can be trained on."""
     Config: ClassVar[type] = object
     """A dataclass; its defaults reproduce the shipped checkpoint."""
+    task_envs: ClassVar[dict[str, str]] = {}
+    """Task name -> Gymnasium id, where the learner trains on its own variant of a task
+    (absent: the task's env in ``hybrid_nav.tasks.TASK_IDS``)."""
+
+    @classmethod
+    def default_config(cls, task: str) -> Any:
+        """The config a run on ``task`` starts from (default: ``Config()`` for every task)."""
+        return cls.Config()
 
     def __init__(self, config: Any, obs_layout: list[str], rng: np.random.Generator) -> None:
         self.config = config

@@ -93,8 +93,10 @@ def obs_layout_of(env: Any) -> list[str]:
 class _Envs:
     """One env per world, built on first use (PyBullet worlds are costly to build)."""
 
-    def __init__(self, task: str, worlds: list[Any] | None, max_steps: int | None) -> None:
+    def __init__(self, task: str, worlds: list[Any] | None, max_steps: int | None,
+                 env_id: str | None = None) -> None:
         self.task, self.worlds, self.max_steps = task, worlds or [None], max_steps
+        self.env_id = env_id
         self._envs: dict[int, Any] = {}
 
     def get(self, index: int) -> Any:
@@ -103,7 +105,7 @@ class _Envs:
         k = index % len(self.worlds)
         if k not in self._envs:
             kwargs = {} if self.max_steps is None else {"max_steps": self.max_steps}
-            self._envs[k] = make_env(self.task, self.worlds[k], **kwargs)
+            self._envs[k] = make_env(self.task, self.worlds[k], env_id=self.env_id, **kwargs)
         return self._envs[k]
 
     def close(self) -> None:
@@ -146,7 +148,7 @@ def train(opts: TrainOptions) -> dict[str, Any]:
                          f"{', '.join(cls.tasks)}")
     out = Path(opts.out)
     ckpt_file = checkpoint_path(out)
-    config = cls.Config()
+    config = cls.default_config(opts.task)
     resumed: Checkpoint | None = None
     if opts.resume:
         if not ckpt_file.exists():
@@ -161,7 +163,8 @@ def train(opts: TrainOptions) -> dict[str, Any]:
     if episodes < 1 or eval_every < 1 or eval_episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
 
-    envs = _Envs(opts.task, opts.worlds, opts.max_episode_steps)
+    envs = _Envs(opts.task, opts.worlds, opts.max_episode_steps,
+                 cls.task_envs.get(opts.task))
     layout = obs_layout_of(envs.get(0))
     learner = cls(config, layout, np.random.default_rng(np.random.SeedSequence([opts.seed, 7])))
     start, wall0 = 0, 0.0

@@ -5,6 +5,8 @@
 ``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
+``hybrid_nav/ReachEE-v0``   :class:`hybrid_nav.tasks.ee_target.ReachEEEnv` (seed 003 reach)
+``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
 ======================  ==========================================
 """
 
@@ -17,14 +19,17 @@ ENVS = {
     "hybrid_nav/Dock-v0": ("hybrid_nav.tasks.navigation:DockEnv", 300),
     "hybrid_nav/Reach-v0": ("hybrid_nav.tasks.arm:ReachEnv", 100),
     "hybrid_nav/Grasp-v0": ("hybrid_nav.tasks.arm:GraspEnv", 400),
+    "hybrid_nav/ReachEE-v0": ("hybrid_nav.tasks.ee_target:ReachEEEnv", 50),
+    "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
-            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0"}
+            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0",
+            "push": "hybrid_nav/Push-v0"}
 
 
 def register_envs() -> None:
-    """Register the four tasks with Gymnasium (idempotent; modules load on ``gym.make``)."""
+    """Register the tasks with Gymnasium (idempotent; modules load on ``gym.make``)."""
     import gymnasium as gym
 
     for env_id, (entry, _) in ENVS.items():
@@ -33,16 +38,17 @@ def register_envs() -> None:
 
 
 WORLD_KWARG = {"approach": "scenario", "dock": "scenario", "reach": "world_spec",
-               "grasp": "world_spec"}
+               "grasp": "world_spec", "push": "world_spec"}
 """The constructor keyword each task takes its world under (tasks without a world: absent)."""
 
 
-def make_env(task: str, world: Any = None, **kwargs: Any) -> Any:
+def make_env(task: str, world: Any = None, env_id: str | None = None, **kwargs: Any) -> Any:
     """The unwrapped Gymnasium env of ``task`` (``approach``, ``dock``, ...), on ``world`` (a
-    :class:`~hybrid_nav.scenario.WorldSpec`) when given and the task has a world."""
+    :class:`~hybrid_nav.scenario.WorldSpec`) when given and the task has a world. ``env_id``
+    picks a learner's own variant of the task (e.g. ``hybrid_nav/ReachEE-v0`` for ``reach``)."""
     import gymnasium as gym
 
     register_envs()
     if world is not None and task in WORLD_KWARG:
         kwargs[WORLD_KWARG[task]] = world
-    return gym.make(TASK_IDS[task], **kwargs).unwrapped
+    return gym.make(env_id or TASK_IDS[task], **kwargs).unwrapped

@@ -1,0 +1,140 @@
+"""PyBullet pieces of the seed-003 Push set-up: a 4 cm cube wearing an ArUco marker and a fixed
+camera above the table (the thesis's Kinect v2, eye-on-base, calibrated).
+
+The marker texture is a PNG written at run time (``cv2.aruco.generateImageMarker`` through
+:func:`hybrid_nav.perception.aruco.marker_texture`) into a cache folder, then loaded as a
+PyBullet texture. The camera returns RGB only; the pose of the cube is recovered from the image by
+:mod:`hybrid_nav.perception.aruco`. :meth:`MarkedCube.pose_oracle` is ground truth, for scoring
+and figures only.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from hybrid_nav.perception.aruco import CameraModel, marker_texture
+
+CUBE_SIZE = 0.04
+"""Edge of the pushed cube (m), seed 003 §5.5."""
+CUBE_MASS = 0.1
+_TILT = 1e-3  # keep views off exact axis alignment (TinyRenderer can hang otherwise)
+
+
+def _cache_dir() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(tempfile.gettempdir(), "hybrid_nav")
+    path = Path(root) / "hybrid_nav" / "textures"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _cube_obj(size: float) -> Path:
+    """A cube mesh whose six faces each map the whole texture (u, v in 0..1), as an OBJ file
+    (PyBullet's built-in box maps only part of a texture onto each face)."""
+    path = _cache_dir() / f"cube_{size:.4f}.obj"
+    if path.exists():
+        return path
+    h = size / 2
+    faces = [  # outward normal, then two in-face axes (u, v) so that u x v = normal
+        ((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
+        ((1, 0, 0), (0, 1, 0), (0, 0, 1)), ((-1, 0, 0), (0, -1, 0), (0, 0, 1)),
+        ((0, 1, 0), (-1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+    ]
+    lines = ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1"]
+    fl = []
+    for k, (n, u, v) in enumerate(faces):
+        n, u, v = (np.asarray(a, float) for a in (n, u, v))
+        for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            c = h * (n + du * u + dv * v)
+            lines.append(f"v {c[0]:.6f} {c[1]:.6f} {c[2]:.6f}")
+        lines.append(f"vn {n[0]:.0f} {n[1]:.0f} {n[2]:.0f}")
+        b = 4 * k
+        fl.append(f"f {b + 1}/1/{k + 1} {b + 2}/2/{k + 1} {b + 3}/3/{k + 1}")
+        fl.append(f"f {b + 1}/1/{k + 1} {b + 3}/3/{k + 1} {b + 4}/4/{k + 1}")
+    from hybrid_nav.fileio import atomic_write_text
+
+    atomic_write_text(path, "\n".join(lines + fl) + "\n")
+    return path
+
+
+class MarkedCube:
+    """A dynamic cube whose every face shows ArUco marker ``marker_id`` (white-bordered)."""
+
+    def __init__(self, client: int, marker_id: int = 7, size: float = CUBE_SIZE,
+                 mass: float = CUBE_MASS) -> None:
+        self.client, self.size, self.marker_id = client, size, marker_id
+        half = [size / 2] * 3
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+        vis = p.createVisualShape(p.GEOM_MESH, fileName=str(_cube_obj(size)),
+                                  rgbaColor=[1, 1, 1, 1], physicsClientId=client)
+        self.body = p.createMultiBody(mass, col, vis, basePosition=[0, 0, -1],
+                                      physicsClientId=client)
+        p.changeDynamics(self.body, -1, lateralFriction=0.5, spinningFriction=0.001,
+                         rollingFriction=0.0, physicsClientId=client)
+        png = _cache_dir() / f"aruco_4x4_50_id{marker_id}.png"
+        if not png.exists():
+            from hybrid_nav.fileio import atomic_write_bytes
+
+            atomic_write_bytes(png, marker_texture(marker_id))
+        tex = p.loadTexture(str(png), physicsClientId=client)
+        p.changeVisualShape(self.body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1],
+                            physicsClientId=client)
+
+    def place(self, pos: np.ndarray, yaw: float) -> None:
+        p.resetBasePositionAndOrientation(self.body, [float(v) for v in pos],
+                                          p.getQuaternionFromEuler([0, 0, yaw]),
+                                          physicsClientId=self.client)
+        p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+
+    def pose_oracle(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-truth world position and quaternion (x, y, z, w): scoring and figures only."""
+        pos, quat = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        return np.array(pos), np.array(quat)
+
+
+@dataclass
+class FixedCamera:
+    """A calibrated camera fixed in the world (eye-on-base): pinhole, TinyRenderer, RGB."""
+
+    client: int
+    eye: np.ndarray
+    target: np.ndarray
+    width: int = 320
+    height: int = 240
+    vfov_deg: float = 45.0
+    near: float = 0.05
+    far: float = 5.0
+
+    def __post_init__(self) -> None:
+        self.eye = np.asarray(self.eye, dtype=float)
+        self.target = np.asarray(self.target, dtype=float) + np.array([_TILT, _TILT, 0.0])
+        fwd = self.target - self.eye
+        fwd /= np.linalg.norm(fwd)
+        up0 = np.array([1.0, 0.0, 0.0]) if abs(fwd[2]) > 0.9 else np.array([0.0, 0.0, 1.0])
+        right = np.cross(fwd, up0)
+        right /= np.linalg.norm(right)
+        self.up = np.cross(right, fwd)
+        self._view = p.computeViewMatrix(self.eye.tolist(), self.target.tolist(),
+                                         self.up.tolist())
+        self._proj = p.computeProjectionMatrixFOV(self.vfov_deg, self.width / self.height,
+                                                  self.near, self.far)
+        # Camera frame (OpenCV: x right, y down, z forward) expressed in the world.
+        R_wc = np.column_stack([right, -self.up, fwd])
+        fy = (self.height / 2) / math.tan(math.radians(self.vfov_deg) / 2)
+        K = np.array([[fy, 0.0, self.width / 2 - 0.5], [0.0, fy, self.height / 2 - 0.5], [0, 0, 1.0]])
+        self.model = CameraModel(K=K, R_wc=R_wc, t_wc=self.eye.copy())
+        """Intrinsics and extrinsics, what the thesis's chessboard and hand-eye calibration
+        give (here exact, from the renderer's matrices)."""
+
+    def render(self) -> np.ndarray:
+        _, _, rgba, _, _ = p.getCameraImage(self.width, self.height, self._view, self._proj,
+                                            shadow=0, renderer=p.ER_TINY_RENDERER,
+                                            flags=p.ER_NO_SEGMENTATION_MASK,
+                                            physicsClientId=self.client)
+        return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]

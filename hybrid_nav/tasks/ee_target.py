@@ -1,0 +1,334 @@
+"""Seed 003's (Merva 2020) goal-conditioned arm tasks, on the docked Panda: Reach and Push with an
+absolute end-effector target action, solved by inverse kinematics each step.
+
+Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for the KUKA KR 6:
+
+``hybrid_nav/ReachEE-v0`` (the ``reach`` task of the ``sac_her`` learner), spec G.5:
+    Action: Box(-1, 1, (3,)), an absolute gripper target mapped affinely (eq. 47's form) onto
+    :data:`REACH_ACTION_BOX`; the fixed downward orientation and the target go to the project's
+    damped-least-squares IK (:class:`~hybrid_nav.planning.kinematics.ArmKinematics`, the
+    TRAC-IK stand-in), seeded with the measured joints; the joint targets are held for 4 physics
+    steps of 1/120 s (33 ms, "about 30 ms").
+    Observation (dict): ``observation`` (10) = ee position (3), ee quaternion (4, x y z w),
+    goal minus ee (3); ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
+    :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame.
+    Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
+    Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
+
+``hybrid_nav/Push-v0`` (task ``push``), spec G.6:
+    A 4 cm cube (:class:`~hybrid_nav.sim.pushing.MarkedCube`) on the table with an ArUco marker on
+    every face; the gripper closed is the "one finger". Action: Box(-1, 1, (3,)) mapped onto
+    :data:`PUSH_ACTION_BOX` (above the table top), IK as for Reach, held 5 physics steps
+    (42 ms; the thesis's 40 ms, 25 Hz).
+    Observation (dict): ``observation`` (26) = ee position (3), ee quaternion (4), cube position
+    (3), cube quaternion (4), cube minus ee (3), cube linear velocity (3), cube angular velocity
+    (3), ee linear velocity (3); velocities are finite differences of consecutive poses over a
+    step. The cube's pose is NOT read from the simulator: a fixed calibrated camera beside the
+    table renders an RGB image each step and :class:`~hybrid_nav.perception.aruco.
+    ArucoCubeEstimator` recovers the pose from the marker (the last estimate is kept while the
+    marker is hidden). ``achieved_goal`` = the estimated cube position; ``desired_goal`` = a
+    point on the table.
+    Reward (45): 0 within 1 cm of the goal, else -1, from the achieved goal (the estimate, as on
+    the real robot). ``info['is_success']`` is scored on the true cube position (ground truth
+    for scoring only); ``info['pose_error']`` = |estimate - truth| (m), for the report.
+    Starts and goals in small ranges (:data:`PUSH_CUBE_RANGE`, :data:`PUSH_GOAL_RANGE`): "the
+    agent could not learn if the space of initial positions was too large" (§5.5).
+    Episodes: 50 steps.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hybrid_nav.perception.aruco import ArucoCubeEstimator
+from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec
+from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.collision import WorldSnapshot
+from hybrid_nav.sim.pushing import CUBE_SIZE, FixedCamera, MarkedCube
+from hybrid_nav.sim.robot import FINGER_CLOSED
+from hybrid_nav.tasks.arm import ARM_READY, REACH_CAN_OFFSET, DockedArm, ReachTask
+
+TABLE_TOP_Z = 0.14
+"""Table top in the arm base frame (m)."""
+REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
+"""The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
+a little larger than the goal box so every goal lies strictly inside)."""
+PUSH_ACTION_BOX = (np.array([0.25, -0.22, TABLE_TOP_Z + 0.012]),
+                   np.array([0.60, 0.22, TABLE_TOP_Z + 0.12]))
+"""Push action cuboid (eq. 48's role, [D]): the lowest target keeps the closed fingertips just
+clear of the table, so the finger meets the 4 cm cube at mid height."""
+PUSH_CENTRE = np.array([0.42, 0.0])
+PUSH_CUBE_RANGE = np.array([0.05, 0.06])
+"""Cube start: uniform within +- this of :data:`PUSH_CENTRE` ([U] in the seed; [D] small)."""
+PUSH_GOAL_RANGE = np.array([0.08, 0.10])
+"""Goal: uniform within +- this of :data:`PUSH_CENTRE`, on the table ([U]; [D])."""
+PUSH_TOLERANCE = 0.01
+PUSH_START_EE = np.array([0.30, 0.0, TABLE_TOP_Z + 0.10])
+"""Where the finger starts (arm base frame), behind the push area."""
+CAMERA_EYE = np.array([0.45, -0.16, 0.62])
+"""The fixed camera (arm base frame): beside the table, looking at :data:`PUSH_CENTRE`."""
+HOLD_STEPS_REACH = 4
+HOLD_STEPS_PUSH = 5
+EPISODE_STEPS = 50
+
+
+@lru_cache(maxsize=4)
+def _kinematics(urdf_path: str) -> ArmKinematics:
+    return ArmKinematics(ArmSpec(urdf_path))
+
+
+def scale_action(action: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Eq. (47): ``x = (h a + h) + lo`` with ``h = (hi - lo) / 2``, for ``a`` in [-1, 1]."""
+    lo, hi = box
+    h = (hi - lo) / 2.0
+    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    return h * a + h + lo
+
+
+class _EETargetArm:
+    """The docked arm driven by absolute gripper targets through IK (shared by both tasks)."""
+
+    def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
+                 hold_steps: int) -> None:
+        self.sim = DockedArm(spec)
+        self.robot = self.sim.robot
+        self.kin = _kinematics(self.robot.urdf_path)
+        self.box, self.hold_steps = box, int(hold_steps)
+        self.orientation = self.kin.fk(ARM_READY)[:3, :3].copy()
+        """The fixed gripper orientation (pointing down), as the thesis fixes it."""
+        self.ik_calls = 0
+        self.ik_ok = 0
+        self.ik_seconds = 0.0
+
+    def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The gripper's position and quaternion in the arm base frame, from the joint states
+        (forward kinematics of the measured q: proprioception)."""
+        T = self.kin.fk(self.robot.arm_q())
+        from hybrid_nav.perception.aruco import _quat_from_matrix
+
+        return T[:3, 3].copy(), _quat_from_matrix(T[:3, :3])
+
+    def move_to(self, target: np.ndarray, rng: np.random.Generator) -> bool:
+        """IK for ``target`` (fixed orientation), then hold the joint targets for
+        ``hold_steps`` physics steps. Returns whether IK met its tolerance."""
+        T = np.eye(4)
+        T[:3, :3] = self.orientation
+        T[:3, 3] = target
+        q = self.robot.arm_q()
+        res = self.kin.ik(T, q_seed=q, rng=rng, pos_tol=2e-4, rot_tol=2e-2, max_restarts=4,
+                          time_budget=0.02, n_cache_seeds=4)
+        self.ik_calls += 1
+        self.ik_ok += int(res.success)
+        self.ik_seconds += res.seconds
+        self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper))
+        self.sim.world.step(self.hold_steps)
+        return bool(res.success)
+
+
+class ReachEEEnv(gym.Env):
+    """``hybrid_nav/ReachEE-v0``: see the module docstring."""
+
+    metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_REACH}
+
+    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
+                 tolerance: float = 0.005) -> None:
+        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH)
+        self.task = ReachTask("sparse", tolerance=tolerance)
+        self.max_steps = int(max_steps)
+        lim = 10.0
+        self.observation_space = spaces.Dict({
+            "observation": spaces.Box(-lim, lim, (10,), np.float32),
+            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        })
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.goal = np.zeros(3)
+        self._steps = 0
+
+    @property
+    def world(self) -> Any:
+        return self.arm.sim.world
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        ee, quat = self.arm.ee_pose()
+        return {"observation": np.concatenate([ee, quat, self.goal - ee]).astype(np.float32),
+                "achieved_goal": ee.astype(np.float32),
+                "desired_goal": self.goal.astype(np.float32)}
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+        super().reset(seed=seed)
+        self.arm.sim.reset(ARM_READY, REACH_CAN_OFFSET)
+        self.goal = self.task.sample_goal(self.np_random)
+        if options and "goal" in options:
+            self.goal = np.asarray(options["goal"], dtype=float)
+        self._steps = 0
+        return self._obs(), {"is_success": False}
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        ik_ok = self.arm.move_to(scale_action(action, self.arm.box), self.np_random)
+        self._steps += 1
+        obs = self._obs()
+        d = float(np.linalg.norm(obs["achieved_goal"] - self.goal))
+        info = {"is_success": d < self.task.tolerance, "distance": d, "ik_ok": ik_ok}
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        return obs, reward, False, self._steps >= self.max_steps, info
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
+                       info: Any = None) -> np.ndarray | float:
+        """Eq. (45), vectorised over leading axes (HER relabels batches)."""
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
+
+    def close(self) -> None:
+        self.arm.sim.close()
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    x1, y1, z1, w1 = a
+    x2, y2, z2, w2 = b
+    return np.array([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
+
+
+def angular_velocity(q_prev: np.ndarray, q_now: np.ndarray, dt: float) -> np.ndarray:
+    """Finite-difference angular velocity (world frame) between two unit quaternions:
+    ``w = axis * angle / dt`` of ``q_now * q_prev^-1`` (shortest way round)."""
+    inv = np.array([-q_prev[0], -q_prev[1], -q_prev[2], q_prev[3]])
+    d = _quat_mul(q_now, inv)
+    if d[3] < 0:
+        d = -d
+    s = float(np.linalg.norm(d[:3]))
+    if s < 1e-12:
+        return np.zeros(3)
+    angle = 2.0 * np.arctan2(s, d[3])
+    return d[:3] / s * angle / dt
+
+
+class PushEnv(gym.Env):
+    """``hybrid_nav/Push-v0``: see the module docstring."""
+
+    metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_PUSH}
+
+    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
+                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7) -> None:
+        self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH)
+        sim = self.arm.sim
+        self.dt = HOLD_STEPS_PUSH * sim.world.dt
+        self.cube = MarkedCube(sim.world.client, marker_id=marker_id)
+        sim._snapshot = WorldSnapshot(sim.world)  # the snapshot must know the cube
+        sim.reset(ARM_READY, REACH_CAN_OFFSET)
+        centre = np.array([*PUSH_CENTRE, TABLE_TOP_Z])
+        self.camera = FixedCamera(sim.world.client, self._to_world(CAMERA_EYE),
+                                  self._to_world(centre), width=200, height=150, vfov_deg=28.0)
+        self.estimator = ArucoCubeEstimator(
+            self.camera.model, marker_id, CUBE_SIZE,
+            top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]))
+        self.task = ReachTask("sparse", tolerance=tolerance)
+        self.max_steps = int(max_steps)
+        lim = 10.0
+        self.observation_space = spaces.Dict({
+            "observation": spaces.Box(-lim, lim, (26,), np.float32),
+            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        })
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.goal = np.zeros(3)
+        self._steps = 0
+        self._start_q: np.ndarray | None = None
+
+    # frames: the world is built around the docked robot; the tasks live in the arm base frame
+    def _to_world(self, p_base: np.ndarray) -> np.ndarray:
+        s = self.arm.sim
+        return s._base_R @ np.asarray(p_base, dtype=float) + s._base_p
+
+    @property
+    def world(self) -> Any:
+        return self.arm.sim.world
+
+    def _measure_cube(self) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The cube's pose in the arm base frame from the camera (last estimate if unseen)."""
+        est = self.estimator.estimate(self.camera.render())
+        if est is None:
+            return self._cube_p, self._cube_q, False
+        s = self.arm.sim
+        from hybrid_nav.perception.aruco import _quat_from_matrix
+        from hybrid_nav.planning.kinematics import pose_from_pos_quat
+
+        R = s._base_R.T @ pose_from_pos_quat(np.zeros(3), est.quaternion)[:3, :3]
+        return s.to_base(est.position), _quat_from_matrix(R), True
+
+    def cube_position_oracle(self) -> np.ndarray:
+        """Ground truth, for scoring and the pose-error figure only."""
+        return self.arm.sim.to_base(self.cube.pose_oracle()[0])
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        ee, eq = self.arm.ee_pose()
+        cp, cq = self._cube_p, self._cube_q
+        state = np.concatenate([ee, eq, cp, cq, cp - ee, self._cube_v, self._cube_w, self._ee_v])
+        return {"observation": state.astype(np.float32), "achieved_goal": cp.astype(np.float32),
+                "desired_goal": self.goal.astype(np.float32)}
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        sim = self.arm.sim
+        sim.reset(ARM_READY, REACH_CAN_OFFSET)
+        if self._start_q is None:
+            T = np.eye(4)
+            T[:3, :3] = self.arm.orientation
+            T[:3, 3] = PUSH_START_EE
+            self._start_q = self.arm.kin.ik(T, q_seed=ARM_READY, pos_tol=1e-4).q
+        sim.reset(self._start_q, REACH_CAN_OFFSET)
+        self.arm.robot.set_gripper(FINGER_CLOSED)
+        cube_xy = PUSH_CENTRE + rng.uniform(-PUSH_CUBE_RANGE, PUSH_CUBE_RANGE)
+        yaw = float(rng.uniform(-np.pi / 4, np.pi / 4))
+        self.cube.place(self._to_world(np.array([*cube_xy, TABLE_TOP_Z + CUBE_SIZE / 2 + 1e-4])),
+                        yaw + float(np.arctan2(sim._base_R[1, 0], sim._base_R[0, 0])))
+        z = TABLE_TOP_Z + CUBE_SIZE / 2
+        while True:  # a goal at least 2 tolerances away from the start
+            goal_xy = PUSH_CENTRE + rng.uniform(-PUSH_GOAL_RANGE, PUSH_GOAL_RANGE)
+            if np.linalg.norm(goal_xy - cube_xy) > 2 * self.task.tolerance:
+                break
+        self.goal = np.array([*goal_xy, z])
+        sim.world.step(12)  # fingers close, the cube settles
+        self._steps = 0
+        self._cube_p, self._cube_q = self.cube_position_oracle(), np.array([0, 0, 0, 1.0])
+        self._cube_p, self._cube_q, seen = self._measure_cube()
+        if not seen:  # the camera sees the whole start range; keep the prior, say so
+            self._cube_p = np.array([*PUSH_CENTRE, z])
+        self._cube_v, self._cube_w, self._ee_v = np.zeros(3), np.zeros(3), np.zeros(3)
+        self._ee_prev = self.arm.ee_pose()[0]
+        return self._obs(), {"is_success": False, "marker_seen": seen}
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        ik_ok = self.arm.move_to(scale_action(action, self.arm.box), self.np_random)
+        self._steps += 1
+        p_prev, q_prev = self._cube_p, self._cube_q
+        self._cube_p, self._cube_q, seen = self._measure_cube()
+        self._cube_v = (self._cube_p - p_prev) / self.dt
+        self._cube_w = angular_velocity(q_prev, self._cube_q, self.dt)
+        ee = self.arm.ee_pose()[0]
+        self._ee_v = (ee - self._ee_prev) / self.dt
+        self._ee_prev = ee
+        obs = self._obs()
+        truth = self.cube_position_oracle()
+        d_true = float(np.linalg.norm(truth - self.goal))
+        info = {"is_success": d_true < self.task.tolerance, "distance": d_true,
+                "pose_error": float(np.linalg.norm(truth - self._cube_p)) if seen else float("nan"),
+                "marker_seen": seen, "ik_ok": ik_ok}
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        return obs, reward, False, self._steps >= self.max_steps, info
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
+                       info: Any = None) -> np.ndarray | float:
+        """Eq. (45) with the 1 cm tolerance, vectorised over leading axes."""
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
+
+    def close(self) -> None:
+        self.arm.sim.close()
