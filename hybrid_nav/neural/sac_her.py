@@ -222,6 +222,21 @@ def relabel_episode(ep: dict[str, np.ndarray], compute_reward: Any, k: int, stra
     }
 
 
+# ----------------------------------------------------------------------------------- targets
+def q_target(r: torch.Tensor, d: torch.Tensor, v_next: torch.Tensor, gamma: float,
+             clip: bool) -> torch.Tensor:
+    """Eq. (38)'s target ``y_q = r + gamma (1 - d) V_targ(s')``, clipped to the return range
+    [-1 / (1 - gamma), 0] of a -1/0 reward when ``clip``."""
+    y = r + gamma * (1 - d) * v_next
+    return y.clamp(-1.0 / (1.0 - gamma), 0.0) if clip else y
+
+
+def v_target(q1: torch.Tensor, q2: torch.Tensor, logp: torch.Tensor,
+             alpha: torch.Tensor | float) -> torch.Tensor:
+    """Eq. (41)'s target ``y_v = min_i Q_i(s, a~) - alpha log pi(a~|s)`` (a~ fresh from pi)."""
+    return torch.min(q1, q2) - alpha * logp
+
+
 # ----------------------------------------------------------------------------------- learner
 class SacHer(Learner):
     """SAC (twin Q, V with target, automatic entropy) + HER, on goal-conditioned dict obs."""
@@ -317,7 +332,7 @@ class SacHer(Learner):
             if self.env_steps >= self.config.learning_starts:
                 for _ in range(self.config.updates_per_episode):
                     logs = self.update()
-            logs["alpha"] = float(self.log_alpha.exp())
+            logs["alpha"] = float(self.log_alpha.detach().exp())
             if "distance" in info:
                 logs["final_distance"] = float(info["distance"])
         if "pose_error" in info and np.isfinite(info["pose_error"]):
@@ -339,9 +354,7 @@ class SacHer(Learner):
         alpha = self.log_alpha.exp().detach()
         # y_q = r + gamma (1 - d) V_targ(s')  (38)
         with torch.no_grad():
-            y_q = r + cfg.gamma * (1 - d) * self.v_targ(x2).reshape(-1)
-            if cfg.clip_target:
-                y_q = y_q.clamp(-1.0 / (1.0 - cfg.gamma), 0.0)
+            y_q = q_target(r, d, self.v_targ(x2).reshape(-1), cfg.gamma, cfg.clip_target)
         xa = torch.cat([x, a], -1)
         q_loss = F.mse_loss(self.q1(xa).reshape(-1), y_q) + F.mse_loss(self.q2(xa).reshape(-1), y_q)
         self.opt_q.zero_grad()
@@ -350,8 +363,9 @@ class SacHer(Learner):
         # a~ ~ pi(.|s) fresh; y_v = min_i Q_i(s, a~) - alpha log pi(a~|s)  (41)
         a_new, logp = self.actor.sample(x, self.gen)
         xa_new = torch.cat([x, a_new], -1)
-        q_new = torch.min(self.q1(xa_new), self.q2(xa_new)).reshape(-1)
-        y_v = (q_new - alpha * logp).detach()
+        q1_new, q2_new = self.q1(xa_new).reshape(-1), self.q2(xa_new).reshape(-1)
+        q_new = torch.min(q1_new, q2_new)
+        y_v = v_target(q1_new, q2_new, logp, alpha).detach()
         v_loss = F.mse_loss(self.v(x).reshape(-1), y_v)
         self.opt_v.zero_grad()
         v_loss.backward()
@@ -372,8 +386,8 @@ class SacHer(Learner):
             for pt, p in zip(self.v_targ.parameters(), self.v.parameters(), strict=True):
                 pt.mul_(cfg.polyak).add_((1 - cfg.polyak) * p)
         self.updates += 1
-        return {"q_loss": float(q_loss), "v_loss": float(v_loss), "pi_loss": float(pi_loss),
-                "entropy": float(-logp.mean())}
+        return {"q_loss": q_loss.item(), "v_loss": v_loss.item(), "pi_loss": pi_loss.item(),
+                "entropy": -logp.mean().item()}
 
     # -- checkpoints
     def _modules(self) -> dict[str, nn.Module]:

@@ -1,0 +1,129 @@
+"""sac_her (seed 003) against Stable-Baselines3's SAC + HerReplayBuffer, on the same envs.
+
+For each task (``reach``: ``hybrid_nav/ReachEE-v0``, ``push``: ``hybrid_nav/Push-v0``):
+
+* ours: a trained checkpoint (default: the shipped one) acting greedily on ``--episodes``
+  held-out goals (seeds derived from ``--seed``, never used in training: training used seed 0);
+  its training steps and wall time come from the checkpoint's metrics;
+* SB3: ``SAC("MultiInputPolicy", replay_buffer_class=HerReplayBuffer)`` with the same
+  Appendix B hyper-parameters (Adam 1e-3, gamma 0.99, buffer 1e6, 2 x 256 ReLU, batch 256,
+  tau 0.005 = 1 - Polyak 0.995), 4 'future' goals, 1,000 random steps, one update per step,
+  trained for the same number of environment steps as ours (``--sb3-steps`` to change), then
+  scored on the same held-out goals.
+
+Success is the final state within the task's tolerance (5 mm, 1 cm). For push the ArUco pose
+error (|estimate - truth| of the cube over every step of the evaluation) is reported as median
+and p95. Prints one JSON object on stdout.
+
+    python bench/bench_sac_her.py --task reach --episodes 100 --sb3
+    python bench/bench_sac_her.py --task push --episodes 100 --sb3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
+from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
+from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v0"}
+
+
+def held_out_seeds(seed: int, n: int) -> list[int]:
+    return [episode_seed(seed, 2 * 10**6 + i) for i in range(n)]
+
+
+def score(policy, env, seeds: list[int]) -> dict[str, float]:
+    """Greedy episodes; success and distance at the end, pose errors, IK figures."""
+    succ, dist, pose_err = [], [], []
+    ik0, ok0, s0 = env.arm.ik_calls, env.arm.ik_ok, env.arm.ik_seconds
+    for s in seeds:
+        obs, _ = env.reset(seed=s)
+        while True:
+            obs, _, term, trunc, info = env.step(policy(obs))
+            if np.isfinite(info.get("pose_error", np.nan)):
+                pose_err.append(info["pose_error"])
+            if term or trunc:
+                break
+        succ.append(bool(info["is_success"]))
+        dist.append(float(info["distance"]))
+    calls = env.arm.ik_calls - ik0
+    out = {"success": float(np.mean(succ)), "episodes": len(seeds),
+           "median_final_distance_mm": 1e3 * float(np.median(dist)),
+           "ik_solve_rate": (env.arm.ik_ok - ok0) / max(calls, 1),
+           "ik_mean_ms": 1e3 * (env.arm.ik_seconds - s0) / max(calls, 1)}
+    if pose_err:
+        e = 1e3 * np.asarray(pose_err)
+        out.update({"aruco_pose_error_median_mm": float(np.median(e)),
+                    "aruco_pose_error_p95_mm": float(np.percentile(e, 95)),
+                    "aruco_measurements": int(len(e))})
+    return out
+
+
+def ours(task: str, env, ckpt_path: str | None, seeds: list[int]) -> dict:
+    path = ckpt_path or str(shipped_checkpoint("sac_her", task))
+    ck = load_checkpoint(path, learner="sac_her", phase=task, obs_layout=obs_layout_of(env))
+    cfg = SacHerConfig(**ck.config)
+    learner = SacHer(cfg, ck.obs_layout, np.random.default_rng(0))
+    learner.load_state_dict(ck.weights)
+    res = score(lambda o: learner.act(o, explore=False), env, seeds)
+    res.update({"checkpoint": path, "train_steps": ck.metrics.get("steps"),
+                "train_episodes": ck.metrics.get("episodes"),
+                "train_wall_s": ck.metrics.get("wall_s")})
+    return res
+
+
+def sb3(task: str, env, steps: int, seeds: list[int], seed: int) -> dict:
+    import torch
+    from stable_baselines3 import SAC, HerReplayBuffer
+
+    torch.set_num_threads(1)
+    model = SAC("MultiInputPolicy", env, learning_rate=1e-3, buffer_size=1_000_000,
+                batch_size=256, gamma=0.99, tau=0.005, learning_starts=1000,
+                train_freq=1, gradient_steps=1, ent_coef="auto",
+                policy_kwargs={"net_arch": [256, 256]},
+                replay_buffer_class=HerReplayBuffer,
+                replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+                seed=seed, verbose=0, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    wall = time.perf_counter() - t0
+    res = score(lambda o: model.predict(o, deterministic=True)[0], env, seeds)
+    res.update({"train_steps": steps, "train_wall_s": round(wall, 1)})
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--task", choices=sorted(ENV_IDS), default="reach")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=12345)
+    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--sb3", action="store_true", help="also train and score SB3 SAC + HER")
+    ap.add_argument("--sb3-steps", type=int, default=None,
+                    help="SB3 training steps (default: as many as ours)")
+    args = ap.parse_args(argv)
+    env = make_env(args.task, env_id=ENV_IDS[args.task])
+    seeds = held_out_seeds(args.seed, args.episodes)
+    out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed,
+           "ours": ours(args.task, env, args.checkpoint, seeds)}
+    if args.sb3:
+        steps = args.sb3_steps or int(out["ours"]["train_steps"])
+        out["sb3"] = sb3(args.task, env, steps, seeds, seed=0)
+    env.close()
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
