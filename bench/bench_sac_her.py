@@ -112,12 +112,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3", action="store_true", help="also train and score SB3 SAC + HER")
     ap.add_argument("--sb3-steps", type=int, default=None,
                     help="SB3 training steps (default: as many as ours)")
+    ap.add_argument("--sb3-from", default=None,
+                    help="take the 'sb3' entry of an earlier run's JSON instead of retraining")
+    ap.add_argument("--sb3-only", action="store_true", help="train and score SB3 only")
     args = ap.parse_args(argv)
     env = make_env(args.task, env_id=ENV_IDS[args.task])
     seeds = held_out_seeds(args.seed, args.episodes)
-    out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed,
-           "ours": ours(args.task, env, args.checkpoint, seeds)}
-    if args.sb3:
+    out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed}
+    if not args.sb3_only:
+        out["ours"] = ours(args.task, env, args.checkpoint, seeds)
+    if args.sb3_from:
+        prev = json.loads(Path(args.sb3_from).read_text())
+        if prev.get("task") != args.task or prev.get("held_out_seed") != args.seed:
+            raise SystemExit(f"{args.sb3_from}: another task or held-out seed")
+        out["sb3"] = {**prev["sb3"], "from": args.sb3_from}
+    elif args.sb3 or args.sb3_only:
         steps = args.sb3_steps or int(out["ours"]["train_steps"])
         out["sb3"] = sb3(args.task, env, steps, seeds, seed=0)
     env.close()

@@ -121,7 +121,8 @@ class _EETargetArm:
         T[:3, 3] = target
         q = self.robot.arm_q()
         res = self.kin.ik(T, q_seed=q, rng=rng, pos_tol=2e-4, rot_tol=2e-2, max_restarts=4,
-                          time_budget=0.02, n_cache_seeds=4)
+                          time_budget=1.0, n_cache_seeds=4)  # bounded by iterations, not by
+        # the wall clock: a loaded machine must not change the episode
         self.ik_calls += 1
         self.ik_ok += int(res.success)
         self.ik_seconds += res.seconds
