@@ -251,9 +251,10 @@ class SacHer(Learner):
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
         """Reach: 400 episodes (20k steps). Push: each step renders the camera (about 0.1 s),
-        so the default run is what 2 shared cores train in about half an hour ([D])."""
+        so the default run is what 2 cores shared by many trained in the time there was: a
+        smoke run of 3,000 steps, far from converged ([D])."""
         if task == "push":
-            return SacHerConfig(episodes=200, eval_every=100, eval_episodes=10)
+            return SacHerConfig(episodes=60, eval_every=30, eval_episodes=5)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],

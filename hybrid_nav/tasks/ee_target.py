@@ -72,6 +72,10 @@ PUSH_START_EE = np.array([0.30, 0.0, TABLE_TOP_Z + 0.10])
 """Where the finger starts (arm base frame), behind the push area."""
 CAMERA_EYE = np.array([0.45, -0.16, 0.62])
 """The fixed camera (arm base frame): beside the table, looking at :data:`PUSH_CENTRE`."""
+PUSH_MAX_JOINT_VELOCITY = 1.0
+"""rad/s cap of the joint motors in Push ([D]): the unbounded position servo swings the finger
+fast enough to throw the 4 cm cube off the table (the thesis's 3-finger gripper "threw the block
+away"); the cap keeps the finger's speed near that of a pushing industrial arm."""
 HOLD_STEPS_REACH = 4
 HOLD_STEPS_PUSH = 5
 EPISODE_STEPS = 50
@@ -94,11 +98,12 @@ class _EETargetArm:
     """The docked arm driven by absolute gripper targets through IK (shared by both tasks)."""
 
     def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
-                 hold_steps: int) -> None:
+                 hold_steps: int, max_joint_velocity: float | None = None) -> None:
         self.sim = DockedArm(spec)
         self.robot = self.sim.robot
         self.kin = _kinematics(self.robot.urdf_path)
         self.box, self.hold_steps = box, int(hold_steps)
+        self.max_joint_velocity = max_joint_velocity
         self.orientation = self.kin.fk(ARM_READY)[:3, :3].copy()
         """The fixed gripper orientation (pointing down), as the thesis fixes it."""
         self.ik_calls = 0
@@ -126,7 +131,8 @@ class _EETargetArm:
         self.ik_calls += 1
         self.ik_ok += int(res.success)
         self.ik_seconds += res.seconds
-        self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper))
+        self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
+                                   max_velocity=self.max_joint_velocity)
         self.sim.world.step(self.hold_steps)
         return bool(res.success)
 
@@ -217,7 +223,8 @@ class PushEnv(gym.Env):
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = PUSH_TOLERANCE, marker_id: int = 7) -> None:
-        self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH)
+        self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
+                                max_joint_velocity=PUSH_MAX_JOINT_VELOCITY)
         sim = self.arm.sim
         self.dt = HOLD_STEPS_PUSH * sim.world.dt
         self.cube = MarkedCube(sim.world.client, marker_id=marker_id)
