@@ -18,21 +18,8 @@ import numpy as np
 
 DICTIONARY = cv2.aruco.DICT_4X4_50
 MARKER_FRACTION = 0.75
-"""Black marker edge as a fraction of the cube face (the rest is the white quiet zone)."""
-
-
-def marker_texture(marker_id: int, pixels: int = 256) -> bytes:
-    """PNG bytes of marker ``marker_id`` centred on a white square (a cube-face texture)."""
-    inner = int(round(pixels * MARKER_FRACTION))
-    marker = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(DICTIONARY),
-                                           marker_id, inner)
-    img = np.full((pixels, pixels), 255, np.uint8)
-    o = (pixels - inner) // 2
-    img[o:o + inner, o:o + inner] = marker
-    ok, buf = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_GRAY2RGB))
-    if not ok:
-        raise RuntimeError("could not encode the marker texture")
-    return buf.tobytes()
+"""Black marker edge as a fraction of the cube face (the rest is the white quiet zone); the
+texture is drawn to match by :func:`hybrid_nav.sim.pushing.marker_texture`."""
 
 
 @dataclass
@@ -54,7 +41,7 @@ class MarkerPose:
     corners: np.ndarray
 
 
-def _quat_from_matrix(R: np.ndarray) -> np.ndarray:
+def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method)."""
     t = np.trace(R)
     if t > 0:
@@ -128,7 +115,7 @@ class ArucoCubeEstimator:
             centre = p_wm - R_wm[:, 2] * (self.cube_size / 2)
             score = area * (4.0 if up > 0.8 else 1.0)  # prefer the top face
             if score > best_score:
-                best = MarkerPose(centre, _quat_from_matrix(R_wm), pts)
+                best = MarkerPose(centre, quat_from_matrix(R_wm), pts)
                 best_score = score
         return best
 

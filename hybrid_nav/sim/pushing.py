@@ -2,7 +2,7 @@
 camera above the table (the thesis's Kinect v2, eye-on-base, calibrated).
 
 The marker texture is a PNG written at run time (``cv2.aruco.generateImageMarker`` through
-:func:`hybrid_nav.perception.aruco.marker_texture`) into a cache folder, then loaded as a
+:func:`marker_texture`) into a cache folder, then loaded as a
 PyBullet texture. The camera returns RGB only; the pose of the cube is recovered from the image by
 :mod:`hybrid_nav.perception.aruco`. :meth:`MarkedCube.pose_oracle` is ground truth, for scoring
 and figures only.
@@ -16,15 +16,31 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pybullet as p
-
-from hybrid_nav.perception.aruco import CameraModel, marker_texture
 
 CUBE_SIZE = 0.04
 """Edge of the pushed cube (m), seed 003 §5.5."""
 CUBE_MASS = 0.1
+MARKER_FRACTION = 0.75
+"""Black marker edge over cube edge (kept equal to ``perception.aruco.MARKER_FRACTION``)."""
 _TILT = 1e-3  # keep views off exact axis alignment (TinyRenderer can hang otherwise)
+
+
+def marker_texture(marker_id: int, pixels: int = 256) -> bytes:
+    """PNG bytes of marker ``marker_id`` centred on a white square (a cube-face texture)."""
+    inner = int(round(pixels * MARKER_FRACTION))
+    marker = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
+                                           marker_id, inner)
+    img = np.full((pixels, pixels), 255, np.uint8)
+    o = (pixels - inner) // 2
+    img[o:o + inner, o:o + inner] = marker
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_GRAY2RGB))
+    if not ok:
+        raise RuntimeError("could not encode the marker texture")
+    return buf.tobytes()
+
 
 
 def _cache_dir() -> Path:
@@ -127,10 +143,13 @@ class FixedCamera:
         # Camera frame (OpenCV: x right, y down, z forward) expressed in the world.
         R_wc = np.column_stack([right, -self.up, fwd])
         fy = (self.height / 2) / math.tan(math.radians(self.vfov_deg) / 2)
-        K = np.array([[fy, 0.0, self.width / 2 - 0.5], [0.0, fy, self.height / 2 - 0.5], [0, 0, 1.0]])
-        self.model = CameraModel(K=K, R_wc=R_wc, t_wc=self.eye.copy())
-        """Intrinsics and extrinsics, what the thesis's chessboard and hand-eye calibration
-        give (here exact, from the renderer's matrices)."""
+        # Principal point half a pixel up-left of the centre: pixel (i, j) samples the ray
+        # through its centre, which OpenCV calls (i, j) (measured: 1 px less bias).
+        cx, cy = self.width / 2 - 0.5, self.height / 2 - 0.5
+        K = np.array([[fy, 0.0, cx], [0.0, fy, cy], [0, 0, 1.0]])
+        self.K, self.R_wc, self.t_wc = K, R_wc, self.eye.copy()
+        """Intrinsics and extrinsics (OpenCV camera axes in the world), what the thesis's
+        chessboard and hand-eye calibration give (here exact, from the renderer's matrices)."""
 
     def render(self) -> np.ndarray:
         _, _, rgba, _, _ = p.getCameraImage(self.width, self.height, self._view, self._proj,

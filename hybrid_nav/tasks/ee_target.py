@@ -45,8 +45,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hybrid_nav.perception.aruco import ArucoCubeEstimator
-from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec
+from hybrid_nav.perception.aruco import ArucoCubeEstimator, CameraModel, quat_from_matrix
+from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.pushing import CUBE_SIZE, FixedCamera, MarkedCube
@@ -114,9 +114,7 @@ class _EETargetArm:
         """The gripper's position and quaternion in the arm base frame, from the joint states
         (forward kinematics of the measured q: proprioception)."""
         T = self.kin.fk(self.robot.arm_q())
-        from hybrid_nav.perception.aruco import _quat_from_matrix
-
-        return T[:3, 3].copy(), _quat_from_matrix(T[:3, :3])
+        return T[:3, 3].copy(), quat_from_matrix(T[:3, :3])
 
     def move_to(self, target: np.ndarray, rng: np.random.Generator) -> bool:
         """IK for ``target`` (fixed orientation), then hold the joint targets for
@@ -233,8 +231,9 @@ class PushEnv(gym.Env):
         centre = np.array([*PUSH_CENTRE, TABLE_TOP_Z])
         self.camera = FixedCamera(sim.world.client, self._to_world(CAMERA_EYE),
                                   self._to_world(centre), width=200, height=150, vfov_deg=28.0)
+        cam = self.camera
         self.estimator = ArucoCubeEstimator(
-            self.camera.model, marker_id, CUBE_SIZE,
+            CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
             top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]))
         self.task = ReachTask("sparse", tolerance=tolerance)
         self.max_steps = int(max_steps)
@@ -264,11 +263,8 @@ class PushEnv(gym.Env):
         if est is None:
             return self._cube_p, self._cube_q, False
         s = self.arm.sim
-        from hybrid_nav.perception.aruco import _quat_from_matrix
-        from hybrid_nav.planning.kinematics import pose_from_pos_quat
-
         R = s._base_R.T @ pose_from_pos_quat(np.zeros(3), est.quaternion)[:3, :3]
-        return s.to_base(est.position), _quat_from_matrix(R), True
+        return s.to_base(est.position), quat_from_matrix(R), True
 
     def cube_position_oracle(self) -> np.ndarray:
         """Ground truth, for scoring and the pose-error figure only."""
