@@ -8,6 +8,7 @@ Blackboard keys (all absolute):
 ``/forward_landmark`` summary of the forward-camera landmark observation (docking)
 ``/phase``            name of the phase whose behaviour ran last
 ``/failure``          the last semantic failure code (``None`` until something fails)
+``/failure_detail``   why: the failing behaviour's reason string (e.g. ``not docked after 40 s``)
 ``/sensor_check``     the last Phase IV verdict ``{ok, reasons, distance_m, face_deg, bearing_deg}``
 """
 
@@ -15,13 +16,15 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
 from hybrid_nav.behaviours.context import EpisodeContext
 from hybrid_nav.behaviours.registry import BehaviourParams
 
-KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "sensor_check")
+KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
+        "sensor_check")
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:
@@ -54,8 +57,10 @@ class LibraryBehaviour(py_trees.behaviour.Behaviour):
         return self.bb.get("/episode")
 
     def fail(self, code: str, message: str = "") -> Status:
-        """Record the semantic failure ``code`` and return FAILURE."""
+        """Record the semantic failure ``code`` and its reason (``/failure_detail``: the message,
+        else the code) and return FAILURE."""
         self.bb.set("/failure", code)
+        self.bb.set("/failure_detail", message or code)
         self.feedback_message = f"{code}: {message}" if message else code
         return Status.FAILURE
 
@@ -97,3 +102,35 @@ class Condition(LibraryBehaviour):
 
     def check(self) -> bool:
         raise NotImplementedError
+
+
+class ControllerLeaf(LibraryBehaviour):
+    """A leaf that hands control to a phase's controller (the lecture's neural leaves).
+
+    On start: the episode's controller of ``params.controller`` (the phase it delegates to),
+    reset with the control context unless :meth:`keeps_memory` says otherwise. Each step the
+    subclass encodes an observation and calls :meth:`act`: controller -> action ->
+    :meth:`command` (normalised ``[v, omega]`` to the base by default).
+    """
+
+    def on_start(self) -> None:
+        self._ctrl = self.ctx.controller(self.params.controller)
+        if not self.keeps_memory(self._ctrl):
+            self._ctrl.reset(self.ctx.control_context(self._ctrl))
+
+    def keeps_memory(self, controller: Any) -> bool:
+        """Whether the controller carries on without a reset (default: never)."""
+        return False
+
+    @property
+    def controller(self) -> Any:
+        return self._ctrl
+
+    def act(self, obs: Any) -> np.ndarray:
+        """Controller action on ``obs``, sent to the robot through :meth:`command`."""
+        action = np.asarray(self._ctrl.act(obs), dtype=float)
+        self.command(action)
+        return action
+
+    def command(self, action: np.ndarray) -> None:
+        self.ctx.drive(float(action[0]), float(action[1]))
