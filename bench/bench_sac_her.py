@@ -17,6 +17,7 @@ and p95. Prints one JSON object on stdout.
 
     python bench/bench_sac_her.py --task reach --episodes 100 --sb3
     python bench/bench_sac_her.py --task push --episodes 100 --sb3
+    python bench/bench_sac_her.py --task reach --curve runs/sac_reach docs/figures/x.png
 """
 
 from __future__ import annotations
@@ -60,6 +61,9 @@ def score(policy, env, seeds: list[int]) -> dict[str, float]:
     calls = env.arm.ik_calls - ik0
     out = {"success": float(np.mean(succ)), "episodes": len(seeds),
            "median_final_distance_mm": 1e3 * float(np.median(dist)),
+           "p95_final_distance_mm": 1e3 * float(np.percentile(dist, 95)),
+           "within": {f"{int(t * 1e3)}mm": float(np.mean(np.asarray(dist) < t))
+                      for t in (0.005, 0.01, 0.02, 0.05)},
            "ik_solve_rate": (env.arm.ik_ok - ok0) / max(calls, 1),
            "ik_mean_ms": 1e3 * (env.arm.ik_seconds - s0) / max(calls, 1)}
     if pose_err:
@@ -115,7 +119,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3-from", default=None,
                     help="take the 'sb3' entry of an earlier run's JSON instead of retraining")
     ap.add_argument("--sb3-only", action="store_true", help="train and score SB3 only")
+    ap.add_argument("--curve", nargs=2, metavar=("RUN_DIR", "PNG"), default=None,
+                    help="only draw RUN_DIR's learning curve (metrics.jsonl, eval.jsonl) to PNG")
     args = ap.parse_args(argv)
+    if args.curve:
+        from hybrid_nav.neural.train import plot_learning_curve
+
+        run, png = Path(args.curve[0]), Path(args.curve[1])
+        rows = [[json.loads(line) for line in (run / name).read_text().splitlines() if line]
+                for name in ("metrics.jsonl", "eval.jsonl")]
+        plot_learning_curve(rows[0], rows[1], png, f"sac_her on {args.task} "
+                            f"({sum(m['steps'] for m in rows[0])} steps)", window=20)
+        print(json.dumps({"curve": str(png), "episodes": len(rows[0]), "evals": rows[1]}))
+        return 0
     env = make_env(args.task, env_id=ENV_IDS[args.task])
     seeds = held_out_seeds(args.seed, args.episodes)
     out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed}
