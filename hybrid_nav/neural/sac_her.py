@@ -57,8 +57,11 @@ class SacHerConfig:
     log_std_min: float = -20.0
     log_std_max: float = 2.0
     # --- G.2 temperature [U] -> [D]
-    alpha0: float = 1.0
-    """Initial alpha; log alpha is the optimised variable."""
+    alpha0: float = 0.05
+    """Initial alpha; log alpha is the optimised variable. [U]; the spec's [D] 1.0 spent the
+    first several thousand updates of a 20k-step budget on entropy (measured on training
+    seeds, with the earlier 10-d observation: a nearby-goal reach went 0.155 -> 0.155 m with
+    1.0 and 0.155 -> 0.049 m with 0.05 in 400 steps), so 0.05."""
     target_entropy: float | None = None
     """H_bar; None means -dim(A) (= -3)."""
     autotune: bool = True

@@ -9,9 +9,12 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
     damped-least-squares IK (:class:`~hybrid_nav.planning.kinematics.ArmKinematics`, the
     TRAC-IK stand-in), seeded with the measured joints; the joint targets are held for 4 physics
     steps of 1/120 s (33 ms, "about 30 ms").
-    Observation (dict): ``observation`` (10) = ee position (3), ee quaternion (4, x y z w),
-    goal minus ee (3); ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
-    :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame.
+    Observation (dict): ``observation`` (7) = ee position (3), ee quaternion (4, x y z w);
+    ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
+    :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame. The thesis's state
+    (10) also holds "goal minus gripper": it is left out because HER relabels only the goal, so
+    a goal-relative entry inside ``observation`` would describe the old goal in 4 of 5 stored
+    transitions (the policy sees ee and goal, and the difference is one linear layer away).
     Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
     Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
 
@@ -147,7 +150,7 @@ class ReachEEEnv(gym.Env):
         self.max_steps = int(max_steps)
         lim = 10.0
         self.observation_space = spaces.Dict({
-            "observation": spaces.Box(-lim, lim, (10,), np.float32),
+            "observation": spaces.Box(-lim, lim, (7,), np.float32),
             "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
             "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
         })
@@ -161,7 +164,7 @@ class ReachEEEnv(gym.Env):
 
     def _obs(self) -> dict[str, np.ndarray]:
         ee, quat = self.arm.ee_pose()
-        return {"observation": np.concatenate([ee, quat, self.goal - ee]).astype(np.float32),
+        return {"observation": np.concatenate([ee, quat]).astype(np.float32),
                 "achieved_goal": ee.astype(np.float32),
                 "desired_goal": self.goal.astype(np.float32)}
 
