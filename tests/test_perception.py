@@ -58,7 +58,8 @@ def drawn_bearing(cam: PanoramaModel, c0: int, width: int) -> float:
 
 
 def detector(name: str = "red", cam: PanoramaModel | PinholeModel = PANO) -> LandmarkDetector:
-    return LandmarkDetector(DetectorConfig(colour=NAMED_COLOURS[name]), cam)
+    # painted rectangles stand at arbitrary rows, not at a plate's height: no edge-height test
+    return LandmarkDetector(DetectorConfig(colour=NAMED_COLOURS[name], edge_heights=False), cam)
 
 
 # ------------------------------------------------------------------ colours

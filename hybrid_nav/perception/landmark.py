@@ -63,6 +63,23 @@ class DetectorConfig:
     min_area_px: int = 3
     canny_low: int = 50
     canny_high: int = 150
+    min_fill: float = 0.75
+    """Outline test: smallest fraction of its bounding box a plate blob fills."""
+    shape_min_px: int = 4
+    """Outline test: blobs smaller than this (either way) are too small to show corners."""
+    min_edge_ratio: float = 1.0
+    """Outline test: smallest ratio of the ranges the top and bottom edges imply (panorama)."""
+    edge_tolerance_rows: float = 0.5
+    """Outline test: pixel quantisation allowed on the edges' rows."""
+    support_rgb: tuple[float, float, float] | None = None
+    """Outline test: colour (0..1) of the table the plate stands on (None: not checked)."""
+    min_support: float = 0.3
+    """Outline test: smallest fraction of the rows just below the plate with the table's colour."""
+    support_tol: float = 0.012
+    """Outline test: largest chromaticity difference (r, g, b over their sum) from the table's."""
+    edge_heights: bool = True
+    """Outline test: check the top and bottom edges' heights (off for synthetic images whose
+    rectangles are painted at arbitrary rows)."""
     landmark_height_m: float = 0.4
     landmark_centre_z_m: float = 0.65
     camera_z_m: float = 1.0
@@ -163,6 +180,9 @@ class LandmarkDetector:
         # 16-bit labels are ~2x faster; 8-connected blobs number at most ceil(w/2)*ceil(h/2).
         self._ltype = cv2.CV_16U if ((w + 1) // 2) * ((h + 1) // 2) < 65535 else cv2.CV_32S
         self._n_pixels = float(w * h)
+        sup = np.asarray(config.support_rgb if config.support_rgb is not None else (1, 1, 1),
+                         dtype=np.float32)
+        self._support_chroma = sup / float(sup.sum())
 
     # ------------------------------------------------------------------ set-up helpers
     def _hue_ranges(self, hue: float, tol: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -236,13 +256,13 @@ class LandmarkDetector:
 
     def detect(self, rgb: np.ndarray) -> LandmarkObservation:
         """Detect the landmark in ``rgb`` (uint8 HxWx3, RGBA accepted)."""
-        return self._observe(self.threshold(rgb))
+        return self._observe(self.threshold(rgb), rgb)
 
     def detect_stages(self, rgb: np.ndarray) -> DetectionStages:
         """Like :meth:`detect` but also returns the cleaned mask and its Canny outline image."""
         mask = self.threshold(rgb)
         edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
-        return DetectionStages(mask=mask, edges=edges, observation=self._observe(mask))
+        return DetectionStages(mask=mask, edges=edges, observation=self._observe(mask, rgb))
 
     def _seam_groups(self, labels: np.ndarray, n: int) -> list[list[int]]:
         """Groups (>= 2 labels) of components joined across the 360 degree seam (8-connected)."""
@@ -290,12 +310,12 @@ class LandmarkDetector:
         groups.sort(key=lambda g: (-g[0], g[1][0]))  # largest first, then first found
         return groups, (labels, stats, centroids)
 
-    def _observe(self, mask: np.ndarray) -> LandmarkObservation:
+    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs):
+            if self.plate_like(obs, rgb):
                 return obs
         return LandmarkObservation.not_seen()
 
@@ -306,13 +326,73 @@ class LandmarkDetector:
         out = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs):
+            if self.plate_like(obs, rgb):
                 out.append(obs)
         return out
 
-    def plate_like(self, obs: LandmarkObservation) -> bool:
-        """Whether a blob's outline is the landmark plate's (straight sides, four corners)."""
-        return True
+    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None) -> bool:
+        """Whether a blob's outline is the landmark plate's, not only its colour.
+
+        * *Straight sides, four corners*: a plate's outline is a quadrilateral, which fills its
+          bounding box (a disc fills pi/4 of it): ``fill >= min_fill`` once the blob is at
+          least ``shape_min_px`` pixels both ways (smaller outlines cannot show corners).
+        * *Edges at the plate's heights* (panorama only, where elevations are in the robot
+          frame): the outline's top edge must be where the plate's top edge (``centre +
+          height / 2`` above the floor) and its bottom edge where the plate's bottom edge would
+          be, at one and the same range. An object standing on the floor has its bottom edge
+          far lower, so the range its top edge implies is shorter than its bottom edge's:
+          ``R_top / R_bot`` is about 1 for the plate (more when the hood's roof hides its top)
+          and below ``min_edge_ratio`` for a box, cylinder or sphere on the floor.
+        * *Its bottom edge meets the table* (panorama, when ``support_rgb`` is given and the
+          image is passed): at least ``min_support`` of the two pixel rows just below the
+          outline have the colour of the table the plate stands on (chromaticity within
+          ``support_tol``: shading scales a colour but keeps its proportions). Below a thing
+          standing on the floor is the floor. (A tall thing on the floor passes the edge-height
+          test, its top being where a plate's would be; this one it fails.)
+        """
+        cfg = self.config
+        x0, y0, w, h = obs.bbox_px
+        if w >= cfg.shape_min_px and h >= cfg.shape_min_px:
+            if obs.pixels / float(w * h) < cfg.min_fill:
+                return False
+        if not (cfg.edge_heights and self._panorama):
+            return True
+        if y0 == 0 or y0 + h >= self.camera.height:
+            # cut by the image border: the plate hangs between 0.45 and 0.85 m (table height to
+            # plate top), which a panorama of +/-40 degrees only cuts within arm's reach, nearer
+            # than the robot ever stands; a thing on the floor is cut when close
+            return False
+        cu = obs.centroid_px[0]
+        # each edge may be off by ``edge_tolerance_rows`` (pixel quantisation): the box grows
+        tol = cfg.edge_tolerance_rows
+        t_top = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 - 0.5 - tol)))
+        t_bot = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 + h - 0.5 + tol)))
+        z_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2
+        z_bot = cfg.landmark_centre_z_m - cfg.landmark_height_m / 2
+        dz_top, dz_bot = z_top - cfg.camera_z_m, z_bot - cfg.camera_z_m
+        if dz_bot * t_bot <= 0.0:
+            return False  # the bottom edge is on the wrong side of the horizon for a plate
+        r_bot = dz_bot / t_bot
+        if dz_top * t_top > 1e-9 and abs(t_top) >= 1e-3:  # else no range from the top edge
+            if (dz_top / t_top) / r_bot < cfg.min_edge_ratio:
+                return False
+        if cfg.support_rgb is None or rgb is None:
+            return True
+        return self._support_fraction(rgb, x0, y0 + h, w) >= cfg.min_support
+
+    def _support_fraction(self, rgb: np.ndarray, x0: int, row: int, w: int) -> float:
+        """Fraction of the two rows from ``row`` (columns ``x0..x0+w``, wrapping round the
+        panorama) whose chromaticity is the support's (the table's)."""
+        rows = rgb[row:min(row + 2, rgb.shape[0])]
+        if rows.size == 0:
+            return 0.0
+        cols = np.arange(x0, x0 + w) % rgb.shape[1]
+        px = rows[:, cols, :3].reshape(-1, 3).astype(np.float32)
+        total = px.sum(axis=1)
+        ok = total > 90.0  # not black: a chromaticity needs light
+        chroma = px / np.maximum(total, 1.0)[:, None]
+        near = np.abs(chroma - self._support_chroma).max(axis=1) <= self.config.support_tol
+        return float(np.mean(ok & near))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
         labels, stats, centroids = parts

@@ -21,7 +21,10 @@ the segmentation mask:
 * the bearing error is measured against the circular mean bearing of the landmark's visible
   pixels (what a perfect detector could report); ``*_centre`` figures compare with the bearing of
   the landmark's geometric centre instead. Error statistics are over the detections made while
-  the landmark was in sight (a figure with nothing to count is ``null``).
+  the landmark was in sight (a figure with nothing to count is ``null``);
+* over the frames where the landmark is absent (not one pixel of it in the segmentation)
+  every detection is a false positive: ``absent_samples``, ``absent_detections`` and
+  ``absent_correct_rejection`` (the fraction of those frames with no detection).
 
 ``DIR/perception.json`` holds the figures for the subset (``precision``, ``recall``,
 ``median_bearing_error_deg``, ``p95_bearing_error_deg``), the same over all samples (suffix
@@ -262,6 +265,12 @@ def evaluate_perception(world: Any, sensors: Any, rng: np.random.Generator, samp
     summary.update({k: v for k, v in _figures(subset, "").items() if k != "samples"})
     summary["subset_samples"] = len(subset)
     summary.update(_figures(records, "_all"))
+    absent = [r for r in records if not r.truth_in_sight]
+    wrong = sum(r.detected for r in absent)
+    summary.update({  # frames without the landmark: every detection there is a false positive
+        "absent_samples": len(absent), "absent_detections": wrong,
+        "absent_correct_rejection": round(1 - wrong / len(absent), 4) if absent else None,
+    })
     summary.update({
         "ms_render": round(1e3 * t_render / n, 3),
         "ms_render_segmentation": round(1e3 * t_seg / n, 3),
@@ -324,7 +333,9 @@ def cmd_perceive(args: argparse.Namespace) -> int:
           f"at least half visible): precision {fmt(summary['precision'])}, recall "
           f"{fmt(summary['recall'])}, median bearing error "
           f"{fmt(summary['median_bearing_error_deg'])} deg; all samples: precision "
-          f"{fmt(summary['precision_all'])}, recall {fmt(summary['recall_all'])}; "
+          f"{fmt(summary['precision_all'])}, recall {fmt(summary['recall_all'])}; landmark "
+          f"absent: {summary['absent_detections']} false detections in "
+          f"{summary['absent_samples']} frames; "
           f"render {summary['ms_render']:.2f} ms + detect {summary['ms_detect']:.2f} ms per "
           f"frame; wrote {out / 'perception.json'}")
     return 0

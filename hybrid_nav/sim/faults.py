@@ -15,7 +15,8 @@ the world only (never on a behaviour's decisions):
 * ``camera_dropout``: both cameras give black images for ``duration_s`` s.
 
 Each fired fault is logged as ``{kind, phase, t_s, params}`` (plus what it did: the kidnap's
-target pose, the push's world-frame force) for ``results.json``.
+target pose, the push's world-frame force and, ground truth for figures, how far it moved the
+base ``moved_m``, measured ``PUSH_SETTLE_S`` after the push) for ``results.json``.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 from hybrid_nav.scenario import FaultSpec
 from hybrid_nav.sim.world import World
 
+PUSH_SETTLE_S = 0.5
 OCCLUDER_DISTANCE_M = 0.9
 OCCLUDER_SIZE = (0.04, 0.9, 1.4)
 """Thickness, width and height (m) of the occluding panel: taller than the mast camera."""
@@ -50,6 +52,7 @@ class FaultInjector:
     rng: np.random.Generator
     log: list[dict[str, Any]] = field(default_factory=list)
     _pending: list[_Pending] = field(default_factory=list, init=False)
+    _push_from: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         self._pending = [_Pending(s) for s in self.specs]
@@ -69,8 +72,10 @@ class FaultInjector:
                 self.log.append({"kind": f.spec.kind, "phase": f.spec.phase,
                                  "t_s": round(t, 4), "params": f.spec.params(),
                                  **self._fire(f.spec)})
-                if f.spec.duration_s is not None and f.spec.kind != "push":
-                    f.ends_at = t + f.spec.duration_s
+                if f.spec.duration_s is not None:
+                    # a push is scored (how far it moved the base) once the base has settled
+                    f.ends_at = t + f.spec.duration_s + (PUSH_SETTLE_S if f.spec.kind == "push"
+                                                         else 0.0)
 
     @property
     def first_fault_s(self) -> float | None:
@@ -83,7 +88,8 @@ class FaultInjector:
             x, y, yaw = w.random_robot_pose(self.rng, clearance=0.15)
             return {"to": [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]}
         if spec.kind == "push":
-            _, _, yaw = robot.pose()
+            x, y, yaw = robot.pose()
+            self._push_from = (x, y)
             a = yaw + math.radians(float(spec.direction_deg))
             f = float(spec.force_n)
             force = (f * math.cos(a), f * math.sin(a))
@@ -106,7 +112,11 @@ class FaultInjector:
         raise ValueError(f"unknown fault kind {spec.kind!r}")  # pragma: no cover
 
     def _end(self, spec: FaultSpec) -> None:
-        if spec.kind == "occlude":
+        if spec.kind == "push":  # ground truth, for figures: how far the push moved the base
+            x, y, _ = self.world.robot.pose()
+            entry = next(e for e in reversed(self.log) if e["kind"] == "push")
+            entry["moved_m"] = round(math.dist((x, y), self._push_from), 3)
+        elif spec.kind == "occlude":
             self.world.hide_panel()
         elif spec.kind == "camera_dropout":
             self.world.robot.camera_blind = False

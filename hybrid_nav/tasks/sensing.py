@@ -31,7 +31,7 @@ import numpy as np
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
 from hybrid_nav.sim.robot import RangeReading
-from hybrid_nav.sim.world import World
+from hybrid_nav.sim.world import TABLE_RGBA, World
 
 APPROACH_OBS_DIM = 6 + 19 + 1
 DOCK_OBS_DIM = 6
@@ -62,7 +62,7 @@ class NavSensors:
         lm = world.spec.landmark
         cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
                              landmark_centre_z_m=world.table.height + lm.size[2] / 2,
-                             camera_z_m=g.camera_height)
+                             camera_z_m=g.camera_height, support_rgb=TABLE_RGBA[:3])
         self.detector = LandmarkDetector(cfg, self.omni.model)
         fcfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
                               landmark_centre_z_m=world.table.height + lm.size[2] / 2,

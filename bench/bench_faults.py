@@ -1,0 +1,226 @@
+"""Faults made by the world, over varied worlds (issue 7 part 4's figures). Prints JSON.
+
+Each of ``--worlds`` seeded worlds runs ``--episodes`` episodes of the lecture tree
+(scripted / scripted / ik) with one fault of ``--kind``:
+
+* ``kidnap``: ``{kind: kidnap, phase: approach, after_s: 4}``;
+* ``push``: ``{kind: push, phase: dock, after_s: 1, force_n: F, duration_s: 0.2,
+  direction_deg: 90}`` (``--force-n``, default 150);
+* ``occlude``: ``{kind: occlude, phase: approach, after_s: 2, duration_s: 6}``;
+* ``camera_dropout``: ``{kind: camera_dropout, phase: approach, after_s: 2, duration_s: 3}``;
+* ``decoy``: no fault, but one or two decoys carrying a look-alike plate
+  (``decoys[].landmark: true``), placed in front of the robot's likely path;
+* ``none``: the same worlds without a fault (the baseline).
+
+Figures: ``success`` (episodes that lifted the can), ``fired`` (episodes in which the fault
+really happened: a fault whose phase is never reached does not), ``recovered`` (succeeded after
+the fault, over ``fired``), failure codes; for ``push`` the median distance the push moved
+the base; for ``decoy`` the dockings at a decoy (ground truth), how many Phase IV caught,
+and grasps attempted at a decoy.
+
+Worlds (``--family``): ``walls`` (default): 5.5-6.5 m arenas, the table by any wall facing the
+centre, any landmark colour, 0-3 obstacles, 0-2 distractors of any shape; ``wide``: arenas of
+5-8 m, the table anywhere >= 0.8 m from the walls at any of four headings +/- 20 degrees (the
+lecture tree does not yet generalise there: issue 7 part 1); ``sampled``:
+``hybrid_nav.sim.sampling.sample_world`` once the sampler is on main. Tuned on ``--seed 0``;
+report other seeds.
+
+    python bench/bench_faults.py --kind kidnap --worlds 20 --seed 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid_nav.runner.episode import episode_seeds, run_episode  # noqa: E402
+from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario  # noqa: E402
+
+KINDS = ("kidnap", "push", "occlude", "camera_dropout", "decoy", "none")
+COLOURS = ("red", "green", "blue", "yellow", "magenta", "cyan", "orange")
+TARGETS = {"success": 0.90, "decoy_caught": 0.95, "decoy_grasps": 0}
+
+
+def fault_for(kind: str, force_n: float) -> list[dict[str, Any]]:
+    return {
+        "kidnap": [{"kind": "kidnap", "phase": "approach", "after_s": 4}],
+        "push": [{"kind": "push", "phase": "dock", "after_s": 1, "force_n": force_n,
+                  "duration_s": 0.2, "direction_deg": 90}],
+        "occlude": [{"kind": "occlude", "phase": "approach", "after_s": 2, "duration_s": 6}],
+        "camera_dropout": [{"kind": "camera_dropout", "phase": "approach", "after_s": 2,
+                            "duration_s": 3}],
+    }.get(kind, [])
+
+
+def _front(pos: tuple[float, float], yaw_deg: float, ahead: float) -> tuple[float, float]:
+    """The point ``ahead`` metres in front of a station's front face (its local -x side)."""
+    a = math.radians(yaw_deg)
+    return pos[0] - ahead * math.cos(a), pos[1] - ahead * math.sin(a)
+
+
+def varied_world(rng: np.random.Generator, decoys: int, family: str = "walls"
+                 ) -> dict[str, Any]:
+    """One seeded world (until the sampler lands on main): see the module docstring."""
+    for _ in range(200):
+        if family == "wide":
+            w, d = float(rng.uniform(5.0, 8.0)), float(rng.uniform(5.0, 8.0))
+            yaw = float(rng.choice([0.0, 90.0, 180.0, -90.0]) + rng.uniform(-20, 20))
+            m = 0.8 + 0.5
+            table = (float(rng.uniform(-w / 2 + m, w / 2 - m)),
+                     float(rng.uniform(-d / 2 + m, d / 2 - m)))
+        else:  # "walls": 5.5-6.5 m arenas, the table by a wall facing the centre
+            w, d = float(rng.uniform(5.5, 6.5)), float(rng.uniform(5.5, 6.5))
+            side = int(rng.integers(0, 4))
+            yaw = (0.0, 90.0, 180.0, -90.0)[side]
+            along = float(rng.uniform(-1.0, 1.0))
+            table = [(w / 2 - 1.0, along), (along, d / 2 - 1.0), (-w / 2 + 1.0, along),
+                     (along, -d / 2 + 1.0)][side]
+        colour = str(rng.choice(COLOURS))
+        dock_zone = _front(table, yaw, 1.0)
+        world: dict[str, Any] = {
+            "arena": {"size": [round(w, 2), round(d, 2)]},
+            "robot": {"start": "random"},
+            "table": {"position": [round(table[0], 2), round(table[1], 2)],
+                      "yaw_deg": round(yaw, 1)},
+            "landmark": {"colour": colour},
+            "obstacles": [], "distractors": [], "decoys": [],
+        }
+
+        def free_xy(margin: float) -> tuple[float, float] | None:
+            for _ in range(50):
+                xy = (float(rng.uniform(-w / 2 + margin, w / 2 - margin)),
+                      float(rng.uniform(-d / 2 + margin, d / 2 - margin)))
+                if math.dist(xy, table) > 1.2 and math.dist(xy, dock_zone) > 1.3:
+                    return xy
+            return None
+
+        for _ in range(int(rng.integers(0, 4))):
+            xy = free_xy(0.4)
+            if xy:
+                world["obstacles"].append({"position": [round(v, 2) for v in xy],
+                                           "size": [0.4, 0.4, 0.5]})
+        for _ in range(int(rng.integers(0, 3))):
+            xy = free_xy(0.4)
+            if xy:
+                world["distractors"].append({
+                    "position": [round(v, 2) for v in xy],
+                    "colour": str(rng.choice([c for c in COLOURS if c != colour])),
+                    "shape": str(rng.choice(["box", "cylinder", "sphere"]))})
+        for _ in range(decoys):
+            xy = free_xy(0.8)
+            if xy:
+                # facing the arena's centre, so that it is seen and approached
+                dyaw = math.degrees(math.atan2(xy[1], xy[0]))
+                world["decoys"].append({"position": [round(v, 2) for v in xy],
+                                        "yaw_deg": round(dyaw, 1), "landmark": True})
+        try:
+            parse_scenario({"world": world})
+        except ScenarioError:
+            continue
+        if decoys and not world["decoys"]:
+            continue
+        return world
+    raise RuntimeError("could not sample a valid world")
+
+
+def make_worlds(n: int, seed: int, kind: str, family: str = "walls") -> list[dict[str, Any]]:
+    try:
+        from hybrid_nav.sim import sampling  # type: ignore[attr-defined]
+    except ImportError:
+        sampling = None
+    out = []
+    for i in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
+        n_decoys = int(rng.integers(1, 3)) if kind == "decoy" else 0
+        if family == "sampled" and sampling is not None:
+            out.append(sampling.sample_world(rng))
+        else:
+            out.append(varied_world(rng, n_decoys, family))
+    return out
+
+
+def scenario_for(world: Any, kind: str, seed: int, force_n: float, max_s: float) -> Scenario:
+    data = world if isinstance(world, dict) and "world" in world else {"world": world}
+    data = {**data, "name": f"faults-{kind}", "seed": seed, "tree": "lecture",
+            "controllers": {"approach": "scripted", "dock": "scripted", "grasp": "ik"},
+            "faults": fault_for(kind, force_n), "limits": {"max_sim_seconds": max_s}}
+    return parse_scenario(data)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--kind", choices=KINDS, required=True)
+    ap.add_argument("--worlds", type=int, default=20)
+    ap.add_argument("--episodes", type=int, default=1, help="episodes per world")
+    ap.add_argument("--seed", type=int, default=100)
+    ap.add_argument("--family", choices=("walls", "wide", "sampled"), default="walls",
+                    help="world family (sampled: hybrid_nav.sim.sampling, once on main)")
+    ap.add_argument("--force-n", type=float, default=150.0, help="push force (N)")
+    ap.add_argument("--max-sim-seconds", type=float, default=240.0)
+    ap.add_argument("--verbose", action="store_true", help="one line per episode on stderr")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    episodes = []
+    for w, world in enumerate(make_worlds(args.worlds, args.seed, args.kind,
+                                                   args.family)):
+        scenario = scenario_for(world, args.kind, args.seed + w, args.force_n,
+                                args.max_sim_seconds)
+        for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
+            res = run_episode(scenario, seed, index=k, record_ticks=False)
+            episodes.append(res)
+            if args.verbose:
+                print(json.dumps({"world": w, "episode": k, "success": res.success,
+                                  "failure": res.failure, "faults": res.faults,
+                                  "checks": res.checks, "sim_s": round(res.sim_seconds, 1)}),
+                      file=sys.stderr, flush=True)
+    n = len(episodes)
+    fired = [e for e in episodes if e.faults]
+    out: dict[str, Any] = {
+        "bench": "faults", "kind": args.kind, "worlds": args.worlds, "episodes": n,
+        "seed": args.seed, "tuned_on_seed": 0,
+        "world_family": args.family,
+        "success": round(sum(e.success for e in episodes) / n, 4) if n else None,
+        "fired": len(fired),
+        "recovered": round(sum(e.success for e in fired) / len(fired), 4) if fired else None,
+        "failures": dict(collections.Counter(e.failure for e in episodes if not e.success)),
+        "median_sim_s": round(statistics.median(e.sim_seconds for e in episodes), 1),
+    }
+    if args.kind == "push":
+        moved = [f["moved_m"] for e in fired for f in e.faults if "moved_m" in f]
+        out["force_n"] = args.force_n
+        out["median_push_moved_m"] = round(statistics.median(moved), 3) if moved else None
+    checks = [c for e in episodes for c in e.checks]
+    at_decoy = [c for c in checks if (c["station"] or "").startswith("decoys")]
+    out["decoy_dockings"] = len(at_decoy)
+    out["decoy_caught"] = (round(sum(c["accepted"] is False for c in at_decoy) / len(at_decoy), 4)
+                           if at_decoy else None)
+    out["decoy_grasps"] = sum((g["station"] or "").startswith("decoys")
+                              for e in episodes for g in e.grasps)
+    out["table_checks_rejected"] = sum(c["station"] == "table" and c["accepted"] is False
+                                       for c in checks)
+    met = {"success": (out["success"] or 0) >= TARGETS["success"]}
+    if args.kind == "decoy":
+        met["decoy_caught"] = out["decoy_caught"] is None or out["decoy_caught"] >= 0.95
+        met["decoy_grasps"] = out["decoy_grasps"] == 0
+    out["targets"] = TARGETS
+    out["met"] = met
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
