@@ -98,7 +98,8 @@ def varied_world(rng: np.random.Generator, decoys: int, family: str = "walls"
             "obstacles": [], "distractors": [], "decoys": [],
         }
 
-        def free_xy(margin: float) -> tuple[float, float] | None:
+        def free_xy(margin: float, w: float = w, d: float = d, table: tuple = table,
+                    dock_zone: tuple = dock_zone) -> tuple[float, float] | None:
             for _ in range(50):
                 xy = (float(rng.uniform(-w / 2 + margin, w / 2 - margin)),
                       float(rng.uniform(-d / 2 + margin, d / 2 - margin)))
