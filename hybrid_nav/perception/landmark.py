@@ -63,11 +63,11 @@ class DetectorConfig:
     min_area_px: int = 3
     canny_low: int = 50
     canny_high: int = 150
-    min_fill: float = 0.75
-    """Outline test: smallest fraction of its bounding box a plate blob fills."""
-    shape_min_px: int = 4
+    min_fill: float = 0.88
+    """Outline test: smallest fraction of its fitted quadrilateral a plate's hull fills."""
+    shape_min_px: int = 5
     """Outline test: blobs smaller than this (either way) are too small to show corners."""
-    min_edge_ratio: float = 1.0
+    min_edge_ratio: float = 0.6
     """Outline test: smallest ratio of the ranges the top and bottom edges imply (panorama)."""
     edge_tolerance_rows: float = 0.5
     """Outline test: pixel quantisation allowed on the edges' rows."""
@@ -333,9 +333,11 @@ class LandmarkDetector:
     def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None) -> bool:
         """Whether a blob's outline is the landmark plate's, not only its colour.
 
-        * *Straight sides, four corners*: a plate's outline is a quadrilateral, which fills its
-          bounding box (a disc fills pi/4 of it): ``fill >= min_fill`` once the blob is at
-          least ``shape_min_px`` pixels both ways (smaller outlines cannot show corners).
+        * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
+          is a quadrilateral: its convex hull fills the best four-cornered polygon fitted to
+          it (``cv2.approxPolyN``; a disc's hull fills about pi/4 of it), ``fill >=
+          min_fill``, once the blob is at least ``shape_min_px`` pixels both ways (smaller
+          outlines cannot show corners).
         * *Edges at the plate's heights* (panorama only, where elevations are in the robot
           frame): the outline's top edge must be where the plate's top edge (``centre +
           height / 2`` above the floor) and its bottom edge where the plate's bottom edge would
@@ -352,8 +354,11 @@ class LandmarkDetector:
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
-        if w >= cfg.shape_min_px and h >= cfg.shape_min_px:
-            if obs.pixels / float(w * h) < cfg.min_fill:
+        if w >= cfg.shape_min_px and h >= cfg.shape_min_px and len(obs.outline) >= 4:
+            hull = cv2.convexHull(obs.outline.reshape(-1, 1, 2))
+            quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
+            quad_area = float(cv2.contourArea(quad))
+            if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
                 return False
         if not (cfg.edge_heights and self._panorama):
             return True
