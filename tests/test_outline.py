@@ -68,3 +68,21 @@ def test_plate_accepted_from_many_poses():
                 seen += 1
                 accepted += sensors.detector.detect(rgb).in_sight
         assert seen >= 8 and accepted == seen
+
+
+def test_perceive_on_same_colour_shapes_reports_absent_frames(tmp_path):
+    """``hybrid-nav perceive`` as a user runs it, on scenarios/shapes.yaml (a red sphere,
+    cylinder and box beside the red plate): no false detection where the landmark is absent."""
+    import json
+    from pathlib import Path
+
+    from hybrid_nav.cli import main
+
+    shapes = Path(__file__).resolve().parents[1] / "scenarios" / "shapes.yaml"
+    out = tmp_path / "perc"
+    assert main(["perceive", str(shapes), "--samples", "12", "--seed", "3", "--out", str(out),
+                 "--no-progress", "--examples", "0"]) == 0
+    data = json.loads((out / "perception.json").read_text())
+    assert data["absent_samples"] + data["positives_all"] == 12
+    assert data["absent_detections"] == 0 and data["absent_correct_rejection"] in (1.0, None)
+    assert data["precision_all"] in (1.0, None)
