@@ -214,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                                        for c in checks)
     met = {"success": (out["success"] or 0) >= TARGETS["success"]}
     if args.kind == "decoy":
-        met["decoy_caught"] = out["decoy_caught"] is None or out["decoy_caught"] >= 0.95
+        met["decoy_caught"] = out["decoy_caught"] is not None and out["decoy_caught"] >= 0.95
         met["decoy_grasps"] = out["decoy_grasps"] == 0
     out["targets"] = TARGETS
     out["met"] = met
