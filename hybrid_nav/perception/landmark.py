@@ -63,7 +63,7 @@ class DetectorConfig:
     min_area_px: int = 3
     canny_low: int = 50
     canny_high: int = 150
-    min_fill: float = 0.88
+    min_fill: float = 0.82
     """Outline test: smallest fraction of its fitted quadrilateral a plate's hull fills."""
     shape_min_px: int = 5
     """Outline test: blobs smaller than this (either way) are too small to show corners."""
@@ -356,10 +356,11 @@ class LandmarkDetector:
         x0, y0, w, h = obs.bbox_px
         if w >= cfg.shape_min_px and h >= cfg.shape_min_px and len(obs.outline) >= 4:
             hull = cv2.convexHull(obs.outline.reshape(-1, 1, 2))
-            quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
-            quad_area = float(cv2.contourArea(quad))
-            if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
-                return False
+            if len(hull) >= 4:  # a hull of three points has no four corners to fit
+                quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
+                quad_area = float(cv2.contourArea(quad))
+                if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
+                    return False
         if not (cfg.edge_heights and self._panorama):
             return True
         if y0 == 0 or y0 + h >= self.camera.height:
