@@ -295,7 +295,7 @@ class SimEpisode(EpisodeContext):
         face the rays see (0 when the bumper is pressed: rays that start inside the face do
         not see it), plus the plate's known setback behind it."""
         gap, normal, found = self.face(percept)
-        if percept.bumper:
+        if self.bumper_on_table(percept):  # pressed at the front
             gap, normal, found = 0.0, 0.0, True
         if not found:
             return None

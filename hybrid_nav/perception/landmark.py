@@ -7,7 +7,9 @@ The pipeline follows the lecture:
 2. Optional opening (removes speckles; off by default so 2 px wide landmarks survive) and a
    closing (fills holes / specular gaps); a panorama is padded with wrap-around at the seam.
 3. ``cv2.connectedComponentsWithStats``; the landmark is the largest blob with
-   ``area >= min_area_px``. For a 360 degree panorama, blobs touching the left and right image
+   ``area >= min_area_px`` whose outline is the plate's (:meth:`LandmarkDetector.plate_like`:
+   four straight sides, top and bottom edges at the plate's heights, standing on the table),
+   so a sphere, cylinder or box of the landmark's own colour on the floor is not taken for it. For a 360 degree panorama, blobs touching the left and right image
    borders are merged (an object straddling bearing +/-180 is one object) and the bearing is a
    circular mean over the blob's pixels.
 4. ``cv2.Canny`` on the cleaned mask gives the outline image; the observation's ``outline`` is the

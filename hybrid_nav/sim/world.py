@@ -1,9 +1,12 @@
 """One PyBullet world built from a scenario's ``world:`` part.
 
 A walled arena (origin at the centre), a solid table carrying the coloured landmark and a can
-(radius 3 cm, height 12 cm), box obstacles, coloured distractors, decoys (table-grey blocks,
-lower than the table: false-positive docking stations) and the robot. Headless by
-default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock.
+(radius 3 cm, height 12 cm), box obstacles, coloured distractors (boxes, upright cylinders or
+spheres), decoys (table-grey blocks, lower than the table: false-positive docking stations,
+optionally carrying a look-alike plate in a hood) and the robot. Headless by default
+(``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock, and the
+physical side of the faults (``hybrid_nav.sim.faults``): a push on the base, the occluding
+panel.
 """
 
 from __future__ import annotations
