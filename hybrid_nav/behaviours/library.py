@@ -446,7 +446,9 @@ class SensorCheck(LibraryBehaviour):
                 reasons.append("landmark not in forward camera")
         elif abs(bearing) > prm.max_bearing_deg:
             reasons.append(f"landmark bearing {bearing:.1f} deg")
-        height = ctx.landmark_height(percept) if bearing is not None and found else None
+        # measured whenever the forward camera sees a plate and the rays or the front bumper
+        # give the distance to the face (rays starting inside a pressed face miss it)
+        height = ctx.landmark_height(percept) if bearing is not None else None
         look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
         if look_alike:
             reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
