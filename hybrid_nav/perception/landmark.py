@@ -10,8 +10,9 @@ The pipeline follows the lecture:
    ``area >= min_area_px`` whose outline is the plate's (:meth:`LandmarkDetector.plate_like`:
    four straight sides, top and bottom edges at the plate's heights, standing on the table),
    so a sphere, cylinder or box of the landmark's own colour on the floor is not taken for it.
-   For a 360 degree panorama, blobs touching the left and right image borders are merged (an object straddling bearing +/-180 is one object) and the bearing is a
-   circular mean over the blob's pixels.
+   For a 360 degree panorama, blobs touching the left and right image borders are merged (an object
+   straddling bearing +/-180 is one object) and the bearing is a circular mean over the blob's
+   pixels.
 4. ``cv2.Canny`` on the cleaned mask gives the outline image; the observation's ``outline`` is the
    largest external contour of the chosen blob.
 
