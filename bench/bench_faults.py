@@ -136,13 +136,14 @@ def varied_world(rng: np.random.Generator, decoys: int, family: str = "walls"
     raise RuntimeError("could not sample a valid world")
 
 
-def make_worlds(n: int, seed: int, kind: str, family: str = "walls") -> list[dict[str, Any]]:
+def make_worlds(n: int, seed: int, kind: str, family: str = "walls", start: int = 0
+                ) -> list[dict[str, Any]]:
     try:
         from hybrid_nav.sim import sampling  # type: ignore[attr-defined]
     except ImportError:
         sampling = None
     out = []
-    for i in range(n):
+    for i in range(start, start + n):
         rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
         n_decoys = int(rng.integers(1, 3)) if kind == "decoy" else 0
         if family == "sampled" and sampling is not None:
@@ -165,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kind", choices=KINDS, required=True)
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--episodes", type=int, default=1, help="episodes per world")
+    ap.add_argument("--start", type=int, default=0,
+                    help="first world index (to split a run: --start 10 --worlds 10)")
     ap.add_argument("--seed", type=int, default=100)
     ap.add_argument("--family", choices=("walls", "wide", "sampled"), default="walls",
                     help="world family (sampled: hybrid_nav.sim.sampling, once on main)")
@@ -175,8 +178,8 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     episodes = []
-    for w, world in enumerate(make_worlds(args.worlds, args.seed, args.kind,
-                                                   args.family)):
+    for w, world in enumerate(make_worlds(args.worlds, args.seed, args.kind, args.family,
+                                          args.start), start=args.start):
         scenario = scenario_for(world, args.kind, args.seed + w, args.force_n,
                                 args.max_sim_seconds)
         for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
@@ -190,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     n = len(episodes)
     fired = [e for e in episodes if e.faults]
     out: dict[str, Any] = {
-        "bench": "faults", "kind": args.kind, "worlds": args.worlds, "episodes": n,
+        "bench": "faults", "kind": args.kind, "worlds": args.worlds, "first_world": args.start,
+        "episodes": n,
         "seed": args.seed, "tuned_on_seed": 0,
         "world_family": args.family,
         "success": round(sum(e.success for e in episodes) / n, 4) if n else None,
