@@ -32,6 +32,7 @@ from hybrid_nav.errors import ConfigError, UsageError
 
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
+    "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
 }
 """Learner name -> entry point. A new learner is one class and one line here."""
 
@@ -190,6 +191,11 @@ def _coerce(key: str, value: Any, current: Any) -> Any:
             raise ConfigError(f"--set {key}: expected an integer, got {value!r}")
         return value
     if isinstance(current, float):
+        if isinstance(value, str):  # YAML 1.1 reads 1e-3 (no dot) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"--set {key}: expected a number, got {value!r}")
         return float(value)

@@ -5,6 +5,7 @@
 ``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
+``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ======================  ==========================================
 """
 
@@ -17,14 +18,16 @@ ENVS = {
     "hybrid_nav/Dock-v0": ("hybrid_nav.tasks.navigation:DockEnv", 300),
     "hybrid_nav/Reach-v0": ("hybrid_nav.tasks.arm:ReachEnv", 100),
     "hybrid_nav/Grasp-v0": ("hybrid_nav.tasks.arm:GraspEnv", 400),
+    "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
-            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0"}
+            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0",
+            "pointmass": "hybrid_nav/PointMass-v0"}
 
 
 def register_envs() -> None:
-    """Register the four tasks with Gymnasium (idempotent; modules load on ``gym.make``)."""
+    """Register the tasks with Gymnasium (idempotent; modules load on ``gym.make``)."""
     import gymnasium as gym
 
     for env_id, (entry, _) in ENVS.items():
