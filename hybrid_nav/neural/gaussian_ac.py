@@ -55,6 +55,11 @@ class GaussianACConfig:
     """Adam step alpha of the actor [U]; [D]."""
     critic_lr: float = 1e-3
     """Adam step beta of the critic [U]; [D] (the critic learns faster than the actor)."""
+    adam_eps: float = 1e-8
+    """Adam's epsilon [D]. Adam rescales every gradient to the step size, so while the mass sits
+    stuck for hundreds of steps (TD errors ~1e-3) the default 1e-8 keeps taking full steps on
+    near-identical states; a larger epsilon lets steps shrink with the TD error, as Fig. 3's
+    plain delta-scaled updates do."""
     sigma_min: float = 0.05
     """Smallest exploration std [U]; [D]."""
     sigma_max: float = 1.0
@@ -63,6 +68,11 @@ class GaussianACConfig:
     would otherwise inflate sigma without bound (seen: sigma 6 after 30 episodes)."""
     sigma_init: float = 0.5
     """Initial sigma (the bias of the sigma head) [U]; [D] broad first exploration."""
+    mean_bound_coef: float = 1.0
+    """Weight of a penalty coef * sum(max(|mu| - 1, 0)^2) added to the actor loss [D]. The task
+    clips the force to [-1, 1]; a mean that drifts beyond it gives saturated actions whose TD
+    errors no longer depend on the sample, and the policy stayed parked in a corner (seen:
+    mu = (3, -7) at (1, -1)). The penalty keeps the mean inside the force box."""
     reward_scale: float = 1.0
     """The learner's reward normalisation: delta uses reward_scale * R [D]. The reward itself
     (distance, time and goal terms) is the task's, weights in
@@ -152,17 +162,20 @@ class GaussianActorCritic(Learner):
         b3[: self.n_act] = 0.0
         u = (c.sigma_init - c.sigma_min) / (c.sigma_max - c.sigma_min)
         b3[self.n_act:] = np.log(u / (1.0 - u))
-        self.actor_opt = Adam(self.actor.theta.size, c.actor_lr)  # step size alpha of Fig. 3
-        self.critic_opt = Adam(self.critic.theta.size, c.critic_lr)  # step size beta
+        self.actor_opt = Adam(self.actor.theta.size, c.actor_lr, eps=c.adam_eps)  # alpha, Fig. 3
+        self.critic_opt = Adam(self.critic.theta.size, c.critic_lr, eps=c.adam_eps)  # beta
         self.obs_scale = np.asarray(c.obs_scale, dtype=float)
 
     # --------------------------------------------------------------------------- policy
     def _policy(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
-        """(mu, sigma) of eq. (1): mu squashed into the force box by tanh, sigma into
-        [sigma_min, sigma_max] by a sigmoid. Also the sigmoid and the activations."""
+        """(mu, sigma) of eq. (1): mu linear (the task clips the force to its box), sigma in
+        [sigma_min, sigma_max] by a sigmoid. Also the sigmoid and the activations.
+
+        [D] The mean is not squashed by tanh: a saturated tanh mean pushing into a wall has no
+        gradient left (1 - mu^2 -> 0), and the point mass stayed parked at the bar."""
         c = self.config
         out, acts = self.actor.forward(s)
-        mu = np.tanh(out[: self.n_act])
+        mu = out[: self.n_act]
         sig = 1.0 / (1.0 + np.exp(-out[self.n_act:]))
         return mu, c.sigma_min + (c.sigma_max - c.sigma_min) * sig, sig, acts
 
@@ -194,7 +207,9 @@ class GaussianActorCritic(Learner):
         z = (a - mu) / sigma
         d_mu = -delta * z / sigma  # dL/dmu
         d_sigma = -delta * (z * z - 1.0) / sigma  # dL/dsigma
-        g_out = np.concatenate([d_mu * (1.0 - mu * mu),  # through tanh
+        excess = np.abs(mu) - 1.0  # mean-bound penalty (config.mean_bound_coef)
+        d_mu += 2.0 * c.mean_bound_coef * np.maximum(excess, 0.0) * np.sign(mu)
+        g_out = np.concatenate([d_mu,
                                 d_sigma * (c.sigma_max - c.sigma_min) * sig * (1.0 - sig)])
         self.actor_opt.step(self.actor.theta, self.actor.backward(a_acts, g_out))
         return {"td_error": delta, "sigma": float(sigma.mean())}
