@@ -91,20 +91,21 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
         pts.append((x, y)), ok.append(s), steps.append(k)
     pts, ok, steps = np.array(pts), np.array(ok), np.array(steps)
     fig, ax = plt.subplots(figsize=(6, 5.4))
-    c = cfg = env.cfg
+    cfg = env.cfg
     ax.add_patch(Rectangle((cfg.obstacle[0], cfg.obstacle[2]), cfg.obstacle[1] - cfg.obstacle[0],
                            cfg.obstacle[3] - cfg.obstacle[2], color="0.3"))
-    ax.add_patch(Circle(c.goal, c.goal_radius, fill=False, color="C2", lw=2))
+    ax.add_patch(Circle(cfg.goal, cfg.goal_radius, fill=False, color="C2", lw=2))
     sc = ax.scatter(pts[ok, 0], pts[ok, 1], c=steps[ok], cmap="viridis", s=38, marker="s")
     ax.scatter(pts[~ok, 0], pts[~ok, 1], color="red", marker="x", s=30, label="failure")
     fig.colorbar(sc, ax=ax, label="steps to the goal (dt = 0.1 s)")
     ax.set_xlim(cfg.bounds[0], cfg.bounds[1])
     ax.set_ylim(cfg.bounds[2], cfg.bounds[3])
     ax.set_aspect("equal")
-    ax.set_title(f"gaussian_ac greedy from {len(pts)} rest starts: "
-                 f"{ok.mean():.1%} reach the goal")
+    ax.set_title(f"gaussian_ac (greedy) from {len(pts)} rest starts: "
+                 f"{ok.mean():.1%} reach the goal", fontsize=9)
     if (~ok).any():
         ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
     _png(fig, path)
     return {"png": str(path), "starts": len(pts), "success": float(ok.mean()),
             "mean_steps_success": float(steps[ok].mean()) if ok.any() else None}

@@ -41,7 +41,7 @@ class GaussianACConfig:
     """Defaults reproduce ``checkpoints/gaussian_ac_pointmass.npz``. [S] = the seed says it,
     [U] = the seed leaves it open, [D] = our choice for it."""
 
-    episodes: int = 300
+    episodes: int = 400
     """Training episodes (of <= 1800 steps each) [U]: "episodes vary based on the session"."""
     eval_every: int = 50
     """Episodes between held-out greedy evaluations (trainer)."""
@@ -53,14 +53,20 @@ class GaussianACConfig:
     """Width of both hidden layers [U]; [D] 64 (spec E.3). Three fully connected layers [S]."""
     actor_lr: float = 3e-4
     """Adam step alpha of the actor [U]; [D]."""
-    critic_lr: float = 1e-3
+    critic_lr: float = 3e-3
     """Adam step beta of the critic [U]; [D] (the critic learns faster than the actor)."""
-    adam_eps: float = 1e-8
+    lr_decay_episodes: int = 400
+    """Both step sizes fall linearly to ``lr_final`` x their start over this many episodes, then
+    stay (0: constant) [D]. Constant one-step updates kept flipping the greedy policy between
+    100 % and 20 % from one evaluation to the next."""
+    lr_final: float = 0.1
+    """The step sizes' final fraction when decaying [D]."""
+    adam_eps: float = 1e-2
     """Adam's epsilon [D]. Adam rescales every gradient to the step size, so while the mass sits
     stuck for hundreds of steps (TD errors ~1e-3) the default 1e-8 keeps taking full steps on
     near-identical states; a larger epsilon lets steps shrink with the TD error, as Fig. 3's
     plain delta-scaled updates do."""
-    sigma_min: float = 0.05
+    sigma_min: float = 0.3
     """Smallest exploration std [U]; [D]."""
     sigma_max: float = 1.0
     """Largest exploration std [U]; [D] sigma = sigma_min + (sigma_max - sigma_min) *
@@ -73,12 +79,15 @@ class GaussianACConfig:
     clips the force to [-1, 1]; a mean that drifts beyond it gives saturated actions whose TD
     errors no longer depend on the sample, and the policy stayed parked in a corner (seen:
     mu = (3, -7) at (1, -1)). The penalty keeps the mean inside the force box."""
-    reward_scale: float = 1.0
+    reward_scale: float = 0.1
     """The learner's reward normalisation: delta uses reward_scale * R [D]. The reward itself
     (distance, time and goal terms) is the task's, weights in
     :class:`hybrid_nav.tasks.pointmass.PointMassConfig`."""
+    obs_offset: tuple[float, float, float, float] = (0.8, 0.0, 0.0, 0.0)
     obs_scale: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    """The network inputs are obs / obs_scale (x, y, vx, vy) [D]."""
+    """The network inputs are (obs - obs_offset) / obs_scale, obs = (x, y, vx, vy) [D]:
+    centred on the goal, so "push towards -x beyond the goal" is one tanh unit's sign (the mass
+    that overshot used to sit at the right wall pushing +x)."""
 
 
 # ------------------------------------------------------------------------------- networks
@@ -164,9 +173,14 @@ class GaussianActorCritic(Learner):
         b3[self.n_act:] = np.log(u / (1.0 - u))
         self.actor_opt = Adam(self.actor.theta.size, c.actor_lr, eps=c.adam_eps)  # alpha, Fig. 3
         self.critic_opt = Adam(self.critic.theta.size, c.critic_lr, eps=c.adam_eps)  # beta
+        self.episodes_done = 0  # training episodes seen (the step-size schedule)
+        self.obs_offset = np.asarray(c.obs_offset, dtype=float)
         self.obs_scale = np.asarray(c.obs_scale, dtype=float)
 
     # --------------------------------------------------------------------------- policy
+    def _inputs(self, obs: np.ndarray) -> np.ndarray:
+        return (np.asarray(obs, dtype=float) - self.obs_offset) / self.obs_scale
+
     def _policy(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
         """(mu, sigma) of eq. (1): mu linear (the task clips the force to its box), sigma in
         [sigma_min, sigma_max] by a sigmoid. Also the sigmoid and the activations.
@@ -181,7 +195,7 @@ class GaussianActorCritic(Learner):
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """Sample a_t ~ N(mu(s_t), sigma(s_t)) (eq. 1); the mean when not exploring."""
-        mu, sigma, _, _ = self._policy(np.asarray(obs, dtype=float) / self.obs_scale)
+        mu, sigma, _, _ = self._policy(self._inputs(obs))
         if not explore:
             return mu
         return mu + sigma * self.rng.standard_normal(self.n_act)
@@ -190,8 +204,7 @@ class GaussianActorCritic(Learner):
     def observe(self, t: Transition) -> dict[str, float]:
         """One step of Fig. 3: TD error, then the critic's and the actor's gradient steps."""
         c = self.config
-        s = np.asarray(t.obs, dtype=float) / self.obs_scale
-        s2 = np.asarray(t.next_obs, dtype=float) / self.obs_scale
+        s, s2 = self._inputs(t.obs), self._inputs(t.next_obs)
         v, v_acts = self.critic.forward(s)
         v_next = 0.0 if t.terminated else float(self.critic.forward(s2)[0][0])  # v(goal) = 0
         target = c.reward_scale * t.reward + c.gamma * v_next  # TD = r + gamma V(s') (§4.2)
@@ -214,7 +227,28 @@ class GaussianActorCritic(Learner):
         self.actor_opt.step(self.actor.theta, self.actor.backward(a_acts, g_out))
         return {"td_error": delta, "sigma": float(sigma.mean())}
 
+    def end_episode(self, info: dict) -> None:
+        """Count the episode and decay both step sizes (config ``lr_decay_episodes``)."""
+        self.episodes_done += 1
+        self._set_lr()
+
+    def _set_lr(self) -> None:
+        c = self.config
+        frac = 1.0
+        if c.lr_decay_episodes > 0:
+            frac = max(c.lr_final, 1.0 - (1.0 - c.lr_final) * self.episodes_done
+                       / c.lr_decay_episodes)
+        self.actor_opt.lr, self.critic_opt.lr = c.actor_lr * frac, c.critic_lr * frac
+
     # --------------------------------------------------------------------------- state
+    def extra_state(self) -> dict:
+        return {**super().extra_state(), "episodes_done": self.episodes_done}
+
+    def load_extra_state(self, extra: dict) -> None:
+        super().load_extra_state(extra)
+        self.episodes_done = int(extra.get("episodes_done", 0))
+        self._set_lr()
+
     def state_dict(self) -> dict[str, np.ndarray]:
         """Both networks' flat weights and Adam's moments (needed for an exact resume)."""
         out: dict[str, np.ndarray] = {}

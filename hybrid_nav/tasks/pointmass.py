@@ -26,7 +26,10 @@ Reward (§4.1, weights [D] in :class:`PointMassConfig`)::
 
     r_t = -w_dist * ||p_{t+1} - goal|| - w_time  (+ goal_reward on reaching the goal)
 
-Termination: ``||p - goal|| < goal_radius`` after the move (``info['is_success'] = True``).
+Termination: the move ``p_t -> p_{t+1}`` passes within ``goal_radius`` of the goal
+(``info['is_success'] = True``). [D] The swept segment, not only its end point, is tested: at
+2 m/s one step covers 0.2 m, the goal disc's diameter, so an end-point test would let a mass
+fly through the goal unseen.
 Truncation: ``max_steps`` steps (1800, spec E.6).
 """
 
@@ -68,6 +71,14 @@ class PointMassConfig:
     """Time penalty per step [D]."""
     goal_reward: float = 10.0
     """Reward on reaching the goal (the seed's implied third term) [D]."""
+
+
+def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance from point ``q`` to the segment ``a -> b``."""
+    ab = b - a
+    denom = float(ab @ ab)
+    t = 0.0 if denom == 0.0 else float(np.clip((q - a) @ ab / denom, 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - q))
 
 
 class PointMassEnv(gym.Env):
@@ -147,10 +158,10 @@ class PointMassEnv(gym.Env):
                     new_pos = trial
                 else:
                     new_vel[axis] = 0.0
-        self.pos, self.vel = new_pos, new_vel
+        old_pos, self.pos, self.vel = self.pos, new_pos, new_vel
         self._steps += 1
         d = self.distance()
-        success = d < c.goal_radius
+        success = _segment_distance(self.goal, old_pos, new_pos) < c.goal_radius
         reward = -c.w_dist * d - c.w_time + (c.goal_reward if success else 0.0)
         truncated = self._steps >= self.max_steps and not success
         return self._obs(), float(reward), bool(success), bool(truncated), {
