@@ -37,13 +37,16 @@ if not ENTRIES:
     pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
 
 
-def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0, **meta) -> Path:
-    """A checkpoint of the learner as built (its own initial weights and config)."""
+def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
+                     meta: dict | None = None) -> Path:
+    """A checkpoint of the learner as built (its own initial weights and config); ``meta``
+    overrides the learner, phase or observation layout it claims."""
     cls = learner_class(name)
     spec = phase_spec(phase)
     learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
-    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | meta
-    save_checkpoint(path, Checkpoint(weights=learner.state_dict(),
+    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | (meta or {})
+    weights = fields.pop("weights", None)
+    save_checkpoint(path, Checkpoint(weights=learner.state_dict() if weights is None else weights,
                                      config=config_to_dict(learner.config), seed=seed,
                                      extra={"learner": learner.extra_state()}, **fields))
     return path
@@ -81,7 +84,7 @@ def test_checkpoint_round_trip_through_the_controller(tmp_path, phase, name):
         np.testing.assert_array_equal(back.weights[k], v)
 
 
-BAD = ["corrupt", "learner", "phase", "layout"]
+BAD = ["corrupt", "learner", "phase", "layout", "weights"]
 
 
 def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
@@ -90,18 +93,21 @@ def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
         good = fresh_checkpoint(tmp_path / "good.npz", name, phase).read_bytes()
         path.write_bytes(good[: len(good) // 3])
     elif case == "learner":
-        fresh_checkpoint(path, name, phase, learner="someone_else")
+        fresh_checkpoint(path, name, phase, meta={"learner": "someone_else"})
     elif case == "phase":
         other = "dock" if phase == "approach" else "approach"
-        fresh_checkpoint(path, name, phase, phase=other)
+        fresh_checkpoint(path, name, phase, meta={"phase": other})
+    elif case == "weights":  # right metadata, no weights in it
+        fresh_checkpoint(path, name, phase, meta={"weights": {}})
     else:
         layout = list(phase_spec(phase).obs_layout)
-        fresh_checkpoint(path, name, phase, obs_layout=layout[:-1] + ["bumper_renamed"])
+        fresh_checkpoint(path, name, phase, meta={"obs_layout": layout[:-1] + ["bumper_renamed"]})
     return path
 
 
 MESSAGES = {"corrupt": "corrupt checkpoint", "learner": "a checkpoint of learner 'someone_else'",
-            "phase": "a checkpoint for phase", "layout": "trained on another observation layout"}
+            "phase": "a checkpoint for phase", "layout": "trained on another observation layout",
+            "weights": "weights.npz: "}
 
 
 @pytest.mark.parametrize("case", BAD)
@@ -178,20 +184,30 @@ def test_learned_leaf_drives_the_tree_through_the_fake_context(tmp_path, phase, 
         assert pytest.approx(action, abs=1e-6) in got
 
 
+def docked_in_the_end(t: float) -> dict:
+    """At the table, the face closing and squaring up until the bumper touches (the sensed
+    dock goal, which ends a learning episode: SARSA learns from its goal reward)."""
+    gap = max(0.0, 0.5 - 0.1 * t)
+    return {"landmark": landmark(2.0, 1.2), "gap": gap, "normal_deg": max(0.0, 12.0 - 3.0 * t),
+            "bumper": ["table"] if gap == 0.0 else []}
+
+
 @pytest.mark.parametrize("phase, name", ENTRIES)
 def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, name):
     path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
     before = load_checkpoint(path).weights
-    ctx = LearnedFake(script=approaching if phase == "approach" else docking)
+    ctx = LearnedFake(script=approaching if phase == "approach" else docked_in_the_end)
     reset_blackboard(ctx)
     try:
         ctrl = make_controller(phase, name, checkpoint=str(path), learning=True)
         assert ctrl.learning and ctrl.explore and ctrl.persistent
         ctx.controllers[phase] = ctrl
-        ticker(make("lecture"), ctx, 60)
+        ticker(make("lecture"), ctx, 80)
     finally:
         reset_blackboard(None)
     assert ctrl.online["steps"] >= 20
+    if phase == "dock":
+        assert ctrl.online["goals"] == 1  # the sensed goal, once
     after = ctrl.learner.state_dict()
     assert any(not np.array_equal(before[k], after[k]) for k in before), "nothing learned"
     ctrl.save(tmp_path / "online.npz")
@@ -242,3 +258,50 @@ def test_learned_scenario_validates_without_torch():
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "HEAVY []" in out.stdout
+
+
+@pytest.mark.parametrize("phase, name", ENTRIES)
+def test_a_kept_controller_starts_each_episode_afresh(tmp_path, phase, name):
+    """A run keeps a learned controller across episodes; the next episode resets it first (a
+    learning episode in progress ends; no search for the last world's landmark goes on)."""
+    from hybrid_nav.controllers.base import controller_from_choice
+
+    path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
+    choice = {"name": name, "checkpoint": str(path), "learning": True}
+    kept: dict = {}
+    ctrl = controller_from_choice(phase, choice, kept)
+    assert kept == {phase: ctrl}
+    ctrl.reset(None)
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        ctrl.act(obs_for(phase, rng))
+    assert ctrl.online["episodes"] == 0
+    assert controller_from_choice(phase, choice, kept) is ctrl
+    assert ctrl.online["episodes"] == 1 and not ctrl.searching
+    assert ctrl.searching == bool(getattr(ctrl.learner, "searching", False))
+
+
+@pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
+                    reason="the actor_critic and sarsa checkpoints are not shipped yet")
+def test_lecture_tree_end_to_end_with_the_shipped_learned_leaves(tmp_path):
+    """controllers: {approach: actor_critic, dock: sarsa, grasp: ik} with the shipped
+    checkpoints, one real episode from a start in sight of the landmark."""
+    from hybrid_nav.runner import run_scenario
+    from hybrid_nav.scenario import load_scenario
+
+    path = tmp_path / "learned_short.yaml"
+    path.write_text("""name: learned_short
+seed: 7
+world:
+  robot: {start: [0.2, 0.4, 10.0]}
+  table: {position: [2.0, 0.0], yaw_deg: 0}
+  obstacles:
+    - {position: [-1.0, 1.5], size: [0.4, 0.4, 0.5]}
+controllers: {approach: actor_critic, dock: sarsa, grasp: ik}
+limits: {max_sim_seconds: 120}
+""")
+    doc = run_scenario(load_scenario(path), progress=False, record_ticks=False)
+    ep = doc["episodes"][0]
+    names = [p["name"] for p in ep["phases"]]
+    assert {"approach", "dock", "grasp"} <= set(names), names
+    assert ep["success"], ep
