@@ -112,7 +112,8 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
 
 
 def reward_curve(run: Path, path: Path, window: int = 20) -> dict[str, Any]:
-    """Average reward per step of each training episode (seed 001's Fig. 4) and its mean."""
+    """Reward per training episode (seed 001's Fig. 4: its mean over ``window`` episodes) and
+    the episode lengths (log scale: a spawn on the goal ends in one step)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -121,20 +122,25 @@ def reward_curve(run: Path, path: Path, window: int = 20) -> dict[str, Any]:
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
             if line.strip()]
     ep = np.array([r["episode"] + 1 for r in rows])
-    avg = np.array([r["return"] / r["steps"] for r in rows])
+    ret = np.array([r["return"] for r in rows])
+    steps = np.array([r["steps"] for r in rows])
     k = max(1, min(window, len(ep)))
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(ep, avg, color="0.75", lw=0.7, label="episode")
-    ax.plot(ep[k - 1:], np.convolve(avg, np.ones(k) / k, "valid"), color="C0",
-            label=f"mean of {k}")
-    ax.set_xlabel("training episode")
-    ax.set_ylabel("average reward per step")
-    ax.set_title("gaussian_ac on the point-mass course (seed 001 Fig. 4)")
-    ax.legend(fontsize=8)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(ep, ret, color="0.75", lw=0.7, label="episode")
+    ax1.plot(ep[k - 1:], np.convolve(ret, np.ones(k) / k, "valid"), color="C0",
+             label=f"mean of {k}")
+    ax1.set_ylabel("reward per episode")
+    ax1.set_title("gaussian_ac on the point-mass course (seed 001 Fig. 4)")
+    ax1.legend(fontsize=8)
+    ax2.semilogy(ep, steps, ".", ms=3, color="C1")
+    ax2.set_ylabel("steps (limit 1800)")
+    ax2.set_xlabel("training episode")
     fig.tight_layout()
     _png(fig, path)
-    return {"png": str(path), "first_20": float(avg[:20].mean()),
-            "last_20": float(avg[-20:].mean())}
+    return {"png": str(path), "mean_return_first_20": float(ret[:20].mean()),
+            "mean_return_last_20": float(ret[-20:].mean()),
+            "mean_steps_first_20": float(steps[:20].mean()),
+            "mean_steps_last_20": float(steps[-20:].mean())}
 
 
 def ppo_peer(steps: int, seed: int) -> dict[str, Any]:
