@@ -4,6 +4,9 @@ reward curve and an SB3 PPO peer at the same number of environment steps. Prints
     python bench/bench_pointmass.py --run out/gaussian_ac --out out/bench_pointmass
     python bench/bench_pointmass.py --no-peer            # the shipped checkpoint only
 
+``gaussian_ac`` acts greedily (the Gaussian's mean); ``gaussian_ac_sampled`` samples its
+actions from the Gaussian, as the seed's robot does in training.
+
 Held-out spawns: ``reset(seed=s)`` for s in 20000..20099 (uniform over the free course); the
 trainer's episodes and evaluations use seeds hashed from (run seed, episode), and no spawn of
 this range was looked at while choosing the settings. The spawn map starts the greedy policy
@@ -174,7 +177,7 @@ def main() -> None:
     ckpt = args.checkpoint or (args.run / "checkpoint.npz" if args.run
                                else shipped_checkpoint("gaussian_ac", "pointmass"))
     args.out.mkdir(parents=True, exist_ok=True)
-    learner = load_learner(ckpt)
+    learner = load_learner(ckpt)  # its generator seeded 0: the sampled runs are repeatable
     meta = load_checkpoint(ckpt).metrics
 
     def policy(o):
@@ -184,6 +187,7 @@ def main() -> None:
         "checkpoint": str(ckpt),
         "training": {k: meta.get(k) for k in ("episodes", "steps", "wall_s")},
         "gaussian_ac": held_out(policy, PointMassEnv()),
+        "gaussian_ac_sampled": held_out(lambda o: learner.act(o, explore=True), PointMassEnv()),
         "spawn_map": spawn_map(policy, PointMassEnv(), args.out / "spawn_map.png", args.grid),
     }
     if args.run is not None:

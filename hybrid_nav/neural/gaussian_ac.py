@@ -21,6 +21,12 @@ measured 1.1 ms vs 0.19 ms unloaded); at torch's rate 10 minutes buy ~60k steps,
 full-length episodes. The networks are therefore two small NumPy MLPs with the backward pass
 written out (:class:`MLP`) and a flat Adam (:class:`Adam`), both readable top to bottom.
 
+Stability, as measured while choosing the defaults (training seeds 0..3 and spawn seeds
+10^6.., never the benchmark's 20000..): with constant step sizes the greedy policy swung between
+100 % and 10-20 % held-out success from one evaluation to the next while the sampled policy kept
+succeeding; the defaults (decaying step sizes, sigma >= 0.3, Adam eps 1e-2) end both runs made
+with them (seeds 0, 1) at 100 %, but the mid-run swings remain (``learning_curve.png``).
+
 All randomness comes from the learner's NumPy generator (initial weights, the exploration
 noise ``a = mu + sigma * eps``), so a run resumed from a checkpoint (weights, Adam moments,
 generator) continues exactly as one run straight through.
@@ -82,12 +88,14 @@ class GaussianACConfig:
     reward_scale: float = 0.1
     """The learner's reward normalisation: delta uses reward_scale * R [D]. The reward itself
     (distance, time and goal terms) is the task's, weights in
-    :class:`hybrid_nav.tasks.pointmass.PointMassConfig`."""
+    :class:`hybrid_nav.tasks.pointmass.PointMassConfig`: -0.1 x distance - 0.1 per step, +10 at
+    the goal; scaled, values stay within about [-2, 1]."""
     obs_offset: tuple[float, float, float, float] = (0.8, 0.0, 0.0, 0.0)
     obs_scale: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     """The network inputs are (obs - obs_offset) / obs_scale, obs = (x, y, vx, vy) [D]:
-    centred on the goal, so "push towards -x beyond the goal" is one tanh unit's sign (the mass
-    that overshot used to sit at the right wall pushing +x)."""
+    centred on the goal (input normalisation; the goal is fixed), so "push towards -x beyond
+    the goal" is one tanh unit's sign: a greedy mass that overshot would sit at the right wall
+    pushing +x."""
 
 
 # ------------------------------------------------------------------------------- networks
