@@ -28,7 +28,11 @@ def scenario() -> Scenario:
 
 @pytest.fixture(scope="module")
 def world(scenario: Scenario) -> Iterator[World]:
-    with World(scenario.world) as w:
+    # the planar base: its motion is exact, so these tests pin it down to the centimetre (the
+    # wheeled base, which ramps and slips, is tested in test_honest.py)
+    spec = scenario.world.model_copy(deep=True)
+    spec.robot.base = "planar"
+    with World(spec) as w:
         yield w
 
 
@@ -137,11 +141,18 @@ def test_panorama_covers_360_degrees(world: World, expected: float) -> None:
 
 
 def test_unoccluded_ground_truth_restores_colours(world: World) -> None:
+    from hybrid_nav.sim.sensors import NO_NOISE
+
     sensors = NavSensors(world)
     world.robot.reset_pose(0.0, -1.0, 0.0)
-    before = sensors.omni.render(segmentation=True)
-    alone = unoccluded_segmentation(world, sensors.omni, world.bodies.landmark)
-    after = sensors.omni.render(segmentation=True)
+    noise = world.robot.sensors.noise
+    world.robot.sensors.reseed(np.random.default_rng(0), NO_NOISE)  # compare images exactly
+    try:
+        before = sensors.omni.render(segmentation=True)
+        alone = unoccluded_segmentation(world, sensors.omni, world.bodies.landmark)
+        after = sensors.omni.render(segmentation=True)
+    finally:
+        world.robot.sensors.reseed(np.random.default_rng(0), noise)
     assert set(np.unique(alone)) <= {-1, world.bodies.landmark}
     assert (alone == world.bodies.landmark).sum() >= (before.segmentation ==
                                                       world.bodies.landmark).sum() > 0

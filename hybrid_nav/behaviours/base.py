@@ -10,6 +10,7 @@ Blackboard keys (all absolute):
 ``/failure``          the last semantic failure code (``None`` until something fails)
 ``/failure_detail``   why: the failing behaviour's reason string (e.g. ``not docked after 40 s``)
 ``/sensor_check``     the last Phase IV verdict ``{ok, reasons, distance_m, face_deg, bearing_deg}``
+``/grasp_check``      the last gripper reading of ``verify_lift`` ``{width_m, forces_n}``
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from hybrid_nav.behaviours.context import EpisodeContext
 from hybrid_nav.behaviours.registry import BehaviourParams
 
 KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
-        "sensor_check")
+        "sensor_check", "grasp_check")
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:

@@ -9,14 +9,16 @@ default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulati
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as p
 
 from hybrid_nav.perception.colours import resolve_colour
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sim.sensors import SensorNoise
 
 CAN_RADIUS = 0.03
 CAN_HEIGHT = 0.12
@@ -107,7 +109,10 @@ class World:
         self.table = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg),
                                 t.size[0], t.size[1], t.size[2])
         self._build_static()
-        self.robot = Robot(c)
+        rs = spec.robot
+        self.robot = Robot(c, replace(GEOMETRY, base=rs.base),
+                           SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
+                           np.random.default_rng(0))
         self.steps = 0
         self._push: tuple[np.ndarray, int] | None = None  # (world force, last step)
         offset = spec.can.offset
@@ -313,18 +318,23 @@ class World:
         return self.steps * self.dt
 
     def step(self, n: int = 1) -> None:
+        robot = self.robot
         for _ in range(n):
             if self._push is not None:
                 force, last = self._push
                 if self.steps >= last:
                     self._push = None
                 else:
-                    robot = self.robot
-                    at, _ = robot.link_pose(robot.base_link)
+                    at = robot.base_com()
                     p.applyExternalForce(robot.body, robot.base_link, force.tolist(),
                                          at.tolist(), p.WORLD_FRAME, physicsClientId=self.client)
             p.stepSimulation(physicsClientId=self.client)
+            robot.after_step(self.dt)  # encoders and wheel speed ramps tick with the physics
             self.steps += 1
+
+    def seed_sensors(self, rng: np.random.Generator) -> None:
+        """Draw the robot's sensor noise (and its wheel miscalibration) from ``rng``."""
+        self.robot.sensors.reseed(rng)
 
     def reset_clock(self) -> None:
         self.steps = 0
@@ -340,15 +350,17 @@ class World:
         return False
 
     def random_robot_pose(self, rng: np.random.Generator, clearance: float = 0.1,
-                          max_tries: int = 500) -> tuple[float, float, float]:
-        """A collision-free base pose, uniform over the arena (landmark not guaranteed visible)."""
+                          max_tries: int = 500, reset_odometry: bool = True,
+                          ) -> tuple[float, float, float]:
+        """A collision-free base pose, uniform over the arena (landmark not guaranteed visible).
+        ``reset_odometry=False``: the robot's odometry does not learn it was moved (kidnap)."""
         w, d = self.spec.arena.size
         r = self.robot.geometry.footprint_radius
         for _ in range(max_tries):
             x = float(rng.uniform(-w / 2 + r, w / 2 - r))
             y = float(rng.uniform(-d / 2 + r, d / 2 - r))
             yaw = float(rng.uniform(-math.pi, math.pi))
-            self.robot.reset_pose(x, y, yaw)
+            self.robot.reset_pose(x, y, yaw, reset_odometry=reset_odometry)
             if not self.robot_in_collision(clearance):
                 return x, y, yaw
         raise RuntimeError("could not find a collision-free robot pose: arena too cluttered")
