@@ -149,3 +149,17 @@ def test_cli_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
                "--episodes", "1", "--set", "no_such_key=1"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and "no_such_key" in err
+
+
+def test_eval_cli_runs_the_shipped_checkpoint(tmp_path):
+    """``hybrid-nav eval pointmass --controller gaussian_ac``: the shipped policy, greedy."""
+    import json
+
+    from hybrid_nav.cli import main
+
+    out = tmp_path / "eval.json"
+    assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--episodes", "5",
+                 "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["episodes"] == 5 and doc["success_rate"] >= 0.8
+    assert main(["eval", "pointmass", "--controller", "nope", "--episodes", "1"]) == 2

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from hybrid_nav.controllers.base import available, context_for, make_controller
+from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
@@ -35,6 +35,8 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
         world = scenario.world
     elif world is None and scenario is not None:
         world = load_scenario(scenario, controllers=False).world
+    if task not in PHASES:  # a learner's own task (pointmass, push, ...): no controller phase
+        return evaluate_learner(task, controller, episodes, seed, world, checkpoint, progress)
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world)
     successes, steps, distances = [], [], []
@@ -86,11 +88,49 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     return out
 
 
+def task_learners(task: str) -> list[str]:
+    """The learners that train on ``task`` (read without importing them)."""
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.controller import learner_tasks
+
+    return sorted(n for n in LEARNERS if task in learner_tasks(n))
+
+
+def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: Any = None,
+                     checkpoint: str | None = None, progress: bool = True) -> dict[str, Any]:
+    """The greedy policy of ``learner`` (its shipped checkpoint, or ``checkpoint``) on a task
+    that is no controller phase (``pointmass``, ...): ``episodes`` episodes seeded ``seed + i``."""
+    from hybrid_nav.neural.base import config_from_dict, learner_class
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.neural.train import obs_layout_of
+
+    env = make_env(task, world)
+    layout = obs_layout_of(env)
+    path = checkpoint or shipped_checkpoint(learner, task)
+    ckpt = load_checkpoint(path, learner=learner, phase=task, obs_layout=layout)
+    cls = learner_class(learner)
+    agent = cls(config_from_dict(cls.Config, ckpt.config, where=str(path)), layout,
+                np.random.default_rng(seed))
+    agent.load_state_dict(ckpt.weights)
+    t0 = time.perf_counter()
+    stats = [agent.run_episode(env, seed + i, explore=False, learn=False)
+             for i in tqdm(range(episodes), desc=f"eval {task}/{learner}", disable=not progress,
+                           unit="ep")]
+    env.close()
+    return {"task": task, "controller": learner, "seed": seed, "episodes": episodes,
+            "checkpoint": str(path),
+            "success_rate": float(np.mean([s.success for s in stats])),
+            "mean_steps": float(np.mean([s.steps for s in stats])),
+            "mean_return": float(np.mean([s.ret for s in stats])),
+            "wall_seconds": time.perf_counter() - t0}
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
     from hybrid_nav.controllers.base import ChoiceError, check_choice
     from hybrid_nav.errors import CheckpointError, UsageError
 
-    names = [n for p, n in available(args.task)]
+    names = ([n for p, n in available(args.task)] if args.task in PHASES
+             else task_learners(args.task))
     if args.controller not in names:
         raise UsageError(f"--controller: unknown {args.task} controller '{args.controller}'; "
                          f"expected one of {', '.join(names) or 'none'}")
@@ -99,6 +139,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.checkpoint is not None:
         if not Path(args.checkpoint).is_file():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such file")
+    if args.checkpoint is not None and args.task in PHASES:
         try:
             check_choice(args.task, args.controller, {"checkpoint": args.checkpoint})
         except ChoiceError as exc:
