@@ -58,7 +58,8 @@ class AtTable(Condition):
 
     Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
     landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
-    the running approach's timeline segment then ends as SUCCESS.
+    the running approach's timeline segment then ends as SUCCESS. A blob much shorter than a
+    plate at its range (``min_size_ratio``) does not count.
     """
 
     class Params(BehaviourParams):
@@ -66,6 +67,9 @@ class AtTable(Condition):
             1.6, gt=0, description="landmark range that counts as at the table")
         max_bearing_deg: float = Field(
             30.0, gt=0, le=180, description="landmark within this of ahead")
+        plate_height_m: float = Field(0.4, gt=0, description="the landmark plate's height")
+        min_size_ratio: float = Field(
+            0.5, ge=0, description="blob height at least this fraction of a plate's at its range")
 
     def check(self) -> bool:
         p = self.percept()
@@ -75,6 +79,12 @@ class AtTable(Condition):
         if math.isnan(lm.range_m):
             return False
         prm = self.params
+        # a plate this near spans 2 atan(h / 2r) in elevation; a sliver of mixed pixels at the
+        # edge between two other colours (whose blend has the landmark's hue) is far smaller,
+        # and its range (from the elevation cue) is wrong: it is not the table
+        expected = math.degrees(2.0 * math.atan(prm.plate_height_m / (2.0 * lm.range_m)))
+        if lm.height_deg < prm.min_size_ratio * expected:
+            return False
         ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
         if ok:  # the approach that brought the robot here has done its job
             self.ctx.phase_end("approach", "SUCCESS")
@@ -91,24 +101,39 @@ class Wander(LibraryBehaviour):
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
     wandering hands it the wheel until it gives up, then wanders at random.
+
+    With ``follow_walls`` the wandering is a patrol: straight legs across the open floor, and
+    along a wall met on the way, kept on the right at ``follow_distance_m`` (the side rays), for
+    up to ``follow_max_s`` before breaking off across the room. The landmark is seen from a wedge
+    in front of the table that always reaches some wall, so a patrol along the walls crosses it;
+    a random walk may circle elsewhere for minutes.
     """
 
     phase = "wander"
 
     class Params(BehaviourParams):
         speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed in the open")
-        turn: float = Field(0.5, ge=0, le=1, description="largest normalised random turn rate")
+        turn: float = Field(0.2, ge=0, le=1, description="largest normalised random turn rate")
         avoid_distance_m: float = Field(
             0.6, gt=0, description="turn away from obstacles nearer than this")
         turn_period_s: float = Field(
-            1.5, gt=0, description="sim seconds between random turn changes")
+            3.0, gt=0, description="sim seconds between random turn changes")
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
             120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
+        follow_walls: bool = Field(True, description="patrol along walls (kept on the right)")
+        follow_distance_m: float = Field(
+            0.6, gt=0, description="gap kept to a followed wall (side rays)")
+        follow_max_s: float = Field(
+            20.0, gt=0, description="break off across the room after following this long")
+        break_off_s: float = Field(
+            6.0, gt=0, description="how long a break-off leg ignores walls on the side")
 
     def on_start(self) -> None:
+        self._follow_since: float | None = None
+        self._break_until = -1.0
         self._searcher = None
         if self.params.search:
             ctrl = self.ctx.controller("approach")
@@ -142,13 +167,33 @@ class Wander(LibraryBehaviour):
             ctx.drive(-0.3, 0.8 * self._escape_dir)
             return Status.RUNNING
         front = float(np.min(d[np.abs(b) <= 30.0]))
+        side_r = float(np.min(d[b <= -50])) if np.any(b <= -50) else p.ranges.max_range
+        patrol = prm.follow_walls and t >= self._break_until
         if front < prm.avoid_distance_m:
-            # turn towards the more open side, creeping only if there is room
-            omega = 1.0 if left >= right else -1.0
+            # turn towards the more open side (patrolling: left, keeping the wall on the
+            # right), creeping only if there is room
+            omega = 1.0 if (patrol or left >= right) else -1.0
             v = 0.15 if front > 0.5 * prm.avoid_distance_m else 0.0
             self._next_turn = t  # pick a fresh random turn once clear
             ctx.drive(v, 0.8 * omega)
             return Status.RUNNING
+        if patrol and side_r < 1.5 * prm.follow_distance_m:
+            if self._follow_since is None:
+                self._follow_since = t
+            if t - self._follow_since <= prm.follow_max_s:
+                slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
+                # > 0: too close, turn left; towards the wall only gently (a sharp turn
+                # towards a small obstacle on the right would circle round it)
+                err = prm.follow_distance_m - side_r
+                ctx.drive(prm.speed * slow, float(np.clip(1.5 * err, -0.15, 0.5)))
+                return Status.RUNNING
+            # followed long enough (perhaps round an obstacle): a leg across the room
+            self._follow_since = None
+            self._break_until = t + prm.break_off_s
+            self._omega = float(ctx.rng.uniform(0.0, prm.turn))
+            self._next_turn = t + prm.break_off_s
+        elif patrol:
+            self._follow_since = None
         if t >= self._next_turn:
             self._omega = float(ctx.rng.uniform(-prm.turn, prm.turn))
             self._next_turn = t + prm.turn_period_s
@@ -256,9 +301,7 @@ class Align(LibraryBehaviour):
             self.bb.set("/percept", percept)
             goal = ctx.staging_goal(percept, prm.standoff_m)
             if goal is None:
-                lm = percept.landmark
-                ctx.drive(0.0, float(np.clip(1.5 * math.radians(lm.bearing_deg), -1, 1))
-                          if lm.in_sight else prm.search_turn)
+                ctx.drive(*self._find_face(percept))
                 return Status.RUNNING
             self._goal = goal
             self._state = "turn"
@@ -287,6 +330,20 @@ class Align(LibraryBehaviour):
             return Status.SUCCESS
         ctx.drive(0.0, _turn(err))
         return Status.RUNNING
+
+    def _find_face(self, percept) -> tuple[float, float]:  # noqa: ANN001 - a NavPercept
+        """No face in the rays yet: turn towards the landmark; once facing it, move so that
+        more rays reach its face (back off when something is very close ahead, else creep in).
+        Without a landmark, turn on the spot to look for it."""
+        lm = percept.landmark
+        if not lm.in_sight:
+            return 0.0, self.params.search_turn
+        omega = float(np.clip(1.5 * math.radians(lm.bearing_deg), -1, 1))
+        if abs(lm.bearing_deg) > 10.0:
+            return 0.0, omega
+        r = percept.ranges
+        front = float(np.min(r.distances[np.abs(r.bearings_deg) <= 30.0]))
+        return (-0.15 if front < 0.3 else 0.15), omega
 
 
 def _wrap(a: float) -> float:
@@ -446,7 +503,9 @@ class SensorCheck(LibraryBehaviour):
                 reasons.append("landmark not in forward camera")
         elif abs(bearing) > prm.max_bearing_deg:
             reasons.append(f"landmark bearing {bearing:.1f} deg")
-        height = ctx.landmark_height(percept) if bearing is not None and found else None
+        # measured whenever the forward camera sees a plate and the rays or the front bumper
+        # give the distance to the face (rays starting inside a pressed face miss it)
+        height = ctx.landmark_height(percept) if bearing is not None else None
         look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
         if look_alike:
             reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
@@ -506,27 +565,54 @@ class Grasp(ControllerLeaf):
 
 @behaviour("verify_lift")
 class VerifyLift(LibraryBehaviour):
-    """Verify the can is lifted at least ``min_height_m`` and held for ``hold_s`` sim seconds.
+    """Verify the grasp from the gripper's own sensors: the can is held for ``hold_s`` sim seconds.
 
-    Reads /episode (can height, finger contacts). Writes /phase. SUCCESS once held; FAILURE
-    with GRASP_SLIPPED when the can is not held within ``timeout_s``.
+    Reads /episode (gripper width and finger forces). Writes /phase, /grasp_check. Held means
+    the fingers stalled on something about the can's width (``object_width_m``
+    -``width_below_m``/+``width_above_m``: not closed on nothing, not blocked open) with both
+    finger motors loaded (at least ``min_force_n``), as a robot checks a grasp without seeing
+    the can. SUCCESS once held for ``hold_s``; FAILURE with GRASP_SLIPPED when not within
+    ``timeout_s``. (The episode's success rule, can height and can contacts, is the scorer's
+    ground truth and is not read here.)
     """
 
     phase = "verify"
 
     class Params(BehaviourParams):
-        min_height_m: float = Field(0.05, gt=0, description="lift above the table top")
-        hold_s: float = Field(1.0, ge=0, description="how long it must stay lifted and held")
+        object_width_m: float = Field(0.06, gt=0, description="width of the grasped object")
+        width_below_m: float = Field(
+            0.012, ge=0, description="fingers this much narrower than the object: slipped")
+        width_above_m: float = Field(
+            0.012, ge=0, description="fingers this much wider than the object: not closed")
+        min_force_n: float = Field(5.0, gt=0, description="finger motor force that counts as "
+                                   "loaded")
+        hold_s: float = Field(1.0, ge=0, description="how long it must stay held")
         timeout_s: float = Field(4.0, gt=0, description="GRASP_SLIPPED after this many sim seconds")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._since: float | None = None
 
+    def held(self) -> tuple[bool, str]:
+        """(held, why not) from one gripper reading."""
+        prm = self.params
+        g = self.ctx.gripper()
+        lo, hi = prm.object_width_m - prm.width_below_m, prm.object_width_m + prm.width_above_m
+        self.bb.set("/grasp_check", {"width_m": round(float(g.width), 4),
+                                     "forces_n": [round(float(f), 2) for f in g.forces]})
+        if g.width < lo:
+            return False, f"fingers closed to {g.width * 1000:.0f} mm: nothing held"
+        if g.width > hi:
+            return False, f"fingers at {g.width * 1000:.0f} mm: not closed on the object"
+        if min(g.forces) < prm.min_force_n:
+            return False, f"finger forces {min(g.forces):.1f} N: not loaded"
+        return True, ""
+
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
         t = ctx.time
-        if ctx.can_lift_height() >= prm.min_height_m and ctx.can_held():
+        ok, why = self.held()
+        if ok:
             if self._since is None:
                 self._since = t
             if t - self._since >= prm.hold_s - 1e-9:
@@ -534,7 +620,7 @@ class VerifyLift(LibraryBehaviour):
         else:
             self._since = None
         if t - self._t0 > prm.timeout_s:
-            return self.fail("GRASP_SLIPPED", f"can at {ctx.can_lift_height():.3f} m")
+            return self.fail("GRASP_SLIPPED", why)
         return Status.RUNNING
 
 
