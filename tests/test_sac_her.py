@@ -168,8 +168,8 @@ def _final_distance(learner: SacHer, env, seeds) -> float:
 
 def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
     """Goals in a 4 cm box off the workspace centre, a 5 cm tolerance, 10-step episodes: after
-    400 steps the greedy policy ends far closer than the untrained one on the same held-out
-    seeds (measured: 0.21 m -> 0.07 m)."""
+    1,000 steps the greedy policy ends far closer than the untrained one on the same held-out
+    seeds (measured after 400 steps: 0.21 m -> 0.07-0.13 m, depending on the tests before)."""
     env = reach_env
     lo, hi = env.task.goal_low.copy(), env.task.goal_high.copy()
     env.task.goal_low = np.array([0.50, 0.10, 0.22])
@@ -182,7 +182,7 @@ def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
         learner = SacHer(cfg, _layout(env), np.random.default_rng(0))
         held_out = range(1000, 1006)
         before = _final_distance(learner, env, held_out)
-        for s in range(40):
+        for s in range(100):
             learner.run_episode(env, s)
         after = _final_distance(learner, env, held_out)
     finally:
