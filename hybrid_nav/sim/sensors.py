@@ -23,7 +23,7 @@ from __future__ import annotations
 import itertools
 import math
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -296,7 +296,6 @@ class _Latest:
     forward: object = None
     omni_landmark: object = None
     forward_landmark: object = None
-    extra: dict = field(default_factory=dict)
 
 
 _ROBOTS: weakref.WeakValueDictionary[int, Any] = weakref.WeakValueDictionary()
