@@ -55,6 +55,7 @@ class Robot:
     MAX_TURN = 1.5  # rad/s
     RAY_BEARINGS_DEG = BodySensors.RAY_BEARINGS_DEG
     RAY_RANGE = BodySensors.RAY_RANGE
+    RAY_INSET = BodySensors.RAY_INSET
     WHEEL_ACCEL = 1.5
     """The wheel speed controller's ramp (m/s^2 at the tyre), as a motor driver limits it:
     a step in the command would spin the tyres on the floor."""
