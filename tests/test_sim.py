@@ -32,6 +32,9 @@ def world(scenario: Scenario) -> Iterator[World]:
     # wheeled base, which ramps and slips, is tested in test_honest.py)
     spec = scenario.world.model_copy(deep=True)
     spec.robot.base = "planar"
+    # and no sensor noise: these tests check geometry (a 9 x 9 px plate at 2.4 m is at the edge
+    # of what the outline test accepts with pixel noise; bench_perception measures noisy frames)
+    spec.robot.noise.rays_m = spec.robot.noise.image = spec.robot.noise.odometry = 0.0
     with World(spec) as w:
         yield w
 
