@@ -96,9 +96,10 @@ class EpisodeContext:
         """Run physics for ``seconds`` inside a tick (for controllers faster than the tick)."""
         raise NotImplementedError
 
-    def sense(self, omni: bool = True, forward: bool = False) -> Any:
-        """A NavPercept: omni landmark (re-rendered when ``omni``, else the last one), rays,
-        bumper, and the forward-camera landmark when ``forward``."""
+    def sense(self, omni: bool | str = True, forward: bool = False) -> Any:
+        """A NavPercept: omni landmark (re-rendered when ``omni``, else the last one; when
+        ``"fallback"``, only if the forward camera does not see the landmark), rays, bumper, and
+        the forward-camera landmark when ``forward``."""
         raise NotImplementedError
 
     def drive(self, v: float, omega: float) -> None:
@@ -182,11 +183,12 @@ class SimEpisode(EpisodeContext):
         self.world.step(n)
         self.steps_this_tick += n
 
-    def sense(self, omni: bool = True, forward: bool = False) -> Any:
+    def sense(self, omni: bool | str = True, forward: bool = False) -> Any:
         from hybrid_nav.tasks.sensing import NavPercept
 
         if omni:
-            percept = self.sensors.sense(forward=forward)
+            # omni == "fallback": only when the forward camera misses the landmark (Dock-v0's way)
+            percept = self.sensors.sense(forward=forward, omni_fallback=omni == "fallback")
             self._last_landmark = percept.landmark
             return percept
         robot = self.world.robot

@@ -325,7 +325,8 @@ class Dock(LibraryBehaviour):
             0.01, ge=0, description="gap that counts as docked without contact")
         settle_ticks: int = Field(2, ge=1, description="ticks the docked reading must hold")
         omni: bool = Field(
-            True, description="re-render the omni camera each tick (bearing fallback)")
+            True, description="re-render the omni camera (bearing fallback) on ticks when the "
+            "forward camera does not see the landmark, as Dock-v0 does")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
         early_success_distance_m: float | None = Field(
             None, gt=0, description="false positive: report success at this face distance")
@@ -346,7 +347,8 @@ class Dock(LibraryBehaviour):
             ctx.stop()
             return self.fail("DOCK_FAILED", f"not docked after {prm.timeout_s:.0f} s")
         render_forward = self._ticks % prm.forward_every == 0
-        percept = ctx.sense(omni=prm.omni, forward=render_forward)
+        omni = ("fallback" if render_forward else True) if prm.omni else False
+        percept = ctx.sense(omni=omni, forward=render_forward)
         if render_forward:
             self._forward = percept.forward
             self.bb.set("/forward_landmark", landmark_summary(self._forward))

@@ -19,7 +19,10 @@ Dock (``hybrid_nav/Dock-v0``)
     Start: a random pose in the staging area in front of the table (0.3-0.9 m from the face,
     +-0.25 m laterally, heading +-25 degrees), as Phases I and II of the lecture's charging
     example leave it.
-    Observation: 6 floats (see :func:`~hybrid_nav.tasks.sensing.dock_observation`).
+    Observation: 6 floats (see :func:`~hybrid_nav.tasks.sensing.dock_observation`), sensed
+    as the tree's Dock behaviour senses: the forward camera at
+    :data:`~hybrid_nav.tasks.sensing.FORWARD_CAMERA_PX`, the omni camera only when the forward
+    camera does not see the landmark (one render a step, not five).
     Action: ``[v, omega]`` in [-1, 1]. Control at 10 Hz.
     Reward: decrease of the docking error (distance + lateral + 0.3 x heading), -0.01 a step,
     +10 on success, -5 when the base touches the table badly misaligned (> 10 degrees).
@@ -92,7 +95,8 @@ class _BaseNavEnv(gym.Env):
         apply_base_action(self.world.robot, action)
         self.world.step(self._substeps)
         self._steps += 1
-        self._percept = self.sensors.sense(forward=self.uses_forward_camera)
+        self._percept = self.sensors.sense(forward=self.uses_forward_camera,
+                                           omni_fallback=self.uses_forward_camera)
 
     uses_forward_camera = False
 
@@ -204,7 +208,7 @@ class DockEnv(_BaseNavEnv):
         w.step(1)
         w.reset_clock()
         self._steps = 0
-        self._percept = self.sensors.sense(forward=True)
+        self._percept = self.sensors.sense(forward=True, omni_fallback=True)
         self._err = self._error()
         return self._obs(), self._info()
 

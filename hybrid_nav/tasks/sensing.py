@@ -29,12 +29,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
+from hybrid_nav.perception.panorama import PanoramaModel
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
 from hybrid_nav.sim.robot import RangeReading
 from hybrid_nav.sim.world import World
 
 APPROACH_OBS_DIM = 6 + 19 + 1
 DOCK_OBS_DIM = 6
+
+FORWARD_CAMERA_PX = (80, 60)
+"""Forward-camera resolution (width, height) for navigation, shared by the Dock task and the
+tree's Dock and SensorCheck behaviours. 80x60 renders in a quarter of the time of 160x120; what
+it costs in bearing and observation accuracy is measured by ``bench/bench_envs.py --accuracy``."""
+FALLBACK_OMNI_PX = (128, 32, 36)
+"""The omni camera used as the dock's bearing fallback (panorama width, height, face width):
+a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."""
 
 
 @dataclass
@@ -53,11 +62,12 @@ class NavPercept:
 class NavSensors:
     """The robot's navigation senses: omni camera + landmark detector, rays, bumper."""
 
-    def __init__(self, world: World, ground_truth: bool = False) -> None:
+    def __init__(self, world: World, ground_truth: bool = False,
+                 forward_px: tuple[int, int] = FORWARD_CAMERA_PX) -> None:
         self.world = world
         self.ground_truth = ground_truth
         self.omni = OmniCamera(world.robot)
-        self.forward = ForwardCamera(world.robot)
+        self.forward = ForwardCamera(world.robot, *forward_px)
         g = world.robot.geometry
         lm = world.spec.landmark
         cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
@@ -68,19 +78,36 @@ class NavSensors:
                               landmark_centre_z_m=world.table.height + lm.size[2] / 2,
                               camera_z_m=g.forward_camera_height)
         self.forward_detector = LandmarkDetector(fcfg, self.forward.model)
+        pw, ph, fw = FALLBACK_OMNI_PX
+        self.omni_fallback = OmniCamera(world.robot, PanoramaModel(pw, ph), face_width=fw)
+        self.fallback_detector = LandmarkDetector(cfg, self.omni_fallback.model)
+        self._last_omni = LandmarkObservation.not_seen()
 
-    def sense(self, keep_image: bool = False, forward: bool = False) -> NavPercept:
+    def sense(self, keep_image: bool = False, forward: bool = False,
+              omni_fallback: bool = False) -> NavPercept:
         """Render and detect (omni camera, and the forward camera when ``forward``), cast the
-        range rays and read the bumper."""
+        range rays and read the bumper.
+
+        ``omni_fallback`` (with ``forward``; the dock's sensing): the omni landmark comes from
+        the low-resolution fallback panorama (:data:`FALLBACK_OMNI_PX`), rendered only when the
+        forward camera does not see the landmark, the only case in which
+        :func:`dock_observation` reads it; otherwise the percept carries the last omni landmark.
+        One render a step instead of five when the forward camera sees the landmark.
+        """
         w = self.world
+        fwd = self.forward_landmark() if forward else None
         if self.ground_truth:
             landmark = self._ground_truth_landmark()
             pano = None
+        elif omni_fallback and fwd is not None and not keep_image:
+            if not fwd.in_sight:
+                self._last_omni = self.fallback_detector.detect(self.omni_fallback.render().rgb)
+            landmark, pano = self._last_omni, None
         else:
             frame = self.omni.render()
             landmark = self.detector.detect(frame.rgb)
+            self._last_omni = landmark
             pano = frame.rgb if keep_image else None
-        fwd = self.forward_landmark() if forward else None
         return NavPercept(landmark, w.robot.ranges(), w.robot.bumper(), w.time, pano, fwd)
 
     def _ground_truth_landmark(self) -> LandmarkObservation:

@@ -1,0 +1,101 @@
+"""Environment throughput with random actions, one process (one core). Prints JSON.
+
+    python bench/bench_envs.py --steps 600 --seed 0
+    python bench/bench_envs.py --envs dock --accuracy 100   # also what low-res sensing costs
+
+``steps_per_s`` is wall-clock; ``steps_per_cpu_s`` divides by this process's CPU time, the fairer
+figure on a shared machine (the wall figure falls when other jobs share the core).
+
+``--accuracy N`` (Dock-v0 only): on N states visited by random actions, the forward-camera
+landmark bearing and the dock observation with the shipped sensing (forward camera at
+``FORWARD_CAMERA_PX``, omni camera only as fallback) against the full sensing of before (160x120
+forward camera, omni camera every step): how often the landmark is seen by both, the bearing
+difference, and the difference of every observation entry.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from hybrid_nav.tasks import make_env
+
+
+def throughput(task: str, steps: int, seed: int) -> dict[str, float]:
+    env = make_env(task)
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    for _ in range(5):  # warm-up
+        env.step(env.action_space.sample())
+    w0, c0 = time.perf_counter(), time.process_time()
+    episode = 0
+    for _ in range(steps):
+        a = rng.uniform(-1.0, 1.0, size=env.action_space.shape).astype(np.float32)
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            episode += 1
+            env.reset(seed=seed + episode)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    env.close()
+    return {"steps": steps, "steps_per_s": round(steps / wall, 1),
+            "steps_per_cpu_s": round(steps / max(cpu, 1e-9), 1)}
+
+
+def dock_accuracy(states: int, seed: int) -> dict[str, float]:
+    """Shipped dock sensing against full sensing on the same states (see module docstring)."""
+    from hybrid_nav.tasks.sensing import NavSensors, dock_observation
+
+    env = make_env("dock")
+    full = NavSensors(env.world, forward_px=(160, 120))
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    both, only_full, only_low, d_bearing, d_obs = 0, 0, 0, [], []
+    episode = 0
+    for _ in range(states):
+        a = rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+        _, _, terminated, truncated, _ = env.step(a)
+        low = env._percept
+        ref = full.sense(forward=True)
+        fl, fr = low.forward, ref.forward
+        if fl.in_sight and fr.in_sight:
+            both += 1
+            d_bearing.append(abs(fl.bearing_deg - fr.bearing_deg))
+        elif fr.in_sight:
+            only_full += 1
+        elif fl.in_sight:
+            only_low += 1
+        d_obs.append(np.abs(dock_observation(env.world, low) - dock_observation(env.world, ref)))
+        if terminated or truncated:
+            episode += 1
+            env.reset(seed=seed + episode)
+    env.close()
+    d = np.array(d_obs)
+    return {"states": states, "forward_seen_by_both": both, "seen_only_at_160x120": only_full,
+            "seen_only_at_low_res": only_low,
+            "bearing_abs_diff_deg_median": round(float(np.median(d_bearing)), 3)
+            if d_bearing else None,
+            "bearing_abs_diff_deg_p95": round(float(np.percentile(d_bearing, 95)), 3)
+            if d_bearing else None,
+            "obs_abs_diff_median": [round(float(x), 4) for x in np.median(d, axis=0)],
+            "obs_abs_diff_p95": [round(float(x), 4) for x in np.percentile(d, 95, axis=0)]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--envs", nargs="+", default=["approach", "dock", "reach", "grasp"])
+    ap.add_argument("--steps", type=int, default=600)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--accuracy", type=int, default=0,
+                    help="also compare Dock-v0 sensing on this many states")
+    args = ap.parse_args()
+    out: dict[str, object] = {t: throughput(t, args.steps, args.seed) for t in args.envs}
+    if args.accuracy:
+        out["dock_sensing_accuracy"] = dock_accuracy(args.accuracy, args.seed)
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
