@@ -32,6 +32,7 @@ from hybrid_nav.errors import ConfigError, UsageError
 
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
+    "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
 }
 """Learner name -> entry point. A new learner is one class and one line here."""
 

@@ -1,0 +1,222 @@
+"""SARSA docking figures (issue 8, part 4): variants, the shipped checkpoint, peers. Prints JSON.
+
+    python bench/bench_sarsa.py --out results/bench_sarsa            # everything (long)
+    python bench/bench_sarsa.py --only shipped scripted               # the quick part
+
+Parts (``--only``):
+
+``variants``  trains each variant (plain, supervised, gaussian, supervised+gaussian) with
+    ``hybrid-nav train``'s loop for ``--episodes`` episodes (seed ``--train-seed``) and reports
+    the episodes and learning steps to 90 % held-out success: the first evaluation (every
+    ``--eval-every`` episodes, ``--eval-episodes`` greedy episodes on the trainer's held-out
+    seeds) at or above 0.9. ``env_steps_to_90`` counts every environment step that fed learning:
+    the training episodes' steps up to that evaluation plus the teacher trials' steps (the
+    supervised variants' off-line data); evaluation steps are not counted (no learning).
+    ``updates_to_90`` counts weight updates (6) instead (teacher replay sweeps included). A
+    learning-curve PNG per variant is written into ``--out``.
+``shipped``   the shipped checkpoint (hybrid_nav/checkpoints/sarsa_dock.npz), greedy, on
+    ``--episodes-eval`` held-out seeds ``--seed``.. (never used in training or tuning): success,
+    final distance and heading error (Dock-v0's info, ground truth for scoring), steps; plus
+    its training time and steps from its metadata.
+``scripted``  the scripted dock controller on the same seeds.
+``ppo``       SB3 PPO (default hyper-parameters, MlpPolicy) trained on Dock-v0 for as many env
+    steps as the shipped checkpoint used (teacher steps included), then on the same seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.tasks import make_env
+
+VARIANTS = {
+    "plain": ["supervised=false", "gaussian=false"],
+    "supervised": ["supervised=true", "gaussian=false"],
+    "gaussian": ["supervised=false", "gaussian=true"],
+    "supervised_gaussian": ["supervised=true", "gaussian=true"],
+}
+
+
+def _final(info: dict[str, Any]) -> tuple[float, float]:
+    return float(info["distance_m"]), abs(float(info["heading_error_deg"]))
+
+
+def summarise(results: list[tuple[bool, int, float, float]]) -> dict[str, Any]:
+    ok = [r for r in results if r[0]]
+    out: dict[str, Any] = {"episodes": len(results),
+                           "success_rate": float(np.mean([r[0] for r in results])),
+                           "mean_steps": float(np.mean([r[1] for r in results]))}
+    if ok:
+        d = np.array([r[2] for r in ok])
+        h = np.array([r[3] for r in ok])
+        out.update({"successes_final_distance_m_mean": round(float(d.mean()), 4),
+                    "successes_final_distance_m_max": round(float(d.max()), 4),
+                    "successes_final_heading_deg_mean": round(float(h.mean()), 3),
+                    "successes_final_heading_deg_max": round(float(h.max()), 3)})
+    d_all = np.array([r[2] for r in results])
+    h_all = np.array([r[3] for r in results])
+    out.update({"all_final_distance_m_median": round(float(np.median(d_all)), 4),
+                "all_final_heading_deg_median": round(float(np.median(h_all)), 3)})
+    return out
+
+
+def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
+    from hybrid_nav.neural.base import config_from_dict
+    from hybrid_nav.neural.checkpoint import load_checkpoint
+    from hybrid_nav.neural.sarsa import SarsaConfig, SarsaDocking
+
+    ck = load_checkpoint(path, learner="sarsa", phase="dock")
+    lrn = SarsaDocking(config_from_dict(SarsaConfig, ck.config), ck.obs_layout,
+                       np.random.default_rng(0))
+    lrn.load_state_dict(ck.weights)
+    env = make_env("dock")
+    res = []
+    t0 = time.perf_counter()
+    for s in seeds:
+        obs, info = env.reset(seed=s)
+        lrn.reset()
+        n = 0
+        while True:
+            obs, _, term, trunc, info = env.step(lrn.act(obs, explore=False))
+            n += 1
+            if term or trunc:
+                break
+        res.append((bool(info["is_success"]), n, *_final(info)))
+    env.close()
+    out = summarise(res)
+    out["eval_wall_s"] = round(time.perf_counter() - t0, 1)
+    m = ck.metrics
+    out["training"] = {"episodes": m.get("episodes"), "env_steps": m.get("steps"),
+                       "teacher_steps": ck.extra.get("learner", {}).get("teacher_steps", 0),
+                       "wall_s": m.get("wall_s"), "config": ck.config}
+    return out
+
+
+def eval_scripted(seeds: list[int]) -> dict[str, Any]:
+    from hybrid_nav.controllers.base import ControlContext, make_controller
+
+    env = make_env("dock")
+    ctrl = make_controller("dock", "scripted")
+    res = []
+    for s in seeds:
+        obs, info = env.reset(seed=s)
+        ctrl.reset(ControlContext(np.random.default_rng(s), env.world))
+        n = 0
+        while True:
+            obs, _, term, trunc, info = env.step(ctrl.act(obs))
+            n += 1
+            if term or trunc:
+                break
+        res.append((bool(info["is_success"]), n, *_final(info)))
+    env.close()
+    return summarise(res)
+
+
+def eval_ppo(steps: int, seeds: list[int], seed: int) -> dict[str, Any]:
+    from stable_baselines3 import PPO
+
+    env = make_env("dock")
+    t0 = time.perf_counter()
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu")
+    model.learn(total_timesteps=steps)
+    train_s = time.perf_counter() - t0
+    res = []
+    for s in seeds:
+        obs, info = env.reset(seed=s)
+        n = 0
+        while True:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, term, trunc, info = env.step(action)
+            n += 1
+            if term or trunc:
+                break
+        res.append((bool(info["is_success"]), n, *_final(info)))
+    env.close()
+    return {"train_env_steps": steps, "train_wall_s": round(train_s, 1), **summarise(res)}
+
+
+def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
+    from hybrid_nav.neural.train import TrainOptions, train
+
+    figures = {}
+    for name in args.variants:
+        run = out / f"run_{name}"
+        if run.exists():
+            shutil.rmtree(run)
+        t0 = time.perf_counter()
+        train(TrainOptions("sarsa", "dock", run, episodes=args.episodes, seed=args.train_seed,
+                           overrides=VARIANTS[name], eval_every=args.eval_every,
+                           eval_episodes=args.eval_episodes, progress=False))
+        wall = time.perf_counter() - t0
+        metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x]
+        evals = [json.loads(x) for x in (run / "eval.jsonl").read_text().splitlines() if x]
+        teacher = int(metrics[0].get("teacher_steps", 0)) if metrics else 0
+        hit = next((e for e in evals if e["success"] >= 0.9), None)
+        row: dict[str, Any] = {"episodes": args.episodes, "wall_s": round(wall, 1),
+                               "teacher_steps": teacher,
+                               "final_eval_success": evals[-1]["success"] if evals else None,
+                               "eval_curve": [(e["episode"], e["success"]) for e in evals]}
+        if hit is None:
+            row.update({"episodes_to_90": None, "env_steps_to_90": None, "updates_to_90": None,
+                        "note": f"not reached in {args.episodes} episodes"})
+        else:
+            k = hit["episode"]
+            row.update({"episodes_to_90": k,
+                        "env_steps_to_90": teacher + sum(m["steps"] for m in metrics[:k]),
+                        "updates_to_90": int(metrics[k - 1]["learning_steps"])})
+        shutil.copy(run / "learning_curve.png", out / f"sarsa_{name}_learning_curve.png")
+        figures[name] = row
+    sup, plain = figures.get("supervised"), figures.get("plain")
+    if sup and plain and sup["env_steps_to_90"]:
+        figures["plain_over_supervised_env_steps"] = (
+            None if plain["env_steps_to_90"] is None
+            else round(plain["env_steps_to_90"] / sup["env_steps_to_90"], 2))
+    return figures
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/bench_sarsa"))
+    ap.add_argument("--only", nargs="+", default=["variants", "shipped", "scripted", "ppo"])
+    ap.add_argument("--variants", nargs="+", default=list(VARIANTS))
+    ap.add_argument("--episodes", type=int, default=400, help="training episodes per variant")
+    ap.add_argument("--eval-every", type=int, default=25)
+    ap.add_argument("--eval-episodes", type=int, default=20)
+    ap.add_argument("--train-seed", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=7000, help="first held-out evaluation seed")
+    ap.add_argument("--episodes-eval", type=int, default=100)
+    ap.add_argument("--ppo-episodes", type=int, default=30)
+    ap.add_argument("--checkpoint", type=Path, default=None)
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+
+    ckpt = args.checkpoint or shipped_checkpoint("sarsa", "dock")
+    seeds = list(range(args.seed, args.seed + args.episodes_eval))
+    out: dict[str, Any] = {"held_out_seeds": [seeds[0], seeds[-1]]}
+    if "shipped" in args.only:
+        out["sarsa_shipped"] = eval_learner(ckpt, seeds)
+    if "scripted" in args.only:
+        out["scripted"] = eval_scripted(seeds)
+    if "ppo" in args.only:
+        ck = load_checkpoint(ckpt)
+        budget = int(ck.metrics.get("steps", 0)) + int(
+            ck.extra.get("learner", {}).get("teacher_steps", 0))
+        out["ppo"] = eval_ppo(budget, seeds[:args.ppo_episodes], args.train_seed)
+    if "variants" in args.only:
+        out["variants"] = run_variants(args, args.out)
+    text = json.dumps(out, indent=2)
+    (args.out / "bench_sarsa.json").write_text(text + "\n")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

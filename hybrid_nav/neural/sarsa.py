@@ -1,0 +1,398 @@
+"""SARSA docking (Navarro-Guerrero; seed 000 slides "Reinforcement learning - SARSA (1)-(4)").
+
+Phase III of the lecture's hybrid docking: Phases I and II (hard-coded) leave the robot in the
+staging area in front of the table; this network learns to manoeuvre from there into contact,
+square on and in line with the landmark. Spec: ``learning-spec.md`` section C.
+
+State (C.3). Three variables measured by the robot's own dock sensors (the Dock-v0 observation,
+:func:`hybrid_nav.tasks.sensing.dock_observation`): the gap between the base's front and the
+table face and the direction of the face normal (a line fit of the range rays), and the lateral
+offset of the landmark (where its bearing line, forward camera first, meets the face), binned
+on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first bin; a landmark
+out of sight is its own offset value. The state vector ``s`` (length L) is one-hot, or with
+Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
+
+Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right, arc
+left, arc right (the differential base cannot side-step). Action strength ``h_i = sum_l W_il s_l``
+(slide SARSA (2)); soft-max selection ``P(i) = exp(beta h_i) / sum_k exp(beta h_k)`` (slide (3)).
+
+Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
+
+    (4)  Q(s, a) = sum_kl W_kl a_k s_l
+    (5)  delta = gamma Q(s', a') - Q(s, a)   if r = 0
+         delta = r - Q(s, a)                 if r != 0 (goal r = 1, punishment r = -1: terminal)
+    (6)  dW_ij = eps delta a_i s_j
+
+Reward: r = 1 when the task reports the docked pose reached (``is_success``), r = -1 when the
+episode terminates otherwise (the base hit the table badly misaligned), else 0. The shaped
+reward of Dock-v0 is not used (the seed's reward is sparse).
+
+Supervised variant (C.6): ``pretrain`` runs teacher trials with the scripted dock controller
+(its command quantised to the six actions and executed, so the trials are in this learner's
+action set) and replays them off-line through (5)-(6), last step first, several sweeps. Online,
+"when the executed action places the agent in the terminal state or a state known to lead to
+the terminal state, the network is updated towards this action": for s' in K (max_a Q(s', a) >
+``known_threshold``) the target of (5) is gamma max_a Q(s', a) (that known state's value) instead
+of gamma Q(s', a') with the exploratory a'.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
+
+ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "arc_left", "arc_right")
+
+
+@dataclass
+class SarsaConfig:
+    """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
+    [D] = our choice (learning-spec.md section C)."""
+
+    episodes: int = 400
+    """Training episodes of the default ``hybrid-nav train sarsa --task dock``."""
+    eval_every: int = 25
+    eval_episodes: int = 20
+    supervised: bool = True
+    """Teacher trials off-line + updates towards actions into known states (C.6)."""
+    gaussian: bool = False
+    """Gaussian state activation instead of one-hot (C.6)."""
+    gamma: float = 0.9
+    """[U] Discount of (5), per learning step (a state transition, see ``max_hold``). [D]"""
+    max_hold: int = 8
+    """[D] A learning step (C.2: sense S, perform A, sense S') lasts until the active state
+    changes, or this many 10 Hz control steps: with states that span several centimetres, a
+    per-control-step update would value every action that stays in the state alike."""
+    lr: float = 0.2
+    """[U] epsilon of (6), the learning rate. [D]"""
+    beta: float = 60.0
+    """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]). [D]"""
+    known_threshold: float = 0.5
+    """[D] theta_K: a state with max_a Q(s, a) above this is "known to lead to the goal" (C.6)."""
+    teacher_trials: int = 30
+    """[U] Teacher trials of the scripted dock replayed off-line (supervised variant)."""
+    teacher_noise: float = 0.2
+    """[D] At each decision the teacher performs a random action with this probability, so its
+    trials also show the way back from states a perfect teacher never visits."""
+    replay_sweeps: int = 5
+    """[D] Off-line sweeps over the teacher trials (each trial last step first)."""
+    sigma_bins: float = 1.0
+    """[D] Gaussian activation width, in bins (C.6)."""
+    gap_edges: list[float] = field(default_factory=lambda: [0.03, 0.08, 0.15, 0.3, 0.6])
+    """[U] Gap bin edges (m); bin 0 is the bumper touching, so 7 gap bins. [D]"""
+    normal_edges_deg: list[float] = field(
+        default_factory=lambda: [-12.0, -6.0, -2.5, 2.5, 6.0, 12.0])
+    """[U] Face-normal direction bin edges (degrees, 0 = square on). [D]"""
+    offset_edges: list[float] = field(
+        default_factory=lambda: [-0.15, -0.06, -0.02, 0.02, 0.06, 0.15])
+    """[U] Landmark lateral offset bin edges (m, left positive); one more value: not seen. [D]"""
+    speed: float = 0.1
+    """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
+    far_speed: float = 0.25
+    """[D] The same actions' speed while the gap exceeds ``far_gap`` (a coarser increment far
+    from the table, where the state bins are coarse too)."""
+    far_gap: float = 0.15
+    turn_rate: float = 0.3
+    """[U] Turn rate (rad/s) of the turning actions: 1.7 degrees a step. [D]"""
+    arc_turn_rate: float = 0.3
+    """[D] Turn rate of the two arcs (driven at the forward speed)."""
+
+
+class SarsaDocking(Learner):
+    """Navarro-Guerrero's SARSA docking network: W (6 x L) maps state to action strength."""
+
+    name: ClassVar[str] = "sarsa"
+    tasks: ClassVar[tuple[str, ...]] = ("dock",)
+    Config: ClassVar[type] = SarsaConfig
+
+    def __init__(self, config: SarsaConfig, obs_layout: list[str],
+                 rng: np.random.Generator) -> None:
+        super().__init__(config, obs_layout, rng)
+        c = config
+        self.gap_edges = np.asarray(c.gap_edges, dtype=float)
+        self.normal_edges = np.radians(np.asarray(c.normal_edges_deg, dtype=float))
+        self.offset_edges = np.asarray(c.offset_edges, dtype=float)
+        self.n_gap = len(self.gap_edges) + 2  # + the bumper bin
+        self.n_normal = len(self.normal_edges) + 1
+        self.n_offset = len(self.offset_edges) + 1
+        # seen landmark: gap x normal x offset; not seen: gap x normal
+        self.n_seen = self.n_gap * self.n_normal * self.n_offset
+        self.n_states = self.n_seen + self.n_gap * self.n_normal
+        self.W = np.zeros((len(ACTION_NAMES), self.n_states))
+        self._grid_seen = np.stack(np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal),
+                                               np.arange(self.n_offset), indexing="ij"),
+                                   axis=-1).reshape(-1, 3).astype(float)
+        self._grid_unseen = np.stack(np.meshgrid(np.arange(self.n_gap),
+                                                 np.arange(self.n_normal), indexing="ij"),
+                                     axis=-1).reshape(-1, 2).astype(float)
+        self.learning_steps = 0
+        """Weight updates (6) so far, online and off-line (teacher replay) together."""
+        self.teacher_steps = 0
+        """Environment steps the teacher trials took (counted towards the learning budget)."""
+        self.reset()
+
+    # ----------------------------------------------------------------- state (C.3, C.6)
+    def bins(self, obs: np.ndarray) -> tuple[int, int, int | None]:
+        """The discrete state variables (gap bin, normal bin, offset bin or None if unseen)."""
+        gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
+        g = 0 if bump > 0.5 else 1 + int(np.searchsorted(self.gap_edges, gap))
+        n = int(np.searchsorted(self.normal_edges, normal))
+        o = int(np.searchsorted(self.offset_edges, offset)) if seen > 0.5 else None
+        return g, n, o
+
+    def state_index(self, obs: np.ndarray) -> int:
+        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
+        value")."""
+        g, n, o = self.bins(obs)
+        if o is None:
+            return self.n_seen + g * self.n_normal + n
+        return (g * self.n_normal + n) * self.n_offset + o
+
+    def _coordinate(self, x: float, edges: np.ndarray, first: int) -> float:
+        """Continuous bin coordinate of ``x``: bin ``k`` spans [k - 0.5, k + 0.5] around its
+        centre, linear in ``x`` between edges (outer bins as wide as their neighbour)."""
+        e = edges
+        lo = e[0] - (e[1] - e[0]) if len(e) > 1 else e[0] - 1.0
+        hi = e[-1] + (e[-1] - e[-2]) if len(e) > 1 else e[-1] + 1.0
+        xs = np.concatenate([[lo], e, [hi]])
+        ks = np.arange(len(xs)) - 0.5 + first
+        return float(np.interp(x, xs, ks))
+
+    def activation(self, obs: np.ndarray) -> np.ndarray:
+        """State vector s: one-hot, or the Gaussian state activation of C.6,
+        s_l = exp(-||c_l - x||^2 / (2 sigma^2)) over the bin centres c_l (in bin units),
+        normalised so that sum_l s_l = 1."""
+        s = np.zeros(self.n_states)
+        if not self.config.gaussian:
+            s[self.state_index(obs)] = 1.0
+            return s
+        gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
+        # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
+        u_gap = 0.0 if bump > 0.5 else max(1.0, self._coordinate(gap, self.gap_edges, 1))
+        u_n = self._coordinate(normal, self.normal_edges, 0)
+        two_s2 = 2.0 * self.config.sigma_bins ** 2
+        if seen > 0.5:
+            x = np.array([u_gap, u_n, self._coordinate(offset, self.offset_edges, 0)])
+            act = np.exp(-np.sum((self._grid_seen - x) ** 2, axis=1) / two_s2)
+            if bump > 0.5:
+                act[self._grid_seen[:, 0] != 0] = 0.0
+            else:
+                act[self._grid_seen[:, 0] == 0] = 0.0
+            s[:self.n_seen] = act
+        else:
+            x = np.array([u_gap, u_n])
+            act = np.exp(-np.sum((self._grid_unseen - x) ** 2, axis=1) / two_s2)
+            if bump > 0.5:
+                act[self._grid_unseen[:, 0] != 0] = 0.0
+            else:
+                act[self._grid_unseen[:, 0] == 0] = 0.0
+            s[self.n_seen:] = act
+        return s / s.sum()
+
+    # ----------------------------------------------------------------- actions (C.4)
+    def command(self, action: int, obs: np.ndarray) -> np.ndarray:
+        """The normalised base command ``[v, omega]`` of basic action ``action``."""
+        from hybrid_nav.sim.robot import Robot
+
+        c = self.config
+        v = c.far_speed if float(obs[0]) > c.far_gap and float(obs[5]) < 0.5 else c.speed
+        cmd = {0: (v, 0.0), 1: (-v, 0.0), 2: (0.0, c.turn_rate), 3: (0.0, -c.turn_rate),
+               4: (v, c.arc_turn_rate), 5: (v, -c.arc_turn_rate)}[action]
+        return np.array([cmd[0] / Robot.MAX_SPEED, cmd[1] / Robot.MAX_TURN], dtype=np.float32)
+
+    def strengths(self, s: np.ndarray) -> np.ndarray:
+        """Action strengths h_i = sum_l W_il s_l (slide SARSA (2))."""
+        return self.W @ s
+
+    def select(self, s: np.ndarray, explore: bool) -> int:
+        """Soft-max selection P(i) = exp(beta h_i) / sum_k exp(beta h_k) (slide SARSA (3));
+        greedy (winner-takes-all) when not exploring."""
+        h = self.strengths(s)
+        if not explore:
+            best = np.flatnonzero(h >= h.max() - 1e-12)
+            return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
+        z = self.config.beta * (h - h.max())
+        p = np.exp(z)
+        return int(self.rng.choice(len(h), p=p / p.sum()))
+
+    # ----------------------------------------------------------------- learning (C.5)
+    def delta_rule(self, s: np.ndarray, a: int, r: float, s2: np.ndarray | None,
+                   a2: int | None, moved: bool = True) -> float:
+        """One SARSA step: (4) Q = sum W a s; (5) delta; (6) dW = eps delta a s.
+
+        ``s2 = None`` marks a terminal step (goal or punishment): delta = r - Q(s, a).
+        Supervised variant: when the action ``moved`` the agent into a state s2 known to lead
+        to the goal (max_a Q(s2, a) above ``known_threshold``), the update goes towards this
+        action with that state's value, delta = gamma max_a Q(s2, a) - Q(s, a)."""
+        c = self.config
+        q = float(self.W[a] @ s)  # (4): Q(s, a) = sum_kl W_kl a_k s_l, a one-hot
+        if s2 is None:
+            delta = r - q  # (5), r != 0 (terminal)
+        else:
+            h2 = self.strengths(s2)
+            if c.supervised and moved and float(h2.max()) > c.known_threshold:
+                delta = c.gamma * float(h2.max()) - q  # C.6: towards this action
+            else:
+                delta = c.gamma * float(h2[a2]) - q  # (5), r = 0
+        self.W[a] += c.lr * delta * s  # (6): dW_ij = eps delta a_i s_j
+        self.learning_steps += 1
+        return delta
+
+    @staticmethod
+    def reward(t: Transition) -> float:
+        """r = 1 at the goal, -1 for any other termination (punishment, C.5 [D]), else 0."""
+        if t.terminated:
+            return 1.0 if t.info.get("is_success", False) else -1.0
+        return 0.0
+
+    # ----------------------------------------------------------------- the Learner contract
+    def reset(self) -> None:
+        self._s: np.ndarray | None = None  # activation at the current decision
+        self._a: int | None = None  # the action being performed
+        self._idx: int | None = None  # active state of the current decision
+        self._held = 0  # control steps the action has been performed
+        self._next: tuple[np.ndarray, int, int] | None = None  # (s', a', idx') chosen by observe
+
+    def _decide(self, s: np.ndarray, a: int, idx: int) -> None:
+        self._s, self._a, self._idx, self._held = s, a, idx, 0
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """The action being performed, or a new one when the active state changed (or the
+        action was held ``max_hold`` steps): a learning step is one state transition."""
+        if self._next is not None:
+            self._decide(*self._next)  # a' chosen with the last update is the one performed
+            self._next = None
+        else:
+            idx = self.state_index(obs)
+            if self._a is None or idx != self._idx or self._held >= self.config.max_hold:
+                s = self.activation(obs)
+                self._decide(s, self.select(s, explore), idx)
+        self._held += 1
+        assert self._a is not None
+        return self.command(self._a, obs)
+
+    def observe(self, t: Transition) -> dict[str, float]:
+        """(5)-(6) at the end of each learning step: when the episode terminates, the active
+        state changes or the action has been held ``max_hold`` steps."""
+        if self._s is None or self._a is None:
+            return {}
+        r = self.reward(t)
+        if t.terminated:
+            return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
+        if t.truncated:
+            return {}
+        idx = self.state_index(t.next_obs)
+        if idx == self._idx and self._held < self.config.max_hold:
+            return {}  # still in the same state: the action goes on
+        s2 = self.activation(t.next_obs)
+        a2 = self.select(s2, explore=True)
+        delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
+        self._next = (s2, a2, idx)
+        return {"td_error": delta}
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {"W": self.W.copy()}
+
+    def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
+        from hybrid_nav.errors import CheckpointError
+
+        w = np.asarray(weights.get("W"))
+        if w.shape != self.W.shape:
+            raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
+                                  f"{self.W.shape}")
+        self.W = w.astype(float).copy()
+
+    def extra_state(self) -> dict[str, Any]:
+        return {**super().extra_state(), "learning_steps": self.learning_steps,
+                "teacher_steps": self.teacher_steps}
+
+    def load_extra_state(self, extra: dict[str, Any]) -> None:
+        super().load_extra_state(extra)
+        self.learning_steps = int(extra.get("learning_steps", 0))
+        self.teacher_steps = int(extra.get("teacher_steps", 0))
+
+    # ----------------------------------------------------------------- supervised (C.6)
+    def teacher_action(self, command: np.ndarray) -> int:
+        """The basic action nearest to a teacher's normalised command (by its signs)."""
+        v, w = float(command[0]), float(command[1])
+        if abs(v) < 0.02:
+            return 2 if w >= 0 else 3
+        if v < 0:
+            return 1
+        if abs(w) < 0.05:
+            return 0
+        return 4 if w > 0 else 5
+
+    def _teach(self, command: np.ndarray) -> int:
+        if self.rng.random() < self.config.teacher_noise:
+            return int(self.rng.integers(len(ACTION_NAMES)))
+        return self.teacher_action(command)
+
+    def pretrain(self, env: Any) -> dict[str, Any]:
+        """Supervised variant: teacher trials with the scripted dock, replayed off-line."""
+        if not self.config.supervised or self.config.teacher_trials <= 0:
+            return {}
+        trials, successes = self.record_teacher(env, self.config.teacher_trials)
+        self.replay(trials)
+        return {"teacher_trials": len(trials), "teacher_successes": successes,
+                "teacher_steps": self.teacher_steps}
+
+    def record_teacher(self, env: Any, n: int) -> tuple[list[list[tuple]], int]:
+        """``n`` teacher trials: the scripted dock sees every control step, and at each decision
+        (as in :meth:`act`: a state change or ``max_hold`` steps) its command quantised to the
+        six actions is performed. Each trial is a list of learning steps (s, a, r, s2 or None,
+        moved)."""
+        from hybrid_nav.controllers.base import ControlContext
+        from hybrid_nav.controllers.scripted import ScriptedDock
+
+        teacher = ScriptedDock()
+        trials, successes = [], 0
+        for _ in range(n):
+            seed = int(self.rng.integers(2**31))
+            obs, info = env.reset(seed=seed)
+            teacher.reset(ControlContext(np.random.default_rng(seed), getattr(env, "world", None)))
+            steps: list[tuple] = []
+            idx, held = self.state_index(obs), 0
+            s, a = self.activation(obs), self._teach(teacher.act(obs))
+            while True:
+                obs2, _, terminated, truncated, info = env.step(self.command(a, obs))
+                self.teacher_steps += 1
+                held += 1
+                t = Transition(obs, np.zeros(2), 0.0, obs2, terminated, truncated, info)
+                obs = obs2
+                command = teacher.act(obs)  # the teacher sees every step
+                if terminated or truncated:
+                    if terminated:
+                        steps.append((s, a, self.reward(t), None, True))
+                    break
+                idx2 = self.state_index(obs)
+                if idx2 != idx or held >= self.config.max_hold:
+                    s2 = self.activation(obs)
+                    steps.append((s, a, 0.0, s2, idx2 != idx))
+                    s, a, idx, held = s2, self._teach(command), idx2, 0
+            successes += int(bool(info.get("is_success", False)))
+            trials.append(steps)
+        return trials, successes
+
+    def replay(self, trials: list[list[tuple]]) -> None:
+        """Off-line reinforcement learning on recorded trials: (5)-(6) along each trial, last
+        step first, ``replay_sweeps`` times (a' is the teacher's next action)."""
+        for _ in range(self.config.replay_sweeps):
+            for steps in trials:
+                for i in range(len(steps) - 1, -1, -1):
+                    s, a, r, s2, moved = steps[i]
+                    a2 = steps[i + 1][1] if s2 is not None and i + 1 < len(steps) else None
+                    if s2 is not None and a2 is None:
+                        continue  # truncated: no successor to bootstrap from
+                    self.delta_rule(s, a, r, s2, a2, moved=moved)
+
+    def run_episode(self, env: Any, seed: int, explore: bool = True,
+                    learn: bool = True) -> EpisodeStats:
+        stats = super().run_episode(env, seed, explore=explore, learn=learn)
+        stats.logs.update({"learning_steps": float(self.learning_steps),
+                           "teacher_steps": float(self.teacher_steps)})
+        return stats

@@ -1,0 +1,148 @@
+"""SARSA docking (neural/sarsa.py): the delta rule, Gaussian state activation, checkpoints, and a
+short training run near the table that learns."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hybrid_nav.neural.base import learner_class
+from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.neural.sarsa import SarsaConfig, SarsaDocking
+
+LAYOUT = [f"obs[{i}]" for i in range(6)]
+
+
+def _learner(**kw) -> SarsaDocking:
+    return SarsaDocking(SarsaConfig(**kw), LAYOUT, np.random.default_rng(0))
+
+
+def _obs(gap=0.2, normal=0.0, offset=0.0, seen=1.0, bump=0.0) -> np.ndarray:
+    return np.array([gap, normal, 0.0, seen, offset, bump], dtype=np.float32)
+
+
+def test_registered():
+    assert learner_class("sarsa") is SarsaDocking
+
+
+def test_delta_rule_hand_computed():
+    lrn = _learner(supervised=False, gamma=0.9, lr=0.5)
+    s, s2 = np.zeros(lrn.n_states), np.zeros(lrn.n_states)
+    s[3], s2[7] = 1.0, 1.0
+    lrn.W[2, 3] = 0.2  # Q(s, a=2) = 0.2
+    lrn.W[4, 7] = 0.6  # Q(s', a'=4) = 0.6
+    # (5) r = 0: delta = 0.9 * 0.6 - 0.2 = 0.34; (6) dW[2, 3] = 0.5 * 0.34 * 1
+    delta = lrn.delta_rule(s, 2, 0.0, s2, 4)
+    assert delta == pytest.approx(0.34)
+    assert lrn.W[2, 3] == pytest.approx(0.2 + 0.17)
+    assert lrn.W[4, 7] == pytest.approx(0.6)  # only the performed action's row, active state
+    assert np.count_nonzero(lrn.W) == 2
+    # (5) at the goal: delta = r - Q(s, a) = 1 - 0.37; W[2, 3] = 0.37 + 0.5 * 0.63
+    delta = lrn.delta_rule(s, 2, 1.0, None, None)
+    assert delta == pytest.approx(0.63)
+    assert lrn.W[2, 3] == pytest.approx(0.685)
+    # punishment is terminal too: delta = -1 - Q
+    assert lrn.delta_rule(s2, 1, -1.0, None, None) == pytest.approx(-1.0)
+    assert lrn.W[1, 7] == pytest.approx(-0.5)
+
+
+def test_supervised_update_goes_towards_the_action_into_a_known_state():
+    lrn = _learner(supervised=True, gamma=0.9, lr=1.0, known_threshold=0.5)
+    s, s2 = np.zeros(lrn.n_states), np.zeros(lrn.n_states)
+    s[0], s2[1] = 1.0, 1.0
+    lrn.W[5, 1] = 0.8  # s' is known to lead to the goal (max_a Q = 0.8 > 0.5)
+    # a' = 0 (exploratory, Q(s', 0) = 0), but the update uses the known state's value
+    assert lrn.delta_rule(s, 3, 0.0, s2, 0) == pytest.approx(0.72)
+    plain = _learner(supervised=False, gamma=0.9, lr=1.0)
+    plain.W[5, 1] = 0.8
+    assert plain.delta_rule(s, 3, 0.0, s2, 0) == pytest.approx(0.0)
+
+
+def test_one_hot_state_is_unique_per_bin():
+    lrn = _learner()
+    seen = {lrn.state_index(_obs(g, math.radians(n), o))
+            for g in (0.01, 0.05, 0.1, 0.2, 0.4, 0.8) for n in (-20, -8, -4, 0, 4, 8, 20)
+            for o in (-0.2, -0.1, -0.04, 0.0, 0.04, 0.1, 0.2)}
+    assert len(seen) == 6 * 7 * 7
+    assert lrn.state_index(_obs(bump=1.0, gap=0.0)) not in seen
+    assert lrn.state_index(_obs(seen=0.0)) >= lrn.n_seen
+    assert max(seen) < lrn.n_seen
+
+
+@pytest.mark.parametrize("obs", [_obs(), _obs(0.05, 0.05, -0.03), _obs(0.9, -0.4, 0.3),
+                                 _obs(seen=0.0), _obs(0.0, 0.01, 0.01, bump=1.0)])
+def test_gaussian_activation_is_normalised_and_peaks_at_the_active_state(obs):
+    lrn = _learner(gaussian=True, sigma_bins=1.0)
+    s = lrn.activation(obs)
+    assert s.shape == (lrn.n_states,)
+    assert np.all(s >= 0)
+    assert s.sum() == pytest.approx(1.0)
+    assert int(np.argmax(s)) == lrn.state_index(obs)
+    assert np.count_nonzero(s > 1e-3) > 1  # spread over neighbours, unlike one-hot
+    one_hot = _learner(gaussian=False).activation(obs)
+    assert one_hot.sum() == 1.0 and one_hot[lrn.state_index(obs)] == 1.0
+
+
+def test_gaussian_width_follows_sigma():
+    narrow = _learner(gaussian=True, sigma_bins=0.5).activation(_obs())
+    wide = _learner(gaussian=True, sigma_bins=2.0).activation(_obs())
+    assert narrow.max() > wide.max()
+
+
+def test_checkpoint_round_trip(tmp_path):
+    lrn = _learner()
+    lrn.W = np.random.default_rng(3).normal(size=lrn.W.shape)
+    path = tmp_path / "sarsa.npz"
+    save_checkpoint(path, Checkpoint("sarsa", "dock", lrn.state_dict(), LAYOUT,
+                                     {"gamma": 0.9}, 0, {}, {"learner": lrn.extra_state()}))
+    ck = load_checkpoint(path, learner="sarsa", phase="dock", obs_layout=LAYOUT)
+    other = _learner()
+    other.load_state_dict(ck.weights)
+    other.load_extra_state(ck.extra["learner"])
+    np.testing.assert_array_equal(other.W, lrn.W)
+    for obs in (_obs(), _obs(0.05, 0.1, 0.02), _obs(seen=0.0)):
+        np.testing.assert_array_equal(other.act(obs, explore=False),
+                                      lrn.act(obs, explore=False))
+
+
+class _NearTable:
+    """Dock-v0 with an easy start: 6-14 cm from the face, within 1.5 cm and 3 degrees."""
+
+    def __init__(self, max_steps: int = 50) -> None:
+        from hybrid_nav.tasks import make_env
+
+        self.env = make_env("dock", max_steps=max_steps)
+        self.world = self.env.world
+
+    def reset(self, seed: int):
+        rng = np.random.default_rng(seed)
+        t, half = self.world.table, self.world.robot.geometry.base_length / 2
+        x, y = t.to_world(-t.depth / 2 - rng.uniform(0.06, 0.14) - half,
+                          rng.uniform(-0.015, 0.015))
+        yaw = t.yaw + math.radians(rng.uniform(-3.0, 3.0))
+        return self.env.reset(seed=seed, options={"pose": (x, y, yaw)})
+
+    def step(self, action):
+        return self.env.step(action)
+
+
+def test_short_training_run_learns():
+    env = _NearTable()
+    seeds = range(900, 910)
+    cfg = SarsaConfig(supervised=False, teacher_trials=0)
+
+    def success(lrn):
+        return np.mean([lrn.run_episode(env, s, explore=False, learn=False).success
+                        for s in seeds])
+
+    untrained = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+    base = success(untrained)
+    lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+    for ep in range(30):
+        lrn.run_episode(env, 100 + ep)
+    after = success(lrn)
+    env.env.close()
+    assert after >= base + 0.4, (base, after)
+    assert lrn.learning_steps > 0
