@@ -148,18 +148,21 @@ def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     figures = {}
     for name in args.variants:
         run = out / f"run_{name}"
-        if run.exists():
-            shutil.rmtree(run)
         t0 = time.perf_counter()
-        train(TrainOptions("sarsa", "dock", run, episodes=args.episodes, seed=args.train_seed,
-                           overrides=VARIANTS[name], eval_every=args.eval_every,
-                           eval_episodes=args.eval_episodes, progress=False))
+        if not (args.reuse and (run / "eval.jsonl").exists()):
+            if run.exists():
+                shutil.rmtree(run)
+            train(TrainOptions("sarsa", "dock", run, episodes=args.episodes,
+                               seed=args.train_seed, overrides=VARIANTS[name],
+                               eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                               progress=False))
         wall = time.perf_counter() - t0
         metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x]
         evals = [json.loads(x) for x in (run / "eval.jsonl").read_text().splitlines() if x]
         teacher = int(metrics[0].get("teacher_steps", 0)) if metrics else 0
         hit = next((e for e in evals if e["success"] >= 0.9), None)
-        row: dict[str, Any] = {"episodes": args.episodes, "wall_s": round(wall, 1),
+        row: dict[str, Any] = {"episodes": len(metrics),
+                               "wall_s": metrics[-1]["wall_s"] if metrics else round(wall, 1),
                                "teacher_steps": teacher,
                                "final_eval_success": evals[-1]["success"] if evals else None,
                                "eval_curve": [(e["episode"], e["success"]) for e in evals]}
@@ -195,6 +198,9 @@ def main() -> None:
     ap.add_argument("--episodes-eval", type=int, default=100)
     ap.add_argument("--ppo-episodes", type=int, default=30)
     ap.add_argument("--checkpoint", type=Path, default=None)
+    ap.add_argument("--reuse", action="store_true",
+                    help="read finished runs OUT/run_VARIANT (hybrid-nav train --out) instead "
+                    "of training them again")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint

@@ -53,10 +53,10 @@ class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
     [D] = our choice (learning-spec.md section C)."""
 
-    episodes: int = 400
+    episodes: int = 120
     """Training episodes of the default ``hybrid-nav train sarsa --task dock``."""
-    eval_every: int = 25
-    eval_episodes: int = 20
+    eval_every: int = 20
+    eval_episodes: int = 10
     supervised: bool = True
     """Teacher trials off-line + updates towards actions into known states (C.6)."""
     gaussian: bool = False
@@ -67,19 +67,26 @@ class SarsaConfig:
     """[D] A learning step (C.2: sense S, perform A, sense S') lasts until the active state
     changes, or this many 10 Hz control steps: with states that span several centimetres, a
     per-control-step update would value every action that stays in the state alike."""
+    min_hold: int = 3
+    """[D] ...and at least this many control steps: a state read at a bin boundary flickers with
+    the rays' noise, and deciding anew on every flicker lets the robot dither there."""
     lr: float = 0.2
     """[U] epsilon of (6), the learning rate. [D]"""
     beta: float = 60.0
     """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]). [D]"""
     known_threshold: float = 0.5
     """[D] theta_K: a state with max_a Q(s, a) above this is "known to lead to the goal" (C.6)."""
-    teacher_trials: int = 30
+    teacher_trials: int = 60
     """[U] Teacher trials of the scripted dock replayed off-line (supervised variant)."""
     teacher_noise: float = 0.2
     """[D] At each decision the teacher performs a random action with this probability, so its
     trials also show the way back from states a perfect teacher never visits."""
     replay_sweeps: int = 5
     """[D] Off-line sweeps over the teacher trials (each trial last step first)."""
+    replay_own: int = 2
+    """[D] At the end of each episode its learning steps are replayed off-line, last step first,
+    this many times (as the teacher trials are): the goal reward reaches the start of the
+    trajectory in one episode instead of one state per episode. 0 = one-step SARSA only."""
     sigma_bins: float = 1.0
     """[D] Gaussian activation width, in bins (C.6)."""
     gap_edges: list[float] = field(default_factory=lambda: [0.03, 0.08, 0.15, 0.3, 0.6])
@@ -256,6 +263,12 @@ class SarsaDocking(Learner):
         self._idx: int | None = None  # active state of the current decision
         self._held = 0  # control steps the action has been performed
         self._next: tuple[np.ndarray, int, int] | None = None  # (s', a', idx') chosen by observe
+        self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
+
+    def _ends(self, changed: bool, held: int) -> bool:
+        """Whether the learning step ends after ``held`` control steps (state ``changed``)."""
+        c = self.config
+        return (changed and held >= c.min_hold) or held >= c.max_hold
 
     def _decide(self, s: np.ndarray, a: int, idx: int) -> None:
         self._s, self._a, self._idx, self._held = s, a, idx, 0
@@ -268,7 +281,7 @@ class SarsaDocking(Learner):
             self._next = None
         else:
             idx = self.state_index(obs)
-            if self._a is None or idx != self._idx or self._held >= self.config.max_hold:
+            if self._a is None or self._ends(idx != self._idx, self._held):
                 s = self.activation(obs)
                 self._decide(s, self.select(s, explore), idx)
         self._held += 1
@@ -282,17 +295,25 @@ class SarsaDocking(Learner):
             return {}
         r = self.reward(t)
         if t.terminated:
+            self._trial.append((self._s, self._a, r, None, True))
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
         idx = self.state_index(t.next_obs)
-        if idx == self._idx and self._held < self.config.max_hold:
-            return {}  # still in the same state: the action goes on
+        if not self._ends(idx != self._idx, self._held):
+            return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs)
         a2 = self.select(s2, explore=True)
         delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
+        self._trial.append((self._s, self._a, r, s2, idx != self._idx))
         self._next = (s2, a2, idx)
         return {"td_error": delta}
+
+    def end_episode(self, info: dict[str, Any]) -> None:
+        """Off-line replay of the episode's learning steps (``replay_own`` sweeps)."""
+        if self.config.replay_own > 0 and self._trial:
+            self.replay([self._trial], self.config.replay_own)
+        self._trial = []
 
     def state_dict(self) -> dict[str, np.ndarray]:
         return {"W": self.W.copy()}
@@ -370,7 +391,7 @@ class SarsaDocking(Learner):
                         steps.append((s, a, self.reward(t), None, True))
                     break
                 idx2 = self.state_index(obs)
-                if idx2 != idx or held >= self.config.max_hold:
+                if self._ends(idx2 != idx, held):
                     s2 = self.activation(obs)
                     steps.append((s, a, 0.0, s2, idx2 != idx))
                     s, a, idx, held = s2, self._teach(command), idx2, 0
@@ -378,10 +399,11 @@ class SarsaDocking(Learner):
             trials.append(steps)
         return trials, successes
 
-    def replay(self, trials: list[list[tuple]]) -> None:
+    def replay(self, trials: list[list[tuple]], sweeps: int | None = None) -> None:
         """Off-line reinforcement learning on recorded trials: (5)-(6) along each trial, last
-        step first, ``replay_sweeps`` times (a' is the teacher's next action)."""
-        for _ in range(self.config.replay_sweeps):
+        step first, ``sweeps`` (default ``replay_sweeps``) times; a' is the action that was
+        performed next."""
+        for _ in range(self.config.replay_sweeps if sweeps is None else sweeps):
             for steps in trials:
                 for i in range(len(steps) - 1, -1, -1):
                     s, a, r, s2, moved = steps[i]
