@@ -197,6 +197,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=7000, help="first held-out evaluation seed")
     ap.add_argument("--episodes-eval", type=int, default=100)
     ap.add_argument("--ppo-episodes", type=int, default=30)
+    ap.add_argument("--ppo-steps", type=int, default=None,
+                    help="PPO's env steps (default: the checkpoint's, teacher steps included)")
     ap.add_argument("--checkpoint", type=Path, default=None)
     ap.add_argument("--reuse", action="store_true",
                     help="read finished runs OUT/run_VARIANT (hybrid-nav train --out) instead "
@@ -205,7 +207,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 
-    ckpt = args.checkpoint or shipped_checkpoint("sarsa", "dock")
+    needs = "shipped" in args.only or ("ppo" in args.only and args.ppo_steps is None)
+    ckpt = args.checkpoint or (shipped_checkpoint("sarsa", "dock") if needs else None)
     seeds = list(range(args.seed, args.seed + args.episodes_eval))
     out: dict[str, Any] = {"held_out_seeds": [seeds[0], seeds[-1]]}
     if "shipped" in args.only:
@@ -213,9 +216,11 @@ def main() -> None:
     if "scripted" in args.only:
         out["scripted"] = eval_scripted(seeds)
     if "ppo" in args.only:
-        ck = load_checkpoint(ckpt)
-        budget = int(ck.metrics.get("steps", 0)) + int(
-            ck.extra.get("learner", {}).get("teacher_steps", 0))
+        budget = args.ppo_steps
+        if budget is None:
+            ck = load_checkpoint(ckpt)
+            budget = int(ck.metrics.get("steps", 0)) + int(
+                ck.extra.get("learner", {}).get("teacher_steps", 0))
         out["ppo"] = eval_ppo(budget, seeds[:args.ppo_episodes], args.train_seed)
     if "variants" in args.only:
         out["variants"] = run_variants(args, args.out)
