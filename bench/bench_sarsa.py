@@ -63,7 +63,31 @@ def summarise(results: list[tuple[bool, int, float, float]]) -> dict[str, Any]:
     d_all = np.array([r[2] for r in results])
     h_all = np.array([r[3] for r in results])
     out.update({"all_final_distance_m_median": round(float(np.median(d_all)), 4),
-                "all_final_heading_deg_median": round(float(np.median(h_all)), 3)})
+                "all_final_heading_deg_median": round(float(np.median(h_all)), 3),
+                "per_episode": [[bool(r[0]), int(r[1]), round(r[2], 4), round(r[3], 3)]
+                                for r in results]})
+    return out
+
+
+def combine(files: list[Path]) -> dict[str, Any]:
+    """Joint figures of several runs' parts (``per_episode`` lists concatenated)."""
+    parts: dict[str, list] = {}
+    seeds: list[int] = []
+    extra: dict[str, Any] = {}
+    for f in files:
+        data = json.loads(Path(f).read_text())
+        seeds += data.get("held_out_seeds", [])
+        for key, part in data.items():
+            if isinstance(part, dict) and "per_episode" in part:
+                parts.setdefault(key, []).extend(tuple(r) for r in part["per_episode"])
+                extra.setdefault(key, {k: v for k, v in part.items() if k == "training"})
+            elif key == "variants":
+                extra["variants"] = part
+    out: dict[str, Any] = {"held_out_seeds": [min(seeds), max(seeds)] if seeds else None}
+    for key, rows in parts.items():
+        out[key] = {**summarise(rows), **extra.get(key, {})}
+    if "variants" in extra:
+        out["variants"] = extra["variants"]
     return out
 
 
@@ -143,7 +167,7 @@ def eval_ppo(steps: int, seeds: list[int], seed: int) -> dict[str, Any]:
 
 
 def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
-    from hybrid_nav.neural.train import TrainOptions, train
+    from hybrid_nav.neural.train import TrainOptions, plot_learning_curve, train
 
     figures = {}
     for name in args.variants:
@@ -164,17 +188,20 @@ def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
         row: dict[str, Any] = {"episodes": len(metrics),
                                "wall_s": metrics[-1]["wall_s"] if metrics else round(wall, 1),
                                "teacher_steps": teacher,
+                               "env_steps": teacher + sum(m["steps"] for m in metrics),
                                "final_eval_success": evals[-1]["success"] if evals else None,
                                "eval_curve": [(e["episode"], e["success"]) for e in evals]}
         if hit is None:
             row.update({"episodes_to_90": None, "env_steps_to_90": None, "updates_to_90": None,
-                        "note": f"not reached in {args.episodes} episodes"})
+                        "note": f"not reached in {len(metrics)} episodes"})
         else:
             k = hit["episode"]
             row.update({"episodes_to_90": k,
                         "env_steps_to_90": teacher + sum(m["steps"] for m in metrics[:k]),
                         "updates_to_90": int(metrics[k - 1]["learning_steps"])})
-        shutil.copy(run / "learning_curve.png", out / f"sarsa_{name}_learning_curve.png")
+        # drawn from the run's own files (also for a run stopped before its end)
+        plot_learning_curve(metrics, evals, out / f"sarsa_{name}_learning_curve.png",
+                            f"sarsa ({name}) on dock")
         figures[name] = row
     sup, plain = figures.get("supervised"), figures.get("plain")
     if sup and plain and sup["env_steps_to_90"]:
@@ -203,7 +230,13 @@ def main() -> None:
     ap.add_argument("--reuse", action="store_true",
                     help="read finished runs OUT/run_VARIANT (hybrid-nav train --out) instead "
                     "of training them again")
+    ap.add_argument("--combine", nargs="+", type=Path, default=None,
+                    help="merge the per-episode results of several bench_sarsa.json files (runs "
+                    "on disjoint seed ranges, e.g. in parallel) and print the joint figures")
     args = ap.parse_args()
+    if args.combine:
+        print(json.dumps(combine(args.combine), indent=2))
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 
