@@ -53,8 +53,10 @@ class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
     [D] = our choice (learning-spec.md section C)."""
 
-    episodes: int = 120
-    """Training episodes of the default ``hybrid-nav train sarsa --task dock``."""
+    episodes: int = 50
+    """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the
+    teacher trials). Held-out success did not improve beyond 20-50 episodes in our run (0.7 at
+    20, 0.5 at 40, 0.0 at 60, 0.5 at 80): one-step SARSA on these aliased states is unstable."""
     eval_every: int = 20
     eval_episodes: int = 10
     supervised: bool = True
