@@ -31,7 +31,7 @@ import numpy as np
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.perception.panorama import PanoramaModel
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
-from hybrid_nav.sim.robot import RangeReading
+from hybrid_nav.sim.robot import BumperContact, RangeReading
 from hybrid_nav.sim.world import World
 
 APPROACH_OBS_DIM = 6 + 19 + 1
@@ -48,11 +48,15 @@ a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."
 
 @dataclass
 class NavPercept:
-    """One sensing step: omnidirectional landmark, range rays, bumper, simulated time."""
+    """One sensing step: omnidirectional landmark, range rays, bumper, simulated time.
+
+    ``bumper`` holds the base's contacts as the robot feels them (point and direction in the
+    robot frame, :class:`~hybrid_nav.sim.sensors.BumperContact`), never which body touched it.
+    """
 
     landmark: LandmarkObservation
     ranges: RangeReading
-    bumper: list[int]
+    bumper: list[BumperContact]
     time: float
     panorama: np.ndarray | None = None
     forward: LandmarkObservation | None = None
@@ -66,6 +70,8 @@ class NavSensors:
                  forward_px: tuple[int, int] = FORWARD_CAMERA_PX) -> None:
         self.world = world
         self.ground_truth = ground_truth
+        self.last_omni_frame = None
+        self.last_forward_frame = None
         self.omni = OmniCamera(world.robot)
         self.forward = ForwardCamera(world.robot, *forward_px)
         g = world.robot.geometry
@@ -96,27 +102,32 @@ class NavSensors:
         """
         w = self.world
         fwd = self.forward_landmark() if forward else None
-        if self.ground_truth:
-            landmark = self._ground_truth_landmark()
-            pano = None
-        elif omni_fallback and fwd is not None and not keep_image:
+        if omni_fallback and fwd is not None and not keep_image and not self.ground_truth:
             if not fwd.in_sight:
-                self._last_omni = self.fallback_detector.detect(self.omni_fallback.render().rgb)
+                frame = self.omni_fallback.render()
+                self._last_omni = self.fallback_detector.detect(frame.rgb)
             landmark, pano = self._last_omni, None
         else:
-            frame = self.omni.render()
-            landmark = self.detector.detect(frame.rgb)
+            frame = self.omni.render(segmentation=self.ground_truth)
+            self.last_omni_frame = frame
+            if self.ground_truth:
+                landmark = self._ground_truth_landmark(frame.segmentation)
+            else:
+                landmark = self.detector.detect(frame.rgb)
             self._last_omni = landmark
             pano = frame.rgb if keep_image else None
-        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper(), w.time, pano, fwd)
+        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper_contacts(), w.time, pano,
+                          fwd)
 
-    def _ground_truth_landmark(self) -> LandmarkObservation:
-        """The landmark as a perfect detector would report it (for ablations)."""
+    def _ground_truth_landmark(self, segmentation: np.ndarray) -> LandmarkObservation:
+        """The landmark as a perfect detector would report it (for ablations): seen when its
+        plate shows in the rendered panorama's segmentation mask (so not through the hood or
+        an obstacle), then with the true bearing and range."""
         w = self.world
-        bearing, dist = w.landmark_bearing()
-        visible = in_front_of_table(w) and abs(bearing) <= 180
-        if not visible:
+        pixels = int(np.count_nonzero(segmentation == w.bodies.landmark))
+        if pixels == 0:
             return LandmarkObservation.not_seen()
+        bearing, dist = w.landmark_bearing()
         obs = LandmarkObservation.not_seen()
         obs.in_sight = True
         obs.bearing_deg = bearing
@@ -124,10 +135,13 @@ class NavSensors:
         obs.elevation_deg = math.degrees(math.atan2(w.landmark_centre[2] - cam_z, dist))
         obs.range_m = dist
         obs.apparent_size = 0.05 / max(dist, 0.3) ** 2
+        obs.pixels = pixels
         return obs
 
     def forward_landmark(self) -> LandmarkObservation:
-        return self.forward_detector.detect(self.forward.render().rgb)
+        frame = self.forward.render()
+        self.last_forward_frame = frame
+        return self.forward_detector.detect(frame.rgb)
 
 
 def approach_observation(percept: NavPercept) -> np.ndarray:
