@@ -4,6 +4,7 @@ camera only as a low-resolution fallback, the same observation as rendering ever
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -31,9 +32,11 @@ def test_no_omni_render_while_the_forward_camera_sees_the_landmark(env, monkeypa
     monkeypatch.setattr(sensors.omni_fallback, "render", boom)
     p = sensors.sense(forward=True, omni_fallback=True)
     assert p.forward.in_sight
-    full = NavSensors(env.world).sense(forward=True)  # both cameras rendered
+    # the omni landmark of both cameras rendered does not change the observation
+    omni = NavSensors(env.world).sense(forward=True).landmark
+    assert omni.in_sight
     np.testing.assert_array_equal(dock_observation(env.world, p),
-                                  dock_observation(env.world, full))
+                                  dock_observation(env.world, replace(p, landmark=omni)))
 
 
 def test_fallback_omni_finds_the_landmark_out_of_the_forward_view(env):

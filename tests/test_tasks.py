@@ -75,8 +75,9 @@ def test_face_fit_measures_the_table(dock_env):
         dock_env.reset(seed=seed)
         p = dock_env._percept
         g = dock_env.world.robot.geometry
-        face = fit_face(p.ranges, p.landmark.bearing_deg, g.base_length / 2, g.base_width / 2,
-                        camera_x=g.mast_x, setback=dock_env.world.landmark_setback)
+        assert p.forward.in_sight  # Dock-v0 reads the forward camera (omni only as fallback)
+        face = fit_face(p.ranges, p.forward.bearing_deg, g.base_length / 2, g.base_width / 2,
+                        camera_x=g.forward_camera_x, setback=dock_env.world.landmark_setback)
         along, lateral, yaw = docking_error(dock_env.world)
         assert face.found
         assert abs(face.normal + yaw) < math.radians(3)
