@@ -23,6 +23,11 @@ Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
          delta = r - Q(s, a)                 if r != 0 (goal r = 1, punishment r = -1: terminal)
     (6)  dW_ij = eps delta a_i s_j
 
+A learning step (C.2: sense S, perform A, sense S', perform A') lasts from one decision to the
+next: the action is performed at 10 Hz until the active state changes (after at least
+``min_hold`` control steps) or for ``max_hold`` steps. At the end of an episode its learning
+steps are replayed off-line, last first (``replay_own`` sweeps).
+
 Reward: r = 1 when the task reports the docked pose reached (``is_success``), r = -1 when the
 episode terminates otherwise (the base hit the table badly misaligned), else 0. The shaped
 reward of Dock-v0 is not used (the seed's reward is sparse).
