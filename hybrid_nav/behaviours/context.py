@@ -99,9 +99,10 @@ class EpisodeContext:
         """Run physics for ``seconds`` inside a tick (for controllers faster than the tick)."""
         raise NotImplementedError
 
-    def sense(self, omni: bool = True, forward: bool = False) -> Any:
-        """A NavPercept: omni landmark (re-rendered when ``omni``, else the last one), rays,
-        bumper, and the forward-camera landmark when ``forward``."""
+    def sense(self, omni: bool | str = True, forward: bool = False) -> Any:
+        """A NavPercept: omni landmark (re-rendered when ``omni``, else the last one; when
+        ``"fallback"``, only if the forward camera does not see the landmark), rays, bumper, and
+        the forward-camera landmark when ``forward``."""
         raise NotImplementedError
 
     def drive(self, v: float, omega: float) -> None:
@@ -228,12 +229,15 @@ class SimEpisode(EpisodeContext):
         self.world.step(n)
         self.steps_this_tick += n
 
-    def sense(self, omni: bool = True, forward: bool = False) -> Any:
+    def sense(self, omni: bool | str = True, forward: bool = False) -> Any:
         from hybrid_nav.tasks.sensing import NavPercept
 
         sensors = self.sensors
         if omni:
-            percept = sensors.sense(keep_image=bool(self.rejected), forward=forward)
+            # omni == "fallback": only when the forward camera misses the landmark (Dock-v0's
+            # way); a rejected station needs the panorama, so then the omni camera renders
+            percept = sensors.sense(keep_image=bool(self.rejected), forward=forward,
+                                    omni_fallback=omni == "fallback")
             if self.rejected:  # the best plate-shaped blob not at a rejected station
                 percept.landmark = next(
                     (c for c in sensors.detector.detect_all(percept.panorama)
