@@ -34,6 +34,7 @@ LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
     "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
     "sac_her": "hybrid_nav.neural.sac_her:SacHer",
+    "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
 }
 """Learner name -> entry point. A new learner is one class and one line here."""
 
