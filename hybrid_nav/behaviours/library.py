@@ -377,7 +377,8 @@ class Dock(ControllerLeaf):
             0.01, ge=0, description="gap that counts as docked without contact")
         settle_ticks: int = Field(2, ge=1, description="ticks the docked reading must hold")
         omni: bool = Field(
-            True, description="re-render the omni camera each tick (bearing fallback)")
+            True, description="re-render the omni camera (bearing fallback) on ticks when the "
+            "forward camera does not see the landmark, as Dock-v0 does")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
 
     def on_start(self) -> None:
@@ -394,7 +395,8 @@ class Dock(ControllerLeaf):
             ctx.stop()
             return self.fail("DOCK_FAILED", f"not docked after {prm.timeout_s:.0f} s")
         render_forward = self._ticks % prm.forward_every == 0
-        percept = ctx.sense(omni=prm.omni, forward=render_forward)
+        omni = ("fallback" if render_forward else True) if prm.omni else False
+        percept = ctx.sense(omni=omni, forward=render_forward)
         if render_forward:
             self._forward = percept.forward
             self.bb.set("/forward_landmark", landmark_summary(self._forward))
@@ -503,7 +505,9 @@ class SensorCheck(LibraryBehaviour):
                 reasons.append("landmark not in forward camera")
         elif abs(bearing) > prm.max_bearing_deg:
             reasons.append(f"landmark bearing {bearing:.1f} deg")
-        height = ctx.landmark_height(percept) if bearing is not None and found else None
+        # measured whenever the forward camera sees a plate and the rays or the front bumper
+        # give the distance to the face (rays starting inside a pressed face miss it)
+        height = ctx.landmark_height(percept) if bearing is not None else None
         look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
         if look_alike:
             reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
