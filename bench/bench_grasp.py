@@ -22,10 +22,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hybrid_nav.controllers.base import (
-    ControlContext,  # noqa: E402
-    make_controller,  # noqa: E402
-)
+from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
+from hybrid_nav.controllers.ik_grasp import can_in_arm_base  # noqa: E402
 from hybrid_nav.scenario import load_scenario  # noqa: E402
 from hybrid_nav.tasks.arm import GraspEnv  # noqa: E402
 
@@ -33,15 +31,21 @@ from hybrid_nav.tasks.arm import GraspEnv  # noqa: E402
 def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     """One seeded episode; the controller plans at reset and then drives the env."""
     obs, _ = env.reset(seed=seed)
-    ctl.reset(ControlContext(rng=np.random.default_rng(seed), world=env.unwrapped.world))
+    ctl.reset(context_for(ctl, np.random.default_rng(seed), env.unwrapped.world))
     info: dict = {"is_success": False, "lift": 0.0}
     steps, max_lift = 0, 0.0
     t0 = time.perf_counter()
-    seen_truth = None  # the can's true position when the controller perceived it (figure only)
+    # the can's true position (arm base frame; for the figure only) when the controller made
+    # its first estimate and its latest one (the docked base may shift as the arm moves)
+    first_truth = seen_truth = None
+    last = None
     while ctl.failure is None:
         action = ctl.act(obs)
-        if seen_truth is None and getattr(ctl, "perceived_can", None) is not None:
-            seen_truth = env.unwrapped.sim.can_position()
+        now = getattr(ctl, "perceived_can", None)
+        if now is not None and now is not last:
+            seen_truth = can_in_arm_base(env.unwrapped.world)  # the current base frame
+            first_truth = seen_truth if first_truth is None else first_truth
+            last = now
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         max_lift = max(max_lift, info["lift"])
@@ -51,8 +55,8 @@ def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     err = (float(np.linalg.norm(seen - seen_truth))
            if seen is not None and seen_truth is not None else None)
     first = getattr(ctl, "first_look_can", None)
-    err1 = (float(np.linalg.norm(first - seen_truth))
-            if first is not None and seen_truth is not None else None)
+    err1 = (float(np.linalg.norm(first - first_truth))
+            if first is not None and first_truth is not None else None)
     return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
             "can_error_m": err, "first_look_error_m": err1,
             "look_again_points": getattr(ctl, "look_again_points", 0),
