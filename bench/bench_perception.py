@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from hybrid_nav.runner.tools import evaluate_perception  # noqa: E402
 from hybrid_nav.scenario import load_scenario  # noqa: E402
+from hybrid_nav.sim.camera import OmniCamera  # noqa: E402
 from hybrid_nav.sim.world import World  # noqa: E402
 from hybrid_nav.tasks.sensing import NavSensors  # noqa: E402
 
@@ -40,24 +41,31 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--face-width", type=int, default=None,
+                    help="omni face width in pixels (default: camera.OMNI_FACE_WIDTH)")
     args = ap.parse_args(argv)
 
     scenario = load_scenario(args.scenario)
     with World(scenario.world) as world:
         sensors = NavSensors(world)
+        if args.face_width is not None:
+            sensors.omni = OmniCamera(world.robot, sensors.omni.model, args.face_width)
         rng = np.random.default_rng(args.seed + 1000)
         poses = [world.random_robot_pose(rng) for _ in range(args.frames)]
         for pose in poses[:10]:  # warm-up
             world.robot.reset_pose(*pose)
             sensors.detector.detect(sensors.omni.render().rgb)
-        render, detect, total = [], [], []
+        render, detect, total, range_err = [], [], [], []
         for pose in poses:
             world.robot.reset_pose(*pose)
             t0 = time.perf_counter()
             rgb = sensors.omni.render().rgb
             t1 = time.perf_counter()
-            sensors.detector.detect(rgb)
+            obs = sensors.detector.detect(rgb)
             t2 = time.perf_counter()
+            if obs.in_sight and np.isfinite(obs.range_m):
+                _, true_range = world.landmark_bearing()
+                range_err.append(abs(obs.range_m - true_range) / true_range)
             render.append(t1 - t0)
             detect.append(t2 - t1)
             total.append(t2 - t0)
@@ -72,6 +80,13 @@ def main(argv: list[str] | None = None) -> int:
             "ms_detect": ms(detect),
             "ms_render_detect": ms(total),
             "ms_render_detect_p95": ms(total, 95),
+            # the range estimate (from the landmark's apparent height) over the frames that
+            # detect it: relative error |estimate - truth| / truth
+            "range_detected": len(range_err),
+            "median_range_rel_error": round(float(np.median(range_err)), 4) if range_err
+            else None,
+            "p95_range_rel_error": round(float(np.percentile(range_err, 95)), 4) if range_err
+            else None,
         }
         t0 = time.perf_counter()
         summary, _, _ = evaluate_perception(world, sensors, np.random.default_rng(args.seed),

@@ -32,6 +32,7 @@ from hybrid_nav.errors import ConfigError, UsageError
 
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
+    "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
 }
 """Learner name -> entry point. A new learner is one class and one line here."""
 

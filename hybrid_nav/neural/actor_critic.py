@@ -1,0 +1,379 @@
+"""Foster place-cell actor-critic for approaching the table (seed 000, slides "Neural Actor
+Critic Learning (Foster et al)" to "Actor Critic Equations II"; learning-spec section A).
+
+Read top to bottom:
+
+1. :class:`ActorCriticConfig`: every hyper-parameter; the defaults are the shipped checkpoint.
+2. Perceived landmark position ``p``: egocentric (x ahead, y left, metres, from the omni camera)
+   out of the Approach observation's bearing and range estimate (never ground truth); while
+   the landmark is briefly lost, ``p`` is carried on by dead reckoning from the robot's own
+   commands (:class:`~hybrid_nav.controllers.scripted.Odometry`).
+3. Place cells (equations I): ``f_i(p) = exp(-||p - s_i||^2 / 2 sigma^2)`` on a square grid.
+4. Critic ``C(p) = sum_i w_i f_i(p)`` and eight action cells ``a_j(p) = sum_i z_ji f_i(p)``
+   (equations II), ``P_j = exp(2 a_j) / sum_k exp(2 a_k)``.
+5. TD error ``delta = R + gamma C(p') - C(p)`` (``C(p') = 0`` at the goal), critic
+   ``dw_i = alpha_c delta f_i(p)``, actor ``dz_ji = alpha_a delta f_i(p) g_j`` with
+   ``g_j = 1`` for the action taken; the guidance rules (slide "Guided Actor-Critic") replace
+   ``delta`` in the actor's update when no reward came: +kappa when the robot moved closer to
+   the goal state, -kappa otherwise.
+6. The hybrid arbitration (lecture, section 0 of the spec): the learned actor drives only while
+   the way is clear. Near obstacles (short frontal range rays, or the bumper) a reactive,
+   symbolic avoid layer takes over, as the lecture's "wander and avoid obstacles" does; with
+   the landmark lost for longer than the dead-reckoning memory, a symbolic search turns on the
+   spot. Steps taken by those layers are *not* learned from: the actor did not choose them
+   (``g_j`` is undefined), and the critic is kept to the actor's own policy.
+
+Reward: the seed's ``R_t = 1`` at the goal (the task's success, which terminates), else 0; the
+task's shaped reward is not used (it is computed from ground truth).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from hybrid_nav.controllers.scripted import Odometry, avoidance_turn
+from hybrid_nav.neural.base import Learner, Transition
+from hybrid_nav.sim.assets import GEOMETRY
+from hybrid_nav.sim.robot import Robot
+
+# Approach observation layout (hybrid_nav.tasks.sensing.approach_observation)
+_IN_SIGHT, _SIN_B, _COS_B, _RANGE = 0, 1, 2, 5
+_RAYS = slice(6, 6 + len(Robot.RAY_BEARINGS_DEG))
+_BUMPER = 6 + len(Robot.RAY_BEARINGS_DEG)
+
+N_ACTIONS = 8
+"""Eight action cells, one per direction [S]."""
+
+
+@dataclass
+class ActorCriticConfig:
+    """Hyper-parameters of :class:`PlaceCellActorCritic` (defaults = the shipped checkpoint)."""
+
+    # --- training schedule (read by hybrid_nav.neural.train) ---
+    episodes: int = 300
+    """Training episodes of the default ``hybrid-nav train actor_critic --task approach``."""
+    eval_every: int = 50
+    eval_episodes: int = 20
+
+    # --- place cells (equations I) ---
+    extent_m: float = 6.0
+    """[U]/[D] Cells on a square grid over x, y in [-extent, extent] (egocentric, metres): the
+    landmark can be seen all round by the omni camera, and the arena is 6 m across."""
+    spacing_m: float = 0.5
+    """[U]/[D] Grid spacing of the centres s_i (25 x 25 = 625 cells at the defaults)."""
+    sigma_m: float = 0.5
+    """[U]/[D] "Radius of Gaussian" sigma, equal to the spacing (spec A.1: spacing ~ sigma)."""
+
+    # --- learning (equations I, II) ---
+    gamma: float = 0.95
+    """[U]/[D] Discount per 0.1 s control step (spec A.4 [D]; Foster's TDECAY [X])."""
+    critic_lr: float = 0.1
+    """[U]/[D] The constant of dw_i ∝ delta f_i (spec A.4 [D])."""
+    actor_lr: float = 0.1
+    """[U]/[D] The constant of dz_ji ∝ delta f_i g_j (spec A.4 [D])."""
+    beta: float = 2.0
+    """[S] Inverse temperature of the action soft-max: P_j = exp(2 a_j) / sum_k exp(2 a_k)."""
+    init_scale: float = 0.0
+    """[U]/[D] Initial weights w, z uniform in +-init_scale (0: the spec's zero start)."""
+
+    # --- guidance rules (slide "Guided Actor-Critic") ---
+    guidance: bool = True
+    """[S] Switch for the guidance rules."""
+    guidance_kappa: float = 0.1
+    """[U]/[D] Size of the guidance reward / punishment (spec A.5 [D])."""
+    guidance_mode: str = "replace"
+    """[U]/[D] ``replace``: when R = 0 the actor's delta is +-kappa (spec A.5 [D], actor only;
+    the critic always learns from the true TD error); ``add``: delta + (+-kappa)."""
+    guidance_target: str = "goal_state"
+    """[U]/[D] What "moved closer to the goal state" measures on the perceived position p:
+    ``goal_state``: the distance from p to the goal state p* = (goal_range_m, 0) (the landmark
+    dead ahead at docking range; turning to face the landmark counts as getting closer);
+    ``range``: the perceived range |p| alone (the landmark nearer, whichever way the robot
+    faces)."""
+    goal_range_m: float = 1.0
+    """[D] The goal state's perceived landmark range (inside the task's 1.4 m docking zone)."""
+    guidance_deadband_m: float = 0.005
+    """[D] Changes of the guidance distance smaller than this give no guidance (the range
+    estimate from the landmark's apparent size jitters by about this much)."""
+
+    # --- actions: 8 directions -> [v, omega] (spec A.2 [D]) ---
+    turn_gain: float = 1.0
+    """[D] Direction theta_j = j x 45 degrees (egocentric) is driven as the unicycle arc that
+    moves the base that way: v = cos(theta_j), omega = turn_gain x sin(theta_j), with omega's
+    sign flipped when reversing (so 135 degrees backs away to the left); normalised commands
+    in [-1, 1], x the robot's maximum speed (0.8 m/s) and turn rate (1.5 rad/s). So: ahead,
+    ahead-left arc, spin left, back-left arc, back, back-right arc, spin right, ahead-right."""
+
+    # --- hybrid arbitration: symbolic avoid and search layers (not learned) ---
+    avoid_distance: float = 0.55
+    """[D] As the scripted controller: rays shorter than this (x ray range) repel."""
+    avoid_gain: float = 1.2
+    avoid_speed: float = 0.15
+    """[D] The avoid layer takes over when the frontal clearance factor falls below this (or
+    the bumper is pressed), except within goal_range + 0.9 m of the landmark (the table itself
+    trips the rays there)."""
+    escape_steps: int = 10
+    """[D] Steps the avoid layer keeps control once clear ahead (drives past the obstacle)."""
+    memory_steps: int = 10
+    """[D] Steps the dead-reckoned landmark position stands in for a lost sighting (1 s: a
+    flicker of the detector or a short occlusion); the actor keeps acting on it."""
+    recover_swing_deg: float = 60.0
+    """[D] Lost for longer, the search layer (as the scripted controller's recovery) heads for
+    a point recover_radius_m from the remembered landmark, this far round it towards the side it
+    was seen from (the landmark is seen only from the front of its hood, so a robot that lost it
+    has drifted out of the hood's view cone), then faces it."""
+    recover_radius_m: float = 1.7
+    recover_steps: int = 200
+    """[D] After this many steps without the landmark the search layer turns on the spot."""
+    control_dt: float = 0.1
+    """The task's control period (s), for dead reckoning."""
+
+
+class PlaceCellActorCritic(Learner):
+    """Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."""
+
+    name: ClassVar[str] = "actor_critic"
+    tasks: ClassVar[tuple[str, ...]] = ("approach",)
+    Config: ClassVar[type] = ActorCriticConfig
+
+    def __init__(self, config: ActorCriticConfig, obs_layout: list[str],
+                 rng: np.random.Generator) -> None:
+        super().__init__(config, obs_layout, rng)
+        c = config
+        if c.guidance_mode not in ("replace", "add"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
+        if c.guidance_target not in ("goal_state", "range"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_target: expected goal_state or range, got "
+                              f"{c.guidance_target!r}")
+        axis = np.arange(-c.extent_m, c.extent_m + 1e-9, c.spacing_m)
+        gx, gy = np.meshgrid(axis, axis, indexing="ij")
+        self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # s_i, (N, 2)
+        n = len(self.centres)
+        self.w = rng.uniform(-c.init_scale, c.init_scale, n) if c.init_scale else np.zeros(n)
+        self.z = (rng.uniform(-c.init_scale, c.init_scale, (N_ACTIONS, n)) if c.init_scale
+                  else np.zeros((N_ACTIONS, n)))
+        theta = np.radians(np.arange(N_ACTIONS) * 45.0)
+        reverse = np.where(np.cos(theta) < -1e-9, -1.0, 1.0)
+        self.commands = np.stack([np.cos(theta), c.turn_gain * np.sin(theta) * reverse],
+                                 axis=1).round(6)  # (8, 2) normalised [v, omega]
+        self.samples = 0
+        """Learning steps taken (the slides' "samples")."""
+        self.reset()
+
+    # ------------------------------------------------------------------ equations I and II
+    def place_cells(self, p: np.ndarray) -> np.ndarray:
+        """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I)."""
+        d2 = np.sum((self.centres - p) ** 2, axis=1)
+        return np.exp(-d2 / (2.0 * self.config.sigma_m ** 2))
+
+    def critic(self, f: np.ndarray) -> float:
+        """C(p) = sum_i w_i f_i(p) (equations I)."""
+        return float(self.w @ f)
+
+    def action_cells(self, f: np.ndarray) -> np.ndarray:
+        """a_j(p) = sum_i z_ji f_i(p) (equations II)."""
+        return self.z @ f
+
+    def action_probabilities(self, f: np.ndarray) -> np.ndarray:
+        """P_j = exp(2 a_j) / sum_k exp(2 a_k) (equations II; 2 = ``beta``)."""
+        x = self.config.beta * self.action_cells(f)
+        x = np.exp(x - x.max())
+        return x / x.sum()
+
+    def td_error(self, reward: float, f: np.ndarray, f_next: np.ndarray | None) -> float:
+        """delta_t = R_t + gamma C(p_t+1) - C(p_t); C(p_t+1) = 0 at the goal (``f_next`` None)
+        (equations I)."""
+        c_next = 0.0 if f_next is None else self.critic(f_next)
+        return reward + self.config.gamma * c_next - self.critic(f)
+
+    def update(self, f: np.ndarray, action: int, delta: float, delta_actor: float) -> None:
+        """Critic dw_i = alpha_c delta f_i(p_t) (equations I); actor dz_ji = alpha_a
+        delta_actor f_i(p_t) g_j(t), g_j = 1 for the action taken, else 0 (equations II)."""
+        c = self.config
+        self.w += c.critic_lr * delta * f
+        self.z[action] += c.actor_lr * delta_actor * f
+
+    def guidance_signal(self, p: np.ndarray, p_next: np.ndarray) -> float:
+        """The guidance rules: +kappa if the robot moved closer to the goal state, -kappa
+        otherwise (0 inside the dead band)."""
+        c = self.config
+        if c.guidance_target == "range":
+            d, d_next = float(np.hypot(*p)), float(np.hypot(*p_next))
+        else:
+            goal = np.array([c.goal_range_m, 0.0])
+            d, d_next = float(np.hypot(*(p - goal))), float(np.hypot(*(p_next - goal)))
+        if abs(d - d_next) < c.guidance_deadband_m:
+            return 0.0
+        return c.guidance_kappa if d_next < d else -c.guidance_kappa
+
+    # ------------------------------------------------------------------ perception
+    def reset(self) -> None:
+        self._odom = Odometry()
+        self._last_cmd = np.zeros(2)
+        self._landmark: np.ndarray | None = None  # odometry frame (camera's landmark estimate)
+        self._seen_dir: np.ndarray | None = None  # mean direction landmark -> robot while seen
+        self._lost = 0
+        self._side = 1.0
+        self._escape = 0
+        self._escape_turn = 1.0
+        self._cached: tuple[np.ndarray, np.ndarray | None] | None = None
+        self._step: tuple[str, np.ndarray | None, int] = ("none", None, -1)
+
+    def _camera(self) -> tuple[float, float, float]:
+        o = self._odom
+        return (o.x + GEOMETRY.mast_x * math.cos(o.yaw), o.y + GEOMETRY.mast_x * math.sin(o.yaw),
+                o.yaw)
+
+    def _perceive(self, obs: np.ndarray) -> np.ndarray | None:
+        """The perceived landmark position p (camera frame, x ahead, y left) for a new
+        observation, after dead reckoning the last command; None when it is unknown."""
+        if self._cached is not None and np.array_equal(self._cached[0], obs):
+            p_cached, self._cached = self._cached[1], None  # observe() saw this one already
+            return p_cached
+        c = self.config
+        self._odom.integrate(self._last_cmd[0] * Robot.MAX_SPEED,
+                             self._last_cmd[1] * Robot.MAX_TURN, c.control_dt)
+        cx, cy, yaw = self._camera()
+        p: np.ndarray | None = None
+        range_m = float(obs[_RANGE]) * 10.0
+        if obs[_IN_SIGHT] > 0.5 and range_m > 0.0:
+            bearing = math.atan2(float(obs[_SIN_B]), float(obs[_COS_B]))
+            p = np.array([range_m * math.cos(bearing), range_m * math.sin(bearing)])
+            self._landmark = np.array([cx + math.cos(yaw) * p[0] - math.sin(yaw) * p[1],
+                                       cy + math.sin(yaw) * p[0] + math.cos(yaw) * p[1]])
+            self._lost = 0
+            self._side = 1.0 if p[1] >= 0 else -1.0
+            d = np.array([cx, cy]) - self._landmark
+            d /= max(float(np.hypot(*d)), 1e-9)
+            self._seen_dir = d if self._seen_dir is None else 0.9 * self._seen_dir + 0.1 * d
+        elif self._landmark is not None:
+            self._lost += 1
+            if self._lost <= c.memory_steps:  # dead-reckoned stand-in for the lost sighting
+                dx, dy = self._landmark[0] - cx, self._landmark[1] - cy
+                p = np.array([math.cos(yaw) * dx + math.sin(yaw) * dy,
+                              -math.sin(yaw) * dx + math.cos(yaw) * dy])
+        if p is not None:
+            lim = self.config.extent_m
+            p = np.clip(p, -lim, lim)
+        self._cached = (np.array(obs, copy=True), p)
+        return p
+
+    # ------------------------------------------------------------------ acting (arbitration)
+    def _avoid(self, obs: np.ndarray, p: np.ndarray | None) -> np.ndarray | None:
+        """The symbolic avoid layer's command, or None when the way is clear."""
+        c = self.config
+        turn, speed = avoidance_turn(np.asarray(obs[_RAYS], dtype=float), c.avoid_distance,
+                                     c.avoid_gain)
+        near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
+        bumped = obs[_BUMPER] > 0.5
+        if (speed < c.avoid_speed or bumped) and not near_goal and self._escape == 0:
+            self._escape = c.escape_steps
+            self._escape_turn = 1.0 if turn >= 0 else -1.0
+        if self._escape == 0:
+            return None
+        if speed < 0.6:  # still facing the obstacle: turn away on the spot
+            return np.array([0.0, 0.8 * self._escape_turn])
+        self._escape -= 1  # clear ahead: drive on past it
+        return np.array([0.6 * speed, 0.3 * turn])
+
+    def _search(self) -> np.ndarray:
+        """The symbolic search layer: go round to the side the landmark was seen from (dead
+        reckoning), face it; never seen or given up: turn on the spot."""
+        c = self.config
+        if self._landmark is None or self._seen_dir is None or self._lost > c.recover_steps:
+            return np.array([0.0, 0.6 * self._side])
+        cx, cy, yaw = self._camera()
+        lm = self._landmark
+        here = math.atan2(cy - lm[1], cx - lm[0])
+        seen = math.atan2(self._seen_dir[1], self._seen_dir[0])
+        side = 1.0 if (seen - here + math.pi) % (2 * math.pi) - math.pi >= 0 else -1.0
+        target = here + side * math.radians(c.recover_swing_deg)
+        goal = lm + c.recover_radius_m * np.array([math.cos(target), math.sin(target)])
+        wx, wy = self._odom.to_robot(*goal)
+        if math.hypot(wx, wy) > 0.15:
+            b = math.atan2(wy, wx)
+            return np.array([0.7 * max(0.0, math.cos(b)) ** 4, 1.6 * b])
+        lx, ly = self._odom.to_robot(*lm)
+        return np.array([0.0, 1.6 * math.atan2(ly, lx)])
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Arbitrate: avoid layer if an obstacle is near, search layer if the landmark is
+        unknown, else the actor (sampled from P_j when exploring, argmax a_j otherwise)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        p = self._perceive(obs)
+        cmd = self._avoid(obs, p)
+        if cmd is not None:
+            self._step = ("avoid", p, -1)
+        elif p is None:
+            cmd = self._search()
+            self._step = ("search", None, -1)
+        else:
+            f = self.place_cells(p)
+            if explore:
+                j = int(self.rng.choice(N_ACTIONS, p=self.action_probabilities(f)))
+            else:
+                j = int(np.argmax(self.action_cells(f)))
+            cmd = self.commands[j]
+            self._step = ("actor", p, j)
+        self._last_cmd = np.clip(np.asarray(cmd, dtype=float), -1.0, 1.0)
+        return self._last_cmd.astype(np.float32)
+
+    @property
+    def mode(self) -> str:
+        """Which layer chose the last action: ``actor``, ``avoid`` or ``search``."""
+        return self._step[0]
+
+    # ------------------------------------------------------------------ learning
+    def observe(self, t: Transition) -> dict[str, float]:
+        """One TD step on an actor-chosen transition (avoid and search steps are not learned)."""
+        mode, p, j = self._step
+        goal = bool(t.terminated and t.info.get("is_success", False))
+        reward = 1.0 if goal else 0.0  # R_t = 1 at the goal location [S]
+        p_next = self._perceive(np.asarray(t.next_obs, dtype=np.float32))
+        if mode != "actor" or p is None or (p_next is None and not t.terminated):
+            return {}
+        f = self.place_cells(p)
+        f_next = None if t.terminated else self.place_cells(p_next)
+        delta = self.td_error(reward, f, f_next)
+        delta_actor = delta
+        if self.config.guidance and reward == 0.0 and p_next is not None:
+            g = self.guidance_signal(p, p_next)
+            delta_actor = g if self.config.guidance_mode == "replace" else delta + g
+        self.update(f, j, delta, delta_actor)
+        self.samples += 1
+        return {"td_error": delta}
+
+    # ------------------------------------------------------------------ state
+    def critic_map(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """C(p) on a grid of perceived positions (rows ys, columns xs), for the critic plots."""
+        out = np.empty((len(ys), len(xs)))
+        for r, y in enumerate(ys):
+            for k, x in enumerate(xs):
+                out[r, k] = self.critic(self.place_cells(np.array([x, y])))
+        return out
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {"w": self.w.copy(), "z": self.z.copy(), "centres": self.centres.copy()}
+
+    def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
+        from hybrid_nav.errors import CheckpointError
+
+        for key, ref in (("w", self.w), ("z", self.z)):
+            if key not in weights or np.shape(weights[key]) != ref.shape:
+                raise CheckpointError(f"actor_critic weights: '{key}' missing or not of shape "
+                                      f"{ref.shape}")
+        self.w = np.array(weights["w"], dtype=float)
+        self.z = np.array(weights["z"], dtype=float)
+
+    def extra_state(self) -> dict[str, Any]:
+        return {**super().extra_state(), "samples": self.samples}
+
+    def load_extra_state(self, extra: dict[str, Any]) -> None:
+        super().load_extra_state(extra)
+        self.samples = int(extra.get("samples", 0))
