@@ -54,7 +54,7 @@ class ActorCriticConfig:
     """Hyper-parameters of :class:`PlaceCellActorCritic` (defaults = the shipped checkpoint)."""
 
     # --- training schedule (read by hybrid_nav.neural.train) ---
-    episodes: int = 300
+    episodes: int = 400
     """Training episodes of the default ``hybrid-nav train actor_critic --task approach``."""
     eval_every: int = 50
     eval_episodes: int = 20
@@ -168,8 +168,10 @@ class PlaceCellActorCritic(Learner):
 
     # ------------------------------------------------------------------ equations I and II
     def place_cells(self, p: np.ndarray) -> np.ndarray:
-        """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I)."""
-        d2 = np.sum((self.centres - p) ** 2, axis=1)
+        """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I); p beyond the grid is
+        clipped to its edge (the farthest cells keep firing)."""
+        lim = self.config.extent_m
+        d2 = np.sum((self.centres - np.clip(p, -lim, lim)) ** 2, axis=1)
         return np.exp(-d2 / (2.0 * self.config.sigma_m ** 2))
 
     def critic(self, f: np.ndarray) -> float:
@@ -230,9 +232,11 @@ class PlaceCellActorCritic(Learner):
         return (o.x + GEOMETRY.mast_x * math.cos(o.yaw), o.y + GEOMETRY.mast_x * math.sin(o.yaw),
                 o.yaw)
 
-    def _perceive(self, obs: np.ndarray) -> np.ndarray | None:
+    def _perceive(self, obs: np.ndarray, keep: bool = False) -> np.ndarray | None:
         """The perceived landmark position p (camera frame, x ahead, y left) for a new
-        observation, after dead reckoning the last command; None when it is unknown."""
+        observation, after dead reckoning the last command; None when it is unknown. With
+        ``keep`` (from :meth:`observe`) the next :meth:`act` on the same observation reuses it
+        rather than dead reckoning twice."""
         if self._cached is not None and np.array_equal(self._cached[0], obs):
             p_cached, self._cached = self._cached[1], None  # observe() saw this one already
             return p_cached
@@ -258,10 +262,7 @@ class PlaceCellActorCritic(Learner):
                 dx, dy = self._landmark[0] - cx, self._landmark[1] - cy
                 p = np.array([math.cos(yaw) * dx + math.sin(yaw) * dy,
                               -math.sin(yaw) * dx + math.cos(yaw) * dy])
-        if p is not None:
-            lim = self.config.extent_m
-            p = np.clip(p, -lim, lim)
-        self._cached = (np.array(obs, copy=True), p)
+        self._cached = (np.array(obs, copy=True), p) if keep else None
         return p
 
     # ------------------------------------------------------------------ acting (arbitration)
@@ -335,7 +336,7 @@ class PlaceCellActorCritic(Learner):
         mode, p, j = self._step
         goal = bool(t.terminated and t.info.get("is_success", False))
         reward = 1.0 if goal else 0.0  # R_t = 1 at the goal location [S]
-        p_next = self._perceive(np.asarray(t.next_obs, dtype=np.float32))
+        p_next = self._perceive(np.asarray(t.next_obs, dtype=np.float32), keep=True)
         if mode != "actor" or p is None or (p_next is None and not t.terminated):
             return {}
         f = self.place_cells(p)

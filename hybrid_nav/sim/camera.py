@@ -23,9 +23,9 @@ from hybrid_nav.sim.robot import Robot
 _TILT = 1e-3
 _NEAR, _FAR = 0.05, 25.0
 
-OMNI_FACE_WIDTH = 48
+OMNI_FACE_WIDTH = 44
 """Pixels across each of the panorama's four 90-degree faces: the one rendering setting shared
-by the tasks and the tree (both build their omni camera through ``NavSensors``). 48 px (1.9
+by the tasks and the tree (both build their omni camera through ``NavSensors``). 44 px (2.0
 degrees a pixel at a face's centre) is what the landmark detector needs for the 256x64 panorama;
 72 px cost twice the render time for no gain the perception bench can measure (the numbers are
 in README, Perception: ``bench/bench_perception.py --face-width``)."""

@@ -1,0 +1,286 @@
+"""The place-cell actor-critic's figures (issue 8, part 3): prints one JSON line.
+
+Parts (``--parts``, each also written to ``OUT/PART.json`` so they can run separately):
+
+``eval``
+    The shipped checkpoint (greedy, no learning) and the scripted controller on ``--episodes``
+    held-out seeds ``--seed .. --seed + episodes - 1`` of Approach-v0 (the lecture world):
+    success, mean steps (all episodes and successful ones); the training wall time and env
+    steps stored in the checkpoint.
+``ppo``
+    SB3 PPO (default hyper-parameters, ``MlpPolicy``) trained on Approach-v0 for as many env
+    steps as the checkpoint's training took, then evaluated (deterministic) on the same
+    held-out seeds.
+``curves``
+    Two training runs of the default config (seed ``--train-seed``), with and without the
+    guidance rules: ``learning_curves.png`` (training success and steps per episode, moving
+    averages) and, from the run with guidance, ``critic_maps.png``: the critic C(p) over the
+    perceived landmark position after 0, 1, 500 and 50 x 500 learning samples (the lecture's
+    "Training of the critic" slides).
+
+    python bench/bench_actor_critic.py --parts eval ppo curves --out bench_out/actor_critic
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid_nav.controllers.base import ControlContext, make_controller  # noqa: E402
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text  # noqa: E402
+from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic  # noqa: E402
+from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
+from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+SHIPPED = ROOT / "hybrid_nav" / "checkpoints" / "actor_critic_approach.npz"
+SNAPSHOTS = (0, 1, 500, 50 * 500)
+TARGETS = {"success": 0.95, "steps_vs_scripted": 1.5, "train_wall_s": 1200.0}
+
+
+def _summary(success: list[bool], steps: list[int]) -> dict[str, Any]:
+    s, n = np.array(success, dtype=bool), np.array(steps, dtype=float)
+    return {"episodes": len(s), "success": round(float(s.mean()), 4),
+            "mean_steps": round(float(n.mean()), 2),
+            "mean_steps_successful": round(float(n[s].mean()), 2) if s.any() else None}
+
+
+def run_policy(env: Any, act: Any, reset: Any, seeds: list[int]) -> dict[str, Any]:
+    success, steps = [], []
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
+        reset(seed)
+        n = 0
+        while True:
+            obs, _, term, trunc, info = env.step(act(obs))
+            n += 1
+            if term or trunc:
+                break
+        success.append(bool(info.get("is_success", False)))
+        steps.append(n)
+    return _summary(success, steps)
+
+
+def load_learner(path: Path) -> tuple[PlaceCellActorCritic, Any]:
+    ck = load_checkpoint(path, learner="actor_critic", phase="approach")
+    cfg = ActorCriticConfig(**ck.config)
+    learner = PlaceCellActorCritic(cfg, ck.obs_layout, np.random.default_rng(0))
+    learner.load_state_dict(ck.weights)
+    return learner, ck
+
+
+def part_eval(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
+    learner, ck = load_learner(Path(args.checkpoint))
+    env = make_env("approach")
+    t0 = time.perf_counter()
+    ours = run_policy(env, lambda o: learner.act(o, explore=False), lambda s: learner.reset(),
+                      seeds)
+    ours["eval_wall_s"] = round(time.perf_counter() - t0, 1)
+    scripted = make_controller("approach", "scripted")
+    ref = run_policy(env, scripted.act,
+                     lambda s: scripted.reset(ControlContext(np.random.default_rng(s),
+                                                             env.world)), seeds)
+    env.close()
+    ratio = (ours["mean_steps_successful"] / ref["mean_steps_successful"]
+             if ours["mean_steps_successful"] and ref["mean_steps_successful"] else None)
+    m = ck.metrics
+    return {"actor_critic": ours, "scripted": ref,
+            "steps_vs_scripted": round(ratio, 3) if ratio else None,
+            "training": {"episodes": m.get("episodes"), "env_steps": m.get("steps"),
+                         "wall_s": m.get("wall_s"), "seed": ck.seed,
+                         "last_eval": m.get("eval")}}
+
+
+def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
+    from stable_baselines3 import PPO
+
+    _, ck = load_learner(Path(args.checkpoint))
+    budget = int(args.ppo_steps or ck.metrics["steps"])
+    env = make_env("approach")  # truncates itself at its 600-step limit
+    model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=budget)
+    wall = time.perf_counter() - t0
+    res = run_policy(env, lambda o: model.predict(o, deterministic=True)[0], lambda s: None,
+                     seeds)
+    env.close()
+    return {"ppo": res, "env_steps": budget, "train_wall_s": round(wall, 1),
+            "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
+
+
+def part_curves(args: argparse.Namespace, out: Path) -> dict[str, Any]:
+    cfg_on = ActorCriticConfig()
+    episodes = int(args.curve_episodes or cfg_on.episodes)
+    runs: dict[str, Any] = {}
+    maps: dict[int, np.ndarray] = {}
+    xs = np.linspace(-cfg_on.extent_m, cfg_on.extent_m, 97)
+    ys = np.linspace(-cfg_on.extent_m, cfg_on.extent_m, 97)
+    env = make_env("approach")
+    layout = obs_layout_of(env)
+    for name, guidance in (("guidance", True), ("no_guidance", False)):
+        cfg = ActorCriticConfig(guidance=guidance)
+        learner = PlaceCellActorCritic(
+            cfg, layout, np.random.default_rng(np.random.SeedSequence([args.train_seed, 7])))
+        rows = []
+        t0 = time.perf_counter()
+        ep = 0
+        pending = list(SNAPSHOTS) if guidance else []
+        while ep < episodes or (pending and ep < 3 * episodes):
+            if pending and pending[0] == 0:
+                maps[pending.pop(0)] = learner.critic_map(xs, ys)
+            # snapshots at exact sample counts: step the episode by hand
+            stats = _episode_with_snapshots(learner, env, episode_seed(args.train_seed, ep),
+                                            pending, maps, xs, ys)
+            rows.append({"episode": ep, "steps": stats.steps, "success": stats.success,
+                         "samples": learner.samples})
+            ep += 1
+        runs[name] = {"episodes": ep, "wall_s": round(time.perf_counter() - t0, 1),
+                      "samples": learner.samples, "env_steps": sum(r["steps"] for r in rows),
+                      "success_last_100": round(float(np.mean([r["success"]
+                                                               for r in rows[-100:]])), 3),
+                      "first_episode_90pct_of_25": _first_window(rows, 25, 0.9),
+                      "rows": rows}
+    env.close()
+    _plot_curves(runs, out / "learning_curves.png")
+    _plot_maps(maps, xs, ys, out / "critic_maps.png")
+    return {name: {k: v for k, v in r.items() if k != "rows"} for name, r in runs.items()} | {
+        "critic_map_samples": sorted(maps), "pngs": ["learning_curves.png", "critic_maps.png"]}
+
+
+def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
+                            pending: list[int], maps: dict[int, np.ndarray], xs: np.ndarray,
+                            ys: np.ndarray) -> Any:
+    from hybrid_nav.neural.base import EpisodeStats, Transition
+
+    obs, info = env.reset(seed=seed)
+    learner.reset()
+    total, steps = 0.0, 0
+    while True:
+        action = learner.act(obs, explore=True)
+        nxt, reward, term, trunc, info = env.step(action)
+        learner.observe(Transition(obs, action, float(reward), nxt, bool(term), bool(trunc),
+                                   info))
+        while pending and learner.samples >= pending[0]:
+            maps[pending.pop(0)] = learner.critic_map(xs, ys)
+        total += float(reward)
+        steps += 1
+        obs = nxt
+        if term or trunc:
+            break
+    learner.end_episode(info)
+    return EpisodeStats(steps, total, bool(info.get("is_success", False)))
+
+
+def _first_window(rows: list[dict[str, Any]], k: int, level: float) -> int | None:
+    s = np.array([r["success"] for r in rows], dtype=float)
+    for i in range(k, len(s) + 1):
+        if s[i - k:i].mean() >= level:
+            return i
+    return None
+
+
+def _save(fig: Any, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _plot_curves(runs: dict[str, Any], path: Path, k: int = 25) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for i, (name, run) in enumerate(runs.items()):
+        rows = run["rows"]
+        eps = np.arange(1, len(rows) + 1)
+        kern = np.ones(k) / k
+        suc = np.array([r["success"] for r in rows], dtype=float)
+        st = np.array([r["steps"] for r in rows], dtype=float)
+        label = name.replace("_", " ")
+        ax1.plot(eps[k - 1:], np.convolve(suc, kern, "valid"), color=f"C{i}", label=label)
+        ax2.plot(eps[k - 1:], np.convolve(st, kern, "valid"), color=f"C{i}", label=label)
+    ax1.set_ylabel(f"success (mean of {k})")
+    ax1.set_ylim(-0.05, 1.05)
+    ax1.legend(loc="lower right", fontsize=8)
+    ax2.set_ylabel(f"steps / episode (mean of {k})")
+    ax2.set_xlabel("training episode")
+    ax1.set_title("actor_critic on Approach-v0: with and without the guidance rules")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = sorted(maps)
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.4 * len(keys), 3.4))
+    axes = np.atleast_1d(axes)
+    vmax = max(1e-6, max(float(np.abs(m).max()) for m in maps.values()))
+    for ax, key in zip(axes, keys, strict=True):
+        im = ax.imshow(maps[key], origin="lower", extent=(xs[0], xs[-1], ys[0], ys[-1]),
+                       cmap="viridis", vmin=min(0.0, min(float(m.min()) for m in maps.values())),
+                       vmax=vmax)
+        title = {0: "0 samples", 1: "1 sample", 500: "1 epoch of 500 samples",
+                 25000: "50 epochs of 500 samples"}.get(key, f"{key} samples")
+        ax.set_title(f"critic after {title}", fontsize=9)
+        ax.set_xlabel("landmark ahead x (m)")
+        ax.plot([0], [0], "w^", ms=6)
+    axes[0].set_ylabel("landmark left y (m)")
+    fig.colorbar(im, ax=list(axes), shrink=0.8, label="C(p)")
+    _save(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--parts", nargs="+", default=["eval", "ppo", "curves"],
+                    choices=["eval", "ppo", "curves"])
+    ap.add_argument("--checkpoint", default=str(SHIPPED))
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=20000,
+                    help="first held-out seed (never used in training or tuning)")
+    ap.add_argument("--train-seed", type=int, default=0)
+    ap.add_argument("--ppo-steps", type=int, default=None,
+                    help="PPO env steps (default: the checkpoint's training steps)")
+    ap.add_argument("--curve-episodes", type=int, default=None)
+    ap.add_argument("--out", default=str(ROOT / "bench_out" / "actor_critic"))
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    for part in args.parts:
+        fn = {"eval": lambda: part_eval(args, seeds), "ppo": lambda: part_ppo(args, seeds),
+              "curves": lambda: part_curves(args, out)}[part]
+        res = {"part": part, "load_avg_1min": round(os.getloadavg()[0], 2), **fn(),
+               "load_avg_1min_end": round(os.getloadavg()[0], 2)}
+        atomic_write_text(out / f"{part}.json", json.dumps(res, indent=1))
+    result: dict[str, Any] = {"bench": "actor_critic", "held_out_seeds": [seeds[0], seeds[-1]],
+                              "cpus": os.cpu_count(), "targets": TARGETS}
+    for part in ("eval", "ppo", "curves"):
+        f = out / f"{part}.json"
+        if f.exists():
+            result[part] = json.loads(f.read_text())
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
