@@ -105,8 +105,10 @@ def part_eval(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
 def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     from stable_baselines3 import PPO
 
-    _, ck = load_learner(Path(args.checkpoint))
-    budget = int(args.ppo_steps or ck.metrics["steps"])
+    if args.ppo_steps:
+        budget = int(args.ppo_steps)
+    else:
+        budget = int(load_learner(Path(args.checkpoint))[1].metrics["steps"])
     env = make_env("approach")  # truncates itself at its 600-step limit
     model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
     t0 = time.perf_counter()

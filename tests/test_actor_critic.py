@@ -155,7 +155,9 @@ def test_lost_landmark_dead_reckoning_then_search():
         ac.act(lost)
         assert ac.mode == "actor"  # the remembered position stands in
     ac.act(lost)
-    assert ac.mode == "search"
+    assert ac.mode == "search" and ac.searching
+    ac.act(obs_at(0.5, 0.2))
+    assert not ac.searching
 
 
 def test_bad_config_values():

@@ -326,6 +326,14 @@ class PlaceCellActorCritic(Learner):
         return self._last_cmd.astype(np.float32)
 
     @property
+    def searching(self) -> bool:
+        """The landmark was seen and is lost, and the search layer has not given up yet (as
+        :attr:`hybrid_nav.controllers.base.Controller.searching`: in the tree, wander may hand
+        this controller the wheel while it goes round to find the landmark again)."""
+        return (self._landmark is not None and self._lost > 0
+                and self._lost <= self.config.recover_steps)
+
+    @property
     def mode(self) -> str:
         """Which layer chose the last action: ``actor``, ``avoid`` or ``search``."""
         return self._step[0]

@@ -25,10 +25,12 @@ _NEAR, _FAR = 0.05, 25.0
 
 OMNI_FACE_WIDTH = 44
 """Pixels across each of the panorama's four 90-degree faces: the one rendering setting shared
-by the tasks and the tree (both build their omni camera through ``NavSensors``). 44 px (2.0
-degrees a pixel at a face's centre) is what the landmark detector needs for the 256x64 panorama;
-72 px cost twice the render time for no gain the perception bench can measure (the numbers are
-in README, Perception: ``bench/bench_perception.py --face-width``)."""
+by the tasks and the tree (both build their omni camera through ``NavSensors``), so a policy sees
+the same images in training and in the tree. 44 px (2 degrees a pixel at a face's centre, for
+the 256x64 panorama) instead of 72 renders 2.6x fewer pixels (Approach-v0 185 -> ~315 steps per
+CPU-second, ``bench/bench_envs.py``). Its cost (``bench/bench_perception.py --seed 7 --samples
+300 --face-width 72|44``): detection precision and recall unchanged (1.0), median bearing error
+0.08 -> 0.21 degrees (p95 0.66 -> 0.71), median relative range error 13 -> 16 % (p95 27 -> 38 %)."""
 
 
 @dataclass
