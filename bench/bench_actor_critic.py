@@ -115,7 +115,7 @@ def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     model.learn(total_timesteps=budget)
     wall = time.perf_counter() - t0
     res = run_policy(env, lambda o: model.predict(o, deterministic=True)[0], lambda s: None,
-                     seeds)
+                     seeds[:args.ppo_episodes])
     env.close()
     return {"ppo": res, "env_steps": budget, "train_wall_s": round(wall, 1),
             "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
@@ -262,6 +262,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--ppo-steps", type=int, default=None,
                     help="PPO env steps (default: the checkpoint's training steps)")
+    ap.add_argument("--ppo-episodes", type=int, default=100,
+                    help="held-out episodes for PPO (the first of --seed ..)")
     ap.add_argument("--curve-episodes", type=int, default=None)
     ap.add_argument("--out", default=str(ROOT / "bench_out" / "actor_critic"))
     args = ap.parse_args(argv)

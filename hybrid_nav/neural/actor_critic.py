@@ -54,7 +54,7 @@ class ActorCriticConfig:
     """Hyper-parameters of :class:`PlaceCellActorCritic` (defaults = the shipped checkpoint)."""
 
     # --- training schedule (read by hybrid_nav.neural.train) ---
-    episodes: int = 400
+    episodes: int = 200
     """Training episodes of the default ``hybrid-nav train actor_critic --task approach``."""
     eval_every: int = 50
     eval_episodes: int = 20

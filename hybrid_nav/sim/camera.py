@@ -23,7 +23,7 @@ from hybrid_nav.sim.robot import Robot
 _TILT = 1e-3
 _NEAR, _FAR = 0.05, 25.0
 
-OMNI_FACE_WIDTH = 44
+OMNI_FACE_WIDTH = 48
 """Pixels across each of the panorama's four 90-degree faces: the one rendering setting shared
 by the tasks and the tree (both build their omni camera through ``NavSensors``), so a policy sees
 the same images in training and in the tree. 44 px (2 degrees a pixel at a face's centre, for

@@ -49,6 +49,7 @@ class Robot:
     def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY) -> None:
         self.client = client
         self.geometry = geometry
+        self._ray_edges: np.ndarray | None = None  # ray start offsets, fixed by the base shape
         self.urdf_path = robot_urdf_path(geometry)
         self.body = p.loadURDF(
             self.urdf_path, basePosition=[0, 0, 0], useFixedBase=True,
@@ -137,16 +138,16 @@ class Robot:
         x, y, yaw = self.pose()
         g = self.geometry
         z = g.ground_clearance + g.base_height * 0.5
-        starts, ends = [], []
-        r0 = 0.5 * min(g.base_length, g.base_width) - 0.01
-        for b in np.radians(self.RAY_BEARINGS_DEG):
-            a = yaw + b
-            d = np.array([math.cos(a), math.sin(a), 0.0])
-            # start just inside the base outline along the ray
-            s = np.array([x, y, z]) + d * self._edge_distance(b, r0)
-            starts.append(s.tolist())
-            ends.append((s + d * self.RAY_RANGE).tolist())
-        hits = p.rayTestBatch(starts, ends, physicsClientId=self.client)
+        if self._ray_edges is None:
+            r0 = 0.5 * min(g.base_length, g.base_width) - 0.01
+            self._ray_edges = np.array([self._edge_distance(b, r0)
+                                        for b in np.radians(self.RAY_BEARINGS_DEG)])
+        a = yaw + np.radians(self.RAY_BEARINGS_DEG)
+        d = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
+        # start just inside the base outline along the ray
+        starts = np.array([x, y, z]) + d * self._ray_edges[:, None]
+        ends = starts + d * self.RAY_RANGE
+        hits = p.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self.client)
         dist = np.array([h[2] * self.RAY_RANGE if h[0] >= 0 else self.RAY_RANGE for h in hits])
         return RangeReading(self.RAY_BEARINGS_DEG.copy(), dist, self.RAY_RANGE)
 
