@@ -138,7 +138,7 @@ def part_curves(args: argparse.Namespace, out: Path) -> dict[str, Any]:
         t0 = time.perf_counter()
         ep = 0
         pending = list(SNAPSHOTS) if guidance else []
-        while ep < episodes or (pending and ep < 3 * episodes):
+        while ep < episodes or (pending and ep < 10 * episodes):  # on to 50 x 500 samples
             if pending and pending[0] == 0:
                 maps[pending.pop(0)] = learner.critic_map(xs, ys)
             # snapshots at exact sample counts: step the episode by hand

@@ -9,16 +9,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hybrid_nav.errors import UsageError
+
+TRAINING_WORLD_SEEDS = 100_000
+"""``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
+range no benchmark reports on (benchmarks tune on sampler seeds 0-999 and report on 1000+ below
+this)."""
 
 
 def training_worlds(n: int, seed: int) -> list[Any]:
-    """``n`` seeded sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`)."""
-    from hybrid_nav.sim.sampling import sample_worlds
+    """``n`` sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`), from their own range."""
+    from hybrid_nav.sim.sampling import sample_scenarios, to_scenario
 
-    return sample_worlds(n, np.random.default_rng(np.random.SeedSequence([seed, 3])))
+    return [to_scenario(d).world
+            for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))]
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -50,7 +54,39 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_learners(args: argparse.Namespace) -> int:
+    """List the learners: tasks, whether a checkpoint ships, the controllers they provide."""
+    from hybrid_nav.controllers.base import available
+    from hybrid_nav.errors import CheckpointError
+    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.neural.controller import learner_summary, learner_tasks
+
+    if not LEARNERS:
+        print("no learners registered (hybrid_nav.neural.base.LEARNERS)")
+    for name in sorted(LEARNERS):
+        tasks = learner_tasks(name)
+        print(f"{name}  [{', '.join(tasks)}]  {learner_summary(name)}")
+        for task in tasks:
+            try:
+                path = shipped_checkpoint(name, task)
+                m = load_checkpoint(path).metrics
+                ev = (m.get("eval") or {}).get("success")
+                shown = f"{ev:.0%} held-out success" if isinstance(ev, float) else "no eval"
+                print(f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
+                      f"episodes, {shown})")
+            except CheckpointError:
+                print(f"    {task}: no shipped checkpoint")
+    print("controllers: " + "; ".join(
+        f"{phase}: {', '.join(n for p, n in available(phase))}"
+        for phase in ("approach", "dock", "grasp")))
+    return 0
+
+
 def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
+    p.set_defaults(func=_cmd_learners)
+
     p = sub.add_parser("train", help="train a learner on a phase task",
                        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
                        "eval.jsonl, learning_curve.png and config.yaml into --out.")
