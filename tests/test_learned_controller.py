@@ -37,12 +37,13 @@ if not ENTRIES:
     pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
 
 
-def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0, **meta) -> Path:
-    """A checkpoint of the learner as built (its own initial weights and config)."""
+def fresh_checkpoint(path: Path, name: str, for_phase: str, seed: int = 0, **meta) -> Path:
+    """A checkpoint of the learner as built (its own initial weights and config); ``meta``
+    overrides its metadata (e.g. ``phase``)."""
     cls = learner_class(name)
-    spec = phase_spec(phase)
+    spec = phase_spec(for_phase)
     learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
-    fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | meta
+    fields = {"learner": name, "phase": for_phase, "obs_layout": list(spec.obs_layout)} | meta
     save_checkpoint(path, Checkpoint(weights=learner.state_dict(),
                                      config=config_to_dict(learner.config), seed=seed,
                                      extra={"learner": learner.extra_state()}, **fields))

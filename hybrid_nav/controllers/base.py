@@ -236,7 +236,14 @@ def make_controller(phase: str, name: str, **params: Any) -> Controller:
     (ValueError names the choices or the bad parameter)."""
     entry = controller_entry(phase, name)
     cls = entry.load()
-    validated = (check_choice(phase, name, params) if params else None) or cls.Params()
+    try:
+        validated = (check_choice(phase, name, params) if params else None) or cls.Params()
+    except ChoiceError as exc:
+        if exc.checkpoint:  # a bad checkpoint file is a CheckpointError, as loading one is
+            from hybrid_nav.errors import CheckpointError
+
+            raise CheckpointError(exc.msg) from None
+        raise
     ctrl = cls(**entry.kwargs, **validated.model_dump(exclude_unset=True))
     if not ctrl.name:
         ctrl.phase, ctrl.name = phase, name
