@@ -11,14 +11,16 @@ Parts (``--parts``, each also written to ``OUT/PART.json`` so they can run separ
     SB3 PPO (default hyper-parameters, ``MlpPolicy``) trained on Approach-v0 for as many env
     steps as the checkpoint's training took, then evaluated (deterministic) on the same
     held-out seeds.
-``curves``
-    Two training runs of the default config (seed ``--train-seed``), with and without the
-    guidance rules: ``learning_curves.png`` (training success and steps per episode, moving
-    averages) and, from the run with guidance, ``critic_maps.png``: the critic C(p) over the
-    perceived landmark position after 0, 1, 500 and 50 x 500 learning samples (the lecture's
-    "Training of the critic" slides).
+``curves_guidance``, ``curves_no_guidance``
+    Training runs of the default config (seed ``--train-seed``, ``--curve-episodes``), with
+    and without the guidance rules; the run with guidance goes on until 50 x 500 samples.
+``plot``
+    From those: ``learning_curves.png`` (training success and steps per episode, moving
+    averages) and ``critic_maps.png``: the critic C(p) over the perceived landmark position
+    after 0, 1, 500 and 50 x 500 learning samples (the lecture's "Training of the critic"
+    slides).
 
-    python bench/bench_actor_critic.py --parts eval ppo curves --out bench_out/actor_critic
+    python bench/bench_actor_critic.py --out bench_out/actor_critic   # all parts, in turn
 """
 
 from __future__ import annotations
@@ -121,43 +123,60 @@ def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
             "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
 
 
-def part_curves(args: argparse.Namespace, out: Path) -> dict[str, Any]:
-    cfg_on = ActorCriticConfig()
-    episodes = int(args.curve_episodes or cfg_on.episodes)
-    runs: dict[str, Any] = {}
+def _map_grid() -> tuple[np.ndarray, np.ndarray]:
+    ext = ActorCriticConfig().extent_m
+    return np.linspace(-ext, ext, 97), np.linspace(-ext, ext, 97)
+
+
+def part_curve_run(args: argparse.Namespace, guidance: bool) -> dict[str, Any]:
+    """One training run of the default config (with or without guidance), episode by episode
+    as ``hybrid-nav train`` runs it; with guidance, on until 50 x 500 samples for the maps."""
+    episodes = int(args.curve_episodes or ActorCriticConfig().episodes)
+    xs, ys = _map_grid()
     maps: dict[int, np.ndarray] = {}
-    xs = np.linspace(-cfg_on.extent_m, cfg_on.extent_m, 97)
-    ys = np.linspace(-cfg_on.extent_m, cfg_on.extent_m, 97)
     env = make_env("approach")
-    layout = obs_layout_of(env)
-    for name, guidance in (("guidance", True), ("no_guidance", False)):
-        cfg = ActorCriticConfig(guidance=guidance)
-        learner = PlaceCellActorCritic(
-            cfg, layout, np.random.default_rng(np.random.SeedSequence([args.train_seed, 7])))
-        rows = []
-        t0 = time.perf_counter()
-        ep = 0
-        pending = list(SNAPSHOTS) if guidance else []
-        while ep < episodes or (pending and ep < 10 * episodes):  # on to 50 x 500 samples
-            if pending and pending[0] == 0:
-                maps[pending.pop(0)] = learner.critic_map(xs, ys)
-            # snapshots at exact sample counts: step the episode by hand
-            stats = _episode_with_snapshots(learner, env, episode_seed(args.train_seed, ep),
-                                            pending, maps, xs, ys)
-            rows.append({"episode": ep, "steps": stats.steps, "success": stats.success,
-                         "samples": learner.samples})
-            ep += 1
-        runs[name] = {"episodes": ep, "wall_s": round(time.perf_counter() - t0, 1),
-                      "samples": learner.samples, "env_steps": sum(r["steps"] for r in rows),
-                      "success_last_100": round(float(np.mean([r["success"]
-                                                               for r in rows[-100:]])), 3),
-                      "first_episode_90pct_of_25": _first_window(rows, 25, 0.9),
-                      "rows": rows}
+    learner = PlaceCellActorCritic(
+        ActorCriticConfig(guidance=guidance), obs_layout_of(env),
+        np.random.default_rng(np.random.SeedSequence([args.train_seed, 7])))
+    rows = []
+    t0 = time.perf_counter()
+    ep = 0
+    pending = list(SNAPSHOTS) if guidance else []
+    while ep < episodes or (pending and ep < 10 * episodes):  # on to 50 x 500 samples
+        if pending and pending[0] == 0:
+            maps[pending.pop(0)] = learner.critic_map(xs, ys)
+        # snapshots at exact sample counts: step the episode by hand
+        stats = _episode_with_snapshots(learner, env, episode_seed(args.train_seed, ep),
+                                        pending, maps, xs, ys)
+        rows.append({"episode": ep, "steps": stats.steps, "success": stats.success,
+                     "samples": learner.samples})
+        ep += 1
     env.close()
+    return {"guidance": guidance, "episodes": ep, "wall_s": round(time.perf_counter() - t0, 1),
+            "samples": learner.samples, "env_steps": sum(r["steps"] for r in rows),
+            "success_first_100": round(float(np.mean([r["success"] for r in rows[:100]])), 3),
+            "success_last_25": round(float(np.mean([r["success"] for r in rows[-25:]])), 3),
+            "first_episode_90pct_of_25": _first_window(rows, 25, 0.9),
+            "rows": rows, "maps": {str(k): m.round(5).tolist() for k, m in maps.items()}}
+
+
+def part_plot(out: Path) -> dict[str, Any]:
+    runs = {}
+    for name in ("guidance", "no_guidance"):
+        f = out / f"curves_{name}.json"
+        if f.exists():
+            runs[name] = json.loads(f.read_text())
+    if not runs:
+        return {"error": "no curves_*.json yet"}
+    xs, ys = _map_grid()
     _plot_curves(runs, out / "learning_curves.png")
-    _plot_maps(maps, xs, ys, out / "critic_maps.png")
-    return {name: {k: v for k, v in r.items() if k != "rows"} for name, r in runs.items()} | {
-        "critic_map_samples": sorted(maps), "pngs": ["learning_curves.png", "critic_maps.png"]}
+    pngs = ["learning_curves.png"]
+    if "guidance" in runs and runs["guidance"]["maps"]:
+        maps = {int(k): np.array(v) for k, v in runs["guidance"]["maps"].items()}
+        _plot_maps(maps, xs, ys, out / "critic_maps.png")
+        pngs.append("critic_maps.png")
+    return {"pngs": pngs, "critic_map_samples": sorted(int(k) for k in
+                                                       runs.get("guidance", {}).get("maps", {}))}
 
 
 def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
@@ -253,8 +272,9 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--parts", nargs="+", default=["eval", "ppo", "curves"],
-                    choices=["eval", "ppo", "curves"])
+    ap.add_argument("--parts", nargs="+",
+                    default=["eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"],
+                    choices=["eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"])
     ap.add_argument("--checkpoint", default=str(SHIPPED))
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=20000,
@@ -272,16 +292,19 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(args.seed, args.seed + args.episodes))
     for part in args.parts:
         fn = {"eval": lambda: part_eval(args, seeds), "ppo": lambda: part_ppo(args, seeds),
-              "curves": lambda: part_curves(args, out)}[part]
+              "curves_guidance": lambda: part_curve_run(args, True),
+              "curves_no_guidance": lambda: part_curve_run(args, False),
+              "plot": lambda: part_plot(out)}[part]
         res = {"part": part, "load_avg_1min": round(os.getloadavg()[0], 2), **fn(),
                "load_avg_1min_end": round(os.getloadavg()[0], 2)}
-        atomic_write_text(out / f"{part}.json", json.dumps(res, indent=1))
+        atomic_write_text(out / f"{part}.json", json.dumps(res))
     result: dict[str, Any] = {"bench": "actor_critic", "held_out_seeds": [seeds[0], seeds[-1]],
                               "cpus": os.cpu_count(), "targets": TARGETS}
-    for part in ("eval", "ppo", "curves"):
+    for part in ("eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"):
         f = out / f"{part}.json"
         if f.exists():
-            result[part] = json.loads(f.read_text())
+            doc = json.loads(f.read_text())
+            result[part] = {k: v for k, v in doc.items() if k not in ("rows", "maps")}
     print(json.dumps(result))
     return 0
 
