@@ -2,8 +2,8 @@
 
 Parts (``--parts``, each also written to ``OUT/PART.json`` so they can run separately):
 
-``eval``
-    The shipped checkpoint (greedy, no learning) and the scripted controller on ``--episodes``
+``scripted``, ``eval``
+    The scripted controller and the shipped checkpoint (greedy, no learning) on ``--episodes``
     held-out seeds ``--seed .. --seed + episodes - 1`` of Approach-v0 (the lecture world):
     success, mean steps (all episodes and successful ones); the training wall time and env
     steps stored in the checkpoint.
@@ -89,11 +89,10 @@ def part_eval(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     ours = run_policy(env, lambda o: learner.act(o, explore=False), lambda s: learner.reset(),
                       seeds)
     ours["eval_wall_s"] = round(time.perf_counter() - t0, 1)
-    scripted = make_controller("approach", "scripted")
-    ref = run_policy(env, scripted.act,
-                     lambda s: scripted.reset(ControlContext(np.random.default_rng(s),
-                                                             env.world)), seeds)
     env.close()
+    done = Path(args.out) / "scripted.json"
+    ref = (json.loads(done.read_text())["scripted"] if done.exists()
+           else part_scripted(args, seeds)["scripted"])
     ratio = (ours["mean_steps_successful"] / ref["mean_steps_successful"]
              if ours["mean_steps_successful"] and ref["mean_steps_successful"] else None)
     m = ck.metrics
@@ -102,6 +101,17 @@ def part_eval(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
             "training": {"episodes": m.get("episodes"), "env_steps": m.get("steps"),
                          "wall_s": m.get("wall_s"), "seed": ck.seed,
                          "last_eval": m.get("eval")}}
+
+
+def part_scripted(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
+    """The scripted controller on the held-out seeds (``eval`` reuses it when present)."""
+    env = make_env("approach")
+    scripted = make_controller("approach", "scripted")
+    ref = run_policy(env, scripted.act,
+                     lambda s: scripted.reset(ControlContext(np.random.default_rng(s),
+                                                             env.world)), seeds)
+    env.close()
+    return {"scripted": ref}
 
 
 def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
@@ -273,8 +283,10 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--parts", nargs="+",
-                    default=["eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"],
-                    choices=["eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"])
+                    default=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance",
+                             "plot"],
+                    choices=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance",
+                             "plot"])
     ap.add_argument("--checkpoint", default=str(SHIPPED))
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=20000,
@@ -292,6 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(args.seed, args.seed + args.episodes))
     for part in args.parts:
         fn = {"eval": lambda: part_eval(args, seeds), "ppo": lambda: part_ppo(args, seeds),
+              "scripted": lambda: part_scripted(args, seeds),
               "curves_guidance": lambda: part_curve_run(args, True),
               "curves_no_guidance": lambda: part_curve_run(args, False),
               "plot": lambda: part_plot(out)}[part]
@@ -300,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_text(out / f"{part}.json", json.dumps(res))
     result: dict[str, Any] = {"bench": "actor_critic", "held_out_seeds": [seeds[0], seeds[-1]],
                               "cpus": os.cpu_count(), "targets": TARGETS}
-    for part in ("eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"):
+    for part in ("scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"):
         f = out / f"{part}.json"
         if f.exists():
             doc = json.loads(f.read_text())
