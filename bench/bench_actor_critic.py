@@ -161,7 +161,16 @@ def part_curve_run(args: argparse.Namespace, guidance: bool) -> dict[str, Any]:
         rows.append({"episode": ep, "steps": stats.steps, "success": stats.success,
                      "samples": learner.samples})
         ep += 1
+        if ep % 10 == 0:  # a partial record, so a run cut short still plots
+            atomic_write_text(Path(args.out) / f"curves_{'guidance' if guidance else 'no_guidance'}"
+                              f".json", json.dumps(_curve_doc(guidance, ep, t0, learner, rows,
+                                                              maps)))
     env.close()
+    return _curve_doc(guidance, ep, t0, learner, rows, maps)
+
+
+def _curve_doc(guidance: bool, ep: int, t0: float, learner: PlaceCellActorCritic,
+               rows: list[dict[str, Any]], maps: dict[int, np.ndarray]) -> dict[str, Any]:
     return {"guidance": guidance, "episodes": ep, "wall_s": round(time.perf_counter() - t0, 1),
             "samples": learner.samples, "env_steps": sum(r["steps"] for r in rows),
             "success_first_100": round(float(np.mean([r["success"] for r in rows[:100]])), 3),

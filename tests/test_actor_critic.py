@@ -81,7 +81,8 @@ def test_td_error_and_updates_on_a_hand_computed_example():
 
 
 def test_observe_learns_the_critic_from_delta_and_the_actor_from_guidance():
-    ac = small(guidance_kappa=0.1, goal_range_m=0.0, guidance_target="range")
+    ac = small(guidance_kappa=0.1, goal_range_m=0.0, guidance_target="range",
+               guidance_motion="perceived")
     ac.reset()
     o1, o2 = obs_at(0.5, 0.0), obs_at(0.3, 0.0)  # the landmark got nearer
     a = ac.act(o1)
@@ -113,6 +114,23 @@ def test_observe_learns_the_critic_from_delta_and_the_actor_from_guidance():
     assert logs["td_error"] == pytest.approx(1.0)
     assert ac.w == pytest.approx(ac.config.critic_lr * f)
     assert ac.z[j] == pytest.approx(ac.config.actor_lr * f)
+
+
+def test_guidance_judges_the_move_by_odometry():
+    """By default "moved closer" is the robot's own motion applied to the landmark perceived
+    before it: a jittery next range estimate does not flip the sign."""
+    ac = small(guidance_kappa=0.1, goal_range_m=1.0)
+    far = obs_at(5.0, 0.0)
+    jitter = obs_at(5.6, 0.0)  # the range estimate jumped 0.6 m further away
+    for action, sign in ((0, 1.0), (4, -1.0)):  # ahead: closer; back: farther
+        ac.reset()
+        ac.z[:] = 0.0
+        ac.z[action, :] = 5.0  # greedy picks it
+        f = ac.place_cells(np.array([5.0, 0.0]))
+        a = ac.act(far, explore=False)
+        assert ac._step[2] == action
+        ac.observe(Transition(far, a, 0.0, jitter, False, False, {}))
+        assert ac.z[action] == pytest.approx(5.0 + sign * ac.config.actor_lr * 0.1 * f)
 
 
 def test_guidance_towards_the_goal_state():
@@ -165,6 +183,8 @@ def test_bad_config_values():
         small(guidance_mode="sometimes")
     with pytest.raises(ConfigError):
         small(guidance_target="nowhere")
+    with pytest.raises(ConfigError):
+        small(guidance_motion="telepathy")
 
 
 def test_checkpoint_round_trip(tmp_path: Path):

@@ -15,7 +15,7 @@ Read top to bottom:
    ``dw_i = alpha_c delta f_i(p)``, actor ``dz_ji = alpha_a delta f_i(p) g_j`` with
    ``g_j = 1`` for the action taken; the guidance rules (slide "Guided Actor-Critic") replace
    ``delta`` in the actor's update when no reward came: +kappa when the robot moved closer to
-   the goal state, -kappa otherwise.
+   the goal state, -kappa otherwise ("moved" by its own odometry, applied to the perceived p).
 6. The hybrid arbitration (lecture, section 0 of the spec): the learned actor drives only while
    the way is clear. Near obstacles (short frontal range rays, or the bumper) a reactive,
    symbolic avoid layer takes over, as the lecture's "wander and avoid obstacles" does; with
@@ -54,7 +54,7 @@ class ActorCriticConfig:
     """Hyper-parameters of :class:`PlaceCellActorCritic` (defaults = the shipped checkpoint)."""
 
     # --- training schedule (read by hybrid_nav.neural.train) ---
-    episodes: int = 200
+    episodes: int = 150
     """Training episodes of the default ``hybrid-nav train actor_critic --task approach``."""
     eval_every: int = 50
     eval_episodes: int = 20
@@ -96,9 +96,16 @@ class ActorCriticConfig:
     faces)."""
     goal_range_m: float = 1.0
     """[D] The goal state's perceived landmark range (inside the task's 1.4 m docking zone)."""
+    guidance_motion: str = "odometry"
+    """[U]/[D] How "moved" is judged: ``odometry``: the robot's own movement this step (dead
+    reckoning of its command) applied to the landmark position perceived before it, i.e.
+    where the landmark now is by the robot's own account; ``perceived``: the next perceived
+    position. The range estimate (from the landmark's apparent size) jitters by +-15 % (about
+    0.8 m at 5 m, ten times a step's 8 cm), so with ``perceived`` the sign of "closer" is
+    noise far from the table and the actor learns arbitrary directions there."""
     guidance_deadband_m: float = 0.005
-    """[D] Changes of the guidance distance smaller than this give no guidance (the range
-    estimate from the landmark's apparent size jitters by about this much)."""
+    """[D] Changes of the guidance distance smaller than this give no guidance (turning on the
+    spot moves the landmark by about this much at close range)."""
 
     # --- actions: 8 directions -> [v, omega] (spec A.2 [D]) ---
     turn_gain: float = 1.0
@@ -133,6 +140,19 @@ class ActorCriticConfig:
     """The task's control period (s), for dead reckoning."""
 
 
+def _moved(p: np.ndarray, before: tuple[float, float, float],
+           after: tuple[float, float, float]) -> np.ndarray:
+    """A landmark seen at ``p`` (camera frame) from camera pose ``before`` (odometry frame), as
+    seen from camera pose ``after``."""
+    bx, by, byaw = before
+    ax, ay, ayaw = after
+    lx = bx + math.cos(byaw) * p[0] - math.sin(byaw) * p[1]
+    ly = by + math.sin(byaw) * p[0] + math.cos(byaw) * p[1]
+    dx, dy = lx - ax, ly - ay
+    return np.array([math.cos(ayaw) * dx + math.sin(ayaw) * dy,
+                     -math.sin(ayaw) * dx + math.cos(ayaw) * dy])
+
+
 class PlaceCellActorCritic(Learner):
     """Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."""
 
@@ -147,6 +167,10 @@ class PlaceCellActorCritic(Learner):
         if c.guidance_mode not in ("replace", "add"):
             from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
+        if c.guidance_motion not in ("odometry", "perceived"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
+                              f"{c.guidance_motion!r}")
         if c.guidance_target not in ("goal_state", "range"):
             from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_target: expected goal_state or range, got "
@@ -344,15 +368,19 @@ class PlaceCellActorCritic(Learner):
         mode, p, j = self._step
         goal = bool(t.terminated and t.info.get("is_success", False))
         reward = 1.0 if goal else 0.0  # R_t = 1 at the goal location [S]
+        before = self._camera()
         p_next = self._perceive(np.asarray(t.next_obs, dtype=np.float32), keep=True)
         if mode != "actor" or p is None or (p_next is None and not t.terminated):
             return {}
+        p_moved = p_next
+        if self.config.guidance_motion == "odometry":  # p carried by the robot's own motion
+            p_moved = _moved(p, before, self._camera())
         f = self.place_cells(p)
         f_next = None if t.terminated else self.place_cells(p_next)
         delta = self.td_error(reward, f, f_next)
         delta_actor = delta
-        if self.config.guidance and reward == 0.0 and p_next is not None:
-            g = self.guidance_signal(p, p_next)
+        if self.config.guidance and reward == 0.0 and p_moved is not None:
+            g = self.guidance_signal(p, p_moved)
             delta_actor = g if self.config.guidance_mode == "replace" else delta + g
         self.update(f, j, delta, delta_actor)
         self.samples += 1
