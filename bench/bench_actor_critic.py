@@ -179,23 +179,41 @@ def _curve_doc(guidance: bool, ep: int, t0: float, learner: PlaceCellActorCritic
             "rows": rows, "maps": {str(k): m.round(5).tolist() for k, m in maps.items()}}
 
 
-def part_plot(out: Path) -> dict[str, Any]:
-    runs = {}
+def part_plot(args: argparse.Namespace, out: Path) -> dict[str, Any]:
+    """The PNGs from the curve runs; ``--guidance-metrics`` (a ``hybrid-nav train`` run's
+    metrics.jsonl, default config) stands in for the run with guidance, and ``--map-checkpoint``
+    adds the critic of a checkpoint (e.g. that run continued to 50 x 500 samples)."""
+    runs: dict[str, Any] = {}
     for name in ("guidance", "no_guidance"):
         f = out / f"curves_{name}.json"
         if f.exists():
             runs[name] = json.loads(f.read_text())
+    maps = {int(k): np.array(v) for k, v in runs.get("guidance", {}).get("maps", {}).items()}
+    if args.guidance_metrics:
+        rows = [json.loads(line) for line in Path(args.guidance_metrics).read_text().splitlines()
+                if line.strip()]
+        runs["guidance"] = {"rows": rows, "source": str(args.guidance_metrics)}
     if not runs:
         return {"error": "no curves_*.json yet"}
     xs, ys = _map_grid()
+    if args.map_checkpoint:
+        learner, ck = load_learner(Path(args.map_checkpoint))
+        maps[int(ck.extra["learner"]["samples"])] = learner.critic_map(xs, ys)
     _plot_curves(runs, out / "learning_curves.png")
     pngs = ["learning_curves.png"]
-    if "guidance" in runs and runs["guidance"]["maps"]:
-        maps = {int(k): np.array(v) for k, v in runs["guidance"]["maps"].items()}
+    if maps:
         _plot_maps(maps, xs, ys, out / "critic_maps.png")
         pngs.append("critic_maps.png")
-    return {"pngs": pngs, "critic_map_samples": sorted(int(k) for k in
-                                                       runs.get("guidance", {}).get("maps", {}))}
+    summary = {name: {"episodes": len(r["rows"]),
+                      "success_first_25": round(float(np.mean([x["success"]
+                                                               for x in r["rows"][:25]])), 3),
+                      "success_last_25": round(float(np.mean([x["success"]
+                                                              for x in r["rows"][-25:]])), 3),
+                      "mean_steps_last_25": round(float(np.mean([x["steps"]
+                                                                 for x in r["rows"][-25:]])), 1),
+                      "first_episode_90pct_of_25": _first_window(r["rows"], 25, 0.9)}
+               for name, r in runs.items()}
+    return {"pngs": pngs, "critic_map_samples": sorted(maps), "curves": summary}
 
 
 def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
@@ -239,7 +257,7 @@ def _save(fig: Any, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _plot_curves(runs: dict[str, Any], path: Path, k: int = 25) -> None:
+def _plot_curves(runs: dict[str, Any], path: Path, window: int = 10) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -249,16 +267,17 @@ def _plot_curves(runs: dict[str, Any], path: Path, k: int = 25) -> None:
     for i, (name, run) in enumerate(runs.items()):
         rows = run["rows"]
         eps = np.arange(1, len(rows) + 1)
+        k = max(1, min(window, len(rows)))
         kern = np.ones(k) / k
         suc = np.array([r["success"] for r in rows], dtype=float)
         st = np.array([r["steps"] for r in rows], dtype=float)
         label = name.replace("_", " ")
         ax1.plot(eps[k - 1:], np.convolve(suc, kern, "valid"), color=f"C{i}", label=label)
         ax2.plot(eps[k - 1:], np.convolve(st, kern, "valid"), color=f"C{i}", label=label)
-    ax1.set_ylabel(f"success (mean of {k})")
+    ax1.set_ylabel(f"success (mean of {window})")
     ax1.set_ylim(-0.05, 1.05)
     ax1.legend(loc="lower right", fontsize=8)
-    ax2.set_ylabel(f"steps / episode (mean of {k})")
+    ax2.set_ylabel(f"steps / episode (mean of {window})")
     ax2.set_xlabel("training episode")
     ax1.set_title("actor_critic on Approach-v0: with and without the guidance rules")
     fig.tight_layout()
@@ -280,8 +299,9 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
                        cmap="viridis", vmin=min(0.0, min(float(m.min()) for m in maps.values())),
                        vmax=vmax)
         title = {0: "0 samples", 1: "1 sample", 500: "1 epoch of 500 samples",
-                 25000: "50 epochs of 500 samples"}.get(key, f"{key} samples")
-        ax.set_title(f"critic after {title}", fontsize=9)
+                 25000: "50 epochs of 500 samples"}.get(key, f"{key} samples"
+                                                        f" ({key / 500:.0f} epochs)")
+        ax.set_title(f"critic after\n{title}", fontsize=9)
         ax.set_xlabel("landmark ahead x (m)")
         ax.plot([0], [0], "w^", ms=6)
     axes[0].set_ylabel("landmark left y (m)")
@@ -306,6 +326,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ppo-episodes", type=int, default=100,
                     help="held-out episodes for PPO (the first of --seed ..)")
     ap.add_argument("--curve-episodes", type=int, default=None)
+    ap.add_argument("--guidance-metrics", default=None,
+                    help="plot: metrics.jsonl of a default training run as the guided curve")
+    ap.add_argument("--map-checkpoint", default=None,
+                    help="plot: also map the critic of this checkpoint")
     ap.add_argument("--out", default=str(ROOT / "bench_out" / "actor_critic"))
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -316,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
               "scripted": lambda: part_scripted(args, seeds),
               "curves_guidance": lambda: part_curve_run(args, True),
               "curves_no_guidance": lambda: part_curve_run(args, False),
-              "plot": lambda: part_plot(out)}[part]
+              "plot": lambda: part_plot(args, out)}[part]
         res = {"part": part, "load_avg_1min": round(os.getloadavg()[0], 2), **fn(),
                "load_avg_1min_end": round(os.getloadavg()[0], 2)}
         atomic_write_text(out / f"{part}.json", json.dumps(res))
