@@ -19,12 +19,16 @@ Read top to bottom:
 6. The hybrid arbitration (lecture, section 0 of the spec): the learned actor drives only while
    the way is clear. Near obstacles (short frontal range rays, or the bumper) a reactive,
    symbolic avoid layer takes over, as the lecture's "wander and avoid obstacles" does; with
-   the landmark lost for longer than the dead-reckoning memory, a symbolic search turns on the
-   spot. Steps taken by those layers are *not* learned from: the actor did not choose them
-   (``g_j`` is undefined), and the critic is kept to the actor's own policy.
+   the landmark lost for longer than the dead-reckoning memory (1 s), a symbolic search goes
+   round, by dead reckoning, to the side it was seen from (the landmark's hood hides it from
+   the sides), and turns on the spot when it gives up. Steps taken by those layers are *not*
+   learned from: the actor did not choose them (``g_j`` is undefined), and the critic is kept
+   to the actor's own policy. In the tree, wander takes over when the landmark is not in sight
+   and may hand the wheel back while :attr:`PlaceCellActorCritic.searching`.
 
-Reward: the seed's ``R_t = 1`` at the goal (the task's success, which terminates), else 0; the
-task's shaped reward is not used (it is computed from ground truth).
+Reward: the seed's ``R_t = 1`` at the goal, else 0: the task's success (which terminates) in
+training, the sensed goal (``PhaseSpec``) when learning online in the tree; the task's shaped
+reward is not used (it is computed from ground truth).
 """
 
 from __future__ import annotations
