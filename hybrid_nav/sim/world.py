@@ -1,22 +1,27 @@
 """One PyBullet world built from a scenario's ``world:`` part.
 
 A walled arena (origin at the centre), a solid table carrying the coloured landmark and a can
-(radius 3 cm, height 12 cm), box obstacles, coloured distractors, decoys (table-grey blocks,
-lower than the table: false-positive docking stations) and the robot. Headless by
-default (``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock.
+(radius 3 cm, height 12 cm), box obstacles, coloured distractors (boxes, upright cylinders or
+spheres), decoys (table-grey blocks, lower than the table: false-positive docking stations,
+optionally carrying a look-alike plate in a hood) and the robot. Headless by default
+(``p.DIRECT``); ``gui=True`` opens a window. The world owns the simulation clock, and the
+physical side of the faults (``hybrid_nav.sim.faults``): a push on the base, the occluding
+panel.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as p
 
 from hybrid_nav.perception.colours import resolve_colour
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sim.sensors import SensorNoise
 
 CAN_RADIUS = 0.03
 CAN_HEIGHT = 0.12
@@ -26,6 +31,7 @@ WALL_RGBA = (0.78, 0.78, 0.76, 1.0)
 TABLE_RGBA = (0.52, 0.48, 0.45, 1.0)
 OBSTACLE_RGBA = (0.35, 0.35, 0.38, 1.0)
 CAN_RGBA = (0.85, 0.85, 0.88, 1.0)
+CLUTTER_RGBA = (0.25, 0.45, 0.75, 1.0)
 
 
 @dataclass
@@ -74,6 +80,7 @@ class Bodies:
     can: int = -1
     obstacles: list[int] = field(default_factory=list)
     distractors: list[int] = field(default_factory=list)
+    clutter: list[int] = field(default_factory=list)
     decoys: list[int] = field(default_factory=list)
     decoy_landmarks: list[int] = field(default_factory=list)
     """Look-alike plates on decoys (``decoys[].landmark``), in their own hoods."""
@@ -105,7 +112,10 @@ class World:
         self.table = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg),
                                 t.size[0], t.size[1], t.size[2])
         self._build_static()
-        self.robot = Robot(c)
+        rs = spec.robot
+        self.robot = Robot(c, replace(GEOMETRY, base=rs.base),
+                           SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
+                           np.random.default_rng(0))
         self.steps = 0
         self._push: tuple[np.ndarray, int] | None = None  # (world force, last step)
         offset = spec.can.offset
@@ -158,6 +168,11 @@ class World:
         for dis in s.distractors:
             rgb = resolve_colour(dis.colour)
             b.distractors.append(self._shape(dis.shape, dis.size, dis.position, (*rgb, 1.0)))
+        t = self.table
+        for item in s.clutter:  # objects on the table top, in the table frame
+            xy = t.to_world(-t.depth / 2 + item.offset[0], item.offset[1])
+            b.clutter.append(self._shape(item.shape, item.size, xy, CLUTTER_RGBA, z0=t.height,
+                                         yaw=t.yaw))
         c = self.client
         col = p.createCollisionShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT,
                                      physicsClientId=c)
@@ -168,10 +183,12 @@ class World:
                          rollingFriction=0.0005, physicsClientId=c)
 
     def _shape(self, shape: str, size: tuple[float, float, float], xy: tuple[float, float],
-               rgba: tuple[float, float, float, float]) -> int:
-        """A static box, upright cylinder or sphere standing on the floor at ``xy``."""
+               rgba: tuple[float, float, float, float], z0: float = 0.0,
+               yaw: float = 0.0) -> int:
+        """A static box, upright cylinder or sphere standing at height ``z0`` (the floor) at
+        ``xy``."""
         if shape == "box":
-            return self._box(size, (xy[0], xy[1], size[2] / 2), rgba)
+            return self._box(size, (xy[0], xy[1], z0 + size[2] / 2), rgba, yaw=yaw)
         c = self.client
         if shape == "cylinder":
             r, h = max(size[0], size[1]) / 2, size[2]
@@ -184,7 +201,7 @@ class World:
             col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=c)
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
             z = r
-        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z),
+        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z0 + z),
                                  physicsClientId=c)
 
     _PLATE = 0.02
@@ -234,7 +251,7 @@ class World:
     def static_bodies(self) -> list[int]:
         b = self.bodies
         return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors,
-                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods]
+                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods, *b.clutter]
 
     @property
     def decoy_frames(self) -> list[TableFrame]:
@@ -279,8 +296,15 @@ class World:
         return np.array(pos)
 
     def random_can_offset(self, rng: np.random.Generator) -> tuple[float, float]:
-        """A can placement within the arm's reach from the docked pose."""
-        return float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
+        """A can placement within the arm's reach from the docked pose, 2 cm clear of the
+        clutter on the table."""
+        for _ in range(200):
+            back, lat = float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
+            if all(abs(back - c.offset[0]) > c.footprint()[0] / 2 + CAN_RADIUS + 0.02
+                   or abs(lat - c.offset[1]) > c.footprint()[1] / 2 + CAN_RADIUS + 0.02
+                   for c in self.spec.clutter):
+                return back, lat
+        return back, lat
 
     def can_position(self) -> np.ndarray:
         pos, _ = p.getBasePositionAndOrientation(self.bodies.can, physicsClientId=self.client)
@@ -297,18 +321,23 @@ class World:
         return self.steps * self.dt
 
     def step(self, n: int = 1) -> None:
+        robot = self.robot
         for _ in range(n):
             if self._push is not None:
                 force, last = self._push
                 if self.steps >= last:
                     self._push = None
                 else:
-                    robot = self.robot
-                    at, _ = robot.link_pose(robot.base_link)
+                    at = robot.base_com()
                     p.applyExternalForce(robot.body, robot.base_link, force.tolist(),
                                          at.tolist(), p.WORLD_FRAME, physicsClientId=self.client)
             p.stepSimulation(physicsClientId=self.client)
+            robot.after_step(self.dt)  # encoders and wheel speed ramps tick with the physics
             self.steps += 1
+
+    def seed_sensors(self, rng: np.random.Generator) -> None:
+        """Draw the robot's sensor noise (and its wheel miscalibration) from ``rng``."""
+        self.robot.sensors.reseed(rng)
 
     def reset_clock(self) -> None:
         self.steps = 0
@@ -324,15 +353,17 @@ class World:
         return False
 
     def random_robot_pose(self, rng: np.random.Generator, clearance: float = 0.1,
-                          max_tries: int = 500) -> tuple[float, float, float]:
-        """A collision-free base pose, uniform over the arena (landmark not guaranteed visible)."""
+                          max_tries: int = 500, reset_odometry: bool = True,
+                          ) -> tuple[float, float, float]:
+        """A collision-free base pose, uniform over the arena (landmark not guaranteed visible).
+        ``reset_odometry=False``: the robot's odometry does not learn it was moved (kidnap)."""
         w, d = self.spec.arena.size
         r = self.robot.geometry.footprint_radius
         for _ in range(max_tries):
             x = float(rng.uniform(-w / 2 + r, w / 2 - r))
             y = float(rng.uniform(-d / 2 + r, d / 2 - r))
             yaw = float(rng.uniform(-math.pi, math.pi))
-            self.robot.reset_pose(x, y, yaw)
+            self.robot.reset_pose(x, y, yaw, reset_odometry=reset_odometry)
             if not self.robot_in_collision(clearance):
                 return x, y, yaw
         raise RuntimeError("could not find a collision-free robot pose: arena too cluttered")

@@ -38,6 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
+from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import (
@@ -53,15 +54,19 @@ CONTROL_HZ = 10.0
 
 
 def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> WorldSpec:
-    """The world of a scenario (path or object); the lecture scenario's world by default."""
+    """The world of a scenario (path or object); by default the lecture scenario's world on the
+    ``planar`` base (fast, no slip: for training; pass a scenario for its own base)."""
     if scenario is None:
         default = packaged_scenario("lecture")
-        return load_scenario(default).world if default is not None else WorldSpec()
+        world = (load_scenario(default, controllers=False).world if default is not None
+                 else WorldSpec())
+        world.robot.base = "planar"
+        return world
     if isinstance(scenario, WorldSpec):
         return scenario
     if isinstance(scenario, Scenario):
         return scenario.world
-    return load_scenario(scenario).world
+    return load_scenario(scenario, controllers=False).world
 
 
 def apply_base_action(robot: Robot, action: np.ndarray) -> None:
@@ -88,6 +93,18 @@ class _BaseNavEnv(gym.Env):
         self._substeps = int(round(1.0 / (CONTROL_HZ * self.world.dt)))
         self._steps = 0
         self._percept = None
+        self._snapshot: WorldSnapshot | None = None
+
+    def _restore_physics(self) -> None:
+        """Start every episode from the same physics state, contact caches included, so that a
+        seed reproduces its episode (the wheels' floor contacts would carry over otherwise)."""
+        if self._snapshot is None:
+            self._snapshot = WorldSnapshot(self.world)
+            return
+        try:
+            self._snapshot.restore()
+        except Exception:  # noqa: BLE001 - pybullet.error: a body was added since, take anew
+            self._snapshot = WorldSnapshot(self.world)
 
     def _advance(self, action: np.ndarray) -> None:
         apply_base_action(self.world.robot, action)
@@ -96,6 +113,12 @@ class _BaseNavEnv(gym.Env):
         self._percept = self.sensors.sense(forward=self.uses_forward_camera)
 
     uses_forward_camera = False
+
+    def _seed_sensors(self, seed: int | None) -> None:
+        """Sensor noise from its own stream of the episode seed (start poses unchanged)."""
+        self._restore_physics()
+        if seed is not None:
+            self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
 
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
@@ -126,6 +149,7 @@ class ApproachEnv(_BaseNavEnv):
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        self._seed_sensors(seed)
         rng = self.np_random
         w = self.world
         w.place_can()
@@ -190,6 +214,7 @@ class DockEnv(_BaseNavEnv):
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        self._seed_sensors(seed)
         w = self.world
         w.place_can()
         pose = (options or {}).get("pose")
@@ -213,7 +238,7 @@ class DockEnv(_BaseNavEnv):
 
     def _info(self) -> dict[str, Any]:
         along, lateral, yaw = docking_error(self.world)
-        touching = self.world.bodies.table in self._percept.bumper
+        touching = self.world.bodies.table in self.world.robot.bumper()  # truth, for the reward
         return {"is_success": bool(is_docked(self.world) and touching),
                 "distance_m": math.hypot(along, lateral), "heading_error_deg": math.degrees(yaw),
                 "touching": touching}
