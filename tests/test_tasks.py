@@ -127,7 +127,7 @@ def test_scripted_approach_recovers_a_lost_landmark(approach_env):
     """From the edge of the hood's view cone the landmark is lost on the way; dead reckoning
     takes the robot round to the front, where it is seen again and the approach succeeds."""
     controller = make_controller("approach", "scripted")
-    obs, info = approach_env.reset(seed=1070)
+    obs, info = approach_env.reset(seed=1017)
     controller.reset(context_for(controller, np.random.default_rng(0), approach_env.world))
     lost = 0
     for _ in range(approach_env.max_steps):

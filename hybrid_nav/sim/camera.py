@@ -23,16 +23,15 @@ from hybrid_nav.sim.robot import Robot
 _TILT = 1e-3
 _NEAR, _FAR = 0.05, 25.0
 
-OMNI_FACE_WIDTH = 52
+OMNI_FACE_WIDTH = 72
 """Pixels across each of the panorama's four 90-degree faces: the one rendering setting shared
 by the tasks and the tree (both build their omni camera through ``NavSensors``), so a policy sees
-the same images in training and in the tree. 52 px (1.7 degrees a pixel at a face's centre, for
-the 256x64 panorama) instead of 72 renders 1.9x fewer pixels (Approach-v0 158 -> 232 steps/s,
-``bench/bench_envs.py``). Its cost (``bench/bench_perception.py --seed 7 --samples 300
---face-width 72|52``, with sensor noise): precision 1.0 -> 1.0, recall 1.0 -> 0.96, median
-bearing error 0.08 -> 0.18 degrees (p95 0.66 -> 0.80), median relative range error 13 -> 16 %
-(p95 27 -> 33 %). Narrower faces fail the perception tests: 44 px puts a 2.8 degree error on
-the seam between two faces, 48 px misses the landmark in a distractor scene."""
+the same images in training and in the tree. Narrower faces render faster (Approach-v0 158 ->
+232 steps/s at 52 px, 245 at 48, ``bench/bench_envs.py --face-width``) but cost perception
+(``bench/bench_perception.py --face-width``; at 52 px recall 1.0 -> 0.96, median bearing error
+0.08 -> 0.18 degrees, median range error 13 -> 16 %) and fail tests: 44 px a 2.8 degree error on
+a face seam, 48 px a missed landmark among distractors, 52 px the plate-outline check
+(``tests/test_outline.py``). So 72 stays."""
 
 
 @dataclass
