@@ -2,6 +2,7 @@
 
     python bench/bench_envs.py --steps 600 --seed 0
     python bench/bench_envs.py --envs dock --accuracy 100   # also what low-res sensing costs
+    python bench/bench_envs.py --envs approach --face-width 52  # narrower omni faces
 
 ``steps_per_s`` is wall-clock; ``steps_per_cpu_s`` divides by this process's CPU time, the fairer
 figure on a shared machine (the wall figure falls when other jobs share the core).
@@ -21,11 +22,16 @@ import time
 
 import numpy as np
 
+from hybrid_nav.sim.camera import OmniCamera
 from hybrid_nav.tasks import make_env
 
 
-def throughput(task: str, steps: int, seed: int) -> dict[str, float]:
+def throughput(task: str, steps: int, seed: int,
+               face_width: int | None = None) -> dict[str, float]:
     env = make_env(task)
+    sensors = getattr(env, "sensors", None)
+    if face_width is not None and sensors is not None:  # the omni faces at another width
+        sensors.omni = OmniCamera(env.world.robot, sensors.omni.model, face_width)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     for _ in range(5):  # warm-up
@@ -88,10 +94,13 @@ def main() -> None:
     ap.add_argument("--envs", nargs="+", default=["approach", "dock", "reach", "grasp"])
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--face-width", type=int, default=None,
+                    help="omni panorama face width (px; default: the shipped one)")
     ap.add_argument("--accuracy", type=int, default=0,
                     help="also compare Dock-v0 sensing on this many states")
     args = ap.parse_args()
-    out: dict[str, object] = {t: throughput(t, args.steps, args.seed) for t in args.envs}
+    out: dict[str, object] = {t: throughput(t, args.steps, args.seed, args.face_width)
+                              for t in args.envs}
     if args.accuracy:
         out["dock_sensing_accuracy"] = dock_accuracy(args.accuracy, args.seed)
     print(json.dumps(out, indent=2))

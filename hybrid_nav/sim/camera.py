@@ -23,6 +23,16 @@ from hybrid_nav.sim.robot import Robot
 _TILT = 1e-3
 _NEAR, _FAR = 0.05, 25.0
 
+OMNI_FACE_WIDTH = 72
+"""Pixels across each of the panorama's four 90-degree faces: the one rendering setting shared
+by the tasks and the tree (both build their omni camera through ``NavSensors``), so a policy sees
+the same images in training and in the tree. Narrower faces render faster (Approach-v0 158 ->
+232 steps/s at 52 px, 245 at 48, ``bench/bench_envs.py --face-width``) but cost perception
+(``bench/bench_perception.py --face-width``; at 52 px recall 1.0 -> 0.96, median bearing error
+0.08 -> 0.18 degrees, median range error 13 -> 16 %) and fail tests: 44 px a 2.8 degree error on
+a face seam, 48 px a missed landmark among distractors, 52 px the plate-outline check
+(``tests/test_outline.py``). So 72 stays."""
+
 
 @dataclass
 class Frame:
@@ -58,7 +68,7 @@ class OmniCamera:
     """Equirectangular panorama from four faces; bearings follow :class:`PanoramaModel`."""
 
     def __init__(self, robot: Robot, model: PanoramaModel | None = None,
-                 face_width: int = 72) -> None:
+                 face_width: int = OMNI_FACE_WIDTH) -> None:
         self.robot = robot
         self.model = model or PanoramaModel()
         m = self.model
