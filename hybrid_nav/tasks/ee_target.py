@@ -138,6 +138,22 @@ class _EETargetArm:
         return bool(res.success)
 
 
+def _goal_env_spaces(env: gym.Env, obs_dim: int, tolerance: float, max_steps: int) -> None:
+    """What both goal-conditioned tasks share: the sparse reach-style task, the episode limit,
+    the HER-ready dict observation (``obs_dim`` state entries, 3-d goals) and a 3-d action."""
+    env.task = ReachTask("sparse", tolerance=tolerance)
+    env.max_steps = int(max_steps)
+    lim = 10.0
+    env.observation_space = spaces.Dict({
+        "observation": spaces.Box(-lim, lim, (obs_dim,), np.float32),
+        "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+    })
+    env.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    env.goal = np.zeros(3)
+    env._steps = 0
+
+
 class ReachEEEnv(gym.Env):
     """``hybrid_nav/ReachEE-v0``: see the module docstring."""
 
@@ -146,17 +162,7 @@ class ReachEEEnv(gym.Env):
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = 0.005) -> None:
         self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH)
-        self.task = ReachTask("sparse", tolerance=tolerance)
-        self.max_steps = int(max_steps)
-        lim = 10.0
-        self.observation_space = spaces.Dict({
-            "observation": spaces.Box(-lim, lim, (7,), np.float32),
-            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        })
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.goal = np.zeros(3)
-        self._steps = 0
+        _goal_env_spaces(self, 7, tolerance, max_steps)
 
     @property
     def world(self) -> Any:
@@ -238,17 +244,7 @@ class PushEnv(gym.Env):
         self.estimator = ArucoCubeEstimator(
             CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
             top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]))
-        self.task = ReachTask("sparse", tolerance=tolerance)
-        self.max_steps = int(max_steps)
-        lim = 10.0
-        self.observation_space = spaces.Dict({
-            "observation": spaces.Box(-lim, lim, (26,), np.float32),
-            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        })
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.goal = np.zeros(3)
-        self._steps = 0
+        _goal_env_spaces(self, 26, tolerance, max_steps)
         self._start_q: np.ndarray | None = None
 
     # frames: the world is built around the docked robot; the tasks live in the arm base frame
