@@ -138,23 +138,35 @@ class _EETargetArm:
         return bool(res.success)
 
 
-def _goal_env_spaces(env: gym.Env, obs_dim: int, tolerance: float, max_steps: int) -> None:
-    """What both goal-conditioned tasks share: the sparse reach-style task, the episode limit,
-    the HER-ready dict observation (``obs_dim`` state entries, 3-d goals) and a 3-d action."""
-    env.task = ReachTask("sparse", tolerance=tolerance)
-    env.max_steps = int(max_steps)
-    lim = 10.0
-    env.observation_space = spaces.Dict({
-        "observation": spaces.Box(-lim, lim, (obs_dim,), np.float32),
-        "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-    })
-    env.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-    env.goal = np.zeros(3)
-    env._steps = 0
+class _GoalArmEnv(gym.Env):
+    """What both goal-conditioned tasks share: the sparse reach-style task (eq. 45), the episode
+    limit, the HER-ready dict observation (``obs_dim`` state entries, 3-d goals), a 3-d action,
+    ``compute_reward`` and ``close``. Subclasses set ``self.arm`` (an :class:`_EETargetArm`)."""
+
+    def _init_goal_spaces(self, obs_dim: int, tolerance: float, max_steps: int) -> None:
+        self.task = ReachTask("sparse", tolerance=tolerance)
+        self.max_steps = int(max_steps)
+        lim = 10.0
+        self.observation_space = spaces.Dict({
+            "observation": spaces.Box(-lim, lim, (obs_dim,), np.float32),
+            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        })
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.goal = np.zeros(3)
+        self._steps = 0
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
+                       info: Any = None) -> np.ndarray | float:
+        """Eq. (45) at the task's tolerance, vectorised over leading axes (HER relabels
+        batches)."""
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
+
+    def close(self) -> None:
+        self.arm.sim.close()
 
 
-class ReachEEEnv(gym.Env):
+class ReachEEEnv(_GoalArmEnv):
     """``hybrid_nav/ReachEE-v0``: see the module docstring."""
 
     metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_REACH}
@@ -162,7 +174,7 @@ class ReachEEEnv(gym.Env):
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = 0.005) -> None:
         self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH)
-        _goal_env_spaces(self, 7, tolerance, max_steps)
+        self._init_goal_spaces(7, tolerance, max_steps)
 
     @property
     def world(self) -> Any:
@@ -193,13 +205,6 @@ class ReachEEEnv(gym.Env):
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, self._steps >= self.max_steps, info
 
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
-                       info: Any = None) -> np.ndarray | float:
-        """Eq. (45), vectorised over leading axes (HER relabels batches)."""
-        return self.task.compute_reward(achieved_goal, desired_goal, info)
-
-    def close(self) -> None:
-        self.arm.sim.close()
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -223,7 +228,7 @@ def angular_velocity(q_prev: np.ndarray, q_now: np.ndarray, dt: float) -> np.nda
     return d[:3] / s * angle / dt
 
 
-class PushEnv(gym.Env):
+class PushEnv(_GoalArmEnv):
     """``hybrid_nav/Push-v0``: see the module docstring."""
 
     metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_PUSH}
@@ -244,7 +249,7 @@ class PushEnv(gym.Env):
         self.estimator = ArucoCubeEstimator(
             CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
             top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]))
-        _goal_env_spaces(self, 26, tolerance, max_steps)
+        self._init_goal_spaces(26, tolerance, max_steps)
         self._start_q: np.ndarray | None = None
 
     # frames: the world is built around the docked robot; the tasks live in the arm base frame
@@ -328,10 +333,3 @@ class PushEnv(gym.Env):
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, self._steps >= self.max_steps, info
 
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
-                       info: Any = None) -> np.ndarray | float:
-        """Eq. (45) with the 1 cm tolerance, vectorised over leading axes."""
-        return self.task.compute_reward(achieved_goal, desired_goal, info)
-
-    def close(self) -> None:
-        self.arm.sim.close()
