@@ -39,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hybrid_nav.controllers.base import ControlContext, make_controller  # noqa: E402
+from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
 from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text  # noqa: E402
 from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
@@ -108,8 +108,8 @@ def part_scripted(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     env = make_env("approach")
     scripted = make_controller("approach", "scripted")
     ref = run_policy(env, scripted.act,
-                     lambda s: scripted.reset(ControlContext(np.random.default_rng(s),
-                                                             env.world)), seeds)
+                     lambda s: scripted.reset(context_for(scripted, np.random.default_rng(s),
+                                                            env.world)), seeds)
     env.close()
     return {"scripted": ref}
 

@@ -124,14 +124,14 @@ def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
 
 
 def eval_scripted(seeds: list[int]) -> dict[str, Any]:
-    from hybrid_nav.controllers.base import ControlContext, make_controller
+    from hybrid_nav.controllers.base import context_for, make_controller
 
     env = make_env("dock")
     ctrl = make_controller("dock", "scripted")
     res = []
     for s in seeds:
         obs, info = env.reset(seed=s)
-        ctrl.reset(ControlContext(np.random.default_rng(s), env.world))
+        ctrl.reset(context_for(ctrl, np.random.default_rng(s), env.world))
         n = 0
         while True:
             obs, _, term, trunc, info = env.step(ctrl.act(obs))

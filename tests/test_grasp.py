@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_nav.controllers.base import ControlContext, make_controller
+from hybrid_nav.controllers.base import context_for, make_controller
 from hybrid_nav.controllers.ik_grasp import (
     NO_GRASP_PLAN,
     GraspPlanner,
@@ -141,7 +141,7 @@ def test_ik_controller_lifts_and_holds(grasp_env, name):
     assert isinstance(ctl, IKGraspOracle)
     assert ctl.privileged == (name == "ik_oracle")
     obs, _ = env.reset(seed=5)
-    ctl.reset(ControlContext(rng=np.random.default_rng(5), world=env.unwrapped.world))
+    ctl.reset(context_for(ctl, np.random.default_rng(5), env.unwrapped.world))
     assert ctl.failure is None
     info = {}
     for _ in range(400):
@@ -158,13 +158,13 @@ def test_ik_controller_reports_no_plan(grasp_env):
     obs, _ = env.reset(seed=0)
     q0 = obs[:7].copy()
     ctl = IKGraspOracle(lift_height=1.5)  # no candidate can lift the can that high
-    ctl.reset(ControlContext(rng=np.random.default_rng(0), world=env.unwrapped.world))
+    ctl.reset(context_for(ctl, np.random.default_rng(0), env.unwrapped.world))
     assert ctl.failure == NO_GRASP_PLAN and ctl.done
     np.testing.assert_allclose(env.unwrapped.world.robot.arm_q(), q0, atol=1e-6)
     np.testing.assert_allclose(ctl.act(obs)[:7], 0.0)
     # the perceiving one finds out after its look, and then holds still
     ctl = IKGraspController(lift_height=1.5)
-    ctl.reset(ControlContext(rng=np.random.default_rng(0), world=env.unwrapped.world))
+    ctl.reset(context_for(ctl, np.random.default_rng(0), env.unwrapped.world))
     for _ in range(200):
         obs, *_ = env.step(ctl.act(obs))
         if ctl.done:

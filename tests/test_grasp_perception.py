@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_nav.controllers.base import ControlContext
+from hybrid_nav.controllers.base import context_for
 from hybrid_nav.controllers.ik_grasp import IKGraspController, wrist_depth_frame
 from hybrid_nav.perception.tabletop import perceive_tabletop
 from hybrid_nav.scenario import CAN_RADIUS_M, WorldSpec
@@ -39,7 +39,7 @@ def _look(env: GraspEnv, seed: int) -> tuple[IKGraspController, np.ndarray]:
     """Reset, run the ``ik`` controller through its look; return it and the last obs."""
     obs, _ = env.reset(seed=seed)
     ctl = IKGraspController()
-    ctl.reset(ControlContext(rng=np.random.default_rng(seed), world=env.unwrapped.world))
+    ctl.reset(context_for(ctl, np.random.default_rng(seed), env.unwrapped.world))
     while ctl._stage == "look":
         obs, *_ = env.step(ctl.act(obs))
     return ctl, obs

@@ -425,14 +425,8 @@ def planning_scene(geometry: Any) -> Any:
 
 
 def wrist_depth_frame(context: ControlContext) -> Any:
-    """A wrist-camera depth frame: from the context's sensors when they provide one, else from
-    the robot's own camera (never the world's bodies)."""
-    sensors = getattr(context, "sensors", None)
-    if sensors is not None and hasattr(sensors, "wrist_depth"):
-        return sensors.wrist_depth()
-    from hybrid_nav.sim.camera import WristCamera
-
-    return WristCamera(context.world.robot).render()
+    """A wrist-camera depth frame, from the robot's sensor facade (``context.sensors``)."""
+    return context.sensors.wrist_depth()
 
 
 class IKGraspController(IKGraspOracle):
@@ -587,8 +581,5 @@ class IKGraspController(IKGraspOracle):
 
 
 def robot_geometry(context: ControlContext) -> Any:
-    """The robot's own dimensions (its self-model), from its sensors or its body."""
-    sensors = getattr(context, "sensors", None)
-    if sensors is not None and hasattr(sensors, "geometry"):
-        return sensors.geometry
-    return context.world.robot.geometry
+    """The robot's own dimensions (its self-model), from its sensor facade."""
+    return context.sensors.geometry

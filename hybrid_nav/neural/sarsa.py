@@ -374,7 +374,7 @@ class SarsaDocking(Learner):
         (as in :meth:`act`: a state change or ``max_hold`` steps) its command quantised to the
         six actions is performed. Each trial is a list of learning steps (s, a, r, s2 or None,
         moved)."""
-        from hybrid_nav.controllers.base import ControlContext
+        from hybrid_nav.controllers.base import context_for
         from hybrid_nav.controllers.scripted import ScriptedDock
 
         teacher = ScriptedDock()
@@ -382,7 +382,8 @@ class SarsaDocking(Learner):
         for _ in range(n):
             seed = int(self.rng.integers(2**31))
             obs, info = env.reset(seed=seed)
-            teacher.reset(ControlContext(np.random.default_rng(seed), getattr(env, "world", None)))
+            teacher.reset(context_for(teacher, np.random.default_rng(seed),
+                                      getattr(env, "world", None)))
             steps: list[tuple] = []
             idx, held = self.state_index(obs), 0
             s, a = self.activation(obs), self._teach(teacher.act(obs))
