@@ -33,6 +33,7 @@ from hybrid_nav.errors import ConfigError, UsageError
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
     "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
+    "cacla": "hybrid_nav.neural.cacla:Cacla",
     "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
     "sac_her": "hybrid_nav.neural.sac_her:SacHer",
     "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",

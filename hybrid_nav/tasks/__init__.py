@@ -5,12 +5,10 @@
 ``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
-<<<<<<< HEAD
 ``hybrid_nav/ReachEE-v0``   :class:`hybrid_nav.tasks.ee_target.ReachEEEnv` (seed 003 reach)
 ``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
-=======
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
->>>>>>> main
+``hybrid_nav/ThesisReach-v0`` :class:`hybrid_nav.tasks.thesis_reach.ThesisReachEnv` (seed 004)
 ======================  ==========================================
 """
 
@@ -26,6 +24,7 @@ ENVS = {
     "hybrid_nav/ReachEE-v0": ("hybrid_nav.tasks.ee_target:ReachEEEnv", 50),
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
+    "hybrid_nav/ThesisReach-v0": ("hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",

@@ -1,0 +1,212 @@
+"""CACLA (seed 004, Timmers 2018) figures: reach on held-out goals, the pain ablation, SB3 SAC.
+
+Subcommands (each prints one JSON object on stdout):
+
+* ``reach``: a checkpoint (default: the shipped ``cacla_reach``) acting greedily, in physics, on
+  ``--points`` random goals of Table 5.5's 20 x 20 cm square drawn from seeds derived from
+  ``--seed`` at offset 2 * 10^6 (never used in training: training and its evaluation use offsets
+  below 10^6 + 10^3). Success = final distance < 2 cm (the issue's figure) and < 4 cm (the
+  thesis's radius); mean and std distance as in Table 5.5; the run's training CPU and wall
+  seconds from the checkpoint.
+* ``pain``: ``--runs`` training runs with pain and without (``pain=false``), each ``--trials``
+  physics trials from scratch on the fixed goal (no FK pre-training, so joint limits are met);
+  per run the trials to the first success (final distance < 2 cm) and the joint-limit hits
+  (steps x joints with pain >= 0.8, summed over training). Writes a PNG with ``--plot``.
+* ``sac``: Stable-Baselines3 SAC on ``hybrid_nav/ThesisReach-v0`` (random goals, physics) for
+  ``--steps`` environment steps (default: the shipped CACLA run's physics steps plus its FK
+  steps, the same step budget), scored like ``reach``.
+
+    python bench/bench_cacla.py reach --points 100
+    python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/figures/cacla_pain.png
+    python bench/bench_cacla.py sac --points 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.fileio import atomic_write_bytes  # noqa: E402
+from hybrid_nav.neural.base import config_from_dict  # noqa: E402
+from hybrid_nav.neural.cacla import Cacla, CaclaConfig  # noqa: E402
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
+from hybrid_nav.neural.train import episode_seed  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+ENV_ID = "hybrid_nav/ThesisReach-v0"
+torch.set_num_threads(1)
+
+
+def held_out_seeds(seed: int, n: int) -> list[int]:
+    return [episode_seed(seed, 2 * 10**6 + i) for i in range(n)]
+
+
+def cpu_seconds() -> float:
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
+
+
+def score(policy, env, seeds: list[int], goals: str = "random") -> dict[str, float]:
+    """Greedy trials; distance to the goal at the end of each."""
+    dist, fails, hits = [], 0, 0
+    for s in seeds:
+        obs, _ = env.reset(seed=s, options={"goals": goals})
+        while True:
+            obs, _, term, trunc, info = env.step(policy(obs))
+            hits += info["limit_hits"]
+            if term or trunc:
+                break
+        dist.append(float(info["distance"]))
+        fails += int(info["failed"])
+    d = np.array(dist)
+    return {"points": len(d), "success_2cm": float(np.mean(d < 0.02)),
+            "success_4cm": float(np.mean(d < 0.04)), "mean_dist_cm": float(d.mean() * 100),
+            "std_dist_cm": float(d.std() * 100), "p95_dist_cm": float(np.percentile(d, 95) * 100),
+            "max_dist_cm": float(d.max() * 100), "table_touches": fails, "limit_hits": int(hits)}
+
+
+def load_learner(path: Path | None, env) -> tuple[Cacla, dict]:
+    ck = load_checkpoint(path or shipped_checkpoint("cacla", "reach"), learner="cacla",
+                         phase="reach", obs_layout=env.obs_layout)
+    cfg = config_from_dict(CaclaConfig, ck.config)
+    learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(0))
+    learner.load_state_dict(ck.weights)
+    return learner, ck.metrics | {"pretrain": ck.extra.get("trainer", {}).get("pretrain", {})}
+
+
+def cmd_reach(args: argparse.Namespace) -> dict:
+    env = make_env("reach", env_id=ENV_ID)
+    learner, metrics = load_learner(args.checkpoint, env)
+    out = score(lambda o: learner.act(o, explore=False), env,
+                held_out_seeds(args.seed, args.points))
+    out.update({"task": "random goals, 20 x 20 cm square at z = 0.25 m (Table 5.5)",
+                "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)",
+                "training": metrics, "thesis_table_5_5": "85-100 % (4 cm), 1.40-2.79 cm mean"})
+    env.close()
+    return out
+
+
+def pain_run(pain: bool, seed: int, trials: int, env) -> dict:
+    cfg = CaclaConfig(pain=pain, goals="fixed", pretrain_trials=0)
+    learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(seed))
+    first, hits, dists = None, 0, []
+    for t in range(trials):
+        st = learner.run_episode(env, episode_seed(seed, t))
+        hits += int(st.logs["limit_hits"])
+        dists.append(st.logs["final_distance"])
+        if first is None and st.logs["final_distance"] < 0.02:
+            first = t + 1
+    return {"pain": pain, "seed": seed, "trials_to_first_success": first,
+            "limit_hits": hits, "hits_per_trial": hits / trials,
+            "mean_final_distance_last_20_cm": float(np.mean(dists[-20:]) * 100)}
+
+
+def cmd_pain(args: argparse.Namespace) -> dict:
+    env = make_env("reach", env_id=ENV_ID)
+    if args.fk:
+        env.use_physics(False)
+    c0, w0 = cpu_seconds(), time.perf_counter()
+    runs = [pain_run(pain, 100 + r, args.trials, env)
+            for r in range(args.runs) for pain in (True, False)]
+    env.close()
+    summary = {}
+    for pain in (True, False):
+        rs = [r for r in runs if r["pain"] == pain]
+        firsts = [r["trials_to_first_success"] for r in rs]
+        summary["pain" if pain else "no_pain"] = {
+            "runs": len(rs), "succeeded_runs": sum(f is not None for f in firsts),
+            "median_trials_to_first_success": (float(np.median([f for f in firsts if f]))
+                                               if any(firsts) else None),
+            "mean_limit_hits": float(np.mean([r["limit_hits"] for r in rs]))}
+    out = {"runs": runs, "summary": summary, "trials_per_run": args.trials,
+           "mode": "fk" if args.fk else "physics", "seeds": "learner seeds 100..",
+           "cpu_s": round(cpu_seconds() - c0, 1), "wall_s": round(time.perf_counter() - w0, 1)}
+    if args.plot:
+        plot_pain(runs, args.trials, Path(args.plot))
+        out["plot"] = args.plot
+    return out
+
+
+def plot_pain(runs: list[dict], trials: int, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8, 3.5))
+    for i, pain in enumerate((True, False)):
+        rs = [r for r in runs if r["pain"] == pain]
+        first = [r["trials_to_first_success"] or trials for r in rs]
+        hits = [r["limit_hits"] for r in rs]
+        x = np.full(len(rs), i) + np.linspace(-0.1, 0.1, len(rs))
+        ax1.scatter(x, first, color=f"C{i}")
+        ax1.bar(i, np.median(first), color=f"C{i}", alpha=0.3)
+        ax2.scatter(x, hits, color=f"C{i}")
+        ax2.bar(i, np.mean(hits), color=f"C{i}", alpha=0.3)
+    for ax, label in ((ax1, f"trials to first success (cap {trials})"),
+                      (ax2, "joint-limit hits in training")):
+        ax.set_xticks([0, 1], ["pain", "no pain"])
+        ax.set_ylabel(label)
+    fig.suptitle("CACLA reach: the lecture's joint pain, on and off")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def cmd_sac(args: argparse.Namespace) -> dict:
+    from stable_baselines3 import SAC
+
+    env = make_env("reach", env_id=ENV_ID)
+    steps = args.steps
+    if steps is None:
+        _, m = load_learner(args.checkpoint, env)
+        steps = int(m["steps"]) + 250 * int(m["pretrain"].get("pretrain_trials", 0))
+    c0, w0 = cpu_seconds(), time.perf_counter()
+    model = SAC("MlpPolicy", env, seed=args.seed, verbose=0, device="cpu")
+    model.learn(total_timesteps=steps)
+    cpu, wall = cpu_seconds() - c0, time.perf_counter() - w0
+    out = score(lambda o: model.predict(o, deterministic=True)[0], env,
+                held_out_seeds(args.seed, args.points))
+    out.update({"learner": "SB3 SAC (MlpPolicy, defaults)", "steps": steps,
+                "train_cpu_s": round(cpu, 1), "train_wall_s": round(wall, 1),
+                "note": "physics steps only (SB3 has no FK pre-training)"})
+    env.close()
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("reach")
+    r.add_argument("--checkpoint", type=Path)
+    r.add_argument("--points", type=int, default=100)
+    r.add_argument("--seed", type=int, default=1)
+    p = sub.add_parser("pain")
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--trials", type=int, default=150)
+    p.add_argument("--fk", action="store_true", help="physics-free trials (faster)")
+    p.add_argument("--plot")
+    s = sub.add_parser("sac")
+    s.add_argument("--checkpoint", type=Path)
+    s.add_argument("--steps", type=int)
+    s.add_argument("--points", type=int, default=100)
+    s.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+    out = {"reach": cmd_reach, "pain": cmd_pain, "sac": cmd_sac}[args.cmd](args)
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
