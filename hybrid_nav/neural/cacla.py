@@ -65,8 +65,11 @@ class CaclaConfig:
     lr_actor: float = 0.01
     lr_critic: float = 0.01
     init_range: float = 0.05
-    gamma: float = 0.99
-    """[U] in the thesis -> [D] 0.99."""
+    gamma: float = 0.5
+    """[U] in the thesis; the spec's [D] 0.99 learnt nothing in 500 FK trials (greedy median
+    distance 13-15 cm, the critic far behind its -15 targets), 0.9 neither in 300; 0.5 went
+    from 13.6 to 6.1 cm in 300 (training seeds). The distance reward (4.3) is shaped, so a
+    short horizon loses little: a step closer is always better."""
     fail_bootstrap: bool = True
     """Bootstrap ``gamma V(s')`` on a failure too, as on the time-out ([U] in D2.5 -> [D]):
     with ``V(terminal) = 0`` and a reward that is negative on every step, touching the table
@@ -104,9 +107,13 @@ class CaclaConfig:
     """Reward added per joint at its limit (D1.5 [D] -0.5)."""
     pain_limit: float = 0.8
     # --- schedule
-    pretrain_trials: int = 1500
+    pretrain_trials: int = 2000
     """Physics-free FK trials before the physics trials (D2.8; 0 = none)."""
-    episodes: int = 200
+    pretrain_random_start: float = 0.5
+    """Fraction of the FK trials that start from a sampled joint configuration around the
+    start pose rather than the start pose itself ([D]: the states near every goal get
+    visited early)."""
+    episodes: int = 150
     """Physics trials (the trainer's episodes)."""
     eval_every: int = 50
     eval_episodes: int = 20
@@ -351,15 +358,15 @@ class Cacla(Learner):
 
     # -- one trial (and the other agents' trials)
     def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+                    learn: bool = True, start: str = "fixed") -> EpisodeStats:
         """One trial of this agent; with ``agents > 1`` and learning, the other agents run a
         trial each at the same time in their processes and their transitions join the
         buffer afterwards."""
         pool = None
         if learn and self.config.agents > 1:
             pool = self._agents(env)
-            pool.start_trials(self, seed, getattr(env, "physics", True))
-        stats = self._trial(env, seed, explore, learn)
+            pool.start_trials(self, seed, getattr(env, "physics", True), start)
+        stats = self._trial(env, seed, explore, learn, start=start)
         if pool is not None:
             for rows, worker_stats in pool.results():
                 for s, a, r, s2, d in rows:
@@ -371,8 +378,9 @@ class Cacla(Learner):
         return stats
 
     def _trial(self, env: Any, seed: int, explore: bool, learn: bool,
-               collect: list | None = None) -> EpisodeStats:
-        opts = {"goals": self.config.goals} if "goals" in _reset_options(env) else None
+               collect: list | None = None, start: str = "fixed") -> EpisodeStats:
+        opts = ({"goals": self.config.goals, "start": start}
+                if "goals" in _reset_options(env) else None)
         obs, info = env.reset(seed=seed, options=opts)
         self.reset()
         total, steps, hits = 0.0, 0, 0
@@ -411,7 +419,9 @@ class Cacla(Learner):
         try:
             for i in range(n):
                 seed = int(self.rng.integers(2**31))
-                st = self.run_episode(env, seed, explore=True, learn=True)
+                start = ("random" if self.rng.random() < self.config.pretrain_random_start
+                         else "fixed")
+                st = self.run_episode(env, seed, explore=True, learn=True, start=start)
                 succ.append(st.success)
                 dist.append(st.logs["final_distance"])
                 if (i + 1) % 100 == 0:
@@ -493,14 +503,14 @@ def _agent_main(conn: Any, env_id: str, env_kwargs: dict, config: dict,
         job = conn.recv()
         if job is None:
             break
-        weights, seed, sigma, physics = job
+        weights, seed, sigma, physics, start = job
         agent.load_state_dict(weights)
         agent.sigma = sigma
         agent.rng = np.random.default_rng(seed)  # each agent its own exploration
         if hasattr(env, "use_physics"):
             env.use_physics(physics)
         rows: list = []
-        st = agent._trial(env, seed, explore=True, learn=False, collect=rows)
+        st = agent._trial(env, seed, explore=True, learn=False, collect=rows, start=start)
         conn.send((rows, {"success": st.success, "steps": st.steps}))
     env.close()
 
@@ -523,11 +533,11 @@ class _AgentPool:
             self.conns.append(parent)
             self.procs.append(proc)
 
-    def start_trials(self, learner: Cacla, seed: int, physics: bool) -> None:
+    def start_trials(self, learner: Cacla, seed: int, physics: bool, start: str) -> None:
         weights = learner.state_dict()
         for i, conn in enumerate(self.conns):
             s = int(np.random.SeedSequence([seed, i + 1]).generate_state(1)[0])
-            conn.send((weights, s, learner.sigma, physics))
+            conn.send((weights, s, learner.sigma, physics, start))
 
     def results(self) -> list[tuple[list, dict]]:
         return [conn.recv() for conn in self.conns]

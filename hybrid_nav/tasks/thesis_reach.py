@@ -5,6 +5,10 @@ about the axis through the grasp point, so it moves nothing a position task scor
 at its start value. Everything else follows spec D2.2-D2.10:
 
 * Start: the fixed pose :data:`~hybrid_nav.tasks.arm.ARM_READY` (D2.10: "start pose is fixed").
+* Start (reset ``options={"start": ...}``): ``"fixed"`` (the default); ``"random"``, in the
+  FK mode only, :data:`ARM_READY` plus U(-:data:`START_SPREAD`, +:data:`START_SPREAD`) rad on
+  each of the six joints (resampled until the grasp point is clear of the table): the
+  pre-training's "sample joint configurations" ([D]).
 * Goal (reset ``options={"goals": ...}``, default ``"random"``): ``"fixed"`` is
   :data:`FIXED_GOAL`; ``"random"`` is uniform in the 20 x 20 cm square :data:`GOAL_SQUARE` at the
   fixed height :data:`GOAL_HEIGHT` (Table 5.5). Arm base frame, 11 cm above the table top.
@@ -59,6 +63,7 @@ GOAL_HEIGHT = 0.25
 GOAL_SQUARE = (np.array([0.35, -0.10]), np.array([0.55, 0.10]))
 """x, y bounds of the random goals: a 20 x 20 cm square (Table 5.5)."""
 FIXED_GOAL = np.array([0.50, 0.08, GOAL_HEIGHT])
+START_SPREAD = 0.3
 TOLERANCE = 0.02
 """Success radius (m): the issue's 2 cm (the thesis's position success is 4 cm, D2.10)."""
 C1, C2 = 1.0, 0.2
@@ -172,6 +177,14 @@ class ThesisReachEnv(gym.Env):
         if self.physics:
             self.sim.reset(ARM_READY, REACH_CAN_OFFSET)
         self.q = ARM_READY.copy()
+        if not self.physics and (options or {}).get("start") == "random":
+            for _ in range(100):
+                q = ARM_READY.copy()
+                q[:N_JOINTS] = np.clip(q[:N_JOINTS] + self.np_random.uniform(
+                    -START_SPREAD, START_SPREAD, N_JOINTS), self.lower, self.upper)
+                if self.kin.fk(q)[2, 3] > TABLE_TOP_Z + 2 * TABLE_CLEARANCE:
+                    self.q = q
+                    break
         self._steps = 0
         obs, ee = self._obs(self._measure())
         d = float(np.linalg.norm(self._true_ee(ee) - self.goal))
