@@ -40,6 +40,9 @@ class Frame:
 
     rgb: np.ndarray
     segmentation: np.ndarray | None = None
+    faces: tuple[int, ...] | None = None
+    """The omni faces rendered (:meth:`OmniCamera.render` with ``faces``); ``None``: all (or a
+    perspective camera). Columns of faces not rendered are black and carry no noise."""
 
 
 def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
@@ -104,13 +107,41 @@ class OmniCamera:
         self.map_y = row.astype(np.float32)
         self.idx_x = np.clip(np.round(col), 0, 4 * w - 1).astype(np.intp)
         self.idx_y = np.clip(np.round(row), 0, h - 1).astype(np.intp)
+        # the panorama columns each face fills (the face of a column depends on its bearing only)
+        self._face_cols = [np.flatnonzero(k[0] == f) for f in range(4)]
+        self._face_maps = [(np.ascontiguousarray(self.map_x[:, c]),
+                            np.ascontiguousarray(self.map_y[:, c])) for c in self._face_cols]
 
-    def render(self, segmentation: bool = False) -> Frame:
+    @staticmethod
+    def face_of(bearing_deg: float) -> int:
+        """The face whose 90-degree span holds ``bearing_deg`` (0 ahead, 1 left, 2 behind, 3
+        right)."""
+        return int(round(bearing_deg / 90.0)) % 4
+
+    def faces_covering(self, lo_deg: float, hi_deg: float) -> tuple[int, ...]:
+        """The faces needed to see every bearing in ``[lo_deg, hi_deg]`` (degrees, robot frame,
+        ``lo <= hi``; wraps around)."""
+        if hi_deg - lo_deg >= 270.0:
+            return (0, 1, 2, 3)
+        steps = np.append(np.arange(lo_deg, hi_deg, 5.0), hi_deg)
+        return tuple(sorted({self.face_of(float(b)) for b in steps}))
+
+    def render(self, segmentation: bool = False,
+               faces: tuple[int, ...] | None = None) -> Frame:
         """Render the panorama from the mast (the robot hidden from its own view); black while
-        the camera drops out (``robot.camera_blind``; the segmentation stays ground truth)."""
+        the camera drops out (``robot.camera_blind``; the segmentation stays ground truth).
+
+        ``faces``: render only these of the four faces (a region of interest); the panorama's
+        other columns stay black and get no pixel noise. ``None`` renders all four.
+        """
         robot = self.robot
+        if faces is not None and len(set(faces)) == 4:
+            faces = None
         if robot.camera_blind and not segmentation:
-            return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8))
+            return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8),
+                         faces=faces)
+        if faces is not None:
+            return self._render_faces(tuple(sorted(set(faces))), segmentation)
         cam, _ = robot.link_pose(robot.omni_link)
         _, _, yaw = robot.pose()
         rgbs, segs = [], []
@@ -135,6 +166,41 @@ class OmniCamera:
             seg_atlas = np.concatenate(segs, axis=1)
             seg_pano = seg_atlas[self.idx_y, self.idx_x]
         return Frame(pano, seg_pano)
+
+    def _render_faces(self, faces: tuple[int, ...], segmentation: bool) -> Frame:
+        """:meth:`render` of some faces only: each face rendered, remapped into its own
+        panorama columns and noised there, as the full panorama would be."""
+        robot = self.robot
+        cam, _ = robot.link_pose(robot.omni_link)
+        _, _, yaw = robot.pose()
+        w, h = self.face_w, self.face_h
+        atlas = np.zeros((h, 4 * w, 3), np.uint8)
+        seg_atlas = np.full((h, 4 * w), -1, np.int32) if segmentation else None
+        robot.set_hidden(True)
+        try:
+            for k in faces:
+                a = yaw + k * math.pi / 2 + _TILT
+                fwd = np.array([math.cos(a), math.sin(a), _TILT])
+                rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
+                                   w, h, self.vfov_deg, segmentation)
+                atlas[:, k * w:(k + 1) * w] = rgb
+                if seg_atlas is not None:
+                    seg_atlas[:, k * w:(k + 1) * w] = seg
+        finally:
+            robot.set_hidden(False)
+        pano = np.zeros((self.model.height, self.model.width, 3), np.uint8)
+        if not robot.camera_blind:
+            for k in faces:
+                mx, my = self._face_maps[k]
+                part = cv2.remap(atlas, mx, my, cv2.INTER_LINEAR)
+                pano[:, self._face_cols[k]] = robot.sensors.image_noise(part)
+        seg_pano = None
+        if seg_atlas is not None:
+            seg_pano = np.full((self.model.height, self.model.width), -1, np.int32)
+            for k in faces:
+                c = self._face_cols[k]
+                seg_pano[:, c] = seg_atlas[self.idx_y[:, c], self.idx_x[:, c]]
+        return Frame(pano, seg_pano, faces)
 
 
 class ForwardCamera:

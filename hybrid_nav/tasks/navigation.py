@@ -10,7 +10,9 @@ Approach (``hybrid_nav/Approach-v0``)
     encoding shared with the tree; ``env.obs_layout`` names them), from perception;
     ``ground_truth=True`` substitutes the true landmark bearing and range.
     Action: ``[v, omega]`` in [-1, 1], scaled by the robot's maximum speed and turn rate.
-    Control at 10 Hz (one panorama per step).
+    Control at 10 Hz (one panorama per step: only the faces around the tracked landmark
+    render, all four when it is not found well inside them; ``NavSensors.sense(track=True)``).
+    Physics at :data:`NAV_PHYSICS_HZ` (60 Hz; the tree's world runs at 120 Hz).
     Reward: progress towards the docking zone (metres gained), -0.01 a step, -0.1 a step in
     contact with something, +10 on success.
     Success (terminates): :func:`~hybrid_nav.tasks.sensing.in_docking_zone`.
@@ -43,7 +45,7 @@ import numpy as np
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.robot import Robot
-from hybrid_nav.sim.world import World
+from hybrid_nav.sim.world import World, WorldConfig
 from hybrid_nav.tasks.sensing import (
     NavSensors,
     docking_error,
@@ -54,6 +56,11 @@ from hybrid_nav.tasks.sensing import (
 from hybrid_nav.tasks.spec import APPROACH, DOCK, PhaseSpec
 
 CONTROL_HZ = 10.0
+NAV_PHYSICS_HZ = 60.0
+"""Physics rate of the navigation tasks (the tree's world keeps ``WorldConfig.physics_hz``,
+120 Hz, which grasps need). The base's velocity motors reach their command within a substep at
+either rate, so 6 substeps a control step instead of 12 move the robot alike at half the cost;
+``bench/bench_envs.py --accuracy`` measures the difference (scripted controllers, same seeds)."""
 
 
 def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> WorldSpec:
@@ -85,8 +92,9 @@ class _BaseNavEnv(gym.Env):
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None) -> None:
-        self.world = World(world_spec_from(scenario))
+                 render_mode: str | None = None,
+                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
+        self.world = World(world_spec_from(scenario), WorldConfig(physics_hz=physics_hz))
         self.sensors = NavSensors(self.world, ground_truth=ground_truth)
         self.max_steps = max_steps
         self.render_mode = render_mode
@@ -114,9 +122,13 @@ class _BaseNavEnv(gym.Env):
         self.world.step(self._substeps)
         self._steps += 1
         self._percept = self.sensors.sense(forward=self.uses_forward_camera,
-                                           omni_fallback=self.uses_forward_camera)
+                                           omni_fallback=self.uses_forward_camera,
+                                           track=self.track_landmark)
 
     uses_forward_camera = False
+    track_landmark = True
+    """Render only the omni faces around the tracked landmark (``NavSensors.sense(track=)``);
+    ``bench/bench_envs.py --accuracy`` measures what it changes against the full panorama."""
 
     def _seed_sensors(self, seed: int | None) -> None:
         """Sensor noise from its own stream of the episode seed (start poses unchanged)."""
@@ -140,8 +152,9 @@ class ApproachEnv(_BaseNavEnv):
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode)
+                 render_mode: str | None = None,
+                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz)
         self._progress = 0.0
 
     def _zone_distance(self) -> float:
@@ -198,8 +211,9 @@ class DockEnv(_BaseNavEnv):
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 300,
-                 render_mode: str | None = None) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode)
+                 render_mode: str | None = None,
+                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz)
         self._err = 0.0
 
     def _error(self) -> float:

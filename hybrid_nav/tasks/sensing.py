@@ -41,6 +41,15 @@ FORWARD_CAMERA_PX = (80, 60)
 """Forward-camera resolution (width, height) for navigation, shared by the Dock task and the
 tree's Dock and SensorCheck behaviours. 80x60 renders in a quarter of the time of 160x120; what
 it costs in bearing and observation accuracy is measured by ``bench/bench_envs.py --accuracy``."""
+TRACK_MARGIN_DEG = 12.0
+"""Region of interest of the tracked omni camera (``NavSensors.sense(track=True)``): the
+faces covering the landmark's last blob, widened by this on each side after the turn measured
+by odometry (a 0.1 s step turns at most 9.2 degrees; the rest covers translation)."""
+TRACK_EDGE_DEG = 3.0
+"""A blob found in the region of interest is kept only if it ends this far inside it; one
+touching the edge might be cut, so then all four faces render."""
+TRACK_MAX_AGE_S = 0.25
+"""A landmark seen longer ago than this does not steer the region of interest."""
 FALLBACK_OMNI_PX = (128, 32, 36)
 """The omni camera used as the dock's bearing fallback (panorama width, height, face width):
 a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."""
@@ -88,9 +97,14 @@ class NavSensors:
         self.omni_fallback = OmniCamera(world.robot, PanoramaModel(pw, ph), face_width=fw)
         self.fallback_detector = LandmarkDetector(cfg, self.omni_fallback.model)
         self._last_omni = LandmarkObservation.not_seen()
+        self._track: dict[int, tuple[float, float, float, float]] = {}
+        """Per omni camera: (bearing, half width, odometry yaw, time) of its last sighting."""
+        self.tracked_renders = 0
+        """Omni renders served by the region of interest alone (``track=True``)."""
+        self.full_renders = 0
 
     def sense(self, keep_image: bool = False, forward: bool = False,
-              omni_fallback: bool = False) -> NavPercept:
+              omni_fallback: bool = False, track: bool = False) -> NavPercept:
         """Render and detect (omni camera, and the forward camera when ``forward``), cast the
         range rays and read the bumper.
 
@@ -99,14 +113,23 @@ class NavSensors:
         forward camera does not see the landmark, the only case in which
         :func:`dock_observation` reads it; otherwise the percept carries the last omni landmark.
         One render a step instead of five when the forward camera sees the landmark.
+
+        ``track`` (the tasks' sensing): an omni camera renders only the faces around where it
+        last saw the landmark (:meth:`_detect_tracked`), all four when the landmark is not found
+        well inside them. Ignored with ``keep_image`` or ``ground_truth`` (full panorama).
         """
         w = self.world
         fwd = self.forward_landmark() if forward else None
         if omni_fallback and fwd is not None and not keep_image and not self.ground_truth:
             if not fwd.in_sight:
-                frame = self.omni_fallback.render()
-                self._last_omni = self.fallback_detector.detect(frame.rgb)
+                self._last_omni, _ = self._detect_tracked(self.omni_fallback,
+                                                          self.fallback_detector, track)
             landmark, pano = self._last_omni, None
+        elif not self.ground_truth and not keep_image:
+            landmark, frame = self._detect_tracked(self.omni, self.detector, track)
+            self.last_omni_frame = frame
+            self._last_omni = landmark
+            pano = None
         else:
             frame = self.omni.render(segmentation=self.ground_truth)
             self.last_omni_frame = frame
@@ -114,10 +137,54 @@ class NavSensors:
                 landmark = self._ground_truth_landmark(frame.segmentation)
             else:
                 landmark = self.detector.detect(frame.rgb)
+                self._remember(self.omni, landmark)
             self._last_omni = landmark
             pano = frame.rgb if keep_image else None
         return NavPercept(landmark, w.robot.ranges(), w.robot.bumper_contacts(), w.time, pano,
                           fwd)
+
+    def _remember(self, cam: OmniCamera, obs: LandmarkObservation) -> None:
+        if obs.in_sight:
+            yaw = self.world.robot.odometry()[2]
+            self._track[id(cam)] = (obs.bearing_deg, obs.width_deg / 2, yaw, self.world.time)
+        else:
+            self._track.pop(id(cam), None)
+
+    def forget_track(self) -> None:
+        """Drop every tracked sighting (the robot was moved by hand: a task's reset)."""
+        self._track.clear()
+
+    def _detect_tracked(self, cam: OmniCamera, detector: LandmarkDetector,
+                        track: bool) -> tuple[LandmarkObservation, object]:
+        """Detect the landmark with ``cam``; with ``track``, first on the faces around its
+        predicted bearing (the last sighting's, minus the turn since then measured by wheel
+        odometry, widened by the blob's half width and :data:`TRACK_MARGIN_DEG`). The result
+        stands when the blob lies :data:`TRACK_EDGE_DEG` inside those faces; otherwise all four
+        faces render, as without ``track``. The region of interest only decides which pixels
+        are rendered: the detector, its thresholds and the panorama geometry are unchanged.
+        """
+        last = self._track.get(id(cam)) if track else None
+        if last is not None and abs(self.world.time - last[3]) <= TRACK_MAX_AGE_S + 1e-9:
+            bearing, half, yaw0, _ = last
+            turn = math.degrees(self.world.robot.odometry()[2] - yaw0)
+            pred = (bearing - turn + 180.0) % 360.0 - 180.0
+            span = half + TRACK_MARGIN_DEG
+            faces = cam.faces_covering(pred - span, pred + span)
+            if len(faces) < 4:
+                frame = cam.render(faces=faces)
+                obs = detector.detect(frame.rgb)
+                if obs.in_sight:
+                    edge = obs.width_deg / 2 + TRACK_EDGE_DEG
+                    if set(cam.faces_covering(obs.bearing_deg - edge,
+                                              obs.bearing_deg + edge)) <= set(faces):
+                        self.tracked_renders += 1
+                        self._remember(cam, obs)
+                        return obs, frame
+        frame = cam.render()
+        obs = detector.detect(frame.rgb)
+        self.full_renders += 1
+        self._remember(cam, obs)
+        return obs, frame
 
     def _ground_truth_landmark(self, segmentation: np.ndarray) -> LandmarkObservation:
         """The landmark as a perfect detector would report it (for ablations): seen when its
@@ -198,7 +265,7 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     """Find the table face: the straight run of ray hits that the landmark's bearing crosses.
 
     A deterministic RANSAC: every pair of hit points proposes a line, whose inliers are the hits
-    within ``tol`` of it in one unbroken run (:func:`_contiguous_run`); lines crossed by the
+    within ``tol`` of it in one unbroken run (:func:`_contiguous_runs`); lines crossed by the
     landmark bearing (when one is given) within the span of their inliers are kept; the one with
     most inliers wins and is refitted by total least squares (SVD). The landmark's bearing is
     measured from the camera at ``(camera_x, 0)`` in the robot frame; the landmark stands
@@ -219,57 +286,61 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     if landmark_bearing_deg is not None:
         lb = math.radians(landmark_bearing_deg)
         lm_dir = np.array([math.cos(lb), math.sin(lb)])
-    candidates: list[tuple[int, np.ndarray, np.ndarray]] = []  # (inliers, mask, normal)
-    for i in range(len(pts)):
-        for j in range(i + 1, len(pts)):
-            d = pts[j] - pts[i]
-            norm = float(np.hypot(*d))
-            if norm < 0.05:
-                continue
-            nrm = np.array([-d[1], d[0]]) / norm
-            inl = _contiguous_run(pts, np.abs((pts - pts[i]) @ nrm) < tol, nrm, i)
-            count = int(inl.sum())
-            if count < 2:
-                continue
-            if lm_dir is not None and not _ray_crosses(cam, lm_dir, pts[inl], nrm, pts[i]):
-                continue
-            candidates.append((count, inl, nrm))
-    if not candidates:
+    # every pair (i < j, in loop order) proposes a line; all pairs at once (vectorised)
+    first, second = np.triu_indices(len(pts), 1)
+    d = pts[second] - pts[first]
+    norm = np.hypot(d[:, 0], d[:, 1])
+    keep = norm >= 0.05
+    first, d, norm = first[keep], d[keep], norm[keep]
+    nrm = np.stack([-d[:, 1], d[:, 0]], axis=1) / norm[:, None]
+    near = np.abs(np.einsum("pnk,pk->pn", pts[None, :, :] - pts[first][:, None, :], nrm)) < tol
+    inl = _contiguous_runs(pts, near, nrm, first)
+    count = inl.sum(axis=1)
+    ok = count >= 2
+    if lm_dir is not None:
+        ok &= _rays_cross(cam, lm_dir, pts, inl, nrm, pts[first])
+    cand = np.flatnonzero(ok)  # candidates, in the order a loop over the pairs finds them
+    if len(cand) == 0:
         return FaceEstimate(False)
     # the most inliers, first found on ties (as a plain RANSAC would keep)
-    best = max(candidates, key=lambda c: c[0])
-    if table_half_width is not None and lm_dir is not None and best[0] >= 3:
+    best = int(cand[np.argmax(count[cand])])
+    if table_half_width is not None and lm_dir is not None and count[best] >= 3:
         # the other face of a corner: at right angles (within 15 degrees)
-        others = [c for c in candidates
-                  if abs(float(c[2] @ best[2])) < math.sin(math.radians(15)) and c[0] >= 3]
-        if others:
-            other = max(others, key=lambda c: c[0])
-            f1 = _refit(pts[best[1]], cam, lm_dir, setback, best[0])
-            f2 = _refit(pts[other[1]], cam, lm_dir, setback, other[0])
+        others = cand[(np.abs(nrm[cand] @ nrm[best]) < math.sin(math.radians(15)))
+                      & (count[cand] >= 3)]
+        if len(others):
+            other = int(others[np.argmax(count[others])])
+            f1 = _refit(pts[inl[best]], cam, lm_dir, setback, int(count[best]))
+            f2 = _refit(pts[inl[other]], cam, lm_dir, setback, int(count[other]))
             r1 = _corner_residual(f1, f2, cam, lm_dir, setback, table_half_width)
             r2 = _corner_residual(f2, f1, cam, lm_dir, setback, table_half_width)
             return f2 if r2 < r1 else f1
-    return _refit(pts[best[1]], cam, lm_dir, setback, best[0])
+    return _refit(pts[inl[best]], cam, lm_dir, setback, int(count[best]))
 
 
-def _contiguous_run(pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray,
-                    seed: int) -> np.ndarray:
-    """The inliers in one unbroken run with point ``seed``: a line through the table's face and
+def _contiguous_runs(pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray,
+                     seeds: np.ndarray) -> np.ndarray:
+    """For each proposed line (row of ``inliers``, normal ``nrm``, through point ``seeds``):
+    the inliers in one unbroken run with its seed point: a line through the table's face and
     a box that happens to stand in line with it are two runs, not one face.
 
     Neighbouring hits along the line may be apart by the rays' spacing (10 degrees) at their
     range, doubled for oblique incidence: a gap wider than 0.2 + 0.4 x range breaks the run.
     """
-    idx = np.flatnonzero(inliers)
-    tangent = np.array([-nrm[1], nrm[0]])
-    order = idx[np.argsort(pts[idx] @ tangent)]
-    along = pts[order] @ tangent
-    ranges = np.hypot(pts[order, 0], pts[order, 1])
-    breaks = np.diff(along) > 0.2 + 0.4 * np.maximum(ranges[1:], ranges[:-1])
-    run_id = np.concatenate([[0], np.cumsum(breaks)])
-    mine = run_id[int(np.flatnonzero(order == seed)[0])]
+    tangent = np.stack([-nrm[:, 1], nrm[:, 0]], axis=1)
+    along = tangent @ pts.T  # (lines, points)
+    key = np.where(inliers, along, np.inf)  # inliers first, in order along the line
+    order = np.argsort(key, axis=1)
+    s_along = np.take_along_axis(along, order, axis=1)
+    s_in = np.take_along_axis(inliers, order, axis=1)
+    rng = np.hypot(pts[:, 0], pts[:, 1])[order]
+    gap = np.diff(s_along, axis=1) > 0.2 + 0.4 * np.maximum(rng[:, 1:], rng[:, :-1])
+    breaks = gap & s_in[:, 1:]  # only between two inliers (non-inliers sort last)
+    run_id = np.concatenate([np.zeros((len(order), 1), int), np.cumsum(breaks, axis=1)], 1)
+    mine = run_id[order == seeds[:, None]]
+    members = s_in & (run_id == mine[:, None])
     out = np.zeros_like(inliers)
-    out[order[run_id == mine]] = True
+    np.put_along_axis(out, order, members, axis=1)
     return out
 
 
@@ -305,20 +376,20 @@ def _refit(sel: np.ndarray, cam: np.ndarray, lm_dir: np.ndarray | None, setback:
     return FaceEstimate(True, math.atan2(normal[1], normal[0]), dist, offset, count)
 
 
-def _ray_crosses(start: np.ndarray, direction: np.ndarray, pts: np.ndarray, nrm: np.ndarray,
-                 origin: np.ndarray, slack: float = 0.15) -> bool:
-    """Whether the ray ``start + s * direction`` (s > 0) meets the line through ``origin`` with
-    normal ``nrm`` within ``slack`` of the span of ``pts``."""
-    denom = float(direction @ nrm)
-    if abs(denom) < 1e-6:
-        return False
-    s = float((origin - start) @ nrm) / denom
-    if s <= 0:
-        return False
-    tangent = np.array([-nrm[1], nrm[0]])
-    proj = pts @ tangent
-    h = float((start + direction * s) @ tangent)
-    return proj.min() - slack <= h <= proj.max() + slack
+def _rays_cross(start: np.ndarray, direction: np.ndarray, pts: np.ndarray,
+                inliers: np.ndarray, nrm: np.ndarray, origin: np.ndarray,
+                slack: float = 0.15) -> np.ndarray:
+    """For each line (normal ``nrm[k]`` through ``origin[k]``): whether the ray
+    ``start + s * direction`` (s > 0) meets it within ``slack`` of the span of its inliers."""
+    denom = nrm @ direction
+    safe = np.where(np.abs(denom) < 1e-6, 1.0, denom)
+    s = np.einsum("pk,pk->p", origin - start, nrm) / safe
+    tangent = np.stack([-nrm[:, 1], nrm[:, 0]], axis=1)
+    proj = tangent @ pts.T
+    lo = np.where(inliers, proj, np.inf).min(axis=1)
+    hi = np.where(inliers, proj, -np.inf).max(axis=1)
+    h = np.einsum("pk,pk->p", start + direction * s[:, None], tangent)
+    return (np.abs(denom) >= 1e-6) & (s > 0) & (lo - slack <= h) & (h <= hi + slack)
 
 
 def dock_observation(world: World, percept: NavPercept) -> np.ndarray:
