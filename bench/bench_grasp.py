@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default=None, help="scenario whose world to use (clutter)")
     args = ap.parse_args(argv)
     spec = load_scenario(args.scenario).world if args.scenario else None
-    env = GraspEnv(world_spec=spec)
+    env = GraspEnv(world_spec=spec, start="stow")  # ik looks for itself
     ctl = make_controller("grasp", args.controller)
     run_episode(env, ctl, 10**6)  # warm-up (imports, caches); not counted
     t0 = time.perf_counter()

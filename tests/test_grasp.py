@@ -37,7 +37,7 @@ def docked_world():
 
 @pytest.fixture(scope="module")
 def grasp_env():
-    env = GraspEnv()
+    env = GraspEnv(start="stow")
     yield env
     env.close()
 

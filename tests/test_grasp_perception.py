@@ -30,7 +30,7 @@ CLUTTER = {
 
 @pytest.fixture(scope="module")
 def clutter_env():
-    env = GraspEnv(world_spec=WorldSpec.model_validate(CLUTTER))
+    env = GraspEnv(world_spec=WorldSpec.model_validate(CLUTTER), start="stow")
     yield env
     env.close()
 

@@ -35,6 +35,9 @@ ROOT = Path(__file__).resolve().parents[1]
 ENTRIES = [(e.phase, e.name) for e in learned_controllers()]
 if not ENTRIES:
     pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
+NAV_ENTRIES = [e for e in ENTRIES if e[0] in ("approach", "dock")]
+"""The fake tree context scripts navigation only (a grasper is tested on Grasp-v0 and in the
+real tree by its learner's tests)."""
 
 
 def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
@@ -76,7 +79,7 @@ def test_checkpoint_round_trip_through_the_controller(tmp_path, phase, name):
     rng = np.random.default_rng(1)
     for _ in range(5):
         a = ctrl.act(obs_for(phase, rng))
-        assert a.shape == (2,) and np.all(np.abs(a) <= 1.0)
+        assert a.shape == (len(phase_spec(phase).action_layout),) and np.all(np.abs(a) <= 1.0)
     ctrl.save(tmp_path / "again.npz")
     back = load_checkpoint(tmp_path / "again.npz", learner=name, phase=phase,
                            obs_layout=phase_spec(phase).obs_layout)
@@ -160,7 +163,7 @@ def docking(t: float) -> dict:
             "normal_deg": 12.0}
 
 
-@pytest.mark.parametrize("phase, name", ENTRIES)
+@pytest.mark.parametrize("phase, name", NAV_ENTRIES)
 def test_learned_leaf_drives_the_tree_through_the_fake_context(tmp_path, phase, name):
     path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
     ctx = LearnedFake(script=approaching if phase == "approach" else docking)
@@ -192,7 +195,7 @@ def docked_in_the_end(t: float) -> dict:
             "bumper": ["table"] if gap == 0.0 else []}
 
 
-@pytest.mark.parametrize("phase, name", ENTRIES)
+@pytest.mark.parametrize("phase, name", NAV_ENTRIES)
 def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, name):
     path = fresh_checkpoint(tmp_path / "c.npz", name, phase)
     before = load_checkpoint(path).weights

@@ -35,7 +35,6 @@ import numpy as np
 from hybrid_nav.controllers.base import ControlContext, Controller, config_params
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
-    ArmSpec,
     grasp_candidates,
     pose_from_pos_quat,
 )
@@ -43,6 +42,9 @@ from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
+from hybrid_nav.tasks.grasp_sensing import LookConfig, LookStage, arm_kinematics, perceive
+
+__all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
 
 NO_GRASP_PLAN = "NO_GRASP_PLAN"
 CONTROL_DT = 0.05
@@ -149,12 +151,6 @@ class GraspStats:
             "collision_checks": self.collision_checks,
             "message": self.message,
         }
-
-
-@lru_cache(maxsize=4)
-def arm_kinematics(urdf_path: str) -> ArmKinematics:
-    """One :class:`ArmKinematics` per URDF (the seed cache costs a few milliseconds)."""
-    return ArmKinematics(ArmSpec(urdf_path))
 
 
 def can_in_arm_base(world) -> np.ndarray:
@@ -455,32 +451,23 @@ class IKGraspController(IKGraspOracle):
         self._failure = None
         self._stage = "look"
         self.look_again_points = 0
-        self._look: np.ndarray | None = None
+        self._look: LookStage | None = None
         self._k = 0
         self._last_opening: float | None = None
         self._opening_at_close = np.inf
         self._stalled = 0
 
-    def _look_trajectory(self, q: np.ndarray, kin: ArmKinematics) -> np.ndarray:
+    def _look_stage(self) -> LookStage:
+        """The shared look (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`) with this
+        controller's look pose and speeds."""
         cfg = self.config
-        T = np.eye(4)
-        # approach axis (hand z) down, pitched forward by look_pitch_deg towards the table
-        a = -np.radians(cfg.look_pitch_deg)
-        R_down = np.diag([1.0, -1.0, -1.0])
-        R_pitch = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-        T[:3, :3] = R_pitch @ R_down
-        T[:3, 3] = cfg.look_position
-        res = kin.ik(T, q_seed=q, rng=self.context.rng, time_budget=0.05)
-        q_look = res.q if res.success else q
-        move = time_parameterise(np.stack([q, q_look]), cfg.look_vel, cfg.max_acc, CONTROL_DT)
-        settle = np.repeat(q_look[None], int(round(cfg.look_settle_seconds / CONTROL_DT)), 0)
-        return np.concatenate([move, settle])
+        look = LookConfig(tuple(cfg.look_position), cfg.look_pitch_deg, cfg.look_vel,
+                          cfg.max_acc, cfg.look_settle_seconds, cfg.lookahead)
+        urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
+        return LookStage(arm_kinematics(urdf), self.context.rng, look)
 
     def _perceive_and_plan(self, q: np.ndarray) -> None:
-        from hybrid_nav.perception.tabletop import perceive_tabletop
-
-        frame = wrist_depth_frame(self.context)
-        seen = perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam)
+        seen = perceive(self.context.sensors)
         if seen.can is None:
             self._failure = NO_GRASP_PLAN
             self.stats.message = "no can in the wrist camera's view"
@@ -516,13 +503,10 @@ class IKGraspController(IKGraspOracle):
             return hold
         if self._stage == "look":
             if self._look is None:
-                urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
-                self._look = self._look_trajectory(q, arm_kinematics(urdf))
-            if self._k < len(self._look):
-                q_cmd = self._look[min(self._k + self.config.lookahead, len(self._look) - 1)]
-                self._k += 1
-                return np.concatenate([np.clip((q_cmd - q) / JOINT_STEP, -1, 1),
-                                       [1.0]]).astype(np.float32)
+                self._look = self._look_stage()
+            action = self._look.action(q)
+            if action is not None:
+                return action
             self._perceive_and_plan(q)
             self._stage, self._k = "grasp", 0
             if self.plan is None:

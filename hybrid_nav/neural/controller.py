@@ -20,6 +20,12 @@ goal ends a learning episode, and so does leaving the phase. The controller then
 whole run (not rebuilt each episode) and ``hybrid-nav run`` writes its updated checkpoint into
 ``--out`` (:func:`online_checkpoint_name`).
 
+A learner whose tasks include ``grasp`` is a grasp controller
+(:class:`LearnedGraspController`): it first moves the wrist camera to the look pose and
+perceives the can (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, the step ``ik`` uses),
+then acts on :data:`~hybrid_nav.tasks.spec.GRASP`'s encoding of the joints, the gripper and
+that perceived can, exactly as in ``hybrid_nav/Grasp-v0`` (which starts at the same look pose).
+
 Listing the learned controllers reads each learner's ``tasks`` from its source (without
 importing it), so ``validate``, ``tree`` and ``behaviours`` import no torch.
 """
@@ -92,7 +98,8 @@ def learned_controllers() -> list[ControllerEntry]:
     """A controller entry per (learner, phase) for every phase with a PhaseSpec it trains on."""
     from hybrid_nav.tasks.spec import PHASE_SPECS
 
-    return [ControllerEntry(phase, name, LearnedController,
+    return [ControllerEntry(phase, name,
+                            LearnedGraspController if phase == "grasp" else LearnedController,
                             {"learner": name, "phase": phase})
             for name in sorted(LEARNERS) for phase in learner_tasks(name)
             if phase in PHASE_SPECS]
@@ -243,3 +250,100 @@ class LearnedController(Controller):
     def load(self, path: str | Path) -> None:
         fresh = LearnedController(self.name, self.phase, path, self.learning, self.explore)
         self.__dict__.update(fresh.__dict__)
+
+
+class LearnedGraspController(LearnedController):
+    """A learned grasper in the tree (any learner with task ``grasp``).
+
+    The tree hands it the robot's proprioception (q, gripper width, finger forces:
+    :func:`hybrid_nav.tasks.arm.grasp_observation`). It moves the hand to the look pose of
+    Grasp-v0's episodes (:func:`~hybrid_nav.tasks.grasp_sensing.default_look_configuration`)
+    with the shared :class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, perceives the can with
+    the wrist depth camera through its sensor facade, then encodes each observation with
+    :data:`~hybrid_nav.tasks.spec.GRASP` and lets the learner act. An already encoded
+    observation (in Grasp-v0, whose reset did the look) is passed through as it is.
+
+    Done after ``max_steps`` control periods (the thesis: 250 of 50 ms) or once the gripper
+    senses a hold with the hand risen 5 cm above the perceived can for ``hold_s`` seconds;
+    ``CAN_NOT_SEEN`` when the look finds no can.
+    """
+
+    class Params(LearnedController.Params):
+        max_steps: int = 250
+        """Control periods (20 Hz) the learner acts for after the look."""
+        hold_s: float = 1.0
+        """Sensed hold-and-lift this long ends the grasp (then ``verify_lift`` checks it)."""
+        refresh_every: int = 0
+        """Look again every this many steps (0: once, at the look pose, as Grasp-v0 does)."""
+
+    def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
+                 learning: bool = False, explore: bool | None = None, max_steps: int = 250,
+                 hold_s: float = 1.0, refresh_every: int = 0) -> None:
+        super().__init__(learner, phase, checkpoint, learning, explore)
+        self.max_steps, self.hold_s, self.refresh_every = int(max_steps), hold_s, refresh_every
+        self._start_grasp_episode()
+
+    def _start_grasp_episode(self) -> None:
+        self._look: Any = None
+        self.perceived_can: np.ndarray | None = None
+        self._looked = False
+        self._steps = 0
+        self._held = 0
+        self._failure: str | None = None
+
+    def reset(self, context: ControlContext | None) -> None:
+        super().reset(context)
+        self._start_grasp_episode()
+
+    @property
+    def done(self) -> bool:
+        return (self._failure is not None or self._steps >= self.max_steps
+                or self._held >= int(round(self.hold_s / 0.05)) or super().done)
+
+    @property
+    def failure(self) -> str | None:
+        return self._failure or super().failure
+
+    def _perceive(self) -> None:
+        from hybrid_nav.tasks.grasp_sensing import perceive
+
+        seen = perceive(self.context.sensors)
+        if seen.can is not None:
+            self.perceived_can = np.asarray(seen.can, dtype=float)
+
+    def act(self, obs: Any) -> np.ndarray:
+        from hybrid_nav.sim.sensors import GripperReading
+        from hybrid_nav.tasks.grasp_sensing import (
+            LookStage,
+            arm_kinematics,
+            default_look_configuration,
+        )
+        from hybrid_nav.tasks.spec import grasp_holding
+
+        o = np.asarray(obs, dtype=float)
+        if len(o) == self.spec.obs_dim:  # already encoded (Grasp-v0)
+            encoded = o
+        else:
+            sensors = self.context.sensors
+            if not self._looked:
+                if self._look is None:
+                    urdf = sensors.arm_urdf
+                    self._look = LookStage(arm_kinematics(urdf), self.context.rng,
+                                           q_look=default_look_configuration(urdf))
+                action = self._look.action(o[:7])
+                if action is not None:
+                    return action
+                self._looked = True
+                self._perceive()
+                if self.perceived_can is None:
+                    self._failure = "CAN_NOT_SEEN"
+                    return np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
+            elif self.refresh_every > 0 and self._steps % self.refresh_every == 0:
+                self._perceive()
+            grip = GripperReading(float(o[7]), (float(o[8]), float(o[9])))
+            encoded = self.spec.encode(o[:7], grip, self.perceived_can, sensors.arm_urdf)
+        self._steps += 1
+        rise = encoded[self.spec.index("ee.z_m")] - encoded[self.spec.index("can.z_m")]
+        held = grasp_holding(encoded) and rise >= 0.05
+        self._held = self._held + 1 if held else 0
+        return super().act(encoded)

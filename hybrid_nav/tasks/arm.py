@@ -19,22 +19,40 @@ Reach (``hybrid_nav/Reach-v0``), goal-conditioned for HER:
     ``-distance`` (``'dense'``). Success (``info['is_success']``, terminates): within 5 mm.
     Truncation: 100 steps.
 
-Grasp (``hybrid_nav/Grasp-v0``):
-    Start: the arm stowed (:data:`~hybrid_nav.sim.robot.ARM_STOW`), gripper open, the can at
-    ``world.random_can_offset(rng)`` on the table.
-    Observation: Box float32 (19,), see :data:`GRASP_OBS_LAYOUT`: q (7), gripper opening
-    (1, both fingers, 0..0.08 m), ee position (3), can position (3), can minus ee (3), can
-    lift height (1, bottom above the table top, m), fingers touching the can (1, 0..2).
+Grasp (``hybrid_nav/Grasp-v0``), with honest observations:
+    Start (``start='look'``, default): the arm at the wrist camera's look pose
+    (:func:`~hybrid_nav.tasks.grasp_sensing.default_look_configuration`, the pose ``ik`` and the
+    learned grasp controllers look from), gripper open, the can at
+    ``world.random_can_offset(rng)``; the wrist depth camera looks once
+    (:func:`~hybrid_nav.tasks.grasp_sensing.perceive`, through the robot's sensor facade) and
+    the perceived can centre is what the observation holds (``refresh_every=N`` looks again
+    every N steps, keeping the estimate when the can is not found). ``start='stow'``: the arm
+    stowed and no look (for controllers that look themselves, e.g. ``ik``; ``can.seen = 0``).
+    Observation: Box float32 (20,), :data:`hybrid_nav.tasks.spec.GRASP_LAYOUT` (``env.obs_layout``),
+    encoded by :data:`hybrid_nav.tasks.spec.GRASP` exactly as the tree encodes it: q (7),
+    gripper width (1), finger motor forces / 20 N (2), ee by forward kinematics (3), perceived
+    can (3), can minus ee (3), can seen (1). No ground truth.
     Action: Box(-1, 1, (8,)): 7 joint deltas (x 0.05 rad) + gripper (> 0 open, <= 0 close).
-    Control at 20 Hz.
-    Reward (dense, shaped as reach-then-lift rewards are, e.g. seed 004 eq. 4.3/4.4):
-    ``r = -||p_can - p_ee|| + 0.25 * contacts + 5 * clip(lift / 0.05, 0, 1)``.
-    Success (terminates): the can lifted >= 5 cm and held there for 1 s of simulated time.
-    Truncation: 400 steps (20 s).
+    Control at ``control_hz`` (20 Hz: the thesis's 50 ms steps); ``max_steps`` (400; the
+    thesis: 250).
+    Reward: ``reward`` names an entry of :data:`GRASP_REWARDS` or is a callable
+    ``reward(obs, action, info) -> float`` (the thesis's (4.3)/(4.4) plug in here); default
+    ``'shaped'``: ``r = -||p_can - p_ee|| + 0.25 * contacts + 5 * clip(lift / 0.05, 0, 1)`` on
+    ground truth (rewards may use it; the actor never sees it).
+    Privileged state for a critic: ``info['privileged']`` (true can and ee positions in the arm
+    base frame, lift height, finger contacts with the can) -- the actor's observation has none.
+    Success: ``info['touch_success']`` (the thesis's: every finger pad touches the can) and
+    ``info['lift_success']`` (the tree's: lifted >= 5 cm and held 1 s of simulated time);
+    ``success='lift'`` (default) or ``'touch'`` picks which one is ``info['is_success']`` and
+    terminates. ``fail_on_surface=True``: the hand or a finger touching the table or the floor
+    ends the episode with reward ``surface_reward`` (-1, the thesis) and
+    ``info['surface_contact']``.
+    Truncation: ``max_steps``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,7 +64,10 @@ from hybrid_nav.planning.kinematics import pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.collision import WorldSnapshot, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
+from hybrid_nav.sim.sensors import RobotSensors
 from hybrid_nav.sim.world import World
+from hybrid_nav.tasks.grasp_sensing import default_look_configuration, perceive
+from hybrid_nav.tasks.spec import GRASP
 
 CONTROL_HZ = 20.0
 JOINT_STEP = 0.05
@@ -60,16 +81,7 @@ REACH_CAN_OFFSET = (0.45, 0.33)
 """Where the can stands during Reach: beside the landmark, out of the way."""
 LIFT_SUCCESS = 0.05
 HOLD_SECONDS = 1.0
-GRASP_OBS_LAYOUT: dict[str, slice] = {
-    "q": slice(0, 7),
-    "gripper": slice(7, 8),
-    "ee": slice(8, 11),
-    "can": slice(11, 14),
-    "can_minus_ee": slice(14, 17),
-    "lift": slice(17, 18),
-    "contacts": slice(18, 19),
-}
-GRASP_OBS_DIM = 19
+GRASP_OBS_DIM = len(GRASP.obs_layout)
 
 
 # ----------------------------------------------------------------------------------- sim + robot
@@ -80,10 +92,11 @@ class DockedArm:
     joint-delta action.
     """
 
-    def __init__(self, spec: WorldSpec | None = None, gui: bool = False) -> None:
+    def __init__(self, spec: WorldSpec | None = None, gui: bool = False,
+                 control_hz: float = CONTROL_HZ) -> None:
         self.world = World(spec or WorldSpec(), gui=gui)
         self.robot = self.world.robot
-        self.physics_steps = int(round(self.world.config.physics_hz / CONTROL_HZ))
+        self.physics_steps = max(1, int(round(self.world.config.physics_hz / control_hz)))
         self._q_target = ARM_STOW.copy()
         # The planner's collision checker adds a body: build it before the snapshot.
         self.checker = shared_checker(self.world)
@@ -173,7 +186,8 @@ class ReachTask:
 
 @dataclass
 class GraspTask:
-    """Lift the can >= 5 cm and hold it 1 s; dense shaped reward."""
+    """Lift the can >= 5 cm and hold it 1 s (the tree's success), or touch it with every finger
+    pad (the thesis's); the default dense shaped reward."""
 
     lift_success: float = LIFT_SUCCESS
     hold_seconds: float = HOLD_SECONDS
@@ -185,6 +199,42 @@ class GraspTask:
         d = float(np.linalg.norm(can - ee))
         lifted = float(np.clip(lift / self.lift_success, 0.0, 1.0))
         return -d + self.contact_weight * contacts + self.lift_weight * lifted
+
+
+GraspReward = Callable[[np.ndarray, np.ndarray, dict], float]
+"""``reward(obs, action, info) -> float``: ``info`` holds ``privileged`` (ground truth: ``can``,
+``ee``, ``lift``, ``contacts``), ``touch_success``, ``lift_success``, ``held_seconds``,
+``surface_contact`` and ``steps``."""
+
+
+def shaped_grasp_reward(obs: np.ndarray, action: np.ndarray, info: dict) -> float:
+    """The default: :meth:`GraspTask.reward` on the privileged state."""
+    g = info["privileged"]
+    return GraspTask().reward(g["ee"], g["can"], g["lift"], int(g["contacts"]))
+
+
+GRASP_REWARDS: dict[str, GraspReward] = {"shaped": shaped_grasp_reward}
+"""Grasp-v0's rewards by name (``gym.make('hybrid_nav/Grasp-v0', reward=NAME)``); a learner adds
+its own with :func:`register_grasp_reward` (e.g. the thesis's (4.3) and (4.4))."""
+
+
+def register_grasp_reward(name: str, fn: GraspReward) -> None:
+    """Make ``fn`` available as ``GraspEnv(reward=name)``."""
+    GRASP_REWARDS[name] = fn
+
+
+def grasp_proprioception(robot: Any) -> np.ndarray:
+    """What the tree hands a grasp controller each control period (the robot's own sensors):
+    q (7), gripper width (1), finger motor forces in N (2)."""
+    g = robot.gripper()
+    return np.concatenate([robot.sensors.arm_q(), [g.width], g.forces]).astype(np.float32)
+
+
+def grasp_observation(world: Any) -> np.ndarray:
+    """The tree's grasp observation (``behaviours.context.grasp_observation`` calls this):
+    :func:`grasp_proprioception`. Grasp controllers add what they perceived themselves (a
+    learned one encodes with :data:`~hybrid_nav.tasks.spec.GRASP`, as Grasp-v0 does)."""
+    return grasp_proprioception(world.robot)
 
 
 # ----------------------------------------------------------------------------------- envs
@@ -257,31 +307,71 @@ class GraspEnv(gym.Env):
 
     metadata = {"render_modes": [], "render_fps": CONTROL_HZ}
 
-    def __init__(self, max_steps: int = 400, world_spec: WorldSpec | None = None) -> None:
-        self.sim = DockedArm(world_spec)
+    def __init__(self, max_steps: int = 400, world_spec: WorldSpec | None = None,
+                 start: str = "look", success: str = "lift",
+                 reward: str | GraspReward = "shaped", fail_on_surface: bool = False,
+                 surface_reward: float = -1.0, refresh_every: int = 0,
+                 control_hz: float = CONTROL_HZ) -> None:
+        if start not in ("look", "stow"):
+            raise ValueError(f"start must be 'look' or 'stow', not {start!r}")
+        if success not in ("lift", "touch"):
+            raise ValueError(f"success must be 'lift' or 'touch', not {success!r}")
+        if not callable(reward) and reward not in GRASP_REWARDS:
+            raise ValueError(f"unknown grasp reward {reward!r}; expected a callable or one of "
+                             f"{', '.join(sorted(GRASP_REWARDS))}")
+        self.sim = DockedArm(world_spec, control_hz=control_hz)
         self.task = GraspTask()
+        self.spec_phase = GRASP
+        self.obs_layout = list(GRASP.obs_layout)
         self.max_steps = int(max_steps)
-        self.observation_space = spaces.Box(-10.0, 10.0, (GRASP_OBS_DIM,), np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (8,), np.float32)
+        self.start, self.success_kind = start, success
+        self.reward_fn: GraspReward = reward if callable(reward) else GRASP_REWARDS[reward]
+        self.fail_on_surface, self.surface_reward = bool(fail_on_surface), float(surface_reward)
+        self.refresh_every = int(refresh_every)
+        self.control_hz = float(control_hz)
+        self.observation_space = GRASP.observation_space()
+        self.action_space = GRASP.action_space()
+        self.sensors = RobotSensors.of(self.sim.robot)
+        """The robot's sensor facade: the wrist camera and the gripper are read through it."""
+        self._urdf = self.sim.robot.urdf_path
         self._steps = 0
         self._held_steps = 0
-        self.hold_steps = int(round(self.task.hold_seconds * CONTROL_HZ))
+        self.hold_steps = int(round(self.task.hold_seconds * self.control_hz))
         self.can_offset: tuple[float, float] = (0.15, 0.0)
+        self.perceived_can: np.ndarray | None = None
+        r, w = self.sim.robot, self.world
+        self._surface_links = [r.hand_link, *r.finger_links]
+        self._surfaces = [w.bodies.table, w.bodies.floor]
 
     @property
     def world(self) -> World:
         return self.sim.world
 
-    def _measure(self) -> tuple[np.ndarray, dict[str, float]]:
+    def _look(self) -> None:
+        """The wrist depth camera looks (from wherever the hand is); a can found replaces the
+        estimate, a miss keeps it."""
+        seen = perceive(self.sensors)
+        if seen.can is not None:
+            self.perceived_can = np.asarray(seen.can, dtype=float)
+
+    def _obs(self) -> np.ndarray:
+        g = self.sensors.gripper()
+        return GRASP.encode(self.sensors.arm_q(), g, self.perceived_can, self._urdf)
+
+    def _privileged(self) -> dict[str, Any]:
+        """Ground truth for rewards, a privileged critic and scoring (never the actor)."""
         s = self.sim
-        q = s.robot.arm_q()
-        ee = s.ee_position()
-        can = s.can_position()
-        lift = self.world.can_lift_height()
-        contacts = s.robot.finger_contacts(self.world.bodies.can)
-        obs = np.concatenate([q, [s.robot.gripper_opening()], ee, can, can - ee, [lift],
-                              [contacts]]).astype(np.float32)
-        return obs, {"ee": ee, "can": can, "lift": lift, "contacts": contacts}
+        return {"can": s.can_position(), "ee": s.ee_position(),
+                "lift": self.world.can_lift_height(),
+                "contacts": int(s.robot.finger_contacts(self.world.bodies.can))}
+
+    def _surface_contact(self) -> bool:
+        import pybullet as p
+
+        r = self.sim.robot
+        return any(p.getContactPoints(bodyA=r.body, bodyB=b, linkIndexA=link,
+                                      physicsClientId=r.client)
+                   for b in self._surfaces if b >= 0 for link in self._surface_links)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
@@ -290,25 +380,41 @@ class GraspEnv(gym.Env):
         if offset is None:
             offset = self.world.random_can_offset(self.np_random)
         self.can_offset = (float(offset[0]), float(offset[1]))
-        self.sim.reset(ARM_STOW, self.can_offset)
+        arm = default_look_configuration(self._urdf) if self.start == "look" else ARM_STOW
+        self.sim.reset(arm, self.can_offset)
+        self.perceived_can = None
+        if self.start == "look":
+            self._look()
         self._steps = 0
         self._held_steps = 0
-        obs, m = self._measure()
-        return obs, {"is_success": False, "lift": m["lift"], "can_offset": self.can_offset}
+        priv = self._privileged()
+        return self._obs(), {"is_success": False, "touch_success": False,
+                             "lift_success": False, "lift": priv["lift"],
+                             "can_offset": self.can_offset, "privileged": priv,
+                             "perceived_can": self.perceived_can}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        a = np.asarray(action, dtype=float)
+        a = GRASP.clip_action(action)
         self.sim.apply(a[:7], float(a[7]))
         self._steps += 1
-        obs, m = self._measure()
-        lifted = m["lift"] >= self.task.lift_success
+        if self.refresh_every > 0 and self._steps % self.refresh_every == 0:
+            self._look()
+        obs = self._obs()
+        priv = self._privileged()
+        lifted = priv["lift"] >= self.task.lift_success
         self._held_steps = self._held_steps + 1 if lifted else 0
-        success = self._held_steps >= self.hold_steps
-        reward = self.task.reward(m["ee"], m["can"], m["lift"], int(m["contacts"]))
-        info = {"is_success": bool(success), "lift": float(m["lift"]),
-                "contacts": int(m["contacts"]), "held_seconds": self._held_steps / CONTROL_HZ}
-        truncated = self._steps >= self.max_steps and not success
-        return obs, float(reward), bool(success), bool(truncated), info
+        touch = priv["contacts"] >= len(self.sim.robot.finger_links)
+        lift_ok = self._held_steps >= self.hold_steps
+        surface = self.fail_on_surface and self._surface_contact()
+        success = (touch if self.success_kind == "touch" else lift_ok) and not surface
+        info = {"is_success": bool(success), "touch_success": bool(touch),
+                "lift_success": bool(lift_ok), "lift": float(priv["lift"]),
+                "contacts": priv["contacts"], "held_seconds": self._held_steps / self.control_hz,
+                "surface_contact": bool(surface), "steps": self._steps, "privileged": priv}
+        reward = self.surface_reward if surface else float(self.reward_fn(obs, a, info))
+        terminated = bool(success or surface)
+        truncated = self._steps >= self.max_steps and not terminated
+        return obs, float(reward), terminated, bool(truncated), info
 
     def close(self) -> None:
         self.sim.close()

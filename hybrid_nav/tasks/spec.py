@@ -1,4 +1,5 @@
-"""Each navigation phase's observation and action, defined once (a :class:`PhaseSpec`).
+"""Each phase's observation and action, defined once (a :class:`PhaseSpec`): approach, dock and
+grasp.
 
 The Gymnasium task (``hybrid_nav/Approach-v0``, ``hybrid_nav/Dock-v0``) and the behaviour tree
 (:class:`hybrid_nav.behaviours.context.SimEpisode`) both turn what the robot senses into numbers
@@ -159,7 +160,55 @@ DOCK = PhaseSpec(
     low=tuple(-h for h in DOCK_HIGH), high=DOCK_HIGH,
     _encode=_encode_dock, _reward=_dock_reward)
 
-PHASE_SPECS: dict[str, PhaseSpec] = {"approach": APPROACH, "dock": DOCK}
+# --------------------------------------------------------------------------------------- grasp
+GRASP_LAYOUT = (tuple(f"q[{i}]_rad" for i in range(7))
+                + ("gripper.width_m", "gripper.force_left_per_20n", "gripper.force_right_per_20n",
+                   "ee.x_m", "ee.y_m", "ee.z_m", "can.x_m", "can.y_m", "can.z_m",
+                   "can_minus_ee.x_m", "can_minus_ee.y_m", "can_minus_ee.z_m", "can.seen"))
+"""The grasp observation (``hybrid_nav/Grasp-v0`` and learned grasp controllers in the tree):
+the robot's own sensors only. Joint angles (encoders), the gripper's width and finger motor
+forces, the end effector by forward kinematics of the measured joints, and the can as the
+wrist depth camera PERCEIVED it (:mod:`hybrid_nav.tasks.grasp_sensing`: once, from the look
+pose at the start; zeros with ``can.seen = 0`` when it was not found). Arm base frame."""
+GRASP_HIGH = (4.0,) * 7 + (0.1, 3.0, 3.0) + (2.0,) * 9 + (1.0,)
+GRASP_LOW = (-4.0,) * 7 + (0.0, -3.0, -3.0) + (-2.0,) * 9 + (0.0,)
+GRASP_LIFT_M = 0.05
+
+
+def _encode_grasp(q: Any, gripper: Any, can: Any, urdf_path: str) -> np.ndarray:
+    """``(q, gripper reading with width and forces, perceived can or None, arm URDF)``."""
+    from hybrid_nav.tasks.grasp_sensing import grasp_features
+
+    return grasp_features(q, float(gripper.width), tuple(gripper.forces), can, urdf_path)
+
+
+def grasp_holding(obs: np.ndarray) -> bool:
+    """Sensed hold (the ``verify_lift`` rule): fingers stopped on something can-wide, both
+    motors loaded."""
+    from hybrid_nav.tasks.grasp_sensing import HOLD_FORCE, HOLD_WIDTH_M
+
+    w, f1, f2 = float(obs[7]), float(obs[8]), float(obs[9])
+    return HOLD_WIDTH_M[0] <= w <= HOLD_WIDTH_M[1] and min(f1, f2) >= HOLD_FORCE
+
+
+def _grasp_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+    """Sensed grasp reward: ``-||can - ee||`` (perceived can, ee by forward kinematics)
+    ``+ 0.25`` while holding ``+ 5 * clip(rise / 5 cm, 0, 1)`` while holding, where rise is the
+    end effector's height above the perceived can centre; the goal: held and risen 5 cm."""
+    dist = float(np.linalg.norm(nxt[17:20])) if nxt[20] > 0.5 else 0.0
+    held = grasp_holding(nxt)
+    rise = float(nxt[12] - nxt[15]) if nxt[20] > 0.5 else 0.0
+    lifted = float(np.clip(rise / GRASP_LIFT_M, 0.0, 1.0)) if held else 0.0
+    return -dist + 0.25 * held + 5.0 * lifted, bool(held and rise >= GRASP_LIFT_M)
+
+
+GRASP = PhaseSpec(
+    phase="grasp", obs_layout=GRASP_LAYOUT, low=GRASP_LOW, high=GRASP_HIGH,
+    _encode=_encode_grasp, _reward=_grasp_reward,
+    action_layout=tuple(f"dq[{i}]_per_0.05rad" for i in range(7)) + ("gripper_open",),
+    action_low=(-1.0,) * 8, action_high=(1.0,) * 8)
+
+PHASE_SPECS: dict[str, PhaseSpec] = {"approach": APPROACH, "dock": DOCK, "grasp": GRASP}
 """The phases whose observation the tree and the tasks share (learned controllers need one)."""
 
 
