@@ -62,9 +62,11 @@ class IKGraspConfig:
     lift_height: float = 0.12
     approach_steps: int = 6
     """Intermediate IK poses on the straight approach and on the lift."""
-    n_yaw: int = 16
-    n_pitch: int = 3
-    max_candidates: int = 48
+    n_yaw: int = 24
+    n_pitch: int = 4
+    max_candidates: int = 96
+    """Grasp candidates tried in order of preference (``ik`` and ``ik_oracle`` search the same
+    set: they differ only in what they know of the scene)."""
     max_plans: int = 6
     """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
     plan_time_limit: float = 0.5
@@ -82,6 +84,9 @@ class IKGraspConfig:
     close_seconds: float = 0.6
     hold_seconds: float = 1.4
     ik_time_budget: float = 0.02
+    dense_retry: bool = True
+    """When no candidate gives a plan, try once more with twice the headings, two more
+    pitches and four times the candidates."""
 
 
 @dataclass
@@ -252,6 +257,22 @@ class GraspPlanner:
             stats.message = "no candidate with a valid IK solution"
         return result
 
+    def plan_with_retry(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
+                        stats: GraspStats, ik_seed: np.ndarray | None = None
+                        ) -> GraspPlan | None:
+        """:meth:`plan`, then (``dense_retry``) once more over a denser candidate set: twice
+        the headings, two more pitches, four times the candidates and twice the plans."""
+        plan = self.plan(q_start, can, rng, stats, ik_seed=ik_seed)
+        if plan is None and self.config.dense_retry:
+            from dataclasses import replace
+
+            cfg = self.config
+            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
+                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
+            plan = GraspPlanner(self.kin, self.checker, dense).plan(q_start, can, rng, stats,
+                                                                    ik_seed=ik_seed)
+        return plan
+
     def _trajectory(self, free_path: np.ndarray, approach: np.ndarray, lift: np.ndarray,
                     T_grasp: np.ndarray, k: int) -> GraspPlan:
         cfg = self.config
@@ -346,8 +367,8 @@ class IKGraspOracle(Controller):
         self._k = 0
         planner = GraspPlanner(arm_kinematics(world.robot.urdf_path), shared_checker(world),
                                self.config)
-        self.plan = planner.plan(world.robot.arm_q(), can_in_arm_base(world), context.rng,
-                                 self.stats)
+        self.plan = planner.plan_with_retry(world.robot.arm_q(), can_in_arm_base(world),
+                                            context.rng, self.stats, ik_seed=ARM_STOW)
         self._failure = None if self.plan is not None else NO_GRASP_PLAN
 
     def _follow(self, q: np.ndarray) -> np.ndarray:
@@ -380,11 +401,6 @@ class IKGraspOracle(Controller):
 class PerceivingGraspConfig(IKGraspConfig):
     """The ``ik`` grasp's parameters: the oracle's, plus how it looks and closes."""
 
-    n_yaw: int = 24
-    n_pitch: int = 4
-    max_candidates: int = 96
-    """More candidates than the oracle: the perceived scene is more conservative than the true
-    one (unseen space below top faces is full), so fewer of them are free."""
     look_position: tuple[float, float, float] = (0.25, 0.0, 0.65)
     """Where the wrist camera looks from (arm base frame, m): about 0.5 m above the table top
     of a docked robot."""
@@ -394,9 +410,6 @@ class PerceivingGraspConfig(IKGraspConfig):
     look_vel: float = 0.8
     """Joint speed bound of the move to the look pose (rad/s)."""
     look_settle_seconds: float = 0.3
-    dense_retry: bool = True
-    """When no candidate gives a plan, try once more with twice the headings, two more
-    pitches and four times the candidates."""
     look_again: bool = True
     """Look again from the pre-grasp pose (the can close, ahead along the approach) and move
     the grasp by the correction when it exceeds ``look_again_min_m``."""
@@ -479,19 +492,9 @@ class IKGraspController(IKGraspOracle):
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
         self._planner = planner
-        # pre-grasp IK seeded from the stowed posture (elbow up, as the oracle plans from it)
-        self.plan = planner.plan(q, seen.can, self.context.rng, self.stats, ik_seed=ARM_STOW)
-        if self.plan is None and self.config.dense_retry:
-            # no way in among the usual candidates: a denser set (headings x pitches)
-            from dataclasses import replace
-
-            cfg = self.config
-            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
-                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
-            planner = GraspPlanner(planner.kin, planner.checker, dense)
-            self._planner = planner
-            self.plan = planner.plan(q, seen.can, self.context.rng, self.stats,
-                                     ik_seed=ARM_STOW)
+        # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
+        self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,
+                                            ik_seed=ARM_STOW)
         if self.plan is None:
             self._failure = NO_GRASP_PLAN
 
