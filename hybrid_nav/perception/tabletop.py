@@ -14,7 +14,12 @@ arm base frame in; a :class:`TabletopScene` out, in the arm base frame.
    camera sees whole from above. A component whose top is a disc is an upright cylinder; other
    components are obstacles covered by upright boxes,
    one per occupied 3 cm cell, each from the table plane up to the highest point seen in it:
-   what the camera cannot see below a top face is assumed full.
+   what the camera cannot see below a top face is assumed full, unless the depth image
+   shows it free: a box's column is sampled every ``carve_step_m`` below its top, and a sample
+   that a pixel's ray passed on its way to something farther (depth beyond the sample) is free
+   space (the view under a canopy, an overhang or a shelf). Each box keeps the part from its top
+   down to its first free sample (and, below a free gap, whatever unseen part rests on the
+   table).
 5. The table itself: the plane's points' extent (its front edge is where they stop towards
    the robot); behind the far edge of the view it is assumed to go on (``table_beyond_m``).
 """
@@ -72,6 +77,10 @@ class TabletopConfig:
     """Obstacle boxes are this much larger than their points' footprint."""
     table_beyond_m: float = 0.6
     """How far the table is assumed to go on past what the camera saw."""
+    carve_step_m: float = 0.02
+    """Free-space carving: the height step of the samples in a box's column."""
+    carve_tolerance_m: float = 0.015
+    """...a sample is free when the pixel's depth is beyond it by at least this."""
 
 
 def back_project(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
@@ -117,7 +126,52 @@ def perceive_tabletop(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray
         cx, cy = top[:, :2].mean(axis=0)
         can, n_can = np.array([cx, cy, table_z + cfg.can_height_m / 2]), len(comps[k])
     obstacles = [b for i, c in enumerate(comps) if i != k for b in _shapes_of(c, table_z, cfg)]
+    obstacles = [piece for b in obstacles
+                 for piece in _carve(b, depth, focal_px, T_base_cam, table_z, cfg)]
     return TabletopScene(table_z, can, n_can, table, obstacles)
+
+
+def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
+           table_z: float, cfg: TabletopConfig) -> list[Box]:
+    """The parts of an upright box's column not seen free (see the module docstring, step 4).
+
+    Samples the column's centre line and its four corners every ``carve_step_m`` below the
+    top; a height is free when every sample at it projects into the image with a depth beyond
+    it by ``carve_tolerance_m`` (the ray passed through). Cylinders (solid objects with a disc
+    top) are kept whole."""
+    if box.shape != "box":
+        return [box]
+    top = float(box.centre[2] + box.size[2] / 2)
+    heights = np.arange(top - cfg.carve_step_m, table_z + 0.5 * cfg.carve_step_m,
+                        -cfg.carve_step_m)
+    if len(heights) == 0:
+        return [box]
+    hx, hy = box.size[0] / 2, box.size[1] / 2
+    offs = np.array([[0, 0], [-hx, -hy], [-hx, hy], [hx, -hy], [hx, hy]])
+    pts = np.array([[box.centre[0] + dx, box.centre[1] + dy, z] for z in heights
+                    for dx, dy in offs])
+    T_cam_base = np.linalg.inv(T_base_cam)
+    pc = pts @ T_cam_base[:3, :3].T + T_cam_base[:3, 3]
+    h, w = depth.shape
+    free = np.zeros(len(pts), dtype=bool)
+    ahead = pc[:, 2] > 1e-3
+    u = np.floor(focal_px * pc[ahead, 0] / pc[ahead, 2] + w / 2).astype(int)
+    v = np.floor(focal_px * pc[ahead, 1] / pc[ahead, 2] + h / 2).astype(int)
+    inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    idx = np.flatnonzero(ahead)[inside]
+    d = depth[v[inside], u[inside]]
+    free[idx] = np.isfinite(d) & (d > pc[idx, 2] + cfg.carve_tolerance_m)
+    free_at = free.reshape(len(heights), len(offs)).all(axis=1)
+    if not free_at.any():
+        return [box]
+    first = int(np.argmax(free_at))  # heights go down from the top
+    pieces = [(heights[first] + cfg.carve_step_m / 2, top)]
+    below = np.flatnonzero(~free_at[first:]) + first
+    if len(below):  # unseen again lower down: it may rest on the table
+        pieces.append((table_z, heights[below[0]] + cfg.carve_step_m / 2))
+    return [Box(np.array([box.centre[0], box.centre[1], (z0 + z1) / 2]),
+                np.array([box.size[0], box.size[1], z1 - z0]), box.yaw)
+            for z0, z1 in pieces if z1 - z0 > 1e-3]
 
 
 def _top(comp: np.ndarray, cfg: TabletopConfig) -> np.ndarray:

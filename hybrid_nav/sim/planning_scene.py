@@ -35,7 +35,7 @@ class PlanningScene:
     """A collision world for the planner, rebuilt from each perception (see the module doc)."""
 
     def __init__(self, geometry: RobotGeometry = GEOMETRY, can_radius: float = 0.03,
-                 can_height: float = 0.12, margin: float = 0.006) -> None:
+                 can_height: float = 0.12, margin: float = 0.004) -> None:
         from hybrid_nav.sim.collision import ArmCollisionChecker
 
         self.client = p.connect(p.DIRECT)
