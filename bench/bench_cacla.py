@@ -9,9 +9,11 @@ Subcommands (each prints one JSON object on stdout):
   thesis's radius); mean and std distance as in Table 5.5; the run's training CPU and wall
   seconds from the checkpoint.
 * ``pain``: ``--runs`` training runs with pain and without (``pain=false``), each ``--trials``
-  physics trials from scratch on the fixed goal (no FK pre-training, so joint limits are met);
-  per run the trials to the first success (final distance < 2 cm) and the joint-limit hits
-  (steps x joints with pain >= 0.8, summed over training). Writes a PNG with ``--plot``.
+  trials from scratch (``--fk``: physics-free) on the ``near`` goal by the arm's base, which
+  folds the elbow towards its limit (from the start pose the square's goals never bring a
+  joint near a limit: 0 hits in every run we logged);
+  per run the trials to the first success (final distance < ``--radius``, 4 cm) and the
+  joint-limit hits (steps x joints with pain >= 0.8, summed over training). ``--plot``: a PNG.
 * ``sac``: Stable-Baselines3 SAC on ``hybrid_nav/ThesisReach-v0`` (random goals, physics) for
   ``--steps`` environment steps (default: the shipped CACLA run's physics steps plus its FK
   steps, the same step budget), scored like ``reach``.
@@ -96,15 +98,15 @@ def cmd_reach(args: argparse.Namespace) -> dict:
     return out
 
 
-def pain_run(pain: bool, seed: int, trials: int, env) -> dict:
-    cfg = CaclaConfig(pain=pain, goals="fixed", pretrain_trials=0)
+def pain_run(pain: bool, seed: int, trials: int, env, radius: float) -> dict:
+    cfg = CaclaConfig(pain=pain, goals="near", pretrain_trials=0)
     learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(seed))
     first, hits, dists = None, 0, []
     for t in range(trials):
         st = learner.run_episode(env, episode_seed(seed, t))
         hits += int(st.logs["limit_hits"])
         dists.append(st.logs["final_distance"])
-        if first is None and st.logs["final_distance"] < 0.02:
+        if first is None and st.logs["final_distance"] < radius:
             first = t + 1
     return {"pain": pain, "seed": seed, "trials_to_first_success": first,
             "limit_hits": hits, "hits_per_trial": hits / trials,
@@ -116,7 +118,7 @@ def cmd_pain(args: argparse.Namespace) -> dict:
     if args.fk:
         env.use_physics(False)
     c0, w0 = cpu_seconds(), time.perf_counter()
-    runs = [pain_run(pain, 100 + r, args.trials, env)
+    runs = [pain_run(pain, 100 + r, args.trials, env, args.radius)
             for r in range(args.runs) for pain in (True, False)]
     env.close()
     summary = {}
@@ -198,6 +200,8 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=150)
     p.add_argument("--fk", action="store_true", help="physics-free trials (faster)")
     p.add_argument("--plot")
+    p.add_argument("--radius", type=float, default=0.04,
+                   help="first success: final distance below this (m; the thesis's 4 cm)")
     s = sub.add_parser("sac")
     s.add_argument("--checkpoint", type=Path)
     s.add_argument("--steps", type=int)

@@ -29,18 +29,20 @@ def _mean_distance(learner: Cacla, env, goals: str) -> float:
                           .logs["final_distance"] for s in EVAL_SEEDS]))
 
 
-def test_short_fk_training_learns_to_reach_the_fixed_goal(env):
-    """Physics-free trials (D2.8) on the fixed goal: clearly closer than untrained, same seeds."""
+def test_short_fk_training_learns_to_reach_the_fixed_goal():
+    """Physics-free trials (D2.8) of 100 steps on the fixed goal: clearly closer than
+    untrained, on the same seeds."""
+    env = make_env("reach", env_id="hybrid_nav/ThesisReach-v0", max_steps=100)
     cfg = CaclaConfig(goals="fixed", updates_per_step=1.0)
     learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(3))
     env.use_physics(False)
     try:
         before = _mean_distance(learner, env, "fixed")
-        for ep in range(120):
+        for ep in range(60):
             learner.run_episode(env, ep)
         after = _mean_distance(learner, env, "fixed")
     finally:
-        env.use_physics(True)
+        env.close()
     assert after < 0.6 * before, (before, after)
 
 
@@ -136,3 +138,23 @@ def test_unknown_set_option_is_one_line_exit_2(capsys, tmp_path):
                "--set", "networks=4"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "networks" in err[0]
+
+
+def test_grasp_trial_with_three_networks_and_reward_4_4():
+    """ThesisGrasp-v0 (the honest Grasp-v0, reward 4.4): Table 5.10's three networks act and
+    learn; only the finger network gets the finger term."""
+    env = make_env("grasp", env_id="hybrid_nav/ThesisGrasp-v0", max_steps=8)
+    try:
+        learner = Cacla(Cacla.default_config("grasp"), list(env.obs_layout),
+                        np.random.default_rng(0))
+        assert [len(s) for s in learner.subsets] == [2, 2, 4]
+        obs, _ = env.reset(seed=0)
+        obs, r, term, trunc, info = env.step(learner.act(obs))
+        parts = info["reward_parts"]
+        nets = learner.net_rewards(r, obs, info)
+        assert nets[2] - nets[0] == pytest.approx(
+            parts["fingers"] + sum(parts["action"][:2]) - sum(parts["action"][4:]), abs=1e-6)
+        stats = learner.run_episode(env, 1)
+        assert stats.steps <= 8 and learner.buffer.size == stats.steps
+    finally:
+        env.close()

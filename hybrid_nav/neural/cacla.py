@@ -25,10 +25,10 @@ buffer, then the learner (act, collect a trial, update), then the collecting-age
   Tables 5.6, 5.9, 5.10, each with its own reward: the distance and failure terms, its own
   actuators' action costs, and the finger term only for the network that drives the fingers
   (from the task's ``info["reward_parts"]``).
-* Joint pain (seed 000, D1.2/D1.5): the task's per-joint pain inputs ``exp(kappa (|q - mid| /
-  half - 1))`` go to both networks, and every joint at its limit (pain >= ``pain_limit``)
-  costs ``pain_punishment`` on that step. ``pain=false`` zeroes the pain inputs and drops the
-  punishment (the ablation).
+* Joint pain (seed 000, D1.2/D1.5; the reach task gives it): the task's per-joint pain
+  inputs ``exp(kappa (|q - mid| / half - 1))`` go to both networks, and every joint at its limit
+  (pain >= ``pain_limit``) costs ``pain_punishment`` on that step. ``pain=false`` zeroes the
+  pain inputs and drops the punishment (the ablation).
 * FK pre-training (D2.8): :meth:`Cacla.pretrain` runs ``pretrain_trials`` trials in the task's
   physics-free forward-kinematics mode before the physics trials.
 
@@ -118,7 +118,8 @@ class CaclaConfig:
     eval_every: int = 50
     eval_episodes: int = 20
     goals: str = "random"
-    """Reach only: 'random' (Table 5.5's square) or 'fixed' goals."""
+    """Reach only: 'random' (Table 5.5's square), 'fixed', or 'near' (the pain ablation's goal
+    by the arm's base)."""
 
 
 def actuator_subsets(n_act: int, networks: int, fingers: bool) -> list[list[int]]:
@@ -208,11 +209,22 @@ class Cacla(Learner):
     """CACLA with 1-3 actor/critic pairs, replay, FK pre-training, agents and joint pain."""
 
     name: ClassVar[str] = "cacla"
-    tasks: ClassVar[tuple[str, ...]] = ("reach",)
-    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ThesisReach-v0"}
-    """The thesis's position task (250 x 50 ms, velocity actions, reward 4.3): its own env id,
-    so the joint-delta ``hybrid_nav/Reach-v0`` of the other learners stays as it is."""
+    tasks: ClassVar[tuple[str, ...]] = ("reach", "grasp")
+    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ThesisReach-v0",
+                                           "grasp": "hybrid_nav/ThesisGrasp-v0"}
+    """The thesis's position task (250 x 50 ms, velocity actions, reward 4.3) and grasp
+    (Grasp-v0 with 250 steps, reward 4.4, table touch -1): their own env ids, so
+    ``hybrid_nav/Reach-v0`` and ``Grasp-v0`` of the other learners stay as they are."""
     Config: ClassVar[type] = CaclaConfig
+
+    @classmethod
+    def default_config(cls, task: str) -> CaclaConfig:
+        """Grasp: Table 5.10's 3 networks and OU exploration, physics only (Grasp-v0 has no FK
+        mode); 300 trials is what 2 shared cores allow, far from the thesis's 10,000 ([D])."""
+        if task == "grasp":
+            return CaclaConfig(networks=3, exploration="ou", pretrain_trials=0, episodes=300,
+                               eval_every=50, eval_episodes=10)
+        return CaclaConfig()
 
     def __init__(self, config: CaclaConfig, obs_layout: list[str],
                  rng: np.random.Generator) -> None:
@@ -220,19 +232,16 @@ class Cacla(Learner):
         cfg = config
         if cfg.agents < 1:
             raise ConfigError(f"--set agents={cfg.agents}: expected 1 or more")
-        if cfg.goals not in ("random", "fixed"):
-            raise ConfigError(f"--set goals={cfg.goals}: expected random or fixed")
+        if cfg.goals not in ("random", "fixed", "near"):
+            raise ConfigError(f"--set goals={cfg.goals}: expected random, fixed or near")
         self.n_obs = len(obs_layout)
-        self.fingers = "gripper" in obs_layout or any(n.startswith("fingers")
-                                                       for n in obs_layout)
-        self.n_act = sum(1 for n in obs_layout if n.startswith("q") and n.endswith("/2pi")) \
-            + int(self.fingers)
+        joints = [i for i, n in enumerate(obs_layout) if _is_joint(n)]
+        self.fingers = "gripper.width_m" in obs_layout
+        self.n_act = len(joints) + int(self.fingers)
         self.subsets = actuator_subsets(self.n_act, cfg.networks, self.fingers)
         self.pain_idx = np.array([i for i, n in enumerate(obs_layout) if n.startswith("pain")],
                                  dtype=int)
-        self.scale = np.ones(self.n_obs, np.float32)
-        self.scale[[i for i, n in enumerate(obs_layout) if n.startswith("goal_minus_ee")]] = \
-            cfg.diff_gain
+        self.scale = np.array([_input_scale(n, cfg.diff_gain) for n in obs_layout], np.float32)
         if not cfg.pain:
             self.scale[self.pain_idx] = 0.0  # the ablation: no pain inputs
         with torch.random.fork_rng():  # initial weights from the run's seed, no global state
@@ -478,6 +487,25 @@ class Cacla(Learner):
         self.sigma = float(extra.get("sigma", self.sigma))
         self.trials = int(extra.get("trials", 0))
         self.updates = int(extra.get("updates", 0))
+
+
+def _is_joint(name: str) -> bool:
+    """A joint position entry: ``q3/2pi`` (the thesis reach) or ``q[2]_rad`` (Grasp-v0)."""
+    return (name.startswith("q") and name.endswith("/2pi")) or (
+        name.startswith("q[") and name.endswith("_rad"))
+
+
+def _input_scale(name: str, diff_gain: float) -> float:
+    """The thesis's input normalisation (D2.2): joints in radians / 2 pi, the gripper over its
+    full opening (0.08 m, the Mico's 60 degrees); goal/can minus end effector x ``diff_gain``
+    ([D]); the rest (metres, pain, finger forces / 20 N) as they come."""
+    if name.endswith("_rad"):
+        return 1.0 / (2 * math.pi)
+    if name == "gripper.width_m":
+        return 1.0 / 0.08
+    if name.startswith(("goal_minus_ee", "can_minus_ee")):
+        return diff_gain
+    return 1.0
 
 
 def _reset_options(env: Any) -> tuple[str, ...]:

@@ -9,6 +9,7 @@
 ``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ``hybrid_nav/ThesisReach-v0`` :class:`hybrid_nav.tasks.thesis_reach.ThesisReachEnv` (seed 004)
+``hybrid_nav/ThesisGrasp-v0`` :class:`hybrid_nav.tasks.thesis_grasp.ThesisGraspEnv` (seed 004)
 ======================  ==========================================
 """
 
@@ -25,6 +26,7 @@ ENVS = {
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
     "hybrid_nav/ThesisReach-v0": ("hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250),
+    "hybrid_nav/ThesisGrasp-v0": ("hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv", 250),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",

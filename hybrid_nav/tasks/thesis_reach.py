@@ -12,6 +12,8 @@ at its start value. Everything else follows spec D2.2-D2.10:
 * Goal (reset ``options={"goals": ...}``, default ``"random"``): ``"fixed"`` is
   :data:`FIXED_GOAL`; ``"random"`` is uniform in the 20 x 20 cm square :data:`GOAL_SQUARE` at the
   fixed height :data:`GOAL_HEIGHT` (Table 5.5). Arm base frame, 11 cm above the table top.
+  ``"near"`` is :data:`NEAR_GOAL`, close to the arm's base: reaching it folds the elbow
+  (joint 4) towards its limit, the pain ablation's goal ([D]).
 * Action: Box(-1, 1, (6,)), one joint velocity per joint, 1 unit = 1 rad/s ([D], D2.3), held for
   one step of 50 ms (D2.8): the position servo's target is ``q + a * 0.05 s``.
 * Observation (the robot's own sensors only, :data:`OBS_LAYOUT`): joint positions / 2 pi (D2.2),
@@ -63,6 +65,7 @@ GOAL_HEIGHT = 0.25
 GOAL_SQUARE = (np.array([0.35, -0.10]), np.array([0.55, 0.10]))
 """x, y bounds of the random goals: a 20 x 20 cm square (Table 5.5)."""
 FIXED_GOAL = np.array([0.50, 0.08, GOAL_HEIGHT])
+NEAR_GOAL = np.array([0.12, 0.0, GOAL_HEIGHT])
 START_SPREAD = 0.3
 TOLERANCE = 0.02
 """Success radius (m): the issue's 2 cm (the thesis's position success is 4 cm, D2.10)."""
@@ -113,8 +116,8 @@ class ThesisReachEnv(gym.Env):
 
     def __init__(self, max_steps: int = MAX_STEPS, world_spec: WorldSpec | None = None,
                  goals: str = "random") -> None:
-        if goals not in ("random", "fixed"):
-            raise ValueError(f"goals must be 'random' or 'fixed', not {goals!r}")
+        if goals not in ("random", "fixed", "near"):
+            raise ValueError(f"goals must be 'random', 'fixed' or 'near', not {goals!r}")
         spec = world_spec or WorldSpec.model_validate({"robot": {"base": "planar"}})
         self.sim = DockedArm(spec)
         self.max_steps = int(max_steps)
@@ -169,8 +172,8 @@ class ThesisReachEnv(gym.Env):
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         goals = (options or {}).get("goals", self.goals)
-        if goals == "fixed":
-            self.goal = FIXED_GOAL.copy()
+        if goals in ("fixed", "near"):
+            self.goal = (FIXED_GOAL if goals == "fixed" else NEAR_GOAL).copy()
         else:
             lo, hi = GOAL_SQUARE
             self.goal = np.r_[self.np_random.uniform(lo, hi), GOAL_HEIGHT]
