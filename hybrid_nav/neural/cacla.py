@@ -50,7 +50,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from hybrid_nav.errors import ConfigError
+from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_to_dict
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
@@ -107,16 +107,18 @@ class CaclaConfig:
     """Reward added per joint at its limit (D1.5 [D] -0.5)."""
     pain_limit: float = 0.8
     # --- schedule
-    pretrain_trials: int = 2000
-    """Physics-free FK trials before the physics trials (D2.8; 0 = none)."""
+    pretrain_trials: int = 800
+    """Physics-free FK trials before the physics trials (D2.8; 0 = none). The thesis ran
+    6,000 + 3,000 (Table 5.4/5.5); 800 + 40 is what 2 cores shared by many ran in the time
+    there was ([D])."""
     pretrain_random_start: float = 0.5
     """Fraction of the FK trials that start from a sampled joint configuration around the
     start pose rather than the start pose itself ([D]: the states near every goal get
     visited early)."""
-    episodes: int = 150
+    episodes: int = 40
     """Physics trials (the trainer's episodes)."""
-    eval_every: int = 50
-    eval_episodes: int = 20
+    eval_every: int = 20
+    eval_episodes: int = 10
     goals: str = "random"
     """Reach only: 'random' (Table 5.5's square), 'fixed', or 'near' (the pain ablation's goal
     by the arm's base)."""
@@ -469,11 +471,21 @@ class Cacla(Learner):
         return w
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
+        """The actors and critics; weights that do not fit (another network count, sizes or
+        task) are a one-line CheckpointError."""
+        if any(k.startswith(f"actor{len(self.subsets)}.") for k in weights):
+            raise CheckpointError(f"cacla: the checkpoint has more than {len(self.subsets)} "
+                                  "networks")
         for k in range(len(self.subsets)):
             for name, net in (("actor", self.actors[k]), ("critic", self.critics[k])):
                 sd = {key[len(name) + len(str(k)) + 1:]: torch.as_tensor(v)
                       for key, v in weights.items() if key.startswith(f"{name}{k}.")}
-                net.load_state_dict(sd)
+                try:
+                    net.load_state_dict(sd)
+                except (RuntimeError, ValueError, KeyError):
+                    raise CheckpointError(f"cacla: the checkpoint's {name}{k} weights do not "
+                                          "fit this network (another task, size or network "
+                                          "count)") from None
         self.behaviour = self.actors
 
     def extra_state(self) -> dict[str, Any]:

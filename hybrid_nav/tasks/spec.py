@@ -195,9 +195,12 @@ def _grasp_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
     """Sensed grasp reward: ``-||can - ee||`` (perceived can, ee by forward kinematics)
     ``+ 0.25`` while holding ``+ 5 * clip(rise / 5 cm, 0, 1)`` while holding, where rise is the
     end effector's height above the perceived can centre; the goal: held and risen 5 cm."""
-    dist = float(np.linalg.norm(nxt[17:20])) if nxt[20] > 0.5 else 0.0
+    seen = nxt[GRASP_LAYOUT.index("can.seen")] > 0.5
+    c = GRASP_LAYOUT.index("can_minus_ee.x_m")
+    dist = float(np.linalg.norm(nxt[c:c + 3])) if seen else 0.0
     held = grasp_holding(nxt)
-    rise = float(nxt[12] - nxt[15]) if nxt[20] > 0.5 else 0.0
+    rise = float(nxt[GRASP_LAYOUT.index("ee.z_m")] - nxt[GRASP_LAYOUT.index("can.z_m")]) \
+        if seen else 0.0
     lifted = float(np.clip(rise / GRASP_LIFT_M, 0.0, 1.0)) if held else 0.0
     return -dist + 0.25 * held + 5.0 * lifted, bool(held and rise >= GRASP_LIFT_M)
 
