@@ -43,6 +43,7 @@ import copy
 import math
 import multiprocessing as mp
 import sys
+import time
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -426,6 +427,7 @@ class Cacla(Learner):
         if n <= 0 or not hasattr(env, "use_physics"):
             return {}
         env.use_physics(False)
+        cpu0 = time.process_time()
         succ, dist = [], []
         try:
             for i in range(n):
@@ -441,7 +443,8 @@ class Cacla(Learner):
                           f"sigma {math.degrees(self.sigma):.1f} deg", file=sys.stderr)
         finally:
             env.use_physics(True)
-        return {"pretrain_trials": n, "pretrain_success_last_100": float(np.mean(succ[-100:])),
+        return {"pretrain_trials": n, "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
+                "pretrain_success_last_100": float(np.mean(succ[-100:])),
                 "pretrain_distance_last_100": float(np.mean(dist[-100:]))}
 
     # -- agents
