@@ -25,12 +25,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
 from hybrid_nav.controllers.ik_grasp import can_in_arm_base  # noqa: E402
 from hybrid_nav.scenario import load_scenario  # noqa: E402
-from hybrid_nav.tasks.arm import GraspEnv  # noqa: E402
+from hybrid_nav.tasks.arm import GraspEnv, blocking_layout  # noqa: E402
 
 
-def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
+def arm_touches(world) -> list[str]:
+    """Ground truth, for the figure: what the arm (links 1-7, hand, fingers) touches other than
+    the can: clutter, the table, the landmark and its hood."""
+    import pybullet as p
+
+    r, b = world.robot, world.bodies
+    links = {r.link_index[f"panda_link{i}"] for i in range(1, 8)} | {r.hand_link,
+                                                                      *r.finger_links}
+    named = [("clutter", x) for x in b.clutter] + [("table", b.table), ("landmark", b.landmark)]
+    named += [("hood", x) for x in b.landmark_hood]
+    return sorted({name for name, body in named if body >= 0 and any(
+        c[3] in links for c in p.getContactPoints(bodyA=r.body, bodyB=body,
+                                                  physicsClientId=world.client))})
+
+
+def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
     """One seeded episode; the controller plans at reset and then drives the env."""
-    obs, _ = env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed, options={"can_offset": can_offset} if can_offset else None)
     ctl.reset(context_for(ctl, np.random.default_rng(seed), env.unwrapped.world))
     info: dict = {"is_success": False, "lift": 0.0}
     steps, max_lift = 0, 0.0
@@ -39,6 +54,7 @@ def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     # its first estimate and its latest one (the docked base may shift as the arm moves)
     first_truth = seen_truth = None
     last = None
+    touched: set[str] = set()
     while ctl.failure is None:
         action = ctl.act(obs)
         now = getattr(ctl, "perceived_can", None)
@@ -47,6 +63,7 @@ def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
             first_truth = seen_truth if first_truth is None else first_truth
             last = now
         obs, _, terminated, truncated, info = env.step(action)
+        touched |= set(arm_touches(env.unwrapped.world))
         steps += 1
         max_lift = max(max_lift, info["lift"])
         if terminated or truncated or ctl.done:
@@ -58,6 +75,7 @@ def run_episode(env: GraspEnv, ctl, seed: int) -> dict:
     err1 = (float(np.linalg.norm(first - first_truth))
             if first is not None and first_truth is not None else None)
     return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
+            "arm_touched": sorted(touched),
             "can_error_m": err, "first_look_error_m": err1,
             "look_again_points": getattr(ctl, "look_again_points", 0),
             "steps": steps, "sim_seconds": steps / 20.0, "max_lift": max_lift,
@@ -77,13 +95,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--per-episode", action="store_true", help="include every episode")
     ap.add_argument("--controller", default="ik", choices=("ik", "ik_oracle"))
     ap.add_argument("--scenario", default=None, help="scenario whose world to use (clutter)")
+    ap.add_argument("--layout", default="blocking", choices=("blocking", "fixed"),
+                    help="with clutter: 'blocking' re-places it around each episode's can "
+                    "(clutter[0] between the arm and the can: tasks.arm.blocking_layout); "
+                    "'fixed' keeps the scenario's clutter and samples the can clear of it")
     args = ap.parse_args(argv)
     spec = load_scenario(args.scenario).world if args.scenario else None
-    env = GraspEnv(world_spec=spec, start="stow")  # ik looks for itself
+    blocking = spec is not None and bool(spec.clutter) and args.layout == "blocking"
     ctl = make_controller("grasp", args.controller)
+
+    def episode(seed: int) -> dict:
+        if not blocking:
+            return run_episode(env, ctl, seed)
+        world, can = blocking_layout(spec, np.random.default_rng(seed))
+        one = GraspEnv(world_spec=world, start="stow")
+        try:
+            return run_episode(one, ctl, seed, can_offset=can) | {"clutter": [
+                list(c.offset) for c in world.clutter]}
+        finally:
+            one.close()
+
+    env = GraspEnv(world_spec=spec, start="stow")  # ik looks for itself
     run_episode(env, ctl, 10**6)  # warm-up (imports, caches); not counted
     t0 = time.perf_counter()
-    eps = [run_episode(env, ctl, args.seed + i) for i in range(args.episodes)]
+    eps = [episode(args.seed + i) for i in range(args.episodes)]
     wall = time.perf_counter() - t0
     env.close()
     ok = [e for e in eps if e["failure"] is None]
@@ -97,10 +132,14 @@ def main(argv: list[str] | None = None) -> int:
     out = {
         "controller": args.controller,
         "scenario": args.scenario,
+        "layout": args.layout if blocking else "fixed",
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "episodes": len(eps),
         "success_rate": float(np.mean([e["success"] for e in eps])),
         "plan_found_rate": len(ok) / len(eps),
+        "arm_contact_rate": float(np.mean([bool(e["arm_touched"]) for e in eps])),
+        "success_without_contact_rate": float(np.mean([e["success"] and not e["arm_touched"]
+                                                      for e in eps])),
         "failures": {f: sum(e["failure"] == f for e in eps)
                      for f in sorted({str(e["failure"]) for e in eps if e["failure"]})},
         "median_plan_s": med("plan_seconds", ok),

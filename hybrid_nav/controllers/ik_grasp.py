@@ -69,6 +69,13 @@ class IKGraspConfig:
     set: they differ only in what they know of the scene)."""
     max_plans: int = 6
     """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
+    free_margin: float = 0.02
+    """Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps from the
+    scene away from its ends: it runs at up to ``max_vel`` and the position loop lags behind
+    its reference there, so a path that grazes an obstacle would touch it. Within
+    ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
+    clearance applies."""
+    free_margin_near: float = 0.25
     plan_time_limit: float = 0.5
     resolution: float = 0.02
     simplify_steps: int = 20
@@ -239,7 +246,7 @@ class GraspPlanner:
                     continue
                 stats.plans_tried += 1
                 res = plan_rrt_connect(
-                    q_start, q_pre, lower, upper, checker.is_valid,
+                    q_start, q_pre, lower, upper, self._free_validity(q_start, q_pre),
                     rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
                     resolution=cfg.resolution, simplify_steps=cfg.simplify_steps)
                 stats.plan_kinds.append("direct" if res.message == "direct" else "rrt")
@@ -272,6 +279,25 @@ class GraspPlanner:
             plan = GraspPlanner(self.kin, self.checker, dense).plan(q_start, can, rng, stats,
                                                                     ik_seed=ik_seed)
         return plan
+
+    def _free_validity(self, q_start: np.ndarray, q_goal: np.ndarray) -> Any:
+        """The free move's validity: :attr:`IKGraspConfig.free_margin` of clearance, except
+        near its ends (see there)."""
+        cfg, checker = self.config, self.checker
+        q_start, q_goal = np.asarray(q_start, float).copy(), np.asarray(q_goal, float).copy()
+
+        def valid(q: np.ndarray) -> bool:
+            near = min(np.linalg.norm(q - q_start), np.linalg.norm(q - q_goal))
+            if near < cfg.free_margin_near or cfg.free_margin <= checker.margin:
+                return checker.is_valid(q)
+            base = checker.margin
+            checker.margin = cfg.free_margin
+            try:
+                return checker.is_valid(q)
+            finally:
+                checker.margin = base
+
+        return valid
 
     def _trajectory(self, free_path: np.ndarray, approach: np.ndarray, lift: np.ndarray,
                     T_grasp: np.ndarray, k: int) -> GraspPlan:

@@ -420,6 +420,84 @@ class GraspEnv(gym.Env):
         self.sim.close()
 
 
+# ----------------------------------------------------------------------------------- clutter
+DOCKED_ARM_BASE = (-0.20, 0.0)
+"""Where the docked arm's base stands in the table frame (behind the front edge, lateral; m):
+0.20 m in front of the table's front edge, on its centre line (a test measures it)."""
+
+
+STOW_KEEP_OUT = (0.07, 0.12)
+"""The stowed hand hangs over the table's front edge: nothing taller than
+:data:`STOW_CLEAR_HEIGHT` may stand within this far behind the edge and this far either side
+of the centre line (m; the fingertips are 0.28 m above the table there)."""
+STOW_CLEAR_HEIGHT = 0.26
+
+
+def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
+                    gap: tuple[float, float] = (0.02, 0.07),
+                    can_box: tuple[tuple[float, float], tuple[float, float]] = ((0.10, 0.22),
+                                                                               (-0.12, 0.12)),
+                    others_back: float = 0.42, others_lat: float = 0.19,
+                    others_clear: float = 0.08,
+                    tries: int = 500) -> tuple[WorldSpec, tuple[float, float]]:
+    """A world like ``spec`` with its clutter re-placed around a sampled can so that the arm's
+    way in is blocked: ``clutter[0]`` (the blocker) stands in front of the can (towards the
+    table's front edge, where the docked arm reaches in from), ``gap`` metres clear of it,
+    with a lateral jitter of up to half its width, and clear of the stowed hand
+    (:data:`STOW_KEEP_OUT`); every other object on the table top in front of and under the
+    landmark's hood (``others_back`` behind the front edge, ``others_lat`` either side),
+    ``others_clear`` clear of the can (beside and behind it, not crowding it) and 2 cm clear of
+    each other. The can is within reach (``can_box``: behind the front edge,
+    lateral). Validated as a scenario would be (on the table, no overlap). Returns the world
+    and the can offset."""
+    from hybrid_nav.scenario import ScenarioError
+
+    if not spec.clutter:
+        raise ValueError("blocking_layout needs a world with clutter")
+    t = spec.table
+    depth, width = float(t.size[0]), float(t.size[1])
+    r_can = 0.03
+    for _ in range(tries):
+        can = np.array([rng.uniform(*can_box[0]), rng.uniform(*can_box[1])])
+        first = spec.clutter[0]
+        d0, w0 = first.footprint()
+        centre = np.array([can[0] - r_can - float(rng.uniform(*gap)) - d0 / 2,
+                           can[1] + float(rng.uniform(-0.5, 0.5)) * w0])
+        if (first.size[2] > STOW_CLEAR_HEIGHT and centre[0] - d0 / 2 < STOW_KEEP_OUT[0]
+                and abs(centre[1]) - w0 / 2 < STOW_KEEP_OUT[1]):
+            continue  # it would stand where the stowed hand hangs over the table
+        placed = [(centre, (d0, w0))]
+        ok = True
+        for item in spec.clutter[1:]:
+            d, w = item.footprint()
+            for _ in range(100):
+                lat = min(others_lat, width / 2) - w / 2
+                c = np.array([rng.uniform(d / 2 + 0.01, min(others_back, depth) - d / 2),
+                              rng.uniform(-lat, lat)])
+                clear_can = (abs(c[0] - can[0]) > d / 2 + r_can + others_clear
+                             or abs(c[1] - can[1]) > w / 2 + r_can + others_clear)
+                clear = all(abs(c[0] - q[0]) > (d + s[0]) / 2 + 0.02
+                            or abs(c[1] - q[1]) > (w + s[1]) / 2 + 0.02 for q, s in placed)
+                if clear_can and clear:
+                    placed.append((c, (d, w)))
+                    break
+            else:
+                ok = False
+                break
+        if not ok:
+            continue
+        data = spec.model_dump()
+        data["can"] = {"offset": [float(can[0]), float(can[1])]}
+        for item, (c, _) in zip(data["clutter"], placed, strict=True):
+            item["offset"] = [float(c[0]), float(c[1])]
+        try:
+            world = WorldSpec.model_validate(data)
+        except (ScenarioError, ValueError):
+            continue
+        return world, (float(can[0]), float(can[1]))
+    raise ValueError("could not place the clutter around the can (table too small?)")
+
+
 REACH_ID = "hybrid_nav/Reach-v0"
 GRASP_ID = "hybrid_nav/Grasp-v0"
 
