@@ -41,6 +41,8 @@ class Box:
     size: np.ndarray
     yaw: float = 0.0
     shape: str = "box"
+    group: int = -1
+    """The object (connected component) the box covers part of; -1 for none."""
 
 
 @dataclass
@@ -125,7 +127,12 @@ def perceive_tabletop(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray
         top = _top(comps[k], cfg)
         cx, cy = top[:, :2].mean(axis=0)
         can, n_can = np.array([cx, cy, table_z + cfg.can_height_m / 2]), len(comps[k])
-    obstacles = [b for i, c in enumerate(comps) if i != k for b in _shapes_of(c, table_z, cfg)]
+    obstacles = []
+    for i, c in enumerate(comps):
+        if i != k:
+            for b in _shapes_of(c, table_z, cfg):
+                b.group = i
+                obstacles.append(b)
     obstacles = [piece for b in obstacles
                  for piece in _carve(b, depth, focal_px, T_base_cam, table_z, cfg)]
     return TabletopScene(table_z, can, n_can, table, obstacles)
@@ -170,7 +177,7 @@ def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
     if len(below):  # unseen again lower down: it may rest on the table
         pieces.append((table_z, heights[below[0]] + cfg.carve_step_m / 2))
     return [Box(np.array([box.centre[0], box.centre[1], (z0 + z1) / 2]),
-                np.array([box.size[0], box.size[1], z1 - z0]), box.yaw)
+                np.array([box.size[0], box.size[1], z1 - z0]), box.yaw, group=box.group)
             for z0, z1 in pieces if z1 - z0 > 1e-3]
 
 

@@ -71,8 +71,16 @@ class PlanningScene:
         for b in self.bodies.objects:
             p.removeBody(b, physicsClientId=c)
         self.bodies.objects = []
-        boxes = ([scene.table] if scene.table is not None else []) + list(scene.obstacles)
-        for box in boxes:
+        # one body per perceived object: its covering boxes as one compound shape (far fewer
+        # bodies for the checker to query than one per box)
+        groups: dict[int, list[Any]] = {}
+        singles = [scene.table] if scene.table is not None else []
+        for box in scene.obstacles:
+            if box.shape == "box" and box.group >= 0:
+                groups.setdefault(box.group, []).append(box)
+            else:
+                singles.append(box)
+        for box in singles:
             half = [max(float(s) / 2, 0.005) for s in box.size]
             if box.shape == "cylinder":
                 col = p.createCollisionShape(p.GEOM_CYLINDER, radius=half[0],
@@ -82,6 +90,16 @@ class PlanningScene:
             self.bodies.objects.append(p.createMultiBody(
                 0.0, col, -1, basePosition=self._to_world(box.centre),
                 baseOrientation=self._yaw_quat(box.yaw), physicsClientId=c))
+        for members in groups.values():
+            ref = np.mean([b.centre for b in members], axis=0)
+            col = p.createCollisionShapeArray(
+                [p.GEOM_BOX] * len(members),
+                halfExtents=[[max(float(s) / 2, 0.005) for s in b.size] for b in members],
+                collisionFramePositions=[(b.centre - ref).tolist() for b in members],
+                physicsClientId=c)
+            self.bodies.objects.append(p.createMultiBody(
+                0.0, col, -1, basePosition=self._to_world(ref),
+                baseOrientation=self._yaw_quat(0.0), physicsClientId=c))
         pos = self._to_world(scene.can) if scene.can is not None else list(_PARK)
         p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=c)
         self.checker.sync()

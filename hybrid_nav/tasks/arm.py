@@ -438,7 +438,7 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
                     can_box: tuple[tuple[float, float], tuple[float, float]] = ((0.10, 0.22),
                                                                                (-0.12, 0.12)),
                     others_back: float = 0.42, others_lat: float = 0.19,
-                    others_clear: float = 0.08,
+                    others_clear: float = 0.08, along: str = "front",
                     tries: int = 500) -> tuple[WorldSpec, tuple[float, float]]:
     """A world like ``spec`` with its clutter re-placed around a sampled can so that the arm's
     way in is blocked: ``clutter[0]`` (the blocker) stands in front of the can (towards the
@@ -461,8 +461,13 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
         can = np.array([rng.uniform(*can_box[0]), rng.uniform(*can_box[1])])
         first = spec.clutter[0]
         d0, w0 = first.footprint()
-        centre = np.array([can[0] - r_can - float(rng.uniform(*gap)) - d0 / 2,
-                           can[1] + float(rng.uniform(-0.5, 0.5)) * w0])
+        u = np.array([1.0, 0.0])
+        if along == "line":  # from the arm base to the can
+            u = can - np.asarray(DOCKED_ARM_BASE)
+            u /= np.linalg.norm(u)
+        n = np.array([-u[1], u[0]])
+        reach = r_can + float(rng.uniform(*gap)) + 0.5 * float(np.hypot(d0 * u[0], w0 * u[1]))
+        centre = can - reach * u + float(rng.uniform(-0.5, 0.5)) * w0 * n
         if (first.size[2] > STOW_CLEAR_HEIGHT and centre[0] - d0 / 2 < STOW_KEEP_OUT[0]
                 and abs(centre[1]) - w0 / 2 < STOW_KEEP_OUT[1]):
             continue  # it would stand where the stowed hand hangs over the table
