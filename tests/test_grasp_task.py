@@ -143,3 +143,57 @@ def test_reward_hook_gets_privileged_state():
             GraspEnv(reward="no_such_reward")
     finally:
         GRASP_REWARDS.pop("test_distance", None)
+
+
+def test_blocking_layout_is_valid_and_blocks_the_way_in():
+    from hybrid_nav.scenario import WorldSpec, load_scenario
+    from hybrid_nav.tasks.arm import STOW_CLEAR_HEIGHT, STOW_KEEP_OUT, blocking_layout
+
+    spec = load_scenario("scenarios/clutter.yaml").world
+    for seed in range(20):
+        world, can = blocking_layout(spec, np.random.default_rng(seed))
+        assert isinstance(world, WorldSpec) and tuple(world.can.offset) == can
+        assert len(world.clutter) == len(spec.clutter)
+        blocker = world.clutter[0]
+        d, w = blocker.footprint()
+        back, lat = blocker.offset
+        gap = can[0] - 0.03 - (back + d / 2)  # in front of the can, 2-7 cm clear
+        assert 0.02 - 1e-9 <= gap <= 0.07 + 1e-9 and abs(lat - can[1]) <= w / 2 + 1e-9
+        if blocker.size[2] > STOW_CLEAR_HEIGHT:
+            assert back - d / 2 >= STOW_KEEP_OUT[0] or abs(lat) - w / 2 >= STOW_KEEP_OUT[1]
+        for item in world.clutter[1:]:  # beside and behind, not crowding the can
+            dd, ww = item.footprint()
+            assert (abs(item.offset[0] - can[0]) > dd / 2 + 0.03 + 0.08 - 1e-9
+                    or abs(item.offset[1] - can[1]) > ww / 2 + 0.03 + 0.08 - 1e-9)
+    # the same seed, the same layout
+    a, _ = blocking_layout(spec, np.random.default_rng(3))
+    b, _ = blocking_layout(spec, np.random.default_rng(3))
+    assert a == b
+
+
+def test_docked_arm_base_in_the_table_frame(env):
+    from hybrid_nav.tasks.arm import DOCKED_ARM_BASE
+
+    env.reset(seed=0, options={"can_offset": (0.15, 0.05)})
+    can = env.sim.can_position()  # arm base frame
+    assert abs(can[0] - (0.15 - DOCKED_ARM_BASE[0])) < 0.005
+    assert abs(can[1] - (0.05 - DOCKED_ARM_BASE[1])) < 0.005
+
+
+def test_perception_carves_free_space_under_the_landmark_hood(env):
+    """The hood's roof is seen from above, and the view under it (to the plate and the table
+    behind) shows that the space below is free: no perceived box fills it down to the table."""
+    from hybrid_nav.tasks.grasp_sensing import perceive
+
+    env.reset(seed=0)
+    seen = perceive(env.sensors)
+    w = env.world
+    lo, hi = (env.sim.to_base(np.array(v)) for v in
+              p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client))  # the roof
+    plate = env.sim.to_base(np.array(p.getAABB(w.bodies.landmark, physicsClientId=w.client)[0]))
+    under = [b for b in seen.obstacles  # between the roof's front edge and the plate
+             if lo[0] <= b.centre[0] < plate[0] - 0.01 and abs(b.centre[1]) < 0.1]
+    assert under, "the roof's front edge is in view"
+    roof_bottom = min(lo[2], hi[2])
+    low = [(b.centre, b.size) for b in under if b.centre[2] - b.size[2] / 2 < roof_bottom - 0.03]
+    assert not low, low
