@@ -31,16 +31,13 @@ from hybrid_nav.tasks.arm import GraspEnv, blocking_layout  # noqa: E402
 def arm_touches(world) -> list[str]:
     """Ground truth, for the figure: what the arm (links 1-7, hand, fingers) touches other than
     the can: clutter, the table, the landmark and its hood."""
-    import pybullet as p
+    from hybrid_nav.sim.arm_contacts import arm_links, bodies_touched
 
-    r, b = world.robot, world.bodies
-    links = {r.link_index[f"panda_link{i}"] for i in range(1, 8)} | {r.hand_link,
-                                                                      *r.finger_links}
+    b = world.bodies
     named = [("clutter", x) for x in b.clutter] + [("table", b.table), ("landmark", b.landmark)]
     named += [("hood", x) for x in b.landmark_hood]
-    return sorted({name for name, body in named if body >= 0 and any(
-        c[3] in links for c in p.getContactPoints(bodyA=r.body, bodyB=body,
-                                                  physicsClientId=world.client))})
+    hit = set(bodies_touched(world.robot, arm_links(world.robot), [x for _, x in named]))
+    return sorted({name for name, body in named if body in hit})
 
 
 def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:

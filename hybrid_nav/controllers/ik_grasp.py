@@ -69,13 +69,13 @@ class IKGraspConfig:
     set: they differ only in what they know of the scene)."""
     max_plans: int = 6
     """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
-    free_margin: float = 0.03
+    free_margin: float = 0.02
     """Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps from the
     scene away from its ends: it runs at up to ``max_vel`` and the position loop lags behind
     its reference there, so a path that grazes an obstacle would touch it. Within
     ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
     clearance applies."""
-    free_margin_near: float = 0.08
+    free_margin_near: float = 0.15
     plan_time_limit: float = 0.5
     resolution: float = 0.02
     simplify_steps: int = 20

@@ -366,12 +366,9 @@ class GraspEnv(gym.Env):
                 "contacts": int(s.robot.finger_contacts(self.world.bodies.can))}
 
     def _surface_contact(self) -> bool:
-        import pybullet as p
+        from hybrid_nav.sim.arm_contacts import bodies_touched
 
-        r = self.sim.robot
-        return any(p.getContactPoints(bodyA=r.body, bodyB=b, linkIndexA=link,
-                                      physicsClientId=r.client)
-                   for b in self._surfaces if b >= 0 for link in self._surface_links)
+        return bool(bodies_touched(self.sim.robot, self._surface_links, self._surfaces))
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
@@ -434,7 +431,7 @@ STOW_CLEAR_HEIGHT = 0.26
 
 
 def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
-                    gap: tuple[float, float] = (0.02, 0.07),
+                    gap: tuple[float, float] = (0.04, 0.08),
                     can_box: tuple[tuple[float, float], tuple[float, float]] = ((0.10, 0.22),
                                                                                (-0.12, 0.12)),
                     others_back: float = 0.42, others_lat: float = 0.19,
