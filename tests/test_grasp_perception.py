@@ -97,6 +97,10 @@ def test_urdf_motor_limits(clutter_env):
 @pytest.mark.parametrize("clutter, expected", [
     ("[{offset: [0.7, 0.0], size: [0.05, 0.05, 0.1]}]", "world.clutter[0].offset (line"),
     ("[{offset: [0.15, 0.02], size: [0.05, 0.05, 0.1]}]", "not to overlap the can"),
+    ("[{offset: [0.15, 0.39], size: [0.05, 0.05, 0.1]}]", "on the table top"),
+    ("[{offset: [0.02, -0.2], size: [0.06, 0.06, 0.1], shape: cylinder}]", "on the table top"),
+    ("[{offset: [0.3, 0.0], size: [0.05, 0.05, 0.1]}, {offset: [0.32, 0.02], "
+     "size: [0.05, 0.05, 0.1]}]", "world.clutter[1].offset"),
     ("[{offset: [0.15, 0.3], size: [0.05, 0.05, 0.1], shape: sphere}]", "world.clutter[0].shape"),
     ("[{offset: [0.15, 0.3], size: [0.05, 0.0, 0.1]}]", "world.clutter[0].size"),
 ])

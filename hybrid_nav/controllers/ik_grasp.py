@@ -42,7 +42,13 @@ from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
-from hybrid_nav.tasks.grasp_sensing import LookConfig, LookStage, arm_kinematics, perceive
+from hybrid_nav.tasks.grasp_sensing import (
+    LookConfig,
+    LookStage,
+    arm_kinematics,
+    perceive_with_frame,
+    view_planes,
+)
 
 __all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
 
@@ -181,6 +187,10 @@ class GraspPlanner:
         self.config = config or IKGraspConfig()
         self.kin = kin
         self.checker = checker
+        self.seen: Any = None
+        """Optional ``() -> bool`` asked of the free move's states away from its ends, after
+        the checker has set the arm: whether the arm is where the camera has looked (the
+        perceiving ``ik``: unseen space is not assumed free)."""
 
     # ----------------------------------------------------------------------------- IK
     def _ik(self, T: np.ndarray, seed: np.ndarray, rng: np.random.Generator,
@@ -276,8 +286,9 @@ class GraspPlanner:
             cfg = self.config
             dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
                             max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
-            plan = GraspPlanner(self.kin, self.checker, dense).plan(q_start, can, rng, stats,
-                                                                    ik_seed=ik_seed)
+            planner = GraspPlanner(self.kin, self.checker, dense)
+            planner.seen = self.seen
+            plan = planner.plan(q_start, can, rng, stats, ik_seed=ik_seed)
         return plan
 
     def _free_validity(self, q_start: np.ndarray, q_goal: np.ndarray) -> Any:
@@ -293,7 +304,7 @@ class GraspPlanner:
             base = checker.margin
             checker.margin = cfg.free_margin
             try:
-                return checker.is_valid(q)
+                return checker.is_valid(q) and (self.seen is None or self.seen())
             finally:
                 checker.margin = base
 
@@ -506,7 +517,7 @@ class IKGraspController(IKGraspOracle):
         return LookStage(arm_kinematics(urdf), self.context.rng, look)
 
     def _perceive_and_plan(self, q: np.ndarray) -> None:
-        seen = perceive(self.context.sensors)
+        seen, frame = perceive_with_frame(self.context.sensors)
         if seen.can is None:
             self._failure = NO_GRASP_PLAN
             self.stats.message = "no can in the wrist camera's view"
@@ -517,6 +528,7 @@ class IKGraspController(IKGraspOracle):
         self.scene = seen
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
+        planner.seen = scene.within_view(view_planes(frame))
         self._planner = planner
         # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
         self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,

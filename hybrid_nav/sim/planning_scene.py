@@ -104,6 +104,30 @@ class PlanningScene:
         p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=c)
         self.checker.sync()
 
+    def within_view(self, planes: list[tuple[np.ndarray, np.ndarray]],
+                    margin: float = 0.02, ahead: float = 0.05) -> Any:
+        """``() -> bool``: whether the hand of the scene's robot (as the checker last set it:
+        the origins of its hand and grasp target) is at least ``margin`` on the seen side of
+        every plane ``(c, n)`` (arm base frame; see
+        :func:`~hybrid_nav.tasks.grasp_sensing.view_planes`), where it is more than ``ahead``
+        in front of the camera (nearer, over the robot's own front, the arm comes and goes)."""
+        r = self.robot
+        T_bw = np.linalg.inv(self._T_wb)
+        links = [r.hand_link, r.grasp_link]
+        cs = np.array([c for c, _ in planes], dtype=float)
+        ns = np.array([n for _, n in planes], dtype=float)
+
+        def seen() -> bool:
+            for link in links:
+                pw = np.asarray(r.link_pose(link)[0])
+                pb = T_bw[:3, :3] @ pw + T_bw[:3, 3]
+                if pb[0] > cs[0][0] + ahead and np.any(
+                        np.einsum("ij,ij->i", ns, pb - cs) > -margin):
+                    return False
+            return True
+
+        return seen
+
     def close(self) -> None:
         try:
             p.disconnect(self.client)

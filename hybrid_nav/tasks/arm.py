@@ -443,10 +443,10 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
     with a lateral jitter of up to half its width, and clear of the stowed hand
     (:data:`STOW_KEEP_OUT`); every other object on the table top in front of and under the
     landmark's hood (``others_back`` behind the front edge, ``others_lat`` either side),
-    ``others_clear`` clear of the can (beside and behind it, not crowding it) and 2 cm clear of
-    each other. The can is within reach (``can_box``: behind the front edge,
-    lateral). Validated as a scenario would be (on the table, no overlap). Returns the world
-    and the can offset."""
+    ``others_clear`` clear of the can (beside and behind it, not crowding it), 2 cm clear of
+    each other and, like the blocker, of the stowed hand. The can is within reach
+    (``can_box``: behind the front edge, lateral). Validated as a scenario would be (on the
+    table, no overlap). Returns the world and the can offset."""
     from hybrid_nav.scenario import ScenarioError
 
     if not spec.clutter:
@@ -480,7 +480,10 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
                              or abs(c[1] - can[1]) > w / 2 + r_can + others_clear)
                 clear = all(abs(c[0] - q[0]) > (d + s[0]) / 2 + 0.02
                             or abs(c[1] - q[1]) > (w + s[1]) / 2 + 0.02 for q, s in placed)
-                if clear_can and clear:
+                stow_free = (item.size[2] <= STOW_CLEAR_HEIGHT
+                             or c[0] - d / 2 >= STOW_KEEP_OUT[0]
+                             or abs(c[1]) - w / 2 >= STOW_KEEP_OUT[1])
+                if clear_can and clear and stow_free:
                     placed.append((c, (d, w)))
                     break
             else:

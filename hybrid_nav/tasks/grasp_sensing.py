@@ -95,8 +95,39 @@ def default_look_configuration(urdf_path: str, cfg: LookConfig | None = None) ->
 def perceive(sensors: Any) -> TabletopScene:
     """One look of the wrist depth camera (``sensors``: the robot's sensor facade, or anything
     with ``wrist_depth()``): the table, the can and the clutter in the arm base frame."""
+    return perceive_with_frame(sensors)[0]
+
+
+def perceive_with_frame(sensors: Any) -> tuple[TabletopScene, Any]:
+    """:func:`perceive` and the depth frame it looked at."""
     frame = sensors.wrist_depth()
-    return perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam)
+    return perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam), frame
+
+
+def view_planes(frame: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The boundaries of a look's field of view beyond which the camera has not looked: the
+    planes through the camera centre along the image's far edge (the one that looks farthest
+    over the table) and its two side edges, each as ``(c, n)`` (arm base frame) with
+    ``n . (p - c) > 0`` outside (e.g. a canopy roof above the view, a wall beside it). The near
+    edge, towards the robot, is left open: the arm comes from there."""
+    h, w = frame.depth.shape
+    f = frame.focal_px
+    R, c = frame.T_base_cam[:3, :3], frame.T_base_cam[:3, 3]
+
+    def ray(u: float, v: float) -> np.ndarray:
+        return R @ np.array([(u + 0.5 - w / 2) / f, (v + 0.5 - h / 2) / f, 1.0])
+
+    rows = (0.0, h - 1.0)
+    far = max(rows, key=lambda v: ray(w / 2, v)[0])  # the edge that looks farthest forward
+    near = rows[1] if far == rows[0] else rows[0]
+    centre = ray(w / 2, h / 2)
+    out = []
+    for a, b in ((ray(0.0, far), ray(w - 1.0, far)), (ray(0.0, far), ray(0.0, near)),
+                 (ray(w - 1.0, far), ray(w - 1.0, near))):
+        n = np.cross(a, b)
+        n = -n if n @ centre > 0 else n
+        out.append((c, n / np.linalg.norm(n)))
+    return out
 
 
 class LookStage:
