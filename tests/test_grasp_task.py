@@ -157,14 +157,17 @@ def test_blocking_layout_is_valid_and_blocks_the_way_in():
         blocker = world.clutter[0]
         d, w = blocker.footprint()
         back, lat = blocker.offset
-        gap = can[0] - 0.03 - (back + d / 2)  # in front of the can, 2-7 cm clear
-        assert 0.02 - 1e-9 <= gap <= 0.07 + 1e-9 and abs(lat - can[1]) <= w / 2 + 1e-9
-        if blocker.size[2] > STOW_CLEAR_HEIGHT:
-            assert back - d / 2 >= STOW_KEEP_OUT[0] or abs(lat) - w / 2 >= STOW_KEEP_OUT[1]
+        gap = can[0] - 0.03 - (back + d / 2)  # in front of the can, 4-8 cm clear
+        assert 0.04 - 1e-9 <= gap <= 0.08 + 1e-9 and abs(lat - can[1]) <= w / 2 + 1e-9
         for item in world.clutter[1:]:  # beside and behind, not crowding the can
             dd, ww = item.footprint()
             assert (abs(item.offset[0] - can[0]) > dd / 2 + 0.03 + 0.08 - 1e-9
                     or abs(item.offset[1] - can[1]) > ww / 2 + 0.03 + 0.08 - 1e-9)
+        for item in world.clutter:  # nothing tall under the stowed hand
+            dd, ww = item.footprint()
+            if item.size[2] > STOW_CLEAR_HEIGHT:
+                assert (item.offset[0] - dd / 2 >= STOW_KEEP_OUT[0]
+                        or abs(item.offset[1]) - ww / 2 >= STOW_KEEP_OUT[1])
     # the same seed, the same layout
     a, _ = blocking_layout(spec, np.random.default_rng(3))
     b, _ = blocking_layout(spec, np.random.default_rng(3))
@@ -197,3 +200,23 @@ def test_perception_carves_free_space_under_the_landmark_hood(env):
     roof_bottom = min(lo[2], hi[2])
     low = [(b.centre, b.size) for b in under if b.centre[2] - b.size[2] / 2 < roof_bottom - 0.03]
     assert not low, low
+
+
+def test_view_planes_bound_what_the_look_saw(env):
+    """From the look pose the hood's roof edge (above the view) and a point far out to the side
+    lie beyond the view; the space over the can and the table in front of the hood does not."""
+    from hybrid_nav.tasks.grasp_sensing import view_planes
+
+    obs, info = env.reset(seed=4)
+    planes = view_planes(env.sensors.wrist_depth())
+
+    def beyond(pt, margin=0.02):
+        return any(n @ (np.asarray(pt, float) - c) > -margin for c, n in planes)
+
+    can = info["privileged"]["can"]
+    assert not beyond(can + [0.0, 0.0, 0.15]) and not beyond([0.40, 0.0, 0.30])
+    w = env.world
+    lo, hi = (env.sim.to_base(np.array(v)) for v in
+              p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client))  # the roof
+    assert beyond([lo[0], 0.1, min(lo[2], hi[2])])
+    assert beyond([0.45, 0.45, 0.30])
