@@ -84,7 +84,7 @@ class IKGraspConfig:
     free_margin_near: float = 0.15
     plan_time_limit: float = 0.5
     resolution: float = 0.02
-    simplify_steps: int = 20
+    simplify_steps: int = 8
     margin: float = 0.01
     max_vel: float = 0.7
     """Joint speed bound of the free move (rad/s; the env's action range allows 1 rad/s)."""
