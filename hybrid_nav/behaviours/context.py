@@ -394,42 +394,18 @@ class SimEpisode(EpisodeContext):
 
 
 # ------------------------------------------------------------------ Grasp-v0 adapter
-def _arm_api(name: str) -> Any:
-    import hybrid_nav.tasks.arm as arm
-
-    return getattr(arm, name, None)
-
-
 def grasp_observation(world: Any) -> np.ndarray:
-    """The Grasp-v0 observation (19 floats, ``hybrid_nav.tasks.arm.GRASP_OBS_LAYOUT``) of the
-    world as it is: positions in the arm base frame. Uses ``tasks.arm.grasp_observation`` when
-    that module provides one."""
-    fn = _arm_api("grasp_observation")
-    if fn is not None:
-        return fn(world)
-    robot = world.robot
-    t, q = robot.arm_base_pose()
-    x, y, z, w = (float(v) for v in q)
-    rot = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    ee = rot.T @ (robot.link_pose(robot.grasp_link)[0] - t)
-    can = rot.T @ (world.can_position() - t)
-    return np.concatenate([robot.arm_q(), [robot.gripper_opening()], ee, can, can - ee,
-                           [world.can_lift_height()],
-                           [robot.finger_contacts(world.bodies.can)]]).astype(np.float32)
+    """What the tree hands a grasp controller each control period: the robot's own sensors
+    only (:func:`hybrid_nav.tasks.arm.grasp_observation`: joints, gripper width, finger
+    forces). Imported lazily, so building a tree does not import the tasks layer."""
+    from hybrid_nav.tasks.arm import grasp_observation as observe
+
+    return observe(world)
 
 
 def apply_grasp_action(world: Any, action: np.ndarray) -> None:
     """Apply a Grasp-v0 action (7 joint deltas x ``JOINT_STEP`` rad from the measured q, and the
-    gripper: > 0 open, <= 0 close) without stepping physics. Uses
-    ``tasks.arm.apply_grasp_action`` when that module provides one."""
-    fn = _arm_api("apply_grasp_action")
-    if fn is not None:
-        fn(world, action)
-        return
+    gripper: > 0 open, <= 0 close) without stepping physics."""
     from hybrid_nav.sim.robot import FINGER_CLOSED, FINGER_OPEN
     from hybrid_nav.tasks.arm import JOINT_STEP
 
