@@ -42,7 +42,13 @@ from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
-from hybrid_nav.tasks.grasp_sensing import LookConfig, LookStage, arm_kinematics, perceive
+from hybrid_nav.tasks.grasp_sensing import (
+    LookConfig,
+    LookStage,
+    arm_kinematics,
+    perceive_with_frame,
+    view_planes,
+)
 
 __all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
 
@@ -69,9 +75,16 @@ class IKGraspConfig:
     set: they differ only in what they know of the scene)."""
     max_plans: int = 6
     """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
+    free_margin: float = 0.02
+    """Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps from the
+    scene away from its ends: it runs at up to ``max_vel`` and the position loop lags behind
+    its reference there, so a path that grazes an obstacle would touch it. Within
+    ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
+    clearance applies."""
+    free_margin_near: float = 0.15
     plan_time_limit: float = 0.5
     resolution: float = 0.02
-    simplify_steps: int = 20
+    simplify_steps: int = 8
     margin: float = 0.01
     max_vel: float = 0.7
     """Joint speed bound of the free move (rad/s; the env's action range allows 1 rad/s)."""
@@ -174,6 +187,10 @@ class GraspPlanner:
         self.config = config or IKGraspConfig()
         self.kin = kin
         self.checker = checker
+        self.seen: Any = None
+        """Optional ``() -> bool`` asked of the free move's states away from its ends, after
+        the checker has set the arm: whether the arm is where the camera has looked (the
+        perceiving ``ik``: unseen space is not assumed free)."""
 
     # ----------------------------------------------------------------------------- IK
     def _ik(self, T: np.ndarray, seed: np.ndarray, rng: np.random.Generator,
@@ -239,7 +256,7 @@ class GraspPlanner:
                     continue
                 stats.plans_tried += 1
                 res = plan_rrt_connect(
-                    q_start, q_pre, lower, upper, checker.is_valid,
+                    q_start, q_pre, lower, upper, self._free_validity(q_start, q_pre),
                     rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
                     resolution=cfg.resolution, simplify_steps=cfg.simplify_steps)
                 stats.plan_kinds.append("direct" if res.message == "direct" else "rrt")
@@ -269,9 +286,29 @@ class GraspPlanner:
             cfg = self.config
             dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
                             max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
-            plan = GraspPlanner(self.kin, self.checker, dense).plan(q_start, can, rng, stats,
-                                                                    ik_seed=ik_seed)
+            planner = GraspPlanner(self.kin, self.checker, dense)
+            planner.seen = self.seen
+            plan = planner.plan(q_start, can, rng, stats, ik_seed=ik_seed)
         return plan
+
+    def _free_validity(self, q_start: np.ndarray, q_goal: np.ndarray) -> Any:
+        """The free move's validity: :attr:`IKGraspConfig.free_margin` of clearance, except
+        near its ends (see there)."""
+        cfg, checker = self.config, self.checker
+        q_start, q_goal = np.asarray(q_start, float).copy(), np.asarray(q_goal, float).copy()
+
+        def valid(q: np.ndarray) -> bool:
+            near = min(np.linalg.norm(q - q_start), np.linalg.norm(q - q_goal))
+            if near < cfg.free_margin_near or cfg.free_margin <= checker.margin:
+                return checker.is_valid(q)
+            base = checker.margin
+            checker.margin = cfg.free_margin
+            try:
+                return checker.is_valid(q) and (self.seen is None or self.seen())
+            finally:
+                checker.margin = base
+
+        return valid
 
     def _trajectory(self, free_path: np.ndarray, approach: np.ndarray, lift: np.ndarray,
                     T_grasp: np.ndarray, k: int) -> GraspPlan:
@@ -480,7 +517,7 @@ class IKGraspController(IKGraspOracle):
         return LookStage(arm_kinematics(urdf), self.context.rng, look)
 
     def _perceive_and_plan(self, q: np.ndarray) -> None:
-        seen = perceive(self.context.sensors)
+        seen, frame = perceive_with_frame(self.context.sensors)
         if seen.can is None:
             self._failure = NO_GRASP_PLAN
             self.stats.message = "no can in the wrist camera's view"
@@ -491,6 +528,7 @@ class IKGraspController(IKGraspOracle):
         self.scene = seen
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
+        planner.seen = scene.within_view(view_planes(frame))
         self._planner = planner
         # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
         self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,
