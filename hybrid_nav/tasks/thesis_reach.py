@@ -49,11 +49,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import pybullet as p
 from gymnasium import spaces
 
 from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.arm_contacts import bodies_touched
 from hybrid_nav.tasks.arm import ARM_READY, CONTROL_HZ, REACH_CAN_OFFSET, DockedArm
 
 N_JOINTS = 6
@@ -163,9 +163,7 @@ class ThesisReachEnv(gym.Env):
     def _touching(self, ee: np.ndarray) -> bool:
         if not self.physics:
             return bool(ee[2] < TABLE_TOP_Z + TABLE_CLEARANCE)
-        r, c = self.sim.robot, self.sim.world.client
-        return any(p.getContactPoints(bodyA=r.body, bodyB=b, linkIndexA=link, physicsClientId=c)
-                   for b in self._touch_bodies if b >= 0 for link in self._touch_links)
+        return bool(bodies_touched(self.sim.robot, self._touch_links, self._touch_bodies))
 
     # -- gym
     def reset(self, *, seed: int | None = None,
