@@ -57,13 +57,18 @@ class SacHerConfig:
     log_std_min: float = -20.0
     log_std_max: float = 2.0
     # --- G.2 temperature [U] -> [D]
-    alpha0: float = 0.05
-    """Initial alpha; log alpha is the optimised variable. [U]; the spec's [D] 1.0 spent the
-    first several thousand updates of a 20k-step budget on entropy (measured on training
-    seeds, with the earlier 10-d observation: a nearby-goal reach went 0.155 -> 0.155 m with
-    1.0 and 0.155 -> 0.049 m with 0.05 in 400 steps), so 0.05."""
-    target_entropy: float | None = None
-    """H_bar; None means -dim(A) (= -3)."""
+    alpha0: float = 0.01
+    """Initial alpha; log alpha is the optimised variable. [U]; the spec's [D] 1.0 spends the
+    first thousands of updates of a 20k-step budget on entropy, and the entropy target below
+    needs alpha far under 0.05 anyway, so 0.01."""
+    target_entropy: float | None = -9.0
+    """H_bar ([U] in the seed); None means the usual -dim(A) (= -3). [D] -3 dim(A) = -9: the
+    tolerance is 5 mm in a 0.35 m action box, and at -dim(A) the policy's own noise (about
+    1.6 cm per axis) moves the arm off a reached goal at the next step, so the critic (which
+    values states under the stochastic policy, eq. 41) learns that being at the goal is worth
+    little and Q stays flat in the action. Measured on a kinematic stand-in of Reach (the
+    target reached in one step), seed 0: -3 -> 0 % within 5 mm after 120 episodes (24 % at
+    40, then lost); -9 -> 70 % (median 3.4 mm) after 80."""
     autotune: bool = True
     # --- G.3 HER [S] k = 4; strategy [U] -> [D] 'future'
     her_k: int = 4

@@ -7,14 +7,21 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
     Action: Box(-1, 1, (3,)), an absolute gripper target mapped affinely (eq. 47's form) onto
     :data:`REACH_ACTION_BOX`; the fixed downward orientation and the target go to the project's
     damped-least-squares IK (:class:`~hybrid_nav.planning.kinematics.ArmKinematics`, the
-    TRAC-IK stand-in), seeded with the measured joints; the joint targets are held for 4 physics
-    steps of 1/120 s (33 ms, "about 30 ms").
-    Observation (dict): ``observation`` (7) = ee position (3), ee quaternion (4, x y z w);
+    TRAC-IK stand-in), seeded with the fixed rest pose, so one target is one joint
+    configuration whatever the path; the joint targets go to the position servo with a joint
+    speed cap (:data:`REACH_MAX_JOINT_VELOCITY`, the role of the thesis's Joint Trajectory
+    Controller's limits) and are held for 4 physics steps of 1/120 s (33 ms, "about 30 ms").
+    The arm does not get there in 33 ms: a step moves it part of the way, and a held target is
+    reached within about 5-25 steps (measured), well inside the 50-step episode.
+    Observation (dict): ``observation`` (10) = ee position (3), ee quaternion (4, x y z w),
+    ee linear velocity (3, finite difference over the step; [D], see below);
     ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
     :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame. The thesis's state
     (10) also holds "goal minus gripper": it is left out because HER relabels only the goal, so
     a goal-relative entry inside ``observation`` would describe the old goal in 4 of 5 stored
     transitions (the policy sees ee and goal, and the difference is one linear layer away).
+    The ee velocity is there because a step does not end at rest: without it the next state is
+    not a function of (state, action), as the thesis found for Push ("velocities ... crucial").
     Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
     Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
 
@@ -58,6 +65,11 @@ from hybrid_nav.tasks.arm import ARM_READY, REACH_CAN_OFFSET, DockedArm, ReachTa
 
 TABLE_TOP_Z = 0.14
 """Table top in the arm base frame (m)."""
+REACH_MAX_JOINT_VELOCITY = 1.0
+"""rad/s cap of the joint motors in Reach ([D]). Uncapped, the 12 N m wrist joints overshoot
+a jump of the target and ring for about a second: measured, holding the goal itself after 20
+random steps ended within 5 mm in only 40 % of 20 trials (after 50 steps); with 1 rad/s, in
+100 %, settled after a median of 8 steps."""
 REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
 """The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
 a little larger than the goal box so every goal lies strictly inside)."""
@@ -101,12 +113,17 @@ class _EETargetArm:
     """The docked arm driven by absolute gripper targets through IK (shared by both tasks)."""
 
     def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
-                 hold_steps: int, max_joint_velocity: float | None = None) -> None:
+                 hold_steps: int, max_joint_velocity: float | None = None,
+                 ik_seed: np.ndarray = ARM_READY) -> None:
         self.sim = DockedArm(spec)
         self.robot = self.sim.robot
         self.kin = _kinematics(self.robot.urdf_path)
         self.box, self.hold_steps = box, int(hold_steps)
         self.max_joint_velocity = max_joint_velocity
+        self.ik_seed = np.asarray(ik_seed, dtype=float).copy()
+        """IK starts from this fixed pose, not from the measured joints: the 7-DoF arm has a
+        null space, and seeded from where it happens to be, the same target gave a different
+        elbow every step (the joint targets drifted while the action stood still)."""
         self.orientation = self.kin.fk(ARM_READY)[:3, :3].copy()
         """The fixed gripper orientation (pointing down), as the thesis fixes it."""
         self.ik_calls = 0
@@ -125,10 +142,10 @@ class _EETargetArm:
         T = np.eye(4)
         T[:3, :3] = self.orientation
         T[:3, 3] = target
-        q = self.robot.arm_q()
-        res = self.kin.ik(T, q_seed=q, rng=rng, pos_tol=2e-4, rot_tol=2e-2, max_restarts=4,
-                          time_budget=1.0, n_cache_seeds=4)  # bounded by iterations, not by
-        # the wall clock: a loaded machine must not change the episode
+        res = self.kin.ik(T, q_seed=self.ik_seed, rng=rng, pos_tol=2e-4, rot_tol=2e-2,
+                          max_restarts=4, time_budget=1.0, n_cache_seeds=4)
+        # (bounded by iterations, not by the wall clock: a loaded machine must not change the
+        # episode)
         self.ik_calls += 1
         self.ik_ok += int(res.success)
         self.ik_seconds += res.seconds
@@ -173,8 +190,11 @@ class ReachEEEnv(_GoalArmEnv):
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = 0.005) -> None:
-        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH)
-        self._init_goal_spaces(7, tolerance, max_steps)
+        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH,
+                                max_joint_velocity=REACH_MAX_JOINT_VELOCITY)
+        self.dt = HOLD_STEPS_REACH * self.arm.sim.world.dt
+        self._init_goal_spaces(10, tolerance, max_steps)
+        self._ee_prev = np.zeros(3)
 
     @property
     def world(self) -> Any:
@@ -182,7 +202,9 @@ class ReachEEEnv(_GoalArmEnv):
 
     def _obs(self) -> dict[str, np.ndarray]:
         ee, quat = self.arm.ee_pose()
-        return {"observation": np.concatenate([ee, quat]).astype(np.float32),
+        vel = (ee - self._ee_prev) / self.dt
+        self._ee_prev = ee
+        return {"observation": np.concatenate([ee, quat, vel]).astype(np.float32),
                 "achieved_goal": ee.astype(np.float32),
                 "desired_goal": self.goal.astype(np.float32)}
 
@@ -194,6 +216,7 @@ class ReachEEEnv(_GoalArmEnv):
         if options and "goal" in options:
             self.goal = np.asarray(options["goal"], dtype=float)
         self._steps = 0
+        self._ee_prev = self.arm.ee_pose()[0]  # at rest
         return self._obs(), {"is_success": False}
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
@@ -292,6 +315,7 @@ class PushEnv(_GoalArmEnv):
             T[:3, :3] = self.arm.orientation
             T[:3, 3] = PUSH_START_EE
             self._start_q = self.arm.kin.ik(T, q_seed=ARM_READY, pos_tol=1e-4).q
+            self.arm.ik_seed = self._start_q.copy()  # the finger's IK starts from its start
         sim.reset(self._start_q, REACH_CAN_OFFSET)
         self.arm.robot.set_gripper(FINGER_CLOSED)
         cube_xy = PUSH_CENTRE + rng.uniform(-PUSH_CUBE_RANGE, PUSH_CUBE_RANGE)
