@@ -35,7 +35,6 @@ import numpy as np
 from hybrid_nav.controllers.base import ControlContext, Controller, config_params
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
-    ArmSpec,
     grasp_candidates,
     pose_from_pos_quat,
 )
@@ -43,6 +42,9 @@ from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
+from hybrid_nav.tasks.grasp_sensing import LookConfig, LookStage, arm_kinematics, perceive
+
+__all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
 
 NO_GRASP_PLAN = "NO_GRASP_PLAN"
 CONTROL_DT = 0.05
@@ -60,9 +62,11 @@ class IKGraspConfig:
     lift_height: float = 0.12
     approach_steps: int = 6
     """Intermediate IK poses on the straight approach and on the lift."""
-    n_yaw: int = 16
-    n_pitch: int = 3
-    max_candidates: int = 48
+    n_yaw: int = 24
+    n_pitch: int = 4
+    max_candidates: int = 96
+    """Grasp candidates tried in order of preference (``ik`` and ``ik_oracle`` search the same
+    set: they differ only in what they know of the scene)."""
     max_plans: int = 6
     """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
     plan_time_limit: float = 0.5
@@ -80,6 +84,9 @@ class IKGraspConfig:
     close_seconds: float = 0.6
     hold_seconds: float = 1.4
     ik_time_budget: float = 0.02
+    dense_retry: bool = True
+    """When no candidate gives a plan, try once more with twice the headings, two more
+    pitches and four times the candidates."""
 
 
 @dataclass
@@ -149,12 +156,6 @@ class GraspStats:
             "collision_checks": self.collision_checks,
             "message": self.message,
         }
-
-
-@lru_cache(maxsize=4)
-def arm_kinematics(urdf_path: str) -> ArmKinematics:
-    """One :class:`ArmKinematics` per URDF (the seed cache costs a few milliseconds)."""
-    return ArmKinematics(ArmSpec(urdf_path))
 
 
 def can_in_arm_base(world) -> np.ndarray:
@@ -256,6 +257,22 @@ class GraspPlanner:
             stats.message = "no candidate with a valid IK solution"
         return result
 
+    def plan_with_retry(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
+                        stats: GraspStats, ik_seed: np.ndarray | None = None
+                        ) -> GraspPlan | None:
+        """:meth:`plan`, then (``dense_retry``) once more over a denser candidate set: twice
+        the headings, two more pitches, four times the candidates and twice the plans."""
+        plan = self.plan(q_start, can, rng, stats, ik_seed=ik_seed)
+        if plan is None and self.config.dense_retry:
+            from dataclasses import replace
+
+            cfg = self.config
+            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
+                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
+            plan = GraspPlanner(self.kin, self.checker, dense).plan(q_start, can, rng, stats,
+                                                                    ik_seed=ik_seed)
+        return plan
+
     def _trajectory(self, free_path: np.ndarray, approach: np.ndarray, lift: np.ndarray,
                     T_grasp: np.ndarray, k: int) -> GraspPlan:
         cfg = self.config
@@ -350,8 +367,8 @@ class IKGraspOracle(Controller):
         self._k = 0
         planner = GraspPlanner(arm_kinematics(world.robot.urdf_path), shared_checker(world),
                                self.config)
-        self.plan = planner.plan(world.robot.arm_q(), can_in_arm_base(world), context.rng,
-                                 self.stats)
+        self.plan = planner.plan_with_retry(world.robot.arm_q(), can_in_arm_base(world),
+                                            context.rng, self.stats, ik_seed=ARM_STOW)
         self._failure = None if self.plan is not None else NO_GRASP_PLAN
 
     def _follow(self, q: np.ndarray) -> np.ndarray:
@@ -384,11 +401,6 @@ class IKGraspOracle(Controller):
 class PerceivingGraspConfig(IKGraspConfig):
     """The ``ik`` grasp's parameters: the oracle's, plus how it looks and closes."""
 
-    n_yaw: int = 24
-    n_pitch: int = 4
-    max_candidates: int = 96
-    """More candidates than the oracle: the perceived scene is more conservative than the true
-    one (unseen space below top faces is full), so fewer of them are free."""
     look_position: tuple[float, float, float] = (0.25, 0.0, 0.65)
     """Where the wrist camera looks from (arm base frame, m): about 0.5 m above the table top
     of a docked robot."""
@@ -398,9 +410,6 @@ class PerceivingGraspConfig(IKGraspConfig):
     look_vel: float = 0.8
     """Joint speed bound of the move to the look pose (rad/s)."""
     look_settle_seconds: float = 0.3
-    dense_retry: bool = True
-    """When no candidate gives a plan, try once more with twice the headings, two more
-    pitches and four times the candidates."""
     look_again: bool = True
     """Look again from the pre-grasp pose (the can close, ahead along the approach) and move
     the grasp by the correction when it exceeds ``look_again_min_m``."""
@@ -455,32 +464,23 @@ class IKGraspController(IKGraspOracle):
         self._failure = None
         self._stage = "look"
         self.look_again_points = 0
-        self._look: np.ndarray | None = None
+        self._look: LookStage | None = None
         self._k = 0
         self._last_opening: float | None = None
         self._opening_at_close = np.inf
         self._stalled = 0
 
-    def _look_trajectory(self, q: np.ndarray, kin: ArmKinematics) -> np.ndarray:
+    def _look_stage(self) -> LookStage:
+        """The shared look (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`) with this
+        controller's look pose and speeds."""
         cfg = self.config
-        T = np.eye(4)
-        # approach axis (hand z) down, pitched forward by look_pitch_deg towards the table
-        a = -np.radians(cfg.look_pitch_deg)
-        R_down = np.diag([1.0, -1.0, -1.0])
-        R_pitch = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-        T[:3, :3] = R_pitch @ R_down
-        T[:3, 3] = cfg.look_position
-        res = kin.ik(T, q_seed=q, rng=self.context.rng, time_budget=0.05)
-        q_look = res.q if res.success else q
-        move = time_parameterise(np.stack([q, q_look]), cfg.look_vel, cfg.max_acc, CONTROL_DT)
-        settle = np.repeat(q_look[None], int(round(cfg.look_settle_seconds / CONTROL_DT)), 0)
-        return np.concatenate([move, settle])
+        look = LookConfig(tuple(cfg.look_position), cfg.look_pitch_deg, cfg.look_vel,
+                          cfg.max_acc, cfg.look_settle_seconds, cfg.lookahead)
+        urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
+        return LookStage(arm_kinematics(urdf), self.context.rng, look)
 
     def _perceive_and_plan(self, q: np.ndarray) -> None:
-        from hybrid_nav.perception.tabletop import perceive_tabletop
-
-        frame = wrist_depth_frame(self.context)
-        seen = perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam)
+        seen = perceive(self.context.sensors)
         if seen.can is None:
             self._failure = NO_GRASP_PLAN
             self.stats.message = "no can in the wrist camera's view"
@@ -492,19 +492,9 @@ class IKGraspController(IKGraspOracle):
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
         self._planner = planner
-        # pre-grasp IK seeded from the stowed posture (elbow up, as the oracle plans from it)
-        self.plan = planner.plan(q, seen.can, self.context.rng, self.stats, ik_seed=ARM_STOW)
-        if self.plan is None and self.config.dense_retry:
-            # no way in among the usual candidates: a denser set (headings x pitches)
-            from dataclasses import replace
-
-            cfg = self.config
-            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
-                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
-            planner = GraspPlanner(planner.kin, planner.checker, dense)
-            self._planner = planner
-            self.plan = planner.plan(q, seen.can, self.context.rng, self.stats,
-                                     ik_seed=ARM_STOW)
+        # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
+        self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,
+                                            ik_seed=ARM_STOW)
         if self.plan is None:
             self._failure = NO_GRASP_PLAN
 
@@ -516,13 +506,10 @@ class IKGraspController(IKGraspOracle):
             return hold
         if self._stage == "look":
             if self._look is None:
-                urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
-                self._look = self._look_trajectory(q, arm_kinematics(urdf))
-            if self._k < len(self._look):
-                q_cmd = self._look[min(self._k + self.config.lookahead, len(self._look) - 1)]
-                self._k += 1
-                return np.concatenate([np.clip((q_cmd - q) / JOINT_STEP, -1, 1),
-                                       [1.0]]).astype(np.float32)
+                self._look = self._look_stage()
+            action = self._look.action(q)
+            if action is not None:
+                return action
             self._perceive_and_plan(q)
             self._stage, self._k = "grasp", 0
             if self.plan is None:
