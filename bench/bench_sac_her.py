@@ -8,8 +8,10 @@ For each task (``reach``: ``hybrid_nav/ReachEE-v0``, ``push``: ``hybrid_nav/Push
 * SB3: ``SAC("MultiInputPolicy", replay_buffer_class=HerReplayBuffer)`` with the same
   Appendix B hyper-parameters (Adam 1e-3, gamma 0.99, buffer 1e6, 2 x 256 ReLU, batch 256,
   tau 0.005 = 1 - Polyak 0.995), 4 'future' goals, 1,000 random steps, one update per step,
-  trained for the same number of environment steps as ours (``--sb3-steps`` to change), then
-  scored on the same held-out goals.
+  and our entropy choices (target entropy -9, initial alpha 0.01: at SB3's default -dim(A)
+  neither learner gets within 5 mm, see ``SacHerConfig.target_entropy``; ``--sb3-entropy
+  auto`` gives SB3's own defaults), trained for the same number of environment steps as ours
+  (``--sb3-steps`` to change), then scored on the same held-out goals.
 
 Success is the final state within the task's tolerance (5 mm, 1 cm). For push the ArUco pose
 error (|estimate - truth| of the cube over every step of the evaluation) is reported as median
@@ -87,23 +89,27 @@ def ours(task: str, env, ckpt_path: str | None, seeds: list[int]) -> dict:
     return res
 
 
-def sb3(task: str, env, steps: int, seeds: list[int], seed: int) -> dict:
+def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = "ours") -> dict:
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
 
     torch.set_num_threads(1)
+    cfg = SacHerConfig()
+    ent = ({"ent_coef": f"auto_{cfg.alpha0}", "target_entropy": cfg.target_entropy}
+           if entropy == "ours" else {"ent_coef": "auto"})
     model = SAC("MultiInputPolicy", env, learning_rate=1e-3, buffer_size=1_000_000,
                 batch_size=256, gamma=0.99, tau=0.005, learning_starts=1000,
-                train_freq=1, gradient_steps=1, ent_coef="auto",
+                train_freq=1, gradient_steps=1, **ent,
                 policy_kwargs={"net_arch": [256, 256]},
                 replay_buffer_class=HerReplayBuffer,
                 replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
                 seed=seed, verbose=0, device="cpu")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=steps)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     res = score(lambda o: model.predict(o, deterministic=True)[0], env, seeds)
-    res.update({"train_steps": steps, "train_wall_s": round(wall, 1)})
+    res.update({"train_steps": steps, "train_wall_s": round(wall, 1),
+                "train_cpu_s": round(cpu, 1), "entropy": ent})
     return res
 
 
@@ -116,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3", action="store_true", help="also train and score SB3 SAC + HER")
     ap.add_argument("--sb3-steps", type=int, default=None,
                     help="SB3 training steps (default: as many as ours)")
+    ap.add_argument("--sb3-entropy", choices=("ours", "auto"), default="ours",
+                    help="SB3's entropy settings: ours (target -9, alpha0 0.01) or SB3's auto")
     ap.add_argument("--sb3-from", default=None,
                     help="take the 'sb3' entry of an earlier run's JSON instead of retraining")
     ap.add_argument("--sb3-only", action="store_true", help="train and score SB3 only")
@@ -144,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         out["sb3"] = {**prev["sb3"], "from": args.sb3_from}
     elif args.sb3 or args.sb3_only:
         steps = args.sb3_steps or int(out["ours"]["train_steps"])
-        out["sb3"] = sb3(args.task, env, steps, seeds, seed=0)
+        out["sb3"] = sb3(args.task, env, steps, seeds, seed=0, entropy=args.sb3_entropy)
     env.close()
     print(json.dumps(out, indent=1))
     return 0

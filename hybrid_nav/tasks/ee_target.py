@@ -10,26 +10,36 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
     TRAC-IK stand-in), seeded with the fixed rest pose, so one target is one joint
     configuration whatever the path; the joint targets go to the position servo with a joint
     speed cap (:data:`REACH_MAX_JOINT_VELOCITY`, the role of the thesis's Joint Trajectory
-    Controller's limits) and are held for 4 physics steps of 1/120 s (33 ms, "about 30 ms").
-    The arm does not get there in 33 ms: a step moves it part of the way, and a held target is
-    reached within about 5-25 steps (measured), well inside the 50-step episode.
-    Observation (dict): ``observation`` (10) = ee position (3), ee quaternion (4, x y z w),
-    ee linear velocity (3, finite difference over the step; [D], see below);
+    Controller's limits) and are held for :data:`HOLD_STEPS_REACH` = 24 physics steps of
+    1/120 s (200 ms), then on while the arm still moves, up to 1 s: the state is recorded with
+    the arm at rest at the waypoint (the thesis holds them 30 ms, see below).
+    Why not 30 ms: the arm does not get there in 30 ms. Held 33 ms, a random target was missed
+    by a median 18 cm after the step, and a held target took 5-25 steps; the absolute action
+    then acts like a saturated velocity command (a target beyond the goal in the same
+    direction moves the speed-capped arm just as fast), and both our SAC and SB3's learnt that
+    bang-bang command and ended 2-25 cm away (measured: the greedy target 10-26 cm past the
+    goal). Held 200 ms, a move of up to 3 cm ends within 0.5 mm (p90) of its target; held until
+    the arm rests, a jump across the box does too, so the action is the target, as in the
+    thesis's set-up, and the pose is a Markov state.
+    Observation (dict): ``observation`` (7) = ee position (3), ee quaternion (4, x y z w);
     ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
     :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame. The thesis's state
     (10) also holds "goal minus gripper": it is left out because HER relabels only the goal, so
     a goal-relative entry inside ``observation`` would describe the old goal in 4 of 5 stored
     transitions (the policy sees ee and goal, and the difference is one linear layer away).
-    The ee velocity is there because a step does not end at rest: without it the next state is
-    not a function of (state, action), as the thesis found for Push ("velocities ... crucial").
+    No velocity: held 200 ms the arm ends a step (nearly) at rest, so the pose is the state;
+    with a finite-difference ee velocity in the observation (tried, seed 0) the greedy policy
+    fed back on its own last move and settled into a period-2 oscillation 6-10 cm off the
+    goal.
     Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
     Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
 
 ``hybrid_nav/Push-v0`` (task ``push``), spec G.6:
     A 4 cm cube (:class:`~hybrid_nav.sim.pushing.MarkedCube`) on the table with an ArUco marker on
     every face; the gripper closed is the "one finger". Action: Box(-1, 1, (3,)) mapped onto
-    :data:`PUSH_ACTION_BOX` (above the table top), IK as for Reach, held 5 physics steps
-    (42 ms; the thesis's 40 ms, 25 Hz).
+    :data:`PUSH_ACTION_BOX` (above the table top), IK as for Reach (seeded with the start
+    pose), held :data:`HOLD_STEPS_PUSH` = 24 physics steps (200 ms; the thesis's 40 ms is too
+    short for the speed-capped arm to get to its target, as in Reach).
     Observation (dict): ``observation`` (26) = ee position (3), ee quaternion (4), cube position
     (3), cube quaternion (4), cube minus ee (3), cube linear velocity (3), cube angular velocity
     (3), ee linear velocity (3); velocities are finite differences of consecutive poses over a
@@ -91,9 +101,14 @@ PUSH_MAX_JOINT_VELOCITY = 1.0
 """rad/s cap of the joint motors in Push ([D]): the unbounded position servo swings the finger
 fast enough to throw the 4 cm cube off the table (the thesis's 3-finger gripper "threw the block
 away"); the cap keeps the finger's speed near that of a pushing industrial arm."""
-HOLD_STEPS_REACH = 4
-HOLD_STEPS_PUSH = 5
+HOLD_STEPS_REACH = 24
+HOLD_STEPS_PUSH = 24
 EPISODE_STEPS = 50
+SETTLE_TOL = 1e-3
+"""rad: a joint moving less than this over a hold counts as at rest."""
+SETTLE_MAX_STEPS = 120
+"""At most 1 s of physics per step: a jump across the whole box takes about that long at the
+joint speed cap."""
 
 
 @lru_cache(maxsize=4)
@@ -138,7 +153,10 @@ class _EETargetArm:
 
     def move_to(self, target: np.ndarray, rng: np.random.Generator) -> bool:
         """IK for ``target`` (fixed orientation), then hold the joint targets for
-        ``hold_steps`` physics steps. Returns whether IK met its tolerance."""
+        ``hold_steps`` physics steps, and on in chunks of ``hold_steps`` while the arm still
+        moves (a joint moved more than :data:`SETTLE_TOL` rad over the chunk), up to
+        :data:`SETTLE_MAX_STEPS`: the state is recorded once the arm has come to rest at its
+        waypoint. Returns whether IK met its tolerance."""
         T = np.eye(4)
         T[:3, :3] = self.orientation
         T[:3, 3] = target
@@ -151,7 +169,12 @@ class _EETargetArm:
         self.ik_seconds += res.seconds
         self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
                                    max_velocity=self.max_joint_velocity)
-        self.sim.world.step(self.hold_steps)
+        q = self.robot.arm_q()
+        for _ in range(max(1, SETTLE_MAX_STEPS // self.hold_steps)):
+            self.sim.world.step(self.hold_steps)
+            q, q_prev = self.robot.arm_q(), q
+            if np.max(np.abs(q - q_prev)) < SETTLE_TOL:
+                break
         return bool(res.success)
 
 
@@ -192,9 +215,7 @@ class ReachEEEnv(_GoalArmEnv):
                  tolerance: float = 0.005) -> None:
         self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH,
                                 max_joint_velocity=REACH_MAX_JOINT_VELOCITY)
-        self.dt = HOLD_STEPS_REACH * self.arm.sim.world.dt
-        self._init_goal_spaces(10, tolerance, max_steps)
-        self._ee_prev = np.zeros(3)
+        self._init_goal_spaces(7, tolerance, max_steps)
 
     @property
     def world(self) -> Any:
@@ -202,9 +223,7 @@ class ReachEEEnv(_GoalArmEnv):
 
     def _obs(self) -> dict[str, np.ndarray]:
         ee, quat = self.arm.ee_pose()
-        vel = (ee - self._ee_prev) / self.dt
-        self._ee_prev = ee
-        return {"observation": np.concatenate([ee, quat, vel]).astype(np.float32),
+        return {"observation": np.concatenate([ee, quat]).astype(np.float32),
                 "achieved_goal": ee.astype(np.float32),
                 "desired_goal": self.goal.astype(np.float32)}
 
@@ -216,7 +235,6 @@ class ReachEEEnv(_GoalArmEnv):
         if options and "goal" in options:
             self.goal = np.asarray(options["goal"], dtype=float)
         self._steps = 0
-        self._ee_prev = self.arm.ee_pose()[0]  # at rest
         return self._obs(), {"is_success": False}
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
