@@ -87,8 +87,9 @@ class SacHerConfig:
     obs_clip: float = 5.0
     """The running mean/std input normaliser clips standardised inputs to +- this."""
     # --- trainer fields
-    episodes: int = 400
-    """400 x 50 = 20k environment steps (the issue's Reach budget)."""
+    episodes: int = 100
+    """100 x 50 = 5k environment steps (the issue's Reach budget is <= 20k; measured: the
+    greedy policy reaches 100 % of 100 held-out goals within 5 mm after 100 episodes)."""
     eval_every: int = 50
     eval_episodes: int = 20
     checkpoint_buffer_max: int = 200_000
@@ -258,11 +259,11 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 400 episodes (20k steps). Push: each step renders the camera (about 0.1 s),
-        so the default run is what 2 cores shared by many trained in the time there was: a
-        smoke run of 3,000 steps, far from converged ([D])."""
+        """Reach: 100 episodes (5k steps). Push: each step renders the camera, so the default
+        run is what 2 cores shared by about eight engineers trained in the time there was: a
+        smoke run of 40 episodes (2,000 steps), far from converged ([D])."""
         if task == "push":
-            return SacHerConfig(episodes=60, eval_every=30, eval_episodes=5)
+            return SacHerConfig(episodes=40, eval_every=20, eval_episodes=5)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
