@@ -52,6 +52,22 @@ def _episode(env, seed: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     return out
 
 
+def test_the_goal_itself_as_the_action_reaches_it_within_tolerance(reach_env):
+    """The oracle action (the goal mapped into the action box) ends within 5 mm in a few
+    steps: the env is solvable by the policy SAC should find (before the joint speed cap and
+    the settle-hold, the arm was still ringing or in transit when the state was recorded)."""
+    from hybrid_nav.tasks.ee_target import REACH_ACTION_BOX
+
+    lo, hi = REACH_ACTION_BOX
+    h = (hi - lo) / 2
+    for seed in (11, 12, 13):
+        obs, _ = reach_env.reset(seed=seed)
+        a = (obs["desired_goal"].astype(float) - lo - h) / h
+        for _ in range(3):
+            obs, r, _, _, info = reach_env.step(a)
+        assert info["distance"] < 0.005 and r == 0.0, (seed, info["distance"])
+
+
 def test_her_relabelled_reward_is_compute_reward_of_the_achieved_goal(reach_env):
     rng = np.random.default_rng(0)
     ep = _episode(reach_env, 3, rng)
@@ -169,7 +185,7 @@ def _final_distance(learner: SacHer, env, seeds) -> float:
 def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
     """Goals in a 4 cm box off the workspace centre, a 5 cm tolerance, 10-step episodes: after
     1,000 steps the greedy policy ends far closer than the untrained one on the same held-out
-    seeds (measured after 400 steps: 0.21 m -> 0.07-0.13 m, depending on the tests before)."""
+    seeds (at least halves the mean final distance)."""
     env = reach_env
     lo, hi = env.task.goal_low.copy(), env.task.goal_high.copy()
     env.task.goal_low = np.array([0.50, 0.10, 0.22])
