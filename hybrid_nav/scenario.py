@@ -7,6 +7,7 @@ A scenario file is YAML::
     world:
       arena: {size: [6.0, 6.0]}
       robot: {start: random}            # or [x, y, yaw_deg]
+      # robot: {camera: {kind: pan_tilt, platform: aibo, height_m: 0.25}}   # a pan/tilt camera
       table: {position: [2.0, 0.0], yaw_deg: 0}
       landmark: {colour: red}
       obstacles: [{position: [0.5, 1.0], size: [0.4, 0.4, 0.5]}]
@@ -170,12 +171,66 @@ class NoiseSpec(_Strict):
     and every encoder reading jittered by as much)."""
 
 
+PAN_TILT_PLATFORMS: dict[str, tuple[float, float, float]] = {
+    "peoplebot": (0.8, 1.5, 1.1),
+    "aibo": (0.15, 0.4, 0.25),
+}
+"""Pan/tilt camera platforms (Muse & Wermter 2009, seed 000 "Camera alignments for two robot
+types"): name -> (lowest, highest, default) camera height above the floor (m). The rest of each
+platform's camera alignment (mount, field of view, pan and tilt limits, home tilt) is in
+``hybrid_nav.sim.robot.PAN_TILT_PLATFORMS`` (a test keeps the heights equal)."""
+
+
+def _camera(value: Any) -> Any:
+    if isinstance(value, str):
+        return {"kind": value}
+    if not isinstance(value, dict):
+        raise ValueError(f"expected a camera mapping {{kind: omni | pan_tilt, ...}}, got "
+                         f"{_kind(value)}")
+    return value
+
+
+class CameraSpec(_Strict):
+    """The robot's extra camera. ``omni`` (the default): the omnidirectional and forward
+    cameras only. ``pan_tilt``: also a pan/tilt camera (80 x 60) mounted as on ``platform``
+    (``peoplebot``: tall, ~1.1 m, at the front of the top deck; ``aibo``: short, ~0.25 m, in
+    the nose), at ``height_m`` (default: the platform's), which must lie in the platform's
+    range. The modular actor-critic (``mac``) sees through it; the other leaves keep the omni
+    camera."""
+
+    kind: Literal["omni", "pan_tilt"] = "omni"
+    platform: Literal["peoplebot", "aibo"] = "peoplebot"
+    height_m: Num | None = None
+
+    @model_validator(mode="after")
+    def _height(self) -> CameraSpec:
+        low, high, default = PAN_TILT_PLATFORMS[self.platform]
+        if self.kind == "omni":
+            if self.height_m is not None:
+                raise _GeomError(("height_m",), "expected no height_m for the omni camera "
+                                                "(it is a pan_tilt camera's key)")
+            return self
+        if self.height_m is None:
+            self.height_m = default
+        elif not low <= self.height_m <= high:
+            raise _GeomError(("height_m",), f"expected the {self.platform}'s pan/tilt camera "
+                                            f"height between {low:g} and {high:g} m, got "
+                                            f"{self.height_m:g}")
+        return self
+
+
+Camera = Annotated[CameraSpec, BeforeValidator(_camera)]
+
+
 class RobotSpec(_Strict):
     start: Start = "random"
     base: Base = "diff_drive"
     """``diff_drive`` (two wheels, casters, slip; the default) or ``planar`` (virtual joints,
     no slip: faster, for training)."""
     noise: NoiseSpec = Field(default_factory=NoiseSpec)
+    camera: Camera = Field(default_factory=CameraSpec)
+    """``{kind: omni}`` (default) or ``{kind: pan_tilt, platform: peoplebot | aibo,
+    height_m: H}`` (see :class:`CameraSpec`)."""
 
 
 class TableSpec(_Strict):

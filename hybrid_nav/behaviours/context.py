@@ -111,6 +111,10 @@ class EpisodeContext:
     def stop(self) -> None:
         self.drive(0.0, 0.0)
 
+    def point_head(self, pan_rate: float, tilt_rate: float) -> None:
+        """Turn the pan/tilt camera's head (normalised rates, for one tick)."""
+        raise NotImplementedError
+
     def controller(self, phase: str) -> Any:
         raise NotImplementedError
 
@@ -273,10 +277,31 @@ class SimEpisode(EpisodeContext):
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:
-        """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds)."""
-        from hybrid_nav.tasks.spec import APPROACH
+        """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds), or,
+        for an approach controller that sees through the pan/tilt camera (the modular
+        actor-critic), ApproachPanTilt-v0's: the pan/tilt camera renders then."""
+        from hybrid_nav.tasks.spec import APPROACH, PAN_TILT_APPROACH
 
+        if getattr(self.controller("approach"), "spec", APPROACH) is PAN_TILT_APPROACH:
+            return PAN_TILT_APPROACH.encode(self._pan_tilt().sense(), percept.ranges,
+                                            percept.bumper)
         return APPROACH.encode(percept)
+
+    def _pan_tilt(self) -> Any:
+        """The pan/tilt camera's sensing (a robot without one gets the default, as
+        ApproachPanTilt-v0 does)."""
+        if getattr(self, "_pan_tilt_sensors", None) is None:
+            from hybrid_nav.tasks.pan_tilt import PanTiltSensors
+
+            if self.world.robot.pan_tilt is None:
+                self.world.robot.mount_pan_tilt("peoplebot")
+            self._pan_tilt_sensors = PanTiltSensors(self.world)
+        return self._pan_tilt_sensors
+
+    def point_head(self, pan_rate: float, tilt_rate: float) -> None:
+        head = self.world.robot.pan_tilt
+        if head is not None:
+            head.command(pan_rate, tilt_rate, hold_s=self.tick_period)
 
     def dock_obs(self, percept: Any) -> np.ndarray:
         """The Dock-v0 observation of ``percept`` (the task's own encoding and bounds)."""

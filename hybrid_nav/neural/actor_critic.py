@@ -157,44 +157,19 @@ def _moved(p: np.ndarray, before: tuple[float, float, float],
                      -math.sin(ayaw) * dx + math.cos(ayaw) * dy])
 
 
-class PlaceCellActorCritic(Learner):
-    """Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."""
+class FosterEquations:
+    """The place-cell actor-critic's equations (Foster et al.; slides "Actor critic equations
+    I/II"), shared by :class:`PlaceCellActorCritic` and the modules of the modular actor-critic
+    (``hybrid_nav.neural.mac``). A user holds ``centres`` (s_i, N x d), ``w`` (critic, N),
+    ``z`` (action cells, A x N) and a ``config`` with ``extent_m``, ``sigma_m``, ``beta``,
+    ``gamma``, ``critic_lr``, ``actor_lr`` and, for the guidance rules, ``guidance_target``,
+    ``goal_range_m``, ``guidance_kappa``, ``guidance_deadband_m``."""
 
-    name: ClassVar[str] = "actor_critic"
-    tasks: ClassVar[tuple[str, ...]] = ("approach",)
-    Config: ClassVar[type] = ActorCriticConfig
+    centres: np.ndarray
+    w: np.ndarray
+    z: np.ndarray
+    config: Any
 
-    def __init__(self, config: ActorCriticConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
-        super().__init__(config, obs_layout, rng)
-        c = config
-        if c.guidance_mode not in ("replace", "add"):
-            from hybrid_nav.errors import ConfigError
-            raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
-        if c.guidance_motion not in ("odometry", "perceived"):
-            from hybrid_nav.errors import ConfigError
-            raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
-                              f"{c.guidance_motion!r}")
-        if c.guidance_target not in ("goal_state", "range"):
-            from hybrid_nav.errors import ConfigError
-            raise ConfigError(f"guidance_target: expected goal_state or range, got "
-                              f"{c.guidance_target!r}")
-        axis = np.arange(-c.extent_m, c.extent_m + 1e-9, c.spacing_m)
-        gx, gy = np.meshgrid(axis, axis, indexing="ij")
-        self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # s_i, (N, 2)
-        n = len(self.centres)
-        self.w = rng.uniform(-c.init_scale, c.init_scale, n) if c.init_scale else np.zeros(n)
-        self.z = (rng.uniform(-c.init_scale, c.init_scale, (N_ACTIONS, n)) if c.init_scale
-                  else np.zeros((N_ACTIONS, n)))
-        theta = np.radians(np.arange(N_ACTIONS) * 45.0)
-        reverse = np.where(np.cos(theta) < -1e-9, -1.0, 1.0)
-        self.commands = np.stack([np.cos(theta), c.turn_gain * np.sin(theta) * reverse],
-                                 axis=1).round(6)  # (8, 2) normalised [v, omega]
-        self.samples = 0
-        """Learning steps taken (the slides' "samples")."""
-        self.reset()
-
-    # ------------------------------------------------------------------ equations I and II
     def place_cells(self, p: np.ndarray) -> np.ndarray:
         """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I); p beyond the grid is
         clipped to its edge (the farthest cells keep firing)."""
@@ -241,6 +216,44 @@ class PlaceCellActorCritic(Learner):
         if abs(d - d_next) < c.guidance_deadband_m:
             return 0.0
         return c.guidance_kappa if d_next < d else -c.guidance_kappa
+
+
+class PlaceCellActorCritic(FosterEquations, Learner):
+    """Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."""
+
+    name: ClassVar[str] = "actor_critic"
+    tasks: ClassVar[tuple[str, ...]] = ("approach",)
+    Config: ClassVar[type] = ActorCriticConfig
+
+    def __init__(self, config: ActorCriticConfig, obs_layout: list[str],
+                 rng: np.random.Generator) -> None:
+        super().__init__(config, obs_layout, rng)
+        c = config
+        if c.guidance_mode not in ("replace", "add"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
+        if c.guidance_motion not in ("odometry", "perceived"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
+                              f"{c.guidance_motion!r}")
+        if c.guidance_target not in ("goal_state", "range"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_target: expected goal_state or range, got "
+                              f"{c.guidance_target!r}")
+        axis = np.arange(-c.extent_m, c.extent_m + 1e-9, c.spacing_m)
+        gx, gy = np.meshgrid(axis, axis, indexing="ij")
+        self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # s_i, (N, 2)
+        n = len(self.centres)
+        self.w = rng.uniform(-c.init_scale, c.init_scale, n) if c.init_scale else np.zeros(n)
+        self.z = (rng.uniform(-c.init_scale, c.init_scale, (N_ACTIONS, n)) if c.init_scale
+                  else np.zeros((N_ACTIONS, n)))
+        theta = np.radians(np.arange(N_ACTIONS) * 45.0)
+        reverse = np.where(np.cos(theta) < -1e-9, -1.0, 1.0)
+        self.commands = np.stack([np.cos(theta), c.turn_gain * np.sin(theta) * reverse],
+                                 axis=1).round(6)  # (8, 2) normalised [v, omega]
+        self.samples = 0
+        """Learning steps taken (the slides' "samples")."""
+        self.reset()
 
     # ------------------------------------------------------------------ perception
     def reset(self) -> None:

@@ -34,6 +34,7 @@ LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
     "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
     "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
+    "mac": "hybrid_nav.neural.mac:ModularActorCritic",
     "sac_her": "hybrid_nav.neural.sac_her:SacHer",
     "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
 }
@@ -74,6 +75,10 @@ class Learner:
     task_envs: ClassVar[dict[str, str]] = {}
     """Task name -> Gymnasium id, where the learner trains on its own variant of a task
     (absent: the task's env in ``hybrid_nav.tasks.TASK_IDS``)."""
+    phase_specs: ClassVar[dict[str, str]] = {}
+    """Phase -> the name of its observation in ``hybrid_nav.tasks.spec.VARIANT_SPECS``, where
+    the learner sees a phase through other sensors than the phase's own
+    :class:`~hybrid_nav.tasks.spec.PhaseSpec` (absent: ``PHASE_SPECS[phase]``)."""
 
     @classmethod
     def default_config(cls, task: str) -> Any:

@@ -104,12 +104,19 @@ def online_checkpoint_name(learner: str, phase: str) -> str:
     return f"{learner}_{phase}.npz"
 
 
+def learner_spec(learner: str, phase: str) -> Any:
+    """The :class:`~hybrid_nav.tasks.spec.PhaseSpec` learner ``learner`` sees ``phase`` through:
+    its own variant (``Learner.phase_specs``), else the phase's."""
+    from hybrid_nav.tasks.spec import VARIANT_SPECS, phase_spec
+
+    variant = dict(getattr(learner_class(learner), "phase_specs", {}) or {}).get(phase)
+    return VARIANT_SPECS[variant] if variant else phase_spec(phase)
+
+
 def read_checkpoint(learner: str, phase: str, path: str | Path | None) -> Checkpoint:
     """The checkpoint at ``path`` (default: the shipped one), checked for ``learner``,
-    ``phase``, the phase's observation layout and a config the learner accepts."""
-    from hybrid_nav.tasks.spec import phase_spec
-
-    spec = phase_spec(phase)
+    ``phase``, the learner's observation layout of the phase and a config it accepts."""
+    spec = learner_spec(learner, phase)
     path = Path(path) if path is not None else shipped_checkpoint(learner, phase)
     ckpt = load_checkpoint(path, learner=learner, phase=phase, obs_layout=spec.obs_layout)
     try:
@@ -122,11 +129,9 @@ def read_checkpoint(learner: str, phase: str, path: str | Path | None) -> Checkp
 def build_learner(learner: str, phase: str, ckpt: Checkpoint, path: str | Path | None) -> Any:
     """The learner of ``ckpt`` with its weights and state loaded (weights that do not fit the
     learner's config are a CheckpointError naming the file)."""
-    from hybrid_nav.tasks.spec import phase_spec
-
     cls = learner_class(learner)
     config = config_from_dict(cls.Config, ckpt.config, where=str(path))
-    agent = cls(config, list(phase_spec(phase).obs_layout), np.random.default_rng(0))
+    agent = cls(config, list(learner_spec(learner, phase).obs_layout), np.random.default_rng(0))
     where = path or f"shipped checkpoint of {learner}"
     try:
         agent.load_state_dict(ckpt.weights)
@@ -164,10 +169,11 @@ class LearnedController(Controller):
 
     def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
                  learning: bool = False, explore: bool | None = None) -> None:
-        from hybrid_nav.tasks.spec import phase_spec
-
         self.name, self.phase = learner, phase
-        self.spec = phase_spec(phase)
+        self.spec = learner_spec(learner, phase)
+        """The observation and action it takes (the phase's, or the learner's own variant)."""
+        self.env_id = learner_class(learner).task_envs.get(phase)
+        """The learner's own variant of the phase's task (``hybrid-nav eval`` runs it)."""
         self.learning = bool(learning)
         self.explore = self.learning if explore is None else bool(explore)
         self.source = checkpoint

@@ -38,7 +38,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     if task not in PHASES:  # a learner's own task (pointmass, push, ...): no controller phase
         return evaluate_learner(task, controller, episodes, seed, world, checkpoint, progress)
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
-    env = make_env(task, world)
+    env = make_env(task, world, env_id=getattr(ctrl, "env_id", None))  # a learner's variant
     successes, steps, distances = [], [], []
     ik_solved: list[bool] = []
     ik_ms: list[float] = []

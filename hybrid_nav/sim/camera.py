@@ -257,3 +257,49 @@ class WristCamera:
         T_wc = np.eye(4)
         T_wc[:3, :3], T_wc[:3, 3] = R_wc, eye
         return DepthFrame(rgb, depth, self.model.focal_px, np.linalg.inv(T_wb) @ T_wc)
+
+
+PAN_TILT_PX = (80, 60)
+"""The pan/tilt camera's image (width, height): small, so rendering stays cheap."""
+
+
+class PanTiltCamera:
+    """The pan/tilt camera of :attr:`Robot.pan_tilt`: a perspective view from the platform's
+    mount (``mount_x`` along the base, ``height_m`` above the floor), turned by the head's pan
+    (about the vertical) and tilt (up positive). The robot's links are hidden while it renders."""
+
+    def __init__(self, robot: Robot, width: int = PAN_TILT_PX[0],
+                 height: int = PAN_TILT_PX[1]) -> None:
+        if robot.pan_tilt is None:
+            raise ValueError("the robot carries no pan/tilt camera (world.robot.camera)")
+        self.robot = robot
+        self.head = robot.pan_tilt
+        self.width, self.height = width, height
+        self.model = PinholeModel(width, height, self.head.platform.hfov_deg)
+        self.vfov_deg = self.model.vfov_deg
+
+    def eye(self) -> np.ndarray:
+        """The camera's position in the world (its mount on the base)."""
+        x, y, yaw = self.robot.pose()
+        mx = self.head.platform.mount_x
+        return np.array([x + mx * math.cos(yaw), y + mx * math.sin(yaw), self.head.height_m])
+
+    def render(self, segmentation: bool = False) -> Frame:
+        robot = self.robot
+        if robot.camera_blind and not segmentation:
+            return Frame(np.zeros((self.height, self.width, 3), np.uint8))
+        _, _, yaw = robot.pose()
+        pan_deg, tilt_deg = self.head.angles()
+        a = yaw + math.radians(pan_deg) + _TILT
+        t = math.radians(tilt_deg) + _TILT
+        fwd = np.array([math.cos(a) * math.cos(t), math.sin(a) * math.cos(t), math.sin(t)])
+        up = np.array([-math.cos(a) * math.sin(t), -math.sin(a) * math.sin(t), math.cos(t)])
+        robot.set_hidden(True)
+        try:
+            rgb, seg = _render(robot.client, self.eye(), fwd, up, self.width, self.height,
+                               self.vfov_deg, segmentation)
+        finally:
+            robot.set_hidden(False)
+        if robot.camera_blind:
+            rgb = np.zeros_like(rgb)
+        return Frame(robot.sensors.image_noise(rgb), seg)

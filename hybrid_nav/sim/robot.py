@@ -16,6 +16,7 @@ robot's decision path reads :attr:`Robot.sensors` (:class:`~hybrid_nav.sim.senso
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
@@ -45,7 +46,81 @@ FINGER_OPEN = 0.04
 FINGER_CLOSED = 0.0
 
 
-__all__ = ["ARM_STOW", "BumperContact", "GripperReading", "RangeReading", "Robot", "SensorNoise"]
+__all__ = ["ARM_STOW", "PAN_TILT_PLATFORMS", "BumperContact", "GripperReading", "PanTiltHead",
+           "PanTiltPlatform", "RangeReading", "Robot", "SensorNoise"]
+
+
+@dataclass(frozen=True)
+class PanTiltPlatform:
+    """A pan/tilt camera's alignment on one robot type (seed 000, "Camera alignments for two
+    robot types"; Muse & Wermter 2009). Angles in degrees: pan left positive, tilt up positive;
+    the mount is in the base frame (x ahead), the height above the floor."""
+
+    name: str
+    height_range_m: tuple[float, float]
+    default_height_m: float
+    mount_x: float
+    """Where the camera sits along the base (m; the base is 0.6 m long, centred)."""
+    hfov_deg: float
+    pan_limits_deg: tuple[float, float]
+    tilt_limits_deg: tuple[float, float]
+    home_tilt_deg: float
+    """The tilt the head starts at (and returns to while searching): the landmark's height
+    seen from this camera at 1-6 m lies in the view (looking down on a tall robot, up on a
+    short one)."""
+    max_rate_deg_s: float = 60.0
+    """Servo speed at a full (1.0) rate command."""
+
+
+PAN_TILT_PLATFORMS: dict[str, PanTiltPlatform] = {
+    # PeopleBot: a Canon VC-C4 on the top deck, at the front (pan +-100, tilt -30..+90 deg,
+    # 47.5 deg at the wide end); the landmark (0.45-0.85 m up) is seen looking down
+    "peoplebot": PanTiltPlatform("peoplebot", (0.8, 1.5), 1.1, 0.15, 48.0, (-100.0, 100.0),
+                                 (-30.0, 90.0), -12.0),
+    # Aibo ERS-7: the camera in the nose of the head (56.9 x 45.2 deg; head pan +-93, tilt
+    # and nod together -75..+45); the landmark is seen looking up
+    "aibo": PanTiltPlatform("aibo", (0.15, 0.4), 0.25, 0.30, 57.0, (-90.0, 90.0),
+                            (-75.0, 45.0), 10.0),
+}
+"""The two platforms (their heights as ``hybrid_nav.scenario.PAN_TILT_PLATFORMS``)."""
+
+
+class PanTiltHead:
+    """The pan/tilt unit's servos: rate commands in, joint angles (the servos' encoders) out.
+    Kinematic: the angles integrate the commanded rates with every physics step, within the
+    platform's limits."""
+
+    def __init__(self, platform: PanTiltPlatform, height_m: float | None = None) -> None:
+        self.platform = platform
+        self.height_m = float(platform.default_height_m if height_m is None else height_m)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to pan 0 and the platform's home tilt, at rest."""
+        self.pan_deg = 0.0
+        self.tilt_deg = self.platform.home_tilt_deg
+        self._rate = (0.0, 0.0)
+        self._hold = 0.0
+
+    def command(self, pan_rate: float, tilt_rate: float, hold_s: float = 0.1) -> None:
+        """Normalised rates in [-1, 1] (x the servo's maximum speed; pan left, tilt up), held
+        for ``hold_s`` (one control period) and then stopped, as a servo's command watchdog."""
+        self._rate = (float(np.clip(pan_rate, -1.0, 1.0)), float(np.clip(tilt_rate, -1.0, 1.0)))
+        self._hold = float(hold_s)
+
+    def angles(self) -> tuple[float, float]:
+        """(pan, tilt) in degrees, as the servos report them."""
+        return self.pan_deg, self.tilt_deg
+
+    def after_step(self, dt: float) -> None:
+        if self._hold <= 1e-9:
+            return
+        self._hold -= dt
+        pf = self.platform
+        step = pf.max_rate_deg_s * dt
+        self.pan_deg = float(np.clip(self.pan_deg + self._rate[0] * step, *pf.pan_limits_deg))
+        self.tilt_deg = float(np.clip(self.tilt_deg + self._rate[1] * step,
+                                      *pf.tilt_limits_deg))
 
 
 class Robot:
@@ -127,6 +202,8 @@ class Robot:
         """The robot's own sensors: the only thing its decision path reads."""
         self.camera_blind = False
         """Set by a ``camera_dropout`` fault: both cameras give black images."""
+        self.pan_tilt: PanTiltHead | None = None
+        """The pan/tilt camera's head, when the robot carries one (``mount_pan_tilt``)."""
         self.reset_pose(0.0, 0.0, 0.0)
 
     def _setup_wheels(self) -> None:
@@ -213,6 +290,8 @@ class Robot:
         """Read the wheel encoders and ramp the wheel speed commands (the world calls this
         after every physics step)."""
         self.sensors.update(dt)
+        if self.pan_tilt is not None:
+            self.pan_tilt.after_step(dt)
         if not self.planar and self._wheel_cmd != self._wheel_target:
             step = self.WHEEL_ACCEL * dt / self.geometry.wheel_radius
             self._wheel_cmd = tuple(
@@ -245,6 +324,11 @@ class Robot:
     def ranges(self) -> RangeReading:
         """Cast horizontal rays from the base edge at :attr:`RAY_BEARINGS_DEG` (with noise)."""
         return self.sensors.ranges()
+
+    def mount_pan_tilt(self, platform: str, height_m: float | None = None) -> PanTiltHead:
+        """Carry a pan/tilt camera aligned as on ``platform`` (``PAN_TILT_PLATFORMS``)."""
+        self.pan_tilt = PanTiltHead(PAN_TILT_PLATFORMS[platform], height_m)
+        return self.pan_tilt
 
     # ------------------------------------------------------------------------------- arm
     def arm_q(self) -> np.ndarray:

@@ -116,6 +116,9 @@ class World:
         self.robot = Robot(c, replace(GEOMETRY, base=rs.base),
                            SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
                            np.random.default_rng(0))
+        cam = getattr(rs, "camera", None)
+        if cam is not None and cam.kind == "pan_tilt":
+            self.robot.mount_pan_tilt(cam.platform, cam.height_m)
         self.steps = 0
         self._push: tuple[np.ndarray, int] | None = None  # (world force, last step)
         offset = spec.can.offset

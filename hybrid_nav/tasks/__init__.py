@@ -26,6 +26,7 @@ ENVS = {
     "hybrid_nav/ReachEE-v0": ("hybrid_nav.tasks.ee_target:ReachEEEnv", 50),
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
+    "hybrid_nav/ApproachPanTilt-v0": ("hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv", 600),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",

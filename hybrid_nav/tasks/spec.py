@@ -159,8 +159,49 @@ DOCK = PhaseSpec(
     low=tuple(-h for h in DOCK_HIGH), high=DOCK_HIGH,
     _encode=_encode_dock, _reward=_dock_reward)
 
+# -------------------------------------------------------------- approach through a pan/tilt camera
+PAN_TILT_LAYOUT = (("pt.in_sight", "pt.x_image", "pt.y_image", "pt.size_x10", "pt.pan_per_180",
+                    "pt.tilt_per_90", "landmark.sin_bearing", "landmark.cos_bearing",
+                    "landmark.range_per_10m")
+                   + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG) + ("bumper",))
+
+
+def _encode_pan_tilt(pt: Any, ranges: Any, bumper: Any) -> np.ndarray:
+    from hybrid_nav.tasks.pan_tilt import pan_tilt_observation
+
+    return pan_tilt_observation(pt, ranges, bumper)
+
+
+def _pan_tilt_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+    """As :func:`_approach_reward`, on the pan/tilt camera's landmark (bearing from the base,
+    range estimate: entries 6-8)."""
+    seen, seen2 = obs[0] > 0.5, nxt[0] > 0.5
+    reward = -0.01 - (0.1 if nxt[-1] > 0.5 else 0.0)
+    if seen and seen2 and obs[8] > 0 and nxt[8] > 0:
+        reward += 10.0 * float(obs[8] - nxt[8])
+    if not seen2:
+        return reward - 0.05, False
+    bearing = math.degrees(math.atan2(nxt[6], nxt[7]))
+    goal = 0 < 10.0 * nxt[8] <= APPROACH_GOAL_RANGE_M and abs(bearing) <= APPROACH_GOAL_BEARING_DEG
+    return reward + (10.0 if goal else 0.0), bool(goal)
+
+
+PAN_TILT_APPROACH = PhaseSpec(
+    phase="approach", obs_layout=PAN_TILT_LAYOUT,
+    low=(-1.0,) * len(PAN_TILT_LAYOUT), high=(1.0,) * len(PAN_TILT_LAYOUT),
+    _encode=_encode_pan_tilt, _reward=_pan_tilt_reward,
+    action_layout=("v", "omega", "pan_rate", "tilt_rate"), action_low=(-1.0,) * 4,
+    action_high=(1.0,) * 4)
+"""The approach seen through the pan/tilt camera (``hybrid_nav.tasks.pan_tilt``), for the
+modular actor-critic: ``encode(pan_tilt_percept, ranges, bumper)``; the action adds the head's
+pan and tilt rates to ``[v, omega]``."""
+
 PHASE_SPECS: dict[str, PhaseSpec] = {"approach": APPROACH, "dock": DOCK}
 """The phases whose observation the tree and the tasks share (learned controllers need one)."""
+
+VARIANT_SPECS: dict[str, PhaseSpec] = {"approach_pan_tilt": PAN_TILT_APPROACH}
+"""Other observations of a phase, for learners that see it through other sensors (a learner
+names its own in ``Learner.phase_specs``)."""
 
 
 def phase_spec(phase: str) -> PhaseSpec:

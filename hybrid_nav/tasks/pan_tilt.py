@@ -1,0 +1,203 @@
+"""The pan/tilt camera's sensing and the approach task seen through it (``ApproachPanTilt-v0``),
+for the modular actor-critic (Muse & Wermter 2009, seed 000; learning-spec section B).
+
+Sensing (:class:`PanTiltSensors`): the robot's pan/tilt camera (``world.robot.camera: {kind:
+pan_tilt, platform: peoplebot | aibo, height_m: H}``) renders 80 x 60; the landmark detector
+(colour threshold, outline) finds the plate in it. What the robot knows of the landmark:
+
+- its image position ``(X, Y)`` in [-1, 1] (X right, Y up, 0 at the image centre) [S];
+- the head's pan ``P`` and tilt ``T`` from the servos' encoders [S];
+- derived: the bearing from the base (``P`` + the pixel's bearing in the camera) and a range
+  estimate from the absolute elevation (``T`` + the pixel's elevation) and the known height
+  difference between camera and plate centre (the omni detector's cue), else from the plate's
+  angular height.
+
+Observation (29 floats, :data:`hybrid_nav.tasks.spec.PAN_TILT_APPROACH`, bounds [-1, 1]):
+
+    0  pt.in_sight          1 pt.x_image          2 pt.y_image        3 pt.size_x10
+    4  pt.pan_per_180       5 pt.tilt_per_90
+    6  landmark.sin_bearing 7 landmark.cos_bearing 8 landmark.range_per_10m   (from 0-5)
+    9-27 range rays at -90..90 degrees / ray range; 28 bumper
+
+Action (4 floats in [-1, 1]): ``[v, omega, pan_rate, tilt_rate]``: the base's normalised
+command (x the robot's maximum speed and turn rate) and the head's servo rates (x the
+platform's servo speed; pan left, tilt up positive).
+
+``hybrid_nav/ApproachPanTilt-v0`` is Approach-v0 (same start distribution: a random pose from
+which the omni camera sees the landmark; same success: the docking zone, ground truth for
+scoring; same shaped reward, 600 steps) with this observation and action, and starts where the
+pan/tilt camera, turned to the omni camera's bearing, sees the landmark too. Each step renders the
+pan/tilt camera only (the omni camera renders only at reset, to draw the start). The head starts
+at pan 0 and the platform's home tilt. A world without a pan/tilt camera gets the default one
+(``peoplebot``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
+from hybrid_nav.scenario import CameraSpec, Scenario, WorldSpec
+from hybrid_nav.sim.camera import PanTiltCamera
+from hybrid_nav.sim.robot import BumperContact, RangeReading
+from hybrid_nav.sim.world import World
+from hybrid_nav.tasks.navigation import ApproachEnv, apply_base_action, world_spec_from
+from hybrid_nav.tasks.spec import PAN_TILT_APPROACH
+
+
+@dataclass
+class PanTiltPercept:
+    """The landmark in the pan/tilt image and the head's angles (degrees), as sensed."""
+
+    landmark: LandmarkObservation
+    pan_deg: float
+    tilt_deg: float
+    x: float
+    """Image position of the landmark, right positive, in [-1, 1] (0 when not seen)."""
+    y: float
+    """Image position of the landmark, up positive, in [-1, 1] (0 when not seen)."""
+    bearing_deg: float
+    """From the base (pan + the pixel's bearing), left positive."""
+    range_m: float
+    """Estimated horizontal distance (nan when not seen)."""
+
+
+class PanTiltSensors:
+    """The pan/tilt camera and its landmark detector (the robot must carry one)."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.camera = PanTiltCamera(world.robot)
+        lm = world.spec.landmark
+        self.landmark_z = world.table.height + lm.size[2] / 2
+        self.plate_h = lm.size[2]
+        cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
+                             landmark_centre_z_m=self.landmark_z,
+                             camera_z_m=self.camera.head.height_m)
+        self.detector = LandmarkDetector(cfg, self.camera.model)
+        self.last_frame = None
+
+    def sense(self) -> PanTiltPercept:
+        frame = self.camera.render()
+        self.last_frame = frame
+        obs = self.detector.detect(frame.rgb)
+        pan, tilt = self.camera.head.angles()
+        if not obs.in_sight:
+            return PanTiltPercept(obs, pan, tilt, 0.0, 0.0, 0.0, float("nan"))
+        m = self.camera.model
+        cx, cy = obs.centroid_px
+        x = (cx + 0.5 - m.width / 2) / (m.width / 2)
+        y = (m.height / 2 - cy - 0.5) / (m.height / 2)
+        bearing = pan + m.bearing_of_column(cx)
+        elev = math.radians(tilt + m.elevation_of_pixel(cx, cy))
+        dz = self.landmark_z - self.camera.head.height_m
+        if abs(elev) >= math.radians(2.0) and elev * dz > 0:
+            rng = dz / math.tan(elev)
+        else:  # nearly level: from the plate's angular height (rows x degrees per row)
+            h = math.radians(max(obs.bbox_px[3], 1) * m.vfov_deg / m.height)
+            rng = self.plate_h / (2.0 * math.tan(h / 2))
+        return PanTiltPercept(obs, pan, tilt, float(np.clip(x, -1, 1)), float(np.clip(y, -1, 1)),
+                              float(bearing), float(rng))
+
+
+def pan_tilt_observation(pt: PanTiltPercept, ranges: RangeReading,
+                         bumper: list[BumperContact]) -> np.ndarray:
+    """The 29-float pan/tilt approach observation (layout in the module docstring)."""
+    head = np.array([0.0, 0.0, 0.0, 0.0, pt.pan_deg / 180.0, pt.tilt_deg / 90.0, 0.0, 0.0, 0.0])
+    lm = pt.landmark
+    if lm.in_sight:
+        b = math.radians(pt.bearing_deg)
+        head[:4] = (1.0, pt.x, pt.y, min(lm.apparent_size * 10.0, 1.0))
+        head[6:] = (math.sin(b), math.cos(b), 0.0 if math.isnan(pt.range_m) else
+                    min(pt.range_m / 10.0, 1.0))
+    return np.concatenate([head, ranges.distances / ranges.max_range,
+                           [1.0 if bumper else 0.0]]).astype(np.float32)
+
+
+def with_pan_tilt(world: WorldSpec) -> WorldSpec:
+    """``world``, with the default pan/tilt camera when it carries none."""
+    if world.robot.camera.kind == "pan_tilt":
+        return world
+    world = world.model_copy(deep=True)
+    world.robot.camera = CameraSpec(kind="pan_tilt")
+    return world
+
+
+class ApproachPanTiltEnv(ApproachEnv):
+    """Approach-v0 seen through the pan/tilt camera, with the head in the action (module doc)."""
+
+    spec_phase = PAN_TILT_APPROACH
+
+    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
+                 ground_truth: bool = False, max_steps: int = 600,
+                 render_mode: str | None = None) -> None:
+        super().__init__(with_pan_tilt(world_spec_from(scenario)), ground_truth, max_steps,
+                         render_mode)
+        self.pan_tilt = PanTiltSensors(self.world)
+        self._pt: PanTiltPercept | None = None
+
+    @property
+    def platform(self) -> str:
+        return self.world.robot.pan_tilt.platform.name
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        head = self.world.robot.pan_tilt
+        for attempt in range(50):
+            self._pt = None
+            _, info = super().reset(seed=seed if attempt == 0 else None, options=options)
+            # the start must also show the landmark to the pan/tilt camera turned towards the
+            # omni camera's bearing (the hood hides it from the side; the cameras sit apart)
+            head.reset()
+            head.pan_deg = float(np.clip(self._percept.landmark.bearing_deg,
+                                         *head.platform.pan_limits_deg))
+            if self.pan_tilt.sense().landmark.in_sight:
+                break
+        head.reset()
+        self._pt = self.pan_tilt.sense()
+        return self._obs(), self._info()
+
+    def _obs(self) -> np.ndarray:
+        if self._pt is None:  # during the base class's reset
+            return np.zeros(PAN_TILT_APPROACH.obs_dim, np.float32)
+        robot = self.world.robot
+        return PAN_TILT_APPROACH.encode(self._pt, robot.ranges(), robot.bumper_contacts())
+
+    def _info(self) -> dict[str, Any]:
+        info = super()._info()
+        if self._pt is not None:
+            info["landmark_in_sight"] = bool(self._pt.landmark.in_sight)
+        return info
+
+    def _advance(self, action: np.ndarray) -> None:
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        apply_base_action(self.world.robot, a[:2])
+        self.world.robot.pan_tilt.command(a[2], a[3])
+        self.world.step(self._substeps)
+        self._steps += 1
+        self._pt = self.pan_tilt.sense()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._advance(action)
+        d = self._zone_distance()
+        reward = (self._progress - d) - 0.01
+        self._progress = d
+        robot = self.world.robot
+        if robot.bumper_contacts():
+            reward -= 0.1
+        info = self._info()
+        terminated = bool(info["is_success"])
+        if terminated:
+            reward += 10.0
+        truncated = self._steps >= self.max_steps
+        return self._obs(), float(reward), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array":
+            return self.pan_tilt.camera.render().rgb
+        return None
