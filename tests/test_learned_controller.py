@@ -32,7 +32,10 @@ from hybrid_nav.neural.controller import (
 from hybrid_nav.tasks.spec import APPROACH, phase_spec
 
 ROOT = Path(__file__).resolve().parents[1]
-ENTRIES = [(e.phase, e.name) for e in learned_controllers()]
+ENTRIES = [(e.phase, e.name) for e in learned_controllers()
+           # learners that see the phase through the phase's own PhaseSpec (the modular
+           # actor-critic sees the approach through its pan/tilt camera: tests/test_mac.py)
+           if not learner_class(e.name).phase_specs.get(e.phase)]
 if not ENTRIES:
     pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
 

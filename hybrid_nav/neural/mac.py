@@ -31,10 +31,11 @@ Read top to bottom:
    the image and the camera module pans to keep it), so the action is ``[v, omega, pan_rate,
    tilt_rate]`` (:data:`hybrid_nav.tasks.spec.PAN_TILT_APPROACH`).
 5. Hybrid arbitration (not learned, as in the place-cell learner): with the landmark not in the
-   image, a search layer turns the base on the spot towards the side it was last seen on,
-   panning the head back to the front; near obstacles (frontal rays, bumper) an avoid layer
-   drives the base while the camera module keeps tracking. Steps the layers chose are not
-   learned from by the module they overrode.
+   image, a search layer pans the head back to the front (at the tilt it last saw the landmark
+   at) and turns the base on the spot towards the side it was last seen on; near obstacles
+   (frontal rays, bumper) an avoid layer drives the base (turning away no faster than the camera
+   module can follow, then driving on past), while the camera module keeps tracking. Steps the
+   layers chose are not learned from by the module they overrode.
 
 Nothing in the learner knows the platform: the same weights drive the tall and the short robot
 ("no retraining", the paper's claim; measured by ``bench/bench_mac.py``). The platform's camera
@@ -106,8 +107,9 @@ class MacConfig:
     """[D] Image moves smaller than this give no guidance."""
 
     # --- base module: (P, T) -> {F, B, RL, RR} ---
-    pan_scale_deg: float = 90.0
-    """[D] P enters the place cells as pan / this (clipped to [-1, 1])."""
+    pan_scale_deg: float = 45.0
+    """[D] P enters the place cells as pan / this (clipped to [-1, 1]: beyond 45 degrees the
+    edge cells fire, "far to the side")."""
     tilt_scale_deg: float = 45.0
     """[D] T enters the place cells as tilt / this."""
     base_spacing: float = 0.25
@@ -138,7 +140,11 @@ class MacConfig:
     """[D] The avoid layer takes over when the frontal clearance falls below this (or the
     bumper is pressed), unless the landmark is within goal_range + 0.9 m (the table trips the
     rays there)."""
-    escape_steps: int = 10
+    avoid_turn: float = 0.3
+    """[D] The avoid layer's turn rate on the spot (normalised): as RL/RR, so that the camera
+    module keeps the landmark in the image while the base turns away from an obstacle."""
+    escape_steps: int = 15
+    """[D] Steps the avoid layer keeps the base once clear ahead (drives on past it)."""
     control_dt: float = 0.1
     """The task's control period (s), for dead reckoning."""
 
@@ -259,13 +265,16 @@ class ModularActorCritic(Learner):
                                      c.avoid_gain)
         p = self.perceived_landmark(obs)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
-        if (speed < c.avoid_speed or obs[_BUMPER] > 0.5) and not near_goal and self._escape == 0:
+        # rays count while the landmark is seen (the base drives); searching, the base turns on
+        # the spot and only the bumper counts
+        blocked = (speed < c.avoid_speed and obs[_SEEN] > 0.5) or obs[_BUMPER] > 0.5
+        if blocked and not near_goal and self._escape == 0:
             self._escape = c.escape_steps
             self._escape_turn = 1.0 if turn >= 0 else -1.0
         if self._escape == 0:
             return None
-        if speed < 0.6:
-            return np.array([0.0, 0.8 * self._escape_turn])
+        if speed < 0.6:  # turn away, no faster than the camera module can follow
+            return np.array([0.0, c.avoid_turn * self._escape_turn])
         self._escape -= 1
         return np.array([0.6 * speed, 0.3 * turn])
 
@@ -278,28 +287,27 @@ class ModularActorCritic(Learner):
         tilt = float(obs[_TILT]) * 90.0
         if self._seen_tilt is None:
             self._seen_tilt = tilt
-        if obs[_SEEN] < 0.5:
-            # search: turn towards the side it was last seen on, the head back to the front
-            # and to the tilt it was last seen at (where the landmark's height shows)
-            pan = float(obs[_PAN]) * 180.0
-            rate = 60.0 * c.control_dt  # degrees a full-rate servo command moves in one step
-            head = np.clip([-pan / rate, (self._seen_tilt - tilt) / rate], -1.0, 1.0)
-            base = np.array([0.0, c.search_turn * self._side])
-            self._step = ("search", -1, -1)
-        else:
+        seen = obs[_SEEN] > 0.5
+        jc = jb = -1
+        if seen:
             self._side = 1.0 if obs[_SIN_B] >= 0 else -1.0
             self._seen_tilt = tilt
             jc = self.camera.choose(self.camera.place_cells(self.camera_input(obs)), explore,
                                     self.rng)
             head = self.camera_commands[jc]
-            avoid = self._avoid(obs)
-            if avoid is not None:
-                base, jb = avoid, -1
-            else:
-                jb = self.base.choose(self.base.place_cells(self.base_input(obs)), explore,
-                                      self.rng)
-                base = self.base_commands[jb]
-            self._step = ("modules" if jb >= 0 else "avoid", jc, jb)
+        else:  # search: the head back to the front, at the tilt it last saw the landmark at
+            pan = float(obs[_PAN]) * 180.0
+            rate = 60.0 * c.control_dt  # degrees a full-rate servo command moves in one step
+            head = np.clip([-pan / rate, (self._seen_tilt - tilt) / rate], -1.0, 1.0)
+        base = self._avoid(obs)
+        if base is not None:
+            mode = "avoid"
+        elif seen:
+            jb = self.base.choose(self.base.place_cells(self.base_input(obs)), explore, self.rng)
+            base, mode = self.base_commands[jb], "modules"
+        else:  # search: turn on the spot towards the side the landmark was last seen on
+            base, mode = np.array([0.0, c.search_turn * self._side]), "search"
+        self._step = (mode, jc, jb)
         self._last_cmd = np.clip(np.asarray(base, dtype=float), -1.0, 1.0)
         return np.concatenate([self._last_cmd, head]).astype(np.float32)
 
@@ -312,7 +320,7 @@ class ModularActorCritic(Learner):
     def observe(self, t: Transition) -> dict[str, float]:
         """One TD step for each module that chose this step's action (module docstring)."""
         mode, jc, jb = self._step
-        if mode == "search":
+        if jc < 0:  # the search layer moved the head
             return {}
         c = self.config
         obs, nxt = np.asarray(t.obs, dtype=float), np.asarray(t.next_obs, dtype=float)

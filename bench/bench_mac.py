@@ -1,0 +1,269 @@
+"""The modular actor-critic's figures (issue 10, part 4; Muse & Wermter 2009): prints one JSON
+line. "No retraining" is the paper's claim: the same weights on two platforms, measured here.
+
+Parts (``--parts``, each also written to ``OUT/PART.json``):
+
+``eval``
+    The checkpoint (default: the shipped one, trained on the tall ``peoplebot``) through the
+    user's path (``hybrid-nav eval approach --controller mac --scenario scenarios/mac_P.yaml``:
+    the learned controller, greedy, the scenario's diff-drive base with sensor noise) on both
+    platforms, held-out seeds ``--seed .. --seed + episodes - 1``; beside it the untrained
+    modules (zero weights: greedy and uniformly random actions) on the same seeds.
+``worlds``
+    The same on ``--worlds`` sampled worlds (``hybrid_nav.sim.sampling``, sampler seeds
+    ``--world-seed ..``), ``--world-episodes`` each, both platforms.
+``cross``
+    Retraining, to compare with: the default training run on the short ``aibo`` (training seed
+    ``--train-seed``), evaluated on both platforms on the ``eval`` seeds. If the tall robot's
+    weights do as well on the Aibo as the Aibo's own, no retraining is needed.
+``ppo``
+    SB3 PPO (defaults, ``MlpPolicy``) on ApproachPanTilt-v0 (tall robot, planar base as our
+    training) for as many env steps as the checkpoint's training took; evaluated (deterministic)
+    on both platforms' scenarios on the first ``--ppo-episodes`` eval seeds.
+``curve``
+    A default training run on the tall robot, with the greedy policy evaluated on *both*
+    platforms every ``--curve-every`` episodes (``--curve-eval`` held-out seeds each):
+    ``learning_curve.png`` (training success, moving average; eval success per platform).
+
+    python bench/bench_mac.py --out bench_out/mac                 # all parts, in turn
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text  # noqa: E402
+from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
+from hybrid_nav.neural.mac import MacConfig, ModularActorCritic  # noqa: E402
+from hybrid_nav.neural.train import TrainOptions, episode_seed, train  # noqa: E402
+from hybrid_nav.runner.evaluate import evaluate  # noqa: E402
+from hybrid_nav.scenario import CameraSpec, load_scenario  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+SHIPPED = ROOT / "hybrid_nav" / "checkpoints" / "mac_approach.npz"
+PLATFORMS = ("peoplebot", "aibo")
+ENV_ID = "hybrid_nav/ApproachPanTilt-v0"
+TARGET = 0.9
+
+
+def cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return round(r.ru_utime + r.ru_stime, 1)
+
+
+def scenario_world(platform: str) -> Any:
+    return load_scenario(ROOT / "scenarios" / f"mac_{platform}.yaml", controllers=False).world
+
+
+def run_learner(learner: ModularActorCritic, world: Any, seeds: list[int],
+                explore: bool) -> dict[str, Any]:
+    env = make_env("approach", world, env_id=ENV_ID)
+    stats = [learner.run_episode(env, s, explore=explore, learn=False) for s in seeds]
+    env.close()
+    ok = np.array([s.success for s in stats])
+    return {"episodes": len(stats), "success": round(float(ok.mean()), 4),
+            "mean_steps": round(float(np.mean([s.steps for s in stats])), 1)}
+
+
+def untrained() -> ModularActorCritic:
+    env = make_env("approach", env_id=ENV_ID)
+    layout = list(env.obs_layout)
+    env.close()
+    return ModularActorCritic(MacConfig(), layout, np.random.default_rng(0))
+
+
+def eval_checkpoint(ckpt: str, world: Any, seed: int, episodes: int) -> dict[str, Any]:
+    r = evaluate("approach", "mac", episodes, seed, progress=False, checkpoint=ckpt, world=world)
+    return {"episodes": r["episodes"], "success": round(r["success_rate"], 4),
+            "mean_steps": round(r["mean_steps"], 1)}
+
+
+def part_eval(args: argparse.Namespace) -> dict[str, Any]:
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    ck = load_checkpoint(args.checkpoint)
+    out: dict[str, Any] = {"checkpoint": str(args.checkpoint), "seeds": [seeds[0], seeds[-1]],
+                           "trained_on": ck.extra.get("platform", "peoplebot"),
+                           "training": ck.metrics}
+    for pf in PLATFORMS:
+        world = scenario_world(pf)
+        out[pf] = {"mac": eval_checkpoint(str(args.checkpoint), world, args.seed, args.episodes),
+                   "untrained_greedy": run_learner(untrained(), world, seeds, explore=False),
+                   "untrained_random": run_learner(untrained(), world, seeds, explore=True)}
+    out["same_weights_target_met"] = all(out[pf]["mac"]["success"] >= TARGET for pf in PLATFORMS)
+    return out
+
+
+def part_worlds(args: argparse.Namespace) -> dict[str, Any]:
+    from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
+
+    last = args.world_seed + args.worlds - 1
+    out: dict[str, Any] = {"worlds": args.worlds, "sampler_seeds": [args.world_seed, last],
+                           "episodes_per_world": args.world_episodes}
+    for pf in PLATFORMS:
+        ok, steps = [], []
+        for i in range(args.worlds):
+            data = sample_scenario(world_seed(args.world_seed, i))
+            data["world"].setdefault("robot", {})["camera"] = {"kind": "pan_tilt",
+                                                               "platform": pf}
+            world = to_scenario(data).world
+            r = eval_checkpoint(str(args.checkpoint), world, args.seed + 1000 * i,
+                                args.world_episodes)
+            ok.append(r["success"])
+            steps.append(r["mean_steps"])
+        out[pf] = {"success": round(float(np.mean(ok)), 4),
+                   "mean_steps": round(float(np.mean(steps)), 1),
+                   "per_world": ok}
+    return out
+
+
+def part_cross(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
+    world = load_scenario(ROOT / "scenarios" / "lecture.yaml", controllers=False).world
+    world.robot.base = "planar"
+    world.robot.camera = CameraSpec(kind="pan_tilt", platform="aibo")
+    t0, c0 = time.perf_counter(), cpu_s()
+    run = out_dir / "train_aibo"
+    train(TrainOptions("mac", "approach", run, seed=args.train_seed, worlds=[world],
+                       progress=False))
+    res: dict[str, Any] = {"trained_on": "aibo", "train_wall_s": round(time.perf_counter() - t0, 1),
+                           "train_cpu_s": round(cpu_s() - c0, 1)}
+    for pf in PLATFORMS:
+        res[pf] = eval_checkpoint(str(run / "checkpoint.npz"), scenario_world(pf), args.seed,
+                                  args.episodes)
+    return res
+
+
+def part_ppo(args: argparse.Namespace) -> dict[str, Any]:
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    budget = int(args.ppo_steps or load_checkpoint(args.checkpoint).metrics["steps"])
+    env = make_env("approach", env_id=ENV_ID)  # the training world: lecture, planar, peoplebot
+    model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
+    t0, c0 = time.perf_counter(), cpu_s()
+    model.learn(total_timesteps=budget)
+    res: dict[str, Any] = {"env_steps": budget, "train_wall_s": round(time.perf_counter() - t0, 1),
+                           "train_cpu_s": round(cpu_s() - c0, 1),
+                           "config": "SB3 PPO defaults, MlpPolicy, ApproachPanTilt-v0 (shaped "
+                                     "task reward), trained on the tall robot"}
+    env.close()
+    seeds = list(range(args.seed, args.seed + args.ppo_episodes))
+    for pf in PLATFORMS:
+        e = make_env("approach", scenario_world(pf), env_id=ENV_ID)
+        ok, steps = [], []
+        for s in seeds:
+            obs, info = e.reset(seed=s)
+            n = 0
+            while True:
+                obs, _, term, trunc, info = e.step(model.predict(obs, deterministic=True)[0])
+                n += 1
+                if term or trunc:
+                    break
+            ok.append(bool(info["is_success"]))
+            steps.append(n)
+        e.close()
+        res[pf] = {"episodes": len(seeds), "success": round(float(np.mean(ok)), 4),
+                   "mean_steps": round(float(np.mean(steps)), 1)}
+    return res
+
+
+def part_curve(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
+    cfg = MacConfig()
+    env = make_env("approach", env_id=ENV_ID)
+    rng = np.random.default_rng(np.random.SeedSequence([args.train_seed, 7]))
+    learner = ModularActorCritic(cfg, list(env.obs_layout), rng)
+    worlds = {pf: scenario_world(pf) for pf in PLATFORMS}
+    seeds = [episode_seed(args.train_seed + 1, 10**6 + i) for i in range(args.curve_eval)]
+    rows, evals = [], []
+    t0, c0 = time.perf_counter(), cpu_s()
+    for ep in range(cfg.episodes + 1):
+        if ep % args.curve_every == 0 or ep == cfg.episodes:
+            evals.append({"episode": ep, **{pf: run_learner(learner, worlds[pf], seeds, False)
+                                            ["success"] for pf in PLATFORMS}})
+        if ep == cfg.episodes:
+            break
+        st = learner.run_episode(env, episode_seed(args.train_seed, ep))
+        rows.append({"episode": ep, "steps": st.steps, "success": st.success})
+    env.close()
+    plot_curve(rows, evals, out_dir / "learning_curve.png")
+    return {"train_seed": args.train_seed, "episodes": cfg.episodes,
+            "env_steps": sum(r["steps"] for r in rows),
+            "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(cpu_s() - c0, 1),
+            "evals": evals,
+            "png": str(out_dir / "learning_curve.png")}
+
+
+def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    eps = np.array([r["episode"] + 1 for r in rows])
+    k = max(1, min(10, len(rows)))
+    suc = np.convolve([float(r["success"]) for r in rows], np.ones(k) / k, "valid")
+    stp = np.convolve([float(r["steps"]) for r in rows], np.ones(k) / k, "valid")
+    ax1.plot(eps[k - 1:], stp, color="C0")
+    ax1.set_ylabel(f"steps (mean of {k})")
+    ax1.set_title("mac: trained on the tall robot (peoplebot), same weights on both")
+    ax2.plot(eps[k - 1:], suc, color="0.6", label=f"training, peoplebot (mean of {k})")
+    for pf, colour in zip(PLATFORMS, ("C0", "C3"), strict=True):
+        ax2.plot([e["episode"] for e in evals], [e[pf] for e in evals], "o-", color=colour,
+                 label=f"held-out greedy, {pf}")
+    ax2.set_ylim(-0.05, 1.05)
+    ax2.set_ylabel("success rate")
+    ax2.set_xlabel("training episode")
+    ax2.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="bench_out/mac")
+    ap.add_argument("--parts", default="eval,worlds,cross,ppo,curve")
+    ap.add_argument("--checkpoint", default=str(SHIPPED))
+    ap.add_argument("--seed", type=int, default=30000, help="first held-out eval seed")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--worlds", type=int, default=20)
+    ap.add_argument("--world-seed", type=int, default=3000)
+    ap.add_argument("--world-episodes", type=int, default=3)
+    ap.add_argument("--train-seed", type=int, default=1)
+    ap.add_argument("--ppo-steps", type=int, default=0, help="default: the checkpoint's steps")
+    ap.add_argument("--ppo-episodes", type=int, default=50)
+    ap.add_argument("--curve-every", type=int, default=20)
+    ap.add_argument("--curve-eval", type=int, default=20)
+    args = ap.parse_args()
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result: dict[str, Any] = {}
+    for part in [p.strip() for p in args.parts.split(",") if p.strip()]:
+        fn = {"eval": lambda: part_eval(args), "worlds": lambda: part_worlds(args),
+              "cross": lambda: part_cross(args, out_dir), "ppo": lambda: part_ppo(args),
+              "curve": lambda: part_curve(args, out_dir)}[part]
+        t0 = time.perf_counter()
+        res = fn()
+        res["part_wall_s"] = round(time.perf_counter() - t0, 1)
+        atomic_write_text(out_dir / f"{part}.json", json.dumps(res, indent=1))
+        result[part] = res
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
