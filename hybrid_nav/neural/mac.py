@@ -32,7 +32,8 @@ Read top to bottom:
    tilt_rate]`` (:data:`hybrid_nav.tasks.spec.PAN_TILT_APPROACH`).
 5. Hybrid arbitration (not learned, as in the place-cell learner): with the landmark not in the
    image, a search layer pans the head back to the front (at the tilt it last saw the landmark
-   at) and turns the base on the spot towards the side it was last seen on; near obstacles
+   at) and turns the base on the spot towards the side it was last seen on (a full turn, then
+   a short drive ahead, and again: a low camera loses the landmark behind obstacles); near obstacles
    (frontal rays, bumper) an avoid layer drives the base (turning away no faster than the camera
    module can follow, then driving on past), while the camera module keeps tracking. Steps the
    layers chose are not learned from by the module they overrode.
@@ -133,6 +134,10 @@ class MacConfig:
     # --- hybrid arbitration (not learned) ---
     search_turn: float = 0.6
     """[D] The search layer's turn rate (normalised) with the landmark out of the image."""
+    search_spin_steps: int = 70
+    """[D] Steps the search layer turns on the spot (a full turn at search_turn)."""
+    search_drive_steps: int = 25
+    """[D] Then steps it drives ahead (steering off obstacles) before turning again."""
     avoid_distance: float = 0.55
     """[D] As the scripted controller: rays shorter than this (x ray range) repel."""
     avoid_gain: float = 1.2
@@ -253,6 +258,7 @@ class ModularActorCritic(Learner):
         self._escape_turn = 1.0
         self._step: tuple[str, int, int] = ("none", -1, -1)
         self._last_cmd = np.zeros(2)
+        self._lost = 0
         self._seen_tilt: float | None = None
         """The head's tilt when the landmark was last in the image (at first: the tilt the
         episode starts at)."""
@@ -277,6 +283,19 @@ class ModularActorCritic(Learner):
             return np.array([0.0, c.avoid_turn * self._escape_turn])
         self._escape -= 1
         return np.array([0.6 * speed, 0.3 * turn])
+
+    def _search(self, obs: np.ndarray) -> np.ndarray:
+        """The symbolic search layer's base command: turn on the spot towards the side the
+        landmark was last seen on for ``search_spin_steps`` (a full turn), then drive ahead
+        for ``search_drive_steps`` (steering off obstacles: a low camera loses the landmark
+        behind an obstacle that a tall one sees over), and so on."""
+        c = self.config
+        k = self._lost % (c.search_spin_steps + c.search_drive_steps)
+        if k < c.search_spin_steps:
+            return np.array([0.0, c.search_turn * self._side])
+        turn, speed = avoidance_turn(np.asarray(obs[_RAYS], dtype=float), c.avoid_distance,
+                                     c.avoid_gain)
+        return np.array([0.5 * speed, float(np.clip(turn, -0.8, 0.8))])
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """Both modules choose (sampled from P_j when exploring, argmax a_j otherwise); the
@@ -305,8 +324,9 @@ class ModularActorCritic(Learner):
         elif seen:
             jb = self.base.choose(self.base.place_cells(self.base_input(obs)), explore, self.rng)
             base, mode = self.base_commands[jb], "modules"
-        else:  # search: turn on the spot towards the side the landmark was last seen on
-            base, mode = np.array([0.0, c.search_turn * self._side]), "search"
+        else:
+            base, mode = self._search(obs), "search"
+        self._lost = 0 if seen else self._lost + 1
         self._step = (mode, jc, jb)
         self._last_cmd = np.clip(np.asarray(base, dtype=float), -1.0, 1.0)
         return np.concatenate([self._last_cmd, head]).astype(np.float32)
