@@ -5,12 +5,10 @@
 ``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
-<<<<<<< HEAD
 ``hybrid_nav/ReachEE-v0``   :class:`hybrid_nav.tasks.ee_target.ReachEEEnv` (seed 003 reach)
 ``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
-=======
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
->>>>>>> main
+``hybrid_nav/ApproachPanTilt-v0`` :class:`hybrid_nav.tasks.pan_tilt.ApproachPanTiltEnv` (mac)
 ======================  ==========================================
 """
 
