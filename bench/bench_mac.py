@@ -8,7 +8,8 @@ Parts (``--parts``, each also written to ``OUT/PART.json``):
     user's path (``hybrid-nav eval approach --controller mac --scenario scenarios/mac_P.yaml``:
     the learned controller, greedy, the scenario's diff-drive base with sensor noise) on both
     platforms, held-out seeds ``--seed .. --seed + episodes - 1``; beside it the untrained
-    modules (zero weights: greedy and uniformly random actions) on the same seeds.
+    modules (zero weights: greedy and uniformly random actions) on the first
+    ``--untrained-episodes`` of those seeds.
 ``worlds``
     The same on ``--worlds`` sampled worlds (``hybrid_nav.sim.sampling``, sampler seeds
     ``--world-seed ..``), ``--world-episodes`` each, both platforms.
@@ -98,9 +99,10 @@ def part_eval(args: argparse.Namespace) -> dict[str, Any]:
                            "training": ck.metrics}
     for pf in PLATFORMS:
         world = scenario_world(pf)
+        few = seeds[:args.untrained_episodes]
         out[pf] = {"mac": eval_checkpoint(str(args.checkpoint), world, args.seed, args.episodes),
-                   "untrained_greedy": run_learner(untrained(), world, seeds, explore=False),
-                   "untrained_random": run_learner(untrained(), world, seeds, explore=True)}
+                   "untrained_greedy": run_learner(untrained(), world, few, explore=False),
+                   "untrained_random": run_learner(untrained(), world, few, explore=True)}
     out["same_weights_target_met"] = all(out[pf]["mac"]["success"] >= TARGET for pf in PLATFORMS)
     return out
 
@@ -241,6 +243,8 @@ def main() -> None:
     ap.add_argument("--checkpoint", default=str(SHIPPED))
     ap.add_argument("--seed", type=int, default=30000, help="first held-out eval seed")
     ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--untrained-episodes", type=int, default=30,
+                    help="the untrained baselines run on the first N eval seeds")
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--world-seed", type=int, default=3000)
     ap.add_argument("--world-episodes", type=int, default=3)

@@ -198,8 +198,10 @@ class Module(FosterEquations):
 
 
 class ModularActorCritic(Learner):
-    """Camera module (X, Y) -> {U, D, PL, PR} and base module (P, T) -> {F, B, RL, RR}, each
-    a Foster actor-critic with guidance, dynamically coupled (module docstring)."""
+    """Two actor-critics: camera (X, Y) -> {U, D, PL, PR}, base (P, T) -> {F, B, RL, RR}.
+
+    Each module is a Foster place-cell actor-critic with guidance; both act every step,
+    dynamically coupled (module docstring)."""
 
     name: ClassVar[str] = "mac"
     tasks: ClassVar[tuple[str, ...]] = ("approach",)
