@@ -230,4 +230,7 @@ def test_scenarios_validate_and_tree_shows_the_mac_leaf(capsys):
     capsys.readouterr()
     assert main(["tree", str(ROOT / "scenarios" / "mac_aibo.yaml")]) == 0
     out = capsys.readouterr().out
-    assert "approach" in out and "mac" in out, out
+    assert "--> approach" in out, out
+    sc = load_scenario(ROOT / "scenarios" / "mac_aibo.yaml")
+    ctrl = make_controller("approach", sc.controllers.approach.name)
+    assert ctrl.name == "mac" and ctrl.spec is PAN_TILT_APPROACH

@@ -282,7 +282,10 @@ class SimEpisode(EpisodeContext):
         actor-critic), ApproachPanTilt-v0's: the pan/tilt camera renders then."""
         from hybrid_nav.tasks.spec import APPROACH, PAN_TILT_APPROACH
 
-        if getattr(self.controller("approach"), "spec", APPROACH) is PAN_TILT_APPROACH:
+        ctrl = self._controllers.get("approach")
+        if ctrl is None and self.controller_names.get("approach") is not None:
+            ctrl = self.controller("approach")
+        if getattr(ctrl, "spec", APPROACH) is PAN_TILT_APPROACH:
             return PAN_TILT_APPROACH.encode(self._pan_tilt().sense(), percept.ranges,
                                             percept.bumper)
         return APPROACH.encode(percept)
