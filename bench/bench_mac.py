@@ -192,8 +192,9 @@ def part_curve(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     t0, c0 = time.perf_counter(), cpu_s()
     for ep in range(cfg.episodes + 1):
         if ep % args.curve_every == 0 or ep == cfg.episodes:
-            evals.append({"episode": ep, **{pf: run_learner(learner, worlds[pf], seeds, False)
-                                            ["success"] for pf in PLATFORMS}})
+            res = {pf: run_learner(learner, worlds[pf], seeds, False) for pf in PLATFORMS}
+            evals.append({"episode": ep, **{pf: r["success"] for pf, r in res.items()},
+                          **{f"{pf}_steps": r["mean_steps"] for pf, r in res.items()}})
         if ep == cfg.episodes:
             break
         st = learner.run_episode(env, episode_seed(args.train_seed, ep))
@@ -218,8 +219,12 @@ def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Pa
     k = max(1, min(10, len(rows)))
     suc = np.convolve([float(r["success"]) for r in rows], np.ones(k) / k, "valid")
     stp = np.convolve([float(r["steps"]) for r in rows], np.ones(k) / k, "valid")
-    ax1.plot(eps[k - 1:], stp, color="C0")
-    ax1.set_ylabel(f"steps (mean of {k})")
+    ax1.plot(eps[k - 1:], stp, color="0.6", label=f"training, peoplebot (mean of {k})")
+    for pf, colour in zip(PLATFORMS, ("C0", "C3"), strict=True):
+        ax1.plot([e["episode"] for e in evals], [e[f"{pf}_steps"] for e in evals], "o-",
+                 color=colour, label=f"held-out greedy, {pf}")
+    ax1.set_ylabel("steps per episode")
+    ax1.legend(loc="upper right", fontsize=8)
     ax1.set_title("mac: trained on the tall robot (peoplebot), same weights on both")
     ax2.plot(eps[k - 1:], suc, color="0.6", label=f"training, peoplebot (mean of {k})")
     for pf, colour in zip(PLATFORMS, ("C0", "C3"), strict=True):
