@@ -135,5 +135,5 @@ class ControllerLeaf(LibraryBehaviour):
 
     def command(self, action: np.ndarray) -> None:
         self.ctx.drive(float(action[0]), float(action[1]))
-        if len(action) >= 4:  # [v, omega, pan_rate, tilt_rate]: a pan/tilt camera's head too
+        if len(action) == 4:  # [v, omega, pan_rate, tilt_rate]: a pan/tilt camera's head too
             self.ctx.point_head(float(action[2]), float(action[3]))
