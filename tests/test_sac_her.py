@@ -231,3 +231,17 @@ def test_resumed_run_ends_with_the_same_metrics(tmp_path):
 
     assert rows(tmp_path / "a") == rows(tmp_path / "b")
     assert len(rows(tmp_path / "a")) == 3
+
+
+def test_eval_reach_runs_the_shipped_sac_her_on_its_own_env(tmp_path):
+    """`hybrid-nav eval reach --controller sac_her`: reach is a controller phase, but sac_her
+    is no controller of it; eval runs the learner on its own ReachEE-v0."""
+    import json
+
+    from hybrid_nav.cli import main
+
+    out = tmp_path / "e.json"
+    assert main(["eval", "reach", "--controller", "sac_her", "--episodes", "2", "--seed",
+                 "12345", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["controller"] == "sac_her" and res["episodes"] == 2 and res["mean_steps"] == 50

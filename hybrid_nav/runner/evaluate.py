@@ -35,7 +35,9 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
         world = scenario.world
     elif world is None and scenario is not None:
         world = load_scenario(scenario, controllers=False).world
-    if task not in PHASES:  # a learner's own task (pointmass, push, ...): no controller phase
+    if task not in PHASES or controller not in {n for _, n in available(task)}:
+        # a learner's own task (pointmass, push, ...), or a learner of a phase's task that is
+        # no controller of it (sac_her's reach runs on its own ReachEE-v0)
         return evaluate_learner(task, controller, episodes, seed, world, checkpoint, progress)
     ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
     env = make_env(task, world, env_id=getattr(ctrl, "env_id", None))  # a learner's variant
@@ -104,11 +106,11 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
     from hybrid_nav.neural.train import obs_layout_of
 
-    env = make_env(task, world)
+    cls = learner_class(learner)
+    env = make_env(task, world, env_id=getattr(cls, "task_envs", {}).get(task))
     layout = obs_layout_of(env)
     path = checkpoint or shipped_checkpoint(learner, task)
     ckpt = load_checkpoint(path, learner=learner, phase=task, obs_layout=layout)
-    cls = learner_class(learner)
     agent = cls(config_from_dict(cls.Config, ckpt.config, where=str(path)), layout,
                 np.random.default_rng(seed))
     agent.load_state_dict(ckpt.weights)
@@ -129,8 +131,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from hybrid_nav.controllers.base import ChoiceError, check_choice
     from hybrid_nav.errors import CheckpointError, UsageError
 
-    names = ([n for p, n in available(args.task)] if args.task in PHASES
-             else task_learners(args.task))
+    names = ([n for p, n in available(args.task)] if args.task in PHASES else [])
+    names += [n for n in task_learners(args.task) if n not in names]
     if args.controller not in names:
         raise UsageError(f"--controller: unknown {args.task} controller '{args.controller}'; "
                          f"expected one of {', '.join(names) or 'none'}")
