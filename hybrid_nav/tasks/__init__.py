@@ -10,6 +10,7 @@
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ``hybrid_nav/ThesisReach-v0`` :class:`hybrid_nav.tasks.thesis_reach.ThesisReachEnv` (seed 004)
 ``hybrid_nav/ThesisGrasp-v0`` :class:`hybrid_nav.tasks.thesis_grasp.ThesisGraspEnv` (seed 004)
+``hybrid_nav/ApproachPanTilt-v0`` :class:`hybrid_nav.tasks.pan_tilt.ApproachPanTiltEnv` (mac)
 ======================  ==========================================
 """
 
@@ -27,6 +28,7 @@ ENVS = {
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
     "hybrid_nav/ThesisReach-v0": ("hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250),
     "hybrid_nav/ThesisGrasp-v0": ("hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv", 250),
+    "hybrid_nav/ApproachPanTilt-v0": ("hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv", 600),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
