@@ -69,8 +69,10 @@ class CaclaConfig:
     gamma: float = 0.5
     """[U] in the thesis; the spec's [D] 0.99 learnt nothing in 500 FK trials (greedy median
     distance 13-15 cm, the critic far behind its -15 targets), 0.9 neither in 300; 0.5 went
-    from 13.6 to 6.1 cm in 300 (training seeds). The distance reward (4.3) is shaped, so a
-    short horizon loses little: a step closer is always better."""
+    from 13.6 to 6.1 cm in 300 (training seeds; all with ``reward_scale`` 1). The distance
+    reward (4.3) is shaped, so a short horizon loses little: a step closer is always better,
+    and with the distance in cm (``reward_scale`` 100) the one-step optimum is to move
+    straight onto the goal, so gamma 0.5 reaches to the millimetre (FK: mean 0.17 cm)."""
     fail_bootstrap: bool = True
     """Bootstrap ``gamma V(s')`` on a failure too, as on the time-out ([U] in D2.5 -> [D]):
     with ``V(terminal) = 0`` and a reward that is negative on every step, touching the table
@@ -102,6 +104,18 @@ class CaclaConfig:
     diff_gain: float = 10.0
     """Scale of the ``goal_minus_ee`` inputs (metres -> decimetres), so 1 cm moves an input by
     0.1 rather than 0.01 ([D])."""
+    reward_scale: float = 1.0
+    """Factor on the distance, failure and pain terms of each network's reward, not on the
+    action cost ``c2 sum a^2`` ([D]; 1 = the thesis's (4.3) in metres). The reach default is
+    100: the distance in centimetres (c1 = 1 per cm), c2 = 0.2 kept. With distance in metres
+    the explored action's cost (0.2 x 0.5^2 per exploring joint at sigma 30 deg) is 10-30x the
+    distance a step gains (0.5 cm = 0.005), so delta > 0 mostly selects the smaller actions
+    and the actor learns to stop a few cm short (the old defaults: 0 % within 2 cm, mean
+    5.7 cm). In centimetres the distance dominates until the last millimetres (measured, FK
+    mode, training goals: greedy mean 0.17 cm, 30/30 within 2 cm after 300 trials, where
+    scale 1 was at 8 cm after 800). CACLA is invariant to scaling the whole reward, not to
+    the ratio of its terms; this is equivalent to c2 = 0.002 per (rad/s)^2 in metres. The
+    grasp keeps 1."""
     # --- joint pain (seed 000) [D]
     pain: bool = True
     pain_punishment: float = 0.5
@@ -223,11 +237,12 @@ class Cacla(Learner):
     @classmethod
     def default_config(cls, task: str) -> CaclaConfig:
         """Grasp: Table 5.10's 3 networks and OU exploration, physics only (Grasp-v0 has no FK
-        mode); 300 trials is what 2 shared cores allow, far from the thesis's 10,000 ([D])."""
+        mode); 300 trials is what 2 shared cores allow, far from the thesis's 10,000 ([D]).
+        Reach: the distance in centimetres (``reward_scale`` 100, see its comment)."""
         if task == "grasp":
             return CaclaConfig(networks=3, exploration="ou", pretrain_trials=0, episodes=300,
                                eval_every=50, eval_episodes=10)
-        return CaclaConfig()
+        return CaclaConfig(reward_scale=100.0)
 
     def __init__(self, config: CaclaConfig, obs_layout: list[str],
                  rng: np.random.Generator) -> None:
@@ -276,13 +291,13 @@ class Cacla(Learner):
             r = np.full(len(self.subsets), float(reward))
         else:
             cost = np.asarray(parts["action"], dtype=float)
-            base = float(parts["distance"]) + float(parts["failure"])
+            base = (float(parts["distance"]) + float(parts["failure"])) * self.config.reward_scale
             r = np.array([base - cost[sub].sum()
                           + (float(parts.get("fingers", 0.0)) if self.n_act - 1 in sub
                              and self.fingers else 0.0) for sub in self.subsets])
         if self.config.pain and len(self.pain_idx):
             at_limit = int(np.sum(np.asarray(next_obs)[self.pain_idx] >= self.config.pain_limit))
-            r = r - self.config.pain_punishment * at_limit
+            r = r - self.config.pain_punishment * self.config.reward_scale * at_limit
         return r.astype(np.float32)
 
     # -- acting
