@@ -69,6 +69,10 @@ def test_networks_split_the_actuators_and_get_their_own_rewards(env):
                              "action": [0.2, 0.0, 0.0, 0.0, 0.0, 0.8]}}
     obs = np.zeros(len(OBS_LAYOUT), np.float32)
     np.testing.assert_allclose(learner.net_rewards(-1.1, obs, info), [-0.3, -0.1, -0.9])
+    reach = Cacla.default_config("reach")  # the distance in cm, the action cost c2 as it is
+    assert reach.reward_scale == 100.0 and Cacla.default_config("grasp").reward_scale == 1.0
+    cm = Cacla(reach, list(env.obs_layout), np.random.default_rng(0))
+    np.testing.assert_allclose(cm.net_rewards(-1.1, obs, info), [-10.0 - 1.0])
 
 
 def test_joint_pain_input_and_punishment(env):
