@@ -29,6 +29,8 @@ buffer, then the learner (act, collect a trial, update), then the collecting-age
   inputs ``exp(kappa (|q - mid| / half - 1))`` go to both networks, and every joint at its limit
   (pain >= ``pain_limit``) costs ``pain_punishment`` on that step. ``pain=false`` zeroes the
   pain inputs and drops the punishment (the ablation).
+* Reward scale ([D], ``reward_scale``): the reach measures (4.3)'s distance (and the failure
+  and pain terms) in centimetres, the action cost c2 = 0.2 as it is; see the field's comment.
 * FK pre-training (D2.8): :meth:`Cacla.pretrain` runs ``pretrain_trials`` trials in the task's
   physics-free forward-kinematics mode before the physics trials.
 
