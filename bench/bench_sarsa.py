@@ -187,6 +187,7 @@ def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
         hit = next((e for e in evals if e["success"] >= 0.9), None)
         row: dict[str, Any] = {"episodes": len(metrics),
                                "wall_s": metrics[-1]["wall_s"] if metrics else round(wall, 1),
+                               "learning_cpu_s": metrics[-1].get("cpu_s") if metrics else None,
                                "teacher_steps": teacher,
                                "env_steps": teacher + sum(m["steps"] for m in metrics),
                                "final_eval_success": evals[-1]["success"] if evals else None,
@@ -198,16 +199,21 @@ def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
             k = hit["episode"]
             row.update({"episodes_to_90": k,
                         "env_steps_to_90": teacher + sum(m["steps"] for m in metrics[:k]),
-                        "updates_to_90": int(metrics[k - 1]["learning_steps"])})
+                        "updates_to_90": int(metrics[k - 1]["learning_steps"]),
+                        "learning_cpu_s_to_90": metrics[k - 1].get("cpu_s")})
         # drawn from the run's own files (also for a run stopped before its end)
         plot_learning_curve(metrics, evals, out / f"sarsa_{name}_learning_curve.png",
                             f"sarsa ({name}) on dock")
         figures[name] = row
-    sup, plain = figures.get("supervised"), figures.get("plain")
-    if sup and plain and sup["env_steps_to_90"]:
-        figures["plain_over_supervised_env_steps"] = (
-            None if plain["env_steps_to_90"] is None
-            else round(plain["env_steps_to_90"] / sup["env_steps_to_90"], 2))
+    plain = figures.get("plain")
+    for name in ("supervised", "gaussian", "supervised_gaussian"):
+        row = figures.get(name)
+        if not (row and plain and row["env_steps_to_90"]):
+            continue
+        for unit in ("env_steps", "updates"):
+            figures[f"plain_over_{name}_{unit}"] = (
+                None if plain[f"{unit}_to_90"] is None
+                else round(plain[f"{unit}_to_90"] / row[f"{unit}_to_90"], 2))
     return figures
 
 
@@ -217,10 +223,12 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("results/bench_sarsa"))
     ap.add_argument("--only", nargs="+", default=["variants", "shipped", "scripted", "ppo"])
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS))
-    ap.add_argument("--episodes", type=int, default=400, help="training episodes per variant")
+    ap.add_argument("--episodes", type=int, default=300, help="training episodes per variant")
     ap.add_argument("--eval-every", type=int, default=25)
     ap.add_argument("--eval-episodes", type=int, default=20)
-    ap.add_argument("--train-seed", type=int, default=1)
+    ap.add_argument("--train-seed", type=int, default=0,
+                    help="training seed of the variants (0: the supervised variant is the "
+                    "default hybrid-nav train run, the shipped checkpoint)")
     ap.add_argument("--seed", type=int, default=7000, help="first held-out evaluation seed")
     ap.add_argument("--episodes-eval", type=int, default=100)
     ap.add_argument("--ppo-episodes", type=int, default=30)

@@ -43,6 +43,8 @@ of gamma Q(s', a') with the exploratory a'.
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -58,32 +60,37 @@ class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
     [D] = our choice (learning-spec.md section C)."""
 
-    episodes: int = 50
+    episodes: int = 300
     """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the
-    teacher trials). Held-out success did not improve beyond 20-50 episodes in our run (0.7 at
-    20, 0.5 at 40, 0.0 at 60, 0.5 at 80): one-step SARSA on these aliased states is unstable."""
-    eval_every: int = 20
-    eval_episodes: int = 10
+    teacher trials). [D]"""
+    eval_every: int = 25
+    eval_episodes: int = 20
     supervised: bool = True
     """Teacher trials off-line + updates towards actions into known states (C.6)."""
     gaussian: bool = False
     """Gaussian state activation instead of one-hot (C.6)."""
-    gamma: float = 0.9
+    gamma: float = 0.95
     """[U] Discount of (5), per learning step (a state transition, see ``max_hold``). [D]"""
-    max_hold: int = 8
+    max_hold: int = 10
     """[D] A learning step (C.2: sense S, perform A, sense S') lasts until the active state
     changes, or this many 10 Hz control steps: with states that span several centimetres, a
     per-control-step update would value every action that stays in the state alike."""
-    min_hold: int = 3
+    min_hold: int = 2
     """[D] ...and at least this many control steps: a state read at a bin boundary flickers with
     the rays' noise, and deciding anew on every flicker lets the robot dither there."""
     lr: float = 0.2
     """[U] epsilon of (6), the learning rate. [D]"""
-    beta: float = 60.0
-    """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]). [D]"""
+    beta: float = 30.0
+    """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]) at the first episode. [D]"""
+    beta_final: float = 100.0
+    """[D] Temperature schedule: beta rises linearly to this over ``beta_episodes`` training
+    episodes (explore broadly first, then exploit what was learned)."""
+    beta_episodes: int = 200
+    w_init: float = 0.0
+    """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
     known_threshold: float = 0.5
     """[D] theta_K: a state with max_a Q(s, a) above this is "known to lead to the goal" (C.6)."""
-    teacher_trials: int = 60
+    teacher_trials: int = 100
     """[U] Teacher trials of the scripted dock replayed off-line (supervised variant)."""
     teacher_noise: float = 0.2
     """[D] At each decision the teacher performs a random action with this probability, so its
@@ -91,29 +98,48 @@ class SarsaConfig:
     replay_sweeps: int = 5
     """[D] Off-line sweeps over the teacher trials (each trial last step first)."""
     replay_own: int = 2
-    """[D] At the end of each episode its learning steps are replayed off-line, last step first,
-    this many times (as the teacher trials are): the goal reward reaches the start of the
-    trajectory in one episode instead of one state per episode. 0 = one-step SARSA only."""
+    """[D] At the end of each episode the learning steps of the last ``replay_memory``
+    episodes are replayed off-line, last step first, this many times (as the teacher trials
+    are): the goal reward reaches the start of the trajectory in one episode instead of one
+    state per episode. 0 = one-step SARSA only."""
+    replay_memory: int = 20
+    """[D] Episodes (the learner's own) kept for the off-line replay (1 = this episode only)."""
+    replay_next: str = "performed"
+    """[D] a' of (5) in the off-line replay: ``performed`` (the action recorded next, as
+    online) or ``greedy`` (the action the current network would select in s', winner-takes-all:
+    the replay then values the greedy policy the robot runs after training)."""
     sigma_bins: float = 1.0
     """[D] Gaussian activation width, in bins (C.6)."""
-    gap_edges: list[float] = field(default_factory=lambda: [0.03, 0.08, 0.15, 0.3, 0.6])
-    """[U] Gap bin edges (m); bin 0 is the bumper touching, so 7 gap bins. [D]"""
+    gap_edges: list[float] = field(default_factory=lambda: [0.02, 0.05, 0.1, 0.18, 0.3, 0.5])
+    """[U] Gap bin edges (m), fine near the face and coarse far from it; bin 0 is the bumper
+    touching, so 8 gap bins. [D]"""
     normal_edges_deg: list[float] = field(
-        default_factory=lambda: [-12.0, -6.0, -2.5, 2.5, 6.0, 12.0])
-    """[U] Face-normal direction bin edges (degrees, 0 = square on). [D]"""
+        default_factory=lambda: [-30.0, -18.0, -10.0, -5.0, -2.0, 2.0, 5.0, 10.0, 18.0, 30.0])
+    """[U] Face-normal direction bin edges (degrees, 0 = square on): 4 degrees wide at square
+    (the docked tolerance is 5), widening to 12 beyond 18 degrees. [D]"""
     offset_edges: list[float] = field(
-        default_factory=lambda: [-0.15, -0.06, -0.02, 0.02, 0.06, 0.15])
-    """[U] Landmark lateral offset bin edges (m, left positive); one more value: not seen. [D]"""
+        default_factory=lambda: [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2])
+    """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
+    tolerance is 4 cm either side); one more value: not seen. [D]"""
     speed: float = 0.1
     """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
     far_speed: float = 0.25
     """[D] The same actions' speed while the gap exceeds ``far_gap`` (a coarser increment far
     from the table, where the state bins are coarse too)."""
-    far_gap: float = 0.15
-    turn_rate: float = 0.3
-    """[U] Turn rate (rad/s) of the turning actions: 1.7 degrees a step. [D]"""
+    far_gap: float = 0.18
+    turn_rate: float = 0.2
+    """[U] Turn rate (rad/s) of the turning actions near the table: 1.1 degrees a step, so
+    ``min_hold`` steps stay inside the 4-degree square bin. [D]"""
+    far_turn_rate: float = 0.4
+    """[D] The turning actions' rate while the gap exceeds ``far_gap``."""
     arc_turn_rate: float = 0.3
     """[D] Turn rate of the two arcs (driven at the forward speed)."""
+    goal_angle_deg: float = 3.0
+    """[D] The learner's own docked test from its sensors (``sensed_reward``, for learning in
+    the tree, where no ground truth exists): bumper touching, face within this angle..."""
+    goal_offset_m: float = 0.03
+    """[D] ...and the landmark seen within this lateral offset (Dock-v0's success: touching,
+    within 4 cm and 5 degrees of the docked pose)."""
 
 
 class SarsaDocking(Learner):
@@ -127,6 +153,11 @@ class SarsaDocking(Learner):
                  rng: np.random.Generator) -> None:
         super().__init__(config, obs_layout, rng)
         c = config
+        if c.replay_next not in ("performed", "greedy"):
+            from hybrid_nav.errors import ConfigError
+
+            raise ConfigError(f"sarsa: replay_next '{c.replay_next}'; expected performed or "
+                              "greedy")
         self.gap_edges = np.asarray(c.gap_edges, dtype=float)
         self.normal_edges = np.radians(np.asarray(c.normal_edges_deg, dtype=float))
         self.offset_edges = np.asarray(c.offset_edges, dtype=float)
@@ -136,7 +167,7 @@ class SarsaDocking(Learner):
         # seen landmark: gap x normal x offset; not seen: gap x normal
         self.n_seen = self.n_gap * self.n_normal * self.n_offset
         self.n_states = self.n_seen + self.n_gap * self.n_normal
-        self.W = np.zeros((len(ACTION_NAMES), self.n_states))
+        self.W = np.full((len(ACTION_NAMES), self.n_states), float(c.w_init))
         self._grid_seen = np.stack(np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal),
                                                np.arange(self.n_offset), indexing="ij"),
                                    axis=-1).reshape(-1, 3).astype(float)
@@ -147,6 +178,13 @@ class SarsaDocking(Learner):
         """Weight updates (6) so far, online and off-line (teacher replay) together."""
         self.teacher_steps = 0
         """Environment steps the teacher trials took (counted towards the learning budget)."""
+        self.episodes_done = 0
+        """Training episodes ended (the soft-max temperature schedule's clock)."""
+        self.cpu_s = 0.0
+        """CPU seconds of learning so far (teacher trials and training episodes, with their
+        off-line replays; not the held-out evaluations)."""
+        self.memory: list[list[tuple]] = []
+        """The last ``replay_memory`` episodes' learning steps, for the off-line replay."""
         self.reset()
 
     # ----------------------------------------------------------------- state (C.3, C.6)
@@ -213,14 +251,22 @@ class SarsaDocking(Learner):
         from hybrid_nav.sim.robot import Robot
 
         c = self.config
-        v = c.far_speed if float(obs[0]) > c.far_gap and float(obs[5]) < 0.5 else c.speed
-        cmd = {0: (v, 0.0), 1: (-v, 0.0), 2: (0.0, c.turn_rate), 3: (0.0, -c.turn_rate),
+        far = float(obs[0]) > c.far_gap and float(obs[5]) < 0.5
+        v = c.far_speed if far else c.speed
+        w = c.far_turn_rate if far else c.turn_rate
+        cmd = {0: (v, 0.0), 1: (-v, 0.0), 2: (0.0, w), 3: (0.0, -w),
                4: (v, c.arc_turn_rate), 5: (v, -c.arc_turn_rate)}[action]
         return np.array([cmd[0] / Robot.MAX_SPEED, cmd[1] / Robot.MAX_TURN], dtype=np.float32)
 
     def strengths(self, s: np.ndarray) -> np.ndarray:
         """Action strengths h_i = sum_l W_il s_l (slide SARSA (2))."""
         return self.W @ s
+
+    def beta(self) -> float:
+        """The soft-max inverse temperature of this episode (linear schedule, [D])."""
+        c = self.config
+        k = min(1.0, self.episodes_done / max(1, c.beta_episodes))
+        return float(c.beta + k * (c.beta_final - c.beta))
 
     def select(self, s: np.ndarray, explore: bool) -> int:
         """Soft-max selection P(i) = exp(beta h_i) / sum_k exp(beta h_k) (slide SARSA (3));
@@ -229,7 +275,7 @@ class SarsaDocking(Learner):
         if not explore:
             best = np.flatnonzero(h >= h.max() - 1e-12)
             return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
-        z = self.config.beta * (h - h.max())
+        z = self.beta() * (h - h.max())
         p = np.exp(z)
         return int(self.rng.choice(len(h), p=p / p.sum()))
 
@@ -263,13 +309,26 @@ class SarsaDocking(Learner):
             return 1.0 if t.info.get("is_success", False) else -1.0
         return 0.0
 
+    def sensed_reward(self, obs: np.ndarray, next_obs: np.ndarray) -> tuple[float, bool]:
+        """The goal test from the robot's own sensors, for learning in the tree (no ground
+        truth there): docked when the bumper touches, the face is square within
+        ``goal_angle_deg`` and the landmark is seen within ``goal_offset_m`` of in line (Dock-v0's
+        success, within 4 cm and 5 degrees, as the sensors see it). (1, True) there, else
+        (0, False)."""
+        c = self.config
+        _, normal, _, seen, offset, bump = (float(x) for x in next_obs[:6])
+        goal = (bump > 0.5 and seen > 0.5 and abs(math.degrees(normal)) <= c.goal_angle_deg
+                and abs(offset) <= c.goal_offset_m)
+        return (1.0, True) if goal else (0.0, False)
+
     # ----------------------------------------------------------------- the Learner contract
     def reset(self) -> None:
         self._s: np.ndarray | None = None  # activation at the current decision
         self._a: int | None = None  # the action being performed
         self._idx: int | None = None  # active state of the current decision
         self._held = 0  # control steps the action has been performed
-        self._next: tuple[np.ndarray, int, int] | None = None  # (s', a', idx') chosen by observe
+        self._next: tuple | None = None  # (s', a', idx', obs') chosen by observe
+        self._obs: np.ndarray | None = None  # the observation of the current decision
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
     def _ends(self, changed: bool, held: int) -> bool:
@@ -277,8 +336,9 @@ class SarsaDocking(Learner):
         c = self.config
         return (changed and held >= c.min_hold) or held >= c.max_hold
 
-    def _decide(self, s: np.ndarray, a: int, idx: int) -> None:
+    def _decide(self, s: np.ndarray, a: int, idx: int, obs: np.ndarray) -> None:
         self._s, self._a, self._idx, self._held = s, a, idx, 0
+        self._obs = np.asarray(obs, dtype=float)
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """The action being performed, or a new one when the active state changed (or the
@@ -290,7 +350,7 @@ class SarsaDocking(Learner):
             idx = self.state_index(obs)
             if self._a is None or self._ends(idx != self._idx, self._held):
                 s = self.activation(obs)
-                self._decide(s, self.select(s, explore), idx)
+                self._decide(s, self.select(s, explore), idx, obs)
         self._held += 1
         assert self._a is not None
         return self.command(self._a, obs)
@@ -302,7 +362,7 @@ class SarsaDocking(Learner):
             return {}
         r = self.reward(t)
         if t.terminated:
-            self._trial.append((self._s, self._a, r, None, True))
+            self._trial.append((self._s, self._a, r, None, True, self._obs, None))
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
@@ -311,19 +371,33 @@ class SarsaDocking(Learner):
             return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs)
         a2 = self.select(s2, explore=True)
+        obs2 = np.asarray(t.next_obs, dtype=float)
         delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
-        self._trial.append((self._s, self._a, r, s2, idx != self._idx))
-        self._next = (s2, a2, idx)
+        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2))
+        self._next = (s2, a2, idx, obs2)
         return {"td_error": delta}
 
     def end_episode(self, info: dict[str, Any]) -> None:
-        """Off-line replay of the episode's learning steps (``replay_own`` sweeps)."""
-        if self.config.replay_own > 0 and self._trial:
-            self.replay([self._trial], self.config.replay_own)
+        """Off-line replay of the last ``replay_memory`` episodes' learning steps, this one
+        first (``replay_own`` sweeps); the temperature schedule advances."""
+        c = self.config
+        if self._trial:
+            self.memory = ([self._trial] + self.memory)[:max(1, c.replay_memory)]
+        if c.replay_own > 0 and self.memory:
+            self.replay(self.memory, c.replay_own)
         self._trial = []
+        self.episodes_done += 1
+
+    # the replay memory in a checkpoint: one row per learning step, trial number, obs (6),
+    # action, r, whether s' exists, moved, obs' (6)
+    _MEM_COLS = 17
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        return {"W": self.W.copy()}
+        rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
+                 *(st[6] if st[6] is not None else np.zeros(6))]
+                for k, trial in enumerate(self.memory) for st in trial]
+        mem = np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
+        return {"W": self.W.copy(), "memory": mem}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         from hybrid_nav.errors import CheckpointError
@@ -333,15 +407,32 @@ class SarsaDocking(Learner):
             raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
                                   f"{self.W.shape}")
         self.W = w.astype(float).copy()
+        mem = np.asarray(weights.get("memory", np.zeros((0, self._MEM_COLS))), dtype=float)
+        if mem.ndim != 2 or mem.shape[1] != self._MEM_COLS:
+            raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
+                                  f"(n, {self._MEM_COLS})")
+        self.memory = []
+        for k in np.unique(mem[:, 0]).astype(int) if len(mem) else []:
+            trial = []
+            for row in mem[mem[:, 0] == k]:
+                obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
+                    bool(row[9]), bool(row[10]), row[11:17]
+                trial.append((self.activation(obs), a, r,
+                              self.activation(obs2) if has2 else None, moved,
+                              obs, obs2 if has2 else None))
+            self.memory.append(trial)
 
     def extra_state(self) -> dict[str, Any]:
         return {**super().extra_state(), "learning_steps": self.learning_steps,
-                "teacher_steps": self.teacher_steps}
+                "teacher_steps": self.teacher_steps, "episodes_done": self.episodes_done,
+                "cpu_s": self.cpu_s}
 
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         super().load_extra_state(extra)
         self.learning_steps = int(extra.get("learning_steps", 0))
         self.teacher_steps = int(extra.get("teacher_steps", 0))
+        self.episodes_done = int(extra.get("episodes_done", 0))
+        self.cpu_s = float(extra.get("cpu_s", 0.0))
 
     # ----------------------------------------------------------------- supervised (C.6)
     def teacher_action(self, command: np.ndarray) -> int:
@@ -364,8 +455,10 @@ class SarsaDocking(Learner):
         """Supervised variant: teacher trials with the scripted dock, replayed off-line."""
         if not self.config.supervised or self.config.teacher_trials <= 0:
             return {}
+        t0 = time.process_time()
         trials, successes = self.record_teacher(env, self.config.teacher_trials)
         self.replay(trials)
+        self.cpu_s += time.process_time() - t0
         return {"teacher_trials": len(trials), "teacher_successes": successes,
                 "teacher_steps": self.teacher_steps}
 
@@ -373,7 +466,7 @@ class SarsaDocking(Learner):
         """``n`` teacher trials: the scripted dock sees every control step, and at each decision
         (as in :meth:`act`: a state change or ``max_hold`` steps) its command quantised to the
         six actions is performed. Each trial is a list of learning steps (s, a, r, s2 or None,
-        moved)."""
+        moved, obs, obs2 or None)."""
         from hybrid_nav.controllers.base import context_for
         from hybrid_nav.controllers.scripted import ScriptedDock
 
@@ -387,6 +480,7 @@ class SarsaDocking(Learner):
             steps: list[tuple] = []
             idx, held = self.state_index(obs), 0
             s, a = self.activation(obs), self._teach(teacher.act(obs))
+            o = np.asarray(obs, dtype=float)
             while True:
                 obs2, _, terminated, truncated, info = env.step(self.command(a, obs))
                 self.teacher_steps += 1
@@ -396,13 +490,13 @@ class SarsaDocking(Learner):
                 command = teacher.act(obs)  # the teacher sees every step
                 if terminated or truncated:
                     if terminated:
-                        steps.append((s, a, self.reward(t), None, True))
+                        steps.append((s, a, self.reward(t), None, True, o, None))
                     break
                 idx2 = self.state_index(obs)
                 if self._ends(idx2 != idx, held):
-                    s2 = self.activation(obs)
-                    steps.append((s, a, 0.0, s2, idx2 != idx))
-                    s, a, idx, held = s2, self._teach(command), idx2, 0
+                    s2, o2 = self.activation(obs), np.asarray(obs, dtype=float)
+                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2))
+                    s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
             successes += int(bool(info.get("is_success", False)))
             trials.append(steps)
         return trials, successes
@@ -411,18 +505,25 @@ class SarsaDocking(Learner):
         """Off-line reinforcement learning on recorded trials: (5)-(6) along each trial, last
         step first, ``sweeps`` (default ``replay_sweeps``) times; a' is the action that was
         performed next."""
+        greedy = self.config.replay_next == "greedy"
         for _ in range(self.config.replay_sweeps if sweeps is None else sweeps):
             for steps in trials:
                 for i in range(len(steps) - 1, -1, -1):
-                    s, a, r, s2, moved = steps[i]
+                    s, a, r, s2, moved = steps[i][:5]
                     a2 = steps[i + 1][1] if s2 is not None and i + 1 < len(steps) else None
+                    if s2 is not None and greedy:
+                        a2 = int(np.argmax(self.strengths(s2)))
                     if s2 is not None and a2 is None:
                         continue  # truncated: no successor to bootstrap from
                     self.delta_rule(s, a, r, s2, a2, moved=moved)
 
     def run_episode(self, env: Any, seed: int, explore: bool = True,
                     learn: bool = True) -> EpisodeStats:
+        t0 = time.process_time()
         stats = super().run_episode(env, seed, explore=explore, learn=learn)
+        if learn:
+            self.cpu_s += time.process_time() - t0
         stats.logs.update({"learning_steps": float(self.learning_steps),
-                           "teacher_steps": float(self.teacher_steps)})
+                           "teacher_steps": float(self.teacher_steps),
+                           "beta": self.beta(), "cpu_s": round(self.cpu_s, 2)})
         return stats
