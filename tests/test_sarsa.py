@@ -147,3 +147,65 @@ def test_short_training_run_learns():
     env.env.close()
     assert after >= base + 0.2, (base, after)  # seeded: 0.40 -> 0.65
     assert lrn.learning_steps > 0
+
+
+def test_replay_memory_survives_a_checkpoint(tmp_path):
+    lrn = _learner(replay_memory=2, gaussian=True)
+    o1, o2, o3 = _obs(0.2, 0.05, 0.03), _obs(0.1, 0.02, 0.01), _obs(0.0, 0.0, 0.0, bump=1.0)
+    step = lambda o, a, r, o2, moved: (lrn.activation(o), a, r,  # noqa: E731
+                                       None if o2 is None else lrn.activation(o2), moved,
+                                       o.astype(float), None if o2 is None else o2.astype(float))
+    for trial in ([step(o1, 0, 0.0, o2, True), step(o2, 4, 1.0, None, True)],
+                  [step(o2, 1, 0.0, o3, True)], [step(o3, 2, -1.0, None, True)]):
+        lrn._trial = trial
+        lrn.end_episode({})
+    assert len(lrn.memory) == 2 and lrn.episodes_done == 3  # the oldest episode dropped
+    path = tmp_path / "sarsa.npz"
+    save_checkpoint(path, Checkpoint("sarsa", "dock", lrn.state_dict(), LAYOUT, {}, 0, {},
+                                     {"learner": lrn.extra_state()}))
+    ck = load_checkpoint(path)
+    other = _learner(replay_memory=2, gaussian=True)
+    other.load_state_dict(ck.weights)
+    other.load_extra_state(ck.extra["learner"])
+    assert other.episodes_done == 3 and other.beta() == lrn.beta()
+    assert [len(t) for t in other.memory] == [len(t) for t in lrn.memory]
+    for ta, tb in zip(lrn.memory, other.memory, strict=True):
+        for sa, sb in zip(ta, tb, strict=True):
+            np.testing.assert_allclose(sa[0], sb[0])
+            assert sa[1:3] == sb[1:3] and (sa[3] is None) == (sb[3] is None)
+    # the same replay from both: identical weights
+    lrn.replay(lrn.memory, 1)
+    other.replay(other.memory, 1)
+    np.testing.assert_allclose(other.W, lrn.W)
+
+
+def test_temperature_schedule_and_config_checks():
+    from hybrid_nav.errors import ConfigError
+
+    lrn = _learner(beta=10.0, beta_final=50.0, beta_episodes=4)
+    assert lrn.beta() == 10.0
+    lrn.episodes_done = 2
+    assert lrn.beta() == pytest.approx(30.0)
+    lrn.episodes_done = 9
+    assert lrn.beta() == 50.0
+    with pytest.raises(ConfigError):
+        _learner(replay_next="sometimes")
+
+
+def test_gaussian_step_size_moves_q_like_one_hot():
+    lrn = _learner(gaussian=True, lr=0.2)
+    obs = _obs(0.07, 0.0, 0.0)
+    s = lrn.activation(obs)
+    lrn.delta_rule(s, 0, 1.0, None, None)
+    assert float(lrn.W[0] @ s) == pytest.approx(0.2, rel=0.3)
+    raw = _learner(gaussian=True, lr=0.2, gaussian_lr_scaled=False)
+    raw.delta_rule(s, 0, 1.0, None, None)
+    assert float(raw.W[0] @ s) < 0.02
+
+
+def test_sensed_goal_matches_the_docked_test():
+    lrn = _learner()
+    assert lrn.sensed_reward(_obs(), _obs(0.0, 0.01, 0.01, bump=1.0)) == (1.0, True)
+    assert lrn.sensed_reward(_obs(), _obs(0.0, 0.01, 0.06, bump=1.0)) == (0.0, False)
+    assert lrn.sensed_reward(_obs(), _obs(0.0, math.radians(6), 0.0, bump=1.0))[1] is False
+    assert lrn.sensed_reward(_obs(), _obs(0.02, 0.0, 0.0))[1] is False
