@@ -197,7 +197,7 @@ def test_gaussian_step_size_moves_q_like_one_hot():
     obs = _obs(0.07, 0.0, 0.0)
     s = lrn.activation(obs)
     lrn.delta_rule(s, 0, 1.0, None, None)
-    assert float(lrn.W[0] @ s) == pytest.approx(0.2, rel=0.3)
+    assert float(lrn.W[0] @ s) == pytest.approx(0.2)
     raw = _learner(gaussian=True, lr=0.2, gaussian_lr_scaled=False)
     raw.delta_rule(s, 0, 1.0, None, None)
     assert float(raw.W[0] @ s) < 0.02

@@ -111,10 +111,11 @@ class SarsaConfig:
     sigma_bins: float = 1.0
     """[D] Gaussian activation width, in bins (C.6)."""
     gaussian_lr_scaled: bool = True
-    """[D] With Gaussian activation, epsilon of (6) is ``lr / sum_l s_l^2`` (s at a bin
-    centre): an update then moves Q(s, a) as far as a one-hot update with ``lr`` does. With
-    s normalised to sum 1 over about 16 neighbours, the plain ``lr`` would move Q 45 times
-    less (epsilon is [U] in the seed)."""
+    """[D] With Gaussian activation, epsilon of (6) is ``lr / sum_l s_l^2`` for the active s:
+    an update then moves Q(s, a) by ``lr * delta``, as a one-hot update does (where the sum is
+    1). With s normalised to sum 1 over about 16 neighbours, the plain ``lr`` would move Q 45
+    times less (epsilon is [U] in the seed); a fixed larger epsilon would overshoot at the
+    grid's edges, where s has fewer neighbours."""
     gap_edges: list[float] = field(default_factory=lambda: [0.02, 0.05, 0.1, 0.18, 0.3, 0.5])
     """[U] Gap bin edges (m), fine near the face and coarse far from it; bin 0 is the bumper
     touching, so 8 gap bins. [D]"""
@@ -179,14 +180,6 @@ class SarsaDocking(Learner):
         self._grid_unseen = np.stack(np.meshgrid(np.arange(self.n_gap),
                                                  np.arange(self.n_normal), indexing="ij"),
                                      axis=-1).reshape(-1, 2).astype(float)
-        self.eps = float(c.lr)
-        """epsilon of (6) (see ``gaussian_lr_scaled``)."""
-        if c.gaussian and c.gaussian_lr_scaled:
-            centre = np.zeros(6)
-            centre[3] = 1.0  # the landmark seen, square on, in line, at a middle gap
-            centre[0] = float(np.mean(self.gap_edges[1:3]))
-            s_c = self.activation(centre)
-            self.eps = float(c.lr / (s_c @ s_c))
         self.learning_steps = 0
         """Weight updates (6) so far, online and off-line (teacher replay) together."""
         self.teacher_steps = 0
@@ -311,7 +304,8 @@ class SarsaDocking(Learner):
                 delta = c.gamma * float(h2.max()) - q  # C.6: towards this action
             else:
                 delta = c.gamma * float(h2[a2]) - q  # (5), r = 0
-        self.W[a] += self.eps * delta * s  # (6): dW_ij = eps delta a_i s_j
+        eps = c.lr / float(s @ s) if c.gaussian and c.gaussian_lr_scaled else c.lr
+        self.W[a] += eps * delta * s  # (6): dW_ij = eps delta a_i s_j
         self.learning_steps += 1
         return delta
 
