@@ -52,7 +52,10 @@ import numpy as np
 
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
 
-ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "arc_left", "arc_right")
+ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left",
+                "sidestep_right")
+"""The six basic actions with ``lateral = "sidestep"`` (the default); with ``"arc"`` the last
+two are forward arcs left and right."""
 
 
 @dataclass
@@ -60,7 +63,7 @@ class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
     [D] = our choice (learning-spec.md section C)."""
 
-    episodes: int = 300
+    episodes: int = 200
     """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the
     teacher trials). [D]"""
     eval_every: int = 25
@@ -86,6 +89,10 @@ class SarsaConfig:
     """[D] Temperature schedule: beta rises linearly to this over ``beta_episodes`` training
     episodes (explore broadly first, then exploit what was learned)."""
     beta_episodes: int = 200
+    greedy: bool = False
+    """[D] Acting without exploration (held-out evaluation, the tree): soft-max at
+    ``beta_final`` (the seed's selection; it breaks the loops a winner-takes-all choice can
+    fall into between two aliased states), or winner-takes-all when true."""
     w_init: float = 0.0
     """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
     known_threshold: float = 0.5
@@ -104,7 +111,7 @@ class SarsaConfig:
     state per episode. 0 = one-step SARSA only."""
     replay_memory: int = 20
     """[D] Episodes (the learner's own) kept for the off-line replay (1 = this episode only)."""
-    replay_next: str = "performed"
+    replay_next: str = "greedy"
     """[D] a' of (5) in the off-line replay: ``performed`` (the action recorded next, as
     online) or ``greedy`` (the action the current network would select in s', winner-takes-all:
     the replay then values the greedy policy the robot runs after training)."""
@@ -139,7 +146,21 @@ class SarsaConfig:
     far_turn_rate: float = 0.4
     """[D] The turning actions' rate while the gap exceeds ``far_gap``."""
     arc_turn_rate: float = 0.3
-    """[D] Turn rate of the two arcs (driven at the forward speed)."""
+    """[D] Turn rate of the two arcs (driven at the forward speed), with ``lateral = "arc"``."""
+    lateral: str = "sidestep"
+    """[D] Basic actions 4 and 5 (C.4: six basic actions; their identity is [U]). ``sidestep``:
+    Navarro-Guerrero's humanoid side-stepped; the differential base performs a side-step as
+    one fixed manoeuvre (two backward arcs of opposite curvature, then straight forward: about
+    4 cm sideways, gap and heading unchanged), so the offset can be corrected at the face
+    without backing off far. ``arc``: forward arcs left and right."""
+    sidestep_speed: float = 0.15
+    """[D] Side-step: speed (m/s) of its three legs..."""
+    sidestep_turn_rate: float = 0.8
+    """[D] ...turn rate (rad/s) of its two arcs..."""
+    sidestep_arc_steps: int = 6
+    """[D] ...control steps of each arc..."""
+    sidestep_forward_steps: int = 11
+    """[D] ...and of the straight leg (cancels the arcs' backward travel)."""
     goal_angle_deg: float = 3.0
     """[D] The learner's own docked test from its sensors (``sensed_reward``, for learning in
     the tree, where no ground truth exists): bumper touching, face within this angle..."""
@@ -159,6 +180,10 @@ class SarsaDocking(Learner):
                  rng: np.random.Generator) -> None:
         super().__init__(config, obs_layout, rng)
         c = config
+        if c.lateral not in ("sidestep", "arc"):
+            from hybrid_nav.errors import ConfigError
+
+            raise ConfigError(f"sarsa: lateral '{c.lateral}'; expected sidestep or arc")
         if c.replay_next not in ("performed", "greedy"):
             from hybrid_nav.errors import ConfigError
 
@@ -252,11 +277,26 @@ class SarsaDocking(Learner):
         return s / s.sum()
 
     # ----------------------------------------------------------------- actions (C.4)
-    def command(self, action: int, obs: np.ndarray) -> np.ndarray:
-        """The normalised base command ``[v, omega]`` of basic action ``action``."""
+    def is_sidestep(self, action: int) -> bool:
+        return self.config.lateral == "sidestep" and action >= 4
+
+    def sidestep_steps(self) -> int:
+        c = self.config
+        return 2 * c.sidestep_arc_steps + c.sidestep_forward_steps
+
+    def command(self, action: int, obs: np.ndarray, k: int = 0) -> np.ndarray:
+        """The normalised base command ``[v, omega]`` of basic action ``action`` at its control
+        step ``k`` (a side-step is a fixed sequence of steps; the others are constant)."""
         from hybrid_nav.sim.robot import Robot
 
         c = self.config
+        if self.is_sidestep(action):
+            side = 1.0 if action == 4 else -1.0  # left: back-arc right, back-arc left, ahead
+            n = c.sidestep_arc_steps
+            v, w = c.sidestep_speed, c.sidestep_turn_rate
+            cmd = ((-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0))
+            return np.array([cmd[0] / Robot.MAX_SPEED, cmd[1] / Robot.MAX_TURN],
+                            dtype=np.float32)
         far = float(obs[0]) > c.far_gap and float(obs[5]) < 0.5
         v = c.far_speed if far else c.speed
         w = c.far_turn_rate if far else c.turn_rate
@@ -276,12 +316,12 @@ class SarsaDocking(Learner):
 
     def select(self, s: np.ndarray, explore: bool) -> int:
         """Soft-max selection P(i) = exp(beta h_i) / sum_k exp(beta h_k) (slide SARSA (3));
-        greedy (winner-takes-all) when not exploring."""
+        without exploration at ``beta_final`` (winner-takes-all with ``greedy``)."""
         h = self.strengths(s)
-        if not explore:
+        if not explore and self.config.greedy:
             best = np.flatnonzero(h >= h.max() - 1e-12)
             return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
-        z = self.beta() * (h - h.max())
+        z = (self.beta() if explore else self.config.beta_final) * (h - h.max())
         p = np.exp(z)
         return int(self.rng.choice(len(h), p=p / p.sum()))
 
@@ -338,9 +378,12 @@ class SarsaDocking(Learner):
         self._obs: np.ndarray | None = None  # the observation of the current decision
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
-    def _ends(self, changed: bool, held: int) -> bool:
-        """Whether the learning step ends after ``held`` control steps (state ``changed``)."""
+    def _ends(self, changed: bool, held: int, action: int | None = None) -> bool:
+        """Whether the learning step ends after ``held`` control steps (state ``changed``) of
+        ``action`` (a side-step ends when its manoeuvre is complete)."""
         c = self.config
+        if action is not None and self.is_sidestep(action):
+            return held >= self.sidestep_steps()
         return (changed and held >= c.min_hold) or held >= c.max_hold
 
     def _decide(self, s: np.ndarray, a: int, idx: int, obs: np.ndarray) -> None:
@@ -355,12 +398,13 @@ class SarsaDocking(Learner):
             self._next = None
         else:
             idx = self.state_index(obs)
-            if self._a is None or self._ends(idx != self._idx, self._held):
+            if self._a is None or self._ends(idx != self._idx, self._held, self._a):
                 s = self.activation(obs)
                 self._decide(s, self.select(s, explore), idx, obs)
-        self._held += 1
         assert self._a is not None
-        return self.command(self._a, obs)
+        cmd = self.command(self._a, obs, self._held)
+        self._held += 1
+        return cmd
 
     def observe(self, t: Transition) -> dict[str, float]:
         """(5)-(6) at the end of each learning step: when the episode terminates, the active
@@ -374,7 +418,7 @@ class SarsaDocking(Learner):
         if t.truncated:
             return {}
         idx = self.state_index(t.next_obs)
-        if not self._ends(idx != self._idx, self._held):
+        if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs)
         a2 = self.select(s2, explore=True)
@@ -451,6 +495,8 @@ class SarsaDocking(Learner):
             return 1
         if abs(w) < 0.05:
             return 0
+        if self.config.lateral == "sidestep":  # no forward arcs: turn, then drive
+            return 0 if abs(w) < 0.1 else (2 if w > 0 else 3)
         return 4 if w > 0 else 5
 
     def _teach(self, command: np.ndarray) -> int:
@@ -489,7 +535,7 @@ class SarsaDocking(Learner):
             s, a = self.activation(obs), self._teach(teacher.act(obs))
             o = np.asarray(obs, dtype=float)
             while True:
-                obs2, _, terminated, truncated, info = env.step(self.command(a, obs))
+                obs2, _, terminated, truncated, info = env.step(self.command(a, obs, held))
                 self.teacher_steps += 1
                 held += 1
                 t = Transition(obs, np.zeros(2), 0.0, obs2, terminated, truncated, info)
@@ -500,7 +546,7 @@ class SarsaDocking(Learner):
                         steps.append((s, a, self.reward(t), None, True, o, None))
                     break
                 idx2 = self.state_index(obs)
-                if self._ends(idx2 != idx, held):
+                if self._ends(idx2 != idx, held, a):
                     s2, o2 = self.activation(obs), np.asarray(obs, dtype=float)
                     steps.append((s, a, 0.0, s2, idx2 != idx, o, o2))
                     s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
