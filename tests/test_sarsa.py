@@ -209,3 +209,24 @@ def test_sensed_goal_matches_the_docked_test():
     assert lrn.sensed_reward(_obs(), _obs(0.0, 0.01, 0.06, bump=1.0)) == (0.0, False)
     assert lrn.sensed_reward(_obs(), _obs(0.0, math.radians(6), 0.0, bump=1.0))[1] is False
     assert lrn.sensed_reward(_obs(), _obs(0.02, 0.0, 0.0))[1] is False
+
+
+def test_sidestep_is_one_fixed_manoeuvre():
+    from hybrid_nav.sim.robot import Robot
+
+    lrn = _learner()
+    n = lrn.sidestep_steps()
+    cmds = np.array([lrn.command(4, _obs(), k) for k in range(n)], dtype=float)
+    v, w = cmds[:, 0] * Robot.MAX_SPEED, cmds[:, 1] * Robot.MAX_TURN
+    # integrate the unicycle: about 4 cm to the left, heading and gap unchanged
+    x = y = th = 0.0
+    for vk, wk in zip(v, w, strict=True):
+        x, y, th = x + 0.1 * vk * math.cos(th), y + 0.1 * vk * math.sin(th), th + 0.1 * wk
+    assert abs(th) < 1e-9 and abs(x) < 0.015 and 0.03 < y < 0.06
+    right = np.array([lrn.command(5, _obs(), k) for k in range(n)], dtype=float)
+    np.testing.assert_allclose(right[:, 1], -cmds[:, 1])
+    # the learning step of a side-step ends when the manoeuvre is complete, not on a change
+    assert not lrn._ends(True, n - 1, 4) and lrn._ends(False, n, 4)
+    assert lrn._ends(True, lrn.config.min_hold, 0)
+    arcs = _learner(lateral="arc")
+    assert not arcs.is_sidestep(4) and arcs.command(4, _obs())[1] > 0
