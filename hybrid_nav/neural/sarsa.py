@@ -12,9 +12,13 @@ on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first b
 out of sight is its own offset value. The state vector ``s`` (length L) is one-hot, or with
 Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
 
-Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right, arc
-left, arc right (the differential base cannot side-step). Action strength ``h_i = sum_l W_il s_l``
-(slide SARSA (2)); soft-max selection ``P(i) = exp(beta h_i) / sum_k exp(beta h_k)`` (slide (3)).
+Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right,
+side-step left, side-step right (the differential base performs a side-step as one fixed
+manoeuvre: two backward arcs of opposite curvature, then straight ahead; ``lateral = "arc"``
+gives forward arcs instead). Action strength ``h_i = sum_l W_il s_l`` (slide SARSA (2));
+soft-max selection ``P(i) = exp(beta h_i) / sum_k exp(beta h_k)`` (slide (3)), beta rising over
+the training episodes (a temperature schedule); acting without exploration (evaluation, the
+tree) uses the final beta.
 
 Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
 
@@ -25,8 +29,10 @@ Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
 
 A learning step (C.2: sense S, perform A, sense S', perform A') lasts from one decision to the
 next: the action is performed at 10 Hz until the active state changes (after at least
-``min_hold`` control steps) or for ``max_hold`` steps. At the end of an episode its learning
-steps are replayed off-line, last first (``replay_own`` sweeps).
+``min_hold`` control steps) or for ``max_hold`` steps (a side-step: until its manoeuvre is
+complete). At the end of an episode the learning steps of the last ``replay_memory`` episodes
+are replayed off-line, last first (``replay_own`` sweeps), with a' the action the network
+would now select in s' (``replay_next = "greedy"``) or the one performed.
 
 Reward: r = 1 when the task reports the docked pose reached (``is_success``), r = -1 when the
 episode terminates otherwise (the base hit the table badly misaligned), else 0. The shaped
