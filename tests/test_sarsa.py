@@ -203,14 +203,6 @@ def test_gaussian_step_size_moves_q_like_one_hot():
     assert float(raw.W[0] @ s) < 0.02
 
 
-def test_sensed_goal_matches_the_docked_test():
-    lrn = _learner()
-    assert lrn.sensed_reward(_obs(), _obs(0.0, 0.01, 0.01, bump=1.0)) == (1.0, True)
-    assert lrn.sensed_reward(_obs(), _obs(0.0, 0.01, 0.06, bump=1.0)) == (0.0, False)
-    assert lrn.sensed_reward(_obs(), _obs(0.0, math.radians(6), 0.0, bump=1.0))[1] is False
-    assert lrn.sensed_reward(_obs(), _obs(0.02, 0.0, 0.0))[1] is False
-
-
 def test_sidestep_is_one_fixed_manoeuvre():
     from hybrid_nav.sim.robot import Robot
 

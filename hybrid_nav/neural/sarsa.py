@@ -49,7 +49,6 @@ of gamma Q(s', a') with the exploratory a'.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -167,12 +166,6 @@ class SarsaConfig:
     """[D] ...control steps of each arc..."""
     sidestep_forward_steps: int = 11
     """[D] ...and of the straight leg (cancels the arcs' backward travel)."""
-    goal_angle_deg: float = 3.0
-    """[D] The learner's own docked test from its sensors (``sensed_reward``, for learning in
-    the tree, where no ground truth exists): bumper touching, face within this angle..."""
-    goal_offset_m: float = 0.03
-    """[D] ...and the landmark seen within this lateral offset (Dock-v0's success: touching,
-    within 4 cm and 5 degrees of the docked pose)."""
 
 
 class SarsaDocking(Learner):
@@ -361,18 +354,6 @@ class SarsaDocking(Learner):
         if t.terminated:
             return 1.0 if t.info.get("is_success", False) else -1.0
         return 0.0
-
-    def sensed_reward(self, obs: np.ndarray, next_obs: np.ndarray) -> tuple[float, bool]:
-        """The goal test from the robot's own sensors, for learning in the tree (no ground
-        truth there): docked when the bumper touches, the face is square within
-        ``goal_angle_deg`` and the landmark is seen within ``goal_offset_m`` of in line (Dock-v0's
-        success, within 4 cm and 5 degrees, as the sensors see it). (1, True) there, else
-        (0, False)."""
-        c = self.config
-        _, normal, _, seen, offset, bump = (float(x) for x in next_obs[:6])
-        goal = (bump > 0.5 and seen > 0.5 and abs(math.degrees(normal)) <= c.goal_angle_deg
-                and abs(offset) <= c.goal_offset_m)
-        return (1.0, True) if goal else (0.0, False)
 
     # ----------------------------------------------------------------- the Learner contract
     def reset(self) -> None:
