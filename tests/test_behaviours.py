@@ -317,7 +317,7 @@ def test_wander_is_seeded(ctx):
     def run(seed):
         c = FakeEpisode(rng=np.random.default_rng(seed))
         reset_blackboard(c)
-        root = wander_tree(turn_period_s=0.3)
+        root = wander_tree(turn_period_s=0.3, explore=False)  # the random walk
         ticker(root, c, 20)
         return c.drives
 

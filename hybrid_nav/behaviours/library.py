@@ -107,6 +107,15 @@ class Wander(LibraryBehaviour):
     up to ``follow_max_s`` before breaking off across the room. The landmark is seen from a wedge
     in front of the table that always reaches some wall, so a patrol along the walls crosses it;
     a random walk may circle elsewhere for minutes.
+
+    With ``explore`` (the default) the wandering remembers where it has been: a
+    :class:`~hybrid_nav.behaviours.search_map.SearchMap` in the odometry frame (wheel odometry
+    and range rays only), kept by this behaviour for the whole episode, picks the next place to
+    look from (a free cell not visited lately, near the ring round something the rays saw, such
+    as the table's front), and the robot drives there down the map's wavefront path, the rays
+    and bumper still avoiding what is in the way. A goal not reached within ``stuck_s`` of
+    progress is given up (marked visited). When the map has nothing left to visit the patrol
+    above runs for ``replan_s``.
     """
 
     phase = "wander"
@@ -130,8 +139,21 @@ class Wander(LibraryBehaviour):
             20.0, gt=0, description="break off across the room after following this long")
         break_off_s: float = Field(
             6.0, gt=0, description="how long a break-off leg ignores walls on the side")
+        explore: bool = Field(
+            True, description="head for places not visited lately (odometry-frame search map)")
+        replan_s: float = Field(1.0, gt=0, description="sim seconds between path re-plans")
+        lookahead_m: float = Field(0.6, gt=0, description="pure-pursuit lookahead on the path")
+        goal_tolerance_m: float = Field(0.4, gt=0, description="a goal this near is reached")
+        stuck_s: float = Field(
+            5.0, gt=0, description="give up a goal after this long without getting nearer")
+        ring_bonus_m: float = Field(
+            2.0, ge=0, description="preference (m of path) for goals 1-2.2 m from obstacles")
+        forget_s: float = Field(
+            60.0, gt=0, description="a place visited this long ago is worth visiting again")
 
     def on_start(self) -> None:
+        if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
+            self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
         self._searcher = None
@@ -158,15 +180,22 @@ class Wander(LibraryBehaviour):
         t = ctx.time
         b = p.ranges.bearings_deg
         d = p.ranges.distances
+        pose = ctx.odometry() if prm.explore else None
+        if pose is not None:
+            self._map.update(pose, self._ray_origins(b), np.radians(b), d, p.ranges.max_range, t)
         left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
         right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
         if p.bumper and t >= self._escape_until:
             self._escape_until = t + prm.escape_s
             self._escape_dir = 1.0 if left >= right else -1.0
+            self._replan_at = t + prm.escape_s  # re-plan once clear (the bump is on the map)
         if t < self._escape_until:
             ctx.drive(-0.3, 0.8 * self._escape_dir)
             return Status.RUNNING
         front = float(np.min(d[np.abs(b) <= 30.0]))
+        if pose is not None and t >= self._patrol_until and self._explore(pose, front, left,
+                                                                          right):
+            return Status.RUNNING
         side_r = float(np.min(d[b <= -50])) if np.any(b <= -50) else p.ranges.max_range
         patrol = prm.follow_walls and t >= self._break_until
         if front < prm.avoid_distance_m:
@@ -206,6 +235,85 @@ class Wander(LibraryBehaviour):
         slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
         ctx.drive(prm.speed * slow, float(np.clip(self._omega + bias, -1, 1)))
         return Status.RUNNING
+
+
+    # ------------------------------------------------------------------ explore mode
+    def _start_map(self) -> None:
+        from hybrid_nav.behaviours.search_map import SearchMap, SearchMapConfig
+
+        prm = self.params
+        self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
+                                              forget_s=prm.forget_s))
+        self._map_ctx = self.ctx
+        self._goal: tuple[float, float] | None = None
+        self._path: list[tuple[float, float]] = []
+        self._replan_at = -1.0
+        self._patrol_until = -1.0
+        self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
+        self._origins: dict[int, np.ndarray] = {}
+
+    def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
+        """Where each ray starts in the robot frame: on the base's outline (N x 2)."""
+        key = len(bearings_deg)
+        if key not in self._origins:
+            from hybrid_nav.sim.assets import GEOMETRY
+
+            hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
+            r = np.radians(bearings_deg)
+            c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
+            edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
+            self._origins[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
+        return self._origins[key]
+
+    def _explore(self, pose: tuple[float, float, float], front: float, left: float,
+                 right: float) -> bool:
+        """One tick of heading for the search map's goal; False when it has none (patrol)."""
+        ctx, prm = self.ctx, self.params
+        t = ctx.time
+        x, y, yaw = pose
+        if self._goal is not None:
+            gd = math.hypot(self._goal[0] - x, self._goal[1] - y)
+            if gd < self._best[0] - 0.2:
+                self._best = (gd, t)
+            if gd < prm.goal_tolerance_m:
+                self._goal = None
+            elif t - self._best[1] > prm.stuck_s:  # no progress: give it up
+                self._map.mark_visited(*self._goal, t)
+                self._goal = None
+        if self._goal is None or t >= self._replan_at:
+            plan = self._map.plan(pose, t, self._goal)
+            if plan is None and self._goal is not None:  # cut off: choose another
+                self._map.mark_visited(*self._goal, t)
+                plan = self._map.plan(pose, t)
+            if plan is None:
+                self._goal = None
+                self._patrol_until = t + prm.replan_s
+                return False
+            if plan[0] != self._goal:
+                self._best = (math.inf, t)
+            self._goal, self._path = plan
+            self._replan_at = t + prm.replan_s
+        # pure pursuit: the first waypoint at least ``lookahead_m`` away
+        target = self._path[-1]
+        for wx, wy in self._path:
+            if math.hypot(wx - x, wy - y) >= prm.lookahead_m:
+                target = (wx, wy)
+                break
+        err = _wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
+        if front < prm.avoid_distance_m:
+            # too near something: turn on the spot towards the path, or (the path leads into
+            # it: the map has not got it yet) to the open side, creeping only if there is
+            # room; re-plan soon
+            ahead = abs(err) < math.radians(60)
+            omega = (1.0 if left >= right else -1.0) if ahead else math.copysign(1.0, err)
+            v = 0.15 if ahead and front > 0.5 * prm.avoid_distance_m else 0.0
+            self._replan_at = min(self._replan_at, t + 0.3)
+            ctx.drive(v, 0.8 * omega)
+            return True
+        slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
+        v = prm.speed * max(0.0, math.cos(err)) ** 2 * slow
+        ctx.drive(v, float(np.clip(1.5 * err, -1.0, 1.0)))
+        return True
 
 
 # ================================================================================ Phase II

@@ -1,0 +1,275 @@
+"""Phase I's memory: an odometry-frame grid of what the range rays saw and where the robot was.
+
+The lecture's wandering (lines 5, 9) has no memory: a random walk or a wall patrol may circle
+one half of a big or cluttered arena for minutes while the landmark, seen only from the front
+of its hood, is in the other. :class:`SearchMap` remembers, from the robot's own sensors only
+(wheel odometry and the range rays, never the simulator's pose):
+
+* *occupancy*: per cell a log-odds of "something stands here", raised at each ray's end and
+  lowered along the cells the ray crossed (clamped, so that the map forgets what odometry drift
+  smeared: a cell seen free often enough becomes free again);
+* *visits*: the sim time each cell was last within ``visit_radius_m`` of the robot.
+
+:meth:`SearchMap.plan` picks where to look from next: a free cell not visited for
+``forget_s`` seconds, reachable on the inflated grid (a wavefront from the robot), the nearest
+by path length, with bonuses for the *ring* around things the rays saw (``ring_m`` from an
+occupied cell: the table is one of them, and its front, whence the plate is seen, lies on its
+ring) and for *frontier* cells (free beside unknown), and a penalty for turning away from the
+current heading. The omni panorama sees all round, so a goal is a position, not a view
+direction. It also gives the cells to drive through (waypoints in the odometry frame), traced
+down the same wavefront.
+
+Pure numpy; the frame is the wheel odometry's (it starts where the robot was put down).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+_NEIGHBOURS = ((1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
+               (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2)), (-1, 1, math.sqrt(2)),
+               (-1, -1, math.sqrt(2)))
+
+
+@dataclass
+class SearchMapConfig:
+    """Grid and goal-choice settings (metres, seconds, log-odds)."""
+
+    resolution_m: float = 0.2
+    size_m: float = 32.0
+    """Side of the square grid, centred on the odometry origin (an arena is at most 10 m)."""
+    hit: float = 0.9
+    """Log-odds added at a ray's end (something is there)."""
+    miss: float = 0.4
+    """Log-odds removed along a ray (free space)."""
+    clamp: tuple[float, float] = (-2.0, 3.0)
+    occupied_above: float = 0.5
+    free_below: float = -0.3
+    inflate_m: float = 0.3
+    """Cells this near an occupied one are not driven through (the base is 0.5 m wide and
+    the sampled worlds keep 0.7 m passages)."""
+    visit_radius_m: float = 1.0
+    forget_s: float = 60.0
+    """A cell visited longer ago than this is worth visiting again."""
+    ring_m: tuple[float, float] = (1.0, 2.2)
+    ring_bonus_m: float = 2.0
+    frontier_bonus_m: float = 1.0
+    turn_cost_m: float = 0.6
+    """Path-length equivalent of turning half round (per radian: this / pi)."""
+    min_goal_m: float = 1.2
+    """Goals nearer than this (path length) are not worth a leg."""
+
+
+class SearchMap:
+    """Occupancy log-odds and last-visit times on an odometry-frame grid (see module)."""
+
+    def __init__(self, config: SearchMapConfig | None = None) -> None:
+        self.cfg = config or SearchMapConfig()
+        n = int(math.ceil(self.cfg.size_m / self.cfg.resolution_m))
+        self.n = n
+        self.logodds = np.zeros((n, n), np.float32)
+        self.seen = np.zeros((n, n), bool)
+        self.visited = np.full((n, n), -np.inf)
+        self._lo = np.array([n, n])  # bounding box of seen cells (inclusive lo, exclusive hi)
+        self._hi = np.array([0, 0])
+        r = int(math.ceil(self.cfg.visit_radius_m / self.cfg.resolution_m))
+        oi, oj = np.mgrid[-r:r + 1, -r:r + 1]
+        keep = np.hypot(oi, oj) * self.cfg.resolution_m <= self.cfg.visit_radius_m
+        self._visit_offsets = (oi[keep], oj[keep])
+
+    # ------------------------------------------------------------------ frames
+    def cell(self, x: float, y: float) -> tuple[int, int]:
+        """Grid index (i along x, j along y) of an odometry-frame point (clipped to the grid)."""
+        res, half = self.cfg.resolution_m, self.n // 2
+        i = int(np.clip(math.floor(x / res) + half, 0, self.n - 1))
+        j = int(np.clip(math.floor(y / res) + half, 0, self.n - 1))
+        return i, j
+
+    def centre(self, i: int, j: int) -> tuple[float, float]:
+        res, half = self.cfg.resolution_m, self.n // 2
+        return (i - half + 0.5) * res, (j - half + 0.5) * res
+
+    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        res, half = self.cfg.resolution_m, self.n // 2
+        ij = np.floor(xy / res).astype(int) + half
+        ij = np.clip(ij, 0, self.n - 1)
+        return ij[:, 0], ij[:, 1]
+
+    # ------------------------------------------------------------------ sensing
+    def update(self, pose: tuple[float, float, float], origins: np.ndarray,
+               bearings_rad: np.ndarray, distances: np.ndarray, max_range: float,
+               t: float) -> None:
+        """Fold one reading of the rays in, and mark the cells near the robot visited.
+
+        ``pose`` is the odometry pose (x, y, yaw); ``origins`` each ray's start in the robot
+        frame (N x 2); ``bearings_rad`` its direction (robot frame); ``distances`` its reading.
+        """
+        cfg = self.cfg
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        ox = x + c * origins[:, 0] - s * origins[:, 1]
+        oy = y + s * origins[:, 0] + c * origins[:, 1]
+        ang = yaw + bearings_rad
+        dx, dy = np.cos(ang), np.sin(ang)
+        step = 0.5 * cfg.resolution_m
+        free_pts, hit_pts = [], []
+        for k in range(len(distances)):
+            d = float(distances[k])
+            hit = d < max_range - 1e-3
+            # free up to half a cell short of the hit (the hit cell itself stays occupied)
+            along = np.arange(0.0, max(d - (step if hit else 0.0), 0.0), step)
+            free_pts.append(np.stack([ox[k] + along * dx[k], oy[k] + along * dy[k]], axis=1))
+            if hit:
+                hit_pts.append((ox[k] + d * dx[k], oy[k] + d * dy[k]))
+        # the robot's own footprint is free
+        free_pts.append(np.array([[x, y], [x + 0.2 * c, y + 0.2 * s], [x - 0.2 * c, y - 0.2 * s]]))
+        fi, fj = self._cells(np.concatenate(free_pts))
+        flat_free = np.unique(fi * self.n + fj)
+        flat_hit = np.array([], int)
+        if hit_pts:
+            hi_, hj = self._cells(np.array(hit_pts))
+            flat_hit = np.unique(hi_ * self.n + hj)
+            flat_free = np.setdiff1d(flat_free, flat_hit, assume_unique=True)
+        lo_, hi_clamp = cfg.clamp
+        lo = self.logodds.reshape(-1)
+        lo[flat_free] = np.maximum(lo[flat_free] - cfg.miss, lo_)
+        lo[flat_hit] = np.minimum(lo[flat_hit] + cfg.hit, hi_clamp)
+        seen = self.seen.reshape(-1)
+        seen[flat_free] = True
+        seen[flat_hit] = True
+        both = np.concatenate([flat_free, flat_hit])
+        bi, bj = both // self.n, both % self.n
+        self._lo = np.minimum(self._lo, [bi.min(), bj.min()])
+        self._hi = np.maximum(self._hi, [bi.max() + 1, bj.max() + 1])
+        ci, cj = self.cell(x, y)
+        vi = np.clip(ci + self._visit_offsets[0], 0, self.n - 1)
+        vj = np.clip(cj + self._visit_offsets[1], 0, self.n - 1)
+        self.visited[vi, vj] = t
+
+    def mark_visited(self, x: float, y: float, t: float) -> None:
+        """Mark the disc round (x, y) visited (e.g. a goal that could not be reached)."""
+        ci, cj = self.cell(x, y)
+        vi = np.clip(ci + self._visit_offsets[0], 0, self.n - 1)
+        vj = np.clip(cj + self._visit_offsets[1], 0, self.n - 1)
+        self.visited[vi, vj] = t
+
+    # ------------------------------------------------------------------ planning
+    def _window(self, *points: tuple[float, ...]) -> tuple[slice, slice]:
+        """The part of the grid worth planning on: the seen cells' box and ``points`` (the
+        robot, a goal), plus a margin."""
+        m = 3
+        lo, hi = self._lo.copy(), self._hi.copy()
+        for pt in points:
+            c = np.array(self.cell(pt[0], pt[1]))
+            lo, hi = np.minimum(lo, c), np.maximum(hi, c + 1)
+        return (slice(max(0, int(lo[0]) - m), min(self.n, int(hi[0]) + m)),
+                slice(max(0, int(lo[1]) - m), min(self.n, int(hi[1]) + m)))
+
+    @staticmethod
+    def _dilate(mask: np.ndarray, cells: int) -> np.ndarray:
+        """``mask`` grown by ``cells`` (a square neighbourhood, shift by shift)."""
+        out = mask.copy()
+        for _ in range(cells):
+            grown = out.copy()
+            grown[1:, :] |= out[:-1, :]
+            grown[:-1, :] |= out[1:, :]
+            grown[:, 1:] |= out[:, :-1]
+            grown[:, :-1] |= out[:, 1:]
+            out = grown
+        return out
+
+    @staticmethod
+    def wavefront(passable: np.ndarray, start: tuple[int, int],
+                  max_iter: int = 1000) -> np.ndarray:
+        """Path length (cells, 8-connected) from ``start`` to every passable cell (inf if cut
+        off), by repeated relaxation over the eight shifts of the array."""
+        dist = np.full(passable.shape, np.inf)
+        dist[start] = 0.0
+        for _ in range(max_iter):
+            new = dist.copy()
+            for di, dj, c in _NEIGHBOURS:
+                src = dist[max(0, -di):dist.shape[0] - max(0, di),
+                           max(0, -dj):dist.shape[1] - max(0, dj)]
+                dst = new[max(0, di):, max(0, dj):][:src.shape[0], :src.shape[1]]
+                np.minimum(dst, src + c, out=dst)
+            new[~passable] = np.inf
+            new[start] = 0.0
+            if np.array_equal(new, dist):
+                break
+            dist = new
+        return dist
+
+    def _plan_grids(self, pose: tuple[float, float, float], *also: tuple[float, float]):
+        cfg = self.cfg
+        wi, wj = self._window(pose, *also)
+        lo = self.logodds[wi, wj]
+        occupied = lo > cfg.occupied_above
+        free = self.seen[wi, wj] & (lo < cfg.free_below)
+        blocked = self._dilate(occupied, int(round(cfg.inflate_m / cfg.resolution_m)))
+        ci, cj = self.cell(pose[0], pose[1])
+        start = (ci - wi.start, cj - wj.start)
+        # the robot stands where it stands: its own cell and the cells round it may be left
+        passable = ~blocked
+        si, sj = start
+        passable[max(0, si - 1):si + 2, max(0, sj - 1):sj + 2] = True
+        passable &= ~occupied
+        passable[start] = True
+        return wi, wj, occupied, free, passable, start
+
+    def plan(self, pose: tuple[float, float, float], t: float,
+             goal: tuple[float, float] | None = None
+             ) -> tuple[tuple[float, float], list[tuple[float, float]]] | None:
+        """The next place to look from and the waypoints there (odometry frame), or None when
+        nothing is left to visit (or ``goal``, when given, is cut off).
+
+        Without ``goal``: choose it (see the module docstring). One wavefront from the robot
+        gives both the path lengths that rank the candidates and the path, traced back from
+        the goal down the wavefront."""
+        cfg = self.cfg
+        res = cfg.resolution_m
+        wi, wj, occupied, free, passable, start = self._plan_grids(
+            pose, *([] if goal is None else [goal]))
+        dist = self.wavefront(passable, start)
+        if goal is None:
+            stale = (t - self.visited[wi, wj]) >= cfg.forget_s
+            cand = free & passable & stale & np.isfinite(dist) & (dist * res >= cfg.min_goal_m)
+            if not cand.any():
+                return None
+            ring_lo = self._dilate(occupied, int(round(cfg.ring_m[0] / res)))
+            ring_hi = self._dilate(occupied, int(round(cfg.ring_m[1] / res)))
+            ring = ring_hi & ~ring_lo
+            frontier = self._dilate(~self.seen[wi, wj], 1) & free
+            ii, jj = np.nonzero(cand)
+            gx = (ii + wi.start - self.n // 2 + 0.5) * res
+            gy = (jj + wj.start - self.n // 2 + 0.5) * res
+            heading = np.arctan2(gy - pose[1], gx - pose[0])
+            turn = np.abs((heading - pose[2] + np.pi) % (2 * np.pi) - np.pi)
+            cost = (dist[ii, jj] * res + cfg.turn_cost_m * turn / np.pi
+                    - cfg.ring_bonus_m * ring[ii, jj] - cfg.frontier_bonus_m * frontier[ii, jj])
+            k = int(np.argmin(cost))
+            gi, gj = int(ii[k]), int(jj[k])
+        else:
+            gi, gj = self.cell(*goal)
+            gi, gj = gi - wi.start, gj - wj.start
+            if not (0 <= gi < dist.shape[0] and 0 <= gj < dist.shape[1]) \
+                    or not np.isfinite(dist[gi, gj]):
+                return None
+        cells = [(gi, gj)]
+        i, j = gi, gj
+        for _ in range(4 * sum(dist.shape)):  # down the wavefront to the robot
+            if (i, j) == start:
+                break
+            best, nxt = dist[i, j], None
+            for di, dj, c in _NEIGHBOURS:
+                a, b = i + di, j + dj
+                if 0 <= a < dist.shape[0] and 0 <= b < dist.shape[1] and dist[a, b] + c <= best:
+                    best, nxt = dist[a, b] + c, (a, b)
+            if nxt is None:
+                break
+            i, j = nxt
+            cells.append(nxt)
+        path = [self.centre(a + wi.start, b + wj.start) for a, b in reversed(cells)]
+        return self.centre(gi + wi.start, gj + wj.start), path
