@@ -18,14 +18,14 @@ the fault, over ``fired``), failure codes; for ``push`` the median distance the 
 the base; for ``decoy`` the dockings at a decoy (ground truth), how many Phase IV caught,
 and grasps attempted at a decoy.
 
-Worlds (``--family``): ``walls`` (default): 5.5-6.5 m arenas, the table by any wall facing the
-centre, any landmark colour, 0-3 obstacles, 0-2 distractors of any shape; ``wide``: arenas of
-5-8 m, the table anywhere >= 0.8 m from the walls at any of four headings +/- 20 degrees (the
-lecture tree does not yet generalise there: issue 7 part 1); ``sampled``:
-``hybrid_nav.sim.sampling.sample_world`` once the sampler is on main. Tuned on ``--seed 0``;
-report other seeds.
+Worlds (``--family``): ``sampled`` (default): world ``i`` is sampler seed ``--seed + i``
+(``hybrid_nav.sim.sampling``, the worlds ``bench_generalise.py`` runs: 4.5-10 m arenas, the
+table anywhere at any yaw, diff_drive base, default noise), for ``decoy`` with one or two decoys
+carrying look-alike plates; ``walls``: 5.5-6.5 m arenas, the table by any wall facing the
+centre; ``wide``: 5-8 m arenas, the table anywhere at four headings +/- 20 degrees. Tuned on
+sampler seeds 0-199; report from seed 1000:
 
-    python bench/bench_faults.py --kind kidnap --worlds 20 --seed 100
+    python bench/bench_faults.py --kind kidnap --worlds 20 --seed 1000
 """
 
 from __future__ import annotations
@@ -34,10 +34,13 @@ import argparse
 import collections
 import json
 import math
+import re
 import statistics
 import sys
 import time
+from multiprocessing import get_context
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -136,20 +139,24 @@ def varied_world(rng: np.random.Generator, decoys: int, family: str = "walls"
     raise RuntimeError("could not sample a valid world")
 
 
-def make_worlds(n: int, seed: int, kind: str, family: str = "walls", start: int = 0
+def make_worlds(n: int, seed: int, kind: str, family: str = "sampled", start: int = 0
                 ) -> list[dict[str, Any]]:
-    try:
-        from hybrid_nav.sim import sampling  # type: ignore[attr-defined]
-    except ImportError:
-        sampling = None
+    """World ``i`` (``start <= i < start + n``): for ``sampled``, sampler seed ``seed + i``
+    (:func:`hybrid_nav.sim.sampling.world_seed`, the worlds ``bench_generalise.py --seed``
+    names), with one or two decoys carrying look-alike plates for ``decoy``; else a seeded
+    world of the family."""
+    from hybrid_nav.sim.sampling import SamplerConfig, sample_scenario, world_seed
+
+    cfg = SamplerConfig(decoys=(1, 2), lookalike_decoy_p=1.0) if kind == "decoy" \
+        else SamplerConfig()
     out = []
     for i in range(start, start + n):
+        if family == "sampled":
+            out.append(sample_scenario(world_seed(seed, i), cfg)["world"])
+            continue
         rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
         n_decoys = int(rng.integers(1, 3)) if kind == "decoy" else 0
-        if family == "sampled" and sampling is not None:
-            out.append(sampling.sample_world(rng))
-        else:
-            out.append(varied_world(rng, n_decoys, family))
+        out.append(varied_world(rng, n_decoys, family))
     return out
 
 
@@ -161,6 +168,24 @@ def scenario_for(world: Any, kind: str, seed: int, force_n: float, max_s: float)
     return parse_scenario(data)
 
 
+def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
+    """The episodes of one world (a worker process's unit of work), as plain dicts."""
+    w, world, args = job
+    scenario = scenario_for(world, args.kind, args.seed + w, args.force_n, args.max_sim_seconds)
+    out = []
+    for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
+        res = run_episode(scenario, seed, index=k, record_ticks=False)
+        e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
+             "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
+             "grasps": res.grasps, "sim_seconds": res.sim_seconds}
+        out.append(e)
+        if args.verbose:
+            print(json.dumps({**{k: v for k, v in e.items() if k != "grasps"},
+                              "sim_seconds": round(res.sim_seconds, 1)}),
+                  file=sys.stderr, flush=True)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--kind", choices=KINDS, required=True)
@@ -169,38 +194,44 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--start", type=int, default=0,
                     help="first world index (to split a run: --start 10 --worlds 10)")
     ap.add_argument("--seed", type=int, default=100)
-    ap.add_argument("--family", choices=("walls", "wide", "sampled"), default="walls",
-                    help="world family (sampled: hybrid_nav.sim.sampling, once on main)")
+    ap.add_argument("--family", choices=("sampled", "walls", "wide"), default="sampled",
+                    help="world family (sampled: hybrid_nav.sim.sampling's seeds --seed + i)")
     ap.add_argument("--force-n", type=float, default=150.0, help="push force (N)")
     ap.add_argument("--max-sim-seconds", type=float, default=240.0)
     ap.add_argument("--verbose", action="store_true", help="one line per episode on stderr")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="worker processes (wall time only; every figure is the same)")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    episodes = []
-    for w, world in enumerate(make_worlds(args.worlds, args.seed, args.kind, args.family,
-                                          args.start), start=args.start):
-        scenario = scenario_for(world, args.kind, args.seed + w, args.force_n,
-                                args.max_sim_seconds)
-        for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
-            res = run_episode(scenario, seed, index=k, record_ticks=False)
-            episodes.append(res)
-            if args.verbose:
-                print(json.dumps({"world": w, "episode": k, "success": res.success,
-                                  "failure": res.failure, "faults": res.faults,
-                                  "checks": res.checks, "sim_s": round(res.sim_seconds, 1)}),
-                      file=sys.stderr, flush=True)
+    worlds = make_worlds(args.worlds, args.seed, args.kind, args.family, args.start)
+    jobs = [(w, world, args) for w, world in enumerate(worlds, start=args.start)]
+    episodes: list[dict[str, Any]] = []
+    if args.jobs > 1:
+        with get_context("spawn").Pool(args.jobs) as pool:
+            for eps in pool.imap_unordered(run_world, jobs, chunksize=1):
+                episodes += eps
+    else:
+        for job in jobs:
+            episodes += run_world(job)
+    episodes.sort(key=lambda e: (e["world"], e["episode"]))
+    episodes = [SimpleNamespace(**e) for e in episodes]
     n = len(episodes)
     fired = [e for e in episodes if e.faults]
     out: dict[str, Any] = {
         "bench": "faults", "kind": args.kind, "worlds": args.worlds, "first_world": args.start,
         "episodes": n,
-        "seed": args.seed, "tuned_on_seed": 0,
+        "seed": args.seed,
+        "sampler_seeds": ([args.seed + args.start, args.seed + args.start + args.worlds - 1]
+                          if args.family == "sampled" else None),
         "world_family": args.family,
         "success": round(sum(e.success for e in episodes) / n, 4) if n else None,
         "fired": len(fired),
         "recovered": round(sum(e.success for e in fired) / len(fired), 4) if fired else None,
         "failures": dict(collections.Counter(e.failure for e in episodes if not e.success)),
+        "failure_reasons": dict(collections.Counter(
+            f"{e.failure}: {re.sub(r'-?[0-9]+([.][0-9]+)?', '#', e.failure_detail or '')}"
+            for e in episodes if not e.success)),
         "median_sim_s": round(statistics.median(e.sim_seconds for e in episodes), 1),
     }
     if args.kind == "push":

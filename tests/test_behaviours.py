@@ -241,20 +241,6 @@ def test_landmark_lost_returns_to_wander_within_one_tick(ctx):
     assert trace[0][2] == "approach"
 
 
-def test_at_table_ignores_a_blob_far_smaller_than_a_plate_at_its_range(ctx):
-    """A sliver of mixed pixels (between two other colours) reads as a near landmark by the
-    elevation cue, but spans a few degrees where a plate at that range spans many."""
-    sliver = landmark(2.0, 1.2)
-    sliver.height_deg = 3.0  # a plate at 1.2 m spans about 19 degrees
-    ctx.script = lambda t: {"landmark": sliver}
-    trace = ticker(lecture(), ctx, 3)
-    assert all(leaf == "approach" for _, _, leaf in trace)
-    assert "align" not in {s.name for s in ctx.segments}
-    ctx.script = lambda t: {"landmark": landmark(2.0, 1.2)}  # a plate-sized blob: at the table
-    ticker(lecture(), ctx, 3)
-    assert "align" in {s.name for s in ctx.segments}
-
-
 def test_at_table_hands_over_to_docking_then_check_grasp_verify(ctx):
     def script(t):
         if t < 0.25:

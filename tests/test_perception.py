@@ -294,3 +294,23 @@ def test_pinhole_detector() -> None:
 def test_image_shape_mismatch() -> None:
     with pytest.raises(ValueError):
         detector("red").detect(np.zeros((32, 32, 3), np.uint8))
+
+
+@pytest.mark.parametrize("range_m", [1.2, 2.0])
+def test_a_sliver_far_shorter_than_a_plate_at_its_range_is_rejected(range_m: float) -> None:
+    """A few rows of the landmark's hue (blended pixels on the edge between two other colours)
+    centred where a plate ``range_m`` away would be: by the elevation cue it is that near, but a
+    plate that near spans many rows. The plate itself, painted at the same range, passes."""
+    cfg = DetectorConfig(colour=NAMED_COLOURS["red"], min_edge_ratio=0.0)  # size test alone
+    det = LandmarkDetector(cfg, PANO)
+    plate = det.detect(render_at_range(PANO, cfg, range_m, 100))
+    assert plate.in_sight and plate.range_m == pytest.approx(range_m, rel=0.2)
+    gen = np.random.default_rng(3)
+    img = background(gen)
+    row = int(round(PANO.row_of_elevation(plate.elevation_deg)))
+    paint(img, gen, cfg.colour, 100, 12, row - 1, 3)
+    sliver = det.detect(finish(img, gen))
+    assert not sliver.in_sight
+    off = LandmarkDetector(DetectorConfig(colour=NAMED_COLOURS["red"], min_edge_ratio=0.0,
+                                          min_size_ratio=0.0), PANO)
+    assert off.detect(finish(img, np.random.default_rng(3))).in_sight  # colour and shape alone

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from py_trees.common import Status
+from py_trees.common import Access, Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehaviour
@@ -23,17 +23,33 @@ from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 class TakeOmniPicture(LibraryBehaviour):
     """Take an omnidirectional picture and detect the landmark (pseudo-code line 2).
 
-    Reads /episode. Writes /percept (landmark, range rays, bumper) and /landmark (summary).
+    Reads /episode. Writes /percept (landmark, range rays, bumper), /landmark (summary) and,
+    when the landmark is in sight with a range, /sighting: where it was seen and from where, in
+    the odometry frame (``{t, landmark_xy, from_xy}``; the wander search heads back there).
     Always SUCCESS.
     """
 
     class Params(BehaviourParams):
         pass
 
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self.bb.register_key(key="/sighting", access=Access.WRITE)
+
     def step(self) -> Status:
-        percept = self.ctx.sense(omni=True)
+        ctx = self.ctx
+        percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
         self.bb.set("/landmark", landmark_summary(percept.landmark))
+        lm = percept.landmark
+        if lm.in_sight and math.isfinite(lm.range_m):
+            from hybrid_nav.sim.assets import GEOMETRY
+
+            x, y, yaw = ctx.odometry()
+            cx, cy = x + GEOMETRY.mast_x * math.cos(yaw), y + GEOMETRY.mast_x * math.sin(yaw)
+            a = yaw + math.radians(lm.bearing_deg)
+            self.bb.set("/sighting", {"t": ctx.time, "from_xy": (cx, cy), "landmark_xy": (
+                cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a))})
         return Status.SUCCESS
 
 
@@ -58,8 +74,9 @@ class AtTable(Condition):
 
     Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
     landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
-    the running approach's timeline segment then ends as SUCCESS. A blob much shorter than a
-    plate at its range (``min_size_ratio``) does not count.
+    the running approach's timeline segment then ends as SUCCESS. (A sliver of blended pixels
+    with the landmark's hue is not a landmark at all: the detector's outline test rejects a
+    blob far shorter than a plate at its range, ``DetectorConfig.min_size_ratio``.)
     """
 
     class Params(BehaviourParams):
@@ -67,9 +84,6 @@ class AtTable(Condition):
             1.6, gt=0, description="landmark range that counts as at the table")
         max_bearing_deg: float = Field(
             30.0, gt=0, le=180, description="landmark within this of ahead")
-        plate_height_m: float = Field(0.4, gt=0, description="the landmark plate's height")
-        min_size_ratio: float = Field(
-            0.5, ge=0, description="blob height at least this fraction of a plate's at its range")
 
     def check(self) -> bool:
         p = self.percept()
@@ -79,12 +93,6 @@ class AtTable(Condition):
         if math.isnan(lm.range_m):
             return False
         prm = self.params
-        # a plate this near spans 2 atan(h / 2r) in elevation; a sliver of mixed pixels at the
-        # edge between two other colours (whose blend has the landmark's hue) is far smaller,
-        # and its range (from the elevation cue) is wrong: it is not the table
-        expected = math.degrees(2.0 * math.atan(prm.plate_height_m / (2.0 * lm.range_m)))
-        if lm.height_deg < prm.min_size_ratio * expected:
-            return False
         ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
         if ok:  # the approach that brought the robot here has done its job
             self.ctx.phase_end("approach", "SUCCESS")
@@ -114,8 +122,11 @@ class Wander(LibraryBehaviour):
     look from (a free cell not visited lately, near the ring round something the rays saw, such
     as the table's front), and the robot drives there down the map's wavefront path, the rays
     and bumper still avoiding what is in the way. A goal not reached within ``stuck_s`` of
-    progress is given up (marked visited). When the map has nothing left to visit the patrol
-    above runs for ``replan_s``.
+    progress is given up (marked visited). After a fresh /sighting (the landmark seen, then
+    lost: e.g. the approach drifted out of the hood's view) the goals are first points round
+    a circle of ``return_m`` about where it was seen, from the line it was seen on outwards.
+    When the map has nothing left to visit the patrol above runs for ``replan_s``.
+    Reads /percept and /sighting (explore).
     """
 
     phase = "wander"
@@ -150,6 +161,14 @@ class Wander(LibraryBehaviour):
             2.0, ge=0, description="preference (m of path) for goals 1-2.2 m from obstacles")
         forget_s: float = Field(
             60.0, gt=0, description="a place visited this long ago is worth visiting again")
+        return_m: float = Field(
+            2.0, gt=0, description="radius of the circle round a lost landmark's sighting")
+        return_step_deg: float = Field(
+            35.0, gt=0, description="step round that circle, either side of the seen line")
+
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self.bb.register_key(key="/sighting", access=Access.READ)
 
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
@@ -251,6 +270,8 @@ class Wander(LibraryBehaviour):
         self._patrol_until = -1.0
         self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
         self._origins: dict[int, np.ndarray] = {}
+        self._returned = -math.inf  # sim time of the last sighting the search went back to
+        self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
 
     def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
         """Where each ray starts in the robot frame: on the base's outline (N x 2)."""
@@ -264,6 +285,26 @@ class Wander(LibraryBehaviour):
             edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
             self._origins[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
         return self._origins[key]
+
+    def _return_plan(self, pose: tuple[float, float, float], t: float):
+        """A plan back to the landmark's last sighting: round a circle of ``return_m`` about
+        where it was seen (the brief circling of a table at viewing range), starting on the line
+        it was seen on and stepping ``return_step_deg`` either side in turn; one circle per
+        sighting. None without a fresh sighting or when every point on it is cut off."""
+        sighting = self.bb.get("/sighting") if self.bb.exists("/sighting") else None
+        if sighting is not None and sighting["t"] > self._returned:
+            self._returned = sighting["t"]
+            (lx, ly), (fx, fy) = sighting["landmark_xy"], sighting["from_xy"]
+            seen = math.atan2(fy - ly, fx - lx)
+            step = math.radians(self.params.return_step_deg)
+            r = self.params.return_m
+            angles = [seen] + [seen + k * sgn * step for k in range(1, 4) for sgn in (1, -1)]
+            self._return_goals = [(lx + r * math.cos(a), ly + r * math.sin(a)) for a in angles]
+        while self._return_goals:
+            plan = self._map.plan(pose, t, self._return_goals.pop(0))
+            if plan is not None:
+                return plan
+        return None
 
     def _explore(self, pose: tuple[float, float, float], front: float, left: float,
                  right: float) -> bool:
@@ -280,6 +321,12 @@ class Wander(LibraryBehaviour):
             elif t - self._best[1] > prm.stuck_s:  # no progress: give it up
                 self._map.mark_visited(*self._goal, t)
                 self._goal = None
+        if self._goal is None:
+            plan = self._return_plan(pose, t)
+            if plan is not None:
+                self._best = (math.inf, t)
+                self._goal, self._path = plan
+                self._replan_at = t + prm.replan_s
         if self._goal is None or t >= self._replan_at:
             plan = self._map.plan(pose, t, self._goal)
             if plan is None and self._goal is not None:  # cut off: choose another

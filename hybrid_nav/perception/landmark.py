@@ -80,6 +80,9 @@ class DetectorConfig:
     """Outline test: smallest fraction of the rows just below the plate with the table's colour."""
     support_tol: float = 0.012
     """Outline test: largest chromaticity difference (r, g, b over their sum) from the table's."""
+    min_size_ratio: float = 0.5
+    """Outline test: smallest blob height, as a fraction of a plate's at the blob's own range
+    (panorama; ``edge_tolerance_rows`` of quantisation allowed on each edge)."""
     edge_heights: bool = True
     """Outline test: check the top and bottom edges' heights (off for synthetic images whose
     rectangles are painted at arbitrary rows)."""
@@ -348,6 +351,12 @@ class LandmarkDetector:
           far lower, so the range its top edge implies is shorter than its bottom edge's:
           ``R_top / R_bot`` is about 1 for the plate (more when the hood's roof hides its top)
           and below ``min_edge_ratio`` for a box, cylinder or sphere on the floor.
+        * *A plate's size at its range* (panorama): a blob whose range comes from the
+          elevation cue must span at least ``min_size_ratio`` of the elevations a plate at
+          that range spans (less ``edge_tolerance_rows`` a side for quantisation). A sliver of blended pixels
+          on the edge between two other colours (their blend can have the landmark's hue) is
+          a row or two tall wherever it is, where a plate a metre or two away spans many;
+          the hood's roof hides at most the top third of a plate.
         * *Its bottom edge meets the table* (panorama, when ``support_rgb`` is given and the
           image is passed): at least ``min_support`` of the two pixel rows just below the
           outline have the colour of the table the plate stands on (chromaticity within
@@ -371,14 +380,20 @@ class LandmarkDetector:
             # plate top), which a panorama of +/-40 degrees only cuts within arm's reach, nearer
             # than the robot ever stands; a thing on the floor is cut when close
             return False
+        z_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2
+        z_bot = cfg.landmark_centre_z_m - cfg.landmark_height_m / 2
+        dz_top, dz_bot = z_top - cfg.camera_z_m, z_bot - cfg.camera_z_m
+        r = obs.range_m
+        if cfg.min_size_ratio > 0 and math.isfinite(r) and r > 0:
+            spans = math.degrees(math.atan2(dz_top, r) - math.atan2(dz_bot, r))
+            slack = 2 * cfg.edge_tolerance_rows * self.camera.deg_per_row
+            if obs.height_deg + slack < cfg.min_size_ratio * spans:
+                return False  # far too short for a plate this near: a sliver
         cu = obs.centroid_px[0]
         # each edge may be off by ``edge_tolerance_rows`` (pixel quantisation): the box grows
         tol = cfg.edge_tolerance_rows
         t_top = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 - 0.5 - tol)))
         t_bot = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 + h - 0.5 + tol)))
-        z_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2
-        z_bot = cfg.landmark_centre_z_m - cfg.landmark_height_m / 2
-        dz_top, dz_bot = z_top - cfg.camera_z_m, z_bot - cfg.camera_z_m
         if dz_bot * t_bot <= 0.0:
             return False  # the bottom edge is on the wrong side of the horizon for a plate
         r_bot = dz_bot / t_bot
