@@ -293,10 +293,13 @@ def wander_tree(**params):
 def test_wander_avoids_obstacle_ahead(ctx):
     ctx.script = lambda t: {"rays": {0.0: 0.3, 10.0: 0.3, -10.0: 0.3, 20.0: 0.35, -20.0: 0.5,
                                      -60.0: 0.4}}
-    root = wander_tree()
+    root = wander_tree(explore=False)
     ticker(root, ctx, 1)
     _, v, omega = ctx.drives[-1]
     assert v == 0.0 and omega > 0  # turns towards the open (left) side, not forward
+    reset_blackboard(ctx)
+    ticker(wander_tree(), ctx, 5)  # exploring: never forward into it either
+    assert all(v == 0.0 for _, v, _ in ctx.drives[1:])
 
 
 def test_wander_is_seeded(ctx):

@@ -157,6 +157,11 @@ class Wander(LibraryBehaviour):
         goal_tolerance_m: float = Field(0.4, gt=0, description="a goal this near is reached")
         stuck_s: float = Field(
             5.0, gt=0, description="give up a goal after this long without getting nearer")
+        stuck_patrol_s: float = Field(
+            3.0, ge=0, description="then patrol this long before the next goal")
+        explore_stop_m: float = Field(
+            0.35, gt=0, description="exploring: turn away when the path runs into something "
+            "this near (the map keeps paths clear, so nearer than avoid_distance_m)")
         ring_bonus_m: float = Field(
             2.0, ge=0, description="preference (m of path) for goals 1-2.2 m from obstacles")
         forget_s: float = Field(
@@ -269,6 +274,7 @@ class Wander(LibraryBehaviour):
         self._replan_at = -1.0
         self._patrol_until = -1.0
         self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
+        self._turn_until, self._turn_dir = -1.0, 1.0
         self._origins: dict[int, np.ndarray] = {}
         self._returned = -math.inf  # sim time of the last sighting the search went back to
         self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
@@ -318,9 +324,11 @@ class Wander(LibraryBehaviour):
                 self._best = (gd, t)
             if gd < prm.goal_tolerance_m:
                 self._goal = None
-            elif t - self._best[1] > prm.stuck_s:  # no progress: give it up
+            elif t - self._best[1] > prm.stuck_s:  # no progress: give it up, patrol a while
                 self._map.mark_visited(*self._goal, t)
                 self._goal = None
+                self._patrol_until = t + prm.stuck_patrol_s
+                return False
         if self._goal is None:
             plan = self._return_plan(pose, t)
             if plan is not None:
@@ -347,18 +355,20 @@ class Wander(LibraryBehaviour):
                 target = (wx, wy)
                 break
         err = _wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
-        if front < prm.avoid_distance_m:
-            # too near something: turn on the spot towards the path, or (the path leads into
-            # it: the map has not got it yet) to the open side, creeping only if there is
-            # room; re-plan soon
-            ahead = abs(err) < math.radians(60)
-            omega = (1.0 if left >= right else -1.0) if ahead else math.copysign(1.0, err)
-            v = 0.15 if ahead and front > 0.5 * prm.avoid_distance_m else 0.0
-            self._replan_at = min(self._replan_at, t + 0.3)
-            ctx.drive(v, 0.8 * omega)
+        if t < self._turn_until:  # finish a turn away from something in the way
+            ctx.drive(0.0, 0.8 * self._turn_dir)
+            return True
+        if front < prm.explore_stop_m and abs(err) < math.radians(60):
+            # the path leads into something the map has not got yet: turn to the open side
+            # for a moment (it is on the map by then) and re-plan
+            self._turn_dir = 1.0 if left >= right else -1.0
+            self._turn_until = t + 0.6
+            self._replan_at = t + 0.6
+            ctx.drive(0.0, 0.8 * self._turn_dir)
             return True
         slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
-        v = prm.speed * max(0.0, math.cos(err)) ** 2 * slow
+        v = prm.speed * max(0.0, math.cos(err)) ** 2 * slow if front >= prm.explore_stop_m \
+            else 0.0  # something near ahead, the path elsewhere: turn on the spot
         ctx.drive(v, float(np.clip(1.5 * err, -1.0, 1.0)))
         return True
 

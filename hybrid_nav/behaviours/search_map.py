@@ -51,6 +51,10 @@ class SearchMapConfig:
     inflate_m: float = 0.3
     """Cells this near an occupied one are not driven through (the base is 0.5 m wide and
     the sampled worlds keep 0.7 m passages)."""
+    clear_m: float = 0.5
+    """Cells this near an occupied one cost ``1 + near_cost`` per step: paths keep this clear
+    where there is room."""
+    near_cost: float = 2.0
     visit_radius_m: float = 1.0
     forget_s: float = 60.0
     """A cell visited longer ago than this is worth visiting again."""
@@ -183,18 +187,21 @@ class SearchMap:
 
     @staticmethod
     def wavefront(passable: np.ndarray, start: tuple[int, int],
-                  max_iter: int = 1000) -> np.ndarray:
-        """Path length (cells, 8-connected) from ``start`` to every passable cell (inf if cut
-        off), by repeated relaxation over the eight shifts of the array."""
+                  weight: np.ndarray | None = None, max_iter: int = 1000) -> np.ndarray:
+        """Path cost (cells, 8-connected; a step into a cell costs its ``weight``, default 1)
+        from ``start`` to every passable cell (inf if cut off), by repeated relaxation over
+        the eight shifts of the array."""
         dist = np.full(passable.shape, np.inf)
         dist[start] = 0.0
+        w = np.ones(passable.shape) if weight is None else weight
         for _ in range(max_iter):
             new = dist.copy()
             for di, dj, c in _NEIGHBOURS:
                 src = dist[max(0, -di):dist.shape[0] - max(0, di),
                            max(0, -dj):dist.shape[1] - max(0, dj)]
                 dst = new[max(0, di):, max(0, dj):][:src.shape[0], :src.shape[1]]
-                np.minimum(dst, src + c, out=dst)
+                wd = w[max(0, di):, max(0, dj):][:src.shape[0], :src.shape[1]]
+                np.minimum(dst, src + c * wd, out=dst)
             new[~passable] = np.inf
             new[start] = 0.0
             if np.array_equal(new, dist):
@@ -217,7 +224,9 @@ class SearchMap:
         passable[max(0, si - 1):si + 2, max(0, sj - 1):sj + 2] = True
         passable &= ~occupied
         passable[start] = True
-        return wi, wj, occupied, free, passable, start
+        near = self._dilate(occupied, int(round(cfg.clear_m / cfg.resolution_m)))
+        weight = 1.0 + cfg.near_cost * near
+        return wi, wj, occupied, free, passable, start, weight
 
     def plan(self, pose: tuple[float, float, float], t: float,
              goal: tuple[float, float] | None = None
@@ -230,9 +239,9 @@ class SearchMap:
         the goal down the wavefront."""
         cfg = self.cfg
         res = cfg.resolution_m
-        wi, wj, occupied, free, passable, start = self._plan_grids(
+        wi, wj, occupied, free, passable, start, weight = self._plan_grids(
             pose, *([] if goal is None else [goal]))
-        dist = self.wavefront(passable, start)
+        dist = self.wavefront(passable, start, weight)
         if goal is None:
             stale = (t - self.visited[wi, wj]) >= cfg.forget_s
             cand = free & passable & stale & np.isfinite(dist) & (dist * res >= cfg.min_goal_m)
@@ -265,8 +274,9 @@ class SearchMap:
             best, nxt = dist[i, j], None
             for di, dj, c in _NEIGHBOURS:
                 a, b = i + di, j + dj
-                if 0 <= a < dist.shape[0] and 0 <= b < dist.shape[1] and dist[a, b] + c <= best:
-                    best, nxt = dist[a, b] + c, (a, b)
+                if 0 <= a < dist.shape[0] and 0 <= b < dist.shape[1] \
+                        and dist[a, b] + c * weight[i, j] <= best:
+                    best, nxt = dist[a, b] + c * weight[i, j], (a, b)
             if nxt is None:
                 break
             i, j = nxt
