@@ -416,6 +416,31 @@ def test_sensor_check_catches_a_look_alike_and_no_grasp_is_tried_there():
     assert grasps and min(grasps) > first_check_end  # the grasp only after the real check
 
 
+def test_dock_gives_up_early_on_a_look_alike_it_cannot_square_up_to():
+    """Near a decoy's face but not docked (e.g. a wall in the way of squaring up): the plate's
+    height tells it is a look-alike; the docking ends and the station is rejected, long before
+    the dock's timeout. The real table's plate (right height) is docked as before."""
+    c = LookAlikeEpisode()
+    c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
+    reset_blackboard(c)
+    try:
+        trace = ticker(make("dock"), c, 30)
+        detail = py_trees.blackboard.Blackboard.get("/failure_detail")
+    finally:
+        reset_blackboard(None)
+    assert trace[-1][1] == Status.FAILURE and len(trace) == 5
+    assert "look-alike" in detail and c.counters["rejected"] == 1
+    c = LookAlikeEpisode()
+    c.plate_m = 0.66
+    c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
+    reset_blackboard(c)
+    try:
+        trace = ticker(make("dock", timeout_s=2.0), c, 40)
+    finally:
+        reset_blackboard(None)
+    assert len(trace) > 20 and "rejected" not in c.counters  # timed out, not rejected
+
+
 def test_sensor_check_rejects_misaligned_and_accepts_docked(ctx):
     check = make("sensor_check", settle_s=0.0)
     ctx.script = lambda t: {"gap": 0.0, "bumper": ["table"], "normal_deg": 9.0}

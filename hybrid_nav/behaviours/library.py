@@ -530,6 +530,10 @@ class Dock(ControllerLeaf):
     controller says done or the rays show the base square at ``done_distance_m`` from the face;
     FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. (Its false positives come from
     the world: a decoy with a look-alike plate, a push, a bumper tripped by something else.)
+    Within ``lookalike_range_m`` of the face it also measures the plate's height as Phase IV
+    does (``ctx.landmark_height``): ``lookalike_ticks`` readings in a row off the station's
+    design end the docking with DOCK_FAILED and reject the station (``ctx.reject_station``),
+    so that the retry heads for another landmark instead of timing out against a decoy.
     """
 
     phase = "dock"
@@ -545,10 +549,17 @@ class Dock(ControllerLeaf):
             True, description="re-render the omni camera (bearing fallback) on ticks when the "
             "forward camera does not see the landmark, as Dock-v0 does")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
+        lookalike_range_m: float = Field(
+            0.3, ge=0, description="within this gap, check the plate's height (0: never)")
+        max_height_error_m: float = Field(
+            0.07, gt=0, description="a plate off its design height by more is a look-alike")
+        lookalike_ticks: int = Field(
+            5, ge=1, description="consecutive look-alike readings that end the docking")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._ticks = 0
+        self._lookalike = 0
         self._settled = 0
         self._forward = None
         self.ctx.count("dock_attempts")
@@ -573,6 +584,18 @@ class Dock(ControllerLeaf):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
+        if render_forward and gap <= prm.lookalike_range_m:
+            # Phase IV's height test, early: a look-alike plate on a lower decoy (perhaps by a
+            # wall, where squaring up takes long) need not be docked to be told apart
+            height = ctx.landmark_height(percept)
+            off = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
+            self._lookalike = self._lookalike + 1 if off else 0
+            if self._lookalike >= prm.lookalike_ticks:
+                ctx.stop()
+                ctx.count("look_alikes")
+                ctx.reject_station(percept)
+                return self.fail("DOCK_FAILED", f"a look-alike station: plate at "
+                                 f"{height[0]:.2f} m, expected {height[1]:.2f} m")
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
