@@ -353,10 +353,10 @@ class LandmarkDetector:
           and below ``min_edge_ratio`` for a box, cylinder or sphere on the floor.
         * *A plate's size at its range* (panorama): a blob whose range comes from the
           elevation cue must span at least ``min_size_ratio`` of the elevations a plate at
-          that range spans (less ``edge_tolerance_rows`` a side for quantisation). A sliver of blended pixels
-          on the edge between two other colours (their blend can have the landmark's hue) is
-          a row or two tall wherever it is, where a plate a metre or two away spans many;
-          the hood's roof hides at most the top third of a plate.
+          that range spans (less ``edge_tolerance_rows`` a side for quantisation). A sliver
+          of blended pixels on the edge between two other colours (their blend can have the
+          landmark's hue) is a row or two tall wherever it is, where a plate a metre or two
+          away spans many; the hood's roof hides at most the top third of a plate.
         * *Its bottom edge meets the table* (panorama, when ``support_rgb`` is given and the
           image is passed): at least ``min_support`` of the two pixel rows just below the
           outline have the colour of the table the plate stands on (chromaticity within
