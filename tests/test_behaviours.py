@@ -424,18 +424,18 @@ def test_dock_gives_up_early_on_a_look_alike_it_cannot_square_up_to():
     c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
     reset_blackboard(c)
     try:
-        trace = ticker(make("dock"), c, 30)
+        trace = ticker(make("dock", lookalike_after_s=1.0), c, 40)
         detail = py_trees.blackboard.Blackboard.get("/failure_detail")
     finally:
         reset_blackboard(None)
-    assert trace[-1][1] == Status.FAILURE and len(trace) == 5
+    assert trace[-1][1] == Status.FAILURE and len(trace) == 15  # from 1 s on, 5 readings
     assert "look-alike" in detail and c.counters["rejected"] == 1
     c = LookAlikeEpisode()
     c.plate_m = 0.66
     c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
     reset_blackboard(c)
     try:
-        trace = ticker(make("dock", timeout_s=2.0), c, 40)
+        trace = ticker(make("dock", timeout_s=2.0, lookalike_after_s=1.0), c, 40)
     finally:
         reset_blackboard(None)
     assert len(trace) > 20 and "rejected" not in c.counters  # timed out, not rejected

@@ -208,3 +208,23 @@ def test_phase_iv_catches_a_docking_at_a_look_alike_decoy():
 def test_scenario_error_is_a_scenario_error():
     with pytest.raises(ScenarioError):
         parse_scenario({"faults": "kidnap"})
+
+
+def test_bench_faults_runs_on_the_sampler_worlds():
+    """``bench/bench_faults.py --worlds N --seed S`` uses sampler seeds S..S+N-1, the worlds
+    ``bench_generalise.py --seed S`` runs; for ``decoy`` their decoys carry look-alike plates."""
+    import importlib.util
+    from pathlib import Path
+
+    from hybrid_nav.sim.sampling import sample_scenario
+
+    path = Path(__file__).resolve().parents[1] / "bench" / "bench_faults.py"
+    spec = importlib.util.spec_from_file_location("bench_faults", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    worlds = bench.make_worlds(2, 1000, "kidnap")
+    assert worlds == [sample_scenario(1000)["world"], sample_scenario(1001)["world"]]
+    decoys = [d for w in bench.make_worlds(4, 1000, "decoy") for d in w.get("decoys", [])]
+    assert decoys and all(d.get("landmark") for d in decoys)
+    scenario = bench.scenario_for(worlds[0], "kidnap", 1000, 150.0, 240.0)
+    assert [f.kind for f in scenario.faults] == ["kidnap"]

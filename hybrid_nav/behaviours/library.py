@@ -530,8 +530,9 @@ class Dock(ControllerLeaf):
     controller says done or the rays show the base square at ``done_distance_m`` from the face;
     FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. (Its false positives come from
     the world: a decoy with a look-alike plate, a push, a bumper tripped by something else.)
-    Within ``lookalike_range_m`` of the face it also measures the plate's height as Phase IV
-    does (``ctx.landmark_height``): ``lookalike_ticks`` readings in a row off the station's
+    A docking that takes longer than ``lookalike_after_s`` (squaring up to a decoy by a wall,
+    say) also measures the plate's height as Phase IV does (``ctx.landmark_height``) within
+    ``lookalike_range_m`` of the face: ``lookalike_ticks`` readings in a row off the station's
     design end the docking with DOCK_FAILED and reject the station (``ctx.reject_station``),
     so that the retry heads for another landmark instead of timing out against a decoy.
     """
@@ -549,8 +550,11 @@ class Dock(ControllerLeaf):
             True, description="re-render the omni camera (bearing fallback) on ticks when the "
             "forward camera does not see the landmark, as Dock-v0 does")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
+        lookalike_after_s: float = Field(
+            15.0, ge=0, description="docking this long, check the plate's height as Phase IV "
+            "does (a normal docking is left to Phase IV)")
         lookalike_range_m: float = Field(
-            0.3, ge=0, description="within this gap, check the plate's height (0: never)")
+            0.3, ge=0, description="... within this gap of the face (0: never)")
         max_height_error_m: float = Field(
             0.07, gt=0, description="a plate off its design height by more is a look-alike")
         lookalike_ticks: int = Field(
@@ -584,7 +588,8 @@ class Dock(ControllerLeaf):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
-        if render_forward and gap <= prm.lookalike_range_m:
+        if render_forward and gap <= prm.lookalike_range_m \
+                and ctx.time - self._t0 >= prm.lookalike_after_s:
             # Phase IV's height test, early: a look-alike plate on a lower decoy (perhaps by a
             # wall, where squaring up takes long) need not be docked to be told apart
             height = ctx.landmark_height(percept)
