@@ -51,7 +51,10 @@ from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
 class _FetchParams(BehaviourParams):
     """What both built-in trees share: docking attempts and the dock-check-grasp leaves."""
 
-    dock_attempts: int = Field(3, ge=1, description="dock + sensor check attempts")
+    dock_attempts: int = Field(
+        5, ge=1, description="dock + sensor check attempts (each look-alike station Phase IV "
+        "or the dock rejects costs one: up to two decoys, each perhaps met twice, then the "
+        "table)")
     retreat: bool = Field(False, description="back away holding the can at the end")
     wander: Wander.Params = Field(default_factory=Wander.Params)
     align: Align.Params = Field(default_factory=Align.Params)
