@@ -35,7 +35,7 @@ class PlanningScene:
     """A collision world for the planner, rebuilt from each perception (see the module doc)."""
 
     def __init__(self, geometry: RobotGeometry = GEOMETRY, can_radius: float = 0.03,
-                 can_height: float = 0.12, margin: float = 0.006) -> None:
+                 can_height: float = 0.12, margin: float = 0.004) -> None:
         from hybrid_nav.sim.collision import ArmCollisionChecker
 
         self.client = p.connect(p.DIRECT)
@@ -71,8 +71,16 @@ class PlanningScene:
         for b in self.bodies.objects:
             p.removeBody(b, physicsClientId=c)
         self.bodies.objects = []
-        boxes = ([scene.table] if scene.table is not None else []) + list(scene.obstacles)
-        for box in boxes:
+        # one body per perceived object: its covering boxes as one compound shape (far fewer
+        # bodies for the checker to query than one per box)
+        groups: dict[int, list[Any]] = {}
+        singles = [scene.table] if scene.table is not None else []
+        for box in scene.obstacles:
+            if box.shape == "box" and box.group >= 0:
+                groups.setdefault(box.group, []).append(box)
+            else:
+                singles.append(box)
+        for box in singles:
             half = [max(float(s) / 2, 0.005) for s in box.size]
             if box.shape == "cylinder":
                 col = p.createCollisionShape(p.GEOM_CYLINDER, radius=half[0],
@@ -82,9 +90,43 @@ class PlanningScene:
             self.bodies.objects.append(p.createMultiBody(
                 0.0, col, -1, basePosition=self._to_world(box.centre),
                 baseOrientation=self._yaw_quat(box.yaw), physicsClientId=c))
+        for members in groups.values():
+            ref = np.mean([b.centre for b in members], axis=0)
+            col = p.createCollisionShapeArray(
+                [p.GEOM_BOX] * len(members),
+                halfExtents=[[max(float(s) / 2, 0.005) for s in b.size] for b in members],
+                collisionFramePositions=[(b.centre - ref).tolist() for b in members],
+                physicsClientId=c)
+            self.bodies.objects.append(p.createMultiBody(
+                0.0, col, -1, basePosition=self._to_world(ref),
+                baseOrientation=self._yaw_quat(0.0), physicsClientId=c))
         pos = self._to_world(scene.can) if scene.can is not None else list(_PARK)
         p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=c)
         self.checker.sync()
+
+    def within_view(self, planes: list[tuple[np.ndarray, np.ndarray]],
+                    margin: float = 0.02, ahead: float = 0.05) -> Any:
+        """``() -> bool``: whether the hand of the scene's robot (as the checker last set it:
+        the origins of its hand and grasp target) is at least ``margin`` on the seen side of
+        every plane ``(c, n)`` (arm base frame; see
+        :func:`~hybrid_nav.tasks.grasp_sensing.view_planes`), where it is more than ``ahead``
+        in front of the camera (nearer, over the robot's own front, the arm comes and goes)."""
+        r = self.robot
+        T_bw = np.linalg.inv(self._T_wb)
+        links = [r.hand_link, r.grasp_link]
+        cs = np.array([c for c, _ in planes], dtype=float)
+        ns = np.array([n for _, n in planes], dtype=float)
+
+        def seen() -> bool:
+            for link in links:
+                pw = np.asarray(r.link_pose(link)[0])
+                pb = T_bw[:3, :3] @ pw + T_bw[:3, 3]
+                if pb[0] > cs[0][0] + ahead and np.any(
+                        np.einsum("ij,ij->i", ns, pb - cs) > -margin):
+                    return False
+            return True
+
+        return seen
 
     def close(self) -> None:
         try:
