@@ -241,20 +241,6 @@ def test_landmark_lost_returns_to_wander_within_one_tick(ctx):
     assert trace[0][2] == "approach"
 
 
-def test_at_table_ignores_a_blob_far_smaller_than_a_plate_at_its_range(ctx):
-    """A sliver of mixed pixels (between two other colours) reads as a near landmark by the
-    elevation cue, but spans a few degrees where a plate at that range spans many."""
-    sliver = landmark(2.0, 1.2)
-    sliver.height_deg = 3.0  # a plate at 1.2 m spans about 19 degrees
-    ctx.script = lambda t: {"landmark": sliver}
-    trace = ticker(lecture(), ctx, 3)
-    assert all(leaf == "approach" for _, _, leaf in trace)
-    assert "align" not in {s.name for s in ctx.segments}
-    ctx.script = lambda t: {"landmark": landmark(2.0, 1.2)}  # a plate-sized blob: at the table
-    ticker(lecture(), ctx, 3)
-    assert "align" in {s.name for s in ctx.segments}
-
-
 def test_at_table_hands_over_to_docking_then_check_grasp_verify(ctx):
     def script(t):
         if t < 0.25:
@@ -307,17 +293,20 @@ def wander_tree(**params):
 def test_wander_avoids_obstacle_ahead(ctx):
     ctx.script = lambda t: {"rays": {0.0: 0.3, 10.0: 0.3, -10.0: 0.3, 20.0: 0.35, -20.0: 0.5,
                                      -60.0: 0.4}}
-    root = wander_tree()
+    root = wander_tree(explore=False)
     ticker(root, ctx, 1)
     _, v, omega = ctx.drives[-1]
     assert v == 0.0 and omega > 0  # turns towards the open (left) side, not forward
+    reset_blackboard(ctx)
+    ticker(wander_tree(), ctx, 5)  # exploring: never forward into it either
+    assert all(v == 0.0 for _, v, _ in ctx.drives[1:])
 
 
 def test_wander_is_seeded(ctx):
     def run(seed):
         c = FakeEpisode(rng=np.random.default_rng(seed))
         reset_blackboard(c)
-        root = wander_tree(turn_period_s=0.3)
+        root = wander_tree(turn_period_s=0.3, explore=False)  # the random walk
         ticker(root, c, 20)
         return c.drives
 
@@ -425,6 +414,31 @@ def test_sensor_check_catches_a_look_alike_and_no_grasp_is_tried_there():
     assert checks[:2] == ["FAILURE", "SUCCESS"]
     assert c.counters["look_alikes"] == 1 and c.counters["rejected"] == 1
     assert grasps and min(grasps) > first_check_end  # the grasp only after the real check
+
+
+def test_dock_gives_up_early_on_a_look_alike_it_cannot_square_up_to():
+    """Near a decoy's face but not docked (e.g. a wall in the way of squaring up): the plate's
+    height tells it is a look-alike; the docking ends and the station is rejected, long before
+    the dock's timeout. The real table's plate (right height) is docked as before."""
+    c = LookAlikeEpisode()
+    c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
+    reset_blackboard(c)
+    try:
+        trace = ticker(make("dock", lookalike_after_s=1.0), c, 40)
+        detail = py_trees.blackboard.Blackboard.get("/failure_detail")
+    finally:
+        reset_blackboard(None)
+    assert trace[-1][1] == Status.FAILURE and len(trace) == 15  # from 1 s on, 5 readings
+    assert "look-alike" in detail and c.counters["rejected"] == 1
+    c = LookAlikeEpisode()
+    c.plate_m = 0.66
+    c.script = lambda t: {"gap": 0.2, "normal_deg": 20.0}
+    reset_blackboard(c)
+    try:
+        trace = ticker(make("dock", timeout_s=2.0, lookalike_after_s=1.0), c, 40)
+    finally:
+        reset_blackboard(None)
+    assert len(trace) > 20 and "rejected" not in c.counters  # timed out, not rejected
 
 
 def test_sensor_check_rejects_misaligned_and_accepts_docked(ctx):
