@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from py_trees.common import Status
+from py_trees.common import Access, Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehaviour
@@ -23,17 +23,33 @@ from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 class TakeOmniPicture(LibraryBehaviour):
     """Take an omnidirectional picture and detect the landmark (pseudo-code line 2).
 
-    Reads /episode. Writes /percept (landmark, range rays, bumper) and /landmark (summary).
+    Reads /episode. Writes /percept (landmark, range rays, bumper), /landmark (summary) and,
+    when the landmark is in sight with a range, /sighting: where it was seen and from where, in
+    the odometry frame (``{t, landmark_xy, from_xy}``; the wander search heads back there).
     Always SUCCESS.
     """
 
     class Params(BehaviourParams):
         pass
 
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self.bb.register_key(key="/sighting", access=Access.WRITE)
+
     def step(self) -> Status:
-        percept = self.ctx.sense(omni=True)
+        ctx = self.ctx
+        percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
         self.bb.set("/landmark", landmark_summary(percept.landmark))
+        lm = percept.landmark
+        if lm.in_sight and math.isfinite(lm.range_m):
+            from hybrid_nav.sim.assets import GEOMETRY
+
+            x, y, yaw = ctx.odometry()
+            cx, cy = x + GEOMETRY.mast_x * math.cos(yaw), y + GEOMETRY.mast_x * math.sin(yaw)
+            a = yaw + math.radians(lm.bearing_deg)
+            self.bb.set("/sighting", {"t": ctx.time, "from_xy": (cx, cy), "landmark_xy": (
+                cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a))})
         return Status.SUCCESS
 
 
@@ -58,8 +74,9 @@ class AtTable(Condition):
 
     Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
     landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
-    the running approach's timeline segment then ends as SUCCESS. A blob much shorter than a
-    plate at its range (``min_size_ratio``) does not count.
+    the running approach's timeline segment then ends as SUCCESS. (A sliver of blended pixels
+    with the landmark's hue is not a landmark at all: the detector's outline test rejects a
+    blob far shorter than a plate at its range, ``DetectorConfig.min_size_ratio``.)
     """
 
     class Params(BehaviourParams):
@@ -67,9 +84,6 @@ class AtTable(Condition):
             1.6, gt=0, description="landmark range that counts as at the table")
         max_bearing_deg: float = Field(
             30.0, gt=0, le=180, description="landmark within this of ahead")
-        plate_height_m: float = Field(0.4, gt=0, description="the landmark plate's height")
-        min_size_ratio: float = Field(
-            0.5, ge=0, description="blob height at least this fraction of a plate's at its range")
 
     def check(self) -> bool:
         p = self.percept()
@@ -79,12 +93,6 @@ class AtTable(Condition):
         if math.isnan(lm.range_m):
             return False
         prm = self.params
-        # a plate this near spans 2 atan(h / 2r) in elevation; a sliver of mixed pixels at the
-        # edge between two other colours (whose blend has the landmark's hue) is far smaller,
-        # and its range (from the elevation cue) is wrong: it is not the table
-        expected = math.degrees(2.0 * math.atan(prm.plate_height_m / (2.0 * lm.range_m)))
-        if lm.height_deg < prm.min_size_ratio * expected:
-            return False
         ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
         if ok:  # the approach that brought the robot here has done its job
             self.ctx.phase_end("approach", "SUCCESS")
@@ -107,6 +115,18 @@ class Wander(LibraryBehaviour):
     up to ``follow_max_s`` before breaking off across the room. The landmark is seen from a wedge
     in front of the table that always reaches some wall, so a patrol along the walls crosses it;
     a random walk may circle elsewhere for minutes.
+
+    With ``explore`` (the default) the wandering remembers where it has been: a
+    :class:`~hybrid_nav.behaviours.search_map.SearchMap` in the odometry frame (wheel odometry
+    and range rays only), kept by this behaviour for the whole episode, picks the next place to
+    look from (a free cell not visited lately, near the ring round something the rays saw, such
+    as the table's front), and the robot drives there down the map's wavefront path, the rays
+    and bumper still avoiding what is in the way. A goal not reached within ``stuck_s`` of
+    progress is given up (marked visited). After a fresh /sighting (the landmark seen, then
+    lost: e.g. the approach drifted out of the hood's view) the goals are first points round
+    a circle of ``return_m`` about where it was seen, from the line it was seen on outwards.
+    When the map has nothing left to visit the patrol above runs for ``replan_s``.
+    Reads /percept and /sighting (explore).
     """
 
     phase = "wander"
@@ -130,8 +150,34 @@ class Wander(LibraryBehaviour):
             20.0, gt=0, description="break off across the room after following this long")
         break_off_s: float = Field(
             6.0, gt=0, description="how long a break-off leg ignores walls on the side")
+        explore: bool = Field(
+            True, description="head for places not visited lately (odometry-frame search map)")
+        replan_s: float = Field(1.0, gt=0, description="sim seconds between path re-plans")
+        lookahead_m: float = Field(0.6, gt=0, description="pure-pursuit lookahead on the path")
+        goal_tolerance_m: float = Field(0.4, gt=0, description="a goal this near is reached")
+        stuck_s: float = Field(
+            5.0, gt=0, description="give up a goal after this long without getting nearer")
+        stuck_patrol_s: float = Field(
+            3.0, ge=0, description="then patrol this long before the next goal")
+        explore_stop_m: float = Field(
+            0.35, gt=0, description="exploring: turn away when the path runs into something "
+            "this near (the map keeps paths clear, so nearer than avoid_distance_m)")
+        ring_bonus_m: float = Field(
+            2.0, ge=0, description="preference (m of path) for goals 1-2.2 m from obstacles")
+        forget_s: float = Field(
+            60.0, gt=0, description="a place visited this long ago is worth visiting again")
+        return_m: float = Field(
+            2.0, gt=0, description="radius of the circle round a lost landmark's sighting")
+        return_step_deg: float = Field(
+            35.0, gt=0, description="step round that circle, either side of the seen line")
+
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self.bb.register_key(key="/sighting", access=Access.READ)
 
     def on_start(self) -> None:
+        if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
+            self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
         self._searcher = None
@@ -158,15 +204,22 @@ class Wander(LibraryBehaviour):
         t = ctx.time
         b = p.ranges.bearings_deg
         d = p.ranges.distances
+        pose = ctx.odometry() if prm.explore else None
+        if pose is not None:
+            self._map.update(pose, self._ray_origins(b), np.radians(b), d, p.ranges.max_range, t)
         left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
         right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
         if p.bumper and t >= self._escape_until:
             self._escape_until = t + prm.escape_s
             self._escape_dir = 1.0 if left >= right else -1.0
+            self._replan_at = t + prm.escape_s  # re-plan once clear (the bump is on the map)
         if t < self._escape_until:
             ctx.drive(-0.3, 0.8 * self._escape_dir)
             return Status.RUNNING
         front = float(np.min(d[np.abs(b) <= 30.0]))
+        if pose is not None and t >= self._patrol_until and self._explore(pose, front, left,
+                                                                          right):
+            return Status.RUNNING
         side_r = float(np.min(d[b <= -50])) if np.any(b <= -50) else p.ranges.max_range
         patrol = prm.follow_walls and t >= self._break_until
         if front < prm.avoid_distance_m:
@@ -206,6 +259,118 @@ class Wander(LibraryBehaviour):
         slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
         ctx.drive(prm.speed * slow, float(np.clip(self._omega + bias, -1, 1)))
         return Status.RUNNING
+
+
+    # ------------------------------------------------------------------ explore mode
+    def _start_map(self) -> None:
+        from hybrid_nav.behaviours.search_map import SearchMap, SearchMapConfig
+
+        prm = self.params
+        self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
+                                              forget_s=prm.forget_s))
+        self._map_ctx = self.ctx
+        self._goal: tuple[float, float] | None = None
+        self._path: list[tuple[float, float]] = []
+        self._replan_at = -1.0
+        self._patrol_until = -1.0
+        self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
+        self._turn_until, self._turn_dir = -1.0, 1.0
+        self._origins: dict[int, np.ndarray] = {}
+        self._returned = -math.inf  # sim time of the last sighting the search went back to
+        self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
+
+    def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
+        """Where each ray starts in the robot frame: on the base's outline (N x 2)."""
+        key = len(bearings_deg)
+        if key not in self._origins:
+            from hybrid_nav.sim.assets import GEOMETRY
+
+            hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
+            r = np.radians(bearings_deg)
+            c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
+            edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
+            self._origins[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
+        return self._origins[key]
+
+    def _return_plan(self, pose: tuple[float, float, float], t: float):
+        """A plan back to the landmark's last sighting: round a circle of ``return_m`` about
+        where it was seen (the brief circling of a table at viewing range), starting on the line
+        it was seen on and stepping ``return_step_deg`` either side in turn; one circle per
+        sighting. None without a fresh sighting or when every point on it is cut off."""
+        sighting = self.bb.get("/sighting") if self.bb.exists("/sighting") else None
+        if sighting is not None and sighting["t"] > self._returned:
+            self._returned = sighting["t"]
+            (lx, ly), (fx, fy) = sighting["landmark_xy"], sighting["from_xy"]
+            seen = math.atan2(fy - ly, fx - lx)
+            step = math.radians(self.params.return_step_deg)
+            r = self.params.return_m
+            angles = [seen] + [seen + k * sgn * step for k in range(1, 4) for sgn in (1, -1)]
+            self._return_goals = [(lx + r * math.cos(a), ly + r * math.sin(a)) for a in angles]
+        while self._return_goals:
+            plan = self._map.plan(pose, t, self._return_goals.pop(0))
+            if plan is not None:
+                return plan
+        return None
+
+    def _explore(self, pose: tuple[float, float, float], front: float, left: float,
+                 right: float) -> bool:
+        """One tick of heading for the search map's goal; False when it has none (patrol)."""
+        ctx, prm = self.ctx, self.params
+        t = ctx.time
+        x, y, yaw = pose
+        if self._goal is not None:
+            gd = math.hypot(self._goal[0] - x, self._goal[1] - y)
+            if gd < self._best[0] - 0.2:
+                self._best = (gd, t)
+            if gd < prm.goal_tolerance_m:
+                self._goal = None
+            elif t - self._best[1] > prm.stuck_s:  # no progress: give it up, patrol a while
+                self._map.mark_visited(*self._goal, t)
+                self._goal = None
+                self._patrol_until = t + prm.stuck_patrol_s
+                return False
+        if self._goal is None:
+            plan = self._return_plan(pose, t)
+            if plan is not None:
+                self._best = (math.inf, t)
+                self._goal, self._path = plan
+                self._replan_at = t + prm.replan_s
+        if self._goal is None or t >= self._replan_at:
+            plan = self._map.plan(pose, t, self._goal)
+            if plan is None and self._goal is not None:  # cut off: choose another
+                self._map.mark_visited(*self._goal, t)
+                plan = self._map.plan(pose, t)
+            if plan is None:
+                self._goal = None
+                self._patrol_until = t + prm.replan_s
+                return False
+            if plan[0] != self._goal:
+                self._best = (math.inf, t)
+            self._goal, self._path = plan
+            self._replan_at = t + prm.replan_s
+        # pure pursuit: the first waypoint at least ``lookahead_m`` away
+        target = self._path[-1]
+        for wx, wy in self._path:
+            if math.hypot(wx - x, wy - y) >= prm.lookahead_m:
+                target = (wx, wy)
+                break
+        err = _wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
+        if t < self._turn_until:  # finish a turn away from something in the way
+            ctx.drive(0.0, 0.8 * self._turn_dir)
+            return True
+        if front < prm.explore_stop_m and abs(err) < math.radians(60):
+            # the path leads into something the map has not got yet: turn to the open side
+            # for a moment (it is on the map by then) and re-plan
+            self._turn_dir = 1.0 if left >= right else -1.0
+            self._turn_until = t + 0.6
+            self._replan_at = t + 0.6
+            ctx.drive(0.0, 0.8 * self._turn_dir)
+            return True
+        slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
+        v = prm.speed * max(0.0, math.cos(err)) ** 2 * slow if front >= prm.explore_stop_m \
+            else 0.0  # something near ahead, the path elsewhere: turn on the spot
+        ctx.drive(v, float(np.clip(1.5 * err, -1.0, 1.0)))
+        return True
 
 
 # ================================================================================ Phase II
@@ -365,6 +530,11 @@ class Dock(ControllerLeaf):
     controller says done or the rays show the base square at ``done_distance_m`` from the face;
     FAILURE with DOCK_FAILED after ``timeout_s`` sim seconds. (Its false positives come from
     the world: a decoy with a look-alike plate, a push, a bumper tripped by something else.)
+    A docking that takes longer than ``lookalike_after_s`` (squaring up to a decoy by a wall,
+    say) also measures the plate's height as Phase IV does (``ctx.landmark_height``) within
+    ``lookalike_range_m`` of the face: ``lookalike_ticks`` readings in a row off the station's
+    design end the docking with DOCK_FAILED and reject the station (``ctx.reject_station``),
+    so that the retry heads for another landmark instead of timing out against a decoy.
     """
 
     phase = "dock"
@@ -380,10 +550,20 @@ class Dock(ControllerLeaf):
             True, description="re-render the omni camera (bearing fallback) on ticks when the "
             "forward camera does not see the landmark, as Dock-v0 does")
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
+        lookalike_after_s: float = Field(
+            15.0, ge=0, description="docking this long, check the plate's height as Phase IV "
+            "does (a normal docking is left to Phase IV)")
+        lookalike_range_m: float = Field(
+            0.3, ge=0, description="... within this gap of the face (0: never)")
+        max_height_error_m: float = Field(
+            0.07, gt=0, description="a plate off its design height by more is a look-alike")
+        lookalike_ticks: int = Field(
+            5, ge=1, description="consecutive look-alike readings that end the docking")
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._ticks = 0
+        self._lookalike = 0
         self._settled = 0
         self._forward = None
         self.ctx.count("dock_attempts")
@@ -408,6 +588,19 @@ class Dock(ControllerLeaf):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
+        if render_forward and gap <= prm.lookalike_range_m \
+                and ctx.time - self._t0 >= prm.lookalike_after_s:
+            # Phase IV's height test, early: a look-alike plate on a lower decoy (perhaps by a
+            # wall, where squaring up takes long) need not be docked to be told apart
+            height = ctx.landmark_height(percept)
+            off = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
+            self._lookalike = self._lookalike + 1 if off else 0
+            if self._lookalike >= prm.lookalike_ticks:
+                ctx.stop()
+                ctx.count("look_alikes")
+                ctx.reject_station(percept)
+                return self.fail("DOCK_FAILED", f"a look-alike station: plate at "
+                                 f"{height[0]:.2f} m, expected {height[1]:.2f} m")
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
