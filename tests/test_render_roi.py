@@ -71,3 +71,21 @@ def test_table_noise_is_the_rounded_gaussian():
            0.5 * (1 + math.erf((x - 0.5) / (2.0 * math.sqrt(2)))) for x in k]
     np.testing.assert_allclose(p, phi, atol=2e-5)
     assert abs(float((k * p).sum())) < 1e-4
+
+
+@pytest.mark.parametrize("task", ["approach", "dock"])
+def test_an_episode_does_not_depend_on_the_one_before(task):
+    """Tracking state is dropped at reset: seed 7 gives the same episode, first or after
+    another (the omni region of interest, and so the noise drawn, would differ otherwise)."""
+    e = make_env(task)
+    actions = np.random.default_rng(1).uniform(-1, 1, (12, 2)).astype(np.float32)
+
+    def episode(seed):
+        obs = [e.reset(seed=seed)[0]]
+        obs += [e.step(a)[0] for a in actions]
+        return np.array(obs)
+
+    first = episode(7)
+    episode(8)
+    np.testing.assert_array_equal(first, episode(7))
+    e.close()

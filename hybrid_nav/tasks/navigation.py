@@ -133,6 +133,7 @@ class _BaseNavEnv(gym.Env):
     def _seed_sensors(self, seed: int | None) -> None:
         """Sensor noise from its own stream of the episode seed (start poses unchanged)."""
         self._restore_physics()
+        self.sensors.forget_track()  # an episode never depends on the one before
         if seed is not None:
             self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
 
@@ -176,6 +177,7 @@ class ApproachEnv(_BaseNavEnv):
             if self._percept.landmark.in_sight and not in_docking_zone(w):
                 break
         w.reset_clock()
+        self.sensors.restamp_track()  # the start's sighting, at the reset clock
         self._steps = 0
         self._progress = self._zone_distance()
         return self._obs(), self._info()

@@ -154,6 +154,11 @@ class NavSensors:
         """Drop every tracked sighting (the robot was moved by hand: a task's reset)."""
         self._track.clear()
 
+    def restamp_track(self) -> None:
+        """Date the tracked sightings now (after the world's clock was reset)."""
+        t = self.world.time
+        self._track = {k: (b, h, yaw, t) for k, (b, h, yaw, _) in self._track.items()}
+
     def _detect_tracked(self, cam: OmniCamera, detector: LandmarkDetector,
                         track: bool) -> tuple[LandmarkObservation, object]:
         """Detect the landmark with ``cam``; with ``track``, first on the faces around its
