@@ -107,6 +107,17 @@ class ActorCriticConfig:
     position. The range estimate (from the landmark's apparent size) jitters by +-15 % (about
     0.8 m at 5 m, ten times a step's 8 cm), so with ``perceived`` the sign of "closer" is
     noise far from the table and the actor learns arbitrary directions there."""
+    guidance_size: str = "progress"
+    """[U]/[D] The size of the guidance reward / punishment (the seed gives none): ``progress``:
+    kappa x (distance gained / guidance_step_m), clipped to +-kappa, so that of two actions that
+    both move closer the one that gains more is rewarded more; ``sign``: +-kappa whatever the
+    progress (then a slow arc, a spin and a straight run at the goal are rewarded alike, and
+    which of them the greedy policy keeps depends on which the soft-max happened to sample
+    first: seed 0 of the default run gave 0.9 x or 1.7 x the scripted steps depending on the
+    sensor-noise stream)."""
+    guidance_step_m: float = 0.08
+    """[D] The progress worth the full kappa with ``progress``: one step at full speed (0.8 m/s x
+    0.1 s)."""
     guidance_deadband_m: float = 0.005
     """[D] Changes of the guidance distance smaller than this give no guidance (turning on the
     spot moves the landmark by about this much at close range)."""
@@ -175,6 +186,10 @@ class PlaceCellActorCritic(Learner):
             from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
                               f"{c.guidance_motion!r}")
+        if c.guidance_size not in ("sign", "progress"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"guidance_size: expected sign or progress, got "
+                              f"{c.guidance_size!r}")
         if c.guidance_target not in ("goal_state", "range"):
             from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_target: expected goal_state or range, got "
@@ -230,8 +245,9 @@ class PlaceCellActorCritic(Learner):
         self.z[action] += c.actor_lr * delta_actor * f
 
     def guidance_signal(self, p: np.ndarray, p_next: np.ndarray) -> float:
-        """The guidance rules: +kappa if the robot moved closer to the goal state, -kappa
-        otherwise (0 inside the dead band)."""
+        """The guidance rules: a reward if the robot moved closer to the goal state, a
+        punishment otherwise (0 inside the dead band); of size kappa (``sign``) or kappa x the
+        progress in steps at full speed, clipped to +-kappa (``progress``)."""
         c = self.config
         if c.guidance_target == "range":
             d, d_next = float(np.hypot(*p)), float(np.hypot(*p_next))
@@ -240,6 +256,8 @@ class PlaceCellActorCritic(Learner):
             d, d_next = float(np.hypot(*(p - goal))), float(np.hypot(*(p_next - goal)))
         if abs(d - d_next) < c.guidance_deadband_m:
             return 0.0
+        if c.guidance_size == "progress":
+            return c.guidance_kappa * float(np.clip((d - d_next) / c.guidance_step_m, -1, 1))
         return c.guidance_kappa if d_next < d else -c.guidance_kappa
 
     # ------------------------------------------------------------------ perception
