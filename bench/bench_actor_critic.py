@@ -115,7 +115,10 @@ def part_scripted(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
 
 
 def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
+    import torch
     from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)  # a shared machine: one thread per process
 
     if args.ppo_steps:
         budget = int(args.ppo_steps)
@@ -123,13 +126,14 @@ def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
         budget = int(load_learner(Path(args.checkpoint))[1].metrics["steps"])
     env = make_env("approach")  # truncates itself at its 600-step limit
     model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=budget)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     res = run_policy(env, lambda o: model.predict(o, deterministic=True)[0], lambda s: None,
                      seeds[:args.ppo_episodes])
     env.close()
     return {"ppo": res, "env_steps": budget, "train_wall_s": round(wall, 1),
+            "train_cpu_s": round(cpu, 1),
             "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
 
 
