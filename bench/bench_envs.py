@@ -41,6 +41,7 @@ def throughput(task: str, steps: int, seed: int,
         sensors.omni = OmniCamera(env.world.robot, sensors.omni.model, face_width)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
+    env.action_space.seed(seed)  # the same random actions every run
     for _ in range(5):  # warm-up
         env.step(env.action_space.sample())
     w0, c0 = time.perf_counter(), time.process_time()
