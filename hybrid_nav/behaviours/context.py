@@ -111,6 +111,10 @@ class EpisodeContext:
     def stop(self) -> None:
         self.drive(0.0, 0.0)
 
+    def point_head(self, pan_rate: float, tilt_rate: float) -> None:
+        """Turn the pan/tilt camera's head (normalised rates, for one tick)."""
+        raise NotImplementedError
+
     def controller(self, phase: str) -> Any:
         raise NotImplementedError
 
@@ -273,10 +277,34 @@ class SimEpisode(EpisodeContext):
         return self._controllers[phase]
 
     def approach_obs(self, percept: Any) -> np.ndarray:
-        """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds)."""
-        from hybrid_nav.tasks.spec import APPROACH
+        """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds), or,
+        for an approach controller that sees through the pan/tilt camera (the modular
+        actor-critic), ApproachPanTilt-v0's: the pan/tilt camera renders then."""
+        from hybrid_nav.tasks.spec import APPROACH, PAN_TILT_APPROACH
 
+        ctrl = self._controllers.get("approach")
+        if ctrl is None and self.controller_names.get("approach") is not None:
+            ctrl = self.controller("approach")
+        if getattr(ctrl, "spec", APPROACH) is PAN_TILT_APPROACH:
+            return PAN_TILT_APPROACH.encode(self._pan_tilt().sense(), percept.ranges,
+                                            percept.bumper)
         return APPROACH.encode(percept)
+
+    def _pan_tilt(self) -> Any:
+        """The pan/tilt camera's sensing (a robot without one gets the default, as
+        ApproachPanTilt-v0 does)."""
+        if getattr(self, "_pan_tilt_sensors", None) is None:
+            from hybrid_nav.tasks.pan_tilt import PanTiltSensors
+
+            if self.world.robot.pan_tilt is None:
+                self.world.robot.mount_pan_tilt("peoplebot")
+            self._pan_tilt_sensors = PanTiltSensors(self.world)
+        return self._pan_tilt_sensors
+
+    def point_head(self, pan_rate: float, tilt_rate: float) -> None:
+        head = self.world.robot.pan_tilt
+        if head is not None:
+            head.command(pan_rate, tilt_rate, hold_s=self.tick_period)
 
     def dock_obs(self, percept: Any) -> np.ndarray:
         """The Dock-v0 observation of ``percept`` (the task's own encoding and bounds)."""
@@ -394,42 +422,18 @@ class SimEpisode(EpisodeContext):
 
 
 # ------------------------------------------------------------------ Grasp-v0 adapter
-def _arm_api(name: str) -> Any:
-    import hybrid_nav.tasks.arm as arm
-
-    return getattr(arm, name, None)
-
-
 def grasp_observation(world: Any) -> np.ndarray:
-    """The Grasp-v0 observation (19 floats, ``hybrid_nav.tasks.arm.GRASP_OBS_LAYOUT``) of the
-    world as it is: positions in the arm base frame. Uses ``tasks.arm.grasp_observation`` when
-    that module provides one."""
-    fn = _arm_api("grasp_observation")
-    if fn is not None:
-        return fn(world)
-    robot = world.robot
-    t, q = robot.arm_base_pose()
-    x, y, z, w = (float(v) for v in q)
-    rot = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    ee = rot.T @ (robot.link_pose(robot.grasp_link)[0] - t)
-    can = rot.T @ (world.can_position() - t)
-    return np.concatenate([robot.arm_q(), [robot.gripper_opening()], ee, can, can - ee,
-                           [world.can_lift_height()],
-                           [robot.finger_contacts(world.bodies.can)]]).astype(np.float32)
+    """What the tree hands a grasp controller each control period: the robot's own sensors
+    only (:func:`hybrid_nav.tasks.arm.grasp_observation`: joints, gripper width, finger
+    forces). Imported lazily, so building a tree does not import the tasks layer."""
+    from hybrid_nav.tasks.arm import grasp_observation as observe
+
+    return observe(world)
 
 
 def apply_grasp_action(world: Any, action: np.ndarray) -> None:
     """Apply a Grasp-v0 action (7 joint deltas x ``JOINT_STEP`` rad from the measured q, and the
-    gripper: > 0 open, <= 0 close) without stepping physics. Uses
-    ``tasks.arm.apply_grasp_action`` when that module provides one."""
-    fn = _arm_api("apply_grasp_action")
-    if fn is not None:
-        fn(world, action)
-        return
+    gripper: > 0 open, <= 0 close) without stepping physics."""
     from hybrid_nav.sim.robot import FINGER_CLOSED, FINGER_OPEN
     from hybrid_nav.tasks.arm import JOINT_STEP
 

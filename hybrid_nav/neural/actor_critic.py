@@ -113,7 +113,7 @@ class ActorCriticConfig:
     both move closer the one that gains more is rewarded more; ``sign``: +-kappa whatever the
     progress (then a slow arc, a spin and a straight run at the goal are rewarded alike, and
     which of them the greedy policy keeps depends on which the soft-max happened to sample
-    first: seed 0 of the default run gave 0.9 x or 1.7 x the scripted steps depending on the
+    first: seed 0 of the default run gave 0.97 x or 1.73 x the scripted steps depending on the
     sensor-noise stream)."""
     guidance_step_m: float = 0.08
     """[D] The progress worth the full kappa with ``progress``: one step at full speed (0.8 m/s x
@@ -168,7 +168,72 @@ def _moved(p: np.ndarray, before: tuple[float, float, float],
                      -math.sin(ayaw) * dx + math.cos(ayaw) * dy])
 
 
-class PlaceCellActorCritic(Learner):
+class FosterEquations:
+    """The place-cell actor-critic's equations (Foster et al.; slides "Actor critic equations
+    I/II"), shared by :class:`PlaceCellActorCritic` and the modules of the modular actor-critic
+    (``hybrid_nav.neural.mac``). A user holds ``centres`` (s_i, N x d), ``w`` (critic, N),
+    ``z`` (action cells, A x N) and a ``config`` with ``extent_m``, ``sigma_m``, ``beta``,
+    ``gamma``, ``critic_lr``, ``actor_lr`` and, for the guidance rules, ``guidance_target``,
+    ``goal_range_m``, ``guidance_kappa``, ``guidance_deadband_m``."""
+
+    centres: np.ndarray
+    w: np.ndarray
+    z: np.ndarray
+    config: Any
+
+    def place_cells(self, p: np.ndarray) -> np.ndarray:
+        """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I); p beyond the grid is
+        clipped to its edge (the farthest cells keep firing)."""
+        lim = self.config.extent_m
+        d2 = np.sum((self.centres - np.clip(p, -lim, lim)) ** 2, axis=1)
+        return np.exp(-d2 / (2.0 * self.config.sigma_m ** 2))
+
+    def critic(self, f: np.ndarray) -> float:
+        """C(p) = sum_i w_i f_i(p) (equations I)."""
+        return float(self.w @ f)
+
+    def action_cells(self, f: np.ndarray) -> np.ndarray:
+        """a_j(p) = sum_i z_ji f_i(p) (equations II)."""
+        return self.z @ f
+
+    def action_probabilities(self, f: np.ndarray) -> np.ndarray:
+        """P_j = exp(2 a_j) / sum_k exp(2 a_k) (equations II; 2 = ``beta``)."""
+        x = self.config.beta * self.action_cells(f)
+        x = np.exp(x - x.max())
+        return x / x.sum()
+
+    def td_error(self, reward: float, f: np.ndarray, f_next: np.ndarray | None) -> float:
+        """delta_t = R_t + gamma C(p_t+1) - C(p_t); C(p_t+1) = 0 at the goal (``f_next`` None)
+        (equations I)."""
+        c_next = 0.0 if f_next is None else self.critic(f_next)
+        return reward + self.config.gamma * c_next - self.critic(f)
+
+    def update(self, f: np.ndarray, action: int, delta: float, delta_actor: float) -> None:
+        """Critic dw_i = alpha_c delta f_i(p_t) (equations I); actor dz_ji = alpha_a
+        delta_actor f_i(p_t) g_j(t), g_j = 1 for the action taken, else 0 (equations II)."""
+        c = self.config
+        self.w += c.critic_lr * delta * f
+        self.z[action] += c.actor_lr * delta_actor * f
+
+    def guidance_signal(self, p: np.ndarray, p_next: np.ndarray) -> float:
+        """The guidance rules: a reward if the robot moved closer to the goal state, a
+        punishment otherwise (0 inside the dead band); of size kappa (``guidance_size`` ``sign``,
+        the default of configs without the field) or kappa x the progress in steps at full
+        speed, clipped to +-kappa (``progress``)."""
+        c = self.config
+        if c.guidance_target == "range":
+            d, d_next = float(np.hypot(*p)), float(np.hypot(*p_next))
+        else:
+            goal = np.array([c.goal_range_m, 0.0])
+            d, d_next = float(np.hypot(*(p - goal))), float(np.hypot(*(p_next - goal)))
+        if abs(d - d_next) < c.guidance_deadband_m:
+            return 0.0
+        if getattr(c, "guidance_size", "sign") == "progress":
+            return c.guidance_kappa * float(np.clip((d - d_next) / c.guidance_step_m, -1, 1))
+        return c.guidance_kappa if d_next < d else -c.guidance_kappa
+
+
+class PlaceCellActorCritic(FosterEquations, Learner):
     """Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."""
 
     name: ClassVar[str] = "actor_critic"
@@ -208,57 +273,6 @@ class PlaceCellActorCritic(Learner):
         self.samples = 0
         """Learning steps taken (the slides' "samples")."""
         self.reset()
-
-    # ------------------------------------------------------------------ equations I and II
-    def place_cells(self, p: np.ndarray) -> np.ndarray:
-        """f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2)) (equations I); p beyond the grid is
-        clipped to its edge (the farthest cells keep firing)."""
-        lim = self.config.extent_m
-        d2 = np.sum((self.centres - np.clip(p, -lim, lim)) ** 2, axis=1)
-        return np.exp(-d2 / (2.0 * self.config.sigma_m ** 2))
-
-    def critic(self, f: np.ndarray) -> float:
-        """C(p) = sum_i w_i f_i(p) (equations I)."""
-        return float(self.w @ f)
-
-    def action_cells(self, f: np.ndarray) -> np.ndarray:
-        """a_j(p) = sum_i z_ji f_i(p) (equations II)."""
-        return self.z @ f
-
-    def action_probabilities(self, f: np.ndarray) -> np.ndarray:
-        """P_j = exp(2 a_j) / sum_k exp(2 a_k) (equations II; 2 = ``beta``)."""
-        x = self.config.beta * self.action_cells(f)
-        x = np.exp(x - x.max())
-        return x / x.sum()
-
-    def td_error(self, reward: float, f: np.ndarray, f_next: np.ndarray | None) -> float:
-        """delta_t = R_t + gamma C(p_t+1) - C(p_t); C(p_t+1) = 0 at the goal (``f_next`` None)
-        (equations I)."""
-        c_next = 0.0 if f_next is None else self.critic(f_next)
-        return reward + self.config.gamma * c_next - self.critic(f)
-
-    def update(self, f: np.ndarray, action: int, delta: float, delta_actor: float) -> None:
-        """Critic dw_i = alpha_c delta f_i(p_t) (equations I); actor dz_ji = alpha_a
-        delta_actor f_i(p_t) g_j(t), g_j = 1 for the action taken, else 0 (equations II)."""
-        c = self.config
-        self.w += c.critic_lr * delta * f
-        self.z[action] += c.actor_lr * delta_actor * f
-
-    def guidance_signal(self, p: np.ndarray, p_next: np.ndarray) -> float:
-        """The guidance rules: a reward if the robot moved closer to the goal state, a
-        punishment otherwise (0 inside the dead band); of size kappa (``sign``) or kappa x the
-        progress in steps at full speed, clipped to +-kappa (``progress``)."""
-        c = self.config
-        if c.guidance_target == "range":
-            d, d_next = float(np.hypot(*p)), float(np.hypot(*p_next))
-        else:
-            goal = np.array([c.goal_range_m, 0.0])
-            d, d_next = float(np.hypot(*(p - goal))), float(np.hypot(*(p_next - goal)))
-        if abs(d - d_next) < c.guidance_deadband_m:
-            return 0.0
-        if c.guidance_size == "progress":
-            return c.guidance_kappa * float(np.clip((d - d_next) / c.guidance_step_m, -1, 1))
-        return c.guidance_kappa if d_next < d else -c.guidance_kappa
 
     # ------------------------------------------------------------------ perception
     def reset(self) -> None:

@@ -7,22 +7,39 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
     Action: Box(-1, 1, (3,)), an absolute gripper target mapped affinely (eq. 47's form) onto
     :data:`REACH_ACTION_BOX`; the fixed downward orientation and the target go to the project's
     damped-least-squares IK (:class:`~hybrid_nav.planning.kinematics.ArmKinematics`, the
-    TRAC-IK stand-in), seeded with the measured joints; the joint targets are held for 4 physics
-    steps of 1/120 s (33 ms, "about 30 ms").
+    TRAC-IK stand-in), seeded with the fixed rest pose, so one target is one joint
+    configuration whatever the path; the joint targets go to the position servo with a joint
+    speed cap (:data:`REACH_MAX_JOINT_VELOCITY`, the role of the thesis's Joint Trajectory
+    Controller's limits) and are held for :data:`HOLD_STEPS_REACH` = 24 physics steps of
+    1/120 s (200 ms), then on while the arm still moves, up to 1 s: the state is recorded with
+    the arm at rest at the waypoint (the thesis holds them 30 ms, see below).
+    Why not 30 ms: the arm does not get there in 30 ms. Held 33 ms, a random target was missed
+    by a median 18 cm after the step, and a held target took 5-25 steps; the absolute action
+    then acts like a saturated velocity command (a target beyond the goal in the same
+    direction moves the speed-capped arm just as fast), and both our SAC and SB3's learnt that
+    bang-bang command and ended 2-25 cm away (measured: the greedy target 10-26 cm past the
+    goal). Held 200 ms, a move of up to 3 cm ends within 0.5 mm (p90) of its target; held until
+    the arm rests, a jump across the box does too, so the action is the target, as in the
+    thesis's set-up, and the pose is a Markov state.
     Observation (dict): ``observation`` (7) = ee position (3), ee quaternion (4, x y z w);
     ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
     :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame. The thesis's state
     (10) also holds "goal minus gripper": it is left out because HER relabels only the goal, so
     a goal-relative entry inside ``observation`` would describe the old goal in 4 of 5 stored
     transitions (the policy sees ee and goal, and the difference is one linear layer away).
+    No velocity: held 200 ms the arm ends a step (nearly) at rest, so the pose is the state;
+    with a finite-difference ee velocity in the observation (tried, seed 0) the greedy policy
+    fed back on its own last move and settled into a period-2 oscillation 6-10 cm off the
+    goal.
     Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
     Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
 
 ``hybrid_nav/Push-v0`` (task ``push``), spec G.6:
     A 4 cm cube (:class:`~hybrid_nav.sim.pushing.MarkedCube`) on the table with an ArUco marker on
     every face; the gripper closed is the "one finger". Action: Box(-1, 1, (3,)) mapped onto
-    :data:`PUSH_ACTION_BOX` (above the table top), IK as for Reach, held 5 physics steps
-    (42 ms; the thesis's 40 ms, 25 Hz).
+    :data:`PUSH_ACTION_BOX` (above the table top), IK as for Reach (seeded with the start
+    pose), held :data:`HOLD_STEPS_PUSH` = 24 physics steps (200 ms; the thesis's 40 ms is too
+    short for the speed-capped arm to get to its target, as in Reach).
     Observation (dict): ``observation`` (26) = ee position (3), ee quaternion (4), cube position
     (3), cube quaternion (4), cube minus ee (3), cube linear velocity (3), cube angular velocity
     (3), ee linear velocity (3); velocities are finite differences of consecutive poses over a
@@ -58,6 +75,11 @@ from hybrid_nav.tasks.arm import ARM_READY, REACH_CAN_OFFSET, DockedArm, ReachTa
 
 TABLE_TOP_Z = 0.14
 """Table top in the arm base frame (m)."""
+REACH_MAX_JOINT_VELOCITY = 1.0
+"""rad/s cap of the joint motors in Reach ([D]). Uncapped, the 12 N m wrist joints overshoot
+a jump of the target and ring for about a second: measured, holding the goal itself after 20
+random steps ended within 5 mm in only 40 % of 20 trials (after 50 steps); with 1 rad/s, in
+100 %, settled after a median of 8 steps."""
 REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
 """The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
 a little larger than the goal box so every goal lies strictly inside)."""
@@ -79,9 +101,14 @@ PUSH_MAX_JOINT_VELOCITY = 1.0
 """rad/s cap of the joint motors in Push ([D]): the unbounded position servo swings the finger
 fast enough to throw the 4 cm cube off the table (the thesis's 3-finger gripper "threw the block
 away"); the cap keeps the finger's speed near that of a pushing industrial arm."""
-HOLD_STEPS_REACH = 4
-HOLD_STEPS_PUSH = 5
+HOLD_STEPS_REACH = 24
+HOLD_STEPS_PUSH = 24
 EPISODE_STEPS = 50
+SETTLE_TOL = 1e-3
+"""rad: a joint moving less than this over a hold counts as at rest."""
+SETTLE_MAX_STEPS = 120
+"""At most 1 s of physics per step: a jump across the whole box takes about that long at the
+joint speed cap."""
 
 
 @lru_cache(maxsize=4)
@@ -101,12 +128,17 @@ class _EETargetArm:
     """The docked arm driven by absolute gripper targets through IK (shared by both tasks)."""
 
     def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
-                 hold_steps: int, max_joint_velocity: float | None = None) -> None:
+                 hold_steps: int, max_joint_velocity: float | None = None,
+                 ik_seed: np.ndarray = ARM_READY) -> None:
         self.sim = DockedArm(spec)
         self.robot = self.sim.robot
         self.kin = _kinematics(self.robot.urdf_path)
         self.box, self.hold_steps = box, int(hold_steps)
         self.max_joint_velocity = max_joint_velocity
+        self.ik_seed = np.asarray(ik_seed, dtype=float).copy()
+        """IK starts from this fixed pose, not from the measured joints: the 7-DoF arm has a
+        null space, and seeded from where it happens to be, the same target gave a different
+        elbow every step (the joint targets drifted while the action stood still)."""
         self.orientation = self.kin.fk(ARM_READY)[:3, :3].copy()
         """The fixed gripper orientation (pointing down), as the thesis fixes it."""
         self.ik_calls = 0
@@ -121,20 +153,28 @@ class _EETargetArm:
 
     def move_to(self, target: np.ndarray, rng: np.random.Generator) -> bool:
         """IK for ``target`` (fixed orientation), then hold the joint targets for
-        ``hold_steps`` physics steps. Returns whether IK met its tolerance."""
+        ``hold_steps`` physics steps, and on in chunks of ``hold_steps`` while the arm still
+        moves (a joint moved more than :data:`SETTLE_TOL` rad over the chunk), up to
+        :data:`SETTLE_MAX_STEPS`: the state is recorded once the arm has come to rest at its
+        waypoint. Returns whether IK met its tolerance."""
         T = np.eye(4)
         T[:3, :3] = self.orientation
         T[:3, 3] = target
-        q = self.robot.arm_q()
-        res = self.kin.ik(T, q_seed=q, rng=rng, pos_tol=2e-4, rot_tol=2e-2, max_restarts=4,
-                          time_budget=1.0, n_cache_seeds=4)  # bounded by iterations, not by
-        # the wall clock: a loaded machine must not change the episode
+        res = self.kin.ik(T, q_seed=self.ik_seed, rng=rng, pos_tol=2e-4, rot_tol=2e-2,
+                          max_restarts=4, time_budget=1.0, n_cache_seeds=4)
+        # (bounded by iterations, not by the wall clock: a loaded machine must not change the
+        # episode)
         self.ik_calls += 1
         self.ik_ok += int(res.success)
         self.ik_seconds += res.seconds
         self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
                                    max_velocity=self.max_joint_velocity)
-        self.sim.world.step(self.hold_steps)
+        q = self.robot.arm_q()
+        for _ in range(max(1, SETTLE_MAX_STEPS // self.hold_steps)):
+            self.sim.world.step(self.hold_steps)
+            q, q_prev = self.robot.arm_q(), q
+            if np.max(np.abs(q - q_prev)) < SETTLE_TOL:
+                break
         return bool(res.success)
 
 
@@ -173,7 +213,8 @@ class ReachEEEnv(_GoalArmEnv):
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = 0.005) -> None:
-        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH)
+        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH,
+                                max_joint_velocity=REACH_MAX_JOINT_VELOCITY)
         self._init_goal_spaces(7, tolerance, max_steps)
 
     @property
@@ -292,6 +333,7 @@ class PushEnv(_GoalArmEnv):
             T[:3, :3] = self.arm.orientation
             T[:3, 3] = PUSH_START_EE
             self._start_q = self.arm.kin.ik(T, q_seed=ARM_READY, pos_tol=1e-4).q
+            self.arm.ik_seed = self._start_q.copy()  # the finger's IK starts from its start
         sim.reset(self._start_q, REACH_CAN_OFFSET)
         self.arm.robot.set_gripper(FINGER_CLOSED)
         cube_xy = PUSH_CENTRE + rng.uniform(-PUSH_CUBE_RANGE, PUSH_CUBE_RANGE)
