@@ -34,6 +34,7 @@ LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
     "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
     "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
+    "homing": "hybrid_nav.neural.homing:HomingLearner",
     "sac_her": "hybrid_nav.neural.sac_her:SacHer",
     "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
 }

@@ -5,12 +5,10 @@
 ``hybrid_nav/Dock-v0``      :class:`hybrid_nav.tasks.navigation.DockEnv`
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
-<<<<<<< HEAD
 ``hybrid_nav/ReachEE-v0``   :class:`hybrid_nav.tasks.ee_target.ReachEEEnv` (seed 003 reach)
 ``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
-=======
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
->>>>>>> main
+``hybrid_nav/Homing-v0``    :class:`hybrid_nav.tasks.homing.HomingEnv` (seed 002 homing)
 ======================  ==========================================
 """
 
@@ -26,11 +24,13 @@ ENVS = {
     "hybrid_nav/ReachEE-v0": ("hybrid_nav.tasks.ee_target:ReachEEEnv", 50),
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
+    "hybrid_nav/Homing-v0": ("hybrid_nav.tasks.homing:HomingEnv", 500),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
             "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0",
-            "push": "hybrid_nav/Push-v0", "pointmass": "hybrid_nav/PointMass-v0"}
+            "push": "hybrid_nav/Push-v0", "pointmass": "hybrid_nav/PointMass-v0",
+            "homing": "hybrid_nav/Homing-v0"}
 
 
 def register_envs() -> None:
@@ -43,7 +43,7 @@ def register_envs() -> None:
 
 
 WORLD_KWARG = {"approach": "scenario", "dock": "scenario", "reach": "world_spec",
-               "grasp": "world_spec", "push": "world_spec"}
+               "grasp": "world_spec", "push": "world_spec", "homing": "scenario"}
 """The constructor keyword each task takes its world under (tasks without a world: absent)."""
 
 

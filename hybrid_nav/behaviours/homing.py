@@ -1,0 +1,140 @@
+"""Library behaviours for visual homing (seed 002): remember a place, come back to it later.
+
+``remember_home`` takes the home snapshot (the forward camera's picture, 160 x 120) where it
+runs; ``home`` drives back to it with the homing learner (:mod:`hybrid_nav.neural.homing`, its
+shipped checkpoint ``homing_homing.npz`` or ``checkpoint``): every motion it renders the forward
+camera, compares the picture's colour histogram with the snapshot's, and takes the learner's
+greedy forward / left / right motion until the learner's goal test (NRB >= psi_upper) says it
+is home. Nothing but the robot's own forward camera and range rays is read.
+
+Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
+``{"hist": np.ndarray (384,), "time_s": float}``.
+
+The shipped checkpoint's PCA layer was fitted in the lecture world around
+``HomingConfig.home`` (the ``homing`` scenario's start pose): it is a place-specific memory, as
+in the seed, and generalises to other homes only as far as the differential features do.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from py_trees.common import Access, Status
+from pydantic import Field
+
+from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+
+HOME_KEY = "/home_snapshot"
+
+
+def _forward_camera(ctx: Any) -> Any:
+    """The robot's forward camera at the seed's 160 x 120 (one per episode context)."""
+    cam = getattr(ctx, "_homing_camera", None)
+    if cam is None:
+        from hybrid_nav.sim.camera import ForwardCamera
+        from hybrid_nav.tasks.homing import CAMERA_PX
+
+        cam = ForwardCamera(ctx.world.robot, *CAMERA_PX)
+        ctx._homing_camera = cam
+    return cam
+
+
+def _histogram(ctx: Any) -> np.ndarray:
+    from hybrid_nav.perception.histogram import colour_histogram
+    from hybrid_nav.tasks.homing import BIN_SIZE
+
+    return colour_histogram(_forward_camera(ctx).render().rgb, BIN_SIZE)
+
+
+class _HomeBehaviour(LibraryBehaviour):
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self.bb.register_key(key=HOME_KEY, access=Access.WRITE)
+
+
+@behaviour("remember_home")
+class RememberHome(_HomeBehaviour):
+    """Take the home snapshot here: the forward camera's picture (its colour histogram).
+
+    Reads /episode. Writes /home_snapshot ``{hist, time_s}``. Always SUCCESS.
+    """
+
+    class Params(BehaviourParams):
+        pass
+
+    def step(self) -> Status:
+        self.bb.set(HOME_KEY, {"hist": _histogram(self.ctx), "time_s": float(self.ctx.time)})
+        return Status.SUCCESS
+
+
+@behaviour("home")
+class Home(_HomeBehaviour):
+    """Drive back to the remembered home with the homing learner (seed 002).
+
+    Reads /episode and /home_snapshot (FAILURE ``NO_HOME`` without one). Writes /phase
+    (``home``). Each motion (forward ``forward_m``, or a ``turn_deg`` turn, in ``step_s`` sim
+    seconds, as the task trains them) comes from the learner's greedy policy on the forward
+    camera's histogram against the snapshot's; a forward step with an obstacle within
+    ``reflex_m`` ahead (range rays) backs off instead. SUCCESS when the learner's goal test
+    fires (the robot believes it is home); FAILURE ``HOME_NOT_REACHED`` after ``max_steps``.
+    """
+
+    phase = "home"
+
+    class Params(BehaviourParams):
+        checkpoint: str | None = Field(None, description="homing checkpoint (default: shipped)")
+        max_steps: int = Field(500, ge=1, description="motions before giving up (seed: 500)")
+        forward_m: float = Field(0.15, gt=0, description="forward step (as trained)")
+        turn_deg: float = Field(15.0, gt=0, description="turn step (as trained)")
+        step_s: float = Field(0.5, gt=0, description="sim seconds per motion (as trained)")
+        reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
+
+    def on_start(self) -> None:
+        from hybrid_nav.neural.homing import load_homing_learner
+
+        self._learner = load_homing_learner(self.params.checkpoint)
+        self._until = -1.0
+        self._steps = 0
+
+    def step(self) -> Status:
+        try:
+            home = self.bb.get(HOME_KEY)
+        except KeyError:
+            home = None
+        if home is None:
+            return self.fail("NO_HOME", "no home snapshot: run remember_home first")
+        ctx, prm = self.ctx, self.params
+        if ctx.time < self._until - 1e-9:
+            return Status.RUNNING  # the current motion is still being driven
+        if self._steps >= prm.max_steps:
+            ctx.stop()
+            return self.fail("HOME_NOT_REACHED", f"not home after {prm.max_steps} motions")
+        obs = np.concatenate([_histogram(ctx), home["hist"]])
+        action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
+        self._steps += 1
+        if action == 3:  # the learner's goal test: home
+            ctx.stop()
+            return Status.SUCCESS
+        v = w = 0.0
+        seconds = prm.step_s
+        if action == 0:
+            rays = ctx.sense(omni=False).ranges
+            ahead = np.abs(rays.bearings_deg) <= 30.0
+            if float(np.min(rays.distances[ahead])) < prm.reflex_m:
+                v, seconds = -0.3, 0.1 / 0.3  # the reflex backs off 10 cm
+            else:
+                v = prm.forward_m / prm.step_s
+        else:
+            w = (1.0 if action == 1 else -1.0) * math.radians(prm.turn_deg) / prm.step_s
+        from hybrid_nav.sim.robot import Robot
+
+        ctx.drive(v / Robot.MAX_SPEED, w / Robot.MAX_TURN)
+        self._until = ctx.time + seconds
+        return Status.RUNNING
+
+    def on_stop(self, new_status: Status) -> None:
+        if self.ctx is not None:
+            self.ctx.stop()

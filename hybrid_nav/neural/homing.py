@@ -1,0 +1,367 @@
+"""Deep feature-action homing (seed 002, "Towards a deep feature-action architecture for robot
+homing"; learning-spec F), on ``hybrid_nav/Homing-v0``.
+
+Top to bottom, what one step does (NumPy only)::
+
+    phi_f   = exp(-(h_f(s_t) - h_f(v))^2 / (2 sigma^2))      differential RBF histogram
+                                                            features vs the home snapshot v (1)
+    F_k     = Omega_k . (phi - mu)                           PCA features (2), Omega fitted once
+                                                            on the exploratory first episode
+    Fbar_k  = exp(-(z_k - z_k(v))^2 / (2 kappa^2))           normalised similarity per component
+    NRB     = sum_k Fbar_k / n                               the goal similarity (3)
+    stop    if NRB >= psi_upper (0.88)                       the goal test (4), Table 1
+    Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
+    V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
+    a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
+    delta   = r + r_approach + gamma V(s') - V(s)            TD error (14), gamma = 1
+    e(i)    = gamma lambda e(i) + dV/dw(i)                   eligibility trace of w (17)
+    e(a,k)  = gamma lambda e(a,k) + dV/dtheta(a,k)           eligibility trace of theta (18)
+    w      += alpha delta e(i);   theta += alpha delta e     (15)-(16), lambda = 0.8
+
+with dV/dw(i) = V(1-V) Q_i and dV/dtheta(i,k) = V(1-V) w(i) Q_i(1-Q_i) x_k (chain rule through the
+two sigmoids). ``x`` is the whitened PCA feature vector z (F_k divided by its standard deviation
+on the exploratory episode) plus a constant bias input [D].
+
+Choices the seed leaves open ([U] in learning-spec F, [D] our answer) are fields of
+:class:`HomingLearnerConfig`, each with its reason. The ones that shape the algorithm:
+
+- The theta trace grows only in the row of the action carried out: the seed computes "the error
+  signal for the actor layer (which is responsible for taking the actions; its decision is the
+  one that is being carried out)" (§III "B"). With every row traced, all three action units
+  would move together and no action could be preferred over another in a state.
+- Greedy over ``w(i) Q_i``, the action unit's contribution to the value unit: once w(i) < 0 (a
+  value below 1/2 needs one), a TD error that makes action i look better *lowers* Q_i, so the
+  unit's contribution, not Q_i alone, is what the updates rank. ``greedy_on="q"`` is the
+  literal reading.
+- The approach reward ("a reward for going towards (approaching) the goal") comes from the
+  agent's own similarity, as the seed's robot had no position: ``approach_reward`` inside the
+  psi band [psi_lower, psi_upper) and ``progress_reward`` x the rise of NRB (potential-based
+  shaping: it does not change which policy is best). The step, turn, reflex and goal rewards
+  are the task's.
+
+The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
+motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
+the PCA fitted at its end. The seed counts that episode among its 30; here it comes before
+them (the trainer's pretrain stage), and the benchmark says so.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.errors import CheckpointError
+from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
+
+STOP = 3  # the task's "I am home" action (hybrid_nav.tasks.homing.STOP)
+
+
+@dataclass
+class HomingLearnerConfig:
+    """Defaults reproduce ``checkpoints/homing_homing.npz`` ([S] seed, [U] open, [D] ours)."""
+
+    episodes: int = 30
+    """Training episodes, Table 1 ``Max_e`` [S]."""
+    eval_every: int = 30
+    """Episodes between the trainer's held-out greedy evaluations."""
+    eval_episodes: int = 10
+    """Testing episodes, seed §V (30 training + 10 testing) [S]."""
+    bin_size: int = 2
+    """Histogram bin size ``b`` [S] (the task's observation uses the same)."""
+    rbf_sigma: float = 0.02
+    """sigma-hat of eq. (1) [U]; [D] in histogram-fraction units: a bin holding 2 % more or
+    less of the picture than the snapshot's drops phi to exp(-1/2)."""
+    explore_steps: int = 500
+    """Length of the exploratory PCA episode [D] (the seed's first episode was "long")."""
+    pca_variance: float = 0.99
+    """Keep the leading components explaining this share of phi's variance [U]; [D] 95 %."""
+    pca_max: int = 40
+    """At most this many components [D] (n << dim phi)."""
+    nrb_kappa: float = 0.5
+    """Width of the per-component similarity Fbar_k, in standard deviations [U] (the seed's
+    normalisation of F is unnamed) [D]. With psi_upper 0.88 it sets how close to the snapshot
+    a view must be for the goal test to fire."""
+    psi_upper: float = 0.88
+    """Stop threshold, Table 1 [S]. (The text's 0.894 and eq. (4)'s 0.8939 / 0.8993 differ;
+    Table 1's values are the ones used: learning-spec F.4.)"""
+    psi_lower: float = 0.87
+    """Approach threshold, Table 1 [S] (text 0.879, eq. (4) 0.8875 / 0.8939)."""
+    approach_reward: float = 0.01
+    """Reward per step with psi_lower <= NRB < psi_upper [D] ("approaching" the goal)."""
+    progress_reward: float = 0.5
+    """Reward x (NRB(s') - NRB(s)) [D]: potential-based approach shaping from the robot's own
+    similarity (seed: "a reward for going towards (approaching) the goal")."""
+    alpha0: float = 0.1
+    """Initial learning rate alpha_0, Table 1 [S]."""
+    alpha_final: float = 0.02
+    """alpha falls linearly from alpha0 at ``decay_start`` to this at ``episodes`` [U]; [D]."""
+    epsilon0: float = 0.3
+    """Initial exploration rate, Table 1 [S] (the row's "0.3 x EP" is the next row's; 0.3)."""
+    epsilon_final: float = 0.0
+    """epsilon falls linearly to this at ``episodes`` [U]; [D]."""
+    decay_start: int = 9
+    """ep_0 = 0.3 x EP = 9: the episode from which alpha and epsilon decrease, Table 1 [S]."""
+    gamma: float = 1.0
+    """Discount, Table 1 [S]."""
+    lam: float = 0.8
+    """Eligibility-trace decay lambda, Table 1 [S]."""
+    weight_decay: float = 0.9999
+    """Both parameter sets are multiplied by this every update [U] ("two regularizers ...
+    discount the old values"); [D] learning-spec F.7."""
+    init_scale: float = 0.01
+    """Initial actor weights theta uniform in +-init_scale ("random small values close to
+    zero") [S]."""
+    w_init: tuple[float, float] = (0.5, 1.0)
+    """Initial value-unit weights w, uniform in this range [D]: with w near 0 the gradient into
+    the actor layer (proportional to w) vanishes, and the value unit should start as a positive
+    mixture of the action units."""
+    reward_scale: float = 0.4
+    """The learner's reward is reward_scale x (the task's reward + the approach terms) [D] ...
+    """
+    terminal_value: float = 0.6
+    """... and an episode's end is worth this [D]. Returns then stay inside the sigmoid value
+    unit's range (spec F.6 [!]): a time-out or a wrong stop near 0.5, a quick homing near 1,
+    so V(1 - V) (every gradient's factor) never saturates at V = 0."""
+    feature_gain: float = 3.0
+    """Multiplies the whitened PCA features before the actor layer [D]."""
+    greedy_on: str = "wq"
+    """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
+
+
+def _sigmoid(x: np.ndarray | float) -> Any:
+    return 1.0 / (1.0 + np.exp(-np.clip(x, -30.0, 30.0)))
+
+
+class HomingLearner(Learner):
+    """Seed 002's combined actor/value network with two eligibility traces (module docstring)."""
+
+    name = "homing"
+    tasks = ("homing",)
+    Config = HomingLearnerConfig
+    n_actions = 3
+
+    def __init__(self, config: HomingLearnerConfig, obs_layout: list[str],
+                 rng: np.random.Generator) -> None:
+        super().__init__(config, obs_layout, rng)
+        if config.greedy_on not in ("wq", "q"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError(f"greedy_on: expected 'wq' or 'q', got {config.greedy_on!r}")
+        self.n_hist = len(obs_layout) // 2
+        self.episodes_done = 0
+        # the PCA layer (fitted in pretrain) and the network sized to it
+        self.pca_mean = np.zeros(self.n_hist)
+        self.pca_omega = np.zeros((0, self.n_hist))
+        self.pca_std = np.ones(0)
+        self._build(0)
+
+    # --------------------------------------------------------------------------- layers
+    def _build(self, n: int) -> None:
+        """Shrink the network to ``n`` PCA inputs (+1 bias): theta (3 x n+1), w (3), traces."""
+        c = self.config
+        self.theta = self.rng.uniform(-c.init_scale, c.init_scale, (self.n_actions, n + 1))
+        self.w = self.rng.uniform(c.w_init[0], c.w_init[1], self.n_actions)
+        self.e_theta = np.zeros_like(self.theta)
+        self.e_w = np.zeros_like(self.w)
+
+    def phi(self, obs: np.ndarray) -> np.ndarray:
+        """Eq. (1): differential RBF features of the current histogram vs the snapshot's."""
+        obs = np.asarray(obs, dtype=float)
+        h, home = obs[: self.n_hist], obs[self.n_hist:]
+        return np.exp(-((h - home) ** 2) / (2.0 * self.config.rbf_sigma ** 2))
+
+    def features(self, obs: np.ndarray) -> tuple[np.ndarray, float]:
+        """Whitened PCA features z (eq. 2 / std) and the similarity NRB (eq. 3)."""
+        phi = self.phi(obs)
+        z = (self.pca_omega @ (phi - self.pca_mean)) / self.pca_std
+        z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std  # phi(v) = 1
+        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * self.config.nrb_kappa ** 2))
+        nrb = float(fbar.mean()) if fbar.size else 0.0
+        return z, nrb
+
+    def _forward(self, x: np.ndarray) -> tuple[np.ndarray, float]:
+        q = _sigmoid(self.theta @ x)  # eq. (7)
+        v = float(_sigmoid(self.w @ q))  # eq. (6)
+        return q, v
+
+    def _inputs(self, z: np.ndarray) -> np.ndarray:
+        return np.append(self.config.feature_gain * z, 1.0)
+
+    # --------------------------------------------------------------------------- policy
+    def reset(self) -> None:
+        self.e_theta[:] = 0.0
+        self.e_w[:] = 0.0
+
+    def _epsilon(self) -> float:
+        c = self.config
+        return c.epsilon0 + (c.epsilon_final - c.epsilon0) * self._decay_frac()
+
+    def _alpha(self) -> float:
+        c = self.config
+        return c.alpha0 + (c.alpha_final - c.alpha0) * self._decay_frac()
+
+    def _decay_frac(self) -> float:
+        c = self.config
+        span = max(1, c.episodes - c.decay_start)
+        return float(np.clip((self.episodes_done - c.decay_start) / span, 0.0, 1.0))
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Stop when NRB >= psi_upper (eq. 4), else the eps-greedy motion of the actor layer."""
+        z, nrb = self.features(obs)
+        if self.pca_omega.shape[0] and nrb >= self.config.psi_upper:
+            return np.array(STOP)
+        if explore and self.rng.random() < self._epsilon():
+            return np.array(int(self.rng.integers(self.n_actions)))
+        q, _ = self._forward(self._inputs(z))
+        score = self.w * q if self.config.greedy_on == "wq" else q
+        return np.array(int(np.argmax(score)))
+
+    # --------------------------------------------------------------------------- learning
+    def observe(self, t: Transition) -> dict[str, float]:
+        """One backward-view TD(lambda) step through both layers, eqs. (14)-(18)."""
+        c = self.config
+        a = int(np.asarray(t.action).reshape(-1)[0])
+        z, nrb = self.features(t.obs)
+        x = self._inputs(z)
+        q, v = self._forward(x)
+        if t.terminated:
+            v_next, nrb_next = c.terminal_value, nrb  # V(terminal), config terminal_value
+        else:
+            z2, nrb_next = self.features(t.next_obs)
+            v_next = self._forward(self._inputs(z2))[1]
+        r = t.reward + c.progress_reward * (nrb_next - nrb)
+        if c.psi_lower <= nrb_next < c.psi_upper and not t.terminated:
+            r += c.approach_reward
+        r *= c.reward_scale
+        delta = r + c.gamma * v_next - v  # (14)
+        dv = v * (1.0 - v)
+        self.e_w *= c.gamma * c.lam
+        self.e_w += dv * q  # (17): dV/dw(i)
+        self.e_theta *= c.gamma * c.lam
+        if a < self.n_actions:  # the stop is the goal test, no actor unit of its own
+            self.e_theta[a] += dv * self.w[a] * q[a] * (1.0 - q[a]) * x  # (18), chosen row
+        alpha = self._alpha()
+        self.w *= c.weight_decay
+        self.theta *= c.weight_decay
+        self.w += alpha * delta * self.e_w  # (15)
+        self.theta += alpha * delta * self.e_theta  # (16)
+        return {"td_error": float(delta), "value": v, "nrb": nrb}
+
+    def end_episode(self, info: dict[str, Any]) -> None:
+        self.episodes_done += 1
+
+    def run_episode(self, env: Any, seed: int, explore: bool = True,
+                    learn: bool = True) -> EpisodeStats:
+        """The base loop (act, observe every transition), plus the seed's counts in the logs:
+        a stop away from home (``wrong_stop``) and a time-out (``timeout``)."""
+        obs, info = env.reset(seed=seed)
+        self.reset()
+        total, steps, logs = 0.0, 0, {}
+        while True:
+            action = self.act(obs, explore=explore)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            if learn:
+                logs = self.observe(Transition(obs, action, float(reward), next_obs,
+                                               bool(terminated), bool(truncated), info))
+            total += float(reward)
+            steps += 1
+            obs = next_obs
+            if terminated or truncated:
+                break
+        if learn:
+            self.end_episode(info)
+        logs = {**logs, "wrong_stop": float(bool(info.get("wrong_stop", False))),
+                "timeout": float(not terminated),
+                "home_distance_m": float(info.get("home_distance_m", math.nan))}
+        return EpisodeStats(steps, total, bool(info.get("is_success", False)), logs)
+
+    # --------------------------------------------------------------------------- PCA stage
+    def pretrain(self, env: Any) -> dict[str, Any]:
+        """The exploratory episode (seed §III.A): random motions, phi of every picture, then
+        the PCA (eigenvectors of phi's covariance), and the network shrunk to its size."""
+        c = self.config
+        seed = int(self.rng.integers(2**31))
+        obs, _ = env.reset(seed=seed)
+        phis = [self.phi(obs)]
+        for _ in range(c.explore_steps):
+            obs, _, terminated, truncated, _ = env.step(int(self.rng.integers(self.n_actions)))
+            phis.append(self.phi(obs))
+        self.fit_pca(np.array(phis))
+        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0])}
+
+    def fit_pca(self, phis: np.ndarray) -> None:
+        """Eigen-decomposition of the explored phi's covariance; keep ``pca_variance``."""
+        c = self.config
+        mean = phis.mean(axis=0)
+        cov = np.cov(phis - mean, rowvar=False)
+        vals, vecs = np.linalg.eigh(cov)
+        order = np.argsort(vals)[::-1]
+        vals, vecs = np.clip(vals[order], 0.0, None), vecs[:, order]
+        share = np.cumsum(vals) / max(float(vals.sum()), 1e-12)
+        n = int(min(c.pca_max, np.searchsorted(share, c.pca_variance) + 1))
+        self.pca_mean = mean
+        self.pca_omega = vecs[:, :n].T.copy()
+        self.pca_std = np.sqrt(np.maximum(vals[:n], 1e-12))
+        self._build(n)
+
+    # --------------------------------------------------------------------------- state
+    def extra_state(self) -> dict[str, Any]:
+        return {**super().extra_state(), "episodes_done": self.episodes_done}
+
+    def load_extra_state(self, extra: dict[str, Any]) -> None:
+        super().load_extra_state(extra)
+        self.episodes_done = int(extra.get("episodes_done", 0))
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {"pca.mean": self.pca_mean.copy(), "pca.omega": self.pca_omega.copy(),
+                "pca.std": self.pca_std.copy(), "theta": self.theta.copy(), "w": self.w.copy()}
+
+    def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
+        try:
+            omega = np.asarray(weights["pca.omega"], dtype=float)
+            theta = np.asarray(weights["theta"], dtype=float)
+            w = np.asarray(weights["w"], dtype=float)
+            mean = np.asarray(weights["pca.mean"], dtype=float)
+            std = np.asarray(weights["pca.std"], dtype=float)
+        except KeyError as exc:
+            raise CheckpointError(f"homing: weights '{exc.args[0]}' missing") from None
+        n = omega.shape[0]
+        if (omega.ndim != 2 or omega.shape[1] != self.n_hist or mean.shape != (self.n_hist,)
+                or theta.shape != (self.n_actions, n + 1) or w.shape != (self.n_actions,)
+                or std.shape != (n,)):
+            raise CheckpointError("homing: weights of another network or histogram size")
+        self.pca_mean, self.pca_omega, self.pca_std = mean, omega, std
+        self.theta, self.w = theta.copy(), w.copy()
+        self.e_theta = np.zeros_like(self.theta)
+        self.e_w = np.zeros_like(self.w)
+
+
+def seed_counts(stats: list[EpisodeStats]) -> dict[str, float]:
+    """Seed 002 §V's figures over episodes: goal identification = 1 - wrong stops / stops
+    (their 1 - 2/38), efficacy = episodes ending at home / episodes (their (40 - 4)/40)."""
+    n = len(stats)
+    wrong = sum(int(s.logs.get("wrong_stop", 0.0)) for s in stats)
+    timeouts = sum(int(s.logs.get("timeout", 0.0)) for s in stats)
+    stops = n - timeouts
+    return {"episodes": n, "wrong_stops": wrong, "timeouts": timeouts,
+            "goal_identification": 1.0 - wrong / stops if stops else 0.0,
+            "efficacy": (n - wrong - timeouts) / n if n else 0.0,
+            "mean_steps": float(np.mean([s.steps for s in stats])) if n else math.nan}
+
+
+def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
+    """The homing learner of ``checkpoint`` (default: the shipped ``homing_homing.npz``), for
+    greedy use (the ``home`` behaviour, evaluation)."""
+    from hybrid_nav.neural.base import config_from_dict
+    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.tasks.homing import homing_obs_layout
+
+    layout = homing_obs_layout()
+    path = checkpoint or shipped_checkpoint("homing", "homing")
+    ckpt = load_checkpoint(path, learner="homing", phase="homing", obs_layout=layout)
+    agent = HomingLearner(config_from_dict(HomingLearnerConfig, ckpt.config, where=str(path)),
+                          layout, np.random.default_rng(0))
+    agent.load_state_dict(ckpt.weights)
+    return agent

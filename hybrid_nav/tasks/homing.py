@@ -1,0 +1,254 @@
+"""``hybrid_nav/Homing-v0``: visual homing to one snapshot (seed 002; learning-spec F).
+
+The robot stands in a PyBullet world (default: the lecture world on the ``planar`` base, or any
+scenario's world). At construction it drives to the **home pose** (:attr:`HomingConfig.home`)
+and takes the **home snapshot** with its forward camera at 160 x 120 (seed §IV.A; its own links
+hidden). Every step it takes one picture with the same camera.
+
+Observation: Box float32 (768,), two colour histograms of bin size 2 (seed Table 1 ``b``;
+:func:`hybrid_nav.perception.histogram.colour_histogram`): the current picture's (384) and the
+home snapshot's (384), each channel's bins summing to 1. The learner builds its differential
+radial-basis features from the pair (seed eq. 1). Layout: ``h[c,f]`` then ``home[c,f]``.
+
+Action: Discrete(4): 0 forward, 1 left, 2 right (seed §III.A, equal turn speeds), 3 **stop**:
+the robot declares it is home. Seed 002's agent stops by its own goal test (NRB >= psi_upper,
+eq. 3-4); the test lives in the learner (it needs the learner's PCA features), and the learner
+says "stop" through action 3. The three motions are the policy's only actions.
+
+Motions (sizes [U], our choice in :class:`HomingConfig`): forward ``forward_m`` (0.15 m), a turn
+``turn_deg`` (15 degrees) on the spot, each driven through the physics in ``step_s`` seconds.
+The **obstacle reflex** (the seed's "reactive behaviour"): a forward step with something within
+``reflex_m`` ahead on the range rays is refused and the robot backs off ``reflex_back_m``
+instead, at a cost.
+
+Reward (seed §III.A, qualitative; magnitudes [U], ours in :class:`HomingConfig`): a step cost,
+a higher cost for turning, a punishment when the reflex fires, and on a stop at home a goal
+reward proportional to how fast the robot got there, ``goal_reward * (1 - steps / max_steps)``.
+A stop away from home (a **wrong goal**, "mixed the goal" in seed §V) ends the episode with
+``wrong_stop_cost``. The sum stays inside the sigmoid value unit's (0, 1) at gamma = 1 (spec
+F.6 [!]). The approach reward of the seed comes from the agent's own similarity (its psi_lower
+band), so the learner adds it (:mod:`hybrid_nav.neural.homing`).
+
+Success (terminates, ``info['is_success']``): a stop within ``home_radius_m`` of the home
+position (ground truth, for scoring only; ``info['wrong_stop']`` marks a stop elsewhere).
+Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
+
+Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport the robot. It
+"abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
+moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``), leaving it
+beside the home and facing away from it. The legs, the radius and the side of the U are drawn
+from the env's seeded generator within the ranges of :class:`HomingConfig` (the seed: "the
+abduction of the robot to a random location"). The first episode of an env starts at the home
+pose with a small seeded offset (the pose a successful episode ends in); with
+``chain_episodes=False`` every episode does, so one seed gives one episode whatever came before;
+after a time-out too (:attr:`HomingConfig.chain_episodes`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hybrid_nav.perception.histogram import colour_histogram, histogram_size
+from hybrid_nav.scenario import Scenario, WorldSpec
+from hybrid_nav.sim.camera import ForwardCamera
+from hybrid_nav.sim.world import World
+from hybrid_nav.tasks.navigation import world_spec_from
+
+FORWARD, LEFT, RIGHT, STOP = 0, 1, 2, 3
+ACTION_NAMES = ("forward", "left", "right", "stop")
+CAMERA_PX = (160, 120)
+"""The forward camera's resolution, seed §IV.A."""
+BIN_SIZE = 2
+"""Histogram bin size ``b``, seed Table 1."""
+
+
+def homing_obs_layout(bin_size: int = BIN_SIZE) -> list[str]:
+    """Names of the observation's entries: current histogram, then the home snapshot's."""
+    bins = histogram_size(bin_size) // 3
+    names = [f"{c}{f}" for c in "rgb" for f in range(bins)]
+    return [f"h[{n}]" for n in names] + [f"home[{n}]" for n in names]
+
+
+@dataclass(frozen=True)
+class HomingConfig:
+    """The homing course. [S] the seed says it, [U] it leaves it open and [D] is our choice."""
+
+    home: tuple[float, float, float] = (0.6, -0.6, 0.0)
+    """Home pose x, y (m), yaw (deg) [U]; [D] in the lecture world, 1.5 m in front of the table
+    and facing it (the red plate in view), with room around for the U-shaped abduction."""
+    home_radius_m: float = 0.5
+    """A stop counts as home within this distance of the home position [U] (the seed verified
+    "what the robot has registered as a target" by eye; its robot was about 0.3 m long)."""
+    forward_m: float = 0.15
+    """Length of a forward step [U]."""
+    turn_deg: float = 15.0
+    """Angle of a left or right turn [U] (left and right equal [S])."""
+    step_s: float = 0.5
+    """Simulated seconds one motion takes [D]."""
+    reflex_m: float = 0.25
+    """The obstacle reflex fires on a forward step with a range ray (within +-30 degrees of
+    ahead) shorter than this [D]."""
+    reflex_back_m: float = 0.1
+    """How far the reflex backs off [D]."""
+    step_cost: float = 0.0005
+    """Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's range)."""
+    turn_cost: float = 0.001
+    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning"."""
+    reflex_cost: float = 0.02
+    """Punishment when the reflex fires [D]."""
+    goal_reward: float = 1.0
+    """Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``."""
+    wrong_stop_cost: float = 0.0
+    """Reward of a stop away from home [D]: none (it ends the episode without the goal reward)."""
+    leg1_m: tuple[float, float] = (0.4, 0.8)
+    """Range of the U's first straight backward leg [D]."""
+    radius_m: tuple[float, float] = (0.15, 0.25)
+    """Range of the U's half-circle radius [D]: the U ends 0.3-0.5 m beside the home line."""
+    leg2_m: tuple[float, float] = (0.1, 0.3)
+    """Range of the U's last straight backward leg [D]: shorter than the first, so the robot
+    ends 0.3-0.85 m behind and beside the home, facing away from it (our base is 0.6 m long;
+    the seed's Lego robot was about half that in an arena of a few metres)."""
+    start_jitter_m: float = 0.15
+    """The first episode's start: home plus up to this offset in x and y [D] ..."""
+    start_jitter_deg: float = 15.0
+    """... and up to this heading offset [D]."""
+    chain_episodes: bool = True
+    """Abduct from where the last episode's stop left the robot (the seed's protocol) [S];
+    False: from the jittered home pose every episode. After a time-out (or an episode cut
+    short) the robot is first put back at the jittered home pose [D]: a time-out can leave it
+    anywhere, and chaining from there made every later episode start across the arena."""
+
+
+class HomingEnv(gym.Env):
+    """Seed 002's homing task in PyBullet (module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
+                 max_steps: int = 500, config: HomingConfig | None = None,
+                 render_mode: str | None = None) -> None:
+        self.cfg = config or HomingConfig()
+        self.max_steps = int(max_steps)
+        self.render_mode = render_mode
+        self.world = World(world_spec_from(scenario))
+        self.camera = ForwardCamera(self.world.robot, *CAMERA_PX)
+        n = histogram_size(BIN_SIZE)
+        self.obs_layout = homing_obs_layout(BIN_SIZE)
+        self.observation_space = spaces.Box(0.0, 1.0, (2 * n,), dtype=np.float32)
+        self.action_space = spaces.Discrete(4)
+        self._action_substeps = max(1, int(round(self.cfg.step_s / self.world.dt)))
+        hx, hy, hyaw = self.cfg.home
+        self.home_xy = np.array([hx, hy], dtype=float)
+        self.world.robot.reset_pose(hx, hy, math.radians(hyaw))
+        self.world.step(2)
+        self.home_rgb = self.camera.render().rgb
+        self.home_hist = colour_histogram(self.home_rgb, BIN_SIZE)
+        self._hist = self.home_hist
+        self._steps = 0
+        self._episodes = 0
+        self._stopped = False
+        self.last_rgb = self.home_rgb
+
+    # ------------------------------------------------------------------------------- sensing
+    def _observe(self) -> np.ndarray:
+        self.last_rgb = self.camera.render().rgb
+        self._hist = colour_histogram(self.last_rgb, BIN_SIZE)
+        return np.concatenate([self._hist, self.home_hist]).astype(np.float32)
+
+    def home_distance(self) -> float:
+        """Ground truth: the robot's distance to the home position (scoring only)."""
+        x, y, _ = self.world.robot.pose()
+        return float(np.hypot(x - self.home_xy[0], y - self.home_xy[1]))
+
+    # ------------------------------------------------------------------------------- motion
+    def _drive(self, v: float, omega: float, seconds: float) -> None:
+        robot = self.world.robot
+        robot.drive(v, omega)
+        self.world.step(max(1, int(round(seconds / self.world.dt))))
+        robot.drive(0.0, 0.0)
+        self.world.step(2)
+
+    def _ahead_blocked(self) -> bool:
+        r = self.world.robot.ranges()
+        ahead = np.abs(r.bearings_deg) <= 30.0
+        return bool(np.min(r.distances[ahead]) < self.cfg.reflex_m)
+
+    def _abduct(self, rng: np.random.Generator) -> None:
+        """The seed's U-shaped abduction: back a leg, back round a half circle, back a leg."""
+        c = self.cfg
+        speed = 0.4
+        leg1 = float(rng.uniform(*c.leg1_m))
+        radius = float(rng.uniform(*c.radius_m))
+        leg2 = float(rng.uniform(*c.leg2_m))
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        self._drive(-speed, 0.0, leg1 / speed)
+        self._drive(-speed, side * speed / radius, math.pi * radius / speed)
+        self._drive(-speed, 0.0, leg2 / speed)
+
+    # ------------------------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        rng = self.np_random
+        c = self.cfg
+        if self._episodes == 0 or not c.chain_episodes or not self._stopped:
+            hx, hy, hyaw = c.home
+            j, jd = c.start_jitter_m, c.start_jitter_deg
+            self.world.robot.reset_pose(hx + float(rng.uniform(-j, j)),
+                                        hy + float(rng.uniform(-j, j)),
+                                        math.radians(hyaw + float(rng.uniform(-jd, jd))))
+            self.world.step(2)
+        self._abduct(rng)
+        self.world.reset_clock()
+        self._episodes += 1
+        self._steps = 0
+        self._stopped = False
+        return self._observe(), {"is_success": False, "home_distance_m": self.home_distance()}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        c = self.cfg
+        a = int(np.asarray(action).reshape(-1)[0])
+        if not 0 <= a <= 3:
+            raise ValueError(f"action {a}: expected 0 (forward), 1 (left), 2 (right), 3 (stop)")
+        self._steps += 1
+        reward, reflex = 0.0, False
+        if a == STOP:
+            self._stopped = True
+            d = self.home_distance()
+            home = d < c.home_radius_m
+            reward = (c.goal_reward * (1.0 - self._steps / self.max_steps) if home
+                      else -c.wrong_stop_cost)
+            info = {"is_success": home, "wrong_stop": not home, "stopped": True,
+                    "reflex": False, "home_distance_m": d}
+            return (np.concatenate([self._hist, self.home_hist]).astype(np.float32),
+                    float(reward), True, False, info)
+        if a == FORWARD:
+            if self._ahead_blocked():
+                reflex = True
+                self._drive(-0.3, 0.0, c.reflex_back_m / 0.3)
+                reward -= c.reflex_cost
+            else:
+                self._drive(c.forward_m / c.step_s, 0.0, c.step_s)
+            reward -= c.step_cost
+        else:
+            sign = 1.0 if a == LEFT else -1.0
+            self._drive(0.0, sign * math.radians(c.turn_deg) / c.step_s, c.step_s)
+            reward -= c.turn_cost
+        obs = self._observe()
+        truncated = self._steps >= self.max_steps
+        return obs, float(reward), False, bool(truncated), {
+            "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
+            "home_distance_m": self.home_distance()}
+
+    def render(self) -> np.ndarray | None:
+        return self.last_rgb if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        self.world.close()
