@@ -148,5 +148,6 @@ def describe() -> list[dict[str, Any]]:
 
 
 def _ensure_library() -> None:
+    import hybrid_nav.behaviours.homing  # noqa: F401
     import hybrid_nav.behaviours.library  # noqa: F401
     import hybrid_nav.behaviours.trees  # noqa: F401

@@ -92,8 +92,11 @@ class HomingLearnerConfig:
     approach_reward: float = 0.01
     """Reward per step with psi_lower <= NRB < psi_upper [D] ("approaching" the goal)."""
     progress_reward: float = 0.5
-    """Reward x (NRB(s') - NRB(s)) [D]: potential-based approach shaping from the robot's own
-    similarity (seed: "a reward for going towards (approaching) the goal")."""
+    """Reward x (NRB_a(s') - NRB_a(s)) [D]: potential-based approach shaping from the robot's
+    own similarity (seed: "a reward for going towards (approaching) the goal") ..."""
+    approach_kappa: float = 1.5
+    """... where NRB_a is eq. (3) with this wider Fbar width [D]: the goal test's NRB is flat
+    beyond half a metre from home, the wider one still rises all the way in."""
     alpha0: float = 0.1
     """Initial learning rate alpha_0, Table 1 [S]."""
     alpha_final: float = 0.02
@@ -151,6 +154,7 @@ class HomingLearner(Learner):
             raise ConfigError(f"greedy_on: expected 'wq' or 'q', got {config.greedy_on!r}")
         self.n_hist = len(obs_layout) // 2
         self.episodes_done = 0
+        self._counts = np.zeros(4)  # actions taken this episode (a log)
         # the PCA layer (fitted in pretrain) and the network sized to it
         self.pca_mean = np.zeros(self.n_hist)
         self.pca_omega = np.zeros((0, self.n_hist))
@@ -172,12 +176,14 @@ class HomingLearner(Learner):
         h, home = obs[: self.n_hist], obs[self.n_hist:]
         return np.exp(-((h - home) ** 2) / (2.0 * self.config.rbf_sigma ** 2))
 
-    def features(self, obs: np.ndarray) -> tuple[np.ndarray, float]:
-        """Whitened PCA features z (eq. 2 / std) and the similarity NRB (eq. 3)."""
+    def features(self, obs: np.ndarray, kappa: float | None = None) -> tuple[np.ndarray, float]:
+        """Whitened PCA features z (eq. 2 / std) and the similarity NRB (eq. 3) with Fbar of
+        width ``kappa`` (default: the goal test's ``nrb_kappa``)."""
         phi = self.phi(obs)
         z = (self.pca_omega @ (phi - self.pca_mean)) / self.pca_std
         z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std  # phi(v) = 1
-        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * self.config.nrb_kappa ** 2))
+        k = self.config.nrb_kappa if kappa is None else kappa
+        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * k ** 2))
         nrb = float(fbar.mean()) if fbar.size else 0.0
         return z, nrb
 
@@ -191,6 +197,7 @@ class HomingLearner(Learner):
 
     # --------------------------------------------------------------------------- policy
     def reset(self) -> None:
+        self._counts = np.zeros(4)
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -231,7 +238,9 @@ class HomingLearner(Learner):
         else:
             z2, nrb_next = self.features(t.next_obs)
             v_next = self._forward(self._inputs(z2))[1]
-        r = t.reward + c.progress_reward * (nrb_next - nrb)
+        near = self.features(t.obs, c.approach_kappa)[1]
+        near_next = near if t.terminated else self.features(t.next_obs, c.approach_kappa)[1]
+        r = t.reward + c.progress_reward * (near_next - near)
         if c.psi_lower <= nrb_next < c.psi_upper and not t.terminated:
             r += c.approach_reward
         r *= c.reward_scale
@@ -247,6 +256,7 @@ class HomingLearner(Learner):
         self.theta *= c.weight_decay
         self.w += alpha * delta * self.e_w  # (15)
         self.theta += alpha * delta * self.e_theta  # (16)
+        self._counts[a] += 1
         return {"td_error": float(delta), "value": v, "nrb": nrb}
 
     def end_episode(self, info: dict[str, Any]) -> None:
@@ -274,6 +284,7 @@ class HomingLearner(Learner):
             self.end_episode(info)
         logs = {**logs, "wrong_stop": float(bool(info.get("wrong_stop", False))),
                 "timeout": float(not terminated),
+                "forward_share": float(self._counts[0] / max(1.0, self._counts.sum())),
                 "home_distance_m": float(info.get("home_distance_m", math.nan))}
         return EpisodeStats(steps, total, bool(info.get("is_success", False)), logs)
 

@@ -1,0 +1,180 @@
+"""Seed 002's homing figures: goal identification and efficacy over 40 episodes as the seed
+counts them, a learning curve, and an SB3 DQN peer at the same step budget. Prints JSON.
+
+    python bench/bench_homing.py --out out/bench_homing              # protocol + shipped + DQN
+    python bench/bench_homing.py --out out/bench_homing --no-peer
+
+Three parts:
+
+``protocol``  the seed's experiment (§IV-V) on fresh runs: the exploratory PCA episode, 30
+    training episodes (learning, epsilon-greedy) and 10 testing episodes (greedy, frozen), one
+    robot carried from each episode into the next by the U-shaped abduction; the figures count
+    all 40, as the seed does: goal identification = 1 - wrong stops / stops (seed 1 - 2/38 =
+    94.7 %), efficacy = episodes ending home / 40 (seed (40 - 4)/40 = 90 %). Run seeds
+    ``--seeds`` (default 100, 101: held out; the defaults were chosen on run seeds 0-2).
+``shipped``   the shipped checkpoint, greedy, on 40 episodes whose abduction seeds 30000..30039
+    were never used in training or tuning (the trainer draws its seeds from hashes of (run seed,
+    episode)).
+``peer``      SB3 DQN (defaults, MlpPolicy, the same 768 histogram inputs, Discrete(4) with the
+    stop as an action of its own) trained on the same task for as many env steps as the first
+    protocol run took (exploration included), then 40 greedy episodes as ``shipped``.
+
+CPU seconds (``time.process_time``) are given beside wall seconds: the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json
+from hybrid_nav.neural.base import EpisodeStats
+from hybrid_nav.neural.homing import (
+    HomingLearner,
+    HomingLearnerConfig,
+    load_homing_learner,
+    seed_counts,
+)
+from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.tasks import make_env
+
+HELD_OUT = range(30000, 30040)
+
+
+def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10) -> dict[str, Any]:
+    """The seed's 30 + 10 episodes on one fresh robot and learner."""
+    env = make_env("homing")
+    cfg = HomingLearnerConfig(episodes=train_episodes)
+    learner = HomingLearner(cfg, env.obs_layout,
+                            np.random.default_rng(np.random.SeedSequence([seed, 7])))
+    c0, w0 = time.process_time(), time.perf_counter()
+    steps0 = learner.config.explore_steps
+    pre = learner.pretrain(env)
+    stats: list[EpisodeStats] = []
+    for ep in range(train_episodes):
+        stats.append(learner.run_episode(env, episode_seed(seed, ep)))
+    for i in range(test_episodes):
+        stats.append(learner.run_episode(env, episode_seed(seed, 10**6 + i), explore=False,
+                                         learn=False))
+    env.close()
+    return {"seed": seed, **seed_counts(stats),
+            "test_only": seed_counts(stats[train_episodes:]),
+            "env_steps": steps0 + int(sum(s.steps for s in stats[:train_episodes])),
+            "pca_components": pre["pca_components"],
+            "steps_per_episode": [s.steps for s in stats],
+            "home_distance_m": [round(s.logs.get("home_distance_m", float("nan")), 3)
+                                for s in stats],
+            "cpu_s": round(time.process_time() - c0, 1),
+            "wall_s": round(time.perf_counter() - w0, 1)}
+
+
+def greedy_episodes(policy: Any, seeds: range) -> dict[str, Any]:
+    """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next."""
+    env = make_env("homing")
+    stats = []
+    for s in seeds:
+        obs, info = env.reset(seed=s)
+        steps, terminated = 0, False
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            steps += 1
+            if terminated or truncated:
+                break
+        stats.append(EpisodeStats(steps, 0.0, bool(info["is_success"]), {
+            "wrong_stop": float(info["wrong_stop"]), "timeout": float(not terminated)}))
+    env.close()
+    return seed_counts(stats)
+
+
+def dqn_peer(steps: int, seed: int) -> dict[str, Any]:
+    import torch
+    from stable_baselines3 import DQN
+
+    torch.set_num_threads(1)
+    env = make_env("homing")
+    c0, w0 = time.process_time(), time.perf_counter()
+    model = DQN("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+    model.learn(total_timesteps=steps)
+    env.close()
+    train_cpu = time.process_time() - c0
+
+    def policy(obs: np.ndarray) -> int:
+        return int(model.predict(obs, deterministic=True)[0])
+
+    out = greedy_episodes(policy, HELD_OUT)
+    return {"config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
+            "env_steps": steps, **out, "train_cpu_s": round(train_cpu, 1),
+            "wall_s": round(time.perf_counter() - w0, 1)}
+
+
+def plot_curve(runs: list[dict[str, Any]], path: Path) -> None:
+    """Steps per episode over the 40 episodes of each protocol run, with the seed's cubic fit
+    (its Fig. 3); training and testing episodes marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, run in enumerate(runs):
+        steps = np.array(run["steps_per_episode"], dtype=float)
+        ep = np.arange(1, len(steps) + 1)
+        ax.plot(ep, steps, "o", ms=3, color=f"C{k}", label=f"run seed {run['seed']}")
+        if len(ep) >= 4:
+            fit = np.polyval(np.polyfit(ep, steps, 3), ep)
+            ax.plot(ep, fit, "-", color=f"C{k}", lw=1)
+    ax.axvline(30.5, color="0.5", ls="--", lw=0.8)
+    ax.text(31, ax.get_ylim()[1] * 0.9, "testing", fontsize=8)
+    ax.set_xlabel("episode (1-30 training, 31-40 testing)")
+    ax.set_ylabel("steps to stop (500 = time-out)")
+    ax.set_title("homing (seed 002): steps per episode, cubic fit as the seed's Fig. 3")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out/bench_homing")
+    ap.add_argument("--seeds", type=int, nargs="*", default=[100, 101],
+                    help="protocol run seeds (held out)")
+    ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--no-shipped", action="store_true")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result: dict[str, Any] = {"seed_reported": {"goal_identification": 0.947, "efficacy": 0.90}}
+    runs = [protocol_run(s) for s in args.seeds]
+    result["protocol"] = runs
+    if runs:
+        result["protocol_mean"] = {
+            k: float(np.mean([r[k] for r in runs]))
+            for k in ("goal_identification", "efficacy", "mean_steps")}
+        plot_curve(runs, out / "learning_curve.png")
+        result["learning_curve"] = str(out / "learning_curve.png")
+    if not args.no_shipped:
+        agent = load_homing_learner()
+        c0 = time.process_time()
+        result["shipped"] = {**greedy_episodes(
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
+            "cpu_s": round(time.process_time() - c0, 1)}
+    if not args.no_peer and runs:
+        result["peer_dqn"] = dqn_peer(runs[0]["env_steps"], args.seeds[0])
+    atomic_write_json(out / "bench_homing.json", result)
+    print(json.dumps({k: v for k, v in result.items() if k != "protocol"}
+                     | {"protocol": [{k: v for k, v in r.items()
+                                      if k not in ("steps_per_episode", "home_distance_m")}
+                                     for r in runs]}, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,165 @@
+"""Seed 002's feature-action homing: the Homing-v0 task, the learner, the home behaviour."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from hybrid_nav.cli import main
+from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.neural.homing import HomingLearner, HomingLearnerConfig, seed_counts
+from hybrid_nav.perception.histogram import colour_histogram
+from hybrid_nav.tasks import make_env
+from hybrid_nav.tasks.homing import FORWARD, LEFT, STOP, HomingEnv
+
+
+@pytest.fixture(scope="module")
+def env() -> HomingEnv:
+    e = make_env("homing")
+    yield e
+    e.close()
+
+
+def test_histogram_bins_sum_to_one_per_channel():
+    img = np.zeros((120, 160, 3), np.uint8)
+    img[:60, :, 0] = 255
+    h = colour_histogram(img, 2)
+    assert h.shape == (384,)
+    assert np.allclose(h.reshape(3, 128).sum(1), 1.0)
+    assert h[127] == pytest.approx(0.5) and h[0] == pytest.approx(0.5)  # red: half 255, half 0
+
+
+def test_task_snapshot_abduction_and_stop(env):
+    assert isinstance(env, HomingEnv) and env.max_steps == 500
+    assert env.home_rgb.shape == (120, 160, 3)  # the seed's 160 x 120 forward camera
+    obs, info = env.reset(seed=3)
+    assert obs.shape == (768,) and np.allclose(obs[384:], env.home_hist)
+    # the U-shaped abduction leaves the robot away from home and turned about
+    assert 0.2 < info["home_distance_m"] < 1.3
+    yaw = env.world.robot.pose()[2]
+    assert abs(math.remainder(yaw - math.radians(env.cfg.home[2]), 2 * math.pi)) > math.pi / 2
+    x0 = env.world.robot.pose()
+    _, r, term, trunc, info = env.step(LEFT)
+    assert not term and r == pytest.approx(-env.cfg.turn_cost)
+    assert math.remainder(env.world.robot.pose()[2] - x0[2], 2 * math.pi) == pytest.approx(
+        math.radians(15), abs=math.radians(3))
+    _, r, term, _, info = env.step(STOP)  # a stop away from home: a wrong goal, no reward
+    assert term and info["wrong_stop"] and not info["is_success"] and r == 0.0
+    # the next episode abducts from where the stop left the robot: seeded, reproducible
+    a = make_env("homing")
+    b = make_env("homing")
+    try:
+        for e in (a, b):
+            e.reset(seed=5)
+            e.step(FORWARD)
+            e.step(STOP)
+            e.reset(seed=6)
+        assert np.allclose(a.world.robot.pose(), b.world.robot.pose())
+    finally:
+        a.close()
+        b.close()
+
+
+def _run(learner: HomingLearner, env: HomingEnv, seeds: range, learn: bool) -> list:
+    return [learner.run_episode(env, s, explore=learn, learn=learn) for s in seeds]
+
+
+def test_short_training_beats_the_untrained_network_on_the_same_seeds():
+    """Pretrain (PCA episode) then 8 training episodes; greedy on held-out seeds vs the same
+    network before its training episodes (same PCA layer, same start poses)."""
+    cfg = HomingLearnerConfig(episodes=8, decay_start=3, explore_steps=200)
+    env = HomingEnv(max_steps=150)
+    env_eval = HomingEnv(max_steps=150)
+    try:
+        learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(0))
+        learner.pretrain(env)
+        before = dict(theta=learner.theta.copy(), w=learner.w.copy())
+        for ep in range(cfg.episodes):
+            learner.run_episode(env, 100 + ep)
+        after = dict(theta=learner.theta.copy(), w=learner.w.copy())
+        held_out = range(9000, 9006)
+
+        def score(weights):
+            learner.theta, learner.w = weights["theta"].copy(), weights["w"].copy()
+            env_eval._episodes = 0  # every evaluation starts from the same first pose
+            stats = _run(learner, env_eval, held_out, learn=False)
+            return np.mean([s.success for s in stats]), np.mean([s.steps for s in stats])
+
+        (s0, n0), (s1, n1) = score(before), score(after)
+        assert s1 > s0 or (s1 == s0 and n1 < n0), (s0, n0, s1, n1)
+    finally:
+        env.close()
+        env_eval.close()
+
+
+def test_seed_counts_follow_the_seed():
+    from hybrid_nav.neural.base import EpisodeStats
+
+    stats = ([EpisodeStats(10, 0, True, {"wrong_stop": 0.0, "timeout": 0.0})] * 36
+             + [EpisodeStats(50, 0, False, {"wrong_stop": 1.0, "timeout": 0.0})] * 2
+             + [EpisodeStats(500, 0, False, {"wrong_stop": 0.0, "timeout": 1.0})] * 2)
+    c = seed_counts(stats)
+    assert c["goal_identification"] == pytest.approx(1 - 2 / 38)  # seed: 94.7 %
+    assert c["efficacy"] == pytest.approx(0.9)  # seed: 90 %
+
+
+def test_checkpoint_round_trip(tmp_path, env):
+    learner = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(1))
+    learner.fit_pca(np.random.default_rng(2).random((50, 384)))
+    path = tmp_path / "h.npz"
+    save_checkpoint(path, Checkpoint("homing", "homing", learner.state_dict(),
+                                     obs_layout=env.obs_layout))
+    ck = load_checkpoint(path, learner="homing", phase="homing", obs_layout=env.obs_layout)
+    other = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(9))
+    other.load_state_dict(ck.weights)
+    obs = env.reset(seed=1)[0]
+    assert int(other.act(obs, explore=False)) == int(learner.act(obs, explore=False))
+    assert other.features(obs)[1] == pytest.approx(learner.features(obs)[1])
+
+
+def test_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
+    code = main(["train", "homing", "--task", "homing", "--out", str(tmp_path),
+                 "--set", "no_such_key=1"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "no_such_key" in err
+
+
+def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
+    """remember_home at the start, back off 0.6 m (retreat), then home with the shipped
+    checkpoint: the robot ends nearer the remembered place than the retreat left it."""
+    from hybrid_nav.behaviours import registry
+    from hybrid_nav.behaviours.base import reset_blackboard
+    from hybrid_nav.behaviours.context import SimEpisode
+    from hybrid_nav.scenario import load_scenario, packaged_scenario
+    from hybrid_nav.sim.world import World
+
+    scenario = load_scenario(packaged_scenario("homing"), controllers=False)
+    world = World(scenario.world)
+    try:
+        x, y, yaw = scenario.world.robot.start
+        world.robot.reset_pose(x, y, math.radians(yaw))
+        ctx = SimEpisode(world, {})
+        reset_blackboard(ctx)
+        root = py_trees.composites.Sequence("go and come back", memory=True, children=[
+            registry.make("remember_home"), registry.make("retreat", distance_m=0.6),
+            registry.make("home", max_steps=120)])
+        tree = py_trees.trees.BehaviourTree(root)
+        away = None
+        for _ in range(4000):
+            tree.tick()
+            world.step(12)
+            if root.children[1].status == Status.SUCCESS and away is None:
+                away = math.dist(world.robot.pose()[:2], (x, y))
+            if root.status in (Status.SUCCESS, Status.FAILURE):
+                break
+        end = math.dist(world.robot.pose()[:2], (x, y))
+        assert away is not None and away > 0.4
+        assert root.status == Status.SUCCESS and end < away and end < 0.5, (away, end)
+        assert py_trees.blackboard.Blackboard.get("/home_snapshot")["hist"].shape == (384,)
+    finally:
+        reset_blackboard(None)
+        world.close()
