@@ -44,7 +44,7 @@ def test_task_snapshot_abduction_and_stop(env):
     assert abs(math.remainder(yaw - math.radians(env.cfg.home[2]), 2 * math.pi)) > math.pi / 2
     x0 = env.world.robot.pose()
     _, r, term, trunc, info = env.step(LEFT)
-    assert not term and r == pytest.approx(-env.cfg.turn_cost)
+    assert not term and r == pytest.approx(-env.cfg.turn_cost, abs=0.003)  # + a little progress
     assert math.remainder(env.world.robot.pose()[2] - x0[2], 2 * math.pi) == pytest.approx(
         math.radians(15), abs=math.radians(3))
     _, r, term, _, info = env.step(STOP)  # a stop away from home: a wrong goal, no reward

@@ -77,9 +77,11 @@ class HomingLearnerConfig:
     explore_steps: int = 500
     """Length of the exploratory PCA episode [D] (the seed's first episode was "long")."""
     pca_variance: float = 0.99
-    """Keep the leading components explaining this share of phi's variance [U]; [D] 95 %."""
+    """Keep the leading components explaining this share of phi's variance [U]; [D] 99 %
+    (95 % kept 7 components on run seed 0, and with them the goal test passed views 1.1-1.5 m
+    from home) ..."""
     pca_max: int = 40
-    """At most this many components [D] (n << dim phi)."""
+    """... and at most this many (n << dim phi = 384) [D]."""
     nrb_kappa: float = 0.5
     """Width of the per-component similarity Fbar_k, in standard deviations [U] (the seed's
     normalisation of F is unnamed) [D]. With psi_upper 0.88 it sets how close to the snapshot
@@ -311,7 +313,8 @@ class HomingLearner(Learner):
         order = np.argsort(vals)[::-1]
         vals, vecs = np.clip(vals[order], 0.0, None), vecs[:, order]
         share = np.cumsum(vals) / max(float(vals.sum()), 1e-12)
-        n = int(min(c.pca_max, np.searchsorted(share, c.pca_variance) + 1))
+        n = int(min(c.pca_max, np.searchsorted(share, c.pca_variance) + 1,
+                    np.count_nonzero(vals > 1e-9 * max(float(vals[0]), 1e-12))))
         self.pca_mean = mean
         self.pca_omega = vecs[:, :n].T.copy()
         self.pca_std = np.sqrt(np.maximum(vals[:n], 1e-12))

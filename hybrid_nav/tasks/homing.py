@@ -22,7 +22,8 @@ The **obstacle reflex** (the seed's "reactive behaviour"): a forward step with s
 instead, at a cost.
 
 Reward (seed §III.A, qualitative; magnitudes [U], ours in :class:`HomingConfig`): a step cost,
-a higher cost for turning, a punishment when the reflex fires, and on a stop at home a goal
+a higher cost for turning, ``progress_reward`` per metre gained towards home (ground truth, a
+training signal as in Approach-v0), a punishment when the reflex fires, and on a stop at home a goal
 reward proportional to how fast the robot got there, ``goal_reward * (1 - steps / max_steps)``.
 A stop away from home (a **wrong goal**, "mixed the goal" in seed §V) ends the episode with
 ``wrong_stop_cost``. The sum stays inside the sigmoid value unit's (0, 1) at gamma = 1 (spec
@@ -105,6 +106,11 @@ class HomingConfig:
     """Punishment when the reflex fires [D]."""
     goal_reward: float = 1.0
     """Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``."""
+    progress_reward: float = 0.0
+    """Reward per metre the robot gets nearer home in a step (ground truth, a training signal
+    only, as Approach-v0's progress reward) [D]: off. The seed's approach reward comes from the
+    robot's own similarity (the learner's); 0.1 was tried once (run seed 2, with a stricter
+    goal test) and did not keep the policy from wandering off."""
     wrong_stop_cost: float = 0.0
     """Reward of a stop away from home [D]: none (it ends the episode without the goal reward)."""
     leg1_m: tuple[float, float] = (0.4, 0.8)
@@ -154,6 +160,7 @@ class HomingEnv(gym.Env):
         self._steps = 0
         self._episodes = 0
         self._stopped = False
+        self._dist = 0.0
         self.last_rgb = self.home_rgb
 
     # ------------------------------------------------------------------------------- sensing
@@ -210,7 +217,8 @@ class HomingEnv(gym.Env):
         self._episodes += 1
         self._steps = 0
         self._stopped = False
-        return self._observe(), {"is_success": False, "home_distance_m": self.home_distance()}
+        self._dist = self.home_distance()
+        return self._observe(), {"is_success": False, "home_distance_m": self._dist}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         c = self.cfg
@@ -241,6 +249,9 @@ class HomingEnv(gym.Env):
             sign = 1.0 if a == LEFT else -1.0
             self._drive(0.0, sign * math.radians(c.turn_deg) / c.step_s, c.step_s)
             reward -= c.turn_cost
+        d = self.home_distance()
+        reward += c.progress_reward * (self._dist - d)
+        self._dist = d
         obs = self._observe()
         truncated = self._steps >= self.max_steps
         return obs, float(reward), False, bool(truncated), {
