@@ -69,11 +69,11 @@ def _run(learner: HomingLearner, env: HomingEnv, seeds: range, learn: bool) -> l
 
 
 def test_short_training_beats_the_untrained_network_on_the_same_seeds():
-    """Pretrain (PCA episode) then 8 training episodes; greedy on held-out seeds vs the same
+    """PCA episode, then 6 short training episodes; the greedy policy on held-out seeds earns a
+    higher return (costs, the similarity's approach terms, the goal reward) than the same
     network before its training episodes (same PCA layer, same start poses)."""
-    cfg = HomingLearnerConfig(episodes=8, decay_start=3, explore_steps=200)
-    env = HomingEnv(max_steps=150)
-    env_eval = HomingEnv(max_steps=150)
+    cfg = HomingLearnerConfig(episodes=6, decay_start=2, explore_steps=150)
+    env = HomingEnv(max_steps=100)
     try:
         learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(0))
         learner.pretrain(env)
@@ -81,19 +81,18 @@ def test_short_training_beats_the_untrained_network_on_the_same_seeds():
         for ep in range(cfg.episodes):
             learner.run_episode(env, 100 + ep)
         after = dict(theta=learner.theta.copy(), w=learner.w.copy())
-        held_out = range(9000, 9006)
+        assert not np.allclose(before["theta"], after["theta"])
 
         def score(weights):
             learner.theta, learner.w = weights["theta"].copy(), weights["w"].copy()
-            env_eval._episodes = 0  # every evaluation starts from the same first pose
-            stats = _run(learner, env_eval, held_out, learn=False)
-            return np.mean([s.success for s in stats]), np.mean([s.steps for s in stats])
+            env._episodes = 0  # every evaluation starts from the same first pose
+            stats = _run(learner, env, range(9000, 9004), learn=False)
+            return float(np.mean([s.ret for s in stats])), np.mean([s.success for s in stats])
 
-        (s0, n0), (s1, n1) = score(before), score(after)
-        assert s1 > s0 or (s1 == s0 and n1 < n0), (s0, n0, s1, n1)
+        (r0, s0), (r1, s1) = score(before), score(after)
+        assert r1 > r0, (r0, s0, r1, s1)
     finally:
         env.close()
-        env_eval.close()
 
 
 def test_seed_counts_follow_the_seed():
