@@ -92,7 +92,7 @@ def greedy_episodes(policy: Any, seeds: range) -> dict[str, Any]:
     return seed_counts(stats)
 
 
-def dqn_peer(steps: int, seed: int) -> dict[str, Any]:
+def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
     import torch
     from stable_baselines3 import DQN
 
@@ -107,7 +107,7 @@ def dqn_peer(steps: int, seed: int) -> dict[str, Any]:
     def policy(obs: np.ndarray) -> int:
         return int(model.predict(obs, deterministic=True)[0])
 
-    out = greedy_episodes(policy, HELD_OUT)
+    out = greedy_episodes(policy, HELD_OUT[:episodes])
     return {"config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
             "env_steps": steps, **out, "train_cpu_s": round(train_cpu, 1),
             "wall_s": round(time.perf_counter() - w0, 1)}
@@ -149,32 +149,45 @@ def main() -> None:
                     help="protocol run seeds (held out)")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
+    ap.add_argument("--peer-steps", type=int, default=None,
+                    help="DQN env steps (default: the first protocol run's)")
+    ap.add_argument("--peer-episodes", type=int, default=40, help="DQN greedy test episodes")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     result: dict[str, Any] = {"seed_reported": {"goal_identification": 0.947, "efficacy": 0.90}}
-    runs = [protocol_run(s) for s in args.seeds]
-    result["protocol"] = runs
+
+    def save() -> None:  # after every part: a long run keeps what it has measured
+        atomic_write_json(out / "bench_homing.json", result)
+
+    runs = []
+    for s in args.seeds:
+        runs.append(protocol_run(s))
+        result["protocol"] = runs
+        save()
     if runs:
         result["protocol_mean"] = {
             k: float(np.mean([r[k] for r in runs]))
             for k in ("goal_identification", "efficacy", "mean_steps")}
         plot_curve(runs, out / "learning_curve.png")
         result["learning_curve"] = str(out / "learning_curve.png")
+        save()
     if not args.no_shipped:
         agent = load_homing_learner()
         c0 = time.process_time()
         result["shipped"] = {**greedy_episodes(
             lambda o: int(agent.act(o, explore=False)), HELD_OUT),
             "cpu_s": round(time.process_time() - c0, 1)}
-    if not args.no_peer and runs:
-        result["peer_dqn"] = dqn_peer(runs[0]["env_steps"], args.seeds[0])
-    atomic_write_json(out / "bench_homing.json", result)
+        save()
+    steps = args.peer_steps or (runs[0]["env_steps"] if runs else None)
+    if not args.no_peer and steps:
+        result["peer_dqn"] = dqn_peer(steps, args.seeds[0] if args.seeds else 0,
+                                      args.peer_episodes)
+        save()
     print(json.dumps({k: v for k, v in result.items() if k != "protocol"}
                      | {"protocol": [{k: v for k, v in r.items()
                                       if k not in ("steps_per_episode", "home_distance_m")}
                                      for r in runs]}, indent=2))
-
 
 if __name__ == "__main__":
     main()
