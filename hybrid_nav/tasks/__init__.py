@@ -9,6 +9,7 @@
 ``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ``hybrid_nav/Homing-v0``    :class:`hybrid_nav.tasks.homing.HomingEnv` (seed 002 homing)
+``hybrid_nav/ApproachPanTilt-v0`` :class:`hybrid_nav.tasks.pan_tilt.ApproachPanTiltEnv` (mac)
 ======================  ==========================================
 """
 
@@ -25,6 +26,7 @@ ENVS = {
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
     "hybrid_nav/Homing-v0": ("hybrid_nav.tasks.homing:HomingEnv", 500),
+    "hybrid_nav/ApproachPanTilt-v0": ("hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv", 600),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
