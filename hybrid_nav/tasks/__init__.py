@@ -10,6 +10,7 @@
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ``hybrid_nav/ThesisReach-v0`` :class:`hybrid_nav.tasks.thesis_reach.ThesisReachEnv` (seed 004)
 ``hybrid_nav/ThesisGrasp-v0`` :class:`hybrid_nav.tasks.thesis_grasp.ThesisGraspEnv` (seed 004)
+``hybrid_nav/Homing-v0``    :class:`hybrid_nav.tasks.homing.HomingEnv` (seed 002 homing)
 ``hybrid_nav/ApproachPanTilt-v0`` :class:`hybrid_nav.tasks.pan_tilt.ApproachPanTiltEnv` (mac)
 ======================  ==========================================
 """
@@ -28,12 +29,14 @@ ENVS = {
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
     "hybrid_nav/ThesisReach-v0": ("hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250),
     "hybrid_nav/ThesisGrasp-v0": ("hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv", 250),
+    "hybrid_nav/Homing-v0": ("hybrid_nav.tasks.homing:HomingEnv", 500),
     "hybrid_nav/ApproachPanTilt-v0": ("hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv", 600),
 }
 
 TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
             "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0",
-            "push": "hybrid_nav/Push-v0", "pointmass": "hybrid_nav/PointMass-v0"}
+            "push": "hybrid_nav/Push-v0", "pointmass": "hybrid_nav/PointMass-v0",
+            "homing": "hybrid_nav/Homing-v0"}
 
 
 def register_envs() -> None:
@@ -46,7 +49,7 @@ def register_envs() -> None:
 
 
 WORLD_KWARG = {"approach": "scenario", "dock": "scenario", "reach": "world_spec",
-               "grasp": "world_spec", "push": "world_spec"}
+               "grasp": "world_spec", "push": "world_spec", "homing": "scenario"}
 """The constructor keyword each task takes its world under (tasks without a world: absent)."""
 
 
