@@ -125,7 +125,8 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
                     default = json.dumps(p["default"], default=str)
                     if len(default) > 40:
                         default = "(see `hybrid-nav behaviours --json`)"
-                    lines.append(f"| `{p['name']}` | {p['type']} | `{default}` | "
+                    kind_md = str(p["type"]).replace("|", "\\|")  # "str | None" in a table cell
+                    lines.append(f"| `{p['name']}` | {kind_md} | `{default}` | "
                                  f"{p['description']} |")
                 lines.append("")
             continue
