@@ -140,6 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         "failures": {f: sum(e["failure"] == f for e in eps)
                      for f in sorted({str(e["failure"]) for e in eps if e["failure"]})},
         "median_plan_s": med("plan_seconds", ok),
+        "median_plan_cpu_s": med("plan_cpu_seconds", ok),
         "p90_plan_s": float(np.percentile([e["plan_seconds"] for e in ok], 90)) if ok else None,
         "max_plan_s": max((e["plan_seconds"] for e in ok), default=None),
         "median_rrt_s": med("rrt_seconds", ok),

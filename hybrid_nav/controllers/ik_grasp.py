@@ -135,6 +135,9 @@ class GraspStats:
     """Per motion-planning query: ``direct`` (the straight joint path was free) or ``rrt``."""
     plan_seconds: float = 0.0
     """Planning wall time: RRT-Connect plus simplification, over all queries."""
+    plan_cpu_seconds: float = 0.0
+    """The same queries' CPU time (this thread's; successful queries): unlike the wall time, a
+    loaded machine does not inflate it."""
     rrt_seconds: float = 0.0
     simplify_seconds: float = 0.0
     total_seconds: float = 0.0
@@ -161,6 +164,7 @@ class GraspStats:
             "plans_direct": self.plan_kinds.count("direct"),
             "plans_rrt": self.plan_kinds.count("rrt"),
             "plan_seconds": self.plan_seconds,
+            "plan_cpu_seconds": self.plan_cpu_seconds,
             "rrt_seconds": self.rrt_seconds,
             "simplify_seconds": self.simplify_seconds,
             "total_seconds": self.total_seconds,
@@ -263,6 +267,7 @@ class GraspPlanner:
                 stats.rrt_seconds += res.plan_seconds
                 stats.simplify_seconds += res.simplify_seconds
                 stats.plan_seconds += res.total_seconds
+                stats.plan_cpu_seconds += float(res.info.get("cpu_s", 0.0))
                 if not res.success:
                     stats.message = res.message
                     continue

@@ -161,6 +161,7 @@ def plan_rrt_connect(
     if not is_valid(goal):
         return fail("goal in collision")
 
+    c0 = time.thread_time()  # CPU time of this thread: a shared machine does not inflate it
     if try_direct:
         t0 = time.perf_counter()
         ok, k = segment_is_valid(start, goal, is_valid, resolution)
@@ -168,7 +169,8 @@ def plan_rrt_connect(
         if ok:
             path = np.stack([start, goal])
             return PlanResult(True, path, time.perf_counter() - t0, 0.0, "direct", counter[0],
-                              {"plan_checks": float(counter[0]), "length": path_length(path)})
+                              {"plan_checks": float(counter[0]), "length": path_length(path),
+                               "cpu_s": time.thread_time() - c0})
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
     for i in range(n):
@@ -219,7 +221,8 @@ def plan_rrt_connect(
     del states, path
     out[0], out[-1] = start, goal
     return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
-                      {"plan_checks": float(n_plan_checks), "length": path_length(out)})
+                      {"plan_checks": float(n_plan_checks), "length": path_length(out),
+                       "cpu_s": time.thread_time() - c0})
 
 
 def trapezoid_segment(distance: float, max_vel: float, max_acc: float,
