@@ -177,7 +177,8 @@ def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
         res = run_episode(scenario, seed, index=k, record_ticks=False)
         e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
              "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
-             "grasps": res.grasps, "sim_seconds": res.sim_seconds}
+             "grasps": res.grasps, "sim_seconds": res.sim_seconds,
+             "relocalised": int(res.counters.get("relocalise", 0))}
         out.append(e)
         if args.verbose:
             print(json.dumps({**{k: v for k, v in e.items() if k != "grasps"},
@@ -232,6 +233,8 @@ def main(argv: list[str] | None = None) -> int:
         "failure_reasons": dict(collections.Counter(
             f"{e.failure}: {re.sub(r'-?[0-9]+([.][0-9]+)?', '#', e.failure_detail or '')}"
             for e in episodes if not e.success)),
+        "relocalisations": sum(e.relocalised for e in episodes),
+        "episodes_relocalised": sum(e.relocalised > 0 for e in episodes),
         "median_sim_s": round(statistics.median(e.sim_seconds for e in episodes), 1),
     }
     if args.kind == "push":

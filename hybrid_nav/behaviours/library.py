@@ -126,6 +126,11 @@ class Wander(LibraryBehaviour):
     lost: e.g. the approach drifted out of the hood's view) the goals are first points round
     a circle of ``return_m`` about where it was seen, from the line it was seen on outwards.
     When the map has nothing left to visit the patrol above runs for ``replan_s``.
+    With ``relocalise`` each reading of the rays is first checked against the map
+    (:class:`~hybrid_nav.behaviours.search_map.LossDetector`): rays that keep ending in space
+    the map saw free, or passing through what it saw blocked, mean the robot was moved without
+    its odometry knowing (a kidnap); the map, the last sighting and the approach controller's
+    search round it are then forgotten and the search starts afresh where the robot is.
     Reads /percept and /sighting (explore).
     """
 
@@ -170,6 +175,9 @@ class Wander(LibraryBehaviour):
             2.0, gt=0, description="radius of the circle round a lost landmark's sighting")
         return_step_deg: float = Field(
             35.0, gt=0, description="step round that circle, either side of the seen line")
+        relocalise: bool = Field(
+            True, description="forget the map and the last sighting when the range rays "
+            "contradict the map (the robot was moved without its odometry knowing)")
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
@@ -197,16 +205,21 @@ class Wander(LibraryBehaviour):
             ctx.stop()
             return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
         p = self.percept()
-        if self._searcher is not None and self._searcher.searching:
-            a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
-            ctx.drive(float(a[0]), float(a[1]))
-            return Status.RUNNING
         t = ctx.time
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         pose = ctx.odometry() if prm.explore else None
         if pose is not None:
-            self._map.update(pose, self._ray_origins(b), np.radians(b), d, p.ranges.max_range, t)
+            origins = self._ray_origins(b)
+            if prm.relocalise and self._loss.observe(*self._map.disagreement(
+                    pose, origins, np.radians(b), d, p.ranges.max_range)):
+                self._forget(t)
+            if not self._loss.holding:
+                self._map.update(pose, origins, np.radians(b), d, p.ranges.max_range, t)
+        if self._searcher is not None and self._searcher.searching:
+            a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
+            ctx.drive(float(a[0]), float(a[1]))
+            return Status.RUNNING
         left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
         right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
         if p.bumper and t >= self._escape_until:
@@ -263,7 +276,7 @@ class Wander(LibraryBehaviour):
 
     # ------------------------------------------------------------------ explore mode
     def _start_map(self) -> None:
-        from hybrid_nav.behaviours.search_map import SearchMap, SearchMapConfig
+        from hybrid_nav.behaviours.search_map import LossDetector, SearchMap, SearchMapConfig
 
         prm = self.params
         self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
@@ -278,6 +291,16 @@ class Wander(LibraryBehaviour):
         self._origins: dict[int, np.ndarray] = {}
         self._returned = -math.inf  # sim time of the last sighting the search went back to
         self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
+        self._loss = LossDetector()
+
+    def _forget(self, t: float) -> None:
+        """Relocalise by forgetting: the rays contradict the map (the robot was moved without
+        its odometry knowing), so the map, the last sighting and the approach controller's
+        search round it are all in a frame that no longer holds. Start a fresh map here."""
+        self.ctx.count("relocalise")
+        self._start_map()
+        self._returned = t  # sightings up to now are in the lost frame
+        self._searcher = None
 
     def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
         """Where each ray starts in the robot frame: on the base's outline (N x 2)."""

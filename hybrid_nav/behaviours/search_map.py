@@ -19,6 +19,16 @@ current heading. The omni panorama sees all round, so a goal is a position, not 
 direction. It also gives the cells to drive through (waypoints in the odometry frame), traced
 down the same wavefront.
 
+*Localisation loss*: the map is only as good as the odometry under it. A robot picked up and
+put down elsewhere (a kidnap) or shoved hard keeps its odometry, so its map and everything
+remembered in that frame are wrong. :meth:`SearchMap.disagreement` compares a reading of the
+rays with the map before it is folded in: a ray that ends inside space the map saw free many
+times (its end cell and the cells round it sure-free), or that passes through a cell the map is
+sure is blocked, contradicts it. :class:`LossDetector` calls the map lost when most judged rays
+contradict it for several readings in a row (a contradicting reading is held back from the
+map meanwhile, or it would overwrite the evidence); the wander search then forgets it
+("relocalise by forgetting").
+
 Pure numpy; the frame is the wheel odometry's (it starts where the robot was put down).
 """
 
@@ -65,6 +75,12 @@ class SearchMapConfig:
     """Path-length equivalent of turning half round (per radian: this / pi)."""
     min_goal_m: float = 1.2
     """Goals nearer than this (path length) are not worth a leg."""
+    sure_free: float = -1.5
+    """Log-odds at or below which a cell is sure-free (seen free on several readings)."""
+    sure_blocked: float = 2.0
+    """Log-odds at or above which a cell is sure-blocked (hit on several readings)."""
+    pass_margin_m: float = 0.4
+    """A ray "passes through" a cell only this far short of its end (drift, noise)."""
 
 
 class SearchMap:
@@ -114,10 +130,7 @@ class SearchMap:
         cfg = self.cfg
         x, y, yaw = pose
         c, s = math.cos(yaw), math.sin(yaw)
-        ox = x + c * origins[:, 0] - s * origins[:, 1]
-        oy = y + s * origins[:, 0] + c * origins[:, 1]
-        ang = yaw + bearings_rad
-        dx, dy = np.cos(ang), np.sin(ang)
+        ox, oy, dx, dy = self._ray_frame(pose, origins, bearings_rad)
         step = 0.5 * cfg.resolution_m
         free_pts, hit_pts = [], []
         for k in range(len(distances)):
@@ -152,6 +165,54 @@ class SearchMap:
         vi = np.clip(ci + self._visit_offsets[0], 0, self.n - 1)
         vj = np.clip(cj + self._visit_offsets[1], 0, self.n - 1)
         self.visited[vi, vj] = t
+
+    def _ray_frame(self, pose, origins, bearings_rad):
+        x, y, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        ox = x + c * origins[:, 0] - s * origins[:, 1]
+        oy = y + s * origins[:, 0] + c * origins[:, 1]
+        ang = yaw + bearings_rad
+        return ox, oy, np.cos(ang), np.sin(ang)
+
+    def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
+                     bearings_rad: np.ndarray, distances: np.ndarray,
+                     max_range: float) -> tuple[int, int]:
+        """How many rays of one reading contradict the map, and how many it could judge.
+
+        Same arguments as :meth:`update` (call it before folding the reading in). A ray is
+        judged when the map has seen the cells it speaks of; it contradicts the map when it
+        ends (a hit) where the map is sure-free all round (3 x 3 cells: one cell of drift is
+        forgiven), or when its free stretch, ``pass_margin_m`` short of its end, crosses a
+        sure-blocked cell.
+        """
+        cfg = self.cfg
+        ox, oy, dx, dy = self._ray_frame(pose, origins, bearings_rad)
+        step = 0.5 * cfg.resolution_m
+        lo = self.logodds
+        pad = np.pad(lo, 1, constant_values=0.0)  # off the grid: unknown, never sure
+        seen_pad = np.pad(self.seen, 1, constant_values=False)
+        bad = judged = 0
+        for k in range(len(distances)):
+            d = float(distances[k])
+            hit = d < max_range - 1e-3
+            this_judged = this_bad = False
+            if hit:
+                i, j = self.cell(ox[k] + d * dx[k], oy[k] + d * dy[k])
+                block = pad[i:i + 3, j:j + 3]
+                if seen_pad[i:i + 3, j:j + 3].all():
+                    this_judged = True
+                    this_bad = bool(block.max() <= cfg.sure_free)
+            along = np.arange(0.2, d - cfg.pass_margin_m, step)
+            if len(along):
+                ci, cj = self._cells(np.stack([ox[k] + along * dx[k],
+                                               oy[k] + along * dy[k]], axis=1))
+                seen = self.seen[ci, cj]
+                if seen.any():
+                    this_judged = True
+                    this_bad = this_bad or bool((lo[ci, cj][seen] >= cfg.sure_blocked).any())
+            judged += this_judged
+            bad += this_bad
+        return bad, judged
 
     def mark_visited(self, x: float, y: float, t: float) -> None:
         """Mark the disc round (x, y) visited (e.g. a goal that could not be reached)."""
@@ -283,3 +344,45 @@ class SearchMap:
             cells.append(nxt)
         path = [self.centre(a + wi.start, b + wj.start) for a, b in reversed(cells)]
         return self.centre(gi + wi.start, gj + wj.start), path
+
+
+@dataclass
+class LossDetectorConfig:
+    """When a run of readings that contradict the map means the map is lost."""
+
+    min_judged: int = 5
+    """Readings judging fewer rays than this say nothing (the map is still thin there)."""
+    min_bad: int = 3
+    fraction: float = 0.4
+    """A reading is *bad* when at least ``min_bad`` and this fraction of judged rays
+    contradict the map."""
+    run: int = 4
+    """This many bad readings in a row: the map is lost."""
+
+
+class LossDetector:
+    """Localisation loss from the rays against the map (see the module docstring)."""
+
+    def __init__(self, config: LossDetectorConfig | None = None) -> None:
+        self.cfg = config or LossDetectorConfig()
+        self.streak = 0
+
+    @property
+    def holding(self) -> bool:
+        """The last readings contradicted the map: keep them out of it until the verdict."""
+        return self.streak > 0
+
+    def observe(self, bad: int, judged: int) -> bool:
+        """Fold in one reading's :meth:`SearchMap.disagreement`; True when the map is lost
+        (the streak then starts afresh)."""
+        cfg = self.cfg
+        if judged < cfg.min_judged:
+            return False  # no verdict: neither breaks nor extends the streak
+        if bad >= cfg.min_bad and bad >= cfg.fraction * judged:
+            self.streak += 1
+        else:
+            self.streak = 0
+        if self.streak >= cfg.run:
+            self.streak = 0
+            return True
+        return False

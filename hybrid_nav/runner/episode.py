@@ -59,6 +59,8 @@ class EpisodeResult:
     ``{t_s, station: table | decoys[i] | null, accepted}``."""
     grasps: list[dict[str, Any]] = field(default_factory=list)
     """Each grasp attempt's start with where the robot really was: ``{t_s, station}``."""
+    counters: dict[str, float] = field(default_factory=dict)
+    """The behaviours' counters (e.g. ``relocalise``: times the wander search forgot its map)."""
 
     @property
     def recovered(self) -> bool | None:
@@ -235,7 +237,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
-                         top_view=top_image, faults=faults.log, checks=checks, grasps=grasps)
+                         top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
+                         counters=dict(ctx.counters))
 
 
 def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],

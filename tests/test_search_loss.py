@@ -1,0 +1,73 @@
+"""The wander search's localisation-loss detector on a synthetic room (numpy, seeded)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hybrid_nav.behaviours.search_map import LossDetector, SearchMap
+
+BEARINGS = np.radians(np.arange(-180, 180, 15.0))
+MAX_RANGE = 4.0
+BOX = (0.8, 1.6, -2.0, -0.6)  # x0, x1, y0, y1 of an obstacle in a 7 x 5 m room
+
+
+def cast(x: float, y: float, yaw: float, rng: np.random.Generator) -> np.ndarray:
+    """Range rays from the true pose in a room [-3.5, 3.5] x [-2.5, 2.5] with one box."""
+    out = np.full(len(BEARINGS), MAX_RANGE)
+    for k, b in enumerate(BEARINGS):
+        dx, dy = math.cos(yaw + b), math.sin(yaw + b)
+        for d in np.arange(0.05, MAX_RANGE, 0.02):
+            px, py = x + d * dx, y + d * dy
+            if abs(px) >= 3.5 or abs(py) >= 2.5 or (BOX[0] <= px <= BOX[1]
+                                                    and BOX[2] <= py <= BOX[3]):
+                out[k] = d
+                break
+    return np.minimum(out + rng.normal(0.0, 0.02, len(out)), MAX_RANGE)
+
+
+def mapped(rng: np.random.Generator) -> SearchMap:
+    """A map built from readings along a short drive (odometry = truth)."""
+    m = SearchMap()
+    origins = np.zeros((len(BEARINGS), 2))
+    for k in range(30):
+        pose = (-2.0 + 0.1 * k, 0.5, 0.05 * k)
+        m.update(pose, origins, BEARINGS, cast(*pose, rng), MAX_RANGE, 0.1 * k)
+    return m
+
+
+def fires(m: SearchMap, odom: list[tuple[float, float, float]],
+          true: list[tuple[float, float, float]], rng: np.random.Generator) -> int:
+    """How many times the detector calls the map lost over these readings."""
+    det, origins, n = LossDetector(), np.zeros((len(BEARINGS), 2)), 0
+    for k, (po, pt) in enumerate(zip(odom, true, strict=True)):
+        d = cast(*pt, rng)
+        if det.observe(*m.disagreement(po, origins, BEARINGS, d, MAX_RANGE)):
+            n += 1
+            m = SearchMap()  # relocalise by forgetting, as the wander search does
+        if not det.holding:
+            m.update(po, origins, BEARINGS, d, MAX_RANGE, 3.0 + 0.1 * k)
+    return n
+
+
+def test_consistent_readings_never_call_the_map_lost() -> None:
+    rng = np.random.default_rng(0)
+    m = mapped(rng)
+    # driving on with a little odometry drift (2 cm and 0.5 degrees per reading)
+    true = [(1.0 - 0.1 * k, 0.6 + 0.02 * k, 1.5 + 0.03 * k) for k in range(25)]
+    odom = [(x + 0.02 * k, y - 0.01 * k, yaw + math.radians(0.5) * k)
+            for k, (x, y, yaw) in enumerate(true)]
+    assert fires(m, odom, true, rng) == 0
+
+
+def test_a_kidnap_is_caught_within_a_few_readings() -> None:
+    rng = np.random.default_rng(1)
+    m = mapped(rng)
+    # odometry says the robot is near (0.9, 0.5); it was put down at (-2.5, -1.5), turned
+    odom = [(0.9, 0.5, 1.5 + 0.1 * k) for k in range(8)]
+    true = [(-2.5, -1.5, -0.4 + 0.1 * k) for k in range(8)]
+    assert fires(m, odom, true, rng) >= 1
+    # and the same readings from where odometry says it is agree with the map
+    m2 = mapped(np.random.default_rng(1))
+    assert fires(m2, odom, odom, rng) == 0
