@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from hybrid_nav.behaviours.search_map import LossDetector, SearchMap
+from hybrid_nav.behaviours.search_map import LossDetector, ScanJump, SearchMap
 
 BEARINGS = np.radians(np.arange(-180, 180, 15.0))
 MAX_RANGE = 4.0
@@ -71,3 +71,20 @@ def test_a_kidnap_is_caught_within_a_few_readings() -> None:
     # and the same readings from where odometry says it is agree with the map
     m2 = mapped(np.random.default_rng(1))
     assert fires(m2, odom, odom, rng) == 0
+
+
+def test_scan_jump_catches_a_teleport_not_a_drive() -> None:
+    rng = np.random.default_rng(2)
+    jump, origins = ScanJump(), np.zeros((len(BEARINGS), 2))
+    # driving and turning at full speed for 0.1 s per reading, odometry a little off
+    poses = [(-2.0 + 0.05 * k, 0.5 + 0.01 * k, 0.08 * k) for k in range(30)]
+    seen = [jump.observe((x + 0.003 * k, y, yaw), origins, BEARINGS, cast(x, y, yaw, rng),
+                         MAX_RANGE) for k, (x, y, yaw) in enumerate(poses)]
+    assert not any(seen)
+    # put down 2.5 m away, turned, while the odometry stands still
+    x, y, yaw = poses[-1]
+    assert jump.observe((x, y, yaw), origins, BEARINGS, cast(1.8, -1.4, yaw + 2.0, rng),
+                        MAX_RANGE)
+    # and the next reading, from where it now is, agrees with that one
+    assert not jump.observe((x, y, yaw), origins, BEARINGS, cast(1.8, -1.4, yaw + 2.0, rng),
+                            MAX_RANGE)

@@ -17,6 +17,22 @@ from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehavio
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 
+_ORIGINS: dict[tuple[float, ...], np.ndarray] = {}
+
+
+def ray_origins(bearings_deg: np.ndarray) -> np.ndarray:
+    """Where each range ray starts in the robot frame: on the base's outline (N x 2)."""
+    key = tuple(np.round(np.asarray(bearings_deg, float), 3))
+    if key not in _ORIGINS:
+        from hybrid_nav.sim.assets import GEOMETRY
+
+        hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
+        r = np.radians(bearings_deg)
+        c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
+        edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
+        _ORIGINS[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
+    return _ORIGINS[key]
+
 
 # ================================================================================ perception
 @behaviour("take_omni_picture")
@@ -26,20 +42,39 @@ class TakeOmniPicture(LibraryBehaviour):
     Reads /episode. Writes /percept (landmark, range rays, bumper), /landmark (summary) and,
     when the landmark is in sight with a range, /sighting: where it was seen and from where, in
     the odometry frame (``{t, landmark_xy, from_xy}``; the wander search heads back there).
+    With ``scan_jump`` each reading of the range rays is checked against the one before
+    under the odometry (:class:`~hybrid_nav.behaviours.search_map.ScanJump`); a jump (the
+    robot was moved without its wheels turning: a kidnap) drops /sighting and writes
+    /moved_at (the sim time), so that the wander search forgets what it remembered.
     Always SUCCESS.
     """
 
     class Params(BehaviourParams):
-        pass
+        scan_jump: bool = Field(
+            True, description="detect being moved (rays jump from one reading to the next)")
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
         self.bb.register_key(key="/sighting", access=Access.WRITE)
+        self.bb.register_key(key="/moved_at", access=Access.WRITE)
+        self._jump = None
+        self._jump_ctx = None
 
     def step(self) -> Status:
         ctx = self.ctx
         percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
+        if self.params.scan_jump:
+            from hybrid_nav.behaviours.search_map import ScanJump
+
+            if self._jump_ctx is not ctx:  # a new episode
+                self._jump, self._jump_ctx = ScanJump(), ctx
+            r = percept.ranges
+            if self._jump.observe(ctx.odometry(), ray_origins(r.bearings_deg),
+                                  np.radians(r.bearings_deg), r.distances, r.max_range):
+                ctx.count("scan_jump")
+                self.bb.set("/moved_at", ctx.time)
+                self.bb.set("/sighting", None)
         self.bb.set("/landmark", landmark_summary(percept.landmark))
         lm = percept.landmark
         if lm.in_sight and math.isfinite(lm.range_m):
@@ -182,9 +217,11 @@ class Wander(LibraryBehaviour):
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
         self.bb.register_key(key="/sighting", access=Access.READ)
+        self.bb.register_key(key="/moved_at", access=Access.READ)
 
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
+            self._moved_seen = -math.inf  # /moved_at already acted on (a new episode)
             self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
@@ -206,6 +243,10 @@ class Wander(LibraryBehaviour):
             return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
         p = self.percept()
         t = ctx.time
+        moved = self.bb.get("/moved_at") if self.bb.exists("/moved_at") else None
+        if prm.explore and moved is not None and moved > self._moved_seen:
+            self._moved_seen = moved
+            self._forget(t)
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         pose = ctx.odometry() if prm.explore else None
@@ -288,32 +329,27 @@ class Wander(LibraryBehaviour):
         self._patrol_until = -1.0
         self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
         self._turn_until, self._turn_dir = -1.0, 1.0
-        self._origins: dict[int, np.ndarray] = {}
         self._returned = -math.inf  # sim time of the last sighting the search went back to
         self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
         self._loss = LossDetector()
 
     def _forget(self, t: float) -> None:
-        """Relocalise by forgetting: the rays contradict the map (the robot was moved without
-        its odometry knowing), so the map, the last sighting and the approach controller's
-        search round it are all in a frame that no longer holds. Start a fresh map here."""
+        """Relocalise by forgetting: the robot was moved without its odometry knowing (the
+        rays contradict the map, or jumped between two readings), so the map, the last
+        sighting and the approach controller's search round it are all in a frame that no
+        longer holds. Start a fresh map here."""
         self.ctx.count("relocalise")
         self._start_map()
         self._returned = t  # sightings up to now are in the lost frame
+        ctrl = self._searcher
+        if ctrl is None and self.params.search:
+            ctrl = self.ctx.controller("approach")
+        if getattr(ctrl, "searching", False):
+            ctrl.reset(self.ctx.control_context(ctrl))  # its landmark memory is stale too
         self._searcher = None
 
     def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
-        """Where each ray starts in the robot frame: on the base's outline (N x 2)."""
-        key = len(bearings_deg)
-        if key not in self._origins:
-            from hybrid_nav.sim.assets import GEOMETRY
-
-            hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
-            r = np.radians(bearings_deg)
-            c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
-            edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
-            self._origins[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
-        return self._origins[key]
+        return ray_origins(bearings_deg)
 
     def _return_plan(self, pose: tuple[float, float, float], t: float):
         """A plan back to the landmark's last sighting: round a circle of ``return_m`` about

@@ -29,6 +29,11 @@ contradict it for several readings in a row (a contradicting reading is held bac
 map meanwhile, or it would overwrite the evidence); the wander search then forgets it
 ("relocalise by forgetting").
 
+A kidnap is also caught where no map is yet, in any phase: :class:`ScanJump` predicts each
+reading of the rays from the one before, moved by the odometry between them (a tick is 0.1 s:
+the robot moves a few centimetres); most rays far from their prediction at once mean the robot
+was moved without its wheels turning.
+
 Pure numpy; the frame is the wheel odometry's (it starts where the robot was put down).
 """
 
@@ -386,3 +391,64 @@ class LossDetector:
             self.streak = 0
             return True
         return False
+
+
+def _ray_world(pose: tuple[float, float, float], origins: np.ndarray, bearings_rad: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Each ray's start and unit direction in the odometry frame (N x 2 each)."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    start = np.stack([x + c * origins[:, 0] - s * origins[:, 1],
+                      y + s * origins[:, 0] + c * origins[:, 1]], axis=1)
+    ang = yaw + bearings_rad
+    return start, np.stack([np.cos(ang), np.sin(ang)], axis=1)
+
+
+@dataclass
+class ScanJumpConfig:
+    """When one reading of the rays is too far from the one before to be the same place."""
+
+    jump_m: float = 0.5
+    """A ray this far from its prediction disagrees (pushes and slip move less in a tick)."""
+    beam_m: float = 0.15
+    """A previous hit point predicts a ray when it lies this near the ray's line."""
+    min_judged: int = 6
+    fraction: float = 0.6
+
+
+class ScanJump:
+    """Scan-to-scan consistency of the range rays under the odometry (see module docstring)."""
+
+    def __init__(self, config: ScanJumpConfig | None = None) -> None:
+        self.cfg = config or ScanJumpConfig()
+        self._prev: np.ndarray | None = None  # the last reading's hit points (odometry frame)
+
+    def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
+                     bearings_rad: np.ndarray, distances: np.ndarray,
+                     max_range: float) -> tuple[int, int]:
+        """(rays far from their prediction, rays predicted), then remember this reading.
+
+        A ray is predicted by the previous reading's hit points near its line ahead of its
+        start (the nearest of them along it); with none it is not judged."""
+        cfg = self.cfg
+        start, u = _ray_world(pose, origins, bearings_rad)
+        d = np.asarray(distances, float)
+        hit = d < max_range - 1e-3
+        bad = judged = 0
+        if self._prev is not None and len(self._prev):
+            rel = self._prev[None, :, :] - start[:, None, :]  # rays x points x 2
+            along = rel[..., 0] * u[:, None, 0] + rel[..., 1] * u[:, None, 1]
+            across = np.abs(rel[..., 0] * u[:, None, 1] - rel[..., 1] * u[:, None, 0])
+            near = (across <= cfg.beam_m) & (along > 0.0) & (along < max_range)
+            pred = np.where(near, along, np.inf).min(axis=1)
+            has = np.isfinite(pred)
+            judged = int(has.sum())
+            bad = int((np.abs(np.minimum(d, max_range) - pred)[has] > cfg.jump_m).sum())
+        self._prev = start[hit] + d[hit, None] * u[hit]
+        return bad, judged
+
+    def observe(self, pose: tuple[float, float, float], origins: np.ndarray,
+                bearings_rad: np.ndarray, distances: np.ndarray, max_range: float) -> bool:
+        """True when this reading jumped from the last one (the robot was moved)."""
+        bad, judged = self.disagreement(pose, origins, bearings_rad, distances, max_range)
+        return judged >= self.cfg.min_judged and bad >= self.cfg.fraction * judged
