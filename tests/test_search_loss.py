@@ -76,6 +76,8 @@ def test_a_kidnap_is_caught_within_a_few_readings() -> None:
 def test_scan_jump_catches_a_teleport_not_a_drive() -> None:
     rng = np.random.default_rng(2)
     jump, origins = ScanJump(), np.zeros((len(BEARINGS), 2))
+    assert jump.disagreement((0.0, 0.0, 0.0), origins, BEARINGS, cast(0, 0, 0, rng),
+                             MAX_RANGE) == (0, 0)  # nothing to compare with yet
     # driving and turning at full speed for 0.1 s per reading, odometry a little off
     poses = [(-2.0 + 0.05 * k, 0.5 + 0.01 * k, 0.08 * k) for k in range(30)]
     seen = [jump.observe((x + 0.003 * k, y, yaw), origins, BEARINGS, cast(x, y, yaw, rng),

@@ -408,12 +408,15 @@ def _ray_world(pose: tuple[float, float, float], origins: np.ndarray, bearings_r
 class ScanJumpConfig:
     """When one reading of the rays is too far from the one before to be the same place."""
 
-    jump_m: float = 0.5
-    """A ray this far from its prediction disagrees (pushes and slip move less in a tick)."""
-    beam_m: float = 0.15
-    """A previous hit point predicts a ray when it lies this near the ray's line."""
-    min_judged: int = 6
-    fraction: float = 0.6
+    match_m: float = 0.3
+    """A hit point is matched by one of the other reading's within this (the rays are 10
+    degrees apart: 0.35 m at their 2 m range; pushes and slip move less in a tick)."""
+    fov_deg: float = 80.0
+    """Only points this far either side of ahead, and ``range_margin_m`` inside the rays'
+    range, of the other reading are judged (points at the edge of view come and go)."""
+    range_margin_m: float = 0.3
+    min_judged: int = 3
+    fraction: float = 0.7
 
 
 class ScanJump:
@@ -421,30 +424,46 @@ class ScanJump:
 
     def __init__(self, config: ScanJumpConfig | None = None) -> None:
         self.cfg = config or ScanJumpConfig()
-        self._prev: np.ndarray | None = None  # the last reading's hit points (odometry frame)
+        self._prev: tuple[tuple[float, float, float], np.ndarray] | None = None
+
+    def _in_view(self, pose: tuple[float, float, float], pts: np.ndarray,
+                 max_range: float) -> np.ndarray:
+        x, y, yaw = pose
+        rel = pts - np.array([x, y])
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        b = np.abs((np.arctan2(rel[:, 1], rel[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
+        return (b <= math.radians(self.cfg.fov_deg)) & (r <= max_range - self.cfg.range_margin_m)
 
     def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
                      bearings_rad: np.ndarray, distances: np.ndarray,
                      max_range: float) -> tuple[int, int]:
-        """(rays far from their prediction, rays predicted), then remember this reading.
+        """(unmatched hit points, judged hit points), then remember this reading.
 
-        A ray is predicted by the previous reading's hit points near its line ahead of its
-        start (the nearest of them along it); with none it is not judged."""
+        Both readings' hit points go into the odometry frame; a point of either that lies
+        well inside the other reading's view is judged, and is unmatched when no hit point
+        of the other lies within ``match_m``."""
         cfg = self.cfg
         start, u = _ray_world(pose, origins, bearings_rad)
         d = np.asarray(distances, float)
         hit = d < max_range - 1e-3
+        pts = start[hit] + d[hit, None] * u[hit]
         bad = judged = 0
-        if self._prev is not None and len(self._prev):
-            rel = self._prev[None, :, :] - start[:, None, :]  # rays x points x 2
-            along = rel[..., 0] * u[:, None, 0] + rel[..., 1] * u[:, None, 1]
-            across = np.abs(rel[..., 0] * u[:, None, 1] - rel[..., 1] * u[:, None, 0])
-            near = (across <= cfg.beam_m) & (along > 0.0) & (along < max_range)
-            pred = np.where(near, along, np.inf).min(axis=1)
-            has = np.isfinite(pred)
-            judged = int(has.sum())
-            bad = int((np.abs(np.minimum(d, max_range) - pred)[has] > cfg.jump_m).sum())
-        self._prev = start[hit] + d[hit, None] * u[hit]
+        if self._prev is not None:
+            prev_pose, prev = self._prev
+            for a, b, b_pose in ((prev, pts, pose), (pts, prev, prev_pose)):
+                if not len(a):
+                    continue
+                view = self._in_view(b_pose, a, max_range)
+                if not view.any():
+                    continue
+                judged += int(view.sum())
+                if not len(b):
+                    bad += int(view.sum())
+                    continue
+                gap = np.hypot(a[view, None, 0] - b[None, :, 0],
+                               a[view, None, 1] - b[None, :, 1]).min(axis=1)
+                bad += int((gap > cfg.match_m).sum())
+        self._prev = (pose, pts)
         return bad, judged
 
     def observe(self, pose: tuple[float, float, float], origins: np.ndarray,
