@@ -178,7 +178,8 @@ def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
         e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
              "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
              "grasps": res.grasps, "sim_seconds": res.sim_seconds,
-             "relocalised": int(res.counters.get("relocalise", 0))}
+             "relocalised": int(res.counters.get("relocalise", 0)),
+             "scan_jumps": int(res.counters.get("scan_jump", 0))}
         out.append(e)
         if args.verbose:
             print(json.dumps({**{k: v for k, v in e.items() if k != "grasps"},
@@ -235,6 +236,9 @@ def main(argv: list[str] | None = None) -> int:
             for e in episodes if not e.success)),
         "relocalisations": sum(e.relocalised for e in episodes),
         "episodes_relocalised": sum(e.relocalised > 0 for e in episodes),
+        "scan_jumps": sum(e.scan_jumps for e in episodes),
+        "false_alarm_episodes": sum(e.scan_jumps + e.relocalised > 0 for e in episodes
+                                    if not e.faults),
         "median_sim_s": round(statistics.median(e.sim_seconds for e in episodes), 1),
     }
     if args.kind == "push":

@@ -60,7 +60,8 @@ def run_world(job: tuple[int, int, dict[str, str]]) -> dict[str, Any]:
                     "sim_seconds": round(res.sim_seconds, 2),
                     "real_time_factor": round(res.real_time_factor, 2),
                     "cpu_real_time_factor": round(res.sim_seconds / max(cpu, 1e-9), 2),
-                    "relocalised": int(res.counters.get("relocalise", 0))})
+                    "relocalised": int(res.counters.get("relocalise", 0)),
+                    "scan_jumps": int(res.counters.get("scan_jump", 0))})
     w = data["world"]
     return {"world_seed": seed, "arena": w["arena"]["size"], "table": w["table"],
             "landmark": w["landmark"]["colour"],
@@ -86,6 +87,7 @@ def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
             f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
         "relocalisations": sum(e.get("relocalised", 0) for e in eps),
         "episodes_relocalised": sum(e.get("relocalised", 0) > 0 for e in eps),
+        "scan_jumps": sum(e.get("scan_jumps", 0) for e in eps),
         "median_real_time_factor": round(statistics.median(rtf), 2) if rtf else None,
         "median_cpu_real_time_factor": round(statistics.median(cpu), 2) if cpu else None,
         "load_average_1min": round(os.getloadavg()[0], 1),
