@@ -35,6 +35,7 @@ LEARNERS: dict[str, str] = {
     "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
     "cacla": "hybrid_nav.neural.cacla:Cacla",
     "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
+    "homing": "hybrid_nav.neural.homing:HomingLearner",
     "mac": "hybrid_nav.neural.mac:ModularActorCritic",
     "sac_her": "hybrid_nav.neural.sac_her:SacHer",
     "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
