@@ -17,6 +17,22 @@ from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehavio
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 
+_ORIGINS: dict[tuple[float, ...], np.ndarray] = {}
+
+
+def ray_origins(bearings_deg: np.ndarray) -> np.ndarray:
+    """Where each range ray starts in the robot frame: on the base's outline (N x 2)."""
+    key = tuple(np.round(np.asarray(bearings_deg, float), 3))
+    if key not in _ORIGINS:
+        from hybrid_nav.sim.assets import GEOMETRY
+
+        hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
+        r = np.radians(bearings_deg)
+        c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
+        edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
+        _ORIGINS[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
+    return _ORIGINS[key]
+
 
 # ================================================================================ perception
 @behaviour("take_omni_picture")
@@ -26,20 +42,39 @@ class TakeOmniPicture(LibraryBehaviour):
     Reads /episode. Writes /percept (landmark, range rays, bumper), /landmark (summary) and,
     when the landmark is in sight with a range, /sighting: where it was seen and from where, in
     the odometry frame (``{t, landmark_xy, from_xy}``; the wander search heads back there).
+    With ``scan_jump`` each reading of the range rays is checked against the one before
+    under the odometry (:class:`~hybrid_nav.behaviours.search_map.ScanJump`); a jump (the
+    robot was moved without its wheels turning: a kidnap) drops /sighting and writes
+    /moved_at (the sim time), so that the wander search forgets what it remembered.
     Always SUCCESS.
     """
 
     class Params(BehaviourParams):
-        pass
+        scan_jump: bool = Field(
+            True, description="detect being moved (rays jump from one reading to the next)")
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
         self.bb.register_key(key="/sighting", access=Access.WRITE)
+        self.bb.register_key(key="/moved_at", access=Access.WRITE)
+        self._jump = None
+        self._jump_ctx = None
 
     def step(self) -> Status:
         ctx = self.ctx
         percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
+        if self.params.scan_jump:
+            from hybrid_nav.behaviours.search_map import ScanJump
+
+            if self._jump_ctx is not ctx:  # a new episode
+                self._jump, self._jump_ctx = ScanJump(), ctx
+            r = percept.ranges
+            if self._jump.observe(ctx.odometry(), ray_origins(r.bearings_deg),
+                                  np.radians(r.bearings_deg), r.distances, r.max_range):
+                ctx.count("scan_jump")
+                self.bb.set("/moved_at", ctx.time)
+                self.bb.set("/sighting", None)
         self.bb.set("/landmark", landmark_summary(percept.landmark))
         lm = percept.landmark
         if lm.in_sight and math.isfinite(lm.range_m):
@@ -126,6 +161,11 @@ class Wander(LibraryBehaviour):
     lost: e.g. the approach drifted out of the hood's view) the goals are first points round
     a circle of ``return_m`` about where it was seen, from the line it was seen on outwards.
     When the map has nothing left to visit the patrol above runs for ``replan_s``.
+    With ``relocalise`` each reading of the rays is first checked against the map
+    (:class:`~hybrid_nav.behaviours.search_map.LossDetector`): rays that keep ending in space
+    the map saw free, or passing through what it saw blocked, mean the robot was moved without
+    its odometry knowing (a kidnap); the map, the last sighting and the approach controller's
+    search round it are then forgotten and the search starts afresh where the robot is.
     Reads /percept and /sighting (explore).
     """
 
@@ -170,13 +210,18 @@ class Wander(LibraryBehaviour):
             2.0, gt=0, description="radius of the circle round a lost landmark's sighting")
         return_step_deg: float = Field(
             35.0, gt=0, description="step round that circle, either side of the seen line")
+        relocalise: bool = Field(
+            True, description="forget the map and the last sighting when the range rays "
+            "contradict the map (the robot was moved without its odometry knowing)")
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
         self.bb.register_key(key="/sighting", access=Access.READ)
+        self.bb.register_key(key="/moved_at", access=Access.READ)
 
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
+            self._moved_seen = -math.inf  # /moved_at already acted on (a new episode)
             self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
@@ -197,16 +242,25 @@ class Wander(LibraryBehaviour):
             ctx.stop()
             return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
         p = self.percept()
-        if self._searcher is not None and self._searcher.searching:
-            a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
-            ctx.drive(float(a[0]), float(a[1]))
-            return Status.RUNNING
         t = ctx.time
+        moved = self.bb.get("/moved_at") if self.bb.exists("/moved_at") else None
+        if prm.explore and moved is not None and moved > self._moved_seen:
+            self._moved_seen = moved
+            self._forget(t)
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         pose = ctx.odometry() if prm.explore else None
         if pose is not None:
-            self._map.update(pose, self._ray_origins(b), np.radians(b), d, p.ranges.max_range, t)
+            origins = self._ray_origins(b)
+            if prm.relocalise and self._loss.observe(*self._map.disagreement(
+                    pose, origins, np.radians(b), d, p.ranges.max_range)):
+                self._forget(t)
+            if not self._loss.holding:
+                self._map.update(pose, origins, np.radians(b), d, p.ranges.max_range, t)
+        if self._searcher is not None and self._searcher.searching:
+            a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
+            ctx.drive(float(a[0]), float(a[1]))
+            return Status.RUNNING
         left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
         right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
         if p.bumper and t >= self._escape_until:
@@ -263,7 +317,7 @@ class Wander(LibraryBehaviour):
 
     # ------------------------------------------------------------------ explore mode
     def _start_map(self) -> None:
-        from hybrid_nav.behaviours.search_map import SearchMap, SearchMapConfig
+        from hybrid_nav.behaviours.search_map import LossDetector, SearchMap, SearchMapConfig
 
         prm = self.params
         self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
@@ -275,22 +329,27 @@ class Wander(LibraryBehaviour):
         self._patrol_until = -1.0
         self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
         self._turn_until, self._turn_dir = -1.0, 1.0
-        self._origins: dict[int, np.ndarray] = {}
         self._returned = -math.inf  # sim time of the last sighting the search went back to
         self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
+        self._loss = LossDetector()
+
+    def _forget(self, t: float) -> None:
+        """Relocalise by forgetting: the robot was moved without its odometry knowing (the
+        rays contradict the map, or jumped between two readings), so the map, the last
+        sighting and the approach controller's search round it are all in a frame that no
+        longer holds. Start a fresh map here."""
+        self.ctx.count("relocalise")
+        self._start_map()
+        self._returned = t  # sightings up to now are in the lost frame
+        ctrl = self._searcher
+        if ctrl is None and self.params.search:
+            ctrl = self.ctx.controller("approach")
+        if getattr(ctrl, "searching", False):
+            ctrl.reset(self.ctx.control_context(ctrl))  # its landmark memory is stale too
+        self._searcher = None
 
     def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
-        """Where each ray starts in the robot frame: on the base's outline (N x 2)."""
-        key = len(bearings_deg)
-        if key not in self._origins:
-            from hybrid_nav.sim.assets import GEOMETRY
-
-            hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
-            r = np.radians(bearings_deg)
-            c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
-            edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
-            self._origins[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
-        return self._origins[key]
+        return ray_origins(bearings_deg)
 
     def _return_plan(self, pose: tuple[float, float, float], t: float):
         """A plan back to the landmark's last sighting: round a circle of ``return_m`` about
