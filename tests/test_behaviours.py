@@ -224,10 +224,22 @@ def test_landmark_in_sight_approaches_with_controller(ctx):
     assert ctx.drives[-1][1:] == (0.5, 0.0)
 
 
+def test_landmark_lost_holds_the_approach_for_hold_s_then_wanders(ctx):
+    """Far away the blob flickers: a lost frame keeps the approach for ``hold_s`` (0.5 s), so
+    the tree does not switch approach and wander every frame; then wander takes over."""
+    ctx.script = lambda t: {"landmark": landmark(10.0, 4.0)} if t < 0.55 else {}
+    root = lecture()
+    leaves = [leaf for _, _, leaf in ticker(root, ctx, 12)]
+    assert leaves[:10] == ["approach"] * 10  # seen at 0.0-0.5 s, held until 1.0 s
+    assert leaves[10] == "wander"
+
+
 def test_landmark_lost_returns_to_wander_within_one_tick(ctx):
+    """With ``hold_s: 0`` the lecture's rule literally: the first tick without the landmark
+    wanders."""
     ctx.script = lambda t: {"landmark": landmark(10.0, 4.0) if t < 0.55 else None} \
         if t < 0.55 else {}
-    root = lecture()
+    root = lecture(landmark_in_sight={"hold_s": 0.0})
     trace = ticker(root, ctx, 10)
     leaves = [leaf for _, _, leaf in trace]
     assert leaves[:6] == ["approach"] * 6

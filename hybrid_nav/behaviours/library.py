@@ -92,15 +92,31 @@ class TakeOmniPicture(LibraryBehaviour):
 class LandmarkInSight(Condition):
     """Condition: the landmark is in the latest omnidirectional picture (lines 3-4, 8).
 
-    Reads /percept. SUCCESS when the landmark blob has at least ``min_pixels`` pixels.
+    Reads /percept. SUCCESS when the landmark blob has at least ``min_pixels`` pixels, and for
+    ``hold_s`` sim seconds after the last picture that showed it: far away (6 m) the blob
+    flickers in and out of detection, and without a hold the reactive tree would switch
+    approach and wander every frame, restarting both (the approach controllers carry a
+    briefly lost landmark on by dead reckoning).
     """
 
     class Params(BehaviourParams):
         min_pixels: int = Field(1, ge=1, description="smallest landmark blob that counts")
+        hold_s: float = Field(0.5, ge=0, description="still in sight this long after the "
+                                                      "last picture that showed it")
+
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
+        self._last_seen: float | None = None
 
     def check(self) -> bool:
         p = self.percept()
-        return p is not None and p.landmark.in_sight and p.landmark.pixels >= self.params.min_pixels
+        t = float(self.ctx.time)
+        if self._last_seen is not None and t < self._last_seen:  # a new episode
+            self._last_seen = None
+        if p is not None and p.landmark.in_sight and p.landmark.pixels >= self.params.min_pixels:
+            self._last_seen = t
+            return True
+        return self._last_seen is not None and t - self._last_seen < self.params.hold_s - 1e-9
 
 
 @behaviour("at_table")
