@@ -146,7 +146,13 @@ class Learner:
                 break
         if learn:
             self.end_episode(info)
+        logs = {**logs, **self.episode_logs(info, bool(terminated))}
         return EpisodeStats(steps, total, bool(info.get("is_success", False)), dict(logs))
+
+    def episode_logs(self, info: dict[str, Any], terminated: bool) -> dict[str, float]:
+        """Extra scalars for the episode's logs, from its last ``info`` and whether it
+        terminated (rather than being cut by the time limit); none by default."""
+        return {}
 
 
 def learner_class(name: str) -> type[Learner]:

@@ -264,31 +264,13 @@ class HomingLearner(Learner):
     def end_episode(self, info: dict[str, Any]) -> None:
         self.episodes_done += 1
 
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
-        """The base loop (act, observe every transition), plus the seed's counts in the logs:
-        a stop away from home (``wrong_stop``) and a time-out (``timeout``)."""
-        obs, info = env.reset(seed=seed)
-        self.reset()
-        total, steps, logs = 0.0, 0, {}
-        while True:
-            action = self.act(obs, explore=explore)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            if learn:
-                logs = self.observe(Transition(obs, action, float(reward), next_obs,
-                                               bool(terminated), bool(truncated), info))
-            total += float(reward)
-            steps += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
-        if learn:
-            self.end_episode(info)
-        logs = {**logs, "wrong_stop": float(bool(info.get("wrong_stop", False))),
+    def episode_logs(self, info: dict[str, Any], terminated: bool) -> dict[str, float]:
+        """The seed's counts in the logs: a stop away from home (``wrong_stop``) and a
+        time-out (``timeout``)."""
+        return {"wrong_stop": float(bool(info.get("wrong_stop", False))),
                 "timeout": float(not terminated),
                 "forward_share": float(self._counts[0] / max(1.0, self._counts.sum())),
                 "home_distance_m": float(info.get("home_distance_m", math.nan))}
-        return EpisodeStats(steps, total, bool(info.get("is_success", False)), logs)
 
     # --------------------------------------------------------------------------- PCA stage
     def pretrain(self, env: Any) -> dict[str, Any]:
