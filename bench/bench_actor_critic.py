@@ -26,7 +26,6 @@ Parts (``--parts``, each also written to ``OUT/PART.json`` so they can run separ
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import os
 import sys
@@ -40,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
-from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text  # noqa: E402
+from hybrid_nav.fileio import atomic_write_text, save_figure_png  # noqa: E402
 from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
 from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
@@ -253,12 +252,8 @@ def _first_window(rows: list[dict[str, Any]], k: int, level: float) -> int | Non
 
 
 def _save(fig: Any, path: Path) -> None:
-    import matplotlib.pyplot as plt
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
 
 
 def _plot_curves(runs: dict[str, Any], path: Path, window: int = 10) -> None:

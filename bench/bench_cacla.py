@@ -26,7 +26,6 @@ Subcommands (each prints one JSON object on stdout):
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import resource
 import sys
@@ -39,7 +38,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hybrid_nav.fileio import atomic_write_bytes  # noqa: E402
+from hybrid_nav.fileio import save_figure_png  # noqa: E402
 from hybrid_nav.neural.base import config_from_dict  # noqa: E402
 from hybrid_nav.neural.cacla import Cacla, CaclaConfig  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
@@ -162,10 +161,7 @@ def plot_pain(runs: list[dict], trials: int, path: Path) -> None:
         ax.set_ylabel(label)
     fig.suptitle("CACLA reach: the lecture's joint pain, on and off")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
 
 
 def cmd_sac(args: argparse.Namespace) -> dict:

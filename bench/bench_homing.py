@@ -25,7 +25,6 @@ CPU seconds (``time.process_time``) are given beside wall seconds: the machine i
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import time
 from pathlib import Path
@@ -33,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json
+from hybrid_nav.fileio import atomic_write_json, save_figure_png
 from hybrid_nav.neural.base import EpisodeStats
 from hybrid_nav.neural.homing import (
     HomingLearner,
@@ -136,10 +135,7 @@ def plot_curve(runs: list[dict[str, Any]], path: Path) -> None:
     ax.set_title("homing (seed 002): steps per episode, cubic fit as the seed's Fig. 3")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
 
 
 def main() -> None:

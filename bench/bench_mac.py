@@ -32,7 +32,6 @@ Parts (``--parts``, each also written to ``OUT/PART.json``):
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import resource
 import sys
@@ -45,7 +44,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text  # noqa: E402
+from hybrid_nav.fileio import atomic_write_text, save_figure_png  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
 from hybrid_nav.neural.mac import MacConfig, ModularActorCritic  # noqa: E402
 from hybrid_nav.neural.train import TrainOptions, episode_seed, train  # noqa: E402
@@ -235,10 +234,7 @@ def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Pa
     ax2.set_xlabel("training episode")
     ax2.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
 
 
 def main() -> None:

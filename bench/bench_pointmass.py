@@ -16,7 +16,6 @@ at rest from every free point of a regular grid (disturbance seeded by the grid 
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json
+from hybrid_nav.fileio import atomic_write_json, save_figure_png
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.gaussian_ac import GaussianACConfig, GaussianActorCritic
 from hybrid_nav.tasks.pointmass import PointMassEnv
@@ -69,12 +68,8 @@ def held_out(policy, env: PointMassEnv) -> dict[str, Any]:
 
 
 def _png(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
 
 
 def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, Any]:

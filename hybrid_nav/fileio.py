@@ -59,3 +59,15 @@ def atomic_write_png(path: str | Path, rgb: Any) -> None:
     if not ok:
         raise OSError(f"could not encode {path}")
     atomic_write_bytes(path, buf.tobytes())
+
+
+def save_figure_png(fig: Any, path: str | Path, dpi: int = 110) -> None:
+    """Render a matplotlib figure to PNG, close it, and write the file atomically."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())

@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 
 from hybrid_nav.errors import CheckpointError, UsageError
-from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
+from hybrid_nav.fileio import atomic_write_text, save_figure_png
 from hybrid_nav.neural.base import (
     Learner,
     apply_overrides,
@@ -244,7 +244,6 @@ def train(opts: TrainOptions) -> dict[str, Any]:
 def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any]],
                         path: Path, title: str, window: int = 50) -> None:
     """Return and success (moving averages over ``window`` episodes) and held-out success."""
-    import io
 
     import matplotlib
 
@@ -274,7 +273,4 @@ def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any
     ax2.legend(loc="lower right", fontsize=8)
     ax1.set_title(title)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path)
