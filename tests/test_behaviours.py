@@ -646,3 +646,25 @@ def test_tree_ticks_are_cheap(ctx):
 def test_scenario_error_type():
     with pytest.raises(ScenarioError):
         build_tree({"sequence": {"children": "wander"}})
+
+
+def test_bump_escape_drives_off_the_touched_corner() -> None:
+    from hybrid_nav.behaviours.library import bump_escape
+    from hybrid_nav.sim.sensors import BumperContact
+
+    def hit(point, from_deg, force=100.0):
+        a = math.radians(from_deg)  # the push points away from what touches the base
+        return BumperContact(point, (-math.cos(a), -math.sin(a)), force)
+
+    # rear right corner pressed from behind-right (turning on the spot swung it into a box):
+    # drive forward and turn clockwise, which lifts that corner off; backing off would not
+    v, omega = bump_escape([hit((-0.3, -0.25), -110.0), hit((-0.3, -0.25), -110.0, 30.0)], 1.0)
+    assert v > 0 and omega < 0
+    # the mirror image: rear left corner -> forward, anticlockwise
+    v, omega = bump_escape([hit((-0.3, 0.25), 110.0)], -1.0)
+    assert v > 0 and omega > 0
+    # square in front: back off, turning to the open side
+    assert bump_escape([hit((0.3, 0.0), 0.0)], -1.0) == (-0.3, -0.8)
+    # front left corner hit from the left: back off, turning so that the corner leaves
+    v, omega = bump_escape([hit((0.3, 0.25), 80.0)], 1.0)
+    assert v < 0 and omega < 0

@@ -13,15 +13,17 @@ MAX_RANGE = 4.0
 BOX = (0.8, 1.6, -2.0, -0.6)  # x0, x1, y0, y1 of an obstacle in a 7 x 5 m room
 
 
-def cast(x: float, y: float, yaw: float, rng: np.random.Generator) -> np.ndarray:
-    """Range rays from the true pose in a room [-3.5, 3.5] x [-2.5, 2.5] with one box."""
+def cast(x: float, y: float, yaw: float, rng: np.random.Generator,
+         boxes: tuple[tuple[float, float, float, float], ...] = (BOX,)) -> np.ndarray:
+    """Range rays from the true pose in a room [-3.5, 3.5] x [-2.5, 2.5] with one box (or
+    ``boxes``)."""
     out = np.full(len(BEARINGS), MAX_RANGE)
     for k, b in enumerate(BEARINGS):
         dx, dy = math.cos(yaw + b), math.sin(yaw + b)
         for d in np.arange(0.05, MAX_RANGE, 0.02):
             px, py = x + d * dx, y + d * dy
-            if abs(px) >= 3.5 or abs(py) >= 2.5 or (BOX[0] <= px <= BOX[1]
-                                                    and BOX[2] <= py <= BOX[3]):
+            if abs(px) >= 3.5 or abs(py) >= 2.5 or any(
+                    b0 <= px <= b1 and c0 <= py <= c1 for b0, b1, c0, c1 in boxes):
                 out[k] = d
                 break
     return np.minimum(out + rng.normal(0.0, 0.02, len(out)), MAX_RANGE)
@@ -90,3 +92,19 @@ def test_scan_jump_catches_a_teleport_not_a_drive() -> None:
     # and the next reading, from where it now is, agrees with that one
     assert not jump.observe((x, y, yaw), origins, BEARINGS, cast(1.8, -1.4, yaw + 2.0, rng),
                             MAX_RANGE)
+
+
+def test_scan_jump_ignores_a_panel_put_in_the_way_but_not_a_teleport_beside_it() -> None:
+    rng = np.random.default_rng(3)
+    jump, origins = ScanJump(), np.zeros((len(BEARINGS), 2))
+    # facing the box from 1.6 m, a 0.9 m wide panel appears 0.7 m ahead (the occlude fault)
+    pose = (-0.4, -1.3, 0.0)
+    panel = (0.28, 0.32, -1.75, -0.85)
+    assert not jump.observe(pose, origins, BEARINGS, cast(*pose, rng), MAX_RANGE)
+    assert jump.disagreement(pose, origins, BEARINGS, cast(*pose, rng, (BOX, panel)),
+                             MAX_RANGE)[0] <= 1
+    assert not jump.observe(pose, origins, BEARINGS, cast(*pose, rng, (BOX, panel)), MAX_RANGE)
+    assert not jump.observe(pose, origins, BEARINGS, cast(*pose, rng), MAX_RANGE)  # taken away
+    # the same panel while the robot is put down elsewhere: still a jump
+    assert jump.observe(pose, origins, BEARINGS, cast(2.0, 1.5, 2.5, rng, (BOX, panel)),
+                        MAX_RANGE)

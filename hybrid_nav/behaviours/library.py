@@ -34,6 +34,29 @@ def ray_origins(bearings_deg: np.ndarray) -> np.ndarray:
     return _ORIGINS[key]
 
 
+def bump_escape(contacts, open_side: float, speed: float = 0.3,
+                turn: float = 0.8) -> tuple[float, float]:  # noqa: ANN001 - BumperContacts
+    """Normalised (v, omega) that moves the base off what its bumper touches.
+
+    ``contacts`` are :class:`~hybrid_nav.sim.sensors.BumperContact` (robot frame: point, and
+    the unit push on the base, pointing away from what touches it); their force-weighted mean
+    gives one point ``p`` and push ``n``. The touched point moves at ``(v - omega p_y,
+    omega p_x)``; it leaves the contact when that has a positive component along ``n``, so
+    ``v`` takes the sign of ``n_x`` (backs off a hit in front, drives on from a hit behind)
+    and ``omega`` the sign of ``p_x n_y - p_y n_x`` (the turn that lifts the corner off). A
+    hit square in front or behind (no turn helps) turns to ``open_side`` (+1 left, -1 right).
+    """
+    w = np.array([max(c.force, 1e-3) for c in contacts])
+    pts = np.array([c.point for c in contacts])
+    nrm = np.array([c.normal for c in contacts])
+    px, py = (w[:, None] * pts).sum(axis=0) / w.sum()
+    nx, ny = (w[:, None] * nrm).sum(axis=0) / w.sum()
+    v = speed if nx > 0.3 else -speed
+    lever = px * ny - py * nx
+    omega = math.copysign(turn, lever) if abs(lever) > 0.05 else turn * open_side
+    return v, omega
+
+
 # ================================================================================ perception
 @behaviour("take_omni_picture")
 class TakeOmniPicture(LibraryBehaviour):
@@ -249,7 +272,7 @@ class Wander(LibraryBehaviour):
         self._omega = 0.0
         self._next_turn = self.ctx.time
         self._escape_until = -1.0
-        self._escape_dir = 1.0
+        self._escape_cmd = (-0.3, 0.8)
 
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
@@ -279,12 +302,16 @@ class Wander(LibraryBehaviour):
             return Status.RUNNING
         left = float(np.mean(d[b > 0])) if np.any(b > 0) else p.ranges.max_range
         right = float(np.mean(d[b < 0])) if np.any(b < 0) else p.ranges.max_range
-        if p.bumper and t >= self._escape_until:
-            self._escape_until = t + prm.escape_s
-            self._escape_dir = 1.0 if left >= right else -1.0
-            self._replan_at = t + prm.escape_s  # re-plan once clear (the bump is on the map)
+        if p.bumper:
+            # (re)start or steer the escape from the contacts of this tick: a base pressed at
+            # its rear (turning on the spot swings the rear corners into what is beside it)
+            # drives forward, and it turns the way that lifts the touched corner off
+            if t >= self._escape_until:
+                self._escape_until = t + prm.escape_s
+                self._replan_at = t + prm.escape_s  # re-plan once clear (the bump is on the map)
+            self._escape_cmd = bump_escape(p.bumper, 1.0 if left >= right else -1.0)
         if t < self._escape_until:
-            ctx.drive(-0.3, 0.8 * self._escape_dir)
+            ctx.drive(*self._escape_cmd)
             return Status.RUNNING
         front = float(np.min(d[np.abs(b) <= 30.0]))
         if pose is not None and t >= self._patrol_until and self._explore(pose, front, left,

@@ -417,6 +417,13 @@ class ScanJumpConfig:
     range_margin_m: float = 0.3
     min_judged: int = 3
     fraction: float = 0.7
+    object_m: float = 1.2
+    """Unmatched new hit points that all lie where the reading before saw free space, within
+    this of each other, are one thing that appeared (a panel put in the way, a person), not a
+    jump: they, and the old points now in their shadow, are not judged."""
+    beam_deg: float = 6.0
+    """A point lies on a ray when it is this near the ray's direction (the rays are 10 degrees
+    apart)."""
 
 
 class ScanJump:
@@ -424,7 +431,7 @@ class ScanJump:
 
     def __init__(self, config: ScanJumpConfig | None = None) -> None:
         self.cfg = config or ScanJumpConfig()
-        self._prev: tuple[tuple[float, float, float], np.ndarray] | None = None
+        self._prev: tuple[tuple[float, float, float], np.ndarray, tuple] | None = None
 
     def _in_view(self, pose: tuple[float, float, float], pts: np.ndarray,
                  max_range: float) -> np.ndarray:
@@ -434,6 +441,21 @@ class ScanJump:
         b = np.abs((np.arctan2(rel[:, 1], rel[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
         return (b <= math.radians(self.cfg.fov_deg)) & (r <= max_range - self.cfg.range_margin_m)
 
+    def _along(self, rays: tuple, pts: np.ndarray, beyond: bool) -> np.ndarray:
+        """Which ``pts`` lie on one of ``rays`` (start, unit direction, reading) short of its
+        end (``beyond`` False: in the free space it saw) or behind its hit (``beyond`` True: in
+        its shadow), by more than ``match_m``."""
+        start, u, d, hit = rays
+        rel = pts[:, None, :] - start[None, :, :]
+        along = (rel * u[None]).sum(axis=2)
+        perp = np.abs(rel[..., 0] * u[None, :, 1] - rel[..., 1] * u[None, :, 0])
+        on = (along > 0) & (perp <= along * math.tan(math.radians(self.cfg.beam_deg)) + 0.05)
+        if beyond:
+            on &= hit[None] & (along > d[None] + self.cfg.match_m)
+        else:
+            on &= along < d[None] - self.cfg.match_m
+        return on.any(axis=1)
+
     def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
                      bearings_rad: np.ndarray, distances: np.ndarray,
                      max_range: float) -> tuple[int, int]:
@@ -441,29 +463,43 @@ class ScanJump:
 
         Both readings' hit points go into the odometry frame; a point of either that lies
         well inside the other reading's view is judged, and is unmatched when no hit point
-        of the other lies within ``match_m``."""
+        of the other lies within ``match_m``. Except something that appeared: when the new
+        unmatched points all lie in space the reading before saw free (its rays passed them)
+        and within ``object_m`` of each other, they and the old points now in their shadow
+        are left unjudged (one body put in the way, not the robot moved)."""
         cfg = self.cfg
         start, u = _ray_world(pose, origins, bearings_rad)
         d = np.asarray(distances, float)
         hit = d < max_range - 1e-3
         pts = start[hit] + d[hit, None] * u[hit]
+        rays = (start, u, d, hit)
         bad = judged = 0
         if self._prev is not None:
-            prev_pose, prev = self._prev
+            prev_pose, prev, prev_rays = self._prev
+            unmatched, view = [], []
             for a, b, b_pose in ((prev, pts, pose), (pts, prev, prev_pose)):
-                if not len(a):
-                    continue
-                view = self._in_view(b_pose, a, max_range)
-                if not view.any():
-                    continue
-                judged += int(view.sum())
-                if not len(b):
-                    bad += int(view.sum())
-                    continue
-                gap = np.hypot(a[view, None, 0] - b[None, :, 0],
-                               a[view, None, 1] - b[None, :, 1]).min(axis=1)
-                bad += int((gap > cfg.match_m).sum())
-        self._prev = (pose, pts)
+                v = self._in_view(b_pose, a, max_range) if len(a) else np.zeros(0, bool)
+                un = v.copy()
+                if len(a) and len(b) and v.any():
+                    gap = np.hypot(a[v, None, 0] - b[None, :, 0],
+                                   a[v, None, 1] - b[None, :, 1]).min(axis=1)
+                    un[v] = gap > cfg.match_m
+                view.append(v)
+                unmatched.append(un)
+            new_un = pts[unmatched[1]]
+            if len(new_un):
+                spread = np.ptp(new_un, axis=0)
+                if math.hypot(*spread) <= cfg.object_m \
+                        and self._along(prev_rays, new_un, beyond=False).all():
+                    view[1] = view[1] & ~unmatched[1]
+                    unmatched[1] = np.zeros_like(unmatched[1])
+                    if len(prev):  # old points now hidden behind it
+                        hidden = unmatched[0] & self._along(rays, prev, beyond=True)
+                        view[0] = view[0] & ~hidden
+                        unmatched[0] = unmatched[0] & ~hidden
+            judged = int(view[0].sum() + view[1].sum())
+            bad = int(unmatched[0].sum() + unmatched[1].sum())
+        self._prev = (pose, pts, rays)
         return bad, judged
 
     def observe(self, pose: tuple[float, float, float], origins: np.ndarray,
