@@ -179,7 +179,8 @@ class Wander(LibraryBehaviour):
     """Wander and avoid obstacles with the range rays and bumper; random turns from the seeded rng.
 
     Reads /percept (rays, bumper). Writes /phase. RUNNING while wandering; FAILURE with
-    LANDMARK_NOT_FOUND once the episode's total wandering time exceeds ``max_seconds``.
+    LANDMARK_NOT_FOUND once the wandering time since the last docking attempt began (the
+    ``dock_attempts`` counter: a retry searches afresh) exceeds ``max_seconds``.
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
     wandering hands it the wheel until it gives up, then wanders at random.
@@ -219,7 +220,8 @@ class Wander(LibraryBehaviour):
             3.0, gt=0, description="sim seconds between random turn changes")
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
-            120.0, gt=0, description="total wandering before LANDMARK_NOT_FOUND")
+            120.0, gt=0, description="wandering before LANDMARK_NOT_FOUND (per docking "
+            "attempt)")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
         follow_walls: bool = Field(True, description="patrol along walls (kept on the right)")
@@ -276,10 +278,16 @@ class Wander(LibraryBehaviour):
 
     def step(self) -> Status:
         ctx, prm = self.ctx, self.params
-        total = ctx.count("wander_s", ctx.tick_period)
-        if prm.max_seconds is not None and total > prm.max_seconds:
+        ctx.count("wander_s", ctx.tick_period)
+        # the budget is per docking attempt: a retry after a docking that failed (a push, a
+        # look-alike) searches afresh, as the retry's own approach timeout does
+        attempt = ctx.counters.get("dock_attempts", 0.0)
+        if getattr(self, "_budget_ctx", None) is not ctx or attempt != self._budget_attempt:
+            self._budget_ctx, self._budget_attempt, self._wandered = ctx, attempt, 0.0
+        self._wandered += ctx.tick_period
+        if prm.max_seconds is not None and self._wandered > prm.max_seconds:
             ctx.stop()
-            return self.fail("LANDMARK_NOT_FOUND", f"wandered {total:.0f} s")
+            return self.fail("LANDMARK_NOT_FOUND", f"wandered {self._wandered:.0f} s")
         p = self.percept()
         t = ctx.time
         moved = self.bb.get("/moved_at") if self.bb.exists("/moved_at") else None
