@@ -288,6 +288,17 @@ def test_wander_gives_up_with_landmark_not_found(ctx):
     assert py_trees.blackboard.Blackboard.get("/failure") == "LANDMARK_NOT_FOUND"
 
 
+def test_wander_budget_is_per_docking_attempt(ctx):
+    ctx.script = lambda t: {}
+    root = wander_tree(max_seconds=1.0, explore=False)
+    assert ticker(root, ctx, 6)[-1][1] == Status.RUNNING  # 0.6 s wandered
+    ctx.count("dock_attempts")  # a docking came and failed: the retry searches afresh
+    assert ticker(root, ctx, 8)[-1][1] == Status.RUNNING  # 1.4 s in all, 0.8 s this attempt
+    trace = ticker(root, ctx, 10)
+    assert trace[-1][1] == Status.FAILURE and trace[-1][0] == pytest.approx(1.6, abs=0.11)
+    assert py_trees.blackboard.Blackboard.get("/failure") == "LANDMARK_NOT_FOUND"
+
+
 def test_approach_timeout_on_sim_clock(ctx):
     ctx.script = lambda t: {"landmark": landmark(10.0, 5.0)}
     root = lecture(approach_timeout_s=2.0, dock_attempts=1)
