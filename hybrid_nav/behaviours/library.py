@@ -183,7 +183,8 @@ class Wander(LibraryBehaviour):
     ``dock_attempts`` counter: a retry searches afresh) exceeds ``max_seconds``.
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
-    wandering hands it the wheel until it gives up, then wanders at random.
+    wandering hands it the wheel until it gives up, or until it stalls (the wheel odometry
+    moved less than ``search_stall_m`` in ``search_stall_s``), then wanders.
 
     With ``follow_walls`` the wandering is a patrol: straight legs across the open floor, and
     along a wall met on the way, kept on the right at ``follow_distance_m`` (the side rays), for
@@ -224,6 +225,10 @@ class Wander(LibraryBehaviour):
             "attempt)")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
+        search_stall_s: float = Field(
+            4.0, gt=0, description="take the wheel back from the controller's search when "
+            "the wheel odometry moved less than search_stall_m in this long")
+        search_stall_m: float = Field(0.3, ge=0, description="see search_stall_s")
         follow_walls: bool = Field(True, description="patrol along walls (kept on the right)")
         follow_distance_m: float = Field(
             0.6, gt=0, description="gap kept to a followed wall (side rays)")
@@ -267,6 +272,7 @@ class Wander(LibraryBehaviour):
         self._follow_since: float | None = None
         self._break_until = -1.0
         self._searcher = None
+        self._search_watch: tuple[float, float, float] | None = None
         if self.params.search:
             ctrl = self.ctx.controller("approach")
             if getattr(ctrl, "searching", False):
@@ -304,7 +310,7 @@ class Wander(LibraryBehaviour):
                 self._forget(t)
             if not self._loss.holding:
                 self._map.update(pose, origins, np.radians(b), d, p.ranges.max_range, t)
-        if self._searcher is not None and self._searcher.searching:
+        if self._searcher is not None and self._searcher.searching and self._search_moving(t):
             a = np.asarray(self._searcher.act(ctx.approach_obs(p)), dtype=float)
             ctx.drive(float(a[0]), float(a[1]))
             return Status.RUNNING
@@ -365,6 +371,26 @@ class Wander(LibraryBehaviour):
         ctx.drive(prm.speed * slow, float(np.clip(self._omega + bias, -1, 1)))
         return Status.RUNNING
 
+
+    def _search_moving(self, t: float) -> bool:
+        """Whether the approach controller's search still gets somewhere: False (and the
+        wheel taken back for this spell) once the wheel odometry moved less than
+        ``search_stall_m`` in ``search_stall_s`` (creeping against something towards a
+        waypoint behind it, or sitting at its waypoint facing a landmark it cannot see)."""
+        prm = self.params
+        x, y, _ = self.ctx.odometry()
+        if self._search_watch is None:
+            self._search_watch = (t, x, y)
+            return True
+        t0, x0, y0 = self._search_watch
+        if t - t0 < prm.search_stall_s:
+            return True
+        if math.hypot(x - x0, y - y0) < prm.search_stall_m:
+            self.ctx.count("search_stalled")
+            self._searcher = None
+            return False
+        self._search_watch = (t, x, y)
+        return True
 
     # ------------------------------------------------------------------ explore mode
     def _start_map(self) -> None:
