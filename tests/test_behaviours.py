@@ -214,6 +214,20 @@ def test_wander_hands_the_wheel_to_a_searching_approach_controller(ctx):
     assert searcher.acts == 3
 
 
+def test_wander_takes_the_wheel_back_from_a_stalled_search(ctx):
+    """The search drives, but the wheel odometry (the fake's stands still) says it gets
+    nowhere: after search_stall_s the wander search steers again."""
+    searcher = FakeController(action=(0.2, -0.7))
+    searcher.searching = True
+    ctx.controllers["approach"] = searcher
+    ctx.script = lambda t: {}
+    root = lecture(wander={"search_stall_s": 2.0, "explore": False})
+    ticker(root, ctx, 40)
+    assert 20 <= searcher.acts <= 22
+    assert ctx.counters["search_stalled"] == 1
+    assert ctx.drives[-1][1:] != (0.2, -0.7)
+
+
 def test_landmark_in_sight_approaches_with_controller(ctx):
     ctx.script = lambda t: {"landmark": landmark(20.0, 4.0)}
     root = lecture()
