@@ -421,6 +421,9 @@ class ScanJumpConfig:
     """Unmatched new hit points that all lie where the reading before saw free space, within
     this of each other, are one thing that appeared (a panel put in the way, a person), not a
     jump: they, and the old points now in their shadow, are not judged."""
+    min_matched: int = 4
+    """... and only when this many judged points of the two readings still match (the rest
+    of the scene says the robot did not move; a kidnap next to one box matches nothing)."""
     beam_deg: float = 6.0
     """A point lies on a ray when it is this near the ray's direction (the rays are 10 degrees
     apart)."""
@@ -465,8 +468,9 @@ class ScanJump:
         well inside the other reading's view is judged, and is unmatched when no hit point
         of the other lies within ``match_m``. Except something that appeared: when the new
         unmatched points all lie in space the reading before saw free (its rays passed them)
-        and within ``object_m`` of each other, they and the old points now in their shadow
-        are left unjudged (one body put in the way, not the robot moved)."""
+        and within ``object_m`` of each other, and at least ``min_matched`` judged points
+        still match, they and the old points now in their shadow are left unjudged (one body
+        put in the way, not the robot moved)."""
         cfg = self.cfg
         start, u = _ray_world(pose, origins, bearings_rad)
         d = np.asarray(distances, float)
@@ -487,7 +491,8 @@ class ScanJump:
                 view.append(v)
                 unmatched.append(un)
             new_un = pts[unmatched[1]]
-            if len(new_un):
+            matched = int((view[0] & ~unmatched[0]).sum() + (view[1] & ~unmatched[1]).sum())
+            if len(new_un) and matched >= cfg.min_matched:
                 spread = np.ptp(new_un, axis=0)
                 if math.hypot(*spread) <= cfg.object_m \
                         and self._along(prev_rays, new_un, beyond=False).all():
