@@ -491,17 +491,20 @@ class ScanJump:
                 view.append(v)
                 unmatched.append(un)
             new_un = pts[unmatched[1]]
-            matched = int((view[0] & ~unmatched[0]).sum() + (view[1] & ~unmatched[1]).sum())
-            if len(new_un) and matched >= cfg.min_matched:
-                spread = np.ptp(new_un, axis=0)
-                if math.hypot(*spread) <= cfg.object_m \
-                        and self._along(prev_rays, new_un, beyond=False).all():
+            if len(new_un) and math.hypot(*np.ptp(new_un, axis=0)) <= cfg.object_m \
+                    and self._along(prev_rays, new_un, beyond=False).all():
+                # one compact thing where the last reading saw free space: it appeared, if
+                # the rest of the scene agrees (points still matching) or everything the last
+                # reading saw and this one does not is hidden right behind it
+                matched = int((view[0] & ~unmatched[0]).sum() + (view[1] & ~unmatched[1]).sum())
+                hidden = (unmatched[0] & self._along(rays, prev, beyond=True)) if len(prev) \
+                    else np.zeros(0, bool)
+                if matched >= cfg.min_matched or (hidden.any()
+                                                  and np.array_equal(hidden, unmatched[0])):
                     view[1] = view[1] & ~unmatched[1]
                     unmatched[1] = np.zeros_like(unmatched[1])
-                    if len(prev):  # old points now hidden behind it
-                        hidden = unmatched[0] & self._along(rays, prev, beyond=True)
-                        view[0] = view[0] & ~hidden
-                        unmatched[0] = unmatched[0] & ~hidden
+                    view[0] = view[0] & ~hidden
+                    unmatched[0] = unmatched[0] & ~hidden
             judged = int(view[0].sum() + view[1].sum())
             bad = int(unmatched[0].sum() + unmatched[1].sum())
         self._prev = (pose, pts, rays)
