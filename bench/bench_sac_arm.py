@@ -1,0 +1,182 @@
+"""Stable-Baselines3 SAC peers of ``cacla`` on the arm (issue #9 item 6): the same task, the same
+reward the CACLA learner sees, the same environment-step budget.
+
+Subcommands (each prints one JSON object on stdout and, with ``--out``, writes it there):
+
+* ``reach``: SAC on ``hybrid_nav/ThesisReach-v0`` (random goals in Table 5.5's square, physics),
+  trained on CACLA's own reward: :meth:`hybrid_nav.neural.cacla.Cacla.net_rewards` of the reach
+  defaults with one network (reward (4.3) with the distance, failure and pain terms in
+  centimetres, ``reward_scale`` 100, plus the joint-limit punishment). ``--steps`` defaults to
+  the shipped CACLA reach checkpoint's physics steps; its FK pre-training steps (physics-free,
+  a mode SB3 has no use of) are reported beside them, not added. ``--gamma`` (default SB3's
+  0.99; CACLA uses 0.5). Scored as ``bench_cacla.py reach`` scores CACLA: the greedy policy on
+  ``--points`` held-out goals (``episode_seed(seed, 2e6 + i)``), within 2 cm and 4 cm.
+* ``grasp``: SAC on ``hybrid_nav/ThesisGrasp-v0`` (reward (4.4), table touch -1 and ends, 250
+  steps of 50 ms), CACLA's grasp reward with one network (for the grasp, reward (4.4) as the
+  task gives it), ``--steps`` env steps (default 20k), then the greedy policy on held-out
+  placements ``--eval-seed`` .. + ``--episodes`` - 1 (default 1000-1049): lift-and-hold (5 cm,
+  1 s: the tree's success, which ends the episode) and touch (both finger pads on the can at any
+  step: the thesis's).
+
+Both wrap the env only to swap the reward; observations and actions are the task's. Training
+draws its episodes from ``episode_seed(seed, i)`` (i < 10^6: never an evaluation seed). CPU
+seconds are this process's (``resource``), torch on 1 thread.
+
+    python bench/bench_sac_arm.py reach --points 100 --out docs/figures/cacla_reach_sac.json
+    python bench/bench_sac_arm.py grasp --steps 20000 --out docs/figures/cacla_grasp_sac.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.fileio import atomic_write_text  # noqa: E402
+from hybrid_nav.neural.cacla import Cacla  # noqa: E402
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
+from hybrid_nav.neural.train import episode_seed  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+torch.set_num_threads(1)
+REACH_ID = "hybrid_nav/ThesisReach-v0"
+GRASP_ID = "hybrid_nav/ThesisGrasp-v0"
+
+
+def cpu_seconds() -> float:
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
+
+
+class CaclaReward(gym.Wrapper):
+    """The task with the reward a one-network CACLA learner of ``task``'s defaults trains on
+    (:meth:`Cacla.net_rewards`: the reward parts, ``reward_scale``, the pain punishment), and
+    training episodes seeded from ``episode_seed(seed, i)``."""
+
+    def __init__(self, env: Any, task: str, seed: int) -> None:
+        super().__init__(env)
+        cfg = replace(Cacla.default_config(task), networks=1)
+        self.rule = Cacla(cfg, list(env.unwrapped.obs_layout), np.random.default_rng(0))
+        self.seed, self.episodes = seed, 0
+
+    def reset(self, **kwargs: Any) -> Any:
+        kwargs.setdefault("seed", episode_seed(self.seed, self.episodes))
+        self.episodes += 1
+        return self.env.reset(**kwargs)
+
+    def step(self, action: np.ndarray) -> Any:
+        obs, reward, term, trunc, info = self.env.step(action)
+        return obs, float(self.rule.net_rewards(reward, obs, info)[0]), term, trunc, info
+
+
+def train_sac(env: Any, steps: int, seed: int, gamma: float) -> tuple[Any, dict]:
+    from stable_baselines3 import SAC
+
+    c0, w0 = cpu_seconds(), time.perf_counter()
+    model = SAC("MlpPolicy", env, seed=seed, gamma=gamma, verbose=0, device="cpu")
+    model.learn(total_timesteps=steps)
+    return model, {"steps": steps, "episodes": env.episodes, "gamma": gamma,
+                   "train_cpu_s": round(cpu_seconds() - c0, 1),
+                   "train_wall_s": round(time.perf_counter() - w0, 1)}
+
+
+def cmd_reach(args: argparse.Namespace) -> dict:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_cacla import held_out_seeds, score
+
+    base = make_env("reach", env_id=REACH_ID)
+    ck = load_checkpoint(shipped_checkpoint("cacla", "reach"), learner="cacla", phase="reach",
+                         obs_layout=base.obs_layout)
+    physics = int(ck.metrics["steps"])
+    fk = 250 * int(ck.extra.get("trainer", {}).get("pretrain", {}).get("pretrain_trials", 0))
+    steps = args.steps or physics
+    env = CaclaReward(base, "reach", args.seed)
+    model, train = train_sac(env, steps, args.seed, args.gamma)
+    out = score(lambda o: model.predict(o, deterministic=True)[0], base,
+                held_out_seeds(args.seed, args.points))
+    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})",
+                "task": REACH_ID + ", random goals, physics",
+                "reward": "cacla's: Cacla.net_rewards, reach defaults (reward_scale 100, pain), "
+                          "1 network",
+                "training": train,
+                "cacla_budget": {"physics_steps": physics, "fk_steps": fk,
+                                 "note": "SAC gets the physics steps; CACLA's FK pre-training "
+                                         "steps are not added (physics-free)"},
+                "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)"})
+    base.close()
+    return out
+
+
+def grasp_score(model: Any, env: Any, seeds: list[int]) -> dict:
+    """Greedy episodes on held-out placements: lift-and-hold (ends the episode) and touch at
+    any step."""
+    lift, touch, fails, closest = [], [], 0, []
+    for s in seeds:
+        obs, _ = env.reset(seed=s)
+        touched, near = False, np.inf
+        while True:
+            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
+            touched |= bool(info["touch_success"])
+            g = info["privileged"]
+            near = min(near, float(np.linalg.norm(np.asarray(g["ee"]) - np.asarray(g["can"]))))
+            if term or trunc:
+                break
+        lift.append(bool(info["lift_success"]))
+        touch.append(touched)
+        fails += int(bool(info.get("surface_contact")))
+        closest.append(near)
+    return {"episodes": len(seeds), "lift_hold_rate": float(np.mean(lift)),
+            "touch_rate": float(np.mean(touch)), "surface_failures": fails,
+            "median_closest_ee_can_cm": float(np.median(closest) * 100)}
+
+
+def cmd_grasp(args: argparse.Namespace) -> dict:
+    base = make_env("grasp", env_id=GRASP_ID)
+    env = CaclaReward(base, "grasp", args.seed)
+    model, train = train_sac(env, args.steps, args.seed, args.gamma)
+    seeds = list(range(args.eval_seed, args.eval_seed + args.episodes))
+    out = grasp_score(model, base, seeds)
+    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})",
+                "task": GRASP_ID + " (defaults: success lift, 250 steps)",
+                "reward": "cacla's grasp reward, 1 network: (4.4) as the task gives it",
+                "training": train, "seeds": f"{seeds[0]}-{seeds[-1]} (held out)"})
+    base.close()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("reach")
+    r.add_argument("--steps", type=int, help="default: the shipped CACLA run's physics steps")
+    r.add_argument("--points", type=int, default=100)
+    g = sub.add_parser("grasp")
+    g.add_argument("--steps", type=int, default=20_000)
+    g.add_argument("--episodes", type=int, default=50)
+    g.add_argument("--eval-seed", type=int, default=1000)
+    for s in (r, g):
+        s.add_argument("--seed", type=int, default=1)
+        s.add_argument("--gamma", type=float, default=0.99)
+        s.add_argument("--out", type=Path, help="also write the JSON here")
+    args = ap.parse_args(argv)
+    out = {"reach": cmd_reach, "grasp": cmd_grasp}[args.cmd](args)
+    text = json.dumps(out, indent=1)
+    if args.out:
+        atomic_write_text(args.out, text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
