@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -96,10 +97,17 @@ def main(argv: list[str] | None = None) -> int:
                     help="with clutter: 'blocking' re-places it around each episode's can "
                     "(clutter[0] between the arm and the can: tasks.arm.blocking_layout); "
                     "'fixed' keeps the scenario's clutter and samples the can clear of it")
+    ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                    help="a controller parameter (IKGraspConfig field), as a scenario's "
+                    "`grasp: {name: ik, KEY: VALUE}` sets it; repeatable")
     args = ap.parse_args(argv)
     spec = load_scenario(args.scenario).world if args.scenario else None
     blocking = spec is not None and bool(spec.clutter) and args.layout == "blocking"
-    ctl = make_controller("grasp", args.controller)
+    params = {}
+    for kv in args.param:
+        key, _, val = kv.partition("=")
+        params[key] = yaml.safe_load(val)
+    ctl = make_controller("grasp", args.controller, **params)
 
     def episode(seed: int) -> dict:
         if not blocking:
@@ -126,8 +134,12 @@ def main(argv: list[str] | None = None) -> int:
 
     errs = np.array([e["can_error_m"] for e in eps if e["can_error_m"] is not None])
     kinds = [k for e in eps for k in ("direct",) * e["plans_direct"] + ("rrt",) * e["plans_rrt"]]
+    per_plan = [t for e in eps for t in e["plan_query_seconds"]]
+    per_plan_cpu = [t for e in eps for t in e["plan_query_cpu_seconds"]]
+    checks = [k for e in eps for k in e["plan_checks"]]
     out = {
         "controller": args.controller,
+        "params": params,
         "scenario": args.scenario,
         "layout": args.layout if blocking else "fixed",
         "seeds": [args.seed, args.seed + args.episodes - 1],
@@ -143,6 +155,14 @@ def main(argv: list[str] | None = None) -> int:
         "median_plan_cpu_s": med("plan_cpu_seconds", ok),
         "p90_plan_s": float(np.percentile([e["plan_seconds"] for e in ok], 90)) if ok else None,
         "max_plan_s": max((e["plan_seconds"] for e in ok), default=None),
+        "p90_plan_cpu_s": (float(np.percentile([e["plan_cpu_seconds"] for e in ok], 90))
+                           if ok else None),
+        "median_plan_per_query_s": float(np.median(per_plan)) if per_plan else None,
+        "median_plan_per_query_cpu_s": float(np.median(per_plan_cpu)) if per_plan else None,
+        "median_checks_per_query": float(np.median(checks)) if checks else None,
+        "dense_repairs": int(sum(e["dense_repairs"] for e in eps)),
+        "checks_by_phase": {k: int(sum(e["check_phases"].get(k, 0) for e in eps))
+                            for k in ("direct", "rrt", "simplify", "dense")},
         "median_rrt_s": med("rrt_seconds", ok),
         "median_simplify_s": med("simplify_seconds", ok),
         "median_reset_s": med("total_seconds", eps),

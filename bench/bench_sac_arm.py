@@ -1,5 +1,5 @@
 """Stable-Baselines3 SAC peers of ``cacla`` on the arm (issue #9 item 6): the same task, the same
-reward the CACLA learner sees, the same environment-step budget.
+reward the CACLA learner sees (and its bootstrapping at a trial's end), the same env-step budget.
 
 Subcommands (each prints one JSON object on stdout and, with ``--out``, writes it there):
 
@@ -16,9 +16,11 @@ Subcommands (each prints one JSON object on stdout and, with ``--out``, writes i
   task gives it), ``--steps`` env steps (default 20k), then the greedy policy on held-out
   placements ``--eval-seed`` .. + ``--episodes`` - 1 (default 1000-1049): lift-and-hold (5 cm,
   1 s: the tree's success, which ends the episode) and touch (both finger pads on the can at any
-  step: the thesis's).
+  step: the thesis's). ``--reflex``: cacla's symbolic gripper reflex (``grasp_reflex``, when the
+  learner has it) sets the gripper command in training and test, as it does for cacla.
 
-Both wrap the env only to swap the reward; observations and actions are the task's. Training
+Both wrap the env only to swap the reward (and a terminal end for a bootstrapped one, as CACLA
+has it); observations and actions are the task's. Training
 draws its episodes from ``episode_seed(seed, i)`` (i < 10^6: never an evaluation seed). CPU
 seconds are this process's (``resource``), torch on 1 thread.
 
@@ -61,23 +63,41 @@ def cpu_seconds() -> float:
 
 class CaclaReward(gym.Wrapper):
     """The task with the reward a one-network CACLA learner of ``task``'s defaults trains on
-    (:meth:`Cacla.net_rewards`: the reward parts, ``reward_scale``, the pain punishment), and
-    training episodes seeded from ``episode_seed(seed, i)``."""
+    (:meth:`Cacla.net_rewards`: the reward parts, ``reward_scale``, the pain punishment) and
+    its TD target (a trial's end bootstraps, ``fail_bootstrap``), and training episodes
+    seeded from ``episode_seed(seed, i)``."""
 
-    def __init__(self, env: Any, task: str, seed: int) -> None:
+    def __init__(self, env: Any, task: str, seed: int, reflex: bool = False) -> None:
         super().__init__(env)
         cfg = replace(Cacla.default_config(task), networks=1)
         self.rule = Cacla(cfg, list(env.unwrapped.obs_layout), np.random.default_rng(0))
         self.seed, self.episodes = seed, 0
+        self.reflex = reflex
+        if reflex and getattr(self.rule, "_reflex", None) is None:
+            raise SystemExit("--reflex: this cacla has no grasp reflex (grasp_reflex)")
+        self._obs: np.ndarray | None = None
 
     def reset(self, **kwargs: Any) -> Any:
         kwargs.setdefault("seed", episode_seed(self.seed, self.episodes))
         self.episodes += 1
-        return self.env.reset(**kwargs)
+        self._obs, info = self.env.reset(**kwargs)
+        return self._obs, info
 
     def step(self, action: np.ndarray) -> Any:
+        if self.reflex:
+            # cacla's symbolic gripper reflex decides the gripper, as it does for cacla
+            action = np.array(action, dtype=np.float32)
+            action[-1] = -1.0 if self.rule._reflex_closes(np.asarray(self._obs)) else 1.0
         obs, reward, term, trunc, info = self.env.step(action)
-        return obs, float(self.rule.net_rewards(reward, obs, info)[0]), term, trunc, info
+        self._obs = obs
+        r = float(self.rule.net_rewards(reward, obs, info)[0])
+        if term and not self.rule.config.fail_bootstrap:
+            return obs, r, True, trunc, info
+        # CACLA bootstraps gamma V(s') at every end of a trial (``fail_bootstrap``: with a
+        # reward negative on every step, a terminal failure is the cheapest way out, and SAC
+        # trained with it crashed into the table in 100 of 100 test trials): a truncation
+        # is how SB3 is told to bootstrap
+        return obs, r, False, trunc or term, info
 
 
 def train_sac(env: Any, steps: int, seed: int, gamma: float) -> tuple[Any, dict]:
@@ -143,13 +163,14 @@ def grasp_score(model: Any, env: Any, seeds: list[int]) -> dict:
 
 def cmd_grasp(args: argparse.Namespace) -> dict:
     base = make_env("grasp", env_id=GRASP_ID)
-    env = CaclaReward(base, "grasp", args.seed)
+    env = CaclaReward(base, "grasp", args.seed, reflex=args.reflex)
     model, train = train_sac(env, args.steps, args.seed, args.gamma)
     seeds = list(range(args.eval_seed, args.eval_seed + args.episodes))
-    out = grasp_score(model, base, seeds)
-    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})",
+    out = grasp_score(model, env, seeds)
+    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})"
+                           + (" + cacla's gripper reflex" if args.reflex else ""),
                 "task": GRASP_ID + " (defaults: success lift, 250 steps)",
-                "reward": "cacla's grasp reward, 1 network: (4.4) as the task gives it",
+                "reward": "cacla's grasp reward (Cacla.net_rewards, grasp defaults), 1 network",
                 "training": train, "seeds": f"{seeds[0]}-{seeds[-1]} (held out)"})
     base.close()
     return out
@@ -165,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--steps", type=int, default=20_000)
     g.add_argument("--episodes", type=int, default=50)
     g.add_argument("--eval-seed", type=int, default=1000)
+    g.add_argument("--reflex", action="store_true",
+                   help="cacla's symbolic gripper reflex drives the gripper (train and test)")
     for s in (r, g):
         s.add_argument("--seed", type=int, default=1)
         s.add_argument("--gamma", type=float, default=0.99)

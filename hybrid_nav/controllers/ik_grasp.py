@@ -82,9 +82,24 @@ class IKGraspConfig:
     ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
     clearance applies."""
     free_margin_near: float = 0.15
-    plan_time_limit: float = 0.5
+    plan_time_limit: float = 2.0
+    """Wall-clock backstop of one RRT-Connect query (s); :attr:`plan_max_checks` is the budget
+    that gives the same plans on a loaded machine."""
+    plan_max_checks: int = 3000
+    """RRT-Connect stops after this many validity checks (0: only the time limit)."""
     resolution: float = 0.02
-    simplify_steps: int = 8
+    """Motion-check step (rad) of every path the arm follows."""
+    coarse_resolution: float = 0.08
+    """RRT-Connect and the simplifier check their tentative edges at this step; the final
+    free path is then checked at :attr:`resolution` (a segment that fails is planned again):
+    lazy motion checking, see :func:`~hybrid_nav.planning.motion.plan_rrt_connect`."""
+    simplify_steps: int = 4
+    """Random shortcut attempts per simplification round (OMPL's reduceVertices and
+    partialShortcutPath)."""
+    simplify_rounds: int = 3
+    simplify_stretch: float = 1.2
+    """Simplification rounds run only while the free path is longer than this times the
+    straight joint distance: a long path costs execution time (the episode's 400 steps)."""
     margin: float = 0.01
     max_vel: float = 0.7
     """Joint speed bound of the free move (rad/s; the env's action range allows 1 rad/s)."""
@@ -136,12 +151,26 @@ class GraspStats:
     plan_seconds: float = 0.0
     """Planning wall time: RRT-Connect plus simplification, over all queries."""
     plan_cpu_seconds: float = 0.0
-    """The same queries' CPU time (this thread's; successful queries): unlike the wall time, a
-    loaded machine does not inflate it."""
+    """The same queries' CPU time (this thread's): unlike the wall time, a loaded machine does
+    not inflate it."""
     rrt_seconds: float = 0.0
     simplify_seconds: float = 0.0
     total_seconds: float = 0.0
     """All of reset(): candidates, IK, checks and planning."""
+    plan_checks: list[int] = field(default_factory=list)
+    """Validity checks per motion-planning query (direct check, RRT-Connect, simplification,
+    the final dense check)."""
+    check_phases: dict[str, int] = field(default_factory=dict)
+    """The queries' validity checks by phase: ``direct`` (the straight segment), ``rrt``,
+    ``simplify`` and ``dense`` (the final check of a coarse plan)."""
+    plan_query_seconds: list[float] = field(default_factory=list)
+    """Per query: wall time (RRT-Connect plus simplification, or the direct check)."""
+    plan_query_cpu_seconds: list[float] = field(default_factory=list)
+    """Per query: the same in CPU time (failed queries included, unlike
+    :attr:`plan_cpu_seconds`)."""
+    dense_repairs: int = 0
+    """Segments of coarse plans that failed the final dense check and were planned again on
+    their own."""
     candidates_tried: int = 0
     plans_tried: int = 0
     collision_checks: int = 0
@@ -168,6 +197,11 @@ class GraspStats:
             "rrt_seconds": self.rrt_seconds,
             "simplify_seconds": self.simplify_seconds,
             "total_seconds": self.total_seconds,
+            "plan_checks": list(self.plan_checks),
+            "check_phases": dict(self.check_phases),
+            "plan_query_seconds": list(self.plan_query_seconds),
+            "plan_query_cpu_seconds": list(self.plan_query_cpu_seconds),
+            "dense_repairs": self.dense_repairs,
             "candidates_tried": self.candidates_tried,
             "plans_tried": self.plans_tried,
             "collision_checks": self.collision_checks,
@@ -262,7 +296,16 @@ class GraspPlanner:
                 res = plan_rrt_connect(
                     q_start, q_pre, lower, upper, self._free_validity(q_start, q_pre),
                     rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
-                    resolution=cfg.resolution, simplify_steps=cfg.simplify_steps)
+                    resolution=cfg.resolution, simplify_steps=cfg.simplify_steps,
+                    coarse_resolution=cfg.coarse_resolution, max_checks=cfg.plan_max_checks,
+                    simplify_rounds=cfg.simplify_rounds, stretch=cfg.simplify_stretch)
+                stats.dense_repairs += int(res.info.get("dense_repairs", 0))
+                stats.plan_checks.append(int(res.checks))
+                for key in ("direct", "rrt", "simplify", "dense"):
+                    stats.check_phases[key] = (stats.check_phases.get(key, 0)
+                                               + int(res.info.get(f"checks_{key}", 0)))
+                stats.plan_query_seconds.append(res.total_seconds)
+                stats.plan_query_cpu_seconds.append(float(res.info.get("cpu_s", 0.0)))
                 stats.plan_kinds.append("direct" if res.message == "direct" else "rrt")
                 stats.rrt_seconds += res.plan_seconds
                 stats.simplify_seconds += res.simplify_seconds
@@ -301,13 +344,14 @@ class GraspPlanner:
         near its ends (see there)."""
         cfg, checker = self.config, self.checker
         q_start, q_goal = np.asarray(q_start, float).copy(), np.asarray(q_goal, float).copy()
+        margin = cfg.free_margin
 
         def valid(q: np.ndarray) -> bool:
             near = min(np.linalg.norm(q - q_start), np.linalg.norm(q - q_goal))
-            if near < cfg.free_margin_near or cfg.free_margin <= checker.margin:
+            if near < cfg.free_margin_near or margin <= checker.margin:
                 return checker.is_valid(q)
             base = checker.margin
-            checker.margin = cfg.free_margin
+            checker.margin = margin
             try:
                 return checker.is_valid(q) and (self.seen is None or self.seen())
             finally:

@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from ompl import base as ob
@@ -117,6 +118,10 @@ def plan_rrt_connect(
     simplify_steps: int = 20,
     planner_range: float = 0.0,
     try_direct: bool = True,
+    coarse_resolution: float = 0.0,
+    max_checks: int = 0,
+    simplify_rounds: int = 1,
+    stretch: float = 0.0,
 ) -> PlanResult:
     """Plan a path ``start -> goal`` with RRT-Connect; ``is_valid(q)`` checks configurations.
 
@@ -125,15 +130,26 @@ def plan_rrt_connect(
         lower, upper: joint limits (the state space bounds).
         is_valid: ``q -> bool``; any exception it raises fails the query.
         rng_seed: seeds OMPL's RNG, so the same query gives the same path.
-        time_limit: planning time budget (s).
+        time_limit: planning time budget (s, wall clock: a backstop on a loaded machine;
+            ``max_checks`` is the budget that does not depend on the load).
         resolution: the largest joint-space step (radians, L2) between checked states along
-            an edge, for planning and simplification.
+            every segment of the returned path.
         simplify_steps: bound on the random shortcut attempts (reduceVertices and
-            partialShortcutPath each); 0 skips simplification.
+            partialShortcutPath each) of a simplification round; 0 skips simplification.
+        simplify_rounds, stretch: up to ``simplify_rounds`` rounds, each only while the
+            path is longer than ``stretch`` times the straight distance ``|goal - start|``
+            (0: every round runs).
         planner_range: RRT-Connect's extension step (radians); 0 lets OMPL choose (20 % of
             the extent).
         try_direct: first check the straight segment ``start -> goal`` (it needs neither
             planning nor simplification when free; its time counts as planning).
+        coarse_resolution: when larger than ``resolution``, RRT-Connect and the simplifier
+            check their edges at this coarser step (lazy motion checking: most edges they try
+            are thrown away), and only the final path's segments are then checked at
+            ``resolution``; one that fails is planned again on its own, at half the step
+            and checked the same way (``info["dense_repairs"]`` counts them).
+        max_checks: RRT-Connect stops after this many validity checks (0: no bound): a
+            budget that, unlike the time limit, gives the same answer on a loaded machine.
     Returns:
         :class:`PlanResult`; ``path`` is the simplified way-point path (segments are straight
         in joint space and were checked at ``resolution``).
@@ -162,22 +178,20 @@ def plan_rrt_connect(
         return fail("goal in collision")
 
     c0 = time.thread_time()  # CPU time of this thread: a shared machine does not inflate it
+    t0 = time.perf_counter()
+    # where the checks go (the profile of a query): the direct segment, RRT-Connect, the
+    # simplifier, the final dense check
+    tally = {"direct": 0.0, "rrt": 0.0, "simplify": 0.0, "dense": 0.0}
     if try_direct:
-        t0 = time.perf_counter()
         ok, k = segment_is_valid(start, goal, is_valid, resolution)
         counter[0] += k
+        tally["direct"] = float(k)
         if ok:
             path = np.stack([start, goal])
             return PlanResult(True, path, time.perf_counter() - t0, 0.0, "direct", counter[0],
                               {"plan_checks": float(counter[0]), "length": path_length(path),
-                               "cpu_s": time.thread_time() - c0})
-    space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for i in range(n):
-        bounds.setLow(i, float(lower[i]))
-        bounds.setHigh(i, float(upper[i]))
-    space.setBounds(bounds)
-    ss = og.SimpleSetup(space)
+                               "cpu_s": time.thread_time() - c0, "dense_repairs": 0.0,
+                               **{f"checks_{key}": v for key, v in tally.items()}})
 
     def checker(state) -> bool:
         for i in range(n):
@@ -185,10 +199,80 @@ def plan_rrt_connect(
         counter[0] += 1
         return bool(is_valid(buf))
 
+    plan_s, simp_s = time.perf_counter() - t0, 0.0  # the failed direct check counts
+    repairs = [0]
+    first_checks = [0]
+    messages: list[str] = []
+
+    def lazy(a: np.ndarray, b: np.ndarray, step: float, seed: int) -> np.ndarray | None:
+        """Plan ``a -> b`` with edges checked every ``step``; then check the result's
+        segments every ``resolution``, each failing one planned again on its own at half
+        the step (lazy motion checking)."""
+        nonlocal plan_s, simp_s
+        t1 = time.perf_counter()
+        before = counter[0]
+        out, n_checks, simp_dt, msg = _solve(
+            n, lower, upper, a, b, checker, counter, step, seed, time_limit,
+            simplify_steps, planner_range, max_checks, simplify_rounds, stretch)
+        plan_s += time.perf_counter() - t1 - simp_dt
+        simp_s += simp_dt
+        first_checks[0] = first_checks[0] or n_checks
+        tally["rrt"] += n_checks - before
+        tally["simplify"] += counter[0] - n_checks
+        if out is None or step <= resolution:
+            messages.append(msg)
+            return out
+        t1 = time.perf_counter()
+        dense = [out[0]]
+        for x, y in itertools.pairwise(out):
+            ok, k = segment_is_valid(x, y, is_valid, resolution)
+            counter[0] += k
+            tally["dense"] += k
+            if ok:
+                dense.append(y)
+                continue
+            simp_s += time.perf_counter() - t1
+            repairs[0] += 1
+            sub = lazy(x, y, max(resolution, step / 2), seed + 1)
+            t1 = time.perf_counter()
+            if sub is None:
+                return None
+            dense.extend(sub[1:])
+        simp_s += time.perf_counter() - t1
+        return np.array(dense)
+
+    step = coarse_resolution if coarse_resolution > resolution else resolution
+    out = lazy(start, goal, step, rng_seed)
+    if out is None:
+        return PlanResult(False, empty, plan_s, simp_s, messages[-1] if messages else "failed",
+                          counter[0], {"cpu_s": time.thread_time() - c0,
+                                       "dense_repairs": float(repairs[0]),
+                                       **{f"checks_{key}": v for key, v in tally.items()}})
+    out[0], out[-1] = start, goal
+    return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
+                      {"plan_checks": float(first_checks[0]), "length": path_length(out),
+                       "cpu_s": time.thread_time() - c0, "dense_repairs": float(repairs[0]),
+                       **{f"checks_{key}": v for key, v in tally.items()}})
+
+
+def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
+           checker: Callable[[Any], bool], counter: list[int], step: float, rng_seed: int,
+           time_limit: float, simplify_steps: int, planner_range: float, max_checks: int,
+           simplify_rounds: int = 1, stretch: float = 0.0,
+           ) -> tuple[np.ndarray | None, int, float, str]:
+    """One RRT-Connect query and its simplification, edges checked every ``step`` rad.
+    Returns ``(path or None, checks when the plan was found, simplification seconds,
+    message)``."""
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
-    extent = space.getMaximumExtent()
-    si.setStateValidityCheckingResolution(min(1.0, resolution / extent))
+    si.setStateValidityCheckingResolution(min(1.0, step / space.getMaximumExtent()))
     s, g = space.allocState(), space.allocState()
     s[0:n] = [float(x) for x in start]
     g[0:n] = [float(x) for x in goal]
@@ -198,19 +282,28 @@ def plan_rrt_connect(
         planner.setRange(planner_range)
     ss.setPlanner(planner)
     ou.RNG.setSeed(int(rng_seed) % (2**31 - 1) + 1)  # OMPL rejects seed 0
-    t0 = time.perf_counter() if not try_direct else t0
+    deadline = time.perf_counter() + float(time_limit)
+    budget = counter[0] + max_checks if max_checks > 0 else math.inf
+    ptc = ob.PlannerTerminationCondition(
+        lambda: counter[0] >= budget or time.perf_counter() >= deadline)
     try:
-        solved = ss.solve(float(time_limit))
+        solved = ss.solve(ptc)
     except RuntimeError as exc:  # an exception inside the validity checker
-        return fail(f"validity checker raised: {exc}", time.perf_counter() - t0)
-    plan_s = time.perf_counter() - t0
+        return None, counter[0], 0.0, f"validity checker raised: {exc}"
     if not (solved and ss.haveExactSolutionPath()):
-        return fail(f"no path within {time_limit:.3f} s", plan_s)
+        why = (f"no path within {max_checks} checks" if counter[0] >= budget
+               else f"no path within {time_limit:.3f} s")
+        return None, counter[0], 0.0, why
     path = og.PathGeometric(ss.getSolutionPath())
     n_plan_checks = counter[0]
     t1 = time.perf_counter()
-    if simplify_steps > 0 and path.getStateCount() > 2:
-        ps = og.PathSimplifier(si)
+    # simplification only as needed: rounds of random shortcuts (vertex reduction, then
+    # partial shortcuts) until the path is at most ``stretch`` times the straight distance
+    direct = float(np.linalg.norm(goal - start))
+    ps = og.PathSimplifier(si)
+    for _ in range(simplify_rounds if simplify_steps > 0 else 0):
+        if path.getStateCount() <= 2 or path.length() <= stretch * direct:
+            break
         ps.reduceVertices(path, simplify_steps, simplify_steps, 0.33)
         if path.getStateCount() > 2:
             ps.partialShortcutPath(path, simplify_steps, simplify_steps, 0.33, 0.005)
@@ -219,10 +312,7 @@ def plan_rrt_connect(
     states = path.getStates()
     out = np.array([[st[i] for i in range(n)] for st in states], dtype=float)
     del states, path
-    out[0], out[-1] = start, goal
-    return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
-                      {"plan_checks": float(n_plan_checks), "length": path_length(out),
-                       "cpu_s": time.thread_time() - c0})
+    return out, n_plan_checks, simp_s, "ok"
 
 
 def trapezoid_segment(distance: float, max_vel: float, max_acc: float,

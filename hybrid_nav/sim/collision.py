@@ -16,8 +16,10 @@ Checked, each with the margin (metres):
   other arm link except the pairs that are adjacent or always/by default in contact (the
   MoveIt Setup Assistant's rule for disabling pairs, decided once per URDF by sampling).
 
-Speed: link AABBs (``getAABB``, updated by the joint reset) cull the pairs first, so a typical
-check costs one joint reset, a dozen AABB reads and only a few ``getClosestPoints`` calls.
+Speed: link AABBs (``getAABB``, updated by the joint reset) cull the pairs first, per arm link
+and environment body (and per self pair with that pair's own clearance), so a typical check
+costs one joint reset, a dozen AABB reads and only a few ``getClosestPoints`` calls, each
+between one arm link and one body.
 """
 
 from __future__ import annotations
@@ -100,6 +102,8 @@ class ArmCollisionChecker:
         self._row = {lk: i for i, lk in enumerate([*self.arm_links, r.base_link])}
         self._pair_rows = np.array([[self._row[a], self._row[b]] for a, b in self._self_pairs],
                                    dtype=int).reshape(-1, 2)
+        self._pair_base = np.any(self._self_pairs == r.base_link, axis=1)
+        self._aabb_links = [*self.arm_links, r.base_link]
         self._depth = 0
         self._env: list[int] = []
         self._env_aabb = np.zeros((0, 2, 3))
@@ -185,40 +189,41 @@ class ArmCollisionChecker:
         return ok
 
     def _check(self, q: np.ndarray, can_margin: float | None) -> bool:
-        r, c, body = self.robot, self.client, self.robot.body
+        c, body = self.client, self.robot.body
         self.set_arm(q)
-        aabb = np.array([p.getAABB(body, lk, physicsClientId=c)
-                         for lk in [*self.arm_links, r.base_link]])
+        aabb = np.array([p.getAABB(body, lk, physicsClientId=c) for lk in self._aabb_links])
         m = self.margin
         arm = aabb[:-1]
-        lo = arm[:, 0].min(axis=0) - m
-        hi = arm[:, 1].max(axis=0) + m
-        arm_set = self._arm_link_set
-        # environment: one call per body whose AABB meets the arm's (points on arm links only)
-        near = np.all((self._env_aabb[:, 0] <= hi) & (self._env_aabb[:, 1] >= lo), axis=1)
-        for k in np.flatnonzero(near):
-            for pt in p.getClosestPoints(body, self._env[k], m, physicsClientId=c):
-                if pt[3] in arm_set:
-                    return False
+        links = self.arm_links
+        # environment: one query per (arm link, body) whose boxes come within the margin (a
+        # query of the whole robot would also measure the base and the wheels, always near the
+        # table, only to throw those points away)
+        env = self._env_aabb
+        near = np.all((arm[:, None, 0] <= env[None, :, 1] + m)
+                      & (arm[:, None, 1] >= env[None, :, 0] - m), axis=2)
+        for i, k in zip(*np.nonzero(near), strict=True):
+            if p.getClosestPoints(body, self._env[k], m, linkIndexA=links[i],
+                                  physicsClientId=c):
+                return False
         if can_margin is not None:
             cm = m if can_margin < 0 else float(can_margin)
             ca = self._can_aabb
-            if np.all((ca[0] <= hi - m + cm) & (ca[1] >= lo + m - cm)):
-                for pt in p.getClosestPoints(body, self.world.bodies.can, cm,
-                                             physicsClientId=c):
-                    if pt[3] in arm_set:
-                        return False
-        # self: arm links vs base_link (margin) and vs each other (self_margin)
+            can = self.world.bodies.can
+            for i in np.flatnonzero(np.all((arm[:, 0] <= ca[1] + cm) & (arm[:, 1] >= ca[0] - cm),
+                                           axis=1)):
+                if p.getClosestPoints(body, can, cm, linkIndexA=links[i], physicsClientId=c):
+                    return False
+        # self: arm links vs base_link (margin) and vs each other (self_margin), each pair's
+        # boxes culled with its own clearance
         if len(self._pair_rows):
             a, b = aabb[self._pair_rows[:, 0]], aabb[self._pair_rows[:, 1]]
-            sm = max(m, self.self_margin)
-            hit = np.all((a[:, 0] <= b[:, 1] + sm) & (a[:, 1] >= b[:, 0] - sm), axis=1)
-            base = r.base_link
+            dist = np.where(self._pair_base, m, self.self_margin)
+            hit = np.all((a[:, 0] <= b[:, 1] + dist[:, None])
+                         & (a[:, 1] >= b[:, 0] - dist[:, None]), axis=1)
             for i in np.flatnonzero(hit):
-                la, lb = (int(x) for x in self._self_pairs[i])
-                dist = m if base in (la, lb) else self.self_margin
-                if p.getClosestPoints(body, body, dist, linkIndexA=la, linkIndexB=lb,
-                                      physicsClientId=c):
+                la, lb = self._self_pairs[i]
+                if p.getClosestPoints(body, body, float(dist[i]), linkIndexA=int(la),
+                                      linkIndexB=int(lb), physicsClientId=c):
                     return False
         return True
 
@@ -252,20 +257,29 @@ def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+NEVER_MARGIN = 0.03
+"""A self-collision pair none of whose sampled configurations brings it this close (m) is
+never checked (more than the largest clearance a planner asks of the base: 2 cm)."""
 _PAIR_CACHE: dict[tuple, tuple[tuple[int, int], ...]] = {}
 """Self-collision pairs per (URDF, arm links, base link, margin): computed once a process."""
 
 
 def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], base_link: int,
                           self_margin: float, samples: int = 200,
-                          always: float = 0.9) -> tuple[tuple[int, int], ...]:
+                          always: float = 0.9, never_samples: int = 2000,
+                          never_margin: float = NEVER_MARGIN,
+                          ) -> tuple[tuple[int, int], ...]:
     """Link pairs worth checking for self-collision (MoveIt Setup Assistant's rule).
 
     Disabled: a link and its parent (fixed collision-less links in between collapsed), the two
     fingers and each finger with the hand, ``base_link`` with ``panda_link0/1`` (bolted
-    together), pairs in contact in the default (zero or stowed) pose, and pairs in contact in
-    at least ``always`` of ``samples`` random configurations (a fixed seed, so the list is
-    the same in every run). Restores the joint state it found.
+    together), pairs in contact in the default (zero or stowed) pose, pairs in contact in
+    at least ``always`` of ``samples`` random configurations, and pairs that never come
+    within ``never_margin`` of each other in ``never_samples`` random configurations (the
+    Setup Assistant's "never in collision", here with a clearance to spare: e.g.
+    ``panda_link3``-``panda_link5``, whose bounding boxes always overlap, so the box cull let
+    them through on every check; 27 of 50 pairs remain). A fixed seed, so the list is the
+    same in every run. Restores the joint state it found.
     """
     c = client
     n_joints = p.getNumJoints(body, physicsClientId=c)
@@ -305,29 +319,39 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
     upper = np.array([info[j][9] for j in arm_j])
     rng = np.random.default_rng(12345)
     default_poses = [np.zeros(7), ARM_STOW]
-    qs = rng.uniform(lower, upper, size=(samples, 7))
+    qs = rng.uniform(lower, upper, size=(max(samples, never_samples), 7))
     hits = np.zeros(len(cand))
     default_hit = np.zeros(len(cand), dtype=bool)
 
-    def touching(pair: tuple[int, int]) -> bool:
-        return bool(p.getClosestPoints(body, body, self_margin, linkIndexA=pair[0],
-                                       linkIndexB=pair[1], physicsClientId=c))
+    near = np.zeros(len(cand), dtype=bool)
+    reach = max(self_margin, never_margin)
+
+    def distance(pair: tuple[int, int]) -> float:
+        """The pair's closest distance, or inf when farther than ``reach``."""
+        pts = p.getClosestPoints(body, body, reach, linkIndexA=pair[0], linkIndexB=pair[1],
+                                 physicsClientId=c)
+        return min((pt[8] for pt in pts), default=np.inf)
 
     try:
         for k, q in enumerate([*default_poses, *qs]):
             p.resetJointStatesMultiDof(body, arm_j + fin_j,
                                        [[float(x)] for x in q] + [[FINGER_OPEN]] * 2,
                                        physicsClientId=c)
+            counted = k < len(default_poses) + samples
             for i, pr in enumerate(cand):
-                t = touching(pr)
+                if not counted and near[i]:
+                    continue  # known to come near: only the "never" test runs this far
+                d = distance(pr)
+                t = d <= self_margin
+                near[i] |= d <= never_margin
                 if k < len(default_poses):
                     default_hit[i] |= t
-                else:
+                elif counted:
                     hits[i] += t
     finally:
         p.resetJointStatesMultiDof(body, arm_j + fin_j, [[s[0]] for s in saved],
                                    targetVelocities=[[s[1]] for s in saved], physicsClientId=c)
-    keep = (~default_hit) & (hits < always * samples)
+    keep = (~default_hit) & (hits < always * samples) & near
     return tuple(pr for pr, k in zip(cand, keep, strict=True) if k)
 
 
