@@ -82,7 +82,7 @@ class IKGraspConfig:
     ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
     clearance applies."""
     free_margin_near: float = 0.15
-    plan_time_limit: float = 2.0
+    plan_time_limit: float = 10.0
     """Wall-clock backstop of one RRT-Connect query (s); :attr:`plan_max_checks` is the budget
     that gives the same plans on a loaded machine."""
     plan_max_checks: int = 3000

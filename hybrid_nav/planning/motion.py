@@ -147,7 +147,8 @@ def plan_rrt_connect(
             check their edges at this coarser step (lazy motion checking: most edges they try
             are thrown away), and only the final path's segments are then checked at
             ``resolution``; one that fails is planned again on its own, at half the step
-            and checked the same way (``info["dense_repairs"]`` counts them).
+            and checked the same way (``info["dense_repairs"]`` counts them), and a repaired
+            path is simplified again at ``resolution``.
         max_checks: RRT-Connect stops after this many validity checks (0: no bound): a
             budget that, unlike the time limit, gives the same answer on a loaded machine.
     Returns:
@@ -248,6 +249,12 @@ def plan_rrt_connect(
                           counter[0], {"cpu_s": time.thread_time() - c0,
                                        "dense_repairs": float(repairs[0]),
                                        **{f"checks_{key}": v for key, v in tally.items()}})
+    if repairs[0]:
+        t1, before = time.perf_counter(), counter[0]
+        out = _resimplify(n, lower, upper, checker, out, resolution, simplify_steps,
+                          simplify_rounds, stretch)
+        simp_s += time.perf_counter() - t1
+        tally["simplify"] += counter[0] - before
     out[0], out[-1] = start, goal
     return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
                       {"plan_checks": float(first_checks[0]), "length": path_length(out),
@@ -255,14 +262,10 @@ def plan_rrt_connect(
                        **{f"checks_{key}": v for key, v in tally.items()}})
 
 
-def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
-           checker: Callable[[Any], bool], counter: list[int], step: float, rng_seed: int,
-           time_limit: float, simplify_steps: int, planner_range: float, max_checks: int,
-           simplify_rounds: int = 1, stretch: float = 0.0,
-           ) -> tuple[np.ndarray | None, int, float, str]:
-    """One RRT-Connect query and its simplification, edges checked every ``step`` rad.
-    Returns ``(path or None, checks when the plan was found, simplification seconds,
-    message)``."""
+def _setup(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool],
+           step: float) -> tuple[Any, Any, Any]:
+    """OMPL's space (joint-limit bounds), SimpleSetup and SpaceInformation, edges checked
+    every ``step`` rad."""
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
     for i in range(n):
@@ -273,6 +276,58 @@ def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(min(1.0, step / space.getMaximumExtent()))
+    return space, ss, si
+
+
+def _simplify(si: Any, path: Any, steps: int, rounds: int, stretch: float,
+              direct: float) -> None:
+    """Simplification only as needed: rounds of random shortcuts (vertex reduction, partial
+    shortcuts, vertex reduction) while the path is longer than ``stretch`` times the straight
+    distance ``direct``."""
+    ps = og.PathSimplifier(si)
+    for _ in range(rounds if steps > 0 else 0):
+        if path.getStateCount() <= 2 or path.length() <= stretch * direct:
+            break
+        ps.reduceVertices(path, steps, steps, 0.33)
+        if path.getStateCount() > 2:
+            ps.partialShortcutPath(path, steps, steps, 0.33, 0.005)
+            ps.reduceVertices(path, steps, steps, 0.33)
+
+
+def _states(path: Any, n: int) -> np.ndarray:
+    states = path.getStates()
+    out = np.array([[st[i] for i in range(n)] for st in states], dtype=float)
+    del states
+    return out
+
+
+def _resimplify(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool],
+                path: np.ndarray, resolution: float, steps: int, rounds: int,
+                stretch: float) -> np.ndarray:
+    """Simplify a way-point path again with every edge checked at ``resolution`` (after
+    repairs: their detours add way-points, and the arm stops at each)."""
+    space, _, si = _setup(n, lower, upper, checker, resolution)
+    si.setup()
+    geo = og.PathGeometric(si)
+    for q in path:
+        st = space.allocState()
+        st[0:n] = [float(x) for x in q]
+        geo.append(st)
+    _simplify(si, geo, steps, rounds, stretch, float(np.linalg.norm(path[-1] - path[0])))
+    out = _states(geo, n)
+    del geo
+    return out
+
+
+def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
+           checker: Callable[[Any], bool], counter: list[int], step: float, rng_seed: int,
+           time_limit: float, simplify_steps: int, planner_range: float, max_checks: int,
+           simplify_rounds: int = 1, stretch: float = 0.0,
+           ) -> tuple[np.ndarray | None, int, float, str]:
+    """One RRT-Connect query and its simplification, edges checked every ``step`` rad.
+    Returns ``(path or None, checks when the plan was found, simplification seconds,
+    message)``."""
+    space, ss, si = _setup(n, lower, upper, checker, step)
     s, g = space.allocState(), space.allocState()
     s[0:n] = [float(x) for x in start]
     g[0:n] = [float(x) for x in goal]
@@ -297,21 +352,11 @@ def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal
     path = og.PathGeometric(ss.getSolutionPath())
     n_plan_checks = counter[0]
     t1 = time.perf_counter()
-    # simplification only as needed: rounds of random shortcuts (vertex reduction, then
-    # partial shortcuts) until the path is at most ``stretch`` times the straight distance
-    direct = float(np.linalg.norm(goal - start))
-    ps = og.PathSimplifier(si)
-    for _ in range(simplify_rounds if simplify_steps > 0 else 0):
-        if path.getStateCount() <= 2 or path.length() <= stretch * direct:
-            break
-        ps.reduceVertices(path, simplify_steps, simplify_steps, 0.33)
-        if path.getStateCount() > 2:
-            ps.partialShortcutPath(path, simplify_steps, simplify_steps, 0.33, 0.005)
-            ps.reduceVertices(path, simplify_steps, simplify_steps, 0.33)
+    _simplify(si, path, simplify_steps, simplify_rounds, stretch,
+              float(np.linalg.norm(goal - start)))
     simp_s = time.perf_counter() - t1
-    states = path.getStates()
-    out = np.array([[st[i] for i in range(n)] for st in states], dtype=float)
-    del states, path
+    out = _states(path, n)
+    del path
     return out, n_plan_checks, simp_s, "ok"
 
 
