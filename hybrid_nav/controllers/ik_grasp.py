@@ -93,6 +93,9 @@ class IKGraspConfig:
     """RRT-Connect and the simplifier check their tentative edges at this step; the final
     free path is then checked at :attr:`resolution` (a segment that fails is planned again):
     lazy motion checking, see :func:`~hybrid_nav.planning.motion.plan_rrt_connect`."""
+    planner_range: float = 0.0
+    """RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's extent,
+    about 2.6 rad on the Panda)."""
     simplify_steps: int = 4
     """Random shortcut attempts per simplification round (OMPL's reduceVertices and
     partialShortcutPath)."""
@@ -298,7 +301,8 @@ class GraspPlanner:
                     rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
                     resolution=cfg.resolution, simplify_steps=cfg.simplify_steps,
                     coarse_resolution=cfg.coarse_resolution, max_checks=cfg.plan_max_checks,
-                    simplify_rounds=cfg.simplify_rounds, stretch=cfg.simplify_stretch)
+                    simplify_rounds=cfg.simplify_rounds, stretch=cfg.simplify_stretch,
+                    planner_range=cfg.planner_range)
                 stats.dense_repairs += int(res.info.get("dense_repairs", 0))
                 stats.plan_checks.append(int(res.checks))
                 for key in ("direct", "rrt", "simplify", "dense"):
