@@ -171,6 +171,8 @@ def main(argv: list[str] | None = None) -> int:
         "median_ik_ms": float(np.median(ik_ms)),
         "median_pregrasp_ik_ms": med("median_pregrasp_ik_ms", eps),
         "median_cartesian_ik_ms": med("median_cartesian_ik_ms", eps),
+        "median_pregrasp_ik_cpu_ms": med("median_pregrasp_ik_cpu_ms", eps),
+        "median_cartesian_ik_cpu_ms": med("median_cartesian_ik_cpu_ms", eps),
         "plans": len(kinds),
         "rrt_plan_share": kinds.count("rrt") / len(kinds) if kinds else 0.0,
         "can_error_median_mm": float(np.median(errs) * 1e3) if len(errs) else None,

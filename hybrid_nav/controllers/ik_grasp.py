@@ -93,14 +93,15 @@ class IKGraspConfig:
     """RRT-Connect and the simplifier check their tentative edges at this step; the final
     free path is then checked at :attr:`resolution` (a segment that fails is planned again):
     lazy motion checking, see :func:`~hybrid_nav.planning.motion.plan_rrt_connect`."""
-    planner_range: float = 0.0
+    planner_range: float = 1.5
     """RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's extent,
-    about 2.6 rad on the Panda)."""
+    about 2.6 rad on the Panda). Shorter extensions waste fewer checks on edges that end in
+    clutter (tuning seeds 0-49)."""
     simplify_steps: int = 4
     """Random shortcut attempts per simplification round (OMPL's reduceVertices and
     partialShortcutPath)."""
     simplify_rounds: int = 3
-    simplify_stretch: float = 1.2
+    simplify_stretch: float = 1.3
     """Simplification rounds run only while the free path is longer than this times the
     straight joint distance: a long path costs execution time (the episode's 400 steps)."""
     margin: float = 0.01
@@ -145,6 +146,8 @@ class GraspStats:
     """What the eval reports: IK and planning effort of one episode's plan."""
 
     ik_solve_ms: list[float] = field(default_factory=list)
+    ik_cpu_ms: list[float] = field(default_factory=list)
+    """The same calls' CPU time (ms)."""
     ik_solved: list[bool] = field(default_factory=list)
     ik_kind: list[str] = field(default_factory=list)
     """Per IK call: ``pregrasp`` (a free solve with restarts) or ``cartesian`` (one step of a
@@ -183,8 +186,10 @@ class GraspStats:
         ms = np.asarray(self.ik_solve_ms, dtype=float)
         kinds = np.asarray(self.ik_kind)
 
-        def median_of(kind: str) -> float:
-            sel = ms[kinds == kind] if len(kinds) == len(ms) else ms[:0]
+        cpu = np.asarray(self.ik_cpu_ms, dtype=float)
+
+        def median_of(kind: str, values: np.ndarray = ms) -> float:
+            sel = values[kinds == kind] if len(kinds) == len(values) else values[:0]
             return float(np.median(sel)) if len(sel) else 0.0
 
         return {
@@ -193,6 +198,8 @@ class GraspStats:
             "median_ik_ms": float(np.median(ms)) if len(ms) else 0.0,
             "median_pregrasp_ik_ms": median_of("pregrasp"),
             "median_cartesian_ik_ms": median_of("cartesian"),
+            "median_pregrasp_ik_cpu_ms": median_of("pregrasp", cpu),
+            "median_cartesian_ik_cpu_ms": median_of("cartesian", cpu),
             "plans_direct": self.plan_kinds.count("direct"),
             "plans_rrt": self.plan_kinds.count("rrt"),
             "plan_seconds": self.plan_seconds,
@@ -239,6 +246,7 @@ class GraspPlanner:
         res = self.kin.ik(T, q_seed=seed, rng=rng, time_budget=self.config.ik_time_budget,
                           max_restarts=max_restarts)
         stats.ik_solve_ms.append(res.seconds * 1e3)
+        stats.ik_cpu_ms.append(res.cpu_seconds * 1e3)
         stats.ik_solved.append(bool(res.success))
         stats.ik_kind.append(kind)
         return res.q if res.success else None

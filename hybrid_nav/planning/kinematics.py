@@ -69,6 +69,8 @@ class IKResult:
     iterations: int  # total LM iterations over all seeds
     restarts: int  # number of seeds tried after the first one
     seconds: float  # wall time of the call
+    cpu_seconds: float = 0.0  # CPU time of the call (this thread's; a loaded machine does not
+    # inflate it)
 
 
 # ----------------------------------------------------------------------------------------
@@ -289,6 +291,7 @@ class ArmKinematics:
         Returns the best configuration found even on failure (success=False).
         """
         t0 = time.perf_counter()
+        c0 = time.thread_time()
         if rng is None:
             rng = np.random.default_rng(0)
         T_t = _as_pose(target)
@@ -423,6 +426,7 @@ class ArmKinematics:
             iterations=total_it,
             restarts=max(0, n_tried - 1),
             seconds=time.perf_counter() - t0,
+            cpu_seconds=time.thread_time() - c0,
         )
 
 
