@@ -1,4 +1,5 @@
-"""CACLA (seed 004, Timmers 2018) figures: reach on held-out goals, the pain ablation, SB3 SAC.
+"""CACLA (seed 004, Timmers 2018) figures: reach and grasp on held-out goals and placements, the
+pain ablation, SB3 SAC.
 
 Subcommands (each prints one JSON object on stdout):
 
@@ -8,6 +9,12 @@ Subcommands (each prints one JSON object on stdout):
   below 10^6 + 10^3). Success = final distance < 2 cm (the issue's figure) and < 4 cm (the
   thesis's radius); mean and std distance as in Table 5.5; the run's training CPU and wall
   seconds from the checkpoint.
+* ``grasp``: a checkpoint (default: the shipped ``cacla_grasp``) acting greedily (its gripper
+  reflex included), in physics, on ``hybrid_nav/ThesisGrasp-v0`` placements ``reset(seed=s)``
+  for s in ``--seed`` .. ``--seed + --placements - 1`` (default 1000-1049: held out; training
+  draws its seeds from SeedSequence, the design was tuned on seeds below 1000). Lift success
+  (5 cm held 1 s, the tree's), the thesis's touch success (every finger pad on the can at some
+  step), table touches, the final grasp-point distance as in Table 5.10, steps.
 * ``pain``: ``--runs`` training runs with pain and without (``pain=false``), each ``--trials``
   trials from scratch (``--fk``: physics-free) on the ``near`` goal by the arm's base, which
   folds the elbow towards its limit (from the start pose the square's goals never bring a
@@ -19,6 +26,7 @@ Subcommands (each prints one JSON object on stdout):
   steps, the same step budget), scored like ``reach``.
 
     python bench/bench_cacla.py reach --points 100
+    python bench/bench_cacla.py grasp --placements 50 --seed 1000
     python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/figures/cacla_pain.png
     python bench/bench_cacla.py sac --points 100
 """
@@ -46,6 +54,7 @@ from hybrid_nav.neural.train import episode_seed  # noqa: E402
 from hybrid_nav.tasks import make_env  # noqa: E402
 
 ENV_ID = "hybrid_nav/ThesisReach-v0"
+GRASP_ENV_ID = "hybrid_nav/ThesisGrasp-v0"
 torch.set_num_threads(1)
 
 
@@ -96,6 +105,45 @@ def cmd_reach(args: argparse.Namespace) -> dict:
                 "training": metrics, "thesis_table_5_5": "85-100 % (4 cm), 1.40-2.79 cm mean"})
     env.close()
     return out
+
+
+def cmd_grasp(args: argparse.Namespace) -> dict:
+    env = make_env("grasp", env_id=GRASP_ENV_ID)
+    ck = load_checkpoint(args.checkpoint or shipped_checkpoint("cacla", "grasp"),
+                         learner="cacla", phase="grasp", obs_layout=env.obs_layout)
+    learner = Cacla(config_from_dict(CaclaConfig, ck.config), list(env.obs_layout),
+                    np.random.default_rng(0))
+    learner.load_state_dict(ck.weights)
+    c0 = cpu_seconds()
+    rows = []
+    for s in range(args.seed, args.seed + args.placements):
+        obs, info = env.reset(seed=s)
+        learner.reset()
+        touched, steps = False, 0
+        while True:
+            obs, _, term, trunc, info = env.step(learner.act(obs, explore=False))
+            touched |= bool(info["touch_success"])
+            steps += 1
+            if term or trunc:
+                break
+        rows.append({"seed": s, "lift": bool(info["lift_success"]), "touch": touched,
+                     "table": bool(info["surface_contact"]), "steps": steps,
+                     "distance_cm": round(float(info["distance"]) * 100, 2),
+                     "can_offset": [round(float(v), 3) for v in env.can_offset]})
+    env.close()
+    d = np.array([r["distance_cm"] for r in rows])
+    lift = [r for r in rows if r["lift"]]
+    return {"task": "ThesisGrasp-v0, physics, greedy, 3 networks + gripper reflex",
+            "placements": len(rows), "seeds": f"{args.seed}-{args.seed + args.placements - 1}",
+            "lift_and_hold_success": float(np.mean([r["lift"] for r in rows])),
+            "touch_success": float(np.mean([r["touch"] for r in rows])),
+            "table_touches": int(sum(r["table"] for r in rows)),
+            "mean_dist_cm": float(d.mean()), "std_dist_cm": float(d.std()),
+            "mean_steps_to_success": float(np.mean([r["steps"] for r in lift])) if lift else None,
+            "failures": [r for r in rows if not r["lift"]],
+            "eval_cpu_s": round(cpu_seconds() - c0, 1),
+            "training": ck.metrics | {"pretrain": ck.extra.get("trainer", {}).get("pretrain", {})},
+            "thesis_table_5_10": "100 % touch (OUP and Gaussian), 2.87 / 2.51 cm, > 10 h"}
 
 
 def pain_run(pain: bool, seed: int, trials: int, env, radius: float) -> dict:
@@ -192,6 +240,10 @@ def main() -> None:
     r.add_argument("--checkpoint", type=Path)
     r.add_argument("--points", type=int, default=100)
     r.add_argument("--seed", type=int, default=1)
+    g = sub.add_parser("grasp")
+    g.add_argument("--checkpoint", type=Path)
+    g.add_argument("--placements", type=int, default=50)
+    g.add_argument("--seed", type=int, default=1000)
     p = sub.add_parser("pain")
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--trials", type=int, default=150)
@@ -205,7 +257,8 @@ def main() -> None:
     s.add_argument("--points", type=int, default=100)
     s.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
-    out = {"reach": cmd_reach, "pain": cmd_pain, "sac": cmd_sac}[args.cmd](args)
+    out = {"reach": cmd_reach, "grasp": cmd_grasp, "pain": cmd_pain,
+           "sac": cmd_sac}[args.cmd](args)
     print(json.dumps(out, indent=1))
 
 

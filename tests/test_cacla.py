@@ -70,7 +70,7 @@ def test_networks_split_the_actuators_and_get_their_own_rewards(env):
     obs = np.zeros(len(OBS_LAYOUT), np.float32)
     np.testing.assert_allclose(learner.net_rewards(-1.1, obs, info), [-0.3, -0.1, -0.9])
     reach = Cacla.default_config("reach")  # the distance in cm, the action cost c2 as it is
-    assert reach.reward_scale == 100.0 and Cacla.default_config("grasp").reward_scale == 1.0
+    assert reach.reward_scale == 100.0 and Cacla.default_config("grasp").reward_scale == 100.0
     cm = Cacla(reach, list(env.obs_layout), np.random.default_rng(0))
     np.testing.assert_allclose(cm.net_rewards(-1.1, obs, info), [-10.0 - 1.0])
 
@@ -145,8 +145,8 @@ def test_unknown_set_option_is_one_line_exit_2(capsys, tmp_path):
 
 
 def test_grasp_trial_with_three_networks_and_reward_4_4():
-    """ThesisGrasp-v0 (the honest Grasp-v0, reward 4.4): Table 5.10's three networks act and
-    learn; only the finger network gets the finger term."""
+    """ThesisGrasp-v0 (the honest Grasp-v0, the staged reward built on 4.4): Table 5.10's
+    three networks act and learn; only the finger network gets the finger term."""
     env = make_env("grasp", env_id="hybrid_nav/ThesisGrasp-v0", max_steps=8)
     try:
         learner = Cacla(Cacla.default_config("grasp"), list(env.obs_layout),
@@ -157,7 +157,7 @@ def test_grasp_trial_with_three_networks_and_reward_4_4():
         parts = info["reward_parts"]
         nets = learner.net_rewards(r, obs, info)
         assert nets[2] - nets[0] == pytest.approx(
-            parts["fingers"] + sum(parts["action"][:2]) - sum(parts["action"][4:]), abs=1e-6)
+            parts["fingers"] + sum(parts["action"][:2]) - sum(parts["action"][4:]), abs=1e-4)
         stats = learner.run_episode(env, 1)
         assert stats.steps <= 8 and learner.buffer.size == stats.steps
     finally:

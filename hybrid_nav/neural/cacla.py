@@ -139,6 +139,20 @@ class CaclaConfig:
     goals: str = "random"
     """Reach only: 'random' (Table 5.5's square), 'fixed', or 'near' (the pain ablation's goal
     by the arm's base)."""
+    # --- grasp only [D]
+    pretrain_holding_start: float = 0.0
+    """Grasp: fraction of the FK trials that start with the can already held in a top-down
+    grasp (the lift gets practised from the first trials; ThesisGrasp-v0's ``start="holding"``)."""
+    grasp_reflex: bool = True
+    """Grasp: the gripper is a symbolic reflex, not the finger network's output: close when
+    the end effector (forward kinematics) is within ``reflex_xy`` / ``reflex_z`` of the
+    perceived top-down grasp point (4 cm above the perceived can's centre), and stay closed
+    while the gripper senses a hold (fingers stopped can-wide, both motors loaded); open
+    otherwise. Everything the arm does (towards, around and up with the can) is the networks';
+    the finger output still learns (towards the executed, reflex, command when delta > 0).
+    False: the finger network's sign drives the gripper (Table 5.10 as it is)."""
+    reflex_xy: float = 0.008
+    reflex_z: float = 0.012
 
 
 def actuator_subsets(n_act: int, networks: int, fingers: bool) -> list[list[int]]:
@@ -242,8 +256,9 @@ class Cacla(Learner):
         mode); 300 trials is what 2 shared cores allow, far from the thesis's 10,000 ([D]).
         Reach: the distance in centimetres (``reward_scale`` 100, see its comment)."""
         if task == "grasp":
-            return CaclaConfig(networks=3, exploration="ou", pretrain_trials=0, episodes=300,
-                               eval_every=50, eval_episodes=10)
+            return CaclaConfig(networks=3, reward_scale=100.0, pretrain_trials=1500,
+                               pretrain_random_start=0.3, pretrain_holding_start=0.2,
+                               episodes=100, eval_every=50, eval_episodes=10)
         return CaclaConfig(reward_scale=100.0)
 
     def __init__(self, config: CaclaConfig, obs_layout: list[str],
@@ -280,6 +295,9 @@ class Cacla(Learner):
         self.updates = 0
         self._update_credit = 0.0
         self._pool: _AgentPool | None = None
+        self._reflex: tuple[int, int] | None = None
+        if cfg.grasp_reflex and self.fingers and "can_minus_ee.x_m" in obs_layout:
+            self._reflex = (obs_layout.index("can_minus_ee.x_m"), obs_layout.index("can.seen"))
 
     # -- inputs and rewards
     def _input(self, obs: np.ndarray) -> np.ndarray:
@@ -293,7 +311,8 @@ class Cacla(Learner):
             r = np.full(len(self.subsets), float(reward))
         else:
             cost = np.asarray(parts["action"], dtype=float)
-            base = (float(parts["distance"]) + float(parts["failure"])) * self.config.reward_scale
+            base = (float(parts["distance"]) + float(parts.get("tilt", 0.0))
+                    + float(parts["failure"])) * self.config.reward_scale
             r = np.array([base - cost[sub].sum()
                           + (float(parts.get("fingers", 0.0)) if self.n_act - 1 in sub
                              and self.fingers else 0.0) for sub in self.subsets])
@@ -321,7 +340,24 @@ class Cacla(Learner):
                 a[sub] = actor(x)[0].numpy()
         if explore:
             a = np.clip(a + self.explorer.noise(self.sigma, self.rng), -1.0, 1.0)
+        if self._reflex is not None:
+            a[-1] = -1.0 if self._reflex_closes(np.asarray(obs, dtype=float)) else 1.0
         return a.astype(np.float32)
+
+    def _reflex_closes(self, obs: np.ndarray) -> bool:
+        """The gripper reflex (``grasp_reflex``): close at the perceived grasp point, or while
+        a hold is sensed."""
+        from hybrid_nav.tasks.spec import grasp_holding
+        from hybrid_nav.tasks.thesis_grasp import GRASP_ABOVE_CENTRE
+
+        i_d, i_seen = self._reflex
+        if grasp_holding(obs):
+            return True
+        if obs[i_seen] < 0.5:
+            return False
+        off = -obs[i_d:i_d + 3] - np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])  # ee - G
+        return bool(np.hypot(off[0], off[1]) < self.config.reflex_xy
+                    and abs(off[2]) < self.config.reflex_z)
 
     # -- learning
     def _train(self, s: torch.Tensor, a: torch.Tensor, r: torch.Tensor, s2: torch.Tensor,
@@ -408,8 +444,9 @@ class Cacla(Learner):
 
     def _trial(self, env: Any, seed: int, explore: bool, learn: bool,
                collect: list | None = None, start: str = "fixed") -> EpisodeStats:
-        opts = ({"goals": self.config.goals, "start": start}
-                if "goals" in _reset_options(env) else None)
+        known = _reset_options(env)
+        opts = ({"goals": self.config.goals, "start": start} if "goals" in known
+                else {"start": start} if "start" in known else None)
         obs, info = env.reset(seed=seed, options=opts)
         self.reset()
         total, steps, hits = 0.0, 0, 0
@@ -449,15 +486,18 @@ class Cacla(Learner):
         try:
             for i in range(n):
                 seed = int(self.rng.integers(2**31))
-                start = ("random" if self.rng.random() < self.config.pretrain_random_start
-                         else "fixed")
+                u = self.rng.random()
+                start = ("random" if u < self.config.pretrain_random_start
+                         else "holding" if u < self.config.pretrain_random_start
+                         + self.config.pretrain_holding_start else "fixed")
                 st = self.run_episode(env, seed, explore=True, learn=True, start=start)
                 succ.append(st.success)
                 dist.append(st.logs["final_distance"])
                 if (i + 1) % 100 == 0:
                     print(f"cacla pretrain {i + 1}/{n}: success {np.mean(succ[-100:]):.2f} "
                           f"distance {np.mean(dist[-100:]) * 100:.1f} cm "
-                          f"sigma {math.degrees(self.sigma):.1f} deg", file=sys.stderr)
+                          f"sigma {math.degrees(self.sigma):.1f} deg "
+                          f"cpu {time.process_time() - cpu0:.0f} s", file=sys.stderr, flush=True)
         finally:
             env.use_physics(True)
         return {"pretrain_trials": n, "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
@@ -541,8 +581,11 @@ def _input_scale(name: str, diff_gain: float) -> float:
 
 
 def _reset_options(env: Any) -> tuple[str, ...]:
-    """The reset options a task understands (the thesis reach takes ``goals``)."""
-    return ("goals",) if hasattr(env, "goals") else ()
+    """The reset options a task understands (the thesis reach takes ``goals`` and ``start``,
+    the thesis grasp ``start``)."""
+    if hasattr(env, "goals"):
+        return ("goals", "start")
+    return ("start",) if hasattr(env, "use_physics") else ()
 
 
 # ----------------------------------------------------------------------------------- agents

@@ -270,7 +270,8 @@ class LearnedGraspController(LearnedController):
     observation (in Grasp-v0, whose reset did the look) is passed through as it is.
 
     Done after ``max_steps`` control periods (the thesis: 250 of 50 ms) or once the gripper
-    senses a hold with the hand risen 5 cm above the perceived can for ``hold_s`` seconds;
+    senses a hold with the hand risen 5 cm (forward kinematics) above where it was when the
+    hold began, for ``hold_s`` seconds;
     ``CAN_NOT_SEEN`` when the look finds no can.
     """
 
@@ -295,6 +296,7 @@ class LearnedGraspController(LearnedController):
         self._looked = False
         self._steps = 0
         self._held = 0
+        self._hold_z: float | None = None
         self._failure: str | None = None
 
     def reset(self, context: ControlContext | None) -> None:
@@ -349,7 +351,12 @@ class LearnedGraspController(LearnedController):
             grip = GripperReading(float(o[7]), (float(o[8]), float(o[9])))
             encoded = self.spec.encode(o[:7], grip, self.perceived_can, sensors.arm_urdf)
         self._steps += 1
-        rise = encoded[self.spec.index("ee.z_m")] - encoded[self.spec.index("can.z_m")]
-        held = grasp_holding(encoded) and rise >= 0.05
+        z = float(encoded[self.spec.index("ee.z_m")])
+        holding = grasp_holding(encoded)
+        if not holding:
+            self._hold_z = None
+        elif self._hold_z is None:
+            self._hold_z = z  # where the hand was when the hold began
+        held = holding and self._hold_z is not None and z - self._hold_z >= 0.05
         self._held = self._held + 1 if held else 0
         return super().act(encoded)
