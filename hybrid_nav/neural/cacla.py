@@ -482,7 +482,8 @@ class Cacla(Learner):
             return {}
         env.use_physics(False)
         cpu0 = time.process_time()
-        succ, dist = [], []
+        succ, dist, steps = [], [], 0
+        first: int | None = None
         try:
             for i in range(n):
                 seed = int(self.rng.integers(2**31))
@@ -493,6 +494,9 @@ class Cacla(Learner):
                 st = self.run_episode(env, seed, explore=True, learn=True, start=start)
                 succ.append(st.success)
                 dist.append(st.logs["final_distance"])
+                steps += st.steps
+                if first is None and st.success and start != "holding":
+                    first = i + 1
                 if (i + 1) % 100 == 0:
                     print(f"cacla pretrain {i + 1}/{n}: success {np.mean(succ[-100:]):.2f} "
                           f"distance {np.mean(dist[-100:]) * 100:.1f} cm "
@@ -500,7 +504,9 @@ class Cacla(Learner):
                           f"cpu {time.process_time() - cpu0:.0f} s", file=sys.stderr, flush=True)
         finally:
             env.use_physics(True)
-        return {"pretrain_trials": n, "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
+        return {"pretrain_trials": n, "pretrain_steps": steps,
+                "pretrain_first_success": first,
+                "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
                 "pretrain_success_last_100": float(np.mean(succ[-100:])),
                 "pretrain_distance_last_100": float(np.mean(dist[-100:]))}
 
