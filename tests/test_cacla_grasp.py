@@ -125,3 +125,44 @@ def test_shipped_checkpoint_lifts_in_the_real_trees_grasp_leaf():
     finally:
         w.close()
         reset_blackboard(None)
+
+
+def _fk_distance(learner: Cacla, env, seeds) -> float:
+    return float(np.mean([learner.run_episode(env, s, explore=False, learn=False)
+                          .logs["final_distance"] for s in seeds]))
+
+
+def test_short_fk_training_brings_the_hand_towards_the_grasp_point():
+    """20 physics-free grasp trials of 40 steps, one update per step: the grasp point ends
+    clearly closer to G than untrained, on the same held-out placements (measured 43 -> 20 cm;
+    learning rates of 0.05 diverge on the centimetre-scale reward)."""
+    from dataclasses import replace
+
+    env = make_env("grasp", env_id=GRASP_ENV, max_steps=40)
+    cfg = replace(Cacla.default_config("grasp"), updates_per_step=1.0)
+    learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(3))
+    env.use_physics(False)
+    seeds = range(10**6, 10**6 + 4)
+    try:
+        before = _fk_distance(learner, env, seeds)
+        for ep in range(20):
+            learner.run_episode(env, ep)
+        after = _fk_distance(learner, env, seeds)
+    finally:
+        env.close()
+    assert after < 0.7 * before, (before, after)
+
+
+def test_train_grasp_from_the_cli(tmp_path):
+    """``hybrid-nav train cacla --task grasp`` as a user runs it (tiny schedule): a grasp
+    checkpoint with the GRASP layout and the FK pre-training's log."""
+    from hybrid_nav.cli import main
+
+    out = tmp_path / "g"
+    rc = main(["train", "cacla", "--task", "grasp", "--out", str(out), "--quiet",
+               "--episodes", "1", "--eval-episodes", "1", "--set", "pretrain_trials=2"])
+    assert rc == 0
+    ck = load_checkpoint(out / "checkpoint.npz", learner="cacla", phase="grasp",
+                         obs_layout=GRASP.obs_layout)
+    pre = ck.extra["trainer"]["pretrain"]
+    assert pre["pretrain_trials"] == 2 and pre["pretrain_steps"] > 0
