@@ -107,8 +107,25 @@ def cmd_reach(args: argparse.Namespace) -> dict:
     return out
 
 
+def arm_touches(world) -> list[str]:
+    """Ground truth, for the figure (as ``bench_grasp.py``): what the arm touches other than the
+    can: clutter, the table, the landmark and its hood."""
+    from hybrid_nav.sim.arm_contacts import arm_links, bodies_touched
+
+    b = world.bodies
+    named = [("clutter", x) for x in b.clutter] + [("table", b.table), ("landmark", b.landmark)]
+    named += [("hood", x) for x in b.landmark_hood]
+    hit = set(bodies_touched(world.robot, arm_links(world.robot), [x for _, x in named]))
+    return sorted({name for name, body in named if body in hit})
+
+
 def cmd_grasp(args: argparse.Namespace) -> dict:
-    env = make_env("grasp", env_id=GRASP_ENV_ID)
+    from hybrid_nav.scenario import load_scenario
+    from hybrid_nav.tasks.arm import blocking_layout
+
+    spec = load_scenario(args.scenario).world if args.scenario else None
+    blocking = spec is not None and bool(spec.clutter) and args.layout == "blocking"
+    env = make_env("grasp", spec, env_id=GRASP_ENV_ID)
     ck = load_checkpoint(args.checkpoint or shipped_checkpoint("cacla", "grasp"),
                          learner="cacla", phase="grasp", obs_layout=env.obs_layout)
     learner = Cacla(config_from_dict(CaclaConfig, ck.config), list(env.obs_layout),
@@ -117,27 +134,40 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
     c0 = cpu_seconds()
     rows = []
     for s in range(args.seed, args.seed + args.placements):
-        obs, info = env.reset(seed=s)
+        one, opts = env, None
+        if blocking:  # bench_grasp.py's placements: clutter[0] in front of the can
+            world, can = blocking_layout(spec, np.random.default_rng(s))
+            one, opts = make_env("grasp", world, env_id=GRASP_ENV_ID), {"can_offset": can}
+        obs, info = one.reset(seed=s, options=opts)
         learner.reset()
-        touched, steps = False, 0
+        touched, steps, hit = False, 0, set()
         while True:
-            obs, _, term, trunc, info = env.step(learner.act(obs, explore=False))
+            obs, _, term, trunc, info = one.step(learner.act(obs, explore=False))
             touched |= bool(info["touch_success"])
+            hit |= set(arm_touches(one.world))
             steps += 1
             if term or trunc:
                 break
         rows.append({"seed": s, "lift": bool(info["lift_success"]), "touch": touched,
-                     "table": bool(info["surface_contact"]), "steps": steps,
+                     "table": bool(info["surface_contact"]), "arm_touched": sorted(hit),
+                     "steps": steps,
                      "distance_cm": round(float(info["distance"]) * 100, 2),
-                     "can_offset": [round(float(v), 3) for v in env.can_offset]})
+                     "can_offset": [round(float(v), 3) for v in one.can_offset]})
+        if one is not env:
+            one.close()
     env.close()
     d = np.array([r["distance_cm"] for r in rows])
     lift = [r for r in rows if r["lift"]]
     return {"task": "ThesisGrasp-v0, physics, greedy, 3 networks + gripper reflex",
+            "scenario": str(args.scenario) if args.scenario else None,
+            "layout": args.layout if blocking else "fixed",
             "placements": len(rows), "seeds": f"{args.seed}-{args.seed + args.placements - 1}",
             "lift_and_hold_success": float(np.mean([r["lift"] for r in rows])),
             "touch_success": float(np.mean([r["touch"] for r in rows])),
             "table_touches": int(sum(r["table"] for r in rows)),
+            "arm_touched_anything": int(sum(bool(r["arm_touched"]) for r in rows)),
+            "arm_touched": {k: sum(k in r["arm_touched"] for r in rows)
+                            for k in sorted({k for r in rows for k in r["arm_touched"]})},
             "mean_dist_cm": float(d.mean()), "std_dist_cm": float(d.std()),
             "mean_steps_to_success": float(np.mean([r["steps"] for r in lift])) if lift else None,
             "failures": [r for r in rows if not r["lift"]],
@@ -244,6 +274,10 @@ def main() -> None:
     g.add_argument("--checkpoint", type=Path)
     g.add_argument("--placements", type=int, default=50)
     g.add_argument("--seed", type=int, default=1000)
+    g.add_argument("--scenario", type=Path, help="the world (e.g. scenarios/clutter.yaml)")
+    g.add_argument("--layout", default="blocking", choices=("blocking", "fixed"),
+                   help="with clutter: bench_grasp.py's blocking placements, or the "
+                   "scenario's clutter with the can sampled clear of it")
     p = sub.add_parser("pain")
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--trials", type=int, default=150)
