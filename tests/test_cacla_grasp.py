@@ -166,3 +166,25 @@ def test_train_grasp_from_the_cli(tmp_path):
                          obs_layout=GRASP.obs_layout)
     pre = ck.extra["trainer"]["pretrain"]
     assert pre["pretrain_trials"] == 2 and pre["pretrain_steps"] > 0
+
+
+def test_same_seed_same_weights():
+    """The default command reproduces its checkpoint: two runs from the same seed (FK trials
+    of every start kind, then physics trials) end with the same weights, bit for bit."""
+    from dataclasses import replace
+
+    env = make_env("grasp", env_id=GRASP_ENV, max_steps=15)
+    cfg = replace(Cacla.default_config("grasp"), pretrain_trials=4, pretrain_random_start=0.4,
+                  pretrain_holding_start=0.4, batch_size=16)
+    weights = []
+    try:
+        for _ in range(2):
+            learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(11))
+            learner.pretrain(env)
+            for ep in range(2):
+                learner.run_episode(env, 500 + ep)
+            weights.append(learner.state_dict())
+    finally:
+        env.close()
+    assert weights[0].keys() == weights[1].keys()
+    assert all(np.array_equal(weights[0][k], weights[1][k]) for k in weights[0])
