@@ -93,15 +93,15 @@ class IKGraspConfig:
     """RRT-Connect and the simplifier check their tentative edges at this step; the final
     free path is then checked at :attr:`resolution` (a segment that fails is planned again):
     lazy motion checking, see :func:`~hybrid_nav.planning.motion.plan_rrt_connect`."""
-    planner_range: float = 1.5
+    planner_range: float = 0.0
     """RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's extent,
-    about 2.6 rad on the Panda). Shorter extensions waste fewer checks on edges that end in
-    clutter (tuning seeds 0-49)."""
+    about 2.6 rad on the Panda). 1.5 halved RRT-Connect's checks, but its paths brushed the
+    landmark's hood in 4 of 50 held-out episodes (grasp 92 %)."""
     simplify_steps: int = 4
     """Random shortcut attempts per simplification round (OMPL's reduceVertices and
     partialShortcutPath)."""
     simplify_rounds: int = 3
-    simplify_stretch: float = 1.3
+    simplify_stretch: float = 1.2
     """Simplification rounds run only while the free path is longer than this times the
     straight joint distance: a long path costs execution time (the episode's 400 steps)."""
     margin: float = 0.01
