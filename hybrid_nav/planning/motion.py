@@ -12,9 +12,16 @@ Two settings matter more than the planner (see ``notes/dependencies.md``):
   the Panda) lets edges graze obstacles; ``resolution`` is given in radians (L2 norm in joint
   space) and converted to OMPL's fraction of the extent;
 * the simplification: OMPL's default ``simplifySolution`` runs until its time budget, and
-  costs several times the planning itself. Here it is a fixed, small number of random
-  shortcut and vertex-reduction steps (OMPL's ``PathSimplifier``), which is both bounded and
-  reproducible (it draws from OMPL's seeded RNG, not from the clock).
+  costs several times the planning itself. Here it is rounds of a fixed, small number of
+  random shortcut and vertex-reduction steps (OMPL's ``PathSimplifier``), run only while the
+  path is much longer than the straight distance: bounded and reproducible (it draws from
+  OMPL's seeded RNG, not from the clock).
+
+Validity checks are nearly all the cost (a check is a joint reset and a few collision
+queries, about 0.1 ms; a query needs hundreds), so two more settings bound them:
+``coarse_resolution`` (lazy motion checking: tentative edges checked coarsely, the final path
+at ``resolution``, a failing segment planned again on its own) and ``max_checks`` (a check
+budget for RRT-Connect, which unlike the wall clock does not depend on the machine's load).
 
 :func:`time_parameterise` turns the path into samples at a fixed period with a trapezoidal
 velocity profile per segment (stop at every via point: simple, and exact along the checked
