@@ -79,6 +79,7 @@ class ArmCollisionChecker:
         c = self.client
         self.arm_joints = list(r.arm_joints)
         self.finger_joints = list(r.finger_joints)
+        self._set_joints = [*self.arm_joints, *self.finger_joints]
         links = [r.link_index[f"panda_link{i}"] for i in range(8)]
         links += [r.link_index["panda_hand"], *r.finger_links]
         self.arm_links = [lk for lk in links
@@ -162,15 +163,17 @@ class ArmCollisionChecker:
         self._env = env
         self._env_aabb = np.array([p.getAABB(x, physicsClientId=c) for x in env])
         self._can_aabb = np.array(p.getAABB(b.can, physicsClientId=c))
+        self._pair_table()
 
     # ------------------------------------------------------------------------------- checks
     def set_arm(self, q: np.ndarray) -> None:
         """Teleport the arm to ``q`` (and the fingers to :attr:`fingers` unless ``None``)."""
-        js = self.arm_joints
-        vals = [[float(x)] for x in q]
+        vals = [[x] for x in np.asarray(q, dtype=float).tolist()]
         if self.fingers is not None:
-            js = [*js, *self.finger_joints]
+            js = self._set_joints
             vals += [[self.fingers], [self.fingers]]
+        else:
+            js = self.arm_joints
         p.resetJointStatesMultiDof(self.robot.body, js, vals, physicsClientId=self.client)
 
     def is_valid(self, q: np.ndarray, can_margin: float | None = -1.0) -> bool:
@@ -188,43 +191,60 @@ class ArmCollisionChecker:
             self.stats.invalid += 1
         return ok
 
+    def _pair_table(self) -> None:
+        """Every box pair a check culls, in the order it queries them: (arm link, environment
+        body), (arm link, can), the self pairs; boxes indexed in ``[arm links, base_link,
+        environment bodies, can]``. Built by :meth:`sync` (the environment changed)."""
+        n_arm, n_env = len(self.arm_links), len(self._env)
+        env0, can_row = n_arm + 1, n_arm + 1 + n_env
+        rows, kinds, queries = [], [], []
+        for k, b in enumerate(self._env):  # kind 0: environment, clearance margin
+            for i, lk in enumerate(self.arm_links):
+                rows.append((i, env0 + k))
+                kinds.append(0)
+                queries.append((b, lk, -1))
+        for i, lk in enumerate(self.arm_links):  # kind 1: the can, its own clearance
+            rows.append((i, can_row))
+            kinds.append(1)
+            queries.append((self.world.bodies.can, lk, -1))
+        for (la, lb), (ra, rb), base in zip(self._self_pairs, self._pair_rows, self._pair_base,
+                                            strict=True):  # kind 2: base (margin), 3: self
+            rows.append((int(ra), int(rb)))
+            kinds.append(2 if base else 3)
+            queries.append((self.robot.body, int(la), int(lb)))
+        r = np.array(rows, dtype=int).reshape(-1, 2)
+        self._rows_a, self._rows_b = r[:, 0], r[:, 1]
+        self._kinds = np.array(kinds, dtype=int)
+        self._queries = queries
+        self._static_boxes = np.concatenate([self._env_aabb.reshape(-1, 2, 3),
+                                             self._can_aabb.reshape(1, 2, 3)])
+
     def _check(self, q: np.ndarray, can_margin: float | None) -> bool:
         c, body = self.client, self.robot.body
         self.set_arm(q)
-        aabb = np.array([p.getAABB(body, lk, physicsClientId=c) for lk in self._aabb_links])
+        boxes = np.concatenate([np.array([p.getAABB(body, lk, physicsClientId=c)
+                                          for lk in self._aabb_links]), self._static_boxes])
         m = self.margin
-        arm = aabb[:-1]
-        links = self.arm_links
-        # environment: one query per (arm link, body) whose boxes come within the margin (a
-        # query of the whole robot would also measure the base and the wheels, always near the
-        # table, only to throw those points away)
-        env = self._env_aabb
-        near = np.all((arm[:, None, 0] <= env[None, :, 1] + m)
-                      & (arm[:, None, 1] >= env[None, :, 0] - m), axis=2)
-        for i, k in zip(*np.nonzero(near), strict=True):
-            if p.getClosestPoints(body, self._env[k], m, linkIndexA=links[i],
-                                  physicsClientId=c):
+        cm = -1e9 if can_margin is None else (m if can_margin < 0 else float(can_margin))
+        kind_margin = np.array([m, cm, m, self.self_margin])
+        # one box cull for every pair, each with its clearance: the environment per arm link
+        # and body (a query of the whole robot would also measure the base and the wheels,
+        # always near the table, only to throw those points away), the can, the self pairs
+        dist = kind_margin[self._kinds][:, None]
+        a, b = boxes[self._rows_a], boxes[self._rows_b]
+        hit = np.flatnonzero(np.all((a[:, 0] <= b[:, 1] + dist) & (a[:, 1] >= b[:, 0] - dist),
+                                    axis=1))
+        queries, kinds = self._queries, self._kinds
+        for i in hit.tolist():
+            other, la, lb = queries[i]
+            d = float(kind_margin[kinds[i]])
+            if lb < 0:
+                pts = p.getClosestPoints(body, other, d, linkIndexA=la, physicsClientId=c)
+            else:
+                pts = p.getClosestPoints(body, body, d, linkIndexA=la, linkIndexB=lb,
+                                         physicsClientId=c)
+            if pts:
                 return False
-        if can_margin is not None:
-            cm = m if can_margin < 0 else float(can_margin)
-            ca = self._can_aabb
-            can = self.world.bodies.can
-            for i in np.flatnonzero(np.all((arm[:, 0] <= ca[1] + cm) & (arm[:, 1] >= ca[0] - cm),
-                                           axis=1)):
-                if p.getClosestPoints(body, can, cm, linkIndexA=links[i], physicsClientId=c):
-                    return False
-        # self: arm links vs base_link (margin) and vs each other (self_margin), each pair's
-        # boxes culled with its own clearance
-        if len(self._pair_rows):
-            a, b = aabb[self._pair_rows[:, 0]], aabb[self._pair_rows[:, 1]]
-            dist = np.where(self._pair_base, m, self.self_margin)
-            hit = np.all((a[:, 0] <= b[:, 1] + dist[:, None])
-                         & (a[:, 1] >= b[:, 0] - dist[:, None]), axis=1)
-            for i in np.flatnonzero(hit):
-                la, lb = self._self_pairs[i]
-                if p.getClosestPoints(body, body, float(dist[i]), linkIndexA=int(la),
-                                      linkIndexB=int(lb), physicsClientId=c):
-                    return False
         return True
 
     def path_is_valid(self, path: np.ndarray, resolution: float = 0.01,

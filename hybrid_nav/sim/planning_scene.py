@@ -117,14 +117,17 @@ class PlanningScene:
         cs = np.array([c for c, _ in planes], dtype=float)
         ns = np.array([n for _, n in planes], dtype=float)
 
+        R_bw, t_bw = T_bw[:3, :3], T_bw[:3, 3]
+        # plane test n . (p - c) > -margin for every plane and link at once: n . p > n . c - m
+        nc = np.einsum("ij,ij->i", ns, cs) - margin
+        x_ahead = cs[0][0] + ahead
+
         def seen() -> bool:
-            for link in links:
-                pw = np.asarray(r.link_pose(link)[0])
-                pb = T_bw[:3, :3] @ pw + T_bw[:3, 3]
-                if pb[0] > cs[0][0] + ahead and np.any(
-                        np.einsum("ij,ij->i", ns, pb - cs) > -margin):
-                    return False
-            return True
+            states = p.getLinkStates(r.body, links, computeForwardKinematics=True,
+                                     physicsClientId=r.client)
+            pb = np.array([st[4] for st in states]) @ R_bw.T + t_bw  # link frames, base frame
+            out = (pb @ ns.T > nc).any(axis=1) & (pb[:, 0] > x_ahead)
+            return not bool(out.any())
 
         return seen
 
