@@ -27,7 +27,7 @@ Levenberg-Marquardt damped least squares on the SE(3) log error, with
 * seeding: the caller's q_seed first, then the nearest configurations (in task space) of a
   precomputed FK sample cache, then uniform random restarts from ``rng``,
 * fast exits: per-seed iteration cap (15) and a stagnation test (E must halve every 4
-  iterations), plus a wall-time budget.
+  iterations), plus a CPU-time budget.
 """
 
 from __future__ import annotations
@@ -287,7 +287,9 @@ class ArmKinematics:
         rng: random restarts (uniform in limits) after the cache seeds; default seed 0.
         position_only: solve only the 3 position rows (orientation free).
         max_restarts: maximum number of extra seeds after the first one.
-        time_budget: wall-time budget in seconds (checked between iterations).
+        time_budget: CPU-time budget in seconds (this thread's, checked between iterations):
+            a loaded machine that holds the process back no longer cuts a solve short (the
+            wall clock did: the same seeded episode planned differently under load).
         Returns the best configuration found even on failure (success=False).
         """
         t0 = time.perf_counter()
@@ -403,11 +405,11 @@ class ArmKinematics:
                     if E > self._STAGNATION * E_ref:
                         break
                     E_ref, it_ref = E, it
-                if time.perf_counter() - t0 > time_budget:
+                if time.thread_time() - c0 > time_budget:
                     break
             if E < best_E or success:
                 best_q, best_E = q.copy(), E
-            if time.perf_counter() - t0 > time_budget:
+            if time.thread_time() - c0 > time_budget:
                 break
 
         q_out = np.asarray(best_q, dtype=float)
