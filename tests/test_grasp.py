@@ -82,6 +82,20 @@ def test_checker_basics(docked_world):
     checker.remove()
 
 
+def test_self_pairs_follow_the_setup_assistant(docked_world):
+    """MoveIt's rules: adjacent links and pairs never within reach of each other (3 cm in 2,000
+    random configurations) are not checked; the hand against the arm's base still is."""
+    checker = ArmCollisionChecker(docked_world)
+    name = {i: n for n, i in docked_world.robot.link_index.items()}
+    pairs = {frozenset((name.get(a), name.get(b))) for a, b in checker.self_pairs}
+    assert frozenset(("panda_link3", "panda_link5")) not in pairs  # boxes overlap, never near
+    assert frozenset(("panda_link3", "panda_link4")) not in pairs  # adjacent
+    assert frozenset(("panda_link0", "panda_hand")) in pairs
+    assert frozenset(("panda_link1", "panda_link7")) in pairs
+    assert 20 <= len(pairs) <= 35
+    checker.remove()
+
+
 def test_planned_path_is_collision_free(docked_world):
     world = docked_world
     checker = ArmCollisionChecker(world, margin=0.01)
