@@ -294,6 +294,13 @@ class ArmKinematics:
         """
         t0 = time.perf_counter()
         c0 = time.thread_time()
+
+        def out_of_time() -> bool:
+            """CPU time over the budget; the thread clock (a system call, and a chance for a
+            loaded machine's scheduler to switch) is read only once the wall clock, never
+            below it, is over the budget too."""
+            return (time.perf_counter() - t0 > time_budget
+                    and time.thread_time() - c0 > time_budget)
         if rng is None:
             rng = np.random.default_rng(0)
         T_t = _as_pose(target)
@@ -405,11 +412,11 @@ class ArmKinematics:
                     if E > self._STAGNATION * E_ref:
                         break
                     E_ref, it_ref = E, it
-                if time.thread_time() - c0 > time_budget:
+                if out_of_time():
                     break
             if E < best_E or success:
                 best_q, best_E = q.copy(), E
-            if time.thread_time() - c0 > time_budget:
+            if out_of_time():
                 break
 
         q_out = np.asarray(best_q, dtype=float)
