@@ -76,6 +76,101 @@ def avoidance_turn(rays: np.ndarray, threshold: float, gain: float) -> tuple[flo
     return turn, speed
 
 
+def corridor_clearance(rays: np.ndarray, margin_m: float = 0.05) -> float:
+    """How far (m) the base can drive straight on before a ray hit lies in its way: the hits
+    (normalised rays, :data:`~hybrid_nav.sim.robot.Robot.RAY_BEARINGS_DEG` from the base's
+    outline) within the base's half width + ``margin_m`` of its centre line, their distance
+    ahead of its front edge; the rays' range when none is."""
+    g = GEOMETRY
+    rng = Robot.RAY_RANGE
+    hx, hy = g.base_length / 2, g.base_width / 2
+    c, s = np.cos(_RAY_BEARINGS), np.sin(_RAY_BEARINGS)
+    edge = np.minimum(hx / np.maximum(np.abs(c), 1e-6), hy / np.maximum(np.abs(s), 1e-6))
+    r = edge + np.asarray(rays, dtype=float) * rng
+    ahead, lateral = r * c - hx, np.abs(r * s)
+    in_way = (np.asarray(rays) < 1.0 - 1e-6) & (lateral <= hy + margin_m) & (ahead > -1e-6)
+    return float(ahead[in_way].min()) if np.any(in_way) else rng
+
+
+@dataclass
+class Escape:
+    """The avoid layer's escape from a local minimum, shared by the approach controllers
+    (scripted, the place-cell actor-critic, the modular actor-critic): blocked, turn away on
+    the spot until the way ahead is clear, then drive on past the obstacle for ``steps``
+    steps.
+
+    Clear means a frontal clearance factor (:func:`avoidance_turn`: the nearest ray within 35
+    degrees of ahead) of ``clear_speed``. In a pocket no heading may be that clear (a corner
+    with an obstacle across its mouth: ``make demo``'s learned episode 0, where the robot
+    turned on the spot for the whole episode). So the layer counts the turn it has made, by
+    dead reckoning of its own commands, and once that has come full circle (a stall) it asks
+    only for a free corridor: :func:`corridor_clearance`, the base's own width, free for
+    ``corridor_m`` (or ``relax`` x the freest corridor met in the circle, if less); it drives
+    out along it while the corridor stays free for half that, steering off the sides. An
+    escape that finds a clear heading within one turn is unchanged by this.
+    """
+
+    steps: int
+    """Steps driven on once clear."""
+    turn_rate: float = 0.8
+    """Normalised turn rate on the spot (x ``Robot.MAX_TURN``)."""
+    clear_speed: float = 0.6
+    corridor_m: float = 0.8
+    relax: float = 0.9
+    drive_speed: float = 0.4
+    """Normalised speed out along a corridor (after a stall)."""
+    control_dt: float = 0.1
+
+    def __post_init__(self) -> None:
+        self.left = 0
+        self.direction = 1.0
+        self._turned = 0.0
+        self._best = 0.0
+        self._driving = False
+
+    @property
+    def active(self) -> bool:
+        return self.left > 0
+
+    @property
+    def stalled(self) -> bool:
+        """A full turn made without a clear heading: leaving by the freest corridor."""
+        return self._turned >= 2.0 * math.pi
+
+    def start(self, turn: float) -> None:
+        """Blocked: escape, turning the way ``turn`` (the avoidance turn) points."""
+        self.left = self.steps
+        self.direction = 1.0 if turn >= 0 else -1.0
+        self._turned = 0.0
+        self._best = 0.0
+        self._driving = False
+
+    def cancel(self) -> None:
+        self.left = 0
+
+    def command(self, rays: np.ndarray, turn: float, speed: float) -> np.ndarray:
+        """This step's ``[v, omega]`` (while :attr:`active`) from the normalised rays and
+        their avoidance turn and frontal clearance factor (:func:`avoidance_turn`)."""
+        corridor = corridor_clearance(rays)
+        if self.stalled:
+            need = min(self.corridor_m, self.relax * self._best)
+            if self._driving:
+                need *= 0.5
+            if corridor >= need:
+                self.left -= 1
+                self._driving = True
+                return np.array([self.drive_speed * min(1.0, corridor / self.corridor_m),
+                                 0.3 * turn])
+        elif speed >= self.clear_speed:
+            self.left -= 1  # clear ahead: drive on to get past it
+            return np.array([0.6 * speed, 0.3 * turn])
+        # still facing the obstacle: keep turning away
+        self._best = max(self._best, corridor)
+        self._turned += abs(self.turn_rate) * Robot.MAX_TURN * self.control_dt
+        self._driving = False
+        return np.array([0.0, self.turn_rate * self.direction])
+
+
 @register("approach", "scripted")
 class ScriptedApproach(Controller):
     """Visual servoing on the landmark bearing with reactive obstacle avoidance.
@@ -105,8 +200,7 @@ class ScriptedApproach(Controller):
         self._clear()
 
     def _clear(self) -> None:
-        self._escape = 0
-        self._escape_turn = 1.0
+        self._escape = Escape(self.escape_steps, 0.8, control_dt=self.gains.control_dt)
         self._odom = Odometry()
         self._last = np.zeros(2)
         self._landmark: np.ndarray | None = None  # odometry-frame estimate
@@ -160,15 +254,11 @@ class ScriptedApproach(Controller):
         turn_avoid, speed = avoidance_turn(rays, g.avoid_distance, g.k_avoid)
         range_m = float(obs[5]) * 10.0 if in_sight else np.inf
         blocked = speed < 0.15 and range_m > g.stop_range_m + 0.4
-        if blocked and self._escape == 0:
+        if blocked and not self._escape.active:
             # a local minimum between servo and avoidance: turn away, then drive clear
-            self._escape = self.escape_steps
-            self._escape_turn = 1.0 if turn_avoid >= 0 else -1.0
-        if self._escape > 0:
-            if speed < 0.6:  # still facing the obstacle: keep turning away
-                return np.array([0.0, 0.8 * self._escape_turn], dtype=np.float32)
-            self._escape -= 1  # clear ahead: drive on to get past it
-            return np.array([0.6 * speed, 0.3 * turn_avoid], dtype=np.float32)
+            self._escape.start(turn_avoid)
+        if self._escape.active:
+            return self._escape.command(rays, turn_avoid, speed).astype(np.float32)
         if not in_sight:
             self._lost += 1
             if self._landmark is None or self._lost > g.recover_steps:

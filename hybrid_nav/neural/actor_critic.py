@@ -39,7 +39,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Odometry, avoidance_turn
+from hybrid_nav.controllers.scripted import Escape, Odometry, avoidance_turn
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
@@ -276,14 +276,14 @@ class PlaceCellActorCritic(FosterEquations, Learner):
 
     # ------------------------------------------------------------------ perception
     def reset(self) -> None:
+        c = self.config
         self._odom = Odometry()
         self._last_cmd = np.zeros(2)
         self._landmark: np.ndarray | None = None  # odometry frame (camera's landmark estimate)
         self._seen_dir: np.ndarray | None = None  # mean direction landmark -> robot while seen
         self._lost = 0
         self._side = 1.0
-        self._escape = 0
-        self._escape_turn = 1.0
+        self._escape = Escape(c.escape_steps, 0.8, control_dt=c.control_dt)
         self._cached: tuple[np.ndarray, np.ndarray | None] | None = None
         self._step: tuple[str, np.ndarray | None, int] = ("none", None, -1)
 
@@ -333,15 +333,13 @@ class PlaceCellActorCritic(FosterEquations, Learner):
                                      c.avoid_gain)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
         bumped = obs[_BUMPER] > 0.5
-        if (speed < c.avoid_speed or bumped) and not near_goal and self._escape == 0:
-            self._escape = c.escape_steps
-            self._escape_turn = 1.0 if turn >= 0 else -1.0
-        if self._escape == 0:
+        if (speed < c.avoid_speed or bumped) and not near_goal and not self._escape.active:
+            self._escape.start(turn)
+        if not self._escape.active:
             return None
-        if speed < 0.6:  # still facing the obstacle: turn away on the spot
-            return np.array([0.0, 0.8 * self._escape_turn])
-        self._escape -= 1  # clear ahead: drive on past it
-        return np.array([0.6 * speed, 0.3 * turn])
+        # turn away on the spot, then drive on past it (after a full turn in a pocket with
+        # no clear heading: out by the clearest one, ``Escape``)
+        return self._escape.command(np.asarray(obs[_RAYS], dtype=float), turn, speed)
 
     def _search(self) -> np.ndarray:
         """The symbolic search layer: go round to the side the landmark was seen from (dead

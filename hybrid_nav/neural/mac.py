@@ -53,7 +53,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Odometry, avoidance_turn
+from hybrid_nav.controllers.scripted import Escape, Odometry, avoidance_turn
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.actor_critic import FosterEquations, _moved
 from hybrid_nav.neural.base import Learner, Transition
@@ -256,8 +256,8 @@ class ModularActorCritic(Learner):
     # ------------------------------------------------------------------ acting
     def reset(self) -> None:
         self._side = 1.0
-        self._escape = 0
-        self._escape_turn = 1.0
+        c = self.config
+        self._escape = Escape(c.escape_steps, c.avoid_turn, control_dt=c.control_dt)
         self._step: tuple[str, int, int] = ("none", -1, -1)
         self._last_cmd = np.zeros(2)
         self._lost = 0
@@ -276,15 +276,13 @@ class ModularActorCritic(Learner):
         # rays count while the landmark is seen (the base drives); searching, the base turns on
         # the spot and only the bumper counts
         blocked = (speed < c.avoid_speed and obs[_SEEN] > 0.5) or obs[_BUMPER] > 0.5
-        if blocked and not near_goal and self._escape == 0:
-            self._escape = c.escape_steps
-            self._escape_turn = 1.0 if turn >= 0 else -1.0
-        if self._escape == 0:
+        if blocked and not near_goal and not self._escape.active:
+            self._escape.start(turn)
+        if not self._escape.active:
             return None
-        if speed < 0.6:  # turn away, no faster than the camera module can follow
-            return np.array([0.0, c.avoid_turn * self._escape_turn])
-        self._escape -= 1
-        return np.array([0.6 * speed, 0.3 * turn])
+        # turn away (no faster than the camera module can follow), then drive on past it;
+        # in a pocket with no clear heading, after a full turn out by the clearest (``Escape``)
+        return self._escape.command(np.asarray(obs[_RAYS], dtype=float), turn, speed)
 
     def _search(self, obs: np.ndarray) -> np.ndarray:
         """The symbolic search layer's base command: turn on the spot towards the side the

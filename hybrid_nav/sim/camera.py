@@ -53,10 +53,11 @@ def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
 
 
 def _render(client: int, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, width: int,
-            height: int, vfov_deg: float,
-            segmentation: bool) -> tuple[np.ndarray, np.ndarray | None]:
+            height: int, vfov_deg: float, segmentation: bool,
+            proj: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
-    proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, _NEAR, _FAR)
+    if proj is None:
+        proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, _NEAR, _FAR)
     flags = (p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation
              else p.ER_NO_SEGMENTATION_MASK)
     _, _, rgba, _, seg = p.getCameraImage(width, height, view, proj, shadow=0,
@@ -83,6 +84,9 @@ class OmniCamera:
         self.face_h = int(math.ceil(face_width * tan_v))
         self.vfov_deg = math.degrees(2 * math.atan(tan_v))
         self._tan_v = tan_v
+        self._rows_cache: dict[float, tuple[int, int]] = {}
+        self._proj_cache: dict[int, tuple[float, ...]] = {}
+        self._hide_rgba: dict[int, list[tuple[int, list[float]]]] = {}
         self._build_maps()
 
     def _build_maps(self) -> None:
@@ -127,12 +131,18 @@ class OmniCamera:
         return tuple(sorted({self.face_of(float(b)) for b in steps}))
 
     def render(self, segmentation: bool = False,
-               faces: tuple[int, ...] | None = None) -> Frame:
+               faces: tuple[int, ...] | None = None, below_deg: float | None = None,
+               hide: tuple[int, ...] = ()) -> Frame:
         """Render the panorama from the mast (the robot hidden from its own view); black while
         the camera drops out (``robot.camera_blind``; the segmentation stays ground truth).
 
         ``faces``: render only these of the four faces (a region of interest); the panorama's
         other columns stay black and get no pixel noise. ``None`` renders all four.
+        ``below_deg``: render only the panorama rows at elevations up to this (each face only
+        from the row that holds it down, :meth:`rows_below`); the rows above stay black and
+        get no pixel noise. ``hide``: bodies not drawn (alpha 0 while rendering, as the robot's
+        own links), e.g. scenery that can never stand between the camera and what is sought.
+        The pixels that are rendered are the full panorama's (``tests/test_render_roi.py``).
         """
         robot = self.robot
         if faces is not None and len(set(faces)) == 4:
@@ -140,8 +150,10 @@ class OmniCamera:
         if robot.camera_blind and not segmentation:
             return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8),
                          faces=faces)
-        if faces is not None:
-            return self._render_faces(tuple(sorted(set(faces))), segmentation)
+        if faces is not None or below_deg is not None or hide:
+            return self._render_faces(tuple(sorted(set(faces if faces is not None
+                                                       else range(4)))),
+                                      segmentation, below_deg, tuple(hide))
         cam, _ = robot.link_pose(robot.omni_link)
         _, _, yaw = robot.pose()
         rgbs, segs = [], []
@@ -167,40 +179,105 @@ class OmniCamera:
             seg_pano = seg_atlas[self.idx_y, self.idx_x]
         return Frame(pano, seg_pano)
 
-    def _render_faces(self, faces: tuple[int, ...], segmentation: bool) -> Frame:
-        """:meth:`render` of some faces only: each face rendered, remapped into its own
-        panorama columns and noised there, as the full panorama would be."""
+    def rows_below(self, below_deg: float | None) -> tuple[int, int]:
+        """``(v0, r0)``: the first panorama row at or below elevation ``below_deg`` and the
+        first face row its remap reads (bilinear: the row above the lowest sample), so that
+        rendering face rows ``r0..`` fills panorama rows ``v0..`` exactly. ``None``: (0, 0)."""
+        if below_deg is None:
+            return 0, 0
+        key = round(float(below_deg), 6)
+        hit = self._rows_cache.get(key)
+        if hit is None:
+            m = self.model
+            v0 = int(min(max(math.ceil(m.row_of_elevation(below_deg)), 0), m.height - 1))
+            r0 = int(max(0, math.floor(float(self.map_y[v0:].min()))))
+            hit = self._rows_cache[key] = (v0, r0)
+        return hit
+
+    def _render_faces(self, faces: tuple[int, ...], segmentation: bool,
+                      below_deg: float | None = None, hide: tuple[int, ...] = ()) -> Frame:
+        """:meth:`render` of some faces (and rows) only: each face rendered (from face row
+        ``r0`` down: an off-centre frustum, the same pixels as the full face's rows), remapped
+        into its own panorama columns (rows ``v0..``) and noised there, as the full panorama
+        would be."""
         robot = self.robot
         cam, _ = robot.link_pose(robot.omni_link)
         _, _, yaw = robot.pose()
         w, h = self.face_w, self.face_h
+        v0, r0 = self.rows_below(below_deg)
+        proj = self._projection(r0)
         atlas = np.zeros((h, 4 * w, 3), np.uint8)
         seg_atlas = np.full((h, 4 * w), -1, np.int32) if segmentation else None
         robot.set_hidden(True)
+        hidden = _hide_bodies(robot.client, hide, self._hide_rgba)
         try:
             for k in faces:
                 a = yaw + k * math.pi / 2 + _TILT
                 fwd = np.array([math.cos(a), math.sin(a), _TILT])
                 rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
-                                   w, h, self.vfov_deg, segmentation)
-                atlas[:, k * w:(k + 1) * w] = rgb
+                                   w, h - r0, self.vfov_deg, segmentation, proj)
+                atlas[r0:, k * w:(k + 1) * w] = rgb
                 if seg_atlas is not None:
-                    seg_atlas[:, k * w:(k + 1) * w] = seg
+                    seg_atlas[r0:, k * w:(k + 1) * w] = seg
         finally:
+            _show_bodies(robot.client, hidden, self._hide_rgba)
             robot.set_hidden(False)
         pano = np.zeros((self.model.height, self.model.width, 3), np.uint8)
         if not robot.camera_blind:
-            for k in faces:
-                mx, my = self._face_maps[k]
-                part = cv2.remap(atlas, mx, my, cv2.INTER_LINEAR)
-                pano[:, self._face_cols[k]] = robot.sensors.image_noise(part)
+            if len(faces) == 4:  # one remap and one noise draw for the whole panorama
+                pano[v0:] = robot.sensors.image_noise(
+                    cv2.remap(atlas, self.map_x[v0:], self.map_y[v0:], cv2.INTER_LINEAR))
+            else:
+                for k in faces:
+                    mx, my = self._face_maps[k]
+                    pano[v0:, self._face_cols[k]] = cv2.remap(atlas, mx[v0:], my[v0:],
+                                                              cv2.INTER_LINEAR)
+                cols = (self._face_cols[faces[0]] if len(faces) == 1
+                        else np.concatenate([self._face_cols[k] for k in faces]))
+                pano[v0:, cols] = robot.sensors.image_noise(pano[v0:, cols])
         seg_pano = None
         if seg_atlas is not None:
             seg_pano = np.full((self.model.height, self.model.width), -1, np.int32)
             for k in faces:
                 c = self._face_cols[k]
-                seg_pano[:, c] = seg_atlas[self.idx_y[:, c], self.idx_x[:, c]]
-        return Frame(pano, seg_pano, faces)
+                seg_pano[v0:, c] = seg_atlas[self.idx_y[v0:, c], self.idx_x[v0:, c]]
+        return Frame(pano, seg_pano, faces if len(faces) < 4 else None)
+
+    def _projection(self, r0: int) -> tuple[float, ...] | None:
+        """The projection of a face's rows ``r0..`` (``None``: the whole face, the default
+        field-of-view projection): the full face's frustum with its top edge lowered to row
+        ``r0``, so each pixel is the ray it is in the full face."""
+        if r0 <= 0:
+            return None
+        proj = self._proj_cache.get(r0)
+        if proj is None:
+            w, h = self.face_w, self.face_h
+            tv = math.tan(math.radians(self.vfov_deg / 2))
+            th = tv * w / h  # computeProjectionMatrixFOV's aspect: w / h
+            proj = p.computeProjectionMatrix(-_NEAR * th, _NEAR * th, -_NEAR * tv,
+                                             _NEAR * tv * (1.0 - 2.0 * r0 / h), _NEAR, _FAR)
+            self._proj_cache[r0] = proj
+        return proj
+
+
+def _hide_bodies(client: int, bodies: tuple[int, ...],
+                 cache: dict[int, list[tuple[int, list[float]]]]) -> tuple[int, ...]:
+    """Make ``bodies`` invisible (alpha 0; TinyRenderer then skips them); their colours are
+    read once into ``cache`` so :func:`_show_bodies` restores them."""
+    for b in bodies:
+        if b not in cache:
+            cache[b] = [(int(v[1]), list(v[7])) for v in p.getVisualShapeData(
+                b, physicsClientId=client)]
+        for link, rgba in cache[b]:
+            p.changeVisualShape(b, link, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
+    return bodies
+
+
+def _show_bodies(client: int, bodies: tuple[int, ...],
+                 cache: dict[int, list[tuple[int, list[float]]]]) -> None:
+    for b in bodies:
+        for link, rgba in cache[b]:
+            p.changeVisualShape(b, link, rgbaColor=rgba, physicsClientId=client)
 
 
 class ForwardCamera:

@@ -148,6 +148,7 @@ class BodySensors:
         self.odometry = WheelOdometry(layout.track)
         self._scale = (1.0, 1.0)
         self._last_enc: tuple[float, float] | None = None
+        self._ray_edge: np.ndarray | None = None
         self.reseed(self._rng)
 
     def reseed(self, rng: np.random.Generator, noise: SensorNoise | None = None) -> None:
@@ -182,16 +183,15 @@ class BodySensors:
         a face the bumper is pressed against."""
         lay = self._l
         x, y, yaw = self._frame()
-        starts, ends = [], []
         inset = self.RAY_INSET
-        for b in np.radians(self.RAY_BEARINGS_DEG):
-            a = yaw + b
-            d = np.array([math.cos(a), math.sin(a), 0.0])
-            s = np.array([x, y, lay.ray_z]) + d * (_edge_distance(b, lay.half_length,
-                                                                 lay.half_width) - inset)
-            starts.append(s.tolist())
-            ends.append((s + d * (self.RAY_RANGE + inset)).tolist())
-        hits = p.rayTestBatch(starts, ends, physicsClientId=lay.client)
+        if self._ray_edge is None:  # the outline's distance along each ray (fixed)
+            self._ray_edge = np.array([_edge_distance(b, lay.half_length, lay.half_width)
+                                       for b in np.radians(self.RAY_BEARINGS_DEG)]) - inset
+        a = yaw + np.radians(self.RAY_BEARINGS_DEG)
+        d = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
+        starts = np.array([x, y, lay.ray_z]) + d * self._ray_edge[:, None]
+        ends = starts + d * (self.RAY_RANGE + inset)
+        hits = p.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=lay.client)
         dist = np.array([max(0.0, h[2] * (self.RAY_RANGE + inset) - inset) if h[0] >= 0
                          else self.RAY_RANGE for h in hits])
         if self.noise.rays_m > 0:

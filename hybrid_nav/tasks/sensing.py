@@ -50,6 +50,9 @@ TRACK_EDGE_DEG = 3.0
 touching the edge might be cut, so then all four faces render."""
 TRACK_MAX_AGE_S = 0.25
 """A landmark seen longer ago than this does not steer the region of interest."""
+ROI_TOP_MARGIN_DEG = 3.0
+"""The tracked omni camera renders the panorama's rows up to this far above the highest
+elevation the landmark plate can show at (:func:`landmark_top_elevation_deg`)."""
 FALLBACK_OMNI_PX = (128, 32, 36)
 """The omni camera used as the dock's bearing fallback (panorama width, height, face width):
 a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."""
@@ -102,6 +105,18 @@ class NavSensors:
         self.tracked_renders = 0
         """Omni renders served by the region of interest alone (``track=True``)."""
         self.full_renders = 0
+        top = landmark_top_elevation_deg(cfg, self.omni.model.el_max_deg)
+        self.roi_below_deg = None if top is None else top + ROI_TOP_MARGIN_DEG
+        """``track=True``: the omni camera renders only rows at elevations up to this (the
+        plate never shows higher: the mast is above it); ``None``: all rows."""
+        b = world.bodies
+        self.roi_hidden = (b.floor, *b.walls)
+        """``track=True``: bodies the omni camera does not draw. The arena is convex and the
+        camera and the landmark stand inside it, above the floor, so the floor and the arena's
+        walls never stand between them; neither has the landmark's or the table's colour, so
+        no blob and no plate's support test changes (only the pixels bilinearly blended at a
+        blob's edge with what lies behind it: ``bench/bench_envs.py --accuracy``). They cover
+        most of each face's pixels, and TinyRenderer's cost is per drawn pixel."""
 
     def sense(self, keep_image: bool = False, forward: bool = False,
               omni_fallback: bool = False, track: bool = False) -> NavPercept:
@@ -116,7 +131,9 @@ class NavSensors:
 
         ``track`` (the tasks' sensing): an omni camera renders only the faces around where it
         last saw the landmark (:meth:`_detect_tracked`), all four when the landmark is not found
-        well inside them. Ignored with ``keep_image`` or ``ground_truth`` (full panorama).
+        well inside them; and of those only the rows at or below :attr:`roi_below_deg`, without
+        the floor and walls (:attr:`roi_hidden`). Ignored with ``keep_image`` or
+        ``ground_truth`` (full panorama).
         """
         w = self.world
         fwd = self.forward_landmark() if forward else None
@@ -176,7 +193,8 @@ class NavSensors:
             span = half + TRACK_MARGIN_DEG
             faces = cam.faces_covering(pred - span, pred + span)
             if len(faces) < 4:
-                frame = cam.render(faces=faces)
+                frame = cam.render(faces=faces, below_deg=self.roi_below_deg,
+                                   hide=self.roi_hidden)
                 obs = detector.detect(frame.rgb)
                 if obs.in_sight:
                     edge = obs.width_deg / 2 + TRACK_EDGE_DEG
@@ -185,7 +203,8 @@ class NavSensors:
                         self.tracked_renders += 1
                         self._remember(cam, obs)
                         return obs, frame
-        frame = cam.render()
+        frame = (cam.render(below_deg=self.roi_below_deg, hide=self.roi_hidden) if track
+                 else cam.render())
         obs = detector.detect(frame.rgb)
         self.full_renders += 1
         self._remember(cam, obs)
@@ -214,6 +233,17 @@ class NavSensors:
         frame = self.forward.render()
         self.last_forward_frame = frame
         return self.forward_detector.detect(frame.rgb)
+
+
+def landmark_top_elevation_deg(cfg: DetectorConfig, el_max_deg: float,
+                               nearest_m: float = 0.3) -> float | None:
+    """The highest elevation (deg) the plate's top edge shows at from the camera, at any
+    range from ``nearest_m`` out: 0 (the horizon, approached from below far away) when the
+    camera is above the plate's top, else its elevation at ``nearest_m``; ``None`` when that
+    is above the panorama (every row may hold the plate)."""
+    dz = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2 - cfg.camera_z_m
+    top = 0.0 if dz <= 0 else math.degrees(math.atan2(dz, nearest_m))
+    return None if top >= el_max_deg else top
 
 
 def approach_observation(percept: NavPercept) -> np.ndarray:
