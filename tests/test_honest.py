@@ -292,6 +292,9 @@ def test_facade_hides_the_world_from_non_privileged_controllers() -> None:
         ik = ctx.controller("grasp")
         assert not is_privileged(ik) and ctx.control_context(ik).world is None
         assert ctx.control_context(ik).sensors.wrist_depth().depth.ndim == 2
+        # a picture of a behaviour's own size (visual homing's 160 x 120), rendered on demand
+        assert s.forward_picture(160, 120).rgb.shape == (120, 160, 3)
+        assert not [o for o in _reachable(cc) if isinstance(o, banned)]
         # a privileged baseline does get the world
         oracle = make_controller("grasp", "ik_oracle")
         assert is_privileged(oracle) and context_for(oracle, np.random.default_rng(0),
@@ -356,3 +359,24 @@ def test_validate_reports_a_bad_base_as_a_user_sees_it(tmp_path: Path, capsys) -
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert f"{bad}: world.robot.noise.image (line 4)" in err
+
+
+def test_home_behaviour_sees_through_the_sensor_facade() -> None:
+    """Visual homing's 160 x 120 forward picture comes from the facade (with the camera's pixel
+    noise, as every behaviour's camera), not from the robot object."""
+    from hybrid_nav.behaviours import homing
+
+    with _world("planar") as w:
+        ctx = SimEpisode(w, {}, np.random.default_rng(0))
+        calls = []
+        real = ctx.facade
+
+        class Counting:
+            def forward_picture(self, width: int, height: int):  # noqa: ANN202
+                calls.append((width, height))
+                return real.forward_picture(width, height)
+
+        ctx.facade = Counting()
+        a, b = homing._picture(ctx), homing._picture(ctx)
+        assert calls == [(160, 120), (160, 120)] and a.shape == (120, 160, 3)
+        assert not np.array_equal(a, b)  # the pixel noise: two pictures of one pose differ

@@ -30,23 +30,19 @@ from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 HOME_KEY = "/home_snapshot"
 
 
-def _forward_camera(ctx: Any) -> Any:
-    """The robot's forward camera at the seed's 160 x 120 (one per episode context)."""
-    cam = getattr(ctx, "_homing_camera", None)
-    if cam is None:
-        from hybrid_nav.sim.camera import ForwardCamera
-        from hybrid_nav.tasks.homing import CAMERA_PX
+def _picture(ctx: Any) -> np.ndarray:
+    """The forward camera's picture at the seed's 160 x 120, through the robot's sensor facade
+    (``ctx.facade``, pixel noise included, as every behaviour's camera)."""
+    from hybrid_nav.tasks.homing import CAMERA_PX
 
-        cam = ForwardCamera(ctx.world.robot, *CAMERA_PX)
-        ctx._homing_camera = cam
-    return cam
+    return ctx.facade.forward_picture(*CAMERA_PX).rgb
 
 
 def _histogram(ctx: Any) -> np.ndarray:
     from hybrid_nav.perception.histogram import colour_histogram
     from hybrid_nav.tasks.homing import BIN_SIZE
 
-    return colour_histogram(_forward_camera(ctx).render().rgb, BIN_SIZE)
+    return colour_histogram(_picture(ctx), BIN_SIZE)
 
 
 class _HomeBehaviour(LibraryBehaviour):

@@ -389,6 +389,17 @@ class RobotSensors:
             raise RuntimeError("this facade has no wrist camera (its robot is gone)")
         return WristCamera(robot).render()
 
+    def forward_picture(self, width: int = 160, height: int = 120) -> Any:
+        """Render the forward camera now at ``width`` x ``height`` (a
+        :class:`~hybrid_nav.sim.camera.Frame`, with the camera's pixel noise), for a behaviour
+        that needs its own picture size (visual homing's 160 x 120 snapshots)."""
+        from hybrid_nav.sim.camera import ForwardCamera
+
+        robot = _ROBOTS.get(self._token)  # never kept on the facade (it leads to the world)
+        if robot is None:
+            raise RuntimeError("this facade has no forward camera (its robot is gone)")
+        return ForwardCamera(robot, width, height).render()
+
     def omni_frame(self) -> object:
         return self._latest.omni
 
