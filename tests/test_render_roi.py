@@ -89,3 +89,63 @@ def test_an_episode_does_not_depend_on_the_one_before(task):
     episode(8)
     np.testing.assert_array_equal(first, episode(7))
     e.close()
+
+
+def test_rows_below_render_the_same_pixels_as_the_full_panorama(env):
+    """The off-centre frustum renders each face's lower rows exactly as the full face does."""
+    env.reset(seed=4)
+    cam = env.sensors.omni
+    full = cam.render().rgb
+    for below in (3.0, -10.0):
+        v0, r0 = cam.rows_below(below)
+        assert 0 < v0 < full.shape[0] and 0 < r0 < cam.face_h
+        part = cam.render(below_deg=below, faces=(0, 3) if below < 0 else None).rgb
+        cols = np.concatenate([cam._face_cols[k] for k in (0, 3)]) if below < 0 else slice(None)
+        np.testing.assert_array_equal(part[v0:, cols], full[v0:, cols])
+        assert not part[:v0].any()  # the rows above stay black
+
+
+def test_hidden_scenery_is_drawn_again_afterwards(env):
+    env.reset(seed=4)
+    cam, sens = env.sensors.omni, env.sensors
+    before = cam.render().rgb
+    part = cam.render(hide=sens.roi_hidden).rgb
+    assert not np.array_equal(part, before)  # the floor and walls were not drawn
+    np.testing.assert_array_equal(cam.render().rgb, before)
+
+
+def test_the_plate_never_shows_above_the_region_of_interest():
+    from hybrid_nav.perception import DetectorConfig
+    from hybrid_nav.tasks.sensing import landmark_top_elevation_deg
+
+    cfg = DetectorConfig(colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65,
+                         camera_z_m=1.0)
+    assert landmark_top_elevation_deg(cfg, 40.0) == 0.0  # the mast is above the plate's top
+    low = DetectorConfig(colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65,
+                         camera_z_m=0.7)
+    top = landmark_top_elevation_deg(low, 40.0)
+    assert top == pytest.approx(math.degrees(math.atan2(0.15, 0.3)))
+    assert landmark_top_elevation_deg(low, 20.0) is None  # above the panorama: every row
+
+
+def test_tracked_sensing_renders_fewer_pixels_and_finds_the_same_landmark():
+    """Noisy, the shipped task: the tracked landmark agrees with a full panorama's about as
+    often as two full panoramas of the same state agree with each other."""
+    e = make_env("approach")
+    e.reset(seed=11)
+    sens = e.sensors
+    assert sens.roi_below_deg == pytest.approx(3.0)
+    rng = np.random.default_rng(3)
+    agree = floor = 0
+    n = 40
+    for _ in range(n):
+        e.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        tracked = e._percept.landmark
+        a = sens.detector.detect(sens.omni.render().rgb)
+        b = sens.detector.detect(sens.omni.render().rgb)
+        agree += tracked.in_sight == a.in_sight
+        floor += a.in_sight == b.in_sight
+        if tracked.in_sight and a.in_sight:
+            assert abs(tracked.bearing_deg - a.bearing_deg) < 1.0
+    assert agree >= floor - 2 and agree >= n - 3
+    e.close()

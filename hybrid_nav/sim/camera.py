@@ -290,9 +290,11 @@ class ForwardCamera:
         self.width, self.height = width, height
         tan_h = math.tan(math.radians(hfov_deg / 2))
         self.vfov_deg = math.degrees(2 * math.atan(tan_h * height / width))
+        self._hide_rgba: dict[int, list[tuple[int, list[float]]]] = {}
 
-    def render(self, segmentation: bool = False) -> Frame:
-        """Render the forward view; black while the camera drops out (``robot.camera_blind``)."""
+    def render(self, segmentation: bool = False, hide: tuple[int, ...] = ()) -> Frame:
+        """Render the forward view; black while the camera drops out (``robot.camera_blind``).
+        ``hide``: bodies not drawn (as :meth:`OmniCamera.render`)."""
         robot = self.robot
         if robot.camera_blind and not segmentation:
             return Frame(np.zeros((self.height, self.width, 3), np.uint8))
@@ -305,10 +307,12 @@ class ForwardCamera:
         up = np.array([math.cos(a) * math.sin(pitch), math.sin(a) * math.sin(pitch),
                        math.cos(pitch)])
         robot.set_hidden(True)
+        hidden = _hide_bodies(robot.client, tuple(hide), self._hide_rgba)
         try:
             rgb, seg = _render(robot.client, cam, fwd, up, self.width, self.height,
                                self.vfov_deg, segmentation)
         finally:
+            _show_bodies(robot.client, hidden, self._hide_rgba)
             robot.set_hidden(False)
         if robot.camera_blind:
             rgb = np.zeros_like(rgb)

@@ -133,10 +133,10 @@ class NavSensors:
         last saw the landmark (:meth:`_detect_tracked`), all four when the landmark is not found
         well inside them; and of those only the rows at or below :attr:`roi_below_deg`, without
         the floor and walls (:attr:`roi_hidden`). Ignored with ``keep_image`` or
-        ``ground_truth`` (full panorama).
+        ``ground_truth`` (full panorama). The forward camera then skips the floor and walls too.
         """
         w = self.world
-        fwd = self.forward_landmark() if forward else None
+        fwd = self.forward_landmark(track=track) if forward else None
         if omni_fallback and fwd is not None and not keep_image and not self.ground_truth:
             if not fwd.in_sight:
                 self._last_omni, _ = self._detect_tracked(self.omni_fallback,
@@ -229,8 +229,11 @@ class NavSensors:
         obs.pixels = pixels
         return obs
 
-    def forward_landmark(self) -> LandmarkObservation:
-        frame = self.forward.render()
+    def forward_landmark(self, track: bool = False) -> LandmarkObservation:
+        """The landmark in the forward camera; with ``track`` (the tasks' sensing) the floor
+        and walls are not drawn (:attr:`roi_hidden`: the forward detector reads only the
+        plate's own pixels, which are unchanged)."""
+        frame = self.forward.render(hide=self.roi_hidden if track else ())
         self.last_forward_frame = frame
         return self.forward_detector.detect(frame.rgb)
 
