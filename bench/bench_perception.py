@@ -12,10 +12,17 @@
    beside cyan and green, ...), 0-2 obstacles), ``--samples`` poses each; precision is also
    reported over the frames where the landmark is absent.
 
+4. With ``--roi``: the omni camera renders as the tasks' tracked sensing does, all four faces
+   but only the rows that can hold the plate and without the floor and arena walls
+   (``NavSensors.roi_below_deg``, ``roi_hidden``): what that region of interest costs in
+   recall, precision and bearing / range error (the ground-truth segmentation renders in
+   full).
+
 Prints only a JSON line on stdout.
 
     python bench/bench_perception.py --seed 0 --samples 200
     python bench/bench_perception.py --worlds 20 --samples 60 --seed 100
+    python bench/bench_perception.py --seed 0 --samples 200 --roi
 """
 
 from __future__ import annotations
@@ -100,6 +107,20 @@ def varied_perception_world(rng: np.random.Generator) -> dict:
     raise RuntimeError("could not sample a perception world")
 
 
+def use_roi(sensors: NavSensors) -> None:
+    """Make ``sensors.omni`` render as the tasks' tracked sensing (module docstring, 4)."""
+    cam = sensors.omni
+    plain = cam.render
+
+    def render(segmentation: bool = False, faces: tuple[int, ...] | None = None,
+               **_: object) -> object:
+        if segmentation:
+            return plain(segmentation=True, faces=faces)
+        return plain(faces=faces, below_deg=sensors.roi_below_deg, hide=sensors.roi_hidden)
+
+    cam.render = render
+
+
 def varied_worlds(args: argparse.Namespace) -> dict:
     """Pooled perceive figures over ``args.worlds`` varied worlds (a JSON-ready dict)."""
     from hybrid_nav.runner.tools import _figures
@@ -110,7 +131,10 @@ def varied_worlds(args: argparse.Namespace) -> dict:
         rng = np.random.default_rng(np.random.SeedSequence([args.seed, i]))
         spec = parse_scenario({"world": varied_perception_world(rng)})
         with World(spec.world) as world:
-            summary, recs, _ = evaluate_perception(world, NavSensors(world), rng, args.samples)
+            sensors = NavSensors(world)
+            if args.roi:
+                use_roi(sensors)
+            summary, recs, _ = evaluate_perception(world, sensors, rng, args.samples)
         records += recs
         absent += summary["absent_samples"]
         wrong += summary["absent_detections"]
@@ -127,7 +151,7 @@ def varied_worlds(args: argparse.Namespace) -> dict:
            "recall": (figs["recall"] or 0.0) >= TARGETS["recall"],
            "median_bearing_error_deg": figs["median_bearing_error_deg"] is not None
            and figs["median_bearing_error_deg"] <= TARGETS["median_bearing_error_deg"]}
-    return {"bench": "perception_varied", "seed": args.seed, "tuned_on_seed": 0,
+    return {"bench": "perception_varied", "seed": args.seed, "tuned_on_seed": 0, "roi": args.roi,
             "perceive": figs, "targets": TARGETS, "met": met, "all_met": all(met.values())}
 
 
@@ -141,6 +165,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="omni face width in pixels (default: camera.OMNI_FACE_WIDTH)")
     ap.add_argument("--worlds", type=int, default=0,
                     help="pool the perceive figures over N varied worlds instead")
+    ap.add_argument("--roi", action="store_true",
+                    help="render the omni camera as the tasks' tracked sensing does (rows, "
+                    "no floor or walls)")
     args = ap.parse_args(argv)
     if args.worlds > 0:
         print(json.dumps(varied_worlds(args)))
@@ -151,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
         sensors = NavSensors(world)
         if args.face_width is not None:
             sensors.omni = OmniCamera(world.robot, sensors.omni.model, args.face_width)
+        if args.roi:
+            use_roi(sensors)
         rng = np.random.default_rng(args.seed + 1000)
         poses = [world.random_robot_pose(rng) for _ in range(args.frames)]
         for pose in poses[:10]:  # warm-up
@@ -207,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
         "median_bearing_error_deg": summary["median_bearing_error_deg"] is not None
         and summary["median_bearing_error_deg"] <= TARGETS["median_bearing_error_deg"],
     }
-    out = {"bench": "perception", "scenario": os.path.relpath(args.scenario, ROOT),
+    out = {"bench": "perception", "roi": args.roi,
+           "scenario": os.path.relpath(args.scenario, ROOT),
            "seed": args.seed, "cpus": os.cpu_count(), "render_detect": cost,
            "perceive": perceive, "targets": TARGETS, "met": met, "all_met": all(met.values())}
     print(json.dumps(out))

@@ -7,7 +7,12 @@ import math
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Escape, avoidance_turn, corridor_clearance
+from hybrid_nav.controllers.scripted import (
+    Escape,
+    StallBackOff,
+    avoidance_turn,
+    corridor_clearance,
+)
 from hybrid_nav.sim.robot import Robot
 
 _B = np.radians(Robot.RAY_BEARINGS_DEG)
@@ -132,3 +137,38 @@ def test_actor_critic_leaves_the_demo_corner():
         assert moved > 0.8, moved
     finally:
         world.close()
+
+
+def test_a_held_bumper_is_a_stall_that_backs_off_towards_the_landmark():
+    stall = StallBackOff()
+    for _ in range(9):
+        assert not stall.stalled(True)
+    assert not stall.stalled(False)  # released: the count starts again
+    for _ in range(9):
+        stall.stalled(True)
+    assert stall.stalled(True) and stall.active
+    landmark = np.array([1.0, -0.7])  # ahead right
+    cmds = []
+    while stall.active:
+        cmds.append(stall.command(landmark))
+    assert len(cmds) == stall.back_steps
+    assert all(v < 0 and w < 0 for v, w in cmds)  # backwards, turning right, towards it
+
+
+def test_actor_critic_backs_off_when_pressed_near_the_goal():
+    """Near the goal the avoid layer ignores the rays (the table trips them); a base pressed
+    against the table for a second backs off instead of pushing on (a sampled world timed
+    out so)."""
+    from hybrid_nav.controllers.base import make_controller
+
+    ctrl = make_controller("approach", "actor_critic")
+    ctrl.reset(None)
+    learner = ctrl.learner if hasattr(ctrl, "learner") else ctrl
+    obs = np.zeros(26, np.float32)
+    b = math.radians(-35.0)
+    obs[:6] = [1.0, math.sin(b), math.cos(b), -0.1, 0.5, 0.12]  # seen 1.2 m away, 35 deg right
+    obs[6:25] = 1.0
+    obs[6 + 5] = 0.0  # the table's corner against the front right
+    obs[25] = 1.0  # bumper
+    acts = [np.asarray(learner.act(obs, explore=False)) for _ in range(16)]
+    assert any(a[0] < 0 for a in acts[9:16]), acts

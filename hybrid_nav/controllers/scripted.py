@@ -171,6 +171,49 @@ class Escape:
         return np.array([0.0, self.turn_rate * self.direction])
 
 
+@dataclass
+class StallBackOff:
+    """A stall the avoid layer would not see: near the goal it stands aside (the table itself
+    trips the rays there), so a learned actor can press the base into the table's corner and
+    stay there, its chosen arc turning it towards the landmark but the corner stopping it (a
+    sampled world's approach timed out so: the landmark 1.2 m away, 35 degrees off, for two
+    minutes). The bumper pressed on ``stall_steps`` steps in a row is the stall (the robot's
+    own touch sensor); the layer then backs off for ``back_steps`` steps, turning towards the
+    landmark's perceived bearing, and hands back."""
+
+    stall_steps: int = 10
+    back_steps: int = 6
+    back_speed: float = 0.4
+    turn_gain: float = 1.6
+    max_turn: float = 0.6
+
+    def __post_init__(self) -> None:
+        self._pressed = 0
+        self.left = 0
+
+    @property
+    def active(self) -> bool:
+        return self.left > 0
+
+    def stalled(self, bumped: bool) -> bool:
+        """Count a step's bumper reading; True when a back-off starts."""
+        self._pressed = self._pressed + 1 if bumped else 0
+        if self._pressed >= self.stall_steps and not self.active:
+            self._pressed = 0
+            self.left = self.back_steps
+            return True
+        return False
+
+    def command(self, landmark: np.ndarray | None) -> np.ndarray:
+        """This step's ``[v, omega]`` while :attr:`active`; ``landmark``: its perceived
+        position (robot frame, x ahead, y left), or None."""
+        self.left -= 1
+        bearing = math.atan2(float(landmark[1]), float(landmark[0])) if landmark is not None \
+            else 0.0
+        return np.array([-self.back_speed, float(np.clip(self.turn_gain * bearing,
+                                                         -self.max_turn, self.max_turn))])
+
+
 @register("approach", "scripted")
 class ScriptedApproach(Controller):
     """Visual servoing on the landmark bearing with reactive obstacle avoidance.

@@ -39,7 +39,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Escape, Odometry, avoidance_turn
+from hybrid_nav.controllers.scripted import Escape, Odometry, StallBackOff, avoidance_turn
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
@@ -284,6 +284,7 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         self._lost = 0
         self._side = 1.0
         self._escape = Escape(c.escape_steps, 0.8, control_dt=c.control_dt)
+        self._stall = StallBackOff()
         self._cached: tuple[np.ndarray, np.ndarray | None] | None = None
         self._step: tuple[str, np.ndarray | None, int] = ("none", None, -1)
 
@@ -333,6 +334,8 @@ class PlaceCellActorCritic(FosterEquations, Learner):
                                      c.avoid_gain)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
         bumped = obs[_BUMPER] > 0.5
+        if not self._escape.active and (self._stall.active or self._stall.stalled(bumped)):
+            return self._stall.command(p)  # pressed against something: back off (StallBackOff)
         if (speed < c.avoid_speed or bumped) and not near_goal and not self._escape.active:
             self._escape.start(turn)
         if not self._escape.active:

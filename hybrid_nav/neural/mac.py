@@ -53,7 +53,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Escape, Odometry, avoidance_turn
+from hybrid_nav.controllers.scripted import Escape, Odometry, StallBackOff, avoidance_turn
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.actor_critic import FosterEquations, _moved
 from hybrid_nav.neural.base import Learner, Transition
@@ -258,6 +258,7 @@ class ModularActorCritic(Learner):
         self._side = 1.0
         c = self.config
         self._escape = Escape(c.escape_steps, c.avoid_turn, control_dt=c.control_dt)
+        self._stall = StallBackOff()
         self._step: tuple[str, int, int] = ("none", -1, -1)
         self._last_cmd = np.zeros(2)
         self._lost = 0
@@ -273,6 +274,9 @@ class ModularActorCritic(Learner):
                                      c.avoid_gain)
         p = self.perceived_landmark(obs)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
+        if not self._escape.active and (self._stall.active
+                                        or self._stall.stalled(obs[_BUMPER] > 0.5)):
+            return self._stall.command(p)  # pressed against something: back off (StallBackOff)
         # rays count while the landmark is seen (the base drives); searching, the base turns on
         # the spot and only the bumper counts
         blocked = (speed < c.avoid_speed and obs[_SEEN] > 0.5) or obs[_BUMPER] > 0.5
