@@ -12,9 +12,10 @@ landmark bearing and the dock observation with the shipped sensing (forward came
 ``FORWARD_CAMERA_PX``, omni camera only as fallback) against the full sensing of before (160x120
 forward camera, omni camera every step): how often the landmark is seen by both, the bearing
 difference, and the difference of every observation entry. Approach-v0: the landmark the
-tracked omni camera reports (only the faces around the last sighting rendered,
-``NavSensors.sense(track=True)``) against a full four-face panorama of the same state, beside
-two full panoramas of the same state (``noise_floor``: the pixel noise alone).
+tracked omni camera reports (``NavSensors.sense(track=True)``: only the faces around the last
+sighting, only the rows that can hold the plate, without the floor and walls) against a full
+four-face panorama of the same state, beside two full panoramas of the same state
+(``noise_floor``: the pixel noise alone).
 
 ``--physics N``: the scripted approach and dock controllers on N episodes (seeds 3000..) of
 each task at the tasks' physics rate (``NAV_PHYSICS_HZ``, 60 Hz) and at the tree's 120 Hz:

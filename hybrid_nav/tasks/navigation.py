@@ -11,7 +11,8 @@ Approach (``hybrid_nav/Approach-v0``)
     ``ground_truth=True`` substitutes the true landmark bearing and range.
     Action: ``[v, omega]`` in [-1, 1], scaled by the robot's maximum speed and turn rate.
     Control at 10 Hz (one panorama per step: only the faces around the tracked landmark
-    render, all four when it is not found well inside them; ``NavSensors.sense(track=True)``).
+    render, all four when it is not found well inside them, and of those only the rows that
+    can hold the plate, without the floor and walls; ``NavSensors.sense(track=True)``).
     Physics at :data:`NAV_PHYSICS_HZ` (60 Hz; the tree's world runs at 120 Hz).
     Reward: progress towards the docking zone (metres gained), -0.01 a step, -0.1 a step in
     contact with something, +10 on success.
@@ -25,7 +26,8 @@ Dock (``hybrid_nav/Dock-v0``)
     Observation: 6 floats (``hybrid_nav.tasks.spec.DOCK``, shared with the tree), sensed as
     the tree's Dock behaviour senses: the forward camera at
     :data:`~hybrid_nav.tasks.sensing.FORWARD_CAMERA_PX`, the omni camera only when the forward
-    camera does not see the landmark (one render a step, not five).
+    camera does not see the landmark (one render a step, not five; the floor and walls not
+    drawn, ``NavSensors.forward_landmark(track=True)``).
     Action: ``[v, omega]`` in [-1, 1]. Control at 10 Hz.
     Reward: decrease of the docking error (distance + lateral + 0.3 x heading), -0.01 a step,
     +10 on success, -5 when the base touches the table badly misaligned (> 10 degrees).
