@@ -263,7 +263,7 @@ class SacHer(Learner):
         run is what 2 cores shared by about eight engineers trained in the time there was: a
         smoke run of 40 episodes (2,000 steps), far from converged ([D])."""
         if task == "push":
-            return SacHerConfig(episodes=40, eval_every=20, eval_episodes=5)
+            return SacHerConfig(episodes=3000, eval_every=100, eval_episodes=20)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],

@@ -11,6 +11,7 @@ along the marker's normal.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -63,9 +64,20 @@ class ArucoCubeEstimator:
     """Find marker ``marker_id`` in an RGB image and return the cube's pose in the world."""
 
     def __init__(self, camera: CameraModel, marker_id: int, cube_size: float,
-                 top_height: float | None = None) -> None:
+                 top_height: float | None = None, upright: bool = False) -> None:
         self.camera, self.marker_id, self.cube_size = camera, marker_id, cube_size
         self.top_height = top_height
+        self.upright = upright
+        """Assume the cube stands upright on the table (``top_height`` given): a marker counts
+        only as the top face (facing up, its PnP centre within ``plane_tol`` of the top plane)
+        or as a side face (horizontal normal, centre within ``plane_tol`` of mid height); its
+        centre is the ray through the marker's centre met with that plane, the cube's centre
+        half an edge behind it, and the orientation is the cube's yaw (mod 90 degrees, as all
+        faces wear the same marker), the same whichever face is seen. Without it, seen at a
+        slant, a side face's IPPE pose can come out facing up (the square's two-fold
+        ambiguity) and put the cube an edge off (measured in Push: p95 40 mm), and the
+        quaternion jumps between face frames."""
+        self.plane_tol = 0.01
         """World height of the cube's top face when it lies on the table (the calibrated table
         plane plus one edge), or None. When given, a marker facing up is located by
         intersecting the ray through its centre with that plane (a few pixels of marker give a
@@ -105,6 +117,14 @@ class ArucoCubeEstimator:
                 p_wm = self.camera.R_wc @ tvec.ravel() + self.camera.t_wc
                 cands.append((float(err), R_wm, p_wm))
             err0, R_wm, p_wm = cands[0]
+            if self.upright:
+                pose = self._upright_pose(cands, pts)
+                if pose is not None:
+                    score = area * (4.0 if pose[2] else 1.0)
+                    if score > best_score:
+                        best = MarkerPose(pose[0], pose[1], pts)
+                        best_score = score
+                continue
             if self.top_height is not None:
                 for err, R, pw in cands[1:]:
                     if R[2, 2] > R_wm[2, 2] and err < 2.0 * err0 + 0.5:
@@ -118,6 +138,32 @@ class ArucoCubeEstimator:
                 best = MarkerPose(centre, quat_from_matrix(R_wm), pts)
                 best_score = score
         return best
+
+    def _upright_pose(self, cands: list, pts: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, bool] | None:
+        """(centre, yaw quaternion, is top face) from the first IPPE solution that fits an
+        upright cube on the table (see ``upright``), or None."""
+        assert self.top_height is not None
+        h = self.cube_size / 2
+        err0 = cands[0][0]
+        for err, R, pw in cands:
+            if err > 2.0 * err0 + 0.5:
+                continue
+            n = R[:, 2]
+            if n[2] > 0.8 and abs(pw[2] - self.top_height) < self.plane_tol:
+                centre = self._on_plane(_diagonal_crossing(pts), self.top_height)
+                centre[2] -= h
+                yaw, top = math.atan2(R[1, 0], R[0, 0]), True
+            elif abs(n[2]) < 0.3 and abs(pw[2] - (self.top_height - h)) < self.plane_tol:
+                nh = n[:2] / np.linalg.norm(n[:2])
+                centre = self._on_plane(_diagonal_crossing(pts), self.top_height - h)
+                centre[:2] -= nh * h
+                yaw, top = math.atan2(nh[1], nh[0]), False
+            else:
+                continue
+            yaw = (yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4
+            return centre, np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]), top
+        return None
 
     def _on_plane(self, uv: np.ndarray, z: float) -> np.ndarray:
         """Where the camera ray through pixel ``uv`` meets the horizontal plane at height z."""

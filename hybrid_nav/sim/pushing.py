@@ -126,8 +126,11 @@ class FixedCamera:
     vfov_deg: float = 45.0
     near: float = 0.05
     far: float = 5.0
+    cull: bool = False
+    """Leave the links wholly outside the view frustum out of the draw (:meth:`render`)."""
 
     def __post_init__(self) -> None:
+        self._shapes: list[tuple[int, int, list[float]]] | None = None
         self.eye = np.asarray(self.eye, dtype=float)
         self.target = np.asarray(self.target, dtype=float) + np.array([_TILT, _TILT, 0.0])
         fwd = self.target - self.eye
@@ -151,9 +154,53 @@ class FixedCamera:
         """Intrinsics and extrinsics (OpenCV camera axes in the world), what the thesis's
         chessboard and hand-eye calibration give (here exact, from the renderer's matrices)."""
 
+    def _visual_shapes(self) -> list[tuple[int, int, list[float]]]:
+        """Every (body, link, rgba) drawn in the world (read once, when first rendering)."""
+        c = self.client
+        shapes = []
+        for i in range(p.getNumBodies(physicsClientId=c)):
+            body = p.getBodyUniqueId(i, physicsClientId=c)
+            for v in p.getVisualShapeData(body, physicsClientId=c):
+                if v[7][3] > 0:
+                    shapes.append((body, int(v[1]), list(v[7])))
+        return shapes
+
+    def outside_view(self, lo: np.ndarray, hi: np.ndarray, margin: float = 0.02) -> bool:
+        """Whether the box [lo, hi] (world, grown by ``margin``) lies wholly outside the view
+        frustum: all 8 corners beyond one of its planes (near, far, the four image edges)."""
+        corners = np.array([[x, y, z] for x in (lo[0] - margin, hi[0] + margin)
+                            for y in (lo[1] - margin, hi[1] + margin)
+                            for z in (lo[2] - margin, hi[2] + margin)])
+        pc = (corners - self.t_wc) @ self.R_wc  # camera frame (x right, y down, z forward)
+        x, y, z = pc[:, 0], pc[:, 1], pc[:, 2]
+        f, cx, cy = self.K[0, 0], self.K[0, 2], self.K[1, 2]
+        planes = (z < self.near, z > self.far,
+                  x < z * (-0.5 - cx) / f, x > z * (self.width - 0.5 - cx) / f,
+                  y < z * (-0.5 - cy) / f, y > z * (self.height - 0.5 - cy) / f)
+        return any(bool(np.all(pl)) for pl in planes)
+
     def render(self) -> np.ndarray:
-        _, _, rgba, _, _ = p.getCameraImage(self.width, self.height, self._view, self._proj,
-                                            shadow=0, renderer=p.ER_TINY_RENDERER,
-                                            flags=p.ER_NO_SEGMENTATION_MASK,
-                                            physicsClientId=self.client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]
+        """The RGB image. With ``cull``, every link whose bounding box lies wholly outside the
+        view frustum is left out of the draw (TinyRenderer transforms every vertex of the world,
+        in view or not: the Panda's meshes and the 7 m floor cost most of a frame). A shape out
+        of the frustum contributes no pixel, so the image is the same (checked in the tests)."""
+        c = self.client
+        hidden: list[tuple[int, int, list[float]]] = []
+        if self.cull:
+            if self._shapes is None:
+                self._shapes = self._visual_shapes()
+            for body, link, rgba in self._shapes:
+                lo, hi = p.getAABB(body, link, physicsClientId=c)
+                if self.outside_view(np.asarray(lo), np.asarray(hi)):
+                    hidden.append((body, link, rgba))
+                    p.changeVisualShape(body, link, rgbaColor=[*rgba[:3], 0.0],
+                                        physicsClientId=c)
+        try:
+            _, _, rgba_img, _, _ = p.getCameraImage(
+                self.width, self.height, self._view, self._proj, shadow=0,
+                renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=c)
+        finally:
+            for body, link, rgba in hidden:
+                p.changeVisualShape(body, link, rgbaColor=rgba, physicsClientId=c)
+        return np.asarray(rgba_img, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]

@@ -83,26 +83,51 @@ random steps ended within 5 mm in only 40 % of 20 trials (after 50 steps); with 
 REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
 """The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
 a little larger than the goal box so every goal lies strictly inside)."""
-PUSH_ACTION_BOX = (np.array([0.25, -0.22, TABLE_TOP_Z + 0.012]),
-                   np.array([0.60, 0.22, TABLE_TOP_Z + 0.12]))
-"""Push action cuboid (eq. 48's role, [D]): the lowest target keeps the closed fingertips just
-clear of the table, so the finger meets the 4 cm cube at mid height."""
+PUSH_ACTION_BOX = (np.array([0.27, -0.15, TABLE_TOP_Z + 0.012]),
+                   np.array([0.57, 0.15, TABLE_TOP_Z + 0.08]))
+"""Push action cuboid (eq. 48's role, [D]): 30 x 30 cm around :data:`PUSH_CENTRE` (the start
+and goal ranges plus room to get behind the cube), and only 7 cm high: the lowest target keeps
+the closed fingertips just clear of the table, so the finger meets the 4 cm cube at mid
+height, the highest lifts them just over the cube (to get round it). The thesis's box is 20 cm
+high (eq. 48); a finger that can rise 12 cm spent most of its random exploration in the air
+above a cube it never touched."""
 PUSH_CENTRE = np.array([0.42, 0.0])
-PUSH_CUBE_RANGE = np.array([0.05, 0.06])
-"""Cube start: uniform within +- this of :data:`PUSH_CENTRE` ([U] in the seed; [D] small)."""
-PUSH_GOAL_RANGE = np.array([0.08, 0.10])
-"""Goal: uniform within +- this of :data:`PUSH_CENTRE`, on the table ([U]; [D])."""
+PUSH_CUBE_RANGE = np.array([0.03, 0.03])
+"""Cube start: uniform within +- this of :data:`PUSH_CENTRE` ([U] in the seed; [D] small: "the
+agent could not learn if the space of initial positions was too large", §5.5)."""
+PUSH_GOAL_RANGE = np.array([0.06, 0.06])
+"""Goal: uniform within +- this of :data:`PUSH_CENTRE`, on the table, and at least 2 cm (two
+tolerances) from the cube's start ([U]; [D] small, as the start range)."""
 PUSH_TOLERANCE = 0.01
-PUSH_START_EE = np.array([0.30, 0.0, TABLE_TOP_Z + 0.10])
-"""Where the finger starts (arm base frame), behind the push area."""
-CAMERA_EYE = np.array([0.45, -0.16, 0.62])
-"""The fixed camera (arm base frame): beside the table, looking at :data:`PUSH_CENTRE`."""
+PUSH_START_EE = np.array([0.33, 0.0, TABLE_TOP_Z + 0.03])
+"""Where the finger starts (arm base frame): behind the cube's start range, low (within the
+action box's height)."""
+CAMERA_EYE = np.array([0.65, 0.0, 0.55])
+"""The fixed camera (arm base frame): beyond the far end of the push area, 41 cm above the
+table, looking back at :data:`PUSH_CENTRE` (about 60 degrees down), so the arm, which comes
+from the other side, hides the cube less. Measured with a scripted pusher (oracle, 300 steps):
+from beside the table (0.45, -0.16, 0.62) the marker was seen in 17 % of the steps, from here
+in 55 %."""
 PUSH_MAX_JOINT_VELOCITY = 1.0
+PUSH_MAX_EE_STEP = 0.015
+"""m per 40 ms step (0.375 m/s): the Cartesian speed cap of the finger's trajectory (see
+:attr:`_EETargetArm.max_ee_step`); 50 steps cover 75 cm, several times a push across the goal
+range and round the cube."""
+PUSH_CAMERA = {"width": 200, "height": 150, "vfov_deg": 31.0, "far": 1.2}
+"""The fixed camera's image and frustum. Cost per frame (TinyRenderer, measured): 26-30 ms as
+it was (far 5 m, every mesh drawn), 18 ms with frustum culling and the far plane just past the
+table (the same image, pixel for pixel); smaller images cost little less (160 x 120: -4 ms)
+and lose pose accuracy (128 x 96: p95 4.5 mm), so 200 x 150."""
 """rad/s cap of the joint motors in Push ([D]): the unbounded position servo swings the finger
 fast enough to throw the 4 cm cube off the table (the thesis's 3-finger gripper "threw the block
 away"); the cap keeps the finger's speed near that of a pushing industrial arm."""
 HOLD_STEPS_REACH = 24
-HOLD_STEPS_PUSH = 24
+HOLD_STEPS_PUSH = 5
+"""Push's control step: 5 physics steps of 1/120 s = 40 ms, the thesis's 25 Hz (§5.5), and no
+waiting for the arm to rest: the finger moves towards the target at the joint speed cap (at
+most about 2 cm a step) and the finite-difference velocities of the state (which the thesis
+found "crucial") say where it is going. (It held 200 ms and on until the arm rested: 65 ms of
+CPU per step and a 10 s episode.)"""
 EPISODE_STEPS = 50
 SETTLE_TOL = 1e-3
 """rad: a joint moving less than this over a hold counts as at rest."""
@@ -129,11 +154,19 @@ class _EETargetArm:
 
     def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
                  hold_steps: int, max_joint_velocity: float | None = None,
-                 ik_seed: np.ndarray = ARM_READY) -> None:
+                 ik_seed: np.ndarray = ARM_READY, settle: bool = True,
+                 max_ee_step: float | None = None) -> None:
         self.sim = DockedArm(spec)
         self.robot = self.sim.robot
         self.kin = _kinematics(self.robot.urdf_path)
-        self.box, self.hold_steps = box, int(hold_steps)
+        self.box, self.hold_steps, self.settle = box, int(hold_steps), bool(settle)
+        self.max_ee_step = max_ee_step
+        """With a value (m): a Cartesian trajectory generator between the action and IK. The
+        waypoint moves from the last waypoint straight towards the target by at most this much
+        per step (a speed cap), so a far target is a straight line at bounded speed, not the
+        curve that joint-space motion at the joint speed cap makes (measured: towards a target
+        14 cm away and 4 cm up, the finger first dipped 1.3 cm and swept the cube away)."""
+        self.waypoint: np.ndarray | None = None
         self.max_joint_velocity = max_joint_velocity
         self.ik_seed = np.asarray(ik_seed, dtype=float).copy()
         """IK starts from this fixed pose, not from the measured joints: the 7-DoF arm has a
@@ -156,7 +189,16 @@ class _EETargetArm:
         ``hold_steps`` physics steps, and on in chunks of ``hold_steps`` while the arm still
         moves (a joint moved more than :data:`SETTLE_TOL` rad over the chunk), up to
         :data:`SETTLE_MAX_STEPS`: the state is recorded once the arm has come to rest at its
-        waypoint. Returns whether IK met its tolerance."""
+        waypoint (``settle``; without it, after ``hold_steps`` whatever the arm does). Returns
+        whether IK met its tolerance."""
+        if self.max_ee_step is not None:
+            if self.waypoint is None:
+                self.waypoint = self.ee_pose()[0]
+            step = np.asarray(target, dtype=float) - self.waypoint
+            n = float(np.linalg.norm(step))
+            if n > self.max_ee_step:
+                step *= self.max_ee_step / n
+            target = self.waypoint = self.waypoint + step
         T = np.eye(4)
         T[:3, :3] = self.orientation
         T[:3, 3] = target
@@ -170,7 +212,7 @@ class _EETargetArm:
         self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
                                    max_velocity=self.max_joint_velocity)
         q = self.robot.arm_q()
-        for _ in range(max(1, SETTLE_MAX_STEPS // self.hold_steps)):
+        for _ in range(max(1, SETTLE_MAX_STEPS // self.hold_steps) if self.settle else 1):
             self.sim.world.step(self.hold_steps)
             q, q_prev = self.robot.arm_q(), q
             if np.max(np.abs(q - q_prev)) < SETTLE_TOL:
@@ -277,7 +319,8 @@ class PushEnv(_GoalArmEnv):
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = PUSH_TOLERANCE, marker_id: int = 7) -> None:
         self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
-                                max_joint_velocity=PUSH_MAX_JOINT_VELOCITY)
+                                max_joint_velocity=PUSH_MAX_JOINT_VELOCITY, settle=False,
+                                max_ee_step=PUSH_MAX_EE_STEP)
         sim = self.arm.sim
         self.dt = HOLD_STEPS_PUSH * sim.world.dt
         self.cube = MarkedCube(sim.world.client, marker_id=marker_id)
@@ -285,11 +328,12 @@ class PushEnv(_GoalArmEnv):
         sim.reset(ARM_READY, REACH_CAN_OFFSET)
         centre = np.array([*PUSH_CENTRE, TABLE_TOP_Z])
         self.camera = FixedCamera(sim.world.client, self._to_world(CAMERA_EYE),
-                                  self._to_world(centre), width=200, height=150, vfov_deg=28.0)
+                                  self._to_world(centre), cull=True, **PUSH_CAMERA)
         cam = self.camera
         self.estimator = ArucoCubeEstimator(
             CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
-            top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]))
+            top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]),
+            upright=True)
         self._init_goal_spaces(26, tolerance, max_steps)
         self._start_q: np.ndarray | None = None
 
@@ -335,6 +379,7 @@ class PushEnv(_GoalArmEnv):
             self._start_q = self.arm.kin.ik(T, q_seed=ARM_READY, pos_tol=1e-4).q
             self.arm.ik_seed = self._start_q.copy()  # the finger's IK starts from its start
         sim.reset(self._start_q, REACH_CAN_OFFSET)
+        self.arm.waypoint = None  # the trajectory starts from the measured finger
         self.arm.robot.set_gripper(FINGER_CLOSED)
         cube_xy = PUSH_CENTRE + rng.uniform(-PUSH_CUBE_RANGE, PUSH_CUBE_RANGE)
         yaw = float(rng.uniform(-np.pi / 4, np.pi / 4))
