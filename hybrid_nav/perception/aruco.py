@@ -69,15 +69,16 @@ class ArucoCubeEstimator:
         self.top_height = top_height
         self.upright = upright
         """Assume the cube stands upright on the table (``top_height`` given): a marker counts
-        only as the top face (facing up, its PnP centre within ``plane_tol`` of the top plane)
-        or as a side face (horizontal normal, centre within ``plane_tol`` of mid height); its
+        only as the top face (normal within 18 degrees of up) or as a side face (normal within
+        12 degrees of horizontal), taking the IPPE solution that fits (its PnP centre, a few
+        pixels of marker deep, must also be within ``plane_tol`` of that face's plane); its
         centre is the ray through the marker's centre met with that plane, the cube's centre
         half an edge behind it, and the orientation is the cube's yaw (mod 90 degrees, as all
         faces wear the same marker), the same whichever face is seen. Without it, seen at a
         slant, a side face's IPPE pose can come out facing up (the square's two-fold
         ambiguity) and put the cube an edge off (measured in Push: p95 40 mm), and the
         quaternion jumps between face frames."""
-        self.plane_tol = 0.01
+        self.plane_tol = 0.035
         """World height of the cube's top face when it lies on the table (the calibrated table
         plane plus one edge), or None. When given, a marker facing up is located by
         intersecting the ray through its centre with that plane (a few pixels of marker give a
@@ -150,11 +151,11 @@ class ArucoCubeEstimator:
             if err > 2.0 * err0 + 0.5:
                 continue
             n = R[:, 2]
-            if n[2] > 0.8 and abs(pw[2] - self.top_height) < self.plane_tol:
+            if n[2] > 0.95 and abs(pw[2] - self.top_height) < self.plane_tol:
                 centre = self._on_plane(_diagonal_crossing(pts), self.top_height)
                 centre[2] -= h
                 yaw, top = math.atan2(R[1, 0], R[0, 0]), True
-            elif abs(n[2]) < 0.3 and abs(pw[2] - (self.top_height - h)) < self.plane_tol:
+            elif abs(n[2]) < 0.2 and abs(pw[2] - (self.top_height - h)) < self.plane_tol:
                 nh = n[:2] / np.linalg.norm(n[:2])
                 centre = self._on_plane(_diagonal_crossing(pts), self.top_height - h)
                 centre[:2] -= nh * h
