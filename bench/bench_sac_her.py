@@ -48,12 +48,13 @@ def held_out_seeds(seed: int, n: int) -> list[int]:
 
 def score(policy, env, seeds: list[int]) -> dict[str, float]:
     """Greedy episodes; success and distance at the end, pose errors, IK figures."""
-    succ, dist, pose_err = [], [], []
+    succ, dist, pose_err, n_steps = [], [], [], 0
     ik0, ok0, s0 = env.arm.ik_calls, env.arm.ik_ok, env.arm.ik_seconds
     for s in seeds:
         obs, _ = env.reset(seed=s)
         while True:
             obs, _, term, trunc, info = env.step(policy(obs))
+            n_steps += 1
             if np.isfinite(info.get("pose_error", np.nan)):
                 pose_err.append(info["pose_error"])
             if term or trunc:
@@ -72,7 +73,8 @@ def score(policy, env, seeds: list[int]) -> dict[str, float]:
         e = 1e3 * np.asarray(pose_err)
         out.update({"aruco_pose_error_median_mm": float(np.median(e)),
                     "aruco_pose_error_p95_mm": float(np.percentile(e, 95)),
-                    "aruco_measurements": int(len(e))})
+                    "aruco_measurements": int(len(e)),
+                    "marker_seen_fraction": round(len(e) / max(n_steps, 1), 3)})
     return out
 
 
