@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
 from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
-from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
+from hybrid_nav.neural.train import EVAL_SEED_OFFSET, episode_seed, obs_layout_of  # noqa: E402
 from hybrid_nav.tasks import make_env  # noqa: E402
 
 ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v0"}
@@ -121,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=12345)
     ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--trainer-eval-seeds", type=int, default=None, metavar="RUN_SEED",
+                    help="score on the trainer's own held-out eval seeds of a run with this "
+                         "seed (the episodes of its eval.jsonl) instead of --seed's: to put "
+                         "SB3 at N steps beside our eval.jsonl row at N steps")
     ap.add_argument("--sb3", action="store_true", help="also train and score SB3 SAC + HER")
     ap.add_argument("--sb3-steps", type=int, default=None,
                     help="SB3 training steps (default: as many as ours)")
@@ -145,6 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     env = make_env(args.task, env_id=ENV_IDS[args.task])
     seeds = held_out_seeds(args.seed, args.episodes)
     out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed}
+    if args.trainer_eval_seeds is not None:
+        seeds = [episode_seed(args.trainer_eval_seeds, EVAL_SEED_OFFSET + i)
+                 for i in range(args.episodes)]
+        out["held_out_seed"] = f"trainer eval seeds of run seed {args.trainer_eval_seeds}"
     if not args.sb3_only:
         out["ours"] = ours(args.task, env, args.checkpoint, seeds)
     if args.sb3_from:
