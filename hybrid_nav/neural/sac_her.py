@@ -259,11 +259,13 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push: each step renders the camera, so the default
-        run is what 2 cores shared by about eight engineers trained in the time there was: a
-        smoke run of 40 episodes (2,000 steps), far from converged ([D])."""
+        """Reach: 100 episodes (5k steps). Push: the run that made the shipped checkpoint, 400
+        episodes (20k steps; launched for 3000, cut by the clock at its episode-400 checkpoint
+        and closed with ``--resume --set episodes=400``): what 2 cores shared by about eight
+        engineers trained in the hour there was, far from converged (panda-gym's push takes
+        about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=3000, eval_every=100, eval_episodes=20)
+            return SacHerConfig(episodes=400, eval_every=100, eval_episodes=20)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
