@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
 from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
-from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
+from hybrid_nav.neural.train import EVAL_SEED_OFFSET, episode_seed, obs_layout_of  # noqa: E402
 from hybrid_nav.tasks import make_env  # noqa: E402
 
 ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v0"}
@@ -48,12 +48,13 @@ def held_out_seeds(seed: int, n: int) -> list[int]:
 
 def score(policy, env, seeds: list[int]) -> dict[str, float]:
     """Greedy episodes; success and distance at the end, pose errors, IK figures."""
-    succ, dist, pose_err = [], [], []
+    succ, dist, pose_err, n_steps = [], [], [], 0
     ik0, ok0, s0 = env.arm.ik_calls, env.arm.ik_ok, env.arm.ik_seconds
     for s in seeds:
         obs, _ = env.reset(seed=s)
         while True:
             obs, _, term, trunc, info = env.step(policy(obs))
+            n_steps += 1
             if np.isfinite(info.get("pose_error", np.nan)):
                 pose_err.append(info["pose_error"])
             if term or trunc:
@@ -72,7 +73,8 @@ def score(policy, env, seeds: list[int]) -> dict[str, float]:
         e = 1e3 * np.asarray(pose_err)
         out.update({"aruco_pose_error_median_mm": float(np.median(e)),
                     "aruco_pose_error_p95_mm": float(np.percentile(e, 95)),
-                    "aruco_measurements": int(len(e))})
+                    "aruco_measurements": int(len(e)),
+                    "marker_seen_fraction": round(len(e) / max(n_steps, 1), 3)})
     return out
 
 
@@ -119,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=12345)
     ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--trainer-eval-seeds", type=int, default=None, metavar="RUN_SEED",
+                    help="score on the trainer's own held-out eval seeds of a run with this "
+                         "seed (the episodes of its eval.jsonl) instead of --seed's: to put "
+                         "SB3 at N steps beside our eval.jsonl row at N steps")
     ap.add_argument("--sb3", action="store_true", help="also train and score SB3 SAC + HER")
     ap.add_argument("--sb3-steps", type=int, default=None,
                     help="SB3 training steps (default: as many as ours)")
@@ -143,6 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     env = make_env(args.task, env_id=ENV_IDS[args.task])
     seeds = held_out_seeds(args.seed, args.episodes)
     out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed}
+    if args.trainer_eval_seeds is not None:
+        seeds = [episode_seed(args.trainer_eval_seeds, EVAL_SEED_OFFSET + i)
+                 for i in range(args.episodes)]
+        out["held_out_seed"] = f"trainer eval seeds of run seed {args.trainer_eval_seeds}"
     if not args.sb3_only:
         out["ours"] = ours(args.task, env, args.checkpoint, seeds)
     if args.sb3_from:
