@@ -144,13 +144,15 @@ def eval_scripted(seeds: list[int]) -> dict[str, Any]:
 
 
 def eval_ppo(steps: int, seeds: list[int], seed: int) -> dict[str, Any]:
+    import torch
     from stable_baselines3 import PPO
 
+    torch.set_num_threads(1)  # a shared machine: one thread per process
     env = make_env("dock")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu")
     model.learn(total_timesteps=steps)
-    train_s = time.perf_counter() - t0
+    train_s, train_cpu = time.perf_counter() - t0, time.process_time() - c0
     res = []
     for s in seeds:
         obs, info = env.reset(seed=s)
@@ -163,7 +165,8 @@ def eval_ppo(steps: int, seeds: list[int], seed: int) -> dict[str, Any]:
                 break
         res.append((bool(info["is_success"]), n, *_final(info)))
     env.close()
-    return {"train_env_steps": steps, "train_wall_s": round(train_s, 1), **summarise(res)}
+    return {"train_env_steps": steps, "train_wall_s": round(train_s, 1),
+            "train_cpu_s": round(train_cpu, 1), "seed": seed, **summarise(res)}
 
 
 def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:

@@ -71,6 +71,20 @@ def test_one_hot_state_is_unique_per_bin():
     assert max(seen) < lrn.n_seen
 
 
+def test_face_lost_has_states_of_its_own_by_landmark_bearing():
+    lrn = _learner()
+    found = lrn.state_index(_obs(gap=0.95, normal=0.0, offset=0.0))  # far, square, in line
+    lost = [np.array([2.0, 0.0, math.radians(b), 1.0, 0.0, 0.0], dtype=np.float32)
+            for b in (-40, -15, -5, 0, 5, 15, 40)]
+    idx = [lrn.state_index(o) for o in lost]
+    unseen = lrn.state_index(np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float32))
+    assert len(set(idx + [unseen])) == 8 == lrn.n_lost
+    assert found not in idx and unseen != found
+    assert min(idx + [unseen]) >= lrn.n_seen + lrn.n_unseen and max(idx) < lrn.n_states
+    g = _learner(gaussian=True).activation(lost[3])  # discrete: one-hot also with Gaussians
+    assert g.sum() == 1.0 and g[idx[3]] == 1.0
+
+
 @pytest.mark.parametrize("obs", [_obs(), _obs(0.05, 0.05, -0.03), _obs(0.9, -0.4, 0.3),
                                  _obs(seen=0.0), _obs(0.0, 0.01, 0.01, bump=1.0)])
 def test_gaussian_activation_is_normalised_and_peaks_at_the_active_state(obs):

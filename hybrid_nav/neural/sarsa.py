@@ -9,7 +9,10 @@ State (C.3). Three variables measured by the robot's own dock sensors (the Dock-
 table face and the direction of the face normal (a line fit of the range rays), and the lateral
 offset of the landmark (where its bearing line, forward camera first, meets the face), binned
 on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first bin; a landmark
-out of sight is its own offset value. The state vector ``s`` (length L) is one-hot, or with
+out of sight is its own offset value. When the rays find no face (the observation's gap reads
+the sensor's maximum range), the state is one of a few "face lost" states, by the landmark's
+bearing (or not seen either), so that losing the face does not read as "far, square, in
+line". The state vector ``s`` (length L) is one-hot, or with
 Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
 
 Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right,
@@ -128,13 +131,26 @@ class SarsaConfig:
     1). With s normalised to sum 1 over about 16 neighbours, the plain ``lr`` would move Q 45
     times less (epsilon is [U] in the seed); a fixed larger epsilon would overshoot at the
     grid's edges, where s has fewer neighbours."""
-    gap_edges: list[float] = field(default_factory=lambda: [0.02, 0.05, 0.1, 0.18, 0.3, 0.5])
-    """[U] Gap bin edges (m), fine near the face and coarse far from it; bin 0 is the bumper
-    touching, so 8 gap bins. [D]"""
+    gap_edges: list[float] = field(
+        default_factory=lambda: [0.02, 0.05, 0.1, 0.18, 0.3, 0.42, 0.56, 0.72, 0.9])
+    """[U] Gap bin edges (m), fine near the face and widening with the gap (12-18 cm bins from
+    30 cm to the staging area's 90 cm: a single bin beyond 50 cm aliased every far pose); bin 0
+    is the bumper touching, so 11 gap bins. [D]"""
     normal_edges_deg: list[float] = field(
-        default_factory=lambda: [-30.0, -18.0, -10.0, -5.0, -2.0, 2.0, 5.0, 10.0, 18.0, 30.0])
+        default_factory=lambda: [-45.0, -30.0, -18.0, -10.0, -5.0, -2.0, 2.0, 5.0, 10.0, 18.0,
+                                 30.0, 45.0])
     """[U] Face-normal direction bin edges (degrees, 0 = square on): 4 degrees wide at square
-    (the docked tolerance is 5), widening to 12 beyond 18 degrees. [D]"""
+    (the docked tolerance is 5), widening to 12-15 beyond 18 degrees, and a bin each side
+    beyond 45 (13 bins). [D]"""
+    lost_gap: float = 1.5
+    """[D] A gap reading at or beyond this is the dock observation's "no face found" value
+    (the range sensor's maximum, 2 m; a found face is never that far in Phase III): the face is
+    lost, and normal and offset read 0. Such readings get states of their own (below) instead
+    of aliasing with "far, square, in line"."""
+    lost_bearing_edges_deg: list[float] = field(
+        default_factory=lambda: [-25.0, -10.0, -3.0, 3.0, 10.0, 25.0])
+    """[D] Face lost: the landmark's bearing (forward camera first, else omni) in these bins,
+    plus one state for "landmark not seen either" (8 lost states)."""
     offset_edges: list[float] = field(
         default_factory=lambda: [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2])
     """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
@@ -196,7 +212,10 @@ class SarsaDocking(Learner):
         self.n_offset = len(self.offset_edges) + 1
         # seen landmark: gap x normal x offset; not seen: gap x normal
         self.n_seen = self.n_gap * self.n_normal * self.n_offset
-        self.n_states = self.n_seen + self.n_gap * self.n_normal
+        self.n_unseen = self.n_gap * self.n_normal
+        self.lost_edges = np.radians(np.asarray(c.lost_bearing_edges_deg, dtype=float))
+        self.n_lost = len(self.lost_edges) + 2  # bearing bins + landmark not seen
+        self.n_states = self.n_seen + self.n_unseen + self.n_lost
         self.W = np.full((len(ACTION_NAMES), self.n_states), float(c.w_init))
         self._grid_seen = np.stack(np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal),
                                                np.arange(self.n_offset), indexing="ij"),
@@ -218,8 +237,19 @@ class SarsaDocking(Learner):
         self.reset()
 
     # ----------------------------------------------------------------- state (C.3, C.6)
+    def lost_bin(self, obs: np.ndarray) -> int | None:
+        """Face lost (the gap reads the rays' "no face" value, ``lost_gap``): the landmark
+        bearing bin, or the last bin if the landmark is not seen either; None if the face is
+        found."""
+        if float(obs[0]) < self.config.lost_gap:
+            return None
+        if float(obs[3]) <= 0.5:
+            return self.n_lost - 1
+        return int(np.searchsorted(self.lost_edges, float(obs[2])))
+
     def bins(self, obs: np.ndarray) -> tuple[int, int, int | None]:
-        """The discrete state variables (gap bin, normal bin, offset bin or None if unseen)."""
+        """The discrete state variables of a found face (gap bin, normal bin, offset bin or
+        None if the landmark is unseen)."""
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
         g = 0 if bump > 0.5 else 1 + int(np.searchsorted(self.gap_edges, gap))
         n = int(np.searchsorted(self.normal_edges, normal))
@@ -228,7 +258,10 @@ class SarsaDocking(Learner):
 
     def state_index(self, obs: np.ndarray) -> int:
         """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
-        value")."""
+        value"): face found and landmark seen, face found and landmark unseen, face lost."""
+        lost = self.lost_bin(obs)
+        if lost is not None:
+            return self.n_seen + self.n_unseen + lost
         g, n, o = self.bins(obs)
         if o is None:
             return self.n_seen + g * self.n_normal + n
@@ -249,8 +282,8 @@ class SarsaDocking(Learner):
         s_l = exp(-||c_l - x||^2 / (2 sigma^2)) over the bin centres c_l (in bin units),
         normalised so that sum_l s_l = 1."""
         s = np.zeros(self.n_states)
-        if not self.config.gaussian:
-            s[self.state_index(obs)] = 1.0
+        if not self.config.gaussian or self.lost_bin(obs) is not None:
+            s[self.state_index(obs)] = 1.0  # one-hot (the lost states are discrete)
             return s
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
         # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
@@ -272,7 +305,7 @@ class SarsaDocking(Learner):
                 act[self._grid_unseen[:, 0] != 0] = 0.0
             else:
                 act[self._grid_unseen[:, 0] == 0] = 0.0
-            s[self.n_seen:] = act
+            s[self.n_seen:self.n_seen + self.n_unseen] = act
         return s / s.sum()
 
     # ----------------------------------------------------------------- actions (C.4)
