@@ -91,6 +91,24 @@ def combine(files: list[Path]) -> dict[str, Any]:
     return out
 
 
+class _LastInfo:
+    """Dock-v0, keeping the last step's info (the final errors, for scoring)."""
+
+    def __init__(self, env: Any) -> None:
+        self.env, self.world, self.info = env, env.world, {}
+
+    def reset(self, **kw: Any) -> Any:
+        return self.env.reset(**kw)
+
+    def step(self, action: Any) -> Any:
+        out = self.env.step(action)
+        self.info = out[-1]
+        return out
+
+    def close(self) -> None:
+        self.env.close()
+
+
 def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
     from hybrid_nav.neural.base import config_from_dict
     from hybrid_nav.neural.checkpoint import load_checkpoint
@@ -100,19 +118,12 @@ def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
     lrn = SarsaDocking(config_from_dict(SarsaConfig, ck.config), ck.obs_layout,
                        np.random.default_rng(0))
     lrn.load_state_dict(ck.weights)
-    env = make_env("dock")
+    env = _LastInfo(make_env("dock"))
     res = []
     t0 = time.perf_counter()
-    for s in seeds:
-        obs, info = env.reset(seed=s)
-        lrn.reset()
-        n = 0
-        while True:
-            obs, _, term, trunc, info = env.step(lrn.act(obs, explore=False))
-            n += 1
-            if term or trunc:
-                break
-        res.append((bool(info["is_success"]), n, *_final(info)))
+    for s in seeds:  # as the trainer evaluates: soft-max draws from the episode's seed
+        st = lrn.run_episode(env, s, explore=False, learn=False)
+        res.append((st.success, st.steps, *_final(env.info)))
     env.close()
     out = summarise(res)
     out["eval_wall_s"] = round(time.perf_counter() - t0, 1)

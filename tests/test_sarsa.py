@@ -236,3 +236,39 @@ def test_sidestep_is_one_fixed_manoeuvre():
     assert lrn._ends(True, lrn.config.min_hold, 0)
     arcs = _learner(lateral="arc")
     assert not arcs.is_sidestep(4) and arcs.command(4, _obs())[1] > 0
+
+
+def test_shipped_checkpoint_is_the_default_train_command():
+    """The shipped file is ``hybrid-nav train sarsa --task dock`` with every default (seed 0,
+    the default config, the default episodes), so that command reproduces it."""
+    from hybrid_nav.neural.base import config_to_dict
+    from hybrid_nav.neural.checkpoint import shipped_checkpoint
+
+    ck = load_checkpoint(shipped_checkpoint("sarsa", "dock"), learner="sarsa", phase="dock")
+    assert ck.config == config_to_dict(SarsaConfig())
+    assert ck.seed == 0
+    assert ck.metrics["episodes"] == SarsaConfig().episodes
+    lrn = SarsaDocking(SarsaConfig(), ck.obs_layout, np.random.default_rng(0))
+    lrn.load_state_dict(ck.weights)  # the default state space fits the shipped weights
+
+
+def test_training_is_deterministic_for_a_seed():
+    """Same seed, same weights after teacher trials and episodes (what makes the default train
+    command reproduce the shipped checkpoint bit for bit)."""
+    env = _NearTable(max_steps=80)
+    cfg = SarsaConfig(teacher_trials=3)
+    runs = []
+    for _ in range(2):
+        lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+        lrn.pretrain(env)
+        for ep in range(2):
+            lrn.run_episode(env, 300 + ep)
+        runs.append(lrn.W.copy())
+    # an evaluation episode neither uses nor advances the training run's generator
+    state = lrn.rng.bit_generator.state
+    a = lrn.run_episode(env, 900, explore=False, learn=False)
+    b = lrn.run_episode(env, 900, explore=False, learn=False)
+    assert lrn.rng.bit_generator.state == state and (a.steps, a.success) == (b.steps, b.success)
+    env.env.close()
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.count_nonzero(runs[0]) > 0

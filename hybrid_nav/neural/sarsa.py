@@ -592,10 +592,20 @@ class SarsaDocking(Learner):
 
     def run_episode(self, env: Any, seed: int, explore: bool = True,
                     learn: bool = True) -> EpisodeStats:
+        """One episode. Without learning (the trainer's held-out evaluations, the bench) the
+        soft-max draws come from a generator of the episode's seed, not the learner's: an
+        evaluation then neither depends on nor changes the training run's random stream (the
+        default train command gives the same weights whatever ``eval_every`` is)."""
         t0 = time.process_time()
-        stats = super().run_episode(env, seed, explore=explore, learn=learn)
         if learn:
+            stats = super().run_episode(env, seed, explore=explore, learn=learn)
             self.cpu_s += time.process_time() - t0
+        else:
+            own, self.rng = self.rng, np.random.default_rng(np.random.SeedSequence([seed, 1]))
+            try:
+                stats = super().run_episode(env, seed, explore=explore, learn=learn)
+            finally:
+                self.rng = own
         stats.logs.update({"learning_steps": float(self.learning_steps),
                            "teacher_steps": float(self.teacher_steps),
                            "beta": self.beta(), "cpu_s": round(self.cpu_s, 2)})
