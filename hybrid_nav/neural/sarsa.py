@@ -71,7 +71,7 @@ class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
     [D] = our choice (learning-spec.md section C)."""
 
-    episodes: int = 200
+    episodes: int = 300
     """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the
     teacher trials). [D]"""
     eval_every: int = 25
@@ -105,7 +105,7 @@ class SarsaConfig:
     """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
     known_threshold: float = 0.5
     """[D] theta_K: a state with max_a Q(s, a) above this is "known to lead to the goal" (C.6)."""
-    teacher_trials: int = 100
+    teacher_trials: int = 250
     """[U] Teacher trials of the scripted dock replayed off-line (supervised variant)."""
     teacher_noise: float = 0.2
     """[D] At each decision the teacher performs a random action with this probability, so its
@@ -152,9 +152,10 @@ class SarsaConfig:
     """[D] Face lost: the landmark's bearing (forward camera first, else omni) in these bins,
     plus one state for "landmark not seen either" (8 lost states)."""
     offset_edges: list[float] = field(
-        default_factory=lambda: [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2])
+        default_factory=lambda: [-0.3, -0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2, 0.3])
     """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
-    tolerance is 4 cm either side); one more value: not seen. [D]"""
+    tolerance is 4 cm either side), a bin each side beyond 30 cm (the staging area's lateral
+    25 cm plus its heading); one more value: not seen. [D]"""
     speed: float = 0.1
     """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
     far_speed: float = 0.25
