@@ -71,6 +71,20 @@ def test_one_hot_state_is_unique_per_bin():
     assert max(seen) < lrn.n_seen
 
 
+def test_face_lost_has_states_of_its_own_by_landmark_bearing():
+    lrn = _learner()
+    found = lrn.state_index(_obs(gap=0.95, normal=0.0, offset=0.0))  # far, square, in line
+    lost = [np.array([2.0, 0.0, math.radians(b), 1.0, 0.0, 0.0], dtype=np.float32)
+            for b in (-40, -15, -5, 0, 5, 15, 40)]
+    idx = [lrn.state_index(o) for o in lost]
+    unseen = lrn.state_index(np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float32))
+    assert len(set(idx + [unseen])) == 8 == lrn.n_lost
+    assert found not in idx and unseen != found
+    assert min(idx + [unseen]) >= lrn.n_seen + lrn.n_unseen and max(idx) < lrn.n_states
+    g = _learner(gaussian=True).activation(lost[3])  # discrete: one-hot also with Gaussians
+    assert g.sum() == 1.0 and g[idx[3]] == 1.0
+
+
 @pytest.mark.parametrize("obs", [_obs(), _obs(0.05, 0.05, -0.03), _obs(0.9, -0.4, 0.3),
                                  _obs(seen=0.0), _obs(0.0, 0.01, 0.01, bump=1.0)])
 def test_gaussian_activation_is_normalised_and_peaks_at_the_active_state(obs):
@@ -222,3 +236,39 @@ def test_sidestep_is_one_fixed_manoeuvre():
     assert lrn._ends(True, lrn.config.min_hold, 0)
     arcs = _learner(lateral="arc")
     assert not arcs.is_sidestep(4) and arcs.command(4, _obs())[1] > 0
+
+
+def test_shipped_checkpoint_is_the_default_train_command():
+    """The shipped file is ``hybrid-nav train sarsa --task dock`` with every default (seed 0,
+    the default config, the default episodes), so that command reproduces it."""
+    from hybrid_nav.neural.base import config_to_dict
+    from hybrid_nav.neural.checkpoint import shipped_checkpoint
+
+    ck = load_checkpoint(shipped_checkpoint("sarsa", "dock"), learner="sarsa", phase="dock")
+    assert ck.config == config_to_dict(SarsaConfig())
+    assert ck.seed == 0
+    assert ck.metrics["episodes"] == SarsaConfig().episodes
+    lrn = SarsaDocking(SarsaConfig(), ck.obs_layout, np.random.default_rng(0))
+    lrn.load_state_dict(ck.weights)  # the default state space fits the shipped weights
+
+
+def test_training_is_deterministic_for_a_seed():
+    """Same seed, same weights after teacher trials and episodes (what makes the default train
+    command reproduce the shipped checkpoint bit for bit)."""
+    env = _NearTable(max_steps=80)
+    cfg = SarsaConfig(teacher_trials=3)
+    runs = []
+    for _ in range(2):
+        lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+        lrn.pretrain(env)
+        for ep in range(2):
+            lrn.run_episode(env, 300 + ep)
+        runs.append(lrn.W.copy())
+    # an evaluation episode neither uses nor advances the training run's generator
+    state = lrn.rng.bit_generator.state
+    a = lrn.run_episode(env, 900, explore=False, learn=False)
+    b = lrn.run_episode(env, 900, explore=False, learn=False)
+    assert lrn.rng.bit_generator.state == state and (a.steps, a.success) == (b.steps, b.success)
+    env.env.close()
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.count_nonzero(runs[0]) > 0
