@@ -41,7 +41,9 @@ from hybrid_nav.neural.homing import (
     seed_counts,
 )
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.perception.histogram import colour_histogram
 from hybrid_nav.tasks import make_env
+from hybrid_nav.tasks.homing import BIN_SIZE
 
 HELD_OUT = range(30000, 30040)
 
@@ -110,6 +112,99 @@ def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
     return {"config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
             "env_steps": steps, **out, "train_cpu_s": round(train_cpu, 1),
             "wall_s": round(time.perf_counter() - w0, 1)}
+
+
+def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: float = 0.15,
+               headings: int = 12) -> dict[str, Any]:
+    """The goal test's similarity NRB (eq. 3) over a grid of poses round the home: at the home
+    heading, and the largest over ``headings`` headings (what a turning robot could stop on).
+    Also the approach similarity NRB_a (``approach_kappa``). Ground-truth poses: a figure."""
+    import math
+
+    hx, hy, hyaw = env.cfg.home
+    xs = np.arange(-half_m, half_m + 1e-9, step_m)
+    robot = env.world.robot
+    nrb_home = np.full((len(xs), len(xs)), np.nan)
+    nrb_best = np.full_like(nrb_home, np.nan)
+    near_home = np.full_like(nrb_home, np.nan)
+    free = env.world.spec
+    for i, dy in enumerate(xs):
+        for j, dx in enumerate(xs):
+            x, y = hx + dx, hy + dy
+            if abs(x) > free.arena.size[0] / 2 - 0.4 or abs(y) > free.arena.size[1] / 2 - 0.4:
+                continue
+            best = -1.0
+            for k in range(headings):
+                yaw = math.radians(hyaw) + 2 * math.pi * k / headings
+                robot.reset_pose(x, y, yaw)
+                env.world.step(1)
+                obs = np.concatenate([colour_histogram(env.camera.render().rgb, BIN_SIZE),
+                                      env.home_hist])
+                nrb = learner.features(obs)[1]
+                if k == 0:
+                    nrb_home[i, j] = nrb
+                    near_home[i, j] = learner.features(obs, learner.config.approach_kappa)[1]
+                best = max(best, nrb)
+            nrb_best[i, j] = best
+    dist = np.hypot(*np.meshgrid(xs, xs))
+    return {"offsets_m": xs, "nrb_home_heading": nrb_home, "nrb_best_heading": nrb_best,
+            "nrb_approach_home_heading": near_home, "distance_m": dist}
+
+
+def survey_summary(sv: dict[str, Any], psi_upper: float, radius_m: float) -> dict[str, Any]:
+    """Where the goal test fires: poses (any heading) passing psi_upper inside / outside the
+    home radius, and NRB by distance band at the home heading."""
+    d, best, home = sv["distance_m"], sv["nrb_best_heading"], sv["nrb_home_heading"]
+    ok = ~np.isnan(best)
+    fires = ok & (best >= psi_upper)
+    bands = {}
+    for lo in np.arange(0.0, 1.6, 0.25):
+        m = ok & (d >= lo) & (d < lo + 0.25)
+        if m.any():
+            bands[f"{lo:.2f}-{lo + 0.25:.2f} m"] = round(float(np.nanmean(home[m])), 3)
+    return {"positions": int(ok.sum()),
+            "fires_inside_radius": int((fires & (d < radius_m)).sum()),
+            "positions_inside_radius": int((ok & (d < radius_m)).sum()),
+            "fires_outside_radius": int((fires & (d >= radius_m)).sum()),
+            "farthest_firing_m": round(float(d[fires].max()), 2) if fires.any() else None,
+            "nrb_home_heading_by_distance": bands}
+
+
+def plot_nrb_map(sv: dict[str, Any], psi_upper: float, radius_m: float, path: Path) -> None:
+    """The NRB map: the goal test's similarity round the home at the home heading and best over
+    headings (psi_upper contour, home radius), and NRB against distance."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xs = sv["offsets_m"]
+    ext = (xs[0], xs[-1], xs[0], xs[-1])
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
+    for ax, key, title in ((axes[0], "nrb_home_heading", "NRB facing the home heading"),
+                           (axes[1], "nrb_best_heading", "NRB, best of 12 headings")):
+        im = ax.imshow(sv[key], origin="lower", extent=ext, vmin=0, vmax=1, cmap="viridis")
+        ax.contour(xs, xs, np.nan_to_num(sv[key]), levels=[psi_upper], colors="r",
+                   linewidths=1)
+        ax.add_patch(plt.Circle((0, 0), radius_m, fill=False, color="w", ls="--"))
+        ax.plot(0, 0, "w+")
+        ax.set_title(f"{title} (red: psi_upper {psi_upper})", fontsize=9)
+        ax.set_xlabel("x - home x (m)")
+        ax.set_ylabel("y - home y (m)")
+        fig.colorbar(im, ax=ax, fraction=0.046)
+    d = sv["distance_m"].ravel()
+    for key, lab in (("nrb_home_heading", "NRB (goal test)"),
+                     ("nrb_approach_home_heading", "NRB_a (approach shaping)"),
+                     ("nrb_best_heading", "NRB best heading")):
+        axes[2].plot(d, sv[key].ravel(), ".", ms=3, label=lab)
+    axes[2].axhline(psi_upper, color="r", lw=0.8)
+    axes[2].axvline(radius_m, color="0.5", ls="--", lw=0.8)
+    axes[2].set_xlabel("distance from home (m)")
+    axes[2].set_ylabel("similarity")
+    axes[2].legend(fontsize=8)
+    fig.suptitle("homing (seed 002): NRB map round the home", fontsize=10)
+    fig.tight_layout()
+    save_figure_png(fig, path)
 
 
 def plot_curve(runs: list[dict[str, Any]], path: Path) -> None:

@@ -138,9 +138,34 @@ Start = Annotated[Any, BeforeValidator(_start)]
 CanOffset = Annotated[Any, BeforeValidator(_pair_or_random("[behind, lateral]"))]
 
 
+class PostersSpec(_Strict):
+    """Coloured posters hung on the arena's inner walls, drawn from ``seed`` (visual only: the
+    range rays and the bumper do not feel paper). A world feature that gives pictures
+    position-dependent colour, as the lab seed 002's robot homed in; the hues keep clear of the
+    landmark's (``hybrid_nav.sim.world.poster_layout``)."""
+
+    count: int = Field(0, ge=0, le=400)
+    """How many posters (0: bare walls)."""
+    seed: int = 0
+    """Seed of their walls, places, sizes and colours."""
+    width_m: tuple[Num, Num] = (0.3, 1.0)
+    """Range of a poster's width (m)."""
+    height_m: tuple[Num, Num] = (0.2, 0.8)
+    """Range of a poster's height (m), cut to the wall's height."""
+
+    @field_validator("width_m", "height_m")
+    @classmethod
+    def _range(cls, v: tuple[Num, Num]) -> tuple[Num, Num]:
+        if not 0.0 < v[0] <= v[1] <= 10.0:
+            raise ValueError("expected [min, max] in metres, 0 < min <= max <= 10")
+        return v
+
+
 class ArenaSpec(_Strict):
     size: tuple[Num, Num] = (6.0, 6.0)
     wall_height: Num = Field(0.5, gt=0)
+    posters: PostersSpec = Field(default_factory=PostersSpec)
+    """Coloured posters on the walls (none by default)."""
 
     @field_validator("size")
     @classmethod

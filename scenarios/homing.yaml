@@ -5,7 +5,7 @@
 name: homing
 seed: 3
 world:
-  arena: {size: [6.0, 6.0]}
+  arena: {size: [6.0, 6.0], wall_height: 1.2, posters: {count: 40, seed: 2, height_m: [0.3, 1.0]}}
   robot: {start: [0.6, -0.6, 0], base: planar}
   table: {position: [2.0, 0.0], yaw_deg: 0}
   landmark: {colour: red}

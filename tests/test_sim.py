@@ -244,3 +244,44 @@ def test_random_poses_follow_the_seed(world: World) -> None:
     a = [world.random_robot_pose(np.random.default_rng(5)) for _ in range(2)]
     assert a[0] == a[1]
     assert not world.robot_in_collision(0.05)
+
+
+def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None:
+    """arena.posters: the same seed gives the same posters; the range rays pass through them
+    (paper on the wall); the camera sees them; the landmark detector never takes one for the
+    (red) landmark."""
+    from hybrid_nav.perception.colours import rgb_to_hsv_target
+    from hybrid_nav.scenario import WorldSpec
+    from hybrid_nav.sim.world import POSTER_HUE_CLEARANCE, poster_layout
+
+    bare = WorldSpec(arena={"wall_height": 1.2})
+    spec = WorldSpec(arena={"wall_height": 1.2, "posters": {"count": 40, "seed": 5}})
+    layout = poster_layout(spec)
+    assert len(layout) == 40 and layout == poster_layout(spec)
+    assert layout != poster_layout(WorldSpec(arena={"posters": {"count": 40, "seed": 6}}))
+    for _, _, rgb in layout:
+        gap = abs(rgb_to_hsv_target(rgb)[0] - rgb_to_hsv_target(NAMED_COLOURS["red"])[0])
+        assert min(gap, 180 - gap) >= POSTER_HUE_CLEARANCE - 1e-6
+    pictures, rays = [], []
+    for s in (bare, spec):
+        with World(s) as w:
+            w.robot.reset_pose(0.0, -2.0, -math.pi / 2)  # facing the south wall, 1 m off
+            w.step(2)
+            rays.append(w.robot.ranges().distances)
+            pictures.append(ForwardCamera(w.robot, 160, 120).render().rgb.astype(float))
+            assert len(w.bodies.posters) == (40 if s is spec else 0)
+    assert np.allclose(rays[0], rays[1], atol=0.03)  # noise only: the rays do not see paper
+    assert np.abs(pictures[0] - pictures[1]).mean() > 5.0  # the camera does
+    with World(spec) as w:
+        sensors = NavSensors(w)
+        seen = 0
+        for k in range(8):  # a full turn at the arena's centre: only the real landmark
+            w.robot.reset_pose(-1.0, -1.0, k * math.pi / 4)
+            w.step(2)
+            lm = sensors.sense().landmark
+            if lm.in_sight:
+                seen += 1
+                true = math.degrees(math.atan2(w.landmark_centre[1] + 1.0,
+                                               w.landmark_centre[0] + 1.0))
+                assert angdiff(lm.bearing_deg, true - 45.0 * k) < 10.0
+        assert seen > 0

@@ -70,6 +70,60 @@ class TableFrame:
         return x, y, self.yaw
 
 
+POSTER_HUE_CLEARANCE = 30.0
+"""Poster hues keep this far (OpenCV hue units, 0..180) from the landmark's hue, so the
+landmark detector (hue tolerance 12) never takes a poster for the landmark."""
+
+
+def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
+                                                tuple[float, float, float],
+                                                tuple[float, float, float]]]:
+    """The posters of ``spec.arena.posters`` as (centre, box size, rgb), drawn from its seed.
+
+    Each poster picks a wall (weighted by the wall's length), a place along it, a width and a
+    height (inside the wall), and a saturated colour whose hue keeps
+    :data:`POSTER_HUE_CLEARANCE` from the landmark's. Later posters lie a little proud of
+    earlier ones, so overlaps render cleanly.
+    """
+    import colorsys
+
+    from hybrid_nav.perception.colours import rgb_to_hsv_target
+
+    ps, arena = spec.arena.posters, spec.arena
+    if ps.count == 0:
+        return []
+    rng = np.random.default_rng(ps.seed)
+    w, d = arena.size
+    h_wall = float(arena.wall_height)
+    land_hue = rgb_to_hsv_target(resolve_colour(spec.landmark.colour))[0]
+    out = []
+    for i in range(ps.count):
+        wall = int(rng.choice(4, p=np.array([w, w, d, d]) / (2 * (w + d))))
+        length = w if wall < 2 else d
+        width = min(float(rng.uniform(*ps.width_m)), length)
+        height = min(float(rng.uniform(*ps.height_m)), max(0.05, h_wall - 0.04))
+        along = float(rng.uniform(-length / 2 + width / 2, length / 2 - width / 2))
+        z = float(rng.uniform(0.02 + height / 2, max(0.02 + height / 2, h_wall - 0.02 - height / 2)))
+        while True:  # a hue clear of the landmark's (rejection sampling, seeded)
+            hue = float(rng.uniform(0.0, 180.0))
+            gap = abs(hue - land_hue) % 180.0
+            if min(gap, 180.0 - gap) >= POSTER_HUE_CLEARANCE:
+                break
+        sat, val = float(rng.uniform(0.55, 1.0)), float(rng.uniform(0.45, 1.0))
+        rgb = colorsys.hsv_to_rgb(hue / 180.0, sat, val)
+        t = 0.004 + 0.001 * i  # thickness: proud of the wall, later posters in front
+        if wall == 0:    # north (+y) wall, inner face at y = d/2
+            centre, size = (along, d / 2 - t / 2, z), (width, t, height)
+        elif wall == 1:  # south (-y)
+            centre, size = (along, -d / 2 + t / 2, z), (width, t, height)
+        elif wall == 2:  # east (+x)
+            centre, size = (w / 2 - t / 2, along, z), (t, width, height)
+        else:            # west (-x)
+            centre, size = (-w / 2 + t / 2, along, z), (t, width, height)
+        out.append((centre, size, (float(rgb[0]), float(rgb[1]), float(rgb[2]))))
+    return out
+
+
 @dataclass
 class Bodies:
     floor: int = -1
@@ -85,6 +139,8 @@ class Bodies:
     decoy_landmarks: list[int] = field(default_factory=list)
     """Look-alike plates on decoys (``decoys[].landmark``), in their own hoods."""
     decoy_hoods: list[int] = field(default_factory=list)
+    posters: list[int] = field(default_factory=list)
+    """Coloured posters on the walls (visual only, ``arena.posters``)."""
     panel: int = -1
     """The occluding panel of an ``occlude`` fault (parked below the floor when not in use)."""
 
@@ -149,6 +205,7 @@ class World:
             self._box((th, d, h), (w / 2 + th / 2, 0, h / 2), WALL_RGBA),
             self._box((th, d, h), (-w / 2 - th / 2, 0, h / 2), WALL_RGBA),
         ]
+        b.posters = [self._poster(*poster) for poster in poster_layout(s)]
         t = self.table
         b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
                             yaw=t.yaw)
@@ -184,6 +241,14 @@ class World:
         b.can = p.createMultiBody(CAN_MASS, col, vis, basePosition=[0, 0, 1], physicsClientId=c)
         p.changeDynamics(b.can, -1, lateralFriction=1.2, spinningFriction=0.005,
                          rollingFriction=0.0005, physicsClientId=c)
+
+    def _poster(self, centre: tuple[float, float, float], size: tuple[float, float, float],
+                rgb: tuple[float, float, float]) -> int:
+        """A visual-only box (no collision shape: rays, bumper and contacts ignore it)."""
+        c = self.client
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[v / 2 for v in size],
+                                  rgbaColor=(*rgb, 1.0), physicsClientId=c)
+        return p.createMultiBody(0.0, -1, vis, basePosition=centre, physicsClientId=c)
 
     def _shape(self, shape: str, size: tuple[float, float, float], xy: tuple[float, float],
                rgba: tuple[float, float, float, float], z0: float = 0.0,

@@ -57,7 +57,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hybrid_nav.perception.histogram import colour_histogram, histogram_size
-from hybrid_nav.scenario import Scenario, WorldSpec
+from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.camera import ForwardCamera
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import world_spec_from
@@ -68,6 +68,19 @@ CAMERA_PX = (160, 120)
 """The forward camera's resolution, seed §IV.A."""
 BIN_SIZE = 2
 """Histogram bin size ``b``, seed Table 1."""
+
+
+def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> WorldSpec:
+    """The homing world: by default the packaged ``homing`` scenario's (the lecture world with
+    coloured posters on 1.2 m walls, ``arena.posters``) on the ``planar`` base; else
+    ``scenario``'s world."""
+    if scenario is None:
+        path = packaged_scenario("homing")
+        if path is not None:
+            world = load_scenario(path, controllers=False).world
+            world.robot.base = "planar"
+            return world
+    return world_spec_from(scenario)
 
 
 def homing_obs_layout(bin_size: int = BIN_SIZE) -> list[str]:
@@ -143,7 +156,7 @@ class HomingEnv(gym.Env):
         self.cfg = config or HomingConfig()
         self.max_steps = int(max_steps)
         self.render_mode = render_mode
-        self.world = World(world_spec_from(scenario))
+        self.world = World(homing_world(scenario))
         self.camera = ForwardCamera(self.world.robot, *CAMERA_PX)
         n = histogram_size(BIN_SIZE)
         self.obs_layout = homing_obs_layout(BIN_SIZE)
