@@ -103,7 +103,8 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
         width = min(float(rng.uniform(*ps.width_m)), length)
         height = min(float(rng.uniform(*ps.height_m)), max(0.05, h_wall - 0.04))
         along = float(rng.uniform(-length / 2 + width / 2, length / 2 - width / 2))
-        z = float(rng.uniform(0.02 + height / 2, max(0.02 + height / 2, h_wall - 0.02 - height / 2)))
+        z_lo = 0.02 + height / 2
+        z = float(rng.uniform(z_lo, max(z_lo, h_wall - 0.02 - height / 2)))
         while True:  # a hue clear of the landmark's (rejection sampling, seeded)
             hue = float(rng.uniform(0.0, 180.0))
             gap = abs(hue - land_hue) % 180.0
