@@ -3,8 +3,9 @@ counts them, a learning curve, and an SB3 DQN peer at the same step budget. Prin
 
     python bench/bench_homing.py --out out/bench_homing              # protocol + shipped + DQN
     python bench/bench_homing.py --out out/bench_homing --no-peer
+    python bench/bench_homing.py --out out/bench_homing --seeds --no-shipped --no-peer  # map only
 
-Three parts:
+Four parts:
 
 ``protocol``  the seed's experiment (§IV-V) on fresh runs: the exploratory PCA episode, 30
     training episodes (learning, epsilon-greedy) and 10 testing episodes (greedy, frozen), one
@@ -18,6 +19,9 @@ Three parts:
 ``peer``      SB3 DQN (defaults, MlpPolicy, the same 768 histogram inputs, Discrete(4) with the
     stop as an action of its own) trained on the same task for as many env steps as the first
     protocol run took (exploration included), then 40 greedy episodes as ``shipped``.
+
+``nrb_map``  the shipped checkpoint's similarity NRB (eq. 3) on a grid round the home, at the
+    home heading and best of 12 headings: ``nrb_map.png`` and where the goal test fires.
 
 CPU seconds (``time.process_time``) are given beside wall seconds: the machine is shared.
 """
@@ -240,6 +244,8 @@ def main() -> None:
                     help="protocol run seeds (held out)")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
+    ap.add_argument("--no-map", action="store_true", help="skip the NRB map")
+    ap.add_argument("--map-step", type=float, default=0.15, help="NRB map grid step (m)")
     ap.add_argument("--peer-steps", type=int, default=None,
                     help="DQN env steps (default: the first protocol run's)")
     ap.add_argument("--peer-episodes", type=int, default=40, help="DQN greedy test episodes")
@@ -269,6 +275,17 @@ def main() -> None:
         result["shipped"] = {**greedy_episodes(
             lambda o: int(agent.act(o, explore=False)), HELD_OUT),
             "cpu_s": round(time.process_time() - c0, 1)}
+        save()
+    if not args.no_map:  # the shipped checkpoint's goal test round the home
+        agent = load_homing_learner()
+        env = make_env("homing")
+        c0 = time.process_time()
+        sv = nrb_survey(agent, env, step_m=args.map_step)
+        plot_nrb_map(sv, agent.config.psi_upper, env.cfg.home_radius_m, out / "nrb_map.png")
+        result["nrb_map"] = {**survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
+                             "png": str(out / "nrb_map.png"),
+                             "cpu_s": round(time.process_time() - c0, 1)}
+        env.close()
         save()
     steps = args.peer_steps or (runs[0]["env_steps"] if runs else None)
     if not args.no_peer and steps:

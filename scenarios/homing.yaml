@@ -1,13 +1,15 @@
 # Fetch the can, then come back: the robot remembers its start (remember_home: a forward-camera
 # snapshot), runs the lecture's loop (approach, dock, check, grasp, lift), backs off the table
-# and drives home with the homing learner (seed 002, checkpoint homing_homing.npz), which was
-# trained in this world with its home at this start pose.
+# past its start and drives home with the homing learner (seed 002, checkpoint
+# homing_homing.npz), which was trained in this world (Homing-v0's default) with its home at
+# this start pose. The walls carry 40 seeded coloured posters (arena.posters): visual structure
+# that makes the forward camera's colour histogram depend on where the robot stands.
 name: homing
 seed: 3
 world:
   arena: {size: [6.0, 6.0], wall_height: 1.2, posters: {count: 40, seed: 2, height_m: [0.3, 1.0]}}
   robot: {start: [0.6, -0.6, 0], base: planar}
-  table: {position: [2.0, 0.0], yaw_deg: 0}
+  table: {position: [2.0, -0.6], yaw_deg: 0}
   landmark: {colour: red}
   obstacles:
     - {position: [0.5, 1.0], size: [0.4, 0.4, 0.5]}
@@ -47,7 +49,7 @@ tree:
                 - sensor_check: {max_face_angle_deg: 5}
       - grasp
       - verify_lift: {hold_s: 1.0}
-      - retreat: {distance_m: 1.0}
+      - retreat: {distance_m: 1.6}
       - home: {max_steps: 300}
 controllers: {approach: scripted, dock: scripted, grasp: ik}
 episodes: 1
