@@ -166,6 +166,9 @@ class ArenaSpec(_Strict):
     wall_height: Num = Field(0.5, gt=0)
     posters: PostersSpec = Field(default_factory=PostersSpec)
     """Coloured posters on the walls (none by default)."""
+    rugs: PostersSpec = Field(default_factory=PostersSpec)
+    """Coloured rugs on the floor, drawn as the posters are (``width_m`` and ``height_m``:
+    the rug's two sides); none by default. Visual only, like the posters."""
 
     @field_validator("size")
     @classmethod

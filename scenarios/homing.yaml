@@ -7,7 +7,8 @@
 name: homing
 seed: 3
 world:
-  arena: {size: [6.0, 6.0], wall_height: 1.2, posters: {count: 40, seed: 2, height_m: [0.3, 1.0]}}
+  arena: {size: [6.0, 6.0], wall_height: 1.2, posters: {count: 40, seed: 2, height_m: [0.3, 1.0]},
+          rugs: {count: 30, seed: 3, width_m: [0.3, 0.9], height_m: [0.3, 0.9]}}
   robot: {start: [0.6, -0.6, 0], base: planar}
   table: {position: [2.0, -0.6], yaw_deg: 0}
   landmark: {colour: red}

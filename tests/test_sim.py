@@ -247,19 +247,23 @@ def test_random_poses_follow_the_seed(world: World) -> None:
 
 
 def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None:
-    """arena.posters: the same seed gives the same posters; the range rays pass through them
-    (paper on the wall); the camera sees them; the landmark detector never takes one for the
+    """arena.posters and arena.rugs: the same seed gives the same posters; the range rays pass
+    through them (paper on the wall, rugs on the floor); the camera sees them; the landmark detector never takes one for the
     (red) landmark."""
     from hybrid_nav.perception.colours import rgb_to_hsv_target
     from hybrid_nav.scenario import WorldSpec
-    from hybrid_nav.sim.world import POSTER_HUE_CLEARANCE, poster_layout
+    from hybrid_nav.sim.world import POSTER_HUE_CLEARANCE, poster_layout, rug_layout
 
     bare = WorldSpec(arena={"wall_height": 1.2})
-    spec = WorldSpec(arena={"wall_height": 1.2, "posters": {"count": 40, "seed": 5}})
+    spec = WorldSpec(arena={"wall_height": 1.2, "posters": {"count": 40, "seed": 5},
+                            "rugs": {"count": 10, "seed": 1}})
     layout = poster_layout(spec)
     assert len(layout) == 40 and layout == poster_layout(spec)
     assert layout != poster_layout(WorldSpec(arena={"posters": {"count": 40, "seed": 6}}))
-    for _, _, rgb in layout:
+    rugs = rug_layout(spec)
+    assert len(rugs) == 10 and all(abs(c[0]) <= 3 and abs(c[1]) <= 3 and c[2] < 0.01
+                                   for c, _, _ in rugs)
+    for _, _, rgb in layout + rugs:
         gap = abs(rgb_to_hsv_target(rgb)[0] - rgb_to_hsv_target(NAMED_COLOURS["red"])[0])
         assert min(gap, 180 - gap) >= POSTER_HUE_CLEARANCE - 1e-6
     pictures, rays = [], []
@@ -269,7 +273,7 @@ def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None
             w.step(2)
             rays.append(w.robot.ranges().distances)
             pictures.append(ForwardCamera(w.robot, 160, 120).render().rgb.astype(float))
-            assert len(w.bodies.posters) == (40 if s is spec else 0)
+            assert len(w.bodies.posters) == (50 if s is spec else 0)
     assert np.allclose(rays[0], rays[1], atol=0.03)  # noise only: the rays do not see paper
     assert np.abs(pictures[0] - pictures[1]).mean() > 5.0  # the camera does
     with World(spec) as w:

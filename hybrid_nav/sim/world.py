@@ -85,8 +85,6 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
     :data:`POSTER_HUE_CLEARANCE` from the landmark's. Later posters lie a little proud of
     earlier ones, so overlaps render cleanly.
     """
-    import colorsys
-
     from hybrid_nav.perception.colours import rgb_to_hsv_target
 
     ps, arena = spec.arena.posters, spec.arena
@@ -105,13 +103,7 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
         along = float(rng.uniform(-length / 2 + width / 2, length / 2 - width / 2))
         z_lo = 0.02 + height / 2
         z = float(rng.uniform(z_lo, max(z_lo, h_wall - 0.02 - height / 2)))
-        while True:  # a hue clear of the landmark's (rejection sampling, seeded)
-            hue = float(rng.uniform(0.0, 180.0))
-            gap = abs(hue - land_hue) % 180.0
-            if min(gap, 180.0 - gap) >= POSTER_HUE_CLEARANCE:
-                break
-        sat, val = float(rng.uniform(0.55, 1.0)), float(rng.uniform(0.45, 1.0))
-        rgb = colorsys.hsv_to_rgb(hue / 180.0, sat, val)
+        rgb = _poster_colour(rng, land_hue)
         t = 0.004 + 0.001 * i  # thickness: proud of the wall, later posters in front
         if wall == 0:    # north (+y) wall, inner face at y = d/2
             centre, size = (along, d / 2 - t / 2, z), (width, t, height)
@@ -121,7 +113,46 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
             centre, size = (w / 2 - t / 2, along, z), (t, width, height)
         else:            # west (-x)
             centre, size = (-w / 2 + t / 2, along, z), (t, width, height)
-        out.append((centre, size, (float(rgb[0]), float(rgb[1]), float(rgb[2]))))
+        out.append((centre, size, rgb))
+    return out
+
+
+def _poster_colour(rng: np.random.Generator, land_hue: float) -> tuple[float, float, float]:
+    """A saturated colour whose hue keeps :data:`POSTER_HUE_CLEARANCE` from ``land_hue``."""
+    import colorsys
+
+    while True:  # rejection sampling, seeded
+        hue = float(rng.uniform(0.0, 180.0))
+        gap = abs(hue - land_hue) % 180.0
+        if min(gap, 180.0 - gap) >= POSTER_HUE_CLEARANCE:
+            break
+    sat, val = float(rng.uniform(0.55, 1.0)), float(rng.uniform(0.45, 1.0))
+    r, g, b = colorsys.hsv_to_rgb(hue / 180.0, sat, val)
+    return float(r), float(g), float(b)
+
+
+def rug_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
+                                             tuple[float, float, float],
+                                             tuple[float, float, float]]]:
+    """The rugs of ``spec.arena.rugs`` as (centre, box size, rgb), drawn from its seed: a place
+    on the floor inside the walls, two sides, a yaw-free rectangle, a colour as the posters'.
+    Later rugs lie a little above earlier ones."""
+    from hybrid_nav.perception.colours import rgb_to_hsv_target
+
+    rs, arena = spec.arena.rugs, spec.arena
+    if rs.count == 0:
+        return []
+    rng = np.random.default_rng(rs.seed)
+    w, d = arena.size
+    land_hue = rgb_to_hsv_target(resolve_colour(spec.landmark.colour))[0]
+    out = []
+    for i in range(rs.count):
+        sx = min(float(rng.uniform(*rs.width_m)), w)
+        sy = min(float(rng.uniform(*rs.height_m)), d)
+        x = float(rng.uniform(-w / 2 + sx / 2, w / 2 - sx / 2))
+        y = float(rng.uniform(-d / 2 + sy / 2, d / 2 - sy / 2))
+        t = 0.001 + 0.0002 * i
+        out.append(((x, y, t / 2), (sx, sy, t), _poster_colour(rng, land_hue)))
     return out
 
 
@@ -141,7 +172,8 @@ class Bodies:
     """Look-alike plates on decoys (``decoys[].landmark``), in their own hoods."""
     decoy_hoods: list[int] = field(default_factory=list)
     posters: list[int] = field(default_factory=list)
-    """Coloured posters on the walls (visual only, ``arena.posters``)."""
+    """Coloured posters on the walls and rugs on the floor (visual only, ``arena.posters``,
+    ``arena.rugs``)."""
     panel: int = -1
     """The occluding panel of an ``occlude`` fault (parked below the floor when not in use)."""
 
@@ -206,7 +238,7 @@ class World:
             self._box((th, d, h), (w / 2 + th / 2, 0, h / 2), WALL_RGBA),
             self._box((th, d, h), (-w / 2 - th / 2, 0, h / 2), WALL_RGBA),
         ]
-        b.posters = [self._poster(*poster) for poster in poster_layout(s)]
+        b.posters = [self._poster(*poster) for poster in poster_layout(s) + rug_layout(s)]
         t = self.table
         b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
                             yaw=t.yaw)
