@@ -39,7 +39,7 @@ def test_task_snapshot_abduction_and_stop(env):
     obs, info = env.reset(seed=3)
     assert obs.shape == (768,) and np.allclose(obs[384:], env.home_hist)
     # the U-shaped abduction leaves the robot away from home and turned about
-    assert 0.2 < info["home_distance_m"] < 1.3
+    assert 0.1 < info["home_distance_m"] < 1.3
     yaw = env.world.robot.pose()[2]
     assert abs(math.remainder(yaw - math.radians(env.cfg.home[2]), 2 * math.pi)) > math.pi / 2
     x0 = env.world.robot.pose()

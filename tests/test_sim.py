@@ -248,8 +248,8 @@ def test_random_poses_follow_the_seed(world: World) -> None:
 
 def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None:
     """arena.posters and arena.rugs: the same seed gives the same posters; the range rays pass
-    through them (paper on the wall, rugs on the floor); the camera sees them; the landmark detector never takes one for the
-    (red) landmark."""
+    through them (paper on the wall, rugs on the floor); the camera sees them; the landmark
+    detector never takes one for the (red) landmark."""
     from hybrid_nav.perception.colours import rgb_to_hsv_target
     from hybrid_nav.scenario import WorldSpec
     from hybrid_nav.sim.world import POSTER_HUE_CLEARANCE, poster_layout, rug_layout

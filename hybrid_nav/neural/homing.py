@@ -93,9 +93,11 @@ class HomingLearnerConfig:
     """Approach threshold, Table 1 [S] (text 0.879, eq. (4) 0.8875 / 0.8939)."""
     approach_reward: float = 0.01
     """Reward per step with psi_lower <= NRB < psi_upper [D] ("approaching" the goal)."""
-    progress_reward: float = 0.5
+    progress_reward: float = 5.0
     """Reward x (NRB_a(s') - NRB_a(s)) [D]: potential-based approach shaping from the robot's
-    own similarity (seed: "a reward for going towards (approaching) the goal") ..."""
+    own similarity (seed: "a reward for going towards (approaching) the goal") ... (0.5
+    before the homing world had posters and rugs: the actor's rows then hardly moved in 30
+    episodes, run seed 0.)"""
     approach_kappa: float = 1.5
     """... where NRB_a is eq. (3) with this wider Fbar width [D]: the goal test's NRB is flat
     beyond half a metre from home, the wider one still rises all the way in."""
@@ -113,16 +115,20 @@ class HomingLearnerConfig:
     """Discount, Table 1 [S]."""
     lam: float = 0.8
     """Eligibility-trace decay lambda, Table 1 [S]."""
-    weight_decay: float = 0.9999
+    weight_decay: float = 0.99999
     """Both parameter sets are multiplied by this every update [U] ("two regularizers ...
-    discount the old values"); [D] learning-spec F.7."""
+    discount the old values"); [D] 0.99999 (learning-spec F.7's 0.9999 shrank theta by 1/e
+    over a run's 10^4 steps, faster than the actor learned)."""
     init_scale: float = 0.01
     """Initial actor weights theta uniform in +-init_scale ("random small values close to
     zero") [S]."""
-    w_init: tuple[float, float] = (0.5, 1.0)
+    w_init: tuple[float, float] = (0.75, 0.75)
     """Initial value-unit weights w, uniform in this range [D]: with w near 0 the gradient into
     the actor layer (proportional to w) vanishes, and the value unit should start as a positive
-    mixture of the action units."""
+    mixture of the action units. All equal [D]: the greedy ranking w(i) Q_i then starts from the
+    actor layer's small random theta (a different motion in different views), not from one
+    motion whose w came out largest (drawn in (0.5, 1), that motion was taken everywhere for
+    hundreds of steps: driving off across the arena, or spinning in place)."""
     reward_scale: float = 0.4
     """The learner's reward is reward_scale x (the task's reward + the approach terms) [D] ...
     """
@@ -130,8 +136,11 @@ class HomingLearnerConfig:
     """... and an episode's end is worth this [D]. Returns then stay inside the sigmoid value
     unit's range (spec F.6 [!]): a time-out or a wrong stop near 0.5, a quick homing near 1,
     so V(1 - V) (every gradient's factor) never saturates at V = 0."""
-    feature_gain: float = 3.0
-    """Multiplies the whitened PCA features before the actor layer [D]."""
+    feature_gain: float = 1.0
+    """Multiplies the whitened PCA features before the actor layer [D]. (3 saturated the action
+    units near home, where the whitened features lie several standard deviations out: Q(1-Q),
+    every actor gradient's factor, fell to 0.02 and the greedy policy stayed a left/right
+    dither beside the home heading.)"""
     greedy_on: str = "wq"
     """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
 

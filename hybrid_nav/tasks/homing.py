@@ -113,8 +113,9 @@ class HomingConfig:
     """How far the reflex backs off [D]."""
     step_cost: float = 0.0005
     """Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's range)."""
-    turn_cost: float = 0.001
-    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning"."""
+    turn_cost: float = 0.002
+    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning" (four
+    times a forward step's: 0.001 let a spin in place cost next to nothing)."""
     reflex_cost: float = 0.02
     """Punishment when the reflex fires [D]."""
     goal_reward: float = 1.0
@@ -128,11 +129,15 @@ class HomingConfig:
     """Reward of a stop away from home [D]: none (it ends the episode without the goal reward)."""
     leg1_m: tuple[float, float] = (0.4, 0.8)
     """Range of the U's first straight backward leg [D]."""
-    radius_m: tuple[float, float] = (0.15, 0.25)
-    """Range of the U's half-circle radius [D]: the U ends 0.3-0.5 m beside the home line."""
+    radius_m: tuple[float, float] = (0.05, 0.12)
+    """Range of the U's half-circle radius [D]: the U ends 0.1-0.24 m beside the home line,
+    behind the home and facing away (the seed: "as far and disoriented from the goal as
+    possible"). A wider U (0.3-0.5 m) left the robot beside the home, where the colour
+    histogram is least telling: seen from the side and turned back towards the table, the
+    view matches the snapshot's (bench_homing's NRB map), and the wrong stops came from there."""
     leg2_m: tuple[float, float] = (0.1, 0.3)
     """Range of the U's last straight backward leg [D]: shorter than the first, so the robot
-    ends 0.3-0.85 m behind and beside the home, facing away from it (our base is 0.6 m long;
+    ends 0.1-0.7 m behind the home, facing away from it (our base is 0.6 m long;
     the seed's Lego robot was about half that in an arena of a few metres)."""
     start_jitter_m: float = 0.15
     """The first episode's start: home plus up to this offset in x and y [D] ..."""
