@@ -38,10 +38,11 @@ def test_task_snapshot_abduction_and_stop(env):
     assert env.home_rgb.shape == (120, 160, 3)  # the seed's 160 x 120 forward camera
     obs, info = env.reset(seed=3)
     assert obs.shape == (768,) and np.allclose(obs[384:], env.home_hist)
-    # the U-shaped abduction leaves the robot away from home and turned about
-    assert 0.1 < info["home_distance_m"] < 1.3
+    # the abduction (a U cut to a hook by the base's turn-rate limit) leaves the robot behind
+    # the home and turned away from its heading
+    assert 0.5 < info["home_distance_m"] < 1.3
     yaw = env.world.robot.pose()[2]
-    assert abs(math.remainder(yaw - math.radians(env.cfg.home[2]), 2 * math.pi)) > math.pi / 2
+    assert abs(math.remainder(yaw - math.radians(env.cfg.home[2]), 2 * math.pi)) > math.radians(30)
     x0 = env.world.robot.pose()
     _, r, term, trunc, info = env.step(LEFT)
     assert not term and r == pytest.approx(-env.cfg.turn_cost, abs=0.003)  # + a little progress

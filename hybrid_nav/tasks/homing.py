@@ -36,8 +36,9 @@ Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
 
 Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport the robot. It
 "abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
-moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``), leaving it
-beside the home and facing away from it. The legs, the radius and the side of the U are drawn
+moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``); as the
+base drives it, the half circle is cut short by its turn-rate limit, and the robot ends
+0.7-1.2 m behind the home, turned 35-85 degrees away (:attr:`HomingConfig.radius_m`). The legs, the radius and the side of the U are drawn
 from the env's seeded generator within the ranges of :class:`HomingConfig` (the seed: "the
 abduction of the robot to a random location"). The first episode of an env starts at the home
 pose with a small seeded offset (the pose a successful episode ends in); with
@@ -130,14 +131,18 @@ class HomingConfig:
     leg1_m: tuple[float, float] = (0.4, 0.8)
     """Range of the U's first straight backward leg [D]."""
     radius_m: tuple[float, float] = (0.05, 0.12)
-    """Range of the U's half-circle radius [D]: the U ends 0.1-0.24 m beside the home line,
-    behind the home and facing away (the seed: "as far and disoriented from the goal as
-    possible"). A wider U (0.3-0.5 m) left the robot beside the home, where the colour
-    histogram is least telling: seen from the side and turned back towards the table, the
-    view matches the snapshot's (bench_homing's NRB map), and the wrong stops came from there."""
+    """Range of the U's half-circle radius [D]. As driven, the half circle is commanded at
+    0.4 m/s and a turn rate of 0.4 / R, which the base clips at ``Robot.MAX_TURN`` (1.5 rad/s):
+    the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees for these radii, so the "U" is a hook
+    (a J) that leaves the robot 0.7-1.2 m behind the home, turned 35-85 degrees from its
+    heading, not facing straight away (the seed: "as far and disoriented ... as possible").
+    The clipping was there before (radius 0.15-0.25 m turned 101-169 degrees). Known limits: a
+    true U (the arc slowed to a drivable rate, tried on run seed 0) left the robot facing
+    away, and the learner timed out on its first six episodes; the wider hook left it beside
+    the home, where seen from the side and turned back towards the table the view matches the
+    snapshot's (bench_homing's NRB map): the wrong stops came from there."""
     leg2_m: tuple[float, float] = (0.1, 0.3)
-    """Range of the U's last straight backward leg [D]: shorter than the first, so the robot
-    ends 0.1-0.7 m behind the home, facing away from it (our base is 0.6 m long;
+    """Range of the U's last straight backward leg [D] (our base is 0.6 m long;
     the seed's Lego robot was about half that in an arena of a few metres)."""
     start_jitter_m: float = 0.15
     """The first episode's start: home plus up to this offset in x and y [D] ..."""
