@@ -38,7 +38,8 @@ Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport th
 "abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
 moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``); as the
 base drives it, the half circle is cut short by its turn-rate limit, and the robot ends
-0.7-1.2 m behind the home, turned 35-85 degrees away (:attr:`HomingConfig.radius_m`). The legs, the radius and the side of the U are drawn
+0.7-1.2 m behind the home, turned 35-85 degrees away (:attr:`HomingConfig.radius_m`).
+The legs, the radius and the side of the U are drawn
 from the env's seeded generator within the ranges of :class:`HomingConfig` (the seed: "the
 abduction of the robot to a random location"). The first episode of an env starts at the home
 pose with a small seeded offset (the pose a successful episode ends in); with
