@@ -257,6 +257,24 @@ def main() -> None:
     def save() -> None:  # after every part: a long run keeps what it has measured
         atomic_write_json(out / "bench_homing.json", result)
 
+    if not args.no_map:  # the shipped checkpoint's goal test round the home
+        agent = load_homing_learner()
+        env = make_env("homing")
+        c0 = time.process_time()
+        sv = nrb_survey(agent, env, step_m=args.map_step)
+        plot_nrb_map(sv, agent.config.psi_upper, env.cfg.home_radius_m, out / "nrb_map.png")
+        result["nrb_map"] = {**survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
+                             "png": str(out / "nrb_map.png"),
+                             "cpu_s": round(time.process_time() - c0, 1)}
+        env.close()
+        save()
+    if not args.no_shipped:
+        agent = load_homing_learner()
+        c0 = time.process_time()
+        result["shipped"] = {**greedy_episodes(
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
+            "cpu_s": round(time.process_time() - c0, 1)}
+        save()
     runs = []
     for s in args.seeds:
         runs.append(protocol_run(s))
@@ -268,24 +286,6 @@ def main() -> None:
             for k in ("goal_identification", "efficacy", "mean_steps")}
         plot_curve(runs, out / "learning_curve.png")
         result["learning_curve"] = str(out / "learning_curve.png")
-        save()
-    if not args.no_shipped:
-        agent = load_homing_learner()
-        c0 = time.process_time()
-        result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
-            "cpu_s": round(time.process_time() - c0, 1)}
-        save()
-    if not args.no_map:  # the shipped checkpoint's goal test round the home
-        agent = load_homing_learner()
-        env = make_env("homing")
-        c0 = time.process_time()
-        sv = nrb_survey(agent, env, step_m=args.map_step)
-        plot_nrb_map(sv, agent.config.psi_upper, env.cfg.home_radius_m, out / "nrb_map.png")
-        result["nrb_map"] = {**survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
-                             "png": str(out / "nrb_map.png"),
-                             "cpu_s": round(time.process_time() - c0, 1)}
-        env.close()
         save()
     steps = args.peer_steps or (runs[0]["env_steps"] if runs else None)
     if not args.no_peer and steps:
