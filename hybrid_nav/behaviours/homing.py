@@ -10,7 +10,7 @@ is home. Nothing but the robot's own forward camera and range rays is read.
 Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
 ``{"hist": np.ndarray (384,), "time_s": float}``.
 
-The shipped checkpoint's PCA layer was fitted in the lecture world around
+The shipped checkpoint's PCA layer was fitted in the homing world (posters, rugs) around
 ``HomingConfig.home`` (the ``homing`` scenario's start pose): it is a place-specific memory, as
 in the seed, and generalises to other homes only as far as the differential features do.
 """

@@ -1,7 +1,8 @@
 """``hybrid_nav/Homing-v0``: visual homing to one snapshot (seed 002; learning-spec F).
 
-The robot stands in a PyBullet world (default: the lecture world on the ``planar`` base, or any
-scenario's world). At construction it drives to the **home pose** (:attr:`HomingConfig.home`)
+The robot stands in a PyBullet world (default: the ``homing`` scenario's, the lecture world
+with coloured posters and rugs, on the ``planar`` base; or any scenario's world). At
+construction it drives to the **home pose** (:attr:`HomingConfig.home`)
 and takes the **home snapshot** with its forward camera at 160 x 120 (seed §IV.A; its own links
 hidden). Every step it takes one picture with the same camera.
 
@@ -97,7 +98,7 @@ class HomingConfig:
     """The homing course. [S] the seed says it, [U] it leaves it open and [D] is our choice."""
 
     home: tuple[float, float, float] = (0.6, -0.6, 0.0)
-    """Home pose x, y (m), yaw (deg) [U]; [D] in the lecture world, 1.5 m in front of the table
+    """Home pose x, y (m), yaw (deg) [U]; [D] in the homing world, 1.1 m in front of the table
     and facing it (the red plate in view), with room around for the U-shaped abduction."""
     home_radius_m: float = 0.5
     """A stop counts as home within this distance of the home position [U] (the seed verified
