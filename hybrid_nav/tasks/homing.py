@@ -1,7 +1,8 @@
 """``hybrid_nav/Homing-v0``: visual homing to one snapshot (seed 002; learning-spec F).
 
-The robot stands in a PyBullet world (default: the lecture world on the ``planar`` base, or any
-scenario's world). At construction it drives to the **home pose** (:attr:`HomingConfig.home`)
+The robot stands in a PyBullet world (default: the ``homing`` scenario's, the lecture world
+with coloured posters and rugs, on the ``planar`` base; or any scenario's world). At
+construction it drives to the **home pose** (:attr:`HomingConfig.home`)
 and takes the **home snapshot** with its forward camera at 160 x 120 (seed §IV.A; its own links
 hidden). Every step it takes one picture with the same camera.
 
@@ -36,8 +37,10 @@ Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
 
 Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport the robot. It
 "abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
-moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``), leaving it
-beside the home and facing away from it. The legs, the radius and the side of the U are drawn
+moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``); as the
+base drives it, the half circle is cut short by its turn-rate limit, and the robot ends
+0.7-1.2 m behind the home, turned 35-85 degrees away (:attr:`HomingConfig.radius_m`).
+The legs, the radius and the side of the U are drawn
 from the env's seeded generator within the ranges of :class:`HomingConfig` (the seed: "the
 abduction of the robot to a random location"). The first episode of an env starts at the home
 pose with a small seeded offset (the pose a successful episode ends in); with
@@ -57,7 +60,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hybrid_nav.perception.histogram import colour_histogram, histogram_size
-from hybrid_nav.scenario import Scenario, WorldSpec
+from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.camera import ForwardCamera
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import world_spec_from
@@ -68,6 +71,19 @@ CAMERA_PX = (160, 120)
 """The forward camera's resolution, seed §IV.A."""
 BIN_SIZE = 2
 """Histogram bin size ``b``, seed Table 1."""
+
+
+def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> WorldSpec:
+    """The homing world: by default the packaged ``homing`` scenario's (the lecture world with
+    coloured posters on 1.2 m walls, ``arena.posters``) on the ``planar`` base; else
+    ``scenario``'s world."""
+    if scenario is None:
+        path = packaged_scenario("homing")
+        if path is not None:
+            world = load_scenario(path, controllers=False).world
+            world.robot.base = "planar"
+            return world
+    return world_spec_from(scenario)
 
 
 def homing_obs_layout(bin_size: int = BIN_SIZE) -> list[str]:
@@ -82,7 +98,7 @@ class HomingConfig:
     """The homing course. [S] the seed says it, [U] it leaves it open and [D] is our choice."""
 
     home: tuple[float, float, float] = (0.6, -0.6, 0.0)
-    """Home pose x, y (m), yaw (deg) [U]; [D] in the lecture world, 1.5 m in front of the table
+    """Home pose x, y (m), yaw (deg) [U]; [D] in the homing world, 1.1 m in front of the table
     and facing it (the red plate in view), with room around for the U-shaped abduction."""
     home_radius_m: float = 0.5
     """A stop counts as home within this distance of the home position [U] (the seed verified
@@ -100,8 +116,9 @@ class HomingConfig:
     """How far the reflex backs off [D]."""
     step_cost: float = 0.0005
     """Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's range)."""
-    turn_cost: float = 0.001
-    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning"."""
+    turn_cost: float = 0.002
+    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning" (four
+    times a forward step's: 0.001 let a spin in place cost next to nothing)."""
     reflex_cost: float = 0.02
     """Punishment when the reflex fires [D]."""
     goal_reward: float = 1.0
@@ -115,11 +132,19 @@ class HomingConfig:
     """Reward of a stop away from home [D]: none (it ends the episode without the goal reward)."""
     leg1_m: tuple[float, float] = (0.4, 0.8)
     """Range of the U's first straight backward leg [D]."""
-    radius_m: tuple[float, float] = (0.15, 0.25)
-    """Range of the U's half-circle radius [D]: the U ends 0.3-0.5 m beside the home line."""
+    radius_m: tuple[float, float] = (0.05, 0.12)
+    """Range of the U's half-circle radius [D]. As driven, the half circle is commanded at
+    0.4 m/s and a turn rate of 0.4 / R, which the base clips at ``Robot.MAX_TURN`` (1.5 rad/s):
+    the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees for these radii, so the "U" is a hook
+    (a J) that leaves the robot 0.7-1.2 m behind the home, turned 35-85 degrees from its
+    heading, not facing straight away (the seed: "as far and disoriented ... as possible").
+    The clipping was there before (radius 0.15-0.25 m turned 101-169 degrees). Known limits: a
+    true U (the arc slowed to a drivable rate, tried on run seed 0) left the robot facing
+    away, and the learner timed out on its first six episodes; the wider hook left it beside
+    the home, where seen from the side and turned back towards the table the view matches the
+    snapshot's (bench_homing's NRB map): the wrong stops came from there."""
     leg2_m: tuple[float, float] = (0.1, 0.3)
-    """Range of the U's last straight backward leg [D]: shorter than the first, so the robot
-    ends 0.3-0.85 m behind and beside the home, facing away from it (our base is 0.6 m long;
+    """Range of the U's last straight backward leg [D] (our base is 0.6 m long;
     the seed's Lego robot was about half that in an arena of a few metres)."""
     start_jitter_m: float = 0.15
     """The first episode's start: home plus up to this offset in x and y [D] ..."""
@@ -143,7 +168,7 @@ class HomingEnv(gym.Env):
         self.cfg = config or HomingConfig()
         self.max_steps = int(max_steps)
         self.render_mode = render_mode
-        self.world = World(world_spec_from(scenario))
+        self.world = World(homing_world(scenario))
         self.camera = ForwardCamera(self.world.robot, *CAMERA_PX)
         n = histogram_size(BIN_SIZE)
         self.obs_layout = homing_obs_layout(BIN_SIZE)
