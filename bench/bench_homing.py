@@ -3,8 +3,9 @@ counts them, a learning curve, and an SB3 DQN peer at the same step budget. Prin
 
     python bench/bench_homing.py --out out/bench_homing              # protocol + shipped + DQN
     python bench/bench_homing.py --out out/bench_homing --no-peer
+    python bench/bench_homing.py --out out/bench_homing --seeds --no-shipped --no-peer  # map only
 
-Three parts:
+Four parts:
 
 ``protocol``  the seed's experiment (§IV-V) on fresh runs: the exploratory PCA episode, 30
     training episodes (learning, epsilon-greedy) and 10 testing episodes (greedy, frozen), one
@@ -18,6 +19,9 @@ Three parts:
 ``peer``      SB3 DQN (defaults, MlpPolicy, the same 768 histogram inputs, Discrete(4) with the
     stop as an action of its own) trained on the same task for as many env steps as the first
     protocol run took (exploration included), then 40 greedy episodes as ``shipped``.
+
+``nrb_map``  the shipped checkpoint's similarity NRB (eq. 3) on a grid round the home, at the
+    home heading and best of 12 headings: ``nrb_map.png`` and where the goal test fires.
 
 CPU seconds (``time.process_time``) are given beside wall seconds: the machine is shared.
 """
@@ -41,7 +45,9 @@ from hybrid_nav.neural.homing import (
     seed_counts,
 )
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.perception.histogram import colour_histogram
 from hybrid_nav.tasks import make_env
+from hybrid_nav.tasks.homing import BIN_SIZE
 
 HELD_OUT = range(30000, 30040)
 
@@ -112,6 +118,99 @@ def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
             "wall_s": round(time.perf_counter() - w0, 1)}
 
 
+def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: float = 0.15,
+               headings: int = 12) -> dict[str, Any]:
+    """The goal test's similarity NRB (eq. 3) over a grid of poses round the home: at the home
+    heading, and the largest over ``headings`` headings (what a turning robot could stop on).
+    Also the approach similarity NRB_a (``approach_kappa``). Ground-truth poses: a figure."""
+    import math
+
+    hx, hy, hyaw = env.cfg.home
+    xs = np.arange(-half_m, half_m + 1e-9, step_m)
+    robot = env.world.robot
+    nrb_home = np.full((len(xs), len(xs)), np.nan)
+    nrb_best = np.full_like(nrb_home, np.nan)
+    near_home = np.full_like(nrb_home, np.nan)
+    free = env.world.spec
+    for i, dy in enumerate(xs):
+        for j, dx in enumerate(xs):
+            x, y = hx + dx, hy + dy
+            if abs(x) > free.arena.size[0] / 2 - 0.4 or abs(y) > free.arena.size[1] / 2 - 0.4:
+                continue
+            best = -1.0
+            for k in range(headings):
+                yaw = math.radians(hyaw) + 2 * math.pi * k / headings
+                robot.reset_pose(x, y, yaw)
+                env.world.step(1)
+                obs = np.concatenate([colour_histogram(env.camera.render().rgb, BIN_SIZE),
+                                      env.home_hist])
+                nrb = learner.features(obs)[1]
+                if k == 0:
+                    nrb_home[i, j] = nrb
+                    near_home[i, j] = learner.features(obs, learner.config.approach_kappa)[1]
+                best = max(best, nrb)
+            nrb_best[i, j] = best
+    dist = np.hypot(*np.meshgrid(xs, xs))
+    return {"offsets_m": xs, "nrb_home_heading": nrb_home, "nrb_best_heading": nrb_best,
+            "nrb_approach_home_heading": near_home, "distance_m": dist}
+
+
+def survey_summary(sv: dict[str, Any], psi_upper: float, radius_m: float) -> dict[str, Any]:
+    """Where the goal test fires: poses (any heading) passing psi_upper inside / outside the
+    home radius, and NRB by distance band at the home heading."""
+    d, best, home = sv["distance_m"], sv["nrb_best_heading"], sv["nrb_home_heading"]
+    ok = ~np.isnan(best)
+    fires = ok & (best >= psi_upper)
+    bands = {}
+    for lo in np.arange(0.0, 1.6, 0.25):
+        m = ok & (d >= lo) & (d < lo + 0.25)
+        if m.any():
+            bands[f"{lo:.2f}-{lo + 0.25:.2f} m"] = round(float(np.nanmean(home[m])), 3)
+    return {"positions": int(ok.sum()),
+            "fires_inside_radius": int((fires & (d < radius_m)).sum()),
+            "positions_inside_radius": int((ok & (d < radius_m)).sum()),
+            "fires_outside_radius": int((fires & (d >= radius_m)).sum()),
+            "farthest_firing_m": round(float(d[fires].max()), 2) if fires.any() else None,
+            "nrb_home_heading_by_distance": bands}
+
+
+def plot_nrb_map(sv: dict[str, Any], psi_upper: float, radius_m: float, path: Path) -> None:
+    """The NRB map: the goal test's similarity round the home at the home heading and best over
+    headings (psi_upper contour, home radius), and NRB against distance."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xs = sv["offsets_m"]
+    ext = (xs[0], xs[-1], xs[0], xs[-1])
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
+    for ax, key, title in ((axes[0], "nrb_home_heading", "NRB facing the home heading"),
+                           (axes[1], "nrb_best_heading", "NRB, best of 12 headings")):
+        im = ax.imshow(sv[key], origin="lower", extent=ext, vmin=0, vmax=1, cmap="viridis")
+        ax.contour(xs, xs, np.nan_to_num(sv[key]), levels=[psi_upper], colors="r",
+                   linewidths=1)
+        ax.add_patch(plt.Circle((0, 0), radius_m, fill=False, color="w", ls="--"))
+        ax.plot(0, 0, "w+")
+        ax.set_title(f"{title} (red: psi_upper {psi_upper})", fontsize=9)
+        ax.set_xlabel("x - home x (m)")
+        ax.set_ylabel("y - home y (m)")
+        fig.colorbar(im, ax=ax, fraction=0.046)
+    d = sv["distance_m"].ravel()
+    for key, lab in (("nrb_home_heading", "NRB (goal test)"),
+                     ("nrb_approach_home_heading", "NRB_a (approach shaping)"),
+                     ("nrb_best_heading", "NRB best heading")):
+        axes[2].plot(d, sv[key].ravel(), ".", ms=3, label=lab)
+    axes[2].axhline(psi_upper, color="r", lw=0.8)
+    axes[2].axvline(radius_m, color="0.5", ls="--", lw=0.8)
+    axes[2].set_xlabel("distance from home (m)")
+    axes[2].set_ylabel("similarity")
+    axes[2].legend(fontsize=8)
+    fig.suptitle("homing (seed 002): NRB map round the home", fontsize=10)
+    fig.tight_layout()
+    save_figure_png(fig, path)
+
+
 def plot_curve(runs: list[dict[str, Any]], path: Path) -> None:
     """Steps per episode over the 40 episodes of each protocol run, with the seed's cubic fit
     (its Fig. 3); training and testing episodes marked."""
@@ -145,6 +244,8 @@ def main() -> None:
                     help="protocol run seeds (held out)")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
+    ap.add_argument("--no-map", action="store_true", help="skip the NRB map")
+    ap.add_argument("--map-step", type=float, default=0.15, help="NRB map grid step (m)")
     ap.add_argument("--peer-steps", type=int, default=None,
                     help="DQN env steps (default: the first protocol run's)")
     ap.add_argument("--peer-episodes", type=int, default=40, help="DQN greedy test episodes")
@@ -156,6 +257,24 @@ def main() -> None:
     def save() -> None:  # after every part: a long run keeps what it has measured
         atomic_write_json(out / "bench_homing.json", result)
 
+    if not args.no_map:  # the shipped checkpoint's goal test round the home
+        agent = load_homing_learner()
+        env = make_env("homing")
+        c0 = time.process_time()
+        sv = nrb_survey(agent, env, step_m=args.map_step)
+        plot_nrb_map(sv, agent.config.psi_upper, env.cfg.home_radius_m, out / "nrb_map.png")
+        result["nrb_map"] = {**survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
+                             "png": str(out / "nrb_map.png"),
+                             "cpu_s": round(time.process_time() - c0, 1)}
+        env.close()
+        save()
+    if not args.no_shipped:
+        agent = load_homing_learner()
+        c0 = time.process_time()
+        result["shipped"] = {**greedy_episodes(
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
+            "cpu_s": round(time.process_time() - c0, 1)}
+        save()
     runs = []
     for s in args.seeds:
         runs.append(protocol_run(s))
@@ -167,13 +286,6 @@ def main() -> None:
             for k in ("goal_identification", "efficacy", "mean_steps")}
         plot_curve(runs, out / "learning_curve.png")
         result["learning_curve"] = str(out / "learning_curve.png")
-        save()
-    if not args.no_shipped:
-        agent = load_homing_learner()
-        c0 = time.process_time()
-        result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
-            "cpu_s": round(time.process_time() - c0, 1)}
         save()
     steps = args.peer_steps or (runs[0]["env_steps"] if runs else None)
     if not args.no_peer and steps:

@@ -10,7 +10,7 @@ is home. Nothing but the robot's own forward camera and range rays is read.
 Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
 ``{"hist": np.ndarray (384,), "time_s": float}``.
 
-The shipped checkpoint's PCA layer was fitted in the lecture world around
+The shipped checkpoint's PCA layer was fitted in the homing world (posters, rugs) around
 ``HomingConfig.home`` (the ``homing`` scenario's start pose): it is a place-specific memory, as
 in the seed, and generalises to other homes only as far as the differential features do.
 """
@@ -30,23 +30,19 @@ from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 HOME_KEY = "/home_snapshot"
 
 
-def _forward_camera(ctx: Any) -> Any:
-    """The robot's forward camera at the seed's 160 x 120 (one per episode context)."""
-    cam = getattr(ctx, "_homing_camera", None)
-    if cam is None:
-        from hybrid_nav.sim.camera import ForwardCamera
-        from hybrid_nav.tasks.homing import CAMERA_PX
+def _picture(ctx: Any) -> np.ndarray:
+    """The forward camera's picture at the seed's 160 x 120, through the robot's sensor facade
+    (``ctx.facade``, pixel noise included, as every behaviour's camera)."""
+    from hybrid_nav.tasks.homing import CAMERA_PX
 
-        cam = ForwardCamera(ctx.world.robot, *CAMERA_PX)
-        ctx._homing_camera = cam
-    return cam
+    return ctx.facade.forward_picture(*CAMERA_PX).rgb
 
 
 def _histogram(ctx: Any) -> np.ndarray:
     from hybrid_nav.perception.histogram import colour_histogram
     from hybrid_nav.tasks.homing import BIN_SIZE
 
-    return colour_histogram(_forward_camera(ctx).render().rgb, BIN_SIZE)
+    return colour_histogram(_picture(ctx), BIN_SIZE)
 
 
 class _HomeBehaviour(LibraryBehaviour):

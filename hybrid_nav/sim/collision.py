@@ -16,8 +16,10 @@ Checked, each with the margin (metres):
   other arm link except the pairs that are adjacent or always/by default in contact (the
   MoveIt Setup Assistant's rule for disabling pairs, decided once per URDF by sampling).
 
-Speed: link AABBs (``getAABB``, updated by the joint reset) cull the pairs first, so a typical
-check costs one joint reset, a dozen AABB reads and only a few ``getClosestPoints`` calls.
+Speed: link AABBs (``getAABB``, updated by the joint reset) cull the pairs first, per arm link
+and environment body (and per self pair with that pair's own clearance), so a typical check
+costs one joint reset, a dozen AABB reads and only a few ``getClosestPoints`` calls, each
+between one arm link and one body.
 """
 
 from __future__ import annotations
@@ -77,6 +79,7 @@ class ArmCollisionChecker:
         c = self.client
         self.arm_joints = list(r.arm_joints)
         self.finger_joints = list(r.finger_joints)
+        self._set_joints = [*self.arm_joints, *self.finger_joints]
         links = [r.link_index[f"panda_link{i}"] for i in range(8)]
         links += [r.link_index["panda_hand"], *r.finger_links]
         self.arm_links = [lk for lk in links
@@ -100,6 +103,8 @@ class ArmCollisionChecker:
         self._row = {lk: i for i, lk in enumerate([*self.arm_links, r.base_link])}
         self._pair_rows = np.array([[self._row[a], self._row[b]] for a, b in self._self_pairs],
                                    dtype=int).reshape(-1, 2)
+        self._pair_base = np.any(self._self_pairs == r.base_link, axis=1)
+        self._aabb_links = [*self.arm_links, r.base_link]
         self._depth = 0
         self._env: list[int] = []
         self._env_aabb = np.zeros((0, 2, 3))
@@ -158,15 +163,17 @@ class ArmCollisionChecker:
         self._env = env
         self._env_aabb = np.array([p.getAABB(x, physicsClientId=c) for x in env])
         self._can_aabb = np.array(p.getAABB(b.can, physicsClientId=c))
+        self._pair_table()
 
     # ------------------------------------------------------------------------------- checks
     def set_arm(self, q: np.ndarray) -> None:
         """Teleport the arm to ``q`` (and the fingers to :attr:`fingers` unless ``None``)."""
-        js = self.arm_joints
-        vals = [[float(x)] for x in q]
+        vals = [[x] for x in np.asarray(q, dtype=float).tolist()]
         if self.fingers is not None:
-            js = [*js, *self.finger_joints]
+            js = self._set_joints
             vals += [[self.fingers], [self.fingers]]
+        else:
+            js = self.arm_joints
         p.resetJointStatesMultiDof(self.robot.body, js, vals, physicsClientId=self.client)
 
     def is_valid(self, q: np.ndarray, can_margin: float | None = -1.0) -> bool:
@@ -184,42 +191,60 @@ class ArmCollisionChecker:
             self.stats.invalid += 1
         return ok
 
+    def _pair_table(self) -> None:
+        """Every box pair a check culls, in the order it queries them: (arm link, environment
+        body), (arm link, can), the self pairs; boxes indexed in ``[arm links, base_link,
+        environment bodies, can]``. Built by :meth:`sync` (the environment changed)."""
+        n_arm, n_env = len(self.arm_links), len(self._env)
+        env0, can_row = n_arm + 1, n_arm + 1 + n_env
+        rows, kinds, queries = [], [], []
+        for k, b in enumerate(self._env):  # kind 0: environment, clearance margin
+            for i, lk in enumerate(self.arm_links):
+                rows.append((i, env0 + k))
+                kinds.append(0)
+                queries.append((b, lk, -1))
+        for i, lk in enumerate(self.arm_links):  # kind 1: the can, its own clearance
+            rows.append((i, can_row))
+            kinds.append(1)
+            queries.append((self.world.bodies.can, lk, -1))
+        for (la, lb), (ra, rb), base in zip(self._self_pairs, self._pair_rows, self._pair_base,
+                                            strict=True):  # kind 2: base (margin), 3: self
+            rows.append((int(ra), int(rb)))
+            kinds.append(2 if base else 3)
+            queries.append((self.robot.body, int(la), int(lb)))
+        r = np.array(rows, dtype=int).reshape(-1, 2)
+        self._rows_a, self._rows_b = r[:, 0], r[:, 1]
+        self._kinds = np.array(kinds, dtype=int)
+        self._queries = queries
+        self._static_boxes = np.concatenate([self._env_aabb.reshape(-1, 2, 3),
+                                             self._can_aabb.reshape(1, 2, 3)])
+
     def _check(self, q: np.ndarray, can_margin: float | None) -> bool:
-        r, c, body = self.robot, self.client, self.robot.body
+        c, body = self.client, self.robot.body
         self.set_arm(q)
-        aabb = np.array([p.getAABB(body, lk, physicsClientId=c)
-                         for lk in [*self.arm_links, r.base_link]])
+        boxes = np.concatenate([np.array([p.getAABB(body, lk, physicsClientId=c)
+                                          for lk in self._aabb_links]), self._static_boxes])
         m = self.margin
-        arm = aabb[:-1]
-        lo = arm[:, 0].min(axis=0) - m
-        hi = arm[:, 1].max(axis=0) + m
-        arm_set = self._arm_link_set
-        # environment: one call per body whose AABB meets the arm's (points on arm links only)
-        near = np.all((self._env_aabb[:, 0] <= hi) & (self._env_aabb[:, 1] >= lo), axis=1)
-        for k in np.flatnonzero(near):
-            for pt in p.getClosestPoints(body, self._env[k], m, physicsClientId=c):
-                if pt[3] in arm_set:
-                    return False
-        if can_margin is not None:
-            cm = m if can_margin < 0 else float(can_margin)
-            ca = self._can_aabb
-            if np.all((ca[0] <= hi - m + cm) & (ca[1] >= lo + m - cm)):
-                for pt in p.getClosestPoints(body, self.world.bodies.can, cm,
-                                             physicsClientId=c):
-                    if pt[3] in arm_set:
-                        return False
-        # self: arm links vs base_link (margin) and vs each other (self_margin)
-        if len(self._pair_rows):
-            a, b = aabb[self._pair_rows[:, 0]], aabb[self._pair_rows[:, 1]]
-            sm = max(m, self.self_margin)
-            hit = np.all((a[:, 0] <= b[:, 1] + sm) & (a[:, 1] >= b[:, 0] - sm), axis=1)
-            base = r.base_link
-            for i in np.flatnonzero(hit):
-                la, lb = (int(x) for x in self._self_pairs[i])
-                dist = m if base in (la, lb) else self.self_margin
-                if p.getClosestPoints(body, body, dist, linkIndexA=la, linkIndexB=lb,
-                                      physicsClientId=c):
-                    return False
+        cm = -1e9 if can_margin is None else (m if can_margin < 0 else float(can_margin))
+        kind_margin = np.array([m, cm, m, self.self_margin])
+        # one box cull for every pair, each with its clearance: the environment per arm link
+        # and body (a query of the whole robot would also measure the base and the wheels,
+        # always near the table, only to throw those points away), the can, the self pairs
+        dist = kind_margin[self._kinds][:, None]
+        a, b = boxes[self._rows_a], boxes[self._rows_b]
+        hit = np.flatnonzero(np.all((a[:, 0] <= b[:, 1] + dist) & (a[:, 1] >= b[:, 0] - dist),
+                                    axis=1))
+        queries, kinds = self._queries, self._kinds
+        for i in hit.tolist():
+            other, la, lb = queries[i]
+            d = float(kind_margin[kinds[i]])
+            if lb < 0:
+                pts = p.getClosestPoints(body, other, d, linkIndexA=la, physicsClientId=c)
+            else:
+                pts = p.getClosestPoints(body, body, d, linkIndexA=la, linkIndexB=lb,
+                                         physicsClientId=c)
+            if pts:
+                return False
         return True
 
     def path_is_valid(self, path: np.ndarray, resolution: float = 0.01,
@@ -252,20 +277,29 @@ def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+NEVER_MARGIN = 0.03
+"""A self-collision pair none of whose sampled configurations brings it this close (m) is
+never checked (more than the largest clearance a planner asks of the base: 2 cm)."""
 _PAIR_CACHE: dict[tuple, tuple[tuple[int, int], ...]] = {}
 """Self-collision pairs per (URDF, arm links, base link, margin): computed once a process."""
 
 
 def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], base_link: int,
                           self_margin: float, samples: int = 200,
-                          always: float = 0.9) -> tuple[tuple[int, int], ...]:
+                          always: float = 0.9, never_samples: int = 2000,
+                          never_margin: float = NEVER_MARGIN,
+                          ) -> tuple[tuple[int, int], ...]:
     """Link pairs worth checking for self-collision (MoveIt Setup Assistant's rule).
 
     Disabled: a link and its parent (fixed collision-less links in between collapsed), the two
     fingers and each finger with the hand, ``base_link`` with ``panda_link0/1`` (bolted
-    together), pairs in contact in the default (zero or stowed) pose, and pairs in contact in
-    at least ``always`` of ``samples`` random configurations (a fixed seed, so the list is
-    the same in every run). Restores the joint state it found.
+    together), pairs in contact in the default (zero or stowed) pose, pairs in contact in
+    at least ``always`` of ``samples`` random configurations, and pairs that never come
+    within ``never_margin`` of each other in ``never_samples`` random configurations (the
+    Setup Assistant's "never in collision", here with a clearance to spare: e.g.
+    ``panda_link3``-``panda_link5``, whose bounding boxes always overlap, so the box cull let
+    them through on every check; 27 of 50 pairs remain). A fixed seed, so the list is the
+    same in every run. Restores the joint state it found.
     """
     c = client
     n_joints = p.getNumJoints(body, physicsClientId=c)
@@ -305,29 +339,39 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
     upper = np.array([info[j][9] for j in arm_j])
     rng = np.random.default_rng(12345)
     default_poses = [np.zeros(7), ARM_STOW]
-    qs = rng.uniform(lower, upper, size=(samples, 7))
+    qs = rng.uniform(lower, upper, size=(max(samples, never_samples), 7))
     hits = np.zeros(len(cand))
     default_hit = np.zeros(len(cand), dtype=bool)
 
-    def touching(pair: tuple[int, int]) -> bool:
-        return bool(p.getClosestPoints(body, body, self_margin, linkIndexA=pair[0],
-                                       linkIndexB=pair[1], physicsClientId=c))
+    near = np.zeros(len(cand), dtype=bool)
+    reach = max(self_margin, never_margin)
+
+    def distance(pair: tuple[int, int]) -> float:
+        """The pair's closest distance, or inf when farther than ``reach``."""
+        pts = p.getClosestPoints(body, body, reach, linkIndexA=pair[0], linkIndexB=pair[1],
+                                 physicsClientId=c)
+        return min((pt[8] for pt in pts), default=np.inf)
 
     try:
         for k, q in enumerate([*default_poses, *qs]):
             p.resetJointStatesMultiDof(body, arm_j + fin_j,
                                        [[float(x)] for x in q] + [[FINGER_OPEN]] * 2,
                                        physicsClientId=c)
+            counted = k < len(default_poses) + samples
             for i, pr in enumerate(cand):
-                t = touching(pr)
+                if not counted and near[i]:
+                    continue  # known to come near: only the "never" test runs this far
+                d = distance(pr)
+                t = d <= self_margin
+                near[i] |= d <= never_margin
                 if k < len(default_poses):
                     default_hit[i] |= t
-                else:
+                elif counted:
                     hits[i] += t
     finally:
         p.resetJointStatesMultiDof(body, arm_j + fin_j, [[s[0]] for s in saved],
                                    targetVelocities=[[s[1]] for s in saved], physicsClientId=c)
-    keep = (~default_hit) & (hits < always * samples)
+    keep = (~default_hit) & (hits < always * samples) & near
     return tuple(pr for pr, k in zip(cand, keep, strict=True) if k)
 
 
