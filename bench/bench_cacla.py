@@ -28,7 +28,14 @@ Subcommands (each prints one JSON object on stdout):
     python bench/bench_cacla.py reach --points 100
     python bench/bench_cacla.py grasp --placements 50 --seed 1000
     python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/figures/cacla_pain.png
+* ``variants``: the thesis's experiments (Tables 5.1-5.6, 5.10) retrained from scratch, each at
+  a budget far below the thesis's (stated per row), ``--runs`` runs each (default 1), scored
+  greedy in physics on ``--points`` held-out seeds as ``reach`` (random goals: held-out goals;
+  fixed goals: the one goal). Success = final distance < 4 cm (the thesis's radius; its extra
+  "action length < 0.001" is not checked). ``--only`` picks variants by name prefix.
+
     python bench/bench_cacla.py sac --points 100
+    python bench/bench_cacla.py variants --points 20 --runs 1
 """
 
 from __future__ import annotations
@@ -47,7 +54,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hybrid_nav.fileio import save_figure_png  # noqa: E402
-from hybrid_nav.neural.base import config_from_dict  # noqa: E402
+from hybrid_nav.neural.base import apply_overrides, config_from_dict  # noqa: E402
 from hybrid_nav.neural.cacla import Cacla, CaclaConfig  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
 from hybrid_nav.neural.train import episode_seed  # noqa: E402
@@ -263,6 +270,132 @@ def cmd_sac(args: argparse.Namespace) -> dict:
     return out
 
 
+JOINT_OFFSETS = np.array([0.4, 0.3, -0.3, 0.3, 0.4, 0.4])
+"""Tables 5.1/5.2's n-joint goals: the forward kinematics of the start pose with its first n
+joints turned by these (rad), so the goal is reachable with exactly those joints ([D]; the
+thesis's goal coordinates are only in its figures)."""
+
+
+def joints_env(n: int):
+    """ThesisReach-v0 with only the first ``n`` joints actuated (the others' commands zeroed)
+    and the goal on those joints' reach (Tables 5.1/5.2: 1-6 joints)."""
+    from hybrid_nav.tasks.arm import ARM_READY
+    from hybrid_nav.tasks.thesis_reach import ThesisReachEnv
+
+    class JointsReach(ThesisReachEnv):
+        def reset(self, *, seed=None, options=None):
+            obs, info = super().reset(seed=seed, options=options)
+            q = ARM_READY.copy()
+            q[:n] += JOINT_OFFSETS[:n]
+            self.goal = self.kin.fk(q)[:3, 3].copy()
+            obs, ee = self._obs(self._measure())
+            info["distance"] = float(np.linalg.norm(self._true_ee(ee) - self.goal))
+            return obs, info
+
+        def step(self, action):
+            a = np.array(action, dtype=float).reshape(-1)
+            a[n:] = 0.0
+            return super().step(a)
+
+    return JointsReach(goals="fixed")
+
+
+ONLINE = ["buffer=false", "goals=fixed", "pretrain_random_start=0.0", "episodes=0"]
+PRETRAIN = ["goals=fixed", "pretrain_trials=200", "episodes=10"]
+VARIANTS: list[tuple[str, str | None, list[str], int | None]] = (
+    [(f"online_gaussian_{n}j", "5.1", ONLINE + ["pretrain_trials=120"], n)
+     for n in range(1, 7)]
+    + [(f"online_ou_{n}j", "5.2", ONLINE + ["exploration=ou", "pretrain_trials=120"], n)
+       for n in range(1, 7)]
+    + [("buffer_2agents_gaussian", "5.3", ["goals=fixed", "agents=2", "pretrain_trials=200",
+                                               "pretrain_random_start=0.0", "episodes=0"], None),
+       ("buffer_2agents_ou", "5.3", ["goals=fixed", "agents=2", "exploration=ou",
+                                         "pretrain_trials=200", "pretrain_random_start=0.0",
+                                         "episodes=0"], None),
+       ("fk_pretrain_physics_gaussian", "5.4", PRETRAIN, None),
+       ("fk_pretrain_physics_ou", "5.4", PRETRAIN + ["exploration=ou"], None),
+       ("random_goals", "5.5", ["pretrain_trials=200", "episodes=10"], None),
+       ("networks_2", "5.6", PRETRAIN + ["networks=2"], None),
+       ("networks_3", "5.10", PRETRAIN + ["networks=3"], None),
+       ("pain_on", None, ["pretrain_trials=200", "episodes=10"], None),
+       ("pain_off", None, ["pretrain_trials=200", "episodes=10", "pain=false"], None)])
+"""(name, thesis table, --set overrides on the reach default, active joints or None)."""
+
+THESIS = {  # (success %, mean cm, std cm, trials) from learning-spec.md D2.12
+    ("5.1", 1): (100, 0.84, 0.21, 5000), ("5.1", 2): (50, 4.42, 2.10, 5000),
+    ("5.1", 3): (40, 6.73, 4.21, 5000), ("5.1", 4): (20, 14.08, 11.19, 5000),
+    ("5.1", 5): (0, 21.39, 13.62, 5000), ("5.1", 6): (10, 13.5, 11.89, 5000),
+    ("5.2", 1): (100, 0.77, 0.21, 5000), ("5.2", 2): (80, 3.67, 1.60, 5000),
+    ("5.2", 3): (30, 9.91, 8.68, 5000), ("5.2", 4): (0, 15.78, 11.73, 5000),
+    ("5.2", 5): (10, 12.10, 6.56, 5000), ("5.2", 6): (20, 15.51, 13.29, 5000),
+    ("5.3", "gaussian"): (60, 9.20, 10.20, 5000), ("5.3", "ou"): (80, 5.49, 6.31, 10000),
+    ("5.4", "gaussian"): (90, 3.01, 2.19, 9000), ("5.4", "ou"): (100, 2.25, 0.35, 9000),
+    ("5.5", None): ("85-100 (per run)", "1.40-2.79", "0.28-1.09", 9000),
+    ("5.6", None): (70, 3.64, 3.40, 9000),
+    ("5.10", None): ("100 (grasp, OUP and Gaussian)", "2.87 / 2.51", 0.9, 10000),
+}
+
+
+def thesis_row(table: str | None, cfg: CaclaConfig, joints: int | None) -> dict | None:
+    if table is None:
+        return None
+    key = joints if table in ("5.1", "5.2") else (
+        cfg.exploration if table in ("5.3", "5.4") else None)
+    succ, mean, std, trials = THESIS[(table, key)]
+    return {"table": table, "success_pct": succ, "mean_dist_cm": mean, "std_dist_cm": std,
+            "trials": trials, "runs": 10}
+
+
+def variant_run(sets: list[str], joints: int | None, seed: int, points: int) -> dict:
+    cfg = apply_overrides(Cacla.default_config("reach"), sets)
+    env = joints_env(joints) if joints else make_env("reach", env_id=ENV_ID)
+    c0, w0 = cpu_seconds(), time.perf_counter()
+    learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(seed))
+    pre = learner.pretrain(env)
+    for t in range(cfg.episodes):  # physics trials
+        learner.run_episode(env, episode_seed(seed, t))
+    learner.close()
+    cpu, wall = cpu_seconds() - c0, time.perf_counter() - w0
+    out = score(lambda o: learner.act(o, explore=False), env,
+                held_out_seeds(seed, points), goals=cfg.goals)
+    env.close()
+    return {"cpu_s": cpu, "wall_s": wall, "fk_trials": int(pre.get("pretrain_trials", 0)),
+            "physics_trials": cfg.episodes, **out}
+
+
+def cmd_variants(args: argparse.Namespace) -> dict:
+    rows = []
+    for name, table, sets, joints in VARIANTS:
+        if args.only and not any(name.startswith(p) for p in args.only):
+            continue
+        sets = sets + list(args.set or [])
+        runs = [variant_run(sets, joints, 100 + r, args.points) for r in range(args.runs)]
+        cfg = apply_overrides(Cacla.default_config("reach"), sets)
+        d = [r["mean_dist_cm"] for r in runs]
+        row = {"variant": name, "sets": sets, "joints": joints or 6,
+               "thesis": thesis_row(table, cfg, joints),
+               "ours": {"success_4cm_pct": round(100 * float(np.mean(
+                            [r["success_4cm"] for r in runs])), 1),
+                        "mean_dist_cm": round(float(np.mean(d)), 2),
+                        "std_dist_cm": round(float(np.mean([r["std_dist_cm"] for r in runs])), 2),
+                        "std_dist_over_runs_cm": round(float(np.std(d)), 2),
+                        "fk_trials": runs[0]["fk_trials"],
+                        "physics_trials": runs[0]["physics_trials"],
+                        "cpu_s": round(sum(r["cpu_s"] for r in runs), 1),
+                        "wall_s": round(sum(r["wall_s"] for r in runs), 1),
+                        "runs": args.runs, "points": args.points}}
+        print(json.dumps(row), file=sys.stderr, flush=True)
+        rows.append(row)
+    return {"task": "ThesisReach-v0 (Panda's first 6 joints), scored greedy in physics",
+            "success": "final distance < 4 cm (thesis radius); over points and runs",
+            "std_dist_cm": "std over the points of a run, averaged over runs (the thesis: "
+                           "over 10 runs; with fixed goals and a fixed start our points "
+                           "repeat one trial, so it is ~0)",
+            "seeds": "learner seeds 100..; eval episode_seed(seed, 2e6 + i) (held out)",
+            "agents_cpu_note": "agents=2 rows: the second agent's process CPU is not counted",
+            "rows": rows}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -290,9 +423,15 @@ def main() -> None:
     s.add_argument("--steps", type=int)
     s.add_argument("--points", type=int, default=100)
     s.add_argument("--seed", type=int, default=1)
+    v = sub.add_parser("variants")
+    v.add_argument("--runs", type=int, default=1)
+    v.add_argument("--points", type=int, default=20)
+    v.add_argument("--only", nargs="*", help="variant name prefixes (default: all)")
+    v.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="a CaclaConfig override applied after each variant's own")
     args = ap.parse_args()
     out = {"reach": cmd_reach, "grasp": cmd_grasp, "pain": cmd_pain,
-           "sac": cmd_sac}[args.cmd](args)
+           "sac": cmd_sac, "variants": cmd_variants}[args.cmd](args)
     print(json.dumps(out, indent=1))
 
 
