@@ -174,6 +174,23 @@ def test_checkpoint_round_trip_and_export(reach_env, tmp_path):
     assert exported.stat().st_size < path.stat().st_size / 3
 
 
+def test_checkpoint_with_an_empty_buffer_loads(reach_env):
+    """A run resumed from a checkpoint over ``checkpoint_buffer_max`` goes on with an empty
+    buffer and, closed at once, writes an empty one: loading that for evaluation (bench,
+    ``hybrid-nav eval``) gives the policy, not a crash."""
+    cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50,
+                updates_per_episode=3)
+    layout = _layout(reach_env)
+    a = SacHer(cfg, layout, np.random.default_rng(4))
+    weights = a.state_dict()
+    assert len(weights["buffer.obs"]) == 0
+    b = SacHer(cfg, layout, np.random.default_rng(9))
+    b.load_state_dict(weights)
+    assert b.buffer.size == 0
+    obs, _ = reach_env.reset(seed=3)
+    np.testing.assert_array_equal(a.act(obs, explore=False), b.act(obs, explore=False))
+
+
 def _final_distance(learner: SacHer, env, seeds) -> float:
     d = []
     for s in seeds:

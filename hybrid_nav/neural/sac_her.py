@@ -172,6 +172,8 @@ class ReplayBuffer:
 
     def add(self, batch: dict[str, np.ndarray]) -> None:
         n = len(batch["obs"])
+        if n == 0:  # a run checkpoint over checkpoint_buffer_max stores an empty buffer
+            return
         need = min(self.capacity, self.size + n)
         if need > len(self.data["obs"]):  # grow by doubling (the cap is 10^6 transitions)
             new = min(self.capacity, max(need, 2 * len(self.data["obs"]), 4096))
@@ -259,13 +261,13 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push: the run that made the shipped checkpoint, 400
-        episodes (20k steps; launched for 3000, cut by the clock at its episode-400 checkpoint
-        and closed with ``--resume --set episodes=400``): what 2 cores shared by about eight
-        engineers trained in the hour there was, far from converged (panda-gym's push takes
-        about 1M steps)."""
+        """Reach: 100 episodes (5k steps). Push: the run that made the shipped checkpoint, 1200
+        episodes (60k steps; run to its episode-400 checkpoint, resumed with ``--resume --set
+        episodes=2000``, cut by the clock at its episode-1200 checkpoint and closed with
+        ``--resume --set episodes=1200``): what 2 shared cores trained in the time there was,
+        far from converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=400, eval_every=100, eval_episodes=20)
+            return SacHerConfig(episodes=1200, eval_every=100, eval_episodes=20)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
