@@ -26,6 +26,7 @@ Every user mistake raises :class:`ScenarioError`, whose message is one line:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -209,13 +210,19 @@ platform's camera alignment (mount, field of view, pan and tilt limits, home til
 ``hybrid_nav.sim.robot.PAN_TILT_PLATFORMS`` (a test keeps the heights equal)."""
 
 
-def _camera(value: Any) -> Any:
-    if isinstance(value, str):
-        return {"kind": value}
-    if not isinstance(value, dict):
-        raise ValueError(f"expected a camera mapping {{kind: omni | pan_tilt, ...}}, got "
-                         f"{_kind(value)}")
-    return value
+def _name_or_mapping(key: str, expected: str) -> Callable[[Any], Any]:
+    """A field validator: a bare string stands for ``{key: string}``; a mapping passes; anything
+    else is "expected ``expected``, got ..."."""
+    def coerce(value: Any) -> Any:
+        if isinstance(value, str):
+            return {key: value}
+        if not isinstance(value, dict):
+            raise ValueError(f"expected {expected}, got {_kind(value)}")
+        return value
+    return coerce
+
+
+_camera = _name_or_mapping("kind", "a camera mapping {kind: omni | pan_tilt, ...}")
 
 
 class CameraSpec(_Strict):
@@ -525,13 +532,8 @@ class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
 
 
-def _controller_choice(value: Any) -> Any:
-    if isinstance(value, str):
-        return {"name": value}
-    if not isinstance(value, dict):
-        raise ValueError(f"expected a controller name or a mapping {{name: NAME, ...}}, got "
-                         f"{_kind(value)}")
-    return value
+_controller_choice = _name_or_mapping("name",
+                                     "a controller name or a mapping {name: NAME, ...}")
 
 
 class ControllerChoice(_Strict):

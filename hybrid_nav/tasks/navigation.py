@@ -187,6 +187,10 @@ class ApproachEnv(_BaseNavEnv):
     def _obs(self) -> np.ndarray:
         return APPROACH.encode(self._percept)
 
+    def _bumped(self) -> bool:
+        """The bumper after this step, as the observation's sensing read it."""
+        return bool(self._percept.bumper)
+
     def _info(self) -> dict[str, Any]:
         return {"is_success": in_docking_zone(self.world),
                 "distance_m": self._zone_distance(),
@@ -197,7 +201,7 @@ class ApproachEnv(_BaseNavEnv):
         d = self._zone_distance()
         reward = (self._progress - d) - 0.01
         self._progress = d
-        if self._percept.bumper:
+        if self._bumped():
             reward -= 0.1
         info = self._info()
         terminated = bool(info["is_success"])

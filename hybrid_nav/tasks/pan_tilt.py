@@ -182,20 +182,9 @@ class ApproachPanTiltEnv(ApproachEnv):
         self._steps += 1
         self._pt = self.pan_tilt.sense()
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        self._advance(action)
-        d = self._zone_distance()
-        reward = (self._progress - d) - 0.01
-        self._progress = d
-        robot = self.world.robot
-        if robot.bumper_contacts():
-            reward -= 0.1
-        info = self._info()
-        terminated = bool(info["is_success"])
-        if terminated:
-            reward += 10.0
-        truncated = self._steps >= self.max_steps
-        return self._obs(), float(reward), terminated, truncated, info
+    def _bumped(self) -> bool:
+        """The bumper now (this env's step refreshes the pan/tilt percept, not the omni one)."""
+        return bool(self.world.robot.bumper_contacts())
 
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":

@@ -100,19 +100,27 @@ def _encode_approach(percept: Any) -> np.ndarray:
     return approach_observation(percept)
 
 
-def _approach_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+def _landmark_progress_reward(obs: np.ndarray, nxt: np.ndarray, sin_i: int, cos_i: int,
+                              range_i: int) -> tuple[float, bool]:
     """Metres of perceived landmark range gained (the task rewards metres gained towards the
     docking zone), -0.01 a step, -0.1 in contact, -0.05 with the landmark out of sight, +10 at
-    the sensed goal."""
+    the sensed goal. Entry 0 is "in sight", the last the bumper; ``sin_i``, ``cos_i`` and
+    ``range_i`` index the landmark's bearing (sin, cos) and range estimate (/ 10 m)."""
     seen, seen2 = obs[0] > 0.5, nxt[0] > 0.5
     reward = -0.01 - (0.1 if nxt[-1] > 0.5 else 0.0)
-    if seen and seen2 and obs[5] > 0 and nxt[5] > 0:
-        reward += 10.0 * float(obs[5] - nxt[5])
+    if seen and seen2 and obs[range_i] > 0 and nxt[range_i] > 0:
+        reward += 10.0 * float(obs[range_i] - nxt[range_i])
     if not seen2:
         return reward - 0.05, False
-    bearing = math.degrees(math.atan2(nxt[1], nxt[2]))
-    goal = 0 < 10.0 * nxt[5] <= APPROACH_GOAL_RANGE_M and abs(bearing) <= APPROACH_GOAL_BEARING_DEG
+    bearing = math.degrees(math.atan2(nxt[sin_i], nxt[cos_i]))
+    goal = (0 < 10.0 * nxt[range_i] <= APPROACH_GOAL_RANGE_M
+            and abs(bearing) <= APPROACH_GOAL_BEARING_DEG)
     return reward + (10.0 if goal else 0.0), bool(goal)
+
+
+def _approach_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
+    """:func:`_landmark_progress_reward` on the omni camera's landmark (entries 1, 2, 5)."""
+    return _landmark_progress_reward(obs, nxt, 1, 2, 5)
 
 
 APPROACH = PhaseSpec(
@@ -174,17 +182,9 @@ def _encode_pan_tilt(pt: Any, ranges: Any, bumper: Any) -> np.ndarray:
 
 
 def _pan_tilt_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
-    """As :func:`_approach_reward`, on the pan/tilt camera's landmark (bearing from the base,
-    range estimate: entries 6-8)."""
-    seen, seen2 = obs[0] > 0.5, nxt[0] > 0.5
-    reward = -0.01 - (0.1 if nxt[-1] > 0.5 else 0.0)
-    if seen and seen2 and obs[8] > 0 and nxt[8] > 0:
-        reward += 10.0 * float(obs[8] - nxt[8])
-    if not seen2:
-        return reward - 0.05, False
-    bearing = math.degrees(math.atan2(nxt[6], nxt[7]))
-    goal = 0 < 10.0 * nxt[8] <= APPROACH_GOAL_RANGE_M and abs(bearing) <= APPROACH_GOAL_BEARING_DEG
-    return reward + (10.0 if goal else 0.0), bool(goal)
+    """:func:`_landmark_progress_reward` on the pan/tilt camera's landmark (bearing from the
+    base, range estimate: entries 6-8)."""
+    return _landmark_progress_reward(obs, nxt, 6, 7, 8)
 
 
 PAN_TILT_APPROACH = PhaseSpec(
