@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_nav.fileio import atomic_write_json, save_figure_png
-from hybrid_nav.neural.base import EpisodeStats
+from hybrid_nav.neural.base import EpisodeStats, apply_overrides
 from hybrid_nav.neural.homing import (
     HomingLearner,
     HomingLearnerConfig,
@@ -45,17 +45,18 @@ from hybrid_nav.neural.homing import (
     seed_counts,
 )
 from hybrid_nav.neural.train import episode_seed
-from hybrid_nav.perception.histogram import colour_histogram
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.homing import BIN_SIZE
+from hybrid_nav.tasks.homing import STRIPS, HomingConfig, HomingEnv, homing_histograms
 
 HELD_OUT = range(30000, 30040)
 
 
-def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10) -> dict[str, Any]:
-    """The seed's 30 + 10 episodes on one fresh robot and learner."""
-    env = make_env("homing")
-    cfg = HomingLearnerConfig(episodes=train_episodes)
+def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
+                 strips: int = STRIPS, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The seed's 30 + 10 episodes on one fresh robot and learner (``strips``: the task's
+    histogram strips, 1 = the seed's whole image; ``overrides``: learner ``KEY=VALUE``s)."""
+    env = HomingEnv(config=HomingConfig(strips=strips))
+    cfg = apply_overrides(HomingLearnerConfig(episodes=train_episodes), list(overrides))
     learner = HomingLearner(cfg, env.obs_layout,
                             np.random.default_rng(np.random.SeedSequence([seed, 7])))
     c0, w0 = time.process_time(), time.perf_counter()
@@ -68,7 +69,7 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10) -
         stats.append(learner.run_episode(env, episode_seed(seed, 10**6 + i), explore=False,
                                          learn=False))
     env.close()
-    return {"seed": seed, **seed_counts(stats),
+    return {"seed": seed, "strips": strips, "overrides": list(overrides), **seed_counts(stats),
             "test_only": seed_counts(stats[train_episodes:]),
             "env_steps": steps0 + int(sum(s.steps for s in stats[:train_episodes])),
             "pca_components": pre["pca_components"],
@@ -79,12 +80,15 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10) -
             "wall_s": round(time.perf_counter() - w0, 1)}
 
 
-def greedy_episodes(policy: Any, seeds: range) -> dict[str, Any]:
-    """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next."""
+def greedy_episodes(policy: Any, seeds: range, reset: Any = None) -> dict[str, Any]:
+    """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next
+    (``reset()``, if given, at each episode's start)."""
     env = make_env("homing")
     stats = []
     for s in seeds:
         obs, info = env.reset(seed=s)
+        if reset is not None:
+            reset()
         steps, terminated = 0, False
         while True:
             obs, _, terminated, truncated, info = env.step(policy(obs))
@@ -142,8 +146,8 @@ def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: fl
                 yaw = math.radians(hyaw) + 2 * math.pi * k / headings
                 robot.reset_pose(x, y, yaw)
                 env.world.step(1)
-                obs = np.concatenate([colour_histogram(env.camera.render().rgb, BIN_SIZE),
-                                      env.home_hist])
+                obs = np.concatenate([homing_histograms(env.camera.render().rgb,
+                                                        env.cfg.strips), env.home_hist])
                 nrb = learner.features(obs)[1]
                 if k == 0:
                     nrb_home[i, j] = nrb
@@ -242,6 +246,10 @@ def main() -> None:
     ap.add_argument("--out", default="out/bench_homing")
     ap.add_argument("--seeds", type=int, nargs="*", default=[100, 101],
                     help="protocol run seeds (held out)")
+    ap.add_argument("--strips", type=int, default=STRIPS,
+                    help="histogram strips of the protocol runs (1: the seed's whole image)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="learner option of the protocol runs (as train --set)")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
     ap.add_argument("--no-map", action="store_true", help="skip the NRB map")
@@ -272,12 +280,12 @@ def main() -> None:
         agent = load_homing_learner()
         c0 = time.process_time()
         result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT),
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset),
             "cpu_s": round(time.process_time() - c0, 1)}
         save()
     runs = []
     for s in args.seeds:
-        runs.append(protocol_run(s))
+        runs.append(protocol_run(s, strips=args.strips, overrides=tuple(args.set)))
         result["protocol"] = runs
         save()
     if runs:

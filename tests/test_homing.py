@@ -12,9 +12,9 @@ from py_trees.common import Status
 from hybrid_nav.cli import main
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from hybrid_nav.neural.homing import HomingLearner, HomingLearnerConfig, seed_counts
-from hybrid_nav.perception.histogram import colour_histogram
+from hybrid_nav.perception.histogram import colour_histogram, strip_histograms
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.homing import FORWARD, LEFT, STOP, HomingEnv
+from hybrid_nav.tasks.homing import FORWARD, LEFT, RIGHT, STOP, HomingEnv
 
 
 @pytest.fixture(scope="module")
@@ -31,13 +31,17 @@ def test_histogram_bins_sum_to_one_per_channel():
     assert h.shape == (384,)
     assert np.allclose(h.reshape(3, 128).sum(1), 1.0)
     assert h[127] == pytest.approx(0.5) and h[0] == pytest.approx(0.5)  # red: half 255, half 0
+    img[:, :80, 1] = 255  # green on the left half only: the strips tell the side
+    left, right = strip_histograms(img, 2, 2).reshape(2, 3, 128)
+    assert left[1, 127] == pytest.approx(1.0) and right[1, 0] == pytest.approx(1.0)
+    assert np.allclose(strip_histograms(img, 2, 1), colour_histogram(img, 2))
 
 
 def test_task_snapshot_abduction_and_stop(env):
     assert isinstance(env, HomingEnv) and env.max_steps == 500
     assert env.home_rgb.shape == (120, 160, 3)  # the seed's 160 x 120 forward camera
     obs, info = env.reset(seed=3)
-    assert obs.shape == (768,) and np.allclose(obs[384:], env.home_hist)
+    assert obs.shape == (1536,) and np.allclose(obs[768:], env.home_hist)  # 2 strips x 384
     # the abduction (a U cut to a hook by the base's turn-rate limit) leaves the robot behind
     # the home and turned away from its heading
     assert 0.5 < info["home_distance_m"] < 1.3
@@ -109,7 +113,7 @@ def test_seed_counts_follow_the_seed():
 
 def test_checkpoint_round_trip(tmp_path, env):
     learner = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(1))
-    learner.fit_pca(np.random.default_rng(2).random((50, 384)))
+    learner.fit_pca(np.random.default_rng(2).random((50, learner.n_hist)))
     path = tmp_path / "h.npz"
     save_checkpoint(path, Checkpoint("homing", "homing", learner.state_dict(),
                                      obs_layout=env.obs_layout))
@@ -159,7 +163,44 @@ def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
         end = math.dist(world.robot.pose()[:2], (x, y))
         assert away is not None and away > 0.4
         assert root.status == Status.SUCCESS and end < away and end < 0.5, (away, end)
-        assert py_trees.blackboard.Blackboard.get("/home_snapshot")["hist"].shape == (384,)
+        assert py_trees.blackboard.Blackboard.get("/home_snapshot")["hist"].shape == (768,)
     finally:
         reset_blackboard(None)
         world.close()
+
+
+def test_goal_tests_and_no_reversal():
+    """The goal test fires at NRB >= psi_upper, and just after a forward step lowered NRB from
+    a peak >= psi_peak (not after a turn, not below psi_peak); the greedy policy never takes
+    the turn that undoes the last one."""
+    learner = HomingLearner(HomingLearnerConfig(), [f"x{i}" for i in range(8)],
+                            np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    seq: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
+                                                seq.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [-1.0, 1.0, 0.9]  # greedy: left, then right
+    learner.w[:] = 1.0
+    obs = np.zeros(8)
+
+    def run(nrbs: list[float], forced: list[int | None]) -> list[int]:
+        learner.reset()
+        seq[:] = list(nrbs)
+        out = []
+        for f in forced:
+            a = int(learner.act(obs, explore=False))
+            out.append(a)
+            if f is not None:  # pretend the robot took motion f (the test drives the memory)
+                learner._last_action = f
+        return out
+
+    assert run([0.2, 0.9], [None, None]) == [LEFT, STOP]  # psi_upper 0.88
+    assert run([0.6, 0.5], [FORWARD, None]) == [LEFT, STOP]  # past a peak >= 0.55
+    assert run([0.6, 0.5], [LEFT, None])[1] != STOP  # NRB fell on a turn: no peak test
+    assert run([0.5, 0.4], [FORWARD, None])[1] != STOP  # peak below psi_peak
+    # no reversal: greedy is left; after a right turn (say an exploratory one) left would undo
+    # it, so the robot goes on turning right; without the rule it turns back left
+    assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, RIGHT]
+    learner.config.no_reversal = False
+    assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, LEFT]

@@ -4,11 +4,13 @@
 runs; ``home`` drives back to it with the homing learner (:mod:`hybrid_nav.neural.homing`, its
 shipped checkpoint ``homing_homing.npz`` or ``checkpoint``): every motion it renders the forward
 camera, compares the picture's colour histogram with the snapshot's, and takes the learner's
-greedy forward / left / right motion until the learner's goal test (NRB >= psi_upper) says it
-is home. Nothing but the robot's own forward camera and range rays is read.
+greedy forward / left / right motion until the learner's goal test (NRB >= psi_upper, or a
+forward step just past a local NRB maximum >= psi_peak) says it is home. Nothing but the
+robot's own forward camera and range rays is read.
 
 Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
-``{"hist": np.ndarray (384,), "time_s": float}``.
+``{"hist": np.ndarray (768,), "time_s": float}`` (the left and right halves' histograms,
+as ``hybrid_nav.tasks.homing`` observes them).
 
 The shipped checkpoint's PCA layer was fitted in the homing world (posters, rugs) around
 ``HomingConfig.home`` (the ``homing`` scenario's start pose): it is a place-specific memory, as
@@ -38,11 +40,11 @@ def _picture(ctx: Any) -> np.ndarray:
     return ctx.facade.forward_picture(*CAMERA_PX).rgb
 
 
-def _histogram(ctx: Any) -> np.ndarray:
-    from hybrid_nav.perception.histogram import colour_histogram
-    from hybrid_nav.tasks.homing import BIN_SIZE
+def _histogram(ctx: Any, strips: int | None = None) -> np.ndarray:
+    """The picture's histograms as Homing-v0 observes them (one per vertical strip)."""
+    from hybrid_nav.tasks.homing import STRIPS, homing_histograms
 
-    return colour_histogram(_picture(ctx), BIN_SIZE)
+    return homing_histograms(_picture(ctx), STRIPS if strips is None else strips)
 
 
 class _HomeBehaviour(LibraryBehaviour):
@@ -92,6 +94,11 @@ class Home(_HomeBehaviour):
         from hybrid_nav.neural.homing import load_homing_learner
 
         self._learner = load_homing_learner(self.params.checkpoint)
+        self._learner.reset()  # the goal tests' memory: a new homing run
+        from hybrid_nav.perception.histogram import histogram_size
+        from hybrid_nav.tasks.homing import BIN_SIZE
+
+        self._strips = self._learner.n_hist // histogram_size(BIN_SIZE)
         self._until = -1.0
         self._steps = 0
 
@@ -102,13 +109,16 @@ class Home(_HomeBehaviour):
             home = None
         if home is None:
             return self.fail("NO_HOME", "no home snapshot: run remember_home first")
+        if np.shape(home["hist"]) != (self._learner.n_hist,):
+            return self.fail("SNAPSHOT_MISMATCH", f"home snapshot of {np.size(home['hist'])} "
+                             f"histogram bins, the checkpoint expects {self._learner.n_hist}")
         ctx, prm = self.ctx, self.params
         if ctx.time < self._until - 1e-9:
             return Status.RUNNING  # the current motion is still being driven
         if self._steps >= prm.max_steps:
             ctx.stop()
             return self.fail("HOME_NOT_REACHED", f"not home after {prm.max_steps} motions")
-        obs = np.concatenate([_histogram(ctx), home["hist"]])
+        obs = np.concatenate([_histogram(ctx, self._strips), home["hist"]])
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
         self._steps += 1
         if action == 3:  # the learner's goal test: home

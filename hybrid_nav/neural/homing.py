@@ -76,6 +76,13 @@ class HomingLearnerConfig:
     less of the picture than the snapshot's drops phi to exp(-1/2)."""
     explore_steps: int = 500
     """Length of the exploratory PCA episode [D] (the seed's first episode was "long")."""
+    explore_replay: int = 1
+    """Passes of the TD(lambda) updates over the exploratory episode's recorded transitions,
+    once the PCA layer exists [D] (the seed: updates "committed in a mixture of online and
+    off-line fashion"; its network learnt during that first episode, ours cannot before the
+    PCA is fitted). The similarity's approach shaping then teaches the actor layer which
+    motions raise NRB in which views before the first training episode; 0: the network starts
+    untrained, as before."""
     pca_variance: float = 0.99
     """Keep the leading components explaining this share of phi's variance [U]; [D] 99 %
     (95 % kept 7 components on run seed 0, and with them the goal test passed views 1.1-1.5 m
@@ -143,6 +150,21 @@ class HomingLearnerConfig:
     dither beside the home heading.)"""
     greedy_on: str = "wq"
     """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
+    psi_peak: float = 0.55
+    """The second goal test, on a local NRB maximum [D] (the seed's test is NRB >= psi_upper
+    alone): stop when a forward step *lowered* NRB from a value >= psi_peak, i.e. the robot
+    has just driven through the place most like the snapshot on its line. The psi_upper region
+    is only about +-0.15 m deep along the home heading and narrower still beside it, so a 0.15 m
+    step crossed it 0.3-0.45 m beside the home, where NRB peaks at 0.6-0.7, without firing
+    (the old checkpoint, 8 time-outs of 20 tuning episodes, abduction seeds 20000-20019; 1 with
+    this test at 0.55, 5 wrong stops at 0.65, where a wrong stop beside the home carried the
+    next episode's start farther out). 0 or above 1: off (the seed's test alone)."""
+    no_reversal: bool = True
+    """The greedy policy never takes the turn that undoes the previous turn [D]. The greedy
+    policy is a function of the view alone, in a static world: with left chosen at one heading
+    and right at the next one 15 degrees on, it dithered between the two until the time-out
+    (the old checkpoint: 2 of 8 greedy episodes, and the README's measured limit (2)). With
+    this, it carries on turning until it picks forward. Exploration is untouched."""
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -166,6 +188,7 @@ class HomingLearner(Learner):
         self.n_hist = len(obs_layout) // 2
         self.episodes_done = 0
         self._counts = np.zeros(4)  # actions taken this episode (a log)
+        self._last_action, self._last_nrb = -1, 0.0  # the goal tests' memory (reset())
         # the PCA layer (fitted in pretrain) and the network sized to it
         self.pca_mean = np.zeros(self.n_hist)
         self.pca_omega = np.zeros((0, self.n_hist))
@@ -208,7 +231,10 @@ class HomingLearner(Learner):
 
     # --------------------------------------------------------------------------- policy
     def reset(self) -> None:
+        """Start of an episode: traces cleared, the goal tests' memory (last motion, NRB)."""
         self._counts = np.zeros(4)
+        self._last_action = -1
+        self._last_nrb = 0.0
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -226,15 +252,28 @@ class HomingLearner(Learner):
         return float(np.clip((self.episodes_done - c.decay_start) / span, 0.0, 1.0))
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """Stop when NRB >= psi_upper (eq. 4), else the eps-greedy motion of the actor layer."""
+        """Stop when NRB >= psi_upper (eq. 4) or just past a local NRB maximum >= psi_peak,
+        else the eps-greedy motion of the actor layer. Call :meth:`reset` at each episode's
+        start (the peak test remembers the last motion and NRB)."""
+        c = self.config
         z, nrb = self.features(obs)
-        if self.pca_omega.shape[0] and nrb >= self.config.psi_upper:
+        last, last_nrb = self._last_action, self._last_nrb
+        self._last_nrb = nrb
+        fitted = self.pca_omega.shape[0] > 0
+        peaked = last == 0 and last_nrb >= c.psi_peak and nrb < last_nrb and c.psi_peak > 0
+        if fitted and (nrb >= c.psi_upper or peaked):
+            self._last_action = STOP
             return np.array(STOP)
         if explore and self.rng.random() < self._epsilon():
-            return np.array(int(self.rng.integers(self.n_actions)))
-        q, _ = self._forward(self._inputs(z))
-        score = self.w * q if self.config.greedy_on == "wq" else q
-        return np.array(int(np.argmax(score)))
+            a = int(self.rng.integers(self.n_actions))
+        else:
+            q, _ = self._forward(self._inputs(z))
+            score = self.w * q if c.greedy_on == "wq" else q
+            if c.no_reversal and last in (1, 2):
+                score[3 - last] = -np.inf  # left (1) after right (2) and back: a dither
+            a = int(np.argmax(score))
+        self._last_action = a
+        return np.array(a)
 
     # --------------------------------------------------------------------------- learning
     def observe(self, t: Transition) -> dict[str, float]:
@@ -284,16 +323,29 @@ class HomingLearner(Learner):
     # --------------------------------------------------------------------------- PCA stage
     def pretrain(self, env: Any) -> dict[str, Any]:
         """The exploratory episode (seed §III.A): random motions, phi of every picture, then
-        the PCA (eigenvectors of phi's covariance), and the network shrunk to its size."""
+        the PCA (eigenvectors of phi's covariance), and the network shrunk to its size. Then
+        the episode's transitions go through the TD(lambda) updates ``explore_replay`` times
+        (the seed's "mixture of online and off-line fashion", see the config field)."""
         c = self.config
         seed = int(self.rng.integers(2**31))
         obs, _ = env.reset(seed=seed)
         phis = [self.phi(obs)]
+        steps: list[Transition] = []
         for _ in range(c.explore_steps):
-            obs, _, terminated, truncated, _ = env.step(int(self.rng.integers(self.n_actions)))
-            phis.append(self.phi(obs))
+            a = int(self.rng.integers(self.n_actions))
+            nxt, r, terminated, truncated, info = env.step(a)
+            steps.append(Transition(obs, np.array(a), float(r), nxt, bool(terminated),
+                                    bool(truncated), info))
+            phis.append(self.phi(nxt))
+            obs = nxt
         self.fit_pca(np.array(phis))
-        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0])}
+        for _ in range(c.explore_replay):
+            self.reset()
+            for t in steps:
+                self.observe(t)
+        self.reset()
+        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0]),
+                "explore_replay": c.explore_replay}
 
     def fit_pca(self, phis: np.ndarray) -> None:
         """Eigen-decomposition of the explored phi's covariance; keep ``pca_variance``."""

@@ -31,3 +31,15 @@ def colour_histogram(rgb: np.ndarray, bin_size: int = 2) -> np.ndarray:
         idx = img[:, :, c].astype(np.int64).ravel() // bin_size
         out[c * bins:(c + 1) * bins] = np.bincount(idx, minlength=bins)[:bins] / max(n, 1)
     return out
+
+
+def strip_histograms(rgb: np.ndarray, bin_size: int = 2, strips: int = 1) -> np.ndarray:
+    """:func:`colour_histogram` of each of ``strips`` equal vertical strips of ``rgb``, left to
+    right, concatenated (``strips`` x :func:`histogram_size`). ``strips=1`` is the whole image
+    (seed 002's feature); more strips keep where in the picture a colour is, coarsely."""
+    img = np.asarray(rgb)
+    if strips < 1 or img.ndim < 2 or img.shape[1] < strips:
+        raise ValueError(f"strips {strips}: expected 1 to the image width")
+    edges = np.linspace(0, img.shape[1], strips + 1).round().astype(int)
+    return np.concatenate([colour_histogram(img[:, a:b], bin_size)
+                           for a, b in zip(edges[:-1], edges[1:], strict=True)])

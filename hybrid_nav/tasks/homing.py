@@ -6,9 +6,11 @@ construction it drives to the **home pose** (:attr:`HomingConfig.home`)
 and takes the **home snapshot** with its forward camera at 160 x 120 (seed §IV.A; its own links
 hidden). Every step it takes one picture with the same camera.
 
-Observation: Box float32 (768,), two colour histograms of bin size 2 (seed Table 1 ``b``;
-:func:`hybrid_nav.perception.histogram.colour_histogram`): the current picture's (384) and the
-home snapshot's (384), each channel's bins summing to 1. The learner builds its differential
+Observation: Box float32 (1536,), colour histograms of bin size 2 (seed Table 1 ``b``;
+:func:`hybrid_nav.perception.histogram.colour_histogram`) of the picture's left and right
+halves (:attr:`HomingConfig.strips`, 2; the seed's whole-image histogram is ``strips=1``, a
+768-long observation): the current picture's (2 x 384) and the home snapshot's (2 x 384),
+each channel's bins summing to 1. The learner builds its differential
 radial-basis features from the pair (seed eq. 1). Layout: ``h[c,f]`` then ``home[c,f]``.
 
 Action: Discrete(4): 0 forward, 1 left, 2 right (seed §III.A, equal turn speeds), 3 **stop**:
@@ -59,7 +61,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hybrid_nav.perception.histogram import colour_histogram, histogram_size
+from hybrid_nav.perception.histogram import histogram_size, strip_histograms
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.camera import ForwardCamera
 from hybrid_nav.sim.world import World
@@ -71,6 +73,8 @@ CAMERA_PX = (160, 120)
 """The forward camera's resolution, seed §IV.A."""
 BIN_SIZE = 2
 """Histogram bin size ``b``, seed Table 1."""
+STRIPS = 2
+"""Vertical strips of the picture with a histogram each (:attr:`HomingConfig.strips`)."""
 
 
 def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> WorldSpec:
@@ -86,11 +90,20 @@ def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> W
     return world_spec_from(scenario)
 
 
-def homing_obs_layout(bin_size: int = BIN_SIZE) -> list[str]:
-    """Names of the observation's entries: current histogram, then the home snapshot's."""
+def homing_obs_layout(bin_size: int = BIN_SIZE, strips: int = STRIPS) -> list[str]:
+    """Names of the observation's entries: current histograms (strip by strip), then the home
+    snapshot's. One strip: ``h[r0]`` ...; more: ``h[s0.r0]`` ... (strip s, channel, bin)."""
     bins = histogram_size(bin_size) // 3
     names = [f"{c}{f}" for c in "rgb" for f in range(bins)]
+    if strips > 1:
+        names = [f"s{k}.{n}" for k in range(strips) for n in names]
     return [f"h[{n}]" for n in names] + [f"home[{n}]" for n in names]
+
+
+def homing_histograms(rgb: np.ndarray, strips: int = STRIPS) -> np.ndarray:
+    """The picture's feature histograms as the task observes them: bin size ``BIN_SIZE``, one
+    per vertical strip (:func:`hybrid_nav.perception.histogram.strip_histograms`)."""
+    return strip_histograms(rgb, BIN_SIZE, strips)
 
 
 @dataclass(frozen=True)
@@ -150,6 +163,14 @@ class HomingConfig:
     """The first episode's start: home plus up to this offset in x and y [D] ..."""
     start_jitter_deg: float = 15.0
     """... and up to this heading offset [D]."""
+    strips: int = STRIPS
+    """Vertical strips of the picture, each with its own colour histogram [D]; a named
+    deviation: the seed's feature is the whole image's histogram (``strips=1``). A whole-image
+    histogram hardly tells where in the picture a colour is, so a view 0.5-0.6 m beside the
+    home, turned back towards the table, matched the snapshot as well as the home's (wrong
+    stops there, the README's measured limit (3)); with two strips (left and right halves) the
+    table's and posters' side in the picture is part of the feature. Ablated in
+    ``bench/bench_homing.py --strips 1``."""
     chain_episodes: bool = True
     """Abduct from where the last episode's stop left the robot (the seed's protocol) [S];
     False: from the jittered home pose every episode. After a time-out (or an episode cut
@@ -170,8 +191,8 @@ class HomingEnv(gym.Env):
         self.render_mode = render_mode
         self.world = World(homing_world(scenario))
         self.camera = ForwardCamera(self.world.robot, *CAMERA_PX)
-        n = histogram_size(BIN_SIZE)
-        self.obs_layout = homing_obs_layout(BIN_SIZE)
+        n = histogram_size(BIN_SIZE) * self.cfg.strips
+        self.obs_layout = homing_obs_layout(BIN_SIZE, self.cfg.strips)
         self.observation_space = spaces.Box(0.0, 1.0, (2 * n,), dtype=np.float32)
         self.action_space = spaces.Discrete(4)
         self._action_substeps = max(1, int(round(self.cfg.step_s / self.world.dt)))
@@ -180,7 +201,7 @@ class HomingEnv(gym.Env):
         self.world.robot.reset_pose(hx, hy, math.radians(hyaw))
         self.world.step(2)
         self.home_rgb = self.camera.render().rgb
-        self.home_hist = colour_histogram(self.home_rgb, BIN_SIZE)
+        self.home_hist = homing_histograms(self.home_rgb, self.cfg.strips)
         self._hist = self.home_hist
         self._steps = 0
         self._episodes = 0
@@ -191,7 +212,7 @@ class HomingEnv(gym.Env):
     # ------------------------------------------------------------------------------- sensing
     def _observe(self) -> np.ndarray:
         self.last_rgb = self.camera.render().rgb
-        self._hist = colour_histogram(self.last_rgb, BIN_SIZE)
+        self._hist = homing_histograms(self.last_rgb, self.cfg.strips)
         return np.concatenate([self._hist, self.home_hist]).astype(np.float32)
 
     def home_distance(self) -> float:
