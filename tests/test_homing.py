@@ -51,7 +51,7 @@ def test_task_snapshot_abduction_and_stop(env):
     _, r, term, trunc, info = env.step(LEFT)
     assert not term and r == pytest.approx(-env.cfg.turn_cost, abs=0.003)  # + a little progress
     assert math.remainder(env.world.robot.pose()[2] - x0[2], 2 * math.pi) == pytest.approx(
-        math.radians(15), abs=math.radians(3))
+        math.radians(env.cfg.turn_deg), abs=math.radians(3))
     _, r, term, _, info = env.step(STOP)  # a stop away from home: a wrong goal, no reward
     assert term and info["wrong_stop"] and not info["is_success"] and r == 0.0
     # the next episode abducts from where the stop left the robot: seeded, reproducible
@@ -173,7 +173,8 @@ def test_goal_tests_and_no_reversal():
     """The goal test fires at NRB >= psi_upper, and just after a forward step lowered NRB from
     a peak >= psi_peak (not after a turn, not below psi_peak); the greedy policy never takes
     the turn that undoes the last one."""
-    learner = HomingLearner(HomingLearnerConfig(), [f"x{i}" for i in range(8)],
+    learner = HomingLearner(HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0),
+                            [f"x{i}" for i in range(8)],
                             np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     seq: list[float] = []
@@ -204,3 +205,32 @@ def test_goal_tests_and_no_reversal():
     assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, RIGHT]
     learner.config.no_reversal = False
     assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, LEFT]
+
+
+def test_heading_scan_near_home():
+    """After a forward step to NRB >= scan_trigger the robot looks round (2 motions right, 4
+    left), turns back to the heading of the largest NRB and stops there if it is >= scan_stop,
+    else steps forward."""
+    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    seq: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
+                                                seq.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+
+    def run(values: list[float]) -> list[int]:
+        learner.reset()
+        seq[:] = list(values)
+        return [int(learner.act(np.zeros(8), explore=False)) for _ in values]
+
+    # headings 0, -1, -2, -1, 0, +1, +2: best +1 (0.55): back one right, stop
+    assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.55, 0.5, 0.55]) == [
+        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, STOP]
+    # best -1 (0.45 < scan_stop): back three right, then forward
+    assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.3, 0.2, 0.3, 0.4, 0.45]) == [
+        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, FORWARD]
+    # below scan_trigger: no scan
+    assert run([0.2, 0.3, 0.3]) == [FORWARD] * 3

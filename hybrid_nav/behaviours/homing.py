@@ -86,7 +86,7 @@ class Home(_HomeBehaviour):
         checkpoint: str | None = Field(None, description="homing checkpoint (default: shipped)")
         max_steps: int = Field(500, ge=1, description="motions before giving up (seed: 500)")
         forward_m: float = Field(0.15, gt=0, description="forward step (as trained)")
-        turn_deg: float = Field(15.0, gt=0, description="turn step (as trained)")
+        turn_deg: float = Field(7.5, gt=0, description="turn step (as trained)")
         step_s: float = Field(0.5, gt=0, description="sim seconds per motion (as trained)")
         reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
 

@@ -76,13 +76,14 @@ class HomingLearnerConfig:
     less of the picture than the snapshot's drops phi to exp(-1/2)."""
     explore_steps: int = 500
     """Length of the exploratory PCA episode [D] (the seed's first episode was "long")."""
-    explore_replay: int = 1
+    explore_replay: int = 3
     """Passes of the TD(lambda) updates over the exploratory episode's recorded transitions,
     once the PCA layer exists [D] (the seed: updates "committed in a mixture of online and
     off-line fashion"; its network learnt during that first episode, ours cannot before the
     PCA is fitted). The similarity's approach shaping then teaches the actor layer which
     motions raise NRB in which views before the first training episode; 0: the network starts
-    untrained, as before."""
+    untrained, as before. [D] 3 (run seed 0 only, the seed's 30 + 10 episodes with psi_peak
+    0.55: 1 pass, 19 of 40 home; 3 passes, 21 of 40; the difference is small)."""
     pca_variance: float = 0.99
     """Keep the leading components explaining this share of phi's variance [U]; [D] 99 %
     (95 % kept 7 components on run seed 0, and with them the goal test passed views 1.1-1.5 m
@@ -150,15 +151,33 @@ class HomingLearnerConfig:
     dither beside the home heading.)"""
     greedy_on: str = "wq"
     """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
-    psi_peak: float = 0.55
+    psi_peak: float = 0.0
     """The second goal test, on a local NRB maximum [D] (the seed's test is NRB >= psi_upper
     alone): stop when a forward step *lowered* NRB from a value >= psi_peak, i.e. the robot
     has just driven through the place most like the snapshot on its line. The psi_upper region
-    is only about +-0.15 m deep along the home heading and narrower still beside it, so a 0.15 m
-    step crossed it 0.3-0.45 m beside the home, where NRB peaks at 0.6-0.7, without firing
-    (the old checkpoint, 8 time-outs of 20 tuning episodes, abduction seeds 20000-20019; 1 with
-    this test at 0.55, 5 wrong stops at 0.65, where a wrong stop beside the home carried the
-    next episode's start farther out). 0 or above 1: off (the seed's test alone)."""
+    is only about +-0.1 m deep along the home heading, so a 0.15 m step crossed it without
+    firing, or passed 0.3-0.4 m beside the home, where NRB (with the two-strip histograms)
+    peaks at 0.4-0.55. Tuned greedily on a run-seed-0 checkpoint, abduction seeds 20200-20219:
+    without this test 5 time-outs of 20; at 0.55 the same; 0.45, 3 time-outs and no wrong stop;
+    0.4, 3 wrong stops (views 0.6 m beside the home reach 0.43). Whole-image histograms (the
+    seed's): 0.55 (8 time-outs of 20 -> 1). 0 or above 1: off (the seed's test alone)."""
+    scan_trigger: float = 0.35
+    """The heading scan near home [D] (the seed's agent turns only when its policy says so):
+    after a forward step that brought NRB to at least this, the robot looks round on the
+    spot, ``scan_span`` turn motions right and left of its heading, NRB at each, and turns to
+    the heading where NRB was largest; there it stops if that NRB >= ``scan_stop`` (goal
+    test), else it steps forward. The two-strip histograms make NRB sharp in heading: at the
+    home position NRB falls from 1 to 0.44 at 10 degrees off the home heading, so a robot
+    crossing the home 10 degrees askew saw NRB 0.4 and drove on (6 of 40 greedy tuning
+    episodes, abduction seeds 20200-20239, run-seed-0 checkpoint). The best heading also points
+    a robot beside the home's axis back towards it (0.3 m beside the home NRB peaks 10-12.5
+    degrees inwards). 0 or above 1: off."""
+    scan_stop: float = 0.5
+    """Stop after a scan whose best NRB reaches this [D]: within 0.3 m of the home the best
+    heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA layer, headings +-15
+    degrees in 2.5-degree steps)."""
+    scan_span: int = 2
+    """Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees)."""
     no_reversal: bool = True
     """The greedy policy never takes the turn that undoes the previous turn [D]. The greedy
     policy is a function of the view alone, in a static world: with left chosen at one heading
@@ -188,12 +207,12 @@ class HomingLearner(Learner):
         self.n_hist = len(obs_layout) // 2
         self.episodes_done = 0
         self._counts = np.zeros(4)  # actions taken this episode (a log)
-        self._last_action, self._last_nrb = -1, 0.0  # the goal tests' memory (reset())
         # the PCA layer (fitted in pretrain) and the network sized to it
         self.pca_mean = np.zeros(self.n_hist)
         self.pca_omega = np.zeros((0, self.n_hist))
         self.pca_std = np.ones(0)
         self._build(0)
+        self.reset()  # the goal tests' and the scan's memory
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -235,6 +254,10 @@ class HomingLearner(Learner):
         self._counts = np.zeros(4)
         self._last_action = -1
         self._last_nrb = 0.0
+        self._scan: list[int] = []  # the scan's remaining motions
+        self._scan_seen: list[tuple[float, int]] = []  # (NRB, heading in turn motions)
+        self._heading = 0  # turn motions from where the scan started
+        self._scan_best, self._at_best = 0.0, False
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -264,16 +287,44 @@ class HomingLearner(Learner):
         if fitted and (nrb >= c.psi_upper or peaked):
             self._last_action = STOP
             return np.array(STOP)
-        if explore and self.rng.random() < self._epsilon():
-            a = int(self.rng.integers(self.n_actions))
-        else:
-            q, _ = self._forward(self._inputs(z))
-            score = self.w * q if c.greedy_on == "wq" else q
-            if c.no_reversal and last in (1, 2):
-                score[3 - last] = -np.inf  # left (1) after right (2) and back: a dither
-            a = int(np.argmax(score))
+        a = self._scan_step(nrb, last)
+        if a is None:
+            if explore and self.rng.random() < self._epsilon():
+                a = int(self.rng.integers(self.n_actions))
+            else:
+                q, _ = self._forward(self._inputs(z))
+                score = self.w * q if c.greedy_on == "wq" else q
+                if c.no_reversal and last in (1, 2):
+                    score[3 - last] = -np.inf  # left (1) after right (2) and back: a dither
+                a = int(np.argmax(score))
         self._last_action = a
         return np.array(a)
+
+    def _scan_step(self, nrb: float, last: int) -> int | None:
+        """The heading scan (config ``scan_trigger``): right ``scan_span`` motions, left
+        2 ``scan_span``, NRB noted at each heading; then back to the heading of the largest;
+        stop there if it is >= ``scan_stop``, else one forward step. None: the network
+        decides."""
+        c = self.config
+        if self._scan_seen:  # looking round: note this heading's NRB
+            self._heading += 1 if last == 1 else -1
+            self._scan_seen.append((nrb, self._heading))
+            if self._scan:
+                return self._scan.pop(0)
+            best, heading = max(self._scan_seen)
+            self._scan_seen, self._scan_best, self._at_best = [], best, True
+            n = heading - self._heading
+            self._scan = [1 if n > 0 else 2] * abs(n)  # back to the best heading
+        if self._scan:
+            return self._scan.pop(0)
+        if self._at_best:  # the goal test on the best heading's NRB, else a step forward
+            self._at_best = False
+            return STOP if self._scan_best >= c.scan_stop else 0
+        if 0 < c.scan_trigger <= nrb and last == 0:
+            self._heading, self._scan_seen = 0, [(nrb, 0)]
+            self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
+            return self._scan.pop(0)
+        return None
 
     # --------------------------------------------------------------------------- learning
     def observe(self, t: Transition) -> dict[str, float]:

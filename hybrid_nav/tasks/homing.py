@@ -118,8 +118,11 @@ class HomingConfig:
     "what the robot has registered as a target" by eye; its robot was about 0.3 m long)."""
     forward_m: float = 0.15
     """Length of a forward step [U]."""
-    turn_deg: float = 15.0
-    """Angle of a left or right turn [U] (left and right equal [S])."""
+    turn_deg: float = 7.5
+    """Angle of a left or right turn [U] (left and right equal [S]). [D] 7.5: with the
+    two-strip histograms NRB at the home falls to 0.44 at 10 degrees off the home heading, so
+    headings a multiple of 15 degrees from the abducted one were often too far off for the goal
+    test (15 before the strips)."""
     step_s: float = 0.5
     """Simulated seconds one motion takes [D]."""
     reflex_m: float = 0.25
