@@ -10,6 +10,7 @@ Top to bottom, what one step does (NumPy only)::
     Fbar_k  = exp(-(z_k - z_k(v))^2 / (2 kappa^2))           normalised similarity per component
     NRB     = sum_k Fbar_k / n                               the goal similarity (3)
     stop    if NRB >= psi_upper (0.88)                       the goal test (4), Table 1
+            or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -38,6 +39,13 @@ Choices the seed leaves open ([U] in learning-spec F, [D] our answer) are fields
   psi band [psi_lower, psi_upper) and ``progress_reward`` x the rise of NRB (potential-based
   shaping: it does not change which policy is best). The step, turn, reflex and goal rewards
   are the task's.
+
+Beyond the seed, named and each a config field that turns it off (the README's homing section
+has the measurements): the task's histograms of the picture's left and right halves
+(``HomingConfig.strips``, the seed's feature is the whole image); a heading scan near home
+whose best heading's NRB is a second goal test (``scan_trigger``); the greedy policy never
+undoes its last turn (``no_reversal``); the exploratory episode's transitions replayed
+through the TD updates once the PCA exists (``explore_replay``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
@@ -89,7 +97,7 @@ class HomingLearnerConfig:
     (95 % kept 7 components on run seed 0, and with them the goal test passed views 1.1-1.5 m
     from home) ..."""
     pca_max: int = 40
-    """... and at most this many (n << dim phi = 384) [D]."""
+    """... and at most this many (n << dim phi = 768, two strips of 384) [D]."""
     nrb_kappa: float = 0.5
     """Width of the per-component similarity Fbar_k, in standard deviations [U] (the seed's
     normalisation of F is unnamed) [D]. With psi_upper 0.88 it sets how close to the snapshot
@@ -152,15 +160,13 @@ class HomingLearnerConfig:
     greedy_on: str = "wq"
     """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
     psi_peak: float = 0.0
-    """The second goal test, on a local NRB maximum [D] (the seed's test is NRB >= psi_upper
+    """A second goal test, on a local NRB maximum [D] (the seed's test is NRB >= psi_upper
     alone): stop when a forward step *lowered* NRB from a value >= psi_peak, i.e. the robot
-    has just driven through the place most like the snapshot on its line. The psi_upper region
-    is only about +-0.1 m deep along the home heading, so a 0.15 m step crossed it without
-    firing, or passed 0.3-0.4 m beside the home, where NRB (with the two-strip histograms)
-    peaks at 0.4-0.55. Tuned greedily on a run-seed-0 checkpoint, abduction seeds 20200-20219:
-    without this test 5 time-outs of 20; at 0.55 the same; 0.45, 3 time-outs and no wrong stop;
-    0.4, 3 wrong stops (views 0.6 m beside the home reach 0.43). Whole-image histograms (the
-    seed's): 0.55 (8 time-outs of 20 -> 1). 0 or above 1: off (the seed's test alone)."""
+    has just driven through the place most like the snapshot on its line. [D] 0: off, the
+    heading scan (``scan_trigger``) does its work. Measured with 15-degree turns before the
+    scan existed (greedy, a run-seed-0 checkpoint, abduction seeds 20200-20219): none, 5
+    time-outs of 20; 0.45, 3 time-outs and no wrong stop; 0.4, 3 wrong stops; with the scan,
+    0.45 added 3 wrong stops. 0 or above 1: off."""
     scan_trigger: float = 0.35
     """The heading scan near home [D] (the seed's agent turns only when its policy says so):
     after a forward step that brought NRB to at least this, the robot looks round on the
@@ -169,13 +175,16 @@ class HomingLearnerConfig:
     test), else it steps forward. The two-strip histograms make NRB sharp in heading: at the
     home position NRB falls from 1 to 0.44 at 10 degrees off the home heading, so a robot
     crossing the home 10 degrees askew saw NRB 0.4 and drove on (6 of 40 greedy tuning
-    episodes, abduction seeds 20200-20239, run-seed-0 checkpoint). The best heading also points
-    a robot beside the home's axis back towards it (0.3 m beside the home NRB peaks 10-12.5
-    degrees inwards). 0 or above 1: off."""
+    episodes, abduction seeds 20200-20239, a run-seed-0 checkpoint without the scan). The best
+    heading also points a robot beside the home's axis back towards it (0.3 m beside the home
+    NRB peaks 10-12.5 degrees inwards). With the scan (and 7.5-degree turns) the default run
+    seed 0 homed 38 of those 40 greedy episodes, 0 wrong stops (28 of 40 and 1 wrong stop
+    without it, 15-degree turns, psi_peak 0.45). Every motion of the scan is a step of the
+    episode and a TD update of the motion carried out. 0 or above 1: off."""
     scan_stop: float = 0.5
     """Stop after a scan whose best NRB reaches this [D]: within 0.3 m of the home the best
     heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA layer, headings +-15
-    degrees in 2.5-degree steps)."""
+    degrees in 2.5-degree steps); 0.6 missed a best of 0.598 0.37 m beside the home."""
     scan_span: int = 2
     """Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees)."""
     no_reversal: bool = True

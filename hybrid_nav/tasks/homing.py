@@ -19,7 +19,7 @@ eq. 3-4); the test lives in the learner (it needs the learner's PCA features), a
 says "stop" through action 3. The three motions are the policy's only actions.
 
 Motions (sizes [U], our choice in :class:`HomingConfig`): forward ``forward_m`` (0.15 m), a turn
-``turn_deg`` (15 degrees) on the spot, each driven through the physics in ``step_s`` seconds.
+``turn_deg`` (7.5 degrees) on the spot, each driven through the physics in ``step_s`` seconds.
 The **obstacle reflex** (the seed's "reactive behaviour"): a forward step with something within
 ``reflex_m`` ahead on the range rays is refused and the robot backs off ``reflex_back_m``
 instead, at a cost.
