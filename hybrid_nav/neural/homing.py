@@ -184,7 +184,8 @@ class HomingLearnerConfig:
     scan_stop: float = 0.5
     """Stop after a scan whose best NRB reaches this [D]: within 0.3 m of the home the best
     heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA layer, headings +-15
-    degrees in 2.5-degree steps); 0.6 missed a best of 0.598 0.37 m beside the home."""
+    degrees in 2.5-degree steps); 0.6 missed a best of 0.598 0.37 m beside the home, and on
+    the seed's protocol, run seed 1, gave the same 80 % efficacy with 2 wrong stops for 1."""
     scan_span: int = 2
     """Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees)."""
     no_reversal: bool = True
