@@ -125,6 +125,35 @@ def test_checkpoint_round_trip(tmp_path, env):
     assert other.features(obs)[1] == pytest.approx(learner.features(obs)[1])
 
 
+def test_scan_stop_calibrated_from_the_exploratory_walk(tmp_path, env):
+    """The scan's goal test: max(scan_stop, NRB quantile over the walk + margin), kept in the
+    checkpoint; a checkpoint without it falls back to the config's scan_stop."""
+    cfg = HomingLearnerConfig(scan_stop_quantile=0.99, scan_stop_margin=0.3)
+    learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(1))
+    rng = np.random.default_rng(2)
+    phis = rng.random((60, learner.n_hist))
+    learner.fit_pca(phis)
+    nrb = learner.nrb_of_phi(phis)
+    obs = np.concatenate([rng.random(learner.n_hist) * 0.1, np.zeros(learner.n_hist)])
+    assert learner.nrb_of_phi(learner.phi(obs)[None])[0] == pytest.approx(
+        learner.features(obs)[1])  # the same eq. (3)
+    broad = max(0.5, float(np.quantile(nrb, 0.99)) + 0.3)
+    assert learner.calibrate_scan_stop(phis) == pytest.approx(broad)
+    learner.calibrate_scan_stop(np.ones((5, learner.n_hist)))  # NRB 1 everywhere: strict
+    assert learner.scan_stop == pytest.approx(1.3)
+    weights = learner.state_dict()
+    other = HomingLearner(cfg, env.obs_layout, np.random.default_rng(9))
+    other.load_state_dict(weights)
+    assert other.scan_stop == pytest.approx(1.3)
+    del weights["scan_stop"]
+    other.load_state_dict(weights)
+    assert other.scan_stop == 0.5
+    off = HomingLearner(HomingLearnerConfig(scan_stop_quantile=0.0), env.obs_layout,
+                        np.random.default_rng(1))
+    off.fit_pca(phis)
+    assert off.calibrate_scan_stop(phis) == 0.5
+
+
 def test_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
     code = main(["train", "homing", "--task", "homing", "--out", str(tmp_path),
                  "--set", "no_such_key=1"])

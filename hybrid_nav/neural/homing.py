@@ -186,6 +186,17 @@ class HomingLearnerConfig:
     heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA layer, headings +-15
     degrees in 2.5-degree steps); 0.6 missed a best of 0.598 0.37 m beside the home, and on
     the seed's protocol, run seed 1, gave the same 80 % efficacy with 2 wrong stops for 1."""
+    scan_stop_quantile: float = 0.99
+    """Calibrate the scan's goal test from the robot's own exploratory walk [D]: the
+    effective threshold is max(``scan_stop``, this quantile of NRB over the exploratory
+    episode's pictures + ``scan_stop_margin``). The walk starts 0.7-1.2 m from home and
+    wanders on: how high NRB runs over its pictures tells how broad this run's PCA layer
+    makes the similarity away from home (run seed 101's PCA gave NRB >= 0.5 up to 1.46 m out:
+    wrong stops). 0: off, ``scan_stop`` alone (the checkpoints before this field)."""
+    scan_stop_margin: float = 0.3
+    """... plus this margin [D]. The walk's 99 % NRB quantile was 0.26-0.29 on run seeds 1,
+    2, 101 and 0.23 on 102 (it never came within 0.55 m of home), so 0.3 puts the test at
+    0.53-0.59 (tuned on run seed 1 only: 100 % / 82.5 % against 97 % / 80 % with 0.5)."""
     scan_span: int = 2
     """Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees)."""
     no_reversal: bool = True
@@ -222,6 +233,7 @@ class HomingLearner(Learner):
         self.pca_omega = np.zeros((0, self.n_hist))
         self.pca_std = np.ones(0)
         self._build(0)
+        self.scan_stop = config.scan_stop  # the scan's goal test, calibrated in pretrain
         self.reset()  # the goal tests' and the scan's memory
 
     # --------------------------------------------------------------------------- layers
@@ -329,7 +341,7 @@ class HomingLearner(Learner):
             return self._scan.pop(0)
         if self._at_best:  # the goal test on the best heading's NRB, else a step forward
             self._at_best = False
-            return STOP if self._scan_best >= c.scan_stop else 0
+            return STOP if self._scan_best >= self.scan_stop else 0
         if 0 < c.scan_trigger <= nrb and last == 0:
             self._heading, self._scan_seen = 0, [(nrb, 0)]
             self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
@@ -400,13 +412,31 @@ class HomingLearner(Learner):
             phis.append(self.phi(nxt))
             obs = nxt
         self.fit_pca(np.array(phis))
+        self.calibrate_scan_stop(np.array(phis))
         for _ in range(c.explore_replay):
             self.reset()
             for t in steps:
                 self.observe(t)
         self.reset()
         return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0]),
-                "explore_replay": c.explore_replay}
+                "explore_replay": c.explore_replay, "scan_stop": self.scan_stop}
+
+    def nrb_of_phi(self, phis: np.ndarray) -> np.ndarray:
+        """Eq. (3)'s NRB of each row of ``phis`` (eq. 1 features), through the PCA (eq. 2)."""
+        z = ((phis - self.pca_mean) @ self.pca_omega.T) / self.pca_std
+        z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std  # phi(v) = 1
+        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * self.config.nrb_kappa ** 2))
+        return fbar.mean(axis=1)
+
+    def calibrate_scan_stop(self, phis: np.ndarray) -> float:
+        """The scan's goal test from the exploratory walk's own pictures (config
+        ``scan_stop_quantile``): max(scan_stop, quantile of their NRB + margin)."""
+        c = self.config
+        self.scan_stop = c.scan_stop
+        if c.scan_stop_quantile > 0 and len(phis) and self.pca_omega.shape[0]:
+            q = float(np.quantile(self.nrb_of_phi(phis), c.scan_stop_quantile))
+            self.scan_stop = max(c.scan_stop, q + c.scan_stop_margin)
+        return self.scan_stop
 
     def fit_pca(self, phis: np.ndarray) -> None:
         """Eigen-decomposition of the explored phi's covariance; keep ``pca_variance``."""
@@ -434,7 +464,8 @@ class HomingLearner(Learner):
 
     def state_dict(self) -> dict[str, np.ndarray]:
         return {"pca.mean": self.pca_mean.copy(), "pca.omega": self.pca_omega.copy(),
-                "pca.std": self.pca_std.copy(), "theta": self.theta.copy(), "w": self.w.copy()}
+                "pca.std": self.pca_std.copy(), "theta": self.theta.copy(), "w": self.w.copy(),
+                "scan_stop": np.array([self.scan_stop])}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         try:
@@ -452,6 +483,8 @@ class HomingLearner(Learner):
             raise CheckpointError("homing: weights of another network or histogram size")
         self.pca_mean, self.pca_omega, self.pca_std = mean, omega, std
         self.theta, self.w = theta.copy(), w.copy()
+        # the calibrated goal test of the scan; checkpoints before it: the config's
+        self.scan_stop = float(np.asarray(weights.get("scan_stop", [self.config.scan_stop]))[0])
         self.e_theta = np.zeros_like(self.theta)
         self.e_w = np.zeros_like(self.w)
 
