@@ -156,6 +156,17 @@ class SarsaConfig:
     """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
     tolerance is 4 cm either side), a bin each side beyond 30 cm (the staging area's lateral
     25 cm plus its heading); one more value: not seen. [D]"""
+    hysteresis_gap: float = 0.005
+    """[D] Hysteresis of the state discretisation (C.3): a state variable leaves its bin only
+    when the reading passes the bin's edge by this margin (m, face gap; the gap reads with
+    about 2 mm noise)..."""
+    hysteresis_normal_deg: float = 1.0
+    """[D] ...face-normal direction (degrees; about 0.4 degrees noise)..."""
+    hysteresis_offset: float = 0.01
+    """[D] ...and landmark offset (m; about 7 mm noise at the face). Without it the reading of a
+    robot standing still flickers across a bin edge, and a robot 2-4 cm out of line loops
+    forward and backward in front of the face, the two bins it alternates between valuing
+    opposite actions. 0 = no hysteresis."""
     speed: float = 0.1
     """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
     far_speed: float = 0.25
@@ -248,25 +259,58 @@ class SarsaDocking(Learner):
             return self.n_lost - 1
         return int(np.searchsorted(self.lost_edges, float(obs[2])))
 
-    def bins(self, obs: np.ndarray) -> tuple[int, int, int | None]:
+    @staticmethod
+    def _hold(x: float, edges: np.ndarray, k: int, prev: int | None, margin: float) -> int:
+        """Hysteresis: the previous bin ``prev`` stays while ``x`` lies within its edges
+        widened by ``margin``; otherwise ``x``'s own bin ``k``."""
+        if prev is None or prev == k or margin <= 0.0:
+            return k
+        lo = edges[prev - 1] - margin if prev > 0 else -np.inf
+        hi = edges[prev] + margin if prev < len(edges) else np.inf
+        return prev if lo <= x <= hi else k
+
+    def bins(self, obs: np.ndarray,
+             prev: tuple[int, int, int | None] | None = None) -> tuple[int, int, int | None]:
         """The discrete state variables of a found face (gap bin, normal bin, offset bin or
-        None if the landmark is unseen)."""
+        None if the landmark is unseen). With ``prev``, the bins of the previous reading, each
+        variable keeps its bin until the reading passes the edge by the hysteresis margin (the
+        bumper and "landmark seen" are discrete: no hysteresis across them)."""
+        c = self.config
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
-        g = 0 if bump > 0.5 else 1 + int(np.searchsorted(self.gap_edges, gap))
-        n = int(np.searchsorted(self.normal_edges, normal))
-        o = int(np.searchsorted(self.offset_edges, offset)) if seen > 0.5 else None
+        pg, pn, po = prev if prev is not None else (None, None, None)
+        if bump > 0.5:
+            g = 0
+        else:
+            k = int(np.searchsorted(self.gap_edges, gap))
+            g = 1 + self._hold(gap, self.gap_edges, k, None if not pg else pg - 1,
+                               c.hysteresis_gap)
+        n = self._hold(normal, self.normal_edges, int(np.searchsorted(self.normal_edges, normal)),
+                       pn, float(np.radians(c.hysteresis_normal_deg)))
+        o = None
+        if seen > 0.5:
+            o = self._hold(offset, self.offset_edges,
+                           int(np.searchsorted(self.offset_edges, offset)), po,
+                           c.hysteresis_offset)
         return g, n, o
 
-    def state_index(self, obs: np.ndarray) -> int:
-        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
-        value"): face found and landmark seen, face found and landmark unseen, face lost."""
+    def discretise(self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
+                   ) -> tuple[int, tuple[int, int, int | None] | None]:
+        """(the unique state value, the bins) of a reading, with hysteresis from the previous
+        reading's bins ``prev`` (None: none). The bins are None when the face is lost."""
         lost = self.lost_bin(obs)
         if lost is not None:
-            return self.n_seen + self.n_unseen + lost
-        g, n, o = self.bins(obs)
+            return self.n_seen + self.n_unseen + lost, None
+        g, n, o = b = self.bins(obs, prev)
         if o is None:
-            return self.n_seen + g * self.n_normal + n
-        return (g * self.n_normal + n) * self.n_offset + o
+            return self.n_seen + g * self.n_normal + n, b
+        return (g * self.n_normal + n) * self.n_offset + o, b
+
+    def state_index(self, obs: np.ndarray,
+                    prev: tuple[int, int, int | None] | None = None) -> int:
+        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
+        value"): face found and landmark seen, face found and landmark unseen, face lost
+        (hysteresis from ``prev``, see :meth:`discretise`)."""
+        return self.discretise(obs, prev)[0]
 
     def _coordinate(self, x: float, edges: np.ndarray, first: int) -> float:
         """Continuous bin coordinate of ``x``: bin ``k`` spans [k - 0.5, k + 0.5] around its
@@ -278,13 +322,14 @@ class SarsaDocking(Learner):
         ks = np.arange(len(xs)) - 0.5 + first
         return float(np.interp(x, xs, ks))
 
-    def activation(self, obs: np.ndarray) -> np.ndarray:
-        """State vector s: one-hot, or the Gaussian state activation of C.6,
+    def activation(self, obs: np.ndarray, idx: int | None = None) -> np.ndarray:
+        """State vector s: one-hot (on state ``idx``, default the reading's own without
+        hysteresis), or the Gaussian state activation of C.6,
         s_l = exp(-||c_l - x||^2 / (2 sigma^2)) over the bin centres c_l (in bin units),
-        normalised so that sum_l s_l = 1."""
+        normalised so that sum_l s_l = 1 (continuous in the reading: no hysteresis)."""
         s = np.zeros(self.n_states)
         if not self.config.gaussian or self.lost_bin(obs) is not None:
-            s[self.state_index(obs)] = 1.0  # one-hot (the lost states are discrete)
+            s[self.state_index(obs) if idx is None else idx] = 1.0  # one-hot (lost: discrete)
             return s
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
         # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
@@ -397,6 +442,7 @@ class SarsaDocking(Learner):
         self._held = 0  # control steps the action has been performed
         self._next: tuple | None = None  # (s', a', idx', obs') chosen by observe
         self._obs: np.ndarray | None = None  # the observation of the current decision
+        self._bins: tuple | None = None  # the last reading's bins (hysteresis)
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
     def _ends(self, changed: bool, held: int, action: int | None = None) -> bool:
@@ -411,6 +457,12 @@ class SarsaDocking(Learner):
         self._s, self._a, self._idx, self._held = s, a, idx, 0
         self._obs = np.asarray(obs, dtype=float)
 
+    def _sense(self, obs: np.ndarray) -> int:
+        """The active state of the reading ``obs``, with hysteresis from the last reading
+        (repeating a reading is harmless: it keeps the bins it gave)."""
+        idx, self._bins = self.discretise(obs, self._bins)
+        return idx
+
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """The action being performed, or a new one when the active state changed (or the
         action was held ``max_hold`` steps): a learning step is one state transition."""
@@ -418,9 +470,9 @@ class SarsaDocking(Learner):
             self._decide(*self._next)  # a' chosen with the last update is the one performed
             self._next = None
         else:
-            idx = self.state_index(obs)
+            idx = self._sense(obs)
             if self._a is None or self._ends(idx != self._idx, self._held, self._a):
-                s = self.activation(obs)
+                s = self.activation(obs, idx)
                 self._decide(s, self.select(s, explore), idx, obs)
         assert self._a is not None
         cmd = self.command(self._a, obs, self._held)
@@ -434,18 +486,20 @@ class SarsaDocking(Learner):
             return {}
         r = self.reward(t)
         if t.terminated:
-            self._trial.append((self._s, self._a, r, None, True, self._obs, None))
+            self._trial.append((self._s, self._a, r, None, True, self._obs, None, self._idx,
+                                -1))
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
-        idx = self.state_index(t.next_obs)
+        idx = self._sense(t.next_obs)
         if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
-        s2 = self.activation(t.next_obs)
+        s2 = self.activation(t.next_obs, idx)
         a2 = self.select(s2, explore=True)
         obs2 = np.asarray(t.next_obs, dtype=float)
         delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
-        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2))
+        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2,
+                            self._idx, idx))
         self._next = (s2, a2, idx, obs2)
         return {"td_error": delta}
 
@@ -461,12 +515,20 @@ class SarsaDocking(Learner):
         self.episodes_done += 1
 
     # the replay memory in a checkpoint: one row per learning step, trial number, obs (6),
-    # action, r, whether s' exists, moved, obs' (6)
-    _MEM_COLS = 17
+    # action, r, whether s' exists, moved, obs' (6), the active states of s and s' (their
+    # bins depend on the readings before, with hysteresis; -1: none). Files of 17 columns
+    # (before hysteresis) load with the states read from obs and obs'.
+    _MEM_COLS = 19
+
+    def _indices(self, st: tuple) -> tuple[int, int]:
+        if len(st) > 8:
+            return int(st[7]), int(st[8])
+        return (self.state_index(st[5]),
+                self.state_index(st[6]) if st[6] is not None else -1)
 
     def state_dict(self) -> dict[str, np.ndarray]:
         rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
-                 *(st[6] if st[6] is not None else np.zeros(6))]
+                 *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
                 for k, trial in enumerate(self.memory) for st in trial]
         mem = np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
         return {"W": self.W.copy(), "memory": mem}
@@ -480,7 +542,7 @@ class SarsaDocking(Learner):
                                   f"{self.W.shape}")
         self.W = w.astype(float).copy()
         mem = np.asarray(weights.get("memory", np.zeros((0, self._MEM_COLS))), dtype=float)
-        if mem.ndim != 2 or mem.shape[1] != self._MEM_COLS:
+        if mem.ndim != 2 or mem.shape[1] not in (17, self._MEM_COLS):
             raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
                                   f"(n, {self._MEM_COLS})")
         self.memory = []
@@ -489,9 +551,11 @@ class SarsaDocking(Learner):
             for row in mem[mem[:, 0] == k]:
                 obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
                     bool(row[9]), bool(row[10]), row[11:17]
-                trial.append((self.activation(obs), a, r,
-                              self.activation(obs2) if has2 else None, moved,
-                              obs, obs2 if has2 else None))
+                i1, i2 = ((int(row[17]), int(row[18])) if len(row) > 17 else
+                          (self.state_index(obs), self.state_index(obs2) if has2 else -1))
+                trial.append((self.activation(obs, i1), a, r,
+                              self.activation(obs2, i2) if has2 else None, moved,
+                              obs, obs2 if has2 else None, i1, i2))
             self.memory.append(trial)
 
     def extra_state(self) -> dict[str, Any]:
@@ -552,8 +616,9 @@ class SarsaDocking(Learner):
             teacher.reset(context_for(teacher, np.random.default_rng(seed),
                                       getattr(env, "world", None)))
             steps: list[tuple] = []
-            idx, held = self.state_index(obs), 0
-            s, a = self.activation(obs), self._teach(teacher.act(obs))
+            idx, bins = self.discretise(obs)
+            held = 0
+            s, a = self.activation(obs, idx), self._teach(teacher.act(obs))
             o = np.asarray(obs, dtype=float)
             while True:
                 obs2, _, terminated, truncated, info = env.step(self.command(a, obs, held))
@@ -564,12 +629,12 @@ class SarsaDocking(Learner):
                 command = teacher.act(obs)  # the teacher sees every step
                 if terminated or truncated:
                     if terminated:
-                        steps.append((s, a, self.reward(t), None, True, o, None))
+                        steps.append((s, a, self.reward(t), None, True, o, None, idx, -1))
                     break
-                idx2 = self.state_index(obs)
+                idx2, bins = self.discretise(obs, bins)
                 if self._ends(idx2 != idx, held, a):
-                    s2, o2 = self.activation(obs), np.asarray(obs, dtype=float)
-                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2))
+                    s2, o2 = self.activation(obs, idx2), np.asarray(obs, dtype=float)
+                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2, idx, idx2))
                     s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
             successes += int(bool(info.get("is_success", False)))
             trials.append(steps)
