@@ -71,6 +71,38 @@ def test_one_hot_state_is_unique_per_bin():
     assert max(seen) < lrn.n_seen
 
 
+def test_hysteresis_keeps_a_bin_until_the_reading_passes_its_edge_by_the_margin():
+    lrn = _learner(hysteresis_offset=0.01, hysteresis_normal_deg=1.0, hysteresis_gap=0.005)
+    raw = _learner(hysteresis_offset=0.0, hysteresis_normal_deg=0.0, hysteresis_gap=0.0)
+    # in line (offset bin -2..2 cm), then readings flickering across the 2 cm edge
+    _, b = lrn.discretise(_obs(0.07, 0.0, 0.015))
+    flicker = [0.025, 0.018, 0.029, 0.021]
+    idx = []
+    for o in flicker:
+        i, b = lrn.discretise(_obs(0.07, 0.0, o), b)
+        idx.append(i)
+    assert len(set(idx)) == 1 and idx[0] == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    assert len({raw.state_index(_obs(0.07, 0.0, o)) for o in flicker}) == 2  # without: flicker
+    i, b = lrn.discretise(_obs(0.07, 0.0, 0.031), b)  # past the edge by more than 1 cm
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.04))
+    i, b = lrn.discretise(_obs(0.07, 0.0, 0.012), b)  # and back: within 1 cm of the edge
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.04))
+    # the face angle: 2-degree edge, 1 degree margin
+    _, b = lrn.discretise(_obs(0.07, math.radians(1.0), 0.0))
+    i, b = lrn.discretise(_obs(0.07, math.radians(2.8), 0.0), b)
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    # the bumper is discrete: touching changes the state at once, and so does leaving it
+    i, b = lrn.discretise(_obs(0.0, 0.0, 0.0, bump=1.0), b)
+    assert i == lrn.state_index(_obs(0.0, 0.0, 0.0, bump=1.0))
+    i, b = lrn.discretise(_obs(0.03, 0.0, 0.0), b)
+    assert i == lrn.state_index(_obs(0.03, 0.0, 0.0))
+    # acting: the learner keeps the last reading's bins, and a new episode forgets them
+    lrn.act(_obs(0.07, 0.0, 0.015), explore=False)
+    assert lrn._sense(_obs(0.07, 0.0, 0.025)) == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    lrn.reset()
+    assert lrn._sense(_obs(0.07, 0.0, 0.025)) == lrn.state_index(_obs(0.07, 0.0, 0.04))
+
+
 def test_face_lost_has_states_of_its_own_by_landmark_bearing():
     lrn = _learner()
     found = lrn.state_index(_obs(gap=0.95, normal=0.0, offset=0.0))  # far, square, in line

@@ -12,7 +12,11 @@ on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first b
 out of sight is its own offset value. When the rays find no face (the observation's gap reads
 the sensor's maximum range), the state is one of a few "face lost" states, by the landmark's
 bearing (or not seen either), so that losing the face does not read as "far, square, in
-line". The state vector ``s`` (length L) is one-hot, or with
+line". The discretisation has hysteresis: a variable leaves its bin only when the reading
+passes the bin's edge by a margin (``hysteresis_*``), so the sensors' noise does not make a
+robot standing at an edge flicker between two states (the learner keeps the last reading's
+bins; it is the same learner in Dock-v0 and in the tree, reset at each episode's start).
+The state vector ``s`` (length L) is one-hot, or with
 Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
 
 Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right,
@@ -90,7 +94,14 @@ class SarsaConfig:
     """[D] ...and at least this many control steps: a state read at a bin boundary flickers with
     the rays' noise, and deciding anew on every flicker lets the robot dither there."""
     lr: float = 0.2
-    """[U] epsilon of (6), the learning rate. [D]"""
+    """[U] epsilon of (6), the learning rate (teacher replay, and the first episode). [D]"""
+    lr_final: float = 0.05
+    """[D] Learning-rate schedule: epsilon falls linearly from ``lr`` to this over
+    ``lr_episodes`` training episodes. At a constant 0.2 the replays of a few late
+    failures (time-outs, replayed 2 x 20 times) rewrite values the policy relied on, and the
+    final weights' held-out success swung between 0.6 and 0.95 from one evaluation to the
+    next; a smaller late epsilon keeps what was learned."""
+    lr_episodes: int = 300
     beta: float = 30.0
     """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]) at the first episode. [D]"""
     beta_final: float = 100.0
@@ -160,8 +171,9 @@ class SarsaConfig:
     """[D] Hysteresis of the state discretisation (C.3): a state variable leaves its bin only
     when the reading passes the bin's edge by this margin (m, face gap; the gap reads with
     about 2 mm noise)..."""
-    hysteresis_normal_deg: float = 1.0
-    """[D] ...face-normal direction (degrees; about 0.4 degrees noise)..."""
+    hysteresis_normal_deg: float = 0.5
+    """[D] ...face-normal direction (degrees; about 0.4 degrees noise; 1 degree let the robot
+    dock up to 3 degrees out of square)..."""
     hysteresis_offset: float = 0.01
     """[D] ...and landmark offset (m; about 7 mm noise at the face). Without it the reading of a
     robot standing still flickers across a bin edge, and a robot 2-4 cm out of line loops
@@ -386,6 +398,12 @@ class SarsaDocking(Learner):
         """Action strengths h_i = sum_l W_il s_l (slide SARSA (2))."""
         return self.W @ s
 
+    def learning_rate(self) -> float:
+        """epsilon of (6) in this episode (linear schedule from ``lr`` to ``lr_final``, [D])."""
+        c = self.config
+        k = min(1.0, self.episodes_done / max(1, c.lr_episodes))
+        return float(c.lr + k * (c.lr_final - c.lr))
+
     def beta(self) -> float:
         """The soft-max inverse temperature of this episode (linear schedule, [D])."""
         c = self.config
@@ -422,7 +440,8 @@ class SarsaDocking(Learner):
                 delta = c.gamma * float(h2.max()) - q  # C.6: towards this action
             else:
                 delta = c.gamma * float(h2[a2]) - q  # (5), r = 0
-        eps = c.lr / float(s @ s) if c.gaussian and c.gaussian_lr_scaled else c.lr
+        lr = self.learning_rate()
+        eps = lr / float(s @ s) if c.gaussian and c.gaussian_lr_scaled else lr
         self.W[a] += eps * delta * s  # (6): dW_ij = eps delta a_i s_j
         self.learning_steps += 1
         return delta
