@@ -112,6 +112,14 @@ class SarsaConfig:
     """[D] Acting without exploration (held-out evaluation, the tree): soft-max at
     ``beta_final`` (the seed's selection; it breaks the loops a winner-takes-all choice can
     fall into between two aliased states), or winner-takes-all when true."""
+    revisit_free: int = 3
+    """[D] Temperature schedule while acting without exploration: the first ``revisit_free``
+    decisions in a state in an episode use ``beta_final``; each further decision in that
+    state multiplies beta by ``revisit_decay``. Two neighbouring states whose best actions
+    lead into each other (a turn left in one, a turn right in the other) trap a near-greedy
+    soft-max until the time-out; a state decided in again and again is the robot's own sign
+    of such a loop, and a warmer soft-max there tries the other actions. 0 = off."""
+    revisit_decay: float = 0.7
     w_init: float = 0.0
     """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
     known_threshold: float = 0.5
@@ -410,14 +418,22 @@ class SarsaDocking(Learner):
         k = min(1.0, self.episodes_done / max(1, c.beta_episodes))
         return float(c.beta + k * (c.beta_final - c.beta))
 
-    def select(self, s: np.ndarray, explore: bool) -> int:
+    def acting_beta(self, visits: int = 0) -> float:
+        """beta of acting without exploration in a state decided in ``visits`` times before
+        in this episode: ``beta_final``, decaying by ``revisit_decay`` per decision beyond the
+        first ``revisit_free`` (the schedule that breaks loops, [D])."""
+        c = self.config
+        extra = visits - c.revisit_free if c.revisit_free > 0 else 0
+        return float(c.beta_final * c.revisit_decay ** max(0, extra))
+
+    def select(self, s: np.ndarray, explore: bool, visits: int = 0) -> int:
         """Soft-max selection P(i) = exp(beta h_i) / sum_k exp(beta h_k) (slide SARSA (3));
-        without exploration at ``beta_final`` (winner-takes-all with ``greedy``)."""
+        without exploration at :meth:`acting_beta` (winner-takes-all with ``greedy``)."""
         h = self.strengths(s)
         if not explore and self.config.greedy:
             best = np.flatnonzero(h >= h.max() - 1e-12)
             return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
-        z = (self.beta() if explore else self.config.beta_final) * (h - h.max())
+        z = (self.beta() if explore else self.acting_beta(visits)) * (h - h.max())
         p = np.exp(z)
         return int(self.rng.choice(len(h), p=p / p.sum()))
 
@@ -462,6 +478,7 @@ class SarsaDocking(Learner):
         self._next: tuple | None = None  # (s', a', idx', obs') chosen by observe
         self._obs: np.ndarray | None = None  # the observation of the current decision
         self._bins: tuple | None = None  # the last reading's bins (hysteresis)
+        self._visits: dict[int, int] = {}  # decisions per state this episode (acting_beta)
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
     def _ends(self, changed: bool, held: int, action: int | None = None) -> bool:
@@ -492,7 +509,9 @@ class SarsaDocking(Learner):
             idx = self._sense(obs)
             if self._a is None or self._ends(idx != self._idx, self._held, self._a):
                 s = self.activation(obs, idx)
-                self._decide(s, self.select(s, explore), idx, obs)
+                visits = self._visits.get(idx, 0)
+                self._visits[idx] = visits + 1
+                self._decide(s, self.select(s, explore, visits), idx, obs)
         assert self._a is not None
         cmd = self.command(self._a, obs, self._held)
         self._held += 1
