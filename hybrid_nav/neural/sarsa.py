@@ -12,10 +12,11 @@ on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first b
 out of sight is its own offset value. When the rays find no face (the observation's gap reads
 the sensor's maximum range), the state is one of a few "face lost" states, by the landmark's
 bearing (or not seen either), so that losing the face does not read as "far, square, in
-line". The discretisation has hysteresis: a variable leaves its bin only when the reading
-passes the bin's edge by a margin (``hysteresis_*``), so the sensors' noise does not make a
-robot standing at an edge flicker between two states (the learner keeps the last reading's
-bins; it is the same learner in Dock-v0 and in the tree, reset at each episode's start).
+line". Acting without exploration (held-out evaluation, the tree), the discretisation has
+hysteresis: a variable leaves its bin only when the reading passes the bin's edge by a margin
+(``hysteresis_*``), so the sensors' noise does not make a robot standing at an edge flicker
+between two states (the learner keeps the last reading's bins; it is the same learner in
+Dock-v0 and in the tree, reset at each episode's start). Learning reads the bins without it.
 The state vector ``s`` (length L) is one-hot, or with
 Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
 
@@ -94,14 +95,7 @@ class SarsaConfig:
     """[D] ...and at least this many control steps: a state read at a bin boundary flickers with
     the rays' noise, and deciding anew on every flicker lets the robot dither there."""
     lr: float = 0.2
-    """[U] epsilon of (6), the learning rate (teacher replay, and the first episode). [D]"""
-    lr_final: float = 0.05
-    """[D] Learning-rate schedule: epsilon falls linearly from ``lr`` to this over
-    ``lr_episodes`` training episodes. At a constant 0.2 the replays of a few late
-    failures (time-outs, replayed 2 x 20 times) rewrite values the policy relied on, and the
-    final weights' held-out success swung between 0.6 and 0.95 from one evaluation to the
-    next; a smaller late epsilon keeps what was learned."""
-    lr_episodes: int = 300
+    """[U] epsilon of (6), the learning rate. [D]"""
     beta: float = 30.0
     """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]) at the first episode. [D]"""
     beta_final: float = 100.0
@@ -176,9 +170,9 @@ class SarsaConfig:
     tolerance is 4 cm either side), a bin each side beyond 30 cm (the staging area's lateral
     25 cm plus its heading); one more value: not seen. [D]"""
     hysteresis_gap: float = 0.005
-    """[D] Hysteresis of the state discretisation (C.3): a state variable leaves its bin only
-    when the reading passes the bin's edge by this margin (m, face gap; the gap reads with
-    about 2 mm noise)..."""
+    """[D] Hysteresis of the state discretisation while acting without exploration (held-out
+    evaluation, the tree): a state variable leaves its bin only when the reading passes the
+    bin's edge by this margin (m, face gap; the gap reads with about 2 mm noise)..."""
     hysteresis_normal_deg: float = 0.5
     """[D] ...face-normal direction (degrees; about 0.4 degrees noise; 1 degree let the robot
     dock up to 3 degrees out of square)..."""
@@ -186,7 +180,9 @@ class SarsaConfig:
     """[D] ...and landmark offset (m; about 7 mm noise at the face). Without it the reading of a
     robot standing still flickers across a bin edge, and a robot 2-4 cm out of line loops
     forward and backward in front of the face, the two bins it alternates between valuing
-    opposite actions. 0 = no hysteresis."""
+    opposite actions. Learning (exploring: training, ``learning: true`` in the tree) reads
+    the bins without hysteresis: the seed's MDP (C.2) has the next state independent of the
+    history, and a state that depends on the readings before breaks that. 0 = none."""
     speed: float = 0.1
     """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
     far_speed: float = 0.25
@@ -406,12 +402,6 @@ class SarsaDocking(Learner):
         """Action strengths h_i = sum_l W_il s_l (slide SARSA (2))."""
         return self.W @ s
 
-    def learning_rate(self) -> float:
-        """epsilon of (6) in this episode (linear schedule from ``lr`` to ``lr_final``, [D])."""
-        c = self.config
-        k = min(1.0, self.episodes_done / max(1, c.lr_episodes))
-        return float(c.lr + k * (c.lr_final - c.lr))
-
     def beta(self) -> float:
         """The soft-max inverse temperature of this episode (linear schedule, [D])."""
         c = self.config
@@ -456,8 +446,7 @@ class SarsaDocking(Learner):
                 delta = c.gamma * float(h2.max()) - q  # C.6: towards this action
             else:
                 delta = c.gamma * float(h2[a2]) - q  # (5), r = 0
-        lr = self.learning_rate()
-        eps = lr / float(s @ s) if c.gaussian and c.gaussian_lr_scaled else lr
+        eps = c.lr / float(s @ s) if c.gaussian and c.gaussian_lr_scaled else c.lr
         self.W[a] += eps * delta * s  # (6): dW_ij = eps delta a_i s_j
         self.learning_steps += 1
         return delta
@@ -494,8 +483,8 @@ class SarsaDocking(Learner):
         self._obs = np.asarray(obs, dtype=float)
 
     def _sense(self, obs: np.ndarray) -> int:
-        """The active state of the reading ``obs``, with hysteresis from the last reading
-        (repeating a reading is harmless: it keeps the bins it gave)."""
+        """The active state of the reading ``obs`` when acting without exploration, with
+        hysteresis from the last reading (repeating a reading keeps the bins it gave)."""
         idx, self._bins = self.discretise(obs, self._bins)
         return idx
 
@@ -506,7 +495,7 @@ class SarsaDocking(Learner):
             self._decide(*self._next)  # a' chosen with the last update is the one performed
             self._next = None
         else:
-            idx = self._sense(obs)
+            idx = self.state_index(obs) if explore else self._sense(obs)
             if self._a is None or self._ends(idx != self._idx, self._held, self._a):
                 s = self.activation(obs, idx)
                 visits = self._visits.get(idx, 0)
@@ -529,7 +518,7 @@ class SarsaDocking(Learner):
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
-        idx = self._sense(t.next_obs)
+        idx = self.state_index(t.next_obs)
         if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs, idx)
@@ -654,8 +643,7 @@ class SarsaDocking(Learner):
             teacher.reset(context_for(teacher, np.random.default_rng(seed),
                                       getattr(env, "world", None)))
             steps: list[tuple] = []
-            idx, bins = self.discretise(obs)
-            held = 0
+            idx, held = self.state_index(obs), 0
             s, a = self.activation(obs, idx), self._teach(teacher.act(obs))
             o = np.asarray(obs, dtype=float)
             while True:
@@ -669,7 +657,7 @@ class SarsaDocking(Learner):
                     if terminated:
                         steps.append((s, a, self.reward(t), None, True, o, None, idx, -1))
                     break
-                idx2, bins = self.discretise(obs, bins)
+                idx2 = self.state_index(obs)
                 if self._ends(idx2 != idx, held, a):
                     s2, o2 = self.activation(obs, idx2), np.asarray(obs, dtype=float)
                     steps.append((s, a, 0.0, s2, idx2 != idx, o, o2, idx, idx2))
