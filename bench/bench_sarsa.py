@@ -56,10 +56,11 @@ def summarise(results: list[tuple[bool, int, float, float]]) -> dict[str, Any]:
     if ok:
         d = np.array([r[2] for r in ok])
         h = np.array([r[3] for r in ok])
-        out.update({"successes_final_distance_m_mean": round(float(d.mean()), 4),
-                    "successes_final_distance_m_max": round(float(d.max()), 4),
-                    "successes_final_heading_deg_mean": round(float(h.mean()), 3),
-                    "successes_final_heading_deg_max": round(float(h.max()), 3)})
+        for name, x, nd in (("distance_m", d, 4), ("heading_deg", h, 3)):
+            out.update({f"successes_final_{name}_mean": round(float(x.mean()), nd),
+                        f"successes_final_{name}_median": round(float(np.median(x)), nd),
+                        f"successes_final_{name}_p95": round(float(np.percentile(x, 95)), nd),
+                        f"successes_final_{name}_max": round(float(x.max()), nd)})
     d_all = np.array([r[2] for r in results])
     h_all = np.array([r[3] for r in results])
     out.update({"all_final_distance_m_median": round(float(np.median(d_all)), 4),
