@@ -238,6 +238,24 @@ def test_temperature_schedule_and_config_checks():
         _learner(replay_next="sometimes")
 
 
+def test_acting_soft_max_warms_in_a_state_decided_in_again_and_again():
+    lrn = _learner(beta_final=100.0, revisit_free=3, revisit_decay=0.5)
+    assert [lrn.acting_beta(v) for v in (0, 3, 4, 5)] == [100.0, 100.0, 50.0, 25.0]
+    assert _learner(revisit_free=0).acting_beta(50) == lrn.config.beta_final  # off
+    # two states whose best actions differ by 0.1: near-greedy at first, then not
+    obs = _obs(0.3, 0.0, 0.0)
+    idx = lrn.state_index(obs)
+    lrn.W[0, idx], lrn.W[1, idx] = 0.5, 0.4
+    lrn.reset()
+    picks = []
+    for _ in range(40):  # each call decides anew (the state "changed": new episode bins)
+        lrn._a = None
+        lrn.act(obs, explore=False)
+        picks.append(lrn._a)
+    assert lrn._visits[idx] == 40
+    assert set(picks[:3]) == {0} and 1 in picks[3:]
+
+
 def test_gaussian_step_size_moves_q_like_one_hot():
     lrn = _learner(gaussian=True, lr=0.2)
     obs = _obs(0.07, 0.0, 0.0)
