@@ -10,7 +10,7 @@ import pytest
 
 from hybrid_nav.neural.base import learner_class
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
-from hybrid_nav.neural.sarsa import SarsaConfig, SarsaDocking
+from hybrid_nav.neural.sarsa import ACTING_FIELDS, SarsaConfig, SarsaDocking
 
 LAYOUT = [f"obs[{i}]" for i in range(6)]
 
@@ -295,7 +295,11 @@ def test_shipped_checkpoint_is_the_default_train_command():
     from hybrid_nav.neural.checkpoint import shipped_checkpoint
 
     ck = load_checkpoint(shipped_checkpoint("sarsa", "dock"), learner="sarsa", phase="dock")
-    assert ck.config == config_to_dict(SarsaConfig())
+    # the fields that change only acting (hysteresis, the revisit schedule) came after it was
+    # trained: it loads with their defaults; every other field is the default
+    trained = {k: v for k, v in config_to_dict(SarsaConfig()).items() if k not in ACTING_FIELDS}
+    assert {k: v for k, v in ck.config.items() if k not in ACTING_FIELDS} == trained
+    assert set(ck.config) - set(trained) <= set(ACTING_FIELDS)
     assert ck.seed == 0
     assert ck.metrics["episodes"] == SarsaConfig().episodes
     lrn = SarsaDocking(SarsaConfig(), ck.obs_layout, np.random.default_rng(0))
@@ -306,10 +310,13 @@ def test_training_is_deterministic_for_a_seed():
     """Same seed, same weights after teacher trials and episodes (what makes the default train
     command reproduce the shipped checkpoint bit for bit)."""
     env = _NearTable(max_steps=80)
-    cfg = SarsaConfig(teacher_trials=3)
     runs = []
-    for _ in range(2):
-        lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+    # the second run acts with other acting-only fields (hysteresis, revisit schedule): they
+    # do not touch learning, so the weights are the same
+    for acting in ({}, {"hysteresis_offset": 0.03, "hysteresis_normal_deg": 3.0,
+                        "revisit_free": 1, "revisit_decay": 0.1}):
+        lrn = SarsaDocking(SarsaConfig(teacher_trials=3, **acting), LAYOUT,
+                           np.random.default_rng(1))
         lrn.pretrain(env)
         for ep in range(2):
             lrn.run_episode(env, 300 + ep)

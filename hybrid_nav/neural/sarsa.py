@@ -70,6 +70,12 @@ ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left
 """The six basic actions with ``lateral = "sidestep"`` (the default); with ``"arc"`` the last
 two are forward arcs left and right."""
 
+ACTING_FIELDS = ("hysteresis_gap", "hysteresis_normal_deg", "hysteresis_offset", "revisit_free",
+                 "revisit_decay")
+"""The :class:`SarsaConfig` fields that change only acting without exploration (held-out
+evaluation, the tree), never learning: a checkpoint trained before they existed loads with
+their defaults, and the same training run gives the same weights whatever their values."""
+
 
 @dataclass
 class SarsaConfig:
