@@ -26,7 +26,9 @@ manoeuvre: two backward arcs of opposite curvature, then straight ahead; ``later
 gives forward arcs instead). Action strength ``h_i = sum_l W_il s_l`` (slide SARSA (2));
 soft-max selection ``P(i) = exp(beta h_i) / sum_k exp(beta h_k)`` (slide (3)), beta rising over
 the training episodes (a temperature schedule); acting without exploration (evaluation, the
-tree) uses the final beta.
+tree) uses the final beta, falling in a state the robot has decided in more than
+``revisit_free`` times this episode (:meth:`SarsaDocking.acting_beta`: a warmer soft-max
+breaks a loop between two states whose best actions lead into each other).
 
 Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
 
