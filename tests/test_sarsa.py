@@ -329,3 +329,52 @@ def test_training_is_deterministic_for_a_seed():
     env.env.close()
     np.testing.assert_array_equal(runs[0], runs[1])
     assert np.count_nonzero(runs[0]) > 0
+
+
+def test_keep_best_exports_the_best_evaluated_weights_and_resumes_from_the_last():
+    """``keep_best``: the checkpoint's W is the W of the best held-out evaluation (ties: the
+    later), W_train the last; resuming trains on from W_train exactly; a learner that learns
+    online (the tree) exports its present W."""
+    from hybrid_nav.neural.base import Transition
+
+    env = _NearTable(max_steps=60)
+    cfg = SarsaConfig(teacher_trials=3)
+    lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+    lrn.pretrain(env)
+    ws, rates = [], []
+    for k in range(3):  # as the trainer does: a training episode, then an evaluation
+        lrn.run_episode(env, 300 + k)
+        ws.append(lrn.W.copy())
+        rates.append(float(np.mean([lrn.run_episode(env, 900 + i, explore=False,
+                                                    learn=False).success
+                                    for i in range(4)])))
+    assert len(set(rates)) > 1, rates  # seeded: the evaluations differ
+    best = max(k for k in range(3) if rates[k] == max(rates))
+    weights, extra = lrn.state_dict(), lrn.extra_state()
+    np.testing.assert_array_equal(weights["W"], ws[best])
+    np.testing.assert_array_equal(weights["W_train"], ws[-1])
+    assert extra["best"] == {"episode": best + 1, "success": max(rates), "episodes": 4}
+
+    other = SarsaDocking(cfg, LAYOUT, np.random.default_rng(99))
+    other.load_state_dict(weights)
+    other.load_extra_state(extra)
+    np.testing.assert_array_equal(other.W, ws[best])  # the tree and the bench act with it
+    lrn.run_episode(env, 303)  # resumed training goes on from the last weights
+    other.run_episode(env, 303)
+    np.testing.assert_array_equal(other.W, lrn.W)
+    assert other.best == lrn.best
+
+    lrn.config.keep_best = False
+    last = lrn.state_dict()
+    assert "W_train" not in last
+    np.testing.assert_array_equal(last["W"], lrn.W)
+
+    tree = SarsaDocking(cfg, LAYOUT, np.random.default_rng(2))
+    tree.load_state_dict(weights)
+    obs = _obs(0.2, 0.02, 0.01)
+    tree.reset()
+    action = tree.act(obs, explore=True)
+    tree.observe(Transition(obs, action, 0.0, _obs(0.15, 0.02, 0.01), False, False, {}))
+    tree.W[0, 0] += 1.0  # whatever it learns online is what it exports
+    np.testing.assert_array_equal(tree.state_dict()["W"], tree.W)
+    env.env.close()

@@ -89,6 +89,14 @@ class SarsaConfig:
     teacher trials). [D]"""
     eval_every: int = 25
     eval_episodes: int = 20
+    keep_best: bool = True
+    """[D] Model selection on a validation set: the run's exported weights ``W`` (the
+    checkpoint the tree and the bench act with) are those of its best held-out evaluation
+    (the trainer's, every ``eval_every`` episodes on ``eval_episodes`` seeds disjoint from
+    training and from the bench's seeds; acting as the tree acts, with the acting fields),
+    ties going to the later one; the last weights are kept beside them (``W_train``) for
+    ``--resume``. One run's last weights are a lottery (the evaluations swing 0.45-1.0 between
+    marks), the best evaluated ones much less so. False: the last weights."""
     supervised: bool = True
     """Teacher trials off-line + updates towards actions into known states (C.6)."""
     gaussian: bool = False
@@ -270,6 +278,14 @@ class SarsaDocking(Learner):
         off-line replays; not the held-out evaluations)."""
         self.memory: list[list[tuple]] = []
         """The last ``replay_memory`` episodes' learning steps, for the off-line replay."""
+        self.best_W: np.ndarray | None = None
+        """``keep_best``: the weights of the best held-out evaluation so far (None: none yet,
+        or the learner learned online in the tree since: then ``W`` is exported)."""
+        self.best: dict[str, float] = {"episode": -1, "success": -1.0, "episodes": 0}
+        """That evaluation: after how many training episodes, its success rate, its episodes."""
+        self._eval_block: list[bool] = []  # successes of the evaluation going on (same W)
+        self._train_W: np.ndarray | None = None  # resume: the last weights, taken up by training
+        self._in_training = False  # inside the trainer's run_episode(learn=True)
         self.reset()
 
     # ----------------------------------------------------------------- state (C.3, C.6)
@@ -517,6 +533,8 @@ class SarsaDocking(Learner):
     def observe(self, t: Transition) -> dict[str, float]:
         """(5)-(6) at the end of each learning step: when the episode terminates, the active
         state changes or the action has been held ``max_hold`` steps."""
+        if not self._in_training:
+            self.best_W, self._train_W = None, None  # learning online (the tree): export W
         if self._s is None or self._a is None:
             return {}
         r = self.reward(t)
@@ -561,12 +579,31 @@ class SarsaDocking(Learner):
         return (self.state_index(st[5]),
                 self.state_index(st[6]) if st[6] is not None else -1)
 
+    def _close_evaluation(self) -> None:
+        """``keep_best``: the evaluation just run (the episodes without learning since the last
+        training episode, all with the present ``W``) becomes the best when its success rate is
+        at least the best's (ties: the later one)."""
+        block, self._eval_block = self._eval_block, []
+        if not block or self._train_W is not None:
+            return  # nothing evaluated, or the loaded (exported) W was, not training's
+        rate = float(np.mean(block))
+        if rate >= self.best["success"]:
+            self.best_W = self.W.copy()
+            self.best = {"episode": self.episodes_done, "success": rate, "episodes": len(block)}
+
     def state_dict(self) -> dict[str, np.ndarray]:
+        """``W``: the weights to act with (``keep_best``: the best evaluated ones); with
+        ``keep_best`` also ``W_train``, the last weights, from which ``--resume`` goes on."""
+        self._close_evaluation()
         rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
                  *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
                 for k, trial in enumerate(self.memory) for st in trial]
         mem = np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
-        return {"W": self.W.copy(), "memory": mem}
+        last = self._train_W if self._train_W is not None else self.W
+        if not self.config.keep_best:
+            return {"W": last.copy(), "memory": mem}
+        act = self.best_W if self.best_W is not None else last
+        return {"W": act.copy(), "W_train": last.copy(), "memory": mem}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         from hybrid_nav.errors import CheckpointError
@@ -575,7 +612,15 @@ class SarsaDocking(Learner):
         if w.shape != self.W.shape:
             raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
                                   f"{self.W.shape}")
-        self.W = w.astype(float).copy()
+        self.W = w.astype(float).copy()  # the weights to act with
+        self.best_W, self._train_W, self._eval_block = None, None, []
+        if "W_train" in weights:  # keep_best: W is the best evaluated, W_train the last
+            w_train = np.asarray(weights["W_train"])
+            if w_train.shape != self.W.shape:
+                raise CheckpointError(f"sarsa W_train of shape {w_train.shape}, this config "
+                                      f"needs {self.W.shape}")
+            self.best_W = self.W.copy()
+            self._train_W = w_train.astype(float).copy()  # taken up by the next training episode
         mem = np.asarray(weights.get("memory", np.zeros((0, self._MEM_COLS))), dtype=float)
         if mem.ndim != 2 or mem.shape[1] not in (17, self._MEM_COLS):
             raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
@@ -596,7 +641,7 @@ class SarsaDocking(Learner):
     def extra_state(self) -> dict[str, Any]:
         return {**super().extra_state(), "learning_steps": self.learning_steps,
                 "teacher_steps": self.teacher_steps, "episodes_done": self.episodes_done,
-                "cpu_s": self.cpu_s}
+                "cpu_s": self.cpu_s, "best": dict(self.best)}
 
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         super().load_extra_state(extra)
@@ -604,6 +649,10 @@ class SarsaDocking(Learner):
         self.teacher_steps = int(extra.get("teacher_steps", 0))
         self.episodes_done = int(extra.get("episodes_done", 0))
         self.cpu_s = float(extra.get("cpu_s", 0.0))
+        best = extra.get("best", {})
+        self.best = {"episode": int(best.get("episode", -1)),
+                     "success": float(best.get("success", -1.0)),
+                     "episodes": int(best.get("episodes", 0))}
 
     # ----------------------------------------------------------------- supervised (C.6)
     def teacher_action(self, command: np.ndarray) -> int:
@@ -698,7 +747,14 @@ class SarsaDocking(Learner):
         default train command gives the same weights whatever ``eval_every`` is)."""
         t0 = time.process_time()
         if learn:
-            stats = super().run_episode(env, seed, explore=explore, learn=learn)
+            self._close_evaluation()  # keep_best: the evaluation before this episode
+            if self._train_W is not None:  # resumed: training goes on from the last weights
+                self.W, self._train_W = self._train_W, None
+            self._in_training = True
+            try:
+                stats = super().run_episode(env, seed, explore=explore, learn=learn)
+            finally:
+                self._in_training = False
             self.cpu_s += time.process_time() - t0
         else:
             own, self.rng = self.rng, np.random.default_rng(np.random.SeedSequence([seed, 1]))
@@ -706,6 +762,7 @@ class SarsaDocking(Learner):
                 stats = super().run_episode(env, seed, explore=explore, learn=learn)
             finally:
                 self.rng = own
+            self._eval_block.append(bool(stats.success))
         stats.logs.update({"learning_steps": float(self.learning_steps),
                            "teacher_steps": float(self.teacher_steps),
                            "beta": self.beta(), "cpu_s": round(self.cpu_s, 2)})
