@@ -131,7 +131,8 @@ def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
     m = ck.metrics
     out["training"] = {"episodes": m.get("episodes"), "env_steps": m.get("steps"),
                        "teacher_steps": ck.extra.get("learner", {}).get("teacher_steps", 0),
-                       "wall_s": m.get("wall_s"), "config": ck.config}
+                       "wall_s": m.get("wall_s"), "config": ck.config,
+                       "best_evaluation": ck.extra.get("learner", {}).get("best")}
     return out
 
 

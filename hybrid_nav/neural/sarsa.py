@@ -48,6 +48,11 @@ Reward: r = 1 when the task reports the docked pose reached (``is_success``), r 
 episode terminates otherwise (the base hit the table badly misaligned), else 0. The shaped
 reward of Dock-v0 is not used (the seed's reward is sparse).
 
+Model selection (``keep_best``, [D]; not in the seed): the trainer evaluates the policy every
+``eval_every`` episodes on held-out seeds, acting as the tree acts; the run's exported weights
+``W`` are those of its best evaluation (ties: the later), the last weights ride along as
+``W_train`` so that ``--resume`` trains on from them. One run's last weights are a lottery.
+
 Supervised variant (C.6): ``pretrain`` runs teacher trials with the scripted dock controller
 (its command quantised to the six actions and executed, so the trials are in this learner's
 action set) and replays them off-line through (5)-(6), last step first, several sweeps. Online,
