@@ -304,6 +304,10 @@ def test_shipped_checkpoint_is_the_default_train_command():
     assert ck.metrics["episodes"] == SarsaConfig().episodes
     lrn = SarsaDocking(SarsaConfig(), ck.obs_layout, np.random.default_rng(0))
     lrn.load_state_dict(ck.weights)  # the default state space fits the shipped weights
+    # keep_best: W is the run's best evaluation's weights, W_train its last ones
+    assert ck.config["keep_best"] and "W_train" in ck.weights
+    best = ck.extra["learner"]["best"]
+    assert 0 < best["episode"] <= ck.metrics["episodes"] and best["episodes"] > 0
 
 
 def test_training_is_deterministic_for_a_seed():
