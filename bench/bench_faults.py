@@ -177,7 +177,7 @@ def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
         res = run_episode(scenario, seed, index=k, record_ticks=False)
         e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
              "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
-             "grasps": res.grasps, "sim_seconds": res.sim_seconds,
+             "grasps": res.grasps, "afar": res.afar, "sim_seconds": res.sim_seconds,
              "relocalised": int(res.counters.get("relocalise", 0)),
              "scan_jumps": int(res.counters.get("scan_jump", 0))}
         out.append(e)
@@ -254,6 +254,10 @@ def main(argv: list[str] | None = None) -> int:
                               for e in episodes for g in e.grasps)
     out["table_checks_rejected"] = sum(c["station"] == "table" and c["accepted"] is False
                                        for c in checks)
+    afar = [a for e in episodes for a in e.afar]
+    out["afar_rejections"] = len(afar)
+    out["afar_at_decoy"] = sum((a["station"] or "").startswith("decoys") for a in afar)
+    out["afar_at_table"] = sum(a["station"] == "table" for a in afar)
     met = {"success": (out["success"] or 0) >= TARGETS["success"]}
     if args.kind == "decoy":
         met["decoy_caught"] = out["decoy_caught"] is not None and out["decoy_caught"] >= 0.95

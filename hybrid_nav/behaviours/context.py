@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.behaviours.stations import StationMemory
 from hybrid_nav.perception import LandmarkObservation
 
 FAILURE_CODES = (
@@ -161,6 +162,12 @@ class EpisodeContext:
         rays; the expected height is the station's design. None when it cannot be measured."""
         return None
 
+    @property
+    def rejections(self) -> int:
+        """How often a look-alike station was remembered or re-anchored (readers compare it to
+        drop what pointed at the station: a sighting, a search)."""
+        return int(self.counters.get("rejected", 0))
+
     def reject_station(self, percept: Any) -> None:
         """Remember the landmark the forward camera sees now as a look-alike (Phase IV): the omni
         detector ignores landmarks in its direction from then on."""
@@ -218,8 +225,21 @@ class SimEpisode(EpisodeContext):
         self.kept = kept
         self._last_landmark = LandmarkObservation.not_seen()
         self.steps_this_tick = 0
-        self.rejected: list[tuple[float, float]] = []
-        """Look-alike stations Phase IV rejected: plate positions in the odometry frame."""
+        self.rejected = StationMemory()
+        """Look-alike stations told apart (Phase IV, the dock, or from afar): plate positions
+        in the odometry frame (:class:`~hybrid_nav.behaviours.stations.StationMemory`)."""
+        self.afar_drop_m = 0.02
+        """From afar (:meth:`plate_height_afar`): a plate read more than this below its design
+        height is a look-alike. The omni estimate reads high: the table's plate 0.00-0.065 m
+        above its design (mean 0.04) and a 0.35 m decoy's (the highest the sampler makes,
+        0.10 m low) 0.03-0.085 m below, over 35-40 random poses 1.1-3 m in front of each
+        (in a test world, not a sampled one)."""
+        self.afar_log: list[tuple[float, float, float]] = []
+        """Each from-afar rejection as ``(t, bearing_deg, range_m)`` (robot frame), for the
+        runner's ground-truth scoring of which station it was."""
+        self._turned = 0.0  # odometry totals: the memory's drift grows with both
+        self._travel = 0.0
+        self._last_odometry: tuple[float, float, float] | None = None
 
     @property
     def time(self) -> float:
@@ -227,6 +247,16 @@ class SimEpisode(EpisodeContext):
 
     def begin_tick(self) -> None:
         self.steps_this_tick = 0
+        pose = self.odometry()
+        if self._last_odometry is not None:
+            x0, y0, yaw0 = self._last_odometry
+            self._turned += abs((pose[2] - yaw0 + math.pi) % (2 * math.pi) - math.pi)
+            self._travel += math.hypot(pose[0] - x0, pose[1] - y0)
+        self._last_odometry = pose
+
+    @property
+    def rejections(self) -> int:
+        return self.rejected.version
 
     def advance(self, seconds: float) -> None:
         n = max(1, int(round(seconds / self.world.dt)))
@@ -242,11 +272,16 @@ class SimEpisode(EpisodeContext):
             # way); a rejected station needs the panorama, so then the omni camera renders
             percept = sensors.sense(keep_image=bool(self.rejected), forward=forward,
                                     omni_fallback=omni == "fallback")
-            if self.rejected:  # the best plate-shaped blob not at a rejected station
-                percept.landmark = next(
-                    (c for c in sensors.detector.detect_all(percept.panorama)
-                     if not self._at_rejected(c)), LandmarkObservation.not_seen())
+            if self.rejected:  # every plate-shaped blob, to skip those at rejected stations
+                candidates = sensors.detector.detect_all(percept.panorama)
                 percept.panorama = None
+            else:
+                candidates = [percept.landmark] if percept.landmark.in_sight else []
+            fresh = omni is True  # a panorama rendered now (the fallback may reuse the last)
+            percept.landmark = next(
+                (c for c in candidates if not self._at_rejected(c)
+                 and not (fresh and self._look_alike_afar(c, percept.ranges))),
+                LandmarkObservation.not_seen())
             self._last_landmark = percept.landmark
         else:
             robot = self.world.robot
@@ -392,20 +427,90 @@ class SimEpisode(EpisodeContext):
         x, y, yaw = self.odometry()
         cx = x + self.world.robot.geometry.forward_camera_x * math.cos(yaw)
         cy = y + self.world.robot.geometry.forward_camera_x * math.sin(yaw)
-        self.rejected.append((cx + dist * math.cos(yaw + bearing),
-                              cy + dist * math.sin(yaw + bearing)))
+        height = self.landmark_height(percept)
+        plate = (cx + dist * math.cos(yaw + bearing), cy + dist * math.sin(yaw + bearing))
+        self.rejected.add(plate, None if height is None else height[0], self._turned,
+                          self._travel)
 
-    def _at_rejected(self, obs: LandmarkObservation) -> bool:
-        """Whether an omni sighting points at a rejected station (within its half-width)."""
+    def _camera_xy(self) -> tuple[float, float, float]:
+        """The omni camera's position and the robot's heading, odometry frame."""
         x, y, yaw = self.odometry()
         mx = self.world.robot.geometry.mast_x
-        cx, cy = x + mx * math.cos(yaw), y + mx * math.sin(yaw)
-        for px, py in self.rejected:
-            dist = math.hypot(px - cx, py - cy)
-            expected = math.degrees(math.atan2(py - cy, px - cx) - yaw)
-            tol = max(6.0, math.degrees(math.atan2(0.5, max(dist, 1e-3))))
-            if abs((obs.bearing_deg - expected + 180.0) % 360.0 - 180.0) <= tol:
-                return True
+        return x + mx * math.cos(yaw), y + mx * math.sin(yaw), yaw
+
+    def _at_rejected(self, obs: LandmarkObservation) -> bool:
+        """Whether an omni sighting points at a rejected station (:class:`StationMemory`)."""
+        if not self.rejected:
+            return False
+        cx, cy, yaw = self._camera_xy()
+        return self.rejected.excludes((cx, cy), yaw, obs.bearing_deg, self._turned, self._travel,
+                                      obs.elevation_deg, self.world.robot.geometry.camera_height)
+
+    def plate_height_afar(self, obs: LandmarkObservation, ranges: Any
+                          ) -> tuple[float, float, float] | None:
+        """(measured, expected, range) of an omni sighting's plate, judged from afar: the
+        plate's height above the floor from the omni camera's elevation of the blob centre and
+        the plate's distance along its bearing, which the range rays give (Phase IV's test
+        before docking: a look-alike plate on a lower decoy sits lower than the table's).
+
+        The two hit rays either side of the bearing (seen from the camera) give the face
+        crossing the line of sight at ``t`` and its normal; the plate stands ``setback``
+        behind the face, so its range is ``R = t + setback / cos(theta)`` (theta between the
+        line of sight and the face normal) and its height ``camera_z + R tan(elevation)``.
+        None when the rays do not reach a face there (beyond their 2 m), the face is seen
+        too obliquely, or the elevation is too flat to measure."""
+        if not obs.in_sight or obs.elevation_deg > -1.0:
+            return None
+        from hybrid_nav.behaviours.library import ray_origins
+
+        g = self.world.robot.geometry
+        b = math.radians(obs.bearing_deg)
+        ux, uy = math.cos(b), math.sin(b)
+        rb = np.radians(ranges.bearings_deg)
+        d = np.asarray(ranges.distances, float)
+        pts = ray_origins(ranges.bearings_deg) + d[:, None] * np.stack(
+            [np.cos(rb), np.sin(rb)], axis=1)
+        hit = d < ranges.max_range - 1e-6
+        alpha = np.arctan2(pts[:, 1], pts[:, 0] - g.mast_x)
+        for i in range(len(d) - 1):
+            if not (hit[i] and hit[i + 1]):
+                continue
+            lo, hi = sorted((float(alpha[i]), float(alpha[i + 1])))
+            if not lo <= b <= hi:
+                continue
+            p0, p1 = pts[i], pts[i + 1]
+            seg = p1 - p0
+            length = float(np.hypot(*seg))
+            if length < 1e-6 or length > 0.45:  # not one face
+                return None
+            det = seg[0] * uy - seg[1] * ux  # camera + t u = p0 + s seg
+            if abs(det) < 1e-9:
+                return None
+            qx, qy = p0[0] - g.mast_x, p0[1]
+            t = (seg[0] * qy - seg[1] * qx) / det
+            cos_th = abs(-seg[1] * ux + seg[0] * uy) / length
+            if t <= 0 or cos_th < 0.5:
+                return None
+            rng = t + self.world.landmark_setback / cos_th
+            measured = g.camera_height + rng * math.tan(math.radians(obs.elevation_deg))
+            expected = self.world.table.height + self.world.spec.landmark.size[2] / 2
+            return measured, expected, rng
+        return None
+
+    def _look_alike_afar(self, obs: LandmarkObservation, ranges: Any) -> bool:
+        """Whether an omni sighting has just been told apart from afar as a look-alike: its
+        plate below the design height (:meth:`plate_height_afar`) in ``suspect_frames``
+        readings at about one place; the station is then remembered (``ctx.rejected``)."""
+        h = self.plate_height_afar(obs, ranges)
+        if h is None or h[0] - h[1] >= -self.afar_drop_m:
+            return False
+        cx, cy, yaw = self._camera_xy()
+        a = yaw + math.radians(obs.bearing_deg)
+        xy = (cx + h[2] * math.cos(a), cy + h[2] * math.sin(a))
+        if self.rejected.suspect(xy, h[0], self._turned, self._travel):
+            self.count("look_alikes_afar")
+            self.afar_log.append((self.time, float(obs.bearing_deg), float(h[2])))
+            return True
         return False
 
     def grasp_obs(self) -> Any:

@@ -68,8 +68,10 @@ class TakeOmniPicture(LibraryBehaviour):
     With ``scan_jump`` each reading of the range rays is checked against the one before
     under the odometry (:class:`~hybrid_nav.behaviours.search_map.ScanJump`); a jump (the
     robot was moved without its wheels turning: a kidnap) drops /sighting and writes
-    /moved_at (the sim time), so that the wander search forgets what it remembered.
-    Always SUCCESS.
+    /moved_at (the sim time), so that the wander search forgets what it remembered. When a
+    look-alike station was remembered since the last tick (``ctx.rejections`` changed: see
+    :mod:`hybrid_nav.behaviours.stations`), /sighting is dropped and a searching approach
+    controller reset: both may point at the station just rejected. Always SUCCESS.
     """
 
     class Params(BehaviourParams):
@@ -87,6 +89,17 @@ class TakeOmniPicture(LibraryBehaviour):
         ctx = self.ctx
         percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
+        if getattr(self, "_rej_ctx", None) is not ctx:  # a new episode
+            self._rej_ctx, self._rejections = ctx, ctx.rejections
+        if ctx.rejections != self._rejections:
+            # a look-alike station was just told apart: the sighting and the approach
+            # controller's search may point at it (the memory, ctx.rejected, hides it now)
+            self._rejections = ctx.rejections
+            self.bb.set("/sighting", None)
+            ctrl = ctx.controller("approach") if "approach" in getattr(
+                ctx, "controller_names", {}) else None
+            if getattr(ctrl, "searching", False):
+                ctrl.reset(ctx.control_context(ctrl))
         if self.params.scan_jump:
             from hybrid_nav.behaviours.search_map import ScanJump
 
@@ -268,6 +281,7 @@ class Wander(LibraryBehaviour):
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
             self._moved_seen = -math.inf  # /moved_at already acted on (a new episode)
+            self._rejections_seen = self.ctx.rejections
             self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
@@ -300,6 +314,10 @@ class Wander(LibraryBehaviour):
         if prm.explore and moved is not None and moved > self._moved_seen:
             self._moved_seen = moved
             self._forget(t)
+        if prm.explore and ctx.rejections != self._rejections_seen:
+            # a look-alike station was told apart: no circling back round its sighting
+            self._rejections_seen = ctx.rejections
+            self._return_goals = []
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         pose = ctx.odometry() if prm.explore else None

@@ -59,6 +59,9 @@ class EpisodeResult:
     ``{t_s, station: table | decoys[i] | null, accepted}``."""
     grasps: list[dict[str, Any]] = field(default_factory=list)
     """Each grasp attempt's start with where the robot really was: ``{t_s, station}``."""
+    afar: list[dict[str, Any]] = field(default_factory=list)
+    """Each look-alike told apart from afar (``ctx.sense``'s plate-height test) with the
+    station the sighting really pointed at (ground truth, for scoring): ``{t_s, station}``."""
     counters: dict[str, float] = field(default_factory=dict)
     """The behaviours' counters (e.g. ``relocalise``: times the wander search forgot its map)."""
 
@@ -85,6 +88,7 @@ class EpisodeResult:
             "recovered": self.recovered,
             "checks": self.checks,
             "grasps": self.grasps,
+            "afar": self.afar,
         }
 
 
@@ -130,6 +134,26 @@ def station_at(world: Any) -> str | None:
     return None
 
 
+def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
+    """Ground truth, for scoring only: the station (``table`` or ``decoys[i]`` with a plate)
+    whose plate lies within 0.6 m of the point ``range_m`` along ``bearing_deg`` from the omni
+    camera, the nearest; else None."""
+    x, y, yaw = world.robot.pose()
+    mx = world.robot.geometry.mast_x
+    a = yaw + math.radians(bearing_deg)
+    px = x + mx * math.cos(yaw) + range_m * math.cos(a)
+    py = y + mx * math.sin(yaw) + range_m * math.sin(a)
+    best, best_d = None, 0.6
+    plates = [("table", world.table)] + [
+        (f"decoys[{i}]", f) for i, (f, d) in enumerate(zip(world.decoy_frames, world.spec.decoys,
+                                                          strict=True)) if d.landmark]
+    for name, frame in plates:
+        d = math.dist((px, py), frame.to_world(world._plate_x(frame), 0.0))
+        if d < best_d:
+            best, best_d = name, d
+    return best
+
+
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
@@ -168,6 +192,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                                np.random.default_rng(np.random.SeedSequence([int(seed), 7])))
         checks: list[dict[str, Any]] = []
         grasps: list[dict[str, Any]] = []
+        afar: list[dict[str, Any]] = []
         scored: dict[int, dict[str, Any]] = {}
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
@@ -195,6 +220,9 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             x, y, yaw = world.robot.pose()
             path.append((round(t, 3), round(x, 4), round(y, 4), bb.get("/phase")))
             _score(ctx.segments, world, scored, checks, grasps)
+            while len(afar) < len(getattr(ctx, "afar_log", ())):
+                t_s, bearing, rng_m = ctx.afar_log[len(afar)]
+                afar.append({"t_s": round(t_s, 4), "station": station_seen(world, bearing, rng_m)})
             if record_ticks:
                 ticks.append({
                     "episode": index, "tick": k, "t": round(t, 4), "status": status.name,
@@ -238,7 +266,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
                          top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
-                         counters=dict(ctx.counters))
+                         afar=afar, counters=dict(ctx.counters))
 
 
 def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
@@ -269,4 +297,4 @@ def _pace(wall0: float, sim_t: float) -> None:
 
 
 __all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path",
-           "station_at"]
+           "station_at", "station_seen"]
