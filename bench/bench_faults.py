@@ -16,7 +16,9 @@ Figures: ``success`` (episodes that lifted the can), ``fired`` (episodes in whic
 really happened: a fault whose phase is never reached does not), ``recovered`` (succeeded after
 the fault, over ``fired``), failure codes; for ``push`` the median distance the push moved
 the base; for ``decoy`` the dockings at a decoy (ground truth), how many Phase IV caught,
-and grasps attempted at a decoy.
+and grasps attempted at a decoy; in every kind the look-alikes told apart from afar (before
+any docking: ``afar_rejections``) and which station each really was (``afar_at_decoy``,
+``afar_at_table``: the table wrongly taken for a look-alike).
 
 Worlds (``--family``): ``sampled`` (default): world ``i`` is sampler seed ``--seed + i``
 (``hybrid_nav.sim.sampling``, the worlds ``bench_generalise.py`` runs: 4.5-10 m arenas, the

@@ -35,22 +35,24 @@ def test_a_rejected_station_is_hidden_and_nothing_else():
 
 def test_the_window_widens_with_the_odometry_turned_since():
     """The odometry's heading drifts with the angle turned (about 2 % on the diff-drive base):
-    after a minute of wandering (two full turns) a remembered station 4 m away shows about 12
-    degrees off where the memory puts it; it must stay hidden then, and not right after."""
+    after a minute of wandering (two full turns) a remembered station 4 m away shows well off
+    where the memory puts it (here 17 degrees); it stays hidden then, and not right after."""
     mem = StationMemory()
     mem.add((4.0, 0.0), DECOY_PLATE, turned=1.0, travel=2.0)
     el = _elevation(DECOY_PLATE, 4.0)
-    assert not mem.excludes((0.0, 0.0), 0.0, 12.0, 1.0, 2.0, el, CAM_Z)
-    assert mem.excludes((0.0, 0.0), 0.0, 12.0, 1.0 + 4 * math.pi, 3.0, el, CAM_Z)
+    assert not mem.excludes((0.0, 0.0), 0.0, 17.0, 1.0, 2.0, el, CAM_Z)
+    assert mem.excludes((0.0, 0.0), 0.0, 17.0, 1.0 + 4 * math.pi, 3.0, el, CAM_Z)
+    assert not mem.excludes((0.0, 0.0), 0.0, 30.0, 1.0 + 4 * math.pi, 3.0, el, CAM_Z)
 
 
 def test_a_landmark_farther_in_the_same_direction_is_kept():
-    """The range the elevation gives for a plate at the station's height gates it: the real
-    table's plate 3 m behind a rejected decoy, in line with it, is not hidden."""
+    """The range the elevation gives for a plate at the station's height places the sighting:
+    the real table's plate 3 m behind a rejected decoy in line with it, or 1.5 m in front of
+    it, is not hidden."""
     mem = StationMemory()
     mem.add((3.0, 0.0), DECOY_PLATE, turned=0.0, travel=0.0)
-    table_el = _elevation(0.65, 6.0)
-    assert not mem.excludes((0.0, 0.0), 0.0, 0.0, 0.0, 0.0, table_el, CAM_Z)
+    assert not mem.excludes((0.0, 0.0), 0.0, 0.0, 0.0, 0.0, _elevation(0.65, 6.0), CAM_Z)
+    assert not mem.excludes((0.0, 0.0), 0.0, 0.0, 0.0, 0.0, _elevation(0.65, 1.5), CAM_Z)
     assert mem.excludes((0.0, 0.0), 0.0, 0.0, 0.0, 0.0, _elevation(DECOY_PLATE, 3.0), CAM_Z)
 
 

@@ -230,10 +230,10 @@ class SimEpisode(EpisodeContext):
         in the odometry frame (:class:`~hybrid_nav.behaviours.stations.StationMemory`)."""
         self.afar_drop_m = 0.02
         """From afar (:meth:`plate_height_afar`): a plate read more than this below its design
-        height is a look-alike. The omni estimate reads high: the table's plate 0.00-0.065 m
-        above its design (mean 0.04) and a 0.35 m decoy's (the highest the sampler makes,
-        0.10 m low) 0.03-0.085 m below, over 35-40 random poses 1.1-3 m in front of each
-        (in a test world, not a sampled one)."""
+        height is a look-alike. The omni estimate reads high: the table's plate 0.011-0.24 m
+        above its design and a 0.35 m decoy's (the highest the sampler makes, 0.10 m low)
+        0.025-0.076 m below, over 40 random poses each 1.1-3 m from the plate, up to 58
+        degrees off its normal (a test world, not a sampled one; 24-31 measured each)."""
         self.afar_log: list[tuple[float, float, float]] = []
         """Each from-afar rejection as ``(t, bearing_deg, range_m)`` (robot frame), for the
         runner's ground-truth scoring of which station it was."""
@@ -454,11 +454,13 @@ class SimEpisode(EpisodeContext):
         before docking: a look-alike plate on a lower decoy sits lower than the table's).
 
         The two hit rays either side of the bearing (seen from the camera) give the face
-        crossing the line of sight at ``t`` and its normal; the plate stands ``setback``
-        behind the face, so its range is ``R = t + setback / cos(theta)`` (theta between the
-        line of sight and the face normal) and its height ``camera_z + R tan(elevation)``.
-        None when the rays do not reach a face there (beyond their 2 m), the face is seen
-        too obliquely, or the elevation is too flat to measure."""
+        crossing the line of sight at ``t``; the plate stands ``setback`` behind the face, so
+        its range is at least ``R = t + setback`` (``setback / cos(theta)`` through the front
+        face at ``theta`` off its normal; less through a side face) and its height
+        ``camera_z + R tan(elevation)``: the least range reads the plate at its highest, so a
+        table seen obliquely is not read low. None when the rays do not reach a face there
+        (beyond their 2 m), the face is seen too obliquely (more than 60 degrees off the
+        line of sight), or the elevation is too flat to measure."""
         if not obs.in_sight or obs.elevation_deg > -1.0:
             return None
         from hybrid_nav.behaviours.library import ray_origins
@@ -491,7 +493,10 @@ class SimEpisode(EpisodeContext):
             cos_th = abs(-seg[1] * ux + seg[0] * uy) / length
             if t <= 0 or cos_th < 0.5:
                 return None
-            rng = t + self.world.landmark_setback / cos_th
+            # the plate stands ``setback`` behind the face along its normal, so at least that
+            # far beyond the crossing: the least is taken (a line of sight that enters the
+            # table through its side, seen obliquely, would read too far, the plate too low)
+            rng = t + self.world.landmark_setback
             measured = g.camera_height + rng * math.tan(math.radians(obs.elevation_deg))
             expected = self.world.table.height + self.world.spec.landmark.size[2] / 2
             return measured, expected, rng

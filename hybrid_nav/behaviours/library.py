@@ -193,7 +193,8 @@ class Wander(LibraryBehaviour):
 
     Reads /percept (rays, bumper). Writes /phase. RUNNING while wandering; FAILURE with
     LANDMARK_NOT_FOUND once the wandering time since the last docking attempt began (the
-    ``dock_attempts`` counter: a retry searches afresh) exceeds ``max_seconds``.
+    ``dock_attempts`` counter: a retry searches afresh), or since the last look-alike station
+    was told apart (``ctx.rejections``), exceeds ``max_seconds``.
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
     wandering hands it the wheel until it gives up, or until it stalls (the wheel odometry
@@ -235,7 +236,7 @@ class Wander(LibraryBehaviour):
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
             120.0, gt=0, description="wandering before LANDMARK_NOT_FOUND (per docking "
-            "attempt)")
+            "attempt, and afresh after each look-alike told apart)")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
         search_stall_s: float = Field(
@@ -300,8 +301,9 @@ class Wander(LibraryBehaviour):
         ctx, prm = self.ctx, self.params
         ctx.count("wander_s", ctx.tick_period)
         # the budget is per docking attempt: a retry after a docking that failed (a push, a
-        # look-alike) searches afresh, as the retry's own approach timeout does
-        attempt = ctx.counters.get("dock_attempts", 0.0)
+        # look-alike) searches afresh, as the retry's own approach timeout does; so does a
+        # search whose landmark turned out a look-alike told apart from afar
+        attempt = (ctx.counters.get("dock_attempts", 0.0), ctx.rejections)
         if getattr(self, "_budget_ctx", None) is not ctx or attempt != self._budget_attempt:
             self._budget_ctx, self._budget_attempt, self._wandered = ctx, attempt, 0.0
         self._wandered += ctx.tick_period

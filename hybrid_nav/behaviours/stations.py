@@ -7,13 +7,15 @@ approached again: :class:`StationMemory` keeps each such station's plate positio
 wheel odometry's frame, and the omni sightings pointing at one are skipped.
 
 The odometry drifts: its heading error grows with how far the base has turned (about 1.5-3 %
-of the angle turned on the spot with the default noise, measured on tuning sampler seeds; a
-wander turns a few hundred degrees a minute) and with the distance driven. A remembered
+of the angle turned with the default noise, measured on tuning sampler seeds 0 and 2011; a
+wander turns a thousand degrees and more a minute) and with the distance driven. A remembered
 position is therefore trusted less as the robot turns and drives after it was placed: the
-bearing window round it widens by ``turn_drift`` of the angle turned and ``travel_drift_deg``
-a metre driven since (capped at ``max_extra_deg``). Each time a station is told apart again
-near a remembered one (within ``merge_m`` plus the drift), the entry is *re-anchored*: moved to
-where it was seen now, its drift reset, instead of piling up a second entry.
+window round it widens by ``turn_drift`` of the angle turned and ``travel_drift_deg`` a metre
+driven since, but only up to ``max_extra_deg``: a wider window hid the real table beside a
+decoy (tuning world 2019: the table's plate 30 degrees from a rejected decoy's, 1.5 m nearer).
+Each time a station is told apart again near a remembered one (within ``merge_m`` plus the
+drift), the entry is *re-anchored*: moved to where it was seen now, its drift reset, instead
+of piling up a second entry; the from-afar test makes that cheap (no docking).
 
 Pure Python; positions are the odometry frame's (metres), bearings in the robot frame.
 
@@ -36,20 +38,21 @@ from dataclasses import dataclass, field
 class StationMemoryConfig:
     """Bearing windows (degrees), drift rates and merge distances (metres)."""
 
-    half_width_m: float = 0.5
-    """A sighting within this half-width of a station (seen from where the robot is) is it."""
+    half_width_m: float = 0.4
+    """A sighting within this of a station (half a station's width) is it."""
     min_window_deg: float = 6.0
-    turn_drift: float = 0.04
-    """Extra window per degree the odometry turned since the station was placed."""
-    travel_drift_deg: float = 2.0
-    """Extra window (degrees) per metre driven since."""
-    max_extra_deg: float = 25.0
+    """Bearing-only comparison (no plate height known): the least window either side."""
+    range_frac: float = 0.08
+    """Placed by its elevation, a sighting may be off by this fraction of the distance."""
+    turn_drift: float = 0.02
+    """Extra bearing (degrees) per degree the odometry turned since the station was placed."""
+    travel_drift_deg: float = 1.0
+    """Extra bearing (degrees) per metre driven since."""
+    max_extra_deg: float = 10.0
+    """At most: wider, a window hides the real landmark beside a station (re-anchoring, when
+    the station is told apart again, resets the drift instead)."""
     merge_m: float = 1.0
     """A station told apart this near a remembered one (plus the drift) re-anchors it."""
-    range_slack: float = 1.25
-    range_margin_m: float = 0.5
-    """Range gate (:meth:`StationMemory.excludes`): a sighting farther than ``range_slack`` x
-    the station's distance + this is not the station."""
     suspect_frames: int = 3
     """From afar: readings of a look-alike at about one place before it is remembered."""
     suspect_radius_m: float = 0.6
@@ -138,26 +141,33 @@ class StationMemory:
                  turned: float, travel: float, elevation_deg: float | None = None,
                  camera_z: float | None = None) -> bool:
         """Whether a sighting from the camera at ``cam`` (odometry frame, robot heading
-        ``yaw``) at ``bearing_deg`` points at a rejected station, within its half-width seen
-        from here plus the drift since it was placed.
+        ``yaw``) at ``bearing_deg`` is a rejected station.
 
-        With the sighting's ``elevation_deg`` and the camera's height ``camera_z``, a station
-        whose plate height was measured is also gated by range: the range the elevation gives
-        for a plate at that height, ``(camera_z - height) / tan(-elevation)``, must not be
-        much beyond the station (``range_slack`` x its distance + ``range_margin_m``), so that
-        a landmark seen behind a rejected station, farther in the same direction, is kept."""
+        With the sighting's ``elevation_deg`` and the camera's height ``camera_z``, and the
+        station's plate height measured, the sighting is placed where a plate at that height
+        would be, at range ``(camera_z - height) / tan(-elevation)``; it is the station when
+        that point lies within ``half_width_m`` plus ``range_frac`` of the station's distance
+        plus the drift since it was placed (the distance x the sine of :meth:`extra_deg`). So
+        the real landmark seen behind a rejected station in the same direction, or well in
+        front of it, is kept. Otherwise only the bearing is compared: within the station's
+        half-width seen from here (at least ``min_window_deg``) plus the drift."""
         cfg = self.config
+        a = yaw + math.radians(bearing_deg)
+        usable = elevation_deg is not None and camera_z is not None and elevation_deg < -1.0
         for st in self.stations:
             dist = math.hypot(st.x - cam[0], st.y - cam[1])
-            if (elevation_deg is not None and camera_z is not None and st.height_m is not None
-                    and elevation_deg < -1.0 and camera_z > st.height_m):
+            extra = self.extra_deg(st, turned, travel)
+            if usable and st.height_m is not None and camera_z > st.height_m:
                 r_if = (camera_z - st.height_m) / math.tan(math.radians(-elevation_deg))
-                if r_if > cfg.range_slack * dist + cfg.range_margin_m:
-                    continue
+                px, py = cam[0] + r_if * math.cos(a), cam[1] + r_if * math.sin(a)
+                radius = cfg.half_width_m + dist * (cfg.range_frac
+                                                    + math.sin(math.radians(extra)))
+                if math.hypot(px - st.x, py - st.y) <= radius:
+                    return True
+                continue
             expected = math.degrees(math.atan2(st.y - cam[1], st.x - cam[0]) - yaw)
             tol = max(cfg.min_window_deg,
-                      math.degrees(math.atan2(cfg.half_width_m, max(dist, 1e-3))))
-            tol += self.extra_deg(st, turned, travel)
+                      math.degrees(math.atan2(cfg.half_width_m, max(dist, 1e-3)))) + extra
             if abs((bearing_deg - expected + 180.0) % 360.0 - 180.0) <= tol:
                 return True
         return False
