@@ -18,7 +18,9 @@ the fault, over ``fired``), failure codes; for ``push`` the median distance the 
 the base; for ``decoy`` the dockings at a decoy (ground truth), how many Phase IV caught,
 and grasps attempted at a decoy; in every kind the look-alikes told apart from afar (before
 any docking: ``afar_rejections``) and which station each really was (``afar_at_decoy``,
-``afar_at_table``: the table wrongly taken for a look-alike).
+``afar_at_table``: the table wrongly taken for a look-alike), and ``decoy_encounters_caught``
+(look-alikes told apart from afar or at Phase IV, over all meetings with one: the target when
+no docking at a decoy happened at all).
 
 Worlds (``--family``): ``sampled`` (default): world ``i`` is sampler seed ``--seed + i``
 (``hybrid_nav.sim.sampling``, the worlds ``bench_generalise.py`` runs: 4.5-10 m arenas, the
@@ -260,9 +262,17 @@ def main(argv: list[str] | None = None) -> int:
     out["afar_rejections"] = len(afar)
     out["afar_at_decoy"] = sum((a["station"] or "").startswith("decoys") for a in afar)
     out["afar_at_table"] = sum(a["station"] == "table" for a in afar)
+    # every meeting with a look-alike told apart before a grasp: from afar, or docked and
+    # caught by Phase IV (the issue's >= 95 % is about the dockings; with none, about these)
+    met_decoy = out["afar_at_decoy"] + len(at_decoy)
+    out["decoy_encounters"] = met_decoy
+    out["decoy_encounters_caught"] = (round((out["afar_at_decoy"] + sum(
+        c["accepted"] is False for c in at_decoy)) / met_decoy, 4) if met_decoy else None)
     met = {"success": (out["success"] or 0) >= TARGETS["success"]}
     if args.kind == "decoy":
-        met["decoy_caught"] = out["decoy_caught"] is not None and out["decoy_caught"] >= 0.95
+        met["decoy_caught"] = (out["decoy_caught"] or 0) >= 0.95 if at_decoy else (
+            out["decoy_encounters_caught"] is not None
+            and out["decoy_encounters_caught"] >= 0.95)
         met["decoy_grasps"] = out["decoy_grasps"] == 0
     out["targets"] = TARGETS
     out["met"] = met

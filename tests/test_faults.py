@@ -191,10 +191,13 @@ def test_look_alike_decoy_builds_a_plate_in_the_landmark_colour():
         assert obs.in_sight and abs(obs.bearing_deg) < 5  # it does look like the landmark
 
 
-def test_phase_iv_catches_a_docking_at_a_look_alike_decoy():
-    """scenarios/false_positive.yaml, an episode whose robot sees the decoy's plate first: the
-    dock at the decoy is rejected (plate too low), the robot goes on to the real table, and the
-    grasp happens only there."""
+def test_phase_iv_catches_a_docking_at_a_look_alike_decoy(monkeypatch):
+    """scenarios/false_positive.yaml, an episode whose robot sees the decoy's plate first, with
+    the from-afar test off (so that it docks there): the dock at the decoy is rejected (plate
+    too low), the robot goes on to the real table, and the grasp happens only there."""
+    from hybrid_nav.behaviours.context import SimEpisode
+
+    monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")
     index = 4
     res = run_episode(scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index,
@@ -202,6 +205,19 @@ def test_phase_iv_catches_a_docking_at_a_look_alike_decoy():
     assert res.checks[0]["station"] == "decoys[0]" and res.checks[0]["accepted"] is False
     assert res.checks[-1] == {**res.checks[-1], "station": "table", "accepted": True}
     assert res.grasps and all(g["station"] == "table" for g in res.grasps)
+    assert res.success, res.phases
+
+
+def test_the_look_alike_is_told_apart_from_afar_and_never_docked_at():
+    """The same episode as it runs: approaching the decoy, the robot's omni camera and range
+    rays put its plate low before any docking; the station is remembered, the robot goes on
+    to the table and docks only there."""
+    scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")
+    index = 4
+    res = run_episode(scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index,
+                      record_ticks=False)
+    assert [a["station"] for a in res.afar] == ["decoys[0]"]
+    assert res.checks and all(c["station"] == "table" for c in res.checks)
     assert res.success, res.phases
 
 

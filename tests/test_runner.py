@@ -54,8 +54,8 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     ep = doc["episodes"][0]
     assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
                        "real_time_factor", "failure", "failure_detail", "faults", "recovered",
-                       "checks", "grasps"}
-    assert ep["faults"] == [] and ep["recovered"] is None
+                       "checks", "grasps", "afar"}
+    assert ep["faults"] == [] and ep["recovered"] is None and ep["afar"] == []
     assert [c["station"] for c in ep["checks"]] == ["table"] and ep["checks"][0]["accepted"]
     assert [g["station"] for g in ep["grasps"]] == ["table"]
     assert ep["success"] is True and ep["failure"] is None, ep
