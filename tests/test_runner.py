@@ -86,9 +86,13 @@ def test_same_seed_same_results(tmp_path: Path):
     assert all(k in a["episodes"][0] for k in WALL_FIELDS)
 
 
-def test_false_positive_is_caught_by_the_sensor_check():
-    """scenarios/false_positive.yaml as shipped (a look-alike decoy): an episode that docks at
-    the decoy first is caught by Phase IV, backs off, and succeeds at the table."""
+def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
+    """scenarios/false_positive.yaml as shipped (a look-alike decoy), with the from-afar test
+    off so that it docks there: an episode that docks at the decoy first is caught by Phase
+    IV, backs off, and succeeds at the table."""
+    from hybrid_nav.behaviours.context import SimEpisode
+
+    monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios"
                              / "false_positive.yaml")
     assert scenario.world.decoys and scenario.world.decoys[0].landmark
