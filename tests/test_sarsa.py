@@ -10,7 +10,7 @@ import pytest
 
 from hybrid_nav.neural.base import learner_class
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
-from hybrid_nav.neural.sarsa import SarsaConfig, SarsaDocking
+from hybrid_nav.neural.sarsa import ACTING_FIELDS, SarsaConfig, SarsaDocking
 
 LAYOUT = [f"obs[{i}]" for i in range(6)]
 
@@ -69,6 +69,38 @@ def test_one_hot_state_is_unique_per_bin():
     assert lrn.state_index(_obs(bump=1.0, gap=0.0)) not in seen
     assert lrn.state_index(_obs(seen=0.0)) >= lrn.n_seen
     assert max(seen) < lrn.n_seen
+
+
+def test_hysteresis_keeps_a_bin_until_the_reading_passes_its_edge_by_the_margin():
+    lrn = _learner(hysteresis_offset=0.01, hysteresis_normal_deg=1.0, hysteresis_gap=0.005)
+    raw = _learner(hysteresis_offset=0.0, hysteresis_normal_deg=0.0, hysteresis_gap=0.0)
+    # in line (offset bin -2..2 cm), then readings flickering across the 2 cm edge
+    _, b = lrn.discretise(_obs(0.07, 0.0, 0.015))
+    flicker = [0.025, 0.018, 0.029, 0.021]
+    idx = []
+    for o in flicker:
+        i, b = lrn.discretise(_obs(0.07, 0.0, o), b)
+        idx.append(i)
+    assert len(set(idx)) == 1 and idx[0] == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    assert len({raw.state_index(_obs(0.07, 0.0, o)) for o in flicker}) == 2  # without: flicker
+    i, b = lrn.discretise(_obs(0.07, 0.0, 0.031), b)  # past the edge by more than 1 cm
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.04))
+    i, b = lrn.discretise(_obs(0.07, 0.0, 0.012), b)  # and back: within 1 cm of the edge
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.04))
+    # the face angle: 2-degree edge, 1 degree margin
+    _, b = lrn.discretise(_obs(0.07, math.radians(1.0), 0.0))
+    i, b = lrn.discretise(_obs(0.07, math.radians(2.8), 0.0), b)
+    assert i == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    # the bumper is discrete: touching changes the state at once, and so does leaving it
+    i, b = lrn.discretise(_obs(0.0, 0.0, 0.0, bump=1.0), b)
+    assert i == lrn.state_index(_obs(0.0, 0.0, 0.0, bump=1.0))
+    i, b = lrn.discretise(_obs(0.03, 0.0, 0.0), b)
+    assert i == lrn.state_index(_obs(0.03, 0.0, 0.0))
+    # acting: the learner keeps the last reading's bins, and a new episode forgets them
+    lrn.act(_obs(0.07, 0.0, 0.015), explore=False)
+    assert lrn._sense(_obs(0.07, 0.0, 0.025)) == lrn.state_index(_obs(0.07, 0.0, 0.0))
+    lrn.reset()
+    assert lrn._sense(_obs(0.07, 0.0, 0.025)) == lrn.state_index(_obs(0.07, 0.0, 0.04))
 
 
 def test_face_lost_has_states_of_its_own_by_landmark_bearing():
@@ -206,6 +238,24 @@ def test_temperature_schedule_and_config_checks():
         _learner(replay_next="sometimes")
 
 
+def test_acting_soft_max_warms_in_a_state_decided_in_again_and_again():
+    lrn = _learner(beta_final=100.0, revisit_free=3, revisit_decay=0.5)
+    assert [lrn.acting_beta(v) for v in (0, 3, 4, 5)] == [100.0, 100.0, 50.0, 25.0]
+    assert _learner(revisit_free=0).acting_beta(50) == lrn.config.beta_final  # off
+    # two states whose best actions differ by 0.1: near-greedy at first, then not
+    obs = _obs(0.3, 0.0, 0.0)
+    idx = lrn.state_index(obs)
+    lrn.W[0, idx], lrn.W[1, idx] = 0.5, 0.4
+    lrn.reset()
+    picks = []
+    for _ in range(40):  # each call decides anew (the state "changed": new episode bins)
+        lrn._a = None
+        lrn.act(obs, explore=False)
+        picks.append(lrn._a)
+    assert lrn._visits[idx] == 40
+    assert set(picks[:3]) == {0} and 1 in picks[3:]
+
+
 def test_gaussian_step_size_moves_q_like_one_hot():
     lrn = _learner(gaussian=True, lr=0.2)
     obs = _obs(0.07, 0.0, 0.0)
@@ -245,7 +295,11 @@ def test_shipped_checkpoint_is_the_default_train_command():
     from hybrid_nav.neural.checkpoint import shipped_checkpoint
 
     ck = load_checkpoint(shipped_checkpoint("sarsa", "dock"), learner="sarsa", phase="dock")
-    assert ck.config == config_to_dict(SarsaConfig())
+    # the fields that change only acting (hysteresis, the revisit schedule) came after it was
+    # trained: it loads with their defaults; every other field is the default
+    trained = {k: v for k, v in config_to_dict(SarsaConfig()).items() if k not in ACTING_FIELDS}
+    assert {k: v for k, v in ck.config.items() if k not in ACTING_FIELDS} == trained
+    assert set(ck.config) - set(trained) <= set(ACTING_FIELDS)
     assert ck.seed == 0
     assert ck.metrics["episodes"] == SarsaConfig().episodes
     lrn = SarsaDocking(SarsaConfig(), ck.obs_layout, np.random.default_rng(0))
@@ -256,10 +310,13 @@ def test_training_is_deterministic_for_a_seed():
     """Same seed, same weights after teacher trials and episodes (what makes the default train
     command reproduce the shipped checkpoint bit for bit)."""
     env = _NearTable(max_steps=80)
-    cfg = SarsaConfig(teacher_trials=3)
     runs = []
-    for _ in range(2):
-        lrn = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
+    # the second run acts with other acting-only fields (hysteresis, revisit schedule): they
+    # do not touch learning, so the weights are the same
+    for acting in ({}, {"hysteresis_offset": 0.03, "hysteresis_normal_deg": 3.0,
+                        "revisit_free": 1, "revisit_decay": 0.1}):
+        lrn = SarsaDocking(SarsaConfig(teacher_trials=3, **acting), LAYOUT,
+                           np.random.default_rng(1))
         lrn.pretrain(env)
         for ep in range(2):
             lrn.run_episode(env, 300 + ep)

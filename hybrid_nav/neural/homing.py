@@ -10,6 +10,7 @@ Top to bottom, what one step does (NumPy only)::
     Fbar_k  = exp(-(z_k - z_k(v))^2 / (2 kappa^2))           normalised similarity per component
     NRB     = sum_k Fbar_k / n                               the goal similarity (3)
     stop    if NRB >= psi_upper (0.88)                       the goal test (4), Table 1
+            or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -38,6 +39,13 @@ Choices the seed leaves open ([U] in learning-spec F, [D] our answer) are fields
   psi band [psi_lower, psi_upper) and ``progress_reward`` x the rise of NRB (potential-based
   shaping: it does not change which policy is best). The step, turn, reflex and goal rewards
   are the task's.
+
+Beyond the seed, named and each a config field that turns it off (the README's homing section
+has the measurements): the task's histograms of the picture's left and right halves
+(``HomingConfig.strips``, the seed's feature is the whole image); a heading scan near home
+whose best heading's NRB is a second goal test (``scan_trigger``); the greedy policy never
+undoes its last turn (``no_reversal``); the exploratory episode's transitions replayed
+through the TD updates once the PCA exists (``explore_replay``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
@@ -76,12 +84,20 @@ class HomingLearnerConfig:
     less of the picture than the snapshot's drops phi to exp(-1/2)."""
     explore_steps: int = 500
     """Length of the exploratory PCA episode [D] (the seed's first episode was "long")."""
+    explore_replay: int = 3
+    """Passes of the TD(lambda) updates over the exploratory episode's recorded transitions,
+    once the PCA layer exists [D] (the seed: updates "committed in a mixture of online and
+    off-line fashion"; its network learnt during that first episode, ours cannot before the
+    PCA is fitted). The similarity's approach shaping then teaches the actor layer which
+    motions raise NRB in which views before the first training episode; 0: the network starts
+    untrained, as before. [D] 3 (run seed 0 only, the seed's 30 + 10 episodes with psi_peak
+    0.55: 1 pass, 19 of 40 home; 3 passes, 21 of 40; the difference is small)."""
     pca_variance: float = 0.99
     """Keep the leading components explaining this share of phi's variance [U]; [D] 99 %
     (95 % kept 7 components on run seed 0, and with them the goal test passed views 1.1-1.5 m
     from home) ..."""
     pca_max: int = 40
-    """... and at most this many (n << dim phi = 384) [D]."""
+    """... and at most this many (n << dim phi = 768, two strips of 384) [D]."""
     nrb_kappa: float = 0.5
     """Width of the per-component similarity Fbar_k, in standard deviations [U] (the seed's
     normalisation of F is unnamed) [D]. With psi_upper 0.88 it sets how close to the snapshot
@@ -143,6 +159,41 @@ class HomingLearnerConfig:
     dither beside the home heading.)"""
     greedy_on: str = "wq"
     """Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` (Q_i)."""
+    psi_peak: float = 0.0
+    """A second goal test, on a local NRB maximum [D] (the seed's test is NRB >= psi_upper
+    alone): stop when a forward step *lowered* NRB from a value >= psi_peak, i.e. the robot
+    has just driven through the place most like the snapshot on its line. [D] 0: off, the
+    heading scan (``scan_trigger``) does its work. Measured with 15-degree turns before the
+    scan existed (greedy, a run-seed-0 checkpoint, abduction seeds 20200-20219): none, 5
+    time-outs of 20; 0.45, 3 time-outs and no wrong stop; 0.4, 3 wrong stops; with the scan,
+    0.45 added 3 wrong stops. 0 or above 1: off."""
+    scan_trigger: float = 0.35
+    """The heading scan near home [D] (the seed's agent turns only when its policy says so):
+    after a forward step that brought NRB to at least this, the robot looks round on the
+    spot, ``scan_span`` turn motions right and left of its heading, NRB at each, and turns to
+    the heading where NRB was largest; there it stops if that NRB >= ``scan_stop`` (goal
+    test), else it steps forward. The two-strip histograms make NRB sharp in heading: at the
+    home position NRB falls from 1 to 0.44 at 10 degrees off the home heading, so a robot
+    crossing the home 10 degrees askew saw NRB 0.4 and drove on (6 of 40 greedy tuning
+    episodes, abduction seeds 20200-20239, a run-seed-0 checkpoint without the scan). The best
+    heading also points a robot beside the home's axis back towards it (0.3 m beside the home
+    NRB peaks 10-12.5 degrees inwards). With the scan (and 7.5-degree turns) the default run
+    seed 0 homed 38 of those 40 greedy episodes, 0 wrong stops (28 of 40 and 1 wrong stop
+    without it, 15-degree turns, psi_peak 0.45). Every motion of the scan is a step of the
+    episode and a TD update of the motion carried out. 0 or above 1: off."""
+    scan_stop: float = 0.5
+    """Stop after a scan whose best NRB reaches this [D]: within 0.3 m of the home the best
+    heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA layer, headings +-15
+    degrees in 2.5-degree steps); 0.6 missed a best of 0.598 0.37 m beside the home, and on
+    the seed's protocol, run seed 1, gave the same 80 % efficacy with 2 wrong stops for 1."""
+    scan_span: int = 2
+    """Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees)."""
+    no_reversal: bool = True
+    """The greedy policy never takes the turn that undoes the previous turn [D]. The greedy
+    policy is a function of the view alone, in a static world: with left chosen at one heading
+    and right at the next one 15 degrees on, it dithered between the two until the time-out
+    (the old checkpoint: 2 of 8 greedy episodes, and the README's measured limit (2)). With
+    this, it carries on turning until it picks forward. Exploration is untouched."""
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -171,6 +222,7 @@ class HomingLearner(Learner):
         self.pca_omega = np.zeros((0, self.n_hist))
         self.pca_std = np.ones(0)
         self._build(0)
+        self.reset()  # the goal tests' and the scan's memory
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -208,7 +260,14 @@ class HomingLearner(Learner):
 
     # --------------------------------------------------------------------------- policy
     def reset(self) -> None:
+        """Start of an episode: traces cleared, the goal tests' memory (last motion, NRB)."""
         self._counts = np.zeros(4)
+        self._last_action = -1
+        self._last_nrb = 0.0
+        self._scan: list[int] = []  # the scan's remaining motions
+        self._scan_seen: list[tuple[float, int]] = []  # (NRB, heading in turn motions)
+        self._heading = 0  # turn motions from where the scan started
+        self._scan_best, self._at_best = 0.0, False
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -226,15 +285,56 @@ class HomingLearner(Learner):
         return float(np.clip((self.episodes_done - c.decay_start) / span, 0.0, 1.0))
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """Stop when NRB >= psi_upper (eq. 4), else the eps-greedy motion of the actor layer."""
+        """Stop when NRB >= psi_upper (eq. 4) or just past a local NRB maximum >= psi_peak,
+        else the eps-greedy motion of the actor layer. Call :meth:`reset` at each episode's
+        start (the peak test remembers the last motion and NRB)."""
+        c = self.config
         z, nrb = self.features(obs)
-        if self.pca_omega.shape[0] and nrb >= self.config.psi_upper:
+        last, last_nrb = self._last_action, self._last_nrb
+        self._last_nrb = nrb
+        fitted = self.pca_omega.shape[0] > 0
+        peaked = last == 0 and last_nrb >= c.psi_peak and nrb < last_nrb and c.psi_peak > 0
+        if fitted and (nrb >= c.psi_upper or peaked):
+            self._last_action = STOP
             return np.array(STOP)
-        if explore and self.rng.random() < self._epsilon():
-            return np.array(int(self.rng.integers(self.n_actions)))
-        q, _ = self._forward(self._inputs(z))
-        score = self.w * q if self.config.greedy_on == "wq" else q
-        return np.array(int(np.argmax(score)))
+        a = self._scan_step(nrb, last)
+        if a is None:
+            if explore and self.rng.random() < self._epsilon():
+                a = int(self.rng.integers(self.n_actions))
+            else:
+                q, _ = self._forward(self._inputs(z))
+                score = self.w * q if c.greedy_on == "wq" else q
+                if c.no_reversal and last in (1, 2):
+                    score[3 - last] = -np.inf  # left (1) after right (2) and back: a dither
+                a = int(np.argmax(score))
+        self._last_action = a
+        return np.array(a)
+
+    def _scan_step(self, nrb: float, last: int) -> int | None:
+        """The heading scan (config ``scan_trigger``): right ``scan_span`` motions, left
+        2 ``scan_span``, NRB noted at each heading; then back to the heading of the largest;
+        stop there if it is >= ``scan_stop``, else one forward step. None: the network
+        decides."""
+        c = self.config
+        if self._scan_seen:  # looking round: note this heading's NRB
+            self._heading += 1 if last == 1 else -1
+            self._scan_seen.append((nrb, self._heading))
+            if self._scan:
+                return self._scan.pop(0)
+            best, heading = max(self._scan_seen)
+            self._scan_seen, self._scan_best, self._at_best = [], best, True
+            n = heading - self._heading
+            self._scan = [1 if n > 0 else 2] * abs(n)  # back to the best heading
+        if self._scan:
+            return self._scan.pop(0)
+        if self._at_best:  # the goal test on the best heading's NRB, else a step forward
+            self._at_best = False
+            return STOP if self._scan_best >= c.scan_stop else 0
+        if 0 < c.scan_trigger <= nrb and last == 0:
+            self._heading, self._scan_seen = 0, [(nrb, 0)]
+            self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
+            return self._scan.pop(0)
+        return None
 
     # --------------------------------------------------------------------------- learning
     def observe(self, t: Transition) -> dict[str, float]:
@@ -284,16 +384,29 @@ class HomingLearner(Learner):
     # --------------------------------------------------------------------------- PCA stage
     def pretrain(self, env: Any) -> dict[str, Any]:
         """The exploratory episode (seed §III.A): random motions, phi of every picture, then
-        the PCA (eigenvectors of phi's covariance), and the network shrunk to its size."""
+        the PCA (eigenvectors of phi's covariance), and the network shrunk to its size. Then
+        the episode's transitions go through the TD(lambda) updates ``explore_replay`` times
+        (the seed's "mixture of online and off-line fashion", see the config field)."""
         c = self.config
         seed = int(self.rng.integers(2**31))
         obs, _ = env.reset(seed=seed)
         phis = [self.phi(obs)]
+        steps: list[Transition] = []
         for _ in range(c.explore_steps):
-            obs, _, terminated, truncated, _ = env.step(int(self.rng.integers(self.n_actions)))
-            phis.append(self.phi(obs))
+            a = int(self.rng.integers(self.n_actions))
+            nxt, r, terminated, truncated, info = env.step(a)
+            steps.append(Transition(obs, np.array(a), float(r), nxt, bool(terminated),
+                                    bool(truncated), info))
+            phis.append(self.phi(nxt))
+            obs = nxt
         self.fit_pca(np.array(phis))
-        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0])}
+        for _ in range(c.explore_replay):
+            self.reset()
+            for t in steps:
+                self.observe(t)
+        self.reset()
+        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0]),
+                "explore_replay": c.explore_replay}
 
     def fit_pca(self, phis: np.ndarray) -> None:
         """Eigen-decomposition of the explored phi's covariance; keep ``pca_variance``."""
