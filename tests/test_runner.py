@@ -54,8 +54,8 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     ep = doc["episodes"][0]
     assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
                        "real_time_factor", "failure", "failure_detail", "faults", "recovered",
-                       "checks", "grasps"}
-    assert ep["faults"] == [] and ep["recovered"] is None
+                       "checks", "grasps", "afar"}
+    assert ep["faults"] == [] and ep["recovered"] is None and ep["afar"] == []
     assert [c["station"] for c in ep["checks"]] == ["table"] and ep["checks"][0]["accepted"]
     assert [g["station"] for g in ep["grasps"]] == ["table"]
     assert ep["success"] is True and ep["failure"] is None, ep
@@ -86,9 +86,13 @@ def test_same_seed_same_results(tmp_path: Path):
     assert all(k in a["episodes"][0] for k in WALL_FIELDS)
 
 
-def test_false_positive_is_caught_by_the_sensor_check():
-    """scenarios/false_positive.yaml as shipped (a look-alike decoy): an episode that docks at
-    the decoy first is caught by Phase IV, backs off, and succeeds at the table."""
+def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
+    """scenarios/false_positive.yaml as shipped (a look-alike decoy), with the from-afar test
+    off so that it docks there: an episode that docks at the decoy first is caught by Phase
+    IV, backs off, and succeeds at the table."""
+    from hybrid_nav.behaviours.context import SimEpisode
+
+    monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios"
                              / "false_positive.yaml")
     assert scenario.world.decoys and scenario.world.decoys[0].landmark

@@ -68,8 +68,10 @@ class TakeOmniPicture(LibraryBehaviour):
     With ``scan_jump`` each reading of the range rays is checked against the one before
     under the odometry (:class:`~hybrid_nav.behaviours.search_map.ScanJump`); a jump (the
     robot was moved without its wheels turning: a kidnap) drops /sighting and writes
-    /moved_at (the sim time), so that the wander search forgets what it remembered.
-    Always SUCCESS.
+    /moved_at (the sim time), so that the wander search forgets what it remembered. When a
+    look-alike station was remembered since the last tick (``ctx.rejections`` changed: see
+    :mod:`hybrid_nav.behaviours.stations`), /sighting is dropped and a searching approach
+    controller reset: both may point at the station just rejected. Always SUCCESS.
     """
 
     class Params(BehaviourParams):
@@ -87,6 +89,17 @@ class TakeOmniPicture(LibraryBehaviour):
         ctx = self.ctx
         percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
+        if getattr(self, "_rej_ctx", None) is not ctx:  # a new episode
+            self._rej_ctx, self._rejections = ctx, ctx.rejections
+        if ctx.rejections != self._rejections:
+            # a look-alike station was just told apart: the sighting and the approach
+            # controller's search may point at it (the memory, ctx.rejected, hides it now)
+            self._rejections = ctx.rejections
+            self.bb.set("/sighting", None)
+            ctrl = ctx.controller("approach") if "approach" in getattr(
+                ctx, "controller_names", {}) else None
+            if getattr(ctrl, "searching", False):
+                ctrl.reset(ctx.control_context(ctrl))
         if self.params.scan_jump:
             from hybrid_nav.behaviours.search_map import ScanJump
 
@@ -180,7 +193,8 @@ class Wander(LibraryBehaviour):
 
     Reads /percept (rays, bumper). Writes /phase. RUNNING while wandering; FAILURE with
     LANDMARK_NOT_FOUND once the wandering time since the last docking attempt began (the
-    ``dock_attempts`` counter: a retry searches afresh) exceeds ``max_seconds``.
+    ``dock_attempts`` counter: a retry searches afresh), or since the last look-alike station
+    was told apart (``ctx.rejections``), exceeds ``max_seconds``.
     When ``search`` is on and the approach controller has just lost the landmark and can search
     for it (``Controller.searching``: the scripted one heads round to where it was seen from),
     wandering hands it the wheel until it gives up, or until it stalls (the wheel odometry
@@ -222,7 +236,7 @@ class Wander(LibraryBehaviour):
         escape_s: float = Field(1.0, gt=0, description="back-off time after a bump")
         max_seconds: float | None = Field(
             120.0, gt=0, description="wandering before LANDMARK_NOT_FOUND (per docking "
-            "attempt)")
+            "attempt, and afresh after each look-alike told apart)")
         search: bool = Field(
             True, description="let a searching approach controller look for a lost landmark")
         search_stall_s: float = Field(
@@ -268,6 +282,7 @@ class Wander(LibraryBehaviour):
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
             self._moved_seen = -math.inf  # /moved_at already acted on (a new episode)
+            self._rejections_seen = self.ctx.rejections
             self._start_map()
         self._follow_since: float | None = None
         self._break_until = -1.0
@@ -286,8 +301,9 @@ class Wander(LibraryBehaviour):
         ctx, prm = self.ctx, self.params
         ctx.count("wander_s", ctx.tick_period)
         # the budget is per docking attempt: a retry after a docking that failed (a push, a
-        # look-alike) searches afresh, as the retry's own approach timeout does
-        attempt = ctx.counters.get("dock_attempts", 0.0)
+        # look-alike) searches afresh, as the retry's own approach timeout does; so does a
+        # search whose landmark turned out a look-alike told apart from afar
+        attempt = (ctx.counters.get("dock_attempts", 0.0), ctx.rejections)
         if getattr(self, "_budget_ctx", None) is not ctx or attempt != self._budget_attempt:
             self._budget_ctx, self._budget_attempt, self._wandered = ctx, attempt, 0.0
         self._wandered += ctx.tick_period
@@ -300,6 +316,10 @@ class Wander(LibraryBehaviour):
         if prm.explore and moved is not None and moved > self._moved_seen:
             self._moved_seen = moved
             self._forget(t)
+        if prm.explore and ctx.rejections != self._rejections_seen:
+            # a look-alike station was told apart: no circling back round its sighting
+            self._rejections_seen = ctx.rejections
+            self._return_goals = []
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         pose = ctx.odometry() if prm.explore else None
