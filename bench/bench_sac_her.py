@@ -91,9 +91,24 @@ def ours(task: str, env, ckpt_path: str | None, seeds: list[int]) -> dict:
     return res
 
 
-def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = "ours") -> dict:
+def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = "ours",
+        milestones: tuple[int, ...] = (), held_out_at: tuple[int, ...] = (),
+        trainer_eval: int = 20,
+        progress_json: str | None = None, base: dict | None = None) -> dict:
+    """Train SB3 SAC + HerReplayBuffer for ``steps`` env steps and score it on ``seeds``.
+
+    At each step count in ``milestones`` (multiples of the 50-step episode) the model is also
+    scored, on a second env so the training episode is untouched, on the first
+    ``trainer_eval`` eval seeds of our run seed 0 (the episodes of our eval.jsonl): ours at N
+    steps beside SB3 at N steps; at those also in ``held_out_at`` (and at ``steps``) on
+    ``seeds`` too. Each milestone is written to ``progress_json`` as it
+    comes (with ``base``), so a run cut by the clock still leaves its figures.
+    """
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from hybrid_nav.fileio import atomic_write_json
 
     torch.set_num_threads(1)
     cfg = SacHerConfig()
@@ -106,12 +121,43 @@ def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = 
                 replay_buffer_class=HerReplayBuffer,
                 replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
                 seed=seed, verbose=0, device="cpu")
+    policy = lambda o: model.predict(o, deterministic=True)[0]  # noqa: E731
     t0, c0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=steps)
+    at: dict[str, dict] = {}
+    eval_env = make_env(task, env_id=ENV_IDS[task]) if milestones else None
+    train_eval_seeds = [episode_seed(0, EVAL_SEED_OFFSET + i) for i in range(trainer_eval)]
+
+    class Milestones(BaseCallback):
+        def _on_step(self) -> bool:
+            n = self.num_timesteps
+            if n in milestones:
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                row = {"train_wall_s": round(wall, 1), "train_cpu_s": round(cpu, 1),
+                       "trainer_eval_seeds": score(policy, eval_env, train_eval_seeds)}
+                if n in held_out_at or n == steps:
+                    row["held_out"] = score(policy, eval_env, seeds)
+                at[str(n)] = row
+                print(f"sb3 at {n} steps: held-out "
+                      f"{row.get('held_out', {}).get('success', float('nan')):.2f}, "
+                      f"trainer eval {row['trainer_eval_seeds']['success']:.2f} "
+                      f"(cpu {cpu:.0f} s, wall {wall:.0f} s)", file=sys.stderr, flush=True)
+                if progress_json:
+                    atomic_write_json(progress_json, {**(base or {}), "sb3_at": at,
+                                                      "sb3_entropy": ent})
+            return True
+
+    model.learn(total_timesteps=steps, callback=Milestones() if milestones else None)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    res = score(lambda o: model.predict(o, deterministic=True)[0], env, seeds)
+    if eval_env is not None:
+        eval_env.close()
+    if str(steps) in at:
+        res = dict(at[str(steps)]["held_out"])
+    else:
+        res = score(policy, env, seeds)
     res.update({"train_steps": steps, "train_wall_s": round(wall, 1),
                 "train_cpu_s": round(cpu, 1), "entropy": ent})
+    if at:
+        res["at"] = at
     return res
 
 
@@ -133,6 +179,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3-from", default=None,
                     help="take the 'sb3' entry of an earlier run's JSON instead of retraining")
     ap.add_argument("--sb3-only", action="store_true", help="train and score SB3 only")
+    ap.add_argument("--sb3-at", default="", metavar="N,N,...",
+                    help="also score SB3 at these step counts (multiples of 50) on the "
+                         "held-out seeds and on our trainer's 20 eval seeds")
+    ap.add_argument("--sb3-progress", default=None, metavar="JSON",
+                    help="write the --sb3-at scores to this file as each one comes")
+    ap.add_argument("--sb3-held-out-at", default="", metavar="N,N,...",
+                    help="of the --sb3-at step counts, those also scored on the held-out "
+                         "seeds (always: the last)")
     ap.add_argument("--curve", nargs=2, metavar=("RUN_DIR", "PNG"), default=None,
                     help="only draw RUN_DIR's learning curve (metrics.jsonl, eval.jsonl) to PNG")
     args = ap.parse_args(argv)
@@ -162,7 +216,12 @@ def main(argv: list[str] | None = None) -> int:
         out["sb3"] = {**prev["sb3"], "from": args.sb3_from}
     elif args.sb3 or args.sb3_only:
         steps = args.sb3_steps or int(out["ours"]["train_steps"])
-        out["sb3"] = sb3(args.task, env, steps, seeds, seed=0, entropy=args.sb3_entropy)
+        milestones = tuple(int(x) for x in args.sb3_at.split(",") if x)
+        out["sb3"] = sb3(args.task, env, steps, seeds, seed=0, entropy=args.sb3_entropy,
+                         milestones=milestones, progress_json=args.sb3_progress,
+                         held_out_at=tuple(int(x) for x in args.sb3_held_out_at.split(",")
+                                           if x),
+                         base={k: out[k] for k in ("task", "env", "held_out_seed")})
     env.close()
     print(json.dumps(out, indent=1))
     return 0

@@ -191,6 +191,25 @@ def test_checkpoint_with_an_empty_buffer_loads(reach_env):
     np.testing.assert_array_equal(a.act(obs, explore=False), b.act(obs, explore=False))
 
 
+def test_the_default_push_run_checkpoints_keep_its_whole_buffer():
+    """Exact resume of the default runs: what a run stores (1 + her_k transitions an env step,
+    50-step episodes) fits under checkpoint_buffer_max, so no resume restarts from an empty
+    buffer; and a buffer over the maximum is left out of the checkpoint (as documented)."""
+    for task in SacHer.tasks:
+        cfg = SacHer.default_config(task)
+        stored = min(cfg.buffer_size, cfg.episodes * 50 * (1 + cfg.her_k))
+        assert stored <= cfg.checkpoint_buffer_max, (task, stored)
+    layout = [f"observation[{i}]" for i in range(4)] + [f"desired_goal[{i}]" for i in range(3)]
+    cfg = _tiny(SacHerConfig(), hidden=8, checkpoint_buffer_max=10)
+    a = SacHer(cfg, layout, np.random.default_rng(0))
+    batch = {"obs": np.ones((10, 4)), "goal": np.ones((10, 3)), "act": np.ones((10, 3)),
+             "rew": -np.ones((10, 1)), "next_obs": np.ones((10, 4)), "done": np.zeros((10, 1))}
+    a.buffer.add(batch)
+    assert len(a.state_dict()["buffer.obs"]) == 10
+    a.buffer.add(batch)
+    assert "buffer.obs" not in a.state_dict()
+
+
 def _final_distance(learner: SacHer, env, seeds) -> float:
     d = []
     for s in seeds:

@@ -92,9 +92,16 @@ class SacHerConfig:
     greedy policy reaches 100 % of 100 held-out goals within 5 mm after 100 episodes)."""
     eval_every: int = 50
     eval_episodes: int = 20
-    checkpoint_buffer_max: int = 200_000
+    checkpoint_buffer_max: int = 1_000_000
     """Save the replay buffer in the checkpoint while it holds at most this many transitions
-    (exact resume); beyond, resume restarts with an empty buffer and says so on stderr."""
+    (exact resume); beyond, resume restarts with an empty buffer and says so on stderr.
+    [D] = ``buffer_size``, so a run checkpoint always holds its buffer: every env step stores
+    1 + ``her_k`` = 5 transitions (the default push run's 60k steps: 300k), and compressed
+    (the 4 relabelled copies repeat s, a, s') one costs about 34 bytes (measured on the push
+    run's buffer), so 10 MB at 300k and 34 MB at the full 10^6, about 1.8 s CPU a write at
+    10^6 (every ``checkpoint_every`` = 50 episodes). Until 2026-12-13 this was 200k, under
+    the push run's buffer: its resumes started with an empty buffer. Shipped checkpoints are
+    exported without it (:func:`export_policy`)."""
 
 
 # ----------------------------------------------------------------------------------- networks
