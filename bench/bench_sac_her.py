@@ -189,6 +189,11 @@ def main(argv: list[str] | None = None) -> int:
                          "seeds (always: the last)")
     ap.add_argument("--curve", nargs=2, metavar=("RUN_DIR", "PNG"), default=None,
                     help="only draw RUN_DIR's learning curve (metrics.jsonl, eval.jsonl) to PNG")
+    ap.add_argument("--marks", default="", metavar="EP=LABEL;...",
+                    help="with --curve: labelled vertical lines at these episodes")
+    ap.add_argument("--sb3-curve", default=None, metavar="JSON",
+                    help="with --curve: SB3's trainer-eval-seed success at each --sb3-at step "
+                         "count of this JSON (its 'sb3_at' or sb3.at), at episode = steps / 50")
     args = ap.parse_args(argv)
     if args.curve:
         from hybrid_nav.neural.train import plot_learning_curve
@@ -196,8 +201,17 @@ def main(argv: list[str] | None = None) -> int:
         run, png = Path(args.curve[0]), Path(args.curve[1])
         rows = [[json.loads(line) for line in (run / name).read_text().splitlines() if line]
                 for name in ("metrics.jsonl", "eval.jsonl")]
+        marks = {int(k): v for k, v in (m.split("=", 1) for m in args.marks.split(";") if m)}
+        extra = None
+        if args.sb3_curve:
+            d = json.loads(Path(args.sb3_curve).read_text())
+            at = d.get("sb3_at") or d["sb3"]["at"]
+            ns = sorted(at, key=int)
+            extra = {"SB3 SAC + HER, same eval seeds": (
+                [int(n) / 50 for n in ns], [at[n]["trainer_eval_seeds"]["success"] for n in ns])}
         plot_learning_curve(rows[0], rows[1], png, f"sac_her on {args.task} "
-                            f"({sum(m['steps'] for m in rows[0])} steps)", window=20)
+                            f"({sum(m['steps'] for m in rows[0])} steps)", window=20,
+                            marks=marks, extra_evals=extra)
         print(json.dumps({"curve": str(png), "episodes": len(rows[0]), "evals": rows[1]}))
         return 0
     env = make_env(args.task, env_id=ENV_IDS[args.task])

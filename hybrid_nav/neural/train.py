@@ -242,8 +242,13 @@ def train(opts: TrainOptions) -> dict[str, Any]:
 
 
 def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any]],
-                        path: Path, title: str, window: int = 50) -> None:
-    """Return and success (moving averages over ``window`` episodes) and held-out success."""
+                        path: Path, title: str, window: int = 50,
+                        marks: dict[int, str] | None = None,
+                        extra_evals: dict[str, tuple[list[float], list[float]]] | None = None,
+                        ) -> None:
+    """Return and success (moving averages over ``window`` episodes) and held-out success;
+    ``marks`` draws a labelled vertical line at those episodes (e.g. resumes), ``extra_evals``
+    more success curves (label -> (episodes, success)) beside the held-out eval."""
 
     import matplotlib
 
@@ -265,12 +270,20 @@ def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any
     if evals:
         ax2.plot([e["episode"] for e in evals], [e["success"] for e in evals], "o-",
                  color="C3", label="held-out eval (greedy)")
+    for label, (xs, ys) in (extra_evals or {}).items():
+        ax2.plot(xs, ys, "s--", color="C2", label=label)
+    for ep, label in (marks or {}).items():
+        for ax in (ax1, ax2):
+            ax.axvline(ep, color="0.4", ls=":", lw=1)
+        ax1.text(ep, 0.03, f" {label}", fontsize=7, va="bottom", color="0.2",
+                 transform=ax1.get_xaxis_transform(),
+                 bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1})
     ax1.set_ylabel("return")
-    ax1.legend(loc="lower right", fontsize=8)
+    ax1.legend(loc="upper left" if marks else "lower right", fontsize=8)
     ax2.set_ylabel("success rate")
     ax2.set_ylim(-0.05, 1.05)
     ax2.set_xlabel("episode")
-    ax2.legend(loc="lower right", fontsize=8)
+    ax2.legend(loc="upper left" if extra_evals else "lower right", fontsize=8)
     ax1.set_title(title)
     fig.tight_layout()
     save_figure_png(fig, path)
