@@ -268,13 +268,15 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push: the run that made the shipped checkpoint, 1200
-        episodes (60k steps; run to its episode-400 checkpoint, resumed with ``--resume --set
-        episodes=2000``, cut by the clock at its episode-1200 checkpoint and closed with
-        ``--resume --set episodes=1200``): what 2 shared cores trained in the time there was,
-        far from converged (panda-gym's push takes about 1M steps)."""
+        """Reach: 100 episodes (5k steps). Push: 2400 episodes (120k steps), the episode count
+        of the shipped checkpoint. That file was made by resumed runs: to episode 400 (with a
+        crash at 331 resumed from episode 300), resumed to 1200, then resumed from a checkpoint
+        without its replay buffer (then over ``checkpoint_buffer_max``) with ``--set
+        episodes=4000`` and stopped by the clock at its episode-2400 checkpoint. A straight run
+        of this default keeps its buffer throughout, so it is not the same run; far from
+        converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=1200, eval_every=100, eval_episodes=20)
+            return SacHerConfig(episodes=2400, eval_every=100, eval_episodes=20)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
