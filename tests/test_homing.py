@@ -12,9 +12,9 @@ from py_trees.common import Status
 from hybrid_nav.cli import main
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from hybrid_nav.neural.homing import HomingLearner, HomingLearnerConfig, seed_counts
-from hybrid_nav.perception.histogram import colour_histogram
+from hybrid_nav.perception.histogram import colour_histogram, strip_histograms
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.homing import FORWARD, LEFT, STOP, HomingEnv
+from hybrid_nav.tasks.homing import FORWARD, LEFT, RIGHT, STOP, HomingEnv
 
 
 @pytest.fixture(scope="module")
@@ -31,13 +31,17 @@ def test_histogram_bins_sum_to_one_per_channel():
     assert h.shape == (384,)
     assert np.allclose(h.reshape(3, 128).sum(1), 1.0)
     assert h[127] == pytest.approx(0.5) and h[0] == pytest.approx(0.5)  # red: half 255, half 0
+    img[:, :80, 1] = 255  # green on the left half only: the strips tell the side
+    left, right = strip_histograms(img, 2, 2).reshape(2, 3, 128)
+    assert left[1, 127] == pytest.approx(1.0) and right[1, 0] == pytest.approx(1.0)
+    assert np.allclose(strip_histograms(img, 2, 1), colour_histogram(img, 2))
 
 
 def test_task_snapshot_abduction_and_stop(env):
     assert isinstance(env, HomingEnv) and env.max_steps == 500
     assert env.home_rgb.shape == (120, 160, 3)  # the seed's 160 x 120 forward camera
     obs, info = env.reset(seed=3)
-    assert obs.shape == (768,) and np.allclose(obs[384:], env.home_hist)
+    assert obs.shape == (1536,) and np.allclose(obs[768:], env.home_hist)  # 2 strips x 384
     # the abduction (a U cut to a hook by the base's turn-rate limit) leaves the robot behind
     # the home and turned away from its heading
     assert 0.5 < info["home_distance_m"] < 1.3
@@ -47,7 +51,7 @@ def test_task_snapshot_abduction_and_stop(env):
     _, r, term, trunc, info = env.step(LEFT)
     assert not term and r == pytest.approx(-env.cfg.turn_cost, abs=0.003)  # + a little progress
     assert math.remainder(env.world.robot.pose()[2] - x0[2], 2 * math.pi) == pytest.approx(
-        math.radians(15), abs=math.radians(3))
+        math.radians(env.cfg.turn_deg), abs=math.radians(3))
     _, r, term, _, info = env.step(STOP)  # a stop away from home: a wrong goal, no reward
     assert term and info["wrong_stop"] and not info["is_success"] and r == 0.0
     # the next episode abducts from where the stop left the robot: seeded, reproducible
@@ -109,7 +113,7 @@ def test_seed_counts_follow_the_seed():
 
 def test_checkpoint_round_trip(tmp_path, env):
     learner = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(1))
-    learner.fit_pca(np.random.default_rng(2).random((50, 384)))
+    learner.fit_pca(np.random.default_rng(2).random((50, learner.n_hist)))
     path = tmp_path / "h.npz"
     save_checkpoint(path, Checkpoint("homing", "homing", learner.state_dict(),
                                      obs_layout=env.obs_layout))
@@ -159,7 +163,74 @@ def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
         end = math.dist(world.robot.pose()[:2], (x, y))
         assert away is not None and away > 0.4
         assert root.status == Status.SUCCESS and end < away and end < 0.5, (away, end)
-        assert py_trees.blackboard.Blackboard.get("/home_snapshot")["hist"].shape == (384,)
+        assert py_trees.blackboard.Blackboard.get("/home_snapshot")["hist"].shape == (768,)
     finally:
         reset_blackboard(None)
         world.close()
+
+
+def test_goal_tests_and_no_reversal():
+    """The goal test fires at NRB >= psi_upper, and just after a forward step lowered NRB from
+    a peak >= psi_peak (not after a turn, not below psi_peak); the greedy policy never takes
+    the turn that undoes the last one."""
+    learner = HomingLearner(HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0),
+                            [f"x{i}" for i in range(8)],
+                            np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    seq: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
+                                                seq.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [-1.0, 1.0, 0.9]  # greedy: left, then right
+    learner.w[:] = 1.0
+    obs = np.zeros(8)
+
+    def run(nrbs: list[float], forced: list[int | None]) -> list[int]:
+        learner.reset()
+        seq[:] = list(nrbs)
+        out = []
+        for f in forced:
+            a = int(learner.act(obs, explore=False))
+            out.append(a)
+            if f is not None:  # pretend the robot took motion f (the test drives the memory)
+                learner._last_action = f
+        return out
+
+    assert run([0.2, 0.9], [None, None]) == [LEFT, STOP]  # psi_upper 0.88
+    assert run([0.6, 0.5], [FORWARD, None]) == [LEFT, STOP]  # past a peak >= 0.55
+    assert run([0.6, 0.5], [LEFT, None])[1] != STOP  # NRB fell on a turn: no peak test
+    assert run([0.5, 0.4], [FORWARD, None])[1] != STOP  # peak below psi_peak
+    # no reversal: greedy is left; after a right turn (say an exploratory one) left would undo
+    # it, so the robot goes on turning right; without the rule it turns back left
+    assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, RIGHT]
+    learner.config.no_reversal = False
+    assert run([0.2, 0.2], [RIGHT, None]) == [LEFT, LEFT]
+
+
+def test_heading_scan_near_home():
+    """After a forward step to NRB >= scan_trigger the robot looks round (2 motions right, 4
+    left), turns back to the heading of the largest NRB and stops there if it is >= scan_stop,
+    else steps forward."""
+    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    seq: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
+                                                seq.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+
+    def run(values: list[float]) -> list[int]:
+        learner.reset()
+        seq[:] = list(values)
+        return [int(learner.act(np.zeros(8), explore=False)) for _ in values]
+
+    # headings 0, -1, -2, -1, 0, +1, +2: best +1 (0.55): back one right, stop
+    assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.55, 0.5, 0.55]) == [
+        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, STOP]
+    # best -1 (0.45 < scan_stop): back three right, then forward
+    assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.3, 0.2, 0.3, 0.4, 0.45]) == [
+        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, FORWARD]
+    # below scan_trigger: no scan
+    assert run([0.2, 0.3, 0.3]) == [FORWARD] * 3

@@ -12,7 +12,12 @@ on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first b
 out of sight is its own offset value. When the rays find no face (the observation's gap reads
 the sensor's maximum range), the state is one of a few "face lost" states, by the landmark's
 bearing (or not seen either), so that losing the face does not read as "far, square, in
-line". The state vector ``s`` (length L) is one-hot, or with
+line". Acting without exploration (held-out evaluation, the tree), the discretisation has
+hysteresis: a variable leaves its bin only when the reading passes the bin's edge by a margin
+(``hysteresis_*``), so the sensors' noise does not make a robot standing at an edge flicker
+between two states (the learner keeps the last reading's bins; it is the same learner in
+Dock-v0 and in the tree, reset at each episode's start). Learning reads the bins without it.
+The state vector ``s`` (length L) is one-hot, or with
 Gaussian state activation (C.6) a normalised Gaussian bump over the bin centres.
 
 Actions (C.4). Six basic actions, ``a`` one-hot: forward, backward, turn left, turn right,
@@ -21,7 +26,9 @@ manoeuvre: two backward arcs of opposite curvature, then straight ahead; ``later
 gives forward arcs instead). Action strength ``h_i = sum_l W_il s_l`` (slide SARSA (2));
 soft-max selection ``P(i) = exp(beta h_i) / sum_k exp(beta h_k)`` (slide (3)), beta rising over
 the training episodes (a temperature schedule); acting without exploration (evaluation, the
-tree) uses the final beta.
+tree) uses the final beta, falling in a state the robot has decided in more than
+``revisit_free`` times this episode (:meth:`SarsaDocking.acting_beta`: a warmer soft-max
+breaks a loop between two states whose best actions lead into each other).
 
 Learning (C.5, slide SARSA (4)), one-step SARSA with the delta rule::
 
@@ -40,6 +47,11 @@ would now select in s' (``replay_next = "greedy"``) or the one performed.
 Reward: r = 1 when the task reports the docked pose reached (``is_success``), r = -1 when the
 episode terminates otherwise (the base hit the table badly misaligned), else 0. The shaped
 reward of Dock-v0 is not used (the seed's reward is sparse).
+
+Model selection (``keep_best``, [D]; not in the seed): the trainer evaluates the policy every
+``eval_every`` episodes on held-out seeds, acting as the tree acts; the run's exported weights
+``W`` are those of its best evaluation (ties: the later), the last weights ride along as
+``W_train`` so that ``--resume`` trains on from them. One run's last weights are a lottery.
 
 Supervised variant (C.6): ``pretrain`` runs teacher trials with the scripted dock controller
 (its command quantised to the six actions and executed, so the trials are in this learner's
@@ -65,6 +77,12 @@ ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left
 """The six basic actions with ``lateral = "sidestep"`` (the default); with ``"arc"`` the last
 two are forward arcs left and right."""
 
+ACTING_FIELDS = ("hysteresis_gap", "hysteresis_normal_deg", "hysteresis_offset", "revisit_free",
+                 "revisit_decay")
+"""The :class:`SarsaConfig` fields that change only acting without exploration (held-out
+evaluation, the tree), never learning: a checkpoint trained before they existed loads with
+their defaults, and the same training run gives the same weights whatever their values."""
+
 
 @dataclass
 class SarsaConfig:
@@ -76,6 +94,14 @@ class SarsaConfig:
     teacher trials). [D]"""
     eval_every: int = 25
     eval_episodes: int = 20
+    keep_best: bool = True
+    """[D] Model selection on a validation set: the run's exported weights ``W`` (the
+    checkpoint the tree and the bench act with) are those of its best held-out evaluation
+    (the trainer's, every ``eval_every`` episodes on ``eval_episodes`` seeds disjoint from
+    training and from the bench's seeds; acting as the tree acts, with the acting fields),
+    ties going to the later one; the last weights are kept beside them (``W_train``) for
+    ``--resume``. One run's last weights are a lottery (the evaluations swing 0.45-1.0 between
+    marks), the best evaluated ones much less so. False: the last weights."""
     supervised: bool = True
     """Teacher trials off-line + updates towards actions into known states (C.6)."""
     gaussian: bool = False
@@ -101,6 +127,14 @@ class SarsaConfig:
     """[D] Acting without exploration (held-out evaluation, the tree): soft-max at
     ``beta_final`` (the seed's selection; it breaks the loops a winner-takes-all choice can
     fall into between two aliased states), or winner-takes-all when true."""
+    revisit_free: int = 3
+    """[D] Temperature schedule while acting without exploration: the first ``revisit_free``
+    decisions in a state in an episode use ``beta_final``; each further decision in that
+    state multiplies beta by ``revisit_decay``. Two neighbouring states whose best actions
+    lead into each other (a turn left in one, a turn right in the other) trap a near-greedy
+    soft-max until the time-out; a state decided in again and again is the robot's own sign
+    of such a loop, and a warmer soft-max there tries the other actions. 0 = off."""
+    revisit_decay: float = 0.7
     w_init: float = 0.0
     """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
     known_threshold: float = 0.5
@@ -156,6 +190,20 @@ class SarsaConfig:
     """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
     tolerance is 4 cm either side), a bin each side beyond 30 cm (the staging area's lateral
     25 cm plus its heading); one more value: not seen. [D]"""
+    hysteresis_gap: float = 0.005
+    """[D] Hysteresis of the state discretisation while acting without exploration (held-out
+    evaluation, the tree): a state variable leaves its bin only when the reading passes the
+    bin's edge by this margin (m, face gap; the gap reads with about 2 mm noise)..."""
+    hysteresis_normal_deg: float = 0.5
+    """[D] ...face-normal direction (degrees; about 0.4 degrees noise; 1 degree let the robot
+    dock up to 3 degrees out of square)..."""
+    hysteresis_offset: float = 0.01
+    """[D] ...and landmark offset (m; about 7 mm noise at the face). Without it the reading of a
+    robot standing still flickers across a bin edge, and a robot 2-4 cm out of line loops
+    forward and backward in front of the face, the two bins it alternates between valuing
+    opposite actions. Learning (exploring: training, ``learning: true`` in the tree) reads
+    the bins without hysteresis: the seed's MDP (C.2) has the next state independent of the
+    history, and a state that depends on the readings before breaks that. 0 = none."""
     speed: float = 0.1
     """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
     far_speed: float = 0.25
@@ -235,6 +283,14 @@ class SarsaDocking(Learner):
         off-line replays; not the held-out evaluations)."""
         self.memory: list[list[tuple]] = []
         """The last ``replay_memory`` episodes' learning steps, for the off-line replay."""
+        self.best_W: np.ndarray | None = None
+        """``keep_best``: the weights of the best held-out evaluation so far (None: none yet,
+        or the learner learned online in the tree since: then ``W`` is exported)."""
+        self.best: dict[str, float] = {"episode": -1, "success": -1.0, "episodes": 0}
+        """That evaluation: after how many training episodes, its success rate, its episodes."""
+        self._eval_block: list[bool] = []  # successes of the evaluation going on (same W)
+        self._train_W: np.ndarray | None = None  # resume: the last weights, taken up by training
+        self._in_training = False  # inside the trainer's run_episode(learn=True)
         self.reset()
 
     # ----------------------------------------------------------------- state (C.3, C.6)
@@ -248,25 +304,58 @@ class SarsaDocking(Learner):
             return self.n_lost - 1
         return int(np.searchsorted(self.lost_edges, float(obs[2])))
 
-    def bins(self, obs: np.ndarray) -> tuple[int, int, int | None]:
+    @staticmethod
+    def _hold(x: float, edges: np.ndarray, k: int, prev: int | None, margin: float) -> int:
+        """Hysteresis: the previous bin ``prev`` stays while ``x`` lies within its edges
+        widened by ``margin``; otherwise ``x``'s own bin ``k``."""
+        if prev is None or prev == k or margin <= 0.0:
+            return k
+        lo = edges[prev - 1] - margin if prev > 0 else -np.inf
+        hi = edges[prev] + margin if prev < len(edges) else np.inf
+        return prev if lo <= x <= hi else k
+
+    def bins(self, obs: np.ndarray,
+             prev: tuple[int, int, int | None] | None = None) -> tuple[int, int, int | None]:
         """The discrete state variables of a found face (gap bin, normal bin, offset bin or
-        None if the landmark is unseen)."""
+        None if the landmark is unseen). With ``prev``, the bins of the previous reading, each
+        variable keeps its bin until the reading passes the edge by the hysteresis margin (the
+        bumper and "landmark seen" are discrete: no hysteresis across them)."""
+        c = self.config
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
-        g = 0 if bump > 0.5 else 1 + int(np.searchsorted(self.gap_edges, gap))
-        n = int(np.searchsorted(self.normal_edges, normal))
-        o = int(np.searchsorted(self.offset_edges, offset)) if seen > 0.5 else None
+        pg, pn, po = prev if prev is not None else (None, None, None)
+        if bump > 0.5:
+            g = 0
+        else:
+            k = int(np.searchsorted(self.gap_edges, gap))
+            g = 1 + self._hold(gap, self.gap_edges, k, None if not pg else pg - 1,
+                               c.hysteresis_gap)
+        n = self._hold(normal, self.normal_edges, int(np.searchsorted(self.normal_edges, normal)),
+                       pn, float(np.radians(c.hysteresis_normal_deg)))
+        o = None
+        if seen > 0.5:
+            o = self._hold(offset, self.offset_edges,
+                           int(np.searchsorted(self.offset_edges, offset)), po,
+                           c.hysteresis_offset)
         return g, n, o
 
-    def state_index(self, obs: np.ndarray) -> int:
-        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
-        value"): face found and landmark seen, face found and landmark unseen, face lost."""
+    def discretise(self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
+                   ) -> tuple[int, tuple[int, int, int | None] | None]:
+        """(the unique state value, the bins) of a reading, with hysteresis from the previous
+        reading's bins ``prev`` (None: none). The bins are None when the face is lost."""
         lost = self.lost_bin(obs)
         if lost is not None:
-            return self.n_seen + self.n_unseen + lost
-        g, n, o = self.bins(obs)
+            return self.n_seen + self.n_unseen + lost, None
+        g, n, o = b = self.bins(obs, prev)
         if o is None:
-            return self.n_seen + g * self.n_normal + n
-        return (g * self.n_normal + n) * self.n_offset + o
+            return self.n_seen + g * self.n_normal + n, b
+        return (g * self.n_normal + n) * self.n_offset + o, b
+
+    def state_index(self, obs: np.ndarray,
+                    prev: tuple[int, int, int | None] | None = None) -> int:
+        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
+        value"): face found and landmark seen, face found and landmark unseen, face lost
+        (hysteresis from ``prev``, see :meth:`discretise`)."""
+        return self.discretise(obs, prev)[0]
 
     def _coordinate(self, x: float, edges: np.ndarray, first: int) -> float:
         """Continuous bin coordinate of ``x``: bin ``k`` spans [k - 0.5, k + 0.5] around its
@@ -278,13 +367,14 @@ class SarsaDocking(Learner):
         ks = np.arange(len(xs)) - 0.5 + first
         return float(np.interp(x, xs, ks))
 
-    def activation(self, obs: np.ndarray) -> np.ndarray:
-        """State vector s: one-hot, or the Gaussian state activation of C.6,
+    def activation(self, obs: np.ndarray, idx: int | None = None) -> np.ndarray:
+        """State vector s: one-hot (on state ``idx``, default the reading's own without
+        hysteresis), or the Gaussian state activation of C.6,
         s_l = exp(-||c_l - x||^2 / (2 sigma^2)) over the bin centres c_l (in bin units),
-        normalised so that sum_l s_l = 1."""
+        normalised so that sum_l s_l = 1 (continuous in the reading: no hysteresis)."""
         s = np.zeros(self.n_states)
         if not self.config.gaussian or self.lost_bin(obs) is not None:
-            s[self.state_index(obs)] = 1.0  # one-hot (the lost states are discrete)
+            s[self.state_index(obs) if idx is None else idx] = 1.0  # one-hot (lost: discrete)
             return s
         gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
         # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
@@ -347,14 +437,22 @@ class SarsaDocking(Learner):
         k = min(1.0, self.episodes_done / max(1, c.beta_episodes))
         return float(c.beta + k * (c.beta_final - c.beta))
 
-    def select(self, s: np.ndarray, explore: bool) -> int:
+    def acting_beta(self, visits: int = 0) -> float:
+        """beta of acting without exploration in a state decided in ``visits`` times before
+        in this episode: ``beta_final``, decaying by ``revisit_decay`` per decision beyond the
+        first ``revisit_free`` (the schedule that breaks loops, [D])."""
+        c = self.config
+        extra = visits - c.revisit_free if c.revisit_free > 0 else 0
+        return float(c.beta_final * c.revisit_decay ** max(0, extra))
+
+    def select(self, s: np.ndarray, explore: bool, visits: int = 0) -> int:
         """Soft-max selection P(i) = exp(beta h_i) / sum_k exp(beta h_k) (slide SARSA (3));
-        without exploration at ``beta_final`` (winner-takes-all with ``greedy``)."""
+        without exploration at :meth:`acting_beta` (winner-takes-all with ``greedy``)."""
         h = self.strengths(s)
         if not explore and self.config.greedy:
             best = np.flatnonzero(h >= h.max() - 1e-12)
             return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
-        z = (self.beta() if explore else self.config.beta_final) * (h - h.max())
+        z = (self.beta() if explore else self.acting_beta(visits)) * (h - h.max())
         p = np.exp(z)
         return int(self.rng.choice(len(h), p=p / p.sum()))
 
@@ -397,6 +495,8 @@ class SarsaDocking(Learner):
         self._held = 0  # control steps the action has been performed
         self._next: tuple | None = None  # (s', a', idx', obs') chosen by observe
         self._obs: np.ndarray | None = None  # the observation of the current decision
+        self._bins: tuple | None = None  # the last reading's bins (hysteresis)
+        self._visits: dict[int, int] = {}  # decisions per state this episode (acting_beta)
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
     def _ends(self, changed: bool, held: int, action: int | None = None) -> bool:
@@ -411,6 +511,12 @@ class SarsaDocking(Learner):
         self._s, self._a, self._idx, self._held = s, a, idx, 0
         self._obs = np.asarray(obs, dtype=float)
 
+    def _sense(self, obs: np.ndarray) -> int:
+        """The active state of the reading ``obs`` when acting without exploration, with
+        hysteresis from the last reading (repeating a reading keeps the bins it gave)."""
+        idx, self._bins = self.discretise(obs, self._bins)
+        return idx
+
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """The action being performed, or a new one when the active state changed (or the
         action was held ``max_hold`` steps): a learning step is one state transition."""
@@ -418,10 +524,12 @@ class SarsaDocking(Learner):
             self._decide(*self._next)  # a' chosen with the last update is the one performed
             self._next = None
         else:
-            idx = self.state_index(obs)
+            idx = self.state_index(obs) if explore else self._sense(obs)
             if self._a is None or self._ends(idx != self._idx, self._held, self._a):
-                s = self.activation(obs)
-                self._decide(s, self.select(s, explore), idx, obs)
+                s = self.activation(obs, idx)
+                visits = self._visits.get(idx, 0)
+                self._visits[idx] = visits + 1
+                self._decide(s, self.select(s, explore, visits), idx, obs)
         assert self._a is not None
         cmd = self.command(self._a, obs, self._held)
         self._held += 1
@@ -430,22 +538,26 @@ class SarsaDocking(Learner):
     def observe(self, t: Transition) -> dict[str, float]:
         """(5)-(6) at the end of each learning step: when the episode terminates, the active
         state changes or the action has been held ``max_hold`` steps."""
+        if not self._in_training:
+            self.best_W, self._train_W = None, None  # learning online (the tree): export W
         if self._s is None or self._a is None:
             return {}
         r = self.reward(t)
         if t.terminated:
-            self._trial.append((self._s, self._a, r, None, True, self._obs, None))
+            self._trial.append((self._s, self._a, r, None, True, self._obs, None, self._idx,
+                                -1))
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
         idx = self.state_index(t.next_obs)
         if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
-        s2 = self.activation(t.next_obs)
+        s2 = self.activation(t.next_obs, idx)
         a2 = self.select(s2, explore=True)
         obs2 = np.asarray(t.next_obs, dtype=float)
         delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
-        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2))
+        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2,
+                            self._idx, idx))
         self._next = (s2, a2, idx, obs2)
         return {"td_error": delta}
 
@@ -461,15 +573,42 @@ class SarsaDocking(Learner):
         self.episodes_done += 1
 
     # the replay memory in a checkpoint: one row per learning step, trial number, obs (6),
-    # action, r, whether s' exists, moved, obs' (6)
-    _MEM_COLS = 17
+    # action, r, whether s' exists, moved, obs' (6), the active states of s and s' (their
+    # bins depend on the readings before, with hysteresis; -1: none). Files of 17 columns
+    # (before hysteresis) load with the states read from obs and obs'.
+    _MEM_COLS = 19
+
+    def _indices(self, st: tuple) -> tuple[int, int]:
+        if len(st) > 8:
+            return int(st[7]), int(st[8])
+        return (self.state_index(st[5]),
+                self.state_index(st[6]) if st[6] is not None else -1)
+
+    def _close_evaluation(self) -> None:
+        """``keep_best``: the evaluation just run (the episodes without learning since the last
+        training episode, all with the present ``W``) becomes the best when its success rate is
+        at least the best's (ties: the later one)."""
+        block, self._eval_block = self._eval_block, []
+        if not block or self._train_W is not None:
+            return  # nothing evaluated, or the loaded (exported) W was, not training's
+        rate = float(np.mean(block))
+        if rate >= self.best["success"]:
+            self.best_W = self.W.copy()
+            self.best = {"episode": self.episodes_done, "success": rate, "episodes": len(block)}
 
     def state_dict(self) -> dict[str, np.ndarray]:
+        """``W``: the weights to act with (``keep_best``: the best evaluated ones); with
+        ``keep_best`` also ``W_train``, the last weights, from which ``--resume`` goes on."""
+        self._close_evaluation()
         rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
-                 *(st[6] if st[6] is not None else np.zeros(6))]
+                 *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
                 for k, trial in enumerate(self.memory) for st in trial]
         mem = np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
-        return {"W": self.W.copy(), "memory": mem}
+        last = self._train_W if self._train_W is not None else self.W
+        if not self.config.keep_best:
+            return {"W": last.copy(), "memory": mem}
+        act = self.best_W if self.best_W is not None else last
+        return {"W": act.copy(), "W_train": last.copy(), "memory": mem}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         from hybrid_nav.errors import CheckpointError
@@ -478,9 +617,17 @@ class SarsaDocking(Learner):
         if w.shape != self.W.shape:
             raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
                                   f"{self.W.shape}")
-        self.W = w.astype(float).copy()
+        self.W = w.astype(float).copy()  # the weights to act with
+        self.best_W, self._train_W, self._eval_block = None, None, []
+        if "W_train" in weights:  # keep_best: W is the best evaluated, W_train the last
+            w_train = np.asarray(weights["W_train"])
+            if w_train.shape != self.W.shape:
+                raise CheckpointError(f"sarsa W_train of shape {w_train.shape}, this config "
+                                      f"needs {self.W.shape}")
+            self.best_W = self.W.copy()
+            self._train_W = w_train.astype(float).copy()  # taken up by the next training episode
         mem = np.asarray(weights.get("memory", np.zeros((0, self._MEM_COLS))), dtype=float)
-        if mem.ndim != 2 or mem.shape[1] != self._MEM_COLS:
+        if mem.ndim != 2 or mem.shape[1] not in (17, self._MEM_COLS):
             raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
                                   f"(n, {self._MEM_COLS})")
         self.memory = []
@@ -489,15 +636,17 @@ class SarsaDocking(Learner):
             for row in mem[mem[:, 0] == k]:
                 obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
                     bool(row[9]), bool(row[10]), row[11:17]
-                trial.append((self.activation(obs), a, r,
-                              self.activation(obs2) if has2 else None, moved,
-                              obs, obs2 if has2 else None))
+                i1, i2 = ((int(row[17]), int(row[18])) if len(row) > 17 else
+                          (self.state_index(obs), self.state_index(obs2) if has2 else -1))
+                trial.append((self.activation(obs, i1), a, r,
+                              self.activation(obs2, i2) if has2 else None, moved,
+                              obs, obs2 if has2 else None, i1, i2))
             self.memory.append(trial)
 
     def extra_state(self) -> dict[str, Any]:
         return {**super().extra_state(), "learning_steps": self.learning_steps,
                 "teacher_steps": self.teacher_steps, "episodes_done": self.episodes_done,
-                "cpu_s": self.cpu_s}
+                "cpu_s": self.cpu_s, "best": dict(self.best)}
 
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         super().load_extra_state(extra)
@@ -505,6 +654,10 @@ class SarsaDocking(Learner):
         self.teacher_steps = int(extra.get("teacher_steps", 0))
         self.episodes_done = int(extra.get("episodes_done", 0))
         self.cpu_s = float(extra.get("cpu_s", 0.0))
+        best = extra.get("best", {})
+        self.best = {"episode": int(best.get("episode", -1)),
+                     "success": float(best.get("success", -1.0)),
+                     "episodes": int(best.get("episodes", 0))}
 
     # ----------------------------------------------------------------- supervised (C.6)
     def teacher_action(self, command: np.ndarray) -> int:
@@ -553,7 +706,7 @@ class SarsaDocking(Learner):
                                       getattr(env, "world", None)))
             steps: list[tuple] = []
             idx, held = self.state_index(obs), 0
-            s, a = self.activation(obs), self._teach(teacher.act(obs))
+            s, a = self.activation(obs, idx), self._teach(teacher.act(obs))
             o = np.asarray(obs, dtype=float)
             while True:
                 obs2, _, terminated, truncated, info = env.step(self.command(a, obs, held))
@@ -564,12 +717,12 @@ class SarsaDocking(Learner):
                 command = teacher.act(obs)  # the teacher sees every step
                 if terminated or truncated:
                     if terminated:
-                        steps.append((s, a, self.reward(t), None, True, o, None))
+                        steps.append((s, a, self.reward(t), None, True, o, None, idx, -1))
                     break
                 idx2 = self.state_index(obs)
                 if self._ends(idx2 != idx, held, a):
-                    s2, o2 = self.activation(obs), np.asarray(obs, dtype=float)
-                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2))
+                    s2, o2 = self.activation(obs, idx2), np.asarray(obs, dtype=float)
+                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2, idx, idx2))
                     s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
             successes += int(bool(info.get("is_success", False)))
             trials.append(steps)
@@ -599,7 +752,14 @@ class SarsaDocking(Learner):
         default train command gives the same weights whatever ``eval_every`` is)."""
         t0 = time.process_time()
         if learn:
-            stats = super().run_episode(env, seed, explore=explore, learn=learn)
+            self._close_evaluation()  # keep_best: the evaluation before this episode
+            if self._train_W is not None:  # resumed: training goes on from the last weights
+                self.W, self._train_W = self._train_W, None
+            self._in_training = True
+            try:
+                stats = super().run_episode(env, seed, explore=explore, learn=learn)
+            finally:
+                self._in_training = False
             self.cpu_s += time.process_time() - t0
         else:
             own, self.rng = self.rng, np.random.default_rng(np.random.SeedSequence([seed, 1]))
@@ -607,6 +767,7 @@ class SarsaDocking(Learner):
                 stats = super().run_episode(env, seed, explore=explore, learn=learn)
             finally:
                 self.rng = own
+            self._eval_block.append(bool(stats.success))
         stats.logs.update({"learning_steps": float(self.learning_steps),
                            "teacher_steps": float(self.teacher_steps),
                            "beta": self.beta(), "cpu_s": round(self.cpu_s, 2)})
