@@ -92,9 +92,16 @@ class SacHerConfig:
     greedy policy reaches 100 % of 100 held-out goals within 5 mm after 100 episodes)."""
     eval_every: int = 50
     eval_episodes: int = 20
-    checkpoint_buffer_max: int = 200_000
+    checkpoint_buffer_max: int = 1_000_000
     """Save the replay buffer in the checkpoint while it holds at most this many transitions
-    (exact resume); beyond, resume restarts with an empty buffer and says so on stderr."""
+    (exact resume); beyond, resume restarts with an empty buffer and says so on stderr.
+    [D] = ``buffer_size``, so a run checkpoint always holds its buffer: every env step stores
+    1 + ``her_k`` = 5 transitions (the default push run's 60k steps: 300k), and compressed
+    (the 4 relabelled copies repeat s, a, s') one costs about 34 bytes (measured on the push
+    run's buffer), so 10 MB at 300k and 34 MB at the full 10^6, about 1.8 s CPU a write at
+    10^6 (every ``checkpoint_every`` = 50 episodes). Until 2026-12-13 this was 200k, under
+    the push run's buffer: its resumes started with an empty buffer. Shipped checkpoints are
+    exported without it (:func:`export_policy`)."""
 
 
 # ----------------------------------------------------------------------------------- networks
@@ -261,13 +268,15 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push: the run that made the shipped checkpoint, 1200
-        episodes (60k steps; run to its episode-400 checkpoint, resumed with ``--resume --set
-        episodes=2000``, cut by the clock at its episode-1200 checkpoint and closed with
-        ``--resume --set episodes=1200``): what 2 shared cores trained in the time there was,
-        far from converged (panda-gym's push takes about 1M steps)."""
+        """Reach: 100 episodes (5k steps). Push: 2400 episodes (120k steps), the episode count
+        of the shipped checkpoint. That file was made by resumed runs: to episode 400 (with a
+        crash at 331 resumed from episode 300), resumed to 1200, then resumed from a checkpoint
+        without its replay buffer (then over ``checkpoint_buffer_max``) with ``--set
+        episodes=4000`` and stopped by the clock at its episode-2400 checkpoint. A straight run
+        of this default keeps its buffer throughout, so it is not the same run; far from
+        converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=1200, eval_every=100, eval_episodes=20)
+            return SacHerConfig(episodes=2400, eval_every=100, eval_episodes=20)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
