@@ -413,7 +413,7 @@ class SimEpisode(EpisodeContext):
             return None
         g = self.world.robot.geometry
         measured = g.forward_camera_height + dist * math.tan(elevation)
-        expected = self.world.table.height + self.world.spec.landmark.size[2] / 2
+        expected = self.design_plate_height()
         return measured, expected
 
     def reject_station(self, percept: Any) -> None:
@@ -445,6 +445,12 @@ class SimEpisode(EpisodeContext):
         cx, cy, yaw = self._camera_xy()
         return self.rejected.excludes((cx, cy), yaw, obs.bearing_deg, self._turned, self._travel,
                                       obs.elevation_deg, self.world.robot.geometry.camera_height)
+
+    def design_plate_height(self) -> float:
+        """The landmark plate's centre height above the floor by design (the scenario's table
+        height plus half the plate): prior knowledge of the station sought, not a sensed pose."""
+        spec = self.world.spec
+        return float(spec.table.size[2]) + float(spec.landmark.size[2]) / 2
 
     def plate_height_afar(self, obs: LandmarkObservation, ranges: Any
                           ) -> tuple[float, float, float] | None:
@@ -498,7 +504,7 @@ class SimEpisode(EpisodeContext):
             # table through its side, seen obliquely, would read too far, the plate too low)
             rng = t + self.world.landmark_setback
             measured = g.camera_height + rng * math.tan(math.radians(obs.elevation_deg))
-            expected = self.world.table.height + self.world.spec.landmark.size[2] / 2
+            expected = self.design_plate_height()
             return measured, expected, rng
         return None
 
