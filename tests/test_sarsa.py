@@ -241,7 +241,7 @@ def test_temperature_schedule_and_config_checks():
 def test_acting_soft_max_warms_in_a_state_decided_in_again_and_again():
     lrn = _learner(beta_final=100.0, revisit_free=3, revisit_decay=0.5)
     assert [lrn.acting_beta(v) for v in (0, 3, 4, 5)] == [100.0, 100.0, 50.0, 25.0]
-    assert _learner(revisit_free=0).acting_beta(50) == lrn.config.beta_final  # off
+    assert _learner(beta_final=70.0, revisit_free=0).acting_beta(50) == 70.0  # off
     # two states whose best actions differ by 0.1: near-greedy at first, then not
     obs = _obs(0.3, 0.0, 0.0)
     idx = lrn.state_index(obs)

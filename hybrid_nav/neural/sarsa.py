@@ -496,6 +496,7 @@ class SarsaDocking(Learner):
         self._next: tuple | None = None  # (s', a', idx', obs') chosen by observe
         self._obs: np.ndarray | None = None  # the observation of the current decision
         self._bins: tuple | None = None  # the last reading's bins (hysteresis)
+        self._explored = True  # whether act() read its last state without hysteresis
         self._visits: dict[int, int] = {}  # decisions per state this episode (acting_beta)
         self._trial: list[tuple] = []  # this episode's learning steps, for the off-line replay
 
@@ -524,6 +525,7 @@ class SarsaDocking(Learner):
             self._decide(*self._next)  # a' chosen with the last update is the one performed
             self._next = None
         else:
+            self._explored = explore
             idx = self.state_index(obs) if explore else self._sense(obs)
             if self._a is None or self._ends(idx != self._idx, self._held, self._a):
                 s = self.activation(obs, idx)
@@ -549,7 +551,10 @@ class SarsaDocking(Learner):
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
-        idx = self.state_index(t.next_obs)
+        # the state as act() reads it: learning online without exploration (the tree with
+        # learning: true) compares hysteresis states with hysteresis states
+        idx = (self.state_index(t.next_obs) if self._explored
+               else self._sense(t.next_obs))
         if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs, idx)
@@ -658,6 +663,8 @@ class SarsaDocking(Learner):
         self.best = {"episode": int(best.get("episode", -1)),
                      "success": float(best.get("success", -1.0)),
                      "episodes": int(best.get("episodes", 0))}
+        if self.best["episode"] < 0:  # written before any evaluation: export the last W, as
+            self.best_W = None        # the run straight through would
 
     # ----------------------------------------------------------------- supervised (C.6)
     def teacher_action(self, command: np.ndarray) -> int:
