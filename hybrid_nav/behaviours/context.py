@@ -168,6 +168,12 @@ class EpisodeContext:
         drop what pointed at the station: a sighting, a search)."""
         return int(self.counters.get("rejected", 0))
 
+    @property
+    def stations_rejected(self) -> int:
+        """How many distinct look-alike stations are remembered (a re-anchoring does not count:
+        the wander budget restarts for a new look-alike, not for seeing a known one again)."""
+        return int(self.counters.get("rejected", 0))
+
     def reject_station(self, percept: Any) -> None:
         """Remember the landmark the forward camera sees now as a look-alike (Phase IV): the omni
         detector ignores landmarks in its direction from then on."""
@@ -257,6 +263,10 @@ class SimEpisode(EpisodeContext):
     @property
     def rejections(self) -> int:
         return self.rejected.version
+
+    @property
+    def stations_rejected(self) -> int:
+        return len(self.rejected)
 
     def advance(self, seconds: float) -> None:
         n = max(1, int(round(seconds / self.world.dt)))

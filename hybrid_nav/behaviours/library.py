@@ -302,8 +302,9 @@ class Wander(LibraryBehaviour):
         ctx.count("wander_s", ctx.tick_period)
         # the budget is per docking attempt: a retry after a docking that failed (a push, a
         # look-alike) searches afresh, as the retry's own approach timeout does; so does a
-        # search whose landmark turned out a look-alike told apart from afar
-        attempt = (ctx.counters.get("dock_attempts", 0.0), ctx.rejections)
+        # search whose landmark turned out a new look-alike told apart from afar (not a known one
+        # re-anchored: that would restart the budget again and again)
+        attempt = (ctx.counters.get("dock_attempts", 0.0), ctx.stations_rejected)
         if getattr(self, "_budget_ctx", None) is not ctx or attempt != self._budget_attempt:
             self._budget_ctx, self._budget_attempt, self._wandered = ctx, attempt, 0.0
         self._wandered += ctx.tick_period
