@@ -171,8 +171,9 @@ class EpisodeContext:
     @property
     def stations_rejected(self) -> int:
         """How many distinct look-alike stations are remembered (a re-anchoring does not count:
-        the wander budget restarts for a new look-alike, not for seeing a known one again)."""
-        return int(self.counters.get("rejected", 0))
+        the wander budget restarts for a new look-alike, not for seeing a known one again).
+        Without a station memory every rejection counts as a new station."""
+        return self.rejections
 
     def reject_station(self, percept: Any) -> None:
         """Remember the landmark the forward camera sees now as a look-alike (Phase IV): the omni
