@@ -256,11 +256,15 @@ class HomingLearner(Learner):
         width ``kappa`` (default: the goal test's ``nrb_kappa``)."""
         phi = self.phi(obs)
         z = (self.pca_omega @ (phi - self.pca_mean)) / self.pca_std
-        z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std  # phi(v) = 1
         k = self.config.nrb_kappa if kappa is None else kappa
-        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * k ** 2))
-        nrb = float(fbar.mean()) if fbar.size else 0.0
+        nrb = float(self._nrb(z, k)) if z.size else 0.0
         return z, nrb
+
+    def _nrb(self, z: np.ndarray, kappa: float) -> np.ndarray | float:
+        """Eq. (3): NRB, the mean of Fbar = exp(-(z - z_home)^2 / 2 kappa^2) over the whitened
+        PCA features ``z`` (last axis), z_home being the home snapshot's (phi(v) = 1)."""
+        z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std
+        return np.exp(-((z - z_home) ** 2) / (2.0 * kappa ** 2)).mean(axis=-1)
 
     def _forward(self, x: np.ndarray) -> tuple[np.ndarray, float]:
         q = _sigmoid(self.theta @ x)  # eq. (7)
@@ -361,8 +365,9 @@ class HomingLearner(Learner):
         else:
             z2, nrb_next = self.features(t.next_obs)
             v_next = self._forward(self._inputs(z2))[1]
-        near = self.features(t.obs, c.approach_kappa)[1]
-        near_next = near if t.terminated else self.features(t.next_obs, c.approach_kappa)[1]
+        near = float(self._nrb(z, c.approach_kappa)) if z.size else 0.0
+        near_next = near if t.terminated else (
+            float(self._nrb(z2, c.approach_kappa)) if z2.size else 0.0)
         r = t.reward + c.progress_reward * (near_next - near)
         if c.psi_lower <= nrb_next < c.psi_upper and not t.terminated:
             r += c.approach_reward
@@ -424,9 +429,7 @@ class HomingLearner(Learner):
     def nrb_of_phi(self, phis: np.ndarray) -> np.ndarray:
         """Eq. (3)'s NRB of each row of ``phis`` (eq. 1 features), through the PCA (eq. 2)."""
         z = ((phis - self.pca_mean) @ self.pca_omega.T) / self.pca_std
-        z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std  # phi(v) = 1
-        fbar = np.exp(-((z - z_home) ** 2) / (2.0 * self.config.nrb_kappa ** 2))
-        return fbar.mean(axis=1)
+        return self._nrb(z, self.config.nrb_kappa)
 
     def calibrate_scan_stop(self, phis: np.ndarray) -> float:
         """The scan's goal test from the exploratory walk's own pictures (config
