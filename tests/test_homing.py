@@ -202,7 +202,7 @@ def test_goal_tests_and_no_reversal():
     """The goal test fires at NRB >= psi_upper, and just after a forward step lowered NRB from
     a peak >= psi_peak (not after a turn, not below psi_peak); the greedy policy never takes
     the turn that undoes the last one."""
-    learner = HomingLearner(HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0),
+    learner = HomingLearner(HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0, compass_span=0),
                             [f"x{i}" for i in range(8)],
                             np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
@@ -240,7 +240,8 @@ def test_heading_scan_near_home():
     """After a forward step to NRB >= scan_trigger the robot looks round (2 motions right, 4
     left), turns back to the heading of the largest NRB and stops there if it is >= scan_stop,
     else steps forward."""
-    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2)
+    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2,
+                              compass_span=0)
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     seq: list[float] = []
@@ -263,3 +264,53 @@ def test_heading_scan_near_home():
         FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, FORWARD]
     # below scan_trigger: no scan
     assert run([0.2, 0.3, 0.3]) == [FORWARD] * 3
+
+
+def test_compass_scan_at_the_start_and_when_lost():
+    """At an episode's start the robot looks round +-compass_span motions (right, then left),
+    turns back to the heading where the compass similarity (mean phi, eq. 1) was largest and
+    steps forward; after compass_patience steps without a new best it looks round again."""
+    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=4)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    sims: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), 0.1)
+    learner.phi = lambda obs: np.full(4, sims.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    learner.reset()
+    # headings 0, -1, -2, -1, 0, +1, +2: best -2 (0.6): back four right, then forward
+    sims[:] = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.5]
+    acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(12)]
+    assert acts == [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
+                    FORWARD]
+    # no new best (0.6) for compass_patience steps: lost, a second look round
+    sims[:] = [0.5, 0.5, 0.5, 0.5]
+    acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(4)]
+    assert acts == [FORWARD, FORWARD, RIGHT, RIGHT]
+    learner.config.compass_span = 0  # off: the network drives from the first step
+    learner.reset()
+    sims[:] = [0.3] * 3
+    assert [int(learner.act(np.zeros(8), explore=False)) for _ in range(3)] == [FORWARD] * 3
+
+
+def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
+    """The abduction leaves the robot turned 35-85 degrees from the home heading; an untrained
+    network with the compass scan faces within 25 degrees of it after the scan, from the
+    robot's own camera alone (the heading is read from the simulator only to score)."""
+    cfg = HomingLearnerConfig(explore_steps=60, explore_replay=0, scan_trigger=0.0)
+    learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(2))
+    learner.pretrain(env)
+    home_yaw = math.radians(env.cfg.home[2])
+    for seed in (11, 12):
+        obs, _ = env.reset(seed=seed)
+        learner.reset()
+        off0 = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
+        while True:
+            a = int(learner.act(obs, explore=False))
+            if a == FORWARD:  # the scan ends with a step forward on the best heading
+                break
+            obs = env.step(a)[0]
+        off = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
+        assert off0 > math.radians(30) and off < math.radians(25), (seed, off0, off)

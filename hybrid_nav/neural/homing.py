@@ -205,6 +205,30 @@ class HomingLearnerConfig:
     and right at the next one 15 degrees on, it dithered between the two until the time-out
     (the old checkpoint: 2 of 8 greedy episodes, and the README's measured limit (2)). With
     this, it carries on turning until it picks forward. Exploration is untouched."""
+    compass_span: int = 12
+    """The visual-compass scan [D] (beyond the seed; the rotational image difference function
+    of insect view homing, Zeil, Hofmann & Chahl 2003): at an episode's start the robot turns
+    ``compass_span`` motions right and then 2 ``compass_span`` left (12: +-90 degrees), notes
+    the approach similarity NRB_a (eq. 3 with ``approach_kappa``) at each heading, turns back
+    to the heading where NRB_a was largest and steps forward; then the network drives. The
+    abduction leaves the robot turned 35-85 degrees from the home heading; NRB_a's best
+    heading was 4-36 degrees off the home heading, within about 20 degrees of the bearing to
+    home on 10 of 12 abducted starts (run-seed-0 PCA layer). Without it, on tuning run seeds
+    1-4, 27 % of the protocol's episodes timed out, most of them a policy that drove forward
+    from the abducted heading away from home, into a wall or the arena's edge (the README's
+    homing section). Every motion of it is a step of the episode and a TD update of the
+    motion carried out, as the near-home scan's. 0: off."""
+    compass_similarity: str = "phi"
+    """What the compass (and its lost test) compares [D]: ``phi``, the mean of eq. (1)'s
+    differential RBF features over all bins (the picture's similarity to the snapshot before
+    the PCA, the same whatever the exploratory walk), or ``nrb_a``, NRB_a through this run's
+    PCA layer. With ``phi`` the best heading was -5 to +17 degrees off the home heading on 16
+    abducted starts (``nrb_a``, run-seed-0 PCA: 4-36); on run seed 3 ``nrb_a`` pointed
+    the robot past the home's side (72.5 % efficacy against 75 % without a compass)."""
+    compass_patience: int = 60
+    """... and again whenever NRB_a has not exceeded its best since the last compass scan for
+    this many steps [D] (the robot is lost: it has wandered off, is pushing into an obstacle
+    against the reflex, or spins on the spot). 0: at the episode's start only."""
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -225,6 +249,10 @@ class HomingLearner(Learner):
         if config.greedy_on not in ("wq", "q"):
             from hybrid_nav.errors import ConfigError
             raise ConfigError(f"greedy_on: expected 'wq' or 'q', got {config.greedy_on!r}")
+        if config.compass_similarity not in ("phi", "nrb_a"):
+            from hybrid_nav.errors import ConfigError
+            raise ConfigError("compass_similarity: expected 'phi' or 'nrb_a', got "
+                              f"{config.compass_similarity!r}")
         self.n_hist = len(obs_layout) // 2
         self.episodes_done = 0
         self._counts = np.zeros(4)  # actions taken this episode (a log)
@@ -284,6 +312,9 @@ class HomingLearner(Learner):
         self._scan_seen: list[tuple[float, int]] = []  # (NRB, heading in turn motions)
         self._heading = 0  # turn motions from where the scan started
         self._scan_best, self._at_best = 0.0, False
+        self._compass = False  # the running scan is the visual compass (else the near one)
+        self._compass_due = self.config.compass_span > 0  # at the episode's start
+        self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -313,7 +344,7 @@ class HomingLearner(Learner):
         if fitted and (nrb >= c.psi_upper or peaked):
             self._last_action = STOP
             return np.array(STOP)
-        a = self._scan_step(nrb, last)
+        a = self._scan_step(nrb, self._compass_similarity(obs, z), last) if fitted else None
         if a is None:
             if explore and self.rng.random() < self._epsilon():
                 a = int(self.rng.integers(self.n_actions))
@@ -326,15 +357,28 @@ class HomingLearner(Learner):
         self._last_action = a
         return np.array(a)
 
-    def _scan_step(self, nrb: float, last: int) -> int | None:
-        """The heading scan (config ``scan_trigger``): right ``scan_span`` motions, left
-        2 ``scan_span``, NRB noted at each heading; then back to the heading of the largest;
-        stop there if it is >= ``scan_stop``, else one forward step. None: the network
-        decides."""
+    def _compass_similarity(self, obs: np.ndarray, z: np.ndarray) -> float:
+        """The compass's similarity (config ``compass_similarity``): mean phi (eq. 1) or NRB_a
+        (eq. 3 with ``approach_kappa``)."""
+        if self.config.compass_similarity == "phi":
+            return float(self.phi(obs).mean())
+        return float(self._nrb(z, self.config.approach_kappa))
+
+    def _scan_step(self, nrb: float, near_a: float, last: int) -> int | None:
+        """The two heading scans. Near home (config ``scan_trigger``): right ``scan_span``
+        motions, left 2 ``scan_span``, NRB noted at each heading; then back to the heading of
+        the largest; stop there if it is >= ``scan_stop``, else one forward step. The visual
+        compass (config ``compass_span``; at the start and when lost, ``compass_patience``):
+        the same over ``compass_span`` with the approach similarity NRB_a, then one forward
+        step. None: the network decides."""
         c = self.config
-        if self._scan_seen:  # looking round: note this heading's NRB
+        if near_a > self._best_a + 1e-3:  # the lost test: NRB_a's best since the last compass
+            self._best_a, self._since_best = near_a, 0
+        else:
+            self._since_best += 1
+        if self._scan_seen:  # looking round: note this heading's similarity
             self._heading += 1 if last == 1 else -1
-            self._scan_seen.append((nrb, self._heading))
+            self._scan_seen.append((near_a if self._compass else nrb, self._heading))
             if self._scan:
                 return self._scan.pop(0)
             best, heading = max(self._scan_seen)
@@ -345,7 +389,17 @@ class HomingLearner(Learner):
             return self._scan.pop(0)
         if self._at_best:  # the goal test on the best heading's NRB, else a step forward
             self._at_best = False
+            if self._compass:  # the lost test restarts from the best heading's similarity
+                self._compass, self._since_best = False, 0
+                return 0
             return STOP if self._scan_best >= self.scan_stop else 0
+        lost = 0 < c.compass_patience <= self._since_best
+        if c.compass_span > 0 and (self._compass_due or lost):
+            self._compass_due, self._compass = False, True
+            self._best_a, self._since_best = -math.inf, 0
+            self._heading, self._scan_seen = 0, [(near_a, 0)]
+            self._scan = [2] * c.compass_span + [1] * (2 * c.compass_span)
+            return self._scan.pop(0)
         if 0 < c.scan_trigger <= nrb and last == 0:
             self._heading, self._scan_seen = 0, [(nrb, 0)]
             self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
