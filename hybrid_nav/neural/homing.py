@@ -11,6 +11,8 @@ Top to bottom, what one step does (NumPy only)::
     NRB     = sum_k Fbar_k / n                               the goal similarity (3)
     stop    if NRB >= psi_upper (0.88)                       the goal test (4), Table 1
             or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
+    compass: at the start / when lost, turn to the       [D] (compass_span)
+            heading of the largest mean phi (eq. 1), then one step forward
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -45,7 +47,9 @@ has the measurements): the task's histograms of the picture's left and right hal
 (``HomingConfig.strips``, the seed's feature is the whole image); a heading scan near home
 whose best heading's NRB is a second goal test (``scan_trigger``); the greedy policy never
 undoes its last turn (``no_reversal``); the exploratory episode's transitions replayed
-through the TD updates once the PCA exists (``explore_replay``).
+through the TD updates once the PCA exists (``explore_replay``); a visual-compass scan at an
+episode's start and when lost, turning to the heading whose picture is most like the snapshot
+(``compass_span``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
