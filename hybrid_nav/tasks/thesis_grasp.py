@@ -100,9 +100,15 @@ def thesis_grasp_reward(obs: np.ndarray, action: np.ndarray, info: dict) -> floa
     return parts["distance"] + parts["fingers"] - float(costs.sum())
 
 
+def grasp_point(can: np.ndarray) -> np.ndarray:
+    """The top-down grasp point ``G`` of a can centred at ``can``: on its axis,
+    :data:`GRASP_ABOVE_CENTRE` above the centre."""
+    return np.asarray(can, dtype=float) + np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])
+
+
 def staged_target(ee: np.ndarray, can: np.ndarray) -> np.ndarray:
     """The staged target of the ``"staged"`` reward: ``G`` raised by the funnel."""
-    grasp = np.asarray(can, dtype=float) + np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])
+    grasp = grasp_point(can)
     dh = float(np.hypot(*(np.asarray(ee)[:2] - grasp[:2])))
     return grasp + np.array([0.0, 0.0, min(FUNNEL_HEIGHT, FUNNEL_SLOPE * dh)])
 
@@ -220,7 +226,7 @@ class ThesisGraspEnv(GraspEnv):
             self._fk_can = np.r_[self._fk_can[:2], self._fk_rest[2]]
             self._width = min(FULL_OPEN, self._width + FK_FINGER_SPEED)
         elif not self._held:
-            grasp = self._fk_can + np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])
+            grasp = grasp_point(self._fk_can)
             between = (float(np.hypot(*(ee0[:2] - grasp[:2]))) < FK_HOLD_XY
                        and abs(float(ee0[2] - grasp[2])) < FK_HOLD_Z)
             if between and self._width > FK_HOLD_WIDTH:
@@ -286,5 +292,4 @@ class ThesisGraspEnv(GraspEnv):
 
 def _grasp_distance(priv: dict[str, Any]) -> float:
     """The grasp point's distance from ``G`` (true; for scoring, m)."""
-    grasp = np.asarray(priv["can"]) + np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])
-    return float(np.linalg.norm(np.asarray(priv["ee"]) - grasp))
+    return float(np.linalg.norm(np.asarray(priv["ee"]) - grasp_point(priv["can"])))
