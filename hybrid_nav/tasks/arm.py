@@ -365,6 +365,21 @@ class GraspEnv(gym.Env):
                 "lift": self.world.can_lift_height(),
                 "contacts": int(s.robot.finger_contacts(self.world.bodies.can))}
 
+    def _start_arm(self) -> np.ndarray:
+        """The arm's configuration at reset: the look pose, or stowed (``start='stow'``)."""
+        return default_look_configuration(self._urdf) if self.start == "look" else ARM_STOW
+
+    def _begin(self, options: dict[str, Any]) -> None:
+        """After the world's reset: what the robot knows of the can at the start (one look
+        with ``start='look'``)."""
+        self.perceived_can = None
+        if self.start == "look":
+            self._look()
+
+    def _apply(self, a: np.ndarray) -> None:
+        """One control period of the clipped action ``a`` (7 joint deltas, gripper)."""
+        self.sim.apply(a[:7], float(a[7]))
+
     def _surface_contact(self) -> bool:
         from hybrid_nav.sim.arm_contacts import bodies_touched
 
@@ -377,11 +392,8 @@ class GraspEnv(gym.Env):
         if offset is None:
             offset = self.world.random_can_offset(self.np_random)
         self.can_offset = (float(offset[0]), float(offset[1]))
-        arm = default_look_configuration(self._urdf) if self.start == "look" else ARM_STOW
-        self.sim.reset(arm, self.can_offset)
-        self.perceived_can = None
-        if self.start == "look":
-            self._look()
+        self.sim.reset(self._start_arm(), self.can_offset)
+        self._begin(options or {})
         self._steps = 0
         self._held_steps = 0
         priv = self._privileged()
@@ -392,7 +404,7 @@ class GraspEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         a = GRASP.clip_action(action)
-        self.sim.apply(a[:7], float(a[7]))
+        self._apply(a)
         self._steps += 1
         if self.refresh_every > 0 and self._steps % self.refresh_every == 0:
             self._look()

@@ -51,7 +51,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from hybrid_nav.sim.sensors import GripperReading
@@ -169,6 +168,37 @@ class ThesisGraspEnv(GraspEnv):
         """``False``: the physics-free mode of the pre-training (see the module docstring)."""
         self.physics = bool(physics)
 
+    # -- GraspEnv's hooks: the physics, or the physics-free mode
+    def _start_arm(self) -> np.ndarray:
+        return super()._start_arm() if self.physics else default_look_configuration(self._urdf)
+
+    def _begin(self, options: dict[str, Any]) -> None:
+        if self.physics:
+            super()._begin(options)
+        else:
+            self._fk_begin(str(options.get("start", "fixed")))
+
+    def _look(self) -> None:
+        if self.physics:  # the physics-free mode has no camera
+            super()._look()
+
+    def _apply(self, a: np.ndarray) -> None:
+        if self.physics:
+            super()._apply(a)
+        else:
+            self._fk_step(a)
+
+    def _obs(self) -> np.ndarray:
+        return super()._obs() if self.physics else self._fk_obs()
+
+    def _privileged(self) -> dict[str, Any]:
+        return super()._privileged() if self.physics else self._fk_privileged()
+
+    def _surface_contact(self) -> bool:
+        if self.physics:
+            return super()._surface_contact()
+        return bool(self._fk_privileged()["ee"][2] < TABLE_TOP_Z + FK_TABLE_CLEARANCE)
+
     # -- physics-free mode
     def _fk_obs(self) -> np.ndarray:
         forces = (1.0, 1.0) if self._held else (0.0, 0.0)
@@ -176,6 +206,8 @@ class ThesisGraspEnv(GraspEnv):
                             self.perceived_can, self._urdf)
 
     def _fk_privileged(self) -> dict[str, Any]:
+        """The held can has both finger pads on it (``contacts`` 2: GraspEnv's touch); a can
+        not held stands on the table (``lift`` 0), so GraspEnv's lift count is the held one."""
         ee = self._kin.fk(self._q)[:3, 3]
         return {"can": self._fk_can.copy(), "ee": ee,
                 "lift": float(self._fk_can[2] - self._fk_rest[2]),
@@ -204,17 +236,14 @@ class ThesisGraspEnv(GraspEnv):
                 self._q = np.clip(res.q, lo, hi)
                 self._held, self._width = True, FK_HOLD_WIDTH
 
-    def _fk_reset(self, options: dict[str, Any]) -> tuple[np.ndarray, dict]:
+    def _fk_begin(self, start: str) -> None:
+        """The physics-free episode's start: the can where the physics reset placed it, seen
+        with the wrist camera's error, the gripper open, the arm at ``start``."""
         self._fk_can = self.sim.can_position()
         self._fk_rest = self._fk_can.copy()
         self.perceived_can = self._fk_can + self.np_random.normal(0.0, FK_PERCEPTION_SIGMA, 3)
         self._width, self._held = FULL_OPEN, False
-        self._fk_start(str(options.get("start", "fixed")))
-        priv = self._fk_privileged()
-        return self._fk_obs(), {"is_success": False, "touch_success": False,
-                                "lift_success": False, "lift": priv["lift"],
-                                "can_offset": self.can_offset, "privileged": priv,
-                                "perceived_can": self.perceived_can}
+        self._fk_start(start)
 
     def _fk_step(self, a: np.ndarray) -> None:
         lo, hi = self.sim.robot.arm_lower[:7], self.sim.robot.arm_upper[:7]
@@ -238,56 +267,14 @@ class ThesisGraspEnv(GraspEnv):
             self._fk_can = self._fk_can + (ee - ee0)
             self._fk_can[2] = max(self._fk_can[2], self._fk_rest[2])
 
-    # -- gym
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
-        if self.physics:
-            return super().reset(seed=seed, options=options)
-        # the can's placement as in physics (the world is reset; no camera, no step after)
-        gym.Env.reset(self, seed=seed)
-        offset = (options or {}).get("can_offset")
-        if offset is None:
-            offset = self.world.random_can_offset(self.np_random)
-        self.can_offset = (float(offset[0]), float(offset[1]))
-        self.sim.reset(default_look_configuration(self._urdf), self.can_offset)
-        self._steps, self._held_steps = 0, 0
-        return self._fk_reset(options or {})
-
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        if self.physics:
-            obs, reward, terminated, truncated, info = super().step(action)
-            if info.get("surface_contact"):
-                info["reward_parts"] = {"distance": 0.0, "tilt": 0.0, "fingers": 0.0,
-                                        "action": [0.0] * 8, "failure": self.surface_reward}
-            info["distance"] = _grasp_distance(info["privileged"])
-            info["failed"] = bool(info.get("surface_contact"))
-            return obs, reward, terminated, truncated, info
-        a = GRASP.clip_action(action)
-        self._fk_step(a)
-        self._steps += 1
-        obs = self._fk_obs()
-        priv = self._fk_privileged()
-        lifted = priv["lift"] >= self.task.lift_success
-        self._held_steps = self._held_steps + 1 if (lifted and self._held) else 0
-        lift_ok = self._held_steps >= self.hold_steps
-        surface = self.fail_on_surface and bool(priv["ee"][2] < TABLE_TOP_Z + FK_TABLE_CLEARANCE)
-        touch = self._held
-        success = (touch if self.success_kind == "touch" else lift_ok) and not surface
-        info = {"is_success": bool(success), "touch_success": bool(touch),
-                "lift_success": bool(lift_ok), "lift": float(priv["lift"]),
-                "contacts": priv["contacts"], "held_seconds": self._held_steps / self.control_hz,
-                "surface_contact": bool(surface), "steps": self._steps, "privileged": priv}
-        if surface:
-            reward = self.surface_reward
+        obs, reward, terminated, truncated, info = super().step(action)
+        if info["surface_contact"]:
             info["reward_parts"] = {"distance": 0.0, "tilt": 0.0, "fingers": 0.0,
                                     "action": [0.0] * 8, "failure": self.surface_reward}
-        else:
-            reward = float(self.reward_fn(obs, a, info))
-        info["distance"] = _grasp_distance(priv)
-        info["failed"] = bool(surface)
-        terminated = bool(success or surface)
-        truncated = self._steps >= self.max_steps and not terminated
-        return obs, float(reward), terminated, bool(truncated), info
+        info["distance"] = _grasp_distance(info["privileged"])
+        info["failed"] = bool(info["surface_contact"])
+        return obs, reward, terminated, truncated, info
 
 
 def _grasp_distance(priv: dict[str, Any]) -> float:
