@@ -182,13 +182,15 @@ HOLD_FORCE = 0.25
 
 
 def grasp_features(q: np.ndarray, width: float, forces: tuple[float, float],
-                   can: np.ndarray | None, urdf_path: str) -> np.ndarray:
+                   can: np.ndarray | None, urdf_path: str,
+                   ee: np.ndarray | None = None) -> np.ndarray:
     """The raw grasp observation (see :data:`hybrid_nav.tasks.spec.GRASP_LAYOUT`): joint
     angles, gripper width and finger forces (per :data:`FINGER_EFFORT_N`), the end effector
-    by forward kinematics of the measured joints, the perceived can centre (zeros when not
-    seen), can minus end effector, and whether the can was seen. Arm base frame."""
+    by forward kinematics of the measured joints (``ee``: that position when the caller has
+    it already), the perceived can centre (zeros when not seen), can minus end effector, and
+    whether the can was seen. Arm base frame."""
     q = np.asarray(q, dtype=float)[:7]
-    ee = arm_kinematics(urdf_path).fk(q)[:3, 3]
+    ee = arm_kinematics(urdf_path).fk(q)[:3, 3] if ee is None else np.asarray(ee, dtype=float)
     seen = can is not None
     c = np.asarray(can, dtype=float) if seen else np.zeros(3)
     d = c - ee if seen else np.zeros(3)

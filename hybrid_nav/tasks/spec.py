@@ -213,11 +213,13 @@ GRASP_LOW = (-4.0,) * 7 + (0.0, -3.0, -3.0) + (-2.0,) * 9 + (0.0,)
 GRASP_LIFT_M = 0.05
 
 
-def _encode_grasp(q: Any, gripper: Any, can: Any, urdf_path: str) -> np.ndarray:
-    """``(q, gripper reading with width and forces, perceived can or None, arm URDF)``."""
+def _encode_grasp(q: Any, gripper: Any, can: Any, urdf_path: str,
+                  ee: Any = None) -> np.ndarray:
+    """``(q, gripper reading with width and forces, perceived can or None, arm URDF[, the end
+    effector by forward kinematics of q when the caller has it])``."""
     from hybrid_nav.tasks.grasp_sensing import grasp_features
 
-    return grasp_features(q, float(gripper.width), tuple(gripper.forces), can, urdf_path)
+    return grasp_features(q, float(gripper.width), tuple(gripper.forces), can, urdf_path, ee)
 
 
 def grasp_holding(obs: np.ndarray) -> bool:

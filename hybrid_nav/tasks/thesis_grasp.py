@@ -163,6 +163,8 @@ class ThesisGraspEnv(GraspEnv):
         self._fk_can = np.zeros(3)
         self._fk_rest = np.zeros(3)
         self._width, self._held = FULL_OPEN, False
+        self._pose_key: bytes | None = None
+        self._pose = np.eye(4)
 
     def use_physics(self, physics: bool) -> None:
         """``False``: the physics-free mode of the pre-training (see the module docstring)."""
@@ -197,19 +199,27 @@ class ThesisGraspEnv(GraspEnv):
     def _surface_contact(self) -> bool:
         if self.physics:
             return super()._surface_contact()
-        return bool(self._fk_privileged()["ee"][2] < TABLE_TOP_Z + FK_TABLE_CLEARANCE)
+        return bool(self._ee_pose()[2, 3] < TABLE_TOP_Z + FK_TABLE_CLEARANCE)
 
     # -- physics-free mode
+    def _ee_pose(self) -> np.ndarray:
+        """``T_base_ee`` of the joints ``q`` by forward kinematics, kept per joint state: a
+        step asks for it up to five times (the move, the observation, the privileged state,
+        the table check)."""
+        key = self._q.tobytes()
+        if key != self._pose_key:
+            self._pose_key, self._pose = key, self._kin.fk(self._q)
+        return self._pose
+
     def _fk_obs(self) -> np.ndarray:
         forces = (1.0, 1.0) if self._held else (0.0, 0.0)
         return GRASP.encode(self._q, GripperReading(self._width, tuple(f * 20.0 for f in forces)),
-                            self.perceived_can, self._urdf)
+                            self.perceived_can, self._urdf, self._ee_pose()[:3, 3])
 
     def _fk_privileged(self) -> dict[str, Any]:
         """The held can has both finger pads on it (``contacts`` 2: GraspEnv's touch); a can
         not held stands on the table (``lift`` 0), so GraspEnv's lift count is the held one."""
-        ee = self._kin.fk(self._q)[:3, 3]
-        return {"can": self._fk_can.copy(), "ee": ee,
+        return {"can": self._fk_can.copy(), "ee": self._ee_pose()[:3, 3].copy(),
                 "lift": float(self._fk_can[2] - self._fk_rest[2]),
                 "contacts": 2 if self._held else 0}
 
@@ -247,9 +257,9 @@ class ThesisGraspEnv(GraspEnv):
 
     def _fk_step(self, a: np.ndarray) -> None:
         lo, hi = self.sim.robot.arm_lower[:7], self.sim.robot.arm_upper[:7]
-        ee0 = self._kin.fk(self._q)[:3, 3]
+        ee0 = self._ee_pose()[:3, 3].copy()
         self._q = np.clip(self._q + 0.05 * a[:7], lo, hi)
-        ee = self._kin.fk(self._q)[:3, 3]
+        ee = self._ee_pose()[:3, 3]
         if a[7] > 0:  # open: a held can drops back onto the table where it is
             self._held = False
             self._fk_can = np.r_[self._fk_can[:2], self._fk_rest[2]]
