@@ -190,6 +190,16 @@ def plan_rrt_connect(
     # where the checks go (the profile of a query): the direct segment, RRT-Connect, the
     # simplifier, the final dense check
     tally = {"direct": 0.0, "rrt": 0.0, "simplify": 0.0, "dense": 0.0}
+    repairs = [0]
+
+    def profile(path: np.ndarray | None = None, plan_checks: float = 0.0) -> dict[str, float]:
+        """``PlanResult.info``: with a path, the checks until it was found and its length;
+        the CPU time, the repairs, and where the checks went (``checks_<phase>``)."""
+        found = ({} if path is None
+                 else {"plan_checks": float(plan_checks), "length": path_length(path)})
+        return {**found, "cpu_s": time.thread_time() - c0, "dense_repairs": float(repairs[0]),
+                **{f"checks_{key}": v for key, v in tally.items()}}
+
     if try_direct:
         ok, k = segment_is_valid(start, goal, is_valid, resolution)
         counter[0] += k
@@ -197,9 +207,7 @@ def plan_rrt_connect(
         if ok:
             path = np.stack([start, goal])
             return PlanResult(True, path, time.perf_counter() - t0, 0.0, "direct", counter[0],
-                              {"plan_checks": float(counter[0]), "length": path_length(path),
-                               "cpu_s": time.thread_time() - c0, "dense_repairs": 0.0,
-                               **{f"checks_{key}": v for key, v in tally.items()}})
+                              profile(path, counter[0]))
 
     def checker(state) -> bool:
         for i in range(n):
@@ -208,7 +216,6 @@ def plan_rrt_connect(
         return bool(is_valid(buf))
 
     plan_s, simp_s = time.perf_counter() - t0, 0.0  # the failed direct check counts
-    repairs = [0]
     first_checks = [0]
     messages: list[str] = []
 
@@ -253,9 +260,7 @@ def plan_rrt_connect(
     out = lazy(start, goal, step, rng_seed)
     if out is None:
         return PlanResult(False, empty, plan_s, simp_s, messages[-1] if messages else "failed",
-                          counter[0], {"cpu_s": time.thread_time() - c0,
-                                       "dense_repairs": float(repairs[0]),
-                                       **{f"checks_{key}": v for key, v in tally.items()}})
+                          counter[0], profile())
     if repairs[0]:
         t1, before = time.perf_counter(), counter[0]
         out = _resimplify(n, lower, upper, checker, out, resolution, simplify_steps,
@@ -264,9 +269,7 @@ def plan_rrt_connect(
         tally["simplify"] += counter[0] - before
     out[0], out[-1] = start, goal
     return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
-                      {"plan_checks": float(first_checks[0]), "length": path_length(out),
-                       "cpu_s": time.thread_time() - c0, "dense_repairs": float(repairs[0]),
-                       **{f"checks_{key}": v for key, v in tally.items()}})
+                      profile(out, first_checks[0]))
 
 
 def _setup(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool],
