@@ -10,6 +10,7 @@ the view and cost most of the render time). Both cameras can return the segmenta
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import cv2
@@ -220,7 +221,7 @@ class OmniCamera:
                 if seg_atlas is not None:
                     seg_atlas[r0:, k * w:(k + 1) * w] = seg
         finally:
-            _show_bodies(robot.client, hidden, self._hide_rgba)
+            _show_bodies(robot.client, hidden)
             robot.set_hidden(False)
         pano = np.zeros((self.model.height, self.model.width, 3), np.uint8)
         if not robot.camera_blind:
@@ -260,24 +261,35 @@ class OmniCamera:
         return proj
 
 
-def _hide_bodies(client: int, bodies: tuple[int, ...],
-                 cache: dict[int, list[tuple[int, list[float]]]]) -> tuple[int, ...]:
-    """Make ``bodies`` invisible (alpha 0; TinyRenderer then skips them); their colours are
-    read once into ``cache`` so :func:`_show_bodies` restores them."""
-    for b in bodies:
+Shape = tuple[int, int, list[float]]
+"""A drawn link: ``(body, link, rgba)``."""
+
+
+def _hide_bodies(client: int, entries: Iterable[int | Shape],
+                 cache: dict[int, list[tuple[int, list[float]]]] | None = None) -> list[Shape]:
+    """Make ``entries`` invisible (alpha 0; TinyRenderer then skips them): a body id hides
+    every link of the body (their colours read once into ``cache``; without one, on every
+    call), a ``(body, link, rgba)`` entry that one link. Returns the hidden links for
+    :func:`_show_bodies` to restore."""
+    cache = {} if cache is None else cache
+    hidden: list[Shape] = []
+    for b in entries:
+        if isinstance(b, tuple):
+            hidden.append(b)
+            continue
         if b not in cache:
             cache[b] = [(int(v[1]), list(v[7])) for v in p.getVisualShapeData(
                 b, physicsClientId=client)]
-        for link, rgba in cache[b]:
-            p.changeVisualShape(b, link, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
-    return bodies
+        hidden += [(b, link, rgba) for link, rgba in cache[b]]
+    for body, link, rgba in hidden:
+        p.changeVisualShape(body, link, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
+    return hidden
 
 
-def _show_bodies(client: int, bodies: tuple[int, ...],
-                 cache: dict[int, list[tuple[int, list[float]]]]) -> None:
-    for b in bodies:
-        for link, rgba in cache[b]:
-            p.changeVisualShape(b, link, rgbaColor=rgba, physicsClientId=client)
+def _show_bodies(client: int, hidden: Iterable[Shape]) -> None:
+    """Restore the colours of the links :func:`_hide_bodies` hid."""
+    for body, link, rgba in hidden:
+        p.changeVisualShape(body, link, rgbaColor=rgba, physicsClientId=client)
 
 
 class ForwardCamera:
@@ -312,7 +324,7 @@ class ForwardCamera:
             rgb, seg = _render(robot.client, cam, fwd, up, self.width, self.height,
                                self.vfov_deg, segmentation)
         finally:
-            _show_bodies(robot.client, hidden, self._hide_rgba)
+            _show_bodies(robot.client, hidden)
             robot.set_hidden(False)
         if robot.camera_blind:
             rgb = np.zeros_like(rgb)

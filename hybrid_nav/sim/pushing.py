@@ -20,6 +20,8 @@ import cv2
 import numpy as np
 import pybullet as p
 
+from hybrid_nav.sim.camera import Shape, _hide_bodies, _show_bodies
+
 CUBE_SIZE = 0.04
 """Edge of the pushed cube (m), seed 003 §5.5."""
 CUBE_MASS = 0.1
@@ -130,7 +132,7 @@ class FixedCamera:
     """Leave the links wholly outside the view frustum out of the draw (:meth:`render`)."""
 
     def __post_init__(self) -> None:
-        self._shapes: list[tuple[int, int, list[float]]] | None = None
+        self._shapes: list[Shape] | None = None
         self.eye = np.asarray(self.eye, dtype=float)
         self.target = np.asarray(self.target, dtype=float) + np.array([_TILT, _TILT, 0.0])
         fwd = self.target - self.eye
@@ -154,7 +156,7 @@ class FixedCamera:
         """Intrinsics and extrinsics (OpenCV camera axes in the world), what the thesis's
         chessboard and hand-eye calibration give (here exact, from the renderer's matrices)."""
 
-    def _visual_shapes(self) -> list[tuple[int, int, list[float]]]:
+    def _visual_shapes(self) -> list[Shape]:
         """Every (body, link, rgba) drawn in the world (read once, when first rendering)."""
         c = self.client
         shapes = []
@@ -185,22 +187,20 @@ class FixedCamera:
         in view or not: the Panda's meshes and the 7 m floor cost most of a frame). A shape out
         of the frustum contributes no pixel, so the image is the same (checked in the tests)."""
         c = self.client
-        hidden: list[tuple[int, int, list[float]]] = []
+        culled: list[Shape] = []
         if self.cull:
             if self._shapes is None:
                 self._shapes = self._visual_shapes()
             for body, link, rgba in self._shapes:
                 lo, hi = p.getAABB(body, link, physicsClientId=c)
                 if self.outside_view(np.asarray(lo), np.asarray(hi)):
-                    hidden.append((body, link, rgba))
-                    p.changeVisualShape(body, link, rgbaColor=[*rgba[:3], 0.0],
-                                        physicsClientId=c)
+                    culled.append((body, link, rgba))
+        hidden = _hide_bodies(c, culled)
         try:
             _, _, rgba_img, _, _ = p.getCameraImage(
                 self.width, self.height, self._view, self._proj, shadow=0,
                 renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
                 physicsClientId=c)
         finally:
-            for body, link, rgba in hidden:
-                p.changeVisualShape(body, link, rgbaColor=rgba, physicsClientId=c)
+            _show_bodies(c, hidden)
         return np.asarray(rgba_img, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]
