@@ -153,7 +153,8 @@ def approach_accuracy(states: int, seed: int) -> dict[str, object]:
 
 def physics_accuracy(episodes: int, seed: int = 3000) -> dict[str, object]:
     """The scripted controllers at the tasks' physics rate and at the tree's (docstring)."""
-    from hybrid_nav.controllers.base import context_for, make_controller
+    from hybrid_nav.controllers.base import make_controller
+    from hybrid_nav.runner.evaluate import run_episode
     from hybrid_nav.sim.world import WorldConfig
     from hybrid_nav.tasks.navigation import NAV_PHYSICS_HZ
 
@@ -164,14 +165,7 @@ def physics_accuracy(episodes: int, seed: int = 3000) -> dict[str, object]:
             ctrl = make_controller(task, "scripted")
             succ, steps, dist = [], [], []
             for ep in range(episodes):
-                obs, info = env.reset(seed=seed + ep)
-                ctrl.reset(context_for(ctrl, np.random.default_rng(seed + ep), env.world))
-                n = 0
-                while True:
-                    obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
-                    n += 1
-                    if terminated or truncated or ctrl.done and info.get("is_success", False):
-                        break
+                info, n = run_episode(env, ctrl, seed + ep)
                 succ.append(bool(info["is_success"]))
                 steps.append(n)
                 dist.append(float(info["distance_m"]))

@@ -24,6 +24,20 @@ from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
 
 
+def run_episode(env: Any, ctrl: Any, seed: int) -> tuple[dict[str, Any], int]:
+    """One greedy episode of the controller ``ctrl`` in ``env``, both seeded with ``seed``
+    (the controller's context draws from ``default_rng(seed)``), until the env ends it or the
+    controller is done with a success. Returns the last ``info`` and the number of steps."""
+    obs, info = env.reset(seed=seed)
+    ctrl.reset(context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None)))
+    n = 0
+    while True:
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        n += 1
+        if terminated or truncated or ctrl.done and info.get("is_success", False):
+            return info, n
+
+
 def evaluate(task: str, controller: str, episodes: int, seed: int,
              scenario: str | Scenario | None = None, progress: bool = True,
              checkpoint: str | None = None, world: Any = None) -> dict[str, Any]:
@@ -49,15 +63,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     bar = tqdm(range(episodes), desc=f"eval {task}/{controller}", disable=not progress,
                unit="ep")
     for ep in bar:
-        ep_seed = seed + ep
-        obs, info = env.reset(seed=ep_seed)
-        ctrl.reset(context_for(ctrl, np.random.default_rng(ep_seed), getattr(env, "world", None)))
-        n = 0
-        while True:
-            obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
-            n += 1
-            if terminated or truncated or ctrl.done and info.get("is_success", False):
-                break
+        info, n = run_episode(env, ctrl, seed + ep)
         successes.append(bool(info.get("is_success", False)))
         steps.append(n)
         if "distance_m" in info:
