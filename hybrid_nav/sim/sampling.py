@@ -209,33 +209,29 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
     def size_from(bounds: Any) -> list[float]:
         return [round(float(rng.uniform(*b)), 3) for b in bounds]
 
+    def place(size: list[float], yawed: bool) -> tuple[list[float], float] | None:
+        """A free floor position for ``size`` (:func:`_place`), kept clear from then on:
+        ``([x, y], yaw_deg)`` rounded as a scenario writes them, or None."""
+        got = _place(rng, w / 2, d / 2, size, yawed, keep_clear, cfg, t_centre, t_radius)
+        if got is None:
+            return None
+        rect, yaw = got
+        keep_clear.append(rect)
+        return [round(rect.centre[0], 3), round(rect.centre[1], 3)], round(yaw, 2)
+
     for _ in range(int(rng.integers(cfg.decoys[0], cfg.decoys[1] + 1))):
         size = [cfg.table_size[0], cfg.table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)),
                                                             3)]
-        got = _place(rng, w / 2, d / 2, size, True, keep_clear, cfg, t_centre, t_radius)
-        if got is not None:
-            rect, yaw = got
-            keep_clear.append(rect)
-            world["decoys"].append({"position": [round(rect.centre[0], 3),
-                                                 round(rect.centre[1], 3)],
-                                    "yaw_deg": round(yaw, 2), "size": size})
+        if (got := place(size, True)) is not None:
+            world["decoys"].append({"position": got[0], "yaw_deg": got[1], "size": size})
     for _ in range(int(rng.integers(cfg.obstacles[0], cfg.obstacles[1] + 1))):
         size = size_from(cfg.obstacle_size)
-        got = _place(rng, w / 2, d / 2, size, True, keep_clear, cfg, t_centre, t_radius)
-        if got is not None:
-            rect, yaw = got
-            keep_clear.append(rect)
-            world["obstacles"].append({"position": [round(rect.centre[0], 3),
-                                                    round(rect.centre[1], 3)],
-                                       "size": size, "yaw_deg": round(yaw, 2)})
+        if (got := place(size, True)) is not None:
+            world["obstacles"].append({"position": got[0], "size": size, "yaw_deg": got[1]})
     for _ in range(int(rng.integers(cfg.distractors[0], cfg.distractors[1] + 1))):
         size = size_from(cfg.distractor_size)
-        got = _place(rng, w / 2, d / 2, size, False, keep_clear, cfg, t_centre, t_radius)
-        if got is not None:
-            rect, _ = got
-            keep_clear.append(rect)
-            world["distractors"].append({"position": [round(rect.centre[0], 3),
-                                                      round(rect.centre[1], 3)],
+        if (got := place(size, False)) is not None:
+            world["distractors"].append({"position": got[0],
                                          "colour": _distractor_colour(rng, lm_hue, cfg),
                                          "size": size})
     _dress(world, landmark, cfg, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
