@@ -7,7 +7,7 @@ speed and turn rate), from the observations defined in :mod:`hybrid_nav.tasks.se
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -212,6 +212,33 @@ class StallBackOff:
             else 0.0
         return np.array([-self.back_speed, float(np.clip(self.turn_gain * bearing,
                                                          -self.max_turn, self.max_turn))])
+
+
+@dataclass
+class AvoidLayer:
+    """The learned approach controllers' avoid layer (the place-cell actor-critic, the modular
+    actor-critic): a bumper stall backs off (:class:`StallBackOff`) unless an escape is under
+    way; blocked, an escape starts (:class:`Escape`) and runs to its end."""
+
+    escape: Escape
+    stall: StallBackOff = field(default_factory=StallBackOff)
+
+    def command(self, rays: np.ndarray, turn: float, speed: float, blocked: bool,
+                bumped: bool, landmark: np.ndarray | None) -> np.ndarray | None:
+        """This step's ``[v, omega]``, or None when the way is clear (the other layers act).
+        ``rays``, ``turn``, ``speed``: the normalised rays and their :func:`avoidance_turn`;
+        ``blocked``: the caller's reason to escape; ``bumped``: the bumper (counted for a
+        stall only while no escape runs); ``landmark``: its perceived position or None."""
+        esc, stall = self.escape, self.stall
+        if not esc.active and (stall.active or stall.stalled(bumped)):
+            return stall.command(landmark)  # pressed against something: back off
+        if blocked and not esc.active:
+            esc.start(turn)
+        if not esc.active:
+            return None
+        # turn away on the spot, then drive on past it (after a full turn in a pocket with no
+        # clear heading: out by the clearest one)
+        return esc.command(rays, turn, speed)
 
 
 @register("approach", "scripted")

@@ -39,7 +39,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Escape, Odometry, StallBackOff, avoidance_turn
+from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoidance_turn
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
@@ -283,8 +283,7 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         self._seen_dir: np.ndarray | None = None  # mean direction landmark -> robot while seen
         self._lost = 0
         self._side = 1.0
-        self._escape = Escape(c.escape_steps, 0.8, control_dt=c.control_dt)
-        self._stall = StallBackOff()
+        self._avoid_layer = AvoidLayer(Escape(c.escape_steps, 0.8, control_dt=c.control_dt))
         self._cached: tuple[np.ndarray, np.ndarray | None] | None = None
         self._step: tuple[str, np.ndarray | None, int] = ("none", None, -1)
 
@@ -330,19 +329,12 @@ class PlaceCellActorCritic(FosterEquations, Learner):
     def _avoid(self, obs: np.ndarray, p: np.ndarray | None) -> np.ndarray | None:
         """The symbolic avoid layer's command, or None when the way is clear."""
         c = self.config
-        turn, speed = avoidance_turn(np.asarray(obs[_RAYS], dtype=float), c.avoid_distance,
-                                     c.avoid_gain)
+        rays = np.asarray(obs[_RAYS], dtype=float)
+        turn, speed = avoidance_turn(rays, c.avoid_distance, c.avoid_gain)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
-        bumped = obs[_BUMPER] > 0.5
-        if not self._escape.active and (self._stall.active or self._stall.stalled(bumped)):
-            return self._stall.command(p)  # pressed against something: back off (StallBackOff)
-        if (speed < c.avoid_speed or bumped) and not near_goal and not self._escape.active:
-            self._escape.start(turn)
-        if not self._escape.active:
-            return None
-        # turn away on the spot, then drive on past it (after a full turn in a pocket with
-        # no clear heading: out by the clearest one, ``Escape``)
-        return self._escape.command(np.asarray(obs[_RAYS], dtype=float), turn, speed)
+        bumped = bool(obs[_BUMPER] > 0.5)
+        blocked = (speed < c.avoid_speed or bumped) and not near_goal
+        return self._avoid_layer.command(rays, turn, speed, blocked, bumped, p)
 
     def _search(self) -> np.ndarray:
         """The symbolic search layer: go round to the side the landmark was seen from (dead

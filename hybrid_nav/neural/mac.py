@@ -53,7 +53,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import Escape, Odometry, StallBackOff, avoidance_turn
+from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoidance_turn
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.actor_critic import FosterEquations, _moved
 from hybrid_nav.neural.base import Learner, Transition
@@ -257,8 +257,8 @@ class ModularActorCritic(Learner):
     def reset(self) -> None:
         self._side = 1.0
         c = self.config
-        self._escape = Escape(c.escape_steps, c.avoid_turn, control_dt=c.control_dt)
-        self._stall = StallBackOff()
+        self._avoid_layer = AvoidLayer(Escape(c.escape_steps, c.avoid_turn,
+                                              control_dt=c.control_dt))
         self._step: tuple[str, int, int] = ("none", -1, -1)
         self._last_cmd = np.zeros(2)
         self._lost = 0
@@ -270,23 +270,16 @@ class ModularActorCritic(Learner):
         """The symbolic avoid layer's base command, or None when the way is clear (as the
         place-cell learner's)."""
         c = self.config
-        turn, speed = avoidance_turn(np.asarray(obs[_RAYS], dtype=float), c.avoid_distance,
-                                     c.avoid_gain)
+        rays = np.asarray(obs[_RAYS], dtype=float)
+        turn, speed = avoidance_turn(rays, c.avoid_distance, c.avoid_gain)
         p = self.perceived_landmark(obs)
         near_goal = p is not None and float(np.hypot(*p)) < c.goal_range_m + 0.9
-        if not self._escape.active and (self._stall.active
-                                        or self._stall.stalled(obs[_BUMPER] > 0.5)):
-            return self._stall.command(p)  # pressed against something: back off (StallBackOff)
+        bumped = bool(obs[_BUMPER] > 0.5)
         # rays count while the landmark is seen (the base drives); searching, the base turns on
-        # the spot and only the bumper counts
-        blocked = (speed < c.avoid_speed and obs[_SEEN] > 0.5) or obs[_BUMPER] > 0.5
-        if blocked and not near_goal and not self._escape.active:
-            self._escape.start(turn)
-        if not self._escape.active:
-            return None
-        # turn away (no faster than the camera module can follow), then drive on past it;
-        # in a pocket with no clear heading, after a full turn out by the clearest (``Escape``)
-        return self._escape.command(np.asarray(obs[_RAYS], dtype=float), turn, speed)
+        # the spot and only the bumper counts; the escape turns no faster than the camera
+        # module can follow (``avoid_turn``)
+        blocked = ((speed < c.avoid_speed and obs[_SEEN] > 0.5) or bumped) and not near_goal
+        return self._avoid_layer.command(rays, turn, speed, blocked, bumped, p)
 
     def _search(self, obs: np.ndarray) -> np.ndarray:
         """The symbolic search layer's base command: turn on the spot towards the side the
