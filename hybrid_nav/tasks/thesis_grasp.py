@@ -203,9 +203,9 @@ class ThesisGraspEnv(GraspEnv):
 
     # -- physics-free mode
     def _ee_pose(self) -> np.ndarray:
-        """``T_base_ee`` of the joints ``q`` by forward kinematics, kept per joint state: a
-        step asks for it up to five times (the move, the observation, the privileged state,
-        the table check)."""
+        """``T_base_ee`` of the joints ``q`` by forward kinematics, kept per joint state: the
+        move to a state and the next one from it, the observation, the privileged state and
+        the table check all ask for the same one."""
         key = self._q.tobytes()
         if key != self._pose_key:
             self._pose_key, self._pose = key, self._kin.fk(self._q)
