@@ -1,6 +1,7 @@
 """sac_her (seed 003) against Stable-Baselines3's SAC + HerReplayBuffer, on the same envs.
 
-For each task (``reach``: ``hybrid_nav/ReachEE-v0``, ``push``: ``hybrid_nav/Push-v0``):
+For each task (``reach``: ``hybrid_nav/ReachEE-v0``, ``push``: ``hybrid_nav/Push-v1``, or the
+thesis's ``Push-v0`` for a checkpoint trained on its 26-d state):
 
 * ours: a trained checkpoint (default: the shipped one) acting greedily on ``--episodes``
   held-out goals (seeds derived from ``--seed``, never used in training: training used seed 0);
@@ -39,7 +40,15 @@ from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
 from hybrid_nav.neural.train import EVAL_SEED_OFFSET, episode_seed, obs_layout_of  # noqa: E402
 from hybrid_nav.tasks import make_env  # noqa: E402
 
-ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v0"}
+ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v1"}
+
+
+def push_env_id(ckpt_path: str | None) -> str:
+    """``Push-v1`` for a checkpoint trained on its 27-d state, else the thesis's ``Push-v0``
+    (the 26-d checkpoints before the delta-action fix)."""
+    path = ckpt_path or str(shipped_checkpoint("sac_her", "push"))
+    layout = load_checkpoint(path, learner="sac_her", phase="push").obs_layout
+    return "hybrid_nav/Push-v1" if "observation[26]" in layout else "hybrid_nav/Push-v0"
 
 
 def held_out_seeds(seed: int, n: int) -> list[int]:
@@ -214,9 +223,13 @@ def main(argv: list[str] | None = None) -> int:
                             marks=marks, extra_evals=extra)
         print(json.dumps({"curve": str(png), "episodes": len(rows[0]), "evals": rows[1]}))
         return 0
-    env = make_env(args.task, env_id=ENV_IDS[args.task])
+    env_id = ENV_IDS[args.task]
+    if args.task == "push" and not args.sb3_only:
+        env_id = push_env_id(args.checkpoint)
+    ENV_IDS[args.task] = env_id  # SB3's scoring env is the same
+    env = make_env(args.task, env_id=env_id)
     seeds = held_out_seeds(args.seed, args.episodes)
-    out = {"task": args.task, "env": ENV_IDS[args.task], "held_out_seed": args.seed}
+    out = {"task": args.task, "env": env_id, "held_out_seed": args.seed}
     if args.trainer_eval_seeds is not None:
         seeds = [episode_seed(args.trainer_eval_seeds, EVAL_SEED_OFFSET + i)
                  for i in range(args.episodes)]

@@ -261,9 +261,14 @@ class SacHer(Learner):
 
     name: ClassVar[str] = "sac_her"
     tasks: ClassVar[tuple[str, ...]] = ("reach", "push")
-    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ReachEE-v0"}
+    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ReachEE-v0",
+                                           "push": "hybrid_nav/Push-v1"}
     """The thesis's Reach (absolute ee target + IK, 50 steps) is its own env id, so the joint-
-    delta ``hybrid_nav/Reach-v0`` of the other learners stays as it is."""
+    delta ``hybrid_nav/Reach-v0`` of the other learners stays as it is. Push trains on
+    ``Push-v1`` (delta finger actions, the marker age in the state: see
+    :class:`~hybrid_nav.tasks.ee_target.PushConfig`); the thesis's ``Push-v0`` (absolute
+    targets, 26-d) is the env of the checkpoints before 2026-12-13 (a 26-d checkpoint on
+    ``Push-v1`` is a CheckpointError, not a silent mismatch)."""
     Config: ClassVar[type] = SacHerConfig
 
     @classmethod

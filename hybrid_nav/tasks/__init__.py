@@ -6,7 +6,8 @@
 ``hybrid_nav/Reach-v0``     :class:`hybrid_nav.tasks.arm.ReachEnv`
 ``hybrid_nav/Grasp-v0``     :class:`hybrid_nav.tasks.arm.GraspEnv`
 ``hybrid_nav/ReachEE-v0``   :class:`hybrid_nav.tasks.ee_target.ReachEEEnv` (seed 003 reach)
-``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push)
+``hybrid_nav/Push-v0``      :class:`hybrid_nav.tasks.ee_target.PushEnv` (seed 003 push, thesis)
+``hybrid_nav/Push-v1``      :class:`hybrid_nav.tasks.ee_target.PushV1Env` (delta action, age)
 ``hybrid_nav/PointMass-v0`` :class:`hybrid_nav.tasks.pointmass.PointMassEnv`
 ``hybrid_nav/ThesisReach-v0`` :class:`hybrid_nav.tasks.thesis_reach.ThesisReachEnv` (seed 004)
 ``hybrid_nav/ThesisGrasp-v0`` :class:`hybrid_nav.tasks.thesis_grasp.ThesisGraspEnv` (seed 004)
@@ -26,6 +27,7 @@ ENVS = {
     "hybrid_nav/Grasp-v0": ("hybrid_nav.tasks.arm:GraspEnv", 400),
     "hybrid_nav/ReachEE-v0": ("hybrid_nav.tasks.ee_target:ReachEEEnv", 50),
     "hybrid_nav/Push-v0": ("hybrid_nav.tasks.ee_target:PushEnv", 50),
+    "hybrid_nav/Push-v1": ("hybrid_nav.tasks.ee_target:PushV1Env", 50),
     "hybrid_nav/PointMass-v0": ("hybrid_nav.tasks.pointmass:PointMassEnv", 1800),
     "hybrid_nav/ThesisReach-v0": ("hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250),
     "hybrid_nav/ThesisGrasp-v0": ("hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv", 250),

@@ -58,8 +58,9 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -311,13 +312,59 @@ def angular_velocity(q_prev: np.ndarray, q_now: np.ndarray, dt: float) -> np.nda
     return d[:3] / s * angle / dt
 
 
+MARKER_AGE_CAP = 10
+"""Steps: the marker-age entry of the observation saturates here (1.0 = hidden 10+ steps)."""
+
+
+@dataclass
+class PushConfig:
+    """The two interface choices of Push that limit its precision (issue #10 item 3, measured
+    with the shipped 120k-step policy by ``bench/diag_push.py``, seeds 777/778, 100 episodes).
+
+    ``hybrid_nav/Push-v0`` is :meth:`thesis` (the shipped checkpoint's env); ``Push-v1`` is the
+    default here."""
+
+    action: Literal["absolute", "delta"] = "delta"
+    """``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 cm-per-step
+    trajectory cap (:data:`PUSH_MAX_EE_STEP`). ``delta``: the waypoint moves by
+    ``a * PUSH_MAX_EE_STEP`` (per axis, the step then capped at that norm, clipped to the box),
+    so a = 0 holds the finger where it is and a small a is a small move. [D] Why: with the
+    absolute target and the speed cap, the learnt target lay beyond the cap in 98 % of the
+    greedy steps (median 13 cm from the finger), so the action was a direction only and the
+    finger never slowed: 12.7 mm a step even while the cube sat within 1 cm of the goal. 94 %
+    of the episodes brought the cube within 1 cm by step 50, but only 49 % ended there: 45 of the
+    51 failures had been in tolerance (a median 10 steps) and were knocked out again, 83 of 120
+    such exits while the observation itself said "in tolerance". Holding still needs the
+    policy to output its own position to a few mm through eq. (48); with ``delta`` it is a = 0
+    (the Fetch / panda-gym push interface)."""
+    marker_age: bool = True
+    """Append the cube estimate's age (steps since the marker was last seen, / and capped at
+    :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take the cube's
+    finite-difference velocity over the whole interval since the last sighting instead of over
+    one step. [D] Why: the finger hides the marker in 45 % of the steps it is within 35 mm of
+    the cube (19 % otherwise), i.e. while pushing; the held estimate is then off by a median
+    7.5 mm (p95 73 mm, seen: 1.5 mm), nothing in the 26-d state says it is stale, and on
+    reappearance the one-step velocity spiked (median 252 mm/s, true 86 mm/s)."""
+
+    @classmethod
+    def thesis(cls) -> PushConfig:
+        """The thesis's interface: absolute targets, the 26-d state (``Push-v0``)."""
+        return cls(action="absolute", marker_age=False)
+
+
 class PushEnv(_GoalArmEnv):
-    """``hybrid_nav/Push-v0``: see the module docstring."""
+    """``hybrid_nav/Push-v0`` (``config`` None: :meth:`PushConfig.thesis`) and ``Push-v1``
+    (:class:`PushV1Env`): see the module docstring and :class:`PushConfig`."""
 
     metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_PUSH}
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
-                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7) -> None:
+                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
+                 config: PushConfig | None = None) -> None:
+        self.config = config if config is not None else PushConfig.thesis()
+        if self.config.action not in ("absolute", "delta"):
+            raise ValueError(f"PushConfig.action: expected 'absolute' or 'delta', "
+                             f"got {self.config.action!r}")
         self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
                                 max_joint_velocity=PUSH_MAX_JOINT_VELOCITY, settle=False,
                                 max_ee_step=PUSH_MAX_EE_STEP)
@@ -334,8 +381,9 @@ class PushEnv(_GoalArmEnv):
             CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
             top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]),
             upright=True)
-        self._init_goal_spaces(26, tolerance, max_steps)
+        self._init_goal_spaces(27 if self.config.marker_age else 26, tolerance, max_steps)
         self._start_q: np.ndarray | None = None
+        self._age = 0
 
     # frames: the world is built around the docked robot; the tasks live in the arm base frame
     def _to_world(self, p_base: np.ndarray) -> np.ndarray:
@@ -362,7 +410,10 @@ class PushEnv(_GoalArmEnv):
     def _obs(self) -> dict[str, np.ndarray]:
         ee, eq = self.arm.ee_pose()
         cp, cq = self._cube_p, self._cube_q
-        state = np.concatenate([ee, eq, cp, cq, cp - ee, self._cube_v, self._cube_w, self._ee_v])
+        parts = [ee, eq, cp, cq, cp - ee, self._cube_v, self._cube_w, self._ee_v]
+        if self.config.marker_age:
+            parts.append([min(self._age, MARKER_AGE_CAP) / MARKER_AGE_CAP])
+        state = np.concatenate(parts)
         return {"observation": state.astype(np.float32), "achieved_goal": cp.astype(np.float32),
                 "desired_goal": self.goal.astype(np.float32)}
 
@@ -397,17 +448,39 @@ class PushEnv(_GoalArmEnv):
         self._cube_p, self._cube_q, seen = self._measure_cube()
         if not seen:  # the camera sees the whole start range; keep the prior, say so
             self._cube_p = np.array([*PUSH_CENTRE, z])
+        self._age = 0 if seen else MARKER_AGE_CAP
+        self._seen_p, self._seen_q = self._cube_p, self._cube_q
         self._cube_v, self._cube_w, self._ee_v = np.zeros(3), np.zeros(3), np.zeros(3)
         self._ee_prev = self.arm.ee_pose()[0]
         return self._obs(), {"is_success": False, "marker_seen": seen}
 
+    def action_target(self, action: np.ndarray) -> np.ndarray:
+        """The finger target of ``action``: eq. (48) (``absolute``) or the waypoint moved by
+        ``action * PUSH_MAX_EE_STEP`` (``delta``, see :attr:`PushConfig.action`)."""
+        if self.config.action == "absolute":
+            return scale_action(action, self.arm.box)
+        base = self.arm.waypoint if self.arm.waypoint is not None else self.arm.ee_pose()[0]
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        return np.clip(base + PUSH_MAX_EE_STEP * a, *self.arm.box)
+
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
-        ik_ok = self.arm.move_to(scale_action(action, self.arm.box), self.np_random)
+        ik_ok = self.arm.move_to(self.action_target(action), self.np_random)
         self._steps += 1
         p_prev, q_prev = self._cube_p, self._cube_q
         self._cube_p, self._cube_q, seen = self._measure_cube()
-        self._cube_v = (self._cube_p - p_prev) / self.dt
-        self._cube_w = angular_velocity(q_prev, self._cube_q, self.dt)
+        if self.config.marker_age:
+            # finite differences over the whole interval since the last sighting (no spike
+            # when the marker reappears); 0 while hidden (the held pose does not move)
+            span = (self._age + 1) * self.dt
+            self._cube_v = (self._cube_p - self._seen_p) / span if seen else np.zeros(3)
+            self._cube_w = (angular_velocity(self._seen_q, self._cube_q, span) if seen
+                            else np.zeros(3))
+            self._age = 0 if seen else self._age + 1
+            if seen:
+                self._seen_p, self._seen_q = self._cube_p, self._cube_q
+        else:
+            self._cube_v = (self._cube_p - p_prev) / self.dt
+            self._cube_w = angular_velocity(q_prev, self._cube_q, self.dt)
         ee = self.arm.ee_pose()[0]
         self._ee_v = (ee - self._ee_prev) / self.dt
         self._ee_prev = ee
@@ -420,3 +493,13 @@ class PushEnv(_GoalArmEnv):
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, self._steps >= self.max_steps, info
 
+
+class PushV1Env(PushEnv):
+    """``hybrid_nav/Push-v1``: Push with :class:`PushConfig`'s defaults (delta actions, the
+    marker age in a 27-d state); what ``sac_her`` trains on for ``push``."""
+
+    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
+                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
+                 config: PushConfig | None = None) -> None:
+        super().__init__(max_steps, world_spec, tolerance, marker_id,
+                         config if config is not None else PushConfig())

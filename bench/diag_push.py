@@ -1,0 +1,141 @@
+"""Diagnose what limits the shipped sac_her Push policy's precision (issue #10 item 3).
+
+Runs the greedy shipped (or given) policy on Push-v0 for ``--steps`` steps per episode and
+records, every step, the true cube pose (oracle, for the diagnosis only), the pose in the
+observation, whether the marker was seen, the finger and the action target. ``--cube-pose
+oracle`` feeds the ground-truth cube pose (as the estimator would report it: position and yaw
+mod 90 degrees) into the observation instead of ArUco: an ``*_oracle`` diagnostic, never a
+controller. Prints one JSON object (success within 1 cm at step 50 and at ``--steps``, final
+distance histogram, failure kinds) and writes the per-step arrays to ``--npz``.
+
+    python bench/diag_push.py --episodes 60 --seed 777 --steps 100 --cube-pose aruco
+    python bench/diag_push.py --episodes 60 --seed 777 --steps 100 --cube-pose oracle
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
+from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
+from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
+from hybrid_nav.tasks import make_env  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_sac_her import push_env_id  # noqa: E402
+
+
+def yaw_quat_mod90(quat_xyzw: np.ndarray) -> np.ndarray:
+    """The cube's yaw, reduced mod 90 degrees, as the upright ArUco estimator reports it."""
+    x, y, z, w = quat_xyzw
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    yaw = (yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4
+    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+
+
+def cube_truth_base(env) -> tuple[np.ndarray, np.ndarray]:
+    """Ground-truth cube position and (yaw mod 90) quaternion in the arm base frame."""
+    import pybullet as p
+
+    pos, quat = env.cube.pose_oracle()
+    s = env.arm.sim
+    R = s._base_R.T @ np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    from hybrid_nav.perception.aruco import quat_from_matrix
+
+    return s.to_base(pos), yaw_quat_mod90(quat_from_matrix(R))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--episodes", type=int, default=60)
+    ap.add_argument("--seed", type=int, default=777)
+    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--cube-pose", choices=("aruco", "oracle"), default="aruco")
+    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--npz", default=None)
+    ap.add_argument("--env-id", default=None,
+                    help="default: Push-v1 for a 27-d checkpoint, else Push-v0")
+    ap.add_argument("--max-ee-step", type=float, default=None,
+                    help="override the finger's Cartesian speed cap (m per step)")
+    args = ap.parse_args(argv)
+    path = args.checkpoint or str(shipped_checkpoint("sac_her", "push"))
+    env_id = args.env_id or push_env_id(path)
+    env = make_env("push", env_id=env_id).unwrapped
+    env.max_steps = args.steps
+    if args.max_ee_step is not None:
+        env.arm.max_ee_step = args.max_ee_step
+    if args.cube_pose == "oracle":
+        env._measure_cube = lambda: (*cube_truth_base(env), True)  # diagnostic oracle
+    ck = load_checkpoint(path, learner="sac_her", phase="push", obs_layout=obs_layout_of(env))
+    learner = SacHer(SacHerConfig(**ck.config), ck.obs_layout, np.random.default_rng(0))
+    learner.load_state_dict(ck.weights)
+    seeds = [episode_seed(args.seed, 3 * 10**6 + i) for i in range(args.episodes)]
+    T, n = args.steps, len(seeds)
+    rec = {k: np.full((n, T + 1, d), np.nan) for k, d in
+           (("truth", 3), ("obs_cube", 3), ("ee", 3), ("target", 3), ("seen", 1),
+            ("yaw_true", 1))}
+    goals = np.zeros((n, 3))
+    t0, c0 = time.perf_counter(), time.process_time()
+    for i, s in enumerate(seeds):
+        obs, info = env.reset(seed=s)
+        goals[i] = env.goal
+        def put(t, obs, seen, tgt, i=i):
+            tr, tq = cube_truth_base(env)
+            rec["truth"][i, t] = tr
+            rec["yaw_true"][i, t] = 2 * math.atan2(tq[2], tq[3])
+            rec["obs_cube"][i, t] = obs["observation"][7:10]
+            rec["ee"][i, t] = obs["observation"][0:3]
+            rec["seen"][i, t] = float(seen)
+            if tgt is not None:
+                rec["target"][i, t] = tgt
+        put(0, obs, info.get("marker_seen", True), None)
+        for t in range(1, T + 1):
+            a = learner.act(obs, explore=False)
+            tgt = env.action_target(a)
+            obs, _, term, trunc, info = env.step(a)
+            put(t, obs, info["marker_seen"], tgt)
+            if term or trunc:
+                break
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    d_true = np.linalg.norm(rec["truth"][:, :, :2] - goals[None, :, :2].transpose(1, 0, 2),
+                            axis=2)
+    d_obs = np.linalg.norm(rec["obs_cube"][:, :, :2] - goals[:, None, :2], axis=2)
+    est_err = np.linalg.norm(rec["truth"] - rec["obs_cube"], axis=2)
+    seen = rec["seen"][..., 0] > 0.5
+
+    def summ(t: int) -> dict:
+        d = d_true[:, t]
+        return {"within_1cm": float(np.mean(d < 0.01)), "within_2cm": float(np.mean(d < 0.02)),
+                "within_5cm": float(np.mean(d < 0.05)),
+                "median_mm": 1e3 * float(np.median(d)),
+                "obs_within_1cm": float(np.mean(d_obs[:, t] < 0.01))}
+
+    out = {"checkpoint": path, "cube_pose": args.cube_pose, "seed": args.seed,
+           "env": env_id, "max_ee_step": env.arm.max_ee_step,
+           "episodes": n, "steps": T, "cpu_s": round(cpu, 1), "wall_s": round(wall, 1),
+           "at_50": summ(50), f"at_{T}": summ(T),
+           "ever_within_1cm_by_50": float(np.mean((d_true[:, 1:51] < 0.01).any(axis=1))),
+           "final_hist_mm_at_50": np.histogram(1e3 * d_true[:, 50],
+                                               [0, 5, 10, 15, 20, 30, 50, 100, 300])[0].tolist(),
+           "marker_seen_fraction": float(seen[:, 1:].mean()),
+           "est_err_seen_median_mm": 1e3 * float(np.median(est_err[:, 1:][seen[:, 1:]])),
+           "est_err_all_median_mm": 1e3 * float(np.nanmedian(est_err[:, 1:])),
+           "est_err_all_p95_mm": 1e3 * float(np.nanpercentile(est_err[:, 1:], 95))}
+    if args.npz:
+        np.savez_compressed(args.npz, goals=goals, seeds=np.asarray(seeds), **rec)
+    print(json.dumps(out, indent=1))
+    env.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,64 @@
+"""Push-v1's PushConfig (issue #10 item 3): delta finger actions (a = 0 holds the finger) and the
+cube estimate's age in the state, with the velocity taken over the hidden interval."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from hybrid_nav.tasks import ee_target as et
+from hybrid_nav.tasks import make_env
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("push", env_id="hybrid_nav/Push-v1")
+    yield e
+    e.close()
+
+
+def test_push_v1_is_the_fixed_config_and_v0_the_thesis(env):
+    assert env.config == et.PushConfig() and env.config.action == "delta"
+    assert env.observation_space["observation"].shape == (27,)
+    assert et.PushConfig.thesis() == et.PushConfig(action="absolute", marker_age=False)
+
+
+def test_zero_delta_action_holds_the_finger_and_a_small_one_moves_it_a_little(env):
+    env.reset(seed=3)
+    start = env.arm.ee_pose()[0]
+    for _ in range(5):  # absolute (eq. 48): a = 0 is the box centre, 1.5 cm a step away
+        env.step(np.zeros(3))
+    assert np.linalg.norm(env.arm.ee_pose()[0] - start) < 0.002
+    for _ in range(4):  # away from the cube: half the cap a step
+        env.step(np.array([-0.5, 0.0, 0.0]))
+    moved = env.arm.ee_pose()[0] - start
+    assert abs(moved[0] + 4 * 0.5 * et.PUSH_MAX_EE_STEP) < 0.004, moved
+    assert np.linalg.norm(moved[1:]) < 0.003, moved
+
+
+def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
+    obs, info = env.reset(seed=5)
+    assert info["marker_seen"] and obs["observation"][26] == 0.0
+    body, c = env.cube.body, env.world.client
+    p.changeVisualShape(body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=c)  # hidden
+    try:
+        ages = []
+        for _ in range(3):
+            obs, _, _, _, info = env.step(np.zeros(3))
+            assert not info["marker_seen"]
+            ages.append(float(obs["observation"][26]))
+            assert np.all(obs["observation"][17:20] == 0.0)  # a held pose does not move
+        np.testing.assert_allclose(ages, [0.1, 0.2, 0.3], atol=1e-6)
+        pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        shift = env.arm.sim._base_R @ np.array([0.02, 0.0, 0.0])  # 2 cm along base x, unseen
+        p.resetBasePositionAndOrientation(body, np.add(pos, shift).tolist(), quat,
+                                          physicsClientId=c)
+    finally:
+        p.changeVisualShape(body, -1, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
+    obs, _, _, _, info = env.step(np.zeros(3))
+    assert info["marker_seen"] and obs["observation"][26] == 0.0
+    v = obs["observation"][17:20]
+    # 2 cm over the 4 steps since the last sighting (0.125 m/s), not over one step (0.5 m/s)
+    assert abs(v[0] - 0.02 / (4 * env.dt)) < 0.03, v
+    assert np.linalg.norm(v[1:]) < 0.03, v
