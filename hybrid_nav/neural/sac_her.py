@@ -273,15 +273,15 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push: 2400 episodes (120k steps), the episode count
-        of the shipped checkpoint. That file was made by resumed runs: to episode 400 (with a
-        crash at 331 resumed from episode 300), resumed to 1200, then resumed from a checkpoint
-        without its replay buffer (then over ``checkpoint_buffer_max``) with ``--set
-        episodes=4000`` and stopped by the clock at its episode-2400 checkpoint. A straight run
-        of this default keeps its buffer throughout, so it is not the same run; far from
-        converged (panda-gym's push takes about 1M steps)."""
+        """Reach: 100 episodes (5k steps). Push (``Push-v1``, delta finger actions): 2400
+        episodes (120k steps), one straight run with its buffer kept at every checkpoint, and
+        ``target_entropy`` -3 (= -dim(A), the SAC default) instead of Reach's -9. [D] Why -3:
+        with delta actions the policy's own noise is its exploration of small finger moves; at
+        -9 (tuned for Reach's absolute targets) it is about 0.012 action units, 0.2 mm a step,
+        at -3 about 1.3 mm. Far from converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=2400, eval_every=100, eval_episodes=20)
+            return SacHerConfig(episodes=2400, eval_every=100, eval_episodes=20,
+                                target_entropy=-3.0)
         return SacHerConfig()
 
     def __init__(self, config: SacHerConfig, obs_layout: list[str],
