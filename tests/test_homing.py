@@ -77,7 +77,10 @@ def test_short_training_beats_the_untrained_network_on_the_same_seeds():
     """PCA episode, then 6 short training episodes; the greedy policy on held-out seeds earns a
     higher return (costs, the similarity's approach terms, the goal reward) than the same
     network before its training episodes (same PCA layer, same start poses)."""
-    cfg = HomingLearnerConfig(episodes=6, decay_start=2, explore_steps=150, scan_stop_quantile=0.0)
+    # the network's own learning: the compass's +-90 degree look round would take half of
+    # these 100-step episodes (with it, bench figures: README's homing section)
+    cfg = HomingLearnerConfig(episodes=6, decay_start=2, explore_steps=150, scan_stop_quantile=0.0,
+                              compass_span=0)
     env = HomingEnv(max_steps=100)
     try:
         learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(0))
