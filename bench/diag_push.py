@@ -54,6 +54,58 @@ def cube_truth_base(env) -> tuple[np.ndarray, np.ndarray]:
     return s.to_base(pos), yaw_quat_mod90(quat_from_matrix(R))
 
 
+def failure_kinds(rec: dict[str, np.ndarray], goals: np.ndarray, T: int, cap: float) -> dict:
+    """What the failures at step ``T`` look like (all distances in the table plane, mm)."""
+    tr, ob, ee, tg = rec["truth"], rec["obs_cube"], rec["ee"], rec["target"]
+    seen = rec["seen"][..., 0] > 0.5
+    d_true = np.linalg.norm(tr[:, :, :2] - goals[:, None, :2], axis=2)
+    d_obs = np.linalg.norm(ob[:, :, :2] - goals[:, None, :2], axis=2)
+    fail = d_true[:, T] >= 0.01
+    was_in = (d_true[:, 1:T + 1] < 0.01).any(axis=1)
+    exits = [(int(seen[i, t]), d_obs[i, t] < 0.01) for i in range(len(goals))
+             for t in range(1, T) if d_true[i, t] < 0.01 <= d_true[i, t + 1]]
+    in_tol = d_obs[:, 1:T] < 0.01  # the policy sees the cube in tolerance at t
+    finger_step = np.linalg.norm(np.diff(ee[:, 1:T + 1], axis=1), axis=2)
+    cube_step = np.linalg.norm(np.diff(tr[:, 1:T + 1, :2], axis=1), axis=2)
+    finger_cube = np.linalg.norm(ee[:, 1:T, :2] - tr[:, 1:T, :2], axis=2)
+    touching = in_tol & (finger_cube < 0.03)
+    target_gap = np.linalg.norm(tg[:, 1:T + 1] - ee[:, 0:T], axis=2)
+    s = seen[:, 1:T + 1]
+    near = np.linalg.norm(ee[:, 1:T + 1, :2] - tr[:, 1:T + 1, :2], axis=2) < 0.035
+    err = np.linalg.norm(tr[:, 1:T + 1] - ob[:, 1:T + 1], axis=2)
+    z = tr[:, 1:T + 1, 2]
+
+    def med(x: np.ndarray) -> float | None:
+        return round(1e3 * float(np.median(x)), 1) if x.size else None
+
+    return {
+        "fails": int(fail.sum()), "fails_that_had_been_within_1cm": int((fail & was_in).sum()),
+        "exits_from_tolerance": len(exits),
+        "exits_while_obs_said_within_1cm": int(sum(o for _, o in exits)),
+        "obs_success_true_fail_at_T": int((fail & (d_obs[:, T] < 0.01)).sum()),
+        "obs_fail_true_success_at_T": int((~fail & (d_obs[:, T] >= 0.01)).sum()),
+        "target_beyond_step_cap_fraction": round(float((target_gap > cap).mean()), 3),
+        "target_from_finger_median_mm": med(target_gap),
+        "finger_step_mm_when_obs_in_tolerance": med(finger_step[in_tol]),
+        "finger_step_mm_otherwise": med(finger_step[~in_tol]),
+        "cube_moved_1mm_when_in_tolerance_and_touching": (
+            round(float((cube_step[touching] > 1e-3).mean()), 3) if touching.any() else None),
+        "cube_last10_motion_mm_fail": med(np.linalg.norm(tr[fail, T, :2] - tr[fail, T - 10, :2],
+                                                         axis=1)),
+        "cube_last10_motion_mm_success": med(np.linalg.norm(
+            tr[~fail, T, :2] - tr[~fail, T - 10, :2], axis=1)),
+        "unseen_fraction_finger_within_35mm": round(float((~s[near]).mean()), 3) if near.any()
+        else None,
+        "unseen_fraction_otherwise": round(float((~s[~near]).mean()), 3),
+        "held_pose_error_mm_median": med(err[~s]),
+        "held_pose_error_mm_p95": (round(1e3 * float(np.percentile(err[~s], 95)), 1)
+                                   if (~s).any() else None),
+        "seen_pose_error_mm_median": med(err[s]),
+        "cube_pressed_into_table_steps": round(float((z < 0.155).mean()), 3),
+        "episodes_cube_tipped_or_lifted": int((z > 0.163).any(axis=1).sum()),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--episodes", type=int, default=60)
@@ -130,6 +182,7 @@ def main(argv: list[str] | None = None) -> int:
            "est_err_seen_median_mm": 1e3 * float(np.median(est_err[:, 1:][seen[:, 1:]])),
            "est_err_all_median_mm": 1e3 * float(np.nanmedian(est_err[:, 1:])),
            "est_err_all_p95_mm": 1e3 * float(np.nanpercentile(est_err[:, 1:], 95))}
+    out["failures"] = failure_kinds(rec, goals, T=50, cap=float(env.arm.max_ee_step or 0.0))
     if args.npz:
         np.savez_compressed(args.npz, goals=goals, seeds=np.asarray(seeds), **rec)
     print(json.dumps(out, indent=1))

@@ -343,7 +343,7 @@ class PushConfig:
     finite-difference velocity over the whole interval since the last sighting instead of over
     one step. [D] Why: the finger hides the marker in 45 % of the steps it is within 35 mm of
     the cube (19 % otherwise), i.e. while pushing; the held estimate is then off by a median
-    7.5 mm (p95 73 mm, seen: 1.5 mm), nothing in the 26-d state says it is stale, and on
+    8.3 mm (p95 73 mm, seen: 1.7 mm), nothing in the 26-d state says it is stale, and on
     reappearance the one-step velocity spiked (median 252 mm/s, true 86 mm/s)."""
 
     @classmethod
