@@ -48,7 +48,7 @@ def push_env_id(ckpt_path: str | None) -> str:
     (the 26-d checkpoints before the delta-action fix)."""
     path = ckpt_path or str(shipped_checkpoint("sac_her", "push"))
     layout = load_checkpoint(path, learner="sac_her", phase="push").obs_layout
-    return "hybrid_nav/Push-v1" if "observation[26]" in layout else "hybrid_nav/Push-v0"
+    return str(SacHer.task_env_for_checkpoint("push", layout))
 
 
 def held_out_seeds(seed: int, n: int) -> list[int]:

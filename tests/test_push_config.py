@@ -62,3 +62,21 @@ def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
     # 2 cm over the 4 steps since the last sighting (0.125 m/s), not over one step (0.5 m/s)
     assert abs(v[0] - 0.02 / (4 * env.dt)) < 0.03, v
     assert np.linalg.norm(v[1:]) < 0.03, v
+
+
+def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
+    """``hybrid-nav eval push --controller sac_her``: a 26-d (Push-v0) checkpoint runs on
+    Push-v0, a 27-d one on Push-v1 (``SacHer.task_env_for_checkpoint``), never a layout error."""
+    import json
+
+    from hybrid_nav.cli import main
+    from hybrid_nav.neural.sac_her import SacHer
+
+    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(26)]) \
+        == "hybrid_nav/Push-v0"
+    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(27)]) \
+        == "hybrid_nav/Push-v1"
+    out = tmp_path / "eval.json"
+    assert main(["eval", "push", "--controller", "sac_her", "--episodes", "1",
+                 "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
+    assert json.loads(out.read_text())["episodes"] == 1

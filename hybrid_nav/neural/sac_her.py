@@ -272,6 +272,14 @@ class SacHer(Learner):
     Config: ClassVar[type] = SacHerConfig
 
     @classmethod
+    def task_env_for_checkpoint(cls, task: str, obs_layout: list[str]) -> str | None:
+        """The env id a checkpoint of ``task`` runs on: ``Push-v0`` for a push policy trained
+        on the thesis's 26-d state (before ``Push-v1``), else :attr:`task_envs`'s."""
+        if task == "push" and obs_layout and "observation[26]" not in obs_layout:
+            return "hybrid_nav/Push-v0"
+        return cls.task_envs.get(task)
+
+    @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
         """Reach: 100 episodes (5k steps). Push (``Push-v1``, delta finger actions): 2400
         episodes (120k steps), one straight run with its buffer kept at every checkpoint, and

@@ -113,9 +113,13 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     from hybrid_nav.neural.train import obs_layout_of
 
     cls = learner_class(learner)
-    env = make_env(task, world, env_id=getattr(cls, "task_envs", {}).get(task))
-    layout = obs_layout_of(env)
     path = checkpoint or shipped_checkpoint(learner, task)
+    env_id = getattr(cls, "task_envs", {}).get(task)
+    env_for = getattr(cls, "task_env_for_checkpoint", None)
+    if env_for is not None:  # a learner whose older checkpoints ran on another env variant
+        env_id = env_for(task, load_checkpoint(path, learner=learner, phase=task).obs_layout)
+    env = make_env(task, world, env_id=env_id)
+    layout = obs_layout_of(env)
     ckpt = load_checkpoint(path, learner=learner, phase=task, obs_layout=layout)
     agent = cls(config_from_dict(cls.Config, ckpt.config, where=str(path)), layout,
                 np.random.default_rng(seed))

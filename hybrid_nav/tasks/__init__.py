@@ -64,4 +64,8 @@ def make_env(task: str, world: Any = None, env_id: str | None = None, **kwargs: 
     register_envs()
     if world is not None and task in WORLD_KWARG:
         kwargs[WORLD_KWARG[task]] = world
-    return gym.make(env_id or TASK_IDS[task], **kwargs).unwrapped
+    import warnings
+
+    with warnings.catch_warnings():  # Push-v0 (the thesis's) is kept beside Push-v1 on purpose
+        warnings.filterwarnings("ignore", message=".*is out of date.*")
+        return gym.make(env_id or TASK_IDS[task], **kwargs).unwrapped
