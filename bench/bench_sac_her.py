@@ -120,7 +120,7 @@ def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = 
     from hybrid_nav.fileio import atomic_write_json
 
     torch.set_num_threads(1)
-    cfg = SacHerConfig()
+    cfg = SacHer.default_config(task)  # the same entropy target as our run of this task
     ent = ({"ent_coef": f"auto_{cfg.alpha0}", "target_entropy": cfg.target_entropy}
            if entropy == "ours" else {"ent_coef": "auto"})
     model = SAC("MultiInputPolicy", env, learning_rate=1e-3, buffer_size=1_000_000,

@@ -33,8 +33,27 @@ def test_zero_delta_action_holds_the_finger_and_a_small_one_moves_it_a_little(en
     for _ in range(4):  # away from the cube: half the cap a step
         env.step(np.array([-0.5, 0.0, 0.0]))
     moved = env.arm.ee_pose()[0] - start
-    assert abs(moved[0] + 4 * 0.5 * et.PUSH_MAX_EE_STEP) < 0.004, moved
+    # each step from where the finger is: the arm's lag within a step is not made up later
+    commanded = 4 * 0.5 * et.PUSH_MAX_EE_STEP
+    assert -commanded - 0.004 < moved[0] < -0.7 * commanded, moved
     assert np.linalg.norm(moved[1:]) < 0.003, moved
+
+
+def test_zero_delta_holds_the_finger_after_it_pushed_the_cube(env):
+    """While the cube holds the finger back the delta is taken from the measured finger, so a
+    = 0 after a push holds it (a waypoint run on ahead of the finger pushed on 1.7 cm and the
+    cube 1.2 cm)."""
+    env.reset(seed=4)
+    for _ in range(12):  # into the cube and down onto it: the finger is held back
+        env.step(np.array([1.0, 0.0, -1.0]))
+    ee0 = env.arm.ee_pose()[0]
+    for _ in range(2):  # the pushed cube coasts about 1 cm (physics) ...
+        env.step(np.zeros(3))
+    cube0 = env.cube_position_oracle()
+    for _ in range(4):  # ... then lies still beside a finger that stays where it was
+        env.step(np.zeros(3))
+    assert np.linalg.norm(env.arm.ee_pose()[0] - ee0) < 0.004
+    assert np.linalg.norm(env.cube_position_oracle() - cube0) < 0.002
 
 
 def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):

@@ -326,8 +326,9 @@ class PushConfig:
 
     action: Literal["absolute", "delta"] = "delta"
     """``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 cm-per-step
-    trajectory cap (:data:`PUSH_MAX_EE_STEP`). ``delta``: the waypoint moves by
-    ``a * PUSH_MAX_EE_STEP`` (per axis, the step then capped at that norm, clipped to the box),
+    trajectory cap (:data:`PUSH_MAX_EE_STEP`). ``delta``: the target is the measured finger moved by
+    ``a * PUSH_MAX_EE_STEP`` (per axis, then capped at that norm and clipped to the box;
+    re-anchored every step, so a finger held back by the cube leaves no hidden lead),
     so a = 0 holds the finger where it is and a small a is a small move. [D] Why: with the
     absolute target and the speed cap, the learnt target lay beyond the cap in 98 % of the
     greedy steps (median 13 cm from the finger), so the action was a direction only and the
@@ -450,20 +451,25 @@ class PushEnv(_GoalArmEnv):
             self._cube_p = np.array([*PUSH_CENTRE, z])
         self._age = 0 if seen else MARKER_AGE_CAP
         self._seen_p, self._seen_q = self._cube_p, self._cube_q
+        self._sighted = seen  # False: the held pose is the prior, not a sighting to difference
         self._cube_v, self._cube_w, self._ee_v = np.zeros(3), np.zeros(3), np.zeros(3)
         self._ee_prev = self.arm.ee_pose()[0]
         return self._obs(), {"is_success": False, "marker_seen": seen}
 
     def action_target(self, action: np.ndarray) -> np.ndarray:
-        """The finger target of ``action``: eq. (48) (``absolute``) or the waypoint moved by
-        ``action * PUSH_MAX_EE_STEP`` (``delta``, see :attr:`PushConfig.action`)."""
+        """The finger target of ``action``: eq. (48) (``absolute``) or the measured finger
+        moved by ``action * PUSH_MAX_EE_STEP`` (``delta``, see :attr:`PushConfig.action`)."""
         if self.config.action == "absolute":
             return scale_action(action, self.arm.box)
-        base = self.arm.waypoint if self.arm.waypoint is not None else self.arm.ee_pose()[0]
         a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        return np.clip(base + PUSH_MAX_EE_STEP * a, *self.arm.box)
+        return np.clip(self.arm.ee_pose()[0] + PUSH_MAX_EE_STEP * a, *self.arm.box)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        if self.config.action == "delta":
+            # the delta is taken from the measured finger (as panda-gym does), not from the last
+            # waypoint: while the cube holds the finger back, a waypoint run on by every step
+            # would lie centimetres ahead of it, unseen in the state, and a = 0 would still push
+            self.arm.waypoint = None
         ik_ok = self.arm.move_to(self.action_target(action), self.np_random)
         self._steps += 1
         p_prev, q_prev = self._cube_p, self._cube_q
@@ -471,13 +477,15 @@ class PushEnv(_GoalArmEnv):
         if self.config.marker_age:
             # finite differences over the whole interval since the last sighting (no spike
             # when the marker reappears); 0 while hidden (the held pose does not move)
+            # (zero on the first sighting after a reset that saw no marker: the prior is no pose)
             span = (self._age + 1) * self.dt
-            self._cube_v = (self._cube_p - self._seen_p) / span if seen else np.zeros(3)
-            self._cube_w = (angular_velocity(self._seen_q, self._cube_q, span) if seen
+            moved = seen and self._sighted
+            self._cube_v = (self._cube_p - self._seen_p) / span if moved else np.zeros(3)
+            self._cube_w = (angular_velocity(self._seen_q, self._cube_q, span) if moved
                             else np.zeros(3))
             self._age = 0 if seen else self._age + 1
             if seen:
-                self._seen_p, self._seen_q = self._cube_p, self._cube_q
+                self._seen_p, self._seen_q, self._sighted = self._cube_p, self._cube_q, True
         else:
             self._cube_v = (self._cube_p - p_prev) / self.dt
             self._cube_w = angular_velocity(q_prev, self._cube_q, self.dt)
