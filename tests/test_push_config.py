@@ -33,8 +33,27 @@ def test_zero_delta_action_holds_the_finger_and_a_small_one_moves_it_a_little(en
     for _ in range(4):  # away from the cube: half the cap a step
         env.step(np.array([-0.5, 0.0, 0.0]))
     moved = env.arm.ee_pose()[0] - start
-    assert abs(moved[0] + 4 * 0.5 * et.PUSH_MAX_EE_STEP) < 0.004, moved
+    # each step from where the finger is: the arm's lag within a step is not made up later
+    commanded = 4 * 0.5 * et.PUSH_MAX_EE_STEP
+    assert -commanded - 0.004 < moved[0] < -0.7 * commanded, moved
     assert np.linalg.norm(moved[1:]) < 0.003, moved
+
+
+def test_zero_delta_holds_the_finger_after_it_pushed_the_cube(env):
+    """While the cube holds the finger back the delta is taken from the measured finger, so a
+    = 0 after a push holds it (a waypoint run on ahead of the finger pushed on 1.7 cm and the
+    cube 1.2 cm)."""
+    env.reset(seed=4)
+    for _ in range(12):  # into the cube and down onto it: the finger is held back
+        env.step(np.array([1.0, 0.0, -1.0]))
+    ee0 = env.arm.ee_pose()[0]
+    for _ in range(2):  # the pushed cube coasts about 1 cm (physics) ...
+        env.step(np.zeros(3))
+    cube0 = env.cube_position_oracle()
+    for _ in range(4):  # ... then lies still beside a finger that stays where it was
+        env.step(np.zeros(3))
+    assert np.linalg.norm(env.arm.ee_pose()[0] - ee0) < 0.004
+    assert np.linalg.norm(env.cube_position_oracle() - cube0) < 0.002
 
 
 def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
@@ -62,3 +81,21 @@ def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
     # 2 cm over the 4 steps since the last sighting (0.125 m/s), not over one step (0.5 m/s)
     assert abs(v[0] - 0.02 / (4 * env.dt)) < 0.03, v
     assert np.linalg.norm(v[1:]) < 0.03, v
+
+
+def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
+    """``hybrid-nav eval push --controller sac_her``: a 26-d (Push-v0) checkpoint runs on
+    Push-v0, a 27-d one on Push-v1 (``SacHer.task_env_for_checkpoint``), never a layout error."""
+    import json
+
+    from hybrid_nav.cli import main
+    from hybrid_nav.neural.sac_her import SacHer
+
+    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(26)]) \
+        == "hybrid_nav/Push-v0"
+    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(27)]) \
+        == "hybrid_nav/Push-v1"
+    out = tmp_path / "eval.json"
+    assert main(["eval", "push", "--controller", "sac_her", "--episodes", "1",
+                 "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
+    assert json.loads(out.read_text())["episodes"] == 1
