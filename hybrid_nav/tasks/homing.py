@@ -267,7 +267,8 @@ class HomingEnv(gym.Env):
         self._steps = 0
         self._stopped = False
         self._dist = self.home_distance()
-        return self._observe(), {"is_success": False, "home_distance_m": self._dist}
+        return self._observe(), {"is_success": False, "home_distance_m": self._dist,
+                                 "odometry": self.world.robot.odometry()}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         c = self.cfg
@@ -283,7 +284,8 @@ class HomingEnv(gym.Env):
             reward = (c.goal_reward * (1.0 - self._steps / self.max_steps) if home
                       else -c.wrong_stop_cost)
             info = {"is_success": home, "wrong_stop": not home, "stopped": True,
-                    "reflex": False, "home_distance_m": d}
+                    "reflex": False, "home_distance_m": d,
+                    "odometry": self.world.robot.odometry()}
             return (np.concatenate([self._hist, self.home_hist]).astype(np.float32),
                     float(reward), True, False, info)
         if a == FORWARD:
@@ -305,7 +307,7 @@ class HomingEnv(gym.Env):
         truncated = self._steps >= self.max_steps
         return obs, float(reward), False, bool(truncated), {
             "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
-            "home_distance_m": self.home_distance()}
+            "home_distance_m": self.home_distance(), "odometry": self.world.robot.odometry()}
 
     def render(self) -> np.ndarray | None:
         return self.last_rgb if self.render_mode == "rgb_array" else None
