@@ -317,3 +317,59 @@ def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
             obs = env.step(a)[0]
         off = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
         assert off0 > math.radians(30) and off < math.radians(25), (seed, off0, off)
+
+
+def _overshoot(return_to_peak: int) -> tuple[list[int], list[tuple[float, float, float]]]:
+    """A robot on a line through its episode's similarity peak (at x = 0, heading 0): NRB 0.55
+    there (scan_stop 0.6: the scan does not stop), less elsewhere; a table at x = 0.5 where the
+    reflex refuses a forward step and backs off 0.1 m. Odometry is the motions' kinematics."""
+    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_span=2, compass_span=0,
+                              compass_patience=0, return_to_peak=return_to_peak)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    learner.scan_stop = 0.6
+    pose = [-0.3, 0.0, 0.0]
+
+    def nrb() -> float:
+        d, off = math.hypot(pose[0], pose[1]), abs(math.degrees(pose[2]))
+        return max(0.2, 0.55 - 0.5 * d - 0.01 * off)
+
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), nrb())
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    learner.reset()
+    learner.sense({"odometry": tuple(pose)})
+    acts, poses = [], []
+    for _ in range(150):
+        a = int(learner.act(np.zeros(8), explore=False))
+        acts.append(a)
+        if a == STOP:
+            break
+        reflex = False
+        if a == FORWARD:
+            x = pose[0] + 0.15 * math.cos(pose[2])
+            if x > 0.5:  # the table: the reflex backs off
+                reflex = True
+                pose[0] -= 0.1 * math.cos(pose[2])
+                pose[1] -= 0.1 * math.sin(pose[2])
+            else:
+                pose[0], pose[1] = x, pose[1] + 0.15 * math.sin(pose[2])
+        else:
+            pose[2] += math.radians(7.5 if a == LEFT else -7.5)
+        learner.sense({"odometry": tuple(pose), "reflex": reflex})
+        poses.append(tuple(pose))
+    return acts, poses
+
+
+def test_return_to_the_similarity_peak_by_odometry():
+    """The overshoot: a scan at the episode's similarity peak (0.55 < scan_stop) steps on, the
+    robot pushes at the table against the reflex; with return_to_peak it drives back to the
+    peak's odometry pose, scans there and stops (best within return_margin of the peak)."""
+    acts, poses = _overshoot(return_to_peak=1)
+    assert acts[-1] == STOP
+    x, y, yaw = poses[-1]
+    assert math.hypot(x, y) < 0.12 and abs(math.degrees(yaw)) < 8.0
+    assert acts.count(LEFT) + acts.count(RIGHT) > 24  # turned round twice, plus the scans
+    acts, _ = _overshoot(return_to_peak=0)  # off: it pushes at the table till the time-out
+    assert STOP not in acts
