@@ -13,6 +13,8 @@ Top to bottom, what one step does (NumPy only)::
             or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
     compass: at the start / when lost, turn to the       [D] (compass_span)
             heading of the largest mean phi (eq. 1), then one step forward
+    return:  stuck/lost after the episode's best scan: back    [D] (return_to_peak)
+            to its wheel-odometry pose, scan, stop if within return_margin of that peak
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9

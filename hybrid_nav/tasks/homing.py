@@ -22,7 +22,8 @@ Motions (sizes [U], our choice in :class:`HomingConfig`): forward ``forward_m`` 
 ``turn_deg`` (7.5 degrees) on the spot, each driven through the physics in ``step_s`` seconds.
 The **obstacle reflex** (the seed's "reactive behaviour"): a forward step with something within
 ``reflex_m`` ahead on the range rays is refused and the robot backs off ``reflex_back_m``
-instead, at a cost.
+instead, at a cost (``info['reflex']``). ``info['odometry']`` is the wheel odometry's pose
+(sensed, drifting; its frame starts where the robot was last put down).
 
 Reward (seed §III.A, qualitative; magnitudes [U], ours in :class:`HomingConfig`): a step cost,
 a higher cost for turning, ``progress_reward`` per metre gained towards home (ground truth, a
