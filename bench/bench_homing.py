@@ -80,24 +80,18 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
             "wall_s": round(time.perf_counter() - w0, 1)}
 
 
-def greedy_episodes(policy: Any, seeds: range, reset: Any = None,
-                    sense: Any = None) -> dict[str, Any]:
+def greedy_episodes(policy: Any, seeds: range, reset: Any = None) -> dict[str, Any]:
     """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next
-    (``reset()``, if given, at each episode's start; ``sense(info)``, if given, after the reset
-    and every motion: the odometry and reflex the homing learner's return uses)."""
+    (``reset()``, if given, at each episode's start)."""
     env = make_env("homing")
     stats = []
     for s in seeds:
         obs, info = env.reset(seed=s)
         if reset is not None:
             reset()
-        if sense is not None:
-            sense(info)
         steps, terminated = 0, False
         while True:
             obs, _, terminated, truncated, info = env.step(policy(obs))
-            if sense is not None:
-                sense(info)
             steps += 1
             if terminated or truncated:
                 break
@@ -286,7 +280,7 @@ def main() -> None:
         agent = load_homing_learner()
         c0 = time.process_time()
         result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset, agent.sense),
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset),
             "cpu_s": round(time.process_time() - c0, 1)}
         save()
     runs = []

@@ -13,8 +13,6 @@ Top to bottom, what one step does (NumPy only)::
             or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
     compass: at the start / when lost, turn to the       [D] (compass_span)
             heading of the largest mean phi (eq. 1), then one step forward
-    return:  stuck/lost after the episode's best scan: back    [D] (return_to_peak)
-            to its wheel-odometry pose, scan, stop if within return_margin of that peak
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -69,7 +67,6 @@ import numpy as np
 
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
-from hybrid_nav.perception.panorama import wrap_deg
 
 STOP = 3  # the task's "I am home" action (hybrid_nav.tasks.homing.STOP)
 
@@ -236,33 +233,6 @@ class HomingLearnerConfig:
     """... and again whenever NRB_a has not exceeded its best since the last compass scan for
     this many steps [D] (the robot is lost: it has wandered off, is pushing into an obstacle
     against the reflex, or spins on the spot). 0: at the episode's start only."""
-    return_to_peak: int = 1
-    """Return to the episode's similarity peak by wheel odometry [D] (beyond the seed): the
-    robot remembers the odometry pose where a near-home scan's best NRB was the largest of the
-    episode (its heading the best one); when it is stuck after it (``return_reflexes``) or lost
-    (``compass_patience``), it drives back there on odometry (turn towards it, forward steps,
-    turn to the remembered heading, each a motion of the episode) and scans again; it stops if
-    that scan's best is within ``return_margin`` of the remembered peak (a relative test on
-    the episode's own similarity). Against the overshoot: the robot crossed 0.2-0.4 m from home
-    with the scan's best just under the calibrated ``scan_stop`` and drove on to the table.
-    Needs the env's ``info['odometry']`` through :meth:`sense` (``run_episode`` does it); a
-    caller that only calls ``act`` never returns. The number of returns per episode; 0: off."""
-    return_reflexes: int = 3
-    """Reflex firings after the remembered peak that start the return [D] (pushing at the
-    table past the home)."""
-    return_floor: float = 0.45
-    """Only a scan best >= this is remembered as a peak to return to [D] (the overshoot's
-    peaks were 0.52-0.58; the far field's NRB 0.2-0.3)."""
-    return_margin: float = 0.05
-    """The return's goal test: stop if the scan at the remembered pose reaches the peak minus
-    this [D]."""
-    return_turn_deg: float = 7.5
-    """One turn motion, for steering on odometry [D] (``HomingConfig.turn_deg``)."""
-    return_tolerance_m: float = 0.1
-    """The return has arrived when odometry puts the robot this close to the peak's pose [D]
-    (a forward motion is 0.15 m)."""
-    return_max_motions: int = 60
-    """A return gives up (and scans where it is) after this many motions [D]."""
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -349,11 +319,6 @@ class HomingLearner(Learner):
         self._compass = False  # the running scan is the visual compass (else the near one)
         self._compass_due = self.config.compass_span > 0  # at the episode's start
         self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
-        # the return to the similarity peak (config return_to_peak): wheel-odometry memory
-        self._odom: tuple[float, float, float] | None = None  # sensed pose (sense())
-        self._peak_nrb, self._peak_pose = -math.inf, None  # the episode's best scan, where
-        self._reflex_since_peak, self._returns = 0, 0
-        self._returning, self._return_motions, self._return_scan = False, 0, False
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -403,60 +368,6 @@ class HomingLearner(Learner):
             return float(self.phi(obs).mean())
         return float(self._nrb(z, self.config.approach_kappa))
 
-    def sense(self, info: dict[str, Any]) -> None:
-        """The robot's own proprioception after a motion: the wheel odometry's pose
-        (``info['odometry']``) and whether the obstacle reflex (range rays) fired."""
-        odom = info.get("odometry")
-        if odom is not None:
-            self._odom = (float(odom[0]), float(odom[1]), float(odom[2]))
-        if info.get("reflex") and self._peak_pose is not None:
-            self._reflex_since_peak += 1
-
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
-        """The base loop (:meth:`Learner.run_episode`) with :meth:`sense` after every motion."""
-        obs, info = env.reset(seed=seed)
-        self.reset()
-        self.sense(info)
-        total, steps, logs = 0.0, 0, {}
-        while True:
-            action = self.act(obs, explore=explore)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            self.sense(info)
-            if learn:
-                logs = self.observe(Transition(obs, action, float(reward), next_obs,
-                                               bool(terminated), bool(truncated), info))
-            total += float(reward)
-            steps += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
-        if learn:
-            self.end_episode(info)
-        logs = {**logs, **self.episode_logs(info, bool(terminated))}
-        return EpisodeStats(steps, total, bool(info.get("is_success", False)), dict(logs))
-
-    def _return_motion(self, nrb: float) -> int:
-        """One motion of the return to the remembered peak (config ``return_to_peak``):
-        steer on odometry to the peak's position, then to its heading; there a near-home scan
-        whose goal test is relative to the peak (``return_margin``)."""
-        c = self.config
-        x, y, yaw = self._odom  # type: ignore[misc]
-        px, py, pyaw = self._peak_pose  # type: ignore[misc]
-        half = c.return_turn_deg / 2.0
-        self._return_motions += 1
-        fresh = self._return_motions <= c.return_max_motions
-        if fresh and math.hypot(px - x, py - y) > c.return_tolerance_m:
-            err = wrap_deg(math.degrees(math.atan2(py - y, px - x) - yaw))
-            return 0 if abs(err) <= half else (1 if err > 0 else 2)
-        err = wrap_deg(math.degrees(pyaw - yaw))
-        if fresh and abs(err) > half:
-            return 1 if err > 0 else 2
-        self._returning, self._return_scan, self._since_best = False, True, 0
-        self._heading, self._scan_seen = 0, [(nrb, 0)]
-        self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
-        return self._scan.pop(0)
-
     def _scan_step(self, nrb: float, near_a: float, last: int) -> int | None:
         """The two heading scans. Near home (config ``scan_trigger``): right ``scan_span``
         motions, left 2 ``scan_span``, NRB noted at each heading; then back to the heading of
@@ -485,23 +396,8 @@ class HomingLearner(Learner):
             if self._compass:  # the lost test restarts from the best heading's similarity
                 self._compass, self._since_best = False, 0
                 return 0
-            if self._return_scan:  # back at the remembered peak: the relative goal test
-                self._return_scan = False
-                if self._scan_best >= self._peak_nrb - c.return_margin:
-                    return STOP
-            elif (self._scan_best > self._peak_nrb and self._scan_best >= c.return_floor
-                  and self._odom is not None):  # the episode's similarity peak, and where
-                self._peak_nrb, self._peak_pose = self._scan_best, self._odom
-                self._reflex_since_peak = 0
             return STOP if self._scan_best >= self.scan_stop else 0
         lost = 0 < c.compass_patience <= self._since_best
-        if self._returning:
-            return self._return_motion(nrb)
-        stuck = 0 < c.return_reflexes <= self._reflex_since_peak
-        if (self._peak_pose is not None and self._odom is not None
-                and self._returns < c.return_to_peak and (stuck or lost)):
-            self._returns, self._returning, self._return_motions = self._returns + 1, True, 0
-            return self._return_motion(nrb)
         if c.compass_span > 0 and (self._compass_due or lost):
             self._compass_due, self._compass = False, True
             self._best_a, self._since_best = -math.inf, 0

@@ -22,8 +22,7 @@ Motions (sizes [U], our choice in :class:`HomingConfig`): forward ``forward_m`` 
 ``turn_deg`` (7.5 degrees) on the spot, each driven through the physics in ``step_s`` seconds.
 The **obstacle reflex** (the seed's "reactive behaviour"): a forward step with something within
 ``reflex_m`` ahead on the range rays is refused and the robot backs off ``reflex_back_m``
-instead, at a cost (``info['reflex']``). ``info['odometry']`` is the wheel odometry's pose
-(sensed, drifting; its frame starts where the robot was last put down).
+instead, at a cost.
 
 Reward (seed §III.A, qualitative; magnitudes [U], ours in :class:`HomingConfig`): a step cost,
 a higher cost for turning, ``progress_reward`` per metre gained towards home (ground truth, a
@@ -268,8 +267,7 @@ class HomingEnv(gym.Env):
         self._steps = 0
         self._stopped = False
         self._dist = self.home_distance()
-        return self._observe(), {"is_success": False, "home_distance_m": self._dist,
-                                 "odometry": self.world.robot.odometry()}
+        return self._observe(), {"is_success": False, "home_distance_m": self._dist}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         c = self.cfg
@@ -285,8 +283,7 @@ class HomingEnv(gym.Env):
             reward = (c.goal_reward * (1.0 - self._steps / self.max_steps) if home
                       else -c.wrong_stop_cost)
             info = {"is_success": home, "wrong_stop": not home, "stopped": True,
-                    "reflex": False, "home_distance_m": d,
-                    "odometry": self.world.robot.odometry()}
+                    "reflex": False, "home_distance_m": d}
             return (np.concatenate([self._hist, self.home_hist]).astype(np.float32),
                     float(reward), True, False, info)
         if a == FORWARD:
@@ -308,7 +305,7 @@ class HomingEnv(gym.Env):
         truncated = self._steps >= self.max_steps
         return obs, float(reward), False, bool(truncated), {
             "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
-            "home_distance_m": self.home_distance(), "odometry": self.world.robot.odometry()}
+            "home_distance_m": self.home_distance()}
 
     def render(self) -> np.ndarray | None:
         return self.last_rgb if self.render_mode == "rgb_array" else None
