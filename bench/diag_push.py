@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     seeds = [episode_seed(args.seed, 3 * 10**6 + i) for i in range(args.episodes)]
     T, n = args.steps, len(seeds)
     rec = {k: np.full((n, T + 1, d), np.nan) for k, d in
-           (("truth", 3), ("obs_cube", 3), ("ee", 3), ("target", 3), ("seen", 1),
+           (("truth", 3), ("obs_cube", 3), ("ee", 3), ("target", 3), ("waypoint", 3), ("seen", 1),
             ("yaw_true", 1))}
     goals = np.zeros((n, 3))
     t0, c0 = time.perf_counter(), time.process_time()
@@ -149,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
             rec["seen"][i, t] = float(seen)
             if tgt is not None:
                 rec["target"][i, t] = tgt
+            if env.arm.waypoint is not None:
+                rec["waypoint"][i, t] = env.arm.waypoint
         put(0, obs, info.get("marker_seen", True), None)
         for t in range(1, T + 1):
             a = learner.act(obs, explore=False)
@@ -183,6 +185,10 @@ def main(argv: list[str] | None = None) -> int:
            "est_err_all_median_mm": 1e3 * float(np.nanmedian(est_err[:, 1:])),
            "est_err_all_p95_mm": 1e3 * float(np.nanpercentile(est_err[:, 1:], 95))}
     out["failures"] = failure_kinds(rec, goals, T=50, cap=float(env.arm.max_ee_step or 0.0))
+    lag = 1e3 * np.linalg.norm(rec["waypoint"][:, 1:51] - rec["ee"][:, 1:51], axis=2)
+    out["failures"]["waypoint_finger_lag_mm_median_p90_max"] = [
+        round(float(np.nanmedian(lag)), 1), round(float(np.nanpercentile(lag, 90)), 1),
+        round(float(np.nanmax(lag)), 1)]
     if args.npz:
         np.savez_compressed(args.npz, goals=goals, seeds=np.asarray(seeds), **rec)
     print(json.dumps(out, indent=1))

@@ -80,3 +80,24 @@ def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
     assert main(["eval", "push", "--controller", "sac_her", "--episodes", "1",
                  "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
     assert json.loads(out.read_text())["episodes"] == 1
+
+
+def test_delta_from_the_finger_holds_the_finger_when_the_waypoint_ran_ahead(env):
+    """``delta_from='finger'``: a = 0 holds the measured finger even when the trajectory's
+    waypoint (hidden state) is ahead of it; from the waypoint the finger would go on moving."""
+    env.reset(seed=3)
+    env.step(np.zeros(3))
+    start = env.arm.ee_pose()[0]
+    saved = env.config
+    try:
+        for delta_from, moves in (("finger", False), ("waypoint", True)):
+            env.config = et.PushConfig(delta_from=delta_from)
+            env.reset(seed=3)
+            env.step(np.zeros(3))
+            env.arm.waypoint = env.arm.ee_pose()[0] + np.array([-0.03, 0.0, 0.0])  # ran ahead
+            for _ in range(3):
+                env.step(np.zeros(3))
+            moved = float(np.linalg.norm(env.arm.ee_pose()[0] - start))
+            assert (moved > 0.01) if moves else (moved < 0.002), (delta_from, moved)
+    finally:
+        env.config = saved

@@ -337,6 +337,14 @@ class PushConfig:
     such exits while the observation itself said "in tolerance". Holding still needs the
     policy to output its own position to a few mm through eq. (48); with ``delta`` it is a = 0
     (the Fetch / panda-gym push interface)."""
+    delta_from: Literal["waypoint", "finger"] = "waypoint"
+    """With ``delta``: what the step is added to. ``waypoint``: the trajectory's last waypoint
+    (what the first Push-v1 run, /work/runs/sac_push_v1, trained on). ``finger``: the measured
+    finger (forward kinematics of the joint states), the waypoint reset to it, as Fetch adds
+    its action to the measured gripper. [D] Why it matters: the waypoint is hidden state and
+    runs ahead of a blocked or lagging finger (random actions held 5 steps: lag median 3 mm,
+    p90 23 mm, max 41 mm), so with ``waypoint`` a = 0 holds the waypoint, not the finger, and
+    the same state and action move the finger differently."""
     marker_age: bool = True
     """Append the cube estimate's age (steps since the marker was last seen, / and capped at
     :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take the cube's
@@ -365,6 +373,9 @@ class PushEnv(_GoalArmEnv):
         if self.config.action not in ("absolute", "delta"):
             raise ValueError(f"PushConfig.action: expected 'absolute' or 'delta', "
                              f"got {self.config.action!r}")
+        if self.config.delta_from not in ("waypoint", "finger"):
+            raise ValueError(f"PushConfig.delta_from: expected 'waypoint' or 'finger', "
+                             f"got {self.config.delta_from!r}")
         self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
                                 max_joint_velocity=PUSH_MAX_JOINT_VELOCITY, settle=False,
                                 max_ee_step=PUSH_MAX_EE_STEP)
@@ -459,7 +470,9 @@ class PushEnv(_GoalArmEnv):
         ``action * PUSH_MAX_EE_STEP`` (``delta``, see :attr:`PushConfig.action`)."""
         if self.config.action == "absolute":
             return scale_action(action, self.arm.box)
-        base = self.arm.waypoint if self.arm.waypoint is not None else self.arm.ee_pose()[0]
+        if self.config.delta_from == "finger" or self.arm.waypoint is None:
+            self.arm.waypoint = self.arm.ee_pose()[0]  # the speed cap counts from the finger
+        base = self.arm.waypoint
         a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         return np.clip(base + PUSH_MAX_EE_STEP * a, *self.arm.box)
 
