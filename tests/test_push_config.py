@@ -99,3 +99,4 @@ def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
     assert main(["eval", "push", "--controller", "sac_her", "--episodes", "1",
                  "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
     assert json.loads(out.read_text())["episodes"] == 1
+
