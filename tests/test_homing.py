@@ -310,10 +310,13 @@ def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
         obs, _ = env.reset(seed=seed)
         learner.reset()
         off0 = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
-        while True:
+        for _ in range(5 * cfg.compass_span + 2):  # a scan of +-span, then the turn back
             a = int(learner.act(obs, explore=False))
+            assert a != STOP, seed
             if a == FORWARD:  # the scan ends with a step forward on the best heading
                 break
             obs = env.step(a)[0]
+        else:
+            raise AssertionError(f"seed {seed}: the compass scan never ended in a step forward")
         off = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
         assert off0 > math.radians(30) and off < math.radians(25), (seed, off0, off)

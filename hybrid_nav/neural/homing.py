@@ -573,7 +573,9 @@ def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
     layout = homing_obs_layout()
     path = checkpoint or shipped_checkpoint("homing", "homing")
     ckpt = load_checkpoint(path, learner="homing", phase="homing", obs_layout=layout)
-    agent = HomingLearner(config_from_dict(HomingLearnerConfig, ckpt.config, where=str(path)),
+    # a file written before the visual compass acts as it was trained: without it
+    config = {"compass_span": 0, **ckpt.config}
+    agent = HomingLearner(config_from_dict(HomingLearnerConfig, config, where=str(path)),
                           layout, np.random.default_rng(0))
     agent.load_state_dict(ckpt.weights)
     return agent
