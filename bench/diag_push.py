@@ -15,6 +15,7 @@ distance histogram, failure kinds) and writes the per-step arrays to ``--npz``.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import sys
@@ -25,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hybrid_nav.fileio import atomic_write_bytes  # noqa: E402
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
 from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
 from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
@@ -119,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-ee-step", type=float, default=None,
                     help="override the finger's Cartesian speed cap (m per step)")
     args = ap.parse_args(argv)
+    if args.steps < 50:
+        ap.error("--steps: expected at least 50 (the episode's length is scored at step 50)")
     path = args.checkpoint or str(shipped_checkpoint("sac_her", "push"))
     env_id = args.env_id or push_env_id(path)
     env = make_env("push", env_id=env_id).unwrapped
@@ -190,7 +194,9 @@ def main(argv: list[str] | None = None) -> int:
         round(float(np.nanmedian(lag)), 1), round(float(np.nanpercentile(lag, 90)), 1),
         round(float(np.nanmax(lag)), 1)]
     if args.npz:
-        np.savez_compressed(args.npz, goals=goals, seeds=np.asarray(seeds), **rec)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, goals=goals, seeds=np.asarray(seeds), **rec)
+        atomic_write_bytes(args.npz, buf.getvalue())
     print(json.dumps(out, indent=1))
     env.close()
     return 0
