@@ -213,8 +213,8 @@ class HomingLearnerConfig:
     """The visual-compass scan [D] (beyond the seed; the rotational image difference function
     of insect view homing, Zeil, Hofmann & Chahl 2003): at an episode's start the robot turns
     ``compass_span`` motions right and then 2 ``compass_span`` left (12: +-90 degrees), notes
-    the approach similarity NRB_a (eq. 3 with ``approach_kappa``) at each heading, turns back
-    to the heading where NRB_a was largest and steps forward; then the network drives. The
+    the similarity ``compass_similarity`` (default mean phi) at each heading, turns back to
+    the heading where it was largest and steps forward; then the network drives. The
     abduction leaves the robot turned 35-85 degrees from the home heading; NRB_a's best
     heading was 4-36 degrees off the home heading, within about 20 degrees of the bearing to
     home on 10 of 12 abducted starts (run-seed-0 PCA layer). Without it, on tuning run seeds
@@ -230,9 +230,9 @@ class HomingLearnerConfig:
     abducted starts (``nrb_a``, run-seed-0 PCA: 4-36); on run seed 3 ``nrb_a`` pointed
     the robot past the home's side (72.5 % efficacy against 75 % without a compass)."""
     compass_patience: int = 60
-    """... and again whenever NRB_a has not exceeded its best since the last compass scan for
-    this many steps [D] (the robot is lost: it has wandered off, is pushing into an obstacle
-    against the reflex, or spins on the spot). 0: at the episode's start only."""
+    """... and again whenever the compass similarity has not exceeded its best since the last
+    compass scan for this many steps [D] (the robot is lost: it has wandered off, is pushing
+    into an obstacle against the reflex, or spins on the spot). 0: at the episode's start only."""
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -348,7 +348,9 @@ class HomingLearner(Learner):
         if fitted and (nrb >= c.psi_upper or peaked):
             self._last_action = STOP
             return np.array(STOP)
-        a = self._scan_step(nrb, self._compass_similarity(obs, z), last) if fitted else None
+        # the compass's similarity only matters with the compass on (its scan, its lost test)
+        near = self._compass_similarity(obs, z) if c.compass_span > 0 else 0.0
+        a = self._scan_step(nrb, near, last) if fitted else None
         if a is None:
             if explore and self.rng.random() < self._epsilon():
                 a = int(self.rng.integers(self.n_actions))
@@ -373,10 +375,10 @@ class HomingLearner(Learner):
         motions, left 2 ``scan_span``, NRB noted at each heading; then back to the heading of
         the largest; stop there if it is >= ``scan_stop``, else one forward step. The visual
         compass (config ``compass_span``; at the start and when lost, ``compass_patience``):
-        the same over ``compass_span`` with the approach similarity NRB_a, then one forward
-        step. None: the network decides."""
+        the same over ``compass_span`` with the similarity ``near_a`` (config
+        ``compass_similarity``), then one forward step. None: the network decides."""
         c = self.config
-        if near_a > self._best_a + 1e-3:  # the lost test: NRB_a's best since the last compass
+        if near_a > self._best_a + 1e-3:  # the lost test: its best since the last compass
             self._best_a, self._since_best = near_a, 0
         else:
             self._since_best += 1
