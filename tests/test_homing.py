@@ -320,3 +320,83 @@ def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
             raise AssertionError(f"seed {seed}: the compass scan never ended in a step forward")
         off = abs(math.remainder(env.world.robot.pose()[2] - home_yaw, 2 * math.pi))
         assert off0 > math.radians(30) and off < math.radians(25), (seed, off0, off)
+
+
+def _scan_learner(**kw: float) -> tuple[HomingLearner, list[float]]:
+    """A learner whose NRB is a scripted sequence and whose network says forward."""
+    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2,
+                              compass_span=0, **kw)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    seq: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
+                                                seq.pop(0))
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    return learner, seq
+
+
+BEARINGS = np.arange(-90.0, 91.0, 10.0)
+HOME_RAYS = np.where(np.abs(BEARINGS) <= 20, 0.8, 2.0)  # the table 0.8 m ahead, as at home
+
+
+def _run_scan(learner: HomingLearner, seq: list[float], ahead_m: float | None) -> list[int]:
+    """Forward, a scan whose best heading (0.45) is under scan_stop 0.5, then the decision,
+    with the distance ahead ``ahead_m`` (None: no range rays)."""
+    learner.reset()
+    values = [0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.3, 0.2, 0.3, 0.4, 0.45]
+    seq[:] = values + [0.2] * 60
+    if ahead_m is None:
+        learner.sense_ranges(None, None, None)
+    else:
+        learner.sense_ranges(np.minimum(HOME_RAYS, ahead_m), HOME_RAYS, BEARINGS)
+    return [int(learner.act(np.zeros(8), explore=False)) for _ in values]
+
+
+def test_range_snapshot_accepts_a_scan_just_under_scan_stop_at_the_home_distance():
+    """The scan's best NRB 0.45 is under scan_stop 0.5: without range rays, or with the
+    distance ahead far from the snapshot's, the robot steps forward (the overshoot); with it
+    within range_stop_tol of the snapshot's (0.8 m) and NRB >= scan_stop - range_stop_slack,
+    it stops. range_stop_slack 0: off."""
+    learner, seq = _scan_learner(range_stop_slack=0.08, range_stop_tol=0.2, past_home_margin=0)
+    scan = [FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT]
+    assert _run_scan(learner, seq, None) == scan + [FORWARD]
+    assert _run_scan(learner, seq, 0.75) == scan + [STOP]
+    assert _run_scan(learner, seq, 0.45) == scan + [FORWARD]  # 0.35 m short: not here
+    learner.config.range_stop_slack = 0.03  # 0.45 < 0.5 - 0.03
+    assert _run_scan(learner, seq, 0.75) == scan + [FORWARD]
+    learner.config.range_stop_slack = 0.0
+    assert _run_scan(learner, seq, 0.75) == scan + [FORWARD]
+
+
+def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
+    """A scan ending on its best heading with the distance ahead 0.4 m short of the snapshot's
+    (past home, facing the table): turn round (turn_round motions), forward
+    ceil((0.4 + past_home_extra_m) / step_m) steps, turn round again; at most past_home_max
+    times an episode. past_home_margin 0: off, the robot steps forward into the table."""
+    learner, seq = _scan_learner(range_stop_slack=0.0, past_home_margin=0.25,
+                                 past_home_extra_m=0.2, turn_round=4, past_home_max=1)
+    scan = [FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT]
+    acts = _run_scan(learner, seq, 0.4)
+    acts += [int(learner.act(np.zeros(8), explore=False)) for _ in range(4 + 4 + 4)]
+    assert acts[:-1] == scan + [LEFT] * 4 + [FORWARD] * 4 + [LEFT] * 4
+    assert learner._backoffs == 1
+    assert _run_scan(learner, seq, 0.7) == scan + [FORWARD]  # 0.1 m short: not past home
+    learner.config.past_home_margin = 0.0
+    assert _run_scan(learner, seq, 0.4) == scan + [FORWARD]
+
+
+def test_task_info_carries_the_range_rays_now_and_at_the_snapshot(env):
+    """The range snapshot's sensor: every info has the rays now and the home pose's; at the
+    home the distance ahead is the table's, and a step forward shortens it by the step."""
+    hx, hy, hyaw = env.cfg.home
+    _, info = env.reset(seed=3)
+    home = np.asarray(info["home_ranges_m"])
+    ahead = np.abs(np.asarray(info["ray_bearings_deg"])) <= 10
+    assert home[ahead].min() < 1.2  # the table the snapshot faces
+    env.world.robot.reset_pose(hx, hy, math.radians(hyaw))
+    env.world.step(2)
+    info = env.step(FORWARD)[4]
+    d = home[ahead].min() - np.asarray(info["ranges_m"])[ahead].min()
+    assert abs(d - env.cfg.forward_m) < 0.05, d

@@ -57,14 +57,17 @@ class _HomeBehaviour(LibraryBehaviour):
 class RememberHome(_HomeBehaviour):
     """Take the home snapshot here: the forward camera's picture (its colour histogram).
 
-    Reads /episode. Writes /home_snapshot ``{hist, time_s}``. Always SUCCESS.
+    Reads /episode. Writes /home_snapshot ``{hist, ranges, time_s}`` (``ranges``: the range
+    rays here, the learner's range snapshot). Always SUCCESS.
     """
 
     class Params(BehaviourParams):
         pass
 
     def step(self) -> Status:
-        self.bb.set(HOME_KEY, {"hist": _histogram(self.ctx), "time_s": float(self.ctx.time)})
+        rays = self.ctx.sense(omni=False).ranges
+        self.bb.set(HOME_KEY, {"hist": _histogram(self.ctx), "time_s": float(self.ctx.time),
+                               "ranges": np.array(rays.distances, dtype=float)})
         return Status.SUCCESS
 
 
@@ -119,6 +122,8 @@ class Home(_HomeBehaviour):
             ctx.stop()
             return self.fail("HOME_NOT_REACHED", f"not home after {prm.max_steps} motions")
         obs = np.concatenate([_histogram(ctx, self._strips), home["hist"]])
+        rays = ctx.sense(omni=False).ranges
+        self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
         self._steps += 1
         if action == 3:  # the learner's goal test: home
@@ -127,7 +132,6 @@ class Home(_HomeBehaviour):
         v = w = 0.0
         seconds = prm.step_s
         if action == 0:
-            rays = ctx.sense(omni=False).ranges
             ahead = np.abs(rays.bearings_deg) <= 30.0
             if float(np.min(rays.distances[ahead])) < prm.reflex_m:
                 v, seconds = -0.3, 0.1 / 0.3  # the reflex backs off 10 cm

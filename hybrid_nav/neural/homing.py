@@ -233,6 +233,62 @@ class HomingLearnerConfig:
     """... and again whenever the compass similarity has not exceeded its best since the last
     compass scan for this many steps [D] (the robot is lost: it has wandered off, is pushing
     into an obstacle against the reflex, or spins on the spot). 0: at the episode's start only."""
+    range_ahead_deg: float = 10.0
+    """The range snapshot [D] (beyond the seed, whose robot homed on vision alone): with the
+    home picture the robot keeps its range rays at the home pose (the task's
+    ``info['home_ranges_m']``), and compares the distance ahead, the shortest ray within this
+    many degrees of straight ahead (at the home: 0.79 m to the table the snapshot faces, along
+    the home's axis 0.79 m minus the distance past the home), with the snapshot's. Used by the
+    two fields below; without range rays in ``info`` (the ``home`` behaviour) both are off."""
+    range_stop_slack: float = 0.08
+    """A second acceptance of the near-home scan [D]: stop also when the best heading's NRB is
+    >= scan_stop - this and the distance ahead there is within ``range_stop_tol`` of the
+    snapshot's. The overshoot it answers: robots crossed 0.2-0.4 m from home with the scan's
+    best NRB 0.52-0.58, just under the run's calibrated scan_stop (0.55-0.63), and drove on to
+    the table; a lower scan_stop alone stopped robots 0.54-0.55 m out. 0: off."""
+    range_stop_tol: float = 0.2
+    """... the distance-ahead tolerance (m) of that acceptance [D]."""
+    past_home_margin: float = 0.25
+    """Past home [D]: when a scan (near-home or compass) ends on its best heading, i.e. facing
+    the way the snapshot faced, with the distance ahead shorter than the snapshot's by more
+    than this (m), the home is behind the robot: it turns round (``turn_round`` motions), drives
+    forward back past the home (the distance ahead's shortfall + ``past_home_extra_m``, in
+    ``step_m`` steps), turns round again and approaches anew. Without it an overshooting robot
+    pushed against the table's reflex till the time-out, the compass there facing the table as
+    the snapshot does. 0: off."""
+    past_home_extra_m: float = 0.3
+    """... how far beyond the home the back-off drives (m) [D] ..."""
+    past_home_max: int = 3
+    """... at most this many back-offs an episode [D]."""
+    step_m: float = 0.15
+    """The task's forward step (``HomingConfig.forward_m``), to count the back-off's steps."""
+    turn_round: int = 24
+    """Turn motions that turn the robot round (180 / ``HomingConfig.turn_deg`` 7.5)."""
+
+
+class _RangeSensing:
+    """The env as the learner's episode sees it: every ``info``'s range rays go to the
+    learner (:meth:`HomingLearner.sense_ranges`) as the observation comes back."""
+
+    def __init__(self, env: Any, learner: HomingLearner) -> None:
+        self.env, self.learner = env, learner
+
+    def _sense(self, info: dict[str, Any]) -> None:
+        self.learner.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
+                                  info.get("ray_bearings_deg"))
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._sense(info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        out = self.env.step(action)
+        self._sense(out[4])
+        return out
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.env, name)
 
 
 def _sigmoid(x: np.ndarray | float) -> Any:
@@ -266,6 +322,9 @@ class HomingLearner(Learner):
         self.pca_std = np.ones(0)
         self._build(0)
         self.scan_stop = config.scan_stop  # the scan's goal test, calibrated in pretrain
+        self._ranges: np.ndarray | None = None  # the range rays now, the snapshot's, bearings
+        self._home_ranges: np.ndarray | None = None
+        self._bearings: np.ndarray | None = None
         self.reset()  # the goal tests' and the scan's memory
 
     # --------------------------------------------------------------------------- layers
@@ -319,6 +378,7 @@ class HomingLearner(Learner):
         self._compass = False  # the running scan is the visual compass (else the near one)
         self._compass_due = self.config.compass_span > 0  # at the episode's start
         self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
+        self._backing, self._backoffs = False, 0  # the past-home back-off running, how many
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -393,13 +453,16 @@ class HomingLearner(Learner):
             self._scan = [1 if n > 0 else 2] * abs(n)  # back to the best heading
         if self._scan:
             return self._scan.pop(0)
+        if self._backing:  # the back-off is done: the lost test starts afresh
+            self._backing, self._best_a, self._since_best = False, -math.inf, 0
         if self._at_best:  # the goal test on the best heading's NRB, else a step forward
             self._at_best = False
             if self._compass:  # the lost test restarts from the best heading's similarity
                 self._compass, self._since_best = False, 0
-                return 0
-            return STOP if self._scan_best >= self.scan_stop else 0
-        lost = 0 < c.compass_patience <= self._since_best
+            elif self._scan_best >= self.scan_stop or self._range_accepts():
+                return STOP
+            return self._back_off() if self._past_home() else 0
+        lost = 0 < c.compass_patience <= self._since_best and not self._backing
         if c.compass_span > 0 and (self._compass_due or lost):
             self._compass_due, self._compass = False, True
             self._best_a, self._since_best = -math.inf, 0
@@ -411,6 +474,53 @@ class HomingLearner(Learner):
             self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
             return self._scan.pop(0)
         return None
+
+    # --------------------------------------------------------------------------- range snapshot
+    def sense_ranges(self, ranges: Any, home_ranges: Any, bearings_deg: Any) -> None:
+        """The range rays now and at the home pose (config ``range_ahead_deg``); None: none."""
+        ok = ranges is not None and home_ranges is not None and bearings_deg is not None
+        self._ranges = np.asarray(ranges, dtype=float) if ok else None
+        self._home_ranges = np.asarray(home_ranges, dtype=float) if ok else None
+        self._bearings = np.asarray(bearings_deg, dtype=float) if ok else None
+
+    def _ahead(self, ranges: np.ndarray) -> float:
+        assert self._bearings is not None
+        return float(np.min(ranges[np.abs(self._bearings) <= self.config.range_ahead_deg]))
+
+    def _range_accepts(self) -> bool:
+        """The scan's second acceptance (config ``range_stop_slack``): best NRB a little under
+        scan_stop, and the distance ahead as at the home."""
+        c = self.config
+        if c.range_stop_slack <= 0 or self._ranges is None or self._home_ranges is None:
+            return False
+        near = abs(self._ahead(self._ranges) - self._ahead(self._home_ranges))
+        return self._scan_best >= self.scan_stop - c.range_stop_slack and near <= c.range_stop_tol
+
+    def _past_home(self) -> bool:
+        """Facing the snapshot's way with the distance ahead short of the snapshot's by more
+        than ``past_home_margin`` (config): the home is behind."""
+        c = self.config
+        if (c.past_home_margin <= 0 or self._ranges is None or self._home_ranges is None
+                or self._backoffs >= c.past_home_max):
+            return False
+        return self._ahead(self._ranges) < self._ahead(self._home_ranges) - c.past_home_margin
+
+    def _back_off(self) -> int:
+        """Turn round, forward past the home (the shortfall ahead + ``past_home_extra_m``),
+        turn round again (config ``past_home_margin``); returns the first motion."""
+        c = self.config
+        assert self._ranges is not None and self._home_ranges is not None
+        short = self._ahead(self._home_ranges) - self._ahead(self._ranges)
+        n = int(math.ceil((short + c.past_home_extra_m) / c.step_m - 1e-6))
+        self._backing, self._backoffs = True, self._backoffs + 1
+        self._scan = [1] * c.turn_round + [0] * n + [1] * c.turn_round
+        return self._scan.pop(0)
+
+    def run_episode(self, env: Any, seed: int, explore: bool = True,
+                    learn: bool = True) -> EpisodeStats:
+        """The base class's episode, the range rays of each ``info`` (the task's
+        ``ranges_m``, ``home_ranges_m``) handed to :meth:`sense_ranges` before each act."""
+        return super().run_episode(_RangeSensing(env, self), seed, explore=explore, learn=learn)
 
     # --------------------------------------------------------------------------- learning
     def observe(self, t: Transition) -> dict[str, float]:

@@ -205,6 +205,7 @@ class HomingEnv(gym.Env):
         self.world.step(2)
         self.home_rgb = self.camera.render().rgb
         self.home_hist = homing_histograms(self.home_rgb, self.cfg.strips)
+        self.home_ranges = self._ranges()  # the range rays at the home pose, with the snapshot
         self._hist = self.home_hist
         self._steps = 0
         self._episodes = 0
@@ -217,6 +218,16 @@ class HomingEnv(gym.Env):
         self.last_rgb = self.camera.render().rgb
         self._hist = homing_histograms(self.last_rgb, self.cfg.strips)
         return np.concatenate([self._hist, self.home_hist]).astype(np.float32)
+
+    def _ranges(self) -> np.ndarray:
+        """The robot's range rays now (m, at ``Robot.RAY_BEARINGS_DEG``, -90..90 degrees)."""
+        return np.asarray(self.world.robot.ranges().distances, dtype=float)
+
+    def _sensed(self) -> dict[str, Any]:
+        """The range rays, in ``info``: now (``ranges_m``) and at the home pose when the
+        snapshot was taken (``home_ranges_m``): the robot's own sensor, beside the picture."""
+        return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges,
+                "ray_bearings_deg": self.world.robot.RAY_BEARINGS_DEG}
 
     def home_distance(self) -> float:
         """Ground truth: the robot's distance to the home position (scoring only)."""
@@ -267,7 +278,8 @@ class HomingEnv(gym.Env):
         self._steps = 0
         self._stopped = False
         self._dist = self.home_distance()
-        return self._observe(), {"is_success": False, "home_distance_m": self._dist}
+        return self._observe(), {"is_success": False, "home_distance_m": self._dist,
+                                 **self._sensed()}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         c = self.cfg
@@ -283,7 +295,7 @@ class HomingEnv(gym.Env):
             reward = (c.goal_reward * (1.0 - self._steps / self.max_steps) if home
                       else -c.wrong_stop_cost)
             info = {"is_success": home, "wrong_stop": not home, "stopped": True,
-                    "reflex": False, "home_distance_m": d}
+                    "reflex": False, "home_distance_m": d, **self._sensed()}
             return (np.concatenate([self._hist, self.home_hist]).astype(np.float32),
                     float(reward), True, False, info)
         if a == FORWARD:
@@ -305,7 +317,7 @@ class HomingEnv(gym.Env):
         truncated = self._steps >= self.max_steps
         return obs, float(reward), False, bool(truncated), {
             "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
-            "home_distance_m": self.home_distance()}
+            "home_distance_m": self.home_distance(), **self._sensed()}
 
     def render(self) -> np.ndarray | None:
         return self.last_rgb if self.render_mode == "rgb_array" else None
