@@ -374,7 +374,8 @@ def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
     """A scan ending on its best heading with the distance ahead 0.4 m short of the snapshot's
     (past home, facing the table): turn round (turn_round motions), forward
     ceil((0.4 + past_home_extra_m) / step_m) steps, turn round again; at most past_home_max
-    times an episode. past_home_margin 0: off, the robot steps forward into the table."""
+    times an episode, and only after a near-home scan whose best came within past_home_near
+    of scan_stop. past_home_margin 0: off, the robot steps forward into the table."""
     learner, seq = _scan_learner(range_stop_slack=0.0, past_home_margin=0.25,
                                  past_home_extra_m=0.2, turn_round=4, past_home_max=1)
     scan = [FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT]
@@ -383,6 +384,8 @@ def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
     assert acts[:-1] == scan + [LEFT] * 4 + [FORWARD] * 4 + [LEFT] * 4
     assert learner._backoffs == 1
     assert _run_scan(learner, seq, 0.7) == scan + [FORWARD]  # 0.1 m short: not past home
+    learner.config.past_home_near = 0.02  # the scan's best 0.45 was not near scan_stop 0.5
+    assert _run_scan(learner, seq, 0.4) == scan + [FORWARD]
     learner.config.past_home_margin = 0.0
     assert _run_scan(learner, seq, 0.4) == scan + [FORWARD]
 

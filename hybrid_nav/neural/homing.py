@@ -240,12 +240,15 @@ class HomingLearnerConfig:
     many degrees of straight ahead (at the home: 0.79 m to the table the snapshot faces, along
     the home's axis 0.79 m minus the distance past the home), with the snapshot's. Used by the
     two fields below; without range rays in ``info`` (the ``home`` behaviour) both are off."""
-    range_stop_slack: float = 0.08
-    """A second acceptance of the near-home scan [D]: stop also when the best heading's NRB is
-    >= scan_stop - this and the distance ahead there is within ``range_stop_tol`` of the
-    snapshot's. The overshoot it answers: robots crossed 0.2-0.4 m from home with the scan's
-    best NRB 0.52-0.58, just under the run's calibrated scan_stop (0.55-0.63), and drove on to
-    the table; a lower scan_stop alone stopped robots 0.54-0.55 m out. 0: off."""
+    range_stop_slack: float = 0.0
+    """A second acceptance of the near-home scan [D], off by default: stop also when the best
+    heading's NRB is >= scan_stop - this and the distance ahead there is within
+    ``range_stop_tol`` of the snapshot's. Meant for the overshoot (robots crossing 0.2-0.4 m
+    from home with the scan's best NRB just under the run's scan_stop, 0.45-0.58 against
+    0.55-0.63). Measured on tuning run seeds: the distance ahead does not see a sideways
+    offset, and robots 0.5-0.9 m beside the home at the home's depth matched it: with 0.15
+    (tolerance 0.12) run seed 1 gave 9 wrong stops (73.5 % / 62.5 %, without 91.2 / 77.5),
+    run seed 2 one more. 0: off."""
     range_stop_tol: float = 0.2
     """... the distance-ahead tolerance (m) of that acceptance [D]."""
     past_home_margin: float = 0.25
@@ -258,6 +261,10 @@ class HomingLearnerConfig:
     the snapshot does. 0: off."""
     past_home_extra_m: float = 0.3
     """... how far beyond the home the back-off drives (m) [D] ..."""
+    past_home_near: float = 0.15
+    """... and only after a near-home scan of this episode whose best NRB came within this of
+    scan_stop [D] (the robot has passed close to the home; a robot lost far off facing a wall
+    is not past home). Above 1: after any scan."""
     past_home_max: int = 3
     """... at most this many back-offs an episode [D]."""
     step_m: float = 0.15
@@ -379,6 +386,7 @@ class HomingLearner(Learner):
         self._compass_due = self.config.compass_span > 0  # at the episode's start
         self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
         self._backing, self._backoffs = False, 0  # the past-home back-off running, how many
+        self._near_best = 0.0  # the episode's best near-home scan NRB (the past-home test)
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -449,6 +457,8 @@ class HomingLearner(Learner):
                 return self._scan.pop(0)
             best, heading = max(self._scan_seen)
             self._scan_seen, self._scan_best, self._at_best = [], best, True
+            if not self._compass:
+                self._near_best = max(self._near_best, best)
             n = heading - self._heading
             self._scan = [1 if n > 0 else 2] * abs(n)  # back to the best heading
         if self._scan:
@@ -501,7 +511,8 @@ class HomingLearner(Learner):
         than ``past_home_margin`` (config): the home is behind."""
         c = self.config
         if (c.past_home_margin <= 0 or self._ranges is None or self._home_ranges is None
-                or self._backoffs >= c.past_home_max):
+                or self._backoffs >= c.past_home_max
+                or (c.past_home_near <= 1 and self._near_best < self.scan_stop - c.past_home_near)):
             return False
         return self._ahead(self._ranges) < self._ahead(self._home_ranges) - c.past_home_margin
 
