@@ -13,6 +13,8 @@ Top to bottom, what one step does (NumPy only)::
             or a heading scan's best NRB >= scan_stop        [D] (scan_trigger)
     compass: at the start / when lost, turn to the       [D] (compass_span)
             heading of the largest mean phi (eq. 1), then one step forward
+    past home: a scan ends with the range rays' distance   [D] (past_home_margin)
+            ahead short of the snapshot's: turn round, drive back past the home, turn round
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -49,7 +51,10 @@ whose best heading's NRB is a second goal test (``scan_trigger``); the greedy po
 undoes its last turn (``no_reversal``); the exploratory episode's transitions replayed
 through the TD updates once the PCA exists (``explore_replay``); a visual-compass scan at an
 episode's start and when lost, turning to the heading whose picture is most like the snapshot
-(``compass_span``).
+(``compass_span``); a range snapshot, the range rays at the home pose beside the picture (the
+seed is vision alone): a scan that ends with the distance ahead well short of the snapshot's
+after a pass near home means the robot has overshot, and it turns round, drives back past the
+home and approaches again (``past_home_margin``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
@@ -258,7 +263,9 @@ class HomingLearnerConfig:
     forward back past the home (the distance ahead's shortfall + ``past_home_extra_m``, in
     ``step_m`` steps), turns round again and approaches anew. Without it an overshooting robot
     pushed against the table's reflex till the time-out, the compass there facing the table as
-    the snapshot does. 0: off."""
+    the snapshot does. Held-out run seeds 105-109 (the seed's protocol, each once, paired with
+    this field 0 in the same code): efficacy 82.5, 90, 77.5, 87.5, 72.5 % (mean 82 %) against
+    75, 75, 80, 87.5, 80 (mean 79.5 %; within the run-to-run noise, README). 0: off."""
     past_home_extra_m: float = 0.3
     """... how far beyond the home the back-off drives (m) [D] ..."""
     past_home_near: float = 0.15

@@ -37,6 +37,12 @@ Success (terminates, ``info['is_success']``): a stop within ``home_radius_m`` of
 position (ground truth, for scoring only; ``info['wrong_stop']`` marks a stop elsewhere).
 Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
 
+``info`` carries the robot's range rays beside the picture: now (``ranges_m``), at the home
+pose when the snapshot was taken (``home_ranges_m``) and their bearings (``ray_bearings_deg``),
+for the learner's range snapshot. Reading them every step draws the rays' noise from the
+robot's sensor generator, which the picture noise shares: the same run seed then sees other
+noise than before the rays were in ``info``.
+
 Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport the robot. It
 "abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
 moves** (back ``leg1``, back along a half circle of radius ``R``, back ``leg2``); as the
