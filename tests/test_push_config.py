@@ -100,3 +100,10 @@ def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
                  "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
     assert json.loads(out.read_text())["episodes"] == 1
 
+
+
+def test_an_unknown_push_action_interface_is_a_config_error():
+    from hybrid_nav.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="PushConfig.action"):
+        et.PushEnv(config=et.PushConfig(action="velocity"))

@@ -66,6 +66,8 @@ def make_env(task: str, world: Any = None, env_id: str | None = None, **kwargs: 
         kwargs[WORLD_KWARG[task]] = world
     import warnings
 
-    with warnings.catch_warnings():  # Push-v0 (the thesis's) is kept beside Push-v1 on purpose
-        warnings.filterwarnings("ignore", message=".*is out of date.*")
-        return gym.make(env_id or TASK_IDS[task], **kwargs).unwrapped
+    env_id = env_id or TASK_IDS[task]
+    with warnings.catch_warnings():
+        if env_id == "hybrid_nav/Push-v0":  # the thesis's, kept beside Push-v1 on purpose
+            warnings.filterwarnings("ignore", message=".*is out of date.*")
+        return gym.make(env_id, **kwargs).unwrapped

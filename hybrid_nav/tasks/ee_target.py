@@ -364,8 +364,10 @@ class PushEnv(_GoalArmEnv):
                  config: PushConfig | None = None) -> None:
         self.config = config if config is not None else PushConfig.thesis()
         if self.config.action not in ("absolute", "delta"):
-            raise ValueError(f"PushConfig.action: expected 'absolute' or 'delta', "
-                             f"got {self.config.action!r}")
+            from hybrid_nav.errors import ConfigError
+
+            raise ConfigError(f"PushConfig.action: expected 'absolute' or 'delta', "
+                              f"got {self.config.action!r}")
         self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
                                 max_joint_velocity=PUSH_MAX_JOINT_VELOCITY, settle=False,
                                 max_ee_step=PUSH_MAX_EE_STEP)
