@@ -872,7 +872,7 @@ class SensorCheck(LibraryBehaviour):
 # ================================================================================ grasping
 @behaviour("grasp")
 class Grasp(ControllerLeaf):
-    """Hand control to the grasp controller (``ik`` now, learned graspers later).
+    """Hand control to the grasp controller (``ik``, ``ik_oracle`` or the learned ``cacla``).
 
     Reads /episode. Writes /phase. The controller plans on reset (the robot must be docked);
     SUCCESS when it reports done; FAILURE with its failure code (e.g. NO_GRASP_PLAN) or
