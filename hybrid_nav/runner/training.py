@@ -72,7 +72,8 @@ def _cmd_learners(args: argparse.Namespace) -> int:
                 path = shipped_checkpoint(name, task)
                 m = load_checkpoint(path).metrics
                 ev = (m.get("eval") or {}).get("success")
-                shown = f"{ev:.0%} held-out success" if isinstance(ev, float) else "no eval"
+                shown = (f"{ev:.0%} success in the trainer's last held-out eval"
+                         if isinstance(ev, float) else "no eval")
                 print(f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
                       f"episodes, {shown})")
             except CheckpointError:
