@@ -244,7 +244,8 @@ class HomingLearnerConfig:
     ``info['home_ranges_m']``), and compares the distance ahead, the shortest ray within this
     many degrees of straight ahead (at the home: 0.79 m to the table the snapshot faces, along
     the home's axis 0.79 m minus the distance past the home), with the snapshot's. Used by the
-    two fields below; without range rays in ``info`` (the ``home`` behaviour) both are off."""
+    fields below (the ``home`` behaviour passes the rays ``remember_home`` kept with the
+    snapshot); without range rays (:meth:`HomingLearner.sense_ranges` None) they are off."""
     range_stop_slack: float = 0.0
     """A second acceptance of the near-home scan [D], off by default: stop also when the best
     heading's NRB is >= scan_stop - this and the distance ahead there is within
