@@ -281,15 +281,17 @@ class SacHer(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> SacHerConfig:
-        """Reach: 100 episodes (5k steps). Push (``Push-v1``, delta finger actions): 2000
-        episodes (100k steps, the shipped file: one straight run of this default, its buffer kept
-        at every checkpoint; about 1.1 h on one core), and
+        """Reach: 100 episodes (5k steps). Push (``Push-v1``, delta finger actions): 3600
+        episodes (180k steps, the shipped file: about 2.1 h on one core, the issue's 2-hour
+        budget; its buffer kept at every checkpoint, so a run stopped at episode 2000 and
+        resumed with ``--resume --episodes 3600``, as the shipped one was, ends bit for bit as
+        one straight run), and
         ``target_entropy`` -3 (= -dim(A), the SAC default) instead of Reach's -9. [D] Why -3:
         with delta actions the policy's own noise is its exploration of small finger moves; at
         -9 (tuned for Reach's absolute targets) it is about 0.012 action units, 0.2 mm a step,
         at -3 about 1.3 mm. Far from converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=2000, eval_every=100, eval_episodes=20,
+            return SacHerConfig(episodes=3600, eval_every=100, eval_episodes=20,
                                 target_entropy=-3.0)
         return SacHerConfig()
 
