@@ -243,16 +243,7 @@ def test_heading_scan_near_home():
     """After a forward step to NRB >= scan_trigger the robot looks round (2 motions right, 4
     left), turns back to the heading of the largest NRB and stops there if it is >= scan_stop,
     else steps forward."""
-    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2,
-                              compass_span=0)
-    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
-    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
-    seq: list[float] = []
-    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
-                                                seq.pop(0))
-    learner.theta[:] = 0.0
-    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
-    learner.w[:] = 1.0
+    learner, seq = _scan_learner()
 
     def run(values: list[float]) -> list[int]:
         learner.reset()
