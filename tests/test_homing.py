@@ -264,8 +264,7 @@ def test_compass_scan_at_the_start_and_when_lost():
     """At an episode's start the robot looks round +-compass_span motions (right, then left),
     turns back to the heading where the compass similarity (mean phi, eq. 1) was largest and
     steps forward; after compass_patience steps without a new best it looks round again."""
-    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=4,
-                              compass_drop=0.0)
+    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=4)
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     sims: list[float] = []
@@ -288,31 +287,6 @@ def test_compass_scan_at_the_start_and_when_lost():
     learner.reset()
     sims[:] = [0.3] * 3
     assert [int(learner.act(np.zeros(8), explore=False)) for _ in range(3)] == [FORWARD] * 3
-
-
-def test_compass_again_at_once_when_a_forward_step_drops_the_similarity():
-    """compass_drop: a forward step of the network that leaves the compass similarity (mean
-    phi) more than compass_drop below its best since the compass scan means the robot is
-    driving away from the view most like the snapshot: it looks round at once, not after
-    compass_patience steps. compass_drop 0: off, the network drives on."""
-    def run(drop: float) -> list[int]:
-        cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=60,
-                                  compass_drop=drop)
-        learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
-        learner.fit_pca(np.random.default_rng(1).random((40, 4)))
-        sims = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.58, 0.57, 0.5, 0.5]
-        learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), 0.1)
-        learner.phi = lambda obs: np.full(4, sims.pop(0))
-        learner.theta[:] = 0.0
-        learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
-        learner.w[:] = 1.0
-        learner.reset()
-        return [int(learner.act(np.zeros(8), explore=False)) for _ in range(14)]
-
-    scan = [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT]
-    # best 0.6 on the scan; 0.58 and 0.57 are within 0.05 of it, 0.5 is not: look round again
-    assert run(0.05) == scan + [FORWARD, FORWARD, RIGHT, RIGHT]
-    assert run(0.0) == scan + [FORWARD] * 4
 
 
 def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):

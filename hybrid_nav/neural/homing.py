@@ -238,17 +238,6 @@ class HomingLearnerConfig:
     """... and again whenever the compass similarity has not exceeded its best since the last
     compass scan for this many steps [D] (the robot is lost: it has wandered off, is pushing
     into an obstacle against the reflex, or spins on the spot). 0: at the episode's start only."""
-    compass_drop: float = 0.05
-    """... and at once when a forward step of the network left the compass similarity more
-    than this below its best since the last compass scan [D] (the robot is driving away from
-    the view most like the snapshot). Diagnosis (tuning run seed 1, per-episode traces, ground
-    truth for the diagnosis only): the far time-outs began with the network turning off the
-    compass heading near home and driving away; during the 60 steps of ``compass_patience``
-    the robot got 1.7-2.4 m out (down the arena, or past the table's side), where the
-    compass's best heading was 90-170 degrees off the bearing to home (mean phi flat, or the
-    snapshot's heading pointing away from a robot past the home) and nothing brought it back.
-    A drop of 0.05 after a forward step came first 0.3-0.9 m out in each of those time-outs
-    and never in an episode that ended home. 0: off (the patience alone)."""
     range_ahead_deg: float = 10.0
     """The range snapshot [D] (beyond the seed, whose robot homed on vision alone): with the
     home picture the robot keeps its range rays at the home pose (the task's
@@ -492,8 +481,6 @@ class HomingLearner(Learner):
                 return STOP
             return self._back_off() if self._past_home() else 0
         lost = 0 < c.compass_patience <= self._since_best and not self._backing
-        if 0 < c.compass_drop and last == 0 and not self._backing:  # driving away
-            lost = lost or near_a < self._best_a - c.compass_drop
         if c.compass_span > 0 and (self._compass_due or lost):
             self._compass_due, self._compass = False, True
             self._best_a, self._since_best = -math.inf, 0
