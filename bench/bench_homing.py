@@ -80,18 +80,24 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
             "wall_s": round(time.perf_counter() - w0, 1)}
 
 
-def greedy_episodes(policy: Any, seeds: range, reset: Any = None) -> dict[str, Any]:
+def greedy_episodes(policy: Any, seeds: range, reset: Any = None,
+                    sense: Any = None) -> dict[str, Any]:
     """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next
-    (``reset()``, if given, at each episode's start)."""
+    (``reset()``, if given, at each episode's start; ``sense(info)``, if given, after the reset
+    and every step: the range rays the homing learner reads, as in its ``run_episode``)."""
     env = make_env("homing")
     stats = []
     for s in seeds:
         obs, info = env.reset(seed=s)
         if reset is not None:
             reset()
+        if sense is not None:
+            sense(info)
         steps, terminated = 0, False
         while True:
             obs, _, terminated, truncated, info = env.step(policy(obs))
+            if sense is not None:
+                sense(info)
             steps += 1
             if terminated or truncated:
                 break
@@ -280,7 +286,9 @@ def main() -> None:
         agent = load_homing_learner()
         c0 = time.process_time()
         result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset),
+            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset,
+            lambda i: agent.sense_ranges(i.get("ranges_m"), i.get("home_ranges_m"),
+                                         i.get("ray_bearings_deg"))),
             "cpu_s": round(time.process_time() - c0, 1)}
         save()
     runs = []

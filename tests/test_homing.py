@@ -394,3 +394,26 @@ def test_task_info_carries_the_range_rays_now_and_at_the_snapshot(env):
     info = env.step(FORWARD)[4]
     d = home[ahead].min() - np.asarray(info["ranges_m"])[ahead].min()
     assert abs(d - env.cfg.forward_m) < 0.05, d
+
+
+def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_trained(tmp_path):
+    """A file whose stored config lacks compass_span / past_home_margin (written before those
+    mechanisms) loads with them off (``load_homing_learner``, the ``home`` behaviour's loader;
+    ``eval`` completes a stored config with the same ``checkpoint_config``), instead of taking
+    the new defaults; a file that names them keeps its values."""
+    from hybrid_nav.neural.checkpoint import shipped_checkpoint
+    from hybrid_nav.neural.homing import load_homing_learner
+
+    shipped = load_checkpoint(shipped_checkpoint("homing", "homing"))
+    assert shipped.config["past_home_margin"] > 0 and shipped.config["compass_span"] > 0
+    old = {k: v for k, v in shipped.config.items()
+           if k not in ("compass_span", "past_home_margin")}
+    path = tmp_path / "old_homing.npz"
+    save_checkpoint(path, Checkpoint(learner="homing", phase="homing", weights=shipped.weights,
+                                     obs_layout=shipped.obs_layout, config=old))
+    agent = load_homing_learner(str(path))
+    assert agent.config.compass_span == 0 and agent.config.past_home_margin == 0
+    now = load_homing_learner()
+    assert now.config.compass_span == shipped.config["compass_span"]
+    assert now.config.past_home_margin == shipped.config["past_home_margin"]
+    assert HomingLearner.checkpoint_config(old)["past_home_margin"] == 0

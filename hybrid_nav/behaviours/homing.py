@@ -9,8 +9,11 @@ forward step just past a local NRB maximum >= psi_peak) says it is home. Nothing
 robot's own forward camera and range rays is read.
 
 Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
-``{"hist": np.ndarray (768,), "time_s": float}`` (the left and right halves' histograms,
-as ``hybrid_nav.tasks.homing`` observes them).
+``{"hist": np.ndarray (768,), "ranges": np.ndarray, "time_s": float}`` (the left and right
+halves' histograms, as ``hybrid_nav.tasks.homing`` observes them, and the range rays there:
+the learner's range snapshot; a snapshot without ``ranges`` leaves the past-home back-off off).
+Both behaviours read the range rays at every motion (the rays' noise shares the robot's sensor
+generator with the pictures', as in the task).
 
 The shipped checkpoint's PCA layer was fitted in the homing world (posters, rugs) around
 ``HomingConfig.home`` (the ``homing`` scenario's start pose): it is a place-specific memory, as
@@ -94,9 +97,15 @@ class Home(_HomeBehaviour):
         reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
 
     def on_start(self) -> None:
+        import dataclasses
+
         from hybrid_nav.neural.homing import load_homing_learner
 
         self._learner = load_homing_learner(self.params.checkpoint)
+        # the back-off counts its motions in this behaviour's own turn and forward steps
+        self._learner.config = dataclasses.replace(
+            self._learner.config, step_m=self.params.forward_m,
+            turn_round=max(1, round(180.0 / self.params.turn_deg)))
         self._learner.reset()  # the goal tests' memory: a new homing run
         from hybrid_nav.perception.histogram import histogram_size
         from hybrid_nav.tasks.homing import BIN_SIZE

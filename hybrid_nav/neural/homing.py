@@ -303,6 +303,8 @@ class _RangeSensing:
         return out
 
     def __getattr__(self, name: str) -> Any:
+        if name == "env":  # not set yet (copy, unpickling): no recursion
+            raise AttributeError(name)
         return getattr(self.env, name)
 
 
@@ -341,6 +343,13 @@ class HomingLearner(Learner):
         self._home_ranges: np.ndarray | None = None
         self._bearings: np.ndarray | None = None
         self.reset()  # the goal tests' and the scan's memory
+
+    @classmethod
+    def checkpoint_config(cls, config: dict[str, Any]) -> dict[str, Any]:
+        """A checkpoint's stored config, completed so that a file acts as it was trained: one
+        written before the visual compass runs without it, one written before the range
+        snapshot without the past-home back-off (the fields' defaults would switch them on)."""
+        return {"compass_span": 0, "past_home_margin": 0.0, **config}
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -704,8 +713,7 @@ def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
     layout = homing_obs_layout()
     path = checkpoint or shipped_checkpoint("homing", "homing")
     ckpt = load_checkpoint(path, learner="homing", phase="homing", obs_layout=layout)
-    # a file written before the visual compass acts as it was trained: without it
-    config = {"compass_span": 0, **ckpt.config}
+    config = HomingLearner.checkpoint_config(ckpt.config)
     agent = HomingLearner(config_from_dict(HomingLearnerConfig, config, where=str(path)),
                           layout, np.random.default_rng(0))
     agent.load_state_dict(ckpt.weights)

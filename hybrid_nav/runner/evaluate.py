@@ -121,7 +121,9 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     env = make_env(task, world, env_id=env_id)
     layout = obs_layout_of(env)
     ckpt = load_checkpoint(path, learner=learner, phase=task, obs_layout=layout)
-    agent = cls(config_from_dict(cls.Config, ckpt.config, where=str(path)), layout,
+    complete = getattr(cls, "checkpoint_config", None)  # older files' missing fields
+    stored = complete(ckpt.config) if complete is not None else ckpt.config
+    agent = cls(config_from_dict(cls.Config, stored, where=str(path)), layout,
                 np.random.default_rng(seed))
     agent.load_state_dict(ckpt.weights)
     t0 = time.perf_counter()

@@ -232,8 +232,8 @@ class HomingEnv(gym.Env):
     def _sensed(self) -> dict[str, Any]:
         """The range rays, in ``info``: now (``ranges_m``) and at the home pose when the
         snapshot was taken (``home_ranges_m``): the robot's own sensor, beside the picture."""
-        return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges,
-                "ray_bearings_deg": self.world.robot.RAY_BEARINGS_DEG}
+        return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges.copy(),
+                "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float)}
 
     def home_distance(self) -> float:
         """Ground truth: the robot's distance to the home position (scoring only)."""
