@@ -381,6 +381,24 @@ def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
     assert _run_scan(learner, seq, 0.4) == scan + [FORWARD]
 
 
+@pytest.mark.parametrize("max_backoffs", [1, 2])
+def test_past_home_backs_off_at_most_past_home_max_times_an_episode(max_backoffs):
+    """After a back-off, the next action is the network's (forward); a second scan past home
+    in the same episode backs off again only while past_home_max allows."""
+    learner, seq = _scan_learner(range_stop_slack=0.0, past_home_margin=0.25,
+                                 past_home_extra_m=0.2, turn_round=4,
+                                 past_home_max=max_backoffs)
+    _run_scan(learner, seq, 0.4)
+    after = [int(learner.act(np.zeros(8), explore=False)) for _ in range(13)]
+    assert after[-1] == FORWARD and learner._backoffs == 1
+    values = [0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.3, 0.2, 0.3, 0.4, 0.45]
+    seq[:] = values + [0.2] * 60  # the same episode: another pass, a scan ending past home
+    learner.sense_ranges(np.minimum(HOME_RAYS, 0.4), HOME_RAYS, BEARINGS)
+    second = [int(learner.act(np.zeros(8), explore=False)) for _ in values]
+    assert second[-1] == (LEFT if max_backoffs > 1 else FORWARD)
+    assert learner._backoffs == min(2, max_backoffs)
+
+
 def test_task_info_carries_the_range_rays_now_and_at_the_snapshot(env):
     """The range snapshot's sensor: every info has the rays now and the home pose's; at the
     home the distance ahead is the table's, and a step forward shortens it by the step."""
