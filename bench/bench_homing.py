@@ -287,8 +287,7 @@ def main() -> None:
         c0 = time.process_time()
         result["shipped"] = {**greedy_episodes(
             lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset,
-            lambda i: agent.sense_ranges(i.get("ranges_m"), i.get("home_ranges_m"),
-                                         i.get("ray_bearings_deg"))),
+            agent.sense_info),
             "cpu_s": round(time.process_time() - c0, 1)}
         save()
     runs = []

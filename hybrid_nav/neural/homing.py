@@ -289,8 +289,7 @@ class _RangeSensing:
         self.env, self.learner = env, learner
 
     def _sense(self, info: dict[str, Any]) -> None:
-        self.learner.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
-                                  info.get("ray_bearings_deg"))
+        self.learner.sense_info(info)
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
@@ -509,6 +508,12 @@ class HomingLearner(Learner):
         self._ranges = np.asarray(ranges, dtype=float) if ok else None
         self._home_ranges = np.asarray(home_ranges, dtype=float) if ok else None
         self._bearings = np.asarray(bearings_deg, dtype=float) if ok else None
+
+    def sense_info(self, info: dict[str, Any]) -> None:
+        """:meth:`sense_ranges` from a Homing-v0 ``info`` (``ranges_m``, ``home_ranges_m``,
+        ``ray_bearings_deg``; absent: no rays)."""
+        self.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
+                          info.get("ray_bearings_deg"))
 
     def _ahead(self, ranges: np.ndarray) -> float:
         assert self._bearings is not None
