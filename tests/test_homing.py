@@ -435,3 +435,60 @@ def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_tra
     assert now.config.compass_span == shipped.config["compass_span"]
     assert now.config.past_home_margin == shipped.config["past_home_margin"]
     assert HomingLearner.checkpoint_config(old)["past_home_margin"] == 0
+
+
+def _lost_walk(return_to_best: int) -> list[tuple[int, tuple[float, float, float], bool]]:
+    """A robot whose compass similarity (mean phi) peaks where it starts, at heading 0, and
+    falls with the distance from there and the heading off 0; its network drives forward, away.
+    Odometry is the motions' kinematics (0.15 m, 7.5 degrees). Returns (motion, pose before,
+    whether the compass look-round runs)."""
+    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=4,
+                              past_home_margin=0.0, return_to_best=return_to_best)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    pose = [0.0, 0.0, 0.0]
+
+    def phi(obs: np.ndarray) -> np.ndarray:
+        return np.full(4, 0.9 - 0.2 * math.hypot(pose[0], pose[1]) - 0.1 * abs(pose[2]))
+
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), 0.1)
+    learner.phi = phi
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    learner.reset()
+    out = []
+    for _ in range(80):
+        learner.sense_odometry(tuple(pose))
+        before = tuple(pose)
+        a = int(learner.act(np.zeros(8), explore=False))
+        out.append((a, before, learner._compass))
+        if a == FORWARD:
+            pose[0] += 0.15 * math.cos(pose[2])
+            pose[1] += 0.15 * math.sin(pose[2])
+        elif a in (LEFT, RIGHT):
+            pose[2] = math.remainder(pose[2] + math.radians(7.5 if a == LEFT else -7.5),
+                                     2 * math.pi)
+    return out
+
+
+def _second_compass_start(walk: list[tuple[int, tuple[float, float, float], bool]]) -> int:
+    """The step where the second compass look-round starts."""
+    starts = [i for i in range(1, len(walk)) if walk[i][2] and not walk[i - 1][2]]
+    assert walk[0][2] and starts, "no second compass look-round"
+    return starts[0]
+
+
+def test_lost_robot_returns_to_the_best_place_by_odometry_before_looking_round():
+    """Lost (no new best mean phi for compass_patience steps) 0.6 m from the episode's best
+    place, the robot turns round, drives back there on odometry, turns to the best heading and
+    looks round there; with return_to_best 0 it looks round where it got lost."""
+    walk = _lost_walk(0)
+    x, y, _ = walk[_second_compass_start(walk)][1]
+    assert math.hypot(x, y) > 0.5
+    walk = _lost_walk(1)
+    i = _second_compass_start(walk)
+    x, y, yaw = walk[i][1]
+    assert math.hypot(x, y) < 0.12 and abs(math.degrees(yaw)) < 4.0, walk[i]
+    turns = [a for a, _, compass in walk[:i] if not compass and a in (LEFT, RIGHT)]
+    assert len(turns) >= 2 * 24 - 2  # turned round towards the best place, and back to 0

@@ -6,7 +6,7 @@ shipped checkpoint ``homing_homing.npz`` or ``checkpoint``): every motion it ren
 camera, compares the picture's colour histogram with the snapshot's, and takes the learner's
 greedy forward / left / right motion until the learner's goal test (NRB >= psi_upper, or a
 forward step just past a local NRB maximum >= psi_peak) says it is home. Nothing but the
-robot's own forward camera and range rays is read.
+robot's own forward camera, range rays and wheel odometry is read.
 
 Blackboard: ``/home_snapshot`` (written by ``remember_home``, read by ``home``): a dict
 ``{"hist": np.ndarray (768,), "ranges": np.ndarray, "time_s": float}`` (the left and right
@@ -133,6 +133,7 @@ class Home(_HomeBehaviour):
         obs = np.concatenate([_histogram(ctx, self._strips), home["hist"]])
         rays = ctx.sense(omni=False).ranges
         self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
+        self._learner.sense_odometry(ctx.facade.odometry())  # the return to the best place
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
         self._steps += 1
         if action == 3:  # the learner's goal test: home

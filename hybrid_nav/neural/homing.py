@@ -15,6 +15,8 @@ Top to bottom, what one step does (NumPy only)::
             heading of the largest mean phi (eq. 1), then one step forward
     past home: a scan ends with the range rays' distance   [D] (past_home_margin)
             ahead short of the snapshot's: turn round, drive back past the home, turn round
+    best place: lost, drive back on wheel odometry to where   [D] (return_to_best)
+            mean phi was the episode's largest, and look round there
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -54,7 +56,9 @@ episode's start and when lost, turning to the heading whose picture is most like
 (``compass_span``); a range snapshot, the range rays at the home pose beside the picture (the
 seed is vision alone): a scan that ends with the distance ahead well short of the snapshot's
 after a pass near home means the robot has overshot, and it turns round, drives back past the
-home and approaches again (``past_home_margin``).
+home and approaches again (``past_home_margin``); a return to the episode's best place by
+wheel odometry when the robot is lost, so that the compass looks round there, not where the
+network's drive left it (``return_to_best``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
@@ -279,6 +283,25 @@ class HomingLearnerConfig:
     """The task's forward step (``HomingConfig.forward_m``), to count the back-off's steps."""
     turn_round: int = 24
     """Turn motions that turn the robot round (180 / ``HomingConfig.turn_deg`` 7.5)."""
+    return_to_best: int = 3
+    """Return to the episode's best place by wheel odometry [D] (beyond the seed): the robot
+    remembers the odometry pose (and heading) where the compass similarity (mean phi, eq. 1)
+    was the largest of the episode; when the lost test fires (``compass_patience``) farther
+    than ``return_min_m`` from there, it drives back on odometry (turn towards it, forward
+    steps, turn to the remembered heading, each a motion of the episode and a TD update) and
+    looks round there with the visual compass instead of where it got lost. The stop tests
+    are unchanged (no relative test: that was branch homing6's return to the NRB peak, whose
+    relative stop made wrong stops 1.6-2 m out). Against the far time-outs: the network drove
+    off from 0.05-0.85 m of home, and 60 steps later the compass looked round 1.7-2.4 m out,
+    where mean phi is flat. Needs ``info['odometry']`` (:meth:`sense_info`). The number of
+    returns per episode; 0: off."""
+    return_min_m: float = 0.4
+    """... only when the best place is farther than this from the robot (m, odometry) [D]."""
+    return_tolerance_m: float = 0.1
+    """... the return has arrived this close to the best place (m; a forward step is 0.15) [D]
+    ..."""
+    return_max_motions: int = 60
+    """... or gives up (and looks round where it is) after this many motions [D]."""
 
 
 class _RangeSensing:
@@ -341,6 +364,7 @@ class HomingLearner(Learner):
         self._ranges: np.ndarray | None = None  # the range rays now, the snapshot's, bearings
         self._home_ranges: np.ndarray | None = None
         self._bearings: np.ndarray | None = None
+        self._odom: tuple[float, float, float] | None = None  # wheel odometry's pose
         self.reset()  # the goal tests' and the scan's memory
 
     @classmethod
@@ -403,6 +427,8 @@ class HomingLearner(Learner):
         self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
         self._backing, self._backoffs = False, 0  # the past-home back-off running, how many
         self._near_best = 0.0  # the episode's best near-home scan NRB (the past-home test)
+        self._best_phi, self._best_pose = -math.inf, None  # the episode's best place (odometry)
+        self._returning, self._returns, self._return_motions = False, 0, 0
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -466,6 +492,8 @@ class HomingLearner(Learner):
             self._best_a, self._since_best = near_a, 0
         else:
             self._since_best += 1
+        if near_a > self._best_phi and self._odom is not None:  # the episode's best place
+            self._best_phi, self._best_pose = near_a, self._odom
         if self._scan_seen:  # looking round: note this heading's similarity
             self._heading += 1 if last == 1 else -1
             self._scan_seen.append((near_a if self._compass else nrb, self._heading))
@@ -489,6 +517,13 @@ class HomingLearner(Learner):
                 return STOP
             return self._back_off() if self._past_home() else 0
         lost = 0 < c.compass_patience <= self._since_best and not self._backing
+        if lost and not self._returning and self._return_due():
+            self._returning, self._returns, self._return_motions = True, self._returns + 1, 0
+        if self._returning:  # back to the best place, then the compass there
+            a = self._return_motion()
+            if a is not None:
+                return a
+            self._returning, lost = False, True
         if c.compass_span > 0 and (self._compass_due or lost):
             self._compass_due, self._compass = False, True
             self._best_a, self._since_best = -math.inf, 0
@@ -500,6 +535,43 @@ class HomingLearner(Learner):
             self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
             return self._scan.pop(0)
         return None
+
+    # --------------------------------------------------------------------------- best place
+    def _return_due(self) -> bool:
+        """Lost with a return left and the episode's best place farther than
+        ``return_min_m`` (config ``return_to_best``)."""
+        c = self.config
+        if (c.return_to_best <= self._returns or self._best_pose is None
+                or self._odom is None):
+            return False
+        bx, by, _ = self._best_pose
+        return math.hypot(bx - self._odom[0], by - self._odom[1]) > c.return_min_m
+
+    def _return_motion(self) -> int | None:
+        """One motion of the return to the best place on odometry: turn towards it, forward,
+        then turn to its heading; None once there (or after ``return_max_motions``)."""
+        c = self.config
+        assert self._odom is not None and self._best_pose is not None
+        x, y, yaw = self._odom
+        bx, by, byaw = self._best_pose
+        half = math.radians(90.0 / max(1, c.turn_round))  # half a turn motion
+        self._return_motions += 1
+        if self._return_motions > c.return_max_motions:
+            return None
+        if math.hypot(bx - x, by - y) > c.return_tolerance_m:
+            err = math.remainder(math.atan2(by - y, bx - x) - yaw, 2 * math.pi)
+        else:
+            err = math.remainder(byaw - yaw, 2 * math.pi)
+            if abs(err) <= half:
+                return None
+        if abs(err) <= half:
+            return 0
+        return 1 if err > 0 else 2
+
+    def sense_odometry(self, pose: Any) -> None:
+        """The wheel odometry's pose (x, y, yaw in its own frame; None: no odometry), for the
+        return to the best place (config ``return_to_best``)."""
+        self._odom = None if pose is None else (float(pose[0]), float(pose[1]), float(pose[2]))
 
     # --------------------------------------------------------------------------- range snapshot
     def sense_ranges(self, ranges: Any, home_ranges: Any, bearings_deg: Any) -> None:
@@ -514,6 +586,7 @@ class HomingLearner(Learner):
         ``ray_bearings_deg``; absent: no rays)."""
         self.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
                           info.get("ray_bearings_deg"))
+        self.sense_odometry(info.get("odometry"))
 
     def _ahead(self, ranges: np.ndarray) -> float:
         assert self._bearings is not None

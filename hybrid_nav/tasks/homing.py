@@ -233,7 +233,8 @@ class HomingEnv(gym.Env):
         """The range rays, in ``info``: now (``ranges_m``) and at the home pose when the
         snapshot was taken (``home_ranges_m``): the robot's own sensor, beside the picture."""
         return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges.copy(),
-                "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float)}
+                "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float),
+                "odometry": self.world.robot.odometry()}
 
     def home_distance(self) -> float:
         """Ground truth: the robot's distance to the home position (scoring only)."""
