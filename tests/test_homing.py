@@ -492,3 +492,45 @@ def test_lost_robot_returns_to_the_best_place_by_odometry_before_looking_round()
     assert math.hypot(x, y) < 0.12 and abs(math.degrees(yaw)) < 4.0, walk[i]
     turns = [a for a, _, compass in walk[:i] if not compass and a in (LEFT, RIGHT)]
     assert len(turns) >= 2 * 24 - 2  # turned round towards the best place, and back to 0
+
+
+def _face_rays(psi_deg: float, face_m: float = 1.09, half_width_m: float = 0.4) -> np.ndarray:
+    """Range rays of the 0.6 x 0.5 m base facing a 0.8 m wide face ``face_m`` ahead of the base
+    centre, the robot turned ``psi_deg`` left of square to it (nothing else within 2 m)."""
+    out = []
+    for b in np.radians(BEARINGS):
+        edge = min(0.305 / max(abs(math.cos(b)), 1e-9), 0.255 / max(abs(math.sin(b)), 1e-9))
+        a = b + math.radians(psi_deg)
+        r = face_m / math.cos(a) if math.cos(a) > 0.2 else math.inf
+        ok = abs(r * math.sin(a)) <= half_width_m and r - edge < 2.0
+        out.append(r - edge if ok else 2.0)
+    return np.array(out)
+
+
+def _face_scan(psi_deg: float, **kw: float) -> list[int]:
+    """Forward, a near-home scan whose best heading (0.6) passes scan_stop 0.5, then what the
+    robot does, its rays seeing the snapshot's face turned ``psi_deg``."""
+    learner, seq = _scan_learner(past_home_margin=0.0, **kw)
+    learner.reset()
+    seq[:] = [0.2, 0.4, 0.45, 0.3, 0.44, 0.6, 0.3, 0.2, 0.3, 0.4] + [0.2] * 60
+    learner.sense_ranges(_face_rays(psi_deg), _face_rays(0.0), BEARINGS)
+    acts = []
+    for _ in range(40):
+        acts.append(int(learner.act(np.zeros(8), explore=False)))
+        if acts[-1] == STOP:
+            break
+    return acts
+
+
+def test_face_test_refuses_a_stop_turned_from_the_snapshot_and_sidesteps():
+    """The range snapshot's face test: turned 5 degrees from the snapshot's face the scan's
+    stop stands; turned 15 degrees (the aliased view beside the home) it is refused, and the
+    robot turns to the snapshot's heading + 90 degrees, steps 0.3 m, turns back and scans."""
+    assert _face_scan(5.0)[-1] == STOP
+    acts = _face_scan(15.0)
+    assert STOP not in acts
+    i = acts.index(FORWARD, 2)  # the scan (rights, lefts, back to the best), then the sidestep
+    assert acts[i - 10: i] == [LEFT] * 10 and acts[i: i + 2] == [FORWARD] * 2
+    assert acts[i + 2: i + 14] == [RIGHT] * 12 and acts[i + 14] == RIGHT  # then the scan
+    assert _face_scan(15.0, face_yaw_max_deg=0.0)[-1] == STOP  # off: the stop stands
+    assert _face_scan(-15.0)[:40].count(RIGHT) >= 10  # turned right: the sidestep goes right

@@ -22,6 +22,7 @@ in the seed, and generalises to other homes only as far as the differential feat
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -97,15 +98,16 @@ class Home(_HomeBehaviour):
         reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
 
     def on_start(self) -> None:
-        import dataclasses
-
         from hybrid_nav.neural.homing import load_homing_learner
 
         self._learner = load_homing_learner(self.params.checkpoint)
         # the back-off counts its motions in this behaviour's own turn and forward steps
+        # the face test puts the rays' hits in the frame of this robot's own base
+        geom = self.ctx.facade.geometry
         self._learner.config = dataclasses.replace(
             self._learner.config, step_m=self.params.forward_m,
-            turn_round=max(1, round(180.0 / self.params.turn_deg)))
+            turn_round=max(1, round(180.0 / self.params.turn_deg)),
+            base_half_length=geom.base_length / 2.0, base_half_width=geom.base_width / 2.0)
         self._learner.reset()  # the goal tests' memory: a new homing run
         from hybrid_nav.perception.histogram import histogram_size
         from hybrid_nav.tasks.homing import BIN_SIZE
@@ -132,6 +134,9 @@ class Home(_HomeBehaviour):
             return self.fail("HOME_NOT_REACHED", f"not home after {prm.max_steps} motions")
         obs = np.concatenate([_histogram(ctx, self._strips), home["hist"]])
         rays = ctx.sense(omni=False).ranges
+        if self._learner.config.ray_max_m != rays.max_range:
+            self._learner.config = dataclasses.replace(self._learner.config,
+                                                       ray_max_m=float(rays.max_range))
         self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
         self._learner.sense_odometry(ctx.facade.odometry())  # the return to the best place
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])

@@ -302,6 +302,32 @@ class HomingLearnerConfig:
     ..."""
     return_max_motions: int = 60
     """... or gives up (and looks round where it is) after this many motions [D]."""
+    face_yaw_max_deg: float = 11.0
+    """The range snapshot's face test [D] (beyond the seed): a scan's goal test is refused
+    when the rays' straight face nearest ahead (the table's edge the snapshot faces, found as
+    the cleaning task's table face, :func:`hybrid_nav.tasks.sensing.fit_face`) is turned more
+    than this from the snapshot's, or is not seen. The histograms alias a robot 0.5-0.7 m
+    beside the home, turned 12-17 degrees towards it, with the home: on tuning run seeds 2
+    and 3 (with the return to the best place) all 20 wrong stops were such, and the test
+    refused all 20 and 12 of the 54 right stops (0.39-0.50 m out, turned 8-17 degrees). Off
+    when the snapshot's rays see no face. 0: off."""
+    face_min_hits: int = 3
+    """... a face is at least this many neighbouring rays on one line [D]."""
+    sidestep_m: float = 0.3
+    """... and after a refusal with the face turned psi from the snapshot's (psi within 45
+    degrees: the same face), the robot steps sideways towards the home's axis, which lies on
+    the side it is turned to: it turns to the snapshot's heading + 90 degrees (towards psi's
+    side), drives this far, turns back to the snapshot's heading and scans again [D] (a
+    robot 0.5 m beside the home was turned 13 degrees). 0: no sidestep (it steps forward)."""
+    sidestep_max: int = 3
+    """... at most this many sidesteps an episode [D]."""
+    base_half_length: float = 0.3
+    """The robot's own body, to put its range rays' hits in its frame [D] (the homing robot's
+    0.6 x 0.5 m base; the ``home`` behaviour sets both from the robot's geometry) ..."""
+    base_half_width: float = 0.25
+    """... half the base's width (m)."""
+    ray_max_m: float = 2.0
+    """... and the rays' maximum range (m): a ray this long saw nothing."""
 
 
 class _RangeSensing:
@@ -371,8 +397,10 @@ class HomingLearner(Learner):
     def checkpoint_config(cls, config: dict[str, Any]) -> dict[str, Any]:
         """A checkpoint's stored config, completed so that a file acts as it was trained: one
         written before the visual compass runs without it, one written before the range
-        snapshot without the past-home back-off (the fields' defaults would switch them on)."""
-        return {"compass_span": 0, "past_home_margin": 0.0, **config}
+        snapshot without the past-home back-off, one before the return to the best place or the
+        face test without them (the fields' defaults would switch them on)."""
+        return {"compass_span": 0, "past_home_margin": 0.0, "return_to_best": 0,
+                "face_yaw_max_deg": 0.0, **config}
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -429,6 +457,7 @@ class HomingLearner(Learner):
         self._near_best = 0.0  # the episode's best near-home scan NRB (the past-home test)
         self._best_phi, self._best_pose = -math.inf, None  # the episode's best place (odometry)
         self._returning, self._returns, self._return_motions = False, 0, 0
+        self._rescan, self._sidesteps = False, 0  # the face test's sidestep
         self.e_theta[:] = 0.0
         self.e_w[:] = 0.0
 
@@ -509,12 +538,21 @@ class HomingLearner(Learner):
             return self._scan.pop(0)
         if self._backing:  # the back-off is done: the lost test starts afresh
             self._backing, self._best_a, self._since_best = False, -math.inf, 0
+        if self._rescan:  # the sidestep is done: look round again here
+            self._rescan = False
+            self._heading, self._scan_seen = 0, [(nrb, 0)]
+            self._scan = [2] * c.scan_span + [1] * (2 * c.scan_span)
+            return self._scan.pop(0)
         if self._at_best:  # the goal test on the best heading's NRB, else a step forward
             self._at_best = False
             if self._compass:  # the lost test restarts from the best heading's similarity
                 self._compass, self._since_best = False, 0
             elif self._scan_best >= self.scan_stop or self._range_accepts():
-                return STOP
+                psi = self._face_offset_deg()
+                if psi is None or abs(psi) <= c.face_yaw_max_deg:
+                    return STOP
+                if abs(psi) <= 45.0 and c.sidestep_m > 0 and self._sidesteps < c.sidestep_max:
+                    return self._sidestep(psi)
             return self._back_off() if self._past_home() else 0
         lost = 0 < c.compass_patience <= self._since_best and not self._backing
         if lost and not self._returning and self._return_due():
@@ -572,6 +610,49 @@ class HomingLearner(Learner):
         """The wheel odometry's pose (x, y, yaw in its own frame; None: no odometry), for the
         return to the best place (config ``return_to_best``)."""
         self._odom = None if pose is None else (float(pose[0]), float(pose[1]), float(pose[2]))
+
+    # --------------------------------------------------------------------------- face test
+    def _face_offset_deg(self) -> float | None:
+        """The robot's heading off the snapshot's (deg, left positive) from the straight face
+        its range rays and the snapshot's see (config ``face_yaw_max_deg``); None: the test
+        is off (no rays, no face in the snapshot); inf: the snapshot's face is not seen now."""
+        c = self.config
+        if c.face_yaw_max_deg <= 0 or self._ranges is None or self._home_ranges is None:
+            return None
+        from hybrid_nav.sim.sensors import RangeReading
+        from hybrid_nav.tasks.sensing import fit_face
+
+        assert self._bearings is not None
+
+        def face(distances: np.ndarray) -> Any:
+            f = fit_face(RangeReading(self._bearings, distances, c.ray_max_m), None,
+                         c.base_half_length, c.base_half_width)
+            return f if f.found and f.inliers >= c.face_min_hits else None
+
+        home = face(self._home_ranges)
+        if home is None:
+            return None
+        now = face(self._ranges)
+        if now is None:
+            return math.inf
+        # a left turn of psi turns the face's normal by -psi in the robot's frame
+        return math.degrees(math.remainder(home.normal - now.normal, 2 * math.pi))
+
+    def _sidestep(self, psi: float) -> int:
+        """Turn to the snapshot's heading + 90 degrees on psi's side, forward ``sidestep_m``,
+        turn back to the snapshot's heading, then a near-home scan (config ``sidestep_m``);
+        returns the first motion."""
+        c = self.config
+        turn = 180.0 / max(1, c.turn_round)
+        side = 1.0 if psi > 0 else -1.0
+        out = int(round(abs(side * 90.0 - psi) / turn))
+        back = int(round(90.0 / turn))
+        first, second = (1, 2) if side > 0 else (2, 1)
+        n = int(math.ceil(c.sidestep_m / c.step_m - 1e-6))
+        self._sidesteps += 1
+        self._scan = [first] * out + [0] * n + [second] * back
+        self._rescan = True
+        return self._scan.pop(0)
 
     # --------------------------------------------------------------------------- range snapshot
     def sense_ranges(self, ranges: Any, home_ranges: Any, bearings_deg: Any) -> None:
