@@ -424,13 +424,14 @@ def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_tra
 
     shipped = load_checkpoint(shipped_checkpoint("homing", "homing"))
     assert shipped.config["past_home_margin"] > 0 and shipped.config["compass_span"] > 0
-    old = {k: v for k, v in shipped.config.items()
-           if k not in ("compass_span", "past_home_margin")}
+    newer = ("compass_span", "past_home_margin", "return_to_best", "face_yaw_max_deg")
+    old = {k: v for k, v in shipped.config.items() if k not in newer}
     path = tmp_path / "old_homing.npz"
     save_checkpoint(path, Checkpoint(learner="homing", phase="homing", weights=shipped.weights,
                                      obs_layout=shipped.obs_layout, config=old))
     agent = load_homing_learner(str(path))
     assert agent.config.compass_span == 0 and agent.config.past_home_margin == 0
+    assert agent.config.return_to_best == 0 and agent.config.face_yaw_max_deg == 0
     now = load_homing_learner()
     assert now.config.compass_span == shipped.config["compass_span"]
     assert now.config.past_home_margin == shipped.config["past_home_margin"]
