@@ -314,9 +314,10 @@ def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
 
 
 def _scan_learner(**kw: float) -> tuple[HomingLearner, list[float]]:
-    """A learner whose NRB is a scripted sequence and whose network says forward."""
+    """A learner whose NRB is a scripted sequence and whose network says forward (the face
+    test off unless ``face_yaw_max_deg`` is given: these rays are no straight face)."""
     cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2,
-                              compass_span=0, **kw)
+                              compass_span=0, **{"face_yaw_max_deg": 0.0, **kw})
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     seq: list[float] = []
@@ -508,12 +509,12 @@ def _face_rays(psi_deg: float, face_m: float = 1.09, half_width_m: float = 0.4) 
     return np.array(out)
 
 
-def _face_scan(psi_deg: float, **kw: float) -> list[int]:
-    """Forward, a near-home scan whose best heading (0.6) passes scan_stop 0.5, then what the
+def _face_scan(psi_deg: float, peak: float = 0.6, **kw: float) -> list[int]:
+    """Forward, a near-home scan whose best heading (``peak``; scan_stop 0.5) then what the
     robot does, its rays seeing the snapshot's face turned ``psi_deg``."""
-    learner, seq = _scan_learner(past_home_margin=0.0, **kw)
+    learner, seq = _scan_learner(past_home_margin=0.0, **{"face_yaw_max_deg": 11.0, **kw})
     learner.reset()
-    seq[:] = [0.2, 0.4, 0.45, 0.3, 0.44, 0.6, 0.3, 0.2, 0.3, 0.4] + [0.2] * 60
+    seq[:] = [0.2, 0.4, 0.39, 0.3, 0.38, peak, 0.3, 0.2, 0.3, 0.4] + [0.2] * 60
     learner.sense_ranges(_face_rays(psi_deg), _face_rays(0.0), BEARINGS)
     acts = []
     for _ in range(40):
@@ -535,3 +536,14 @@ def test_face_test_refuses_a_stop_turned_from_the_snapshot_and_sidesteps():
     assert acts[i + 2: i + 14] == [RIGHT] * 12 and acts[i + 14] == RIGHT  # then the scan
     assert _face_scan(15.0, face_yaw_max_deg=0.0)[-1] == STOP  # off: the stop stands
     assert _face_scan(-15.0)[:40].count(RIGHT) >= 10  # turned right: the sidestep goes right
+
+
+def test_beside_the_home_under_scan_stop_the_robot_sidesteps():
+    """A near-home scan whose best (0.4) is under scan_stop 0.5 but within sidestep_near (0.2)
+    of it, the face turned 15 degrees: the robot is beside the home, turned towards it, and
+    steps over; turned 5 degrees, or the best far under scan_stop, it steps forward."""
+    acts = _face_scan(15.0, peak=0.4)
+    i = acts.index(FORWARD, 2)
+    assert acts[i - 10: i] == [LEFT] * 10 and acts[i: i + 2] == [FORWARD] * 2
+    assert _face_scan(5.0, peak=0.4)[-1] == FORWARD
+    assert LEFT not in _face_scan(15.0, peak=0.4, sidestep_near=0.05)[-12:]

@@ -319,8 +319,15 @@ class HomingLearnerConfig:
     the side it is turned to: it turns to the snapshot's heading + 90 degrees (towards psi's
     side), drives this far, turns back to the snapshot's heading and scans again [D] (a
     robot 0.5 m beside the home was turned 13 degrees). 0: no sidestep (it steps forward)."""
-    sidestep_max: int = 3
+    sidestep_max: int = 4
     """... at most this many sidesteps an episode [D]."""
+    sidestep_near: float = 0.2
+    """... the same sidestep after a scan that does not pass the goal test, if its best NRB
+    came within this of scan_stop (near the home) and the face is turned more than
+    ``face_yaw_max_deg`` [D]: on tuning run seeds 1 and 6 (with the face test) every
+    time-out ended 0.3-0.8 m to one side of the home, the robot turned 10-28 degrees
+    towards it (psi measured within 1-2 degrees of the truth), the scans' best NRB 0.38-0.54
+    under scan_stop 0.58, again and again as the return to the best place brought it back."""
     base_half_length: float = 0.3
     """The robot's own body, to put its range rays' hits in its frame [D] (the homing robot's
     0.6 x 0.5 m base; the ``home`` behaviour sets both from the robot's geometry) ..."""
@@ -547,12 +554,15 @@ class HomingLearner(Learner):
             self._at_best = False
             if self._compass:  # the lost test restarts from the best heading's similarity
                 self._compass, self._since_best = False, 0
-            elif self._scan_best >= self.scan_stop or self._range_accepts():
+            else:  # the near-home scan: the goal test, the face test, the sidestep
                 psi = self._face_offset_deg()
-                if psi is None or abs(psi) <= c.face_yaw_max_deg:
+                passed = self._scan_best >= self.scan_stop or self._range_accepts()
+                if passed and (psi is None or abs(psi) <= c.face_yaw_max_deg):
                     return STOP
-                if abs(psi) <= 45.0 and c.sidestep_m > 0 and self._sidesteps < c.sidestep_max:
-                    return self._sidestep(psi)
+                near = passed or (self._scan_best >= self.scan_stop - c.sidestep_near
+                                  and not self._past_home())
+                if near and self._may_sidestep(psi):
+                    return self._sidestep(psi)  # type: ignore[arg-type]
             return self._back_off() if self._past_home() else 0
         lost = 0 < c.compass_patience <= self._since_best and not self._backing
         if lost and not self._returning and self._return_due():
@@ -637,6 +647,13 @@ class HomingLearner(Learner):
             return math.inf
         # a left turn of psi turns the face's normal by -psi in the robot's frame
         return math.degrees(math.remainder(home.normal - now.normal, 2 * math.pi))
+
+    def _may_sidestep(self, psi: float | None) -> bool:
+        """The face is turned more than ``face_yaw_max_deg`` (up to 45 degrees: the same face)
+        and a sidestep is left this episode (config ``sidestep_m``)."""
+        c = self.config
+        return (psi is not None and c.face_yaw_max_deg < abs(psi) <= 45.0 and c.sidestep_m > 0
+                and self._sidesteps < c.sidestep_max)
 
     def _sidestep(self, psi: float) -> int:
         """Turn to the snapshot's heading + 90 degrees on psi's side, forward ``sidestep_m``,
