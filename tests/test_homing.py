@@ -439,12 +439,13 @@ def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_tra
     assert HomingLearner.checkpoint_config(old)["past_home_margin"] == 0
 
 
-def _lost_walk(return_to_best: int) -> list[tuple[int, tuple[float, float, float], bool]]:
+def _lost_walk(return_to_best: int,
+               compass_span: int = 2) -> list[tuple[int, tuple[float, float, float], bool]]:
     """A robot whose compass similarity (mean phi) peaks where it starts, at heading 0, and
     falls with the distance from there and the heading off 0; its network drives forward, away.
     Odometry is the motions' kinematics (0.15 m, 7.5 degrees). Returns (motion, pose before,
     whether the compass look-round runs)."""
-    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=4,
+    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=compass_span, compass_patience=4,
                               past_home_margin=0.0, return_to_best=return_to_best)
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
@@ -532,10 +533,15 @@ def test_face_test_refuses_a_stop_turned_from_the_snapshot_and_sidesteps():
     acts = _face_scan(15.0)
     assert STOP not in acts
     i = acts.index(FORWARD, 2)  # the scan (rights, lefts, back to the best), then the sidestep
-    assert acts[i - 10: i] == [LEFT] * 10 and acts[i: i + 2] == [FORWARD] * 2
+    assert acts[i - 11] != LEFT and acts[i - 10: i] == [LEFT] * 10  # (90 - 15) / 7.5 turns
+    assert acts[i: i + 2] == [FORWARD] * 2
     assert acts[i + 2: i + 14] == [RIGHT] * 12 and acts[i + 14] == RIGHT  # then the scan
     assert _face_scan(15.0, face_yaw_max_deg=0.0)[-1] == STOP  # off: the stop stands
-    assert _face_scan(-15.0)[:40].count(RIGHT) >= 10  # turned right: the sidestep goes right
+    acts = _face_scan(-15.0)  # turned right: the sidestep goes right
+    i = acts.index(FORWARD, 2)
+    # two rights back to the scan's best heading, then the sidestep's ten
+    assert acts[i - 13] != RIGHT and acts[i - 12: i] == [RIGHT] * 12
+    assert acts[i + 2: i + 14] == [LEFT] * 12
 
 
 def test_beside_the_home_under_scan_stop_the_robot_sidesteps():
@@ -544,6 +550,14 @@ def test_beside_the_home_under_scan_stop_the_robot_sidesteps():
     steps over; turned 5 degrees, or the best far under scan_stop, it steps forward."""
     acts = _face_scan(15.0, peak=0.4)
     i = acts.index(FORWARD, 2)
-    assert acts[i - 10: i] == [LEFT] * 10 and acts[i: i + 2] == [FORWARD] * 2
+    assert acts[i - 11] != LEFT and acts[i - 10: i] == [LEFT] * 10
+    assert acts[i: i + 2] == [FORWARD] * 2
     assert _face_scan(5.0, peak=0.4)[-1] == FORWARD
     assert LEFT not in _face_scan(15.0, peak=0.4, sidestep_near=0.05)[-12:]
+
+
+def test_no_return_to_the_best_place_without_the_compass():
+    """With the compass off (compass_span 0) there is no lost test to end a return on: the
+    return stays off, and the network drives."""
+    walk = _lost_walk(1, compass_span=0)
+    assert [a for a, _, _ in walk] == [FORWARD] * len(walk)

@@ -17,6 +17,9 @@ Top to bottom, what one step does (NumPy only)::
             ahead short of the snapshot's: turn round, drive back past the home, turn round
     best place: lost, drive back on wheel odometry to where   [D] (return_to_best)
             mean phi was the episode's largest, and look round there
+    face test: a scan's stop is refused when the range rays'  [D] (face_yaw_max_deg)
+            straight face is turned > 11 deg from the snapshot's; then, or near scan_stop,
+            a sidestep of 0.3 m towards the home's axis           (sidestep_m)
     Q_i     = sigmoid(sum_k theta(i,k) x_k)                  actor layer, 3 action units (7)
     V       = sigmoid(sum_i w(i) Q_i)                        value unit over the actor layer (6)
     a       = eps-greedy over the motions                    Table 1 epsilon, decaying from ep 9
@@ -58,7 +61,10 @@ seed is vision alone): a scan that ends with the distance ahead well short of th
 after a pass near home means the robot has overshot, and it turns round, drives back past the
 home and approaches again (``past_home_margin``); a return to the episode's best place by
 wheel odometry when the robot is lost, so that the compass looks round there, not where the
-network's drive left it (``return_to_best``).
+network's drive left it (``return_to_best``); a face test on the range rays, the robot's
+heading off the snapshot's from the straight face both see, which refuses a stop beside the
+home turned towards it and steps over towards the home's axis (``face_yaw_max_deg``,
+``sidestep_m``).
 
 The exploratory first episode (seed §III.A) runs in :meth:`HomingLearner.pretrain`: random
 motions from the first abduction for ``explore_steps`` steps, every picture's phi collected,
@@ -285,16 +291,17 @@ class HomingLearnerConfig:
     """Turn motions that turn the robot round (180 / ``HomingConfig.turn_deg`` 7.5)."""
     return_to_best: int = 3
     """Return to the episode's best place by wheel odometry [D] (beyond the seed): the robot
-    remembers the odometry pose (and heading) where the compass similarity (mean phi, eq. 1)
-    was the largest of the episode; when the lost test fires (``compass_patience``) farther
-    than ``return_min_m`` from there, it drives back on odometry (turn towards it, forward
-    steps, turn to the remembered heading, each a motion of the episode and a TD update) and
-    looks round there with the visual compass instead of where it got lost. The stop tests
+    remembers the odometry pose (and heading) where the compass similarity
+    (``compass_similarity``, by default mean phi, eq. 1) was the largest of the episode;
+    when the lost test fires (``compass_patience``) farther than ``return_min_m`` from there,
+    it drives back on odometry (turn towards it, forward steps, turn to the remembered
+    heading, each a motion of the episode and a TD update) and looks round there with the
+    visual compass instead of where it got lost. The stop tests
     are unchanged (no relative test: that was branch homing6's return to the NRB peak, whose
     relative stop made wrong stops 1.6-2 m out). Against the far time-outs: the network drove
     off from 0.05-0.85 m of home, and 60 steps later the compass looked round 1.7-2.4 m out,
     where mean phi is flat. Needs ``info['odometry']`` (:meth:`sense_info`). The number of
-    returns per episode; 0: off."""
+    returns per episode; 0: off (and off without the compass, ``compass_span`` 0)."""
     return_min_m: float = 0.4
     """... only when the best place is farther than this from the robot (m, odometry) [D]."""
     return_tolerance_m: float = 0.1
@@ -304,8 +311,9 @@ class HomingLearnerConfig:
     """... or gives up (and looks round where it is) after this many motions [D]."""
     face_yaw_max_deg: float = 11.0
     """The range snapshot's face test [D] (beyond the seed): a scan's goal test is refused
-    when the rays' straight face nearest ahead (the table's edge the snapshot faces, found as
-    the cleaning task's table face, :func:`hybrid_nav.tasks.sensing.fit_face`) is turned more
+    when the rays' straight face (the line with the most ray hits, found as the docking
+    task's table face, :func:`hybrid_nav.tasks.sensing.fit_face`; at the home the table's
+    edge the snapshot faces) is turned more
     than this from the snapshot's, or is not seen. The histograms alias a robot 0.5-0.7 m
     beside the home, turned 12-17 degrees towards it, with the home: on tuning run seeds 2
     and 3 (with the return to the best place) all 20 wrong stops were such, and the test
@@ -338,8 +346,9 @@ class HomingLearnerConfig:
 
 
 class _RangeSensing:
-    """The env as the learner's episode sees it: every ``info``'s range rays go to the
-    learner (:meth:`HomingLearner.sense_ranges`) as the observation comes back."""
+    """The env as the learner's episode sees it: every ``info``'s range rays and wheel
+    odometry go to the learner (:meth:`HomingLearner.sense_info`) as the observation comes
+    back."""
 
     def __init__(self, env: Any, learner: HomingLearner) -> None:
         self.env, self.learner = env, learner
@@ -407,7 +416,7 @@ class HomingLearner(Learner):
         snapshot without the past-home back-off, one before the return to the best place or the
         face test without them (the fields' defaults would switch them on)."""
         return {"compass_span": 0, "past_home_margin": 0.0, "return_to_best": 0,
-                "face_yaw_max_deg": 0.0, **config}
+                "face_yaw_max_deg": 0.0, "sidestep_near": 0.0, **config}
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -519,7 +528,8 @@ class HomingLearner(Learner):
     def _scan_step(self, nrb: float, near_a: float, last: int) -> int | None:
         """The two heading scans. Near home (config ``scan_trigger``): right ``scan_span``
         motions, left 2 ``scan_span``, NRB noted at each heading; then back to the heading of
-        the largest; stop there if it is >= ``scan_stop``, else one forward step. The visual
+        the largest; stop there if it is >= ``scan_stop`` and the face test agrees, else the
+        past-home back-off, a sidestep (config ``sidestep_m``) or one forward step. The visual
         compass (config ``compass_span``; at the start and when lost, ``compass_patience``):
         the same over ``compass_span`` with the similarity ``near_a`` (config
         ``compass_similarity``), then one forward step. None: the network decides."""
@@ -589,8 +599,8 @@ class HomingLearner(Learner):
         """Lost with a return left and the episode's best place farther than
         ``return_min_m`` (config ``return_to_best``)."""
         c = self.config
-        if (c.return_to_best <= self._returns or self._best_pose is None
-                or self._odom is None):
+        if (c.return_to_best <= self._returns or c.compass_span <= 0
+                or self._best_pose is None or self._odom is None):
             return False
         bx, by, _ = self._best_pose
         return math.hypot(bx - self._odom[0], by - self._odom[1]) > c.return_min_m
@@ -599,7 +609,8 @@ class HomingLearner(Learner):
         """One motion of the return to the best place on odometry: turn towards it, forward,
         then turn to its heading; None once there (or after ``return_max_motions``)."""
         c = self.config
-        assert self._odom is not None and self._best_pose is not None
+        if self._odom is None or self._best_pose is None:  # odometry lost: look round here
+            return None
         x, y, yaw = self._odom
         bx, by, byaw = self._best_pose
         half = math.radians(90.0 / max(1, c.turn_round))  # half a turn motion
@@ -680,8 +691,8 @@ class HomingLearner(Learner):
         self._bearings = np.asarray(bearings_deg, dtype=float) if ok else None
 
     def sense_info(self, info: dict[str, Any]) -> None:
-        """:meth:`sense_ranges` from a Homing-v0 ``info`` (``ranges_m``, ``home_ranges_m``,
-        ``ray_bearings_deg``; absent: no rays)."""
+        """:meth:`sense_ranges` and :meth:`sense_odometry` from a Homing-v0 ``info``
+        (``ranges_m``, ``home_ranges_m``, ``ray_bearings_deg``, ``odometry``; absent: none)."""
         self.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
                           info.get("ray_bearings_deg"))
         self.sense_odometry(info.get("odometry"))
@@ -722,8 +733,9 @@ class HomingLearner(Learner):
 
     def run_episode(self, env: Any, seed: int, explore: bool = True,
                     learn: bool = True) -> EpisodeStats:
-        """The base class's episode, the range rays of each ``info`` (the task's
-        ``ranges_m``, ``home_ranges_m``) handed to :meth:`sense_ranges` before each act."""
+        """The base class's episode, the range rays and odometry of each ``info`` (the
+        task's ``ranges_m``, ``home_ranges_m``, ``odometry``) handed to :meth:`sense_info`
+        before each act."""
         return super().run_episode(_RangeSensing(env, self), seed, explore=explore, learn=learn)
 
     # --------------------------------------------------------------------------- learning

@@ -39,7 +39,8 @@ Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
 
 ``info`` carries the robot's range rays beside the picture: now (``ranges_m``), at the home
 pose when the snapshot was taken (``home_ranges_m``) and their bearings (``ray_bearings_deg``),
-for the learner's range snapshot. Reading them every step draws the rays' noise from the
+for the learner's range snapshot, and the wheel odometry's pose (``odometry``, its own frame:
+the learner's return to the best place). Reading them every step draws the rays' noise from the
 robot's sensor generator, which the picture noise shares: the same run seed then sees other
 noise than before the rays were in ``info``.
 
@@ -231,7 +232,8 @@ class HomingEnv(gym.Env):
 
     def _sensed(self) -> dict[str, Any]:
         """The range rays, in ``info``: now (``ranges_m``) and at the home pose when the
-        snapshot was taken (``home_ranges_m``): the robot's own sensor, beside the picture."""
+        snapshot was taken (``home_ranges_m``), and the wheel odometry's pose (``odometry``):
+        the robot's own sensors, beside the picture."""
         return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges.copy(),
                 "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float),
                 "odometry": self.world.robot.odometry()}
