@@ -561,3 +561,27 @@ def test_no_return_to_the_best_place_without_the_compass():
     return stays off, and the network drives."""
     walk = _lost_walk(1, compass_span=0)
     assert [a for a, _, _ in walk] == [FORWARD] * len(walk)
+
+
+def test_compass_on_nrb_a_ranks_headings_by_the_pca_similarity():
+    """compass_similarity "nrb_a": the compass turns to the heading of the largest NRB_a (eq. 3
+    through this run's PCA, approach_kappa wide), not mean phi."""
+    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=0,
+                              compass_similarity="nrb_a", return_to_best=0)
+    learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
+    learner.fit_pca(np.random.default_rng(1).random((40, 4)))
+    n = learner.pca_omega.shape[0]
+    sims: list[float] = []
+    learner.features = lambda obs, kappa=None: (np.full(n, sims.pop(0)), 0.1)
+    learner._nrb = lambda z, kappa: float(z[0]) if kappa == cfg.approach_kappa else 0.0
+    learner.phi = lambda obs: np.full(4, 0.5)  # flat mean phi: it must not decide
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    learner.reset()
+    # headings 0, -1, -2, -1, 0, +1, +2: best NRB_a at -2 (0.6), back four right, forward
+    # (on the flat mean phi the scan's tie would keep +2 and step forward at once)
+    sims[:] = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.5]
+    acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(12)]
+    assert acts == [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
+                    FORWARD]

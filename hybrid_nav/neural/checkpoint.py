@@ -109,11 +109,19 @@ def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str 
     if phase is not None and ckpt.phase != phase:
         raise CheckpointError(f"{path}: a checkpoint for phase '{ckpt.phase}', "
                               f"expected '{phase}'")
-    if obs_layout is not None and ckpt.obs_layout_hash != layout_hash(obs_layout):
+    if obs_layout is not None:
+        check_obs_layout(ckpt, obs_layout, path)
+    return ckpt
+
+
+def check_obs_layout(ckpt: Checkpoint, obs_layout: list[str] | tuple[str, ...],
+                     path: str | Path) -> None:
+    """A one-line :class:`CheckpointError` unless ``ckpt`` (read from ``path``) was trained on
+    ``obs_layout``."""
+    if ckpt.obs_layout_hash != layout_hash(obs_layout):
         raise CheckpointError(f"{path}: trained on another observation layout "
                               f"(hash {ckpt.obs_layout_hash}, this version "
                               f"{layout_hash(obs_layout)}); retrain it")
-    return ckpt
 
 
 def shipped_checkpoint(learner: str, phase: str) -> Path:

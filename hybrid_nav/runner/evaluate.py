@@ -109,18 +109,19 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     """The greedy policy of ``learner`` (its shipped checkpoint, or ``checkpoint``) on a task
     that is no controller phase (``pointmass``, ...): ``episodes`` episodes seeded ``seed + i``."""
     from hybrid_nav.neural.base import config_from_dict, learner_class
-    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+    from hybrid_nav.neural.checkpoint import check_obs_layout, load_checkpoint, shipped_checkpoint
     from hybrid_nav.neural.train import obs_layout_of
 
     cls = learner_class(learner)
     path = checkpoint or shipped_checkpoint(learner, task)
+    ckpt = load_checkpoint(path, learner=learner, phase=task)
     env_id = getattr(cls, "task_envs", {}).get(task)
     env_for = getattr(cls, "task_env_for_checkpoint", None)
     if env_for is not None:  # a learner whose older checkpoints ran on another env variant
-        env_id = env_for(task, load_checkpoint(path, learner=learner, phase=task).obs_layout)
+        env_id = env_for(task, ckpt.obs_layout)
     env = make_env(task, world, env_id=env_id)
     layout = obs_layout_of(env)
-    ckpt = load_checkpoint(path, learner=learner, phase=task, obs_layout=layout)
+    check_obs_layout(ckpt, layout, path)
     complete = getattr(cls, "checkpoint_config", None)  # older files' missing fields
     stored = complete(ckpt.config) if complete is not None else ckpt.config
     agent = cls(config_from_dict(cls.Config, stored, where=str(path)), layout,
