@@ -260,6 +260,23 @@ def test_heading_scan_near_home():
     assert run([0.2, 0.3, 0.3]) == [FORWARD] * 3
 
 
+FIRST_COMPASS = [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
+                 FORWARD]
+"""The first compass look-round of :func:`_first_compass`: best at heading -2, back four right,
+then forward."""
+
+
+def _first_compass(learner: HomingLearner, sims: list[float]) -> list[int]:
+    """The learner's network says forward; its compass similarity (whatever the caller's mocks
+    pop from ``sims``) at headings 0, -1, -2, -1, 0, +1, +2 is largest (0.6) at -2; 12 acts."""
+    learner.theta[:] = 0.0
+    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
+    learner.w[:] = 1.0
+    learner.reset()
+    sims[:] = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.5]
+    return [int(learner.act(np.zeros(8), explore=False)) for _ in range(12)]
+
+
 def test_compass_scan_at_the_start_and_when_lost():
     """At an episode's start the robot looks round +-compass_span motions (right, then left),
     turns back to the heading where the compass similarity (mean phi, eq. 1) was largest and
@@ -270,15 +287,7 @@ def test_compass_scan_at_the_start_and_when_lost():
     sims: list[float] = []
     learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), 0.1)
     learner.phi = lambda obs: np.full(4, sims.pop(0))
-    learner.theta[:] = 0.0
-    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
-    learner.w[:] = 1.0
-    learner.reset()
-    # headings 0, -1, -2, -1, 0, +1, +2: best -2 (0.6): back four right, then forward
-    sims[:] = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.5]
-    acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(12)]
-    assert acts == [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
-                    FORWARD]
+    assert _first_compass(learner, sims) == FIRST_COMPASS
     # no new best (0.6) for compass_patience steps: lost, a second look round
     sims[:] = [0.5, 0.5, 0.5, 0.5]
     acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(4)]
@@ -575,13 +584,5 @@ def test_compass_on_nrb_a_ranks_headings_by_the_pca_similarity():
     learner.features = lambda obs, kappa=None: (np.full(n, sims.pop(0)), 0.1)
     learner._nrb = lambda z, kappa: float(z[0]) if kappa == cfg.approach_kappa else 0.0
     learner.phi = lambda obs: np.full(4, 0.5)  # flat mean phi: it must not decide
-    learner.theta[:] = 0.0
-    learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
-    learner.w[:] = 1.0
-    learner.reset()
-    # headings 0, -1, -2, -1, 0, +1, +2: best NRB_a at -2 (0.6), back four right, forward
-    # (on the flat mean phi the scan's tie would keep +2 and step forward at once)
-    sims[:] = [0.3, 0.4, 0.6, 0.4, 0.3, 0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.5]
-    acts = [int(learner.act(np.zeros(8), explore=False)) for _ in range(12)]
-    assert acts == [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
-                    FORWARD]
+    # (on the flat mean phi the scan's tie would keep heading +2 and step forward at once)
+    assert _first_compass(learner, sims) == FIRST_COMPASS
