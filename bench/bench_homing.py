@@ -4,6 +4,8 @@ counts them, a learning curve, and an SB3 DQN peer at the same step budget. Prin
     python bench/bench_homing.py --out out/bench_homing              # protocol + shipped + DQN
     python bench/bench_homing.py --out out/bench_homing --no-peer
     python bench/bench_homing.py --out out/bench_homing --seeds --no-shipped --no-peer  # map only
+    python bench/bench_homing.py --out out/w7 --seeds 200 --world-seed 7 --no-map --no-shipped \
+        --no-peer                                            # protocol in a sampled world
 
 Four parts:
 
@@ -30,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -45,17 +48,46 @@ from hybrid_nav.neural.homing import (
     seed_counts,
 )
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sim.sampling import sample_world
 from hybrid_nav.tasks import make_env
 from hybrid_nav.tasks.homing import STRIPS, HomingConfig, HomingEnv, homing_histograms
 
 HELD_OUT = range(30000, 30040)
 
 
+def sampled_homing_world(world_seed: int) -> tuple[WorldSpec, tuple[float, float, float]]:
+    """A world never tuned on, for the protocol: the navigation benchmarks' sampler
+    (:func:`hybrid_nav.sim.sampling.sample_world`: arena 4.5-10 m, table pose, landmark
+    colour, obstacles, distractors, decoys) dressed as the homing world is (1.2 m walls, 40
+    posters and 30 rugs drawn from ``world_seed``, the planar base), and its home pose: 1.1 m
+    in front of the table's face, facing it, as ``HomingConfig.home`` is in the homing world."""
+    rng = np.random.default_rng(np.random.SeedSequence([world_seed, 2002]))
+    world = sample_world(rng)
+    world["arena"].update(wall_height=1.2, posters={"count": 40, "seed": world_seed,
+                                                    "height_m": [0.3, 1.0]},
+                          rugs={"count": 30, "seed": world_seed + 1,
+                                "width_m": [0.3, 0.9], "height_m": [0.3, 0.9]})
+    tx, ty = world["table"]["position"]
+    yaw = math.radians(float(world["table"].get("yaw_deg", 0.0)))
+    depth = float(world["table"].get("size", (0.6, 0.8, 0.45))[0])
+    back = depth / 2 + 1.1  # the home's distance from the table's centre, as in the homing world
+    home = (tx - back * math.cos(yaw), ty - back * math.sin(yaw), math.degrees(yaw))
+    world["robot"] = {"start": [home[0], home[1], home[2]], "base": "planar"}
+    return WorldSpec.model_validate(world), home
+
+
 def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
-                 strips: int = STRIPS, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+                 strips: int = STRIPS, overrides: tuple[str, ...] = (),
+                 world_seed: int | None = None) -> dict[str, Any]:
     """The seed's 30 + 10 episodes on one fresh robot and learner (``strips``: the task's
-    histogram strips, 1 = the seed's whole image; ``overrides``: learner ``KEY=VALUE``s)."""
-    env = HomingEnv(config=HomingConfig(strips=strips))
+    histogram strips, 1 = the seed's whole image; ``overrides``: learner ``KEY=VALUE``s;
+    ``world_seed``: in :func:`sampled_homing_world`'s world instead of the homing world)."""
+    if world_seed is None:
+        env = HomingEnv(config=HomingConfig(strips=strips))
+    else:
+        world, home = sampled_homing_world(world_seed)
+        env = HomingEnv(world, config=HomingConfig(strips=strips, home=home))
     cfg = apply_overrides(HomingLearnerConfig(episodes=train_episodes), list(overrides))
     learner = HomingLearner(cfg, env.obs_layout,
                             np.random.default_rng(np.random.SeedSequence([seed, 7])))
@@ -69,7 +101,8 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
         stats.append(learner.run_episode(env, episode_seed(seed, 10**6 + i), explore=False,
                                          learn=False))
     env.close()
-    return {"seed": seed, "strips": strips, "overrides": list(overrides), **seed_counts(stats),
+    return {"seed": seed, "world_seed": world_seed, "strips": strips,
+            "overrides": list(overrides), **seed_counts(stats),
             "test_only": seed_counts(stats[train_episodes:]),
             "env_steps": steps0 + int(sum(s.steps for s in stats[:train_episodes])),
             "pca_components": pre["pca_components"],
@@ -256,6 +289,9 @@ def main() -> None:
                     help="histogram strips of the protocol runs (1: the seed's whole image)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="learner option of the protocol runs (as train --set)")
+    ap.add_argument("--world-seed", type=int, default=None,
+                    help="protocol runs in a sampled world (other arena, table pose, colours, "
+                         "clutter, posters) instead of the homing world")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
     ap.add_argument("--no-map", action="store_true", help="skip the NRB map")
@@ -292,7 +328,8 @@ def main() -> None:
         save()
     runs = []
     for s in args.seeds:
-        runs.append(protocol_run(s, strips=args.strips, overrides=tuple(args.set)))
+        runs.append(protocol_run(s, strips=args.strips, overrides=tuple(args.set),
+                                 world_seed=args.world_seed))
         result["protocol"] = runs
         save()
     if runs:
