@@ -311,16 +311,23 @@ class HomingLearnerConfig:
     """... or gives up (and looks round where it is) after this many motions [D]."""
     face_yaw_max_deg: float = 11.0
     """The range snapshot's face test [D] (beyond the seed): a scan's goal test is refused
-    when the rays' straight face (the line with the most ray hits, found as the docking
-    task's table face, :func:`hybrid_nav.tasks.sensing.fit_face`; at the home the table's
-    edge the snapshot faces) is turned more
+    when the rays' straight face ahead (the line with the most ray hits within
+    ``face_sector_deg`` of ahead, found as the docking task's table face,
+    :func:`hybrid_nav.tasks.sensing.fit_face`; at the home the table's edge the snapshot
+    faces) is turned more
     than this from the snapshot's, or is not seen. The histograms alias a robot 0.5-0.7 m
     beside the home, turned 12-17 degrees towards it, with the home: on tuning run seeds 2
     and 3 (with the return to the best place) all 20 wrong stops were such, and the test
     refused all 20 and 12 of the 54 right stops (0.39-0.50 m out, turned 8-17 degrees). Off
     when the snapshot's rays see no face. 0: off."""
     face_min_hits: int = 3
-    """... a face is at least this many neighbouring rays on one line [D]."""
+    """... a face is at least this many neighbouring rays on one line [D] ..."""
+    face_sector_deg: float = 50.0
+    """... among the rays within this many degrees of straight ahead [D]: the face the
+    snapshot faces, not a wall beside it (in a sampled world, world seed 4, a wall 1.6 m to
+    the home's left made a line of as many rays as the table's, the fit took the wall in
+    most views near the home, psi came out near -80 degrees and every stop was refused: 19
+    time-outs, 12 of them within 0.3 m of the home)."""
     sidestep_m: float = 0.3
     """... and after a refusal with the face turned psi from the snapshot's (psi within 45
     degrees: the same face), the robot steps sideways towards the home's axis, which lies on
@@ -644,10 +651,11 @@ class HomingLearner(Learner):
         from hybrid_nav.tasks.sensing import fit_face
 
         assert self._bearings is not None
+        ahead = np.abs(self._bearings) <= c.face_sector_deg
 
         def face(distances: np.ndarray) -> Any:
-            f = fit_face(RangeReading(self._bearings, distances, c.ray_max_m), None,
-                         c.base_half_length, c.base_half_width)
+            f = fit_face(RangeReading(self._bearings[ahead], distances[ahead], c.ray_max_m),
+                         None, c.base_half_length, c.base_half_width)
             return f if f.found and f.inliers >= c.face_min_hits else None
 
         home = face(self._home_ranges)
