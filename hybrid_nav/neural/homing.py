@@ -327,7 +327,7 @@ class HomingLearnerConfig:
     snapshot faces, not a wall beside it (in a sampled world, world seed 4, a wall 1.6 m to
     the home's left made a line of as many rays as the table's, the fit took the wall in
     most views near the home, psi came out near -80 degrees and every stop was refused: 19
-    time-outs, 12 of them within 0.3 m of the home)."""
+    time-outs, 10 of them within 0.3 m of the home)."""
     sidestep_m: float = 0.3
     """... and after a refusal with the face turned psi from the snapshot's (psi within 45
     degrees: the same face), the robot steps sideways towards the home's axis, which lies on
