@@ -87,6 +87,13 @@ class Learner:
         """The config a run on ``task`` starts from (default: ``Config()`` for every task)."""
         return cls.Config()
 
+    @classmethod
+    def checkpoint_config(cls, config: dict[str, Any]) -> dict[str, Any]:
+        """A checkpoint's stored config, completed so that an older file acts as it was
+        trained (default: as stored; a learner whose new fields' defaults would change an old
+        file's behaviour fills them with their off values)."""
+        return dict(config)
+
     def __init__(self, config: Any, obs_layout: list[str], rng: np.random.Generator) -> None:
         self.config = config
         self.obs_layout = list(obs_layout)

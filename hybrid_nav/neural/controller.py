@@ -127,7 +127,8 @@ def read_checkpoint(learner: str, phase: str, path: str | Path | None) -> Checkp
     path = Path(path) if path is not None else shipped_checkpoint(learner, phase)
     ckpt = load_checkpoint(path, learner=learner, phase=phase, obs_layout=spec.obs_layout)
     try:
-        config_from_dict(learner_class(learner).Config, ckpt.config, where=str(path))
+        cls = learner_class(learner)
+        config_from_dict(cls.Config, cls.checkpoint_config(ckpt.config), where=str(path))
     except (ConfigError, TypeError) as exc:
         raise CheckpointError(f"{path}: config does not fit learner '{learner}' ({exc})") from None
     return ckpt
@@ -137,7 +138,7 @@ def build_learner(learner: str, phase: str, ckpt: Checkpoint, path: str | Path |
     """The learner of ``ckpt`` with its weights and state loaded (weights that do not fit the
     learner's config are a CheckpointError naming the file)."""
     cls = learner_class(learner)
-    config = config_from_dict(cls.Config, ckpt.config, where=str(path))
+    config = config_from_dict(cls.Config, cls.checkpoint_config(ckpt.config), where=str(path))
     agent = cls(config, list(learner_spec(learner, phase).obs_layout), np.random.default_rng(0))
     where = path or f"shipped checkpoint of {learner}"
     try:

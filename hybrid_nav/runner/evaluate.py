@@ -122,8 +122,7 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     env = make_env(task, world, env_id=env_id)
     layout = obs_layout_of(env)
     check_obs_layout(ckpt, layout, path)
-    complete = getattr(cls, "checkpoint_config", None)  # older files' missing fields
-    stored = complete(ckpt.config) if complete is not None else ckpt.config
+    stored = cls.checkpoint_config(ckpt.config)  # older files' missing fields
     agent = cls(config_from_dict(cls.Config, stored, where=str(path)), layout,
                 np.random.default_rng(seed))
     agent.load_state_dict(ckpt.weights)
