@@ -50,6 +50,7 @@ from hybrid_nav.neural.homing import (
 from hybrid_nav.neural.train import episode_seed
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.sampling import sample_world
+from hybrid_nav.sim.world import TableFrame
 from hybrid_nav.tasks import make_env
 from hybrid_nav.tasks.homing import STRIPS, HomingConfig, HomingEnv, homing_histograms
 
@@ -68,12 +69,11 @@ def sampled_homing_world(world_seed: int) -> tuple[WorldSpec, tuple[float, float
                                                     "height_m": [0.3, 1.0]},
                           rugs={"count": 30, "seed": world_seed + 1,
                                 "width_m": [0.3, 0.9], "height_m": [0.3, 0.9]})
-    tx, ty = world["table"]["position"]
-    yaw = math.radians(float(world["table"].get("yaw_deg", 0.0)))
-    depth = float(world["table"].get("size", (0.6, 0.8, 0.45))[0])
-    back = depth / 2 + 1.1  # the home's distance from the table's centre, as in the homing world
-    home = (tx - back * math.cos(yaw), ty - back * math.sin(yaw), math.degrees(yaw))
-    world["robot"] = {"start": [home[0], home[1], home[2]], "base": "planar"}
+    t = WorldSpec.model_validate(world).table
+    frame = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg), *t.size)
+    # 1.1 m in front of the face, on the table's axis, facing it (as in the homing world)
+    home = (*frame.to_world(-(frame.depth / 2 + 1.1), 0.0), float(t.yaw_deg))
+    world["robot"] = {"start": list(home), "base": "planar"}
     return WorldSpec.model_validate(world), home
 
 
