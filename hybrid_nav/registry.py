@@ -273,6 +273,7 @@ def _same(a: Spec, b: Spec) -> bool:
 BUILTINS: dict[str, tuple[str, ...]] = {}
 """Kind -> ``"module:function"`` entry points that register the package's own specs of that kind
 when the registry is first used (each imports nothing heavy)."""
+BUILTINS["success"] = ("hybrid_nav.success:register_builtins",)
 
 REGISTRIES: dict[str, Registry] = {}
 """Kind -> its registry (made on first use)."""

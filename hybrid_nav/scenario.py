@@ -38,6 +38,7 @@ from pydantic import (
     Field,
     PrivateAttr,
     ValidationError,
+    WithJsonSchema,
     field_validator,
     model_validator,
 )
@@ -558,6 +559,27 @@ class ControllersSpec(_Strict):
     grasp: Choice = Field(default_factory=lambda: ControllerChoice(name="ik"))
 
 
+def _success(value: Any) -> Any:
+    """``success:``: a condition name, ``{NAME: {params}}`` or a list (shape only; the names
+    and parameters are checked against the registry by :func:`_check_success`)."""
+    from hybrid_nav.success import SuccessSpecError, parse_choices
+
+    if value is None:
+        return None
+    try:
+        return parse_choices(value)
+    except SuccessSpecError as exc:
+        raise _GeomError(exc.loc, exc.msg) from None
+
+
+_SUCCESS_ITEM = {"anyOf": [{"type": "string"},
+                           {"type": "object", "minProperties": 1, "maxProperties": 1,
+                            "additionalProperties": {"type": ["object", "null"]}}]}
+Success = Annotated[Any, BeforeValidator(_success), WithJsonSchema(
+    {"anyOf": [_SUCCESS_ITEM, {"type": "array", "items": _SUCCESS_ITEM, "minItems": 1},
+               {"type": "null"}]})]
+
+
 class Scenario(_Strict):
     name: Name = "scenario"
     seed: Int = 0
@@ -567,6 +589,9 @@ class Scenario(_Strict):
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     faults: list[FaultSpec] = Field(default_factory=list)
+    success: Success = None
+    """What counts as success (:mod:`hybrid_nav.success`): a list of conditions, all must hold;
+    None: the tree's default (``can_lifted`` for a tree with a grasp, else ``tree``)."""
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 
@@ -694,7 +719,30 @@ def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True
     scenario._raw = data
     if controllers:
         _check_controllers(scenario, data, source)
+    _check_success(scenario, data, source)
     return scenario
+
+
+def _check_success(scenario: Scenario, data: Any, source: str) -> None:
+    """Each ``success:`` condition: a registered name (the package's, an entry point's or a
+    plugin's imported before) and parameters its model accepts; stores them validated."""
+    from hybrid_nav.registry import RegistryError
+    from hybrid_nav.success import Choice, SuccessSpecError, validate_choice
+
+    if scenario.success is None:
+        return
+    listed = isinstance(data, dict) and isinstance(data.get("success"), list)
+    checked = []
+    for i, choice in enumerate(scenario.success):
+        base: tuple[Any, ...] = ("success", i) if listed else ("success",)
+        try:
+            params = validate_choice(choice)
+        except SuccessSpecError as exc:
+            raise ScenarioError(error_line(source, base + exc.loc, exc.msg, data)) from None
+        except RegistryError as exc:  # a plugin's condition that does not import
+            raise ScenarioError(error_line(source, base, str(exc), data)) from None
+        checked.append(Choice(choice.name, params.model_dump()))
+    scenario.success = checked
 
 
 def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:

@@ -50,11 +50,14 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     out = tmp_path / "out"
     assert main(["run", str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
     doc = json.loads((out / "results.json").read_text())
-    assert set(doc) == {"scenario", "success_rate", "episodes"}
+    assert set(doc) == {"scenario", "success_rule", "success_rate", "episodes"}
+    assert doc["success_rule"] == [{"name": "can_lifted",
+                                    "params": {"height_m": 0.05, "hold_s": 1.0}}]
     ep = doc["episodes"][0]
-    assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
+    assert set(ep) == {"index", "seed", "success", "phases", "sim_seconds", "wall_seconds",
                        "real_time_factor", "failure", "failure_detail", "faults", "recovered",
-                       "checks", "grasps", "afar"}
+                       "checks", "grasps", "afar", "success_conditions"}
+    assert ep["index"] == 0 and ep["success_conditions"] == [{"name": "can_lifted", "met": True}]
     assert ep["faults"] == [] and ep["recovered"] is None and ep["afar"] == []
     assert [c["station"] for c in ep["checks"]] == ["table"] and ep["checks"][0]["accepted"]
     assert [g["station"] for g in ep["grasps"]] == ["table"]

@@ -3,12 +3,14 @@
 ``run_scenario(scenario, episodes, seed, out)`` runs the episodes of a loaded scenario and
 writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`); with ``plots`` also
 ``timeline_I.png`` (phases over time) and ``path_I.png`` (the robot's path from above, coloured
-by phase, faults marked) per episode.
+by phase, faults marked) per episode. The CLI's ``run`` and :func:`hybrid_nav.api.run` both come
+here.
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,9 +19,29 @@ from hybrid_nav.scenario import Scenario
 
 def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
-                 record_ticks: bool = True, plots: bool = True) -> dict[str, Any]:
-    """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
-    returns the results document and, with ``out``, writes every output there."""
+                 record_ticks: bool = True, plots: bool = True,
+                 on_tick: Callable[[Any], Any] | None = None,
+                 episode: int | None = None) -> dict[str, Any]:
+    """Run the episodes of ``scenario`` and return the results document (results.json's).
+
+    Args:
+        scenario: a loaded scenario.
+        episodes: how many (default: the scenario's ``episodes``).
+        seed: the run's base seed (default: the scenario's); episode ``i`` runs with
+            ``episode_seeds(seed, n)[i]``.
+        out: with a folder, write every output there (results.json after every episode).
+        gui: open a PyBullet window.
+        progress: show a progress bar on stderr.
+        record_ticks: keep the per-tick records (``ticks.jsonl``).
+        plots: write the per-episode timeline and path figures (with ``out``).
+        on_tick: called with a :class:`hybrid_nav.runner.episode.Tick` after every tree tick.
+        episode: rerun only episode ``episode`` of the run, with its own seed (to reproduce a
+            failure); the document then holds that one episode, with its ``index``.
+
+    Returns:
+        ``{scenario, success_rule, success_rate, episodes}`` (and ``checkpoints`` of
+        controllers that learned online).
+    """
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
@@ -34,7 +56,12 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
 
     n = scenario.episodes if episodes is None else int(episodes)
     base_seed = scenario.seed if seed is None else int(seed)
-    seeds = episode_seeds(base_seed, n)
+    seeds = list(enumerate(episode_seeds(base_seed, n)))
+    if episode is not None:  # episode_seeds is prefix-stable: seed i does not depend on n
+        if episode < 0:
+            raise ValueError(f"episode index {episode}: expected 0 or more")
+        seeds = [(episode, episode_seeds(base_seed, episode + 1)[episode])]
+        n = 1
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -45,28 +72,31 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     bar = tqdm(total=n, desc=scenario.name, unit="ep", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
     kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
+    rule: list[dict[str, Any]] = []
     try:
-        for i, s in enumerate(seeds):
+        for done, (i, s) in enumerate(seeds):
             res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
-                              kept=kept, top_view=plots and out_dir is not None)
+                              kept=kept, top_view=plots and out_dir is not None,
+                              on_tick=on_tick)
+            rule = res.rule
             results.append(res.as_dict())
             ticks.extend(res.ticks)
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
-                write_results(out_dir, results_document(scenario.name, results))
+                write_results(out_dir, results_document(scenario.name, results, rule))
                 if record_ticks:
                     write_ticks(out_dir, ticks)
                 if plots:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)
-            bar.set_postfix(success=f"{successes}/{i + 1}", last=res.failure or "ok",
+            bar.set_postfix(success=f"{successes}/{done + 1}", last=res.failure or "ok",
                             rtf=f"{res.real_time_factor:.1f}")
             bar.update(1)
     finally:
         bar.close()
-    doc = results_document(scenario.name, results)
+    doc = results_document(scenario.name, results, rule)
     if out_dir is not None:
         saved = save_learned(kept, out_dir)
         if saved:

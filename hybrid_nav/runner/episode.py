@@ -6,16 +6,24 @@ period (``world.step``; a leaf whose controller runs faster, like the 20 Hz gras
 of the period itself). Everything reads the simulated clock, and every random choice comes from
 the episode's seeded generator, so an episode is reproduced exactly by its seed.
 
-Success rule (ground truth, independent of what the tree believes): the can's bottom at least
-5 cm above the table top with a finger on it, continuously for 1 s of simulated time.
+Success (ground truth, independent of what the tree believes) is the scenario's ``success:``
+rule (:mod:`hybrid_nav.success`), by default the tree's: ``can_lifted`` (the can's bottom at
+least 5 cm above the table top with a finger on it, continuously for 1 s of simulated time) for
+a tree with a grasp, ``tree`` (the root returned SUCCESS) for any other. The conditions are
+updated after every tick's physics and judged when the episode ends.
+
+``on_tick(tick)`` (:class:`Tick`) is called after every tree tick, before that tick's physics:
+an observer (it gets the tree, a snapshot of the blackboard and the robot's own sensor readings,
+never the world).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -24,10 +32,94 @@ from py_trees.common import Status
 
 from hybrid_nav.behaviours import SimEpisode, landmark_summary, reset_blackboard, scenario_tree
 from hybrid_nav.scenario import Scenario
+from hybrid_nav.success import (
+    DOCKED_REACH_M,
+    CanLiftedParams,
+    Truth,
+    build_conditions,
+    default_choices,
+    rule_record,
+    station_at,
+)
 
-LIFT_SUCCESS_M = 0.05
-HOLD_SUCCESS_S = 1.0
+LIFT_SUCCESS_M = CanLiftedParams.model_fields["height_m"].default
+HOLD_SUCCESS_S = CanLiftedParams.model_fields["hold_s"].default
 TICK_HZ = 10.0
+
+
+class TickSensors:
+    """The robot's sensor readings as a tick left them, read-only and without drawing noise
+    (an observer must not change the episode): the latest range rays, bumper and landmark
+    percept the tree sensed (``/percept``, None before its first picture), the latest camera
+    frames and landmark detections, wheel odometry, arm joints and gripper.
+
+    Args:
+        facade: the robot's :class:`~hybrid_nav.sim.sensors.RobotSensors`.
+        percept: the blackboard's ``/percept`` (a :class:`~hybrid_nav.tasks.sensing.NavPercept`).
+    """
+
+    __slots__ = ("_facade", "percept")
+
+    def __init__(self, facade: Any, percept: Any) -> None:
+        self._facade = facade
+        self.percept = percept
+
+    def ranges(self) -> Any:
+        """The range rays the tree last sensed (a ``RangeReading``), or None."""
+        return getattr(self.percept, "ranges", None)
+
+    def bumper(self) -> list[Any]:
+        """The base's contacts now (robot frame)."""
+        return list(self._facade.bumper())
+
+    def odometry(self) -> tuple[float, float, float]:
+        """The wheel odometry's pose ``(x, y, yaw_rad)`` (its own frame, drifts)."""
+        return tuple(self._facade.odometry())
+
+    def arm_q(self) -> Any:
+        return self._facade.arm_q()
+
+    def gripper(self) -> Any:
+        return self._facade.gripper()
+
+    def omni_frame(self) -> Any:
+        return self._facade.omni_frame()
+
+    def forward_frame(self) -> Any:
+        return self._facade.forward_frame()
+
+    def omni_landmark(self) -> Any:
+        return self._facade.omni_landmark()
+
+    def forward_landmark(self) -> Any:
+        return self._facade.forward_landmark()
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What ``on_tick`` gets after every tree tick.
+
+    Attributes:
+        episode: the episode's index in the run.
+        index: the tick's number in the episode (0, 1, ...).
+        t: simulated time of the tick (s).
+        root: the tree's root behaviour (``root.status``, ``root.tip()``, ...).
+        status: the root's status name after the tick.
+        blackboard: a read-only snapshot of the blackboard (``/phase``, ``/landmark``,
+            ``/failure``, ...; ``/episode`` left out: it leads to the world).
+        sensors: the robot's sensor readings (:class:`TickSensors`).
+    """
+
+    episode: int
+    index: int
+    t: float
+    root: py_trees.behaviour.Behaviour
+    status: str
+    blackboard: Mapping[str, Any]
+    sensors: TickSensors
+
+
+OnTick = Callable[[Tick], Any]
 
 
 def episode_seeds(seed: int, episodes: int) -> list[int]:
@@ -64,6 +156,11 @@ class EpisodeResult:
     station the sighting really pointed at (ground truth, for scoring): ``{t_s, station}``."""
     counters: dict[str, float] = field(default_factory=dict)
     """The behaviours' counters (e.g. ``relocalise``: times the wander search forgot its map)."""
+    rule: list[dict[str, Any]] = field(default_factory=list)
+    """The success rule scored (``[{name, params}]``, all must hold; results.json's
+    ``success_rule``)."""
+    conditions: list[dict[str, Any]] = field(default_factory=list)
+    """Each condition of the rule in order: ``{name, met}``."""
 
     @property
     def recovered(self) -> bool | None:
@@ -76,6 +173,7 @@ class EpisodeResult:
 
     def as_dict(self) -> dict[str, Any]:
         return {
+            "index": self.index,
             "seed": self.seed,
             "success": self.success,
             "phases": self.phases,
@@ -89,6 +187,7 @@ class EpisodeResult:
             "checks": self.checks,
             "grasps": self.grasps,
             "afar": self.afar,
+            "success_conditions": self.conditions,
         }
 
 
@@ -115,25 +214,6 @@ def _round(v: Any) -> Any:
     return v
 
 
-DOCKED_REACH_M = 0.25
-"""How far the base's front may be from a station's face to count as docked at it (scoring)."""
-
-
-def station_at(world: Any) -> str | None:
-    """Ground truth, for scoring only: the station (``table`` or ``decoys[i]``) whose front
-    face the base's front is at (within ``DOCKED_REACH_M``, within its width), else None."""
-    x, y, yaw = world.robot.pose()
-    half = world.robot.geometry.base_length / 2
-    fx, fy = x + half * math.cos(yaw), y + half * math.sin(yaw)
-    for name, frame in [("table", world.table),
-                        *((f"decoys[{i}]", f) for i, f in enumerate(world.decoy_frames))]:
-        lx, ly = frame.to_local(fx, fy)
-        gap = -frame.depth / 2 - lx
-        if -0.05 <= gap <= DOCKED_REACH_M and abs(ly) <= frame.width / 2 + 0.1:
-            return name
-    return None
-
-
 def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
     """Ground truth, for scoring only: the station (``table`` or ``decoys[i]`` with a plate)
     whose plate lies within 0.6 m of the point ``range_m`` along ``bearing_deg`` from the omni
@@ -157,12 +237,16 @@ def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                kept: dict[str, Any] | None = None, top_view: bool = False) -> EpisodeResult:
+                kept: dict[str, Any] | None = None, top_view: bool = False,
+                on_tick: OnTick | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
     ``top_view`` the result carries a top-down image of the arena at the start (for the
-    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`)."""
+    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`). ``on_tick`` is
+    called with a :class:`Tick` after every tree tick. Success is the scenario's ``success:``
+    rule, else the tree's default (:func:`hybrid_nav.success.default_choices`)."""
+    from hybrid_nav.behaviours.homing import HOME_KEY
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
@@ -197,13 +281,14 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
         tree = py_trees.trees.BehaviourTree(root)
+        conditions = build_conditions(scenario.success or default_choices(root))
+        truth = Truth(world, t=world.time, home=world.robot.pose())
+        home_snapshot: Any = None
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
         ticks: list[dict[str, Any]] = []
         path: list[tuple[float, float, float, str | None]] = []
-        lifted_since: float | None = None
-        success = False
         failure: str | None = None
         status = Status.INVALID
         k = 0
@@ -232,15 +317,20 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                     "failure": bb.get("/failure"),
                     "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
                 })
+            snapshot = bb.storage.get(HOME_KEY)
+            if snapshot is not None and snapshot is not home_snapshot:  # home is here (truth)
+                home_snapshot, truth.home = snapshot, (x, y, yaw)
+            if on_tick is not None:
+                view = MappingProxyType({key: v for key, v in bb.storage.items()
+                                         if key != "/episode"})
+                on_tick(Tick(index, k, round(t, 6), root, status.name, view,
+                             TickSensors(ctx.facade, bb.storage.get("/percept"))))
             k += 1
             world.step(max(0, steps_per_tick - ctx.steps_this_tick))
             # the success rule, on ground truth after the physics of this tick
-            if ctx.can_lift_height() >= LIFT_SUCCESS_M and ctx.can_held():
-                lifted_since = world.time if lifted_since is None else lifted_since
-                if world.time - lifted_since >= HOLD_SUCCESS_S - 1e-9:
-                    success = True
-            else:
-                lifted_since = None
+            truth.t, truth.status = world.time, status.name
+            for cond in conditions:
+                cond.update(truth)
             if gui:
                 _pace(wall0, world.time)
             if status in (Status.SUCCESS, Status.FAILURE):
@@ -253,11 +343,15 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             detail = f"{max_sim:g} sim s reached in phase {bb.get('/phase')}"
         ctx.close_segments("INTERRUPTED" if failure == "SIM_TIMEOUT" else status.name)
         _score(ctx.segments, world, scored, checks, grasps)
+        truth.t, truth.status, truth.finished = world.time, status.name, True
+        verdicts = [(cond, cond.met(truth)) for cond in conditions]
+        success = all(ok for _, ok in verdicts)
         if success:
             failure = detail = None
-        elif failure is None:
-            failure = "GRASP_SLIPPED"
-            detail = "the tree finished but the can was not held lifted for 1 s"
+        elif failure is None:  # the tree finished, yet a condition does not hold
+            cond = next(c for c, ok in verdicts if not ok)
+            failure = cond.failure_code()
+            detail = f"success condition {cond.name}: {cond.explain(truth)}"
         sim_s = world.time
         phases = [seg.as_dict() for seg in ctx.segments]
     finally:
@@ -266,7 +360,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
                          top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
-                         afar=afar, counters=dict(ctx.counters))
+                         afar=afar, counters=dict(ctx.counters), rule=rule_record(conditions),
+                         conditions=[{"name": c.name, "met": ok} for c, ok in verdicts])
 
 
 def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
@@ -296,5 +391,5 @@ def _pace(wall0: float, sim_t: float) -> None:
         time.sleep(ahead)
 
 
-__all__ = ["EpisodeResult", "episode_seeds", "landmark_summary", "run_episode", "running_path",
-           "station_at", "station_seen"]
+__all__ = ["DOCKED_REACH_M", "EpisodeResult", "OnTick", "Tick", "TickSensors", "episode_seeds",
+           "landmark_summary", "run_episode", "running_path", "station_at", "station_seen"]

@@ -1,9 +1,12 @@
 """Run outputs, all written atomically: results.json, ticks.jsonl and the tree dumps.
 
-``results.json``: ``scenario``, ``success_rate`` and ``episodes`` (per episode ``seed``,
+``results.json``: ``scenario``, ``success_rule`` (the conditions scored, ``[{name, params}]``,
+all must hold: :mod:`hybrid_nav.success`), ``success_rate`` and ``episodes`` (per episode
+``index``, ``seed``,
 ``success``, ``phases`` ``[{name, start_s, end_s, status}]``, ``sim_seconds``,
 ``wall_seconds``, ``real_time_factor``, ``failure``, ``failure_detail``: the failing
-behaviour's reason, e.g. ``DOCK_FAILED`` / ``not docked after 40 s``; None on success).
+behaviour's reason, e.g. ``DOCK_FAILED`` / ``not docked after 40 s``, or the condition that did
+not hold, e.g. ``AT_POSE_NOT_MET``; None on success; ``success_conditions``: ``[{name, met}]``).
 ``ticks.jsonl``: one JSON object per tick (episode, tick, t, status, running, phase,
 landmark, forward_landmark, failure, pose).
 ``tree.dot`` / ``tree.svg`` / ``tree.png``: the py_trees display of the tree (svg and png need
@@ -25,10 +28,14 @@ from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json, atomic_writ
 WALL_FIELDS = ("wall_seconds", "real_time_factor")
 
 
-def results_document(scenario_name: str, episodes: list[dict[str, Any]]) -> dict[str, Any]:
+def results_document(scenario_name: str, episodes: list[dict[str, Any]],
+                     rule: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The results document of a run: ``scenario``, ``success_rule`` (``rule``, the conditions
+    scored), ``success_rate`` and ``episodes``."""
     n = len(episodes)
     rate = sum(1 for e in episodes if e["success"]) / n if n else 0.0
-    return {"scenario": scenario_name, "success_rate": round(rate, 4), "episodes": episodes}
+    return {"scenario": scenario_name, "success_rule": list(rule or []),
+            "success_rate": round(rate, 4), "episodes": episodes}
 
 
 def write_results(out: Path, doc: dict[str, Any]) -> Path:
