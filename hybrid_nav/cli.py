@@ -11,6 +11,7 @@ Sub-commands live beside the code they drive:
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from hybrid_nav import __version__
@@ -37,11 +38,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_display(args: argparse.Namespace) -> None:
+    """``--gui`` needs a display: on Linux without ``DISPLAY`` it is a :class:`UsageError`
+    before any work starts."""
+    if getattr(args, "gui", False) and sys.platform.startswith("linux") \
+            and not os.environ.get("DISPLAY"):
+        raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
+                         "DISPLAY (e.g. under xvfb-run)")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        check_display(args)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return rc
+    except BrokenPipeError:
+        # the reader went away (``hybrid-nav behaviours | head``): stop quietly; point stdout
+        # at devnull so that the interpreter's flush at exit does not fail again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell reports a process a closed pipe ended
     except HybridNavError as exc:
         print(f"hybrid-nav: error: {exc}", file=sys.stderr)
         return 2

@@ -27,10 +27,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario, _ = _load(args.scenario)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
+    if args.episode is not None and args.episode < 0:
+        raise UsageError("--episode: expected an episode index, 0 or more")
     out = Path(args.out) if args.out else Path("out") / scenario.name
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet)
+                       progress=not args.quiet, episode=args.episode)
     n = len(doc["episodes"])
+    if args.episode is not None:
+        e = doc["episodes"][0]
+        print(f"{scenario.name}: episode {e['index']} (seed {e['seed']}): "
+              f"{'succeeded' if e['success'] else 'failed: ' + str(e['failure'])}")
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
           f" outputs in {out}")
@@ -160,6 +166,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: file)")
     p.add_argument("--seed", type=int, default=None, help="base seed (default: file)")
     p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
+    p.add_argument("--episode", type=int, default=None, metavar="I",
+                   help="rerun only episode I of the run, with its own seed (to reproduce a "
+                   "failure); results.json then holds that episode")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)

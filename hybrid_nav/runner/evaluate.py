@@ -162,7 +162,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' takes "
                              "no checkpoint") from None
     summary = evaluate(args.task, args.controller, args.episodes, args.seed, args.scenario,
-                       progress=not args.no_progress, checkpoint=args.checkpoint)
+                       progress=not args.quiet, checkpoint=args.checkpoint)
     if args.json:
         atomic_write_json(Path(args.json), summary)
     print(f"{args.task}/{args.controller}: success {summary['success_rate']:.1%} over "
@@ -183,5 +183,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", help="write the summary here")
     p.add_argument("--scenario", help="scenario whose world to use (default: lecture)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", dest="quiet", action="store_true",
+                   help=argparse.SUPPRESS)  # deprecated alias of --quiet
     p.set_defaults(func=_cmd_eval)

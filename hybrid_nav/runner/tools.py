@@ -71,7 +71,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     perceive.add_argument("--out", required=True, metavar="DIR", help="output folder")
     perceive.add_argument("--examples", type=int, default=4, metavar="K",
                           help="number of example panoramas to write (default 4)")
-    perceive.add_argument("--no-progress", action="store_true", help="no progress bar")
+    perceive.add_argument("--quiet", action="store_true", help="no progress bar")
+    perceive.add_argument("--no-progress", dest="quiet", action="store_true",
+                          help=argparse.SUPPRESS)  # deprecated alias of --quiet
     perceive.set_defaults(func=cmd_perceive)
 
 
@@ -320,7 +322,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
         sensors = NavSensors(world)
         summary, records, examples = evaluate_perception(
             world, sensors, np.random.default_rng(seed), args.samples,
-            progress=not args.no_progress, keep_examples=args.examples)
+            progress=not args.quiet, keep_examples=args.examples)
         images: list[str] = []
         for ex in examples:
             kind = "example" if ex.sample.true_positive else "failure"
