@@ -34,19 +34,25 @@ def load_scenario(scenario: str | Path | Mapping[str, Any] | Scenario) -> Scenar
             a mapping (as YAML would load it), or an already loaded :class:`Scenario`.
 
     Returns:
-        The :class:`~hybrid_nav.scenario.Scenario` (controllers and success conditions checked).
+        The :class:`~hybrid_nav.scenario.Scenario` (its tree, controllers and success conditions
+        checked, as ``hybrid-nav validate`` checks them).
 
     Raises:
         ScenarioError: one line naming the file (``<memory>`` for a dict), key path and line.
     """
+    from hybrid_nav.behaviours import scenario_tree
+
     if isinstance(scenario, Scenario):
         return scenario
     if isinstance(scenario, Mapping):
-        return parse_scenario(dict(scenario), "<memory>")
-    if isinstance(scenario, str | Path):
-        return _load_file(scenario)
-    raise ScenarioError(f"<memory>: expected a scenario name, path or mapping, got "
-                        f"{type(scenario).__name__}")
+        loaded = parse_scenario(dict(scenario), "<memory>")
+    elif isinstance(scenario, str | Path):
+        loaded = _load_file(scenario)
+    else:
+        raise ScenarioError(f"<memory>: expected a scenario name, path or mapping, got "
+                            f"{type(scenario).__name__}")
+    scenario_tree(loaded)  # the tree's mistakes now, not at the first episode
+    return loaded
 
 
 @dataclass(frozen=True)

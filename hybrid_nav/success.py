@@ -237,7 +237,9 @@ def success_condition(name: str, params: type[SuccessParams] | None = None
     def deco(obj: Any) -> Any:
         cls = _as_condition_class(name, obj, params)
         source = getattr(obj, "__module__", None) or "?"
-        registry(KIND).register(_spec(name, obj, cls, source))
+        reg = registry(KIND)
+        reg.find(name)  # the package's own conditions first: a clash is caught now
+        reg.register(_spec(name, obj, cls, source))
         return obj
 
     return deco

@@ -74,7 +74,8 @@ class TickSensors:
 
     def odometry(self) -> tuple[float, float, float]:
         """The wheel odometry's pose ``(x, y, yaw_rad)`` (its own frame, drifts)."""
-        return tuple(self._facade.odometry())
+        x, y, yaw = self._facade.odometry()
+        return float(x), float(y), float(yaw)
 
     def arm_q(self) -> Any:
         return self._facade.arm_q()
