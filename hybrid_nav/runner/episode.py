@@ -48,52 +48,61 @@ TICK_HZ = 10.0
 
 
 class TickSensors:
-    """The robot's sensor readings as a tick left them, read-only and without drawing noise
-    (an observer must not change the episode): the latest range rays, bumper and landmark
-    percept the tree sensed (``/percept``, None before its first picture), the latest camera
-    frames and landmark detections, wheel odometry, arm joints and gripper.
+    """The robot's sensor readings at one tick, a snapshot taken without drawing noise (an
+    observer must not change the episode): the range rays, bumper and landmark percept the tree
+    last sensed (``/percept``, None before its first picture), the latest camera frames and
+    landmark detections, and the wheel odometry, arm joints, gripper and bumper at the tick.
+    Methods mirror :class:`~hybrid_nav.sim.sensors.RobotSensors`; nothing leads to the world.
 
     Args:
         facade: the robot's :class:`~hybrid_nav.sim.sensors.RobotSensors`.
         percept: the blackboard's ``/percept`` (a :class:`~hybrid_nav.tasks.sensing.NavPercept`).
     """
 
-    __slots__ = ("_facade", "percept")
+    __slots__ = ("_arm_q", "_bumper", "_frames", "_gripper", "_landmarks", "_odometry",
+                 "percept")
 
     def __init__(self, facade: Any, percept: Any) -> None:
-        self._facade = facade
         self.percept = percept
+        x, y, yaw = facade.odometry()
+        self._odometry = (float(x), float(y), float(yaw))
+        self._bumper = list(facade.bumper())
+        self._arm_q = np.array(facade.arm_q())
+        self._gripper = facade.gripper()
+        self._frames = (facade.omni_frame(), facade.forward_frame())
+        self._landmarks = (facade.omni_landmark(), facade.forward_landmark())
 
     def ranges(self) -> Any:
         """The range rays the tree last sensed (a ``RangeReading``), or None."""
         return getattr(self.percept, "ranges", None)
 
     def bumper(self) -> list[Any]:
-        """The base's contacts now (robot frame)."""
-        return list(self._facade.bumper())
+        """The base's contacts (robot frame)."""
+        return list(self._bumper)
 
     def odometry(self) -> tuple[float, float, float]:
-        """The wheel odometry's pose ``(x, y, yaw_rad)`` (its own frame, drifts)."""
-        x, y, yaw = self._facade.odometry()
-        return float(x), float(y), float(yaw)
+        """The wheel odometry's pose ``(x, y, yaw_rad)`` (its own frame; it drifts)."""
+        return self._odometry
 
     def arm_q(self) -> Any:
-        return self._facade.arm_q()
+        """The arm's joint angles (rad)."""
+        return self._arm_q.copy()
 
     def gripper(self) -> Any:
-        return self._facade.gripper()
+        """The gripper's width and finger forces (a ``GripperReading``)."""
+        return self._gripper
 
     def omni_frame(self) -> Any:
-        return self._facade.omni_frame()
+        return self._frames[0]
 
     def forward_frame(self) -> Any:
-        return self._facade.forward_frame()
+        return self._frames[1]
 
     def omni_landmark(self) -> Any:
-        return self._facade.omni_landmark()
+        return self._landmarks[0]
 
     def forward_landmark(self) -> Any:
-        return self._facade.forward_landmark()
+        return self._landmarks[1]
 
 
 @dataclass(frozen=True)
