@@ -156,7 +156,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
         tree = f"{next(iter(scenario.tree))} (with parameters)"
     else:
         tree = "inline"
-    print(f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes)")
+    from hybrid_nav.success import default_choices
+
+    rule = " + ".join(c.name for c in scenario.success or default_choices(root))
+    print(f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes; "
+          f"success {rule})")
     return 0
 
 
