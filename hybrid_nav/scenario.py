@@ -16,6 +16,7 @@ A scenario file is YAML::
     controllers: {approach: scripted, dock: scripted, grasp: ik}
     # or, a learned controller:   approach: actor_critic   (its shipped checkpoint), or
     #   approach: {name: actor_critic, checkpoint: PATH, learning: true}
+    success: can_lifted               # or tree, docked, {at_pose: {x: 1, y: 0}}, a list (all)
     episodes: 10
     limits: {max_sim_seconds: 180}
 
@@ -39,6 +40,7 @@ from pydantic import (
     PrivateAttr,
     ValidationError,
     WithJsonSchema,
+    field_serializer,
     field_validator,
     model_validator,
 )
@@ -594,6 +596,13 @@ class Scenario(_Strict):
     None: the tree's default (``can_lifted`` for a tree with a grasp, else ``tree``)."""
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
+
+    @field_serializer("success")
+    def _dump_success(self, value: Any) -> Any:
+        """As YAML writes it (``[{NAME: {params}}]``), so that a dump loads back."""
+        if value is None:
+            return None
+        return [{c.name: dict(c.params)} for c in value]
 
     @property
     def raw(self) -> Any:

@@ -113,6 +113,12 @@ def test_a_failed_tree_keeps_its_own_code():
     assert ep["success"] and ep["failure"] is None
 
 
+def test_a_dumped_scenario_loads_back_with_its_rule():
+    sc = parse_scenario(scenario(WAIT_STOP, ["tree", {"at_pose": {"x": 1, "y": 2}}]))
+    again = parse_scenario(sc.model_dump())
+    assert again.success == sc.success and again.success[1].params["tolerance_m"] == 0.2
+
+
 def test_results_json_names_the_rule(tmp_path: Path):
     from hybrid_nav.cli import main
 
