@@ -41,10 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
 def check_display(args: argparse.Namespace) -> None:
     """``--gui`` needs a display: on Linux without ``DISPLAY`` it is a :class:`UsageError`
     before any work starts."""
-    if getattr(args, "gui", False) and sys.platform.startswith("linux") \
-            and not os.environ.get("DISPLAY"):
-        raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
-                         "DISPLAY (e.g. under xvfb-run)")
+    from hybrid_nav.runner import check_display as check
+
+    check(bool(getattr(args, "gui", False)))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -101,3 +101,15 @@ def test_the_python_api_page_runs(capsys):
     exec(compile(code, "docs/python-api.md", "exec"), {})  # noqa: S102 - the page's own example
     rate, failure, n = capsys.readouterr().out.splitlines()[0].split()
     assert (rate, failure) == ("1.0", "None") and int(n) > 10
+
+
+def test_gui_without_a_display_is_a_usage_error(monkeypatch: pytest.MonkeyPatch):
+    import sys
+
+    from hybrid_nav.errors import UsageError
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("DISPLAY is an X11 matter")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(UsageError, match="--gui: no display"):
+        hybrid_nav.run(DOCK, gui=True)

@@ -36,12 +36,18 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         plots: write the per-episode timeline and path figures (with ``out``).
         on_tick: called with a :class:`hybrid_nav.runner.episode.Tick` after every tree tick.
         episode: rerun only episode ``episode`` of the run, with its own seed (to reproduce a
-            failure); the document then holds that one episode, with its ``index``.
+            failure); the document then holds that one episode, with its ``index``. (A
+            controller learning online starts from its checkpoint, not from what the run's
+            earlier episodes taught it.)
 
     Returns:
         ``{scenario, success_rule, success_rate, episodes}`` (and ``checkpoints`` of
         controllers that learned online).
+
+    Raises:
+        UsageError: ``gui`` without a display (no ``DISPLAY`` on Linux).
     """
+    check_display(gui)
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
@@ -103,6 +109,18 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             doc["checkpoints"] = saved
             write_results(out_dir, doc)
     return doc
+
+
+def check_display(gui: bool) -> None:
+    """A PyBullet window needs a display: ``gui`` on Linux without ``DISPLAY`` is a one-line
+    :class:`~hybrid_nav.errors.UsageError`."""
+    import os
+
+    from hybrid_nav.errors import UsageError
+
+    if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
+                         "DISPLAY (e.g. under xvfb-run)")
 
 
 def save_learned(kept: dict[str, Any], out_dir: Path) -> dict[str, str]:
