@@ -215,6 +215,33 @@ def test_a_plugin_condition_is_found_validated_and_scored(plugin, tmp_path: Path
         parse_scenario(scenario(WAIT_STOP, {"east_of": {"y": 1}}))
 
 
+def test_an_entry_point_condition_imports_when_a_scenario_names_it(tmp_path: Path,
+                                                                   monkeypatch):
+    """As an installed distribution's ``hybrid_nav.success`` entry point registers it: a spec
+    whose entry point is a string, imported only when a scenario uses it."""
+    from hybrid_nav.registry import Spec
+
+    (tmp_path / "ep_success.py").write_text(textwrap.dedent('''
+        from hybrid_nav.success import success_condition
+
+        @success_condition("west_of")
+        def west_of(truth, *, x: float = 0.0) -> bool:
+            """The robot ends west of X = x."""
+            return truth.pose()[0] < x
+    '''))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    reg = registry("success")
+    reg.register(Spec("success", "west_of", "ep_success:west_of", source="entry point ep"))
+    try:
+        assert "ep_success" not in sys.modules
+        _, ep = episode(scenario(WAIT_STOP, {"west_of": {"x": 1.0}}))
+        assert ep["success"] and "ep_success" in sys.modules
+        assert reg.get("west_of").entry_point is sys.modules["ep_success"].west_of
+    finally:
+        reg.unregister("west_of")
+        sys.modules.pop("ep_success", None)
+
+
 def test_a_name_taken_twice_and_an_untyped_parameter_are_registry_errors():
     with pytest.raises(RegistryError, match="success 'docked' is registered twice"):
         success_condition("docked")(lambda truth: True)
