@@ -321,7 +321,7 @@ VARIANTS: list[tuple[str, str | None, list[str], int | None]] = (
        ("pain_off", None, ["pretrain_trials=200", "episodes=10", "pain=false"], None)])
 """(name, thesis table, --set overrides on the reach default, active joints or None)."""
 
-THESIS = {  # (success %, mean cm, std cm, trials) from learning-spec.md D2.12
+THESIS = {  # (success %, mean cm, std cm, trials) from docs/learning-spec.md D2.12
     ("5.1", 1): (100, 0.84, 0.21, 5000), ("5.1", 2): (50, 4.42, 2.10, 5000),
     ("5.1", 3): (40, 6.73, 4.21, 5000), ("5.1", 4): (20, 14.08, 11.19, 5000),
     ("5.1", 5): (0, 21.39, 13.62, 5000), ("5.1", 6): (10, 13.5, 11.89, 5000),

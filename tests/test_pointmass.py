@@ -1,4 +1,4 @@
-"""Seed 001's point-mass course and its Gaussian one-step actor-critic (learning-spec E)."""
+"""Seed 001's point-mass course and its Gaussian one-step actor-critic (docs/learning-spec.md E)."""
 
 from __future__ import annotations
 

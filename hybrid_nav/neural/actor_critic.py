@@ -1,5 +1,5 @@
 """Foster place-cell actor-critic for approaching the table (seed 000, slides "Neural Actor
-Critic Learning (Foster et al)" to "Actor Critic Equations II"; learning-spec section A).
+Critic Learning (Foster et al)" to "Actor Critic Equations II"; docs/learning-spec.md section A).
 
 Read top to bottom:
 

@@ -1,4 +1,4 @@
-"""Gaussian-policy one-step actor-critic on the 2-D point mass (seed 001; learning-spec E).
+"""Gaussian-policy one-step actor-critic on the 2-D point mass (seed 001; docs/learning-spec.md E).
 
 Seed 001 §3-4 (after van Hasselt's lecture, the report's Fig. 3), one update per environment
 step, no replay, no batches::
@@ -16,7 +16,7 @@ loss. Both gradients step through Adam (the seed names no optimiser [D]).
 
 Why NumPy and not torch: one-step updates of two 4-64-64 networks are all per-call overhead.
 Measured on this 2-core machine under the session's load, one torch step (forward, backward,
-Adam) took 5-12 ms, the same step written out in NumPy below ~0.2-0.5 ms (learning-spec K.0
+Adam) took 5-12 ms, the same step written out in NumPy below ~0.2-0.5 ms (docs/learning-spec.md K.0
 measured 1.1 ms vs 0.19 ms unloaded); at torch's rate 10 minutes buy ~60k steps, fewer than 40
 full-length episodes. The networks are therefore two small NumPy MLPs with the backward pass
 written out (:class:`MLP`) and a flat Adam (:class:`Adam`), both readable top to bottom.

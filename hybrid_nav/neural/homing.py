@@ -1,5 +1,5 @@
 """Deep feature-action homing (seed 002, "Towards a deep feature-action architecture for robot
-homing"; learning-spec F), on ``hybrid_nav/Homing-v0``.
+homing"; docs/learning-spec.md F), on ``hybrid_nav/Homing-v0``.
 
 Top to bottom, what one step does (NumPy only)::
 
@@ -32,7 +32,7 @@ with dV/dw(i) = V(1-V) Q_i and dV/dtheta(i,k) = V(1-V) w(i) Q_i(1-Q_i) x_k (chai
 two sigmoids). ``x`` is the whitened PCA feature vector z (F_k divided by its standard deviation
 on the exploratory episode) plus a constant bias input [D].
 
-Choices the seed leaves open ([U] in learning-spec F, [D] our answer) are fields of
+Choices the seed leaves open ([U] in docs/learning-spec.md F, [D] our answer) are fields of
 :class:`HomingLearnerConfig`, each with its reason. The ones that shape the algorithm:
 
 - The theta trace grows only in the row of the action carried out: the seed computes "the error
@@ -123,7 +123,7 @@ class HomingLearnerConfig:
     a view must be for the goal test to fire."""
     psi_upper: float = 0.88
     """Stop threshold, Table 1 [S]. (The text's 0.894 and eq. (4)'s 0.8939 / 0.8993 differ;
-    Table 1's values are the ones used: learning-spec F.4.)"""
+    Table 1's values are the ones used: docs/learning-spec.md F.4.)"""
     psi_lower: float = 0.87
     """Approach threshold, Table 1 [S] (text 0.879, eq. (4) 0.8875 / 0.8939)."""
     approach_reward: float = 0.01
@@ -152,7 +152,7 @@ class HomingLearnerConfig:
     """Eligibility-trace decay lambda, Table 1 [S]."""
     weight_decay: float = 0.99999
     """Both parameter sets are multiplied by this every update [U] ("two regularizers ...
-    discount the old values"); [D] 0.99999 (learning-spec F.7's 0.9999 shrank theta by 1/e
+    discount the old values"); [D] 0.99999 (docs/learning-spec.md F.7's 0.9999 shrank theta by 1/e
     over a run's 10^4 steps, faster than the actor learned)."""
     init_scale: float = 0.01
     """Initial actor weights theta uniform in +-init_scale ("random small values close to

@@ -1,6 +1,6 @@
 """Modular actor-critic (MAC) for approaching the landmark with a pan/tilt camera on two robot
 types (Muse & Wermter, Cognitive Computation 1, 2009; seed 000, slides "Development of the MAC
-Architecture (Muse et al.)" and "... Separate control"; learning-spec section B).
+Architecture (Muse et al.)" and "... Separate control"; docs/learning-spec.md section B).
 
 Read top to bottom:
 

@@ -2,7 +2,7 @@
 
 Phase III of the lecture's hybrid docking: Phases I and II (hard-coded) leave the robot in the
 staging area in front of the table; this network learns to manoeuvre from there into contact,
-square on and in line with the landmark. Spec: ``learning-spec.md`` section C.
+square on and in line with the landmark. Spec: ``docs/learning-spec.md`` section C.
 
 State (C.3). Three variables measured by the robot's own dock sensors (the Dock-v0 observation,
 :func:`hybrid_nav.tasks.sensing.dock_observation`): the gap between the base's front and the
@@ -87,7 +87,7 @@ their defaults, and the same training run gives the same weights whatever their 
 @dataclass
 class SarsaConfig:
     """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
-    [D] = our choice (learning-spec.md section C)."""
+    [D] = our choice (docs/learning-spec.md section C)."""
 
     episodes: int = 300
     """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the

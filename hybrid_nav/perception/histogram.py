@@ -3,7 +3,7 @@
 Pure NumPy. :func:`colour_histogram` bins each RGB channel of an 8-bit image with bins of
 ``bin_size`` grey levels and returns the three histograms side by side, as fractions of the
 image's pixels (so images of any size compare). With bin size 2 (seed 002, Table 1 ``b``) that is
-3 x 128 = 384 numbers (learning-spec F.2 [D]).
+3 x 128 = 384 numbers (docs/learning-spec.md F.2 [D]).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``hybrid_nav/Homing-v0``: visual homing to one snapshot (seed 002; learning-spec F).
+"""``hybrid_nav/Homing-v0``: visual homing to one snapshot (seed 002; docs/learning-spec.md F).
 
 The robot stands in a PyBullet world (default: the ``homing`` scenario's, the lecture world
 with coloured posters and rugs, on the ``planar`` base; or any scenario's world). At

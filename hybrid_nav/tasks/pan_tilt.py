@@ -1,5 +1,5 @@
 """The pan/tilt camera's sensing and the approach task seen through it (``ApproachPanTilt-v0``),
-for the modular actor-critic (Muse & Wermter 2009, seed 000; learning-spec section B).
+for the modular actor-critic (Muse & Wermter 2009, seed 000; docs/learning-spec.md section B).
 
 Sensing (:class:`PanTiltSensors`): the robot's pan/tilt camera (``world.robot.camera: {kind:
 pan_tilt, platform: peoplebot | aibo, height_m: H}``) renders 80 x 60; the landmark detector

@@ -1,4 +1,4 @@
-"""``hybrid_nav/PointMass-v0``: the 2-D point-mass course of seed 001 (learning-spec section E).
+"""``hybrid_nav/PointMass-v0``: the 2-D point-mass course of seed 001 (docs/learning-spec.md, E).
 
 Pure NumPy (no PyBullet), so one step costs a few microseconds.
 
