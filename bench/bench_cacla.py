@@ -27,7 +27,7 @@ Subcommands (each prints one JSON object on stdout):
 
     python bench/bench_cacla.py reach --points 100
     python bench/bench_cacla.py grasp --placements 50 --seed 1000
-    python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/figures/cacla_pain.png
+    python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/img/cacla_pain.png
 * ``variants``: the thesis's experiments (Tables 5.1-5.6, 5.10) retrained from scratch, each at
   a budget far below the thesis's (stated per row), ``--runs`` runs each (default 1), scored
   greedy in physics on ``--points`` held-out seeds as ``reach`` (random goals: held-out goals;

@@ -24,8 +24,8 @@ has it); observations and actions are the task's. Training
 draws its episodes from ``episode_seed(seed, i)`` (i < 10^6: never an evaluation seed). CPU
 seconds are this process's (``resource``), torch on 1 thread.
 
-    python bench/bench_sac_arm.py reach --points 100 --out docs/figures/cacla_reach_sac.json
-    python bench/bench_sac_arm.py grasp --steps 20000 --out docs/figures/cacla_grasp_sac.json
+    python bench/bench_sac_arm.py reach --points 100 --out results/cacla_reach_sac_peer.json
+    python bench/bench_sac_arm.py grasp --steps 20000 --out results/cacla_grasp_sac_peer.json
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ and p95. Prints one JSON object on stdout.
 
     python bench/bench_sac_her.py --task reach --episodes 100 --sb3
     python bench/bench_sac_her.py --task push --episodes 100 --sb3
-    python bench/bench_sac_her.py --task reach --curve runs/sac_reach docs/figures/x.png
+    python bench/bench_sac_her.py --task reach --curve runs/sac_reach docs/img/x.png
 """
 
 from __future__ import annotations

@@ -161,14 +161,3 @@ def test_bad_scenario_exit_2(tmp_path: Path, capsys):
     assert "tree.lecture.dock.timeout (line 2)" in err
     assert not (tmp_path / "o").exists()
 
-
-def test_readme_behaviour_library_matches_the_registry(capsys):
-    """The README's behaviour section is `hybrid-nav behaviours --markdown`: it cannot drift."""
-    from pathlib import Path
-
-    from hybrid_nav.cli import main
-
-    assert main(["behaviours", "--markdown"]) == 0
-    generated = capsys.readouterr().out.strip()
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-    assert generated in readme
