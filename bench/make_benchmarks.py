@@ -84,12 +84,16 @@ def _fault(key: str) -> Callable[[dict], list[str]]:
         lo = r["seed"]
         seeds = f"{lo}-{lo + r['worlds'] - 1}"
         if r["kind"] == "decoy":
-            what = (f"look-alikes told apart from afar: {r['afar_rejections']} (at the table "
-                    f"{r['afar_at_table']}); dockings at a decoy {r['decoy_dockings']}; "
-                    f"grasps at a decoy {r['decoy_grasps']}")
+            what = (
+                f"look-alikes told apart from afar: {r['afar_rejections']} (at the table "
+                f"{r['afar_at_table']}); dockings at a decoy {r['decoy_dockings']}; "
+                f"grasps at a decoy {r['decoy_grasps']}"
+            )
         else:
-            what = (f"fired {r['fired']} of {r['episodes']}, recovered {pct(r['recovered'])}; "
-                    f"relocalisations {r['relocalisations']}")
+            what = (
+                f"fired {r['fired']} of {r['episodes']}, recovered {pct(r['recovered'])}; "
+                f"relocalisations {r['relocalisations']}"
+            )
         return [r["kind"], seeds, f"**{pct(r['success'])}**", what, failures(r["failures"])]
 
     return cells
@@ -103,8 +107,11 @@ def _grasp(d: dict) -> list[str]:
         pct(d["arm_contact_rate"]),
         pct(d["rrt_plan_share"], 0),
         f"{num(d['median_plan_cpu_s'], 3)} s / {num(d['median_plan_s'], 3)} s",
-        (f"{num(d['can_error_median_mm'])} / {num(d['can_error_p95_mm'])} mm"
-         if d.get("can_error_median_mm") is not None else "(true pose)"),
+        (
+            f"{num(d['can_error_median_mm'])} / {num(d['can_error_p95_mm'])} mm"
+            if d.get("can_error_median_mm") is not None
+            else "(true pose)"
+        ),
     ]
 
 
@@ -130,13 +137,16 @@ def _dock(key: str) -> Callable[[dict], list[str]]:
         r = d[key]
         train = r.get("training") or {}
         steps = (train.get("env_steps", 0) + train.get("teacher_steps", 0)) or r.get(
-            "train_env_steps")
+            "train_env_steps"
+        )
         return [
             f"**{pct(r['success_rate'])}** ({r['episodes']} episodes)",
-            (f"{num(100 * r['successes_final_distance_m_mean'])} cm (max "
-             f"{num(100 * r['successes_final_distance_m_max'])}), "
-             f"{num(r['successes_final_heading_deg_mean'], 2)} deg (max "
-             f"{num(r['successes_final_heading_deg_max'], 2)})"),
+            (
+                f"{num(100 * r['successes_final_distance_m_mean'])} cm (max "
+                f"{num(100 * r['successes_final_distance_m_max'])}), "
+                f"{num(r['successes_final_heading_deg_mean'], 2)} deg (max "
+                f"{num(r['successes_final_heading_deg_max'], 2)})"
+            ),
             num(r["mean_steps"]),
             f"{num(steps / 1000)}k" if steps else "-",
         ]
@@ -148,10 +158,18 @@ def _sarsa_variant(name: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         v = d["variants"][name]
         curve = ", ".join(f"{e}: {pct(s, 0)}" for e, s in v["eval_curve"])
-        to90 = (f"{v['episodes_to_90']} episodes, {num(v['env_steps_to_90'] / 1000)}k env steps"
-                if v["episodes_to_90"] is not None else v.get("note", "not reached"))
-        return [name, curve, to90, f"{num(v['env_steps'] / 1000)}k",
-                f"{num(v['learning_cpu_s'], 0)} s"]
+        to90 = (
+            f"{v['episodes_to_90']} episodes, {num(v['env_steps_to_90'] / 1000)}k env steps"
+            if v["episodes_to_90"] is not None
+            else v.get("note", "not reached")
+        )
+        return [
+            name,
+            curve,
+            to90,
+            f"{num(v['env_steps'] / 1000)}k",
+            f"{num(v['learning_cpu_s'], 0)} s",
+        ]
 
     return cells
 
@@ -164,8 +182,11 @@ def _sac(key: str, tol: int) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         r = d[key]
         steps = r.get("train_steps")
-        aruco = (f"; ArUco pose error median {num(r['aruco_pose_error_median_mm'])} mm"
-                 if "aruco_pose_error_median_mm" in r else "")
+        aruco = (
+            f"; ArUco pose error median {num(r['aruco_pose_error_median_mm'])} mm"
+            if "aruco_pose_error_median_mm" in r
+            else ""
+        )
         return [
             d["env"].removeprefix("hybrid_nav/"),
             "ours" if key == "ours" else "SB3 SAC + HER",
@@ -180,21 +201,32 @@ def _sac(key: str, tol: int) -> Callable[[dict], list[str]]:
 
 def _sb3_long(d: dict) -> list[str]:
     at = d["sb3_at"]
-    trainer = ", ".join(f"{int(k) // 1000}k: {pct(v['trainer_eval_seeds']['success'], 0)}"
-                        for k, v in at.items())
-    held = [f"{int(k) // 1000}k: {pct(v['held_out']['success'], 0)}"
-            for k, v in at.items() if "held_out" in v]
-    return [d["env"].removeprefix("hybrid_nav/"), "SB3 SAC + HER",
-            f"up to {max(int(k) for k in at) // 1000}k",
-            f"held-out, within 10 mm: {', '.join(held)}",
-            f"trainer's 20 eval seeds: {trainer}"]
+    trainer = ", ".join(
+        f"{int(k) // 1000}k: {pct(v['trainer_eval_seeds']['success'], 0)}" for k, v in at.items()
+    )
+    held = [
+        f"{int(k) // 1000}k: {pct(v['held_out']['success'], 0)}"
+        for k, v in at.items()
+        if "held_out" in v
+    ]
+    return [
+        d["env"].removeprefix("hybrid_nav/"),
+        "SB3 SAC + HER",
+        f"up to {max(int(k) for k in at) // 1000}k",
+        f"held-out, within 10 mm: {', '.join(held)}",
+        f"trainer's 20 eval seeds: {trainer}",
+    ]
 
 
 def _cacla_reach(label: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
-        return [label, f"**{pct(d['success_2cm'])}**", pct(d["success_4cm"]),
-                f"{num(10 * d['mean_dist_cm'], 2)} mm (p95 {num(10 * d['p95_dist_cm'], 2)})",
-                str(d["table_touches"])]
+        return [
+            label,
+            f"**{pct(d['success_2cm'])}**",
+            pct(d["success_4cm"]),
+            f"{num(10 * d['mean_dist_cm'], 2)} mm (p95 {num(10 * d['p95_dist_cm'], 2)})",
+            str(d["table_touches"]),
+        ]
 
     return cells
 
@@ -222,11 +254,17 @@ def _cacla_variant(i: int) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         r = d["rows"][i]
         t, o = r["thesis"], r["ours"]
-        thesis = (f"{t['table']}: {t['success_pct']} %, {t['mean_dist_cm']} cm"
-                  if t and t.get("table") else "none")
-        return [r["variant"], thesis,
-                f"{num(o['success_4cm_pct'])} %, {num(o['mean_dist_cm'], 2)} cm",
-                f"{o['fk_trials']} + {o['physics_trials']}"]
+        thesis = (
+            f"{t['table']}: {t['success_pct']} %, {t['mean_dist_cm']} cm"
+            if t and t.get("table")
+            else "none"
+        )
+        return [
+            r["variant"],
+            thesis,
+            f"{num(o['success_4cm_pct'])} %, {num(o['mean_dist_cm'], 2)} cm",
+            f"{o['fk_trials']} + {o['physics_trials']}",
+        ]
 
     return cells
 
@@ -237,8 +275,7 @@ def _homing_run(label: str, key: str) -> Callable[[dict], list[str]]:
         extra = ""
         if "wrong_stops" in r:
             extra = f"{r['wrong_stops']} wrong stops, {r['timeouts']} time-outs"
-        return [label, f"**{pct(r['goal_identification'])}**", f"**{pct(r['efficacy'])}**",
-                extra]
+        return [label, f"**{pct(r['goal_identification'])}**", f"**{pct(r['efficacy'])}**", extra]
 
     return cells
 
@@ -246,10 +283,13 @@ def _homing_run(label: str, key: str) -> Callable[[dict], list[str]]:
 def _homing_runs(label: str, key: str, mean: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         runs, m = get(d, key), get(d, mean)
-        per = ", ".join(f"{pct(r['goal_identification'])} / {pct(r['efficacy'])}"
-                        for r in runs)
-        return [label, f"**{pct(m['goal_identification'])}**", f"**{pct(m['efficacy'])}**",
-                f"per run: {per}"]
+        per = ", ".join(f"{pct(r['goal_identification'])} / {pct(r['efficacy'])}" for r in runs)
+        return [
+            label,
+            f"**{pct(m['goal_identification'])}**",
+            f"**{pct(m['efficacy'])}**",
+            f"per run: {per}",
+        ]
 
     return cells
 
@@ -263,22 +303,37 @@ TABLES = [
         "Each world is a fresh sampled scenario (`hybrid_nav/sim/sampling.py`), never used for "
         "tuning (the scripted controllers were tuned on sampler seeds 0-199). Real-time factor: "
         "sim seconds per wall second / per CPU second of the process.",
-        ["controllers (approach / dock / grasp)", "sampler seeds, episodes", "success",
-         "failures", "median real-time factor (wall / CPU)"],
         [
-            Row("generalise_6000_quiet.json",
+            "controllers (approach / dock / grasp)",
+            "sampler seeds, episodes",
+            "success",
+            "failures",
+            "median real-time factor (wall / CPU)",
+        ],
+        [
+            Row(
+                "generalise_6000_quiet.json",
                 "python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 6000 --jobs 1",
-                _tree),
-            Row("faults_decoy2.json",
+                _tree,
+            ),
+            Row(
+                "faults_decoy2.json",
                 "python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 5000 --jobs 2",
-                lambda d: _tree(d["generalise_5000"])),
-            Row("learned_tree_generalise_1000_final.json",
+                lambda d: _tree(d["generalise_5000"]),
+            ),
+            Row(
+                "learned_tree_generalise_1000_final.json",
                 "python bench/bench_generalise.py --worlds 20 --episodes 2 --seed 1000 "
-                "--controllers approach=actor_critic,dock=sarsa,grasp=ik --jobs 2", _tree),
-            Row("cacla_grasp_tree_1000_1049.json",
+                "--controllers approach=actor_critic,dock=sarsa,grasp=ik --jobs 2",
+                _tree,
+            ),
+            Row(
+                "cacla_grasp_tree_1000_1049.json",
                 "python bench/bench_generalise.py --worlds 20 --episodes 1 --seed 1000 "
                 "--controllers approach=scripted,dock=scripted,grasp=cacla; the same with "
-                "--worlds 30 --seed 1020; --merge A.json B.json", _tree),
+                "--worlds 30 --seed 1020; --merge A.json B.json",
+                _tree,
+            ),
         ],
     ),
     Table(
@@ -287,31 +342,55 @@ TABLES = [
         "(`faults:` in the scenario reference). `decoy`: one or two of the world's decoys carry a "
         "look-alike plate.",
         ["kind", "sampler seeds", "success", "what happened", "failures"],
-        [Row("faults_decoy2.json",
-             f"python bench/bench_faults.py --kind {k} --worlds 20 --seed 4000 --jobs 2",
-             _fault(f"faults_4000.{k}"))
-         for k in ("kidnap", "push", "occlude", "camera_dropout", "decoy")]
-        + [Row("faults_decoy2.json",
-               "python bench/bench_faults.py --kind decoy --worlds 20 --seed 2000 --jobs 2",
-               _fault("decoy_2000"))],
+        [
+            Row(
+                "faults_decoy2.json",
+                f"python bench/bench_faults.py --kind {k} --worlds 20 --seed 4000 --jobs 2",
+                _fault(f"faults_4000.{k}"),
+            )
+            for k in ("kidnap", "push", "occlude", "camera_dropout", "decoy")
+        ]
+        + [
+            Row(
+                "faults_decoy2.json",
+                "python bench/bench_faults.py --kind decoy --worlds 20 --seed 2000 --jobs 2",
+                _fault("decoy_2000"),
+            )
+        ],
     ),
     Table(
         "The classical grasp among clutter",
         "`Grasp-v0` on `scenarios/clutter.yaml`, clutter re-placed round the can each episode "
         "(`--layout blocking`); tuned on seeds 0-99. Planning time is per episode (all of its "
         "queries), CPU / wall, on a machine at load ~10.",
-        ["controller", "seeds", "grasp (lift 5 cm, hold 1 s)", "arm touched anything but the can",
-         "plans needing RRT-Connect", "median planning time", "can position error median / p95"],
         [
-            Row("ik_grasp_bench_1000.json",
+            "controller",
+            "seeds",
+            "grasp (lift 5 cm, hold 1 s)",
+            "arm touched anything but the can",
+            "plans needing RRT-Connect",
+            "median planning time",
+            "can position error median / p95",
+        ],
+        [
+            Row(
+                "ik_grasp_bench_1000.json",
                 "python bench/bench_grasp.py --controller ik --scenario scenarios/clutter.yaml "
-                "--episodes 50 --seed 1000", _grasp),
-            Row("ik_grasp_bench_2000.json",
+                "--episodes 50 --seed 1000",
+                _grasp,
+            ),
+            Row(
+                "ik_grasp_bench_2000.json",
                 "python bench/bench_grasp.py --controller ik --scenario scenarios/clutter.yaml "
-                "--episodes 50 --seed 2000", _grasp),
-            Row("ik_oracle_grasp_bench_1000.json",
+                "--episodes 50 --seed 2000",
+                _grasp,
+            ),
+            Row(
+                "ik_oracle_grasp_bench_1000.json",
                 "python bench/bench_grasp.py --controller ik_oracle --scenario "
-                "scenarios/clutter.yaml --episodes 50 --seed 1000", _grasp),
+                "scenarios/clutter.yaml --episodes 50 --seed 1000",
+                _grasp,
+            ),
         ],
     ),
     Table(
@@ -321,26 +400,46 @@ TABLES = [
         "otherwise.",
         ["controller", "`peoplebot` (tall)", "`aibo` (short)", "episodes"],
         [
-            Row("mac_bench.json", "python bench/bench_mac.py --out bench_out/mac --parts eval",
-                lambda d: ["`mac`, shipped weights"] + _mac("eval", "mac")(d)),
-            Row("mac_bench.json", "python bench/bench_mac.py --out bench_out/mac --parts eval",
-                lambda d: ["untrained modules, greedy, same symbolic layers"]
-                + _mac("eval", "untrained_greedy")(d)),
-            Row("mac_bench.json", "python bench/bench_mac.py --out bench_out/mac --parts eval",
-                lambda d: ["untrained modules, sampling uniformly"]
-                + _mac("eval", "untrained_random")(d)),
-            Row("mac_bench.json",
+            Row(
+                "mac_bench.json",
+                "python bench/bench_mac.py --out bench_out/mac --parts eval",
+                lambda d: ["`mac`, shipped weights"] + _mac("eval", "mac")(d),
+            ),
+            Row(
+                "mac_bench.json",
+                "python bench/bench_mac.py --out bench_out/mac --parts eval",
+                lambda d: (
+                    ["untrained modules, greedy, same symbolic layers"]
+                    + _mac("eval", "untrained_greedy")(d)
+                ),
+            ),
+            Row(
+                "mac_bench.json",
+                "python bench/bench_mac.py --out bench_out/mac --parts eval",
+                lambda d: (
+                    ["untrained modules, sampling uniformly"] + _mac("eval", "untrained_random")(d)
+                ),
+            ),
+            Row(
+                "mac_bench.json",
                 "python bench/bench_mac.py --out bench_out/mac --parts ppo --ppo-episodes 30",
-                lambda d: [f"SB3 PPO, same {d['ppo']['env_steps']:,} env steps"]
-                + _mac("ppo", "")(d)),
-            Row("mac_bench.json",
+                lambda d: (
+                    [f"SB3 PPO, same {d['ppo']['env_steps']:,} env steps"] + _mac("ppo", "")(d)
+                ),
+            ),
+            Row(
+                "mac_bench.json",
                 "python bench/bench_mac.py --out bench_out/mac --parts cross --episodes 50",
-                lambda d: ["`mac` trained on `aibo` instead"] + _mac("cross", "")(d)),
-            Row("mac_bench.json",
+                lambda d: ["`mac` trained on `aibo` instead"] + _mac("cross", "")(d),
+            ),
+            Row(
+                "mac_bench.json",
                 "python bench/bench_mac.py --out bench_out/mac --parts worlds --worlds 10 "
                 "--world-episodes 2",
-                lambda d: ["`mac`, shipped weights, sampled worlds 3000-3009"]
-                + _mac("worlds", "")(d)),
+                lambda d: (
+                    ["`mac`, shipped weights, sampled worlds 3000-3009"] + _mac("worlds", "")(d)
+                ),
+            ),
         ],
     ),
     Table(
@@ -348,15 +447,29 @@ TABLES = [
         "`Dock-v0`, held-out seeds 7000-7099 (PPO: the first 30). Final errors are Dock-v0's "
         "ground-truth distance and heading error of the successes. Env steps of training include "
         "the teacher's.",
-        ["controller", "success", "final error of the successes (mean)", "mean steps",
-         "env steps of training"],
         [
-            Row("sarsa6_dock_bench_keep_best.json", "python bench/bench_sarsa.py --only shipped",
-                lambda d: ["`sarsa` (shipped)"] + _dock("sarsa_shipped")(d)),
-            Row("sarsa_dock_bench.json", "python bench/bench_sarsa.py --only shipped scripted",
-                lambda d: ["`scripted`"] + _dock("scripted")(d)),
-            Row("sarsa_ppo_116k.json", "python bench/bench_sarsa.py --only ppo",
-                lambda d: ["SB3 PPO, the shipped run's env steps"] + _dock("ppo")(d)),
+            "controller",
+            "success",
+            "final error of the successes (mean)",
+            "mean steps",
+            "env steps of training",
+        ],
+        [
+            Row(
+                "sarsa6_dock_bench_keep_best.json",
+                "python bench/bench_sarsa.py --only shipped",
+                lambda d: ["`sarsa` (shipped)"] + _dock("sarsa_shipped")(d),
+            ),
+            Row(
+                "sarsa_dock_bench.json",
+                "python bench/bench_sarsa.py --only shipped scripted",
+                lambda d: ["`scripted`"] + _dock("scripted")(d),
+            ),
+            Row(
+                "sarsa_ppo_116k.json",
+                "python bench/bench_sarsa.py --only ppo",
+                lambda d: ["SB3 PPO, the shipped run's env steps"] + _dock("ppo")(d),
+            ),
         ],
     ),
     Table(
@@ -364,18 +477,30 @@ TABLES = [
         "Held-out success on the trainer's 20 eval seeds during training (seed 0).",
         ["variant", "held-out success by episode", "to 90 %", "env steps", "learning CPU"],
         [
-            Row("sarsa_variants_bench.json",
+            Row(
+                "sarsa_variants_bench.json",
                 "python bench/bench_sarsa.py --only variants --variants supervised plain gaussian "
-                "--episodes 60 --eval-every 30", _sarsa_variant("supervised")),
-            Row("sarsa_variants_bench.json",
+                "--episodes 60 --eval-every 30",
+                _sarsa_variant("supervised"),
+            ),
+            Row(
+                "sarsa_variants_bench.json",
                 "python bench/bench_sarsa.py --only variants --variants plain gaussian "
-                "--episodes 60 --eval-every 30", _sarsa_variant("plain")),
-            Row("sarsa_plain_long_bench.json",
+                "--episodes 60 --eval-every 30",
+                _sarsa_variant("plain"),
+            ),
+            Row(
+                "sarsa_plain_long_bench.json",
                 "python bench/bench_sarsa.py --only variants --variants plain --episodes 350 "
-                "--eval-every 50", _sarsa_variant("plain")),
-            Row("sarsa_gaussian_long_bench.json",
+                "--eval-every 50",
+                _sarsa_variant("plain"),
+            ),
+            Row(
+                "sarsa_gaussian_long_bench.json",
                 "python bench/bench_sarsa.py --only variants --variants gaussian --episodes 350 "
-                "--eval-every 50", _sarsa_variant("gaussian")),
+                "--eval-every 50",
+                _sarsa_variant("gaussian"),
+            ),
         ],
     ),
     Table(
@@ -387,41 +512,75 @@ TABLES = [
         " > v0.npz`).",
         ["task", "learner", "training steps", "success", "final distance"],
         [
-            Row("sac_her_reach_bench.json", "python bench/bench_sac_her.py --task reach "
-                "--episodes 100", _sac("ours", 5)),
-            Row("sac_her_reach_sb3.json", "python bench/bench_sac_her.py --task reach "
-                "--episodes 100 --sb3", _sac("sb3", 5)),
+            Row(
+                "sac_her_reach_bench.json",
+                "python bench/bench_sac_her.py --task reach --episodes 100",
+                _sac("ours", 5),
+            ),
+            Row(
+                "sac_her_reach_sb3.json",
+                "python bench/bench_sac_her.py --task reach --episodes 100 --sb3",
+                _sac("sb3", 5),
+            ),
             Row("sac_her_push_bench.json", SAC_PUSH, _sac("ours", 10)),
-            Row("sac_her_push_v1_bench_100k.json", SAC_PUSH + " --checkpoint PUSH_100K.npz",
-                _sac("ours", 10)),
-            Row("sac_her_push_v1_bench_20k.json", SAC_PUSH + " --checkpoint PUSH_20K.npz",
-                _sac("ours", 10)),
-            Row("sac_her_push_v1_sb3_long.json", SAC_PUSH + " --sb3-only --sb3-steps 180000 "
+            Row(
+                "sac_her_push_v1_bench_100k.json",
+                SAC_PUSH + " --checkpoint PUSH_100K.npz",
+                _sac("ours", 10),
+            ),
+            Row(
+                "sac_her_push_v1_bench_20k.json",
+                SAC_PUSH + " --checkpoint PUSH_20K.npz",
+                _sac("ours", 10),
+            ),
+            Row(
+                "sac_her_push_v1_sb3_long.json",
+                SAC_PUSH + " --sb3-only --sb3-steps 180000 "
                 "--sb3-at 10000,20000,...,180000 --sb3-held-out-at 100000,180000 "
-                "--sb3-progress results/sac_her_push_v1_sb3_long.json", _sb3_long),
+                "--sb3-progress results/sac_her_push_v1_sb3_long.json",
+                _sb3_long,
+            ),
             Row("sac_her_push_v0_bench.json", SAC_PUSH + " --checkpoint v0.npz", _sac("ours", 10)),
-            Row("sac_her_push_sb3_60k.json", SAC_PUSH + " --sb3-only --sb3-steps 60000 "
+            Row(
+                "sac_her_push_sb3_60k.json",
+                SAC_PUSH + " --sb3-only --sb3-steps 60000 "
                 "--sb3-at 10000,20000,30000,40000,50000,60000 (at 1f92f72, Push-v0)",
-                _sac("sb3", 10)),
+                _sac("sb3", 10),
+            ),
         ],
     ),
     Table(
         "Reach: `cacla` against SB3 SAC",
         "`ThesisReach-v0`, 100 random goals in Table 5.5's square, physics, held-out goals "
         "`episode_seed(1, 2e6 + i)`; training seed 0.",
-        ["learner", "within 2 cm", "within 4 cm", "mean final distance", "trials ending on the "
-         "table"],
         [
-            Row("cacla_reach_bench.json", "python bench/bench_cacla.py reach --points 100",
-                _cacla_reach("`cacla` (shipped: 800 FK + 40 physics trials)")),
-            Row("cacla_reach_sac_peer.json", "python bench/bench_sac_arm.py reach --points 100",
-                _cacla_reach("SB3 SAC on cacla's reward, 10k physics steps")),
-            Row("cacla_reach_sac_peer_gamma05.json",
+            "learner",
+            "within 2 cm",
+            "within 4 cm",
+            "mean final distance",
+            "trials ending on the table",
+        ],
+        [
+            Row(
+                "cacla_reach_bench.json",
+                "python bench/bench_cacla.py reach --points 100",
+                _cacla_reach("`cacla` (shipped: 800 FK + 40 physics trials)"),
+            ),
+            Row(
+                "cacla_reach_sac_peer.json",
+                "python bench/bench_sac_arm.py reach --points 100",
+                _cacla_reach("SB3 SAC on cacla's reward, 10k physics steps"),
+            ),
+            Row(
+                "cacla_reach_sac_peer_gamma05.json",
                 "python bench/bench_sac_arm.py reach --points 100 --gamma 0.5",
-                _cacla_reach("the same with cacla's gamma 0.5")),
-            Row("cacla_reach_sac.json",
+                _cacla_reach("the same with cacla's gamma 0.5"),
+            ),
+            Row(
+                "cacla_reach_sac.json",
                 "python bench/bench_cacla.py sac --steps 10000 --points 100",
-                _cacla_reach("SB3 SAC on (4.3) in metres, 10k physics steps")),
+                _cacla_reach("SB3 SAC on (4.3) in metres, 10k physics steps"),
+            ),
         ],
     ),
     Table(
@@ -430,31 +589,54 @@ TABLES = [
         "is a lift of 5 cm held 1 s, touch the thesis's both finger pads on the can.",
         ["learner", "lift and hold", "touch", "trials ending on the table"],
         [
-            Row("cacla_grasp_bench.json", "python bench/bench_cacla.py grasp --placements 50 "
-                "--seed 1000", _cacla_grasp("`cacla` (shipped), no clutter")),
-            Row("cacla_grasp_bench_clutter.json", "python bench/bench_cacla.py grasp --scenario "
-                "scenarios/clutter.yaml", _cacla_grasp("`cacla` (shipped), blocking clutter")),
-            Row("cacla_grasp_sac_peer_reflex.json",
+            Row(
+                "cacla_grasp_bench.json",
+                "python bench/bench_cacla.py grasp --placements 50 --seed 1000",
+                _cacla_grasp("`cacla` (shipped), no clutter"),
+            ),
+            Row(
+                "cacla_grasp_bench_clutter.json",
+                "python bench/bench_cacla.py grasp --scenario scenarios/clutter.yaml",
+                _cacla_grasp("`cacla` (shipped), blocking clutter"),
+            ),
+            Row(
+                "cacla_grasp_sac_peer_reflex.json",
                 "python bench/bench_sac_arm.py grasp --steps 6522 --reflex",
-                _cacla_grasp("SB3 SAC + cacla's gripper reflex, 6,522 physics steps")),
-            Row("cacla_grasp_sac_peer.json", "python bench/bench_sac_arm.py grasp --steps 6522",
-                _cacla_grasp("SB3 SAC driving the gripper too")),
+                _cacla_grasp("SB3 SAC + cacla's gripper reflex, 6,522 physics steps"),
+            ),
+            Row(
+                "cacla_grasp_sac_peer.json",
+                "python bench/bench_sac_arm.py grasp --steps 6522",
+                _cacla_grasp("SB3 SAC driving the gripper too"),
+            ),
         ],
     ),
     Table(
         "Joint pain ablation (`cacla`)",
         "`near` goal by the base, FK mode, runs from scratch per arm, the reach defaults.",
         ["runs", "joint-limit hits, mean (pain / no pain)", "runs reaching 4 cm (pain / no pain)"],
-        [Row("cacla_pain.json", "python bench/bench_cacla.py pain --runs 2 --trials 400 --fk "
-             "--plot docs/img/cacla_pain.png", _cacla_pain)],
+        [
+            Row(
+                "cacla_pain.json",
+                "python bench/bench_cacla.py pain --runs 2 --trials 400 --fk "
+                "--plot docs/img/cacla_pain.png",
+                _cacla_pain,
+            )
+        ],
     ),
     Table(
         "The thesis's CACLA variants at small budgets",
         "Each variant retrained from scratch once (learner seed 100; the thesis: 10 runs), scored "
         "greedy in physics on 20 held-out seeds, success within 4 cm.",
         ["variant", "thesis table: success, mean", "ours: success, mean", "FK + physics trials"],
-        [Row("cacla_variants.json", "python bench/bench_cacla.py variants --points 20 --runs 1",
-             _cacla_variant(i)) for i in range(21)],
+        [
+            Row(
+                "cacla_variants.json",
+                "python bench/bench_cacla.py variants --points 20 --runs 1",
+                _cacla_variant(i),
+            )
+            for i in range(21)
+        ],
     ),
     Table(
         "Homing: `homing` against the seed and DQN",
@@ -464,32 +646,54 @@ TABLES = [
         "never seen before they were run.",
         ["run", "goal identification", "efficacy", "notes"],
         [
-            Row("homing_bench_sidestep_shipped.json",
+            Row(
+                "homing_bench_sidestep_shipped.json",
                 "hybrid-nav eval homing --controller homing --episodes 40 --seed 30000",
-                _homing_run("shipped checkpoint, 40 greedy episodes", "shipped")),
-            Row("homing_bench_sidestep_seed125-129.json", HOMING + " (S = 125..129)",
-                _homing_runs("protocol, run seeds 125-129", "on", "mean_on")),
-            Row("homing_bench_sidestep_seed125-129.json", HOMING + " --set return_to_best=0 "
-                "--set face_yaw_max_deg=0 (S = 125..129)",
-                _homing_runs("the same without return and face test", "off", "mean_off")),
-            Row("homing_bench_sidestep_seed130-134.json", HOMING + " (S = 130..134)",
-                _homing_runs("protocol, run seeds 130-134", "runs", "mean")),
-            Row("homing_bench_face_ahead_seed135-139_worlds.json", HOMING + " (S = 135..139)",
-                _homing_runs("protocol, run seeds 135-139", "homing_world",
-                             "homing_world_mean")),
-            Row("homing_bench_face_ahead_seed135-139_worlds.json",
+                _homing_run("shipped checkpoint, 40 greedy episodes", "shipped"),
+            ),
+            Row(
+                "homing_bench_sidestep_seed125-129.json",
+                HOMING + " (S = 125..129)",
+                _homing_runs("protocol, run seeds 125-129", "on", "mean_on"),
+            ),
+            Row(
+                "homing_bench_sidestep_seed125-129.json",
+                HOMING + " --set return_to_best=0 --set face_yaw_max_deg=0 (S = 125..129)",
+                _homing_runs("the same without return and face test", "off", "mean_off"),
+            ),
+            Row(
+                "homing_bench_sidestep_seed130-134.json",
+                HOMING + " (S = 130..134)",
+                _homing_runs("protocol, run seeds 130-134", "runs", "mean"),
+            ),
+            Row(
+                "homing_bench_face_ahead_seed135-139_worlds.json",
+                HOMING + " (S = 135..139)",
+                _homing_runs("protocol, run seeds 135-139", "homing_world", "homing_world_mean"),
+            ),
+            Row(
+                "homing_bench_face_ahead_seed135-139_worlds.json",
                 HOMING + " --world-seed K (K = 6..10, S = 199 + K)",
-                _homing_runs("sampled worlds 6-10", "sampled_6_10", "sampled_6_10_mean")),
-            Row("homing_bench_face_ahead_seed135-139_worlds.json",
+                _homing_runs("sampled worlds 6-10", "sampled_6_10", "sampled_6_10_mean"),
+            ),
+            Row(
+                "homing_bench_face_ahead_seed135-139_worlds.json",
                 HOMING + " --world-seed K (K = 11..15, S = 199 + K)",
-                _homing_runs("sampled worlds 11-15", "sampled_11_15", "sampled_11_15_mean")),
-            Row("homing_bench_strips1_seed0.json", "python bench/bench_homing.py --seeds 0 "
-                "--strips 1 --no-map --no-shipped --no-peer",
-                _homing_run("ablation: whole-image histograms, run seed 0", "protocol_mean")),
-            Row("homing_bench.json", "python bench/bench_homing.py --seeds 100 --map-step 0.25 "
-                "--peer-episodes 20",
-                _homing_run("SB3 DQN (defaults, stop as a 4th action), 2,721 env steps, 20 greedy "
-                            "episodes", "peer_dqn")),
+                _homing_runs("sampled worlds 11-15", "sampled_11_15", "sampled_11_15_mean"),
+            ),
+            Row(
+                "homing_bench_strips1_seed0.json",
+                "python bench/bench_homing.py --seeds 0 --strips 1 --no-map --no-shipped --no-peer",
+                _homing_run("ablation: whole-image histograms, run seed 0", "protocol_mean"),
+            ),
+            Row(
+                "homing_bench.json",
+                "python bench/bench_homing.py --seeds 100 --map-step 0.25 --peer-episodes 20",
+                _homing_run(
+                    "SB3 DQN (defaults, stop as a 4th action), 2,721 env steps, 20 greedy episodes",
+                    "peer_dqn",
+                ),
+            ),
         ],
     ),
 ]
@@ -500,8 +704,10 @@ def render() -> str:
     cited = {row.file for t in TABLES for row in t.rows}
     present = {p.name for p in RESULTS.glob("*.json")}
     if cited - present or present - cited:
-        raise SystemExit(f"make_benchmarks: results/ missing {sorted(cited - present)}, "
-                         f"cited by no table {sorted(present - cited)}")
+        raise SystemExit(
+            f"make_benchmarks: results/ missing {sorted(cited - present)}, "
+            f"cited by no table {sorted(present - cited)}"
+        )
     data = {name: json.loads((RESULTS / name).read_text(encoding="utf-8")) for name in cited}
     out = [
         "# Benchmarks",
@@ -514,12 +720,19 @@ def render() -> str:
         "",
     ]
     for t in TABLES:
-        out += [f"## {t.title}", "", t.intro, "",
-                "| " + " | ".join(t.columns + ["result", "command"]) + " |",
-                "| " + " | ".join("---" for _ in range(len(t.columns) + 2)) + " |"]
+        out += [
+            f"## {t.title}",
+            "",
+            t.intro,
+            "",
+            "| " + " | ".join(t.columns + ["result", "command"]) + " |",
+            "| " + " | ".join("---" for _ in range(len(t.columns) + 2)) + " |",
+        ]
         for row in t.rows:
-            cells = row.cells(data[row.file]) + [f"[`{row.file}`](results/{row.file})",
-                                                 f"`{row.command}`"]
+            cells = row.cells(data[row.file]) + [
+                f"[`{row.file}`](results/{row.file})",
+                f"`{row.command}`",
+            ]
             out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
         out.append("")
     return "\n".join(out)

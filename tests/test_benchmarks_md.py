@@ -14,8 +14,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("make_benchmarks",
-                                                  ROOT / "bench" / "make_benchmarks.py")
+    spec = importlib.util.spec_from_file_location(
+        "make_benchmarks", ROOT / "bench" / "make_benchmarks.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # dataclasses look their module up there
     spec.loader.exec_module(mod)
@@ -25,7 +26,8 @@ def _module():
 def test_benchmarks_md_is_generated_from_results():
     text = _module().render()
     assert (ROOT / "BENCHMARKS.md").read_text(encoding="utf-8") == text, (
-        "BENCHMARKS.md is stale: run python bench/make_benchmarks.py")
+        "BENCHMARKS.md is stale: run python bench/make_benchmarks.py"
+    )
 
 
 def test_every_result_file_is_cited_and_every_row_names_one():

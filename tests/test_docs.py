@@ -16,8 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _hook():
-    spec = importlib.util.spec_from_file_location("docs_generate",
-                                                  ROOT / "docs" / "hooks" / "generate.py")
+    spec = importlib.util.spec_from_file_location(
+        "docs_generate", ROOT / "docs" / "hooks" / "generate.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
@@ -41,8 +42,11 @@ def _leaf_paths(model, prefix=""):
             inner = typing.get_args(ann)[0]
             if isinstance(inner, type) and issubclass(inner, BaseModel):
                 out += _leaf_paths(inner, path + "[].")
-        elif (isinstance(ann, type) and issubclass(ann, BaseModel)
-              and ann.model_config.get("extra") != "allow"):
+        elif (
+            isinstance(ann, type)
+            and issubclass(ann, BaseModel)
+            and ann.model_config.get("extra") != "allow"
+        ):
             out += _leaf_paths(ann, path + ".")
     return out
 
@@ -95,9 +99,14 @@ def test_site_builds_strictly(tmp_path):
     pytest.importorskip("material")
     pytest.importorskip("mkdocstrings")
     env = {**os.environ, "PYTHONPATH": str(ROOT), "NO_MKDOCS_2_WARNING": "1"}
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q",
-                           "-d", str(tmp_path / "site")], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert (tmp_path / "site" / "reference" / "scenario" / "index.html").is_file()
     assert (tmp_path / "site" / "results" / "mac_bench.json").is_file()
@@ -114,4 +123,5 @@ def test_shipped_scenarios_have_one_copy():
     link = ROOT / "hybrid_nav" / "scenarios"
     assert link.is_symlink() and os.readlink(link) == "../scenarios"
     assert sorted(p.name for p in link.glob("*.yaml")) == sorted(
-        p.name for p in (ROOT / "scenarios").glob("*.yaml"))
+        p.name for p in (ROOT / "scenarios").glob("*.yaml")
+    )

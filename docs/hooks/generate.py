@@ -55,12 +55,12 @@ NOTES = {
     "world.arena": "The walled arena.",
     "world.robot": "The robot: its start, base, sensor noise and cameras.",
     "world.robot.camera.kind": "`omni`: the omnidirectional and forward cameras only; "
-                               "`pan_tilt`: a pan/tilt camera as well.",
+    "`pan_tilt`: a pan/tilt camera as well.",
     "world.robot.camera.platform": "Which robot's camera alignment (Muse & Wermter's two "
-                                   "robots): `peoplebot`, tall, looks down on the landmark; "
-                                   "`aibo`, short, looks up at it.",
+    "robots): `peoplebot`, tall, looks down on the landmark; "
+    "`aibo`, short, looks up at it.",
     "world.robot.camera.height_m": "Camera height (m): peoplebot 0.8-1.5 (default 1.1), "
-                                   "aibo 0.15-0.4 (default 0.25).",
+    "aibo 0.15-0.4 (default 0.25).",
     "world.table": "The table that carries the landmark and the can.",
     "world.landmark": "The coloured landmark plate on the table.",
     "world.can": "The can (radius 3 cm, height 12 cm) on the table top.",
@@ -69,18 +69,18 @@ NOTES = {
     "world.decoys": "False-positive docking stations: table-grey blocks lower than the table.",
     "limits": "Limits of an episode.",
     "world.arena.size": "Width and depth of the walled arena (m), origin at its centre; "
-                        "each side 2-50 m.",
+    "each side 2-50 m.",
     "world.arena.wall_height": "Height of the walls (m).",
     "world.table.position": "Centre of the table (m); its front is its local -x side.",
     "world.table.yaw_deg": "Table yaw (degrees).",
     "world.table.size": "[depth, width, height] of the table (m).",
     "world.landmark.colour": "The landmark plate's colour (`red`, `green`, `blue`, `yellow`, "
-                             "`magenta`, `cyan`; case-insensitive).",
+    "`magenta`, `cyan`; case-insensitive).",
     "world.landmark.size": "Size of the landmark plate and its hood (m).",
     "world.can.offset": "Behind the table's front edge and lateral (m); `random` draws it.",
     "world.robot.start": "Start pose; `random` draws a collision-free one from the seed.",
     "world.robot.base": "`diff_drive`: two wheels with torque-limited motors (slips when "
-                        "pushed); `planar`: virtual joints, no slip, fast (for training).",
+    "pushed); `planar`: virtual joints, no slip, fast (for training).",
     "world.robot.noise": "Seeded sensor noise.",
     "world.robot.camera": "Cameras beyond the omni and forward ones.",
     "world.obstacles[].position": "Centre of the box (m).",
@@ -89,7 +89,7 @@ NOTES = {
     "world.distractors[].position": "Where it stands on the floor (m).",
     "world.distractors[].colour": "Its colour (a distractor is not the landmark).",
     "world.distractors[].size": "[depth, width, height] (m); a cylinder's diameter is the "
-                                "larger of depth and width, a sphere's the largest size.",
+    "larger of depth and width, a sphere's the largest size.",
     "world.distractors[].shape": "Its shape.",
     "world.decoys[].position": "Centre of the decoy block (m).",
     "world.decoys[].yaw_deg": "Yaw (degrees); its front is its local -x side, as the table's.",
@@ -97,7 +97,7 @@ NOTES = {
     "world.decoys[].landmark": "Carry a look-alike plate of the landmark's colour and outline.",
     "world.clutter[].offset": "Position on the table top, in the table frame like `can.offset`.",
     "world.clutter[].size": "[depth, width, height] (m); a cylinder's diameter is "
-                            "max(depth, width).",
+    "max(depth, width).",
     "world.clutter[].shape": "Its shape.",
     "faults[].kind": "What the world does.",
     "faults[].phase": "The phase (as `results.json` names it) whose segment the fault fires in.",
@@ -127,9 +127,13 @@ def _docstrings(cls: type) -> dict[str, str]:
             continue
         body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
         for node, nxt in zip(body, body[1:], strict=False):
-            if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
-                    and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)
-                    and isinstance(nxt.value.value, str)):
+            if (
+                isinstance(node, ast.AnnAssign)
+                and isinstance(node.target, ast.Name)
+                and isinstance(nxt, ast.Expr)
+                and isinstance(nxt.value, ast.Constant)
+                and isinstance(nxt.value.value, str)
+            ):
                 out[node.target.id] = " ".join(inspect.cleandoc(nxt.value.value).split())
     return out
 
@@ -166,8 +170,7 @@ def _type(annotation: Any) -> str:
         return "mapping"
     if _model_of(annotation):
         return "mapping"
-    return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(
-        annotation, "any")
+    return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(annotation, "any")
 
 
 def _bounds(field: Any) -> str:
@@ -244,13 +247,15 @@ def behaviour_library() -> str:
         status = main(["behaviours", "--markdown"])
     if status:
         raise RuntimeError(f"hybrid-nav behaviours --markdown exited {status}")
-    body = "\n".join(line[1:] if line.startswith("### ") else line
-                     for line in buf.getvalue().splitlines())
+    body = "\n".join(
+        line[1:] if line.startswith("### ") else line for line in buf.getvalue().splitlines()
+    )
     return (
         "# Behaviour library\n\n"
         "Generated from the registry with `hybrid-nav behaviours --markdown` when the site is "
         "built. Compose them in a scenario's `tree:` ([Tree grammar](tree-grammar.md)); write "
-        "your own with [Your own behaviour](tutorials/behaviour.md).\n\n" + body + "\n")
+        "your own with [Your own behaviour](tutorials/behaviour.md).\n\n" + body + "\n"
+    )
 
 
 # ------------------------------------------------------------------------------- mkdocs hooks
