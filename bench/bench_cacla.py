@@ -27,7 +27,7 @@ Subcommands (each prints one JSON object on stdout):
 
     python bench/bench_cacla.py reach --points 100
     python bench/bench_cacla.py grasp --placements 50 --seed 1000
-    python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/figures/cacla_pain.png
+    python bench/bench_cacla.py pain --runs 3 --trials 150 --plot docs/img/cacla_pain.png
 * ``variants``: the thesis's experiments (Tables 5.1-5.6, 5.10) retrained from scratch, each at
   a budget far below the thesis's (stated per row), ``--runs`` runs each (default 1), scored
   greedy in physics on ``--points`` held-out seeds as ``reach`` (random goals: held-out goals;
@@ -321,7 +321,7 @@ VARIANTS: list[tuple[str, str | None, list[str], int | None]] = (
        ("pain_off", None, ["pretrain_trials=200", "episodes=10", "pain=false"], None)])
 """(name, thesis table, --set overrides on the reach default, active joints or None)."""
 
-THESIS = {  # (success %, mean cm, std cm, trials) from learning-spec.md D2.12
+THESIS = {  # (success %, mean cm, std cm, trials) from docs/learning-spec.md D2.12
     ("5.1", 1): (100, 0.84, 0.21, 5000), ("5.1", 2): (50, 4.42, 2.10, 5000),
     ("5.1", 3): (40, 6.73, 4.21, 5000), ("5.1", 4): (20, 14.08, 11.19, 5000),
     ("5.1", 5): (0, 21.39, 13.62, 5000), ("5.1", 6): (10, 13.5, 11.89, 5000),
