@@ -26,6 +26,8 @@ Every user mistake raises :class:`ScenarioError`, whose message is one line:
 from __future__ import annotations
 
 import math
+import os
+import stat
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -63,7 +65,9 @@ def _kind(value: Any) -> str:
     if isinstance(value, bool):
         return f"boolean {str(value).lower()}"
     if isinstance(value, str):
-        return f"string {value!r}"
+        return f"string {value[:60]!r}" + (" (cut)" if len(value) > 60 else "")
+    if isinstance(value, int) and abs(value) >= 2**63:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, list | tuple):
@@ -78,10 +82,28 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
+def _is_finite(value: Any) -> bool:
+    """A number that is neither NaN nor infinite (and fits a float)."""
+    try:
+        return _is_number(value) and math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _number(value: Any) -> Any:
-    """A YAML number (int or float; not a boolean, not a quoted string)."""
+    """A finite YAML number (int or float; not a boolean, a quoted string, NaN or infinity)."""
     if not _is_number(value):
         raise ValueError(f"expected a number, got {_kind(value)}")
+    if not _is_finite(value):
+        raise ValueError(f"expected a finite number, got {_kind(value)}")
+    return value
+
+
+def _positive(value: Any) -> Any:
+    """A finite number > 0 (a size in metres)."""
+    _number(value)
+    if value <= 0:
+        raise ValueError(f"expected a size > 0 (metres), got {value!r}")
     return value
 
 
@@ -92,6 +114,17 @@ def _integer(value: Any) -> Any:
     return value
 
 
+SEED_MAX = 2**63 - 1
+
+
+def _seed(value: Any) -> Any:
+    """A seed: an integer from 0 to 2**63 - 1."""
+    _integer(value)
+    if not 0 <= value <= SEED_MAX:
+        raise ValueError(f"expected a seed from 0 to 2**63 - 1, got {_kind(value)}")
+    return value
+
+
 def _string(value: Any) -> Any:
     if not isinstance(value, str):
         raise ValueError(f"expected a name (string), got {_kind(value)}")
@@ -99,8 +132,12 @@ def _string(value: Any) -> Any:
 
 
 Num = Annotated[float, BeforeValidator(_number)]
-"""A float field that takes ints and floats but not ``"6"`` or ``true``."""
+"""A finite float field that takes ints and floats but not ``"6"``, ``true``, NaN or inf."""
+Pos = Annotated[float, BeforeValidator(_positive)]
+"""A size (m): a finite number > 0."""
 Int = Annotated[int, BeforeValidator(_integer)]
+Seed = Annotated[int, BeforeValidator(_seed)]
+"""A seed: an integer from 0 to 2**63 - 1."""
 Name = Annotated[str, BeforeValidator(_string)]
 
 
@@ -109,6 +146,9 @@ def _pair_or_random(what: str) -> Any:
         if value == "random":
             return value
         if isinstance(value, list | tuple) and len(value) == 2 and all(map(_is_number, value)):
+            if not all(map(_is_finite, value)):
+                raise ValueError(f"expected 'random' or {what} of finite numbers, got "
+                                 f"{_kind(value)}")
             return (float(value[0]), float(value[1]))
         raise ValueError(f"expected 'random' or {what}, got {_kind(value)}")
     return check
@@ -118,6 +158,9 @@ def _start(value: Any) -> Any:
     if value == "random":
         return value
     if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_number, value)):
+        if not all(map(_is_finite, value)):
+            raise ValueError(f"expected 'random' or [x, y, yaw_deg] of finite numbers, got "
+                             f"{_kind(value)}")
         return tuple(float(v) for v in value)
     raise ValueError(f"expected 'random' or [x, y, yaw_deg], got {_kind(value)}")
 
@@ -127,7 +170,7 @@ def _colour(value: Any) -> Any:
     if isinstance(value, str):
         resolve_colour(value)  # ValueError: unknown colour '...'; expected one of ...
         return value.strip().lower()
-    if isinstance(value, list | tuple) and all(map(_is_number, value)):
+    if isinstance(value, list | tuple) and all(map(_is_finite, value)):
         resolve_colour(value)  # ValueError for a wrong length or a value outside 0..1
         return [float(c) for c in value]
     raise ValueError(f"expected a colour name ({', '.join(NAMED_COLOURS)}) or [r, g, b] in "
@@ -145,9 +188,9 @@ class PostersSpec(_Strict):
     position-dependent colour, as the lab seed 002's robot homed in; the hues keep clear of the
     landmark's (``hybrid_nav.sim.world.poster_layout``)."""
 
-    count: int = Field(0, ge=0, le=400)
+    count: Int = Field(0, ge=0, le=400)
     """How many posters (0: bare walls)."""
-    seed: int = 0
+    seed: Seed = 0
     """Seed of their walls, places, sizes and colours."""
     width_m: tuple[Num, Num] = (0.3, 1.0)
     """Range of a poster's width (m)."""
@@ -163,7 +206,7 @@ class PostersSpec(_Strict):
 
 
 class ArenaSpec(_Strict):
-    size: tuple[Num, Num] = (6.0, 6.0)
+    size: tuple[Pos, Pos] = (6.0, 6.0)
     wall_height: Num = Field(0.5, gt=0)
     posters: PostersSpec = Field(default_factory=PostersSpec)
     """Coloured posters on the walls (none by default)."""
@@ -271,13 +314,13 @@ class RobotSpec(_Strict):
 class TableSpec(_Strict):
     position: tuple[Num, Num] = (2.0, 0.0)
     yaw_deg: Num = 0.0
-    size: tuple[Num, Num, Num] = (0.6, 0.8, 0.45)
+    size: tuple[Pos, Pos, Pos] = (0.6, 0.8, 0.45)
     """Depth (along the table's own x, towards the robot when docked), width, height in metres."""
 
 
 class LandmarkSpec(_Strict):
     colour: Colour = "red"
-    size: tuple[Num, Num, Num] = (0.25, 0.4, 0.4)
+    size: tuple[Pos, Pos, Pos] = (0.25, 0.4, 0.4)
     """Hood depth, plate width and plate height (m) of the landmark on the back of the table:
     a coloured plate facing the table's front, set back in a grey hood of this depth."""
 
@@ -289,7 +332,7 @@ class CanSpec(_Strict):
 
 class ObstacleSpec(_Strict):
     position: tuple[Num, Num]
-    size: tuple[Num, Num, Num] = (0.4, 0.4, 0.5)
+    size: tuple[Pos, Pos, Pos] = (0.4, 0.4, 0.5)
     yaw_deg: Num = 0.0
 
 
@@ -301,7 +344,7 @@ class DistractorSpec(_Strict):
 
     position: tuple[Num, Num]
     colour: Colour
-    size: tuple[Num, Num, Num] = (0.3, 0.3, 0.6)
+    size: tuple[Pos, Pos, Pos] = (0.3, 0.3, 0.6)
     """Box: depth, width, height (m). Cylinder: diameter = max(depth, width), height. Sphere:
     diameter = max of the three."""
     shape: Literal["box", "cylinder", "sphere"] = "box"
@@ -313,7 +356,7 @@ class DecoySpec(_Strict):
 
     position: tuple[Num, Num]
     yaw_deg: Num = 0.0
-    size: tuple[Num, Num, Num] = (0.6, 0.8, 0.3)
+    size: tuple[Pos, Pos, Pos] = (0.6, 0.8, 0.3)
     """Depth, width, height (m), as the table's."""
     landmark: bool = False
     """Carry a look-alike plate: the landmark's colour and size, in the same hood, on the
@@ -337,7 +380,7 @@ class ClutterSpec(_Strict):
 
     offset: tuple[Num, Num]
     """Behind the table's front edge and lateral (m), in the table frame like ``can.offset``."""
-    size: tuple[Num, Num, Num] = (0.06, 0.06, 0.15)
+    size: tuple[Pos, Pos, Pos] = (0.06, 0.06, 0.15)
     """Depth, width, height (m); a cylinder's diameter is max(depth, width)."""
     shape: Literal["box", "cylinder"] = "box"
 
@@ -431,9 +474,18 @@ class WorldSpec(_Strict):
 
 
     def _check_clutter(self) -> None:
-        """Clutter lies on the table top and clear of a fixed can (and of each other)."""
+        """A fixed can and the clutter lie on the table top, the clutter clear of the can (and
+        of each other)."""
         t = self.table
         depth, width = t.size[0], t.size[1]
+        if self.can.offset != "random":
+            back, lat = self.can.offset
+            r = CAN_RADIUS_M
+            if back - r < 0 or back + r > depth or abs(lat) + r > width / 2:
+                raise _GeomError(("can", "offset"),
+                                 f"expected the can on the table top (its centre {r:g} m or "
+                                 f"more inside: {r:g}..{depth - r:g} m behind the front edge, "
+                                 f"within +-{width / 2 - r:g} m)")
         rects = []
         for i, c in enumerate(self.clutter):
             loc = ("clutter", i, "offset")
@@ -560,11 +612,11 @@ class ControllersSpec(_Strict):
 
 class Scenario(_Strict):
     name: Name = "scenario"
-    seed: Int = 0
+    seed: Seed = 0
     world: WorldSpec = Field(default_factory=WorldSpec)
     tree: str | dict[str, Any] = "lecture"
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
-    episodes: Int = Field(1, ge=1)
+    episodes: Int = Field(1, ge=1, le=1_000_000)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     faults: list[FaultSpec] = Field(default_factory=list)
     source: str = Field("<memory>", exclude=True)
@@ -591,26 +643,127 @@ def _footprint_radius(depth: float, width: float) -> float:
 # ---------------------------------------------------------------------------------------- loading
 
 
+MAX_FILE_BYTES = 4 * 1024 * 1024
+"""The largest scenario file read (bytes)."""
+MAX_DEPTH = 40
+"""The deepest nesting of mappings and lists a scenario may have."""
+MAX_NODES = 200_000
+"""The most values a scenario may hold, YAML aliases counted as often as they are used."""
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
 class _LineLoader(yaml.SafeLoader):
-    """A YAML loader that records the line of every mapping key (1-based)."""
+    """A YAML loader that records the line of every mapping key (1-based) and, instead of
+    failing mid-construction, the problems it meets (a duplicate key, a key that is not a
+    string, an integer too large), so the loader can report them with their key path."""
 
 
-def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict[str, Any]:
-    mapping = _LineDict()
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        mapping[key] = loader.construct_object(value_node, deep=True)
-        mapping.lines[key] = key_node.start_mark.line + 1
-    return mapping
+class _TooLarge:
+    """An integer that does not fit 64 bits (or Python's int-to-str limit), as YAML spelt it."""
+
+    def __init__(self, text: str, line: int) -> None:
+        self.digits = sum(c.isalnum() for c in text)
+        self.line = line
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
 
 
 class _LineDict(dict):
     def __init__(self) -> None:
         super().__init__()
         self.lines: dict[Any, int] = {}
+        self.problems: list[tuple[str, int, str]] = []
+        """(key as shown, line, what is wrong) for keys left out of the mapping."""
+
+
+def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict[str, Any]:
+    mapping = _LineDict()
+    explicit = {id(k) for k, _ in node.value if k.tag != _MERGE_TAG}
+    if len(explicit) != len(node.value):
+        loader.flatten_mapping(node)  # YAML merge keys (<<): merged pairs first, then explicit
+    first_line: dict[str, int] = {}
+    for key_node, value_node in node.value:
+        line = key_node.start_mark.line + 1
+        if not isinstance(key_node, yaml.ScalarNode):
+            what = "a list" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
+            mapping.problems.append((f"<{what} key>", line,
+                                     f"a key that is {what}; expected a name (string)"))
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        if not isinstance(key, str):
+            shown = _kind(key) if not isinstance(key, _TooLarge) else repr(key)
+            mapping.problems.append((f"<key {key_node.value[:30]!s}>", line,
+                                     f"a key that is {shown}; expected a name (string): "
+                                     f"quote it"))
+            continue
+        if id(key_node) in explicit:
+            if key in first_line:
+                mapping.problems.append((key, line, f"duplicate key (first at line "
+                                                    f"{first_line[key]})"))
+                continue
+            first_line[key] = line
+        mapping[key] = loader.construct_object(value_node, deep=True)
+        mapping.lines[key] = line
+    return mapping
+
+
+def _construct_int(loader: _LineLoader, node: yaml.ScalarNode) -> Any:
+    """An integer; one beyond 64 bits (or too long for ``int()``) becomes a :class:`_TooLarge`
+    that the loader reports with its key path."""
+    line = node.start_mark.line + 1
+    if len(node.value) > 100:
+        return _TooLarge(node.value, line)
+    value = yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
+    if abs(value) >= 2**63:
+        return _TooLarge(node.value, line)
+    return value
 
 
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_LineLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _check_loaded(data: Any, source: str) -> None:
+    """The problems the loader recorded, with their key path and line; nesting deeper than
+    :data:`MAX_DEPTH`, a YAML alias that contains itself, more than :data:`MAX_NODES` values."""
+    verified: dict[int, tuple[int, int]] = {}  # id -> (depth verified at, values below)
+    on_path: set[int] = set()
+
+    def fail(loc: tuple[Any, ...], msg: str, line: int | None = None) -> None:
+        line = line or _line_of(data, loc)
+        where = f" (line {line})" if line else ""
+        raise ScenarioError(f"{source}: {format_loc(loc)}{where}: {msg}")
+
+    def walk(node: Any, loc: tuple[Any, ...], depth: int) -> int:
+        if isinstance(node, _TooLarge):
+            fail(loc, f"{node!r}; expected a number between -2**63 and 2**63", node.line)
+        if not isinstance(node, dict | list):
+            return 1
+        key = id(node)
+        if key in on_path:
+            fail(loc, "a YAML alias that contains itself; expected a finite value")
+        if depth > MAX_DEPTH:
+            fail(loc, f"nested deeper than {MAX_DEPTH} levels")
+        seen = verified.get(key)
+        if seen is not None and depth <= seen[0]:  # fine that deep: fine here too
+            return seen[1]
+        on_path.add(key)
+        count = 1
+        if isinstance(node, _LineDict) and node.problems:
+            shown, line, msg = node.problems[0]
+            fail((*loc, shown), msg, line)
+        items = node.items() if isinstance(node, dict) else enumerate(node)
+        for k, v in items:
+            count += walk(v, (*loc, k), depth + 1)
+            if count > MAX_NODES:
+                fail(loc, f"more than {MAX_NODES} values (YAML aliases counted each time "
+                          f"they are used)")
+        on_path.discard(key)
+        verified[key] = (depth, count)
+        return count
+
+    walk(data, (), 0)
 
 
 def _line_of(data: Any, loc: tuple[Any, ...]) -> int | None:
@@ -630,12 +783,17 @@ def _line_of(data: Any, loc: tuple[Any, ...]) -> int | None:
 
 
 def format_loc(loc: tuple[Any, ...]) -> str:
+    """``a.b[2].c``; a key holding characters that are not printable is shown escaped (an
+    error stays on one line)."""
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += ("." if out else "") + str(part)
+            text = str(part)
+            if not text.isprintable():
+                text = repr(text)[1:-1]
+            out += ("." if out else "") + text[:80]
     return out or "<top>"
 
 
@@ -737,6 +895,67 @@ def packaged_scenario(name: str) -> Path | None:
     return path if path.is_file() else None
 
 
+_FILE_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+               (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+               (stat.S_ISBLK, "a block device"))
+
+
+def read_scenario_text(path: str | Path) -> str:
+    """The UTF-8 text of a scenario file. A path that is not a regular file (a folder, a FIFO:
+    opened without blocking, then refused), a file over :data:`MAX_FILE_BYTES` or one that is
+    not UTF-8 is a one-line :class:`ScenarioError`."""
+    source = str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a file")
+            raise ScenarioError(f"{source}: expected a scenario file (YAML), got {kind}")
+        chunks, size = [], 0
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > MAX_FILE_BYTES:
+                raise ScenarioError(f"{source}: expected a scenario file of at most "
+                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
+    finally:
+        os.close(fd)
+    raw = b"".join(chunks)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ScenarioError(f"{source}: <file> (line {line}): not UTF-8 text (byte "
+                            f"0x{raw[exc.start]:02x} at offset {exc.start}); expected a UTF-8 "
+                            f"YAML file") from None
+
+
+def load_yaml_text(text: str, source: str) -> Any:
+    """Parse scenario YAML (safe: no tags that build objects); every problem, the loader's
+    recorded ones included, is a one-line :class:`ScenarioError` with the line."""
+    try:
+        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.reader.ReaderError as exc:
+        line = text[:exc.position].count("\n") + 1
+        raise ScenarioError(f"{source}: <yaml> (line {line}): malformed YAML: character "
+                            f"#x{ord(exc.character):04x} is not allowed") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "malformed YAML"
+        raise ScenarioError(f"{source}: <yaml>{where}: malformed YAML: {problem}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: <yaml>: nested too deeply to read; expected at most "
+                            f"{MAX_DEPTH} levels") from None
+    _check_loaded(data, source)
+    return data
+
+
 def load_scenario(path: str | Path, controllers: bool = True) -> Scenario:
     """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`.
     A bare name that is not a file (``lecture``, ``learned.yaml``) is looked up among the
@@ -745,17 +964,7 @@ def load_scenario(path: str | Path, controllers: bool = True) -> Scenario:
     if not path.exists() and len(path.parts) == 1:
         path = packaged_scenario(path.name) or path
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
-    try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise ScenarioError(f"{source}: <yaml>{where}: malformed YAML: {problem}") from None
+    data = load_yaml_text(read_scenario_text(path), source)
     if data is None:
         data = {}
     return parse_scenario(data, source, controllers)
