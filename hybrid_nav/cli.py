@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import NoReturn
 
 from hybrid_nav import __version__
 from hybrid_nav.errors import HybridNavError, UsageError
@@ -19,10 +20,25 @@ from hybrid_nav.errors import HybridNavError, UsageError
 __all__ = ["UsageError", "build_parser", "main"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a mistake on the command line as one line (``hybrid-nav: error: ...``)
+    and exit status 2, as every other user mistake (no usage block)."""
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("hybrid-nav").strip()
+        where = f"{command}: " if command else ""
+        self.exit(2, f"hybrid-nav: error: {where}{_one_line(message)} (see {self.prog} "
+                     f"--help)\n")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split("\n")).strip()
+
+
 def build_parser() -> argparse.ArgumentParser:
     from hybrid_nav.runner import commands, evaluate, tools, training
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="hybrid-nav",
         description="Hybrid behaviour orchestration: behaviour trees handing control to "
         "learned and classical controllers in PyBullet.",
@@ -43,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except HybridNavError as exc:
-        print(f"hybrid-nav: error: {exc}", file=sys.stderr)
+        print(f"hybrid-nav: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("hybrid-nav: interrupted", file=sys.stderr)

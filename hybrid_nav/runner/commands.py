@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 
 
@@ -157,8 +158,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a scenario's episodes and write results")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: file)")
-    p.add_argument("--seed", type=int, default=None, help="base seed (default: file)")
+    p.add_argument("--episodes", type=argtypes.positive, default=None,
+                   help="number of episodes (default: file)")
+    p.add_argument("--seed", type=argtypes.seed, default=None, help="base seed (default: file)")
     p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -179,10 +181,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                        description="Sample N random worlds (arena, table pose, landmark colour, "
                        "obstacles, distractors, decoys) as scenario YAML files; world i comes "
                        "from sampler seed S + i.")
-    p.add_argument("--n", type=int, required=True, help="number of worlds")
-    p.add_argument("--seed", type=int, default=0, help="first sampler seed (default 0)")
+    p.add_argument("--n", type=argtypes.positive, required=True, help="number of worlds")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="first sampler seed (default 0)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--episodes", type=int, default=1, help="episodes per scenario file")
+    p.add_argument("--episodes", type=argtypes.positive, default=1,
+                   help="episodes per scenario file")
     p.set_defaults(func=cmd_sample_worlds)
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")

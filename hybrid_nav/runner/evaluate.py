@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
 
@@ -179,8 +180,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="registered controller name (scripted, ik, or a learner's name)")
     p.add_argument("--checkpoint", default=None,
                    help="a learned controller's checkpoint (default: the shipped one)")
-    p.add_argument("--episodes", type=int, default=10)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episodes", type=argtypes.positive, default=10)
+    p.add_argument("--seed", type=argtypes.seed, default=0)
     p.add_argument("--json", help="write the summary here")
     p.add_argument("--scenario", help="scenario whose world to use (default: lecture)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.runner import argtypes
+
 EVAL_RANGE_M = 4.0
 MIN_VISIBLE_FRACTION = 0.5
 TP_BEARING_DEG = 10.0
@@ -55,7 +57,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                           "detected landmark outline, forward camera.")
     show.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
     show.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    show.add_argument("--seed", type=int, default=None,
+    show.add_argument("--seed", type=argtypes.seed, default=None,
                       help="seed for a random robot start (default: the scenario's seed)")
     show.set_defaults(func=cmd_show)
 
@@ -64,12 +66,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                               "poses, detect the landmark and compare with the segmentation "
                               "ground truth; writes DIR/perception.json and example PNGs.")
     perceive.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    perceive.add_argument("--samples", type=int, default=200, metavar="N",
+    perceive.add_argument("--samples", type=argtypes.positive, default=200, metavar="N",
                           help="number of random poses (default 200)")
-    perceive.add_argument("--seed", type=int, default=None,
+    perceive.add_argument("--seed", type=argtypes.seed, default=None,
                           help="seed of the pose sampler (default: the scenario's seed)")
     perceive.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    perceive.add_argument("--examples", type=int, default=4, metavar="K",
+    perceive.add_argument("--examples", type=argtypes.non_negative, default=4, metavar="K",
                           help="number of example panoramas to write (default 4)")
     perceive.add_argument("--no-progress", action="store_true", help="no progress bar")
     perceive.set_defaults(func=cmd_perceive)

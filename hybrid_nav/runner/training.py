@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from hybrid_nav.errors import UsageError
+from hybrid_nav.runner import argtypes
 
 TRAINING_WORLD_SEEDS = 100_000
 """``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
@@ -94,16 +95,18 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
     p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--episodes", type=int, default=None,
+    p.add_argument("--episodes", type=argtypes.positive, default=None,
                    help="training episodes (default: the learner's config)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=argtypes.seed, default=0)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--scenario", help="train on this scenario's world")
-    g.add_argument("--worlds", type=int, help="train on N sampled worlds")
+    g.add_argument("--worlds", type=argtypes.positive, help="train on N sampled worlds")
     p.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a learner option (repeatable)")
-    p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
+    p.add_argument("--eval-every", type=argtypes.positive, default=None,
+                   help="episodes between evaluations")
+    p.add_argument("--eval-episodes", type=argtypes.positive, default=None,
+                   help="held-out eval episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_train)
