@@ -16,6 +16,33 @@ def _default_mode() -> int:
     return 0o666 & ~umask
 
 
+TEMP_PREFIX = "."
+TEMP_SUFFIX = ".tmp"
+
+
+def temp_files(folder: str | Path) -> list[Path]:
+    """The temporary files :func:`atomic_write_bytes` leaves in ``folder`` if the process dies
+    between creating one and renaming it (``.NAME.XXXXXXXX.tmp``)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.glob(f"{TEMP_PREFIX}*{TEMP_SUFFIX}")
+                  if p.is_file() and p.name.count(".") >= 3)
+
+
+def clean_temp_files(folder: str | Path) -> list[Path]:
+    """Remove the leftover temporary files of interrupted atomic writes in ``folder`` (call it
+    while holding the folder's lock, so no live writer's file goes); returns what went."""
+    removed = []
+    for path in temp_files(folder):
+        try:
+            path.unlink()
+            removed.append(path)
+        except FileNotFoundError:
+            pass
+    return removed
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename).
 
@@ -25,7 +52,8 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{TEMP_PREFIX}{path.name}.",
+                               suffix=TEMP_SUFFIX)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -40,10 +68,12 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def atomic_write_json(path: str | Path, obj: Any) -> None:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 

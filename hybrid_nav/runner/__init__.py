@@ -14,16 +14,112 @@ from typing import Any
 
 from hybrid_nav.scenario import Scenario
 
+RUN_FINISHED = ("results.json",)
+"""A folder holding one of these has a run in it (finished or stopped)."""
+RUN_OUTPUTS = ("results.json", "ticks.jsonl", "tree.dot", "tree.svg", "tree.png",
+               "timeline_*.png", "path_*.png", "report.html", "*.rrd")
+"""What a run writes into its folder (and ``overwrite`` removes first)."""
+
 
 def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
-                 record_ticks: bool = True, plots: bool = True) -> dict[str, Any]:
+                 record_ticks: bool = True, plots: bool = True, overwrite: bool = False,
+                 resume: bool = False) -> dict[str, Any]:
     """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
-    returns the results document and, with ``out``, writes every output there."""
+    returns the results document and, with ``out``, writes every output there.
+
+    With ``out`` the folder is locked for the run (:class:`~hybrid_nav.runner.outdir.
+    OutputFolder`: a second run on it is a :class:`~hybrid_nav.errors.UsageError`), and
+    ``results.json`` is rewritten after every episode with ``complete: false`` until the last,
+    so a run stopped at any point keeps every finished episode, its plots and ticks. A folder
+    that already holds a run is refused unless ``overwrite`` (its outputs are removed first)
+    or ``resume``: the stopped run's finished episodes are kept and the rest are run (the same
+    scenario name, episode count and seeds; not when a controller learns online, whose
+    state between episodes is not restored)."""
+    from hybrid_nav.runner.episode import episode_seeds
+
+    n = scenario.episodes if episodes is None else int(episodes)
+    base_seed = scenario.seed if seed is None else int(seed)
+    seeds = episode_seeds(base_seed, n)
+    if out is None:
+        return _run_episodes(scenario, seeds, None, gui, progress, record_ticks, plots, [], [])
+    from hybrid_nav.runner.outdir import OutputFolder
+
+    out_dir = Path(out)
+    outputs = RUN_OUTPUTS + tuple(_online_checkpoints(out_dir))
+    with OutputFolder(out_dir, finished=RUN_FINISHED, outputs=outputs, overwrite=overwrite,
+                      resume=resume, hint="pass --resume to continue it or --overwrite to "
+                                          "replace it") as folder:
+        done: list[dict[str, Any]] = []
+        ticks: list[dict[str, Any]] = []
+        if resume and folder.earlier:
+            done, ticks = _resumable(scenario, out_dir, seeds, record_ticks)
+        return _run_episodes(scenario, seeds, out_dir, gui, progress, record_ticks, plots,
+                             done, ticks)
+
+
+def _online_checkpoints(out_dir: Path) -> list[str]:
+    """The online-learned checkpoints an earlier run in ``out_dir`` named in its results."""
+    import json
+
+    try:
+        doc = json.loads((out_dir / "results.json").read_text(encoding="utf-8"))
+        return [Path(p).name for p in (doc.get("checkpoints") or {}).values()
+                if Path(p).parent == out_dir]
+    except (OSError, ValueError, AttributeError, TypeError):
+        return []
+
+
+def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
+               record_ticks: bool) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The finished episodes (and their ticks) of the stopped run in ``out_dir``, checked to
+    be the first episodes of this one; a :class:`UsageError` otherwise."""
+    import json
+
+    from hybrid_nav.errors import UsageError
+
+    path = out_dir / "results.json"
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        episodes = list(doc["episodes"])
+        name, requested = doc["scenario"], int(doc.get("episodes_requested", len(episodes)))
+        got = [int(e["seed"]) for e in episodes]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UsageError(f"--resume: {path} is not a results file this version can continue "
+                         f"({type(exc).__name__}); pass --overwrite to replace it") from None
+    if name != scenario.name or requested != len(seeds) or got != seeds[:len(got)]:
+        raise UsageError(f"--resume: {path} is a run of '{name}' with {requested} episodes "
+                         f"from other seeds; expected '{scenario.name}' with {len(seeds)} "
+                         f"(same --seed and --episodes), or pass --overwrite")
+    learning = [p for p in ("approach", "dock", "grasp")
+                if getattr(scenario.controllers, p).params.get("learning")]
+    if learning and len(got) < len(seeds):
+        raise UsageError(f"--resume: the {', '.join(learning)} controller learns online, whose "
+                         f"state between episodes a resumed run cannot restore; pass "
+                         f"--overwrite to start again")
+    ticks: list[dict[str, Any]] = []
+    if record_ticks and (out_dir / "ticks.jsonl").exists():
+        for line in (out_dir / "ticks.jsonl").read_text(encoding="utf-8").splitlines():
+            try:
+                row = json.loads(line)
+            except ValueError:
+                continue  # a torn line: that episode is redone
+            if isinstance(row, dict) and isinstance(row.get("episode"), int) \
+                    and row["episode"] < len(got):
+                ticks.append(row)
+    return episodes, ticks
+
+
+def _run_episodes(scenario: Scenario, seeds: list[int], out_dir: Path | None, gui: bool,
+                  progress: bool, record_ticks: bool, plots: bool,
+                  results: list[dict[str, Any]], ticks: list[dict[str, Any]],
+                  ) -> dict[str, Any]:
+    """Run the episodes of ``seeds`` after the ``results`` already done; write the outputs
+    into ``out_dir`` (held by the caller) after every episode."""
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
-    from hybrid_nav.runner.episode import episode_seeds, run_episode
+    from hybrid_nav.runner.episode import run_episode
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
@@ -32,41 +128,36 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         write_tree_files,
     )
 
-    n = scenario.episodes if episodes is None else int(episodes)
-    base_seed = scenario.seed if seed is None else int(seed)
-    seeds = episode_seeds(base_seed, n)
-    out_dir = Path(out) if out is not None else None
+    n = len(seeds)
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         write_tree_files(scenario_tree(scenario), out_dir)
-    results: list[dict[str, Any]] = []
-    ticks: list[dict[str, Any]] = []
-    successes = 0
-    bar = tqdm(total=n, desc=scenario.name, unit="ep", disable=not progress, file=sys.stderr,
-               dynamic_ncols=True)
+        write_results(out_dir, results_document(scenario.name, results, n))
+    successes = sum(1 for e in results if e["success"])
+    bar = tqdm(total=n, initial=len(results), desc=scenario.name, unit="ep",
+               disable=not progress, file=sys.stderr, dynamic_ncols=True)
     kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
     try:
-        for i, s in enumerate(seeds):
-            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
+        for i in range(len(results), n):
+            res = run_episode(scenario, seeds[i], index=i, gui=gui, record_ticks=record_ticks,
                               kept=kept, top_view=plots and out_dir is not None)
             results.append(res.as_dict())
             ticks.extend(res.ticks)
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
-                write_results(out_dir, results_document(scenario.name, results))
                 if record_ticks:
                     write_ticks(out_dir, ticks)
                 if plots:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)
+                write_results(out_dir, results_document(scenario.name, results, n))
             bar.set_postfix(success=f"{successes}/{i + 1}", last=res.failure or "ok",
                             rtf=f"{res.real_time_factor:.1f}")
             bar.update(1)
     finally:
         bar.close()
-    doc = results_document(scenario.name, results)
+    doc = results_document(scenario.name, results, n)
     if out_dir is not None:
         saved = save_learned(kept, out_dir)
         if saved:

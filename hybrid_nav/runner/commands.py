@@ -25,12 +25,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
     from hybrid_nav.runner import run_scenario
 
+    from hybrid_nav.runner.outdir import default_out
+
     scenario, _ = _load(args.scenario)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
-    out = Path(args.out) if args.out else Path("out") / scenario.name
+    out = Path(args.out) if args.out else default_out(scenario.name)
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet)
+                       progress=not args.quiet, overwrite=args.overwrite, resume=args.resume)
     n = len(doc["episodes"])
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
@@ -68,6 +70,9 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
         raise UsageError("--n: expected a positive number of worlds")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    from hybrid_nav.runner.outdir import check_out_dir
+
+    check_out_dir(args.out)
     scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
     paths = write_scenarios(scenarios, args.out)
     print(f"wrote {len(paths)} sampled scenarios (sampler seeds {args.seed}.."
@@ -79,6 +84,10 @@ def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
     from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
 
+    from hybrid_nav.runner.outdir import check_out_file
+
+    if args.out:
+        check_out_file(args.out, "--out")
     _, root = _load(args.scenario)
     fmt = args.format
     if fmt in ("ascii", "dot"):
@@ -92,6 +101,7 @@ def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
 
     out = args.out or f"tree.{fmt}"
+    check_out_file(out, "--out")
     try:
         data = tree_image(root, fmt)
     except RuntimeError as exc:
@@ -161,7 +171,14 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=argtypes.positive, default=None,
                    help="number of episodes (default: file)")
     p.add_argument("--seed", type=argtypes.seed, default=None, help="base seed (default: file)")
-    p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default: out/NAME, NAME made a safe folder name)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in --out (its outputs are removed first)")
+    g.add_argument("--resume", action="store_true",
+                   help="continue the stopped run in --out: keep its finished episodes, run "
+                   "the rest (same scenario, --seed and --episodes)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)

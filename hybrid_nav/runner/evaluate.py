@@ -151,6 +151,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                          f"expected one of {', '.join(names) or 'none'}")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    if args.json:  # before the evaluation, not after it
+        from hybrid_nav.runner.outdir import check_out_file
+
+        check_out_file(args.json, "--json")
     if args.checkpoint is not None:
         if not Path(args.checkpoint).is_file():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such file")

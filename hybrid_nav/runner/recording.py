@@ -1,6 +1,8 @@
 """Run outputs, all written atomically: results.json, ticks.jsonl and the tree dumps.
 
-``results.json``: ``scenario``, ``success_rate`` and ``episodes`` (per episode ``seed``,
+``results.json``: ``scenario``, ``complete`` (false while the run goes on or after it was
+stopped), ``episodes_requested``, ``episodes_done``, ``success_rate`` and ``episodes`` (per
+episode ``seed``,
 ``success``, ``phases`` ``[{name, start_s, end_s, status}]``, ``sim_seconds``,
 ``wall_seconds``, ``real_time_factor``, ``failure``, ``failure_detail``: the failing
 behaviour's reason, e.g. ``DOCK_FAILED`` / ``not docked after 40 s``; None on success).
@@ -25,10 +27,18 @@ from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json, atomic_writ
 WALL_FIELDS = ("wall_seconds", "real_time_factor")
 
 
-def results_document(scenario_name: str, episodes: list[dict[str, Any]]) -> dict[str, Any]:
+def results_document(scenario_name: str, episodes: list[dict[str, Any]],
+                     requested: int | None = None) -> dict[str, Any]:
+    """The results of the ``episodes`` done so far out of ``requested`` (default: as many as
+    done). ``complete`` is true once every requested episode is done; a run that was stopped
+    leaves ``complete: false`` with the episodes it finished. ``success_rate`` is over the
+    episodes done."""
     n = len(episodes)
+    requested = n if requested is None else int(requested)
     rate = sum(1 for e in episodes if e["success"]) / n if n else 0.0
-    return {"scenario": scenario_name, "success_rate": round(rate, 4), "episodes": episodes}
+    return {"scenario": scenario_name, "complete": n >= requested,
+            "episodes_requested": requested, "episodes_done": n,
+            "success_rate": round(rate, 4), "episodes": episodes}
 
 
 def write_results(out: Path, doc: dict[str, Any]) -> Path:
