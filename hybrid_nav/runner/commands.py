@@ -24,7 +24,6 @@ def _load(path: str) -> tuple[Scenario, object]:
 def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
     from hybrid_nav.runner import run_scenario
-
     from hybrid_nav.runner.outdir import default_out
 
     scenario, _ = _load(args.scenario)
@@ -82,9 +81,8 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
 
 def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
-    from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
-
     from hybrid_nav.runner.outdir import check_out_file
+    from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
 
     if args.out:
         check_out_file(args.out, "--out")
