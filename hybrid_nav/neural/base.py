@@ -132,6 +132,17 @@ class Learner:
         effect must live in the weights or :meth:`extra_state`. Returns figures to log."""
         return {}
 
+    def pretrain_progress(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """What a :meth:`pretrain` stopped part-way (by a signal, raised from inside it) has
+        done that :meth:`load_pretrain_progress` can take up: (JSON-able dict, named arrays).
+        The default keeps nothing: a resumed run pretrains from the start."""
+        return {}, {}
+
+    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]
+                               ) -> None:
+        """Take up :meth:`pretrain_progress` of a stopped run, on a fresh learner built as that
+        one was; the next :meth:`pretrain` goes on from there."""
+
     def run_episode(self, env: Any, seed: int, explore: bool = True,
                     learn: bool = True) -> EpisodeStats:
         """One episode of ``env`` from ``env.reset(seed=seed)``: act, and when ``learn``,

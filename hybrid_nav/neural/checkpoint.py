@@ -87,19 +87,32 @@ def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str 
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint file")
     try:
-        with np.load(path, allow_pickle=False) as data:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy file: one bare array
+            raise CheckpointError(f"{path}: a single NumPy array (.npy), not a hybrid_nav "
+                                  f"checkpoint (.npz with metadata)")
+        with loaded as data:
             if _META not in data.files:
                 raise CheckpointError(f"{path}: not a hybrid_nav checkpoint (no metadata)")
             meta = json.loads(bytes(data[_META]).decode("utf-8"))
             weights = {k: np.array(data[k]) for k in data.files if k != _META}
     except CheckpointError:
         raise
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, UnicodeDecodeError) as exc:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, UnicodeDecodeError,
+            RecursionError, TypeError) as exc:
         raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__})") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+    if not isinstance(meta, dict):
+        raise CheckpointError(f"{path}: checkpoint metadata is {type(meta).__name__}; "
+                              f"expected a mapping")
+    if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: unsupported checkpoint format {meta.get('format')!r}")
+    kinds = {"obs_layout": list, "config": dict, "metrics": dict, "extra": dict}
+    for key, kind in kinds.items():
+        if meta.get(key) is not None and not isinstance(meta[key], kind):
+            raise CheckpointError(f"{path}: checkpoint metadata '{key}' is "
+                                  f"{type(meta[key]).__name__}; expected a {kind.__name__}")
     ckpt = Checkpoint(learner=str(meta.get("learner")), phase=str(meta.get("phase")),
-                      weights=weights, obs_layout=list(meta.get("obs_layout") or []),
+                      weights=weights, obs_layout=[str(n) for n in meta.get("obs_layout") or []],
                       config=dict(meta.get("config") or {}), seed=meta.get("seed"),
                       metrics=dict(meta.get("metrics") or {}), extra=dict(meta.get("extra") or {}),
                       package_version=str(meta.get("package_version", "")))

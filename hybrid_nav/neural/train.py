@@ -2,8 +2,9 @@
 
 One run writes into its output folder:
 
-- ``checkpoint.npz``: the learner's weights and metadata (every ``checkpoint_every`` episodes and
-  at the end, atomically), with the trainer's own state in ``extra`` so ``--resume`` can go on;
+- ``checkpoint.npz``: the learner's weights and metadata (every ``checkpoint_every`` episodes, at
+  the end, and when the run is stopped by SIGINT or SIGTERM, atomically), with the trainer's own
+  state in ``extra`` so ``--resume`` can go on;
 - ``metrics.jsonl``: one line per training episode, ``episode``, ``steps``, ``return``,
   ``success``, ``wall_s`` (plus the learner's logged scalars);
 - ``eval.jsonl``: every ``eval_every`` episodes, the success rate (and mean steps, return) of the
@@ -16,11 +17,23 @@ Seeds: training episode ``e`` of a run with seed ``S`` resets its env with the s
 learner's generator is derived from ``S`` and saved in the checkpoint, so a run stopped and
 resumed from its last checkpoint ends with the same metrics as one run straight through (as far
 as the environment itself is deterministic after a reset; the pure-numpy tasks are).
+
+Stopping: the run holds a lock on its folder (:class:`hybrid_nav.outdir.OutputFolder`); a folder
+with a checkpoint is continued only with ``resume`` or replaced with ``overwrite``. The first
+SIGINT or SIGTERM during a training episode or an evaluation lets it finish, then saves a
+checkpoint and raises :class:`TrainingStopped`; during the learner's :meth:`~hybrid_nav.neural.
+base.Learner.pretrain` (teacher trials, pre-training) it stops at once and saves a checkpoint
+marked ``pretrain_done: false`` with whatever :meth:`~hybrid_nav.neural.base.Learner.
+pretrain_progress` the learner kept, from which ``resume`` runs the rest of the pretraining. A
+second signal stops at once (the last checkpoint stays). A torn last line of ``metrics.jsonl``
+or ``eval.jsonl`` (a process killed mid-write) is dropped on resume and its episode redone.
 """
 
 from __future__ import annotations
 
 import json
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,6 +53,7 @@ from hybrid_nav.neural.base import (
     learner_class,
 )
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.outdir import OutputFolder
 
 EVAL_SEED_OFFSET = 10**6
 
@@ -66,12 +80,65 @@ class TrainOptions:
     eval_episodes: int | None = None
     """Held-out episodes per evaluation (default: the config's ``eval_episodes``, else 20)."""
     checkpoint_every: int = 50
+    """Save a checkpoint every this many episodes (and at the end, and when stopped)."""
+    overwrite: bool = False
+    """Replace the run already in ``out`` (its outputs are removed first)."""
     progress: bool = True
     worlds: list[Any] | None = None
     """World specs to train on (``--scenario`` gives one, ``--worlds N`` N sampled ones): training
     episode ``e`` runs on world ``e % len(worlds)``, evaluation episode ``i`` on ``i % len``."""
     max_episode_steps: int | None = None
     """Episode limit passed to the task (default: the task's own)."""
+
+
+TRAIN_FINISHED = ("checkpoint.npz",)
+TRAIN_OUTPUTS = ("checkpoint.npz", "metrics.jsonl", "eval.jsonl", "learning_curve.png",
+                 "config.yaml")
+
+
+class TrainingStopped(KeyboardInterrupt):
+    """A training run stopped by SIGINT or SIGTERM after saving its checkpoint."""
+
+    def __init__(self, signum: int, episode: int, path: Path) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name} at episode {episode}; "
+                         f"checkpoint {path}")
+        self.signum, self.episode, self.path = signum, episode, path
+
+
+class _PretrainStop(BaseException):
+    """Raised from the signal handler to leave a learner's pretraining at once."""
+
+
+class _Signals:
+    """SIGINT/SIGTERM while training: the first is remembered (``at_once``: raised as
+    :class:`_PretrainStop`), the second raises KeyboardInterrupt. Installed only in the main
+    thread; the previous handlers come back on exit."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self.at_once = False
+        self._old: dict[int, Any] = {}
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt
+        self.signum = signum
+        if self.at_once:
+            raise _PretrainStop
+        import sys
+
+        print(f"\nhybrid-nav: {signal.Signals(signum).name}: saving a checkpoint after this "
+              f"episode (again to stop at once)", file=sys.stderr, flush=True)
+
+    def __enter__(self) -> _Signals:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
 
 
 def checkpoint_path(out: Path) -> Path:
@@ -124,16 +191,47 @@ def evaluate_learner(learner: Learner, env_for: Callable[[int], Any], seed: int,
 
 
 def _read_jsonl(path: Path, below: int) -> list[dict[str, Any]]:
-    """The lines of ``path`` whose ``episode`` is below ``below`` (what a checkpoint covers)."""
+    """The lines of ``path`` whose ``episode`` is below ``below`` (what a checkpoint covers). A
+    torn last line (a write cut short) is dropped; a bad line before it is a one-line
+    :class:`CheckpointError`."""
     if not path.exists():
         return []
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"{path}: cannot read ({type(exc).__name__}); pass --overwrite "
+                              f"to train afresh") from None
     rows = []
-    for line in path.read_text().splitlines():
-        if line.strip():
+    last = max((i for i, line in enumerate(lines) if line.strip()), default=-1)
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
             row = json.loads(line)
-            if row["episode"] < below:
-                rows.append(row)
+            episode = row["episode"]
+            if isinstance(episode, bool) or not isinstance(episode, int):
+                raise TypeError
+        except (ValueError, KeyError, TypeError):
+            if i == last:
+                break  # torn by an interrupted write: its episode is redone
+            raise CheckpointError(f"{path}: line {i + 1}: expected a JSON object with an "
+                                  f"integer 'episode'") from None
+        if episode < below:
+            rows.append(row)
     return rows
+
+
+def _trainer_state(ckpt: Checkpoint, path: Path) -> dict[str, Any]:
+    """The trainer's state in a checkpoint to resume from (one-line error without it)."""
+    state = ckpt.extra.get("trainer")
+    ok = (isinstance(state, dict) and isinstance(state.get("episode"), int)
+          and not isinstance(state.get("episode"), bool) and state["episode"] >= 0
+          and isinstance(state.get("wall_s", 0.0), int | float)
+          and isinstance(state.get("pretrain", {}), dict))
+    if not ok:
+        raise CheckpointError(f"{path}: no trainer state (extra.trainer with episode, wall_s), "
+                              f"so it cannot be resumed; pass --overwrite to train afresh")
+    return state
 
 
 def _jsonl(rows: list[dict[str, Any]]) -> str:
@@ -141,19 +239,31 @@ def _jsonl(rows: list[dict[str, Any]]) -> str:
 
 
 def train(opts: TrainOptions) -> dict[str, Any]:
-    """Run (or resume) a training run; returns the summary also stored in the checkpoint."""
+    """Run (or resume) a training run; returns the summary also stored in the checkpoint.
+    Stopped by SIGINT/SIGTERM, it saves a checkpoint and raises :class:`TrainingStopped`."""
     cls = learner_class(opts.learner)
     if opts.task not in cls.tasks:
         raise UsageError(f"--task {opts.task}: learner '{opts.learner}' trains on "
                          f"{', '.join(cls.tasks)}")
+    if int(opts.checkpoint_every) < 1:
+        raise UsageError("--checkpoint-every: expected a positive number of episodes")
     out = Path(opts.out)
     ckpt_file = checkpoint_path(out)
+    if opts.resume and not ckpt_file.exists():
+        raise UsageError(f"--resume: no checkpoint in {out} to resume from")
+    with OutputFolder(out, finished=TRAIN_FINISHED, outputs=TRAIN_OUTPUTS,
+                      overwrite=opts.overwrite, resume=opts.resume,
+                      hint="pass --resume to continue it or --overwrite to replace it"):
+        return _train(opts, cls, out, ckpt_file)
+
+
+def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -> dict[str, Any]:
     config = cls.default_config(opts.task)
     resumed: Checkpoint | None = None
+    trainer: dict[str, Any] = {}
     if opts.resume:
-        if not ckpt_file.exists():
-            raise UsageError(f"--resume: no checkpoint in {out} to resume from")
         resumed = load_checkpoint(ckpt_file, learner=opts.learner, phase=opts.task)
+        trainer = _trainer_state(resumed, ckpt_file)
         config = config_from_dict(cls.Config, resumed.config, where=str(ckpt_file))
     config = apply_overrides(config, opts.overrides)
     episodes = int(opts.episodes if opts.episodes is not None
@@ -169,14 +279,21 @@ def train(opts: TrainOptions) -> dict[str, Any]:
     learner = cls(config, layout, np.random.default_rng(np.random.SeedSequence([opts.seed, 7])))
     start, wall0 = 0, 0.0
     pretrain_logs: dict[str, Any] = {}
+    pretrain_done = False
     if resumed is not None:
         if resumed.obs_layout != layout:
             raise CheckpointError(f"{ckpt_file}: trained on another observation layout")
-        learner.load_state_dict(resumed.weights)
-        learner.load_extra_state(resumed.extra.get("learner", {}))
-        start = int(resumed.extra["trainer"]["episode"])
-        wall0 = float(resumed.extra["trainer"]["wall_s"])
-        pretrain_logs = dict(resumed.extra["trainer"].get("pretrain", {}))
+        pretrain_done = bool(trainer.get("pretrain_done", True))
+        start = int(trainer["episode"])
+        wall0 = float(trainer.get("wall_s", 0.0))
+        if pretrain_done:
+            learner.load_state_dict(resumed.weights)
+            learner.load_extra_state(resumed.extra.get("learner", {}))
+            pretrain_logs = dict(trainer.get("pretrain", {}))
+        else:  # stopped during pretraining: a fresh learner (the same seed) takes its progress
+            start = 0
+            learner.load_pretrain_progress(trainer.get("pretrain_progress") or {},
+                                           _prefixed(resumed.weights, _PROGRESS))
     out.mkdir(parents=True, exist_ok=True)
     metrics_file, eval_file = out / "metrics.jsonl", out / "eval.jsonl"
     metrics = _read_jsonl(metrics_file, start)
@@ -186,12 +303,11 @@ def train(opts: TrainOptions) -> dict[str, Any]:
     atomic_write_text(out / "config.yaml", yaml.safe_dump({
         "learner": opts.learner, "task": opts.task, "seed": opts.seed, "episodes": episodes,
         "eval_every": eval_every, "eval_episodes": eval_episodes,
+        "checkpoint_every": int(opts.checkpoint_every),
         "worlds": len(opts.worlds or [None]), "config": config_to_dict(config)},
         sort_keys=False))
 
     t0 = time.perf_counter() - wall0
-    if resumed is None:
-        pretrain_logs = learner.pretrain(envs.get(0)) or {}
 
     def save(episode: int) -> None:
         recent = metrics[-100:]
@@ -206,39 +322,92 @@ def train(opts: TrainOptions) -> dict[str, Any]:
             obs_layout=layout, config=config_to_dict(config), seed=opts.seed, metrics=summary,
             extra={"learner": learner.extra_state(),
                    "trainer": {"episode": episode, "wall_s": summary["wall_s"],
-                               "pretrain": pretrain_logs}}))
+                               "pretrain": pretrain_logs, "pretrain_done": True}}))
+
+    def save_pretrain_stop(weights: dict[str, np.ndarray], extra: dict[str, Any]) -> None:
+        """A checkpoint of a run stopped in pretraining: the learner as it was before, the
+        pretraining's progress beside it."""
+        info, arrays = learner.pretrain_progress()
+        wall = round(time.perf_counter() - t0, 3)
+        save_checkpoint(ckpt_file, Checkpoint(
+            learner=opts.learner, phase=opts.task,
+            weights={**weights, **{_PROGRESS + k: v for k, v in arrays.items()}},
+            obs_layout=layout, config=config_to_dict(config), seed=opts.seed,
+            metrics={"episodes": 0, "steps": 0, "success_last_100": 0.0, "eval": None,
+                     "wall_s": wall, "pretrain_done": False},
+            extra={"learner": extra,
+                   "trainer": {"episode": 0, "wall_s": wall, "pretrain": {},
+                               "pretrain_done": False, "pretrain_progress": info}}))
 
     from tqdm import tqdm
 
-    bar = tqdm(range(start, episodes), initial=start, total=episodes, disable=not opts.progress,
-               desc=f"train {opts.learner}/{opts.task}", unit="ep")
-    with open(metrics_file, "a") as mf, open(eval_file, "a") as ef:
-        for ep in bar:
-            stats = learner.run_episode(envs.get(ep), episode_seed(opts.seed, ep))
-            row = {"episode": ep, "steps": stats.steps, "return": round(stats.ret, 6),
-                   "success": stats.success, "wall_s": round(time.perf_counter() - t0, 3)}
-            row.update({k: round(float(v), 6) for k, v in stats.logs.items()})
-            metrics.append(row)
-            mf.write(json.dumps(row, sort_keys=True) + "\n")
-            mf.flush()
-            done = ep + 1
-            if done % eval_every == 0 or done == episodes:
-                ev = {"episode": done, **evaluate_learner(learner, envs.get, opts.seed,
-                                                           eval_episodes)}
-                evals.append(ev)
-                ef.write(json.dumps(ev, sort_keys=True) + "\n")
-                ef.flush()
-            if done % opts.checkpoint_every == 0 or done == episodes:
-                save(done)
-            recent = metrics[-50:]
-            bar.set_postfix(success=f"{np.mean([m['success'] for m in recent]):.2f}",
-                            eval=f"{evals[-1]['success']:.2f}" if evals else "-")
-    envs.close()
+    with _Signals() as signals:
+        if not pretrain_done:
+            weights0 = {k: np.array(v, copy=True) for k, v in learner.state_dict().items()}
+            extra0 = json.loads(json.dumps(learner.extra_state()))
+            signals.at_once = True
+            try:
+                pretrain_logs = learner.pretrain(envs.get(0)) or {}
+            except _PretrainStop:
+                signals.at_once = False
+                envs.close()
+                save_pretrain_stop(weights0, extra0)
+                raise TrainingStopped(int(signals.signum or signal.SIGINT), 0,
+                                      ckpt_file) from None
+            finally:
+                signals.at_once = False
+            if signals.signum is not None:  # the signal came as the pretraining ended
+                save(start)
+                envs.close()
+                raise TrainingStopped(signals.signum, start, ckpt_file)
+            if pretrain_logs:
+                save(start)  # the pretraining is not lost to a stop before the first episodes
+        bar = tqdm(range(start, episodes), initial=start, total=episodes,
+                   disable=not opts.progress, desc=f"train {opts.learner}/{opts.task}",
+                   unit="ep")
+        try:
+            with open(metrics_file, "a") as mf, open(eval_file, "a") as ef:
+                for ep in bar:
+                    stats = learner.run_episode(envs.get(ep), episode_seed(opts.seed, ep))
+                    row = {"episode": ep, "steps": stats.steps, "return": round(stats.ret, 6),
+                           "success": stats.success,
+                           "wall_s": round(time.perf_counter() - t0, 3)}
+                    row.update({k: round(float(v), 6) for k, v in stats.logs.items()})
+                    metrics.append(row)
+                    mf.write(json.dumps(row, sort_keys=True) + "\n")
+                    mf.flush()
+                    done = ep + 1
+                    if done % eval_every == 0 or done == episodes:
+                        ev = {"episode": done, **evaluate_learner(learner, envs.get, opts.seed,
+                                                                   eval_episodes)}
+                        evals.append(ev)
+                        ef.write(json.dumps(ev, sort_keys=True) + "\n")
+                        ef.flush()
+                    if (done % opts.checkpoint_every == 0 or done == episodes
+                            or signals.signum is not None):
+                        save(done)
+                    if signals.signum is not None:
+                        raise TrainingStopped(signals.signum, done, ckpt_file)
+                    recent = metrics[-50:]
+                    bar.set_postfix(success=f"{np.mean([m['success'] for m in recent]):.2f}",
+                                    eval=f"{evals[-1]['success']:.2f}" if evals else "-")
+        finally:
+            bar.close()
+            envs.close()
+            if metrics or evals:
+                plot_learning_curve(metrics, evals, out / "learning_curve.png",
+                                    f"{opts.learner} on {opts.task}")
     if start >= episodes:
         save(episodes)
-    plot_learning_curve(metrics, evals, out / "learning_curve.png",
-                        f"{opts.learner} on {opts.task}")
     return load_checkpoint(ckpt_file).metrics
+
+
+_PROGRESS = "__pretrain__/"
+"""Prefix of the pretraining-progress arrays in a checkpoint of a run stopped in pretraining."""
+
+
+def _prefixed(weights: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    return {k[len(prefix):]: v for k, v in weights.items() if k.startswith(prefix)}
 
 
 def plot_learning_curve(metrics: list[dict[str, Any]], evals: list[dict[str, Any]],

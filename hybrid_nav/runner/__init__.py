@@ -28,7 +28,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
     returns the results document and, with ``out``, writes every output there.
 
-    With ``out`` the folder is locked for the run (:class:`~hybrid_nav.runner.outdir.
+    With ``out`` the folder is locked for the run (:class:`~hybrid_nav.outdir.
     OutputFolder`: a second run on it is a :class:`~hybrid_nav.errors.UsageError`), and
     ``results.json`` is rewritten after every episode with ``complete: false`` until the last,
     so a run stopped at any point keeps every finished episode, its plots and ticks. A folder
@@ -43,7 +43,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     seeds = episode_seeds(base_seed, n)
     if out is None:
         return _run_episodes(scenario, seeds, None, gui, progress, record_ticks, plots, [], [])
-    from hybrid_nav.runner.outdir import OutputFolder
+    from hybrid_nav.outdir import OutputFolder
 
     out_dir = Path(out)
     outputs = RUN_OUTPUTS + tuple(_online_checkpoints(out_dir))

@@ -23,8 +23,8 @@ def _load(path: str) -> tuple[Scenario, object]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
+    from hybrid_nav.outdir import default_out
     from hybrid_nav.runner import run_scenario
-    from hybrid_nav.runner.outdir import default_out
 
     scenario, _ = _load(args.scenario)
     if args.episodes is not None and args.episodes < 1:
@@ -69,7 +69,7 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
         raise UsageError("--n: expected a positive number of worlds")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
-    from hybrid_nav.runner.outdir import check_out_dir
+    from hybrid_nav.outdir import check_out_dir
 
     check_out_dir(args.out)
     scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
@@ -81,7 +81,7 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
 
 def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
-    from hybrid_nav.runner.outdir import check_out_file
+    from hybrid_nav.outdir import check_out_file
     from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
 
     if args.out:

@@ -152,7 +152,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
     if args.json:  # before the evaluation, not after it
-        from hybrid_nav.runner.outdir import check_out_file
+        from hybrid_nav.outdir import check_out_file
 
         check_out_file(args.json, "--json")
     if args.checkpoint is not None:

@@ -28,7 +28,7 @@ def training_worlds(n: int, seed: int) -> list[Any]:
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.neural.base import LEARNERS
-    from hybrid_nav.neural.train import TrainOptions, train
+    from hybrid_nav.neural.train import TrainingStopped, TrainOptions, train
     from hybrid_nav.scenario import load_scenario
 
     if args.learner not in LEARNERS:
@@ -43,11 +43,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if args.worlds < 1:
             raise UsageError("--worlds: expected a positive number of worlds")
         worlds = training_worlds(args.worlds, args.seed)
-    summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
-                                 episodes=args.episodes, seed=args.seed,
-                                 overrides=list(args.set or []), resume=args.resume,
-                                 eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                                 progress=not args.quiet, worlds=worlds))
+    try:
+        summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
+                                     episodes=args.episodes, seed=args.seed,
+                                     overrides=list(args.set or []), resume=args.resume,
+                                     overwrite=args.overwrite,
+                                     checkpoint_every=args.checkpoint_every,
+                                     eval_every=args.eval_every,
+                                     eval_episodes=args.eval_episodes,
+                                     progress=not args.quiet, worlds=worlds))
+    except TrainingStopped as stop:
+        import sys
+
+        print(f"hybrid-nav: {stop}; continue with --resume", file=sys.stderr)
+        return 128 + int(stop.signum)
     ev = summary.get("eval") or {}
     print(f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
           f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
@@ -91,7 +100,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("train", help="train a learner on a phase task",
                        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
-                       "eval.jsonl, learning_curve.png and config.yaml into --out.")
+                       "eval.jsonl, learning_curve.png and config.yaml into --out. Ctrl-C or "
+                       "SIGTERM saves a checkpoint (after the running episode; at once in "
+                       "teacher trials and other pretraining) that --resume continues.")
     p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
     p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
     p.add_argument("--out", required=True, help="output folder")
@@ -101,7 +112,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--scenario", help="train on this scenario's world")
     g.add_argument("--worlds", type=argtypes.positive, help="train on N sampled worlds")
-    p.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in --out (its outputs are removed first)")
+    p.add_argument("--checkpoint-every", type=argtypes.positive, default=50, metavar="K",
+                   help="save a checkpoint every K episodes (default 50; also at the end and "
+                   "on SIGINT/SIGTERM)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a learner option (repeatable)")
     p.add_argument("--eval-every", type=argtypes.positive, default=None,
