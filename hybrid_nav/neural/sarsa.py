@@ -276,6 +276,8 @@ class SarsaDocking(Learner):
         """Weight updates (6) so far, online and off-line (teacher replay) together."""
         self.teacher_steps = 0
         """Environment steps the teacher trials took (counted towards the learning budget)."""
+        self._teacher: tuple[list[list[tuple]], dict[str, Any]] | None = None
+        """The teacher trials finished in a :meth:`pretrain` that is under way (or resumed)."""
         self.episodes_done = 0
         """Training episodes ended (the soft-max temperature schedule's clock)."""
         self.cpu_s = 0.0
@@ -601,14 +603,34 @@ class SarsaDocking(Learner):
             self.best_W = self.W.copy()
             self.best = {"episode": self.episodes_done, "success": rate, "episodes": len(block)}
 
+    def _rows(self, trials: list[list[tuple]]) -> np.ndarray:
+        """Trials of learning steps as the checkpoint's rows (see ``_MEM_COLS``)."""
+        rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
+                 *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
+                for k, trial in enumerate(trials) for st in trial]
+        return np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
+
+    def _trials(self, mem: np.ndarray) -> list[list[tuple]]:
+        """The inverse of :meth:`_rows` (files of 17 columns: states read from obs, obs')."""
+        trials = []
+        for k in np.unique(mem[:, 0]).astype(int) if len(mem) else []:
+            trial = []
+            for row in mem[mem[:, 0] == k]:
+                obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
+                    bool(row[9]), bool(row[10]), row[11:17]
+                i1, i2 = ((int(row[17]), int(row[18])) if len(row) > 17 else
+                          (self.state_index(obs), self.state_index(obs2) if has2 else -1))
+                trial.append((self.activation(obs, i1), a, r,
+                              self.activation(obs2, i2) if has2 else None, moved,
+                              obs, obs2 if has2 else None, i1, i2))
+            trials.append(trial)
+        return trials
+
     def state_dict(self) -> dict[str, np.ndarray]:
         """``W``: the weights to act with (``keep_best``: the best evaluated ones); with
         ``keep_best`` also ``W_train``, the last weights, from which ``--resume`` goes on."""
         self._close_evaluation()
-        rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
-                 *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
-                for k, trial in enumerate(self.memory) for st in trial]
-        mem = np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
+        mem = self._rows(self.memory)
         last = self._train_W if self._train_W is not None else self.W
         if not self.config.keep_best:
             return {"W": last.copy(), "memory": mem}
@@ -635,18 +657,7 @@ class SarsaDocking(Learner):
         if mem.ndim != 2 or mem.shape[1] not in (17, self._MEM_COLS):
             raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
                                   f"(n, {self._MEM_COLS})")
-        self.memory = []
-        for k in np.unique(mem[:, 0]).astype(int) if len(mem) else []:
-            trial = []
-            for row in mem[mem[:, 0] == k]:
-                obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
-                    bool(row[9]), bool(row[10]), row[11:17]
-                i1, i2 = ((int(row[17]), int(row[18])) if len(row) > 17 else
-                          (self.state_index(obs), self.state_index(obs2) if has2 else -1))
-                trial.append((self.activation(obs, i1), a, r,
-                              self.activation(obs2, i2) if has2 else None, moved,
-                              obs, obs2 if has2 else None, i1, i2))
-            self.memory.append(trial)
+        self.memory = self._trials(mem)
 
     def extra_state(self) -> dict[str, Any]:
         return {**super().extra_state(), "learning_steps": self.learning_steps,
@@ -686,15 +697,49 @@ class SarsaDocking(Learner):
         return self.teacher_action(command)
 
     def pretrain(self, env: Any) -> dict[str, Any]:
-        """Supervised variant: teacher trials with the scripted dock, replayed off-line."""
+        """Supervised variant: teacher trials with the scripted dock, replayed off-line. A run
+        stopped during the trials keeps the finished ones (:meth:`pretrain_progress`); resumed,
+        it records only the rest, with the generator as it was after the last finished one."""
         if not self.config.supervised or self.config.teacher_trials <= 0:
             return {}
         t0 = time.process_time()
         trials, successes = self.record_teacher(env, self.config.teacher_trials)
         self.replay(trials)
         self.cpu_s += time.process_time() - t0
+        self._teacher = None
         return {"teacher_trials": len(trials), "teacher_successes": successes,
                 "teacher_steps": self.teacher_steps}
+
+    def pretrain_progress(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The teacher trials finished so far, the generator's state and the step and CPU
+        counts after the last of them."""
+        if self._teacher is None:
+            return {}, {}
+        trials, info = self._teacher
+        return dict(info), {"teacher_memory": self._rows(trials)}
+
+    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]
+                               ) -> None:
+        from hybrid_nav.errors import CheckpointError
+
+        if not info:
+            return
+        mem = np.asarray(arrays.get("teacher_memory", np.zeros((0, self._MEM_COLS))), float)
+        if mem.ndim != 2 or mem.shape[1] != self._MEM_COLS:
+            raise CheckpointError(f"sarsa teacher trials of shape {mem.shape}, expected "
+                                  f"(n, {self._MEM_COLS})")
+        try:
+            trials = self._trials(mem)
+            done = int(info["trials"])
+            self.rng.bit_generator.state = info["rng"]
+            self.teacher_steps = int(info["teacher_steps"])
+            self.cpu_s = float(info.get("cpu_s", 0.0))
+            successes = int(info["successes"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"sarsa teacher-trial progress unreadable "
+                                  f"({type(exc).__name__})") from None
+        trials += [[] for _ in range(done - len(trials))]  # trials with no learning step
+        self._teacher = (trials, {**info, "successes": successes})
 
     def record_teacher(self, env: Any, n: int) -> tuple[list[list[tuple]], int]:
         """``n`` teacher trials: the scripted dock sees every control step, and at each decision
@@ -705,8 +750,11 @@ class SarsaDocking(Learner):
         from hybrid_nav.controllers.scripted import ScriptedDock
 
         teacher = ScriptedDock()
+        cpu0 = time.process_time()
         trials, successes = [], 0
-        for _ in range(n):
+        if self._teacher is not None:  # resumed: the trials a stopped run finished
+            trials, successes = list(self._teacher[0]), int(self._teacher[1]["successes"])
+        for _ in range(len(trials), n):
             seed = int(self.rng.integers(2**31))
             obs, info = env.reset(seed=seed)
             teacher.reset(context_for(teacher, np.random.default_rng(seed),
@@ -733,6 +781,10 @@ class SarsaDocking(Learner):
                     s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
             successes += int(bool(info.get("is_success", False)))
             trials.append(steps)
+            self._teacher = (trials, {"trials": len(trials), "successes": successes,
+                                      "rng": self.rng.bit_generator.state,
+                                      "teacher_steps": self.teacher_steps,
+                                      "cpu_s": self.cpu_s + time.process_time() - cpu0})
         return trials, successes
 
     def replay(self, trials: list[list[tuple]], sweeps: int | None = None) -> None:
