@@ -935,6 +935,11 @@ def read_scenario_text(path: str | Path) -> str:
                             f"YAML file") from None
 
 
+def _code(character: Any) -> int:
+    """A reader error's character as a code point (PyYAML gives an int or a str)."""
+    return character if isinstance(character, int) else ord(str(character)[:1] or "\0")
+
+
 def load_yaml_text(text: str, source: str) -> Any:
     """Parse scenario YAML (safe: no tags that build objects); every problem, the loader's
     recorded ones included, is a one-line :class:`ScenarioError` with the line."""
@@ -943,7 +948,7 @@ def load_yaml_text(text: str, source: str) -> Any:
     except yaml.reader.ReaderError as exc:
         line = text[:exc.position].count("\n") + 1
         raise ScenarioError(f"{source}: <yaml> (line {line}): malformed YAML: character "
-                            f"#x{ord(exc.character):04x} is not allowed") from None
+                            f"#x{_code(exc.character):04x} is not allowed") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""

@@ -50,7 +50,9 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     out = tmp_path / "out"
     assert main(["run", str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
     doc = json.loads((out / "results.json").read_text())
-    assert set(doc) == {"scenario", "success_rate", "episodes"}
+    assert set(doc) == {"scenario", "complete", "episodes_requested", "episodes_done",
+                        "success_rate", "episodes"}
+    assert doc["complete"] and doc["episodes_requested"] == doc["episodes_done"] == 1
     ep = doc["episodes"][0]
     assert set(ep) == {"seed", "success", "phases", "sim_seconds", "wall_seconds",
                        "real_time_factor", "failure", "failure_detail", "faults", "recovered",
