@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 from collections.abc import Callable
 from pathlib import Path
@@ -940,9 +941,29 @@ def _code(character: Any) -> int:
     return character if isinstance(character, int) else ord(str(character)[:1] or "\0")
 
 
+def _flow_too_deep(text: str, limit: int) -> int | None:
+    """The line where ``[`` / ``{`` brackets first nest deeper than ``limit``, or None. A cheap
+    scan before PyYAML, whose scanner takes seconds (quadratic) on thousands of open brackets;
+    brackets inside quoted strings count too, so ``limit`` is kept well above
+    :data:`MAX_DEPTH` (the loaded data's own check is exact)."""
+    if text.count("[") + text.count("{") <= limit:
+        return None
+    depth = 0
+    for match in re.finditer(r"[\[\]{}]", text):
+        depth += 1 if match.group() in "[{" else -1
+        if depth > limit:
+            return text.count("\n", 0, match.start()) + 1
+        depth = max(depth, 0)
+    return None
+
+
 def load_yaml_text(text: str, source: str) -> Any:
     """Parse scenario YAML (safe: no tags that build objects); every problem, the loader's
     recorded ones included, is a one-line :class:`ScenarioError` with the line."""
+    line = _flow_too_deep(text, 3 * MAX_DEPTH)
+    if line is not None:
+        raise ScenarioError(f"{source}: <yaml> (line {line}): brackets nested deeper than "
+                            f"{3 * MAX_DEPTH} levels; expected at most {MAX_DEPTH}")
     try:
         data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.reader.ReaderError as exc:
