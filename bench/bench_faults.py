@@ -18,9 +18,17 @@ the fault, over ``fired``), failure codes; for ``push`` the median distance the 
 the base; for ``decoy`` the dockings at a decoy (ground truth), how many Phase IV caught,
 and grasps attempted at a decoy; in every kind the look-alikes told apart from afar (before
 any docking: ``afar_rejections``) and which station each really was (``afar_at_decoy``,
-``afar_at_table``: the table wrongly taken for a look-alike), and ``decoy_encounters_caught``
-(look-alikes told apart from afar or at Phase IV, over all meetings with one: the target when
-no docking at a decoy happened at all).
+``afar_at_table``: the table wrongly taken for a look-alike).
+
+The decoy figure, ``decoy_rate``: ``{"n", "told_apart", "rate"}`` over every decoy
+encounter, i.e. each docking at a decoy plus each look-alike told apart from afar, the decoys
+told apart (from afar, or docked and rejected by Phase IV) over ``n``; with ``n == 0`` the rate
+is None and ``note`` says "no encounters", and the target counts as not shown (``met`` says
+"no encounters", never true). Beside it: ``decoys_passed_unnoticed`` (a decoy the robot's base
+came within ``NEAR_M`` of, ground truth from its path, neither told apart from afar nor docked
+at in that episode) over ``decoys_passed_near``, and ``table_wrongly_rejected`` (the real
+table told apart from afar or rejected by Phase IV) over ``table_encounters`` (those plus the
+table dockings Phase IV accepted).
 
 Worlds (``--family``): ``sampled`` (default): world ``i`` is sampler seed ``--seed + i``
 (``hybrid_nav.sim.sampling``, the worlds ``bench_generalise.py`` runs: 4.5-10 m arenas, the
@@ -57,7 +65,10 @@ from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario  # noqa:
 
 KINDS = ("kidnap", "push", "occlude", "camera_dropout", "decoy", "none")
 COLOURS = ("red", "green", "blue", "yellow", "magenta", "cyan", "orange")
-TARGETS = {"success": 0.90, "decoy_caught": 0.95, "decoy_grasps": 0}
+TARGETS = {"success": 0.90, "decoy_rate": 0.95, "decoy_grasps": 0}
+NEAR_M = 1.0
+"""A decoy is passed when the robot's base centre comes within this of the decoy's footprint
+(its centre less half its diagonal)."""
 
 
 def fault_for(kind: str, force_n: float) -> list[dict[str, Any]]:
@@ -179,7 +190,11 @@ def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
     out = []
     for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
         res = run_episode(scenario, seed, index=k, record_ticks=False)
+        near = [j for j, d in enumerate(scenario.world.decoys) if res.path and min(
+            math.dist((x, y), d.position) for _, x, y, _ in res.path)
+            - 0.5 * math.hypot(d.size[0], d.size[1]) < NEAR_M]
         e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
+             "decoys_near": near,
              "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
              "grasps": res.grasps, "afar": res.afar, "sim_seconds": res.sim_seconds,
              "relocalised": int(res.counters.get("relocalise", 0)),
@@ -190,6 +205,38 @@ def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
                               "sim_seconds": round(res.sim_seconds, 1)}),
                   file=sys.stderr, flush=True)
     return out
+
+
+def decoy_figures(episodes: list[Any]) -> dict[str, Any]:
+    """The decoy figures of the module docstring from the episodes' checks (Phase IV at the
+    station docked at), afar rejections and the decoys passed near (ground truth)."""
+    checks = [c for e in episodes for c in e.checks]
+    at_decoy = [c for c in checks if (c["station"] or "").startswith("decoys")]
+    afar = [a for e in episodes for a in e.afar]
+    afar_decoy = sum((a["station"] or "").startswith("decoys") for a in afar)
+    caught = sum(c["accepted"] is False for c in at_decoy)
+    n = afar_decoy + len(at_decoy)
+    rate: dict[str, Any] = {"n": n, "told_apart": afar_decoy + caught,
+                            "told_apart_afar": afar_decoy, "dockings": len(at_decoy),
+                            "caught_at_dock": caught,
+                            "rate": round((afar_decoy + caught) / n, 4) if n else None}
+    if n == 0:
+        rate["note"] = "no encounters"
+    passed = unnoticed = 0
+    for e in episodes:
+        seen = {a["station"] for a in e.afar} | {c["station"] for c in e.checks}
+        for j in getattr(e, "decoys_near", []):
+            passed += 1
+            unnoticed += f"decoys[{j}]" not in seen
+    table_rejected = (sum(a["station"] == "table" for a in afar)
+                      + sum(c["station"] == "table" and c["accepted"] is False for c in checks))
+    table_met = table_rejected + sum(c["station"] == "table" and c["accepted"] is not False
+                                     for c in checks)
+    return {"decoy_encounters": n, "decoy_rate": rate, "decoys_passed_near": passed,
+            "decoys_passed_unnoticed": unnoticed, "table_wrongly_rejected": table_rejected,
+            "table_encounters": table_met,
+            "table_wrongly_rejected_rate": (round(table_rejected / table_met, 4)
+                                            if table_met else None)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -262,17 +309,12 @@ def main(argv: list[str] | None = None) -> int:
     out["afar_rejections"] = len(afar)
     out["afar_at_decoy"] = sum((a["station"] or "").startswith("decoys") for a in afar)
     out["afar_at_table"] = sum(a["station"] == "table" for a in afar)
-    # every meeting with a look-alike told apart before a grasp: from afar, or docked and
-    # caught by Phase IV (the issue's >= 95 % is about the dockings; with none, about these)
-    met_decoy = out["afar_at_decoy"] + len(at_decoy)
-    out["decoy_encounters"] = met_decoy
-    out["decoy_encounters_caught"] = (round((out["afar_at_decoy"] + sum(
-        c["accepted"] is False for c in at_decoy)) / met_decoy, 4) if met_decoy else None)
-    met = {"success": (out["success"] or 0) >= TARGETS["success"]}
+    out.update(decoy_figures(episodes))
+    met: dict[str, Any] = {"success": (out["success"] or 0) >= TARGETS["success"]}
     if args.kind == "decoy":
-        met["decoy_caught"] = (out["decoy_caught"] or 0) >= 0.95 if at_decoy else (
-            out["decoy_encounters_caught"] is not None
-            and out["decoy_encounters_caught"] >= 0.95)
+        rate = out["decoy_rate"]
+        met["decoy_rate"] = ("no encounters" if rate["n"] == 0
+                             else rate["rate"] >= TARGETS["decoy_rate"])
         met["decoy_grasps"] = out["decoy_grasps"] == 0
     out["targets"] = TARGETS
     out["met"] = met
