@@ -179,9 +179,7 @@ def test_the_two_scenario_folders_agree() -> None:
     ([], "required"),
 ])
 def test_cli_mistakes_are_one_line(argv: list[str], expected: str, capsys) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
+    assert main(argv) == 2
     one_line_error(capsys, expected)
 
 
