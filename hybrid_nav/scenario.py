@@ -58,7 +58,7 @@ class ScenarioError(HybridNavError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=False)
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=False, allow_inf_nan=False)
 
 
 def _kind(value: Any) -> str:

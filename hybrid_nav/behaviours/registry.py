@@ -34,7 +34,7 @@ from pydantic import BaseModel, ConfigDict
 class BehaviourParams(BaseModel):
     """Base of every behaviour's parameter model: unknown keys are errors."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ __all__ = ["ControllerParams", "config_params"]
 class ControllerParams(BaseModel):
     """A controller's parameters in a scenario (``{name: NAME, ...}``); none by default."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 def config_params(config_cls: type) -> type[ControllerParams]:
