@@ -102,6 +102,10 @@ BAD_SCENARIOS = {
     "nested 50 deep": ("tree: " + "{a: " * 50 + "1" + "}" * 50 + "\n", "tree.a.a", "nested"),
     "alias that holds itself": ("&a [1, *a]\n", "[1]", "contains itself"),
     "mapping alias that holds itself": ("tree: &a [1, *a]\n", "(line 1)", "recursive"),
+    "nan tree parameter": ("tree: {lecture: {dock: {timeout_s: .nan}}}\n",
+                           "tree.lecture.dock.timeout_s", "(line 1)"),
+    "nan controller parameter": ("controllers: {approach: {name: scripted, cruise: .nan}}\n",
+                                 "controllers.approach.cruise", "nan"),
     "non-printable key": ('"a\\nb": 1\n', "a\\nb", "unknown key"),
 }
 
@@ -502,6 +506,7 @@ def test_run_stopped_keeps_finished_episodes_and_resume_completes(tmp_path: Path
 
     _signal_when(one_done)
     assert main(["run", str(path), "--quiet"]) == 130
+    assert "continue with --resume" in capsys.readouterr().err
     doc = json.loads((out / "results.json").read_text())
     assert doc["complete"] is False and doc["episodes_requested"] == 3
     k = doc["episodes_done"]

@@ -30,8 +30,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
     out = Path(args.out) if args.out else default_out(scenario.name)
-    doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet, overwrite=args.overwrite, resume=args.resume)
+    stopped = _Stopped()
+    try:
+        with stopped:
+            doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
+                               gui=args.gui, progress=not args.quiet,
+                               overwrite=args.overwrite, resume=args.resume)
+    except KeyboardInterrupt:
+        done = _episodes_done(out / "results.json")
+        print(f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
+              f"episodes (complete: false); continue with --resume", file=sys.stderr)
+        return 128 + stopped.signum
     n = len(doc["episodes"])
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
@@ -42,6 +51,42 @@ def cmd_run(args: argparse.Namespace) -> int:
     if summary:
         print(summary)
     return 0
+
+
+class _Stopped:
+    """While a run goes on, SIGTERM stops it as Ctrl-C does (a KeyboardInterrupt, so the
+    finished episodes are on disk and the folder's lock is let go); ``signum`` says which."""
+
+    def __init__(self) -> None:
+        import signal
+
+        self.signum = int(signal.SIGINT)
+        self._old: object = None
+
+    def _term(self, signum: int, frame: object) -> None:
+        self.signum = signum
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _Stopped:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGTERM, self._term)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGTERM, self._old)
+
+
+def _episodes_done(path: Path) -> int:
+    try:
+        return int(json.loads(path.read_text(encoding="utf-8"))["episodes_done"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
 
 
 def failure_summary(episodes: list[dict]) -> str:
