@@ -36,6 +36,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
                          f"{', '.join(sorted(LEARNERS)) or 'none'}")
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    from hybrid_nav.outdir import check_out_dir
+
+    check_out_dir(args.out)  # before the worlds are built; train() then locks it
     worlds = None
     if args.scenario is not None:
         worlds = [load_scenario(args.scenario, controllers=False).world]
