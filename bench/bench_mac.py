@@ -136,7 +136,7 @@ def part_cross(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     t0, c0 = time.perf_counter(), cpu_s()
     run = out_dir / "train_aibo"
     train(TrainOptions("mac", "approach", run, seed=args.train_seed, worlds=[world],
-                       progress=False))
+                       progress=False, overwrite=True))  # a rerun replaces the last one
     res: dict[str, Any] = {"trained_on": "aibo", "train_wall_s": round(time.perf_counter() - t0, 1),
                            "train_cpu_s": round(cpu_s() - c0, 1)}
     for pf in PLATFORMS:
