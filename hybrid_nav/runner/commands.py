@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 
 
@@ -22,6 +23,7 @@ def _load(path: str) -> tuple[Scenario, object]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
+    from hybrid_nav.outdir import default_out
     from hybrid_nav.runner import run_scenario
 
     scenario, _ = _load(args.scenario)
@@ -29,9 +31,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("--episodes: expected a positive integer")
     if args.episode is not None and args.episode < 0:
         raise UsageError("--episode: expected an episode index, 0 or more")
-    out = Path(args.out) if args.out else Path("out") / scenario.name
-    doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet, episode=args.episode)
+    out = Path(args.out) if args.out else default_out(scenario.name)
+    stopped = _Stopped()
+    try:
+        with stopped:
+            doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
+                               gui=args.gui, progress=not args.quiet, episode=args.episode,
+                               overwrite=args.overwrite, resume=args.resume)
+    except KeyboardInterrupt:
+        done = _episodes_done(out / "results.json")
+        print(f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
+              f"episodes (complete: false); continue with --resume", file=sys.stderr)
+        return 128 + stopped.signum
     n = len(doc["episodes"])
     if args.episode is not None:
         e = doc["episodes"][0]
@@ -46,6 +57,42 @@ def cmd_run(args: argparse.Namespace) -> int:
     if summary:
         print(summary)
     return 0
+
+
+class _Stopped:
+    """While a run goes on, SIGTERM stops it as Ctrl-C does (a KeyboardInterrupt, so the
+    finished episodes are on disk and the folder's lock is let go); ``signum`` says which."""
+
+    def __init__(self) -> None:
+        import signal
+
+        self.signum = int(signal.SIGINT)
+        self._old: object = None
+
+    def _term(self, signum: int, frame: object) -> None:
+        self.signum = signum
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _Stopped:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGTERM, self._term)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGTERM, self._old)
+
+
+def _episodes_done(path: Path) -> int:
+    try:
+        return int(json.loads(path.read_text(encoding="utf-8"))["episodes_done"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
 
 
 def failure_summary(episodes: list[dict]) -> str:
@@ -73,6 +120,9 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
         raise UsageError("--n: expected a positive number of worlds")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    from hybrid_nav.outdir import check_out_dir
+
+    check_out_dir(args.out)
     scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
     paths = write_scenarios(scenarios, args.out)
     print(f"wrote {len(paths)} sampled scenarios (sampler seeds {args.seed}.."
@@ -82,8 +132,11 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
 
 def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
+    from hybrid_nav.outdir import check_out_file
     from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
 
+    if args.out:
+        check_out_file(args.out, "--out")
     _, root = _load(args.scenario)
     fmt = args.format
     if fmt in ("ascii", "dot"):
@@ -97,6 +150,7 @@ def cmd_tree(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
 
     out = args.out or f"tree.{fmt}"
+    check_out_file(out, "--out")
     try:
         data = tree_image(root, fmt)
     except RuntimeError as exc:
@@ -167,12 +221,20 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a scenario's episodes and write results")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: file)")
-    p.add_argument("--seed", type=int, default=None, help="base seed (default: file)")
-    p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
+    p.add_argument("--episodes", type=argtypes.positive, default=None,
+                   help="number of episodes (default: file)")
+    p.add_argument("--seed", type=argtypes.seed, default=None, help="base seed (default: file)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default: out/NAME, NAME made a safe folder name)")
     p.add_argument("--episode", type=int, default=None, metavar="I",
                    help="rerun only episode I of the run, with its own seed (to reproduce a "
                    "failure); results.json then holds that episode")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in --out (its outputs are removed first)")
+    g.add_argument("--resume", action="store_true",
+                   help="continue the stopped run in --out: keep its finished episodes, run "
+                   "the rest (same scenario, --seed and --episodes)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
@@ -192,10 +254,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                        description="Sample N random worlds (arena, table pose, landmark colour, "
                        "obstacles, distractors, decoys) as scenario YAML files; world i comes "
                        "from sampler seed S + i.")
-    p.add_argument("--n", type=int, required=True, help="number of worlds")
-    p.add_argument("--seed", type=int, default=0, help="first sampler seed (default 0)")
+    p.add_argument("--n", type=argtypes.positive, required=True, help="number of worlds")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="first sampler seed (default 0)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--episodes", type=int, default=1, help="episodes per scenario file")
+    p.add_argument("--episodes", type=argtypes.positive, default=1,
+                   help="episodes per scenario file")
     p.set_defaults(func=cmd_sample_worlds)
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")

@@ -1,8 +1,9 @@
 """Run outputs, all written atomically: results.json, ticks.jsonl and the tree dumps.
 
-``results.json``: ``scenario``, ``success_rule`` (the conditions scored, ``[{name, params}]``,
-all must hold: :mod:`hybrid_nav.success`), ``success_rate`` and ``episodes`` (per episode
-``index``, ``seed``,
+``results.json``: ``scenario``, ``complete`` (false while the run goes on or after it was
+stopped), ``episodes_requested``, ``episodes_done``, ``success_rule`` (the conditions scored,
+``[{name, params}]``, all must hold: :mod:`hybrid_nav.success`), ``success_rate`` and
+``episodes`` (per episode ``index``, ``seed``,
 ``success``, ``phases`` ``[{name, start_s, end_s, status}]``, ``sim_seconds``,
 ``wall_seconds``, ``real_time_factor``, ``failure``, ``failure_detail``: the failing
 behaviour's reason, e.g. ``DOCK_FAILED`` / ``not docked after 40 s``, or the condition that did
@@ -29,12 +30,18 @@ WALL_FIELDS = ("wall_seconds", "real_time_factor")
 
 
 def results_document(scenario_name: str, episodes: list[dict[str, Any]],
+                     requested: int | None = None,
                      rule: list[dict[str, Any]] | None = None) -> dict[str, Any]:
-    """The results document of a run: ``scenario``, ``success_rule`` (``rule``, the conditions
-    scored), ``success_rate`` and ``episodes``."""
+    """The results of the ``episodes`` done so far out of ``requested`` (default: as many as
+    done), scored by ``rule`` (the success conditions, ``success_rule``). ``complete`` is true
+    once every requested episode is done; a run that was stopped leaves ``complete: false``
+    with the episodes it finished. ``success_rate`` is over the episodes done."""
     n = len(episodes)
+    requested = n if requested is None else int(requested)
     rate = sum(1 for e in episodes if e["success"]) / n if n else 0.0
-    return {"scenario": scenario_name, "success_rule": list(rule or []),
+    return {"scenario": scenario_name, "complete": n >= requested,
+            "episodes_requested": requested, "episodes_done": n,
+            "success_rule": list(rule or []),
             "success_rate": round(rate, 4), "episodes": episodes}
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from hybrid_nav.errors import UsageError
+from hybrid_nav.runner import argtypes
 
 TRAINING_WORLD_SEEDS = 100_000
 """``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
@@ -27,7 +28,7 @@ def training_worlds(n: int, seed: int) -> list[Any]:
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.neural.base import LEARNERS
-    from hybrid_nav.neural.train import TrainOptions, train
+    from hybrid_nav.neural.train import TrainingStopped, TrainOptions, train
     from hybrid_nav.scenario import load_scenario
 
     if args.learner not in LEARNERS:
@@ -35,6 +36,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
                          f"{', '.join(sorted(LEARNERS)) or 'none'}")
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    from hybrid_nav.outdir import check_out_dir
+
+    check_out_dir(args.out)  # before the worlds are built; train() then locks it
     worlds = None
     if args.scenario is not None:
         worlds = [load_scenario(args.scenario, controllers=False).world]
@@ -42,11 +46,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if args.worlds < 1:
             raise UsageError("--worlds: expected a positive number of worlds")
         worlds = training_worlds(args.worlds, args.seed)
-    summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
-                                 episodes=args.episodes, seed=args.seed,
-                                 overrides=list(args.set or []), resume=args.resume,
-                                 eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                                 progress=not args.quiet, worlds=worlds))
+    try:
+        summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
+                                     episodes=args.episodes, seed=args.seed,
+                                     overrides=list(args.set or []), resume=args.resume,
+                                     overwrite=args.overwrite,
+                                     checkpoint_every=args.checkpoint_every,
+                                     eval_every=args.eval_every,
+                                     eval_episodes=args.eval_episodes,
+                                     progress=not args.quiet, worlds=worlds))
+    except TrainingStopped as stop:
+        import sys
+
+        print(f"hybrid-nav: {stop}; continue with --resume", file=sys.stderr)
+        return 128 + int(stop.signum)
     ev = summary.get("eval") or {}
     print(f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
           f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
@@ -90,20 +103,30 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("train", help="train a learner on a phase task",
                        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
-                       "eval.jsonl, learning_curve.png and config.yaml into --out.")
+                       "eval.jsonl, learning_curve.png and config.yaml into --out. Ctrl-C or "
+                       "SIGTERM saves a checkpoint (after the running episode; at once in "
+                       "teacher trials and other pretraining) that --resume continues.")
     p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
     p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--episodes", type=int, default=None,
+    p.add_argument("--episodes", type=argtypes.positive, default=None,
                    help="training episodes (default: the learner's config)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=argtypes.seed, default=0)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--scenario", help="train on this scenario's world")
-    g.add_argument("--worlds", type=int, help="train on N sampled worlds")
-    p.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    g.add_argument("--worlds", type=argtypes.positive, help="train on N sampled worlds")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in --out (its outputs are removed first)")
+    p.add_argument("--checkpoint-every", type=argtypes.positive, default=50, metavar="K",
+                   help="save a checkpoint every K episodes (default 50; also at the end and "
+                   "on SIGINT/SIGTERM)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a learner option (repeatable)")
-    p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
+    p.add_argument("--eval-every", type=argtypes.positive, default=None,
+                   help="episodes between evaluations")
+    p.add_argument("--eval-episodes", type=argtypes.positive, default=None,
+                   help="held-out eval episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_train)
