@@ -67,6 +67,8 @@ class Results:
             ``success``, ``failure``, ``failure_detail``, ``phases``, ``sim_seconds``, ...).
         out: the folder the outputs were written to (None without ``out``).
         checkpoints: phase -> checkpoint file of controllers that learned online.
+        complete: whether every requested episode was run (false for a stopped run).
+        episodes_requested: how many episodes the run was asked for.
     """
 
     scenario: str
@@ -75,6 +77,8 @@ class Results:
     episodes: list[dict[str, Any]]
     out: Path | None = None
     checkpoints: dict[str, str] = field(default_factory=dict)
+    complete: bool = True
+    episodes_requested: int | None = None
 
     @property
     def successes(self) -> int:
@@ -89,7 +93,12 @@ class Results:
 
     def as_dict(self) -> dict[str, Any]:
         """The results document (as results.json)."""
-        doc: dict[str, Any] = {"scenario": self.scenario, "success_rule": self.success_rule,
+        requested = len(self.episodes) if self.episodes_requested is None \
+            else self.episodes_requested
+        doc: dict[str, Any] = {"scenario": self.scenario, "complete": self.complete,
+                               "episodes_requested": requested,
+                               "episodes_done": len(self.episodes),
+                               "success_rule": self.success_rule,
                                "success_rate": self.success_rate, "episodes": self.episodes}
         if self.checkpoints:
             doc["checkpoints"] = dict(self.checkpoints)
@@ -134,7 +143,8 @@ def run(scenario: str | Path | Mapping[str, Any] | Scenario, episodes: int | Non
                        progress=progress, record_ticks=out_dir is not None,
                        plots=out_dir is not None, on_tick=on_tick, episode=episode)
     return Results(doc["scenario"], doc["success_rate"], doc["success_rule"], doc["episodes"],
-                   out_dir, dict(doc.get("checkpoints", {})))
+                   out_dir, dict(doc.get("checkpoints", {})), bool(doc["complete"]),
+                   int(doc["episodes_requested"]))
 
 
 def make_env(task: str, **kwargs: Any) -> Any:
