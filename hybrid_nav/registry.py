@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -156,19 +157,34 @@ class Registry:
         self._specs: dict[str, Spec] = {}
         self._filled = False
         self._filling = False
+        self._derived_at = -1
 
     # -------------------------------------------------------------------------- filling
     def _fill(self) -> None:
-        if self._filled or self._filling:
+        if self._filling:
+            return
+        if self._filled and self._derived_at == _GENERATION[0]:
             return
         self._filling = True
         try:
-            for entry in self._builtins:
-                load_entry_point(entry, f"{self.kind} registry")()
-            self._load_entry_points()
-            self._filled = True
+            if not self._filled:
+                for entry in self._builtins:
+                    load_entry_point(entry, f"{self.kind} registry")()
+                self._load_entry_points()
+                self._filled = True
+            self._derive()
         finally:
             self._filling = False
+
+    def _derive(self) -> None:
+        """Register the specs :data:`DERIVED` providers make from other registries (the learned
+        controllers from the learners), again whenever any registry changed."""
+        if self._derived_at == _GENERATION[0]:
+            return
+        for entry in DERIVED.get(self.kind, ()):
+            for spec in load_entry_point(entry, f"{self.kind} registry")():
+                self.register(spec)
+        self._derived_at = _GENERATION[0]
 
     def _load_entry_points(self) -> None:
         from importlib.metadata import entry_points
@@ -205,12 +221,15 @@ class Registry:
         if old is not None and not replace and not _same(old, spec):
             raise RegistryError(f"{self.kind} '{spec.key}' is registered twice: by "
                                 f"{old.source} and by {spec.source}")
-        self._specs[spec.key] = spec
+        if old != spec:
+            self._specs[spec.key] = spec
+            _GENERATION[0] += 1
         return spec
 
     def unregister(self, key: str) -> None:
         """Remove ``key`` (tests and plugins that replace an entry)."""
-        self._specs.pop(key, None)
+        if self._specs.pop(key, None) is not None:
+            _GENERATION[0] += 1
 
     def __contains__(self, key: object) -> bool:
         self._fill()
@@ -233,9 +252,11 @@ class Registry:
         """Every spec (serving ``phase``), sorted by key."""
         return [s for s in self if phase is None or phase in s.phases]
 
-    def find(self, key: str) -> Spec | None:
-        """The spec of ``key``, or None."""
-        self._fill()
+    def find(self, key: str, fill: bool = True) -> Spec | None:
+        """The spec of ``key``, or None (``fill=False``: among those registered so far, for a
+        decorator that runs while the package's own modules are being imported)."""
+        if fill:
+            self._fill()
         return self._specs.get(key)
 
     def get(self, key: str, what: str | None = None) -> Spec:
@@ -270,9 +291,24 @@ def _same(a: Spec, b: Spec) -> bool:
     return False
 
 
-BUILTINS: dict[str, tuple[str, ...]] = {}
+_GENERATION = [0]
+"""Bumped by every change of any registry (derived specs are made again after one)."""
+
+BUILTINS: dict[str, tuple[str, ...]] = {
+    "behaviour": ("hybrid_nav.behaviours.registry:register_library",),
+    "tree": ("hybrid_nav.behaviours.registry:register_library",),
+    "controller": ("hybrid_nav.controllers.base:register_builtins",),
+    "learner": ("hybrid_nav.neural.base:register_builtins",),
+}
 """Kind -> ``"module:function"`` entry points that register the package's own specs of that kind
 when the registry is first used (each imports nothing heavy)."""
+
+DERIVED: dict[str, tuple[str, ...]] = {
+    "controller": ("hybrid_nav.neural.controller:learned_controller_specs",),
+}
+"""Kind -> ``"module:function"`` entry points returning specs of that kind made from other
+registries (a learner of a phase with a PhaseSpec is that phase's controller), called after the
+builtins and again whenever any registry changed (a plugin registered a learner)."""
 
 REGISTRIES: dict[str, Registry] = {}
 """Kind -> its registry (made on first use)."""
@@ -296,6 +332,31 @@ def configure(kind: str, builtins: tuple[str, ...]) -> Registry:
 def register(spec: Spec, replace: bool = False) -> Spec:
     """Register ``spec`` in the registry of its kind."""
     return registry(spec.kind).register(spec, replace=replace)
+
+
+_SOURCES: list[str] = []
+
+
+@contextmanager
+def registering_from(source: str) -> Iterator[None]:
+    """While the body runs (a plugin's import), decorators record ``source`` as their specs'
+    source (``"plugin path/to/file.py"``, ``"plugin my_module"``)."""
+    _SOURCES.append(source)
+    try:
+        yield
+    finally:
+        _SOURCES.pop()
+
+
+def current_source(obj: Any = None) -> str:
+    """The source a decorator records for ``obj``: the plugin being loaded, else
+    ``"hybrid_nav"`` for the package's own modules, else ``"module NAME"``."""
+    if _SOURCES:
+        return _SOURCES[-1]
+    module = str(getattr(obj, "__module__", "") or "")
+    if module == "hybrid_nav" or module.startswith("hybrid_nav."):
+        return "hybrid_nav"
+    return f"module {module}" if module else "hybrid_nav"
 
 
 def summary_of(obj: Any) -> str:

@@ -567,6 +567,9 @@ class Scenario(_Strict):
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     faults: list[FaultSpec] = Field(default_factory=list)
+    plugins: list[str] = Field(default_factory=list)
+    """Modules or ``.py`` files (relative to the scenario file) imported before the tree and
+    the controllers are checked (:mod:`hybrid_nav.plugins`)."""
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 
@@ -678,6 +681,7 @@ def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True
     callers that use only the world: training, a task's world)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: <top>: expected a mapping of scenario keys")
+    _load_plugins(data, source)
     try:
         scenario = Scenario.model_validate(dict(data))
     except ValidationError as exc:
@@ -695,6 +699,26 @@ def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True
     if controllers:
         _check_controllers(scenario, data, source)
     return scenario
+
+
+def _load_plugins(data: dict[str, Any], source: str) -> None:
+    """Import the scenario's ``plugins:`` (before anything they may register is checked); a
+    relative file path is relative to the scenario's folder."""
+    plugins = data.get("plugins")
+    if plugins is None:
+        return
+    if not isinstance(plugins, list):
+        raise ScenarioError(error_line(source, ("plugins",), "expected a list of plugin modules "
+                                       "or .py files", data))
+    from hybrid_nav.plugins import load_plugin
+
+    base = Path(source).parent if source != "<memory>" else None
+    for i, ref in enumerate(plugins):
+        if not isinstance(ref, str) or not ref.strip():
+            raise ScenarioError(error_line(source, ("plugins", i), "expected a module name or "
+                                           f"a path to a .py file, got {_kind(ref)}", data))
+        load_plugin(ref, base,
+                    where=error_line(source, ("plugins", i), "", data).removesuffix(": "))
 
 
 def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:

@@ -11,8 +11,9 @@ import pytest
 
 from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic
-from hybrid_nav.neural.base import LEARNERS, Transition, learner_class
+from hybrid_nav.neural.base import Transition, learner_class
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.registry import registry
 
 LAYOUT = [f"obs[{i}]" for i in range(26)]
 
@@ -33,7 +34,7 @@ def obs_at(x: float, y: float, rays: float = 1.0) -> np.ndarray:
 
 
 def test_registered():
-    assert LEARNERS["actor_critic"].endswith(":PlaceCellActorCritic")
+    assert registry("learner").get("actor_critic").entry_point.endswith(":PlaceCellActorCritic")
     assert learner_class("actor_critic") is PlaceCellActorCritic
 
 

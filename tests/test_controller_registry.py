@@ -13,7 +13,6 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.controllers.base import (
-    CONTROLLERS,
     ChoiceError,
     available,
     check_choice,
@@ -28,6 +27,7 @@ from hybrid_nav.neural.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
+from hybrid_nav.registry import registry
 from hybrid_nav.scenario import ScenarioError, load_scenario
 from hybrid_nav.tasks.spec import APPROACH, DOCK
 
@@ -98,7 +98,8 @@ def test_every_bad_checkpoint_is_one_checkpoint_error(tmp_path, case, match):
 def test_registry_lists_builtins_by_entry_point_without_importing_them():
     assert ("approach", "scripted") in available("approach")
     assert ("grasp", "ik") in available()
-    assert CONTROLLERS[("grasp", "ik")] == "hybrid_nav.controllers.ik_grasp:IKGraspController"
+    assert (registry("controller").get("grasp.ik").entry_point
+            == "hybrid_nav.controllers.ik_grasp:IKGraspController")
     assert split_choice("scripted") == ("scripted", {})
     assert split_choice({"name": "x", "learning": True}) == ("x", {"learning": True})
 

@@ -1,7 +1,7 @@
 """Learned controllers: every learner of a controller phase, through the registry, the tree
 (fake context), scenario and CLI errors for bad checkpoints, online learning and ``run --out``.
 
-Parametrised over the learners registered in ``hybrid_nav.neural.base.LEARNERS`` whose tasks
+Parametrised over the learners registered in ``registry("learner")`` whose tasks
 include a phase with a PhaseSpec (``actor_critic`` for approach, ``sarsa`` for dock); a
 checkpoint is written from the learner itself (its real initial weights) or is the shipped one.
 """
@@ -26,18 +26,18 @@ from hybrid_nav.neural.base import config_to_dict, learner_class
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from hybrid_nav.neural.controller import (
     LearnedController,
-    learned_controllers,
+    learned_controller_specs,
     online_checkpoint_name,
 )
 from hybrid_nav.tasks.spec import APPROACH, phase_spec
 
 ROOT = Path(__file__).resolve().parents[1]
-ENTRIES = [(e.phase, e.name) for e in learned_controllers()
+ENTRIES = [(e.phases[0], e.name) for e in learned_controller_specs()
            # learners that see the phase through the phase's own PhaseSpec (the modular
            # actor-critic sees the approach through its pan/tilt camera: tests/test_mac.py)
-           if not learner_class(e.name).phase_specs.get(e.phase)]
+           if not learner_class(e.name).phase_specs.get(e.phases[0])]
 if not ENTRIES:
-    pytest.skip("no learner of a controller phase in LEARNERS yet", allow_module_level=True)
+    pytest.skip("no learner of a controller phase registered yet", allow_module_level=True)
 NAV_ENTRIES = [e for e in ENTRIES if e[0] in ("approach", "dock")]
 """The fake tree context scripts navigation only (a grasper is tested on Grasp-v0 and in the
 real tree by its learner's tests)."""

@@ -7,7 +7,6 @@ Public API::
     reset_blackboard(SimEpisode(world, {"approach": "scripted", ...}, rng))
 """
 
-from hybrid_nav.behaviours import library, trees  # noqa: F401  (registers the library)
 from hybrid_nav.behaviours.base import KEYS, Condition, LibraryBehaviour, reset_blackboard
 from hybrid_nav.behaviours.context import (
     FAILURE_CODES,

@@ -172,18 +172,21 @@ class _Builder:
             names = [e.name for e in registry.all_entries()]
             raise self.error(loc, f"unknown behaviour '{kind}'; expected one of "
                                   f"{', '.join([*COMPOSITES, *DECORATORS, *LEAVES, *names])}")
+        model = entry.params_model()
         try:
-            params = entry.params.model_validate(body)
+            params = model.model_validate(body)
         except ValidationError as exc:
             err = exc.errors()[0]
             ploc = tuple(err["loc"])
             if err["type"] == "extra_forbidden":
-                fields = ", ".join(entry.params.model_fields) or "none"
+                fields = ", ".join(model.model_fields) or "none"
                 msg = f"unknown parameter of '{kind}'; expected {fields}"
+            elif err["type"] == "missing":
+                msg = f"required parameter of '{kind}' is missing"
             else:
                 msg = str(err["msg"]).removeprefix("Value error, ")
             raise self.error((*loc, *ploc), msg) from None
-        return entry.build(params, label)
+        return registry.build(entry, params, label)
 
 
 def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = None,

@@ -9,18 +9,18 @@ controller (registered under a name ending in ``_oracle``, or a class with
 truth is for oracles and baselines. Learned controllers may also be trained and saved; the
 behaviour that holds a controller knows nothing of how it was made.
 
-A new controller is one class and one registry entry::
+A new controller is one class and one registry entry (:func:`controller`, public as
+``hybrid_nav.controller``)::
 
-    @register("approach", "my_servo")
-    class MyServo(Controller):
+    @hybrid_nav.controller("approach", "my_servo")
+    class MyServo(hybrid_nav.Controller):
         def act(self, obs):
             return np.array([0.3, -0.5 * obs[1]])
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -29,6 +29,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from hybrid_nav.controllers.params import ControllerParams, config_params  # noqa: F401
+from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 
 PHASES = ("approach", "dock", "reach", "grasp")
 
@@ -127,14 +128,17 @@ class Controller:
 
 
 # ------------------------------------------------------------------------------ the registry
-# A new controller is one class and one line in :data:`CONTROLLERS` (its entry point,
-# ``"module:Class"``, imported only when the controller is built or its parameters checked, as
-# Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating names
-# imports neither OMPL nor torch). A class registered at import with ``@register(phase, name)``
-# works too. Every learner of ``neural/`` whose ``tasks`` include a phase with a
-# :class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's name
-# (:mod:`hybrid_nav.neural.controller`, found through :data:`PROVIDERS`)::
+# Controllers are :class:`~hybrid_nav.registry.Spec` records of kind ``"controller"``, keyed
+# ``PHASE.NAME``, in ``registry("controller")``. The built-in ones are named by their entry
+# points (``"module:Class"``, imported only when the controller is built or its parameters
+# checked, as Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating
+# names imports neither OMPL nor torch). Every learner whose ``tasks`` include a phase with a
+# :class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's
+# name (derived from the learner registry by ``hybrid_nav.neural.controller``).
+# A user's controller is one class and the :func:`controller` decorator (``hybrid_nav.controller``)
+# in a plugin, or an entry point of the group ``hybrid_nav.controllers`` named ``PHASE.NAME``::
 #
+#     @hybrid_nav.controller("approach", "my_servo")
 #     class MyServo(Controller):
 #         class Params(ControllerParams):
 #             gain: float = 0.5
@@ -147,34 +151,27 @@ class Controller:
 #
 # A scenario names a controller as ``name`` or ``{name: NAME, PARAM: VALUE, ...}``; the
 # parameters are validated against the controller's ``Params`` (unknown key, wrong type).
-CONTROLLERS: dict[tuple[str, str], str] = {
-    ("approach", "scripted"): "hybrid_nav.controllers.scripted:ScriptedApproach",
-    ("dock", "scripted"): "hybrid_nav.controllers.scripted:ScriptedDock",
-    ("grasp", "ik"): "hybrid_nav.controllers.ik_grasp:IKGraspController",
-    ("grasp", "ik_oracle"): "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
-}
-"""(phase, name) -> ``"module:Class"``: the built-in controllers, imported when used."""
+BUILTIN_CONTROLLERS: tuple[Spec, ...] = (
+    Spec("controller", "scripted", "hybrid_nav.controllers.scripted:ScriptedApproach",
+         summary="steer to the omni camera's landmark bearing, avoid with the range rays",
+         phases=("approach",)),
+    Spec("controller", "scripted", "hybrid_nav.controllers.scripted:ScriptedDock",
+         summary="drive square onto the table face the sensors fit", phases=("dock",)),
+    Spec("controller", "ik", "hybrid_nav.controllers.ik_grasp:IKGraspController",
+         summary="perceive the can with the wrist camera, plan (IK, OMPL) and grasp",
+         phases=("grasp",)),
+    Spec("controller", "ik_oracle", "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
+         summary="the IK grasp on the simulator's can pose (a privileged baseline)",
+         phases=("grasp",)),
+)
+"""The built-in controllers (imported when used)."""
 
-PROVIDERS: tuple[str, ...] = ("hybrid_nav.neural.controller:learned_controllers",)
-"""Entry points of functions yielding more :class:`ControllerEntry` (the learned controllers);
-each must list its names without importing heavy modules."""
 
-
-@dataclass(frozen=True)
-class ControllerEntry:
-    """One registered controller: where its class is and the arguments it is built with."""
-
-    phase: str
-    name: str
-    entry: str | type[Controller]
-    """``"module:Class"`` (imported on :meth:`load`) or the class itself."""
-    kwargs: dict[str, Any] = field(default_factory=dict)
-
-    def load(self) -> type[Controller]:
-        if not isinstance(self.entry, str):
-            return self.entry
-        module, _, cls = self.entry.partition(":")
-        return getattr(importlib.import_module(module), cls)
+def register_builtins() -> None:
+    """Register :data:`BUILTIN_CONTROLLERS` (the controller registry's builtins)."""
+    reg = registry("controller")
+    for spec in BUILTIN_CONTROLLERS:
+        reg.register(spec)
 
 
 class ChoiceError(ValueError):
@@ -188,50 +185,59 @@ class ChoiceError(ValueError):
         """The problem is the checkpoint itself (reported as a CheckpointError)."""
 
 
-_REGISTERED: dict[tuple[str, str], ControllerEntry] = {}
+def controller(phase: str, name: str) -> Callable[[type[Controller]], type[Controller]]:
+    """Class decorator (``hybrid_nav.controller``): register ``cls`` as controller ``name`` of
+    ``phase``; its scenario parameters are its ``Params`` model.
 
+    Args:
+        phase: one of :data:`PHASES`.
+        name: the name a scenario's ``controllers: {PHASE: NAME}`` uses.
 
-def register(phase: str, name: str) -> Callable[[type[Controller]], type[Controller]]:
-    """Class decorator: make ``cls`` available as controller ``name`` for ``phase``."""
+    Raises:
+        RegistryError: an unknown phase, a class that is no :class:`Controller`, or the key
+            ``PHASE.NAME`` already registered by another source.
+    """
     if phase not in PHASES:
-        raise ValueError(f"unknown phase '{phase}'; expected one of {', '.join(PHASES)}")
+        raise RegistryError(f"controller '{name}': unknown phase '{phase}'; expected one of "
+                            f"{', '.join(PHASES)}")
 
     def deco(cls: type[Controller]) -> type[Controller]:
+        if not (isinstance(cls, type) and issubclass(cls, Controller)):
+            raise RegistryError(f"controller '{phase}.{name}': {cls!r} is not a subclass of "
+                                f"hybrid_nav.Controller")
+        params = getattr(cls, "Params", None)
+        if not (isinstance(params, type) and issubclass(params, ControllerParams)):
+            raise RegistryError(f"controller '{phase}.{name}': {cls.__qualname__}.Params is not "
+                                f"a hybrid_nav.ControllerParams model")
+        registry("controller").register(Spec(
+            "controller", name, cls, summary=summary_of(cls), phases=(phase,),
+            source=current_source(cls)))
         cls.phase, cls.name = phase, name
-        _REGISTERED[(phase, name)] = ControllerEntry(phase, name, cls)
         return cls
 
     return deco
 
 
-def _entries() -> dict[tuple[str, str], ControllerEntry]:
-    """Every controller: providers' (learned) first, built-in and registered ones win a clash."""
-    out: dict[tuple[str, str], ControllerEntry] = {}
-    for provider in PROVIDERS:
-        module, _, fn = provider.partition(":")
-        produced: Iterable[ControllerEntry] = getattr(importlib.import_module(module), fn)()
-        for e in produced:
-            out[(e.phase, e.name)] = e
-    for key, entry in CONTROLLERS.items():
-        out[key] = ControllerEntry(key[0], key[1], entry)
-    out.update(_REGISTERED)
-    return out
-
-
 def available(phase: str | None = None) -> list[tuple[str, str]]:
     """(phase, name) of every controller (of ``phase``), without importing any of them."""
-    return sorted(k for k in _entries() if phase is None or k[0] == phase)
+    return sorted((s.phases[0], s.name) for s in registry("controller")
+                  if phase is None or s.phases[0] == phase)
 
 
-def controller_entry(phase: str, name: str) -> ControllerEntry:
-    """The entry of ``name`` for ``phase``; :class:`ChoiceError` names the choices."""
-    entries = _entries()
+def controller_spec(phase: str, name: str) -> Spec:
+    """The spec of controller ``name`` of ``phase``; :class:`ChoiceError` names the choices."""
+    spec = registry("controller").find(f"{phase}.{name}")
+    if spec is None:
+        names = ", ".join(n for p, n in available(phase)) or "none"
+        raise ChoiceError((), f"unknown {phase} controller '{name}'; expected one of {names}")
+    return spec
+
+
+def _load(spec: Spec) -> type[Controller]:
     try:
-        return entries[(phase, name)]
-    except KeyError:
-        names = ", ".join(n for p, n in sorted(entries) if p == phase) or "none"
-        raise ChoiceError((), f"unknown {phase} controller '{name}'; expected one of "
-                              f"{names}") from None
+        return spec.load()
+    except RegistryError as exc:  # an entry point that does not import
+        raise ChoiceError((), str(exc)) from None
 
 
 _KINDS = {float: "a number", int: "an integer", bool: "true or false", str: "a string",
@@ -263,10 +269,10 @@ def check_choice(phase: str, name: str, params: dict[str, Any]) -> ControllerPar
     (its ``loc`` is the key path below the phase); returns the validated parameters, or None
     for a controller named by an entry-point string without parameters (not imported: a name
     check costs no OMPL or torch import)."""
-    entry = controller_entry(phase, name)
-    if not params and isinstance(entry.entry, str):
+    spec = controller_spec(phase, name)
+    if not params and not spec.loaded:
         return None
-    cls = entry.load()
+    cls = _load(spec)
     try:
         validated = cls.Params.model_validate(dict(params))
     except ValidationError as exc:
@@ -289,15 +295,15 @@ def make_controller(phase: str, name: str, **params: Any) -> Controller:
     that does not fit is a :class:`~hybrid_nav.errors.CheckpointError`)."""
     from hybrid_nav.errors import CheckpointError
 
-    entry = controller_entry(phase, name)
-    cls = entry.load()
+    spec = controller_spec(phase, name)
+    cls = _load(spec)
     try:
         validated = (check_choice(phase, name, params) if params else None) or cls.Params()
     except ChoiceError as exc:
         if exc.checkpoint:
             raise CheckpointError(exc.msg) from None
         raise
-    ctrl = cls.from_params(validated, **entry.kwargs)
+    ctrl = cls.from_params(validated, **spec.kwargs)
     if not ctrl.name:
         ctrl.phase, ctrl.name = phase, name
     return ctrl

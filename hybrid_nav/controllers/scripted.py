@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hybrid_nav.controllers.base import Controller, ControllerParams, config_params, register
+from hybrid_nav.controllers.base import Controller, ControllerParams, config_params
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.tasks.sensing import FaceEstimate
@@ -241,7 +241,6 @@ class AvoidLayer:
         return esc.command(rays, turn, speed)
 
 
-@register("approach", "scripted")
 class ScriptedApproach(Controller):
     """Visual servoing on the landmark bearing with reactive obstacle avoidance.
 
@@ -382,7 +381,6 @@ class DockGains:
     half_length: float = GEOMETRY.base_length / 2
 
 
-@register("dock", "scripted")
 class ScriptedDock(Controller):
     """Align at a pre-dock pose, then creep straight into contact (the lecture's Phase III
     done by hand).

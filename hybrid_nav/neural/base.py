@@ -1,4 +1,4 @@
-"""The learner contract, and the registry of learners by name.
+"""The learner contract, and the learners' registry entries (``registry("learner")``).
 
 A learner is one class in one file of ``neural/``, readable top to bottom, with a config
 dataclass at the top whose defaults are the shipped configuration (a comment on every choice the
@@ -21,7 +21,7 @@ Learners never read ground truth: ``info`` carries only what the task reports fo
 from __future__ import annotations
 
 import dataclasses
-import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -29,18 +29,62 @@ import numpy as np
 import yaml
 
 from hybrid_nav.errors import ConfigError, UsageError
+from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 
-LEARNERS: dict[str, str] = {
-    # name: "module:Class" (imported only when used, so listing names imports no torch)
-    "actor_critic": "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
-    "cacla": "hybrid_nav.neural.cacla:Cacla",
-    "gaussian_ac": "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
-    "homing": "hybrid_nav.neural.homing:HomingLearner",
-    "mac": "hybrid_nav.neural.mac:ModularActorCritic",
-    "sac_her": "hybrid_nav.neural.sac_her:SacHer",
-    "sarsa": "hybrid_nav.neural.sarsa:SarsaDocking",
-}
-"""Learner name -> entry point. A new learner is one class and one line here."""
+_BUILTIN_LEARNERS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
+    # name, "module:Class" (imported only when used, so listing names imports no torch),
+    # the tasks it trains on (the class's ``tasks``), the class docstring's first line
+    ("actor_critic", "hybrid_nav.neural.actor_critic:PlaceCellActorCritic", ("approach",),
+     "Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."),
+    ("cacla", "hybrid_nav.neural.cacla:Cacla", ("reach", "grasp"),
+     "CACLA with 1-3 actor/critic pairs, replay, FK pre-training, agents and joint pain."),
+    ("gaussian_ac", "hybrid_nav.neural.gaussian_ac:GaussianActorCritic", ("pointmass",),
+     "Actor N(mu(s), sigma(s)) over the 2-D force and critic v(s), updated every step."),
+    ("homing", "hybrid_nav.neural.homing:HomingLearner", ("homing",),
+     "Seed 002's combined actor/value network with two eligibility traces (module docstring)."),
+    ("mac", "hybrid_nav.neural.mac:ModularActorCritic", ("approach",),
+     "Two actor-critics: camera (X, Y) -> {U, D, PL, PR}, base (P, T) -> {F, B, RL, RR}."),
+    ("sac_her", "hybrid_nav.neural.sac_her:SacHer", ("reach", "push"),
+     "SAC (twin Q, V with target, automatic entropy) + HER, on goal-conditioned dict obs."),
+    ("sarsa", "hybrid_nav.neural.sarsa:SarsaDocking", ("dock",),
+     "Navarro-Guerrero's SARSA docking network: W (6 x L) maps state to action strength."),
+)
+"""The package's learners. A new one is one class and one line here (or, outside the package,
+the :func:`learner` decorator in a plugin, or an entry point of the group
+``hybrid_nav.learners``)."""
+
+
+def register_builtins() -> None:
+    """Register :data:`_BUILTIN_LEARNERS` as ``learner`` specs (the learner registry's
+    builtins): ``phases`` are the tasks, ``params`` the config model's entry point."""
+    reg = registry("learner")
+    for name, entry, tasks, summary in _BUILTIN_LEARNERS:
+        reg.register(Spec("learner", name, entry, summary=summary, phases=tasks,
+                          params=f"{entry}.Config"))
+
+
+def learner(name: str, tasks: list[str] | tuple[str, ...]) -> Callable[[type], type]:
+    """Class decorator (``hybrid_nav.learner``): register a :class:`Learner` subclass as learner
+    ``name`` trained on ``tasks`` (``hybrid-nav train NAME --task TASK``). A task that is a
+    phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec` makes it that phase's controller too.
+
+    Raises:
+        RegistryError: not a Learner subclass, no tasks, or ``name`` taken by another source.
+    """
+    tasks = tuple(tasks)
+    if not tasks or not all(isinstance(t, str) and t for t in tasks):
+        raise RegistryError(f"learner '{name}': expected tasks=[TASK, ...] (non-empty names)")
+
+    def deco(cls: type) -> type:
+        if not (isinstance(cls, type) and issubclass(cls, Learner)):
+            raise RegistryError(f"learner '{name}': {cls!r} is not a subclass of "
+                                f"hybrid_nav.neural.base.Learner")
+        cls.name, cls.tasks = name, tasks
+        registry("learner").register(Spec("learner", name, cls, summary=summary_of(cls),
+                                          phases=tasks, source=current_source(cls)))
+        return cls
+
+    return deco
 
 
 @dataclass
@@ -162,15 +206,32 @@ class Learner:
         return {}
 
 
-def learner_class(name: str) -> type[Learner]:
-    """The learner registered as ``name``; a one-line :class:`UsageError` names the choices."""
-    try:
-        entry = LEARNERS[name]
-    except KeyError:
+def registered_learner(name: str) -> Spec:
+    """The spec of learner ``name``; a one-line :class:`UsageError` names the choices."""
+    spec = registry("learner").find(name)
+    if spec is None:
         raise UsageError(f"unknown learner '{name}'; expected one of "
-                         f"{', '.join(sorted(LEARNERS)) or 'none'}") from None
-    module, cls = entry.split(":")
-    return getattr(importlib.import_module(module), cls)
+                         f"{', '.join(registry('learner').keys()) or 'none'}")
+    return spec
+
+
+def learner_class(name: str) -> type[Learner]:
+    """The learner registered as ``name`` (imported now); a one-line :class:`UsageError` names
+    the choices, a :class:`~hybrid_nav.registry.RegistryError` an entry that does not import."""
+    return registered_learner(name).load()
+
+
+def learner_tasks(name: str) -> tuple[str, ...]:
+    """The tasks of learner ``name``: its spec's (no import), else (an entry point that names
+    only its class) the class's ``tasks``."""
+    spec = registered_learner(name)
+    return spec.phases or tuple(getattr(spec.load(), "tasks", ()))
+
+
+def learner_summary(name: str) -> str:
+    """The one-line summary of learner ``name`` (its spec's, else its class docstring's)."""
+    spec = registered_learner(name)
+    return spec.summary or summary_of(spec.load())
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:

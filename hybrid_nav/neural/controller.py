@@ -1,5 +1,5 @@
-"""The learned controller: any learner of :data:`~hybrid_nav.neural.base.LEARNERS`, as a
-controller of the phases it trains on, behind the controller registry.
+"""The learned controller: any registered learner (``registry("learner")``), as a controller of
+the phases it trains on, behind the controller registry.
 
 A learner whose ``tasks`` include a phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec`
 (``approach``, ``dock``) is the controller of that phase under the learner's name. In a
@@ -26,14 +26,12 @@ perceives the can (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, the step 
 then acts on :data:`~hybrid_nav.tasks.spec.GRASP`'s encoding of the joints, the gripper and
 that perceived can, exactly as in ``hybrid_nav/Grasp-v0`` (which starts at the same look pose).
 
-Listing the learned controllers reads each learner's ``tasks`` from its source (without
+Listing the learned controllers reads each learner's ``tasks`` from its registry spec (without
 importing it), so ``validate``, ``tree`` and ``behaviours`` import no torch.
 """
 
 from __future__ import annotations
 
-import ast
-import importlib.util
 from pathlib import Path
 from typing import Any
 
@@ -43,66 +41,41 @@ from hybrid_nav.controllers.base import (
     ChoiceError,
     ControlContext,
     Controller,
-    ControllerEntry,
     ControllerParams,
 )
 from hybrid_nav.errors import CheckpointError, ConfigError
-from hybrid_nav.neural.base import LEARNERS, Transition, config_from_dict, learner_class
+from hybrid_nav.neural.base import (
+    Transition,
+    config_from_dict,
+    learner_class,
+    learner_summary,  # noqa: F401 - re-exported (listing)
+    learner_tasks,
+)
 from hybrid_nav.neural.checkpoint import (
     Checkpoint,
     load_checkpoint,
     save_checkpoint,
     shipped_checkpoint,
 )
+from hybrid_nav.registry import Spec, registry
 
 
-def _class_node(name: str) -> ast.ClassDef | None:
-    """The class statement of learner ``name`` in its module's source (None when not found)."""
-    module, _, cls_name = LEARNERS[name].partition(":")
-    try:
-        spec = importlib.util.find_spec(module)
-        origin = spec.origin if spec is not None else None
-        if origin and origin.endswith(".py"):
-            tree = ast.parse(Path(origin).read_text(encoding="utf-8"))
-            for node in tree.body:
-                if isinstance(node, ast.ClassDef) and node.name == cls_name:
-                    return node
-    except (ImportError, OSError, SyntaxError, ValueError):
-        pass
-    return None
-
-
-def learner_tasks(name: str) -> tuple[str, ...]:
-    """The ``tasks`` of learner ``name``, read from its class body in the source when it is a
-    literal (no import: listing must not pull torch in), else from the imported class."""
-    node = _class_node(name)
-    for stmt in node.body if node is not None else []:
-        target = (stmt.targets[0] if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1
-                  else stmt.target if isinstance(stmt, ast.AnnAssign) else None)
-        if isinstance(target, ast.Name) and target.id == "tasks" and stmt.value is not None:
-            try:
-                return tuple(ast.literal_eval(stmt.value))
-            except ValueError:
-                break
-    return tuple(learner_class(name).tasks)
-
-
-def learner_summary(name: str) -> str:
-    """The first line of learner ``name``'s class docstring (read without importing it)."""
-    node = _class_node(name)
-    doc = ast.get_docstring(node) if node is not None else None
-    return doc.strip().splitlines()[0] if doc else ""
-
-
-def learned_controllers() -> list[ControllerEntry]:
-    """A controller entry per (learner, phase) for every phase with a PhaseSpec it trains on."""
+def learned_controller_specs() -> list[Spec]:
+    """A ``controller`` spec per (learner, phase) for every phase with a PhaseSpec a registered
+    learner trains on (the controller registry's derived entries, see
+    :data:`hybrid_nav.registry.DERIVED`). Nothing is imported but the task specs."""
     from hybrid_nav.tasks.spec import PHASE_SPECS
 
-    return [ControllerEntry(phase, name,
-                            LearnedGraspController if phase == "grasp" else LearnedController,
-                            {"learner": name, "phase": phase})
-            for name in sorted(LEARNERS) for phase in learner_tasks(name)
-            if phase in PHASE_SPECS]
+    out = []
+    for lspec in registry("learner"):
+        for phase in learner_tasks(lspec.name):
+            if phase not in PHASE_SPECS:
+                continue
+            cls = LearnedGraspController if phase == "grasp" else LearnedController
+            out.append(Spec("controller", lspec.name, cls, phases=(phase,),
+                            summary=f"learner {lspec.name}: {lspec.summary}".rstrip(": "),
+                            source=lspec.source, kwargs={"learner": lspec.name, "phase": phase}))
+    return out
 
 
 def online_checkpoint_name(learner: str, phase: str) -> str:

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from hybrid_nav.plugins import add_plugin_argument
 from hybrid_nav.scenario import Scenario, load_scenario
 
 
@@ -130,7 +131,9 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
                                  f"{p['description']} |")
                 lines.append("")
             continue
-        lines.append(f"{e['name']}  [{kind}]  {e['summary']}")
+        source = e.get("source", "hybrid_nav")
+        shown = "" if source == "hybrid_nav" else f"  ({source})"
+        lines.append(f"{e['name']}  [{kind}]  {e['summary']}{shown}")
         for p in e["params"]:
             default = p["default"]
             shown = json.dumps(default, default=str) if not isinstance(default, dict) else "{...}"
@@ -142,11 +145,11 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
 def cmd_validate(args: argparse.Namespace) -> int:
     scenario, root = _load(args.scenario)
     nodes = sum(1 for _ in root.iterate())
-    from hybrid_nav.behaviours.registry import TREES
+    from hybrid_nav.registry import registry
 
     if isinstance(scenario.tree, str):
         tree = scenario.tree
-    elif len(scenario.tree) == 1 and next(iter(scenario.tree)) in TREES:
+    elif len(scenario.tree) == 1 and next(iter(scenario.tree)) in registry("tree"):
         tree = f"{next(iter(scenario.tree))} (with parameters)"
     else:
         tree = "inline"
@@ -162,17 +165,20 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plugin_argument(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--format", choices=("ascii", "dot", "svg", "png"), default="ascii")
     p.add_argument("--out", default=None, help="output file (default: stdout; tree.svg/png)")
+    add_plugin_argument(p)
     p.set_defaults(func=cmd_tree)
 
     p = sub.add_parser("behaviours", help="list the behaviour library with parameters")
     p.add_argument("--json", action="store_true", help="as JSON")
     p.add_argument("--markdown", action="store_true", help="as Markdown (for the README)")
+    add_plugin_argument(p)
     p.set_defaults(func=cmd_behaviours)
 
     p = sub.add_parser("sample-worlds", help="write N random valid scenario files",
@@ -187,4 +193,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")
     p.add_argument("scenario", help="scenario YAML file")
+    add_plugin_argument(p)
     p.set_defaults(func=cmd_validate)

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.plugins import add_plugin_argument
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
 
@@ -98,10 +99,10 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
 
 def task_learners(task: str) -> list[str]:
     """The learners that train on ``task`` (read without importing them)."""
-    from hybrid_nav.neural.base import LEARNERS
-    from hybrid_nav.neural.controller import learner_tasks
+    from hybrid_nav.neural.base import learner_tasks
+    from hybrid_nav.registry import registry
 
-    return sorted(n for n in LEARNERS if task in learner_tasks(n))
+    return [n for n in registry("learner").keys() if task in learner_tasks(n)]
 
 
 def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: Any = None,
@@ -184,4 +185,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", help="write the summary here")
     p.add_argument("--scenario", help="scenario whose world to use (default: lecture)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_plugin_argument(p)
     p.set_defaults(func=_cmd_eval)

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from hybrid_nav.errors import UsageError
+from hybrid_nav.plugins import add_plugin_argument
 
 TRAINING_WORLD_SEEDS = 100_000
 """``--worlds N --seed S`` trains on sampler seeds ``TRAINING_WORLD_SEEDS + 1000 S`` onwards, a
@@ -26,13 +27,11 @@ def training_worlds(n: int, seed: int) -> list[Any]:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.base import registered_learner
     from hybrid_nav.neural.train import TrainOptions, train
     from hybrid_nav.scenario import load_scenario
 
-    if args.learner not in LEARNERS:
-        raise UsageError(f"unknown learner '{args.learner}'; expected one of "
-                         f"{', '.join(sorted(LEARNERS)) or 'none'}")
+    registered_learner(args.learner)  # an unknown name: one line naming the choices
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
     worlds = None
@@ -58,15 +57,18 @@ def _cmd_learners(args: argparse.Namespace) -> int:
     """List the learners: tasks, whether a checkpoint ships, the controllers they provide."""
     from hybrid_nav.controllers.base import available
     from hybrid_nav.errors import CheckpointError
-    from hybrid_nav.neural.base import LEARNERS
+    from hybrid_nav.neural.base import learner_summary, learner_tasks
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
-    from hybrid_nav.neural.controller import learner_summary, learner_tasks
+    from hybrid_nav.registry import registry
 
-    if not LEARNERS:
-        print("no learners registered (hybrid_nav.neural.base.LEARNERS)")
-    for name in sorted(LEARNERS):
+    names = registry("learner").keys()
+    if not names:
+        print("no learners registered")
+    for name in names:
         tasks = learner_tasks(name)
-        print(f"{name}  [{', '.join(tasks)}]  {learner_summary(name)}")
+        source = registry("learner").get(name).source
+        shown = "" if source == "hybrid_nav" else f"  ({source})"
+        print(f"{name}  [{', '.join(tasks)}]  {learner_summary(name)}{shown}")
         for task in tasks:
             try:
                 path = shipped_checkpoint(name, task)
@@ -86,6 +88,7 @@ def _cmd_learners(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
+    add_plugin_argument(p)
     p.set_defaults(func=_cmd_learners)
 
     p = sub.add_parser("train", help="train a learner on a phase task",
@@ -106,4 +109,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
     p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plugin_argument(p)
     p.set_defaults(func=_cmd_train)
