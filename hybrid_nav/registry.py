@@ -22,6 +22,7 @@ import importlib
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from dataclasses import replace as replace_fields
 from types import MappingProxyType
 from typing import Any
 
@@ -221,6 +222,8 @@ class Registry:
         if old is not None and not replace and not _same(old, spec):
             raise RegistryError(f"{self.kind} '{spec.key}' is registered twice: by "
                                 f"{old.source} and by {spec.source}")
+        if old is not None and not replace and old.source != spec.source:
+            spec = replace_fields(spec, source=old.source)  # where it was first registered from
         if old != spec:
             self._specs[spec.key] = spec
             _GENERATION[0] += 1
@@ -327,6 +330,21 @@ def configure(kind: str, builtins: tuple[str, ...]) -> Registry:
     reg = registry(kind)
     reg._builtins = tuple(dict.fromkeys((*reg._builtins, *builtins)))
     return reg
+
+
+@contextmanager
+def scratch() -> Iterator[None]:
+    """Undo, on exit, every registration made inside (tests; a notebook trying a plugin).
+    Every registry is filled first (the package's modules register when imported, once)."""
+    for kind in KINDS:
+        registry(kind)._fill()
+    saved = {kind: dict(reg._specs) for kind, reg in REGISTRIES.items()}
+    try:
+        yield
+    finally:
+        for kind, reg in REGISTRIES.items():
+            reg._specs = saved[kind]
+        _GENERATION[0] += 1
 
 
 def register(spec: Spec, replace: bool = False) -> Spec:
