@@ -342,7 +342,10 @@ def test_wheel_and_example_plugin_in_a_fresh_venv(tmp_path):
     (site / "zz_shared_deps.pth").write_text("\n".join(lines) + "\n")
     pip = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q"]
     _sh([*pip, str(wheel)], tmp_path, env, log)
-    _sh([*pip, str(EXAMPLE)], tmp_path, env, log)
+    example = tmp_path / "example_plugin"  # a copy: setuptools writes build/ into the tree
+    shutil.copytree(EXAMPLE, example, ignore=shutil.ignore_patterns(
+        "build", "*.egg-info", "__pycache__"))
+    _sh([*pip, str(example)], tmp_path, env, log)
     outside = tmp_path / "user"
     outside.mkdir()
     shutil.copy(EXAMPLE / "scenario.yaml", outside / "scenario.yaml")
