@@ -370,5 +370,4 @@ def test_wheel_and_example_plugin_in_a_fresh_venv(tmp_path):
     out = _sh([cli, "train", "ars_linear", "--task", "pointmass", "--out", "ars", "--episodes",
                "10", "--quiet"], outside, env, log)
     assert "ars_linear/pointmass: 10 episodes" in out
-    (ROOT / "results").mkdir(exist_ok=True)
-    (ROOT / "results" / "plugin_wheel_log.txt").write_text("\n".join(log))
+    print("\n".join(log))  # the command log (pytest -s shows it)
