@@ -116,7 +116,7 @@ def test_plugin_file_from_the_command_line_validates_and_runs(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_cli")
     plug = str(tmp_path / "plug.py")
     assert main(["validate", str(scenario), "--plugin", plug]) == 0
-    assert "ok (tree inline, 3 nodes; 1 episodes)" in capsys.readouterr().out
+    assert "ok (tree inline, 3 nodes; 1 episodes" in capsys.readouterr().out
     out = tmp_path / "out"
     assert main(["run", str(scenario), "--plugin", plug, "--out", str(out), "--quiet"]) == 0
     doc = json.loads((out / "results.json").read_text())
@@ -260,7 +260,7 @@ def test_example_plugin_lists_and_validates(example_path, tmp_path, capsys):
     assert "; dock: gentle, sarsa, scripted;" in out
     path, args = _example_scenario(tmp_path)
     assert main(["validate", str(path), *args]) == 0
-    assert "ok (tree inline, 13 nodes; 1 episodes)" in capsys.readouterr().out
+    assert "ok (tree inline, 13 nodes; 1 episodes" in capsys.readouterr().out
 
 
 def test_example_learner_really_learns(example_path, tmp_path, capsys):
