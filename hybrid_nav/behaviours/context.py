@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.stations import StationMemory
 from hybrid_nav.perception import LandmarkObservation
 
@@ -480,8 +481,6 @@ class SimEpisode(EpisodeContext):
         line of sight), or the elevation is too flat to measure."""
         if not obs.in_sight or obs.elevation_deg > -1.0:
             return None
-        from hybrid_nav.behaviours.library import ray_origins
-
         g = self.world.robot.geometry
         b = math.radians(obs.bearing_deg)
         ux, uy = math.cos(b), math.sin(b)

@@ -15,23 +15,8 @@ from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, ControllerLeaf, LibraryBehaviour
 from hybrid_nav.behaviours.context import landmark_summary
+from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
-
-_ORIGINS: dict[tuple[float, ...], np.ndarray] = {}
-
-
-def ray_origins(bearings_deg: np.ndarray) -> np.ndarray:
-    """Where each range ray starts in the robot frame: on the base's outline (N x 2)."""
-    key = tuple(np.round(np.asarray(bearings_deg, float), 3))
-    if key not in _ORIGINS:
-        from hybrid_nav.sim.assets import GEOMETRY
-
-        hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
-        r = np.radians(bearings_deg)
-        c, s = np.abs(np.cos(r)), np.abs(np.sin(r))
-        edge = np.minimum(hx / np.maximum(c, 1e-6), hy / np.maximum(s, 1e-6))
-        _ORIGINS[key] = np.stack([edge * np.cos(r), edge * np.sin(r)], axis=1)
-    return _ORIGINS[key]
 
 
 def bump_escape(contacts, open_side: float, speed: float = 0.3,

@@ -33,7 +33,7 @@ from typing import Any
 import py_trees
 from pydantic import ValidationError
 
-from hybrid_nav.behaviours import registry
+import hybrid_nav.behaviours.registry as registry
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.scenario import ScenarioError, error_line
