@@ -4,7 +4,6 @@ package (``examples/plugin``), the one-line errors, and listing that stays light
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -17,13 +16,14 @@ import numpy as np
 import pytest
 import yaml
 
+import hybrid_nav
 import hybrid_nav.plugins as plugins
 from hybrid_nav.cli import main
 from hybrid_nav.registry import registry, scratch
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "plugin"
-HAS_SUCCESS = importlib.util.find_spec("hybrid_nav.success") is not None
+HAS_SUCCESS = (Path(hybrid_nav.__file__).parent / "success.py").is_file()
 """Whether this hybrid_nav scores a scenario's ``success:`` (issue 19, item 4)."""
 
 PLUGIN = '''
