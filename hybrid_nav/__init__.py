@@ -51,7 +51,10 @@ _LAZY: dict[str, str] = {
     "Spec": "hybrid_nav.registry:Spec",
     "RegistryError": "hybrid_nav.registry:RegistryError",
     "load_plugin": "hybrid_nav.plugins:load_plugin",
-    # the Python API (load_scenario, run, make_env) goes here
+    # the Python API (hybrid_nav.api): load_scenario, run(..., on_tick=...), make_env
+    "load_scenario": "hybrid_nav.api:load_scenario",
+    "run": "hybrid_nav.api:run",
+    "make_env": "hybrid_nav.api:make_env",
 }
 """Public name -> ``"module:attr"``, imported on first access."""
 

@@ -41,10 +41,6 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        if getattr(args, "plugin", None):
-            from hybrid_nav.plugins import load_plugins
-
-            load_plugins(args.plugin, where="--plugin")
         return int(args.func(args) or 0)
     except HybridNavError as exc:
         print(f"hybrid-nav: error: {exc}", file=sys.stderr)

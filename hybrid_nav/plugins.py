@@ -14,6 +14,7 @@ A plugin that does not import, or that registers a key another source holds, is 
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import importlib
 import importlib.util
@@ -21,6 +22,7 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from hybrid_nav.registry import RegistryError, registering_from
 
@@ -113,9 +115,20 @@ def load_plugins(refs: Iterable[str], base: str | Path | None = None,
 
 
 def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
-    """Add ``--plugin MODULE_OR_FILE`` (repeatable) to a sub-command; ``hybrid_nav.cli.main``
-    imports them before the command runs."""
+    """Add ``--plugin MODULE_OR_FILE`` (repeatable) to a sub-command whose ``func`` is set: the
+    command then imports the plugins first (a bad one: a one-line :class:`PluginError`, which
+    ``hybrid_nav.cli.main`` reports with exit 2)."""
+    command = parser.get_default("func")
+    if command is None:
+        raise ValueError("add_plugin_argument: set the sub-command's func first")
     parser.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
                         help="import a plugin module or .py file first, so the behaviours, "
                         "controllers, learners and success conditions it registers can be "
                         "named (repeatable)")
+
+    @functools.wraps(command)
+    def with_plugins(args: argparse.Namespace) -> Any:
+        load_plugins(getattr(args, "plugin", None) or [], where="--plugin")
+        return command(args)
+
+    parser.set_defaults(func=with_plugins)

@@ -566,10 +566,10 @@ class Scenario(_Strict):
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
-    faults: list[FaultSpec] = Field(default_factory=list)
     plugins: list[str] = Field(default_factory=list)
     """Modules or ``.py`` files (relative to the scenario file) imported before the tree and
     the controllers are checked (:mod:`hybrid_nav.plugins`)."""
+    faults: list[FaultSpec] = Field(default_factory=list)
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 
@@ -701,26 +701,6 @@ def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True
     return scenario
 
 
-def _load_plugins(data: dict[str, Any], source: str) -> None:
-    """Import the scenario's ``plugins:`` (before anything they may register is checked); a
-    relative file path is relative to the scenario's folder."""
-    plugins = data.get("plugins")
-    if plugins is None:
-        return
-    if not isinstance(plugins, list):
-        raise ScenarioError(error_line(source, ("plugins",), "expected a list of plugin modules "
-                                       "or .py files", data))
-    from hybrid_nav.plugins import load_plugin
-
-    base = Path(source).parent if source != "<memory>" else None
-    for i, ref in enumerate(plugins):
-        if not isinstance(ref, str) or not ref.strip():
-            raise ScenarioError(error_line(source, ("plugins", i), "expected a module name or "
-                                           f"a path to a .py file, got {_kind(ref)}", data))
-        load_plugin(ref, base,
-                    where=error_line(source, ("plugins", i), "", data).removesuffix(": "))
-
-
 def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
     """Each phase's controller: a name registered for that phase, parameters its ``Params``
     accepts, a checkpoint file that exists (relative paths are relative to the scenario's
@@ -749,6 +729,26 @@ def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
             loc = base + (exc.loc if exc.loc else (("name",) if mapping else ()))
             line = error_line(source, loc, exc.msg, data)
             raise (CheckpointError(line) if exc.checkpoint else ScenarioError(line)) from None
+
+
+def _load_plugins(data: dict[str, Any], source: str) -> None:
+    """Import the scenario's ``plugins:`` (before anything they may register is checked); a
+    relative file path is relative to the scenario's folder."""
+    plugins = data.get("plugins")
+    if plugins is None:
+        return
+    if not isinstance(plugins, list):
+        raise ScenarioError(error_line(source, ("plugins",), "expected a list of plugin modules "
+                                       "or .py files", data))
+    from hybrid_nav.plugins import load_plugin
+
+    base = Path(source).parent if source != "<memory>" else None
+    for i, ref in enumerate(plugins):
+        if not isinstance(ref, str) or not ref.strip():
+            raise ScenarioError(error_line(source, ("plugins", i), "expected a module name or "
+                                           f"a path to a .py file, got {_kind(ref)}", data))
+        load_plugin(ref, base,
+                    where=error_line(source, ("plugins", i), "", data).removesuffix(": "))
 
 
 def packaged_scenario(name: str) -> Path | None:

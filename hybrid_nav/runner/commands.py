@@ -165,21 +165,21 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_plugin_argument(p)
     p.set_defaults(func=cmd_run)
+    add_plugin_argument(p)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--format", choices=("ascii", "dot", "svg", "png"), default="ascii")
     p.add_argument("--out", default=None, help="output file (default: stdout; tree.svg/png)")
-    add_plugin_argument(p)
     p.set_defaults(func=cmd_tree)
+    add_plugin_argument(p)
 
     p = sub.add_parser("behaviours", help="list the behaviour library with parameters")
     p.add_argument("--json", action="store_true", help="as JSON")
     p.add_argument("--markdown", action="store_true", help="as Markdown (for the README)")
-    add_plugin_argument(p)
     p.set_defaults(func=cmd_behaviours)
+    add_plugin_argument(p)
 
     p = sub.add_parser("sample-worlds", help="write N random valid scenario files",
                        description="Sample N random worlds (arena, table pose, landmark colour, "
@@ -193,5 +193,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")
     p.add_argument("scenario", help="scenario YAML file")
-    add_plugin_argument(p)
     p.set_defaults(func=cmd_validate)
+    add_plugin_argument(p)

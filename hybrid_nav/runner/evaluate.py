@@ -185,5 +185,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", help="write the summary here")
     p.add_argument("--scenario", help="scenario whose world to use (default: lecture)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_plugin_argument(p)
     p.set_defaults(func=_cmd_eval)
+    add_plugin_argument(p)

@@ -88,8 +88,8 @@ def _cmd_learners(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
-    add_plugin_argument(p)
     p.set_defaults(func=_cmd_learners)
+    add_plugin_argument(p)
 
     p = sub.add_parser("train", help="train a learner on a phase task",
                        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
@@ -109,5 +109,5 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-every", type=int, default=None, help="episodes between evaluations")
     p.add_argument("--eval-episodes", type=int, default=None, help="held-out eval episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_plugin_argument(p)
     p.set_defaults(func=_cmd_train)
+    add_plugin_argument(p)
