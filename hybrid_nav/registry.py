@@ -188,6 +188,9 @@ class Registry:
         self._derived_at = _GENERATION[0]
 
     def _load_entry_points(self) -> None:
+        """The entries of this kind's entry-point group: names ``PHASE.NAME`` for controllers;
+        a learner's tasks may follow its object as extras (``"pkg.mod:Tiny [pointmass]"``),
+        so listing it imports nothing (else its class is imported when its tasks are needed)."""
         from importlib.metadata import entry_points
 
         for ep in entry_points(group=self.group):
@@ -199,10 +202,13 @@ class Registry:
                     raise RegistryError(f"entry point '{ep.name}' of group {self.group} "
                                         f"(distribution {dist}): expected PHASE.NAME")
                 phases = (phase,)
-            key = f"{phases[0]}.{name}" if phases else name
-            if key in self._specs and self._specs[key].entry_point == ep.value:
+            elif self.kind == "learner":
+                phases = tuple(ep.extras)
+            target = f"{ep.module}:{ep.attr}" if ep.attr else ep.value
+            key = f"{phases[0]}.{name}" if self.kind == "controller" else name
+            if key in self._specs and self._specs[key].entry_point == target:
                 continue
-            self.register(Spec(self.kind, name, ep.value, phases=phases,
+            self.register(Spec(self.kind, name, target, phases=phases,
                                source=f"entry point {dist}"))
 
     # -------------------------------------------------------------------------- access

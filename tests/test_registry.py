@@ -230,7 +230,8 @@ def test_entry_points_register_lazily_with_their_distribution(tmp_path, monkeypa
     pkg = tmp_path / "site" / "fake_plugin_mod.py"
     site = _distribution(tmp_path, {
         "hybrid_nav.controllers": {"dock.ep_servo": "fake_plugin_mod:Servo"},
-        "hybrid_nav.learners": {"ep_learner": "fake_plugin_mod:Tiny"}})
+        "hybrid_nav.learners": {"ep_learner": "fake_plugin_mod:Tiny [dock,pointmass]",
+                                "ep_plain": "fake_plugin_mod:Tiny"}})
     pkg.write_text(textwrap.dedent("""
         import hybrid_nav
         from hybrid_nav.neural.base import Learner
@@ -247,9 +248,13 @@ def test_entry_points_register_lazily_with_their_distribution(tmp_path, monkeypa
     spec = controllers.get("dock.ep_servo")
     assert spec.source == "entry point fake-dist" and spec.phases == ("dock",)
     assert not spec.loaded and "fake_plugin_mod" not in sys.modules
-    assert spec.load().__name__ == "Servo"
     learners = Registry("learner")
-    assert learners.get("ep_learner").entry_point == "fake_plugin_mod:Tiny"
+    tiny = learners.get("ep_learner")  # its tasks as the entry point's extras
+    assert tiny.entry_point == "fake_plugin_mod:Tiny" and tiny.phases == ("dock", "pointmass")
+    assert learners.get("ep_plain").phases == ()  # its tasks are its class's
+    assert "fake_plugin_mod" not in sys.modules
+    assert spec.load().__name__ == "Servo" and "fake_plugin_mod" in sys.modules
+    del sys.modules["fake_plugin_mod"]
 
 
 def test_an_entry_point_controller_name_without_phase_is_one_line(tmp_path, monkeypatch):
