@@ -53,6 +53,11 @@ LIBRARY_MODULES: tuple[str, ...] = (
 """The package's modules whose decorators register its behaviours and built-in trees."""
 
 
+Entry = Spec
+"""A behaviour's or built-in tree's registry record (a :class:`~hybrid_nav.registry.Spec` of
+kind ``behaviour`` or ``tree``; the loaded class or function is its ``entry_point``)."""
+
+
 class BehaviourParams(BaseModel):
     """Base of every behaviour's parameter model: unknown keys are errors."""
 

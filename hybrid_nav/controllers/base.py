@@ -233,6 +233,10 @@ def controller_spec(phase: str, name: str) -> Spec:
     return spec
 
 
+controller_entry = controller_spec
+"""The name callers used before controllers were Specs (the same function)."""
+
+
 def _load(spec: Spec) -> type[Controller]:
     try:
         return spec.load()
