@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from dataclasses import replace as replace_fields
 from types import MappingProxyType
 from typing import Any
 
@@ -156,21 +158,39 @@ class Registry:
         self._specs: dict[str, Spec] = {}
         self._filled = False
         self._filling = False
+        self._derived_at = -1
 
     # -------------------------------------------------------------------------- filling
     def _fill(self) -> None:
-        if self._filled or self._filling:
+        if self._filling:
+            return
+        if self._filled and self._derived_at == _GENERATION[0]:
             return
         self._filling = True
         try:
-            for entry in self._builtins:
-                load_entry_point(entry, f"{self.kind} registry")()
-            self._load_entry_points()
-            self._filled = True
+            if not self._filled:
+                for entry in self._builtins:
+                    load_entry_point(entry, f"{self.kind} registry")()
+                self._load_entry_points()
+                self._filled = True
+            self._derive()
         finally:
             self._filling = False
 
+    def _derive(self) -> None:
+        """Register the specs :data:`DERIVED` providers make from other registries (the learned
+        controllers from the learners), again whenever any registry changed."""
+        if self._derived_at == _GENERATION[0]:
+            return
+        for entry in DERIVED.get(self.kind, ()):
+            for spec in load_entry_point(entry, f"{self.kind} registry")():
+                self.register(spec)
+        self._derived_at = _GENERATION[0]
+
     def _load_entry_points(self) -> None:
+        """The entries of this kind's entry-point group: names ``PHASE.NAME`` for controllers;
+        a learner's tasks may follow its object as extras (``"pkg.mod:Tiny [pointmass]"``),
+        so listing it imports nothing (else its class is imported when its tasks are needed)."""
         from importlib.metadata import entry_points
 
         for ep in entry_points(group=self.group):
@@ -182,10 +202,13 @@ class Registry:
                     raise RegistryError(f"entry point '{ep.name}' of group {self.group} "
                                         f"(distribution {dist}): expected PHASE.NAME")
                 phases = (phase,)
-            key = f"{phases[0]}.{name}" if phases else name
-            if key in self._specs and self._specs[key].entry_point == ep.value:
+            elif self.kind == "learner":
+                phases = tuple(ep.extras)
+            target = f"{ep.module}:{ep.attr}" if ep.attr else ep.value
+            key = f"{phases[0]}.{name}" if self.kind == "controller" else name
+            if key in self._specs and self._specs[key].entry_point == target:
                 continue
-            self.register(Spec(self.kind, name, ep.value, phases=phases,
+            self.register(Spec(self.kind, name, target, phases=phases,
                                source=f"entry point {dist}"))
 
     # -------------------------------------------------------------------------- access
@@ -205,12 +228,17 @@ class Registry:
         if old is not None and not replace and not _same(old, spec):
             raise RegistryError(f"{self.kind} '{spec.key}' is registered twice: by "
                                 f"{old.source} and by {spec.source}")
-        self._specs[spec.key] = spec
+        if old is not None and not replace and old.source != spec.source:
+            spec = replace_fields(spec, source=old.source)  # where it was first registered from
+        if old != spec:
+            self._specs[spec.key] = spec
+            _GENERATION[0] += 1
         return spec
 
     def unregister(self, key: str) -> None:
         """Remove ``key`` (tests and plugins that replace an entry)."""
-        self._specs.pop(key, None)
+        if self._specs.pop(key, None) is not None:
+            _GENERATION[0] += 1
 
     def __contains__(self, key: object) -> bool:
         self._fill()
@@ -233,9 +261,11 @@ class Registry:
         """Every spec (serving ``phase``), sorted by key."""
         return [s for s in self if phase is None or phase in s.phases]
 
-    def find(self, key: str) -> Spec | None:
-        """The spec of ``key``, or None."""
-        self._fill()
+    def find(self, key: str, fill: bool = True) -> Spec | None:
+        """The spec of ``key``, or None (``fill=False``: among those registered so far, for a
+        decorator that runs while the package's own modules are being imported)."""
+        if fill:
+            self._fill()
         return self._specs.get(key)
 
     def get(self, key: str, what: str | None = None) -> Spec:
@@ -270,10 +300,25 @@ def _same(a: Spec, b: Spec) -> bool:
     return False
 
 
-BUILTINS: dict[str, tuple[str, ...]] = {}
+_GENERATION = [0]
+"""Bumped by every change of any registry (derived specs are made again after one)."""
+
+BUILTINS: dict[str, tuple[str, ...]] = {
+    "behaviour": ("hybrid_nav.behaviours.registry:register_library",),
+    "tree": ("hybrid_nav.behaviours.registry:register_library",),
+    "controller": ("hybrid_nav.controllers.base:register_builtins",),
+    "learner": ("hybrid_nav.neural.base:register_builtins",),
+}
 """Kind -> ``"module:function"`` entry points that register the package's own specs of that kind
 when the registry is first used (each imports nothing heavy)."""
 BUILTINS["success"] = ("hybrid_nav.success:register_builtins",)
+
+DERIVED: dict[str, tuple[str, ...]] = {
+    "controller": ("hybrid_nav.neural.controller:learned_controller_specs",),
+}
+"""Kind -> ``"module:function"`` entry points returning specs of that kind made from other
+registries (a learner of a phase with a PhaseSpec is that phase's controller), called after the
+builtins and again whenever any registry changed (a plugin registered a learner)."""
 
 REGISTRIES: dict[str, Registry] = {}
 """Kind -> its registry (made on first use)."""
@@ -294,9 +339,49 @@ def configure(kind: str, builtins: tuple[str, ...]) -> Registry:
     return reg
 
 
+@contextmanager
+def scratch() -> Iterator[None]:
+    """Undo, on exit, every registration made inside (tests; a notebook trying a plugin).
+    Every registry is filled first (the package's modules register when imported, once)."""
+    for kind in KINDS:
+        registry(kind)._fill()
+    saved = {kind: dict(reg._specs) for kind, reg in REGISTRIES.items()}
+    try:
+        yield
+    finally:
+        for kind, reg in REGISTRIES.items():
+            reg._specs = saved[kind]
+        _GENERATION[0] += 1
+
+
 def register(spec: Spec, replace: bool = False) -> Spec:
     """Register ``spec`` in the registry of its kind."""
     return registry(spec.kind).register(spec, replace=replace)
+
+
+_SOURCES: list[str] = []
+
+
+@contextmanager
+def registering_from(source: str) -> Iterator[None]:
+    """While the body runs (a plugin's import), decorators record ``source`` as their specs'
+    source (``"plugin path/to/file.py"``, ``"plugin my_module"``)."""
+    _SOURCES.append(source)
+    try:
+        yield
+    finally:
+        _SOURCES.pop()
+
+
+def current_source(obj: Any = None) -> str:
+    """The source a decorator records for ``obj``: the plugin being loaded, else
+    ``"hybrid_nav"`` for the package's own modules, else ``"module NAME"``."""
+    if _SOURCES:
+        return _SOURCES[-1]
+    module = str(getattr(obj, "__module__", "") or "")
+    if module == "hybrid_nav" or module.startswith("hybrid_nav."):
+        return "hybrid_nav"
+    return f"module {module}" if module else "hybrid_nav"
 
 
 def summary_of(obj: Any) -> str:

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.plugins import add_plugin_argument
 from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
@@ -99,10 +100,10 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
 
 def task_learners(task: str) -> list[str]:
     """The learners that train on ``task`` (read without importing them)."""
-    from hybrid_nav.neural.base import LEARNERS
-    from hybrid_nav.neural.controller import learner_tasks
+    from hybrid_nav.neural.base import learner_tasks
+    from hybrid_nav.registry import registry
 
-    return sorted(n for n in LEARNERS if task in learner_tasks(n))
+    return [n for n in registry("learner").keys() if task in learner_tasks(n)]
 
 
 def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: Any = None,
@@ -192,3 +193,4 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", dest="quiet", action="store_true",
                    help=argparse.SUPPRESS)  # deprecated alias of --quiet
     p.set_defaults(func=_cmd_eval)
+    add_plugin_argument(p)
