@@ -22,7 +22,6 @@ in the seed, and generalises to other homes only as far as the differential feat
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any
 
@@ -104,8 +103,8 @@ class Home(_HomeBehaviour):
         # the back-off counts its motions in this behaviour's own turn and forward steps
         # the face test puts the rays' hits in the frame of this robot's own base
         geom = self.ctx.facade.geometry
-        self._learner.config = dataclasses.replace(
-            self._learner.config, step_m=self.params.forward_m,
+        self._learner.config = self._learner.config.replace(
+            step_m=self.params.forward_m,
             turn_round=max(1, round(180.0 / self.params.turn_deg)),
             base_half_length=geom.base_length / 2.0, base_half_width=geom.base_width / 2.0)
         self._learner.reset()  # the goal tests' memory: a new homing run
@@ -135,8 +134,7 @@ class Home(_HomeBehaviour):
         obs = np.concatenate([_histogram(ctx, self._strips), home["hist"]])
         rays = ctx.sense(omni=False).ranges
         if self._learner.config.ray_max_m != rays.max_range:
-            self._learner.config = dataclasses.replace(self._learner.config,
-                                                       ray_max_m=float(rays.max_range))
+            self._learner.config = self._learner.config.replace(ray_max_m=float(rays.max_range))
         self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
         self._learner.sense_odometry(ctx.facade.odometry())  # the return to the best place
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])

@@ -34,13 +34,13 @@ reward is not used (it is computed from ground truth).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
 from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoidance_turn
 from hybrid_nav.neural.base import Learner, Transition
+from hybrid_nav.neural.configs.actor_critic import ActorCriticConfig
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
 
@@ -51,108 +51,6 @@ _BUMPER = 6 + len(Robot.RAY_BEARINGS_DEG)
 
 N_ACTIONS = 8
 """Eight action cells, one per direction [S]."""
-
-
-@dataclass
-class ActorCriticConfig:
-    """Hyper-parameters of :class:`PlaceCellActorCritic` (defaults = the shipped checkpoint)."""
-
-    # --- training schedule (read by hybrid_nav.neural.train) ---
-    episodes: int = 150
-    """Training episodes of the default ``hybrid-nav train actor_critic --task approach``."""
-    eval_every: int = 50
-    eval_episodes: int = 20
-
-    # --- place cells (equations I) ---
-    extent_m: float = 6.0
-    """[U]/[D] Cells on a square grid over x, y in [-extent, extent] (egocentric, metres): the
-    landmark can be seen all round by the omni camera, and the arena is 6 m across."""
-    spacing_m: float = 0.5
-    """[U]/[D] Grid spacing of the centres s_i (25 x 25 = 625 cells at the defaults)."""
-    sigma_m: float = 0.5
-    """[U]/[D] "Radius of Gaussian" sigma, equal to the spacing (spec A.1: spacing ~ sigma)."""
-
-    # --- learning (equations I, II) ---
-    gamma: float = 0.95
-    """[U]/[D] Discount per 0.1 s control step (spec A.4 [D]; Foster's TDECAY [X])."""
-    critic_lr: float = 0.1
-    """[U]/[D] The constant of dw_i ∝ delta f_i (spec A.4 [D])."""
-    actor_lr: float = 0.1
-    """[U]/[D] The constant of dz_ji ∝ delta f_i g_j (spec A.4 [D])."""
-    beta: float = 2.0
-    """[S] Inverse temperature of the action soft-max: P_j = exp(2 a_j) / sum_k exp(2 a_k)."""
-    init_scale: float = 0.0
-    """[U]/[D] Initial weights w, z uniform in +-init_scale (0: the spec's zero start)."""
-
-    # --- guidance rules (slide "Guided Actor-Critic") ---
-    guidance: bool = True
-    """[S] Switch for the guidance rules."""
-    guidance_kappa: float = 0.1
-    """[U]/[D] Size of the guidance reward / punishment (spec A.5 [D])."""
-    guidance_mode: str = "replace"
-    """[U]/[D] ``replace``: when R = 0 the actor's delta is +-kappa (spec A.5 [D], actor only;
-    the critic always learns from the true TD error); ``add``: delta + (+-kappa)."""
-    guidance_target: str = "goal_state"
-    """[U]/[D] What "moved closer to the goal state" measures on the perceived position p:
-    ``goal_state``: the distance from p to the goal state p* = (goal_range_m, 0) (the landmark
-    dead ahead at docking range; turning to face the landmark counts as getting closer);
-    ``range``: the perceived range |p| alone (the landmark nearer, whichever way the robot
-    faces)."""
-    goal_range_m: float = 1.0
-    """[D] The goal state's perceived landmark range (inside the task's 1.4 m docking zone)."""
-    guidance_motion: str = "odometry"
-    """[U]/[D] How "moved" is judged: ``odometry``: the robot's own movement this step (dead
-    reckoning of its command) applied to the landmark position perceived before it, i.e.
-    where the landmark now is by the robot's own account; ``perceived``: the next perceived
-    position. The range estimate (from the landmark's apparent size) jitters by +-15 % (about
-    0.8 m at 5 m, ten times a step's 8 cm), so with ``perceived`` the sign of "closer" is
-    noise far from the table and the actor learns arbitrary directions there."""
-    guidance_size: str = "progress"
-    """[U]/[D] The size of the guidance reward / punishment (the seed gives none): ``progress``:
-    kappa x (distance gained / guidance_step_m), clipped to +-kappa, so that of two actions that
-    both move closer the one that gains more is rewarded more; ``sign``: +-kappa whatever the
-    progress (then a slow arc, a spin and a straight run at the goal are rewarded alike, and
-    which of them the greedy policy keeps depends on which the soft-max happened to sample
-    first: seed 0 of the default run gave 0.97 x or 1.73 x the scripted steps depending on the
-    sensor-noise stream)."""
-    guidance_step_m: float = 0.08
-    """[D] The progress worth the full kappa with ``progress``: one step at full speed (0.8 m/s x
-    0.1 s)."""
-    guidance_deadband_m: float = 0.005
-    """[D] Changes of the guidance distance smaller than this give no guidance (turning on the
-    spot moves the landmark by about this much at close range)."""
-
-    # --- actions: 8 directions -> [v, omega] (spec A.2 [D]) ---
-    turn_gain: float = 1.0
-    """[D] Direction theta_j = j x 45 degrees (egocentric) is driven as the unicycle arc that
-    moves the base that way: v = cos(theta_j), omega = turn_gain x sin(theta_j), with omega's
-    sign flipped when reversing (so 135 degrees backs away to the left); normalised commands
-    in [-1, 1], x the robot's maximum speed (0.8 m/s) and turn rate (1.5 rad/s). So: ahead,
-    ahead-left arc, spin left, back-left arc, back, back-right arc, spin right, ahead-right."""
-
-    # --- hybrid arbitration: symbolic avoid and search layers (not learned) ---
-    avoid_distance: float = 0.55
-    """[D] As the scripted controller: rays shorter than this (x ray range) repel."""
-    avoid_gain: float = 1.2
-    avoid_speed: float = 0.15
-    """[D] The avoid layer takes over when the frontal clearance factor falls below this (or
-    the bumper is pressed), except within goal_range + 0.9 m of the landmark (the table itself
-    trips the rays there)."""
-    escape_steps: int = 10
-    """[D] Steps the avoid layer keeps control once clear ahead (drives past the obstacle)."""
-    memory_steps: int = 10
-    """[D] Steps the dead-reckoned landmark position stands in for a lost sighting (1 s: a
-    flicker of the detector or a short occlusion); the actor keeps acting on it."""
-    recover_swing_deg: float = 60.0
-    """[D] Lost for longer, the search layer (as the scripted controller's recovery) heads for
-    a point recover_radius_m from the remembered landmark, this far round it towards the side it
-    was seen from (the landmark is seen only from the front of its hood, so a robot that lost it
-    has drifted out of the hood's view cone), then faces it."""
-    recover_radius_m: float = 1.7
-    recover_steps: int = 200
-    """[D] After this many steps without the landmark the search layer turns on the spot."""
-    control_dt: float = 0.1
-    """The task's control period (s), for dead reckoning."""
 
 
 def _moved(p: np.ndarray, before: tuple[float, float, float],

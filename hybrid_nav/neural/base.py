@@ -1,10 +1,11 @@
 """The learner contract, and the registry of learners by name.
 
 A learner is one class in one file of ``neural/``, readable top to bottom, with a config
-dataclass at the top whose defaults are the shipped configuration (a comment on every choice the
-seed leaves open). The trainer (``neural/train.py``, behind ``hybrid-nav train``) and the learned
-controller (``neural/controller.py``, behind the controller registry) drive every learner through
-this interface only::
+model (``neural/configs/NAME.py``, torch-free) whose defaults are the shipped configuration (a
+description on every field, a comment on every choice the seed leaves open).
+The trainer (``neural/train.py``, behind ``hybrid-nav train``) and the learned controller
+(``neural/controller.py``, behind the controller registry) drive every learner through this
+interface only::
 
     learner = SomeLearner(config, obs_layout, rng)
     learner.reset()                                    # an episode starts
@@ -20,15 +21,17 @@ Learners never read ground truth: ``info`` carries only what the task reports fo
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
-import yaml
 
-from hybrid_nav.errors import ConfigError, UsageError
+from hybrid_nav.config import Config, validate_config
+from hybrid_nav.config import apply_overrides as _apply_overrides
+from hybrid_nav.errors import UsageError
+
+C = TypeVar("C", bound=Config)
 
 LEARNERS: dict[str, str] = {
     # name: "module:Class" (imported only when used, so listing names imports no torch)
@@ -72,8 +75,9 @@ class Learner:
     name: ClassVar[str] = ""
     tasks: ClassVar[tuple[str, ...]] = ()
     """The tasks (``approach``, ``dock``, ...) this learner can be trained on."""
-    Config: ClassVar[type] = object
-    """A dataclass; its defaults reproduce the shipped checkpoint."""
+    Config: ClassVar[type[Config]] = Config
+    """A :class:`hybrid_nav.config.Config` in a torch-free module (``neural/configs/``); its
+    defaults reproduce the shipped checkpoint."""
     task_envs: ClassVar[dict[str, str]] = {}
     """Task name -> Gymnasium id, where the learner trains on its own variant of a task
     (absent: the task's env in ``hybrid_nav.tasks.TASK_IDS``)."""
@@ -174,68 +178,26 @@ def learner_class(name: str) -> type[Learner]:
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
-    return dataclasses.asdict(config)
+    """A learner config as a plain dict (what checkpoints and ``config.yaml`` store)."""
+    return config.model_dump()
 
 
-def config_from_dict(cls: type, values: dict[str, Any], where: str = "config") -> Any:
-    """Build config dataclass ``cls`` from ``values`` (unknown keys are a ConfigError)."""
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key '{unknown[0]}' for {cls.__name__}; expected one "
-                          f"of {', '.join(sorted(names))}")
-    return cls(**values)
+def config_from_dict(cls: type[C], values: dict[str, Any], where: str = "config") -> C:
+    """Build the learner config ``cls`` (a :class:`hybrid_nav.config.Config`) from ``values``.
+
+    Args:
+        cls: the config class.
+        values: field -> value, e.g. a checkpoint's stored config (lists stand for tuples).
+        where: what an error names first (the checkpoint's path).
+
+    Raises:
+        ConfigError: an unknown key or a value of the wrong type (one line).
+    """
+    return validate_config(cls, values, where=where)
 
 
-def apply_overrides(config: Any, overrides: list[str]) -> Any:
-    """``--set KEY=VALUE`` on a config dataclass: VALUE is YAML (``0.1``, ``true``, ``[1, 2]``)
-    and must match the field's current type; an unknown key or a wrong type is a ConfigError."""
-    fields = {f.name: f for f in dataclasses.fields(config)}
-    changes: dict[str, Any] = {}
-    for item in overrides:
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ConfigError(f"--set {item}: expected KEY=VALUE")
-        if key not in fields:
-            raise ConfigError(f"--set {key}: unknown option of {type(config).__name__}; "
-                              f"expected one of {', '.join(sorted(fields))}")
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"--set {key}: could not read value '{raw}'") from None
-        current = getattr(config, key)
-        value = _coerce(key, value, current)
-        changes[key] = value
-    return dataclasses.replace(config, **changes)
-
-
-def _coerce(key: str, value: Any, current: Any) -> Any:
-    if current is None or value is None:
-        return value
-    if isinstance(current, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f"--set {key}: expected true or false, got {value!r}")
-        return value
-    if isinstance(current, int):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"--set {key}: expected an integer, got {value!r}")
-        return value
-    if isinstance(current, float):
-        if isinstance(value, str):  # YAML 1.1 reads 1e-3 (no dot) as a string
-            try:
-                value = float(value)
-            except ValueError:
-                pass
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"--set {key}: expected a number, got {value!r}")
-        return float(value)
-    if isinstance(current, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"--set {key}: expected a string, got {value!r}")
-        return value
-    if isinstance(current, (list, tuple)):
-        if not isinstance(value, list):
-            raise ConfigError(f"--set {key}: expected a list, got {value!r}")
-        return type(current)(value)
-    return value
+def apply_overrides(config: C, overrides: list[str]) -> C:
+    """``--set KEY=VALUE`` on a learner config: VALUE is YAML (``0.1``, ``true``, ``[1, 2]``)
+    validated by the config's model; an unknown key, a wrong type or a null where the field
+    takes none is a one-line :class:`ConfigError` (:func:`hybrid_nav.config.apply_overrides`)."""
+    return _apply_overrides(config, overrides)

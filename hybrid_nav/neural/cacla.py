@@ -51,7 +51,6 @@ import math
 import multiprocessing as mp
 import sys
 import time
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -60,104 +59,9 @@ import torch.nn as nn
 
 from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_to_dict
+from hybrid_nav.neural.configs.cacla import CaclaConfig
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
-
-
-@dataclass
-class CaclaConfig:
-    """Seed 004's settings ([S]) and every choice it leaves open ([U] -> [D])."""
-
-    # --- networks and SGD (D2.4) [S]
-    hidden: int = 150
-    lr_actor: float = 0.01
-    lr_critic: float = 0.01
-    init_range: float = 0.05
-    gamma: float = 0.5
-    """[U] in the thesis; the spec's [D] 0.99 learnt nothing in 500 FK trials (greedy median
-    distance 13-15 cm, the critic far behind its -15 targets), 0.9 neither in 300; 0.5 went
-    from 13.6 to 6.1 cm in 300 (training seeds; all with ``reward_scale`` 1). The distance
-    reward (4.3) is shaped, so a short horizon loses little: a step closer is always better,
-    and with the distance in cm (``reward_scale`` 100) the one-step optimum is to move
-    straight onto the goal, so gamma 0.5 reaches to the millimetre (FK: mean 0.17 cm)."""
-    fail_bootstrap: bool = True
-    """Bootstrap ``gamma V(s')`` on a failure too, as on the time-out ([U] in D2.5 -> [D]):
-    with ``V(terminal) = 0`` and a reward that is negative on every step, touching the table
-    ends the costs, and the actor learns to crash (measured: every training trial failed)."""
-    networks: int = 1
-    """1, 2 or 3 actor/critic pairs over the actuator subsets of Tables 5.6 / 5.9 / 5.10."""
-    # --- replay and agents (D2.7) [S]
-    buffer: bool = True
-    """FIFO replay + mini-batches (Table 5.3 on); false: Algorithm 1's online update."""
-    buffer_size: int = 10_000
-    batch_size: int = 64
-    updates_per_step: float = 0.5
-    """Mini-batch updates per collected step ([D]: the thesis trains at about 100 Hz beside
-    20 Hz agents; on 2 shared cores one update every second step is what fits)."""
-    agents: int = 1
-    """Collecting agents; N > 1 starts N - 1 worker processes. The default is 1: on 2 cores
-    shared with other jobs a second process does not make training faster."""
-    # --- exploration (D2.6) [S] sigma0, K; [U] decay, probability -> [D]
-    exploration: str = "gaussian"
-    """'gaussian' (3.13) or 'ou' (3.14)."""
-    sigma_deg: float = 30.0
-    sigma_decay: float = 0.999
-    """Multiply sigma by this after every training trial ([D])."""
-    sigma_min_deg: float = 3.0
-    ou_k: float = 0.15
-    explore_prob: float = 0.5
-    """Probability that an actuator explores on a step ([U] -> [D])."""
-    # --- inputs [D]
-    diff_gain: float = 10.0
-    """Scale of the ``goal_minus_ee`` inputs (metres -> decimetres), so 1 cm moves an input by
-    0.1 rather than 0.01 ([D])."""
-    reward_scale: float = 1.0
-    """Factor on the distance, failure and pain terms of each network's reward, not on the
-    action cost ``c2 sum a^2`` ([D]; 1 = the thesis's (4.3) in metres). The reach default is
-    100: the distance in centimetres (c1 = 1 per cm), c2 = 0.2 kept. With distance in metres
-    the explored action's cost (0.2 x 0.5^2 per exploring joint at sigma 30 deg) is 10-30x the
-    distance a step gains (0.5 cm = 0.005), so delta > 0 mostly selects the smaller actions
-    and the actor learns to stop a few cm short (the old defaults: 0 % within 2 cm, mean
-    5.7 cm). In centimetres the distance dominates until the last millimetres (measured, FK
-    mode, training goals: greedy mean 0.17 cm, 30/30 within 2 cm after 300 trials, where
-    scale 1 was at 8 cm after 800). CACLA is invariant to scaling the whole reward, not to
-    the ratio of its terms; this is equivalent to c2 = 0.002 per (rad/s)^2 in metres. The
-    grasp keeps 1."""
-    # --- joint pain (seed 000) [D]
-    pain: bool = True
-    pain_punishment: float = 0.5
-    """Reward added per joint at its limit (D1.5 [D] -0.5)."""
-    pain_limit: float = 0.8
-    # --- schedule
-    pretrain_trials: int = 800
-    """Physics-free FK trials before the physics trials (D2.8; 0 = none). The thesis ran
-    6,000 + 3,000 (Table 5.4/5.5); 800 + 40 is what 2 cores shared by many ran in the time
-    there was ([D])."""
-    pretrain_random_start: float = 0.5
-    """Fraction of the FK trials that start from a sampled joint configuration around the
-    start pose rather than the start pose itself ([D]: the states near every goal get
-    visited early)."""
-    episodes: int = 40
-    """Physics trials (the trainer's episodes)."""
-    eval_every: int = 20
-    eval_episodes: int = 10
-    goals: str = "random"
-    """Reach only: 'random' (Table 5.5's square), 'fixed', or 'near' (the pain ablation's goal
-    by the arm's base)."""
-    # --- grasp only [D]
-    pretrain_holding_start: float = 0.0
-    """Grasp: fraction of the FK trials that start with the can already held in a top-down
-    grasp (the lift gets practised from the first trials; ThesisGrasp-v0's ``start="holding"``)."""
-    grasp_reflex: bool = True
-    """Grasp: the gripper is a symbolic reflex, not the finger network's output: close when
-    the end effector (forward kinematics) is within ``reflex_xy`` / ``reflex_z`` of the
-    perceived top-down grasp point (4 cm above the perceived can's centre), and stay closed
-    while the gripper senses a hold (fingers stopped can-wide, both motors loaded); open
-    otherwise. Everything the arm does (towards, around and up with the can) is the networks';
-    the finger output still learns (towards the executed, reflex, command when delta > 0).
-    False: the finger network's sign drives the gripper (Table 5.10 as it is)."""
-    reflex_xy: float = 0.008
-    reflex_z: float = 0.012
 
 
 def actuator_subsets(n_act: int, networks: int, fingers: bool) -> list[list[int]]:

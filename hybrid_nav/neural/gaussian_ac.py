@@ -34,68 +34,11 @@ generator) continues exactly as one run straight through.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.base import Learner, Transition
-
-
-@dataclass
-class GaussianACConfig:
-    """Defaults reproduce ``checkpoints/gaussian_ac_pointmass.npz``. [S] = the seed says it,
-    [U] = the seed leaves it open, [D] = our choice for it."""
-
-    episodes: int = 400
-    """Training episodes (of <= 1800 steps each) [U]: "episodes vary based on the session"."""
-    eval_every: int = 50
-    """Episodes between held-out greedy evaluations (trainer)."""
-    eval_episodes: int = 20
-    """Held-out uniform spawns per evaluation (trainer)."""
-    gamma: float = 0.99
-    """Discount [S] (§4.2 step 4)."""
-    hidden: int = 64
-    """Width of both hidden layers [U]; [D] 64 (spec E.3). Three fully connected layers [S]."""
-    actor_lr: float = 3e-4
-    """Adam step alpha of the actor [U]; [D]."""
-    critic_lr: float = 3e-3
-    """Adam step beta of the critic [U]; [D] (the critic learns faster than the actor)."""
-    lr_decay_episodes: int = 400
-    """Both step sizes fall linearly to ``lr_final`` x their start over this many episodes, then
-    stay (0: constant) [D]. Constant one-step updates kept flipping the greedy policy between
-    100 % and 20 % from one evaluation to the next."""
-    lr_final: float = 0.1
-    """The step sizes' final fraction when decaying [D]."""
-    adam_eps: float = 1e-2
-    """Adam's epsilon [D]. Adam rescales every gradient to the step size, so while the mass sits
-    stuck for hundreds of steps (TD errors ~1e-3) the default 1e-8 keeps taking full steps on
-    near-identical states; a larger epsilon lets steps shrink with the TD error, as Fig. 3's
-    plain delta-scaled updates do."""
-    sigma_min: float = 0.3
-    """Smallest exploration std [U]; [D]."""
-    sigma_max: float = 1.0
-    """Largest exploration std [U]; [D] sigma = sigma_min + (sigma_max - sigma_min) *
-    sigmoid(z): with one-step updates and a critic that starts pessimistic, negative TD errors
-    would otherwise inflate sigma without bound (seen: sigma 6 after 30 episodes)."""
-    sigma_init: float = 0.5
-    """Initial sigma (the bias of the sigma head) [U]; [D] broad first exploration."""
-    mean_bound_coef: float = 1.0
-    """Weight of a penalty coef * sum(max(|mu| - 1, 0)^2) added to the actor loss [D]. The task
-    clips the force to [-1, 1]; a mean that drifts beyond it gives saturated actions whose TD
-    errors no longer depend on the sample, and the policy stayed parked in a corner (seen:
-    mu = (3, -7) at (1, -1)). The penalty keeps the mean inside the force box."""
-    reward_scale: float = 0.1
-    """The learner's reward normalisation: delta uses reward_scale * R [D]. The reward itself
-    (distance, time and goal terms) is the task's, weights in
-    :class:`hybrid_nav.tasks.pointmass.PointMassConfig`: -0.1 x distance - 0.1 per step, +10 at
-    the goal; scaled, values stay within about [-2, 1]."""
-    obs_offset: tuple[float, float, float, float] = (0.8, 0.0, 0.0, 0.0)
-    obs_scale: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    """The network inputs are (obs - obs_offset) / obs_scale, obs = (x, y, vx, vy) [D]:
-    centred on the goal (input normalisation; the goal is fixed), so "push towards -x beyond
-    the goal" is one tanh unit's sign: a greedy mass that overshot would sit at the right wall
-    pushing +x."""
+from hybrid_nav.neural.configs.gaussian_ac import GaussianACConfig
 
 
 # ------------------------------------------------------------------------------- networks

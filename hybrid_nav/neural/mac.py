@@ -57,6 +57,7 @@ from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoida
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.actor_critic import FosterEquations, _moved
 from hybrid_nav.neural.base import Learner, Transition
+from hybrid_nav.neural.configs.mac import MacConfig
 from hybrid_nav.sim.robot import Robot
 
 # Pan/tilt approach observation layout (hybrid_nav.tasks.spec.PAN_TILT_LAYOUT)
@@ -68,90 +69,6 @@ CAMERA_ACTIONS = ("U", "D", "PL", "PR")
 """The camera module's action cells [S]: tilt up, tilt down, pan left, pan right."""
 BASE_ACTIONS = ("F", "B", "RL", "RR")
 """The base module's action cells [S]: forward, backward, rotate left, rotate right."""
-
-
-@dataclass
-class MacConfig:
-    """Hyper-parameters of :class:`ModularActorCritic` (defaults = the shipped checkpoint)."""
-
-    # --- training schedule (read by hybrid_nav.neural.train) ---
-    episodes: int = 120
-    """Training episodes of the default ``hybrid-nav train mac --task approach`` (on the
-    tall robot, ``peoplebot``, the task's default pan/tilt camera)."""
-    eval_every: int = 40
-    eval_episodes: int = 10
-
-    # --- shared by both modules (equations I, II) ---
-    beta: float = 2.0
-    """[S] Inverse temperature of the soft-max P_j = exp(2 a_j) / sum_k exp(2 a_k)."""
-    critic_lr: float = 0.1
-    """[U]/[D] The constant of dw_i ∝ delta f_i (spec A.4 [D])."""
-    actor_lr: float = 0.1
-    """[U]/[D] The constant of dz_ji ∝ delta f_i g_j (spec A.4 [D])."""
-    guidance: bool = True
-    """[S] The guidance rules (replace the actor's delta by +-kappa when R = 0)."""
-    guidance_kappa: float = 0.1
-    """[U]/[D] Size of the guidance reward / punishment (spec A.5 [D])."""
-
-    # --- camera module: (X, Y) -> {U, D, PL, PR} ---
-    camera_spacing: float = 0.25
-    """[U]/[D] Place-cell grid spacing over the image square [-1, 1]^2 (9 x 9 cells)."""
-    camera_sigma: float = 0.25
-    """[U]/[D] Width of the camera module's Gaussian cells (image half-widths)."""
-    camera_gamma: float = 0.8
-    """[U]/[D] The camera module's discount per 0.1 s step (its goal is a few steps away)."""
-    camera_rate: float = 0.5
-    """[U]/[D] One camera action's servo rate (x the platform's 60 deg/s): 3 degrees a step."""
-    centre_window: float = 0.15
-    """[D] R = 1 for the camera module when |X| and |Y| are within this (spec B.5 [D])."""
-    camera_deadband: float = 0.01
-    """[D] Image moves smaller than this give no guidance."""
-
-    # --- base module: (P, T) -> {F, B, RL, RR} ---
-    pan_scale_deg: float = 45.0
-    """[D] P enters the place cells as pan / this (clipped to [-1, 1]: beyond 45 degrees the
-    edge cells fire, "far to the side")."""
-    tilt_scale_deg: float = 45.0
-    """[D] T enters the place cells as tilt / this."""
-    base_spacing: float = 0.25
-    """[U]/[D] Place-cell grid spacing over (P, T) scaled to [-1, 1]^2 (9 x 9 cells)."""
-    base_sigma: float = 0.25
-    base_gamma: float = 0.95
-    """[U]/[D] The base module's discount per 0.1 s step (spec A.4 [D])."""
-    forward_speed: float = 0.5
-    """[U]/[D] F and B: normalised speed (x 0.8 m/s)."""
-    rotate_rate: float = 0.3
-    """[U]/[D] RL and RR: normalised turn rate (x 1.5 rad/s: 2.6 degrees a step, within what one
-    camera action compensates)."""
-    goal_range_m: float = 1.0
-    """[D] The base module's goal state for guidance: the landmark dead ahead at this range."""
-    bearing_weight: float = 3.0
-    """[D] Weight of the bearing (rad) against the log range ratio in the distance to the goal
-    state (:meth:`ModularActorCritic.goal_distance`)."""
-    base_deadband: float = 0.002
-    """[D] Changes of the distance to the goal state smaller than this give no guidance."""
-
-    # --- hybrid arbitration (not learned) ---
-    search_turn: float = 0.6
-    """[D] The search layer's turn rate (normalised) with the landmark out of the image."""
-    search_spin_steps: int = 70
-    """[D] Steps the search layer turns on the spot (a full turn at search_turn)."""
-    search_drive_steps: int = 25
-    """[D] Then steps it drives ahead (steering off obstacles) before turning again."""
-    avoid_distance: float = 0.55
-    """[D] As the scripted controller: rays shorter than this (x ray range) repel."""
-    avoid_gain: float = 1.2
-    avoid_speed: float = 0.15
-    """[D] The avoid layer takes over when the frontal clearance falls below this (or the
-    bumper is pressed), unless the landmark is within goal_range + 0.9 m (the table trips the
-    rays there)."""
-    avoid_turn: float = 0.3
-    """[D] The avoid layer's turn rate on the spot (normalised): as RL/RR, so that the camera
-    module keeps the landmark in the image while the base turns away from an obstacle."""
-    escape_steps: int = 15
-    """[D] Steps the avoid layer keeps the base once clear ahead (drives on past it)."""
-    control_dt: float = 0.1
-    """The task's control period (s), for dead reckoning."""
 
 
 @dataclass

@@ -26,7 +26,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -35,73 +34,9 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
+from hybrid_nav.neural.configs.sac_her import SacHerConfig
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
-
-
-@dataclass
-class SacHerConfig:
-    """Appendix B hyper-parameters ([S]) and every choice the seed leaves open ([U] -> [D])."""
-
-    # --- Appendix B [S]
-    lr: float = 1e-3
-    """Adam learning rate of every network (and of log alpha, [U] -> [D] the same)."""
-    gamma: float = 0.99
-    buffer_size: int = 1_000_000
-    hidden: int = 256
-    """2 hidden layers of this many ReLU units in every network."""
-    batch_size: int = 256
-    polyak: float = 0.995
-    """rho of eq. (39)."""
-    # --- G.1 policy [U] -> [D]
-    log_std_min: float = -20.0
-    log_std_max: float = 2.0
-    # --- G.2 temperature [U] -> [D]
-    alpha0: float = 0.01
-    """Initial alpha; log alpha is the optimised variable. [U]; the spec's [D] 1.0 spends the
-    first thousands of updates of a 20k-step budget on entropy, and the entropy target below
-    needs alpha far under 0.05 anyway, so 0.01."""
-    target_entropy: float | None = -9.0
-    """H_bar ([U] in the seed); None means the usual -dim(A) (= -3). [D] -3 dim(A) = -9: the
-    tolerance is 5 mm in a 0.35 m action box, and at -dim(A) the policy's own noise (about
-    1.6 cm per axis) moves the arm off a reached goal at the next step, so the critic (which
-    values states under the stochastic policy, eq. 41) learns that being at the goal is worth
-    little and Q stays flat in the action. Measured on a kinematic stand-in of Reach (the
-    target reached in one step), seed 0: -3 -> 0 % within 5 mm after 120 episodes (24 % at
-    40, then lost); -9 -> 70 % (median 3.4 mm) after 80."""
-    autotune: bool = True
-    # --- G.3 HER [S] k = 4; strategy [U] -> [D] 'future'
-    her_k: int = 4
-    her_strategy: str = "future"
-    """'future': each relabelled goal is the achieved goal of a random later step of the same
-    episode (Andrychowicz et al. 2017); 'segments': the thesis's reading, the achieved goals at
-    the ends of four random segments of the episode."""
-    # --- update schedule [U] -> [D]
-    updates_per_episode: int = 50
-    """Mini-batch updates after each 50-step episode (ratio 1 update per environment step)."""
-    learning_starts: int = 1000
-    """Environment steps of uniform random actions before the policy acts and learning starts."""
-    clip_target: bool = True
-    """Clip the Q target to [-1 / (1 - gamma), 0], the range of a -1/0 reward (as HER's
-    baselines do)."""
-    obs_clip: float = 5.0
-    """The running mean/std input normaliser clips standardised inputs to +- this."""
-    # --- trainer fields
-    episodes: int = 100
-    """100 x 50 = 5k environment steps (the issue's Reach budget is <= 20k; measured: the
-    greedy policy reaches 100 % of 100 held-out goals within 5 mm after 100 episodes)."""
-    eval_every: int = 50
-    eval_episodes: int = 20
-    checkpoint_buffer_max: int = 1_000_000
-    """Save the replay buffer in the checkpoint while it holds at most this many transitions
-    (exact resume); beyond, resume restarts with an empty buffer and says so on stderr.
-    [D] = ``buffer_size``, so a run checkpoint always holds its buffer: every env step stores
-    1 + ``her_k`` = 5 transitions (the default push run's 60k steps: 300k), and compressed
-    (the 4 relabelled copies repeat s, a, s') one costs about 34 bytes (measured on the push
-    run's buffer), so 10 MB at 300k and 34 MB at the full 10^6, about 1.8 s CPU a write at
-    10^6 (every ``checkpoint_every`` = 50 episodes). Until 2026-12-13 this was 200k, under
-    the push run's buffer: its resumes started with an empty buffer. Shipped checkpoints are
-    exported without it (:func:`export_policy`)."""
 
 
 # ----------------------------------------------------------------------------------- networks

@@ -65,12 +65,12 @@ of gamma Q(s', a') with the exploratory a'.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
+from hybrid_nav.neural.configs.sarsa import SarsaConfig
 
 ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left",
                 "sidestep_right")
@@ -82,155 +82,6 @@ ACTING_FIELDS = ("hysteresis_gap", "hysteresis_normal_deg", "hysteresis_offset",
 """The :class:`SarsaConfig` fields that change only acting without exploration (held-out
 evaluation, the tree), never learning: a checkpoint trained before they existed loads with
 their defaults, and the same training run gives the same weights whatever their values."""
-
-
-@dataclass
-class SarsaConfig:
-    """SARSA docking; defaults are the shipped checkpoint's. [U] = the seed leaves it open,
-    [D] = our choice (learning-spec.md section C)."""
-
-    episodes: int = 300
-    """Training episodes of the default ``hybrid-nav train sarsa --task dock`` (after the
-    teacher trials). [D]"""
-    eval_every: int = 25
-    eval_episodes: int = 20
-    keep_best: bool = True
-    """[D] Model selection on a validation set: the run's exported weights ``W`` (the
-    checkpoint the tree and the bench act with) are those of its best held-out evaluation
-    (the trainer's, every ``eval_every`` episodes on ``eval_episodes`` seeds disjoint from
-    training and from the bench's seeds; acting as the tree acts, with the acting fields),
-    ties going to the later one; the last weights are kept beside them (``W_train``) for
-    ``--resume``. One run's last weights are a lottery (the evaluations swing 0.45-1.0 between
-    marks), the best evaluated ones much less so. False: the last weights."""
-    supervised: bool = True
-    """Teacher trials off-line + updates towards actions into known states (C.6)."""
-    gaussian: bool = False
-    """Gaussian state activation instead of one-hot (C.6)."""
-    gamma: float = 0.95
-    """[U] Discount of (5), per learning step (a state transition, see ``max_hold``). [D]"""
-    max_hold: int = 10
-    """[D] A learning step (C.2: sense S, perform A, sense S') lasts until the active state
-    changes, or this many 10 Hz control steps: with states that span several centimetres, a
-    per-control-step update would value every action that stays in the state alike."""
-    min_hold: int = 2
-    """[D] ...and at least this many control steps: a state read at a bin boundary flickers with
-    the rays' noise, and deciding anew on every flicker lets the robot dither there."""
-    lr: float = 0.2
-    """[U] epsilon of (6), the learning rate. [D]"""
-    beta: float = 30.0
-    """[U] Soft-max inverse temperature on h (Q lies in [-1, 1]) at the first episode. [D]"""
-    beta_final: float = 100.0
-    """[D] Temperature schedule: beta rises linearly to this over ``beta_episodes`` training
-    episodes (explore broadly first, then exploit what was learned)."""
-    beta_episodes: int = 200
-    greedy: bool = False
-    """[D] Acting without exploration (held-out evaluation, the tree): soft-max at
-    ``beta_final`` (the seed's selection; it breaks the loops a winner-takes-all choice can
-    fall into between two aliased states), or winner-takes-all when true."""
-    revisit_free: int = 3
-    """[D] Temperature schedule while acting without exploration: the first ``revisit_free``
-    decisions in a state in an episode use ``beta_final``; each further decision in that
-    state multiplies beta by ``revisit_decay``. Two neighbouring states whose best actions
-    lead into each other (a turn left in one, a turn right in the other) trap a near-greedy
-    soft-max until the time-out; a state decided in again and again is the robot's own sign
-    of such a loop, and a warmer soft-max there tries the other actions. 0 = off."""
-    revisit_decay: float = 0.7
-    w_init: float = 0.0
-    """[U] Initial weights W (every entry). [D] 0: an untried action is worth nothing."""
-    known_threshold: float = 0.5
-    """[D] theta_K: a state with max_a Q(s, a) above this is "known to lead to the goal" (C.6)."""
-    teacher_trials: int = 250
-    """[U] Teacher trials of the scripted dock replayed off-line (supervised variant)."""
-    teacher_noise: float = 0.2
-    """[D] At each decision the teacher performs a random action with this probability, so its
-    trials also show the way back from states a perfect teacher never visits."""
-    replay_sweeps: int = 5
-    """[D] Off-line sweeps over the teacher trials (each trial last step first)."""
-    replay_own: int = 2
-    """[D] At the end of each episode the learning steps of the last ``replay_memory``
-    episodes are replayed off-line, last step first, this many times (as the teacher trials
-    are): the goal reward reaches the start of the trajectory in one episode instead of one
-    state per episode. 0 = one-step SARSA only."""
-    replay_memory: int = 20
-    """[D] Episodes (the learner's own) kept for the off-line replay (1 = this episode only)."""
-    replay_next: str = "greedy"
-    """[D] a' of (5) in the off-line replay: ``performed`` (the action recorded next, as
-    online) or ``greedy`` (the action the current network would select in s', winner-takes-all:
-    the replay then values the greedy policy the robot runs after training)."""
-    sigma_bins: float = 1.0
-    """[D] Gaussian activation width, in bins (C.6)."""
-    gaussian_lr_scaled: bool = True
-    """[D] With Gaussian activation, epsilon of (6) is ``lr / sum_l s_l^2`` for the active s:
-    an update then moves Q(s, a) by ``lr * delta``, as a one-hot update does (where the sum is
-    1). With s normalised to sum 1 over about 16 neighbours, the plain ``lr`` would move Q 45
-    times less (epsilon is [U] in the seed); a fixed larger epsilon would overshoot at the
-    grid's edges, where s has fewer neighbours."""
-    gap_edges: list[float] = field(
-        default_factory=lambda: [0.02, 0.05, 0.1, 0.18, 0.3, 0.42, 0.56, 0.72, 0.9])
-    """[U] Gap bin edges (m), fine near the face and widening with the gap (12-18 cm bins from
-    30 cm to the staging area's 90 cm: a single bin beyond 50 cm aliased every far pose); bin 0
-    is the bumper touching, so 11 gap bins. [D]"""
-    normal_edges_deg: list[float] = field(
-        default_factory=lambda: [-45.0, -30.0, -18.0, -10.0, -5.0, -2.0, 2.0, 5.0, 10.0, 18.0,
-                                 30.0, 45.0])
-    """[U] Face-normal direction bin edges (degrees, 0 = square on): 4 degrees wide at square
-    (the docked tolerance is 5), widening to 12-15 beyond 18 degrees, and a bin each side
-    beyond 45 (13 bins). [D]"""
-    lost_gap: float = 1.5
-    """[D] A gap reading at or beyond this is the dock observation's "no face found" value
-    (the range sensor's maximum, 2 m; a found face is never that far in Phase III): the face is
-    lost, and normal and offset read 0. Such readings get states of their own (below) instead
-    of aliasing with "far, square, in line"."""
-    lost_bearing_edges_deg: list[float] = field(
-        default_factory=lambda: [-25.0, -10.0, -3.0, 3.0, 10.0, 25.0])
-    """[D] Face lost: the landmark's bearing (forward camera first, else omni) in these bins,
-    plus one state for "landmark not seen either" (8 lost states)."""
-    offset_edges: list[float] = field(
-        default_factory=lambda: [-0.3, -0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2, 0.3])
-    """[U] Landmark lateral offset bin edges (m, left positive): 4 cm wide in line (the docked
-    tolerance is 4 cm either side), a bin each side beyond 30 cm (the staging area's lateral
-    25 cm plus its heading); one more value: not seen. [D]"""
-    hysteresis_gap: float = 0.005
-    """[D] Hysteresis of the state discretisation while acting without exploration (held-out
-    evaluation, the tree): a state variable leaves its bin only when the reading passes the
-    bin's edge by this margin (m, face gap; the gap reads with about 2 mm noise)..."""
-    hysteresis_normal_deg: float = 0.5
-    """[D] ...face-normal direction (degrees; about 0.4 degrees noise; 1 degree let the robot
-    dock up to 3 degrees out of square)..."""
-    hysteresis_offset: float = 0.01
-    """[D] ...and landmark offset (m; about 7 mm noise at the face). Without it the reading of a
-    robot standing still flickers across a bin edge, and a robot 2-4 cm out of line loops
-    forward and backward in front of the face, the two bins it alternates between valuing
-    opposite actions. Learning (exploring: training, ``learning: true`` in the tree) reads
-    the bins without hysteresis: the seed's MDP (C.2) has the next state independent of the
-    history, and a state that depends on the readings before breaks that. 0 = none."""
-    speed: float = 0.1
-    """[U] Forward/backward speed (m/s) of the actions: 1 cm a 10 Hz step near the table. [D]"""
-    far_speed: float = 0.25
-    """[D] The same actions' speed while the gap exceeds ``far_gap`` (a coarser increment far
-    from the table, where the state bins are coarse too)."""
-    far_gap: float = 0.18
-    turn_rate: float = 0.2
-    """[U] Turn rate (rad/s) of the turning actions near the table: 1.1 degrees a step, so
-    ``min_hold`` steps stay inside the 4-degree square bin. [D]"""
-    far_turn_rate: float = 0.4
-    """[D] The turning actions' rate while the gap exceeds ``far_gap``."""
-    arc_turn_rate: float = 0.3
-    """[D] Turn rate of the two arcs (driven at the forward speed), with ``lateral = "arc"``."""
-    lateral: str = "sidestep"
-    """[D] Basic actions 4 and 5 (C.4: six basic actions; their identity is [U]). ``sidestep``:
-    Navarro-Guerrero's humanoid side-stepped; the differential base performs a side-step as
-    one fixed manoeuvre (two backward arcs of opposite curvature, then straight forward: about
-    4 cm sideways, gap and heading unchanged), so the offset can be corrected at the face
-    without backing off far. ``arc``: forward arcs left and right."""
-    sidestep_speed: float = 0.15
-    """[D] Side-step: speed (m/s) of its three legs..."""
-    sidestep_turn_rate: float = 0.8
-    """[D] ...turn rate (rad/s) of its two arcs..."""
-    sidestep_arc_steps: int = 6
-    """[D] ...control steps of each arc..."""
-    sidestep_forward_steps: int = 11
-    """[D] ...and of the straight leg (cancels the arcs' backward travel)."""
 
 
 class SarsaDocking(Learner):
