@@ -45,7 +45,6 @@ import json
 import resource
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -184,7 +183,7 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
 
 
 def pain_run(pain: bool, seed: int, trials: int, env, radius: float) -> dict:
-    cfg = replace(Cacla.default_config("reach"), pain=pain, goals="near", pretrain_trials=0)
+    cfg = Cacla.default_config("reach").replace(pain=pain, goals="near", pretrain_trials=0)
     learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(seed))
     first, hits, dists = None, 0, []
     for t in range(trials):

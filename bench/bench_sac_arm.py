@@ -35,7 +35,6 @@ import json
 import resource
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -69,7 +68,7 @@ class CaclaReward(gym.Wrapper):
 
     def __init__(self, env: Any, task: str, seed: int, reflex: bool = False) -> None:
         super().__init__(env)
-        cfg = replace(Cacla.default_config(task), networks=1)
+        cfg = Cacla.default_config(task).replace(networks=1)
         self.rule = Cacla(cfg, list(env.unwrapped.obs_layout), np.random.default_rng(0))
         self.seed, self.episodes = seed, 0
         self.reflex = reflex

@@ -13,6 +13,7 @@ for a number: one line naming the key and what was expected, :class:`ConfigError
 
 from __future__ import annotations
 
+import json
 from typing import Any, TypeVar
 
 import yaml
@@ -127,8 +128,9 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
     """``--set KEY=VALUE`` on ``config``: a validated copy with each KEY set to VALUE (YAML).
 
     A string given for a string field stays a string even when it reads as a number; every
-    other value must be of the field's type (pydantic's rules: ``1`` for a float is 1.0, ``null``
-    only where the field allows None). ``KEY`` must be a field; a dotted path (``a.b``) names no
+    other value must be of the field's type, strictly (``1`` for a float is 1.0, a list for a
+    tuple is the tuple, but ``true`` is no number, ``1`` no boolean, and ``null`` only where the
+    field allows None). ``KEY`` must be a field; a dotted path (``a.b``) names no
     field of a flat config and is an unknown key.
 
     Raises:
@@ -145,14 +147,20 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
         if model.model_fields[key].annotation is str and not isinstance(value, str):
             value = item.partition("=")[2].strip()
         changes[key] = value
-    try:
-        return model.model_validate({**config.model_dump(), **changes})
-    except ValidationError as exc:
+    try:  # JSON-mode strict: a list stands for a tuple, an int for a float, nothing else
+        return model.model_validate_json(
+            json.dumps({**config.model_dump(mode="json"), **changes}), strict=True)
+    except (TypeError, ValueError) as exc:
+        if not isinstance(exc, ValidationError):
+            raise ConfigError(f"--set: a value that is not a YAML scalar or list: {exc}") from None
         err = exc.errors()[0]
-        key = str(err.get("loc", ("?",))[0])
+        loc = err.get("loc", ("?",))
+        key = str(loc[0])
         expected = _field_type(model, key) if key in model.model_fields else "a valid value"
-        raise ConfigError(f"--set {key}: expected {expected} ({err.get('msg', 'invalid')}), "
-                          f"got {err.get('input')!r}") from None
+        detail = f" ({err.get('msg', 'invalid')} at {'.'.join(map(str, loc))})" \
+            if len(loc) > 1 else ""
+        raise ConfigError(f"--set {key}: expected {expected}, got "
+                          f"{changes.get(key, err.get('input'))!r}{detail}") from None
 
 
 def fields_table(model: type[BaseModel]) -> list[tuple[str, str, str, str]]:

@@ -136,10 +136,9 @@ def test_short_fk_training_brings_the_hand_towards_the_grasp_point():
     """20 physics-free grasp trials of 40 steps, one update per step: the grasp point ends
     clearly closer to G than untrained, on the same held-out placements (measured 43 -> 20 cm;
     learning rates of 0.05 diverge on the centimetre-scale reward)."""
-    from dataclasses import replace
 
     env = make_env("grasp", env_id=GRASP_ENV, max_steps=40)
-    cfg = replace(Cacla.default_config("grasp"), updates_per_step=1.0)
+    cfg = Cacla.default_config("grasp").replace(updates_per_step=1.0)
     learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(3))
     env.use_physics(False)
     seeds = range(10**6, 10**6 + 4)
@@ -171,10 +170,9 @@ def test_train_grasp_from_the_cli(tmp_path):
 def test_same_seed_same_weights():
     """The default command reproduces its checkpoint: two runs from the same seed (FK trials
     of every start kind, then physics trials) end with the same weights, bit for bit."""
-    from dataclasses import replace
 
     env = make_env("grasp", env_id=GRASP_ENV, max_steps=15)
-    cfg = replace(Cacla.default_config("grasp"), pretrain_trials=4, pretrain_random_start=0.4,
+    cfg = Cacla.default_config("grasp").replace(pretrain_trials=4, pretrain_random_start=0.4,
                   pretrain_holding_start=0.4, batch_size=16)
     weights = []
     try:
