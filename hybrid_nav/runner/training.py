@@ -54,8 +54,50 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def format_learner_configs(names: list[str]) -> str:
+    """Each learner's config as Markdown (as ``behaviours --markdown``): a heading with its
+    tasks and summary, then a table of field, type, default and description. Imports no torch.
+
+    Args:
+        names: the learners to document (built-in names of
+            :data:`hybrid_nav.neural.configs.LEARNER_CONFIGS`).
+    """
+    import json
+
+    from hybrid_nav.config import fields_table
+    from hybrid_nav.neural.configs import learner_config
+    from hybrid_nav.neural.controller import learner_summary, learner_tasks
+
+    lines: list[str] = []
+    for name in names:
+        lines.append(f"### `{name}` (learner; tasks: {', '.join(learner_tasks(name))})\n")
+        lines.append(f"{learner_summary(name)}\n")
+        model = learner_config(name)
+        if model is None:
+            lines.append("(no documented config)\n")
+            continue
+        lines.append(f"Config `{model.__module__}:{model.__name__}`; set a field with "
+                     f"`hybrid-nav train {name} --set FIELD=VALUE`.\n")
+        lines.append("| field | type | default | description |")
+        lines.append("| --- | --- | --- | --- |")
+        for field, kind, _, desc in fields_table(model):
+            default = json.dumps(model.model_fields[field].get_default(call_default_factory=True))
+            if len(default) > 40:
+                default = default[:37] + "..."
+            kind_md, desc_md = (t.replace("|", "\\|") for t in (kind, desc))  # table cells
+            lines.append(f"| `{field}` | {kind_md} | `{default}` | {desc_md} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def _cmd_learners(args: argparse.Namespace) -> int:
-    """List the learners: tasks, whether a checkpoint ships, the controllers they provide."""
+    """List the learners: tasks, whether a checkpoint ships, the controllers they provide
+    (``--markdown``: every learner's config fields instead)."""
+    if args.markdown:
+        from hybrid_nav.neural.base import LEARNERS
+
+        print(format_learner_configs(sorted(LEARNERS)))
+        return 0
     from hybrid_nav.controllers.base import available
     from hybrid_nav.errors import CheckpointError
     from hybrid_nav.neural.base import LEARNERS
@@ -86,6 +128,8 @@ def _cmd_learners(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
+    p.add_argument("--markdown", action="store_true",
+                   help="document every learner's config fields as Markdown tables")
     p.set_defaults(func=_cmd_learners)
 
     p = sub.add_parser("train", help="train a learner on a phase task",
