@@ -55,7 +55,8 @@ class ScenarioError(HybridNavError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=False)
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=False,
+                              use_attribute_docstrings=True)
 
 
 def _kind(value: Any) -> str:
@@ -135,8 +136,11 @@ def _colour(value: Any) -> Any:
 
 
 Colour = Annotated[str | list[float], BeforeValidator(_colour)]
-Start = Annotated[Any, BeforeValidator(_start)]
-CanOffset = Annotated[Any, BeforeValidator(_pair_or_random("[behind, lateral]"))]
+Start = Annotated[Any, BeforeValidator(
+    _start, json_schema_input_type=Literal["random"] | tuple[float, float, float])]
+CanOffset = Annotated[Any, BeforeValidator(_pair_or_random("[behind, lateral]"),
+                                           json_schema_input_type=Literal["random"]
+                                           | tuple[float, float])]
 
 
 class PostersSpec(_Strict):
@@ -164,7 +168,9 @@ class PostersSpec(_Strict):
 
 class ArenaSpec(_Strict):
     size: tuple[Num, Num] = (6.0, 6.0)
+    """Inner width and depth of the arena (m), each between 2 and 50."""
     wall_height: Num = Field(0.5, gt=0)
+    """Height of the arena's walls (m)."""
     posters: PostersSpec = Field(default_factory=PostersSpec)
     """Coloured posters on the walls (none by default)."""
     rugs: PostersSpec = Field(default_factory=PostersSpec)
@@ -185,7 +191,8 @@ def _base(value: Any) -> Any:
     return value
 
 
-Base = Annotated[str, BeforeValidator(_base)]
+Base = Annotated[str, BeforeValidator(
+    _base, json_schema_input_type=Literal["diff_drive", "planar"])]
 
 
 class NoiseSpec(_Strict):
@@ -234,8 +241,12 @@ class CameraSpec(_Strict):
     camera."""
 
     kind: Literal["omni", "pan_tilt"] = "omni"
+    """``omni`` (omnidirectional and forward cameras only) or ``pan_tilt`` (also a pan/tilt
+    camera)."""
     platform: Literal["peoplebot", "aibo"] = "peoplebot"
+    """The pan/tilt camera's platform: ``peoplebot`` (tall) or ``aibo`` (short)."""
     height_m: Num | None = None
+    """The pan/tilt camera's height above the floor (m; default: the platform's)."""
 
     @model_validator(mode="after")
     def _height(self) -> CameraSpec:
@@ -254,15 +265,18 @@ class CameraSpec(_Strict):
         return self
 
 
-Camera = Annotated[CameraSpec, BeforeValidator(_camera)]
+Camera = Annotated[CameraSpec, BeforeValidator(
+    _camera, json_schema_input_type=Literal["omni", "pan_tilt"] | CameraSpec)]
 
 
 class RobotSpec(_Strict):
     start: Start = "random"
+    """``random`` (a free pose drawn from the episode seed) or ``[x, y, yaw_deg]`` (m, degrees)."""
     base: Base = "diff_drive"
     """``diff_drive`` (two wheels, casters, slip; the default) or ``planar`` (virtual joints,
     no slip: faster, for training)."""
     noise: NoiseSpec = Field(default_factory=NoiseSpec)
+    """Seeded sensor noise of the rays, the cameras and the odometry."""
     camera: Camera = Field(default_factory=CameraSpec)
     """``{kind: omni}`` (default) or ``{kind: pan_tilt, platform: peoplebot | aibo,
     height_m: H}`` (see :class:`CameraSpec`)."""
@@ -270,13 +284,16 @@ class RobotSpec(_Strict):
 
 class TableSpec(_Strict):
     position: tuple[Num, Num] = (2.0, 0.0)
+    """Centre of the table on the floor, ``[x, y]`` (m, world frame)."""
     yaw_deg: Num = 0.0
+    """Heading of the table's front (degrees)."""
     size: tuple[Num, Num, Num] = (0.6, 0.8, 0.45)
     """Depth (along the table's own x, towards the robot when docked), width, height in metres."""
 
 
 class LandmarkSpec(_Strict):
     colour: Colour = "red"
+    """A colour name or ``[r, g, b]`` in 0..1."""
     size: tuple[Num, Num, Num] = (0.25, 0.4, 0.4)
     """Hood depth, plate width and plate height (m) of the landmark on the back of the table:
     a coloured plate facing the table's front, set back in a grey hood of this depth."""
@@ -289,8 +306,11 @@ class CanSpec(_Strict):
 
 class ObstacleSpec(_Strict):
     position: tuple[Num, Num]
+    """Centre on the floor, ``[x, y]`` (m)."""
     size: tuple[Num, Num, Num] = (0.4, 0.4, 0.5)
+    """Depth, width, height (m)."""
     yaw_deg: Num = 0.0
+    """Heading (degrees)."""
 
 
 DISTRACTOR_SHAPES = ("box", "cylinder", "sphere")
@@ -300,11 +320,14 @@ class DistractorSpec(_Strict):
     """A coloured object that is not the landmark, standing on the floor."""
 
     position: tuple[Num, Num]
+    """Centre on the floor, ``[x, y]`` (m)."""
     colour: Colour
+    """A colour name or ``[r, g, b]`` in 0..1."""
     size: tuple[Num, Num, Num] = (0.3, 0.3, 0.6)
     """Box: depth, width, height (m). Cylinder: diameter = max(depth, width), height. Sphere:
     diameter = max of the three."""
     shape: Literal["box", "cylinder", "sphere"] = "box"
+    """``box``, ``cylinder`` or ``sphere``."""
 
 
 class DecoySpec(_Strict):
@@ -312,7 +335,9 @@ class DecoySpec(_Strict):
     that a robot can dock against by mistake (Phase IV must catch it)."""
 
     position: tuple[Num, Num]
+    """Centre on the floor, ``[x, y]`` (m)."""
     yaw_deg: Num = 0.0
+    """Heading of the decoy's front (degrees)."""
     size: tuple[Num, Num, Num] = (0.6, 0.8, 0.3)
     """Depth, width, height (m), as the table's."""
     landmark: bool = False
@@ -340,6 +365,7 @@ class ClutterSpec(_Strict):
     size: tuple[Num, Num, Num] = (0.06, 0.06, 0.15)
     """Depth, width, height (m); a cylinder's diameter is max(depth, width)."""
     shape: Literal["box", "cylinder"] = "box"
+    """``box`` or ``cylinder``."""
 
     @field_validator("size")
     @classmethod
@@ -357,13 +383,21 @@ class ClutterSpec(_Strict):
 
 class WorldSpec(_Strict):
     arena: ArenaSpec = Field(default_factory=ArenaSpec)
+    """The walled arena (size, wall height, posters, rugs)."""
     robot: RobotSpec = Field(default_factory=RobotSpec)
+    """The robot: start pose, base, sensor noise and extra camera."""
     table: TableSpec = Field(default_factory=TableSpec)
+    """The table carrying the landmark and the can."""
     landmark: LandmarkSpec = Field(default_factory=LandmarkSpec)
+    """The coloured landmark on the back of the table."""
     can: CanSpec = Field(default_factory=CanSpec)
+    """The can on the table top."""
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    """Grey box obstacles on the floor."""
     distractors: list[DistractorSpec] = Field(default_factory=list)
+    """Coloured objects that are not the landmark."""
     decoys: list[DecoySpec] = Field(default_factory=list)
+    """False-positive docking stations (lower grey blocks)."""
     clutter: list[ClutterSpec] = Field(default_factory=list)
     """Objects on the table top (table frame offsets, like ``can.offset``)."""
 
@@ -499,12 +533,19 @@ class FaultSpec(_Strict):
     """
 
     kind: Literal["kidnap", "push", "occlude", "camera_dropout"]
+    """``kidnap``, ``push``, ``occlude`` or ``camera_dropout``."""
     phase: Literal["wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
                    "retreat"]
+    """The phase segment whose start the fault is timed from."""
     after_s: Num = Field(0.0, ge=0)
+    """Simulated seconds into a segment of ``phase`` when the fault happens."""
     duration_s: Num | None = Field(None, ge=0)
+    """How long a push, occlusion or dropout lasts (s; defaults 0.2, 6, 3)."""
     force_n: Num | None = Field(None, gt=0)
+    """A push's horizontal force on the base (N; default 150)."""
     direction_deg: Num | None = None
+    """A push's direction in the robot frame (degrees; 0 from behind, 90 to its left;
+    default 90)."""
 
     @model_validator(mode="after")
     def _params(self) -> FaultSpec:
@@ -530,6 +571,7 @@ class FaultSpec(_Strict):
 
 class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
+    """An episode ends (timed out) after this many simulated seconds."""
 
 
 _controller_choice = _name_or_mapping("name",
@@ -543,31 +585,46 @@ class ControllerChoice(_Strict):
 
     model_config = ConfigDict(extra="allow")
     name: Name
+    """The controller's registered name; the other keys are its ``Params``."""
 
     @property
     def params(self) -> dict[str, Any]:
         return dict(self.model_extra or {})
 
 
-Choice = Annotated[ControllerChoice, BeforeValidator(_controller_choice)]
+Choice = Annotated[ControllerChoice, BeforeValidator(
+    _controller_choice, json_schema_input_type=str | ControllerChoice)]
 
 
 class ControllersSpec(_Strict):
     approach: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    """The approach phase's controller (default ``scripted``)."""
     dock: Choice = Field(default_factory=lambda: ControllerChoice(name="scripted"))
+    """The dock phase's controller (default ``scripted``)."""
     grasp: Choice = Field(default_factory=lambda: ControllerChoice(name="ik"))
+    """The grasp phase's controller (default ``ik``)."""
 
 
 class Scenario(_Strict):
     name: Name = "scenario"
+    """The scenario's name (output folder ``out/NAME`` by default)."""
     seed: Int = 0
+    """Base seed: episode i runs from seed + i."""
     world: WorldSpec = Field(default_factory=WorldSpec)
+    """The world: arena, robot, table, landmark, can, obstacles and other objects."""
     tree: str | dict[str, Any] = "lecture"
+    """A built-in tree's name (``lecture``), ``{NAME: {params}}``, an inline tree mapping, or a
+    BT.CPP XML file."""
     controllers: ControllersSpec = Field(default_factory=ControllersSpec)
+    """The controller of each phase: ``NAME`` or ``{name: NAME, PARAM: VALUE, ...}``."""
     episodes: Int = Field(1, ge=1)
+    """Episodes to run (``run --episodes`` overrides)."""
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
+    """Per-episode limits."""
     faults: list[FaultSpec] = Field(default_factory=list)
+    """Faults the world makes during an episode (kidnap, push, occlude, camera dropout)."""
     source: str = Field("<memory>", exclude=True)
+    """Where the scenario was read from (set by the loader, not a YAML key)."""
     _raw: Any = PrivateAttr(default=None)
 
     @property

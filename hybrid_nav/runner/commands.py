@@ -154,7 +154,36 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def scenario_json_schema() -> dict:
+    """The scenario file's JSON Schema (draft 2020-12) with a description on every field, from
+    :class:`hybrid_nav.scenario.Scenario` (``source`` is the loader's, not a YAML key)."""
+    schema = Scenario.model_json_schema()
+    schema.get("properties", {}).pop("source", None)
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "$id": "https://hybrid-nav.invalid/scenario.schema.json",
+            **schema, "title": "hybrid_nav scenario"}
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    """Print the scenario JSON Schema, or write it atomically to ``--out``."""
+    from hybrid_nav.fileio import atomic_write_text
+
+    text = json.dumps(scenario_json_schema(), indent=2, ensure_ascii=False) + "\n"
+    if args.out:
+        atomic_write_text(Path(args.out), text)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for editors)",
+                       description="The JSON Schema of a scenario YAML file, every field "
+                       "described; point an editor's YAML language server at it.")
+    p.add_argument("--out", default=None, help="write it to this file (default: stdout)")
+    p.set_defaults(func=cmd_schema)
+
     p = sub.add_parser("run", help="run a scenario's episodes and write results")
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: file)")
