@@ -31,7 +31,9 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.controllers.base import ControlContext, Controller, config_params
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
@@ -59,66 +61,100 @@ JOINT_STEP = 0.05
 """Radians per unit action in the arm envs."""
 
 
-@dataclass
-class IKGraspConfig:
+class IKGraspConfig(Config):
     """Parameters of the ``ik`` grasp."""
 
-    pregrasp_distance: float = 0.09
-    """Back-off of the pre-grasp pose along the approach axis (m)."""
-    lift_height: float = 0.12
-    approach_steps: int = 6
-    """Intermediate IK poses on the straight approach and on the lift."""
-    n_yaw: int = 24
-    n_pitch: int = 4
-    max_candidates: int = 96
-    """Grasp candidates tried in order of preference (``ik`` and ``ik_oracle`` search the same
-    set: they differ only in what they know of the scene)."""
-    max_plans: int = 6
-    """RRT-Connect queries before giving up (each tried candidate with valid IK costs one)."""
-    free_margin: float = 0.02
-    """Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps from the
-    scene away from its ends: it runs at up to ``max_vel`` and the position loop lags behind
-    its reference there, so a path that grazes an obstacle would touch it. Within
-    ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's own
-    clearance applies."""
-    free_margin_near: float = 0.15
-    plan_time_limit: float = 10.0
-    """Wall-clock backstop of one RRT-Connect query (s); :attr:`plan_max_checks` is the budget
-    that gives the same plans on a loaded machine."""
-    plan_max_checks: int = 3000
-    """RRT-Connect stops after this many validity checks (0: only the time limit)."""
-    resolution: float = 0.02
-    """Motion-check step (rad) of every path the arm follows."""
-    coarse_resolution: float = 0.08
-    """RRT-Connect and the simplifier check their tentative edges at this step; the final
-    free path is then checked at :attr:`resolution` (a segment that fails is planned again):
-    lazy motion checking, see :func:`~hybrid_nav.planning.motion.plan_rrt_connect`."""
-    planner_range: float = 0.0
-    """RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's extent,
-    about 2.6 rad on the Panda). 1.5 halved RRT-Connect's checks, but its paths brushed the
-    landmark's hood in 4 of 50 held-out episodes (grasp 92 %)."""
-    simplify_steps: int = 4
-    """Random shortcut attempts per simplification round (OMPL's reduceVertices and
-    partialShortcutPath)."""
-    simplify_rounds: int = 3
-    simplify_stretch: float = 1.2
-    """Simplification rounds run only while the free path is longer than this times the
-    straight joint distance: a long path costs execution time (the episode's 400 steps)."""
-    margin: float = 0.01
-    max_vel: float = 0.7
-    """Joint speed bound of the free move (rad/s; the env's action range allows 1 rad/s)."""
-    max_acc: float = 2.0
-    approach_vel: float = 0.3
-    settle_seconds: float = 0.4
-    """Pause at the pre-grasp pose, so the tracking lag is gone before the approach."""
-    lookahead: int = 1
-    """Command the reference this many samples ahead (compensates the position loop's lag)."""
-    close_seconds: float = 0.6
-    hold_seconds: float = 1.4
-    ik_time_budget: float = 0.02
-    dense_retry: bool = True
-    """When no candidate gives a plan, try once more with twice the headings, two more
-    pitches and four times the candidates."""
+    pregrasp_distance: float = Field(
+        0.09, description="Back-off of the pre-grasp pose along the approach axis (m).")
+    lift_height: float = Field(
+        0.12, description="Lift of the grasped can above the grasp pose (m).")
+    approach_steps: int = Field(
+        6, description="Intermediate IK poses on the straight approach and on the lift.")
+    n_yaw: int = Field(
+        24, description="Approach headings sampled round the can for grasp candidates.")
+    n_pitch: int = Field(
+        4, description="Approach pitches sampled per heading for grasp candidates.")
+    max_candidates: int = Field(
+        96,
+        description="Grasp candidates tried in order of preference (``ik`` and ``ik_oracle`` "
+                    "search the same set: they differ only in what they know of the scene).")
+    max_plans: int = Field(
+        6,
+        description="RRT-Connect queries before giving up (each tried candidate with valid IK "
+                    "costs one).")
+    # Within ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's
+    # own clearance applies.
+    free_margin: float = Field(
+        0.02,
+        description="Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps "
+                    "from the scene away from its ends: it runs at up to ``max_vel`` and the "
+                    "position loop lags behind its reference there, so a path that grazes an "
+                    "obstacle would touch it.")
+    free_margin_near: float = Field(
+        0.15,
+        description="Distance (rad) from the free move's ends within which the checker's own "
+                    "clearance applies.")
+    plan_time_limit: float = Field(
+        10.0,
+        description="Wall-clock backstop of one RRT-Connect query (s); :attr:`plan_max_checks` is "
+                    "the budget that gives the same plans on a loaded machine.")
+    plan_max_checks: int = Field(
+        3000,
+        description="RRT-Connect stops after this many validity checks (0: only the time limit).")
+    resolution: float = Field(
+        0.02, description="Motion-check step (rad) of every path the arm follows.")
+    coarse_resolution: float = Field(
+        0.08,
+        description="RRT-Connect and the simplifier check their tentative edges at this step; the "
+                    "final free path is then checked at :attr:`resolution` (a segment that fails "
+                    "is planned again): lazy motion checking, see "
+                    ":func:`~hybrid_nav.planning.motion.plan_rrt_connect`.")
+    planner_range: float = Field(
+        0.0,
+        description="RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's "
+                    "extent, about 2.6 rad on the Panda). 1.5 halved RRT-Connect's checks, but its "
+                    "paths brushed the landmark's hood in 4 of 50 held-out episodes (grasp 92 %).")
+    simplify_steps: int = Field(
+        4,
+        description="Random shortcut attempts per simplification round (OMPL's reduceVertices and "
+                    "partialShortcutPath).")
+    simplify_rounds: int = Field(
+        3,
+        description="Most path simplification rounds (each of ``simplify_steps`` shortcut "
+                    "attempts).")
+    simplify_stretch: float = Field(
+        1.2,
+        description="Simplification rounds run only while the free path is longer than this times "
+                    "the straight joint distance: a long path costs execution time (the episode's "
+                    "400 steps).")
+    margin: float = Field(
+        0.01,
+        description="Not read: the collision checker keeps its own clearance (the field stays so "
+                    "scenarios setting it load).")
+    max_vel: float = Field(
+        0.7,
+        description="Joint speed bound of the free move (rad/s; the env's action range allows 1 "
+                    "rad/s).")
+    max_acc: float = Field(
+        2.0, description="Joint acceleration bound of every timed segment (rad/s^2).")
+    approach_vel: float = Field(
+        0.3, description="Joint speed bound of the straight approach and the lift (rad/s).")
+    settle_seconds: float = Field(
+        0.4,
+        description="Pause at the pre-grasp pose, so the tracking lag is gone before the approach.")
+    lookahead: int = Field(
+        1,
+        description="Command the reference this many samples ahead (compensates the position "
+                    "loop's lag).")
+    close_seconds: float = Field(
+        0.6, description="Time the gripper is given to close at the grasp pose (s).")
+    hold_seconds: float = Field(
+        1.4, description="Time the lifted can is held at the top before the grasp ends (s).")
+    ik_time_budget: float = Field(0.02, description="Wall-clock budget of one IK solve (s).")
+    dense_retry: bool = Field(
+        True,
+        description="When no candidate gives a plan, try once more with twice the headings, two "
+                    "more pitches and four times the candidates.")
 
 
 @dataclass
@@ -341,10 +377,8 @@ class GraspPlanner:
         the headings, two more pitches, four times the candidates and twice the plans."""
         plan = self.plan(q_start, can, rng, stats, ik_seed=ik_seed)
         if plan is None and self.config.dense_retry:
-            from dataclasses import replace
-
             cfg = self.config
-            dense = replace(cfg, n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
+            dense = cfg.replace(n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
                             max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
             planner = GraspPlanner(self.kin, self.checker, dense)
             planner.seen = self.seen
@@ -495,31 +529,41 @@ class IKGraspOracle(Controller):
         return self._failure
 
 
-@dataclass
 class PerceivingGraspConfig(IKGraspConfig):
     """The ``ik`` grasp's parameters: the oracle's, plus how it looks and closes."""
 
-    look_position: tuple[float, float, float] = (0.25, 0.0, 0.65)
-    """Where the wrist camera looks from (arm base frame, m): about 0.5 m above the table top
-    of a docked robot."""
-    look_pitch_deg: float = 25.0
-    """The view is tilted this much forward from straight down, so the table's far half is in
-    view too (what the arm reaches over must have been seen)."""
-    look_vel: float = 0.8
-    """Joint speed bound of the move to the look pose (rad/s)."""
-    look_settle_seconds: float = 0.3
-    look_again: bool = True
-    """Look again from the pre-grasp pose (the can close, ahead along the approach) and move
-    the grasp by the correction when it exceeds ``look_again_min_m``."""
-    look_again_min_m: float = 0.002
-    look_again_max_m: float = 0.02
-    """A larger correction is distrusted (a wrong point set): the first estimate stands."""
-    stall_m: float = 0.0005
-    """Gripper feedback: the opening (m) changing less than this in a control period counts
-    as stalled; after ``stall_periods`` stalled periods the grasp lifts."""
-    stall_periods: int = 3
-    closed_by_m: float = 0.005
-    """...counted only once the fingers have closed at least this much (they are moving)."""
+    look_position: tuple[float, float, float] = Field(
+        (0.25, 0.0, 0.65),
+        description="Where the wrist camera looks from (arm base frame, m): about 0.5 m above the "
+                    "table top of a docked robot.")
+    look_pitch_deg: float = Field(
+        25.0,
+        description="The view is tilted this much forward from straight down, so the table's far "
+                    "half is in view too (what the arm reaches over must have been seen).")
+    look_vel: float = Field(
+        0.8, description="Joint speed bound of the move to the look pose (rad/s).")
+    look_settle_seconds: float = Field(
+        0.3, description="Pause at the look pose before the depth image is taken (s).")
+    look_again: bool = Field(
+        True,
+        description="Look again from the pre-grasp pose (the can close, ahead along the approach) "
+                    "and move the grasp by the correction when it exceeds ``look_again_min_m``.")
+    look_again_min_m: float = Field(
+        0.002, description="Smallest correction (m) of the second look that moves the grasp.")
+    look_again_max_m: float = Field(
+        0.02,
+        description="A larger correction is distrusted (a wrong point set): the first estimate "
+                    "stands.")
+    stall_m: float = Field(
+        0.0005,
+        description="Gripper feedback: the opening (m) changing less than this in a control period "
+                    "counts as stalled; after ``stall_periods`` stalled periods the grasp lifts.")
+    stall_periods: int = Field(
+        3, description="Stalled control periods of the gripper after which the grasp lifts.")
+    closed_by_m: float = Field(
+        0.005,
+        description="...counted only once the fingers have closed at least this much (they are "
+                    "moving).")
 
 
 @lru_cache(maxsize=2)

@@ -2,33 +2,38 @@
 
 ``controllers: {dock: {name: scripted, max_v: 0.2}}`` is validated against the dock controller's
 ``Params`` (unknown key, wrong type: one line naming the key). :func:`config_params` builds one
-from a controller's config dataclass, so every gain can be set from a scenario.
+from a controller's config (a :class:`hybrid_nav.config.Config`), so every gain can be set from
+a scenario, with the config's descriptions.
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import ConfigDict, create_model
+
+from hybrid_nav.config import Config
 
 __all__ = ["ControllerParams", "config_params"]
 
 
-class ControllerParams(BaseModel):
+class ControllerParams(Config):
     """A controller's parameters in a scenario (``{name: NAME, ...}``); none by default."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
 
-def config_params(config_cls: type) -> type[ControllerParams]:
-    """A ``Params`` model with the fields (names, types, defaults) of the config dataclass
-    ``config_cls``, so a scenario can set any of them: ``{name: scripted, cruise: 0.5}``."""
-    import dataclasses
-    import typing
+def config_params(config_cls: type[Config]) -> type[ControllerParams]:
+    """A ``Params`` model with the fields (names, types, defaults, descriptions) of the config
+    ``config_cls``, so a scenario can set any of them: ``{name: scripted, cruise: 0.5}``.
 
-    from pydantic import create_model
+    Args:
+        config_cls: the controller's config model.
 
-    hints = typing.get_type_hints(config_cls)
-    fields: dict[str, Any] = {f.name: (hints[f.name], f.default)
-                              for f in dataclasses.fields(config_cls)}
+    Returns:
+        A :class:`ControllerParams` subclass named ``<Config>Params``.
+    """
+    fields: dict[str, Any] = {name: (info.annotation, copy.copy(info))
+                              for name, info in config_cls.model_fields.items()}
     return create_model(f"{config_cls.__name__}Params", __base__=ControllerParams, **fields)

@@ -10,7 +10,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydantic import Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.controllers.base import Controller, ControllerParams, config_params, register
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
@@ -20,25 +22,39 @@ _RAY_BEARINGS = np.radians(Robot.RAY_BEARINGS_DEG)
 _RAYS = slice(6, 6 + len(_RAY_BEARINGS))  # layout of approach_observation
 
 
-@dataclass
-class ApproachGains:
-    k_bearing: float = 1.6
-    """Turn-rate gain on the landmark bearing (normalised omega per radian)."""
-    cruise: float = 0.7
-    """Forward speed (fraction of the maximum) when the way is clear and the bearing small."""
-    stop_range_m: float = 1.45
-    """Stop when the landmark's estimated range falls below this (docking zone)."""
-    avoid_distance: float = 0.55
-    """Rays shorter than this (x ray range) push the robot away (obstacle avoidance)."""
-    k_avoid: float = 1.2
-    control_dt: float = 0.1
-    """Control period (s), for dead reckoning from the controller's own commands."""
-    recover_swing_deg: float = 60.0
-    """When the landmark is lost, head for a point this far round the landmark towards where
-    it was seen from (the front of its hood)."""
-    recover_radius_m: float = 1.7
-    recover_steps: int = 200
-    """Give up recovering (turn on the spot) after this many steps without the landmark."""
+class ApproachGains(Config):
+    """Gains of the scripted approach: landmark bearing servo, obstacle repulsion, recovery."""
+
+    k_bearing: float = Field(
+        1.6, description="Turn-rate gain on the landmark bearing (normalised omega per radian).")
+    cruise: float = Field(
+        0.7,
+        description="Forward speed (fraction of the maximum) when the way is clear and the bearing "
+                    "small.")
+    stop_range_m: float = Field(
+        1.45,
+        description="Stop when the landmark's estimated range falls below this (docking zone).")
+    avoid_distance: float = Field(
+        0.55,
+        description="Rays shorter than this (x ray range) push the robot away (obstacle "
+                    "avoidance).")
+    k_avoid: float = Field(
+        1.2,
+        description="Turn-rate gain of the obstacle repulsion (normalised omega per unit of ray "
+                    "deficit).")
+    control_dt: float = Field(
+        0.1,
+        description="Control period (s), for dead reckoning from the controller's own commands.")
+    recover_swing_deg: float = Field(
+        60.0,
+        description="When the landmark is lost, head for a point this far round the landmark "
+                    "towards where it was seen from (the front of its hood).")
+    recover_radius_m: float = Field(
+        1.7, description="Radius (m) round the last seen landmark of the recovery goal point.")
+    recover_steps: int = Field(
+        200,
+        description="Give up recovering (turn on the spot) after this many steps without the "
+                    "landmark.")
 
 
 @dataclass
@@ -362,24 +378,33 @@ class ScriptedApproach(Controller):
         return np.clip(np.array([v, omega], dtype=np.float32), -1.0, 1.0)
 
 
-@dataclass
-class DockGains:
+class DockGains(Config):
     """Gains of the polar-coordinate pose controller (Siegwart et al., Introduction to
     Autonomous Mobile Robots, sec. 3.6.2.4): stable when k_rho > 0, k_beta < 0,
     k_alpha - k_rho > 0."""
 
-    k_rho: float = 0.6
-    k_alpha: float = 3.0
-    k_beta: float = -1.5
-    pre_dock_gap: float = 0.12
-    """The pre-dock pose: this far (m) between the base's front and the face."""
-    max_v: float = 0.3
-    creep_v: float = 0.1
-    lateral_tol: float = 0.025
-    """Creep into contact only when the landmark is in line within this (m)."""
-    backoff_margin: float = 0.08
-    """Back off until this much room beyond the need (m) before curving in again."""
-    half_length: float = GEOMETRY.base_length / 2
+    k_rho: float = Field(
+        0.6,
+        description="Polar law gain on rho, the distance to the pre-dock goal (v = k_rho rho).")
+    k_alpha: float = Field(
+        3.0, description="Polar law gain on alpha, the angle to the goal direction.")
+    k_beta: float = Field(
+        -1.5,
+        description="Polar law gain on beta, the goal heading error (negative for stability).")
+    pre_dock_gap: float = Field(
+        0.12, description="The pre-dock pose: this far (m) between the base's front and the face.")
+    max_v: float = Field(0.3, description="Largest normalised forward speed of the alignment.")
+    creep_v: float = Field(
+        0.1, description="Normalised forward speed of the final creep into contact.")
+    lateral_tol: float = Field(
+        0.025, description="Creep into contact only when the landmark is in line within this (m).")
+    backoff_margin: float = Field(
+        0.08,
+        description="Back off until this much room beyond the need (m) before curving in again.")
+    half_length: float = Field(
+        GEOMETRY.base_length / 2,
+        description="Half the base's length (m): the base's front lies this far ahead of its "
+                    "centre.")
 
 
 @register("dock", "scripted")
