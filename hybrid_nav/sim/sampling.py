@@ -31,60 +31,84 @@ from __future__ import annotations
 
 import colorsys
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+from pydantic import Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour, rgb_to_hsv_target
 from hybrid_nav.scenario import Scenario, _Rect, parse_scenario
 
 
-@dataclass
-class SamplerConfig:
+class SamplerConfig(Config):
     """Bounds of the sampled worlds (metres, degrees, counts)."""
 
-    arena_side_m: tuple[float, float] = (4.5, 10.0)
-    table_wall_margin_m: float = 0.8
-    """Smallest gap between the table's footprint and any wall."""
-    table_size: tuple[float, float, float] = (0.6, 0.8, 0.45)
-    dock_area_depth_m: float = 1.4
-    """Depth of the free floor in front of the table's face (staging at 0.5 m from the face,
-    plus room for the base to turn there)."""
-    dock_area_margin_m: float = 0.3
-    """How much wider than the table the free docking area is, on each side."""
-    dock_area_wall_margin_m: float = 0.1
-    obstacles: tuple[int, int] = (0, 6)
-    obstacle_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = (
-        (0.2, 0.7), (0.2, 0.7), (0.3, 0.8))
-    distractors: tuple[int, int] = (0, 4)
-    distractor_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = (
-        (0.2, 0.4), (0.2, 0.4), (0.4, 0.8))
-    decoys: tuple[int, int] = (0, 2)
-    decoy_height_m: tuple[float, float] = (0.2, 0.35)
-    passage_m: float = 0.7
-    """Smallest gap between any two bodies on the floor (the base is 0.5 m wide)."""
-    named_landmark_p: float = 0.5
-    """Probability that the landmark is a named colour (else a random saturated RGB)."""
-    near_hue_p: float = 0.5
-    """Probability that a distractor takes a hue near the landmark's."""
-    min_hue_separation: float = 20.0
-    """OpenCV hue units (0..180) between a distractor's hue and the landmark's, at least."""
-    near_hue_band: float = 14.0
-    """A near hue lies within this many units beyond ``min_hue_separation``."""
-    distractor_shapes: tuple[str, ...] = ("box", "cylinder", "sphere")
-    """Shapes a distractor may take (a sphere's or cylinder's diameter is the smaller side of
-    the footprint it was placed with)."""
-    same_colour_p: float = 0.0
-    """Probability that a distractor takes the landmark's own colour (another shape than the
-    plate: only the outline tells them apart). Off by default."""
-    lookalike_decoy_p: float = 0.0
-    """Probability that a decoy carries a look-alike plate (``decoys[].landmark``). Off by
-    default."""
-    max_tries: int = 200
-    max_sim_seconds: float = 180.0
+    arena_side_m: tuple[float, float] = Field(
+        (4.5, 10.0), description="Range of each arena side, width and depth drawn apart (m).")
+    table_wall_margin_m: float = Field(
+        0.8, description="Smallest gap between the table's footprint and any wall.")
+    table_size: tuple[float, float, float] = Field(
+        (0.6, 0.8, 0.45),
+        description="The table's depth, width and height (m), as ``TableSpec``'s default.")
+    dock_area_depth_m: float = Field(
+        1.4,
+        description="Depth of the free floor in front of the table's face (staging at 0.5 m from "
+                    "the face, plus room for the base to turn there).")
+    dock_area_margin_m: float = Field(
+        0.3, description="How much wider than the table the free docking area is, on each side.")
+    dock_area_wall_margin_m: float = Field(
+        0.1, description="Smallest gap between the free docking area and any wall (m).")
+    obstacles: tuple[int, int] = Field(
+        (0, 6), description="Range (inclusive) of the number of box obstacles.")
+    obstacle_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
+        ( (0.2, 0.7), (0.2, 0.7), (0.3, 0.8)),
+        description="Ranges of an obstacle's depth, width and height (m).")
+    distractors: tuple[int, int] = Field(
+        (0, 4), description="Range (inclusive) of the number of coloured distractors.")
+    distractor_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
+        ( (0.2, 0.4), (0.2, 0.4), (0.4, 0.8)),
+        description="Ranges of a distractor's depth, width and height (m).")
+    decoys: tuple[int, int] = Field(
+        (0, 2), description="Range (inclusive) of the number of decoy stations.")
+    decoy_height_m: tuple[float, float] = Field(
+        (0.2, 0.35), description="Range of a decoy's height (m; lower than the table).")
+    passage_m: float = Field(
+        0.7,
+        description="Smallest gap between any two bodies on the floor (the base is 0.5 m wide).")
+    named_landmark_p: float = Field(
+        0.5,
+        description="Probability that the landmark is a named colour (else a random saturated "
+                    "RGB).")
+    near_hue_p: float = Field(
+        0.5, description="Probability that a distractor takes a hue near the landmark's.")
+    min_hue_separation: float = Field(
+        20.0,
+        description="OpenCV hue units (0..180) between a distractor's hue and the landmark's, at "
+                    "least.")
+    near_hue_band: float = Field(
+        14.0, description="A near hue lies within this many units beyond ``min_hue_separation``.")
+    distractor_shapes: tuple[str, ...] = Field(
+        ("box", "cylinder", "sphere"),
+        description="Shapes a distractor may take (a sphere's or cylinder's diameter is the "
+                    "smaller side of the footprint it was placed with).")
+    # Off by default.
+    same_colour_p: float = Field(
+        0.0,
+        description="Probability that a distractor takes the landmark's own colour (another shape "
+                    "than the plate: only the outline tells them apart).")
+    # Off by default.
+    lookalike_decoy_p: float = Field(
+        0.0,
+        description="Probability that a decoy carries a look-alike plate (``decoys[].landmark``).")
+    max_tries: int = Field(
+        200,
+        description="Placement attempts per object (and per arena) before a sampled world is given "
+                    "up.")
+    max_sim_seconds: float = Field(
+        180.0, description="The sampled scenario's ``limits.max_sim_seconds``.")
 
 
 def world_seed(seed: int, index: int) -> int:
