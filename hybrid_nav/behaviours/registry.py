@@ -30,9 +30,12 @@ from typing import Any
 import py_trees
 from pydantic import BaseModel, ConfigDict
 
+from hybrid_nav.config import Config
 
-class BehaviourParams(BaseModel):
-    """Base of every behaviour's parameter model: unknown keys are errors."""
+
+class BehaviourParams(Config):
+    """Base of every behaviour's parameter model (a :class:`hybrid_nav.config.Config`): unknown
+    keys are errors, every field has a description."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 

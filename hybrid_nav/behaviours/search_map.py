@@ -40,52 +40,72 @@ Pure numpy; the frame is the wheel odometry's (it starts where the robot was put
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
+
+from hybrid_nav.config import Config
 
 _NEIGHBOURS = ((1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
                (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2)), (-1, 1, math.sqrt(2)),
                (-1, -1, math.sqrt(2)))
 
 
-@dataclass
-class SearchMapConfig:
+class SearchMapConfig(Config):
     """Grid and goal-choice settings (metres, seconds, log-odds)."""
 
-    resolution_m: float = 0.2
-    size_m: float = 32.0
-    """Side of the square grid, centred on the odometry origin (an arena is at most 10 m)."""
-    hit: float = 0.9
-    """Log-odds added at a ray's end (something is there)."""
-    miss: float = 0.4
-    """Log-odds removed along a ray (free space)."""
-    clamp: tuple[float, float] = (-2.0, 3.0)
-    occupied_above: float = 0.5
-    free_below: float = -0.3
-    inflate_m: float = 0.3
-    """Cells this near an occupied one are not driven through (the base is 0.5 m wide and
-    the sampled worlds keep 0.7 m passages)."""
-    clear_m: float = 0.5
-    """Cells this near an occupied one cost ``1 + near_cost`` per step: paths keep this clear
-    where there is room."""
-    near_cost: float = 2.0
-    visit_radius_m: float = 1.0
-    forget_s: float = 60.0
-    """A cell visited longer ago than this is worth visiting again."""
-    ring_m: tuple[float, float] = (1.0, 2.2)
-    ring_bonus_m: float = 2.0
-    frontier_bonus_m: float = 1.0
-    turn_cost_m: float = 0.6
-    """Path-length equivalent of turning half round (per radian: this / pi)."""
-    min_goal_m: float = 1.2
-    """Goals nearer than this (path length) are not worth a leg."""
-    sure_free: float = -1.5
-    """Log-odds at or below which a cell is sure-free (seen free on several readings)."""
-    sure_blocked: float = 2.0
-    """Log-odds at or above which a cell is sure-blocked (hit on several readings)."""
-    pass_margin_m: float = 0.4
-    """A ray "passes through" a cell only this far short of its end (drift, noise)."""
+    resolution_m: float = Field(0.2, description="Side of one grid cell (m).")
+    size_m: float = Field(
+        32.0,
+        description="Side of the square grid, centred on the odometry origin (an arena is at most "
+                    "10 m).")
+    hit: float = Field(0.9, description="Log-odds added at a ray's end (something is there).")
+    miss: float = Field(0.4, description="Log-odds removed along a ray (free space).")
+    clamp: tuple[float, float] = Field(
+        (-2.0, 3.0), description="Lowest and highest log-odds a cell may hold.")
+    occupied_above: float = Field(
+        0.5, description="Log-odds above which a cell counts as occupied.")
+    free_below: float = Field(-0.3, description="Log-odds below which a seen cell counts as free.")
+    inflate_m: float = Field(
+        0.3,
+        description="Cells this near an occupied one are not driven through (the base is 0.5 m "
+                    "wide and the sampled worlds keep 0.7 m passages).")
+    clear_m: float = Field(
+        0.5,
+        description="Cells this near an occupied one cost ``1 + near_cost`` per step: paths keep "
+                    "this clear where there is room.")
+    near_cost: float = Field(
+        2.0,
+        description="Extra path cost per step through a cell within ``clear_m`` of an occupied "
+                    "one.")
+    visit_radius_m: float = Field(
+        1.0, description="Cells within this of the robot are marked visited.")
+    forget_s: float = Field(
+        60.0, description="A cell visited longer ago than this is worth visiting again.")
+    ring_m: tuple[float, float] = Field(
+        (1.0, 2.2),
+        description="Distances (m) from obstacles between which a goal earns ``ring_bonus_m``.")
+    ring_bonus_m: float = Field(
+        2.0,
+        description="Preference (m of path) for goals in the ring round obstacles (where a table "
+                    "stands).")
+    frontier_bonus_m: float = Field(
+        1.0, description="Preference (m of path) for goals next to unseen cells.")
+    turn_cost_m: float = Field(
+        0.6, description="Path-length equivalent of turning half round (per radian: this / pi).")
+    min_goal_m: float = Field(
+        1.2, description="Goals nearer than this (path length) are not worth a leg.")
+    sure_free: float = Field(
+        -1.5,
+        description="Log-odds at or below which a cell is sure-free (seen free on several "
+                    "readings).")
+    sure_blocked: float = Field(
+        2.0,
+        description="Log-odds at or above which a cell is sure-blocked (hit on several readings).")
+    pass_margin_m: float = Field(
+        0.4,
+        description="A ray \"passes through\" a cell only this far short of its end (drift, "
+                    "noise).")
 
 
 class SearchMap:
@@ -351,18 +371,21 @@ class SearchMap:
         return self.centre(gi + wi.start, gj + wj.start), path
 
 
-@dataclass
-class LossDetectorConfig:
+class LossDetectorConfig(Config):
     """When a run of readings that contradict the map means the map is lost."""
 
-    min_judged: int = 5
-    """Readings judging fewer rays than this say nothing (the map is still thin there)."""
-    min_bad: int = 3
-    fraction: float = 0.4
-    """A reading is *bad* when at least ``min_bad`` and this fraction of judged rays
-    contradict the map."""
-    run: int = 4
-    """This many bad readings in a row: the map is lost."""
+    min_judged: int = Field(
+        5,
+        description="Readings judging fewer rays than this say nothing (the map is still thin "
+                    "there).")
+    min_bad: int = Field(
+        3,
+        description="A reading is bad only when at least this many judged rays contradict the map.")
+    fraction: float = Field(
+        0.4,
+        description="A reading is *bad* when at least ``min_bad`` and this fraction of judged rays "
+                    "contradict the map.")
+    run: int = Field(4, description="This many bad readings in a row: the map is lost.")
 
 
 class LossDetector:
@@ -404,29 +427,39 @@ def _ray_world(pose: tuple[float, float, float], origins: np.ndarray, bearings_r
     return start, np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
 
-@dataclass
-class ScanJumpConfig:
+class ScanJumpConfig(Config):
     """When one reading of the rays is too far from the one before to be the same place."""
 
-    match_m: float = 0.3
-    """A hit point is matched by one of the other reading's within this (the rays are 10
-    degrees apart: 0.35 m at their 2 m range; pushes and slip move less in a tick)."""
-    fov_deg: float = 80.0
-    """Only points this far either side of ahead, and ``range_margin_m`` inside the rays'
-    range, of the other reading are judged (points at the edge of view come and go)."""
-    range_margin_m: float = 0.3
-    min_judged: int = 3
-    fraction: float = 0.7
-    object_m: float = 1.2
-    """Unmatched new hit points that all lie where the reading before saw free space, within
-    this of each other, are one thing that appeared (a panel put in the way, a person), not a
-    jump: they, and the old points now in their shadow, are not judged."""
-    min_matched: int = 4
-    """... and only when this many judged points of the two readings still match (the rest
-    of the scene says the robot did not move; a kidnap next to one box matches nothing)."""
-    beam_deg: float = 6.0
-    """A point lies on a ray when it is this near the ray's direction (the rays are 10 degrees
-    apart)."""
+    match_m: float = Field(
+        0.3,
+        description="A hit point is matched by one of the other reading's within this (the rays "
+                    "are 10 degrees apart: 0.35 m at their 2 m range; pushes and slip move less in "
+                    "a tick).")
+    fov_deg: float = Field(
+        80.0,
+        description="Only points this far either side of ahead, and ``range_margin_m`` inside the "
+                    "rays' range, of the other reading are judged (points at the edge of view come "
+                    "and go).")
+    range_margin_m: float = Field(
+        0.3, description="Points within this of the rays' range are not judged (m).")
+    min_judged: int = Field(3, description="Fewer judged points than this say nothing.")
+    fraction: float = Field(
+        0.7, description="A jump when at least this fraction of the judged points is unmatched.")
+    object_m: float = Field(
+        1.2,
+        description="Unmatched new hit points that all lie where the reading before saw free "
+                    "space, within this of each other, are one thing that appeared (a panel put in "
+                    "the way, a person), not a jump: they, and the old points now in their shadow, "
+                    "are not judged.")
+    min_matched: int = Field(
+        4,
+        description="... and only when this many judged points of the two readings still match "
+                    "(the rest of the scene says the robot did not move; a kidnap next to one box "
+                    "matches nothing).")
+    beam_deg: float = Field(
+        6.0,
+        description="A point lies on a ray when it is this near the ray's direction (the rays are "
+                    "10 degrees apart).")
 
 
 class ScanJump:

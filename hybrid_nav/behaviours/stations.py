@@ -33,29 +33,45 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from pydantic import Field
 
-@dataclass
-class StationMemoryConfig:
+from hybrid_nav.config import Config
+
+
+class StationMemoryConfig(Config):
     """Bearing windows (degrees), drift rates and merge distances (metres)."""
 
-    half_width_m: float = 0.4
-    """A sighting within this of a station (half a station's width) is it."""
-    min_window_deg: float = 6.0
-    """Bearing-only comparison (no plate height known): the least window either side."""
-    range_frac: float = 0.08
-    """Placed by its elevation, a sighting may be off by this fraction of the distance."""
-    turn_drift: float = 0.02
-    """Extra bearing (degrees) per degree the odometry turned since the station was placed."""
-    travel_drift_deg: float = 1.0
-    """Extra bearing (degrees) per metre driven since."""
-    max_extra_deg: float = 10.0
-    """At most: wider, a window hides the real landmark beside a station (re-anchoring, when
-    the station is told apart again, resets the drift instead)."""
-    merge_m: float = 1.0
-    """A station told apart this near a remembered one (plus the drift) re-anchors it."""
-    suspect_frames: int = 3
-    """From afar: readings of a look-alike at about one place before it is remembered."""
-    suspect_radius_m: float = 0.6
+    half_width_m: float = Field(
+        0.4, description="A sighting within this of a station (half a station's width) is it.")
+    min_window_deg: float = Field(
+        6.0,
+        description="Bearing-only comparison (no plate height known): the least window either "
+                    "side.")
+    range_frac: float = Field(
+        0.08,
+        description="Placed by its elevation, a sighting may be off by this fraction of the "
+                    "distance.")
+    turn_drift: float = Field(
+        0.02,
+        description="Extra bearing (degrees) per degree the odometry turned since the station was "
+                    "placed.")
+    travel_drift_deg: float = Field(
+        1.0, description="Extra bearing (degrees) per metre driven since.")
+    max_extra_deg: float = Field(
+        10.0,
+        description="At most: wider, a window hides the real landmark beside a station "
+                    "(re-anchoring, when the station is told apart again, resets the drift "
+                    "instead).")
+    merge_m: float = Field(
+        1.0,
+        description="A station told apart this near a remembered one (plus the drift) re-anchors "
+                    "it.")
+    suspect_frames: int = Field(
+        3,
+        description="From afar: readings of a look-alike at about one place before it is "
+                    "remembered.")
+    suspect_radius_m: float = Field(
+        0.6, description="From afar: readings within this of each other count as one place.")
 
 
 @dataclass

@@ -56,26 +56,37 @@ class _FetchParams(BehaviourParams):
         "or the dock rejects costs one: up to two decoys, each perhaps met twice, then the "
         "table)")
     retreat: bool = Field(False, description="back away holding the can at the end")
-    wander: Wander.Params = Field(default_factory=Wander.Params)
-    align: Align.Params = Field(default_factory=Align.Params)
-    dock: Dock.Params = Field(default_factory=Dock.Params)
-    sensor_check: SensorCheck.Params = Field(default_factory=SensorCheck.Params)
-    grasp: Grasp.Params = Field(default_factory=Grasp.Params)
-    verify_lift: VerifyLift.Params = Field(default_factory=VerifyLift.Params)
-    retreat_params: Retreat.Params = Field(default_factory=Retreat.Params)
+    wander: Wander.Params = Field(
+        default_factory=Wander.Params, description="the wander leaf's parameters")
+    align: Align.Params = Field(
+        default_factory=Align.Params, description="the align (Phase II) leaf's parameters")
+    dock: Dock.Params = Field(
+        default_factory=Dock.Params, description="the dock (Phase III) leaf's parameters")
+    sensor_check: SensorCheck.Params = Field(
+        default_factory=SensorCheck.Params, description="the sensor check's parameters")
+    grasp: Grasp.Params = Field(
+        default_factory=Grasp.Params, description="the grasp leaf's parameters")
+    verify_lift: VerifyLift.Params = Field(
+        default_factory=VerifyLift.Params, description="the verify lift leaf's parameters")
+    retreat_params: Retreat.Params = Field(
+        default_factory=Retreat.Params, description="the retreat leaf's parameters")
 
 
 class LectureParams(_FetchParams):
     approach_timeout_s: float = Field(
         150.0, gt=0, description="APPROACH_TIMEOUT when the table is not reached in this time")
     stage: bool = Field(True, description="Phase II alignment to the staging pose before docking")
-    at_table: AtTable.Params = Field(default_factory=AtTable.Params)
-    landmark_in_sight: LandmarkInSight.Params = Field(default_factory=LandmarkInSight.Params)
-    approach: Approach.Params = Field(default_factory=Approach.Params)
+    at_table: AtTable.Params = Field(
+        default_factory=AtTable.Params, description="the at table? leaf's parameters")
+    landmark_in_sight: LandmarkInSight.Params = Field(
+        default_factory=LandmarkInSight.Params, description="the sight test's parameters")
+    approach: Approach.Params = Field(
+        default_factory=Approach.Params, description="the approach leaf's parameters")
 
 
 class ChargingParams(_FetchParams):
-    staging: ApproachStaging.Params = Field(default_factory=ApproachStaging.Params)
+    staging: ApproachStaging.Params = Field(
+        default_factory=ApproachStaging.Params, description="the staging leaf's parameters")
 
 
 def _dock_steps(prm: _FetchParams, align: bool) -> list[py_trees.behaviour.Behaviour]:

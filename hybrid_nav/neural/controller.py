@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from hybrid_nav.controllers.base import (
     ChoiceError,
@@ -157,12 +158,12 @@ class LearnedController(Controller):
     from the sensed reward). See the module docstring."""
 
     class Params(ControllerParams):
-        checkpoint: str | None = None
-        """Checkpoint file (default: the one shipped in the package)."""
-        learning: bool = False
-        """Keep learning online in the tree (the reward sensed by the robot)."""
-        explore: bool | None = None
-        """Sample actions as in training (default: when learning)."""
+        checkpoint: str | None = Field(
+            None, description="Checkpoint file (default: the one shipped in the package).")
+        learning: bool = Field(
+            False, description="Keep learning online in the tree (the reward sensed by the robot).")
+        explore: bool | None = Field(
+            None, description="Sample actions as in training (default: when learning).")
 
     persistent = True
 
@@ -277,12 +278,16 @@ class LearnedGraspController(LearnedController):
     """
 
     class Params(LearnedController.Params):
-        max_steps: int = 250
-        """Control periods (20 Hz) the learner acts for after the look."""
-        hold_s: float = 1.0
-        """Sensed hold-and-lift this long ends the grasp (then ``verify_lift`` checks it)."""
-        refresh_every: int = 0
-        """Look again every this many steps (0: once, at the look pose, as Grasp-v0 does)."""
+        max_steps: int = Field(
+            250, description="Control periods (20 Hz) the learner acts for after the look.")
+        hold_s: float = Field(
+            1.0,
+            description="Sensed hold-and-lift this long ends the grasp (then ``verify_lift`` "
+                        "checks it).")
+        refresh_every: int = Field(
+            0,
+            description="Look again every this many steps (0: once, at the look pose, as Grasp-v0 "
+                        "does).")
 
     def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
                  learning: bool = False, explore: bool | None = None, max_steps: int = 250,
