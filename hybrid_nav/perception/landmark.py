@@ -40,7 +40,9 @@ from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field, field_validator
 
+from hybrid_nav.config import Config
 from hybrid_nav.perception.colours import resolve_colour, rgb_to_hsv_target
 from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
 
@@ -49,49 +51,69 @@ CameraModel = PanoramaModel | PinholeModel
 _MIN_ELEVATION_CUE_DEG = 3.0
 
 
-@dataclass
-class DetectorConfig:
+class DetectorConfig(Config):
     """Tuning of :class:`LandmarkDetector`.
 
     ``colour`` is the landmark's rgb in ``0..1`` (a colour name or list is resolved on init).
     ``hue_tol`` is in OpenCV hue units (``0..180``). Kernel sizes ``0`` or ``1`` disable the step.
     """
 
-    colour: tuple[float, float, float]
-    hue_tol: float = 12
-    sat_min: int = 110
-    val_min: int = 50
-    open_kernel: int = 1
-    close_kernel: int = 3
-    min_area_px: int = 3
-    canny_low: int = 50
-    canny_high: int = 150
-    min_fill: float = 0.82
-    """Outline test: smallest fraction of its fitted quadrilateral a plate's hull fills."""
-    shape_min_px: int = 5
-    """Outline test: blobs smaller than this (either way) are too small to show corners."""
-    min_edge_ratio: float = 0.6
-    """Outline test: smallest ratio of the ranges the top and bottom edges imply (panorama)."""
-    edge_tolerance_rows: float = 0.5
-    """Outline test: pixel quantisation allowed on the edges' rows."""
-    support_rgb: tuple[float, float, float] | None = None
-    """Outline test: colour (0..1) of the table the plate stands on (None: not checked)."""
-    min_support: float = 0.3
-    """Outline test: smallest fraction of the rows just below the plate with the table's colour."""
-    support_tol: float = 0.012
-    """Outline test: largest chromaticity difference (r, g, b over their sum) from the table's."""
-    min_size_ratio: float = 0.5
-    """Outline test: smallest blob height, as a fraction of a plate's at the blob's own range
-    (panorama; ``edge_tolerance_rows`` of quantisation allowed on each edge)."""
-    edge_heights: bool = True
-    """Outline test: check the top and bottom edges' heights (off for synthetic images whose
-    rectangles are painted at arbitrary rows)."""
-    landmark_height_m: float = 0.4
-    landmark_centre_z_m: float = 0.65
-    camera_z_m: float = 1.0
+    colour: tuple[float, float, float] = Field(
+        description="The landmark's rgb in 0..1 (a colour name or list is resolved).")
+    hue_tol: float = Field(
+        12, description="Colour threshold: hue tolerance either side (OpenCV hue units, 0..180).")
+    sat_min: int = Field(110, description="Colour threshold: least saturation (0..255).")
+    val_min: int = Field(50, description="Colour threshold: least value (0..255).")
+    open_kernel: int = Field(1, description="Morphological opening kernel size (0 or 1: none).")
+    close_kernel: int = Field(3, description="Morphological closing kernel size (0 or 1: none).")
+    min_area_px: int = Field(3, description="Smallest blob area (pixels) that can be the landmark.")
+    canny_low: int = Field(50, description="Canny edge detector's lower threshold.")
+    canny_high: int = Field(150, description="Canny edge detector's upper threshold.")
+    min_fill: float = Field(
+        0.82,
+        description="Outline test: smallest fraction of its fitted quadrilateral a plate's hull "
+                    "fills.")
+    shape_min_px: int = Field(
+        5,
+        description="Outline test: blobs smaller than this (either way) are too small to show "
+                    "corners.")
+    min_edge_ratio: float = Field(
+        0.6,
+        description="Outline test: smallest ratio of the ranges the top and bottom edges imply "
+                    "(panorama).")
+    edge_tolerance_rows: float = Field(
+        0.5, description="Outline test: pixel quantisation allowed on the edges' rows.")
+    support_rgb: tuple[float, float, float] | None = Field(
+        None,
+        description="Outline test: colour (0..1) of the table the plate stands on (None: not "
+                    "checked).")
+    min_support: float = Field(
+        0.3,
+        description="Outline test: smallest fraction of the rows just below the plate with the "
+                    "table's colour.")
+    support_tol: float = Field(
+        0.012,
+        description="Outline test: largest chromaticity difference (r, g, b over their sum) from "
+                    "the table's.")
+    min_size_ratio: float = Field(
+        0.5,
+        description="Outline test: smallest blob height, as a fraction of a plate's at the blob's "
+                    "own range (panorama; ``edge_tolerance_rows`` of quantisation allowed on each "
+                    "edge).")
+    edge_heights: bool = Field(
+        True,
+        description="Outline test: check the top and bottom edges' heights (off for synthetic "
+                    "images whose rectangles are painted at arbitrary rows).")
+    landmark_height_m: float = Field(
+        0.4, description="The plate's height (m), for the range from its apparent size.")
+    landmark_centre_z_m: float = Field(
+        0.65, description="Height (m) of the plate's centre above the floor.")
+    camera_z_m: float = Field(1.0, description="Height (m) of the camera above the floor.")
 
-    def __post_init__(self) -> None:
-        self.colour = resolve_colour(self.colour)
+    @field_validator("colour", mode="before")
+    @classmethod
+    def _resolve_colour(cls, value: Any) -> tuple[float, float, float]:
+        return resolve_colour(value)
 
 
 @dataclass

@@ -30,6 +30,9 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from pydantic import Field
+
+from hybrid_nav.config import Config
 
 
 @dataclass
@@ -56,33 +59,46 @@ class TabletopScene:
     obstacles: list[Box] = field(default_factory=list)
 
 
-@dataclass
-class TabletopConfig:
-    can_radius_m: float = 0.03
-    can_height_m: float = 0.12
-    plane_tolerance_m: float = 0.006
-    min_object_height_m: float = 0.012
-    cell_m: float = 0.01
-    max_range_m: float = 2.0
-    can_height_tolerance_m: float = 0.03
-    can_radius_tolerance_m: float = 0.015
-    top_band_m: float = 0.01
-    """Points within this of a component's highest point form its top face."""
-    box_cell_m: float = 0.015
-    """Obstacles are covered by one box per occupied cell of this size."""
-    min_disc_fill: float = 0.72
-    """A top face is a disc when its convex hull covers this much of its enclosing circle."""
-    circle_tolerance_m: float = 0.004
-    """...and every point of the component lies inside that circle, give or take this."""
-    max_cylinder_radius_m: float = 0.1
-    grow_m: float = 0.008
-    """Obstacle boxes are this much larger than their points' footprint."""
-    table_beyond_m: float = 0.6
-    """How far the table is assumed to go on past what the camera saw."""
-    carve_step_m: float = 0.02
-    """Free-space carving: the height step of the samples in a box's column."""
-    carve_tolerance_m: float = 0.015
-    """...a sample is free when the pixel's depth is beyond it by at least this."""
+class TabletopConfig(Config):
+    can_radius_m: float = Field(
+        0.03, description="The can's radius (m) a cylinder is compared with.")
+    can_height_m: float = Field(
+        0.12, description="The can's height (m) a cylinder is compared with.")
+    plane_tolerance_m: float = Field(
+        0.006, description="Points within this of the table plane are on it (m).")
+    min_object_height_m: float = Field(
+        0.012, description="Points more than this above the plane belong to objects (m).")
+    cell_m: float = Field(
+        0.01, description="Grid cell (m) on which object points are binned into components.")
+    max_range_m: float = Field(
+        2.0, description="Depth beyond this (m) is dropped before back-projection.")
+    can_height_tolerance_m: float = Field(
+        0.03, description="Largest height difference (m) of a cylinder from the can's.")
+    can_radius_tolerance_m: float = Field(
+        0.015, description="Largest radius difference (m) of a cylinder from the can's.")
+    top_band_m: float = Field(
+        0.01, description="Points within this of a component's highest point form its top face.")
+    box_cell_m: float = Field(
+        0.015, description="Obstacles are covered by one box per occupied cell of this size.")
+    min_disc_fill: float = Field(
+        0.72,
+        description="A top face is a disc when its convex hull covers this much of its enclosing "
+                    "circle.")
+    circle_tolerance_m: float = Field(
+        0.004,
+        description="...and every point of the component lies inside that circle, give or take "
+                    "this.")
+    max_cylinder_radius_m: float = Field(
+        0.1, description="A top face wider than this radius (m) is no cylinder.")
+    grow_m: float = Field(
+        0.008, description="Obstacle boxes are this much larger than their points' footprint.")
+    table_beyond_m: float = Field(
+        0.6, description="How far the table is assumed to go on past what the camera saw.")
+    carve_step_m: float = Field(
+        0.02, description="Free-space carving: the height step of the samples in a box's column.")
+    carve_tolerance_m: float = Field(
+        0.015,
+        description="...a sample is free when the pixel's depth is beyond it by at least this.")
 
 
 def back_project(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,

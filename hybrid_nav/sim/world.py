@@ -16,7 +16,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as p
+from pydantic import Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.perception.colours import resolve_colour
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.assets import GEOMETRY
@@ -34,13 +36,13 @@ CAN_RGBA = (0.85, 0.85, 0.88, 1.0)
 CLUTTER_RGBA = (0.25, 0.45, 0.75, 1.0)
 
 
-@dataclass
-class WorldConfig:
+class WorldConfig(Config):
     """Physics settings. 120 Hz with 20 solver iterations keeps grasps stable and runs fast."""
 
-    physics_hz: float = 120.0
-    solver_iterations: int = 20
-    gravity: float = -9.81
+    physics_hz: float = Field(120.0, description="Physics steps per simulated second.")
+    solver_iterations: int = Field(
+        20, description="PyBullet constraint solver iterations per step.")
+    gravity: float = Field(-9.81, description="Gravity along z (m/s^2).")
 
 
 @dataclass
