@@ -21,10 +21,16 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hybrid_nav.errors import ConfigError
 
-__all__ = ["Config", "apply_overrides", "describe_error", "fields_table", "parse_overrides",
-           "validate_config"]
+__all__ = ["Config", "InvalidConfig", "apply_overrides", "describe_error", "fields_table",
+           "parse_overrides", "type_name", "validate_config"]
 
 C = TypeVar("C", bound="Config")
+
+
+class InvalidConfig(ConfigError, ValueError):
+    """A config built with a value its model rejects (one line: ``Class.field: what was
+    expected``); a :class:`ConfigError` for the CLI and a ValueError for callers that check
+    their arguments so."""
 
 
 class Config(BaseModel):
@@ -37,6 +43,12 @@ class Config(BaseModel):
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise InvalidConfig(_init_error(exc, type(self))) from None
+
     def replace(self: C, **changes: Any) -> C:
         """A copy with ``changes`` applied and validated (as ``dataclasses.replace``).
 
@@ -45,6 +57,16 @@ class Config(BaseModel):
         """
         return validate_config(type(self), {**self.model_dump(), **changes},
                                where=type(self).__name__)
+
+
+def _init_error(exc: ValidationError, model: type[BaseModel]) -> str:
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err.get("loc", ()))
+    if err.get("type") == "extra_forbidden":
+        return (f"{model.__name__}: unknown key '{loc}'; expected one of "
+                f"{', '.join(sorted(model.model_fields))}")
+    msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
+    return f"{model.__name__}.{loc}: {msg} (got {err.get('input')!r})"
 
 
 def describe_error(exc: ValidationError, where: str, model: type[BaseModel] | None = None) -> str:

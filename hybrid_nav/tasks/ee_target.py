@@ -58,14 +58,15 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from pydantic import Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.perception.aruco import ArucoCubeEstimator, CameraModel, quat_from_matrix
 from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
@@ -316,36 +317,38 @@ MARKER_AGE_CAP = 10
 """Steps: the marker-age entry of the observation saturates here (1.0 = hidden 10+ steps)."""
 
 
-@dataclass
-class PushConfig:
+class PushConfig(Config):
     """The two interface choices of Push that limit its precision (issue #10 item 3, measured
     with the shipped 120k-step policy by ``bench/diag_push.py``, seeds 777/778, 100 episodes).
 
     ``hybrid_nav/Push-v0`` is :meth:`thesis` (the shipped checkpoint's env); ``Push-v1`` is the
     default here."""
 
-    action: Literal["absolute", "delta"] = "delta"
-    """``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 cm-per-step
-    trajectory cap (:data:`PUSH_MAX_EE_STEP`). ``delta``: the target is the measured finger moved by
-    ``a * PUSH_MAX_EE_STEP`` (per axis, then capped at that norm and clipped to the box;
-    re-anchored every step, so a finger held back by the cube leaves no hidden lead),
-    so a = 0 holds the finger where it is and a small a is a small move. [D] Why: with the
-    absolute target and the speed cap, the learnt target lay beyond the cap in 98 % of the
-    greedy steps (median 13 cm from the finger), so the action was a direction only and the
-    finger never slowed: 12.7 mm a step even while the cube sat within 1 cm of the goal. 94 %
-    of the episodes brought the cube within 1 cm by step 50, but only 49 % ended there: 45 of the
-    51 failures had been in tolerance (a median 10 steps) and were knocked out again, 83 of 120
-    such exits while the observation itself said "in tolerance". Holding still needs the
-    policy to output its own position to a few mm through eq. (48); with ``delta`` it is a = 0
-    (the Fetch / panda-gym push interface)."""
-    marker_age: bool = True
-    """Append the cube estimate's age (steps since the marker was last seen, / and capped at
-    :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take the cube's
-    finite-difference velocity over the whole interval since the last sighting instead of over
-    one step. [D] Why: the finger hides the marker in 45 % of the steps it is within 35 mm of
-    the cube (19 % otherwise), i.e. while pushing; the held estimate is then off by a median
-    8.3 mm (p95 73 mm, seen: 1.7 mm), nothing in the 26-d state says it is stale, and on
-    reappearance the one-step velocity spiked (median 252 mm/s, true 86 mm/s)."""
+    # ``delta``: the target is the measured finger moved by ``a * PUSH_MAX_EE_STEP`` (per axis, then
+    # capped at that norm and clipped to the box; re-anchored every step, so a finger held back by
+    # the cube leaves no hidden lead), so a = 0 holds the finger where it is and a small a is a
+    # small move. [D] Why: with the absolute target and the speed cap, the learnt target lay beyond
+    # the cap in 98 % of the greedy steps (median 13 cm from the finger), so the action was a
+    # direction only and the finger never slowed: 12.7 mm a step even while the cube sat within 1 cm
+    # of the goal. 94 % of the episodes brought the cube within 1 cm by step 50, but only 49 % ended
+    # there: 45 of the 51 failures had been in tolerance (a median 10 steps) and were knocked out
+    # again, 83 of 120 such exits while the observation itself said "in tolerance". Holding still
+    # needs the policy to output its own position to a few mm through eq. (48); with ``delta`` it is
+    # a = 0 (the Fetch / panda-gym push interface).
+    action: Literal["absolute", "delta"] = Field(
+        "delta",
+        description="``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 "
+                    "cm-per-step trajectory cap (:data:`PUSH_MAX_EE_STEP`).")
+    # [D] Why: the finger hides the marker in 45 % of the steps it is within 35 mm of the cube (19 %
+    # otherwise), i.e. while pushing; the held estimate is then off by a median 8.3 mm (p95 73 mm,
+    # seen: 1.7 mm), nothing in the 26-d state says it is stale, and on reappearance the one-step
+    # velocity spiked (median 252 mm/s, true 86 mm/s).
+    marker_age: bool = Field(
+        True,
+        description="Append the cube estimate's age (steps since the marker was last seen, / and "
+                    "capped at :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take "
+                    "the cube's finite-difference velocity over the whole interval since the last "
+                    "sighting instead of over one step.")
 
     @classmethod
     def thesis(cls) -> PushConfig:

@@ -60,14 +60,15 @@ after a time-out too (:attr:`HomingConfig.chain_episodes`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from pydantic import ConfigDict, Field
 
+from hybrid_nav.config import Config
 from hybrid_nav.perception.histogram import histogram_size, strip_histograms
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.camera import ForwardCamera
@@ -113,79 +114,94 @@ def homing_histograms(rgb: np.ndarray, strips: int = STRIPS) -> np.ndarray:
     return strip_histograms(rgb, BIN_SIZE, strips)
 
 
-@dataclass(frozen=True)
-class HomingConfig:
+class HomingConfig(Config):
     """The homing course. [S] the seed says it, [U] it leaves it open and [D] is our choice."""
 
-    home: tuple[float, float, float] = (0.6, -0.6, 0.0)
-    """Home pose x, y (m), yaw (deg) [U]; [D] in the homing world, 1.1 m in front of the table
-    and facing it (the red plate in view), with room around for the U-shaped abduction."""
-    home_radius_m: float = 0.5
-    """A stop counts as home within this distance of the home position [U] (the seed verified
-    "what the robot has registered as a target" by eye; its robot was about 0.3 m long)."""
-    forward_m: float = 0.15
-    """Length of a forward step [U]."""
-    turn_deg: float = 7.5
-    """Angle of a left or right turn [U] (left and right equal [S]). [D] 7.5: with the
-    two-strip histograms NRB at the home falls to 0.44 at 10 degrees off the home heading, so
-    headings a multiple of 15 degrees from the abducted one were often too far off for the goal
-    test (15 before the strips)."""
-    step_s: float = 0.5
-    """Simulated seconds one motion takes [D]."""
-    reflex_m: float = 0.25
-    """The obstacle reflex fires on a forward step with a range ray (within +-30 degrees of
-    ahead) shorter than this [D]."""
-    reflex_back_m: float = 0.1
-    """How far the reflex backs off [D]."""
-    step_cost: float = 0.0005
-    """Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's range)."""
-    turn_cost: float = 0.002
-    """Cost of a turn (instead of the step cost) [D]: "a higher cost ... with turning" (four
-    times a forward step's: 0.001 let a spin in place cost next to nothing)."""
-    reflex_cost: float = 0.02
-    """Punishment when the reflex fires [D]."""
-    goal_reward: float = 1.0
-    """Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``."""
-    progress_reward: float = 0.0
-    """Reward per metre the robot gets nearer home in a step (ground truth, a training signal
-    only, as Approach-v0's progress reward) [D]: off. The seed's approach reward comes from the
-    robot's own similarity (the learner's); 0.1 was tried once (run seed 2, with a stricter
-    goal test) and did not keep the policy from wandering off."""
-    wrong_stop_cost: float = 0.0
-    """Reward of a stop away from home [D]: none (it ends the episode without the goal reward)."""
-    leg1_m: tuple[float, float] = (0.4, 0.8)
-    """Range of the U's first straight backward leg [D]."""
-    radius_m: tuple[float, float] = (0.05, 0.12)
-    """Range of the U's half-circle radius [D]. As driven, the half circle is commanded at
-    0.4 m/s and a turn rate of 0.4 / R, which the base clips at ``Robot.MAX_TURN`` (1.5 rad/s):
-    the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees for these radii, so the "U" is a hook
-    (a J) that leaves the robot 0.7-1.2 m behind the home, turned 35-85 degrees from its
-    heading, not facing straight away (the seed: "as far and disoriented ... as possible").
-    The clipping was there before (radius 0.15-0.25 m turned 101-169 degrees). Known limits: a
-    true U (the arc slowed to a drivable rate, tried on run seed 0) left the robot facing
-    away, and the learner timed out on its first six episodes; the wider hook left it beside
-    the home, where seen from the side and turned back towards the table the view matches the
-    snapshot's (bench_homing's NRB map): the wrong stops came from there."""
-    leg2_m: tuple[float, float] = (0.1, 0.3)
-    """Range of the U's last straight backward leg [D] (our base is 0.6 m long;
-    the seed's Lego robot was about half that in an arena of a few metres)."""
-    start_jitter_m: float = 0.15
-    """The first episode's start: home plus up to this offset in x and y [D] ..."""
-    start_jitter_deg: float = 15.0
-    """... and up to this heading offset [D]."""
-    strips: int = STRIPS
-    """Vertical strips of the picture, each with its own colour histogram [D]; a named
-    deviation: the seed's feature is the whole image's histogram (``strips=1``). A whole-image
-    histogram hardly tells where in the picture a colour is, so a view 0.5-0.6 m beside the
-    home, turned back towards the table, matched the snapshot as well as the home's (wrong
-    stops there, the README's measured limit (3)); with two strips (left and right halves) the
-    table's and posters' side in the picture is part of the feature. Ablated in
-    ``bench/bench_homing.py --strips 1``."""
-    chain_episodes: bool = True
-    """Abduct from where the last episode's stop left the robot (the seed's protocol) [S];
-    False: from the jittered home pose every episode. After a time-out (or an episode cut
-    short) the robot is first put back at the jittered home pose [D]: a time-out can leave it
-    anywhere, and chaining from there made every later episode start across the arena."""
+    model_config = ConfigDict(frozen=True)
+
+    home: tuple[float, float, float] = Field(
+        (0.6, -0.6, 0.0),
+        description="Home pose x, y (m), yaw (deg) [U]; [D] in the homing world, 1.1 m in front of "
+                    "the table and facing it (the red plate in view), with room around for the "
+                    "U-shaped abduction.")
+    home_radius_m: float = Field(
+        0.5,
+        description="A stop counts as home within this distance of the home position [U] (the seed "
+                    "verified \"what the robot has registered as a target\" by eye; its robot was "
+                    "about 0.3 m long).")
+    forward_m: float = Field(0.15, description="Length of a forward step [U].")
+    # [D] 7.5: with the two-strip histograms NRB at the home falls to 0.44 at 10 degrees off the
+    # home heading, so headings a multiple of 15 degrees from the abducted one were often too far
+    # off for the goal test (15 before the strips).
+    turn_deg: float = Field(
+        7.5, description="Angle of a left or right turn [U] (left and right equal [S]).")
+    step_s: float = Field(0.5, description="Simulated seconds one motion takes [D].")
+    reflex_m: float = Field(
+        0.25,
+        description="The obstacle reflex fires on a forward step with a range ray (within +-30 "
+                    "degrees of ahead) shorter than this [D].")
+    reflex_back_m: float = Field(0.1, description="How far the reflex backs off [D].")
+    step_cost: float = Field(
+        0.0005,
+        description="Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's "
+                    "range).")
+    turn_cost: float = Field(
+        0.002,
+        description="Cost of a turn (instead of the step cost) [D]: \"a higher cost ... with "
+                    "turning\" (four times a forward step's: 0.001 let a spin in place cost next "
+                    "to nothing).")
+    reflex_cost: float = Field(0.02, description="Punishment when the reflex fires [D].")
+    goal_reward: float = Field(
+        1.0, description="Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``.")
+    # The seed's approach reward comes from the robot's own similarity (the learner's); 0.1 was
+    # tried once (run seed 2, with a stricter goal test) and did not keep the policy from wandering
+    # off.
+    progress_reward: float = Field(
+        0.0,
+        description="Reward per metre the robot gets nearer home in a step (ground truth, a "
+                    "training signal only, as Approach-v0's progress reward) [D]: off.")
+    wrong_stop_cost: float = Field(
+        0.0,
+        description="Reward of a stop away from home [D]: none (it ends the episode without the "
+                    "goal reward).")
+    leg1_m: tuple[float, float] = Field(
+        (0.4, 0.8), description="Range of the U's first straight backward leg [D].")
+    # As driven, the half circle is commanded at 0.4 m/s and a turn rate of 0.4 / R, which the base
+    # clips at ``Robot.MAX_TURN`` (1.5 rad/s): the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees
+    # for these radii, so the "U" is a hook (a J) that leaves the robot 0.7-1.2 m behind the home,
+    # turned 35-85 degrees from its heading, not facing straight away (the seed: "as far and
+    # disoriented ... as possible"). The clipping was there before (radius 0.15-0.25 m turned
+    # 101-169 degrees). Known limits: a true U (the arc slowed to a drivable rate, tried on run seed
+    # 0) left the robot facing away, and the learner timed out on its first six episodes; the wider
+    # hook left it beside the home, where seen from the side and turned back towards the table the
+    # view matches the snapshot's (bench_homing's NRB map): the wrong stops came from there.
+    radius_m: tuple[float, float] = Field(
+        (0.05, 0.12), description="Range of the U's half-circle radius [D].")
+    leg2_m: tuple[float, float] = Field(
+        (0.1, 0.3),
+        description="Range of the U's last straight backward leg [D] (our base is 0.6 m long; the "
+                    "seed's Lego robot was about half that in an arena of a few metres).")
+    start_jitter_m: float = Field(
+        0.15,
+        description="The first episode's start: home plus up to this offset in x and y [D] ...")
+    start_jitter_deg: float = Field(15.0, description="... and up to this heading offset [D].")
+    # A whole-image histogram hardly tells where in the picture a colour is, so a view 0.5-0.6 m
+    # beside the home, turned back towards the table, matched the snapshot as well as the home's
+    # (wrong stops there, the README's measured limit (3)); with two strips (left and right halves)
+    # the table's and posters' side in the picture is part of the feature. Ablated in
+    # ``bench/bench_homing.py --strips 1``.
+    strips: int = Field(
+        STRIPS,
+        description="Vertical strips of the picture, each with its own colour histogram [D]; a "
+                    "named deviation: the seed's feature is the whole image's histogram "
+                    "(``strips=1``).")
+    # After a time-out (or an episode cut short) the robot is first put back at the jittered home
+    # pose [D]: a time-out can leave it anywhere, and chaining from there made every later episode
+    # start across the arena.
+    chain_episodes: bool = Field(
+        True,
+        description="Abduct from where the last episode's stop left the robot (the seed's "
+                    "protocol) [S]; False: from the jittered home pose every episode.")
 
 
 class HomingEnv(gym.Env):

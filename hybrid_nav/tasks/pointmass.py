@@ -35,42 +35,46 @@ Truncation: ``max_steps`` steps (1800, spec E.6).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from pydantic import ConfigDict, Field
+
+from hybrid_nav.config import Config
 
 OBS_LAYOUT = ["x", "y", "vx", "vy"]
 """The observation's entries, in order."""
 
 
-@dataclass(frozen=True)
-class PointMassConfig:
+class PointMassConfig(Config):
     """The course and its reward. Every value the seed leaves open is marked [D] (our choice)."""
 
-    dt: float = 0.1
-    """Euler step (s), seed §1."""
-    noise_std: float = 0.1
-    """Disturbance force std per axis, N(0, 0.1) of §1 read as a std [D]."""
-    force_scale: float = 1.0
-    """Force per unit action (N on a unit mass) [D]: crossing the course takes ~3-4 s."""
-    bounds: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0)
-    """Workspace walls x_min, x_max, y_min, y_max [D] (spec E.2)."""
-    obstacle: tuple[float, float, float, float] = (-0.1, 0.1, -0.5, 0.5)
-    """The bar in the middle, x_min, x_max, y_min, y_max [D] (0.2 x 1.0 centred at the origin)."""
-    goal: tuple[float, float] = (0.8, 0.0)
-    """Goal position, seed §2."""
-    goal_radius: float = 0.1
-    """Success radius (the seed's epsilon 0.1), §2."""
-    w_dist: float = 0.1
-    """Linear distance-to-goal penalty per step [D]. Kept small beside the time penalty: the
-    seed notes that a distance-dominated reward parks the robot on the near side of the bar."""
-    w_time: float = 0.1
-    """Time penalty per step [D]."""
-    goal_reward: float = 10.0
-    """Reward on reaching the goal (the seed's implied third term) [D]."""
+    model_config = ConfigDict(frozen=True)
+
+    dt: float = Field(0.1, description="Euler step (s), seed §1.")
+    noise_std: float = Field(
+        0.1, description="Disturbance force std per axis, N(0, 0.1) of §1 read as a std [D].")
+    force_scale: float = Field(
+        1.0,
+        description="Force per unit action (N on a unit mass) [D]: crossing the course takes ~3-4 "
+                    "s.")
+    bounds: tuple[float, float, float, float] = Field(
+        (-1.0, 1.0, -1.0, 1.0),
+        description="Workspace walls x_min, x_max, y_min, y_max [D] (spec E.2).")
+    obstacle: tuple[float, float, float, float] = Field(
+        (-0.1, 0.1, -0.5, 0.5),
+        description="The bar in the middle, x_min, x_max, y_min, y_max [D] (0.2 x 1.0 centred at "
+                    "the origin).")
+    goal: tuple[float, float] = Field((0.8, 0.0), description="Goal position, seed §2.")
+    goal_radius: float = Field(0.1, description="Success radius (the seed's epsilon 0.1), §2.")
+    # Kept small beside the time penalty: the seed notes that a distance-dominated reward parks the
+    # robot on the near side of the bar.
+    w_dist: float = Field(0.1, description="Linear distance-to-goal penalty per step [D].")
+    w_time: float = Field(0.1, description="Time penalty per step [D].")
+    goal_reward: float = Field(
+        10.0, description="Reward on reaching the goal (the seed's implied third term) [D].")
 
 
 def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
