@@ -49,6 +49,10 @@ class Config(BaseModel):
         except ValidationError as exc:
             raise InvalidConfig(_init_error(exc, type(self))) from None
 
+    # pydantic's own validation (model_validate, a Config nested in another model) must not
+    # go through this __init__: it keeps pydantic's errors, with their key paths
+    __init__.__pydantic_base_init__ = True  # type: ignore[attr-defined]
+
     def replace(self: C, **changes: Any) -> C:
         """A copy with ``changes`` applied and validated (as ``dataclasses.replace``).
 
