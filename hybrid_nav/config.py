@@ -1,4 +1,5 @@
-"""The one config mechanism: every config is a :class:`Config`, a strict pydantic model.
+"""The one config mechanism: every config is a :class:`Config`, a pydantic model that forbids
+unknown keys.
 
 Learner configs, controller gains, task configs, the world sampler's config and behaviour
 parameters all subclass :class:`Config` (behaviour and controller ``Params`` subclass it through
@@ -156,8 +157,8 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
     A string given for a string field stays a string even when it reads as a number; every
     other value must be of the field's type, strictly (``1`` for a float is 1.0, a list for a
     tuple is the tuple, but ``true`` is no number, ``1`` no boolean, and ``null`` only where the
-    field allows None). ``KEY`` must be a field; a dotted path (``a.b``) names no
-    field of a flat config and is an unknown key.
+    field allows None). ``KEY`` must be a field; a dotted path (``a.b``) names no field of a
+    flat config and is an unknown key.
 
     Raises:
         ConfigError: ``--set KEY: ...`` naming the key and what was expected (one line).
@@ -180,7 +181,7 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
         if not isinstance(exc, ValidationError):
             raise ConfigError(f"--set: a value that is not a YAML scalar or list: {exc}") from None
         err = exc.errors()[0]
-        loc = err.get("loc", ("?",))
+        loc = tuple(err.get("loc", ())) or ("?",)
         key = str(loc[0])
         expected = _field_type(model, key) if key in model.model_fields else "a valid value"
         detail = f" ({err.get('msg', 'invalid')} at {'.'.join(map(str, loc))})" \
