@@ -1,8 +1,9 @@
 """CACLA, the continuous actor-critic learning automaton (van Hasselt & Wiering 2007), as seed
 004 (Timmers 2018, spec D2) uses it on an arm, with the lecture's joint pain (seed 000, spec D1).
 
-Read top to bottom, CleanRL style: the config, the networks, the exploration, the replay
-buffer, then the learner (act, collect a trial, update), then the collecting-agent processes.
+Read top to bottom, CleanRL style (the config: :mod:`hybrid_nav.neural.configs.cacla`): the
+networks, the exploration, the replay buffer, then the learner (act, collect a trial, update),
+then the collecting-agent processes.
 
 * Critic V(s) and actor Ac(s): MLPs of 2 x 150 units (D2.4), actor ReLU hidden and tanh output
   (one unit per actuator, the fingers share one), critic tanh hidden and a linear output;

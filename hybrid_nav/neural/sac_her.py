@@ -1,7 +1,8 @@
 """Soft actor-critic with hindsight experience replay (seed 003, Merva 2020; spec section G).
 
-Read top to bottom, CleanRL style: the config (Appendix B), the networks, the replay buffer with
-HER relabelling, then the learner (collect an episode, relabel it, run the updates of Tab. 4).
+Read top to bottom, CleanRL style (the config, Appendix B, is
+:mod:`hybrid_nav.neural.configs.sac_her`): the networks, the replay buffer with HER relabelling,
+then the learner (collect an episode, relabel it, run the updates of Tab. 4).
 
 * Policy (G.1): squashed Gaussian, ``a = tanh(mu(s, g) + sigma(s, g) * z)``, z ~ N(0, I) (42);
   log-likelihood (5) plus the tanh change-of-variables correction.
