@@ -103,9 +103,8 @@ def test_learner_configs_import_without_torch():
 
 
 def test_learner_modules_use_the_torch_free_configs():
-    from hybrid_nav.neural.base import LEARNERS, learner_class
+    from hybrid_nav.neural.base import learner_class
 
-    assert set(LEARNERS) == set(LEARNER_CONFIGS)
     for name in ("sarsa", "gaussian_ac", "homing"):  # numpy learners: no torch import here
         module, cls = LEARNER_CONFIGS[name].split(":")
         assert learner_class(name).Config is getattr(importlib.import_module(module), cls)
@@ -213,6 +212,8 @@ def test_learners_markdown_lists_every_field_without_torch():
     assert out.returncode == 0, out.stderr
     assert out.stderr.strip().splitlines()[-1] == "NO-TORCH"
     text = out.stdout
+    assert "(no documented config)" not in text  # every learner listed has its config here
+    assert text.count("### `") == len(LEARNER_CONFIGS)
     for name, entry in LEARNER_CONFIGS.items():
         module, cls = entry.split(":")
         model = getattr(importlib.import_module(module), cls)
