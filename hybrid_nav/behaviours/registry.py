@@ -57,9 +57,12 @@ Entry = Spec
 """A behaviour's or built-in tree's registry record (a :class:`~hybrid_nav.registry.Spec` of
 kind ``behaviour`` or ``tree``; the loaded class or function is its ``entry_point``)."""
 
+from hybrid_nav.config import Config
 
-class BehaviourParams(BaseModel):
-    """Base of every behaviour's parameter model: unknown keys are errors."""
+
+class BehaviourParams(Config):
+    """Base of every behaviour's parameter model (a :class:`hybrid_nav.config.Config`): unknown
+    keys are errors, every field has a description."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
