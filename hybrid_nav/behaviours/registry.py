@@ -43,6 +43,7 @@ from typing import Any
 import py_trees
 from pydantic import BaseModel, ConfigDict, create_model
 
+from hybrid_nav.config import Config
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 
 LIBRARY_MODULES: tuple[str, ...] = (
@@ -56,8 +57,6 @@ LIBRARY_MODULES: tuple[str, ...] = (
 Entry = Spec
 """A behaviour's or built-in tree's registry record (a :class:`~hybrid_nav.registry.Spec` of
 kind ``behaviour`` or ``tree``; the loaded class or function is its ``entry_point``)."""
-
-from hybrid_nav.config import Config
 
 
 class BehaviourParams(Config):

@@ -96,8 +96,8 @@ class HomingLearnerConfig(Config):
         0.99999,
         description="Both parameter sets are multiplied by this every update [U] (\"two "
                     "regularizers ... discount the old values\"); [D] 0.99999 "
-                    "(docs/learning-spec.md F.7's 0.9999 shrank theta by 1/e over a run's 10^4 steps, faster than the actor "
-                    "learned).")
+                    "(docs/learning-spec.md F.7's 0.9999 shrank theta by 1/e over a run's "
+                    "10^4 steps, faster than the actor learned).")
     init_scale: float = Field(
         0.01,
         description="Initial actor weights theta uniform in +-init_scale (\"random small values "
