@@ -47,6 +47,7 @@ _LAZY: dict[str, str] = {
     # behaviours and learners: the base classes a plugin's entries build on
     "BehaviourParams": "hybrid_nav.behaviours.registry:BehaviourParams",
     "Learner": "hybrid_nav.neural.base:Learner",
+    "Config": "hybrid_nav.config:Config",
     # the registry itself
     "Spec": "hybrid_nav.registry:Spec",
     "RegistryError": "hybrid_nav.registry:RegistryError",

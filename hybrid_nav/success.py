@@ -44,6 +44,7 @@ from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
+from hybrid_nav.config import Config
 from hybrid_nav.registry import RegistryError, Spec, registry, summary_of
 
 KIND = "success"
@@ -112,10 +113,11 @@ class Truth:
 
 
 # ------------------------------------------------------------------------------ conditions
-class SuccessParams(BaseModel):
-    """Base of every condition's parameter model: unknown keys are errors."""
+class SuccessParams(Config):
+    """Base of every condition's parameter model (a :class:`hybrid_nav.config.Config`): unknown
+    keys are errors, every field has a description."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class SuccessCondition:

@@ -446,14 +446,13 @@ def test_sarsa_stopped_in_teacher_trials_keeps_them(tmp_path: Path, capsys) -> N
 def test_sarsa_teacher_progress_round_trip() -> None:
     """The finished teacher trials, taken up by a fresh learner, end in the same weights as
     one pretraining straight through (the trials are recorded on the real Dock-v0)."""
-    import dataclasses
 
     from hybrid_nav.neural.base import learner_class
     from hybrid_nav.neural.train import _Envs, obs_layout_of
 
     cls = learner_class("sarsa")
     env = _Envs("dock", None, 25, cls.task_envs.get("dock")).get(0)
-    cfg = dataclasses.replace(cls.default_config("dock"), teacher_trials=3)
+    cfg = cls.default_config("dock").replace(teacher_trials=3)
     layout = obs_layout_of(env)
 
     def fresh():

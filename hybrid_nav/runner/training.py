@@ -35,8 +35,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
     registered_learner(args.learner)  # an unknown name: one line naming the choices
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
+    from hybrid_nav.neural.base import apply_overrides, learner_class
     from hybrid_nav.outdir import check_out_dir
 
+    # a bad --set is refused before anything is written (the same model checks it again later)
+    apply_overrides(learner_class(args.learner).default_config(args.task), list(args.set or []))
     check_out_dir(args.out)  # before the worlds are built; train() then locks it
     worlds = None
     if args.scenario is not None:

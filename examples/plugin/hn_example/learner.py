@@ -13,31 +13,26 @@ goal. All randomness comes from the learner's generator.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 import hybrid_nav
 from hybrid_nav.neural.base import EpisodeStats
 
 
-@dataclass
-class ArsConfig:
+class ArsConfig(hybrid_nav.Config):
     """The learner's options (``--set KEY=VALUE``)."""
 
-    episodes: int = 30
-    """Training episodes (each runs 2 x directions rollouts)."""
-    eval_every: int = 10
-    """Episodes between held-out greedy evaluations (trainer)."""
-    eval_episodes: int = 10
-    """Held-out episodes per evaluation (trainer)."""
-    directions: int = 2
-    """Perturbation directions per update."""
-    step_size: float = 0.2
-    """Step of the normalised update."""
-    noise: float = 0.3
-    """Perturbation scale."""
+    episodes: int = Field(30, ge=1, description="Training episodes (each runs 2 x directions "
+                                                "rollouts).")
+    eval_every: int = Field(10, ge=1, description="Episodes between held-out greedy "
+                                                  "evaluations (trainer).")
+    eval_episodes: int = Field(10, ge=1, description="Held-out episodes per evaluation.")
+    directions: int = Field(2, ge=1, description="Perturbation directions per update.")
+    step_size: float = Field(0.2, gt=0, description="Step of the normalised update.")
+    noise: float = Field(0.3, gt=0, description="Perturbation scale.")
 
 
 @hybrid_nav.learner("ars_linear", tasks=["pointmass"])
