@@ -3,7 +3,9 @@
 ``run_scenario(scenario, episodes, seed, out)`` runs the episodes of a loaded scenario and
 writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`); with ``plots`` also
 ``timeline_I.png`` (phases over time) and ``path_I.png`` (the robot's path from above, coloured
-by phase, faults marked) per episode.
+by phase, faults marked) per episode; with ``report`` (and ``record_ticks``) the HTML report
+``report_I.html`` per episode and its index ``report.html``
+(:mod:`hybrid_nav.runner.report`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from hybrid_nav.scenario import Scenario
 
 def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
-                 record_ticks: bool = True, plots: bool = True) -> dict[str, Any]:
+                 record_ticks: bool = True, plots: bool = True,
+                 report: bool = True) -> dict[str, Any]:
     """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
     returns the results document and, with ``out``, writes every output there."""
     from tqdm import tqdm
@@ -27,6 +30,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
+        tree_record,
         write_results,
         write_ticks,
         write_tree_files,
@@ -36,6 +40,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     base_seed = scenario.seed if seed is None else int(seed)
     seeds = episode_seeds(base_seed, n)
     out_dir = Path(out) if out is not None else None
+    report = report and record_ticks and out_dir is not None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         write_tree_files(scenario_tree(scenario), out_dir)
@@ -48,9 +53,12 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     try:
         for i, s in enumerate(seeds):
             res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
-                              kept=kept, top_view=plots and out_dir is not None)
+                              kept=kept, top_view=(plots or report) and out_dir is not None,
+                              capture_frames=report)
             results.append(res.as_dict())
-            ticks.extend(res.ticks)
+            if record_ticks:
+                ticks.append(tree_record(i, res.tree))
+                ticks.extend(res.ticks)
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
@@ -61,6 +69,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)
+                if report:
+                    _write_report(out_dir, scenario, res, results)
             bar.set_postfix(success=f"{successes}/{i + 1}", last=res.failure or "ok",
                             rtf=f"{res.real_time_factor:.1f}")
             bar.update(1)
@@ -73,6 +83,17 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             doc["checkpoints"] = saved
             write_results(out_dir, doc)
     return doc
+
+
+def _write_report(out_dir: Path, scenario: Scenario, res: Any,
+                  results: list[dict[str, Any]]) -> None:
+    """``report_I.html`` of the episode just run and the run's index ``report.html``."""
+    from hybrid_nav.runner.report import write_index, write_report
+
+    write_report(out_dir / f"report_{res.index}.html", f"{scenario.name}: episode {res.index}",
+                 results[-1], res.tree, res.ticks, res.frames, res.top_view,
+                 scenario.world.arena.size)
+    write_index(out_dir / "report.html", scenario.name, results)
 
 
 def save_learned(kept: dict[str, Any], out_dir: Path) -> dict[str, str]:

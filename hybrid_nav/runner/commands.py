@@ -29,7 +29,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("--episodes: expected a positive integer")
     out = Path(args.out) if args.out else Path("out") / scenario.name
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet)
+                       progress=not args.quiet, report=not args.no_report)
     n = len(doc["episodes"])
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
@@ -162,6 +162,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output directory (default: out/NAME)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true",
+                   help="no HTML report (report.html, report_I.html)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")

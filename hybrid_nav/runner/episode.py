@@ -64,6 +64,12 @@ class EpisodeResult:
     station the sighting really pointed at (ground truth, for scoring): ``{t_s, station}``."""
     counters: dict[str, float] = field(default_factory=dict)
     """The behaviours' counters (e.g. ``relocalise``: times the wander search forgot its map)."""
+    tree: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    """The tree's structure (:func:`hybrid_nav.runner.recording.tree_structure`), the ids the
+    ticks' ``nodes`` entries use (with ``record_ticks``)."""
+    frames: Any = field(default=None, repr=False)
+    """The camera frames of each tick (:class:`hybrid_nav.runner.report.FrameCapture`, with
+    ``capture_frames``), for the HTML report."""
 
     @property
     def recovered(self) -> bool | None:
@@ -157,12 +163,16 @@ def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                kept: dict[str, Any] | None = None, top_view: bool = False) -> EpisodeResult:
+                kept: dict[str, Any] | None = None, top_view: bool = False,
+                capture_frames: bool = False) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
     ``top_view`` the result carries a top-down image of the arena at the start (for the
-    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`)."""
+    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`). With
+    ``record_ticks`` each tick's record carries the node-status trace
+    (:class:`~hybrid_nav.runner.recording.StatusTrace`); with ``capture_frames`` the result
+    carries each tick's camera frames, downscaled JPEGs (for the HTML report)."""
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
@@ -197,6 +207,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         reset_blackboard(ctx)
         root = (tree_factory or scenario_tree)(scenario)
         tree = py_trees.trees.BehaviourTree(root)
+        trace, frames = _recorders(root, ctx, record_ticks, capture_frames)
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
@@ -231,7 +242,10 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                     "forward_landmark": _round(bb.get("/forward_landmark")),
                     "failure": bb.get("/failure"),
                     "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
+                    **trace.delta(),
                 })
+                if frames is not None:
+                    frames.capture(k)
             k += 1
             world.step(max(0, steps_per_tick - ctx.steps_this_tick))
             # the success rule, on ground truth after the physics of this tick
@@ -266,7 +280,22 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
                          top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
-                         afar=afar, counters=dict(ctx.counters))
+                         afar=afar, counters=dict(ctx.counters),
+                         tree=trace.structure if trace is not None else [], frames=frames)
+
+
+def _recorders(root: py_trees.behaviour.Behaviour, ctx: Any, record_ticks: bool,
+               capture_frames: bool) -> tuple[Any, Any]:
+    """The node-status trace (with ``record_ticks``) and the frame capture (with both)."""
+    from hybrid_nav.runner.recording import StatusTrace
+
+    trace = StatusTrace(root) if record_ticks else None
+    frames = None
+    if record_ticks and capture_frames:
+        from hybrid_nav.runner.report import FrameCapture
+
+        frames = FrameCapture(ctx)
+    return trace, frames
 
 
 def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
