@@ -65,7 +65,9 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     assert names[-4:] == ["dock", "check", "grasp", "verify"]
     assert all(set(p) == {"name", "start_s", "end_s", "status"} for p in ep["phases"])
     assert ep["phases"][-1]["status"] == "SUCCESS"
-    ticks = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
+    records = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
+    tree, ticks = records[0], records[1:]
+    assert tree["episode"] == 0 and tree["tree"][0]["name"] == "lecture"
     assert len(ticks) == round(ep["sim_seconds"] * 10)
     assert {"t", "status", "running", "phase", "landmark"} <= set(ticks[0])
     assert ticks[0]["running"].startswith("lecture/")
