@@ -528,6 +528,39 @@ class FaultSpec(_Strict):
         return {k: float(getattr(self, k)) for k in keys if getattr(self, k) is not None}
 
 
+class SubstitutionSpec(_Strict):
+    """A forced status or a replacement for the tree's nodes named ``node`` (a name or an
+    ``fnmatch`` glob over names), applied when the tree is built
+    (:mod:`hybrid_nav.behaviours.substitutions`):
+
+    * ``{node, status: SUCCESS | FAILURE | RUNNING, after_s, duration_s, failure}``: once the
+      node has run for ``after_s`` sim seconds (0: at its first tick), it returns ``status``
+      without being ticked, for ``duration_s`` sim seconds (default: the rest of the episode);
+      a forced FAILURE records ``failure`` (a failure code) as ``/failure`` when given;
+    * ``{node, behaviour: NAME | {NAME: {params}}}``: the node is replaced by that library
+      behaviour (or any node an inline tree may hold), keeping the node's name.
+    """
+
+    node: Name
+    status: Literal["SUCCESS", "FAILURE", "RUNNING"] | None = None
+    behaviour: str | dict[str, Any] | None = None
+    after_s: Num | None = Field(None, ge=0)
+    duration_s: Num | None = Field(None, gt=0)
+    failure: Name | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> SubstitutionSpec:
+        if (self.status is None) == (self.behaviour is None):
+            raise _GeomError((), "expected one of 'status' or 'behaviour'")
+        if self.behaviour is not None:
+            for key in ("after_s", "duration_s", "failure"):
+                if getattr(self, key) is not None:
+                    raise _GeomError((key,), "only a forced 'status' takes this key")
+        if self.failure is not None and self.status != "FAILURE":
+            raise _GeomError(("failure",), "only a forced FAILURE records a failure code")
+        return self
+
+
 class LimitsSpec(_Strict):
     max_sim_seconds: Num = Field(180.0, gt=0)
 
@@ -567,6 +600,7 @@ class Scenario(_Strict):
     episodes: Int = Field(1, ge=1)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     faults: list[FaultSpec] = Field(default_factory=list)
+    substitutions: list[SubstitutionSpec] = Field(default_factory=list)
     source: str = Field("<memory>", exclude=True)
     _raw: Any = PrivateAttr(default=None)
 

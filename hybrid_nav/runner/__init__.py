@@ -26,6 +26,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
+    from hybrid_nav.behaviours.substitutions import apply_substitutions
     from hybrid_nav.runner.episode import episode_seeds, run_episode
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
@@ -43,7 +44,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     report = report and record_ticks and out_dir is not None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        write_tree_files(scenario_tree(scenario), out_dir)
+        write_tree_files(apply_substitutions(scenario_tree(scenario), scenario), out_dir)
     results: list[dict[str, Any]] = []
     ticks: list[dict[str, Any]] = []
     successes = 0

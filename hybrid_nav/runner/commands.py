@@ -10,13 +10,18 @@ from pathlib import Path
 from hybrid_nav.scenario import Scenario, load_scenario
 
 
-def _load(path: str) -> tuple[Scenario, object]:
-    """Load a scenario (its controllers checked too) and build its tree (ScenarioError or
-    CheckpointError: exit 2)."""
+def _load(path: str, substitutions: bool = False) -> tuple[Scenario, object]:
+    """Load a scenario (its controllers checked too) and build its tree, with the scenario's
+    ``substitutions:`` applied when ``substitutions`` (ScenarioError or CheckpointError: exit
+    2)."""
     from hybrid_nav.behaviours import scenario_tree
 
     scenario = load_scenario(path)
     root = scenario_tree(scenario)
+    if substitutions:
+        from hybrid_nav.behaviours.substitutions import apply_substitutions
+
+        root = apply_substitutions(root, scenario)
     return scenario, root
 
 
@@ -24,7 +29,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
     from hybrid_nav.runner import run_scenario
 
-    scenario, _ = _load(args.scenario)
+    scenario, _ = _load(args.scenario, substitutions=True)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
     out = Path(args.out) if args.out else Path("out") / scenario.name
@@ -140,7 +145,7 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    scenario, root = _load(args.scenario)
+    scenario, root = _load(args.scenario, substitutions=True)
     nodes = sum(1 for _ in root.iterate())
     from hybrid_nav.behaviours.registry import TREES
 

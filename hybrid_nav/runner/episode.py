@@ -23,6 +23,7 @@ import py_trees
 from py_trees.common import Status
 
 from hybrid_nav.behaviours import SimEpisode, landmark_summary, reset_blackboard, scenario_tree
+from hybrid_nav.behaviours.substitutions import apply_substitutions
 from hybrid_nav.scenario import Scenario
 
 LIFT_SUCCESS_M = 0.05
@@ -205,7 +206,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         afar: list[dict[str, Any]] = []
         scored: dict[int, dict[str, Any]] = {}
         reset_blackboard(ctx)
-        root = (tree_factory or scenario_tree)(scenario)
+        root = apply_substitutions((tree_factory or scenario_tree)(scenario), scenario)
         tree = py_trees.trees.BehaviourTree(root)
         trace, frames = _recorders(root, ctx, record_ticks, capture_frames)
         steps_per_tick = max(1, int(round(period / world.dt)))

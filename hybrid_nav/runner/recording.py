@@ -9,8 +9,10 @@ children}]}`` (:func:`tree_structure`: the nodes in pre-order, ``id`` = pre-orde
 across runs of the same tree), then one JSON object per tick (episode, tick, t, status, running,
 phase, landmark, forward_landmark, failure, pose, and the node-status trace of
 :class:`StatusTrace`: ``nodes`` = ``[{id, name, status, msg}]`` of the nodes whose status or
-feedback message changed since the previous tick, ``bb`` = the blackboard keys whose JSON-safe
-value changed, ``{key: value}``; both absent when nothing changed).
+feedback message changed since the previous tick, ``bb`` = the other blackboard keys whose
+JSON-safe value changed, ``{key: value}``; both absent when nothing changed; the record's
+``phase``, ``landmark``, ``forward_landmark`` and ``failure`` are those blackboard keys' values
+at every tick, so ``bb`` leaves them out).
 ``tree.dot`` / ``tree.svg`` / ``tree.png``: the py_trees display of the tree (svg and png need
 the graphviz ``dot`` binary and are skipped with a warning without it).
 """
@@ -54,6 +56,8 @@ def write_ticks(out: Path, ticks: list[dict[str, Any]]) -> Path:
 # ------------------------------------------------------------------------- node-status trace
 BB_SKIPPED = ("/episode", "/percept")
 """Blackboard keys the trace leaves out: the episode context and the raw percept (images)."""
+BB_IN_RECORD = ("/phase", "/landmark", "/forward_landmark", "/failure")
+"""Blackboard keys every tick record carries anyway (as ``phase``, ``landmark``, ...)."""
 MAX_ITEMS = 16
 """Arrays and lists longer than this are summarised (``{shape, dtype, min, max}`` /
 ``{len}``) rather than written out."""
@@ -116,11 +120,12 @@ class StatusTrace:
 
     ``StatusTrace(root)`` remembers every node (pre-order, ids as :func:`tree_structure`);
     :meth:`delta` after each tick returns ``{"nodes": [...], "bb": {...}}`` with only the
-    nodes whose ``(status, feedback_message)`` changed and the blackboard keys (all but
-    :data:`BB_SKIPPED`) whose :func:`json_safe` value changed; empty parts are left out."""
+    nodes whose ``(status, feedback_message)`` changed and the blackboard keys whose
+    :func:`json_safe` value changed (all keys but ``skipped``: :data:`BB_SKIPPED` and
+    :data:`BB_IN_RECORD` by default); empty parts are left out."""
 
     def __init__(self, root: py_trees.behaviour.Behaviour,
-                 skipped: tuple[str, ...] = BB_SKIPPED) -> None:
+                 skipped: tuple[str, ...] = BB_SKIPPED + BB_IN_RECORD) -> None:
         self.nodes = _preorder(root)
         self.structure = tree_structure(root)
         self.skipped = set(skipped)

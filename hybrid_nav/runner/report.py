@@ -137,8 +137,8 @@ def report_html(title: str, episode: dict[str, Any], structure: list[dict[str, A
     """
     import cv2
 
-    slim = [{k: tk[k] for k in ("t", "status", "running", "phase", "pose", "failure", "nodes",
-                                "bb") if k in tk} for tk in ticks]
+    slim = [{k: tk[k] for k in ("t", "status", "running", "phase", "pose", "failure", "landmark",
+                                "forward_landmark", "nodes", "bb") if k in tk} for tk in ticks]
     top = None
     if top_view is not None:
         img = np.ascontiguousarray(np.asarray(top_view)[..., :3][..., ::-1])
@@ -422,7 +422,10 @@ function show(k) {
   cursor.setAttribute("x2", tx(tk.t));
   document.getElementById("clock").textContent =
     `tick ${k} | t = ${tk.t.toFixed(1)} s | phase ${tk.phase || "-"} | ${tk.running || ""}`;
-  const board = boards[k];
+  // the keys every tick record carries, and the others as the trace changed them
+  const board = Object.assign({"/phase": tk.phase, "/landmark": tk.landmark,
+                               "/forward_landmark": tk.forward_landmark,
+                               "/failure": tk.failure}, boards[k]);
   document.getElementById("bb").textContent = Object.keys(board).sort()
     .map((key) => key + ": " + JSON.stringify(board[key])).join("\n");
   img(omni, D.omni[k]);
