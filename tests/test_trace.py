@@ -40,6 +40,7 @@ def test_deltas_hold_only_changes_and_rebuild_every_status():
     for k in range(4):
         storage.set("/count", k // 2)
         storage.set("/big", np.zeros((10, 10)))
+        storage.set("/phase", f"p{k}")  # in every tick record anyway: not in "bb"
         tree.tick()
         d = trace.delta()
         deltas.append(d)
@@ -52,6 +53,7 @@ def test_deltas_hold_only_changes_and_rebuild_every_status():
     assert "nodes" not in deltas[1]
     assert deltas[0]["bb"]["/count"] == 0 and "/count" not in deltas[1].get("bb", {})
     assert deltas[2]["bb"] == {"/count": 1}
+    assert all("/phase" not in d.get("bb", {}) for d in deltas)
     assert deltas[0]["bb"]["/big"] == {"shape": [10, 10], "dtype": "float64", "min": 0.0,
                                        "max": 0.0}
     ids = {c["id"] for c in deltas[2]["nodes"]}
