@@ -5,7 +5,8 @@ writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`); with ``p
 ``timeline_I.png`` (phases over time) and ``path_I.png`` (the robot's path from above, coloured
 by phase, faults marked) per episode; with ``report`` (and ``record_ticks``) the HTML report
 ``report_I.html`` per episode and its index ``report.html``
-(:mod:`hybrid_nav.runner.report`).
+(:mod:`hybrid_nav.runner.report`); with ``"rerun"`` in ``record`` a Rerun recording
+``episode_I.rrd`` per episode (:mod:`hybrid_nav.runner.rerun_log`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from hybrid_nav.scenario import Scenario
 def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
                  record_ticks: bool = True, plots: bool = True,
-                 report: bool = True) -> dict[str, Any]:
+                 report: bool = True, record: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run ``episodes`` (default: the scenario's) seeded from ``seed`` (default: the scenario's);
     returns the results document and, with ``out``, writes every output there."""
     from tqdm import tqdm
@@ -42,6 +43,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     seeds = episode_seeds(base_seed, n)
     out_dir = Path(out) if out is not None else None
     report = report and record_ticks and out_dir is not None
+    rerun = "rerun" in record and record_ticks and out_dir is not None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         write_tree_files(apply_substitutions(scenario_tree(scenario), scenario), out_dir)
@@ -54,8 +56,10 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     try:
         for i, s in enumerate(seeds):
             res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
-                              kept=kept, top_view=(plots or report) and out_dir is not None,
-                              capture_frames=report)
+                              kept=kept,
+                              top_view=(plots or report or rerun) and out_dir is not None,
+                              capture_frames=report,
+                              rerun=out_dir / f"episode_{i}.rrd" if rerun else None)
             results.append(res.as_dict())
             if record_ticks:
                 ticks.append(tree_record(i, res.tree))

@@ -34,7 +34,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError("--episodes: expected a positive integer")
     out = Path(args.out) if args.out else Path("out") / scenario.name
     doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet, report=not args.no_report)
+                       progress=not args.quiet, report=not args.no_report,
+                       record=tuple(args.record or ()))
     n = len(doc["episodes"])
     ok = sum(e["success"] for e in doc["episodes"])
     print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
@@ -169,6 +170,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true",
                    help="no HTML report (report.html, report_I.html)")
+    p.add_argument("--record", action="append", choices=("rerun",), default=None,
+                   help="also record each episode: rerun = episode_I.rrd (open with `rerun`)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")

@@ -16,6 +16,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -165,7 +166,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
                 kept: dict[str, Any] | None = None, top_view: bool = False,
-                capture_frames: bool = False) -> EpisodeResult:
+                capture_frames: bool = False, rerun: str | Path | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
@@ -173,13 +174,16 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`). With
     ``record_ticks`` each tick's record carries the node-status trace
     (:class:`~hybrid_nav.runner.recording.StatusTrace`); with ``capture_frames`` the result
-    carries each tick's camera frames, downscaled JPEGs (for the HTML report)."""
+    carries each tick's camera frames, downscaled JPEGs (for the HTML report); with ``rerun``
+    (a path, and ``record_ticks``) the episode is logged to that Rerun ``.rrd`` file
+    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`)."""
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
     rng = np.random.default_rng(seed)
     wall0 = time.perf_counter()
     world = World(scenario.world, gui=gui)
+    rrec = None
     try:
         # the sensors' noise has its own stream, so noise settings do not change the episode's
         # other random choices (start pose, can, wander turns)
@@ -209,6 +213,12 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         root = apply_substitutions((tree_factory or scenario_tree)(scenario), scenario)
         tree = py_trees.trees.BehaviourTree(root)
         trace, frames = _recorders(root, ctx, record_ticks, capture_frames)
+        if rerun is not None and trace is not None:
+            from hybrid_nav.runner.rerun_log import RerunRecorder
+
+            rrec = RerunRecorder(rerun, ctx, trace.structure, top_image,
+                                 scenario.world.arena.size, faults.log,
+                                 f"{scenario.name}_{index}")
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
@@ -247,6 +257,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 })
                 if frames is not None:
                     frames.capture(k)
+                if rrec is not None:
+                    rrec.tick(k, ticks[-1])
             k += 1
             world.step(max(0, steps_per_tick - ctx.steps_this_tick))
             # the success rule, on ground truth after the physics of this tick
@@ -275,7 +287,13 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             detail = "the tree finished but the can was not held lifted for 1 s"
         sim_s = world.time
         phases = [seg.as_dict() for seg in ctx.segments]
+        if rrec is not None:
+            rrec.close({"sim_seconds": sim_s, "success": success, "failure": failure,
+                        "failure_detail": detail or failure}, path)
+            rrec = None
     finally:
+        if rrec is not None:
+            rrec.discard()
         world.close()
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
