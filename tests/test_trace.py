@@ -1,4 +1,5 @@
-"""The node-status trace of ticks.jsonl: stable node ids, changes only, JSON-safe blackboard."""
+"""The node-status trace of ticks.jsonl (stable node ids, changes only, JSON-safe blackboard) and
+the report page's data (no NaN, nothing that closes its script element)."""
 
 from __future__ import annotations
 
@@ -68,3 +69,16 @@ def test_json_safe():
     assert json_safe(list(range(40))) == {"len": 40}
     assert json_safe(object()) == "<object>"
     assert json_safe({"a": (1.23456, None)}) == {"a": [1.2346, None]}
+
+
+def test_report_data_has_no_nan():
+    from hybrid_nav.runner.report import report_html
+
+    tree = [{"id": 0, "name": "__DATA__ </script>", "type": "Success", "children": []}]
+    ticks = [{"t": 0.0, "status": "SUCCESS", "running": None, "phase": None,
+              "pose": [0.0, 0.0, 0.0], "failure": None, "landmark": {"range_m": float("nan")},
+              "nodes": [{"id": 0, "name": "x", "status": "SUCCESS"}]}]
+    episode = {"seed": 1, "success": True, "phases": [], "sim_seconds": 0.1, "faults": []}
+    page = report_html("t", episode, tree, ticks)
+    assert "NaN" not in page and '"range_m":null' in page
+    assert page.count("</script>") == 2  # the node's name cannot close the data element

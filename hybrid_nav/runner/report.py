@@ -23,6 +23,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -90,6 +91,17 @@ class FrameCapture:
                                      OMNI_JPEG_QUALITY))
         self.forward.append(self._index("forward", getattr(s, "last_forward_frame", None),
                                         FORWARD_JPEG_QUALITY))
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every non-finite float as None (JSON has no NaN; browsers reject it)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
 
 
 def _b64(data: bytes) -> str:
@@ -162,9 +174,11 @@ def report_html(title: str, episode: dict[str, Any], structure: list[dict[str, A
         "phase_colours": {str(k): v for k, v in PHASE_COLOURS.items() if k is not None},
     }
     # inside <script>, "</" would end the element: JSON allows "\/" for "/"
-    blob = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    blob = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False)
+    blob = blob.replace("</", "<\\/")
+    # the data last: nothing in it is taken for a placeholder
     return (_PAGE.replace("__TITLE__", html.escape(title))
-            .replace("__DATA__", blob).replace("__SCRIPT__", _SCRIPT))
+            .replace("__SCRIPT__", _SCRIPT).replace("__DATA__", blob))
 
 
 def write_report(path: str | Path, title: str, episode: dict[str, Any],
