@@ -15,10 +15,14 @@ seconds); entities:
 * ``controller/v``, ``controller/omega`` (``Scalars``): the normalised base command of each
   tick's leaf; ``controller/grasp``: the grasp action when a grasp runs;
 * ``blackboard``: a ``TextDocument``, one line per key, each tick the blackboard changed.
+
+The rows are buffered during the episode (the JPEGs are a few kB each) and sent at its end, one
+``send_columns`` per entity: a ``log`` call per entity and tick would cost a fifth of a run.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from pathlib import Path
@@ -76,6 +80,8 @@ class RerunRecorder:
         self._n_faults = 0
         self._action: tuple[float, float] | None = None
         self._grasp: np.ndarray | None = None
+        self._rows: dict[str, list[tuple[float, int, tuple[Any, ...]]]] = {}
+        self._t, self._k = 0.0, 0
         self._wrap_actions(ctx)
         rec = self.rec
         if top_view is not None:
@@ -107,55 +113,48 @@ class RerunRecorder:
         s = self.px / (2 * self.half)
         return (x + self.half) * s, (self.half - y) * s
 
+    def _row(self, entity: str, *values: Any) -> None:
+        """Buffer one row of ``entity`` at the current tick (sent as columns by :meth:`close`:
+        one ``send_columns`` per entity instead of a ``log`` call per tick)."""
+        self._rows.setdefault(entity, []).append((self._t, self._k, values))
+
     def tick(self, k: int, record: dict[str, Any]) -> None:
-        """Log tick ``k`` from its ``ticks.jsonl`` record (with the node-status trace)."""
-        rr, rec = self.rr, self.rec
-        t = float(record["t"])
-        rec.set_time("sim_time", duration=t)
-        rec.set_time("tick", sequence=k)
+        """Record tick ``k`` from its ``ticks.jsonl`` record (with the node-status trace)."""
+        self._t, self._k = float(record["t"]), k
         self._cameras()
         x, y, yaw_deg = record["pose"]
         u, v = self._top(x, y)
         yaw = math.radians(yaw_deg)
         s = self.px / (2 * self.half)
-        rec.log("top/robot", rr.Arrows2D(origins=[[u, v]], vectors=[[12 * math.cos(yaw),
-                                                                      -12 * math.sin(yaw)]],
-                                         colors=[[0, 0, 0]]))
-        percept = self._percept()
-        ranges = getattr(percept, "ranges", None)
+        self._row("top/robot", (u, v), (12 * math.cos(yaw), -12 * math.sin(yaw)))
+        ranges = getattr(self._percept(), "ranges", None)
         if ranges is not None:
             strips = []
             for b, d in zip(np.asarray(ranges.bearings_deg), np.asarray(ranges.distances),
                             strict=False):
                 a = yaw + math.radians(float(b))
                 r = (float(d) + 0.3) * s
-                strips.append([[u, v], [u + r * math.cos(a), v - r * math.sin(a)]])
-            rec.log("top/rays", rr.LineStrips2D(strips, colors=[[255, 120, 0]], radii=0.5))
+                strips.append(((u, v), (u + r * math.cos(a), v - r * math.sin(a))))
+            self._row("top/rays", strips)
         if self._action is not None:
-            rec.log("controller/v", rr.Scalars(self._action[0]))
-            rec.log("controller/omega", rr.Scalars(self._action[1]))
+            self._row("controller/v", self._action[0])
+            self._row("controller/omega", self._action[1])
         if self._grasp is not None:
-            rec.log("controller/grasp", rr.Scalars(self._grasp))
+            self._row("controller/grasp", self._grasp.tolist())
             self._grasp = None
         changed = record.get("nodes")
         if changed or k == 0:
             for c in changed or []:
                 self._status[c["id"]] = c["status"]
-            rec.log("tree", rr.GraphNodes(
-                node_ids=[str(n["id"]) for n in self.structure],
-                labels=[n["name"] for n in self.structure],
-                colors=[_rgb(STATUS_COLOURS.get(st, "#616161")) for st in self._status]))
+            self._row("tree", list(self._status))
         self._events(record)
         board = dict(record.get("bb") or {})
         for key in ("phase", "landmark", "forward_landmark", "failure"):
             board["/" + key] = record.get(key)
-        if board and any(self._board.get(key, object()) != val for key, val in board.items()):
+        if any(self._board.get(key, object()) != val for key, val in board.items()):
             self._board.update(board)
-            import json
-
-            text = "\n".join(f"{key}: {json.dumps(val)}" for key, val in sorted(
-                self._board.items()))
-            rec.log("blackboard", rr.TextDocument(text))
+            self._row("blackboard", "\n".join(f"{key}: {json.dumps(val)}" for key, val in
+                                               sorted(self._board.items())))
 
     def _percept(self) -> Any:
         import py_trees
@@ -163,7 +162,6 @@ class RerunRecorder:
         return py_trees.blackboard.Blackboard.storage.get("/percept")
 
     def _cameras(self) -> None:
-        rr, rec = self.rr, self.rec
         sensors = getattr(self.ctx, "sensors", None)
         percept = self._percept()
         for kind, attr, quality in (("omni", "last_omni_frame", OMNI_JPEG_QUALITY),
@@ -173,33 +171,71 @@ class RerunRecorder:
                     self._frames.get(kind) is frame:
                 continue
             self._frames[kind] = frame
-            rec.log(f"camera/{kind}", rr.EncodedImage(contents=_jpeg(np.asarray(frame.rgb),
-                                                                     quality, 4096),
-                                                      media_type="image/jpeg"))
+            self._row(f"camera/{kind}", _jpeg(np.asarray(frame.rgb), quality, 4096))
             obs = getattr(percept, "landmark" if kind == "omni" else "forward", None)
             outline = getattr(obs, "outline", None)
+            strips = []
             if obs is not None and obs.in_sight and outline is not None and len(outline):
                 pts = np.asarray(outline, dtype=float).reshape(-1, 2)
-                rec.log(f"camera/{kind}/outline",
-                        rr.LineStrips2D([np.vstack([pts, pts[:1]])], colors=[[0, 255, 0]]))
-            else:
-                rec.log(f"camera/{kind}/outline", rr.Clear(recursive=False))
+                strips.append(np.vstack([pts, pts[:1]]))
+            self._row(f"camera/{kind}/outline", strips)
 
     def _events(self, record: dict[str, Any]) -> None:
-        rr, rec = self.rr, self.rec
         phase = record.get("phase")
         if phase != self._phase:
-            rec.log("events", rr.TextLog(f"phase {phase}", level="INFO"))
+            self._row("events", f"phase {phase}", "INFO")
             self._phase = phase
         failure = record.get("failure")
         if failure and failure != self._failure:
-            rec.log("events", rr.TextLog(f"failure {failure}", level="ERROR"))
+            self._row("events", f"failure {failure}", "ERROR")
         self._failure = failure
         while self._n_faults < len(self.faults):
             f = self.faults[self._n_faults]
-            rec.log("events", rr.TextLog(f"fault {f.get('kind')} in {f.get('phase')}",
-                                         level="WARN"))
+            self._row("events", f"fault {f.get('kind')} in {f.get('phase')}", "WARN")
             self._n_faults += 1
+
+    def _send(self) -> None:
+        """Send the buffered rows, one ``send_columns`` per entity."""
+        rr, rec = self.rr, self.rec
+        colours = {s: _rgb(c) for s, c in STATUS_COLOURS.items()}
+        ids = [str(n["id"]) for n in self.structure]
+        labels = [n["name"] for n in self.structure]
+        for entity, rows in self._rows.items():
+            times = np.array([r[0] for r in rows])
+            indexes = [rr.TimeColumn("sim_time", duration=times),
+                       rr.TimeColumn("tick", sequence=np.array([r[1] for r in rows]))]
+            vals = [r[2] for r in rows]
+            n = len(rows)
+            if entity.startswith("camera/") and not entity.endswith("/outline"):
+                cols = rr.EncodedImage.columns(blob=[v[0] for v in vals],
+                                               media_type=["image/jpeg"] * n)
+            elif entity.endswith("/outline") or entity == "top/rays":
+                cols = rr.LineStrips2D.columns(
+                    strips=[strip for v in vals for strip in v[0]]).partition(
+                    [len(v[0]) for v in vals])
+            elif entity == "top/robot":
+                cols = rr.Arrows2D.columns(origins=[v[0] for v in vals],
+                                           vectors=[v[1] for v in vals],
+                                           colors=[(0, 0, 0)] * n)
+            elif entity == "controller/grasp":
+                cols = rr.Scalars.columns(scalars=[x for v in vals for x in v[0]]).partition(
+                    [len(v[0]) for v in vals])
+            elif entity.startswith("controller/"):
+                cols = rr.Scalars.columns(scalars=[v[0] for v in vals])
+            elif entity == "tree":
+                cols = rr.GraphNodes.columns(
+                    node_ids=ids * n, labels=labels * n,
+                    colors=[colours.get(st, (97, 97, 97)) for v in vals for st in v[0]],
+                ).partition([len(ids)] * n)
+            elif entity == "blackboard":
+                cols = rr.TextDocument.columns(text=[v[0] for v in vals])
+            elif entity == "events":
+                cols = rr.TextLog.columns(text=[v[0] for v in vals],
+                                          level=[v[1] for v in vals])
+            else:  # pragma: no cover - every entity above is handled
+                raise ValueError(f"no columns for {entity}")
+            rec.send_columns(entity, indexes=indexes, columns=cols)
+        self._rows.clear()
 
     # ------------------------------------------------------------------ end
     def close(self, episode: dict[str, Any] | None,
@@ -225,11 +261,12 @@ class RerunRecorder:
                 rec.log("top/faults", rr.Points2D(hits, colors=[[255, 235, 59]], radii=6),
                         static=True)
         if episode is not None:
-            rec.set_time("sim_time", duration=float(episode["sim_seconds"]))
+            self._t = float(episode["sim_seconds"])
+            self._k += 1
             verdict = "success" if episode["success"] else (
                 f"failure {episode['failure']}: {episode.get('failure_detail') or ''}")
-            rec.log("events", rr.TextLog(f"episode {verdict}",
-                                         level="INFO" if episode["success"] else "ERROR"))
+            self._row("events", f"episode {verdict}", "INFO" if episode["success"] else "ERROR")
+        self._send()
         rec.flush()
         rec.disconnect()  # closes the file sink (writes the footer)
         self.rec = None
