@@ -3,8 +3,11 @@
 ``run_scenario(scenario, episodes, seed, out)`` runs the episodes of a loaded scenario and
 writes the outputs to ``out`` (see :mod:`hybrid_nav.runner.recording`); with ``plots`` also
 ``timeline_I.png`` (phases over time) and ``path_I.png`` (the robot's path from above, coloured
-by phase, faults marked) per episode. The CLI's ``run`` and :func:`hybrid_nav.api.run` both come
-here.
+by phase, faults marked) per episode; with ``report`` (and ``record_ticks``) the HTML report
+``report_I.html`` per episode and its index ``report.html``
+(:mod:`hybrid_nav.runner.report`); with ``"rerun"`` in ``record`` a Rerun recording
+``episode_I.rrd`` per episode (:mod:`hybrid_nav.runner.rerun_log`). The CLI's ``run`` and
+:func:`hybrid_nav.api.run` both come here.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from hybrid_nav.scenario import Scenario
 RUN_FINISHED = ("results.json",)
 """A folder holding one of these has a run in it (finished or stopped)."""
 RUN_OUTPUTS = ("results.json", "ticks.jsonl", "tree.dot", "tree.svg", "tree.png",
-               "timeline_*.png", "path_*.png", "report.html", "*.rrd")
+               "timeline_*.png", "path_*.png", "report.html", "report_*.html", "*.rrd")
 """What a run writes into its folder (and ``overwrite`` removes first)."""
 
 
@@ -27,7 +30,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
                  record_ticks: bool = True, plots: bool = True,
                  on_tick: Callable[[Any], Any] | None = None, episode: int | None = None,
-                 overwrite: bool = False, resume: bool = False) -> dict[str, Any]:
+                 overwrite: bool = False, resume: bool = False, report: bool = True,
+                 record: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run the episodes of ``scenario`` and return the results document (results.json's).
 
     Args:
@@ -47,6 +51,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             earlier episodes taught it.)
         overwrite: replace a run already in ``out``.
         resume: continue the stopped run in ``out``.
+        report: write the HTML run report (with ``out`` and ``record_ticks``).
+        record: extra recordings: ``"rerun"`` writes ``episode_I.rrd`` per episode.
 
     Returns:
         ``{scenario, complete, episodes_requested, episodes_done, success_rule, success_rate,
@@ -89,7 +95,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         if resume and folder.earlier:
             done, ticks = _resumable(scenario, out_dir, [s for _, s in seeds], record_ticks)
         return _run_episodes(scenario, seeds, out_dir, gui, progress, record_ticks, plots,
-                             done, ticks, on_tick)
+                             done, ticks, on_tick, report, record)
 
 
 def _online_checkpoints(out_dir: Path) -> list[str]:
@@ -147,16 +153,19 @@ def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
 def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Path | None,
                   gui: bool, progress: bool, record_ticks: bool, plots: bool,
                   results: list[dict[str, Any]], ticks: list[dict[str, Any]],
-                  on_tick: Callable[[Any], Any] | None = None) -> dict[str, Any]:
+                  on_tick: Callable[[Any], Any] | None = None, report: bool = False,
+                  record: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run the episodes of ``seeds`` (``(index, seed)`` pairs) after the ``results`` already
     done; write the outputs into ``out_dir`` (held by the caller) after every episode."""
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
+    from hybrid_nav.behaviours.substitutions import apply_substitutions
     from hybrid_nav.runner.episode import run_episode
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
+        tree_record,
         write_results,
         write_ticks,
         write_tree_files,
@@ -164,8 +173,10 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
 
     n = len(seeds)
     rule: list[dict[str, Any]] = []  # the success rule scored, known after the first episode
+    report = report and record_ticks and out_dir is not None
+    rerun = "rerun" in record and record_ticks and out_dir is not None
     if out_dir is not None:
-        write_tree_files(scenario_tree(scenario), out_dir)
+        write_tree_files(apply_substitutions(scenario_tree(scenario), scenario), out_dir)
         write_results(out_dir, results_document(scenario.name, results, n, rule))
     successes = sum(1 for e in results if e["success"])
     bar = tqdm(total=n, initial=len(results), desc=scenario.name, unit="ep",
@@ -176,10 +187,14 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
             i, episode_seed = seeds[k]
             res = run_episode(scenario, episode_seed, index=i, gui=gui,
                               record_ticks=record_ticks, kept=kept,
-                              top_view=plots and out_dir is not None, on_tick=on_tick)
+                              top_view=(plots or report or rerun) and out_dir is not None,
+                              on_tick=on_tick, capture_frames=report,
+                              rerun=out_dir / f"episode_{i}.rrd" if rerun else None)
             rule = res.rule
             results.append(res.as_dict())
-            ticks.extend(res.ticks)
+            if record_ticks:
+                ticks.append(tree_record(i, res.tree))
+                ticks.extend(res.ticks)
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
@@ -189,6 +204,8 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)
+                if report:
+                    _write_report(out_dir, scenario, res, results)
                 write_results(out_dir, results_document(scenario.name, results, n, rule))
             bar.set_postfix(success=f"{successes}/{k + 1}", last=res.failure or "ok",
                             rtf=f"{res.real_time_factor:.1f}")
@@ -202,6 +219,17 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
             doc["checkpoints"] = saved
             write_results(out_dir, doc)
     return doc
+
+
+def _write_report(out_dir: Path, scenario: Scenario, res: Any,
+                  results: list[dict[str, Any]]) -> None:
+    """``report_I.html`` of the episode just run and the run's index ``report.html``."""
+    from hybrid_nav.runner.report import write_index, write_report
+
+    write_report(out_dir / f"report_{res.index}.html", f"{scenario.name}: episode {res.index}",
+                 results[-1], res.tree, res.ticks, res.frames, res.top_view,
+                 scenario.world.arena.size)
+    write_index(out_dir / "report.html", scenario.name, results)
 
 
 def check_display(gui: bool) -> None:

@@ -12,13 +12,18 @@ from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 
 
-def _load(path: str) -> tuple[Scenario, object]:
-    """Load a scenario (its controllers checked too) and build its tree (ScenarioError or
-    CheckpointError: exit 2)."""
+def _load(path: str, substitutions: bool = False) -> tuple[Scenario, object]:
+    """Load a scenario (its controllers checked too) and build its tree, with the scenario's
+    ``substitutions:`` applied when ``substitutions`` (ScenarioError or CheckpointError: exit
+    2)."""
     from hybrid_nav.behaviours import scenario_tree
 
     scenario = load_scenario(path)
     root = scenario_tree(scenario)
+    if substitutions:
+        from hybrid_nav.behaviours.substitutions import apply_substitutions
+
+        root = apply_substitutions(root, scenario)
     return scenario, root
 
 
@@ -27,7 +32,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.outdir import default_out
     from hybrid_nav.runner import run_scenario
 
-    scenario, _ = _load(args.scenario)
+    scenario, _ = _load(args.scenario, substitutions=True)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
     if args.episode is not None and args.episode < 0:
@@ -38,7 +43,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         with stopped:
             doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
                                gui=args.gui, progress=not args.quiet, episode=args.episode,
-                               overwrite=args.overwrite, resume=args.resume)
+                               overwrite=args.overwrite, resume=args.resume,
+                               report=not args.no_report, record=tuple(args.record or ()))
     except KeyboardInterrupt:
         done = _episodes_done(out / "results.json")
         print(f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
@@ -203,7 +209,7 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    scenario, root = _load(args.scenario)
+    scenario, root = _load(args.scenario, substitutions=True)
     nodes = sum(1 for _ in root.iterate())
     from hybrid_nav.registry import registry
 
@@ -269,6 +275,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    "the rest (same scenario, --seed and --episodes)")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true",
+                   help="no HTML report (report.html, report_I.html)")
+    p.add_argument("--record", action="append", choices=("rerun",), default=None,
+                   help="also record each episode: rerun = episode_I.rrd (open with `rerun`)")
     p.set_defaults(func=cmd_run)
     add_plugin_argument(p)
 

@@ -23,6 +23,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -31,6 +32,7 @@ import py_trees
 from py_trees.common import Status
 
 from hybrid_nav.behaviours import SimEpisode, landmark_summary, reset_blackboard, scenario_tree
+from hybrid_nav.behaviours.substitutions import apply_substitutions
 from hybrid_nav.scenario import Scenario
 from hybrid_nav.success import (
     DOCKED_REACH_M,
@@ -171,6 +173,12 @@ class EpisodeResult:
     ``success_rule``)."""
     conditions: list[dict[str, Any]] = field(default_factory=list)
     """Each condition of the rule in order: ``{name, met}``."""
+    tree: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    """The tree's structure (:func:`hybrid_nav.runner.recording.tree_structure`), the ids the
+    ticks' ``nodes`` entries use (with ``record_ticks``)."""
+    frames: Any = field(default=None, repr=False)
+    """The camera frames of each tick (:class:`hybrid_nav.runner.report.FrameCapture`, with
+    ``capture_frames``), for the HTML report."""
 
     @property
     def recovered(self) -> bool | None:
@@ -248,14 +256,20 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
                 kept: dict[str, Any] | None = None, top_view: bool = False,
-                on_tick: OnTick | None = None) -> EpisodeResult:
+                on_tick: OnTick | None = None, capture_frames: bool = False,
+                rerun: str | Path | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
     ``top_view`` the result carries a top-down image of the arena at the start (for the
     per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`). ``on_tick`` is
     called with a :class:`Tick` after every tree tick. Success is the scenario's ``success:``
-    rule, else the tree's default (:func:`hybrid_nav.success.default_choices`)."""
+    rule, else the tree's default (:func:`hybrid_nav.success.default_choices`). With
+    ``record_ticks`` each tick's record carries the node-status trace
+    (:class:`~hybrid_nav.runner.recording.StatusTrace`); with ``capture_frames`` the result
+    carries each tick's camera frames, downscaled JPEGs (for the HTML report); with ``rerun``
+    (a path, and ``record_ticks``) the episode is logged to that Rerun ``.rrd`` file
+    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`)."""
     from hybrid_nav.behaviours.homing import HOME_KEY
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
@@ -263,6 +277,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     rng = np.random.default_rng(seed)
     wall0 = time.perf_counter()
     world = World(scenario.world, gui=gui)
+    rrec = None
     try:
         # the sensors' noise has its own stream, so noise settings do not change the episode's
         # other random choices (start pose, can, wander turns)
@@ -289,11 +304,18 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         afar: list[dict[str, Any]] = []
         scored: dict[int, dict[str, Any]] = {}
         reset_blackboard(ctx)
-        root = (tree_factory or scenario_tree)(scenario)
+        root = apply_substitutions((tree_factory or scenario_tree)(scenario), scenario)
         tree = py_trees.trees.BehaviourTree(root)
         conditions = build_conditions(scenario.success or default_choices(root))
         truth = Truth(world, t=world.time, home=world.robot.pose())
         home_snapshot: Any = None
+        trace, frames = _recorders(root, ctx, record_ticks, capture_frames)
+        if rerun is not None and trace is not None:
+            from hybrid_nav.runner.rerun_log import RerunRecorder
+
+            rrec = RerunRecorder(rerun, ctx, trace.structure, top_image,
+                                 scenario.world.arena.size, faults.log,
+                                 f"{scenario.name}_{index}")
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
@@ -326,7 +348,12 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                     "forward_landmark": _round(bb.get("/forward_landmark")),
                     "failure": bb.get("/failure"),
                     "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
+                    **trace.delta(),
                 })
+                if frames is not None:
+                    frames.capture(k)
+                if rrec is not None:
+                    rrec.tick(k, ticks[-1])
             snapshot = bb.storage.get(HOME_KEY)
             if snapshot is not None and snapshot is not home_snapshot:  # home is here (truth)
                 home_snapshot, truth.home = snapshot, (x, y, yaw)
@@ -364,14 +391,35 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             detail = f"success condition {cond.name}: {cond.explain(truth)}"
         sim_s = world.time
         phases = [seg.as_dict() for seg in ctx.segments]
+        if rrec is not None:
+            rrec.close({"sim_seconds": sim_s, "success": success, "failure": failure,
+                        "failure_detail": detail or failure}, path)
+            rrec = None
     finally:
+        if rrec is not None:
+            rrec.discard()
         world.close()
         reset_blackboard(None)
     return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
                          failure, ticks, failure_detail=detail or failure, path=path,
                          top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
                          afar=afar, counters=dict(ctx.counters), rule=rule_record(conditions),
-                         conditions=[{"name": c.name, "met": ok} for c, ok in verdicts])
+                         conditions=[{"name": c.name, "met": ok} for c, ok in verdicts],
+                         tree=trace.structure if trace is not None else [], frames=frames)
+
+
+def _recorders(root: py_trees.behaviour.Behaviour, ctx: Any, record_ticks: bool,
+               capture_frames: bool) -> tuple[Any, Any]:
+    """The node-status trace (with ``record_ticks``) and the frame capture (with both)."""
+    from hybrid_nav.runner.recording import StatusTrace
+
+    trace = StatusTrace(root) if record_ticks else None
+    frames = None
+    if record_ticks and capture_frames:
+        from hybrid_nav.runner.report import FrameCapture
+
+        frames = FrameCapture(ctx)
+    return trace, frames
 
 
 def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
