@@ -639,11 +639,17 @@ class SubstitutionSpec(_Strict):
     """
 
     node: Name
+    """The node's name, or an ``fnmatch`` glob over the tree's node names."""
     status: Literal["SUCCESS", "FAILURE", "RUNNING"] | None = None
+    """The status forced on the matching nodes (or give ``behaviour``)."""
     behaviour: str | dict[str, Any] | None = None
+    """A behaviour ``NAME`` or ``{NAME: {params}}`` that replaces the matching nodes."""
     after_s: Num | None = Field(None, ge=0)
+    """Force the status once the node has run this many sim seconds (default 0)."""
     duration_s: Num | None = Field(None, gt=0)
+    """Force it for this many sim seconds (default: the rest of the episode)."""
     failure: Name | None = None
+    """A failure code a forced FAILURE records as ``/failure``."""
 
     @model_validator(mode="after")
     def _one_kind(self) -> SubstitutionSpec:
