@@ -58,7 +58,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from hybrid_nav.planning.kinematics import pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
@@ -67,7 +66,7 @@ from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
 from hybrid_nav.sim.sensors import RobotSensors
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.grasp_sensing import default_look_configuration, perceive
-from hybrid_nav.tasks.spec import GRASP
+from hybrid_nav.tasks.spec import GRASP, reach_spaces
 
 CONTROL_HZ = 20.0
 JOINT_STEP = 0.05
@@ -248,13 +247,7 @@ class ReachEnv(gym.Env):
         self.sim = DockedArm(world_spec)
         self.task = ReachTask(reward_type)
         self.max_steps = int(max_steps)
-        lim = 10.0
-        self.observation_space = spaces.Dict({
-            "observation": spaces.Box(-lim, lim, (13,), np.float32),
-            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        })
-        self.action_space = spaces.Box(-1.0, 1.0, (7,), np.float32)
+        self.observation_space, self.action_space = reach_spaces()
         self.goal = np.zeros(3)
         self._steps = 0
         self._ee_prev = np.zeros(3)

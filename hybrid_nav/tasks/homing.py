@@ -71,6 +71,7 @@ from gymnasium import spaces
 from hybrid_nav.perception.histogram import histogram_size, strip_histograms
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
 from hybrid_nav.sim.camera import ForwardCamera
+from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import world_spec_from
 
@@ -219,6 +220,9 @@ class HomingEnv(gym.Env):
         self._stopped = False
         self._dist = 0.0
         self.last_rgb = self.home_rgb
+        self._snapshot = WorldSnapshot(self.world)
+        """The physics state at the home pose: an episode that starts from home starts from it
+        (contact caches included), so a seed reproduces its episode."""
 
     # ------------------------------------------------------------------------------- sensing
     def _observe(self) -> np.ndarray:
@@ -274,7 +278,10 @@ class HomingEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         c = self.cfg
+        if seed is not None:  # the camera's pixel noise and the wheels' miscalibration
+            self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
         if self._episodes == 0 or not c.chain_episodes or not self._stopped:
+            self._snapshot.restore()
             hx, hy, hyaw = c.home
             j, jd = c.start_jitter_m, c.start_jitter_deg
             self.world.robot.reset_pose(hx + float(rng.uniform(-j, j)),

@@ -265,3 +265,51 @@ def phase_spec(phase: str) -> PhaseSpec:
     except KeyError:
         raise KeyError(f"no PhaseSpec for phase '{phase}'; expected one of "
                        f"{', '.join(PHASE_SPECS)}") from None
+
+
+# --------------------------------------------------------------------------------------- reach
+REACH_OBS_LIMIT = 10.0
+"""Bound of every entry of ``hybrid_nav/Reach-v0``'s observation (joints, end effector and its
+velocity; achieved and desired goal), arm base frame."""
+
+
+def reach_spaces() -> tuple[Any, Any]:
+    """``hybrid_nav/Reach-v0``'s (observation, action) spaces: a goal dict (13 observation
+    entries: 7 joint angles, the end effector and its velocity; 3-d achieved and desired
+    goals) and 7 normalised joint deltas in [-1, 1]."""
+    from gymnasium import spaces
+
+    lim = REACH_OBS_LIMIT
+    obs = spaces.Dict({
+        "observation": spaces.Box(-lim, lim, (13,), np.float32),
+        "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+    })
+    return obs, spaces.Box(-1.0, 1.0, (7,), np.float32)
+
+
+@dataclass(frozen=True)
+class PhaseTask:
+    """A Gymnasium task a controller of ``phase`` may have been trained on, and its spaces."""
+
+    phase: str
+    env_id: str
+    spec: PhaseSpec | None
+    """The encoding the tree uses for it (None: the phase has no tree encoding, e.g. reach)."""
+
+    def spaces(self) -> tuple[Any, Any]:
+        """(observation space, action space), built without a world."""
+        if self.spec is not None:
+            return self.spec.observation_space(), self.spec.action_space()
+        return reach_spaces()
+
+
+PHASE_TASKS: dict[str, tuple[PhaseTask, ...]] = {
+    "approach": (PhaseTask("approach", "hybrid_nav/Approach-v0", APPROACH),
+                 PhaseTask("approach", "hybrid_nav/ApproachPanTilt-v0", PAN_TILT_APPROACH)),
+    "dock": (PhaseTask("dock", "hybrid_nav/Dock-v0", DOCK),),
+    "reach": (PhaseTask("reach", "hybrid_nav/Reach-v0", None),),
+    "grasp": (PhaseTask("grasp", "hybrid_nav/Grasp-v0", GRASP),),
+}
+"""Phase -> the tasks whose observation and action a policy of that phase acts on (the first is
+the phase's own task), for checking an outside policy's spaces without building a world."""
