@@ -152,6 +152,10 @@ CONTROLLERS: dict[tuple[str, str], str] = {
     ("dock", "scripted"): "hybrid_nav.controllers.scripted:ScriptedDock",
     ("grasp", "ik"): "hybrid_nav.controllers.ik_grasp:IKGraspController",
     ("grasp", "ik_oracle"): "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
+    ("approach", "sb3"): "hybrid_nav.controllers.sb3:SB3Approach",
+    ("dock", "sb3"): "hybrid_nav.controllers.sb3:SB3Dock",
+    ("reach", "sb3"): "hybrid_nav.controllers.sb3:SB3Reach",
+    ("grasp", "sb3"): "hybrid_nav.controllers.sb3:SB3Grasp",
 }
 """(phase, name) -> ``"module:Class"``: the built-in controllers, imported when used."""
 
