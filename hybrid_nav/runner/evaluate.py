@@ -53,7 +53,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
         # a learner's own task (pointmass, push, ...), or a learner of a phase's task that is
         # no controller of it (sac_her's reach runs on its own ReachEE-v0)
         return evaluate_learner(task, controller, episodes, seed, world, checkpoint, progress)
-    ctrl = make_controller(task, controller, **({"checkpoint": checkpoint} if checkpoint else {}))
+    ctrl = make_controller(task, controller, **checkpoint_params(task, controller, checkpoint))
     env = make_env(task, world, env_id=getattr(ctrl, "env_id", None))  # a learner's variant
     successes, steps, distances = [], [], []
     ik_solved: list[bool] = []
@@ -94,6 +94,18 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     if plan_s:
         out["median_plan_s"] = float(np.median(plan_s))
     return out
+
+
+def checkpoint_params(task: str, controller: str, checkpoint: str | None) -> dict[str, Any]:
+    """The controller parameters ``--checkpoint`` sets: ``path`` for a controller whose
+    parameters name its model file so (``sb3``), else ``checkpoint``; none without one."""
+    if checkpoint is None:
+        return {}
+    from hybrid_nav.controllers.base import controller_entry
+
+    fields = controller_entry(task, controller).load().Params.model_fields
+    return {"path" if "path" in fields and "checkpoint" not in fields else "checkpoint":
+            checkpoint}
 
 
 def task_learners(task: str) -> list[str]:
@@ -155,12 +167,22 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             raise UsageError(f"--checkpoint {args.checkpoint}: no such file")
     if args.checkpoint is not None and args.task in PHASES:
         try:
-            check_choice(args.task, args.controller, {"checkpoint": args.checkpoint})
+            check_choice(args.task, args.controller,
+                         checkpoint_params(args.task, args.controller, args.checkpoint))
         except ChoiceError as exc:
             if exc.checkpoint:
                 raise CheckpointError(f"--checkpoint {exc.msg}") from None
+            if not exc.msg.startswith("unknown key"):
+                raise UsageError(f"--checkpoint {args.checkpoint}: {exc.msg}") from None
             raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' takes "
                              "no checkpoint") from None
+    if args.checkpoint is None and args.task in PHASES:
+        from hybrid_nav.controllers.base import controller_entry
+
+        fields = controller_entry(args.task, args.controller).load().Params.model_fields
+        if any(f.is_required() for f in fields.values()):
+            raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' needs "
+                             "a model file")
     summary = evaluate(args.task, args.controller, args.episodes, args.seed, args.scenario,
                        progress=not args.no_progress, checkpoint=args.checkpoint)
     if args.json:
