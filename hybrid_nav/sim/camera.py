@@ -304,9 +304,11 @@ class ForwardCamera:
         self.vfov_deg = math.degrees(2 * math.atan(tan_h * height / width))
         self._hide_rgba: dict[int, list[tuple[int, list[float]]]] = {}
 
-    def render(self, segmentation: bool = False, hide: tuple[int, ...] = ()) -> Frame:
+    def render(self, segmentation: bool = False, hide: tuple[int, ...] = (),
+               noise: bool = True) -> Frame:
         """Render the forward view; black while the camera drops out (``robot.camera_blind``).
-        ``hide``: bodies not drawn (as :meth:`OmniCamera.render`)."""
+        ``hide``: bodies not drawn (as :meth:`OmniCamera.render`). ``noise=False``: without
+        the camera's pixel noise (no draw from the sensors' generator: a view for display)."""
         robot = self.robot
         if robot.camera_blind and not segmentation:
             return Frame(np.zeros((self.height, self.width, 3), np.uint8))
@@ -328,7 +330,7 @@ class ForwardCamera:
             robot.set_hidden(False)
         if robot.camera_blind:
             rgb = np.zeros_like(rgb)
-        return Frame(robot.sensors.image_noise(rgb), seg)
+        return Frame(robot.sensors.image_noise(rgb) if noise else rgb, seg)
 
 
 def pose_matrix(pos: object, quat: object) -> np.ndarray:

@@ -66,6 +66,7 @@ from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
 from hybrid_nav.sim.sensors import RobotSensors
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.grasp_sensing import default_look_configuration, perceive
+from hybrid_nav.tasks.rendering import ArmRenderMixin
 from hybrid_nav.tasks.spec import GRASP, reach_spaces
 
 CONTROL_HZ = 20.0
@@ -237,13 +238,16 @@ def grasp_observation(world: Any) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------- envs
-class ReachEnv(gym.Env):
+class ReachEnv(ArmRenderMixin, gym.Env):
     """``hybrid_nav/Reach-v0``: see the module docstring."""
 
-    metadata = {"render_modes": [], "render_fps": CONTROL_HZ}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
     def __init__(self, reward_type: str = "sparse", max_steps: int = 100,
-                 world_spec: WorldSpec | None = None) -> None:
+                 world_spec: WorldSpec | None = None, render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         self.sim = DockedArm(world_spec)
         self.task = ReachTask(reward_type)
         self.max_steps = int(max_steps)
@@ -295,16 +299,19 @@ class ReachEnv(gym.Env):
         self.sim.close()
 
 
-class GraspEnv(gym.Env):
+class GraspEnv(ArmRenderMixin, gym.Env):
     """``hybrid_nav/Grasp-v0``: see the module docstring."""
 
-    metadata = {"render_modes": [], "render_fps": CONTROL_HZ}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
     def __init__(self, max_steps: int = 400, world_spec: WorldSpec | None = None,
                  start: str = "look", success: str = "lift",
                  reward: str | GraspReward = "shaped", fail_on_surface: bool = False,
                  surface_reward: float = -1.0, refresh_every: int = 0,
-                 control_hz: float = CONTROL_HZ) -> None:
+                 control_hz: float = CONTROL_HZ, render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         if start not in ("look", "stow"):
             raise ValueError(f"start must be 'look' or 'stow', not {start!r}")
         if success not in ("lift", "touch"):

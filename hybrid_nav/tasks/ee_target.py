@@ -73,6 +73,7 @@ from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.pushing import CUBE_SIZE, FixedCamera, MarkedCube
 from hybrid_nav.sim.robot import FINGER_CLOSED
 from hybrid_nav.tasks.arm import ARM_READY, REACH_CAN_OFFSET, DockedArm, ReachTask
+from hybrid_nav.tasks.rendering import ArmRenderMixin
 
 TABLE_TOP_Z = 0.14
 """Table top in the arm base frame (m)."""
@@ -221,7 +222,7 @@ class _EETargetArm:
         return bool(res.success)
 
 
-class _GoalArmEnv(gym.Env):
+class _GoalArmEnv(ArmRenderMixin, gym.Env):
     """What both goal-conditioned tasks share: the sparse reach-style task (eq. 45), the episode
     limit, the HER-ready dict observation (``obs_dim`` state entries, 3-d goals), a 3-d action,
     ``compute_reward`` and ``close``. Subclasses set ``self.arm`` (an :class:`_EETargetArm`)."""
@@ -252,10 +253,13 @@ class _GoalArmEnv(gym.Env):
 class ReachEEEnv(_GoalArmEnv):
     """``hybrid_nav/ReachEE-v0``: see the module docstring."""
 
-    metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_REACH}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 120.0 / HOLD_STEPS_REACH}
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
-                 tolerance: float = 0.005) -> None:
+                 tolerance: float = 0.005, render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH,
                                 max_joint_velocity=REACH_MAX_JOINT_VELOCITY)
         self._init_goal_spaces(7, tolerance, max_steps)
@@ -357,11 +361,14 @@ class PushEnv(_GoalArmEnv):
     """``hybrid_nav/Push-v0`` (``config`` None: :meth:`PushConfig.thesis`) and ``Push-v1``
     (:class:`PushV1Env`): see the module docstring and :class:`PushConfig`."""
 
-    metadata = {"render_modes": [], "render_fps": 120.0 / HOLD_STEPS_PUSH}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 120.0 / HOLD_STEPS_PUSH}
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
-                 config: PushConfig | None = None) -> None:
+                 config: PushConfig | None = None, render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         self.config = config if config is not None else PushConfig.thesis()
         if self.config.action not in ("absolute", "delta"):
             from hybrid_nav.errors import ConfigError
@@ -510,6 +517,9 @@ class PushV1Env(PushEnv):
 
     def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
                  tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
-                 config: PushConfig | None = None) -> None:
+                 config: PushConfig | None = None, render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
         super().__init__(max_steps, world_spec, tolerance, marker_id,
-                         config if config is not None else PushConfig())
+                         config if config is not None else PushConfig(), render_mode,
+                         render_camera, render_size)

@@ -74,6 +74,7 @@ from hybrid_nav.sim.camera import ForwardCamera
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import world_spec_from
+from hybrid_nav.tasks.rendering import RenderMixin
 
 FORWARD, LEFT, RIGHT, STOP = 0, 1, 2, 3
 ACTION_NAMES = ("forward", "left", "right", "stop")
@@ -186,20 +187,24 @@ class HomingConfig:
     """Abduct from where the last episode's stop left the robot (the seed's protocol) [S];
     False: from the jittered home pose every episode. After a time-out (or an episode cut
     short) the robot is first put back at the jittered home pose [D]: a time-out can leave it
-    anywhere, and chaining from there made every later episode start across the arena."""
+    anywhere, and chaining from there made every later episode start across the arena.
+    Only an episode begun by a seeded ``reset(seed=...)`` is chained from: one begun by an
+    unseeded ``reset()`` (a probe, as Gymnasium's ``check_env`` makes) never carries over
+    into the next seeded episode, so a seeded reset after it starts from home."""
 
 
-class HomingEnv(gym.Env):
+class HomingEnv(RenderMixin, gym.Env):
     """Seed 002's homing task in PyBullet (module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  max_steps: int = 500, config: HomingConfig | None = None,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         self.cfg = config or HomingConfig()
         self.max_steps = int(max_steps)
-        self.render_mode = render_mode
         self.world = World(homing_world(scenario))
         self.camera = ForwardCamera(self.world.robot, *CAMERA_PX)
         n = histogram_size(BIN_SIZE) * self.cfg.strips
@@ -218,6 +223,8 @@ class HomingEnv(gym.Env):
         self._steps = 0
         self._episodes = 0
         self._stopped = False
+        self._seeded = False
+        """Whether the current episode began with a seeded reset (only such are chained from)."""
         self._dist = 0.0
         self.last_rgb = self.home_rgb
         self._snapshot = WorldSnapshot(self.world)
@@ -280,7 +287,8 @@ class HomingEnv(gym.Env):
         c = self.cfg
         if seed is not None:  # the camera's pixel noise and the wheels' miscalibration
             self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
-        if self._episodes == 0 or not c.chain_episodes or not self._stopped:
+        if (self._episodes == 0 or not c.chain_episodes or not self._stopped
+                or not self._seeded):
             self._snapshot.restore()
             hx, hy, hyaw = c.home
             j, jd = c.start_jitter_m, c.start_jitter_deg
@@ -293,6 +301,7 @@ class HomingEnv(gym.Env):
         self._episodes += 1
         self._steps = 0
         self._stopped = False
+        self._seeded = seed is not None
         self._dist = self.home_distance()
         return self._observe(), {"is_success": False, "home_distance_m": self._dist,
                                  **self._sensed()}
@@ -335,8 +344,9 @@ class HomingEnv(gym.Env):
             "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
             "home_distance_m": self.home_distance(), **self._sensed()}
 
-    def render(self) -> np.ndarray | None:
-        return self.last_rgb if self.render_mode == "rgb_array" else None
+    def _robot_view(self) -> np.ndarray:
+        """The robot's own camera: the last picture the task's observation was made from."""
+        return self.last_rgb.copy()
 
     def close(self) -> None:
         self.world.close()

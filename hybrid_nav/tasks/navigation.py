@@ -48,6 +48,7 @@ from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_sce
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World, WorldConfig
+from hybrid_nav.tasks.rendering import RenderMixin
 from hybrid_nav.tasks.sensing import (
     NavSensors,
     docking_error,
@@ -87,7 +88,7 @@ def apply_base_action(robot: Robot, action: np.ndarray) -> None:
     robot.drive(a[0] * Robot.MAX_SPEED, a[1] * Robot.MAX_TURN)
 
 
-class _BaseNavEnv(gym.Env):
+class _BaseNavEnv(RenderMixin, gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
     spec_phase: PhaseSpec
     """The phase's observation and action (shared with the behaviour tree)."""
@@ -95,11 +96,12 @@ class _BaseNavEnv(gym.Env):
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
                  render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
+                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         self.world = World(world_spec_from(scenario), WorldConfig(physics_hz=physics_hz))
         self.sensors = NavSensors(self.world, ground_truth=ground_truth)
         self.max_steps = max_steps
-        self.render_mode = render_mode
         self.action_space = self.spec_phase.action_space()
         self.observation_space = self.spec_phase.observation_space()
         self.obs_layout = list(self.spec_phase.obs_layout)
@@ -139,11 +141,6 @@ class _BaseNavEnv(gym.Env):
         if seed is not None:
             self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
 
-    def render(self) -> np.ndarray | None:
-        if self.render_mode == "rgb_array":
-            return self.sensors.omni.render().rgb
-        return None
-
     def close(self) -> None:
         self.world.close()
 
@@ -156,8 +153,10 @@ class ApproachEnv(_BaseNavEnv):
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
                  render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz)
+                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz,
+                         render_camera, render_size)
         self._progress = 0.0
 
     def _zone_distance(self) -> float:
@@ -220,8 +219,10 @@ class DockEnv(_BaseNavEnv):
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 300,
                  render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz)
+                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz,
+                         render_camera, render_size)
         self._err = 0.0
 
     def _error(self) -> float:

@@ -135,9 +135,10 @@ class ApproachPanTiltEnv(ApproachEnv):
 
     def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
                  ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
         super().__init__(with_pan_tilt(world_spec_from(scenario)), ground_truth, max_steps,
-                         render_mode)
+                         render_mode, render_camera=render_camera, render_size=render_size)
         self.pan_tilt = PanTiltSensors(self.world)
         self._pt: PanTiltPercept | None = None
 
@@ -185,8 +186,3 @@ class ApproachPanTiltEnv(ApproachEnv):
     def _bumped(self) -> bool:
         """The bumper now (this env's step refreshes the pan/tilt percept, not the omni one)."""
         return bool(self.world.robot.bumper_contacts())
-
-    def render(self) -> np.ndarray | None:
-        if self.render_mode == "rgb_array":
-            return self.pan_tilt.camera.render().rgb
-        return None

@@ -84,13 +84,20 @@ def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 class PointMassEnv(gym.Env):
     """The seed-001 point mass between walls with a bar in the middle (module docstring)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     obs_layout = list(OBS_LAYOUT)
 
     def __init__(self, max_steps: int = 1800, config: PointMassConfig | None = None,
-                 spawn_box: tuple[float, float, float, float] | None = None) -> None:
+                 spawn_box: tuple[float, float, float, float] | None = None,
+                 render_mode: str | None = None, render_size: int = 120) -> None:
         """``spawn_box`` (x_min, x_max, y_min, y_max) narrows the uniform spawn region (tests
-        and figures use it); by default spawns cover the whole free workspace."""
+        and figures use it); by default spawns cover the whole free workspace.
+        ``render_mode="rgb_array"``: :meth:`render` draws the course from above
+        (``render_size`` pixels square)."""
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r}: expected None or 'rgb_array'")
+        self.render_mode = render_mode
+        self.render_size = int(render_size)
         self.cfg = config or PointMassConfig()
         self.max_steps = int(max_steps)
         self.spawn_box = tuple(spawn_box) if spawn_box is not None else self.cfg.bounds
@@ -120,6 +127,26 @@ class PointMassEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         return np.array([*self.pos, *self.vel], dtype=np.float32)
+
+    def render(self) -> np.ndarray | None:
+        """The course from above (``render_size`` square, uint8 RGB): the walls' interior
+        white, the bar grey, the goal disc green, the point mass red; None without a render
+        mode."""
+        if self.render_mode != "rgb_array":
+            return None
+        n = self.render_size
+        x0, x1, y0, y1 = self.cfg.bounds
+        xs = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n
+        ys = y1 - (np.arange(n) + 0.5) * (y1 - y0) / n  # image rows top-down
+        gx, gy = np.meshgrid(xs, ys)
+        img = np.full((n, n, 3), 255, np.uint8)
+        ox0, ox1, oy0, oy1 = self.cfg.obstacle
+        img[(gx >= ox0) & (gx <= ox1) & (gy >= oy0) & (gy <= oy1)] = (120, 120, 120)
+        img[np.hypot(gx - self.goal[0], gy - self.goal[1]) <= self.cfg.goal_radius] = (0, 170, 0)
+        dot = max(0.03, 2.5 * (x1 - x0) / n)
+        img[np.hypot(gx - self.pos[0], gy - self.pos[1]) <= dot] = (220, 0, 0)
+        img[[0, -1], :] = img[:, [0, -1]] = (0, 0, 0)  # the walls
+        return img
 
     # ------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None,

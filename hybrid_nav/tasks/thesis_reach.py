@@ -55,6 +55,7 @@ from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.arm_contacts import bodies_touched
 from hybrid_nav.tasks.arm import ARM_READY, CONTROL_HZ, REACH_CAN_OFFSET, DockedArm
+from hybrid_nav.tasks.rendering import ArmRenderMixin
 
 N_JOINTS = 6
 DT = 1.0 / CONTROL_HZ
@@ -108,14 +109,17 @@ def reach_reward(dist: float, action: np.ndarray, failed: bool) -> tuple[float, 
     return parts["distance"] - float(costs.sum()) + parts["failure"], parts
 
 
-class ThesisReachEnv(gym.Env):
+class ThesisReachEnv(ArmRenderMixin, gym.Env):
     """``hybrid_nav/ThesisReach-v0``: see the module docstring."""
 
-    metadata = {"render_modes": [], "render_fps": CONTROL_HZ}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
     obs_layout = OBS_LAYOUT
 
     def __init__(self, max_steps: int = MAX_STEPS, world_spec: WorldSpec | None = None,
-                 goals: str = "random") -> None:
+                 goals: str = "random", render_mode: str | None = None,
+                 render_camera: str = "scene",
+                 render_size: tuple[int, int] | None = None) -> None:
+        self._init_render(render_mode, render_camera, render_size)
         if goals not in ("random", "fixed", "near"):
             raise ValueError(f"goals must be 'random', 'fixed' or 'near', not {goals!r}")
         spec = world_spec or WorldSpec.model_validate({"robot": {"base": "planar"}})
