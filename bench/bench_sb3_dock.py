@@ -11,7 +11,10 @@
    in all three.
 3. Loads each YAML (validated as ``hybrid-nav run`` validates it) and runs ``--episodes`` (20)
    episodes of the lecture tree from scenario seed ``--seed`` (700: seeds nothing was trained or
-   tuned on), so the three docks meet the same 20 worlds and start poses.
+   tuned on), so the three docks meet the same 20 worlds and start poses: the episodes of
+   ``hybrid-nav run`` (its per-episode seeds, one run's controllers kept across its episodes),
+   each dock in its own process with ``--workers 3``. Each dock's episodes so far are written to
+   ``results/sb3_dock/<dock>.json`` after every episode (an interrupted run keeps them).
 
 Reported per dock: the task's success rate (the lecture's rule: the can lifted and held), the
 failure codes, and how the ``dock`` phase itself ended in the episodes that reached it.
@@ -21,16 +24,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import sys
 import time
 from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from hybrid_nav.fileio import atomic_write_json, atomic_write_text
-from hybrid_nav.runner import run_scenario
 from hybrid_nav.scenario import load_scenario, packaged_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -84,6 +88,30 @@ def summarise(doc: dict[str, Any]) -> dict[str, Any]:
             "wall_seconds": round(sum(e["wall_seconds"] for e in eps), 1)}
 
 
+def run_dock(dock: str, choice: Any, work: Path, episodes: int, seed: int) -> dict[str, Any]:
+    """The lecture scenario with ``choice`` as its dock, from its YAML: ``episodes`` episodes
+    seeded as ``hybrid-nav run --seed SEED`` seeds them; returns the results document."""
+    from hybrid_nav.runner.episode import episode_seeds, run_episode
+    from hybrid_nav.runner.recording import results_document
+
+    if dock == "sb3":
+        import torch
+
+        torch.set_num_threads(1)  # a tiny MLP: more threads only contend
+    path = scenario_yaml(choice, work, dock, episodes, seed)
+    scenario = load_scenario(path)
+    kept: dict[str, Any] = {}
+    results: list[dict[str, Any]] = []
+    for i, s in enumerate(episode_seeds(scenario.seed, scenario.episodes)):
+        res = run_episode(scenario, s, index=i, record_ticks=False, kept=kept)
+        results.append(res.as_dict())
+        atomic_write_json(work / f"{dock}.json", results_document(scenario.name, results))
+        print(f"{dock} {i + 1}/{episodes}: {res.failure or 'ok'}", file=sys.stderr, flush=True)
+    doc = results_document(scenario.name, results)
+    doc["scenario_file"] = str(path)
+    return doc
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="PPO training env steps")
@@ -92,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=700, help="scenario seed of the episodes")
     ap.add_argument("--docks", nargs="+", default=["sb3", "sarsa", "scripted"],
                     choices=["sb3", "sarsa", "scripted"])
+    ap.add_argument("--workers", type=int, default=1, help="docks run in parallel")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "sb3_dock.json")
     args = ap.parse_args(argv)
     work = args.out.parent / args.out.stem
@@ -103,17 +132,20 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"ppo": result["ppo"]}), file=sys.stderr)
     choices = {"sb3": {"name": "sb3", "path": str(model), "algo": "PPO"},
                "sarsa": "sarsa", "scripted": "scripted"}
-    for dock in args.docks:
-        path = scenario_yaml(choices[dock], work, dock, args.episodes, args.seed)
-        scenario = load_scenario(path)
-        doc = run_scenario(scenario, progress=False, record_ticks=False, plots=False)
-        result["docks"][dock] = {"controller": choices[dock],
-                                 "scenario_file": str(path.relative_to(ROOT))
-                                 if path.is_relative_to(ROOT) else str(path),
-                                 **summarise(doc)}
-        result["episode_seeds"] = [e["seed"] for e in doc["episodes"]]
-        print(json.dumps({dock: result["docks"][dock]}), file=sys.stderr)
-        atomic_write_json(args.out, result)  # after every dock: an interrupted run keeps it
+    spawn = multiprocessing.get_context("spawn")  # no fork after torch trained the model
+    with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=spawn) as pool:
+        runs = {dock: pool.submit(run_dock, dock, choices[dock], work, args.episodes, args.seed)
+                for dock in args.docks}
+        for dock, run in runs.items():
+            doc = run.result()
+            path = Path(doc["scenario_file"])
+            result["docks"][dock] = {"controller": choices[dock],
+                                     "scenario_file": str(path.relative_to(ROOT))
+                                     if path.is_relative_to(ROOT) else str(path),
+                                     **summarise(doc)}
+            result["episode_seeds"] = [e["seed"] for e in doc["episodes"]]
+            print(json.dumps({dock: result["docks"][dock]}), file=sys.stderr)
+            atomic_write_json(args.out, result)
     print(json.dumps(result, indent=2))
     return 0
 
