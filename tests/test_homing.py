@@ -73,14 +73,16 @@ def _run(learner: HomingLearner, env: HomingEnv, seeds: range, learn: bool) -> l
     return [learner.run_episode(env, s, explore=learn, learn=learn) for s in seeds]
 
 
+@pytest.mark.slow  # 20 training and 24 evaluation episodes: about 45 s on one core
 def test_short_training_beats_the_untrained_network_on_the_same_seeds():
-    """PCA episode, then 6 short training episodes; the greedy policy on held-out seeds earns a
-    higher return (costs, the similarity's approach terms, the goal reward) than the same
-    network before its training episodes (same PCA layer, same start poses)."""
+    """PCA episode, then 20 short training episodes; the greedy policy on 12 held-out seeds
+    earns a higher mean return (costs, the similarity's approach terms, the goal reward) than
+    the same network before its training episodes (same PCA layer, same start poses). With 6
+    episodes and 4 seeds the outcome turned on the sensors' noise draws (both ways)."""
     # the network's own learning: the compass's +-90 degree look round would take half of
     # these 100-step episodes (with it, bench figures: README's homing section)
-    cfg = HomingLearnerConfig(episodes=6, decay_start=2, explore_steps=150, scan_stop_quantile=0.0,
-                              compass_span=0)
+    cfg = HomingLearnerConfig(episodes=20, decay_start=6, explore_steps=150,
+                              scan_stop_quantile=0.0, compass_span=0)
     env = HomingEnv(max_steps=100)
     try:
         learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(0))
@@ -94,7 +96,7 @@ def test_short_training_beats_the_untrained_network_on_the_same_seeds():
         def score(weights):
             learner.theta, learner.w = weights["theta"].copy(), weights["w"].copy()
             env._episodes = 0  # every evaluation starts from the same first pose
-            stats = _run(learner, env, range(9000, 9004), learn=False)
+            stats = _run(learner, env, range(9000, 9012), learn=False)
             return float(np.mean([s.ret for s in stats])), np.mean([s.success for s in stats])
 
         (r0, s0), (r1, s1) = score(before), score(after)
