@@ -13,8 +13,9 @@
    episodes of the lecture tree from scenario seed ``--seed`` (700: seeds nothing was trained or
    tuned on), so the three docks meet the same 20 worlds and start poses: the episodes of
    ``hybrid-nav run`` (its per-episode seeds, one run's controllers kept across its episodes),
-   each dock in its own process with ``--workers 3``. Each dock's episodes so far are written to
-   ``results/sb3_dock/<dock>.json`` after every episode (an interrupted run keeps them).
+   split into ``--split`` interleaved chunks run by ``--workers`` processes. Each chunk's
+   episodes so far are in ``results/sb3_dock/<dock>.<k>of<n>.json`` (written after every
+   episode: an interrupted run keeps them; ``--collect`` summarises what is there).
 
 Reported per dock: the task's success rate (the lecture's rule: the can lifted and held), the
 failure codes, and how the ``dock`` phase itself ended in the episodes that reached it.
@@ -88,9 +89,12 @@ def summarise(doc: dict[str, Any]) -> dict[str, Any]:
             "wall_seconds": round(sum(e["wall_seconds"] for e in eps), 1)}
 
 
-def run_dock(dock: str, choice: Any, work: Path, episodes: int, seed: int) -> dict[str, Any]:
-    """The lecture scenario with ``choice`` as its dock, from its YAML: ``episodes`` episodes
-    seeded as ``hybrid-nav run --seed SEED`` seeds them; returns the results document."""
+def run_dock(dock: str, choice: Any, work: Path, episodes: int, seed: int,
+             chunk: tuple[int, int] = (0, 1)) -> Path:
+    """The lecture scenario with ``choice`` as its dock, from its YAML: the episodes of
+    ``hybrid-nav run --seed SEED --episodes EPISODES`` whose index is ``k`` modulo ``n``
+    (``chunk = (k, n)``; the docks keep no state between episodes, so a chunk's episodes are
+    the run's). Writes them to ``work/<dock>.<k>of<n>.json`` after every episode; returns it."""
     from hybrid_nav.runner.episode import episode_seeds, run_episode
     from hybrid_nav.runner.recording import results_document
 
@@ -100,16 +104,41 @@ def run_dock(dock: str, choice: Any, work: Path, episodes: int, seed: int) -> di
         torch.set_num_threads(1)  # a tiny MLP: more threads only contend
     path = scenario_yaml(choice, work, dock, episodes, seed)
     scenario = load_scenario(path)
+    k, n = chunk
+    out = work / f"{dock}.{k}of{n}.json"
     kept: dict[str, Any] = {}
     results: list[dict[str, Any]] = []
-    for i, s in enumerate(episode_seeds(scenario.seed, scenario.episodes)):
-        res = run_episode(scenario, s, index=i, record_ticks=False, kept=kept)
-        results.append(res.as_dict())
-        atomic_write_json(work / f"{dock}.json", results_document(scenario.name, results))
-        print(f"{dock} {i + 1}/{episodes}: {res.failure or 'ok'}", file=sys.stderr, flush=True)
-    doc = results_document(scenario.name, results)
-    doc["scenario_file"] = str(path)
-    return doc
+    seeds = episode_seeds(scenario.seed, scenario.episodes)
+    for i in range(k, len(seeds), n):
+        res = run_episode(scenario, seeds[i], index=i, record_ticks=False, kept=kept)
+        results.append({"index": i, **res.as_dict()})
+        doc = results_document(scenario.name, results)
+        doc["scenario_file"] = str(path)
+        atomic_write_json(out, doc)
+        print(f"{dock} episode {i}: {res.failure or 'ok'}", file=sys.stderr, flush=True)
+    return out
+
+
+def collect(work: Path, docks: list[str], episodes: int) -> dict[str, dict[str, Any]]:
+    """Each dock's episodes from its chunk files in ``work`` (ordered by index), summarised."""
+    out: dict[str, dict[str, Any]] = {}
+    for dock in docks:
+        eps: dict[int, dict[str, Any]] = {}
+        scenario_file = ""
+        for f in sorted(work.glob(f"{dock}.*of*.json")):
+            doc = json.loads(f.read_text(encoding="utf-8"))
+            scenario_file = doc.get("scenario_file", scenario_file)
+            eps.update({int(e["index"]): e for e in doc["episodes"]})
+        if not eps:
+            continue
+        path = Path(scenario_file)
+        ordered = [eps[i] for i in sorted(eps)]
+        out[dock] = {"scenario_file": str(path.relative_to(ROOT))
+                     if path.is_relative_to(ROOT) else str(path),
+                     "complete": sorted(eps) == list(range(episodes)),
+                     **summarise({"episodes": ordered}),
+                     "episode_seeds": [e["seed"] for e in ordered]}
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,32 +149,37 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=700, help="scenario seed of the episodes")
     ap.add_argument("--docks", nargs="+", default=["sb3", "sarsa", "scripted"],
                     choices=["sb3", "sarsa", "scripted"])
-    ap.add_argument("--workers", type=int, default=1, help="docks run in parallel")
+    ap.add_argument("--split", type=int, default=1,
+                    help="run each dock's episodes as this many interleaved chunks")
+    ap.add_argument("--workers", type=int, default=1, help="chunks run in parallel")
+    ap.add_argument("--collect", action="store_true",
+                    help="run nothing: summarise the chunk files already written")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "sb3_dock.json")
     args = ap.parse_args(argv)
     work = args.out.parent / args.out.stem
     model = work / "ppo_dock.zip"
-    result: dict[str, Any] = {"scenario": "lecture", "scenario_seed": args.seed,
-                              "episodes": args.episodes, "docks": {}}
-    if "sb3" in args.docks:
-        result["ppo"] = train_ppo(args.steps, args.train_seed, model)
-        print(json.dumps({"ppo": result["ppo"]}), file=sys.stderr)
     choices = {"sb3": {"name": "sb3", "path": str(model), "algo": "PPO"},
                "sarsa": "sarsa", "scripted": "scripted"}
-    spawn = multiprocessing.get_context("spawn")  # no fork after torch trained the model
-    with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=spawn) as pool:
-        runs = {dock: pool.submit(run_dock, dock, choices[dock], work, args.episodes, args.seed)
-                for dock in args.docks}
-        for dock, run in runs.items():
-            doc = run.result()
-            path = Path(doc["scenario_file"])
-            result["docks"][dock] = {"controller": choices[dock],
-                                     "scenario_file": str(path.relative_to(ROOT))
-                                     if path.is_relative_to(ROOT) else str(path),
-                                     **summarise(doc)}
-            result["episode_seeds"] = [e["seed"] for e in doc["episodes"]]
-            print(json.dumps({dock: result["docks"][dock]}), file=sys.stderr)
-            atomic_write_json(args.out, result)
+    if not args.collect:
+        if "sb3" in args.docks:
+            ppo = train_ppo(args.steps, args.train_seed, model)
+            atomic_write_json(work / "ppo.json", ppo)
+            print(json.dumps({"ppo": ppo}), file=sys.stderr)
+        spawn = multiprocessing.get_context("spawn")  # no fork after torch trained the model
+        with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=spawn) as pool:
+            runs = [pool.submit(run_dock, dock, choices[dock], work, args.episodes, args.seed,
+                                (k, args.split))
+                    for dock in args.docks for k in range(args.split)]
+            for run in runs:
+                run.result()
+    result: dict[str, Any] = {"scenario": "lecture", "scenario_seed": args.seed,
+                              "episodes": args.episodes}
+    ppo_file = work / "ppo.json"
+    if ppo_file.is_file():
+        result["ppo"] = json.loads(ppo_file.read_text(encoding="utf-8"))
+    result["docks"] = {dock: {"controller": choices[dock], **summary}
+                       for dock, summary in collect(work, list(choices), args.episodes).items()}
+    atomic_write_json(args.out, result)
     print(json.dumps(result, indent=2))
     return 0
 
