@@ -17,7 +17,8 @@ Validating reads the model zip's ``data`` entry (its pickled observation and act
 without importing SB3 or torch and without building a world: a missing file, a file that is no
 SB3 model zip, an unknown ``algo`` or spaces that do not fit the phase's task are one line. SB3
 and torch are imported when the controller is built. SB3 is the optional extra
-``hybrid_nav[sb3]``.
+``hybrid_nav[sb3]``. The spaces are unpickled, as SB3's own ``load`` does: a model file runs
+code when read, so name only files you trust.
 
 A relative ``path`` is relative to the current working directory.
 """
