@@ -4,7 +4,9 @@ Every task is one frozen registry record (:data:`TASK_SPECS`): its Gymnasium id 
 the env class as the entry point (imported only on ``gym.make``, so importing ``hybrid_nav``
 imports no PyBullet), a one-line summary and ``metadata["max_episode_steps"]``, the step limit
 the env truncates at and Gymnasium's ``TimeLimit`` is registered with. They fill
-``registry("task")`` and are registered with Gymnasium on import of ``hybrid_nav``.
+``registry("task")`` and are registered with Gymnasium on import of ``hybrid_nav``. An env
+made with another ``max_steps`` through ``gym.make`` needs ``max_episode_steps=`` too (the
+``TimeLimit`` wrapper cuts at the registered limit); :func:`make_env` returns the unwrapped env.
 
 ==================================  ==========================================================
 ``hybrid_nav/Approach-v0``          :class:`hybrid_nav.tasks.navigation.ApproachEnv`
