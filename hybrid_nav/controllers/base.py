@@ -163,6 +163,9 @@ BUILTIN_CONTROLLERS: tuple[Spec, ...] = (
     Spec("controller", "ik_oracle", "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
          summary="the IK grasp on the simulator's can pose (a privileged baseline)",
          phases=("grasp",)),
+    *(Spec("controller", "sb3", f"hybrid_nav.controllers.sb3:SB3{phase.capitalize()}",
+           summary="a Stable-Baselines3 model (path, algo) trained on the phase's task",
+           phases=(phase,)) for phase in ("approach", "dock", "reach", "grasp")),
 )
 """The built-in controllers (imported when used)."""
 
