@@ -309,6 +309,34 @@ def _homing_runs(label: str, key: str, mean: str) -> Callable[[dict], list[str]]
 HOMING = "python bench/bench_homing.py --seeds S --no-map --no-shipped --no-peer"
 SAC_PUSH = "python bench/bench_sac_her.py --task push --episodes 100"
 
+def _outside_dock(name: str) -> Callable[[dict], list[str]]:
+    def cells(d: dict) -> list[str]:
+        r = d["docks"][name]
+        fails = {k: v for k, v in r["failures"].items() if k != "none"}
+        label = f"{name} (PPO {d['ppo']['steps']} steps)" if name == "sb3" else name
+        return [label, f"lecture, scenario seed {d['scenario_seed']}, {r['episodes']} episodes",
+                pct(r["success_rate"]), failures(fails)]
+
+    return cells
+
+
+def _fuzz(d: dict) -> list[str]:
+    return [f"{d['cases']} mutated scenarios (seed {d['seed']})",
+            f"exit 0: {d['exit_0']}, exit 2: {d['exit_2']}",
+            f"tracebacks {d['tracebacks']}, hangs {d['hangs']}, bad output {d['bad_output']}"]
+
+
+def _recording(d: dict) -> list[str]:
+    o, rtf = d["overhead"], d["median_real_time_factor"]
+    return [f"{d['scenario']}, {d['episodes']} episodes (seed {d['seed']})",
+            f"median RTF none {num(rtf['none'], 2)}, report {num(rtf['report'], 2)}, rerun "
+            f"{num(rtf['rerun'], 2)} (wall overhead {pct(o['report'])} / {pct(o['rerun'])})",
+            f"per sim minute: ticks.jsonl {d['ticks_jsonl_bytes_per_sim_minute'] // 1000} kB, "
+            f"report {d['report_bytes_per_sim_minute'] // 1000} kB, .rrd "
+            f"{d['rrd_bytes_per_sim_minute'] // 1000} kB; 3-min report "
+            f"{num(d['long_episode']['report_mb'], 2)} MB"]
+
+
 TABLES = [
     Table(
         "The lecture tree on sampled worlds",
@@ -733,6 +761,32 @@ TABLES = [
                 ),
             ),
         ],
+    ),
+    Table(
+        "Outside policies: a Stable-Baselines3 dock in the lecture tree",
+        "A PPO trained 2,000 steps on `hybrid_nav/Dock-v0` runs as the tree's dock from YAML "
+        "(`{name: sb3, path, algo: PPO}`), beside the shipped docks on the same 20 episode "
+        "seeds (scenario seed 700, never tuned on). 2,000 steps are too few for PPO to dock.",
+        ["dock", "episodes", "success", "failures"],
+        [Row("sb3_dock.json", "python bench/bench_sb3_dock.py", _outside_dock(n))
+         for n in ("sb3", "sarsa", "scripted")],
+    ),
+    Table(
+        "Input hardening: fuzzed scenarios",
+        "Each case is a shipped scenario mutated (wrong types, NaN/inf, negative sizes, huge "
+        "integers, deleted or duplicated keys, deep nesting, random bytes, unknown keys, "
+        "out-of-arena positions, FIFOs and folders) and given to `hybrid-nav validate` in "
+        "process; every case must end in exit 0, or exit 2 with one line.",
+        ["cases", "exit status", "tracebacks / hangs"],
+        [Row("fuzz.json", "python bench/fuzz_scenarios.py --n 1000 --seed 0", _fuzz)],
+    ),
+    Table(
+        "Recording cost: HTML report, Rerun and the node-status trace",
+        "Each episode run three ways in rotating order (no report, report, Rerun) on a shared, "
+        "loaded 2-core machine; overhead is the relative drop of the median real-time factor.",
+        ["episodes", "real-time factor", "sizes"],
+        [Row("bench_report.json", "python bench/bench_report.py --episodes 9 --seed 0 --long",
+             _recording)],
     ),
 ]
 
