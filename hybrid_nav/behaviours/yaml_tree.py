@@ -15,6 +15,8 @@ one-key mapping ``KIND: BODY``::
                 - timeout: {seconds: 60, failure: APPROACH_TIMEOUT, child: approach}
                 - wander: {speed: 0.5}        # a behaviour with parameters
           - retry: {attempts: 3, child: {sequence: {children: [dock, sensor_check]}}}
+          - file: fetch.xml           # a BehaviorTree.CPP v4 XML file (Groot2), relative to
+                                      # the scenario file (hybrid_nav.behaviours.btcpp)
 
 ``parallel`` takes ``policy: success_on_all | success_on_one`` (and ``synchronise``).
 Decorators take ``child:`` and their own keys: ``retry {attempts}``, ``repeat {count}``,
@@ -28,6 +30,7 @@ Every mistake raises :class:`~hybrid_nav.scenario.ScenarioError` naming the key 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import py_trees
@@ -72,6 +75,8 @@ class _Builder:
         if not isinstance(kind, str):
             raise self.error(loc, "expected a node kind (a string key)")
         loc = (*loc, kind)
+        if kind == "file":
+            return self.node(self.xml_file(body, loc), loc)
         if body is not None and not isinstance(body, dict):
             raise self.error(loc, f"expected a mapping of '{kind}' settings")
         body = dict(body or {})
@@ -80,6 +85,18 @@ class _Builder:
         if kind in DECORATORS:
             return self.decorator(kind, body, loc)
         return self.leaf(kind, body, loc)
+
+    def xml_file(self, body: Any, loc: tuple[Any, ...]) -> Any:
+        """``{file: PATH}``: a BehaviorTree.CPP XML file (relative to the scenario's folder),
+        read into an inline spec (:mod:`hybrid_nav.behaviours.btcpp`)."""
+        from hybrid_nav.behaviours.btcpp import load_xml
+
+        if not isinstance(body, str) or not body:
+            raise self.error(loc, "expected the path of a BehaviorTree.CPP XML file")
+        path = xml_path(body, self.source)
+        if not path.is_file():
+            raise self.error(loc, f"no such tree file '{body}' ({path})")
+        return load_xml(path)
 
     def _label(self, body: dict[str, Any], default: str, loc: tuple[Any, ...]) -> str:
         label = body.pop("name", default)
@@ -184,6 +201,34 @@ class _Builder:
                 msg = str(err["msg"]).removeprefix("Value error, ")
             raise self.error((*loc, *ploc), msg) from None
         return entry.build(params, label)
+
+
+def xml_path(path: str, source: str) -> Path:
+    """A ``tree: {file: PATH}`` path: relative paths are relative to the scenario's folder."""
+    p = Path(path).expanduser()
+    if not p.is_absolute() and source != "<memory>":
+        p = Path(source).parent / p
+    return p
+
+
+def expand_files(spec: Any, source: str = "<memory>") -> Any:
+    """``spec`` with every ``{file: PATH}`` node replaced by the inline spec read from its XML
+    (a tree that no longer depends on files, e.g. for a run's recorded scenario)."""
+    from hybrid_nav.behaviours.btcpp import load_xml
+
+    if not isinstance(spec, dict) or len(spec) != 1:
+        return spec
+    kind, body = next(iter(spec.items()))
+    if kind == "file" and isinstance(body, str):
+        return load_xml(xml_path(body, source))
+    if isinstance(body, dict) and kind in (*COMPOSITES, *DECORATORS):
+        body = dict(body)
+        if isinstance(body.get("children"), list):
+            body["children"] = [expand_files(c, source) for c in body["children"]]
+        if "child" in body:
+            body["child"] = expand_files(body["child"], source)
+        return {kind: body}
+    return spec
 
 
 def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = None,

@@ -80,8 +80,13 @@ def cmd_tree(args: argparse.Namespace) -> int:
 
     _, root = _load(args.scenario)
     fmt = args.format
-    if fmt in ("ascii", "dot"):
-        text = tree_ascii(root) if fmt == "ascii" else tree_dot(root)
+    if fmt in ("ascii", "dot", "btcpp"):
+        if fmt == "btcpp":
+            from hybrid_nav.behaviours.btcpp import to_xml
+
+            text = to_xml(root)
+        else:
+            text = tree_ascii(root) if fmt == "ascii" else tree_dot(root)
         if args.out:
             atomic_write_text(args.out, text)
             print(f"wrote {args.out}")
@@ -146,6 +151,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     if isinstance(scenario.tree, str):
         tree = scenario.tree
+    elif list(scenario.tree) == ["file"]:
+        tree = f"BehaviorTree.CPP XML {scenario.tree['file']}"
     elif len(scenario.tree) == 1 and next(iter(scenario.tree)) in TREES:
         tree = f"{next(iter(scenario.tree))} (with parameters)"
     else:
@@ -166,7 +173,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--format", choices=("ascii", "dot", "svg", "png"), default="ascii")
+    p.add_argument("--format", choices=("ascii", "dot", "svg", "png", "btcpp"), default="ascii",
+                   help="btcpp: BehaviorTree.CPP v4 XML for Groot2 (load it back with "
+                   "'tree: {file: FILE.xml}')")
     p.add_argument("--out", default=None, help="output file (default: stdout; tree.svg/png)")
     p.set_defaults(func=cmd_tree)
 
