@@ -20,7 +20,7 @@ __all__ = ["UsageError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, evaluate, tools, training
+    from hybrid_nav.runner import commands, evaluate, replay, tools, training
 
     parser = argparse.ArgumentParser(
         prog="hybrid-nav",
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     tools.add_parsers(sub)
     evaluate.add_parsers(sub)
     training.add_parsers(sub)
+    replay.add_parsers(sub)
     return parser
 
 

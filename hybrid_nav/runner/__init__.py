@@ -36,9 +36,14 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     base_seed = scenario.seed if seed is None else int(seed)
     seeds = episode_seeds(base_seed, n)
     out_dir = Path(out) if out is not None else None
+    record = None
     if out_dir is not None:
+        from hybrid_nav.runner.episode import TICK_HZ
+        from hybrid_nav.runner.replay import RunRecord
+
         out_dir.mkdir(parents=True, exist_ok=True)
         write_tree_files(scenario_tree(scenario), out_dir)
+        record = RunRecord(out_dir, scenario, base_seed, seeds, TICK_HZ)  # what replay needs
     results: list[dict[str, Any]] = []
     ticks: list[dict[str, Any]] = []
     successes = 0
@@ -54,6 +59,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
+                if record is not None:
+                    record.episode_done(i, len(res.path), kept)
                 write_results(out_dir, results_document(scenario.name, results))
                 if record_ticks:
                     write_ticks(out_dir, ticks)

@@ -157,12 +157,15 @@ def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
 def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
                 tick_hz: float = TICK_HZ, record_ticks: bool = True,
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                kept: dict[str, Any] | None = None, top_view: bool = False) -> EpisodeResult:
+                kept: dict[str, Any] | None = None, top_view: bool = False,
+                switch_at_tick: tuple[int, Scenario] | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
     ``top_view`` the result carries a top-down image of the arena at the start (for the
-    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`)."""
+    per-episode path figure, :func:`hybrid_nav.runner.plots.write_top_path`).
+    ``switch_at_tick=(N, changed)``: from tick N on, go on with the scenario ``changed``
+    (a counterfactual, :func:`hybrid_nav.runner.replay.switch_scenario`)."""
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
 
@@ -208,6 +211,11 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         status = Status.INVALID
         k = 0
         while True:
+            if switch_at_tick is not None and k == switch_at_tick[0]:  # a counterfactual
+                from hybrid_nav.runner.replay import switch_scenario
+
+                root, tree = switch_scenario(switch_at_tick[1], scenario, ctx, root, tree, faults)
+                scenario, max_sim = switch_at_tick[1], switch_at_tick[1].limits.max_sim_seconds
             t = world.time
             if t >= max_sim - 1e-9:
                 tree.interrupt()
