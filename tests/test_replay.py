@@ -1,0 +1,118 @@
+"""Replay of a run's episodes and counterfactuals from a tick (short seeded runs)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hybrid_nav.cli import main
+from hybrid_nav.runner import run_scenario
+from hybrid_nav.runner.replay import counterfactual, replay_episode
+from hybrid_nav.scenario import load_scenario
+
+SHORT = """name: short
+seed: 3
+tree: lecture
+episodes: 2
+limits: {max_sim_seconds: 8}
+"""
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("replay")
+    (tmp / "short.yaml").write_text(SHORT)
+    out = tmp / "run"
+    run_scenario(load_scenario(tmp / "short.yaml"), out=out, progress=False, plots=False)
+    return out
+
+
+def test_run_writes_what_replay_needs(run_dir: Path) -> None:
+    record = json.loads((run_dir / "run.json").read_text())
+    results = json.loads((run_dir / "results.json").read_text())
+    assert record["seeds"] == [e["seed"] for e in results["episodes"]]
+    assert len(record["ticks"]) == 2 and all(t > 50 for t in record["ticks"])
+    scenario = yaml.safe_load((run_dir / "scenario.yaml").read_text())
+    assert scenario["limits"]["max_sim_seconds"] == 8
+    assert scenario["controllers"]["dock"] == {"name": "scripted"}
+    assert scenario["world"]["arena"]["size"] == [6.0, 6.0]  # defaults filled in
+
+
+def test_replay_reproduces_both_episodes(run_dir: Path, capsys: pytest.CaptureFixture) -> None:
+    for i in (0, 1):
+        assert main(["replay", str(run_dir), "--episode", str(i)]) == 0
+        assert "reproduced" in capsys.readouterr().out
+        doc = json.loads((run_dir / f"replay_{i}.json").read_text())
+        assert doc["reproduced"] is True and doc["differences"] == []
+        assert doc["replayed"]["phases"] == doc["recorded"]["phases"]
+        assert doc["replayed"]["sim_seconds"] == pytest.approx(8.0)
+
+
+def test_replay_reports_differences(run_dir: Path, tmp_path: Path) -> None:
+    # a run whose recorded outcome was changed is not reproduced, and says where
+    copy = tmp_path / "run"
+    copy.mkdir()
+    for f in ("run.json", "scenario.yaml"):
+        (copy / f).write_text((run_dir / f).read_text())
+    results = json.loads((run_dir / "results.json").read_text())
+    results["episodes"][0]["sim_seconds"] = 7.5
+    results["episodes"][0]["phases"][0]["end_s"] = 1.0
+    (copy / "results.json").write_text(json.dumps(results))
+    doc = replay_episode(copy, 0)
+    assert doc["reproduced"] is False
+    keys = {d["key"] for d in doc["differences"]}
+    assert keys == {"phases[0]", "sim_seconds"}
+    assert json.loads((copy / "replay_0.json").read_text())["reproduced"] is False
+
+
+def test_counterfactual_from_tick(run_dir: Path, capsys: pytest.CaptureFixture) -> None:
+    code = main(["replay", str(run_dir), "--episode", "1", "--from-tick", "40",
+                 "--set", "controllers.dock=sarsa", "--set", "limits.max_sim_seconds=11"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "original:" in out and "new:" in out
+    doc = json.loads((run_dir / "replay_1_from_40.json").read_text())
+    assert doc["from_tick"] == 40 and doc["from_t_s"] == pytest.approx(4.0)
+    assert doc["set"] == {"controllers.dock": "sarsa", "limits.max_sim_seconds": 11}
+    assert doc["original"]["sim_seconds"] == pytest.approx(8.0)
+    assert doc["new"]["sim_seconds"] == pytest.approx(11.0)
+    assert {"key": "sim_seconds", "original": 8.0, "new": 11.0} in doc["differences"]
+    # the episode up to tick 40 is the recorded one: phases that ended before it are equal
+    early = [p for p in doc["original"]["phases"] if p["end_s"] is not None
+             and p["end_s"] <= 4.0]
+    assert doc["new"]["phases"][:len(early)] == early
+
+
+def test_counterfactual_without_change_is_the_episode(run_dir: Path) -> None:
+    doc = counterfactual(run_dir, 0, 25, [])
+    assert doc["differences"] == [] and doc["new"] == doc["original"]
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--episode", "2"], "--episode 2: not in this run (it holds episodes 0..1)"),
+    (["--episode", "0", "--from-tick", "100000"], "--from-tick 100000: beyond episode 0"),
+    (["--episode", "0", "--set", "controllers.dokc=sarsa"],
+     "--set controllers.dokc: no key 'controllers.dokc'; expected one of approach, dock, grasp"),
+    (["--episode", "0", "--set", "limits.max_sim=3"], "no key 'limits.max_sim'"),
+    (["--episode", "0", "--set", "controllers.dock=nosuch"],
+     "controllers.dock: unknown dock controller 'nosuch'"),
+    (["--episode", "0", "--from-tick", "5", "--set", "world.table.yaw_deg=30"],
+     "--set world.table.yaw_deg: cannot change from tick 5"),
+    (["--episode", "0", "--set", "seed=4"], "--set seed: the episode's seed is the run's"),
+    (["--episode", "0", "--set", "oops"], "--set oops: expected KEY=VALUE"),
+])
+def test_bad_replay_requests_are_one_line(run_dir: Path, argv: list[str], message: str,
+                                          capsys: pytest.CaptureFixture) -> None:
+    assert main(["replay", str(run_dir), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
+
+
+def test_replay_of_no_run(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["replay", str(tmp_path / "nothing"), "--episode", "0"]) == 2
+    assert "no such run folder" in capsys.readouterr().err
+    assert main(["replay", str(tmp_path), "--episode", "0"]) == 2
+    assert "not a run folder: no results.json" in capsys.readouterr().err
