@@ -116,3 +116,19 @@ def test_replay_of_no_run(tmp_path: Path, capsys: pytest.CaptureFixture) -> None
     assert "no such run folder" in capsys.readouterr().err
     assert main(["replay", str(tmp_path), "--episode", "0"]) == 2
     assert "not a run folder: no results.json" in capsys.readouterr().err
+
+
+def test_recorded_scenario_has_the_xml_tree_inline(tmp_path: Path) -> None:
+    from hybrid_nav.behaviours import build_tree, scenario_tree
+    from hybrid_nav.behaviours.btcpp import to_xml
+    from hybrid_nav.runner.recording import tree_ascii
+    from hybrid_nav.runner.replay import RunRecord
+
+    (tmp_path / "t.xml").write_text(to_xml(build_tree("charging")))
+    (tmp_path / "s.yaml").write_text("tree: {file: t.xml}\nepisodes: 1\n")
+    sc = load_scenario(tmp_path / "s.yaml")
+    RunRecord(tmp_path / "run", sc, 0, [7], 10.0)
+    recorded = load_scenario(tmp_path / "run" / "scenario.yaml")
+    assert "file" not in recorded.tree  # the tree itself, not a path to it
+    assert tree_ascii(scenario_tree(recorded)) == tree_ascii(build_tree("charging"))
+    assert recorded.model_dump(exclude={"tree"}) == sc.model_dump(exclude={"tree"})
