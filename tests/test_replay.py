@@ -132,3 +132,38 @@ def test_recorded_scenario_has_the_xml_tree_inline(tmp_path: Path) -> None:
     assert "file" not in recorded.tree  # the tree itself, not a path to it
     assert tree_ascii(scenario_tree(recorded)) == tree_ascii(build_tree("charging"))
     assert recorded.model_dump(exclude={"tree"}) == sc.model_dump(exclude={"tree"})
+
+
+def test_counterfactual_tree_from_tick(run_dir: Path) -> None:
+    doc = counterfactual(run_dir, 0, 30, ["tree=charging"], write=False)
+    new = doc["new"]["phases"]
+    # the lecture tree's running leaf ends at tick 30 (3 s), the charging tree starts there
+    assert new[0]["name"] == doc["original"]["phases"][0]["name"]
+    assert new[0]["end_s"] == pytest.approx(3.0) and new[0]["status"] == "INTERRUPTED"
+    assert new[1]["start_s"] == pytest.approx(3.0)
+    assert "staging" in [p["name"] for p in new]
+
+
+def test_replay_writes_a_groot2_btlog(run_dir: Path) -> None:
+    from hybrid_nav.behaviours import build_tree
+    from hybrid_nav.behaviours.btcpp import parse_xml, read_btlog
+
+    assert main(["replay", str(run_dir), "--episode", "0", "--btlog"]) == 0
+    xml, first, transitions = read_btlog((run_dir / "episode_0.btlog").read_bytes())
+    root = build_tree(parse_xml(xml, "episode_0.btlog"))  # the log's tree (with _uid) loads
+    names = [n.name for n in _preorder(root)]
+    assert xml.count("_uid=") == len(names)
+    assert first == 0 and transitions
+    times = [t for t, _, _ in transitions]
+    assert times == sorted(times) and times[-1] <= 8_000_000
+    assert all(1 <= uid <= len(names) and status in (0, 1, 2, 3)
+               for _, uid, status in transitions)
+    # the first tick: the root runs, the omni picture is taken (SUCCESS)
+    at_zero = {names[uid - 1]: status for t, uid, status in transitions if t == 0}
+    assert at_zero["lecture"] == 1 and at_zero["take omni picture"] == 2
+
+
+def _preorder(node):
+    yield node
+    for child in node.children:
+        yield from _preorder(child)

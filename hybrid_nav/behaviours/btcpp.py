@@ -108,7 +108,7 @@ _CUSTOM = {"Rate": "Decorator", "FailureIsRunning": "Decorator", "RunningIsFailu
 """Node types not in BT.CPP's library (declared in every file's TreeNodesModel)."""
 _EXTENDED = {"Parallel": "Control", "Timeout": "Decorator"}
 """BT.CPP nodes carrying an extra port (declared too, so Groot2 shows the extra port)."""
-_TOLERATED = {"_description"}
+_TOLERATED = {"_description", "_uid", "_fullpath"}
 """BT.CPP attributes accepted on any node and ignored."""
 
 
@@ -164,6 +164,15 @@ def tree_id(root: py_trees.behaviour.Behaviour) -> str:
     """The ``BehaviorTree`` ID: the root's name with every character outside ``[A-Za-z0-9_]``
     replaced by ``_``."""
     return re.sub(r"[^A-Za-z0-9_]", "_", root.name) or "tree"
+
+
+def preorder(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
+    """The nodes in document order (a node before its children): node ``i`` has ``_uid``
+    ``i + 1`` in :func:`to_xml` with ``uids``."""
+    out = [root]
+    for child in root.children:
+        out.extend(preorder(child))
+    return out
 
 
 def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
@@ -253,21 +262,81 @@ def nodes_model() -> ET.Element:
     return model
 
 
-def to_xml(root: py_trees.behaviour.Behaviour, tree_name: str | None = None) -> str:
+def to_xml(root: py_trees.behaviour.Behaviour, tree_name: str | None = None,
+           uids: bool = False) -> str:
     """The tree as BT.CPP v4 XML: ``<root BTCPP_format="4">``, one ``<BehaviorTree>`` (ID
-    ``tree_name``, default :func:`tree_id`) and the ``<TreeNodesModel>``.
+    ``tree_name``, default :func:`tree_id`) and the ``<TreeNodesModel>``. With ``uids`` every
+    node carries BT.CPP's ``_uid`` metadata (1, 2, ... in document order), as in a ``.btlog``.
 
     Raises :class:`ExportError` for a node with no BT.CPP form."""
     registry.lookup("")  # the library registered (the nodes model lists it)
     tid = tree_name or tree_id(root)
     doc = ET.Element("root", {"BTCPP_format": FORMAT, "main_tree_to_execute": tid})
     bt = ET.SubElement(doc, "BehaviorTree", {"ID": tid})
-    bt.append(_element(root))
+    top = _element(root)
+    if uids:
+        for uid, el in enumerate(top.iter(), start=1):
+            el.set("_uid", str(uid))
+    bt.append(top)
     doc.append(ET.Comment(" the node types and their ports (for Groot2) "))
     doc.append(nodes_model())
     ET.indent(doc, space="  ")
     return ('<?xml version="1.0" encoding="UTF-8"?>\n'
             + ET.tostring(doc, encoding="unicode") + "\n")
+
+
+# ------------------------------------------------------------------------------ .btlog
+_BTLOG_STATUS = {"INVALID": 0, "RUNNING": 1, "SUCCESS": 2, "FAILURE": 3}
+"""py_trees status -> BT.CPP ``NodeStatus`` (IDLE, RUNNING, SUCCESS, FAILURE)."""
+
+
+class BtLog:
+    """Status transitions of a tree in Groot2's ``.btlog`` format (BT.CPP's ``FileLogger2``):
+    4 bytes little-endian XML length, the tree's XML with ``_uid`` metadata, 8 bytes first
+    timestamp (microseconds; here 0, the episode's start), then one little-endian 64-bit word
+    per transition: bits 0-44 the time since the first timestamp (microseconds of simulated
+    time), bits 45-60 the node's ``_uid``, bits 61-63 its new status.
+
+    Call :meth:`snapshot` after every tick (and once at the end); :meth:`to_bytes` gives the
+    file."""
+
+    def __init__(self, root: py_trees.behaviour.Behaviour) -> None:
+        self.root = root
+        self.nodes = preorder(root)
+        self.xml = to_xml(root, uids=True)
+        self._last = ["INVALID"] * len(self.nodes)
+        self.transitions: list[tuple[int, int, int]] = []
+        """``(t_usec, uid, status)`` in the order they happened."""
+
+    def snapshot(self, t_s: float) -> None:
+        """Record every node whose status changed since the last snapshot, at ``t_s``."""
+        t_us = max(0, int(round(t_s * 1e6)))
+        for i, node in enumerate(self.nodes):
+            status = node.status.name
+            if status != self._last[i]:
+                self._last[i] = status
+                self.transitions.append((t_us, i + 1, _BTLOG_STATUS[status]))
+
+    def to_bytes(self) -> bytes:
+        import struct
+
+        xml = self.xml.encode("utf-8")
+        words = [(t & ((1 << 45) - 1)) | (uid << 45) | (status << 61)
+                 for t, uid, status in self.transitions]
+        return (struct.pack("<i", len(xml)) + xml + struct.pack("<q", 0)
+                + struct.pack(f"<{len(words)}Q", *words))
+
+
+def read_btlog(data: bytes) -> tuple[str, int, list[tuple[int, int, int]]]:
+    """A ``.btlog`` as ``(xml, first_timestamp_usec, [(t_usec, uid, status), ...])``."""
+    import struct
+
+    (n,) = struct.unpack_from("<i", data, 0)
+    xml = data[4:4 + n].decode("utf-8")
+    (first,) = struct.unpack_from("<q", data, 4 + n)
+    body = data[12 + n:]
+    words = struct.unpack(f"<{len(body) // 8}Q", body[:len(body) // 8 * 8])
+    return xml, first, [(w & ((1 << 45) - 1), (w >> 45) & 0xFFFF, w >> 61) for w in words]
 
 
 # ------------------------------------------------------------------------------ import
@@ -558,5 +627,5 @@ def load_xml(path: str | Path, source: str | None = None) -> Any:
     return parse_xml(data, name)
 
 
-__all__ = ["FORMAT", "ExportError", "encode", "load_xml", "nodes_model", "parse_xml", "to_xml",
-           "tree_id"]
+__all__ = ["FORMAT", "BtLog", "ExportError", "encode", "load_xml", "nodes_model", "parse_xml",
+           "preorder", "read_btlog", "to_xml", "tree_id"]

@@ -192,10 +192,38 @@ def _warm_up(run: Run, scenario: Scenario, index: int) -> dict[str, Any]:
     return kept
 
 
-def replay_episode(run_dir: str | Path, index: int, write: bool = True) -> dict[str, Any]:
+def _logged_tree(logs: list[Any]) -> Any:
+    """A ``run_episode`` tree factory whose root records a :class:`~hybrid_nav.behaviours.
+    btcpp.BtLog` snapshot after every tick (appended to ``logs``)."""
+    import py_trees
+
+    from hybrid_nav.behaviours import scenario_tree
+    from hybrid_nav.behaviours.btcpp import BtLog
+
+    def factory(scenario: Scenario) -> Any:
+        root = scenario_tree(scenario)
+        log = BtLog(root)
+        logs.append(log)
+        tick = root.tick
+
+        def logged_tick() -> Any:  # the tree's own tick, then the statuses it left
+            t0 = py_trees.blackboard.Blackboard.get("/episode").time
+            yield from tick()
+            log.snapshot(t0)
+
+        root.tick = logged_tick
+        return root
+
+    return factory
+
+
+def replay_episode(run_dir: str | Path, index: int, write: bool = True,
+                   btlog: bool = False) -> dict[str, Any]:
     """Re-run episode ``index`` of the run in ``run_dir`` from its recorded scenario and seed;
     returns (and with ``write`` saves as ``RUN_DIR/replay_I.json``) ``{episode, seed,
-    reproduced, differences, recorded, replayed}``."""
+    reproduced, differences, recorded, replayed}``. With ``btlog`` also writes the tree's
+    status transitions as ``RUN_DIR/episode_I.btlog`` (Groot2's log format, simulated time)."""
+    from hybrid_nav.fileio import atomic_write_bytes
     from hybrid_nav.runner.episode import run_episode
 
     run = Run(run_dir)
@@ -203,7 +231,12 @@ def replay_episode(run_dir: str | Path, index: int, write: bool = True) -> dict[
     scenario = run.scenario()
     seed = run.seed(index)
     kept = _warm_up(run, scenario, index)
-    res = run_episode(scenario, seed, index=index, record_ticks=False, kept=kept)
+    logs: list[Any] = []
+    res = run_episode(scenario, seed, index=index, record_ticks=False, kept=kept,
+                      tree_factory=_logged_tree(logs) if btlog else None)
+    if logs:
+        logs[0].snapshot(res.sim_seconds)  # the statuses the episode's end left
+        atomic_write_bytes(run.path / f"episode_{index}.btlog", logs[0].to_bytes())
     replayed = res.as_dict()
     diffs = differences(outcome(recorded), outcome(replayed))
     doc = {"run": str(run.path), "episode": index, "seed": seed, "reproduced": not diffs,
@@ -325,7 +358,7 @@ def switch_scenario(new: Scenario, old: Scenario, ctx: Any, root: Any, tree: Any
         faults.specs = list(new.faults)
         faults._pending = fresh
     if new.tree != old.tree:
-        tree.interrupt()
+        root.stop(Status.INVALID)  # the running leaves end (their phases INTERRUPTED)
         root = scenario_tree(new)
         tree = py_trees.trees.BehaviourTree(root)
     return root, tree
@@ -399,8 +432,10 @@ def _describe(o: dict[str, Any]) -> str:
 def cmd_replay(args: Any) -> int:
     if args.episode is None:
         raise ReplayError("--episode: expected the index of an episode of the run")
+    if args.btlog and (args.from_tick is not None or args.set):
+        raise ReplayError("--btlog: expected an exact replay (no --from-tick or --set)")
     if args.from_tick is None and not args.set:
-        doc = replay_episode(args.run_dir, args.episode)
+        doc = replay_episode(args.run_dir, args.episode, btlog=args.btlog)
         out = Path(args.run_dir) / f"replay_{args.episode}.json"
         if doc["reproduced"]:
             print(f"episode {args.episode} (seed {doc['seed']}): reproduced: "
@@ -437,6 +472,9 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a scenario key to change, e.g. controllers.dock=sarsa (repeatable; "
                    "YAML values)")
+    p.add_argument("--btlog", action="store_true",
+                   help="also write RUN_DIR/episode_I.btlog: the tree's status transitions for "
+                   "Groot2's log replay (simulated time)")
     p.set_defaults(func=cmd_replay)
 
 
