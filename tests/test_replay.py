@@ -167,3 +167,16 @@ def _preorder(node):
     yield node
     for child in node.children:
         yield from _preorder(child)
+
+
+def test_replay_after_online_learning_reruns_the_earlier_episodes(tmp_path: Path) -> None:
+    # a controller learning online lives across the run's episodes: episode 1 starts from
+    # what episode 0 learned, so its replay re-runs episode 0 first
+    (tmp_path / "learn.yaml").write_text(
+        "name: learn\nseed: 5\nepisodes: 2\nlimits: {max_sim_seconds: 5}\n"
+        "controllers: {approach: {name: actor_critic, learning: true}}\n")
+    out = tmp_path / "run"
+    run_scenario(load_scenario(tmp_path / "learn.yaml"), out=out, progress=False, plots=False)
+    assert json.loads((out / "run.json").read_text())["kept"] == ["approach"]
+    doc = replay_episode(out, 1)
+    assert doc["reproduced"] is True, doc["differences"]
