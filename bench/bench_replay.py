@@ -4,13 +4,14 @@
    worlds of ``hybrid-nav sample-worlds``; tuning used seeds 0-199 and the other benches report
    from 1000, so the default 5000 is held out), one episode each of the lecture tree (scripted
    / scripted / ik), each run as ``hybrid-nav run --out`` does (``run_scenario``), then replayed
-   from its run folder (``replay_episode``): the figure is how many reproduce their recorded
-   outcome (success, failure code, failure reason, phases and their times, sim seconds,
-   faults).
+   from its run folder by ``hybrid-nav replay RUN --episode 0`` in a fresh process: the figure
+   is how many reproduce their recorded outcome (success, failure code, failure reason, phases
+   and their times, sim seconds, faults).
 2. One counterfactual: the first of those episodes whose scripted dock failed (a ``dock``
    phase segment ending in FAILURE), re-run exactly to the dock's first tick and from there
    with ``controllers.dock=sarsa``. Without such an episode, up to ``--search`` more worlds
-   run with the ``sarsa`` dock and the first failed sarsa dock is re-run with ``scripted``.
+   run with the ``sarsa`` dock (each replayed too) and the first failed sarsa dock is re-run
+   with ``scripted``.
 
     nice -n 10 python bench/bench_replay.py --worlds 20 --seed 5000 --out results/replay.json
 """
@@ -19,17 +20,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 from hybrid_nav.fileio import atomic_write_json  # noqa: E402
 from hybrid_nav.runner import run_scenario  # noqa: E402
-from hybrid_nav.runner.replay import counterfactual, replay_episode  # noqa: E402
+from hybrid_nav.runner.replay import counterfactual  # noqa: E402
 from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
 
 
@@ -40,6 +44,16 @@ def run_world(seed: int, folder: Path, dock: str = "scripted") -> dict[str, Any]
     scenario = to_scenario(data)
     doc = run_scenario(scenario, out=folder, progress=False, plots=False)
     return doc["episodes"][0]
+
+
+def replay_cli(folder: Path) -> dict[str, Any]:
+    """``hybrid-nav replay FOLDER --episode 0`` in a fresh process; its replay_0.json."""
+    proc = subprocess.run([sys.executable, "-m", "hybrid_nav.cli", "replay", str(folder),
+                           "--episode", "0"], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    if proc.returncode not in (0, 1):
+        raise RuntimeError(f"replay of {folder} failed: {proc.stderr.strip()}")
+    return json.loads((folder / "replay_0.json").read_text())
 
 
 def failed_dock(episode: dict[str, Any]) -> dict[str, Any] | None:
@@ -77,7 +91,7 @@ def main() -> None:
         seed = world_seed(args.seed, i)
         folder = base / f"world_{seed}"
         rec = run_world(seed, folder)
-        rep = replay_episode(folder, 0)
+        rep = replay_cli(folder)
         episodes.append({
             "world_seed": seed, "episode_seed": rep["seed"], "success": rec["success"],
             "failure": rec["failure"], "sim_seconds": rec["sim_seconds"],
@@ -94,7 +108,10 @@ def main() -> None:
         seed = world_seed(args.seed, args.worlds + j)
         folder = base / f"world_{seed}_sarsa"
         rec = run_world(seed, folder, dock="sarsa")
-        searched.append(seed)
+        rep = replay_cli(folder)
+        searched.append({"world_seed": seed, "success": rec["success"],
+                         "failure": rec["failure"], "sim_seconds": rec["sim_seconds"],
+                         "reproduced": rep["reproduced"], "differences": rep["differences"]})
         seg = failed_dock(rec)
         print(f"[search {j + 1}] world {seed} (sarsa dock): dock failed {seg is not None}",
               file=sys.stderr)
@@ -114,7 +131,8 @@ def main() -> None:
         "reproduced": n_rep, "reproduced_fraction": round(n_rep / max(1, len(episodes)), 4),
         "successes": sum(e["success"] for e in episodes),
         "sim_seconds": round(sum(e["sim_seconds"] for e in episodes), 2),
-        "per_episode": episodes, "searched_sarsa_worlds": searched, "counterfactual": cf,
+        "per_episode": episodes, "searched_sarsa_worlds": searched,
+        "searched_reproduced": sum(e["reproduced"] for e in searched), "counterfactual": cf,
         "wall_seconds": round(time.perf_counter() - wall0, 1),
         "command": "python bench/bench_replay.py " + " ".join(sys.argv[1:]),
     }
