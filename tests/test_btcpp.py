@@ -189,3 +189,15 @@ def test_cli_exit_status_and_no_traceback(tmp_path: Path) -> None:
                            str(tmp_path / "s.yaml")], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "unknown node ID 'nope'" in proc.stderr
+
+
+def test_xml_file_as_a_node_of_an_inline_tree(tmp_path: Path) -> None:
+    sub = build_tree({"sequence": {"name": "dock then check", "children": ["dock",
+                                                                        "sensor_check"]}})
+    (tmp_path / "sub.xml").write_text(to_xml(sub))
+    (tmp_path / "s.yaml").write_text(
+        "tree:\n  sequence:\n    name: outer\n    children:\n"
+        "      - take_omni_picture\n      - retry: {attempts: 2, child: {file: sub.xml}}\n")
+    root = scenario_tree(load_scenario(tmp_path / "s.yaml", controllers=False))
+    names = [n.name for n in root.iterate()]
+    assert names[-1] == "outer" and "dock then check" in names and "sensor_check" in names
