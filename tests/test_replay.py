@@ -180,3 +180,20 @@ def test_replay_after_online_learning_reruns_the_earlier_episodes(tmp_path: Path
     assert json.loads((out / "run.json").read_text())["kept"] == ["approach"]
     doc = replay_episode(out, 1)
     assert doc["reproduced"] is True, doc["differences"]
+
+
+def test_set_paths() -> None:
+    from hybrid_nav.runner.replay import ReplayError, apply_sets, parse_sets
+
+    data = {"faults": [{"after_s": 1}], "controllers": {"dock": {"name": "scripted"}},
+            "limits": {"max_sim_seconds": 180}}
+    sets = parse_sets(["faults.0.after_s=3", "controllers.dock.learning=true",
+                       "limits.max_sim_seconds=2.5", "controllers.grasp={name: ik}"])
+    with pytest.raises(ReplayError, match=r"no key 'controllers.grasp'"):
+        apply_sets(data, sets, "s.yaml")
+    out = apply_sets(data, sets[:3], "s.yaml")
+    assert out["faults"][0]["after_s"] == 3 and data["faults"][0]["after_s"] == 1
+    assert out["controllers"]["dock"] == {"name": "scripted", "learning": True}
+    assert out["limits"]["max_sim_seconds"] == 2.5
+    with pytest.raises(ReplayError, match=r"no item 'faults.4' \(the list has 1\)"):
+        apply_sets(data, parse_sets(["faults[4].after_s=1"]), "s.yaml")

@@ -255,13 +255,14 @@ def _split_key(key: str) -> list[str | int]:
     """``faults[0].after_s`` / ``faults.0.after_s`` -> ``['faults', 0, 'after_s']``."""
     parts: list[str | int] = []
     for piece in key.split("."):
+        if piece.isdigit():
+            parts.append(int(piece))
+            continue
         tokens = _KEY.findall(piece)
-        if not piece or "".join(tokens) != piece:
+        if not piece or "".join(tokens) != piece or tokens[0].startswith("["):
             raise ReplayError(f"--set {key}: expected KEY.PATH=VALUE (keys, [i] or .i indices)")
         for tok in tokens:
             parts.append(int(tok[1:-1]) if tok.startswith("[") else tok)
-        if piece.isdigit():
-            parts[-1] = int(piece)
     return parts
 
 
