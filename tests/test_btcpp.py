@@ -15,8 +15,9 @@ from hybrid_nav.cli import main
 from hybrid_nav.runner.recording import tree_ascii
 from hybrid_nav.scenario import ScenarioError, load_scenario
 
-SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "hybrid_nav" / "scenarios").glob(
-    "*.yaml"))
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted([*(ROOT / "scenarios").glob("*.yaml"),
+                    *(ROOT / "hybrid_nav" / "scenarios").glob("*.yaml")])
 
 HAND = """<?xml version="1.0"?>
 <root BTCPP_format="4" main_tree_to_execute="Fetch">
@@ -62,7 +63,7 @@ def _scenario_root(path: Path):
         pytest.skip(f"scenario does not load: {exc}")
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: str(p.relative_to(ROOT)))
 def test_round_trip_every_shipped_scenario(path: Path) -> None:
     root = _scenario_root(path)
     xml1 = to_xml(root)
