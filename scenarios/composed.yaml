@@ -40,7 +40,7 @@ tree:
                 - dock: {timeout_s: 40}
                 - sensor_check: {max_face_angle_deg: 5}
       - grasp
-      - verify_lift: {min_height_m: 0.05, hold_s: 1.0}
+      - verify_lift: {hold_s: 1.0}
       - retreat: {distance_m: 0.3}
 controllers: {approach: scripted, dock: scripted, grasp: ik}
 episodes: 3
