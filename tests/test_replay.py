@@ -197,3 +197,27 @@ def test_set_paths() -> None:
     assert out["limits"]["max_sim_seconds"] == 2.5
     with pytest.raises(ReplayError, match=r"no item 'faults.4' \(the list has 1\)"):
         apply_sets(data, parse_sets(["faults[4].after_s=1"]), "s.yaml")
+
+
+def test_a_running_controller_leaf_takes_the_new_controller(run_dir: Path) -> None:
+    from hybrid_nav.behaviours import scenario_tree
+    from hybrid_nav.runner.episode import run_episode
+    from hybrid_nav.runner.replay import Run, apply_sets, parse_sets
+    from hybrid_nav.scenario import parse_scenario
+
+    run = Run(run_dir)
+    original = run.scenario()
+    changed = parse_scenario(apply_sets(run.scenario_data(),
+                                        parse_sets(["controllers.approach=actor_critic"]), "s"))
+    roots = []
+
+    def capture(scenario):
+        roots.append(scenario_tree(scenario))
+        return roots[-1]
+
+    res = run_episode(original, run.seed(0), record_ticks=False, tree_factory=capture,
+                      switch_at_tick=(20, changed))
+    approach = next(n for n in roots[0].iterate() if n.name == "approach")
+    # the approach ran through tick 20 (one phase segment), with the learned controller after
+    assert res.phases[0]["name"] == "approach" and res.phases[0]["end_s"] > 2.0
+    assert approach.controller.name == "actor_critic"
