@@ -37,7 +37,7 @@ def _one_line(text: str) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, evaluate, tools, training
+    from hybrid_nav.runner import commands, evaluate, replay, tools, training
 
     parser = _Parser(
         prog="hybrid-nav",
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     tools.add_parsers(sub)
     evaluate.add_parsers(sub)
     training.add_parsers(sub)
+    replay.add_parsers(sub)
     return parser
 
 

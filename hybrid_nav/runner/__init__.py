@@ -22,7 +22,8 @@ from hybrid_nav.scenario import Scenario
 RUN_FINISHED = ("results.json",)
 """A folder holding one of these has a run in it (finished or stopped)."""
 RUN_OUTPUTS = ("results.json", "ticks.jsonl", "tree.dot", "tree.svg", "tree.png",
-               "timeline_*.png", "path_*.png", "report.html", "report_*.html", "*.rrd")
+               "timeline_*.png", "path_*.png", "report.html", "report_*.html", "*.rrd",
+               "scenario.yaml", "run.json", "replay_*.json", "*.btlog")
 """What a run writes into its folder (and ``overwrite`` removes first)."""
 
 
@@ -94,8 +95,14 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         ticks: list[dict[str, Any]] = []
         if resume and folder.earlier:
             done, ticks = _resumable(scenario, out_dir, [s for _, s in seeds], record_ticks)
+        from hybrid_nav.runner.episode import TICK_HZ
+        from hybrid_nav.runner.replay import RunRecord
+
+        last = max(i for i, _ in seeds)  # what replay needs: the run's seeds by episode index
+        run_record = RunRecord(out_dir, scenario, base_seed, episode_seeds(base_seed, last + 1),
+                               TICK_HZ, keep=len(done))
         return _run_episodes(scenario, seeds, out_dir, gui, progress, record_ticks, plots,
-                             done, ticks, on_tick, report, record)
+                             done, ticks, on_tick, report, record, run_record)
 
 
 def _online_checkpoints(out_dir: Path) -> list[str]:
@@ -154,7 +161,7 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                   gui: bool, progress: bool, record_ticks: bool, plots: bool,
                   results: list[dict[str, Any]], ticks: list[dict[str, Any]],
                   on_tick: Callable[[Any], Any] | None = None, report: bool = False,
-                  record: tuple[str, ...] = ()) -> dict[str, Any]:
+                  record: tuple[str, ...] = (), run_record: Any = None) -> dict[str, Any]:
     """Run the episodes of ``seeds`` (``(index, seed)`` pairs) after the ``results`` already
     done; write the outputs into ``out_dir`` (held by the caller) after every episode."""
     from tqdm import tqdm
@@ -198,6 +205,8 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
             successes += int(res.success)
             if out_dir is not None:
                 save_learned(kept, out_dir)  # after every episode: an interrupted run keeps it
+                if run_record is not None:
+                    run_record.episode_done(i, len(res.path), kept)
                 if record_ticks:
                     write_ticks(out_dir, ticks)
                 if plots:

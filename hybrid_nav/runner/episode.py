@@ -257,7 +257,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
                 kept: dict[str, Any] | None = None, top_view: bool = False,
                 on_tick: OnTick | None = None, capture_frames: bool = False,
-                rerun: str | Path | None = None) -> EpisodeResult:
+                rerun: str | Path | None = None,
+                switch_at_tick: tuple[int, Scenario] | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
@@ -269,7 +270,9 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     (:class:`~hybrid_nav.runner.recording.StatusTrace`); with ``capture_frames`` the result
     carries each tick's camera frames, downscaled JPEGs (for the HTML report); with ``rerun``
     (a path, and ``record_ticks``) the episode is logged to that Rerun ``.rrd`` file
-    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`)."""
+    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`). ``switch_at_tick=(N, changed)``: from
+    tick N on, go on with the scenario ``changed`` (a counterfactual,
+    :func:`hybrid_nav.runner.replay.switch_scenario`)."""
     from hybrid_nav.behaviours.homing import HOME_KEY
     from hybrid_nav.sim.faults import FaultInjector
     from hybrid_nav.sim.world import World
@@ -325,6 +328,11 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         status = Status.INVALID
         k = 0
         while True:
+            if switch_at_tick is not None and k == switch_at_tick[0]:  # a counterfactual
+                from hybrid_nav.runner.replay import switch_scenario
+
+                root, tree = switch_scenario(switch_at_tick[1], scenario, ctx, root, tree, faults)
+                scenario, max_sim = switch_at_tick[1], switch_at_tick[1].limits.max_sim_seconds
             t = world.time
             if t >= max_sim - 1e-9:
                 tree.interrupt()
