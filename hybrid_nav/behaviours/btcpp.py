@@ -251,7 +251,7 @@ def nodes_model() -> ET.Element:
     for entry in registry.all_entries():
         if entry.kind != "behaviour":
             continue
-        factory = entry.factory
+        factory = entry.entry_point
         category = ("Condition" if isinstance(factory, type) and issubclass(factory, Condition)
                     else "Action")
         el = ET.SubElement(model, category, {"ID": entry.name})
