@@ -45,7 +45,7 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from hybrid_nav.config import Config
-from hybrid_nav.registry import RegistryError, Spec, registry, summary_of
+from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 
 KIND = "success"
 DOCKED_REACH_M = 0.25
@@ -238,7 +238,7 @@ def success_condition(name: str, params: type[SuccessParams] | None = None
 
     def deco(obj: Any) -> Any:
         cls = _as_condition_class(name, obj, params)
-        source = getattr(obj, "__module__", None) or "?"
+        source = current_source(obj)  # the plugin being loaded names the clash, as other kinds
         reg = registry(KIND)
         reg.find(name)  # the package's own conditions first: a clash is caught now
         reg.register(_spec(name, obj, cls, source))
