@@ -12,16 +12,20 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hybrid_nav.scenario import Scenario
+
+if TYPE_CHECKING:
+    from hybrid_nav.runner.executor import Executor
 
 
 def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
                  out: str | Path | None = None, gui: bool = False, progress: bool = True,
                  record_ticks: bool = True, plots: bool = True,
                  on_tick: Callable[[Any], Any] | None = None,
-                 episode: int | None = None) -> dict[str, Any]:
+                 episode: int | None = None, executor: Executor | None = None,
+                 ) -> dict[str, Any]:
     """Run the episodes of ``scenario`` and return the results document (results.json's).
 
     Args:
@@ -39,19 +43,23 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             failure); the document then holds that one episode, with its ``index``. (A
             controller learning online starts from its checkpoint, not from what the run's
             earlier episodes taught it.)
+        executor: where the episodes run (:mod:`hybrid_nav.runner.executor`; default: one
+            after another in this process). The results do not depend on it.
 
     Returns:
         ``{scenario, success_rule, success_rate, episodes}`` (and ``checkpoints`` of
         controllers that learned online).
 
     Raises:
-        UsageError: ``gui`` without a display (no ``DISPLAY`` on Linux).
+        UsageError: ``gui`` without a display (no ``DISPLAY`` on Linux); more than one
+            worker for a controller that learns online across episodes.
     """
     check_display(gui)
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
-    from hybrid_nav.runner.episode import episode_seeds, run_episode
+    from hybrid_nav.runner.episode import episode_seeds
+    from hybrid_nav.runner.executor import EpisodeJob, InProcessExecutor, check_parallel
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
@@ -68,6 +76,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             raise ValueError(f"episode index {episode}: expected 0 or more")
         seeds = [(episode, episode_seeds(base_seed, episode + 1)[episode])]
         n = 1
+    if executor is not None:
+        check_parallel(scenario, executor.workers)
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -79,12 +89,14 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                dynamic_ncols=True)
     kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
     rule: list[dict[str, Any]] = []
+    if executor is None:
+        executor = InProcessExecutor(kept=kept, gui=gui, on_tick=on_tick)
+    jobs = [EpisodeJob(scenario, s, i, record_ticks=record_ticks,
+                       top_view=plots and out_dir is not None) for i, s in seeds]
     try:
-        for done, (i, s) in enumerate(seeds):
-            res = run_episode(scenario, s, index=i, gui=gui, record_ticks=record_ticks,
-                              kept=kept, top_view=plots and out_dir is not None,
-                              on_tick=on_tick)
-            rule = res.rule
+        for done, outcome in enumerate(executor.imap(jobs)):
+            res, i = outcome.result, outcome.job.index
+            rule = res.rule or rule
             results.append(res.as_dict())
             ticks.extend(res.ticks)
             successes += int(res.success)
@@ -93,7 +105,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                 write_results(out_dir, results_document(scenario.name, results, rule))
                 if record_ticks:
                     write_ticks(out_dir, ticks)
-                if plots:
+                if plots and outcome.ran:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)

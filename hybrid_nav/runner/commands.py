@@ -30,8 +30,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.episode is not None and args.episode < 0:
         raise UsageError("--episode: expected an episode index, 0 or more")
     out = Path(args.out) if args.out else Path("out") / scenario.name
-    doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out, gui=args.gui,
-                       progress=not args.quiet, episode=args.episode)
+    from hybrid_nav.runner.executor import check_parallel, check_workers, make_executor
+
+    check_workers(args.workers)
+    parallel = args.address != "local" or (args.workers or 1) > 1
+    if parallel:
+        check_parallel(scenario, args.workers or 2)
+        executor = make_executor(args.workers, args.address, gui=args.gui)
+    else:
+        executor = None  # in process (run_scenario keeps online learners across episodes)
+    try:
+        doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
+                           gui=args.gui, progress=not args.quiet, episode=args.episode,
+                           executor=executor)
+    finally:
+        if executor is not None:
+            executor.close()
     n = len(doc["episodes"])
     if args.episode is not None:
         e = doc["episodes"][0]
@@ -175,7 +189,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    "failure); results.json then holds that episode")
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_executor_options(p)
     p.set_defaults(func=cmd_run)
+
+    from hybrid_nav.runner.sweep import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
@@ -201,3 +220,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("validate", help="check a scenario file and its tree")
     p.add_argument("scenario", help="scenario YAML file")
     p.set_defaults(func=cmd_validate)
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--workers N`` and ``--address`` (:mod:`hybrid_nav.runner.executor`)."""
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="episodes at once (default 1: in this process, without Ray; N > 1: "
+                   "Ray tasks; with --address: the cluster's CPUs)")
+    p.add_argument("--address", default="local", metavar="HOST:PORT",
+                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
+                   "head node of a running Ray cluster (ray start --head)")
