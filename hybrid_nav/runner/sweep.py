@@ -476,6 +476,7 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
 
     by_index = {c.index: c for c in cells}
     skipped = len(records)
+    doc["skipped"] = skipped
     bar = tqdm(total=len(cells) * per_cell, initial=skipped * per_cell, desc=title, unit="ep",
                disable=not progress, file=sys.stderr, dynamic_ncols=True)
     bar.set_postfix(cells=f"{skipped}/{len(cells)}")
@@ -507,7 +508,6 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
         if executor is not None:
             executor.close()
     write_all(complete=True)
-    doc["skipped"] = skipped
     ordered = [records[c.index] for c in cells]
     sweep_png(out_dir / "sweep.png", ordered, title)
     return doc
