@@ -143,7 +143,8 @@ def test_sweep_bad_input_is_one_line(tmp_path: Path, capsys):
     scen = _scenario(tmp_path)
     out = str(tmp_path / "out")
     spec = _spec(tmp_path, f"scenario: {scen}\ngird:\n  seed: [1]\n")
-    assert "gird (line 2): unknown key" in _one_line_error(capsys, ["sweep", str(spec), "--out", out])
+    err = _one_line_error(capsys, ["sweep", str(spec), "--out", out])
+    assert "gird (line 2): unknown key" in err
     spec = _spec(tmp_path, f"scenario: {scen}\ngrid: {{}}\n")
     assert "empty grid" in _one_line_error(capsys, ["sweep", str(spec), "--out", out])
     spec = _spec(tmp_path, f"scenario: {scen}\ngrid:\n  world.robot.noise.image: [0, lots]\n")
