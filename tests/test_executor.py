@@ -93,6 +93,17 @@ def test_run_workers_2_gives_the_workers_1_results(tmp_path: Path):
                                                                "path_2.png"]
 
 
+def test_workers_1_runs_in_process_without_ray(tmp_path: Path):
+    scen = _scenario(tmp_path)
+    code = (f"import sys; from hybrid_nav.cli import main; "
+            f"rc = main(['run', '{scen}', '--episodes', '1', '--quiet', '--workers', '1', "
+            f"'--out', '{tmp_path / 'o'}']); assert rc == 0; "
+            f"assert 'ray' not in sys.modules, 'ray imported'")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+
+
 def _spec(tmp_path: Path, body: str) -> Path:
     path = tmp_path / "spec.yaml"
     path.write_text(body)

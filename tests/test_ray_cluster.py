@@ -28,7 +28,7 @@ def _cluster_script(tmp: Path, body: str, port: int = 6390) -> str:
     token.write_text(secrets.token_hex(32))
     ray_tmp = tmp / "ray"  # short: Ray's socket paths must fit 107 bytes
     return f"""
-export RAY_AUTH_MODE=token RAY_AUTH_TOKEN_PATH={token} RAY_BACKEND_LOG_LEVEL=error
+export RAY_AUTH_MODE=token RAY_AUTH_TOKEN_PATH={token}
 trap 'ray stop --force >/dev/null 2>&1 || true' EXIT
 ray start --head --num-cpus 1 --port {port} --node-ip-address 127.0.0.1 \\
     --temp-dir {ray_tmp} --include-dashboard false --disable-usage-stats >/dev/null

@@ -185,7 +185,6 @@ class RayExecutor(Executor):
     def __post_init__(self) -> None:
         self.backend = "ray"
         check_reachable(self.address)
-        os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # Ray's C++ side, quiet
         if self.address != "local":  # something answers TCP but not as Ray: 2 tries
             os.environ.setdefault("RAY_gcs_server_port_wait_time_s", "2")
         import ray
