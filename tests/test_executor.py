@@ -187,3 +187,42 @@ def test_online_learner_refuses_more_workers(tmp_path: Path, capsys):
     scen.write_text(text)
     err = _one_line_error(capsys, ["run", str(scen), "--workers", "2"])
     assert "approach (actor_critic) learns online" in err and "--workers 1" in err
+
+
+def test_cells_of_a_grid_random_draws_and_sampled_worlds(tmp_path: Path):
+    from hybrid_nav.runner.sweep import build_cells, load_spec
+
+    spec = _spec(tmp_path, "scenario: lecture\ngrid:\n  controllers.dock: [scripted, sarsa]\n"
+                           "  world.robot.noise.image: [0, 4, 8]\nseeds: 2\nepisodes: 2\n")
+    cells = build_cells(load_spec(spec), str(spec))
+    assert len(cells) == 6 and load_spec(spec).seed_list == [0, 1]
+    assert cells[4].params == {"controllers.dock": "sarsa", "world.robot.noise.image": 4}
+    assert cells[4].scenario.controllers.dock.name == "sarsa"
+    assert cells[4].scenario.world.robot.noise.image == 4
+    assert cells[0].scenario.world.robot.noise.image == 0  # created where lecture has none
+    spec = _spec(tmp_path, "scenario: lecture\nrandom:\n  n: 5\n  seed: 3\n  space:\n"
+                           "    world.robot.noise.image: {low: 0, high: 8}\n"
+                           "    world.obstacles.0.size.2: {low: 0.3, high: 0.9}\n"
+                           "    controllers.approach: [scripted, actor_critic]\n")
+    a = build_cells(load_spec(spec), str(spec))
+    b = build_cells(load_spec(spec), str(spec))
+    assert [c.params for c in a] == [c.params for c in b]  # seeded
+    assert len({c.params["world.robot.noise.image"] for c in a}) > 1
+    for c in a:
+        assert isinstance(c.params["world.robot.noise.image"], int)
+        assert 0.3 <= c.scenario.world.obstacles[0].size[2] <= 0.9
+    spec = _spec(tmp_path, "worlds: {sampler_seed: 10, n: 2}\ngrid:\n"
+                           "  limits.max_sim_seconds: [5, 9]\n")
+    cells = build_cells(load_spec(spec), str(spec))
+    assert [c.params for c in cells] == [
+        {"world": "sampled_10", "limits.max_sim_seconds": 5},
+        {"world": "sampled_10", "limits.max_sim_seconds": 9},
+        {"world": "sampled_11", "limits.max_sim_seconds": 5},
+        {"world": "sampled_11", "limits.max_sim_seconds": 9}]
+    assert cells[0].scenario.world != cells[2].scenario.world
+
+
+def test_a_controller_parameter_the_controller_does_not_take_names_the_cell(tmp_path, capsys):
+    spec = _spec(tmp_path, "scenario: lecture\ngrid:\n  controllers.dock.learning: [true]\n")
+    err = _one_line_error(capsys, ["sweep", str(spec), "--out", str(tmp_path / "o")])
+    assert "cell 0 (controllers.dock.learning=True)" in err and "controllers.dock" in err

@@ -189,6 +189,8 @@ def load_spec(path: str | Path) -> SweepSpec:
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and (
             "[" in p or p in {"int", "float", "list", "dict", "str", "Range"})))
         msg = _pydantic_message(err)
+        if loc[:1] == ("seeds",):
+            msg = "expected a positive count of seeds or a list of integer seeds"
         if err["type"] == "extra_forbidden" and len(loc) == 1:
             msg = ("unknown key; expected one of " + ", ".join(SweepSpec.model_fields))
         raise SweepError(error_line(source, loc, msg, data)) from None
@@ -273,7 +275,10 @@ def base_scenarios(spec: SweepSpec, spec_path: str) -> list[tuple[dict[str, Any]
     path = Path(name)
     if not path.is_absolute() and not path.exists() and len(path.parts) > 1:
         path = Path(spec_path).parent / name  # a path relative to the SPEC
-    base = load_scenario(path if path.exists() else name)
+    try:
+        base = load_scenario(path if path.exists() else name)
+    except ScenarioError as exc:
+        raise SweepError(f"{spec_path}: scenario: {exc}") from None
     return [({}, _plain(base.raw), base.source)]
 
 
