@@ -3,7 +3,8 @@
 Runs the same sweep (``--episodes`` episodes of ``--scenario``, one cell, run seed
 ``--seed``) once per ``--workers`` value through :func:`hybrid_nav.runner.sweep.run_sweep`,
 each into a fresh folder, and prints one JSON document: per worker count the wall seconds
-(end to end, Ray's start included), episodes per hour, the backend, the 1-minute load average
+(end to end, Ray's start included), episodes per hour (end to end, and after the executor has
+started: ``executor_start_s`` is Ray's start), the backend, the 1-minute load average
 before and after; the speed-up of each over the first; and whether the per-episode results
 (seed, success, failure code and reason, simulated seconds) are identical across worker
 counts. A shared machine's load depresses the speed-up: read the load averages beside it.
@@ -52,6 +53,9 @@ def run_once(spec: Path, workers: int, out: Path) -> dict[str, Any]:
     return {
         "workers": workers, "backend": doc["backend"], "episodes": len(eps),
         "wall_s": round(wall, 2), "episodes_per_hour": round(len(eps) * 3600 / wall, 1),
+        "executor_start_s": doc.get("executor_start_s", 0.0),
+        "episodes_per_hour_after_start": round(
+            len(eps) * 3600 / max(wall - doc.get("executor_start_s", 0.0), 1e-9), 1),
         "successes": sum(e["success"] for e in eps), "load1_before": round(load0, 2),
         "load1_after": round(os.getloadavg()[0], 2), "nodes": doc["nodes"],
         "_episodes": [{k: e[k] for k in SAME} for e in eps],
@@ -83,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
         "runs": [{k: v for k, v in r.items() if not k.startswith("_")} for r in runs],
         "speedup": {str(r["workers"]): round(r["episodes_per_hour"] /
                                              first["episodes_per_hour"], 3) for r in runs},
+        "speedup_after_start": {str(r["workers"]): round(
+            r["episodes_per_hour_after_start"] / first["episodes_per_hour_after_start"], 3)
+            for r in runs},
         "identical_episodes": identical,
         "sim_seconds": [e["sim_seconds"] for e in first["_episodes"]],
     }

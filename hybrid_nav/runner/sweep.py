@@ -22,7 +22,8 @@ Outputs in ``DIR`` (all written atomically):
 - ``cells/ID.json`` per finished cell (``ID``: a hash of the cell's scenario, seeds and
   episodes), ``cells/ID.yaml`` its scenario. A sweep run again over the same ``DIR`` skips the
   cells whose file is there: an interrupted sweep resumes.
-- ``sweep.json``: ``backend`` (``ray`` or ``inprocess``), ``workers``, ``address``, ``nodes``
+- ``sweep.json``: ``backend`` (``ray`` or ``inprocess``), ``workers``, ``address``,
+  ``executor_start_s`` (wall seconds to start or join Ray, 0 in process), ``nodes``
   (episodes per Ray node), ``complete`` and ``cells``, each with ``params``, ``success_rate``,
   ``ci95`` (95 % Wilson interval), ``median_rtf`` (median real-time factor), ``failures``
   (code -> count) and ``episodes`` (``seed``: the run seed, ``index``, ``episode_seed``,
@@ -43,6 +44,7 @@ import json
 import math
 import statistics
 import sys
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -488,7 +490,9 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
     executor = None
     try:
         if jobs:
+            t0 = time.perf_counter()
             executor = make_executor(workers, address)
+            doc["executor_start_s"] = round(time.perf_counter() - t0, 2)
             doc["backend"] = executor.backend
             doc["workers"] = executor.workers
             for outcome in executor.imap(jobs, ordered=False):
