@@ -33,8 +33,10 @@ import socket
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+import hybrid_nav
 from hybrid_nav.errors import UsageError
 from hybrid_nav.runner.episode import EpisodeResult
 from hybrid_nav.scenario import Scenario
@@ -194,7 +196,12 @@ class RayExecutor(Executor):
         if ray.is_initialized():  # someone else's Ray in this process: use it, leave it be
             pass
         elif self.address == "local":
-            ray.init(num_cpus=self.workers, _node_ip_address="127.0.0.1", **kwargs)
+            # the workers import this very hybrid_nav (a source tree on sys.path, not an
+            # installed copy of another version)
+            root = str(Path(hybrid_nav.__file__).resolve().parents[1])
+            path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+            ray.init(num_cpus=self.workers, _node_ip_address="127.0.0.1",
+                     runtime_env={"env_vars": {"PYTHONPATH": path}}, **kwargs)
             self._started = True
         else:
             try:
