@@ -206,10 +206,14 @@ class RayExecutor(Executor):
         else:
             try:
                 ray.init(address=self.address, **kwargs)
-            except (ConnectionError, RuntimeError, TimeoutError) as exc:
+            except (ConnectionError, RuntimeError, TimeoutError,
+                    ray.exceptions.RayError) as exc:  # refused, versions, authentication
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
                 raise UsageError(f"--address {self.address}: cannot join the Ray cluster "
-                                 f"({type(exc).__name__}: {first[:160]})") from None
+                                 f"({type(exc).__name__}: {first[:160]}); is it a Ray head "
+                                 f"of the same Ray version, and is its auth token this "
+                                 f"machine's (~/.ray/auth_token or RAY_AUTH_TOKEN_PATH)?"
+                                 ) from None
             self._started = True
         self._remote = ray.remote(max_retries=1, num_cpus=1)(_run_job)
         self._node_ips = {n["NodeID"]: n.get("NodeManagerAddress", "") for n in ray.nodes()}
