@@ -226,3 +226,22 @@ def test_a_controller_parameter_the_controller_does_not_take_names_the_cell(tmp_
     spec = _spec(tmp_path, "scenario: lecture\ngrid:\n  controllers.dock.learning: [true]\n")
     err = _one_line_error(capsys, ["sweep", str(spec), "--out", str(tmp_path / "o")])
     assert "cell 0 (controllers.dock.learning=True)" in err and "controllers.dock" in err
+
+
+def test_a_cell_scenario_file_keeps_its_checkpoint(tmp_path: Path):
+    from hybrid_nav.runner.sweep import build_cells, load_spec, portable
+    from hybrid_nav.scenario import parse_scenario
+
+    ckpt = next((ROOT / "hybrid_nav" / "checkpoints").glob("sarsa*dock*"), None)
+    if ckpt is None:
+        pytest.skip("no shipped sarsa dock checkpoint")
+    (tmp_path / "sub").mkdir()
+    shutil.copy(ckpt, tmp_path / "sub" / ckpt.name)
+    scen = tmp_path / "sub" / "base.yaml"
+    scen.write_text(SCENARIO.replace("dock: scripted", f"dock: {{name: sarsa, checkpoint: "
+                                                       f"{ckpt.name}}}"))
+    spec = _spec(tmp_path, "scenario: sub/base.yaml\ngrid:\n  limits.max_sim_seconds: [2]\n")
+    cell = build_cells(load_spec(spec), str(spec))[0]
+    data = portable(cell)
+    assert data["controllers"]["dock"]["checkpoint"] == str(tmp_path / "sub" / ckpt.name)
+    assert parse_scenario(data, str(tmp_path / "elsewhere.yaml")).controllers.dock.name == "sarsa"

@@ -313,6 +313,17 @@ def _params_text(params: dict[str, Any]) -> str:
     return ", ".join(f"{k}={v}" for k, v in params.items()) or "base"
 
 
+def portable(cell: Cell) -> dict[str, Any]:
+    """The cell's scenario data with its checkpoint files as absolute paths (so that
+    ``cells/ID.yaml`` runs from where it is written)."""
+    data = copy.deepcopy(cell.data)
+    for phase, choice in (data.get("controllers") or {}).items():
+        chosen = getattr(cell.scenario.controllers, phase, None)
+        if isinstance(choice, dict) and "checkpoint" in choice and chosen is not None:
+            choice["checkpoint"] = chosen.params.get("checkpoint", choice["checkpoint"])
+    return data
+
+
 def cell_id(cell: Cell, seeds: list[int], episodes: int) -> str:
     """A stable id of what a cell runs: its scenario data, seeds and episodes per seed."""
     blob = json.dumps({"scenario": cell.data, "seeds": seeds, "episodes": episodes},
@@ -463,8 +474,8 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
     jobs = []
     for cell in todo:
         atomic_write_text(cells_dir / f"{cell.id}.yaml",
-                          yaml.safe_dump(cell.data, sort_keys=False, default_flow_style=None,
-                                         width=100))
+                          yaml.safe_dump(portable(cell), sort_keys=False,
+                                         default_flow_style=None, width=100))
         for s in seeds:
             for i, es in enumerate(episode_seeds(s, spec.episodes)):
                 jobs.append(EpisodeJob(cell.scenario, es, i, key=(cell.index, s)))
