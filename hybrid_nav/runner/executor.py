@@ -27,6 +27,7 @@ over workers: :func:`check_parallel` refuses them with more than one worker.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import socket
@@ -59,6 +60,9 @@ class EpisodeJob:
         key: the caller's tag, handed back with the outcome (a sweep's cell and run seed).
         record_ticks: keep the per-tick records.
         top_view: render the arena from above at the start (for the path figure).
+        options: further keyword arguments of :func:`~hybrid_nav.runner.episode.run_episode`.
+        plugins: plugins to import before the episode (a worker process's registries start
+            with the package's own entries only); set by :class:`RayExecutor`.
     """
 
     scenario: Scenario
@@ -67,6 +71,8 @@ class EpisodeJob:
     key: Any = None
     record_ticks: bool = False
     top_view: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
+    plugins: tuple[str, ...] = ()
 
 
 @dataclass
@@ -124,7 +130,7 @@ class InProcessExecutor(Executor):
         for job in jobs:
             res = run_episode(job.scenario, job.seed, index=job.index, gui=self.gui,
                               record_ticks=job.record_ticks, kept=self.kept,
-                              top_view=job.top_view, on_tick=self.on_tick)
+                              top_view=job.top_view, on_tick=self.on_tick, **job.options)
             yield EpisodeOutcome(job, res)
 
 
@@ -134,9 +140,24 @@ def _run_job(job: EpisodeJob) -> tuple[EpisodeResult, str]:
 
     from hybrid_nav.runner.episode import run_episode
 
+    if job.plugins:
+        from hybrid_nav.plugins import load_plugin  # type: ignore[import-not-found]
+
+        for ref in job.plugins:
+            load_plugin(ref)
     res = run_episode(job.scenario, job.seed, index=job.index, record_ticks=job.record_ticks,
-                      top_view=job.top_view)
+                      top_view=job.top_view, **job.options)
     return res, ray.get_runtime_context().get_node_id()
+
+
+def loaded_plugins() -> tuple[str, ...]:
+    """The plugins this process has imported (absolute file paths or module names: the
+    scenario's ``plugins:`` and ``--plugin``), for the workers to import too."""
+    try:
+        from hybrid_nav import plugins  # type: ignore[attr-defined]
+    except ImportError:
+        return ()
+    return tuple(getattr(plugins, "_LOADED", {}))
 
 
 def parse_address(address: str) -> tuple[str, int] | None:
@@ -222,7 +243,8 @@ class RayExecutor(Executor):
         import ray
         from ray.exceptions import RayTaskError
 
-        pending = list(jobs)
+        extra = loaded_plugins()
+        pending = [dataclasses.replace(job, plugins=extra) if extra else job for job in jobs]
         pending.reverse()
         inflight: dict[Any, tuple[int, EpisodeJob, float]] = {}
         ready: dict[int, EpisodeOutcome] = {}
