@@ -15,9 +15,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hybrid_nav.scenario import Scenario
+
+if TYPE_CHECKING:
+    from hybrid_nav.runner.executor import Executor
 
 RUN_FINISHED = ("results.json",)
 """A folder holding one of these has a run in it (finished or stopped)."""
@@ -32,7 +35,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
                  record_ticks: bool = True, plots: bool = True,
                  on_tick: Callable[[Any], Any] | None = None, episode: int | None = None,
                  overwrite: bool = False, resume: bool = False, report: bool = True,
-                 record: tuple[str, ...] = ()) -> dict[str, Any]:
+                 record: tuple[str, ...] = (), executor: Executor | None = None,
+                 ) -> dict[str, Any]:
     """Run the episodes of ``scenario`` and return the results document (results.json's).
 
     Args:
@@ -54,6 +58,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         resume: continue the stopped run in ``out``.
         report: write the HTML run report (with ``out`` and ``record_ticks``).
         record: extra recordings: ``"rerun"`` writes ``episode_I.rrd`` per episode.
+        executor: where the episodes run (:mod:`hybrid_nav.runner.executor`; default: one
+            after another in this process). The results do not depend on it.
 
     Returns:
         ``{scenario, complete, episodes_requested, episodes_done, success_rule, success_rate,
@@ -61,7 +67,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
 
     Raises:
         UsageError: ``gui`` without a display (no ``DISPLAY`` on Linux); a busy or finished
-            ``out`` (see below).
+            ``out`` (see below); more than one worker for a controller that learns online
+            across episodes.
 
     With ``out`` the folder is locked for the run (:class:`~hybrid_nav.outdir.
     OutputFolder`: a second run on it is a :class:`~hybrid_nav.errors.UsageError`), and
@@ -74,6 +81,10 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     from hybrid_nav.runner.episode import episode_seeds
 
     check_display(gui)
+    if executor is not None:
+        from hybrid_nav.runner.executor import check_parallel
+
+        check_parallel(scenario, executor.workers)
     n = scenario.episodes if episodes is None else int(episodes)
     base_seed = scenario.seed if seed is None else int(seed)
     seeds = list(enumerate(episode_seeds(base_seed, n)))
@@ -83,7 +94,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         seeds = [(episode, episode_seeds(base_seed, episode + 1)[episode])]
     if out is None:
         return _run_episodes(scenario, seeds, None, gui, progress, record_ticks, plots, [], [],
-                             on_tick)
+                             on_tick, executor=executor)
     from hybrid_nav.outdir import OutputFolder
 
     out_dir = Path(out)
@@ -102,7 +113,7 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         run_record = RunRecord(out_dir, scenario, base_seed, episode_seeds(base_seed, last + 1),
                                TICK_HZ, keep=len(done))
         return _run_episodes(scenario, seeds, out_dir, gui, progress, record_ticks, plots,
-                             done, ticks, on_tick, report, record, run_record)
+                             done, ticks, on_tick, report, record, run_record, executor)
 
 
 def _online_checkpoints(out_dir: Path) -> list[str]:
@@ -161,14 +172,15 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                   gui: bool, progress: bool, record_ticks: bool, plots: bool,
                   results: list[dict[str, Any]], ticks: list[dict[str, Any]],
                   on_tick: Callable[[Any], Any] | None = None, report: bool = False,
-                  record: tuple[str, ...] = (), run_record: Any = None) -> dict[str, Any]:
+                  record: tuple[str, ...] = (), run_record: Any = None,
+                  executor: Executor | None = None) -> dict[str, Any]:
     """Run the episodes of ``seeds`` (``(index, seed)`` pairs) after the ``results`` already
     done; write the outputs into ``out_dir`` (held by the caller) after every episode."""
     from tqdm import tqdm
 
     from hybrid_nav.behaviours import scenario_tree
     from hybrid_nav.behaviours.substitutions import apply_substitutions
-    from hybrid_nav.runner.episode import run_episode
+    from hybrid_nav.runner.executor import EpisodeJob, InProcessExecutor
     from hybrid_nav.runner.plots import write_timeline, write_top_path
     from hybrid_nav.runner.recording import (
         results_document,
@@ -189,15 +201,17 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
     bar = tqdm(total=n, initial=len(results), desc=scenario.name, unit="ep",
                disable=not progress, file=sys.stderr, dynamic_ncols=True)
     kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
+    if executor is None:
+        executor = InProcessExecutor(kept=kept, gui=gui, on_tick=on_tick)
+    jobs = [EpisodeJob(scenario, episode_seed, i, record_ticks=record_ticks,
+                       top_view=(plots or report or rerun) and out_dir is not None,
+                       options={"capture_frames": report,
+                                "rerun": out_dir / f"episode_{i}.rrd" if rerun else None})
+            for i, episode_seed in seeds[len(results):]]
     try:
-        for k in range(len(results), n):
-            i, episode_seed = seeds[k]
-            res = run_episode(scenario, episode_seed, index=i, gui=gui,
-                              record_ticks=record_ticks, kept=kept,
-                              top_view=(plots or report or rerun) and out_dir is not None,
-                              on_tick=on_tick, capture_frames=report,
-                              rerun=out_dir / f"episode_{i}.rrd" if rerun else None)
-            rule = res.rule
+        for k, outcome in enumerate(executor.imap(jobs), start=len(results)):
+            res, i = outcome.result, outcome.job.index
+            rule = res.rule or rule
             results.append(res.as_dict())
             if record_ticks:
                 ticks.append(tree_record(i, res.tree))
@@ -209,11 +223,11 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                     run_record.episode_done(i, len(res.path), kept)
                 if record_ticks:
                     write_ticks(out_dir, ticks)
-                if plots:
+                if plots and outcome.ran:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
                     write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
                                    res.top_view, scenario.world.arena.size, scenario.name)
-                if report:
+                if report and outcome.ran:
                     _write_report(out_dir, scenario, res, results)
                 write_results(out_dir, results_document(scenario.name, results, n, rule))
             bar.set_postfix(success=f"{successes}/{k + 1}", last=res.failure or "ok",

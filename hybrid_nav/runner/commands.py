@@ -38,18 +38,29 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.episode is not None and args.episode < 0:
         raise UsageError("--episode: expected an episode index, 0 or more")
     out = Path(args.out) if args.out else default_out(scenario.name)
+    from hybrid_nav.runner.executor import check_parallel, check_workers, make_executor
+
+    check_workers(args.workers)
+    executor = None  # in process (run_scenario keeps online learners across episodes)
+    if args.address != "local" or (args.workers or 1) > 1:
+        check_parallel(scenario, args.workers or 2)
+        executor = make_executor(args.workers, args.address, gui=args.gui)
     stopped = _Stopped()
     try:
         with stopped:
             doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
                                gui=args.gui, progress=not args.quiet, episode=args.episode,
                                overwrite=args.overwrite, resume=args.resume,
-                               report=not args.no_report, record=tuple(args.record or ()))
+                               report=not args.no_report, record=tuple(args.record or ()),
+                               executor=executor)
     except KeyboardInterrupt:
         done = _episodes_done(out / "results.json")
         print(f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
               f"episodes (complete: false); continue with --resume", file=sys.stderr)
         return 128 + stopped.signum
+    finally:
+        if executor is not None:
+            executor.close()
     n = len(doc["episodes"])
     if args.episode is not None:
         e = doc["episodes"][0]
@@ -286,8 +297,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="no HTML report (report.html, report_I.html)")
     p.add_argument("--record", action="append", choices=("rerun",), default=None,
                    help="also record each episode: rerun = episode_I.rrd (open with `rerun`)")
+    add_executor_options(p)
     p.set_defaults(func=cmd_run)
     add_plugin_argument(p)
+
+    from hybrid_nav.runner.sweep import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
@@ -319,3 +335,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="scenario YAML file")
     p.set_defaults(func=cmd_validate)
     add_plugin_argument(p)
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--workers N`` and ``--address`` (:mod:`hybrid_nav.runner.executor`)."""
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="episodes at once (default 1: in this process, without Ray; N > 1: "
+                   "Ray tasks; with --address: the cluster's CPUs)")
+    p.add_argument("--address", default="local", metavar="HOST:PORT",
+                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
+                   "head node of a running Ray cluster (ray start --head)")
