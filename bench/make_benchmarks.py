@@ -309,6 +309,28 @@ def _homing_runs(label: str, key: str, mean: str) -> Callable[[dict], list[str]]
 HOMING = "python bench/bench_homing.py --seeds S --no-map --no-shipped --no-peer"
 SAC_PUSH = "python bench/bench_sac_her.py --task push --episodes 100"
 
+def _replay(d: dict) -> list[str]:
+    return [f"sampled worlds {d['worlds_seed']}-{d['worlds_seed'] + d['episodes'] - 1}, "
+            f"{d['episodes']} episodes ({d['successes']} succeeded)",
+            f"{d['reproduced']} of {d['episodes']} reproduced "
+            f"(and {d['searched_reproduced']} of {len(d['searched_sarsa_worlds'])} sarsa-dock "
+            "episodes)"]
+
+
+def _counterfactual(d: dict) -> list[str]:
+    c = d["counterfactual"]
+    change = ", ".join(f"{k}={v}" for k, v in c["set"].items())
+
+    def outcome(o: dict) -> str:
+        docks = [p for p in o["phases"] if p["name"] == "dock"]
+        return (f"{'success' if o['success'] else o['failure']} at {num(o['sim_seconds'])} s, "
+                f"{len(docks)} dock attempt(s)")
+
+    return [f"world {c['world_seed']}, from tick {c['from_tick']} ({num(c['from_t_s'])} s), "
+            f"{change}", f"recorded (sarsa dock): {outcome(c['original'])}; new: "
+            f"{outcome(c['new'])}"]
+
+
 def _outside_dock(name: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         r = d["docks"][name]
@@ -787,6 +809,17 @@ TABLES = [
         ["episodes", "real-time factor", "sizes"],
         [Row("bench_report.json", "python bench/bench_report.py --episodes 9 --seed 0 --long",
              _recording)],
+    ),
+    Table(
+        "Replay and counterfactuals",
+        "`hybrid-nav replay RUN --episode I` re-runs a recorded episode from its scenario and "
+        "seed in a fresh process and compares success, failure, every phase with its times, sim "
+        "seconds and faults; `--from-tick N --set KEY=VALUE` re-runs from tick N with a change.",
+        ["episodes", "outcome"],
+        [Row("replay.json", "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
+             "--out results/replay.json", _replay),
+         Row("replay.json", "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
+             "--out results/replay.json", _counterfactual)],
     ),
 ]
 
