@@ -41,6 +41,17 @@ def _is_file(ref: str) -> bool:
     return ref.endswith(".py") or "/" in ref or "\\" in ref
 
 
+def resolve_plugin_ref(ref: str, base: str | Path | None = None) -> str:
+    """``ref`` as it loads from anywhere: a plugin file as an absolute path (relative to
+    ``base``, default the working directory), a module name as it is."""
+    if not _is_file(ref):
+        return ref
+    path = Path(ref.strip()).expanduser()
+    if not path.is_absolute():
+        path = Path(base or ".") / path
+    return str(path.resolve())
+
+
 def load_plugin(ref: str, base: str | Path | None = None, where: str = "--plugin") -> ModuleType:
     """Import the plugin ``ref`` (a module name or a ``.py`` file) once.
 
@@ -59,10 +70,7 @@ def load_plugin(ref: str, base: str | Path | None = None, where: str = "--plugin
         raise PluginError(f"{where}: expected a module name or a path to a .py file")
     ref = ref.strip()
     if _is_file(ref):
-        path = Path(ref).expanduser()
-        if not path.is_absolute():
-            path = Path(base or ".") / path
-        path = path.resolve()
+        path = Path(resolve_plugin_ref(ref, base))
         key = str(path)
         if key in _LOADED:
             return _LOADED[key]

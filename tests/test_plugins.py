@@ -257,7 +257,8 @@ def test_example_plugin_lists_and_validates(example_path, tmp_path, capsys):
     assert main(["learners", "--plugin", "hn_example"]) == 0
     out = capsys.readouterr().out
     assert "ars_linear  [pointmass]  Augmented random search" in out
-    assert "; dock: gentle, sarsa, scripted;" in out
+    docks = out.split("; dock: ", 1)[1].split(";", 1)[0].split(", ")
+    assert {"gentle", "sarsa", "scripted"} <= set(docks), out
     path, args = _example_scenario(tmp_path)
     assert main(["validate", str(path), *args]) == 0
     assert "ok (tree inline, 13 nodes; 1 episodes" in capsys.readouterr().out

@@ -119,5 +119,5 @@ def test_sample_worlds_rejects_bad_count(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 
     assert main(["sample-worlds", "--n", "0", "--out", str(tmp_path / "w")]) == 2
-    assert "--n: expected a positive number" in capsys.readouterr().err
+    assert "--n: expected a positive integer" in capsys.readouterr().err
     assert not (tmp_path / "w").exists()

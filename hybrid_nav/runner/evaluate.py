@@ -158,6 +158,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import CheckpointError, UsageError
 
     names = ([n for p, n in available(args.task)] if args.task in PHASES else [])
+    is_controller = args.controller in names  # else a learner run on its own task's env
     names += [n for n in task_learners(args.task) if n not in names]
     if args.controller not in names:
         raise UsageError(f"--controller: unknown {args.task} controller '{args.controller}'; "
@@ -171,7 +172,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.checkpoint is not None:
         if not Path(args.checkpoint).is_file():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such file")
-    if args.checkpoint is not None and args.task in PHASES:
+    if args.checkpoint is not None and is_controller:
         try:
             check_choice(args.task, args.controller,
                          checkpoint_params(args.task, args.controller, args.checkpoint))
@@ -182,7 +183,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 raise UsageError(f"--checkpoint {args.checkpoint}: {exc.msg}") from None
             raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' takes "
                              "no checkpoint") from None
-    if args.checkpoint is None and args.task in PHASES:
+    if args.checkpoint is None and is_controller:
         from hybrid_nav.controllers.base import controller_entry
 
         fields = controller_entry(args.task, args.controller).load().Params.model_fields

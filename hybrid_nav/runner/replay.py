@@ -52,12 +52,16 @@ class ReplayError(UsageError):
 
 # ------------------------------------------------------------------------------ recording
 def resolved_scenario(scenario: Scenario) -> dict[str, Any]:
-    """The scenario as plain data with every default filled in and no file references in the
-    tree (``parse_scenario`` of it gives the same scenario)."""
+    """The scenario as plain data with every default filled in, no file references in the
+    tree and plugin files as absolute paths (``parse_scenario`` of it, from any folder, gives the
+    same scenario)."""
     from hybrid_nav.behaviours.yaml_tree import expand_files
+    from hybrid_nav.plugins import resolve_plugin_ref
 
     data = scenario.model_dump(mode="json")
     data["tree"] = expand_files(scenario.tree, scenario.source)
+    base = Path(scenario.source).parent if scenario.source != "<memory>" else None
+    data["plugins"] = [resolve_plugin_ref(p, base) for p in scenario.plugins]
     return json.loads(json.dumps(data))  # plain dicts and lists (no line-remembering dicts)
 
 
