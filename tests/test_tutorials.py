@@ -62,7 +62,7 @@ def clean_registries():
 
 def run_tutorial(name: str, folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Write the page's files into ``folder`` and run its commands there."""
-    for lang, title, body in blocks(name):
+    for _lang, title, body in blocks(name):
         if title:
             path = folder / title
             path.parent.mkdir(parents=True, exist_ok=True)
