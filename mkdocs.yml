@@ -51,6 +51,11 @@ nav:
       - Scenario reference: reference/scenario.md
       - Tree grammar: tree-grammar.md
       - Behaviour library: behaviours.md
+      - Success conditions: success.md
+      - Plugins and the registry: plugins.md
+      - Python API: python-api.md
+      - Recording a run: recording.md
+      - BT.CPP XML, Groot2 and replay: btcpp-replay.md
       - Honest sensing: sensing.md
       - Tasks: tasks.md
       - Learned controllers: controllers.md
@@ -64,6 +69,7 @@ nav:
       - Your own success condition: tutorials/success.md
   - Learners:
       - learners/index.md
+      - Learner configs: reference/learners.md
       - actor_critic: learners/actor_critic.md
       - sarsa: learners/sarsa.md
       - mac: learners/mac.md

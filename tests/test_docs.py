@@ -80,7 +80,7 @@ def test_behaviour_library_page_lists_every_behaviour():
 
 def test_every_page_of_the_nav_exists():
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
-    generated = {"reference/scenario.md", "behaviours.md", "benchmarks.md"}
+    generated = {"reference/scenario.md", "reference/learners.md", "behaviours.md", "benchmarks.md"}
 
     def pages(nav):
         for entry in nav:

@@ -6,9 +6,10 @@
 - ``behaviours.md``: the output of ``hybrid-nav behaviours --markdown``.
 - ``benchmarks.md`` and ``results/*.json``: the repository's ``BENCHMARKS.md`` and the files
   its rows cite, so that the site links to them.
-- ``python-api.md`` joins the navigation when the page exists.
+- ``reference/learners.md``: the output of ``hybrid-nav learners --markdown`` (every learner's
+  config fields).
 
-``scenario_reference()`` and ``behaviour_library()`` are plain functions, usable without MkDocs.
+``scenario_reference()``, ``behaviour_library()`` and ``learner_configs()`` are plain functions, usable without MkDocs.
 """
 
 from __future__ import annotations
@@ -258,16 +259,34 @@ def behaviour_library() -> str:
     )
 
 
+def _cli_markdown(argv: list[str]) -> str:
+    from hybrid_nav.cli import main
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        status = main(argv)
+    if status:
+        raise RuntimeError(f"hybrid-nav {' '.join(argv)} exited {status}")
+    return buf.getvalue()
+
+
+def learner_configs() -> str:
+    """The learner configs page: ``hybrid-nav learners --markdown``, headings one level up."""
+    body = "\n".join(
+        line[1:] if line.startswith("### ") else line
+        for line in _cli_markdown(["learners", "--markdown"]).splitlines()
+    )
+    return (
+        "# Learner configs\n\n"
+        "Generated from the registry with `hybrid-nav learners --markdown` when the site is "
+        "built: every learner's config fields, which `hybrid-nav train LEARNER --set "
+        "FIELD=VALUE` overrides. The method, the choices and the results of each learner are "
+        "on its page under [Learners](../learners/index.md); write your own with "
+        "[Your own learner](../tutorials/learner.md).\n\n" + body + "\n"
+    )
+
+
 # ------------------------------------------------------------------------------- mkdocs hooks
-def on_config(config: Any) -> Any:
-    """Add the Python API page to the navigation when it exists."""
-    if (Path(config["docs_dir"]) / "python-api.md").exists():
-        nav = config["nav"]
-        if not any(isinstance(e, dict) and "Python API" in e for e in nav):
-            nav.insert(len(nav) - 2, {"Python API": "python-api.md"})
-    return config
-
-
 def on_files(files: Any, config: Any) -> Any:
     """Add the generated pages and the result files to the site."""
     from mkdocs.structure.files import File
@@ -275,6 +294,7 @@ def on_files(files: Any, config: Any) -> Any:
     pages = {
         "reference/scenario.md": scenario_reference(),
         "behaviours.md": behaviour_library(),
+        "reference/learners.md": learner_configs(),
         "benchmarks.md": (ROOT / "BENCHMARKS.md").read_text(encoding="utf-8"),
     }
     for uri, text in pages.items():
