@@ -162,12 +162,14 @@ class Cacla(Learner):
 
     @classmethod
     def default_config(cls, task: str) -> CaclaConfig:
-        """Grasp: Table 5.10's 3 networks, Gaussian exploration (Table 5.10: OU and Gaussian
-        both 100 %), the distance in centimetres, 1,500 FK trials (30 % from random starts
-        around the look pose, 20 % holding the can) then 100 physics trials, the gripper
-        reflex ([D]; measured: 100 % lift-and-hold on 50 held-out placements, 533 s CPU, where
-        the thesis ran 10,000 physics trials for > 10 h). Reach: the distance in centimetres
-        (``reward_scale`` 100, see its comment)."""
+        """The config a run on ``task`` starts from.
+
+        Grasp: Table 5.10's 3 networks, Gaussian exploration, the distance in centimetres,
+        1,500 FK trials (a share ``pretrain_random_start`` from random starts around the look
+        pose, ``pretrain_holding_start`` holding the can) then 100 physics trials, the gripper
+        reflex [D]. Reach: the distance in centimetres (``reward_scale`` 100). The results of
+        these defaults are on docs/learners/cacla.md.
+        """
         if task == "grasp":
             return CaclaConfig(networks=3, reward_scale=100.0, pretrain_trials=1500,
                                pretrain_random_start=0.3, pretrain_holding_start=0.2,

@@ -14,18 +14,9 @@ with gamma = 0.99, v(goal) = 0 (the episode terminates there) and bootstrapping 
 (semi-gradient TD(0): Fig. 3 differentiates only v_w(S_t)); delta is a constant in the actor
 loss. Both gradients step through Adam (the seed names no optimiser [D]).
 
-Why NumPy and not torch: one-step updates of two 4-64-64 networks are all per-call overhead.
-Measured on this 2-core machine under the session's load, one torch step (forward, backward,
-Adam) took 5-12 ms, the same step written out in NumPy below ~0.2-0.5 ms (docs/learning-spec.md K.0
-measured 1.1 ms vs 0.19 ms unloaded); at torch's rate 10 minutes buy ~60k steps, fewer than 40
-full-length episodes. The networks are therefore two small NumPy MLPs with the backward pass
-written out (:class:`MLP`) and a flat Adam (:class:`Adam`), both readable top to bottom.
-
-Stability, as measured while choosing the defaults (training seeds 0..3 and spawn seeds
-10^6.., never the benchmark's 20000..): with constant step sizes the greedy policy swung between
-100 % and 10-20 % held-out success from one evaluation to the next while the sampled policy kept
-succeeding; the defaults (decaying step sizes, sigma >= 0.3, Adam eps 1e-2) end both runs made
-with them (seeds 0, 1) at 100 %, but the mid-run swings remain (``learning_curve.png``).
+The networks are two small NumPy MLPs with the backward pass written out (:class:`MLP`) and a
+flat Adam (:class:`Adam`): one-step updates of two 4-64-64 networks are all per-call overhead
+in torch (docs/learners/gaussian_ac.md has the timings and the stability of the defaults).
 
 All randomness comes from the learner's NumPy generator (initial weights, the exploration
 noise ``a = mu + sigma * eps``), so a run resumed from a checkpoint (weights, Adam moments,

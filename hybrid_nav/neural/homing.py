@@ -33,7 +33,8 @@ two sigmoids). ``x`` is the whitened PCA feature vector z (F_k divided by its st
 on the exploratory episode) plus a constant bias input [D].
 
 Choices the seed leaves open ([U] in docs/learning-spec.md F, [D] our answer) are fields of
-:class:`HomingLearnerConfig`, each with its reason. The ones that shape the algorithm:
+:class:`HomingLearnerConfig`, each with a description (the evidence for each default is on
+docs/learners/homing.md). The ones that shape the algorithm:
 
 - The theta trace grows only in the row of the action carried out: the seed computes "the error
   signal for the actor layer (which is responsible for taking the actions; its decision is the
@@ -49,8 +50,8 @@ Choices the seed leaves open ([U] in docs/learning-spec.md F, [D] our answer) ar
   shaping: it does not change which policy is best). The step, turn, reflex and goal rewards
   are the task's.
 
-Beyond the seed, named and each a config field that turns it off (the README's homing section
-has the measurements): the task's histograms of the picture's left and right halves
+Beyond the seed, named and each a config field that turns it off (docs/learners/homing.md has
+the measurements): the task's histograms of the picture's left and right halves
 (``HomingConfig.strips``, the seed's feature is the whole image); a heading scan near home
 whose best heading's NRB is a second goal test (``scan_trigger``); the greedy policy never
 undoes its last turn (``no_reversal``); the exploratory episode's transitions replayed

@@ -25,19 +25,17 @@ class CaclaConfig(Config):
         0.05, description="[S] Initial weights are drawn from U(-init_range, init_range) (D2.4).")
     # The distance reward (4.3) is shaped, so a short horizon loses little: a step closer is always
     # better, and with the distance in cm (``reward_scale`` 100) the one-step optimum is to move
-    # straight onto the goal, so gamma 0.5 reaches to the millimetre (FK: mean 0.17 cm).
+    # straight onto the goal.
     gamma: float = Field(
         0.5,
-        description="[U] in the thesis; the spec's [D] 0.99 learnt nothing in 500 FK trials "
-                    "(greedy median distance 13-15 cm, the critic far behind its -15 targets), 0.9 "
-                    "neither in 300; 0.5 went from 13.6 to 6.1 cm in 300 (training seeds; all with "
-                    "``reward_scale`` 1).")
+        description="Discount per step [U] in the thesis; [D] 0.5 (the spec's 0.99 and 0.9 learnt "
+                    "nothing: docs/learners/cacla.md).")
     fail_bootstrap: bool = Field(
         True,
         description="Bootstrap ``gamma V(s')`` on a failure too, as on the time-out ([U] in D2.5 "
                     "-> [D]): with ``V(terminal) = 0`` and a reward that is negative on every "
-                    "step, touching the table ends the costs, and the actor learns to crash "
-                    "(measured: every training trial failed).")
+                    "step, touching the table would end the costs and the actor would learn to "
+                    "crash.")
     networks: int = Field(
         1,
         description="1, 2 or 3 actor/critic pairs over the actuator subsets of Tables 5.6 / 5.9 / "
@@ -78,14 +76,10 @@ class CaclaConfig(Config):
         10.0,
         description="Scale of the ``goal_minus_ee`` inputs (metres -> decimetres), so 1 cm moves "
                     "an input by 0.1 rather than 0.01 ([D]).")
-    # The reach default is 100: the distance in centimetres (c1 = 1 per cm), c2 = 0.2 kept. With
-    # distance in metres the explored action's cost (0.2 x 0.5^2 per exploring joint at sigma 30
-    # deg) is 10-30x the distance a step gains (0.5 cm = 0.005), so delta > 0 mostly selects the
-    # smaller actions and the actor learns to stop a few cm short (the old defaults: 0 % within 2
-    # cm, mean 5.7 cm). In centimetres the distance dominates until the last millimetres (measured,
-    # FK mode, training goals: greedy mean 0.17 cm, 30/30 within 2 cm after 300 trials, where scale
-    # 1 was at 8 cm after 800). CACLA is invariant to scaling the whole reward, not to the ratio of
-    # its terms; this is equivalent to c2 = 0.002 per (rad/s)^2 in metres. The grasp keeps 1.
+    # The reach default is 100: the distance in centimetres (c1 = 1 per cm), c2 = 0.2 kept, so the
+    # distance dominates the explored action's cost until the last millimetres. CACLA is invariant
+    # to scaling the whole reward, not to the ratio of its terms; this is equivalent to c2 = 0.002
+    # per (rad/s)^2 in metres. The grasp keeps 1.
     reward_scale: float = Field(
         1.0,
         description="Factor on the distance, failure and pain terms of each network's reward, not "

@@ -31,8 +31,6 @@ class GaussianACConfig(Config):
         3e-3,
         description="Adam step beta of the critic [U]; [D] (the critic learns faster than the "
                     "actor).")
-    # Constant one-step updates kept flipping the greedy policy between 100 % and 20 % from one
-    # evaluation to the next.
     lr_decay_episodes: int = Field(
         400,
         description="Both step sizes fall linearly to ``lr_final`` x their start over this many "

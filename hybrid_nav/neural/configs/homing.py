@@ -24,16 +24,13 @@ class HomingLearnerConfig(Config):
         2, description="Histogram bin size ``b`` [S] (the task's observation uses the same).")
     rbf_sigma: float = Field(
         0.02,
-        description="sigma-hat of eq. (1) [U]; [D] in histogram-fraction units: a bin holding 2 % "
-                    "more or less of the picture than the snapshot's drops phi to exp(-1/2).")
+        description="sigma-hat of eq. (1) [U]; [D] in histogram-fraction units (a bin's share of "
+                    "the picture).")
     explore_steps: int = Field(
         500,
         description="Length of the exploratory PCA episode [D] (the seed's first episode was "
                     "\"long\").")
-    # The similarity's approach shaping then teaches the actor layer which motions raise NRB in
-    # which views before the first training episode; 0: the network starts untrained, as before. [D]
-    # 3 (run seed 0 only, the seed's 30 + 10 episodes with psi_peak 0.55: 1 pass, 19 of 40 home; 3
-    # passes, 21 of 40; the difference is small).
+    # 0: the network starts untrained (no replay of the exploratory episode).
     explore_replay: int = Field(
         3,
         description="Passes of the TD(lambda) updates over the exploratory episode's recorded "
@@ -43,8 +40,7 @@ class HomingLearnerConfig(Config):
     pca_variance: float = Field(
         0.99,
         description="Keep the leading components explaining this share of phi's variance [U]; [D] "
-                    "99 % (95 % kept 7 components on run seed 0, and with them the goal test "
-                    "passed views 1.1-1.5 m from home) ...")
+                    "...")
     pca_max: int = Field(
         40, description="... and at most this many (n << dim phi = 768, two strips of 384) [D].")
     # With psi_upper 0.88 it sets how close to the snapshot a view must be for the goal test to
@@ -68,8 +64,7 @@ class HomingLearnerConfig(Config):
         5.0,
         description="Reward x (NRB_a(s') - NRB_a(s)) [D]: potential-based approach shaping from "
                     "the robot's own similarity (seed: \"a reward for going towards (approaching) "
-                    "the goal\") ... (0.5 before the homing world had posters and rugs: the "
-                    "actor's rows then hardly moved in 30 episodes, run seed 0.)")
+                    "the goal\") ...")
     approach_kappa: float = Field(
         1.5,
         description="... where NRB_a is eq. (3) with this wider Fbar width [D]: the goal test's "
@@ -95,17 +90,13 @@ class HomingLearnerConfig(Config):
     weight_decay: float = Field(
         0.99999,
         description="Both parameter sets are multiplied by this every update [U] (\"two "
-                    "regularizers ... discount the old values\"); [D] 0.99999 "
-                    "(docs/learning-spec.md F.7's 0.9999 shrank theta by 1/e over a run's "
-                    "10^4 steps, faster than the actor learned).")
+                    "regularizers ... discount the old values\"); [D].")
     init_scale: float = Field(
         0.01,
         description="Initial actor weights theta uniform in +-init_scale (\"random small values "
                     "close to zero\") [S].")
     # All equal [D]: the greedy ranking w(i) Q_i then starts from the actor layer's small random
-    # theta (a different motion in different views), not from one motion whose w came out largest
-    # (drawn in (0.5, 1), that motion was taken everywhere for hundreds of steps: driving off across
-    # the arena, or spinning in place).
+    # theta, not from the one motion whose w came out largest.
     w_init: tuple[float, float] = Field(
         (0.75, 0.75),
         description="Initial value-unit weights w, uniform in this range [D]: with w near 0 the "
@@ -121,32 +112,20 @@ class HomingLearnerConfig(Config):
     terminal_value: float = Field(0.6, description="... and an episode's end is worth this [D].")
     feature_gain: float = Field(
         1.0,
-        description="Multiplies the whitened PCA features before the actor layer [D]. (3 saturated "
-                    "the action units near home, where the whitened features lie several standard "
-                    "deviations out: Q(1-Q), every actor gradient's factor, fell to 0.02 and the "
-                    "greedy policy stayed a left/right dither beside the home heading.)")
+        description="Multiplies the whitened PCA features before the actor layer [D].")
     greedy_on: str = Field(
         "wq",
         description="Rank the motions by ``wq`` (w(i) Q_i, [D], see the module docstring) or ``q`` "
                     "(Q_i).")
-    # [D] 0: off, the heading scan (``scan_trigger``) does its work. Measured with 15-degree turns
-    # before the scan existed (greedy, a run-seed-0 checkpoint, abduction seeds 20200-20219): none,
-    # 5 time-outs of 20; 0.45, 3 time-outs and no wrong stop; 0.4, 3 wrong stops; with the scan,
-    # 0.45 added 3 wrong stops. 0 or above 1: off.
+    # 0 or above 1: off.
     psi_peak: float = Field(
         0.0,
         description="A second goal test, on a local NRB maximum [D] (the seed's test is NRB >= "
                     "psi_upper alone): stop when a forward step *lowered* NRB from a value >= "
                     "psi_peak, i.e. the robot has just driven through the place most like the "
                     "snapshot on its line.")
-    # The two-strip histograms make NRB sharp in heading: at the home position NRB falls from 1 to
-    # 0.44 at 10 degrees off the home heading, so a robot crossing the home 10 degrees askew saw NRB
-    # 0.4 and drove on (6 of 40 greedy tuning episodes, abduction seeds 20200-20239, a run-seed-0
-    # checkpoint without the scan). The best heading also points a robot beside the home's axis back
-    # towards it (0.3 m beside the home NRB peaks 10-12.5 degrees inwards). With the scan (and
-    # 7.5-degree turns) the default run seed 0 homed 38 of those 40 greedy episodes, 0 wrong stops
-    # (28 of 40 and 1 wrong stop without it, 15-degree turns, psi_peak 0.45). Every motion of the
-    # scan is a step of the episode and a TD update of the motion carried out. 0 or above 1: off.
+    # Every motion of the scan is a step of the episode and a TD update of the motion carried out.
+    # 0 or above 1: off.
     scan_trigger: float = Field(
         0.35,
         description="The heading scan near home [D] (the seed's agent turns only when its policy "
@@ -156,41 +135,25 @@ class HomingLearnerConfig(Config):
                     "it stops if that NRB >= ``scan_stop`` (goal test), else it steps forward.")
     scan_stop: float = Field(
         0.5,
-        description="Stop after a scan whose best NRB reaches this [D]: within 0.3 m of the home "
-                    "the best heading's NRB was >= 0.70, 0.6 m beside it <= 0.48 (run-seed-0 PCA "
-                    "layer, headings +-15 degrees in 2.5-degree steps); 0.6 missed a best of 0.598 "
-                    "0.37 m beside the home, and on the seed's protocol, run seed 1, gave the same "
-                    "80 % efficacy with 2 wrong stops for 1.")
-    # The walk starts 0.7-1.2 m from home and wanders on: how high NRB runs over its pictures tells
-    # how broad this run's PCA layer makes the similarity away from home (run seed 101's PCA gave
-    # NRB >= 0.5 up to 1.46 m out: wrong stops). 0: off, ``scan_stop`` alone (the checkpoints before
-    # this field).
+        description="Stop after a scan whose best NRB reaches this [D] (the floor of the "
+                    "calibrated threshold, ``scan_stop_quantile``).")
+    # 0: off, ``scan_stop`` alone (the checkpoints before this field).
     scan_stop_quantile: float = Field(
         0.99,
         description="Calibrate the scan's goal test from the robot's own exploratory walk [D]: the "
                     "effective threshold is max(``scan_stop``, this quantile of NRB over the "
                     "exploratory episode's pictures + ``scan_stop_margin``).")
-    # The walk's 99 % NRB quantile was 0.26-0.29 on run seeds 1, 2, 101 and 0.23 on 102 (it never
-    # came within 0.55 m of home), so 0.3 puts the test at 0.53-0.59 (tuned on run seed 1 only: 100
-    # % / 82.5 % against 97 % / 80 % with 0.5).
     scan_stop_margin: float = Field(0.3, description="... plus this margin [D].")
     scan_span: int = Field(
         2,
         description="Turn motions each side of the heading in a scan [D] (2 x 7.5 = 15 degrees).")
-    # The greedy policy is a function of the view alone, in a static world: with left chosen at one
-    # heading and right at the next one 15 degrees on, it dithered between the two until the time-
-    # out (the old checkpoint: 2 of 8 greedy episodes, and the README's measured limit (2)). With
-    # this, it carries on turning until it picks forward. Exploration is untouched.
+    # With this, the greedy policy carries on turning until it picks forward; exploration is
+    # untouched.
     no_reversal: bool = Field(
         True,
         description="The greedy policy never takes the turn that undoes the previous turn [D].")
-    # The abduction leaves the robot turned 35-85 degrees from the home heading; NRB_a's best
-    # heading was 4-36 degrees off the home heading, within about 20 degrees of the bearing to home
-    # on 10 of 12 abducted starts (run-seed-0 PCA layer). Without it, on tuning run seeds 1-4, 27 %
-    # of the protocol's episodes timed out, most of them a policy that drove forward from the
-    # abducted heading away from home, into a wall or the arena's edge (the README's homing
-    # section). Every motion of it is a step of the episode and a TD update of the motion carried
-    # out, as the near-home scan's. 0: off.
+    # Every motion of it is a step of the episode and a TD update of the motion carried out, as the
+    # near-home scan's. 0: off.
     compass_span: int = Field(
         12,
         description="The visual-compass scan [D] (beyond the seed; the rotational image difference "
@@ -199,9 +162,6 @@ class HomingLearnerConfig(Config):
                     "``compass_span`` left (12: +-90 degrees), notes the similarity "
                     "``compass_similarity`` (default mean phi) at each heading, turns back to the "
                     "heading where it was largest and steps forward; then the network drives.")
-    # With ``phi`` the best heading was -5 to +17 degrees off the home heading on 16 abducted starts
-    # (``nrb_a``, run-seed-0 PCA: 4-36); on run seed 3 ``nrb_a`` pointed the robot past the home's
-    # side (72.5 % efficacy against 75 % without a compass).
     compass_similarity: str = Field(
         "phi",
         description="What the compass (and its lost test) compares [D]: ``phi``, the mean of eq. "
@@ -224,11 +184,7 @@ class HomingLearnerConfig(Config):
                     "shortest ray within this many degrees of straight ahead (at the home: 0.79 m "
                     "to the table the snapshot faces, along the home's axis 0.79 m minus the "
                     "distance past the home), with the snapshot's.")
-    # Meant for the overshoot (robots crossing 0.2-0.4 m from home with the scan's best NRB just
-    # under the run's scan_stop, 0.45-0.58 against 0.55-0.63). Measured on tuning run seeds: the
-    # distance ahead does not see a sideways offset, and robots 0.5-0.9 m beside the home at the
-    # home's depth matched it: with 0.15 (tolerance 0.12) run seed 1 gave 9 wrong stops (73.5 % /
-    # 62.5 %, without 91.2 / 77.5), run seed 2 one more. 0: off.
+    # 0: off.
     range_stop_slack: float = Field(
         0.0,
         description="A second acceptance of the near-home scan [D], off by default: stop also when "
@@ -236,11 +192,7 @@ class HomingLearnerConfig(Config):
                     "within ``range_stop_tol`` of the snapshot's.")
     range_stop_tol: float = Field(
         0.2, description="... the distance-ahead tolerance (m) of that acceptance [D].")
-    # Without it an overshooting robot pushed against the table's reflex till the time-out, the
-    # compass there facing the table as the snapshot does. Held-out run seeds 105-109 (the seed's
-    # protocol, each once, paired with this field 0 in the same code): efficacy 82.5, 90, 77.5,
-    # 87.5, 72.5 % (mean 82 %) against 75, 75, 80, 87.5, 80 (mean 79.5 %; within the run-to-run
-    # noise, README). 0: off.
+    # 0: off.
     past_home_margin: float = Field(
         0.25,
         description="Past home [D]: when a scan (near-home or compass) ends on its best heading, "
@@ -265,11 +217,8 @@ class HomingLearnerConfig(Config):
     turn_round: int = Field(
         24,
         description="Turn motions that turn the robot round (180 / ``HomingConfig.turn_deg`` 7.5).")
-    # The stop tests are unchanged (no relative test: that was branch homing6's return to the NRB
-    # peak, whose relative stop made wrong stops 1.6-2 m out). Against the far time-outs: the
-    # network drove off from 0.05-0.85 m of home, and 60 steps later the compass looked round
-    # 1.7-2.4 m out, where mean phi is flat. Needs ``info['odometry']`` (:meth:`sense_info`). The
-    # number of returns per episode; 0: off (and off without the compass, ``compass_span`` 0).
+    # The stop tests are unchanged. Needs ``info['odometry']`` (:meth:`sense_info`). The number of
+    # returns per episode; 0: off (and off without the compass, ``compass_span`` 0).
     return_to_best: int = Field(
         3,
         description="Return to the episode's best place by wheel odometry [D] (beyond the seed): "
@@ -291,10 +240,7 @@ class HomingLearnerConfig(Config):
     return_max_motions: int = Field(
         60,
         description="... or gives up (and looks round where it is) after this many motions [D].")
-    # The histograms alias a robot 0.5-0.7 m beside the home, turned 12-17 degrees towards it, with
-    # the home: on tuning run seeds 2 and 3 (with the return to the best place) all 20 wrong stops
-    # were such, and the test refused all 20 and 12 of the 54 right stops (0.39-0.50 m out, turned
-    # 8-17 degrees). Off when the snapshot's rays see no face. 0: off.
+    # Off when the snapshot's rays see no face. 0: off.
     face_yaw_max_deg: float = Field(
         11.0,
         description="The range snapshot's face test [D] (beyond the seed): a scan's goal test is "
@@ -307,29 +253,19 @@ class HomingLearnerConfig(Config):
     face_sector_deg: float = Field(
         50.0,
         description="... among the rays within this many degrees of straight ahead [D]: the face "
-                    "the snapshot faces, not a wall beside it (in a sampled world, world seed 4, a "
-                    "wall 1.6 m to the home's left made a line of as many rays as the table's, the "
-                    "fit took the wall in most views near the home, psi came out near -80 degrees "
-                    "and every stop was refused: 19 time-outs, 10 of them within 0.3 m of the "
-                    "home).")
+                    "the snapshot faces, not a wall beside it.")
     sidestep_m: float = Field(
         0.3,
         description="... and after a refusal with the face turned psi from the snapshot's (psi "
-                    "within 45 degrees: the same face), the robot steps sideways towards the "
-                    "home's axis, which lies on the side it is turned to: it turns to the "
-                    "snapshot's heading + 90 degrees (towards psi's side), drives this far, turns "
-                    "back to the snapshot's heading and scans again [D] (a robot 0.5 m beside the "
-                    "home was turned 13 degrees). 0: no sidestep (it steps forward).")
+                    "within 45 degrees: the same face), the robot turns to the snapshot's heading "
+                    "+ 90 degrees (towards psi's side), drives this far (m), turns back and scans "
+                    "again [D]; 0: no sidestep (it steps forward).")
     sidestep_max: int = Field(4, description="... at most this many sidesteps an episode [D].")
     sidestep_near: float = Field(
         0.2,
         description="... the same sidestep after a scan that does not pass the goal test, if its "
-                    "best NRB came within this of scan_stop (near the home) and the face is turned "
-                    "more than ``face_yaw_max_deg`` [D]: on tuning run seeds 1 and 6 (with the "
-                    "face test) every time-out ended 0.3-0.8 m to one side of the home, the robot "
-                    "turned 10-28 degrees towards it (psi measured within 1-2 degrees of the "
-                    "truth), the scans' best NRB 0.38-0.54 under scan_stop 0.58, again and again "
-                    "as the return to the best place brought it back.")
+                    "best NRB came within this of scan_stop (near the home) and the face is turned"
+                    " more than ``face_yaw_max_deg`` [D].")
     base_half_length: float = Field(
         0.3,
         description="The robot's own body, to put its range rays' hits in its frame [D] (the "

@@ -36,10 +36,8 @@ class SacHerConfig(Config):
     alpha0: float = Field(0.01, description="Initial alpha; log alpha is the optimised variable.")
     # [D] -3 dim(A) = -9: the tolerance is 5 mm in a 0.35 m action box, and at -dim(A) the policy's
     # own noise (about 1.6 cm per axis) moves the arm off a reached goal at the next step, so the
-    # critic (which values states under the stochastic policy, eq. 41) learns that being at the goal
-    # is worth little and Q stays flat in the action. Measured on a kinematic stand-in of Reach (the
-    # target reached in one step), seed 0: -3 -> 0 % within 5 mm after 120 episodes (24 % at 40,
-    # then lost); -9 -> 70 % (median 3.4 mm) after 80.
+    # critic (which values states under the stochastic policy, eq. 41) learns that being at the
+    # goal is worth little and Q stays flat in the action.
     target_entropy: float | None = Field(
         -9.0, description="H_bar ([U] in the seed); None means the usual -dim(A) (= -3).")
     autotune: bool = Field(
@@ -73,18 +71,13 @@ class SacHerConfig(Config):
     # --- trainer fields
     episodes: int = Field(
         100,
-        description="100 x 50 = 5k environment steps (the issue's Reach budget is <= 20k; "
-                    "measured: the greedy policy reaches 100 % of 100 held-out goals within 5 mm "
-                    "after 100 episodes).")
+        description="Training episodes: 100 x 50 = 5k environment steps (the issue's Reach budget "
+                    "is <= 20k).")
     eval_every: int = Field(50, description="Training episodes between held-out evaluations.")
     eval_episodes: int = Field(20, description="Episodes per held-out evaluation.")
     # [D] = ``buffer_size``, so a run checkpoint always holds its buffer: every env step stores 1 +
-    # ``her_k`` = 5 transitions (the default push run's 60k steps: 300k), and compressed (the 4
-    # relabelled copies repeat s, a, s') one costs about 34 bytes (measured on the push run's
-    # buffer), so 10 MB at 300k and 34 MB at the full 10^6, about 1.8 s CPU a write at 10^6 (every
-    # ``checkpoint_every`` = 50 episodes). Until 2026-12-13 this was 200k, under the push run's
-    # buffer: its resumes started with an empty buffer. Shipped checkpoints are exported without it
-    # (:func:`export_policy`).
+    # ``her_k`` = 5 transitions (the default push run's 60k steps: 300k), about 34 bytes each
+    # compressed. Shipped checkpoints are exported without it (:func:`export_policy`).
     checkpoint_buffer_max: int = Field(
         1_000_000,
         description="Save the replay buffer in the checkpoint while it holds at most this many "
