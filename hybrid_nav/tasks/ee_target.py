@@ -13,24 +13,16 @@ Both follow the thesis's set-up (spec G.5, G.6) with the Panda standing in for t
     Controller's limits) and are held for :data:`HOLD_STEPS_REACH` = 24 physics steps of
     1/120 s (200 ms), then on while the arm still moves, up to 1 s: the state is recorded with
     the arm at rest at the waypoint (the thesis holds them 30 ms, see below).
-    Why not 30 ms: the arm does not get there in 30 ms. Held 33 ms, a random target was missed
-    by a median 18 cm after the step, and a held target took 5-25 steps; the absolute action
-    then acts like a saturated velocity command (a target beyond the goal in the same
-    direction moves the speed-capped arm just as fast), and both our SAC and SB3's learnt that
-    bang-bang command and ended 2-25 cm away (measured: the greedy target 10-26 cm past the
-    goal). Held 200 ms, a move of up to 3 cm ends within 0.5 mm (p90) of its target; held until
-    the arm rests, a jump across the box does too, so the action is the target, as in the
-    thesis's set-up, and the pose is a Markov state.
+    Why not 30 ms: the arm does not get there in 30 ms, and the absolute action then acts like
+    a saturated velocity command. Held until the arm rests, the action is the target, as in the
+    thesis's set-up, and the pose is a Markov state (docs/tasks.md has the measurements).
     Observation (dict): ``observation`` (7) = ee position (3), ee quaternion (4, x y z w);
     ``achieved_goal`` = ee position; ``desired_goal`` = a point uniform in
     :data:`~hybrid_nav.tasks.arm.REACH_GOAL_BOX`. All in the arm base frame. The thesis's state
     (10) also holds "goal minus gripper": it is left out because HER relabels only the goal, so
     a goal-relative entry inside ``observation`` would describe the old goal in 4 of 5 stored
     transitions (the policy sees ee and goal, and the difference is one linear layer away).
-    No velocity: held 200 ms the arm ends a step (nearly) at rest, so the pose is the state;
-    with a finite-difference ee velocity in the observation (tried, seed 0) the greedy policy
-    fed back on its own last move and settled into a period-2 oscillation 6-10 cm off the
-    goal.
+    No velocity: held 200 ms the arm ends a step (nearly) at rest, so the pose is the state.
     Reward (45): 0 within 5 mm (Euclidean [D]), else -1. ``info['is_success']``: within 5 mm now.
     Episodes: 50 steps, never terminated early (done only at 50 steps, [D] G.5).
 
@@ -79,10 +71,8 @@ from hybrid_nav.tasks.rendering import ArmRenderMixin
 TABLE_TOP_Z = 0.14
 """Table top in the arm base frame (m)."""
 REACH_MAX_JOINT_VELOCITY = 1.0
-"""rad/s cap of the joint motors in Reach ([D]). Uncapped, the 12 N m wrist joints overshoot
-a jump of the target and ring for about a second: measured, holding the goal itself after 20
-random steps ended within 5 mm in only 40 % of 20 trials (after 50 steps); with 1 rad/s, in
-100 %, settled after a median of 8 steps."""
+"""rad/s cap of the joint motors in Reach ([D]): uncapped, the 12 N m wrist joints overshoot a
+jump of the target and ring for about a second."""
 REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
 """The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
 a little larger than the goal box so every goal lies strictly inside)."""
@@ -108,19 +98,15 @@ action box's height)."""
 CAMERA_EYE = np.array([0.65, 0.0, 0.55])
 """The fixed camera (arm base frame): beyond the far end of the push area, 41 cm above the
 table, looking back at :data:`PUSH_CENTRE` (about 60 degrees down), so the arm, which comes
-from the other side, hides the cube less. Measured with a scripted pusher (oracle, 300 steps):
-from beside the table (0.45, -0.16, 0.62) the marker was seen in 17 % of the steps, from here
-in 55 %."""
+from the other side, hides the cube less."""
 PUSH_MAX_JOINT_VELOCITY = 1.0
 PUSH_MAX_EE_STEP = 0.015
 """m per 40 ms step (0.375 m/s): the Cartesian speed cap of the finger's trajectory (see
 :attr:`_EETargetArm.max_ee_step`); 50 steps cover 75 cm, several times a push across the goal
 range and round the cube."""
 PUSH_CAMERA = {"width": 200, "height": 150, "vfov_deg": 31.0, "far": 1.2}
-"""The fixed camera's image and frustum. Cost per frame (TinyRenderer, measured): 26-30 ms as
-it was (far 5 m, every mesh drawn), 18 ms with frustum culling and the far plane just past the
-table (the same image, pixel for pixel); smaller images cost little less (160 x 120: -4 ms)
-and lose pose accuracy (128 x 96: p95 4.5 mm), so 200 x 150."""
+"""The fixed camera's image (px) and frustum (vertical field of view in degrees, far plane in m,
+just past the table: meshes beyond it are culled)."""
 """rad/s cap of the joint motors in Push ([D]): the unbounded position servo swings the finger
 fast enough to throw the 4 cm cube off the table (the thesis's 3-finger gripper "threw the block
 away"); the cap keeps the finger's speed near that of a pushing industrial arm."""
@@ -167,8 +153,7 @@ class _EETargetArm:
         """With a value (m): a Cartesian trajectory generator between the action and IK. The
         waypoint moves from the last waypoint straight towards the target by at most this much
         per step (a speed cap), so a far target is a straight line at bounded speed, not the
-        curve that joint-space motion at the joint speed cap makes (measured: towards a target
-        14 cm away and 4 cm up, the finger first dipped 1.3 cm and swept the cube away)."""
+        curve that joint-space motion at the joint speed cap makes (which can dip into the cube)."""
         self.waypoint: np.ndarray | None = None
         self.max_joint_velocity = max_joint_velocity
         self.ik_seed = np.asarray(ik_seed, dtype=float).copy()
@@ -322,8 +307,7 @@ MARKER_AGE_CAP = 10
 
 
 class PushConfig(Config):
-    """The two interface choices of Push that limit its precision (issue #10 item 3, measured
-    with the shipped 120k-step policy by ``bench/diag_push.py``, seeds 777/778, 100 episodes).
+    """The two interface choices of Push that limit its precision (issue #10 item 3).
 
     ``hybrid_nav/Push-v0`` is :meth:`thesis` (the shipped checkpoint's env); ``Push-v1`` is the
     default here."""
@@ -331,22 +315,15 @@ class PushConfig(Config):
     # ``delta``: the target is the measured finger moved by ``a * PUSH_MAX_EE_STEP`` (per axis, then
     # capped at that norm and clipped to the box; re-anchored every step, so a finger held back by
     # the cube leaves no hidden lead), so a = 0 holds the finger where it is and a small a is a
-    # small move. [D] Why: with the absolute target and the speed cap, the learnt target lay beyond
-    # the cap in 98 % of the greedy steps (median 13 cm from the finger), so the action was a
-    # direction only and the finger never slowed: 12.7 mm a step even while the cube sat within 1 cm
-    # of the goal. 94 % of the episodes brought the cube within 1 cm by step 50, but only 49 % ended
-    # there: 45 of the 51 failures had been in tolerance (a median 10 steps) and were knocked out
-    # again, 83 of 120 such exits while the observation itself said "in tolerance". Holding still
-    # needs the policy to output its own position to a few mm through eq. (48); with ``delta`` it is
-    # a = 0 (the Fetch / panda-gym push interface).
+    # small move. [D] Why: with the absolute target and the speed cap, holding still needs the
+    # policy to output its own position to a few mm through eq. (48); with ``delta`` it is a = 0
+    # (the Fetch / panda-gym push interface).
     action: Literal["absolute", "delta"] = Field(
         "delta",
         description="``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 "
                     "cm-per-step trajectory cap (:data:`PUSH_MAX_EE_STEP`).")
-    # [D] Why: the finger hides the marker in 45 % of the steps it is within 35 mm of the cube (19 %
-    # otherwise), i.e. while pushing; the held estimate is then off by a median 8.3 mm (p95 73 mm,
-    # seen: 1.7 mm), nothing in the 26-d state says it is stale, and on reappearance the one-step
-    # velocity spiked (median 252 mm/s, true 86 mm/s).
+    # [D] Why: the finger hides the marker while pushing, the held estimate is then stale, and
+    # nothing in the 26-d state says so.
     marker_age: bool = Field(
         True,
         description="Append the cube estimate's age (steps since the marker was last seen, / and "

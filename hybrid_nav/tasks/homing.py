@@ -41,8 +41,7 @@ Truncation: ``max_steps`` (500) steps, a **time-out** (seed §IV).
 pose when the snapshot was taken (``home_ranges_m``) and their bearings (``ray_bearings_deg``),
 for the learner's range snapshot, and the wheel odometry's pose (``odometry``, its own frame:
 the learner's return to the best place). Reading them every step draws the rays' noise from the
-robot's sensor generator, which the picture noise shares: the same run seed then sees other
-noise than before the rays were in ``info``.
+robot's sensor generator, which the picture noise shares.
 
 Episodes follow the seed's protocol (§IV.B): ``reset`` does **not** teleport the robot. It
 "abducts" it from where the last episode left it by a rigid **U-shaped sequence of backward
@@ -155,9 +154,7 @@ class HomingConfig(Config):
     reflex_cost: float = Field(0.02, description="Punishment when the reflex fires [D].")
     goal_reward: float = Field(
         1.0, description="Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``.")
-    # The seed's approach reward comes from the robot's own similarity (the learner's); 0.1 was
-    # tried once (run seed 2, with a stricter goal test) and did not keep the policy from wandering
-    # off.
+    # The seed's approach reward comes from the robot's own similarity (the learner's).
     progress_reward: float = Field(
         0.0,
         description="Reward per metre the robot gets nearer home in a step (ground truth, a "
@@ -172,11 +169,7 @@ class HomingConfig(Config):
     # clips at ``Robot.MAX_TURN`` (1.5 rad/s): the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees
     # for these radii, so the "U" is a hook (a J) that leaves the robot 0.7-1.2 m behind the home,
     # turned 35-85 degrees from its heading, not facing straight away (the seed: "as far and
-    # disoriented ... as possible"). The clipping was there before (radius 0.15-0.25 m turned
-    # 101-169 degrees). Known limits: a true U (the arc slowed to a drivable rate, tried on run seed
-    # 0) left the robot facing away, and the learner timed out on its first six episodes; the wider
-    # hook left it beside the home, where seen from the side and turned back towards the table the
-    # view matches the snapshot's (bench_homing's NRB map): the wrong stops came from there.
+    # disoriented ... as possible"; docs/learners/homing.md has why not a true U).
     radius_m: tuple[float, float] = Field(
         (0.05, 0.12), description="Range of the U's half-circle radius [D].")
     leg2_m: tuple[float, float] = Field(
@@ -189,7 +182,7 @@ class HomingConfig(Config):
     start_jitter_deg: float = Field(15.0, description="... and up to this heading offset [D].")
     # A whole-image histogram hardly tells where in the picture a colour is, so a view 0.5-0.6 m
     # beside the home, turned back towards the table, matched the snapshot as well as the home's
-    # (wrong stops there, the README's measured limit (3)); with two strips (left and right halves)
+    # (wrong stops there, docs/learners/homing.md); with two strips (left and right halves)
     # the table's and posters' side in the picture is part of the feature. Ablated in
     # ``bench/bench_homing.py --strips 1``.
     strips: int = Field(

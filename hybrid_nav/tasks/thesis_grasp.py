@@ -36,8 +36,8 @@ extended to the gripper, [D]): the can is placed by the physics reset (the world
 step is taken after it), the joints integrate ``q <- clip(q + 0.05 a)`` and the end effector
 comes from the forward kinematics; there is no camera (the perceived can is the true one plus
 N(0, :data:`FK_PERCEPTION_SIGMA`) per axis, the wrist camera's measured error) and no contact
-dynamics. The gripper is a kinematic model of what the physics shows (measured: the fingers
-stop 6.1-6.2 cm apart on the can with both motors at their full 20 N): closing with the grasp
+dynamics. The gripper is a kinematic model of what the physics shows (the fingers stop about
+6.1 cm apart on the can with both motors at their full 20 N): closing with the grasp
 point within :data:`FK_HOLD_XY` / :data:`FK_HOLD_Z` of ``G`` holds the can (width 0.061, forces
 1, 1 per 20 N), which then rises with the hand; closing elsewhere shuts the fingers on nothing
 (width 0); opening drops it. The table fails the trial when the grasp point comes within
