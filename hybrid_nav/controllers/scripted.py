@@ -191,9 +191,8 @@ class Escape:
 class StallBackOff:
     """A stall the avoid layer would not see: near the goal it stands aside (the table itself
     trips the rays there), so a learned actor can press the base into the table's corner and
-    stay there, its chosen arc turning it towards the landmark but the corner stopping it (a
-    sampled world's approach timed out so: the landmark 1.2 m away, 35 degrees off, for two
-    minutes). The bumper pressed on ``stall_steps`` steps in a row is the stall (the robot's
+    stay there, its chosen arc turning it towards the landmark but the corner stopping it. The
+    bumper pressed on ``stall_steps`` steps in a row is the stall (the robot's
     own touch sensor); the layer then backs off for ``back_steps`` steps, turning towards the
     landmark's perceived bearing, and hands back."""
 

@@ -88,12 +88,8 @@ class ActorCriticConfig(Config):
         "progress",
         description="[U]/[D] The size of the guidance reward / punishment (the seed gives none): "
                     "``progress``: kappa x (distance gained / guidance_step_m), clipped to "
-                    "+-kappa, so that of two actions that both move closer the one that gains more "
-                    "is rewarded more; ``sign``: +-kappa whatever the progress (then a slow arc, a "
-                    "spin and a straight run at the goal are rewarded alike, and which of them the "
-                    "greedy policy keeps depends on which the soft-max happened to sample first: "
-                    "seed 0 of the default run gave 0.97 x or 1.73 x the scripted steps depending "
-                    "on the sensor-noise stream).")
+                    "+-kappa, so that of two actions that both move closer the one that gains more"
+                    " is rewarded more; ``sign``: +-kappa whatever the progress.")
     guidance_step_m: float = Field(
         0.08,
         description="[D] The progress worth the full kappa with ``progress``: one step at full "

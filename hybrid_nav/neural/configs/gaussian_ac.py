@@ -45,8 +45,7 @@ class GaussianACConfig(Config):
         1.0,
         description="Largest exploration std [U]; [D] sigma = sigma_min + (sigma_max - sigma_min) "
                     "* sigmoid(z): with one-step updates and a critic that starts pessimistic, "
-                    "negative TD errors would otherwise inflate sigma without bound (seen: sigma 6 "
-                    "after 30 episodes).")
+                    "negative TD errors would otherwise inflate sigma without bound.")
     sigma_init: float = Field(
         0.5,
         description="Initial sigma (the bias of the sigma head) [U]; [D] broad first exploration.")
