@@ -9,7 +9,8 @@
 - ``reference/learners.md``: the output of ``hybrid-nav learners --markdown`` (every learner's
   config fields).
 
-``scenario_reference()``, ``behaviour_library()`` and ``learner_configs()`` are plain functions, usable without MkDocs.
+``scenario_reference()``, ``behaviour_library()`` and ``learner_configs()`` are plain functions,
+usable without MkDocs.
 """
 
 from __future__ import annotations
