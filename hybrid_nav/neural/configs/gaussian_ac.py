@@ -31,8 +31,6 @@ class GaussianACConfig(Config):
         3e-3,
         description="Adam step beta of the critic [U]; [D] (the critic learns faster than the "
                     "actor).")
-    # Constant one-step updates kept flipping the greedy policy between 100 % and 20 % from one
-    # evaluation to the next.
     lr_decay_episodes: int = Field(
         400,
         description="Both step sizes fall linearly to ``lr_final`` x their start over this many "
@@ -47,8 +45,7 @@ class GaussianACConfig(Config):
         1.0,
         description="Largest exploration std [U]; [D] sigma = sigma_min + (sigma_max - sigma_min) "
                     "* sigmoid(z): with one-step updates and a critic that starts pessimistic, "
-                    "negative TD errors would otherwise inflate sigma without bound (seen: sigma 6 "
-                    "after 30 episodes).")
+                    "negative TD errors would otherwise inflate sigma without bound.")
     sigma_init: float = Field(
         0.5,
         description="Initial sigma (the bias of the sigma head) [U]; [D] broad first exploration.")
