@@ -50,10 +50,7 @@ from pydantic import (
 
 from hybrid_nav.errors import HybridNavError
 from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour
-
-ROBOT_BASE_SIZE = (0.60, 0.50)
-"""Length and width (m) of the robot's base (``sim.assets.GEOMETRY``; a test keeps them equal),
-for checking a fixed ``robot.start`` against the bodies in the arena."""
+from hybrid_nav.sensing.geometry import ROBOT_BASE_SIZE
 
 
 class ScenarioError(HybridNavError):

@@ -7,7 +7,7 @@ Read top to bottom:
 2. Perceived landmark position ``p``: egocentric (x ahead, y left, metres, from the omni camera)
    out of the Approach observation's bearing and range estimate (never ground truth); while
    the landmark is briefly lost, ``p`` is carried on by dead reckoning from the robot's own
-   commands (:class:`~hybrid_nav.controllers.scripted.Odometry`).
+   commands (:class:`~hybrid_nav.sensing.reflexes.Odometry`).
 3. Place cells (equations I): ``f_i(p) = exp(-||p - s_i||^2 / 2 sigma^2)`` on a square grid.
 4. Critic ``C(p) = sum_i w_i f_i(p)`` and eight action cells ``a_j(p) = sum_i z_ji f_i(p)``
    (equations II), ``P_j = exp(2 a_j) / sum_k exp(2 a_k)``.
@@ -38,16 +38,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoidance_turn
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.neural.configs.actor_critic import ActorCriticConfig
-from hybrid_nav.sim.assets import GEOMETRY
-from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
+from hybrid_nav.sensing.reflexes import AvoidLayer, Escape, Odometry, avoidance_turn
 
 # Approach observation layout (hybrid_nav.tasks.sensing.approach_observation)
 _IN_SIGHT, _SIN_B, _COS_B, _RANGE = 0, 1, 2, 5
-_RAYS = slice(6, 6 + len(Robot.RAY_BEARINGS_DEG))
-_BUMPER = 6 + len(Robot.RAY_BEARINGS_DEG)
+_RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))
+_BUMPER = 6 + len(RAY_BEARINGS_DEG)
 
 N_ACTIONS = 8
 """Eight action cells, one per direction [S]."""
@@ -199,8 +198,8 @@ class PlaceCellActorCritic(FosterEquations, Learner):
             p_cached, self._cached = self._cached[1], None  # observe() saw this one already
             return p_cached
         c = self.config
-        self._odom.integrate(self._last_cmd[0] * Robot.MAX_SPEED,
-                             self._last_cmd[1] * Robot.MAX_TURN, c.control_dt)
+        self._odom.integrate(self._last_cmd[0] * MAX_SPEED,
+                             self._last_cmd[1] * MAX_TURN, c.control_dt)
         cx, cy, yaw = self._camera()
         p: np.ndarray | None = None
         range_m = float(obs[_RANGE]) * 10.0

@@ -53,17 +53,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hybrid_nav.controllers.scripted import AvoidLayer, Escape, Odometry, avoidance_turn
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.actor_critic import FosterEquations, _moved
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.neural.configs.mac import MacConfig
-from hybrid_nav.sim.robot import Robot
+from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
+from hybrid_nav.sensing.reflexes import AvoidLayer, Escape, Odometry, avoidance_turn
 
 # Pan/tilt approach observation layout (hybrid_nav.tasks.spec.PAN_TILT_LAYOUT)
 _SEEN, _X, _Y, _PAN, _TILT, _SIN_B, _COS_B, _RANGE = 0, 1, 2, 4, 5, 6, 7, 8
-_RAYS = slice(9, 9 + len(Robot.RAY_BEARINGS_DEG))
-_BUMPER = 9 + len(Robot.RAY_BEARINGS_DEG)
+_RAYS = slice(9, 9 + len(RAY_BEARINGS_DEG))
+_BUMPER = 9 + len(RAY_BEARINGS_DEG)
 
 CAMERA_ACTIONS = ("U", "D", "PL", "PR")
 """The camera module's action cells [S]: tilt up, tilt down, pan left, pan right."""
@@ -283,8 +283,8 @@ class ModularActorCritic(Learner):
                 p = self.perceived_landmark(obs)
                 if c.guidance and not goal and p is not None:
                     odo = Odometry()  # the robot's own motion this step, from its command
-                    odo.integrate(self._last_cmd[0] * Robot.MAX_SPEED,
-                                  self._last_cmd[1] * Robot.MAX_TURN, c.control_dt)
+                    odo.integrate(self._last_cmd[0] * MAX_SPEED,
+                                  self._last_cmd[1] * MAX_TURN, c.control_dt)
                     gb = self.base_guidance(p, _moved(p, (0.0, 0.0, 0.0),
                                                       (odo.x, odo.y, odo.yaw)))
                 logs["base_td"] = self.base.learn(fb, jb, 1.0 if goal else 0.0, fb2, gb)

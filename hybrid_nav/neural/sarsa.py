@@ -71,6 +71,7 @@ import numpy as np
 
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
 from hybrid_nav.neural.configs.sarsa import SarsaConfig
+from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 
 ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left",
                 "sidestep_right")
@@ -263,22 +264,20 @@ class SarsaDocking(Learner):
     def command(self, action: int, obs: np.ndarray, k: int = 0) -> np.ndarray:
         """The normalised base command ``[v, omega]`` of basic action ``action`` at its control
         step ``k`` (a side-step is a fixed sequence of steps; the others are constant)."""
-        from hybrid_nav.sim.robot import Robot
-
         c = self.config
         if self.is_sidestep(action):
             side = 1.0 if action == 4 else -1.0  # left: back-arc right, back-arc left, ahead
             n = c.sidestep_arc_steps
             v, w = c.sidestep_speed, c.sidestep_turn_rate
             cmd = ((-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0))
-            return np.array([cmd[0] / Robot.MAX_SPEED, cmd[1] / Robot.MAX_TURN],
+            return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN],
                             dtype=np.float32)
         far = float(obs[0]) > c.far_gap and float(obs[5]) < 0.5
         v = c.far_speed if far else c.speed
         w = c.far_turn_rate if far else c.turn_rate
         cmd = {0: (v, 0.0), 1: (-v, 0.0), 2: (0.0, w), 3: (0.0, -w),
                4: (v, c.arc_turn_rate), 5: (v, -c.arc_turn_rate)}[action]
-        return np.array([cmd[0] / Robot.MAX_SPEED, cmd[1] / Robot.MAX_TURN], dtype=np.float32)
+        return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN], dtype=np.float32)
 
     def strengths(self, s: np.ndarray) -> np.ndarray:
         """Action strengths h_i = sum_l W_il s_l (slide SARSA (2))."""
@@ -597,6 +596,9 @@ class SarsaDocking(Learner):
         (as in :meth:`act`: a state change or ``max_hold`` steps) its command quantised to the
         six actions is performed. Each trial is a list of learning steps (s, a, r, s2 or None,
         moved, obs, obs2 or None)."""
+        # The teacher is the scripted dock controller itself, needed only when teacher trials
+        # are recorded (training): imported here so that building the learner (listing,
+        # validating, acting) leaves the controllers and the simulator unimported.
         from hybrid_nav.controllers.base import context_for
         from hybrid_nav.controllers.scripted import ScriptedDock
 

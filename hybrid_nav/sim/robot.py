@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from hybrid_nav.sensing import geometry as _geometry
 from hybrid_nav.sim.assets import (
     BASE_JOINTS,
     FINGER_JOINTS,
@@ -126,8 +127,8 @@ class PanTiltHead:
 class Robot:
     """The robot in a PyBullet client. Reads and writes nothing but its own bodies' state."""
 
-    MAX_SPEED = 0.8  # m/s
-    MAX_TURN = 1.5  # rad/s
+    MAX_SPEED = _geometry.MAX_SPEED  # m/s
+    MAX_TURN = _geometry.MAX_TURN  # rad/s
     RAY_BEARINGS_DEG = BodySensors.RAY_BEARINGS_DEG
     RAY_RANGE = BodySensors.RAY_RANGE
     RAY_INSET = BodySensors.RAY_INSET
