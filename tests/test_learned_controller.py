@@ -32,6 +32,14 @@ from hybrid_nav.neural.controller import (
 from hybrid_nav.tasks.spec import APPROACH, phase_spec
 
 ROOT = Path(__file__).resolve().parents[1]
+
+HEAVY = ("torch", "pybullet", "pybullet_data", "ompl")
+"""Top-level packages that listing and validating must not import (torch only for a scenario
+that names a torch learner)."""
+
+TORCH_LEARNERS = ("cacla", "sac_her")
+"""The learners built on torch: validating a scenario that names one may import torch."""
+
 ENTRIES = [(e.phases[0], e.name) for e in learned_controller_specs()
            # learners that see the phase through the phase's own PhaseSpec (the modular
            # actor-critic sees the approach through its pan/tilt camera: tests/test_mac.py)
@@ -256,14 +264,56 @@ SHIPPED = [(p, n) for p, n in ENTRIES
 @pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
                     reason="the actor_critic and sarsa checkpoints are not shipped yet")
 def test_learned_scenario_validates_without_torch():
+    """Validating the learned scenario builds its numpy learners (actor_critic, sarsa) to check
+    their checkpoints, and imports no torch, no simulator and no OMPL."""
     code = ("import sys\nfrom hybrid_nav.cli import main\n"
             f"assert main(['validate', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
             "assert main(['validate', 'learned.yaml']) == 0\n"
-            "print('HEAVY', sorted(m for m in sys.modules if m.split('.')[0] == 'torch'))\n")
+            f"print('HEAVY', sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})))\n"
+            "print('SIM', sorted(m for m in sys.modules if m.startswith('hybrid_nav.sim')))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert "HEAVY []" in out.stdout
+    assert "HEAVY []" in out.stdout and "SIM []" in out.stdout, out.stdout
+
+
+def test_the_torch_learners_are_the_ones_that_import_torch():
+    """Keeps :data:`TORCH_LEARNERS` (the only exemption below) to learners really built on
+    torch."""
+    import importlib
+
+    for name in TORCH_LEARNERS:
+        module = importlib.import_module(learner_class(name).__module__)
+        assert "torch" in vars(module), name
+
+
+def test_every_packaged_scenario_validates_without_the_simulator():
+    """``validate`` of each shipped scenario imports no PyBullet and no OMPL, and no torch
+    unless the scenario names a torch learner (one process: each scenario's validation is
+    checked for what it added; those with a torch learner go last)."""
+    import yaml
+
+    def torch_learner(path: Path) -> bool:
+        choices = (yaml.safe_load(path.read_text()).get("controllers") or {}).values()
+        names = {c if isinstance(c, str) else c.get("name") for c in choices}
+        return bool(names & set(TORCH_LEARNERS))
+
+    paths = sorted((ROOT / "scenarios").glob("*.yaml"), key=lambda p: (torch_learner(p), p.name))
+    assert len(paths) >= 10
+    code = ("import sys\nfrom hybrid_nav.cli import main\n"
+            f"for path in {[str(p) for p in paths]!r}:\n"
+            "    assert main(['validate', path]) == 0, path\n"
+            "    print('HEAVY', path, sorted({m.split('.')[0] for m in sys.modules}\n"
+            f"                                & set({HEAVY!r})))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=240)
+    assert out.returncode == 0, out.stderr
+    heavy = {line.split()[1]: line.split(" ", 2)[2] for line in out.stdout.splitlines()
+             if line.startswith("HEAVY ")}
+    assert set(heavy) == {str(p) for p in paths}
+    for path in paths:
+        allowed = "['torch']" if torch_learner(path) else "[]"
+        assert heavy[str(path)] in ("[]", allowed), (path.name, heavy[str(path)])
 
 
 @pytest.mark.parametrize("phase, name", ENTRIES)
