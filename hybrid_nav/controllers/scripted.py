@@ -13,6 +13,7 @@ from pydantic import Field
 
 from hybrid_nav.config import Config
 from hybrid_nav.controllers.base import Controller, ControllerParams, config_params
+from hybrid_nav.sensing.faces import FaceEstimate
 from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
 from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under their old names)
     AvoidLayer,
@@ -22,7 +23,6 @@ from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under thei
     avoidance_turn,
     corridor_clearance,
 )
-from hybrid_nav.tasks.sensing import FaceEstimate
 
 _RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))  # layout of approach_observation
 

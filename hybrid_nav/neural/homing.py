@@ -83,6 +83,7 @@ import numpy as np
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
 from hybrid_nav.neural.configs.homing import HomingLearnerConfig
+from hybrid_nav.sensing.faces import fit_face
 
 STOP = 3  # the task's "I am home" action (hybrid_nav.tasks.homing.STOP)
 
@@ -382,8 +383,7 @@ class HomingLearner(Learner):
         c = self.config
         if c.face_yaw_max_deg <= 0 or self._ranges is None or self._home_ranges is None:
             return None
-        from hybrid_nav.sim.sensors import RangeReading
-        from hybrid_nav.tasks.sensing import fit_face
+        from hybrid_nav.sim.sensors import RangeReading  # a reading is built only while acting
 
         assert self._bearings is not None
         ahead = np.abs(self._bearings) <= c.face_sector_deg
