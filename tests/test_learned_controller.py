@@ -264,11 +264,13 @@ SHIPPED = [(p, n) for p, n in ENTRIES
 @pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
                     reason="the actor_critic and sarsa checkpoints are not shipped yet")
 def test_learned_scenario_validates_without_torch():
-    """Validating the learned scenario builds its numpy learners (actor_critic, sarsa) to check
-    their checkpoints, and imports no torch, no simulator and no OMPL."""
+    """Validating (and showing the tree of) the learned scenario builds its numpy learners
+    (actor_critic, sarsa) to check their checkpoints, and imports no torch, no simulator and
+    no OMPL."""
     code = ("import sys\nfrom hybrid_nav.cli import main\n"
             f"assert main(['validate', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
             "assert main(['validate', 'learned.yaml']) == 0\n"
+            f"assert main(['tree', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
             f"print('HEAVY', sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})))\n"
             "print('SIM', sorted(m for m in sys.modules if m.startswith('hybrid_nav.sim')))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
