@@ -25,11 +25,13 @@ from hybrid_nav.behaviours import (
     reset_blackboard,
     scenario_tree,
 )
+from hybrid_nav.behaviours.context import front_contact
 from hybrid_nav.behaviours.library import Dock
 from hybrid_nav.behaviours.yaml_tree import DECORATORS
 from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.scenario import ScenarioError, parse_scenario
 from hybrid_nav.sim.robot import RangeReading
+from hybrid_nav.sim.sensors import BumperContact
 
 BEARINGS = np.arange(-90.0, 91.0, 10.0)
 
@@ -42,11 +44,18 @@ def landmark(bearing: float | None = None, range_m: float = 3.0) -> LandmarkObse
     return obs
 
 
+HALF_LENGTH = 0.3
+"""Half the fake robot's base length (m): where its front bumper is."""
+PRESSED = [BumperContact((HALF_LENGTH, 0.0), (-1.0, 0.0), 20.0)]
+"""A script's ``bumper``: the base's front pressed straight back, as the real bumper reports
+it (a point and a direction in the robot frame, never which body pressed)."""
+
+
 @dataclass
 class Percept:
     landmark: LandmarkObservation
     ranges: RangeReading
-    bumper: list[int]
+    bumper: list[BumperContact]
     time: float
     forward: LandmarkObservation | None = None
 
@@ -119,7 +128,7 @@ class FakeEpisode(EpisodeContext):
         return s.get("gap", 0.5), math.radians(s.get("normal_deg", 0.0)), s.get("face", True)
 
     def bumper_on_table(self, percept) -> bool:
-        return "table" in percept.bumper
+        return front_contact(percept.bumper, HALF_LENGTH)  # as SimEpisode: where, not what
 
     def odometry(self):
         return (0.0, 0.0, 0.0)
@@ -273,7 +282,7 @@ def test_at_table_hands_over_to_docking_then_check_grasp_verify(ctx):
             return {"landmark": landmark(5.0, 3.0)}
         if t < 1.05:  # at the table, docking: gap closes
             return {"landmark": landmark(2.0, 1.5), "gap": max(0.0, 0.5 - 0.5 * (t - 0.3))}
-        return {"landmark": landmark(0.0, 1.2), "gap": 0.0, "bumper": ["table"]}
+        return {"landmark": landmark(0.0, 1.2), "gap": 0.0, "bumper": PRESSED}
 
     ctx.script = script
     ctx.held, ctx.lift = True, 0.08
@@ -388,7 +397,7 @@ def false_positive_script(t):
     if t < 0.15:
         return {"landmark": landmark(0.0, 3.0)}
     return {"landmark": landmark(0.0, 1.4), "gap": 0.2 if t < 3.0 else 0.0,
-            "bumper": [] if t < 3.0 else ["table"]}
+            "bumper": [] if t < 3.0 else PRESSED}
 
 
 def test_production_dock_has_no_false_positive_parameter():
@@ -438,7 +447,7 @@ class LookAlikeEpisode(FakeEpisode):
 
 def test_sensor_check_catches_a_look_alike_and_no_grasp_is_tried_there():
     c = LookAlikeEpisode()
-    c.script = lambda t: {"landmark": landmark(0.0, 1.4), "gap": 0.0, "bumper": ["decoy"]}
+    c.script = lambda t: {"landmark": landmark(0.0, 1.4), "gap": 0.0, "bumper": PRESSED}
     c.held, c.lift = True, 0.08
     reset_blackboard(c)
     try:
@@ -480,12 +489,12 @@ def test_dock_gives_up_early_on_a_look_alike_it_cannot_square_up_to():
 
 def test_sensor_check_rejects_misaligned_and_accepts_docked(ctx):
     check = make("sensor_check", settle_s=0.0)
-    ctx.script = lambda t: {"gap": 0.0, "bumper": ["table"], "normal_deg": 9.0}
+    ctx.script = lambda t: {"gap": 0.0, "bumper": PRESSED, "normal_deg": 9.0}
     ticker(check, ctx, 1)
     verdict = py_trees.blackboard.Blackboard.get("/sensor_check")
     assert not verdict["ok"] and "face angle" in verdict["reasons"][0]
     check = make("sensor_check", settle_s=0.0)
-    ctx.script = lambda t: {"gap": 0.0, "bumper": ["table"], "forward": landmark(1.0, 1.0)}
+    ctx.script = lambda t: {"gap": 0.0, "bumper": PRESSED, "forward": landmark(1.0, 1.0)}
     assert ticker(check, ctx, 1)[-1][1] == Status.SUCCESS
 
 

@@ -4,7 +4,12 @@ truth and the scenario keys ``world.robot.base`` / ``world.robot.noise``."""
 
 from __future__ import annotations
 
+import collections
+import functools
 import math
+import sys
+import types
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -225,44 +230,200 @@ def test_verify_lift_from_the_gripper_empty_close_fails() -> None:
         reset_blackboard(None)
 
 
-# ------------------------------------------------------------------------------ the facade
-def _reachable(root: object, limit: int = 20000) -> list[object]:
-    """Everything reachable from ``root`` through attributes, slots, containers, closures and
-    bound methods (what a controller could get at without importing the simulator)."""
+# ------------------------------------------------------------------------------ the guard
+_STOP = frozenset(sys.stdlib_module_names) | {"numpy", "py_trees", "pydantic", "pydantic_core",
+                                              "typing_extensions", "_pytest", "pytest"}
+"""Modules whose dicts (and classes) the walk does not enter: they hold no simulator."""
+
+
+def _module_name(obj: object) -> str:
+    if isinstance(obj, types.ModuleType):
+        return obj.__name__
+    name = getattr(obj, "__module__", None)
+    return name if isinstance(name, str) else ""
+
+
+def _stopped(name: str) -> bool:
+    return name.split(".")[0] in _STOP
+
+
+def _banned(obj: object) -> str | None:
+    """Why ``obj`` must not be reachable from the decision path (None: it may be)."""
+    if isinstance(obj, types.ModuleType):
+        if obj.__name__.split(".")[0] == "pybullet" or obj.__name__.startswith("hybrid_nav.sim"):
+            return f"module {obj.__name__}"
+        return None
+    if isinstance(obj, (types.FunctionType, types.BuiltinFunctionType, type)):
+        mod = _module_name(obj)
+        if mod.split(".")[0] == "pybullet" or mod.startswith("hybrid_nav.sim"):
+            return f"{type(obj).__name__} {mod}.{getattr(obj, '__qualname__', obj)}"
+        return None
+    if isinstance(obj, (World, Robot, Bodies, SimEpisode, NavSensors)):
+        return f"a {type(obj).__name__}"
+    mod = _module_name(type(obj))
+    if mod.startswith("hybrid_nav.sim") or mod.split(".")[0] == "pybullet":
+        return f"an instance of {mod}.{type(obj).__qualname__}"
+    return None
+
+
+def _children(obj: object) -> list[tuple[str, object]]:
+    """The references a walk follows from ``obj``: attributes (``__dict__``, every slot of the
+    class and its bases), container items, a function's ``__globals__``, closure cells,
+    defaults and ``__wrapped__``, a bound method's ``__func__`` and ``__self__``, a property's
+    ``fget``/``fset``/``fdel`` (not evaluated), a class's attributes and bases, a module's dict
+    (but not a stdlib, numpy, py_trees or pydantic module's, nor such a class's), weak
+    references' referents and callbacks, partials' parts."""
+    out: list[tuple[str, object]] = []
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += [(f"[{k!r}] (key)", k), (f"[{k!r}]", v)]
+        return out
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        return [(f"[{i}]", v) for i, v in enumerate(obj)]
+    if isinstance(obj, types.ModuleType):
+        return [] if _stopped(obj.__name__) else [(f".{k}", v) for k, v in vars(obj).items()]
+    if isinstance(obj, types.FunctionType):
+        if _stopped(_module_name(obj)):
+            return []
+        out += [(".__globals__", obj.__globals__), (".__defaults__", obj.__defaults__),
+                (".__kwdefaults__", obj.__kwdefaults__), (".__dict__", obj.__dict__)]
+        for name, cell in zip(obj.__code__.co_freevars, obj.__closure__ or (), strict=True):
+            try:
+                out.append((f".__closure__[{name}]", cell.cell_contents))
+            except ValueError:  # an empty cell
+                pass
+        return out
+    if isinstance(obj, (types.MethodType, types.BuiltinMethodType, types.MethodWrapperType)):
+        return [(".__self__", obj.__self__)] + (
+            [(".__func__", obj.__func__)] if isinstance(obj, types.MethodType) else [])
+    if isinstance(obj, property):
+        return [(".fget", obj.fget), (".fset", obj.fset), (".fdel", obj.fdel)]
+    if isinstance(obj, (classmethod, staticmethod)):
+        return [(".__func__", obj.__func__)]
+    if isinstance(obj, weakref.ref):
+        return [("()", obj()), (".__callback__", obj.__callback__)]
+    if isinstance(obj, functools.partial):
+        return [(".func", obj.func), (".args", obj.args), (".keywords", obj.keywords)]
+    if isinstance(obj, type):
+        if _stopped(obj.__module__):
+            return []
+        return [(f".{k}", v) for k, v in vars(obj).items()] + [
+            (f".__bases__[{i}]", b) for i, b in enumerate(obj.__bases__) if b is not object]
+    if isinstance(obj, np.ndarray):
+        return [("[item]", v) for v in obj.ravel()] if obj.dtype == object else []
+    out.append(("(type)", type(obj)))
+    if hasattr(obj, "__dict__") and isinstance(vars(obj), dict):
+        out += [(f".{k}", v) for k, v in vars(obj).items()]
+    for cls in type(obj).__mro__:
+        slots = cls.__dict__.get("__slots__", ())
+        for name in (slots,) if isinstance(slots, str) else slots:
+            try:
+                out.append((f".{name}", getattr(obj, name)))
+            except AttributeError:
+                pass
+    return out
+
+
+def _routes(root: object, label: str, limit: int = 300_000) -> list[str]:
+    """Every route (up to 5) from ``root`` to something :func:`_banned`, as an access path."""
     seen: set[int] = set()
-    out: list[object] = []
-    stack = [root]
-    while stack and len(out) < limit:
-        obj = stack.pop()
-        if id(obj) in seen or isinstance(obj, (int, float, str, bytes, bool, type(None))):
+    found: list[str] = []
+    queue: collections.deque[tuple[object, str]] = collections.deque([(root, label)])
+    keep = []  # the objects walked stay alive, so no id is reused
+    while queue and len(seen) < limit and len(found) < 5:
+        obj, path = queue.popleft()
+        if id(obj) in seen or obj is None or isinstance(obj, (int, float, complex, str, bytes)):
             continue
         seen.add(id(obj))
-        out.append(obj)
-        if isinstance(obj, np.ndarray) or isinstance(obj, type):
+        keep.append(obj)
+        why = _banned(obj)
+        if why is not None:
+            found.append(f"{path} -> {why}")
             continue
-        if isinstance(obj, dict):
-            stack.extend(obj.values())
+        queue.extend((child, path + step) for step, child in _children(obj))
+    assert len(seen) < limit, f"the walk from {label} did not end in {limit} objects"
+    return found
+
+
+def _reachable(root: object, limit: int = 300_000) -> list[object]:
+    """Everything :func:`_routes` would walk from ``root`` (for isinstance checks)."""
+    seen: dict[int, object] = {}
+    stack = [root]
+    while stack and len(seen) < limit:
+        obj = stack.pop()
+        if id(obj) in seen or obj is None or isinstance(obj, (int, float, complex, str, bytes)):
             continue
-        if isinstance(obj, (list, tuple, set, frozenset)):
-            stack.extend(obj)
-            continue
-        for name in getattr(type(obj), "__slots__", ()):
-            if hasattr(obj, name):
-                stack.append(getattr(obj, name))
-        if hasattr(obj, "__dict__"):
-            stack.extend(vars(obj).values())
-        for attr in ("__self__", "__closure__", "__func__", "cell_contents"):
-            if hasattr(obj, attr):
-                stack.append(getattr(obj, attr))
-        for name in dir(type(obj)):  # bound methods of the object
-            if not name.startswith("__"):
-                try:
-                    val = getattr(obj, name)
-                except Exception:  # noqa: BLE001 - a property may refuse
-                    continue
-                if callable(val):
-                    stack.append(val)
-    return out
+        seen[id(obj)] = obj
+        stack.extend(child for _, child in _children(obj))
+    return list(seen.values())
+
+
+def test_the_guard_finds_routes_it_is_shown() -> None:
+    """The guard itself: routes through a slot, a closure, a function's globals, a bound
+    method, a property's getter and a weak reference are all found."""
+    with _world("planar") as w:
+        class Slotted:
+            __slots__ = ("hidden",)
+
+        held = Slotted()
+        held.hidden = {"deep": [w.client, (w.robot.sensors,)]}
+        assert _routes(held, "h") == ["h.hidden['deep'][1][0] -> an instance of "
+                                      "hybrid_nav.sim.sensors.BodySensors"]
+        robot = w.robot
+
+        def closure() -> object:
+            return robot
+
+        assert "f.__closure__[robot] -> a Robot" in _routes(closure, "f")
+        assert _routes(types.SimpleNamespace(m=closure.__call__), "n")  # a method wrapper
+        assert "n.m.__self__ -> a Robot" in _routes(types.SimpleNamespace(m=robot.drive), "n")
+        assert _routes(types.SimpleNamespace(g=_routes), "n")  # the module globals: World
+        prop = type("P", (), {"x": property(lambda self: robot)})()
+        assert "p(type).x.fget.__closure__[robot] -> a Robot" in _routes(prop, "p")
+        assert _routes(weakref.ref(w), "r") == ["r() -> a World"]
+
+
+def test_nothing_reachable_from_the_decision_path_leads_to_the_simulator() -> None:
+    """What behaviours get (``/episode``) and what non-privileged controllers get (their
+    ControlContext, in the tree and on the evaluation path): no route through attributes,
+    slots, closures, globals, bound methods or properties reaches the pybullet module, a World,
+    a Robot, an episode, or anything of ``hybrid_nav.sim``."""
+    from py_trees.blackboard import Blackboard
+
+    rng = np.random.default_rng(0)
+    with _world("planar") as w:
+        ctx = SimEpisode(w, {"approach": "actor_critic", "dock": "sarsa", "grasp": "ik"}, rng)
+        reset_blackboard(ctx)
+        try:
+            ctx.sense(forward=True)
+            handle = Blackboard.get("/episode")
+            roots: dict[str, object] = {"/episode": handle}
+            for phase, name in (("approach", "scripted"), ("dock", "scripted"),
+                                ("approach", "actor_critic"), ("dock", "sarsa"),
+                                ("grasp", "ik")):
+                ctrl = make_controller(phase, name)
+                assert not is_privileged(ctrl)
+                roots[f"{phase}.{name}.context"] = ctx.control_context(ctrl)
+                roots[f"context_for({phase}.{name})"] = context_for(ctrl, rng, w)
+            roots["ctx.controller('approach').context"] = ctx.control_context(
+                ctx.controller("approach"))
+            routes = [r for label, root in roots.items() for r in _routes(root, label)]
+            assert not routes, "\n".join(routes)
+            # and what they decide from is all there
+            assert handle.time == ctx.time and handle.rng is ctx.rng
+            percept = handle.sense(omni=False)
+            assert percept.ranges.distances.shape == (19,)
+            assert handle.odometry() == ctx.odometry()
+            assert handle.facade.omni_landmark() is not None
+            for name in ("world", "sensors", "can_held", "can_lift_height", "kept", "rejected"):
+                assert not hasattr(handle, name), name
+            with pytest.raises(AttributeError):
+                handle.world = w
+        finally:
+            reset_blackboard(None)
+        # a privileged baseline does get the world, and the guard sees it
+        oracle = make_controller("grasp", "ik_oracle")
+        assert _routes(context_for(oracle, rng, w), "oracle")[0].startswith("oracle.world")
 
 
 def test_facade_hides_the_world_from_non_privileged_controllers() -> None:

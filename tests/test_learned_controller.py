@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_behaviours import FakeEpisode, landmark, ticker
+from test_behaviours import PRESSED, FakeEpisode, landmark, ticker
 
 from hybrid_nav.behaviours import make, reset_blackboard
 from hybrid_nav.cli import main
@@ -195,7 +195,7 @@ def docked_in_the_end(t: float) -> dict:
     dock goal, which ends a learning episode: SARSA learns from its goal reward)."""
     gap = max(0.0, 0.5 - 0.1 * t)
     return {"landmark": landmark(2.0, 1.2), "gap": gap, "normal_deg": max(0.0, 12.0 - 3.0 * t),
-            "bumper": ["table"] if gap == 0.0 else []}
+            "bumper": PRESSED if gap == 0.0 else []}
 
 
 @pytest.mark.parametrize("phase, name", NAV_ENTRIES)

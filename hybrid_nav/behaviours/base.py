@@ -2,7 +2,8 @@
 
 Blackboard keys (all absolute):
 
-``/episode``          the :class:`~hybrid_nav.behaviours.context.EpisodeContext` (read by all)
+``/episode``          the sealed handle (:class:`~hybrid_nav.sealed.Episode`) of the episode's
+                      :class:`~hybrid_nav.behaviours.context.EpisodeContext` (read by all)
 ``/percept``          the latest :class:`~hybrid_nav.tasks.sensing.NavPercept`
 ``/landmark``         summary of the omni landmark observation ``{in_sight, bearing_deg, range_m}``
 ``/forward_landmark`` summary of the forward-camera landmark observation (docking)
@@ -29,12 +30,16 @@ KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure"
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:
-    """Clear the (process-global) blackboard and set the keys every behaviour may read."""
+    """Clear the (process-global) blackboard and set the keys every behaviour may read:
+    ``/episode`` is ``context``'s sealed handle (:class:`~hybrid_nav.sealed.Episode`; the
+    caller keeps ``context`` alive for as long as the tree runs)."""
+    from hybrid_nav.sealed import Episode
+
     py_trees.blackboard.Blackboard.clear()
     storage = py_trees.blackboard.Blackboard
     for key in KEYS:
         storage.set("/" + key, None)
-    storage.set("/episode", context)
+    storage.set("/episode", None if context is None else Episode.of(context))
 
 
 class LibraryBehaviour(py_trees.behaviour.Behaviour):

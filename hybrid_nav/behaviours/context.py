@@ -3,7 +3,9 @@
 Behaviours never call PyBullet: they go through an :class:`EpisodeContext`, whose simulated
 implementation (:class:`SimEpisode`) wraps the world, the sensors and the controllers. Tests
 drive the same behaviours with a fake context (scripted percepts, recorded commands), so the
-tree's control flow is tested without physics.
+tree's control flow is tested without physics. A behaviour never holds the context itself:
+``/episode`` is its sealed handle (:class:`hybrid_nav.sealed.Episode`, set by
+:func:`~hybrid_nav.behaviours.base.reset_blackboard`), from which nothing leads to the world.
 
 The context also keeps the episode's bookkeeping: the simulated clock, the phase segments
 (``{name, start_s, end_s, status}``), counters (false positives, wander time) and the failure code.
@@ -219,15 +221,16 @@ class SimEpisode(EpisodeContext):
         super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
                          tick_period=tick_period)
         from hybrid_nav.sim.robot import Robot
-        from hybrid_nav.sim.sensors import RobotSensors
+        from hybrid_nav.sim.sensors import SensorPort
         from hybrid_nav.tasks.sensing import NavSensors
 
         self.max_speed = Robot.MAX_SPEED
         self.world = world
         self.sensors = sensors if sensors is not None else NavSensors(world)
         robot = world.robot
-        self.facade = RobotSensors.of(robot)
-        """What non-privileged controllers get (:class:`~hybrid_nav.sim.sensors.RobotSensors`)."""
+        self._sensor_port = SensorPort(robot)
+        self.facade = self._sensor_port.facade
+        """What non-privileged controllers get (:class:`~hybrid_nav.sealed.RobotSensors`)."""
         self.controller_names = dict(controllers or {})
         self._controllers: dict[str, Any] = {}
         self.kept = kept
@@ -300,9 +303,10 @@ class SimEpisode(EpisodeContext):
             fwd = sensors.forward_landmark() if forward else None
             percept = NavPercept(self._last_landmark, robot.ranges(), robot.bumper_contacts(),
                                  self.world.time, None, fwd)
-        self.facade.publish(getattr(sensors, "last_omni_frame", None) if omni else None,
-                            getattr(sensors, "last_forward_frame", None) if forward else None,
-                            percept.landmark if omni else None, percept.forward)
+        self._sensor_port.publish(getattr(sensors, "last_omni_frame", None) if omni else None,
+                                  getattr(sensors, "last_forward_frame", None) if forward
+                                  else None,
+                                  percept.landmark if omni else None, percept.forward)
         return percept
 
     def drive(self, v: float, omega: float) -> None:

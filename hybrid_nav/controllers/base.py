@@ -2,8 +2,9 @@
 
 A controller maps an observation to an action. It is reset at the start of every episode with
 a :class:`ControlContext`: a seeded random generator and the robot's sensor facade
-(:class:`~hybrid_nav.sim.sensors.RobotSensors`: rays, bumper contacts, wheel odometry, camera
-frames and detections, the wrist depth camera, joint states, gripper). Only a *privileged*
+(:class:`~hybrid_nav.sealed.RobotSensors`: rays, bumper contacts, wheel odometry, camera
+frames and detections, the wrist depth camera, joint states, gripper; sealed: nothing
+reachable from it leads to the simulator). Only a *privileged*
 controller (registered under a name ending in ``_oracle``, or a class with
 ``privileged = True``) also gets the simulator's :class:`~hybrid_nav.sim.world.World`: ground
 truth is for oracles and baselines. Learned controllers may also be trained and saved; the
@@ -21,7 +22,6 @@ A new controller is one class and one registry entry (:func:`controller`, public
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -30,21 +30,9 @@ from pydantic import ValidationError
 
 from hybrid_nav.controllers.params import ControllerParams, config_params  # noqa: F401
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
+from hybrid_nav.sealed import ControlContext
 
 PHASES = ("approach", "dock", "reach", "grasp")
-
-
-@dataclass
-class ControlContext:
-    """What a controller may use besides its observation."""
-
-    rng: np.random.Generator
-    sensors: Any = None
-    """The robot's sensor facade (:class:`hybrid_nav.sim.sensors.RobotSensors`)."""
-    world: Any = None
-    """The :class:`hybrid_nav.sim.world.World`: set only for privileged controllers
-    (:func:`is_privileged`), None for every other."""
-    info: dict[str, Any] = field(default_factory=dict)
 
 
 def is_privileged(controller: Any) -> bool:
@@ -61,7 +49,7 @@ def context_for(controller: Any, rng: np.random.Generator, world: Any = None) ->
     and the world itself only when the controller is privileged."""
     sensors = None
     if world is not None:
-        from hybrid_nav.sim.sensors import RobotSensors
+        from hybrid_nav.sealed import RobotSensors
 
         sensors = RobotSensors.of(world.robot)
     return ControlContext(rng=rng, sensors=sensors,

@@ -21,7 +21,6 @@ Sensor noise (:class:`SensorNoise`, the scenario's ``world.robot.noise``) is dra
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 import weakref
 from dataclasses import dataclass
@@ -29,6 +28,11 @@ from typing import Any
 
 import numpy as np
 import pybullet as p
+
+from hybrid_nav.sealed import RobotSensors
+
+__all__ = ["BodySensors", "BumperContact", "GripperReading", "NO_NOISE", "RangeReading",
+           "RobotSensors", "SensorNoise", "SensorPort", "WheelOdometry"]
 
 
 @dataclass(frozen=True)
@@ -327,67 +331,53 @@ class _Latest:
     forward_landmark: object = None
 
 
-_ROBOTS: weakref.WeakValueDictionary[int, Any] = weakref.WeakValueDictionary()
-"""The robots whose cameras a facade may render on demand (the wrist camera), by token: a
-facade holds the token, not the robot (whose pose is the simulator's truth)."""
-_TOKENS = itertools.count(1)
+_PORTS: weakref.WeakKeyDictionary[Any, list[SensorPort]] = weakref.WeakKeyDictionary()
+"""Each robot's sensor ports, kept as long as the robot lives (a port holds its robot weakly)."""
 
 
-class RobotSensors:
-    """The sensor facade a non-privileged controller gets (``ControlContext.sensors``).
+class SensorPort:
+    """The runner-side end of one :class:`~hybrid_nav.sealed.RobotSensors` facade: it reads the
+    robot's own sensors (:class:`BodySensors`, the cameras) when the facade is called, and keeps
+    the camera products the episode publishes. The facade holds only this port's number
+    (:mod:`hybrid_nav._ports`), so nothing reachable from it leads here."""
 
-    Exposes sensor readings only: :meth:`ranges`, :meth:`bumper` (contact point and direction,
-    robot frame), :meth:`odometry` (wheel encoders), :meth:`arm_q` (joint states),
-    :meth:`gripper` (width, finger forces), the latest omni/forward camera frames and landmark
-    detections the episode rendered (:meth:`omni_frame`, :meth:`forward_frame`,
-    :meth:`omni_landmark`, :meth:`forward_landmark`), a wrist depth image on demand
-    (:meth:`wrist_depth`) and the robot's own model (:attr:`arm_urdf` for a Pinocchio model,
-    :attr:`geometry`). No attribute leads to the world, the robot object or another body's id.
-    """
+    def __init__(self, robot: Any) -> None:
+        from hybrid_nav.sealed import seal
 
-    __slots__ = ("_body", "_latest", "_token", "arm_urdf", "geometry")
-
-    @classmethod
-    def of(cls, robot: Any) -> RobotSensors:
-        """The facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
-        token = next(_TOKENS)
-        _ROBOTS[token] = robot
-        facade = cls(robot.sensors, robot.urdf_path, robot.geometry)
-        facade._token = token
-        return facade
-
-    def __init__(self, body: BodySensors, arm_urdf: str, geometry: object) -> None:
-        self._body = body
-        self._token = 0
+        self._robot = weakref.ref(robot)
         self._latest = _Latest()
-        self.arm_urdf = arm_urdf
-        """Path of the robot's URDF (its own kinematics; the arm chain is panda_link0..hand)."""
-        self.geometry = geometry
-        """The robot's dimensions (:class:`~hybrid_nav.sim.assets.RobotGeometry`)."""
+        self.arm_urdf = robot.urdf_path
+        self.geometry = robot.geometry
+        _PORTS.setdefault(robot, []).append(self)
+        self.facade: RobotSensors = seal(RobotSensors, self)
+        """The sealed facade a controller gets."""
+
+    def _the_robot(self) -> Any:
+        robot = self._robot()
+        if robot is None:
+            raise RuntimeError("this facade's robot is gone")
+        return robot
 
     def ranges(self) -> RangeReading:
-        return self._body.ranges()
+        return self._the_robot().sensors.ranges()
 
     def bumper(self) -> list[BumperContact]:
-        return self._body.bumper()
+        return self._the_robot().sensors.bumper()
 
     def odometry(self) -> tuple[float, float, float]:
-        return self._body.odometry.pose()
+        return self._the_robot().sensors.odometry.pose()
 
     def arm_q(self) -> np.ndarray:
-        return self._body.arm_q()
+        return self._the_robot().sensors.arm_q()
 
     def gripper(self) -> GripperReading:
-        return self._body.gripper()
+        return self._the_robot().sensors.gripper()
 
     def wrist_depth(self) -> Any:
         """Render the wrist depth camera now (:class:`~hybrid_nav.sim.camera.WristCamera`)."""
         from hybrid_nav.sim.camera import WristCamera
 
-        robot = _ROBOTS.get(self._token)
-        if robot is None:
-            raise RuntimeError("this facade has no wrist camera (its robot is gone)")
-        return WristCamera(robot).render()
+        return WristCamera(self._the_robot()).render()
 
     def forward_picture(self, width: int = 160, height: int = 120) -> Any:
         """Render the forward camera now at ``width`` x ``height`` (a
@@ -395,10 +385,7 @@ class RobotSensors:
         that needs its own picture size (visual homing's 160 x 120 snapshots)."""
         from hybrid_nav.sim.camera import ForwardCamera
 
-        robot = _ROBOTS.get(self._token)  # never kept on the facade (it leads to the world)
-        if robot is None:
-            raise RuntimeError("this facade has no forward camera (its robot is gone)")
-        return ForwardCamera(robot, width, height).render()
+        return ForwardCamera(self._the_robot(), width, height).render()
 
     def omni_frame(self) -> object:
         return self._latest.omni
