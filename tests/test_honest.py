@@ -407,6 +407,22 @@ def test_nothing_reachable_from_the_decision_path_leads_to_the_simulator() -> No
                 roots[f"context_for({phase}.{name})"] = context_for(ctrl, rng, w)
             roots["ctx.controller('approach').context"] = ctx.control_context(
                 ctx.controller("approach"))
+            # what their calls return is plain data too (hybrid_nav.readings, numpy, perception)
+            percept = handle.sense(forward=True)
+            s = handle.facade
+            roots.update({
+                "sense()": percept, "sense(omni=False)": handle.sense(omni=False, forward=True),
+                "ranges()": s.ranges(), "bumper()": s.bumper(), "odometry()": s.odometry(),
+                "arm_q()": s.arm_q(), "gripper()": s.gripper(), "omni_frame()": s.omni_frame(),
+                "forward_frame()": s.forward_frame(), "omni_landmark()": s.omni_landmark(),
+                "forward_landmark()": s.forward_landmark(), "wrist_depth()": s.wrist_depth(),
+                "forward_picture()": s.forward_picture(160, 120), "geometry": s.geometry,
+                "approach_obs()": handle.approach_obs(percept),
+                "dock_obs()": handle.dock_obs(percept), "face()": handle.face(percept),
+                "staging_goal()": handle.staging_goal(percept, 0.3),
+                "landmark_height()": handle.landmark_height(percept),
+                "grasp_obs()": handle.grasp_obs(), "gripper() (ctx)": handle.gripper(),
+                "segments": handle.segments, "counters": handle.counters})
             routes = [r for label, root in roots.items() for r in _routes(root, label)]
             assert not routes, "\n".join(routes)
             # and what they decide from is all there

@@ -24,51 +24,13 @@ import hashlib
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import pybullet_data
 
 from hybrid_nav.fileio import atomic_write_text
-
-
-@dataclass(frozen=True)
-class RobotGeometry:
-    """Dimensions of the mobile base (metres), in the base frame (x forward, z up)."""
-
-    base_length: float = 0.60
-    base_width: float = 0.50
-    base_height: float = 0.28
-    ground_clearance: float = 0.03
-    mast_x: float = -0.26
-    camera_height: float = 1.0
-    """Height of the omnidirectional camera above the floor."""
-    arm_mount_x: float = 0.12
-    forward_camera_x: float = -0.18
-    forward_camera_height: float = 0.8
-    forward_camera_pitch_deg: float = 15.0
-    """Downward pitch of the forward camera."""
-    base: str = "planar"
-    """``planar`` (virtual joints) or ``diff_drive`` (two wheels and casters)."""
-    wheel_radius: float = 0.06
-    wheel_track: float = 0.42
-    """Distance between the two wheels' contact points (m)."""
-    wheel_width: float = 0.04
-    caster_x: float = 0.24
-    """Casters at +-caster_x on the base's centre line."""
-    diff_drive_mass: float = 90.0
-    """Mass of the wheeled base's body (kg): drives and batteries under a Panda, as on the
-    wheeled bases that carry one (the planar base keeps 30 kg)."""
-
-    @property
-    def base_top(self) -> float:
-        return self.ground_clearance + self.base_height
-
-    @property
-    def footprint_radius(self) -> float:
-        return 0.5 * (self.base_length**2 + self.base_width**2) ** 0.5
-
+from hybrid_nav.readings import RobotGeometry
 
 GEOMETRY = RobotGeometry()
 

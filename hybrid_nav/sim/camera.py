@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 import cv2
 import numpy as np
 import pybullet as p
 
 from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel
+from hybrid_nav.readings import DepthFrame, Frame
 from hybrid_nav.sim.robot import Robot
 
 # A tiny tilt keeps every view off exact axis alignment (TinyRenderer can hang otherwise).
@@ -33,17 +33,6 @@ the same images in training and in the tree. Narrower faces render faster (Appro
 0.08 -> 0.18 degrees, median range error 13 -> 16 %) and fail tests: 44 px a 2.8 degree error on
 a face seam, 48 px a missed landmark among distractors, 52 px the plate-outline check
 (``tests/test_outline.py``). So 72 stays."""
-
-
-@dataclass
-class Frame:
-    """One camera image: RGB (HxWx3 uint8) and optionally the segmentation (HxW int32 body ids)."""
-
-    rgb: np.ndarray
-    segmentation: np.ndarray | None = None
-    faces: tuple[int, ...] | None = None
-    """The omni faces rendered (:meth:`OmniCamera.render` with ``faces``); ``None``: all (or a
-    perspective camera). Columns of faces not rendered are black and carry no noise."""
 
 
 def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
@@ -353,19 +342,6 @@ def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 
                                         renderer=p.ER_TINY_RENDERER,
                                         flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
     return np.asarray(rgba, dtype=np.uint8).reshape(pixels, pixels, 4)[:, :, :3]
-
-
-@dataclass
-class DepthFrame:
-    """A wrist-camera image: RGB, depth (m along the optical axis), the pinhole intrinsics and
-    the camera pose ``T_base_cam`` in the arm base frame (from the robot's own link frames,
-    i.e. forward kinematics of the measured joints)."""
-
-    rgb: np.ndarray
-    depth: np.ndarray
-    focal_px: float
-    T_base_cam: np.ndarray
-    """4x4; camera axes: x right in the image, y down, z along the view (OpenCV convention)."""
 
 
 class WristCamera:

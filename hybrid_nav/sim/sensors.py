@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from hybrid_nav.readings import BumperContact, GripperReading, RangeReading
 from hybrid_nav.sealed import RobotSensors
 
 __all__ = ["BodySensors", "BumperContact", "GripperReading", "NO_NOISE", "RangeReading",
@@ -45,33 +46,6 @@ class SensorNoise:
 
 
 NO_NOISE = SensorNoise(0.0, 0.0, 0.0)
-
-
-@dataclass
-class RangeReading:
-    """Distances (m) along horizontal rays from the base, at bearings in degrees (robot frame)."""
-
-    bearings_deg: np.ndarray
-    distances: np.ndarray
-    max_range: float
-
-
-@dataclass(frozen=True)
-class BumperContact:
-    """One bumper contact, in the robot frame (x ahead, y left), as a tactile skin reports it.
-
-    ``point`` is where the base is touched (m), ``normal`` the unit direction of the push on the
-    base (pointing into the base, away from whatever touches it), ``force`` the normal force (N).
-    """
-
-    point: tuple[float, float]
-    normal: tuple[float, float]
-    force: float
-
-    @property
-    def bearing_deg(self) -> float:
-        """The direction the base was hit from (deg, robot frame; 0 = ahead)."""
-        return math.degrees(math.atan2(-self.normal[1], -self.normal[0]))
 
 
 @dataclass
@@ -105,15 +79,6 @@ class WheelOdometry:
 
     def pose(self) -> tuple[float, float, float]:
         return self.x, self.y, self.yaw
-
-
-@dataclass
-class GripperReading:
-    """The gripper as its joint sensors see it: width between the fingers (m) and each finger
-    motor's force (N, closing positive)."""
-
-    width: float
-    forces: tuple[float, float]
 
 
 @dataclass

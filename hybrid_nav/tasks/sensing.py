@@ -30,8 +30,9 @@ import numpy as np
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.perception.panorama import PanoramaModel
+from hybrid_nav.readings import NavPercept
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
-from hybrid_nav.sim.robot import BumperContact, RangeReading
+from hybrid_nav.sim.robot import RangeReading
 from hybrid_nav.sim.world import TABLE_RGBA, World
 
 APPROACH_OBS_DIM = 6 + 19 + 1
@@ -56,23 +57,6 @@ elevation the landmark plate can show at (:func:`landmark_top_elevation_deg`).""
 FALLBACK_OMNI_PX = (128, 32, 36)
 """The omni camera used as the dock's bearing fallback (panorama width, height, face width):
 a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."""
-
-
-@dataclass
-class NavPercept:
-    """One sensing step: omnidirectional landmark, range rays, bumper, simulated time.
-
-    ``bumper`` holds the base's contacts as the robot feels them (point and direction in the
-    robot frame, :class:`~hybrid_nav.sim.sensors.BumperContact`), never which body touched it.
-    """
-
-    landmark: LandmarkObservation
-    ranges: RangeReading
-    bumper: list[BumperContact]
-    time: float
-    panorama: np.ndarray | None = None
-    forward: LandmarkObservation | None = None
-    """The landmark in the forward camera, when :meth:`NavSensors.sense` was asked for it."""
 
 
 class NavSensors:
