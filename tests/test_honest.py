@@ -294,7 +294,7 @@ def _children(obj: object) -> list[tuple[str, object]]:
                 pass
         return out
     if isinstance(obj, (types.MethodType, types.BuiltinMethodType, types.MethodWrapperType)):
-        return [(".__self__", obj.__self__)] + (
+        return [(".__self__", getattr(obj, "__self__", None))] + (
             [(".__func__", obj.__func__)] if isinstance(obj, types.MethodType) else [])
     if isinstance(obj, property):
         return [(".fget", obj.fget), (".fset", obj.fset), (".fdel", obj.fdel)]
@@ -324,8 +324,17 @@ def _children(obj: object) -> list[tuple[str, object]]:
     return out
 
 
-def _routes(root: object, label: str, limit: int = 300_000) -> list[str]:
-    """Every route (up to 5) from ``root`` to something :func:`_banned`, as an access path."""
+def _live(obj: object) -> str | None:
+    """The simulator's live objects (not its code): a World, a Robot, its sensors, an episode."""
+    from hybrid_nav.sim.sensors import BodySensors, SensorPort
+
+    if isinstance(obj, (World, Robot, Bodies, SimEpisode, NavSensors, BodySensors, SensorPort)):
+        return f"a {type(obj).__name__}"
+    return None
+
+
+def _routes(root: object, label: str, limit: int = 300_000, banned=_banned) -> list[str]:
+    """Every route (up to 5) from ``root`` to something ``banned``, as an access path."""
     seen: set[int] = set()
     found: list[str] = []
     queue: collections.deque[tuple[object, str]] = collections.deque([(root, label)])
@@ -336,7 +345,7 @@ def _routes(root: object, label: str, limit: int = 300_000) -> list[str]:
             continue
         seen.add(id(obj))
         keep.append(obj)
-        why = _banned(obj)
+        why = banned(obj)
         if why is not None:
             found.append(f"{path} -> {why}")
             continue
@@ -425,6 +434,11 @@ def test_nothing_reachable_from_the_decision_path_leads_to_the_simulator() -> No
                 "segments": handle.segments, "counters": handle.counters})
             routes = [r for label, root in roots.items() for r in _routes(root, label)]
             assert not routes, "\n".join(routes)
+            # the controllers a behaviour is handed: their own code may import the simulator's
+            # modules, but nothing in them leads to its live objects
+            live = [r for phase in ("approach", "dock", "grasp")
+                    for r in _routes(handle.controller(phase), phase, banned=_live)]
+            assert not live, "\n".join(live)
             # and what they decide from is all there
             assert handle.time == ctx.time and handle.rng is ctx.rng
             percept = handle.sense(omni=False)

@@ -8,6 +8,10 @@ width and its finger motor forces. It holds the PyBullet client and the robot's 
 joint indices, never the :class:`~hybrid_nav.sim.world.World`, the robot object (whose pose is
 the simulator's truth) or another body's id.
 
+:class:`SensorPort` is the runner-side end of the sealed facade a controller holds
+(:class:`~hybrid_nav.sealed.RobotSensors`): it answers the facade's calls from the robot's
+sensors. The readings themselves are plain data (:mod:`hybrid_nav.readings`).
+
 Sensor noise (:class:`SensorNoise`, the scenario's ``world.robot.noise``) is drawn from a seeded
 ``numpy.random.Generator``:
 
@@ -296,10 +300,6 @@ class _Latest:
     forward_landmark: object = None
 
 
-_PORTS: weakref.WeakKeyDictionary[Any, list[SensorPort]] = weakref.WeakKeyDictionary()
-"""Each robot's sensor ports, kept as long as the robot lives (a port holds its robot weakly)."""
-
-
 class SensorPort:
     """The runner-side end of one :class:`~hybrid_nav.sealed.RobotSensors` facade: it reads the
     robot's own sensors (:class:`BodySensors`, the cameras) when the facade is called, and keeps
@@ -307,13 +307,14 @@ class SensorPort:
     (:mod:`hybrid_nav._ports`), so nothing reachable from it leads here."""
 
     def __init__(self, robot: Any) -> None:
+        from hybrid_nav import _ports
         from hybrid_nav.sealed import seal
 
         self._robot = weakref.ref(robot)
         self._latest = _Latest()
         self.arm_urdf = robot.urdf_path
         self.geometry = robot.geometry
-        _PORTS.setdefault(robot, []).append(self)
+        _ports.keep(robot, self)  # alive as long as the robot (which it holds weakly)
         self.facade: RobotSensors = seal(RobotSensors, self)
         """The sealed facade a controller gets."""
 
