@@ -160,11 +160,12 @@ class Episode(_Sealed):
         """The sealed handle of ``context`` (an EpisodeContext; held weakly)."""
         return seal(cls, context)
 
-    for _name, _doc in _EPISODE_METHODS.items():
-        locals()[_name] = _method(_name, _doc)
-    for _name, _doc in _EPISODE_READINGS.items():
-        locals()[_name] = _reading(_name, _doc)
-    del _name, _doc
+
+for _name, _doc in _EPISODE_METHODS.items():
+    setattr(Episode, _name, _method(_name, _doc))
+for _name, _doc in _EPISODE_READINGS.items():
+    setattr(Episode, _name, _reading(_name, _doc))
+del _name, _doc
 
 
 @dataclass
