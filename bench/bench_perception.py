@@ -18,11 +18,23 @@
    recall, precision and bearing / range error (the ground-truth segmentation renders in
    full).
 
+5. With ``--sweep``: precision and recall (landmark within 4 m, at least half visible)
+   against camera pixel noise (``--noise``, std in 8-bit levels, default 0 2 4 6 8) and against
+   plate occlusion (the hidden fraction, 1 - the visible fraction of the ground truth, in bins
+   0-10, 10-25, 25-50 %). Per noise level, ``--worlds`` varied worlds (item 3), most with
+   clutter boxes on the table in front of the plate and some with an obstacle a metre or two
+   in front of the table, ``--samples`` poses each, half drawn uniformly over the arena and
+   half in front of the table (0.8-4 m from the plate, within 70 degrees of its normal), so
+   the occlusion bins fill. The same seed gives the same worlds at every noise level. Writes
+   ``--json`` (``results/perception_noise.json``) and, with ``--png``, the curves.
+
 Prints only a JSON line on stdout.
 
     python bench/bench_perception.py --seed 0 --samples 200
     python bench/bench_perception.py --worlds 20 --samples 60 --seed 100
     python bench/bench_perception.py --seed 0 --samples 200 --roi
+    python bench/bench_perception.py --sweep --worlds 8 --samples 40 --seed 1000 \
+        --json results/perception_noise.json --png docs/img/perception_noise.png
 """
 
 from __future__ import annotations
@@ -155,6 +167,171 @@ def varied_worlds(args: argparse.Namespace) -> dict:
             "perceive": figs, "targets": TARGETS, "met": met, "all_met": all(met.values())}
 
 
+OCCLUSION_BINS = ((0.0, 0.1), (0.1, 0.25), (0.25, 0.5))
+"""Hidden-fraction bins of the sweep (the subset keeps at most half hidden)."""
+
+
+def occluded_world(rng: np.random.Generator, noise: float) -> dict:
+    """A varied world (:func:`varied_perception_world`) with pixel noise ``noise`` and, drawn
+    from ``rng``: 0-3 clutter boxes on the table in front of the plate (in 3 worlds of 4) and
+    an obstacle 0.9-1.8 m in front of the table (in 1 of 3)."""
+    from hybrid_nav.scenario import ScenarioError, parse_scenario
+
+    base = varied_perception_world(rng)
+    for _ in range(200):
+        world = {**base, "robot": {"noise": {"image": float(noise)}},
+                 "can": {"offset": "random"}}
+        clutter = []
+        if rng.uniform() < 0.75:
+            for _ in range(int(rng.integers(1, 4))):
+                clutter.append({"offset": [round(float(rng.uniform(0.05, 0.28)), 3),
+                                           round(float(rng.uniform(-0.22, 0.22)), 3)],
+                                "size": [round(float(rng.uniform(0.04, 0.12)), 3),
+                                         round(float(rng.uniform(0.04, 0.3)), 3),
+                                         round(float(rng.uniform(0.1, 0.36)), 3)],
+                                "shape": str(rng.choice(["box", "cylinder"]))})
+        world["clutter"] = clutter
+        if rng.uniform() < 1 / 3:
+            tx, ty = base["table"]["position"]
+            yaw = np.radians(base["table"]["yaw_deg"])
+            d = float(rng.uniform(0.9, 1.8)) + 0.3  # from the table's centre, past its front
+            lat = float(rng.uniform(-0.5, 0.5))
+            ox = tx - d * np.cos(yaw) - lat * np.sin(yaw)
+            oy = ty - d * np.sin(yaw) + lat * np.cos(yaw)
+            world["obstacles"] = [*base["obstacles"], {
+                "position": [round(float(ox), 2), round(float(oy), 2)],
+                "size": [round(float(rng.uniform(0.2, 0.4)), 2),
+                         round(float(rng.uniform(0.2, 0.5)), 2),
+                         round(float(rng.uniform(0.4, 0.9)), 2)]}]
+        try:
+            parse_scenario({"world": world})
+        except ScenarioError:
+            continue
+        return world
+    return {**base, "robot": {"noise": {"image": float(noise)}}}
+
+
+class FrontPoses:
+    """``world`` whose :meth:`random_robot_pose` alternates between a uniform arena pose and
+    one in front of the table (0.8-4 m from the plate, within 70 degrees of the table's normal,
+    collision-free), so that the evaluation subset and its occlusion bins fill."""
+
+    def __init__(self, world: World) -> None:
+        self._world = world
+        self._n = 0
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._world, name)
+
+    def random_robot_pose(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        w = self._world
+        self._n += 1
+        if self._n % 2:
+            return w.random_robot_pose(rng)
+        t = w.table
+        lx, _ = t.to_local(*w.landmark_centre[:2])
+        for _ in range(200):
+            r = float(rng.uniform(0.8, 4.0))
+            a = float(rng.uniform(-np.radians(70), np.radians(70)))
+            x, y = t.to_world(lx - r * np.cos(a), r * np.sin(a))
+            half_w, half_d = w.spec.arena.size[0] / 2 - 0.3, w.spec.arena.size[1] / 2 - 0.3
+            if abs(x) > half_w or abs(y) > half_d:
+                continue
+            yaw = float(rng.uniform(-np.pi, np.pi))
+            w.robot.reset_pose(x, y, yaw)
+            if not w.robot_in_collision(0.1):
+                return x, y, yaw
+        return w.random_robot_pose(rng)
+
+
+def _pr(records: list) -> dict:
+    """Precision, recall and their counts over ``records`` (the subset's samples)."""
+    det = [r for r in records if r.detected]
+    tp = sum(r.true_positive for r in det)
+    pos = sum(r.truth_in_sight for r in records)
+    return {"n": len(records), "positives": pos, "detections": len(det), "true_positives": tp,
+            "precision": round(tp / len(det), 4) if det else None,
+            "recall": round(tp / pos, 4) if pos else None}
+
+
+def sweep(args: argparse.Namespace) -> dict:
+    """Precision / recall against pixel noise and plate occlusion (module docstring, 5)."""
+    from hybrid_nav.scenario import parse_scenario
+
+    by_noise, pooled, ms = {}, [], {}
+    for noise in args.noise:
+        records, absent, wrong, t_det = [], 0, 0, []
+        for i in range(args.worlds):
+            rng = np.random.default_rng(np.random.SeedSequence([args.seed, i]))
+            spec = parse_scenario({"world": occluded_world(rng, noise)})
+            with World(spec.world) as world:
+                sensors = NavSensors(world)
+                summary, recs, _ = evaluate_perception(FrontPoses(world), sensors, rng,
+                                                       args.samples)
+            records += recs
+            absent += summary["absent_samples"]
+            wrong += summary["absent_detections"]
+            t_det.append(summary["ms_detect"])
+        subset = [r for r in records if r.in_subset]
+        pooled += [(noise, r) for r in subset]
+        fig = _pr(subset)
+        fig.update({"absent_samples": absent, "absent_detections": wrong,
+                    "absent_correct_rejection": round(1 - wrong / absent, 4) if absent
+                    else None,
+                    "occlusion": {f"{lo:g}-{hi:g}": _pr([r for r in subset if lo <= 1 -
+                                                          r.visible_fraction < hi or (hi == 0.5
+                                                          and 1 - r.visible_fraction == hi)])
+                                  for lo, hi in OCCLUSION_BINS}})
+        by_noise[f"{noise:g}"] = fig
+        ms[f"{noise:g}"] = round(float(np.mean(t_det)), 3)
+    occ = {}
+    for lo, hi in OCCLUSION_BINS:
+        occ[f"{lo:g}-{hi:g}"] = _pr([r for _, r in pooled
+                                     if lo <= 1 - r.visible_fraction < hi
+                                     or (hi == 0.5 and 1 - r.visible_fraction == hi)])
+    targets = {"precision": TARGETS["precision"], "recall": TARGETS["recall"]}
+    cells = [*by_noise.values(), *occ.values()]
+    met = {k: all(c[k] is not None and c[k] >= v for c in cells) for k, v in targets.items()}
+    met["no_empty_denominator"] = all(c["n"] > 0 and c["detections"] > 0 for c in cells)
+    return {"bench": "perception_noise", "seed": args.seed, "tuned_on_seed": args.tuned_on,
+            "worlds_per_level": args.worlds, "samples_per_world": args.samples,
+            "subset": "landmark within 4 m and at least half visible",
+            "noise": by_noise, "occlusion_all_noise": occ, "ms_detect_per_frame": ms,
+            "targets": targets, "met": met, "all_met": all(met.values())}
+
+
+def plot_sweep(result: dict, path: Path) -> None:
+    """The sweep's curves: precision / recall against noise, and against occlusion."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hybrid_nav.fileio import save_figure_png
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
+    noise = [float(k) for k in result["noise"]]
+    for key, mark in (("precision", "o-"), ("recall", "s-")):
+        a.plot(noise, [v[key] for v in result["noise"].values()], mark, label=key)
+    a.axhline(TARGETS["recall"], color="grey", lw=0.8, ls="--")
+    a.set(xlabel="pixel noise std (8-bit levels)", ylabel="fraction", ylim=(0, 1.02),
+          title="against camera noise")
+    bins = list(result["occlusion_all_noise"])
+    for key, mark in (("precision", "o-"), ("recall", "s-")):
+        b.plot(range(len(bins)), [v[key] for v in result["occlusion_all_noise"].values()], mark,
+               label=key)
+    b.axhline(TARGETS["recall"], color="grey", lw=0.8, ls="--")
+    b.set_xticks(range(len(bins)), [f"{k} %" for k in
+                                    (f"{int(100 * float(x.split('-')[0]))}-"
+                                     f"{int(100 * float(x.split('-')[1]))}" for x in bins)])
+    b.set(xlabel="plate hidden (all noise levels)", ylim=(0, 1.02), title="against occlusion")
+    a.legend(loc="lower left")
+    fig.suptitle(f"landmark within 4 m, at least half visible; seed {result['seed']}", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_figure_png(fig, path)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
@@ -168,7 +345,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--roi", action="store_true",
                     help="render the omni camera as the tasks' tracked sensing does (rows, "
                     "no floor or walls)")
+    ap.add_argument("--sweep", action="store_true",
+                    help="precision / recall against pixel noise and plate occlusion")
+    ap.add_argument("--noise", type=float, nargs="+", default=[0, 2, 4, 6, 8],
+                    help="--sweep: pixel noise std levels")
+    ap.add_argument("--tuned-on", type=int, default=0,
+                    help="--sweep: the seed the detector was tuned on (reported)")
+    ap.add_argument("--json", default=None, help="--sweep: also write the JSON here")
+    ap.add_argument("--png", default=None, help="--sweep: also plot the curves here")
     args = ap.parse_args(argv)
+    if args.sweep:
+        args.worlds = args.worlds or 8
+        result = sweep(args)
+        if args.json:
+            from hybrid_nav.fileio import atomic_write_json
+
+            atomic_write_json(Path(args.json), result)
+        if args.png:
+            plot_sweep(result, Path(args.png))
+        print(json.dumps(result))
+        return 0
     if args.worlds > 0:
         print(json.dumps(varied_worlds(args)))
         return 0

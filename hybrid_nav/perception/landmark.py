@@ -47,6 +47,32 @@ from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
 CameraModel = PanoramaModel | PinholeModel
 
 _MIN_ELEVATION_CUE_DEG = 3.0
+_SMOOTH_NOISE_GAIN = 0.375
+"""Noise std left by the 3 x 3 binomial filter ``[1, 2, 1] / 4`` (both ways) over white noise,
+relative to the input's: ``sqrt(sum of the squared weights)``."""
+
+
+def estimate_noise(rgb: np.ndarray) -> float:
+    """The std (8-bit levels) of an image's pixel noise, estimated from the image alone.
+
+    A rendered image is piecewise smooth, so the horizontal second difference ``2 x[u] -
+    x[u-1] - x[u+1]`` of one channel is noise (std ``sqrt(6) sigma``) except at the few edges;
+    its median absolute deviation (``1.4826 MAD`` is the std of a Gaussian) ignores the edges.
+    Pixels within 2 levels of 0 or 255 (clipped noise, or black unrendered regions of a
+    region-of-interest render) are left out. Returns 0 when fewer than 64 pixels are usable.
+
+    Args:
+        rgb: ``H x W x 3`` (or 4) uint8 image.
+    Returns:
+        The estimated noise std in 8-bit levels.
+    """
+    g = rgb[:, :, 1].astype(np.int16)
+    a, b, c = g[:, :-2], g[:, 1:-1], g[:, 2:]
+    ok = (a > 2) & (a < 253) & (b > 2) & (b < 253) & (c > 2) & (c < 253)
+    d = (2 * b - a - c)[ok]
+    if d.size < 64:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(6.0))
 
 
 @dataclass
@@ -83,6 +109,14 @@ class DetectorConfig:
     min_size_ratio: float = 0.5
     """Outline test: smallest blob height, as a fraction of a plate's at the blob's own range
     (panorama; ``edge_tolerance_rows`` of quantisation allowed on each edge)."""
+    denoise_above: float = float("inf")
+    """Pixel noise std (8-bit levels, estimated from each image by :func:`estimate_noise`)
+    above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
+    support_rows: int = 4
+    """Support test: how many pixel rows below the plate's bottom edge are read."""
+    support_noise_k: float = 0.5
+    """Support test: the chromaticity tolerance grows by this many times a pixel's
+    chromaticity noise (the estimated noise left after filtering over its brightness)."""
     edge_heights: bool = True
     """Outline test: check the top and bottom edges' heights (off for synthetic images whose
     rectangles are painted at arbitrary rows)."""
@@ -230,9 +264,28 @@ class LandmarkDetector:
             rgb = rgb[..., :3]
         return np.ascontiguousarray(rgb)
 
+    def denoise(self, rgb: np.ndarray) -> tuple[np.ndarray, float]:
+        """``(image, noise)``: ``rgb`` (RGB, uint8), smoothed by the 3 x 3 binomial filter when
+        its estimated pixel noise (:func:`estimate_noise`) exceeds ``denoise_above``, and the
+        std of the noise left in it (8-bit levels).
+
+        The binomial filter (``cv2.GaussianBlur`` 3 x 3) rather than a median: a pixel on a
+        blob's edge keeps three quarters of its own colour, so a strip 2 px wide keeps its
+        hue and saturation (a median filter erodes its ends), and a pixel outside keeps a
+        quarter of the blob's, too little saturation to join it."""
+        rgb = self._prepare(rgb)
+        sigma = estimate_noise(rgb)
+        if sigma > self.config.denoise_above:
+            return cv2.GaussianBlur(rgb, (3, 3), 0), sigma * _SMOOTH_NOISE_GAIN
+        return rgb, sigma
+
     def threshold(self, rgb: np.ndarray) -> np.ndarray:
-        """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour."""
-        hsv = cv2.cvtColor(self._prepare(rgb), cv2.COLOR_RGB2HSV)
+        """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour (after
+        :meth:`denoise`)."""
+        return self._mask(self.denoise(rgb)[0])
+
+    def _mask(self, rgb: np.ndarray) -> np.ndarray:
+        hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
         mask = None
         for lo, hi in self._ranges:
             m = cv2.inRange(hsv, lo, hi)
@@ -262,13 +315,16 @@ class LandmarkDetector:
 
     def detect(self, rgb: np.ndarray) -> LandmarkObservation:
         """Detect the landmark in ``rgb`` (uint8 HxWx3, RGBA accepted)."""
-        return self._observe(self.threshold(rgb), rgb)
+        clean, noise = self.denoise(rgb)
+        return self._observe(self._mask(clean), clean, noise)
 
     def detect_stages(self, rgb: np.ndarray) -> DetectionStages:
         """Like :meth:`detect` but also returns the cleaned mask and its Canny outline image."""
-        mask = self.threshold(rgb)
+        clean, noise = self.denoise(rgb)
+        mask = self._mask(clean)
         edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
-        return DetectionStages(mask=mask, edges=edges, observation=self._observe(mask, rgb))
+        return DetectionStages(mask=mask, edges=edges,
+                               observation=self._observe(mask, clean, noise))
 
     def _seam_groups(self, labels: np.ndarray, n: int) -> list[list[int]]:
         """Groups (>= 2 labels) of components joined across the 360 degree seam (8-connected)."""
@@ -316,27 +372,30 @@ class LandmarkDetector:
         groups.sort(key=lambda g: (-g[0], g[1][0]))  # largest first, then first found
         return groups, (labels, stats, centroids)
 
-    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None) -> LandmarkObservation:
+    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None,
+                 noise: float = 0.0) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb):
+            if self.plate_like(obs, rgb, noise):
                 return obs
         return LandmarkObservation.not_seen()
 
     def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
         caller that must skip some, e.g. look-alike stations it has rejected)."""
-        groups, parts = self._groups(self.threshold(rgb))
+        clean, noise = self.denoise(rgb)
+        groups, parts = self._groups(self._mask(clean))
         out = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb):
+            if self.plate_like(obs, clean, noise):
                 out.append(obs)
         return out
 
-    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None) -> bool:
+    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+                   noise: float = 0.0) -> bool:
         """Whether a blob's outline is the landmark plate's, not only its colour.
 
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
@@ -402,20 +461,46 @@ class LandmarkDetector:
                 return False
         if cfg.support_rgb is None or rgb is None:
             return True
-        return self._support_fraction(rgb, x0, y0 + h, w) >= cfg.min_support
+        return self._support_fraction(rgb, obs, noise) >= cfg.min_support
 
-    def _support_fraction(self, rgb: np.ndarray, x0: int, row: int, w: int) -> float:
-        """Fraction of the two rows from ``row`` (columns ``x0..x0+w``, wrapping round the
-        panorama) whose chromaticity is the support's (the table's)."""
-        rows = rgb[row:min(row + 2, rgb.shape[0])]
-        if rows.size == 0:
+    def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
+                          noise: float = 0.0) -> float:
+        """Fraction of the columns below the plate's bottom edge whose colour, over the
+        ``support_rows`` rows below the edge, has the support's (the table's) chromaticity.
+
+        The columns are the outline's whose bottom is the bottom edge (within two rows; a
+        column whose bottom is higher is hidden there by something in front of the plate),
+        wrapping round the panorama. Below a plate lie the table's top and front, one colour
+        for several rows, so each column's colour is the mean of its rows and its two
+        neighbours' (``noise``, the image's pixel noise std in 8-bit levels, drops by the
+        square root of the pixels averaged); the chromaticity tolerance ``support_tol`` grows
+        by ``support_noise_k`` times the chromaticity noise left (noise over brightness).
+        """
+        cfg = self.config
+        x0, y0, w, h = obs.bbox_px
+        row = y0 + h
+        if row >= rgb.shape[0]:
             return 0.0
-        cols = np.arange(x0, x0 + w) % rgb.shape[1]
-        px = rows[:, cols, :3].reshape(-1, 3).astype(np.float32)
-        total = px.sum(axis=1)
+        width = rgb.shape[1]
+        cols = np.arange(x0, x0 + w) % width
+        if obs.outline.shape[0] >= 4:
+            bottom = np.full(width, -1, np.int64)
+            np.maximum.at(bottom, obs.outline[:, 0] % width, obs.outline[:, 1])
+            full = cols[bottom[cols] >= row - 2]
+            if full.size:
+                cols = full
+        rows = rgb[row:min(row + cfg.support_rows, rgb.shape[0])]
+        band = rows[:, cols, :3].astype(np.float32).mean(axis=0)
+        n_avg = rows.shape[0]
+        if band.shape[0] >= 3:
+            band = cv2.blur(band[None], (3, 1), borderType=cv2.BORDER_REFLECT)[0]
+            n_avg *= 3
+        total = band.sum(axis=1)
         ok = total > 90.0  # not black: a chromaticity needs light
-        chroma = px / np.maximum(total, 1.0)[:, None]
-        near = np.abs(chroma - self._support_chroma).max(axis=1) <= self.config.support_tol
+        chroma = band / np.maximum(total, 1.0)[:, None]
+        tol = cfg.support_tol + cfg.support_noise_k * (noise / math.sqrt(n_avg)) / np.maximum(
+            total / 3.0, 1.0)
+        near = np.abs(chroma - self._support_chroma).max(axis=1) <= tol
         return float(np.mean(ok & near))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
