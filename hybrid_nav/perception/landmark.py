@@ -55,11 +55,13 @@ relative to the input's: ``sqrt(sum of the squared weights)``."""
 def estimate_noise(rgb: np.ndarray) -> float:
     """The std (8-bit levels) of an image's pixel noise, estimated from the image alone.
 
-    A rendered image is piecewise smooth, so the horizontal second difference ``2 x[u] -
-    x[u-1] - x[u+1]`` of one channel is noise (std ``sqrt(6) sigma``) except at the few edges;
-    its median absolute deviation (``1.4826 MAD`` is the std of a Gaussian) ignores the edges.
-    Pixels within 2 levels of 0 or 255 (clipped noise, or black unrendered regions of a
-    region-of-interest render) are left out. Returns 0 when fewer than 64 pixels are usable.
+    A rendered image is piecewise smooth, so the horizontal second difference ``d = 2 x[u] -
+    x[u-1] - x[u+1]`` of one channel is noise (std ``sqrt(6) sigma``) except at edges. Its
+    first quartile of ``|d|`` (``0.3186`` std for a Gaussian) is read rather than the median:
+    it ignores edges even where they are half the pixels (a region-of-interest render, mostly
+    objects' outlines on black). Pixels within 2 levels of 0 or 255 (clipped noise, or the
+    black unrendered part of such a render) are left out. Returns 0 when fewer than 64 pixels
+    are usable.
 
     Args:
         rgb: ``H x W x 3`` (or 4) uint8 image.
@@ -69,10 +71,11 @@ def estimate_noise(rgb: np.ndarray) -> float:
     g = rgb[:, :, 1].astype(np.int16)
     a, b, c = g[:, :-2], g[:, 1:-1], g[:, 2:]
     ok = (a > 2) & (a < 253) & (b > 2) & (b < 253) & (c > 2) & (c < 253)
-    d = (2 * b - a - c)[ok]
+    d = np.abs(2 * b - a - c)[ok]
     if d.size < 64:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(6.0))
+    q = float(np.partition(d, d.size // 4)[d.size // 4])
+    return q / (0.3186 * math.sqrt(6.0))
 
 
 @dataclass
@@ -109,11 +112,15 @@ class DetectorConfig:
     min_size_ratio: float = 0.5
     """Outline test: smallest blob height, as a fraction of a plate's at the blob's own range
     (panorama; ``edge_tolerance_rows`` of quantisation allowed on each edge)."""
-    denoise_above: float = float("inf")
+    denoise_above: float = 6.5
     """Pixel noise std (8-bit levels, estimated from each image by :func:`estimate_noise`)
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
     """Support test: how many pixel rows below the plate's bottom edge are read."""
+    noise_floor: float = 3.0
+    """Estimated pixel noise std (8-bit levels) below which the support test allows for no
+    noise: the default camera's 2 levels need none, and a region-of-interest render (fewer
+    flat pixels to estimate from) then decides as the full panorama does."""
     support_noise_k: float = 0.5
     """Support test: the chromaticity tolerance grows by this many times a pixel's
     chromaticity noise (the estimated noise left after filtering over its brightness)."""
@@ -267,7 +274,7 @@ class LandmarkDetector:
     def denoise(self, rgb: np.ndarray) -> tuple[np.ndarray, float]:
         """``(image, noise)``: ``rgb`` (RGB, uint8), smoothed by the 3 x 3 binomial filter when
         its estimated pixel noise (:func:`estimate_noise`) exceeds ``denoise_above``, and the
-        std of the noise left in it (8-bit levels).
+        std of the noise left in it (8-bit levels; 0 below ``noise_floor``).
 
         The binomial filter (``cv2.GaussianBlur`` 3 x 3) rather than a median: a pixel on a
         blob's edge keeps three quarters of its own colour, so a strip 2 px wide keeps its
@@ -275,6 +282,8 @@ class LandmarkDetector:
         quarter of the blob's, too little saturation to join it."""
         rgb = self._prepare(rgb)
         sigma = estimate_noise(rgb)
+        if sigma < self.config.noise_floor:
+            return rgb, 0.0
         if sigma > self.config.denoise_above:
             return cv2.GaussianBlur(rgb, (3, 3), 0), sigma * _SMOOTH_NOISE_GAIN
         return rgb, sigma
@@ -470,11 +479,12 @@ class LandmarkDetector:
 
         The columns are the outline's whose bottom is the bottom edge (within two rows; a
         column whose bottom is higher is hidden there by something in front of the plate),
-        wrapping round the panorama. Below a plate lie the table's top and front, one colour
-        for several rows, so each column's colour is the mean of its rows and its two
-        neighbours' (``noise``, the image's pixel noise std in 8-bit levels, drops by the
-        square root of the pixels averaged); the chromaticity tolerance ``support_tol`` grows
-        by ``support_noise_k`` times the chromaticity noise left (noise over brightness).
+        wrapping round the panorama. Without ``noise`` (the image's pixel noise std in 8-bit
+        levels, :meth:`denoise`) each pixel of the two rows below counts on its own.
+        With it, below a plate lie the table's top and front, one colour for several rows, so
+        each column's colour is the mean of its rows and its two neighbours' (the noise drops
+        by the square root of the pixels averaged), and the chromaticity tolerance
+        ``support_tol`` grows by ``support_noise_k`` times the noise left over brightness.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
@@ -486,13 +496,17 @@ class LandmarkDetector:
         if obs.outline.shape[0] >= 4:
             bottom = np.full(width, -1, np.int64)
             np.maximum.at(bottom, obs.outline[:, 0] % width, obs.outline[:, 1])
-            full = cols[bottom[cols] >= row - 2]
+            full = cols[bottom[cols] >= row - 1]
             if full.size:
                 cols = full
         rows = rgb[row:min(row + cfg.support_rows, rgb.shape[0])]
-        band = rows[:, cols, :3].astype(np.float32).mean(axis=0)
-        n_avg = rows.shape[0]
-        if band.shape[0] >= 3:
+        if noise <= 0.0:  # each pixel of the two rows below on its own
+            band = rows[:2, cols, :3].reshape(-1, 3).astype(np.float32)
+            n_avg = 1
+        else:
+            band = rows[:, cols, :3].astype(np.float32).mean(axis=0)
+            n_avg = rows.shape[0]
+        if noise > 0.0 and band.shape[0] >= 3:
             band = cv2.blur(band[None], (3, 1), borderType=cv2.BORDER_REFLECT)[0]
             n_avg *= 3
         total = band.sum(axis=1)
