@@ -56,11 +56,13 @@ def estimate_noise(rgb: np.ndarray) -> float:
     """The std (8-bit levels) of an image's pixel noise, estimated from the image alone.
 
     A rendered image is piecewise smooth, so the horizontal second difference ``d = 2 x[u] -
-    x[u-1] - x[u+1]`` of one channel is noise (std ``sqrt(6) sigma``) except at edges. Its
+    x[u-1] - x[u+1]`` of the sum ``x`` of the three channels is noise (std ``sqrt(18) sigma``
+    for independent channels) except at edges. Its
     first quartile of ``|d|`` (``0.3186`` std for a Gaussian) is read rather than the median:
     it ignores edges even where they are half the pixels (a region-of-interest render, mostly
-    objects' outlines on black). Pixels within 2 levels of 0 or 255 (clipped noise, or the
-    black unrendered part of such a render) are left out. Returns 0 when fewer than 64 pixels
+    objects' outlines on black). Pixels within one pixel of one within 2 levels of 0 or 255
+    (clipped noise, or the black unrendered part of such a render and its blended border)
+    are left out. Returns 0 when fewer than 64 pixels
     are usable.
 
     Args:
@@ -68,14 +70,16 @@ def estimate_noise(rgb: np.ndarray) -> float:
     Returns:
         The estimated noise std in 8-bit levels.
     """
-    g = rgb[:, :, 1].astype(np.int16)
-    a, b, c = g[:, :-2], g[:, 1:-1], g[:, 2:]
-    ok = (a > 2) & (a < 253) & (b > 2) & (b < 253) & (c > 2) & (c < 253)
-    d = np.abs(2 * b - a - c)[ok]
+    g = rgb[:, :, 1]
+    usable = cv2.erode(((g > 2) & (g < 253)).astype(np.uint8), np.ones((3, 3), np.uint8),
+                       borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    x = rgb[:, :, :3].astype(np.int16).sum(axis=2)
+    a, b, c = x[:, :-2], x[:, 1:-1], x[:, 2:]
+    d = np.abs(2 * b - a - c)[usable[:, 1:-1] > 0]
     if d.size < 64:
         return 0.0
     q = float(np.partition(d, d.size // 4)[d.size // 4])
-    return q / (0.3186 * math.sqrt(6.0))
+    return q / (0.3186 * math.sqrt(18.0))
 
 
 @dataclass
@@ -117,11 +121,11 @@ class DetectorConfig:
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
     """Support test: how many pixel rows below the plate's bottom edge are read."""
-    noise_floor: float = 3.0
+    noise_floor: float = 4.0
     """Estimated pixel noise std (8-bit levels) below which the support test allows for no
     noise: the default camera's 2 levels need none, and a region-of-interest render (fewer
     flat pixels to estimate from) then decides as the full panorama does."""
-    support_noise_k: float = 0.5
+    support_noise_k: float = 0.4
     """Support test: the chromaticity tolerance grows by this many times a pixel's
     chromaticity noise (the estimated noise left after filtering over its brightness)."""
     edge_heights: bool = True
@@ -219,6 +223,7 @@ class LandmarkDetector:
         self._ranges = self._hue_ranges(hue, float(config.hue_tol))
         self._open = self._kernel(config.open_kernel)
         self._close = self._kernel(config.close_kernel)
+        self._open2 = np.ones((2, 2), np.uint8)
         w, h = camera.width, camera.height
         if self._panorama:
             cols = np.radians([camera.bearing_of_column(u) for u in range(w)])
@@ -291,9 +296,14 @@ class LandmarkDetector:
     def threshold(self, rgb: np.ndarray) -> np.ndarray:
         """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour (after
         :meth:`denoise`)."""
-        return self._mask(self.denoise(rgb)[0])
+        clean, noise = self.denoise(rgb)
+        return self._mask(clean, noise > 0.0)
 
-    def _mask(self, rgb: np.ndarray) -> np.ndarray:
+    def _mask(self, rgb: np.ndarray, noisy: bool = False) -> np.ndarray:
+        """The colour mask of a :meth:`denoise`-d image; ``noisy`` (its noise is above
+        ``noise_floor``): also opened with a 2 x 2 square after the closing, which removes the single pixels
+        and one-pixel spurs that noise pushes over the thresholds and keeps any part at least
+        2 px wide both ways (the thinnest landmark the detector is asked to see)."""
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
         mask = None
         for lo, hi in self._ranges:
@@ -305,7 +315,20 @@ class LandmarkDetector:
             mask = self._morph(mask, cv2.MORPH_OPEN, self._open, cv2.BORDER_REPLICATE)
         if self._close is not None:
             mask = self._morph(mask, cv2.MORPH_CLOSE, self._close, cv2.BORDER_CONSTANT)
+        if noisy:  # after the closing, so that a hole noise made does not erode its rim
+            mask = self._open_2x2(mask)
         return mask
+
+    def _open_2x2(self, mask: np.ndarray) -> np.ndarray:
+        """Opening with a 2 x 2 square: the union of the 2 x 2 squares that fit in ``mask``
+        (an even kernel needs mirrored anchors for the erosion and the dilation, else OpenCV
+        shifts the result by a pixel). Padded as :meth:`_morph` pads an opening."""
+        side = cv2.BORDER_WRAP if self._panorama else cv2.BORDER_REPLICATE
+        padded = cv2.copyMakeBorder(mask, 1, 1, 0, 0, cv2.BORDER_REPLICATE)
+        padded = cv2.copyMakeBorder(padded, 0, 0, 1, 1, side)
+        k = self._open2
+        out = cv2.dilate(cv2.erode(padded, k, anchor=(0, 0)), k, anchor=(1, 1))
+        return np.ascontiguousarray(out[1:-1, 1:-1])
 
     def _morph(self, mask: np.ndarray, op: int, kernel: np.ndarray, border: int) -> np.ndarray:
         """Morphology with explicit padding.
@@ -325,12 +348,12 @@ class LandmarkDetector:
     def detect(self, rgb: np.ndarray) -> LandmarkObservation:
         """Detect the landmark in ``rgb`` (uint8 HxWx3, RGBA accepted)."""
         clean, noise = self.denoise(rgb)
-        return self._observe(self._mask(clean), clean, noise)
+        return self._observe(self._mask(clean, noise > 0.0), clean, noise)
 
     def detect_stages(self, rgb: np.ndarray) -> DetectionStages:
         """Like :meth:`detect` but also returns the cleaned mask and its Canny outline image."""
         clean, noise = self.denoise(rgb)
-        mask = self._mask(clean)
+        mask = self._mask(clean, noise > 0.0)
         edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
         return DetectionStages(mask=mask, edges=edges,
                                observation=self._observe(mask, clean, noise))
@@ -395,7 +418,7 @@ class LandmarkDetector:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
         caller that must skip some, e.g. look-alike stations it has rejected)."""
         clean, noise = self.denoise(rgb)
-        groups, parts = self._groups(self._mask(clean))
+        groups, parts = self._groups(self._mask(clean, noise > 0.0))
         out = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
@@ -477,9 +500,10 @@ class LandmarkDetector:
         """Fraction of the columns below the plate's bottom edge whose colour, over the
         ``support_rows`` rows below the edge, has the support's (the table's) chromaticity.
 
-        The columns are the outline's whose bottom is the bottom edge (within two rows; a
-        column whose bottom is higher is hidden there by something in front of the plate),
-        wrapping round the panorama. Without ``noise`` (the image's pixel noise std in 8-bit
+        The columns are the outline's whose bottom is the bottom edge (within a row of the
+        upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
+        there by something in front of the plate), wrapping round the panorama; each column
+        is read from just below its own bottom. Without ``noise`` (the image's pixel noise std in 8-bit
         levels, :meth:`denoise`) each pixel of the two rows below counts on its own.
         With it, below a plate lie the table's top and front, one colour for several rows, so
         each column's colour is the mean of its rows and its two neighbours' (the noise drops
@@ -491,20 +515,27 @@ class LandmarkDetector:
         row = y0 + h
         if row >= rgb.shape[0]:
             return 0.0
-        width = rgb.shape[1]
+        width, height = rgb.shape[1], rgb.shape[0]
         cols = np.arange(x0, x0 + w) % width
+        bottom = np.full(cols.shape, row - 1, np.int64)
         if obs.outline.shape[0] >= 4:
-            bottom = np.full(width, -1, np.int64)
-            np.maximum.at(bottom, obs.outline[:, 0] % width, obs.outline[:, 1])
-            full = cols[bottom[cols] >= row - 1]
-            if full.size:
-                cols = full
-        rows = rgb[row:min(row + cfg.support_rows, rgb.shape[0])]
+            lowest = np.full(width, -1, np.int64)
+            np.maximum.at(lowest, obs.outline[:, 0] % width, obs.outline[:, 1])
+            bottom = lowest[cols]
+            edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
+            full = bottom >= edge - 1
+            cols, bottom = cols[full], bottom[full]
+        n_rows = 2 if noise <= 0.0 else cfg.support_rows
+        rr = bottom[None, :] + 1 + np.arange(n_rows)[:, None]
+        inside = (rr < height).all(axis=1)
+        if not inside.any():
+            return 0.0
+        rows = rgb[rr[inside], cols[None, :], :3].astype(np.float32)  # rows x cols x 3
         if noise <= 0.0:  # each pixel of the two rows below on its own
-            band = rows[:2, cols, :3].reshape(-1, 3).astype(np.float32)
+            band = rows.reshape(-1, 3)
             n_avg = 1
         else:
-            band = rows[:, cols, :3].astype(np.float32).mean(axis=0)
+            band = rows.mean(axis=0)
             n_avg = rows.shape[0]
         if noise > 0.0 and band.shape[0] >= 3:
             band = cv2.blur(band[None], (3, 1), borderType=cv2.BORDER_REFLECT)[0]
