@@ -120,6 +120,7 @@ class DetectorConfig:
     """Pixel noise std (8-bit levels, estimated from each image by :func:`estimate_noise`)
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
+    support_skip: int = 2
     """Support test: how many pixel rows below the plate's bottom edge are read."""
     noise_floor: float = 4.0
     """Estimated pixel noise std (8-bit levels) below which the support test allows for no
@@ -525,8 +526,8 @@ class LandmarkDetector:
             edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
-        n_rows = 2 if noise <= 0.0 else cfg.support_rows
-        rr = bottom[None, :] + 1 + np.arange(n_rows)[:, None]
+        n_rows, skip = (2, 0) if noise <= 0.0 else (cfg.support_rows, cfg.support_skip)
+        rr = bottom[None, :] + 1 + skip + np.arange(n_rows)[:, None]
         inside = (rr < height).all(axis=1)
         if not inside.any():
             return 0.0
