@@ -173,8 +173,13 @@ OCCLUSION_BINS = ((0.0, 0.1), (0.1, 0.25), (0.25, 0.5))
 
 def occluded_world(rng: np.random.Generator, noise: float) -> dict:
     """A varied world (:func:`varied_perception_world`) with pixel noise ``noise`` and, drawn
-    from ``rng``: 0-3 clutter boxes on the table in front of the plate (in 3 worlds of 4) and
-    an obstacle 0.9-1.8 m in front of the table (in 1 of 3)."""
+    from ``rng``: 1-3 clutter boxes or cylinders on the table in front of the plate (in 3
+    worlds of 4) and an obstacle 0.9-1.8 m in front of the table (in 1 of 3).
+
+    No clutter when the landmark is blue: the clutter's colour (``CLUTTER_RGBA``, hue 108) is
+    12 hue units from blue's (120), inside the detector's hue window, so a box of it on the
+    table is a plate look-alike in colour, shape and support; the worlds keep look-alikes
+    ``MIN_HUE_SEPARATION`` away from the landmark's hue, as the sampler does."""
     from hybrid_nav.scenario import ScenarioError, parse_scenario
 
     base = varied_perception_world(rng)
@@ -182,7 +187,7 @@ def occluded_world(rng: np.random.Generator, noise: float) -> dict:
         world = {**base, "robot": {"noise": {"image": float(noise)}},
                  "can": {"offset": "random"}}
         clutter = []
-        if rng.uniform() < 0.75:
+        if rng.uniform() < 0.75 and base["landmark"]["colour"] != "blue":
             for _ in range(int(rng.integers(1, 4))):
                 clutter.append({"offset": [round(float(rng.uniform(0.05, 0.28)), 3),
                                            round(float(rng.uniform(-0.22, 0.22)), 3)],

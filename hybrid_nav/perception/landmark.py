@@ -109,7 +109,7 @@ class DetectorConfig:
     """Outline test: pixel quantisation allowed on the edges' rows."""
     support_rgb: tuple[float, float, float] | None = None
     """Outline test: colour (0..1) of the table the plate stands on (None: not checked)."""
-    min_support: float = 0.3
+    min_support: float = 0.25
     """Outline test: smallest fraction of the rows just below the plate with the table's colour."""
     support_tol: float = 0.012
     """Outline test: largest chromaticity difference (r, g, b over their sum) from the table's."""
@@ -526,18 +526,14 @@ class LandmarkDetector:
             edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
-        n_rows, skip = (2, 0) if noise <= 0.0 else (cfg.support_rows, cfg.support_skip)
+        n_rows, skip = cfg.support_rows, cfg.support_skip
         rr = bottom[None, :] + 1 + skip + np.arange(n_rows)[:, None]
         inside = (rr < height).all(axis=1)
         if not inside.any():
             return 0.0
         rows = rgb[rr[inside], cols[None, :], :3].astype(np.float32)  # rows x cols x 3
-        if noise <= 0.0:  # each pixel of the two rows below on its own
-            band = rows.reshape(-1, 3)
-            n_avg = 1
-        else:
-            band = rows.mean(axis=0)
-            n_avg = rows.shape[0]
+        band = rows.mean(axis=0)
+        n_avg = rows.shape[0]
         if noise > 0.0 and band.shape[0] >= 3:
             band = cv2.blur(band[None], (3, 1), borderType=cv2.BORDER_REFLECT)[0]
             n_avg *= 3
