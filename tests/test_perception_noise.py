@@ -33,17 +33,17 @@ def cols(width_m: float, r: float, centre: float = CENTRE_COL) -> tuple[int, int
     return int(round(centre - half)), int(round(centre + half))
 
 
-def fill(img: np.ndarray, r0: float, r1: float, c0: int, c1: int, rgb: tuple, shade: float
-         ) -> None:
+def fill(img: np.ndarray, r0: float, r1: float, c0: int, c1: int, rgb: tuple,
+         shade: float) -> None:
     img[int(round(r0)):int(round(r1)), c0:c1] = np.asarray(rgb) * 255.0 * shade
 
 
 def scene(thing: str = "plate", occlusion: str = "none") -> np.ndarray:
     """A float panorama: walls, floor, the table with ``thing``: the "plate" on its back edge,
     or beside the table a same-colour "disc" (a sphere on the floor) or "bar" (a post on the
-    floor as tall as the plate's top); ``occlusion``: "none", "side" (a box hides the plate's right half)
-    or "bottom" (a box hides the lower 60 % of the plate's middle half of columns and the
-    table below them)."""
+    floor as tall as the plate's top); ``occlusion``: "none", "side" (a box hides the plate's
+    right half) or "bottom" (a box hides the lower 60 % of the plate's middle half of columns
+    and the table below them)."""
     img = np.empty((PANO.height, PANO.width, 3))
     horizon = int(round(PANO.row_of_elevation(0.0)))
     img[:horizon] = np.asarray(WALL) * 255 * 0.95

@@ -110,7 +110,8 @@ class DetectorConfig:
     support_rgb: tuple[float, float, float] | None = None
     """Outline test: colour (0..1) of the table the plate stands on (None: not checked)."""
     min_support: float = 0.25
-    """Outline test: smallest fraction of the rows just below the plate with the table's colour."""
+    """Outline test: smallest fraction of the columns below the plate (those not hidden at the
+    bottom edge) with the table's colour."""
     support_tol: float = 0.012
     """Outline test: largest chromaticity difference (r, g, b over their sum) from the table's."""
     min_size_ratio: float = 0.5
@@ -120,15 +121,18 @@ class DetectorConfig:
     """Pixel noise std (8-bit levels, estimated from each image by :func:`estimate_noise`)
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
+    """Support test: how many pixel rows below the plate's bottom edge are averaged."""
     support_skip: int = 2
-    """Support test: how many pixel rows below the plate's bottom edge are read."""
+    """Support test: rows just below the bottom edge not read (they blend the plate's colour
+    with the table's)."""
     noise_floor: float = 4.0
-    """Estimated pixel noise std (8-bit levels) below which the support test allows for no
-    noise: the default camera's 2 levels need none, and a region-of-interest render (fewer
-    flat pixels to estimate from) then decides as the full panorama does."""
+    """Estimated pixel noise std (8-bit levels) below which an image counts as noiseless: no
+    opening of the mask and no noise allowance in the support test. The default camera's 2
+    levels need neither, and a region-of-interest render (fewer flat pixels to estimate
+    from) then decides as the full panorama does."""
     support_noise_k: float = 0.4
-    """Support test: the chromaticity tolerance grows by this many times a pixel's
-    chromaticity noise (the estimated noise left after filtering over its brightness)."""
+    """Support test: the chromaticity tolerance grows by this many times the noise left in a
+    column's mean colour over its brightness (per channel)."""
     edge_heights: bool = True
     """Outline test: check the top and bottom edges' heights (off for synthetic images whose
     rectangles are painted at arbitrary rows)."""
@@ -302,9 +306,9 @@ class LandmarkDetector:
 
     def _mask(self, rgb: np.ndarray, noisy: bool = False) -> np.ndarray:
         """The colour mask of a :meth:`denoise`-d image; ``noisy`` (its noise is above
-        ``noise_floor``): also opened with a 2 x 2 square after the closing, which removes the single pixels
-        and one-pixel spurs that noise pushes over the thresholds and keeps any part at least
-        2 px wide both ways (the thinnest landmark the detector is asked to see)."""
+        ``noise_floor``): also opened with a 2 x 2 square after the closing, which removes the
+        single pixels and one-pixel spurs that noise pushes over the thresholds and keeps any
+        part at least 2 px wide both ways (the thinnest landmark the detector must see)."""
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
         mask = None
         for lo, hi in self._ranges:
@@ -504,12 +508,13 @@ class LandmarkDetector:
         The columns are the outline's whose bottom is the bottom edge (within a row of the
         upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
         there by something in front of the plate), wrapping round the panorama; each column
-        is read from just below its own bottom. Without ``noise`` (the image's pixel noise std in 8-bit
-        levels, :meth:`denoise`) each pixel of the two rows below counts on its own.
-        With it, below a plate lie the table's top and front, one colour for several rows, so
-        each column's colour is the mean of its rows and its two neighbours' (the noise drops
-        by the square root of the pixels averaged), and the chromaticity tolerance
-        ``support_tol`` grows by ``support_noise_k`` times the noise left over brightness.
+        is read from ``support_skip`` rows below its own bottom (those rows blend the plate's
+        colour with what lies below it). Below a plate lie the table's top and front, one
+        colour for several rows, so each column's colour is the mean of its rows; with
+        ``noise`` (the image's pixel noise std in 8-bit levels after :meth:`denoise`, 0 when
+        below ``noise_floor``) also of its two neighbours' (the noise drops by the square root
+        of the pixels averaged), and the chromaticity tolerance ``support_tol`` grows by
+        ``support_noise_k`` times the noise left over the brightness.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
