@@ -57,25 +57,23 @@ def estimate_noise(rgb: np.ndarray) -> float:
 
     A rendered image is piecewise smooth, so the horizontal second difference ``d = 2 x[u] -
     x[u-1] - x[u+1]`` of the sum ``x`` of the three channels is noise (std ``sqrt(18) sigma``
-    for independent channels) except at edges. Its
-    first quartile of ``|d|`` (``0.3186`` std for a Gaussian) is read rather than the median:
-    it ignores edges even where they are half the pixels (a region-of-interest render, mostly
-    objects' outlines on black). Pixels within one pixel of one within 2 levels of 0 or 255
-    (clipped noise, or the black unrendered part of such a render and its blended border)
-    are left out. Returns 0 when fewer than 64 pixels
-    are usable.
+    for independent channels) except at edges. Its first quartile of ``|d|`` (``0.3186`` std
+    for a Gaussian) is read rather than the median: it ignores edges even where they are half
+    the pixels (a region-of-interest render, mostly objects' outlines on black). Only every
+    other row is read, and pixels next to one whose green is within 2 levels of 0 or 255
+    (clipped noise, or the black unrendered part of such a render and its blended border) are
+    left out. Returns 0 when fewer than 64 pixels are usable.
 
     Args:
         rgb: ``H x W x 3`` (or 4) uint8 image.
     Returns:
         The estimated noise std in 8-bit levels.
     """
-    g = rgb[:, :, 1]
-    usable = cv2.erode(((g > 2) & (g < 253)).astype(np.uint8), np.ones((3, 3), np.uint8),
-                       borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    x = rgb[:, :, :3].astype(np.int16).sum(axis=2)
-    a, b, c = x[:, :-2], x[:, 1:-1], x[:, 2:]
-    d = np.abs(2 * b - a - c)[usable[:, 1:-1] > 0]
+    sub = rgb[::2, :, :3]  # every other row: half the cost, plenty of pixels
+    usable = cv2.erode(cv2.inRange(np.ascontiguousarray(sub[:, :, 1]), 3, 252),
+                       np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    x = sub.astype(np.int16).sum(axis=2)
+    d = np.abs(2 * x[:, 1:-1] - x[:, :-2] - x[:, 2:])[usable[:, 1:-1] > 0]
     if d.size < 64:
         return 0.0
     q = float(np.partition(d, d.size // 4)[d.size // 4])
