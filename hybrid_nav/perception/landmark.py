@@ -120,6 +120,11 @@ class DetectorConfig:
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
     """Support test: how many pixel rows below the plate's bottom edge are averaged."""
+    support_depth: int = 6
+    """Support test: the table is also sought in windows starting up to this many rows (or
+    half the plate's height in rows, if more) further down: below something standing on the
+    table in front of the plate (the can, clutter) the table top shows again, where below a
+    thing standing on the floor only floor does."""
     support_skip: int = 2
     """Support test: rows just below the bottom edge not read (they blend the plate's colour
     with the table's)."""
@@ -500,19 +505,23 @@ class LandmarkDetector:
 
     def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
                           noise: float = 0.0) -> float:
-        """Fraction of the columns below the plate's bottom edge whose colour, over the
-        ``support_rows`` rows below the edge, has the support's (the table's) chromaticity.
+        """Fraction of the columns below the plate's bottom edge that show the support's (the
+        table's) chromaticity somewhere below it.
 
         The columns are the outline's whose bottom is the bottom edge (within a row of the
         upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
-        there by something in front of the plate), wrapping round the panorama; each column
-        is read from ``support_skip`` rows below its own bottom (those rows blend the plate's
-        colour with what lies below it). Below a plate lie the table's top and front, one
-        colour for several rows, so each column's colour is the mean of its rows; with
-        ``noise`` (the image's pixel noise std in 8-bit levels after :meth:`denoise`, 0 when
-        below ``noise_floor``) also of its two neighbours' (the noise drops by the square root
-        of the pixels averaged), and the chromaticity tolerance ``support_tol`` grows by
-        ``support_noise_k`` times the noise left over the brightness.
+        there by something in front of the plate), wrapping round the panorama. Each column is
+        read from ``support_skip`` rows below its own bottom (those rows blend the plate's
+        colour with what lies below it), in consecutive windows of ``support_rows`` rows
+        starting up to ``support_depth`` rows (or half the plate's height) further down; a
+        column counts when the mean colour of one window is the table's. Below a plate lie
+        the table's top and front, and below something standing on the table in front of the
+        plate (the can, clutter) the table top shows again; below a thing standing on the
+        floor only floor does. With ``noise`` (the image's pixel noise std in 8-bit levels
+        after :meth:`denoise`, 0 below ``noise_floor``) a window's mean also takes its two
+        neighbouring columns' (the noise drops by the square root of the pixels averaged) and
+        the chromaticity tolerance ``support_tol`` grows by ``support_noise_k`` times the
+        noise left over the brightness.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
@@ -530,23 +539,27 @@ class LandmarkDetector:
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
         n_rows, skip = cfg.support_rows, cfg.support_skip
-        rr = bottom[None, :] + 1 + skip + np.arange(n_rows)[:, None]
-        inside = (rr < height).all(axis=1)
-        if not inside.any():
-            return 0.0
-        rows = rgb[rr[inside], cols[None, :], :3].astype(np.float32)  # rows x cols x 3
-        band = rows.mean(axis=0)
-        n_avg = rows.shape[0]
-        if noise > 0.0 and band.shape[0] >= 3:
-            band = cv2.blur(band[None], (3, 1), borderType=cv2.BORDER_REFLECT)[0]
+        depth = max(cfg.support_depth, h // 2)  # how far down the windows may start
+        rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
+        valid_rows = rr < height
+        px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
+        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px, axis=0)])
+        # windows x cols x 3: the means of windows of n_rows rows, one after the other (not
+        # overlapping: fewer chances for noise to pass the floor off as the table)
+        band = (cs[n_rows::n_rows] - cs[:-n_rows:n_rows]) / n_rows
+        valid = valid_rows[n_rows - 1::n_rows]  # valid when its last row is in the image
+        n_avg = n_rows
+        if noise > 0.0 and band.shape[1] >= 3:
+            band = cv2.blur(np.ascontiguousarray(band), (3, 1), borderType=cv2.BORDER_REFLECT)
             n_avg *= 3
-        total = band.sum(axis=1)
-        ok = total > 90.0  # not black: a chromaticity needs light
-        chroma = band / np.maximum(total, 1.0)[:, None]
+        total = band.sum(axis=2)
+        ok = valid & (total > 90.0)  # not black: a chromaticity needs light
+        chroma = band / np.maximum(total, 1.0)[..., None]
         tol = cfg.support_tol + cfg.support_noise_k * (noise / math.sqrt(n_avg)) / np.maximum(
             total / 3.0, 1.0)
-        near = np.abs(chroma - self._support_chroma).max(axis=1) <= tol
-        return float(np.mean(ok & near))
+        near = np.abs(chroma - self._support_chroma).max(axis=2) <= tol
+        return float(np.mean((ok & near).any(axis=0)))
+
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
         labels, stats, centroids = parts
