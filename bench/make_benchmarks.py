@@ -309,6 +309,23 @@ def _homing_runs(label: str, key: str, mean: str) -> Callable[[dict], list[str]]
 HOMING = "python bench/bench_homing.py --seeds S --no-map --no-shipped --no-peer"
 SAC_PUSH = "python bench/bench_sac_her.py --task push --episodes 100"
 
+def _perception(part: str, key: str, label: str) -> Callable[[dict], list[str]]:
+    """A ``bench_perception.py --sweep`` cell group: one noise level or occlusion bin."""
+
+    def cells(d: dict) -> list[str]:
+        r = d[part][key]
+        lo, hi = d["seed"], d["seed"] + d["worlds_per_level"] - 1
+        return [
+            label,
+            f"{lo}-{hi} (tuned on {d['tuned_on_seed']})",
+            f"**{pct(r['precision'])}**",
+            f"**{pct(r['recall'])}**",
+            f"{r['n']} ({r['detections']} detections)",
+        ]
+
+    return cells
+
+
 TABLES = [
     Table(
         "The lecture tree on sampled worlds",
@@ -346,6 +363,33 @@ TABLES = [
                 "--worlds 30 --seed 1020; --merge A.json B.json",
                 _tree,
             ),
+        ],
+    ),
+    Table(
+        "Landmark perception under camera noise and occlusion",
+        "`perceive`'s figures on the samples with the landmark within 4 m and at least half "
+        "visible, over varied worlds (same-colour distractors of other shapes, near hues, clutter "
+        "on the table in front of the plate, obstacles before the table), half the poses in "
+        "front of the table. Occlusion: the hidden fraction of the plate (ground truth, for "
+        "scoring only), pooled over the noise levels. Target: precision >= 98 %, recall >= 95 %.",
+        ["condition", "world seeds", "precision", "recall", "samples"],
+        [
+            Row(
+                "perception_noise.json",
+                "python bench/bench_perception.py --sweep --worlds 8 --samples 30 --seed 1000 "
+                "--json results/perception_noise.json --png docs/img/perception_noise.png",
+                _perception("noise", k, f"pixel noise std {k}"),
+            )
+            for k in ("0", "2", "4", "6", "8")
+        ]
+        + [
+            Row(
+                "perception_noise.json",
+                "python bench/bench_perception.py --sweep --worlds 8 --samples 30 --seed 1000 "
+                "--json results/perception_noise.json --png docs/img/perception_noise.png",
+                _perception("occlusion_all_noise", k, f"plate {label} hidden"),
+            )
+            for k, label in (("0-0.1", "0-10 %"), ("0.1-0.25", "10-25 %"), ("0.25-0.5", "25-50 %"))
         ],
     ),
     Table(

@@ -115,6 +115,13 @@ class DetectorConfig:
     min_size_ratio: float = 0.5
     """Outline test: smallest blob height, as a fraction of a plate's at the blob's own range
     (panorama; ``edge_tolerance_rows`` of quantisation allowed on each edge)."""
+    edge_heights: bool = True
+    """Outline test: check the top and bottom edges' heights (off for synthetic images whose
+    rectangles are painted at arbitrary rows)."""
+    landmark_height_m: float = 0.4
+    landmark_centre_z_m: float = 0.65
+    camera_z_m: float = 1.0
+    # noise and occlusion (issue 22)
     denoise_above: float = 6.5
     """Pixel noise std (8-bit levels, estimated from each image by :func:`estimate_noise`)
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
@@ -136,12 +143,6 @@ class DetectorConfig:
     support_noise_k: float = 0.4
     """Support test: the chromaticity tolerance grows by this many times the noise left in a
     column's mean colour over its brightness (per channel)."""
-    edge_heights: bool = True
-    """Outline test: check the top and bottom edges' heights (off for synthetic images whose
-    rectangles are painted at arbitrary rows)."""
-    landmark_height_m: float = 0.4
-    landmark_centre_z_m: float = 0.65
-    camera_z_m: float = 1.0
 
     def __post_init__(self) -> None:
         self.colour = resolve_colour(self.colour)
