@@ -21,12 +21,14 @@
 5. With ``--sweep``: precision and recall (landmark within 4 m, at least half visible)
    against camera pixel noise (``--noise``, std in 8-bit levels, default 0 2 4 6 8) and against
    plate occlusion (the hidden fraction, 1 - the visible fraction of the ground truth, in bins
-   0-10, 10-25, 25-50 %). Per noise level, ``--worlds`` varied worlds (item 3), most with
-   clutter boxes on the table in front of the plate and some with an obstacle a metre or two
-   in front of the table, ``--samples`` poses each, half drawn uniformly over the arena and
-   half in front of the table (0.8-4 m from the plate, within 70 degrees of its normal), so
-   the occlusion bins fill. The same seed gives the same worlds at every noise level. Writes
-   ``--json`` (``results/perception_noise.json``) and, with ``--png``, the curves.
+   0-10, 10-25, 25-50 %). Per noise level, ``--worlds`` varied worlds (item 3; world i from
+   seed ``[--seed, i]``), most with clutter on the table in front of the plate (not with a
+   blue landmark: :func:`occluded_world`) and some with an obstacle a metre or two in front of
+   the table, ``--samples`` poses each, half drawn uniformly over the arena and half in front
+   of the table (0.8-4 m from the plate, within 70 degrees of its normal), so the occlusion
+   bins fill. The same seed gives the same worlds at every noise level. The detector was
+   tuned on ``--seed 0`` (``--tuned-on``); report on another. Writes ``--json``
+   (``results/perception_noise.json``) and, with ``--png``, the curves.
 
 Prints only a JSON line on stdout.
 
