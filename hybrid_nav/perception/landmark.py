@@ -127,11 +127,11 @@ class DetectorConfig:
     above which the image is smoothed (3 x 3 binomial) before thresholding; ``inf``: never."""
     support_rows: int = 4
     """Support test: how many pixel rows below the plate's bottom edge are averaged."""
-    support_depth: int = 6
+    support_depth: int = 8
     """Support test: the table is also sought in windows starting up to this many rows (or
-    half the plate's height in rows, if more) further down: below something standing on the
-    table in front of the plate (the can, clutter) the table top shows again, where below a
-    thing standing on the floor only floor does."""
+    the plate's height in rows, if more; half that in a noisy image) further down: below
+    something standing on the table in front of the plate (the can, clutter) the table top
+    shows again, where below a thing standing on the floor only floor does."""
     support_skip: int = 2
     """Support test: rows just below the bottom edge not read (they blend the plate's colour
     with the table's)."""
@@ -514,7 +514,8 @@ class LandmarkDetector:
         there by something in front of the plate), wrapping round the panorama. Each column is
         read from ``support_skip`` rows below its own bottom (those rows blend the plate's
         colour with what lies below it), in consecutive windows of ``support_rows`` rows
-        starting up to ``support_depth`` rows (or half the plate's height) further down; a
+        starting up to ``support_depth`` rows (or the plate's height; half that with
+        ``noise``) further down; a
         column counts when the mean colour of one window is the table's. Below a plate lie
         the table's top and front, and below something standing on the table in front of the
         plate (the can, clutter) the table top shows again; below a thing standing on the
@@ -540,7 +541,9 @@ class LandmarkDetector:
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
         n_rows, skip = cfg.support_rows, cfg.support_skip
-        depth = max(cfg.support_depth, h // 2)  # how far down the windows may start
+        depth = max(cfg.support_depth, h)  # how far down the windows may start
+        if noise > 0.0:  # fewer windows where noise could pass the floor off as the table
+            depth //= 2
         rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
         valid_rows = rr < height
         px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
