@@ -27,7 +27,7 @@
    the table, ``--samples`` poses each, half drawn uniformly over the arena and half in front
    of the table (0.8-4 m from the plate, within 70 degrees of its normal), so the occlusion
    bins fill. The same seed gives the same worlds at every noise level. The detector was
-   tuned on ``--seed 0`` (``--tuned-on``); report on another. Writes ``--json``
+   tuned on ``--seed 0`` and ``3`` (``--tuned-on``); report on another. Writes ``--json``
    (``results/perception_noise.json``) and, with ``--png``, the curves.
 
 Prints only a JSON line on stdout.
@@ -300,7 +300,7 @@ def sweep(args: argparse.Namespace) -> dict:
     cells = [*by_noise.values(), *occ.values()]
     met = {k: all(c[k] is not None and c[k] >= v for c in cells) for k, v in targets.items()}
     met["no_empty_denominator"] = all(c["n"] > 0 and c["detections"] > 0 for c in cells)
-    return {"bench": "perception_noise", "seed": args.seed, "tuned_on_seed": args.tuned_on,
+    return {"bench": "perception_noise", "seed": args.seed, "tuned_on_seeds": args.tuned_on,
             "worlds_per_level": args.worlds, "samples_per_world": args.samples,
             "subset": "landmark within 4 m and at least half visible",
             "noise": by_noise, "occlusion_all_noise": occ, "ms_detect_per_frame": ms,
@@ -356,8 +356,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="precision / recall against pixel noise and plate occlusion")
     ap.add_argument("--noise", type=float, nargs="+", default=[0, 2, 4, 6, 8],
                     help="--sweep: pixel noise std levels")
-    ap.add_argument("--tuned-on", type=int, default=0,
-                    help="--sweep: the seed the detector was tuned on (reported)")
+    ap.add_argument("--tuned-on", type=int, nargs="+", default=[0, 3],
+                    help="--sweep: the seeds the detector was tuned on (reported)")
     ap.add_argument("--json", default=None, help="--sweep: also write the JSON here")
     ap.add_argument("--png", default=None, help="--sweep: also plot the curves here")
     args = ap.parse_args(argv)

@@ -314,10 +314,11 @@ def _perception(part: str, key: str, label: str) -> Callable[[dict], list[str]]:
 
     def cells(d: dict) -> list[str]:
         r = d[part][key]
-        lo, hi = d["seed"], d["seed"] + d["worlds_per_level"] - 1
         return [
             label,
-            f"{lo}-{hi} (tuned on {d['tuned_on_seed']})",
+            f"[{d['seed']}, 0-{d['worlds_per_level'] - 1}] (tuned on "
+            + ", ".join(f"[{s}, ...]" for s in d["tuned_on_seeds"])
+            + ")",
             f"**{pct(r['precision'])}**",
             f"**{pct(r['recall'])}**",
             f"{r['n']} ({r['detections']} detections)",
