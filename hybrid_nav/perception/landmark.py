@@ -49,6 +49,37 @@ from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
 CameraModel = PanoramaModel | PinholeModel
 
 _MIN_ELEVATION_CUE_DEG = 3.0
+_SMOOTH_NOISE_GAIN = 0.375
+"""Noise std left by the 3 x 3 binomial filter ``[1, 2, 1] / 4`` (both ways) over white noise,
+relative to the input's: ``sqrt(sum of the squared weights)``."""
+
+
+def estimate_noise(rgb: np.ndarray) -> float:
+    """The std (8-bit levels) of an image's pixel noise, estimated from the image alone.
+
+    A rendered image is piecewise smooth, so the horizontal second difference ``d = 2 x[u] -
+    x[u-1] - x[u+1]`` of the sum ``x`` of the three channels is noise (std ``sqrt(18) sigma``
+    for independent channels) except at edges. Its first quartile of ``|d|`` (``0.3186`` std
+    for a Gaussian) is read rather than the median: it ignores edges even where they are half
+    the pixels (a region-of-interest render, mostly objects' outlines on black). Only every
+    other row is read, and pixels next to one whose green is within 2 levels of 0 or 255
+    (clipped noise, or the black unrendered part of such a render and its blended border) are
+    left out. Returns 0 when fewer than 64 pixels are usable.
+
+    Args:
+        rgb: ``H x W x 3`` (or 4) uint8 image.
+    Returns:
+        The estimated noise std in 8-bit levels.
+    """
+    sub = rgb[::2, :, :3]  # every other row: half the cost, plenty of pixels
+    usable = cv2.erode(cv2.inRange(np.ascontiguousarray(sub[:, :, 1]), 3, 252),
+                       np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    x = sub.astype(np.int16).sum(axis=2)
+    d = np.abs(2 * x[:, 1:-1] - x[:, :-2] - x[:, 2:])[usable[:, 1:-1] > 0]
+    if d.size < 64:
+        return 0.0
+    q = float(np.partition(d, d.size // 4)[d.size // 4])
+    return q / (0.3186 * math.sqrt(18.0))
 
 
 class DetectorConfig(Config):
@@ -88,9 +119,9 @@ class DetectorConfig(Config):
         description="Outline test: colour (0..1) of the table the plate stands on (None: not "
                     "checked).")
     min_support: float = Field(
-        0.3,
-        description="Outline test: smallest fraction of the rows just below the plate with the "
-                    "table's colour.")
+        0.25,
+        description="Outline test: smallest fraction of the columns below the plate (those not "
+                    "hidden at the bottom edge) with the table's colour.")
     support_tol: float = Field(
         0.012,
         description="Outline test: largest chromaticity difference (r, g, b over their sum) from "
@@ -109,6 +140,33 @@ class DetectorConfig(Config):
     landmark_centre_z_m: float = Field(
         0.65, description="Height (m) of the plate's centre above the floor.")
     camera_z_m: float = Field(1.0, description="Height (m) of the camera above the floor.")
+    # noise and occlusion (issue 22)
+    denoise_above: float = Field(
+        6.5,
+        description="Pixel noise std (8-bit levels, estimated from each image by estimate_noise) "
+                    "above which the image is smoothed (3 x 3 binomial) before thresholding.")
+    support_rows: int = Field(
+        4, description="Support test: how many pixel rows below the plate's bottom edge are "
+                       "averaged.")
+    # below something standing on the table in front of the plate (the can, clutter) the table
+    # top shows again, where below a thing standing on the floor only floor does
+    support_depth: int = Field(
+        8,
+        description="Support test: the table is also sought in windows starting up to this many "
+                    "rows (or the plate's height in rows, if more; half that when noisy) lower.")
+    support_skip: int = Field(
+        2, description="Support test: rows just below the bottom edge not read (they blend the "
+                       "plate's colour with the table's).")
+    # the default camera's 2 levels need neither, and a region-of-interest render (fewer flat
+    # pixels to estimate from) then decides as the full panorama does
+    noise_floor: float = Field(
+        4.0,
+        description="Estimated pixel noise std below which an image counts as noiseless (no "
+                    "opening of the mask, no noise allowance in the support test).")
+    support_noise_k: float = Field(
+        0.4,
+        description="Support test: the chromaticity tolerance grows by this many times the noise "
+                    "left in a column's mean colour over its brightness (per channel).")
 
     @field_validator("colour", mode="before")
     @classmethod
@@ -200,6 +258,7 @@ class LandmarkDetector:
         self._ranges = self._hue_ranges(hue, float(config.hue_tol))
         self._open = self._kernel(config.open_kernel)
         self._close = self._kernel(config.close_kernel)
+        self._open2 = np.ones((2, 2), np.uint8)
         w, h = camera.width, camera.height
         if self._panorama:
             cols = np.radians([camera.bearing_of_column(u) for u in range(w)])
@@ -252,9 +311,35 @@ class LandmarkDetector:
             rgb = rgb[..., :3]
         return np.ascontiguousarray(rgb)
 
+    def denoise(self, rgb: np.ndarray) -> tuple[np.ndarray, float]:
+        """``(image, noise)``: ``rgb`` (RGB, uint8), smoothed by the 3 x 3 binomial filter when
+        its estimated pixel noise (:func:`estimate_noise`) exceeds ``denoise_above``, and the
+        std of the noise left in it (8-bit levels; 0 below ``noise_floor``).
+
+        The binomial filter (``cv2.GaussianBlur`` 3 x 3) rather than a median: a pixel on a
+        blob's edge keeps three quarters of its own colour, so a strip 2 px wide keeps its
+        hue and saturation (a median filter erodes its ends), and a pixel outside keeps a
+        quarter of the blob's, too little saturation to join it."""
+        rgb = self._prepare(rgb)
+        sigma = estimate_noise(rgb)
+        if sigma < self.config.noise_floor:
+            return rgb, 0.0
+        if sigma > self.config.denoise_above:
+            return cv2.GaussianBlur(rgb, (3, 3), 0), sigma * _SMOOTH_NOISE_GAIN
+        return rgb, sigma
+
     def threshold(self, rgb: np.ndarray) -> np.ndarray:
-        """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour."""
-        hsv = cv2.cvtColor(self._prepare(rgb), cv2.COLOR_RGB2HSV)
+        """Cleaned binary mask (uint8 0/255) of pixels with the landmark's colour (after
+        :meth:`denoise`)."""
+        clean, noise = self.denoise(rgb)
+        return self._mask(clean, noise > 0.0)
+
+    def _mask(self, rgb: np.ndarray, noisy: bool = False) -> np.ndarray:
+        """The colour mask of a :meth:`denoise`-d image; ``noisy`` (its noise is above
+        ``noise_floor``): also opened with a 2 x 2 square after the closing, which removes the
+        single pixels and one-pixel spurs that noise pushes over the thresholds and keeps any
+        part at least 2 px wide both ways (the thinnest landmark the detector must see)."""
+        hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
         mask = None
         for lo, hi in self._ranges:
             m = cv2.inRange(hsv, lo, hi)
@@ -265,7 +350,20 @@ class LandmarkDetector:
             mask = self._morph(mask, cv2.MORPH_OPEN, self._open, cv2.BORDER_REPLICATE)
         if self._close is not None:
             mask = self._morph(mask, cv2.MORPH_CLOSE, self._close, cv2.BORDER_CONSTANT)
+        if noisy:  # after the closing, so that a hole noise made does not erode its rim
+            mask = self._open_2x2(mask)
         return mask
+
+    def _open_2x2(self, mask: np.ndarray) -> np.ndarray:
+        """Opening with a 2 x 2 square: the union of the 2 x 2 squares that fit in ``mask``
+        (an even kernel needs mirrored anchors for the erosion and the dilation, else OpenCV
+        shifts the result by a pixel). Padded as :meth:`_morph` pads an opening."""
+        side = cv2.BORDER_WRAP if self._panorama else cv2.BORDER_REPLICATE
+        padded = cv2.copyMakeBorder(mask, 1, 1, 0, 0, cv2.BORDER_REPLICATE)
+        padded = cv2.copyMakeBorder(padded, 0, 0, 1, 1, side)
+        k = self._open2
+        out = cv2.dilate(cv2.erode(padded, k, anchor=(0, 0)), k, anchor=(1, 1))
+        return np.ascontiguousarray(out[1:-1, 1:-1])
 
     def _morph(self, mask: np.ndarray, op: int, kernel: np.ndarray, border: int) -> np.ndarray:
         """Morphology with explicit padding.
@@ -284,13 +382,16 @@ class LandmarkDetector:
 
     def detect(self, rgb: np.ndarray) -> LandmarkObservation:
         """Detect the landmark in ``rgb`` (uint8 HxWx3, RGBA accepted)."""
-        return self._observe(self.threshold(rgb), rgb)
+        clean, noise = self.denoise(rgb)
+        return self._observe(self._mask(clean, noise > 0.0), clean, noise)
 
     def detect_stages(self, rgb: np.ndarray) -> DetectionStages:
         """Like :meth:`detect` but also returns the cleaned mask and its Canny outline image."""
-        mask = self.threshold(rgb)
+        clean, noise = self.denoise(rgb)
+        mask = self._mask(clean, noise > 0.0)
         edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
-        return DetectionStages(mask=mask, edges=edges, observation=self._observe(mask, rgb))
+        return DetectionStages(mask=mask, edges=edges,
+                               observation=self._observe(mask, clean, noise))
 
     def _seam_groups(self, labels: np.ndarray, n: int) -> list[list[int]]:
         """Groups (>= 2 labels) of components joined across the 360 degree seam (8-connected)."""
@@ -338,27 +439,30 @@ class LandmarkDetector:
         groups.sort(key=lambda g: (-g[0], g[1][0]))  # largest first, then first found
         return groups, (labels, stats, centroids)
 
-    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None) -> LandmarkObservation:
+    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None,
+                 noise: float = 0.0) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb):
+            if self.plate_like(obs, rgb, noise):
                 return obs
         return LandmarkObservation.not_seen()
 
     def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
         caller that must skip some, e.g. look-alike stations it has rejected)."""
-        groups, parts = self._groups(self.threshold(rgb))
+        clean, noise = self.denoise(rgb)
+        groups, parts = self._groups(self._mask(clean, noise > 0.0))
         out = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb):
+            if self.plate_like(obs, clean, noise):
                 out.append(obs)
         return out
 
-    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None) -> bool:
+    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+                   noise: float = 0.0) -> bool:
         """Whether a blob's outline is the landmark plate's, not only its colour.
 
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
@@ -424,21 +528,68 @@ class LandmarkDetector:
                 return False
         if cfg.support_rgb is None or rgb is None:
             return True
-        return self._support_fraction(rgb, x0, y0 + h, w) >= cfg.min_support
+        return self._support_fraction(rgb, obs, noise) >= cfg.min_support
 
-    def _support_fraction(self, rgb: np.ndarray, x0: int, row: int, w: int) -> float:
-        """Fraction of the two rows from ``row`` (columns ``x0..x0+w``, wrapping round the
-        panorama) whose chromaticity is the support's (the table's)."""
-        rows = rgb[row:min(row + 2, rgb.shape[0])]
-        if rows.size == 0:
+    def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
+                          noise: float = 0.0) -> float:
+        """Fraction of the columns below the plate's bottom edge that show the support's (the
+        table's) chromaticity somewhere below it.
+
+        The columns are the outline's whose bottom is the bottom edge (within a row of the
+        upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
+        there by something in front of the plate), wrapping round the panorama. Each column is
+        read from ``support_skip`` rows below its own bottom (those rows blend the plate's
+        colour with what lies below it), in consecutive windows of ``support_rows`` rows
+        starting up to ``support_depth`` rows (or the plate's height; half that with
+        ``noise``) further down; a
+        column counts when the mean colour of one window is the table's. Below a plate lie
+        the table's top and front, and below something standing on the table in front of the
+        plate (the can, clutter) the table top shows again; below a thing standing on the
+        floor only floor does. With ``noise`` (the image's pixel noise std in 8-bit levels
+        after :meth:`denoise`, 0 below ``noise_floor``) a window's mean also takes its two
+        neighbouring columns' (the noise drops by the square root of the pixels averaged) and
+        the chromaticity tolerance ``support_tol`` grows by ``support_noise_k`` times the
+        noise left over the brightness.
+        """
+        cfg = self.config
+        x0, y0, w, h = obs.bbox_px
+        row = y0 + h
+        if row >= rgb.shape[0]:
             return 0.0
-        cols = np.arange(x0, x0 + w) % rgb.shape[1]
-        px = rows[:, cols, :3].reshape(-1, 3).astype(np.float32)
-        total = px.sum(axis=1)
-        ok = total > 90.0  # not black: a chromaticity needs light
-        chroma = px / np.maximum(total, 1.0)[:, None]
-        near = np.abs(chroma - self._support_chroma).max(axis=1) <= self.config.support_tol
-        return float(np.mean(ok & near))
+        width, height = rgb.shape[1], rgb.shape[0]
+        cols = np.arange(x0, x0 + w) % width
+        bottom = np.full(cols.shape, row - 1, np.int64)
+        if obs.outline.shape[0] >= 4:
+            lowest = np.full(width, -1, np.int64)
+            np.maximum.at(lowest, obs.outline[:, 0] % width, obs.outline[:, 1])
+            bottom = lowest[cols]
+            edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
+            full = bottom >= edge - 1
+            cols, bottom = cols[full], bottom[full]
+        n_rows, skip = cfg.support_rows, cfg.support_skip
+        depth = max(cfg.support_depth, h)  # how far down the windows may start
+        if noise > 0.0:  # fewer windows where noise could pass the floor off as the table
+            depth //= 2
+        rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
+        valid_rows = rr < height
+        px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
+        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px, axis=0)])
+        # windows x cols x 3: the means of windows of n_rows rows, one after the other (not
+        # overlapping: fewer chances for noise to pass the floor off as the table)
+        band = (cs[n_rows::n_rows] - cs[:-n_rows:n_rows]) / n_rows
+        valid = valid_rows[n_rows - 1::n_rows]  # valid when its last row is in the image
+        n_avg = n_rows
+        if noise > 0.0 and band.shape[1] >= 3:
+            band = cv2.blur(np.ascontiguousarray(band), (3, 1), borderType=cv2.BORDER_REFLECT)
+            n_avg *= 3
+        total = band.sum(axis=2)
+        ok = valid & (total > 90.0)  # not black: a chromaticity needs light
+        chroma = band / np.maximum(total, 1.0)[..., None]
+        tol = cfg.support_tol + cfg.support_noise_k * (noise / math.sqrt(n_avg)) / np.maximum(
+            total / 3.0, 1.0)
+        near = np.abs(chroma - self._support_chroma).max(axis=2) <= tol
+        return float(np.mean((ok & near).any(axis=0)))
+
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
         labels, stats, centroids = parts
