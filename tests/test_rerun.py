@@ -82,3 +82,20 @@ def test_tree_nodes_change_colour(run: Path):
     assert len({tuple(c) for c in colours}) > 3  # the statuses moved on over the episode
     v = [x for row in _column(store, "/controller/v", "Scalars:scalars") for x in row]
     assert max(v) > 0.1  # the approach drove forward
+
+
+def test_spawn_needs_record_rerun_and_a_display(tmp_path, capsys, monkeypatch):
+    """``--spawn`` (a live viewer) is one line, exit 2, before any work: without
+    ``--record rerun``, and without a display."""
+    from hybrid_nav.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    out = tmp_path / "o"
+    assert main(["run", "lecture", "--spawn", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--spawn: expected --record rerun" in err, err
+    assert main(["run", "lecture", "--record", "rerun", "--spawn", "--out", str(out),
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--spawn: no display" in err, err
+    assert not out.exists()

@@ -57,7 +57,8 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         overwrite: replace a run already in ``out``.
         resume: continue the stopped run in ``out``.
         report: write the HTML run report (with ``out`` and ``record_ticks``).
-        record: extra recordings: ``"rerun"`` writes ``episode_I.rrd`` per episode.
+        record: extra recordings: ``"rerun"`` writes ``episode_I.rrd`` per episode; with
+            ``"spawn"`` too, each episode also streams live to a Rerun viewer it starts.
         executor: where the episodes run (:mod:`hybrid_nav.runner.executor`; default: one
             after another in this process). The results do not depend on it.
 
@@ -206,7 +207,8 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
     jobs = [EpisodeJob(scenario, episode_seed, i, record_ticks=record_ticks,
                        top_view=(plots or report or rerun) and out_dir is not None,
                        options={"capture_frames": report,
-                                "rerun": out_dir / f"episode_{i}.rrd" if rerun else None})
+                                "rerun": out_dir / f"episode_{i}.rrd" if rerun else None,
+                                "rerun_live": rerun and "spawn" in record})
             for i, episode_seed in seeds[len(results):]]
     try:
         for k, outcome in enumerate(executor.imap(jobs), start=len(results)):

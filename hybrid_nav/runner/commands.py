@@ -27,11 +27,28 @@ def _load(path: str, substitutions: bool = False) -> tuple[Scenario, object]:
     return scenario, root
 
 
+def _check_spawn(args: argparse.Namespace) -> None:
+    """``--spawn`` streams to a Rerun viewer it starts: it needs ``--record rerun`` and a
+    display (one-line :class:`~hybrid_nav.errors.UsageError` otherwise, before any work)."""
+    import os
+
+    from hybrid_nav.errors import UsageError
+
+    if "rerun" not in (args.record or ()):
+        raise UsageError("--spawn: expected --record rerun with it (the viewer shows that "
+                         "recording live)")
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise UsageError("--spawn: no display (DISPLAY is not set) for the Rerun viewer; run "
+                         "without --spawn and open episode_I.rrd with `rerun` where there is one")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from hybrid_nav.errors import UsageError
     from hybrid_nav.outdir import default_out
     from hybrid_nav.runner import run_scenario
 
+    if args.spawn:
+        _check_spawn(args)
     scenario, _ = _load(args.scenario, substitutions=True)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive integer")
@@ -51,7 +68,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
                                gui=args.gui, progress=not args.quiet, episode=args.episode,
                                overwrite=args.overwrite, resume=args.resume,
-                               report=not args.no_report, record=tuple(args.record or ()),
+                               report=not args.no_report,
+                               record=tuple(args.record or ()) + (("spawn",) if args.spawn
+                                                                  else ()),
                                executor=executor)
     except KeyboardInterrupt:
         done = _episodes_done(out / "results.json")
@@ -297,6 +316,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="no HTML report (report.html, report_I.html)")
     p.add_argument("--record", action="append", choices=("rerun",), default=None,
                    help="also record each episode: rerun = episode_I.rrd (open with `rerun`)")
+    p.add_argument("--spawn", action="store_true",
+                   help="with --record rerun: also stream each episode live to a Rerun viewer "
+                   "started for it (needs a display)")
     add_executor_options(p)
     p.set_defaults(func=cmd_run)
     add_plugin_argument(p)

@@ -257,7 +257,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
                 kept: dict[str, Any] | None = None, top_view: bool = False,
                 on_tick: OnTick | None = None, capture_frames: bool = False,
-                rerun: str | Path | None = None,
+                rerun: str | Path | None = None, rerun_live: bool = False,
                 switch_at_tick: tuple[int, Scenario] | None = None) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
@@ -270,7 +270,8 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
     (:class:`~hybrid_nav.runner.recording.StatusTrace`); with ``capture_frames`` the result
     carries each tick's camera frames, downscaled JPEGs (for the HTML report); with ``rerun``
     (a path, and ``record_ticks``) the episode is logged to that Rerun ``.rrd`` file
-    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`). ``switch_at_tick=(N, changed)``: from
+    (:class:`~hybrid_nav.runner.rerun_log.RerunRecorder`), with ``rerun_live`` also streamed
+    tick by tick to a Rerun viewer it spawns. ``switch_at_tick=(N, changed)``: from
     tick N on, go on with the scenario ``changed`` (a counterfactual,
     :func:`hybrid_nav.runner.replay.switch_scenario`)."""
     from hybrid_nav.behaviours.homing import HOME_KEY
@@ -318,7 +319,7 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
 
             rrec = RerunRecorder(rerun, ctx, trace.structure, top_image,
                                  scenario.world.arena.size, faults.log,
-                                 f"{scenario.name}_{index}")
+                                 f"{scenario.name}_{index}", live=rerun_live)
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds

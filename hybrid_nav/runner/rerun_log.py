@@ -58,7 +58,8 @@ class RerunRecorder:
 
     def __init__(self, path: str | Path, ctx: Any, structure: list[dict[str, Any]],
                  top_view: np.ndarray | None, arena_size: tuple[float, float],
-                 faults: list[dict[str, Any]], name: str = "episode") -> None:
+                 faults: list[dict[str, Any]], name: str = "episode",
+                 live: bool = False) -> None:
         import rerun as rr
 
         self.rr = rr
@@ -66,7 +67,12 @@ class RerunRecorder:
         self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         self.rec = rr.RecordingStream("hybrid_nav", recording_id=name)
         self.rec.set_log_time_enabled(False)  # sim_time and tick only: no wall clock
-        self.rec.save(str(self.tmp))
+        self.live = live
+        if live:  # a viewer of its own, fed as the episode runs, and the file as without
+            self.rec.spawn(connect=False)
+            self.rec.set_sinks(rr.FileSink(str(self.tmp)), rr.GrpcSink())
+        else:
+            self.rec.save(str(self.tmp))
         self.ctx = ctx
         self.structure = structure
         self.faults = faults
@@ -119,7 +125,13 @@ class RerunRecorder:
         self._rows.setdefault(entity, []).append((self._t, self._k, values))
 
     def tick(self, k: int, record: dict[str, Any]) -> None:
-        """Record tick ``k`` from its ``ticks.jsonl`` record (with the node-status trace)."""
+        """Record tick ``k`` from its ``ticks.jsonl`` record (with the node-status trace); a
+        ``live`` recorder sends it at once (to its viewer and the file), else at :meth:`close`."""
+        self._tick(k, record)
+        if self.live:
+            self._send()
+
+    def _tick(self, k: int, record: dict[str, Any]) -> None:
         self._t, self._k = float(record["t"]), k
         self._cameras()
         x, y, yaw_deg = record["pose"]
