@@ -16,6 +16,11 @@ robot wanders until the 180 s limit): its report's size against the 10 MB target
 
     python bench/bench_report.py --episodes 9 --seed 0 [--long]
 
+``--worlds N --world-seed S`` runs episode ``i`` in the sampled world ``S + i``
+(``hybrid_nav/sim/sampling.py``, the lecture tree and controllers) instead of the lecture world:
+
+    python bench/bench_report.py --worlds 20 --world-seed 7000 --seed 0 --long
+
 Prints one JSON line.
 """
 
@@ -35,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 from hybrid_nav.runner import run_scenario  # noqa: E402
 from hybrid_nav.runner.episode import episode_seeds  # noqa: E402
 from hybrid_nav.scenario import load_scenario, parse_scenario  # noqa: E402
+from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
 
 LONG_RULES = [{"node": "landmark in sight?", "status": "FAILURE"}]
 
@@ -69,20 +75,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=9)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--long", action="store_true", help="also a 3-minute episode's report size")
+    ap.add_argument("--worlds", type=int, default=None,
+                    help="run episode i in sampled world --world-seed + i (N episodes)")
+    ap.add_argument("--world-seed", type=int, default=7000)
     args = ap.parse_args(argv)
     scenario = load_scenario(args.scenario)
-    seeds = episode_seeds(args.seed, args.episodes)
+    n = args.worlds if args.worlds is not None else args.episodes
+    seeds = episode_seeds(args.seed, n)
+    worlds = ([to_scenario(sample_scenario(world_seed(args.world_seed, i))) for i in range(n)]
+              if args.worlds is not None else [scenario] * n)
     names = list(VARIANTS)
     rtf: dict[str, list[float]] = {k: [] for k in names}
     cpu: dict[str, list[float]] = {k: [] for k in names}
     sim_total = ticks_total = trace_total = report_total = rrd_total = 0.0
     with tempfile.TemporaryDirectory() as tmp:
         for variant in names:  # imports, caches: not scored
-            _timed(scenario, seeds[0], Path(tmp) / f"warm-up-{variant}", variant)
+            _timed(worlds[0], seeds[0], Path(tmp) / f"warm-up-{variant}", variant)
         for i, seed in enumerate(seeds):
             for variant in names[i % 3:] + names[:i % 3]:
                 out = Path(tmp) / f"{i}_{variant}"
-                sim, wall, cpu_s = _timed(scenario, seed, out, variant)
+                sim, wall, cpu_s = _timed(worlds[i], seed, out, variant)
                 rtf[variant].append(sim / wall)
                 cpu[variant].append(sim / cpu_s)
                 if variant == "report":
@@ -112,8 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     overhead_cpu = {k: round(1.0 - med_cpu[k] / med_cpu["none"], 4) for k in ("report", "rerun")}
     minutes = sim_total / 60.0
     print(json.dumps({
-        "bench": "recording_overhead", "scenario": scenario.name, "episodes": len(seeds),
-        "seed": args.seed,
+        "bench": "recording_overhead",
+        "scenario": scenario.name if args.worlds is None else "sampled worlds",
+        "world_seeds": None if args.worlds is None else [args.world_seed,
+                                                          args.world_seed + n - 1],
+        "episodes": len(seeds), "seed": args.seed,
         "median_real_time_factor": {k: round(v, 2) for k, v in med.items()},
         "overhead": overhead,
         "median_cpu_real_time_factor": {k: round(v, 2) for k, v in med_cpu.items()},
