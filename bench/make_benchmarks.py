@@ -350,7 +350,9 @@ def _fuzz(d: dict) -> list[str]:
 
 def _recording(d: dict) -> list[str]:
     o, rtf = d["overhead"], d["median_real_time_factor"]
-    return [f"{d['scenario']}, {d['episodes']} episodes (seed {d['seed']})",
+    where = (f"sampled worlds {d['world_seeds'][0]}-{d['world_seeds'][1]}"
+             if d.get("world_seeds") else d["scenario"])
+    return [f"{where}, {d['episodes']} episodes (seed {d['seed']})",
             f"median RTF none {num(rtf['none'], 2)}, report {num(rtf['report'], 2)}, rerun "
             f"{num(rtf['rerun'], 2)} (wall overhead {pct(o['report'])} / {pct(o['rerun'])})",
             f"per sim minute: ticks.jsonl {d['ticks_jsonl_bytes_per_sim_minute'] // 1000} kB, "
@@ -849,11 +851,12 @@ TABLES = [
     ),
     Table(
         "Recording cost: HTML report, Rerun and the node-status trace",
-        "Each episode run three ways in rotating order (no report, report, Rerun) on a shared, "
+        "Each episode (a sampled world) run three ways in rotating order (no report, report, "
+        "Rerun) on a shared, "
         "loaded 2-core machine; overhead is the relative drop of the median real-time factor.",
         ["episodes", "real-time factor", "sizes"],
-        [Row("bench_report.json", "python bench/bench_report.py --episodes 9 --seed 0 --long",
-             _recording)],
+        [Row("bench_report.json", "python bench/bench_report.py --worlds 20 --world-seed 7000 "
+             "--seed 0 --long", _recording)],
     ),
     Table(
         "Replay and counterfactuals",
