@@ -264,7 +264,8 @@ class SB3Grasp(SB3Controller):
     """An SB3 model trained on Grasp-v0 as the grasp controller.
 
     In the tree it first moves the wrist camera to Grasp-v0's look pose and perceives the can
-    (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, as Grasp-v0's reset does), then acts on
+    (:class:`~hybrid_nav.tasks.grasp_sensing.PerceivedGraspStage`, shared with the learned
+    grasp controller; its look is Grasp-v0's reset's), then acts on
     :data:`~hybrid_nav.tasks.spec.GRASP`'s encoding of the joints, the gripper and that
     perceived can. Done after ``max_steps`` control periods or once the gripper senses a hold
     with the hand risen 5 cm (forward kinematics) for ``hold_s``; ``CAN_NOT_SEEN`` when the
@@ -282,68 +283,27 @@ class SB3Grasp(SB3Controller):
     def __init__(self, path: str, algo: str | None = None, max_steps: int = 250,
                  hold_s: float = 1.0) -> None:
         super().__init__(path, algo)
-        self.max_steps, self.hold_s = int(max_steps), float(hold_s)
-        self._start()
+        from hybrid_nav.tasks.grasp_sensing import PerceivedGraspStage
+        from hybrid_nav.tasks.spec import GRASP
 
-    def _start(self) -> None:
-        self._look: Any = None
-        self._can: np.ndarray | None = None
-        self._looked = False
-        self._n = 0
-        self._held = 0
-        self._hold_z: float | None = None
-        self._failure: str | None = None
+        self.max_steps, self.hold_s = int(max_steps), float(hold_s)
+        self.stage = PerceivedGraspStage(GRASP)
+        """The look, the perceived can, the encoding and the sensed hold."""
 
     def reset(self, context: ControlContext | None) -> None:
         super().reset(context)
-        self._start()
+        self.stage.reset()
 
     @property
     def done(self) -> bool:
-        return (self._failure is not None or self._n >= self.max_steps
-                or self._held >= int(round(self.hold_s / 0.05)))
+        return self.stage.done(self.max_steps, self.hold_s)
 
     @property
     def failure(self) -> str | None:
-        return self._failure
+        return self.stage.failure
 
     def act(self, obs: Any) -> np.ndarray:
-        from hybrid_nav.sim.sensors import GripperReading
-        from hybrid_nav.tasks.grasp_sensing import (
-            LookStage,
-            arm_kinematics,
-            default_look_configuration,
-            perceive,
-        )
-        from hybrid_nav.tasks.spec import GRASP, grasp_holding
-
-        o = np.asarray(obs, dtype=float)
-        if len(o) == GRASP.obs_dim:  # already encoded (Grasp-v0)
-            encoded = o
-        else:
-            sensors = self.context.sensors
-            if not self._looked:
-                if self._look is None:
-                    urdf = sensors.arm_urdf
-                    self._look = LookStage(arm_kinematics(urdf), self.context.rng,
-                                           q_look=default_look_configuration(urdf))
-                action = self._look.action(o[:7])
-                if action is not None:
-                    return action
-                self._looked = True
-                seen = perceive(sensors)
-                if seen.can is None:
-                    self._failure = "CAN_NOT_SEEN"
-                    return np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
-                self._can = np.asarray(seen.can, dtype=float)
-            grip = GripperReading(float(o[7]), (float(o[8]), float(o[9])))
-            encoded = GRASP.encode(o[:7], grip, self._can, sensors.arm_urdf)
-        self._n += 1
-        z = float(encoded[GRASP.index("ee.z_m")])
-        if not grasp_holding(encoded):
-            self._hold_z = None
-        elif self._hold_z is None:
-            self._hold_z = z
-        held = self._hold_z is not None and z - self._hold_z >= 0.05
-        self._held = self._held + 1 if held else 0
+        action, encoded = self.stage.step(obs, getattr(self, "context", None))
+        if action is not None:
+            return action
         return super().act(np.asarray(encoded, dtype=np.float32))

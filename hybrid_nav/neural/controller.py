@@ -241,8 +241,10 @@ class LearnedGraspController(LearnedController):
     Grasp-v0's episodes (:func:`~hybrid_nav.tasks.grasp_sensing.default_look_configuration`)
     with the shared :class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, perceives the can with
     the wrist depth camera through its sensor facade, then encodes each observation with
-    :data:`~hybrid_nav.tasks.spec.GRASP` and lets the learner act. An already encoded
-    observation (in Grasp-v0, whose reset did the look) is passed through as it is.
+    :data:`~hybrid_nav.tasks.spec.GRASP` and lets the learner act (all but the acting is
+    :class:`~hybrid_nav.tasks.grasp_sensing.PerceivedGraspStage`, shared with ``sb3``). An
+    already encoded observation (in Grasp-v0, whose reset did the look) is passed through as
+    it is.
 
     Done after ``max_steps`` control periods (the thesis: 250 of 50 ms) or once the gripper
     senses a hold with the hand risen 5 cm (forward kinematics) above where it was when the
@@ -266,76 +268,41 @@ class LearnedGraspController(LearnedController):
                  learning: bool = False, explore: bool | None = None, max_steps: int = 250,
                  hold_s: float = 1.0, refresh_every: int = 0) -> None:
         super().__init__(learner, phase, checkpoint, learning, explore)
-        self.max_steps, self.hold_s, self.refresh_every = int(max_steps), hold_s, refresh_every
-        self._start_grasp_episode()
+        from hybrid_nav.tasks.grasp_sensing import PerceivedGraspStage
 
-    def _start_grasp_episode(self) -> None:
-        self._look: Any = None
-        self.perceived_can: np.ndarray | None = None
-        self._looked = False
-        self._steps = 0
-        self._held = 0
-        self._hold_z: float | None = None
-        self._failure: str | None = None
+        self.max_steps, self.hold_s = int(max_steps), hold_s
+        self.stage = PerceivedGraspStage(self.spec, refresh_every)
+        """The look, the perceived can, the encoding and the sensed hold."""
+
+    @property
+    def refresh_every(self) -> int:
+        """Look again every this many steps (0: once, at the look pose)."""
+        return self.stage.refresh_every
+
+    @refresh_every.setter
+    def refresh_every(self, n: int) -> None:
+        self.stage.refresh_every = int(n)
+
+    @property
+    def perceived_can(self) -> np.ndarray | None:
+        """The can centre it encodes (arm base frame, m); None before the look or when the look
+        found none."""
+        return self.stage.can
 
     def reset(self, context: ControlContext | None) -> None:
         super().reset(context)
-        self._start_grasp_episode()
+        self.stage.reset()
 
     @property
     def done(self) -> bool:
-        return (self._failure is not None or self._steps >= self.max_steps
-                or self._held >= int(round(self.hold_s / 0.05)) or super().done)
+        return self.stage.done(self.max_steps, self.hold_s) or super().done
 
     @property
     def failure(self) -> str | None:
-        return self._failure or super().failure
-
-    def _perceive(self) -> None:
-        from hybrid_nav.tasks.grasp_sensing import perceive
-
-        seen = perceive(self.context.sensors)
-        if seen.can is not None:
-            self.perceived_can = np.asarray(seen.can, dtype=float)
+        return self.stage.failure or super().failure
 
     def act(self, obs: Any) -> np.ndarray:
-        from hybrid_nav.sim.sensors import GripperReading
-        from hybrid_nav.tasks.grasp_sensing import (
-            LookStage,
-            arm_kinematics,
-            default_look_configuration,
-        )
-        from hybrid_nav.tasks.spec import grasp_holding
-
-        o = np.asarray(obs, dtype=float)
-        if len(o) == self.spec.obs_dim:  # already encoded (Grasp-v0)
-            encoded = o
-        else:
-            sensors = self.context.sensors
-            if not self._looked:
-                if self._look is None:
-                    urdf = sensors.arm_urdf
-                    self._look = LookStage(arm_kinematics(urdf), self.context.rng,
-                                           q_look=default_look_configuration(urdf))
-                action = self._look.action(o[:7])
-                if action is not None:
-                    return action
-                self._looked = True
-                self._perceive()
-                if self.perceived_can is None:
-                    self._failure = "CAN_NOT_SEEN"
-                    return np.concatenate([np.zeros(7), [1.0]]).astype(np.float32)
-            elif self.refresh_every > 0 and self._steps % self.refresh_every == 0:
-                self._perceive()
-            grip = GripperReading(float(o[7]), (float(o[8]), float(o[9])))
-            encoded = self.spec.encode(o[:7], grip, self.perceived_can, sensors.arm_urdf)
-        self._steps += 1
-        z = float(encoded[self.spec.index("ee.z_m")])
-        holding = grasp_holding(encoded)
-        if not holding:
-            self._hold_z = None
-        elif self._hold_z is None:
-            self._hold_z = z  # where the hand was when the hold began
-        held = holding and self._hold_z is not None and z - self._hold_z >= 0.05
-        self._held = self._held + 1 if held else 0
+        action, encoded = self.stage.step(obs, getattr(self, "context", None))
+        if action is not None:
+            return action
         return super().act(encoded)
