@@ -14,6 +14,9 @@ time-parameterised joint path, in Grasp-v0's action space) and then perceives; `
 (:class:`~hybrid_nav.controllers.ik_grasp.IKGraspController`) and the learned grasp controller
 (:class:`~hybrid_nav.neural.controller.LearnedGraspController`) both use it, and Grasp-v0
 starts its episodes at :func:`look_configuration` after the same :func:`perceive`.
+:class:`PerceivedGraspStage` is the whole tree side of a grasper that acts in Grasp-v0's terms
+(the look, the perceived can, the encoding and the sensed hold-and-lift), shared by the learned
+and the ``sb3`` grasp controllers.
 """
 
 from __future__ import annotations
