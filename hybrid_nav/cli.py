@@ -37,7 +37,7 @@ def _one_line(text: str) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, evaluate, replay, tools, training
+    from hybrid_nav.runner import commands, evaluate, falsify, replay, tools, training
 
     parser = _Parser(
         prog="hybrid-nav",
@@ -52,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_parsers(sub)
     training.add_parsers(sub)
     replay.add_parsers(sub)
+    falsify.add_parsers(sub)
     return parser
 
 
