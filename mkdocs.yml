@@ -56,6 +56,7 @@ nav:
       - Learned controllers: controllers.md
       - The classical grasp: grasp.md
       - Search and recovery: navigation.md
+      - Falsification: falsify.md
   - Tutorials:
       - Your own behaviour: tutorials/behaviour.md
       - Your own controller: tutorials/controller.md

@@ -337,6 +337,23 @@ def _recording(d: dict) -> list[str]:
             f"{num(d['long_episode']['report_mb'], 2)} MB"]
 
 
+def _falsify(way: str) -> Callable[[dict], list[str]]:
+    def cells(d: dict) -> list[str]:
+        w = d["ways"][way]
+        r = w["episodes_by_role"]
+        found = "; ".join(
+            f"`{f['code']}` ({f['reason']}): {f['occurrences_in_search']} in search, "
+            f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
+            for f in w["failures"]) or "none"
+        return [f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})"
+                if (c := d["controllers"]) else way,
+                f"{d['budget']}: {r['search']} / {r['minimise']} / {r['reproduce']}",
+                f"**{num(w['failures_per_100_search_episodes'])}**",
+                found]
+
+    return cells
+
+
 TABLES = [
     Table(
         "The lecture tree on sampled worlds",
@@ -779,6 +796,17 @@ TABLES = [
         "process; every case must end in exit 0, or exit 2 with one line.",
         ["cases", "exit status", "tracebacks / hangs"],
         [Row("fuzz.json", "python bench/fuzz_scenarios.py --n 1000 --seed 0", _fuzz)],
+    ),
+    Table(
+        "Falsification: TPE search against random sampling",
+        "`hybrid-nav falsify` at the same episode budget and seed, Optuna's TPE sampler and "
+        "plain random sampling of the same space (sampler parameters, noise, faults). Every "
+        "episode counts: search, minimisation (one per removal tried) and reproduction (5 "
+        "episode seeds of the minimised file). Failures per 100 are of the search episodes.",
+        ["search", "budget: search / minimise / reproduce", "failures per 100",
+         "distinct failures"],
+        [Row("falsify.json", "nice -n 10 python bench/bench_falsify.py --budget 30 --seed 0",
+             _falsify(w)) for w in ("tpe", "random")],
     ),
     Table(
         "Recording cost: HTML report, Rerun and the node-status trace",
