@@ -388,13 +388,16 @@ class Falsifier:
         self.space = space or SearchSpace()
         self.random, self.reproduce = random, max(1, int(reproduce))
         self.n_search = max(1, math.ceil(float(search_fraction) * self.budget))
+        # TPE's random start-up trials: Optuna's 10, fewer when the search is short
+        self.startup_trials = max(3, min(10, self.n_search // 5))
         self.run_jobs = run_jobs or run_jobs_in_process
         self.command = command
         self.base = base_data(scenario)
         self.max_sim = float(scenario.limits.max_sim_seconds)
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         sampler = (optuna.samplers.RandomSampler(seed=self.seed) if random
-                   else optuna.samplers.TPESampler(seed=self.seed))
+                   else optuna.samplers.TPESampler(seed=self.seed,
+                                                   n_startup_trials=self.startup_trials))
         self.study = optuna.create_study(direction="maximize", sampler=sampler)
         self.episodes: list[dict[str, Any]] = []
         self.failures: list[_Failure] = []
