@@ -8,7 +8,8 @@ scenario's tree and controllers fail, minimise each failing world and write it a
    landmark's, a named or an RGB landmark, sensor noise, up to two faults with their kind,
    phase, time, duration and force, and a *layout seed* from which
    :func:`hybrid_nav.sim.sampling.sample_world` places the table, its yaw and every object)
-   with Optuna's TPE sampler seeded with ``seed`` (``random=True``: Optuna's
+   with Optuna's TPE sampler seeded with ``seed`` (its random start-up trials: 10, or a
+   fifth of the search episodes when fewer, at least 3; ``random=True``: Optuna's
    ``RandomSampler``, the same space and budget, for comparison). The point becomes one
    scenario (the base scenario's tree, controllers, success rule, substitutions, plugins and
    limits with the sampled world and faults, checked by :func:`hybrid_nav.scenario.
