@@ -58,7 +58,8 @@ def summary(doc: dict[str, Any], out: Path) -> dict[str, Any]:
             "file": f.get("file"), "scenario_yaml": text,
         })
     return {
-        "sampler": doc["sampler"], "episodes_used": doc["episodes_used"],
+        "sampler": doc["sampler"], "complete": doc.get("complete", True),
+        "episodes_used": doc["episodes_used"],
         "episodes_by_role": doc["episodes_by_role"],
         "search_failures": doc["search_failures"],
         "failures_per_100_search_episodes": doc["failures_per_100_search_episodes"],
@@ -90,6 +91,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="processes (the two ways at once)")
     ap.add_argument("--work", default=str(ROOT / "out" / "bench_falsify"))
     ap.add_argument("--json", default=str(ROOT / "results" / "falsify.json"))
+    ap.add_argument("--summarise-only", action="store_true",
+                    help="run nothing: summarise the runs in --work as they stand (a run "
+                         "still going or stopped is marked complete: false)")
     args = ap.parse_args(argv)
     from hybrid_nav.fileio import atomic_write_json
     from hybrid_nav.scenario import load_scenario
@@ -99,7 +103,10 @@ def main(argv: list[str] | None = None) -> int:
     ways = {"tpe": False, "random": True}
     jobs = [(args.scenario, args.budget, args.seed, str(work / name), random, args.reproduce)
             for name, random in ways.items()]
-    if args.jobs > 1:
+    if args.summarise_only:
+        docs = [json.loads((work / name / "falsify.json").read_text(encoding="utf-8"))
+                for name in ways]
+    elif args.jobs > 1:
         with multiprocessing.get_context("spawn").Pool(min(args.jobs, len(jobs))) as pool:
             docs = pool.map(_one, jobs)
     else:
@@ -109,12 +116,14 @@ def main(argv: list[str] | None = None) -> int:
         "scenario": scenario.name, "tree": scenario.tree if isinstance(scenario.tree, str)
         else "inline",
         "controllers": {p: getattr(c, p).name for p in ("approach", "dock", "grasp")},
-        "budget": args.budget, "seed": args.seed, "reproduce_episodes": args.reproduce,
+        "budget": docs[0]["budget"], "seed": docs[0]["seed"],
+        "reproduce_episodes": docs[0]["reproduce_episodes"],
         "max_sim_seconds": float(scenario.limits.max_sim_seconds),
         "budget_rule": "every episode counts: search, minimisation (one per removal tried) and "
                        "reproduction; the first 60 % of the budget is search only",
         "ways": {name: summary(doc, work / name) for name, doc in zip(ways, docs, strict=True)},
-        "command": f"python bench/bench_falsify.py --budget {args.budget} --seed {args.seed}",
+        "command": f"python bench/bench_falsify.py --budget {docs[0]['budget']} --seed "
+                   f"{docs[0]['seed']}",
     }
     text = json.dumps(result, indent=2)
     print(text)
