@@ -79,6 +79,8 @@ from hybrid_nav.scenario import Scenario, parse_scenario
 FAULT_KINDS = ("kidnap", "push", "occlude", "camera_dropout")
 REMOVABLE = ("faults", "decoys", "distractors", "obstacles", "clutter")
 """What minimisation removes, in this order (world lists and the scenario's ``faults:``)."""
+WORKER_DIED = "WORKER_DIED"
+"""The executor's code for an episode whose worker died twice: not a failure of the tree."""
 FALSIFY_OUTPUTS = ("falsify.json", "falsify.md", "failures/*.yaml", "failures/*.png")
 
 
@@ -301,6 +303,27 @@ def run_jobs_in_process(jobs: Sequence[EpisodeJob]) -> list[EpisodeOutcome]:
     return out
 
 
+def executor_jobs(executor: Any) -> RunJobs:
+    """``run_jobs`` on an executor of :mod:`hybrid_nav.runner.executor` (its ``imap`` of its
+    own ``EpisodeJob`` s, in order): the same seeds as :func:`run_jobs_in_process`, so the
+    results do not depend on where the episodes ran."""
+    from hybrid_nav.runner.episode import episode_seeds
+    from hybrid_nav.runner.executor import EpisodeJob as ExecutorJob
+
+    def run(jobs: Sequence[EpisodeJob]) -> list[EpisodeOutcome]:
+        batch = [ExecutorJob(parse_scenario(j.data, f"<{j.data.get('name', 'falsify')}>"),
+                             episode_seeds(int(j.data["seed"]), j.episode + 1)[j.episode],
+                             j.episode, top_view=j.top_view) for j in jobs]
+        out = []
+        for got in executor.imap(batch, ordered=True):
+            res = got.result
+            out.append(EpisodeOutcome(res.as_dict(), res.path if got.job.top_view else [],
+                                      res.top_view))
+        return out
+
+    return run
+
+
 # --- scoring --------------------------------------------------------------------------------
 
 def failure_score(result: dict[str, Any], max_sim_seconds: float) -> float:
@@ -377,12 +400,14 @@ class Falsifier:
         progress: a progress bar on stderr.
         run_jobs: where episodes run (default :func:`run_jobs_in_process`).
         command: the command line, for the report.
+        batch: search points asked of the sampler at once and run as one batch (the
+            executor's workers; 1: strictly sequential, each point told before the next).
     """
 
     def __init__(self, scenario: Scenario, budget: int, seed: int, out: Path,
                  space: SearchSpace | None = None, random: bool = False, reproduce: int = 5,
                  search_fraction: float = 0.6, progress: bool = True,
-                 run_jobs: RunJobs | None = None, command: str = "") -> None:
+                 run_jobs: RunJobs | None = None, command: str = "", batch: int = 1) -> None:
         import optuna
 
         self.scenario, self.budget, self.seed, self.out = scenario, int(budget), int(seed), out
@@ -393,6 +418,7 @@ class Falsifier:
         self.startup_trials = max(3, min(10, self.n_search // 5))
         self.run_jobs = run_jobs or run_jobs_in_process
         self.command = command
+        self.batch = max(1, int(batch))
         self.base = base_data(scenario)
         self.max_sim = float(scenario.limits.max_sim_seconds)
         optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -428,7 +454,8 @@ class Falsifier:
                     self._minimise(pending)
                     self._reproduce(pending)
                 else:
-                    self._search_one()
+                    room = self.n_search - self.used if self.used < self.n_search else self.left
+                    self._search(max(1, min(self.batch, room)))
         finally:
             self._bar.close()
         for f in self.failures:  # found too late for the budget
@@ -460,30 +487,37 @@ class Falsifier:
         self._write(self.document(), final=False)
         return outcomes
 
-    def _search_one(self) -> None:
-        trial = self.study.ask()
-        params = Proposal(trial, self.space).draw()
-        t = self.trials
-        self.trials += 1
-        world, faults = world_and_faults(params, self.max_sim)
-        seed = _seed_of(self.seed, t)
-        data = make_scenario_data(self.base, f"{self.scenario.name}_trial_{t}", seed, world,
-                                  faults)
-        got = self._run([EpisodeJob(data)], "search", [{"trial": t, "params": params}])[0]
-        r = got.result
-        score = failure_score(r, self.max_sim)
-        self.study.tell(trial, score)
-        if r["success"]:
-            return
-        self.search_failed += 1
-        key = failure_key(r)
-        known = next((f for f in self.failures if f.key == key), None)
-        if known is not None:
-            known.occurrences += 1
-            return
-        self.failures.append(_Failure(len(self.failures), key, str(r["failure"]),
-                                      str(r.get("failure_detail") or r["failure"]), t, seed,
-                                      world, faults, params))
+    def _search(self, k: int) -> None:
+        """Ask the sampler for ``k`` points (one batch for the executor), run them, tell it
+        their failure scores."""
+        asked = []
+        for _ in range(k):
+            trial = self.study.ask()
+            params = Proposal(trial, self.space).draw()
+            t = self.trials
+            self.trials += 1
+            world, faults = world_and_faults(params, self.max_sim)
+            seed = _seed_of(self.seed, t)
+            data = make_scenario_data(self.base, f"{self.scenario.name}_trial_{t}", seed,
+                                      world, faults)
+            asked.append((trial, t, params, seed, world, faults, data))
+        outcomes = self._run([EpisodeJob(a[-1]) for a in asked], "search",
+                             [{"trial": a[1], "params": a[2]} for a in asked])
+        for (trial, t, params, seed, world, faults, _), got in zip(asked, outcomes,
+                                                                  strict=True):
+            r = got.result
+            self.study.tell(trial, failure_score(r, self.max_sim))
+            if r["success"] or r["failure"] == WORKER_DIED:
+                continue
+            self.search_failed += 1
+            key = failure_key(r)
+            known = next((f for f in self.failures if f.key == key), None)
+            if known is not None:
+                known.occurrences += 1
+                continue
+            self.failures.append(_Failure(len(self.failures), key, str(r["failure"]),
+                                          str(r.get("failure_detail") or r["failure"]), t,
+                                          seed, world, faults, params))
 
     def _candidate(self, f: _Failure, world: dict[str, Any],
                    faults: list[dict[str, Any]]) -> dict[str, Any]:
@@ -645,7 +679,8 @@ def report_markdown(doc: dict[str, Any], command: str = "") -> str:
 def falsify(scenario: Scenario, budget: int, seed: int, out: str | Path,
             space: SearchSpace | None = None, random: bool = False, reproduce: int = 5,
             search_fraction: float = 0.6, progress: bool = True, overwrite: bool = False,
-            run_jobs: RunJobs | None = None, command: str = "") -> dict[str, Any]:
+            run_jobs: RunJobs | None = None, command: str = "", workers: int = 1,
+            address: str = "local") -> dict[str, Any]:
     """Search ``space`` for worlds where ``scenario``'s tree and controllers fail, within
     ``budget`` episodes (see the module docstring); write the outputs into ``out``.
 
@@ -662,6 +697,10 @@ def falsify(scenario: Scenario, budget: int, seed: int, out: str | Path,
         overwrite: replace an earlier falsification in ``out``.
         run_jobs: where episodes run (default :func:`run_jobs_in_process`).
         command: the command line, quoted in the report.
+        workers: episodes at once; with more than 1 (or an ``address``) the episodes run on
+            :func:`hybrid_nav.runner.executor.make_executor`'s Ray executor and the search
+            asks for ``workers`` points per batch (1: in this process, strictly sequential).
+        address: ``local`` or ``HOST:PORT`` of a Ray cluster's head.
 
     Returns:
         The ``falsify.json`` document.
@@ -681,10 +720,22 @@ def falsify(scenario: Scenario, budget: int, seed: int, out: str | Path,
     if int(reproduce) < 1:
         raise UsageError(f"--reproduce: expected a positive number of episodes, got "
                          f"{reproduce}")
+    if isinstance(workers, bool) or int(workers) < 1:
+        raise UsageError(f"--workers {workers}: expected a positive number of workers")
     with OutputFolder(Path(out), finished=("falsify.json",), outputs=FALSIFY_OUTPUTS,
                       overwrite=overwrite, hint="pass --overwrite to replace it"):
-        return Falsifier(scenario, budget, seed, Path(out), space, random, reproduce,
-                         search_fraction, progress, run_jobs, command).run()
+        if run_jobs is not None or (int(workers) == 1 and address == "local"):
+            return Falsifier(scenario, budget, seed, Path(out), space, random, reproduce,
+                             search_fraction, progress, run_jobs, command).run()
+        try:
+            from hybrid_nav.runner.executor import make_executor
+        except ImportError:  # pragma: no cover - a build without the executor
+            raise UsageError("--workers/--address: this build has no executor "
+                             "(hybrid_nav.runner.executor)") from None
+        with make_executor(int(workers), address) as ex:
+            return Falsifier(scenario, budget, seed, Path(out), space, random, reproduce,
+                             search_fraction, progress, executor_jobs(ex), command,
+                             batch=ex.workers).run()
 
 
 def load_space(path: str | Path) -> SearchSpace:
@@ -718,7 +769,8 @@ def cmd_falsify(args: Any) -> int:
                f"--seed {args.seed} --out {args.out}" + (" --random" if args.random else ""))
     doc = falsify(scenario, args.budget, args.seed, args.out, space=space, random=args.random,
                   reproduce=args.reproduce, search_fraction=args.search_fraction,
-                  progress=not args.quiet, overwrite=args.overwrite, command=command)
+                  progress=not args.quiet, overwrite=args.overwrite, command=command,
+                  workers=args.workers, address=args.address)
     roles = doc["episodes_by_role"]
     print(f"{scenario.name}: {doc['sampler']} search, {doc['episodes_used']} episodes "
           f"({roles['search']} search, {roles['minimise']} minimise, {roles['reproduce']} "
@@ -759,11 +811,15 @@ def add_parsers(sub: Any) -> None:
                    help="share of the budget searched before minimising (default 0.6)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an earlier falsification in --out")
+    p.add_argument("--workers", type=int, default=1,
+                   help="episodes at once (Ray; default 1: in this process, no Ray)")
+    p.add_argument("--address", default="local",
+                   help="'local' (default) or HOST:PORT of a Ray cluster's head")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_falsify)
     add_plugin_argument(p)
 
 
-__all__ = ["EpisodeJob", "EpisodeOutcome", "Falsifier", "Proposal", "SearchSpace",
+__all__ = ["EpisodeJob", "EpisodeOutcome", "Falsifier", "executor_jobs", "Proposal", "SearchSpace",
            "add_parsers", "base_data", "failure_key", "failure_score", "falsify",
            "load_space", "make_scenario_data", "run_jobs_in_process", "world_and_faults"]
