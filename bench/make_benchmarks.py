@@ -78,6 +78,23 @@ def _tree(d: dict) -> list[str]:
     ]
 
 
+def _falsify(way: str) -> Callable[[dict], list[str]]:
+    def cells(d: dict) -> list[str]:
+        w = d["ways"][way]
+        r = w["episodes_by_role"]
+        found = "; ".join(
+            f"`{f['code']}` ({f['reason']}): {f['occurrences_in_search']} in search, "
+            f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
+            for f in w["failures"]) or "none"
+        c = d["controllers"]
+        return [f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})",
+                f"{d['budget']}: {r['search']} / {r['minimise']} / {r['reproduce']}",
+                f"**{num(w['failures_per_100_search_episodes'])}**",
+                found]
+
+    return cells
+
+
 def _eval(d: dict) -> list[str]:
     """A ``hybrid-nav eval --json`` file: controller, task, seeds, success, mean steps."""
     lo = d["seed"]
@@ -335,23 +352,6 @@ def _recording(d: dict) -> list[str]:
             f"report {d['report_bytes_per_sim_minute'] // 1000} kB, .rrd "
             f"{d['rrd_bytes_per_sim_minute'] // 1000} kB; 3-min report "
             f"{num(d['long_episode']['report_mb'], 2)} MB"]
-
-
-def _falsify(way: str) -> Callable[[dict], list[str]]:
-    def cells(d: dict) -> list[str]:
-        w = d["ways"][way]
-        r = w["episodes_by_role"]
-        found = "; ".join(
-            f"`{f['code']}` ({f['reason']}): {f['occurrences_in_search']} in search, "
-            f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
-            for f in w["failures"]) or "none"
-        return [f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})"
-                if (c := d["controllers"]) else way,
-                f"{d['budget']}: {r['search']} / {r['minimise']} / {r['reproduce']}",
-                f"**{num(w['failures_per_100_search_episodes'])}**",
-                found]
-
-    return cells
 
 
 TABLES = [
@@ -789,6 +789,20 @@ TABLES = [
          for n in ("sb3", "sarsa", "scripted")],
     ),
     Table(
+        "Falsification: TPE search against random sampling",
+        "`hybrid-nav falsify` at the same episode budget and seed, Optuna's TPE sampler and "
+        "plain random sampling of the same space (sampler parameters, noise, faults). Every "
+        "episode counts: search, minimisation (one per removal tried) and reproduction (5 "
+        "episode seeds of the minimised file). Failures per 100 are of the search episodes. "
+        "Budget 30, not 200: a lecture episode took about 2 minutes of wall time on the shared "
+        "machine. TPE's 3 random start-up trials equal the random search's first 3, so both "
+        "minimised the same first failure.",
+        ["search", "budget: search / minimise / reproduce", "failures per 100",
+         "distinct failures"],
+        [Row("falsify.json", "nice -n 10 python bench/bench_falsify.py --budget 30 --seed 0",
+             _falsify(w)) for w in ("tpe", "random")],
+    ),
+    Table(
         "Input hardening: fuzzed scenarios",
         "Each case is a shipped scenario mutated (wrong types, NaN/inf, negative sizes, huge "
         "integers, deleted or duplicated keys, deep nesting, random bytes, unknown keys, "
@@ -796,17 +810,6 @@ TABLES = [
         "process; every case must end in exit 0, or exit 2 with one line.",
         ["cases", "exit status", "tracebacks / hangs"],
         [Row("fuzz.json", "python bench/fuzz_scenarios.py --n 1000 --seed 0", _fuzz)],
-    ),
-    Table(
-        "Falsification: TPE search against random sampling",
-        "`hybrid-nav falsify` at the same episode budget and seed, Optuna's TPE sampler and "
-        "plain random sampling of the same space (sampler parameters, noise, faults). Every "
-        "episode counts: search, minimisation (one per removal tried) and reproduction (5 "
-        "episode seeds of the minimised file). Failures per 100 are of the search episodes.",
-        ["search", "budget: search / minimise / reproduce", "failures per 100",
-         "distinct failures"],
-        [Row("falsify.json", "nice -n 10 python bench/bench_falsify.py --budget 30 --seed 0",
-             _falsify(w)) for w in ("tpe", "random")],
     ),
     Table(
         "Recording cost: HTML report, Rerun and the node-status trace",
