@@ -124,6 +124,7 @@ def test_falsify_finds_minimises_and_writes_a_failure_run_reproduces(
     (["--scenario", "lecture", "--budget", "0"], "--budget"),
     (["--scenario", "lecture", "--budget", "2", "--search-fraction", "0"],
      "--search-fraction"),
+    (["--scenario", "lecture", "--budget", "2", "--workers", "0"], "--workers 0"),
 ])
 def test_bad_input_is_one_line(argv: list[str], says: str, tmp_path: Path,
                                capsys: pytest.CaptureFixture[str]) -> None:
