@@ -868,7 +868,7 @@ TABLES = [
         "minimised the same first failure.",
         ["search", "budget: search / minimise / reproduce", "failures per 100",
          "distinct failures"],
-        [Row("falsify.json", "nice -n 10 python bench/bench_falsify.py --budget 30 --seed 0",
+        [Row("falsify.json", "python bench/bench_falsify.py --budget 30 --seed 0",
              _falsify(w)) for w in ("tpe", "random")],
     ),
     Table(
