@@ -14,7 +14,7 @@ system-deps:
 	@test -x /usr/bin/chromium -a -x /usr/bin/chromedriver || { \
 	  echo "installing chromium and chromium-driver (Debian packages, for the report's browser test)"; \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null) \
-	  || echo "warning: could not install chromium; tests/test_report_html.py will be skipped"; }
+	  || echo "warning: could not install chromium; tests/runner/test_report_html.py will be skipped"; }
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)

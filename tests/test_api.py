@@ -12,8 +12,8 @@ import pytest
 import hybrid_nav
 from hybrid_nav.api import Results, Tick
 from hybrid_nav.scenario import ScenarioError
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 DOCK = {"name": "dock_only", "seed": 3, "world": {"robot": {"start": [0.9, 0.05, 5.0]}},
         "tree": {"sequence": {"children": ["dock", "stop_robot"]}},
         "success": ["docked", "tree"], "limits": {"max_sim_seconds": 12}}

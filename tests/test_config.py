@@ -179,7 +179,7 @@ def test_checkpoint_configs_load_through_the_model():
     for path in sorted((ROOT / "checkpoints").glob("*.npz")):
         ck = load_checkpoint(path)
         if ck.learner not in ("sarsa", "gaussian_ac", "homing"):
-            continue  # the torch learners' files: tests/test_learned_controller.py
+            continue  # the torch learners' files: tests/neural/test_learned_controller.py
         cls = learner_class(ck.learner)
         stored = cls.checkpoint_config(ck.config)
         cfg = config_from_dict(cls.Config, stored, where=str(path))

@@ -20,8 +20,8 @@ import hybrid_nav
 import hybrid_nav.plugins as plugins
 from hybrid_nav.cli import main
 from hybrid_nav.registry import registry, scratch
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "plugin"
 HAS_SUCCESS = (Path(hybrid_nav.__file__).parent / "success.py").is_file()
 """Whether this hybrid_nav scores a scenario's ``success:`` (issue 19, item 4)."""

@@ -31,8 +31,8 @@ from hybrid_nav.registry import (
     summary_of,
 )
 from hybrid_nav.scenario import ScenarioError
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 LEARNERS = ("actor_critic", "cacla", "gaussian_ac", "homing", "mac", "sac_her", "sarsa")
 
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
+
 MARKER = re.compile(r"^(<{7}|>{7}) ", re.MULTILINE)
 
 

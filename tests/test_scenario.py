@@ -9,8 +9,8 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.scenario import ScenarioError, load_scenario, parse_scenario
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 LECTURE = ROOT / "scenarios" / "lecture.yaml"
 
 

@@ -1,7 +1,7 @@
 """Success conditions (``success:``), scored on ground truth in real PyBullet episodes.
 
 Every episode here is a few simulated seconds of a small inline tree (``can_lifted`` on the
-lecture tree is covered by tests/test_runner.py).
+lecture tree is covered by tests/runner/test_runner.py).
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from hybrid_nav.perception import DetectorConfig, LandmarkDetector
 from hybrid_nav.scenario import parse_scenario
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import NavSensors
+from tests.helpers import ROOT
 
 
 def scene(shape: str, size: list[float]) -> World:
@@ -74,11 +75,10 @@ def test_perceive_on_same_colour_shapes_reports_absent_frames(tmp_path):
     """``hybrid-nav perceive`` as a user runs it, on scenarios/shapes.yaml (a red sphere,
     cylinder and box beside the red plate): no false detection where the landmark is absent."""
     import json
-    from pathlib import Path
 
     from hybrid_nav.cli import main
 
-    shapes = Path(__file__).resolve().parents[1] / "scenarios" / "shapes.yaml"
+    shapes = ROOT / "scenarios" / "shapes.yaml"
     out = tmp_path / "perc"
     assert main(["perceive", str(shapes), "--samples", "12", "--seed", "3", "--out", str(out),
                  "--no-progress", "--examples", "0"]) == 0

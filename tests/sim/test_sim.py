@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +16,9 @@ from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
 from hybrid_nav.sim.groundtruth import unoccluded_segmentation
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import NavSensors
+from tests.helpers import ROOT
 
-LECTURE = Path(__file__).resolve().parents[1] / "scenarios" / "lecture.yaml"
+LECTURE = ROOT / "scenarios" / "lecture.yaml"
 
 
 @pytest.fixture(scope="module")

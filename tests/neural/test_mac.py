@@ -6,7 +6,6 @@ lecture tree."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,8 +20,8 @@ from hybrid_nav.neural.train import TrainOptions, episode_seed, train
 from hybrid_nav.scenario import PAN_TILT_PLATFORMS, ScenarioError, load_scenario, parse_scenario
 from hybrid_nav.tasks import make_env
 from hybrid_nav.tasks.spec import PAN_TILT_APPROACH, PAN_TILT_LAYOUT
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 ENV_ID = "hybrid_nav/ApproachPanTilt-v0"
 
 

@@ -20,8 +20,7 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.errors import UsageError
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 
 def one_line_error(capsys: pytest.CaptureFixture[str], *parts: str) -> str:

@@ -17,6 +17,7 @@ from hybrid_nav.sim.sampling import (
     sample_scenarios,
     world_seed,
 )
+from tests.helpers import ROOT
 
 
 def test_same_seed_same_world_and_world_independent_of_count():
@@ -31,7 +32,7 @@ def test_sampler_needs_no_pybullet():
 
     code = ("import sys; import hybrid_nav.sim.sampling as s; s.sample_scenarios(3, 0); "
             "sys.exit(int('pybullet' in sys.modules))")
-    root = Path(__file__).resolve().parents[1]
+    root = ROOT
     assert subprocess.run([sys.executable, "-c", code], cwd=root,
                           env={"PYTHONPATH": str(root)}).returncode == 0
 

@@ -9,8 +9,9 @@ import cv2
 import pytest
 
 from hybrid_nav.cli import main
+from tests.helpers import ROOT
 
-LECTURE = Path(__file__).resolve().parents[1] / "scenarios" / "lecture.yaml"
+LECTURE = ROOT / "scenarios" / "lecture.yaml"
 
 
 def test_show_writes_three_images(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

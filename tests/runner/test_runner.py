@@ -14,6 +14,7 @@ from hybrid_nav.runner import run_scenario
 from hybrid_nav.runner.episode import episode_seeds, run_episode
 from hybrid_nav.runner.recording import WALL_FIELDS, strip_wall_fields
 from hybrid_nav.scenario import load_scenario
+from tests.helpers import ROOT
 
 SCENARIO = """
 name: {name}
@@ -100,7 +101,7 @@ def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
     from hybrid_nav.behaviours.context import SimEpisode
 
     monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
-    scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios"
+    scenario = load_scenario(ROOT / "scenarios"
                              / "false_positive.yaml")
     assert scenario.world.decoys and scenario.world.decoys[0].landmark
     index = 0

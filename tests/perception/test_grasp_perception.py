@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,7 @@ from hybrid_nav.perception.tabletop import perceive_tabletop
 from hybrid_nav.scenario import CAN_RADIUS_M, WorldSpec
 from hybrid_nav.sim.world import CAN_RADIUS
 from hybrid_nav.tasks.arm import GraspEnv
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 CLUTTER = {
     "clutter": [

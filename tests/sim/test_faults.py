@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +17,7 @@ from hybrid_nav.scenario import PHASES, ScenarioError, load_scenario, parse_scen
 from hybrid_nav.sim.faults import FaultInjector
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.sensing import NavSensors
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 
 @dataclass
@@ -230,11 +228,10 @@ def test_bench_faults_runs_on_the_sampler_worlds():
     """``bench/bench_faults.py --worlds N --seed S`` uses sampler seeds S..S+N-1, the worlds
     ``bench_generalise.py --seed S`` runs; for ``decoy`` their decoys carry look-alike plates."""
     import importlib.util
-    from pathlib import Path
 
     from hybrid_nav.sim.sampling import sample_scenario
 
-    path = Path(__file__).resolve().parents[1] / "bench" / "bench_faults.py"
+    path = ROOT / "bench" / "bench_faults.py"
     spec = importlib.util.spec_from_file_location("bench_faults", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)

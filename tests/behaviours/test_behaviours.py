@@ -30,6 +30,7 @@ from hybrid_nav.behaviours.yaml_tree import DECORATORS
 from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.scenario import ScenarioError, parse_scenario
 from hybrid_nav.sim.robot import RangeReading
+from tests.helpers import ROOT
 
 BEARINGS = np.arange(-90.0, 91.0, 10.0)
 
@@ -629,7 +630,7 @@ def test_bad_trees_name_key_path_and_line(tmp_path: Path, text: str, expected: s
 def test_tree_dumps(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 
-    scen = Path(__file__).resolve().parents[1] / "scenarios" / "lecture.yaml"
+    scen = ROOT / "scenarios" / "lecture.yaml"
     assert main(["tree", str(scen), "--format", "ascii"]) == 0
     out = capsys.readouterr().out
     assert "take omni picture" in out and "wander" in out and "sensor check" in out

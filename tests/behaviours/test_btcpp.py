@@ -14,8 +14,8 @@ from hybrid_nav.behaviours.btcpp import parse_xml, to_xml
 from hybrid_nav.cli import main
 from hybrid_nav.runner.recording import tree_ascii
 from hybrid_nav.scenario import ScenarioError, load_scenario
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted([*(ROOT / "scenarios").glob("*.yaml"),
                     *(ROOT / "hybrid_nav" / "scenarios").glob("*.yaml")])
 

@@ -30,8 +30,7 @@ from hybrid_nav.neural.checkpoint import (
 from hybrid_nav.registry import registry
 from hybrid_nav.scenario import ScenarioError, load_scenario
 from hybrid_nav.tasks.spec import APPROACH, DOCK
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 
 def weights(seed: int = 0) -> dict[str, np.ndarray]:

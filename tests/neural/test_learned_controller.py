@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_behaviours import FakeEpisode, landmark, ticker
 
 from hybrid_nav.behaviours import make, reset_blackboard
 from hybrid_nav.cli import main
@@ -30,11 +29,12 @@ from hybrid_nav.neural.controller import (
     online_checkpoint_name,
 )
 from hybrid_nav.tasks.spec import APPROACH, phase_spec
+from tests.behaviours.test_behaviours import FakeEpisode, landmark, ticker
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 ENTRIES = [(e.phases[0], e.name) for e in learned_controller_specs()
            # learners that see the phase through the phase's own PhaseSpec (the modular
-           # actor-critic sees the approach through its pan/tilt camera: tests/test_mac.py)
+           # actor-critic sees the approach through its pan/tilt camera: tests/neural/test_mac.py)
            if not learner_class(e.name).phase_specs.get(e.phases[0])]
 if not ENTRIES:
     pytest.skip("no learner of a controller phase registered yet", allow_module_level=True)
