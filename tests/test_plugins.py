@@ -20,7 +20,7 @@ import hybrid_nav
 import hybrid_nav.plugins as plugins
 from hybrid_nav.cli import main
 from hybrid_nav.registry import registry, scratch
-from tests.helpers import ROOT
+from tests.helpers import ROOT, one_line_error
 
 EXAMPLE = ROOT / "examples" / "plugin"
 HAS_SUCCESS = (Path(hybrid_nav.__file__).parent / "success.py").is_file()
@@ -104,13 +104,6 @@ def _write(tmp_path: Path, name: str, plugins_key: str = "", file: str = "plug.p
     return path
 
 
-def _one_line_error(capsys) -> str:
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("hybrid-nav: error: ") and "\n" not in err, err
-    assert "Traceback" not in err
-    return err
-
-
 # ------------------------------------------------------------------------------ --plugin
 def test_plugin_file_from_the_command_line_validates_and_runs(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_cli")
@@ -129,7 +122,7 @@ def test_plugin_file_from_the_command_line_validates_and_runs(tmp_path, capsys):
 def test_without_the_plugin_its_names_are_unknown(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_none")
     assert main(["validate", str(scenario)]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert "unknown dock controller 'pause_none_dock'" in err
 
 
@@ -155,23 +148,23 @@ def test_a_plugin_that_does_not_import_is_one_line(tmp_path, capsys):
     (tmp_path / "broken.py").write_text("import no_such_module_here\n")
     scenario = _write(tmp_path, "pause_broken", "plugins:\n  - plug.py\n  - broken.py\n")
     assert main(["validate", str(scenario)]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert err == (f"hybrid-nav: error: {scenario}: plugins[1] (line 7): plugin 'broken.py' "
                    "does not import: ModuleNotFoundError: No module named "
                    "'no_such_module_here'")
     assert main(["behaviours", "--plugin", "no_such_plugin_module"]) == 2
-    assert _one_line_error(capsys) == ("hybrid-nav: error: --plugin: plugin "
+    assert one_line_error(capsys) == ("hybrid-nav: error: --plugin: plugin "
                                        "'no_such_plugin_module' does not import: "
                                        "ModuleNotFoundError: No module named "
                                        "'no_such_plugin_module'")
     assert main(["learners", "--plugin", str(tmp_path / "missing.py")]) == 2
-    assert "plugin file" in _one_line_error(capsys)
+    assert "plugin file" in one_line_error(capsys)
 
 
 def test_a_plugins_key_that_is_not_a_list_is_one_line(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_bad", "plugins: plug.py\n")
     assert main(["validate", str(scenario)]) == 2
-    assert _one_line_error(capsys).endswith("plugins (line 7): expected a list of plugin "
+    assert one_line_error(capsys).endswith("plugins (line 7): expected a list of plugin "
                                             "modules or .py files")
 
 
@@ -182,7 +175,7 @@ def test_a_name_two_plugins_register_is_one_line_naming_both(tmp_path, capsys):
     _write(tmp_path / "b", "pause_clash")
     a, b = str(tmp_path / "a" / "plug.py"), str(tmp_path / "b" / "plug.py")
     assert main(["behaviours", "--plugin", a, "--plugin", b]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert err == (f"hybrid-nav: error: --plugin: plugin '{b}': behaviour 'pause_clash' is "
                    f"registered twice: by plugin {a} and by plugin {b}")
 
@@ -199,7 +192,7 @@ def test_a_plugin_behaviour_with_an_untyped_parameter_is_one_line(tmp_path, caps
     '''))
     assert main(["validate", "scenarios/lecture.yaml", "--plugin",
                  str(tmp_path / "loose.py")]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert "plugin '" in err and "loose.py" in err and "Loose" in err and "'speed'" in err
     assert "no type annotation" in err
 
@@ -214,7 +207,7 @@ def test_a_plugin_behaviours_parameters_are_validated(tmp_path, capsys, params, 
     scenario = _write(tmp_path, "pause_p", "plugins: [plug.py]\n")
     scenario.write_text(scenario.read_text().replace("{seconds: 0.3}", params))
     assert main(["validate", str(scenario)]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert err.startswith(f"hybrid-nav: error: {scenario}: {expected}"), err
 
 
@@ -222,7 +215,7 @@ def test_a_plugin_controllers_parameters_are_validated(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_c", "plugins: [plug.py]\n")
     scenario.write_text(scenario.read_text().replace("factor: 0.4", "factor: slow"))
     assert main(["validate", str(scenario)]) == 2
-    assert _one_line_error(capsys).endswith("controllers.dock.factor (line 13): expected a "
+    assert one_line_error(capsys).endswith("controllers.dock.factor (line 13): expected a "
                                             "number, got string 'slow'")
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.scenario import ScenarioError, load_scenario, parse_scenario
-from tests.helpers import ROOT
+from tests.helpers import ROOT, one_line_error
 
 LECTURE = ROOT / "scenarios" / "lecture.yaml"
 
@@ -32,15 +32,9 @@ def line_of(path: Path, needle: str) -> int:
 def run_cli_error(path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> str:
     out = tmp_path / "out"
     rc = main(["show", str(path), "--out", str(out)])
-    captured = capsys.readouterr()
+    msg = one_line_error(capsys, str(path))
     assert rc == 2
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert "Traceback" not in captured.err
     assert not out.exists(), "nothing is written for a bad scenario"
-    msg = lines[0]
-    assert msg.startswith("hybrid-nav: error: ")
-    assert str(path) in msg
     return msg
 
 

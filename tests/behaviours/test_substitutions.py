@@ -13,6 +13,7 @@ import pytest
 
 from hybrid_nav.runner.episode import run_episode
 from hybrid_nav.scenario import load_scenario
+from tests.helpers import write_scenario
 
 SCENARIO = """\
 name: subst
@@ -32,9 +33,8 @@ substitutions:
 
 def write(tmp_path: Path, rules: str, tree: str = "lecture", limit: float = 60,
           name: str = "subst") -> Path:
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(SCENARIO.format(tree=tree, limit=limit, rules=rules or "  []"))
-    return path
+    text = SCENARIO.format(tree=tree, limit=limit, rules=rules or "  []")
+    return write_scenario(tmp_path, text, f"{name}.yaml")
 
 
 def phases(res) -> list[tuple[str, str]]:

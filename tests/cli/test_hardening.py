@@ -20,18 +20,7 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.errors import UsageError
-from tests.helpers import ROOT
-
-
-def one_line_error(capsys: pytest.CaptureFixture[str], *parts: str) -> str:
-    """The captured stderr is exactly one ``hybrid-nav: error:`` line holding ``parts``."""
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1, err
-    assert err.startswith("hybrid-nav: error: ") and "Traceback" not in err, err
-    for part in parts:
-        assert part in err, (part, err)
-    return err
-
+from tests.helpers import ROOT, one_line_error
 
 # ------------------------------------------------------------------------------ scenarios
 BASE = """name: probe

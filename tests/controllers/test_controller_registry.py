@@ -30,7 +30,7 @@ from hybrid_nav.neural.checkpoint import (
 from hybrid_nav.registry import registry
 from hybrid_nav.scenario import ScenarioError, load_scenario
 from hybrid_nav.tasks.spec import APPROACH, DOCK
-from tests.helpers import ROOT
+from tests.helpers import ROOT, write_scenario
 
 
 def weights(seed: int = 0) -> dict[str, np.ndarray]:
@@ -134,9 +134,8 @@ def test_light_commands_import_neither_torch_nor_ompl(tmp_path):
 
 # ------------------------------------------------------------------------------ scenarios
 def scenario(tmp_path: Path, controllers: str) -> Path:
-    path = tmp_path / "s.yaml"
-    path.write_text(f"name: s\ntree: lecture\ncontrollers:\n{controllers}\n")
-    return path
+    return write_scenario(tmp_path, f"name: s\ntree: lecture\ncontrollers:\n{controllers}\n",
+                          "s.yaml")
 
 
 @pytest.mark.parametrize("controllers, expected", [

@@ -14,7 +14,7 @@ from hybrid_nav.runner import run_scenario
 from hybrid_nav.runner.episode import episode_seeds, run_episode
 from hybrid_nav.runner.recording import WALL_FIELDS, strip_wall_fields
 from hybrid_nav.scenario import load_scenario
-from tests.helpers import ROOT
+from tests.helpers import ROOT, write_scenario
 
 SCENARIO = """
 name: {name}
@@ -34,9 +34,7 @@ limits: {{max_sim_seconds: 90}}
 
 
 def write(tmp_path: Path, name: str = "short", tree: str = "lecture") -> Path:
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(SCENARIO.format(name=name, tree=tree))
-    return path
+    return write_scenario(tmp_path, SCENARIO.format(name=name, tree=tree), f"{name}.yaml")
 
 
 def test_episode_seeds_are_derived_and_stable():
