@@ -9,10 +9,17 @@ repos:
         entry: ruff check --force-exclude
         language: system
         types_or: [python, pyi]
-        files: ^(hybrid_nav|tests|bench|docs/hooks)/
+        files: ^(hybrid_nav|tests|bench|examples|docs/hooks)/
       - id: ruff-format
         name: ruff format
         entry: ruff format --force-exclude
         language: system
         types_or: [python, pyi]
-        files: ^(hybrid_nav|tests|bench|docs/hooks)/
+        files: ^(hybrid_nav|tests|bench|examples|docs/hooks)/
+      - id: mypy
+        name: mypy
+        entry: mypy hybrid_nav
+        language: system
+        types_or: [python, pyi]
+        files: ^hybrid_nav/
+        pass_filenames: false

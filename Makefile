@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast install system-deps lint docs bench clean
+.PHONY: demo test test-fast install system-deps lint typecheck format docs bench clean
 
 system-deps:
 	@command -v dot >/dev/null 2>&1 || { \
@@ -29,14 +29,27 @@ demo: install
 	$(VENV)/bin/hybrid-nav run scenarios/lecture.yaml --episodes 3 --out out/demo
 	$(VENV)/bin/hybrid-nav run scenarios/learned.yaml --episodes 2 --out out/demo_learned
 
-test: install
-	$(PY) -m pytest
+# Two pytest workers (pytest-xdist): each test has its own tmp_path and out/ folder.
+PYTEST_WORKERS ?= 2
+LINT_PATHS := hybrid_nav tests bench examples
 
+# CI (.ci/run) runs this: lint, type check, then every test.
+test: lint typecheck
+	$(PY) -m pytest -n $(PYTEST_WORKERS)
+
+# Everything but the tests marked slow (physics-heavy training and full episodes).
 test-fast: install
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -n $(PYTEST_WORKERS) -m "not slow"
 
 lint: install
-	$(VENV)/bin/ruff check hybrid_nav tests bench
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+
+typecheck: install
+	$(VENV)/bin/mypy hybrid_nav
+
+# Rewrites files in place (CI does not check the format yet).
+format: install
+	$(VENV)/bin/ruff format $(LINT_PATHS)
 
 DOCS_STAMP := $(VENV)/.docs-installed
 
