@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
                      f"--help)\n")
 
 
-def _one_line(text: str) -> str:
+def _one_line(text: object) -> str:
     return " ".join(str(text).split("\n")).strip()
 
 

@@ -195,7 +195,8 @@ class Registry:
 
         for ep in entry_points(group=self.group):
             dist = getattr(ep.dist, "name", None) or "?"
-            name, phases = ep.name, ()
+            name = ep.name
+            phases: tuple[str, ...] = ()
             if self.kind == "controller":
                 phase, sep, name = ep.name.partition(".")
                 if not sep or not name:

@@ -30,7 +30,7 @@ import math
 import os
 import re
 import stat
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -472,13 +472,13 @@ class WorldSpec(_Strict):
                                  "expected the obstacle not to overlap the table")
         decoys = [_Rect(d.position, d.size, d.yaw_deg) for d in self.decoys]
         for i, rect in enumerate(decoys):
-            loc = ("decoys", i, "position")
+            loc: tuple[str | int, ...] = ("decoys", i, "position")
             if outside(self.decoys[i].position, self.decoys[i].size):
                 raise _GeomError(loc, "expected the decoy to lie inside the arena")
             if rect.overlaps(table):
                 raise _GeomError(loc, "expected the decoy not to overlap the table")
-            for j, ob in enumerate(obstacles):
-                if rect.overlaps(ob):
+            for j, orect in enumerate(obstacles):
+                if rect.overlaps(orect):
                     raise _GeomError(loc, f"expected the decoy not to overlap obstacles[{j}]")
         distractors = [_Rect(d.position, d.size, 0.0) for d in self.distractors]
         for i, d in enumerate(self.distractors):
@@ -524,7 +524,7 @@ class WorldSpec(_Strict):
                                  f"expected the can on the table top (its centre {r:g} m or "
                                  f"more inside: {r:g}..{depth - r:g} m behind the front edge, "
                                  f"within +-{width / 2 - r:g} m)")
-        rects = []
+        rects: list[_Rect] = []
         for i, c in enumerate(self.clutter):
             loc = ("clutter", i, "offset")
             back, lat = c.offset
@@ -941,7 +941,7 @@ def error_line(source: str, loc: tuple[Any, ...], msg: str, data: Any = None) ->
     return f"{source}: {format_loc(loc)}{where}: {msg}"
 
 
-def _pydantic_message(err: dict[str, Any]) -> str:
+def _pydantic_message(err: Mapping[str, Any]) -> str:
     kind = err.get("type", "")
     if kind == "extra_forbidden":
         return "unknown key"
@@ -1037,7 +1037,9 @@ def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
                 raise ScenarioError(error_line(source, (*base, "checkpoint"),
                                                f"no such checkpoint file '{ckpt}' ({path})",
                                                data))
-            choice.checkpoint = str(path)
+            extra = choice.model_extra  # a dict: extra="allow"
+            assert extra is not None
+            extra["checkpoint"] = str(path)
         try:
             check_choice(phase, choice.name, choice.params)
         except ChoiceError as exc:

@@ -131,7 +131,7 @@ class SuccessCondition:
     """
 
     Params: ClassVar[type[SuccessParams]] = SuccessParams
-    name: ClassVar[str] = ""
+    name: str = ""
     """The registry name (set by :func:`success_condition`)."""
 
     def __init__(self, params: SuccessParams | None = None) -> None:

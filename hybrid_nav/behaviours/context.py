@@ -284,7 +284,7 @@ class SimEpisode(EpisodeContext):
             # way); a rejected station needs the panorama, so then the omni camera renders
             percept = sensors.sense(keep_image=bool(self.rejected), forward=forward,
                                     omni_fallback=omni == "fallback")
-            if self.rejected:  # every plate-shaped blob, to skip those at rejected stations
+            if self.rejected and percept.panorama is not None:  # skip rejected stations' blobs
                 candidates = sensors.detector.detect_all(percept.panorama)
                 percept.panorama = None
             else:

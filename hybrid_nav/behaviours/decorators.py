@@ -34,7 +34,7 @@ class SimTimeout(py_trees.decorators.Decorator):
         self.timed_out = False
         self.feedback_message = ""
 
-    def tick(self):  # type: ignore[override]
+    def tick(self):
         if self.status != Status.RUNNING:
             self.initialise()
         if _ctx().time > self.deadline + 1e-9:
@@ -70,7 +70,7 @@ class SimRate(py_trees.decorators.Decorator):
         self.period = 1.0 / float(hz)
         self.next_tick = -1.0
 
-    def tick(self):  # type: ignore[override]
+    def tick(self):
         # the throttle persists across re-entries: a child that finishes every tick is still
         # ticked at most ``hz`` times per simulated second
         now = _ctx().time

@@ -80,7 +80,7 @@ def _taken(name: str, kind: str, obj: Any) -> None:
                             f"{other.kind}) and by {current_source(obj)}")
 
 
-def _signature_params(name: str, cls: type) -> type[BehaviourParams]:
+def _signature_params(name: str, cls: type[Any]) -> type[BehaviourParams]:
     """The parameter model of a plain py_trees behaviour: its ``__init__``'s typed keyword
     arguments other than ``name`` (defaults kept; ``Annotated[T, Field(...)]`` documents one)."""
     where = f"behaviour '{name}' ({cls.__module__}.{cls.__qualname__})"
@@ -135,7 +135,7 @@ def behaviour(name: str) -> Callable[[type], type]:
             taken (by a behaviour or a tree) by another source.
     """
 
-    def deco(cls: type) -> type:
+    def deco(cls: type[Any]) -> type[Any]:
         spec = behaviour_spec(name, cls)
         _taken(name, "behaviour", cls)
         registry("behaviour").register(spec)
@@ -198,7 +198,7 @@ def build(spec: Spec, params: BaseModel | None = None,
     model = spec.params_model()
     params = params if params is not None else model()
     label = label or spec.name
-    obj = spec.entry_point
+    obj: Any = spec.entry_point  # resolved: the class or function itself
     if spec.metadata.get("style") == "kwargs":
         values = {k: getattr(params, k) for k in type(params).model_fields}
         if "name" in inspect.signature(obj.__init__).parameters:

@@ -277,7 +277,7 @@ class SearchMap:
         """Path cost (cells, 8-connected; a step into a cell costs its ``weight``, default 1)
         from ``start`` to every passable cell (inf if cut off), by repeated relaxation over
         the eight shifts of the array."""
-        dist = np.full(passable.shape, np.inf)
+        dist: np.ndarray = np.full(passable.shape, np.inf)
         dist[start] = 0.0
         w = np.ones(passable.shape) if weight is None else weight
         for _ in range(max_iter):

@@ -173,7 +173,8 @@ class StationMemory:
         for st in self.stations:
             dist = math.hypot(st.x - cam[0], st.y - cam[1])
             extra = self.extra_deg(st, turned, travel)
-            if usable and st.height_m is not None and camera_z > st.height_m:
+            if (usable and elevation_deg is not None and camera_z is not None
+                    and st.height_m is not None and camera_z > st.height_m):
                 r_if = (camera_z - st.height_m) / math.tan(math.radians(-elevation_deg))
                 px, py = cam[0] + r_if * math.cos(a), cam[1] + r_if * math.sin(a)
                 radius = cfg.half_width_m + dist * (cfg.range_frac

@@ -60,7 +60,7 @@ class Forced(py_trees.decorators.Decorator):
             self.opened_at = now
         return self.duration_s is None or now < self.opened_at + self.duration_s - 1e-9
 
-    def tick(self):  # type: ignore[override]
+    def tick(self):
         if self.status != Status.RUNNING:
             self.initialise()
         if self._in_window(_now()):

@@ -127,6 +127,7 @@ class _Builder:
             sync = body.get("synchronise", True)
             if not isinstance(sync, bool):
                 raise self.error((*loc, "synchronise"), "expected true or false")
+            pol: py_trees.common.ParallelPolicy.Base
             if policy == "success_on_all":
                 pol = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=sync)
             elif policy == "success_on_one":

@@ -303,7 +303,7 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         if self.config.guidance_motion == "odometry":  # p carried by the robot's own motion
             p_moved = _moved(p, before, self._camera())
         f = self.place_cells(p)
-        f_next = None if t.terminated else self.place_cells(p_next)
+        f_next = None if t.terminated or p_next is None else self.place_cells(p_next)
         delta = self.td_error(reward, f, f_next)
         delta_actor = delta
         if self.config.guidance and reward == 0.0 and p_moved is not None:

@@ -52,7 +52,7 @@ import math
 import multiprocessing as mp
 import sys
 import time
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch
@@ -81,7 +81,10 @@ def actuator_subsets(n_act: int, networks: int, fingers: bool) -> list[list[int]
 
 
 # ----------------------------------------------------------------------------------- networks
-def _init(net: nn.Module, r: float) -> nn.Module:
+_Net = TypeVar("_Net", bound=nn.Module)
+
+
+def _init(net: _Net, r: float) -> _Net:
     """Initial weights U(-0.05, 0.05) (D2.4)."""
     for prm in net.parameters():
         nn.init.uniform_(prm, -r, r)
@@ -263,6 +266,7 @@ class Cacla(Learner):
         from hybrid_nav.tasks.spec import grasp_holding
         from hybrid_nav.tasks.thesis_grasp import GRASP_ABOVE_CENTRE
 
+        assert self._reflex is not None  # set when grasp_reflex is on, the only caller
         i_d, i_seen = self._reflex
         if grasp_holding(obs):
             return True

@@ -75,7 +75,7 @@ def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> None:
     arrays = {k: np.ascontiguousarray(v) for k, v in ckpt.weights.items()}
     arrays[_META] = np.frombuffer(meta, dtype=np.uint8)
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
     atomic_write_bytes(path, buf.getvalue())
 
 

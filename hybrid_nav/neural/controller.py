@@ -146,7 +146,7 @@ class LearnedController(Controller):
             path = params.checkpoint  # type: ignore[attr-defined]
             build_learner(name, phase, read_checkpoint(name, phase, path), path)
         except CheckpointError as exc:
-            raise ChoiceError(("checkpoint",) if params.checkpoint else (), str(exc),
+            raise ChoiceError(("checkpoint",) if path else (), str(exc),
                               checkpoint=True) from None
 
     def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
@@ -165,7 +165,7 @@ class LearnedController(Controller):
         self._seeded = False
         self._prev: tuple[np.ndarray, np.ndarray] | None = None
         self._ret = 0.0
-        self.online = {"steps": 0, "episodes": 0, "goals": 0, "returns": []}
+        self.online: dict[str, Any] = {"steps": 0, "episodes": 0, "goals": 0, "returns": []}
 
     # what the tree asks a controller, answered by the learner when it knows (e.g. the
     # actor-critic's search layer going round to find a lost landmark)

@@ -212,7 +212,8 @@ class HomingLearner(Learner):
         self._best_a, self._since_best = -math.inf, 0  # NRB_a's best since the last compass
         self._backing, self._backoffs = False, 0  # the past-home back-off running, how many
         self._near_best = 0.0  # the episode's best near-home scan NRB (the past-home test)
-        self._best_phi, self._best_pose = -math.inf, None  # the episode's best place (odometry)
+        self._best_phi = -math.inf  # the episode's best place (odometry)
+        self._best_pose: tuple[float, float, float] | None = None
         self._returning, self._returns, self._return_motions = False, 0, 0
         self._rescan, self._sidesteps = False, 0  # the face test's sidestep
         self.e_theta[:] = 0.0
@@ -385,10 +386,11 @@ class HomingLearner(Learner):
         from hybrid_nav.tasks.sensing import fit_face
 
         assert self._bearings is not None
-        ahead = np.abs(self._bearings) <= c.face_sector_deg
+        bearings = self._bearings
+        ahead = np.abs(bearings) <= c.face_sector_deg
 
         def face(distances: np.ndarray) -> Any:
-            f = fit_face(RangeReading(self._bearings[ahead], distances[ahead], c.ray_max_m),
+            f = fit_face(RangeReading(bearings[ahead], distances[ahead], c.ray_max_m),
                          None, c.base_half_length, c.base_half_width)
             return f if f.found and f.inliers >= c.face_min_hits else None
 
@@ -557,7 +559,7 @@ class HomingLearner(Learner):
     def nrb_of_phi(self, phis: np.ndarray) -> np.ndarray:
         """Eq. (3)'s NRB of each row of ``phis`` (eq. 1 features), through the PCA (eq. 2)."""
         z = ((phis - self.pca_mean) @ self.pca_omega.T) / self.pca_std
-        return self._nrb(z, self.config.nrb_kappa)
+        return np.asarray(self._nrb(z, self.config.nrb_kappa))
 
     def calibrate_scan_stop(self, phis: np.ndarray) -> float:
         """The scan's goal test from the exploratory walk's own pictures (config

@@ -228,7 +228,7 @@ def _trainer_state(ckpt: Checkpoint, path: Path) -> dict[str, Any]:
           and not isinstance(state.get("episode"), bool) and state["episode"] >= 0
           and isinstance(state.get("wall_s", 0.0), int | float)
           and isinstance(state.get("pretrain", {}), dict))
-    if not ok:
+    if not ok or not isinstance(state, dict):
         raise CheckpointError(f"{path}: no trainer state (extra.trainer with episode, wall_s), "
                               f"so it cannot be resumed; pass --overwrite to train afresh")
     return state

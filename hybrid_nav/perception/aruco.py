@@ -56,8 +56,8 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
         q[i] = s / 4
         q[j] = (R[j, i] + R[i, j]) / s
         q[k] = (R[k, i] + R[i, k]) / s
-    q = np.asarray(q, dtype=float)
-    return q / np.linalg.norm(q)
+    quat = np.asarray(q, dtype=float)
+    return quat / np.linalg.norm(quat)
 
 
 class ArucoCubeEstimator:
@@ -111,7 +111,7 @@ class ArucoCubeEstimator:
                 self.object_points, pts, self.camera.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
             if not n_sol:
                 continue
-            cands = []
+            cands: list[tuple[float, np.ndarray, np.ndarray]] = []
             for rvec, tvec, err in zip(rvecs, tvecs, np.ravel(errs), strict=True):
                 R_cm, _ = cv2.Rodrigues(rvec)
                 R_wm = self.camera.R_wc @ R_cm
@@ -127,8 +127,8 @@ class ArucoCubeEstimator:
                         best_score = score
                 continue
             if self.top_height is not None:
-                for err, R, pw in cands[1:]:
-                    if R[2, 2] > R_wm[2, 2] and err < 2.0 * err0 + 0.5:
+                for err1, R, pw in cands[1:]:
+                    if R[2, 2] > R_wm[2, 2] and err1 < 2.0 * err0 + 0.5:
                         R_wm, p_wm = R, pw
             up = R_wm[2, 2]
             if self.top_height is not None and up > 0.8:

@@ -395,7 +395,7 @@ class LandmarkDetector:
                 quad_area = float(cv2.contourArea(quad))
                 if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
                     return False
-        if not (cfg.edge_heights and self._panorama):
+        if not (cfg.edge_heights and isinstance(self.camera, PanoramaModel)):
             return True
         if y0 == 0 or y0 + h >= self.camera.height:
             # cut by the image border: the plate hangs between 0.45 and 0.85 m (table height to
@@ -471,7 +471,7 @@ class LandmarkDetector:
         cu, cv = (weights @ centroids[group]) / area
         y0, h = y_top, y_end - y_top
 
-        if cols is not None:
+        if cols is not None and isinstance(cam, PanoramaModel):
             s = float(cols @ self._col_sin)
             c = float(cols @ self._col_cos)
             bearing = math.degrees(math.atan2(s, c))

@@ -184,7 +184,7 @@ def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
     idx = np.flatnonzero(ahead)[inside]
     d = depth[v[inside], u[inside]]
     free[idx] = np.isfinite(d) & (d > pc[idx, 2] + cfg.carve_tolerance_m)
-    free_at = free.reshape(len(heights), len(offs)).all(axis=1)
+    free_at = np.asarray(free.reshape(len(heights), len(offs)).all(axis=1))
     if not free_at.any():
         return [box]
     first = int(np.argmax(free_at))  # heights go down from the top

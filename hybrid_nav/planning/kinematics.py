@@ -480,7 +480,7 @@ def grasp_candidates(
     thetas = np.linspace(0.0, np.pi / 2, n_pitch) if n_pitch > 1 else np.array([0.0])
     depth = min(top_depth, 0.5 * can_height)
     z_axis = np.array([0.0, 0.0, 1.0])
-    cands = []
+    cands: list[tuple[float, int, np.ndarray]] = []
     for psi in psis:
         d = np.array([math.cos(psi), math.sin(psi), 0.0])  # horizontal approach heading
         y = np.cross(z_axis, d)  # closing axis: horizontal, perpendicular to d and can axis

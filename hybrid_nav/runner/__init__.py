@@ -196,7 +196,7 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                               record_ticks=record_ticks, kept=kept,
                               top_view=(plots or report or rerun) and out_dir is not None,
                               on_tick=on_tick, capture_frames=report,
-                              rerun=out_dir / f"episode_{i}.rrd" if rerun else None)
+                              rerun=out_dir / f"episode_{i}.rrd" if rerun and out_dir else None)
             rule = res.rule
             results.append(res.as_dict())
             if record_ticks:

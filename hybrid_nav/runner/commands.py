@@ -6,13 +6,17 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from hybrid_nav.plugins import add_plugin_argument
 from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 
+if TYPE_CHECKING:
+    from py_trees.behaviour import Behaviour
 
-def _load(path: str, substitutions: bool = False) -> tuple[Scenario, object]:
+
+def _load(path: str, substitutions: bool = False) -> tuple[Scenario, Behaviour]:
     """Load a scenario (its controllers checked too) and build its tree, with the scenario's
     ``substitutions:`` applied when ``substitutions`` (ScenarioError or CheckpointError: exit
     2)."""
@@ -74,7 +78,7 @@ class _Stopped:
         import signal
 
         self.signum = int(signal.SIGINT)
-        self._old: object = None
+        self._old: Any = None  # the SIGTERM handler before (signal.signal's return)
 
     def _term(self, signum: int, frame: object) -> None:
         self.signum = signum

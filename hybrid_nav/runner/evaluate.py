@@ -47,10 +47,9 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     from ``checkpoint`` when given); return the summary. The world is ``world`` (a
     ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` (a file or a
     :class:`Scenario`; default: the task's)."""
-    if world is None and isinstance(scenario, Scenario):
-        world = scenario.world
-    elif world is None and scenario is not None:
-        world = load_scenario(scenario, controllers=False).world
+    if world is None and scenario is not None:
+        world = (scenario.world if isinstance(scenario, Scenario)
+                 else load_scenario(scenario, controllers=False).world)
     if task not in PHASES or controller not in {n for _, n in available(task)}:
         # a learner's own task (pointmass, push, ...), or a learner of a phase's task that is
         # no controller of it (sac_her's reach runs on its own ReachEE-v0)

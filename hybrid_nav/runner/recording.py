@@ -205,7 +205,7 @@ def tree_image(root: py_trees.behaviour.Behaviour, fmt: str) -> bytes:
     if not have_graphviz():
         raise RuntimeError("graphviz 'dot' is not installed")
     graph = py_trees.display.dot_tree(root)
-    return graph.create(format=fmt)
+    return graph.create(format=fmt)  # type: ignore[return-value]  # pydot says str: it is bytes
 
 
 def write_tree_files(root: py_trees.behaviour.Behaviour, out: Path) -> list[Path]:

@@ -223,7 +223,7 @@ def _logged_tree(logs: list[Any]) -> Any:
             yield from tick()
             log.snapshot(t0)
 
-        root.tick = logged_tick
+        root.tick = logged_tick  # type: ignore[method-assign]  # wraps this tree's own tick
         return root
 
     return factory

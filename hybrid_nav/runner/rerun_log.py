@@ -64,7 +64,7 @@ class RerunRecorder:
         self.rr = rr
         self.path = Path(path)
         self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        self.rec = rr.RecordingStream("hybrid_nav", recording_id=name)
+        self.rec: rr.RecordingStream | None = rr.RecordingStream("hybrid_nav", recording_id=name)
         self.rec.set_log_time_enabled(False)  # sim_time and tick only: no wall clock
         self.rec.save(str(self.tmp))
         self.ctx = ctx
@@ -197,6 +197,8 @@ class RerunRecorder:
     def _send(self) -> None:
         """Send the buffered rows, one ``send_columns`` per entity."""
         rr, rec = self.rr, self.rec
+        if rec is None:
+            raise RuntimeError("the recording is closed")
         colours = {s: _rgb(c) for s, c in STATUS_COLOURS.items()}
         ids = [str(n["id"]) for n in self.structure]
         labels = [n["name"] for n in self.structure]
@@ -242,6 +244,8 @@ class RerunRecorder:
               path: list[tuple[float, float, float, str | None]]) -> Path:
         """Log the path by phase, the faults and the outcome; write the file; returns it."""
         rr, rec = self.rr, self.rec
+        if rec is None:
+            raise RuntimeError("the recording is closed")
         if path:
             strips, colours = [], []
             start = 0

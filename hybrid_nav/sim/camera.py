@@ -176,7 +176,7 @@ class OmniCamera:
         pano = robot.sensors.image_noise(pano)
         seg_pano = None
         if segmentation:
-            seg_atlas = np.concatenate(segs, axis=1)
+            seg_atlas = np.concatenate([s for s in segs if s is not None], axis=1)
             seg_pano = seg_atlas[self.idx_y, self.idx_x]
         return Frame(pano, seg_pano)
 
@@ -218,7 +218,7 @@ class OmniCamera:
                 rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
                                    w, h - r0, self.vfov_deg, segmentation, proj)
                 atlas[r0:, k * w:(k + 1) * w] = rgb
-                if seg_atlas is not None:
+                if seg_atlas is not None and seg is not None:
                     seg_atlas[r0:, k * w:(k + 1) * w] = seg
         finally:
             _show_bodies(robot.client, hidden)

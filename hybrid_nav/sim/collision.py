@@ -113,7 +113,7 @@ class ArmCollisionChecker:
     @property
     def self_pairs(self) -> list[tuple[int, int]]:
         """Robot link index pairs checked for self-collision (``base_link`` included)."""
-        return [tuple(map(int, pr)) for pr in self._self_pairs]
+        return [(int(a), int(b)) for a, b in self._self_pairs]
 
     def _joints(self) -> list[int]:
         return [*self.arm_joints, *self.finger_joints]

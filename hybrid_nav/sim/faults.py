@@ -89,6 +89,9 @@ class FaultInjector:
             x, y, yaw = w.random_robot_pose(self.rng, clearance=0.15, reset_odometry=False)
             return {"to": [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]}
         if spec.kind == "push":
+            # FaultSpec requires these of a push
+            assert (spec.direction_deg is not None and spec.force_n is not None
+                    and spec.duration_s is not None)
             x, y, yaw = robot.pose()
             self._push_from = (x, y)
             a = yaw + math.radians(float(spec.direction_deg))

@@ -67,9 +67,9 @@ def _cube_obj(size: float) -> Path:
     lines = ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1"]
     fl = []
     for k, (n, u, v) in enumerate(faces):
-        n, u, v = (np.asarray(a, float) for a in (n, u, v))
+        nv, uv, vv = (np.asarray(a, float) for a in (n, u, v))
         for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-            c = h * (n + du * u + dv * v)
+            c = h * (nv + du * uv + dv * vv)
             lines.append(f"v {c[0]:.6f} {c[1]:.6f} {c[2]:.6f}")
         lines.append(f"vn {n[0]:.0f} {n[1]:.0f} {n[2]:.0f}")
         b = 4 * k

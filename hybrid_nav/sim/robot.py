@@ -190,7 +190,8 @@ class Robot:
         self._hidden = False
         self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1,
                                                         physicsClientId=client)[3])
-        self._wheel_target = self._wheel_cmd = (0.0, 0.0)
+        self._wheel_target: tuple[float, ...] = (0.0, 0.0)
+        self._wheel_cmd: tuple[float, ...] = (0.0, 0.0)
         if not self.planar:
             self._setup_wheels()
         g = geometry

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import colorsys
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -179,7 +180,7 @@ def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
     return None
 
 
-def _place(rng: np.random.Generator, half_w: float, half_d: float, size: tuple[float, ...],
+def _place(rng: np.random.Generator, half_w: float, half_d: float, size: Sequence[float],
            yawed: bool, keep_clear: list[_Rect], cfg: SamplerConfig,
            table_centre: tuple[float, float], table_radius: float) -> tuple[_Rect, float] | None:
     """A free floor position for a body of ``size``: inside the arena, ``passage_m`` clear of
@@ -191,10 +192,10 @@ def _place(rng: np.random.Generator, half_w: float, half_d: float, size: tuple[f
         y = float(rng.uniform(-half_d + radius, half_d - radius))
         if math.dist((x, y), table_centre) < radius + table_radius + 0.05:
             continue
-        grown = _Rect((x, y), size, yaw, margin=cfg.passage_m / 2)
+        grown = _Rect((x, y), tuple(size), yaw, margin=cfg.passage_m / 2)
         if any(grown.overlaps(_grow(o, cfg.passage_m / 2)) for o in keep_clear):
             continue
-        return _Rect((x, y), size, yaw), yaw
+        return _Rect((x, y), tuple(size), yaw), yaw
     return None
 
 
@@ -258,7 +259,7 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
             world["distractors"].append({"position": got[0],
                                          "colour": _distractor_colour(rng, lm_hue, cfg),
                                          "size": size})
-    _dress(world, landmark, cfg, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
+    _dress(world, landmark, cfg, rng.spawn(1)[0])
     for key in ("obstacles", "distractors", "decoys"):
         if not world[key]:
             del world[key]

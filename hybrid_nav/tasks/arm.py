@@ -167,6 +167,7 @@ class ReachTask:
         self.goal_high = hi.copy() if self.goal_high is None else np.asarray(self.goal_high)
 
     def sample_goal(self, rng: np.random.Generator) -> np.ndarray:
+        assert self.goal_low is not None and self.goal_high is not None  # set by __post_init__
         return rng.uniform(self.goal_low, self.goal_high)
 
     def is_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:

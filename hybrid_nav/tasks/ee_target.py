@@ -116,7 +116,7 @@ PUSH_MAX_EE_STEP = 0.015
 """m per 40 ms step (0.375 m/s): the Cartesian speed cap of the finger's trajectory (see
 :attr:`_EETargetArm.max_ee_step`); 50 steps cover 75 cm, several times a push across the goal
 range and round the cube."""
-PUSH_CAMERA = {"width": 200, "height": 150, "vfov_deg": 31.0, "far": 1.2}
+PUSH_CAMERA: dict[str, Any] = {"width": 200, "height": 150, "vfov_deg": 31.0, "far": 1.2}
 """The fixed camera's image and frustum. Cost per frame (TinyRenderer, measured): 26-30 ms as
 it was (far 5 m, every mesh drawn), 18 ms with frustum culling and the far plane just past the
 table (the same image, pixel for pixel); smaller images cost little less (160 x 120: -4 ms)
@@ -227,6 +227,8 @@ class _GoalArmEnv(ArmRenderMixin, gym.Env):
     """What both goal-conditioned tasks share: the sparse reach-style task (eq. 45), the episode
     limit, the HER-ready dict observation (``obs_dim`` state entries, 3-d goals), a 3-d action,
     ``compute_reward`` and ``close``. Subclasses set ``self.arm`` (an :class:`_EETargetArm`)."""
+
+    arm: _EETargetArm
 
     def _init_goal_spaces(self, obs_dim: int, tolerance: float, max_steps: int) -> None:
         self.task = ReachTask("sparse", tolerance=tolerance)

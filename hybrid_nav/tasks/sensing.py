@@ -30,7 +30,7 @@ import numpy as np
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.perception.panorama import PanoramaModel
-from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
+from hybrid_nav.sim.camera import ForwardCamera, Frame, OmniCamera
 from hybrid_nav.sim.robot import BumperContact, RangeReading
 from hybrid_nav.sim.world import TABLE_RGBA, World
 
@@ -82,8 +82,8 @@ class NavSensors:
                  forward_px: tuple[int, int] = FORWARD_CAMERA_PX) -> None:
         self.world = world
         self.ground_truth = ground_truth
-        self.last_omni_frame = None
-        self.last_forward_frame = None
+        self.last_omni_frame: Frame | None = None
+        self.last_forward_frame: Frame | None = None
         self.omni = OmniCamera(world.robot)
         self.forward = ForwardCamera(world.robot, *forward_px)
         g = world.robot.geometry
@@ -151,6 +151,7 @@ class NavSensors:
             frame = self.omni.render(segmentation=self.ground_truth)
             self.last_omni_frame = frame
             if self.ground_truth:
+                assert frame.segmentation is not None  # rendered with segmentation=True
                 landmark = self._ground_truth_landmark(frame.segmentation)
             else:
                 landmark = self.detector.detect(frame.rgb)
@@ -177,7 +178,7 @@ class NavSensors:
         self._track = {k: (b, h, yaw, t) for k, (b, h, yaw, _) in self._track.items()}
 
     def _detect_tracked(self, cam: OmniCamera, detector: LandmarkDetector,
-                        track: bool) -> tuple[LandmarkObservation, object]:
+                        track: bool) -> tuple[LandmarkObservation, Frame]:
         """Detect the landmark with ``cam``; with ``track``, first on the faces around its
         predicted bearing (the last sighting's, minus the turn since then measured by wheel
         odometry, widened by the blob's half width and :data:`TRACK_MARGIN_DEG`). The result

@@ -212,8 +212,8 @@ class ThesisGraspEnv(GraspEnv):
         return self._pose
 
     def _fk_obs(self) -> np.ndarray:
-        forces = (1.0, 1.0) if self._held else (0.0, 0.0)
-        return GRASP.encode(self._q, GripperReading(self._width, tuple(f * 20.0 for f in forces)),
+        forces = (20.0, 20.0) if self._held else (0.0, 0.0)  # 1 or 0, x 20
+        return GRASP.encode(self._q, GripperReading(self._width, forces),
                             self.perceived_can, self._urdf, self._ee_pose()[:3, 3])
 
     def _fk_privileged(self) -> dict[str, Any]:
