@@ -179,10 +179,10 @@ def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
     cls = type(node)
     attrs: dict[str, str] = {"name": node.name}
     children = list(node.children)
-    if cls is py_trees.composites.Sequence or cls is py_trees.composites.Selector:
+    if type(node) is py_trees.composites.Sequence or type(node) is py_trees.composites.Selector:
         kind = "sequence" if cls is py_trees.composites.Sequence else "selector"
         tag = next(t for t, (k, m) in _COMPOSITES.items() if k == kind and m == node.memory)
-    elif cls is py_trees.composites.Parallel:
+    elif type(node) is py_trees.composites.Parallel:
         tag = "Parallel"
         policy = node.policy
         if type(policy) is py_trees.common.ParallelPolicy.SuccessOnAll:
@@ -193,18 +193,18 @@ def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
         else:
             raise ExportError(f"parallel '{node.name}': policy {type(policy).__name__} has no "
                               "BT.CPP form (expected SuccessOnAll or SuccessOnOne)")
-    elif cls is py_trees.decorators.Retry:
+    elif type(node) is py_trees.decorators.Retry:
         tag = "RetryUntilSuccessful"
         attrs["num_attempts"] = str(int(node.num_failures))
-    elif cls is py_trees.decorators.Repeat:
+    elif type(node) is py_trees.decorators.Repeat:
         tag = "Repeat"
         attrs["num_cycles"] = str(int(node.num_success))
-    elif cls is SimTimeout:
+    elif type(node) is SimTimeout:
         tag = "Timeout"
         attrs["msec"] = _num(node.seconds * 1000.0)
         if node.failure:
             attrs["failure"] = node.failure
-    elif cls is SimRate:
+    elif type(node) is SimRate:
         tag = "Rate"
         attrs["hz"] = _num(1.0 / node.period)
     elif cls in _SIMPLE:

@@ -335,7 +335,8 @@ def controller_from_choice(phase: str, choice: str | dict[str, Any],
     for) carries over."""
     if kept is not None and phase in kept:
         ctrl = kept[phase]
-        ctrl.reset(context_for(ctrl) if context_for is not None else None)
+        # no context_for: reset with None, which Controller.reset's type does not admit yet
+        ctrl.reset(context_for(ctrl) if context_for is not None else None)  # type: ignore[arg-type]
         return ctrl
     name, params = split_choice(choice)
     ctrl = make_controller(phase, name, **params)

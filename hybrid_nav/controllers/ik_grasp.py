@@ -592,10 +592,12 @@ class IKGraspController(IKGraspOracle):
 
     Params = config_params(PerceivingGraspConfig)
     privileged = False
+    config: PerceivingGraspConfig
 
     def __init__(self, config: PerceivingGraspConfig | None = None, **overrides: Any) -> None:
         super().__init__(config or PerceivingGraspConfig(), **overrides)
         self.perceived_can: np.ndarray | None = None
+        self.first_look_can: np.ndarray | None = None
         self.scene: Any = None
 
     def reset(self, context: ControlContext) -> None:
@@ -616,7 +618,7 @@ class IKGraspController(IKGraspOracle):
         """The shared look (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`) with this
         controller's look pose and speeds."""
         cfg = self.config
-        look = LookConfig(tuple(cfg.look_position), cfg.look_pitch_deg, cfg.look_vel,
+        look = LookConfig(cfg.look_position, cfg.look_pitch_deg, cfg.look_vel,
                           cfg.max_acc, cfg.look_settle_seconds, cfg.lookahead)
         urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
         return LookStage(arm_kinematics(urdf), self.context.rng, look)
@@ -670,6 +672,7 @@ class IKGraspController(IKGraspOracle):
         straight approach onto the correction."""
         from hybrid_nav.perception.tabletop import refine_can
 
+        assert self.perceived_can is not None and self.plan is not None  # the approach stage
         frame = wrist_depth_frame(self.context)
         refined, n = refine_can(frame.depth, frame.focal_px, frame.T_base_cam,
                                 self.perceived_can, self.scene.table_z)
@@ -689,6 +692,7 @@ class IKGraspController(IKGraspOracle):
     def _close_on_feedback(self, opening: float) -> None:
         """While closing, skip to the lift once the fingers have stalled (on the can)."""
         plan = self.plan
+        assert plan is not None  # called once the grasp is planned
         k = self._k
         closing = plan.close_start <= k < plan.lift_start
         if k == plan.close_start:

@@ -294,7 +294,7 @@ class SB3Grasp(SB3Controller):
         self._hold_z: float | None = None
         self._failure: str | None = None
 
-    def reset(self, context: ControlContext | None) -> None:
+    def reset(self, context: ControlContext) -> None:
         super().reset(context)
         self._start()
 

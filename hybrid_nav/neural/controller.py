@@ -181,7 +181,7 @@ class LearnedController(Controller):
     def failure(self) -> str | None:
         return getattr(self.learner, "failure", None)
 
-    def reset(self, context: ControlContext | None) -> None:
+    def reset(self, context: ControlContext) -> None:
         """The phase starts: a learning episode in progress ends (unfinished), a new one
         begins. The first reset seeds the learner's exploration from the episode's generator."""
         super().reset(context)
@@ -278,7 +278,7 @@ class LearnedGraspController(LearnedController):
         self._hold_z: float | None = None
         self._failure: str | None = None
 
-    def reset(self, context: ControlContext | None) -> None:
+    def reset(self, context: ControlContext) -> None:
         super().reset(context)
         self._start_grasp_episode()
 

@@ -264,7 +264,8 @@ class SacHer(Learner):
     def _input(self, obs: np.ndarray, goal: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(self.norm(np.concatenate([obs, goal], axis=-1)))
 
-    def act(self, obs: dict[str, np.ndarray], explore: bool = True) -> np.ndarray:
+    # a goal-conditioned learner acts on the dict observation (HER), not Learner.act's array
+    def act(self, obs: dict[str, np.ndarray], explore: bool = True) -> np.ndarray:  # type: ignore[override]
         """Explore: uniform random before ``learning_starts``, then a ~ pi(.|s, g); greedy:
         ``tanh(mu(s, g))``."""
         if explore and self.env_steps < self.config.learning_starts:
@@ -407,15 +408,15 @@ class SacHer(Learner):
             with torch.no_grad():
                 self.log_alpha.copy_(torch.as_tensor(weights["log_alpha"]))
         for name, opt in self._optims().items():
-            sd = opt.state_dict()
+            osd = opt.state_dict()
             state: dict[int, dict[str, torch.Tensor]] = {}
             for k, v in weights.items():
                 if k.startswith(name + "."):
                     _, i, key = k.split(".", 2)
                     state.setdefault(int(i), {})[key] = torch.as_tensor(v)
             if state:
-                sd["state"] = state
-                opt.load_state_dict(sd)
+                osd["state"] = state
+                opt.load_state_dict(osd)
         if "torch_gen" in weights:
             self.gen.set_state(torch.as_tensor(weights["torch_gen"], dtype=torch.uint8))
         if "counters" in weights:

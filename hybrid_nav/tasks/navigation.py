@@ -50,6 +50,7 @@ from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World, WorldConfig
 from hybrid_nav.tasks.rendering import RenderMixin
 from hybrid_nav.tasks.sensing import (
+    NavPercept,
     NavSensors,
     docking_error,
     in_docking_zone,
@@ -107,7 +108,7 @@ class _BaseNavEnv(RenderMixin, gym.Env):
         self.obs_layout = list(self.spec_phase.obs_layout)
         self._substeps = int(round(1.0 / (CONTROL_HZ * self.world.dt)))
         self._steps = 0
-        self._percept = None
+        self._percept: NavPercept | None = None
         self._snapshot: WorldSnapshot | None = None
 
     def _restore_physics(self) -> None:
@@ -143,6 +144,13 @@ class _BaseNavEnv(RenderMixin, gym.Env):
 
     def close(self) -> None:
         self.world.close()
+
+    @property
+    def percept(self) -> NavPercept:
+        """What the robot's sensors read after the last step (or reset)."""
+        if self._percept is None:
+            raise RuntimeError("the environment has not been reset")
+        return self._percept
 
 
 class ApproachEnv(_BaseNavEnv):
@@ -184,16 +192,16 @@ class ApproachEnv(_BaseNavEnv):
         return self._obs(), self._info()
 
     def _obs(self) -> np.ndarray:
-        return APPROACH.encode(self._percept)
+        return APPROACH.encode(self.percept)
 
     def _bumped(self) -> bool:
         """The bumper after this step, as the observation's sensing read it."""
-        return bool(self._percept.bumper)
+        return bool(self.percept.bumper)
 
     def _info(self) -> dict[str, Any]:
         return {"is_success": in_docking_zone(self.world),
                 "distance_m": self._zone_distance(),
-                "landmark_in_sight": bool(self._percept.landmark.in_sight)}
+                "landmark_in_sight": bool(self.percept.landmark.in_sight)}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._advance(action)
@@ -261,7 +269,7 @@ class DockEnv(_BaseNavEnv):
         return self._obs(), self._info()
 
     def _obs(self) -> np.ndarray:
-        return DOCK.encode(self.world, self._percept)
+        return DOCK.encode(self.world, self.percept)
 
     def _info(self) -> dict[str, Any]:
         along, lateral, yaw = docking_error(self.world)

@@ -43,8 +43,8 @@ import numpy as np
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
 from hybrid_nav.scenario import CameraSpec, Scenario, WorldSpec
-from hybrid_nav.sim.camera import PanTiltCamera
-from hybrid_nav.sim.robot import BumperContact, RangeReading
+from hybrid_nav.sim.camera import Frame, PanTiltCamera
+from hybrid_nav.sim.robot import BumperContact, PanTiltHead, RangeReading
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import ApproachEnv, apply_base_action, world_spec_from
 from hybrid_nav.tasks.spec import PAN_TILT_APPROACH
@@ -80,7 +80,7 @@ class PanTiltSensors:
                              landmark_centre_z_m=self.landmark_z,
                              camera_z_m=self.camera.head.height_m)
         self.detector = LandmarkDetector(cfg, self.camera.model)
-        self.last_frame = None
+        self.last_frame: Frame | None = None
 
     def sense(self) -> PanTiltPercept:
         frame = self.camera.render()
@@ -143,19 +143,27 @@ class ApproachPanTiltEnv(ApproachEnv):
         self._pt: PanTiltPercept | None = None
 
     @property
+    def head(self) -> PanTiltHead:
+        """The robot's pan/tilt head (:func:`with_pan_tilt` gives it one)."""
+        head = self.world.robot.pan_tilt
+        if head is None:
+            raise RuntimeError("the robot has no pan/tilt head")
+        return head
+
+    @property
     def platform(self) -> str:
-        return self.world.robot.pan_tilt.platform.name
+        return self.head.platform.name
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        head = self.world.robot.pan_tilt
+        head = self.head
         for attempt in range(50):
             self._pt = None
             _, info = super().reset(seed=seed if attempt == 0 else None, options=options)
             # the start must also show the landmark to the pan/tilt camera turned towards the
             # omni camera's bearing (the hood hides it from the side; the cameras sit apart)
             head.reset()
-            head.pan_deg = float(np.clip(self._percept.landmark.bearing_deg,
+            head.pan_deg = float(np.clip(self.percept.landmark.bearing_deg,
                                          *head.platform.pan_limits_deg))
             if self.pan_tilt.sense().landmark.in_sight:
                 break
@@ -178,7 +186,7 @@ class ApproachPanTiltEnv(ApproachEnv):
     def _advance(self, action: np.ndarray) -> None:
         a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         apply_base_action(self.world.robot, a[:2])
-        self.world.robot.pan_tilt.command(a[2], a[3])
+        self.head.command(a[2], a[3])
         self.world.step(self._substeps)
         self._steps += 1
         self._pt = self.pan_tilt.sense()
