@@ -34,6 +34,7 @@ def test_load_scenario_by_name_path_and_dict(tmp_path: Path):
         hybrid_nav.load_scenario({**DOCK, "episodes": "two"})
 
 
+@pytest.mark.slow
 def test_run_calls_on_tick_every_tick_with_the_robots_own_readings(tmp_path: Path):
     ticks: list[Tick] = []
     out = tmp_path / "out"

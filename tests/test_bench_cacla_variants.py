@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from tests.helpers import ROOT
 
@@ -21,6 +22,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
                           env=env, timeout=120)
 
 
+@pytest.mark.slow
 def test_variants_prints_thesis_and_ours_rows():
     out = _run("variants", "--only", "online_ou_2j", "--points", "2",
                "--set", "pretrain_trials=3")
@@ -36,6 +38,7 @@ def test_variants_prints_thesis_and_ours_rows():
     assert "exploration=ou" in row["sets"] and row["sets"][-1] == "pretrain_trials=3"
 
 
+@pytest.mark.slow
 def test_variants_rejects_a_bad_option():
     out = _run("variants", "--runs", "x")
     assert out.returncode == 2 and "invalid int value" in out.stderr

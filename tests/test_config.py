@@ -163,6 +163,7 @@ def _train(out: Path, *sets: str) -> tuple[dict, list, dict]:
     return config, metrics, ckpt.weights
 
 
+@pytest.mark.slow
 def test_a_set_override_changes_that_key_only(tmp_path):
     base_cfg, base_metrics, base_w = _train(tmp_path / "default")
     same_cfg, same_metrics, same_w = _train(tmp_path / "same", f"gamma={base_cfg['gamma']}")

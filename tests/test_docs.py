@@ -93,6 +93,7 @@ def test_every_page_of_the_nav_exists():
         assert page in generated or (ROOT / "docs" / page).is_file(), page
 
 
+@pytest.mark.slow
 def test_site_builds_strictly(tmp_path):
     pytest.importorskip("mkdocs")
     pytest.importorskip("material")

@@ -256,6 +256,7 @@ def test_example_plugin_lists_and_validates(example_path, tmp_path, capsys):
     assert "ok (tree inline, 13 nodes; 1 episodes" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_example_learner_really_learns(example_path, tmp_path, capsys):
     """Ten ARS updates on pointmass beat the untrained (zero) policy on held-out seeds."""
     assert main(["train", "ars_linear", "--task", "pointmass", "--out", str(tmp_path),

@@ -41,6 +41,7 @@ def phases(res) -> list[tuple[str, str]]:
     return [(p["name"], p["status"]) for p in res.phases]
 
 
+@pytest.mark.slow
 def test_forcing_the_dock_to_success_goes_on_to_the_grasp(tmp_path: Path):
     """A dock that must finish in 0.5 s fails the episode (DOCK_FAILED); forced to SUCCESS
     (and the sensor check with it: the robot is not docked), the tree goes on to the grasp."""

@@ -90,6 +90,7 @@ def test_gui_without_a_display_is_one_line_before_any_work(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_run_episode_reruns_one_episode_with_its_own_seed(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from hybrid_nav.runner.recording import strip_wall_fields

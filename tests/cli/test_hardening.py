@@ -293,6 +293,7 @@ def test_bad_checkpoints_are_one_line(tmp_path: Path, capsys) -> None:
     one_line_error(capsys, "obs_layout")
 
 
+@pytest.mark.slow
 def test_resume_needs_trainer_state(tmp_path: Path, capsys) -> None:
     from hybrid_nav.neural.checkpoint import load_checkpoint, save_checkpoint
 
@@ -309,6 +310,7 @@ def test_resume_needs_trainer_state(tmp_path: Path, capsys) -> None:
     assert len(_rows(out)) == 2
 
 
+@pytest.mark.slow
 def test_torn_metrics_line_is_dropped_and_redone(tmp_path: Path, capsys) -> None:
     straight, split = tmp_path / "straight", tmp_path / "split"
     assert main([*TRAIN, "--out", str(straight), "--episodes", "2"]) == 0
@@ -328,6 +330,7 @@ def test_torn_metrics_line_is_dropped_and_redone(tmp_path: Path, capsys) -> None
     one_line_error(capsys, "metrics.jsonl: line 1")
 
 
+@pytest.mark.slow
 def test_checkpoint_every_sets_the_interval(tmp_path: Path, monkeypatch) -> None:
     from hybrid_nav.neural import train as train_mod
 
@@ -367,6 +370,7 @@ def _lines(path: Path) -> int:
 
 @pytest.mark.parametrize("signum", [signal.SIGINT,
                                     pytest.param(signal.SIGTERM, marks=pytest.mark.slow)])
+@pytest.mark.slow
 def test_signal_saves_a_checkpoint_and_resume_goes_on(signum: int, tmp_path: Path,
                                                       capsys) -> None:
     """SIGINT or SIGTERM mid-run: the checkpoint of the episodes done is saved (exit 128 + N);

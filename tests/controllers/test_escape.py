@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from hybrid_nav.controllers.scripted import (
     Escape,
@@ -109,6 +110,7 @@ def test_in_a_pocket_it_leaves_by_the_freest_corridor_after_a_full_turn():
     assert esc.stalled and turns <= 80  # one turn (53 steps at 0.8) and a little
 
 
+@pytest.mark.slow
 def test_actor_critic_leaves_the_demo_corner():
     """``scenarios/learned.yaml``'s episode 0 start: the corner with the green distractor
     across it. The place-cell actor-critic's avoid layer turned on the spot there for the

@@ -132,6 +132,7 @@ def test_it_acts_as_the_model_predicts(models):
                                                       -1, 1))
 
 
+@pytest.mark.slow
 def test_the_lecture_tree_runs_it_in_the_dock_phase(models, tmp_path):
     """A short episode started in front of the table: the dock phase runs and its controller is
     the SB3 model (whether it docks is not asserted: the model trained 128 steps)."""

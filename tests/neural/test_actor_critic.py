@@ -219,6 +219,7 @@ world:
 """
 
 
+@pytest.mark.slow
 def test_short_training_run_learns(tmp_path: Path):
     """In a 4 x 4 m world with short episodes, a few training episodes lift the greedy
     success on held-out seeds clearly above the untrained learner's (same seeds)."""

@@ -29,6 +29,7 @@ def _mean_distance(learner: Cacla, env, goals: str) -> float:
                           .logs["final_distance"] for s in EVAL_SEEDS]))
 
 
+@pytest.mark.slow
 def test_short_fk_training_learns_to_reach_the_fixed_goal():
     """Physics-free trials (D2.8) of 50 steps on the fixed goal, learning rates 0.05 to be quick:
     clearly closer than untrained, on the same held-out seeds (measured 15.1 -> 11.2 cm)."""
@@ -118,6 +119,7 @@ def test_checkpoint_round_trip(env, tmp_path):
     assert other.rng.bit_generator.state == learner.rng.bit_generator.state
 
 
+@pytest.mark.slow
 def test_two_agents_fill_one_buffer(env):
     """agents=2: a second collecting process (own PyBullet client) adds its trial."""
     torch.set_num_threads(1)

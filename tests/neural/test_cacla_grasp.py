@@ -132,6 +132,7 @@ def _fk_distance(learner: Cacla, env, seeds) -> float:
                           .logs["final_distance"] for s in seeds]))
 
 
+@pytest.mark.slow
 def test_short_fk_training_brings_the_hand_towards_the_grasp_point():
     """20 physics-free grasp trials of 40 steps, one update per step: the grasp point ends
     clearly closer to G than untrained, on the same held-out placements (measured 43 -> 20 cm;
@@ -152,6 +153,7 @@ def test_short_fk_training_brings_the_hand_towards_the_grasp_point():
     assert after < 0.7 * before, (before, after)
 
 
+@pytest.mark.slow
 def test_train_grasp_from_the_cli(tmp_path):
     """``hybrid-nav train cacla --task grasp`` as a user runs it (tiny schedule): a grasp
     checkpoint with the GRASP layout and the FK pre-training's log."""

@@ -116,6 +116,7 @@ def test_seed_counts_follow_the_seed():
     assert c["efficacy"] == pytest.approx(0.9)  # seed: 90 %
 
 
+@pytest.mark.slow
 def test_checkpoint_round_trip(tmp_path, env):
     learner = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(1))
     learner.fit_pca(np.random.default_rng(2).random((50, learner.n_hist)))
@@ -130,6 +131,7 @@ def test_checkpoint_round_trip(tmp_path, env):
     assert other.features(obs)[1] == pytest.approx(learner.features(obs)[1])
 
 
+@pytest.mark.slow
 def test_scan_stop_calibrated_from_the_exploratory_walk(tmp_path, env):
     """The scan's goal test: max(scan_stop, NRB quantile over the walk + margin), kept in the
     checkpoint; a checkpoint without it falls back to the config's scan_stop."""
@@ -300,6 +302,7 @@ def test_compass_scan_at_the_start_and_when_lost():
     assert [int(learner.act(np.zeros(8), explore=False)) for _ in range(3)] == [FORWARD] * 3
 
 
+@pytest.mark.slow
 def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
     """The abduction leaves the robot turned 35-85 degrees from the home heading; an untrained
     network with the compass scan faces within 25 degrees of it after the scan, from the

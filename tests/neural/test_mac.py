@@ -172,6 +172,7 @@ def test_base_guidance_prefers_turning_to_a_landmark_off_to_the_side():
     assert agent.base_guidance(ahead, ahead + forward) > 0  # driving at it
 
 
+@pytest.mark.slow
 def test_short_training_run_learns(tmp_path):
     """A few short episodes of the real task: the greedy modules after training keep the
     landmark in the image and reach the table more often than the untrained ones, on the same

@@ -86,6 +86,7 @@ def _greedy_success(learner, env, seeds):
                     for s in seeds])
 
 
+@pytest.mark.slow
 def test_one_step_actor_critic_learns_from_nearby_spawns():
     """After 30 short episodes of one-step updates from spawns 0.25-0.4 m short of the goal,
     the greedy policy reaches it clearly more often than the untrained one, on the same
@@ -129,6 +130,7 @@ def _metrics(out):
     return rows
 
 
+@pytest.mark.slow
 def test_cli_train_resumed_equals_straight_through(tmp_path):
     common = ["train", "gaussian_ac", "--task", "pointmass", "--seed", "3", "--quiet",
               "--eval-every", "10", "--eval-episodes", "1"]

@@ -218,6 +218,7 @@ def _final_distance(learner: SacHer, env, seeds) -> float:
     return float(np.mean(d))
 
 
+@pytest.mark.slow
 def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
     """Goals in a 4 cm box off the workspace centre, a 5 cm tolerance, 10-step episodes: after
     1,000 steps the greedy policy ends far closer than the untrained one on the same held-out
@@ -243,6 +244,7 @@ def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
     assert after < 0.5 * before, (before, after)
 
 
+@pytest.mark.slow
 def test_resumed_run_ends_with_the_same_metrics(tmp_path):
     """A run stopped after 2 episodes and resumed (optimisers, generators, buffer restored)
     writes the same metrics as one run straight through."""

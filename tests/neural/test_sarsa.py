@@ -174,6 +174,7 @@ class _NearTable:
         return self.env.step(action)
 
 
+@pytest.mark.slow
 def test_short_training_run_learns():
     env = _NearTable()
     seeds = range(900, 920)
@@ -310,6 +311,7 @@ def test_shipped_checkpoint_is_the_default_train_command():
     assert 0 < best["episode"] <= ck.metrics["episodes"] and best["episodes"] > 0
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_for_a_seed():
     """Same seed, same weights after teacher trials and episodes (what makes the default train
     command reproduce the shipped checkpoint bit for bit)."""
@@ -335,6 +337,7 @@ def test_training_is_deterministic_for_a_seed():
     assert np.count_nonzero(runs[0]) > 0
 
 
+@pytest.mark.slow
 def test_keep_best_exports_the_best_evaluated_weights_and_resumes_from_the_last():
     """``keep_best``: the checkpoint's W is the W of the best held-out evaluation (ties: the
     later), W_train the last; resuming trains on from W_train exactly; a learner that learns

@@ -167,6 +167,7 @@ def test_ik_controller_lifts_and_holds(grasp_env, name):
     assert s["ik_calls"] > 0 and 0 < s["ik_solve_rate"] <= 1 and s["plan_seconds"] > 0
 
 
+@pytest.mark.slow
 def test_ik_controller_reports_no_plan(grasp_env):
     env = grasp_env
     obs, _ = env.reset(seed=0)
@@ -201,6 +202,7 @@ def test_envs_pass_check_env(grasp_env):
     reach.close()
 
 
+@pytest.mark.slow
 def test_sac_her_trains_on_reach():
     import gymnasium as gym
     import torch

@@ -30,6 +30,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_run_writes_what_replay_needs(run_dir: Path) -> None:
     record = json.loads((run_dir / "run.json").read_text())
     results = json.loads((run_dir / "results.json").read_text())
@@ -41,6 +42,7 @@ def test_run_writes_what_replay_needs(run_dir: Path) -> None:
     assert scenario["world"]["arena"]["size"] == [6.0, 6.0]  # defaults filled in
 
 
+@pytest.mark.slow
 def test_replay_reproduces_both_episodes(run_dir: Path, capsys: pytest.CaptureFixture) -> None:
     for i in (0, 1):
         assert main(["replay", str(run_dir), "--episode", str(i)]) == 0
@@ -169,6 +171,7 @@ def _preorder(node):
         yield from _preorder(child)
 
 
+@pytest.mark.slow
 def test_replay_after_online_learning_reruns_the_earlier_episodes(tmp_path: Path) -> None:
     # a controller learning online lives across the run's episodes: episode 1 starts from
     # what episode 0 learned, so its replay re-runs episode 0 first

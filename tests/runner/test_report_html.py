@@ -59,6 +59,7 @@ def _data(page: str) -> dict:
     return json.loads(blob.group(1))
 
 
+@pytest.mark.slow
 def test_report_is_one_self_contained_file(runs: dict[str, Path]):
     out = runs["ok"]
     page = (out / "report_0.html").read_text()
@@ -95,6 +96,7 @@ def _fill(driver, node_id: int) -> str:
     return driver.find_element("id", f"node-{node_id}").get_attribute("fill")
 
 
+@pytest.mark.slow
 def test_slider_moves_the_tree_and_the_robot(runs: dict[str, Path], tmp_path: Path):
     from selenium.webdriver.common.keys import Keys
 

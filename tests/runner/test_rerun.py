@@ -50,6 +50,7 @@ def _column(store, entity: str, name: str) -> list:
     return values
 
 
+@pytest.mark.slow
 def test_recording_has_the_entities_and_the_sim_time_timeline(run: Path):
     from rerun.chunk import RrdReader
 

@@ -43,6 +43,7 @@ def test_episode_seeds_are_derived_and_stable():
     assert episode_seeds(0, 2) != episode_seeds(1, 2)
 
 
+@pytest.mark.slow
 def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 
@@ -84,6 +85,7 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
         assert (out / "tree.svg").stat().st_size > 0 and (out / "tree.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_same_seed_same_results(tmp_path: Path):
     scenario = load_scenario(write(tmp_path, "det"))
     a = run_scenario(scenario, progress=False, record_ticks=False)
@@ -92,6 +94,7 @@ def test_same_seed_same_results(tmp_path: Path):
     assert all(k in a["episodes"][0] for k in WALL_FIELDS)
 
 
+@pytest.mark.slow
 def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
     """scenarios/false_positive.yaml as shipped (a look-alike decoy), with the from-afar test
     off so that it docks there: an episode that docks at the decoy first is caught by Phase

@@ -189,6 +189,7 @@ def test_look_alike_decoy_builds_a_plate_in_the_landmark_colour():
         assert obs.in_sight and abs(obs.bearing_deg) < 5  # it does look like the landmark
 
 
+@pytest.mark.slow
 def test_phase_iv_catches_a_docking_at_a_look_alike_decoy(monkeypatch):
     """scenarios/false_positive.yaml, an episode whose robot sees the decoy's plate first, with
     the from-afar test off (so that it docks there): the dock at the decoy is rejected (plate
@@ -206,6 +207,7 @@ def test_phase_iv_catches_a_docking_at_a_look_alike_decoy(monkeypatch):
     assert res.success, res.phases
 
 
+@pytest.mark.slow
 def test_the_look_alike_is_told_apart_from_afar_and_never_docked_at():
     """The same episode as it runs: approaching the decoy, the robot's omni camera and range
     rays put its plate low before any docking; the station is remembered, the robot goes on

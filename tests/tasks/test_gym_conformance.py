@@ -36,6 +36,7 @@ def test_every_task_is_registered_with_gymnasium():
 
 
 @pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.slow
 def test_task_conforms(env_id: str) -> None:
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
