@@ -1,4 +1,9 @@
-"""Shared fixtures and helpers for the test suite, and an opt-in CPU-time log.
+"""Shared fixtures for the test suite, and an opt-in CPU-time log.
+
+The tests mirror the package (``tests/sim/`` for ``hybrid_nav/sim/``, ...); cross-cutting ones
+(repository hygiene, docs, benchmarks, the top-level modules) sit in ``tests/`` itself. Test
+modules are imported by file name (pytest's default ``prepend`` mode, no ``__init__.py``), so a
+file name is used once in the whole tree; helpers to import live in ``tests/helpers.py``.
 
 Set ``HYBRID_NAV_CPU_LOG=FILE`` to append one JSON line per test (node id, CPU seconds of this
 process and of its waited-for children, wall seconds) to FILE: the measure behind the ``slow``
