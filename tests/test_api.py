@@ -12,8 +12,8 @@ import pytest
 import hybrid_nav
 from hybrid_nav.api import Results, Tick
 from hybrid_nav.scenario import ScenarioError
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 DOCK = {"name": "dock_only", "seed": 3, "world": {"robot": {"start": [0.9, 0.05, 5.0]}},
         "tree": {"sequence": {"children": ["dock", "stop_robot"]}},
         "success": ["docked", "tree"], "limits": {"max_sim_seconds": 12}}
@@ -34,6 +34,7 @@ def test_load_scenario_by_name_path_and_dict(tmp_path: Path):
         hybrid_nav.load_scenario({**DOCK, "episodes": "two"})
 
 
+@pytest.mark.slow
 def test_run_calls_on_tick_every_tick_with_the_robots_own_readings(tmp_path: Path):
     ticks: list[Tick] = []
     out = tmp_path / "out"

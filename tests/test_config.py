@@ -163,6 +163,7 @@ def _train(out: Path, *sets: str) -> tuple[dict, list, dict]:
     return config, metrics, ckpt.weights
 
 
+@pytest.mark.slow
 def test_a_set_override_changes_that_key_only(tmp_path):
     base_cfg, base_metrics, base_w = _train(tmp_path / "default")
     same_cfg, same_metrics, same_w = _train(tmp_path / "same", f"gamma={base_cfg['gamma']}")
@@ -179,7 +180,7 @@ def test_checkpoint_configs_load_through_the_model():
     for path in sorted((ROOT / "checkpoints").glob("*.npz")):
         ck = load_checkpoint(path)
         if ck.learner not in ("sarsa", "gaussian_ac", "homing"):
-            continue  # the torch learners' files: tests/test_learned_controller.py
+            continue  # the torch learners' files: tests/neural/test_learned_controller.py
         cls = learner_class(ck.learner)
         stored = cls.checkpoint_config(ck.config)
         cfg = config_from_dict(cls.Config, stored, where=str(path))

@@ -7,12 +7,11 @@ import importlib.util
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import ROOT
 
 
 def _hook():
@@ -94,6 +93,7 @@ def test_every_page_of_the_nav_exists():
         assert page in generated or (ROOT / "docs" / page).is_file(), page
 
 
+@pytest.mark.slow
 def test_site_builds_strictly(tmp_path):
     pytest.importorskip("mkdocs")
     pytest.importorskip("material")

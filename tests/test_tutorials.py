@@ -22,8 +22,8 @@ import pytest
 
 from hybrid_nav.cli import main
 from hybrid_nav.registry import ENTRY_POINT_GROUPS, KINDS, registry
+from tests.helpers import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 PAGES = ROOT / "docs" / "tutorials"
 NAMES = ["behaviour", "controller", "learner", "task", "success"]
 FENCE = re.compile(r"^```(\w+)([^\n]*)\n(.*?)^```\s*$", re.S | re.M)

@@ -290,7 +290,7 @@ class SB3Grasp(SB3Controller):
         self.stage = PerceivedGraspStage(GRASP)
         """The look, the perceived can, the encoding and the sensed hold."""
 
-    def reset(self, context: ControlContext | None) -> None:
+    def reset(self, context: ControlContext) -> None:
         super().reset(context)
         self.stage.reset()
 
