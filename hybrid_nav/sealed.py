@@ -34,7 +34,7 @@ def seal(cls: type, target: Any) -> Any:
     ``target`` (held weakly: the caller keeps it alive)."""
     from hybrid_nav import _ports
 
-    obj = object.__new__(cls)
+    obj: Any = object.__new__(cls)
     object.__setattr__(obj, "_port", _ports.open_port(target))
     return obj
 
@@ -69,7 +69,7 @@ class _Sealed:
         raise TypeError(f"a {type(self).__name__} cannot be pickled")
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} port {self._port}>"
+        return f"<{type(self).__name__} port {object.__getattribute__(self, '_port')}>"
 
 
 class RobotSensors(_Sealed):

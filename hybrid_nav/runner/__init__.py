@@ -207,7 +207,8 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
     jobs = [EpisodeJob(scenario, episode_seed, i, record_ticks=record_ticks,
                        top_view=(plots or report or rerun) and out_dir is not None,
                        options={"capture_frames": report,
-                                "rerun": out_dir / f"episode_{i}.rrd" if rerun else None,
+                                "rerun": out_dir / f"episode_{i}.rrd" if rerun and out_dir
+                                else None,
                                 "rerun_live": rerun and "spawn" in record})
             for i, episode_seed in seeds[len(results):]]
     try:

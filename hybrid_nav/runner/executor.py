@@ -141,7 +141,7 @@ def _run_job(job: EpisodeJob) -> tuple[EpisodeResult, str]:
     from hybrid_nav.runner.episode import run_episode
 
     if job.plugins:
-        from hybrid_nav.plugins import load_plugin  # type: ignore[import-not-found]
+        from hybrid_nav.plugins import load_plugin
 
         for ref in job.plugins:
             load_plugin(ref)
@@ -154,7 +154,7 @@ def loaded_plugins() -> tuple[str, ...]:
     """The plugins this process has imported (absolute file paths or module names: the
     scenario's ``plugins:`` and ``--plugin``), for the workers to import too."""
     try:
-        from hybrid_nav import plugins  # type: ignore[attr-defined]
+        from hybrid_nav import plugins
     except ImportError:
         return ()
     return tuple(getattr(plugins, "_LOADED", {}))

@@ -540,10 +540,12 @@ class Falsifier:
                 f.untried.append(label)
                 continue
             world, faults = copy.deepcopy(f.world), copy.deepcopy(f.faults)
-            if kind == "faults":
-                del faults[i]
-            elif kind == "noise":
+            if kind == "noise":
                 del world["robot"]["noise"]
+            elif i is None:  # pragma: no cover - only the noise step has no index
+                continue
+            elif kind == "faults":
+                del faults[i]
             else:
                 del world[kind][i]
                 if not world[kind]:
