@@ -68,6 +68,10 @@ class IKGraspConfig(Config):
         0.09, description="Back-off of the pre-grasp pose along the approach axis (m).")
     lift_height: float = Field(
         0.12, description="Lift of the grasped can above the grasp pose (m).")
+    min_lift_height: float = Field(
+        0.08,
+        description="A lower lift (m), planned when the second look moves the grasp and the full "
+                    ":attr:`lift_height` from there has no IK or is not clear.")
     approach_steps: int = Field(
         6, description="Intermediate IK poses on the straight approach and on the lift.")
     n_yaw: int = Field(
@@ -302,6 +306,24 @@ class GraspPlanner:
             qs.append(q)
         return np.array(qs)
 
+    def _lift(self, T_grasp: np.ndarray, q_grasp: np.ndarray, rng: np.random.Generator,
+              stats: GraspStats, lower: bool = False) -> np.ndarray | None:
+        """Joint way-points of the straight lift from the grasp pose: :attr:`lift_height` up,
+        or (``lower``), when that has no IK or is not clear, :attr:`min_lift_height` (still
+        above the task's 5 cm); None when none works."""
+        cfg = self.config
+        heights = [cfg.lift_height]
+        if lower and cfg.min_lift_height < cfg.lift_height:
+            heights.append(cfg.min_lift_height)
+        for height in heights:
+            T_lift = T_grasp.copy()
+            T_lift[2, 3] += height
+            lift = self._cartesian(T_grasp, T_lift, q_grasp, rng, stats)
+            if lift is not None and self.checker.path_is_valid(lift, cfg.resolution,
+                                                               can_margin=None):
+                return lift
+        return None
+
     # ----------------------------------------------------------------------------- plan
     def plan(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
              stats: GraspStats, ik_seed: np.ndarray | None = None) -> GraspPlan | None:
@@ -332,12 +354,8 @@ class GraspPlanner:
                 if approach_path is None or not checker.path_is_valid(
                         approach_path, cfg.resolution, can_margin=None):
                     continue
-                q_grasp = approach_path[-1]
-                T_lift = T_grasp.copy()
-                T_lift[2, 3] += cfg.lift_height
-                lift_path = self._cartesian(T_grasp, T_lift, q_grasp, rng, stats)
-                if lift_path is None or not checker.path_is_valid(
-                        lift_path, cfg.resolution, can_margin=None):
+                lift_path = self._lift(T_grasp, approach_path[-1], rng, stats)
+                if lift_path is None:
                     continue
                 stats.plans_tried += 1
                 res = plan_rrt_connect(
@@ -430,25 +448,35 @@ class GraspPlanner:
     def replan_approach(self, plan: GraspPlan, shift: np.ndarray, rng: np.random.Generator,
                         stats: GraspStats) -> GraspPlan | None:
         """The plan's approach, close, lift and hold again from its pre-grasp configuration,
-        to the grasp pose moved by ``shift`` (arm base frame, m); None when the new straight
-        approach or lift has no IK or is not clear."""
+        to the grasp pose moved by ``shift`` (arm base frame, m): first the straight approach
+        from the planned pre-grasp pose; when that has no IK or is not clear, a short straight
+        move of the pre-grasp pose by ``shift`` and the approach from there (the approach axis
+        kept). None when neither works."""
         cfg, checker = self.config, self.checker
         T_grasp = plan.grasp_pose.copy()
         T_grasp[:3, 3] += shift
-        T_pre = plan.grasp_pose.copy()
-        T_pre[:3, 3] -= cfg.pregrasp_distance * T_pre[:3, 2]
+        T_pre0 = plan.grasp_pose.copy()
+        T_pre0[:3, 3] -= cfg.pregrasp_distance * T_pre0[:3, 2]
         with checker.preserved_state():
-            approach = self._cartesian(T_pre, T_grasp, plan.q_pregrasp, rng, stats)
-            if approach is None or not checker.path_is_valid(approach, cfg.resolution,
-                                                             can_margin=None):
-                return None
-            T_lift = T_grasp.copy()
-            T_lift[2, 3] += cfg.lift_height
-            lift = self._cartesian(T_grasp, T_lift, approach[-1], rng, stats)
-            if lift is None or not checker.path_is_valid(lift, cfg.resolution,
-                                                         can_margin=None):
-                return None
-        return self._trajectory(plan.q_pregrasp[None], approach, lift, T_grasp, plan.candidate)
+            for moved in (False, True):
+                T_pre, q_pre = T_pre0, plan.q_pregrasp
+                free = plan.q_pregrasp[None]
+                if moved:
+                    T_pre = T_pre0.copy()
+                    T_pre[:3, 3] += shift
+                    free = self._cartesian(T_pre0, T_pre, plan.q_pregrasp, rng, stats)
+                    if free is None or not checker.path_is_valid(free, cfg.resolution):
+                        continue
+                    q_pre = free[-1]
+                approach = self._cartesian(T_pre, T_grasp, q_pre, rng, stats)
+                if approach is None or not checker.path_is_valid(approach, cfg.resolution,
+                                                                 can_margin=None):
+                    continue
+                lift = self._lift(T_grasp, approach[-1], rng, stats, lower=True)
+                if lift is None:
+                    continue
+                return self._trajectory(free, approach, lift, T_grasp, plan.candidate)
+        return None
 
 
 def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray:
@@ -564,6 +592,12 @@ class PerceivingGraspConfig(IKGraspConfig):
         0.005,
         description="...counted only once the fingers have closed at least this much (they are "
                     "moving).")
+    occlusion_tolerance_m: float = Field(
+        0.01,
+        description="The free move keeps the arm out of the space the look's depth image did not "
+                    "see (behind a seen surface, e.g. inside the thickness of a wall seen from "
+                    "one side): a point of the hand, wrist or fingers more than this behind the "
+                    "depth the image measured along its ray is unseen (0 or less: no test).")
 
 
 @lru_cache(maxsize=2)
@@ -633,7 +667,11 @@ class IKGraspController(IKGraspOracle):
         self.scene = seen
         planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
                                self.config)
-        planner.seen = scene.within_view(view_planes(frame))
+        in_view = scene.within_view(view_planes(frame))
+        planner.seen = in_view
+        if self.config.occlusion_tolerance_m > 0:
+            unhidden = unoccluded(scene.robot, frame, self.config.occlusion_tolerance_m)
+            planner.seen = lambda: in_view() and unhidden()
         self._planner = planner
         # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
         self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,
@@ -684,7 +722,9 @@ class IKGraspController(IKGraspOracle):
         new = self._planner.replan_approach(self.plan, shift, self.context.rng, self.stats)
         if new is not None:
             self.perceived_can = refined
-            self.plan, self._k = new, new.approach_start
+            # from the planned pre-grasp pose straight on; else first the short pre-grasp move
+            same = np.allclose(new.q_pregrasp, self.plan.q_pregrasp)
+            self.plan, self._k = new, new.approach_start if same else 0
 
     def _close_on_feedback(self, opening: float) -> None:
         """While closing, skip to the lift once the fingers have stalled (on the can)."""
@@ -708,6 +748,48 @@ class IKGraspController(IKGraspOracle):
         if self._failure is not None:
             return True
         return self.plan is not None and self._k >= len(self.plan.q_ref)
+
+
+def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) -> Any:
+    """``() -> bool``: whether the arm of ``robot`` (a planning scene's, as its checker last set
+    it) is where the depth image ``frame`` (a wrist-camera look, ``T_base_cam`` in the arm base
+    frame) has seen free space: no sample point of the forearm, hand and fingers (their link
+    origins and the corners of their bounding boxes) that projects into the image more than
+    ``ahead`` (m) in front of the camera lies more than ``tolerance`` (m) behind the depth the
+    pixel measured. Space behind a seen surface (a wall's thickness, what an object hides) is
+    not assumed free; pixels with no return (nothing within range) are free along the ray."""
+    import pybullet as p
+
+    names = ("panda_link5", "panda_link6", "panda_link7")
+    links = [robot.link_index[n] for n in names] + [robot.hand_link, *robot.finger_links,
+                                                    robot.grasp_link]
+    boxed = links[:-1]
+    T_wb = pose_from_pos_quat(*robot.arm_base_pose())
+    T_cw = np.linalg.inv(T_wb @ np.asarray(frame.T_base_cam, dtype=float))
+    R, t = T_cw[:3, :3], T_cw[:3, 3]
+    depth = np.asarray(frame.depth, dtype=float)
+    h, w = depth.shape
+    f = float(frame.focal_px)
+    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    body, client = robot.body, robot.client
+
+    def seen() -> bool:
+        states = p.getLinkStates(body, links, computeForwardKinematics=True,
+                                 physicsClientId=client)
+        pts = [np.array([st[4] for st in states])]
+        for lk in boxed:
+            lo, hi = (np.asarray(x) for x in p.getAABB(body, lk, physicsClientId=client))
+            pts.append(lo + corners * (hi - lo))
+        pc = np.concatenate(pts) @ R.T + t
+        pc = pc[pc[:, 2] > ahead]
+        u = np.floor(f * pc[:, 0] / pc[:, 2] + w / 2).astype(int)
+        v = np.floor(f * pc[:, 1] / pc[:, 2] + h / 2).astype(int)
+        inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        d = depth[v[inside], u[inside]]
+        hit = np.isfinite(d) & (d > 0)
+        return not bool(np.any(hit & (pc[inside, 2] > d + tolerance)))
+
+    return seen
 
 
 def robot_geometry(context: ControlContext) -> Any:
