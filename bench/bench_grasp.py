@@ -8,6 +8,10 @@ and the clutter with its wrist depth camera; ``ik_oracle`` plans on the true sce
 JSON object on stdout; for ``ik`` it includes the can pose error against ground truth.
 
     python bench/bench_grasp.py --episodes 50 --seed 1000 --scenario scenarios/clutter.yaml
+
+``--start look`` starts each episode with the arm at the look pose, as ``Grasp-v0`` registered
+(what ``hybrid-nav eval grasp`` runs); the default ``stow`` starts it stowed. ``--json PATH``
+also writes the JSON there (atomically).
 """
 
 from __future__ import annotations
@@ -100,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                     help="a controller parameter (IKGraspConfig field), as a scenario's "
                     "`grasp: {name: ik, KEY: VALUE}` sets it; repeatable")
+    ap.add_argument("--start", default="stow", choices=("stow", "look"),
+                    help="the arm at reset: stowed, or at the look pose (Grasp-v0's default, "
+                    "as `hybrid-nav eval grasp` runs it)")
+    ap.add_argument("--json", default=None, metavar="PATH", help="also write the JSON here")
     args = ap.parse_args(argv)
     spec = load_scenario(args.scenario).world if args.scenario else None
     blocking = spec is not None and bool(spec.clutter) and args.layout == "blocking"
@@ -113,14 +121,14 @@ def main(argv: list[str] | None = None) -> int:
         if not blocking:
             return run_episode(env, ctl, seed)
         world, can = blocking_layout(spec, np.random.default_rng(seed))
-        one = GraspEnv(world_spec=world, start="stow")
+        one = GraspEnv(world_spec=world, start=args.start)
         try:
             return run_episode(one, ctl, seed, can_offset=can) | {"clutter": [
                 list(c.offset) for c in world.clutter]}
         finally:
             one.close()
 
-    env = GraspEnv(world_spec=spec, start="stow")  # ik looks for itself
+    env = GraspEnv(world_spec=spec, start=args.start)  # ik looks for itself
     run_episode(env, ctl, 10**6)  # warm-up (imports, caches); not counted
     t0 = time.perf_counter()
     eps = [episode(args.seed + i) for i in range(args.episodes)]
@@ -142,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         "params": params,
         "scenario": args.scenario,
         "layout": args.layout if blocking else "fixed",
+        "start": args.start,
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "episodes": len(eps),
         "success_rate": float(np.mean([e["success"] for e in eps])),
@@ -184,11 +193,20 @@ def main(argv: list[str] | None = None) -> int:
         "median_collision_checks": med("collision_checks", eps),
         "median_sim_seconds": med("sim_seconds", eps),
         "median_max_lift_m": med("max_lift", eps),
+        "mean_exec_wall_s": float(np.mean([e["exec_wall_s"] for e in eps])),
+        "mean_sim_seconds": float(np.mean([e["sim_seconds"] for e in eps])),
+        "failed_seeds": {str(e["seed"]): e["failure"] or f"max lift {e['max_lift']:.3f} m"
+                         for e in eps if not e["success"]},
         "wall_seconds": wall,
     }
     if args.per_episode:
         out["per_episode"] = eps
-    print(json.dumps(out, indent=1))
+    text = json.dumps(out, indent=1)
+    print(text)
+    if args.json:
+        from hybrid_nav.fileio import atomic_write_text
+
+        atomic_write_text(args.json, text + "\n")
     return 0
 
 
