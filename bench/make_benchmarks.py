@@ -127,6 +127,21 @@ def _grasp(d: dict) -> list[str]:
     ]
 
 
+def _plain_grasp(d: dict) -> list[str]:
+    fails = d.get("failures") or {}
+    lifts = len(d.get("failed_seeds", {})) - sum(fails.values())
+    parts = [f"{k} {v}" for k, v in fails.items()] + ([f"no lift {lifts}"] if lifts else [])
+    return [
+        f"`{d['controller']}`",
+        f"{d['seeds'][0]}-{d['seeds'][-1]}",
+        f"**{pct(d['success_rate'])}**",
+        ", ".join(parts) or "none",
+        pct(d["arm_contact_rate"]),
+        f"{num(d['mean_sim_seconds'], 1)} s",
+        f"{num(d['median_plan_cpu_s'], 3)} s / {num(d['median_plan_s'], 3)} s",
+    ]
+
+
 def _mac(part: str, who: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         p = d[part]
@@ -430,6 +445,29 @@ TABLES = [
                 "python bench/bench_grasp.py --controller ik_oracle --scenario "
                 "scenarios/clutter.yaml --episodes 50 --seed 1000",
                 _grasp,
+            ),
+        ],
+    ),
+    Table(
+        "The plain grasp: `Grasp-v0` as `hybrid-nav eval grasp` runs it",
+        "No clutter, the arm starting at the look pose; 400 steps (20 s). Tuned on seeds "
+        "9000-9199; the row is held-out seeds. Planning time is per episode, CPU / wall, on a "
+        "loaded machine.",
+        [
+            "controller",
+            "seeds",
+            "grasp (lift 5 cm, hold 1 s)",
+            "failures",
+            "arm touched anything but the can",
+            "mean episode (sim)",
+            "median planning time",
+        ],
+        [
+            Row(
+                "ik_grasp_9500.json",
+                "python bench/bench_grasp.py --controller ik --start look --episodes 200 "
+                "--seed 9500 --json results/ik_grasp_9500.json",
+                _plain_grasp,
             ),
         ],
     ),

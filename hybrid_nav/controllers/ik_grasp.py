@@ -621,6 +621,11 @@ class IKGraspController(IKGraspOracle):
     RRT-Connect) in a planning scene built from that perception, follow it, and close on
     gripper feedback (lift as soon as the fingers stall on the can).
 
+    Unseen space is not assumed free: away from its ends the free move keeps the hand inside
+    the look's field of view and the forearm, hand and fingers out of what the depth image did
+    not see behind a seen surface (:func:`unoccluded`). A second look from the pre-grasp pose
+    moves the grasp onto the refined can (:meth:`GraspPlanner.replan_approach`).
+
     ``perceived_can`` is the can centre it planned on (arm base frame), for the error figure.
     """
 
