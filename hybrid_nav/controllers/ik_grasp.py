@@ -773,26 +773,26 @@ def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) ->
     T_cw = np.linalg.inv(T_wb @ np.asarray(frame.T_base_cam, dtype=float))
     R, t = T_cw[:3, :3], T_cw[:3, 3]
     depth = np.asarray(frame.depth, dtype=float)
+    depth = np.where(np.isfinite(depth), depth, 0.0)  # no return: free along the ray
     h, w = depth.shape
     f = float(frame.focal_px)
-    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)],
+                       dtype=float)[None]
     body, client = robot.body, robot.client
+    lim = np.array([w, h])
 
     def seen() -> bool:
         states = p.getLinkStates(body, links, computeForwardKinematics=True,
                                  physicsClientId=client)
-        pts = [np.array([st[4] for st in states])]
-        for lk in boxed:
-            lo, hi = (np.asarray(x) for x in p.getAABB(body, lk, physicsClientId=client))
-            pts.append(lo + corners * (hi - lo))
-        pc = np.concatenate(pts) @ R.T + t
+        boxes = np.array([p.getAABB(body, lk, physicsClientId=client) for lk in boxed])
+        lo, span = boxes[:, :1], boxes[:, 1:] - boxes[:, :1]
+        pw = np.concatenate([[st[4] for st in states], (lo + corners * span).reshape(-1, 3)])
+        pc = pw @ R.T + t
         pc = pc[pc[:, 2] > ahead]
-        u = np.floor(f * pc[:, 0] / pc[:, 2] + w / 2).astype(int)
-        v = np.floor(f * pc[:, 1] / pc[:, 2] + h / 2).astype(int)
-        inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        d = depth[v[inside], u[inside]]
-        hit = np.isfinite(d) & (d > 0)
-        return not bool(np.any(hit & (pc[inside, 2] > d + tolerance)))
+        uv = np.floor(f * pc[:, :2] / pc[:, 2:] + lim / 2).astype(int)
+        inside = np.all((uv >= 0) & (uv < lim), axis=1)
+        d = depth[uv[inside, 1], uv[inside, 0]]
+        return not bool(np.any((d > 0) & (pc[inside, 2] > d + tolerance)))
 
     return seen
 
