@@ -88,6 +88,11 @@ class IKGraspConfig(Config):
                     "costs one).")
     # Within ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's
     # own clearance applies.
+    max_trajectory_seconds: float = Field(
+        17.0,
+        description="A grasp trajectory longer than this (s; Grasp-v0 ends after 20 s) does not "
+                    "end the search: the next candidates are planned too (up to ``max_plans``) "
+                    "and the shortest trajectory found is followed.")
     free_margin: float = Field(
         0.02,
         description="Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps "
@@ -380,8 +385,12 @@ class GraspPlanner:
                 if not res.success:
                     stats.message = res.message
                     continue
-                result = self._trajectory(res.path, approach_path, lift_path, T_grasp, k)
-                break
+                timed = self._trajectory(res.path, approach_path, lift_path, T_grasp, k)
+                if result is None or len(timed.q_ref) < len(result.q_ref):
+                    result = timed
+                if len(timed.q_ref) * CONTROL_DT <= cfg.max_trajectory_seconds:
+                    break
+                stats.message = "trajectory longer than max_trajectory_seconds"
         stats.collision_checks += checker.stats.checks - checks0
         stats.total_seconds += time.perf_counter() - t0
         if result is None and not stats.message:
@@ -581,7 +590,16 @@ class PerceivingGraspConfig(IKGraspConfig):
     look_again_max_m: float = Field(
         0.02,
         description="A larger correction is distrusted (a wrong point set): the first estimate "
-                    "stands.")
+                    "stands, unless the fit is tight (``look_again_fit_rms_m``) and the correction "
+                    "below ``look_again_far_m``.")
+    look_again_far_m: float = Field(
+        0.04,
+        description="Largest correction of the second look ever followed (m): the docked base "
+                    "shifts by up to a few centimetres as the arm moves.")
+    look_again_fit_rms_m: float = Field(
+        0.002,
+        description="A correction beyond ``look_again_max_m`` is followed when the refined "
+                    "circle fits the can's side points within this RMS (m).")
     stall_m: float = Field(
         0.0005,
         description="Gripper feedback: the opening (m) changing less than this in a control period "
@@ -645,6 +663,7 @@ class IKGraspController(IKGraspOracle):
         self._failure = None
         self._stage = "look"
         self.look_again_points = 0
+        self.look_again_rms: float | None = None
         self._look: LookStage | None = None
         self._k = 0
         self._last_opening: float | None = None
@@ -721,9 +740,14 @@ class IKGraspController(IKGraspOracle):
             return
         shift = refined - self.perceived_can
         shift[2] = 0.0
-        if not self.config.look_again_min_m < np.linalg.norm(shift) < \
-                self.config.look_again_max_m:
+        cfg, size = self.config, float(np.linalg.norm(shift))
+        if size <= cfg.look_again_min_m or size >= cfg.look_again_far_m:
             return
+        if size >= cfg.look_again_max_m:
+            rms = _circle_fit_rms(frame, refined, self.scene.table_z)
+            self.look_again_rms = rms
+            if not rms < cfg.look_again_fit_rms_m:
+                return
         new = self._planner.replan_approach(self.plan, shift, self.context.rng, self.stats)
         if new is not None:
             self.perceived_can = refined
@@ -753,6 +777,24 @@ class IKGraspController(IKGraspOracle):
         if self._failure is not None:
             return True
         return self.plan is not None and self._k >= len(self.plan.q_ref)
+
+
+def _circle_fit_rms(frame: Any, centre: np.ndarray, table_z: float,
+                    window_m: float = 0.06) -> float:
+    """RMS (m) of the can's side points (within ``window_m`` of ``centre``, between the table
+    and 1 cm below the can's top, so not its top disc) from a circle of the can's radius about
+    ``centre``; inf with fewer than 30 points."""
+    from hybrid_nav.perception.tabletop import TabletopConfig, back_project
+
+    cfg = TabletopConfig()
+    pts = back_project(frame.depth, frame.focal_px, frame.T_base_cam, cfg.max_range_m)
+    near = (np.linalg.norm(pts[:, :2] - centre[:2], axis=1) < window_m) & \
+        (pts[:, 2] > table_z + cfg.min_object_height_m) & \
+        (pts[:, 2] < table_z + cfg.can_height_m - 0.01)
+    if np.count_nonzero(near) < 30:
+        return float("inf")
+    resid = np.linalg.norm(pts[near, :2] - centre[:2], axis=1) - cfg.can_radius_m
+    return float(np.sqrt(np.mean(resid ** 2)))
 
 
 def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) -> Any:
