@@ -473,10 +473,10 @@ class GraspPlanner:
                 if moved:
                     T_pre = T_pre0.copy()
                     T_pre[:3, 3] += shift
-                    free = self._cartesian(T_pre0, T_pre, plan.q_pregrasp, rng, stats)
-                    if free is None or not checker.path_is_valid(free, cfg.resolution):
+                    step = self._cartesian(T_pre0, T_pre, plan.q_pregrasp, rng, stats)
+                    if step is None or not checker.path_is_valid(step, cfg.resolution):
                         continue
-                    q_pre = free[-1]
+                    free, q_pre = step, step[-1]
                 approach = self._cartesian(T_pre, T_grasp, q_pre, rng, stats)
                 if approach is None or not checker.path_is_valid(approach, cfg.resolution,
                                                                  can_margin=None):
