@@ -32,7 +32,7 @@ the same images in training and in the tree. Narrower faces render faster (Appro
 (``bench/bench_perception.py --face-width``; at 52 px recall 1.0 -> 0.96, median bearing error
 0.08 -> 0.18 degrees, median range error 13 -> 16 %) and fail tests: 44 px a 2.8 degree error on
 a face seam, 48 px a missed landmark among distractors, 52 px the plate-outline check
-(``tests/test_outline.py``). So 72 stays."""
+(``tests/perception/test_outline.py``). So 72 stays."""
 
 
 def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
@@ -132,7 +132,7 @@ class OmniCamera:
         from the row that holds it down, :meth:`rows_below`); the rows above stay black and
         get no pixel noise. ``hide``: bodies not drawn (alpha 0 while rendering, as the robot's
         own links), e.g. scenery that can never stand between the camera and what is sought.
-        The pixels that are rendered are the full panorama's (``tests/test_render_roi.py``).
+        The pixels that are rendered are the full panorama's (``tests/sim/test_render_roi.py``).
         """
         robot = self.robot
         if faces is not None and len(set(faces)) == 4:
