@@ -203,7 +203,7 @@ def plugin(tmp_path: Path, monkeypatch):
 
 def test_a_plugin_condition_is_found_validated_and_scored(plugin, tmp_path: Path):
     spec = registry("success").get("east_of")
-    assert spec.source == "my_success" and spec.summary == "The robot ends east of X = x."
+    assert spec.source == "module my_success" and spec.summary == "The robot ends east of X = x."
     assert spec.params.model_fields["x"].description == "the line (m)"
     _, ep = episode(scenario(WAIT_STOP, [{"east_of": {"x": 0.0}}, "stood_still"]))
     assert ep["success"], ep

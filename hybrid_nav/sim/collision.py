@@ -25,7 +25,6 @@ between one arm link and one body.
 from __future__ import annotations
 
 import itertools
-import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -375,20 +374,19 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
     return tuple(pr for pr, k in zip(cand, keep, strict=True) if k)
 
 
-_SHARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def shared_checker(world) -> ArmCollisionChecker:
-    """The world's one :class:`ArmCollisionChecker` (default settings), built on first use.
+    """The world's one :class:`ArmCollisionChecker` (default settings), built on first use and
+    kept on the world itself (no module-level cache, from which a controller's globals would
+    reach every live world).
 
     Sharing matters beyond the set-up cost (about 60 ms): the checker adds a body (the ghost
     mast) to the world, and a :class:`WorldSnapshot` restores only a world with the same
     bodies as when it was taken, so build the checker before taking a snapshot.
     """
-    checker = _SHARED.get(world)
+    checker = getattr(world, "_arm_checker", None)
     if checker is None or checker.client != world.client:
         checker = ArmCollisionChecker(world)
-        _SHARED[world] = checker
+        world._arm_checker = checker
     return checker
 
 
