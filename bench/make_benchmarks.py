@@ -363,6 +363,19 @@ def _counterfactual(d: dict) -> list[str]:
             f"{outcome(c['new'])}"]
 
 
+def _scaling(workers: str) -> Callable[[dict], list[str]]:
+    def cells(d: dict) -> list[str]:
+        r = next(x for x in d["runs"] if str(x["workers"]) == workers)
+        return [f"{workers} ({r['backend']})",
+                f"{d['scenario']}, {d['episodes']} episodes, seed {d['seed']}",
+                f"{num(r['episodes_per_hour'], 0)} ({num(r['episodes_per_hour_after_start'], 0)} "
+                f"after Ray's {num(r['executor_start_s'])} s start)",
+                f"{num(d['speedup'][workers], 2)}x ({num(d['speedup_after_start'][workers], 2)}x)",
+                "identical" if d["identical_episodes"] else "DIFFER"]
+
+    return cells
+
+
 def _outside_dock(name: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         r = d["docks"][name]
@@ -937,6 +950,16 @@ TABLES = [
              "--out results/replay.json", _replay),
          Row("replay.json", "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
              "--out results/replay.json", _counterfactual)],
+    ),
+    Table(
+        "Scaling: one sweep with 1 and 2 workers",
+        "The same 40 lecture episodes (its default 180 s limit) as one sweep, with `--workers 1` "
+        "(in process, no Ray) and `--workers 2` (Ray, local, 127.0.0.1) on this 2-core machine, "
+        "quiet (load 1.1 before). Per-episode results (seed, success, failure, sim seconds) are "
+        "compared across the two.",
+        ["workers", "sweep", "episodes per hour", "speed-up", "per-episode results"],
+        [Row("scaling.json", "python bench/bench_scaling.py --episodes 40 --workers 1 2 "
+             "--out results/scaling.json", _scaling(w)) for w in ("1", "2")],
     ),
 ]
 
