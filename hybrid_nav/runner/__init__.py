@@ -258,14 +258,19 @@ def _write_report(out_dir: Path, scenario: Scenario, res: Any,
     write_index(out_dir / "report.html", scenario.name, results)
 
 
+def has_display() -> bool:
+    """Whether a window can open here: on Linux, ``DISPLAY`` is set (elsewhere: assumed)."""
+    import os
+
+    return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY"))
+
+
 def check_display(gui: bool) -> None:
     """A PyBullet window needs a display: ``gui`` on Linux without ``DISPLAY`` is a one-line
     :class:`~hybrid_nav.errors.UsageError`."""
-    import os
-
     from hybrid_nav.errors import UsageError
 
-    if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+    if gui and not has_display():
         raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
                          "DISPLAY (e.g. under xvfb-run)")
 

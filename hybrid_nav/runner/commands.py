@@ -34,14 +34,13 @@ def _load(path: str, substitutions: bool = False) -> tuple[Scenario, Behaviour]:
 def _check_spawn(args: argparse.Namespace) -> None:
     """``--spawn`` streams to a Rerun viewer it starts: it needs ``--record rerun`` and a
     display (one-line :class:`~hybrid_nav.errors.UsageError` otherwise, before any work)."""
-    import os
-
     from hybrid_nav.errors import UsageError
+    from hybrid_nav.runner import has_display
 
     if "rerun" not in (args.record or ()):
         raise UsageError("--spawn: expected --record rerun with it (the viewer shows that "
                          "recording live)")
-    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+    if not has_display():
         raise UsageError("--spawn: no display (DISPLAY is not set) for the Rerun viewer; run "
                          "without --spawn and open episode_I.rrd with `rerun` where there is one")
 

@@ -85,8 +85,6 @@ class RunRecord:
 
     def _earlier_ticks(self) -> list[Any]:
         """The ``ticks`` of the ``run.json`` already in the folder (empty if none or torn)."""
-        import json
-
         try:
             old = json.loads((self.out / RUN_FILE).read_text(encoding="utf-8"))
             return list(old.get("ticks", []))
