@@ -31,6 +31,7 @@ from hybrid_nav.config import Config, validate_config
 from hybrid_nav.config import apply_overrides as _apply_overrides
 from hybrid_nav.errors import UsageError
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
+from hybrid_nav.rollout import Step, rollout_episode
 
 C = TypeVar("C", bound=Config)
 
@@ -199,24 +200,21 @@ class Learner:
         """One episode of ``env`` from ``env.reset(seed=seed)``: act, and when ``learn``,
         observe every transition. Learners with another loop (several collecting agents,
         hindsight relabelling at the end) override this."""
-        obs, info = env.reset(seed=seed)
-        self.reset()
-        total, steps, logs = 0.0, 0, {}
-        while True:
-            action = self.act(obs, explore=explore)
-            next_obs, reward, terminated, truncated, info = env.step(action)
+        last: list[dict[str, float]] = [{}]  # the last transition's logs
+
+        def observe(step: Step) -> None:
             if learn:
-                logs = self.observe(Transition(obs, action, float(reward), next_obs,
-                                               bool(terminated), bool(truncated), info))
-            total += float(reward)
-            steps += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
+                last[0] = (self.observe(Transition(step.obs, step.action, step.reward,
+                                                    step.next_obs, step.terminated,
+                                                    step.truncated, step.info)))
+
+        episode = rollout_episode(lambda obs: self.act(obs, explore=explore), env, seed,
+                                  on_reset=lambda _obs, _info: self.reset(), on_step=observe)
+        info = episode.info
         if learn:
             self.end_episode(info)
-        logs = {**logs, **self.episode_logs(info, bool(terminated))}
-        return EpisodeStats(steps, total, bool(info.get("is_success", False)), dict(logs))
+        logs = {**last[0], **self.episode_logs(info, episode.terminated)}
+        return EpisodeStats(episode.steps, episode.ret, episode.success, dict(logs))
 
     def episode_logs(self, info: dict[str, Any], terminated: bool) -> dict[str, float]:
         """Extra scalars for the episode's logs, from its last ``info`` and whether it

@@ -21,6 +21,7 @@ from tqdm import tqdm
 from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.plugins import add_plugin_argument
+from hybrid_nav.rollout import rollout_episode
 from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
@@ -30,14 +31,12 @@ def run_episode(env: Any, ctrl: Any, seed: int) -> tuple[dict[str, Any], int]:
     """One greedy episode of the controller ``ctrl`` in ``env``, both seeded with ``seed``
     (the controller's context draws from ``default_rng(seed)``), until the env ends it or the
     controller is done with a success. Returns the last ``info`` and the number of steps."""
-    obs, info = env.reset(seed=seed)
-    ctrl.reset(context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None)))
-    n = 0
-    while True:
-        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
-        n += 1
-        if terminated or truncated or ctrl.done and info.get("is_success", False):
-            return info, n
+    episode = rollout_episode(
+        ctrl.act, env, seed,
+        on_reset=lambda _obs, _info: ctrl.reset(
+            context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None))),
+        stop=lambda info: bool(ctrl.done and info.get("is_success", False)))
+    return episode.info, episode.steps
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
