@@ -207,7 +207,7 @@ def test_behaviours_and_trees_share_one_namespace(fresh):
 
 def test_library_behaviours_keep_their_params_model():
     spec = registry("behaviour").get("wander")
-    from hybrid_nav.behaviours.library import Wander
+    from hybrid_nav.behaviours.wander import Wander
 
     assert spec.entry_point is Wander and spec.params is Wander.Params
     assert spec.metadata["style"] == "params"

@@ -47,7 +47,12 @@ from hybrid_nav.config import Config
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 
 LIBRARY_MODULES: tuple[str, ...] = (
-    "hybrid_nav.behaviours.library",
+    "hybrid_nav.behaviours.perception",
+    "hybrid_nav.behaviours.wander",
+    "hybrid_nav.behaviours.approach",
+    "hybrid_nav.behaviours.dock",
+    "hybrid_nav.behaviours.grasp",
+    "hybrid_nav.behaviours.leaves",
     "hybrid_nav.behaviours.homing",
     "hybrid_nav.behaviours.trees",
 )

@@ -30,22 +30,14 @@ from __future__ import annotations
 import py_trees
 from pydantic import Field
 
+from hybrid_nav.behaviours.approach import Align, Approach, ApproachStaging
 from hybrid_nav.behaviours.decorators import SimTimeout
-from hybrid_nav.behaviours.library import (
-    Align,
-    Approach,
-    ApproachStaging,
-    AtTable,
-    Dock,
-    Grasp,
-    LandmarkInSight,
-    Retreat,
-    SensorCheck,
-    TakeOmniPicture,
-    VerifyLift,
-    Wander,
-)
+from hybrid_nav.behaviours.dock import Dock, SensorCheck
+from hybrid_nav.behaviours.grasp import Grasp, VerifyLift
+from hybrid_nav.behaviours.leaves import Retreat
+from hybrid_nav.behaviours.perception import AtTable, LandmarkInSight, TakeOmniPicture
 from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
+from hybrid_nav.behaviours.wander import Wander
 
 
 class _FetchParams(BehaviourParams):

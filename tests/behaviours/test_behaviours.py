@@ -26,7 +26,7 @@ from hybrid_nav.behaviours import (
     scenario_tree,
 )
 from hybrid_nav.behaviours.context import front_contact
-from hybrid_nav.behaviours.library import Dock
+from hybrid_nav.behaviours.dock import Dock
 from hybrid_nav.behaviours.yaml_tree import DECORATORS
 from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.scenario import ScenarioError, parse_scenario
@@ -684,7 +684,7 @@ def test_scenario_error_type():
 
 
 def test_bump_escape_drives_off_the_touched_corner() -> None:
-    from hybrid_nav.behaviours.library import bump_escape
+    from hybrid_nav.behaviours.geometry import bump_escape
     from hybrid_nav.sim.sensors import BumperContact
 
     def hit(point, from_deg, force=100.0):

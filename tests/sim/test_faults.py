@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from hybrid_nav.behaviours import library
+from hybrid_nav.behaviours import approach, dock, grasp, leaves, perception, wander
 from hybrid_nav.behaviours.base import LibraryBehaviour
 from hybrid_nav.cli import main
 from hybrid_nav.runner.episode import episode_seeds, run_episode
@@ -72,7 +72,8 @@ def test_fault_defaults_and_params():
 
 
 def test_fault_phases_are_the_behaviours_phase_names():
-    phases = {cls.phase for cls in vars(library).values()
+    phases = {cls.phase for module in (perception, wander, approach, dock, grasp, leaves)
+              for cls in vars(module).values()
               if isinstance(cls, type) and issubclass(cls, LibraryBehaviour) and cls.phase}
     assert phases == set(PHASES)
 
