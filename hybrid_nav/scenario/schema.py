@@ -1,40 +1,12 @@
-"""The scenario schema (pydantic, strict) and a loader whose errors name file, key path and line.
-
-A scenario file is YAML::
-
-    name: lecture
-    seed: 0
-    world:
-      arena: {size: [6.0, 6.0]}
-      robot: {start: random}            # or [x, y, yaw_deg]
-      # robot: {camera: {kind: pan_tilt, platform: aibo, height_m: 0.25}}   # a pan/tilt camera
-      table: {position: [2.0, 0.0], yaw_deg: 0}
-      landmark: {colour: red}
-      obstacles: [{position: [0.5, 1.0], size: [0.4, 0.4, 0.5]}]
-      distractors: [{position: [-1.5, -2.0], colour: blue}]
-    tree: lecture
-    controllers: {approach: scripted, dock: scripted, grasp: ik}
-    # or, a learned controller:   approach: actor_critic   (its shipped checkpoint), or
-    #   approach: {name: actor_critic, checkpoint: PATH, learning: true}
-    success: can_lifted               # or tree, docked, {at_pose: {x: 1, y: 0}}, a list (all)
-    episodes: 10
-    limits: {max_sim_seconds: 180}
-
-Every user mistake raises :class:`ScenarioError`, whose message is one line:
-``FILE: KEY.PATH (line N): what was expected``.
-"""
+"""The scenario schema: strict pydantic models of every key a scenario file holds, and
+:func:`parse_scenario`, which validates loaded YAML data into a :class:`Scenario`."""
 
 from __future__ import annotations
 
-import math
-import os
-import re
-import stat
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -48,48 +20,15 @@ from pydantic import (
     model_validator,
 )
 
-from hybrid_nav.errors import HybridNavError
 from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour
-from hybrid_nav.sensing.geometry import ROBOT_BASE_SIZE
-
-
-class ScenarioError(HybridNavError):
-    """A user's mistake in a scenario file: the message is one line naming file, key and line."""
+from hybrid_nav.scenario.geometry import _GeomError, check_layout
+from hybrid_nav.scenario.loader import ScenarioError, _is_finite, _is_number, _kind, error_line
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=False, allow_inf_nan=False,
                               use_attribute_docstrings=True)
 
-
-def _kind(value: Any) -> str:
-    """How YAML spelled a value, for error messages: ``'6'`` is a string, ``true`` a boolean."""
-    if isinstance(value, bool):
-        return f"boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"string {value[:60]!r}" + (" (cut)" if len(value) > 60 else "")
-    if isinstance(value, int) and abs(value) >= 2**63:
-        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list | tuple):
-        odd = [v for v in value if not _is_number(v)]
-        return f"a list of {len(value)}" + (f" holding {_kind(odd[0])}" if odd else "")
-    if value is None:
-        return "nothing (null)"
-    return repr(value)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _is_finite(value: Any) -> bool:
-    """A number that is neither NaN nor infinite (and fits a float)."""
-    try:
-        return _is_number(value) and math.isfinite(float(value))
-    except OverflowError:
-        return False
 
 
 def _number(value: Any) -> Any:
@@ -397,8 +336,6 @@ class DecoySpec(_Strict):
 
 
 CLUTTER_SHAPES = ("box", "cylinder")
-CAN_RADIUS_M = 0.03
-"""The can's radius (``sim.world.CAN_RADIUS``; a test keeps them equal), for clutter checks."""
 
 
 class ClutterSpec(_Strict):
@@ -447,122 +384,8 @@ class WorldSpec(_Strict):
 
     @model_validator(mode="after")
     def _geometry(self) -> WorldSpec:
-        self._check_clutter()
-        half_w, half_d = self.arena.size[0] / 2, self.arena.size[1] / 2
-
-        def outside(pos: tuple[float, float], size: tuple[float, ...]) -> bool:
-            r = _footprint_radius(size[0], size[1])
-            return abs(pos[0]) + r > half_w or abs(pos[1]) + r > half_d
-
-        t = self.table
-        tr = _footprint_radius(t.size[0], t.size[1])
-        table = _Rect(t.position, t.size, t.yaw_deg)
-        if outside(t.position, t.size):
-            raise _GeomError(("table", "position"), "expected the table to lie inside the arena")
-        obstacles = [_Rect(o.position, o.size, o.yaw_deg) for o in self.obstacles]
-        for i, ob in enumerate(self.obstacles):
-            if outside(ob.position, ob.size):
-                raise _GeomError(("obstacles", i, "position"),
-                                 "expected the obstacle to lie inside the arena")
-            if math.dist(ob.position, t.position) < _footprint_radius(*ob.size[:2]) + tr:
-                raise _GeomError(("obstacles", i, "position"),
-                                 "expected the obstacle not to overlap the table")
-        decoys = [_Rect(d.position, d.size, d.yaw_deg) for d in self.decoys]
-        for i, rect in enumerate(decoys):
-            loc: tuple[str | int, ...] = ("decoys", i, "position")
-            if outside(self.decoys[i].position, self.decoys[i].size):
-                raise _GeomError(loc, "expected the decoy to lie inside the arena")
-            if rect.overlaps(table):
-                raise _GeomError(loc, "expected the decoy not to overlap the table")
-            for j, orect in enumerate(obstacles):
-                if rect.overlaps(orect):
-                    raise _GeomError(loc, f"expected the decoy not to overlap obstacles[{j}]")
-        distractors = [_Rect(d.position, d.size, 0.0) for d in self.distractors]
-        for i, d in enumerate(self.distractors):
-            loc = ("distractors", i, "position")
-            if outside(d.position, d.size):
-                raise _GeomError(loc, "expected the distractor to lie inside the arena")
-            if math.dist(d.position, t.position) < _footprint_radius(*d.size[:2]) + tr:
-                raise _GeomError(loc, "expected the distractor not to overlap the table")
-            for what, rects in (("obstacles", obstacles), ("decoys", decoys)):
-                for j, other in enumerate(rects):
-                    if distractors[i].overlaps(other):
-                        raise _GeomError(loc, f"expected the distractor not to overlap "
-                                              f"{what}[{j}]")
-        if isinstance(self.robot.start, tuple):
-            x, y, yaw = self.robot.start
-            loc = ("robot", "start")
-            if abs(x) > half_w - 0.35 or abs(y) > half_d - 0.35:
-                raise _GeomError(loc, "expected a start inside the arena")
-            robot = _Rect((x, y), ROBOT_BASE_SIZE, yaw, margin=0.02)
-            if robot.overlaps(table):
-                raise _GeomError(loc, "expected a start clear of the table (the robot's base "
-                                      f"is {ROBOT_BASE_SIZE[0]} x {ROBOT_BASE_SIZE[1]} m)")
-            for what, rects in (("obstacles", obstacles), ("distractors", distractors),
-                                ("decoys", decoys)):
-                for j, other in enumerate(rects):
-                    if robot.overlaps(other):
-                        raise _GeomError(loc, f"expected a start clear of {what}[{j}] (the "
-                                              f"robot's base is {ROBOT_BASE_SIZE[0]} x "
-                                              f"{ROBOT_BASE_SIZE[1]} m)")
+        check_layout(self)
         return self
-
-
-    def _check_clutter(self) -> None:
-        """A fixed can and the clutter lie on the table top, the clutter clear of the can (and
-        of each other)."""
-        t = self.table
-        depth, width = t.size[0], t.size[1]
-        if self.can.offset != "random":
-            back, lat = self.can.offset
-            r = CAN_RADIUS_M
-            if back - r < 0 or back + r > depth or abs(lat) + r > width / 2:
-                raise _GeomError(("can", "offset"),
-                                 f"expected the can on the table top (its centre {r:g} m or "
-                                 f"more inside: {r:g}..{depth - r:g} m behind the front edge, "
-                                 f"within +-{width / 2 - r:g} m)")
-        rects: list[_Rect] = []
-        for i, c in enumerate(self.clutter):
-            loc = ("clutter", i, "offset")
-            back, lat = c.offset
-            d, w = c.footprint()
-            if back - d / 2 < 0 or back + d / 2 > depth or abs(lat) + w / 2 > width / 2:
-                raise _GeomError(loc, f"expected the clutter on the table top (0..{depth:g} m "
-                                      f"behind the front edge, within +-{width / 2:g} m)")
-            rect = _Rect((back, lat), (d, w), 0.0)
-            if self.can.offset != "random":
-                can = _Rect(tuple(self.can.offset), (2 * CAN_RADIUS_M,) * 2, 0.0, margin=0.01)
-                if rect.overlaps(can):
-                    raise _GeomError(loc, "expected the clutter not to overlap the can "
-                                          "(1 cm clear of it)")
-            for j, other in enumerate(rects):
-                if rect.overlaps(other):
-                    raise _GeomError(loc, f"expected the clutter not to overlap clutter[{j}]")
-            rects.append(rect)
-
-
-class _Rect:
-    """An oriented rectangle on the floor (centre, depth x width, yaw), for overlap checks."""
-
-    def __init__(self, centre: tuple[float, float], size: tuple[float, ...], yaw_deg: float,
-                 margin: float = 0.0) -> None:
-        self.centre = (float(centre[0]), float(centre[1]))
-        self.half = (size[0] / 2 + margin, size[1] / 2 + margin)
-        a = math.radians(yaw_deg)
-        self.axes = ((math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a)))
-
-    def _radius_along(self, axis: tuple[float, float]) -> float:
-        return sum(h * abs(ax[0] * axis[0] + ax[1] * axis[1])
-                   for h, ax in zip(self.half, self.axes, strict=True))
-
-    def overlaps(self, other: _Rect) -> bool:
-        """Separating-axis test: overlapping unless some edge normal separates the two."""
-        d = (other.centre[0] - self.centre[0], other.centre[1] - self.centre[1])
-        for axis in (*self.axes, *other.axes):
-            gap = abs(d[0] * axis[0] + d[1] * axis[1])
-            if gap >= self._radius_along(axis) + other._radius_along(axis) - 1e-9:
-                return False
-        return True
 
 
 FAULT_KINDS = ("kidnap", "push", "occlude", "camera_dropout")
@@ -762,181 +585,6 @@ class Scenario(_Strict):
         return self._raw
 
 
-class _GeomError(ValueError):
-    def __init__(self, loc: tuple[Any, ...], msg: str) -> None:
-        super().__init__(msg)
-        self.loc = loc
-        self.msg = msg
-
-
-def _footprint_radius(depth: float, width: float) -> float:
-    """Half the diagonal of a footprint: a conservative radius for overlap checks."""
-    return 0.5 * math.hypot(depth, width)
-
-
-# ---------------------------------------------------------------------------------------- loading
-
-
-MAX_FILE_BYTES = 4 * 1024 * 1024
-"""The largest scenario file read (bytes)."""
-MAX_DEPTH = 40
-"""The deepest nesting of mappings and lists a scenario may have."""
-MAX_NODES = 200_000
-"""The most values a scenario may hold, YAML aliases counted as often as they are used."""
-_MERGE_TAG = "tag:yaml.org,2002:merge"
-
-
-class _LineLoader(yaml.SafeLoader):
-    """A YAML loader that records the line of every mapping key (1-based) and, instead of
-    failing mid-construction, the problems it meets (a duplicate key, a key that is not a
-    string, an integer too large), so the loader can report them with their key path."""
-
-
-class _TooLarge:
-    """An integer that does not fit 64 bits (or Python's int-to-str limit), as YAML spelt it."""
-
-    def __init__(self, text: str, line: int) -> None:
-        self.digits = sum(c.isalnum() for c in text)
-        self.line = line
-
-    def __repr__(self) -> str:
-        return f"an integer of {self.digits} digits"
-
-
-class _LineDict(dict):
-    def __init__(self) -> None:
-        super().__init__()
-        self.lines: dict[Any, int] = {}
-        self.problems: list[tuple[str, int, str]] = []
-        """(key as shown, line, what is wrong) for keys left out of the mapping."""
-
-
-def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict[str, Any]:
-    mapping = _LineDict()
-    explicit = {id(k) for k, _ in node.value if k.tag != _MERGE_TAG}
-    if len(explicit) != len(node.value):
-        loader.flatten_mapping(node)  # YAML merge keys (<<): merged pairs first, then explicit
-    first_line: dict[str, int] = {}
-    for key_node, value_node in node.value:
-        line = key_node.start_mark.line + 1
-        if not isinstance(key_node, yaml.ScalarNode):
-            what = "a list" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
-            mapping.problems.append((f"<{what} key>", line,
-                                     f"a key that is {what}; expected a name (string)"))
-            continue
-        key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, str):
-            shown = _kind(key) if not isinstance(key, _TooLarge) else repr(key)
-            mapping.problems.append((f"<key {key_node.value[:30]!s}>", line,
-                                     f"a key that is {shown}; expected a name (string): "
-                                     f"quote it"))
-            continue
-        if id(key_node) in explicit:
-            if key in first_line:
-                mapping.problems.append((key, line, f"duplicate key (first at line "
-                                                    f"{first_line[key]})"))
-                continue
-            first_line[key] = line
-        mapping[key] = loader.construct_object(value_node, deep=True)
-        mapping.lines[key] = line
-    return mapping
-
-
-def _construct_int(loader: _LineLoader, node: yaml.ScalarNode) -> Any:
-    """An integer; one beyond 64 bits (or too long for ``int()``) becomes a :class:`_TooLarge`
-    that the loader reports with its key path."""
-    line = node.start_mark.line + 1
-    if len(node.value) > 100:
-        return _TooLarge(node.value, line)
-    value = yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
-    if abs(value) >= 2**63:
-        return _TooLarge(node.value, line)
-    return value
-
-
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-_LineLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
-
-
-def _check_loaded(data: Any, source: str) -> None:
-    """The problems the loader recorded, with their key path and line; nesting deeper than
-    :data:`MAX_DEPTH`, a YAML alias that contains itself, more than :data:`MAX_NODES` values."""
-    verified: dict[int, tuple[int, int]] = {}  # id -> (depth verified at, values below)
-    on_path: set[int] = set()
-
-    def fail(loc: tuple[Any, ...], msg: str, line: int | None = None) -> None:
-        line = line or _line_of(data, loc)
-        where = f" (line {line})" if line else ""
-        raise ScenarioError(f"{source}: {format_loc(loc)}{where}: {msg}")
-
-    def walk(node: Any, loc: tuple[Any, ...], depth: int) -> int:
-        if isinstance(node, _TooLarge):
-            fail(loc, f"{node!r}; expected a number between -2**63 and 2**63", node.line)
-        if not isinstance(node, dict | list):
-            return 1
-        key = id(node)
-        if key in on_path:
-            fail(loc, "a YAML alias that contains itself; expected a finite value")
-        if depth > MAX_DEPTH:
-            fail(loc, f"nested deeper than {MAX_DEPTH} levels")
-        seen = verified.get(key)
-        if seen is not None and depth <= seen[0]:  # fine that deep: fine here too
-            return seen[1]
-        on_path.add(key)
-        count = 1
-        if isinstance(node, _LineDict) and node.problems:
-            shown, line, msg = node.problems[0]
-            fail((*loc, shown), msg, line)
-        items = node.items() if isinstance(node, dict) else enumerate(node)
-        for k, v in items:
-            count += walk(v, (*loc, k), depth + 1)
-            if count > MAX_NODES:
-                fail(loc, f"more than {MAX_NODES} values (YAML aliases counted each time "
-                          f"they are used)")
-        on_path.discard(key)
-        verified[key] = (depth, count)
-        return count
-
-    walk(data, (), 0)
-
-
-def _line_of(data: Any, loc: tuple[Any, ...]) -> int | None:
-    line = None
-    node = data
-    for part in loc:
-        if isinstance(node, _LineDict) and part in node:
-            line = node.lines.get(part, line)
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
-            node = node[part]
-            if isinstance(node, _LineDict) and node.lines:
-                line = min(node.lines.values())
-        else:
-            break
-    return line
-
-
-def format_loc(loc: tuple[Any, ...]) -> str:
-    """``a.b[2].c``; a key holding characters that are not printable is shown escaped (an
-    error stays on one line)."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            text = str(part)
-            if not text.isprintable():
-                text = repr(text)[1:-1]
-            out += ("." if out else "") + text[:80]
-    return out or "<top>"
-
-
-def error_line(source: str, loc: tuple[Any, ...], msg: str, data: Any = None) -> str:
-    """Format ``FILE: KEY.PATH (line N): msg``."""
-    line = _line_of(data, loc) if data is not None else None
-    where = f" (line {line})" if line else ""
-    return f"{source}: {format_loc(loc)}{where}: {msg}"
-
 
 def _pydantic_message(err: Mapping[str, Any]) -> str:
     kind = err.get("type", "")
@@ -1063,113 +711,3 @@ def _load_plugins(data: dict[str, Any], source: str) -> None:
                                            f"a path to a .py file, got {_kind(ref)}", data))
         load_plugin(ref, base,
                     where=error_line(source, ("plugins", i), "", data).removesuffix(": "))
-
-
-def packaged_scenario(name: str) -> Path | None:
-    """The scenario ``NAME`` (or ``NAME.yaml``) shipped in the package (``hybrid_nav/scenarios``,
-    found through importlib.resources, so an installed wheel has them), or None."""
-    from importlib.resources import files
-
-    stem = name[:-5] if name.endswith(".yaml") else name
-    path = Path(str(files("hybrid_nav") / "scenarios" / f"{stem}.yaml"))
-    return path if path.is_file() else None
-
-
-_FILE_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-               (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
-               (stat.S_ISBLK, "a block device"))
-
-
-def read_scenario_text(path: str | Path) -> str:
-    """The UTF-8 text of a scenario file. A path that is not a regular file (a folder, a FIFO:
-    opened without blocking, then refused), a file over :data:`MAX_FILE_BYTES` or one that is
-    not UTF-8 is a one-line :class:`ScenarioError`."""
-    source = str(path)
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as exc:
-        raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a file")
-            raise ScenarioError(f"{source}: expected a scenario file (YAML), got {kind}")
-        chunks, size = [], 0
-        while chunk := os.read(fd, 1 << 20):
-            chunks.append(chunk)
-            size += len(chunk)
-            if size > MAX_FILE_BYTES:
-                raise ScenarioError(f"{source}: expected a scenario file of at most "
-                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
-    except OSError as exc:
-        raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
-    finally:
-        os.close(fd)
-    raw = b"".join(chunks)
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise ScenarioError(f"{source}: <file> (line {line}): not UTF-8 text (byte "
-                            f"0x{raw[exc.start]:02x} at offset {exc.start}); expected a UTF-8 "
-                            f"YAML file") from None
-
-
-def _code(character: Any) -> int:
-    """A reader error's character as a code point (PyYAML gives an int or a str)."""
-    return character if isinstance(character, int) else ord(str(character)[:1] or "\0")
-
-
-def _flow_too_deep(text: str, limit: int) -> int | None:
-    """The line where ``[`` / ``{`` brackets first nest deeper than ``limit``, or None. A cheap
-    scan before PyYAML, whose scanner takes seconds (quadratic) on thousands of open brackets;
-    brackets inside quoted strings count too, so ``limit`` is kept well above
-    :data:`MAX_DEPTH` (the loaded data's own check is exact)."""
-    if text.count("[") + text.count("{") <= limit:
-        return None
-    depth = 0
-    for match in re.finditer(r"[\[\]{}]", text):
-        depth += 1 if match.group() in "[{" else -1
-        if depth > limit:
-            return text.count("\n", 0, match.start()) + 1
-        depth = max(depth, 0)
-    return None
-
-
-def load_yaml_text(text: str, source: str) -> Any:
-    """Parse scenario YAML (safe: no tags that build objects); every problem, the loader's
-    recorded ones included, is a one-line :class:`ScenarioError` with the line."""
-    line = _flow_too_deep(text, 3 * MAX_DEPTH)
-    if line is not None:
-        raise ScenarioError(f"{source}: <yaml> (line {line}): brackets nested deeper than "
-                            f"{3 * MAX_DEPTH} levels; expected at most {MAX_DEPTH}")
-    try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.reader.ReaderError as exc:
-        line = text[:exc.position].count("\n") + 1
-        raise ScenarioError(f"{source}: <yaml> (line {line}): malformed YAML: character "
-                            f"#x{_code(exc.character):04x} is not allowed") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise ScenarioError(f"{source}: <yaml>{where}: malformed YAML: {problem}") from None
-    except RecursionError:
-        raise ScenarioError(f"{source}: <yaml>: nested too deeply to read; expected at most "
-                            f"{MAX_DEPTH} levels") from None
-    _check_loaded(data, source)
-    return data
-
-
-def load_scenario(path: str | Path, controllers: bool = True) -> Scenario:
-    """Read and validate a scenario file; every problem is a one-line :class:`ScenarioError`.
-    A bare name that is not a file (``lecture``, ``learned.yaml``) is looked up among the
-    scenarios shipped in the package."""
-    path = Path(path)
-    if not path.exists() and len(path.parts) == 1:
-        path = packaged_scenario(path.name) or path
-    source = str(path)
-    data = load_yaml_text(read_scenario_text(path), source)
-    if data is None:
-        data = {}
-    return parse_scenario(data, source, controllers)
