@@ -7,7 +7,9 @@
   imported.
 - ``workers > 1`` or an ``address``: :class:`RayExecutor`. ``"local"`` starts Ray in this
   process bound to 127.0.0.1 with ``num_cpus=workers``; ``HOST:PORT`` joins a running cluster
-  (``ray start --head``). At most ``workers`` episodes run at once.
+  (``ray start --head``). At most ``workers`` episodes run at once. :func:`make_executor`
+  starts a local Ray on a thread and runs the first episodes in this process meanwhile, so
+  Ray's start (seconds) costs no episode time.
 
 Every episode is one :class:`EpisodeJob` (a scenario, the episode's own seed and its index) and
 runs as one Ray task, so a result depends on the job only, never on which worker ran it or how
@@ -31,6 +33,7 @@ import dataclasses
 import logging
 import os
 import socket
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -39,7 +42,7 @@ from typing import Any
 
 import hybrid_nav
 from hybrid_nav.errors import UsageError
-from hybrid_nav.runner.episode import EpisodeResult
+from hybrid_nav.runner.episode import EpisodeResult, run_episode
 from hybrid_nav.scenario import Scenario
 
 WORKER_DIED = "WORKER_DIED"
@@ -125,8 +128,6 @@ class InProcessExecutor(Executor):
     on_tick: Callable[[Any], Any] | None = None
 
     def imap(self, jobs: Iterable[EpisodeJob], ordered: bool = True) -> Iterator[EpisodeOutcome]:
-        from hybrid_nav.runner.episode import run_episode
-
         for job in jobs:
             res = run_episode(job.scenario, job.seed, index=job.index, gui=self.gui,
                               record_ticks=job.record_ticks, kept=self.kept,
@@ -134,20 +135,22 @@ class InProcessExecutor(Executor):
             yield EpisodeOutcome(job, res)
 
 
+def _run_here(job: EpisodeJob) -> EpisodeResult:
+    """One episode of ``job`` in this process, as a Ray task would run it."""
+    return run_episode(job.scenario, job.seed, index=job.index, record_ticks=job.record_ticks,
+                       top_view=job.top_view, **job.options)
+
+
 def _run_job(job: EpisodeJob) -> tuple[EpisodeResult, str]:
     """The Ray task: one episode, and the id of the node that ran it."""
     import ray
-
-    from hybrid_nav.runner.episode import run_episode
 
     if job.plugins:
         from hybrid_nav.plugins import load_plugin
 
         for ref in job.plugins:
             load_plugin(ref)
-    res = run_episode(job.scenario, job.seed, index=job.index, record_ticks=job.record_ticks,
-                      top_view=job.top_view, **job.options)
-    return res, ray.get_runtime_context().get_node_id()
+    return _run_here(job), ray.get_runtime_context().get_node_id()
 
 
 def loaded_plugins() -> tuple[str, ...]:
@@ -201,15 +204,44 @@ class RayExecutor(Executor):
     """
 
     address: str = "local"
+    start_in_background: bool = False
     _started: bool = field(default=False, init=False, repr=False)
     _remote: Any = field(default=None, init=False, repr=False)
     _node_ips: dict[str, str] = field(default_factory=dict, init=False, repr=False)
+    _up: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    _keep: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    _start_error: BaseException | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.backend = "ray"
         check_reachable(self.address)
         if self.address != "local":  # something answers TCP but not as Ray: 2 tries
             os.environ.setdefault("RAY_gcs_server_port_wait_time_s", "2")
+        import ray
+
+        if self.start_in_background and self.address == "local" and not ray.is_initialized():
+            # Ray's processes die with the thread that started them (their parent-death
+            # signal), so the thread stays until close()
+            threading.Thread(target=self._start_and_keep, daemon=True,
+                             name="ray-start").start()
+        else:
+            self._start()
+
+    def _start_and_keep(self) -> None:
+        try:
+            self._start()
+        except BaseException as exc:  # handed to the caller by _wait_up
+            self._start_error = exc
+            self._up.set()
+            return
+        self._keep.wait()
+
+    def _wait_up(self) -> None:
+        self._up.wait()
+        if self._start_error is not None:
+            raise self._start_error
+
+    def _start(self) -> None:
         import ray
 
         kwargs: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.ERROR,
@@ -238,6 +270,7 @@ class RayExecutor(Executor):
             self._started = True
         self._remote = ray.remote(max_retries=1, num_cpus=1)(_run_job)
         self._node_ips = {n["NodeID"]: n.get("NodeManagerAddress", "") for n in ray.nodes()}
+        self._up.set()
 
     def imap(self, jobs: Iterable[EpisodeJob], ordered: bool = True) -> Iterator[EpisodeOutcome]:
         import ray
@@ -250,6 +283,20 @@ class RayExecutor(Executor):
         ready: dict[int, EpisodeOutcome] = {}
         submitted = 0
         next_out = 0
+        here: list[tuple[int, EpisodeJob, EpisodeResult]] = []
+        while pending and not self._up.is_set():  # Ray still starting: run episodes here
+            job = pending.pop()
+            here.append((submitted, job, _run_here(job)))
+            submitted += 1
+        self._wait_up()
+        node = ray.get_runtime_context().get_node_id() if here else ""
+        for k, job, res in here:
+            ready[k] = EpisodeOutcome(job, res, node, self._node_ip(node))
+        while next_out in ready and ordered:
+            yield ready.pop(next_out)
+            next_out += 1
+        if not ordered:
+            yield from (ready.pop(k) for k in sorted(ready))
         while pending or inflight:
             while pending and len(inflight) < self.workers:
                 job = pending.pop()
@@ -286,11 +333,13 @@ class RayExecutor(Executor):
         return self._node_ips.get(node) or None
 
     def close(self) -> None:
+        self._up.wait()
         if self._started:
             import ray
 
             ray.shutdown()
             self._started = False
+        self._keep.set()
 
 
 def died(job: EpisodeJob, wall_s: float, exc: BaseException) -> EpisodeResult:
@@ -366,7 +415,7 @@ def make_executor(workers: int | None = 1, address: str = "local", *,
 
         ex.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         return ex
-    return RayExecutor(int(workers), address=address)
+    return RayExecutor(int(workers), address=address, start_in_background=True)
 
 
 __all__ = ["WORKER_DIED", "EpisodeJob", "EpisodeOutcome", "Executor", "InProcessExecutor",
