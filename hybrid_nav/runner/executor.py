@@ -333,7 +333,7 @@ class RayExecutor(Executor):
         return self._node_ips.get(node) or None
 
     def close(self) -> None:
-        self._up.wait()
+        self._up.wait(timeout=120.0)  # a start still under way: let it finish, then stop it
         if self._started:
             import ray
 
