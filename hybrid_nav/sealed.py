@@ -12,7 +12,7 @@ A sealed object holds one port number (``__slots__``) and nothing else. Its meth
 functions of this module, whose globals lead nowhere near the simulator: a call looks its
 port up in :mod:`hybrid_nav._ports` (imported inside the call) and forwards to the runner-side
 object there (a :class:`~hybrid_nav.sim.sensors.SensorPort`, a
-:class:`~hybrid_nav.behaviours.context.SimEpisode`). So no attribute, slot, closure, property
+:class:`~hybrid_nav.runner.sim_episode.SimEpisode`). So no attribute, slot, closure, property
 or module global reachable from a sealed object leads to a PyBullet client, a body id, the
 World, the Robot or a true pose; what a call returns is a reading.
 """

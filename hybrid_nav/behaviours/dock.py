@@ -8,8 +8,8 @@ from py_trees.common import Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import ControllerLeaf, LibraryBehaviour
-from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.behaviours.summaries import landmark_summary
 
 
 @behaviour("dock")

@@ -1,8 +1,10 @@
-"""Geometry helpers of the behaviours: angle wrapping, turn commands, the bumper escape."""
+"""Geometry helpers of the behaviours: angle wrapping, turn commands, the bumper escape and the
+bumper's front-contact test."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -39,3 +41,15 @@ def heading_turn(err: float) -> float:
     """Normalised turn command towards a heading error (rad), with a floor against stalling."""
     omega = float(np.clip(1.2 * err, -0.5, 0.5))
     return math.copysign(max(abs(omega), 0.06), err)
+
+
+def front_contact(contacts: Any, half_length: float, tol: float = 0.03,
+                  max_angle_deg: float = 30.0) -> bool:
+    """Whether any bumper contact is on the base's front face, pushed back roughly square
+    (the contact point within ``tol`` of the front edge, the push within ``max_angle_deg`` of
+    straight back)."""
+    cos_max = math.cos(math.radians(max_angle_deg))
+    for c in contacts:
+        if c.point[0] >= half_length - tol and -c.normal[0] >= cos_max:
+            return True
+    return False

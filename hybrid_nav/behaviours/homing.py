@@ -31,6 +31,7 @@ from pydantic import Field
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 
 HOME_KEY = "/home_snapshot"
 
@@ -152,9 +153,7 @@ class Home(_HomeBehaviour):
                 v = prm.forward_m / prm.step_s
         else:
             w = (1.0 if action == 1 else -1.0) * math.radians(prm.turn_deg) / prm.step_s
-        from hybrid_nav.sim.robot import Robot
-
-        ctx.drive(v / Robot.MAX_SPEED, w / Robot.MAX_TURN)
+        ctx.drive(v / MAX_SPEED, w / MAX_TURN)
         self._until = ctx.time + seconds
         return Status.RUNNING
 

@@ -13,9 +13,10 @@ from py_trees.common import Access, Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
-from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.behaviours.summaries import landmark_summary
+from hybrid_nav.sensing.geometry import GEOMETRY
 
 
 @behaviour("take_omni_picture")
@@ -74,8 +75,6 @@ class TakeOmniPicture(LibraryBehaviour):
         self.bb.set("/landmark", landmark_summary(percept.landmark))
         lm = percept.landmark
         if lm.in_sight and math.isfinite(lm.range_m):
-            from hybrid_nav.sim.assets import GEOMETRY
-
             x, y, yaw = ctx.odometry()
             cx, cy = x + GEOMETRY.mast_x * math.cos(yaw), y + GEOMETRY.mast_x * math.sin(yaw)
             a = yaw + math.radians(lm.bearing_deg)

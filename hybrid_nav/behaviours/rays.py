@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hybrid_nav.sensing.geometry import GEOMETRY
+
 _ORIGINS: dict[tuple[float, ...], np.ndarray] = {}
 
 
@@ -15,8 +17,6 @@ def ray_origins(bearings_deg: np.ndarray) -> np.ndarray:
     """
     key = tuple(np.round(np.asarray(bearings_deg, float), 3))
     if key not in _ORIGINS:
-        from hybrid_nav.sim.assets import GEOMETRY
-
         hx, hy = GEOMETRY.base_length / 2, GEOMETRY.base_width / 2
         r = np.radians(bearings_deg)
         c, s = np.abs(np.cos(r)), np.abs(np.sin(r))

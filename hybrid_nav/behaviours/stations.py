@@ -19,7 +19,7 @@ of piling up a second entry; the from-afar test makes that cheap (no docking).
 
 Pure Python; positions are the odometry frame's (metres), bearings in the robot frame.
 
-Who reads and writes it: :class:`~hybrid_nav.behaviours.context.SimEpisode` owns one memory
+Who reads and writes it: :class:`~hybrid_nav.runner.sim_episode.SimEpisode` owns one memory
 per episode (``ctx.rejected``). ``ctx.reject_station`` (called by ``sensor_check`` and
 ``dock``) and the from-afar test inside ``ctx.sense`` write it; ``ctx.sense`` reads it to
 skip omni sightings of rejected stations (so ``landmark_in_sight``, ``at_table``, the

@@ -31,8 +31,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from hybrid_nav.behaviours import SimEpisode, landmark_summary, reset_blackboard, scenario_tree
+from hybrid_nav.behaviours import landmark_summary, reset_blackboard, scenario_tree
 from hybrid_nav.behaviours.substitutions import apply_substitutions
+from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import Scenario
 from hybrid_nav.success import (
     DOCKED_REACH_M,

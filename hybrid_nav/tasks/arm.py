@@ -232,7 +232,7 @@ def grasp_proprioception(robot: Any) -> np.ndarray:
 
 
 def grasp_observation(world: Any) -> np.ndarray:
-    """The tree's grasp observation (``behaviours.context.grasp_observation`` calls this):
+    """The tree's grasp observation (``runner.grasp_adapter.grasp_observation`` calls this):
     :func:`grasp_proprioception`. Grasp controllers add what they perceived themselves (a
     learned one encodes with :data:`~hybrid_nav.tasks.spec.GRASP`, as Grasp-v0 does)."""
     return grasp_proprioception(world.robot)

@@ -2,7 +2,7 @@
 grasp.
 
 The Gymnasium task (``hybrid_nav/Approach-v0``, ``hybrid_nav/Dock-v0``) and the behaviour tree
-(:class:`hybrid_nav.behaviours.context.SimEpisode`) both turn what the robot senses into numbers
+(:class:`hybrid_nav.runner.sim_episode.SimEpisode`) both turn what the robot senses into numbers
 with the same :meth:`PhaseSpec.encode`, so a policy sees the same numbers in training and in the
 tree (bounds applied in both: the approach observation is clipped to [-1, 1] everywhere).
 

@@ -25,8 +25,8 @@ from hybrid_nav.behaviours import (
     reset_blackboard,
     scenario_tree,
 )
-from hybrid_nav.behaviours.context import front_contact
 from hybrid_nav.behaviours.dock import Dock
+from hybrid_nav.behaviours.geometry import front_contact
 from hybrid_nav.behaviours.yaml_tree import DECORATORS
 from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.scenario import ScenarioError, parse_scenario

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from hybrid_nav.behaviours.context import SimEpisode
 from hybrid_nav.behaviours.stations import StationMemory
+from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import parse_scenario
 from hybrid_nav.sim.world import World
 

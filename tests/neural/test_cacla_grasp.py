@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
-from hybrid_nav.behaviours import SimEpisode, make, reset_blackboard
+from hybrid_nav.behaviours import make, reset_blackboard
 from hybrid_nav.neural.cacla import Cacla
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import World

@@ -173,7 +173,7 @@ def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
     checkpoint: the robot ends nearer the remembered place than the retreat left it."""
     from hybrid_nav.behaviours import registry
     from hybrid_nav.behaviours.base import reset_blackboard
-    from hybrid_nav.behaviours.context import SimEpisode
+    from hybrid_nav.runner.sim_episode import SimEpisode
     from hybrid_nav.scenario import load_scenario, packaged_scenario
     from hybrid_nav.sim.world import World
 

@@ -99,7 +99,7 @@ def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
     """scenarios/false_positive.yaml as shipped (a look-alike decoy), with the from-afar test
     off so that it docks there: an episode that docks at the decoy first is caught by Phase
     IV, backs off, and succeeds at the table."""
-    from hybrid_nav.behaviours.context import SimEpisode
+    from hybrid_nav.runner.sim_episode import SimEpisode
 
     monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(ROOT / "scenarios"

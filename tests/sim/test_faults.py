@@ -195,7 +195,7 @@ def test_phase_iv_catches_a_docking_at_a_look_alike_decoy(monkeypatch):
     """scenarios/false_positive.yaml, an episode whose robot sees the decoy's plate first, with
     the from-afar test off (so that it docks there): the dock at the decoy is rejected (plate
     too low), the robot goes on to the real table, and the grasp happens only there."""
-    from hybrid_nav.behaviours.context import SimEpisode
+    from hybrid_nav.runner.sim_episode import SimEpisode
 
     monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")

@@ -17,9 +17,11 @@ import pybullet as p
 import pytest
 from py_trees.common import Status
 
-from hybrid_nav.behaviours import SimEpisode, make, reset_blackboard
-from hybrid_nav.behaviours.context import apply_grasp_action, front_contact, grasp_observation
+from hybrid_nav.behaviours import make, reset_blackboard
+from hybrid_nav.behaviours.geometry import front_contact
 from hybrid_nav.controllers.base import context_for, is_privileged, make_controller
+from hybrid_nav.runner.grasp_adapter import apply_grasp_action, grasp_observation
+from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import ScenarioError, WorldSpec, load_scenario, parse_scenario
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, Robot
 from hybrid_nav.sim.world import Bodies, World

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hybrid_nav.behaviours.context import SimEpisode
 from hybrid_nav.neural.checkpoint import layout_hash
+from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.tasks import make_env
 from hybrid_nav.tasks.navigation import ApproachEnv, DockEnv
