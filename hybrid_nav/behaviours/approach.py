@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LibraryBehaviour
+from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.geometry import heading_turn, wrap_angle
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.readings import NavPercept
+
+if TYPE_CHECKING:
+    from hybrid_nav.controllers.base import Controller
 
 
 @behaviour("approach")
@@ -24,16 +29,18 @@ class Approach(ControllerLeaf):
 
     phase = "approach"
 
-    class Params(BehaviourParams):
+    class Params(LeafParams):
         controller: str = Field("approach", description="controller phase to delegate to")
 
-    def keeps_memory(self, controller) -> bool:  # noqa: ANN001 - a Controller
+    params: Params
+
+    def keeps_memory(self, controller: Controller) -> bool:
         # back from a search the wander branch handed to this controller: it keeps its memory
         # of the landmark (a flickering sighting must not wipe it); otherwise start afresh
         return bool(getattr(controller, "searching", False))
 
     def step(self) -> Status:
-        self.act(self.ctx.approach_obs(self.percept()))
+        self.act(self.ctx.approach_obs(self.sensed()))
         return Status.RUNNING
 
 
@@ -52,8 +59,10 @@ class ApproachStaging(LibraryBehaviour):
         speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed")
         gain: float = Field(1.5, gt=0, description="turn rate per radian of bearing")
 
+    params: Params
+
     def step(self) -> Status:
-        p = self.percept()
+        p = self.sensed()
         lm = p.landmark
         if not lm.in_sight:
             self.ctx.stop()
@@ -90,6 +99,8 @@ class Align(LibraryBehaviour):
         search_turn: float = Field(0.3, gt=0, le=1, description="turn rate while no face is seen")
         timeout_s: float = Field(25.0, gt=0, description="DOCK_FAILED after this many sim seconds")
 
+    params: Params
+
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._goal: tuple[float, float, float] | None = None
@@ -110,6 +121,7 @@ class Align(LibraryBehaviour):
             self._goal = goal
             self._state = "turn"
         x, y, yaw = ctx.odometry()
+        assert self._goal is not None  # measured: past the "measure" state
         gx, gy, gth = self._goal
         dx, dy = gx - x, gy - y
         dist = math.hypot(dx, dy)
@@ -135,7 +147,7 @@ class Align(LibraryBehaviour):
         ctx.drive(0.0, heading_turn(err))
         return Status.RUNNING
 
-    def _find_face(self, percept) -> tuple[float, float]:  # noqa: ANN001 - a NavPercept
+    def _find_face(self, percept: NavPercept) -> tuple[float, float]:
         """No face in the rays yet: turn towards the landmark; once facing it, move so that
         more rays reach its face (back off when something is very close ahead, else creep in).
         Without a landmark, turn on the spot to look for it."""

@@ -3,8 +3,9 @@
 Blackboard keys (all absolute):
 
 ``/episode``          the sealed handle (:class:`~hybrid_nav.sealed.Episode`) of the episode's
-                      :class:`~hybrid_nav.behaviours.context.EpisodeContext` (read by all)
-``/percept``          the latest :class:`~hybrid_nav.tasks.sensing.NavPercept`
+                      :class:`~hybrid_nav.behaviours.context.EpisodeContext`, seen as an
+                      :class:`~hybrid_nav.behaviours.context.EpisodeView` (read by all)
+``/percept``          the latest :class:`~hybrid_nav.readings.NavPercept`
 ``/landmark``         summary of the omni landmark observation ``{in_sight, bearing_deg, range_m}``
 ``/forward_landmark`` summary of the forward-camera landmark observation (docking)
 ``/phase``            name of the phase whose behaviour ran last
@@ -16,14 +17,19 @@ Blackboard keys (all absolute):
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar, cast
 
 import numpy as np
 import py_trees
 from py_trees.common import Access, Status
+from pydantic import Field
 
-from hybrid_nav.behaviours.context import EpisodeContext
+from hybrid_nav.behaviours.context import EpisodeContext, EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams
+from hybrid_nav.readings import NavPercept
+
+if TYPE_CHECKING:
+    from hybrid_nav.controllers.base import Controller
 
 KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
         "sensor_check", "grasp_check")
@@ -52,15 +58,16 @@ class LibraryBehaviour(py_trees.behaviour.Behaviour):
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name=name)
-        self.params: Any = params if params is not None else self.Params()
+        self.params: BehaviourParams = params if params is not None else self.Params()
         self.bb = self.attach_blackboard_client(name=name)
         for key in KEYS:
             self.bb.register_key(key="/" + key, access=Access.WRITE)
 
     # --------------------------------------------------------------------- helpers
     @property
-    def ctx(self) -> Any:
-        return self.bb.get("/episode")
+    def ctx(self) -> EpisodeView:
+        """The episode (``/episode``: its sealed handle)."""
+        return cast(EpisodeView, self.bb.get("/episode"))
 
     def fail(self, code: str, message: str = "") -> Status:
         """Record the semantic failure ``code`` and its reason (``/failure_detail``: the message,
@@ -70,8 +77,21 @@ class LibraryBehaviour(py_trees.behaviour.Behaviour):
         self.feedback_message = f"{code}: {message}" if message else code
         return Status.FAILURE
 
-    def percept(self) -> Any:
-        return self.bb.get("/percept")
+    def percept(self) -> NavPercept | None:
+        """The latest percept (``/percept``; None before the tree's first picture)."""
+        return cast("NavPercept | None", self.bb.get("/percept"))
+
+    def sensed(self) -> NavPercept:
+        """The latest percept, for a behaviour that runs after a picture was taken.
+
+        Raises:
+            RuntimeError: nothing has written ``/percept`` yet this episode.
+        """
+        p = self.percept()
+        if p is None:
+            raise RuntimeError(f"behaviour '{self.name}' reads /percept, but no picture has "
+                               f"been taken yet (a take_omni_picture must tick before it)")
+        return p
 
     # --------------------------------------------------------------------- phase bookkeeping
     def initialise(self) -> None:
@@ -110,6 +130,12 @@ class Condition(LibraryBehaviour):
         raise NotImplementedError
 
 
+class LeafParams(BehaviourParams):
+    """Base of a :class:`ControllerLeaf`'s parameters: the phase it delegates to."""
+
+    controller: str = Field(description="controller phase to delegate to")
+
+
 class ControllerLeaf(LibraryBehaviour):
     """A leaf that hands control to a phase's controller (the lecture's neural leaves).
 
@@ -124,15 +150,19 @@ class ControllerLeaf(LibraryBehaviour):
         if not self.keeps_memory(self._ctrl):
             self._ctrl.reset(self.ctx.control_context(self._ctrl))
 
-    def keeps_memory(self, controller: Any) -> bool:
+    params: LeafParams
+    _ctrl: Controller
+
+    def keeps_memory(self, controller: Controller) -> bool:
         """Whether the controller carries on without a reset (default: never)."""
         return False
 
     @property
-    def controller(self) -> Any:
+    def controller(self) -> Controller:
+        """The phase's controller (set on start)."""
         return self._ctrl
 
-    def act(self, obs: Any) -> np.ndarray:
+    def act(self, obs: np.ndarray) -> np.ndarray:
         """Controller action on ``obs``, sent to the robot through :meth:`command`."""
         action = np.asarray(self._ctrl.act(obs), dtype=float)
         self.command(action)

@@ -6,6 +6,7 @@ code; :class:`SimRate` ticks its child at most ``hz`` times per simulated second
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import py_trees
@@ -34,7 +35,7 @@ class SimTimeout(py_trees.decorators.Decorator):
         self.timed_out = False
         self.feedback_message = ""
 
-    def tick(self):
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         if self.status != Status.RUNNING:
             self.initialise()
         if _ctx().time > self.deadline + 1e-9:
@@ -70,7 +71,7 @@ class SimRate(py_trees.decorators.Decorator):
         self.period = 1.0 / float(hz)
         self.next_tick = -1.0
 
-    def tick(self):
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         # the throttle persists across re-entries: a child that finishes every tick is still
         # ticked at most ``hz`` times per simulated second
         now = _ctx().time

@@ -7,9 +7,10 @@ import math
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LibraryBehaviour
+from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
-from hybrid_nav.behaviours.summaries import landmark_summary
+from hybrid_nav.behaviours.summaries import SensorVerdict, landmark_summary
+from hybrid_nav.perception import LandmarkObservation
 
 
 @behaviour("dock")
@@ -29,7 +30,7 @@ class Dock(ControllerLeaf):
 
     phase = "dock"
 
-    class Params(BehaviourParams):
+    class Params(LeafParams):
         controller: str = Field("dock", description="controller phase to delegate to")
         timeout_s: float = Field(40.0, gt=0, description="DOCK_FAILED after this many sim seconds")
         done_angle_deg: float = Field(4.0, gt=0, description="face angle that counts as docked")
@@ -50,12 +51,14 @@ class Dock(ControllerLeaf):
         lookalike_ticks: int = Field(
             5, ge=1, description="consecutive look-alike readings that end the docking")
 
+    params: Params
+
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._ticks = 0
         self._lookalike = 0
         self._settled = 0
-        self._forward = None
+        self._forward: LandmarkObservation | None = None
         self.ctx.count("dock_attempts")
         super().on_start()
 
@@ -85,7 +88,7 @@ class Dock(ControllerLeaf):
             height = ctx.landmark_height(percept)
             off = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
             self._lookalike = self._lookalike + 1 if off else 0
-            if self._lookalike >= prm.lookalike_ticks:
+            if self._lookalike >= prm.lookalike_ticks and height is not None:
                 ctx.stop()
                 ctx.count("look_alikes")
                 ctx.reject_station(percept)
@@ -131,6 +134,8 @@ class SensorCheck(LibraryBehaviour):
         backoff_m: float = Field(0.3, ge=0, description="pose correction: back off this far")
         backoff_speed: float = Field(0.3, gt=0, le=1, description="normalised back-off speed")
 
+    params: Params
+
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._state = "settle"
@@ -150,7 +155,7 @@ class SensorCheck(LibraryBehaviour):
             ctx.count("false_positives")
             if verdict["look_alike"]:
                 ctx.count("look_alikes")
-                ctx.reject_station(self.percept())
+                ctx.reject_station(self.sensed())
             if prm.backoff_m > 0 and verdict["distance_m"] < prm.backoff_m:
                 self._state = "backoff"
                 speed = prm.backoff_speed * ctx.max_speed
@@ -166,7 +171,8 @@ class SensorCheck(LibraryBehaviour):
             return self.fail("SENSOR_CHECK_FAILED", ", ".join(reasons))
         return Status.FAILURE  # pragma: no cover
 
-    def measure(self) -> dict:
+    def measure(self) -> SensorVerdict:
+        """Phase IV's verdict from one forward-camera picture and the rays (``/sensor_check``)."""
         ctx, prm = self.ctx, self.params
         percept = ctx.sense(omni=False, forward=True)
         self.bb.set("/percept", percept)
@@ -174,7 +180,7 @@ class SensorCheck(LibraryBehaviour):
         self.bb.set("/forward_landmark", landmark_summary(forward))
         dist, angle, found = ctx.face(percept)
         contact = ctx.bumper_on_table(percept)
-        reasons = []
+        reasons: list[str] = []
         if not found:
             reasons.append("no table face in the range rays")
         elif not contact and dist > prm.max_gap_m:
@@ -191,11 +197,13 @@ class SensorCheck(LibraryBehaviour):
         # give the distance to the face (rays starting inside a pressed face miss it)
         height = ctx.landmark_height(percept) if bearing is not None else None
         look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
-        if look_alike:
+        if look_alike and height is not None:
             reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
                            f"(a look-alike station)")
-        return {"ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
-                "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
-                "bearing_deg": None if bearing is None else round(float(bearing), 2),
-                "plate_height_m": None if height is None else round(float(height[0]), 3),
-                "look_alike": look_alike}
+        verdict: SensorVerdict = {
+            "ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
+            "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
+            "bearing_deg": None if bearing is None else round(float(bearing), 2),
+            "plate_height_m": None if height is None else round(float(height[0]), 3),
+            "look_alike": look_alike}
+        return verdict

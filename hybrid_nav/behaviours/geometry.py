@@ -4,16 +4,18 @@ bumper's front-contact test."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
+from hybrid_nav.readings import BumperContact
 
-def bump_escape(contacts, open_side: float, speed: float = 0.3,
-                turn: float = 0.8) -> tuple[float, float]:  # noqa: ANN001 - BumperContacts
+
+def bump_escape(contacts: Sequence[BumperContact], open_side: float, speed: float = 0.3,
+                turn: float = 0.8) -> tuple[float, float]:
     """Normalised (v, omega) that moves the base off what its bumper touches.
 
-    ``contacts`` are :class:`~hybrid_nav.sim.sensors.BumperContact` (robot frame: point, and
+    ``contacts`` are :class:`~hybrid_nav.readings.BumperContact` (robot frame: point, and
     the unit push on the base, pointing away from what touches it); their force-weighted mean
     gives one point ``p`` and push ``n``. The touched point moves at ``(v - omega p_y,
     omega p_x)``; it leaves the contact when that has a positive component along ``n``, so
@@ -43,7 +45,7 @@ def heading_turn(err: float) -> float:
     return math.copysign(max(abs(omega), 0.06), err)
 
 
-def front_contact(contacts: Any, half_length: float, tol: float = 0.03,
+def front_contact(contacts: Sequence[BumperContact], half_length: float, tol: float = 0.03,
                   max_angle_deg: float = 30.0) -> bool:
     """Whether any bumper contact is on the base's front face, pushed back roughly square
     (the contact point within ``tol`` of the front edge, the push within ``max_angle_deg`` of

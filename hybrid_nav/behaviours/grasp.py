@@ -6,8 +6,9 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LibraryBehaviour
+from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.behaviours.summaries import GraspCheck
 
 
 @behaviour("grasp")
@@ -21,10 +22,12 @@ class Grasp(ControllerLeaf):
 
     phase = "grasp"
 
-    class Params(BehaviourParams):
+    class Params(LeafParams):
         controller: str = Field("grasp", description="controller phase to delegate to")
         timeout_s: float = Field(30.0, gt=0, description="GRASP_FAILED after this many sim seconds")
         control_hz: float = Field(20.0, gt=0, description="controller rate (Grasp-v0: 20 Hz)")
+
+    params: Params
 
     def on_start(self) -> None:
         self._t0 = self.ctx.time
@@ -81,6 +84,8 @@ class VerifyLift(LibraryBehaviour):
         hold_s: float = Field(1.0, ge=0, description="how long it must stay held")
         timeout_s: float = Field(4.0, gt=0, description="GRASP_SLIPPED after this many sim seconds")
 
+    params: Params
+
     def on_start(self) -> None:
         self._t0 = self.ctx.time
         self._since: float | None = None
@@ -90,8 +95,9 @@ class VerifyLift(LibraryBehaviour):
         prm = self.params
         g = self.ctx.gripper()
         lo, hi = prm.object_width_m - prm.width_below_m, prm.object_width_m + prm.width_above_m
-        self.bb.set("/grasp_check", {"width_m": round(float(g.width), 4),
-                                     "forces_n": [round(float(f), 2) for f in g.forces]})
+        check: GraspCheck = {"width_m": round(float(g.width), 4),
+                             "forces_n": [round(float(f), 2) for f in g.forces]}
+        self.bb.set("/grasp_check", check)
         if g.width < lo:
             return False, f"fingers closed to {g.width * 1000:.0f} mm: nothing held"
         if g.width > hi:

@@ -23,28 +23,42 @@ in the seed, and generalises to other homes only as far as the differential feat
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import cast
 
 import numpy as np
 from py_trees.common import Access, Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.sealed import RobotSensors
 from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 
 HOME_KEY = "/home_snapshot"
 
 
-def _picture(ctx: Any) -> np.ndarray:
+def _facade(ctx: EpisodeView) -> RobotSensors:
+    """The robot's sensor facade (``ctx.facade``).
+
+    Raises:
+        RuntimeError: the episode has no robot (a context without a facade).
+    """
+    facade = ctx.facade
+    if facade is None:
+        raise RuntimeError("visual homing needs the robot's sensor facade (ctx.facade)")
+    return facade
+
+
+def _picture(ctx: EpisodeView) -> np.ndarray:
     """The forward camera's picture at the seed's 160 x 120, through the robot's sensor facade
     (``ctx.facade``, pixel noise included, as every behaviour's camera)."""
     from hybrid_nav.tasks.homing import CAMERA_PX
 
-    return ctx.facade.forward_picture(*CAMERA_PX).rgb
+    return cast(np.ndarray, _facade(ctx).forward_picture(*CAMERA_PX).rgb)
 
 
-def _histogram(ctx: Any, strips: int | None = None) -> np.ndarray:
+def _histogram(ctx: EpisodeView, strips: int | None = None) -> np.ndarray:
     """The picture's histograms as Homing-v0 observes them (one per vertical strip)."""
     from hybrid_nav.tasks.homing import STRIPS, homing_histograms
 
@@ -67,6 +81,8 @@ class RememberHome(_HomeBehaviour):
 
     class Params(BehaviourParams):
         pass
+
+    params: Params
 
     def step(self) -> Status:
         rays = self.ctx.sense(omni=False).ranges
@@ -97,13 +113,15 @@ class Home(_HomeBehaviour):
         step_s: float = Field(0.5, gt=0, description="sim seconds per motion (as trained)")
         reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
 
+    params: Params
+
     def on_start(self) -> None:
         from hybrid_nav.neural.homing import load_homing_learner
 
         self._learner = load_homing_learner(self.params.checkpoint)
         # the back-off counts its motions in this behaviour's own turn and forward steps
         # the face test puts the rays' hits in the frame of this robot's own base
-        geom = self.ctx.facade.geometry
+        geom = _facade(self.ctx).geometry
         self._learner.config = self._learner.config.replace(
             step_m=self.params.forward_m,
             turn_round=max(1, round(180.0 / self.params.turn_deg)),
@@ -137,7 +155,7 @@ class Home(_HomeBehaviour):
         if self._learner.config.ray_max_m != rays.max_range:
             self._learner.config = self._learner.config.replace(ray_max_m=float(rays.max_range))
         self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
-        self._learner.sense_odometry(ctx.facade.odometry())  # the return to the best place
+        self._learner.sense_odometry(_facade(ctx).odometry())  # the return to the best place
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
         self._steps += 1
         if action == 3:  # the learner's goal test: home

@@ -22,6 +22,8 @@ class Retreat(LibraryBehaviour):
         distance_m: float = Field(0.4, gt=0, description="how far to back off")
         speed: float = Field(0.25, gt=0, le=1, description="normalised reverse speed")
 
+    params: Params
+
     def on_start(self) -> None:
         prm = self.params
         self._until = self.ctx.time + prm.distance_m / (prm.speed * self.ctx.max_speed)
@@ -44,6 +46,8 @@ class Wait(LibraryBehaviour):
     class Params(BehaviourParams):
         seconds: float = Field(1.0, ge=0, description="sim seconds to wait")
 
+    params: Params
+
     def on_start(self) -> None:
         self._until = self.ctx.time + self.params.seconds
 
@@ -57,6 +61,8 @@ class StopRobot(LibraryBehaviour):
 
     class Params(BehaviourParams):
         pass
+
+    params: Params
 
     def step(self) -> Status:
         self.ctx.stop()

@@ -13,9 +13,11 @@ from py_trees.common import Access, Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
+from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
-from hybrid_nav.behaviours.summaries import landmark_summary
+from hybrid_nav.behaviours.search_map import ScanJump
+from hybrid_nav.behaviours.summaries import Sighting, landmark_summary
 from hybrid_nav.sensing.geometry import GEOMETRY
 
 
@@ -39,18 +41,22 @@ class TakeOmniPicture(LibraryBehaviour):
         scan_jump: bool = Field(
             True, description="detect being moved (rays jump from one reading to the next)")
 
+    params: Params
+
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
         self.bb.register_key(key="/sighting", access=Access.WRITE)
         self.bb.register_key(key="/moved_at", access=Access.WRITE)
-        self._jump = None
-        self._jump_ctx = None
+        self._jump: ScanJump | None = None
+        self._jump_ctx: EpisodeView | None = None
+        self._rej_ctx: EpisodeView | None = None
+        self._rejections = 0
 
     def step(self) -> Status:
         ctx = self.ctx
         percept = ctx.sense(omni=True)
         self.bb.set("/percept", percept)
-        if getattr(self, "_rej_ctx", None) is not ctx:  # a new episode
+        if self._rej_ctx is not ctx:  # a new episode
             self._rej_ctx, self._rejections = ctx, ctx.rejections
         if ctx.rejections != self._rejections:
             # a look-alike station was just told apart: the sighting and the approach
@@ -59,12 +65,10 @@ class TakeOmniPicture(LibraryBehaviour):
             self.bb.set("/sighting", None)
             ctrl = ctx.controller("approach") if "approach" in getattr(
                 ctx, "controller_names", {}) else None
-            if getattr(ctrl, "searching", False):
+            if ctrl is not None and getattr(ctrl, "searching", False):
                 ctrl.reset(ctx.control_context(ctrl))
         if self.params.scan_jump:
-            from hybrid_nav.behaviours.search_map import ScanJump
-
-            if self._jump_ctx is not ctx:  # a new episode
+            if self._jump is None or self._jump_ctx is not ctx:  # a new episode
                 self._jump, self._jump_ctx = ScanJump(), ctx
             r = percept.ranges
             if self._jump.observe(ctx.odometry(), ray_origins(r.bearings_deg),
@@ -78,8 +82,9 @@ class TakeOmniPicture(LibraryBehaviour):
             x, y, yaw = ctx.odometry()
             cx, cy = x + GEOMETRY.mast_x * math.cos(yaw), y + GEOMETRY.mast_x * math.sin(yaw)
             a = yaw + math.radians(lm.bearing_deg)
-            self.bb.set("/sighting", {"t": ctx.time, "from_xy": (cx, cy), "landmark_xy": (
-                cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a))})
+            sighting: Sighting = {"t": ctx.time, "from_xy": (cx, cy), "landmark_xy": (
+                cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a))}
+            self.bb.set("/sighting", sighting)
         return Status.SUCCESS
 
 
@@ -98,6 +103,8 @@ class LandmarkInSight(Condition):
         min_pixels: int = Field(1, ge=1, description="smallest landmark blob that counts")
         hold_s: float = Field(0.5, ge=0, description="still in sight this long after the "
                                                       "last picture that showed it")
+
+    params: Params
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
@@ -130,6 +137,8 @@ class AtTable(Condition):
             1.6, gt=0, description="landmark range that counts as at the table")
         max_bearing_deg: float = Field(
             30.0, gt=0, le=180, description="landmark within this of ahead")
+
+    params: Params
 
     def check(self) -> bool:
         p = self.percept()

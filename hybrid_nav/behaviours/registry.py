@@ -38,7 +38,7 @@ import importlib
 import inspect
 import typing
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import py_trees
 from pydantic import BaseModel, ConfigDict, create_model
@@ -150,10 +150,15 @@ def behaviour(name: str) -> Callable[[type], type]:
     return deco
 
 
-def builtin_tree(name: str, params: type[BehaviourParams]) -> Callable[[Callable], Callable]:
+TreeFunction = Callable[[str, Any], py_trees.behaviour.Behaviour]
+"""A built-in tree: ``fn(label, params) -> root``."""
+
+
+def builtin_tree(name: str, params: type[BehaviourParams]
+                 ) -> Callable[[TreeFunction], TreeFunction]:
     """Function decorator: register ``fn(label, params) -> root`` as the built-in tree ``name``."""
 
-    def deco(fn: Callable) -> Callable:
+    def deco(fn: TreeFunction) -> TreeFunction:
         _taken(name, "tree", fn)
         registry("tree").register(Spec(
             "tree", name, fn, summary=summary_of(fn), params=params, source=current_source(fn),
@@ -207,11 +212,11 @@ def build(spec: Spec, params: BaseModel | None = None,
     if spec.metadata.get("style") == "kwargs":
         values = {k: getattr(params, k) for k in type(params).model_fields}
         if "name" in inspect.signature(obj.__init__).parameters:
-            return obj(name=label, **values)
-        node = obj(**values)
+            return cast(py_trees.behaviour.Behaviour, obj(name=label, **values))
+        node = cast(py_trees.behaviour.Behaviour, obj(**values))
         node.name = label
         return node
-    return obj(label, params)
+    return cast(py_trees.behaviour.Behaviour, obj(label, params))
 
 
 def make(name: str, label: str | None = None, **params: Any) -> py_trees.behaviour.Behaviour:

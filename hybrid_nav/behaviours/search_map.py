@@ -191,7 +191,9 @@ class SearchMap:
         vj = np.clip(cj + self._visit_offsets[1], 0, self.n - 1)
         self.visited[vi, vj] = t
 
-    def _ray_frame(self, pose, origins, bearings_rad):
+    def _ray_frame(self, pose: tuple[float, float, float], origins: np.ndarray,
+                   bearings_rad: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         x, y, yaw = pose
         c, s = math.cos(yaw), math.sin(yaw)
         ox = x + c * origins[:, 0] - s * origins[:, 1]
@@ -295,7 +297,9 @@ class SearchMap:
             dist = new
         return dist
 
-    def _plan_grids(self, pose: tuple[float, float, float], *also: tuple[float, float]):
+    def _plan_grids(self, pose: tuple[float, float, float], *also: tuple[float, float]
+                    ) -> tuple[slice, slice, np.ndarray, np.ndarray, np.ndarray, tuple[int, int],
+                               np.ndarray]:
         cfg = self.cfg
         wi, wj = self._window(pose, *also)
         lo = self.logodds[wi, wj]
@@ -462,12 +466,16 @@ class ScanJumpConfig(Config):
                     "10 degrees apart).")
 
 
+_Rays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Rays as (start points N x 2, unit directions N x 2, readings N, hit N)."""
+
+
 class ScanJump:
     """Scan-to-scan consistency of the range rays under the odometry (see module docstring)."""
 
     def __init__(self, config: ScanJumpConfig | None = None) -> None:
         self.cfg = config or ScanJumpConfig()
-        self._prev: tuple[tuple[float, float, float], np.ndarray, tuple] | None = None
+        self._prev: tuple[tuple[float, float, float], np.ndarray, _Rays] | None = None
 
     def _in_view(self, pose: tuple[float, float, float], pts: np.ndarray,
                  max_range: float) -> np.ndarray:
@@ -475,9 +483,11 @@ class ScanJump:
         rel = pts - np.array([x, y])
         r = np.hypot(rel[:, 0], rel[:, 1])
         b = np.abs((np.arctan2(rel[:, 1], rel[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
-        return (b <= math.radians(self.cfg.fov_deg)) & (r <= max_range - self.cfg.range_margin_m)
+        seen: np.ndarray = (b <= math.radians(self.cfg.fov_deg)) & (
+            r <= max_range - self.cfg.range_margin_m)
+        return seen
 
-    def _along(self, rays: tuple, pts: np.ndarray, beyond: bool) -> np.ndarray:
+    def _along(self, rays: _Rays, pts: np.ndarray, beyond: bool) -> np.ndarray:
         """Which ``pts`` lie on one of ``rays`` (start, unit direction, reading) short of its
         end (``beyond`` False: in the free space it saw) or behind its hit (``beyond`` True: in
         its shadow), by more than ``match_m``."""
@@ -490,7 +500,8 @@ class ScanJump:
             on &= hit[None] & (along > d[None] + self.cfg.match_m)
         else:
             on &= along < d[None] - self.cfg.match_m
-        return on.any(axis=1)
+        hits: np.ndarray = on.any(axis=1)
+        return hits
 
     def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
                      bearings_rad: np.ndarray, distances: np.ndarray,

@@ -19,8 +19,9 @@ rule's glob does not match the wrappers earlier rules made.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from fnmatch import fnmatchcase
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 from py_trees.common import Status
@@ -28,6 +29,9 @@ from py_trees.common import Status
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import _ctx
 from hybrid_nav.scenario import ScenarioError, error_line
+
+if TYPE_CHECKING:
+    from hybrid_nav.scenario import Scenario
 
 
 class Forced(py_trees.decorators.Decorator):
@@ -60,7 +64,7 @@ class Forced(py_trees.decorators.Decorator):
             self.opened_at = now
         return self.duration_s is None or now < self.opened_at + self.duration_s - 1e-9
 
-    def tick(self):
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         if self.status != Status.RUNNING:
             self.initialise()
         if self._in_window(_now()):
@@ -118,7 +122,7 @@ def _replace(root: py_trees.behaviour.Behaviour, old: py_trees.behaviour.Behavio
 
 
 def apply_substitutions(root: py_trees.behaviour.Behaviour,
-                        scenario: Any) -> py_trees.behaviour.Behaviour:
+                        scenario: Scenario) -> py_trees.behaviour.Behaviour:
     """Apply ``scenario.substitutions`` to the tree ``root``; returns the root (a new one when a
     rule replaced it).
 

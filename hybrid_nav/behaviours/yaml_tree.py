@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 from pydantic import ValidationError
@@ -40,6 +40,9 @@ import hybrid_nav.behaviours.registry as registry
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.scenario import ScenarioError, error_line
+
+if TYPE_CHECKING:
+    from hybrid_nav.scenario import Scenario
 
 COMPOSITES = ("sequence", "selector", "parallel")
 _SIMPLE_DECORATORS: dict[str, Callable[..., py_trees.behaviour.Behaviour]] = {
@@ -244,6 +247,6 @@ def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = 
     return _Builder(source, raw).node(spec, loc)
 
 
-def scenario_tree(scenario: Any) -> py_trees.behaviour.Behaviour:
+def scenario_tree(scenario: Scenario) -> py_trees.behaviour.Behaviour:
     """Build the tree of a loaded :class:`~hybrid_nav.scenario.Scenario`."""
     return build_tree(scenario.tree, scenario.source, scenario.raw)

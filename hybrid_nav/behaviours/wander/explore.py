@@ -10,18 +10,45 @@ make it forget the map and start afresh (:meth:`Explore._forget`).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.geometry import wrap_angle
 from hybrid_nav.behaviours.rays import ray_origins
+from hybrid_nav.behaviours.search_map import LossDetector, SearchMap, SearchMapConfig
+from hybrid_nav.behaviours.summaries import Sighting
+from hybrid_nav.behaviours.wander.params import WanderParams
+from hybrid_nav.readings import NavPercept
+
+if TYPE_CHECKING:
+    from hybrid_nav.controllers.base import Controller
+
+Plan = tuple[tuple[float, float], list[tuple[float, float]]]
+"""A search-map plan: the goal and the waypoints there (odometry frame, m)."""
 
 
 class Explore(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the search-map exploring."""
 
-    def _observe_map(self, pose: tuple[float, float, float], p, t: float) -> None:  # noqa: ANN001
+    params: WanderParams
+    _map: SearchMap
+    _map_ctx: EpisodeView
+    _loss: LossDetector
+    _goal: tuple[float, float] | None
+    _path: list[tuple[float, float]]
+    _replan_at: float
+    _patrol_until: float
+    _best: tuple[float, float]
+    _turn_until: float
+    _turn_dir: float
+    _returned: float
+    _return_goals: list[tuple[float, float]]
+    _searcher: Controller | None  # the controller's search (search.py) is reset on forgetting
+
+    def _observe_map(self, pose: tuple[float, float, float], p: NavPercept, t: float) -> None:
         """Check this reading of the rays against the map (relocalise), then add it."""
         prm = self.params
         b = p.ranges.bearings_deg
@@ -34,20 +61,18 @@ class Explore(LibraryBehaviour):
             self._map.update(pose, origins, np.radians(b), d, p.ranges.max_range, t)
 
     def _start_map(self) -> None:
-        from hybrid_nav.behaviours.search_map import LossDetector, SearchMap, SearchMapConfig
-
         prm = self.params
         self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
                                               forget_s=prm.forget_s))
         self._map_ctx = self.ctx
-        self._goal: tuple[float, float] | None = None
-        self._path: list[tuple[float, float]] = []
+        self._goal = None
+        self._path = []
         self._replan_at = -1.0
         self._patrol_until = -1.0
         self._best = (math.inf, 0.0)  # (nearest to the goal so far, when)
         self._turn_until, self._turn_dir = -1.0, 1.0
         self._returned = -math.inf  # sim time of the last sighting the search went back to
-        self._return_goals: list[tuple[float, float]] = []  # round it, still to visit
+        self._return_goals = []  # round it, still to visit
         self._loss = LossDetector()
 
     def _forget(self, t: float) -> None:
@@ -61,19 +86,20 @@ class Explore(LibraryBehaviour):
         ctrl = self._searcher
         if ctrl is None and self.params.search:
             ctrl = self.ctx.controller("approach")
-        if getattr(ctrl, "searching", False):
+        if ctrl is not None and getattr(ctrl, "searching", False):
             ctrl.reset(self.ctx.control_context(ctrl))  # its landmark memory is stale too
         self._searcher = None
 
     def _ray_origins(self, bearings_deg: np.ndarray) -> np.ndarray:
         return ray_origins(bearings_deg)
 
-    def _return_plan(self, pose: tuple[float, float, float], t: float):
+    def _return_plan(self, pose: tuple[float, float, float], t: float) -> Plan | None:
         """A plan back to the landmark's last sighting: round a circle of ``return_m`` about
         where it was seen (the brief circling of a table at viewing range), starting on the line
         it was seen on and stepping ``return_step_deg`` either side in turn; one circle per
         sighting. None without a fresh sighting or when every point on it is cut off."""
-        sighting = self.bb.get("/sighting") if self.bb.exists("/sighting") else None
+        sighting: Sighting | None = (self.bb.get("/sighting") if self.bb.exists("/sighting")
+                                     else None)
         if sighting is not None and sighting["t"] > self._returned:
             self._returned = sighting["t"]
             (lx, ly), (fx, fy) = sighting["landmark_xy"], sighting["from_xy"]

@@ -11,13 +11,20 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.wander.params import WanderParams
 
 
 class WallPatrol(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: following walls."""
 
+    params: WanderParams
+    _follow_since: float | None
+    _break_until: float
+    _omega: float  # a break-off leg sets the random walk's turn (random_walk.py)
+    _next_turn: float
+
     def _start_patrol(self) -> None:
-        self._follow_since: float | None = None
+        self._follow_since = None
         self._break_until = -1.0
 
     def _patrolling(self, t: float) -> bool:

@@ -5,10 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.wander.params import WanderParams
 
 
 class RandomWalk(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the random walk."""
+
+    params: WanderParams
+    _omega: float
+    _next_turn: float
 
     def _start_walk(self) -> None:
         self._omega = 0.0

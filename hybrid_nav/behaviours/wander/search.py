@@ -9,25 +9,35 @@ hands it the wheel until it gives up, or until it stalls (the wheel odometry mov
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.wander.params import WanderParams
+from hybrid_nav.readings import NavPercept
+
+if TYPE_CHECKING:
+    from hybrid_nav.controllers.base import Controller
 
 
 class ControllerSearch(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the controller's search."""
 
+    params: WanderParams
+    _searcher: Controller | None
+    _search_watch: tuple[float, float, float] | None
+
     def _start_search(self) -> None:
         """Take the approach controller as the searcher when it is searching now."""
         self._searcher = None
-        self._search_watch: tuple[float, float, float] | None = None
+        self._search_watch = None
         if self.params.search:
             ctrl = self.ctx.controller("approach")
             if getattr(ctrl, "searching", False):
                 self._searcher = ctrl
 
-    def _search(self, p, t: float) -> bool:  # noqa: ANN001 - a NavPercept
+    def _search(self, p: NavPercept, t: float) -> bool:
         """One tick of the controller's search; False when it is not searching (or stalled)."""
         if self._searcher is not None and self._searcher.searching and self._search_moving(t):
             ctx = self.ctx
