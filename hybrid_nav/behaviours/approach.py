@@ -9,7 +9,7 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
+from hybrid_nav.behaviours.base import FAILURE_KEYS, ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.geometry import heading_turn, wrap_angle
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 from hybrid_nav.readings import NavPercept
@@ -28,6 +28,8 @@ class Approach(ControllerLeaf):
     """
 
     phase = "approach"
+
+    reads = ("/percept",)
 
     class Params(LeafParams):
         controller: str = Field("approach", description="controller phase to delegate to")
@@ -53,6 +55,9 @@ class ApproachStaging(LibraryBehaviour):
     """
 
     phase = "staging"
+
+    reads = ("/percept",)
+    writes = FAILURE_KEYS
 
     class Params(BehaviourParams):
         staging_range_m: float = Field(1.7, gt=0, description="stop at this landmark range")
@@ -90,6 +95,8 @@ class Align(LibraryBehaviour):
     """
 
     phase = "align"
+
+    writes = ("/percept", *FAILURE_KEYS)
 
     class Params(BehaviourParams):
         standoff_m: float = Field(0.5, gt=0, description="gap between base front and face")

@@ -33,6 +33,8 @@ if TYPE_CHECKING:
 
 KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
         "sensor_check", "grasp_check")
+FAILURE_KEYS = ("/failure", "/failure_detail")
+"""What :meth:`LibraryBehaviour.fail` writes: a behaviour that can fail lists them in ``writes``."""
 
 
 def reset_blackboard(context: EpisodeContext | None = None) -> None:
@@ -49,19 +51,40 @@ def reset_blackboard(context: EpisodeContext | None = None) -> None:
 
 
 class LibraryBehaviour(py_trees.behaviour.Behaviour):
-    """A library behaviour: typed params, the episode context, the common blackboard keys."""
+    """A library behaviour: typed params, the episode context, its own blackboard keys.
+
+    Its blackboard client registers only the keys it uses (py_trees' per-key access control):
+    ``/episode`` for reading, ``/phase`` for writing when it has a ``phase``, and the keys
+    :attr:`reads` and :attr:`writes` name. Reading or writing another key raises py_trees'
+    access-denied ``AttributeError`` (``client '...' does not have write access to '...'``).
+    """
 
     Params: ClassVar[type[BehaviourParams]] = BehaviourParams
     phase: ClassVar[str | None] = None
     """Name of the phase this behaviour represents in the episode's timeline (None: none)."""
     registry_name: ClassVar[str] = ""
+    reads: ClassVar[tuple[str, ...]] = ()
+    """Blackboard keys it reads (besides ``/episode``, which every behaviour reads)."""
+    writes: ClassVar[tuple[str, ...]] = ()
+    """Blackboard keys it writes (and may read back): :data:`FAILURE_KEYS` when it can fail;
+    ``/phase`` is added for a behaviour with a ``phase``."""
 
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name=name)
         self.params: BehaviourParams = params if params is not None else self.Params()
         self.bb = self.attach_blackboard_client(name=name)
-        for key in KEYS:
-            self.bb.register_key(key="/" + key, access=Access.WRITE)
+        for key, access in self.blackboard_access().items():
+            self.bb.register_key(key=key, access=access)
+
+    @classmethod
+    def blackboard_access(cls) -> dict[str, Access]:
+        """The keys its client registers: key -> ``Access.READ`` or ``Access.WRITE``."""
+        access = {"/episode": Access.READ}
+        access.update({key: Access.READ for key in cls.reads})
+        if cls.phase is not None:
+            access["/phase"] = Access.WRITE
+        access.update({key: Access.WRITE for key in cls.writes})
+        return access
 
     # --------------------------------------------------------------------- helpers
     @property

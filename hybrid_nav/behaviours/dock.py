@@ -7,7 +7,7 @@ import math
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
+from hybrid_nav.behaviours.base import FAILURE_KEYS, ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 from hybrid_nav.behaviours.summaries import SensorVerdict, landmark_summary
 from hybrid_nav.perception import LandmarkObservation
@@ -29,6 +29,8 @@ class Dock(ControllerLeaf):
     """
 
     phase = "dock"
+
+    writes = ("/percept", "/landmark", "/forward_landmark", *FAILURE_KEYS)
 
     class Params(LeafParams):
         controller: str = Field("dock", description="controller phase to delegate to")
@@ -121,6 +123,8 @@ class SensorCheck(LibraryBehaviour):
     """
 
     phase = "check"
+
+    writes = ("/percept", "/forward_landmark", "/sensor_check", *FAILURE_KEYS)
 
     class Params(BehaviourParams):
         settle_s: float = Field(0.3, ge=0, description="wait at rest before measuring")

@@ -6,7 +6,7 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import ControllerLeaf, LeafParams, LibraryBehaviour
+from hybrid_nav.behaviours.base import FAILURE_KEYS, ControllerLeaf, LeafParams, LibraryBehaviour
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 from hybrid_nav.behaviours.summaries import GraspCheck
 
@@ -21,6 +21,8 @@ class Grasp(ControllerLeaf):
     """
 
     phase = "grasp"
+
+    writes = FAILURE_KEYS
 
     class Params(LeafParams):
         controller: str = Field("grasp", description="controller phase to delegate to")
@@ -72,6 +74,8 @@ class VerifyLift(LibraryBehaviour):
     """
 
     phase = "verify"
+
+    writes = ("/grasp_check", *FAILURE_KEYS)
 
     class Params(BehaviourParams):
         object_width_m: float = Field(0.06, gt=0, description="width of the grasped object")

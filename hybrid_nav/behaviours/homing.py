@@ -26,10 +26,10 @@ import math
 from typing import cast
 
 import numpy as np
-from py_trees.common import Access, Status
+from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.base import FAILURE_KEYS, LibraryBehaviour
 from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 from hybrid_nav.sealed import RobotSensors
@@ -65,19 +65,15 @@ def _histogram(ctx: EpisodeView, strips: int | None = None) -> np.ndarray:
     return homing_histograms(_picture(ctx), STRIPS if strips is None else strips)
 
 
-class _HomeBehaviour(LibraryBehaviour):
-    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
-        super().__init__(name, params)
-        self.bb.register_key(key=HOME_KEY, access=Access.WRITE)
-
-
 @behaviour("remember_home")
-class RememberHome(_HomeBehaviour):
+class RememberHome(LibraryBehaviour):
     """Take the home snapshot here: the forward camera's picture (its colour histogram).
 
     Reads /episode. Writes /home_snapshot ``{hist, ranges, time_s}`` (``ranges``: the range
     rays here, the learner's range snapshot). Always SUCCESS.
     """
+
+    writes = (HOME_KEY,)
 
     class Params(BehaviourParams):
         pass
@@ -92,7 +88,7 @@ class RememberHome(_HomeBehaviour):
 
 
 @behaviour("home")
-class Home(_HomeBehaviour):
+class Home(LibraryBehaviour):
     """Drive back to the remembered home with the homing learner (seed 002).
 
     Reads /episode and /home_snapshot (FAILURE ``NO_HOME`` without one). Writes /phase
@@ -104,6 +100,9 @@ class Home(_HomeBehaviour):
     """
 
     phase = "home"
+
+    reads = (HOME_KEY,)
+    writes = FAILURE_KEYS
 
     class Params(BehaviourParams):
         checkpoint: str | None = Field(None, description="homing checkpoint (default: shipped)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from py_trees.common import Access, Status
+from py_trees.common import Status
 from pydantic import Field
 
 from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
@@ -43,10 +43,10 @@ class TakeOmniPicture(LibraryBehaviour):
 
     params: Params
 
+    writes = ("/percept", "/landmark", "/sighting", "/moved_at")
+
     def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
         super().__init__(name, params)
-        self.bb.register_key(key="/sighting", access=Access.WRITE)
-        self.bb.register_key(key="/moved_at", access=Access.WRITE)
         self._jump: ScanJump | None = None
         self._jump_ctx: EpisodeView | None = None
         self._rej_ctx: EpisodeView | None = None
@@ -99,6 +99,8 @@ class LandmarkInSight(Condition):
     briefly lost landmark on by dead reckoning).
     """
 
+    reads = ("/percept",)
+
     class Params(BehaviourParams):
         min_pixels: int = Field(1, ge=1, description="smallest landmark blob that counts")
         hold_s: float = Field(0.5, ge=0, description="still in sight this long after the "
@@ -131,6 +133,8 @@ class AtTable(Condition):
     with the landmark's hue is not a landmark at all: the detector's outline test rejects a
     blob far shorter than a plate at its range, ``DetectorConfig.min_size_ratio``.)
     """
+
+    reads = ("/percept",)
 
     class Params(BehaviourParams):
         max_range_m: float = Field(

@@ -13,10 +13,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from py_trees.common import Access, Status
+from py_trees.common import Status
 
+from hybrid_nav.behaviours.base import FAILURE_KEYS
 from hybrid_nav.behaviours.geometry import bump_escape
-from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.behaviours.registry import behaviour
 from hybrid_nav.behaviours.wander.explore import Explore
 from hybrid_nav.behaviours.wander.params import WanderParams
 from hybrid_nav.behaviours.wander.patrol import WallPatrol
@@ -63,6 +64,9 @@ class Wander(ControllerSearch, Explore, WallPatrol, RandomWalk):
 
     phase = "wander"
 
+    reads = ("/percept", "/sighting", "/moved_at")
+    writes = FAILURE_KEYS
+
     Params = WanderParams
     params: WanderParams
     _moved_seen: float  # the /moved_at already acted on
@@ -71,11 +75,6 @@ class Wander(ControllerSearch, Explore, WallPatrol, RandomWalk):
     _wandered: float  # sim seconds wandered in this attempt
     _escape_until: float
     _escape_cmd: tuple[float, float]
-
-    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
-        super().__init__(name, params)
-        self.bb.register_key(key="/sighting", access=Access.READ)
-        self.bb.register_key(key="/moved_at", access=Access.READ)
 
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
