@@ -27,6 +27,7 @@ from pydantic import Field
 from hybrid_nav.behaviours.context import EpisodeContext, EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams
 from hybrid_nav.readings import NavPercept
+from hybrid_nav.sealed import Episode
 
 if TYPE_CHECKING:
     from hybrid_nav.controllers.base import Controller
@@ -41,8 +42,6 @@ def reset_blackboard(context: EpisodeContext | None = None) -> None:
     """Clear the (process-global) blackboard and set the keys every behaviour may read:
     ``/episode`` is ``context``'s sealed handle (:class:`~hybrid_nav.sealed.Episode`; the
     caller keeps ``context`` alive for as long as the tree runs)."""
-    from hybrid_nav.sealed import Episode
-
     py_trees.blackboard.Blackboard.clear()
     storage = py_trees.blackboard.Blackboard
     for key in KEYS:

@@ -58,6 +58,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from hybrid_nav.behaviours import registry
+from hybrid_nav.behaviours.base import Condition
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.scenario import ScenarioError
@@ -241,8 +242,6 @@ def nodes_model() -> ET.Element:
     """``<TreeNodesModel>``: every library behaviour (``Condition`` or ``Action``) with its
     ports (type, default, description from its params model), the custom node types and the
     BT.CPP nodes that carry an extra port."""
-    from hybrid_nav.behaviours.base import Condition
-
     model = ET.Element("TreeNodesModel")
     for bt_id, category in sorted({**_CUSTOM, **_EXTENDED}.items()):
         el = ET.SubElement(model, category, {"ID": bt_id})

@@ -22,11 +22,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from hybrid_nav.controllers.base import Controller, is_privileged
 from hybrid_nav.readings import GripperReading, NavPercept
 from hybrid_nav.sealed import ControlContext, RobotSensors
-
-if TYPE_CHECKING:
-    from hybrid_nav.controllers.base import Controller
 
 FAILURE_CODES = (
     "LANDMARK_NOT_FOUND",
@@ -243,8 +241,6 @@ class EpisodeContext:
     def control_context(self, controller: Controller | None = None) -> ControlContext:
         """What ``controller`` may use besides its observation: the seeded generator and the
         sensor facade; the world only for a privileged controller (``*_oracle``)."""
-        from hybrid_nav.controllers.base import is_privileged
-
         world = getattr(self, "world", None) if is_privileged(controller) else None
         return ControlContext(rng=self.rng, sensors=self.facade, world=world)
 

@@ -32,6 +32,7 @@ from pydantic import Field
 from hybrid_nav.behaviours.base import FAILURE_KEYS, LibraryBehaviour
 from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.perception.histogram import histogram_size
 from hybrid_nav.sealed import RobotSensors
 from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 
@@ -53,14 +54,14 @@ def _facade(ctx: EpisodeView) -> RobotSensors:
 def _picture(ctx: EpisodeView) -> np.ndarray:
     """The forward camera's picture at the seed's 160 x 120, through the robot's sensor facade
     (``ctx.facade``, pixel noise included, as every behaviour's camera)."""
-    from hybrid_nav.tasks.homing import CAMERA_PX
+    from hybrid_nav.tasks.homing import CAMERA_PX  # the tasks layer imports PyBullet
 
     return cast(np.ndarray, _facade(ctx).forward_picture(*CAMERA_PX).rgb)
 
 
 def _histogram(ctx: EpisodeView, strips: int | None = None) -> np.ndarray:
     """The picture's histograms as Homing-v0 observes them (one per vertical strip)."""
-    from hybrid_nav.tasks.homing import STRIPS, homing_histograms
+    from hybrid_nav.tasks.homing import STRIPS, homing_histograms  # (PyBullet, as above)
 
     return homing_histograms(_picture(ctx), STRIPS if strips is None else strips)
 
@@ -115,7 +116,7 @@ class Home(LibraryBehaviour):
     params: Params
 
     def on_start(self) -> None:
-        from hybrid_nav.neural.homing import load_homing_learner
+        from hybrid_nav.neural.homing import load_homing_learner  # a learner: only a run loads it
 
         self._learner = load_homing_learner(self.params.checkpoint)
         # the back-off counts its motions in this behaviour's own turn and forward steps
@@ -126,8 +127,7 @@ class Home(LibraryBehaviour):
             turn_round=max(1, round(180.0 / self.params.turn_deg)),
             base_half_length=geom.base_length / 2.0, base_half_width=geom.base_width / 2.0)
         self._learner.reset()  # the goal tests' memory: a new homing run
-        from hybrid_nav.perception.histogram import histogram_size
-        from hybrid_nav.tasks.homing import BIN_SIZE
+        from hybrid_nav.tasks.homing import BIN_SIZE  # the tasks layer imports PyBullet
 
         self._strips = self._learner.n_hist // histogram_size(BIN_SIZE)
         self._until = -1.0

@@ -28,6 +28,7 @@ from py_trees.common import Status
 
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import _ctx
+from hybrid_nav.behaviours.yaml_tree import build_tree
 from hybrid_nav.scenario import ScenarioError, error_line
 
 if TYPE_CHECKING:
@@ -134,8 +135,6 @@ def apply_substitutions(root: py_trees.behaviour.Behaviour,
     rules = list(getattr(scenario, "substitutions", None) or [])
     if not rules:
         return root
-    from hybrid_nav.behaviours.yaml_tree import build_tree
-
     source, raw = scenario.source, scenario.raw
     for i, rule in enumerate(rules):
         loc = ("substitutions", i)

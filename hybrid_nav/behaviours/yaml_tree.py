@@ -37,6 +37,7 @@ import py_trees
 from pydantic import ValidationError
 
 import hybrid_nav.behaviours.registry as registry
+from hybrid_nav.behaviours.btcpp import load_xml
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.scenario import ScenarioError, error_line
@@ -92,8 +93,6 @@ class _Builder:
     def xml_file(self, body: Any, loc: tuple[Any, ...]) -> Any:
         """``{file: PATH}``: a BehaviorTree.CPP XML file (relative to the scenario's folder),
         read into an inline spec (:mod:`hybrid_nav.behaviours.btcpp`)."""
-        from hybrid_nav.behaviours.btcpp import load_xml
-
         if not isinstance(body, str) or not body:
             raise self.error(loc, "expected the path of a BehaviorTree.CPP XML file")
         path = xml_path(body, self.source)
@@ -221,8 +220,6 @@ def xml_path(path: str, source: str) -> Path:
 def expand_files(spec: Any, source: str = "<memory>") -> Any:
     """``spec`` with every ``{file: PATH}`` node replaced by the inline spec read from its XML
     (a tree that no longer depends on files, e.g. for a run's recorded scenario)."""
-    from hybrid_nav.behaviours.btcpp import load_xml
-
     if not isinstance(spec, dict) or len(spec) != 1:
         return spec
     kind, body = next(iter(spec.items()))
