@@ -3,12 +3,15 @@ simulated robot, and its action applied to the arm and gripper."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from hybrid_nav.sim.world import World
 
-def grasp_observation(world: Any) -> np.ndarray:
+
+def grasp_observation(world: World) -> np.ndarray:
     """What the tree hands a grasp controller each control period: the robot's own sensors
     only (:func:`hybrid_nav.tasks.arm.grasp_observation`: joints, gripper width, finger
     forces). Imported lazily, so building a tree does not import the tasks layer."""
@@ -17,7 +20,7 @@ def grasp_observation(world: Any) -> np.ndarray:
     return observe(world)
 
 
-def apply_grasp_action(world: Any, action: np.ndarray) -> None:
+def apply_grasp_action(world: World, action: np.ndarray) -> None:
     """Apply a Grasp-v0 action (7 joint deltas x ``JOINT_STEP`` rad from the measured q, and the
     gripper: > 0 open, <= 0 close) without stepping physics."""
     from hybrid_nav.sim.robot import FINGER_CLOSED, FINGER_OPEN

@@ -12,7 +12,7 @@ detector ignores it from then on.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,14 +20,19 @@ from hybrid_nav.behaviours.context import EpisodeContext
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.stations import StationMemory
 from hybrid_nav.perception import LandmarkObservation
+from hybrid_nav.readings import NavPercept, RangeReading
+
+if TYPE_CHECKING:
+    from hybrid_nav.sim.world import World
+    from hybrid_nav.tasks.sensing import NavSensors
 
 
 class LookAlikes(EpisodeContext):
     """Look-alike detection over ``self.world``, ``self.sensors``, ``self.rejected`` and the
     odometry totals of a :class:`~hybrid_nav.runner.sim_episode.SimEpisode`."""
 
-    world: Any
-    sensors: Any
+    world: World
+    sensors: NavSensors
     rejected: StationMemory
     afar_drop_m: float
     afar_log: list[tuple[float, float, float]]
@@ -47,7 +52,7 @@ class LookAlikes(EpisodeContext):
         ahead = f * math.cos(pitch) + dy * math.sin(pitch)
         return math.atan2(dx, ahead), math.atan2(up, math.hypot(ahead, dx))
 
-    def _plate_distance(self, percept: Any, bearing: float) -> float | None:
+    def _plate_distance(self, percept: NavPercept, bearing: float) -> float | None:
         """Horizontal distance (m) from the forward camera to the plate along ``bearing``: the
         face the rays see (0 when the bumper is pressed: rays that start inside the face do
         not see it), plus the plate's known setback behind it."""
@@ -60,7 +65,7 @@ class LookAlikes(EpisodeContext):
         along = g.base_length / 2 + gap - g.forward_camera_x + self.world.landmark_setback
         return along / max(0.2, math.cos(bearing - normal))
 
-    def landmark_height(self, percept: Any) -> tuple[float, float] | None:
+    def landmark_height(self, percept: NavPercept) -> tuple[float, float] | None:
         fwd = percept.forward
         if fwd is None or not fwd.in_sight:
             return None
@@ -73,7 +78,7 @@ class LookAlikes(EpisodeContext):
         expected = self.design_plate_height()
         return measured, expected
 
-    def reject_station(self, percept: Any) -> None:
+    def reject_station(self, percept: NavPercept) -> None:
         fwd = percept.forward
         if fwd is None or not fwd.in_sight:
             return
@@ -109,7 +114,7 @@ class LookAlikes(EpisodeContext):
         spec = self.world.spec
         return float(spec.table.size[2]) + float(spec.landmark.size[2]) / 2
 
-    def plate_height_afar(self, obs: LandmarkObservation, ranges: Any
+    def plate_height_afar(self, obs: LandmarkObservation, ranges: RangeReading
                           ) -> tuple[float, float, float] | None:
         """(measured, expected, range) of an omni sighting's plate, judged from afar: the
         plate's height above the floor from the omni camera's elevation of the blob centre and
@@ -163,7 +168,7 @@ class LookAlikes(EpisodeContext):
             return measured, expected, rng
         return None
 
-    def _look_alike_afar(self, obs: LandmarkObservation, ranges: Any) -> bool:
+    def _look_alike_afar(self, obs: LandmarkObservation, ranges: RangeReading) -> bool:
         """Whether an omni sighting has just been told apart from afar as a look-alike: its
         plate below the design height (:meth:`plate_height_afar`) in ``suspect_frames``
         readings at about one place; the station is then remembered (``ctx.rejected``)."""

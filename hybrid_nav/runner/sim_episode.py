@@ -13,23 +13,31 @@ simulator. Look-alike stations are told apart by :class:`~hybrid_nav.runner.look
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hybrid_nav.behaviours.geometry import front_contact
 from hybrid_nav.behaviours.stations import StationMemory
 from hybrid_nav.perception import LandmarkObservation
+from hybrid_nav.readings import GripperReading, NavPercept
 from hybrid_nav.runner.grasp_adapter import apply_grasp_action, grasp_observation
 from hybrid_nav.runner.lookalike import LookAlikes
+
+if TYPE_CHECKING:
+    from hybrid_nav.controllers.base import Controller
+    from hybrid_nav.sim.world import World
+    from hybrid_nav.tasks.sensing import NavSensors
 
 
 class SimEpisode(LookAlikes):
     """The context of one simulated episode: a :class:`World`, its sensors and controllers."""
 
-    def __init__(self, world: Any, controllers: dict[str, Any] | None = None,
+    def __init__(self, world: World, controllers: Mapping[str, Any] | None = None,
                  rng: np.random.Generator | None = None, tick_period: float = 0.1,
-                 sensors: Any = None, kept: dict[str, Any] | None = None) -> None:
+                 sensors: NavSensors | None = None,
+                 kept: dict[str, Controller] | None = None) -> None:
         """``controllers``: phase -> ``name`` or ``{name: NAME, PARAM: VALUE}`` (a scenario's
         choice). ``kept``: a run's controllers that live across episodes (``persistent`` ones,
         such as a learner learning online), shared by the episodes of one run."""
@@ -93,7 +101,7 @@ class SimEpisode(LookAlikes):
         self.world.step(n)
         self.steps_this_tick += n
 
-    def sense(self, omni: bool | str = True, forward: bool = False) -> Any:
+    def sense(self, omni: bool | str = True, forward: bool = False) -> NavPercept:
         from hybrid_nav.tasks.sensing import NavPercept
 
         sensors = self.sensors
@@ -131,7 +139,7 @@ class SimEpisode(LookAlikes):
         omega = float(np.clip(omega, -1.0, 1.0))
         self.world.robot.drive(v * Robot.MAX_SPEED, omega * Robot.MAX_TURN)
 
-    def controller(self, phase: str) -> Any:
+    def controller(self, phase: str) -> Controller:
         if phase not in self._controllers:
             from hybrid_nav.controllers.base import controller_from_choice
 
@@ -142,7 +150,7 @@ class SimEpisode(LookAlikes):
                                                               self.control_context)
         return self._controllers[phase]
 
-    def approach_obs(self, percept: Any) -> np.ndarray:
+    def approach_obs(self, percept: NavPercept) -> np.ndarray:
         """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds), or,
         for an approach controller that sees through the pan/tilt camera (the modular
         actor-critic), ApproachPanTilt-v0's: the pan/tilt camera renders then."""
@@ -172,18 +180,18 @@ class SimEpisode(LookAlikes):
         if head is not None:
             head.command(pan_rate, tilt_rate, hold_s=self.tick_period)
 
-    def dock_obs(self, percept: Any) -> np.ndarray:
+    def dock_obs(self, percept: NavPercept) -> np.ndarray:
         """The Dock-v0 observation of ``percept`` (the task's own encoding and bounds)."""
         from hybrid_nav.tasks.spec import DOCK
 
         return DOCK.encode(self.world, percept)
 
-    def face(self, percept: Any) -> tuple[float, float, bool]:
+    def face(self, percept: NavPercept) -> tuple[float, float, bool]:
         obs = self.dock_obs(percept)
         found = float(obs[0]) < percept.ranges.max_range - 1e-6
         return float(obs[0]), float(obs[1]), found
 
-    def bumper_on_table(self, percept: Any) -> bool:
+    def bumper_on_table(self, percept: NavPercept) -> bool:
         # the bumper cannot tell what it touched (a decoy presses it as the table does), only
         # where: on the base's front, pushed back
         return front_contact(percept.bumper, self.world.robot.geometry.base_length / 2)
@@ -191,10 +199,11 @@ class SimEpisode(LookAlikes):
     def odometry(self) -> tuple[float, float, float]:
         return self.world.robot.odometry()
 
-    def gripper(self) -> Any:
+    def gripper(self) -> GripperReading:
         return self.world.robot.gripper()
 
-    def staging_goal(self, percept: Any, standoff: float) -> tuple[float, float, float] | None:
+    def staging_goal(self, percept: NavPercept, standoff: float
+                     ) -> tuple[float, float, float] | None:
         from hybrid_nav.tasks.sensing import FaceEstimate
 
         gap, normal, found = self.face(percept)
@@ -208,7 +217,7 @@ class SimEpisode(LookAlikes):
         c, s = math.cos(yaw), math.sin(yaw)
         return x + c * lx - s * ly, y + s * lx + c * ly, yaw + lth
 
-    def grasp_obs(self) -> Any:
+    def grasp_obs(self) -> np.ndarray:
         return grasp_observation(self.world)
 
     def apply_grasp(self, action: np.ndarray) -> None:
