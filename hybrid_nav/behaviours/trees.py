@@ -38,7 +38,6 @@ from hybrid_nav.behaviours.leaves import Retreat
 from hybrid_nav.behaviours.perception import AtTable, LandmarkInSight, TakeOmniPicture
 from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
 from hybrid_nav.behaviours.wander import Wander
-from hybrid_nav.behaviours.wander.params import WanderParams
 
 
 class _FetchParams(BehaviourParams):
@@ -49,8 +48,8 @@ class _FetchParams(BehaviourParams):
         "or the dock rejects costs one: up to two decoys, each perhaps met twice, then the "
         "table)")
     retreat: bool = Field(False, description="back away holding the can at the end")
-    wander: WanderParams = Field(
-        default_factory=WanderParams, description="the wander leaf's parameters")
+    wander: Wander.Params = Field(
+        default_factory=Wander.Params, description="the wander leaf's parameters")
     align: Align.Params = Field(
         default_factory=Align.Params, description="the align (Phase II) leaf's parameters")
     dock: Dock.Params = Field(

@@ -20,10 +20,10 @@ from hybrid_nav.behaviours.geometry import wrap_angle
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.search_map import LossDetector, SearchMap, SearchMapConfig
 from hybrid_nav.behaviours.summaries import Sighting
-from hybrid_nav.behaviours.wander.params import WanderParams
 from hybrid_nav.readings import NavPercept
 
 if TYPE_CHECKING:
+    from hybrid_nav.behaviours.wander.behaviour import Wander
     from hybrid_nav.controllers.base import Controller
 
 Plan = tuple[tuple[float, float], list[tuple[float, float]]]
@@ -33,7 +33,7 @@ Plan = tuple[tuple[float, float], list[tuple[float, float]]]
 class Explore(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the search-map exploring."""
 
-    params: WanderParams
+    params: Wander.Params
     _map: SearchMap
     _map_ctx: EpisodeView
     _loss: LossDetector

@@ -8,16 +8,20 @@ it; a random walk may circle elsewhere for minutes.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
-from hybrid_nav.behaviours.wander.params import WanderParams
+
+if TYPE_CHECKING:
+    from hybrid_nav.behaviours.wander.behaviour import Wander
 
 
 class WallPatrol(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: following walls."""
 
-    params: WanderParams
+    params: Wander.Params
     _follow_since: float | None
     _break_until: float
     _omega: float  # a break-off leg sets the random walk's turn (random_walk.py)

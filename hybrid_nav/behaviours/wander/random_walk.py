@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
-from hybrid_nav.behaviours.wander.params import WanderParams
+
+if TYPE_CHECKING:
+    from hybrid_nav.behaviours.wander.behaviour import Wander
 
 
 class RandomWalk(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the random walk."""
 
-    params: WanderParams
+    params: Wander.Params
     _omega: float
     _next_turn: float
 

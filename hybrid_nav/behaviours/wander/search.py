@@ -14,17 +14,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
-from hybrid_nav.behaviours.wander.params import WanderParams
 from hybrid_nav.readings import NavPercept
 
 if TYPE_CHECKING:
+    from hybrid_nav.behaviours.wander.behaviour import Wander
     from hybrid_nav.controllers.base import Controller
 
 
 class ControllerSearch(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the controller's search."""
 
-    params: WanderParams
+    params: Wander.Params
     _searcher: Controller | None
     _search_watch: tuple[float, float, float] | None
 
