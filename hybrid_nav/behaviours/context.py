@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol, TypedDict
 
 import numpy as np
 
@@ -38,14 +38,27 @@ FAILURE_CODES = (
 )
 
 
+class SegmentRecord(TypedDict):
+    """A phase segment as results.json lists it (sim seconds, rounded to 0.1 ms)."""
+
+    name: str
+    start_s: float
+    end_s: float | None
+    status: str
+
+
 @dataclass
 class PhaseSegment:
+    """One phase of the episode's timeline: its behaviour's ``phase``, when it ran (sim s) and
+    how it ended (``RUNNING`` while open, then ``SUCCESS``, ``FAILURE`` or ``INTERRUPTED``)."""
+
     name: str
     start_s: float
     end_s: float | None = None
     status: str = "RUNNING"
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> SegmentRecord:
+        """The record results.json lists."""
         return {"name": self.name, "start_s": round(self.start_s, 4),
                 "end_s": None if self.end_s is None else round(self.end_s, 4),
                 "status": self.status}

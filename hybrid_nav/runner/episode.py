@@ -32,6 +32,7 @@ import py_trees
 from py_trees.common import Status
 
 from hybrid_nav.behaviours import landmark_summary, reset_blackboard, scenario_tree
+from hybrid_nav.behaviours.context import SegmentRecord
 from hybrid_nav.behaviours.substitutions import apply_substitutions
 from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import Scenario
@@ -146,7 +147,7 @@ class EpisodeResult:
     index: int
     seed: int
     success: bool
-    phases: list[dict[str, Any]]
+    phases: list[SegmentRecord]
     sim_seconds: float
     wall_seconds: float
     failure: str | None
