@@ -1,5 +1,15 @@
 """py_trees behaviours (conditions, actions), sim-clock decorators and trees (the lecture tree).
 
+By concept: :mod:`~hybrid_nav.behaviours.perception` (the omni picture, landmark conditions),
+:mod:`~hybrid_nav.behaviours.wander` (Phase I; one module per strategy),
+:mod:`~hybrid_nav.behaviours.approach`, :mod:`~hybrid_nav.behaviours.dock` (and Phase IV's
+check), :mod:`~hybrid_nav.behaviours.grasp`, :mod:`~hybrid_nav.behaviours.leaves` (retreat, wait,
+stop), :mod:`~hybrid_nav.behaviours.homing`, :mod:`~hybrid_nav.behaviours.trees` (the built-in
+trees); the interface in :mod:`~hybrid_nav.behaviours.context` and
+:mod:`~hybrid_nav.behaviours.base`, blackboard records in
+:mod:`~hybrid_nav.behaviours.summaries`, the tree grammar in
+:mod:`~hybrid_nav.behaviours.yaml_tree` and :mod:`~hybrid_nav.behaviours.btcpp`.
+
 Public API::
 
     from hybrid_nav.behaviours import build_tree, make, describe, reset_blackboard
@@ -12,7 +22,7 @@ through :class:`EpisodeView` (the sealed ``/episode`` handle).
 """
 
 from hybrid_nav.behaviours.base import KEYS, Condition, LibraryBehaviour, reset_blackboard
-from hybrid_nav.behaviours.context import FAILURE_CODES, EpisodeContext, PhaseSegment
+from hybrid_nav.behaviours.context import FAILURE_CODES, EpisodeContext, EpisodeView, PhaseSegment
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.behaviours.registry import (
     BehaviourParams,
@@ -32,6 +42,7 @@ __all__ = [
     "BehaviourParams",
     "Condition",
     "EpisodeContext",
+    "EpisodeView",
     "LibraryBehaviour",
     "PhaseSegment",
     "SimRate",
