@@ -23,49 +23,63 @@ in the seed, and generalises to other homes only as far as the differential feat
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import cast
 
 import numpy as np
-from py_trees.common import Access, Status
+from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.base import LibraryBehaviour
+from hybrid_nav.behaviours.base import FAILURE_KEYS, LibraryBehaviour
+from hybrid_nav.behaviours.context import EpisodeView
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.perception.histogram import histogram_size
+from hybrid_nav.sealed import RobotSensors
+from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 
 HOME_KEY = "/home_snapshot"
 
 
-def _picture(ctx: Any) -> np.ndarray:
+def _facade(ctx: EpisodeView) -> RobotSensors:
+    """The robot's sensor facade (``ctx.facade``).
+
+    Raises:
+        RuntimeError: the episode has no robot (a context without a facade).
+    """
+    facade = ctx.facade
+    if facade is None:
+        raise RuntimeError("visual homing needs the robot's sensor facade (ctx.facade)")
+    return facade
+
+
+def _picture(ctx: EpisodeView) -> np.ndarray:
     """The forward camera's picture at the seed's 160 x 120, through the robot's sensor facade
     (``ctx.facade``, pixel noise included, as every behaviour's camera)."""
-    from hybrid_nav.tasks.homing import CAMERA_PX
+    from hybrid_nav.tasks.homing import CAMERA_PX  # the tasks layer imports PyBullet
 
-    return ctx.facade.forward_picture(*CAMERA_PX).rgb
+    return cast(np.ndarray, _facade(ctx).forward_picture(*CAMERA_PX).rgb)
 
 
-def _histogram(ctx: Any, strips: int | None = None) -> np.ndarray:
+def _histogram(ctx: EpisodeView, strips: int | None = None) -> np.ndarray:
     """The picture's histograms as Homing-v0 observes them (one per vertical strip)."""
-    from hybrid_nav.tasks.homing import STRIPS, homing_histograms
+    from hybrid_nav.tasks.homing import STRIPS, homing_histograms  # (PyBullet, as above)
 
     return homing_histograms(_picture(ctx), STRIPS if strips is None else strips)
 
 
-class _HomeBehaviour(LibraryBehaviour):
-    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
-        super().__init__(name, params)
-        self.bb.register_key(key=HOME_KEY, access=Access.WRITE)
-
-
 @behaviour("remember_home")
-class RememberHome(_HomeBehaviour):
+class RememberHome(LibraryBehaviour):
     """Take the home snapshot here: the forward camera's picture (its colour histogram).
 
     Reads /episode. Writes /home_snapshot ``{hist, ranges, time_s}`` (``ranges``: the range
     rays here, the learner's range snapshot). Always SUCCESS.
     """
 
+    writes = (HOME_KEY,)
+
     class Params(BehaviourParams):
         pass
+
+    params: Params
 
     def step(self) -> Status:
         rays = self.ctx.sense(omni=False).ranges
@@ -75,7 +89,7 @@ class RememberHome(_HomeBehaviour):
 
 
 @behaviour("home")
-class Home(_HomeBehaviour):
+class Home(LibraryBehaviour):
     """Drive back to the remembered home with the homing learner (seed 002).
 
     Reads /episode and /home_snapshot (FAILURE ``NO_HOME`` without one). Writes /phase
@@ -88,6 +102,9 @@ class Home(_HomeBehaviour):
 
     phase = "home"
 
+    reads = (HOME_KEY,)
+    writes = FAILURE_KEYS
+
     class Params(BehaviourParams):
         checkpoint: str | None = Field(None, description="homing checkpoint (default: shipped)")
         max_steps: int = Field(500, ge=1, description="motions before giving up (seed: 500)")
@@ -96,20 +113,21 @@ class Home(_HomeBehaviour):
         step_s: float = Field(0.5, gt=0, description="sim seconds per motion (as trained)")
         reflex_m: float = Field(0.25, ge=0, description="obstacle reflex distance ahead")
 
+    params: Params
+
     def on_start(self) -> None:
-        from hybrid_nav.neural.homing import load_homing_learner
+        from hybrid_nav.neural.homing import load_homing_learner  # a learner: only a run loads it
 
         self._learner = load_homing_learner(self.params.checkpoint)
         # the back-off counts its motions in this behaviour's own turn and forward steps
         # the face test puts the rays' hits in the frame of this robot's own base
-        geom = self.ctx.facade.geometry
+        geom = _facade(self.ctx).geometry
         self._learner.config = self._learner.config.replace(
             step_m=self.params.forward_m,
             turn_round=max(1, round(180.0 / self.params.turn_deg)),
             base_half_length=geom.base_length / 2.0, base_half_width=geom.base_width / 2.0)
         self._learner.reset()  # the goal tests' memory: a new homing run
-        from hybrid_nav.perception.histogram import histogram_size
-        from hybrid_nav.tasks.homing import BIN_SIZE
+        from hybrid_nav.tasks.homing import BIN_SIZE  # the tasks layer imports PyBullet
 
         self._strips = self._learner.n_hist // histogram_size(BIN_SIZE)
         self._until = -1.0
@@ -136,7 +154,7 @@ class Home(_HomeBehaviour):
         if self._learner.config.ray_max_m != rays.max_range:
             self._learner.config = self._learner.config.replace(ray_max_m=float(rays.max_range))
         self._learner.sense_ranges(rays.distances, home.get("ranges"), rays.bearings_deg)
-        self._learner.sense_odometry(ctx.facade.odometry())  # the return to the best place
+        self._learner.sense_odometry(_facade(ctx).odometry())  # the return to the best place
         action = int(np.asarray(self._learner.act(obs, explore=False)).reshape(-1)[0])
         self._steps += 1
         if action == 3:  # the learner's goal test: home
@@ -152,9 +170,7 @@ class Home(_HomeBehaviour):
                 v = prm.forward_m / prm.step_s
         else:
             w = (1.0 if action == 1 else -1.0) * math.radians(prm.turn_deg) / prm.step_s
-        from hybrid_nav.sim.robot import Robot
-
-        ctx.drive(v / Robot.MAX_SPEED, w / Robot.MAX_TURN)
+        ctx.drive(v / MAX_SPEED, w / MAX_TURN)
         self._until = ctx.time + seconds
         return Status.RUNNING
 

@@ -31,15 +31,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 from pydantic import ValidationError
 
 import hybrid_nav.behaviours.registry as registry
+from hybrid_nav.behaviours.btcpp import load_xml
 from hybrid_nav.behaviours.context import FAILURE_CODES
 from hybrid_nav.behaviours.decorators import SimRate, SimTimeout
 from hybrid_nav.scenario import ScenarioError, error_line
+
+if TYPE_CHECKING:
+    from hybrid_nav.scenario import Scenario
 
 COMPOSITES = ("sequence", "selector", "parallel")
 _SIMPLE_DECORATORS: dict[str, Callable[..., py_trees.behaviour.Behaviour]] = {
@@ -89,8 +93,6 @@ class _Builder:
     def xml_file(self, body: Any, loc: tuple[Any, ...]) -> Any:
         """``{file: PATH}``: a BehaviorTree.CPP XML file (relative to the scenario's folder),
         read into an inline spec (:mod:`hybrid_nav.behaviours.btcpp`)."""
-        from hybrid_nav.behaviours.btcpp import load_xml
-
         if not isinstance(body, str) or not body:
             raise self.error(loc, "expected the path of a BehaviorTree.CPP XML file")
         path = xml_path(body, self.source)
@@ -218,8 +220,6 @@ def xml_path(path: str, source: str) -> Path:
 def expand_files(spec: Any, source: str = "<memory>") -> Any:
     """``spec`` with every ``{file: PATH}`` node replaced by the inline spec read from its XML
     (a tree that no longer depends on files, e.g. for a run's recorded scenario)."""
-    from hybrid_nav.behaviours.btcpp import load_xml
-
     if not isinstance(spec, dict) or len(spec) != 1:
         return spec
     kind, body = next(iter(spec.items()))
@@ -244,6 +244,6 @@ def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = 
     return _Builder(source, raw).node(spec, loc)
 
 
-def scenario_tree(scenario: Any) -> py_trees.behaviour.Behaviour:
+def scenario_tree(scenario: Scenario) -> py_trees.behaviour.Behaviour:
     """Build the tree of a loaded :class:`~hybrid_nav.scenario.Scenario`."""
     return build_tree(scenario.tree, scenario.source, scenario.raw)

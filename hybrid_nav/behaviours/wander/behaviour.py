@@ -13,9 +13,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from py_trees.common import Access, Status
+from py_trees.common import Status
 from pydantic import Field
 
+from hybrid_nav.behaviours.base import FAILURE_KEYS
 from hybrid_nav.behaviours.geometry import bump_escape
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 from hybrid_nav.behaviours.wander.explore import Explore
@@ -62,6 +63,9 @@ class Wander(ControllerSearch, Explore, WallPatrol, RandomWalk):
     """
 
     phase = "wander"
+
+    reads = ("/percept", "/sighting", "/moved_at")
+    writes = FAILURE_KEYS
 
     class Params(BehaviourParams):
         speed: float = Field(0.6, gt=0, le=1, description="normalised forward speed in the open")
@@ -111,10 +115,13 @@ class Wander(ControllerSearch, Explore, WallPatrol, RandomWalk):
             True, description="forget the map and the last sighting when the range rays "
             "contradict the map (the robot was moved without its odometry knowing)")
 
-    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
-        super().__init__(name, params)
-        self.bb.register_key(key="/sighting", access=Access.READ)
-        self.bb.register_key(key="/moved_at", access=Access.READ)
+    params: Params
+    _moved_seen: float  # the /moved_at already acted on
+    _rejections_seen: int  # ctx.rejections when the return goals were last dropped
+    _budget_attempt: tuple[float, int]  # (docking attempts, stations rejected)
+    _wandered: float  # sim seconds wandered in this attempt
+    _escape_until: float
+    _escape_cmd: tuple[float, float]
 
     def on_start(self) -> None:
         if self.params.explore and getattr(self, "_map_ctx", None) is not self.ctx:
@@ -141,7 +148,7 @@ class Wander(ControllerSearch, Explore, WallPatrol, RandomWalk):
         if prm.max_seconds is not None and self._wandered > prm.max_seconds:
             ctx.stop()
             return self.fail("LANDMARK_NOT_FOUND", f"wandered {self._wandered:.0f} s")
-        p = self.percept()
+        p = self.sensed()
         t = ctx.time
         moved = self.bb.get("/moved_at") if self.bb.exists("/moved_at") else None
         if prm.explore and moved is not None and moved > self._moved_seen:

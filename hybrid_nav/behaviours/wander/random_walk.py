@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hybrid_nav.behaviours.base import LibraryBehaviour
 
+if TYPE_CHECKING:
+    from hybrid_nav.behaviours.wander.behaviour import Wander
+
 
 class RandomWalk(LibraryBehaviour):
     """Mixin of :class:`~hybrid_nav.behaviours.wander.Wander`: the random walk."""
+
+    params: Wander.Params
+    _omega: float
+    _next_turn: float
 
     def _start_walk(self) -> None:
         self._omega = 0.0
