@@ -98,3 +98,20 @@ class NavPercept:
     panorama: np.ndarray | None = None
     forward: LandmarkObservation | None = None
     """The landmark in the forward camera, when :meth:`NavSensors.sense` was asked for it."""
+
+
+@dataclass
+class PanTiltPercept:
+    """The landmark in the pan/tilt image and the head's angles (degrees), as sensed."""
+
+    landmark: LandmarkObservation
+    pan_deg: float
+    tilt_deg: float
+    x: float
+    """Image position of the landmark, right positive, in [-1, 1] (0 when not seen)."""
+    y: float
+    """Image position of the landmark, up positive, in [-1, 1] (0 when not seen)."""
+    bearing_deg: float
+    """From the base (pan + the pixel's bearing), left positive."""
+    range_m: float
+    """Estimated horizontal distance (nan when not seen)."""

@@ -88,13 +88,6 @@ class RobotSensors(_Sealed):
 
     __slots__ = ()
 
-    @classmethod
-    def of(cls, robot: Any) -> RobotSensors:
-        """A new facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
-        from hybrid_nav.sim.sensors import SensorPort
-
-        return SensorPort(robot).facade
-
     ranges = _method("ranges", "Range rays from the base's edge, with noise.")
     bumper = _method("bumper", "Contacts on the base, robot frame, no body ids.")
     odometry = _method("odometry", "The wheel odometry's pose (x, y, yaw), odometry frame.")

@@ -40,12 +40,16 @@ import math
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from hybrid_nav.config import Config
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
+
+if TYPE_CHECKING:
+    from hybrid_nav.readings import NavPercept
+    from hybrid_nav.sim.world import World
 
 KIND = "success"
 DOCKED_REACH_M = 0.25
@@ -73,6 +77,52 @@ def station_at(world: Any, reach_m: float = DOCKED_REACH_M) -> str | None:
         if -0.05 <= gap <= reach_m and abs(ly) <= frame.width / 2 + 0.1:
             return name
     return None
+
+
+# ------------------------------------------------------------- ground truth of the dock tasks
+def table_local_pose(world: World) -> tuple[float, float, float]:
+    """The robot pose in the table frame: (x, y, heading relative to the table's +x)."""
+    x, y, yaw = world.robot.pose()
+    lx, ly = world.table.to_local(x, y)
+    rel = (yaw - world.table.yaw + math.pi) % (2 * math.pi) - math.pi
+    return lx, ly, rel
+
+
+def in_front_of_table(world: World) -> bool:
+    lx, _, _ = table_local_pose(world)
+    return lx < -world.table.depth / 2
+
+
+def docking_error(world: World) -> tuple[float, float, float]:
+    """Ground truth: (distance along the normal, lateral offset, heading error) to docked."""
+    dx, dy, dyaw = world.table.docked_pose(world.robot.geometry.base_length / 2)
+    x, y, yaw = world.robot.pose()
+    lx, ly = world.table.to_local(x, y)
+    gx, gy = world.table.to_local(dx, dy)
+    err = (yaw - dyaw + math.pi) % (2 * math.pi) - math.pi
+    return gx - lx, ly - gy, err
+
+
+def in_docking_zone(world: World, percept: NavPercept | None = None) -> bool:
+    """Approach success: in front of the table, within 1.4 m of its front edge's centre,
+    within 70 degrees of its normal and facing the landmark (within 35 degrees)."""
+    t = world.table
+    lx, ly, rel = table_local_pose(world)
+    front = -t.depth / 2
+    dist = math.hypot(lx - front, ly)
+    if lx > front - 0.2 or dist > 1.4:
+        return False
+    if abs(math.atan2(ly, front - lx)) > math.radians(70):
+        return False
+    bearing, _ = world.landmark_bearing()
+    return abs(bearing) <= 35.0
+
+
+def is_docked(world: World, pos_tol: float = 0.04, yaw_tol_deg: float = 5.0) -> bool:
+    """Ground truth: docked pose reached (for task success, not for the robot's own check)."""
+    along, lateral, err = docking_error(world)
+    return (abs(along) <= pos_tol and abs(lateral) <= pos_tol
+            and abs(math.degrees(err)) <= yaw_tol_deg)
 
 
 @dataclass

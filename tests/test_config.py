@@ -30,7 +30,7 @@ ROOT = Path(hybrid_nav.__file__).parent
 # Config by code (never set by a user): mac's per-module record from MacConfig, the wrist
 # camera's look record (a cache key) from PerceivingGraspConfig.
 DERIVED_RECORDS = {"hybrid_nav.neural.mac._ModuleConfig",
-                   "hybrid_nav.tasks.grasp_sensing.LookConfig"}
+                   "hybrid_nav.sensing.grasp.LookConfig"}
 
 
 def _package_classes() -> list[type]:

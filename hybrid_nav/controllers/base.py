@@ -49,9 +49,10 @@ def context_for(controller: Any, rng: np.random.Generator, world: Any = None) ->
     and the world itself only when the controller is privileged."""
     sensors = None
     if world is not None:
-        from hybrid_nav.sealed import RobotSensors
+        # the simulator (PyBullet) only with a world: listing and validating import none
+        from hybrid_nav.sim.sensors import sensor_facade
 
-        sensors = RobotSensors.of(world.robot)
+        sensors = sensor_facade(world.robot)
     return ControlContext(rng=rng, sensors=sensors,
                           world=world if is_privileged(controller) else None)
 
@@ -121,7 +122,7 @@ class Controller:
 # points (``"module:Class"``, imported only when the controller is built or its parameters
 # checked, as Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating
 # names imports neither OMPL nor torch). Every learner whose ``tasks`` include a phase with a
-# :class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's
+# :class:`~hybrid_nav.sensing.phases.PhaseSpec` is a controller of that phase under the learner's
 # name (derived from the learner registry by ``hybrid_nav.neural.controller``).
 # A user's controller is one class and the :func:`controller` decorator (``hybrid_nav.controller``)
 # in a plugin, or an entry point of the group ``hybrid_nav.controllers`` named ``PHASE.NAME``::

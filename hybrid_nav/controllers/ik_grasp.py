@@ -41,16 +41,16 @@ from hybrid_nav.planning.kinematics import (
     pose_from_pos_quat,
 )
 from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
-from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
-from hybrid_nav.sim.robot import ARM_STOW
-from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
-from hybrid_nav.tasks.grasp_sensing import (
+from hybrid_nav.sensing.grasp import (
     LookConfig,
     LookStage,
     arm_kinematics,
     perceive_with_frame,
     view_planes,
 )
+from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
+from hybrid_nav.sim.robot import ARM_STOW
+from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
 
 __all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
 
@@ -673,7 +673,7 @@ class IKGraspController(IKGraspOracle):
         self._stalled = 0
 
     def _look_stage(self) -> LookStage:
-        """The shared look (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`) with this
+        """The shared look (:class:`~hybrid_nav.sensing.grasp.LookStage`) with this
         controller's look pose and speeds."""
         cfg = self.config
         look = LookConfig(cfg.look_position, cfg.look_pitch_deg, cfg.look_vel,

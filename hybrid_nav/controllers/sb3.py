@@ -149,9 +149,9 @@ def spaces_match(a: Any, b: Any) -> bool:
 
 
 def phase_task(phase: str, info: ModelInfo) -> Any:
-    """The :class:`~hybrid_nav.tasks.spec.PhaseTask` of ``phase`` whose spaces the model's
+    """The :class:`~hybrid_nav.sensing.phases.PhaseTask` of ``phase`` whose spaces the model's
     are; :class:`SB3Error` saying what the phase expects when none is."""
-    from hybrid_nav.tasks.spec import PHASE_TASKS
+    from hybrid_nav.sensing.phases import PHASE_TASKS
 
     tasks = PHASE_TASKS.get(phase, ())
     for task in tasks:
@@ -264,9 +264,9 @@ class SB3Grasp(SB3Controller):
     """An SB3 model trained on Grasp-v0 as the grasp controller.
 
     In the tree it first moves the wrist camera to Grasp-v0's look pose and perceives the can
-    (:class:`~hybrid_nav.tasks.grasp_sensing.PerceivedGraspStage`, shared with the learned
+    (:class:`~hybrid_nav.sensing.grasp_stage.PerceivedGraspStage`, shared with the learned
     grasp controller; its look is Grasp-v0's reset's), then acts on
-    :data:`~hybrid_nav.tasks.spec.GRASP`'s encoding of the joints, the gripper and that
+    :data:`~hybrid_nav.sensing.phases.GRASP`'s encoding of the joints, the gripper and that
     perceived can. Done after ``max_steps`` control periods or once the gripper senses a hold
     with the hand risen 5 cm (forward kinematics) for ``hold_s``; ``CAN_NOT_SEEN`` when the
     look finds no can. An already encoded observation (in Grasp-v0) is passed through.
@@ -283,8 +283,8 @@ class SB3Grasp(SB3Controller):
     def __init__(self, path: str, algo: str | None = None, max_steps: int = 250,
                  hold_s: float = 1.0) -> None:
         super().__init__(path, algo)
-        from hybrid_nav.tasks.grasp_sensing import PerceivedGraspStage
-        from hybrid_nav.tasks.spec import GRASP
+        from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage
+        from hybrid_nav.sensing.phases import GRASP
 
         self.max_steps, self.hold_s = int(max_steps), float(hold_s)
         self.stage = PerceivedGraspStage(GRASP)

@@ -1,7 +1,7 @@
 """Scripted (hand-written) controllers for the approach and dock phases.
 
 Both output normalised base commands ``[v, omega]`` in [-1, 1] (scaled by the robot's maximum
-speed and turn rate), from the observations defined in :mod:`hybrid_nav.tasks.sensing`.
+speed and turn rate), from the observations defined in :mod:`hybrid_nav.sensing.observations`.
 """
 
 from __future__ import annotations

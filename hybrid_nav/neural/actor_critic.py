@@ -43,7 +43,7 @@ from hybrid_nav.neural.configs.actor_critic import ActorCriticConfig
 from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
 from hybrid_nav.sensing.reflexes import AvoidLayer, Escape, Odometry, avoidance_turn
 
-# Approach observation layout (hybrid_nav.tasks.sensing.approach_observation)
+# Approach observation layout (hybrid_nav.sensing.observations.approach_observation)
 _IN_SIGHT, _SIN_B, _COS_B, _RANGE = 0, 1, 2, 5
 _RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))
 _BUMPER = 6 + len(RAY_BEARINGS_DEG)

@@ -73,7 +73,7 @@ def register_builtins() -> None:
 def learner(name: str, tasks: list[str] | tuple[str, ...]) -> Callable[[type], type]:
     """Class decorator (``hybrid_nav.learner``): register a :class:`Learner` subclass as learner
     ``name`` trained on ``tasks`` (``hybrid-nav train NAME --task TASK``). A task that is a
-    phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec` makes it that phase's controller too.
+    phase with a :class:`~hybrid_nav.sensing.phases.PhaseSpec` makes it that phase's controller too.
 
     Raises:
         RegistryError: not a Learner subclass, no tasks, or ``name`` taken by another source.
@@ -130,9 +130,9 @@ class Learner:
     """Task name -> Gymnasium id, where the learner trains on its own variant of a task
     (absent: the task's env in ``hybrid_nav.tasks.TASK_IDS``)."""
     phase_specs: ClassVar[dict[str, str]] = {}
-    """Phase -> the name of its observation in ``hybrid_nav.tasks.spec.VARIANT_SPECS``, where
+    """Phase -> the name of its observation in ``hybrid_nav.sensing.phases.VARIANT_SPECS``, where
     the learner sees a phase through other sensors than the phase's own
-    :class:`~hybrid_nav.tasks.spec.PhaseSpec` (absent: ``PHASE_SPECS[phase]``)."""
+    :class:`~hybrid_nav.sensing.phases.PhaseSpec` (absent: ``PHASE_SPECS[phase]``)."""
 
     @classmethod
     def default_config(cls, task: str) -> Any:

@@ -1,7 +1,7 @@
 """The learned controller: any registered learner (``registry("learner")``), as a controller of
 the phases it trains on, behind the controller registry.
 
-A learner whose ``tasks`` include a phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec`
+A learner whose ``tasks`` include a phase with a :class:`~hybrid_nav.sensing.phases.PhaseSpec`
 (``approach``, ``dock``) is the controller of that phase under the learner's name. In a
 scenario::
 
@@ -22,8 +22,8 @@ whole run (not rebuilt each episode) and ``hybrid-nav run`` writes its updated c
 
 A learner whose tasks include ``grasp`` is a grasp controller
 (:class:`LearnedGraspController`): it first moves the wrist camera to the look pose and
-perceives the can (:class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, the step ``ik`` uses),
-then acts on :data:`~hybrid_nav.tasks.spec.GRASP`'s encoding of the joints, the gripper and
+perceives the can (:class:`~hybrid_nav.sensing.grasp.LookStage`, the step ``ik`` uses),
+then acts on :data:`~hybrid_nav.sensing.phases.GRASP`'s encoding of the joints, the gripper and
 that perceived can, exactly as in ``hybrid_nav/Grasp-v0`` (which starts at the same look pose).
 
 Listing the learned controllers reads each learner's ``tasks`` from its registry spec (without
@@ -65,7 +65,7 @@ def learned_controller_specs() -> list[Spec]:
     """A ``controller`` spec per (learner, phase) for every phase with a PhaseSpec a registered
     learner trains on (the controller registry's derived entries, see
     :data:`hybrid_nav.registry.DERIVED`). Nothing is imported but the task specs."""
-    from hybrid_nav.tasks.spec import PHASE_SPECS
+    from hybrid_nav.sensing.phases import PHASE_SPECS
 
     out = []
     for lspec in registry("learner"):
@@ -86,9 +86,9 @@ def online_checkpoint_name(learner: str, phase: str) -> str:
 
 
 def learner_spec(learner: str, phase: str) -> Any:
-    """The :class:`~hybrid_nav.tasks.spec.PhaseSpec` learner ``learner`` sees ``phase`` through:
+    """The :class:`~hybrid_nav.sensing.phases.PhaseSpec` learner ``learner`` sees ``phase`` through:
     its own variant (``Learner.phase_specs``), else the phase's."""
-    from hybrid_nav.tasks.spec import VARIANT_SPECS, phase_spec
+    from hybrid_nav.sensing.phases import VARIANT_SPECS, phase_spec
 
     variant = dict(getattr(learner_class(learner), "phase_specs", {}) or {}).get(phase)
     return VARIANT_SPECS[variant] if variant else phase_spec(phase)
@@ -238,11 +238,11 @@ class LearnedGraspController(LearnedController):
 
     The tree hands it the robot's proprioception (q, gripper width, finger forces:
     :func:`hybrid_nav.tasks.arm.grasp_observation`). It moves the hand to the look pose of
-    Grasp-v0's episodes (:func:`~hybrid_nav.tasks.grasp_sensing.default_look_configuration`)
-    with the shared :class:`~hybrid_nav.tasks.grasp_sensing.LookStage`, perceives the can with
+    Grasp-v0's episodes (:func:`~hybrid_nav.sensing.grasp.default_look_configuration`)
+    with the shared :class:`~hybrid_nav.sensing.grasp.LookStage`, perceives the can with
     the wrist depth camera through its sensor facade, then encodes each observation with
-    :data:`~hybrid_nav.tasks.spec.GRASP` and lets the learner act (all but the acting is
-    :class:`~hybrid_nav.tasks.grasp_sensing.PerceivedGraspStage`, shared with ``sb3``). An
+    :data:`~hybrid_nav.sensing.phases.GRASP` and lets the learner act (all but the acting is
+    :class:`~hybrid_nav.sensing.grasp_stage.PerceivedGraspStage`, shared with ``sb3``). An
     already encoded observation (in Grasp-v0, whose reset did the look) is passed through as
     it is.
 
@@ -268,7 +268,7 @@ class LearnedGraspController(LearnedController):
                  learning: bool = False, explore: bool | None = None, max_steps: int = 250,
                  hold_s: float = 1.0, refresh_every: int = 0) -> None:
         super().__init__(learner, phase, checkpoint, learning, explore)
-        from hybrid_nav.tasks.grasp_sensing import PerceivedGraspStage
+        from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage
 
         self.max_steps, self.hold_s = int(max_steps), hold_s
         self.stage = PerceivedGraspStage(self.spec, refresh_every)

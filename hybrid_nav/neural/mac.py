@@ -29,7 +29,7 @@ Read top to bottom:
    with the landmark well off to the side is not "closer").
 4. Both modules act every step ("dynamically coupled": when the base moves, the landmark moves in
    the image and the camera module pans to keep it), so the action is ``[v, omega, pan_rate,
-   tilt_rate]`` (:data:`hybrid_nav.tasks.spec.PAN_TILT_APPROACH`).
+   tilt_rate]`` (:data:`hybrid_nav.sensing.phases.PAN_TILT_APPROACH`).
 5. Hybrid arbitration (not learned, as in the place-cell learner): with the landmark not in the
    image, a search layer pans the head back to the front (at the tilt it last saw the landmark
    at) and turns the base on the spot towards the side it was last seen on (a full turn, then
@@ -60,7 +60,7 @@ from hybrid_nav.neural.configs.mac import MacConfig
 from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
 from hybrid_nav.sensing.reflexes import AvoidLayer, Escape, Odometry, avoidance_turn
 
-# Pan/tilt approach observation layout (hybrid_nav.tasks.spec.PAN_TILT_LAYOUT)
+# Pan/tilt approach observation layout (hybrid_nav.sensing.phases.PAN_TILT_LAYOUT)
 _SEEN, _X, _Y, _PAN, _TILT, _SIN_B, _COS_B, _RANGE = 0, 1, 2, 4, 5, 6, 7, 8
 _RAYS = slice(9, 9 + len(RAY_BEARINGS_DEG))
 _BUMPER = 9 + len(RAY_BEARINGS_DEG)
@@ -125,7 +125,7 @@ class ModularActorCritic(Learner):
     Config: ClassVar[type] = MacConfig
     task_envs: ClassVar[dict[str, str]] = {"approach": "hybrid_nav/ApproachPanTilt-v0"}
     phase_specs: ClassVar[dict[str, str]] = {"approach": "approach_pan_tilt"}
-    """The phase observation it sees (``hybrid_nav.tasks.spec.VARIANT_SPECS``)."""
+    """The phase observation it sees (``hybrid_nav.sensing.phases.VARIANT_SPECS``)."""
 
     def __init__(self, config: MacConfig, obs_layout: list[str],
                  rng: np.random.Generator) -> None:

@@ -68,3 +68,7 @@ RAY_RANGE = 2.0
 """The range rays' reach (m): a normalised ray of 1 saw nothing (``Robot.RAY_RANGE``)."""
 RAY_INSET = 0.03
 """Rays start this far inside the base outline (m)."""
+
+ARM_STOW = np.array([0.0, -1.2, 0.0, -2.7, 0.0, 1.6, 0.785])
+"""A stowed arm pose (rad): the hand folded above the base, clear of the mast and the cameras'
+views (``hybrid_nav.sim.robot.ARM_STOW`` is this array)."""

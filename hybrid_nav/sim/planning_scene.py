@@ -109,7 +109,7 @@ class PlanningScene:
         """``() -> bool``: whether the hand of the scene's robot (as the checker last set it:
         the origins of its hand and grasp target) is at least ``margin`` on the seen side of
         every plane ``(c, n)`` (arm base frame; see
-        :func:`~hybrid_nav.tasks.grasp_sensing.view_planes`), where it is more than ``ahead``
+        :func:`~hybrid_nav.sensing.grasp.view_planes`), where it is more than ``ahead``
         in front of the camera (nearer, over the robot's own front, the arm comes and goes)."""
         r = self.robot
         T_bw = np.linalg.inv(self._T_wb)

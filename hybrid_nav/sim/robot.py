@@ -41,8 +41,8 @@ from hybrid_nav.sim.sensors import (
     _Layout,
 )
 
-# A stowed arm pose: hand folded above the base, clear of the mast and the cameras' views.
-ARM_STOW = np.array([0.0, -1.2, 0.0, -2.7, 0.0, 1.6, 0.785])
+ARM_STOW = _geometry.ARM_STOW
+"""A stowed arm pose (:data:`hybrid_nav.sensing.geometry.ARM_STOW`)."""
 FINGER_OPEN = 0.04
 FINGER_CLOSED = 0.0
 

@@ -300,6 +300,11 @@ class _Latest:
     forward_landmark: object = None
 
 
+def sensor_facade(robot: Any) -> RobotSensors:
+    """A new sealed sensor facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
+    return SensorPort(robot).facade
+
+
 class SensorPort:
     """The runner-side end of one :class:`~hybrid_nav.sealed.RobotSensors` facade: it reads the
     robot's own sensors (:class:`BodySensors`, the cameras) when the facade is called, and keeps

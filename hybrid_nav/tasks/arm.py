@@ -21,15 +21,16 @@ Reach (``hybrid_nav/Reach-v0``), goal-conditioned for HER:
 
 Grasp (``hybrid_nav/Grasp-v0``), with honest observations:
     Start (``start='look'``, default): the arm at the wrist camera's look pose
-    (:func:`~hybrid_nav.tasks.grasp_sensing.default_look_configuration`, the pose ``ik`` and the
+    (:func:`~hybrid_nav.sensing.grasp.default_look_configuration`, the pose ``ik`` and the
     learned grasp controllers look from), gripper open, the can at
     ``world.random_can_offset(rng)``; the wrist depth camera looks once
-    (:func:`~hybrid_nav.tasks.grasp_sensing.perceive`, through the robot's sensor facade) and
+    (:func:`~hybrid_nav.sensing.grasp.perceive`, through the robot's sensor facade) and
     the perceived can centre is what the observation holds (``refresh_every=N`` looks again
     every N steps, keeping the estimate when the can is not found). ``start='stow'``: the arm
     stowed and no look (for controllers that look themselves, e.g. ``ik``; ``can.seen = 0``).
-    Observation: Box float32 (20,), :data:`hybrid_nav.tasks.spec.GRASP_LAYOUT` (``env.obs_layout``),
-    encoded by :data:`hybrid_nav.tasks.spec.GRASP` exactly as the tree encodes it: q (7),
+    Observation: Box float32 (20,), :data:`hybrid_nav.sensing.phases.GRASP_LAYOUT`
+    (``env.obs_layout``),
+    encoded by :data:`hybrid_nav.sensing.phases.GRASP` exactly as the tree encodes it: q (7),
     gripper width (1), finger motor forces / 20 N (2), ee by forward kinematics (3), perceived
     can (3), can minus ee (3), can seen (1). No ground truth.
     Action: Box(-1, 1, (8,)): 7 joint deltas (x 0.05 rad) + gripper (> 0 open, <= 0 close).
@@ -61,13 +62,13 @@ import numpy as np
 
 from hybrid_nav.planning.kinematics import pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sensing.grasp import default_look_configuration, perceive
+from hybrid_nav.sensing.phases import GRASP, reach_spaces
 from hybrid_nav.sim.collision import WorldSnapshot, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
-from hybrid_nav.sim.sensors import RobotSensors
+from hybrid_nav.sim.sensors import sensor_facade
 from hybrid_nav.sim.world import World
-from hybrid_nav.tasks.grasp_sensing import default_look_configuration, perceive
 from hybrid_nav.tasks.rendering import ArmRenderMixin
-from hybrid_nav.tasks.spec import GRASP, reach_spaces
 
 CONTROL_HZ = 20.0
 JOINT_STEP = 0.05
@@ -234,7 +235,7 @@ def grasp_proprioception(robot: Any) -> np.ndarray:
 def grasp_observation(world: Any) -> np.ndarray:
     """The tree's grasp observation (``behaviours.context.grasp_observation`` calls this):
     :func:`grasp_proprioception`. Grasp controllers add what they perceived themselves (a
-    learned one encodes with :data:`~hybrid_nav.tasks.spec.GRASP`, as Grasp-v0 does)."""
+    learned one encodes with :data:`~hybrid_nav.sensing.phases.GRASP`, as Grasp-v0 does)."""
     return grasp_proprioception(world.robot)
 
 
@@ -332,7 +333,7 @@ class GraspEnv(ArmRenderMixin, gym.Env):
         self.control_hz = float(control_hz)
         self.observation_space = GRASP.observation_space()
         self.action_space = GRASP.action_space()
-        self.sensors = RobotSensors.of(self.sim.robot)
+        self.sensors = sensor_facade(self.sim.robot)
         """The robot's sensor facade: the wrist camera and the gripper are read through it."""
         self._urdf = self.sim.robot.urdf_path
         self._steps = 0

@@ -1,12 +1,12 @@
 """Gymnasium tasks for the navigation phases: ``approach`` and ``dock``.
 
 Both drive the same :class:`~hybrid_nav.sim.world.World` the behaviour tree drives, through the
-same observations (:mod:`hybrid_nav.tasks.sensing`), so a controller trained here runs unchanged
-in the tree.
+same observations (:mod:`hybrid_nav.sensing.observations`), so a controller trained here runs
+unchanged in the tree.
 
 Approach (``hybrid_nav/Approach-v0``)
     Start: a random collision-free pose from which the landmark is in sight (omni camera).
-    Observation: 26 floats (``hybrid_nav.tasks.spec.APPROACH``: layout, bounds [-1, 1] and
+    Observation: 26 floats (``hybrid_nav.sensing.phases.APPROACH``: layout, bounds [-1, 1] and
     encoding shared with the tree; ``env.obs_layout`` names them), from perception;
     ``ground_truth=True`` substitutes the true landmark bearing and range.
     Action: ``[v, omega]`` in [-1, 1], scaled by the robot's maximum speed and turn rate.
@@ -16,16 +16,16 @@ Approach (``hybrid_nav/Approach-v0``)
     Physics at :data:`NAV_PHYSICS_HZ` (60 Hz; the tree's world runs at 120 Hz).
     Reward: progress towards the docking zone (metres gained), -0.01 a step, -0.1 a step in
     contact with something, +10 on success.
-    Success (terminates): :func:`~hybrid_nav.tasks.sensing.in_docking_zone`.
+    Success (terminates): :func:`~hybrid_nav.success.in_docking_zone`.
     Truncation: 600 steps (60 s).
 
 Dock (``hybrid_nav/Dock-v0``)
     Start: a random pose in the staging area in front of the table (0.3-0.9 m from the face,
     +-0.25 m laterally, heading +-25 degrees), as Phases I and II of the lecture's charging
     example leave it.
-    Observation: 6 floats (``hybrid_nav.tasks.spec.DOCK``, shared with the tree), sensed as
+    Observation: 6 floats (``hybrid_nav.sensing.phases.DOCK``, shared with the tree), sensed as
     the tree's Dock behaviour senses: the forward camera at
-    :data:`~hybrid_nav.tasks.sensing.FORWARD_CAMERA_PX`, the omni camera only when the forward
+    :data:`~hybrid_nav.sensing.sensors.FORWARD_CAMERA_PX`, the omni camera only when the forward
     camera does not see the landmark (one render a step, not five; the floor and walls not
     drawn, ``NavSensors.forward_landmark(track=True)``).
     Action: ``[v, omega]`` in [-1, 1]. Control at 10 Hz.
@@ -44,20 +44,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hybrid_nav.readings import NavPercept
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
+from hybrid_nav.sensing.phases import APPROACH, DOCK, PhaseSpec
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.sim.world import World, WorldConfig
+from hybrid_nav.success import docking_error, in_docking_zone, is_docked, table_local_pose
 from hybrid_nav.tasks.rendering import RenderMixin
-from hybrid_nav.tasks.sensing import (
-    NavPercept,
-    NavSensors,
-    docking_error,
-    in_docking_zone,
-    is_docked,
-    table_local_pose,
-)
-from hybrid_nav.tasks.spec import APPROACH, DOCK, PhaseSpec
 
 CONTROL_HZ = 10.0
 NAV_PHYSICS_HZ = 60.0

@@ -1,9 +1,10 @@
-"""The pan/tilt camera's sensing and the approach task seen through it (``ApproachPanTilt-v0``),
+"""The approach task seen through the pan/tilt camera (``ApproachPanTilt-v0``),
 for the modular actor-critic (Muse & Wermter 2009, seed 000; docs/learning-spec.md section B).
 
-Sensing (:class:`PanTiltSensors`): the robot's pan/tilt camera (``world.robot.camera: {kind:
-pan_tilt, platform: peoplebot | aibo, height_m: H}``) renders 80 x 60; the landmark detector
-(colour threshold, outline) finds the plate in it. What the robot knows of the landmark:
+Sensing (:class:`~hybrid_nav.sensing.sensors.PanTiltSensors`): the robot's pan/tilt camera
+(``world.robot.camera: {kind: pan_tilt, platform: peoplebot | aibo, height_m: H}``) renders
+80 x 60; the landmark detector (colour threshold, outline) finds the plate in it. What the
+robot knows of the landmark:
 
 - its image position ``(X, Y)`` in [-1, 1] (X right, Y up, 0 at the image centre) [S];
 - the head's pan ``P`` and tilt ``T`` from the servos' encoders [S];
@@ -12,7 +13,7 @@ pan_tilt, platform: peoplebot | aibo, height_m: H}``) renders 80 x 60; the landm
   difference between camera and plate centre (the omni detector's cue), else from the plate's
   angular height.
 
-Observation (29 floats, :data:`hybrid_nav.tasks.spec.PAN_TILT_APPROACH`, bounds [-1, 1]):
+Observation (29 floats, :data:`hybrid_nav.sensing.phases.PAN_TILT_APPROACH`, bounds [-1, 1]):
 
     0  pt.in_sight          1 pt.x_image          2 pt.y_image        3 pt.size_x10
     4  pt.pan_per_180       5 pt.tilt_per_90
@@ -34,89 +35,17 @@ at pan 0 and the platform's home tilt. A world without a pan/tilt camera gets th
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hybrid_nav.perception import DetectorConfig, LandmarkDetector, LandmarkObservation
+from hybrid_nav.readings import PanTiltPercept
 from hybrid_nav.scenario import CameraSpec, Scenario, WorldSpec
-from hybrid_nav.sim.camera import Frame, PanTiltCamera
-from hybrid_nav.sim.robot import BumperContact, PanTiltHead, RangeReading
-from hybrid_nav.sim.world import World
+from hybrid_nav.sensing.phases import PAN_TILT_APPROACH
+from hybrid_nav.sensing.sensors import PanTiltSensors
+from hybrid_nav.sim.robot import PanTiltHead
 from hybrid_nav.tasks.navigation import ApproachEnv, apply_base_action, world_spec_from
-from hybrid_nav.tasks.spec import PAN_TILT_APPROACH
-
-
-@dataclass
-class PanTiltPercept:
-    """The landmark in the pan/tilt image and the head's angles (degrees), as sensed."""
-
-    landmark: LandmarkObservation
-    pan_deg: float
-    tilt_deg: float
-    x: float
-    """Image position of the landmark, right positive, in [-1, 1] (0 when not seen)."""
-    y: float
-    """Image position of the landmark, up positive, in [-1, 1] (0 when not seen)."""
-    bearing_deg: float
-    """From the base (pan + the pixel's bearing), left positive."""
-    range_m: float
-    """Estimated horizontal distance (nan when not seen)."""
-
-
-class PanTiltSensors:
-    """The pan/tilt camera and its landmark detector (the robot must carry one)."""
-
-    def __init__(self, world: World) -> None:
-        self.world = world
-        self.camera = PanTiltCamera(world.robot)
-        lm = world.spec.landmark
-        self.landmark_z = world.table.height + lm.size[2] / 2
-        self.plate_h = lm.size[2]
-        cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
-                             landmark_centre_z_m=self.landmark_z,
-                             camera_z_m=self.camera.head.height_m)
-        self.detector = LandmarkDetector(cfg, self.camera.model)
-        self.last_frame: Frame | None = None
-
-    def sense(self) -> PanTiltPercept:
-        frame = self.camera.render()
-        self.last_frame = frame
-        obs = self.detector.detect(frame.rgb)
-        pan, tilt = self.camera.head.angles()
-        if not obs.in_sight:
-            return PanTiltPercept(obs, pan, tilt, 0.0, 0.0, 0.0, float("nan"))
-        m = self.camera.model
-        cx, cy = obs.centroid_px
-        x = (cx + 0.5 - m.width / 2) / (m.width / 2)
-        y = (m.height / 2 - cy - 0.5) / (m.height / 2)
-        bearing = pan + m.bearing_of_column(cx)
-        elev = math.radians(tilt + m.elevation_of_pixel(cx, cy))
-        dz = self.landmark_z - self.camera.head.height_m
-        if abs(elev) >= math.radians(2.0) and elev * dz > 0:
-            rng = dz / math.tan(elev)
-        else:  # nearly level: from the plate's angular height (rows x degrees per row)
-            h = math.radians(max(obs.bbox_px[3], 1) * m.vfov_deg / m.height)
-            rng = self.plate_h / (2.0 * math.tan(h / 2))
-        return PanTiltPercept(obs, pan, tilt, float(np.clip(x, -1, 1)), float(np.clip(y, -1, 1)),
-                              float(bearing), float(rng))
-
-
-def pan_tilt_observation(pt: PanTiltPercept, ranges: RangeReading,
-                         bumper: list[BumperContact]) -> np.ndarray:
-    """The 29-float pan/tilt approach observation (layout in the module docstring)."""
-    head = np.array([0.0, 0.0, 0.0, 0.0, pt.pan_deg / 180.0, pt.tilt_deg / 90.0, 0.0, 0.0, 0.0])
-    lm = pt.landmark
-    if lm.in_sight:
-        b = math.radians(pt.bearing_deg)
-        head[:4] = (1.0, pt.x, pt.y, min(lm.apparent_size * 10.0, 1.0))
-        head[6:] = (math.sin(b), math.cos(b), 0.0 if math.isnan(pt.range_m) else
-                    min(pt.range_m / 10.0, 1.0))
-    return np.concatenate([head, ranges.distances / ranges.max_range,
-                           [1.0 if bumper else 0.0]]).astype(np.float32)
 
 
 def with_pan_tilt(world: WorldSpec) -> WorldSpec:

@@ -1,7 +1,7 @@
 """Seed 004's (Timmers 2018) grasp task on the honest ``hybrid_nav/Grasp-v0``:
 ``hybrid_nav/ThesisGrasp-v0``.
 
-The same env as Grasp-v0 (the observation is :data:`hybrid_nav.tasks.spec.GRASP_LAYOUT`: the
+The same env as Grasp-v0 (the observation is :data:`hybrid_nav.sensing.phases.GRASP_LAYOUT`: the
 robot's joints, gripper width and finger forces, the end effector by forward kinematics, the can
 as the wrist camera perceived it), with the thesis's settings (spec D2.8, D2.10):
 
@@ -53,11 +53,11 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.sensing.grasp import arm_kinematics, default_look_configuration
+from hybrid_nav.sensing.phases import GRASP, GRASP_LAYOUT
 from hybrid_nav.sim.sensors import GripperReading
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
 from hybrid_nav.tasks.arm import GraspEnv, register_grasp_reward
-from hybrid_nav.tasks.grasp_sensing import arm_kinematics, default_look_configuration
-from hybrid_nav.tasks.spec import GRASP, GRASP_LAYOUT
 
 C1, C2, C3 = 1.0, 0.5, 0.2
 NEAR = 0.05

@@ -29,7 +29,7 @@ from hybrid_nav.neural.checkpoint import (
 )
 from hybrid_nav.registry import registry
 from hybrid_nav.scenario import ScenarioError, load_scenario
-from hybrid_nav.tasks.spec import APPROACH, DOCK
+from hybrid_nav.sensing.phases import APPROACH, DOCK
 from tests.helpers import ROOT, write_scenario
 
 

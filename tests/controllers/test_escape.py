@@ -117,9 +117,9 @@ def test_actor_critic_leaves_the_demo_corner():
     whole episode; now the robot is out within 25 s (ground truth, for the check only)."""
     from hybrid_nav.controllers.base import context_for, make_controller
     from hybrid_nav.scenario import load_scenario, packaged_scenario
+    from hybrid_nav.sensing.phases import APPROACH
+    from hybrid_nav.sensing.sensors import NavSensors
     from hybrid_nav.sim.world import World
-    from hybrid_nav.tasks.sensing import NavSensors
-    from hybrid_nav.tasks.spec import APPROACH
 
     spec = load_scenario(packaged_scenario("learned"), controllers=False).world
     world = World(spec)

@@ -12,10 +12,10 @@ from hybrid_nav.behaviours import SimEpisode, make, reset_blackboard
 from hybrid_nav.neural.cacla import Cacla
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.sensing.phases import GRASP
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.spec import GRASP
 from hybrid_nav.tasks.thesis_grasp import GRASP_ABOVE_CENTRE, staged_target
 
 GRASP_ENV = "hybrid_nav/ThesisGrasp-v0"

@@ -28,7 +28,7 @@ from hybrid_nav.neural.controller import (
     learned_controller_specs,
     online_checkpoint_name,
 )
-from hybrid_nav.tasks.spec import APPROACH, phase_spec
+from hybrid_nav.sensing.phases import APPROACH, phase_spec
 from tests.behaviours.test_behaviours import PRESSED, FakeEpisode, landmark, ticker
 from tests.helpers import ROOT
 

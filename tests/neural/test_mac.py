@@ -18,8 +18,8 @@ from hybrid_nav.neural.checkpoint import load_checkpoint
 from hybrid_nav.neural.mac import MacConfig, ModularActorCritic
 from hybrid_nav.neural.train import TrainOptions, episode_seed, train
 from hybrid_nav.scenario import PAN_TILT_PLATFORMS, ScenarioError, load_scenario, parse_scenario
+from hybrid_nav.sensing.phases import PAN_TILT_APPROACH, PAN_TILT_LAYOUT
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.spec import PAN_TILT_APPROACH, PAN_TILT_LAYOUT
 from tests.helpers import ROOT
 
 ENV_ID = "hybrid_nav/ApproachPanTilt-v0"

@@ -11,8 +11,8 @@ import pytest
 
 from hybrid_nav.perception import DetectorConfig, LandmarkDetector
 from hybrid_nav.scenario import parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.world import World
-from hybrid_nav.tasks.sensing import NavSensors
 from tests.helpers import ROOT
 
 

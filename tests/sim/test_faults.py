@@ -14,9 +14,9 @@ from hybrid_nav.behaviours.base import LibraryBehaviour
 from hybrid_nav.cli import main
 from hybrid_nav.runner.episode import episode_seeds, run_episode
 from hybrid_nav.scenario import PHASES, ScenarioError, load_scenario, parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.faults import FaultInjector
 from hybrid_nav.sim.world import World
-from hybrid_nav.tasks.sensing import NavSensors
 from tests.helpers import ROOT
 
 

@@ -21,9 +21,9 @@ from hybrid_nav.behaviours import SimEpisode, make, reset_blackboard
 from hybrid_nav.behaviours.context import apply_grasp_action, front_contact, grasp_observation
 from hybrid_nav.controllers.base import context_for, is_privileged, make_controller
 from hybrid_nav.scenario import ScenarioError, WorldSpec, load_scenario, parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, Robot
 from hybrid_nav.sim.world import Bodies, World
-from hybrid_nav.tasks.sensing import NavSensors
 
 
 def _world(base: str = "diff_drive", **noise: float) -> World:

@@ -116,7 +116,7 @@ def test_hidden_scenery_is_drawn_again_afterwards(env):
 
 def test_the_plate_never_shows_above_the_region_of_interest():
     from hybrid_nav.perception import DetectorConfig
-    from hybrid_nav.tasks.sensing import landmark_top_elevation_deg
+    from hybrid_nav.sensing.sensors import landmark_top_elevation_deg
 
     cfg = DetectorConfig(colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65,
                          camera_z_m=1.0)

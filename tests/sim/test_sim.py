@@ -12,10 +12,10 @@ import pytest
 from hybrid_nav.perception import NAMED_COLOURS
 from hybrid_nav.runner.tools import angdiff, evaluate_perception, pixel_bearing
 from hybrid_nav.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.camera import ForwardCamera, OmniCamera
 from hybrid_nav.sim.groundtruth import unoccluded_segmentation
 from hybrid_nav.sim.world import World
-from hybrid_nav.tasks.sensing import NavSensors
 from tests.helpers import ROOT
 
 LECTURE = ROOT / "scenarios" / "lecture.yaml"

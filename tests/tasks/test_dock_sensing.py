@@ -9,8 +9,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from hybrid_nav.sensing.observations import dock_observation
+from hybrid_nav.sensing.sensors import FORWARD_CAMERA_PX, NavSensors
 from hybrid_nav.tasks import make_env
-from hybrid_nav.tasks.sensing import FORWARD_CAMERA_PX, NavSensors, dock_observation
 
 
 @pytest.fixture(scope="module")

@@ -9,19 +9,15 @@ import pybullet as p
 import pytest
 
 from hybrid_nav.controllers.base import context_for, make_controller
-from hybrid_nav.sim.sensors import RobotSensors
+from hybrid_nav.sensing.grasp import LookStage, arm_kinematics, default_look_configuration
+from hybrid_nav.sensing.phases import GRASP, PHASE_SPECS
+from hybrid_nav.sim.sensors import sensor_facade
 from hybrid_nav.tasks.arm import (
     GRASP_REWARDS,
     GraspEnv,
     grasp_observation,
     register_grasp_reward,
 )
-from hybrid_nav.tasks.grasp_sensing import (
-    LookStage,
-    arm_kinematics,
-    default_look_configuration,
-)
-from hybrid_nav.tasks.spec import GRASP, PHASE_SPECS
 
 
 @pytest.fixture(scope="module")
@@ -83,11 +79,11 @@ def test_tree_look_and_encoding_match_the_task(env):
                 break
             env2.step(a)
         assert np.max(np.abs(world.robot.arm_q() - q_look)) < 0.03
-        seen = look.perceive(RobotSensors.of(world.robot))
+        seen = look.perceive(sensor_facade(world.robot))
         assert np.linalg.norm(seen.can - _can(obs_task)) < 0.004
         prop = grasp_observation(world)
         assert prop.shape == (10,)  # q, width, forces: no ground truth
-        g = RobotSensors.of(world.robot).gripper()
+        g = sensor_facade(world.robot).gripper()
         env2.perceived_can = seen.can  # what the task encodes with the same perception
         np.testing.assert_allclose(GRASP.encode(prop[:7], g, seen.can, urdf), env2._obs(),
                                    atol=1e-6)
@@ -186,7 +182,7 @@ def test_docked_arm_base_in_the_table_frame(env):
 def test_perception_carves_free_space_under_the_landmark_hood(env):
     """The hood's roof is seen from above, and the view under it (to the plate and the table
     behind) shows that the space below is free: no perceived box fills it down to the table."""
-    from hybrid_nav.tasks.grasp_sensing import perceive
+    from hybrid_nav.sensing.grasp import perceive
 
     env.reset(seed=0)
     seen = perceive(env.sensors)
@@ -205,7 +201,7 @@ def test_perception_carves_free_space_under_the_landmark_hood(env):
 def test_view_planes_bound_what_the_look_saw(env):
     """From the look pose the hood's roof edge (above the view) and a point far out to the side
     lie beyond the view; the space over the can and the table in front of the hood does not."""
-    from hybrid_nav.tasks.grasp_sensing import view_planes
+    from hybrid_nav.sensing.grasp import view_planes
 
     obs, info = env.reset(seed=4)
     planes = view_planes(env.sensors.wrist_depth())

@@ -9,10 +9,10 @@ import pytest
 
 from hybrid_nav.behaviours.context import SimEpisode
 from hybrid_nav.neural.checkpoint import layout_hash
+from hybrid_nav.sensing.phases import APPROACH, DOCK, PHASE_SPECS, RAY_BEARINGS_DEG
 from hybrid_nav.sim.robot import Robot
 from hybrid_nav.tasks import make_env
 from hybrid_nav.tasks.navigation import ApproachEnv, DockEnv
-from hybrid_nav.tasks.spec import APPROACH, DOCK, PHASE_SPECS, RAY_BEARINGS_DEG
 
 
 def test_layouts_match_the_sensors():
@@ -53,8 +53,9 @@ def test_task_and_tree_see_the_same_numbers(task):
 def test_the_tree_clips_the_approach_observation_as_the_task_does():
     """A percept whose raw numbers leave [-1, 1] (the landmark range estimate beyond 10 m)."""
     from hybrid_nav.perception import LandmarkObservation
+    from hybrid_nav.readings import NavPercept
+    from hybrid_nav.sensing.observations import approach_observation
     from hybrid_nav.sim.robot import RangeReading
-    from hybrid_nav.tasks.sensing import NavPercept, approach_observation
 
     lm = LandmarkObservation.not_seen()
     lm.in_sight, lm.bearing_deg, lm.range_m, lm.elevation_deg = True, 10.0, 14.0, 3.0

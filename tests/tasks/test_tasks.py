@@ -13,7 +13,8 @@ from gymnasium.utils.env_checker import check_env
 import hybrid_nav  # noqa: F401 - registers the environments
 from hybrid_nav.cli import main
 from hybrid_nav.controllers.base import context_for, make_controller
-from hybrid_nav.tasks.sensing import docking_error, fit_face
+from hybrid_nav.sensing.faces import fit_face
+from hybrid_nav.success import docking_error
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +145,7 @@ def test_face_fit_tells_the_front_from_the_side_at_a_corner(dock_env):
     """Near the table's corner the landmark's bearing enters through the side face; the table's
     known shape (landmark setback behind the front, half the width inside the sides) picks the
     front face all the same."""
-    from hybrid_nav.tasks.sensing import dock_observation
+    from hybrid_nav.sensing.observations import dock_observation
 
     w = dock_env.world
     w.robot.reset_pose(1.286, -0.778, math.radians(73.2))

@@ -246,7 +246,7 @@ class HomingLearnerConfig(Config):
         description="The range snapshot's face test [D] (beyond the seed): a scan's goal test is "
                     "refused when the rays' straight face ahead (the line with the most ray hits "
                     "within ``face_sector_deg`` of ahead, found as the docking task's table face, "
-                    ":func:`hybrid_nav.tasks.sensing.fit_face`; at the home the table's edge the "
+                    ":func:`hybrid_nav.sensing.faces.fit_face`; at the home the table's edge the "
                     "snapshot faces) is turned more than this from the snapshot's, or is not seen.")
     face_min_hits: int = Field(
         3, description="... a face is at least this many neighbouring rays on one line [D] ...")
