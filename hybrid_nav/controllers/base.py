@@ -29,6 +29,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from hybrid_nav.controllers.params import ControllerParams, config_params  # noqa: F401
+from hybrid_nav.errors import CheckpointError, ChoiceError
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 from hybrid_nav.sealed import ControlContext
 
@@ -166,17 +167,6 @@ def register_builtins() -> None:
         reg.register(spec)
 
 
-class ChoiceError(ValueError):
-    """A scenario's controller choice that does not fit: ``loc`` is the key path under the
-    phase (``()`` for the name itself, ``("checkpoint",)``, ...)."""
-
-    def __init__(self, loc: tuple[Any, ...], msg: str, checkpoint: bool = False) -> None:
-        super().__init__(msg)
-        self.loc, self.msg = loc, msg
-        self.checkpoint = checkpoint
-        """The problem is the checkpoint itself (reported as a CheckpointError)."""
-
-
 def controller(phase: str, name: str) -> Callable[[type[Controller]], type[Controller]]:
     """Class decorator (``hybrid_nav.controller``): register ``cls`` as controller ``name`` of
     ``phase``; its scenario parameters are its ``Params`` model.
@@ -289,8 +279,6 @@ def make_controller(phase: str, name: str, **params: Any) -> Controller:
     """Build the controller registered as ``name`` for ``phase`` with scenario ``params``
     (:class:`ChoiceError`, a ValueError, names the choices or the bad parameter; a checkpoint
     that does not fit is a :class:`~hybrid_nav.errors.CheckpointError`)."""
-    from hybrid_nav.errors import CheckpointError
-
     spec = controller_spec(phase, name)
     cls = _load(spec)
     try:

@@ -81,11 +81,16 @@ from typing import Any
 import numpy as np
 
 from hybrid_nav.errors import CheckpointError
-from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
+from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_from_dict
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.configs.homing import HomingLearnerConfig
+from hybrid_nav.readings import RangeReading
+from hybrid_nav.rollout import Step, rollout_episode
 from hybrid_nav.sensing.faces import fit_face
+from hybrid_nav.sensing.homing import homing_obs_layout
+from hybrid_nav.sensing.reflexes import homing_back_off, homing_sidestep
 
-STOP = 3  # the task's "I am home" action (hybrid_nav.tasks.homing.STOP)
+STOP = 3  # the task's "I am home" action (hybrid_nav.sensing.homing.STOP)
 
 
 class _RangeSensing:
@@ -384,8 +389,6 @@ class HomingLearner(Learner):
         c = self.config
         if c.face_yaw_max_deg <= 0 or self._ranges is None or self._home_ranges is None:
             return None
-        from hybrid_nav.sim.sensors import RangeReading  # a reading is built only while acting
-
         assert self._bearings is not None
         bearings = self._bearings
         ahead = np.abs(bearings) <= c.face_sector_deg
@@ -416,14 +419,8 @@ class HomingLearner(Learner):
         turn back to the snapshot's heading, then a near-home scan (config ``sidestep_m``);
         returns the first motion."""
         c = self.config
-        turn = 180.0 / max(1, c.turn_round)
-        side = 1.0 if psi > 0 else -1.0
-        out = int(round(abs(side * 90.0 - psi) / turn))
-        back = int(round(90.0 / turn))
-        first, second = (1, 2) if side > 0 else (2, 1)
-        n = int(math.ceil(c.sidestep_m / c.step_m - 1e-6))
         self._sidesteps += 1
-        self._scan = [first] * out + [0] * n + [second] * back
+        self._scan = homing_sidestep(psi, c.turn_round, c.sidestep_m, c.step_m)
         self._rescan = True
         return self._scan.pop(0)
 
@@ -471,9 +468,8 @@ class HomingLearner(Learner):
         c = self.config
         assert self._ranges is not None and self._home_ranges is not None
         short = self._ahead(self._home_ranges) - self._ahead(self._ranges)
-        n = int(math.ceil((short + c.past_home_extra_m) / c.step_m - 1e-6))
         self._backing, self._backoffs = True, self._backoffs + 1
-        self._scan = [1] * c.turn_round + [0] * n + [1] * c.turn_round
+        self._scan = homing_back_off(short, c.past_home_extra_m, c.turn_round, c.step_m)
         return self._scan.pop(0)
 
     def run_episode(self, env: Any, seed: int, explore: bool = True,
@@ -531,22 +527,24 @@ class HomingLearner(Learner):
 
     # --------------------------------------------------------------------------- PCA stage
     def pretrain(self, env: Any) -> dict[str, Any]:
-        """The exploratory episode (seed §III.A): random motions, phi of every picture, then
+        """The exploratory episode (seed §III.A: random motions for ``explore_steps`` steps, or
+        fewer when the env ends the episode first), phi of every picture, then
         the PCA (eigenvectors of phi's covariance), and the network shrunk to its size. Then
         the episode's transitions go through the TD(lambda) updates ``explore_replay`` times
         (the seed's "mixture of online and off-line fashion", see the config field)."""
         c = self.config
         seed = int(self.rng.integers(2**31))
-        obs, _ = env.reset(seed=seed)
-        phis = [self.phi(obs)]
+        phis: list[np.ndarray] = []
         steps: list[Transition] = []
-        for _ in range(c.explore_steps):
-            a = int(self.rng.integers(self.n_actions))
-            nxt, r, terminated, truncated, info = env.step(a)
-            steps.append(Transition(obs, np.array(a), float(r), nxt, bool(terminated),
-                                    bool(truncated), info))
-            phis.append(self.phi(nxt))
-            obs = nxt
+
+        def record(step: Step) -> None:
+            steps.append(Transition(step.obs, np.array(step.action), step.reward, step.next_obs,
+                                    step.terminated, step.truncated, step.info))
+            phis.append(self.phi(step.next_obs))
+
+        rollout_episode(lambda _obs: int(self.rng.integers(self.n_actions)), env, seed,
+                        on_reset=lambda obs, _info: phis.append(self.phi(obs)), on_step=record,
+                        max_steps=c.explore_steps)
         self.fit_pca(np.array(phis))
         self.calibrate_scan_stop(np.array(phis))
         for _ in range(c.explore_replay):
@@ -639,10 +637,6 @@ def seed_counts(stats: list[EpisodeStats]) -> dict[str, float]:
 def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
     """The homing learner of ``checkpoint`` (default: the shipped ``homing_homing.npz``), for
     greedy use (the ``home`` behaviour, evaluation)."""
-    from hybrid_nav.neural.base import config_from_dict
-    from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
-    from hybrid_nav.tasks.homing import homing_obs_layout
-
     layout = homing_obs_layout()
     path = checkpoint or shipped_checkpoint("homing", "homing")
     ckpt = load_checkpoint(path, learner="homing", phase="homing", obs_layout=layout)

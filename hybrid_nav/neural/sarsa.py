@@ -5,7 +5,7 @@ staging area in front of the table; this network learns to manoeuvre from there 
 square on and in line with the landmark. Spec: ``docs/learning-spec.md`` section C.
 
 State (C.3). Three variables measured by the robot's own dock sensors (the Dock-v0 observation,
-:func:`hybrid_nav.tasks.sensing.dock_observation`): the gap between the base's front and the
+:func:`hybrid_nav.sensing.observations.dock_observation`): the gap between the base's front and the
 table face and the direction of the face normal (a line fit of the range rays), and the lateral
 offset of the landmark (where its bearing line, forward camera first, meets the face), binned
 on the grids of :class:`SarsaConfig`. The bumper puts the gap in its own first bin; a landmark
@@ -69,9 +69,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
 from hybrid_nav.neural.configs.sarsa import SarsaConfig
+from hybrid_nav.neural.sarsa_state import DockStateCoding
+from hybrid_nav.neural.sarsa_teacher import record_teacher
 from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
+from hybrid_nav.sensing.reflexes import sidestep_command
 
 ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left",
                 "sidestep_right")
@@ -85,7 +89,7 @@ evaluation, the tree), never learning: a checkpoint trained before they existed 
 their defaults, and the same training run gives the same weights whatever their values."""
 
 
-class SarsaDocking(Learner):
+class SarsaDocking(DockStateCoding, Learner):
     """Navarro-Guerrero's SARSA docking network: W (6 x L) maps state to action strength."""
 
     name: ClassVar[str] = "sarsa"
@@ -94,36 +98,15 @@ class SarsaDocking(Learner):
 
     def __init__(self, config: SarsaConfig, obs_layout: list[str],
                  rng: np.random.Generator) -> None:
-        super().__init__(config, obs_layout, rng)
+        Learner.__init__(self, config, obs_layout, rng)
+        DockStateCoding.__init__(self, config)
         c = config
         if c.lateral not in ("sidestep", "arc"):
-            from hybrid_nav.errors import ConfigError
-
             raise ConfigError(f"sarsa: lateral '{c.lateral}'; expected sidestep or arc")
         if c.replay_next not in ("performed", "greedy"):
-            from hybrid_nav.errors import ConfigError
-
             raise ConfigError(f"sarsa: replay_next '{c.replay_next}'; expected performed or "
                               "greedy")
-        self.gap_edges = np.asarray(c.gap_edges, dtype=float)
-        self.normal_edges = np.radians(np.asarray(c.normal_edges_deg, dtype=float))
-        self.offset_edges = np.asarray(c.offset_edges, dtype=float)
-        self.n_gap = len(self.gap_edges) + 2  # + the bumper bin
-        self.n_normal = len(self.normal_edges) + 1
-        self.n_offset = len(self.offset_edges) + 1
-        # seen landmark: gap x normal x offset; not seen: gap x normal
-        self.n_seen = self.n_gap * self.n_normal * self.n_offset
-        self.n_unseen = self.n_gap * self.n_normal
-        self.lost_edges = np.radians(np.asarray(c.lost_bearing_edges_deg, dtype=float))
-        self.n_lost = len(self.lost_edges) + 2  # bearing bins + landmark not seen
-        self.n_states = self.n_seen + self.n_unseen + self.n_lost
         self.W = np.full((len(ACTION_NAMES), self.n_states), float(c.w_init))
-        self._grid_seen = np.stack(np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal),
-                                               np.arange(self.n_offset), indexing="ij"),
-                                   axis=-1).reshape(-1, 3).astype(float)
-        self._grid_unseen = np.stack(np.meshgrid(np.arange(self.n_gap),
-                                                 np.arange(self.n_normal), indexing="ij"),
-                                     axis=-1).reshape(-1, 2).astype(float)
         self.learning_steps = 0
         """Weight updates (6) so far, online and off-line (teacher replay) together."""
         self.teacher_steps = 0
@@ -147,112 +130,6 @@ class SarsaDocking(Learner):
         self._in_training = False  # inside the trainer's run_episode(learn=True)
         self.reset()
 
-    # ----------------------------------------------------------------- state (C.3, C.6)
-    def lost_bin(self, obs: np.ndarray) -> int | None:
-        """Face lost (the gap reads the rays' "no face" value, ``lost_gap``): the landmark
-        bearing bin, or the last bin if the landmark is not seen either; None if the face is
-        found."""
-        if float(obs[0]) < self.config.lost_gap:
-            return None
-        if float(obs[3]) <= 0.5:
-            return self.n_lost - 1
-        return int(np.searchsorted(self.lost_edges, float(obs[2])))
-
-    @staticmethod
-    def _hold(x: float, edges: np.ndarray, k: int, prev: int | None, margin: float) -> int:
-        """Hysteresis: the previous bin ``prev`` stays while ``x`` lies within its edges
-        widened by ``margin``; otherwise ``x``'s own bin ``k``."""
-        if prev is None or prev == k or margin <= 0.0:
-            return k
-        lo = edges[prev - 1] - margin if prev > 0 else -np.inf
-        hi = edges[prev] + margin if prev < len(edges) else np.inf
-        return prev if lo <= x <= hi else k
-
-    def bins(self, obs: np.ndarray,
-             prev: tuple[int, int, int | None] | None = None) -> tuple[int, int, int | None]:
-        """The discrete state variables of a found face (gap bin, normal bin, offset bin or
-        None if the landmark is unseen). With ``prev``, the bins of the previous reading, each
-        variable keeps its bin until the reading passes the edge by the hysteresis margin (the
-        bumper and "landmark seen" are discrete: no hysteresis across them)."""
-        c = self.config
-        gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
-        pg, pn, po = prev if prev is not None else (None, None, None)
-        if bump > 0.5:
-            g = 0
-        else:
-            k = int(np.searchsorted(self.gap_edges, gap))
-            g = 1 + self._hold(gap, self.gap_edges, k, None if not pg else pg - 1,
-                               c.hysteresis_gap)
-        n = self._hold(normal, self.normal_edges, int(np.searchsorted(self.normal_edges, normal)),
-                       pn, float(np.radians(c.hysteresis_normal_deg)))
-        o = None
-        if seen > 0.5:
-            o = self._hold(offset, self.offset_edges,
-                           int(np.searchsorted(self.offset_edges, offset)), po,
-                           c.hysteresis_offset)
-        return g, n, o
-
-    def discretise(self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
-                   ) -> tuple[int, tuple[int, int, int | None] | None]:
-        """(the unique state value, the bins) of a reading, with hysteresis from the previous
-        reading's bins ``prev`` (None: none). The bins are None when the face is lost."""
-        lost = self.lost_bin(obs)
-        if lost is not None:
-            return self.n_seen + self.n_unseen + lost, None
-        g, n, o = b = self.bins(obs, prev)
-        if o is None:
-            return self.n_seen + g * self.n_normal + n, b
-        return (g * self.n_normal + n) * self.n_offset + o, b
-
-    def state_index(self, obs: np.ndarray,
-                    prev: tuple[int, int, int | None] | None = None) -> int:
-        """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
-        value"): face found and landmark seen, face found and landmark unseen, face lost
-        (hysteresis from ``prev``, see :meth:`discretise`)."""
-        return self.discretise(obs, prev)[0]
-
-    def _coordinate(self, x: float, edges: np.ndarray, first: int) -> float:
-        """Continuous bin coordinate of ``x``: bin ``k`` spans [k - 0.5, k + 0.5] around its
-        centre, linear in ``x`` between edges (outer bins as wide as their neighbour)."""
-        e = edges
-        lo = e[0] - (e[1] - e[0]) if len(e) > 1 else e[0] - 1.0
-        hi = e[-1] + (e[-1] - e[-2]) if len(e) > 1 else e[-1] + 1.0
-        xs = np.concatenate([[lo], e, [hi]])
-        ks = np.arange(len(xs)) - 0.5 + first
-        return float(np.interp(x, xs, ks))
-
-    def activation(self, obs: np.ndarray, idx: int | None = None) -> np.ndarray:
-        """State vector s: one-hot (on state ``idx``, default the reading's own without
-        hysteresis), or the Gaussian state activation of C.6,
-        s_l = exp(-||c_l - x||^2 / (2 sigma^2)) over the bin centres c_l (in bin units),
-        normalised so that sum_l s_l = 1 (continuous in the reading: no hysteresis)."""
-        s = np.zeros(self.n_states)
-        if not self.config.gaussian or self.lost_bin(obs) is not None:
-            s[self.state_index(obs) if idx is None else idx] = 1.0  # one-hot (lost: discrete)
-            return s
-        gap, normal, _, seen, offset, bump = (float(x) for x in obs[:6])
-        # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
-        u_gap = 0.0 if bump > 0.5 else max(1.0, self._coordinate(gap, self.gap_edges, 1))
-        u_n = self._coordinate(normal, self.normal_edges, 0)
-        two_s2 = 2.0 * self.config.sigma_bins ** 2
-        if seen > 0.5:
-            x = np.array([u_gap, u_n, self._coordinate(offset, self.offset_edges, 0)])
-            act = np.exp(-np.sum((self._grid_seen - x) ** 2, axis=1) / two_s2)
-            if bump > 0.5:
-                act[self._grid_seen[:, 0] != 0] = 0.0
-            else:
-                act[self._grid_seen[:, 0] == 0] = 0.0
-            s[:self.n_seen] = act
-        else:
-            x = np.array([u_gap, u_n])
-            act = np.exp(-np.sum((self._grid_unseen - x) ** 2, axis=1) / two_s2)
-            if bump > 0.5:
-                act[self._grid_unseen[:, 0] != 0] = 0.0
-            else:
-                act[self._grid_unseen[:, 0] == 0] = 0.0
-            s[self.n_seen:self.n_seen + self.n_unseen] = act
-        return s / s.sum()
-
     # ----------------------------------------------------------------- actions (C.4)
     def is_sidestep(self, action: int) -> bool:
         return self.config.lateral == "sidestep" and action >= 4
@@ -266,12 +143,8 @@ class SarsaDocking(Learner):
         step ``k`` (a side-step is a fixed sequence of steps; the others are constant)."""
         c = self.config
         if self.is_sidestep(action):
-            side = 1.0 if action == 4 else -1.0  # left: back-arc right, back-arc left, ahead
-            n = c.sidestep_arc_steps
-            v, w = c.sidestep_speed, c.sidestep_turn_rate
-            cmd = ((-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0))
-            return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN],
-                            dtype=np.float32)
+            return sidestep_command(k, 1.0 if action == 4 else -1.0, c.sidestep_arc_steps,
+                                    c.sidestep_speed, c.sidestep_turn_rate)
         far = float(obs[0]) > c.far_gap and float(obs[5]) < 0.5
         v = c.far_speed if far else c.speed
         w = c.far_turn_rate if far else c.turn_rate
@@ -488,8 +361,6 @@ class SarsaDocking(Learner):
         return {"W": act.copy(), "W_train": last.copy(), "memory": mem}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
-        from hybrid_nav.errors import CheckpointError
-
         w = np.asarray(weights.get("W"))
         if w.shape != self.W.shape:
             raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
@@ -570,8 +441,6 @@ class SarsaDocking(Learner):
 
     def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]
                                ) -> None:
-        from hybrid_nav.errors import CheckpointError
-
         if not info:
             return
         mem = np.asarray(arrays.get("teacher_memory", np.zeros((0, self._MEM_COLS))), float)
@@ -592,53 +461,11 @@ class SarsaDocking(Learner):
         self._teacher = (trials, {**info, "successes": successes})
 
     def record_teacher(self, env: Any, n: int) -> tuple[list[list[tuple]], int]:
-        """``n`` teacher trials: the scripted dock sees every control step, and at each decision
-        (as in :meth:`act`: a state change or ``max_hold`` steps) its command quantised to the
-        six actions is performed. Each trial is a list of learning steps (s, a, r, s2 or None,
-        moved, obs, obs2 or None)."""
-        # The teacher is the scripted dock controller itself, needed only when teacher trials
-        # are recorded (training): imported here so that building the learner (listing,
-        # validating, acting) leaves the controllers and the simulator unimported.
-        from hybrid_nav.controllers.base import context_for
-        from hybrid_nav.controllers.scripted import ScriptedDock
-
-        teacher = ScriptedDock()
-        cpu0 = time.process_time()
-        trials, successes = [], 0
-        if self._teacher is not None:  # resumed: the trials a stopped run finished
-            trials, successes = list(self._teacher[0]), int(self._teacher[1]["successes"])
-        for _ in range(len(trials), n):
-            seed = int(self.rng.integers(2**31))
-            obs, info = env.reset(seed=seed)
-            teacher.reset(context_for(teacher, np.random.default_rng(seed),
-                                      getattr(env, "world", None)))
-            steps: list[tuple] = []
-            idx, held = self.state_index(obs), 0
-            s, a = self.activation(obs, idx), self._teach(teacher.act(obs))
-            o = np.asarray(obs, dtype=float)
-            while True:
-                obs2, _, terminated, truncated, info = env.step(self.command(a, obs, held))
-                self.teacher_steps += 1
-                held += 1
-                t = Transition(obs, np.zeros(2), 0.0, obs2, terminated, truncated, info)
-                obs = obs2
-                command = teacher.act(obs)  # the teacher sees every step
-                if terminated or truncated:
-                    if terminated:
-                        steps.append((s, a, self.reward(t), None, True, o, None, idx, -1))
-                    break
-                idx2 = self.state_index(obs)
-                if self._ends(idx2 != idx, held, a):
-                    s2, o2 = self.activation(obs, idx2), np.asarray(obs, dtype=float)
-                    steps.append((s, a, 0.0, s2, idx2 != idx, o, o2, idx, idx2))
-                    s, a, idx, held, o = s2, self._teach(command), idx2, 0, o2
-            successes += int(bool(info.get("is_success", False)))
-            trials.append(steps)
-            self._teacher = (trials, {"trials": len(trials), "successes": successes,
-                                      "rng": self.rng.bit_generator.state,
-                                      "teacher_steps": self.teacher_steps,
-                                      "cpu_s": self.cpu_s + time.process_time() - cpu0})
-        return trials, successes
+        """``n`` teacher trials (:func:`hybrid_nav.neural.sarsa_teacher.record_teacher`): the
+        scripted dock's commands quantised to the six actions, the learning steps recorded.
+        Each trial is a list of learning steps (s, a, r, s2 or None, moved, obs, obs2 or None,
+        state, next state)."""
+        return record_teacher(self, env, n)
 
     def replay(self, trials: list[list[tuple]], sweeps: int | None = None) -> None:
         """Off-line reinforcement learning on recorded trials: (5)-(6) along each trial, last

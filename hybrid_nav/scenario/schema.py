@@ -20,9 +20,14 @@ from pydantic import (
     model_validator,
 )
 
+from hybrid_nav.errors import CheckpointError, ChoiceError
 from hybrid_nav.perception.colours import NAMED_COLOURS, resolve_colour
+from hybrid_nav.plugins import load_plugin
+from hybrid_nav.registry import RegistryError, load_entry_point
 from hybrid_nav.scenario.geometry import _GeomError, check_layout
 from hybrid_nav.scenario.loader import ScenarioError, _is_finite, _is_number, _kind, error_line
+from hybrid_nav.success import Choice as SuccessChoice
+from hybrid_nav.success import SuccessSpecError, parse_choices, validate_choice
 
 
 class _Strict(BaseModel):
@@ -523,8 +528,6 @@ class ControllersSpec(_Strict):
 def _success(value: Any) -> Any:
     """``success:``: a condition name, ``{NAME: {params}}`` or a list (shape only; the names
     and parameters are checked against the registry by :func:`_check_success`)."""
-    from hybrid_nav.success import SuccessSpecError, parse_choices
-
     if value is None:
         return None
     try:
@@ -642,9 +645,6 @@ def parse_scenario(data: Any, source: str = "<memory>", controllers: bool = True
 def _check_success(scenario: Scenario, data: Any, source: str) -> None:
     """Each ``success:`` condition: a registered name (the package's, an entry point's or a
     plugin's imported before) and parameters its model accepts; stores them validated."""
-    from hybrid_nav.registry import RegistryError
-    from hybrid_nav.success import Choice, SuccessSpecError, validate_choice
-
     if scenario.success is None:
         return
     listed = isinstance(data, dict) and isinstance(data.get("success"), list)
@@ -657,17 +657,22 @@ def _check_success(scenario: Scenario, data: Any, source: str) -> None:
             raise ScenarioError(error_line(source, base + exc.loc, exc.msg, data)) from None
         except RegistryError as exc:  # a plugin's condition that does not import
             raise ScenarioError(error_line(source, base, str(exc), data)) from None
-        checked.append(Choice(choice.name, params.model_dump()))
+        checked.append(SuccessChoice(choice.name, params.model_dump()))
     scenario.success = checked
+
+
+CONTROLLER_CHECK = "hybrid_nav.controllers.base:check_choice"
+"""The entry point that validates a phase's controller choice ``(phase, name, params)``,
+raising :class:`~hybrid_nav.errors.ChoiceError`."""
 
 
 def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
     """Each phase's controller: a name registered for that phase, parameters its ``Params``
     accepts, a checkpoint file that exists (relative paths are relative to the scenario's
-    folder) and fits. Names are checked without importing the controllers."""
-    from hybrid_nav.controllers.base import ChoiceError, check_choice
-    from hybrid_nav.errors import CheckpointError
-
+    folder) and fits. Names are checked without importing the controllers (the check itself,
+    :func:`hybrid_nav.controllers.base.check_choice`, is reached through the registry's entry
+    point :data:`CONTROLLER_CHECK`: the schema sits below the controllers)."""
+    check_choice = load_entry_point(CONTROLLER_CHECK, "the controller check")
     raw = data.get("controllers") if isinstance(data, dict) else None
     for phase in ControllersSpec.model_fields:
         choice: ControllerChoice = getattr(scenario.controllers, phase)
@@ -702,8 +707,6 @@ def _load_plugins(data: dict[str, Any], source: str) -> None:
     if not isinstance(plugins, list):
         raise ScenarioError(error_line(source, ("plugins",), "expected a list of plugin modules "
                                        "or .py files", data))
-    from hybrid_nav.plugins import load_plugin
-
     base = Path(source).parent if source != "<memory>" else None
     for i, ref in enumerate(plugins):
         if not isinstance(ref, str) or not ref.strip():

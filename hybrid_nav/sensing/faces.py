@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from hybrid_nav.sim.sensors import RangeReading
+    from hybrid_nav.readings import RangeReading
 
 
 @dataclass

@@ -3,7 +3,10 @@
 Dead reckoning from the commands sent (:class:`Odometry`), Braitenberg-style avoidance from the
 normalised range rays (:func:`avoidance_turn`), the free corridor ahead
 (:func:`corridor_clearance`), the escape from a local minimum (:class:`Escape`), the bumper stall
-back-off (:class:`StallBackOff`) and the avoid layer that combines the two (:class:`AvoidLayer`).
+back-off (:class:`StallBackOff`), the avoid layer that combines the two (:class:`AvoidLayer`),
+and the fixed manoeuvres of the dock and homing learners: a differential base's sidestep
+(:func:`sidestep_command`) and the homing learner's sidestep and back-off past the home
+(:func:`homing_sidestep`, :func:`homing_back_off`, sequences of its discrete motions).
 They read only the robot's own sensing (normalised rays, bumper, its own commands) and
 :mod:`hybrid_nav.sensing.geometry`; commands are normalised ``[v, omega]`` in [-1, 1].
 """
@@ -15,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hybrid_nav.sensing.geometry import GEOMETRY, MAX_TURN, RAY_BEARINGS_DEG, RAY_RANGE
+from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG, RAY_RANGE
 
 _RAY_BEARINGS = np.radians(RAY_BEARINGS_DEG)
 
@@ -217,3 +220,60 @@ class AvoidLayer:
         # turn away on the spot, then drive on past it (after a full turn in a pocket with no
         # clear heading: out by the clearest one)
         return esc.command(rays, turn, speed)
+
+
+# ------------------------------------------------------------------------ fixed manoeuvres
+def sidestep_command(k: int, side: float, arc_steps: int, speed: float,
+                     turn_rate: float) -> np.ndarray:
+    """Control step ``k`` of a differential base's sidestep: two backward arcs of opposite
+    curvature, ``arc_steps`` control steps each, then straight ahead.
+
+    Args:
+        k: the manoeuvre's control step (0 first).
+        side: +1 a sidestep to the left (back-arc right, back-arc left, ahead), -1 to the right.
+        arc_steps: control steps of each arc.
+        speed: forward speed of the arcs and of the straight part (m/s).
+        turn_rate: turn rate of the arcs (rad/s).
+
+    Returns:
+        The normalised command ``[v, omega]`` (float32; x :data:`MAX_SPEED`, :data:`MAX_TURN`).
+    """
+    n = arc_steps
+    v, w = speed, turn_rate
+    cmd = ((-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0))
+    return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN], dtype=np.float32)
+
+
+def homing_sidestep(psi_deg: float, turn_round: int, sidestep_m: float,
+                    step_m: float) -> list[int]:
+    """The homing learner's sidestep, as its discrete motions (0 forward, 1 left, 2 right):
+    turn to the snapshot's heading + 90 degrees on ``psi_deg``'s side, forward ``sidestep_m``,
+    turn back to the snapshot's heading.
+
+    Args:
+        psi_deg: the robot's heading off the snapshot's (deg, left positive).
+        turn_round: turn motions of a half turn (180 degrees).
+        sidestep_m: how far to drive sideways (m).
+        step_m: how far one forward motion drives (m).
+    """
+    turn = 180.0 / max(1, turn_round)
+    side = 1.0 if psi_deg > 0 else -1.0
+    out = int(round(abs(side * 90.0 - psi_deg) / turn))
+    back = int(round(90.0 / turn))
+    first, second = (1, 2) if side > 0 else (2, 1)
+    n = int(math.ceil(sidestep_m / step_m - 1e-6))
+    return [first] * out + [0] * n + [second] * back
+
+
+def homing_back_off(short_m: float, extra_m: float, turn_round: int, step_m: float) -> list[int]:
+    """The homing learner's back-off past the home, as its discrete motions (0 forward, 1 left):
+    turn round, forward the shortfall ``short_m`` + ``extra_m``, turn round again.
+
+    Args:
+        short_m: how much shorter the distance ahead is than at the home (m).
+        extra_m: how much farther to drive (m).
+        turn_round: turn motions of a half turn.
+        step_m: how far one forward motion drives (m).
+    """
+    n = int(math.ceil((short_m + extra_m) / step_m - 1e-6))
+    return [1] * turn_round + [0] * n + [1] * turn_round

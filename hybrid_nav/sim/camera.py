@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -18,7 +19,9 @@ import pybullet as p
 
 from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel
 from hybrid_nav.readings import DepthFrame, Frame
-from hybrid_nav.sim.robot import Robot
+
+if TYPE_CHECKING:
+    from hybrid_nav.sim.robot import Robot
 
 # A tiny tilt keeps every view off exact axis alignment (TinyRenderer can hang otherwise).
 _TILT = 1e-3

@@ -33,8 +33,10 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from hybrid_nav import _ports
 from hybrid_nav.readings import BumperContact, GripperReading, RangeReading
-from hybrid_nav.sealed import RobotSensors
+from hybrid_nav.sealed import RobotSensors, seal
+from hybrid_nav.sim.camera import ForwardCamera, WristCamera
 
 __all__ = ["BodySensors", "BumperContact", "GripperReading", "NO_NOISE", "RangeReading",
            "RobotSensors", "SensorNoise", "SensorPort", "WheelOdometry"]
@@ -312,9 +314,6 @@ class SensorPort:
     (:mod:`hybrid_nav._ports`), so nothing reachable from it leads here."""
 
     def __init__(self, robot: Any) -> None:
-        from hybrid_nav import _ports
-        from hybrid_nav.sealed import seal
-
         self._robot = weakref.ref(robot)
         self._latest = _Latest()
         self.arm_urdf = robot.urdf_path
@@ -346,16 +345,12 @@ class SensorPort:
 
     def wrist_depth(self) -> Any:
         """Render the wrist depth camera now (:class:`~hybrid_nav.sim.camera.WristCamera`)."""
-        from hybrid_nav.sim.camera import WristCamera
-
         return WristCamera(self._the_robot()).render()
 
     def forward_picture(self, width: int = 160, height: int = 120) -> Any:
         """Render the forward camera now at ``width`` x ``height`` (a
         :class:`~hybrid_nav.sim.camera.Frame`, with the camera's pixel noise), for a behaviour
         that needs its own picture size (visual homing's 160 x 120 snapshots)."""
-        from hybrid_nav.sim.camera import ForwardCamera
-
         return ForwardCamera(self._the_robot(), width, height).render()
 
     def omni_frame(self) -> object:

@@ -68,22 +68,25 @@ from gymnasium import spaces
 from pydantic import ConfigDict, Field
 
 from hybrid_nav.config import Config
-from hybrid_nav.perception.histogram import histogram_size, strip_histograms
+from hybrid_nav.perception.histogram import histogram_size
 from hybrid_nav.scenario import Scenario, WorldSpec, load_scenario, packaged_scenario
+from hybrid_nav.sensing.homing import (  # noqa: F401  (the task's names, re-exported)
+    ACTION_NAMES,
+    BIN_SIZE,
+    CAMERA_PX,
+    FORWARD,
+    LEFT,
+    RIGHT,
+    STOP,
+    STRIPS,
+    homing_histograms,
+    homing_obs_layout,
+)
 from hybrid_nav.sim.camera import ForwardCamera
 from hybrid_nav.sim.collision import WorldSnapshot
 from hybrid_nav.sim.world import World
 from hybrid_nav.tasks.navigation import world_spec_from
 from hybrid_nav.tasks.rendering import RenderMixin
-
-FORWARD, LEFT, RIGHT, STOP = 0, 1, 2, 3
-ACTION_NAMES = ("forward", "left", "right", "stop")
-CAMERA_PX = (160, 120)
-"""The forward camera's resolution, seed §IV.A."""
-BIN_SIZE = 2
-"""Histogram bin size ``b``, seed Table 1."""
-STRIPS = 2
-"""Vertical strips of the picture with a histogram each (:attr:`HomingConfig.strips`)."""
 
 
 def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> WorldSpec:
@@ -97,22 +100,6 @@ def homing_world(scenario: str | Path | Scenario | WorldSpec | None = None) -> W
             world.robot.base = "planar"
             return world
     return world_spec_from(scenario)
-
-
-def homing_obs_layout(bin_size: int = BIN_SIZE, strips: int = STRIPS) -> list[str]:
-    """Names of the observation's entries: current histograms (strip by strip), then the home
-    snapshot's. One strip: ``h[r0]`` ...; more: ``h[s0.r0]`` ... (strip s, channel, bin)."""
-    bins = histogram_size(bin_size) // 3
-    names = [f"{c}{f}" for c in "rgb" for f in range(bins)]
-    if strips > 1:
-        names = [f"s{k}.{n}" for k in range(strips) for n in names]
-    return [f"h[{n}]" for n in names] + [f"home[{n}]" for n in names]
-
-
-def homing_histograms(rgb: np.ndarray, strips: int = STRIPS) -> np.ndarray:
-    """The picture's feature histograms as the task observes them: bin size ``BIN_SIZE``, one
-    per vertical strip (:func:`hybrid_nav.perception.histogram.strip_histograms`)."""
-    return strip_histograms(rgb, BIN_SIZE, strips)
 
 
 class HomingConfig(Config):
