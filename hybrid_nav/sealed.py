@@ -24,6 +24,7 @@ from typing import Any
 
 
 def _target(port: int) -> Any:
+    # in the call, not a module global: nothing reachable from a sealed object leads to a port
     from hybrid_nav import _ports
 
     return _ports.target(port)
@@ -32,6 +33,7 @@ def _target(port: int) -> Any:
 def seal(cls: type, target: Any) -> Any:
     """A new sealed ``cls`` (a subclass of this module's sealed classes) whose port opens onto
     ``target`` (held weakly: the caller keeps it alive)."""
+    # in the call, not a module global: nothing reachable from a sealed object leads to a port
     from hybrid_nav import _ports
 
     obj: Any = object.__new__(cls)
@@ -151,7 +153,8 @@ class Episode(_Sealed):
     @classmethod
     def of(cls, context: Any) -> Episode:
         """The sealed handle of ``context`` (an EpisodeContext; held weakly)."""
-        return seal(cls, context)
+        handle: Episode = seal(cls, context)
+        return handle
 
 
 for _name, _doc in _EPISODE_METHODS.items():

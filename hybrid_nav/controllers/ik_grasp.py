@@ -35,6 +35,7 @@ from pydantic import Field
 
 from hybrid_nav.config import Config
 from hybrid_nav.controllers.base import ControlContext, Controller, config_params
+from hybrid_nav.perception.tabletop import TabletopConfig, back_project, refine_can
 from hybrid_nav.planning.kinematics import (
     ArmKinematics,
     grasp_candidates,
@@ -49,6 +50,7 @@ from hybrid_nav.sensing.grasp import (
     view_planes,
 )
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
+from hybrid_nav.sim.planning_scene import PlanningScene
 from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
 
@@ -622,8 +624,6 @@ class PerceivingGraspConfig(IKGraspConfig):
 def planning_scene(geometry: Any) -> Any:
     """One :class:`~hybrid_nav.sim.planning_scene.PlanningScene` per robot geometry and
     process (building its robot and self-collision pairs costs ~0.1 s)."""
-    from hybrid_nav.sim.planning_scene import PlanningScene
-
     return PlanningScene(geometry, CAN_RADIUS, CAN_HEIGHT)
 
 
@@ -732,8 +732,6 @@ class IKGraspController(IKGraspOracle):
     def _look_again(self) -> None:
         """The second look (at the pre-grasp pose, settled): refine the can, re-plan the
         straight approach onto the correction."""
-        from hybrid_nav.perception.tabletop import refine_can
-
         assert self.perceived_can is not None and self.plan is not None  # the approach stage
         frame = wrist_depth_frame(self.context)
         refined, n = refine_can(frame.depth, frame.focal_px, frame.T_base_cam,
@@ -788,8 +786,6 @@ def _circle_fit_rms(frame: Any, centre: np.ndarray, table_z: float,
     """RMS (m) of the can's side points (within ``window_m`` of ``centre``, between the table
     and 1 cm below the can's top, so not its top disc) from a circle of the can's radius about
     ``centre``; inf with fewer than 30 points."""
-    from hybrid_nav.perception.tabletop import TabletopConfig, back_project
-
     cfg = TabletopConfig()
     pts = back_project(frame.depth, frame.focal_px, frame.T_base_cam, cfg.max_range_m)
     near = (np.linalg.norm(pts[:, :2] - centre[:2], axis=1) < window_m) & \

@@ -37,6 +37,8 @@ import numpy as np
 from pydantic import Field
 
 from hybrid_nav.controllers.base import ChoiceError, ControlContext, Controller, ControllerParams
+from hybrid_nav.errors import CheckpointError
+from hybrid_nav.sensing.phases import GRASP, PHASE_TASKS
 
 ALGOS: tuple[str, ...] = ("PPO", "SAC", "TD3", "DQN", "A2C", "DDPG")
 """The SB3 algorithms a model may come from (``stable_baselines3.<ALGO>``)."""
@@ -151,8 +153,6 @@ def spaces_match(a: Any, b: Any) -> bool:
 def phase_task(phase: str, info: ModelInfo) -> Any:
     """The :class:`~hybrid_nav.sensing.phases.PhaseTask` of ``phase`` whose spaces the model's
     are; :class:`SB3Error` saying what the phase expects when none is."""
-    from hybrid_nav.sensing.phases import PHASE_TASKS
-
     tasks = PHASE_TASKS.get(phase, ())
     for task in tasks:
         obs, act = task.spaces()
@@ -212,8 +212,6 @@ class SB3Controller(Controller):
         try:
             self.info, self.task, self.algo = check_model(self.phase, path, algo)
         except SB3Error as exc:
-            from hybrid_nav.errors import CheckpointError
-
             raise CheckpointError(exc.msg) from None
         self.path = self.info.path
         self.spec = self.task.spec
@@ -228,8 +226,6 @@ class SB3Controller(Controller):
         try:
             import stable_baselines3
         except ImportError:
-            from hybrid_nav.errors import CheckpointError
-
             raise CheckpointError(f"{self.path}: the sb3 controller needs Stable-Baselines3 "
                                   "(pip install 'hybrid_nav[sb3]')") from None
         cls = getattr(stable_baselines3, self.algo)
@@ -283,9 +279,8 @@ class SB3Grasp(SB3Controller):
     def __init__(self, path: str, algo: str | None = None, max_steps: int = 250,
                  hold_s: float = 1.0) -> None:
         super().__init__(path, algo)
+        # the grasp look needs pinocchio and OMPL: only a grasp controller loads them
         from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage
-        from hybrid_nav.sensing.phases import GRASP
-
         self.max_steps, self.hold_s = int(max_steps), float(hold_s)
         self.stage = PerceivedGraspStage(GRASP)
         """The look, the perceived can, the encoding and the sensed hold."""

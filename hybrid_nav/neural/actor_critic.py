@@ -38,6 +38,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import Learner, Transition
 from hybrid_nav.neural.configs.actor_critic import ActorCriticConfig
 from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
@@ -142,18 +143,14 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         super().__init__(config, obs_layout, rng)
         c = config
         if c.guidance_mode not in ("replace", "add"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
         if c.guidance_motion not in ("odometry", "perceived"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
                               f"{c.guidance_motion!r}")
         if c.guidance_size not in ("sign", "progress"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_size: expected sign or progress, got "
                               f"{c.guidance_size!r}")
         if c.guidance_target not in ("goal_state", "range"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError(f"guidance_target: expected goal_state or range, got "
                               f"{c.guidance_target!r}")
         axis = np.arange(-c.extent_m, c.extent_m + 1e-9, c.spacing_m)
@@ -325,8 +322,6 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         return {"w": self.w.copy(), "z": self.z.copy(), "centres": self.centres.copy()}
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
-        from hybrid_nav.errors import CheckpointError
-
         for key, ref in (("w", self.w), ("z", self.z)):
             if key not in weights or np.shape(weights[key]) != ref.shape:
                 raise CheckpointError(f"actor_critic weights: '{key}' missing or not of shape "

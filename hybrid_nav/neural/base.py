@@ -30,6 +30,7 @@ import numpy as np
 from hybrid_nav.config import Config, validate_config
 from hybrid_nav.config import apply_overrides as _apply_overrides
 from hybrid_nav.errors import UsageError
+from hybrid_nav.neural.configs import LEARNER_CONFIGS
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 from hybrid_nav.rollout import Step, rollout_episode
 
@@ -62,8 +63,6 @@ def register_builtins() -> None:
     """Register :data:`_BUILTIN_LEARNERS` as ``learner`` specs (the learner registry's
     builtins): ``phases`` are the tasks, ``params`` the config model's entry point (a
     torch-free module of :mod:`hybrid_nav.neural.configs`)."""
-    from hybrid_nav.neural.configs import LEARNER_CONFIGS
-
     reg = registry("learner")
     for name, entry, tasks, summary in _BUILTIN_LEARNERS:
         reg.register(Spec("learner", name, entry, summary=summary, phases=tasks,

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav import __version__
 from hybrid_nav.errors import CheckpointError
 from hybrid_nav.fileio import atomic_write_bytes
 
@@ -64,8 +65,6 @@ class Checkpoint:
 
 def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> None:
     """Write ``ckpt`` to ``path`` atomically (the old file survives an interrupted write)."""
-    from hybrid_nav import __version__
-
     if not ckpt.package_version:
         ckpt.package_version = __version__
     for name in ckpt.weights:

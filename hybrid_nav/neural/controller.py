@@ -59,14 +59,13 @@ from hybrid_nav.neural.checkpoint import (
     shipped_checkpoint,
 )
 from hybrid_nav.registry import Spec, registry
+from hybrid_nav.sensing.phases import PHASE_SPECS, VARIANT_SPECS, phase_spec
 
 
 def learned_controller_specs() -> list[Spec]:
     """A ``controller`` spec per (learner, phase) for every phase with a PhaseSpec a registered
     learner trains on (the controller registry's derived entries, see
     :data:`hybrid_nav.registry.DERIVED`). Nothing is imported but the task specs."""
-    from hybrid_nav.sensing.phases import PHASE_SPECS
-
     out = []
     for lspec in registry("learner"):
         for phase in learner_tasks(lspec.name):
@@ -88,8 +87,6 @@ def online_checkpoint_name(learner: str, phase: str) -> str:
 def learner_spec(learner: str, phase: str) -> Any:
     """The :class:`~hybrid_nav.sensing.phases.PhaseSpec` learner ``learner`` sees ``phase`` through:
     its own variant (``Learner.phase_specs``), else the phase's."""
-    from hybrid_nav.sensing.phases import VARIANT_SPECS, phase_spec
-
     variant = dict(getattr(learner_class(learner), "phase_specs", {}) or {}).get(phase)
     return VARIANT_SPECS[variant] if variant else phase_spec(phase)
 
@@ -268,6 +265,7 @@ class LearnedGraspController(LearnedController):
                  learning: bool = False, explore: bool | None = None, max_steps: int = 250,
                  hold_s: float = 1.0, refresh_every: int = 0) -> None:
         super().__init__(learner, phase, checkpoint, learning, explore)
+        # the grasp look needs pinocchio and OMPL: only a grasp controller loads them
         from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage
 
         self.max_steps, self.hold_s = int(max_steps), hold_s

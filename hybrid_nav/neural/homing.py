@@ -80,7 +80,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.errors import CheckpointError
+from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_from_dict
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.configs.homing import HomingLearnerConfig
@@ -136,10 +136,8 @@ class HomingLearner(Learner):
                  rng: np.random.Generator) -> None:
         super().__init__(config, obs_layout, rng)
         if config.greedy_on not in ("wq", "q"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError(f"greedy_on: expected 'wq' or 'q', got {config.greedy_on!r}")
         if config.compass_similarity not in ("phi", "nrb_a"):
-            from hybrid_nav.errors import ConfigError
             raise ConfigError("compass_similarity: expected 'phi' or 'nrb_a', got "
                               f"{config.compass_similarity!r}")
         self.n_hist = len(obs_layout) // 2

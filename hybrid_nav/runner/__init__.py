@@ -17,6 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hybrid_nav.errors import UsageError
+from hybrid_nav.outdir import OutputFolder
 from hybrid_nav.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -96,8 +98,6 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
     if out is None:
         return _run_episodes(scenario, seeds, None, gui, progress, record_ticks, plots, [], [],
                              on_tick, executor=executor)
-    from hybrid_nav.outdir import OutputFolder
-
     out_dir = Path(out)
     outputs = RUN_OUTPUTS + tuple(_online_checkpoints(out_dir))
     with OutputFolder(out_dir, finished=RUN_FINISHED, outputs=outputs, overwrite=overwrite,
@@ -134,8 +134,6 @@ def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
     """The finished episodes (and their ticks) of the stopped run in ``out_dir``, checked to
     be the first episodes of this one; a :class:`UsageError` otherwise."""
     import json
-
-    from hybrid_nav.errors import UsageError
 
     path = out_dir / "results.json"
     try:
@@ -268,8 +266,6 @@ def has_display() -> bool:
 def check_display(gui: bool) -> None:
     """A PyBullet window needs a display: ``gui`` on Linux without ``DISPLAY`` is a one-line
     :class:`~hybrid_nav.errors.UsageError`."""
-    from hybrid_nav.errors import UsageError
-
     if gui and not has_display():
         raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
                          "DISPLAY (e.g. under xvfb-run)")

@@ -8,9 +8,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hybrid_nav.errors import UsageError
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
+from hybrid_nav.outdir import check_out_dir, check_out_file, default_out
 from hybrid_nav.plugins import add_plugin_argument
+from hybrid_nav.registry import registry
 from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
+from hybrid_nav.success import default_choices
 
 if TYPE_CHECKING:
     from py_trees.behaviour import Behaviour
@@ -34,7 +39,6 @@ def _load(path: str, substitutions: bool = False) -> tuple[Scenario, Behaviour]:
 def _check_spawn(args: argparse.Namespace) -> None:
     """``--spawn`` streams to a Rerun viewer it starts: it needs ``--record rerun`` and a
     display (one-line :class:`~hybrid_nav.errors.UsageError` otherwise, before any work)."""
-    from hybrid_nav.errors import UsageError
     from hybrid_nav.runner import has_display
 
     if "rerun" not in (args.record or ()):
@@ -46,8 +50,6 @@ def _check_spawn(args: argparse.Namespace) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from hybrid_nav.errors import UsageError
-    from hybrid_nav.outdir import default_out
     from hybrid_nav.runner import run_scenario
 
     if args.spawn:
@@ -153,15 +155,12 @@ def failure_summary(episodes: list[dict]) -> str:
 
 
 def cmd_sample_worlds(args: argparse.Namespace) -> int:
-    from hybrid_nav.errors import UsageError
     from hybrid_nav.sim.sampling import sample_scenarios, write_scenarios
 
     if args.n < 1:
         raise UsageError("--n: expected a positive number of worlds")
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
-    from hybrid_nav.outdir import check_out_dir
-
     check_out_dir(args.out)
     scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
     paths = write_scenarios(scenarios, args.out)
@@ -171,8 +170,6 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
 
 
 def cmd_tree(args: argparse.Namespace) -> int:
-    from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
-    from hybrid_nav.outdir import check_out_file
     from hybrid_nav.runner.recording import tree_ascii, tree_dot, tree_image
 
     if args.out:
@@ -192,8 +189,6 @@ def cmd_tree(args: argparse.Namespace) -> int:
         else:
             sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return 0
-    from hybrid_nav.errors import UsageError
-
     out = args.out or f"tree.{fmt}"
     check_out_file(out, "--out")
     try:
@@ -249,8 +244,6 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
 def cmd_validate(args: argparse.Namespace) -> int:
     scenario, root = _load(args.scenario, substitutions=True)
     nodes = sum(1 for _ in root.iterate())
-    from hybrid_nav.registry import registry
-
     if isinstance(scenario.tree, str):
         tree = scenario.tree
     elif list(scenario.tree) == ["file"]:
@@ -259,8 +252,6 @@ def cmd_validate(args: argparse.Namespace) -> int:
         tree = f"{next(iter(scenario.tree))} (with parameters)"
     else:
         tree = "inline"
-    from hybrid_nav.success import default_choices
-
     rule = " + ".join(c.name for c in scenario.success or default_choices(root))
     print(f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes; "
           f"success {rule})")
@@ -279,8 +270,6 @@ def scenario_json_schema() -> dict:
 
 def cmd_schema(args: argparse.Namespace) -> int:
     """Print the scenario JSON Schema, or write it atomically to ``--out``."""
-    from hybrid_nav.fileio import atomic_write_text
-
     text = json.dumps(scenario_json_schema(), indent=2, ensure_ascii=False) + "\n"
     if args.out:
         atomic_write_text(Path(args.out), text)

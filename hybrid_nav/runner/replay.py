@@ -33,7 +33,8 @@ from typing import Any
 import yaml
 
 from hybrid_nav.errors import UsageError
-from hybrid_nav.fileio import atomic_write_json, atomic_write_text
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
+from hybrid_nav.plugins import resolve_plugin_ref
 from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario
 
 RUN_FILE = "run.json"
@@ -56,8 +57,6 @@ def resolved_scenario(scenario: Scenario) -> dict[str, Any]:
     tree and plugin files as absolute paths (``parse_scenario`` of it, from any folder, gives the
     same scenario)."""
     from hybrid_nav.behaviours.yaml_tree import expand_files
-    from hybrid_nav.plugins import resolve_plugin_ref
-
     data = scenario.model_dump(mode="json")
     data["tree"] = expand_files(scenario.tree, scenario.source)
     base = Path(scenario.source).parent if scenario.source != "<memory>" else None
@@ -237,7 +236,6 @@ def replay_episode(run_dir: str | Path, index: int, write: bool = True,
     returns (and with ``write`` saves as ``RUN_DIR/replay_I.json``) ``{episode, seed,
     reproduced, differences, recorded, replayed}``. With ``btlog`` also writes the tree's
     status transitions as ``RUN_DIR/episode_I.btlog`` (Groot2's log format, simulated time)."""
-    from hybrid_nav.fileio import atomic_write_bytes
     from hybrid_nav.runner.episode import run_episode
 
     run = Run(run_dir)

@@ -54,7 +54,16 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from hybrid_nav.errors import HybridNavError
-from hybrid_nav.scenario import Scenario, ScenarioError, error_line, parse_scenario
+from hybrid_nav.fileio import atomic_write_json, atomic_write_text, save_figure_png
+from hybrid_nav.scenario import (
+    Scenario,
+    ScenarioError,
+    _LineLoader,
+    _pydantic_message,
+    error_line,
+    load_scenario,
+    parse_scenario,
+)
 
 Z95 = 1.959963984540054
 
@@ -168,8 +177,6 @@ class Cell:
 # ---------------------------------------------------------------------------------- the spec
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and validate a sweep SPEC (:class:`SweepError`, one line, on any mistake)."""
-    from hybrid_nav.scenario import _LineLoader, _pydantic_message
-
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -271,8 +278,6 @@ def base_scenarios(spec: SweepSpec, spec_path: str) -> list[tuple[dict[str, Any]
         worlds = sample_scenarios(spec.worlds.n, spec.worlds.sampler_seed)
         return [({"world": d["name"]}, _plain(d), f"<sampled world {d['seed']}>")
                 for d in worlds]
-    from hybrid_nav.scenario import load_scenario
-
     name = str(spec.scenario)
     path = Path(name)
     if not path.is_absolute() and not path.exists() and len(path.parts) > 1:
@@ -393,8 +398,6 @@ def sweep_png(path: Path, records: list[dict[str, Any]], title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hybrid_nav.fileio import save_figure_png
-
     n = max(len(records), 1)
     fig, ax = plt.subplots(figsize=(min(2.0 + 0.7 * n, 24.0), 4.6), dpi=100)
     xs = list(range(len(records)))
@@ -432,7 +435,6 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
     """
     from tqdm import tqdm
 
-    from hybrid_nav.fileio import atomic_write_json, atomic_write_text
     from hybrid_nav.runner.episode import episode_seeds
     from hybrid_nav.runner.executor import (
         EpisodeJob,

@@ -185,4 +185,5 @@ def _rays_cross(start: np.ndarray, direction: np.ndarray, pts: np.ndarray,
     lo = np.where(inliers, proj, np.inf).min(axis=1)
     hi = np.where(inliers, proj, -np.inf).max(axis=1)
     h = np.einsum("pk,pk->p", start + direction * s[:, None], tangent)
-    return (np.abs(denom) >= 1e-6) & (s > 0) & (lo - slack <= h) & (h <= hi + slack)
+    crosses: np.ndarray = (np.abs(denom) >= 1e-6) & (s > 0) & (lo - slack <= h) & (h <= hi + slack)
+    return crosses

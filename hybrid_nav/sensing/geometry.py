@@ -47,7 +47,7 @@ class RobotGeometry:
 
     @property
     def footprint_radius(self) -> float:
-        return 0.5 * (self.base_length**2 + self.base_width**2) ** 0.5
+        return float(0.5 * (self.base_length**2 + self.base_width**2) ** 0.5)
 
 
 GEOMETRY = RobotGeometry()

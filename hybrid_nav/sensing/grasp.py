@@ -81,7 +81,7 @@ def look_configuration(kin: ArmKinematics, cfg: LookConfig, q_seed: np.ndarray,
 
 
 @lru_cache(maxsize=8)
-def _default_look_q(urdf_path: str, cfg_key: tuple) -> np.ndarray:
+def _default_look_q(urdf_path: str, cfg_key: tuple[Any, ...]) -> np.ndarray:
     cfg = LookConfig(*cfg_key)
     return look_configuration(arm_kinematics(urdf_path), cfg, ARM_STOW, np.random.default_rng(0))
 
@@ -118,7 +118,8 @@ def view_planes(frame: Any) -> list[tuple[np.ndarray, np.ndarray]]:
     R, c = frame.T_base_cam[:3, :3], frame.T_base_cam[:3, 3]
 
     def ray(u: float, v: float) -> np.ndarray:
-        return R @ np.array([(u + 0.5 - w / 2) / f, (v + 0.5 - h / 2) / f, 1.0])
+        out: np.ndarray = R @ np.array([(u + 0.5 - w / 2) / f, (v + 0.5 - h / 2) / f, 1.0])
+        return out
 
     rows = (0.0, h - 1.0)
     far = max(rows, key=lambda v: ray(w / 2, v)[0])  # the edge that looks farthest forward

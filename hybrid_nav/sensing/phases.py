@@ -75,7 +75,9 @@ class PhaseSpec:
         return np.clip(raw, np.asarray(self.low, np.float32), np.asarray(self.high, np.float32))
 
     def clip_action(self, action: Any) -> np.ndarray:
-        return np.clip(np.asarray(action, dtype=float), self.action_low, self.action_high)
+        clipped: np.ndarray = np.clip(np.asarray(action, dtype=float), self.action_low,
+                                      self.action_high)
+        return clipped
 
     def observation_space(self) -> Any:
         from gymnasium import spaces

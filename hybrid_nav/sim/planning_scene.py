@@ -19,6 +19,7 @@ import pybullet as p
 
 from hybrid_nav.sim.assets import GEOMETRY, RobotGeometry
 from hybrid_nav.sim.camera import pose_matrix
+from hybrid_nav.sim.collision import ArmCollisionChecker
 from hybrid_nav.sim.robot import Robot
 
 _PARK = (0.0, 0.0, -40.0)
@@ -36,8 +37,6 @@ class PlanningScene:
 
     def __init__(self, geometry: RobotGeometry = GEOMETRY, can_radius: float = 0.03,
                  can_height: float = 0.12, margin: float = 0.004) -> None:
-        from hybrid_nav.sim.collision import ArmCollisionChecker
-
         self.client = p.connect(p.DIRECT)
         c = self.client
         self.robot = Robot(c, geometry)

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 import pybullet as p
 
+from hybrid_nav.fileio import atomic_write_bytes, atomic_write_text
 from hybrid_nav.sim.camera import Shape, _hide_bodies, _show_bodies
 
 CUBE_SIZE = 0.04
@@ -75,8 +76,6 @@ def _cube_obj(size: float) -> Path:
         b = 4 * k
         fl.append(f"f {b + 1}/1/{k + 1} {b + 2}/2/{k + 1} {b + 3}/3/{k + 1}")
         fl.append(f"f {b + 1}/1/{k + 1} {b + 3}/3/{k + 1} {b + 4}/4/{k + 1}")
-    from hybrid_nav.fileio import atomic_write_text
-
     atomic_write_text(path, "\n".join(lines + fl) + "\n")
     return path
 
@@ -97,8 +96,6 @@ class MarkedCube:
                          rollingFriction=0.0, physicsClientId=client)
         png = _cache_dir() / f"aruco_4x4_50_id{marker_id}.png"
         if not png.exists():
-            from hybrid_nav.fileio import atomic_write_bytes
-
             atomic_write_bytes(png, marker_texture(marker_id))
         tex = p.loadTexture(str(png), physicsClientId=client)
         p.changeVisualShape(self.body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1],

@@ -19,7 +19,7 @@ import pybullet as p
 from pydantic import Field
 
 from hybrid_nav.config import Config
-from hybrid_nav.perception.colours import resolve_colour
+from hybrid_nav.perception.colours import resolve_colour, rgb_to_hsv_target
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.assets import GEOMETRY
 from hybrid_nav.sim.robot import Robot
@@ -87,8 +87,6 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
     :data:`POSTER_HUE_CLEARANCE` from the landmark's. Later posters lie a little proud of
     earlier ones, so overlaps render cleanly.
     """
-    from hybrid_nav.perception.colours import rgb_to_hsv_target
-
     ps, arena = spec.arena.posters, spec.arena
     if ps.count == 0:
         return []
@@ -139,8 +137,6 @@ def rug_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
     """The rugs of ``spec.arena.rugs`` as (centre, box size, rgb), drawn from its seed: a place
     on the floor inside the walls, two sides, a yaw-free rectangle, a colour as the posters'.
     Later rugs lie a little above earlier ones."""
-    from hybrid_nav.perception.colours import rgb_to_hsv_target
-
     rs, arena = spec.arena.rugs, spec.arena
     if rs.count == 0:
         return []

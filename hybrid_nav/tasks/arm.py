@@ -61,9 +61,10 @@ import gymnasium as gym
 import numpy as np
 
 from hybrid_nav.planning.kinematics import pose_from_pos_quat
-from hybrid_nav.scenario import WorldSpec
+from hybrid_nav.scenario import ScenarioError, WorldSpec
 from hybrid_nav.sensing.grasp import default_look_configuration, perceive
 from hybrid_nav.sensing.phases import GRASP, reach_spaces
+from hybrid_nav.sim.arm_contacts import bodies_touched
 from hybrid_nav.sim.collision import WorldSnapshot, shared_checker
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, FINGER_OPEN
 from hybrid_nav.sim.sensors import sensor_facade
@@ -383,8 +384,6 @@ class GraspEnv(ArmRenderMixin, gym.Env):
         self.sim.apply(a[:7], float(a[7]))
 
     def _surface_contact(self) -> bool:
-        from hybrid_nav.sim.arm_contacts import bodies_touched
-
         return bool(bodies_touched(self.sim.robot, self._surface_links, self._surfaces))
 
     def reset(self, *, seed: int | None = None,
@@ -461,8 +460,6 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
     each other and, like the blocker, of the stowed hand. The can is within reach
     (``can_box``: behind the front edge, lateral). Validated as a scenario would be (on the
     table, no overlap). Returns the world and the can offset."""
-    from hybrid_nav.scenario import ScenarioError
-
     if not spec.clutter:
         raise ValueError("blocking_layout needs a world with clutter")
     t = spec.table

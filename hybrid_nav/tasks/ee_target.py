@@ -59,6 +59,7 @@ from gymnasium import spaces
 from pydantic import Field
 
 from hybrid_nav.config import Config
+from hybrid_nav.errors import ConfigError
 from hybrid_nav.perception.aruco import ArucoCubeEstimator, CameraModel, quat_from_matrix
 from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_from_pos_quat
 from hybrid_nav.scenario import WorldSpec
@@ -353,8 +354,6 @@ class PushEnv(_GoalArmEnv):
         self._init_render(render_mode, render_camera, render_size)
         self.config = config if config is not None else PushConfig.thesis()
         if self.config.action not in ("absolute", "delta"):
-            from hybrid_nav.errors import ConfigError
-
             raise ConfigError(f"PushConfig.action: expected 'absolute' or 'delta', "
                               f"got {self.config.action!r}")
         self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,

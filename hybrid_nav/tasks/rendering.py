@@ -13,6 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.sim.camera import ForwardCamera
+from hybrid_nav.sim.scene_view import ARM_VIEW, CHASE, SCENE_PX, render_scene
+
 RENDER_CAMERAS = ("scene", "robot")
 """The views ``render()`` can show."""
 
@@ -36,8 +39,6 @@ class RenderMixin:
         Raises:
             ValueError: a render mode the env does not declare, or an unknown camera.
         """
-        from hybrid_nav.sim.scene_view import SCENE_PX
-
         modes = self.metadata.get("render_modes", [])
         if render_mode is not None and render_mode not in modes:
             raise ValueError(f"render_mode {render_mode!r}: expected None or one of {modes}")
@@ -54,14 +55,10 @@ class RenderMixin:
         return self.world  # type: ignore[attr-defined]
 
     def _scene_camera(self) -> Any:
-        from hybrid_nav.sim.scene_view import CHASE
-
         return CHASE
 
     def _robot_view(self) -> np.ndarray:
         """The robot's forward camera, without its pixel noise."""
-        from hybrid_nav.sim.camera import ForwardCamera
-
         if self._view_camera is None:
             self._view_camera = ForwardCamera(self._render_world().robot, *self.render_size)
         return self._view_camera.render(noise=False).rgb
@@ -73,8 +70,6 @@ class RenderMixin:
             return None
         if self.render_camera == "robot":
             return self._robot_view()
-        from hybrid_nav.sim.scene_view import render_scene
-
         world = self._render_world()
         return render_scene(world.client, world.robot.pose(), *self.render_size,
                             camera=self._scene_camera())
@@ -84,6 +79,4 @@ class ArmRenderMixin(RenderMixin):
     """:class:`RenderMixin` for the docked-arm tasks: the scene camera beside the arm."""
 
     def _scene_camera(self) -> Any:
-        from hybrid_nav.sim.scene_view import ARM_VIEW
-
         return ARM_VIEW

@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.planning.kinematics import grasp_candidates
 from hybrid_nav.sensing.grasp import arm_kinematics, default_look_configuration
 from hybrid_nav.sensing.phases import GRASP, GRASP_LAYOUT
 from hybrid_nav.sim.sensors import GripperReading
@@ -235,8 +236,6 @@ class ThesisGraspEnv(GraspEnv):
                     self._q = q
                     break
         elif start == "holding":
-            from hybrid_nav.planning.kinematics import grasp_candidates
-
             cands = [T for T in grasp_candidates(self._fk_can, CAN_RADIUS, CAN_HEIGHT,
                                                  n_yaw=8, n_pitch=2, rng=self.np_random)
                      if T[2, 2] < -0.99]
