@@ -23,14 +23,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from hybrid_nav.perception.tabletop import TabletopScene, perceive_tabletop
 from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec
 from hybrid_nav.planning.motion import time_parameterise
+from hybrid_nav.readings import DepthFrame
 from hybrid_nav.sensing.geometry import ARM_STOW
+
+
+class WristDepthSensor(Protocol):
+    """What :func:`perceive` reads: the robot's sensor facade, or anything with
+    ``wrist_depth()``."""
+
+    def wrist_depth(self) -> DepthFrame: ...
+
 
 CONTROL_DT = 0.05
 """Control period of the arm envs and of the grasp controllers (20 Hz)."""
@@ -95,19 +104,19 @@ def default_look_configuration(urdf_path: str, cfg: LookConfig | None = None) ->
     return _default_look_q(urdf_path, key).copy()
 
 
-def perceive(sensors: Any) -> TabletopScene:
+def perceive(sensors: WristDepthSensor) -> TabletopScene:
     """One look of the wrist depth camera (``sensors``: the robot's sensor facade, or anything
     with ``wrist_depth()``): the table, the can and the clutter in the arm base frame."""
     return perceive_with_frame(sensors)[0]
 
 
-def perceive_with_frame(sensors: Any) -> tuple[TabletopScene, Any]:
+def perceive_with_frame(sensors: WristDepthSensor) -> tuple[TabletopScene, DepthFrame]:
     """:func:`perceive` and the depth frame it looked at."""
     frame = sensors.wrist_depth()
     return perceive_tabletop(frame.depth, frame.focal_px, frame.T_base_cam), frame
 
 
-def view_planes(frame: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+def view_planes(frame: DepthFrame) -> list[tuple[np.ndarray, np.ndarray]]:
     """The boundaries of a look's field of view beyond which the camera has not looked: the
     planes through the camera centre along the image's far edge (the one that looks farthest
     over the table) and its two side edges, each as ``(c, n)`` (arm base frame) with
@@ -173,5 +182,5 @@ class LookStage:
             np.float32)
 
     @staticmethod
-    def perceive(sensors: Any) -> TabletopScene:
+    def perceive(sensors: WristDepthSensor) -> TabletopScene:
         return perceive(sensors)

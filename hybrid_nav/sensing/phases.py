@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from hybrid_nav.readings import (
     BumperContact,
@@ -74,20 +76,16 @@ class PhaseSpec:
         raw = np.asarray(self._encode(*args), dtype=np.float32)
         return np.clip(raw, np.asarray(self.low, np.float32), np.asarray(self.high, np.float32))
 
-    def clip_action(self, action: Any) -> np.ndarray:
+    def clip_action(self, action: ArrayLike) -> np.ndarray:
         clipped: np.ndarray = np.clip(np.asarray(action, dtype=float), self.action_low,
                                       self.action_high)
         return clipped
 
-    def observation_space(self) -> Any:
-        from gymnasium import spaces
-
+    def observation_space(self) -> spaces.Box:
         return spaces.Box(np.asarray(self.low, np.float32), np.asarray(self.high, np.float32),
                           shape=(self.obs_dim,), dtype=np.float32)
 
-    def action_space(self) -> Any:
-        from gymnasium import spaces
-
+    def action_space(self) -> spaces.Box:
         return spaces.Box(np.asarray(self.action_low, np.float32),
                           np.asarray(self.action_high, np.float32),
                           shape=(len(self.action_layout),), dtype=np.float32)
@@ -314,12 +312,10 @@ REACH_OBS_LIMIT = 10.0
 velocity; achieved and desired goal), arm base frame."""
 
 
-def reach_spaces() -> tuple[Any, Any]:
+def reach_spaces() -> tuple[spaces.Dict, spaces.Box]:
     """``hybrid_nav/Reach-v0``'s (observation, action) spaces: a goal dict (13 observation
     entries: 7 joint angles, the end effector and its velocity; 3-d achieved and desired
     goals) and 7 normalised joint deltas in [-1, 1]."""
-    from gymnasium import spaces
-
     lim = REACH_OBS_LIMIT
     obs = spaces.Dict({
         "observation": spaces.Box(-lim, lim, (13,), np.float32),
@@ -338,7 +334,7 @@ class PhaseTask:
     spec: PhaseSpec | None
     """The encoding the tree uses for it (None: the phase has no tree encoding, e.g. reach)."""
 
-    def spaces(self) -> tuple[Any, Any]:
+    def spaces(self) -> tuple[spaces.Space[Any], spaces.Space[Any]]:
         """(observation space, action space), built without a world."""
         if self.spec is not None:
             return self.spec.observation_space(), self.spec.action_space()
