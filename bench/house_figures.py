@@ -312,30 +312,59 @@ def mypy_errors(root: Path) -> int | None:
 
 
 def figures(root: Path, run_mypy: bool = True) -> dict[str, object]:
-    """Every figure of the checkout at ``root``."""
+    """Every figure of the checkout at ``root``. An import inside a function counts once per
+    statement and imported module; imports of the package root itself (``from hybrid_nav
+    import __version__``) are no layer violation (``tests/test_layers.py`` says why)."""
     imports = module_imports(root)
     runtime = [i for i in imports if not i.type_only]
-    inside = [i for i in runtime if not i.top_level]
+    inside = sorted({(i.module, i.line, i.target, i.reason) for i in runtime if not i.top_level})
     cyc = cycles(import_graph(imports))
+    cyc_all = cycles(import_graph(imports, top_level_only=False))
     try:
-        violations = [f"{i.module} -> {i.target} (line {i.line})"
-                      for i in layer_violations(imports)]
+        violations = sorted({f"{i.module} -> {i.target} (line {i.line})"
+                             for i in layer_violations(imports) if i.target != PACKAGE})
     except KeyError as exc:
         violations = [str(exc)]
+    reasons: dict[str, int] = {}
+    for _, _, _, reason in inside:
+        key = reason or "(no comment)"
+        reasons[key] = reasons.get(key, 0) + 1
     return {
-        "root": str(root),
+        "commit": _commit(root),
         "readme_lines": readme_lines(root),
         "lab_lines": lab_lines(root),
         "import_cycles": len(cyc),
         "cycles": cyc,
+        "import_cycles_all": len(cyc_all),
+        "cycles_all": cyc_all,
         "layer_violations": len(violations),
         "violations": violations,
         "imports_inside_functions": len(inside),
-        "inside_functions": [{"module": i.module, "line": i.line, "imports": i.target,
-                              "reason": i.reason} for i in inside],
+        "inside_functions_by_package": _by_package(inside),
+        "inside_functions": [{"module": m, "line": line, "imports": t, "reason": r}
+                             for m, line, t, r in inside],
+        "inside_function_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
         "mypy_errors": mypy_errors(root) if run_mypy else None,
         "any_at_public_interfaces": any_at_public_interfaces(root),
     }
+
+
+def _commit(root: Path) -> str:
+    """The checkout's commit (short sha, ``+dirty`` with uncommitted changes to the package)."""
+    sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
+                         text=True).stdout.strip() or "unknown"
+    dirty = subprocess.run(["git", "status", "--porcelain", "--", PACKAGE], cwd=root,
+                           capture_output=True, text=True).stdout.strip()
+    return sha + ("+dirty" if dirty else "")
+
+
+def _by_package(inside: list[tuple[str, int, str, str]]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for module, *_ in inside:
+        parts = module.split(".")
+        key = parts[1] if len(parts) > 1 else parts[0]
+        out[key] = out.get(key, 0) + 1
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
 
 def main(argv: list[str] | None = None) -> int:

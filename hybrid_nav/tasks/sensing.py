@@ -3,9 +3,10 @@
 The sensing lives in the sensing layer now: :mod:`hybrid_nav.sensing.sensors` (the cameras'
 senses), :mod:`hybrid_nav.sensing.observations` (the observation encoders),
 :mod:`hybrid_nav.sensing.faces` (face fitting), :mod:`hybrid_nav.readings` (the percept) and
-:mod:`hybrid_nav.success` (the docking tasks' ground truth, for scoring). ``behaviours/`` and
-``runner/tools.py`` still import these names from here (issue 23: their owners' branches move
-them); delete this module once nothing does.
+:mod:`hybrid_nav.success` (the docking tasks' ground truth, for scoring). ``behaviours/``,
+``runner/tools.py``, ``bench/bench_envs.py`` and ``bench/bench_perception.py`` still import these
+names from here (issue 23: their owners' branches move them); delete this module once nothing
+does.
 """
 
 from __future__ import annotations
