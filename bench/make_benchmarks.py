@@ -95,6 +95,20 @@ def _falsify(way: str) -> Callable[[dict], list[str]]:
     return cells
 
 
+def _house(which: str) -> Callable[[dict], list[str]]:
+    def cells(d: dict) -> list[str]:
+        h = d[which]
+        a = h["any_at_public_interfaces"]
+        return [which, str(h["readme_lines"]),
+                f"{h['lab_lines']['docstrings']} / {h['lab_lines']['comments']}",
+                f"{h['import_cycles']} / {h['import_cycles_all']}",
+                str(h["imports_inside_functions"]), str(h["layer_violations"]),
+                "-" if h["mypy_errors"] is None else str(h["mypy_errors"]),
+                f"{a['parameters']} / {a['returns']}"]
+
+    return cells
+
+
 def _eval(d: dict) -> list[str]:
     """A ``hybrid-nav eval --json`` file: controller, task, seeds, success, mean steps."""
     lo = d["seed"]
@@ -960,6 +974,21 @@ TABLES = [
         ["workers", "sweep", "episodes per hour", "speed-up", "per-episode results"],
         [Row("scaling.json", "python bench/bench_scaling.py --episodes 40 --workers 1 2 "
              "--out results/scaling.json", _scaling(w)) for w in ("1", "2")],
+    ),
+    Table(
+        "The house: how the package reads and hangs together (issue 23)",
+        "`bench/house_figures.py` on the main this round started from (6f017d8, checked out by "
+        "`git worktree add /tmp/h6_before 6f017d8`) and on the branch: README lines; docstring "
+        "and comment lines that read as lab entries "
+        "(`bench/count_lab_lines.py`'s heuristic); import cycles among top-level imports and "
+        "counting imports inside functions; imports of the package inside functions (one per "
+        "statement and target module; `TYPE_CHECKING` blocks apart); imports of a higher layer by "
+        "a lower one; `mypy hybrid_nav` errors with each tree's own configuration; `Any` in the "
+        "parameters and returns of public functions and methods.",
+        ["tree", "README lines", "lab lines (docstrings / comments)", "cycles (top / all)",
+         "imports in functions", "layer violations", "mypy errors", "Any (params / returns)"],
+        [Row("house.json", "python bench/house_figures.py --before /tmp/h6_before "
+             "--out results/house.json", _house(k)) for k in ("before", "after")],
     ),
 ]
 
