@@ -40,6 +40,8 @@ def test_the_parser_sees_top_level_function_and_type_only_imports() -> None:
             False) in found
     assert ("hybrid_nav.sensing.phases", "hybrid_nav.sensing.grasp", False, False) in found
     assert ("hybrid_nav.sensing.faces", "hybrid_nav.readings", True, True) in found
+    lazy = [i for i in IMPORTS if i.module == "hybrid_nav.sensing.phases" and not i.top_level]
+    assert [i.reason.split(",")[0] for i in lazy] == ["pinocchio"]  # its comment, read
 
 
 def test_the_cycle_finder_finds_a_cycle() -> None:
@@ -115,3 +117,16 @@ def test_the_light_sensing_modules_import_no_simulator_torch_pinocchio_or_ompl()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_import_left_inside_a_function_says_why() -> None:
+    """Below the learners (the scenario, the sensing layer, tasks/, controllers/) an import of
+    the package inside a function is one that must stay lazy, and a comment on its line or the
+    line above says why (a heavy optional dependency, the listing path, honest sensing)."""
+    below = ("hybrid_nav.scenario", "hybrid_nav.sensing", "hybrid_nav.readings",
+             "hybrid_nav.sealed", "hybrid_nav._ports", "hybrid_nav.tasks",
+             "hybrid_nav.controllers")
+    bad = [f"{i.module} (line {i.line}) imports {i.target}" for i in IMPORTS
+           if i.module.startswith(below) and not i.top_level and not i.type_only
+           and not i.reason]
+    assert bad == []
