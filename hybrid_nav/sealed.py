@@ -22,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 
 def _target(port: int) -> Any:
     # in the call, not a module global: nothing reachable from a sealed object leads to a port
@@ -168,7 +170,7 @@ del _name, _doc
 class ControlContext:
     """What a controller may use besides its observation."""
 
-    rng: Any
+    rng: np.random.Generator
     """The episode's seeded ``numpy.random.Generator``."""
     sensors: Any = None
     """The robot's sensor facade (:class:`RobotSensors`)."""

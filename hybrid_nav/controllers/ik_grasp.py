@@ -42,6 +42,7 @@ from hybrid_nav.planning.kinematics import (
     pose_from_pos_quat,
 )
 from hybrid_nav.planning.motion import plan_rrt_connect, time_parameterise
+from hybrid_nav.sensing.geometry import ARM_STOW
 from hybrid_nav.sensing.grasp import (
     LookConfig,
     LookStage,
@@ -50,8 +51,6 @@ from hybrid_nav.sensing.grasp import (
     view_planes,
 )
 from hybrid_nav.sim.collision import ArmCollisionChecker, shared_checker
-from hybrid_nav.sim.planning_scene import PlanningScene
-from hybrid_nav.sim.robot import ARM_STOW
 from hybrid_nav.sim.world import CAN_HEIGHT, CAN_RADIUS
 
 __all__ = ["arm_kinematics"]  # re-exported: tests and benches import it from here
@@ -624,6 +623,9 @@ class PerceivingGraspConfig(IKGraspConfig):
 def planning_scene(geometry: Any) -> Any:
     """One :class:`~hybrid_nav.sim.planning_scene.PlanningScene` per robot geometry and
     process (building its robot and self-collision pairs costs ~0.1 s)."""
+    # in the call: the controller's globals lead to no Robot (honest sensing, tests/sim/test_honest)
+    from hybrid_nav.sim.planning_scene import PlanningScene
+
     return PlanningScene(geometry, CAN_RADIUS, CAN_HEIGHT)
 
 

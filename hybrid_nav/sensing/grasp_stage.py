@@ -7,8 +7,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hybrid_nav.readings import GripperReading
+from hybrid_nav.sealed import ControlContext
 from hybrid_nav.sensing.grasp import (
     CONTROL_DT,
     LookStage,
@@ -82,7 +84,8 @@ class PerceivedGraspStage:
         if seen.can is not None:
             self.can = np.asarray(seen.can, dtype=float)
 
-    def step(self, obs: Any, context: Any) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def step(self, obs: ArrayLike, context: ControlContext | None
+             ) -> tuple[np.ndarray | None, np.ndarray | None]:
         """One control period.
 
         Args:
@@ -99,6 +102,9 @@ class PerceivedGraspStage:
         if len(o) == self.spec.obs_dim:  # already encoded (Grasp-v0)
             encoded = o
         else:
+            if context is None:
+                raise ValueError("a grasp observation that is not encoded needs the control "
+                                 "context (the sensor facade)")
             sensors = context.sensors
             if not self.looked:
                 if self._look is None:

@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from hybrid_nav import _ports
 from hybrid_nav.readings import BumperContact, GripperReading, RangeReading
 from hybrid_nav.sealed import RobotSensors, seal
 from hybrid_nav.sim.camera import ForwardCamera, WristCamera
@@ -314,6 +313,9 @@ class SensorPort:
     (:mod:`hybrid_nav._ports`), so nothing reachable from it leads here."""
 
     def __init__(self, robot: Any) -> None:
+        # in the call: no module global of the sensors leads to the ports (honest sensing)
+        from hybrid_nav import _ports
+
         self._robot = weakref.ref(robot)
         self._latest = _Latest()
         self.arm_urdf = robot.urdf_path
