@@ -22,8 +22,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 
 def _target(port: int) -> Any:
+    # in the call, not a module global: nothing reachable from a sealed object leads to a port
     from hybrid_nav import _ports
 
     return _ports.target(port)
@@ -32,6 +35,7 @@ def _target(port: int) -> Any:
 def seal(cls: type, target: Any) -> Any:
     """A new sealed ``cls`` (a subclass of this module's sealed classes) whose port opens onto
     ``target`` (held weakly: the caller keeps it alive)."""
+    # in the call, not a module global: nothing reachable from a sealed object leads to a port
     from hybrid_nav import _ports
 
     obj: Any = object.__new__(cls)
@@ -87,13 +91,6 @@ class RobotSensors(_Sealed):
     """
 
     __slots__ = ()
-
-    @classmethod
-    def of(cls, robot: Any) -> RobotSensors:
-        """A new facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
-        from hybrid_nav.sim.sensors import SensorPort
-
-        return SensorPort(robot).facade
 
     ranges = _method("ranges", "Range rays from the base's edge, with noise.")
     bumper = _method("bumper", "Contacts on the base, robot frame, no body ids.")
@@ -158,7 +155,8 @@ class Episode(_Sealed):
     @classmethod
     def of(cls, context: Any) -> Episode:
         """The sealed handle of ``context`` (an EpisodeContext; held weakly)."""
-        return seal(cls, context)
+        handle: Episode = seal(cls, context)
+        return handle
 
 
 for _name, _doc in _EPISODE_METHODS.items():
@@ -172,7 +170,7 @@ del _name, _doc
 class ControlContext:
     """What a controller may use besides its observation."""
 
-    rng: Any
+    rng: np.random.Generator
     """The episode's seeded ``numpy.random.Generator``."""
     sensors: Any = None
     """The robot's sensor facade (:class:`RobotSensors`)."""

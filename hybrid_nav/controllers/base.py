@@ -29,6 +29,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from hybrid_nav.controllers.params import ControllerParams, config_params  # noqa: F401
+from hybrid_nav.errors import CheckpointError, ChoiceError
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 from hybrid_nav.sealed import ControlContext
 
@@ -49,9 +50,10 @@ def context_for(controller: Any, rng: np.random.Generator, world: Any = None) ->
     and the world itself only when the controller is privileged."""
     sensors = None
     if world is not None:
-        from hybrid_nav.sealed import RobotSensors
+        # the simulator (PyBullet) only with a world: listing and validating import none
+        from hybrid_nav.sim.sensors import sensor_facade
 
-        sensors = RobotSensors.of(world.robot)
+        sensors = sensor_facade(world.robot)
     return ControlContext(rng=rng, sensors=sensors,
                           world=world if is_privileged(controller) else None)
 
@@ -121,7 +123,7 @@ class Controller:
 # points (``"module:Class"``, imported only when the controller is built or its parameters
 # checked, as Gymnasium's ``envs/__init__.py`` registers environments; so listing and validating
 # names imports neither OMPL nor torch). Every learner whose ``tasks`` include a phase with a
-# :class:`~hybrid_nav.tasks.spec.PhaseSpec` is a controller of that phase under the learner's
+# :class:`~hybrid_nav.sensing.phases.PhaseSpec` is a controller of that phase under the learner's
 # name (derived from the learner registry by ``hybrid_nav.neural.controller``).
 # A user's controller is one class and the :func:`controller` decorator (``hybrid_nav.controller``)
 # in a plugin, or an entry point of the group ``hybrid_nav.controllers`` named ``PHASE.NAME``::
@@ -163,17 +165,6 @@ def register_builtins() -> None:
     reg = registry("controller")
     for spec in BUILTIN_CONTROLLERS:
         reg.register(spec)
-
-
-class ChoiceError(ValueError):
-    """A scenario's controller choice that does not fit: ``loc`` is the key path under the
-    phase (``()`` for the name itself, ``("checkpoint",)``, ...)."""
-
-    def __init__(self, loc: tuple[Any, ...], msg: str, checkpoint: bool = False) -> None:
-        super().__init__(msg)
-        self.loc, self.msg = loc, msg
-        self.checkpoint = checkpoint
-        """The problem is the checkpoint itself (reported as a CheckpointError)."""
 
 
 def controller(phase: str, name: str) -> Callable[[type[Controller]], type[Controller]]:
@@ -288,8 +279,6 @@ def make_controller(phase: str, name: str, **params: Any) -> Controller:
     """Build the controller registered as ``name`` for ``phase`` with scenario ``params``
     (:class:`ChoiceError`, a ValueError, names the choices or the bad parameter; a checkpoint
     that does not fit is a :class:`~hybrid_nav.errors.CheckpointError`)."""
-    from hybrid_nav.errors import CheckpointError
-
     spec = controller_spec(phase, name)
     cls = _load(spec)
     try:

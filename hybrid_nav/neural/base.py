@@ -30,6 +30,7 @@ import numpy as np
 from hybrid_nav.config import Config, validate_config
 from hybrid_nav.config import apply_overrides as _apply_overrides
 from hybrid_nav.errors import UsageError
+from hybrid_nav.neural.configs import LEARNER_CONFIGS
 from hybrid_nav.registry import RegistryError, Spec, current_source, registry, summary_of
 from hybrid_nav.rollout import Step, rollout_episode
 
@@ -62,8 +63,6 @@ def register_builtins() -> None:
     """Register :data:`_BUILTIN_LEARNERS` as ``learner`` specs (the learner registry's
     builtins): ``phases`` are the tasks, ``params`` the config model's entry point (a
     torch-free module of :mod:`hybrid_nav.neural.configs`)."""
-    from hybrid_nav.neural.configs import LEARNER_CONFIGS
-
     reg = registry("learner")
     for name, entry, tasks, summary in _BUILTIN_LEARNERS:
         reg.register(Spec("learner", name, entry, summary=summary, phases=tasks,
@@ -73,7 +72,7 @@ def register_builtins() -> None:
 def learner(name: str, tasks: list[str] | tuple[str, ...]) -> Callable[[type], type]:
     """Class decorator (``hybrid_nav.learner``): register a :class:`Learner` subclass as learner
     ``name`` trained on ``tasks`` (``hybrid-nav train NAME --task TASK``). A task that is a
-    phase with a :class:`~hybrid_nav.tasks.spec.PhaseSpec` makes it that phase's controller too.
+    phase with a :class:`~hybrid_nav.sensing.phases.PhaseSpec` makes it that phase's controller too.
 
     Raises:
         RegistryError: not a Learner subclass, no tasks, or ``name`` taken by another source.
@@ -130,9 +129,9 @@ class Learner:
     """Task name -> Gymnasium id, where the learner trains on its own variant of a task
     (absent: the task's env in ``hybrid_nav.tasks.TASK_IDS``)."""
     phase_specs: ClassVar[dict[str, str]] = {}
-    """Phase -> the name of its observation in ``hybrid_nav.tasks.spec.VARIANT_SPECS``, where
+    """Phase -> the name of its observation in ``hybrid_nav.sensing.phases.VARIANT_SPECS``, where
     the learner sees a phase through other sensors than the phase's own
-    :class:`~hybrid_nav.tasks.spec.PhaseSpec` (absent: ``PHASE_SPECS[phase]``)."""
+    :class:`~hybrid_nav.sensing.phases.PhaseSpec` (absent: ``PHASE_SPECS[phase]``)."""
 
     @classmethod
     def default_config(cls, task: str) -> Any:

@@ -34,7 +34,8 @@ import numpy as np
 import pybullet as p
 
 from hybrid_nav.readings import BumperContact, GripperReading, RangeReading
-from hybrid_nav.sealed import RobotSensors
+from hybrid_nav.sealed import RobotSensors, seal
+from hybrid_nav.sim.camera import ForwardCamera, WristCamera
 
 __all__ = ["BodySensors", "BumperContact", "GripperReading", "NO_NOISE", "RangeReading",
            "RobotSensors", "SensorNoise", "SensorPort", "WheelOdometry"]
@@ -300,6 +301,11 @@ class _Latest:
     forward_landmark: object = None
 
 
+def sensor_facade(robot: Any) -> RobotSensors:
+    """A new sealed sensor facade of ``robot`` (a :class:`~hybrid_nav.sim.robot.Robot`)."""
+    return SensorPort(robot).facade
+
+
 class SensorPort:
     """The runner-side end of one :class:`~hybrid_nav.sealed.RobotSensors` facade: it reads the
     robot's own sensors (:class:`BodySensors`, the cameras) when the facade is called, and keeps
@@ -307,8 +313,8 @@ class SensorPort:
     (:mod:`hybrid_nav._ports`), so nothing reachable from it leads here."""
 
     def __init__(self, robot: Any) -> None:
+        # in the call: no module global of the sensors leads to the ports (honest sensing)
         from hybrid_nav import _ports
-        from hybrid_nav.sealed import seal
 
         self._robot = weakref.ref(robot)
         self._latest = _Latest()
@@ -341,16 +347,12 @@ class SensorPort:
 
     def wrist_depth(self) -> Any:
         """Render the wrist depth camera now (:class:`~hybrid_nav.sim.camera.WristCamera`)."""
-        from hybrid_nav.sim.camera import WristCamera
-
         return WristCamera(self._the_robot()).render()
 
     def forward_picture(self, width: int = 160, height: int = 120) -> Any:
         """Render the forward camera now at ``width`` x ``height`` (a
         :class:`~hybrid_nav.sim.camera.Frame`, with the camera's pixel noise), for a behaviour
         that needs its own picture size (visual homing's 160 x 120 snapshots)."""
-        from hybrid_nav.sim.camera import ForwardCamera
-
         return ForwardCamera(self._the_robot(), width, height).render()
 
     def omni_frame(self) -> object:

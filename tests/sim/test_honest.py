@@ -23,9 +23,9 @@ from hybrid_nav.controllers.base import context_for, is_privileged, make_control
 from hybrid_nav.runner.grasp_adapter import apply_grasp_action, grasp_observation
 from hybrid_nav.runner.sim_episode import SimEpisode
 from hybrid_nav.scenario import ScenarioError, WorldSpec, load_scenario, parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.robot import ARM_STOW, FINGER_CLOSED, Robot
 from hybrid_nav.sim.world import Bodies, World
-from hybrid_nav.tasks.sensing import NavSensors
 
 
 def _world(base: str = "diff_drive", **noise: float) -> World:
