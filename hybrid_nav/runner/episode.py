@@ -60,7 +60,7 @@ class TickSensors:
 
     Args:
         facade: the robot's :class:`~hybrid_nav.sim.sensors.RobotSensors`.
-        percept: the blackboard's ``/percept`` (a :class:`~hybrid_nav.tasks.sensing.NavPercept`).
+        percept: the blackboard's ``/percept`` (a :class:`~hybrid_nav.readings.NavPercept`).
     """
 
     __slots__ = ("_arm_q", "_bumper", "_frames", "_gripper", "_landmarks", "_odometry",

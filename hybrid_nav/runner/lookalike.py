@@ -23,8 +23,8 @@ from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.readings import NavPercept, RangeReading
 
 if TYPE_CHECKING:
+    from hybrid_nav.sensing.sensors import NavSensors
     from hybrid_nav.sim.world import World
-    from hybrid_nav.tasks.sensing import NavSensors
 
 
 class LookAlikes(EpisodeContext):

@@ -24,11 +24,13 @@ from hybrid_nav.perception import LandmarkObservation
 from hybrid_nav.readings import GripperReading, NavPercept
 from hybrid_nav.runner.grasp_adapter import apply_grasp_action, grasp_observation
 from hybrid_nav.runner.lookalike import LookAlikes
+from hybrid_nav.sensing.faces import FaceEstimate
+from hybrid_nav.sensing.phases import APPROACH, DOCK, PAN_TILT_APPROACH
 
 if TYPE_CHECKING:
     from hybrid_nav.controllers.base import Controller
+    from hybrid_nav.sensing.sensors import NavSensors
     from hybrid_nav.sim.world import World
-    from hybrid_nav.tasks.sensing import NavSensors
 
 
 class SimEpisode(LookAlikes):
@@ -43,9 +45,10 @@ class SimEpisode(LookAlikes):
         such as a learner learning online), shared by the episodes of one run."""
         super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
                          tick_period=tick_period)
+        # the simulator only with a world (validating a scenario imports this module)
+        from hybrid_nav.sensing.sensors import NavSensors
         from hybrid_nav.sim.robot import Robot
         from hybrid_nav.sim.sensors import SensorPort
-        from hybrid_nav.tasks.sensing import NavSensors
 
         self.max_speed = Robot.MAX_SPEED
         self.world = world
@@ -102,8 +105,6 @@ class SimEpisode(LookAlikes):
         self.steps_this_tick += n
 
     def sense(self, omni: bool | str = True, forward: bool = False) -> NavPercept:
-        from hybrid_nav.tasks.sensing import NavPercept
-
         sensors = self.sensors
         if omni:
             # omni == "fallback": only when the forward camera misses the landmark (Dock-v0's
@@ -154,8 +155,6 @@ class SimEpisode(LookAlikes):
         """The Approach-v0 observation of ``percept`` (the task's own encoding and bounds), or,
         for an approach controller that sees through the pan/tilt camera (the modular
         actor-critic), ApproachPanTilt-v0's: the pan/tilt camera renders then."""
-        from hybrid_nav.tasks.spec import APPROACH, PAN_TILT_APPROACH
-
         ctrl = self._controllers.get("approach")
         if ctrl is None and self.controller_names.get("approach") is not None:
             ctrl = self.controller("approach")
@@ -182,8 +181,6 @@ class SimEpisode(LookAlikes):
 
     def dock_obs(self, percept: NavPercept) -> np.ndarray:
         """The Dock-v0 observation of ``percept`` (the task's own encoding and bounds)."""
-        from hybrid_nav.tasks.spec import DOCK
-
         return DOCK.encode(self.world, percept)
 
     def face(self, percept: NavPercept) -> tuple[float, float, bool]:
@@ -204,8 +201,6 @@ class SimEpisode(LookAlikes):
 
     def staging_goal(self, percept: NavPercept, standoff: float
                      ) -> tuple[float, float, float] | None:
-        from hybrid_nav.tasks.sensing import FaceEstimate
-
         gap, normal, found = self.face(percept)
         if not found:
             return None
