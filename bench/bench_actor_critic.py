@@ -35,15 +35,14 @@ from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.controllers.base import context_for, make_controller
+from hybrid_nav.fileio import atomic_write_text, save_figure_png
+from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic
+from hybrid_nav.neural.checkpoint import load_checkpoint
+from hybrid_nav.neural.train import episode_seed, obs_layout_of
+from hybrid_nav.tasks import make_env
 
-from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
-from hybrid_nav.fileio import atomic_write_text, save_figure_png  # noqa: E402
-from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic  # noqa: E402
-from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
-from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 SHIPPED = ROOT / "hybrid_nav" / "checkpoints" / "actor_critic_approach.npz"
 SNAPSHOTS = (0, 1, 500, 50 * 500)

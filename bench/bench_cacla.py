@@ -50,14 +50,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.fileio import save_figure_png  # noqa: E402
-from hybrid_nav.neural.base import apply_overrides, config_from_dict  # noqa: E402
-from hybrid_nav.neural.cacla import Cacla, CaclaConfig  # noqa: E402
-from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
-from hybrid_nav.neural.train import episode_seed  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
+from hybrid_nav.fileio import save_figure_png
+from hybrid_nav.neural.base import apply_overrides, config_from_dict
+from hybrid_nav.neural.cacla import Cacla, CaclaConfig
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.tasks import make_env
 
 ENV_ID = "hybrid_nav/ThesisReach-v0"
 GRASP_ENV_ID = "hybrid_nav/ThesisGrasp-v0"

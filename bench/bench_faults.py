@@ -57,11 +57,10 @@ from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.runner.episode import episode_seeds, run_episode
+from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario
 
-from hybrid_nav.runner.episode import episode_seeds, run_episode  # noqa: E402
-from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 KINDS = ("kidnap", "push", "occlude", "camera_dropout", "decoy", "none")
 COLOURS = ("red", "green", "blue", "yellow", "magenta", "cyan", "orange")

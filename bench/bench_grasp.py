@@ -18,19 +18,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.controllers.base import context_for, make_controller  # noqa: E402
-from hybrid_nav.controllers.ik_grasp import can_in_arm_base  # noqa: E402
-from hybrid_nav.scenario import load_scenario  # noqa: E402
-from hybrid_nav.tasks.arm import GraspEnv, blocking_layout  # noqa: E402
+from hybrid_nav.controllers.base import context_for, make_controller
+from hybrid_nav.controllers.ik_grasp import can_in_arm_base
+from hybrid_nav.scenario import load_scenario
+from hybrid_nav.tasks.arm import GraspEnv, blocking_layout
 
 
 def arm_touches(world) -> list[str]:

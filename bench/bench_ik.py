@@ -10,16 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pybullet_data
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_error  # noqa: E402
+from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_error
 
 
 def main(argv=None) -> int:

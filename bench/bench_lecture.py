@@ -20,11 +20,10 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.runner import run_scenario
+from hybrid_nav.scenario import load_scenario
 
-from hybrid_nav.runner import run_scenario  # noqa: E402
-from hybrid_nav.scenario import load_scenario  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(argv=None) -> int:

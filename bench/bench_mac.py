@@ -34,23 +34,21 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.fileio import atomic_write_text, save_figure_png
+from hybrid_nav.neural.checkpoint import load_checkpoint
+from hybrid_nav.neural.mac import MacConfig, ModularActorCritic
+from hybrid_nav.neural.train import TrainOptions, episode_seed, train
+from hybrid_nav.runner.evaluate import evaluate
+from hybrid_nav.scenario import CameraSpec, load_scenario
+from hybrid_nav.tasks import make_env
 
-from hybrid_nav.fileio import atomic_write_text, save_figure_png  # noqa: E402
-from hybrid_nav.neural.checkpoint import load_checkpoint  # noqa: E402
-from hybrid_nav.neural.mac import MacConfig, ModularActorCritic  # noqa: E402
-from hybrid_nav.neural.train import TrainOptions, episode_seed, train  # noqa: E402
-from hybrid_nav.runner.evaluate import evaluate  # noqa: E402
-from hybrid_nav.scenario import CameraSpec, load_scenario  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 SHIPPED = ROOT / "hybrid_nav" / "checkpoints" / "mac_approach.npz"
 PLATFORMS = ("peoplebot", "aibo")

@@ -16,13 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.runner.evaluate import evaluate  # noqa: E402
-from hybrid_nav.scenario import load_scenario  # noqa: E402
+from hybrid_nav.runner.evaluate import evaluate
+from hybrid_nav.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

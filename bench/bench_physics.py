@@ -21,11 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.scenario import load_scenario
+from hybrid_nav.sim.world import World
 
-from hybrid_nav.scenario import load_scenario  # noqa: E402
-from hybrid_nav.sim.world import World  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 TARGET_RTF = 20.0
 

@@ -28,13 +28,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.runner import run_scenario
+from hybrid_nav.runner.replay import counterfactual
+from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
-from hybrid_nav.fileio import atomic_write_json  # noqa: E402
-from hybrid_nav.runner import run_scenario  # noqa: E402
-from hybrid_nav.runner.replay import counterfactual  # noqa: E402
-from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_world(seed: int, folder: Path, dock: str = "scripted") -> dict[str, Any]:

@@ -34,13 +34,12 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.runner import run_scenario
+from hybrid_nav.runner.episode import episode_seeds
+from hybrid_nav.scenario import load_scenario, parse_scenario
+from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
-from hybrid_nav.runner import run_scenario  # noqa: E402
-from hybrid_nav.runner.episode import episode_seeds  # noqa: E402
-from hybrid_nav.scenario import load_scenario, parse_scenario  # noqa: E402
-from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 LONG_RULES = [{"node": "landmark in sight?", "status": "FAILURE"}]
 

@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -42,13 +41,11 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.fileio import atomic_write_text  # noqa: E402
-from hybrid_nav.neural.cacla import Cacla  # noqa: E402
-from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
-from hybrid_nav.neural.train import episode_seed  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
+from hybrid_nav.fileio import atomic_write_text
+from hybrid_nav.neural.cacla import Cacla
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.tasks import make_env
 
 torch.set_num_threads(1)
 REACH_ID = "hybrid_nav/ThesisReach-v0"
@@ -111,7 +108,6 @@ def train_sac(env: Any, steps: int, seed: int, gamma: float) -> tuple[Any, dict]
 
 
 def cmd_reach(args: argparse.Namespace) -> dict:
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_cacla import held_out_seeds, score
 
     base = make_env("reach", env_id=REACH_ID)

@@ -27,11 +27,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.runner.sweep import run_sweep
 
-from hybrid_nav.fileio import atomic_write_json  # noqa: E402
-from hybrid_nav.runner.sweep import run_sweep  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 SAME = ("seed", "index", "episode_seed", "success", "failure", "failure_detail", "sim_seconds")
 

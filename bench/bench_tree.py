@@ -16,16 +16,13 @@ import statistics
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import py_trees
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.behaviours import EpisodeContext, make, reset_blackboard  # noqa: E402
-from hybrid_nav.perception import LandmarkObservation  # noqa: E402
-from hybrid_nav.sim.robot import RangeReading  # noqa: E402
+from hybrid_nav.behaviours import EpisodeContext, make, reset_blackboard
+from hybrid_nav.perception import LandmarkObservation
+from hybrid_nav.sim.robot import RangeReading
 
 TARGET_MS = 0.5
 

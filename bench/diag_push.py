@@ -20,20 +20,15 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from bench_sac_her import push_env_id
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.fileio import atomic_write_bytes  # noqa: E402
-from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
-from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
-from hybrid_nav.neural.train import episode_seed, obs_layout_of  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_sac_her import push_env_id  # noqa: E402
+from hybrid_nav.fileio import atomic_write_bytes
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+from hybrid_nav.neural.sac_her import SacHer, SacHerConfig
+from hybrid_nav.neural.train import episode_seed, obs_layout_of
+from hybrid_nav.tasks import make_env
 
 
 def yaw_quat_mod90(quat_xyzw: np.ndarray) -> np.ndarray:

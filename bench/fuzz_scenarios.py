@@ -46,10 +46,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.fileio import atomic_write_json
 
-from hybrid_nav.fileio import atomic_write_json  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 MUTATIONS = ("wrong_type", "nan_inf", "negative", "huge_int", "delete_key", "duplicate_key",
              "deep_nesting", "random_bytes", "unknown_key", "out_of_arena", "non_string_key",
