@@ -2,16 +2,21 @@
 task for N episodes. A learned controller (any learner of the task) uses its shipped checkpoint
 or ``--checkpoint`` (one of that learner, for that task, on the task's observation layout).
 
-Writes a JSON summary (atomically): ``success_rate``, ``episodes``, ``mean_steps``,
-``mean_final_distance_m`` (where the task reports a distance) and, for controllers that keep
-planning statistics (the classical ``ik`` grasp), ``ik_solve_rate``, ``median_ik_ms`` and
-``median_plan_s``. The exit status is 0 whenever the evaluation ran, whatever the success rate.
+Controllers and learners share one loop (:func:`run_episodes` over
+:func:`controller_episode`, a :func:`hybrid_nav.rollout.rollout_episode`, or
+:func:`learner_episode`, the learner's own greedy episode) and one summary (:func:`summary`),
+written as JSON (atomically): ``success_rate``, ``episodes``, ``mean_steps``, ``mean_return``,
+``mean_final_distance_m`` (where the task reports a distance), ``wall_seconds`` and, for
+controllers that keep planning statistics (the classical ``ik`` grasp), ``ik_solve_rate``,
+``median_ik_ms`` and ``median_plan_s``. The exit status is 0 whenever the evaluation ran,
+whatever the success rate.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -21,22 +26,98 @@ from tqdm import tqdm
 from hybrid_nav.controllers.base import PHASES, available, context_for, make_controller
 from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.plugins import add_plugin_argument
-from hybrid_nav.rollout import rollout_episode
+from hybrid_nav.rollout import Episode, rollout_episode
 from hybrid_nav.runner import argtypes
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.tasks import TASK_IDS, make_env
 
 
-def run_episode(env: Any, ctrl: Any, seed: int) -> tuple[dict[str, Any], int]:
+class _LastInfo:
+    """``env`` as it is, but keeping the ``info`` of its last ``reset`` or ``step`` (a
+    learner's own episode loop hands back no ``info``; the summary's distances come from it)."""
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self.info: dict[str, Any] = {}
+
+    def reset(self, **kwargs: Any) -> Any:
+        obs, self.info = self.env.reset(**kwargs)
+        return obs, self.info
+
+    def step(self, action: Any) -> Any:
+        out = self.env.step(action)
+        self.info = out[-1]
+        return out
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.env, name)
+
+
+def controller_episode(env: Any, ctrl: Any, seed: int) -> Episode:
     """One greedy episode of the controller ``ctrl`` in ``env``, both seeded with ``seed``
     (the controller's context draws from ``default_rng(seed)``), until the env ends it or the
-    controller is done with a success. Returns the last ``info`` and the number of steps."""
-    episode = rollout_episode(
+    controller is done with a success."""
+    return rollout_episode(
         ctrl.act, env, seed,
         on_reset=lambda _obs, _info: ctrl.reset(
             context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None))),
         stop=lambda info: bool(ctrl.done and info.get("is_success", False)))
+
+
+def run_episode(env: Any, ctrl: Any, seed: int) -> tuple[dict[str, Any], int]:
+    """:func:`controller_episode`'s last ``info`` and number of steps."""
+    episode = controller_episode(env, ctrl, seed)
     return episode.info, episode.steps
+
+
+def learner_episode(agent: Any, env: Any, seed: int) -> Episode:
+    """One greedy episode of a learner (``agent.run_episode(..., explore=False,
+    learn=False)``, the loop its trainer evaluates with) as an :class:`Episode`."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    seen = env if isinstance(env, _LastInfo) else _LastInfo(env)
+    stats = agent.run_episode(seen, seed, explore=False, learn=False)
+    return Episode(seed=seed, steps=int(stats.steps), ret=float(stats.ret),
+                   success=bool(stats.success), terminated=False, info=dict(seen.info),
+                   wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
+                   logs=dict(stats.logs))
+
+
+def run_episodes(one: Callable[[int], Episode], seeds: list[int], desc: str,
+                 progress: bool = True,
+                 after: Callable[[Episode], None] | None = None) -> list[Episode]:
+    """``one(seed)`` for each seed in order, with a progress bar showing the success so far;
+    ``after`` sees each finished episode (a controller's planning statistics)."""
+    episodes: list[Episode] = []
+    bar = tqdm(seeds, desc=desc, disable=not progress, unit="ep")
+    for seed in bar:
+        episodes.append(one(int(seed)))
+        if after is not None:
+            after(episodes[-1])
+        bar.set_postfix(success=f"{np.mean([e.success for e in episodes]):.2f}")
+    return episodes
+
+
+def summary(task: str, controller: str, seed: int, checkpoint: str | None,
+            episodes: list[Episode], wall_s: float,
+            extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The evaluation summary of ``episodes`` (the module docstring lists its keys); ``extra``
+    (planning statistics) is added after the episode figures."""
+    distances = [float(e.info["distance_m"]) for e in episodes if "distance_m" in e.info]
+    out: dict[str, Any] = {
+        "task": task,
+        "controller": controller,
+        "seed": seed,
+        "episodes": len(episodes),
+        "checkpoint": checkpoint,
+        "success_rate": float(np.mean([e.success for e in episodes])) if episodes else 0.0,
+        "mean_steps": float(np.mean([e.steps for e in episodes])) if episodes else 0.0,
+        "mean_return": float(np.mean([e.ret for e in episodes])) if episodes else 0.0,
+    }
+    if distances:
+        out["mean_final_distance_m"] = float(np.mean(distances))
+    out.update(extra or {})
+    out["wall_seconds"] = wall_s
+    return out
 
 
 def evaluate(task: str, controller: str, episodes: int, seed: int,
@@ -45,7 +126,7 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
     """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
     from ``checkpoint`` when given); return the summary. The world is ``world`` (a
     ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` (a file or a
-    :class:`Scenario`; default: the task's)."""
+    :class:`Scenario`; default: the task's). Episode ``i`` runs seed ``seed + i``."""
     if world is None and scenario is not None:
         world = (scenario.world if isinstance(scenario, Scenario)
                  else load_scenario(scenario, controllers=False).world)
@@ -55,45 +136,31 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
         return evaluate_learner(task, controller, episodes, seed, world, checkpoint, progress)
     ctrl = make_controller(task, controller, **checkpoint_params(task, controller, checkpoint))
     env = make_env(task, world, env_id=getattr(ctrl, "env_id", None))  # a learner's variant
-    successes, steps, distances = [], [], []
     ik_solved: list[bool] = []
     ik_ms: list[float] = []
     plan_s: list[float] = []
-    t0 = time.perf_counter()
-    bar = tqdm(range(episodes), desc=f"eval {task}/{controller}", disable=not progress,
-               unit="ep")
-    for ep in bar:
-        info, n = run_episode(env, ctrl, seed + ep)
-        successes.append(bool(info.get("is_success", False)))
-        steps.append(n)
-        if "distance_m" in info:
-            distances.append(float(info["distance_m"]))
+
+    def planning(_episode: Episode) -> None:
         stats = getattr(ctrl, "stats", None)
         if stats is not None:
             ik_solved.extend(getattr(stats, "ik_solved", []))
             ik_ms.extend(getattr(stats, "ik_solve_ms", []))
             if getattr(stats, "plan_seconds", None) is not None:
                 plan_s.append(float(stats.plan_seconds))
-        bar.set_postfix(success=f"{np.mean(successes):.2f}")
+
+    t0 = time.perf_counter()
+    eps = run_episodes(lambda s: controller_episode(env, ctrl, s),
+                       list(range(seed, seed + episodes)), f"eval {task}/{controller}",
+                       progress, after=planning)
+    wall = time.perf_counter() - t0
     env.close()
-    out: dict[str, Any] = {
-        "task": task,
-        "controller": controller,
-        "seed": seed,
-        "episodes": episodes,
-        "checkpoint": checkpoint,
-        "success_rate": float(np.mean(successes)) if successes else 0.0,
-        "mean_steps": float(np.mean(steps)) if steps else 0.0,
-        "wall_seconds": time.perf_counter() - t0,
-    }
-    if distances:
-        out["mean_final_distance_m"] = float(np.mean(distances))
+    extra: dict[str, Any] = {}
     if ik_solved:
-        out["ik_solve_rate"] = float(np.mean(ik_solved))
-        out["median_ik_ms"] = float(np.median(ik_ms))
+        extra["ik_solve_rate"] = float(np.mean(ik_solved))
+        extra["median_ik_ms"] = float(np.median(ik_ms))
     if plan_s:
-        out["median_plan_s"] = float(np.median(plan_s))
-    return out
+        extra["median_plan_s"] = float(np.median(plan_s))
+    return summary(task, controller, seed, checkpoint, eps, wall, extra)
 
 
 def checkpoint_params(task: str, controller: str, checkpoint: str | None) -> dict[str, Any]:
@@ -139,16 +206,12 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
                 np.random.default_rng(seed))
     agent.load_state_dict(ckpt.weights)
     t0 = time.perf_counter()
-    stats = [agent.run_episode(env, seed + i, explore=False, learn=False)
-             for i in tqdm(range(episodes), desc=f"eval {task}/{learner}", disable=not progress,
-                           unit="ep")]
+    seen = _LastInfo(env)
+    eps = run_episodes(lambda s: learner_episode(agent, seen, s),
+                       list(range(seed, seed + episodes)), f"eval {task}/{learner}", progress)
+    wall = time.perf_counter() - t0
     env.close()
-    return {"task": task, "controller": learner, "seed": seed, "episodes": episodes,
-            "checkpoint": str(path),
-            "success_rate": float(np.mean([s.success for s in stats])),
-            "mean_steps": float(np.mean([s.steps for s in stats])),
-            "mean_return": float(np.mean([s.ret for s in stats])),
-            "wall_seconds": time.perf_counter() - t0}
+    return summary(task, learner, seed, str(path), eps, wall)
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

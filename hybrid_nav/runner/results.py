@@ -100,7 +100,7 @@ def provenance(seeds: Sequence[int] | None, clock: Clock,
             "command": shlex.join(["python", *args]) if args else "",
             "python": platform.python_version(),
             "hybrid_nav": getattr(hybrid_nav, "__version__", None),
-            "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+            "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
 
 
 def result_text(result: dict[str, Any], seeds: Sequence[int] | None, clock: Clock,
