@@ -34,6 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_nav.rollout import Episode, rollout
+from hybrid_nav.runner.evaluate import controller_episode, learner_episode, run_episodes
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit
 from hybrid_nav.tasks import make_env
 
 VARIANTS = {
@@ -92,22 +96,8 @@ def combine(files: list[Path]) -> dict[str, Any]:
     return out
 
 
-class _LastInfo:
-    """Dock-v0, keeping the last step's info (the final errors, for scoring)."""
-
-    def __init__(self, env: Any) -> None:
-        self.env, self.world, self.info = env, env.world, {}
-
-    def reset(self, **kw: Any) -> Any:
-        return self.env.reset(**kw)
-
-    def step(self, action: Any) -> Any:
-        out = self.env.step(action)
-        self.info = out[-1]
-        return out
-
-    def close(self) -> None:
-        self.env.close()
+def _row(ep: Episode) -> tuple[bool, int, float, float]:
+    return (ep.success, ep.steps, *_final(ep.info))
 
 
 def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
@@ -119,12 +109,11 @@ def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
     lrn = SarsaDocking(config_from_dict(SarsaConfig, ck.config), ck.obs_layout,
                        np.random.default_rng(0))
     lrn.load_state_dict(ck.weights)
-    env = _LastInfo(make_env("dock"))
-    res = []
+    env = make_env("dock")
     t0 = time.perf_counter()
-    for s in seeds:  # as the trainer evaluates: soft-max draws from the episode's seed
-        st = lrn.run_episode(env, s, explore=False, learn=False)
-        res.append((st.success, st.steps, *_final(env.info)))
+    # as the trainer evaluates: soft-max draws from the episode's seed
+    res = [_row(ep) for ep in run_episodes(lambda s: learner_episode(lrn, env, s), seeds,
+                                           "sarsa shipped", progress=False)]
     env.close()
     out = summarise(res)
     out["eval_wall_s"] = round(time.perf_counter() - t0, 1)
@@ -137,49 +126,23 @@ def eval_learner(path: Path, seeds: list[int]) -> dict[str, Any]:
 
 
 def eval_scripted(seeds: list[int]) -> dict[str, Any]:
-    from hybrid_nav.controllers.base import context_for, make_controller
+    from hybrid_nav.controllers.base import make_controller
 
     env = make_env("dock")
     ctrl = make_controller("dock", "scripted")
-    res = []
-    for s in seeds:
-        obs, info = env.reset(seed=s)
-        ctrl.reset(context_for(ctrl, np.random.default_rng(s), env.world))
-        n = 0
-        while True:
-            obs, _, term, trunc, info = env.step(ctrl.act(obs))
-            n += 1
-            if term or trunc:
-                break
-        res.append((bool(info["is_success"]), n, *_final(info)))
+    res = [_row(ep) for ep in run_episodes(lambda s: controller_episode(env, ctrl, s), seeds,
+                                           "scripted", progress=False)]
     env.close()
     return summarise(res)
 
 
 def eval_ppo(steps: int, seeds: list[int], seed: int) -> dict[str, Any]:
-    import torch
-    from stable_baselines3 import PPO
-
-    torch.set_num_threads(1)  # a shared machine: one thread per process
     env = make_env("dock")
-    t0, c0 = time.perf_counter(), time.process_time()
-    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu")
-    model.learn(total_timesteps=steps)
-    train_s, train_cpu = time.perf_counter() - t0, time.process_time() - c0
-    res = []
-    for s in seeds:
-        obs, info = env.reset(seed=s)
-        n = 0
-        while True:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, term, trunc, info = env.step(action)
-            n += 1
-            if term or trunc:
-                break
-        res.append((bool(info["is_success"]), n, *_final(info)))
+    peer = train_peer("PPO", env, steps, seed)
+    res = [_row(ep) for ep in rollout(peer.policy(), env, seeds)]
     env.close()
-    return {"train_env_steps": steps, "train_wall_s": round(train_s, 1),
-            "train_cpu_s": round(train_cpu, 1), "seed": seed, **summarise(res)}
+    return {"train_env_steps": steps, "train_wall_s": round(peer.wall_s, 1),
+            "train_cpu_s": round(peer.cpu_s, 1), "seed": seed, **summarise(res)}
 
 
 def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
@@ -233,7 +196,8 @@ def run_variants(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     return figures
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path("results/bench_sarsa"))
@@ -257,10 +221,10 @@ def main() -> None:
     ap.add_argument("--combine", nargs="+", type=Path, default=None,
                     help="merge the per-episode results of several bench_sarsa.json files (runs "
                     "on disjoint seed ranges, e.g. in parallel) and print the joint figures")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.combine:
         print(json.dumps(combine(args.combine), indent=2))
-        return
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 
@@ -281,10 +245,9 @@ def main() -> None:
         out["ppo"] = eval_ppo(budget, seeds[:args.ppo_episodes], args.train_seed)
     if "variants" in args.only:
         out["variants"] = run_variants(args, args.out)
-    text = json.dumps(out, indent=2)
-    (args.out / "bench_sarsa.json").write_text(text + "\n")
-    print(text)
+    emit(out, seeds, clock, args.out / "bench_sarsa.json")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -6,8 +6,8 @@ writes it atomically:
 
 - ``git_sha``: the commit of the source tree that ran (``None`` outside a git checkout), and
   ``git_dirty``: whether that tree had uncommitted changes to tracked files;
-- ``seeds``: the seeds the result is over (as the caller gives them: a list, or a
-  ``[first, last]`` range);
+- ``seeds``: the seeds the result is over, as runs of consecutive seeds ``[first, last]``
+  (``[[7000, 7099]]`` for seeds 7000..7099; ``[[3, 3], [9, 10]]`` for 3, 9 and 10);
 - ``wall_s`` and ``cpu_s``: wall-clock and CPU seconds since the :class:`Clock` started (CPU
   of this process and of its waited-for child processes; work in other processes, such as Ray
   workers, is in the wall time only);
@@ -32,7 +32,8 @@ from typing import Any
 
 from hybrid_nav.fileio import atomic_write_text
 
-__all__ = ["Clock", "emit", "git_state", "provenance", "result_text", "write_result"]
+__all__ = ["Clock", "emit", "git_state", "provenance", "result_text", "seed_ranges",
+           "write_result"]
 
 PROVENANCE_KEY = "provenance"
 """The key of the provenance record in a result document."""
@@ -78,12 +79,23 @@ def git_state(where: str | Path | None = None) -> tuple[str | None, bool | None]
     return (sha or None), (dirty if sha else None)
 
 
+def seed_ranges(seeds: Sequence[int]) -> list[list[int]]:
+    """``seeds`` (in their order) as runs of consecutive seeds, ``[first, last]`` each."""
+    runs: list[list[int]] = []
+    for seed in (int(s) for s in seeds):
+        if runs and seed == runs[-1][1] + 1:
+            runs[-1][1] = seed
+        else:
+            runs.append([seed, seed])
+    return runs
+
+
 def provenance(seeds: Sequence[int] | None, clock: Clock,
                argv: Sequence[str] | None = None) -> dict[str, Any]:
     """The provenance record of a result (see the module docstring).
 
     Args:
-        seeds: the seeds the result is over (a list, or a ``[first, last]`` range).
+        seeds: the seeds the result is over (None: none apply).
         clock: started when the work began; its wall and CPU seconds so far are recorded.
         argv: the command line (default: ``sys.argv``).
 
@@ -95,7 +107,7 @@ def provenance(seeds: Sequence[int] | None, clock: Clock,
     sha, dirty = git_state()
     args = list(sys.argv if argv is None else argv)
     return {"git_sha": sha, "git_dirty": dirty,
-            "seeds": None if seeds is None else [int(s) for s in seeds],
+            "seeds": None if seeds is None else seed_ranges(seeds),
             "wall_s": round(clock.wall_s, 3), "cpu_s": round(clock.cpu_s, 3),
             "command": shlex.join(["python", *args]) if args else "",
             "python": platform.python_version(),
