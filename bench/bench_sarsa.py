@@ -37,7 +37,7 @@ import numpy as np
 from hybrid_nav.rollout import Episode, rollout
 from hybrid_nav.runner.evaluate import controller_episode, learner_episode, run_episodes
 from hybrid_nav.runner.peers import train_peer
-from hybrid_nav.runner.results import Clock, emit
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks import make_env
 
 VARIANTS = {
@@ -245,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         out["ppo"] = eval_ppo(budget, seeds[:args.ppo_episodes], args.train_seed)
     if "variants" in args.only:
         out["variants"] = run_variants(args, args.out)
-    emit(out, seeds, clock, args.out / "bench_sarsa.json")
+    emit(out, seeds, clock, args.out / "bench_sarsa.json", argv=script_argv(__file__, argv))
     return 0
 
 

@@ -32,7 +32,8 @@ from typing import Any
 
 from hybrid_nav.fileio import atomic_write_text
 
-__all__ = ["Clock", "emit", "git_state", "provenance", "result_text", "seed_ranges",
+__all__ = ["Clock", "emit", "git_state", "provenance", "result_text", "script_argv",
+           "seed_ranges",
            "write_result"]
 
 PROVENANCE_KEY = "provenance"
@@ -88,6 +89,20 @@ def seed_ranges(seeds: Sequence[int]) -> list[list[int]]:
         else:
             runs.append([seed, seed])
     return runs
+
+
+def script_argv(script: str | Path, argv: Sequence[str] | None) -> list[str]:
+    """The command line of a script whose ``main(argv)`` was called: ``sys.argv`` when
+    ``argv`` is None (run from the shell), else the script's path (relative to the working
+    folder where it lies below it) followed by ``argv`` (called from Python)."""
+    if argv is None:
+        return list(sys.argv)
+    path = Path(script).resolve()
+    try:
+        shown = str(path.relative_to(Path.cwd()))
+    except ValueError:
+        shown = str(path)
+    return [shown, *argv]
 
 
 def provenance(seeds: Sequence[int] | None, clock: Clock,
