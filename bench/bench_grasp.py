@@ -17,7 +17,6 @@ also writes the JSON there (atomically).
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
@@ -25,6 +24,8 @@ import yaml
 
 from hybrid_nav.controllers.base import context_for, make_controller
 from hybrid_nav.controllers.ik_grasp import can_in_arm_base
+from hybrid_nav.rollout import Step, rollout_episode
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario
 from hybrid_nav.tasks.arm import GraspEnv, blocking_layout
 
@@ -42,43 +43,64 @@ def arm_touches(world) -> list[str]:
 
 
 def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
-    """One seeded episode; the controller plans at reset and then drives the env."""
-    obs, _ = env.reset(seed=seed, options={"can_offset": can_offset} if can_offset else None)
-    ctl.reset(context_for(ctl, np.random.default_rng(seed), env.unwrapped.world))
-    info: dict = {"is_success": False, "lift": 0.0}
-    steps, max_lift = 0, 0.0
-    t0 = time.perf_counter()
+    """One seeded episode (:func:`hybrid_nav.rollout.rollout_episode`); the controller plans
+    at reset and then drives the env, until it is done or has failed (no step when it failed
+    at reset)."""
     # the can's true position (arm base frame; for the figure only) when the controller made
     # its first estimate and its latest one (the docked base may shift as the arm moves)
-    first_truth = seen_truth = None
-    last = None
+    truth: dict = {"first": None, "seen": None, "last": None, "t0": 0.0}
     touched: set[str] = set()
-    while ctl.failure is None:
+    max_lift = [0.0]
+
+    def act(obs):
         action = ctl.act(obs)
         now = getattr(ctl, "perceived_can", None)
-        if now is not None and now is not last:
-            seen_truth = can_in_arm_base(env.unwrapped.world)  # the current base frame
-            first_truth = seen_truth if first_truth is None else first_truth
-            last = now
-        obs, _, terminated, truncated, info = env.step(action)
-        touched |= set(arm_touches(env.unwrapped.world))
-        steps += 1
-        max_lift = max(max_lift, info["lift"])
-        if terminated or truncated or ctl.done:
-            break
+        if now is not None and now is not truth["last"]:
+            truth["seen"] = can_in_arm_base(env.unwrapped.world)  # the current base frame
+            truth["first"] = truth["seen"] if truth["first"] is None else truth["first"]
+            truth["last"] = now
+        return action
+
+    def observe(step: Step) -> None:
+        touched.update(arm_touches(env.unwrapped.world))
+        max_lift[0] = max(max_lift[0], step.info["lift"])
+
+    def reset(_obs, _info) -> None:
+        ctl.reset(context_for(ctl, np.random.default_rng(seed), env.unwrapped.world))
+        truth["t0"] = time.perf_counter()  # execution: after the controller's reset
+
+    options = {"can_offset": can_offset} if can_offset else None
+    ep = rollout_episode(
+        act, _Reset(env, options), seed,
+        on_reset=reset, on_step=observe, stop=lambda _info: ctl.done or ctl.failure is not None,
+        stop_at_reset=True)
+    info = ep.info if ep.steps else {"is_success": False, "lift": 0.0}
     seen = getattr(ctl, "perceived_can", None)
-    err = (float(np.linalg.norm(seen - seen_truth))
-           if seen is not None and seen_truth is not None else None)
+    err = (float(np.linalg.norm(seen - truth["seen"]))
+           if seen is not None and truth["seen"] is not None else None)
     first = getattr(ctl, "first_look_can", None)
-    err1 = (float(np.linalg.norm(first - first_truth))
-            if first is not None and first_truth is not None else None)
+    err1 = (float(np.linalg.norm(first - truth["first"]))
+            if first is not None and truth["first"] is not None else None)
     return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
             "arm_touched": sorted(touched),
             "can_error_m": err, "first_look_error_m": err1,
             "look_again_points": getattr(ctl, "look_again_points", 0),
-            "steps": steps, "sim_seconds": steps / 20.0, "max_lift": max_lift,
-            "exec_wall_s": time.perf_counter() - t0, "can_offset": env.can_offset,
+            "steps": ep.steps, "sim_seconds": ep.steps / 20.0, "max_lift": max_lift[0],
+            "exec_wall_s": time.perf_counter() - truth["t0"], "can_offset": env.can_offset,
             "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
+
+
+class _Reset:
+    """``env`` reset with the given ``options`` (an episode's can placement)."""
+
+    def __init__(self, env: GraspEnv, options: dict | None) -> None:
+        self.env, self.options = env, options
+
+    def reset(self, *, seed: int):
+        return self.env.reset(seed=seed, options=self.options)
+
+    def step(self, action):
+        return self.env.step(action)
 
 
 def _median_mm(values: list) -> float | None:
@@ -87,6 +109,7 @@ def _median_mm(values: list) -> float | None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
@@ -197,12 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     if args.per_episode:
         out["per_episode"] = eps
-    text = json.dumps(out, indent=1)
-    print(text)
-    if args.json:
-        from hybrid_nav.fileio import atomic_write_text
-
-        atomic_write_text(args.json, text + "\n")
+    emit(out, [e["seed"] for e in eps], clock, args.json, argv=script_argv(__file__, argv),
+         indent=1)
     return 0
 
 

@@ -71,7 +71,7 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
                     on_reset: Callable[[Any, dict[str, Any]], None] | None = None,
                     on_step: Callable[[Step], None] | None = None,
                     stop: Callable[[dict[str, Any]], bool] | None = None,
-                    max_steps: int | None = None) -> Episode:
+                    max_steps: int | None = None, stop_at_reset: bool = False) -> Episode:
     """Run one episode of ``env`` from ``env.reset(seed=seed)``.
 
     Args:
@@ -83,6 +83,9 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
         stop: called with each step's ``info``; True ends the episode (a controller that
             reports it is done).
         max_steps: an upper bound on steps besides the env's own limits (None: none).
+        stop_at_reset: also ask ``stop`` with the reset's ``info`` (after ``on_reset``); True
+            there ends the episode with no step (a controller that failed while planning at
+            reset).
 
     Returns:
         The :class:`Episode`.
@@ -92,7 +95,8 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
     if on_reset is not None:
         on_reset(obs, info)
     total, steps, terminated = 0.0, 0, False
-    while max_steps is None or steps < max_steps:
+    done = stop_at_reset and stop is not None and stop(info)
+    while not done and (max_steps is None or steps < max_steps):
         action = policy(obs)
         next_obs, reward, term, trunc, info = env.step(action)
         terminated, truncated = bool(term), bool(trunc)

@@ -28,6 +28,20 @@ def test_stop_and_max_steps_end_an_episode_early() -> None:
     assert rollout_episode(lambda obs: 0, env, 0, max_steps=2).steps == 2
 
 
+def test_stop_at_reset_can_end_an_episode_before_its_first_step() -> None:
+    env = gym.make("CartPole-v1")
+    asked: list[dict] = []
+
+    def stop(info: dict) -> bool:
+        asked.append(info)
+        return len(asked) >= 2  # not at reset; after the first step
+
+    ep = rollout_episode(lambda obs: 0, env, 0, stop=stop, stop_at_reset=True)
+    assert ep.steps == 1 and len(asked) == 2
+    ep = rollout_episode(lambda obs: 0, env, 0, stop=lambda info: True, stop_at_reset=True)
+    assert ep.steps == 0 and ep.ret == 0.0 and not ep.terminated
+
+
 def test_rollout_is_one_episode_per_seed_and_seeded() -> None:
     env = gym.make("CartPole-v1")
     first = rollout(lambda obs: int(obs[3] > 0), env, [5, 6])
