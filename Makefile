@@ -4,7 +4,8 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast install system-deps lint typecheck format docs bench clean
+.PHONY: demo test test-fast install system-deps lint typecheck format format-check docs bench \
+	clean
 
 system-deps:
 	@command -v dot >/dev/null 2>&1 || { \
@@ -31,7 +32,7 @@ demo: install
 
 # Two pytest workers (pytest-xdist): each test has its own tmp_path and out/ folder.
 PYTEST_WORKERS ?= 2
-LINT_PATHS := hybrid_nav tests bench examples
+LINT_PATHS := hybrid_nav tests bench examples docs/hooks
 
 # CI (.ci/run) runs this: lint, type check, then every test.
 test: lint typecheck
@@ -47,9 +48,13 @@ lint: install
 typecheck: install
 	$(VENV)/bin/mypy hybrid_nav
 
-# Rewrites files in place (CI does not check the format yet).
+# Rewrites files in place.
 format: install
 	$(VENV)/bin/ruff format $(LINT_PATHS)
+
+# Fails on any file `make format` would change (CI's format check; pre-commit's ruff-format).
+format-check: install
+	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 
 DOCS_STAMP := $(VENV)/.docs-installed
 
