@@ -38,6 +38,9 @@ centre; ``wide``: 5-8 m arenas, the table anywhere at four headings +/- 20 degre
 sampler seeds 0-199; report from seed 1000:
 
     python bench/bench_faults.py --kind kidnap --worlds 20 --seed 1000
+
+``--workers N`` runs N episodes at once through :mod:`hybrid_nav.runner.executor` (Ray tasks;
+``--address`` joins a cluster); every figure is the same for any N.
 """
 
 from __future__ import annotations
@@ -49,18 +52,16 @@ import math
 import re
 import statistics
 import sys
-import time
-from multiprocessing import get_context
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from hybrid_nav.runner.episode import episode_seeds, run_episode
+from hybrid_nav.runner import argtypes
+from hybrid_nav.runner.episode import episode_seeds
+from hybrid_nav.runner.executor import EpisodeJob, EpisodeOutcome, make_executor
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
 
 KINDS = ("kidnap", "push", "occlude", "camera_dropout", "decoy", "none")
 COLOURS = ("red", "green", "blue", "yellow", "magenta", "cyan", "orange")
@@ -182,28 +183,26 @@ def scenario_for(world: Any, kind: str, seed: int, force_n: float, max_s: float)
     return parse_scenario(data)
 
 
-def run_world(job: tuple[int, Any, argparse.Namespace]) -> list[dict[str, Any]]:
-    """The episodes of one world (a worker process's unit of work), as plain dicts."""
-    w, world, args = job
+def world_jobs(w: int, world: Any, args: argparse.Namespace) -> list[EpisodeJob]:
+    """The episodes of world ``w``: its scenario (seed ``--seed + w``) with episode seeds
+    ``episode_seeds(--seed * 1000 + w, --episodes)``."""
     scenario = scenario_for(world, args.kind, args.seed + w, args.force_n, args.max_sim_seconds)
-    out = []
-    for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes)):
-        res = run_episode(scenario, seed, index=k, record_ticks=False)
-        near = [j for j, d in enumerate(scenario.world.decoys) if res.path and min(
-            math.dist((x, y), d.position) for _, x, y, _ in res.path)
-            - 0.5 * math.hypot(d.size[0], d.size[1]) < NEAR_M]
-        e = {"world": w, "episode": k, "success": res.success, "failure": res.failure,
-             "decoys_near": near,
-             "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
-             "grasps": res.grasps, "afar": res.afar, "sim_seconds": res.sim_seconds,
-             "relocalised": int(res.counters.get("relocalise", 0)),
-             "scan_jumps": int(res.counters.get("scan_jump", 0))}
-        out.append(e)
-        if args.verbose:
-            print(json.dumps({**{k: v for k, v in e.items() if k != "grasps"},
-                              "sim_seconds": round(res.sim_seconds, 1)}),
-                  file=sys.stderr, flush=True)
-    return out
+    return [EpisodeJob(scenario, seed, index=k, key=w)
+            for k, seed in enumerate(episode_seeds(args.seed * 1000 + w, args.episodes))]
+
+
+def episode_row(outcome: EpisodeOutcome) -> dict[str, Any]:
+    """One finished episode as the figures read it (a plain dict)."""
+    res, scenario = outcome.result, outcome.job.scenario
+    near = [j for j, d in enumerate(scenario.world.decoys) if res.path and min(
+        math.dist((x, y), d.position) for _, x, y, _ in res.path)
+        - 0.5 * math.hypot(d.size[0], d.size[1]) < NEAR_M]
+    return {"world": outcome.job.key, "episode": outcome.job.index, "success": res.success,
+            "failure": res.failure, "decoys_near": near,
+            "failure_detail": res.failure_detail, "faults": res.faults, "checks": res.checks,
+            "grasps": res.grasps, "afar": res.afar, "sim_seconds": res.sim_seconds,
+            "relocalised": int(res.counters.get("relocalise", 0)),
+            "scan_jumps": int(res.counters.get("scan_jump", 0))}
 
 
 def decoy_figures(episodes: list[Any]) -> dict[str, Any]:
@@ -251,22 +250,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force-n", type=float, default=150.0, help="push force (N)")
     ap.add_argument("--max-sim-seconds", type=float, default=240.0)
     ap.add_argument("--verbose", action="store_true", help="one line per episode on stderr")
-    ap.add_argument("--jobs", type=int, default=1,
-                    help="worker processes (wall time only; every figure is the same)")
+    ap.add_argument("--workers", type=argtypes.positive, default=1,
+                    help="episodes at once (hybrid_nav.runner.executor: 1 in process, more as "
+                    "Ray tasks; wall time only, every figure is the same)")
+    ap.add_argument("--jobs", dest="workers", type=argtypes.positive,
+                    help=argparse.SUPPRESS)  # the old name of --workers
+    ap.add_argument("--address", default="local",
+                    help="Ray: 'local' (start one here) or HOST:PORT of a running cluster")
     args = ap.parse_args(argv)
 
-    t0 = time.perf_counter()
+    clock = Clock()
     worlds = make_worlds(args.worlds, args.seed, args.kind, args.family, args.start)
-    jobs = [(w, world, args) for w, world in enumerate(worlds, start=args.start)]
+    jobs = [job for w, world in enumerate(worlds, start=args.start)
+            for job in world_jobs(w, world, args)]
     episodes: list[dict[str, Any]] = []
-    if args.jobs > 1:
-        with get_context("spawn").Pool(args.jobs) as pool:
-            for eps in pool.imap_unordered(run_world, jobs, chunksize=1):
-                episodes += eps
-    else:
-        for job in jobs:
-            episodes += run_world(job)
-    episodes.sort(key=lambda e: (e["world"], e["episode"]))
+    with make_executor(args.workers, args.address) as executor:
+        for outcome in executor.imap(jobs, ordered=True):
+            e = episode_row(outcome)
+            episodes.append(e)
+            if args.verbose:
+                print(json.dumps({**{k: v for k, v in e.items() if k != "grasps"},
+                                  "sim_seconds": round(e["sim_seconds"], 1)}),
+                      file=sys.stderr, flush=True)
     episodes = [SimpleNamespace(**e) for e in episodes]
     n = len(episodes)
     fired = [e for e in episodes if e.faults]
@@ -317,10 +322,10 @@ def main(argv: list[str] | None = None) -> int:
         met["decoy_grasps"] = out["decoy_grasps"] == 0
     out["targets"] = TARGETS
     out["met"] = met
-    out["wall_s"] = round(time.perf_counter() - t0, 1)
-    print(json.dumps(out))
+    out["wall_s"] = round(clock.wall_s, 1)
+    emit(out, [j.seed for j in jobs], clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
