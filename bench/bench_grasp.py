@@ -71,7 +71,7 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
 
     options = {"can_offset": can_offset} if can_offset else None
     ep = rollout_episode(
-        act, _Reset(env, options), seed,
+        act, env, seed, reset_options=options,
         on_reset=reset, on_step=observe, stop=lambda _info: ctl.done or ctl.failure is not None,
         stop_at_reset=True)
     info = ep.info if ep.steps else {"is_success": False, "lift": 0.0}
@@ -88,19 +88,6 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
             "steps": ep.steps, "sim_seconds": ep.steps / 20.0, "max_lift": max_lift[0],
             "exec_wall_s": time.perf_counter() - truth["t0"], "can_offset": env.can_offset,
             "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
-
-
-class _Reset:
-    """``env`` reset with the given ``options`` (an episode's can placement)."""
-
-    def __init__(self, env: GraspEnv, options: dict | None) -> None:
-        self.env, self.options = env, options
-
-    def reset(self, *, seed: int):
-        return self.env.reset(seed=seed, options=self.options)
-
-    def step(self, action):
-        return self.env.step(action)
 
 
 def _median_mm(values: list) -> float | None:

@@ -71,7 +71,8 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
                     on_reset: Callable[[Any, dict[str, Any]], None] | None = None,
                     on_step: Callable[[Step], None] | None = None,
                     stop: Callable[[dict[str, Any]], bool] | None = None,
-                    max_steps: int | None = None, stop_at_reset: bool = False) -> Episode:
+                    max_steps: int | None = None, stop_at_reset: bool = False,
+                    reset_options: dict[str, Any] | None = None) -> Episode:
     """Run one episode of ``env`` from ``env.reset(seed=seed)``.
 
     Args:
@@ -86,12 +87,15 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
         stop_at_reset: also ask ``stop`` with the reset's ``info`` (after ``on_reset``); True
             there ends the episode with no step (a controller that failed while planning at
             reset).
+        reset_options: passed as ``env.reset(seed=seed, options=reset_options)`` when given
+            (an env's own choice of start: a can placement, a start position, goals).
 
     Returns:
         The :class:`Episode`.
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    obs, info = env.reset(seed=seed)
+    obs, info = (env.reset(seed=seed) if reset_options is None
+                 else env.reset(seed=seed, options=reset_options))
     if on_reset is not None:
         on_reset(obs, info)
     total, steps, terminated = 0.0, 0, False
@@ -122,8 +126,8 @@ def rollout(policy: Policy, env: Any | Callable[[int], Any], seeds: Iterable[int
         env: one env for every episode, or a function of the episode's index (0, 1, ...)
             giving that episode's env (a different world each).
         seeds: the reset seeds, one episode each.
-        **hooks: ``on_reset``, ``on_step``, ``stop`` and ``max_steps`` of
-            :func:`rollout_episode`.
+        **hooks: ``on_reset``, ``on_step``, ``stop``, ``max_steps``, ``stop_at_reset`` and
+            ``reset_options`` of :func:`rollout_episode`.
 
     Returns:
         The episodes, in the order of ``seeds``.

@@ -42,6 +42,14 @@ def test_stop_at_reset_can_end_an_episode_before_its_first_step() -> None:
     assert ep.steps == 0 and ep.ret == 0.0 and not ep.terminated
 
 
+def test_reset_options_reach_the_env() -> None:
+    env = gym.make("CartPole-v1")
+    starts: list[object] = []
+    rollout_episode(lambda obs: 0, env, 0, reset_options={"low": 0.04, "high": 0.05},
+                    on_reset=lambda obs, info: starts.append(obs), max_steps=1)
+    assert np.all((np.asarray(starts[0]) >= 0.04) & (np.asarray(starts[0]) <= 0.05))
+
+
 def test_rollout_is_one_episode_per_seed_and_seeded() -> None:
     env = gym.make("CartPole-v1")
     first = rollout(lambda obs: int(obs[3] > 0), env, [5, 6])
