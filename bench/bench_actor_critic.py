@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -40,6 +39,10 @@ from hybrid_nav.fileio import atomic_write_text, save_figure_png
 from hybrid_nav.neural.actor_critic import ActorCriticConfig, PlaceCellActorCritic
 from hybrid_nav.neural.checkpoint import load_checkpoint
 from hybrid_nav.neural.train import episode_seed, obs_layout_of
+from hybrid_nav.rollout import Step, rollout_episode
+from hybrid_nav.runner.curves import Panel, Series, write_curves
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks import make_env
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,19 +60,10 @@ def _summary(success: list[bool], steps: list[int]) -> dict[str, Any]:
 
 
 def run_policy(env: Any, act: Any, reset: Any, seeds: list[int]) -> dict[str, Any]:
-    success, steps = [], []
-    for seed in seeds:
-        obs, info = env.reset(seed=seed)
-        reset(seed)
-        n = 0
-        while True:
-            obs, _, term, trunc, info = env.step(act(obs))
-            n += 1
-            if term or trunc:
-                break
-        success.append(bool(info.get("is_success", False)))
-        steps.append(n)
-    return _summary(success, steps)
+    """Greedy episodes of ``act`` on ``seeds`` (``reset(seed)`` after each env reset)."""
+    eps = [rollout_episode(act, env, seed, on_reset=lambda _obs, _info, s=seed: reset(s))
+           for seed in seeds]
+    return _summary([e.success for e in eps], [e.steps for e in eps])
 
 
 def load_learner(path: Path) -> tuple[PlaceCellActorCritic, Any]:
@@ -113,25 +107,16 @@ def part_scripted(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
 
 
 def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
-    import torch
-    from stable_baselines3 import PPO
-
-    torch.set_num_threads(1)  # a shared machine: one thread per process
-
     if args.ppo_steps:
         budget = int(args.ppo_steps)
     else:
         budget = int(load_learner(Path(args.checkpoint))[1].metrics["steps"])
     env = make_env("approach")  # truncates itself at its 600-step limit
-    model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
-    t0, c0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=budget)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    res = run_policy(env, lambda o: model.predict(o, deterministic=True)[0], lambda s: None,
-                     seeds[:args.ppo_episodes])
+    peer = train_peer("PPO", env, budget, args.train_seed)
+    res = run_policy(env, peer.policy(), lambda s: None, seeds[:args.ppo_episodes])
     env.close()
-    return {"ppo": res, "env_steps": budget, "train_wall_s": round(wall, 1),
-            "train_cpu_s": round(cpu, 1),
+    return {"ppo": res, "env_steps": budget, "train_wall_s": round(peer.wall_s, 1),
+            "train_cpu_s": round(peer.cpu_s, 1),
             "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
 
 
@@ -221,25 +206,20 @@ def part_plot(args: argparse.Namespace, out: Path) -> dict[str, Any]:
 def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
                             pending: list[int], maps: dict[int, np.ndarray], xs: np.ndarray,
                             ys: np.ndarray) -> Any:
+    """One training episode, the critic mapped as soon as the samples reach each pending
+    count."""
     from hybrid_nav.neural.base import EpisodeStats, Transition
 
-    obs, info = env.reset(seed=seed)
-    learner.reset()
-    total, steps = 0.0, 0
-    while True:
-        action = learner.act(obs, explore=True)
-        nxt, reward, term, trunc, info = env.step(action)
-        learner.observe(Transition(obs, action, float(reward), nxt, bool(term), bool(trunc),
-                                   info))
+    def observe(step: Step) -> None:
+        learner.observe(Transition(step.obs, step.action, step.reward, step.next_obs,
+                                   step.terminated, step.truncated, step.info))
         while pending and learner.samples >= pending[0]:
             maps[pending.pop(0)] = learner.critic_map(xs, ys)
-        total += float(reward)
-        steps += 1
-        obs = nxt
-        if term or trunc:
-            break
-    learner.end_episode(info)
-    return EpisodeStats(steps, total, bool(info.get("is_success", False)))
+
+    ep = rollout_episode(lambda obs: learner.act(obs, explore=True), env, seed,
+                         on_reset=lambda _obs, _info: learner.reset(), on_step=observe)
+    learner.end_episode(ep.info)
+    return EpisodeStats(ep.steps, ep.ret, ep.success)
 
 
 def _first_window(rows: list[dict[str, Any]], k: int, level: float) -> int | None:
@@ -256,30 +236,18 @@ def _save(fig: Any, path: Path) -> None:
 
 
 def _plot_curves(runs: dict[str, Any], path: Path, window: int = 10) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    success, steps = [], []
     for i, (name, run) in enumerate(runs.items()):
         rows = run["rows"]
-        eps = np.arange(1, len(rows) + 1)
-        k = max(1, min(window, len(rows)))
-        kern = np.ones(k) / k
-        suc = np.array([r["success"] for r in rows], dtype=float)
-        st = np.array([r["steps"] for r in rows], dtype=float)
+        eps = list(range(1, len(rows) + 1))
         label = name.replace("_", " ")
-        ax1.plot(eps[k - 1:], np.convolve(suc, kern, "valid"), color=f"C{i}", label=label)
-        ax2.plot(eps[k - 1:], np.convolve(st, kern, "valid"), color=f"C{i}", label=label)
-    ax1.set_ylabel(f"success (mean of {window})")
-    ax1.set_ylim(-0.05, 1.05)
-    ax1.legend(loc="lower right", fontsize=8)
-    ax2.set_ylabel(f"steps / episode (mean of {window})")
-    ax2.set_xlabel("training episode")
-    ax1.set_title("actor_critic on Approach-v0: with and without the guidance rules")
-    fig.tight_layout()
-    _save(fig, path)
+        success.append(Series(label, eps, [float(r["success"]) for r in rows], window,
+                              colour=f"C{i}"))
+        steps.append(Series(label, eps, [float(r["steps"]) for r in rows], window,
+                            colour=f"C{i}"))
+    write_curves(path, [Panel("success", success, ylim=(-0.05, 1.05), legend="lower right"),
+                        Panel("steps / episode", steps, legend=None)],
+                 "actor_critic on Approach-v0: with and without the guidance rules")
 
 
 def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path: Path) -> None:
@@ -308,6 +276,7 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--parts", nargs="+",
                     default=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance",
@@ -349,9 +318,9 @@ def main(argv: list[str] | None = None) -> int:
         if f.exists():
             doc = json.loads(f.read_text())
             result[part] = {k: v for k, v in doc.items() if k not in ("rows", "maps")}
-    print(json.dumps(result))
+    emit(result, seeds, clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
