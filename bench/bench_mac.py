@@ -40,11 +40,15 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_nav.fileio import atomic_write_text, save_figure_png
+from hybrid_nav.fileio import atomic_write_text
 from hybrid_nav.neural.checkpoint import load_checkpoint
 from hybrid_nav.neural.mac import MacConfig, ModularActorCritic
 from hybrid_nav.neural.train import TrainOptions, episode_seed, train
+from hybrid_nav.rollout import rollout
+from hybrid_nav.runner.curves import Panel, Series, write_curves
 from hybrid_nav.runner.evaluate import evaluate
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import CameraSpec, load_scenario
 from hybrid_nav.tasks import make_env
 
@@ -144,37 +148,22 @@ def part_cross(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
 
 
 def part_ppo(args: argparse.Namespace) -> dict[str, Any]:
-    import torch
-    from stable_baselines3 import PPO
-
-    torch.set_num_threads(1)
     budget = int(args.ppo_steps or load_checkpoint(args.checkpoint).metrics["steps"])
     env = make_env("approach", env_id=ENV_ID)  # the training world: lecture, planar, peoplebot
-    model = PPO("MlpPolicy", env, seed=args.train_seed, verbose=0, device="cpu")
-    t0, c0 = time.perf_counter(), cpu_s()
-    model.learn(total_timesteps=budget)
-    res: dict[str, Any] = {"env_steps": budget, "train_wall_s": round(time.perf_counter() - t0, 1),
-                           "train_cpu_s": round(cpu_s() - c0, 1),
+    peer = train_peer("PPO", env, budget, args.train_seed)
+    res: dict[str, Any] = {"env_steps": budget, "train_wall_s": round(peer.wall_s, 1),
+                           "train_cpu_s": round(peer.cpu_s, 1),
                            "config": "SB3 PPO defaults, MlpPolicy, ApproachPanTilt-v0 (shaped "
                                      "task reward), trained on the tall robot"}
     env.close()
     seeds = list(range(args.seed, args.seed + args.ppo_episodes))
     for pf in PLATFORMS:
         e = make_env("approach", scenario_world(pf), env_id=ENV_ID)
-        ok, steps = [], []
-        for s in seeds:
-            obs, info = e.reset(seed=s)
-            n = 0
-            while True:
-                obs, _, term, trunc, info = e.step(model.predict(obs, deterministic=True)[0])
-                n += 1
-                if term or trunc:
-                    break
-            ok.append(bool(info["is_success"]))
-            steps.append(n)
+        eps = rollout(peer.policy(), e, seeds)
         e.close()
-        res[pf] = {"episodes": len(seeds), "success": round(float(np.mean(ok)), 4),
-                   "mean_steps": round(float(np.mean(steps)), 1)}
+        res[pf] = {"episodes": len(seeds),
+                   "success": round(float(np.mean([ep.success for ep in eps])), 4),
+                   "mean_steps": round(float(np.mean([ep.steps for ep in eps])), 1)}
     return res
 
 
@@ -206,36 +195,26 @@ def part_curve(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
 
 
 def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    eps = np.array([r["episode"] + 1 for r in rows])
-    k = max(1, min(10, len(rows)))
-    suc = np.convolve([float(r["success"]) for r in rows], np.ones(k) / k, "valid")
-    stp = np.convolve([float(r["steps"]) for r in rows], np.ones(k) / k, "valid")
-    ax1.plot(eps[k - 1:], stp, color="0.6", label=f"training, peoplebot (mean of {k})")
-    for pf, colour in zip(PLATFORMS, ("C0", "C3"), strict=True):
-        ax1.plot([e["episode"] for e in evals], [e[f"{pf}_steps"] for e in evals], "o-",
-                 color=colour, label=f"held-out greedy, {pf}")
-    ax1.set_ylabel("steps per episode")
-    ax1.legend(loc="upper right", fontsize=8)
-    ax1.set_title("mac: trained on the tall robot (peoplebot), same weights on both")
-    ax2.plot(eps[k - 1:], suc, color="0.6", label=f"training, peoplebot (mean of {k})")
-    for pf, colour in zip(PLATFORMS, ("C0", "C3"), strict=True):
-        ax2.plot([e["episode"] for e in evals], [e[pf] for e in evals], "o-", color=colour,
-                 label=f"held-out greedy, {pf}")
-    ax2.set_ylim(-0.05, 1.05)
-    ax2.set_ylabel("success rate")
-    ax2.set_xlabel("training episode")
-    ax2.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    save_figure_png(fig, path)
+    eps = [r["episode"] + 1 for r in rows]
+    at = [e["episode"] for e in evals]
+    colours = dict(zip(PLATFORMS, ("C0", "C3"), strict=True))
+    train_label = "training, peoplebot"
+    write_curves(path, [
+        Panel("steps per episode",
+              [Series(train_label, eps, [float(r["steps"]) for r in rows], 10, colour="0.6")]
+              + [Series(f"held-out greedy, {pf}", at, [e[f"{pf}_steps"] for e in evals],
+                        style="o-", colour=colours[pf]) for pf in PLATFORMS],
+              legend="upper right"),
+        Panel("success rate",
+              [Series(train_label, eps, [float(r["success"]) for r in rows], 10, colour="0.6")]
+              + [Series(f"held-out greedy, {pf}", at, [e[pf] for e in evals], style="o-",
+                        colour=colours[pf]) for pf in PLATFORMS],
+              ylim=(-0.05, 1.05), legend="lower right")],
+        "mac: trained on the tall robot (peoplebot), same weights on both")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="bench_out/mac")
     ap.add_argument("--parts", default="eval,worlds,cross,ppo,curve")
@@ -252,7 +231,7 @@ def main() -> None:
     ap.add_argument("--ppo-episodes", type=int, default=50)
     ap.add_argument("--curve-every", type=int, default=20)
     ap.add_argument("--curve-eval", type=int, default=20)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     result: dict[str, Any] = {}
@@ -265,8 +244,10 @@ def main() -> None:
         res["part_wall_s"] = round(time.perf_counter() - t0, 1)
         atomic_write_text(out_dir / f"{part}.json", json.dumps(res, indent=1))
         result[part] = res
-    print(json.dumps(result))
+    emit(result, list(range(args.seed, args.seed + args.episodes)), clock,
+         argv=script_argv(__file__, argv), indent=None)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
