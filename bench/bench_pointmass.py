@@ -17,15 +17,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hybrid_nav.fileio import atomic_write_json, save_figure_png
+from hybrid_nav.fileio import save_figure_png
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.gaussian_ac import GaussianACConfig, GaussianActorCritic
+from hybrid_nav.rollout import rollout_episode
+from hybrid_nav.runner.curves import Panel, Series, write_curves
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks.pointmass import PointMassEnv
 
 HELD_OUT = range(20000, 20100)
@@ -43,19 +46,18 @@ def load_learner(path: Path) -> GaussianActorCritic:
     return learner
 
 
-def rollout(policy, env: PointMassEnv, seed: int, pos=None) -> tuple[bool, int, float]:
-    """One greedy episode: (success, steps, start x)."""
-    obs, _ = env.reset(seed=seed, options=None if pos is None else {"pos": pos})
-    x0 = float(obs[0])
-    for n in range(1, env.max_steps + 1):
-        obs, _, term, trunc, info = env.step(policy(obs))
-        if term or trunc:
-            return bool(info["is_success"]), n, x0
-    return False, env.max_steps, x0
+def episode(policy, env: PointMassEnv, seed: int, pos=None) -> tuple[bool, int, float]:
+    """One greedy episode (the shared rollout, at most the env's ``max_steps``): (success,
+    steps, start x)."""
+    start: list[float] = []
+    ep = rollout_episode(policy, env, seed, max_steps=env.max_steps,
+                         reset_options=None if pos is None else {"pos": pos},
+                         on_reset=lambda obs, _info: start.append(float(obs[0])))
+    return ep.success, ep.steps, start[0]
 
 
 def held_out(policy, env: PointMassEnv) -> dict[str, Any]:
-    res = [rollout(policy, env, s) for s in HELD_OUT]
+    res = [episode(policy, env, s) for s in HELD_OUT]
     ok = np.array([r[0] for r in res])
     steps = np.array([r[1] for r in res])
     left = np.array([r[2] < -0.1 for r in res])
@@ -85,7 +87,7 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
     for i, (x, y) in enumerate((x, y) for y in g for x in g):
         if not env.free(np.array([x, y])):
             continue
-        s, k, _ = rollout(policy, env, 30000 + i, pos=(x, y))
+        s, k, _ = episode(policy, env, 30000 + i, pos=(x, y))
         pts.append((x, y)), ok.append(s), steps.append(k)
     pts, ok, steps = np.array(pts), np.array(ok), np.array(steps)
     fig, ax = plt.subplots(figsize=(6, 5.4))
@@ -112,29 +114,17 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
 def reward_curve(run: Path, path: Path, window: int = 20) -> dict[str, Any]:
     """Reward per training episode (seed 001's Fig. 4: its mean over ``window`` episodes) and
     the episode lengths (log scale: a spawn on the goal ends in one step)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
             if line.strip()]
     ep = np.array([r["episode"] + 1 for r in rows])
     ret = np.array([r["return"] for r in rows])
     steps = np.array([r["steps"] for r in rows])
-    k = max(1, min(window, len(ep)))
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    ax1.plot(ep, ret, color="0.75", lw=0.7, label="episode")
-    ax1.plot(ep[k - 1:], np.convolve(ret, np.ones(k) / k, "valid"), color="C0",
-             label=f"mean of {k}")
-    ax1.set_ylabel("reward per episode")
-    ax1.set_title("gaussian_ac on the point-mass course (seed 001 Fig. 4)")
-    ax1.legend(fontsize=8)
-    ax2.semilogy(ep, steps, ".", ms=3, color="C1")
-    ax2.set_ylabel("steps (limit 1800)")
-    ax2.set_xlabel("training episode")
-    fig.tight_layout()
-    _png(fig, path)
+    write_curves(path, [
+        Panel("reward per episode", [Series("episode", ep, ret, colour="0.75"),
+                                     Series("", ep, ret, window, colour="C0")]),
+        Panel("steps (limit 1800)", [Series("", ep, steps, style=".", colour="C1")], log=True,
+              legend=None)],
+        "gaussian_ac on the point-mass course (seed 001 Fig. 4)")
     return {"png": str(path), "mean_return_first_20": float(ret[:20].mean()),
             "mean_return_last_20": float(ret[-20:].mean()),
             "mean_steps_first_20": float(steps[:20].mean()),
@@ -143,21 +133,14 @@ def reward_curve(run: Path, path: Path, window: int = 20) -> dict[str, Any]:
 
 def ppo_peer(steps: int, seed: int) -> dict[str, Any]:
     """SB3 PPO (default hyper-parameters) on the same task for ``steps`` env steps."""
-    import torch
-    from stable_baselines3 import PPO
-
-    torch.set_num_threads(1)
-    env = PointMassEnv()
-    t0 = time.perf_counter()
-    model = PPO("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
-    model.learn(total_timesteps=int(steps))
-    wall = time.perf_counter() - t0
-    res = held_out(lambda o: model.predict(o, deterministic=True)[0], PointMassEnv())
+    peer = train_peer("PPO", PointMassEnv(), int(steps), seed)
+    res = held_out(peer.policy(), PointMassEnv())
     return {"algo": "SB3 PPO (defaults, MlpPolicy 64-64)", "env_steps": int(steps),
-            "wall_s": round(wall, 1), **res}
+            "wall_s": round(peer.wall_s, 1), **res}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--checkpoint", type=Path, default=None,
@@ -168,7 +151,7 @@ def main() -> None:
     ap.add_argument("--grid", type=int, default=25)
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--peer-seed", type=int, default=0)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     ckpt = args.checkpoint or (args.run / "checkpoint.npz" if args.run
                                else shipped_checkpoint("gaussian_ac", "pointmass"))
     args.out.mkdir(parents=True, exist_ok=True)
@@ -190,9 +173,10 @@ def main() -> None:
         out["learning_curve_png"] = str(args.run / "learning_curve.png")
     if not args.no_peer:
         out["peer"] = ppo_peer(int(meta["steps"]), args.peer_seed)
-    atomic_write_json(args.out / "bench_pointmass.json", out)
-    print(json.dumps(out, indent=2))
+    emit(out, list(HELD_OUT), clock, args.out / "bench_pointmass.json",
+         argv=script_argv(__file__, argv))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

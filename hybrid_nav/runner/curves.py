@@ -23,7 +23,8 @@ class Series:
     """One line of a panel.
 
     Attributes:
-        label: its legend entry; with ``window > 1`` `` (mean of K)`` is added.
+        label: its legend entry (empty: none); with ``window > 1`` `` (mean of K)`` is added
+            (``mean of K`` for an empty label).
         x: x values (episode numbers, env steps).
         y: y values, one per x.
         window: moving-average window (1: the values as they are).
@@ -97,7 +98,9 @@ def write_curves(path: str | Path, panels: Sequence[Panel], title: str = "",
             if s.raw:
                 ax.plot(s.x, s.y, color="0.8", lw=0.6)
             xs, ys, k = moving_average(s.x, s.y, s.window)
-            label = f"{s.label} (mean of {k})" if s.window > 1 else s.label
+            label = s.label
+            if s.window > 1:
+                label = f"{s.label} (mean of {k})" if s.label else f"mean of {k}"
             kwargs = {"color": s.colour} if s.colour is not None else {}
             ax.plot(xs, ys, s.style, label=label, ms=3, **kwargs)
         if panel.log:
