@@ -55,6 +55,9 @@ from hybrid_nav.neural.base import apply_overrides, config_from_dict
 from hybrid_nav.neural.cacla import Cacla, CaclaConfig
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.rollout import Step, rollout, rollout_episode
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks import make_env
 
 ENV_ID = "hybrid_nav/ThesisReach-v0"
@@ -72,22 +75,20 @@ def cpu_seconds() -> float:
 
 
 def score(policy, env, seeds: list[int], goals: str = "random") -> dict[str, float]:
-    """Greedy trials; distance to the goal at the end of each."""
-    dist, fails, hits = [], 0, 0
-    for s in seeds:
-        obs, _ = env.reset(seed=s, options={"goals": goals})
-        while True:
-            obs, _, term, trunc, info = env.step(policy(obs))
-            hits += info["limit_hits"]
-            if term or trunc:
-                break
-        dist.append(float(info["distance"]))
-        fails += int(info["failed"])
-    d = np.array(dist)
+    """Greedy trials (the shared rollout); distance to the goal at the end of each."""
+    hits = [0]
+
+    def count(step: Step) -> None:
+        hits[0] += step.info["limit_hits"]
+
+    eps = rollout(policy, env, seeds, on_step=count, reset_options={"goals": goals})
+    d = np.array([float(e.info["distance"]) for e in eps])
+    fails = sum(int(e.info["failed"]) for e in eps)
     return {"points": len(d), "success_2cm": float(np.mean(d < 0.02)),
             "success_4cm": float(np.mean(d < 0.04)), "mean_dist_cm": float(d.mean() * 100),
             "std_dist_cm": float(d.std() * 100), "p95_dist_cm": float(np.percentile(d, 95) * 100),
-            "max_dist_cm": float(d.max() * 100), "table_touches": fails, "limit_hits": int(hits)}
+            "max_dist_cm": float(d.max() * 100), "table_touches": fails,
+            "limit_hits": int(hits[0])}
 
 
 def load_learner(path: Path | None, env) -> tuple[Cacla, dict]:
@@ -142,16 +143,16 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
         if blocking:  # bench_grasp.py's placements: clutter[0] in front of the can
             world, can = blocking_layout(spec, np.random.default_rng(s))
             one, opts = make_env("grasp", world, env_id=GRASP_ENV_ID), {"can_offset": can}
-        obs, info = one.reset(seed=s, options=opts)
-        learner.reset()
-        touched, steps, hit = False, 0, set()
-        while True:
-            obs, _, term, trunc, info = one.step(learner.act(obs, explore=False))
-            touched |= bool(info["touch_success"])
-            hit |= set(arm_touches(one.world))
-            steps += 1
-            if term or trunc:
-                break
+        seen = {"touched": False, "hit": set()}
+
+        def observe(step: Step, one=one, seen=seen) -> None:
+            seen["touched"] |= bool(step.info["touch_success"])
+            seen["hit"] |= set(arm_touches(one.world))
+
+        ep = rollout_episode(lambda obs: learner.act(obs, explore=False), one, s,
+                             on_reset=lambda _obs, _info: learner.reset(), on_step=observe,
+                             reset_options=opts)
+        info, steps, touched, hit = ep.info, ep.steps, seen["touched"], seen["hit"]
         rows.append({"seed": s, "lift": bool(info["lift_success"]), "touch": touched,
                      "table": bool(info["surface_contact"]), "arm_touched": sorted(hit),
                      "steps": steps,
@@ -247,21 +248,15 @@ def plot_pain(runs: list[dict], trials: int, path: Path) -> None:
 
 
 def cmd_sac(args: argparse.Namespace) -> dict:
-    from stable_baselines3 import SAC
-
     env = make_env("reach", env_id=ENV_ID)
     steps = args.steps
     if steps is None:
         _, m = load_learner(args.checkpoint, env)
         steps = int(m["steps"]) + 250 * int(m["pretrain"].get("pretrain_trials", 0))
-    c0, w0 = cpu_seconds(), time.perf_counter()
-    model = SAC("MlpPolicy", env, seed=args.seed, verbose=0, device="cpu")
-    model.learn(total_timesteps=steps)
-    cpu, wall = cpu_seconds() - c0, time.perf_counter() - w0
-    out = score(lambda o: model.predict(o, deterministic=True)[0], env,
-                held_out_seeds(args.seed, args.points))
+    peer = train_peer("SAC", env, steps, args.seed, threads=None)  # threads: set at import
+    out = score(peer.policy(), env, held_out_seeds(args.seed, args.points))
     out.update({"learner": "SB3 SAC (MlpPolicy, defaults)", "steps": steps,
-                "train_cpu_s": round(cpu, 1), "train_wall_s": round(wall, 1),
+                "train_cpu_s": round(peer.cpu_s, 1), "train_wall_s": round(peer.wall_s, 1),
                 "note": "physics steps only (SB3 has no FK pre-training)"})
     env.close()
     return out
@@ -393,7 +388,8 @@ def cmd_variants(args: argparse.Namespace) -> dict:
             "rows": rows}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("reach")
@@ -426,11 +422,16 @@ def main() -> None:
     v.add_argument("--only", nargs="*", help="variant name prefixes (default: all)")
     v.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="a CaclaConfig override applied after each variant's own")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out = {"reach": cmd_reach, "grasp": cmd_grasp, "pain": cmd_pain,
            "sac": cmd_sac, "variants": cmd_variants}[args.cmd](args)
-    print(json.dumps(out, indent=1))
+    seeds = ({"reach": lambda: held_out_seeds(args.seed, args.points),
+              "sac": lambda: held_out_seeds(args.seed, args.points),
+              "grasp": lambda: list(range(args.seed, args.seed + args.placements))}
+             .get(args.cmd, lambda: None)())
+    emit(out, seeds, clock, argv=script_argv(__file__, argv), indent=1)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
