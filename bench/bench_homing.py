@@ -31,7 +31,6 @@ CPU seconds (``time.process_time``) are given beside wall seconds: the machine i
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -48,6 +47,9 @@ from hybrid_nav.neural.homing import (
     seed_counts,
 )
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.rollout import rollout
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import WorldSpec
 from hybrid_nav.sim.sampling import sample_world
 from hybrid_nav.sim.world import TableFrame
@@ -118,46 +120,35 @@ def greedy_episodes(policy: Any, seeds: range, reset: Any = None,
     """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next
     (``reset()``, if given, at each episode's start; ``sense(info)``, if given, after the reset
     and every step: the range rays the homing learner reads, as in its ``run_episode``)."""
-    env = make_env("homing")
-    stats = []
-    for s in seeds:
-        obs, info = env.reset(seed=s)
+
+    def on_reset(_obs: Any, info: dict[str, Any]) -> None:
         if reset is not None:
             reset()
         if sense is not None:
             sense(info)
-        steps, terminated = 0, False
-        while True:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            if sense is not None:
-                sense(info)
-            steps += 1
-            if terminated or truncated:
-                break
-        stats.append(EpisodeStats(steps, 0.0, bool(info["is_success"]), {
-            "wrong_stop": float(info["wrong_stop"]), "timeout": float(not terminated)}))
+
+    env = make_env("homing")
+    eps = rollout(policy, env, seeds, on_reset=on_reset,
+                  on_step=None if sense is None else (lambda step: sense(step.info)))
     env.close()
-    return seed_counts(stats)
+    return seed_counts([EpisodeStats(e.steps, 0.0, bool(e.info["is_success"]), {
+        "wrong_stop": float(e.info["wrong_stop"]), "timeout": float(not e.terminated)})
+        for e in eps])
 
 
 def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
-    import torch
-    from stable_baselines3 import DQN
-
-    torch.set_num_threads(1)
+    w0 = time.perf_counter()
     env = make_env("homing")
-    c0, w0 = time.process_time(), time.perf_counter()
-    model = DQN("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
-    model.learn(total_timesteps=steps)
+    peer = train_peer("DQN", env, steps, seed)
     env.close()
-    train_cpu = time.process_time() - c0
+    act = peer.policy()
 
     def policy(obs: np.ndarray) -> int:
-        return int(model.predict(obs, deterministic=True)[0])
+        return int(act(obs))
 
     out = greedy_episodes(policy, HELD_OUT[:episodes])
     return {"config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
-            "env_steps": steps, **out, "train_cpu_s": round(train_cpu, 1),
+            "env_steps": steps, **out, "train_cpu_s": round(peer.cpu_s, 1),
             "wall_s": round(time.perf_counter() - w0, 1)}
 
 
@@ -280,7 +271,8 @@ def plot_curve(runs: list[dict[str, Any]], path: Path) -> None:
     save_figure_png(fig, path)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/bench_homing")
     ap.add_argument("--seeds", type=int, nargs="*", default=[100, 101],
@@ -299,7 +291,7 @@ def main() -> None:
     ap.add_argument("--peer-steps", type=int, default=None,
                     help="DQN env steps (default: the first protocol run's)")
     ap.add_argument("--peer-episodes", type=int, default=40, help="DQN greedy test episodes")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     result: dict[str, Any] = {"seed_reported": {"goal_identification": 0.947, "efficacy": 0.90}}
@@ -344,10 +336,13 @@ def main() -> None:
         result["peer_dqn"] = dqn_peer(steps, args.seeds[0] if args.seeds else 0,
                                       args.peer_episodes)
         save()
-    print(json.dumps({k: v for k, v in result.items() if k != "protocol"}
-                     | {"protocol": [{k: v for k, v in r.items()
-                                      if k not in ("steps_per_episode", "home_distance_m")}
-                                     for r in runs]}, indent=2))
+    emit({k: v for k, v in result.items() if k != "protocol"}
+         | {"protocol": [{k: v for k, v in r.items()
+                          if k not in ("steps_per_episode", "home_distance_m")}
+                         for r in runs]}, list(HELD_OUT), clock,
+         argv=script_argv(__file__, argv))
+    return 0
+
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
