@@ -31,9 +31,7 @@ seconds are this process's (``resource``), torch on 1 thread.
 from __future__ import annotations
 
 import argparse
-import json
 import resource
-import time
 from pathlib import Path
 from typing import Any
 
@@ -41,10 +39,12 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from hybrid_nav.fileio import atomic_write_text
 from hybrid_nav.neural.cacla import Cacla
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.train import episode_seed
+from hybrid_nav.rollout import Step, rollout_episode
+from hybrid_nav.runner.peers import peer_policy, train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks import make_env
 
 torch.set_num_threads(1)
@@ -97,14 +97,10 @@ class CaclaReward(gym.Wrapper):
 
 
 def train_sac(env: Any, steps: int, seed: int, gamma: float) -> tuple[Any, dict]:
-    from stable_baselines3 import SAC
-
-    c0, w0 = cpu_seconds(), time.perf_counter()
-    model = SAC("MlpPolicy", env, seed=seed, gamma=gamma, verbose=0, device="cpu")
-    model.learn(total_timesteps=steps)
-    return model, {"steps": steps, "episodes": env.episodes, "gamma": gamma,
-                   "train_cpu_s": round(cpu_seconds() - c0, 1),
-                   "train_wall_s": round(time.perf_counter() - w0, 1)}
+    peer = train_peer("SAC", env, steps, seed, threads=None, gamma=gamma)  # threads: at import
+    return peer.model, {"steps": steps, "episodes": env.episodes, "gamma": gamma,
+                        "train_cpu_s": round(peer.cpu_s, 1),
+                        "train_wall_s": round(peer.wall_s, 1)}
 
 
 def cmd_reach(args: argparse.Namespace) -> dict:
@@ -134,23 +130,23 @@ def cmd_reach(args: argparse.Namespace) -> dict:
 
 
 def grasp_score(model: Any, env: Any, seeds: list[int]) -> dict:
-    """Greedy episodes on held-out placements: lift-and-hold (ends the episode) and touch at
-    any step."""
+    """Greedy episodes (the shared rollout) on held-out placements: lift-and-hold (ends the
+    episode) and touch at any step."""
     lift, touch, fails, closest = [], [], 0, []
     for s in seeds:
-        obs, _ = env.reset(seed=s)
-        touched, near = False, np.inf
-        while True:
-            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
-            touched |= bool(info["touch_success"])
-            g = info["privileged"]
-            near = min(near, float(np.linalg.norm(np.asarray(g["ee"]) - np.asarray(g["can"]))))
-            if term or trunc:
-                break
+        seen = {"touched": False, "near": np.inf}
+
+        def observe(step: Step, seen=seen) -> None:
+            seen["touched"] |= bool(step.info["touch_success"])
+            g = step.info["privileged"]
+            seen["near"] = min(seen["near"], float(np.linalg.norm(np.asarray(g["ee"])
+                                                                  - np.asarray(g["can"]))))
+
+        info = rollout_episode(peer_policy(model), env, s, on_step=observe).info
         lift.append(bool(info["lift_success"]))
-        touch.append(touched)
+        touch.append(seen["touched"])
         fails += int(bool(info.get("surface_contact")))
-        closest.append(near)
+        closest.append(seen["near"])
     return {"episodes": len(seeds), "lift_hold_rate": float(np.mean(lift)),
             "touch_rate": float(np.mean(touch)), "surface_failures": fails,
             "median_closest_ee_can_cm": float(np.median(closest) * 100)}
@@ -172,6 +168,7 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("reach")
@@ -189,10 +186,13 @@ def main(argv: list[str] | None = None) -> int:
         s.add_argument("--out", type=Path, help="also write the JSON here")
     args = ap.parse_args(argv)
     out = {"reach": cmd_reach, "grasp": cmd_grasp}[args.cmd](args)
-    text = json.dumps(out, indent=1)
-    if args.out:
-        atomic_write_text(args.out, text + "\n")
-    print(text)
+    if args.cmd == "reach":
+        from bench_cacla import held_out_seeds
+
+        seeds = held_out_seeds(args.seed, args.points)
+    else:
+        seeds = list(range(args.eval_seed, args.eval_seed + args.episodes))
+    emit(out, seeds, clock, args.out, argv=script_argv(__file__, argv), indent=1)
     return 0
 
 
