@@ -13,9 +13,10 @@
    episodes of the lecture tree from scenario seed ``--seed`` (700: seeds nothing was trained or
    tuned on), so the three docks meet the same 20 worlds and start poses: the episodes of
    ``hybrid-nav run`` (its per-episode seeds, one run's controllers kept across its episodes),
-   split into ``--split`` interleaved chunks run by ``--workers`` processes. Each chunk's
-   episodes so far are in ``results/sb3_dock/<dock>.<k>of<n>.json`` (written after every
-   episode: an interrupted run keeps them; ``--collect`` summarises what is there).
+   run by ``--workers`` at once through :mod:`hybrid_nav.runner.executor` (Ray tasks beyond
+   one; ``--address`` joins a cluster). Each dock's episodes so far are in
+   ``results/sb3_dock/<dock>.0of1.json`` (written after every episode: an interrupted run
+   keeps them; ``--collect`` summarises what is there).
 
 Reported per dock: the task's success rate (the lecture's rule: the can lifted and held), the
 failure codes, and how the ``dock`` phase itself ended in the episodes that reached it.
@@ -25,17 +26,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import sys
-import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from hybrid_nav.fileio import atomic_write_json, atomic_write_text
+from hybrid_nav.runner import argtypes
+from hybrid_nav.runner.episode import episode_seeds
+from hybrid_nav.runner.executor import EpisodeJob, make_executor
+from hybrid_nav.runner.peers import train_peer
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario, packaged_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -44,23 +47,17 @@ ROOT = Path(__file__).resolve().parent.parent
 def train_ppo(steps: int, seed: int, path: Path) -> dict[str, Any]:
     """Train PPO on Dock-v0 for ``steps`` env steps (seeded) and save it to ``path``."""
     import gymnasium as gym
-    import torch
-    from stable_baselines3 import PPO
 
     import hybrid_nav  # noqa: F401 - registers the tasks
 
-    torch.set_num_threads(1)  # a tiny MLP: more threads only contend
-    t0 = time.perf_counter()
     env = gym.make("hybrid_nav/Dock-v0")
-    model = PPO("MlpPolicy", env, n_steps=500, batch_size=100, seed=seed, device="cpu",
-                verbose=0)
-    model.learn(total_timesteps=steps)
+    peer = train_peer("PPO", env, steps, seed, n_steps=500, batch_size=100)
     env.close()
     path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(str(path))
-    return {"algo": "PPO", "env": "hybrid_nav/Dock-v0", "steps": int(model.num_timesteps),
+    peer.model.save(str(path))
+    return {"algo": "PPO", "env": "hybrid_nav/Dock-v0", "steps": int(peer.model.num_timesteps),
             "seed": seed, "n_steps": 500, "batch_size": 100,
-            "train_seconds": round(time.perf_counter() - t0, 1), "path": str(path)}
+            "train_seconds": round(peer.wall_s, 1), "path": str(path)}
 
 
 def scenario_yaml(dock: Any, out: Path, name: str, episodes: int, seed: int) -> Path:
@@ -89,34 +86,39 @@ def summarise(doc: dict[str, Any]) -> dict[str, Any]:
             "wall_seconds": round(sum(e["wall_seconds"] for e in eps), 1)}
 
 
-def run_dock(dock: str, choice: Any, work: Path, episodes: int, seed: int,
-             chunk: tuple[int, int] = (0, 1)) -> Path:
-    """The lecture scenario with ``choice`` as its dock, from its YAML: the episodes of
-    ``hybrid-nav run --seed SEED --episodes EPISODES`` whose index is ``k`` modulo ``n``
-    (``chunk = (k, n)``; the docks keep no state between episodes, so a chunk's episodes are
-    the run's). Writes them to ``work/<dock>.<k>of<n>.json`` after every episode; returns it."""
-    from hybrid_nav.runner.episode import episode_seeds, run_episode
+def dock_jobs(dock: str, choice: Any, work: Path, episodes: int, seed: int
+              ) -> tuple[Path, list[EpisodeJob]]:
+    """The lecture scenario with ``choice`` as its dock, from its YAML, and the episodes of
+    ``hybrid-nav run --seed SEED --episodes EPISODES`` as executor jobs (the docks keep no
+    state between episodes, so the episodes may run anywhere, in any order)."""
+    path = scenario_yaml(choice, work, dock, episodes, seed)
+    scenario = load_scenario(path)
+    seeds = episode_seeds(scenario.seed, scenario.episodes)
+    return path, [EpisodeJob(scenario, s, index=i, key=dock) for i, s in enumerate(seeds)]
+
+
+def run_docks(jobs: dict[str, tuple[Path, list[EpisodeJob]]], work: Path, workers: int,
+              address: str) -> None:
+    """Run every dock's episodes through the executor; each dock's episodes so far are written
+    to ``work/<dock>.0of1.json`` after every episode (an interrupted run keeps them)."""
     from hybrid_nav.runner.recording import results_document
 
-    if dock == "sb3":
+    if "sb3" in jobs and workers == 1:
         import torch
 
         torch.set_num_threads(1)  # a tiny MLP: more threads only contend
-    path = scenario_yaml(choice, work, dock, episodes, seed)
-    scenario = load_scenario(path)
-    k, n = chunk
-    out = work / f"{dock}.{k}of{n}.json"
-    kept: dict[str, Any] = {}
-    results: list[dict[str, Any]] = []
-    seeds = episode_seeds(scenario.seed, scenario.episodes)
-    for i in range(k, len(seeds), n):
-        res = run_episode(scenario, seeds[i], index=i, record_ticks=False, kept=kept)
-        results.append({"index": i, **res.as_dict()})
-        doc = results_document(scenario.name, results)
-        doc["scenario_file"] = str(path)
-        atomic_write_json(out, doc)
-        print(f"{dock} episode {i}: {res.failure or 'ok'}", file=sys.stderr, flush=True)
-    return out
+    done: dict[str, list[dict[str, Any]]] = {dock: [] for dock in jobs}
+    everything = [job for _, js in jobs.values() for job in js]
+    with make_executor(workers, address) as executor:
+        for outcome in executor.imap(everything, ordered=False):
+            dock, res = outcome.job.key, outcome.result
+            done[dock].append({"index": outcome.job.index, **res.as_dict()})
+            doc = results_document(outcome.job.scenario.name,
+                                   sorted(done[dock], key=lambda e: e["index"]))
+            doc["scenario_file"] = str(jobs[dock][0])
+            atomic_write_json(work / f"{dock}.0of1.json", doc)
+            print(f"{dock} episode {outcome.job.index}: {res.failure or 'ok'}",
+                  file=sys.stderr, flush=True)
 
 
 def collect(work: Path, docks: list[str], episodes: int) -> dict[str, dict[str, Any]]:
@@ -142,6 +144,7 @@ def collect(work: Path, docks: list[str], episodes: int) -> dict[str, dict[str, 
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="PPO training env steps")
     ap.add_argument("--train-seed", type=int, default=0)
@@ -149,9 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=700, help="scenario seed of the episodes")
     ap.add_argument("--docks", nargs="+", default=["sb3", "sarsa", "scripted"],
                     choices=["sb3", "sarsa", "scripted"])
-    ap.add_argument("--split", type=int, default=1,
-                    help="run each dock's episodes as this many interleaved chunks")
-    ap.add_argument("--workers", type=int, default=1, help="chunks run in parallel")
+    ap.add_argument("--workers", type=argtypes.positive, default=1,
+                    help="episodes at once (hybrid_nav.runner.executor: 1 in process, more as "
+                    "Ray tasks); every result is the same for any N")
+    ap.add_argument("--address", default="local",
+                    help="Ray: 'local' (start one here) or HOST:PORT of a running cluster")
     ap.add_argument("--collect", action="store_true",
                     help="run nothing: summarise the chunk files already written")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "sb3_dock.json")
@@ -165,13 +170,10 @@ def main(argv: list[str] | None = None) -> int:
             ppo = train_ppo(args.steps, args.train_seed, model)
             atomic_write_json(work / "ppo.json", ppo)
             print(json.dumps({"ppo": ppo}), file=sys.stderr)
-        spawn = multiprocessing.get_context("spawn")  # no fork after torch trained the model
-        with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=spawn) as pool:
-            runs = [pool.submit(run_dock, dock, choices[dock], work, args.episodes, args.seed,
-                                (k, args.split))
-                    for dock in args.docks for k in range(args.split)]
-            for run in runs:
-                run.result()
+        for stale in work.glob("*of*.json"):  # a run starts afresh (--collect reads them)
+            stale.unlink()
+        run_docks({dock: dock_jobs(dock, choices[dock], work, args.episodes, args.seed)
+                   for dock in args.docks}, work, args.workers, args.address)
     result: dict[str, Any] = {"scenario": "lecture", "scenario_seed": args.seed,
                               "episodes": args.episodes}
     ppo_file = work / "ppo.json"
@@ -179,8 +181,8 @@ def main(argv: list[str] | None = None) -> int:
         result["ppo"] = json.loads(ppo_file.read_text(encoding="utf-8"))
     result["docks"] = {dock: {"controller": choices[dock], **summary}
                        for dock, summary in collect(work, list(choices), args.episodes).items()}
-    atomic_write_json(args.out, result)
-    print(json.dumps(result, indent=2))
+    seeds = sorted({s for d in result["docks"].values() for s in d["episode_seeds"]})
+    emit(result, seeds, clock, args.out, argv=script_argv(__file__, argv))
     return 0
 
 
