@@ -28,9 +28,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hybrid_nav.fileio import atomic_write_json
 from hybrid_nav.runner import run_scenario
 from hybrid_nav.runner.replay import counterfactual
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,7 +71,8 @@ def first_tick_at(folder: Path, t_s: float) -> int:
     raise RuntimeError(f"{folder}: no tick at t = {t_s}")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5000, help="first sampler seed (held out)")
@@ -79,7 +80,7 @@ def main() -> None:
                     help="more worlds to try with the sarsa dock when no scripted dock failed")
     ap.add_argument("--out", default=None, help="also write the JSON here (atomically)")
     ap.add_argument("--keep", default=None, help="keep the run folders here")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
 
     wall0 = time.perf_counter()
     tmp = tempfile.TemporaryDirectory(prefix="bench_replay_")
@@ -133,14 +134,12 @@ def main() -> None:
         "per_episode": episodes, "searched_sarsa_worlds": searched,
         "searched_reproduced": sum(e["reproduced"] for e in searched), "counterfactual": cf,
         "wall_seconds": round(time.perf_counter() - wall0, 1),
-        "command": "python bench/bench_replay.py " + " ".join(sys.argv[1:]),
     }
-    text = json.dumps(out, indent=2)
-    print(text)
-    if args.out:
-        atomic_write_json(args.out, out)
+    emit(out, [e["world_seed"] for e in episodes], clock, args.out,  # the sampler seeds
+         argv=script_argv(__file__, argv))
     tmp.cleanup()
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

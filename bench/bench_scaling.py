@@ -19,15 +19,13 @@ A quick check that it works: ``--episodes 6 --max-sim-seconds 20``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.runner.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,6 +60,7 @@ def run_once(spec: Path, workers: int, out: Path) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="lecture", help="a packaged name or a path")
     ap.add_argument("--episodes", type=int, default=40)
@@ -81,8 +80,6 @@ def main(argv: list[str] | None = None) -> int:
     doc = {
         "scenario": args.scenario, "episodes": args.episodes, "seed": args.seed,
         "max_sim_seconds": args.max_sim_seconds, "cpus": os.cpu_count(),
-        "command": "python bench/bench_scaling.py " + " ".join(sys.argv[1:] if argv is None
-                                                               else argv),
         "runs": [{k: v for k, v in r.items() if not k.startswith("_")} for r in runs],
         "speedup": {str(r["workers"]): round(r["episodes_per_hour"] /
                                              first["episodes_per_hour"], 3) for r in runs},
@@ -92,12 +89,9 @@ def main(argv: list[str] | None = None) -> int:
         "identical_episodes": identical,
         "sim_seconds": [e["sim_seconds"] for e in first["_episodes"]],
     }
-    text = json.dumps(doc, indent=2)
-    print(text)
-    if args.out:
-        atomic_write_json(args.out, doc)
+    emit(doc, [args.seed], clock, args.out, argv=script_argv(__file__, argv))  # the run seed
     return 0 if identical else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -32,10 +32,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import json
 import os
 import signal
-import sys
 import tempfile
 import time
 import traceback
@@ -46,7 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from hybrid_nav.fileio import atomic_write_json
+from hybrid_nav.runner.results import Clock, emit, script_argv, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -334,6 +332,7 @@ def fuzz(n: int, seed: int, timeout_s: float = 10.0, keep: int = 20) -> dict[str
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=1000, help="number of mutated scenarios")
     ap.add_argument("--seed", type=int, default=0)
@@ -341,11 +340,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=str(ROOT / "results" / "fuzz.json"))
     args = ap.parse_args(argv)
     doc = fuzz(args.n, args.seed, args.timeout)
-    doc["command"] = f"python bench/fuzz_scenarios.py --n {args.n} --seed {args.seed}"
-    atomic_write_json(args.json, doc)
-    print(json.dumps({k: v for k, v in doc.items() if k != "failures"}, indent=2))
+    write_result(args.json, doc, [args.seed], clock, argv=script_argv(__file__, argv))
+    emit({k: v for k, v in doc.items() if k != "failures"}, [args.seed], clock,
+         argv=script_argv(__file__, argv))
     return 0 if doc["exit_0"] + doc["exit_2"] == doc["cases"] else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
