@@ -25,11 +25,11 @@ success, mean steps and final distance.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.sim.camera import OmniCamera
 from hybrid_nav.tasks import make_env
 
@@ -176,7 +176,8 @@ def physics_accuracy(episodes: int, seed: int = 3000) -> dict[str, object]:
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--envs", nargs="+", default=["approach", "dock", "reach", "grasp"])
     ap.add_argument("--steps", type=int, default=600)
@@ -187,7 +188,7 @@ def main() -> None:
                     help="also compare Dock-v0 and Approach-v0 sensing on this many states")
     ap.add_argument("--physics", type=int, default=0,
                     help="also run the scripted controllers at both physics rates, N episodes")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out: dict[str, object] = {t: throughput(t, args.steps, args.seed, args.face_width)
                               for t in args.envs}
     if args.accuracy:
@@ -195,8 +196,9 @@ def main() -> None:
         out["approach_tracking_accuracy"] = approach_accuracy(args.accuracy, args.seed)
     if args.physics:
         out["physics_rate"] = physics_accuracy(args.physics)
-    print(json.dumps(out, indent=2))
+    emit(out, [args.seed], clock, argv=script_argv(__file__, argv))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -9,7 +9,6 @@ from scratch (q_seed=None). Prints only a JSON line on stdout.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -17,9 +16,11 @@ import numpy as np
 import pybullet_data
 
 from hybrid_nav.planning.kinematics import ArmKinematics, ArmSpec, pose_error
+from hybrid_nav.runner.results import Clock, emit, script_argv
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--queries", type=int, default=1000)
@@ -62,7 +63,7 @@ def main(argv=None) -> int:
         "position_only": args.position_only,
         "init_ms": round(init_s * 1e3, 2),
     }
-    print(json.dumps(out))
+    emit(out, [args.seed], clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 

@@ -14,19 +14,19 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import statistics
-import sys
 import time
 from pathlib import Path
 
 from hybrid_nav.runner import run_scenario
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--episodes", type=int, default=50)
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     rtf = [e["real_time_factor"] for e in eps]
     sim = [e["sim_seconds"] for e in eps if e["success"]]
     failures = collections.Counter(e["failure"] for e in eps if not e["success"])
-    print(json.dumps({
+    emit({
         "bench": "lecture_end_to_end", "scenario": scenario.name, "episodes": len(eps),
         "seed": args.seed, "base": robot.base, "noise": robot.noise.model_dump(),
         "success_rate": doc["success_rate"],
@@ -61,9 +61,9 @@ def main(argv=None) -> int:
         "failures": dict(failures), "wall_seconds": round(wall, 1),
         "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
         "ok": doc["success_rate"] >= 0.95 and statistics.median(rtf) >= 10.0,
-    }))
+    }, [e["seed"] for e in eps], clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -15,10 +15,10 @@ results.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from hybrid_nav.runner.evaluate import evaluate
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,7 +52,8 @@ def on_sampled_worlds(task: str, worlds: int, episodes: int, seed: int, base: st
             "per_world": per_world}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=100, help="episodes (per world)")
@@ -63,7 +64,7 @@ def main() -> None:
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--base", choices=["diff_drive", "planar"], default=None)
     ap.add_argument("--no-noise", action="store_true", help="switch the sensor noise off")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.worlds:
         out = {t: on_sampled_worlds(t, args.worlds, args.episodes, args.seed, args.base,
                                     args.no_noise) for t in args.tasks}
@@ -77,8 +78,10 @@ def main() -> None:
                for task in args.tasks}
         out["config"] = {"seed": args.seed, "episodes": args.episodes, "base": world.robot.base,
                          "noise": world.robot.noise.model_dump()}
-    print(json.dumps(out, indent=2))
+    emit(out, list(range(args.seed, args.seed + args.episodes)), clock,
+         argv=script_argv(__file__, argv))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -13,14 +13,13 @@ Prints only a JSON line on stdout.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario
 from hybrid_nav.sim.world import World
 
@@ -30,6 +29,7 @@ TARGET_RTF = 20.0
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--seed", type=int, default=0)
@@ -68,9 +68,9 @@ def main(argv: list[str] | None = None) -> int:
         "seconds_in_contact_sampled": bumps, "final_xy": [round(x, 3), round(y, 3)],
         "target_real_time_factor": TARGET_RTF, "met": steps * world.dt / wall >= TARGET_RTF,
     }
-    print(json.dumps(out))
+    emit(out, [args.seed], clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

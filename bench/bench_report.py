@@ -29,13 +29,13 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 from hybrid_nav.runner import run_scenario
 from hybrid_nav.runner.episode import episode_seeds
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.scenario import load_scenario, parse_scenario
 from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
@@ -69,6 +69,7 @@ def _ticks_sizes(path: Path) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--episodes", type=int, default=9)
@@ -122,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     overhead = {k: round(1.0 - med[k] / med["none"], 4) for k in ("report", "rerun")}
     overhead_cpu = {k: round(1.0 - med_cpu[k] / med_cpu["none"], 4) for k in ("report", "rerun")}
     minutes = sim_total / 60.0
-    print(json.dumps({
+    emit({
         "bench": "recording_overhead",
         "scenario": scenario.name if args.worlds is None else "sampled worlds",
         "world_seeds": None if args.worlds is None else [args.world_seed,
@@ -141,9 +142,9 @@ def main(argv: list[str] | None = None) -> int:
         "targets": {"report": 0.10, "rerun": 0.25},
         "ok": overhead["report"] < 0.10 and overhead["rerun"] < 0.25
         and (long is None or long["ok"]),
-    }))
+    }, seeds, clock, argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

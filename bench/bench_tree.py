@@ -11,9 +11,7 @@ median under 0.5 ms a tick.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import sys
 import time
 from dataclasses import dataclass
 
@@ -22,6 +20,7 @@ import py_trees
 
 from hybrid_nav.behaviours import EpisodeContext, make, reset_blackboard
 from hybrid_nav.perception import LandmarkObservation
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.sim.robot import RangeReading
 
 TARGET_MS = 0.5
@@ -119,7 +118,8 @@ def bench(name: str, ctx: BenchEpisode, ticks: int, warmup: int = 20) -> dict:
             "mean_ms": round(statistics.fmean(times), 4)}
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--ticks", type=int, default=5000)
     args = ap.parse_args(argv)
@@ -129,11 +129,12 @@ def main(argv=None) -> int:
         bench("dock", BenchEpisode(seen(0.0, 1.4), 0.3), args.ticks),
     ]
     worst = max(r["median_ms"] for r in regimes)
-    print(json.dumps({"bench": "tree_tick_overhead", "py_trees": py_trees.version.__version__,
-                      "ticks": args.ticks, "regimes": regimes, "worst_median_ms": worst,
-                      "target_ms": TARGET_MS, "ok": worst < TARGET_MS}))
+    emit({"bench": "tree_tick_overhead", "py_trees": py_trees.version.__version__,
+          "ticks": args.ticks, "regimes": regimes, "worst_median_ms": worst,
+          "target_ms": TARGET_MS, "ok": worst < TARGET_MS}, None, clock,
+         argv=script_argv(__file__, argv), indent=None)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import argparse
 import io
-import json
 import math
-import sys
 import time
 
 import numpy as np
@@ -28,6 +26,7 @@ from hybrid_nav.fileio import atomic_write_bytes
 from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
 from hybrid_nav.neural.sac_her import SacHer, SacHerConfig
 from hybrid_nav.neural.train import episode_seed, obs_layout_of
+from hybrid_nav.runner.results import Clock, emit, script_argv
 from hybrid_nav.tasks import make_env
 
 
@@ -104,6 +103,7 @@ def failure_kinds(rec: dict[str, np.ndarray], goals: np.ndarray, T: int, cap: fl
 
 
 def main(argv: list[str] | None = None) -> int:
+    clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--episodes", type=int, default=60)
     ap.add_argument("--seed", type=int, default=777)
@@ -192,10 +192,10 @@ def main(argv: list[str] | None = None) -> int:
         buf = io.BytesIO()
         np.savez_compressed(buf, goals=goals, seeds=np.asarray(seeds), **rec)
         atomic_write_bytes(args.npz, buf.getvalue())
-    print(json.dumps(out, indent=1))
     env.close()
+    emit(out, seeds, clock, argv=script_argv(__file__, argv), indent=1)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
