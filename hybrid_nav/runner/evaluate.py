@@ -33,20 +33,23 @@ from hybrid_nav.tasks import TASK_IDS, make_env
 
 
 class _LastInfo:
-    """``env`` as it is, but keeping the ``info`` of its last ``reset`` or ``step`` (a
-    learner's own episode loop hands back no ``info``; the summary's distances come from it)."""
+    """``env`` as it is, but keeping the ``info`` of its last ``reset`` or ``step`` and whether
+    that step terminated the episode (a learner's own episode loop hands back neither; the
+    summary's distances come from the ``info``)."""
 
     def __init__(self, env: Any) -> None:
         self.env = env
         self.info: dict[str, Any] = {}
+        self.terminated = False
 
     def reset(self, **kwargs: Any) -> Any:
         obs, self.info = self.env.reset(**kwargs)
+        self.terminated = False
         return obs, self.info
 
     def step(self, action: Any) -> Any:
         out = self.env.step(action)
-        self.info = out[-1]
+        self.info, self.terminated = out[-1], bool(out[2])
         return out
 
     def __getattr__(self, name: str) -> Any:
@@ -77,7 +80,8 @@ def learner_episode(agent: Any, env: Any, seed: int) -> Episode:
     seen = env if isinstance(env, _LastInfo) else _LastInfo(env)
     stats = agent.run_episode(seen, seed, explore=False, learn=False)
     return Episode(seed=seed, steps=int(stats.steps), ret=float(stats.ret),
-                   success=bool(stats.success), terminated=False, info=dict(seen.info),
+                   success=bool(stats.success), terminated=seen.terminated,
+                   info=dict(seen.info),
                    wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
                    logs=dict(stats.logs))
 
