@@ -48,7 +48,7 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
     at reset)."""
     # the can's true position (arm base frame; for the figure only) when the controller made
     # its first estimate and its latest one (the docked base may shift as the arm moves)
-    truth: dict = {"first": None, "seen": None, "last": None, "t0": 0.0}
+    truth: dict = {"first": None, "seen": None, "last": None, "t0": 0.0, "steps": 0}
     touched: set[str] = set()
     max_lift = [0.0]
 
@@ -62,6 +62,7 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
         return action
 
     def observe(step: Step) -> None:
+        truth["steps"] += 1
         touched.update(arm_touches(env.unwrapped.world))
         max_lift[0] = max(max_lift[0], step.info["lift"])
 
@@ -72,8 +73,9 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
     options = {"can_offset": can_offset} if can_offset else None
     ep = rollout_episode(
         act, env, seed, reset_options=options,
-        on_reset=reset, on_step=observe, stop=lambda _info: ctl.done or ctl.failure is not None,
-        stop_at_reset=True)
+        on_reset=reset, on_step=observe, stop_at_reset=True,
+        # no step once the controller has failed (at reset too); done only after a step
+        stop=lambda _info: ctl.failure is not None or (truth["steps"] > 0 and ctl.done))
     info = ep.info if ep.steps else {"is_success": False, "lift": 0.0}
     seen = getattr(ctl, "perceived_can", None)
     err = (float(np.linalg.norm(seen - truth["seen"]))
