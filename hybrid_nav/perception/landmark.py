@@ -49,6 +49,12 @@ from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
 CameraModel = PanoramaModel | PinholeModel
 
 _MIN_ELEVATION_CUE_DEG = 3.0
+_DEFAULT_NOISE = 2.0
+"""Pixel noise std (8-bit levels) the support test allows for in an image reported noiseless
+(below ``noise_floor``): the default camera's."""
+_OWN_CHROMA_TOL = 0.1
+"""Support test: a window within this chromaticity of the landmark's colour is the blob's own
+shaded continuation (a sphere's or cylinder's dark underside), not something in front."""
 _SMOOTH_NOISE_GAIN = 0.375
 """Noise std left by the 3 x 3 binomial filter ``[1, 2, 1] / 4`` (both ways) over white noise,
 relative to the input's: ``sqrt(sum of the squared weights)``."""
@@ -163,6 +169,14 @@ class DetectorConfig(Config):
         4.0,
         description="Estimated pixel noise std below which an image counts as noiseless (no "
                     "opening of the mask, no noise allowance in the support test).")
+    floor_tol: float = Field(
+        0.005,
+        description="Support test: largest chromaticity difference from grey of the floor and "
+                    "walls.")
+    min_hidden: float = Field(
+        0.5,
+        description="Support test: smallest fraction of the bottom edge's columns hidden by "
+                    "something in front for a plate not seen standing on the table.")
     support_noise_k: float = Field(
         0.4,
         description="Support test: the chromaticity tolerance grows by this many times the noise "
@@ -270,6 +284,8 @@ class LandmarkDetector:
         sup = np.asarray(config.support_rgb if config.support_rgb is not None else (1, 1, 1),
                          dtype=np.float32)
         self._support_chroma = sup / float(sup.sum())
+        own = np.asarray(config.colour, dtype=np.float32)
+        self._own_chroma = own / max(float(own.sum()), 1e-6)
 
     # ------------------------------------------------------------------ set-up helpers
     def _hue_ranges(self, hue: float, tol: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -463,7 +479,15 @@ class LandmarkDetector:
 
     def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
                    noise: float = 0.0) -> bool:
-        """Whether a blob's outline is the landmark plate's, not only its colour.
+        """Whether a blob's outline is the landmark plate's, not only its colour
+        (:meth:`rejection` is ``None``)."""
+        return self.rejection(obs, rgb, noise) is None
+
+    def rejection(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+                  noise: float = 0.0) -> str | None:
+        """Why a blob is not the landmark plate (``"shape"``, ``"border"``, ``"size"``,
+        ``"horizon"``, ``"edges"`` or ``"support"``), or ``None`` when its outline is the
+        plate's:
 
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
           is a quadrilateral: its convex hull fills the best four-cornered polygon fitted to
@@ -498,14 +522,14 @@ class LandmarkDetector:
                 quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
                 quad_area = float(cv2.contourArea(quad))
                 if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
-                    return False
+                    return "shape"
         if not (cfg.edge_heights and isinstance(self.camera, PanoramaModel)):
-            return True
+            return None
         if y0 == 0 or y0 + h >= self.camera.height:
             # cut by the image border: the plate hangs between 0.45 and 0.85 m (table height to
             # plate top), which a panorama of +/-40 degrees only cuts within arm's reach, nearer
             # than the robot ever stands; a thing on the floor is cut when close
-            return False
+            return "border"
         z_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2
         z_bot = cfg.landmark_centre_z_m - cfg.landmark_height_m / 2
         dz_top, dz_bot = z_top - cfg.camera_z_m, z_bot - cfg.camera_z_m
@@ -514,48 +538,89 @@ class LandmarkDetector:
             spans = math.degrees(math.atan2(dz_top, r) - math.atan2(dz_bot, r))
             slack = 2 * cfg.edge_tolerance_rows * self.camera.deg_per_row
             if obs.height_deg + slack < cfg.min_size_ratio * spans:
-                return False  # far too short for a plate this near: a sliver
+                return "size"  # far too short for a plate this near: a sliver
         cu = obs.centroid_px[0]
         # each edge may be off by ``edge_tolerance_rows`` (pixel quantisation): the box grows
         tol = cfg.edge_tolerance_rows
         t_top = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 - 0.5 - tol)))
         t_bot = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 + h - 0.5 + tol)))
         if dz_bot * t_bot <= 0.0:
-            return False  # the bottom edge is on the wrong side of the horizon for a plate
+            return "horizon"  # the bottom edge is on the wrong side of the horizon for a plate
         r_bot = dz_bot / t_bot
         if dz_top * t_top > 1e-9 and abs(t_top) >= 1e-3:  # else no range from the top edge
             if (dz_top / t_top) / r_bot < cfg.min_edge_ratio:
-                return False
+                return "edges"
         if cfg.support_rgb is None or rgb is None:
-            return True
-        return self._support_fraction(rgb, obs, noise) >= cfg.min_support
+            return None
+        hidden_rows = self._hidden_rows(obs)
+        standing, hidden = self.support(rgb, obs, noise, hidden_rows)
+        if standing >= cfg.min_support or hidden >= cfg.min_hidden:
+            return None
+        return "support"
+
+    def _hidden_rows(self, obs: LandmarkObservation) -> int | None:
+        """How many rows below a blob's bottom edge a plate's bottom edge could be, at the
+        nearest range its top edge allows (half a row of quantisation), when at least
+        ``min_size_ratio`` of such a plate shows and the blob is not taller than it; else
+        ``None`` (no range from the top edge, or not a plate's size; panorama only)."""
+        cfg, cam = self.config, self.camera
+        if not isinstance(cam, PanoramaModel):
+            return None
+        _, y0, _, h = obs.bbox_px
+        cu = obs.centroid_px[0]
+        dz_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2 - cfg.camera_z_m
+        t_top = math.tan(math.radians(cam.elevation_of_pixel(cu, y0)))
+        if dz_top * t_top <= 0.0 or abs(t_top) < 0.02:
+            return None  # no range from the top edge
+        r_top = dz_top / t_top
+        e_bot = math.degrees(math.atan2(dz_top - cfg.landmark_height_m, r_top))
+        plate_rows = cam.row_of_elevation(e_bot) + 0.5 - (y0 - 0.5)
+        if h < cfg.min_size_ratio * plate_rows or h > plate_rows:
+            return None
+        return int(round(plate_rows - h))
 
     def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
                           noise: float = 0.0) -> float:
-        """Fraction of the columns below the plate's bottom edge that show the support's (the
-        table's) chromaticity somewhere below it.
+        """Fraction of the columns below the plate's bottom edge that stand on the table
+        (:meth:`support`'s first figure)."""
+        return self.support(rgb, obs, noise)[0]
+
+    def support(self, rgb: np.ndarray, obs: LandmarkObservation, noise: float = 0.0,
+                hidden_rows: int | None = None) -> tuple[float, float]:
+        """``(supported, occluded)``: the fractions of the columns below a blob's bottom edge
+        that stand on the table, and that are hidden there by something in front.
 
         The columns are the outline's whose bottom is the bottom edge (within a row of the
         upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
         there by something in front of the plate), wrapping round the panorama. Each column is
-        read from ``support_skip`` rows below its own bottom (those rows blend the plate's
-        colour with what lies below it), in consecutive windows of ``support_rows`` rows
-        starting up to ``support_depth`` rows (or the plate's height; half that with
-        ``noise``) further down; a
-        column counts when the mean colour of one window is the table's. Below a plate lie
-        the table's top and front, and below something standing on the table in front of the
-        plate (the can, clutter) the table top shows again; below a thing standing on the
-        floor only floor does. With ``noise`` (the image's pixel noise std in 8-bit levels
-        after :meth:`denoise`, 0 below ``noise_floor``) a window's mean also takes its two
-        neighbouring columns' (the noise drops by the square root of the pixels averaged) and
-        the chromaticity tolerance ``support_tol`` grows by ``support_noise_k`` times the
-        noise left over the brightness.
+        read from ``skip`` rows below its own bottom (rows blending the plate's colour with
+        what lies below it), in windows of ``n`` rows starting at every row up to
+        ``support_depth`` rows (or the plate's height; half that with ``noise``) further down
+        (``skip, n`` = ``1, 2`` without noise, else ``support_skip, support_rows``). A window is
+        *table* when its mean chromaticity (r, g, b over their sum: shading scales a colour
+        but keeps its proportions) is the table's within ``support_tol``, *floor* when it is
+        grey within ``floor_tol`` or dark (the floor and the walls are grey; a region-of-
+        interest render leaves them black) and *other* else (the can, clutter, an obstacle).
+
+        * A column *stands on the table* when a table window comes before any floor window.
+          Below a plate lie the table's top and front; below something standing on the table
+          in front of the plate (the can, clutter) the table shows again; below a thing
+          standing on the floor, and between a thing behind the table and the table, lies
+          floor.
+        * A column is *hidden* when its first window is other and no floor window starts
+          within ``hidden_rows`` rows (where the plate's bottom edge would be, from its top
+          edge): a box or obstacle in front of the plate covers its lower part.
+
+        With ``noise`` (the image's pixel noise std in 8-bit levels after :meth:`denoise`, 0
+        below ``noise_floor``) a window's mean also takes its two neighbouring columns' and the
+        tolerances grow by ``support_noise_k`` times the noise left in a window's mean over its
+        brightness (per channel; the default camera's 2 levels when ``noise`` is 0).
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
         row = y0 + h
         if row >= rgb.shape[0]:
-            return 0.0
+            return 0.0, 0.0
         width, height = rgb.shape[1], rgb.shape[0]
         cols = np.arange(x0, x0 + w) % width
         bottom = np.full(cols.shape, row - 1, np.int64)
@@ -566,30 +631,48 @@ class LandmarkDetector:
             edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
-        n_rows, skip = cfg.support_rows, cfg.support_skip
+        if noise > 0.0:
+            n_rows, skip = cfg.support_rows, cfg.support_skip
+        else:
+            n_rows, skip = 2, 1
         depth = max(cfg.support_depth, h)  # how far down the windows may start
         if noise > 0.0:  # fewer windows where noise could pass the floor off as the table
             depth //= 2
+        reach = None if hidden_rows is None else max(hidden_rows, 1)
+        depth = max(depth, reach or 0)
         rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
         valid_rows = rr < height
         px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
         cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px, axis=0)])
-        # windows x cols x 3: the means of windows of n_rows rows, one after the other (not
-        # overlapping: fewer chances for noise to pass the floor off as the table)
-        band = (cs[n_rows::n_rows] - cs[:-n_rows:n_rows]) / n_rows
-        valid = valid_rows[n_rows - 1::n_rows]  # valid when its last row is in the image
+        # windows x cols x 3: the means of the windows of n_rows rows starting at each row
+        band = (cs[n_rows:] - cs[:-n_rows]) / n_rows
+        valid = valid_rows[n_rows - 1:]  # valid when its last row is in the image
         n_avg = n_rows
         if noise > 0.0 and band.shape[1] >= 3:
             band = cv2.blur(np.ascontiguousarray(band), (3, 1), borderType=cv2.BORDER_REFLECT)
             n_avg *= 3
         total = band.sum(axis=2)
-        ok = valid & (total > 90.0)  # not black: a chromaticity needs light
+        lit = total > 90.0  # not black: a chromaticity needs light
         chroma = band / np.maximum(total, 1.0)[..., None]
-        tol = cfg.support_tol + cfg.support_noise_k * (noise / math.sqrt(n_avg)) / np.maximum(
-            total / 3.0, 1.0)
-        near = np.abs(chroma - self._support_chroma).max(axis=2) <= tol
-        return float(np.mean((ok & near).any(axis=0)))
-
+        left = (noise if noise > 0.0 else _DEFAULT_NOISE) / math.sqrt(n_avg)
+        slack = cfg.support_noise_k * left / np.maximum(total / 3.0, 1.0)
+        table = valid & lit & (
+            np.abs(chroma - self._support_chroma).max(axis=2) <= cfg.support_tol + slack)
+        grey = np.abs(chroma - 1.0 / 3.0).max(axis=2)
+        floor = valid & (~lit | (grey <= cfg.floor_tol + slack))
+        n_win = table.shape[0]
+        idx = np.arange(n_win)[:, None]
+        first_floor = np.where(floor.any(axis=0), np.argmax(floor, axis=0), n_win)
+        standing = (table & (idx < first_floor[None, :])).any(axis=0)
+        if reach is None:
+            return float(np.mean(standing)), 0.0
+        own = valid & (np.abs(chroma - self._own_chroma).max(axis=2) <= _OWN_CHROMA_TOL)
+        bad = floor | own  # the image's bottom border ends a column's windows, not its cover
+        first_bad = np.where(bad.any(axis=0), np.argmax(bad, axis=0), n_win)
+        # in front: clearly coloured (twice the floor's tolerance), neither table nor own
+        cover = valid[0] & lit[0] & ~table[0] & ~own[0] & (grey[0] > 2 * (cfg.floor_tol + slack[0]))
+        hidden = cover & (first_bad >= min(reach, n_win))
+        return float(np.mean(standing)), float(np.mean(hidden))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
         labels, stats, centroids = parts
