@@ -561,7 +561,8 @@ class LandmarkDetector:
     def _hidden_rows(self, obs: LandmarkObservation) -> int | None:
         """How many rows below a blob's bottom edge a plate's bottom edge could be, at the
         nearest range its top edge allows (half a row of quantisation), when at least
-        ``min_size_ratio`` of such a plate shows and the blob is not taller than it; else
+        ``min_size_ratio`` of such a plate shows and the blob is not taller than it (by more
+        than a row, which smoothing adds); else
         ``None`` (no range from the top edge, or not a plate's size; panorama only)."""
         cfg, cam = self.config, self.camera
         if not isinstance(cam, PanoramaModel):
@@ -575,9 +576,9 @@ class LandmarkDetector:
         r_top = dz_top / t_top
         e_bot = math.degrees(math.atan2(dz_top - cfg.landmark_height_m, r_top))
         plate_rows = cam.row_of_elevation(e_bot) + 0.5 - (y0 - 0.5)
-        if h < cfg.min_size_ratio * plate_rows or h > plate_rows:
+        if h < cfg.min_size_ratio * plate_rows or h > plate_rows + 1.0:  # a row of blur
             return None
-        return int(round(plate_rows - h))
+        return max(int(round(plate_rows - h)), 0)
 
     def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
                           noise: float = 0.0) -> float:
@@ -640,38 +641,53 @@ class LandmarkDetector:
             depth //= 2
         reach = None if hidden_rows is None else max(hidden_rows, 1)
         depth = max(depth, reach or 0)
-        rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
+        # rows from just below each column's bottom: the skipped ones, then the windows'
+        rr = bottom[None, :] + 1 + np.arange(skip + depth + n_rows)[:, None]
         valid_rows = rr < height
         px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
-        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px, axis=0)])
-        # windows x cols x 3: the means of the windows of n_rows rows starting at each row
+        blur = noise > 0.0 and px.shape[1] >= 3  # a window's mean takes its neighbours'
+        if blur:
+            px = cv2.blur(np.ascontiguousarray(px), (3, 1), borderType=cv2.BORDER_REFLECT)
+        noise_px = (noise if noise > 0.0 else _DEFAULT_NOISE) / math.sqrt(3.0 if blur else 1.0)
+
+        def classes(mean: np.ndarray, n_avg: int) -> tuple[np.ndarray, ...]:
+            total = mean.sum(axis=2)
+            lit = total > 90.0  # not black: a chromaticity needs light
+            chroma = mean / np.maximum(total, 1.0)[..., None]
+            slack = cfg.support_noise_k * (noise_px / math.sqrt(n_avg)) / np.maximum(
+                total / 3.0, 1.0)
+            grey = np.abs(chroma - 1.0 / 3.0).max(axis=2)
+            off_table = np.abs(chroma - self._support_chroma).max(axis=2)
+            table = lit & (off_table <= cfg.support_tol + slack)
+            floor = ~lit | ((grey <= cfg.floor_tol + slack) & (grey < off_table))
+            own = lit & (np.abs(chroma - self._own_chroma).max(axis=2) <= _OWN_CHROMA_TOL)
+            cover = lit & ~table & ~own & (grey > 2 * (cfg.floor_tol + slack))
+            return table, floor, own, cover
+
+        # single rows (pairs with noise): is there floor (or the blob's own shaded colour)?
+        n_fl = 2 if noise > 0.0 else 1
+        pair = px if n_fl == 1 else np.concatenate([(px[:-1] + px[1:]) / 2, px[-1:]])
+        _, floor_row, own_row, _ = classes(pair, n_fl)
+        floor_row &= valid_rows
+        own_row &= valid_rows
+        floor_row[:skip] = False  # the skipped rows blend the blob's colour with the table's,
+        own_row[:skip] = False  # which can be grey (cyan and brown)
+        n_all = rr.shape[0]
+        first_floor = np.where(floor_row.any(axis=0), np.argmax(floor_row, axis=0), n_all)
+        # windows of n_rows rows starting at each row after the skipped ones (rows x cols x 3)
+        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px[skip:], axis=0)])
         band = (cs[n_rows:] - cs[:-n_rows]) / n_rows
-        valid = valid_rows[n_rows - 1:]  # valid when its last row is in the image
-        n_avg = n_rows
-        if noise > 0.0 and band.shape[1] >= 3:
-            band = cv2.blur(np.ascontiguousarray(band), (3, 1), borderType=cv2.BORDER_REFLECT)
-            n_avg *= 3
-        total = band.sum(axis=2)
-        lit = total > 90.0  # not black: a chromaticity needs light
-        chroma = band / np.maximum(total, 1.0)[..., None]
-        left = (noise if noise > 0.0 else _DEFAULT_NOISE) / math.sqrt(n_avg)
-        slack = cfg.support_noise_k * left / np.maximum(total / 3.0, 1.0)
-        table = valid & lit & (
-            np.abs(chroma - self._support_chroma).max(axis=2) <= cfg.support_tol + slack)
-        grey = np.abs(chroma - 1.0 / 3.0).max(axis=2)
-        floor = valid & (~lit | (grey <= cfg.floor_tol + slack))
-        n_win = table.shape[0]
-        idx = np.arange(n_win)[:, None]
-        first_floor = np.where(floor.any(axis=0), np.argmax(floor, axis=0), n_win)
-        standing = (table & (idx < first_floor[None, :])).any(axis=0)
+        valid = valid_rows[skip + n_rows - 1:]  # valid when its last row is in the image
+        table, _, _, cover = classes(band, n_rows)
+        table &= valid
+        # a table window counts when no floor row comes before its end
+        ends = skip + n_rows + np.arange(table.shape[0])[:, None]
+        standing = (table & (ends <= first_floor[None, :])).any(axis=0)
         if reach is None:
             return float(np.mean(standing)), 0.0
-        own = valid & (np.abs(chroma - self._own_chroma).max(axis=2) <= _OWN_CHROMA_TOL)
-        bad = floor | own  # the image's bottom border ends a column's windows, not its cover
-        first_bad = np.where(bad.any(axis=0), np.argmax(bad, axis=0), n_win)
-        # in front: clearly coloured (twice the floor's tolerance), neither table nor own
-        cover = valid[0] & lit[0] & ~table[0] & ~own[0] & (grey[0] > 2 * (cfg.floor_tol + slack[0]))
-        hidden = cover & (first_bad >= min(reach, n_win))
+        bad = floor_row | own_row  # the image's bottom border ends a column, not its cover
+        first_bad = np.where(bad.any(axis=0), np.argmax(bad, axis=0), n_all)
+        hidden = valid[0] & cover[0] & ~table[0] & (first_bad >= min(skip + reach, n_all))
         return float(np.mean(standing)), float(np.mean(hidden))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
