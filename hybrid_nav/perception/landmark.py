@@ -52,6 +52,8 @@ _MIN_ELEVATION_CUE_DEG = 3.0
 _DEFAULT_NOISE = 2.0
 """Pixel noise std (8-bit levels) the support test allows for in an image reported noiseless
 (below ``noise_floor``): the default camera's."""
+_HIDDEN = "hidden"
+""":meth:`LandmarkDetector._judge`'s verdict for a plate whose bottom edge is hidden."""
 _OWN_CHROMA_TOL = 0.1
 """Support test: a window within this chromaticity of the landmark's colour is the blob's own
 shaded continuation (a sphere's or cylinder's dark underside), not something in front."""
@@ -459,11 +461,15 @@ class LandmarkDetector:
                  noise: float = 0.0) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
+        hidden: LandmarkObservation | None = None
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb, noise):
+            verdict = self._judge(obs, rgb, noise)
+            if verdict is None:
                 return obs
-        return LandmarkObservation.not_seen()
+            if verdict == _HIDDEN and hidden is None:
+                hidden = obs  # a plate seen standing on the table, if any, comes first
+        return hidden if hidden is not None else LandmarkObservation.not_seen()
 
     def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
@@ -487,7 +493,14 @@ class LandmarkDetector:
                   noise: float = 0.0) -> str | None:
         """Why a blob is not the landmark plate (``"shape"``, ``"border"``, ``"size"``,
         ``"horizon"``, ``"edges"`` or ``"support"``), or ``None`` when its outline is the
-        plate's:
+        plate's (:meth:`_judge`)."""
+        verdict = self._judge(obs, rgb, noise)
+        return None if verdict == _HIDDEN else verdict
+
+    def _judge(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+               noise: float = 0.0) -> str | None:
+        """:meth:`rejection`'s reason, or ``None`` for a plate seen standing on the table and
+        ``"hidden"`` for one whose bottom edge something in front hides:
 
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
           is a quadrilateral: its convex hull fills the best four-cornered polygon fitted to
@@ -554,9 +567,9 @@ class LandmarkDetector:
             return None
         hidden_rows = self._hidden_rows(obs)
         standing, hidden = self.support(rgb, obs, noise, hidden_rows)
-        if standing >= cfg.min_support or hidden >= cfg.min_hidden:
+        if standing >= cfg.min_support:
             return None
-        return "support"
+        return _HIDDEN if hidden >= cfg.min_hidden else "support"
 
     def _hidden_rows(self, obs: LandmarkObservation) -> int | None:
         """How many rows below a blob's bottom edge a plate's bottom edge could be, at the
@@ -567,7 +580,17 @@ class LandmarkDetector:
         cfg, cam = self.config, self.camera
         if not isinstance(cam, PanoramaModel):
             return None
-        _, y0, _, h = obs.bbox_px
+        x0, y0, w, h = obs.bbox_px
+        if obs.outline.shape[0] >= 4:  # the edges' rows, not a protrusion's (a blob merged
+            width = cam.width  # with a sliver of something behind it)
+            cols = obs.outline[:, 0] % width
+            top = np.full(width, cam.height, np.int64)
+            low = np.full(width, -1, np.int64)
+            np.minimum.at(top, cols, obs.outline[:, 1])
+            np.maximum.at(low, cols, obs.outline[:, 1])
+            seen = low >= 0
+            y0 = int(np.percentile(top[seen], 50))
+            h = int(np.percentile(low[seen], 75)) + 1 - y0
         cu = obs.centroid_px[0]
         dz_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2 - cfg.camera_z_m
         t_top = math.tan(math.radians(cam.elevation_of_pixel(cu, y0)))
@@ -636,6 +659,10 @@ class LandmarkDetector:
             n_rows, skip = cfg.support_rows, cfg.support_skip
         else:
             n_rows, skip = 2, 1
+        left = height - 1 - int(bottom.max())  # rows below the bottom edge in the image
+        if left < skip + n_rows:  # near the image's bottom: what shows of the table is read
+            skip = min(skip, 1)
+            n_rows = max(1, min(n_rows, left - skip))
         depth = max(cfg.support_depth, h)  # how far down the windows may start
         if noise > 0.0:  # fewer windows where noise could pass the floor off as the table
             depth //= 2
