@@ -27,15 +27,16 @@
    the table, ``--samples`` poses each, half drawn uniformly over the arena and half in front
    of the table (0.8-4 m from the plate, within 70 degrees of its normal), so the occlusion
    bins fill. The same seed gives the same worlds at every noise level. The detector was
-   tuned on ``--seed 0`` and ``3`` (``--tuned-on``); report on another. Writes ``--json``
-   (``results/perception_noise.json``) and, with ``--png``, the curves.
+   tuned on ``--seed`` 0, 3, 500 and 501 (``--tuned-on``); report on another (the figure
+   file: ``--seed 2000``). Writes ``--json`` (``results/perception_noise.json``) and, with
+   ``--png``, the curves.
 
 Prints only a JSON line on stdout.
 
     python bench/bench_perception.py --seed 0 --samples 200
     python bench/bench_perception.py --worlds 20 --samples 60 --seed 100
     python bench/bench_perception.py --seed 0 --samples 200 --roi
-    python bench/bench_perception.py --sweep --worlds 8 --samples 40 --seed 1000 \
+    python bench/bench_perception.py --sweep --worlds 24 --samples 30 --seed 2000 \
         --json results/perception_noise.json --png docs/img/perception_noise.png
 """
 
@@ -356,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="precision / recall against pixel noise and plate occlusion")
     ap.add_argument("--noise", type=float, nargs="+", default=[0, 2, 4, 6, 8],
                     help="--sweep: pixel noise std levels")
-    ap.add_argument("--tuned-on", type=int, nargs="+", default=[0, 3],
+    ap.add_argument("--tuned-on", type=int, nargs="+", default=[0, 3, 500, 501],
                     help="--sweep: the seeds the detector was tuned on (reported)")
     ap.add_argument("--json", default=None, help="--sweep: also write the JSON here")
     ap.add_argument("--png", default=None, help="--sweep: also plot the curves here")

@@ -116,6 +116,10 @@ class DetectorConfig(Config):
         5,
         description="Outline test: blobs smaller than this (either way) are too small to show "
                     "corners.")
+    shape_min_px_noisy: int = Field(
+        8,
+        description="Outline test: as shape_min_px in an image with pixel noise (above "
+                    "noise_floor), whose smoothing and opening round a small blob's corners.")
     min_edge_ratio: float = Field(
         0.6,
         description="Outline test: smallest ratio of the ranges the top and bottom edges imply "
@@ -505,8 +509,8 @@ class LandmarkDetector:
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
           is a quadrilateral: its convex hull fills the best four-cornered polygon fitted to
           it (``cv2.approxPolyN``; a disc's hull fills about pi/4 of it), ``fill >=
-          min_fill``, once the blob is at least ``shape_min_px`` pixels both ways (smaller
-          outlines cannot show corners).
+          min_fill``, once the blob is at least ``shape_min_px`` pixels both ways
+          (``shape_min_px_noisy`` with noise; smaller outlines cannot show corners).
         * *Edges at the plate's heights* (panorama only, where elevations are in the robot
           frame): the outline's top edge must be where the plate's top edge (``centre +
           height / 2`` above the floor) and its bottom edge where the plate's bottom edge would
@@ -529,7 +533,8 @@ class LandmarkDetector:
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
-        if w >= cfg.shape_min_px and h >= cfg.shape_min_px and len(obs.outline) >= 4:
+        min_px = cfg.shape_min_px if noise <= 0.0 else cfg.shape_min_px_noisy
+        if w >= min_px and h >= min_px and len(obs.outline) >= 4:
             hull = cv2.convexHull(obs.outline.reshape(-1, 1, 2))
             if len(hull) >= 4:  # a hull of three points has no four corners to fit
                 quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
