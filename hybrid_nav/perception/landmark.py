@@ -54,6 +54,9 @@ _DEFAULT_NOISE = 2.0
 (below ``noise_floor``): the default camera's."""
 _HIDDEN = "hidden"
 """:meth:`LandmarkDetector._judge`'s verdict for a plate whose bottom edge is hidden."""
+_COVER_ROWS = 4
+"""Support test: the least number of rows below a blob whose mean colour decides whether
+something in front hides the plate's bottom edge."""
 _OWN_CHROMA_TOL = 0.1
 """Support test: a window within this chromaticity of the landmark's colour is the blob's own
 shaded continuation (a sphere's or cylinder's dark underside), not something in front."""
@@ -604,7 +607,7 @@ class LandmarkDetector:
         r_top = dz_top / t_top
         e_bot = math.degrees(math.atan2(dz_top - cfg.landmark_height_m, r_top))
         plate_rows = cam.row_of_elevation(e_bot) + 0.5 - (y0 - 0.5)
-        if h < cfg.min_size_ratio * plate_rows or h > plate_rows + 1.0:  # a row of blur
+        if h + 1.0 < cfg.min_size_ratio * plate_rows or h > plate_rows + 1.0:  # a row's slack
             return None
         return max(int(round(plate_rows - h)), 0)
 
@@ -693,7 +696,7 @@ class LandmarkDetector:
             table = lit & (off_table <= cfg.support_tol + slack)
             floor = ~lit | ((grey <= cfg.floor_tol + slack) & (grey < off_table))
             own = lit & (np.abs(chroma - self._own_chroma).max(axis=2) <= _OWN_CHROMA_TOL)
-            cover = lit & ~table & ~own & (grey > 2 * (cfg.floor_tol + slack))
+            cover = lit & ~table & ~own & (grey > cfg.floor_tol + 2 * slack)
             return table, floor, own, cover
 
         # single rows (pairs with noise): is there floor (or the blob's own shaded colour)?
@@ -710,16 +713,33 @@ class LandmarkDetector:
         cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px[skip:], axis=0)])
         band = (cs[n_rows:] - cs[:-n_rows]) / n_rows
         valid = valid_rows[skip + n_rows - 1:]  # valid when its last row is in the image
-        table, _, _, cover = classes(band, n_rows)
+        table, _, _, _ = classes(band, n_rows)
         table &= valid
-        # a table window counts when no floor row comes before its end
-        ends = skip + n_rows + np.arange(table.shape[0])[:, None]
-        standing = (table & (ends <= first_floor[None, :])).any(axis=0)
+        # the first table window counts when no floor row comes before its end, and the rows
+        # between it and the blob, taken together (less noisy than one), are not floor
+        has_table = table.any(axis=0)
+        first = np.argmax(table, axis=0)
+        standing = has_table & (skip + n_rows + first <= first_floor)
+        gap = first > 0
+        if gap.any():
+            k = np.arange(cols.shape[0])
+            gap_mean = (cs[first[gap], k[gap]] / first[gap, None])[None]
+            gap_floor = classes(gap_mean, int(first[gap].min()))[1][0]
+            standing[np.flatnonzero(gap)[gap_floor]] = False
         if reach is None:
             return float(np.mean(standing)), 0.0
-        bad = floor_row | own_row  # the image's bottom border ends a column, not its cover
-        first_bad = np.where(bad.any(axis=0), np.argmax(bad, axis=0), n_all)
-        hidden = valid[0] & cover[0] & ~table[0] & (first_bad >= min(skip + reach, n_all))
+        # the blob's own shaded colour (a sphere's underside) is no cover; the image's bottom
+        # border ends a column, not its cover
+        first_bad = np.where(own_row.any(axis=0), np.argmax(own_row, axis=0), n_all)
+        # the cover's colour: the mean of the rows it must span (at least _COVER_ROWS; those
+        # in the image), less noisy than single rows (a dark grey obstacle is 0.02 from grey)
+        n_cov = min(max(reach, _COVER_ROWS), n_all - skip)
+        inside = valid_rows[skip:skip + n_cov, :, None]
+        counted = np.maximum(inside.sum(axis=0), 1)
+        mean = ((px[skip:skip + n_cov] * inside).sum(axis=0) / counted)[None]
+        cover_table, _, _, cover = classes(mean, int(counted.min()))
+        hidden = (valid_rows[skip] & cover[0] & ~cover_table[0]
+                  & (first_bad >= min(skip + reach, n_all)))
         return float(np.mean(standing)), float(np.mean(hidden))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
