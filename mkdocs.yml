@@ -57,6 +57,7 @@ nav:
       - Recording a run: recording.md
       - BT.CPP XML, Groot2 and replay: btcpp-replay.md
       - Honest sensing: sensing.md
+      - Landmark perception: perception.md
       - Tasks: tasks.md
       - Learned controllers: controllers.md
       - The classical grasp: grasp.md

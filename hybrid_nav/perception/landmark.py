@@ -527,12 +527,15 @@ class LandmarkDetector:
           of blended pixels on the edge between two other colours (their blend can have the
           landmark's hue) is a row or two tall wherever it is, where a plate a metre or two
           away spans many; the hood's roof hides at most the top third of a plate.
-        * *Its bottom edge meets the table* (panorama, when ``support_rgb`` is given and the
-          image is passed): at least ``min_support`` of the two pixel rows just below the
-          outline have the colour of the table the plate stands on (chromaticity within
-          ``support_tol``: shading scales a colour but keeps its proportions). Below a thing
-          standing on the floor is the floor. (A tall thing on the floor passes the edge-height
-          test, its top being where a plate's would be; this one it fails.)
+        * *Its bottom edge meets the table, or is hidden* (panorama, when ``support_rgb`` is
+          given and the image is passed; :meth:`support`): at least ``min_support`` of the
+          bottom edge's columns stand on the table (table colour below, no floor between),
+          or at least ``min_hidden`` of them are hidden by something in front down to where a
+          plate's bottom edge would be, at the range its top edge implies (at least
+          ``min_size_ratio`` of such a plate showing; ``"hidden"``). Below a thing standing on
+          the floor is the floor. (A tall thing on the floor passes the edge-height test, its
+          top being where a plate's would be; this one it fails.) :meth:`detect` prefers a
+          plate seen standing on the table to a hidden one.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
@@ -625,28 +628,42 @@ class LandmarkDetector:
         The columns are the outline's whose bottom is the bottom edge (within a row of the
         upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
         there by something in front of the plate), wrapping round the panorama. Each column is
-        read from ``skip`` rows below its own bottom (rows blending the plate's colour with
-        what lies below it), in windows of ``n`` rows starting at every row up to
-        ``support_depth`` rows (or the plate's height; half that with ``noise``) further down
-        (``skip, n`` = ``1, 2`` without noise, else ``support_skip, support_rows``). A window is
-        *table* when its mean chromaticity (r, g, b over their sum: shading scales a colour
-        but keeps its proportions) is the table's within ``support_tol``, *floor* when it is
-        grey within ``floor_tol`` or dark (the floor and the walls are grey; a region-of-
-        interest render leaves them black) and *other* else (the can, clutter, an obstacle).
+        read from ``skip`` rows below its own bottom (rows blending the blob's colour with what
+        lies below it, which can be grey: cyan and brown), ``skip, n`` = ``1, 2`` without
+        noise, else ``support_skip, support_rows``; near the image's bottom both shrink to what
+        shows. A colour is *table* when its chromaticity (r, g, b over their sum: shading
+        scales a colour but keeps its proportions) is the table's within ``support_tol``,
+        *floor* when it is grey within ``floor_tol`` and nearer grey than the table, or dark
+        (the floor and the walls are grey; a region-of-interest render leaves them black),
+        *own* within ``_OWN_CHROMA_TOL`` of the landmark's colour, and *cover* when it is none
+        of these and further than ``floor_tol`` from grey by twice the noise allowance (the
+        can, clutter, a dark grey obstacle).
 
-        * A column *stands on the table* when a table window comes before any floor window.
-          Below a plate lie the table's top and front; below something standing on the table
-          in front of the plate (the can, clutter) the table shows again; below a thing
-          standing on the floor, and between a thing behind the table and the table, lies
-          floor.
-        * A column is *hidden* when its first window is other and no floor window starts
-          within ``hidden_rows`` rows (where the plate's bottom edge would be, from its top
-          edge): a box or obstacle in front of the plate covers its lower part.
+        * A column *stands on the table* when its first table window (``n`` rows, starting at
+          each row up to ``support_depth`` rows, or the plate's height, further down; half
+          that with ``noise``) ends before its first floor row (single rows, pairs with
+          ``noise``), and the rows between it and the blob, taken together, are not floor.
+          Below a plate lie the table's top and front; below something standing on the
+          table in front of the plate (the can, clutter) the table shows again; below a
+          thing standing on the floor, and between a thing far behind the table and the
+          table, lies floor.
+        * A column is *hidden* when the mean of the rows down to where the plate's bottom edge
+          would be (``hidden_rows``, from its top edge; at least ``_COVER_ROWS``) is cover and
+          none of those rows is own: a box or obstacle in front of the plate covers its
+          lower part (where a sphere's or cylinder's own shaded underside does not).
 
         With ``noise`` (the image's pixel noise std in 8-bit levels after :meth:`denoise`, 0
-        below ``noise_floor``) a window's mean also takes its two neighbouring columns' and the
-        tolerances grow by ``support_noise_k`` times the noise left in a window's mean over its
+        below ``noise_floor``) a row's colour also takes its two neighbouring columns' and the
+        tolerances grow by ``support_noise_k`` times the noise left in a mean over its
         brightness (per channel; the default camera's 2 levels when ``noise`` is 0).
+
+        Args:
+            rgb: The :meth:`denoise`-d image (``H x W x 3`` uint8).
+            obs: The blob's observation (its bounding box and outline).
+            noise: The noise left in ``rgb`` (8-bit levels), 0 when below ``noise_floor``.
+            hidden_rows: :meth:`_hidden_rows` of the blob; ``None``: no hidden test.
+        Returns:
+            ``(standing, hidden)``, fractions of the bottom edge's columns in ``[0, 1]``.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
@@ -679,7 +696,7 @@ class LandmarkDetector:
         # rows from just below each column's bottom: the skipped ones, then the windows'
         rr = bottom[None, :] + 1 + np.arange(skip + depth + n_rows)[:, None]
         valid_rows = rr < height
-        px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
+        px: np.ndarray = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
         blur = noise > 0.0 and px.shape[1] >= 3  # a window's mean takes its neighbours'
         if blur:
             px = cv2.blur(np.ascontiguousarray(px), (3, 1), borderType=cv2.BORDER_REFLECT)
