@@ -54,6 +54,9 @@ _DEFAULT_NOISE = 2.0
 (below ``noise_floor``): the default camera's."""
 _HIDDEN = "hidden"
 """:meth:`LandmarkDetector._judge`'s verdict for a plate whose bottom edge is hidden."""
+_SPLIT_MIN_PX = 30
+"""A blob this large (pixels) that fails the outline test is cut along the image's edges
+(:meth:`LandmarkDetector._split`): it may be the plate merged with a thing of its colour."""
 _COVER_ROWS = 4
 """Support test: the least number of rows below a blob whose mean colour decides whether
 something in front hides the plate's bottom edge."""
@@ -469,6 +472,7 @@ class LandmarkDetector:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
         hidden: LandmarkObservation | None = None
+        failed: list[list[int]] = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
             verdict = self._judge(obs, rgb, noise)
@@ -476,7 +480,31 @@ class LandmarkDetector:
                 return obs
             if verdict == _HIDDEN and hidden is None:
                 hidden = obs  # a plate seen standing on the table, if any, comes first
+            elif verdict != _HIDDEN and area >= _SPLIT_MIN_PX:
+                failed.append(group)
+        if hidden is None and failed and rgb is not None:
+            for obs in self._split(parts, failed, rgb):
+                if self._judge(obs, rgb, noise) is None:  # standing on the table only
+                    return obs
         return hidden if hidden is not None else LandmarkObservation.not_seen()
+
+    def _split(self, parts: Any, groups: list[list[int]],
+               rgb: np.ndarray) -> list[LandmarkObservation]:
+        """The parts of blobs that failed the outline test, cut along the image's own edges.
+
+        A plate and a thing of its colour overlapping it in the image (a sphere in front of
+        it) make one blob of the colour mask; their shading differs, so Canny on the image's
+        value channel (``max(r, g, b)``, the brightness of a saturated colour) draws the line
+        between them. The blobs' pixels less those edge pixels, relabelled, largest first."""
+        labels = parts[0]
+        cut = np.zeros(labels.shape, np.uint8)
+        for group in groups:
+            cut[np.isin(labels, group)] = 255
+        value = np.ascontiguousarray(rgb.max(axis=2))
+        edges = cv2.Canny(value, self.config.canny_low, self.config.canny_high)
+        cut[edges > 0] = 0
+        sub, sub_parts = self._groups(cut)
+        return [self._observation(sub_parts, g, a) for a, g in sub]
 
     def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
