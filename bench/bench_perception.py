@@ -29,7 +29,7 @@
    bins fill. The same seed gives the same worlds at every noise level. The detector was
    tuned on ``--seed`` 0, 3, 500 and 501 (``--tuned-on``); report on another (the figure
    file: ``--seed 2000``). Writes ``--json`` (``results/perception_noise.json``) and, with
-   ``--png``, the curves.
+   ``--png``, the curves (``--replot JSON``: the curves of an earlier run's JSON).
 
 Prints only a JSON line on stdout.
 
@@ -321,6 +321,8 @@ def plot_sweep(result: dict, path: Path) -> None:
     noise = [float(k) for k in result["noise"]]
     for key, mark in (("precision", "o-"), ("recall", "s-")):
         a.plot(noise, [v[key] for v in result["noise"].values()], mark, label=key)
+    a.plot(noise, [v["absent_correct_rejection"] for v in result["noise"].values()], "^:",
+           color="grey", label="no landmark: none reported")
     a.axhline(TARGETS["recall"], color="grey", lw=0.8, ls="--")
     a.set(xlabel="pixel noise std (8-bit levels)", ylabel="fraction", ylim=(0, 1.02),
           title="against camera noise")
@@ -334,7 +336,10 @@ def plot_sweep(result: dict, path: Path) -> None:
                                      f"{int(100 * float(x.split('-')[1]))}" for x in bins)])
     b.set(xlabel="plate hidden (all noise levels)", ylim=(0, 1.02), title="against occlusion")
     a.legend(loc="lower left")
-    fig.suptitle(f"landmark within 4 m, at least half visible; seed {result['seed']}", fontsize=9)
+    tuned = ", ".join(str(t) for t in result["tuned_on_seeds"])
+    fig.suptitle(f"landmark within 4 m, at least half visible; worlds [{result['seed']}, "
+                 f"0-{result['worlds_per_level'] - 1}] x {result['samples_per_world']} poses "
+                 f"(tuned on seeds {tuned})", fontsize=9)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     save_figure_png(fig, path)
@@ -361,7 +366,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="--sweep: the seeds the detector was tuned on (reported)")
     ap.add_argument("--json", default=None, help="--sweep: also write the JSON here")
     ap.add_argument("--png", default=None, help="--sweep: also plot the curves here")
+    ap.add_argument("--replot", default=None, metavar="JSON",
+                    help="instead of running: plot an earlier --sweep JSON to --png")
     args = ap.parse_args(argv)
+    if args.replot:
+        if not args.png:
+            ap.error("--replot needs --png")
+        plot_sweep(json.loads(Path(args.replot).read_text()), Path(args.png))
+        return 0
     if args.sweep:
         args.worlds = args.worlds or 8
         result = sweep(args)

@@ -8,8 +8,11 @@ The pipeline follows the lecture:
    closing (fills holes / specular gaps); a panorama is padded with wrap-around at the seam.
 3. ``cv2.connectedComponentsWithStats``; the landmark is the largest blob with
    ``area >= min_area_px`` whose outline is the plate's (:meth:`LandmarkDetector.plate_like`:
-   four straight sides, top and bottom edges at the plate's heights, standing on the table),
-   so a sphere, cylinder or box of the landmark's own colour on the floor is not taken for it.
+   four straight sides, top and bottom edges at the plate's heights, standing on the table or
+   its bottom edge hidden by something in front; one standing comes first), so a sphere,
+   cylinder or box of the landmark's own colour on the floor is not taken for it. When none
+   is, the failing blobs are cut along the image's own Canny edges (a plate merged with a
+   same-colour thing overlapping it) and a part standing on the table is the landmark.
    For a 360 degree panorama, blobs touching the left and right image borders are merged (an object
    straddling bearing +/-180 is one object) and the bearing is a circular mean over the blob's
    pixels.
