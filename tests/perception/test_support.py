@@ -87,11 +87,12 @@ def hidden_bottom() -> np.ndarray:
 
 def far_plate() -> np.ndarray:
     """A plate 3.4 m away on a table 0.35 m deep, whose top and front show in few rows, and
-    a red-orange box in front of the table below it (a near hue, not the landmark's)."""
+    a red-orange box 2.4 m away in front of the table below it (a near hue, not the
+    landmark's): three rows of table show between the plate and the box."""
     img = room()
     table(img, 3.45, depth=0.35)
     plate(img, 3.4)
-    fill(img, 0.45, 0.0, 2.6, cols(0.6, 2.6), (0.9, 0.45, 0.1), 0.85)
+    fill(img, 0.45, 0.0, 2.4, cols(0.6, 2.4), (0.9, 0.45, 0.1), 0.85)
     return img
 
 
@@ -135,7 +136,7 @@ def test_a_far_plate_on_a_thin_strip_of_table_is_found(sigma):
 
 def test_the_scenes_are_what_they_say():
     """The hidden plate shows about 60 % of its rows; the box behind the table has floor
-    between it and the table; the far plate has two to four rows of table below it."""
+    between it and the table; the far plate has three rows of table below it."""
     red = np.asarray(RED) * 255 * 0.85
     is_red = lambda img: np.abs(img - red).sum(axis=2) < 1  # noqa: E731
     full = room()
@@ -150,4 +151,4 @@ def test_the_scenes_are_what_they_say():
     bottom = int(np.flatnonzero(is_red(img)[:, c]).max())
     tab = [np.abs(img[r, c] / img[r, c].sum() - np.asarray(TABLE) / sum(TABLE)).max() < 0.01
            for r in range(bottom + 1, PANO.height)]
-    assert 2 <= sum(tab[:6]) <= 4
+    assert sum(tab[:6]) == 3
