@@ -192,14 +192,6 @@ class DetectorConfig(Config):
         0.5,
         description="Support test: smallest fraction of the bottom edge's columns hidden by "
                     "something in front for a plate not seen standing on the table.")
-    hidden_min_rows: float = Field(
-        8.0,
-        description="Support test: a plate with its bottom edge hidden is accepted only when a "
-                    "plate at the range its top edge implies spans this many rows (within "
-                    "about 2.2 m: a row's quantisation is then at most an eighth of its "
-                    "height).")
-    hidden_min_px: int = Field(
-        30, description="Support test: ... and when its blob has at least this many pixels.")
     support_noise_k: float = Field(
         0.4,
         description="Support test: the chromaticity tolerance grows by this many times the noise "
@@ -624,9 +616,8 @@ class LandmarkDetector:
     def _hidden_rows(self, obs: LandmarkObservation) -> int | None:
         """How many rows below a blob's bottom edge a plate's bottom edge could be, at the
         nearest range its top edge allows (half a row of quantisation), when at least
-        ``min_size_ratio`` of such a plate shows, the blob is not taller than it (by more
-        than a row, which smoothing adds), such a plate spans ``hidden_min_rows`` rows and the
-        blob has ``hidden_min_px`` pixels; else
+        ``min_size_ratio`` of such a plate shows and the blob is not taller than it (by more
+        than a row, which smoothing adds); else
         ``None`` (no range from the top edge, or not a plate's size; panorama only)."""
         cfg, cam = self.config, self.camera
         if not isinstance(cam, PanoramaModel):
@@ -652,8 +643,6 @@ class LandmarkDetector:
         plate_rows = cam.row_of_elevation(e_bot) + 0.5 - (y0 - 0.5)
         if h + 1.0 < cfg.min_size_ratio * plate_rows or h > plate_rows + 1.0:  # a row's slack
             return None
-        if plate_rows < cfg.hidden_min_rows or obs.pixels < cfg.hidden_min_px:
-            return None  # too far for the top edge's row to give a range worth trusting
         return max(int(round(plate_rows - h)), 0)
 
     def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
