@@ -28,7 +28,7 @@
    of the table (0.8-4 m from the plate, within 70 degrees of its normal), so the occlusion
    bins fill. The same seed gives the same worlds at every noise level. The detector was
    tuned on ``--seed`` 0, 3, 500 and 501 (``--tuned-on``); report on another (the figure
-   file: ``--seed 2000``). Writes ``--json`` (``results/perception_noise.json``) and, with
+   file: ``--seed 3000``). Writes ``--json`` (``results/perception_noise.json``) and, with
    ``--png``, the curves (``--replot JSON``: the curves of an earlier run's JSON).
 
 Prints only a JSON line on stdout.
@@ -36,7 +36,7 @@ Prints only a JSON line on stdout.
     python bench/bench_perception.py --seed 0 --samples 200
     python bench/bench_perception.py --worlds 20 --samples 60 --seed 100
     python bench/bench_perception.py --seed 0 --samples 200 --roi
-    python bench/bench_perception.py --sweep --worlds 24 --samples 30 --seed 2000 \
+    python bench/bench_perception.py --sweep --worlds 16 --samples 30 --seed 3000 \
         --json results/perception_noise.json --png docs/img/perception_noise.png
 """
 

@@ -474,7 +474,7 @@ TABLES = [
         [
             Row(
                 "perception_noise.json",
-                "python bench/bench_perception.py --sweep --worlds 16 --samples 30 --seed 2000 "
+                "python bench/bench_perception.py --sweep --worlds 16 --samples 30 --seed 3000 "
                 "--json results/perception_noise.json --png docs/img/perception_noise.png",
                 _perception("noise", k, f"pixel noise std {k}"),
             )
@@ -483,7 +483,7 @@ TABLES = [
         + [
             Row(
                 "perception_noise.json",
-                "python bench/bench_perception.py --sweep --worlds 16 --samples 30 --seed 2000 "
+                "python bench/bench_perception.py --sweep --worlds 16 --samples 30 --seed 3000 "
                 "--json results/perception_noise.json --png docs/img/perception_noise.png",
                 _perception("occlusion_all_noise", k, f"plate {label} hidden"),
             )
