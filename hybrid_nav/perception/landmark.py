@@ -71,6 +71,16 @@ _SMOOTH_NOISE_GAIN = 0.375
 relative to the input's: ``sqrt(sum of the squared weights)``."""
 
 
+def _percentile_int(values: np.ndarray, q: float) -> int:
+    """``int(np.percentile(values, q))`` (linear interpolation) for a small 1-d array, without
+    numpy's general machinery (a tenth of the cost)."""
+    s = np.sort(values)
+    pos = q / 100.0 * (s.size - 1)
+    lo = int(pos)
+    hi = min(lo + 1, s.size - 1)
+    return int(s[lo] + (s[hi] - s[lo]) * (pos - lo))
+
+
 def estimate_noise(rgb: np.ndarray) -> float:
     """The std (8-bit levels) of an image's pixel noise, estimated from the image alone.
 
@@ -500,10 +510,11 @@ class LandmarkDetector:
         value channel (``max(r, g, b)``, the brightness of a saturated colour) draws the line
         between them. The blobs' pixels less those edge pixels, relabelled, largest first."""
         labels = parts[0]
-        cut = np.zeros(labels.shape, np.uint8)
+        lut = np.zeros(int(labels.max()) + 1, np.uint8)
         for group in groups:
-            cut[np.isin(labels, group)] = 255
-        value = np.ascontiguousarray(rgb.max(axis=2))
+            lut[group] = 255
+        cut = lut[labels]
+        value = np.ascontiguousarray(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[:, :, 2])  # max(r, g, b)
         edges = cv2.Canny(value, self.config.canny_low, self.config.canny_high)
         cut[edges > 0] = 0
         sub, sub_parts = self._groups(cut)
@@ -631,8 +642,8 @@ class LandmarkDetector:
             np.minimum.at(top, cols, obs.outline[:, 1])
             np.maximum.at(low, cols, obs.outline[:, 1])
             seen = low >= 0
-            y0 = int(np.percentile(top[seen], 50))
-            h = int(np.percentile(low[seen], 75)) + 1 - y0
+            y0 = _percentile_int(top[seen], 50)
+            h = _percentile_int(low[seen], 75) + 1 - y0
         cu = obs.centroid_px[0]
         dz_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2 - cfg.camera_z_m
         t_top = math.tan(math.radians(cam.elevation_of_pixel(cu, y0)))
@@ -708,7 +719,7 @@ class LandmarkDetector:
             lowest = np.full(width, -1, np.int64)
             np.maximum.at(lowest, obs.outline[:, 0] % width, obs.outline[:, 1])
             bottom = lowest[cols]
-            edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
+            edge = _percentile_int(bottom, 75)  # the bottom edge (a stray pixel is not)
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
         if noise > 0.0:
