@@ -8,8 +8,11 @@ The pipeline follows the lecture:
    closing (fills holes / specular gaps); a panorama is padded with wrap-around at the seam.
 3. ``cv2.connectedComponentsWithStats``; the landmark is the largest blob with
    ``area >= min_area_px`` whose outline is the plate's (:meth:`LandmarkDetector.plate_like`:
-   four straight sides, top and bottom edges at the plate's heights, standing on the table),
-   so a sphere, cylinder or box of the landmark's own colour on the floor is not taken for it.
+   four straight sides, top and bottom edges at the plate's heights, standing on the table or
+   its bottom edge hidden by something in front; one standing comes first), so a sphere,
+   cylinder or box of the landmark's own colour on the floor is not taken for it. When none
+   is, the failing blobs are cut along the image's own Canny edges (a plate merged with a
+   same-colour thing overlapping it) and a part standing on the table is the landmark.
    For a 360 degree panorama, blobs touching the left and right image borders are merged (an object
    straddling bearing +/-180 is one object) and the bearing is a circular mean over the blob's
    pixels.
@@ -49,9 +52,33 @@ from hybrid_nav.perception.panorama import PanoramaModel, PinholeModel, wrap_deg
 CameraModel = PanoramaModel | PinholeModel
 
 _MIN_ELEVATION_CUE_DEG = 3.0
+_DEFAULT_NOISE = 2.0
+"""Pixel noise std (8-bit levels) the support test allows for in an image reported noiseless
+(below ``noise_floor``): the default camera's."""
+_HIDDEN = "hidden"
+""":meth:`LandmarkDetector._judge`'s verdict for a plate whose bottom edge is hidden."""
+_SPLIT_MIN_PX = 30
+"""A blob this large (pixels) that fails the outline test is cut along the image's edges
+(:meth:`LandmarkDetector._split`): it may be the plate merged with a thing of its colour."""
+_COVER_ROWS = 4
+"""Support test: the least number of rows below a blob whose mean colour decides whether
+something in front hides the plate's bottom edge."""
+_OWN_CHROMA_TOL = 0.1
+"""Support test: a window within this chromaticity of the landmark's colour is the blob's own
+shaded continuation (a sphere's or cylinder's dark underside), not something in front."""
 _SMOOTH_NOISE_GAIN = 0.375
 """Noise std left by the 3 x 3 binomial filter ``[1, 2, 1] / 4`` (both ways) over white noise,
 relative to the input's: ``sqrt(sum of the squared weights)``."""
+
+
+def _percentile_int(values: np.ndarray, q: float) -> int:
+    """``int(np.percentile(values, q))`` (linear interpolation) for a small 1-d array, without
+    numpy's general machinery (a tenth of the cost)."""
+    s = np.sort(values)
+    pos = q / 100.0 * (s.size - 1)
+    lo = int(pos)
+    hi = min(lo + 1, s.size - 1)
+    return int(s[lo] + (s[hi] - s[lo]) * (pos - lo))
 
 
 def estimate_noise(rgb: np.ndarray) -> float:
@@ -108,6 +135,10 @@ class DetectorConfig(Config):
         5,
         description="Outline test: blobs smaller than this (either way) are too small to show "
                     "corners.")
+    shape_min_px_noisy: int = Field(
+        8,
+        description="Outline test: as shape_min_px in an image with pixel noise (above "
+                    "noise_floor), whose smoothing and opening round a small blob's corners.")
     min_edge_ratio: float = Field(
         0.6,
         description="Outline test: smallest ratio of the ranges the top and bottom edges imply "
@@ -163,6 +194,14 @@ class DetectorConfig(Config):
         4.0,
         description="Estimated pixel noise std below which an image counts as noiseless (no "
                     "opening of the mask, no noise allowance in the support test).")
+    floor_tol: float = Field(
+        0.005,
+        description="Support test: largest chromaticity difference from grey of the floor and "
+                    "walls.")
+    min_hidden: float = Field(
+        0.5,
+        description="Support test: smallest fraction of the bottom edge's columns hidden by "
+                    "something in front for a plate not seen standing on the table.")
     support_noise_k: float = Field(
         0.4,
         description="Support test: the chromaticity tolerance grows by this many times the noise "
@@ -270,6 +309,8 @@ class LandmarkDetector:
         sup = np.asarray(config.support_rgb if config.support_rgb is not None else (1, 1, 1),
                          dtype=np.float32)
         self._support_chroma = sup / float(sup.sum())
+        own = np.asarray(config.colour, dtype=np.float32)
+        self._own_chroma = own / max(float(own.sum()), 1e-6)
 
     # ------------------------------------------------------------------ set-up helpers
     def _hue_ranges(self, hue: float, tol: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -443,11 +484,41 @@ class LandmarkDetector:
                  noise: float = 0.0) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
+        hidden: LandmarkObservation | None = None
+        failed: list[list[int]] = []
         for area, group in groups:
             obs = self._observation(parts, group, area)
-            if self.plate_like(obs, rgb, noise):
+            verdict = self._judge(obs, rgb, noise)
+            if verdict is None:
                 return obs
-        return LandmarkObservation.not_seen()
+            if verdict == _HIDDEN and hidden is None:
+                hidden = obs  # a plate seen standing on the table, if any, comes first
+            elif verdict != _HIDDEN and area >= _SPLIT_MIN_PX:
+                failed.append(group)
+        if hidden is None and failed and rgb is not None:
+            for obs in self._split(parts, failed, rgb):
+                if self._judge(obs, rgb, noise) is None:  # standing on the table only
+                    return obs
+        return hidden if hidden is not None else LandmarkObservation.not_seen()
+
+    def _split(self, parts: Any, groups: list[list[int]],
+               rgb: np.ndarray) -> list[LandmarkObservation]:
+        """The parts of blobs that failed the outline test, cut along the image's own edges.
+
+        A plate and a thing of its colour overlapping it in the image (a sphere in front of
+        it) make one blob of the colour mask; their shading differs, so Canny on the image's
+        value channel (``max(r, g, b)``, the brightness of a saturated colour) draws the line
+        between them. The blobs' pixels less those edge pixels, relabelled, largest first."""
+        labels = parts[0]
+        lut = np.zeros(int(labels.max()) + 1, np.uint8)
+        for group in groups:
+            lut[group] = 255
+        cut = lut[labels]
+        value = np.ascontiguousarray(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[:, :, 2])  # max(r, g, b)
+        edges = cv2.Canny(value, self.config.canny_low, self.config.canny_high)
+        cut[edges > 0] = 0
+        sub, sub_parts = self._groups(cut)
+        return [self._observation(sub_parts, g, a) for a, g in sub]
 
     def detect_all(self, rgb: np.ndarray) -> list[LandmarkObservation]:
         """Every plate-like blob of the landmark's colour in ``rgb``, largest first (for a
@@ -463,13 +534,28 @@ class LandmarkDetector:
 
     def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
                    noise: float = 0.0) -> bool:
-        """Whether a blob's outline is the landmark plate's, not only its colour.
+        """Whether a blob's outline is the landmark plate's, not only its colour
+        (:meth:`rejection` is ``None``)."""
+        return self.rejection(obs, rgb, noise) is None
+
+    def rejection(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+                  noise: float = 0.0) -> str | None:
+        """Why a blob is not the landmark plate (``"shape"``, ``"border"``, ``"size"``,
+        ``"horizon"``, ``"edges"`` or ``"support"``), or ``None`` when its outline is the
+        plate's (:meth:`_judge`)."""
+        verdict = self._judge(obs, rgb, noise)
+        return None if verdict == _HIDDEN else verdict
+
+    def _judge(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
+               noise: float = 0.0) -> str | None:
+        """:meth:`rejection`'s reason, or ``None`` for a plate seen standing on the table and
+        ``"hidden"`` for one whose bottom edge something in front hides:
 
         * *Straight sides, four corners*: a plate's outline (seen from any side: a trapezoid)
           is a quadrilateral: its convex hull fills the best four-cornered polygon fitted to
           it (``cv2.approxPolyN``; a disc's hull fills about pi/4 of it), ``fill >=
-          min_fill``, once the blob is at least ``shape_min_px`` pixels both ways (smaller
-          outlines cannot show corners).
+          min_fill``, once the blob is at least ``shape_min_px`` pixels both ways
+          (``shape_min_px_noisy`` with noise; smaller outlines cannot show corners).
         * *Edges at the plate's heights* (panorama only, where elevations are in the robot
           frame): the outline's top edge must be where the plate's top edge (``centre +
           height / 2`` above the floor) and its bottom edge where the plate's bottom edge would
@@ -483,29 +569,33 @@ class LandmarkDetector:
           of blended pixels on the edge between two other colours (their blend can have the
           landmark's hue) is a row or two tall wherever it is, where a plate a metre or two
           away spans many; the hood's roof hides at most the top third of a plate.
-        * *Its bottom edge meets the table* (panorama, when ``support_rgb`` is given and the
-          image is passed): at least ``min_support`` of the two pixel rows just below the
-          outline have the colour of the table the plate stands on (chromaticity within
-          ``support_tol``: shading scales a colour but keeps its proportions). Below a thing
-          standing on the floor is the floor. (A tall thing on the floor passes the edge-height
-          test, its top being where a plate's would be; this one it fails.)
+        * *Its bottom edge meets the table, or is hidden* (panorama, when ``support_rgb`` is
+          given and the image is passed; :meth:`support`): at least ``min_support`` of the
+          bottom edge's columns stand on the table (table colour below, no floor between),
+          or at least ``min_hidden`` of them are hidden by something in front down to where a
+          plate's bottom edge would be, at the range its top edge implies (at least
+          ``min_size_ratio`` of such a plate showing; ``"hidden"``). Below a thing standing on
+          the floor is the floor. (A tall thing on the floor passes the edge-height test, its
+          top being where a plate's would be; this one it fails.) :meth:`detect` prefers a
+          plate seen standing on the table to a hidden one.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
-        if w >= cfg.shape_min_px and h >= cfg.shape_min_px and len(obs.outline) >= 4:
+        min_px = cfg.shape_min_px if noise <= 0.0 else cfg.shape_min_px_noisy
+        if w >= min_px and h >= min_px and len(obs.outline) >= 4:
             hull = cv2.convexHull(obs.outline.reshape(-1, 1, 2))
             if len(hull) >= 4:  # a hull of three points has no four corners to fit
                 quad = cv2.approxPolyN(hull, 4, ensure_convex=True)
                 quad_area = float(cv2.contourArea(quad))
                 if quad_area > 0 and float(cv2.contourArea(hull)) / quad_area < cfg.min_fill:
-                    return False
+                    return "shape"
         if not (cfg.edge_heights and isinstance(self.camera, PanoramaModel)):
-            return True
+            return None
         if y0 == 0 or y0 + h >= self.camera.height:
             # cut by the image border: the plate hangs between 0.45 and 0.85 m (table height to
             # plate top), which a panorama of +/-40 degrees only cuts within arm's reach, nearer
             # than the robot ever stands; a thing on the floor is cut when close
-            return False
+            return "border"
         z_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2
         z_bot = cfg.landmark_centre_z_m - cfg.landmark_height_m / 2
         dz_top, dz_bot = z_top - cfg.camera_z_m, z_bot - cfg.camera_z_m
@@ -514,48 +604,114 @@ class LandmarkDetector:
             spans = math.degrees(math.atan2(dz_top, r) - math.atan2(dz_bot, r))
             slack = 2 * cfg.edge_tolerance_rows * self.camera.deg_per_row
             if obs.height_deg + slack < cfg.min_size_ratio * spans:
-                return False  # far too short for a plate this near: a sliver
+                return "size"  # far too short for a plate this near: a sliver
         cu = obs.centroid_px[0]
         # each edge may be off by ``edge_tolerance_rows`` (pixel quantisation): the box grows
         tol = cfg.edge_tolerance_rows
         t_top = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 - 0.5 - tol)))
         t_bot = math.tan(math.radians(self.camera.elevation_of_pixel(cu, y0 + h - 0.5 + tol)))
         if dz_bot * t_bot <= 0.0:
-            return False  # the bottom edge is on the wrong side of the horizon for a plate
+            return "horizon"  # the bottom edge is on the wrong side of the horizon for a plate
         r_bot = dz_bot / t_bot
         if dz_top * t_top > 1e-9 and abs(t_top) >= 1e-3:  # else no range from the top edge
             if (dz_top / t_top) / r_bot < cfg.min_edge_ratio:
-                return False
+                return "edges"
         if cfg.support_rgb is None or rgb is None:
-            return True
-        return self._support_fraction(rgb, obs, noise) >= cfg.min_support
+            return None
+        hidden_rows = self._hidden_rows(obs)
+        standing, hidden = self.support(rgb, obs, noise, hidden_rows)
+        if standing >= cfg.min_support:
+            return None
+        return _HIDDEN if hidden >= cfg.min_hidden else "support"
+
+    def _hidden_rows(self, obs: LandmarkObservation) -> int | None:
+        """How many rows below a blob's bottom edge a plate's bottom edge could be, at the
+        nearest range its top edge allows (half a row of quantisation), when at least
+        ``min_size_ratio`` of such a plate shows and the blob is not taller than it (by more
+        than a row, which smoothing adds); else
+        ``None`` (no range from the top edge, or not a plate's size; panorama only)."""
+        cfg, cam = self.config, self.camera
+        if not isinstance(cam, PanoramaModel):
+            return None
+        x0, y0, w, h = obs.bbox_px
+        if obs.outline.shape[0] >= 4:  # the edges' rows, not a protrusion's (a blob merged
+            width = cam.width  # with a sliver of something behind it)
+            cols = obs.outline[:, 0] % width
+            top = np.full(width, cam.height, np.int64)
+            low = np.full(width, -1, np.int64)
+            np.minimum.at(top, cols, obs.outline[:, 1])
+            np.maximum.at(low, cols, obs.outline[:, 1])
+            seen = low >= 0
+            y0 = _percentile_int(top[seen], 50)
+            h = _percentile_int(low[seen], 75) + 1 - y0
+        cu = obs.centroid_px[0]
+        dz_top = cfg.landmark_centre_z_m + cfg.landmark_height_m / 2 - cfg.camera_z_m
+        t_top = math.tan(math.radians(cam.elevation_of_pixel(cu, y0)))
+        if dz_top * t_top <= 0.0 or abs(t_top) < 0.02:
+            return None  # no range from the top edge
+        r_top = dz_top / t_top
+        e_bot = math.degrees(math.atan2(dz_top - cfg.landmark_height_m, r_top))
+        plate_rows = cam.row_of_elevation(e_bot) + 0.5 - (y0 - 0.5)
+        if h + 1.0 < cfg.min_size_ratio * plate_rows or h > plate_rows + 1.0:  # a row's slack
+            return None
+        return max(int(round(plate_rows - h)), 0)
 
     def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
                           noise: float = 0.0) -> float:
-        """Fraction of the columns below the plate's bottom edge that show the support's (the
-        table's) chromaticity somewhere below it.
+        """Fraction of the columns below the plate's bottom edge that stand on the table
+        (:meth:`support`'s first figure)."""
+        return self.support(rgb, obs, noise)[0]
+
+    def support(self, rgb: np.ndarray, obs: LandmarkObservation, noise: float = 0.0,
+                hidden_rows: int | None = None) -> tuple[float, float]:
+        """``(supported, occluded)``: the fractions of the columns below a blob's bottom edge
+        that stand on the table, and that are hidden there by something in front.
 
         The columns are the outline's whose bottom is the bottom edge (within a row of the
         upper quartile of the columns' bottoms; a column whose bottom is higher is hidden
         there by something in front of the plate), wrapping round the panorama. Each column is
-        read from ``support_skip`` rows below its own bottom (those rows blend the plate's
-        colour with what lies below it), in consecutive windows of ``support_rows`` rows
-        starting up to ``support_depth`` rows (or the plate's height; half that with
-        ``noise``) further down; a
-        column counts when the mean colour of one window is the table's. Below a plate lie
-        the table's top and front, and below something standing on the table in front of the
-        plate (the can, clutter) the table top shows again; below a thing standing on the
-        floor only floor does. With ``noise`` (the image's pixel noise std in 8-bit levels
-        after :meth:`denoise`, 0 below ``noise_floor``) a window's mean also takes its two
-        neighbouring columns' (the noise drops by the square root of the pixels averaged) and
-        the chromaticity tolerance ``support_tol`` grows by ``support_noise_k`` times the
-        noise left over the brightness.
+        read from ``skip`` rows below its own bottom (rows blending the blob's colour with what
+        lies below it, which can be grey: cyan and brown), ``skip, n`` = ``1, 2`` without
+        noise, else ``support_skip, support_rows``; near the image's bottom both shrink to what
+        shows. A colour is *table* when its chromaticity (r, g, b over their sum: shading
+        scales a colour but keeps its proportions) is the table's within ``support_tol``,
+        *floor* when it is grey within ``floor_tol`` and nearer grey than the table, or dark
+        (the floor and the walls are grey; a region-of-interest render leaves them black),
+        *own* within ``_OWN_CHROMA_TOL`` of the landmark's colour, and *cover* when it is none
+        of these and further than ``floor_tol`` from grey by twice the noise allowance (the
+        can, clutter, a dark grey obstacle).
+
+        * A column *stands on the table* when its first table window (``n`` rows, starting at
+          each row up to ``support_depth`` rows, or the plate's height, further down; half
+          that with ``noise``) ends before its first floor row (single rows, pairs with
+          ``noise``), and the rows between it and the blob, taken together, are not floor.
+          Below a plate lie the table's top and front; below something standing on the
+          table in front of the plate (the can, clutter) the table shows again; below a
+          thing standing on the floor, and between a thing far behind the table and the
+          table, lies floor.
+        * A column is *hidden* when the mean of the rows down to where the plate's bottom edge
+          would be (``hidden_rows``, from its top edge; at least ``_COVER_ROWS``) is cover and
+          none of those rows is own: a box or obstacle in front of the plate covers its
+          lower part (where a sphere's or cylinder's own shaded underside does not).
+
+        With ``noise`` (the image's pixel noise std in 8-bit levels after :meth:`denoise`, 0
+        below ``noise_floor``) a row's colour also takes its two neighbouring columns' and the
+        tolerances grow by ``support_noise_k`` times the noise left in a mean over its
+        brightness (per channel; the default camera's 2 levels when ``noise`` is 0).
+
+        Args:
+            rgb: The :meth:`denoise`-d image (``H x W x 3`` uint8).
+            obs: The blob's observation (its bounding box and outline).
+            noise: The noise left in ``rgb`` (8-bit levels), 0 when below ``noise_floor``.
+            hidden_rows: :meth:`_hidden_rows` of the blob; ``None``: no hidden test.
+        Returns:
+            ``(standing, hidden)``, fractions of the bottom edge's columns in ``[0, 1]``.
         """
         cfg = self.config
         x0, y0, w, h = obs.bbox_px
         row = y0 + h
         if row >= rgb.shape[0]:
-            return 0.0
+            return 0.0, 0.0
         width, height = rgb.shape[1], rgb.shape[0]
         cols = np.arange(x0, x0 + w) % width
         bottom = np.full(cols.shape, row - 1, np.int64)
@@ -563,33 +719,87 @@ class LandmarkDetector:
             lowest = np.full(width, -1, np.int64)
             np.maximum.at(lowest, obs.outline[:, 0] % width, obs.outline[:, 1])
             bottom = lowest[cols]
-            edge = int(np.percentile(bottom, 75))  # the bottom edge (a stray pixel is not)
+            edge = _percentile_int(bottom, 75)  # the bottom edge (a stray pixel is not)
             full = bottom >= edge - 1
             cols, bottom = cols[full], bottom[full]
-        n_rows, skip = cfg.support_rows, cfg.support_skip
+        if noise > 0.0:
+            n_rows, skip = cfg.support_rows, cfg.support_skip
+        else:
+            n_rows, skip = 2, 1
+        left = height - 1 - int(bottom.max())  # rows below the bottom edge in the image
+        if left < skip + n_rows:  # near the image's bottom: what shows of the table is read
+            skip = min(skip, 1)
+            n_rows = max(1, min(n_rows, left - skip))
         depth = max(cfg.support_depth, h)  # how far down the windows may start
         if noise > 0.0:  # fewer windows where noise could pass the floor off as the table
             depth //= 2
-        rr = bottom[None, :] + 1 + skip + np.arange(depth + n_rows)[:, None]
+        reach = None if hidden_rows is None else max(hidden_rows, 1)
+        depth = max(depth, reach or 0)
+        # rows from just below each column's bottom: the skipped ones, then the windows'
+        rr = bottom[None, :] + 1 + np.arange(skip + depth + n_rows)[:, None]
         valid_rows = rr < height
-        px = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
-        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px, axis=0)])
-        # windows x cols x 3: the means of windows of n_rows rows, one after the other (not
-        # overlapping: fewer chances for noise to pass the floor off as the table)
-        band = (cs[n_rows::n_rows] - cs[:-n_rows:n_rows]) / n_rows
-        valid = valid_rows[n_rows - 1::n_rows]  # valid when its last row is in the image
-        n_avg = n_rows
-        if noise > 0.0 and band.shape[1] >= 3:
-            band = cv2.blur(np.ascontiguousarray(band), (3, 1), borderType=cv2.BORDER_REFLECT)
-            n_avg *= 3
-        total = band.sum(axis=2)
-        ok = valid & (total > 90.0)  # not black: a chromaticity needs light
-        chroma = band / np.maximum(total, 1.0)[..., None]
-        tol = cfg.support_tol + cfg.support_noise_k * (noise / math.sqrt(n_avg)) / np.maximum(
-            total / 3.0, 1.0)
-        near = np.abs(chroma - self._support_chroma).max(axis=2) <= tol
-        return float(np.mean((ok & near).any(axis=0)))
+        px: np.ndarray = rgb[np.minimum(rr, height - 1), cols[None, :], :3].astype(np.float32)
+        blur = noise > 0.0 and px.shape[1] >= 3  # a window's mean takes its neighbours'
+        if blur:
+            px = cv2.blur(np.ascontiguousarray(px), (3, 1), borderType=cv2.BORDER_REFLECT)
+        noise_px = (noise if noise > 0.0 else _DEFAULT_NOISE) / math.sqrt(3.0 if blur else 1.0)
 
+        def classes(mean: np.ndarray, n_avg: int) -> tuple[np.ndarray, ...]:
+            total = mean.sum(axis=2)
+            lit = total > 90.0  # not black: a chromaticity needs light
+            chroma = mean / np.maximum(total, 1.0)[..., None]
+            slack = cfg.support_noise_k * (noise_px / math.sqrt(n_avg)) / np.maximum(
+                total / 3.0, 1.0)
+            grey = np.abs(chroma - 1.0 / 3.0).max(axis=2)
+            off_table = np.abs(chroma - self._support_chroma).max(axis=2)
+            table = lit & (off_table <= cfg.support_tol + slack)
+            floor = ~lit | ((grey <= cfg.floor_tol + slack) & (grey < off_table))
+            own = lit & (np.abs(chroma - self._own_chroma).max(axis=2) <= _OWN_CHROMA_TOL)
+            cover = lit & ~table & ~own & (grey > cfg.floor_tol + 2 * slack)
+            return table, floor, own, cover
+
+        # single rows (pairs with noise): is there floor (or the blob's own shaded colour)?
+        n_fl = 2 if noise > 0.0 else 1
+        pair = px if n_fl == 1 else np.concatenate([(px[:-1] + px[1:]) / 2, px[-1:]])
+        _, floor_row, own_row, _ = classes(pair, n_fl)
+        floor_row &= valid_rows
+        own_row &= valid_rows
+        floor_row[:skip] = False  # the skipped rows blend the blob's colour with the table's,
+        own_row[:skip] = False  # which can be grey (cyan and brown)
+        n_all = rr.shape[0]
+        first_floor = np.where(floor_row.any(axis=0), np.argmax(floor_row, axis=0), n_all)
+        # windows of n_rows rows starting at each row after the skipped ones (rows x cols x 3)
+        cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px[skip:], axis=0)])
+        band = (cs[n_rows:] - cs[:-n_rows]) / n_rows
+        valid = valid_rows[skip + n_rows - 1:]  # valid when its last row is in the image
+        table, _, _, _ = classes(band, n_rows)
+        table &= valid
+        # the first table window counts when no floor row comes before its end, and the rows
+        # between it and the blob, taken together (less noisy than one), are not floor
+        has_table = table.any(axis=0)
+        first = np.argmax(table, axis=0)
+        standing = has_table & (skip + n_rows + first <= first_floor)
+        gap = first > 0
+        if gap.any():
+            k = np.arange(cols.shape[0])
+            gap_mean = (cs[first[gap], k[gap]] / first[gap, None])[None]
+            gap_floor = classes(gap_mean, int(first[gap].min()))[1][0]
+            standing[np.flatnonzero(gap)[gap_floor]] = False
+        if reach is None:
+            return float(np.mean(standing)), 0.0
+        # the blob's own shaded colour (a sphere's underside) is no cover; the image's bottom
+        # border ends a column, not its cover
+        first_bad = np.where(own_row.any(axis=0), np.argmax(own_row, axis=0), n_all)
+        # the cover's colour: the mean of the rows it must span (at least _COVER_ROWS; those
+        # in the image), less noisy than single rows (a dark grey obstacle is 0.02 from grey)
+        n_cov = min(max(reach, _COVER_ROWS), n_all - skip)
+        inside = valid_rows[skip:skip + n_cov, :, None]
+        counted = np.maximum(inside.sum(axis=0), 1)
+        mean = ((px[skip:skip + n_cov] * inside).sum(axis=0) / counted)[None]
+        cover_table, _, _, cover = classes(mean, int(counted.min()))
+        hidden = (valid_rows[skip] & cover[0] & ~cover_table[0]
+                  & (first_bad >= min(skip + reach, n_all)))
+        return float(np.mean(standing)), float(np.mean(hidden))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:
         labels, stats, centroids = parts
