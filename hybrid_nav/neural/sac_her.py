@@ -36,6 +36,7 @@ import torch.nn.functional as F
 
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition
 from hybrid_nav.neural.configs.sac_her import SacHerConfig
+from hybrid_nav.rollout import Step, rollout_episode
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
 
@@ -281,39 +282,86 @@ class SacHer(Learner):
     # -- one episode: collect, relabel (Tab. 3), update (Tab. 4)
     def run_episode(self, env: Any, seed: int, explore: bool = True,
                     learn: bool = True) -> EpisodeStats:
-        obs, info = env.reset(seed=seed)
-        ep: dict[str, list] = {"obs": [obs["observation"]], "ag": [obs["achieved_goal"]],
-                               "act": [], "rew": [], "done": []}
-        goal = obs["desired_goal"]
-        total, steps = 0.0, 0
-        while True:
-            action = self.act(obs, explore=explore)
-            obs, reward, terminated, truncated, info = env.step(action)
-            for k, v in (("obs", obs["observation"]), ("ag", obs["achieved_goal"]),
-                         ("act", action), ("rew", reward), ("done", float(terminated))):
-                ep[k].append(v)
-            total += float(reward)
-            steps += 1
-            if terminated or truncated:
-                break
-        logs: dict[str, float] = {}
+        """Collect one episode (:meth:`_rollout`) and, when ``learn``, add it to the buffer
+        and update (:meth:`learn_from`): the parts the parallel trainer runs apart."""
+        stats, ep = self._rollout(env, seed, explore)
         if learn:
-            self.env_steps += steps
-            arr = {k: np.asarray(v, np.float32) for k, v in ep.items()}
-            arr["goal"] = np.asarray(goal, np.float32)
-            batch = relabel_episode(arr, env.compute_reward, self.config.her_k,
-                                    self.config.her_strategy, self.rng)
-            self.buffer.add(batch)
-            self.norm.update(np.concatenate([batch["obs"], batch["goal"]], axis=1))
-            if self.env_steps >= self.config.learning_starts:
-                for _ in range(self.config.updates_per_episode):
-                    logs = self.update()
-            logs["alpha"] = float(self.log_alpha.detach().exp())
-            if "distance" in info:
-                logs["final_distance"] = float(info["distance"])
+            stats.logs.update(self.learn_from(ep, stats, env))
+        else:
+            stats.logs.pop("final_distance", None)
+        return stats
+
+    def _rollout(self, env: Any, seed: int, explore: bool) -> tuple[EpisodeStats,
+                                                                     dict[str, np.ndarray]]:
+        """One episode acting with :meth:`act`: its stats and its arrays (``obs``, ``ag``:
+        T + 1 rows; ``act``, ``rew``, ``done``: T; ``goal``)."""
+        ep: dict[str, list] = {"obs": [], "ag": [], "act": [], "rew": [], "done": []}
+        goal: list[np.ndarray] = []
+
+        def on_reset(obs: dict[str, np.ndarray], _info: dict[str, Any]) -> None:
+            ep["obs"].append(obs["observation"])
+            ep["ag"].append(obs["achieved_goal"])
+            goal.append(obs["desired_goal"])
+
+        def on_step(step: Step) -> None:
+            for k, v in (("obs", step.next_obs["observation"]),
+                         ("ag", step.next_obs["achieved_goal"]), ("act", step.action),
+                         ("rew", step.reward), ("done", float(step.terminated))):
+                ep[k].append(v)
+
+        episode = rollout_episode(lambda obs: self.act(obs, explore=explore), env, seed,
+                                  on_reset=on_reset, on_step=on_step)
+        info = episode.info
+        logs: dict[str, float] = {}
+        if "distance" in info:
+            logs["final_distance"] = float(info["distance"])
         if "pose_error" in info and np.isfinite(info["pose_error"]):
             logs["pose_error"] = float(info["pose_error"])
-        return EpisodeStats(steps, total, bool(info.get("is_success", False)), logs)
+        arr = {k: np.asarray(v, np.float32) for k, v in ep.items()}
+        arr["goal"] = np.asarray(goal[0], np.float32)
+        return EpisodeStats(episode.steps, episode.ret, episode.success, logs), arr
+
+    def learn_from(self, data: dict[str, np.ndarray], stats: EpisodeStats,
+                   env: Any) -> dict[str, float]:
+        """Relabel a collected episode (Tab. 3, with ``env.compute_reward``), add it to the
+        buffer and the normaliser, then make ``updates_per_episode`` updates (Tab. 4) once
+        ``learning_starts`` steps are in. Returns the last update's losses and alpha."""
+        self.env_steps += stats.steps
+        batch = relabel_episode(data, env.compute_reward, self.config.her_k,
+                                self.config.her_strategy, self.rng)
+        self.buffer.add(batch)
+        self.norm.update(np.concatenate([batch["obs"], batch["goal"]], axis=1))
+        logs: dict[str, float] = {}
+        if self.env_steps >= self.config.learning_starts:
+            for _ in range(self.config.updates_per_episode):
+                logs = self.update()
+        logs["alpha"] = float(self.log_alpha.detach().exp())
+        return logs
+
+    # -- collecting apart from learning (hybrid_nav.neural.parallel)
+    def acting_state(self) -> dict[str, np.ndarray]:
+        """The actor, the normaliser and the step counter (random actions before
+        ``learning_starts``)."""
+        w = {f"actor.{k}": t.detach().numpy().copy()
+             for k, t in self.actor.state_dict().items()}
+        w["norm.stats"] = np.concatenate([[self.norm.count], self.norm.sum, self.norm.sumsq])
+        w["counters"] = np.array([self.env_steps, self.updates], np.int64)
+        return w
+
+    def load_acting_state(self, state: dict[str, np.ndarray]) -> None:
+        self.load_state_dict(state)
+
+    def collect_episode(self, env: Any, seed: int,
+                        explore_seed: int) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
+        """One exploring episode, no learning; the uniform actions before ``learning_starts``
+        and the policy's noise come from generators seeded by ``explore_seed``."""
+        self.rng = np.random.default_rng(explore_seed)
+        self.gen = torch.Generator().manual_seed(int(explore_seed))
+        return self._rollout(env, seed, explore=True)
+
+    def parallel_refusal(self) -> str | None:
+        """Why this config cannot be trained with collectors (None: it can)."""
+        return None
 
     def observe(self, t: Transition) -> dict[str, float]:
         raise NotImplementedError("sac_her learns from whole episodes (run_episode)")
