@@ -61,6 +61,7 @@ import torch.nn as nn
 from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_to_dict
 from hybrid_nav.neural.configs.cacla import CaclaConfig
+from hybrid_nav.rollout import Step, rollout_episode
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
 
@@ -366,31 +367,74 @@ class Cacla(Learner):
         known = _reset_options(env)
         opts = ({"goals": self.config.goals, "start": start} if "goals" in known
                 else {"start": start} if "start" in known else None)
-        obs, info = env.reset(seed=seed, options=opts)
-        self.reset()
-        total, steps, hits = 0.0, 0, 0
-        logs: dict[str, float] = {}
-        while True:
-            action = self.act(obs, explore=explore)
-            next_obs, reward, terminated, truncated, info = env.step(action)
+        last: list[dict[str, float]] = [{}]
+        hits = [0]
+
+        def on_step(t: Step) -> None:
             if learn or collect is not None:
-                r = self.net_rewards(float(reward), next_obs, info)
+                r = self.net_rewards(t.reward, t.next_obs, t.info)
                 if collect is not None:
-                    collect.append((obs, action, r, next_obs, self._terminal(terminated)))
+                    collect.append((t.obs, t.action, r, t.next_obs, self._terminal(t.terminated)))
                 else:
-                    logs = self._learn_step(obs, action, r, next_obs, self._terminal(terminated),
-                                            n_steps=self.config.agents)
-            total += float(reward)
-            hits += int(info.get("limit_hits", 0))
-            steps += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
-        logs = dict(logs)
+                    last[0] = self._learn_step(t.obs, t.action, r, t.next_obs,
+                                               self._terminal(t.terminated),
+                                               n_steps=self.config.agents)
+            hits[0] += int(t.info.get("limit_hits", 0))
+
+        episode = rollout_episode(lambda obs: self.act(obs, explore=explore),
+                                  _ResetWith(env, opts), seed,
+                                  on_reset=lambda _obs, _info: self.reset(), on_step=on_step)
+        info = episode.info
+        logs = dict(last[0])
         logs["final_distance"] = float(info.get("distance", float("nan")))
-        logs["limit_hits"] = float(hits)
+        logs["limit_hits"] = float(hits[0])
         logs["failed"] = float(bool(info.get("failed", False)))
-        return EpisodeStats(steps, total, bool(info.get("is_success", False)), logs)
+        return EpisodeStats(episode.steps, episode.ret, episode.success, logs)
+
+    # -- collecting apart from learning (hybrid_nav.neural.parallel)
+    def parallel_refusal(self) -> str | None:
+        """Why this config cannot be trained with collectors (None: it can)."""
+        if not self.config.buffer:
+            return ("cacla with buffer=false learns online from each step (Algorithm 1); "
+                    "collecting agents need the replay buffer (buffer=true)")
+        if self.config.agents > 1:
+            return (f"--set agents={self.config.agents} starts its own collecting processes; "
+                    f"give the agents as --workers N instead (not both)")
+        return None
+
+    def acting_state(self) -> dict[str, np.ndarray]:
+        """The networks and the exploration's sigma (the agent fetches the newest actor at
+        the start of its trial, D2.7)."""
+        return {**self.state_dict(), "sigma": np.array([self.sigma])}
+
+    def load_acting_state(self, state: dict[str, np.ndarray]) -> None:
+        self.load_state_dict({k: v for k, v in state.items() if k != "sigma"})
+        self.sigma = float(state["sigma"][0])
+
+    def collect_episode(self, env: Any, seed: int,
+                        explore_seed: int) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
+        """One exploring trial from the fixed start, no learning; its exploration noise from
+        a generator seeded by ``explore_seed``. The transitions as arrays (s, a, per-network
+        r, s', terminal)."""
+        self.rng = np.random.default_rng(explore_seed)
+        rows: list = []
+        stats = self._trial(env, seed, explore=True, learn=False, collect=rows)
+        data = {"s": np.stack([r[0] for r in rows]), "a": np.stack([r[1] for r in rows]),
+                "r": np.stack([r[2] for r in rows]), "s2": np.stack([r[3] for r in rows]),
+                "d": np.array([r[4] for r in rows], bool)}
+        return stats, data
+
+    def learn_from(self, data: dict[str, np.ndarray], stats: EpisodeStats,
+                   env: Any) -> dict[str, float]:
+        """A collected trial's transitions join the buffer in order, each worth
+        ``updates_per_step`` updates; then sigma decays (one trial). Returns the last
+        transition's update logs and ``sigma_deg``."""
+        logs: dict[str, float] = {}
+        for i in range(len(data["d"])):
+            logs = self._learn_step(data["s"][i], data["a"][i], data["r"][i], data["s2"][i],
+                                    bool(data["d"][i]), n_steps=1)
+        self.end_episode({})
+        return {**logs, "sigma_deg": math.degrees(self.sigma)}
 
     # -- FK pre-training (D2.8)
     def pretrain(self, env: Any) -> dict[str, Any]:
@@ -503,6 +547,20 @@ def _input_scale(name: str, diff_gain: float) -> float:
     if name.startswith(("goal_minus_ee", "can_minus_ee")):
         return diff_gain
     return 1.0
+
+
+class _ResetWith:
+    """``env`` whose ``reset(seed=)`` passes the trial's reset ``options`` (goals, start), for
+    :func:`~hybrid_nav.rollout.rollout_episode`, which resets with a seed only."""
+
+    def __init__(self, env: Any, options: dict[str, Any] | None) -> None:
+        self.env, self.options = env, options
+
+    def reset(self, *, seed: int | None = None) -> Any:
+        return self.env.reset(seed=seed, options=self.options)
+
+    def step(self, action: Any) -> Any:
+        return self.env.step(action)
 
 
 def _reset_options(env: Any) -> tuple[str, ...]:
