@@ -53,6 +53,14 @@ from hybrid_nav.neural.base import (
     learner_class,
 )
 from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from hybrid_nav.neural.parallel import (
+    CollectJob,
+    Collector,
+    CollectorSpec,
+    InProcessCollector,
+    check_parallel_learner,
+    explore_seed,
+)
 from hybrid_nav.outdir import OutputFolder
 
 EVAL_SEED_OFFSET = 10**6
@@ -89,6 +97,11 @@ class TrainOptions:
     episode ``e`` runs on world ``e % len(worlds)``, evaluation episode ``i`` on ``i % len``."""
     max_episode_steps: int | None = None
     """Episode limit passed to the task (default: the task's own)."""
+    collector: Callable[[CollectorSpec], Collector] | None = None
+    """Parallel training (``--workers N``): builds the :class:`~hybrid_nav.neural.parallel.
+    Collector` that collects the episodes in rounds of its ``workers`` while this process
+    learns (see :mod:`hybrid_nav.neural.parallel`). None: one process, each episode collected
+    and learnt from in turn."""
 
 
 TRAIN_FINISHED = ("checkpoint.npz",)
@@ -294,22 +307,52 @@ def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -
             start = 0
             learner.load_pretrain_progress(trainer.get("pretrain_progress") or {},
                                            _prefixed(resumed.weights, _PROGRESS))
+    collector: Collector | None = None
+    acting0: dict[str, np.ndarray] | None = None
+    if opts.collector is not None:
+        check_parallel_learner(learner)
+        if resumed is not None and pretrain_done:  # the acting state of the round in flight
+            acting0 = _prefixed(resumed.weights, _ACTING) or None
+        collector = opts.collector(CollectorSpec(
+            learner=opts.learner, config=config_to_dict(config), obs_layout=layout,
+            task=opts.task, env_id=cls.task_envs.get(opts.task), worlds=opts.worlds,
+            max_steps=opts.max_episode_steps))
+    try:
+        return _train_loop(opts, cls, out, ckpt_file, config, learner, envs, layout, start,
+                           wall0, pretrain_logs, pretrain_done, episodes, eval_every,
+                           eval_episodes, collector, acting0)
+    finally:
+        if collector is not None:
+            collector.close()
+
+
+def _train_loop(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path,
+                config: Any, learner: Learner, envs: _Envs, layout: list[str], start: int,
+                wall0: float, pretrain_logs: dict[str, Any], pretrain_done: bool,
+                episodes: int, eval_every: int, eval_episodes: int,
+                collector: Collector | None,
+                acting0: dict[str, np.ndarray] | None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     metrics_file, eval_file = out / "metrics.jsonl", out / "eval.jsonl"
     metrics = _read_jsonl(metrics_file, start)
     evals = _read_jsonl(eval_file, start + 1)
     atomic_write_text(metrics_file, _jsonl(metrics))
     atomic_write_text(eval_file, _jsonl(evals))
+    parallel = ({} if collector is None else
+                {"workers": collector.workers, "collector": collector.backend})
     atomic_write_text(out / "config.yaml", yaml.safe_dump({
         "learner": opts.learner, "task": opts.task, "seed": opts.seed, "episodes": episodes,
         "eval_every": eval_every, "eval_episodes": eval_episodes,
         "checkpoint_every": int(opts.checkpoint_every),
-        "worlds": len(opts.worlds or [None]), "config": config_to_dict(config)},
+        "worlds": len(opts.worlds or [None]), **parallel, "config": config_to_dict(config)},
         sort_keys=False))
 
     t0 = time.perf_counter() - wall0
 
-    def save(episode: int) -> None:
+    def save(episode: int, acting: dict[str, np.ndarray] | None = None) -> None:
+        """The checkpoint after ``episode`` episodes; ``acting``: the acting state the round
+        in flight was collected with (parallel training), for ``--resume`` to collect it
+        again."""
         recent = metrics[-100:]
         summary = {"episodes": episode,
                    "steps": int(sum(m["steps"] for m in metrics)),
@@ -317,12 +360,16 @@ def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -
                    if recent else 0.0,
                    "eval": evals[-1] if evals else None,
                    "wall_s": round(time.perf_counter() - t0, 3)}
+        weights = learner.state_dict()
+        if acting is not None:
+            weights.update({_ACTING + k: v for k, v in acting.items()})
         save_checkpoint(ckpt_file, Checkpoint(
-            learner=opts.learner, phase=opts.task, weights=learner.state_dict(),
+            learner=opts.learner, phase=opts.task, weights=weights,
             obs_layout=layout, config=config_to_dict(config), seed=opts.seed, metrics=summary,
             extra={"learner": learner.extra_state(),
                    "trainer": {"episode": episode, "wall_s": summary["wall_s"],
-                               "pretrain": pretrain_logs, "pretrain_done": True}}))
+                               "pretrain": pretrain_logs, "pretrain_done": True,
+                               **parallel}}))
 
     def save_pretrain_stop(weights: dict[str, np.ndarray], extra: dict[str, Any]) -> None:
         """A checkpoint of a run stopped in pretraining: the learner as it was before, the
@@ -367,7 +414,11 @@ def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -
                    unit="ep")
         try:
             with open(metrics_file, "a") as mf, open(eval_file, "a") as ef:
-                for ep in bar:
+                if collector is not None:
+                    _rounds(opts, learner, envs, collector, acting0, start, episodes,
+                            eval_every, eval_episodes, metrics, evals, mf, ef, save, signals,
+                            bar, t0, ckpt_file)
+                for ep in bar if collector is None else ():
                     stats = learner.run_episode(envs.get(ep), episode_seed(opts.seed, ep))
                     row = {"episode": ep, "steps": stats.steps, "return": round(stats.ret, 6),
                            "success": stats.success,
@@ -404,6 +455,96 @@ def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -
 
 _PROGRESS = "__pretrain__/"
 """Prefix of the pretraining-progress arrays in a checkpoint of a run stopped in pretraining."""
+
+_ACTING = "__acting__/"
+"""Prefix of the acting state the round in flight was collected with (parallel training)."""
+
+
+def _rounds(opts: TrainOptions, learner: Any, envs: _Envs, collector: Collector,
+            acting0: dict[str, np.ndarray] | None, start: int, episodes: int, eval_every: int,
+            eval_episodes: int, metrics: list[dict[str, Any]], evals: list[dict[str, Any]],
+            mf: Any, ef: Any, save: Callable[..., None], signals: _Signals, bar: Any,
+            t0: float, ckpt_file: Path) -> None:
+    """Parallel training's rounds (:mod:`hybrid_nav.neural.parallel`): round r + 1 is
+    submitted with the acting state of the moment round r arrives, then round r's episodes
+    join the buffer in episode order with their updates; evaluations and checkpoints at the
+    round ends where ``eval_every`` / ``checkpoint_every`` is crossed."""
+    n = int(collector.workers)
+
+    def jobs(first: int) -> list[CollectJob]:
+        return [CollectJob(i, episode_seed(opts.seed, i), explore_seed(opts.seed, i))
+                for i in range(first, min(first + n, episodes))]
+
+    def crossed(done: int, k: int, got: int) -> bool:
+        return done // k > (done - got) // k
+
+    state = acting0 or learner.acting_state()
+    ep = start
+    if ep < episodes:
+        collector.submit(jobs(ep), state)
+    while ep < episodes:
+        got = collector.results()
+        done = ep + len(got)
+        state = learner.acting_state()
+        if done < episodes:
+            collector.submit(jobs(done), state)  # collected while this round is learnt from
+        for c in got:
+            logs = learner.learn_from(c.data, c.stats, envs.get(c.job.index))
+            row = {"episode": c.job.index, "steps": c.stats.steps,
+                   "return": round(c.stats.ret, 6), "success": c.stats.success,
+                   "wall_s": round(time.perf_counter() - t0, 3)}
+            row.update({k: round(float(v), 6) for k, v in {**c.stats.logs, **logs}.items()})
+            metrics.append(row)
+            mf.write(json.dumps(row, sort_keys=True) + "\n")
+        mf.flush()
+        bar.update(len(got))
+        if crossed(done, eval_every, len(got)) or done == episodes:
+            ev = {"episode": done, **evaluate_learner(learner, envs.get, opts.seed,
+                                                       eval_episodes)}
+            evals.append(ev)
+            ef.write(json.dumps(ev, sort_keys=True) + "\n")
+            ef.flush()
+        if (crossed(done, opts.checkpoint_every, len(got)) or done == episodes
+                or signals.signum is not None):
+            save(done, acting=state if done < episodes else None)
+        if signals.signum is not None:
+            raise TrainingStopped(signals.signum, done, ckpt_file)
+        recent = metrics[-50:]
+        bar.set_postfix(success=f"{np.mean([m['success'] for m in recent]):.2f}",
+                        eval=f"{evals[-1]['success']:.2f}" if evals else "-")
+        ep = done
+
+
+def in_process_collector(workers: int) -> Callable[[CollectorSpec], Collector]:
+    """A :attr:`TrainOptions.collector` factory: the rounds of ``workers`` episodes collected
+    in this process (:class:`~hybrid_nav.neural.parallel.InProcessCollector`), the reference
+    schedule of ``--workers`` without Ray."""
+
+    def make(spec: CollectorSpec) -> Collector:
+        cls = learner_class(spec.learner)
+        config = config_from_dict(cls.Config, spec.config)
+        spare = cls(config, spec.obs_layout, np.random.default_rng(0))
+        envs = _Envs(spec.task, spec.worlds, spec.max_steps, spec.env_id)
+        return _ClosingCollector(InProcessCollector(spare, envs.get, workers), envs)
+
+    return make
+
+
+class _ClosingCollector:
+    """An :class:`InProcessCollector` that closes its envs with itself."""
+
+    def __init__(self, inner: InProcessCollector, envs: _Envs) -> None:
+        self.inner, self.envs = inner, envs
+        self.workers, self.backend = inner.workers, inner.backend
+
+    def submit(self, jobs: list[CollectJob], state: dict[str, np.ndarray]) -> None:
+        self.inner.submit(jobs, state)
+
+    def results(self) -> list[Any]:
+        return self.inner.results()
+
+    def close(self) -> None:
+        self.envs.close()
 
 
 def _prefixed(weights: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
