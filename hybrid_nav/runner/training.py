@@ -33,6 +33,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.scenario import load_scenario
 
     registered_learner(args.learner)  # an unknown name: one line naming the choices
+    from hybrid_nav.runner.executor import check_reachable, check_workers, parse_address
+
+    check_workers(args.workers)
+    parse_address(args.address)
     if args.episodes is not None and args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
     from hybrid_nav.neural.base import apply_overrides, learner_class
@@ -41,6 +45,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
     # a bad --set is refused before anything is written (the same model checks it again later)
     apply_overrides(learner_class(args.learner).default_config(args.task), list(args.set or []))
     check_out_dir(args.out)  # before the worlds are built; train() then locks it
+    collector = None
+    from hybrid_nav.runner.parallel_train import ray_collector, wants_collectors
+
+    if wants_collectors(args.workers, args.address):
+        cls = learner_class(args.learner)
+        if not hasattr(cls, "collect_episode"):
+            raise UsageError(f"--workers: learner '{args.learner}' learns from each step as it "
+                             f"acts; parallel training needs sac_her or cacla")
+        check_reachable(args.address)
+        collector = ray_collector(args.workers, args.address)
     worlds = None
     if args.scenario is not None:
         worlds = [load_scenario(args.scenario, controllers=False).world]
@@ -56,7 +70,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
                                      checkpoint_every=args.checkpoint_every,
                                      eval_every=args.eval_every,
                                      eval_episodes=args.eval_episodes,
-                                     progress=not args.quiet, worlds=worlds))
+                                     progress=not args.quiet, worlds=worlds,
+                                     collector=collector))
     except TrainingStopped as stop:
         import sys
 
@@ -178,5 +193,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-episodes", type=argtypes.positive, default=None,
                    help="held-out eval episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="collecting agents (default 1: one process, each episode collected "
+                   "and learnt from in turn; N > 1, sac_her and cacla: N Ray actors collect "
+                   "rounds of N episodes while this process learns; with --address: the "
+                   "cluster's CPUs)")
+    p.add_argument("--address", default="local", metavar="HOST:PORT",
+                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
+                   "head node of a running Ray cluster (ray start --head)")
     p.set_defaults(func=_cmd_train)
     add_plugin_argument(p)
