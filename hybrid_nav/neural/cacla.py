@@ -392,13 +392,14 @@ class Cacla(Learner):
         return EpisodeStats(episode.steps, episode.ret, episode.success, logs)
 
     # -- collecting apart from learning (hybrid_nav.neural.parallel)
-    def parallel_refusal(self) -> str | None:
+    @classmethod
+    def parallel_refusal(cls, config: Any) -> str | None:
         """Why this config cannot be trained with collectors (None: it can)."""
-        if not self.config.buffer:
+        if not config.buffer:
             return ("cacla with buffer=false learns online from each step (Algorithm 1); "
                     "collecting agents need the replay buffer (buffer=true)")
-        if self.config.agents > 1:
-            return (f"--set agents={self.config.agents} starts its own collecting processes; "
+        if config.agents > 1:
+            return (f"--set agents={config.agents} starts its own collecting processes; "
                     f"give the agents as --workers N instead (not both)")
         return None
 

@@ -85,16 +85,18 @@ class ParallelLearner(Protocol):
         ...
 
 
-def check_parallel_learner(learner: Any) -> None:
-    """A :class:`~hybrid_nav.errors.UsageError` unless ``learner`` can be trained with
-    collectors (it implements :class:`ParallelLearner` and its config allows it)."""
+def check_parallel_learner(cls: type, config: Any) -> None:
+    """A :class:`~hybrid_nav.errors.UsageError` unless learner class ``cls`` with ``config``
+    can be trained with collectors (it implements :class:`ParallelLearner` and its
+    ``parallel_refusal(config)`` finds nothing against the config)."""
     from hybrid_nav.errors import UsageError
 
-    if not isinstance(learner, ParallelLearner):
-        raise UsageError(f"--workers: learner '{type(learner).name}' learns from each step as "
-                         f"it acts; parallel training needs an off-policy learner with a "
-                         f"replay buffer (sac_her, cacla)")
-    why = getattr(learner, "parallel_refusal", lambda: None)()
+    if not all(hasattr(cls, m) for m in ("acting_state", "load_acting_state",
+                                          "collect_episode", "learn_from")):
+        raise UsageError(f"--workers: learner '{getattr(cls, 'name', cls.__name__)}' learns "
+                         f"from each step as it acts; parallel training needs an off-policy "
+                         f"learner with a replay buffer (sac_her, cacla)")
+    why = getattr(cls, "parallel_refusal", lambda _config: None)(config)
     if why:
         raise UsageError(f"--workers: {why}")
 

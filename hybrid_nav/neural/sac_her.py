@@ -359,7 +359,8 @@ class SacHer(Learner):
         self.gen = torch.Generator().manual_seed(int(explore_seed))
         return self._rollout(env, seed, explore=True)
 
-    def parallel_refusal(self) -> str | None:
+    @classmethod
+    def parallel_refusal(cls, config: Any) -> str | None:
         """Why this config cannot be trained with collectors (None: it can)."""
         return None
 

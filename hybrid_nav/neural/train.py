@@ -310,7 +310,7 @@ def _train(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Path) -
     collector: Collector | None = None
     acting0: dict[str, np.ndarray] | None = None
     if opts.collector is not None:
-        check_parallel_learner(learner)
+        check_parallel_learner(cls, config)
         if resumed is not None and pretrain_done:  # the acting state of the round in flight
             acting0 = _prefixed(resumed.weights, _ACTING) or None
         collector = opts.collector(CollectorSpec(
@@ -449,7 +449,7 @@ def _train_loop(opts: TrainOptions, cls: type[Learner], out: Path, ckpt_file: Pa
                 plot_learning_curve(metrics, evals, out / "learning_curve.png",
                                     f"{opts.learner} on {opts.task}")
     if start >= episodes:
-        save(episodes)
+        save(episodes, acting=acting0)
     return load_checkpoint(ckpt_file).metrics
 
 
@@ -506,7 +506,7 @@ def _rounds(opts: TrainOptions, learner: Any, envs: _Envs, collector: Collector,
             ef.flush()
         if (crossed(done, opts.checkpoint_every, len(got)) or done == episodes
                 or signals.signum is not None):
-            save(done, acting=state if done < episodes else None)
+            save(done, acting=state)  # a resume with more episodes collects as here
         if signals.signum is not None:
             raise TrainingStopped(signals.signum, done, ckpt_file)
         recent = metrics[-50:]

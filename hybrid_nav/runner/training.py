@@ -43,18 +43,18 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.outdir import check_out_dir
 
     # a bad --set is refused before anything is written (the same model checks it again later)
-    apply_overrides(learner_class(args.learner).default_config(args.task), list(args.set or []))
-    check_out_dir(args.out)  # before the worlds are built; train() then locks it
+    config = apply_overrides(learner_class(args.learner).default_config(args.task),
+                             list(args.set or []))
     collector = None
     from hybrid_nav.runner.parallel_train import ray_collector, wants_collectors
 
-    if wants_collectors(args.workers, args.address):
-        cls = learner_class(args.learner)
-        if not hasattr(cls, "collect_episode"):
-            raise UsageError(f"--workers: learner '{args.learner}' learns from each step as it "
-                             f"acts; parallel training needs sac_her or cacla")
+    if wants_collectors(args.workers, args.address):  # refused before anything is written
+        from hybrid_nav.neural.parallel import check_parallel_learner
+
+        check_parallel_learner(learner_class(args.learner), config)
         check_reachable(args.address)
         collector = ray_collector(args.workers, args.address)
+    check_out_dir(args.out)  # before the worlds are built; train() then locks it
     worlds = None
     if args.scenario is not None:
         worlds = [load_scenario(args.scenario, controllers=False).world]
