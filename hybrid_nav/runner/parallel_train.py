@@ -109,14 +109,13 @@ class RayCollector:
                                 f"stays, --resume goes on from it") from None
 
     def close(self) -> None:
+        """Shut down the Ray this collector started or joined (its actors end with it; a
+        round in flight is dropped); in someone else's Ray, kill the actors."""
         import ray
 
-        if ray.is_initialized():
+        if not self._ray._started and ray.is_initialized():
             for a in self.actors:
-                try:
-                    ray.kill(a)
-                except Exception:  # noqa: BLE001 - already gone
-                    pass
+                ray.kill(a, no_restart=True)
         self.actors = []
         self._ray.close()
 
