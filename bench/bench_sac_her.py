@@ -21,6 +21,14 @@ and p95. Prints one JSON object on stdout.
     python bench/bench_sac_her.py --task reach --episodes 100 --sb3
     python bench/bench_sac_her.py --task push --episodes 100 --sb3
     python bench/bench_sac_her.py --task reach --curve runs/sac_reach docs/img/x.png
+    python bench/bench_sac_her.py --task push --series 'runs/w2_ckpts/ep*.npz' \
+        --series-json results/x.json --series-png docs/img/x.png   # success vs wall, steps
+
+``--series`` scores each checkpoint of a run kept along the way (the trainer overwrites its
+``checkpoint.npz``: copy it as it changes) on the same held-out episodes, in episode order,
+writing the JSON after each one; ``--series-png`` draws held-out success against the run's
+wall-clock hours and its env steps, with ``--series-ref`` result files (one checkpoint each)
+as a second curve.
 """
 
 from __future__ import annotations
@@ -170,6 +178,63 @@ def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = 
     return res
 
 
+def series(task: str, paths: list[str], seeds: list[int], out_json: str | None,
+           base: dict) -> list[dict]:
+    """:func:`ours` on each checkpoint in ``paths`` (sorted by training episodes): one row
+    each with the run's episodes, env steps and wall seconds at that checkpoint."""
+    from hybrid_nav.fileio import atomic_write_json
+
+    def episodes_of(path: str) -> int:
+        return int(load_checkpoint(path, learner="sac_her", phase=task).metrics["episodes"])
+
+    rows: list[dict] = []
+    env = None
+    for path in sorted(paths, key=episodes_of):
+        if env is None:
+            env = make_env(task, env_id=push_env_id(path) if task == "push" else ENV_IDS[task])
+        ck = load_checkpoint(path, learner="sac_her", phase=task)
+        res = ours(task, env, path, seeds)
+        res["workers"] = ck.extra.get("trainer", {}).get("workers", 1)
+        rows.append(res)
+        print(f"series {path}: {res['train_episodes']} episodes, {res['train_steps']} steps, "
+              f"{res['train_wall_s']:.0f} s: {res['success']:.2f}", file=sys.stderr, flush=True)
+        if out_json:
+            atomic_write_json(out_json, {**base, "series": rows})
+    if env is not None:
+        env.close()
+    return rows
+
+
+def plot_series(rows: list[dict], refs: dict[str, list[dict]], png: str, title: str) -> None:
+    """Held-out success against wall-clock hours and env steps (one curve per series)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hybrid_nav.fileio import save_figure_png
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for i, (label, rs) in enumerate({"this run": rows, **refs}.items()):
+        xs_h = [r["train_wall_s"] / 3600 for r in rs]
+        xs_k = [r["train_steps"] / 1000 for r in rs]
+        ys = [r["within"]["10mm"] for r in rs]
+        ax1.plot(xs_h, ys, "o-", color=f"C{i}", label=label)
+        ax2.plot(xs_k, ys, "o-", color=f"C{i}", label=label)
+    for ax in (ax1, ax2):
+        ax.axhline(0.9, color="0.5", ls=":", lw=1)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    ax1.axvline(2.0, color="0.5", ls=":", lw=1)
+    ax1.set_xlabel("training wall-clock (h)")
+    ax2.set_xlabel("env steps (k)")
+    ax1.set_ylabel("held-out success within 1 cm")
+    ax1.legend(fontsize=8, loc="upper left")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    save_figure_png(fig, png)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--task", choices=sorted(ENV_IDS), default="reach")
@@ -203,7 +268,37 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3-curve", default=None, metavar="JSON",
                     help="with --curve: SB3's trainer-eval-seed success at each --sb3-at step "
                          "count of this JSON (its 'sb3_at' or sb3.at), at episode = steps / 50")
+    ap.add_argument("--series", default=None, metavar="GLOB",
+                    help="score every checkpoint matching GLOB (a run's kept checkpoints)")
+    ap.add_argument("--series-json", default=None, metavar="JSON",
+                    help="with --series: write the rows here after each checkpoint")
+    ap.add_argument("--series-png", default=None, metavar="PNG",
+                    help="with --series (or --series-from): success vs wall time and steps")
+    ap.add_argument("--series-from", default=None, metavar="JSON",
+                    help="draw --series-png from an earlier --series JSON instead of scoring")
+    ap.add_argument("--series-ref", action="append", default=[], metavar="LABEL=JSON,...",
+                    help="with --series-png: a second curve from result files (their 'ours')")
+    ap.add_argument("--series-title", default="sac_her push", help="with --series-png")
     args = ap.parse_args(argv)
+    if args.series or args.series_from:
+        import glob
+
+        base = {"task": args.task, "held_out_seed": args.seed, "episodes": args.episodes}
+        if args.series_from:
+            rows = json.loads(Path(args.series_from).read_text())["series"]
+        else:
+            rows = series(args.task, glob.glob(args.series), held_out_seeds(args.seed,
+                          args.episodes), args.series_json, base)
+        if args.series_png:
+            refs = {}
+            for spec in args.series_ref:
+                label, files = spec.split("=", 1)
+                refs[label] = sorted((json.loads(Path(f).read_text())["ours"]
+                                      for f in files.split(",")),
+                                     key=lambda r: r["train_steps"])
+            plot_series(rows, refs, args.series_png, args.series_title)
+        print(json.dumps({**base, "series": rows}, indent=1))
+        return 0
     if args.curve:
         from hybrid_nav.neural.train import plot_learning_curve
 

@@ -17,6 +17,7 @@ error (the last checkpoint stays; ``--resume`` goes on from it).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -74,6 +75,9 @@ class RayCollector:
         import ray
 
         check_workers(workers)
+        # Ray starts its workers 15 nice levels below its raylet (``worker_niceness``): on a
+        # busy machine the actors would starve while this process waits for their episodes
+        os.environ.setdefault("RAY_worker_niceness", "0")
         self._ray = RayExecutor(int(workers or 1), address=address)
         if workers is None:
             self._ray.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
