@@ -205,6 +205,39 @@ def series(task: str, paths: list[str], seeds: list[int], out_json: str | None,
     return rows
 
 
+def throughput(run: Path, since: int = 0) -> dict:
+    """Env steps and updates per wall-clock hour of a training run's episodes ``since``
+    onwards (its ``metrics.jsonl``; wall from the row before them, the collectors' start
+    excluded): each row with losses made ``updates_per_episode`` updates."""
+    import yaml
+
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
+            if line]
+    new = [r for r in rows if r["episode"] >= since]
+    before = [r for r in rows if r["episode"] < since]
+    w0 = before[-1]["wall_s"] if before else 0.0
+    hours = (new[-1]["wall_s"] - w0) / 3600
+    steps = sum(r["steps"] for r in new)
+    updates = cfg["config"]["updates_per_episode"] * sum("q_loss" in r for r in new)
+    out = {"run": str(run), "workers": cfg.get("workers", 1), "episodes": len(new),
+           "first_episode": since, "wall_s": round(hours * 3600, 1), "env_steps": steps,
+           "updates": updates, "episodes_per_hour": round(len(new) / hours),
+           "env_steps_per_hour": round(steps / hours), "updates_per_hour": round(updates / hours)}
+    # steady state: from the end of the first round (the actors' imports and envs) on
+    n = int(out["workers"])
+    if len(new) > 2 * n:
+        later = new[n:]
+        h2 = (later[-1]["wall_s"] - new[n - 1]["wall_s"]) / 3600
+        out["after_first_round"] = {
+            "episodes": len(later), "wall_s": round(h2 * 3600, 1),
+            "episodes_per_hour": round(len(later) / h2),
+            "env_steps_per_hour": round(sum(r["steps"] for r in later) / h2),
+            "updates_per_hour": round(cfg["config"]["updates_per_episode"]
+                                      * sum("q_loss" in r for r in later) / h2)}
+    return out
+
+
 def plot_series(rows: list[dict], refs: dict[str, list[dict]], png: str, title: str) -> None:
     """Held-out success against wall-clock hours and env steps (one curve per series)."""
     import matplotlib
@@ -279,7 +312,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--series-ref", action="append", default=[], metavar="LABEL=JSON,...",
                     help="with --series-png: a second curve from result files (their 'ours')")
     ap.add_argument("--series-title", default="sac_her push", help="with --series-png")
+    ap.add_argument("--throughput", nargs="+", default=None, metavar="RUN_DIR",
+                    help="only report env steps and updates per hour of these runs")
+    ap.add_argument("--since", type=int, default=0,
+                    help="with --throughput: count episodes from this one on (a resumed run)")
     args = ap.parse_args(argv)
+    if args.throughput:
+        runs = [throughput(Path(r), args.since) for r in args.throughput]
+        print(json.dumps({"task": args.task, "throughput": runs}, indent=1))
+        return 0
     if args.series or args.series_from:
         import glob
 

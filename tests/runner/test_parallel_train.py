@@ -204,3 +204,39 @@ def test_ray_workers_2_equals_the_in_process_schedule(tmp_path: Path):
                        overrides=TINY["sac_reach"]["overrides"],
                        collector=in_process_collector(2)))
     assert run_digest(out) == run_digest(ref)
+
+
+def test_sigint_in_a_parallel_run_checkpoints_at_the_round_end(tmp_path: Path):
+    """SIGINT while rounds are collected: the round finishes, the checkpoint (with the acting
+    state of the round in flight) is saved at a round end, and --resume goes on to the end."""
+    import os
+    import signal
+    import threading
+    import time
+
+    from hybrid_nav.neural.train import TrainingStopped
+
+    out = tmp_path / "s"
+
+    def watch() -> None:
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < 60:
+            try:
+                if (out / "metrics.jsonl").read_text().count("\n") >= 1:
+                    os.kill(os.getpid(), signal.SIGINT)
+                    return
+            except OSError:
+                pass
+            time.sleep(0.002)
+
+    threading.Thread(target=watch, daemon=True).start()
+    with pytest.raises(TrainingStopped) as stop:
+        _run(out, "cacla_reach", workers=2, episodes=1000, eval_every=1000)
+    ck = load_checkpoint(out / "checkpoint.npz")
+    done = ck.extra["trainer"]["episode"]
+    assert stop.value.episode == done and done % 2 == 0 and 2 <= done < 1000
+    assert ck.extra["trainer"]["workers"] == 2
+    assert any(k.startswith("__acting__/") for k in ck.weights)
+    assert len(_rows(out)) == done
+    _run(out, "cacla_reach", workers=2, episodes=done + 3, eval_every=1000, resume=True)
+    assert [r["episode"] for r in _rows(out)] == list(range(done + 3))
