@@ -205,16 +205,17 @@ def series(task: str, paths: list[str], seeds: list[int], out_json: str | None,
     return rows
 
 
-def throughput(run: Path, since: int = 0) -> dict:
-    """Env steps and updates per wall-clock hour of a training run's episodes ``since``
-    onwards (its ``metrics.jsonl``; wall from the row before them, the collectors' start
-    excluded): each row with losses made ``updates_per_episode`` updates."""
+def throughput(run: Path, since: int = 0, until: int | None = None) -> dict:
+    """Env steps and updates per wall-clock hour of a training run's episodes ``since`` to
+    ``until`` (excluded; None: to the end) from its ``metrics.jsonl`` (wall from the row
+    before them, the collectors' start excluded): each row with losses made
+    ``updates_per_episode`` updates."""
     import yaml
 
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
             if line]
-    new = [r for r in rows if r["episode"] >= since]
+    new = [r for r in rows if r["episode"] >= since and (until is None or r["episode"] < until)]
     before = [r for r in rows if r["episode"] < since]
     w0 = before[-1]["wall_s"] if before else 0.0
     hours = (new[-1]["wall_s"] - w0) / 3600
@@ -307,26 +308,35 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --series: write the rows here after each checkpoint")
     ap.add_argument("--series-png", default=None, metavar="PNG",
                     help="with --series (or --series-from): success vs wall time and steps")
-    ap.add_argument("--series-from", default=None, metavar="JSON",
-                    help="draw --series-png from an earlier --series JSON instead of scoring")
+    ap.add_argument("--series-from", default=None, metavar="JSON[,JSON...]",
+                    help="take the rows from an earlier --series JSON, or from the 'ours' of "
+                         "bench JSONs of one checkpoint each, instead of scoring")
     ap.add_argument("--series-ref", action="append", default=[], metavar="LABEL=JSON,...",
                     help="with --series-png: a second curve from result files (their 'ours')")
     ap.add_argument("--series-title", default="sac_her push", help="with --series-png")
-    ap.add_argument("--throughput", nargs="+", default=None, metavar="RUN_DIR",
-                    help="only report env steps and updates per hour of these runs")
+    ap.add_argument("--throughput", nargs="+", default=None, metavar="RUN_DIR[:FROM:TO]",
+                    help="only report env steps and updates per hour of these runs (of "
+                         "episodes FROM to TO, excluded, when given)")
     ap.add_argument("--since", type=int, default=0,
                     help="with --throughput: count episodes from this one on (a resumed run)")
     args = ap.parse_args(argv)
     if args.throughput:
-        runs = [throughput(Path(r), args.since) for r in args.throughput]
+        runs = []
+        for spec in args.throughput:  # DIR or DIR:FROM:TO (episodes)
+            parts = spec.split(":")
+            lo = int(parts[1]) if len(parts) > 1 and parts[1] else args.since
+            hi = int(parts[2]) if len(parts) > 2 and parts[2] else None
+            runs.append(throughput(Path(parts[0]), lo, hi))
         print(json.dumps({"task": args.task, "throughput": runs}, indent=1))
         return 0
     if args.series or args.series_from:
         import glob
 
         base = {"task": args.task, "held_out_seed": args.seed, "episodes": args.episodes}
-        if args.series_from:
-            rows = json.loads(Path(args.series_from).read_text())["series"]
+        if args.series_from:  # a --series JSON, or bench JSONs of one checkpoint each
+            docs = [json.loads(Path(f).read_text()) for f in args.series_from.split(",")]
+            rows = (docs[0]["series"] if len(docs) == 1 and "series" in docs[0] else
+                    sorted((d["ours"] for d in docs), key=lambda r: r["train_steps"]))
         else:
             rows = series(args.task, glob.glob(args.series), held_out_seeds(args.seed,
                           args.episodes), args.series_json, base)
