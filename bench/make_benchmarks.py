@@ -243,6 +243,30 @@ def _sac(key: str, tol: int) -> Callable[[dict], list[str]]:
     return cells
 
 
+def _sac_workers_series(d: dict) -> list[str]:
+    rows = d["series"]
+    last = rows[-1]
+    return [
+        f"`--workers {last.get('workers', 1)}`, default push config, checkpoints of one run",
+        f"{last['train_episodes']} episodes, {num(last['train_steps'] / 1000)}k steps, "
+        f"{num(last['train_wall_s'] / 3600, 2)} h",
+        "; ".join(f"{r['train_episodes']} episodes ({num(r['train_wall_s'] / 3600, 2)} h): "
+                  f"**{pct(r['within']['10mm'])}**" for r in rows),
+    ]
+
+
+def _sac_workers_throughput(d: dict) -> list[str]:
+    runs = d["throughput"]
+    return [
+        "throughput, default push config, past `learning_starts`, the same minutes",
+        " / ".join(f"`--workers {r['workers']}` episodes {r['first_episode']}-"
+                   f"{r['first_episode'] + r['episodes'] - 1}" for r in runs),
+        "; ".join(f"`--workers {r['workers']}`: **{r['episodes_per_hour']} episodes/h**, "
+                  f"{r['env_steps_per_hour']} env steps/h, {r['updates_per_hour']} updates/h"
+                  for r in runs),
+    ]
+
+
 def _sb3_long(d: dict) -> list[str]:
     at = d["sb3_at"]
     trainer = ", ".join(
@@ -749,6 +773,27 @@ TABLES = [
                 SAC_PUSH + " --sb3-only --sb3-steps 60000 "
                 "--sb3-at 10000,20000,30000,40000,50000,60000 (at 1f92f72, Push-v0)",
                 _sac("sb3", 10),
+            ),
+        ],
+    ),
+    Table(
+        "Push: parallel training (`sac_her --workers 2`) on a loaded machine",
+        "The 2-core machine was shared with 6 other engineers' jobs (load average 25-45) while "
+        "these ran, so the wall times are not the quiet machine's; held-out success within 1 cm "
+        "on the 100 episodes of seed 12345, training seed 0. `RUN` is `hybrid-nav train sac_her "
+        "--task push --workers 2 --checkpoint-every 200` (each checkpoint copied as it came).",
+        ["run", "budget", "result"],
+        [
+            Row(
+                "sac_her_push_workers2_series.json",
+                SAC_PUSH + " --checkpoint RUN/epN.npz (each), then --series-from "
+                "ep200.json,ep400.json,... --series-png docs/img/sac_her_push_workers2.png",
+                _sac_workers_series,
+            ),
+            Row(
+                "sac_her_push_workers_throughput.json",
+                "python bench/bench_sac_her.py --task push --throughput W1_RUN:47 W2_RUN:72:100",
+                _sac_workers_throughput,
             ),
         ],
     ),

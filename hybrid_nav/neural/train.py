@@ -18,6 +18,14 @@ learner's generator is derived from ``S`` and saved in the checkpoint, so a run 
 resumed from its last checkpoint ends with the same metrics as one run straight through (as far
 as the environment itself is deterministic after a reset; the pure-numpy tasks are).
 
+Parallel training (``TrainOptions.collector``, behind ``--workers N``): a
+:class:`~hybrid_nav.neural.parallel.Collector` collects the training episodes in rounds of N
+with a one-round lag while this process learns (:mod:`hybrid_nav.neural.parallel` gives the
+schedule); evaluations and checkpoints come at the round ends, and a checkpoint also keeps
+the acting state the round in flight was collected with, so ``resume`` collects that round
+again and ends as one run straight through. Without a collector the loop is the one-process
+one above, unchanged.
+
 Stopping: the run holds a lock on its folder (:class:`hybrid_nav.outdir.OutputFolder`); a folder
 with a checkpoint is continued only with ``resume`` or replaced with ``overwrite``. The first
 SIGINT or SIGTERM during a training episode or an evaluation lets it finish, then saves a
