@@ -20,7 +20,9 @@ by timing: round r collects episodes ``rN .. rN + N - 1`` (env seeds as in a one
 exploration seeds from :func:`explore_seed`); it is submitted when round r - 1's episodes
 arrive, with the learner's acting state of that moment (after the updates of rounds
 < r - 1), and the learner then adds round r - 1's episodes to its buffer in episode order and
-makes their updates while round r is collected: a one-round lag.
+makes their updates while round r is collected: a one-round lag. The trainer's held-out
+evaluations run on the collectors as well (:meth:`Collector.evaluate`, greedy, after the round
+in flight), with the acting state of the round end they belong to.
 """
 
 from __future__ import annotations
@@ -128,6 +130,12 @@ class Collector(Protocol):
         """The submitted round's episodes, in the jobs' order (waits for them)."""
         ...
 
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
+                 ) -> list[EpisodeStats]:
+        """Greedy episodes (no exploration, no learning) with the acting state ``state``,
+        spread over the workers after the round in flight; their stats in the jobs' order."""
+        ...
+
     def close(self) -> None:
         """Release the collectors' processes and envs."""
         ...
@@ -161,6 +169,11 @@ class InProcessCollector:
         self._jobs = []
         return out
 
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
+                 ) -> list[EpisodeStats]:
+        return [evaluate_one(self.learner, self.env_for(job.index), job, state)
+                for job in jobs]
+
     def close(self) -> None:
         """Nothing to release (the envs are the caller's)."""
 
@@ -173,5 +186,15 @@ def collect_one(learner: Any, env: Any, job: CollectJob,
     return Collected(job, stats, data)
 
 
+def evaluate_one(learner: Any, env: Any, job: CollectJob,
+                 state: dict[str, np.ndarray]) -> EpisodeStats:
+    """One greedy episode on a collecting copy with the acting state ``state`` (what
+    :func:`~hybrid_nav.neural.train.evaluate_learner` runs in the learner's process)."""
+    learner.load_acting_state(state)
+    stats: EpisodeStats = learner.run_episode(env, job.seed, explore=False, learn=False)
+    return stats
+
+
 __all__ = ["Collected", "CollectJob", "Collector", "CollectorSpec", "InProcessCollector",
-           "ParallelLearner", "check_parallel_learner", "collect_one", "explore_seed"]
+           "ParallelLearner", "check_parallel_learner", "collect_one", "evaluate_one",
+           "explore_seed"]

@@ -206,6 +206,11 @@ def evaluate_learner(learner: Learner, env_for: Callable[[int], Any], seed: int,
     """Greedy policy (no exploration, no learning) on ``episodes`` held-out seeds."""
     stats = [learner.run_episode(env_for(i), episode_seed(seed, EVAL_SEED_OFFSET + i),
                                  explore=False, learn=False) for i in range(episodes)]
+    return _summary(stats)
+
+
+def _summary(stats: list[Any]) -> dict[str, float]:
+    """Success rate, mean steps and mean return of evaluation episodes."""
     return {"success": float(np.mean([s.success for s in stats])),
             "mean_steps": float(np.mean([s.steps for s in stats])),
             "mean_return": float(np.mean([s.ret for s in stats]))}
@@ -507,8 +512,9 @@ def _rounds(opts: TrainOptions, learner: Any, envs: _Envs, collector: Collector,
         mf.flush()
         bar.update(len(got))
         if crossed(done, eval_every, len(got)) or done == episodes:
-            ev = {"episode": done, **evaluate_learner(learner, envs.get, opts.seed,
-                                                       eval_episodes)}
+            ev = {"episode": done, **_summary(collector.evaluate(
+                [CollectJob(i, episode_seed(opts.seed, EVAL_SEED_OFFSET + i), 0)
+                 for i in range(eval_episodes)], learner.acting_state()))}
             evals.append(ev)
             ef.write(json.dumps(ev, sort_keys=True) + "\n")
             ef.flush()
@@ -550,6 +556,9 @@ class _ClosingCollector:
 
     def results(self) -> list[Any]:
         return self.inner.results()
+
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]) -> list[Any]:
+        return self.inner.evaluate(jobs, state)
 
     def close(self) -> None:
         self.envs.close()

@@ -24,7 +24,15 @@ from typing import Any
 import numpy as np
 
 from hybrid_nav.errors import HybridNavError
-from hybrid_nav.neural.parallel import Collected, CollectJob, Collector, CollectorSpec, collect_one
+from hybrid_nav.neural.base import EpisodeStats
+from hybrid_nav.neural.parallel import (
+    Collected,
+    CollectJob,
+    Collector,
+    CollectorSpec,
+    collect_one,
+    evaluate_one,
+)
 from hybrid_nav.runner.executor import RayExecutor, check_workers, loaded_plugins, parse_address
 
 
@@ -55,6 +63,9 @@ class _CollectorActor:
         got = collect_one(self.learner, self.envs.get(job.index), job, state)
         got.node = ray.get_runtime_context().get_node_id()
         return got
+
+    def evaluate(self, job: CollectJob, state: dict[str, np.ndarray]) -> EpisodeStats:
+        return evaluate_one(self.learner, self.envs.get(job.index), job, state)
 
     def close(self) -> None:
         self.envs.close()
@@ -95,10 +106,22 @@ class RayCollector:
                       for i, job in enumerate(jobs)]
 
     def results(self) -> list[Collected]:
+        refs, self._refs = self._refs, []
+        return self._get(refs)
+
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
+                 ) -> list[EpisodeStats]:
+        """Greedy episodes on the actors, queued after the round in flight."""
+        import ray
+
+        ref = ray.put(state)
+        return self._get([self.actors[i % self.workers].evaluate.remote(job, ref)
+                          for i, job in enumerate(jobs)])
+
+    def _get(self, refs: list[Any]) -> list[Any]:
         import ray
         from ray.exceptions import RayActorError, RayTaskError
 
-        refs, self._refs = self._refs, []
         try:
             return list(ray.get(refs))
         except RayTaskError as exc:  # the episode itself raised: as in process
