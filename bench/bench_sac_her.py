@@ -103,6 +103,7 @@ def ours(task: str, env, ckpt_path: str | None, seeds: list[int]) -> dict:
     learner.load_state_dict(ck.weights)
     res = score(lambda o: learner.act(o, explore=False), env, seeds)
     res.update({"checkpoint": path, "train_steps": ck.metrics.get("steps"),
+                "workers": ck.extra.get("trainer", {}).get("workers", 1),
                 "train_episodes": ck.metrics.get("episodes"),
                 "train_wall_s": ck.metrics.get("wall_s")})
     return res
@@ -192,9 +193,7 @@ def series(task: str, paths: list[str], seeds: list[int], out_json: str | None,
     for path in sorted(paths, key=episodes_of):
         if env is None:
             env = make_env(task, env_id=push_env_id(path) if task == "push" else ENV_IDS[task])
-        ck = load_checkpoint(path, learner="sac_her", phase=task)
         res = ours(task, env, path, seeds)
-        res["workers"] = ck.extra.get("trainer", {}).get("workers", 1)
         rows.append(res)
         print(f"series {path}: {res['train_episodes']} episodes, {res['train_steps']} steps, "
               f"{res['train_wall_s']:.0f} s: {res['success']:.2f}", file=sys.stderr, flush=True)
@@ -337,6 +336,10 @@ def main(argv: list[str] | None = None) -> int:
             docs = [json.loads(Path(f).read_text()) for f in args.series_from.split(",")]
             rows = (docs[0]["series"] if len(docs) == 1 and "series" in docs[0] else
                     sorted((d["ours"] for d in docs), key=lambda r: r["train_steps"]))
+            for r in rows:  # the run's --workers, from its checkpoint
+                if "workers" not in r and Path(r["checkpoint"]).exists():
+                    ck = load_checkpoint(r["checkpoint"], learner="sac_her", phase=args.task)
+                    r["workers"] = ck.extra.get("trainer", {}).get("workers", 1)
         else:
             rows = series(args.task, glob.glob(args.series), held_out_seeds(args.seed,
                           args.episodes), args.series_json, base)
