@@ -248,7 +248,8 @@ def plot_series(rows: list[dict], refs: dict[str, list[dict]], png: str, title: 
     from hybrid_nav.fileio import save_figure_png
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for i, (label, rs) in enumerate({"this run": rows, **refs}.items()):
+    main = f"--workers {rows[-1].get('workers', 1)} (this run)" if rows else "this run"
+    for i, (label, rs) in enumerate({main: rows, **refs}.items()):
         xs_h = [r["train_wall_s"] / 3600 for r in rs]
         xs_k = [r["train_steps"] / 1000 for r in rs]
         ys = [r["within"]["10mm"] for r in rs]

@@ -778,16 +778,17 @@ TABLES = [
     ),
     Table(
         "Push: parallel training (`sac_her --workers 2`) on a loaded machine",
-        "The 2-core machine was shared with 6 other engineers' jobs (load average 25-45) while "
+        "The 2-core machine was shared with 6 other engineers' jobs (load average 20-45) while "
         "these ran, so the wall times are not the quiet machine's; held-out success within 1 cm "
         "on the 100 episodes of seed 12345, training seed 0. `RUN` is `hybrid-nav train sac_her "
         "--task push --workers 2 --checkpoint-every 200` (each checkpoint copied as it came).",
-        ["run", "budget", "result"],
+        ["run", "budget", "figures"],
         [
             Row(
                 "sac_her_push_workers2_series.json",
                 SAC_PUSH + " --checkpoint RUN/epN.npz (each), then --series-from "
-                "ep200.json,ep400.json,... --series-png docs/img/sac_her_push_workers2.png",
+                "ep200.json,ep316.json --series-png docs/img/sac_her_push_workers2.png "
+                "--series-ref=LABEL=results/sac_her_push_v1_bench_20k.json,...(the shipped run)",
                 _sac_workers_series,
             ),
             Row(
