@@ -21,6 +21,14 @@ and p95. Prints one JSON object on stdout.
     python bench/bench_sac_her.py --task reach --episodes 100 --sb3
     python bench/bench_sac_her.py --task push --episodes 100 --sb3
     python bench/bench_sac_her.py --task reach --curve runs/sac_reach docs/img/x.png
+    python bench/bench_sac_her.py --task push --series 'runs/w2_ckpts/ep*.npz' \
+        --series-json results/x.json --series-png docs/img/x.png   # success vs wall, steps
+
+``--series`` scores each checkpoint of a run kept along the way (the trainer overwrites its
+``checkpoint.npz``: copy it as it changes) on the same held-out episodes, in episode order,
+writing the JSON after each one; ``--series-png`` draws held-out success against the run's
+wall-clock hours and its env steps, with ``--series-ref`` result files (one checkpoint each)
+as a second curve.
 """
 
 from __future__ import annotations
@@ -95,6 +103,7 @@ def ours(task: str, env, ckpt_path: str | None, seeds: list[int]) -> dict:
     learner.load_state_dict(ck.weights)
     res = score(lambda o: learner.act(o, explore=False), env, seeds)
     res.update({"checkpoint": path, "train_steps": ck.metrics.get("steps"),
+                "workers": ck.extra.get("trainer", {}).get("workers", 1),
                 "train_episodes": ck.metrics.get("episodes"),
                 "train_wall_s": ck.metrics.get("wall_s")})
     return res
@@ -170,6 +179,96 @@ def sb3(task: str, env, steps: int, seeds: list[int], seed: int, entropy: str = 
     return res
 
 
+def series(task: str, paths: list[str], seeds: list[int], out_json: str | None,
+           base: dict) -> list[dict]:
+    """:func:`ours` on each checkpoint in ``paths`` (sorted by training episodes): one row
+    each with the run's episodes, env steps and wall seconds at that checkpoint."""
+    from hybrid_nav.fileio import atomic_write_json
+
+    def episodes_of(path: str) -> int:
+        return int(load_checkpoint(path, learner="sac_her", phase=task).metrics["episodes"])
+
+    rows: list[dict] = []
+    env = None
+    for path in sorted(paths, key=episodes_of):
+        if env is None:
+            env = make_env(task, env_id=push_env_id(path) if task == "push" else ENV_IDS[task])
+        res = ours(task, env, path, seeds)
+        rows.append(res)
+        print(f"series {path}: {res['train_episodes']} episodes, {res['train_steps']} steps, "
+              f"{res['train_wall_s']:.0f} s: {res['success']:.2f}", file=sys.stderr, flush=True)
+        if out_json:
+            atomic_write_json(out_json, {**base, "series": rows})
+    if env is not None:
+        env.close()
+    return rows
+
+
+def throughput(run: Path, since: int = 0, until: int | None = None) -> dict:
+    """Env steps and updates per wall-clock hour of a training run's episodes ``since`` to
+    ``until`` (excluded; None: to the end) from its ``metrics.jsonl`` (wall from the row
+    before them, the collectors' start excluded): each row with losses made
+    ``updates_per_episode`` updates."""
+    import yaml
+
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
+            if line]
+    new = [r for r in rows if r["episode"] >= since and (until is None or r["episode"] < until)]
+    before = [r for r in rows if r["episode"] < since]
+    w0 = before[-1]["wall_s"] if before else 0.0
+    hours = (new[-1]["wall_s"] - w0) / 3600
+    steps = sum(r["steps"] for r in new)
+    updates = cfg["config"]["updates_per_episode"] * sum("q_loss" in r for r in new)
+    out = {"run": str(run), "workers": cfg.get("workers", 1), "episodes": len(new),
+           "first_episode": since, "wall_s": round(hours * 3600, 1), "env_steps": steps,
+           "updates": updates, "episodes_per_hour": round(len(new) / hours),
+           "env_steps_per_hour": round(steps / hours), "updates_per_hour": round(updates / hours)}
+    # steady state: from the end of the first round (the actors' imports and envs) on
+    n = int(out["workers"])
+    if len(new) > 2 * n:
+        later = new[n:]
+        h2 = (later[-1]["wall_s"] - new[n - 1]["wall_s"]) / 3600
+        out["after_first_round"] = {
+            "episodes": len(later), "wall_s": round(h2 * 3600, 1),
+            "episodes_per_hour": round(len(later) / h2),
+            "env_steps_per_hour": round(sum(r["steps"] for r in later) / h2),
+            "updates_per_hour": round(cfg["config"]["updates_per_episode"]
+                                      * sum("q_loss" in r for r in later) / h2)}
+    return out
+
+
+def plot_series(rows: list[dict], refs: dict[str, list[dict]], png: str, title: str) -> None:
+    """Held-out success against wall-clock hours and env steps (one curve per series)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hybrid_nav.fileio import save_figure_png
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    main = f"--workers {rows[-1].get('workers', 1)} (this run)" if rows else "this run"
+    for i, (label, rs) in enumerate({main: rows, **refs}.items()):
+        xs_h = [r["train_wall_s"] / 3600 for r in rs]
+        xs_k = [r["train_steps"] / 1000 for r in rs]
+        ys = [r["within"]["10mm"] for r in rs]
+        ax1.plot(xs_h, ys, "o-", color=f"C{i}", label=label)
+        ax2.plot(xs_k, ys, "o-", color=f"C{i}", label=label)
+    for ax in (ax1, ax2):
+        ax.axhline(0.9, color="0.5", ls=":", lw=1)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    ax1.axvline(2.0, color="0.5", ls=":", lw=1)
+    ax1.set_xlabel("training wall-clock (h)")
+    ax2.set_xlabel("env steps (k)")
+    ax1.set_ylabel("held-out success within 1 cm")
+    ax1.legend(fontsize=8, loc="upper left")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    save_figure_png(fig, png)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--task", choices=sorted(ENV_IDS), default="reach")
@@ -203,7 +302,58 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sb3-curve", default=None, metavar="JSON",
                     help="with --curve: SB3's trainer-eval-seed success at each --sb3-at step "
                          "count of this JSON (its 'sb3_at' or sb3.at), at episode = steps / 50")
+    ap.add_argument("--series", default=None, metavar="GLOB",
+                    help="score every checkpoint matching GLOB (a run's kept checkpoints)")
+    ap.add_argument("--series-json", default=None, metavar="JSON",
+                    help="with --series: write the rows here after each checkpoint")
+    ap.add_argument("--series-png", default=None, metavar="PNG",
+                    help="with --series (or --series-from): success vs wall time and steps")
+    ap.add_argument("--series-from", default=None, metavar="JSON[,JSON...]",
+                    help="take the rows from an earlier --series JSON, or from the 'ours' of "
+                         "bench JSONs of one checkpoint each, instead of scoring")
+    ap.add_argument("--series-ref", action="append", default=[], metavar="LABEL=JSON,...",
+                    help="with --series-png: a second curve from result files (their 'ours')")
+    ap.add_argument("--series-title", default="sac_her push", help="with --series-png")
+    ap.add_argument("--throughput", nargs="+", default=None, metavar="RUN_DIR[:FROM:TO]",
+                    help="only report env steps and updates per hour of these runs (of "
+                         "episodes FROM to TO, excluded, when given)")
+    ap.add_argument("--since", type=int, default=0,
+                    help="with --throughput: count episodes from this one on (a resumed run)")
     args = ap.parse_args(argv)
+    if args.throughput:
+        runs = []
+        for spec in args.throughput:  # DIR or DIR:FROM:TO (episodes)
+            parts = spec.split(":")
+            lo = int(parts[1]) if len(parts) > 1 and parts[1] else args.since
+            hi = int(parts[2]) if len(parts) > 2 and parts[2] else None
+            runs.append(throughput(Path(parts[0]), lo, hi))
+        print(json.dumps({"task": args.task, "throughput": runs}, indent=1))
+        return 0
+    if args.series or args.series_from:
+        import glob
+
+        base = {"task": args.task, "held_out_seed": args.seed, "episodes": args.episodes}
+        if args.series_from:  # a --series JSON, or bench JSONs of one checkpoint each
+            docs = [json.loads(Path(f).read_text()) for f in args.series_from.split(",")]
+            rows = (docs[0]["series"] if len(docs) == 1 and "series" in docs[0] else
+                    sorted((d["ours"] for d in docs), key=lambda r: r["train_steps"]))
+            for r in rows:  # the run's --workers, from its checkpoint
+                if "workers" not in r and Path(r["checkpoint"]).exists():
+                    ck = load_checkpoint(r["checkpoint"], learner="sac_her", phase=args.task)
+                    r["workers"] = ck.extra.get("trainer", {}).get("workers", 1)
+        else:
+            rows = series(args.task, glob.glob(args.series), held_out_seeds(args.seed,
+                          args.episodes), args.series_json, base)
+        if args.series_png:
+            refs = {}
+            for spec in args.series_ref:
+                label, files = spec.split("=", 1)
+                refs[label] = sorted((json.loads(Path(f).read_text())["ours"]
+                                      for f in files.split(",")),
+                                     key=lambda r: r["train_steps"])
+            plot_series(rows, refs, args.series_png, args.series_title)
+        print(json.dumps({**base, "series": rows}, indent=1))
+        return 0
     if args.curve:
         from hybrid_nav.neural.train import plot_learning_curve
 
