@@ -61,7 +61,7 @@ def throughput(task: str, steps: int, seed: int,
 
 def dock_accuracy(states: int, seed: int) -> dict[str, float]:
     """Shipped dock sensing against full sensing on the same states (see module docstring)."""
-    from hybrid_nav.tasks.sensing import NavSensors, dock_observation
+    from hybrid_nav.sensing.sensors import NavSensors, dock_observation
 
     env = make_env("dock")
     full = NavSensors(env.world, forward_px=(160, 120))

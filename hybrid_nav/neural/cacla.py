@@ -62,6 +62,7 @@ from hybrid_nav.errors import CheckpointError, ConfigError
 from hybrid_nav.neural.base import EpisodeStats, Learner, Transition, config_to_dict
 from hybrid_nav.neural.configs.cacla import CaclaConfig
 from hybrid_nav.rollout import Step, rollout_episode
+from hybrid_nav.sensing.phases import grasp_holding
 
 torch.set_num_threads(1)  # two cores shared by many: one thread per process
 
@@ -266,7 +267,7 @@ class Cacla(Learner):
     def _reflex_closes(self, obs: np.ndarray) -> bool:
         """The gripper reflex (``grasp_reflex``): close at the perceived grasp point, or while
         a hold is sensed."""
-        from hybrid_nav.tasks.spec import grasp_holding
+        # the task module loads PyBullet; only a grasp learner with the reflex needs its constant
         from hybrid_nav.tasks.thesis_grasp import GRASP_ABOVE_CENTRE
 
         assert self._reflex is not None  # set when grasp_reflex is on, the only caller

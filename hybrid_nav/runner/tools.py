@@ -121,9 +121,9 @@ def pixel_bearing(segmentation: np.ndarray, body: int, model: Any) -> float | No
 def cmd_show(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_png
     from hybrid_nav.scenario import load_scenario
+    from hybrid_nav.sensing.sensors import NavSensors
     from hybrid_nav.sim.camera import render_top_view
     from hybrid_nav.sim.world import World
-    from hybrid_nav.tasks.sensing import NavSensors
 
     scenario = load_scenario(args.scenario)
     out = _out_dir(args.out)
@@ -310,8 +310,8 @@ def _write_example(out: Path, name: str, ex: Example, detector: Any) -> list[str
 def cmd_perceive(args: argparse.Namespace) -> int:
     from hybrid_nav.fileio import atomic_write_json
     from hybrid_nav.scenario import load_scenario
+    from hybrid_nav.sensing.sensors import NavSensors
     from hybrid_nav.sim.world import World
-    from hybrid_nav.tasks.sensing import NavSensors
 
     scenario = load_scenario(args.scenario)
     if args.samples < 1:

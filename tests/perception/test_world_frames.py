@@ -14,8 +14,8 @@ from __future__ import annotations
 import pytest
 
 from hybrid_nav.scenario import parse_scenario
+from hybrid_nav.sensing.sensors import NavSensors
 from hybrid_nav.sim.world import World
-from hybrid_nav.tasks.sensing import NavSensors
 
 pytestmark = pytest.mark.slow  # a PyBullet world each (about a second)
 
