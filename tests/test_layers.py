@@ -17,8 +17,6 @@ from __future__ import annotations
 import subprocess
 import sys
 
-import pytest
-
 from tests.helpers import ROOT
 
 sys.path.insert(0, str(ROOT / "bench"))
@@ -59,21 +57,8 @@ def test_no_cycle_among_top_level_imports() -> None:
     assert house_figures.cycles(_runtime(top_level_only=True)) == []
 
 
-# The runner's two remaining cycles go through imports inside functions of modules another
-# branch of issue 23 reworks (runner/episode.py and the replay: h5's episode binding; the sweep
-# and the commands); the lead flips this once those are merged.
-RUNNER_CYCLES = [["hybrid_nav.runner.commands", "hybrid_nav.runner.sweep"],
-                 ["hybrid_nav.runner.episode", "hybrid_nav.runner.replay"]]
-
-
-def test_no_cycle_outside_the_runner_counting_imports_inside_functions() -> None:
-    cyc = house_figures.cycles(_runtime(top_level_only=False))
-    assert [c for c in cyc if c not in RUNNER_CYCLES] == []
-
-
-@pytest.mark.xfail(reason="runner/ commands<->sweep and episode<->replay cycle through imports "
-                          "inside functions; runner/episode.py is h5's (issue 23)", strict=True)
 def test_no_cycle_at_all_counting_imports_inside_functions() -> None:
+    """Not even through an import inside a function."""
     assert house_figures.cycles(_runtime(top_level_only=False)) == []
 
 

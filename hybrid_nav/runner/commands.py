@@ -14,6 +14,8 @@ from hybrid_nav.outdir import check_out_dir, check_out_file, default_out
 from hybrid_nav.plugins import add_plugin_argument
 from hybrid_nav.registry import registry
 from hybrid_nav.runner import argtypes
+from hybrid_nav.runner.argtypes import add_executor_options
+from hybrid_nav.runner.sweep import add_parser as add_sweep_parser
 from hybrid_nav.scenario import Scenario, load_scenario
 from hybrid_nav.success import default_choices
 
@@ -315,8 +317,6 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_run)
     add_plugin_argument(p)
 
-    from hybrid_nav.runner.sweep import add_parser as add_sweep_parser
-
     add_sweep_parser(sub)
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
@@ -351,11 +351,3 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     add_plugin_argument(p)
 
 
-def add_executor_options(p: argparse.ArgumentParser) -> None:
-    """``--workers N`` and ``--address`` (:mod:`hybrid_nav.runner.executor`)."""
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="episodes at once (default 1: in this process, without Ray; N > 1: "
-                   "Ray tasks; with --address: the cluster's CPUs)")
-    p.add_argument("--address", default="local", metavar="HOST:PORT",
-                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
-                   "head node of a running Ray cluster (ray start --head)")

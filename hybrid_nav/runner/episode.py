@@ -35,6 +35,7 @@ from hybrid_nav.behaviours import landmark_summary, reset_blackboard, scenario_t
 from hybrid_nav.behaviours.context import SegmentRecord
 from hybrid_nav.behaviours.substitutions import apply_substitutions
 from hybrid_nav.runner.sim_episode import SimEpisode
+from hybrid_nav.runner.switch import switch_scenario
 from hybrid_nav.scenario import Scenario
 from hybrid_nav.success import (
     DOCKED_REACH_M,
@@ -332,8 +333,6 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         k = 0
         while True:
             if switch_at_tick is not None and k == switch_at_tick[0]:  # a counterfactual
-                from hybrid_nav.runner.replay import switch_scenario
-
                 root, tree = switch_scenario(switch_at_tick[1], scenario, ctx, root, tree, faults)
                 scenario, max_sim = switch_at_tick[1], switch_at_tick[1].limits.max_sim_seconds
             t = world.time

@@ -35,6 +35,7 @@ import yaml
 from hybrid_nav.errors import UsageError
 from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
 from hybrid_nav.plugins import resolve_plugin_ref
+from hybrid_nav.runner.switch import switch_scenario
 from hybrid_nav.scenario import Scenario, ScenarioError, parse_scenario
 
 RUN_FILE = "run.json"
@@ -330,51 +331,6 @@ def apply_sets(data: dict[str, Any], sets: list[tuple[str, Any]], source: str) -
                 raise ReplayError(f"{source}: --set {key}: '{at}' does not exist (its parent "
                                   f"is {type(node).__name__})")
     return data
-
-
-def switch_scenario(new: Scenario, old: Scenario, ctx: Any, root: Any, tree: Any,
-                    faults: Any) -> tuple[Any, Any]:
-    """At the start of a tick, go on with ``new`` instead of ``old`` (``run_episode``'s
-    ``switch_at_tick``). Changed controllers replace the episode's (a running controller leaf
-    takes the new one, reset); changed faults keep the fired state of those unchanged; a
-    changed tree interrupts the old tree and starts the new one. Returns ``(root, tree)``."""
-    import py_trees
-    from py_trees.common import Status
-
-    from hybrid_nav.behaviours import scenario_tree
-    from hybrid_nav.behaviours.base import ControllerLeaf
-
-    new_choices = new.controllers.model_dump()
-    old_choices = old.controllers.model_dump()
-    changed = {p for p in new_choices if new_choices[p] != old_choices.get(p)}
-    if changed:
-        ctx.controller_names = dict(new_choices)
-        for phase in changed:
-            ctx._controllers.pop(phase, None)
-            if ctx.kept is not None:
-                ctx.kept.pop(phase, None)
-        for node in root.iterate():
-            if (isinstance(node, ControllerLeaf) and node.status == Status.RUNNING
-                    and node.params.controller in changed):
-                node._ctrl = ctx.controller(node.params.controller)
-                node._ctrl.reset(ctx.control_context(node._ctrl))
-    if list(new.faults) != list(old.faults):
-        from hybrid_nav.sim.faults import _Pending
-
-        pending = list(faults._pending)
-        fresh = []
-        for spec in new.faults:
-            same = next((p for p in pending if p.spec == spec), None)
-            if same is not None:
-                pending.remove(same)
-            fresh.append(same or _Pending(spec))
-        faults.specs = list(new.faults)
-        faults._pending = fresh
-    if new.tree != old.tree:
-        root.stop(Status.INVALID)  # the running leaves end (their phases INTERRUPTED)
-        root = scenario_tree(new)
-        tree = py_trees.trees.BehaviourTree(root)
-    return root, tree
 
 
 def counterfactual(run_dir: str | Path, index: int, from_tick: int, sets: list[str],

@@ -55,6 +55,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from hybrid_nav.errors import HybridNavError
 from hybrid_nav.fileio import atomic_write_json, atomic_write_text, save_figure_png
+from hybrid_nav.runner.argtypes import add_executor_options
 from hybrid_nav.scenario import (
     Scenario,
     ScenarioError,
@@ -554,8 +555,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` sub-command."""
-    from hybrid_nav.runner.commands import add_executor_options
-
     p = sub.add_parser("sweep", help="run a scenario over a grid of its keys, seeds and worlds",
                        description="Run every cell of a sweep SPEC (a base scenario, the keys "
                        "to vary, seeds and episodes per seed) and write sweep.json, sweep.csv "
