@@ -163,10 +163,13 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
     from hybrid_nav.outdir import check_out_dir
 
     check_out_dir(args.out)
-    scenarios = sample_scenarios(args.n, args.seed, episodes=args.episodes)
+    from hybrid_nav.sim.sampling import SamplerConfig
+
+    cfg = SamplerConfig.wide() if args.wide else None
+    scenarios = sample_scenarios(args.n, args.seed, cfg, episodes=args.episodes)
     paths = write_scenarios(scenarios, args.out)
-    print(f"wrote {len(paths)} sampled scenarios (sampler seeds {args.seed}.."
-          f"{args.seed + args.n - 1}) to {args.out}")
+    print(f"wrote {len(paths)} sampled {'wide ' if args.wide else ''}scenarios (sampler seeds "
+          f"{args.seed}..{args.seed + args.n - 1}) to {args.out}")
     return 0
 
 
@@ -354,6 +357,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--episodes", type=argtypes.positive, default=1,
                    help="episodes per scenario file")
+    p.add_argument("--wide", action="store_true",
+                   help="the wider ranges (SamplerConfig.wide(): sensor noise, table sizes, "
+                   "tight docks, narrow passages, long walls, arenas to 14 m, clutter)")
     p.set_defaults(func=cmd_sample_worlds)
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")

@@ -25,6 +25,13 @@ What is drawn (:class:`SamplerConfig`):
   optionally distractors of the landmark's own colour and decoys with a look-alike plate
   (:attr:`SamplerConfig.same_colour_p`, :attr:`SamplerConfig.lookalike_decoy_p`, off by default);
 * the robot start is ``random`` (each episode draws a collision-free pose from its own seed).
+
+:meth:`SamplerConfig.wide` switches on the wider ranges, each a field that defaults to off
+(nothing more is drawn, so a default world is the same, byte for byte): sensor noise
+(``noise_*``), table sizes (``table_size_range``), docking faces that look at a wall from
+1.1-1.4 m (``tight_dock_p``), 0.6 m passages, long high walls near the table across the view
+of its face (``long_walls``), arenas up to 14 m and clutter on the table top (``clutter``).
+``hybrid-nav sample-worlds --wide`` and ``bench/bench_generalise.py --wide`` use it.
 """
 
 from __future__ import annotations
@@ -110,6 +117,59 @@ class SamplerConfig(Config):
                     "up.")
     max_sim_seconds: float = Field(
         180.0, description="The sampled scenario's ``limits.max_sim_seconds``.")
+    # The wider ranges (issue 22), off by default: None or 0 leaves a world as it was drawn
+    # before they existed (byte for byte, since nothing more is drawn).
+    noise_image: tuple[float, float] | None = Field(
+        None, description="Range of the cameras' pixel noise std (8-bit levels); None: the "
+                          "scenario default (2).")
+    noise_rays_m: tuple[float, float] | None = Field(
+        None, description="Range of the range rays' noise std (m); None: the scenario default.")
+    noise_odometry: tuple[float, float] | None = Field(
+        None, description="Range of the relative odometry error; None: the scenario default.")
+    table_size_range: tuple[tuple[float, float], tuple[float, float],
+                            tuple[float, float]] | None = Field(
+        None, description="Ranges of the table's depth, width and height (m); None: the fixed "
+                          "``table_size``.")
+    tight_dock_p: float = Field(
+        0.0, ge=0.0, le=1.0,
+        description="Probability that the table's face looks at a wall from "
+                    "``tight_dock_m`` away (else it is placed anywhere).")
+    tight_dock_m: tuple[float, float] = Field(
+        (1.1, 1.4), description="Range of the distance from a tight docking face to the wall it "
+                                "faces (m).")
+    long_walls: tuple[int, int] = Field(
+        (0, 0), description="Range (inclusive) of the number of long walls standing near the "
+                            "table, across the view of its face.")
+    long_wall_length_m: tuple[float, float] = Field(
+        (2.0, 4.0), description="Range of a long wall's length (m).")
+    long_wall_height_m: tuple[float, float] = Field(
+        (1.2, 1.5), description="Range of a long wall's height (m; above the 1 m camera).")
+    long_wall_distance_m: tuple[float, float] = Field(
+        (1.6, 3.0), description="Range of the distance from the table's centre to a long wall's "
+                                "centre (m).")
+    long_wall_end_margin_m: float = Field(
+        0.8, description="Smallest gap between a long wall and any arena wall (m), so that no "
+                         "wall cuts the arena in two.")
+    clutter: tuple[int, int] = Field(
+        (0, 0), description="Range (inclusive) of the number of objects on the table top.")
+    clutter_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
+        ((0.04, 0.08), (0.04, 0.08), (0.08, 0.22)),
+        description="Ranges of a clutter object's depth, width and height (m).")
+
+    @classmethod
+    def wide(cls, **changes: Any) -> SamplerConfig:
+        """The wider worlds of issue 22: noisy sensors (pixel noise 0-8, rays 0-0.02 m,
+        odometry 0-0.04), tables 0.5-0.9 x 0.7-1.4 x 0.4-0.7 m, docking faces down to 1.1 m
+        from a wall, passages down to 0.6 m, long walls up to 4 m near the table, arenas up to
+        14 m and clutter on the table (``changes`` override any of these)."""
+        base: dict[str, Any] = dict(
+            arena_side_m=(4.5, 14.0), noise_image=(0.0, 8.0), noise_rays_m=(0.0, 0.02),
+            noise_odometry=(0.0, 0.04),
+            table_size_range=((0.5, 0.9), (0.7, 1.4), (0.4, 0.7)),
+            dock_area_depth_m=1.0, tight_dock_p=0.3, passage_m=0.6, long_walls=(0, 2),
+            obstacles=(0, 8), clutter=(0, 3), max_sim_seconds=240.0)
+        base.update(changes)
+        return cls(**base)
 
 
 def world_seed(seed: int, index: int) -> int:
@@ -154,13 +214,32 @@ def _inside(rect: _Rect, half_w: float, half_d: float, margin: float) -> bool:
     return abs(cx) + ex <= half_w - margin and abs(cy) + ey <= half_d - margin
 
 
+_WALL_NORMALS = ((1.0, 0.0, 180.0), (-1.0, 0.0, 0.0), (0.0, 1.0, -90.0), (0.0, -1.0, 90.0))
+"""The arena walls as (outward normal x, y; the table yaw whose face looks at that wall)."""
+
+
 def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
-                  cfg: SamplerConfig) -> tuple[dict[str, Any], _Rect, _Rect] | None:
-    depth, width, _ = cfg.table_size
+                  cfg: SamplerConfig, size: tuple[float, float] | None = None,
+                  tight: bool = False) -> tuple[dict[str, Any], _Rect, _Rect] | None:
+    """The table's pose (and its footprint and free docking area), or None after
+    ``max_tries``. ``size``: its depth and width (default ``cfg.table_size``). ``tight``: its
+    face looks at a wall (yaw within 15 degrees) from ``cfg.tight_dock_m`` away."""
+    depth, width = size or cfg.table_size[:2]
     for _ in range(cfg.max_tries):
-        yaw = float(rng.uniform(-180.0, 180.0))
-        x = float(rng.uniform(-half_w, half_w))
-        y = float(rng.uniform(-half_d, half_d))
+        if tight:
+            nx, ny, yaw0 = _WALL_NORMALS[int(rng.integers(0, 4))]
+            gap = float(rng.uniform(*cfg.tight_dock_m))
+            yaw = yaw0 + float(rng.uniform(-15.0, 15.0))
+            if nx:
+                x = nx * (half_w - gap - depth / 2)
+                y = float(rng.uniform(-half_d, half_d))
+            else:
+                x = float(rng.uniform(-half_w, half_w))
+                y = ny * (half_d - gap - depth / 2)
+        else:
+            yaw = float(rng.uniform(-180.0, 180.0))
+            x = float(rng.uniform(-half_w, half_w))
+            y = float(rng.uniform(-half_d, half_d))
         table = _Rect((x, y), (depth, width), yaw)
         if not _inside(table, half_w, half_d, cfg.table_wall_margin_m):
             continue
@@ -177,6 +256,41 @@ def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
             continue
         spec = {"position": [round(x, 3), round(y, 3)], "yaw_deg": round(yaw, 2)}
         return spec, table, area
+    return None
+
+
+def _sample_long_wall(rng: np.random.Generator, half_w: float, half_d: float,
+                      table_spec: dict[str, Any], keep_clear: list[_Rect],
+                      cfg: SamplerConfig) -> dict[str, Any] | None:
+    """A long, high, thin wall near the table, across the line of sight to its face (within
+    90 degrees of the face's normal), so that most of the arena does not see the plate: clear
+    of every body by ``passage_m`` and of the arena walls by ``long_wall_end_margin_m``."""
+    tx, ty = table_spec["position"]
+    face = math.radians(table_spec["yaw_deg"]) + math.pi  # the face's outward normal
+    for _ in range(cfg.max_tries):
+        length = float(rng.uniform(*cfg.long_wall_length_m))
+        thick = float(rng.uniform(0.1, 0.2))
+        height = float(rng.uniform(*cfg.long_wall_height_m))
+        bearing = face + math.radians(float(rng.uniform(-90.0, 90.0)))
+        dist = float(rng.uniform(*cfg.long_wall_distance_m))
+        x, y = tx + dist * math.cos(bearing), ty + dist * math.sin(bearing)
+        yaw = math.degrees(bearing)  # depth along the bearing: the wall's length across it
+        size = [round(thick, 3), round(length, 3), round(height, 3)]
+        x, y, yaw = round(x, 3), round(y, 3), round((yaw + 180.0) % 360.0 - 180.0, 2)
+        rect = _Rect((x, y), tuple(size), yaw)
+        if not _inside(rect, half_w, half_d, cfg.long_wall_end_margin_m):
+            continue
+        # the validator checks obstacles by their footprint circle
+        r = 0.5 * math.hypot(size[0], size[1])
+        if abs(x) + r > half_w or abs(y) + r > half_d:
+            continue
+        if math.dist((x, y), (tx, ty)) < r + 0.5 * math.hypot(*table_spec["_size"]):
+            continue
+        grown = _Rect((x, y), tuple(size), yaw, margin=cfg.passage_m / 2)
+        if any(grown.overlaps(_grow(o, cfg.passage_m / 2)) for o in keep_clear):
+            continue
+        keep_clear.append(rect)
+        return {"position": [x, y], "size": size, "yaw_deg": yaw}
     return None
 
 
@@ -209,17 +323,24 @@ def _grow(rect: _Rect, margin: float) -> _Rect:
 def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> dict[str, Any]:
     """One random world (the ``world:`` mapping of a scenario), drawn from ``rng``."""
     cfg = cfg or SamplerConfig()
+    # the wider ranges draw only when switched on: a default world is drawn as before
+    table_size = tuple(cfg.table_size)
+    if cfg.table_size_range is not None:
+        table_size = tuple(round(float(rng.uniform(*b)), 3) for b in cfg.table_size_range)
+    tight = cfg.tight_dock_p > 0 and bool(rng.random() < cfg.tight_dock_p)
     for _ in range(cfg.max_tries):
         w = float(rng.uniform(*cfg.arena_side_m))
         d = float(rng.uniform(*cfg.arena_side_m))
-        placed = _sample_table(rng, w / 2, d / 2, cfg)
+        placed = _sample_table(rng, w / 2, d / 2, cfg, (table_size[0], table_size[1]), tight)
         if placed is not None:
             break
     else:  # pragma: no cover - the bounds always admit a table
         raise RuntimeError("could not place the table")
     table_spec, table, area = placed
+    if cfg.table_size_range is not None:
+        table_spec["size"] = list(table_size)
     t_centre = table.centre
-    t_radius = 0.5 * math.hypot(cfg.table_size[0], cfg.table_size[1])
+    t_radius = 0.5 * math.hypot(table_size[0], table_size[1])
     landmark = _landmark_colour(rng, cfg)
     lm_hue = rgb_to_hsv_target(resolve_colour(landmark))[0]
     keep_clear = [table, area]
@@ -244,9 +365,15 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
         keep_clear.append(rect)
         return [round(rect.centre[0], 3), round(rect.centre[1], 3)], round(yaw, 2)
 
+    if cfg.long_walls[1] > 0:
+        for _ in range(int(rng.integers(cfg.long_walls[0], cfg.long_walls[1] + 1))):
+            got_wall = _sample_long_wall(rng, w / 2, d / 2, {**table_spec, "_size": table_size},
+                                         keep_clear, cfg)
+            if got_wall is not None:
+                world["obstacles"].append(got_wall)
     for _ in range(int(rng.integers(cfg.decoys[0], cfg.decoys[1] + 1))):
-        size = [cfg.table_size[0], cfg.table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)),
-                                                            3)]
+        size = [table_size[0], table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)),
+                                                    3)]
         if (got := place(size, True)) is not None:
             world["decoys"].append({"position": got[0], "yaw_deg": got[1], "size": size})
     for _ in range(int(rng.integers(cfg.obstacles[0], cfg.obstacles[1] + 1))):
@@ -260,6 +387,7 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
                                          "colour": _distractor_colour(rng, lm_hue, cfg),
                                          "size": size})
     _dress(world, landmark, cfg, rng.spawn(1)[0])
+    _extras(world, table_size, cfg, rng)
     for key in ("obstacles", "distractors", "decoys"):
         if not world[key]:
             del world[key]
@@ -282,6 +410,58 @@ def _dress(world: dict[str, Any], landmark: Any, cfg: SamplerConfig,
     for dec in world["decoys"]:
         if rng.random() < cfg.lookalike_decoy_p:
             dec["landmark"] = True
+
+
+def _extras(world: dict[str, Any], table_size: tuple[float, ...], cfg: SamplerConfig,
+            rng: np.random.Generator) -> None:
+    """Sensor noise and clutter on the table, when their ranges are switched on (nothing is
+    drawn otherwise)."""
+    noise = {}
+    for key, bounds, digits in (("image", cfg.noise_image, 2), ("rays_m", cfg.noise_rays_m, 4),
+                                ("odometry", cfg.noise_odometry, 4)):
+        if bounds is not None:
+            noise[key] = round(float(rng.uniform(*bounds)), digits)
+    if noise:
+        world["robot"]["noise"] = noise
+    if cfg.clutter[1] > 0:
+        clutter = _sample_clutter(rng, table_size, int(rng.integers(cfg.clutter[0],
+                                                                    cfg.clutter[1] + 1)), cfg)
+        if clutter:
+            world["clutter"] = clutter
+
+
+def _sample_clutter(rng: np.random.Generator, table_size: tuple[float, ...], n: int,
+                    cfg: SamplerConfig) -> list[dict[str, Any]]:
+    """Up to ``n`` objects on the table top (offsets in the table frame as ``can.offset``),
+    2 cm or more clear of the can (at its default offset), of each other and of the
+    landmark's hood at the back; in front of the hood one may hide part of the plate."""
+    from hybrid_nav.scenario import CAN_RADIUS_M, CanSpec, LandmarkSpec
+
+    depth, width = table_size[0], table_size[1]
+    can_back, can_lat = CanSpec().offset
+    hood_depth = LandmarkSpec().size[0] + 0.06 + 0.01  # hood + stand + plate set-back, + 1 cm
+    hood_half_w = LandmarkSpec().size[1] / 2 + 0.03 + 0.01
+    can = _Rect((can_back, can_lat), (2 * CAN_RADIUS_M,) * 2, 0.0, margin=0.02)
+    placed: list[_Rect] = []
+    out: list[dict[str, Any]] = []
+    for _ in range(n):
+        for _ in range(cfg.max_tries):
+            size = [round(float(rng.uniform(*b)), 3) for b in cfg.clutter_size]
+            shape = "cylinder" if rng.random() < 0.5 else "box"
+            fd, fw = (max(size[:2]),) * 2 if shape == "cylinder" else (size[0], size[1])
+            back = round(float(rng.uniform(fd / 2 + 0.01, depth - fd / 2 - 0.01)), 3)
+            lat = round(float(rng.uniform(-width / 2 + fw / 2 + 0.01, width / 2 - fw / 2 - 0.01)),
+                        3)
+            rect = _Rect((back, lat), (fd, fw), 0.0)
+            hood = _Rect((depth - hood_depth / 2, 0.0), (hood_depth, 2 * hood_half_w), 0.0)
+            if rect.overlaps(can) or rect.overlaps(hood):
+                continue
+            if any(rect.overlaps(_grow(o, 0.02)) for o in placed):
+                continue
+            placed.append(rect)
+            out.append({"offset": [back, lat], "size": size, "shape": shape})
+            break
+    return out
 
 
 def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | None = None,

@@ -122,3 +122,104 @@ def test_sample_worlds_rejects_bad_count(tmp_path: Path, capsys):
     assert main(["sample-worlds", "--n", "0", "--out", str(tmp_path / "w")]) == 2
     assert "--n: expected a positive integer" in capsys.readouterr().err
     assert not (tmp_path / "w").exists()
+
+
+# The digest of sample_scenario(s) as YAML for sampler seeds 0-99, 1000-1099 and 6000-6049,
+# taken before the wider ranges existed (issue 22): the default config draws the same worlds.
+DEFAULT_DIGEST = "dc37222793d6fe324a64ffb62a73b800dcedbfc7e573a804e88400a356ee9c7e"
+
+
+def test_default_samples_are_byte_identical_to_before_the_wide_ranges():
+    import hashlib
+
+    from hybrid_nav.sim.sampling import scenario_yaml
+
+    h = hashlib.sha256()
+    for s in [*range(0, 100), *range(1000, 1100), *range(6000, 6050)]:
+        h.update(scenario_yaml(sample_scenario(s)).encode())
+    assert h.hexdigest() == DEFAULT_DIGEST
+
+
+def test_wide_flags_default_to_todays_ranges():
+    cfg = SamplerConfig()
+    assert cfg.noise_image is None and cfg.noise_rays_m is None and cfg.noise_odometry is None
+    assert cfg.table_size_range is None and cfg.tight_dock_p == 0.0
+    assert cfg.long_walls == (0, 0) and cfg.clutter == (0, 0)
+    assert cfg.arena_side_m == (4.5, 10.0) and cfg.passage_m == 0.7
+    assert cfg.dock_area_depth_m == 1.4
+    for data in sample_scenarios(40, 0):
+        w = data["world"]
+        assert "noise" not in w["robot"] and "size" not in w["table"] and "clutter" not in w
+    wide = SamplerConfig.wide(clutter=(1, 1))  # the preset takes overrides
+    assert wide.clutter == (1, 1) and wide.noise_image == (0.0, 8.0)
+
+
+def _face_wall_gap(t, half_w: float, half_d: float) -> float:
+    """Distance from the centre of the table's face to the wall it looks at most directly."""
+    a = math.radians(t.yaw_deg)
+    nx, ny = -math.cos(a), -math.sin(a)
+    fx, fy = t.position[0] + t.size[0] / 2 * nx, t.position[1] + t.size[0] / 2 * ny
+    if abs(nx) >= abs(ny):
+        return half_w - fx if nx > 0 else fx + half_w
+    return half_d - fy if ny > 0 else fy + half_d
+
+
+def test_wide_preset_ranges_are_honoured():
+    cfg = SamplerConfig.wide()
+    seen = {"arena": [], "image": [], "rays": [], "odo": [], "depth": [], "width": [],
+            "height": [], "gap": [], "walls": [], "clutter": 0, "passage": []}
+    for data in sample_scenarios(200, 0, cfg):
+        w = parse_scenario(data).world  # every wide world validates
+        half_w, half_d = w.arena.size[0] / 2, w.arena.size[1] / 2
+        seen["arena"] += list(w.arena.size)
+        n = w.robot.noise
+        seen["image"].append(n.image)
+        seen["rays"].append(n.rays_m)
+        seen["odo"].append(n.odometry)
+        t = w.table
+        seen["depth"].append(t.size[0])
+        seen["width"].append(t.size[1])
+        seen["height"].append(t.size[2])
+        assert all(d.size[:2] == t.size[:2] for d in w.decoys)  # decoys as big as the table
+        gap = _face_wall_gap(t, half_w, half_d)
+        seen["gap"].append(gap)
+        assert gap >= 1.1 - 1e-6
+        for o in w.obstacles:
+            if max(o.size[:2]) > 1.5:
+                seen["walls"].append(o)
+                assert 2.0 <= o.size[1] <= 4.0 + 1e-6 and o.size[2] >= 1.2
+                rect = _Rect(o.position, o.size, o.yaw_deg)  # 0.8 m clear of the arena walls
+                ex, ey = rect._radius_along((1.0, 0.0)), rect._radius_along((0.0, 1.0))
+                assert abs(o.position[0]) + ex <= half_w - 0.8 + 1e-6
+                assert abs(o.position[1]) + ey <= half_d - 0.8 + 1e-6
+        seen["clutter"] += len(w.clutter)  # clutter validated on the table, clear of the can
+        bodies = ([_Rect(o.position, o.size, o.yaw_deg) for o in w.obstacles]
+                  + [_Rect(d.position, d.size, d.yaw_deg) for d in w.decoys]
+                  + [_Rect(d.position, d.size, 0.0) for d in w.distractors])
+        for i, a in enumerate(bodies):  # passages of at least 0.6 m between floor bodies
+            for b in bodies[i + 1:]:
+                grown = _Rect(a.centre, (0.0, 0.0), 0.0, margin=0.0)
+                grown.half, grown.axes = (a.half[0] + 0.3 - 1e-6, a.half[1] + 0.3 - 1e-6), a.axes
+                other = _Rect(b.centre, (0.0, 0.0), 0.0)
+                other.half, other.axes = (b.half[0] + 0.3 - 1e-6, b.half[1] + 0.3 - 1e-6), b.axes
+                assert not grown.overlaps(other)
+    assert 4.5 <= min(seen["arena"]) and max(seen["arena"]) <= 14.0 and max(seen["arena"]) > 12.5
+    assert 0.0 <= min(seen["image"]) < 1.0 and 7.0 < max(seen["image"]) <= 8.0
+    assert 0.0 <= min(seen["rays"]) and 0.017 < max(seen["rays"]) <= 0.02
+    assert 0.0 <= min(seen["odo"]) and 0.035 < max(seen["odo"]) <= 0.04
+    for key, (lo, hi) in (("depth", (0.5, 0.9)), ("width", (0.7, 1.4)), ("height", (0.4, 0.7))):
+        assert lo <= min(seen[key]) < lo + 0.05 and hi - 0.05 < max(seen[key]) <= hi
+    assert min(seen["gap"]) < 1.2 and sum(g < 1.4 for g in seen["gap"]) >= 30  # tight docks
+    assert len(seen["walls"]) >= 50 and max(o.size[1] for o in seen["walls"]) > 3.8
+    assert seen["clutter"] >= 100
+
+
+def test_sample_worlds_wide_flag(tmp_path: Path, capsys):
+    from hybrid_nav.cli import main
+
+    out = tmp_path / "wide"
+    assert main(["sample-worlds", "--n", "2", "--seed", "5", "--out", str(out), "--wide"]) == 0
+    assert "2 sampled wide scenarios" in capsys.readouterr().out
+    data = yaml.safe_load((out / "sampled_5.yaml").read_text())
+    assert data == sample_scenario(5, SamplerConfig.wide())
+    assert "noise" in data["world"]["robot"] and "size" in data["world"]["table"]
