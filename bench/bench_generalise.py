@@ -4,14 +4,17 @@ Samples ``--worlds`` scenarios with :mod:`hybrid_nav.sim.sampling` (world ``i`` 
 seed ``--seed + i``), runs ``--episodes`` episodes in each (random robot starts from the
 world's own seeds) with the given controllers, and prints one JSON document: success rate,
 episodes, a count per failure code and per failure reason (``failure_detail``, numbers
-replaced by ``#``), median real-time factor (simulated over wall seconds) and, since a shared
-machine's load changes wall time, the median simulated seconds per CPU second of the episode's
-process, the 1-minute load average, and the per-world results. ``--jobs 2`` runs worlds
-in two processes (wall time only; every figure is the same).
+replaced by ``#``), median real-time factor (simulated over wall seconds), the 1-minute load
+average, and the per-world results. ``--wide`` samples from :meth:`SamplerConfig.wide`
+(noisy sensors, big tables, tight docks, narrow passages, long walls, big arenas, clutter).
 
-Tuned on sampler seeds 0-199; report on held-out seeds from 1000:
+Every episode is one job of :mod:`hybrid_nav.runner.executor`: ``--workers N`` runs N at once
+(Ray; wall time only, every figure is the same for any N). ``--figures DIR`` writes the path
+picture of every failed episode there.
 
-    python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 1000 --jobs 2
+Default sampler: tuned on sampler seeds 0-199; report on held-out seeds from 1000:
+
+    python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 1000 --workers 2
 
 ``--merge A.json B.json`` pools runs over disjoint seed ranges into one document.
 """
@@ -26,14 +29,18 @@ import re
 import statistics
 import sys
 import time
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed  # noqa: E402
+from hybrid_nav.sim.sampling import (  # noqa: E402
+    SamplerConfig,
+    sample_scenario,
+    to_scenario,
+    world_seed,
+)
 
 
 def reason_class(detail: str | None) -> str | None:
@@ -43,30 +50,69 @@ def reason_class(detail: str | None) -> str | None:
     return re.sub(r"-?\d+(\.\d+)?", "#", detail)
 
 
-def run_world(job: tuple[int, int, dict[str, str]]) -> dict[str, Any]:
-    """All episodes of one sampled world (a worker process's unit of work)."""
-    from hybrid_nav.runner.episode import episode_seeds, run_episode
+def episode_record(res: Any) -> dict[str, Any]:
+    """The per-episode figures of one :class:`~hybrid_nav.runner.episode.EpisodeResult`."""
+    return {"seed": res.seed, "success": res.success, "failure": res.failure,
+            "failure_detail": res.failure_detail,
+            "sim_seconds": round(res.sim_seconds, 2),
+            "real_time_factor": round(res.real_time_factor, 2),
+            "relocalised": int(res.counters.get("relocalise", 0)),
+            "scan_jumps": int(res.counters.get("scan_jump", 0)),
+            "restrategised": int(res.counters.get("no_progress", 0))}
 
-    seed, episodes, controllers = job
-    data = sample_scenario(seed, controllers=controllers, episodes=episodes)
-    scenario = to_scenario(data)
-    eps = []
-    for i, s in enumerate(episode_seeds(seed, episodes)):
-        cpu0 = time.process_time()
-        res = run_episode(scenario, s, index=i, record_ticks=False)
-        cpu = time.process_time() - cpu0
-        eps.append({"seed": s, "success": res.success, "failure": res.failure,
-                    "failure_detail": res.failure_detail,
-                    "sim_seconds": round(res.sim_seconds, 2),
-                    "real_time_factor": round(res.real_time_factor, 2),
-                    "cpu_real_time_factor": round(res.sim_seconds / max(cpu, 1e-9), 2),
-                    "relocalised": int(res.counters.get("relocalise", 0)),
-                    "scan_jumps": int(res.counters.get("scan_jump", 0))})
+
+def world_record(data: dict[str, Any], eps: list[dict[str, Any]]) -> dict[str, Any]:
+    """One sampled world (its scenario ``data``) and its episodes' records."""
     w = data["world"]
-    return {"world_seed": seed, "arena": w["arena"]["size"], "table": w["table"],
-            "landmark": w["landmark"]["colour"],
-            "counts": {k: len(w.get(k, [])) for k in ("obstacles", "distractors", "decoys")},
-            "successes": sum(e["success"] for e in eps), "episodes": eps}
+    rec = {"world_seed": data["seed"], "arena": w["arena"]["size"], "table": w["table"],
+           "landmark": w["landmark"]["colour"],
+           "counts": {k: len(w.get(k, [])) for k in ("obstacles", "distractors", "decoys",
+                                                      "clutter")},
+           "successes": sum(e["success"] for e in eps), "episodes": eps}
+    if "noise" in w["robot"]:
+        rec["noise"] = w["robot"]["noise"]
+    return rec
+
+
+def run_worlds(seeds: list[int], episodes: int, controllers: dict[str, str],
+               cfg: SamplerConfig | None, workers: int = 1,
+               figures: str | None = None,
+               on_world: Any = None) -> list[dict[str, Any]]:
+    """All episodes of the worlds of sampler ``seeds`` through one executor (``workers`` at
+    once); each world's record (:func:`world_record`) is handed to ``on_world`` as soon as its
+    last episode is in. The records are in seed order and do not depend on ``workers``."""
+    from hybrid_nav.runner.episode import episode_seeds
+    from hybrid_nav.runner.executor import EpisodeJob, make_executor
+
+    datas = {s: sample_scenario(s, cfg, controllers=controllers, episodes=episodes)
+             for s in seeds}
+    jobs = [EpisodeJob(to_scenario(datas[s]), es, i, key=s, top_view=figures is not None)
+            for s in seeds for i, es in enumerate(episode_seeds(s, episodes))]
+    got: dict[int, dict[int, dict[str, Any]]] = {s: {} for s in seeds}
+    records: dict[int, dict[str, Any]] = {}
+    with make_executor(workers) as ex:
+        for out in ex.imap(jobs, ordered=False):
+            s, res = out.job.key, out.result
+            got[s][out.job.index] = episode_record(res)
+            if figures is not None and not res.success and res.path:
+                write_failure_figure(Path(figures), datas[s], res)
+            if len(got[s]) == episodes:
+                records[s] = world_record(datas[s], [got[s][i] for i in range(episodes)])
+                if on_world is not None:
+                    on_world(records[s])
+    return [records[s] for s in seeds]
+
+
+def write_failure_figure(folder: Path, data: dict[str, Any], res: Any) -> Path:
+    """The path picture of a failed episode: ``folder/world_SEED_epI.png``."""
+    from hybrid_nav.runner.plots import write_top_path
+
+    ep = {"index": res.index, "seed": res.seed, "success": res.success,
+          "failure": res.failure, "phases": res.phases}
+    return write_top_path(folder / f"world_{data['seed']}_ep{res.index}.png", ep, res.path,
+                          res.top_view, tuple(data["world"]["arena"]["size"]),
+                          title=f"world {data['seed']} ep {res.index}: {res.failure}: "
+                                f"{res.failure_detail}")
 
 
 def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
@@ -93,6 +139,7 @@ def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
         "load_average_1min": round(os.getloadavg()[0], 1),
         "wall_seconds": round(wall_seconds, 1),
         "targets": {"success_rate": 0.95, "median_real_time_factor": 10.0},
+        "restrategised": sum(e.get("restrategised", 0) for e in eps),
         "per_world": worlds,
     }
 
@@ -115,7 +162,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=2, help="episodes per world")
     ap.add_argument("--seed", type=int, default=1000, help="first sampler seed")
     ap.add_argument("--controllers", default="approach=scripted,dock=scripted,grasp=ik")
-    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--workers", "--jobs", dest="workers", type=int, default=1,
+                    help="episodes at once (hybrid_nav.runner.executor; figures independent "
+                    "of N)")
+    ap.add_argument("--wide", action="store_true",
+                    help="sample from SamplerConfig.wide() (the wider ranges of issue 22)")
+    ap.add_argument("--figures", default=None, metavar="DIR",
+                    help="write the path picture of every failed episode to DIR")
     ap.add_argument("--merge", nargs="+", metavar="JSON", default=None,
                     help="instead of running: pool the per-world results of earlier runs "
                     "(their JSON documents or --partial files)")
@@ -138,28 +191,29 @@ def main(argv: list[str] | None = None) -> int:
         out["merged_from"] = list(args.merge)
         print(json.dumps(out, indent=1))
         return 0
-    jobs = [(world_seed(args.seed, i), args.episodes, controllers) for i in range(args.worlds)]
+    if args.workers < 1:
+        raise SystemExit("--workers: expected a positive number of workers")
+    cfg = SamplerConfig.wide() if args.wide else None
+    seeds = [world_seed(args.seed, i) for i in range(args.worlds)]
     t0 = time.perf_counter()
-    worlds = []
+    done: list[dict[str, Any]] = []
 
     def progress(w: dict[str, Any]) -> None:
-        worlds.append(w)
+        done.append(w)
         if args.partial:
             with open(args.partial, "a", encoding="utf-8") as fh:
                 fh.write(json.dumps(w) + "\n")
         bad = [f"{e['failure']}: {e['failure_detail']}" for e in w["episodes"] if not e["success"]]
-        print(f"[{len(worlds)}/{len(jobs)}] world {w['world_seed']}: {w['successes']}/"
+        print(f"[{len(done)}/{len(seeds)}] world {w['world_seed']}: {w['successes']}/"
               f"{len(w['episodes'])} {'; '.join(bad)}", file=sys.stderr, flush=True)
 
-    if args.jobs > 1:
-        with get_context("spawn").Pool(args.jobs) as pool:
-            for w in pool.imap_unordered(run_world, jobs, chunksize=1):
-                progress(w)
-    else:
-        for j in jobs:
-            progress(run_world(j))
+    worlds = run_worlds(seeds, args.episodes, controllers, cfg, args.workers, args.figures,
+                        progress)
     worlds.sort(key=lambda w: w["world_seed"])
-    print(json.dumps(summarise(worlds, controllers, time.perf_counter() - t0), indent=1))
+    out = summarise(worlds, controllers, time.perf_counter() - t0)
+    out["sampler"] = "wide" if args.wide else "default"
+    out["workers"] = args.workers
+    print(json.dumps(out, indent=1))
     return 0
 
 
