@@ -26,6 +26,14 @@ from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under thei
 
 _RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))  # layout of approach_observation
 
+TUNED_TABLE_DEPTH_M = 0.6
+"""The table depth the approach gains were tuned on (``TableSpec``'s default): the plate stands
+this deep table's setback behind the face, and ``stop_range_m`` counts from the plate."""
+
+TABLE_DEPTH_KEY = "table_depth_m"
+"""``ControlContext.info`` key of the sought table's depth by design (m): prior knowledge of
+the station, as the plate's design height is, not a sensed pose."""
+
 
 class ApproachGains(Config):
     """Gains of the scripted approach: landmark bearing servo, obstacle repulsion, recovery."""
@@ -38,7 +46,9 @@ class ApproachGains(Config):
                     "small.")
     stop_range_m: float = Field(
         1.45,
-        description="Stop when the landmark's estimated range falls below this (docking zone).")
+        description="Stop when the landmark's estimated range falls below this (docking zone), "
+                    "for the 0.6 m deep table; a deeper one (ControlContext.info "
+                    "table_depth_m) adds its extra depth.")
     avoid_distance: float = Field(
         0.55,
         description="Rays shorter than this (x ray range) push the robot away (obstacle "
@@ -90,6 +100,7 @@ class ScriptedApproach(Controller):
         self._clear()
 
     def _clear(self) -> None:
+        self._extra = 0.0  # how much further back the plate stands than on the tuned table
         self._escape = Escape(self.escape_steps, 0.8, control_dt=self.gains.control_dt)
         self._odom = Odometry()
         self._last = np.zeros(2)
@@ -100,6 +111,10 @@ class ScriptedApproach(Controller):
     def reset(self, context) -> None:  # noqa: ANN001 - see Controller.reset
         super().reset(context)
         self._clear()
+        info = getattr(context, "info", None) or {}
+        # a deeper table sets its plate further back behind the face: the stop range and the
+        # zone where the table trips the rays count from the face, so they move back with it
+        self._extra = float(info.get(TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M)) - TUNED_TABLE_DEPTH_M
 
     @property
     def searching(self) -> bool:
@@ -143,7 +158,8 @@ class ScriptedApproach(Controller):
         rays = obs[_RAYS]
         turn_avoid, speed = avoidance_turn(rays, g.avoid_distance, g.k_avoid)
         range_m = float(obs[5]) * 10.0 if in_sight else np.inf
-        blocked = speed < 0.15 and range_m > g.stop_range_m + 0.4
+        stop_range = g.stop_range_m + self._extra
+        blocked = speed < 0.15 and range_m > stop_range + 0.4
         if blocked and not self._escape.active:
             # a local minimum between servo and avoidance: turn away, then drive clear
             self._escape.start(turn_avoid)
@@ -160,12 +176,12 @@ class ScriptedApproach(Controller):
             self._remember(bearing, range_m)
         omega = g.k_bearing * bearing
         v = g.cruise * max(0.0, math.cos(bearing)) ** 4 * speed
-        if range_m < g.stop_range_m:
+        if range_m < stop_range:
             v = 0.0
-        elif range_m < g.stop_range_m + 0.6:
-            v *= 0.4 + (range_m - g.stop_range_m) / 0.6 * 0.6
+        elif range_m < stop_range + 0.6:
+            v *= 0.4 + (range_m - stop_range) / 0.6 * 0.6
         # near the goal the table itself trips the rays: trust the servo there
-        if range_m > g.stop_range_m + 0.4:
+        if range_m > stop_range + 0.4:
             omega += turn_avoid * (1.0 - abs(bearing) / math.pi)
         return np.clip(np.array([v, omega], dtype=np.float32), -1.0, 1.0)
 
