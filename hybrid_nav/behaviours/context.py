@@ -123,12 +123,18 @@ class EpisodeContext:
         raise NotImplementedError
 
     def control_context(self, controller: Any = None) -> Any:
-        """What ``controller`` may use besides its observation: the seeded generator and the
-        sensor facade; the world only for a privileged controller (``*_oracle``)."""
+        """What ``controller`` may use besides its observation: the seeded generator, the
+        sensor facade and the sought table's design depth (``info["table_depth_m"]``); the
+        world only for a privileged controller (``*_oracle``)."""
         from hybrid_nav.controllers.base import ControlContext, is_privileged
 
-        world = getattr(self, "world", None) if is_privileged(controller) else None
-        return ControlContext(rng=self.rng, sensors=getattr(self, "facade", None), world=world)
+        live = getattr(self, "world", None)
+        world = live if is_privileged(controller) else None
+        # prior knowledge of the station sought (its design, as the plate's design height):
+        # the table's depth, which sets how far behind the face the plate stands
+        info = {} if live is None else {"table_depth_m": float(live.spec.table.size[0])}
+        return ControlContext(rng=self.rng, sensors=getattr(self, "facade", None), world=world,
+                              info=info)
 
     def approach_obs(self, percept: Any) -> np.ndarray:
         raise NotImplementedError

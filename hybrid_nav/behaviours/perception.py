@@ -16,6 +16,7 @@ from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
+from hybrid_nav.controllers.scripted import TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M
 
 
 @behaviour("take_omni_picture")
@@ -120,7 +121,9 @@ class AtTable(Condition):
     """Condition: the robot is at the table, judged from its own omni landmark range and bearing.
 
     Reads /percept. SUCCESS when the landmark is in sight within ``max_range_m`` (camera to
-    landmark, horizontal) and ``max_bearing_deg`` of straight ahead (line 10: hand over to docking);
+    landmark, horizontal; for the 0.6 m deep table, a deeper table's plate standing further
+    behind its face adds the extra depth, known by design) and ``max_bearing_deg`` of straight
+    ahead (line 10: hand over to docking);
     the running approach's timeline segment then ends as SUCCESS. (A sliver of blended pixels
     with the landmark's hue is not a landmark at all: the detector's outline test rejects a
     blob far shorter than a plate at its range, ``DetectorConfig.min_size_ratio``.)
@@ -140,7 +143,10 @@ class AtTable(Condition):
         if math.isnan(lm.range_m):
             return False
         prm = self.params
-        ok = lm.range_m <= prm.max_range_m and abs(lm.bearing_deg) <= prm.max_bearing_deg
+        info = getattr(self.ctx.control_context(), "info", None) or {}
+        depth = info.get(TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M)
+        max_range = prm.max_range_m + float(depth) - TUNED_TABLE_DEPTH_M
+        ok = lm.range_m <= max_range and abs(lm.bearing_deg) <= prm.max_bearing_deg
         if ok:  # the approach that brought the robot here has done its job
             self.ctx.phase_end("approach", "SUCCESS")
         return ok

@@ -4,29 +4,29 @@ The lecture tree's reactive selector switches between ``approach`` (landmark in 
 ``wander`` (not in sight). Where the approach cannot finish (a table wider or deeper than the
 one it was tuned on, a face the rays take for an obstacle, the landmark lost at the same spot
 each time), the two alternate until the time limit. :class:`ProgressWatch` notices that from
-the robot's own readings: the omni camera's landmark range (and the wheel odometry, for the
-record) never gets ``progress_m`` below the best so far for ``stall_s`` seconds while the
-approach is entered again and again. :class:`NoProgressGuard` wraps the approach branch: when
-the watch fires it keeps the approach off for ``away_s`` seconds, so that the wander branch
-searches from another place (the scripted approach's recovery heads round the landmark to
-another side, the search map to places not visited lately), then lets it approach afresh.
+the robot's own readings: the omni camera's landmark range (its median over a few seconds)
+never gets ``progress_m`` below the best so far for ``stall_s`` seconds while the approach is
+entered again and again. :class:`MakingProgress`, a condition before the approach:
+when the watch fires it keeps the approach off for ``away_s`` seconds, so that the wander
+branch searches from another place (the scripted approach's recovery heads round the landmark
+to another side, the search map to places not visited lately), then lets it approach afresh.
 
-No ground truth: the guard reads ``/percept`` (the landmark range the omni camera estimates)
-and the episode's clock only.
+No ground truth: the condition reads ``/percept`` (the landmark range the omni camera
+estimates) and the episode's clock only.
 """
 
 from __future__ import annotations
 
+import collections
 import math
-from typing import Any
+import statistics
 
-import py_trees
-from py_trees.common import Status
 from pydantic import Field
 
-from hybrid_nav.behaviours.registry import BehaviourParams
+from hybrid_nav.behaviours.base import Condition
+from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
 
-__all__ = ["NoProgressGuard", "ProgressParams", "ProgressWatch"]
+__all__ = ["MakingProgress", "ProgressParams", "ProgressWatch"]
 
 
 class ProgressParams(BehaviourParams):
@@ -36,11 +36,14 @@ class ProgressParams(BehaviourParams):
     progress_m: float = Field(
         0.15, gt=0, description="a landmark range this much below the best so far is progress")
     stall_s: float = Field(
-        30.0, gt=0, description="no progress for this long (sim s) while the approach keeps "
+        40.0, gt=0, description="no progress for this long (sim s) while the approach keeps "
         "being entered is a loop")
     min_entries: int = Field(
-        2, ge=1, description="approach entries (after a wander) since the last progress that "
+        3, ge=1, description="approach entries (after a wander) since the last progress that "
         "a loop needs")
+    smooth_s: float = Field(
+        3.0, gt=0, description="progress is judged on the median landmark range over this "
+        "long (sim s): single readings flicker")
     away_s: float = Field(
         15.0, gt=0, description="once a loop is found, keep the approach off this long (the "
         "wander searches from elsewhere)")
@@ -54,7 +57,8 @@ class ProgressWatch:
 
     Each :meth:`update` takes the sim time (s), whether the approach branch ran this tick and
     the landmark range the omni camera estimated (m; None or NaN when not in sight). Progress is
-    a range ``progress_m`` below the best since the last progress (or since the last loop). A
+    the median of the ranges read in the last ``smooth_s`` falling ``progress_m`` below its
+    best since the last progress (or since the last loop). A
     loop is ``stall_s`` without progress with at least ``min_entries`` entries into the approach
     (each after a tick of wandering) in that time. After a loop the best range is forgotten:
     the next approach starts from elsewhere.
@@ -62,6 +66,7 @@ class ProgressWatch:
 
     def __init__(self, params: ProgressParams | None = None) -> None:
         self.params = params or ProgressParams()
+        self._last_observed: float | None = None
         self.reset()
 
     def reset(self, t: float | None = None) -> None:
@@ -71,6 +76,17 @@ class ProgressWatch:
         self.entries = 0
         self.approaching = False
         self.loops = 0
+        self.recent: collections.deque[tuple[float, float]] = collections.deque()
+
+    def observe(self, t: float, range_m: float | None, tick_period: float) -> bool:
+        """One tick of the approach (the landmark in sight): :meth:`update`, after a tick of
+        wandering when more than 1.5 ``tick_period`` passed since the last observation (the
+        selector wandered in between). True on the tick a loop is found."""
+        last = self._last_observed
+        if last is not None and last <= t and t - last > 1.5 * tick_period:
+            self.update(last + 1e-6, False, None)
+        self._last_observed = t
+        return self.update(t, True, range_m)
 
     def update(self, t: float, approaching: bool, range_m: float | None) -> bool:
         prm = self.params
@@ -79,11 +95,18 @@ class ProgressWatch:
         if approaching and not self.approaching:
             self.entries += 1
         self.approaching = approaching
-        if range_m is not None and math.isfinite(range_m) and range_m < self.best - prm.progress_m:
-            self.best = float(range_m)
-            self.since = t
-            self.entries = 1 if approaching else 0
-            return False
+        recent = self.recent
+        if range_m is not None and math.isfinite(range_m):
+            recent.append((t, float(range_m)))
+        while recent and recent[0][0] < t - prm.smooth_s:
+            recent.popleft()
+        if range_m is not None and recent:
+            median = statistics.median(r for _, r in recent)
+            if median < self.best - prm.progress_m:
+                self.best = median
+                self.since = t
+                self.entries = 1 if approaching else 0
+                return False
         assert self.since is not None
         if t - self.since >= prm.stall_s and self.entries >= prm.min_entries:
             loops = self.loops + 1
@@ -93,71 +116,46 @@ class ProgressWatch:
         return False
 
 
-class NoProgressGuard(py_trees.decorators.Decorator):
-    """The approach branch under a :class:`ProgressWatch`: its child's status, except FAILURE
-    (without ticking it) for ``away_s`` after a loop was found, so that the selector above
-    wanders instead. Counts each loop in the episode's ``no_progress`` counter.
+@behaviour("making_progress")
+class MakingProgress(Condition):
+    """Condition: the approach is getting somewhere (the lecture tree's guard before
+    ``approach``, after ``landmark in sight?``).
 
-    Args:
-        name: the node's name.
-        child: the approach branch (``landmark in sight?`` then ``approach``).
-        params: :class:`ProgressParams`.
+    Reads /percept. Ticked only while the landmark is in sight, it feeds a
+    :class:`ProgressWatch` (a tick after a gap in its ticks is a new entry into the approach:
+    the selector wandered in between). SUCCESS, except for ``away_s`` after the watch found a
+    loop: then FAILURE, so the selector above wanders instead and searches from elsewhere;
+    each loop counts in the episode's ``no_progress`` counter. Honest: the omni camera's
+    landmark range and the sim clock only.
     """
 
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour,
-                 params: ProgressParams | None = None) -> None:
-        super().__init__(name=name, child=child)
-        self.params = params or ProgressParams()
+    Params = ProgressParams
+
+    def __init__(self, name: str, params: BehaviourParams | None = None) -> None:
+        super().__init__(name, params)
         self.watch = ProgressWatch(self.params)
         self.away_until = -math.inf
-        self._ctx_seen: Any = None
-        self._last_t = -math.inf
+        self._last_t: float | None = None
 
-    @staticmethod
-    def _episode() -> Any:
-        return py_trees.blackboard.Blackboard.get("/episode")
-
-    @staticmethod
-    def _range() -> float | None:
-        p = py_trees.blackboard.Blackboard.get("/percept")
-        lm = getattr(p, "landmark", None)
-        if lm is None or not lm.in_sight:
-            return None
-        return float(lm.range_m)
-
-    def tick(self):  # noqa: ANN201 - py_trees' generator protocol
-        ctx = self._episode()
-        now = float(ctx.time)
-        if ctx is not self._ctx_seen or now < self._last_t:
-            self._ctx_seen = ctx  # a new episode: a fresh watch
-            self.watch.reset(now)
+    def check(self) -> bool:
+        prm = self.params
+        if not prm.enabled:
+            return True
+        t = float(self.ctx.time)
+        if self._last_t is None or t < self._last_t:  # a new episode: a fresh watch
+            self.watch = ProgressWatch(prm)
             self.away_until = -math.inf
-        self._last_t = now
-        if not self.params.enabled:
-            yield from self._tick_child()
-            return
-        if now < self.away_until:
-            if self.decorated.status == Status.RUNNING:
-                self.decorated.stop(Status.INVALID)
-            self.watch.update(now, False, None)
-            self.feedback_message = f"no progress: searching elsewhere until {self.away_until:.0f} s"
-            self.stop(Status.FAILURE)
-            yield self
-            return
-        yield from self._tick_child()
-        approaching = self.status in (Status.RUNNING, Status.SUCCESS)
-        if self.watch.update(now, approaching, self._range()):
-            ctx.count("no_progress")
-            self.away_until = now + self.params.away_s
+        self._last_t = t
+        if t < self.away_until:
+            self.feedback_message = (f"no progress: searching elsewhere until "
+                                     f"{self.away_until:.0f} s")
+            return False
+        p = self.percept()
+        lm = getattr(p, "landmark", None)
+        rng = float(lm.range_m) if lm is not None and lm.in_sight else None
+        if self.watch.observe(t, rng, float(self.ctx.tick_period)):
+            self.ctx.count("no_progress")
+            self.away_until = t + prm.away_s
             self.feedback_message = "no progress: approach and wander alternate"
-
-    def _tick_child(self):  # noqa: ANN202 - a generator of behaviours
-        yield from self.decorated.tick()
-        new_status = self.decorated.status
-        if new_status != Status.RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
-
-    def update(self) -> Status:  # not used by tick(); kept for py_trees' interface
-        return self.decorated.status
+            return False
+        return True

@@ -50,6 +50,7 @@ LIBRARY_MODULES: tuple[str, ...] = (
     "hybrid_nav.behaviours.perception",
     "hybrid_nav.behaviours.wander",
     "hybrid_nav.behaviours.approach",
+    "hybrid_nav.behaviours.progress",
     "hybrid_nav.behaviours.dock",
     "hybrid_nav.behaviours.grasp",
     "hybrid_nav.behaviours.leaves",

@@ -12,6 +12,8 @@
             at table?                         line 10 -> leave the loop
             approach while in sight           Sequence (reactive)
               landmark in sight?              lines 3, 8
+              making progress?                approach and wander alternating without getting
+                                              nearer -> wander elsewhere a while (progress.py)
               approach                        line 7 (the approach controller)
             wander                            lines 5, 9 (LANDMARK_NOT_FOUND)
       align                                   Phase II: staging pose in front of the face
@@ -36,6 +38,7 @@ from hybrid_nav.behaviours.dock import Dock, SensorCheck
 from hybrid_nav.behaviours.grasp import Grasp, VerifyLift
 from hybrid_nav.behaviours.leaves import Retreat
 from hybrid_nav.behaviours.perception import AtTable, LandmarkInSight, TakeOmniPicture
+from hybrid_nav.behaviours.progress import MakingProgress, ProgressParams
 from hybrid_nav.behaviours.registry import BehaviourParams, builtin_tree
 from hybrid_nav.behaviours.wander import Wander
 
@@ -74,6 +77,9 @@ class LectureParams(_FetchParams):
         default_factory=LandmarkInSight.Params, description="the sight test's parameters")
     approach: Approach.Params = Field(
         default_factory=Approach.Params, description="the approach leaf's parameters")
+    progress: ProgressParams = Field(
+        default_factory=ProgressParams, description="the progress guard's parameters (approach "
+        "and wander alternating without getting nearer)")
 
 
 class ChargingParams(_FetchParams):
@@ -104,6 +110,7 @@ def lecture_tree(label: str, prm: LectureParams) -> py_trees.behaviour.Behaviour
     verify."""
     in_sight = py_trees.composites.Sequence("approach while in sight", memory=False, children=[
         LandmarkInSight("landmark in sight?", prm.landmark_in_sight),
+        MakingProgress("making progress?", prm.progress),
         Approach("approach", prm.approach)])
     navigate = py_trees.composites.Selector("at table or go there", memory=False, children=[
         AtTable("at table?", prm.at_table), in_sight, Wander("wander", prm.wander)])
