@@ -166,7 +166,7 @@ class SamplerConfig(Config):
             arena_side_m=(4.5, 14.0), noise_image=(0.0, 8.0), noise_rays_m=(0.0, 0.02),
             noise_odometry=(0.0, 0.04),
             table_size_range=((0.5, 0.9), (0.7, 1.4), (0.4, 0.7)),
-            dock_area_depth_m=1.0, tight_dock_p=0.3, passage_m=0.6, long_walls=(0, 2),
+            tight_dock_p=0.3, passage_m=0.6, long_walls=(0, 2),
             obstacles=(0, 8), clutter=(0, 3), max_sim_seconds=240.0)
         base.update(changes)
         return cls(**base)
@@ -243,11 +243,15 @@ def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
         table = _Rect((x, y), (depth, width), yaw)
         if not _inside(table, half_w, half_d, cfg.table_wall_margin_m):
             continue
-        # the docking area: the floor in front of the face (the table's local -x side)
+        # the docking area: the floor in front of the face (the table's local -x side); a tight
+        # dock's is as deep as its gap to the wall allows
         a = math.radians(yaw)
-        along = depth / 2 + cfg.dock_area_depth_m / 2
+        area_depth = cfg.dock_area_depth_m
+        if tight:
+            area_depth = min(area_depth, cfg.tight_dock_m[0] - cfg.dock_area_wall_margin_m)
+        along = depth / 2 + area_depth / 2
         centre = (x - along * math.cos(a), y - along * math.sin(a))
-        area = _Rect(centre, (cfg.dock_area_depth_m, width + 2 * cfg.dock_area_margin_m), yaw)
+        area = _Rect(centre, (area_depth, width + 2 * cfg.dock_area_margin_m), yaw)
         if not _inside(area, half_w, half_d, cfg.dock_area_wall_margin_m):
             continue
         # the validator checks the table by its footprint circle
