@@ -91,3 +91,49 @@ def test_a_big_table_is_reached_without_alternating():
     sc = sc.model_copy(update={"world": world})
     res = run_episode(sc, series("loop")["seed"], record_ticks=False)
     assert res.success, (res.failure, res.failure_detail)
+
+
+def test_the_condition_keeps_the_approach_off_after_a_loop():
+    """In a reactive selector (approach while in sight | wander), with the landmark seen 8 s at
+    about 1.9 m then lost 3 s, again and again: the approach is cut off for ``away_s`` once the
+    watch fires, and the episode counts it."""
+    import py_trees
+    from py_trees.common import Status
+
+    from hybrid_nav.behaviours import reset_blackboard
+    from hybrid_nav.behaviours.base import LibraryBehaviour
+    from tests.behaviours.test_behaviours import FakeEpisode, landmark
+
+    class Runs(LibraryBehaviour):
+        def step(self) -> Status:
+            return Status.RUNNING
+
+    def script(t: float) -> dict:
+        seen = (t % 11.0) < 8.0
+        return {"landmark": landmark(0.0, 1.9) if seen else landmark()}
+
+    ctx = FakeEpisode(script=script)
+    reset_blackboard(ctx)
+    try:
+        prm = ProgressParams()
+        from hybrid_nav.behaviours.perception import LandmarkInSight, TakeOmniPicture
+
+        seq = py_trees.composites.Sequence("approach while in sight", memory=False, children=[
+            LandmarkInSight("landmark in sight?"), MakingProgress("making progress?", prm),
+            Runs("approach")])
+        root = py_trees.composites.Sequence("reach", memory=False, children=[
+            TakeOmniPicture("take omni picture"),
+            py_trees.composites.Selector("go", memory=False, children=[seq, Runs("wander")])])
+        tips = []
+        for _ in range(1500):
+            root.tick_once()
+            tips.append((round(ctx.t, 2), root.tip().name, script(ctx.t)["landmark"].in_sight))
+            ctx.t = round(ctx.t + 0.1, 6)
+        fired = ctx.counters.get("no_progress", 0)
+        assert fired >= 1
+        # some ticks with the landmark in sight went to wander: the approach was kept off
+        cut = [t for t, tip, seen in tips if seen and tip == "wander"]
+        assert cut and cut[0] >= prm.stall_s
+        assert any(tip == "approach" for t, tip, _ in tips if t > cut[0] + prm.away_s + 11.0)
+    finally:
+        reset_blackboard(None)
