@@ -189,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         worlds.sort(key=lambda w: w["world_seed"])
         out = summarise(worlds, controllers, wall)
         out["merged_from"] = list(args.merge)
+        out["sampler"] = "wide" if args.wide else "default"
         print(json.dumps(out, indent=1))
         return 0
     if args.workers < 1:
