@@ -168,6 +168,15 @@ for _name, _doc in _EPISODE_READINGS.items():
 del _name, _doc
 
 
+TABLE_DEPTH_KEY = "table_depth_m"
+"""``ControlContext.info`` key: the sought table's depth by design (m), which sets how far
+behind its face the plate stands (prior knowledge, as the plate's design height is)."""
+
+TUNED_TABLE_DEPTH_M = 0.6
+"""The table depth (``TableSpec``'s default) the approach's ranges were tuned on: the scripted
+approach's stop range and ``at_table``'s range count from the plate of a table this deep."""
+
+
 @dataclass
 class ControlContext:
     """What a controller may use besides its observation."""
@@ -180,3 +189,5 @@ class ControlContext:
     """The :class:`hybrid_nav.sim.world.World`: set only for privileged controllers
     (:func:`hybrid_nav.controllers.base.is_privileged`), None for every other."""
     info: dict[str, Any] = field(default_factory=dict)
+    """Prior knowledge of the station sought, by design (never a sensed pose):
+    ``info[TABLE_DEPTH_KEY]``, the table's depth (m)."""

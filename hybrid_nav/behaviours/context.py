@@ -22,6 +22,7 @@ import numpy as np
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.stations import StationMemory
 from hybrid_nav.perception import LandmarkObservation
+from hybrid_nav.sealed import TABLE_DEPTH_KEY
 
 FAILURE_CODES = (
     "LANDMARK_NOT_FOUND",
@@ -132,7 +133,7 @@ class EpisodeContext:
         world = live if is_privileged(controller) else None
         # prior knowledge of the station sought (its design, as the plate's design height):
         # the table's depth, which sets how far behind the face the plate stands
-        info = {} if live is None else {"table_depth_m": float(live.spec.table.size[0])}
+        info = {} if live is None else {TABLE_DEPTH_KEY: float(live.spec.table.size[0])}
         return ControlContext(rng=self.rng, sensors=getattr(self, "facade", None), world=world,
                               info=info)
 

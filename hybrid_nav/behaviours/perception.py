@@ -16,7 +16,7 @@ from hybrid_nav.behaviours.base import Condition, LibraryBehaviour
 from hybrid_nav.behaviours.context import landmark_summary
 from hybrid_nav.behaviours.rays import ray_origins
 from hybrid_nav.behaviours.registry import BehaviourParams, behaviour
-from hybrid_nav.controllers.scripted import TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M
+from hybrid_nav.sealed import TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M
 
 
 @behaviour("take_omni_picture")

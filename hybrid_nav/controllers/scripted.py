@@ -13,6 +13,7 @@ from pydantic import Field
 
 from hybrid_nav.config import Config
 from hybrid_nav.controllers.base import Controller, ControllerParams, config_params
+from hybrid_nav.sealed import TABLE_DEPTH_KEY, TUNED_TABLE_DEPTH_M
 from hybrid_nav.sensing.faces import FaceEstimate
 from hybrid_nav.sensing.geometry import GEOMETRY, MAX_SPEED, MAX_TURN, RAY_BEARINGS_DEG
 from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under their old names)
@@ -26,13 +27,6 @@ from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under thei
 
 _RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))  # layout of approach_observation
 
-TUNED_TABLE_DEPTH_M = 0.6
-"""The table depth the approach gains were tuned on (``TableSpec``'s default): the plate stands
-this deep table's setback behind the face, and ``stop_range_m`` counts from the plate."""
-
-TABLE_DEPTH_KEY = "table_depth_m"
-"""``ControlContext.info`` key of the sought table's depth by design (m): prior knowledge of
-the station, as the plate's design height is, not a sensed pose."""
 
 
 class ApproachGains(Config):
