@@ -66,6 +66,12 @@ class Table:
     rows: list[Row]
 
 
+def _tree_wide(d: dict) -> list[str]:
+    """:func:`_tree` for a run of the wide sampler (``bench_generalise.py --wide``)."""
+    cells = _tree(d)
+    return [f"{cells[0]} (wide sampler)", *cells[1:]]
+
+
 def _tree(d: dict) -> list[str]:
     c = d["controllers"]
     lo, hi = d["sampler_seeds"]
@@ -460,6 +466,20 @@ TABLES = [
                 "--controllers approach=scripted,dock=scripted,grasp=cacla; the same with "
                 "--worlds 30 --seed 1020; --merge A.json B.json",
                 _tree,
+            ),
+            Row(
+                "generalise_7000.json",
+                "python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 7000 --workers 1",
+                _tree,
+            ),
+            Row(
+                "generalise_wide_20000.json",
+                "python bench/bench_generalise.py --wide --episodes 1 --partial P.jsonl over "
+                "sampler seeds 20000-20099 in five processes side by side (--worlds 100 --seed "
+                "20000 stopped after world 20035, --worlds 4 --seed 20036, --worlds 10 --seed "
+                "20040, --worlds 50 --seed 20050 stopped after 20084, --worlds 15 --seed 20085); "
+                "--wide --merge of the five .jsonl files, each cut to its range",
+                _tree_wide,
             ),
         ],
     ),
