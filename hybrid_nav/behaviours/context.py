@@ -24,7 +24,7 @@ import numpy as np
 
 from hybrid_nav.controllers.base import Controller, is_privileged
 from hybrid_nav.readings import GripperReading, NavPercept
-from hybrid_nav.sealed import ControlContext, RobotSensors
+from hybrid_nav.sealed import TABLE_DEPTH_KEY, ControlContext, RobotSensors
 
 FAILURE_CODES = (
     "LANDMARK_NOT_FOUND",
@@ -252,10 +252,14 @@ class EpisodeContext:
         raise NotImplementedError
 
     def control_context(self, controller: Controller | None = None) -> ControlContext:
-        """What ``controller`` may use besides its observation: the seeded generator and the
-        sensor facade; the world only for a privileged controller (``*_oracle``)."""
-        world = getattr(self, "world", None) if is_privileged(controller) else None
-        return ControlContext(rng=self.rng, sensors=self.facade, world=world)
+        """What ``controller`` may use besides its observation: the seeded generator, the
+        sensor facade and the sought station's model (its design, as the plate's design
+        height: the table's depth, ``info["table_depth_m"]``, which sets how far behind the
+        face the plate stands); the world only for a privileged controller (``*_oracle``)."""
+        live = getattr(self, "world", None)
+        world = live if is_privileged(controller) else None
+        info = {} if live is None else {TABLE_DEPTH_KEY: float(live.spec.table.size[0])}
+        return ControlContext(rng=self.rng, sensors=self.facade, world=world, info=info)
 
     def approach_obs(self, percept: NavPercept) -> np.ndarray:
         raise NotImplementedError
