@@ -32,15 +32,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from hybrid_nav.sim.sampling import (  # noqa: E402
+from hybrid_nav.sim.sampling import (
     SamplerConfig,
     sample_scenario,
     to_scenario,
     world_seed,
 )
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def reason_class(detail: str | None) -> str | None:

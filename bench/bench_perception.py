@@ -52,14 +52,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from hybrid_nav.runner.tools import evaluate_perception
+from hybrid_nav.scenario import load_scenario
+from hybrid_nav.sensing.sensors import NavSensors
+from hybrid_nav.sim.camera import OmniCamera
+from hybrid_nav.sim.world import World
 
-from hybrid_nav.runner.tools import evaluate_perception  # noqa: E402
-from hybrid_nav.scenario import load_scenario  # noqa: E402
-from hybrid_nav.sensing.sensors import NavSensors  # noqa: E402
-from hybrid_nav.sim.camera import OmniCamera  # noqa: E402
-from hybrid_nav.sim.world import World  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 TARGETS = {"ms_render_detect": 10.0, "precision": 0.98, "recall": 0.95,
            "median_bearing_error_deg": 2.0}

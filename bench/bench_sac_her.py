@@ -41,12 +41,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint  # noqa: E402
-from hybrid_nav.neural.sac_her import SacHer, SacHerConfig  # noqa: E402
-from hybrid_nav.neural.train import EVAL_SEED_OFFSET, episode_seed, obs_layout_of  # noqa: E402
-from hybrid_nav.tasks import make_env  # noqa: E402
+from hybrid_nav.neural.checkpoint import load_checkpoint, shipped_checkpoint
+from hybrid_nav.neural.sac_her import SacHer, SacHerConfig
+from hybrid_nav.neural.train import EVAL_SEED_OFFSET, episode_seed, obs_layout_of
+from hybrid_nav.tasks import make_env
 
 ENV_IDS = {"reach": "hybrid_nav/ReachEE-v0", "push": "hybrid_nav/Push-v1"}
 

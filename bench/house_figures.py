@@ -239,8 +239,7 @@ def readme_lines(root: Path) -> int:
 def lab_lines(root: Path) -> dict[str, int]:
     """Docstring (+ ``description=``) and comment lines that read as lab entries
     (``bench/count_lab_lines.py``'s heuristic, reused as it is)."""
-    sys.path.insert(0, str(HERE))
-    import count_lab_lines
+    import count_lab_lines  # a sibling script (the script's folder is on sys.path)
 
     totals = {"docstrings": 0, "comments": 0}
     for path in sorted((root / PACKAGE).rglob("*.py")):
@@ -382,7 +381,6 @@ def main(argv: list[str] | None = None) -> int:
     text = json.dumps(doc, indent=2)
     print(text)
     if args.out is not None:
-        sys.path.insert(0, str(HERE.parent))
         from hybrid_nav.fileio import atomic_write_text
 
         atomic_write_text(args.out, text + "\n")
