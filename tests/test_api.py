@@ -60,6 +60,7 @@ def test_run_calls_on_tick_every_tick_with_the_robots_own_readings(tmp_path: Pat
     assert json.loads((out / "results.json").read_text()) == results.as_dict()
 
 
+@pytest.mark.slow
 def test_on_tick_watches_without_changing_the_episode():
     seen: list[Any] = []
     watched = hybrid_nav.run(DOCK, on_tick=lambda t: seen.append(

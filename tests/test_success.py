@@ -81,6 +81,7 @@ def test_docked_after_a_dock_and_not_after_a_stop():
     assert not ep["success"] and ep["failure"] == "DOCKED_NOT_MET", ep
 
 
+@pytest.mark.slow
 def test_home_is_where_the_snapshot_was_taken():
     walk_then_home = {"sequence": {"children": [WALK, "remember_home", "stop_robot"]}}
     home_then_walk = {"sequence": {"children": ["remember_home", WALK, "stop_robot"]}}

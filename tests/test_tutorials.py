@@ -115,6 +115,7 @@ def test_entry_points_name_the_tutorials_objects(name):
                 assert "." in entry_name  # PHASE.NAME
 
 
+@pytest.mark.slow
 def test_behaviour_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     run_tutorial("behaviour", tmp_path, monkeypatch)
     out = capsys.readouterr().out
@@ -132,6 +133,7 @@ def test_behaviour_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     assert "tree.sequence.children[1].spin.turn" in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_controller_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     run_tutorial("controller", tmp_path, monkeypatch)
     out = capsys.readouterr().out
@@ -172,6 +174,7 @@ def test_task_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     assert evals[-1]["mean_steps"] < 0.5 * evals[0]["mean_steps"]  # the gains improved
 
 
+@pytest.mark.slow
 def test_success_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     run_tutorial("success", tmp_path, monkeypatch)
     assert "success tree + travelled + west_of" in capsys.readouterr().out

@@ -183,6 +183,7 @@ def test_missing_tree_file_is_one_line(tmp_path: Path) -> None:
         scenario_tree(load_scenario(tmp_path / "s.yaml", controllers=False))
 
 
+@pytest.mark.slow
 def test_cli_exit_status_and_no_traceback(tmp_path: Path) -> None:
     (tmp_path / "bad.xml").write_text("<root><BehaviorTree ID='a'><nope/></BehaviorTree></root>")
     (tmp_path / "s.yaml").write_text("tree: {file: bad.xml}\n")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from hybrid_nav.behaviours.search_map import SearchMap, SearchMapConfig
 
@@ -103,6 +104,7 @@ def explore(boxes, seconds, explore_on=True, seed=0):
     return int(np.isfinite(m.visited).sum()), np.array(poses)
 
 
+@pytest.mark.slow
 def test_exploring_reaches_the_front_of_a_far_table_and_keeps_off_obstacles():
     """A table in the far corner of a cluttered room, its front facing the room's middle: the
     search reaches the wedge in front of it (within 2.5 m of the face, in front of it), whence

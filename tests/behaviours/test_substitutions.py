@@ -63,6 +63,7 @@ def test_forcing_the_dock_to_success_goes_on_to_the_grasp(tmp_path: Path):
     assert changes[0]["status"] == "SUCCESS" and "substitutions[0]" in changes[0]["msg"]
 
 
+@pytest.mark.slow
 def test_forcing_a_condition_to_failure_changes_the_path(tmp_path: Path):
     """``landmark in sight?`` forced to FAILURE for 3 s: the robot wanders instead of
     approaching, then approaches when the window closes."""
@@ -78,6 +79,7 @@ def test_forcing_a_condition_to_failure_changes_the_path(tmp_path: Path):
     assert [p[1:3] for p in forced.path] != [p[1:3] for p in plain.path]
 
 
+@pytest.mark.slow
 def test_replacing_a_node_by_a_behaviour(tmp_path: Path):
     """The dock replaced by the library's dock with a 0.5 s timeout: the episode fails there,
     every attempt."""

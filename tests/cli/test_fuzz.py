@@ -7,6 +7,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.helpers import ROOT
 
 sys.path.insert(0, str(ROOT / "bench"))
@@ -14,6 +16,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 import fuzz_scenarios  # noqa: E402
 
 
+@pytest.mark.slow
 def test_hundred_mutated_scenarios_end_in_one_line(tmp_path: Path) -> None:
     doc = fuzz_scenarios.fuzz(100, seed=7, timeout_s=20.0)
     assert doc["failures"] == [], doc["failures"][:3]

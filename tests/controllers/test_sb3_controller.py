@@ -150,6 +150,7 @@ def test_the_lecture_tree_runs_it_in_the_dock_phase(models, tmp_path):
     assert kept["dock"].steps > 0
 
 
+@pytest.mark.slow
 def test_eval_runs_it_on_its_task(models, tmp_path, capsys):
     out = tmp_path / "eval.json"
     rc = main(["eval", "dock", "--controller", "sb3", "--checkpoint", str(models["dock"]),

@@ -47,6 +47,7 @@ def test_short_fk_training_learns_to_reach_the_fixed_goal():
     assert after < 0.85 * before, (before, after)
 
 
+@pytest.mark.slow
 def test_physics_trial_and_reward_parts(env):
     """A physics trial runs 250 steps of 50 ms (or fails on the table) and its reward is (4.3)."""
     learner = Cacla(CaclaConfig(), list(env.obs_layout), np.random.default_rng(0))

@@ -168,6 +168,7 @@ def test_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
     assert code == 2 and len(err.splitlines()) == 1 and "no_such_key" in err
 
 
+@pytest.mark.slow
 def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
     """remember_home at the start, back off 0.6 m (retreat), then home with the shipped
     checkpoint: the robot ends nearer the remembered place than the retreat left it."""

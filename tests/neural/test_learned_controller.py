@@ -229,6 +229,7 @@ def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, na
     assert ck.metrics["online"]["steps"] == ctrl.online["steps"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("phase, name", [e for e in ENTRIES if e[0] == "approach"][:1])
 def test_run_writes_the_updated_checkpoint_into_out(tmp_path, capsys, phase, name):
     """A short real episode: the robot starts facing the landmark, the learned approach learns
@@ -288,6 +289,7 @@ def test_the_torch_learners_are_the_ones_that_import_torch():
         assert "torch" in vars(module), name
 
 
+@pytest.mark.slow
 def test_every_packaged_scenario_validates_without_the_simulator():
     """``validate`` of each shipped scenario imports no PyBullet and no OMPL, and no torch
     unless the scenario names a torch learner (one process: each scenario's validation is
@@ -340,6 +342,7 @@ def test_a_kept_controller_starts_each_episode_afresh(tmp_path, phase, name):
 
 @pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
                     reason="the actor_critic and sarsa checkpoints are not shipped yet")
+@pytest.mark.slow
 def test_lecture_tree_end_to_end_with_the_shipped_learned_leaves(tmp_path):
     """controllers: {approach: actor_critic, dock: sarsa, grasp: ik} with the shipped
     checkpoints, one real episode from a start in sight of the landmark."""

@@ -68,6 +68,7 @@ def test_the_goal_itself_as_the_action_reaches_it_within_tolerance(reach_env):
         assert info["distance"] < 0.005 and r == 0.0, (seed, info["distance"])
 
 
+@pytest.mark.slow
 def test_her_relabelled_reward_is_compute_reward_of_the_achieved_goal(reach_env):
     rng = np.random.default_rng(0)
     ep = _episode(reach_env, 3, rng)
@@ -141,6 +142,7 @@ def _tiny(cfg: SacHerConfig, **kw) -> SacHerConfig:
     return apply_overrides(cfg, [f"{k}={v}" for k, v in kw.items()])
 
 
+@pytest.mark.slow
 def test_checkpoint_round_trip_and_export(reach_env, tmp_path):
     cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50,
                 updates_per_episode=3)

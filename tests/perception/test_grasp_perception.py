@@ -69,6 +69,7 @@ def test_wrist_camera_finds_can_and_clutter(clutter_env):
     assert any(np.linalg.norm(b.centre[:2] - wall[:2]) < 0.16 for b in scene.obstacles)
 
 
+@pytest.mark.slow
 def test_ik_plans_in_its_own_planning_scene(clutter_env):
     env = clutter_env
     ctl, obs = _look(env, 1)

@@ -148,6 +148,7 @@ def test_time_parameterise_respects_limits():
     assert any(np.allclose(q, path[1]) for q in traj)  # stops at the via point
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ik", "ik_oracle"])
 def test_ik_controller_lifts_and_holds(grasp_env, name):
     env = grasp_env

@@ -32,6 +32,7 @@ def _plan(env, ctrl, seed: int):
     assert ctrl.plan is not None, ctrl.stats.message
 
 
+@pytest.mark.slow
 def test_free_move_keeps_out_of_what_the_look_did_not_see(env):
     """Seed 9123: the hood's side panel is seen only by its inner face (a 1 cm slab in the
     planning scene, 3 cm in truth). The free move used to pass through the unseen part of the
@@ -91,6 +92,7 @@ def test_second_look_follows_a_tight_fit_beyond_two_centimetres(env):
     assert ctrl.look_again_rms is not None and ctrl.look_again_rms < 0.002
 
 
+@pytest.mark.slow
 def test_a_too_long_trajectory_does_not_end_the_search(env):
     """Seed 9722: the first candidate's free move was 17.5 s and the whole grasp 26 s, past
     Grasp-v0's 20 s. Now the search goes on and the grasp finishes within the episode."""

@@ -75,6 +75,7 @@ def test_wilson_interval():
     assert wilson(0, 0) == (0.0, 1.0)
 
 
+@pytest.mark.slow
 @needs_netns
 def test_run_workers_2_gives_the_workers_1_results(tmp_path: Path):
     scen = _scenario(tmp_path)
@@ -92,6 +93,7 @@ def test_run_workers_2_gives_the_workers_1_results(tmp_path: Path):
                                                                "path_2.png"]
 
 
+@pytest.mark.slow
 def test_workers_1_runs_in_process_without_ray(tmp_path: Path):
     scen = _scenario(tmp_path)
     code = (f"import sys; from hybrid_nav.cli import main; "
@@ -109,6 +111,7 @@ def _spec(tmp_path: Path, body: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_sweep_resumes_and_skips_finished_cells(tmp_path: Path, capsys):
     scen = _scenario(tmp_path)
     spec = _spec(tmp_path, f"scenario: {scen}\ngrid:\n  limits.max_sim_seconds: [1, 2]\n"

@@ -75,6 +75,7 @@ def test_failure_score_and_key() -> None:
     assert failure_key(bad) == "SIM_TIMEOUT: # sim s reached in phase wander"
 
 
+@pytest.mark.slow
 def test_falsify_finds_minimises_and_writes_a_failure_run_reproduces(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     scenario = _quick_scenario(tmp_path)

@@ -98,6 +98,7 @@ def test_cli_workers_1_trains_in_process_without_a_collector(tmp_path: Path, mon
     assert seen and seen[0].collector is None
 
 
+@pytest.mark.slow
 def test_workers_2_schedule_is_reproducible_and_its_own(tmp_path: Path):
     """Two seeded runs with rounds of 2 give the same checkpoint and metrics; they differ
     from the one-process run (the one-round lag), with the same episode seeds."""
@@ -206,6 +207,7 @@ def test_ray_workers_2_equals_the_in_process_schedule(tmp_path: Path):
     assert run_digest(out) == run_digest(ref)
 
 
+@pytest.mark.slow
 def test_sigint_in_a_parallel_run_checkpoints_at_the_round_end(tmp_path: Path):
     """SIGINT while rounds are collected: the round finishes, the checkpoint (with the acting
     state of the round in flight) is saved at a round end, and --resume goes on to the end."""

@@ -53,6 +53,7 @@ def test_replay_reproduces_both_episodes(run_dir: Path, capsys: pytest.CaptureFi
         assert doc["replayed"]["sim_seconds"] == pytest.approx(8.0)
 
 
+@pytest.mark.slow
 def test_replay_reports_differences(run_dir: Path, tmp_path: Path) -> None:
     # a run whose recorded outcome was changed is not reproduced, and says where
     copy = tmp_path / "run"
@@ -88,6 +89,7 @@ def test_counterfactual_from_tick(run_dir: Path, capsys: pytest.CaptureFixture) 
     assert doc["new"]["phases"][:len(early)] == early
 
 
+@pytest.mark.slow
 def test_counterfactual_without_change_is_the_episode(run_dir: Path) -> None:
     doc = counterfactual(run_dir, 0, 25, [])
     assert doc["differences"] == [] and doc["new"] == doc["original"]
@@ -106,6 +108,7 @@ def test_counterfactual_without_change_is_the_episode(run_dir: Path) -> None:
     (["--episode", "0", "--set", "seed=4"], "--set seed: the episode's seed is the run's"),
     (["--episode", "0", "--set", "oops"], "--set oops: expected KEY=VALUE"),
 ])
+@pytest.mark.slow
 def test_bad_replay_requests_are_one_line(run_dir: Path, argv: list[str], message: str,
                                           capsys: pytest.CaptureFixture) -> None:
     assert main(["replay", str(run_dir), *argv]) == 2
@@ -146,6 +149,7 @@ def test_counterfactual_tree_from_tick(run_dir: Path) -> None:
     assert "staging" in [p["name"] for p in new]
 
 
+@pytest.mark.slow
 def test_replay_writes_a_groot2_btlog(run_dir: Path) -> None:
     from hybrid_nav.behaviours import build_tree
     from hybrid_nav.behaviours.btcpp import parse_xml, read_btlog

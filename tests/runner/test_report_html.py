@@ -131,6 +131,7 @@ def test_slider_moves_the_tree_and_the_robot(runs: dict[str, Path], tmp_path: Pa
         driver.quit()
 
 
+@pytest.mark.slow
 def test_buttons_jump_to_the_failure(runs: dict[str, Path], tmp_path: Path):
     page = runs["fail"] / "report_0.html"
     data = _data(page.read_text())

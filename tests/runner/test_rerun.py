@@ -71,6 +71,7 @@ def test_recording_has_the_entities_and_the_sim_time_timeline(run: Path):
     assert events[-1] == "episode success"
 
 
+@pytest.mark.slow
 def test_tree_nodes_change_colour(run: Path):
     from rerun.chunk import RrdReader
 

@@ -128,6 +128,7 @@ def test_sim_timeout_is_a_result_not_an_error(tmp_path: Path):
     assert res.phases and res.phases[-1]["status"] == "INTERRUPTED"
 
 
+@pytest.mark.slow
 def test_failure_detail_reaches_results_and_summary(tmp_path: Path, capsys):
     """A dock that must finish in 0.5 s fails: results.json says why, the run prints it, and the
     episode's top-view path figure is written."""

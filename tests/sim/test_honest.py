@@ -201,6 +201,7 @@ def _verify(ctx: SimEpisode, ticks: int = 60) -> Status:
     return b.status
 
 
+@pytest.mark.slow
 def test_verify_lift_from_the_gripper_real_lift_succeeds() -> None:
     w, ctx = _docked_episode("diff_drive")
     try:
@@ -394,6 +395,7 @@ def test_the_guard_finds_routes_it_is_shown() -> None:
         assert _routes(weakref.ref(w), "r") == ["r() -> a World"]
 
 
+@pytest.mark.slow
 def test_nothing_reachable_from_the_decision_path_leads_to_the_simulator() -> None:
     """What behaviours get (``/episode``) and what non-privileged controllers get (their
     ControlContext, in the tree and on the evaluation path): no route through attributes,

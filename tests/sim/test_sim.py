@@ -190,6 +190,7 @@ def random_scene(rng: np.random.Generator) -> Scenario:
     raise AssertionError("no valid random scene in 200 tries")
 
 
+@pytest.mark.slow
 def test_perception_precision_recall_on_random_scenes_with_distractors() -> None:
     rng = np.random.default_rng(7)
     subset, all_det, confused = [], 0, 0

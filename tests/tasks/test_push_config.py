@@ -83,6 +83,7 @@ def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
     assert np.linalg.norm(v[1:]) < 0.03, v
 
 
+@pytest.mark.slow
 def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
     """``hybrid-nav eval push --controller sac_her``: a 26-d (Push-v0) checkpoint runs on
     Push-v0, a 27-d one on Push-v1 (``SacHer.task_env_for_checkpoint``), never a layout error."""

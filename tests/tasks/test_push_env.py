@@ -58,6 +58,7 @@ def test_frustum_culling_leaves_the_image_unchanged(push_env):
         np.testing.assert_array_equal(cam.render(), plain.render())
 
 
+@pytest.mark.slow
 def test_aruco_estimates_over_random_pushes_are_within_a_few_mm(push_env):
     """The marker is sometimes hidden by the arm (the last estimate is kept then), but what is
     seen, top face or side face, puts the cube within a few mm (no face-flip outliers)."""
