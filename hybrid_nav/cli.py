@@ -37,7 +37,7 @@ def _one_line(text: object) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hybrid_nav.runner import commands, evaluate, falsify, replay, tools, training
+    from hybrid_nav.runner import commands, evaluate, falsify, replay, tools, training, tune
 
     parser = _Parser(
         prog="hybrid-nav",
@@ -53,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     training.add_parsers(sub)
     replay.add_parsers(sub)
     falsify.add_parsers(sub)
+    tune.add_parsers(sub)
     return parser
 
 

@@ -12,7 +12,8 @@ A sweep SPEC (:class:`SweepSpec`)::
 Each cell is the base scenario with the cell's values set at their dotted key paths (created
 where the base has none; a list item by its index, ``world.obstacles.0.size``); with
 ``worlds:``, every sampled world is crossed with every grid cell. Every cell's scenario is
-validated before anything runs. A cell runs ``episodes`` episodes for each run seed ``s``:
+validated before anything runs. A range may add ``log: true`` (drawn uniformly in its
+logarithm; both bounds above 0). A cell runs ``episodes`` episodes for each run seed ``s``:
 episode ``i`` of seed ``s`` has the episode seed ``episode_seeds(s, episodes)[i]``, exactly as
 ``hybrid-nav run CELL.yaml --seed s`` would run it, on whichever executor
 (:mod:`hybrid_nav.runner.executor`).
@@ -68,15 +69,19 @@ class _Strict(BaseModel):
 
 
 class Range(_Strict):
-    """A number drawn uniformly in ``[low, high]`` (an integer when both are integers)."""
+    """A number drawn uniformly in ``[low, high]`` (an integer when both are integers);
+    ``log: true`` draws it uniformly in its logarithm (both bounds then above 0)."""
 
     low: float | int
     high: float | int
+    log: bool = False
 
     @model_validator(mode="after")
     def _ordered(self) -> Range:
         if self.high < self.low:
             raise ValueError(f"high {self.high} is below low {self.low}")
+        if self.log and self.low <= 0:
+            raise ValueError(f"log: expected low above 0, got {self.low}")
         return self
 
 
@@ -240,9 +245,24 @@ def _plain(data: Any) -> Any:
 def _draw(rng: Any, choice: Range | list[Any]) -> Any:
     if isinstance(choice, list):
         return choice[int(rng.integers(len(choice)))]
-    if isinstance(choice.low, int) and isinstance(choice.high, int):
+    integer = isinstance(choice.low, int) and isinstance(choice.high, int)
+    if choice.log:
+        value = math.exp(float(rng.uniform(math.log(choice.low), math.log(choice.high))))
+        return min(max(round(value), choice.low), choice.high) if integer else float(
+            f"{value:.6g}")
+    if integer:
         return int(rng.integers(choice.low, choice.high + 1))
     return round(float(rng.uniform(choice.low, choice.high)), 6)
+
+
+def draw_space(space: dict[str, Range | list[Any]], n: int, seed: int) -> list[dict[str, Any]]:
+    """``n`` points of a random space (``{KEY: Range | [choices]}``), each key drawn in turn
+    from one generator seeded with ``seed`` (what ``random:`` cells and ``hybrid-nav tune``'s
+    trials take)."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    return [{k: _draw(rng, c) for k, c in space.items()} for _ in range(n)]
 
 
 def grid_params(spec: SweepSpec) -> list[dict[str, Any]]:
@@ -253,11 +273,7 @@ def grid_params(spec: SweepSpec) -> list[dict[str, Any]]:
         return [dict(zip(keys, combo, strict=True))
                 for combo in itertools.product(*(spec.grid[k] for k in keys))]
     if spec.random is not None:
-        import numpy as np
-
-        rng = np.random.default_rng(spec.random.seed)
-        return [{k: _draw(rng, c) for k, c in spec.random.space.items()}
-                for _ in range(spec.random.n)]
+        return draw_space(spec.random.space, spec.random.n, spec.random.seed)
     return [{}]
 
 
@@ -565,5 +581,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
-__all__ = ["SweepError", "SweepSpec", "build_cells", "cell_id", "grid_params", "load_spec",
+__all__ = ["Range", "RandomSpec", "SweepError", "SweepSpec", "build_cells", "cell_id",
+           "draw_space", "grid_params", "load_spec",
            "run_sweep", "set_key", "wilson"]

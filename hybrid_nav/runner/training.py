@@ -27,6 +27,30 @@ def training_worlds(n: int, seed: int) -> list[Any]:
             for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))]
 
 
+def config_file_sets(path: str | None) -> list[str]:
+    """``--config FILE``: its mapping of learner options as ``KEY=VALUE`` strings (JSON
+    values) for :func:`hybrid_nav.neural.base.apply_overrides`; a one-line
+    :class:`UsageError` for a file that cannot be read or is not a mapping."""
+    if path is None:
+        return []
+    import json
+
+    import yaml
+
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise UsageError(f"--config {path}: cannot read file ({exc.strerror or exc})") from None
+    except yaml.YAMLError:
+        raise UsageError(f"--config {path}: malformed YAML") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise UsageError(f"--config {path}: expected a mapping of learner options, got "
+                         f"{type(data).__name__}")
+    return [f"{k}={json.dumps(v)}" for k, v in data.items()]
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.neural.base import registered_learner
     from hybrid_nav.neural.train import TrainingStopped, TrainOptions, train
@@ -38,8 +62,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from hybrid_nav.neural.base import apply_overrides, learner_class
     from hybrid_nav.outdir import check_out_dir
 
+    sets = config_file_sets(args.config) + list(args.set or [])
     # a bad --set is refused before anything is written (the same model checks it again later)
-    apply_overrides(learner_class(args.learner).default_config(args.task), list(args.set or []))
+    apply_overrides(learner_class(args.learner).default_config(args.task), sets)
     check_out_dir(args.out)  # before the worlds are built; train() then locks it
     worlds = None
     if args.scenario is not None:
@@ -51,12 +76,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
     try:
         summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
                                      episodes=args.episodes, seed=args.seed,
-                                     overrides=list(args.set or []), resume=args.resume,
+                                     overrides=sets, resume=args.resume,
                                      overwrite=args.overwrite,
                                      checkpoint_every=args.checkpoint_every,
                                      eval_every=args.eval_every,
                                      eval_episodes=args.eval_episodes,
-                                     progress=not args.quiet, worlds=worlds))
+                                     progress=not args.quiet, worlds=worlds,
+                                     max_episode_steps=args.max_episode_steps))
     except TrainingStopped as stop:
         import sys
 
@@ -173,6 +199,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    "on SIGINT/SIGTERM)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a learner option (repeatable)")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="YAML mapping of learner options (e.g. tune's best.yaml), applied "
+                   "before --set")
+    p.add_argument("--max-episode-steps", type=argtypes.positive, default=None,
+                   help="the task's episode limit (default: the task's own)")
     p.add_argument("--eval-every", type=argtypes.positive, default=None,
                    help="episodes between evaluations")
     p.add_argument("--eval-episodes", type=argtypes.positive, default=None,
