@@ -62,6 +62,8 @@ nav:
       - The classical grasp: grasp.md
       - Search and recovery: navigation.md
       - Falsification: falsify.md
+      - Sweeps and clusters: cluster.md
+      - Tuning a learner: tune.md
   - Tutorials:
       - Your own behaviour: tutorials/behaviour.md
       - Your own controller: tutorials/controller.md

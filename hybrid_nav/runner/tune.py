@@ -443,7 +443,7 @@ def _progress_callback(bar: Any, plan: Plan) -> Any:
 
     per_trial = -(-plan.episodes // plan.eval_every)
 
-    class Progress(tune.Callback):  # type: ignore[misc]
+    class Progress(tune.Callback):
         """Advances the bar per reported evaluation; a stopped trial's rest is skipped."""
 
         def __init__(self) -> None:
@@ -531,7 +531,8 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
             finally:
                 bar.close()
             errors: dict[int, Any] = {}
-            for res in grid:
+            for k in range(len(grid)):
+                res = grid[k]
                 if res.error is not None:
                     idx = int((res.config or {}).get("index", -1))
                     first = str(res.error).strip().splitlines()
