@@ -25,24 +25,25 @@ The run:
    episodes at a time (each chunk resumes the last one's checkpoint, which the trainer makes
    bit-for-bit the same as a straight run) and reports the trainer's held-out evaluation
    (``success``, ``mean_return``, ``mean_steps``, at ``episodes``) to Tune after each.
-2. **ASHA.** :class:`ray.tune.schedulers.ASHAScheduler` on ``success`` (max) with
+2. **ASHA.** :class:`ray.tune.schedulers.ASHAScheduler` on ``--metric`` (``success``, the
+   default, or ``mean_return``; max) with
    ``time_attr`` ``episodes``, ``max_t`` the episodes per trial, ``grace_period`` the first
    evaluation (``--grace-period``) and ``--reduction-factor``: at each rung a trial below the
    top 1/rf of the trials that reached it so far is stopped. With one worker the trials run in
    order, so the stops are reproducible; with more, which trial reaches a rung first depends on
    timing, and so may a stop (each trial's own reported numbers do not).
-3. **Held out.** The best trial (run to the end; the highest last success, then the highest
-   mean over its evaluations, then the lower index) is trained again from scratch with run
-   seeds ``--seed + 500000 + k`` (``k < --held-out-runs``; the trials' run seed is ``--seed``,
-   so no training or evaluation seed of a trial is reused) and each run's final greedy
-   evaluation over ``--held-out-episodes`` episodes is its score; the mean is the held-out
-   success.
+3. **Held out.** The best trial (run to the end; the highest last value of the metric, then
+   the highest mean over its evaluations, then the lower index) is trained again from scratch
+   with run seeds ``--seed + 500000 + k`` (``k < --held-out-runs``; the trials' run seed is
+   ``--seed``, so no training or evaluation seed of a trial is reused) and each run's final
+   greedy evaluation over ``--held-out-episodes`` episodes is its score; the means are the
+   held-out success and return.
 
 Outputs in ``DIR`` (written atomically): ``tune.json`` (every trial: config, reports, episodes
 run, stopped early or not, error; the scheduler; the best config with its trial and held-out
 scores; the ``train`` command that reproduces it), ``best.yaml`` (the best config's tuned
 keys, for ``hybrid-nav train LEARNER --task T --config DIR/best.yaml``), ``curves.png`` (each
-trial's held-out success over episodes, early stops marked), ``trials/NNN/`` and
+trial's evaluations of the metric over episodes, early stops marked), ``trials/NNN/`` and
 ``held_out/K/`` (each a ``train`` output folder) and ``ray/`` (Tune's own records).
 """
 
@@ -67,6 +68,9 @@ k``; the trials all use run seed ``S``."""
 SCHEDULE_KEYS = ("episodes", "eval_every", "eval_episodes")
 """Learner config keys the trainer reads as its schedule: set with --episodes, --eval-every,
 --eval-episodes, not tuned."""
+
+METRICS = ("success", "mean_return")
+"""What ``--metric`` may name: fields of the trainer's evaluations (both maximised)."""
 
 TUNE_FINISHED = ("tune.json",)
 TUNE_OUTPUTS = ("tune.json", "best.yaml", "curves.png")
@@ -97,6 +101,8 @@ class TuneOptions:
         eval_episodes: held-out episodes per evaluation (None: the config's).
         grace_period: episodes before ASHA may stop a trial (None: ``eval_every``).
         reduction_factor: ASHA's reduction factor (> 1).
+        metric: what ASHA and the choice of the best compare: ``success`` or
+            ``mean_return`` of the trainer's evaluations.
         held_out_runs: fresh training runs of the best config for the held-out score.
         held_out_episodes: evaluation episodes of each held-out run (None: ``eval_episodes``).
         max_episode_steps: the task's episode limit (None: the task's own).
@@ -118,6 +124,7 @@ class TuneOptions:
     eval_episodes: int | None = None
     grace_period: int | None = None
     reduction_factor: float = 2.0
+    metric: str = "success"
     held_out_runs: int = 3
     held_out_episodes: int | None = None
     max_episode_steps: int | None = None
@@ -269,6 +276,8 @@ def plan_tune(opts: TuneOptions) -> Plan:
                         (opts.held_out_episodes, "--held-out-episodes"),
                         (opts.max_episode_steps, "--max-episode-steps")):
         _positive(value, flag)
+    if opts.metric not in METRICS:
+        raise UsageError(f"--metric {opts.metric}: expected one of {', '.join(METRICS)}")
     if not float(opts.reduction_factor) > 1.0:
         raise UsageError(f"--reduction-factor {opts.reduction_factor}: expected a number "
                          f"above 1")
@@ -349,8 +358,8 @@ def held_out_score(learner: str, task: str, config: dict[str, Any], seeds: list[
                    max_episode_steps: int | None = None) -> dict[str, Any]:
     """Train ``config`` afresh once per run seed in ``seeds`` (``out/K``) for ``episodes``
     episodes and score each run's final greedy evaluation over ``eval_episodes`` episodes
-    (the trainer's evaluation seeds of that run seed). Returns ``{"success": mean, "runs":
-    [{seed, success, mean_return, mean_steps}]}``."""
+    (the trainer's evaluation seeds of that run seed). Returns ``{"success": mean,
+    "mean_return": mean, "runs": [{seed, success, mean_return, mean_steps}]}``."""
     runs = []
     for k, s in enumerate(seeds):
         ev = train_chunks(learner, task, config, Path(out) / str(k), int(s), episodes,
@@ -358,7 +367,13 @@ def held_out_score(learner: str, task: str, config: dict[str, Any], seeds: list[
         runs.append({"seed": int(s), "success": float(ev["success"]),
                      "mean_return": float(ev["mean_return"]),
                      "mean_steps": float(ev["mean_steps"])})
-    return {"success": round(sum(r["success"] for r in runs) / len(runs), 4), "runs": runs}
+    return _held_out_summary(runs)
+
+
+def _held_out_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    return {"success": round(sum(r["success"] for r in runs) / len(runs), 4),
+            "mean_return": round(sum(r["mean_return"] for r in runs) / len(runs), 4),
+            "runs": runs}
 
 
 def _held_out_task(args: tuple[Any, ...]) -> dict[str, Any]:
@@ -387,27 +402,28 @@ def _trial_records(plan: Plan, out: Path, results: dict[int, Any]) -> list[dict[
                          "mean_return": round(e["mean_return"], 4),
                          "mean_steps": round(e["mean_steps"], 2)} for e in evals],
             "episodes_run": run, "last_success": evals[-1]["success"] if evals else None,
+            "last_mean_return": round(evals[-1]["mean_return"], 4) if evals else None,
             "stopped_early": error is None and run < plan.episodes,
             "error": error, "dir": str(Path("trials") / f"{i:03d}")})
     return records
 
 
-def pick_best(records: list[dict[str, Any]]) -> dict[str, Any] | None:
-    """The trial run to its end with the highest last success (then the highest mean success
+def pick_best(records: list[dict[str, Any]], metric: str = "success") -> dict[str, Any] | None:
+    """The trial run to its end with the highest last ``metric`` (then the highest mean of it
     over its reports, then the lowest index); None when no trial ran to the end."""
     done = [r for r in records if not r["stopped_early"] and r["error"] is None
             and r["reports"]]
     if not done:
         return None
-    return max(done, key=lambda r: (r["last_success"],
-                                    sum(x["success"] for x in r["reports"]) / len(r["reports"]),
+    return max(done, key=lambda r: (r["reports"][-1][metric],
+                                    sum(x[metric] for x in r["reports"]) / len(r["reports"]),
                                     -r["index"]))
 
 
 def plot_curves(path: Path, records: list[dict[str, Any]], best: int | None,
-                title: str) -> None:
-    """Each trial's held-out success over training episodes; an early stop ends in an x, the
-    best trial is drawn thick."""
+                title: str, metric: str = "success") -> None:
+    """Each trial's ``metric`` (the trainer's evaluations) over training episodes; an early
+    stop ends in an x, the best trial is drawn thick."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -420,7 +436,7 @@ def plot_curves(path: Path, records: list[dict[str, Any]], best: int | None,
         if not r["reports"]:
             continue
         xs = [x["episodes"] for x in r["reports"]]
-        ys = [x["success"] for x in r["reports"]]
+        ys = [x[metric] for x in r["reports"]]
         label = f"{r['index']}: " + ", ".join(f"{k}={v:.3g}" if isinstance(v, float)
                                               else f"{k}={v}" for k, v in r["config"].items())
         is_best = r["index"] == best
@@ -430,15 +446,16 @@ def plot_curves(path: Path, records: list[dict[str, Any]], best: int | None,
         if r["stopped_early"]:
             ax.plot(xs[-1:], ys[-1:], "x", color=line.get_color(), ms=10, mew=2)
     ax.set_xlabel("training episodes")
-    ax.set_ylabel("held-out success (trainer's eval)")
-    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel(f"{metric.replace('_', ' ')} (trainer's held-out eval)")
+    if metric == "success":
+        ax.set_ylim(-0.05, 1.05)
     ax.set_title(title)
     ax.legend(fontsize=6, loc="best")
     fig.tight_layout()
     save_figure_png(fig, path)
 
 
-def _progress_callback(bar: Any, plan: Plan) -> Any:
+def _progress_callback(bar: Any, plan: Plan, metric: str) -> Any:
     from ray import tune
 
     per_trial = -(-plan.episodes // plan.eval_every)
@@ -455,7 +472,7 @@ def _progress_callback(bar: Any, plan: Plan) -> Any:
                             **info: Any) -> None:
             self.seen[trial.trial_id] = self.seen.get(trial.trial_id, 0) + 1
             bar.update(1)
-            s = float(result.get("success", float("nan")))
+            s = float(result.get(metric, float("nan")))
             self.best = s if self.best != self.best else max(self.best, s)
             bar.set_postfix(best=f"{self.best:.2f}", stopped=self.stopped)
 
@@ -514,13 +531,13 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
             n_trials = len(plan.configs)
             bar = tqdm(desc=f"tune {plan.learner}/{plan.task}", unit="eval",
                        disable=not opts.progress, file=sys.stderr, dynamic_ncols=True)
-            progress, per_trial = _progress_callback(bar, plan)
+            progress, per_trial = _progress_callback(bar, plan, opts.metric)
             bar.total = n_trials * per_trial
             tuner = tune.Tuner(
                 tune.with_resources(_trial, {"cpu": 1}),
                 param_space={"index": tune.grid_search(list(range(n_trials))),
                              "plan": shared},
-                tune_config=tune.TuneConfig(metric="success", mode="max",
+                tune_config=tune.TuneConfig(metric=opts.metric, mode="max",
                                             scheduler=scheduler,
                                             max_concurrent_trials=ex.workers),
                 run_config=tune.RunConfig(name="tune", storage_path=str(out / "ray"),
@@ -538,7 +555,7 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
                     first = str(res.error).strip().splitlines()
                     errors[idx] = f"{type(res.error).__name__}: {first[-1] if first else ''}"
             records = _trial_records(plan, out, errors)
-            best = pick_best(records)
+            best = pick_best(records, opts.metric)
             held: dict[str, Any] | None = None
             seeds = [int(opts.seed) + HELD_OUT_SEED_OFFSET + k
                      for k in range(int(opts.held_out_runs))]
@@ -552,8 +569,7 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
                                        plan.held_out_episodes, opts.max_episode_steps))
                         for k, s in enumerate(seeds)]
                 runs = [ray.get(r)["runs"][0] for r in refs]
-                held = {"success": round(sum(r["success"] for r in runs) / len(runs), 4),
-                        "runs": runs}
+                held = _held_out_summary(runs)
             backend_workers = ex.workers
         best_yaml = out / "best.yaml"
         train_cmd = None
@@ -574,7 +590,7 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
             "space": plan.space_doc, "seed": int(opts.seed), "trials_requested": n_trials,
             "episodes": plan.episodes, "eval_every": plan.eval_every,
             "eval_episodes": plan.eval_episodes, "max_episode_steps": opts.max_episode_steps,
-            "scheduler": {"name": "ASHA", "metric": "success", "mode": "max",
+            "scheduler": {"name": "ASHA", "metric": opts.metric, "mode": "max",
                           "time_attr": "episodes", "max_t": plan.episodes,
                           "grace_period": plan.grace_period,
                           "reduction_factor": float(opts.reduction_factor)},
@@ -584,7 +600,8 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
             "trials": records,
             "best": None if best is None else {
                 "index": best["index"], "config": best["config"],
-                "trial_success": best["last_success"], "held_out": held,
+                "trial_success": best["last_success"],
+                "trial_mean_return": best["last_mean_return"], "held_out": held,
                 "held_out_seeds": seeds, "held_out_episodes": plan.held_out_episodes,
                 "best_yaml": "best.yaml", "train_command": train_cmd},
             "wall_s": round(time.perf_counter() - t0, 1), "command": opts.command,
@@ -592,7 +609,7 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
         atomic_write_json(out / "tune.json", doc)
         plot_curves(out / "curves.png", records, None if best is None else best["index"],
                     f"tune {plan.learner}/{plan.task}: {n_trials} trials, ASHA "
-                    f"(rf {opts.reduction_factor:g})")
+                    f"(rf {opts.reduction_factor:g})", opts.metric)
         return doc
 
 
@@ -604,6 +621,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         trials=args.trials, episodes=args.episodes, seed=args.seed, workers=args.workers,
         address=args.address, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
         grace_period=args.grace_period, reduction_factor=args.reduction_factor,
+        metric=args.metric,
         held_out_runs=args.held_out_runs, held_out_episodes=args.held_out_episodes,
         max_episode_steps=args.max_episode_steps, overwrite=args.overwrite,
         progress=not args.quiet, command=command))
@@ -620,7 +638,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
         return 0
     held = best["held_out"] or {}
     print(f"  best: trial {best['index']} {best['config']}: held-out success "
-          f"{held.get('success')} over seeds {best['held_out_seeds']}; {best['train_command']}")
+          f"{held.get('success')}, mean return {held.get('mean_return')} over seeds "
+          f"{best['held_out_seeds']}; {best['train_command']}")
     return 0
 
 
@@ -654,6 +673,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="episodes before ASHA may stop a trial (default: --eval-every)")
     p.add_argument("--reduction-factor", type=float, default=2.0,
                    help="ASHA's reduction factor (default 2: half go on at each rung)")
+    p.add_argument("--metric", default="success", choices=METRICS,
+                   help="what ASHA and the best compare (default success)")
     p.add_argument("--held-out-runs", type=int, default=3,
                    help="fresh runs of the best config on held-out seeds (default 3)")
     p.add_argument("--held-out-episodes", type=int, default=None,

@@ -1,5 +1,5 @@
 """``hybrid-nav tune``: one-line errors before any work (no torch, Ray or PyBullet imported),
-the space drawn with the sweep's generator, and (slow) a real tune where ASHA stops the trials
+the space drawn with the sweep's generator, and (slow) a real tune where ASHA stops a trial
 of a learning rate of ~0 and the best config beats it on held-out seeds."""
 
 from __future__ import annotations
@@ -94,36 +94,42 @@ def test_log_range_is_drawn_in_the_logarithm_and_seeded():
     assert {p["c"] for p in a} == {"a", "b"}
 
 
-GOOD = {"actor_lr": 0.001, "critic_lr": 0.01}
-
-
 @pytest.mark.slow
 @needs_netns
 def test_asha_stops_the_zero_learning_rate_and_the_best_wins_held_out(tmp_path):
-    """Four trials over actor_lr in {1e-3, 1e-9} (critic_lr fixed): ASHA stops trials at its
-    first rung; the best config is a working one, and its held-out success (seeds no trial
-    used) is clearly above that of the learning rate of ~0 on the same held-out seeds."""
-    space = _space(tmp_path, "actor_lr: [1.0e-3, 1.0e-9]\ncritic_lr: [0.01]\n")
+    """Four trials over actor_lr in {1e-3, 1e-9} (the critic's rate and the decay fixed), the
+    trainer's held-out mean return as ASHA's metric: ASHA stops the first trial of the rate of
+    ~0 that reaches its rung behind a working one; the best config is the working rate, and
+    on held-out seeds (no trial used them) its return is clearly above the rate of ~0's, its
+    success no lower. (The point mass's greedy success after 60 short episodes swings between
+    0 and 0.75 with the seed, its return much less: the test compares the return.)"""
+    space = _space(tmp_path, "actor_lr: [1.0e-3, 1.0e-9]\ncritic_lr: [0.01]\n"
+                             "lr_decay_episodes: [40]\n")
     out = tmp_path / "tune"
     got = isolated(f"{sys.executable} -m hybrid_nav.cli tune gaussian_ac --task pointmass "
-                   f"--space {space} --out {out} --trials 4 --episodes 40 --eval-every 20 "
-                   f"--eval-episodes 20 --max-episode-steps 150 "
-                   f"--held-out-runs 2 --seed 2 --quiet", timeout=900)
+                   f"--space {space} --out {out} --trials 4 --episodes 60 --eval-every 20 "
+                   f"--eval-episodes 20 --max-episode-steps 150 --grace-period 40 "
+                   f"--metric mean_return --held-out-runs 2 --seed 6 --quiet", timeout=1200)
     assert got.returncode == 0, got.stderr[-3000:]
     doc = json.loads((out / "tune.json").read_text())
     trials = doc["trials"]
-    assert len(trials) == 4 and doc["scheduler"]["name"] == "ASHA"
-    assert doc["stopped_early"] >= 1
-    assert all(t["episodes_run"] < 40 for t in trials if t["stopped_early"])
+    assert [t["config"]["actor_lr"] for t in trials] == [1e-3, 1e-9, 1e-9, 1e-3]
+    assert doc["scheduler"]["name"] == "ASHA" and doc["scheduler"]["metric"] == "mean_return"
+    stopped = [t["index"] for t in trials if t["stopped_early"]]
+    assert stopped == [1] and trials[1]["episodes_run"] == 40
+    assert all(t["episodes_run"] == 60 for t in trials if not t["stopped_early"])
     best = doc["best"]
     assert best["config"]["actor_lr"] == pytest.approx(1e-3)
     seeds = best["held_out_seeds"]
-    assert len(seeds) == 2 and 2 not in seeds
+    assert seeds == [500006, 500007]
     from hybrid_nav.runner.tune import held_out_score
 
-    bad = held_out_score("gaussian_ac", "pointmass", {"actor_lr": 1e-9, "critic_lr": 0.01},
-                         seeds, tmp_path / "bad", 40, 20, 150)
-    assert best["held_out"]["success"] >= bad["success"] + 0.2, (best, bad)
+    bad = held_out_score("gaussian_ac", "pointmass",
+                         {"actor_lr": 1e-9, "critic_lr": 0.01, "lr_decay_episodes": 40},
+                         seeds, tmp_path / "bad", 60, 20, 150)
+    held = best["held_out"]
+    assert held["mean_return"] >= bad["mean_return"] + 3.0, (held, bad)
+    assert held["success"] >= bad["success"], (held, bad)
     assert (out / "curves.png").stat().st_size > 0
     # best.yaml trains with `train --config`
     assert "actor_lr: 0.001" in (out / "best.yaml").read_text()
@@ -131,4 +137,14 @@ def test_asha_stops_the_zero_learning_rate_and_the_best_wins_held_out(tmp_path):
                  str(out / "best.yaml"), "--episodes", "1", "--max-episode-steps", "5",
                  "--out", str(tmp_path / "again"), "--quiet", "--eval-episodes", "1"]) == 0
     cfg = (tmp_path / "again" / "config.yaml").read_text()
-    assert "actor_lr: 0.001" in cfg and "critic_lr: 0.01" in cfg
+    assert "actor_lr: 0.001" in cfg and "lr_decay_episodes: 40" in cfg
+
+
+def test_train_config_file_that_is_not_a_mapping_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "best.yaml"
+    bad.write_text("- actor_lr: 0.1\n")
+    assert main(["train", "gaussian_ac", "--task", "pointmass", "--config", str(bad),
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"hybrid-nav: error: --config {bad}: expected a mapping of learner options, "
+                   f"got list")
