@@ -10,7 +10,11 @@ Each run's folder (``--work``, default ``out/bench_falsify``) keeps its ``falsif
 scenario (the YAML text), what minimisation removed and how often the failure reproduced
 over ``--reproduce`` episode seeds::
 
-    nice -n 10 python bench/bench_falsify.py --budget 200 --seed 0
+    nice -n 10 python bench/bench_falsify.py --budget 200 --seed 11
+
+(Seed 0 is the falsify seed the search was developed on; the figure uses seed 11.) Each run
+rewrites its ``falsify.json`` after every episode, so ``--summarise-only`` makes the figure of
+runs still going or stopped (marked ``complete: false``).
 """
 
 from __future__ import annotations

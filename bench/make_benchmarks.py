@@ -87,8 +87,10 @@ def _falsify(way: str) -> Callable[[dict], list[str]]:
             f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
             for f in w["failures"]) or "none"
         c = d["controllers"]
+        run = ("" if w.get("complete", True) else
+               f" (stopped after {w['episodes_used']} episodes)")
         return [f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})",
-                f"{d['budget']}: {r['search']} / {r['minimise']} / {r['reproduce']}",
+                f"{d['budget']}{run}: {r['search']} / {r['minimise']} / {r['reproduce']}",
                 f"**{num(w['failures_per_100_search_episodes'])}**",
                 found]
 
@@ -914,12 +916,12 @@ TABLES = [
         "plain random sampling of the same space (sampler parameters, noise, faults). Every "
         "episode counts: search, minimisation (one per removal tried) and reproduction (5 "
         "episode seeds of the minimised file). Failures per 100 are of the search episodes. "
-        "Budget 30, not 200: a lecture episode took about 2 minutes of wall time on the shared "
-        "machine. TPE's 3 random start-up trials equal the random search's first 3, so both "
-        "minimised the same first failure.",
+        "Budget 200, falsify seed 11 (seed 0 was the one developed on). The first 60 % of the "
+        "budget is search only; a run stopped before its budget (the shared machine ran about "
+        "1 episode a minute per process) says so and lists its failures as far as they got.",
         ["search", "budget: search / minimise / reproduce", "failures per 100",
          "distinct failures"],
-        [Row("falsify.json", "python bench/bench_falsify.py --budget 30 --seed 0",
+        [Row("falsify.json", "python bench/bench_falsify.py --budget 200 --seed 11",
              _falsify(w)) for w in ("tpe", "random")],
     ),
     Table(
