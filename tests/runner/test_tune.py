@@ -98,8 +98,8 @@ def test_log_range_is_drawn_in_the_logarithm_and_seeded():
 @needs_netns
 def test_asha_stops_the_zero_learning_rate_and_the_best_wins_held_out(tmp_path):
     """Four trials over actor_lr in {1e-3, 1e-9} (the critic's rate and the decay fixed), the
-    trainer's held-out mean return as ASHA's metric: ASHA stops the first trial of the rate of
-    ~0 that reaches its rung behind a working one; the best config is the working rate, and
+    trainer's held-out mean return as ASHA's metric: ASHA stops both trials of the rate of ~0
+    at its rung, behind the working one; the best config is the working rate, and
     on held-out seeds (no trial used them) its return is clearly above the rate of ~0's, its
     success no lower. (The point mass's greedy success after 60 short episodes swings between
     0 and 0.75 with the seed, its return much less: the test compares the return.)"""
@@ -115,8 +115,10 @@ def test_asha_stops_the_zero_learning_rate_and_the_best_wins_held_out(tmp_path):
     trials = doc["trials"]
     assert [t["config"]["actor_lr"] for t in trials] == [1e-3, 1e-9, 1e-9, 1e-3]
     assert doc["scheduler"]["name"] == "ASHA" and doc["scheduler"]["metric"] == "mean_return"
+    # at the rung (40 episodes) each trial of the rate of ~0 is below the median of those
+    # recorded there before it ([trial 0] for trial 1, [trial 0, trial 1] for trial 2)
     stopped = [t["index"] for t in trials if t["stopped_early"]]
-    assert stopped == [1] and trials[1]["episodes_run"] == 40
+    assert stopped == [1, 2] and trials[1]["episodes_run"] == trials[2]["episodes_run"] == 40
     assert all(t["episodes_run"] == 60 for t in trials if not t["stopped_early"])
     best = doc["best"]
     assert best["config"]["actor_lr"] == pytest.approx(1e-3)
