@@ -505,6 +505,11 @@ def run_tune(opts: TuneOptions) -> dict[str, Any]:
     from hybrid_nav.runner.executor import RayExecutor, loaded_plugins
 
     plan = plan_tune(opts)
+    try:
+        import ray.tune  # noqa: F401 - Ray Tune needs ray's [tune] extra (pandas, ...)
+    except ImportError as exc:
+        raise UsageError(f"tune: Ray Tune does not import ({exc}); install it with pip "
+                         f"install 'ray[tune]==2.60.*'") from None
     out = Path(opts.out).resolve()
     with OutputFolder(out, finished=TUNE_FINISHED, outputs=TUNE_OUTPUTS,
                       overwrite=opts.overwrite, hint="pass --overwrite to replace it"):
