@@ -141,12 +141,6 @@ def _run_here(job: EpisodeJob) -> EpisodeResult:
                        top_view=job.top_view, **job.options)
 
 
-def _warm_up() -> None:
-    """A Ray task that imports what an episode needs, so a worker's first episode starts at
-    once (run on every worker while this process runs the first episodes)."""
-    import hybrid_nav.sim.world  # noqa: F401  (PyBullet and the world)
-
-
 def _run_job(job: EpisodeJob) -> tuple[EpisodeResult, str]:
     """The Ray task: one episode, and the id of the node that ran it."""
     import ray
@@ -276,9 +270,6 @@ class RayExecutor(Executor):
             self._started = True
         self._remote = ray.remote(max_retries=1, num_cpus=1)(_run_job)
         self._node_ips = {n["NodeID"]: n.get("NodeManagerAddress", "") for n in ray.nodes()}
-        if self.start_in_background:  # the workers' own start (a process, the imports) too
-            warm = ray.remote(num_cpus=1)(_warm_up)
-            ray.get([warm.remote() for _ in range(self.workers)])
         self._up.set()
 
     def imap(self, jobs: Iterable[EpisodeJob], ordered: bool = True) -> Iterator[EpisodeOutcome]:
