@@ -34,8 +34,8 @@ demo: install
 PYTEST_WORKERS ?= 2
 LINT_PATHS := hybrid_nav tests bench examples docs/hooks
 
-# CI (.ci/run) runs this: lint, type check, then every test.
-test: lint typecheck
+# CI (.ci/run) runs this: lint, the format check, type check, then every test.
+test: lint format-check typecheck
 	$(PY) -m pytest -n $(PYTEST_WORKERS)
 
 # Everything but the tests marked slow (physics-heavy training and full episodes).

@@ -54,15 +54,20 @@ TARGETS = {"success": 0.95, "steps_vs_scripted": 1.5, "train_wall_s": 1200.0}
 
 def _summary(success: list[bool], steps: list[int]) -> dict[str, Any]:
     s, n = np.array(success, dtype=bool), np.array(steps, dtype=float)
-    return {"episodes": len(s), "success": round(float(s.mean()), 4),
-            "mean_steps": round(float(n.mean()), 2),
-            "mean_steps_successful": round(float(n[s].mean()), 2) if s.any() else None}
+    return {
+        "episodes": len(s),
+        "success": round(float(s.mean()), 4),
+        "mean_steps": round(float(n.mean()), 2),
+        "mean_steps_successful": round(float(n[s].mean()), 2) if s.any() else None,
+    }
 
 
 def run_policy(env: Any, act: Any, reset: Any, seeds: list[int]) -> dict[str, Any]:
     """Greedy episodes of ``act`` on ``seeds`` (``reset(seed)`` after each env reset)."""
-    eps = [rollout_episode(act, env, seed, on_reset=lambda _obs, _info, s=seed: reset(s))
-           for seed in seeds]
+    eps = [
+        rollout_episode(act, env, seed, on_reset=lambda _obs, _info, s=seed: reset(s))
+        for seed in seeds
+    ]
     return _summary([e.success for e in eps], [e.steps for e in eps])
 
 
@@ -78,30 +83,47 @@ def part_eval(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     learner, ck = load_learner(Path(args.checkpoint))
     env = make_env("approach")
     t0 = time.perf_counter()
-    ours = run_policy(env, lambda o: learner.act(o, explore=False), lambda s: learner.reset(),
-                      seeds)
+    ours = run_policy(
+        env, lambda o: learner.act(o, explore=False), lambda s: learner.reset(), seeds
+    )
     ours["eval_wall_s"] = round(time.perf_counter() - t0, 1)
     env.close()
     done = Path(args.out) / "scripted.json"
-    ref = (json.loads(done.read_text())["scripted"] if done.exists()
-           else part_scripted(args, seeds)["scripted"])
-    ratio = (ours["mean_steps_successful"] / ref["mean_steps_successful"]
-             if ours["mean_steps_successful"] and ref["mean_steps_successful"] else None)
+    ref = (
+        json.loads(done.read_text())["scripted"]
+        if done.exists()
+        else part_scripted(args, seeds)["scripted"]
+    )
+    ratio = (
+        ours["mean_steps_successful"] / ref["mean_steps_successful"]
+        if ours["mean_steps_successful"] and ref["mean_steps_successful"]
+        else None
+    )
     m = ck.metrics
-    return {"actor_critic": ours, "scripted": ref,
-            "steps_vs_scripted": round(ratio, 3) if ratio else None,
-            "training": {"episodes": m.get("episodes"), "env_steps": m.get("steps"),
-                         "wall_s": m.get("wall_s"), "seed": ck.seed,
-                         "last_eval": m.get("eval")}}
+    return {
+        "actor_critic": ours,
+        "scripted": ref,
+        "steps_vs_scripted": round(ratio, 3) if ratio else None,
+        "training": {
+            "episodes": m.get("episodes"),
+            "env_steps": m.get("steps"),
+            "wall_s": m.get("wall_s"),
+            "seed": ck.seed,
+            "last_eval": m.get("eval"),
+        },
+    }
 
 
 def part_scripted(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
     """The scripted controller on the held-out seeds (``eval`` reuses it when present)."""
     env = make_env("approach")
     scripted = make_controller("approach", "scripted")
-    ref = run_policy(env, scripted.act,
-                     lambda s: scripted.reset(context_for(scripted, np.random.default_rng(s),
-                                                            env.world)), seeds)
+    ref = run_policy(
+        env,
+        scripted.act,
+        lambda s: scripted.reset(context_for(scripted, np.random.default_rng(s), env.world)),
+        seeds,
+    )
     env.close()
     return {"scripted": ref}
 
@@ -113,11 +135,15 @@ def part_ppo(args: argparse.Namespace, seeds: list[int]) -> dict[str, Any]:
         budget = int(load_learner(Path(args.checkpoint))[1].metrics["steps"])
     env = make_env("approach")  # truncates itself at its 600-step limit
     peer = train_peer("PPO", env, budget, args.train_seed)
-    res = run_policy(env, peer.policy(), lambda s: None, seeds[:args.ppo_episodes])
+    res = run_policy(env, peer.policy(), lambda s: None, seeds[: args.ppo_episodes])
     env.close()
-    return {"ppo": res, "env_steps": budget, "train_wall_s": round(peer.wall_s, 1),
-            "train_cpu_s": round(peer.cpu_s, 1),
-            "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)"}
+    return {
+        "ppo": res,
+        "env_steps": budget,
+        "train_wall_s": round(peer.wall_s, 1),
+        "train_cpu_s": round(peer.cpu_s, 1),
+        "config": "SB3 PPO defaults, MlpPolicy, same env (shaped task reward)",
+    }
 
 
 def _map_grid() -> tuple[np.ndarray, np.ndarray]:
@@ -133,8 +159,10 @@ def part_curve_run(args: argparse.Namespace, guidance: bool) -> dict[str, Any]:
     maps: dict[int, np.ndarray] = {}
     env = make_env("approach")
     learner = PlaceCellActorCritic(
-        ActorCriticConfig(guidance=guidance), obs_layout_of(env),
-        np.random.default_rng(np.random.SeedSequence([args.train_seed, 7])))
+        ActorCriticConfig(guidance=guidance),
+        obs_layout_of(env),
+        np.random.default_rng(np.random.SeedSequence([args.train_seed, 7])),
+    )
     rows = []
     t0 = time.perf_counter()
     ep = 0
@@ -143,27 +171,47 @@ def part_curve_run(args: argparse.Namespace, guidance: bool) -> dict[str, Any]:
         if pending and pending[0] == 0:
             maps[pending.pop(0)] = learner.critic_map(xs, ys)
         # snapshots at exact sample counts: step the episode by hand
-        stats = _episode_with_snapshots(learner, env, episode_seed(args.train_seed, ep),
-                                        pending, maps, xs, ys)
-        rows.append({"episode": ep, "steps": stats.steps, "success": stats.success,
-                     "samples": learner.samples})
+        stats = _episode_with_snapshots(
+            learner, env, episode_seed(args.train_seed, ep), pending, maps, xs, ys
+        )
+        rows.append(
+            {
+                "episode": ep,
+                "steps": stats.steps,
+                "success": stats.success,
+                "samples": learner.samples,
+            }
+        )
         ep += 1
         if ep % 10 == 0:  # a partial record, so a run cut short still plots
-            atomic_write_text(Path(args.out) / f"curves_{'guidance' if guidance else 'no_guidance'}"
-                              f".json", json.dumps(_curve_doc(guidance, ep, t0, learner, rows,
-                                                              maps)))
+            atomic_write_text(
+                Path(args.out) / f"curves_{'guidance' if guidance else 'no_guidance'}.json",
+                json.dumps(_curve_doc(guidance, ep, t0, learner, rows, maps)),
+            )
     env.close()
     return _curve_doc(guidance, ep, t0, learner, rows, maps)
 
 
-def _curve_doc(guidance: bool, ep: int, t0: float, learner: PlaceCellActorCritic,
-               rows: list[dict[str, Any]], maps: dict[int, np.ndarray]) -> dict[str, Any]:
-    return {"guidance": guidance, "episodes": ep, "wall_s": round(time.perf_counter() - t0, 1),
-            "samples": learner.samples, "env_steps": sum(r["steps"] for r in rows),
-            "success_first_100": round(float(np.mean([r["success"] for r in rows[:100]])), 3),
-            "success_last_25": round(float(np.mean([r["success"] for r in rows[-25:]])), 3),
-            "first_episode_90pct_of_25": _first_window(rows, 25, 0.9),
-            "rows": rows, "maps": {str(k): m.round(5).tolist() for k, m in maps.items()}}
+def _curve_doc(
+    guidance: bool,
+    ep: int,
+    t0: float,
+    learner: PlaceCellActorCritic,
+    rows: list[dict[str, Any]],
+    maps: dict[int, np.ndarray],
+) -> dict[str, Any]:
+    return {
+        "guidance": guidance,
+        "episodes": ep,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "samples": learner.samples,
+        "env_steps": sum(r["steps"] for r in rows),
+        "success_first_100": round(float(np.mean([r["success"] for r in rows[:100]])), 3),
+        "success_last_25": round(float(np.mean([r["success"] for r in rows[-25:]])), 3),
+        "first_episode_90pct_of_25": _first_window(rows, 25, 0.9),
+        "rows": rows,
+        "maps": {str(k): m.round(5).tolist() for k, m in maps.items()},
+    }
 
 
 def part_plot(args: argparse.Namespace, out: Path) -> dict[str, Any]:
@@ -177,8 +225,11 @@ def part_plot(args: argparse.Namespace, out: Path) -> dict[str, Any]:
             runs[name] = json.loads(f.read_text())
     maps = {int(k): np.array(v) for k, v in runs.get("guidance", {}).get("maps", {}).items()}
     if args.guidance_metrics:
-        rows = [json.loads(line) for line in Path(args.guidance_metrics).read_text().splitlines()
-                if line.strip()]
+        rows = [
+            json.loads(line)
+            for line in Path(args.guidance_metrics).read_text().splitlines()
+            if line.strip()
+        ]
         runs["guidance"] = {"rows": rows, "source": str(args.guidance_metrics)}
     if not runs:
         return {"error": "no curves_*.json yet"}
@@ -191,33 +242,54 @@ def part_plot(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     if maps:
         _plot_maps(maps, xs, ys, out / "critic_maps.png")
         pngs.append("critic_maps.png")
-    summary = {name: {"episodes": len(r["rows"]),
-                      "success_first_25": round(float(np.mean([x["success"]
-                                                               for x in r["rows"][:25]])), 3),
-                      "success_last_25": round(float(np.mean([x["success"]
-                                                              for x in r["rows"][-25:]])), 3),
-                      "mean_steps_last_25": round(float(np.mean([x["steps"]
-                                                                 for x in r["rows"][-25:]])), 1),
-                      "first_episode_90pct_of_25": _first_window(r["rows"], 25, 0.9)}
-               for name, r in runs.items()}
+    summary = {
+        name: {
+            "episodes": len(r["rows"]),
+            "success_first_25": round(float(np.mean([x["success"] for x in r["rows"][:25]])), 3),
+            "success_last_25": round(float(np.mean([x["success"] for x in r["rows"][-25:]])), 3),
+            "mean_steps_last_25": round(float(np.mean([x["steps"] for x in r["rows"][-25:]])), 1),
+            "first_episode_90pct_of_25": _first_window(r["rows"], 25, 0.9),
+        }
+        for name, r in runs.items()
+    }
     return {"pngs": pngs, "critic_map_samples": sorted(maps), "curves": summary}
 
 
-def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
-                            pending: list[int], maps: dict[int, np.ndarray], xs: np.ndarray,
-                            ys: np.ndarray) -> Any:
+def _episode_with_snapshots(
+    learner: PlaceCellActorCritic,
+    env: Any,
+    seed: int,
+    pending: list[int],
+    maps: dict[int, np.ndarray],
+    xs: np.ndarray,
+    ys: np.ndarray,
+) -> Any:
     """One training episode, the critic mapped as soon as the samples reach each pending
     count."""
     from hybrid_nav.neural.base import EpisodeStats, Transition
 
     def observe(step: Step) -> None:
-        learner.observe(Transition(step.obs, step.action, step.reward, step.next_obs,
-                                   step.terminated, step.truncated, step.info))
+        learner.observe(
+            Transition(
+                step.obs,
+                step.action,
+                step.reward,
+                step.next_obs,
+                step.terminated,
+                step.truncated,
+                step.info,
+            )
+        )
         while pending and learner.samples >= pending[0]:
             maps[pending.pop(0)] = learner.critic_map(xs, ys)
 
-    ep = rollout_episode(lambda obs: learner.act(obs, explore=True), env, seed,
-                         on_reset=lambda _obs, _info: learner.reset(), on_step=observe)
+    ep = rollout_episode(
+        lambda obs: learner.act(obs, explore=True),
+        env,
+        seed,
+        on_reset=lambda _obs, _info: learner.reset(),
+        on_step=observe,
+    )
     learner.end_episode(ep.info)
     return EpisodeStats(ep.steps, ep.ret, ep.success)
 
@@ -225,7 +297,7 @@ def _episode_with_snapshots(learner: PlaceCellActorCritic, env: Any, seed: int,
 def _first_window(rows: list[dict[str, Any]], k: int, level: float) -> int | None:
     s = np.array([r["success"] for r in rows], dtype=float)
     for i in range(k, len(s) + 1):
-        if s[i - k:i].mean() >= level:
+        if s[i - k : i].mean() >= level:
             return i
     return None
 
@@ -241,13 +313,18 @@ def _plot_curves(runs: dict[str, Any], path: Path, window: int = 10) -> None:
         rows = run["rows"]
         eps = list(range(1, len(rows) + 1))
         label = name.replace("_", " ")
-        success.append(Series(label, eps, [float(r["success"]) for r in rows], window,
-                              colour=f"C{i}"))
-        steps.append(Series(label, eps, [float(r["steps"]) for r in rows], window,
-                            colour=f"C{i}"))
-    write_curves(path, [Panel("success", success, ylim=(-0.05, 1.05), legend="lower right"),
-                        Panel("steps / episode", steps, legend=None)],
-                 "actor_critic on Approach-v0: with and without the guidance rules")
+        success.append(
+            Series(label, eps, [float(r["success"]) for r in rows], window, colour=f"C{i}")
+        )
+        steps.append(Series(label, eps, [float(r["steps"]) for r in rows], window, colour=f"C{i}"))
+    write_curves(
+        path,
+        [
+            Panel("success", success, ylim=(-0.05, 1.05), legend="lower right"),
+            Panel("steps / episode", steps, legend=None),
+        ],
+        "actor_critic on Approach-v0: with and without the guidance rules",
+    )
 
 
 def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path: Path) -> None:
@@ -261,12 +338,20 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
     axes = np.atleast_1d(axes)
     vmax = max(1e-6, max(float(np.abs(m).max()) for m in maps.values()))
     for ax, key in zip(axes, keys, strict=True):
-        im = ax.imshow(maps[key], origin="lower", extent=(xs[0], xs[-1], ys[0], ys[-1]),
-                       cmap="viridis", vmin=min(0.0, min(float(m.min()) for m in maps.values())),
-                       vmax=vmax)
-        title = {0: "0 samples", 1: "1 sample", 500: "1 epoch of 500 samples",
-                 25000: "50 epochs of 500 samples"}.get(key, f"{key} samples"
-                                                        f" ({key / 500:.0f} epochs)")
+        im = ax.imshow(
+            maps[key],
+            origin="lower",
+            extent=(xs[0], xs[-1], ys[0], ys[-1]),
+            cmap="viridis",
+            vmin=min(0.0, min(float(m.min()) for m in maps.values())),
+            vmax=vmax,
+        )
+        title = {
+            0: "0 samples",
+            1: "1 sample",
+            500: "1 epoch of 500 samples",
+            25000: "50 epochs of 500 samples",
+        }.get(key, f"{key} samples ({key / 500:.0f} epochs)")
         ax.set_title(f"critic after\n{title}", fontsize=9)
         ax.set_xlabel("landmark ahead x (m)")
         ax.plot([0], [0], "w^", ms=6)
@@ -278,41 +363,69 @@ def _plot_maps(maps: dict[int, np.ndarray], xs: np.ndarray, ys: np.ndarray, path
 def main(argv: list[str] | None = None) -> int:
     clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--parts", nargs="+",
-                    default=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance",
-                             "plot"],
-                    choices=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance",
-                             "plot"])
+    ap.add_argument(
+        "--parts",
+        nargs="+",
+        default=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"],
+        choices=["scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"],
+    )
     ap.add_argument("--checkpoint", default=str(SHIPPED))
     ap.add_argument("--episodes", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=20000,
-                    help="first held-out seed (never used in training or tuning)")
+    ap.add_argument(
+        "--seed",
+        type=int,
+        default=20000,
+        help="first held-out seed (never used in training or tuning)",
+    )
     ap.add_argument("--train-seed", type=int, default=0)
-    ap.add_argument("--ppo-steps", type=int, default=None,
-                    help="PPO env steps (default: the checkpoint's training steps)")
-    ap.add_argument("--ppo-episodes", type=int, default=100,
-                    help="held-out episodes for PPO (the first of --seed ..)")
+    ap.add_argument(
+        "--ppo-steps",
+        type=int,
+        default=None,
+        help="PPO env steps (default: the checkpoint's training steps)",
+    )
+    ap.add_argument(
+        "--ppo-episodes",
+        type=int,
+        default=100,
+        help="held-out episodes for PPO (the first of --seed ..)",
+    )
     ap.add_argument("--curve-episodes", type=int, default=None)
-    ap.add_argument("--guidance-metrics", default=None,
-                    help="plot: metrics.jsonl of a default training run as the guided curve")
-    ap.add_argument("--map-checkpoint", default=None,
-                    help="plot: also map the critic of this checkpoint")
+    ap.add_argument(
+        "--guidance-metrics",
+        default=None,
+        help="plot: metrics.jsonl of a default training run as the guided curve",
+    )
+    ap.add_argument(
+        "--map-checkpoint", default=None, help="plot: also map the critic of this checkpoint"
+    )
     ap.add_argument("--out", default=str(ROOT / "bench_out" / "actor_critic"))
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed, args.seed + args.episodes))
     for part in args.parts:
-        fn = {"eval": lambda: part_eval(args, seeds), "ppo": lambda: part_ppo(args, seeds),
-              "scripted": lambda: part_scripted(args, seeds),
-              "curves_guidance": lambda: part_curve_run(args, True),
-              "curves_no_guidance": lambda: part_curve_run(args, False),
-              "plot": lambda: part_plot(args, out)}[part]
-        res = {"part": part, "load_avg_1min": round(os.getloadavg()[0], 2), **fn(),
-               "load_avg_1min_end": round(os.getloadavg()[0], 2)}
+        fn = {
+            "eval": lambda: part_eval(args, seeds),
+            "ppo": lambda: part_ppo(args, seeds),
+            "scripted": lambda: part_scripted(args, seeds),
+            "curves_guidance": lambda: part_curve_run(args, True),
+            "curves_no_guidance": lambda: part_curve_run(args, False),
+            "plot": lambda: part_plot(args, out),
+        }[part]
+        res = {
+            "part": part,
+            "load_avg_1min": round(os.getloadavg()[0], 2),
+            **fn(),
+            "load_avg_1min_end": round(os.getloadavg()[0], 2),
+        }
         atomic_write_text(out / f"{part}.json", json.dumps(res))
-    result: dict[str, Any] = {"bench": "actor_critic", "held_out_seeds": [seeds[0], seeds[-1]],
-                              "cpus": os.cpu_count(), "targets": TARGETS}
+    result: dict[str, Any] = {
+        "bench": "actor_critic",
+        "held_out_seeds": [seeds[0], seeds[-1]],
+        "cpus": os.cpu_count(),
+        "targets": TARGETS,
+    }
     for part in ("scripted", "eval", "ppo", "curves_guidance", "curves_no_guidance", "plot"):
         f = out / f"{part}.json"
         if f.exists():

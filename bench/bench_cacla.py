@@ -84,16 +84,26 @@ def score(policy, env, seeds: list[int], goals: str = "random") -> dict[str, flo
     eps = rollout(policy, env, seeds, on_step=count, reset_options={"goals": goals})
     d = np.array([float(e.info["distance"]) for e in eps])
     fails = sum(int(e.info["failed"]) for e in eps)
-    return {"points": len(d), "success_2cm": float(np.mean(d < 0.02)),
-            "success_4cm": float(np.mean(d < 0.04)), "mean_dist_cm": float(d.mean() * 100),
-            "std_dist_cm": float(d.std() * 100), "p95_dist_cm": float(np.percentile(d, 95) * 100),
-            "max_dist_cm": float(d.max() * 100), "table_touches": fails,
-            "limit_hits": int(hits[0])}
+    return {
+        "points": len(d),
+        "success_2cm": float(np.mean(d < 0.02)),
+        "success_4cm": float(np.mean(d < 0.04)),
+        "mean_dist_cm": float(d.mean() * 100),
+        "std_dist_cm": float(d.std() * 100),
+        "p95_dist_cm": float(np.percentile(d, 95) * 100),
+        "max_dist_cm": float(d.max() * 100),
+        "table_touches": fails,
+        "limit_hits": int(hits[0]),
+    }
 
 
 def load_learner(path: Path | None, env) -> tuple[Cacla, dict]:
-    ck = load_checkpoint(path or shipped_checkpoint("cacla", "reach"), learner="cacla",
-                         phase="reach", obs_layout=env.obs_layout)
+    ck = load_checkpoint(
+        path or shipped_checkpoint("cacla", "reach"),
+        learner="cacla",
+        phase="reach",
+        obs_layout=env.obs_layout,
+    )
     cfg = config_from_dict(CaclaConfig, ck.config)
     learner = Cacla(cfg, list(env.obs_layout), np.random.default_rng(0))
     learner.load_state_dict(ck.weights)
@@ -103,11 +113,17 @@ def load_learner(path: Path | None, env) -> tuple[Cacla, dict]:
 def cmd_reach(args: argparse.Namespace) -> dict:
     env = make_env("reach", env_id=ENV_ID)
     learner, metrics = load_learner(args.checkpoint, env)
-    out = score(lambda o: learner.act(o, explore=False), env,
-                held_out_seeds(args.seed, args.points))
-    out.update({"task": "random goals, 20 x 20 cm square at z = 0.25 m (Table 5.5)",
-                "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)",
-                "training": metrics, "thesis_table_5_5": "85-100 % (4 cm), 1.40-2.79 cm mean"})
+    out = score(
+        lambda o: learner.act(o, explore=False), env, held_out_seeds(args.seed, args.points)
+    )
+    out.update(
+        {
+            "task": "random goals, 20 x 20 cm square at z = 0.25 m (Table 5.5)",
+            "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)",
+            "training": metrics,
+            "thesis_table_5_5": "85-100 % (4 cm), 1.40-2.79 cm mean",
+        }
+    )
     env.close()
     return out
 
@@ -131,10 +147,15 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
     spec = load_scenario(args.scenario).world if args.scenario else None
     blocking = spec is not None and bool(spec.clutter) and args.layout == "blocking"
     env = make_env("grasp", spec, env_id=GRASP_ENV_ID)
-    ck = load_checkpoint(args.checkpoint or shipped_checkpoint("cacla", "grasp"),
-                         learner="cacla", phase="grasp", obs_layout=env.obs_layout)
-    learner = Cacla(config_from_dict(CaclaConfig, ck.config), list(env.obs_layout),
-                    np.random.default_rng(0))
+    ck = load_checkpoint(
+        args.checkpoint or shipped_checkpoint("cacla", "grasp"),
+        learner="cacla",
+        phase="grasp",
+        obs_layout=env.obs_layout,
+    )
+    learner = Cacla(
+        config_from_dict(CaclaConfig, ck.config), list(env.obs_layout), np.random.default_rng(0)
+    )
     learner.load_state_dict(ck.weights)
     c0 = cpu_seconds()
     rows = []
@@ -149,36 +170,54 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
             seen["touched"] |= bool(step.info["touch_success"])
             seen["hit"] |= set(arm_touches(one.world))
 
-        ep = rollout_episode(lambda obs: learner.act(obs, explore=False), one, s,
-                             on_reset=lambda _obs, _info: learner.reset(), on_step=observe,
-                             reset_options=opts)
+        ep = rollout_episode(
+            lambda obs: learner.act(obs, explore=False),
+            one,
+            s,
+            on_reset=lambda _obs, _info: learner.reset(),
+            on_step=observe,
+            reset_options=opts,
+        )
         info, steps, touched, hit = ep.info, ep.steps, seen["touched"], seen["hit"]
-        rows.append({"seed": s, "lift": bool(info["lift_success"]), "touch": touched,
-                     "table": bool(info["surface_contact"]), "arm_touched": sorted(hit),
-                     "steps": steps,
-                     "distance_cm": round(float(info["distance"]) * 100, 2),
-                     "can_offset": [round(float(v), 3) for v in one.can_offset]})
+        rows.append(
+            {
+                "seed": s,
+                "lift": bool(info["lift_success"]),
+                "touch": touched,
+                "table": bool(info["surface_contact"]),
+                "arm_touched": sorted(hit),
+                "steps": steps,
+                "distance_cm": round(float(info["distance"]) * 100, 2),
+                "can_offset": [round(float(v), 3) for v in one.can_offset],
+            }
+        )
         if one is not env:
             one.close()
     env.close()
     d = np.array([r["distance_cm"] for r in rows])
     lift = [r for r in rows if r["lift"]]
-    return {"task": "ThesisGrasp-v0, physics, greedy, 3 networks + gripper reflex",
-            "scenario": str(args.scenario) if args.scenario else None,
-            "layout": args.layout if blocking else "fixed",
-            "placements": len(rows), "seeds": f"{args.seed}-{args.seed + args.placements - 1}",
-            "lift_and_hold_success": float(np.mean([r["lift"] for r in rows])),
-            "touch_success": float(np.mean([r["touch"] for r in rows])),
-            "table_touches": int(sum(r["table"] for r in rows)),
-            "arm_touched_anything": int(sum(bool(r["arm_touched"]) for r in rows)),
-            "arm_touched": {k: sum(k in r["arm_touched"] for r in rows)
-                            for k in sorted({k for r in rows for k in r["arm_touched"]})},
-            "mean_dist_cm": float(d.mean()), "std_dist_cm": float(d.std()),
-            "mean_steps_to_success": float(np.mean([r["steps"] for r in lift])) if lift else None,
-            "failures": [r for r in rows if not r["lift"]],
-            "eval_cpu_s": round(cpu_seconds() - c0, 1),
-            "training": ck.metrics | {"pretrain": ck.extra.get("trainer", {}).get("pretrain", {})},
-            "thesis_table_5_10": "100 % touch (OUP and Gaussian), 2.87 / 2.51 cm, > 10 h"}
+    return {
+        "task": "ThesisGrasp-v0, physics, greedy, 3 networks + gripper reflex",
+        "scenario": str(args.scenario) if args.scenario else None,
+        "layout": args.layout if blocking else "fixed",
+        "placements": len(rows),
+        "seeds": f"{args.seed}-{args.seed + args.placements - 1}",
+        "lift_and_hold_success": float(np.mean([r["lift"] for r in rows])),
+        "touch_success": float(np.mean([r["touch"] for r in rows])),
+        "table_touches": int(sum(r["table"] for r in rows)),
+        "arm_touched_anything": int(sum(bool(r["arm_touched"]) for r in rows)),
+        "arm_touched": {
+            k: sum(k in r["arm_touched"] for r in rows)
+            for k in sorted({k for r in rows for k in r["arm_touched"]})
+        },
+        "mean_dist_cm": float(d.mean()),
+        "std_dist_cm": float(d.std()),
+        "mean_steps_to_success": float(np.mean([r["steps"] for r in lift])) if lift else None,
+        "failures": [r for r in rows if not r["lift"]],
+        "eval_cpu_s": round(cpu_seconds() - c0, 1),
+        "training": ck.metrics | {"pretrain": ck.extra.get("trainer", {}).get("pretrain", {})},
+        "thesis_table_5_10": "100 % touch (OUP and Gaussian), 2.87 / 2.51 cm, > 10 h",
+    }
 
 
 def pain_run(pain: bool, seed: int, trials: int, env, radius: float) -> dict:
@@ -191,9 +230,14 @@ def pain_run(pain: bool, seed: int, trials: int, env, radius: float) -> dict:
         dists.append(st.logs["final_distance"])
         if first is None and st.logs["final_distance"] < radius:
             first = t + 1
-    return {"pain": pain, "seed": seed, "trials_to_first_success": first,
-            "limit_hits": hits, "hits_per_trial": hits / trials,
-            "mean_final_distance_last_20_cm": float(np.mean(dists[-20:]) * 100)}
+    return {
+        "pain": pain,
+        "seed": seed,
+        "trials_to_first_success": first,
+        "limit_hits": hits,
+        "hits_per_trial": hits / trials,
+        "mean_final_distance_last_20_cm": float(np.mean(dists[-20:]) * 100),
+    }
 
 
 def cmd_pain(args: argparse.Namespace) -> dict:
@@ -201,21 +245,33 @@ def cmd_pain(args: argparse.Namespace) -> dict:
     if args.fk:
         env.use_physics(False)
     c0, w0 = cpu_seconds(), time.perf_counter()
-    runs = [pain_run(pain, 100 + r, args.trials, env, args.radius)
-            for r in range(args.runs) for pain in (True, False)]
+    runs = [
+        pain_run(pain, 100 + r, args.trials, env, args.radius)
+        for r in range(args.runs)
+        for pain in (True, False)
+    ]
     env.close()
     summary = {}
     for pain in (True, False):
         rs = [r for r in runs if r["pain"] == pain]
         firsts = [r["trials_to_first_success"] for r in rs]
         summary["pain" if pain else "no_pain"] = {
-            "runs": len(rs), "succeeded_runs": sum(f is not None for f in firsts),
-            "median_trials_to_first_success": (float(np.median([f for f in firsts if f]))
-                                               if any(firsts) else None),
-            "mean_limit_hits": float(np.mean([r["limit_hits"] for r in rs]))}
-    out = {"runs": runs, "summary": summary, "trials_per_run": args.trials,
-           "mode": "fk" if args.fk else "physics", "seeds": "learner seeds 100..",
-           "cpu_s": round(cpu_seconds() - c0, 1), "wall_s": round(time.perf_counter() - w0, 1)}
+            "runs": len(rs),
+            "succeeded_runs": sum(f is not None for f in firsts),
+            "median_trials_to_first_success": (
+                float(np.median([f for f in firsts if f])) if any(firsts) else None
+            ),
+            "mean_limit_hits": float(np.mean([r["limit_hits"] for r in rs])),
+        }
+    out = {
+        "runs": runs,
+        "summary": summary,
+        "trials_per_run": args.trials,
+        "mode": "fk" if args.fk else "physics",
+        "seeds": "learner seeds 100..",
+        "cpu_s": round(cpu_seconds() - c0, 1),
+        "wall_s": round(time.perf_counter() - w0, 1),
+    }
     if args.plot:
         plot_pain(runs, args.trials, Path(args.plot))
         out["plot"] = args.plot
@@ -238,8 +294,10 @@ def plot_pain(runs: list[dict], trials: int, path: Path) -> None:
         ax1.bar(i, np.median(first), color=f"C{i}", alpha=0.3)
         ax2.scatter(x, hits, color=f"C{i}")
         ax2.bar(i, np.mean(hits), color=f"C{i}", alpha=0.3)
-    for ax, label in ((ax1, f"trials to first success (cap {trials})"),
-                      (ax2, "joint-limit hits in training")):
+    for ax, label in (
+        (ax1, f"trials to first success (cap {trials})"),
+        (ax2, "joint-limit hits in training"),
+    ):
         ax.set_xticks([0, 1], ["pain", "no pain"])
         ax.set_ylabel(label)
     fig.suptitle("CACLA reach: the lecture's joint pain, on and off")
@@ -255,9 +313,15 @@ def cmd_sac(args: argparse.Namespace) -> dict:
         steps = int(m["steps"]) + 250 * int(m["pretrain"].get("pretrain_trials", 0))
     peer = train_peer("SAC", env, steps, args.seed, threads=None)  # threads: set at import
     out = score(peer.policy(), env, held_out_seeds(args.seed, args.points))
-    out.update({"learner": "SB3 SAC (MlpPolicy, defaults)", "steps": steps,
-                "train_cpu_s": round(peer.cpu_s, 1), "train_wall_s": round(peer.wall_s, 1),
-                "note": "physics steps only (SB3 has no FK pre-training)"})
+    out.update(
+        {
+            "learner": "SB3 SAC (MlpPolicy, defaults)",
+            "steps": steps,
+            "train_cpu_s": round(peer.cpu_s, 1),
+            "train_wall_s": round(peer.wall_s, 1),
+            "note": "physics steps only (SB3 has no FK pre-training)",
+        }
+    )
     env.close()
     return out
 
@@ -295,33 +359,65 @@ def joints_env(n: int):
 ONLINE = ["buffer=false", "goals=fixed", "pretrain_random_start=0.0", "episodes=0"]
 PRETRAIN = ["goals=fixed", "pretrain_trials=200", "episodes=10"]
 VARIANTS: list[tuple[str, str | None, list[str], int | None]] = (
-    [(f"online_gaussian_{n}j", "5.1", ONLINE + ["pretrain_trials=120"], n)
-     for n in range(1, 7)]
-    + [(f"online_ou_{n}j", "5.2", ONLINE + ["exploration=ou", "pretrain_trials=120"], n)
-       for n in range(1, 7)]
-    + [("buffer_2agents_gaussian", "5.3", ["goals=fixed", "agents=2", "pretrain_trials=200",
-                                               "pretrain_random_start=0.0", "episodes=0"], None),
-       ("buffer_2agents_ou", "5.3", ["goals=fixed", "agents=2", "exploration=ou",
-                                         "pretrain_trials=200", "pretrain_random_start=0.0",
-                                         "episodes=0"], None),
-       ("fk_pretrain_physics_gaussian", "5.4", PRETRAIN, None),
-       ("fk_pretrain_physics_ou", "5.4", PRETRAIN + ["exploration=ou"], None),
-       ("random_goals", "5.5", ["pretrain_trials=200", "episodes=10"], None),
-       ("networks_2", "5.6", PRETRAIN + ["networks=2"], None),
-       ("networks_3", "5.10", PRETRAIN + ["networks=3"], None),
-       ("pain_on", None, ["pretrain_trials=200", "episodes=10"], None),
-       ("pain_off", None, ["pretrain_trials=200", "episodes=10", "pain=false"], None)])
+    [(f"online_gaussian_{n}j", "5.1", ONLINE + ["pretrain_trials=120"], n) for n in range(1, 7)]
+    + [
+        (f"online_ou_{n}j", "5.2", ONLINE + ["exploration=ou", "pretrain_trials=120"], n)
+        for n in range(1, 7)
+    ]
+    + [
+        (
+            "buffer_2agents_gaussian",
+            "5.3",
+            [
+                "goals=fixed",
+                "agents=2",
+                "pretrain_trials=200",
+                "pretrain_random_start=0.0",
+                "episodes=0",
+            ],
+            None,
+        ),
+        (
+            "buffer_2agents_ou",
+            "5.3",
+            [
+                "goals=fixed",
+                "agents=2",
+                "exploration=ou",
+                "pretrain_trials=200",
+                "pretrain_random_start=0.0",
+                "episodes=0",
+            ],
+            None,
+        ),
+        ("fk_pretrain_physics_gaussian", "5.4", PRETRAIN, None),
+        ("fk_pretrain_physics_ou", "5.4", PRETRAIN + ["exploration=ou"], None),
+        ("random_goals", "5.5", ["pretrain_trials=200", "episodes=10"], None),
+        ("networks_2", "5.6", PRETRAIN + ["networks=2"], None),
+        ("networks_3", "5.10", PRETRAIN + ["networks=3"], None),
+        ("pain_on", None, ["pretrain_trials=200", "episodes=10"], None),
+        ("pain_off", None, ["pretrain_trials=200", "episodes=10", "pain=false"], None),
+    ]
+)
 """(name, thesis table, --set overrides on the reach default, active joints or None)."""
 
 THESIS = {  # (success %, mean cm, std cm, trials) from docs/learning-spec.md D2.12
-    ("5.1", 1): (100, 0.84, 0.21, 5000), ("5.1", 2): (50, 4.42, 2.10, 5000),
-    ("5.1", 3): (40, 6.73, 4.21, 5000), ("5.1", 4): (20, 14.08, 11.19, 5000),
-    ("5.1", 5): (0, 21.39, 13.62, 5000), ("5.1", 6): (10, 13.5, 11.89, 5000),
-    ("5.2", 1): (100, 0.77, 0.21, 5000), ("5.2", 2): (80, 3.67, 1.60, 5000),
-    ("5.2", 3): (30, 9.91, 8.68, 5000), ("5.2", 4): (0, 15.78, 11.73, 5000),
-    ("5.2", 5): (10, 12.10, 6.56, 5000), ("5.2", 6): (20, 15.51, 13.29, 5000),
-    ("5.3", "gaussian"): (60, 9.20, 10.20, 5000), ("5.3", "ou"): (80, 5.49, 6.31, 10000),
-    ("5.4", "gaussian"): (90, 3.01, 2.19, 9000), ("5.4", "ou"): (100, 2.25, 0.35, 9000),
+    ("5.1", 1): (100, 0.84, 0.21, 5000),
+    ("5.1", 2): (50, 4.42, 2.10, 5000),
+    ("5.1", 3): (40, 6.73, 4.21, 5000),
+    ("5.1", 4): (20, 14.08, 11.19, 5000),
+    ("5.1", 5): (0, 21.39, 13.62, 5000),
+    ("5.1", 6): (10, 13.5, 11.89, 5000),
+    ("5.2", 1): (100, 0.77, 0.21, 5000),
+    ("5.2", 2): (80, 3.67, 1.60, 5000),
+    ("5.2", 3): (30, 9.91, 8.68, 5000),
+    ("5.2", 4): (0, 15.78, 11.73, 5000),
+    ("5.2", 5): (10, 12.10, 6.56, 5000),
+    ("5.2", 6): (20, 15.51, 13.29, 5000),
+    ("5.3", "gaussian"): (60, 9.20, 10.20, 5000),
+    ("5.3", "ou"): (80, 5.49, 6.31, 10000),
+    ("5.4", "gaussian"): (90, 3.01, 2.19, 9000),
+    ("5.4", "ou"): (100, 2.25, 0.35, 9000),
     ("5.5", None): ("85-100 (per run)", "1.40-2.79", "0.28-1.09", 9000),
     ("5.6", None): (70, 3.64, 3.40, 9000),
     ("5.10", None): ("100 (grasp, OUP and Gaussian)", "2.87 / 2.51", 0.9, 10000),
@@ -331,11 +427,20 @@ THESIS = {  # (success %, mean cm, std cm, trials) from docs/learning-spec.md D2
 def thesis_row(table: str | None, cfg: CaclaConfig, joints: int | None) -> dict | None:
     if table is None:
         return None
-    key = joints if table in ("5.1", "5.2") else (
-        cfg.exploration if table in ("5.3", "5.4") else None)
+    key = (
+        joints
+        if table in ("5.1", "5.2")
+        else (cfg.exploration if table in ("5.3", "5.4") else None)
+    )
     succ, mean, std, trials = THESIS[(table, key)]
-    return {"table": table, "success_pct": succ, "mean_dist_cm": mean, "std_dist_cm": std,
-            "trials": trials, "runs": 10}
+    return {
+        "table": table,
+        "success_pct": succ,
+        "mean_dist_cm": mean,
+        "std_dist_cm": std,
+        "trials": trials,
+        "runs": 10,
+    }
 
 
 def variant_run(sets: list[str], joints: int | None, seed: int, points: int) -> dict:
@@ -348,11 +453,17 @@ def variant_run(sets: list[str], joints: int | None, seed: int, points: int) -> 
         learner.run_episode(env, episode_seed(seed, t))
     learner.close()
     cpu, wall = cpu_seconds() - c0, time.perf_counter() - w0
-    out = score(lambda o: learner.act(o, explore=False), env,
-                held_out_seeds(seed, points), goals=cfg.goals)
+    out = score(
+        lambda o: learner.act(o, explore=False), env, held_out_seeds(seed, points), goals=cfg.goals
+    )
     env.close()
-    return {"cpu_s": cpu, "wall_s": wall, "fk_trials": int(pre.get("pretrain_trials", 0)),
-            "physics_trials": cfg.episodes, **out}
+    return {
+        "cpu_s": cpu,
+        "wall_s": wall,
+        "fk_trials": int(pre.get("pretrain_trials", 0)),
+        "physics_trials": cfg.episodes,
+        **out,
+    }
 
 
 def cmd_variants(args: argparse.Namespace) -> dict:
@@ -364,28 +475,36 @@ def cmd_variants(args: argparse.Namespace) -> dict:
         runs = [variant_run(sets, joints, 100 + r, args.points) for r in range(args.runs)]
         cfg = apply_overrides(Cacla.default_config("reach"), sets)
         d = [r["mean_dist_cm"] for r in runs]
-        row = {"variant": name, "sets": sets, "joints": joints or 6,
-               "thesis": thesis_row(table, cfg, joints),
-               "ours": {"success_4cm_pct": round(100 * float(np.mean(
-                            [r["success_4cm"] for r in runs])), 1),
-                        "mean_dist_cm": round(float(np.mean(d)), 2),
-                        "std_dist_cm": round(float(np.mean([r["std_dist_cm"] for r in runs])), 2),
-                        "std_dist_over_runs_cm": round(float(np.std(d)), 2),
-                        "fk_trials": runs[0]["fk_trials"],
-                        "physics_trials": runs[0]["physics_trials"],
-                        "cpu_s": round(sum(r["cpu_s"] for r in runs), 1),
-                        "wall_s": round(sum(r["wall_s"] for r in runs), 1),
-                        "runs": args.runs, "points": args.points}}
+        row = {
+            "variant": name,
+            "sets": sets,
+            "joints": joints or 6,
+            "thesis": thesis_row(table, cfg, joints),
+            "ours": {
+                "success_4cm_pct": round(100 * float(np.mean([r["success_4cm"] for r in runs])), 1),
+                "mean_dist_cm": round(float(np.mean(d)), 2),
+                "std_dist_cm": round(float(np.mean([r["std_dist_cm"] for r in runs])), 2),
+                "std_dist_over_runs_cm": round(float(np.std(d)), 2),
+                "fk_trials": runs[0]["fk_trials"],
+                "physics_trials": runs[0]["physics_trials"],
+                "cpu_s": round(sum(r["cpu_s"] for r in runs), 1),
+                "wall_s": round(sum(r["wall_s"] for r in runs), 1),
+                "runs": args.runs,
+                "points": args.points,
+            },
+        }
         print(json.dumps(row), file=sys.stderr, flush=True)
         rows.append(row)
-    return {"task": "ThesisReach-v0 (Panda's first 6 joints), scored greedy in physics",
-            "success": "final distance < 4 cm (thesis radius); over points and runs",
-            "std_dist_cm": "std over the points of a run, averaged over runs (the thesis: "
-                           "over 10 runs; with fixed goals and a fixed start our points "
-                           "repeat one trial, so it is ~0)",
-            "seeds": "learner seeds 100..; eval episode_seed(seed, 2e6 + i) (held out)",
-            "agents_cpu_note": "agents=2 rows: the second agent's process CPU is not counted",
-            "rows": rows}
+    return {
+        "task": "ThesisReach-v0 (Panda's first 6 joints), scored greedy in physics",
+        "success": "final distance < 4 cm (thesis radius); over points and runs",
+        "std_dist_cm": "std over the points of a run, averaged over runs (the thesis: "
+        "over 10 runs; with fixed goals and a fixed start our points "
+        "repeat one trial, so it is ~0)",
+        "seeds": "learner seeds 100..; eval episode_seed(seed, 2e6 + i) (held out)",
+        "agents_cpu_note": "agents=2 rows: the second agent's process CPU is not counted",
+        "rows": rows,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -401,16 +520,24 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--placements", type=int, default=50)
     g.add_argument("--seed", type=int, default=1000)
     g.add_argument("--scenario", type=Path, help="the world (e.g. scenarios/clutter.yaml)")
-    g.add_argument("--layout", default="blocking", choices=("blocking", "fixed"),
-                   help="with clutter: bench_grasp.py's blocking placements, or the "
-                   "scenario's clutter with the can sampled clear of it")
+    g.add_argument(
+        "--layout",
+        default="blocking",
+        choices=("blocking", "fixed"),
+        help="with clutter: bench_grasp.py's blocking placements, or the "
+        "scenario's clutter with the can sampled clear of it",
+    )
     p = sub.add_parser("pain")
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--trials", type=int, default=150)
     p.add_argument("--fk", action="store_true", help="physics-free trials (faster)")
     p.add_argument("--plot")
-    p.add_argument("--radius", type=float, default=0.04,
-                   help="first success: final distance below this (m; the thesis's 4 cm)")
+    p.add_argument(
+        "--radius",
+        type=float,
+        default=0.04,
+        help="first success: final distance below this (m; the thesis's 4 cm)",
+    )
     s = sub.add_parser("sac")
     s.add_argument("--checkpoint", type=Path)
     s.add_argument("--steps", type=int)
@@ -420,15 +547,25 @@ def main(argv: list[str] | None = None) -> int:
     v.add_argument("--runs", type=int, default=1)
     v.add_argument("--points", type=int, default=20)
     v.add_argument("--only", nargs="*", help="variant name prefixes (default: all)")
-    v.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="a CaclaConfig override applied after each variant's own")
+    v.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="a CaclaConfig override applied after each variant's own",
+    )
     args = ap.parse_args(argv)
-    out = {"reach": cmd_reach, "grasp": cmd_grasp, "pain": cmd_pain,
-           "sac": cmd_sac, "variants": cmd_variants}[args.cmd](args)
-    seeds = ({"reach": lambda: held_out_seeds(args.seed, args.points),
-              "sac": lambda: held_out_seeds(args.seed, args.points),
-              "grasp": lambda: list(range(args.seed, args.seed + args.placements))}
-             .get(args.cmd, lambda: None)())
+    out = {
+        "reach": cmd_reach,
+        "grasp": cmd_grasp,
+        "pain": cmd_pain,
+        "sac": cmd_sac,
+        "variants": cmd_variants,
+    }[args.cmd](args)
+    seeds = {
+        "reach": lambda: held_out_seeds(args.seed, args.points),
+        "sac": lambda: held_out_seeds(args.seed, args.points),
+        "grasp": lambda: list(range(args.seed, args.seed + args.placements)),
+    }.get(args.cmd, lambda: None)()
     emit(out, seeds, clock, argv=script_argv(__file__, argv), indent=1)
     return 0
 

@@ -34,8 +34,7 @@ from hybrid_nav.sim.camera import OmniCamera
 from hybrid_nav.tasks import make_env
 
 
-def throughput(task: str, steps: int, seed: int,
-               face_width: int | None = None) -> dict[str, float]:
+def throughput(task: str, steps: int, seed: int, face_width: int | None = None) -> dict[str, float]:
     env = make_env(task)
     sensors = getattr(env, "sensors", None)
     if face_width is not None and sensors is not None:  # the omni faces at another width
@@ -55,8 +54,11 @@ def throughput(task: str, steps: int, seed: int,
             env.reset(seed=seed + episode)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     env.close()
-    return {"steps": steps, "steps_per_s": round(steps / wall, 1),
-            "steps_per_cpu_s": round(steps / max(cpu, 1e-9), 1)}
+    return {
+        "steps": steps,
+        "steps_per_s": round(steps / wall, 1),
+        "steps_per_cpu_s": round(steps / max(cpu, 1e-9), 1),
+    }
 
 
 def dock_accuracy(states: int, seed: int) -> dict[str, float]:
@@ -88,14 +90,18 @@ def dock_accuracy(states: int, seed: int) -> dict[str, float]:
             env.reset(seed=seed + episode)
     env.close()
     d = np.array(d_obs)
-    return {"states": states, "forward_seen_by_both": both, "seen_only_at_160x120": only_full,
-            "seen_only_at_low_res": only_low,
-            "bearing_abs_diff_deg_median": round(float(np.median(d_bearing)), 3)
-            if d_bearing else None,
-            "bearing_abs_diff_deg_p95": round(float(np.percentile(d_bearing, 95)), 3)
-            if d_bearing else None,
-            "obs_abs_diff_median": [round(float(x), 4) for x in np.median(d, axis=0)],
-            "obs_abs_diff_p95": [round(float(x), 4) for x in np.percentile(d, 95, axis=0)]}
+    return {
+        "states": states,
+        "forward_seen_by_both": both,
+        "seen_only_at_160x120": only_full,
+        "seen_only_at_low_res": only_low,
+        "bearing_abs_diff_deg_median": round(float(np.median(d_bearing)), 3) if d_bearing else None,
+        "bearing_abs_diff_deg_p95": round(float(np.percentile(d_bearing, 95)), 3)
+        if d_bearing
+        else None,
+        "obs_abs_diff_median": [round(float(x), 4) for x in np.median(d, axis=0)],
+        "obs_abs_diff_p95": [round(float(x), 4) for x in np.percentile(d, 95, axis=0)],
+    }
 
 
 def approach_accuracy(states: int, seed: int) -> dict[str, object]:
@@ -111,8 +117,11 @@ def approach_accuracy(states: int, seed: int) -> dict[str, object]:
     episode = 0
 
     def diff(a, b) -> list[float]:
-        return [abs(a.bearing_deg - b.bearing_deg), abs(a.elevation_deg - b.elevation_deg),
-                abs(a.range_m - b.range_m)]
+        return [
+            abs(a.bearing_deg - b.bearing_deg),
+            abs(a.elevation_deg - b.elevation_deg),
+            abs(a.range_m - b.range_m),
+        ]
 
     for _ in range(states):
         a = rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
@@ -136,17 +145,23 @@ def approach_accuracy(states: int, seed: int) -> dict[str, object]:
             episode += 1
             env.reset(seed=seed + episode)
     out: dict[str, object] = {
-        "states": states, "in_sight_agree": agree, "seen_only_full": seen_only_full,
+        "states": states,
+        "in_sight_agree": agree,
+        "seen_only_full": seen_only_full,
         "seen_only_tracked": seen_only_tracked,
-        "tracked_renders": sens.tracked_renders, "full_renders": sens.full_renders,
-        "noise_floor_in_sight_agree": floor_agree}
+        "tracked_renders": sens.tracked_renders,
+        "full_renders": sens.full_renders,
+        "noise_floor_in_sight_agree": floor_agree,
+    }
     for name, d in (("tracked_vs_full", d_track), ("noise_floor", d_noise)):
         arr = np.array(d) if d else np.zeros((1, 3))
         for q, label in ((50, "median"), (95, "p95")):
             v = np.nanpercentile(arr, q, axis=0)
-            out[f"{name}_{label}"] = {"bearing_deg": round(float(v[0]), 3),
-                                      "elevation_deg": round(float(v[1]), 3),
-                                      "range_m": round(float(v[2]), 3)}
+            out[f"{name}_{label}"] = {
+                "bearing_deg": round(float(v[0]), 3),
+                "elevation_deg": round(float(v[1]), 3),
+                "range_m": round(float(v[2]), 3),
+            }
     env.close()
     return out
 
@@ -170,9 +185,11 @@ def physics_accuracy(episodes: int, seed: int = 3000) -> dict[str, object]:
                 steps.append(n)
                 dist.append(float(info["distance_m"]))
             env.close()
-            out[f"{task}_{int(hz)}hz"] = {"success": float(np.mean(succ)),
-                                          "mean_steps": round(float(np.mean(steps)), 1),
-                                          "mean_final_distance_m": round(float(np.mean(dist)), 4)}
+            out[f"{task}_{int(hz)}hz"] = {
+                "success": float(np.mean(succ)),
+                "mean_steps": round(float(np.mean(steps)), 1),
+                "mean_final_distance_m": round(float(np.mean(dist)), 4),
+            }
     return out
 
 
@@ -182,15 +199,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--envs", nargs="+", default=["approach", "dock", "reach", "grasp"])
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--face-width", type=int, default=None,
-                    help="omni panorama face width (px; default: the shipped one)")
-    ap.add_argument("--accuracy", type=int, default=0,
-                    help="also compare Dock-v0 and Approach-v0 sensing on this many states")
-    ap.add_argument("--physics", type=int, default=0,
-                    help="also run the scripted controllers at both physics rates, N episodes")
+    ap.add_argument(
+        "--face-width",
+        type=int,
+        default=None,
+        help="omni panorama face width (px; default: the shipped one)",
+    )
+    ap.add_argument(
+        "--accuracy",
+        type=int,
+        default=0,
+        help="also compare Dock-v0 and Approach-v0 sensing on this many states",
+    )
+    ap.add_argument(
+        "--physics",
+        type=int,
+        default=0,
+        help="also run the scripted controllers at both physics rates, N episodes",
+    )
     args = ap.parse_args(argv)
-    out: dict[str, object] = {t: throughput(t, args.steps, args.seed, args.face_width)
-                              for t in args.envs}
+    out: dict[str, object] = {
+        t: throughput(t, args.steps, args.seed, args.face_width) for t in args.envs
+    }
     if args.accuracy:
         out["dock_sensing_accuracy"] = dock_accuracy(args.accuracy, args.seed)
         out["approach_tracking_accuracy"] = approach_accuracy(args.accuracy, args.seed)

@@ -36,10 +36,18 @@ def _one(job: tuple[str, int, int, str, bool, int]) -> dict[str, Any]:
 
     scenario, budget, seed, out, random, reproduce = job
     t0 = time.perf_counter()
-    doc = falsify(load_scenario(scenario), budget, seed, out, random=random,
-                  reproduce=reproduce, progress=False, overwrite=True,
-                  command=f"hybrid-nav falsify --scenario {scenario} --budget {budget} --seed "
-                          f"{seed} --out {out}" + (" --random" if random else ""))
+    doc = falsify(
+        load_scenario(scenario),
+        budget,
+        seed,
+        out,
+        random=random,
+        reproduce=reproduce,
+        progress=False,
+        overwrite=True,
+        command=f"hybrid-nav falsify --scenario {scenario} --budget {budget} --seed "
+        f"{seed} --out {out}" + (" --random" if random else ""),
+    )
     doc["wall_seconds"] = round(time.perf_counter() - t0, 1)
     return doc
 
@@ -51,28 +59,39 @@ def summary(doc: dict[str, Any], out: Path) -> dict[str, Any]:
     for f in doc["failures"]:
         rep = f.get("reproduce") or {}
         text = (out / f["file"]).read_text(encoding="utf-8") if f.get("file") else None
-        failures.append({
-            "code": f["code"], "reason": f["reason"], "trial": f["trial"],
-            "occurrences_in_search": f["occurrences_in_search"], "minimised": f["minimised"],
-            "removed": f["removed"], "objects_left": f["objects_left"],
-            "reproduced": (f"{rep['failed_same_code']}/{rep['episodes']}" if rep.get("episodes")
-                           else None),
-            "episode_0_same_code": rep.get("episode_0_same_code"),
-            "reproduce_codes": rep.get("codes"),
-            "file": f.get("file"), "scenario_yaml": text,
-        })
+        failures.append(
+            {
+                "code": f["code"],
+                "reason": f["reason"],
+                "trial": f["trial"],
+                "occurrences_in_search": f["occurrences_in_search"],
+                "minimised": f["minimised"],
+                "removed": f["removed"],
+                "objects_left": f["objects_left"],
+                "reproduced": (
+                    f"{rep['failed_same_code']}/{rep['episodes']}" if rep.get("episodes") else None
+                ),
+                "episode_0_same_code": rep.get("episode_0_same_code"),
+                "reproduce_codes": rep.get("codes"),
+                "file": f.get("file"),
+                "scenario_yaml": text,
+            }
+        )
     return {
-        "sampler": doc["sampler"], "complete": doc.get("complete", True),
+        "sampler": doc["sampler"],
+        "complete": doc.get("complete", True),
         "episodes_used": doc["episodes_used"],
         "episodes_by_role": doc["episodes_by_role"],
         "search_failures": doc["search_failures"],
         "failures_per_100_search_episodes": doc["failures_per_100_search_episodes"],
         "distinct_failures": len(doc["failures"]),
-        "distinct_per_100_search_episodes": (round(100 * len(doc["failures"]) / search, 2)
-                                             if search else None),
+        "distinct_per_100_search_episodes": (
+            round(100 * len(doc["failures"]) / search, 2) if search else None
+        ),
         "failure_codes": doc["failure_codes"],
-        "median_search_sim_seconds": _median([e["sim_seconds"] for e in doc["episodes"]
-                                              if e["role"] == "search"]),
+        "median_search_sim_seconds": _median(
+            [e["sim_seconds"] for e in doc["episodes"] if e["role"] == "search"]
+        ),
         "wall_seconds": doc.get("wall_seconds"),
         "failures": failures,
     }
@@ -95,9 +114,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="processes (the two ways at once)")
     ap.add_argument("--work", default=str(ROOT / "out" / "bench_falsify"))
     ap.add_argument("--json", default=str(ROOT / "results" / "falsify.json"))
-    ap.add_argument("--summarise-only", action="store_true",
-                    help="run nothing: summarise the runs in --work as they stand (a run "
-                         "still going or stopped is marked complete: false)")
+    ap.add_argument(
+        "--summarise-only",
+        action="store_true",
+        help="run nothing: summarise the runs in --work as they stand (a run "
+        "still going or stopped is marked complete: false)",
+    )
     args = ap.parse_args(argv)
     from hybrid_nav.fileio import atomic_write_json
     from hybrid_nav.scenario import load_scenario
@@ -105,11 +127,14 @@ def main(argv: list[str] | None = None) -> int:
     scenario = load_scenario(args.scenario)
     work = Path(args.work)
     ways = {"tpe": False, "random": True}
-    jobs = [(args.scenario, args.budget, args.seed, str(work / name), random, args.reproduce)
-            for name, random in ways.items()]
+    jobs = [
+        (args.scenario, args.budget, args.seed, str(work / name), random, args.reproduce)
+        for name, random in ways.items()
+    ]
     if args.summarise_only:
-        docs = [json.loads((work / name / "falsify.json").read_text(encoding="utf-8"))
-                for name in ways]
+        docs = [
+            json.loads((work / name / "falsify.json").read_text(encoding="utf-8")) for name in ways
+        ]
     elif args.jobs > 1:
         with multiprocessing.get_context("spawn").Pool(min(args.jobs, len(jobs))) as pool:
             docs = pool.map(_one, jobs)
@@ -117,17 +142,18 @@ def main(argv: list[str] | None = None) -> int:
         docs = [_one(j) for j in jobs]
     c = scenario.controllers
     result = {
-        "scenario": scenario.name, "tree": scenario.tree if isinstance(scenario.tree, str)
-        else "inline",
+        "scenario": scenario.name,
+        "tree": scenario.tree if isinstance(scenario.tree, str) else "inline",
         "controllers": {p: getattr(c, p).name for p in ("approach", "dock", "grasp")},
-        "budget": docs[0]["budget"], "seed": docs[0]["seed"],
+        "budget": docs[0]["budget"],
+        "seed": docs[0]["seed"],
         "reproduce_episodes": docs[0]["reproduce_episodes"],
         "max_sim_seconds": float(scenario.limits.max_sim_seconds),
         "budget_rule": "every episode counts: search, minimisation (one per removal tried) and "
-                       "reproduction; the first 60 % of the budget is search only",
+        "reproduction; the first 60 % of the budget is search only",
         "ways": {name: summary(doc, work / name) for name, doc in zip(ways, docs, strict=True)},
         "command": f"python bench/bench_falsify.py --budget {docs[0]['budget']} --seed "
-                   f"{docs[0]['seed']}",
+        f"{docs[0]['seed']}",
     }
     text = json.dumps(result, indent=2)
     print(text)

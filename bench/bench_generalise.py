@@ -51,42 +51,57 @@ def reason_class(detail: str | None) -> str | None:
 
 def episode_record(res: Any) -> dict[str, Any]:
     """The per-episode figures of one :class:`~hybrid_nav.runner.episode.EpisodeResult`."""
-    return {"seed": res.seed, "success": res.success, "failure": res.failure,
-            "failure_detail": res.failure_detail,
-            "sim_seconds": round(res.sim_seconds, 2),
-            "real_time_factor": round(res.real_time_factor, 2),
-            "relocalised": int(res.counters.get("relocalise", 0)),
-            "scan_jumps": int(res.counters.get("scan_jump", 0)),
-            "restrategised": int(res.counters.get("no_progress", 0))}
+    return {
+        "seed": res.seed,
+        "success": res.success,
+        "failure": res.failure,
+        "failure_detail": res.failure_detail,
+        "sim_seconds": round(res.sim_seconds, 2),
+        "real_time_factor": round(res.real_time_factor, 2),
+        "relocalised": int(res.counters.get("relocalise", 0)),
+        "scan_jumps": int(res.counters.get("scan_jump", 0)),
+        "restrategised": int(res.counters.get("no_progress", 0)),
+    }
 
 
 def world_record(data: dict[str, Any], eps: list[dict[str, Any]]) -> dict[str, Any]:
     """One sampled world (its scenario ``data``) and its episodes' records."""
     w = data["world"]
-    rec = {"world_seed": data["seed"], "arena": w["arena"]["size"], "table": w["table"],
-           "landmark": w["landmark"]["colour"],
-           "counts": {k: len(w.get(k, [])) for k in ("obstacles", "distractors", "decoys",
-                                                      "clutter")},
-           "successes": sum(e["success"] for e in eps), "episodes": eps}
+    rec = {
+        "world_seed": data["seed"],
+        "arena": w["arena"]["size"],
+        "table": w["table"],
+        "landmark": w["landmark"]["colour"],
+        "counts": {k: len(w.get(k, [])) for k in ("obstacles", "distractors", "decoys", "clutter")},
+        "successes": sum(e["success"] for e in eps),
+        "episodes": eps,
+    }
     if "noise" in w["robot"]:
         rec["noise"] = w["robot"]["noise"]
     return rec
 
 
-def run_worlds(seeds: list[int], episodes: int, controllers: dict[str, str],
-               cfg: SamplerConfig | None, workers: int = 1,
-               figures: str | None = None,
-               on_world: Any = None) -> list[dict[str, Any]]:
+def run_worlds(
+    seeds: list[int],
+    episodes: int,
+    controllers: dict[str, str],
+    cfg: SamplerConfig | None,
+    workers: int = 1,
+    figures: str | None = None,
+    on_world: Any = None,
+) -> list[dict[str, Any]]:
     """All episodes of the worlds of sampler ``seeds`` through one executor (``workers`` at
     once); each world's record (:func:`world_record`) is handed to ``on_world`` as soon as its
     last episode is in. The records are in seed order and do not depend on ``workers``."""
     from hybrid_nav.runner.episode import episode_seeds
     from hybrid_nav.runner.executor import EpisodeJob, make_executor
 
-    datas = {s: sample_scenario(s, cfg, controllers=controllers, episodes=episodes)
-             for s in seeds}
-    jobs = [EpisodeJob(to_scenario(datas[s]), es, i, key=s, top_view=figures is not None)
-            for s in seeds for i, es in enumerate(episode_seeds(s, episodes))]
+    datas = {s: sample_scenario(s, cfg, controllers=controllers, episodes=episodes) for s in seeds}
+    jobs = [
+        EpisodeJob(to_scenario(datas[s]), es, i, key=s, top_view=figures is not None)
+        for s in seeds
+        for i, es in enumerate(episode_seeds(s, episodes))
+    ]
     got: dict[int, dict[int, dict[str, Any]]] = {s: {} for s in seeds}
     records: dict[int, dict[str, Any]] = {}
     with make_executor(workers) as ex:
@@ -106,16 +121,26 @@ def write_failure_figure(folder: Path, data: dict[str, Any], res: Any) -> Path:
     """The path picture of a failed episode: ``folder/world_SEED_epI.png``."""
     from hybrid_nav.runner.plots import write_top_path
 
-    ep = {"index": res.index, "seed": res.seed, "success": res.success,
-          "failure": res.failure, "phases": res.phases}
-    return write_top_path(folder / f"world_{data['seed']}_ep{res.index}.png", ep, res.path,
-                          res.top_view, tuple(data["world"]["arena"]["size"]),
-                          title=f"world {data['seed']} ep {res.index}: {res.failure}: "
-                                f"{res.failure_detail}")
+    ep = {
+        "index": res.index,
+        "seed": res.seed,
+        "success": res.success,
+        "failure": res.failure,
+        "phases": res.phases,
+    }
+    return write_top_path(
+        folder / f"world_{data['seed']}_ep{res.index}.png",
+        ep,
+        res.path,
+        res.top_view,
+        tuple(data["world"]["arena"]["size"]),
+        title=f"world {data['seed']} ep {res.index}: {res.failure}: {res.failure_detail}",
+    )
 
 
-def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
-              wall_seconds: float) -> dict[str, Any]:
+def summarise(
+    worlds: list[dict[str, Any]], controllers: dict[str, str], wall_seconds: float
+) -> dict[str, Any]:
     """The figures over all episodes of ``worlds`` (per-world results from :func:`run_world`)."""
     eps = [e for w in worlds for e in w["episodes"]]
     ok = sum(e["success"] for e in eps)
@@ -124,12 +149,18 @@ def summarise(worlds: list[dict[str, Any]], controllers: dict[str, str],
     fails = [e for e in eps if not e["success"]]
     seeds = sorted(w["world_seed"] for w in worlds)
     return {
-        "bench": "generalise", "sampler_seeds": [seeds[0], seeds[-1]] if seeds else [],
-        "worlds": len(worlds), "episodes": len(eps), "controllers": controllers,
+        "bench": "generalise",
+        "sampler_seeds": [seeds[0], seeds[-1]] if seeds else [],
+        "worlds": len(worlds),
+        "episodes": len(eps),
+        "controllers": controllers,
         "success_rate": round(ok / len(eps), 4) if eps else 0.0,
         "failures": dict(collections.Counter(e["failure"] for e in fails)),
-        "failure_reasons": dict(collections.Counter(
-            f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails)),
+        "failure_reasons": dict(
+            collections.Counter(
+                f"{e['failure']}: {reason_class(e['failure_detail'])}" for e in fails
+            )
+        ),
         "relocalisations": sum(e.get("relocalised", 0) for e in eps),
         "episodes_relocalised": sum(e.get("relocalised", 0) > 0 for e in eps),
         "scan_jumps": sum(e.get("scan_jumps", 0) for e in eps),
@@ -148,31 +179,54 @@ def parse_controllers(text: str) -> dict[str, str]:
     for part in filter(None, text.split(",")):
         phase, _, name = part.partition("=")
         if phase not in out or not name:
-            raise SystemExit(f"--controllers: expected phase=name pairs for approach, dock, "
-                             f"grasp; got {part!r}")
+            raise SystemExit(
+                f"--controllers: expected phase=name pairs for approach, dock, grasp; got {part!r}"
+            )
         out[phase] = name
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--worlds", type=int, default=50)
     ap.add_argument("--episodes", type=int, default=2, help="episodes per world")
     ap.add_argument("--seed", type=int, default=1000, help="first sampler seed")
     ap.add_argument("--controllers", default="approach=scripted,dock=scripted,grasp=ik")
-    ap.add_argument("--workers", "--jobs", dest="workers", type=int, default=1,
-                    help="episodes at once (hybrid_nav.runner.executor; figures independent "
-                    "of N)")
-    ap.add_argument("--wide", action="store_true",
-                    help="sample from SamplerConfig.wide() (the wider ranges of issue 22)")
-    ap.add_argument("--figures", default=None, metavar="DIR",
-                    help="write the path picture of every failed episode to DIR")
-    ap.add_argument("--merge", nargs="+", metavar="JSON", default=None,
-                    help="instead of running: pool the per-world results of earlier runs "
-                    "(their JSON documents or --partial files)")
-    ap.add_argument("--partial", default=None, metavar="JSONL",
-                    help="also append each world's results to this file as it finishes")
+    ap.add_argument(
+        "--workers",
+        "--jobs",
+        dest="workers",
+        type=int,
+        default=1,
+        help="episodes at once (hybrid_nav.runner.executor; figures independent of N)",
+    )
+    ap.add_argument(
+        "--wide",
+        action="store_true",
+        help="sample from SamplerConfig.wide() (the wider ranges of issue 22)",
+    )
+    ap.add_argument(
+        "--figures",
+        default=None,
+        metavar="DIR",
+        help="write the path picture of every failed episode to DIR",
+    )
+    ap.add_argument(
+        "--merge",
+        nargs="+",
+        metavar="JSON",
+        default=None,
+        help="instead of running: pool the per-world results of earlier runs "
+        "(their JSON documents or --partial files)",
+    )
+    ap.add_argument(
+        "--partial",
+        default=None,
+        metavar="JSONL",
+        help="also append each world's results to this file as it finishes",
+    )
     args = ap.parse_args(argv)
     controllers = parse_controllers(args.controllers)
     if args.merge:
@@ -204,11 +258,16 @@ def main(argv: list[str] | None = None) -> int:
             with open(args.partial, "a", encoding="utf-8") as fh:
                 fh.write(json.dumps(w) + "\n")
         bad = [f"{e['failure']}: {e['failure_detail']}" for e in w["episodes"] if not e["success"]]
-        print(f"[{len(done)}/{len(seeds)}] world {w['world_seed']}: {w['successes']}/"
-              f"{len(w['episodes'])} {'; '.join(bad)}", file=sys.stderr, flush=True)
+        print(
+            f"[{len(done)}/{len(seeds)}] world {w['world_seed']}: {w['successes']}/"
+            f"{len(w['episodes'])} {'; '.join(bad)}",
+            file=sys.stderr,
+            flush=True,
+        )
 
-    worlds = run_worlds(seeds, args.episodes, controllers, cfg, args.workers, args.figures,
-                        progress)
+    worlds = run_worlds(
+        seeds, args.episodes, controllers, cfg, args.workers, args.figures, progress
+    )
     worlds.sort(key=lambda w: w["world_seed"])
     out = summarise(worlds, controllers, time.perf_counter() - t0)
     out["sampler"] = "wide" if args.wide else "default"

@@ -72,24 +72,45 @@ def run_episode(env: GraspEnv, ctl, seed: int, can_offset=None) -> dict:
 
     options = {"can_offset": can_offset} if can_offset else None
     ep = rollout_episode(
-        act, env, seed, reset_options=options,
-        on_reset=reset, on_step=observe, stop_at_reset=True,
+        act,
+        env,
+        seed,
+        reset_options=options,
+        on_reset=reset,
+        on_step=observe,
+        stop_at_reset=True,
         # no step once the controller has failed (at reset too); done only after a step
-        stop=lambda _info: ctl.failure is not None or (truth["steps"] > 0 and ctl.done))
+        stop=lambda _info: ctl.failure is not None or (truth["steps"] > 0 and ctl.done),
+    )
     info = ep.info if ep.steps else {"is_success": False, "lift": 0.0}
     seen = getattr(ctl, "perceived_can", None)
-    err = (float(np.linalg.norm(seen - truth["seen"]))
-           if seen is not None and truth["seen"] is not None else None)
+    err = (
+        float(np.linalg.norm(seen - truth["seen"]))
+        if seen is not None and truth["seen"] is not None
+        else None
+    )
     first = getattr(ctl, "first_look_can", None)
-    err1 = (float(np.linalg.norm(first - truth["first"]))
-            if first is not None and truth["first"] is not None else None)
-    return {"seed": seed, "success": bool(info["is_success"]), "failure": ctl.failure,
-            "arm_touched": sorted(touched),
-            "can_error_m": err, "first_look_error_m": err1,
-            "look_again_points": getattr(ctl, "look_again_points", 0),
-            "steps": ep.steps, "sim_seconds": ep.steps / 20.0, "max_lift": max_lift[0],
-            "exec_wall_s": time.perf_counter() - truth["t0"], "can_offset": env.can_offset,
-            "ik_ms_all": list(ctl.stats.ik_solve_ms), **ctl.stats.as_dict()}
+    err1 = (
+        float(np.linalg.norm(first - truth["first"]))
+        if first is not None and truth["first"] is not None
+        else None
+    )
+    return {
+        "seed": seed,
+        "success": bool(info["is_success"]),
+        "failure": ctl.failure,
+        "arm_touched": sorted(touched),
+        "can_error_m": err,
+        "first_look_error_m": err1,
+        "look_again_points": getattr(ctl, "look_again_points", 0),
+        "steps": ep.steps,
+        "sim_seconds": ep.steps / 20.0,
+        "max_lift": max_lift[0],
+        "exec_wall_s": time.perf_counter() - truth["t0"],
+        "can_offset": env.can_offset,
+        "ik_ms_all": list(ctl.stats.ik_solve_ms),
+        **ctl.stats.as_dict(),
+    }
 
 
 def _median_mm(values: list) -> float | None:
@@ -105,16 +126,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--per-episode", action="store_true", help="include every episode")
     ap.add_argument("--controller", default="ik", choices=("ik", "ik_oracle"))
     ap.add_argument("--scenario", default=None, help="scenario whose world to use (clutter)")
-    ap.add_argument("--layout", default="blocking", choices=("blocking", "fixed"),
-                    help="with clutter: 'blocking' re-places it around each episode's can "
-                    "(clutter[0] between the arm and the can: tasks.arm.blocking_layout); "
-                    "'fixed' keeps the scenario's clutter and samples the can clear of it")
-    ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                    help="a controller parameter (IKGraspConfig field), as a scenario's "
-                    "`grasp: {name: ik, KEY: VALUE}` sets it; repeatable")
-    ap.add_argument("--start", default="stow", choices=("stow", "look"),
-                    help="the arm at reset: stowed, or at the look pose (Grasp-v0's default, "
-                    "as `hybrid-nav eval grasp` runs it)")
+    ap.add_argument(
+        "--layout",
+        default="blocking",
+        choices=("blocking", "fixed"),
+        help="with clutter: 'blocking' re-places it around each episode's can "
+        "(clutter[0] between the arm and the can: tasks.arm.blocking_layout); "
+        "'fixed' keeps the scenario's clutter and samples the can clear of it",
+    )
+    ap.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a controller parameter (IKGraspConfig field), as a scenario's "
+        "`grasp: {name: ik, KEY: VALUE}` sets it; repeatable",
+    )
+    ap.add_argument(
+        "--start",
+        default="stow",
+        choices=("stow", "look"),
+        help="the arm at reset: stowed, or at the look pose (Grasp-v0's default, "
+        "as `hybrid-nav eval grasp` runs it)",
+    )
     ap.add_argument("--json", default=None, metavar="PATH", help="also write the JSON here")
     args = ap.parse_args(argv)
     spec = load_scenario(args.scenario).world if args.scenario else None
@@ -131,8 +165,9 @@ def main(argv: list[str] | None = None) -> int:
         world, can = blocking_layout(spec, np.random.default_rng(seed))
         one = GraspEnv(world_spec=world, start=args.start)
         try:
-            return run_episode(one, ctl, seed, can_offset=can) | {"clutter": [
-                list(c.offset) for c in world.clutter]}
+            return run_episode(one, ctl, seed, can_offset=can) | {
+                "clutter": [list(c.offset) for c in world.clutter]
+            }
         finally:
             one.close()
 
@@ -164,27 +199,35 @@ def main(argv: list[str] | None = None) -> int:
         "success_rate": float(np.mean([e["success"] for e in eps])),
         "plan_found_rate": len(ok) / len(eps),
         "arm_contact_rate": float(np.mean([bool(e["arm_touched"]) for e in eps])),
-        "success_without_contact_rate": float(np.mean([e["success"] and not e["arm_touched"]
-                                                      for e in eps])),
-        "failures": {f: sum(e["failure"] == f for e in eps)
-                     for f in sorted({str(e["failure"]) for e in eps if e["failure"]})},
+        "success_without_contact_rate": float(
+            np.mean([e["success"] and not e["arm_touched"] for e in eps])
+        ),
+        "failures": {
+            f: sum(e["failure"] == f for e in eps)
+            for f in sorted({str(e["failure"]) for e in eps if e["failure"]})
+        },
         "median_plan_s": med("plan_seconds", ok),
         "median_plan_cpu_s": med("plan_cpu_seconds", ok),
         "p90_plan_s": float(np.percentile([e["plan_seconds"] for e in ok], 90)) if ok else None,
         "max_plan_s": max((e["plan_seconds"] for e in ok), default=None),
-        "p90_plan_cpu_s": (float(np.percentile([e["plan_cpu_seconds"] for e in ok], 90))
-                           if ok else None),
+        "p90_plan_cpu_s": (
+            float(np.percentile([e["plan_cpu_seconds"] for e in ok], 90)) if ok else None
+        ),
         "median_plan_per_query_s": float(np.median(per_plan)) if per_plan else None,
         "median_plan_per_query_cpu_s": float(np.median(per_plan_cpu)) if per_plan else None,
         "median_checks_per_query": float(np.median(checks)) if checks else None,
         "dense_repairs": int(sum(e["dense_repairs"] for e in eps)),
-        "checks_by_phase": {k: int(sum(e["check_phases"].get(k, 0) for e in eps))
-                            for k in ("direct", "rrt", "simplify", "dense")},
+        "checks_by_phase": {
+            k: int(sum(e["check_phases"].get(k, 0) for e in eps))
+            for k in ("direct", "rrt", "simplify", "dense")
+        },
         "median_rrt_s": med("rrt_seconds", ok),
         "median_simplify_s": med("simplify_seconds", ok),
         "median_reset_s": med("total_seconds", eps),
-        "ik_solve_rate": float(np.sum([e["ik_solve_rate"] * e["ik_calls"] for e in eps])
-                               / max(1, sum(e["ik_calls"] for e in eps))),
+        "ik_solve_rate": float(
+            np.sum([e["ik_solve_rate"] * e["ik_calls"] for e in eps])
+            / max(1, sum(e["ik_calls"] for e in eps))
+        ),
         "median_ik_ms": float(np.median(ik_ms)),
         "median_pregrasp_ik_ms": med("median_pregrasp_ik_ms", eps),
         "median_cartesian_ik_ms": med("median_cartesian_ik_ms", eps),
@@ -203,14 +246,18 @@ def main(argv: list[str] | None = None) -> int:
         "median_max_lift_m": med("max_lift", eps),
         "mean_exec_wall_s": float(np.mean([e["exec_wall_s"] for e in eps])),
         "mean_sim_seconds": float(np.mean([e["sim_seconds"] for e in eps])),
-        "failed_seeds": {str(e["seed"]): e["failure"] or f"max lift {e['max_lift']:.3f} m"
-                         for e in eps if not e["success"]},
+        "failed_seeds": {
+            str(e["seed"]): e["failure"] or f"max lift {e['max_lift']:.3f} m"
+            for e in eps
+            if not e["success"]
+        },
         "wall_seconds": wall,
     }
     if args.per_episode:
         out["per_episode"] = eps
-    emit(out, [e["seed"] for e in eps], clock, args.json, argv=script_argv(__file__, argv),
-         indent=1)
+    emit(
+        out, [e["seed"] for e in eps], clock, args.json, argv=script_argv(__file__, argv), indent=1
+    )
     return 0
 
 

@@ -67,10 +67,11 @@ def sampled_homing_world(world_seed: int) -> tuple[WorldSpec, tuple[float, float
     in front of the table's face, facing it, as ``HomingConfig.home`` is in the homing world."""
     rng = np.random.default_rng(np.random.SeedSequence([world_seed, 2002]))
     world = sample_world(rng)
-    world["arena"].update(wall_height=1.2, posters={"count": 40, "seed": world_seed,
-                                                    "height_m": [0.3, 1.0]},
-                          rugs={"count": 30, "seed": world_seed + 1,
-                                "width_m": [0.3, 0.9], "height_m": [0.3, 0.9]})
+    world["arena"].update(
+        wall_height=1.2,
+        posters={"count": 40, "seed": world_seed, "height_m": [0.3, 1.0]},
+        rugs={"count": 30, "seed": world_seed + 1, "width_m": [0.3, 0.9], "height_m": [0.3, 0.9]},
+    )
     t = WorldSpec.model_validate(world).table
     frame = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg), *t.size)
     # 1.1 m in front of the face, on the table's axis, facing it (as in the homing world)
@@ -79,9 +80,14 @@ def sampled_homing_world(world_seed: int) -> tuple[WorldSpec, tuple[float, float
     return WorldSpec.model_validate(world), home
 
 
-def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
-                 strips: int = STRIPS, overrides: tuple[str, ...] = (),
-                 world_seed: int | None = None) -> dict[str, Any]:
+def protocol_run(
+    seed: int,
+    train_episodes: int = 30,
+    test_episodes: int = 10,
+    strips: int = STRIPS,
+    overrides: tuple[str, ...] = (),
+    world_seed: int | None = None,
+) -> dict[str, Any]:
     """The seed's 30 + 10 episodes on one fresh robot and learner (``strips``: the task's
     histogram strips, 1 = the seed's whole image; ``overrides``: learner ``KEY=VALUE``s;
     ``world_seed``: in :func:`sampled_homing_world`'s world instead of the homing world)."""
@@ -91,8 +97,9 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
         world, home = sampled_homing_world(world_seed)
         env = HomingEnv(world, config=HomingConfig(strips=strips, home=home))
     cfg = apply_overrides(HomingLearnerConfig(episodes=train_episodes), list(overrides))
-    learner = HomingLearner(cfg, env.obs_layout,
-                            np.random.default_rng(np.random.SeedSequence([seed, 7])))
+    learner = HomingLearner(
+        cfg, env.obs_layout, np.random.default_rng(np.random.SeedSequence([seed, 7]))
+    )
     c0, w0 = time.process_time(), time.perf_counter()
     steps0 = learner.config.explore_steps
     pre = learner.pretrain(env)
@@ -100,23 +107,29 @@ def protocol_run(seed: int, train_episodes: int = 30, test_episodes: int = 10,
     for ep in range(train_episodes):
         stats.append(learner.run_episode(env, episode_seed(seed, ep)))
     for i in range(test_episodes):
-        stats.append(learner.run_episode(env, episode_seed(seed, 10**6 + i), explore=False,
-                                         learn=False))
+        stats.append(
+            learner.run_episode(env, episode_seed(seed, 10**6 + i), explore=False, learn=False)
+        )
     env.close()
-    return {"seed": seed, "world_seed": world_seed, "strips": strips,
-            "overrides": list(overrides), **seed_counts(stats),
-            "test_only": seed_counts(stats[train_episodes:]),
-            "env_steps": steps0 + int(sum(s.steps for s in stats[:train_episodes])),
-            "pca_components": pre["pca_components"],
-            "steps_per_episode": [s.steps for s in stats],
-            "home_distance_m": [round(s.logs.get("home_distance_m", float("nan")), 3)
-                                for s in stats],
-            "cpu_s": round(time.process_time() - c0, 1),
-            "wall_s": round(time.perf_counter() - w0, 1)}
+    return {
+        "seed": seed,
+        "world_seed": world_seed,
+        "strips": strips,
+        "overrides": list(overrides),
+        **seed_counts(stats),
+        "test_only": seed_counts(stats[train_episodes:]),
+        "env_steps": steps0 + int(sum(s.steps for s in stats[:train_episodes])),
+        "pca_components": pre["pca_components"],
+        "steps_per_episode": [s.steps for s in stats],
+        "home_distance_m": [round(s.logs.get("home_distance_m", float("nan")), 3) for s in stats],
+        "cpu_s": round(time.process_time() - c0, 1),
+        "wall_s": round(time.perf_counter() - w0, 1),
+    }
 
 
-def greedy_episodes(policy: Any, seeds: range, reset: Any = None,
-                    sense: Any = None) -> dict[str, Any]:
+def greedy_episodes(
+    policy: Any, seeds: range, reset: Any = None, sense: Any = None
+) -> dict[str, Any]:
     """Greedy episodes of ``policy(obs) -> action`` on one robot carried from one to the next
     (``reset()``, if given, at each episode's start; ``sense(info)``, if given, after the reset
     and every step: the range rays the homing learner reads, as in its ``run_episode``)."""
@@ -128,12 +141,25 @@ def greedy_episodes(policy: Any, seeds: range, reset: Any = None,
             sense(info)
 
     env = make_env("homing")
-    eps = rollout(policy, env, seeds, on_reset=on_reset,
-                  on_step=None if sense is None else (lambda step: sense(step.info)))
+    eps = rollout(
+        policy,
+        env,
+        seeds,
+        on_reset=on_reset,
+        on_step=None if sense is None else (lambda step: sense(step.info)),
+    )
     env.close()
-    return seed_counts([EpisodeStats(e.steps, 0.0, bool(e.info["is_success"]), {
-        "wrong_stop": float(e.info["wrong_stop"]), "timeout": float(not e.terminated)})
-        for e in eps])
+    return seed_counts(
+        [
+            EpisodeStats(
+                e.steps,
+                0.0,
+                bool(e.info["is_success"]),
+                {"wrong_stop": float(e.info["wrong_stop"]), "timeout": float(not e.terminated)},
+            )
+            for e in eps
+        ]
+    )
 
 
 def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
@@ -147,13 +173,18 @@ def dqn_peer(steps: int, seed: int, episodes: int = 40) -> dict[str, Any]:
         return int(act(obs))
 
     out = greedy_episodes(policy, HELD_OUT[:episodes])
-    return {"config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
-            "env_steps": steps, **out, "train_cpu_s": round(peer.cpu_s, 1),
-            "wall_s": round(time.perf_counter() - w0, 1)}
+    return {
+        "config": "SB3 DQN defaults, MlpPolicy, same env; stop is its 4th action",
+        "env_steps": steps,
+        **out,
+        "train_cpu_s": round(peer.cpu_s, 1),
+        "wall_s": round(time.perf_counter() - w0, 1),
+    }
 
 
-def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: float = 0.15,
-               headings: int = 12) -> dict[str, Any]:
+def nrb_survey(
+    learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: float = 0.15, headings: int = 12
+) -> dict[str, Any]:
     """The goal test's similarity NRB (eq. 3) over a grid of poses round the home: at the home
     heading, and the largest over ``headings`` headings (what a turning robot could stop on).
     Also the approach similarity NRB_a (``approach_kappa``). Ground-truth poses: a figure."""
@@ -176,8 +207,9 @@ def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: fl
                 yaw = math.radians(hyaw) + 2 * math.pi * k / headings
                 robot.reset_pose(x, y, yaw)
                 env.world.step(1)
-                obs = np.concatenate([homing_histograms(env.camera.render().rgb,
-                                                        env.cfg.strips), env.home_hist])
+                obs = np.concatenate(
+                    [homing_histograms(env.camera.render().rgb, env.cfg.strips), env.home_hist]
+                )
                 nrb = learner.features(obs)[1]
                 if k == 0:
                     nrb_home[i, j] = nrb
@@ -185,8 +217,13 @@ def nrb_survey(learner: HomingLearner, env: Any, half_m: float = 1.5, step_m: fl
                 best = max(best, nrb)
             nrb_best[i, j] = best
     dist = np.hypot(*np.meshgrid(xs, xs))
-    return {"offsets_m": xs, "nrb_home_heading": nrb_home, "nrb_best_heading": nrb_best,
-            "nrb_approach_home_heading": near_home, "distance_m": dist}
+    return {
+        "offsets_m": xs,
+        "nrb_home_heading": nrb_home,
+        "nrb_best_heading": nrb_best,
+        "nrb_approach_home_heading": near_home,
+        "distance_m": dist,
+    }
 
 
 def survey_summary(sv: dict[str, Any], psi_upper: float, radius_m: float) -> dict[str, Any]:
@@ -200,12 +237,14 @@ def survey_summary(sv: dict[str, Any], psi_upper: float, radius_m: float) -> dic
         m = ok & (d >= lo) & (d < lo + 0.25)
         if m.any():
             bands[f"{lo:.2f}-{lo + 0.25:.2f} m"] = round(float(np.nanmean(home[m])), 3)
-    return {"positions": int(ok.sum()),
-            "fires_inside_radius": int((fires & (d < radius_m)).sum()),
-            "positions_inside_radius": int((ok & (d < radius_m)).sum()),
-            "fires_outside_radius": int((fires & (d >= radius_m)).sum()),
-            "farthest_firing_m": round(float(d[fires].max()), 2) if fires.any() else None,
-            "nrb_home_heading_by_distance": bands}
+    return {
+        "positions": int(ok.sum()),
+        "fires_inside_radius": int((fires & (d < radius_m)).sum()),
+        "positions_inside_radius": int((ok & (d < radius_m)).sum()),
+        "fires_outside_radius": int((fires & (d >= radius_m)).sum()),
+        "farthest_firing_m": round(float(d[fires].max()), 2) if fires.any() else None,
+        "nrb_home_heading_by_distance": bands,
+    }
 
 
 def plot_nrb_map(sv: dict[str, Any], psi_upper: float, radius_m: float, path: Path) -> None:
@@ -219,11 +258,12 @@ def plot_nrb_map(sv: dict[str, Any], psi_upper: float, radius_m: float, path: Pa
     xs = sv["offsets_m"]
     ext = (xs[0], xs[-1], xs[0], xs[-1])
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
-    for ax, key, title in ((axes[0], "nrb_home_heading", "NRB facing the home heading"),
-                           (axes[1], "nrb_best_heading", "NRB, best of 12 headings")):
+    for ax, key, title in (
+        (axes[0], "nrb_home_heading", "NRB facing the home heading"),
+        (axes[1], "nrb_best_heading", "NRB, best of 12 headings"),
+    ):
         im = ax.imshow(sv[key], origin="lower", extent=ext, vmin=0, vmax=1, cmap="viridis")
-        ax.contour(xs, xs, np.nan_to_num(sv[key]), levels=[psi_upper], colors="r",
-                   linewidths=1)
+        ax.contour(xs, xs, np.nan_to_num(sv[key]), levels=[psi_upper], colors="r", linewidths=1)
         ax.add_patch(plt.Circle((0, 0), radius_m, fill=False, color="w", ls="--"))
         ax.plot(0, 0, "w+")
         ax.set_title(f"{title} (red: psi_upper {psi_upper})", fontsize=9)
@@ -231,9 +271,11 @@ def plot_nrb_map(sv: dict[str, Any], psi_upper: float, radius_m: float, path: Pa
         ax.set_ylabel("y - home y (m)")
         fig.colorbar(im, ax=ax, fraction=0.046)
     d = sv["distance_m"].ravel()
-    for key, lab in (("nrb_home_heading", "NRB (goal test)"),
-                     ("nrb_approach_home_heading", "NRB_a (approach shaping)"),
-                     ("nrb_best_heading", "NRB best heading")):
+    for key, lab in (
+        ("nrb_home_heading", "NRB (goal test)"),
+        ("nrb_approach_home_heading", "NRB_a (approach shaping)"),
+        ("nrb_best_heading", "NRB best heading"),
+    ):
         axes[2].plot(d, sv[key].ravel(), ".", ms=3, label=lab)
     axes[2].axhline(psi_upper, color="r", lw=0.8)
     axes[2].axvline(radius_m, color="0.5", ls="--", lw=0.8)
@@ -275,21 +317,39 @@ def main(argv: list[str] | None = None) -> int:
     clock = Clock()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/bench_homing")
-    ap.add_argument("--seeds", type=int, nargs="*", default=[100, 101],
-                    help="protocol run seeds (held out)")
-    ap.add_argument("--strips", type=int, default=STRIPS,
-                    help="histogram strips of the protocol runs (1: the seed's whole image)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="learner option of the protocol runs (as train --set)")
-    ap.add_argument("--world-seed", type=int, default=None,
-                    help="protocol runs in a sampled world (other arena, table pose, colours, "
-                         "clutter, posters) instead of the homing world")
+    ap.add_argument(
+        "--seeds", type=int, nargs="*", default=[100, 101], help="protocol run seeds (held out)"
+    )
+    ap.add_argument(
+        "--strips",
+        type=int,
+        default=STRIPS,
+        help="histogram strips of the protocol runs (1: the seed's whole image)",
+    )
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="learner option of the protocol runs (as train --set)",
+    )
+    ap.add_argument(
+        "--world-seed",
+        type=int,
+        default=None,
+        help="protocol runs in a sampled world (other arena, table pose, colours, "
+        "clutter, posters) instead of the homing world",
+    )
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--no-shipped", action="store_true")
     ap.add_argument("--no-map", action="store_true", help="skip the NRB map")
     ap.add_argument("--map-step", type=float, default=0.15, help="NRB map grid step (m)")
-    ap.add_argument("--peer-steps", type=int, default=None,
-                    help="DQN env steps (default: the first protocol run's)")
+    ap.add_argument(
+        "--peer-steps",
+        type=int,
+        default=None,
+        help="DQN env steps (default: the first protocol run's)",
+    )
     ap.add_argument("--peer-episodes", type=int, default=40, help="DQN greedy test episodes")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -305,42 +365,56 @@ def main(argv: list[str] | None = None) -> int:
         c0 = time.process_time()
         sv = nrb_survey(agent, env, step_m=args.map_step)
         plot_nrb_map(sv, agent.config.psi_upper, env.cfg.home_radius_m, out / "nrb_map.png")
-        result["nrb_map"] = {**survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
-                             "png": str(out / "nrb_map.png"),
-                             "cpu_s": round(time.process_time() - c0, 1)}
+        result["nrb_map"] = {
+            **survey_summary(sv, agent.config.psi_upper, env.cfg.home_radius_m),
+            "png": str(out / "nrb_map.png"),
+            "cpu_s": round(time.process_time() - c0, 1),
+        }
         env.close()
         save()
     if not args.no_shipped:
         agent = load_homing_learner()
         c0 = time.process_time()
-        result["shipped"] = {**greedy_episodes(
-            lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset,
-            agent.sense_info),
-            "cpu_s": round(time.process_time() - c0, 1)}
+        result["shipped"] = {
+            **greedy_episodes(
+                lambda o: int(agent.act(o, explore=False)), HELD_OUT, agent.reset, agent.sense_info
+            ),
+            "cpu_s": round(time.process_time() - c0, 1),
+        }
         save()
     runs = []
     for s in args.seeds:
-        runs.append(protocol_run(s, strips=args.strips, overrides=tuple(args.set),
-                                 world_seed=args.world_seed))
+        runs.append(
+            protocol_run(
+                s, strips=args.strips, overrides=tuple(args.set), world_seed=args.world_seed
+            )
+        )
         result["protocol"] = runs
         save()
     if runs:
         result["protocol_mean"] = {
             k: float(np.mean([r[k] for r in runs]))
-            for k in ("goal_identification", "efficacy", "mean_steps")}
+            for k in ("goal_identification", "efficacy", "mean_steps")
+        }
         plot_curve(runs, out / "learning_curve.png")
         result["learning_curve"] = str(out / "learning_curve.png")
         save()
     steps = args.peer_steps or (runs[0]["env_steps"] if runs else None)
     if not args.no_peer and steps:
-        result["peer_dqn"] = dqn_peer(steps, args.seeds[0] if args.seeds else 0,
-                                      args.peer_episodes)
+        result["peer_dqn"] = dqn_peer(steps, args.seeds[0] if args.seeds else 0, args.peer_episodes)
         save()
-    emit({k: v for k, v in result.items() if k != "protocol"}
-         | {"protocol": [{k: v for k, v in r.items()
-                          if k not in ("steps_per_episode", "home_distance_m")}
-                         for r in runs]}, list(HELD_OUT), clock,
-         argv=script_argv(__file__, argv))
+    emit(
+        {k: v for k, v in result.items() if k != "protocol"}
+        | {
+            "protocol": [
+                {k: v for k, v in r.items() if k not in ("steps_per_episode", "home_distance_m")}
+                for r in runs
+            ]
+        },
+        list(HELD_OUT),
+        clock,
+        argv=script_argv(__file__, argv),
+    )
     return 0
 
 

@@ -69,14 +69,18 @@ def scenario_world(platform: str) -> Any:
     return load_scenario(ROOT / "scenarios" / f"mac_{platform}.yaml", controllers=False).world
 
 
-def run_learner(learner: ModularActorCritic, world: Any, seeds: list[int],
-                explore: bool) -> dict[str, Any]:
+def run_learner(
+    learner: ModularActorCritic, world: Any, seeds: list[int], explore: bool
+) -> dict[str, Any]:
     env = make_env("approach", world, env_id=ENV_ID)
     stats = [learner.run_episode(env, s, explore=explore, learn=False) for s in seeds]
     env.close()
     ok = np.array([s.success for s in stats])
-    return {"episodes": len(stats), "success": round(float(ok.mean()), 4),
-            "mean_steps": round(float(np.mean([s.steps for s in stats])), 1)}
+    return {
+        "episodes": len(stats),
+        "success": round(float(ok.mean()), 4),
+        "mean_steps": round(float(np.mean([s.steps for s in stats])), 1),
+    }
 
 
 def untrained() -> ModularActorCritic:
@@ -88,22 +92,30 @@ def untrained() -> ModularActorCritic:
 
 def eval_checkpoint(ckpt: str, world: Any, seed: int, episodes: int) -> dict[str, Any]:
     r = evaluate("approach", "mac", episodes, seed, progress=False, checkpoint=ckpt, world=world)
-    return {"episodes": r["episodes"], "success": round(r["success_rate"], 4),
-            "mean_steps": round(r["mean_steps"], 1)}
+    return {
+        "episodes": r["episodes"],
+        "success": round(r["success_rate"], 4),
+        "mean_steps": round(r["mean_steps"], 1),
+    }
 
 
 def part_eval(args: argparse.Namespace) -> dict[str, Any]:
     seeds = list(range(args.seed, args.seed + args.episodes))
     ck = load_checkpoint(args.checkpoint)
-    out: dict[str, Any] = {"checkpoint": str(args.checkpoint), "seeds": [seeds[0], seeds[-1]],
-                           "trained_on": ck.extra.get("platform", "peoplebot"),
-                           "training": ck.metrics}
+    out: dict[str, Any] = {
+        "checkpoint": str(args.checkpoint),
+        "seeds": [seeds[0], seeds[-1]],
+        "trained_on": ck.extra.get("platform", "peoplebot"),
+        "training": ck.metrics,
+    }
     for pf in PLATFORMS:
         world = scenario_world(pf)
-        few = seeds[:args.untrained_episodes]
-        out[pf] = {"mac": eval_checkpoint(str(args.checkpoint), world, args.seed, args.episodes),
-                   "untrained_greedy": run_learner(untrained(), world, few, explore=False),
-                   "untrained_random": run_learner(untrained(), world, few, explore=True)}
+        few = seeds[: args.untrained_episodes]
+        out[pf] = {
+            "mac": eval_checkpoint(str(args.checkpoint), world, args.seed, args.episodes),
+            "untrained_greedy": run_learner(untrained(), world, few, explore=False),
+            "untrained_random": run_learner(untrained(), world, few, explore=True),
+        }
     out["same_weights_target_met"] = all(out[pf]["mac"]["success"] >= TARGET for pf in PLATFORMS)
     return out
 
@@ -112,22 +124,27 @@ def part_worlds(args: argparse.Namespace) -> dict[str, Any]:
     from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
     last = args.world_seed + args.worlds - 1
-    out: dict[str, Any] = {"worlds": args.worlds, "sampler_seeds": [args.world_seed, last],
-                           "episodes_per_world": args.world_episodes}
+    out: dict[str, Any] = {
+        "worlds": args.worlds,
+        "sampler_seeds": [args.world_seed, last],
+        "episodes_per_world": args.world_episodes,
+    }
     for pf in PLATFORMS:
         ok, steps = [], []
         for i in range(args.worlds):
             data = sample_scenario(world_seed(args.world_seed, i))
-            data["world"].setdefault("robot", {})["camera"] = {"kind": "pan_tilt",
-                                                               "platform": pf}
+            data["world"].setdefault("robot", {})["camera"] = {"kind": "pan_tilt", "platform": pf}
             world = to_scenario(data).world
-            r = eval_checkpoint(str(args.checkpoint), world, args.seed + 1000 * i,
-                                args.world_episodes)
+            r = eval_checkpoint(
+                str(args.checkpoint), world, args.seed + 1000 * i, args.world_episodes
+            )
             ok.append(r["success"])
             steps.append(r["mean_steps"])
-        out[pf] = {"success": round(float(np.mean(ok)), 4),
-                   "mean_steps": round(float(np.mean(steps)), 1),
-                   "per_world": ok}
+        out[pf] = {
+            "success": round(float(np.mean(ok)), 4),
+            "mean_steps": round(float(np.mean(steps)), 1),
+            "per_world": ok,
+        }
     return out
 
 
@@ -137,13 +154,26 @@ def part_cross(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     world.robot.camera = CameraSpec(kind="pan_tilt", platform="aibo")
     t0, c0 = time.perf_counter(), cpu_s()
     run = out_dir / "train_aibo"
-    train(TrainOptions("mac", "approach", run, seed=args.train_seed, worlds=[world],
-                       progress=False, overwrite=True))  # a rerun replaces the last one
-    res: dict[str, Any] = {"trained_on": "aibo", "train_wall_s": round(time.perf_counter() - t0, 1),
-                           "train_cpu_s": round(cpu_s() - c0, 1)}
+    train(
+        TrainOptions(
+            "mac",
+            "approach",
+            run,
+            seed=args.train_seed,
+            worlds=[world],
+            progress=False,
+            overwrite=True,
+        )
+    )  # a rerun replaces the last one
+    res: dict[str, Any] = {
+        "trained_on": "aibo",
+        "train_wall_s": round(time.perf_counter() - t0, 1),
+        "train_cpu_s": round(cpu_s() - c0, 1),
+    }
     for pf in PLATFORMS:
-        res[pf] = eval_checkpoint(str(run / "checkpoint.npz"), scenario_world(pf), args.seed,
-                                  args.episodes)
+        res[pf] = eval_checkpoint(
+            str(run / "checkpoint.npz"), scenario_world(pf), args.seed, args.episodes
+        )
     return res
 
 
@@ -151,19 +181,24 @@ def part_ppo(args: argparse.Namespace) -> dict[str, Any]:
     budget = int(args.ppo_steps or load_checkpoint(args.checkpoint).metrics["steps"])
     env = make_env("approach", env_id=ENV_ID)  # the training world: lecture, planar, peoplebot
     peer = train_peer("PPO", env, budget, args.train_seed)
-    res: dict[str, Any] = {"env_steps": budget, "train_wall_s": round(peer.wall_s, 1),
-                           "train_cpu_s": round(peer.cpu_s, 1),
-                           "config": "SB3 PPO defaults, MlpPolicy, ApproachPanTilt-v0 (shaped "
-                                     "task reward), trained on the tall robot"}
+    res: dict[str, Any] = {
+        "env_steps": budget,
+        "train_wall_s": round(peer.wall_s, 1),
+        "train_cpu_s": round(peer.cpu_s, 1),
+        "config": "SB3 PPO defaults, MlpPolicy, ApproachPanTilt-v0 (shaped "
+        "task reward), trained on the tall robot",
+    }
     env.close()
     seeds = list(range(args.seed, args.seed + args.ppo_episodes))
     for pf in PLATFORMS:
         e = make_env("approach", scenario_world(pf), env_id=ENV_ID)
         eps = rollout(peer.policy(), e, seeds)
         e.close()
-        res[pf] = {"episodes": len(seeds),
-                   "success": round(float(np.mean([ep.success for ep in eps])), 4),
-                   "mean_steps": round(float(np.mean([ep.steps for ep in eps])), 1)}
+        res[pf] = {
+            "episodes": len(seeds),
+            "success": round(float(np.mean([ep.success for ep in eps])), 4),
+            "mean_steps": round(float(np.mean([ep.steps for ep in eps])), 1),
+        }
     return res
 
 
@@ -179,19 +214,28 @@ def part_curve(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     for ep in range(cfg.episodes + 1):
         if ep % args.curve_every == 0 or ep == cfg.episodes:
             res = {pf: run_learner(learner, worlds[pf], seeds, False) for pf in PLATFORMS}
-            evals.append({"episode": ep, **{pf: r["success"] for pf, r in res.items()},
-                          **{f"{pf}_steps": r["mean_steps"] for pf, r in res.items()}})
+            evals.append(
+                {
+                    "episode": ep,
+                    **{pf: r["success"] for pf, r in res.items()},
+                    **{f"{pf}_steps": r["mean_steps"] for pf, r in res.items()},
+                }
+            )
         if ep == cfg.episodes:
             break
         st = learner.run_episode(env, episode_seed(args.train_seed, ep))
         rows.append({"episode": ep, "steps": st.steps, "success": st.success})
     env.close()
     plot_curve(rows, evals, out_dir / "learning_curve.png")
-    return {"train_seed": args.train_seed, "episodes": cfg.episodes,
-            "env_steps": sum(r["steps"] for r in rows),
-            "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(cpu_s() - c0, 1),
-            "evals": evals,
-            "png": str(out_dir / "learning_curve.png")}
+    return {
+        "train_seed": args.train_seed,
+        "episodes": cfg.episodes,
+        "env_steps": sum(r["steps"] for r in rows),
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "cpu_s": round(cpu_s() - c0, 1),
+        "evals": evals,
+        "png": str(out_dir / "learning_curve.png"),
+    }
 
 
 def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Path) -> None:
@@ -199,18 +243,43 @@ def plot_curve(rows: list[dict[str, Any]], evals: list[dict[str, Any]], path: Pa
     at = [e["episode"] for e in evals]
     colours = dict(zip(PLATFORMS, ("C0", "C3"), strict=True))
     train_label = "training, peoplebot"
-    write_curves(path, [
-        Panel("steps per episode",
-              [Series(train_label, eps, [float(r["steps"]) for r in rows], 10, colour="0.6")]
-              + [Series(f"held-out greedy, {pf}", at, [e[f"{pf}_steps"] for e in evals],
-                        style="o-", colour=colours[pf]) for pf in PLATFORMS],
-              legend="upper right"),
-        Panel("success rate",
-              [Series(train_label, eps, [float(r["success"]) for r in rows], 10, colour="0.6")]
-              + [Series(f"held-out greedy, {pf}", at, [e[pf] for e in evals], style="o-",
-                        colour=colours[pf]) for pf in PLATFORMS],
-              ylim=(-0.05, 1.05), legend="lower right")],
-        "mac: trained on the tall robot (peoplebot), same weights on both")
+    write_curves(
+        path,
+        [
+            Panel(
+                "steps per episode",
+                [Series(train_label, eps, [float(r["steps"]) for r in rows], 10, colour="0.6")]
+                + [
+                    Series(
+                        f"held-out greedy, {pf}",
+                        at,
+                        [e[f"{pf}_steps"] for e in evals],
+                        style="o-",
+                        colour=colours[pf],
+                    )
+                    for pf in PLATFORMS
+                ],
+                legend="upper right",
+            ),
+            Panel(
+                "success rate",
+                [Series(train_label, eps, [float(r["success"]) for r in rows], 10, colour="0.6")]
+                + [
+                    Series(
+                        f"held-out greedy, {pf}",
+                        at,
+                        [e[pf] for e in evals],
+                        style="o-",
+                        colour=colours[pf],
+                    )
+                    for pf in PLATFORMS
+                ],
+                ylim=(-0.05, 1.05),
+                legend="lower right",
+            ),
+        ],
+        "mac: trained on the tall robot (peoplebot), same weights on both",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -221,8 +290,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", default=str(SHIPPED))
     ap.add_argument("--seed", type=int, default=30000, help="first held-out eval seed")
     ap.add_argument("--episodes", type=int, default=100)
-    ap.add_argument("--untrained-episodes", type=int, default=30,
-                    help="the untrained baselines run on the first N eval seeds")
+    ap.add_argument(
+        "--untrained-episodes",
+        type=int,
+        default=30,
+        help="the untrained baselines run on the first N eval seeds",
+    )
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--world-seed", type=int, default=3000)
     ap.add_argument("--world-episodes", type=int, default=3)
@@ -236,16 +309,25 @@ def main(argv: list[str] | None = None) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     result: dict[str, Any] = {}
     for part in [p.strip() for p in args.parts.split(",") if p.strip()]:
-        fn = {"eval": lambda: part_eval(args), "worlds": lambda: part_worlds(args),
-              "cross": lambda: part_cross(args, out_dir), "ppo": lambda: part_ppo(args),
-              "curve": lambda: part_curve(args, out_dir)}[part]
+        fn = {
+            "eval": lambda: part_eval(args),
+            "worlds": lambda: part_worlds(args),
+            "cross": lambda: part_cross(args, out_dir),
+            "ppo": lambda: part_ppo(args),
+            "curve": lambda: part_curve(args, out_dir),
+        }[part]
         t0 = time.perf_counter()
         res = fn()
         res["part_wall_s"] = round(time.perf_counter() - t0, 1)
         atomic_write_text(out_dir / f"{part}.json", json.dumps(res, indent=1))
         result[part] = res
-    emit(result, list(range(args.seed, args.seed + args.episodes)), clock,
-         argv=script_argv(__file__, argv), indent=None)
+    emit(
+        result,
+        list(range(args.seed, args.seed + args.episodes)),
+        clock,
+        argv=script_argv(__file__, argv),
+        indent=None,
+    )
     return 0
 
 

@@ -33,8 +33,9 @@ def _override(world, base: str | None, no_noise: bool):
     return world
 
 
-def on_sampled_worlds(task: str, worlds: int, episodes: int, seed: int, base: str | None,
-                      no_noise: bool) -> dict:
+def on_sampled_worlds(
+    task: str, worlds: int, episodes: int, seed: int, base: str | None, no_noise: bool
+) -> dict:
     from hybrid_nav.sim.sampling import sample_scenario, to_scenario, world_seed
 
     per_world = []
@@ -42,44 +43,71 @@ def on_sampled_worlds(task: str, worlds: int, episodes: int, seed: int, base: st
         ws = world_seed(seed, i)
         spec = _override(to_scenario(sample_scenario(ws)).world, base, no_noise)
         r = evaluate(task, "scripted", episodes, ws, progress=False, world=spec)
-        per_world.append({"world_seed": ws, "success_rate": r["success_rate"],
-                          "mean_steps": r["mean_steps"]})
+        per_world.append(
+            {"world_seed": ws, "success_rate": r["success_rate"], "mean_steps": r["mean_steps"]}
+        )
     n = worlds * episodes
     ok = sum(round(w["success_rate"] * episodes) for w in per_world)
-    return {"task": task, "controller": "scripted", "sampler_seeds": [seed, seed + worlds - 1],
-            "worlds": worlds, "episodes": n, "success_rate": round(ok / n, 4) if n else 0.0,
-            "failed_worlds": [w["world_seed"] for w in per_world if w["success_rate"] < 1.0],
-            "per_world": per_world}
+    return {
+        "task": task,
+        "controller": "scripted",
+        "sampler_seeds": [seed, seed + worlds - 1],
+        "worlds": worlds,
+        "episodes": n,
+        "success_rate": round(ok / n, 4) if n else 0.0,
+        "failed_worlds": [w["world_seed"] for w in per_world if w["success_rate"] < 1.0],
+        "per_world": per_world,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     clock = Clock()
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--episodes", type=int, default=100, help="episodes (per world)")
     ap.add_argument("--seed", type=int, default=1000)
-    ap.add_argument("--worlds", type=int, default=None, help="sampled worlds (default: the "
-                    "scenario's world)")
+    ap.add_argument(
+        "--worlds", type=int, default=None, help="sampled worlds (default: the scenario's world)"
+    )
     ap.add_argument("--tasks", nargs="+", default=["approach", "dock"])
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--base", choices=["diff_drive", "planar"], default=None)
     ap.add_argument("--no-noise", action="store_true", help="switch the sensor noise off")
     args = ap.parse_args(argv)
     if args.worlds:
-        out = {t: on_sampled_worlds(t, args.worlds, args.episodes, args.seed, args.base,
-                                    args.no_noise) for t in args.tasks}
-        out["config"] = {"seed": args.seed, "worlds": args.worlds, "episodes": args.episodes,
-                         "base": args.base or "sampler default", "no_noise": args.no_noise}
+        out = {
+            t: on_sampled_worlds(t, args.worlds, args.episodes, args.seed, args.base, args.no_noise)
+            for t in args.tasks
+        }
+        out["config"] = {
+            "seed": args.seed,
+            "worlds": args.worlds,
+            "episodes": args.episodes,
+            "base": args.base or "sampler default",
+            "no_noise": args.no_noise,
+        }
     else:
         scenario = load_scenario(args.scenario)
         world = _override(scenario.world, args.base, args.no_noise)
-        out = {task: evaluate(task, "scripted", args.episodes, args.seed, scenario=scenario,
-                              progress=False)
-               for task in args.tasks}
-        out["config"] = {"seed": args.seed, "episodes": args.episodes, "base": world.robot.base,
-                         "noise": world.robot.noise.model_dump()}
-    emit(out, list(range(args.seed, args.seed + args.episodes)), clock,
-         argv=script_argv(__file__, argv))
+        out = {
+            task: evaluate(
+                task, "scripted", args.episodes, args.seed, scenario=scenario, progress=False
+            )
+            for task in args.tasks
+        }
+        out["config"] = {
+            "seed": args.seed,
+            "episodes": args.episodes,
+            "base": world.robot.base,
+            "noise": world.robot.noise.model_dump(),
+        }
+    emit(
+        out,
+        list(range(args.seed, args.seed + args.episodes)),
+        clock,
+        argv=script_argv(__file__, argv),
+    )
     return 0
 
 

@@ -60,11 +60,21 @@ from hybrid_nav.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TARGETS = {"ms_render_detect": 10.0, "precision": 0.98, "recall": 0.95,
-           "median_bearing_error_deg": 2.0}
+TARGETS = {
+    "ms_render_detect": 10.0,
+    "precision": 0.98,
+    "recall": 0.95,
+    "median_bearing_error_deg": 2.0,
+}
 
-COLOURS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.9, 0.1), "blue": (0.1, 0.1, 0.9),
-           "yellow": (0.9, 0.9, 0.1), "magenta": (0.9, 0.1, 0.9), "cyan": (0.1, 0.9, 0.9)}
+COLOURS = {
+    "red": (0.9, 0.1, 0.1),
+    "green": (0.1, 0.9, 0.1),
+    "blue": (0.1, 0.1, 0.9),
+    "yellow": (0.9, 0.9, 0.1),
+    "magenta": (0.9, 0.1, 0.9),
+    "cyan": (0.1, 0.9, 0.9),
+}
 MIN_HUE_SEPARATION = 20.0
 """Near hues stay this many OpenCV hue units (0..180) from the landmark's: the detector's
 ``hue_tol`` (12) plus 8 for shading and anti-aliasing, as ``hybrid_nav.sim.sampling`` does."""
@@ -87,32 +97,56 @@ def varied_perception_world(rng: np.random.Generator) -> dict:
         w, d = float(rng.uniform(5.0, 8.0)), float(rng.uniform(5.0, 8.0))
         name = str(rng.choice(list(COLOURS)))
         yaw = float(rng.uniform(-180, 180))
-        table = (float(rng.uniform(-w / 2 + 1.3, w / 2 - 1.3)),
-                 float(rng.uniform(-d / 2 + 1.3, d / 2 - 1.3)))
+        table = (
+            float(rng.uniform(-w / 2 + 1.3, w / 2 - 1.3)),
+            float(rng.uniform(-d / 2 + 1.3, d / 2 - 1.3)),
+        )
         things = []
         for _ in range(int(rng.integers(2, 5))):
-            things.append({"colour": list(COLOURS[name]),
-                           "shape": str(rng.choice(["sphere", "cylinder", "box"]))})
+            things.append(
+                {
+                    "colour": list(COLOURS[name]),
+                    "shape": str(rng.choice(["sphere", "cylinder", "box"])),
+                }
+            )
         for _ in range(int(rng.integers(1, 4))):
-            things.append({"colour": near_hue(rng, COLOURS[name]),
-                           "shape": str(rng.choice(["sphere", "cylinder", "box"]))})
+            things.append(
+                {
+                    "colour": near_hue(rng, COLOURS[name]),
+                    "shape": str(rng.choice(["sphere", "cylinder", "box"])),
+                }
+            )
         distractors = []
         for t in things:
             side = float(rng.uniform(0.25, 0.45))
-            xy = [float(rng.uniform(-w / 2 + 0.5, w / 2 - 0.5)),
-                  float(rng.uniform(-d / 2 + 0.5, d / 2 - 0.5))]
+            xy = [
+                float(rng.uniform(-w / 2 + 0.5, w / 2 - 0.5)),
+                float(rng.uniform(-d / 2 + 0.5, d / 2 - 0.5)),
+            ]
             if np.hypot(xy[0] - table[0], xy[1] - table[1]) < 1.0:
                 continue
-            distractors.append({**t, "position": [round(v, 2) for v in xy],
-                                "size": [side, side, round(float(rng.uniform(0.3, 0.8)), 2)]})
-        world = {"arena": {"size": [round(w, 2), round(d, 2)]},
-                 "table": {"position": [round(v, 2) for v in table], "yaw_deg": round(yaw, 1)},
-                 "landmark": {"colour": name}, "distractors": distractors,
-                 "obstacles": [{"position": [round(float(rng.uniform(-w / 2 + 0.5, w / 2 - 0.5)),
-                                                   2),
-                                             round(float(rng.uniform(-d / 2 + 0.5, d / 2 - 0.5)),
-                                                   2)]}
-                               for _ in range(int(rng.integers(0, 3)))]}
+            distractors.append(
+                {
+                    **t,
+                    "position": [round(v, 2) for v in xy],
+                    "size": [side, side, round(float(rng.uniform(0.3, 0.8)), 2)],
+                }
+            )
+        world = {
+            "arena": {"size": [round(w, 2), round(d, 2)]},
+            "table": {"position": [round(v, 2) for v in table], "yaw_deg": round(yaw, 1)},
+            "landmark": {"colour": name},
+            "distractors": distractors,
+            "obstacles": [
+                {
+                    "position": [
+                        round(float(rng.uniform(-w / 2 + 0.5, w / 2 - 0.5)), 2),
+                        round(float(rng.uniform(-d / 2 + 0.5, d / 2 - 0.5)), 2),
+                    ]
+                }
+                for _ in range(int(rng.integers(0, 3)))
+            ],
+        }
         try:
             parse_scenario({"world": world})
         except ScenarioError:
@@ -126,8 +160,9 @@ def use_roi(sensors: NavSensors) -> None:
     cam = sensors.omni
     plain = cam.render
 
-    def render(segmentation: bool = False, faces: tuple[int, ...] | None = None,
-               **_: object) -> object:
+    def render(
+        segmentation: bool = False, faces: tuple[int, ...] | None = None, **_: object
+    ) -> object:
         if segmentation:
             return plain(segmentation=True, faces=faces)
         return plain(faces=faces, below_deg=sensors.roi_below_deg, hide=sensors.roi_hidden)
@@ -156,17 +191,33 @@ def varied_worlds(args: argparse.Namespace) -> dict:
     subset = [r for r in records if r.in_subset]
     figs = {k: v for k, v in _figures(subset, "").items() if k != "samples"}
     figs.update(_figures(records, "_all"))
-    figs.update({"worlds": args.worlds, "samples_per_world": args.samples,
-                 "subset_samples": len(subset), "absent_samples": absent,
-                 "absent_detections": wrong,
-                 "absent_correct_rejection": round(1 - wrong / absent, 4) if absent else None,
-                 "ms_render_detect": round(float(np.mean(ms)), 3)})
-    met = {"precision": (figs["precision"] or 0.0) >= TARGETS["precision"],
-           "recall": (figs["recall"] or 0.0) >= TARGETS["recall"],
-           "median_bearing_error_deg": figs["median_bearing_error_deg"] is not None
-           and figs["median_bearing_error_deg"] <= TARGETS["median_bearing_error_deg"]}
-    return {"bench": "perception_varied", "seed": args.seed, "tuned_on_seed": 0, "roi": args.roi,
-            "perceive": figs, "targets": TARGETS, "met": met, "all_met": all(met.values())}
+    figs.update(
+        {
+            "worlds": args.worlds,
+            "samples_per_world": args.samples,
+            "subset_samples": len(subset),
+            "absent_samples": absent,
+            "absent_detections": wrong,
+            "absent_correct_rejection": round(1 - wrong / absent, 4) if absent else None,
+            "ms_render_detect": round(float(np.mean(ms)), 3),
+        }
+    )
+    met = {
+        "precision": (figs["precision"] or 0.0) >= TARGETS["precision"],
+        "recall": (figs["recall"] or 0.0) >= TARGETS["recall"],
+        "median_bearing_error_deg": figs["median_bearing_error_deg"] is not None
+        and figs["median_bearing_error_deg"] <= TARGETS["median_bearing_error_deg"],
+    }
+    return {
+        "bench": "perception_varied",
+        "seed": args.seed,
+        "tuned_on_seed": 0,
+        "roi": args.roi,
+        "perceive": figs,
+        "targets": TARGETS,
+        "met": met,
+        "all_met": all(met.values()),
+    }
 
 
 OCCLUSION_BINS = ((0.0, 0.1), (0.1, 0.25), (0.25, 0.5))
@@ -186,17 +237,24 @@ def occluded_world(rng: np.random.Generator, noise: float) -> dict:
 
     base = varied_perception_world(rng)
     for _ in range(200):
-        world = {**base, "robot": {"noise": {"image": float(noise)}},
-                 "can": {"offset": "random"}}
+        world = {**base, "robot": {"noise": {"image": float(noise)}}, "can": {"offset": "random"}}
         clutter = []
         if rng.uniform() < 0.75 and base["landmark"]["colour"] != "blue":
             for _ in range(int(rng.integers(1, 4))):
-                clutter.append({"offset": [round(float(rng.uniform(0.05, 0.28)), 3),
-                                           round(float(rng.uniform(-0.22, 0.22)), 3)],
-                                "size": [round(float(rng.uniform(0.04, 0.12)), 3),
-                                         round(float(rng.uniform(0.04, 0.3)), 3),
-                                         round(float(rng.uniform(0.1, 0.36)), 3)],
-                                "shape": str(rng.choice(["box", "cylinder"]))})
+                clutter.append(
+                    {
+                        "offset": [
+                            round(float(rng.uniform(0.05, 0.28)), 3),
+                            round(float(rng.uniform(-0.22, 0.22)), 3),
+                        ],
+                        "size": [
+                            round(float(rng.uniform(0.04, 0.12)), 3),
+                            round(float(rng.uniform(0.04, 0.3)), 3),
+                            round(float(rng.uniform(0.1, 0.36)), 3),
+                        ],
+                        "shape": str(rng.choice(["box", "cylinder"])),
+                    }
+                )
         world["clutter"] = clutter
         if rng.uniform() < 1 / 3:
             tx, ty = base["table"]["position"]
@@ -205,11 +263,17 @@ def occluded_world(rng: np.random.Generator, noise: float) -> dict:
             lat = float(rng.uniform(-0.5, 0.5))
             ox = tx - d * np.cos(yaw) - lat * np.sin(yaw)
             oy = ty - d * np.sin(yaw) + lat * np.cos(yaw)
-            world["obstacles"] = [*base["obstacles"], {
-                "position": [round(float(ox), 2), round(float(oy), 2)],
-                "size": [round(float(rng.uniform(0.2, 0.4)), 2),
-                         round(float(rng.uniform(0.2, 0.5)), 2),
-                         round(float(rng.uniform(0.4, 0.9)), 2)]}]
+            world["obstacles"] = [
+                *base["obstacles"],
+                {
+                    "position": [round(float(ox), 2), round(float(oy), 2)],
+                    "size": [
+                        round(float(rng.uniform(0.2, 0.4)), 2),
+                        round(float(rng.uniform(0.2, 0.5)), 2),
+                        round(float(rng.uniform(0.4, 0.9)), 2),
+                    ],
+                },
+            ]
         try:
             parse_scenario({"world": world})
         except ScenarioError:
@@ -256,9 +320,14 @@ def _pr(records: list) -> dict:
     det = [r for r in records if r.detected]
     tp = sum(r.true_positive for r in det)
     pos = sum(r.truth_in_sight for r in records)
-    return {"n": len(records), "positives": pos, "detections": len(det), "true_positives": tp,
-            "precision": round(tp / len(det), 4) if det else None,
-            "recall": round(tp / pos, 4) if pos else None}
+    return {
+        "n": len(records),
+        "positives": pos,
+        "detections": len(det),
+        "true_positives": tp,
+        "precision": round(tp / len(det), 4) if det else None,
+        "recall": round(tp / pos, 4) if pos else None,
+    }
 
 
 def sweep(args: argparse.Namespace) -> dict:
@@ -273,8 +342,9 @@ def sweep(args: argparse.Namespace) -> dict:
             spec = parse_scenario({"world": occluded_world(rng, noise)})
             with World(spec.world) as world:
                 sensors = NavSensors(world)
-                summary, recs, _ = evaluate_perception(FrontPoses(world), sensors, rng,
-                                                       args.samples)
+                summary, recs, _ = evaluate_perception(
+                    FrontPoses(world), sensors, rng, args.samples
+                )
             records += recs
             absent += summary["absent_samples"]
             wrong += summary["absent_detections"]
@@ -282,29 +352,53 @@ def sweep(args: argparse.Namespace) -> dict:
         subset = [r for r in records if r.in_subset]
         pooled += [(noise, r) for r in subset]
         fig = _pr(subset)
-        fig.update({"absent_samples": absent, "absent_detections": wrong,
-                    "absent_correct_rejection": round(1 - wrong / absent, 4) if absent
-                    else None,
-                    "occlusion": {f"{lo:g}-{hi:g}": _pr([r for r in subset if lo <= 1 -
-                                                          r.visible_fraction < hi or (hi == 0.5
-                                                          and 1 - r.visible_fraction == hi)])
-                                  for lo, hi in OCCLUSION_BINS}})
+        fig.update(
+            {
+                "absent_samples": absent,
+                "absent_detections": wrong,
+                "absent_correct_rejection": round(1 - wrong / absent, 4) if absent else None,
+                "occlusion": {
+                    f"{lo:g}-{hi:g}": _pr(
+                        [
+                            r
+                            for r in subset
+                            if lo <= 1 - r.visible_fraction < hi
+                            or (hi == 0.5 and 1 - r.visible_fraction == hi)
+                        ]
+                    )
+                    for lo, hi in OCCLUSION_BINS
+                },
+            }
+        )
         by_noise[f"{noise:g}"] = fig
         ms[f"{noise:g}"] = round(float(np.mean(t_det)), 3)
     occ = {}
     for lo, hi in OCCLUSION_BINS:
-        occ[f"{lo:g}-{hi:g}"] = _pr([r for _, r in pooled
-                                     if lo <= 1 - r.visible_fraction < hi
-                                     or (hi == 0.5 and 1 - r.visible_fraction == hi)])
+        occ[f"{lo:g}-{hi:g}"] = _pr(
+            [
+                r
+                for _, r in pooled
+                if lo <= 1 - r.visible_fraction < hi or (hi == 0.5 and 1 - r.visible_fraction == hi)
+            ]
+        )
     targets = {"precision": TARGETS["precision"], "recall": TARGETS["recall"]}
     cells = [*by_noise.values(), *occ.values()]
     met = {k: all(c[k] is not None and c[k] >= v for c in cells) for k, v in targets.items()}
     met["no_empty_denominator"] = all(c["n"] > 0 and c["detections"] > 0 for c in cells)
-    return {"bench": "perception_noise", "seed": args.seed, "tuned_on_seeds": args.tuned_on,
-            "worlds_per_level": args.worlds, "samples_per_world": args.samples,
-            "subset": "landmark within 4 m and at least half visible",
-            "noise": by_noise, "occlusion_all_noise": occ, "ms_detect_per_frame": ms,
-            "targets": targets, "met": met, "all_met": all(met.values())}
+    return {
+        "bench": "perception_noise",
+        "seed": args.seed,
+        "tuned_on_seeds": args.tuned_on,
+        "worlds_per_level": args.worlds,
+        "samples_per_world": args.samples,
+        "subset": "landmark within 4 m and at least half visible",
+        "noise": by_noise,
+        "occlusion_all_noise": occ,
+        "ms_detect_per_frame": ms,
+        "targets": targets,
+        "met": met,
+        "all_met": all(met.values()),
+    }
 
 
 def plot_sweep(result: dict, path: Path) -> None:
@@ -320,25 +414,48 @@ def plot_sweep(result: dict, path: Path) -> None:
     noise = [float(k) for k in result["noise"]]
     for key, mark in (("precision", "o-"), ("recall", "s-")):
         a.plot(noise, [v[key] for v in result["noise"].values()], mark, label=key)
-    a.plot(noise, [v["absent_correct_rejection"] for v in result["noise"].values()], "^:",
-           color="grey", label="no landmark: none reported")
+    a.plot(
+        noise,
+        [v["absent_correct_rejection"] for v in result["noise"].values()],
+        "^:",
+        color="grey",
+        label="no landmark: none reported",
+    )
     a.axhline(TARGETS["recall"], color="grey", lw=0.8, ls="--")
-    a.set(xlabel="pixel noise std (8-bit levels)", ylabel="fraction", ylim=(0, 1.02),
-          title="against camera noise")
+    a.set(
+        xlabel="pixel noise std (8-bit levels)",
+        ylabel="fraction",
+        ylim=(0, 1.02),
+        title="against camera noise",
+    )
     bins = list(result["occlusion_all_noise"])
     for key, mark in (("precision", "o-"), ("recall", "s-")):
-        b.plot(range(len(bins)), [v[key] for v in result["occlusion_all_noise"].values()], mark,
-               label=key)
+        b.plot(
+            range(len(bins)),
+            [v[key] for v in result["occlusion_all_noise"].values()],
+            mark,
+            label=key,
+        )
     b.axhline(TARGETS["recall"], color="grey", lw=0.8, ls="--")
-    b.set_xticks(range(len(bins)), [f"{k} %" for k in
-                                    (f"{int(100 * float(x.split('-')[0]))}-"
-                                     f"{int(100 * float(x.split('-')[1]))}" for x in bins)])
+    b.set_xticks(
+        range(len(bins)),
+        [
+            f"{k} %"
+            for k in (
+                f"{int(100 * float(x.split('-')[0]))}-{int(100 * float(x.split('-')[1]))}"
+                for x in bins
+            )
+        ],
+    )
     b.set(xlabel="plate hidden (all noise levels)", ylim=(0, 1.02), title="against occlusion")
     a.legend(loc="lower left")
     tuned = ", ".join(str(t) for t in result["tuned_on_seeds"])
-    fig.suptitle(f"landmark within 4 m, at least half visible; worlds [{result['seed']}, "
-                 f"0-{result['worlds_per_level'] - 1}] x {result['samples_per_world']} poses "
-                 f"(tuned on seeds {tuned})", fontsize=9)
+    fig.suptitle(
+        f"landmark within 4 m, at least half visible; worlds [{result['seed']}, "
+        f"0-{result['worlds_per_level'] - 1}] x {result['samples_per_world']} poses "
+        f"(tuned on seeds {tuned})",
+        fontsize=9,
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     save_figure_png(fig, path)
@@ -350,23 +467,50 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--samples", type=int, default=200)
-    ap.add_argument("--face-width", type=int, default=None,
-                    help="omni face width in pixels (default: camera.OMNI_FACE_WIDTH)")
-    ap.add_argument("--worlds", type=int, default=0,
-                    help="pool the perceive figures over N varied worlds instead")
-    ap.add_argument("--roi", action="store_true",
-                    help="render the omni camera as the tasks' tracked sensing does (rows, "
-                    "no floor or walls)")
-    ap.add_argument("--sweep", action="store_true",
-                    help="precision / recall against pixel noise and plate occlusion")
-    ap.add_argument("--noise", type=float, nargs="+", default=[0, 2, 4, 6, 8],
-                    help="--sweep: pixel noise std levels")
-    ap.add_argument("--tuned-on", type=int, nargs="+", default=[0, 3, 500, 501],
-                    help="--sweep: the seeds the detector was tuned on (reported)")
+    ap.add_argument(
+        "--face-width",
+        type=int,
+        default=None,
+        help="omni face width in pixels (default: camera.OMNI_FACE_WIDTH)",
+    )
+    ap.add_argument(
+        "--worlds",
+        type=int,
+        default=0,
+        help="pool the perceive figures over N varied worlds instead",
+    )
+    ap.add_argument(
+        "--roi",
+        action="store_true",
+        help="render the omni camera as the tasks' tracked sensing does (rows, no floor or walls)",
+    )
+    ap.add_argument(
+        "--sweep",
+        action="store_true",
+        help="precision / recall against pixel noise and plate occlusion",
+    )
+    ap.add_argument(
+        "--noise",
+        type=float,
+        nargs="+",
+        default=[0, 2, 4, 6, 8],
+        help="--sweep: pixel noise std levels",
+    )
+    ap.add_argument(
+        "--tuned-on",
+        type=int,
+        nargs="+",
+        default=[0, 3, 500, 501],
+        help="--sweep: the seeds the detector was tuned on (reported)",
+    )
     ap.add_argument("--json", default=None, help="--sweep: also write the JSON here")
     ap.add_argument("--png", default=None, help="--sweep: also plot the curves here")
-    ap.add_argument("--replot", default=None, metavar="JSON",
-                    help="instead of running: plot an earlier --sweep JSON to --png")
+    ap.add_argument(
+        "--replot",
+        default=None,
+        metavar="JSON",
+        help="instead of running: plot an earlier --sweep JSON to --png",
+    )
     args = ap.parse_args(argv)
     if args.replot:
         if not args.png:
@@ -414,8 +558,11 @@ def main(argv: list[str] | None = None) -> int:
             render.append(t1 - t0)
             detect.append(t2 - t1)
             total.append(t2 - t0)
-        ms = lambda a, q=None: round(1e3 * (float(np.mean(a)) if q is None  # noqa: E731
-                                            else float(np.percentile(a, q))), 3)
+
+        def ms(a: list[float], q: float | None = None) -> float:
+            """Milliseconds: the mean of ``a``, or its ``q``-th percentile."""
+            return round(1e3 * (float(np.mean(a)) if q is None else float(np.percentile(a, q))), 3)
+
         cost = {
             "frames": args.frames,
             "panorama": [sensors.omni.model.width, sensors.omni.model.height],
@@ -428,20 +575,33 @@ def main(argv: list[str] | None = None) -> int:
             # the range estimate (from the landmark's apparent height) over the frames that
             # detect it: relative error |estimate - truth| / truth
             "range_detected": len(range_err),
-            "median_range_rel_error": round(float(np.median(range_err)), 4) if range_err
-            else None,
-            "p95_range_rel_error": round(float(np.percentile(range_err, 95)), 4) if range_err
+            "median_range_rel_error": round(float(np.median(range_err)), 4) if range_err else None,
+            "p95_range_rel_error": round(float(np.percentile(range_err, 95)), 4)
+            if range_err
             else None,
         }
         t0 = time.perf_counter()
-        summary, _, _ = evaluate_perception(world, sensors, np.random.default_rng(args.seed),
-                                            args.samples)
+        summary, _, _ = evaluate_perception(
+            world, sensors, np.random.default_rng(args.seed), args.samples
+        )
         perceive_s = time.perf_counter() - t0
 
-    keys = ["samples", "subset_samples", "precision", "recall", "median_bearing_error_deg",
-            "p95_bearing_error_deg", "median_bearing_error_centre_deg", "precision_all",
-            "recall_all", "median_bearing_error_deg_all", "p95_bearing_error_deg_all",
-            "ms_render", "ms_render_segmentation", "ms_detect"]
+    keys = [
+        "samples",
+        "subset_samples",
+        "precision",
+        "recall",
+        "median_bearing_error_deg",
+        "p95_bearing_error_deg",
+        "median_bearing_error_centre_deg",
+        "precision_all",
+        "recall_all",
+        "median_bearing_error_deg_all",
+        "p95_bearing_error_deg_all",
+        "ms_render",
+        "ms_render_segmentation",
+        "ms_detect",
+    ]
     perceive = {k: summary[k] for k in keys}
     perceive["wall_s"] = round(perceive_s, 2)
     met = {
@@ -451,10 +611,18 @@ def main(argv: list[str] | None = None) -> int:
         "median_bearing_error_deg": summary["median_bearing_error_deg"] is not None
         and summary["median_bearing_error_deg"] <= TARGETS["median_bearing_error_deg"],
     }
-    out = {"bench": "perception", "roi": args.roi,
-           "scenario": os.path.relpath(args.scenario, ROOT),
-           "seed": args.seed, "cpus": os.cpu_count(), "render_detect": cost,
-           "perceive": perceive, "targets": TARGETS, "met": met, "all_met": all(met.values())}
+    out = {
+        "bench": "perception",
+        "roi": args.roi,
+        "scenario": os.path.relpath(args.scenario, ROOT),
+        "seed": args.seed,
+        "cpus": os.cpu_count(),
+        "render_detect": cost,
+        "perceive": perceive,
+        "targets": TARGETS,
+        "met": met,
+        "all_met": all(met.values()),
+    }
     print(json.dumps(out))
     return 0
 

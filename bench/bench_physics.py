@@ -34,8 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "lecture.yaml"))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds")
-    ap.add_argument("--base", choices=["diff_drive", "planar"], default=None,
-                    help="override world.robot.base")
+    ap.add_argument(
+        "--base", choices=["diff_drive", "planar"], default=None, help="override world.robot.base"
+    )
     args = ap.parse_args(argv)
 
     scenario = load_scenario(args.scenario)
@@ -59,14 +60,21 @@ def main(argv: list[str] | None = None) -> int:
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         x, y, _ = robot.pose()
     out = {
-        "bench": "physics", "scenario": os.path.relpath(args.scenario, ROOT), "seed": args.seed,
-        "base": scenario.world.robot.base, "cpu_seconds": round(cpu, 3),
+        "bench": "physics",
+        "scenario": os.path.relpath(args.scenario, ROOT),
+        "seed": args.seed,
+        "base": scenario.world.robot.base,
+        "cpu_seconds": round(cpu, 3),
         "cpu_real_time_factor": round(steps * world.dt / cpu, 2),
-        "physics_hz": round(1.0 / world.dt, 3), "sim_seconds": round(steps * world.dt, 3),
-        "wall_seconds": round(wall, 3), "steps_per_second": round(steps / wall, 1),
+        "physics_hz": round(1.0 / world.dt, 3),
+        "sim_seconds": round(steps * world.dt, 3),
+        "wall_seconds": round(wall, 3),
+        "steps_per_second": round(steps / wall, 1),
         "real_time_factor": round(steps * world.dt / wall, 2),
-        "seconds_in_contact_sampled": bumps, "final_xy": [round(x, 3), round(y, 3)],
-        "target_real_time_factor": TARGET_RTF, "met": steps * world.dt / wall >= TARGET_RTF,
+        "seconds_in_contact_sampled": bumps,
+        "final_xy": [round(x, 3), round(y, 3)],
+        "target_real_time_factor": TARGET_RTF,
+        "met": steps * world.dt / wall >= TARGET_RTF,
     }
     emit(out, [args.seed], clock, argv=script_argv(__file__, argv), indent=None)
     return 0

@@ -38,10 +38,12 @@ def load_learner(path: Path) -> GaussianActorCritic:
     """The greedy policy of a gaussian_ac checkpoint (config from the checkpoint)."""
     from hybrid_nav.neural.base import config_from_dict
 
-    ck = load_checkpoint(path, learner="gaussian_ac", phase="pointmass",
-                         obs_layout=PointMassEnv.obs_layout)
-    learner = GaussianActorCritic(config_from_dict(GaussianACConfig, ck.config),
-                                  ck.obs_layout, np.random.default_rng(0))
+    ck = load_checkpoint(
+        path, learner="gaussian_ac", phase="pointmass", obs_layout=PointMassEnv.obs_layout
+    )
+    learner = GaussianActorCritic(
+        config_from_dict(GaussianACConfig, ck.config), ck.obs_layout, np.random.default_rng(0)
+    )
     learner.load_state_dict(ck.weights)
     return learner
 
@@ -50,9 +52,14 @@ def episode(policy, env: PointMassEnv, seed: int, pos=None) -> tuple[bool, int, 
     """One greedy episode (the shared rollout, at most the env's ``max_steps``): (success,
     steps, start x)."""
     start: list[float] = []
-    ep = rollout_episode(policy, env, seed, max_steps=env.max_steps,
-                         reset_options=None if pos is None else {"pos": pos},
-                         on_reset=lambda obs, _info: start.append(float(obs[0])))
+    ep = rollout_episode(
+        policy,
+        env,
+        seed,
+        max_steps=env.max_steps,
+        reset_options=None if pos is None else {"pos": pos},
+        on_reset=lambda obs, _info: start.append(float(obs[0])),
+    )
     return ep.success, ep.steps, start[0]
 
 
@@ -61,12 +68,16 @@ def held_out(policy, env: PointMassEnv) -> dict[str, Any]:
     ok = np.array([r[0] for r in res])
     steps = np.array([r[1] for r in res])
     left = np.array([r[2] < -0.1 for r in res])
-    return {"spawns": len(res), "seeds": f"{HELD_OUT.start}-{HELD_OUT.stop - 1}",
-            "success": float(ok.mean()), "mean_steps": float(steps.mean()),
-            "mean_steps_success": float(steps[ok].mean()) if ok.any() else None,
-            "success_left_of_bar": float(ok[left].mean()) if left.any() else None,
-            "spawns_left_of_bar": int(left.sum()),
-            "success_right_of_bar": float(ok[~left].mean()) if (~left).any() else None}
+    return {
+        "spawns": len(res),
+        "seeds": f"{HELD_OUT.start}-{HELD_OUT.stop - 1}",
+        "success": float(ok.mean()),
+        "mean_steps": float(steps.mean()),
+        "mean_steps_success": float(steps[ok].mean()) if ok.any() else None,
+        "success_left_of_bar": float(ok[left].mean()) if left.any() else None,
+        "spawns_left_of_bar": int(left.sum()),
+        "success_right_of_bar": float(ok[~left].mean()) if (~left).any() else None,
+    }
 
 
 def _png(fig, path: Path) -> None:
@@ -92,8 +103,14 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
     pts, ok, steps = np.array(pts), np.array(ok), np.array(steps)
     fig, ax = plt.subplots(figsize=(6, 5.4))
     cfg = env.cfg
-    ax.add_patch(Rectangle((cfg.obstacle[0], cfg.obstacle[2]), cfg.obstacle[1] - cfg.obstacle[0],
-                           cfg.obstacle[3] - cfg.obstacle[2], color="0.3"))
+    ax.add_patch(
+        Rectangle(
+            (cfg.obstacle[0], cfg.obstacle[2]),
+            cfg.obstacle[1] - cfg.obstacle[0],
+            cfg.obstacle[3] - cfg.obstacle[2],
+            color="0.3",
+        )
+    )
     ax.add_patch(Circle(cfg.goal, cfg.goal_radius, fill=False, color="C2", lw=2))
     sc = ax.scatter(pts[ok, 0], pts[ok, 1], c=steps[ok], cmap="viridis", s=38, marker="s")
     ax.scatter(pts[~ok, 0], pts[~ok, 1], color="red", marker="x", s=30, label="failure")
@@ -101,59 +118,98 @@ def spawn_map(policy, env: PointMassEnv, path: Path, n: int = 25) -> dict[str, A
     ax.set_xlim(cfg.bounds[0], cfg.bounds[1])
     ax.set_ylim(cfg.bounds[2], cfg.bounds[3])
     ax.set_aspect("equal")
-    ax.set_title(f"gaussian_ac (greedy) from {len(pts)} rest starts: "
-                 f"{ok.mean():.1%} reach the goal", fontsize=9)
+    ax.set_title(
+        f"gaussian_ac (greedy) from {len(pts)} rest starts: {ok.mean():.1%} reach the goal",
+        fontsize=9,
+    )
     if (~ok).any():
         ax.legend(loc="lower left", fontsize=8)
     fig.tight_layout()
     _png(fig, path)
-    return {"png": str(path), "starts": len(pts), "success": float(ok.mean()),
-            "mean_steps_success": float(steps[ok].mean()) if ok.any() else None}
+    return {
+        "png": str(path),
+        "starts": len(pts),
+        "success": float(ok.mean()),
+        "mean_steps_success": float(steps[ok].mean()) if ok.any() else None,
+    }
 
 
 def reward_curve(run: Path, path: Path, window: int = 20) -> dict[str, Any]:
     """Reward per training episode (seed 001's Fig. 4: its mean over ``window`` episodes) and
     the episode lengths (log scale: a spawn on the goal ends in one step)."""
-    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()
-            if line.strip()]
+    rows = [
+        json.loads(line)
+        for line in (run / "metrics.jsonl").read_text().splitlines()
+        if line.strip()
+    ]
     ep = np.array([r["episode"] + 1 for r in rows])
     ret = np.array([r["return"] for r in rows])
     steps = np.array([r["steps"] for r in rows])
-    write_curves(path, [
-        Panel("reward per episode", [Series("episode", ep, ret, colour="0.75"),
-                                     Series("", ep, ret, window, colour="C0")]),
-        Panel("steps (limit 1800)", [Series("", ep, steps, style=".", colour="C1")], log=True,
-              legend=None)],
-        "gaussian_ac on the point-mass course (seed 001 Fig. 4)")
-    return {"png": str(path), "mean_return_first_20": float(ret[:20].mean()),
-            "mean_return_last_20": float(ret[-20:].mean()),
-            "mean_steps_first_20": float(steps[:20].mean()),
-            "mean_steps_last_20": float(steps[-20:].mean())}
+    write_curves(
+        path,
+        [
+            Panel(
+                "reward per episode",
+                [
+                    Series("episode", ep, ret, colour="0.75"),
+                    Series("", ep, ret, window, colour="C0"),
+                ],
+            ),
+            Panel(
+                "steps (limit 1800)",
+                [Series("", ep, steps, style=".", colour="C1")],
+                log=True,
+                legend=None,
+            ),
+        ],
+        "gaussian_ac on the point-mass course (seed 001 Fig. 4)",
+    )
+    return {
+        "png": str(path),
+        "mean_return_first_20": float(ret[:20].mean()),
+        "mean_return_last_20": float(ret[-20:].mean()),
+        "mean_steps_first_20": float(steps[:20].mean()),
+        "mean_steps_last_20": float(steps[-20:].mean()),
+    }
 
 
 def ppo_peer(steps: int, seed: int) -> dict[str, Any]:
     """SB3 PPO (default hyper-parameters) on the same task for ``steps`` env steps."""
     peer = train_peer("PPO", PointMassEnv(), int(steps), seed)
     res = held_out(peer.policy(), PointMassEnv())
-    return {"algo": "SB3 PPO (defaults, MlpPolicy 64-64)", "env_steps": int(steps),
-            "wall_s": round(peer.wall_s, 1), **res}
+    return {
+        "algo": "SB3 PPO (defaults, MlpPolicy 64-64)",
+        "env_steps": int(steps),
+        "wall_s": round(peer.wall_s, 1),
+        **res,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     clock = Clock()
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--checkpoint", type=Path, default=None,
-                    help="gaussian_ac checkpoint (default: RUN/checkpoint.npz, else shipped)")
-    ap.add_argument("--run", type=Path, default=None,
-                    help="a hybrid-nav train output folder (metrics.jsonl for the reward curve)")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--checkpoint",
+        type=Path,
+        default=None,
+        help="gaussian_ac checkpoint (default: RUN/checkpoint.npz, else shipped)",
+    )
+    ap.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        help="a hybrid-nav train output folder (metrics.jsonl for the reward curve)",
+    )
     ap.add_argument("--out", type=Path, default=Path("out/bench_pointmass"))
     ap.add_argument("--grid", type=int, default=25)
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--peer-seed", type=int, default=0)
     args = ap.parse_args(argv)
-    ckpt = args.checkpoint or (args.run / "checkpoint.npz" if args.run
-                               else shipped_checkpoint("gaussian_ac", "pointmass"))
+    ckpt = args.checkpoint or (
+        args.run / "checkpoint.npz" if args.run else shipped_checkpoint("gaussian_ac", "pointmass")
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     learner = load_learner(ckpt)  # its generator seeded 0: the sampled runs are repeatable
     meta = load_checkpoint(ckpt).metrics
@@ -173,8 +229,13 @@ def main(argv: list[str] | None = None) -> int:
         out["learning_curve_png"] = str(args.run / "learning_curve.png")
     if not args.no_peer:
         out["peer"] = ppo_peer(int(meta["steps"]), args.peer_seed)
-    emit(out, list(HELD_OUT), clock, args.out / "bench_pointmass.json",
-         argv=script_argv(__file__, argv))
+    emit(
+        out,
+        list(HELD_OUT),
+        clock,
+        args.out / "bench_pointmass.json",
+        argv=script_argv(__file__, argv),
+    )
     return 0
 
 

@@ -47,9 +47,12 @@ def run_world(seed: int, folder: Path, dock: str = "scripted") -> dict[str, Any]
 
 def replay_cli(folder: Path) -> dict[str, Any]:
     """``hybrid-nav replay FOLDER --episode 0`` in a fresh process; its replay_0.json."""
-    proc = subprocess.run([sys.executable, "-m", "hybrid_nav.cli", "replay", str(folder),
-                           "--episode", "0"], capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "hybrid_nav.cli", "replay", str(folder), "--episode", "0"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     if proc.returncode not in (0, 1):
         raise RuntimeError(f"replay of {folder} failed: {proc.stderr.strip()}")
     return json.loads((folder / "replay_0.json").read_text())
@@ -57,8 +60,9 @@ def replay_cli(folder: Path) -> dict[str, Any]:
 
 def failed_dock(episode: dict[str, Any]) -> dict[str, Any] | None:
     """The first dock phase segment that ended in FAILURE, or None."""
-    return next((p for p in episode["phases"]
-                 if p["name"] == "dock" and p["status"] == "FAILURE"), None)
+    return next(
+        (p for p in episode["phases"] if p["name"] == "dock" and p["status"] == "FAILURE"), None
+    )
 
 
 def first_tick_at(folder: Path, t_s: float) -> int:
@@ -76,8 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5000, help="first sampler seed (held out)")
-    ap.add_argument("--search", type=int, default=10,
-                    help="more worlds to try with the sarsa dock when no scripted dock failed")
+    ap.add_argument(
+        "--search",
+        type=int,
+        default=10,
+        help="more worlds to try with the sarsa dock when no scripted dock failed",
+    )
     ap.add_argument("--out", default=None, help="also write the JSON here (atomically)")
     ap.add_argument("--keep", default=None, help="keep the run folders here")
     args = ap.parse_args(argv)
@@ -92,29 +100,47 @@ def main(argv: list[str] | None = None) -> int:
         folder = base / f"world_{seed}"
         rec = run_world(seed, folder)
         rep = replay_cli(folder)
-        episodes.append({
-            "world_seed": seed, "episode_seed": rep["seed"], "success": rec["success"],
-            "failure": rec["failure"], "sim_seconds": rec["sim_seconds"],
-            "phases": len(rec["phases"]), "reproduced": rep["reproduced"],
-            "differences": rep["differences"],
-        })
+        episodes.append(
+            {
+                "world_seed": seed,
+                "episode_seed": rep["seed"],
+                "success": rec["success"],
+                "failure": rec["failure"],
+                "sim_seconds": rec["sim_seconds"],
+                "phases": len(rec["phases"]),
+                "reproduced": rep["reproduced"],
+                "differences": rep["differences"],
+            }
+        )
         seg = failed_dock(rec)
         if candidate is None and seg is not None:
             candidate = (folder, seed, seg, "sarsa")
-        print(f"[{i + 1}/{args.worlds}] world {seed}: {'ok' if rec['success'] else rec['failure']}"
-              f" {rec['sim_seconds']} s; reproduced {rep['reproduced']}", file=sys.stderr)
+        print(
+            f"[{i + 1}/{args.worlds}] world {seed}: {'ok' if rec['success'] else rec['failure']}"
+            f" {rec['sim_seconds']} s; reproduced {rep['reproduced']}",
+            file=sys.stderr,
+        )
     searched = []
     for j in range(args.search if candidate is None else 0):
         seed = world_seed(args.seed, args.worlds + j)
         folder = base / f"world_{seed}_sarsa"
         rec = run_world(seed, folder, dock="sarsa")
         rep = replay_cli(folder)
-        searched.append({"world_seed": seed, "success": rec["success"],
-                         "failure": rec["failure"], "sim_seconds": rec["sim_seconds"],
-                         "reproduced": rep["reproduced"], "differences": rep["differences"]})
+        searched.append(
+            {
+                "world_seed": seed,
+                "success": rec["success"],
+                "failure": rec["failure"],
+                "sim_seconds": rec["sim_seconds"],
+                "reproduced": rep["reproduced"],
+                "differences": rep["differences"],
+            }
+        )
         seg = failed_dock(rec)
-        print(f"[search {j + 1}] world {seed} (sarsa dock): dock failed {seg is not None}",
-              file=sys.stderr)
+        print(
+            f"[search {j + 1}] world {seed} (sarsa dock): dock failed {seg is not None}",
+            file=sys.stderr,
+        )
         if seg is not None:
             candidate = (folder, seed, seg, "scripted")
             break
@@ -123,20 +149,34 @@ def main(argv: list[str] | None = None) -> int:
         folder, seed, seg, other = candidate
         tick = first_tick_at(folder, seg["start_s"])
         doc = counterfactual(folder, 0, tick, [f"controllers.dock={other}"])
-        cf = {"world_seed": seed, "dock_failed_at_s": seg["end_s"], "from_tick": tick,
-              **{k: doc[k] for k in ("from_t_s", "set", "original", "new", "differences")}}
+        cf = {
+            "world_seed": seed,
+            "dock_failed_at_s": seg["end_s"],
+            "from_tick": tick,
+            **{k: doc[k] for k in ("from_t_s", "set", "original", "new", "differences")},
+        }
     n_rep = sum(e["reproduced"] for e in episodes)
     out = {
-        "bench": "replay", "worlds_seed": args.seed, "episodes": len(episodes),
-        "reproduced": n_rep, "reproduced_fraction": round(n_rep / max(1, len(episodes)), 4),
+        "bench": "replay",
+        "worlds_seed": args.seed,
+        "episodes": len(episodes),
+        "reproduced": n_rep,
+        "reproduced_fraction": round(n_rep / max(1, len(episodes)), 4),
         "successes": sum(e["success"] for e in episodes),
         "sim_seconds": round(sum(e["sim_seconds"] for e in episodes), 2),
-        "per_episode": episodes, "searched_sarsa_worlds": searched,
-        "searched_reproduced": sum(e["reproduced"] for e in searched), "counterfactual": cf,
+        "per_episode": episodes,
+        "searched_sarsa_worlds": searched,
+        "searched_reproduced": sum(e["reproduced"] for e in searched),
+        "counterfactual": cf,
         "wall_seconds": round(time.perf_counter() - wall0, 1),
     }
-    emit(out, [e["world_seed"] for e in episodes], clock, args.out,  # the sampler seeds
-         argv=script_argv(__file__, argv))
+    emit(
+        out,
+        [e["world_seed"] for e in episodes],
+        clock,
+        args.out,  # the sampler seeds
+        argv=script_argv(__file__, argv),
+    )
     tmp.cleanup()
     return 0
 

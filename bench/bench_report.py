@@ -44,15 +44,19 @@ ROOT = Path(__file__).resolve().parents[1]
 LONG_RULES = [{"node": "landmark in sight?", "status": "FAILURE"}]
 
 
-VARIANTS = {"report": {"report": True}, "none": {"report": False},
-            "rerun": {"report": False, "record": ("rerun",)}}
+VARIANTS = {
+    "report": {"report": True},
+    "none": {"report": False},
+    "rerun": {"report": False, "record": ("rerun",)},
+}
 
 
 def _timed(scenario, seed: int, out: Path, variant: str) -> tuple[float, float, float]:
     """(sim seconds, wall seconds, CPU seconds) of one episode run into ``out``."""
     t0, c0 = time.perf_counter(), time.process_time()
-    doc = run_scenario(scenario, episodes=1, seed=seed, out=out, progress=False,
-                       **VARIANTS[variant])
+    doc = run_scenario(
+        scenario, episodes=1, seed=seed, out=out, progress=False, **VARIANTS[variant]
+    )
     return doc["episodes"][0]["sim_seconds"], time.perf_counter() - t0, time.process_time() - c0
 
 
@@ -75,15 +79,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=9)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--long", action="store_true", help="also a 3-minute episode's report size")
-    ap.add_argument("--worlds", type=int, default=None,
-                    help="run episode i in sampled world --world-seed + i (N episodes)")
+    ap.add_argument(
+        "--worlds",
+        type=int,
+        default=None,
+        help="run episode i in sampled world --world-seed + i (N episodes)",
+    )
     ap.add_argument("--world-seed", type=int, default=7000)
     args = ap.parse_args(argv)
     scenario = load_scenario(args.scenario)
     n = args.worlds if args.worlds is not None else args.episodes
     seeds = episode_seeds(args.seed, n)
-    worlds = ([to_scenario(sample_scenario(world_seed(args.world_seed, i))) for i in range(n)]
-              if args.worlds is not None else [scenario] * n)
+    worlds = (
+        [to_scenario(sample_scenario(world_seed(args.world_seed, i))) for i in range(n)]
+        if args.worlds is not None
+        else [scenario] * n
+    )
     names = list(VARIANTS)
     rtf: dict[str, list[float]] = {k: [] for k in names}
     cpu: dict[str, list[float]] = {k: [] for k in names}
@@ -92,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         for variant in names:  # imports, caches: not scored
             _timed(worlds[0], seeds[0], Path(tmp) / f"warm-up-{variant}", variant)
         for i, seed in enumerate(seeds):
-            for variant in names[i % 3:] + names[:i % 3]:
+            for variant in names[i % 3 :] + names[: i % 3]:
                 out = Path(tmp) / f"{i}_{variant}"
                 sim, wall, cpu_s = _timed(worlds[i], seed, out, variant)
                 rtf[variant].append(sim / wall)
@@ -107,42 +118,58 @@ def main(argv: list[str] | None = None) -> int:
                     rrd_total += (out / "episode_0.rrd").stat().st_size
         long = None
         if args.long:
-            data = {**scenario.raw, "substitutions": LONG_RULES,
-                    "tree": {"lecture": {"approach_timeout_s": 1000,
-                                             "wander": {"max_seconds": None}}},
-                    "limits": {"max_sim_seconds": 180}}
+            data = {
+                **scenario.raw,
+                "substitutions": LONG_RULES,
+                "tree": {"lecture": {"approach_timeout_s": 1000, "wander": {"max_seconds": None}}},
+                "limits": {"max_sim_seconds": 180},
+            }
             sc = parse_scenario(data, scenario.source)
             out = Path(tmp) / "long"
             sim, wall, _ = _timed(sc, seeds[0], out, "report")
             size = (out / "report_0.html").stat().st_size
-            long = {"sim_seconds": sim, "report_bytes": size, "report_mb": round(size / 1e6, 2),
-                    "ticks_bytes": (out / "ticks.jsonl").stat().st_size,
-                    "target_mb": 10.0, "ok": size < 10e6}
+            long = {
+                "sim_seconds": sim,
+                "report_bytes": size,
+                "report_mb": round(size / 1e6, 2),
+                "ticks_bytes": (out / "ticks.jsonl").stat().st_size,
+                "target_mb": 10.0,
+                "ok": size < 10e6,
+            }
     med = {k: statistics.median(v) for k, v in rtf.items()}
     med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
     overhead = {k: round(1.0 - med[k] / med["none"], 4) for k in ("report", "rerun")}
     overhead_cpu = {k: round(1.0 - med_cpu[k] / med_cpu["none"], 4) for k in ("report", "rerun")}
     minutes = sim_total / 60.0
-    emit({
-        "bench": "recording_overhead",
-        "scenario": scenario.name if args.worlds is None else "sampled worlds",
-        "world_seeds": None if args.worlds is None else [args.world_seed,
-                                                          args.world_seed + n - 1],
-        "episodes": len(seeds), "seed": args.seed,
-        "median_real_time_factor": {k: round(v, 2) for k, v in med.items()},
-        "overhead": overhead,
-        "median_cpu_real_time_factor": {k: round(v, 2) for k, v in med_cpu.items()},
-        "overhead_cpu": overhead_cpu,
-        "sim_seconds": round(sim_total, 1),
-        "ticks_jsonl_bytes_per_sim_minute": round(ticks_total / minutes),
-        "trace_bytes_per_sim_minute": round(trace_total / minutes),
-        "report_bytes_per_sim_minute": round(report_total / minutes),
-        "rrd_bytes_per_sim_minute": round(rrd_total / minutes),
-        "long_episode": long,
-        "targets": {"report": 0.10, "rerun": 0.25},
-        "ok": overhead["report"] < 0.10 and overhead["rerun"] < 0.25
-        and (long is None or long["ok"]),
-    }, seeds, clock, argv=script_argv(__file__, argv), indent=None)
+    emit(
+        {
+            "bench": "recording_overhead",
+            "scenario": scenario.name if args.worlds is None else "sampled worlds",
+            "world_seeds": None
+            if args.worlds is None
+            else [args.world_seed, args.world_seed + n - 1],
+            "episodes": len(seeds),
+            "seed": args.seed,
+            "median_real_time_factor": {k: round(v, 2) for k, v in med.items()},
+            "overhead": overhead,
+            "median_cpu_real_time_factor": {k: round(v, 2) for k, v in med_cpu.items()},
+            "overhead_cpu": overhead_cpu,
+            "sim_seconds": round(sim_total, 1),
+            "ticks_jsonl_bytes_per_sim_minute": round(ticks_total / minutes),
+            "trace_bytes_per_sim_minute": round(trace_total / minutes),
+            "report_bytes_per_sim_minute": round(report_total / minutes),
+            "rrd_bytes_per_sim_minute": round(rrd_total / minutes),
+            "long_episode": long,
+            "targets": {"report": 0.10, "rerun": 0.25},
+            "ok": overhead["report"] < 0.10
+            and overhead["rerun"] < 0.25
+            and (long is None or long["ok"]),
+        },
+        seeds,
+        clock,
+        argv=script_argv(__file__, argv),
+        indent=None,
+    )
     return 0
 
 

@@ -98,33 +98,51 @@ class CaclaReward(gym.Wrapper):
 
 def train_sac(env: Any, steps: int, seed: int, gamma: float) -> tuple[Any, dict]:
     peer = train_peer("SAC", env, steps, seed, threads=None, gamma=gamma)  # threads: at import
-    return peer.model, {"steps": steps, "episodes": env.episodes, "gamma": gamma,
-                        "train_cpu_s": round(peer.cpu_s, 1),
-                        "train_wall_s": round(peer.wall_s, 1)}
+    return peer.model, {
+        "steps": steps,
+        "episodes": env.episodes,
+        "gamma": gamma,
+        "train_cpu_s": round(peer.cpu_s, 1),
+        "train_wall_s": round(peer.wall_s, 1),
+    }
 
 
 def cmd_reach(args: argparse.Namespace) -> dict:
     from bench_cacla import held_out_seeds, score
 
     base = make_env("reach", env_id=REACH_ID)
-    ck = load_checkpoint(shipped_checkpoint("cacla", "reach"), learner="cacla", phase="reach",
-                         obs_layout=base.obs_layout)
+    ck = load_checkpoint(
+        shipped_checkpoint("cacla", "reach"),
+        learner="cacla",
+        phase="reach",
+        obs_layout=base.obs_layout,
+    )
     physics = int(ck.metrics["steps"])
     fk = 250 * int(ck.extra.get("trainer", {}).get("pretrain", {}).get("pretrain_trials", 0))
     steps = args.steps or physics
     env = CaclaReward(base, "reach", args.seed)
     model, train = train_sac(env, steps, args.seed, args.gamma)
-    out = score(lambda o: model.predict(o, deterministic=True)[0], base,
-                held_out_seeds(args.seed, args.points))
-    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})",
-                "task": REACH_ID + ", random goals, physics",
-                "reward": "cacla's: Cacla.net_rewards, reach defaults (reward_scale 100, pain), "
-                          "1 network",
-                "training": train,
-                "cacla_budget": {"physics_steps": physics, "fk_steps": fk,
-                                 "note": "SAC gets the physics steps; CACLA's FK pre-training "
-                                         "steps are not added (physics-free)"},
-                "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)"})
+    out = score(
+        lambda o: model.predict(o, deterministic=True)[0],
+        base,
+        held_out_seeds(args.seed, args.points),
+    )
+    out.update(
+        {
+            "learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})",
+            "task": REACH_ID + ", random goals, physics",
+            "reward": "cacla's: Cacla.net_rewards, reach defaults (reward_scale 100, pain), "
+            "1 network",
+            "training": train,
+            "cacla_budget": {
+                "physics_steps": physics,
+                "fk_steps": fk,
+                "note": "SAC gets the physics steps; CACLA's FK pre-training "
+                "steps are not added (physics-free)",
+            },
+            "seeds": f"episode_seed({args.seed}, 2e6 + i), i < {args.points} (held out)",
+        }
+    )
     base.close()
     return out
 
@@ -139,17 +157,22 @@ def grasp_score(model: Any, env: Any, seeds: list[int]) -> dict:
         def observe(step: Step, seen=seen) -> None:
             seen["touched"] |= bool(step.info["touch_success"])
             g = step.info["privileged"]
-            seen["near"] = min(seen["near"], float(np.linalg.norm(np.asarray(g["ee"])
-                                                                  - np.asarray(g["can"]))))
+            seen["near"] = min(
+                seen["near"], float(np.linalg.norm(np.asarray(g["ee"]) - np.asarray(g["can"])))
+            )
 
         info = rollout_episode(peer_policy(model), env, s, on_step=observe).info
         lift.append(bool(info["lift_success"]))
         touch.append(seen["touched"])
         fails += int(bool(info.get("surface_contact")))
         closest.append(seen["near"])
-    return {"episodes": len(seeds), "lift_hold_rate": float(np.mean(lift)),
-            "touch_rate": float(np.mean(touch)), "surface_failures": fails,
-            "median_closest_ee_can_cm": float(np.median(closest) * 100)}
+    return {
+        "episodes": len(seeds),
+        "lift_hold_rate": float(np.mean(lift)),
+        "touch_rate": float(np.mean(touch)),
+        "surface_failures": fails,
+        "median_closest_ee_can_cm": float(np.median(closest) * 100),
+    }
 
 
 def cmd_grasp(args: argparse.Namespace) -> dict:
@@ -158,11 +181,16 @@ def cmd_grasp(args: argparse.Namespace) -> dict:
     model, train = train_sac(env, args.steps, args.seed, args.gamma)
     seeds = list(range(args.eval_seed, args.eval_seed + args.episodes))
     out = grasp_score(model, env, seeds)
-    out.update({"learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})"
-                           + (" + cacla's gripper reflex" if args.reflex else ""),
-                "task": GRASP_ID + " (defaults: success lift, 250 steps)",
-                "reward": "cacla's grasp reward (Cacla.net_rewards, grasp defaults), 1 network",
-                "training": train, "seeds": f"{seeds[0]}-{seeds[-1]} (held out)"})
+    out.update(
+        {
+            "learner": f"SB3 SAC (MlpPolicy, defaults, gamma {args.gamma})"
+            + (" + cacla's gripper reflex" if args.reflex else ""),
+            "task": GRASP_ID + " (defaults: success lift, 250 steps)",
+            "reward": "cacla's grasp reward (Cacla.net_rewards, grasp defaults), 1 network",
+            "training": train,
+            "seeds": f"{seeds[0]}-{seeds[-1]} (held out)",
+        }
+    )
     base.close()
     return out
 
@@ -178,8 +206,11 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--steps", type=int, default=20_000)
     g.add_argument("--episodes", type=int, default=50)
     g.add_argument("--eval-seed", type=int, default=1000)
-    g.add_argument("--reflex", action="store_true",
-                   help="cacla's symbolic gripper reflex drives the gripper (train and test)")
+    g.add_argument(
+        "--reflex",
+        action="store_true",
+        help="cacla's symbolic gripper reflex drives the gripper (train and test)",
+    )
     for s in (r, g):
         s.add_argument("--seed", type=int, default=1)
         s.add_argument("--gamma", type=float, default=0.99)

@@ -55,9 +55,16 @@ def train_ppo(steps: int, seed: int, path: Path) -> dict[str, Any]:
     env.close()
     path.parent.mkdir(parents=True, exist_ok=True)
     peer.model.save(str(path))
-    return {"algo": "PPO", "env": "hybrid_nav/Dock-v0", "steps": int(peer.model.num_timesteps),
-            "seed": seed, "n_steps": 500, "batch_size": 100,
-            "train_seconds": round(peer.wall_s, 1), "path": str(path)}
+    return {
+        "algo": "PPO",
+        "env": "hybrid_nav/Dock-v0",
+        "steps": int(peer.model.num_timesteps),
+        "seed": seed,
+        "n_steps": 500,
+        "batch_size": 100,
+        "train_seconds": round(peer.wall_s, 1),
+        "path": str(path),
+    }
 
 
 def scenario_yaml(dock: Any, out: Path, name: str, episodes: int, seed: int) -> Path:
@@ -79,15 +86,18 @@ def summarise(doc: dict[str, Any]) -> dict[str, Any]:
     for e in eps:
         statuses = [ph["status"] for ph in e["phases"] if ph["name"] == "dock"]
         docks[statuses[-1] if statuses else "not reached"] += 1
-    return {"episodes": len(eps),
-            "success_rate": float(sum(e["success"] for e in eps) / len(eps)),
-            "failures": dict(sorted(Counter(e["failure"] or "none" for e in eps).items())),
-            "dock_phase": dict(sorted(docks.items())),
-            "wall_seconds": round(sum(e["wall_seconds"] for e in eps), 1)}
+    return {
+        "episodes": len(eps),
+        "success_rate": float(sum(e["success"] for e in eps) / len(eps)),
+        "failures": dict(sorted(Counter(e["failure"] or "none" for e in eps).items())),
+        "dock_phase": dict(sorted(docks.items())),
+        "wall_seconds": round(sum(e["wall_seconds"] for e in eps), 1),
+    }
 
 
-def dock_jobs(dock: str, choice: Any, work: Path, episodes: int, seed: int
-              ) -> tuple[Path, list[EpisodeJob]]:
+def dock_jobs(
+    dock: str, choice: Any, work: Path, episodes: int, seed: int
+) -> tuple[Path, list[EpisodeJob]]:
     """The lecture scenario with ``choice`` as its dock, from its YAML, and the episodes of
     ``hybrid-nav run --seed SEED --episodes EPISODES`` as executor jobs (the docks keep no
     state between episodes, so the episodes may run anywhere, in any order)."""
@@ -97,8 +107,9 @@ def dock_jobs(dock: str, choice: Any, work: Path, episodes: int, seed: int
     return path, [EpisodeJob(scenario, s, index=i, key=dock) for i, s in enumerate(seeds)]
 
 
-def run_docks(jobs: dict[str, tuple[Path, list[EpisodeJob]]], work: Path, workers: int,
-              address: str) -> None:
+def run_docks(
+    jobs: dict[str, tuple[Path, list[EpisodeJob]]], work: Path, workers: int, address: str
+) -> None:
     """Run every dock's episodes through the executor; each dock's episodes so far are written
     to ``work/<dock>.0of1.json`` after every episode (an interrupted run keeps them)."""
     from hybrid_nav.runner.recording import results_document
@@ -113,12 +124,16 @@ def run_docks(jobs: dict[str, tuple[Path, list[EpisodeJob]]], work: Path, worker
         for outcome in executor.imap(everything, ordered=False):
             dock, res = outcome.job.key, outcome.result
             done[dock].append({"index": outcome.job.index, **res.as_dict()})
-            doc = results_document(outcome.job.scenario.name,
-                                   sorted(done[dock], key=lambda e: e["index"]))
+            doc = results_document(
+                outcome.job.scenario.name, sorted(done[dock], key=lambda e: e["index"])
+            )
             doc["scenario_file"] = str(jobs[dock][0])
             atomic_write_json(work / f"{dock}.0of1.json", doc)
-            print(f"{dock} episode {outcome.job.index}: {res.failure or 'ok'}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"{dock} episode {outcome.job.index}: {res.failure or 'ok'}",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def collect(work: Path, docks: list[str], episodes: int) -> dict[str, dict[str, Any]]:
@@ -135,11 +150,14 @@ def collect(work: Path, docks: list[str], episodes: int) -> dict[str, dict[str, 
             continue
         path = Path(scenario_file)
         ordered = [eps[i] for i in sorted(eps)]
-        out[dock] = {"scenario_file": str(path.relative_to(ROOT))
-                     if path.is_relative_to(ROOT) else str(path),
-                     "complete": sorted(eps) == list(range(episodes)),
-                     **summarise({"episodes": ordered}),
-                     "episode_seeds": [e["seed"] for e in ordered]}
+        out[dock] = {
+            "scenario_file": str(path.relative_to(ROOT))
+            if path.is_relative_to(ROOT)
+            else str(path),
+            "complete": sorted(eps) == list(range(episodes)),
+            **summarise({"episodes": ordered}),
+            "episode_seeds": [e["seed"] for e in ordered],
+        }
     return out
 
 
@@ -150,21 +168,38 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=700, help="scenario seed of the episodes")
-    ap.add_argument("--docks", nargs="+", default=["sb3", "sarsa", "scripted"],
-                    choices=["sb3", "sarsa", "scripted"])
-    ap.add_argument("--workers", type=argtypes.positive, default=1,
-                    help="episodes at once (hybrid_nav.runner.executor: 1 in process, more as "
-                    "Ray tasks); every result is the same for any N")
-    ap.add_argument("--address", default="local",
-                    help="Ray: 'local' (start one here) or HOST:PORT of a running cluster")
-    ap.add_argument("--collect", action="store_true",
-                    help="run nothing: summarise the chunk files already written")
+    ap.add_argument(
+        "--docks",
+        nargs="+",
+        default=["sb3", "sarsa", "scripted"],
+        choices=["sb3", "sarsa", "scripted"],
+    )
+    ap.add_argument(
+        "--workers",
+        type=argtypes.positive,
+        default=1,
+        help="episodes at once (hybrid_nav.runner.executor: 1 in process, more as "
+        "Ray tasks); every result is the same for any N",
+    )
+    ap.add_argument(
+        "--address",
+        default="local",
+        help="Ray: 'local' (start one here) or HOST:PORT of a running cluster",
+    )
+    ap.add_argument(
+        "--collect",
+        action="store_true",
+        help="run nothing: summarise the chunk files already written",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "sb3_dock.json")
     args = ap.parse_args(argv)
     work = args.out.parent / args.out.stem
     model = work / "ppo_dock.zip"
-    choices = {"sb3": {"name": "sb3", "path": str(model), "algo": "PPO"},
-               "sarsa": "sarsa", "scripted": "scripted"}
+    choices = {
+        "sb3": {"name": "sb3", "path": str(model), "algo": "PPO"},
+        "sarsa": "sarsa",
+        "scripted": "scripted",
+    }
     if not args.collect:
         if "sb3" in args.docks:
             ppo = train_ppo(args.steps, args.train_seed, model)
@@ -172,15 +207,27 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps({"ppo": ppo}), file=sys.stderr)
         for stale in work.glob("*of*.json"):  # a run starts afresh (--collect reads them)
             stale.unlink()
-        run_docks({dock: dock_jobs(dock, choices[dock], work, args.episodes, args.seed)
-                   for dock in args.docks}, work, args.workers, args.address)
-    result: dict[str, Any] = {"scenario": "lecture", "scenario_seed": args.seed,
-                              "episodes": args.episodes}
+        run_docks(
+            {
+                dock: dock_jobs(dock, choices[dock], work, args.episodes, args.seed)
+                for dock in args.docks
+            },
+            work,
+            args.workers,
+            args.address,
+        )
+    result: dict[str, Any] = {
+        "scenario": "lecture",
+        "scenario_seed": args.seed,
+        "episodes": args.episodes,
+    }
     ppo_file = work / "ppo.json"
     if ppo_file.is_file():
         result["ppo"] = json.loads(ppo_file.read_text(encoding="utf-8"))
-    result["docks"] = {dock: {"controller": choices[dock], **summary}
-                       for dock, summary in collect(work, list(choices), args.episodes).items()}
+    result["docks"] = {
+        dock: {"controller": choices[dock], **summary}
+        for dock, summary in collect(work, list(choices), args.episodes).items()
+    }
     seeds = sorted({s for d in result["docks"].values() for s in d["episode_seeds"]})
     emit(result, seeds, clock, args.out, argv=script_argv(__file__, argv))
     return 0

@@ -50,8 +50,9 @@ class BenchEpisode(EpisodeContext):
     def __init__(self, landmark: LandmarkObservation, gap: float) -> None:
         super().__init__(rng=np.random.default_rng(0))
         b = np.arange(-90.0, 91.0, 10.0)
-        self.percept = _Percept(landmark, RangeReading(b, np.full(len(b), 1.5), 2.0), [], 0.0,
-                                landmark)
+        self.percept = _Percept(
+            landmark, RangeReading(b, np.full(len(b), 1.5), 2.0), [], 0.0, landmark
+        )
         self.t = 0.0
         self.gap = gap
         self.ctrl = _Const()
@@ -100,9 +101,11 @@ def seen(bearing: float, range_m: float) -> LandmarkObservation:
 
 def bench(name: str, ctx: BenchEpisode, ticks: int, warmup: int = 20) -> dict:
     reset_blackboard(ctx)
-    tree = py_trees.trees.BehaviourTree(make("lecture", approach_timeout_s=1e9,
-                                             wander={"max_seconds": None},
-                                             dock={"timeout_s": 1e9}))
+    tree = py_trees.trees.BehaviourTree(
+        make(
+            "lecture", approach_timeout_s=1e9, wander={"max_seconds": None}, dock={"timeout_s": 1e9}
+        )
+    )
     times = []
     for k in range(warmup + ticks):
         t0 = time.perf_counter()
@@ -113,9 +116,13 @@ def bench(name: str, ctx: BenchEpisode, ticks: int, warmup: int = 20) -> dict:
             times.append(dt * 1e3)
     leaf = tree.root.tip().name
     times.sort()
-    return {"regime": name, "leaf": leaf, "median_ms": round(statistics.median(times), 4),
-            "p95_ms": round(times[int(0.95 * len(times))], 4),
-            "mean_ms": round(statistics.fmean(times), 4)}
+    return {
+        "regime": name,
+        "leaf": leaf,
+        "median_ms": round(statistics.median(times), 4),
+        "p95_ms": round(times[int(0.95 * len(times))], 4),
+        "mean_ms": round(statistics.fmean(times), 4),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,10 +136,21 @@ def main(argv: list[str] | None = None) -> int:
         bench("dock", BenchEpisode(seen(0.0, 1.4), 0.3), args.ticks),
     ]
     worst = max(r["median_ms"] for r in regimes)
-    emit({"bench": "tree_tick_overhead", "py_trees": py_trees.version.__version__,
-          "ticks": args.ticks, "regimes": regimes, "worst_median_ms": worst,
-          "target_ms": TARGET_MS, "ok": worst < TARGET_MS}, None, clock,
-         argv=script_argv(__file__, argv), indent=None)
+    emit(
+        {
+            "bench": "tree_tick_overhead",
+            "py_trees": py_trees.version.__version__,
+            "ticks": args.ticks,
+            "regimes": regimes,
+            "worst_median_ms": worst,
+            "target_ms": TARGET_MS,
+            "ok": worst < TARGET_MS,
+        },
+        None,
+        clock,
+        argv=script_argv(__file__, argv),
+        indent=None,
+    )
     return 0
 
 

@@ -29,7 +29,7 @@ PATTERNS: dict[str, str] = {
     "measured": r"\bwe measured\b|\b[Mm]easured(\s*:|\s+(on|with|while|in|before|after|over)\b)",
     "held-out result": r"\bheld[- ]out\b.*\d",
     "n of m": r"\b\d+ (of|out of) \d+\b|\bof \d+ (held-out |greedy |tuning )?"
-              r"(episodes|worlds|seeds|runs|trials|placements|goals|starts)\b",
+    r"(episodes|worlds|seeds|runs|trials|placements|goals|starts)\b",
     "cpu time": r"\b\d+(\.\d+)? ?(s|min|minutes|ms) (of )?CPU\b",
     "history": r"\bbranch \w+|\bthe old checkpoint\b|\bbefore (these|this) change",
 }
@@ -45,17 +45,23 @@ def _strings(tree: ast.AST) -> list[tuple[int, str]]:
             if doc and node.body and isinstance(node.body[0], ast.Expr):
                 out.append((node.body[0].lineno, doc))
         if isinstance(node, ast.keyword) and node.arg == "description":
-            parts = [n.value for n in ast.walk(node.value)
-                     if isinstance(n, ast.Constant) and isinstance(n.value, str)]
+            parts = [
+                n.value
+                for n in ast.walk(node.value)
+                if isinstance(n, ast.Constant) and isinstance(n.value, str)
+            ]
             if parts:
                 out.append((node.value.lineno, "".join(parts)))
         # attribute docstrings: a string statement right after an assignment
         body = getattr(node, "body", None)
         if isinstance(body, list):
             for prev, stmt in zip(body, body[1:], strict=False):
-                if (isinstance(prev, (ast.Assign, ast.AnnAssign)) and isinstance(stmt, ast.Expr)
-                        and isinstance(stmt.value, ast.Constant)
-                        and isinstance(stmt.value.value, str)):
+                if (
+                    isinstance(prev, (ast.Assign, ast.AnnAssign))
+                    and isinstance(stmt, ast.Expr)
+                    and isinstance(stmt.value, ast.Constant)
+                    and isinstance(stmt.value.value, str)
+                ):
                     out.append((stmt.lineno, stmt.value.value))
     return out
 

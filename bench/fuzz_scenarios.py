@@ -48,9 +48,20 @@ from hybrid_nav.runner.results import Clock, emit, script_argv, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 
-MUTATIONS = ("wrong_type", "nan_inf", "negative", "huge_int", "delete_key", "duplicate_key",
-             "deep_nesting", "random_bytes", "unknown_key", "out_of_arena", "non_string_key",
-             "path_kind")
+MUTATIONS = (
+    "wrong_type",
+    "nan_inf",
+    "negative",
+    "huge_int",
+    "delete_key",
+    "duplicate_key",
+    "deep_nesting",
+    "random_bytes",
+    "unknown_key",
+    "out_of_arena",
+    "non_string_key",
+    "path_kind",
+)
 _HOLE = "__FUZZ_HOLE__"
 
 
@@ -64,8 +75,13 @@ def shipped_scenarios() -> dict[str, str]:
 def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     """Every path to a value (mapping keys, list indices) below ``node``."""
     out = []
-    items = (node.items() if isinstance(node, dict) else
-             enumerate(node) if isinstance(node, list) else ())
+    items = (
+        node.items()
+        if isinstance(node, dict)
+        else enumerate(node)
+        if isinstance(node, list)
+        else ()
+    )
     for k, v in items:
         out.append((*prefix, k))
         out.extend(_paths(v, (*prefix, k)))
@@ -87,8 +103,27 @@ def _pick(rng: np.random.Generator, items: list[Any]) -> Any:
 
 
 def _other_type(rng: np.random.Generator) -> Any:
-    return _pick(rng, ["6", "random", [], [1, 2, 3, 4], {"a": 1}, {}, True, False, None, 3,
-                       -2.5, "", "x" * 300, [[1, 2], [3]], {"kind": "bogus"}, "line\nbreak"])
+    return _pick(
+        rng,
+        [
+            "6",
+            "random",
+            [],
+            [1, 2, 3, 4],
+            {"a": 1},
+            {},
+            True,
+            False,
+            None,
+            3,
+            -2.5,
+            "",
+            "x" * 300,
+            [[1, 2], [3]],
+            {"kind": "bogus"},
+            "line\nbreak",
+        ],
+    )
 
 
 def _big_int_text(rng: np.random.Generator) -> str:
@@ -112,8 +147,11 @@ def _dump(data: Any) -> str:
 def mutate_data(rng: np.random.Generator, data: Any, kind: str) -> str | None:
     """The YAML text of ``data`` with one mutation of ``kind``; None if it does not apply."""
     paths = _paths(data)
-    numbers = [p for p in paths if isinstance(_get(data, p), int | float)
-               and not isinstance(_get(data, p), bool)]
+    numbers = [
+        p
+        for p in paths
+        if isinstance(_get(data, p), int | float) and not isinstance(_get(data, p), bool)
+    ]
     mappings = [()] + [p for p in paths if isinstance(_get(data, p), dict)]
     hole: str | None = None
     if kind == "wrong_type" and paths:
@@ -138,8 +176,11 @@ def mutate_data(rng: np.random.Generator, data: Any, kind: str) -> str | None:
         target = _get(data, _pick(rng, mappings))
         target[_pick(rng, ["colour_", "sizes", "extra", "Seed", "world ", "x"])] = 1
     elif kind == "out_of_arena":
-        positions = [p for p in paths if p[-1] in ("position", "start", "offset")
-                     and isinstance(_get(data, p), list)]
+        positions = [
+            p
+            for p in paths
+            if p[-1] in ("position", "start", "offset") and isinstance(_get(data, p), list)
+        ]
         if not positions:
             return None
         path = _pick(rng, positions)
@@ -156,8 +197,9 @@ def mutate_data(rng: np.random.Generator, data: Any, kind: str) -> str | None:
     text = _dump(data)
     if hole is not None:
         if kind == "non_string_key":
-            text = text.replace(f"{_HOLE}:", f"? {hole}\n:" if hole.startswith(("[", "{"))
-                                else f"{hole}:", 1)
+            text = text.replace(
+                f"{_HOLE}:", f"? {hole}\n:" if hole.startswith(("[", "{")) else f"{hole}:", 1
+            )
             text = text.replace(f"'{_HOLE}':", f"{hole}:", 1)
         else:
             text = text.replace(_HOLE, hole, 1)
@@ -167,8 +209,11 @@ def mutate_data(rng: np.random.Generator, data: Any, kind: str) -> str | None:
 # ------------------------------------------------------------------------------ text mutations
 def duplicate_line(rng: np.random.Generator, text: str) -> str | None:
     lines = text.splitlines()
-    keyed = [i for i, line in enumerate(lines)
-             if ":" in line and not line.lstrip().startswith(("#", "-"))]
+    keyed = [
+        i
+        for i, line in enumerate(lines)
+        if ":" in line and not line.lstrip().startswith(("#", "-"))
+    ]
     if not keyed:
         return None
     i = _pick(rng, keyed)
@@ -183,13 +228,14 @@ def random_bytes(rng: np.random.Generator, raw: bytes) -> bytes:
     for _ in range(int(rng.integers(1, 8))):
         at = int(rng.integers(len(buf)))
         span = int(rng.integers(1, 16))
-        buf[at:at + span] = rng.integers(0, 256, span, dtype=np.uint8).tobytes()
+        buf[at : at + span] = rng.integers(0, 256, span, dtype=np.uint8).tobytes()
     return bytes(buf)
 
 
 # ------------------------------------------------------------------------------------- a case
-def make_case(rng: np.random.Generator, sources: dict[str, str], folder: Path,
-              index: int) -> dict[str, Any]:
+def make_case(
+    rng: np.random.Generator, sources: dict[str, str], folder: Path, index: int
+) -> dict[str, Any]:
     """Write case ``index`` into ``folder``: returns its name, mutations and path."""
     name = _pick(rng, sorted(sources))
     text = sources[name]
@@ -271,8 +317,14 @@ def run_case(path: str, timeout_s: float) -> dict[str, Any]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
-    return {"rc": rc, "stdout": out.getvalue(), "stderr": err.getvalue(), "traceback": trace,
-            "hang": hung, "seconds": time.perf_counter() - t0}
+    return {
+        "rc": rc,
+        "stdout": out.getvalue(),
+        "stderr": err.getvalue(),
+        "traceback": trace,
+        "hang": hung,
+        "seconds": time.perf_counter() - t0,
+    }
 
 
 def verdict(res: dict[str, Any]) -> str:
@@ -286,8 +338,7 @@ def verdict(res: dict[str, Any]) -> str:
     err = res["stderr"].strip().splitlines()
     if res["rc"] == 0 and len(out) == 1 and not err:
         return "exit_0"
-    if (res["rc"] == 2 and not out and len(err) == 1
-            and err[0].startswith("hybrid-nav: error: ")):
+    if res["rc"] == 2 and not out and len(err) == 1 and err[0].startswith("hybrid-nav: error: "):
         return "exit_2"
     return "bad_output"
 
@@ -317,18 +368,31 @@ def fuzz(n: int, seed: int, timeout_s: float = 10.0, keep: int = 20) -> dict[str
                 by_mutation.setdefault(m.split(":")[0], Counter())[v] += 1
             if v not in ("exit_0", "exit_2") and len(failures) < keep:
                 p = Path(case["path"])
-                text = (p.read_bytes()[:1500].decode("utf-8", "replace")
-                        if p.is_file() else None)
-                failures.append({**case, "verdict": v, "rc": res["rc"],
-                                 "stderr": res["stderr"][-800:],
-                                 "traceback": (res["traceback"] or "")[-1500:], "text": text})
-    return {"cases": n, "seed": seed, "timeout_s": timeout_s,
-            "exit_0": counts["exit_0"], "exit_2": counts["exit_2"],
-            "tracebacks": counts["traceback"], "hangs": counts["hang"],
-            "bad_output": counts["bad_output"],
-            "by_mutation": {k: dict(v) for k, v in sorted(by_mutation.items())},
-            "slowest_case_s": round(slowest, 3), "wall_s": round(time.perf_counter() - t0, 1),
-            "failures": failures}
+                text = p.read_bytes()[:1500].decode("utf-8", "replace") if p.is_file() else None
+                failures.append(
+                    {
+                        **case,
+                        "verdict": v,
+                        "rc": res["rc"],
+                        "stderr": res["stderr"][-800:],
+                        "traceback": (res["traceback"] or "")[-1500:],
+                        "text": text,
+                    }
+                )
+    return {
+        "cases": n,
+        "seed": seed,
+        "timeout_s": timeout_s,
+        "exit_0": counts["exit_0"],
+        "exit_2": counts["exit_2"],
+        "tracebacks": counts["traceback"],
+        "hangs": counts["hang"],
+        "bad_output": counts["bad_output"],
+        "by_mutation": {k: dict(v) for k, v in sorted(by_mutation.items())},
+        "slowest_case_s": round(slowest, 3),
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "failures": failures,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -341,8 +405,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     doc = fuzz(args.n, args.seed, args.timeout)
     write_result(args.json, doc, [args.seed], clock, argv=script_argv(__file__, argv))
-    emit({k: v for k, v in doc.items() if k != "failures"}, [args.seed], clock,
-         argv=script_argv(__file__, argv))
+    emit(
+        {k: v for k, v in doc.items() if k != "failures"},
+        [args.seed],
+        clock,
+        argv=script_argv(__file__, argv),
+    )
     return 0 if doc["exit_0"] + doc["exit_2"] == doc["cases"] else 1
 
 

@@ -112,8 +112,9 @@ def _comments(text: str) -> dict[int, str]:
 
 
 def _is_type_checking(test: ast.expr) -> bool:
-    return ((isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
-            or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"))
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
 
 
 def module_imports(root: Path) -> list[Import]:
@@ -127,8 +128,14 @@ def module_imports(root: Path) -> list[Import]:
         is_pkg = path.name == "__init__.py"
         here = name if is_pkg else name.rpartition(".")[0]
 
-        def visit(node: ast.AST, top: bool, typing_only: bool, name: str = name,
-                  here: str = here, comments: dict[int, str] = comments) -> None:
+        def visit(
+            node: ast.AST,
+            top: bool,
+            typing_only: bool,
+            name: str = name,
+            here: str = here,
+            comments: dict[int, str] = comments,
+        ) -> None:
             for child in ast.iter_child_nodes(node):
                 if isinstance(child, ast.If) and _is_type_checking(child.test):
                     for stmt in child.body:
@@ -138,8 +145,14 @@ def module_imports(root: Path) -> list[Import]:
                     continue
                 visit_stmt(child, top, typing_only)
 
-        def visit_stmt(child: ast.AST, top: bool, typing_only: bool, name: str = name,
-                       here: str = here, comments: dict[int, str] = comments) -> None:
+        def visit_stmt(
+            child: ast.AST,
+            top: bool,
+            typing_only: bool,
+            name: str = name,
+            here: str = here,
+            comments: dict[int, str] = comments,
+        ) -> None:
             if isinstance(child, ast.Import | ast.ImportFrom):
                 for target in _targets(child, here, mods):
                     reason = comments.get(child.lineno) or comments.get(child.lineno - 1, "")
@@ -165,7 +178,7 @@ def _targets(node: ast.Import | ast.ImportFrom, here: str, mods: dict[str, Path]
     base = node.module or ""
     if node.level:
         parts = here.split(".")
-        parts = parts[:len(parts) - (node.level - 1)]
+        parts = parts[: len(parts) - (node.level - 1)]
         base = ".".join(parts + ([base] if base else []))
     if base.split(".")[0] != PACKAGE:
         return []
@@ -227,8 +240,9 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def layer_violations(imports: list[Import]) -> list[Import]:
     """Run-time imports (top level or in a function) of a higher layer by a lower one."""
-    return [imp for imp in imports
-            if not imp.type_only and layer_of(imp.target) > layer_of(imp.module)]
+    return [
+        imp for imp in imports if not imp.type_only and layer_of(imp.target) > layer_of(imp.module)
+    ]
 
 
 # ------------------------------------------------------------------------------- the figures
@@ -262,22 +276,29 @@ def any_at_public_interfaces(root: Path) -> dict[str, int]:
                 args.append(fn.args.vararg)
             if fn.args.kwarg:
                 args.append(fn.args.kwarg)
-            params += sum(_mentions_any(a.annotation) for a in args
-                          if a.arg not in ("self", "cls"))
+            params += sum(_mentions_any(a.annotation) for a in args if a.arg not in ("self", "cls"))
             returns += _mentions_any(fn.returns)
     return {"parameters": params, "returns": returns}
 
 
-def _public_functions(tree: ast.Module) -> list[tuple[ast.FunctionDef | ast.AsyncFunctionDef,
-                                                       bool]]:
+def _public_functions(
+    tree: ast.Module,
+) -> list[tuple[ast.FunctionDef | ast.AsyncFunctionDef, bool]]:
     out: list[tuple[ast.FunctionDef | ast.AsyncFunctionDef, bool]] = []
 
     def walk(body: list[ast.stmt], public: bool) -> None:
         for node in body:
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                out.append((node, public and (not node.name.startswith("_")
-                                              or (node.name.startswith("__")
-                                                  and node.name.endswith("__")))))
+                out.append(
+                    (
+                        node,
+                        public
+                        and (
+                            not node.name.startswith("_")
+                            or (node.name.startswith("__") and node.name.endswith("__"))
+                        ),
+                    )
+                )
             elif isinstance(node, ast.ClassDef):
                 walk(node.body, public and not node.name.startswith("_"))
             elif isinstance(node, ast.If):
@@ -293,8 +314,13 @@ def _mentions_any(node: ast.expr | None) -> int:
         return 0
     if isinstance(node, ast.Constant) and isinstance(node.value, str):
         return int(bool(re.search(r"\bAny\b", node.value)))
-    return int(any((isinstance(n, ast.Name) and n.id == "Any")
-                   or (isinstance(n, ast.Attribute) and n.attr == "Any") for n in ast.walk(node)))
+    return int(
+        any(
+            (isinstance(n, ast.Name) and n.id == "Any")
+            or (isinstance(n, ast.Attribute) and n.attr == "Any")
+            for n in ast.walk(node)
+        )
+    )
 
 
 def mypy_errors(root: Path) -> int | None:
@@ -302,8 +328,13 @@ def mypy_errors(root: Path) -> int | None:
     mypy = Path(sys.executable).with_name("mypy")
     if not mypy.exists():
         return None
-    out = subprocess.run([str(mypy), PACKAGE], cwd=root, capture_output=True, text=True,
-                         env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(root)})
+    out = subprocess.run(
+        [str(mypy), PACKAGE],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(root)},
+    )
     found = re.search(r"Found (\d+) errors?", out.stdout)
     if found:
         return int(found.group(1))
@@ -320,8 +351,13 @@ def figures(root: Path, run_mypy: bool = True) -> dict[str, object]:
     cyc = cycles(import_graph(imports))
     cyc_all = cycles(import_graph(imports, top_level_only=False))
     try:
-        violations = sorted({f"{i.module} -> {i.target} (line {i.line})"
-                             for i in layer_violations(imports) if i.target != PACKAGE})
+        violations = sorted(
+            {
+                f"{i.module} -> {i.target} (line {i.line})"
+                for i in layer_violations(imports)
+                if i.target != PACKAGE
+            }
+        )
     except KeyError as exc:
         violations = [str(exc)]
     reasons: dict[str, int] = {}
@@ -340,8 +376,9 @@ def figures(root: Path, run_mypy: bool = True) -> dict[str, object]:
         "violations": violations,
         "imports_inside_functions": len(inside),
         "inside_functions_by_package": _by_package(inside),
-        "inside_functions": [{"module": m, "line": line, "imports": t, "reason": r}
-                             for m, line, t, r in inside],
+        "inside_functions": [
+            {"module": m, "line": line, "imports": t, "reason": r} for m, line, t, r in inside
+        ],
         "inside_function_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
         "mypy_errors": mypy_errors(root) if run_mypy else None,
         "any_at_public_interfaces": any_at_public_interfaces(root),
@@ -350,10 +387,15 @@ def figures(root: Path, run_mypy: bool = True) -> dict[str, object]:
 
 def _commit(root: Path) -> str:
     """The checkout's commit (short sha, ``+dirty`` with uncommitted changes to the package)."""
-    sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
-                         text=True).stdout.strip() or "unknown"
-    dirty = subprocess.run(["git", "status", "--porcelain", "--", PACKAGE], cwd=root,
-                           capture_output=True, text=True).stdout.strip()
+    sha = (
+        subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True
+        ).stdout.strip()
+        or "unknown"
+    )
+    dirty = subprocess.run(
+        ["git", "status", "--porcelain", "--", PACKAGE], cwd=root, capture_output=True, text=True
+    ).stdout.strip()
     return sha + ("+dirty" if dirty else "")
 
 
@@ -369,8 +411,12 @@ def _by_package(inside: list[tuple[str, int, str, str]]) -> dict[str, int]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--root", type=Path, default=HERE.parent, help="the checkout to measure")
-    ap.add_argument("--before", type=Path, default=None,
-                    help="also measure this checkout and print both (before, after)")
+    ap.add_argument(
+        "--before",
+        type=Path,
+        default=None,
+        help="also measure this checkout and print both (before, after)",
+    )
     ap.add_argument("--out", type=Path, default=None, help="write the JSON here too")
     ap.add_argument("--no-mypy", action="store_true", help="skip the mypy run")
     args = ap.parse_args(argv)

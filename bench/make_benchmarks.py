@@ -88,17 +88,22 @@ def _falsify(way: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         w = d["ways"][way]
         r = w["episodes_by_role"]
-        found = "; ".join(
-            f"`{f['code']}` ({f['reason']}): {f['occurrences_in_search']} in search, "
-            f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
-            for f in w["failures"]) or "none"
+        found = (
+            "; ".join(
+                f"`{f['code']}` ({f['reason']}): {f['occurrences_in_search']} in search, "
+                f"minimised {f['minimised']}, reproduces {f['reproduced'] or '-'}"
+                for f in w["failures"]
+            )
+            or "none"
+        )
         c = d["controllers"]
-        run = ("" if w.get("complete", True) else
-               f" (stopped after {w['episodes_used']} episodes)")
-        return [f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})",
-                f"{d['budget']}{run}: {r['search']} / {r['minimise']} / {r['reproduce']}",
-                f"**{num(w['failures_per_100_search_episodes'])}**",
-                found]
+        run = "" if w.get("complete", True) else f" (stopped after {w['episodes_used']} episodes)"
+        return [
+            f"{way} ({d['scenario']}, {c['approach']} / {c['dock']} / {c['grasp']})",
+            f"{d['budget']}{run}: {r['search']} / {r['minimise']} / {r['reproduce']}",
+            f"**{num(w['failures_per_100_search_episodes'])}**",
+            found,
+        ]
 
     return cells
 
@@ -107,12 +112,16 @@ def _house(which: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         h = d[which]
         a = h["any_at_public_interfaces"]
-        return [which, str(h["readme_lines"]),
-                f"{h['lab_lines']['docstrings']} / {h['lab_lines']['comments']}",
-                f"{h['import_cycles']} / {h['import_cycles_all']}",
-                str(h["imports_inside_functions"]), str(h["layer_violations"]),
-                "-" if h["mypy_errors"] is None else str(h["mypy_errors"]),
-                f"{a['parameters']} / {a['returns']}"]
+        return [
+            which,
+            str(h["readme_lines"]),
+            f"{h['lab_lines']['docstrings']} / {h['lab_lines']['comments']}",
+            f"{h['import_cycles']} / {h['import_cycles_all']}",
+            str(h["imports_inside_functions"]),
+            str(h["layer_violations"]),
+            "-" if h["mypy_errors"] is None else str(h["mypy_errors"]),
+            f"{a['parameters']} / {a['returns']}",
+        ]
 
     return cells
 
@@ -272,8 +281,11 @@ def _sac_workers_series(d: dict) -> list[str]:
         f"`--workers {last.get('workers', 1)}`, default push config, checkpoints of one run",
         f"{last['train_episodes']} episodes, {num(last['train_steps'] / 1000)}k steps, "
         f"{num(last['train_wall_s'] / 3600, 2)} h",
-        "; ".join(f"{r['train_episodes']} episodes ({num(r['train_wall_s'] / 3600, 2)} h): "
-                  f"**{pct(r['within']['10mm'])}**" for r in rows),
+        "; ".join(
+            f"{r['train_episodes']} episodes ({num(r['train_wall_s'] / 3600, 2)} h): "
+            f"**{pct(r['within']['10mm'])}**"
+            for r in rows
+        ),
     ]
 
 
@@ -281,11 +293,16 @@ def _sac_workers_throughput(d: dict) -> list[str]:
     runs = d["throughput"]
     return [
         "throughput, default push config, past `learning_starts`, the same minutes",
-        " / ".join(f"`--workers {r['workers']}` episodes {r['first_episode']}-"
-                   f"{r['first_episode'] + r['episodes'] - 1}" for r in runs),
-        "; ".join(f"`--workers {r['workers']}`: **{r['episodes_per_hour']} episodes/h**, "
-                  f"{r['env_steps_per_hour']} env steps/h, {r['updates_per_hour']} updates/h"
-                  for r in runs),
+        " / ".join(
+            f"`--workers {r['workers']}` episodes {r['first_episode']}-"
+            f"{r['first_episode'] + r['episodes'] - 1}"
+            for r in runs
+        ),
+        "; ".join(
+            f"`--workers {r['workers']}`: **{r['episodes_per_hour']} episodes/h**, "
+            f"{r['env_steps_per_hour']} env steps/h, {r['updates_per_hour']} updates/h"
+            for r in runs
+        ),
     ]
 
 
@@ -387,12 +404,15 @@ def _homing_runs(label: str, key: str, mean: str) -> Callable[[dict], list[str]]
 HOMING = "python bench/bench_homing.py --seeds S --no-map --no-shipped --no-peer"
 SAC_PUSH = "python bench/bench_sac_her.py --task push --episodes 100"
 
+
 def _replay(d: dict) -> list[str]:
-    return [f"sampled worlds {d['worlds_seed']}-{d['worlds_seed'] + d['episodes'] - 1}, "
-            f"{d['episodes']} episodes ({d['successes']} succeeded)",
-            f"{d['reproduced']} of {d['episodes']} reproduced "
-            f"(and {d['searched_reproduced']} of {len(d['searched_sarsa_worlds'])} sarsa-dock "
-            "episodes)"]
+    return [
+        f"sampled worlds {d['worlds_seed']}-{d['worlds_seed'] + d['episodes'] - 1}, "
+        f"{d['episodes']} episodes ({d['successes']} succeeded)",
+        f"{d['reproduced']} of {d['episodes']} reproduced "
+        f"(and {d['searched_reproduced']} of {len(d['searched_sarsa_worlds'])} sarsa-dock "
+        "episodes)",
+    ]
 
 
 def _counterfactual(d: dict) -> list[str]:
@@ -401,23 +421,28 @@ def _counterfactual(d: dict) -> list[str]:
 
     def outcome(o: dict) -> str:
         docks = [p for p in o["phases"] if p["name"] == "dock"]
-        return (f"{'success' if o['success'] else o['failure']} at {num(o['sim_seconds'])} s, "
-                f"{len(docks)} dock attempt(s)")
+        return (
+            f"{'success' if o['success'] else o['failure']} at {num(o['sim_seconds'])} s, "
+            f"{len(docks)} dock attempt(s)"
+        )
 
-    return [f"world {c['world_seed']}, from tick {c['from_tick']} ({num(c['from_t_s'])} s), "
-            f"{change}", f"recorded (sarsa dock): {outcome(c['original'])}; new: "
-            f"{outcome(c['new'])}"]
+    return [
+        f"world {c['world_seed']}, from tick {c['from_tick']} ({num(c['from_t_s'])} s), {change}",
+        f"recorded (sarsa dock): {outcome(c['original'])}; new: {outcome(c['new'])}",
+    ]
 
 
 def _scaling(workers: str) -> Callable[[dict], list[str]]:
     def cells(d: dict) -> list[str]:
         r = next(x for x in d["runs"] if str(x["workers"]) == workers)
-        return [f"{workers} ({r['backend']})",
-                f"{d['scenario']}, {d['episodes']} episodes, seed {d['seed']}",
-                f"{num(r['episodes_per_hour'], 0)} ({num(r['episodes_per_hour_after_start'], 0)} "
-                f"after Ray's {num(r['executor_start_s'])} s start)",
-                f"{num(d['speedup'][workers], 2)}x ({num(d['speedup_after_start'][workers], 2)}x)",
-                "identical" if d["identical_episodes"] else "DIFFER"]
+        return [
+            f"{workers} ({r['backend']})",
+            f"{d['scenario']}, {d['episodes']} episodes, seed {d['seed']}",
+            f"{num(r['episodes_per_hour'], 0)} ({num(r['episodes_per_hour_after_start'], 0)} "
+            f"after Ray's {num(r['executor_start_s'])} s start)",
+            f"{num(d['speedup'][workers], 2)}x ({num(d['speedup_after_start'][workers], 2)}x)",
+            "identical" if d["identical_episodes"] else "DIFFER",
+        ]
 
     return cells
 
@@ -427,29 +452,40 @@ def _outside_dock(name: str) -> Callable[[dict], list[str]]:
         r = d["docks"][name]
         fails = {k: v for k, v in r["failures"].items() if k != "none"}
         label = f"{name} (PPO {d['ppo']['steps']} steps)" if name == "sb3" else name
-        return [label, f"lecture, scenario seed {d['scenario_seed']}, {r['episodes']} episodes",
-                pct(r["success_rate"]), failures(fails)]
+        return [
+            label,
+            f"lecture, scenario seed {d['scenario_seed']}, {r['episodes']} episodes",
+            pct(r["success_rate"]),
+            failures(fails),
+        ]
 
     return cells
 
 
 def _fuzz(d: dict) -> list[str]:
-    return [f"{d['cases']} mutated scenarios (seed {d['seed']})",
-            f"exit 0: {d['exit_0']}, exit 2: {d['exit_2']}",
-            f"tracebacks {d['tracebacks']}, hangs {d['hangs']}, bad output {d['bad_output']}"]
+    return [
+        f"{d['cases']} mutated scenarios (seed {d['seed']})",
+        f"exit 0: {d['exit_0']}, exit 2: {d['exit_2']}",
+        f"tracebacks {d['tracebacks']}, hangs {d['hangs']}, bad output {d['bad_output']}",
+    ]
 
 
 def _recording(d: dict) -> list[str]:
     o, rtf = d["overhead"], d["median_real_time_factor"]
-    where = (f"sampled worlds {d['world_seeds'][0]}-{d['world_seeds'][1]}"
-             if d.get("world_seeds") else d["scenario"])
-    return [f"{where}, {d['episodes']} episodes (seed {d['seed']})",
-            f"median RTF none {num(rtf['none'], 2)}, report {num(rtf['report'], 2)}, rerun "
-            f"{num(rtf['rerun'], 2)} (wall overhead {pct(o['report'])} / {pct(o['rerun'])})",
-            f"per sim minute: ticks.jsonl {d['ticks_jsonl_bytes_per_sim_minute'] // 1000} kB, "
-            f"report {d['report_bytes_per_sim_minute'] // 1000} kB, .rrd "
-            f"{d['rrd_bytes_per_sim_minute'] // 1000} kB; 3-min report "
-            f"{num(d['long_episode']['report_mb'], 2)} MB"]
+    where = (
+        f"sampled worlds {d['world_seeds'][0]}-{d['world_seeds'][1]}"
+        if d.get("world_seeds")
+        else d["scenario"]
+    )
+    return [
+        f"{where}, {d['episodes']} episodes (seed {d['seed']})",
+        f"median RTF none {num(rtf['none'], 2)}, report {num(rtf['report'], 2)}, rerun "
+        f"{num(rtf['rerun'], 2)} (wall overhead {pct(o['report'])} / {pct(o['rerun'])})",
+        f"per sim minute: ticks.jsonl {d['ticks_jsonl_bytes_per_sim_minute'] // 1000} kB, "
+        f"report {d['report_bytes_per_sim_minute'] // 1000} kB, .rrd "
+        f"{d['rrd_bytes_per_sim_minute'] // 1000} kB; 3-min report "
+        f"{num(d['long_episode']['report_mb'], 2)} MB",
+    ]
 
 
 def _perception(part: str, key: str, label: str) -> Callable[[dict], list[str]]:
@@ -987,8 +1023,10 @@ TABLES = [
         "(`{name: sb3, path, algo: PPO}`), beside the shipped docks on the same 20 episode "
         "seeds (scenario seed 700, never tuned on). 2,000 steps are too few for PPO to dock.",
         ["dock", "episodes", "success", "failures"],
-        [Row("sb3_dock.json", "python bench/bench_sb3_dock.py", _outside_dock(n))
-         for n in ("sb3", "sarsa", "scripted")],
+        [
+            Row("sb3_dock.json", "python bench/bench_sb3_dock.py", _outside_dock(n))
+            for n in ("sb3", "sarsa", "scripted")
+        ],
     ),
     Table(
         "Falsification: TPE search against random sampling",
@@ -999,10 +1037,16 @@ TABLES = [
         "Budget 200, falsify seed 11 (seed 0 was the one developed on). The first 60 % of the "
         "budget is search only; a run stopped before its budget (the shared machine ran about "
         "1 episode a minute per process) says so and lists its failures as far as they got.",
-        ["search", "budget: search / minimise / reproduce", "failures per 100",
-         "distinct failures"],
-        [Row("falsify.json", "python bench/bench_falsify.py --budget 200 --seed 11",
-             _falsify(w)) for w in ("tpe", "random")],
+        [
+            "search",
+            "budget: search / minimise / reproduce",
+            "failures per 100",
+            "distinct failures",
+        ],
+        [
+            Row("falsify.json", "python bench/bench_falsify.py --budget 200 --seed 11", _falsify(w))
+            for w in ("tpe", "random")
+        ],
     ),
     Table(
         "Input hardening: fuzzed scenarios",
@@ -1019,8 +1063,13 @@ TABLES = [
         "Rerun) on a shared, "
         "loaded 2-core machine; overhead is the relative drop of the median real-time factor.",
         ["episodes", "real-time factor", "sizes"],
-        [Row("bench_report.json", "python bench/bench_report.py --worlds 20 --world-seed 7000 "
-             "--seed 0 --long", _recording)],
+        [
+            Row(
+                "bench_report.json",
+                "python bench/bench_report.py --worlds 20 --world-seed 7000 --seed 0 --long",
+                _recording,
+            )
+        ],
     ),
     Table(
         "Replay and counterfactuals",
@@ -1028,10 +1077,20 @@ TABLES = [
         "seed in a fresh process and compares success, failure, every phase with its times, sim "
         "seconds and faults; `--from-tick N --set KEY=VALUE` re-runs from tick N with a change.",
         ["episodes", "outcome"],
-        [Row("replay.json", "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
-             "--out results/replay.json", _replay),
-         Row("replay.json", "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
-             "--out results/replay.json", _counterfactual)],
+        [
+            Row(
+                "replay.json",
+                "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
+                "--out results/replay.json",
+                _replay,
+            ),
+            Row(
+                "replay.json",
+                "python bench/bench_replay.py --worlds 20 --seed 5000 --search 20 "
+                "--out results/replay.json",
+                _counterfactual,
+            ),
+        ],
     ),
     Table(
         "Scaling: one sweep with 1 and 2 workers",
@@ -1040,8 +1099,15 @@ TABLES = [
         "quiet (load 1.1 before). Per-episode results (seed, success, failure, sim seconds) are "
         "compared across the two.",
         ["workers", "sweep", "episodes per hour", "speed-up", "per-episode results"],
-        [Row("scaling.json", "python bench/bench_scaling.py --episodes 40 --workers 1 2 "
-             "--out results/scaling.json", _scaling(w)) for w in ("1", "2")],
+        [
+            Row(
+                "scaling.json",
+                "python bench/bench_scaling.py --episodes 40 --workers 1 2 "
+                "--out results/scaling.json",
+                _scaling(w),
+            )
+            for w in ("1", "2")
+        ],
     ),
     Table(
         "The house: how the package reads and hangs together (issue 23)",
@@ -1053,10 +1119,24 @@ TABLES = [
         "statement and target module; `TYPE_CHECKING` blocks apart); imports of a higher layer by "
         "a lower one; `mypy hybrid_nav` errors with each tree's own configuration; `Any` in the "
         "parameters and returns of public functions and methods.",
-        ["tree", "README lines", "lab lines (docstrings / comments)", "cycles (top / all)",
-         "imports in functions", "layer violations", "mypy errors", "Any (params / returns)"],
-        [Row("house.json", "python bench/house_figures.py --before /tmp/h6_before "
-             "--out results/house.json", _house(k)) for k in ("before", "after")],
+        [
+            "tree",
+            "README lines",
+            "lab lines (docstrings / comments)",
+            "cycles (top / all)",
+            "imports in functions",
+            "layer violations",
+            "mypy errors",
+            "Any (params / returns)",
+        ],
+        [
+            Row(
+                "house.json",
+                "python bench/house_figures.py --before /tmp/h6_before --out results/house.json",
+                _house(k),
+            )
+            for k in ("before", "after")
+        ],
     ),
 ]
 

@@ -74,8 +74,9 @@ def __getattr__(name: str) -> Any:
     except ModuleNotFoundError as exc:
         if exc.name != module:
             raise
-        raise AttributeError(f"hybrid_nav.{name} is not available in this version "
-                             f"({module} is missing)") from None
+        raise AttributeError(
+            f"hybrid_nav.{name} is not available in this version ({module} is missing)"
+        ) from None
     globals()[name] = value
     return value
 

@@ -49,8 +49,9 @@ def load_scenario(scenario: str | Path | Mapping[str, Any] | Scenario) -> Scenar
     elif isinstance(scenario, str | Path):
         loaded = _load_file(scenario)
     else:
-        raise ScenarioError(f"<memory>: expected a scenario name, path or mapping, got "
-                            f"{type(scenario).__name__}")
+        raise ScenarioError(
+            f"<memory>: expected a scenario name, path or mapping, got {type(scenario).__name__}"
+        )
     scenario_tree(loaded)  # the tree's mistakes now, not at the first episode
     return loaded
 
@@ -93,22 +94,34 @@ class Results:
 
     def as_dict(self) -> dict[str, Any]:
         """The results document (as results.json)."""
-        requested = len(self.episodes) if self.episodes_requested is None \
-            else self.episodes_requested
-        doc: dict[str, Any] = {"scenario": self.scenario, "complete": self.complete,
-                               "episodes_requested": requested,
-                               "episodes_done": len(self.episodes),
-                               "success_rule": self.success_rule,
-                               "success_rate": self.success_rate, "episodes": self.episodes}
+        requested = (
+            len(self.episodes) if self.episodes_requested is None else self.episodes_requested
+        )
+        doc: dict[str, Any] = {
+            "scenario": self.scenario,
+            "complete": self.complete,
+            "episodes_requested": requested,
+            "episodes_done": len(self.episodes),
+            "success_rule": self.success_rule,
+            "success_rate": self.success_rate,
+            "episodes": self.episodes,
+        }
         if self.checkpoints:
             doc["checkpoints"] = dict(self.checkpoints)
         return doc
 
 
-def run(scenario: str | Path | Mapping[str, Any] | Scenario, episodes: int | None = 1,
-        seed: int | None = 0, out: str | Path | None = None,
-        on_tick: Callable[[Tick], Any] | None = None, *, episode: int | None = None,
-        progress: bool = False, gui: bool = False) -> Results:
+def run(
+    scenario: str | Path | Mapping[str, Any] | Scenario,
+    episodes: int | None = 1,
+    seed: int | None = 0,
+    out: str | Path | None = None,
+    on_tick: Callable[[Tick], Any] | None = None,
+    *,
+    episode: int | None = None,
+    progress: bool = False,
+    gui: bool = False,
+) -> Results:
     """Run a scenario's episodes in PyBullet and return their results.
 
     Args:
@@ -139,12 +152,28 @@ def run(scenario: str | Path | Mapping[str, Any] | Scenario, episodes: int | Non
     if episode is not None and int(episode) < 0:
         raise UsageError(f"episode={episode!r}: expected an episode index, 0 or more")
     out_dir = Path(out) if out is not None else None
-    doc = run_scenario(loaded, episodes=episodes, seed=seed, out=out_dir, gui=gui,
-                       progress=progress, record_ticks=out_dir is not None,
-                       plots=out_dir is not None, on_tick=on_tick, episode=episode)
-    return Results(doc["scenario"], doc["success_rate"], doc["success_rule"], doc["episodes"],
-                   out_dir, dict(doc.get("checkpoints", {})), bool(doc["complete"]),
-                   int(doc["episodes_requested"]))
+    doc = run_scenario(
+        loaded,
+        episodes=episodes,
+        seed=seed,
+        out=out_dir,
+        gui=gui,
+        progress=progress,
+        record_ticks=out_dir is not None,
+        plots=out_dir is not None,
+        on_tick=on_tick,
+        episode=episode,
+    )
+    return Results(
+        doc["scenario"],
+        doc["success_rate"],
+        doc["success_rule"],
+        doc["episodes"],
+        out_dir,
+        dict(doc.get("checkpoints", {})),
+        bool(doc["complete"]),
+        int(doc["episodes_requested"]),
+    )
 
 
 def make_env(task: str, **kwargs: Any) -> Any:
@@ -179,10 +208,22 @@ def make_env(task: str, **kwargs: Any) -> Any:
     register_envs()
     env_id = task if task in gymnasium.registry else f"hybrid_nav/{task}"
     if env_id not in gymnasium.registry:
-        raise UsageError(f"make_env: unknown task '{task}'; expected one of "
-                         f"{', '.join(sorted(TASK_IDS))} or a Gymnasium id")
+        raise UsageError(
+            f"make_env: unknown task '{task}'; expected one of "
+            f"{', '.join(sorted(TASK_IDS))} or a Gymnasium id"
+        )
     return gymnasium.make(env_id, **kwargs)
 
 
-__all__ = ["Results", "SuccessCondition", "SuccessParams", "Tick", "TickSensors", "Truth",
-           "load_scenario", "make_env", "run", "success_condition"]
+__all__ = [
+    "Results",
+    "SuccessCondition",
+    "SuccessParams",
+    "Tick",
+    "TickSensors",
+    "Truth",
+    "load_scenario",
+    "make_env",
+    "run",
+    "success_condition",
+]

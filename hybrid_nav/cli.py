@@ -28,8 +28,7 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         command = self.prog.removeprefix("hybrid-nav").strip()
         where = f"{command}: " if command else ""
-        self.exit(2, f"hybrid-nav: error: {where}{_one_line(message)} (see {self.prog} "
-                     f"--help)\n")
+        self.exit(2, f"hybrid-nav: error: {where}{_one_line(message)} (see {self.prog} --help)\n")
 
 
 def _one_line(text: object) -> str:

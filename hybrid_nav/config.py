@@ -22,8 +22,16 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hybrid_nav.errors import ConfigError
 
-__all__ = ["Config", "InvalidConfig", "apply_overrides", "describe_error", "fields_table",
-           "parse_overrides", "type_name", "validate_config"]
+__all__ = [
+    "Config",
+    "InvalidConfig",
+    "apply_overrides",
+    "describe_error",
+    "fields_table",
+    "parse_overrides",
+    "type_name",
+    "validate_config",
+]
 
 C = TypeVar("C", bound="Config")
 
@@ -60,16 +68,19 @@ class Config(BaseModel):
         Raises:
             ConfigError: an unknown field or a value of the wrong type (one line).
         """
-        return validate_config(type(self), {**self.model_dump(), **changes},
-                               where=type(self).__name__)
+        return validate_config(
+            type(self), {**self.model_dump(), **changes}, where=type(self).__name__
+        )
 
 
 def _init_error(exc: ValidationError, model: type[BaseModel]) -> str:
     err = exc.errors()[0]
     loc = ".".join(str(p) for p in err.get("loc", ()))
     if err.get("type") == "extra_forbidden":
-        return (f"{model.__name__}: unknown key '{loc}'; expected one of "
-                f"{', '.join(sorted(model.model_fields))}")
+        return (
+            f"{model.__name__}: unknown key '{loc}'; expected one of "
+            f"{', '.join(sorted(model.model_fields))}"
+        )
     msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
     return f"{model.__name__}.{loc}: {msg} (got {err.get('input')!r})"
 
@@ -169,14 +180,17 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
         key = item.partition("=")[0].strip()
         value = parse_overrides([item])[key]
         if key not in model.model_fields:
-            raise ConfigError(f"--set {key}: unknown option of {model.__name__}; expected one "
-                              f"of {', '.join(sorted(model.model_fields))}")
+            raise ConfigError(
+                f"--set {key}: unknown option of {model.__name__}; expected one "
+                f"of {', '.join(sorted(model.model_fields))}"
+            )
         if model.model_fields[key].annotation is str and not isinstance(value, str):
             value = item.partition("=")[2].strip()
         changes[key] = value
     try:  # JSON-mode strict: a list stands for a tuple, an int for a float, nothing else
         return model.model_validate_json(
-            json.dumps({**config.model_dump(mode="json"), **changes}), strict=True)
+            json.dumps({**config.model_dump(mode="json"), **changes}), strict=True
+        )
     except (TypeError, ValueError) as exc:
         if not isinstance(exc, ValidationError):
             raise ConfigError(f"--set: a value that is not a YAML scalar or list: {exc}") from None
@@ -184,10 +198,12 @@ def apply_overrides(config: C, overrides: list[str]) -> C:
         loc = tuple(err.get("loc", ())) or ("?",)
         key = str(loc[0])
         expected = _field_type(model, key) if key in model.model_fields else "a valid value"
-        detail = f" ({err.get('msg', 'invalid')} at {'.'.join(map(str, loc))})" \
-            if len(loc) > 1 else ""
-        raise ConfigError(f"--set {key}: expected {expected}, got "
-                          f"{changes.get(key, err.get('input'))!r}{detail}") from None
+        detail = (
+            f" ({err.get('msg', 'invalid')} at {'.'.join(map(str, loc))})" if len(loc) > 1 else ""
+        )
+        raise ConfigError(
+            f"--set {key}: expected {expected}, got {changes.get(key, err.get('input'))!r}{detail}"
+        ) from None
 
 
 def fields_table(model: type[BaseModel]) -> list[tuple[str, str, str, str]]:
@@ -195,6 +211,5 @@ def fields_table(model: type[BaseModel]) -> list[tuple[str, str, str, str]]:
     rows = []
     for name, info in model.model_fields.items():
         default = info.get_default(call_default_factory=True)
-        rows.append((name, type_name(info.annotation), repr(default),
-                     info.description or ""))
+        rows.append((name, type_name(info.annotation), repr(default), info.description or ""))
     return rows

@@ -26,8 +26,11 @@ def temp_files(folder: str | Path) -> list[Path]:
     folder = Path(folder)
     if not folder.is_dir():
         return []
-    return sorted(p for p in folder.glob(f"{TEMP_PREFIX}*{TEMP_SUFFIX}")
-                  if p.is_file() and p.name.count(".") >= 3)
+    return sorted(
+        p
+        for p in folder.glob(f"{TEMP_PREFIX}*{TEMP_SUFFIX}")
+        if p.is_file() and p.name.count(".") >= 3
+    )
 
 
 def clean_temp_files(folder: str | Path) -> list[Path]:
@@ -52,8 +55,9 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{TEMP_PREFIX}{path.name}.",
-                               suffix=TEMP_SUFFIX)
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f"{TEMP_PREFIX}{path.name}.", suffix=TEMP_SUFFIX
+    )
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -52,8 +52,9 @@ def _probe_writable(folder: Path, flag: str) -> None:
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
-        raise UsageError(f"{flag} {folder}: cannot write in this folder "
-                         f"({exc.strerror or exc})") from None
+        raise UsageError(
+            f"{flag} {folder}: cannot write in this folder ({exc.strerror or exc})"
+        ) from None
 
 
 def check_out_dir(path: str | Path, flag: str = "--out") -> Path:
@@ -66,8 +67,11 @@ def check_out_dir(path: str | Path, flag: str = "--out") -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        what = ("a part of the path is a file" if exc.errno in (errno.ENOTDIR, errno.EEXIST)
-                else exc.strerror or str(exc))
+        what = (
+            "a part of the path is a file"
+            if exc.errno in (errno.ENOTDIR, errno.EEXIST)
+            else exc.strerror or str(exc)
+        )
         raise UsageError(f"{flag} {out}: cannot create folder ({what})") from None
     _probe_writable(out, flag)
     return out
@@ -85,8 +89,9 @@ def check_out_file(path: str | Path, flag: str = "--json") -> Path:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise UsageError(f"{flag} {target}: cannot create its folder "
-                         f"({exc.strerror or exc})") from None
+        raise UsageError(
+            f"{flag} {target}: cannot create its folder ({exc.strerror or exc})"
+        ) from None
     _probe_writable(folder, flag)
     return target
 
@@ -110,9 +115,17 @@ class OutputFolder:
     and, with ``overwrite``, the old outputs. Leaving releases the lock.
     """
 
-    def __init__(self, path: str | Path, *, finished: Iterable[str], outputs: Iterable[str],
-                 overwrite: bool = False, resume: bool = False, flag: str = "--out",
-                 hint: str | None = None) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        finished: Iterable[str],
+        outputs: Iterable[str],
+        overwrite: bool = False,
+        resume: bool = False,
+        flag: str = "--out",
+        hint: str | None = None,
+    ) -> None:
         if overwrite and resume:
             raise UsageError("--overwrite and --resume: expected at most one of them")
         self.path = Path(path)
@@ -128,8 +141,9 @@ class OutputFolder:
         self.acquire()
         return self
 
-    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.release()
 
     def acquire(self) -> None:
@@ -138,8 +152,10 @@ class OutputFolder:
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
         except OSError as exc:
-            raise UsageError(f"{self.flag} {self.path}: cannot create the lock file "
-                             f"{LOCK_NAME} ({exc.strerror or exc})") from None
+            raise UsageError(
+                f"{self.flag} {self.path}: cannot create the lock file "
+                f"{LOCK_NAME} ({exc.strerror or exc})"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
@@ -147,10 +163,13 @@ class OutputFolder:
             os.close(fd)
             if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 who = f" (process {holder})" if holder else ""
-                raise UsageError(f"{self.flag} {self.path}: in use by another run or "
-                                 f"train{who}; wait for it or choose another folder") from None
-            raise UsageError(f"{self.flag} {self.path}: cannot lock the folder "
-                             f"({exc.strerror or exc})") from None
+                raise UsageError(
+                    f"{self.flag} {self.path}: in use by another run or "
+                    f"train{who}; wait for it or choose another folder"
+                ) from None
+            raise UsageError(
+                f"{self.flag} {self.path}: cannot lock the folder ({exc.strerror or exc})"
+            ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
@@ -165,8 +184,9 @@ class OutputFolder:
         self.earlier = [name for name in self.finished if (self.path / name).exists()]
         if self.earlier and not (self.overwrite or self.resume):
             hint = self.hint or "pass --overwrite to replace it"
-            raise UsageError(f"{self.flag} {self.path}: holds earlier work "
-                             f"({', '.join(self.earlier)}); {hint}")
+            raise UsageError(
+                f"{self.flag} {self.path}: holds earlier work ({', '.join(self.earlier)}); {hint}"
+            )
         if self.overwrite:
             self.remove_outputs()
 

@@ -107,8 +107,9 @@ def load_plugin(ref: str, base: str | Path | None = None, where: str = "--plugin
         except RegistryError as exc:  # a clash, an untyped parameter: the registry's message
             raise PluginError(f"{where}: plugin '{ref}': {exc}") from None
         except SystemExit as exc:
-            raise PluginError(f"{where}: plugin '{ref}' does not import: it called "
-                              f"exit({exc.code})") from None
+            raise PluginError(
+                f"{where}: plugin '{ref}' does not import: it called exit({exc.code})"
+            ) from None
         except Exception as exc:  # noqa: BLE001 - any failure of a user's module is theirs
             detail = f"{type(exc).__name__}: {exc}".splitlines()[0]
             raise PluginError(f"{where}: plugin '{ref}' does not import: {detail}") from None
@@ -116,8 +117,9 @@ def load_plugin(ref: str, base: str | Path | None = None, where: str = "--plugin
     return module
 
 
-def load_plugins(refs: Iterable[str], base: str | Path | None = None,
-                 where: str = "--plugin") -> list[ModuleType]:
+def load_plugins(
+    refs: Iterable[str], base: str | Path | None = None, where: str = "--plugin"
+) -> list[ModuleType]:
     """Import every plugin of ``refs`` in order (see :func:`load_plugin`)."""
     return [load_plugin(ref, base, where) for ref in refs]
 
@@ -129,10 +131,15 @@ def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
     command = parser.get_default("func")
     if command is None:
         raise ValueError("add_plugin_argument: set the sub-command's func first")
-    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
-                        help="import a plugin module or .py file first, so the behaviours, "
-                        "controllers, learners and success conditions it registers can be "
-                        "named (repeatable)")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE_OR_FILE",
+        help="import a plugin module or .py file first, so the behaviours, "
+        "controllers, learners and success conditions it registers can be "
+        "named (repeatable)",
+    )
 
     @functools.wraps(command)
     def with_plugins(args: argparse.Namespace) -> Any:

@@ -83,6 +83,7 @@ class DepthFrame:
 RobotGeometry = _RobotGeometry
 """The base's dimensions (:class:`hybrid_nav.sensing.geometry.RobotGeometry`, one class)."""
 
+
 @dataclass
 class NavPercept:
     """One sensing step: omnidirectional landmark, range rays, bumper, simulated time.

@@ -65,14 +65,17 @@ def load_entry_point(entry_point: str, what: str = "entry point") -> Any:
     try:
         obj: Any = importlib.import_module(module_name)
     except Exception as exc:  # noqa: BLE001 - any import failure of a user's module is theirs
-        raise RegistryError(f"{what}: cannot import module '{module_name}': "
-                            f"{type(exc).__name__}: {exc}".splitlines()[0]) from None
+        raise RegistryError(
+            f"{what}: cannot import module '{module_name}': "
+            f"{type(exc).__name__}: {exc}".splitlines()[0]
+        ) from None
     for part in attr.split("."):
         try:
             obj = getattr(obj, part)
         except AttributeError:
-            raise RegistryError(f"{what}: module '{module_name}' has no attribute "
-                                f"'{attr}'") from None
+            raise RegistryError(
+                f"{what}: module '{module_name}' has no attribute '{attr}'"
+            ) from None
     return obj
 
 
@@ -200,8 +203,10 @@ class Registry:
             if self.kind == "controller":
                 phase, sep, name = ep.name.partition(".")
                 if not sep or not name:
-                    raise RegistryError(f"entry point '{ep.name}' of group {self.group} "
-                                        f"(distribution {dist}): expected PHASE.NAME")
+                    raise RegistryError(
+                        f"entry point '{ep.name}' of group {self.group} "
+                        f"(distribution {dist}): expected PHASE.NAME"
+                    )
                 phases = (phase,)
             elif self.kind == "learner":
                 phases = tuple(ep.extras)
@@ -209,8 +214,9 @@ class Registry:
             key = f"{phases[0]}.{name}" if self.kind == "controller" else name
             if key in self._specs and self._specs[key].entry_point == target:
                 continue
-            self.register(Spec(self.kind, name, target, phases=phases,
-                               source=f"entry point {dist}"))
+            self.register(
+                Spec(self.kind, name, target, phases=phases, source=f"entry point {dist}")
+            )
 
     # -------------------------------------------------------------------------- access
     def register(self, spec: Spec, replace: bool = False) -> Spec:
@@ -227,8 +233,10 @@ class Registry:
             raise ValueError(f"a {spec.kind} spec in the {self.kind} registry")
         old = self._specs.get(spec.key)
         if old is not None and not replace and not _same(old, spec):
-            raise RegistryError(f"{self.kind} '{spec.key}' is registered twice: by "
-                                f"{old.source} and by {spec.source}")
+            raise RegistryError(
+                f"{self.kind} '{spec.key}' is registered twice: by "
+                f"{old.source} and by {spec.source}"
+            )
         if old is not None and not replace and old.source != spec.source:
             spec = replace_fields(spec, source=old.source)  # where it was first registered from
         if old != spec:
@@ -279,8 +287,7 @@ class Registry:
         spec = self.find(key)
         if spec is None:
             choices = ", ".join(self.keys()) or "none"
-            raise RegistryError(f"unknown {what or self.kind} '{key}'; expected one of "
-                                f"{choices}")
+            raise RegistryError(f"unknown {what or self.kind} '{key}'; expected one of {choices}")
         return spec
 
 
@@ -297,7 +304,9 @@ def _same(a: Spec, b: Spec) -> bool:
     if len(loaded) == 2:
         x, y = loaded
         return (getattr(x, "__module__", None), getattr(x, "__qualname__", None)) == (
-            getattr(y, "__module__", None), getattr(y, "__qualname__", None))
+            getattr(y, "__module__", None),
+            getattr(y, "__qualname__", None),
+        )
     return False
 
 

@@ -67,12 +67,18 @@ class Episode:
     logs: dict[str, float] = field(default_factory=dict)
 
 
-def rollout_episode(policy: Policy, env: Any, seed: int, *,
-                    on_reset: Callable[[Any, dict[str, Any]], None] | None = None,
-                    on_step: Callable[[Step], None] | None = None,
-                    stop: Callable[[dict[str, Any]], bool] | None = None,
-                    max_steps: int | None = None, stop_at_reset: bool = False,
-                    reset_options: dict[str, Any] | None = None) -> Episode:
+def rollout_episode(
+    policy: Policy,
+    env: Any,
+    seed: int,
+    *,
+    on_reset: Callable[[Any, dict[str, Any]], None] | None = None,
+    on_step: Callable[[Step], None] | None = None,
+    stop: Callable[[dict[str, Any]], bool] | None = None,
+    max_steps: int | None = None,
+    stop_at_reset: bool = False,
+    reset_options: dict[str, Any] | None = None,
+) -> Episode:
     """Run one episode of ``env`` from ``env.reset(seed=seed)``.
 
     Args:
@@ -94,8 +100,11 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
         The :class:`Episode`.
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    obs, info = (env.reset(seed=seed) if reset_options is None
-                 else env.reset(seed=seed, options=reset_options))
+    obs, info = (
+        env.reset(seed=seed)
+        if reset_options is None
+        else env.reset(seed=seed, options=reset_options)
+    )
     if on_reset is not None:
         on_reset(obs, info)
     total, steps, terminated = 0.0, 0, False
@@ -111,14 +120,24 @@ def rollout_episode(policy: Policy, env: Any, seed: int, *,
         obs = next_obs
         if terminated or truncated or (stop is not None and stop(info)):
             break
-    return Episode(seed=seed, steps=steps, ret=total,
-                   success=bool(info.get("is_success", False)), terminated=terminated,
-                   info=dict(info), wall_s=time.perf_counter() - t0,
-                   cpu_s=time.process_time() - c0)
+    return Episode(
+        seed=seed,
+        steps=steps,
+        ret=total,
+        success=bool(info.get("is_success", False)),
+        terminated=terminated,
+        info=dict(info),
+        wall_s=time.perf_counter() - t0,
+        cpu_s=time.process_time() - c0,
+    )
 
 
-def rollout(policy: Policy, env: Any | Callable[[int], Any], seeds: Iterable[int] | Sequence[int],
-            **hooks: Any) -> list[Episode]:
+def rollout(
+    policy: Policy,
+    env: Any | Callable[[int], Any],
+    seeds: Iterable[int] | Sequence[int],
+    **hooks: Any,
+) -> list[Episode]:
     """One :func:`rollout_episode` per seed, in order.
 
     Args:
@@ -133,5 +152,4 @@ def rollout(policy: Policy, env: Any | Callable[[int], Any], seeds: Iterable[int
         The episodes, in the order of ``seeds``.
     """
     env_for = env if callable(env) and not hasattr(env, "step") else (lambda _i: env)
-    return [rollout_episode(policy, env_for(i), int(seed), **hooks)
-            for i, seed in enumerate(seeds)]
+    return [rollout_episode(policy, env_for(i), int(seed), **hooks) for i, seed in enumerate(seeds)]

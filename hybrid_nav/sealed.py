@@ -98,8 +98,10 @@ class RobotSensors(_Sealed):
     arm_q = _method("arm_q", "The arm's joint angles (rad).")
     gripper = _method("gripper", "The gripper's width (m) and finger motor forces (N).")
     wrist_depth = _method("wrist_depth", "Render the wrist depth camera now.")
-    forward_picture = _method("forward_picture", "Render the forward camera now at "
-                              "``width`` x ``height``, with the camera's pixel noise.")
+    forward_picture = _method(
+        "forward_picture",
+        "Render the forward camera now at ``width`` x ``height``, with the camera's pixel noise.",
+    )
     omni_frame = _method("omni_frame", "The omni camera's latest frame (or None).")
     forward_frame = _method("forward_frame", "The forward camera's latest frame (or None).")
     omni_landmark = _method("omni_landmark", "The omni camera's latest landmark detection.")

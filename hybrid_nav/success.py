@@ -70,8 +70,10 @@ def station_at(world: Any, reach_m: float = DOCKED_REACH_M) -> str | None:
     x, y, yaw = world.robot.pose()
     half = world.robot.geometry.base_length / 2
     fx, fy = x + half * math.cos(yaw), y + half * math.sin(yaw)
-    for name, frame in [("table", world.table),
-                        *((f"decoys[{i}]", f) for i, f in enumerate(world.decoy_frames))]:
+    for name, frame in [
+        ("table", world.table),
+        *((f"decoys[{i}]", f) for i, f in enumerate(world.decoy_frames)),
+    ]:
         lx, ly = frame.to_local(fx, fy)
         gap = -frame.depth / 2 - lx
         if -0.05 <= gap <= reach_m and abs(ly) <= frame.width / 2 + 0.1:
@@ -121,8 +123,9 @@ def in_docking_zone(world: World, percept: NavPercept | None = None) -> bool:
 def is_docked(world: World, pos_tol: float = 0.04, yaw_tol_deg: float = 5.0) -> bool:
     """Ground truth: docked pose reached (for task success, not for the robot's own check)."""
     along, lateral, err = docking_error(world)
-    return (abs(along) <= pos_tol and abs(lateral) <= pos_tol
-            and abs(math.degrees(err)) <= yaw_tol_deg)
+    return (
+        abs(along) <= pos_tol and abs(lateral) <= pos_tol and abs(math.degrees(err)) <= yaw_tol_deg
+    )
 
 
 @dataclass
@@ -220,31 +223,42 @@ def _params_from_signature(name: str, fn: Callable[..., Any]) -> type[SuccessPar
     """A function condition's parameter model from its typed parameters after the first."""
     sig = inspect.signature(fn)
     params = list(sig.parameters.values())
-    if not params or params[0].kind not in (inspect.Parameter.POSITIONAL_ONLY,
-                                            inspect.Parameter.POSITIONAL_OR_KEYWORD):
-        raise RegistryError(f"success condition '{name}' ({fn.__module__}.{fn.__qualname__}): "
-                            "expected a function whose first parameter takes the Truth")
+    if not params or params[0].kind not in (
+        inspect.Parameter.POSITIONAL_ONLY,
+        inspect.Parameter.POSITIONAL_OR_KEYWORD,
+    ):
+        raise RegistryError(
+            f"success condition '{name}' ({fn.__module__}.{fn.__qualname__}): "
+            "expected a function whose first parameter takes the Truth"
+        )
     try:
         hints = typing.get_type_hints(fn)
     except Exception as exc:  # noqa: BLE001 - an unresolvable annotation is the user's
-        raise RegistryError(f"success condition '{name}': cannot read its type hints "
-                            f"({type(exc).__name__}: {exc})".splitlines()[0]) from None
+        raise RegistryError(
+            f"success condition '{name}': cannot read its type hints "
+            f"({type(exc).__name__}: {exc})".splitlines()[0]
+        ) from None
     fields: dict[str, Any] = {}
     for p in params[1:]:
         if p.kind in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD):
-            raise RegistryError(f"success condition '{name}': parameter '{p.name}': expected "
-                                "named keyword parameters, not *args or **kwargs")
+            raise RegistryError(
+                f"success condition '{name}': parameter '{p.name}': expected "
+                "named keyword parameters, not *args or **kwargs"
+            )
         if p.name not in hints:
-            raise RegistryError(f"success condition '{name}': parameter '{p.name}' has no type "
-                                "annotation (expected e.g. 'radius_m: float = 0.5')")
+            raise RegistryError(
+                f"success condition '{name}': parameter '{p.name}' has no type "
+                "annotation (expected e.g. 'radius_m: float = 0.5')"
+            )
         default = ... if p.default is inspect.Parameter.empty else p.default
         fields[p.name] = (hints[p.name], default)
     model = create_model(f"{name}_params", __base__=SuccessParams, **fields)
     return typing.cast(type[SuccessParams], model)
 
 
-def _as_condition_class(name: str, obj: Any,
-                        params: type[SuccessParams] | None) -> type[SuccessCondition]:
+def _as_condition_class(
+    name: str, obj: Any, params: type[SuccessParams] | None
+) -> type[SuccessCondition]:
     if isinstance(obj, type) and issubclass(obj, SuccessCondition):
         model = params or obj.Params
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
@@ -255,22 +269,38 @@ def _as_condition_class(name: str, obj: Any,
         return obj
     if callable(obj) and not isinstance(obj, type):
         model = params or _params_from_signature(name, obj)
-        cls = type(f"{name}_condition", (_FunctionCondition,),
-                   {"Params": model, "name": name, "fn": staticmethod(obj),
-                    "__doc__": obj.__doc__, "__module__": obj.__module__,
-                    "__qualname__": getattr(obj, "__qualname__", name)})
+        cls = type(
+            f"{name}_condition",
+            (_FunctionCondition,),
+            {
+                "Params": model,
+                "name": name,
+                "fn": staticmethod(obj),
+                "__doc__": obj.__doc__,
+                "__module__": obj.__module__,
+                "__qualname__": getattr(obj, "__qualname__", name),
+            },
+        )
         return typing.cast(type[SuccessCondition], cls)
-    raise RegistryError(f"success condition '{name}': expected a SuccessCondition subclass or a "
-                        f"function, got {type(obj).__name__}")
+    raise RegistryError(
+        f"success condition '{name}': expected a SuccessCondition subclass or a "
+        f"function, got {type(obj).__name__}"
+    )
 
 
 def _spec(name: str, obj: Any, cls: type[SuccessCondition], source: str) -> Spec:
-    return Spec(KIND, name, obj, summary=summary_of(obj), params=cls.Params, source=source,
-                metadata={"condition": cls})
+    return Spec(
+        KIND,
+        name,
+        obj,
+        summary=summary_of(obj),
+        params=cls.Params,
+        source=source,
+        metadata={"condition": cls},
+    )
 
 
-def success_condition(name: str, params: type[SuccessParams] | None = None
-                      ) -> Callable[[Any], Any]:
+def success_condition(name: str, params: type[SuccessParams] | None = None) -> Callable[[Any], Any]:
     """Decorator: register a success condition under ``name`` (returns the object unchanged).
 
     Args:
@@ -314,8 +344,9 @@ class TreeSucceeded(SuccessCondition):
 
 
 class CanLiftedParams(SuccessParams):
-    height_m: float = Field(0.05, gt=0, description="the can's bottom at least this far above "
-                            "the table top (m)")
+    height_m: float = Field(
+        0.05, gt=0, description="the can's bottom at least this far above the table top (m)"
+    )
     hold_s: float = Field(1.0, ge=0, description="continuously for this long (sim s)")
 
 
@@ -344,13 +375,15 @@ class CanLifted(SuccessCondition):
 
     def explain(self, truth: Truth) -> str:
         p = typing.cast(CanLiftedParams, self.params)
-        return (f"the can was not held {p.height_m * 100:g} cm above the table for "
-                f"{p.hold_s:g} s")
+        return f"the can was not held {p.height_m * 100:g} cm above the table for {p.hold_s:g} s"
 
 
 class DockedParams(SuccessParams):
-    reach_m: float = Field(DOCKED_REACH_M, gt=0, description="the largest gap between the "
-                           "base's front and the table's front face (m)")
+    reach_m: float = Field(
+        DOCKED_REACH_M,
+        gt=0,
+        description="the largest gap between the base's front and the table's front face (m)",
+    )
 
 
 class Docked(SuccessCondition):
@@ -387,8 +420,10 @@ class HomeReached(SuccessCondition):
 
     def explain(self, truth: Truth) -> str:
         r = typing.cast(HomeReachedParams, self.params).radius_m
-        return (f"the robot ended {self._distance(truth):.2f} m from home "
-                f"({truth.home[0]:.2f}, {truth.home[1]:.2f}); expected within {r:g} m")
+        return (
+            f"the robot ended {self._distance(truth):.2f} m from home "
+            f"({truth.home[0]:.2f}, {truth.home[1]:.2f}); expected within {r:g} m"
+        )
 
 
 class AtPoseParams(SuccessParams):
@@ -423,9 +458,11 @@ class AtPose(SuccessCondition):
         p = typing.cast(AtPoseParams, self.params)
         dist, yaw_err = self._errors(truth)
         heading = "" if yaw_err is None else f", {yaw_err:.1f} deg off {p.yaw_deg:g} deg"
-        return (f"the robot ended {dist:.2f} m from ({p.x:g}, {p.y:g}){heading}; expected "
-                f"within {p.tolerance_m:g} m" + ("" if yaw_err is None else
-                                                  f" and {p.tolerance_deg:g} deg"))
+        return (
+            f"the robot ended {dist:.2f} m from ({p.x:g}, {p.y:g}){heading}; expected "
+            f"within {p.tolerance_m:g} m"
+            + ("" if yaw_err is None else f" and {p.tolerance_deg:g} deg")
+        )
 
 
 BUILTIN_CONDITIONS: dict[str, type[SuccessCondition]] = {
@@ -488,17 +525,18 @@ def parse_choices(value: Any) -> list[Choice]:
         elif isinstance(item, Mapping) and len(item) == 1:
             name, params = next(iter(item.items()))
             if not isinstance(name, str):
-                raise SuccessSpecError(loc, f"expected {EXPECTED}, got a mapping whose key is "
-                                            "not a name")
+                raise SuccessSpecError(
+                    loc, f"expected {EXPECTED}, got a mapping whose key is not a name"
+                )
             if params is None:
                 params = {}
             if not isinstance(params, Mapping):
-                raise SuccessSpecError((*loc, name), f"expected a mapping of '{name}' "
-                                                     f"parameters, got {params!r}")
+                raise SuccessSpecError(
+                    (*loc, name), f"expected a mapping of '{name}' parameters, got {params!r}"
+                )
             out.append(Choice(name, dict(params)))
         else:
-            shown = (f"a mapping of {len(item)} keys" if isinstance(item, Mapping)
-                     else repr(item))
+            shown = f"a mapping of {len(item)} keys" if isinstance(item, Mapping) else repr(item)
             raise SuccessSpecError(loc, f"expected {EXPECTED}, got {shown}")
     return out
 
@@ -512,8 +550,11 @@ def validate_choice(choice: Choice) -> SuccessParams:
     reg = registry(KIND)
     spec = reg.find(choice.name)
     if spec is None:
-        raise SuccessSpecError((), f"unknown success condition '{choice.name}'; expected one of "
-                                   f"{', '.join(reg.keys()) or 'none'}")
+        raise SuccessSpecError(
+            (),
+            f"unknown success condition '{choice.name}'; expected one of "
+            f"{', '.join(reg.keys()) or 'none'}",
+        )
     model = condition_class(spec).Params
     try:
         return model.model_validate(dict(choice.params))
@@ -555,7 +596,20 @@ def rule_record(conditions: list[SuccessCondition]) -> list[dict[str, Any]]:
     return [{"name": c.name, "params": c.params.model_dump()} for c in conditions]
 
 
-__all__ = ["BUILTIN_CONDITIONS", "DOCKED_REACH_M", "Choice", "SuccessCondition",
-           "SuccessParams", "SuccessSpecError", "Truth", "build_conditions", "default_choices",
-           "parse_choices", "register_builtins", "rule_record", "station_at",
-           "success_condition", "validate_choice"]
+__all__ = [
+    "BUILTIN_CONDITIONS",
+    "DOCKED_REACH_M",
+    "Choice",
+    "SuccessCondition",
+    "SuccessParams",
+    "SuccessSpecError",
+    "Truth",
+    "build_conditions",
+    "default_choices",
+    "parse_choices",
+    "register_builtins",
+    "rule_record",
+    "station_at",
+    "success_condition",
+    "validate_choice",
+]

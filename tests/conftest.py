@@ -33,7 +33,10 @@ def pytest_runtest_protocol(item, nextitem):
         return
     cpu0, wall0 = _cpu(), time.perf_counter()
     yield
-    record = {"nodeid": item.nodeid, "cpu": round(_cpu() - cpu0, 3),
-              "wall": round(time.perf_counter() - wall0, 3)}
+    record = {
+        "nodeid": item.nodeid,
+        "cpu": round(_cpu() - cpu0, 3),
+        "wall": round(time.perf_counter() - wall0, 3),
+    }
     with open(log, "a", encoding="utf-8") as fh:
         fh.write(json.dumps(record) + "\n")

@@ -14,9 +14,14 @@ from hybrid_nav.api import Results, Tick
 from hybrid_nav.scenario import ScenarioError
 from tests.helpers import ROOT
 
-DOCK = {"name": "dock_only", "seed": 3, "world": {"robot": {"start": [0.9, 0.05, 5.0]}},
-        "tree": {"sequence": {"children": ["dock", "stop_robot"]}},
-        "success": ["docked", "tree"], "limits": {"max_sim_seconds": 12}}
+DOCK = {
+    "name": "dock_only",
+    "seed": 3,
+    "world": {"robot": {"start": [0.9, 0.05, 5.0]}},
+    "tree": {"sequence": {"children": ["dock", "stop_robot"]}},
+    "success": ["docked", "tree"],
+    "limits": {"max_sim_seconds": 12},
+}
 
 
 def test_load_scenario_by_name_path_and_dict(tmp_path: Path):
@@ -27,8 +32,11 @@ def test_load_scenario_by_name_path_and_dict(tmp_path: Path):
     sc = hybrid_nav.load_scenario(DOCK)
     assert sc.source == "<memory>" and [c.name for c in sc.success] == ["docked", "tree"]
     assert hybrid_nav.load_scenario(sc) is sc
-    with pytest.raises(ScenarioError, match=r"^<memory>: tree.sequence.children\[0\]: unknown "
-                                            r"behaviour 'nope'"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^<memory>: tree.sequence.children\[0\]: unknown "
+        r"behaviour 'nope'",
+    ):
         hybrid_nav.load_scenario({**DOCK, "tree": {"sequence": {"children": ["nope"]}}})
     with pytest.raises(ScenarioError, match=r"^<memory>: episodes: "):
         hybrid_nav.load_scenario({**DOCK, "episodes": "two"})
@@ -63,18 +71,26 @@ def test_run_calls_on_tick_every_tick_with_the_robots_own_readings(tmp_path: Pat
 @pytest.mark.slow
 def test_on_tick_watches_without_changing_the_episode():
     seen: list[Any] = []
-    watched = hybrid_nav.run(DOCK, on_tick=lambda t: seen.append(
-        (t.sensors.ranges(), t.sensors.odometry(), t.sensors.bumper(), t.sensors.gripper())))
+    watched = hybrid_nav.run(
+        DOCK,
+        on_tick=lambda t: seen.append(
+            (t.sensors.ranges(), t.sensors.odometry(), t.sensors.bumper(), t.sensors.gripper())
+        ),
+    )
     plain = hybrid_nav.run(DOCK)
     strip = ("wall_seconds", "real_time_factor")
-    assert [{k: v for k, v in e.items() if k not in strip} for e in watched.episodes] == \
-        [{k: v for k, v in e.items() if k not in strip} for e in plain.episodes]
+    assert [{k: v for k, v in e.items() if k not in strip} for e in watched.episodes] == [
+        {k: v for k, v in e.items() if k not in strip} for e in plain.episodes
+    ]
 
 
 def test_run_one_episode_of_a_run_has_its_seed():
-    data = {**DOCK, "world": {"robot": {"start": "random"}},
-            "tree": {"sequence": {"children": [{"wait": {"seconds": 0.2}}, "stop_robot"]}},
-            "success": "tree"}
+    data = {
+        **DOCK,
+        "world": {"robot": {"start": "random"}},
+        "tree": {"sequence": {"children": [{"wait": {"seconds": 0.2}}, "stop_robot"]}},
+        "success": "tree",
+    }
     full = hybrid_nav.run(data, episodes=3, seed=5)
     one = hybrid_nav.run(data, seed=5, episode=2)
     assert [e["index"] for e in full.episodes] == [0, 1, 2]

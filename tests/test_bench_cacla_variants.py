@@ -18,20 +18,26 @@ BENCH = ROOT / "bench" / "bench_cacla.py"
 
 def _run(*args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, str(BENCH), *args], capture_output=True, text=True,
-                          env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, str(BENCH), *args], capture_output=True, text=True, env=env, timeout=120
+    )
 
 
 @pytest.mark.slow
 def test_variants_prints_thesis_and_ours_rows():
-    out = _run("variants", "--only", "online_ou_2j", "--points", "2",
-               "--set", "pretrain_trials=3")
+    out = _run("variants", "--only", "online_ou_2j", "--points", "2", "--set", "pretrain_trials=3")
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
     (row,) = res["rows"]
     assert row["variant"] == "online_ou_2j" and row["joints"] == 2
-    assert row["thesis"] == {"table": "5.2", "success_pct": 80, "mean_dist_cm": 3.67,
-                             "std_dist_cm": 1.60, "trials": 5000, "runs": 10}
+    assert row["thesis"] == {
+        "table": "5.2",
+        "success_pct": 80,
+        "mean_dist_cm": 3.67,
+        "std_dist_cm": 1.60,
+        "trials": 5000,
+        "runs": 10,
+    }
     ours = row["ours"]
     assert ours["fk_trials"] == 3 and ours["physics_trials"] == 0 and ours["runs"] == 1
     assert 0.0 <= ours["success_4cm_pct"] <= 100.0 and ours["mean_dist_cm"] > 0.0

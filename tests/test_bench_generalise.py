@@ -12,8 +12,9 @@ from tests.helpers import ROOT
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_generalise",
-                                                  ROOT / "bench" / "bench_generalise.py")
+    spec = importlib.util.spec_from_file_location(
+        "bench_generalise", ROOT / "bench" / "bench_generalise.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -21,9 +22,14 @@ def _bench():
 
 def _figures(worlds: list[dict]) -> list[tuple]:
     """What must not depend on the workers (the wall-clock real-time factor may)."""
-    return [(w["world_seed"], w["successes"], [(e["seed"], e["success"], e["failure"],
-                                                e["sim_seconds"]) for e in w["episodes"]])
-            for w in worlds]
+    return [
+        (
+            w["world_seed"],
+            w["successes"],
+            [(e["seed"], e["success"], e["failure"], e["sim_seconds"]) for e in w["episodes"]],
+        )
+        for w in worlds
+    ]
 
 
 @pytest.mark.slow
@@ -31,14 +37,19 @@ def test_run_worlds_records_every_episode_in_seed_order():
     bench = _bench()
     cfg = SamplerConfig(max_sim_seconds=0.5)  # a tick or five each: the plumbing, not the tree
     seen = []
-    worlds = bench.run_worlds([31, 30], 2, bench.parse_controllers(""), cfg, workers=1,
-                              on_world=lambda w: seen.append(w["world_seed"]))
+    worlds = bench.run_worlds(
+        [31, 30],
+        2,
+        bench.parse_controllers(""),
+        cfg,
+        workers=1,
+        on_world=lambda w: seen.append(w["world_seed"]),
+    )
     assert [w["world_seed"] for w in worlds] == [31, 30] and sorted(seen) == [30, 31]
     for w in worlds:
         data = sample_scenario(w["world_seed"], cfg)
         assert w["arena"] == data["world"]["arena"]["size"] and len(w["episodes"]) == 2
-        assert all(e["failure"] == "SIM_TIMEOUT" and e["sim_seconds"] <= 1.0
-                   for e in w["episodes"])
+        assert all(e["failure"] == "SIM_TIMEOUT" and e["sim_seconds"] <= 1.0 for e in w["episodes"])
     out = bench.summarise(worlds, bench.parse_controllers(""), 1.0)
     assert out["episodes"] == 4 and out["failures"] == {"SIM_TIMEOUT": 4}
 

@@ -17,8 +17,22 @@ def test_main_lifts_the_can_on_one_seed(tmp_path, capsys):
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     path = tmp_path / "grasp.json"
-    assert bench.main(["--episodes", "1", "--seed", "9500", "--start", "look", "--per-episode",
-                       "--json", str(path)]) == 0
+    assert (
+        bench.main(
+            [
+                "--episodes",
+                "1",
+                "--seed",
+                "9500",
+                "--start",
+                "look",
+                "--per-episode",
+                "--json",
+                str(path),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert printed == path.read_text()
     doc = json.loads(printed)

@@ -24,8 +24,12 @@ def _bench():
 @pytest.mark.slow
 def test_main_scores_the_scripted_dock_on_held_out_seeds(tmp_path, capsys):
     bench = _bench()
-    assert bench.main(["--only", "scripted", "--episodes-eval", "2", "--seed", "7000",
-                       "--out", str(tmp_path)]) == 0
+    assert (
+        bench.main(
+            ["--only", "scripted", "--episodes-eval", "2", "--seed", "7000", "--out", str(tmp_path)]
+        )
+        == 0
+    )
     printed = json.loads(capsys.readouterr().out)
     written = json.loads((tmp_path / "bench_sarsa.json").read_text())
     assert printed == written
@@ -35,7 +39,8 @@ def test_main_scores_the_scripted_dock_on_held_out_seeds(tmp_path, capsys):
     prov = written["provenance"]
     assert prov["seeds"] == [[7000, 7001]] and prov["cpu_s"] > 0
     assert prov["command"].startswith("python ") and prov["command"].endswith(
-        "bench/bench_sarsa.py --only scripted --episodes-eval 2 --seed 7000 --out " + str(tmp_path))
+        "bench/bench_sarsa.py --only scripted --episodes-eval 2 --seed 7000 --out " + str(tmp_path)
+    )
     # the per-episode rows are what eval's controller episode gives on the same seeds
     env = make_env("dock")
     ctrl = make_controller("dock", "scripted")

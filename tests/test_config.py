@@ -29,8 +29,7 @@ ROOT = Path(hybrid_nav.__file__).parent
 # Dataclasses whose names say "config" but that are derived records, built positionally from a
 # Config by code (never set by a user): mac's per-module record from MacConfig, the wrist
 # camera's look record (a cache key) from PerceivingGraspConfig.
-DERIVED_RECORDS = {"hybrid_nav.neural.mac._ModuleConfig",
-                   "hybrid_nav.sensing.grasp.LookConfig"}
+DERIVED_RECORDS = {"hybrid_nav.neural.mac._ModuleConfig", "hybrid_nav.sensing.grasp.LookConfig"}
 
 
 def _package_classes() -> list[type]:
@@ -64,9 +63,17 @@ def test_every_config_class_is_a_strict_model_with_one_line_descriptions(package
     configs = _config_subclasses()  # after importing every module (the fixture)
     names = {c.__name__ for c in configs}
     # the ones the issue names: learners, controllers, sampler, behaviour and controller params
-    assert {*(e.split(":")[1] for e in LEARNER_CONFIGS.values()), "ApproachGains",
-            "DockGains", "IKGraspConfig", "PerceivingGraspConfig", "SamplerConfig",
-            "ControllerParams", "BehaviourParams", "DockGainsParams"} <= names
+    assert {
+        *(e.split(":")[1] for e in LEARNER_CONFIGS.values()),
+        "ApproachGains",
+        "DockGains",
+        "IKGraspConfig",
+        "PerceivingGraspConfig",
+        "SamplerConfig",
+        "ControllerParams",
+        "BehaviourParams",
+        "DockGainsParams",
+    } <= names
     missing = []
     for cls in configs:
         assert cls.model_config.get("extra") == "forbid", cls
@@ -78,27 +85,35 @@ def test_every_config_class_is_a_strict_model_with_one_line_descriptions(package
 
 
 def test_no_config_is_left_a_dataclass(package_classes):
-    left = [f"{c.__module__}.{c.__qualname__}" for c in package_classes
-            if dataclasses.is_dataclass(c) and c.__name__.endswith(("Config", "Gains", "Params"))
-            and f"{c.__module__}.{c.__qualname__}" not in DERIVED_RECORDS]
+    left = [
+        f"{c.__module__}.{c.__qualname__}"
+        for c in package_classes
+        if dataclasses.is_dataclass(c)
+        and c.__name__.endswith(("Config", "Gains", "Params"))
+        and f"{c.__module__}.{c.__qualname__}" not in DERIVED_RECORDS
+    ]
     assert not left, f"configs still dataclasses: {left}"
 
 
 def test_every_params_model_in_the_package_is_a_config(package_classes):
     """Behaviours' and controllers' ``Params`` (their scenario parameters) are Configs."""
-    holders = [c for c in package_classes if isinstance(getattr(c, "Params", None), type)
-               and issubclass(c.Params, BaseModel)]
+    holders = [
+        c
+        for c in package_classes
+        if isinstance(getattr(c, "Params", None), type) and issubclass(c.Params, BaseModel)
+    ]
     assert len(holders) > 15
     assert not [c for c in holders if not issubclass(c.Params, Config)]
 
 
 def test_learner_configs_import_without_torch():
-    code = ("import sys, importlib\n"
-            f"for e in {sorted(LEARNER_CONFIGS.values())!r}:\n"
-            "    m, c = e.split(':'); getattr(importlib.import_module(m), c)()\n"
-            "print('torch' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+    code = (
+        "import sys, importlib\n"
+        f"for e in {sorted(LEARNER_CONFIGS.values())!r}:\n"
+        "    m, c = e.split(':'); getattr(importlib.import_module(m), c)()\n"
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
@@ -122,10 +137,16 @@ def test_set_values_are_validated_by_the_model():
     assert apply_overrides(cfg, ["obs_scale=[1, 2, 3, 4]"]).obs_scale == (1.0, 2.0, 3.0, 4.0)
     assert apply_overrides(SacHerConfig(), ["target_entropy=null"]).target_entropy is None
     assert cfg == GaussianACConfig()  # a copy: the original unchanged
-    bad = {"episodes=null": "expected int", "episodes=1.5": "expected int",
-           "episodes=true": "expected int", "gamma=fast": "expected float",
-           "obs_scale=[1, 2]": "obs_scale", "no_such=1": "unknown option",
-           "obs_scale.x=1": "unknown option", "gamma": "expected KEY=VALUE"}
+    bad = {
+        "episodes=null": "expected int",
+        "episodes=1.5": "expected int",
+        "episodes=true": "expected int",
+        "gamma=fast": "expected float",
+        "obs_scale=[1, 2]": "obs_scale",
+        "no_such=1": "unknown option",
+        "obs_scale.x=1": "unknown option",
+        "gamma": "expected KEY=VALUE",
+    }
     for item, words in bad.items():
         with pytest.raises(ConfigError) as exc:
             apply_overrides(cfg, [item])
@@ -133,15 +154,31 @@ def test_set_values_are_validated_by_the_model():
         assert "\n" not in msg and words in msg and item.split("=")[0] in msg, (item, msg)
 
 
-@pytest.mark.parametrize("item, words", [
-    ("episodes=null", "--set episodes: expected int, got None"),
-    ("no_such_key=1", "--set no_such_key: unknown option"),
-    ("gamma=[0.9]", "--set gamma: expected float"),
-    ("gamma.x=1", "--set gamma.x: unknown option"),
-])
+@pytest.mark.parametrize(
+    "item, words",
+    [
+        ("episodes=null", "--set episodes: expected int, got None"),
+        ("no_such_key=1", "--set no_such_key: unknown option"),
+        ("gamma=[0.9]", "--set gamma: expected float"),
+        ("gamma.x=1", "--set gamma.x: unknown option"),
+    ],
+)
 def test_cli_set_errors_are_one_line_exit_2(tmp_path, capsys, item, words):
-    rc = main(["train", "gaussian_ac", "--task", "pointmass", "--out", str(tmp_path / "x"),
-               "--episodes", "1", "--quiet", "--set", item])
+    rc = main(
+        [
+            "train",
+            "gaussian_ac",
+            "--task",
+            "pointmass",
+            "--out",
+            str(tmp_path / "x"),
+            "--episodes",
+            "1",
+            "--quiet",
+            "--set",
+            item,
+        ]
+    )
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1, err
     assert err.startswith("hybrid-nav: error: ") and words in err, err
@@ -149,8 +186,23 @@ def test_cli_set_errors_are_one_line_exit_2(tmp_path, capsys, item, words):
 
 
 def _train(out: Path, *sets: str) -> tuple[dict, list, dict]:
-    args = ["train", "gaussian_ac", "--task", "pointmass", "--seed", "5", "--quiet",
-            "--episodes", "2", "--eval-every", "10", "--eval-episodes", "1", "--out", str(out)]
+    args = [
+        "train",
+        "gaussian_ac",
+        "--task",
+        "pointmass",
+        "--seed",
+        "5",
+        "--quiet",
+        "--episodes",
+        "2",
+        "--eval-every",
+        "10",
+        "--eval-episodes",
+        "1",
+        "--out",
+        str(out),
+    ]
     for s in sets:
         args += ["--set", s]
     assert main(args) == 0
@@ -202,9 +254,11 @@ def test_replace_validates():
 
 # ------------------------------------------------------------------------------- listings
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    code = ("import sys; from hybrid_nav.cli import main; rc = main(sys.argv[1:]); "
-            "print('TORCH' if 'torch' in sys.modules else 'NO-TORCH', file=sys.stderr); "
-            "sys.exit(rc)")
+    code = (
+        "import sys; from hybrid_nav.cli import main; rc = main(sys.argv[1:]); "
+        "print('TORCH' if 'torch' in sys.modules else 'NO-TORCH', file=sys.stderr); "
+        "sys.exit(rc)"
+    )
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
 
 
@@ -240,8 +294,7 @@ def _walk_properties(schema: dict) -> list[tuple[str, dict]]:
     return found
 
 
-def test_schema_is_json_schema_every_field_described_and_shipped_scenarios_fit(tmp_path,
-                                                                              capsys):
+def test_schema_is_json_schema_every_field_described_and_shipped_scenarios_fit(tmp_path, capsys):
     out = tmp_path / "scenario.schema.json"
     assert main(["schema", "--out", str(out)]) == 0
     schema = json.loads(out.read_text())

@@ -40,8 +40,9 @@ class Boom(Exception):
     pass
 
 
-def test_interrupted_write_leaves_old_file_and_no_temp(tmp_path: Path,
-                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+def test_interrupted_write_leaves_old_file_and_no_temp(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / "results.json"
     path.write_bytes(b"old contents")
     real_fdopen = os.fdopen
@@ -68,8 +69,9 @@ def test_interrupted_write_leaves_old_file_and_no_temp(tmp_path: Path,
     assert os.listdir(tmp_path) == ["results.json"]
 
 
-def test_interrupt_before_rename_leaves_old_file(tmp_path: Path,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_interrupt_before_rename_leaves_old_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / "ckpt.bin"
     path.write_bytes(b"old")
 

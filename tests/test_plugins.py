@@ -72,7 +72,7 @@ class SlowDock(hybrid_nav.Controller):
         return self.factor * np.asarray(self.inner.act(obs))
 '''
 
-SCENARIO = '''name: plugged
+SCENARIO = """name: plugged
 seed: 3
 world:
   arena: {{size: [4.0, 4.0]}}
@@ -86,7 +86,7 @@ world:
 controllers: {{dock: {{name: {name}_dock, factor: 0.4}}}}
 episodes: 1
 limits: {{max_sim_seconds: 5}}
-'''
+"""
 
 
 @pytest.fixture(autouse=True)
@@ -149,14 +149,18 @@ def test_a_plugin_that_does_not_import_is_one_line(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_broken", "plugins:\n  - plug.py\n  - broken.py\n")
     assert main(["validate", str(scenario)]) == 2
     err = one_line_error(capsys)
-    assert err == (f"hybrid-nav: error: {scenario}: plugins[1] (line 7): plugin 'broken.py' "
-                   "does not import: ModuleNotFoundError: No module named "
-                   "'no_such_module_here'")
+    assert err == (
+        f"hybrid-nav: error: {scenario}: plugins[1] (line 7): plugin 'broken.py' "
+        "does not import: ModuleNotFoundError: No module named "
+        "'no_such_module_here'"
+    )
     assert main(["behaviours", "--plugin", "no_such_plugin_module"]) == 2
-    assert one_line_error(capsys) == ("hybrid-nav: error: --plugin: plugin "
-                                       "'no_such_plugin_module' does not import: "
-                                       "ModuleNotFoundError: No module named "
-                                       "'no_such_plugin_module'")
+    assert one_line_error(capsys) == (
+        "hybrid-nav: error: --plugin: plugin "
+        "'no_such_plugin_module' does not import: "
+        "ModuleNotFoundError: No module named "
+        "'no_such_plugin_module'"
+    )
     assert main(["learners", "--plugin", str(tmp_path / "missing.py")]) == 2
     assert "plugin file" in one_line_error(capsys)
 
@@ -164,8 +168,9 @@ def test_a_plugin_that_does_not_import_is_one_line(tmp_path, capsys):
 def test_a_plugins_key_that_is_not_a_list_is_one_line(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_bad", "plugins: plug.py\n")
     assert main(["validate", str(scenario)]) == 2
-    assert one_line_error(capsys).endswith("plugins (line 7): expected a list of plugin "
-                                            "modules or .py files")
+    assert one_line_error(capsys).endswith(
+        "plugins (line 7): expected a list of plugin modules or .py files"
+    )
 
 
 def test_a_name_two_plugins_register_is_one_line_naming_both(tmp_path, capsys):
@@ -176,12 +181,15 @@ def test_a_name_two_plugins_register_is_one_line_naming_both(tmp_path, capsys):
     a, b = str(tmp_path / "a" / "plug.py"), str(tmp_path / "b" / "plug.py")
     assert main(["behaviours", "--plugin", a, "--plugin", b]) == 2
     err = one_line_error(capsys)
-    assert err == (f"hybrid-nav: error: --plugin: plugin '{b}': behaviour 'pause_clash' is "
-                   f"registered twice: by plugin {a} and by plugin {b}")
+    assert err == (
+        f"hybrid-nav: error: --plugin: plugin '{b}': behaviour 'pause_clash' is "
+        f"registered twice: by plugin {a} and by plugin {b}"
+    )
 
 
 def test_a_plugin_behaviour_with_an_untyped_parameter_is_one_line(tmp_path, capsys):
-    (tmp_path / "loose.py").write_text(textwrap.dedent('''
+    (tmp_path / "loose.py").write_text(
+        textwrap.dedent("""
         import py_trees
         import hybrid_nav
 
@@ -189,20 +197,28 @@ def test_a_plugin_behaviour_with_an_untyped_parameter_is_one_line(tmp_path, caps
         class Loose(py_trees.behaviour.Behaviour):
             def __init__(self, name: str, speed=0.5) -> None:
                 super().__init__(name=name)
-    '''))
-    assert main(["validate", "scenarios/lecture.yaml", "--plugin",
-                 str(tmp_path / "loose.py")]) == 2
+    """)
+    )
+    assert main(["validate", "scenarios/lecture.yaml", "--plugin", str(tmp_path / "loose.py")]) == 2
     err = one_line_error(capsys)
     assert "plugin '" in err and "loose.py" in err and "Loose" in err and "'speed'" in err
     assert "no type annotation" in err
 
 
-@pytest.mark.parametrize("params, expected", [
-    ("{seconds: 0.3, colour: red}", "tree.sequence.children[0].pause_p.colour (line 11): "
-                                    "unknown parameter of 'pause_p'; expected seconds, note"),
-    ("{seconds: soon}", "tree.sequence.children[0].pause_p.seconds (line 11): Input should be "
-                        "a valid number"),
-])
+@pytest.mark.parametrize(
+    "params, expected",
+    [
+        (
+            "{seconds: 0.3, colour: red}",
+            "tree.sequence.children[0].pause_p.colour (line 11): "
+            "unknown parameter of 'pause_p'; expected seconds, note",
+        ),
+        (
+            "{seconds: soon}",
+            "tree.sequence.children[0].pause_p.seconds (line 11): Input should be a valid number",
+        ),
+    ],
+)
 def test_a_plugin_behaviours_parameters_are_validated(tmp_path, capsys, params, expected):
     scenario = _write(tmp_path, "pause_p", "plugins: [plug.py]\n")
     scenario.write_text(scenario.read_text().replace("{seconds: 0.3}", params))
@@ -215,8 +231,9 @@ def test_a_plugin_controllers_parameters_are_validated(tmp_path, capsys):
     scenario = _write(tmp_path, "pause_c", "plugins: [plug.py]\n")
     scenario.write_text(scenario.read_text().replace("factor: 0.4", "factor: slow"))
     assert main(["validate", str(scenario)]) == 2
-    assert one_line_error(capsys).endswith("controllers.dock.factor (line 13): expected a "
-                                            "number, got string 'slow'")
+    assert one_line_error(capsys).endswith(
+        "controllers.dock.factor (line 13): expected a number, got string 'slow'"
+    )
 
 
 # ------------------------------------------------------------------------------ the example
@@ -232,8 +249,12 @@ def _example_scenario(tmp_path: Path) -> tuple[Path, list[str]]:
     """The example scenario, and the plugins naming all it uses (without ``success:`` on a
     hybrid_nav that has none)."""
     if HAS_SUCCESS:
-        return EXAMPLE / "scenario.yaml", ["--plugin", "hn_example", "--plugin",
-                                           "hn_example.success"]
+        return EXAMPLE / "scenario.yaml", [
+            "--plugin",
+            "hn_example",
+            "--plugin",
+            "hn_example.success",
+        ]
     data = yaml.safe_load((EXAMPLE / "scenario.yaml").read_text())
     data.pop("success")
     path = tmp_path / "scenario.yaml"
@@ -260,8 +281,24 @@ def test_example_plugin_lists_and_validates(example_path, tmp_path, capsys):
 @pytest.mark.slow
 def test_example_learner_really_learns(example_path, tmp_path, capsys):
     """Ten ARS updates on pointmass beat the untrained (zero) policy on held-out seeds."""
-    assert main(["train", "ars_linear", "--task", "pointmass", "--out", str(tmp_path),
-                 "--episodes", "10", "--plugin", "hn_example", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "ars_linear",
+                "--task",
+                "pointmass",
+                "--out",
+                str(tmp_path),
+                "--episodes",
+                "10",
+                "--plugin",
+                "hn_example",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert "ars_linear/pointmass: 10 episodes" in capsys.readouterr().out
     from hn_example.learner import ArsConfig, ArsLinear
 
@@ -280,8 +317,9 @@ def test_example_learner_really_learns(example_path, tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------ lightness
-@pytest.mark.parametrize("argv", [["behaviours"], ["learners"],
-                                  ["validate", "scenarios/lecture.yaml"]])
+@pytest.mark.parametrize(
+    "argv", [["behaviours"], ["learners"], ["validate", "scenarios/lecture.yaml"]]
+)
 def test_listing_and_validating_import_no_torch_ompl_or_pybullet(argv):
     code = textwrap.dedent(f"""
         import contextlib, io, sys, time
@@ -293,8 +331,9 @@ def test_listing_and_validating_import_no_torch_ompl_or_pybullet(argv):
         print(rc, ",".join(heavy) or "-", round(time.perf_counter() - t0, 3))
     """)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                         env=env, check=True).stdout.split()
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=True
+    ).stdout.split()
     assert out[:2] == ["0", "-"], out
 
 
@@ -302,8 +341,10 @@ def test_listing_and_validating_import_no_torch_ompl_or_pybullet(argv):
 def _sh(cmd: list[str], cwd: Path, env: dict[str, str], log: list[str]) -> str:
     t0 = time.perf_counter()
     done = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
-    log.append(f"$ {' '.join(cmd)}  ({time.perf_counter() - t0:.1f} s, exit "
-               f"{done.returncode})\n{done.stdout}{done.stderr}")
+    log.append(
+        f"$ {' '.join(cmd)}  ({time.perf_counter() - t0:.1f} s, exit "
+        f"{done.returncode})\n{done.stdout}{done.stderr}"
+    )
     assert done.returncode == 0, log[-1]
     return done.stdout
 
@@ -319,27 +360,62 @@ def test_wheel_and_example_plugin_in_a_fresh_venv(tmp_path):
     log: list[str] = []
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     src = tmp_path / "src"  # build from a copy: setuptools writes build/ into the tree
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
-        ".git", ".venv", "out", "bench_out", "build", "*.egg-info", "__pycache__", "results",
-        "docs", ".pytest_cache", ".ruff_cache"))
+    shutil.copytree(
+        ROOT,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".git",
+            ".venv",
+            "out",
+            "bench_out",
+            "build",
+            "*.egg-info",
+            "__pycache__",
+            "results",
+            "docs",
+            ".pytest_cache",
+            ".ruff_cache",
+        ),
+    )
     wheels = tmp_path / "wheels"
-    _sh([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-         "-w", str(wheels), str(src)], tmp_path, env, log)
+    _sh(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(wheels),
+            str(src),
+        ],
+        tmp_path,
+        env,
+        log,
+    )
     wheel = next(wheels.glob("hybrid_nav-*.whl"))
     venv_dir = tmp_path / "venv"
     venv.EnvBuilder(with_pip=False).create(venv_dir)
     py = venv_dir / "bin" / "python"
-    site = Path(subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()"
-                                "['purelib'])"], capture_output=True, text=True,
-                               check=True).stdout.strip())
+    site = Path(
+        subprocess.run(
+            [py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    )
     shared = Path(sysconfig.get_paths()["purelib"])
     lines = [str(shared)] + (["import cmeel_pth"] if (shared / "cmeel.pth").exists() else [])
     (site / "zz_shared_deps.pth").write_text("\n".join(lines) + "\n")
     pip = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q"]
     _sh([*pip, str(wheel)], tmp_path, env, log)
     example = tmp_path / "example_plugin"  # a copy: setuptools writes build/ into the tree
-    shutil.copytree(EXAMPLE, example, ignore=shutil.ignore_patterns(
-        "build", "*.egg-info", "__pycache__"))
+    shutil.copytree(
+        EXAMPLE, example, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__")
+    )
     _sh([*pip, str(example)], tmp_path, env, log)
     outside = tmp_path / "user"
     outside.mkdir()
@@ -348,21 +424,43 @@ def test_wheel_and_example_plugin_in_a_fresh_venv(tmp_path):
         data = yaml.safe_load((outside / "scenario.yaml").read_text())
         data.pop("success")
         (outside / "scenario.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
-    where = _sh([str(py), "-c", "import hybrid_nav, hn_example; print(hybrid_nav.__file__); "
-                 "print(hn_example.__file__)"], outside, env, log)
+    where = _sh(
+        [
+            str(py),
+            "-c",
+            "import hybrid_nav, hn_example; print(hybrid_nav.__file__); print(hn_example.__file__)",
+        ],
+        outside,
+        env,
+        log,
+    )
     assert all(line.startswith(str(venv_dir)) for line in where.split()), where
     cli = str(venv_dir / "bin" / "hybrid-nav")
     out = _sh([cli, "behaviours"], outside, env, log)
     assert "back_off_odometry  [behaviour]" in out and "(entry point hn-example-plugin)" in out
     assert "ars_linear  [pointmass]" in _sh([cli, "learners"], outside, env, log)
-    assert "ok (tree inline, 13 nodes" in _sh([cli, "validate", "scenario.yaml"], outside, env,
-                                              log)
+    assert "ok (tree inline, 13 nodes" in _sh([cli, "validate", "scenario.yaml"], outside, env, log)
     out = _sh([cli, "run", "scenario.yaml", "--out", "out", "--quiet"], outside, env, log)
     doc = json.loads((outside / "out" / "results.json").read_text())
     assert doc["episodes"][0]["phases"][-1]["name"] == "dock"
     if HAS_SUCCESS:
         assert "1/1 episodes succeeded" in out, out
-    out = _sh([cli, "train", "ars_linear", "--task", "pointmass", "--out", "ars", "--episodes",
-               "10", "--quiet"], outside, env, log)
+    out = _sh(
+        [
+            cli,
+            "train",
+            "ars_linear",
+            "--task",
+            "pointmass",
+            "--out",
+            "ars",
+            "--episodes",
+            "10",
+            "--quiet",
+        ],
+        outside,
+        env,
+        log,
+    )
     assert "ars_linear/pointmass: 10 episodes" in out
     print("\n".join(log))  # the command log (pytest -s shows it)

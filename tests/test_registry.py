@@ -44,9 +44,17 @@ def fresh():
 
 
 def _modules_after(code: str) -> set[str]:
-    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code) +
-                          "\nimport sys; print(' '.join(sorted(sys.modules)))"],
-                         capture_output=True, text=True, cwd=ROOT, check=True)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            textwrap.dedent(code) + "\nimport sys; print(' '.join(sorted(sys.modules)))",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=True,
+    )
     return set(out.stdout.split())
 
 
@@ -61,9 +69,16 @@ def test_listing_every_kind_imports_no_entry():
         assert learner_tasks("sac_her") == ("reach", "push") and learner_summary("sarsa")
         assert "lecture" in registry("tree") and "wander" in registry("behaviour")
     """)
-    heavy = {"torch", "ompl", "pybullet", "hybrid_nav.controllers.scripted",
-             "hybrid_nav.controllers.ik_grasp", "hybrid_nav.neural.sarsa",
-             "hybrid_nav.neural.sac_her", "hybrid_nav.neural.actor_critic"}
+    heavy = {
+        "torch",
+        "ompl",
+        "pybullet",
+        "hybrid_nav.controllers.scripted",
+        "hybrid_nav.controllers.ik_grasp",
+        "hybrid_nav.neural.sarsa",
+        "hybrid_nav.neural.sac_her",
+        "hybrid_nav.neural.actor_critic",
+    }
     assert not heavy & mods
 
 
@@ -140,12 +155,14 @@ def test_a_key_registered_twice_by_two_sources_is_one_line(fresh):
     hybrid_nav.controller("dock", "twice")(A)
     hybrid_nav.controller("dock", "twice")(A)  # the same class again: no clash
     with pytest.raises(RegistryError) as exc:
-        registry("controller").register(Spec("controller", "twice", B, phases=("dock",),
-                                             source="plugin b.py"))
+        registry("controller").register(
+            Spec("controller", "twice", B, phases=("dock",), source="plugin b.py")
+        )
     msg = str(exc.value)
     assert "\n" not in msg
-    assert msg == ("controller 'dock.twice' is registered twice: by module test_registry and "
-                   "by plugin b.py")
+    assert msg == (
+        "controller 'dock.twice' is registered twice: by module test_registry and by plugin b.py"
+    )
     with pytest.raises(RegistryError, match="controller 'dock.scripted' is registered twice"):
         hybrid_nav.controller("dock", "scripted")(B)
     with pytest.raises(RegistryError, match="unknown phase 'dance'"):
@@ -164,22 +181,29 @@ def test_plain_py_trees_behaviour_params_from_its_signature(fresh):
 
         def update(self):
             self.k += 1
-            return py_trees.common.Status.SUCCESS if self.k >= self.n else \
-                py_trees.common.Status.RUNNING
+            return (
+                py_trees.common.Status.SUCCESS
+                if self.k >= self.n
+                else py_trees.common.Status.RUNNING
+            )
 
     node = build_tree({"count_to": {"n": 2, "name": "two"}})
     assert isinstance(node, CountTo) and node.n == 2 and node.name == "two"
     entry = next(e for e in describe() if e["name"] == "count_to")
     assert [p["name"] for p in entry["params"]] == ["n", "label"]
-    assert entry["summary"] == "SUCCESS after n ticks." and entry["source"] == \
-        "module test_registry"
+    assert (
+        entry["summary"] == "SUCCESS after n ticks." and entry["source"] == "module test_registry"
+    )
     data = {"tree": {"count_to": {"n": "many"}}}
     with pytest.raises(ScenarioError) as exc:
         build_tree(data["tree"], "s.yaml", data)
     assert str(exc.value).startswith("s.yaml: tree.count_to.n: ")
     assert "valid integer" in str(exc.value)
-    with pytest.raises(ScenarioError, match=r"unknown parameter of 'count_to'; expected n, "
-                                            r"label"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"unknown parameter of 'count_to'; expected n, "
+        r"label",
+    ):
         build_tree({"count_to": {"m": 1}}, "s.yaml")
 
 
@@ -200,8 +224,10 @@ def test_behaviours_and_trees_share_one_namespace(fresh):
         def __init__(self, name: str) -> None:
             super().__init__(name=name)
 
-    with pytest.raises(RegistryError, match="behaviour 'lecture' is registered twice: by "
-                                            "hybrid_nav \\(as a tree\\)"):
+    with pytest.raises(
+        RegistryError,
+        match="behaviour 'lecture' is registered twice: by hybrid_nav \\(as a tree\\)",
+    ):
         hybrid_nav.behaviour("lecture")(Lecture)
 
 
@@ -228,11 +254,18 @@ def _distribution(tmp_path: Path, groups: dict[str, dict[str, str]]) -> Path:
 
 def test_entry_points_register_lazily_with_their_distribution(tmp_path, monkeypatch):
     pkg = tmp_path / "site" / "fake_plugin_mod.py"
-    site = _distribution(tmp_path, {
-        "hybrid_nav.controllers": {"dock.ep_servo": "fake_plugin_mod:Servo"},
-        "hybrid_nav.learners": {"ep_learner": "fake_plugin_mod:Tiny [dock,pointmass]",
-                                "ep_plain": "fake_plugin_mod:Tiny"}})
-    pkg.write_text(textwrap.dedent("""
+    site = _distribution(
+        tmp_path,
+        {
+            "hybrid_nav.controllers": {"dock.ep_servo": "fake_plugin_mod:Servo"},
+            "hybrid_nav.learners": {
+                "ep_learner": "fake_plugin_mod:Tiny [dock,pointmass]",
+                "ep_plain": "fake_plugin_mod:Tiny",
+            },
+        },
+    )
+    pkg.write_text(
+        textwrap.dedent("""
         import hybrid_nav
         from hybrid_nav.neural.base import Learner
 
@@ -242,7 +275,8 @@ def test_entry_points_register_lazily_with_their_distribution(tmp_path, monkeypa
         class Tiny(Learner):
             '''An entry point's learner.'''
             tasks = ("dock",)
-    """))
+    """)
+    )
     monkeypatch.syspath_prepend(str(site))
     controllers = Registry("controller")
     spec = controllers.get("dock.ep_servo")
@@ -260,9 +294,12 @@ def test_entry_points_register_lazily_with_their_distribution(tmp_path, monkeypa
 def test_an_entry_point_controller_name_without_phase_is_one_line(tmp_path, monkeypatch):
     site = _distribution(tmp_path, {"hybrid_nav.controllers": {"servo": "x:Y"}})
     monkeypatch.syspath_prepend(str(site))
-    with pytest.raises(RegistryError, match=r"entry point 'servo' of group "
-                                            r"hybrid_nav.controllers \(distribution fake-dist\): "
-                                            r"expected PHASE.NAME"):
+    with pytest.raises(
+        RegistryError,
+        match=r"entry point 'servo' of group "
+        r"hybrid_nav.controllers \(distribution fake-dist\): "
+        r"expected PHASE.NAME",
+    ):
         Registry("controller").keys()
 
 
@@ -271,8 +308,7 @@ def test_top_level_api_is_lazy():
         import hybrid_nav
         assert "make_controller" in dir(hybrid_nav)
     """)
-    assert not {"hybrid_nav.controllers.base", "hybrid_nav.behaviours", "torch",
-                "pybullet"} & mods
+    assert not {"hybrid_nav.controllers.base", "hybrid_nav.behaviours", "torch", "pybullet"} & mods
     assert hybrid_nav.Controller.__name__ == "Controller"
     assert hybrid_nav.ControllerParams is ControllerParams
     with pytest.raises(AttributeError):

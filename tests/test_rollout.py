@@ -12,8 +12,13 @@ def test_rollout_episode_runs_to_the_time_limit_and_calls_hooks() -> None:
     env = gym.make("CartPole-v1", max_episode_steps=20)
     seen: list[Step] = []
     resets: list[object] = []
-    ep = rollout_episode(lambda obs: 0 if obs[2] > 0 else 1, env, 3,
-                         on_reset=lambda obs, info: resets.append(obs), on_step=seen.append)
+    ep = rollout_episode(
+        lambda obs: 0 if obs[2] > 0 else 1,
+        env,
+        3,
+        on_reset=lambda obs, info: resets.append(obs),
+        on_step=seen.append,
+    )
     assert len(resets) == 1 and ep.steps == len(seen) and ep.seed == 3
     assert ep.ret == sum(s.reward for s in seen)
     assert seen[-1].terminated or seen[-1].truncated
@@ -45,8 +50,14 @@ def test_stop_at_reset_can_end_an_episode_before_its_first_step() -> None:
 def test_reset_options_reach_the_env() -> None:
     env = gym.make("CartPole-v1")
     starts: list[object] = []
-    rollout_episode(lambda obs: 0, env, 0, reset_options={"low": 0.04, "high": 0.05},
-                    on_reset=lambda obs, info: starts.append(obs), max_steps=1)
+    rollout_episode(
+        lambda obs: 0,
+        env,
+        0,
+        reset_options={"low": 0.04, "high": 0.05},
+        on_reset=lambda obs, info: starts.append(obs),
+        max_steps=1,
+    )
     assert np.all((np.asarray(starts[0]) >= 0.04) & (np.asarray(starts[0]) <= 0.05))
 
 

@@ -40,28 +40,70 @@ def run_cli_error(path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 
 # (old text in lecture.yaml, replacement, key path, text marking the line, expected message)
 BAD_CASES = {
-    "unknown_key": ("  arena: {size: [6.0, 6.0]}", "  arena: {size: [6.0, 6.0], colour: red}",
-                    "world.arena.colour", "arena:", "unknown key"),
+    "unknown_key": (
+        "  arena: {size: [6.0, 6.0]}",
+        "  arena: {size: [6.0, 6.0], colour: red}",
+        "world.arena.colour",
+        "arena:",
+        "unknown key",
+    ),
     "unknown_top_key": ("episodes: 10", "episode: 10", "episode", "episode:", "unknown key"),
-    "wrong_type_int": ("episodes: 10", "episodes: ten", "episodes", "episodes:",
-                       "expected an integer, got string 'ten'"),
-    "wrong_type_tuple": ("size: [6.0, 6.0]", "size: big", "world.arena.size", "arena:",
-                         "valid tuple"),
-    "wrong_type_nested": ("position: [0.5, 1.0]", "position: [0.5, one]",
-                          "world.obstacles[0].position[1]", "position: [0.5, one]",
-                          "expected a number, got string 'one'"),
-    "table_outside": ("table: {position: [2.0, 0.0]", "table: {position: [2.9, 0.0]",
-                      "world.table.position", "table:", "table to lie inside the arena"),
-    "obstacle_outside": ("position: [0.5, 1.0]", "position: [3.5, 1.0]",
-                         "world.obstacles[0].position", "position: [3.5, 1.0]",
-                         "obstacle to lie inside the arena"),
-    "obstacle_overlaps_table": ("position: [0.5, 1.0]", "position: [2.0, 0.3]",
-                                "world.obstacles[0].position", "position: [2.0, 0.3]",
-                                "not to overlap the table"),
-    "unknown_colour": ("colour: red}", "colour: purple}", "world.landmark.colour", "landmark:",
-                       "unknown colour 'purple'; expected one of red, green"),
-    "colour_out_of_range": ("colour: blue}", "colour: [0.1, 2.0, 0.3]}",
-                            "world.distractors[0].colour", "[0.1, 2.0, 0.3]", "0..1"),
+    "wrong_type_int": (
+        "episodes: 10",
+        "episodes: ten",
+        "episodes",
+        "episodes:",
+        "expected an integer, got string 'ten'",
+    ),
+    "wrong_type_tuple": (
+        "size: [6.0, 6.0]",
+        "size: big",
+        "world.arena.size",
+        "arena:",
+        "valid tuple",
+    ),
+    "wrong_type_nested": (
+        "position: [0.5, 1.0]",
+        "position: [0.5, one]",
+        "world.obstacles[0].position[1]",
+        "position: [0.5, one]",
+        "expected a number, got string 'one'",
+    ),
+    "table_outside": (
+        "table: {position: [2.0, 0.0]",
+        "table: {position: [2.9, 0.0]",
+        "world.table.position",
+        "table:",
+        "table to lie inside the arena",
+    ),
+    "obstacle_outside": (
+        "position: [0.5, 1.0]",
+        "position: [3.5, 1.0]",
+        "world.obstacles[0].position",
+        "position: [3.5, 1.0]",
+        "obstacle to lie inside the arena",
+    ),
+    "obstacle_overlaps_table": (
+        "position: [0.5, 1.0]",
+        "position: [2.0, 0.3]",
+        "world.obstacles[0].position",
+        "position: [2.0, 0.3]",
+        "not to overlap the table",
+    ),
+    "unknown_colour": (
+        "colour: red}",
+        "colour: purple}",
+        "world.landmark.colour",
+        "landmark:",
+        "unknown colour 'purple'; expected one of red, green",
+    ),
+    "colour_out_of_range": (
+        "colour: blue}",
+        "colour: [0.1, 2.0, 0.3]}",
+        "world.distractors[0].colour",
+        "[0.1, 2.0, 0.3]",
+        "0..1",
+    ),
 }
 
 
@@ -70,51 +112,125 @@ DECOY = "  decoys:\n    - {position: [%s]}\n  distractors:"
 # Through `hybrid-nav validate`: no coercion of quoted numbers or booleans, one message for a
 # bad start, geometry of fixed starts, distractors and decoys.
 VALIDATE_CASES = {
-    "seed_bool": ("seed: 0", "seed: true", "seed", "seed:",
-                  "expected an integer, got boolean true"),
-    "episodes_quoted": ("episodes: 10", 'episodes: "10"', "episodes", "episodes:",
-                        "expected an integer, got string '10'"),
-    "arena_size_quoted": ("size: [6.0, 6.0]", 'size: ["6", "6"]', "world.arena.size[0]",
-                          "arena:", "expected a number, got string '6'"),
-    "table_yaw_bool": ("yaw_deg: 0}", "yaw_deg: no}", "world.table.yaw_deg", "table:",
-                       "expected a number, got boolean false"),
-    "name_not_string": ("name: lecture", "name: 12", "name", "name:",
-                        "expected a name (string), got 12"),
-    "start_pair": ("start: random", "start: [0, 0]", "world.robot.start", "robot:",
-                   "expected 'random' or [x, y, yaw_deg], got a list of 2"),
-    "start_typo": ("start: random", "start: randm", "world.robot.start", "robot:",
-                   "expected 'random' or [x, y, yaw_deg], got string 'randm'"),
-    "start_on_obstacle": ("start: random", "start: [0.3, 0.6, 45]", "world.robot.start",
-                          "robot:", "expected a start clear of obstacles[0]"),
-    "start_on_table": ("start: random", "start: [1.5, 0.2, 0]", "world.robot.start", "robot:",
-                       "expected a start clear of the table"),
-    "distractor_on_obstacle": ("position: [-1.5, -2.0], colour: blue",
-                               "position: [0.7, 1.2], colour: blue",
-                               "world.distractors[0].position", "[0.7, 1.2], colour: blue",
-                               "expected the distractor not to overlap obstacles[0]"),
-    "decoy_on_table": ("  distractors:", DECOY % "1.5, 0.2", "world.decoys[0].position",
-                       "- {position: [1.5, 0.2]}", "expected the decoy not to overlap the table"),
-    "decoy_on_obstacle": ("  distractors:", DECOY % "0.5, 0.5", "world.decoys[0].position",
-                          "- {position: [0.5, 0.5]}",
-                          "expected the decoy not to overlap obstacles[0]"),
-    "decoy_outside": ("  distractors:", DECOY % "-2.9, 0.0", "world.decoys[0].position",
-                      "- {position: [-2.9, 0.0]}", "expected the decoy to lie inside the arena"),
-    "posters_negative_count": ("  arena: {size: [6.0, 6.0]}",
-                               "  arena: {size: [6.0, 6.0], posters: {count: -3}}",
-                               "world.arena.posters.count", "arena:",
-                               "greater than or equal to 0"),
-    "posters_bad_range": ("  arena: {size: [6.0, 6.0]}",
-                          "  arena: {size: [6.0, 6.0], posters: {count: 4, width_m: [1.0, 0.2]}}",
-                          "world.arena.posters.width_m", "arena:",
-                          "expected [min, max] in metres"),
-    "decoy_unknown_key": ("  distractors:", DECOY % "0.5, -1.0], colour: [1, 0, 0",
-                          "world.decoys[0].colour", "- {position: [0.5, -1.0]", "unknown key"),
+    "seed_bool": (
+        "seed: 0",
+        "seed: true",
+        "seed",
+        "seed:",
+        "expected an integer, got boolean true",
+    ),
+    "episodes_quoted": (
+        "episodes: 10",
+        'episodes: "10"',
+        "episodes",
+        "episodes:",
+        "expected an integer, got string '10'",
+    ),
+    "arena_size_quoted": (
+        "size: [6.0, 6.0]",
+        'size: ["6", "6"]',
+        "world.arena.size[0]",
+        "arena:",
+        "expected a number, got string '6'",
+    ),
+    "table_yaw_bool": (
+        "yaw_deg: 0}",
+        "yaw_deg: no}",
+        "world.table.yaw_deg",
+        "table:",
+        "expected a number, got boolean false",
+    ),
+    "name_not_string": (
+        "name: lecture",
+        "name: 12",
+        "name",
+        "name:",
+        "expected a name (string), got 12",
+    ),
+    "start_pair": (
+        "start: random",
+        "start: [0, 0]",
+        "world.robot.start",
+        "robot:",
+        "expected 'random' or [x, y, yaw_deg], got a list of 2",
+    ),
+    "start_typo": (
+        "start: random",
+        "start: randm",
+        "world.robot.start",
+        "robot:",
+        "expected 'random' or [x, y, yaw_deg], got string 'randm'",
+    ),
+    "start_on_obstacle": (
+        "start: random",
+        "start: [0.3, 0.6, 45]",
+        "world.robot.start",
+        "robot:",
+        "expected a start clear of obstacles[0]",
+    ),
+    "start_on_table": (
+        "start: random",
+        "start: [1.5, 0.2, 0]",
+        "world.robot.start",
+        "robot:",
+        "expected a start clear of the table",
+    ),
+    "distractor_on_obstacle": (
+        "position: [-1.5, -2.0], colour: blue",
+        "position: [0.7, 1.2], colour: blue",
+        "world.distractors[0].position",
+        "[0.7, 1.2], colour: blue",
+        "expected the distractor not to overlap obstacles[0]",
+    ),
+    "decoy_on_table": (
+        "  distractors:",
+        DECOY % "1.5, 0.2",
+        "world.decoys[0].position",
+        "- {position: [1.5, 0.2]}",
+        "expected the decoy not to overlap the table",
+    ),
+    "decoy_on_obstacle": (
+        "  distractors:",
+        DECOY % "0.5, 0.5",
+        "world.decoys[0].position",
+        "- {position: [0.5, 0.5]}",
+        "expected the decoy not to overlap obstacles[0]",
+    ),
+    "decoy_outside": (
+        "  distractors:",
+        DECOY % "-2.9, 0.0",
+        "world.decoys[0].position",
+        "- {position: [-2.9, 0.0]}",
+        "expected the decoy to lie inside the arena",
+    ),
+    "posters_negative_count": (
+        "  arena: {size: [6.0, 6.0]}",
+        "  arena: {size: [6.0, 6.0], posters: {count: -3}}",
+        "world.arena.posters.count",
+        "arena:",
+        "greater than or equal to 0",
+    ),
+    "posters_bad_range": (
+        "  arena: {size: [6.0, 6.0]}",
+        "  arena: {size: [6.0, 6.0], posters: {count: 4, width_m: [1.0, 0.2]}}",
+        "world.arena.posters.width_m",
+        "arena:",
+        "expected [min, max] in metres",
+    ),
+    "decoy_unknown_key": (
+        "  distractors:",
+        DECOY % "0.5, -1.0], colour: [1, 0, 0",
+        "world.decoys[0].colour",
+        "- {position: [0.5, -1.0]",
+        "unknown key",
+    ),
 }
 
 
 @pytest.mark.parametrize("case", sorted(VALIDATE_CASES))
-def test_validate_rejects_with_one_line(case: str, tmp_path: Path,
-                                        capsys: pytest.CaptureFixture[str]) -> None:
+def test_validate_rejects_with_one_line(
+    case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     old, new, key, marker, expected = VALIDATE_CASES[case]
     path = variant(tmp_path, old, new)
     rc = main(["validate", str(path)])
@@ -128,7 +244,8 @@ def test_validate_rejects_with_one_line(case: str, tmp_path: Path,
 
 
 def test_validate_accepts_colour_names_in_any_case_and_clear_starts(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = variant(tmp_path, "colour: red}", "colour: Red}", "ok.yaml")
     text = path.read_text().replace("colour: blue}", "colour: BLUE}")
     text = text.replace("start: random", "start: [-0.5, 1.0, 0]")  # beside the obstacle
@@ -161,17 +278,20 @@ def test_bad_scenario_is_one_line_with_key_path_and_line(
     assert expected in msg, msg
 
 
-def test_malformed_yaml_names_the_line(tmp_path: Path,
-                                       capsys: pytest.CaptureFixture[str]) -> None:
+def test_malformed_yaml_names_the_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = variant(tmp_path, "tree: lecture", "tree: [lecture")
     msg = run_cli_error(path, tmp_path, capsys)
     # PyYAML notices the unclosed list where the next key starts
-    assert re.search(rf"{re.escape(str(path))}: <yaml> \(line {line_of(path, 'controllers')}\)"
-                     r": malformed YAML: ", msg), msg
+    assert re.search(
+        rf"{re.escape(str(path))}: <yaml> \(line {line_of(path, 'controllers')}\)"
+        r": malformed YAML: ",
+        msg,
+    ), msg
 
 
-def test_bad_indentation_is_malformed_yaml(tmp_path: Path,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_indentation_is_malformed_yaml(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = variant(tmp_path, "  table: {position", "   table: {position")
     msg = run_cli_error(path, tmp_path, capsys)
     assert "malformed YAML" in msg and "(line " in msg
@@ -189,8 +309,9 @@ def test_missing_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert "cannot read file" in msg
 
 
-def test_perceive_reports_bad_scenario_too(tmp_path: Path,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_perceive_reports_bad_scenario_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = variant(tmp_path, "colour: red}", "colour: purple}")
     rc = main(["perceive", str(path), "--samples", "1", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
@@ -210,8 +331,11 @@ def test_lecture_scenario_loads() -> None:
     assert [(d.position, d.colour) for d in w.distractors][0] == ((-1.5, -2.0), "blue")
     assert {d.colour for d in w.distractors} >= {"blue", "green"}
     assert s.tree == "lecture"
-    assert (s.controllers.approach.name, s.controllers.dock.name, s.controllers.grasp.name) == \
-        ("scripted", "scripted", "ik")
+    assert (s.controllers.approach.name, s.controllers.dock.name, s.controllers.grasp.name) == (
+        "scripted",
+        "scripted",
+        "ik",
+    )
     assert s.episodes == 10 and s.limits.max_sim_seconds == 180
 
 
@@ -229,6 +353,9 @@ def test_minimal_scenario_uses_defaults() -> None:
 
 
 def test_parse_error_without_lines_has_no_line() -> None:
-    with pytest.raises(ScenarioError, match=r"^f\.yaml: world\.table\.position: expected the "
-                                            r"table to lie inside the arena$"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^f\.yaml: world\.table\.position: expected the "
+        r"table to lie inside the arena$",
+    ):
         parse_scenario({"world": {"table": {"position": [9.0, 0.0]}}}, "f.yaml")

@@ -21,15 +21,35 @@ from hybrid_nav.success import success_condition
 
 START = [0.2, 0.4, 10.0]
 WAIT_STOP = {"sequence": {"children": [{"wait": {"seconds": 0.5}}, "stop_robot"]}}
-WALK = {"failure_is_success": {"child": {"timeout": {"seconds": 2.0, "child": {"sequence": {
-    "memory": False, "children": ["take_omni_picture", {"wander": {"speed": 0.5}}]}}}}}}
+WALK = {
+    "failure_is_success": {
+        "child": {
+            "timeout": {
+                "seconds": 2.0,
+                "child": {
+                    "sequence": {
+                        "memory": False,
+                        "children": ["take_omni_picture", {"wander": {"speed": 0.5}}],
+                    }
+                },
+            }
+        }
+    }
+}
 """Wander for 2 sim seconds (moves the robot about 0.35 m), then go on."""
 
 
-def scenario(tree: Any, success: Any = None, start: Any = START, seconds: float = 4.0,
-             **extra: Any) -> dict[str, Any]:
-    data = {"name": "succ", "seed": 7, "world": {"robot": {"start": start}}, "tree": tree,
-            "limits": {"max_sim_seconds": seconds}, **extra}
+def scenario(
+    tree: Any, success: Any = None, start: Any = START, seconds: float = 4.0, **extra: Any
+) -> dict[str, Any]:
+    data = {
+        "name": "succ",
+        "seed": 7,
+        "world": {"robot": {"start": start}},
+        "tree": tree,
+        "limits": {"max_sim_seconds": seconds},
+        **extra,
+    }
     if success is not None:
         data["success"] = success
     return data
@@ -54,13 +74,15 @@ def test_a_tree_with_a_grasp_defaults_to_can_lifted():
     for tree in ("lecture", "charging", {"sequence": {"children": ["dock", "grasp"]}}):
         sc = parse_scenario(scenario(tree))
         assert [c.name for c in default_choices(scenario_tree(sc))] == ["can_lifted"], tree
-    assert [c.name for c in default_choices(scenario_tree(parse_scenario(
-        scenario(WAIT_STOP))))] == ["tree"]
+    assert [
+        c.name for c in default_choices(scenario_tree(parse_scenario(scenario(WAIT_STOP))))
+    ] == ["tree"]
 
 
 def test_at_pose_reads_where_the_robot_really_is():
-    here = {"at_pose": {"x": 0.2, "y": 0.4, "yaw_deg": 10.0, "tolerance_m": 0.05,
-                        "tolerance_deg": 3.0}}
+    here = {
+        "at_pose": {"x": 0.2, "y": 0.4, "yaw_deg": 10.0, "tolerance_m": 0.05, "tolerance_deg": 3.0}
+    }
     _, ep = episode(scenario(WAIT_STOP, here))
     assert ep["success"], ep
     _, ep = episode(scenario({"sequence": {"children": [WALK, "stop_robot"]}}, here))
@@ -73,8 +95,14 @@ def test_at_pose_reads_where_the_robot_really_is():
 
 def test_docked_after_a_dock_and_not_after_a_stop():
     near = [0.9, 0.05, 5.0]  # the base's front 0.4 m from the table's face: not docked yet
-    _, ep = episode(scenario({"sequence": {"children": ["dock", "stop_robot"]}},
-                             ["docked", "tree"], start=near, seconds=12.0))
+    _, ep = episode(
+        scenario(
+            {"sequence": {"children": ["dock", "stop_robot"]}},
+            ["docked", "tree"],
+            start=near,
+            seconds=12.0,
+        )
+    )
     assert ep["success"], ep
     assert [p["name"] for p in ep["phases"]] == ["dock"]
     _, ep = episode(scenario(WAIT_STOP, "docked", start=near))
@@ -95,12 +123,15 @@ def test_home_is_where_the_snapshot_was_taken():
 
 
 def test_a_list_needs_all_and_the_failure_names_the_one_that_failed():
-    doc, ep = episode(scenario(WAIT_STOP, ["tree", {"at_pose": {"x": 2.5, "y": 2.5}},
-                                           "home_reached"]))
+    doc, ep = episode(
+        scenario(WAIT_STOP, ["tree", {"at_pose": {"x": 2.5, "y": 2.5}}, "home_reached"])
+    )
     assert [c["name"] for c in doc["success_rule"]] == ["tree", "at_pose", "home_reached"]
-    assert ep["success_conditions"] == [{"name": "tree", "met": True},
-                                        {"name": "at_pose", "met": False},
-                                        {"name": "home_reached", "met": True}]
+    assert ep["success_conditions"] == [
+        {"name": "tree", "met": True},
+        {"name": "at_pose", "met": False},
+        {"name": "home_reached", "met": True},
+    ]
     assert not ep["success"] and ep["failure"] == "AT_POSE_NOT_MET"
     _, ep = episode(scenario(WAIT_STOP, ["tree", "home_reached"]))
     assert ep["success"]
@@ -127,22 +158,45 @@ def test_results_json_names_the_rule(tmp_path: Path):
     path.write_text(json.dumps(scenario(WAIT_STOP, [{"at_pose": {"x": 0.2, "y": 0.4}}])))
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 0
     doc = json.loads((tmp_path / "o" / "results.json").read_text())
-    assert doc["success_rule"] == [{"name": "at_pose", "params": {
-        "x": 0.2, "y": 0.4, "yaw_deg": None, "tolerance_m": 0.2, "tolerance_deg": 15.0}}]
+    assert doc["success_rule"] == [
+        {
+            "name": "at_pose",
+            "params": {
+                "x": 0.2,
+                "y": 0.4,
+                "yaw_deg": None,
+                "tolerance_m": 0.2,
+                "tolerance_deg": 15.0,
+            },
+        }
+    ]
     assert doc["success_rate"] == 1.0
 
 
-@pytest.mark.parametrize(("text", "where"), [
-    ("success: bogus\n", "success (line 2): unknown success condition 'bogus'; expected one of "
-                         "at_pose, can_lifted, docked"),
-    ("success:\n  - tree\n  - at_pose: {x: 1, y: 2, z: 3}\n",
-     "success[1].at_pose.z (line 4): unknown parameter of 'at_pose'; expected x, y, yaw_deg"),
-    ("success: {at_pose: {x: 1}}\n", "success.at_pose.y (line 2): required parameter"),
-    ("success: {can_lifted: {height_m: -1}}\n", "success.can_lifted.height_m (line 2): "),
-    ("success: []\n", "success (line 2): expected a condition name, {NAME: {params}} or a list"),
-    ("success: {docked: 3}\n", "success.docked (line 2): expected a mapping of 'docked' "
-                               "parameters"),
-])
+@pytest.mark.parametrize(
+    ("text", "where"),
+    [
+        (
+            "success: bogus\n",
+            "success (line 2): unknown success condition 'bogus'; expected one of "
+            "at_pose, can_lifted, docked",
+        ),
+        (
+            "success:\n  - tree\n  - at_pose: {x: 1, y: 2, z: 3}\n",
+            "success[1].at_pose.z (line 4): unknown parameter of 'at_pose'; expected x, y, yaw_deg",
+        ),
+        ("success: {at_pose: {x: 1}}\n", "success.at_pose.y (line 2): required parameter"),
+        ("success: {can_lifted: {height_m: -1}}\n", "success.can_lifted.height_m (line 2): "),
+        (
+            "success: []\n",
+            "success (line 2): expected a condition name, {NAME: {params}} or a list",
+        ),
+        (
+            "success: {docked: 3}\n",
+            "success.docked (line 2): expected a mapping of 'docked' parameters",
+        ),
+    ],
+)
 def test_bad_success_is_one_line_exit_2(tmp_path: Path, capsys, text: str, where: str):
     from hybrid_nav.cli import main
 
@@ -208,28 +262,30 @@ def test_a_plugin_condition_is_found_validated_and_scored(plugin, tmp_path: Path
     assert spec.params.model_fields["x"].description == "the line (m)"
     _, ep = episode(scenario(WAIT_STOP, [{"east_of": {"x": 0.0}}, "stood_still"]))
     assert ep["success"], ep
-    _, ep = episode(scenario({"sequence": {"children": [WALK, "stop_robot"]}},
-                             ["east_of", "stood_still"]))
+    _, ep = episode(
+        scenario({"sequence": {"children": [WALK, "stop_robot"]}}, ["east_of", "stood_still"])
+    )
     assert ep["success_conditions"][1] == {"name": "stood_still", "met": False}
     assert ep["failure"] == "STOOD_STILL_NOT_MET"
     with pytest.raises(ScenarioError, match=r"success.east_of.y: unknown parameter of 'east_of'"):
         parse_scenario(scenario(WAIT_STOP, {"east_of": {"y": 1}}))
 
 
-def test_an_entry_point_condition_imports_when_a_scenario_names_it(tmp_path: Path,
-                                                                   monkeypatch):
+def test_an_entry_point_condition_imports_when_a_scenario_names_it(tmp_path: Path, monkeypatch):
     """As an installed distribution's ``hybrid_nav.success`` entry point registers it: a spec
     whose entry point is a string, imported only when a scenario uses it."""
     from hybrid_nav.registry import Spec
 
-    (tmp_path / "ep_success.py").write_text(textwrap.dedent('''
+    (tmp_path / "ep_success.py").write_text(
+        textwrap.dedent('''
         from hybrid_nav.success import success_condition
 
         @success_condition("west_of")
         def west_of(truth, *, x: float = 0.0) -> bool:
             """The robot ends west of X = x."""
             return truth.pose()[0] < x
-    '''))
+    ''')
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     reg = registry("success")
     reg.register(Spec("success", "west_of", "ep_success:west_of", source="entry point ep"))
@@ -247,18 +303,23 @@ def test_a_name_taken_twice_and_an_untyped_parameter_are_registry_errors():
     with pytest.raises(RegistryError, match="success 'docked' is registered twice"):
         success_condition("docked")(lambda truth: True)
     with pytest.raises(RegistryError, match="parameter 'radius' has no type annotation"):
+
         @success_condition("untyped")
         def untyped(truth, radius=1.0):  # noqa: ANN001
             return True
+
     assert "untyped" not in registry("success")
 
 
 def test_listing_the_conditions_imports_no_simulator():
     import subprocess
 
-    code = ("import sys; from hybrid_nav.registry import registry; "
-            "print(registry('success').keys()); "
-            "print([m for m in ('pybullet', 'torch', 'ompl') if m in sys.modules])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.splitlines()
+    code = (
+        "import sys; from hybrid_nav.registry import registry; "
+        "print(registry('success').keys()); "
+        "print([m for m in ('pybullet', 'torch', 'ompl') if m in sys.modules])"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.splitlines()
     assert out == ["['at_pose', 'can_lifted', 'docked', 'home_reached', 'tree']", "[]"]

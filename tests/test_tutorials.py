@@ -41,8 +41,13 @@ def blocks(name: str) -> list[tuple[str, str | None, str]]:
 
 
 def commands(name: str) -> list[str]:
-    return [line.strip() for lang, _, body in blocks(name) if lang == "sh"
-            for line in body.splitlines() if line.strip() and not line.startswith("#")]
+    return [
+        line.strip()
+        for lang, _, body in blocks(name)
+        if lang == "sh"
+        for line in body.splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
 
 
 @pytest.fixture
@@ -108,8 +113,11 @@ def test_entry_points_name_the_tutorials_objects(name):
             module, _, attr = target.partition(":")
             source = files.get(module.replace(".", "/") + ".py")
             assert source is not None, f"{group} {entry_name}: no file for module {module}"
-            top = {n.name for n in ast.parse(source).body
-                   if isinstance(n, ast.ClassDef | ast.FunctionDef)}
+            top = {
+                n.name
+                for n in ast.parse(source).body
+                if isinstance(n, ast.ClassDef | ast.FunctionDef)
+            }
             assert attr in top, f"{group} {entry_name}: {module} defines no {attr}"
             if group == "hybrid_nav.controllers":
                 assert "." in entry_name  # PHASE.NAME
@@ -159,16 +167,33 @@ def test_learner_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     assert (run / "checkpoint.npz").is_file() and (run / "eval.jsonl").is_file()
     assert "pointmass/place_ac" in out
     # --set validates through the Config model
-    assert main(["train", "place_ac", "--plugin", "place_ac.py", "--task", "pointmass",
-                 "--out", "out/bad", "--set", "sigma=fast"]) == 2
+    assert (
+        main(
+            [
+                "train",
+                "place_ac",
+                "--plugin",
+                "place_ac.py",
+                "--task",
+                "pointmass",
+                "--out",
+                "out/bad",
+                "--set",
+                "sigma=fast",
+            ]
+        )
+        == 2
+    )
     assert "sigma" in capsys.readouterr().err
 
 
 def test_task_tutorial(tmp_path, monkeypatch, capsys, clean_registries):
     run_tutorial("task", tmp_path, monkeypatch)
     assert "['x', 'vx']" in capsys.readouterr().out
-    evals = [json.loads(line) for line in
-             (tmp_path / "out" / "line" / "eval.jsonl").read_text().splitlines()]
+    evals = [
+        json.loads(line)
+        for line in (tmp_path / "out" / "line" / "eval.jsonl").read_text().splitlines()
+    ]
     assert [e["episode"] for e in evals] == [10, 20, 30, 40]
     assert all(e["success"] == 1.0 for e in evals)
     assert evals[-1]["mean_steps"] < 0.5 * evals[0]["mean_steps"]  # the gains improved

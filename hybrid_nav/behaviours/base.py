@@ -32,8 +32,17 @@ from hybrid_nav.sealed import Episode
 if TYPE_CHECKING:
     from hybrid_nav.controllers.base import Controller
 
-KEYS = ("episode", "percept", "landmark", "forward_landmark", "phase", "failure", "failure_detail",
-        "sensor_check", "grasp_check")
+KEYS = (
+    "episode",
+    "percept",
+    "landmark",
+    "forward_landmark",
+    "phase",
+    "failure",
+    "failure_detail",
+    "sensor_check",
+    "grasp_check",
+)
 FAILURE_KEYS = ("/failure", "/failure_detail")
 """What :meth:`LibraryBehaviour.fail` writes: a behaviour that can fail lists them in ``writes``."""
 
@@ -111,8 +120,10 @@ class LibraryBehaviour(py_trees.behaviour.Behaviour):
         """
         p = self.percept()
         if p is None:
-            raise RuntimeError(f"behaviour '{self.name}' reads /percept, but no picture has "
-                               f"been taken yet (a take_omni_picture must tick before it)")
+            raise RuntimeError(
+                f"behaviour '{self.name}' reads /percept, but no picture has "
+                f"been taken yet (a take_omni_picture must tick before it)"
+            )
         return p
 
     # --------------------------------------------------------------------- phase bookkeeping

@@ -66,8 +66,12 @@ from hybrid_nav.scenario import ScenarioError
 FORMAT = "4"
 
 # composites: BT.CPP ID -> (inline kind, memory)
-_COMPOSITES = {"Sequence": ("sequence", True), "ReactiveSequence": ("sequence", False),
-               "Fallback": ("selector", True), "ReactiveFallback": ("selector", False)}
+_COMPOSITES = {
+    "Sequence": ("sequence", True),
+    "ReactiveSequence": ("sequence", False),
+    "Fallback": ("selector", True),
+    "ReactiveFallback": ("selector", False),
+}
 # decorators without ports: py_trees class -> BT.CPP ID, and BT.CPP ID -> inline kind
 _SIMPLE = {
     py_trees.decorators.Inverter: ("Inverter", "inverter"),
@@ -79,33 +83,58 @@ _SIMPLE = {
     py_trees.decorators.RunningIsSuccess: ("RunningIsSuccess", "running_is_success"),
 }
 _SIMPLE_IDS = {bt: kind for bt, kind in _SIMPLE.values()}
-_LEAVES = {py_trees.behaviours.Success: ("AlwaysSuccess", "success"),
-           py_trees.behaviours.Failure: ("AlwaysFailure", "failure"),
-           py_trees.behaviours.Running: ("AlwaysRunning", "running")}
+_LEAVES = {
+    py_trees.behaviours.Success: ("AlwaysSuccess", "success"),
+    py_trees.behaviours.Failure: ("AlwaysFailure", "failure"),
+    py_trees.behaviours.Running: ("AlwaysRunning", "running"),
+}
 _LEAF_IDS = {bt: kind for bt, kind in _LEAVES.values()}
 
 # the ports of the control nodes: ID -> [(port, type, default or None, description)]
 _PORTS: dict[str, list[tuple[str, str, str | None, str]]] = {
     "Parallel": [
-        ("success_count", "int", "-1", "children that must succeed: -1 all (py_trees "
-         "SuccessOnAll), 1 one (SuccessOnOne)"),
+        (
+            "success_count",
+            "int",
+            "-1",
+            "children that must succeed: -1 all (py_trees SuccessOnAll), 1 one (SuccessOnOne)",
+        ),
         ("failure_count", "int", "1", "children whose failure fails the parallel (py_trees: 1)"),
-        ("synchronise", "bool", "true", "(py_trees) with success_count -1: a succeeded child "
-         "is not ticked again until all have"),
+        (
+            "synchronise",
+            "bool",
+            "true",
+            "(py_trees) with success_count -1: a succeeded child "
+            "is not ticked again until all have",
+        ),
     ],
     "RetryUntilSuccessful": [("num_attempts", "int", None, "attempts before FAILURE")],
     "Repeat": [("num_cycles", "int", None, "successes before SUCCESS")],
     "Timeout": [
-        ("msec", "unsigned int", None, "FAILURE after this many milliseconds of simulated "
-         "time"),
-        ("failure", "std::string", "", "(hybrid_nav) the failure code recorded on a timeout: "
-         + ", ".join(FAILURE_CODES)),
+        ("msec", "unsigned int", None, "FAILURE after this many milliseconds of simulated time"),
+        (
+            "failure",
+            "std::string",
+            "",
+            "(hybrid_nav) the failure code recorded on a timeout: " + ", ".join(FAILURE_CODES),
+        ),
     ],
-    "Rate": [("hz", "double", None, "(hybrid_nav) tick the child at most this often per "
-              "simulated second")],
+    "Rate": [
+        (
+            "hz",
+            "double",
+            None,
+            "(hybrid_nav) tick the child at most this often per simulated second",
+        )
+    ],
 }
-_CUSTOM = {"Rate": "Decorator", "FailureIsRunning": "Decorator", "RunningIsFailure": "Decorator",
-           "RunningIsSuccess": "Decorator", "AlwaysRunning": "Action"}
+_CUSTOM = {
+    "Rate": "Decorator",
+    "FailureIsRunning": "Decorator",
+    "RunningIsFailure": "Decorator",
+    "RunningIsSuccess": "Decorator",
+    "AlwaysRunning": "Action",
+}
 """Node types not in BT.CPP's library (declared in every file's TreeNodesModel)."""
 _EXTENDED = {"Parallel": "Control", "Timeout": "Decorator"}
 """BT.CPP nodes carrying an extra port (declared too, so Groot2 shows the extra port)."""
@@ -187,13 +216,16 @@ def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
         tag = "Parallel"
         policy = node.policy
         if type(policy) is py_trees.common.ParallelPolicy.SuccessOnAll:
-            attrs.update(success_count="-1", failure_count="1",
-                         synchronise=encode(bool(policy.synchronise)))
+            attrs.update(
+                success_count="-1", failure_count="1", synchronise=encode(bool(policy.synchronise))
+            )
         elif type(policy) is py_trees.common.ParallelPolicy.SuccessOnOne:
             attrs.update(success_count="1", failure_count="1")
         else:
-            raise ExportError(f"parallel '{node.name}': policy {type(policy).__name__} has no "
-                              "BT.CPP form (expected SuccessOnAll or SuccessOnOne)")
+            raise ExportError(
+                f"parallel '{node.name}': policy {type(policy).__name__} has no "
+                "BT.CPP form (expected SuccessOnAll or SuccessOnOne)"
+            )
     elif type(node) is py_trees.decorators.Retry:
         tag = "RetryUntilSuccessful"
         attrs["num_attempts"] = str(int(node.num_failures))
@@ -217,9 +249,11 @@ def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
         entry = registry.lookup(name) if name else None
         params = getattr(node, "params", None)
         if entry is None or entry.kind != "behaviour" or not isinstance(params, BaseModel):
-            raise ExportError(f"node '{node.name}' ({cls.__module__}.{cls.__qualname__}) has no "
-                              "BT.CPP form: expected a registered behaviour or a node of the "
-                              "inline tree grammar")
+            raise ExportError(
+                f"node '{node.name}' ({cls.__module__}.{cls.__qualname__}) has no "
+                "BT.CPP form: expected a registered behaviour or a node of the "
+                "inline tree grammar"
+            )
         tag = name
         for key in type(params).model_fields:
             attrs[key] = encode(getattr(params, key))
@@ -229,8 +263,9 @@ def _element(node: py_trees.behaviour.Behaviour) -> ET.Element:
     return el
 
 
-def _port_model(parent: ET.Element, name: str, kind: str, default: str | None,
-                description: str) -> None:
+def _port_model(
+    parent: ET.Element, name: str, kind: str, default: str | None, description: str
+) -> None:
     attrs = {"name": name, "type": kind}
     if default is not None:
         attrs["default"] = default
@@ -251,18 +286,26 @@ def nodes_model() -> ET.Element:
         if entry.kind != "behaviour":
             continue
         factory = entry.entry_point
-        category = ("Condition" if isinstance(factory, type) and issubclass(factory, Condition)
-                    else "Action")
+        category = (
+            "Condition"
+            if isinstance(factory, type) and issubclass(factory, Condition)
+            else "Action"
+        )
         el = ET.SubElement(model, category, {"ID": entry.name})
         for key, field in entry.params.model_fields.items():
-            _port_model(el, key, _type_name(field.annotation),
-                        encode(field.get_default(call_default_factory=True)),
-                        field.description or "")
+            _port_model(
+                el,
+                key,
+                _type_name(field.annotation),
+                encode(field.get_default(call_default_factory=True)),
+                field.description or "",
+            )
     return model
 
 
-def to_xml(root: py_trees.behaviour.Behaviour, tree_name: str | None = None,
-           uids: bool = False) -> str:
+def to_xml(
+    root: py_trees.behaviour.Behaviour, tree_name: str | None = None, uids: bool = False
+) -> str:
     """The tree as BT.CPP v4 XML: ``<root BTCPP_format="4">``, one ``<BehaviorTree>`` (ID
     ``tree_name``, default :func:`tree_id`) and the ``<TreeNodesModel>``. With ``uids`` every
     node carries BT.CPP's ``_uid`` metadata (1, 2, ... in document order), as in a ``.btlog``.
@@ -280,8 +323,7 @@ def to_xml(root: py_trees.behaviour.Behaviour, tree_name: str | None = None,
     doc.append(ET.Comment(" the node types and their ports (for Groot2) "))
     doc.append(nodes_model())
     ET.indent(doc, space="  ")
-    return ('<?xml version="1.0" encoding="UTF-8"?>\n'
-            + ET.tostring(doc, encoding="unicode") + "\n")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(doc, encoding="unicode") + "\n"
 
 
 # ------------------------------------------------------------------------------ .btlog
@@ -320,10 +362,16 @@ class BtLog:
         import struct
 
         xml = self.xml.encode("utf-8")
-        words = [(t & ((1 << 45) - 1)) | (uid << 45) | (status << 61)
-                 for t, uid, status in self.transitions]
-        return (struct.pack("<i", len(xml)) + xml + struct.pack("<q", 0)
-                + struct.pack(f"<{len(words)}Q", *words))
+        words = [
+            (t & ((1 << 45) - 1)) | (uid << 45) | (status << 61)
+            for t, uid, status in self.transitions
+        ]
+        return (
+            struct.pack("<i", len(xml))
+            + xml
+            + struct.pack("<q", 0)
+            + struct.pack(f"<{len(words)}Q", *words)
+        )
 
 
 def read_btlog(data: bytes) -> tuple[str, int, list[tuple[int, int, int]]]:
@@ -331,10 +379,10 @@ def read_btlog(data: bytes) -> tuple[str, int, list[tuple[int, int, int]]]:
     import struct
 
     (n,) = struct.unpack_from("<i", data, 0)
-    xml = data[4:4 + n].decode("utf-8")
+    xml = data[4 : 4 + n].decode("utf-8")
     (first,) = struct.unpack_from("<q", data, 4 + n)
-    body = data[12 + n:]
-    words = struct.unpack(f"<{len(body) // 8}Q", body[:len(body) // 8 * 8])
+    body = data[12 + n :]
+    words = struct.unpack(f"<{len(body) // 8}Q", body[: len(body) // 8 * 8])
     return xml, first, [(w & ((1 << 45) - 1), (w >> 45) & 0xFFFF, w >> 61) for w in words]
 
 
@@ -355,14 +403,17 @@ class _Parsed:
         try:
             parser.Parse(text, True)
         except expat.ExpatError as exc:
-            raise ScenarioError(f"{source} (line {exc.lineno}): malformed XML: "
-                                f"{expat.ErrorString(exc.code)}") from None
+            raise ScenarioError(
+                f"{source} (line {exc.lineno}): malformed XML: {expat.ErrorString(exc.code)}"
+            ) from None
         if self.root is None:
             raise ScenarioError(f"{source}: malformed XML: no root element")
 
     def _entity(self, name: str, *_: Any) -> None:
-        raise ScenarioError(f"{self.source} (line {self._parser.CurrentLineNumber}): "
-                            f"entity declaration '{name}': expected none (not supported)")
+        raise ScenarioError(
+            f"{self.source} (line {self._parser.CurrentLineNumber}): "
+            f"entity declaration '{name}': expected none (not supported)"
+        )
 
     def _start(self, tag: str, attrs: dict[str, str]) -> None:
         el = ET.Element(tag, attrs)
@@ -387,8 +438,7 @@ class _Importer:
         line = self.p.lines.get(id(el))
         what = f"<{el.tag}" + (f" name={el.get('name')!r}" if el.get("name") else "") + ">"
         if port is not None:
-            what += (" attribute" if el.tag in ("root", "BehaviorTree") else " port") + \
-                f" '{port}'"
+            what += (" attribute" if el.tag in ("root", "BehaviorTree") else " port") + f" '{port}'"
         return f"{self.p.source}: {what}" + (f" (line {line})" if line else "")
 
     def error(self, el: ET.Element, msg: str, port: str | None = None) -> ScenarioError:
@@ -399,11 +449,10 @@ class _Importer:
         root = self.p.root
         assert root is not None
         if root.tag != "root":
-            raise self.error(root, "expected the document element <root BTCPP_format=\"4\">")
+            raise self.error(root, 'expected the document element <root BTCPP_format="4">')
         fmt = root.get("BTCPP_format")
         if fmt is not None and fmt != FORMAT:
-            raise self.error(root, f"expected BTCPP_format=\"4\", got {fmt!r}",
-                             "BTCPP_format")
+            raise self.error(root, f'expected BTCPP_format="4", got {fmt!r}', "BTCPP_format")
         for el in root:
             if el.tag == "BehaviorTree":
                 tid = el.get("ID")
@@ -415,19 +464,24 @@ class _Importer:
             elif el.tag not in ("TreeNodesModel", "include"):
                 raise self.error(el, "expected <BehaviorTree> or <TreeNodesModel> under <root>")
             elif el.tag == "include":
-                raise self.error(el, "<include> is not supported; expected the trees in one "
-                                     "file")
+                raise self.error(el, "<include> is not supported; expected the trees in one file")
         if not self.trees:
             raise self.error(root, "expected a <BehaviorTree ID=...>")
         main = root.get("main_tree_to_execute")
         if main is None:
             if len(self.trees) > 1:
-                raise self.error(root, f"expected main_tree_to_execute (one of "
-                                       f"{', '.join(self.trees)})", "main_tree_to_execute")
+                raise self.error(
+                    root,
+                    f"expected main_tree_to_execute (one of {', '.join(self.trees)})",
+                    "main_tree_to_execute",
+                )
             main = next(iter(self.trees))
         if main not in self.trees:
-            raise self.error(root, f"no BehaviorTree {main!r}; expected one of "
-                                   f"{', '.join(self.trees)}", "main_tree_to_execute")
+            raise self.error(
+                root,
+                f"no BehaviorTree {main!r}; expected one of {', '.join(self.trees)}",
+                "main_tree_to_execute",
+            )
         return self.subtree(main, root)
 
     def subtree(self, tid: str, at: ET.Element) -> Any:
@@ -465,19 +519,27 @@ class _Importer:
                 raise self.error(el, f"expected {bt_id} to have at least one child")
             children = [self.node(k) for k in kids]
             if bt_id == "Parallel":
-                return {"parallel": {**head, **self.parallel(el, ports, len(kids)),
-                                     "children": children}}
+                return {
+                    "parallel": {
+                        **head,
+                        **self.parallel(el, ports, len(kids)),
+                        "children": children,
+                    }
+                }
             self.no_ports(el, bt_id, ports, ())
             kind, memory = _COMPOSITES[bt_id]
             return {kind: {**head, "memory": memory, "children": children}}
         decorators = ("RetryUntilSuccessful", "Repeat", "Timeout", "Rate", *_SIMPLE_IDS)
         if bt_id in decorators:
             if len(kids) != 1:
-                raise self.error(el, f"expected {bt_id} to have exactly one child, got "
-                                     f"{len(kids)}")
+                raise self.error(el, f"expected {bt_id} to have exactly one child, got {len(kids)}")
             body = {**head, **self.decorator(el, bt_id, ports), "child": self.node(kids[0])}
-            kind = {"RetryUntilSuccessful": "retry", "Repeat": "repeat", "Timeout": "timeout",
-                    "Rate": "rate"}.get(bt_id) or _SIMPLE_IDS[bt_id]
+            kind = {
+                "RetryUntilSuccessful": "retry",
+                "Repeat": "repeat",
+                "Timeout": "timeout",
+                "Rate": "rate",
+            }.get(bt_id) or _SIMPLE_IDS[bt_id]
             return {kind: body}
         if kids:
             raise self.error(el, f"expected the leaf {bt_id} to have no children")
@@ -486,10 +548,17 @@ class _Importer:
             return {_LEAF_IDS[bt_id]: head} if head else _LEAF_IDS[bt_id]
         entry = registry.lookup(bt_id)
         if entry is None or entry.kind != "behaviour":
-            names = sorted([*_COMPOSITES, "Parallel", *decorators, *_LEAF_IDS, "SubTree",
-                            *(e.name for e in registry.all_entries() if e.kind == "behaviour")])
-            raise self.error(el, f"unknown node ID {bt_id!r}; expected one of "
-                                 f"{', '.join(names)}")
+            names = sorted(
+                [
+                    *_COMPOSITES,
+                    "Parallel",
+                    *decorators,
+                    *_LEAF_IDS,
+                    "SubTree",
+                    *(e.name for e in registry.all_entries() if e.kind == "behaviour"),
+                ]
+            )
+            raise self.error(el, f"unknown node ID {bt_id!r}; expected one of {', '.join(names)}")
         return {bt_id: {**head, **self.params(el, entry, ports)}}
 
     def subtree_node(self, el: ET.Element, tid: str, ports: dict[str, str]) -> Any:
@@ -497,26 +566,38 @@ class _Importer:
         auto = ports.pop("_autoremap", "false")
         if ports:
             key = next(iter(ports))
-            raise self.error(el, "port remapping is not supported (hybrid_nav trees share "
-                                 "one blackboard); expected no ports", key)
+            raise self.error(
+                el,
+                "port remapping is not supported (hybrid_nav trees share "
+                "one blackboard); expected no ports",
+                key,
+            )
         if auto not in ("true", "false"):
             raise self.error(el, "expected true or false", "_autoremap")
         if tid not in self.trees:
-            raise self.error(el, f"no BehaviorTree {tid!r}; expected one of "
-                                 f"{', '.join(self.trees)}", "ID")
+            raise self.error(
+                el, f"no BehaviorTree {tid!r}; expected one of {', '.join(self.trees)}", "ID"
+            )
         if list(el):
             raise self.error(el, "expected SubTree to have no children")
         return self.subtree(tid, el)
 
-    def no_ports(self, el: ET.Element, bt_id: str, ports: dict[str, str],
-                 allowed: tuple[str, ...]) -> None:
+    def no_ports(
+        self, el: ET.Element, bt_id: str, ports: dict[str, str], allowed: tuple[str, ...]
+    ) -> None:
         for key in ports:
             if key not in allowed:
                 expected = ", ".join(("name", *allowed))
                 raise self.error(el, f"unknown port of {bt_id}; expected {expected}", key)
 
-    def integer(self, el: ET.Element, port: str, text: str | None, positive: bool = True,
-                default: int | None = None) -> int:
+    def integer(
+        self,
+        el: ET.Element,
+        port: str,
+        text: str | None,
+        positive: bool = True,
+        default: int | None = None,
+    ) -> int:
         if text is None:
             if default is None:
                 raise self.error(el, "expected this port (a positive integer)", port)
@@ -545,8 +626,11 @@ class _Importer:
         success = self.integer(el, "success_count", ports.get("success_count"), False, -1)
         failure = self.integer(el, "failure_count", ports.get("failure_count"), False, 1)
         if failure != 1:
-            raise self.error(el, f"expected 1 (a py_trees parallel fails when one child "
-                                 f"fails), got {failure}", "failure_count")
+            raise self.error(
+                el,
+                f"expected 1 (a py_trees parallel fails when one child fails), got {failure}",
+                "failure_count",
+            )
         if success == -1 or (success == n and n != 1):
             sync = ports.get("synchronise", "true")
             if sync not in ("true", "false"):
@@ -554,8 +638,9 @@ class _Importer:
             return {"policy": "success_on_all", "synchronise": sync == "true"}
         if success == 1:
             return {"policy": "success_on_one"}
-        raise self.error(el, f"expected -1 (all children), {n} (all) or 1 (one), got "
-                             f"{success}", "success_count")
+        raise self.error(
+            el, f"expected -1 (all children), {n} (all) or 1 (one), got {success}", "success_count"
+        )
 
     def decorator(self, el: ET.Element, bt_id: str, ports: dict[str, str]) -> dict[str, Any]:
         if bt_id == "RetryUntilSuccessful":
@@ -571,8 +656,12 @@ class _Importer:
             failure = ports.get("failure") or None
             if failure is not None:
                 if failure not in FAILURE_CODES:
-                    raise self.error(el, f"unknown failure code {failure!r}; expected one of "
-                                         f"{', '.join(FAILURE_CODES)}", "failure")
+                    raise self.error(
+                        el,
+                        f"unknown failure code {failure!r}; expected one of "
+                        f"{', '.join(FAILURE_CODES)}",
+                        "failure",
+                    )
                 out["failure"] = failure
             return out
         if bt_id == "Rate":
@@ -581,8 +670,9 @@ class _Importer:
         self.no_ports(el, bt_id, ports, ())
         return {}
 
-    def params(self, el: ET.Element, entry: registry.Entry,
-               ports: dict[str, str]) -> dict[str, Any]:
+    def params(
+        self, el: ET.Element, entry: registry.Entry, ports: dict[str, str]
+    ) -> dict[str, Any]:
         fields = entry.params.model_fields
         for key in ports:
             if key not in fields:
@@ -601,8 +691,9 @@ class _Importer:
                     continue
                 kind = _type_name(fields[key].annotation) if key in fields else "?"
                 msg = str(err["msg"]).removeprefix("Value error, ")
-                raise self.error(el, f"expected {kind} ({msg}), got {ports.get(key)!r}",
-                                 key) from None
+                raise self.error(
+                    el, f"expected {kind} ({msg}), got {ports.get(key)!r}", key
+                ) from None
         raise self.error(el, "port values do not validate")  # pragma: no cover
 
 
@@ -626,5 +717,16 @@ def load_xml(path: str | Path, source: str | None = None) -> Any:
     return parse_xml(data, name)
 
 
-__all__ = ["FORMAT", "BtLog", "ExportError", "encode", "load_xml", "nodes_model", "parse_xml",
-           "preorder", "read_btlog", "to_xml", "tree_id"]
+__all__ = [
+    "FORMAT",
+    "BtLog",
+    "ExportError",
+    "encode",
+    "load_xml",
+    "nodes_model",
+    "parse_xml",
+    "preorder",
+    "read_btlog",
+    "to_xml",
+    "tree_id",
+]

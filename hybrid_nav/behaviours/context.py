@@ -59,9 +59,12 @@ class PhaseSegment:
 
     def as_dict(self) -> SegmentRecord:
         """The record results.json lists."""
-        return {"name": self.name, "start_s": round(self.start_s, 4),
-                "end_s": None if self.end_s is None else round(self.end_s, 4),
-                "status": self.status}
+        return {
+            "name": self.name,
+            "start_s": round(self.start_s, 4),
+            "end_s": None if self.end_s is None else round(self.end_s, 4),
+            "status": self.status,
+        }
 
 
 class EpisodeView(Protocol):
@@ -148,8 +151,9 @@ class EpisodeView(Protocol):
     def gripper(self) -> GripperReading:
         """The gripper's own sensors (width m, finger forces N)."""
 
-    def staging_goal(self, percept: NavPercept, standoff: float
-                     ) -> tuple[float, float, float] | None:
+    def staging_goal(
+        self, percept: NavPercept, standoff: float
+    ) -> tuple[float, float, float] | None:
         """The pose ``standoff`` m in front of the face seen, or None."""
 
     def landmark_height(self, percept: NavPercept) -> tuple[float, float] | None:
@@ -285,8 +289,9 @@ class EpisodeContext:
         """The gripper's own sensors: ``width`` (m) and ``forces`` (N, per finger motor)."""
         raise NotImplementedError
 
-    def staging_goal(self, percept: NavPercept, standoff: float
-                     ) -> tuple[float, float, float] | None:
+    def staging_goal(
+        self, percept: NavPercept, standoff: float
+    ) -> tuple[float, float, float] | None:
         """The odometry-frame pose ``standoff`` m in front of the table face seen by the rays,
         in line with the landmark and facing the face; None when no face is found."""
         raise NotImplementedError
@@ -330,5 +335,6 @@ class EpisodeContext:
 
 
 if TYPE_CHECKING:
+
     def _conforms(context: EpisodeContext) -> EpisodeView:
         return context  # mypy: every EpisodeContext is an EpisodeView

@@ -22,8 +22,13 @@ class SimTimeout(py_trees.decorators.Decorator):
     simulated time; otherwise the child's status. The check comes before the child's tick, so a
     timed-out child is not ticked again."""
 
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, seconds: float,
-                 failure: str | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        child: py_trees.behaviour.Behaviour,
+        seconds: float,
+        failure: str | None = None,
+    ) -> None:
         super().__init__(name=name, child=child)
         self.seconds = float(seconds)
         self.failure = failure
@@ -46,7 +51,8 @@ class SimTimeout(py_trees.decorators.Decorator):
             if self.failure:
                 py_trees.blackboard.Blackboard.set("/failure", self.failure)
                 py_trees.blackboard.Blackboard.set(
-                    "/failure_detail", f"{self.name}: {self.feedback_message}")
+                    "/failure_detail", f"{self.name}: {self.feedback_message}"
+                )
             self.stop(Status.FAILURE)
             yield self
             return

@@ -37,21 +37,30 @@ class Dock(ControllerLeaf):
         timeout_s: float = Field(40.0, gt=0, description="DOCK_FAILED after this many sim seconds")
         done_angle_deg: float = Field(4.0, gt=0, description="face angle that counts as docked")
         done_distance_m: float = Field(
-            0.01, ge=0, description="gap that counts as docked without contact")
+            0.01, ge=0, description="gap that counts as docked without contact"
+        )
         settle_ticks: int = Field(2, ge=1, description="ticks the docked reading must hold")
         omni: bool = Field(
-            True, description="re-render the omni camera (bearing fallback) on ticks when the "
-            "forward camera does not see the landmark, as Dock-v0 does")
+            True,
+            description="re-render the omni camera (bearing fallback) on ticks when the "
+            "forward camera does not see the landmark, as Dock-v0 does",
+        )
         forward_every: int = Field(1, ge=1, description="render the forward camera every N ticks")
         lookalike_after_s: float = Field(
-            15.0, ge=0, description="docking this long, check the plate's height as Phase IV "
-            "does (a normal docking is left to Phase IV)")
+            15.0,
+            ge=0,
+            description="docking this long, check the plate's height as Phase IV "
+            "does (a normal docking is left to Phase IV)",
+        )
         lookalike_range_m: float = Field(
-            0.3, ge=0, description="... within this gap of the face (0: never)")
+            0.3, ge=0, description="... within this gap of the face (0: never)"
+        )
         max_height_error_m: float = Field(
-            0.07, gt=0, description="a plate off its design height by more is a look-alike")
+            0.07, gt=0, description="a plate off its design height by more is a look-alike"
+        )
         lookalike_ticks: int = Field(
-            5, ge=1, description="consecutive look-alike readings that end the docking")
+            5, ge=1, description="consecutive look-alike readings that end the docking"
+        )
 
     params: Params
 
@@ -83,8 +92,11 @@ class Dock(ControllerLeaf):
         self._ticks += 1
         obs = ctx.dock_obs(percept)
         gap, normal = float(obs[0]), float(obs[1])
-        if render_forward and gap <= prm.lookalike_range_m \
-                and ctx.time - self._t0 >= prm.lookalike_after_s:
+        if (
+            render_forward
+            and gap <= prm.lookalike_range_m
+            and ctx.time - self._t0 >= prm.lookalike_after_s
+        ):
             # Phase IV's height test, early: a look-alike plate on a lower decoy (perhaps by a
             # wall, where squaring up takes long) need not be docked to be told apart
             height = ctx.landmark_height(percept)
@@ -94,8 +106,10 @@ class Dock(ControllerLeaf):
                 ctx.stop()
                 ctx.count("look_alikes")
                 ctx.reject_station(percept)
-                return self.fail("DOCK_FAILED", f"a look-alike station: plate at "
-                                 f"{height[0]:.2f} m, expected {height[1]:.2f} m")
+                return self.fail(
+                    "DOCK_FAILED",
+                    f"a look-alike station: plate at {height[0]:.2f} m, expected {height[1]:.2f} m",
+                )
         square = abs(math.degrees(normal)) <= prm.done_angle_deg
         touching = ctx.bumper_on_table(percept) or gap <= prm.done_distance_m
         self._settled = self._settled + 1 if (square and touching) else 0
@@ -131,10 +145,12 @@ class SensorCheck(LibraryBehaviour):
         max_gap_m: float = Field(0.06, gt=0, description="largest face distance without contact")
         max_face_angle_deg: float = Field(5.0, gt=0, description="largest face angle (rays)")
         max_bearing_deg: float = Field(
-            8.0, gt=0, description="largest forward-camera landmark bearing")
+            8.0, gt=0, description="largest forward-camera landmark bearing"
+        )
         require_landmark: bool = Field(True, description="the forward camera must see the landmark")
         max_height_error_m: float = Field(
-            0.07, gt=0, description="largest error of the plate's height above the floor")
+            0.07, gt=0, description="largest error of the plate's height above the floor"
+        )
         backoff_m: float = Field(0.3, ge=0, description="pose correction: back off this far")
         backoff_speed: float = Field(0.3, gt=0, le=1, description="normalised back-off speed")
 
@@ -202,12 +218,17 @@ class SensorCheck(LibraryBehaviour):
         height = ctx.landmark_height(percept) if bearing is not None else None
         look_alike = height is not None and abs(height[0] - height[1]) > prm.max_height_error_m
         if look_alike and height is not None:
-            reasons.append(f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m "
-                           f"(a look-alike station)")
+            reasons.append(
+                f"plate at {height[0]:.2f} m, expected {height[1]:.2f} m (a look-alike station)"
+            )
         verdict: SensorVerdict = {
-            "ok": not reasons, "reasons": reasons, "distance_m": round(float(dist), 4),
-            "face_deg": round(math.degrees(angle), 2), "contact": bool(contact),
+            "ok": not reasons,
+            "reasons": reasons,
+            "distance_m": round(float(dist), 4),
+            "face_deg": round(math.degrees(angle), 2),
+            "contact": bool(contact),
             "bearing_deg": None if bearing is None else round(float(bearing), 2),
             "plate_height_m": None if height is None else round(float(height[0]), 3),
-            "look_alike": look_alike}
+            "look_alike": look_alike,
+        }
         return verdict

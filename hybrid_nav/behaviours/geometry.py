@@ -11,8 +11,9 @@ import numpy as np
 from hybrid_nav.readings import BumperContact
 
 
-def bump_escape(contacts: Sequence[BumperContact], open_side: float, speed: float = 0.3,
-                turn: float = 0.8) -> tuple[float, float]:
+def bump_escape(
+    contacts: Sequence[BumperContact], open_side: float, speed: float = 0.3, turn: float = 0.8
+) -> tuple[float, float]:
     """Normalised (v, omega) that moves the base off what its bumper touches.
 
     ``contacts`` are :class:`~hybrid_nav.readings.BumperContact` (robot frame: point, and
@@ -45,8 +46,12 @@ def heading_turn(err: float) -> float:
     return math.copysign(max(abs(omega), 0.06), err)
 
 
-def front_contact(contacts: Sequence[BumperContact], half_length: float, tol: float = 0.03,
-                  max_angle_deg: float = 30.0) -> bool:
+def front_contact(
+    contacts: Sequence[BumperContact],
+    half_length: float,
+    tol: float = 0.03,
+    max_angle_deg: float = 30.0,
+) -> bool:
     """Whether any bumper contact is on the base's front face, pushed back roughly square
     (the contact point within ``tol`` of the front edge, the push within ``max_angle_deg`` of
     straight back)."""

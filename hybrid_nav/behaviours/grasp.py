@@ -80,11 +80,14 @@ class VerifyLift(LibraryBehaviour):
     class Params(BehaviourParams):
         object_width_m: float = Field(0.06, gt=0, description="width of the grasped object")
         width_below_m: float = Field(
-            0.012, ge=0, description="fingers this much narrower than the object: slipped")
+            0.012, ge=0, description="fingers this much narrower than the object: slipped"
+        )
         width_above_m: float = Field(
-            0.012, ge=0, description="fingers this much wider than the object: not closed")
-        min_force_n: float = Field(5.0, gt=0, description="finger motor force that counts as "
-                                   "loaded")
+            0.012, ge=0, description="fingers this much wider than the object: not closed"
+        )
+        min_force_n: float = Field(
+            5.0, gt=0, description="finger motor force that counts as loaded"
+        )
         hold_s: float = Field(1.0, ge=0, description="how long it must stay held")
         timeout_s: float = Field(4.0, gt=0, description="GRASP_SLIPPED after this many sim seconds")
 
@@ -99,8 +102,10 @@ class VerifyLift(LibraryBehaviour):
         prm = self.params
         g = self.ctx.gripper()
         lo, hi = prm.object_width_m - prm.width_below_m, prm.object_width_m + prm.width_above_m
-        check: GraspCheck = {"width_m": round(float(g.width), 4),
-                             "forces_n": [round(float(f), 2) for f in g.forces]}
+        check: GraspCheck = {
+            "width_m": round(float(g.width), 4),
+            "forces_n": [round(float(f), 2) for f in g.forces],
+        }
         self.bb.set("/grasp_check", check)
         if g.width < lo:
             return False, f"fingers closed to {g.width * 1000:.0f} mm: nothing held"

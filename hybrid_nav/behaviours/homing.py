@@ -83,8 +83,14 @@ class RememberHome(LibraryBehaviour):
 
     def step(self) -> Status:
         rays = self.ctx.sense(omni=False).ranges
-        self.bb.set(HOME_KEY, {"hist": _histogram(self.ctx), "time_s": float(self.ctx.time),
-                               "ranges": np.array(rays.distances, dtype=float)})
+        self.bb.set(
+            HOME_KEY,
+            {
+                "hist": _histogram(self.ctx),
+                "time_s": float(self.ctx.time),
+                "ranges": np.array(rays.distances, dtype=float),
+            },
+        )
         return Status.SUCCESS
 
 
@@ -125,7 +131,9 @@ class Home(LibraryBehaviour):
         self._learner.config = self._learner.config.replace(
             step_m=self.params.forward_m,
             turn_round=max(1, round(180.0 / self.params.turn_deg)),
-            base_half_length=geom.base_length / 2.0, base_half_width=geom.base_width / 2.0)
+            base_half_length=geom.base_length / 2.0,
+            base_half_width=geom.base_width / 2.0,
+        )
         self._learner.reset()  # the goal tests' memory: a new homing run
         from hybrid_nav.tasks.homing import BIN_SIZE  # the tasks layer imports PyBullet
 
@@ -141,8 +149,11 @@ class Home(LibraryBehaviour):
         if home is None:
             return self.fail("NO_HOME", "no home snapshot: run remember_home first")
         if np.shape(home["hist"]) != (self._learner.n_hist,):
-            return self.fail("SNAPSHOT_MISMATCH", f"home snapshot of {np.size(home['hist'])} "
-                             f"histogram bins, the checkpoint expects {self._learner.n_hist}")
+            return self.fail(
+                "SNAPSHOT_MISMATCH",
+                f"home snapshot of {np.size(home['hist'])} "
+                f"histogram bins, the checkpoint expects {self._learner.n_hist}",
+            )
         ctx, prm = self.ctx, self.params
         if ctx.time < self._until - 1e-9:
             return Status.RUNNING  # the current motion is still being driven

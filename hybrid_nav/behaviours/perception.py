@@ -40,7 +40,8 @@ class TakeOmniPicture(LibraryBehaviour):
 
     class Params(BehaviourParams):
         scan_jump: bool = Field(
-            True, description="detect being moved (rays jump from one reading to the next)")
+            True, description="detect being moved (rays jump from one reading to the next)"
+        )
 
     params: Params
 
@@ -64,16 +65,24 @@ class TakeOmniPicture(LibraryBehaviour):
             # controller's search may point at it (the memory, ctx.rejected, hides it now)
             self._rejections = ctx.rejections
             self.bb.set("/sighting", None)
-            ctrl = ctx.controller("approach") if "approach" in getattr(
-                ctx, "controller_names", {}) else None
+            ctrl = (
+                ctx.controller("approach")
+                if "approach" in getattr(ctx, "controller_names", {})
+                else None
+            )
             if ctrl is not None and getattr(ctrl, "searching", False):
                 ctrl.reset(ctx.control_context(ctrl))
         if self.params.scan_jump:
             if self._jump is None or self._jump_ctx is not ctx:  # a new episode
                 self._jump, self._jump_ctx = ScanJump(), ctx
             r = percept.ranges
-            if self._jump.observe(ctx.odometry(), ray_origins(r.bearings_deg),
-                                  np.radians(r.bearings_deg), r.distances, r.max_range):
+            if self._jump.observe(
+                ctx.odometry(),
+                ray_origins(r.bearings_deg),
+                np.radians(r.bearings_deg),
+                r.distances,
+                r.max_range,
+            ):
                 ctx.count("scan_jump")
                 self.bb.set("/moved_at", ctx.time)
                 self.bb.set("/sighting", None)
@@ -83,8 +92,11 @@ class TakeOmniPicture(LibraryBehaviour):
             x, y, yaw = ctx.odometry()
             cx, cy = x + GEOMETRY.mast_x * math.cos(yaw), y + GEOMETRY.mast_x * math.sin(yaw)
             a = yaw + math.radians(lm.bearing_deg)
-            sighting: Sighting = {"t": ctx.time, "from_xy": (cx, cy), "landmark_xy": (
-                cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a))}
+            sighting: Sighting = {
+                "t": ctx.time,
+                "from_xy": (cx, cy),
+                "landmark_xy": (cx + lm.range_m * math.cos(a), cy + lm.range_m * math.sin(a)),
+            }
             self.bb.set("/sighting", sighting)
         return Status.SUCCESS
 
@@ -104,8 +116,9 @@ class LandmarkInSight(Condition):
 
     class Params(BehaviourParams):
         min_pixels: int = Field(1, ge=1, description="smallest landmark blob that counts")
-        hold_s: float = Field(0.5, ge=0, description="still in sight this long after the "
-                                                      "last picture that showed it")
+        hold_s: float = Field(
+            0.5, ge=0, description="still in sight this long after the last picture that showed it"
+        )
 
     params: Params
 
@@ -141,9 +154,11 @@ class AtTable(Condition):
 
     class Params(BehaviourParams):
         max_range_m: float = Field(
-            1.6, gt=0, description="landmark range that counts as at the table")
+            1.6, gt=0, description="landmark range that counts as at the table"
+        )
         max_bearing_deg: float = Field(
-            30.0, gt=0, le=180, description="landmark within this of ahead")
+            30.0, gt=0, le=180, description="landmark within this of ahead"
+        )
 
     params: Params
 

@@ -34,19 +34,31 @@ class ProgressParams(BehaviourParams):
 
     enabled: bool = Field(True, description="watch the approach for progress at all")
     progress_m: float = Field(
-        0.15, gt=0, description="a landmark range this much below the best so far is progress")
+        0.15, gt=0, description="a landmark range this much below the best so far is progress"
+    )
     stall_s: float = Field(
-        40.0, gt=0, description="no progress for this long (sim s) while the approach keeps "
-        "being entered is a loop")
+        40.0,
+        gt=0,
+        description="no progress for this long (sim s) while the approach keeps "
+        "being entered is a loop",
+    )
     min_entries: int = Field(
-        3, ge=1, description="approach entries (after a wander) since the last progress that "
-        "a loop needs")
+        3,
+        ge=1,
+        description="approach entries (after a wander) since the last progress that a loop needs",
+    )
     smooth_s: float = Field(
-        3.0, gt=0, description="progress is judged on the median landmark range over this "
-        "long (sim s): single readings flicker")
+        3.0,
+        gt=0,
+        description="progress is judged on the median landmark range over this "
+        "long (sim s): single readings flicker",
+    )
     away_s: float = Field(
-        15.0, gt=0, description="once a loop is found, keep the approach off this long (the "
-        "wander searches from elsewhere)")
+        15.0,
+        gt=0,
+        description="once a loop is found, keep the approach off this long (the "
+        "wander searches from elsewhere)",
+    )
 
 
 class ProgressWatch:
@@ -149,8 +161,9 @@ class MakingProgress(Condition):
             self.away_until = -math.inf
         self._last_t = t
         if t < self.away_until:
-            self.feedback_message = (f"no progress: searching elsewhere until "
-                                     f"{self.away_until:.0f} s")
+            self.feedback_message = (
+                f"no progress: searching elsewhere until {self.away_until:.0f} s"
+            )
             return False
         p = self.percept()
         lm = p.landmark if p is not None else None

@@ -82,8 +82,10 @@ def _taken(name: str, kind: str, obj: Any) -> None:
     """A behaviour and a tree share one namespace in a scenario's ``tree:``."""
     other = registry("tree" if kind == "behaviour" else "behaviour").find(name, fill=False)
     if other is not None:
-        raise RegistryError(f"{kind} '{name}' is registered twice: by {other.source} (as a "
-                            f"{other.kind}) and by {current_source(obj)}")
+        raise RegistryError(
+            f"{kind} '{name}' is registered twice: by {other.source} (as a "
+            f"{other.kind}) and by {current_source(obj)}"
+        )
 
 
 def _signature_params(name: str, cls: type[Any]) -> type[BehaviourParams]:
@@ -102,12 +104,16 @@ def _signature_params(name: str, cls: type[Any]) -> type[BehaviourParams]:
         if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             continue
         if p.kind == p.POSITIONAL_ONLY:
-            raise RegistryError(f"{where}: __init__ parameter '{p.name}' is positional-only; "
-                                f"expected keyword arguments (its YAML parameters)")
+            raise RegistryError(
+                f"{where}: __init__ parameter '{p.name}' is positional-only; "
+                f"expected keyword arguments (its YAML parameters)"
+            )
         if p.name not in hints:
-            raise RegistryError(f"{where}: __init__ parameter '{p.name}' has no type "
-                                f"annotation; expected typed keyword arguments (its YAML "
-                                f"parameters)")
+            raise RegistryError(
+                f"{where}: __init__ parameter '{p.name}' has no type "
+                f"annotation; expected typed keyword arguments (its YAML "
+                f"parameters)"
+            )
         fields[p.name] = (hints[p.name], ... if p.default is p.empty else p.default)
     return create_model(f"{cls.__name__}Params", __base__=BehaviourParams, **fields)
 
@@ -117,16 +123,23 @@ def behaviour_spec(name: str, cls: type, source: str | None = None) -> Spec:
     ``cls(label, params)``) or a plain :class:`py_trees.behaviour.Behaviour` subclass (its typed
     ``__init__`` keywords are its parameters, built as ``cls(name=label, **params)``)."""
     if not (isinstance(cls, type) and issubclass(cls, py_trees.behaviour.Behaviour)):
-        raise RegistryError(f"behaviour '{name}': {cls!r} is not a subclass of "
-                            f"py_trees.behaviour.Behaviour")
+        raise RegistryError(
+            f"behaviour '{name}': {cls!r} is not a subclass of py_trees.behaviour.Behaviour"
+        )
     params = cls.__dict__.get("Params") or getattr(cls, "Params", None)
     if isinstance(params, type) and issubclass(params, BehaviourParams):
         style = "params"
     else:
         params, style = _signature_params(name, cls), "kwargs"
-    return Spec("behaviour", name, cls, summary=summary_of(cls), params=params,
-                source=source or current_source(cls),
-                metadata={"doc": (cls.__doc__ or "").strip(), "style": style})
+    return Spec(
+        "behaviour",
+        name,
+        cls,
+        summary=summary_of(cls),
+        params=params,
+        source=source or current_source(cls),
+        metadata={"doc": (cls.__doc__ or "").strip(), "style": style},
+    )
 
 
 def behaviour(name: str) -> Callable[[type], type]:
@@ -155,15 +168,24 @@ TreeFunction = Callable[[str, Any], py_trees.behaviour.Behaviour]
 """A built-in tree: ``fn(label, params) -> root``."""
 
 
-def builtin_tree(name: str, params: type[BehaviourParams]
-                 ) -> Callable[[TreeFunction], TreeFunction]:
+def builtin_tree(
+    name: str, params: type[BehaviourParams]
+) -> Callable[[TreeFunction], TreeFunction]:
     """Function decorator: register ``fn(label, params) -> root`` as the built-in tree ``name``."""
 
     def deco(fn: TreeFunction) -> TreeFunction:
         _taken(name, "tree", fn)
-        registry("tree").register(Spec(
-            "tree", name, fn, summary=summary_of(fn), params=params, source=current_source(fn),
-            metadata={"doc": (fn.__doc__ or "").strip(), "style": "params"}))
+        registry("tree").register(
+            Spec(
+                "tree",
+                name,
+                fn,
+                summary=summary_of(fn),
+                params=params,
+                source=current_source(fn),
+                metadata={"doc": (fn.__doc__ or "").strip(), "style": "params"},
+            )
+        )
         fn.Params = params  # type: ignore[attr-defined]
         return fn
 
@@ -184,9 +206,15 @@ def _resolved(spec: Spec) -> Spec:
         full = behaviour_spec(spec.name, obj, spec.source)
     else:
         params = getattr(obj, "Params", None) or BehaviourParams
-        full = Spec("tree", spec.name, obj, summary=summary_of(obj), params=params,
-                    source=spec.source, metadata={"doc": (obj.__doc__ or "").strip(),
-                                                  "style": "params"})
+        full = Spec(
+            "tree",
+            spec.name,
+            obj,
+            summary=summary_of(obj),
+            params=params,
+            source=spec.source,
+            metadata={"doc": (obj.__doc__ or "").strip(), "style": "params"},
+        )
     return reg.register(full, replace=True)
 
 
@@ -201,8 +229,9 @@ def all_entries() -> list[Spec]:
     return [_resolved(s) for s in (*registry("behaviour"), *registry("tree"))]
 
 
-def build(spec: Spec, params: BaseModel | None = None,
-          label: str | None = None) -> py_trees.behaviour.Behaviour:
+def build(
+    spec: Spec, params: BaseModel | None = None, label: str | None = None
+) -> py_trees.behaviour.Behaviour:
     """A node of behaviour or tree ``spec`` with validated ``params`` (default: the defaults)
     labelled ``label`` (default: the name)."""
     spec = _resolved(spec)
@@ -248,12 +277,14 @@ def describe_params(params: type[BehaviourParams]) -> list[dict[str, Any]]:
         default = field.get_default(call_default_factory=True)
         if isinstance(default, BaseModel):
             default = default.model_dump()
-        out.append({
-            "name": key,
-            "type": _type_name(field.annotation),
-            "default": default,
-            "description": field.description or "",
-        })
+        out.append(
+            {
+                "name": key,
+                "type": _type_name(field.annotation),
+                "default": default,
+                "description": field.description or "",
+            }
+        )
     return out
 
 
@@ -261,8 +292,13 @@ def describe() -> list[dict[str, Any]]:
     """The library as data: name, kind, first docstring line, parameters with defaults, the
     source (``hybrid_nav``, an entry point's distribution, a plugin)."""
     return [
-        {"name": e.name, "kind": e.kind, "summary": e.summary,
-         "doc": e.metadata.get("doc", ""), "params": describe_params(e.params_model()),
-         "source": e.source}
+        {
+            "name": e.name,
+            "kind": e.kind,
+            "summary": e.summary,
+            "doc": e.metadata.get("doc", ""),
+            "params": describe_params(e.params_model()),
+            "source": e.source,
+        }
         for e in all_entries()
     ]

@@ -46,9 +46,16 @@ from pydantic import Field
 
 from hybrid_nav.config import Config
 
-_NEIGHBOURS = ((1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
-               (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2)), (-1, 1, math.sqrt(2)),
-               (-1, -1, math.sqrt(2)))
+_NEIGHBOURS = (
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 1, math.sqrt(2)),
+    (1, -1, math.sqrt(2)),
+    (-1, 1, math.sqrt(2)),
+    (-1, -1, math.sqrt(2)),
+)
 
 
 class SearchMapConfig(Config):
@@ -58,54 +65,69 @@ class SearchMapConfig(Config):
     size_m: float = Field(
         32.0,
         description="Side of the square grid, centred on the odometry origin (an arena is at most "
-                    "10 m).")
+        "10 m).",
+    )
     hit: float = Field(0.9, description="Log-odds added at a ray's end (something is there).")
     miss: float = Field(0.4, description="Log-odds removed along a ray (free space).")
     clamp: tuple[float, float] = Field(
-        (-2.0, 3.0), description="Lowest and highest log-odds a cell may hold.")
+        (-2.0, 3.0), description="Lowest and highest log-odds a cell may hold."
+    )
     occupied_above: float = Field(
-        0.5, description="Log-odds above which a cell counts as occupied.")
+        0.5, description="Log-odds above which a cell counts as occupied."
+    )
     free_below: float = Field(-0.3, description="Log-odds below which a seen cell counts as free.")
     inflate_m: float = Field(
         0.3,
         description="Cells this near an occupied one are not driven through (the base is 0.5 m "
-                    "wide and the sampled worlds keep 0.7 m passages).")
+        "wide and the sampled worlds keep 0.7 m passages).",
+    )
     clear_m: float = Field(
         0.5,
         description="Cells this near an occupied one cost ``1 + near_cost`` per step: paths keep "
-                    "this clear where there is room.")
+        "this clear where there is room.",
+    )
     near_cost: float = Field(
         2.0,
         description="Extra path cost per step through a cell within ``clear_m`` of an occupied "
-                    "one.")
+        "one.",
+    )
     visit_radius_m: float = Field(
-        1.0, description="Cells within this of the robot are marked visited.")
+        1.0, description="Cells within this of the robot are marked visited."
+    )
     forget_s: float = Field(
-        60.0, description="A cell visited longer ago than this is worth visiting again.")
+        60.0, description="A cell visited longer ago than this is worth visiting again."
+    )
     ring_m: tuple[float, float] = Field(
         (1.0, 2.2),
-        description="Distances (m) from obstacles between which a goal earns ``ring_bonus_m``.")
+        description="Distances (m) from obstacles between which a goal earns ``ring_bonus_m``.",
+    )
     ring_bonus_m: float = Field(
         2.0,
         description="Preference (m of path) for goals in the ring round obstacles (where a table "
-                    "stands).")
+        "stands).",
+    )
     frontier_bonus_m: float = Field(
-        1.0, description="Preference (m of path) for goals next to unseen cells.")
+        1.0, description="Preference (m of path) for goals next to unseen cells."
+    )
     turn_cost_m: float = Field(
-        0.6, description="Path-length equivalent of turning half round (per radian: this / pi).")
+        0.6, description="Path-length equivalent of turning half round (per radian: this / pi)."
+    )
     min_goal_m: float = Field(
-        1.2, description="Goals nearer than this (path length) are not worth a leg.")
+        1.2, description="Goals nearer than this (path length) are not worth a leg."
+    )
     sure_free: float = Field(
         -1.5,
         description="Log-odds at or below which a cell is sure-free (seen free on several "
-                    "readings).")
+        "readings).",
+    )
     sure_blocked: float = Field(
         2.0,
-        description="Log-odds at or above which a cell is sure-blocked (hit on several readings).")
+        description="Log-odds at or above which a cell is sure-blocked (hit on several readings).",
+    )
     pass_margin_m: float = Field(
         0.4,
-        description="A ray \"passes through\" a cell only this far short of its end (drift, "
-                    "noise).")
+        description='A ray "passes through" a cell only this far short of its end (drift, noise).',
+    )
 
 
 class SearchMap:
@@ -121,7 +143,7 @@ class SearchMap:
         self._lo = np.array([n, n])  # bounding box of seen cells (inclusive lo, exclusive hi)
         self._hi = np.array([0, 0])
         r = int(math.ceil(self.cfg.visit_radius_m / self.cfg.resolution_m))
-        oi, oj = np.mgrid[-r:r + 1, -r:r + 1]
+        oi, oj = np.mgrid[-r : r + 1, -r : r + 1]
         keep = np.hypot(oi, oj) * self.cfg.resolution_m <= self.cfg.visit_radius_m
         self._visit_offsets = (oi[keep], oj[keep])
 
@@ -144,9 +166,15 @@ class SearchMap:
         return ij[:, 0], ij[:, 1]
 
     # ------------------------------------------------------------------ sensing
-    def update(self, pose: tuple[float, float, float], origins: np.ndarray,
-               bearings_rad: np.ndarray, distances: np.ndarray, max_range: float,
-               t: float) -> None:
+    def update(
+        self,
+        pose: tuple[float, float, float],
+        origins: np.ndarray,
+        bearings_rad: np.ndarray,
+        distances: np.ndarray,
+        max_range: float,
+        t: float,
+    ) -> None:
         """Fold one reading of the rays in, and mark the cells near the robot visited.
 
         ``pose`` is the odometry pose (x, y, yaw); ``origins`` each ray's start in the robot
@@ -191,9 +219,9 @@ class SearchMap:
         vj = np.clip(cj + self._visit_offsets[1], 0, self.n - 1)
         self.visited[vi, vj] = t
 
-    def _ray_frame(self, pose: tuple[float, float, float], origins: np.ndarray,
-                   bearings_rad: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _ray_frame(
+        self, pose: tuple[float, float, float], origins: np.ndarray, bearings_rad: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         x, y, yaw = pose
         c, s = math.cos(yaw), math.sin(yaw)
         ox = x + c * origins[:, 0] - s * origins[:, 1]
@@ -201,9 +229,14 @@ class SearchMap:
         ang = yaw + bearings_rad
         return ox, oy, np.cos(ang), np.sin(ang)
 
-    def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
-                     bearings_rad: np.ndarray, distances: np.ndarray,
-                     max_range: float) -> tuple[int, int]:
+    def disagreement(
+        self,
+        pose: tuple[float, float, float],
+        origins: np.ndarray,
+        bearings_rad: np.ndarray,
+        distances: np.ndarray,
+        max_range: float,
+    ) -> tuple[int, int]:
         """How many rays of one reading contradict the map, and how many it could judge.
 
         Same arguments as :meth:`update` (call it before folding the reading in). A ray is
@@ -225,14 +258,15 @@ class SearchMap:
             this_judged = this_bad = False
             if hit:
                 i, j = self.cell(ox[k] + d * dx[k], oy[k] + d * dy[k])
-                block = pad[i:i + 3, j:j + 3]
-                if seen_pad[i:i + 3, j:j + 3].all():
+                block = pad[i : i + 3, j : j + 3]
+                if seen_pad[i : i + 3, j : j + 3].all():
                     this_judged = True
                     this_bad = bool(block.max() <= cfg.sure_free)
             along = np.arange(0.2, d - cfg.pass_margin_m, step)
             if len(along):
-                ci, cj = self._cells(np.stack([ox[k] + along * dx[k],
-                                               oy[k] + along * dy[k]], axis=1))
+                ci, cj = self._cells(
+                    np.stack([ox[k] + along * dx[k], oy[k] + along * dy[k]], axis=1)
+                )
                 seen = self.seen[ci, cj]
                 if seen.any():
                     this_judged = True
@@ -257,8 +291,10 @@ class SearchMap:
         for pt in points:
             c = np.array(self.cell(pt[0], pt[1]))
             lo, hi = np.minimum(lo, c), np.maximum(hi, c + 1)
-        return (slice(max(0, int(lo[0]) - m), min(self.n, int(hi[0]) + m)),
-                slice(max(0, int(lo[1]) - m), min(self.n, int(hi[1]) + m)))
+        return (
+            slice(max(0, int(lo[0]) - m), min(self.n, int(hi[0]) + m)),
+            slice(max(0, int(lo[1]) - m), min(self.n, int(hi[1]) + m)),
+        )
 
     @staticmethod
     def _dilate(mask: np.ndarray, cells: int) -> np.ndarray:
@@ -274,8 +310,12 @@ class SearchMap:
         return out
 
     @staticmethod
-    def wavefront(passable: np.ndarray, start: tuple[int, int],
-                  weight: np.ndarray | None = None, max_iter: int = 1000) -> np.ndarray:
+    def wavefront(
+        passable: np.ndarray,
+        start: tuple[int, int],
+        weight: np.ndarray | None = None,
+        max_iter: int = 1000,
+    ) -> np.ndarray:
         """Path cost (cells, 8-connected; a step into a cell costs its ``weight``, default 1)
         from ``start`` to every passable cell (inf if cut off), by repeated relaxation over
         the eight shifts of the array."""
@@ -285,10 +325,12 @@ class SearchMap:
         for _ in range(max_iter):
             new = dist.copy()
             for di, dj, c in _NEIGHBOURS:
-                src = dist[max(0, -di):dist.shape[0] - max(0, di),
-                           max(0, -dj):dist.shape[1] - max(0, dj)]
-                dst = new[max(0, di):, max(0, dj):][:src.shape[0], :src.shape[1]]
-                wd = w[max(0, di):, max(0, dj):][:src.shape[0], :src.shape[1]]
+                src = dist[
+                    max(0, -di) : dist.shape[0] - max(0, di),
+                    max(0, -dj) : dist.shape[1] - max(0, dj),
+                ]
+                dst = new[max(0, di) :, max(0, dj) :][: src.shape[0], : src.shape[1]]
+                wd = w[max(0, di) :, max(0, dj) :][: src.shape[0], : src.shape[1]]
                 np.minimum(dst, src + c * wd, out=dst)
             new[~passable] = np.inf
             new[start] = 0.0
@@ -297,9 +339,9 @@ class SearchMap:
             dist = new
         return dist
 
-    def _plan_grids(self, pose: tuple[float, float, float], *also: tuple[float, float]
-                    ) -> tuple[slice, slice, np.ndarray, np.ndarray, np.ndarray, tuple[int, int],
-                               np.ndarray]:
+    def _plan_grids(
+        self, pose: tuple[float, float, float], *also: tuple[float, float]
+    ) -> tuple[slice, slice, np.ndarray, np.ndarray, np.ndarray, tuple[int, int], np.ndarray]:
         cfg = self.cfg
         wi, wj = self._window(pose, *also)
         lo = self.logodds[wi, wj]
@@ -311,16 +353,16 @@ class SearchMap:
         # the robot stands where it stands: its own cell and the cells round it may be left
         passable = ~blocked
         si, sj = start
-        passable[max(0, si - 1):si + 2, max(0, sj - 1):sj + 2] = True
+        passable[max(0, si - 1) : si + 2, max(0, sj - 1) : sj + 2] = True
         passable &= ~occupied
         passable[start] = True
         near = self._dilate(occupied, int(round(cfg.clear_m / cfg.resolution_m)))
         weight = 1.0 + cfg.near_cost * near
         return wi, wj, occupied, free, passable, start, weight
 
-    def plan(self, pose: tuple[float, float, float], t: float,
-             goal: tuple[float, float] | None = None
-             ) -> tuple[tuple[float, float], list[tuple[float, float]]] | None:
+    def plan(
+        self, pose: tuple[float, float, float], t: float, goal: tuple[float, float] | None = None
+    ) -> tuple[tuple[float, float], list[tuple[float, float]]] | None:
         """The next place to look from and the waypoints there (odometry frame), or None when
         nothing is left to visit (or ``goal``, when given, is cut off).
 
@@ -330,7 +372,8 @@ class SearchMap:
         cfg = self.cfg
         res = cfg.resolution_m
         wi, wj, occupied, free, passable, start, weight = self._plan_grids(
-            pose, *([] if goal is None else [goal]))
+            pose, *([] if goal is None else [goal])
+        )
         dist = self.wavefront(passable, start, weight)
         if goal is None:
             stale = (t - self.visited[wi, wj]) >= cfg.forget_s
@@ -346,15 +389,20 @@ class SearchMap:
             gy = (jj + wj.start - self.n // 2 + 0.5) * res
             heading = np.arctan2(gy - pose[1], gx - pose[0])
             turn = np.abs((heading - pose[2] + np.pi) % (2 * np.pi) - np.pi)
-            cost = (dist[ii, jj] * res + cfg.turn_cost_m * turn / np.pi
-                    - cfg.ring_bonus_m * ring[ii, jj] - cfg.frontier_bonus_m * frontier[ii, jj])
+            cost = (
+                dist[ii, jj] * res
+                + cfg.turn_cost_m * turn / np.pi
+                - cfg.ring_bonus_m * ring[ii, jj]
+                - cfg.frontier_bonus_m * frontier[ii, jj]
+            )
             k = int(np.argmin(cost))
             gi, gj = int(ii[k]), int(jj[k])
         else:
             gi, gj = self.cell(*goal)
             gi, gj = gi - wi.start, gj - wj.start
-            if not (0 <= gi < dist.shape[0] and 0 <= gj < dist.shape[1]) \
-                    or not np.isfinite(dist[gi, gj]):
+            if not (0 <= gi < dist.shape[0] and 0 <= gj < dist.shape[1]) or not np.isfinite(
+                dist[gi, gj]
+            ):
                 return None
         cells = [(gi, gj)]
         i, j = gi, gj
@@ -364,8 +412,11 @@ class SearchMap:
             best, nxt = dist[i, j], None
             for di, dj, c in _NEIGHBOURS:
                 a, b = i + di, j + dj
-                if 0 <= a < dist.shape[0] and 0 <= b < dist.shape[1] \
-                        and dist[a, b] + c * weight[i, j] <= best:
+                if (
+                    0 <= a < dist.shape[0]
+                    and 0 <= b < dist.shape[1]
+                    and dist[a, b] + c * weight[i, j] <= best
+                ):
                     best, nxt = dist[a, b] + c * weight[i, j], (a, b)
             if nxt is None:
                 break
@@ -381,14 +432,17 @@ class LossDetectorConfig(Config):
     min_judged: int = Field(
         5,
         description="Readings judging fewer rays than this say nothing (the map is still thin "
-                    "there).")
+        "there).",
+    )
     min_bad: int = Field(
         3,
-        description="A reading is bad only when at least this many judged rays contradict the map.")
+        description="A reading is bad only when at least this many judged rays contradict the map.",
+    )
     fraction: float = Field(
         0.4,
         description="A reading is *bad* when at least ``min_bad`` and this fraction of judged rays "
-                    "contradict the map.")
+        "contradict the map.",
+    )
     run: int = Field(4, description="This many bad readings in a row: the map is lost.")
 
 
@@ -420,13 +474,16 @@ class LossDetector:
         return False
 
 
-def _ray_world(pose: tuple[float, float, float], origins: np.ndarray, bearings_rad: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray]:
+def _ray_world(
+    pose: tuple[float, float, float], origins: np.ndarray, bearings_rad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Each ray's start and unit direction in the odometry frame (N x 2 each)."""
     x, y, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
-    start = np.stack([x + c * origins[:, 0] - s * origins[:, 1],
-                      y + s * origins[:, 0] + c * origins[:, 1]], axis=1)
+    start = np.stack(
+        [x + c * origins[:, 0] - s * origins[:, 1], y + s * origins[:, 0] + c * origins[:, 1]],
+        axis=1,
+    )
     ang = yaw + bearings_rad
     return start, np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
@@ -437,33 +494,40 @@ class ScanJumpConfig(Config):
     match_m: float = Field(
         0.3,
         description="A hit point is matched by one of the other reading's within this (the rays "
-                    "are 10 degrees apart: 0.35 m at their 2 m range; pushes and slip move less in "
-                    "a tick).")
+        "are 10 degrees apart: 0.35 m at their 2 m range; pushes and slip move less in "
+        "a tick).",
+    )
     fov_deg: float = Field(
         80.0,
         description="Only points this far either side of ahead, and ``range_margin_m`` inside the "
-                    "rays' range, of the other reading are judged (points at the edge of view come "
-                    "and go).")
+        "rays' range, of the other reading are judged (points at the edge of view come "
+        "and go).",
+    )
     range_margin_m: float = Field(
-        0.3, description="Points within this of the rays' range are not judged (m).")
+        0.3, description="Points within this of the rays' range are not judged (m)."
+    )
     min_judged: int = Field(3, description="Fewer judged points than this say nothing.")
     fraction: float = Field(
-        0.7, description="A jump when at least this fraction of the judged points is unmatched.")
+        0.7, description="A jump when at least this fraction of the judged points is unmatched."
+    )
     object_m: float = Field(
         1.2,
         description="Unmatched new hit points that all lie where the reading before saw free "
-                    "space, within this of each other, are one thing that appeared (a panel put in "
-                    "the way, a person), not a jump: they, and the old points now in their shadow, "
-                    "are not judged.")
+        "space, within this of each other, are one thing that appeared (a panel put in "
+        "the way, a person), not a jump: they, and the old points now in their shadow, "
+        "are not judged.",
+    )
     min_matched: int = Field(
         4,
         description="... and only when this many judged points of the two readings still match "
-                    "(the rest of the scene says the robot did not move; a kidnap next to one box "
-                    "matches nothing).")
+        "(the rest of the scene says the robot did not move; a kidnap next to one box "
+        "matches nothing).",
+    )
     beam_deg: float = Field(
         6.0,
         description="A point lies on a ray when it is this near the ray's direction (the rays are "
-                    "10 degrees apart).")
+        "10 degrees apart).",
+    )
 
 
 _Rays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -477,14 +541,16 @@ class ScanJump:
         self.cfg = config or ScanJumpConfig()
         self._prev: tuple[tuple[float, float, float], np.ndarray, _Rays] | None = None
 
-    def _in_view(self, pose: tuple[float, float, float], pts: np.ndarray,
-                 max_range: float) -> np.ndarray:
+    def _in_view(
+        self, pose: tuple[float, float, float], pts: np.ndarray, max_range: float
+    ) -> np.ndarray:
         x, y, yaw = pose
         rel = pts - np.array([x, y])
         r = np.hypot(rel[:, 0], rel[:, 1])
         b = np.abs((np.arctan2(rel[:, 1], rel[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
         seen: np.ndarray = (b <= math.radians(self.cfg.fov_deg)) & (
-            r <= max_range - self.cfg.range_margin_m)
+            r <= max_range - self.cfg.range_margin_m
+        )
         return seen
 
     def _along(self, rays: _Rays, pts: np.ndarray, beyond: bool) -> np.ndarray:
@@ -503,9 +569,14 @@ class ScanJump:
         hits: np.ndarray = on.any(axis=1)
         return hits
 
-    def disagreement(self, pose: tuple[float, float, float], origins: np.ndarray,
-                     bearings_rad: np.ndarray, distances: np.ndarray,
-                     max_range: float) -> tuple[int, int]:
+    def disagreement(
+        self,
+        pose: tuple[float, float, float],
+        origins: np.ndarray,
+        bearings_rad: np.ndarray,
+        distances: np.ndarray,
+        max_range: float,
+    ) -> tuple[int, int]:
         """(unmatched hit points, judged hit points), then remember this reading.
 
         Both readings' hit points go into the odometry frame; a point of either that lies
@@ -529,22 +600,30 @@ class ScanJump:
                 v = self._in_view(b_pose, a, max_range) if len(a) else np.zeros(0, bool)
                 un = v.copy()
                 if len(a) and len(b) and v.any():
-                    gap = np.hypot(a[v, None, 0] - b[None, :, 0],
-                                   a[v, None, 1] - b[None, :, 1]).min(axis=1)
+                    gap = np.hypot(
+                        a[v, None, 0] - b[None, :, 0], a[v, None, 1] - b[None, :, 1]
+                    ).min(axis=1)
                     un[v] = gap > cfg.match_m
                 view.append(v)
                 unmatched.append(un)
             new_un = pts[unmatched[1]]
-            if len(new_un) and math.hypot(*np.ptp(new_un, axis=0)) <= cfg.object_m \
-                    and self._along(prev_rays, new_un, beyond=False).all():
+            if (
+                len(new_un)
+                and math.hypot(*np.ptp(new_un, axis=0)) <= cfg.object_m
+                and self._along(prev_rays, new_un, beyond=False).all()
+            ):
                 # one compact thing where the last reading saw free space: it appeared, if
                 # the rest of the scene agrees (points still matching) or everything the last
                 # reading saw and this one does not is hidden right behind it
                 matched = int((view[0] & ~unmatched[0]).sum() + (view[1] & ~unmatched[1]).sum())
-                hidden = (unmatched[0] & self._along(rays, prev, beyond=True)) if len(prev) \
+                hidden = (
+                    (unmatched[0] & self._along(rays, prev, beyond=True))
+                    if len(prev)
                     else np.zeros(0, bool)
-                if matched >= cfg.min_matched or (hidden.any()
-                                                  and np.array_equal(hidden, unmatched[0])):
+                )
+                if matched >= cfg.min_matched or (
+                    hidden.any() and np.array_equal(hidden, unmatched[0])
+                ):
                     view[1] = view[1] & ~unmatched[1]
                     unmatched[1] = np.zeros_like(unmatched[1])
                     view[0] = view[0] & ~hidden
@@ -554,8 +633,14 @@ class ScanJump:
         self._prev = (pose, pts, rays)
         return bad, judged
 
-    def observe(self, pose: tuple[float, float, float], origins: np.ndarray,
-                bearings_rad: np.ndarray, distances: np.ndarray, max_range: float) -> bool:
+    def observe(
+        self,
+        pose: tuple[float, float, float],
+        origins: np.ndarray,
+        bearings_rad: np.ndarray,
+        distances: np.ndarray,
+        max_range: float,
+    ) -> bool:
         """True when this reading jumped from the last one (the robot was moved)."""
         bad, judged = self.disagreement(pose, origins, bearings_rad, distances, max_range)
         return judged >= self.cfg.min_judged and bad >= self.cfg.fraction * judged

@@ -42,36 +42,45 @@ class StationMemoryConfig(Config):
     """Bearing windows (degrees), drift rates and merge distances (metres)."""
 
     half_width_m: float = Field(
-        0.4, description="A sighting within this of a station (half a station's width) is it.")
+        0.4, description="A sighting within this of a station (half a station's width) is it."
+    )
     min_window_deg: float = Field(
         6.0,
         description="Bearing-only comparison (no plate height known): the least window either "
-                    "side.")
+        "side.",
+    )
     range_frac: float = Field(
         0.08,
         description="Placed by its elevation, a sighting may be off by this fraction of the "
-                    "distance.")
+        "distance.",
+    )
     turn_drift: float = Field(
         0.02,
         description="Extra bearing (degrees) per degree the odometry turned since the station was "
-                    "placed.")
+        "placed.",
+    )
     travel_drift_deg: float = Field(
-        1.0, description="Extra bearing (degrees) per metre driven since.")
+        1.0, description="Extra bearing (degrees) per metre driven since."
+    )
     max_extra_deg: float = Field(
         10.0,
         description="At most: wider, a window hides the real landmark beside a station "
-                    "(re-anchoring, when the station is told apart again, resets the drift "
-                    "instead).")
+        "(re-anchoring, when the station is told apart again, resets the drift "
+        "instead).",
+    )
     merge_m: float = Field(
         1.0,
         description="A station told apart this near a remembered one (plus the drift) re-anchors "
-                    "it.")
+        "it.",
+    )
     suspect_frames: int = Field(
         3,
         description="From afar: readings of a look-alike at about one place before it is "
-                    "remembered.")
+        "remembered.",
+    )
     suspect_radius_m: float = Field(
-        0.6, description="From afar: readings within this of each other count as one place.")
+        0.6, description="From afar: readings within this of each other count as one place."
+    )
 
 
 @dataclass
@@ -107,12 +116,19 @@ class StationMemory:
     def extra_deg(self, st: Station, turned: float, travel: float) -> float:
         """How far the odometry may have drifted (degrees of bearing) since ``st`` was placed."""
         cfg = self.config
-        extra = (cfg.turn_drift * math.degrees(max(0.0, turned - st.turned))
-                 + cfg.travel_drift_deg * max(0.0, travel - st.travel))
+        extra = cfg.turn_drift * math.degrees(
+            max(0.0, turned - st.turned)
+        ) + cfg.travel_drift_deg * max(0.0, travel - st.travel)
         return min(cfg.max_extra_deg, extra)
 
-    def add(self, xy: tuple[float, float], height: float | None, turned: float, travel: float,
-            how: str = "docked") -> Station:
+    def add(
+        self,
+        xy: tuple[float, float],
+        height: float | None,
+        turned: float,
+        travel: float,
+        how: str = "docked",
+    ) -> Station:
         """Remember a station told apart at ``xy``; re-anchor the nearest remembered one when it
         lies within ``merge_m`` plus its drift (the same station seen again)."""
         cfg = self.config
@@ -133,8 +149,9 @@ class StationMemory:
         self.stations.append(st)
         return st
 
-    def suspect(self, xy: tuple[float, float], height: float | None, turned: float,
-                travel: float) -> bool:
+    def suspect(
+        self, xy: tuple[float, float], height: float | None, turned: float, travel: float
+    ) -> bool:
         """One from-afar reading of a look-alike at ``xy``: True (and the station remembered)
         once ``suspect_frames`` readings fell within ``suspect_radius_m`` of each other."""
         cfg = self.config
@@ -153,9 +170,16 @@ class StationMemory:
         del self._suspects[:-4]  # a few places at once, the latest
         return False
 
-    def excludes(self, cam: tuple[float, float], yaw: float, bearing_deg: float,
-                 turned: float, travel: float, elevation_deg: float | None = None,
-                 camera_z: float | None = None) -> bool:
+    def excludes(
+        self,
+        cam: tuple[float, float],
+        yaw: float,
+        bearing_deg: float,
+        turned: float,
+        travel: float,
+        elevation_deg: float | None = None,
+        camera_z: float | None = None,
+    ) -> bool:
         """Whether a sighting from the camera at ``cam`` (odometry frame, robot heading
         ``yaw``) at ``bearing_deg`` is a rejected station.
 
@@ -173,18 +197,24 @@ class StationMemory:
         for st in self.stations:
             dist = math.hypot(st.x - cam[0], st.y - cam[1])
             extra = self.extra_deg(st, turned, travel)
-            if (usable and elevation_deg is not None and camera_z is not None
-                    and st.height_m is not None and camera_z > st.height_m):
+            if (
+                usable
+                and elevation_deg is not None
+                and camera_z is not None
+                and st.height_m is not None
+                and camera_z > st.height_m
+            ):
                 r_if = (camera_z - st.height_m) / math.tan(math.radians(-elevation_deg))
                 px, py = cam[0] + r_if * math.cos(a), cam[1] + r_if * math.sin(a)
-                radius = cfg.half_width_m + dist * (cfg.range_frac
-                                                    + math.sin(math.radians(extra)))
+                radius = cfg.half_width_m + dist * (cfg.range_frac + math.sin(math.radians(extra)))
                 if math.hypot(px - st.x, py - st.y) <= radius:
                     return True
                 continue
             expected = math.degrees(math.atan2(st.y - cam[1], st.x - cam[0]) - yaw)
-            tol = max(cfg.min_window_deg,
-                      math.degrees(math.atan2(cfg.half_width_m, max(dist, 1e-3)))) + extra
+            tol = (
+                max(cfg.min_window_deg, math.degrees(math.atan2(cfg.half_width_m, max(dist, 1e-3))))
+                + extra
+            )
             if abs((bearing_deg - expected + 180.0) % 360.0 - 180.0) <= tol:
                 return True
         return False

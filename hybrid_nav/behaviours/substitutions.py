@@ -43,9 +43,16 @@ class Forced(py_trees.decorators.Decorator):
     (None: for good); it opens once per episode. A forced FAILURE sets ``/failure`` to
     ``failure`` (when given) and ``/failure_detail`` to say the rule forced it."""
 
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, status: Status,
-                 after_s: float = 0.0, duration_s: float | None = None,
-                 failure: str | None = None, rule: str = "substitution") -> None:
+    def __init__(
+        self,
+        name: str,
+        child: py_trees.behaviour.Behaviour,
+        status: Status,
+        after_s: float = 0.0,
+        duration_s: float | None = None,
+        failure: str | None = None,
+        rule: str = "substitution",
+    ) -> None:
         super().__init__(name=name, child=child)
         self.forced = status
         self.after_s = float(after_s)
@@ -105,9 +112,12 @@ def _preorder(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Beh
     return out
 
 
-def _replace(root: py_trees.behaviour.Behaviour, old: py_trees.behaviour.Behaviour,
-             new: py_trees.behaviour.Behaviour,
-             parent: py_trees.behaviour.Behaviour | None) -> py_trees.behaviour.Behaviour:
+def _replace(
+    root: py_trees.behaviour.Behaviour,
+    old: py_trees.behaviour.Behaviour,
+    new: py_trees.behaviour.Behaviour,
+    parent: py_trees.behaviour.Behaviour | None,
+) -> py_trees.behaviour.Behaviour:
     """Put ``new`` where ``old`` was under ``parent`` (its parent before ``new`` was built: a
     wrapper takes ``old`` as its child); returns the (perhaps new) root."""
     if parent is None:
@@ -122,8 +132,9 @@ def _replace(root: py_trees.behaviour.Behaviour, old: py_trees.behaviour.Behavio
     return root
 
 
-def apply_substitutions(root: py_trees.behaviour.Behaviour,
-                        scenario: Scenario) -> py_trees.behaviour.Behaviour:
+def apply_substitutions(
+    root: py_trees.behaviour.Behaviour, scenario: Scenario
+) -> py_trees.behaviour.Behaviour:
     """Apply ``scenario.substitutions`` to the tree ``root``; returns the root (a new one when a
     rule replaced it).
 
@@ -145,20 +156,35 @@ def apply_substitutions(root: py_trees.behaviour.Behaviour,
         top = [n for n in matched if not _has_ancestor_in(n, ids)]
         if not top:
             names = ", ".join(repr(n) for n in dict.fromkeys(n.name for n in nodes))
-            raise ScenarioError(error_line(source, (*loc, "node"),
-                                           f"no node named or matching '{rule.node}'; the "
-                                           f"tree's nodes: {names}", raw))
+            raise ScenarioError(
+                error_line(
+                    source,
+                    (*loc, "node"),
+                    f"no node named or matching '{rule.node}'; the tree's nodes: {names}",
+                    raw,
+                )
+            )
         if rule.failure is not None and rule.failure not in FAILURE_CODES:
-            raise ScenarioError(error_line(source, (*loc, "failure"),
-                                           "unknown failure code; expected one of "
-                                           f"{', '.join(FAILURE_CODES)}", raw))
+            raise ScenarioError(
+                error_line(
+                    source,
+                    (*loc, "failure"),
+                    f"unknown failure code; expected one of {', '.join(FAILURE_CODES)}",
+                    raw,
+                )
+            )
         for node in top:
             parent = node.parent
             if rule.status is not None:
                 new: py_trees.behaviour.Behaviour = Forced(
-                    f"{node.name} (forced {rule.status})", node, Status[rule.status],
-                    after_s=rule.after_s or 0.0, duration_s=rule.duration_s,
-                    failure=rule.failure, rule=f"substitutions[{i}]")
+                    f"{node.name} (forced {rule.status})",
+                    node,
+                    Status[rule.status],
+                    after_s=rule.after_s or 0.0,
+                    duration_s=rule.duration_s,
+                    failure=rule.failure,
+                    rule=f"substitutions[{i}]",
+                )
             else:
                 new = build_tree(rule.behaviour, source, raw, (*loc, "behaviour"))
                 if not _named(rule.behaviour):

@@ -56,8 +56,11 @@ _SIMPLE_DECORATORS: dict[str, Callable[..., py_trees.behaviour.Behaviour]] = {
     "running_is_success": py_trees.decorators.RunningIsSuccess,
 }
 DECORATORS = ("retry", "repeat", "timeout", "rate", *_SIMPLE_DECORATORS)
-LEAVES = {"success": py_trees.behaviours.Success, "failure": py_trees.behaviours.Failure,
-          "running": py_trees.behaviours.Running}
+LEAVES = {
+    "success": py_trees.behaviours.Success,
+    "failure": py_trees.behaviours.Failure,
+    "running": py_trees.behaviours.Running,
+}
 
 
 class _Builder:
@@ -73,8 +76,11 @@ class _Builder:
         if isinstance(spec, str):
             return self.leaf(spec, None, loc)
         if not isinstance(spec, dict) or len(spec) != 1:
-            raise self.error(loc, "expected a behaviour name or a one-key mapping "
-                                  "{sequence|selector|parallel|DECORATOR|BEHAVIOUR: ...}")
+            raise self.error(
+                loc,
+                "expected a behaviour name or a one-key mapping "
+                "{sequence|selector|parallel|DECORATOR|BEHAVIOUR: ...}",
+            )
         kind, body = next(iter(spec.items()))
         if not isinstance(kind, str):
             raise self.error(loc, "expected a node kind (a string key)")
@@ -106,23 +112,28 @@ class _Builder:
             raise self.error((*loc, "name"), "expected a non-empty string label")
         return label
 
-    def _check_keys(self, body: dict[str, Any], allowed: tuple[str, ...], loc: tuple[Any, ...],
-                    kind: str) -> None:
+    def _check_keys(
+        self, body: dict[str, Any], allowed: tuple[str, ...], loc: tuple[Any, ...], kind: str
+    ) -> None:
         for key in body:
             if key not in allowed:
                 expected = ", ".join(("name", *allowed))
                 raise self.error((*loc, key), f"unknown key for '{kind}'; expected {expected}")
 
-    def composite(self, kind: str, body: dict[str, Any],
-                  loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+    def composite(
+        self, kind: str, body: dict[str, Any], loc: tuple[Any, ...]
+    ) -> py_trees.behaviour.Behaviour:
         label = self._label(body, kind, loc)
-        allowed = ("children", "policy", "synchronise") if kind == "parallel" \
-            else ("children", "memory")
+        allowed = (
+            ("children", "policy", "synchronise") if kind == "parallel" else ("children", "memory")
+        )
         self._check_keys(body, allowed, loc, kind)
         children = body.get("children")
         if not isinstance(children, list) or not children:
-            raise self.error((*loc, "children") if "children" in body else loc,
-                             f"expected '{kind}' to have a non-empty list of children")
+            raise self.error(
+                (*loc, "children") if "children" in body else loc,
+                f"expected '{kind}' to have a non-empty list of children",
+            )
         kids = [self.node(c, (*loc, "children", i)) for i, c in enumerate(children)]
         if kind == "parallel":
             policy = body.get("policy", "success_on_all")
@@ -143,11 +154,16 @@ class _Builder:
         cls = py_trees.composites.Sequence if kind == "sequence" else py_trees.composites.Selector
         return cls(label, memory=memory, children=kids)
 
-    def decorator(self, kind: str, body: dict[str, Any],
-                  loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+    def decorator(
+        self, kind: str, body: dict[str, Any], loc: tuple[Any, ...]
+    ) -> py_trees.behaviour.Behaviour:
         label = self._label(body, kind, loc)
-        own = {"retry": ("attempts",), "repeat": ("count",), "timeout": ("seconds", "failure"),
-               "rate": ("hz",)}.get(kind, ())
+        own = {
+            "retry": ("attempts",),
+            "repeat": ("count",),
+            "timeout": ("seconds", "failure"),
+            "rate": ("hz",),
+        }.get(kind, ())
         self._check_keys(body, ("child", *own), loc, kind)
         if "child" not in body:
             raise self.error(loc, f"expected '{kind}' to have a child")
@@ -156,8 +172,9 @@ class _Builder:
         def number(key: str, integer: bool, default: Any = None) -> Any:
             value = body.get(key, default)
             if value is None:
-                raise self.error((*loc, key) if key in body else loc,
-                                 f"expected '{kind}' to have '{key}'")
+                raise self.error(
+                    (*loc, key) if key in body else loc, f"expected '{kind}' to have '{key}'"
+                )
             ok = isinstance(value, int) if integer else isinstance(value, int | float)
             if isinstance(value, bool) or not ok or value <= 0:
                 what = "a positive integer" if integer else "a positive number"
@@ -173,15 +190,17 @@ class _Builder:
             failure = body.get("failure")
             if failure is not None and failure not in FAILURE_CODES:
                 codes = ", ".join(FAILURE_CODES)
-                raise self.error((*loc, "failure"),
-                                 f"unknown failure code; expected one of {codes}")
+                raise self.error(
+                    (*loc, "failure"), f"unknown failure code; expected one of {codes}"
+                )
             return SimTimeout(label, child, seconds, failure)
         if kind == "rate":
             return SimRate(label, child, float(number("hz", False)))
         return _SIMPLE_DECORATORS[kind](name=label, child=child)
 
-    def leaf(self, kind: str, body: dict[str, Any] | None,
-             loc: tuple[Any, ...]) -> py_trees.behaviour.Behaviour:
+    def leaf(
+        self, kind: str, body: dict[str, Any] | None, loc: tuple[Any, ...]
+    ) -> py_trees.behaviour.Behaviour:
         body = dict(body or {})
         label = self._label(body, kind, loc) if body else kind
         if kind in LEAVES:
@@ -190,8 +209,11 @@ class _Builder:
         entry = registry.lookup(kind)
         if entry is None:
             names = [e.name for e in registry.all_entries()]
-            raise self.error(loc, f"unknown behaviour '{kind}'; expected one of "
-                                  f"{', '.join([*COMPOSITES, *DECORATORS, *LEAVES, *names])}")
+            raise self.error(
+                loc,
+                f"unknown behaviour '{kind}'; expected one of "
+                f"{', '.join([*COMPOSITES, *DECORATORS, *LEAVES, *names])}",
+            )
         model = entry.params_model()
         try:
             params = model.model_validate(body)
@@ -235,8 +257,12 @@ def expand_files(spec: Any, source: str = "<memory>") -> Any:
     return spec
 
 
-def build_tree(spec: str | dict[str, Any], source: str = "<memory>", raw: Any = None,
-               loc: tuple[Any, ...] = ("tree",)) -> py_trees.behaviour.Behaviour:
+def build_tree(
+    spec: str | dict[str, Any],
+    source: str = "<memory>",
+    raw: Any = None,
+    loc: tuple[Any, ...] = ("tree",),
+) -> py_trees.behaviour.Behaviour:
     """Build the root behaviour from a ``tree:`` value (a name or an inline node).
 
     ``raw`` is the whole YAML document as loaded (for line numbers), ``loc`` the value's key path.

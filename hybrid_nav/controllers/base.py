@@ -41,8 +41,10 @@ def is_privileged(controller: Any) -> bool:
     ``_oracle`` or a class attribute ``privileged = True``."""
     if controller is None:
         return False
-    return bool(getattr(controller, "privileged", False)
-                or str(getattr(controller, "name", "")).endswith("_oracle"))
+    return bool(
+        getattr(controller, "privileged", False)
+        or str(getattr(controller, "name", "")).endswith("_oracle")
+    )
 
 
 def context_for(controller: Any, rng: np.random.Generator, world: Any = None) -> ControlContext:
@@ -54,8 +56,9 @@ def context_for(controller: Any, rng: np.random.Generator, world: Any = None) ->
         from hybrid_nav.sim.sensors import sensor_facade
 
         sensors = sensor_facade(world.robot)
-    return ControlContext(rng=rng, sensors=sensors,
-                          world=world if is_privileged(controller) else None)
+    return ControlContext(
+        rng=rng, sensors=sensors, world=world if is_privileged(controller) else None
+    )
 
 
 class Controller:
@@ -142,20 +145,44 @@ class Controller:
 # A scenario names a controller as ``name`` or ``{name: NAME, PARAM: VALUE, ...}``; the
 # parameters are validated against the controller's ``Params`` (unknown key, wrong type).
 BUILTIN_CONTROLLERS: tuple[Spec, ...] = (
-    Spec("controller", "scripted", "hybrid_nav.controllers.scripted:ScriptedApproach",
-         summary="steer to the omni camera's landmark bearing, avoid with the range rays",
-         phases=("approach",)),
-    Spec("controller", "scripted", "hybrid_nav.controllers.scripted:ScriptedDock",
-         summary="drive square onto the table face the sensors fit", phases=("dock",)),
-    Spec("controller", "ik", "hybrid_nav.controllers.ik_grasp:IKGraspController",
-         summary="perceive the can with the wrist camera, plan (IK, OMPL) and grasp",
-         phases=("grasp",)),
-    Spec("controller", "ik_oracle", "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
-         summary="the IK grasp on the simulator's can pose (a privileged baseline)",
-         phases=("grasp",)),
-    *(Spec("controller", "sb3", f"hybrid_nav.controllers.sb3:SB3{phase.capitalize()}",
-           summary="a Stable-Baselines3 model (path, algo) trained on the phase's task",
-           phases=(phase,)) for phase in ("approach", "dock", "reach", "grasp")),
+    Spec(
+        "controller",
+        "scripted",
+        "hybrid_nav.controllers.scripted:ScriptedApproach",
+        summary="steer to the omni camera's landmark bearing, avoid with the range rays",
+        phases=("approach",),
+    ),
+    Spec(
+        "controller",
+        "scripted",
+        "hybrid_nav.controllers.scripted:ScriptedDock",
+        summary="drive square onto the table face the sensors fit",
+        phases=("dock",),
+    ),
+    Spec(
+        "controller",
+        "ik",
+        "hybrid_nav.controllers.ik_grasp:IKGraspController",
+        summary="perceive the can with the wrist camera, plan (IK, OMPL) and grasp",
+        phases=("grasp",),
+    ),
+    Spec(
+        "controller",
+        "ik_oracle",
+        "hybrid_nav.controllers.ik_grasp:IKGraspOracle",
+        summary="the IK grasp on the simulator's can pose (a privileged baseline)",
+        phases=("grasp",),
+    ),
+    *(
+        Spec(
+            "controller",
+            "sb3",
+            f"hybrid_nav.controllers.sb3:SB3{phase.capitalize()}",
+            summary="a Stable-Baselines3 model (path, algo) trained on the phase's task",
+            phases=(phase,),
+        )
+        for phase in ("approach", "dock", "reach", "grasp")
+    ),
 )
 """The built-in controllers (imported when used)."""
 
@@ -180,20 +207,31 @@ def controller(phase: str, name: str) -> Callable[[type[Controller]], type[Contr
             ``PHASE.NAME`` already registered by another source.
     """
     if phase not in PHASES:
-        raise RegistryError(f"controller '{name}': unknown phase '{phase}'; expected one of "
-                            f"{', '.join(PHASES)}")
+        raise RegistryError(
+            f"controller '{name}': unknown phase '{phase}'; expected one of {', '.join(PHASES)}"
+        )
 
     def deco(cls: type[Controller]) -> type[Controller]:
         if not (isinstance(cls, type) and issubclass(cls, Controller)):
-            raise RegistryError(f"controller '{phase}.{name}': {cls!r} is not a subclass of "
-                                f"hybrid_nav.Controller")
+            raise RegistryError(
+                f"controller '{phase}.{name}': {cls!r} is not a subclass of hybrid_nav.Controller"
+            )
         params = getattr(cls, "Params", None)
         if not (isinstance(params, type) and issubclass(params, ControllerParams)):
-            raise RegistryError(f"controller '{phase}.{name}': {cls.__qualname__}.Params is not "
-                                f"a hybrid_nav.ControllerParams model")
-        registry("controller").register(Spec(
-            "controller", name, cls, summary=summary_of(cls), phases=(phase,),
-            source=current_source(cls)))
+            raise RegistryError(
+                f"controller '{phase}.{name}': {cls.__qualname__}.Params is not "
+                f"a hybrid_nav.ControllerParams model"
+            )
+        registry("controller").register(
+            Spec(
+                "controller",
+                name,
+                cls,
+                summary=summary_of(cls),
+                phases=(phase,),
+                source=current_source(cls),
+            )
+        )
         cls.phase, cls.name = phase, name
         return cls
 
@@ -202,8 +240,11 @@ def controller(phase: str, name: str) -> Callable[[type[Controller]], type[Contr
 
 def available(phase: str | None = None) -> list[tuple[str, str]]:
     """(phase, name) of every controller (of ``phase``), without importing any of them."""
-    return sorted((s.phases[0], s.name) for s in registry("controller")
-                  if phase is None or s.phases[0] == phase)
+    return sorted(
+        (s.phases[0], s.name)
+        for s in registry("controller")
+        if phase is None or s.phases[0] == phase
+    )
 
 
 def controller_spec(phase: str, name: str) -> Spec:
@@ -226,8 +267,13 @@ def _load(spec: Spec) -> type[Controller]:
         raise ChoiceError((), str(exc)) from None
 
 
-_KINDS = {float: "a number", int: "an integer", bool: "true or false", str: "a string",
-          type(None): "null"}
+_KINDS = {
+    float: "a number",
+    int: "an integer",
+    bool: "true or false",
+    str: "a string",
+    type(None): "null",
+}
 
 
 def _expected(annotation: Any) -> str:
@@ -266,11 +312,15 @@ def check_choice(phase: str, name: str, params: dict[str, Any]) -> ControllerPar
         loc = tuple(err["loc"])
         if err["type"] == "extra_forbidden":
             fields = ", ".join(["name", *cls.Params.model_fields]) or "name"
-            raise ChoiceError(loc, f"unknown key for {phase} controller '{name}'; expected "
-                                   f"one of {fields}") from None
+            raise ChoiceError(
+                loc, f"unknown key for {phase} controller '{name}'; expected one of {fields}"
+            ) from None
         field_ = cls.Params.model_fields.get(str(loc[0])) if loc else None
-        raise ChoiceError(loc, f"expected {_expected(getattr(field_, 'annotation', None))}, "
-                               f"got {_describe(err.get('input'))}") from None
+        raise ChoiceError(
+            loc,
+            f"expected {_expected(getattr(field_, 'annotation', None))}, "
+            f"got {_describe(err.get('input'))}",
+        ) from None
     cls.check_params(phase, name, validated)
     return validated
 
@@ -301,10 +351,12 @@ def split_choice(choice: str | dict[str, Any]) -> tuple[str, dict[str, Any]]:
     return str(params.pop("name")), params
 
 
-def controller_from_choice(phase: str, choice: str | dict[str, Any],
-                           kept: dict[str, Controller] | None = None,
-                           context_for: Callable[[Controller], ControlContext] | None = None,
-                           ) -> Controller:
+def controller_from_choice(
+    phase: str,
+    choice: str | dict[str, Any],
+    kept: dict[str, Controller] | None = None,
+    context_for: Callable[[Controller], ControlContext] | None = None,
+) -> Controller:
     """The controller of a scenario's choice for ``phase``; a ``persistent`` one is kept in
     (and reused from) ``kept``, the controllers one run shares across its episodes. A kept
     controller taken up by a new episode is reset first with ``context_for(controller)`` (the

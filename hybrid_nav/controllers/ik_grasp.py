@@ -66,105 +66,133 @@ class IKGraspConfig(Config):
     """Parameters of the ``ik`` grasp."""
 
     pregrasp_distance: float = Field(
-        0.09, description="Back-off of the pre-grasp pose along the approach axis (m).")
+        0.09, description="Back-off of the pre-grasp pose along the approach axis (m)."
+    )
     lift_height: float = Field(
-        0.12, description="Lift of the grasped can above the grasp pose (m).")
+        0.12, description="Lift of the grasped can above the grasp pose (m)."
+    )
     min_lift_height: float = Field(
         0.08,
         description="A lower lift (m), planned when the second look moves the grasp and the full "
-                    ":attr:`lift_height` from there has no IK or is not clear.")
+        ":attr:`lift_height` from there has no IK or is not clear.",
+    )
     approach_steps: int = Field(
-        6, description="Intermediate IK poses on the straight approach and on the lift.")
+        6, description="Intermediate IK poses on the straight approach and on the lift."
+    )
     n_yaw: int = Field(
-        24, description="Approach headings sampled round the can for grasp candidates.")
+        24, description="Approach headings sampled round the can for grasp candidates."
+    )
     n_pitch: int = Field(
-        4, description="Approach pitches sampled per heading for grasp candidates.")
+        4, description="Approach pitches sampled per heading for grasp candidates."
+    )
     max_candidates: int = Field(
         96,
         description="Grasp candidates tried in order of preference (``ik`` and ``ik_oracle`` "
-                    "search the same set: they differ only in what they know of the scene).")
+        "search the same set: they differ only in what they know of the scene).",
+    )
     max_plans: int = Field(
         6,
         description="RRT-Connect queries before giving up (each tried candidate with valid IK "
-                    "costs one).")
+        "costs one).",
+    )
     # Within ``free_margin_near`` rad of the start or the pre-grasp (slow, settling) the checker's
     # own clearance applies.
     max_trajectory_seconds: float = Field(
         17.0,
         description="A grasp trajectory longer than this (s; Grasp-v0 ends after 20 s) does not "
-                    "end the search: the next candidates are planned too (up to ``max_plans``) "
-                    "and the shortest trajectory found is followed.")
+        "end the search: the next candidates are planned too (up to ``max_plans``) "
+        "and the shortest trajectory found is followed.",
+    )
     free_margin: float = Field(
         0.02,
         description="Clearance (m) the free move (stow to pre-grasp, direct or RRT-Connect) keeps "
-                    "from the scene away from its ends: it runs at up to ``max_vel`` and the "
-                    "position loop lags behind its reference there, so a path that grazes an "
-                    "obstacle would touch it.")
+        "from the scene away from its ends: it runs at up to ``max_vel`` and the "
+        "position loop lags behind its reference there, so a path that grazes an "
+        "obstacle would touch it.",
+    )
     free_margin_near: float = Field(
         0.15,
         description="Distance (rad) from the free move's ends within which the checker's own "
-                    "clearance applies.")
+        "clearance applies.",
+    )
     plan_time_limit: float = Field(
         10.0,
         description="Wall-clock backstop of one RRT-Connect query (s); :attr:`plan_max_checks` is "
-                    "the budget that gives the same plans on a loaded machine.")
+        "the budget that gives the same plans on a loaded machine.",
+    )
     plan_max_checks: int = Field(
         3000,
-        description="RRT-Connect stops after this many validity checks (0: only the time limit).")
+        description="RRT-Connect stops after this many validity checks (0: only the time limit).",
+    )
     resolution: float = Field(
-        0.02, description="Motion-check step (rad) of every path the arm follows.")
+        0.02, description="Motion-check step (rad) of every path the arm follows."
+    )
     coarse_resolution: float = Field(
         0.08,
         description="RRT-Connect and the simplifier check their tentative edges at this step; the "
-                    "final free path is then checked at :attr:`resolution` (a segment that fails "
-                    "is planned again): lazy motion checking, see "
-                    ":func:`~hybrid_nav.planning.motion.plan_rrt_connect`.")
+        "final free path is then checked at :attr:`resolution` (a segment that fails "
+        "is planned again): lazy motion checking, see "
+        ":func:`~hybrid_nav.planning.motion.plan_rrt_connect`.",
+    )
     planner_range: float = Field(
         0.0,
         description="RRT-Connect's extension step (rad); 0: OMPL's default (20 % of the space's "
-                    "extent, about 2.6 rad on the Panda). 1.5 halved RRT-Connect's checks, but its "
-                    "paths brushed the landmark's hood in 4 of 50 held-out episodes (grasp 92 %).")
+        "extent, about 2.6 rad on the Panda). 1.5 halved RRT-Connect's checks, but its "
+        "paths brushed the landmark's hood in 4 of 50 held-out episodes (grasp 92 %).",
+    )
     simplify_steps: int = Field(
         4,
         description="Random shortcut attempts per simplification round (OMPL's reduceVertices and "
-                    "partialShortcutPath).")
+        "partialShortcutPath).",
+    )
     simplify_rounds: int = Field(
         3,
         description="Most path simplification rounds (each of ``simplify_steps`` shortcut "
-                    "attempts).")
+        "attempts).",
+    )
     simplify_stretch: float = Field(
         1.2,
         description="Simplification rounds run only while the free path is longer than this times "
-                    "the straight joint distance: a long path costs execution time (the episode's "
-                    "400 steps).")
+        "the straight joint distance: a long path costs execution time (the episode's "
+        "400 steps).",
+    )
     margin: float = Field(
         0.01,
         description="Not read: the collision checker keeps its own clearance (the field stays so "
-                    "scenarios setting it load).")
+        "scenarios setting it load).",
+    )
     max_vel: float = Field(
         0.7,
         description="Joint speed bound of the free move (rad/s; the env's action range allows 1 "
-                    "rad/s).")
+        "rad/s).",
+    )
     max_acc: float = Field(
-        2.0, description="Joint acceleration bound of every timed segment (rad/s^2).")
+        2.0, description="Joint acceleration bound of every timed segment (rad/s^2)."
+    )
     approach_vel: float = Field(
-        0.3, description="Joint speed bound of the straight approach and the lift (rad/s).")
+        0.3, description="Joint speed bound of the straight approach and the lift (rad/s)."
+    )
     settle_seconds: float = Field(
         0.4,
-        description="Pause at the pre-grasp pose, so the tracking lag is gone before the approach.")
+        description="Pause at the pre-grasp pose, so the tracking lag is gone before the approach.",
+    )
     lookahead: int = Field(
         1,
         description="Command the reference this many samples ahead (compensates the position "
-                    "loop's lag).")
+        "loop's lag).",
+    )
     close_seconds: float = Field(
-        0.6, description="Time the gripper is given to close at the grasp pose (s).")
+        0.6, description="Time the gripper is given to close at the grasp pose (s)."
+    )
     hold_seconds: float = Field(
-        1.4, description="Time the lifted can is held at the top before the grasp ends (s).")
+        1.4, description="Time the lifted can is held at the top before the grasp ends (s)."
+    )
     ik_time_budget: float = Field(0.02, description="Wall-clock budget of one IK solve (s).")
     dense_retry: bool = Field(
         True,
         description="When no candidate gives a plan, try once more with twice the headings, two "
-                    "more pitches and four times the candidates.")
+        "more pitches and four times the candidates.",
+    )
 
 
 @dataclass
@@ -276,8 +304,9 @@ class GraspPlanner:
     at a given position, collision-checked by ``checker`` (on the true world for ``ik_oracle``,
     on the perceived :class:`~hybrid_nav.sim.planning_scene.PlanningScene` for ``ik``)."""
 
-    def __init__(self, kin: ArmKinematics, checker: ArmCollisionChecker,
-                 config: IKGraspConfig | None = None) -> None:
+    def __init__(
+        self, kin: ArmKinematics, checker: ArmCollisionChecker, config: IKGraspConfig | None = None
+    ) -> None:
         self.config = config or IKGraspConfig()
         self.kin = kin
         self.checker = checker
@@ -287,18 +316,36 @@ class GraspPlanner:
         perceiving ``ik``: unseen space is not assumed free)."""
 
     # ----------------------------------------------------------------------------- IK
-    def _ik(self, T: np.ndarray, seed: np.ndarray, rng: np.random.Generator,
-            stats: GraspStats, max_restarts: int = 20, kind: str = "pregrasp") -> np.ndarray | None:
-        res = self.kin.ik(T, q_seed=seed, rng=rng, time_budget=self.config.ik_time_budget,
-                          max_restarts=max_restarts)
+    def _ik(
+        self,
+        T: np.ndarray,
+        seed: np.ndarray,
+        rng: np.random.Generator,
+        stats: GraspStats,
+        max_restarts: int = 20,
+        kind: str = "pregrasp",
+    ) -> np.ndarray | None:
+        res = self.kin.ik(
+            T,
+            q_seed=seed,
+            rng=rng,
+            time_budget=self.config.ik_time_budget,
+            max_restarts=max_restarts,
+        )
         stats.ik_solve_ms.append(res.seconds * 1e3)
         stats.ik_cpu_ms.append(res.cpu_seconds * 1e3)
         stats.ik_solved.append(bool(res.success))
         stats.ik_kind.append(kind)
         return res.q if res.success else None
 
-    def _cartesian(self, T_from: np.ndarray, T_to: np.ndarray, q_from: np.ndarray,
-                   rng: np.random.Generator, stats: GraspStats) -> np.ndarray | None:
+    def _cartesian(
+        self,
+        T_from: np.ndarray,
+        T_to: np.ndarray,
+        q_from: np.ndarray,
+        rng: np.random.Generator,
+        stats: GraspStats,
+    ) -> np.ndarray | None:
         """Joint way-points of a straight-line move (same orientation), each IK seeded by
         the previous solution; None when an IK fails or a joint jumps (a branch change)."""
         cfg = self.config
@@ -312,8 +359,14 @@ class GraspPlanner:
             qs.append(q)
         return np.array(qs)
 
-    def _lift(self, T_grasp: np.ndarray, q_grasp: np.ndarray, rng: np.random.Generator,
-              stats: GraspStats, lower: bool = False) -> np.ndarray | None:
+    def _lift(
+        self,
+        T_grasp: np.ndarray,
+        q_grasp: np.ndarray,
+        rng: np.random.Generator,
+        stats: GraspStats,
+        lower: bool = False,
+    ) -> np.ndarray | None:
         """Joint way-points of the straight lift from the grasp pose: :attr:`lift_height` up,
         or (``lower``), when that has no IK or is not clear, :attr:`min_lift_height` (still
         above the task's 5 cm); None when none works."""
@@ -325,14 +378,21 @@ class GraspPlanner:
             T_lift = T_grasp.copy()
             T_lift[2, 3] += height
             lift = self._cartesian(T_grasp, T_lift, q_grasp, rng, stats)
-            if lift is not None and self.checker.path_is_valid(lift, cfg.resolution,
-                                                               can_margin=None):
+            if lift is not None and self.checker.path_is_valid(
+                lift, cfg.resolution, can_margin=None
+            ):
                 return lift
         return None
 
     # ----------------------------------------------------------------------------- plan
-    def plan(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
-             stats: GraspStats, ik_seed: np.ndarray | None = None) -> GraspPlan | None:
+    def plan(
+        self,
+        q_start: np.ndarray,
+        can: np.ndarray,
+        rng: np.random.Generator,
+        stats: GraspStats,
+        ik_seed: np.ndarray | None = None,
+    ) -> GraspPlan | None:
         """Try candidates in order of preference around the can centre ``can`` (arm base
         frame); the first complete plan wins. Pre-grasp IK starts from ``ik_seed`` (default
         ``q_start``): the posture the solutions tend to keep."""
@@ -341,8 +401,9 @@ class GraspPlanner:
         t0 = time.perf_counter()
         checker = self.checker
         checks0 = checker.stats.checks
-        cands = grasp_candidates(can, CAN_RADIUS, CAN_HEIGHT, n_yaw=cfg.n_yaw,
-                                 n_pitch=cfg.n_pitch, rng=rng)[: cfg.max_candidates]
+        cands = grasp_candidates(
+            can, CAN_RADIUS, CAN_HEIGHT, n_yaw=cfg.n_yaw, n_pitch=cfg.n_pitch, rng=rng
+        )[: cfg.max_candidates]
         lower, upper = self.kin.lower, self.kin.upper
         result = None
         with checker.preserved_state():
@@ -358,24 +419,35 @@ class GraspPlanner:
                     continue
                 approach_path = self._cartesian(T_pre, T_grasp, q_pre, rng, stats)
                 if approach_path is None or not checker.path_is_valid(
-                        approach_path, cfg.resolution, can_margin=None):
+                    approach_path, cfg.resolution, can_margin=None
+                ):
                     continue
                 lift_path = self._lift(T_grasp, approach_path[-1], rng, stats)
                 if lift_path is None:
                     continue
                 stats.plans_tried += 1
                 res = plan_rrt_connect(
-                    q_start, q_pre, lower, upper, self._free_validity(q_start, q_pre),
-                    rng_seed=int(rng.integers(1, 2**31 - 1)), time_limit=cfg.plan_time_limit,
-                    resolution=cfg.resolution, simplify_steps=cfg.simplify_steps,
-                    coarse_resolution=cfg.coarse_resolution, max_checks=cfg.plan_max_checks,
-                    simplify_rounds=cfg.simplify_rounds, stretch=cfg.simplify_stretch,
-                    planner_range=cfg.planner_range)
+                    q_start,
+                    q_pre,
+                    lower,
+                    upper,
+                    self._free_validity(q_start, q_pre),
+                    rng_seed=int(rng.integers(1, 2**31 - 1)),
+                    time_limit=cfg.plan_time_limit,
+                    resolution=cfg.resolution,
+                    simplify_steps=cfg.simplify_steps,
+                    coarse_resolution=cfg.coarse_resolution,
+                    max_checks=cfg.plan_max_checks,
+                    simplify_rounds=cfg.simplify_rounds,
+                    stretch=cfg.simplify_stretch,
+                    planner_range=cfg.planner_range,
+                )
                 stats.dense_repairs += int(res.info.get("dense_repairs", 0))
                 stats.plan_checks.append(int(res.checks))
                 for key in ("direct", "rrt", "simplify", "dense"):
-                    stats.check_phases[key] = (stats.check_phases.get(key, 0)
-                                               + int(res.info.get(f"checks_{key}", 0)))
+                    stats.check_phases[key] = stats.check_phases.get(key, 0) + int(
+                        res.info.get(f"checks_{key}", 0)
+                    )
                 stats.plan_query_seconds.append(res.total_seconds)
                 stats.plan_query_cpu_seconds.append(float(res.info.get("cpu_s", 0.0)))
                 stats.plan_kinds.append("direct" if res.message == "direct" else "rrt")
@@ -398,16 +470,25 @@ class GraspPlanner:
             stats.message = "no candidate with a valid IK solution"
         return result
 
-    def plan_with_retry(self, q_start: np.ndarray, can: np.ndarray, rng: np.random.Generator,
-                        stats: GraspStats, ik_seed: np.ndarray | None = None
-                        ) -> GraspPlan | None:
+    def plan_with_retry(
+        self,
+        q_start: np.ndarray,
+        can: np.ndarray,
+        rng: np.random.Generator,
+        stats: GraspStats,
+        ik_seed: np.ndarray | None = None,
+    ) -> GraspPlan | None:
         """:meth:`plan`, then (``dense_retry``) once more over a denser candidate set: twice
         the headings, two more pitches, four times the candidates and twice the plans."""
         plan = self.plan(q_start, can, rng, stats, ik_seed=ik_seed)
         if plan is None and self.config.dense_retry:
             cfg = self.config
-            dense = cfg.replace(n_yaw=2 * cfg.n_yaw, n_pitch=cfg.n_pitch + 2,
-                            max_candidates=4 * cfg.max_candidates, max_plans=2 * cfg.max_plans)
+            dense = cfg.replace(
+                n_yaw=2 * cfg.n_yaw,
+                n_pitch=cfg.n_pitch + 2,
+                max_candidates=4 * cfg.max_candidates,
+                max_plans=2 * cfg.max_plans,
+            )
             planner = GraspPlanner(self.kin, self.checker, dense)
             planner.seen = self.seen
             plan = planner.plan(q_start, can, rng, stats, ik_seed=ik_seed)
@@ -433,8 +514,14 @@ class GraspPlanner:
 
         return valid
 
-    def _trajectory(self, free_path: np.ndarray, approach: np.ndarray, lift: np.ndarray,
-                    T_grasp: np.ndarray, k: int) -> GraspPlan:
+    def _trajectory(
+        self,
+        free_path: np.ndarray,
+        approach: np.ndarray,
+        lift: np.ndarray,
+        T_grasp: np.ndarray,
+        k: int,
+    ) -> GraspPlan:
         cfg = self.config
         seg_move = time_parameterise(free_path, cfg.max_vel, cfg.max_acc, CONTROL_DT)
         # follow the IK way-points (a Cartesian straight line), one trapezoid overall
@@ -444,19 +531,39 @@ class GraspPlanner:
         n_close = int(round(cfg.close_seconds / CONTROL_DT))
         n_hold = int(round(cfg.hold_seconds / CONTROL_DT))
         q_pre, q_grasp, q_lift = approach[0], approach[-1], lift[-1]
-        parts = [seg_move, np.repeat(q_pre[None], n_settle, axis=0), seg_in[1:],
-                 np.repeat(q_grasp[None], n_close, axis=0), seg_up[1:],
-                 np.repeat(q_lift[None], n_hold, axis=0)]
-        grip = [np.ones(len(seg_move) + n_settle), np.ones(len(seg_in) - 1), -np.ones(n_close),
-                -np.ones(len(seg_up) - 1), -np.ones(n_hold)]
+        parts = [
+            seg_move,
+            np.repeat(q_pre[None], n_settle, axis=0),
+            seg_in[1:],
+            np.repeat(q_grasp[None], n_close, axis=0),
+            seg_up[1:],
+            np.repeat(q_lift[None], n_hold, axis=0),
+        ]
+        grip = [
+            np.ones(len(seg_move) + n_settle),
+            np.ones(len(seg_in) - 1),
+            -np.ones(n_close),
+            -np.ones(len(seg_up) - 1),
+            -np.ones(n_hold),
+        ]
         approach_start = len(seg_move) + n_settle
         close_start = approach_start + len(seg_in) - 1
-        return GraspPlan(np.concatenate(parts), np.concatenate(grip), T_grasp, k,
-                         free_path[-1], q_grasp, q_lift, approach_start, close_start,
-                         close_start + n_close)
+        return GraspPlan(
+            np.concatenate(parts),
+            np.concatenate(grip),
+            T_grasp,
+            k,
+            free_path[-1],
+            q_grasp,
+            q_lift,
+            approach_start,
+            close_start,
+            close_start + n_close,
+        )
 
-    def replan_approach(self, plan: GraspPlan, shift: np.ndarray, rng: np.random.Generator,
-                        stats: GraspStats) -> GraspPlan | None:
+    def replan_approach(
+        self, plan: GraspPlan, shift: np.ndarray, rng: np.random.Generator, stats: GraspStats
+    ) -> GraspPlan | None:
         """The plan's approach, close, lift and hold again from its pre-grasp configuration,
         to the grasp pose moved by ``shift`` (arm base frame, m): first the straight approach
         from the planned pre-grasp pose; when that has no IK or is not clear, a short straight
@@ -479,8 +586,9 @@ class GraspPlanner:
                         continue
                     free, q_pre = step, step[-1]
                 approach = self._cartesian(T_pre, T_grasp, q_pre, rng, stats)
-                if approach is None or not checker.path_is_valid(approach, cfg.resolution,
-                                                                 can_margin=None):
+                if approach is None or not checker.path_is_valid(
+                    approach, cfg.resolution, can_margin=None
+                ):
                     continue
                 lift = self._lift(T_grasp, approach[-1], rng, stats, lower=True)
                 if lift is None:
@@ -500,8 +608,7 @@ def _retime(waypoints: np.ndarray, max_vel: float, max_acc: float) -> np.ndarray
         return waypoints[:1].copy()
     # a single straight "segment" in the arc parameter, then map arc -> polyline
     s = time_parameterise(np.array([[0.0], [total]]), max_vel, max_acc, CONTROL_DT)[:, 0]
-    return np.stack([np.interp(s, arc, waypoints[:, j]) for j in range(waypoints.shape[1])],
-                    axis=1)
+    return np.stack([np.interp(s, arc, waypoints[:, j]) for j in range(waypoints.shape[1])], axis=1)
 
 
 class IKGraspOracle(Controller):
@@ -535,10 +642,12 @@ class IKGraspOracle(Controller):
             raise ValueError(f"the {self.name} grasp controller needs context.world")
         self.stats = GraspStats()
         self._k = 0
-        planner = GraspPlanner(arm_kinematics(world.robot.urdf_path), shared_checker(world),
-                               self.config)
-        self.plan = planner.plan_with_retry(world.robot.arm_q(), can_in_arm_base(world),
-                                            context.rng, self.stats, ik_seed=ARM_STOW)
+        planner = GraspPlanner(
+            arm_kinematics(world.robot.urdf_path), shared_checker(world), self.config
+        )
+        self.plan = planner.plan_with_retry(
+            world.robot.arm_q(), can_in_arm_base(world), context.rng, self.stats, ik_seed=ARM_STOW
+        )
         self._failure = None if self.plan is not None else NO_GRASP_PLAN
 
     def _follow(self, q: np.ndarray) -> np.ndarray:
@@ -549,8 +658,7 @@ class IKGraspOracle(Controller):
         self._k += 1
         q_cmd = self.plan.q_ref[min(k + self.config.lookahead, n - 1)]
         dq = (q_cmd - q) / JOINT_STEP
-        return np.concatenate([np.clip(dq, -1.0, 1.0), [self.plan.gripper[k]]]).astype(
-            np.float32)
+        return np.concatenate([np.clip(dq, -1.0, 1.0), [self.plan.gripper[k]]]).astype(np.float32)
 
     def act(self, obs: Any) -> np.ndarray:
         q = np.asarray(obs, dtype=float)[:7]
@@ -573,50 +681,63 @@ class PerceivingGraspConfig(IKGraspConfig):
     look_position: tuple[float, float, float] = Field(
         (0.25, 0.0, 0.65),
         description="Where the wrist camera looks from (arm base frame, m): about 0.5 m above the "
-                    "table top of a docked robot.")
+        "table top of a docked robot.",
+    )
     look_pitch_deg: float = Field(
         25.0,
         description="The view is tilted this much forward from straight down, so the table's far "
-                    "half is in view too (what the arm reaches over must have been seen).")
+        "half is in view too (what the arm reaches over must have been seen).",
+    )
     look_vel: float = Field(
-        0.8, description="Joint speed bound of the move to the look pose (rad/s).")
+        0.8, description="Joint speed bound of the move to the look pose (rad/s)."
+    )
     look_settle_seconds: float = Field(
-        0.3, description="Pause at the look pose before the depth image is taken (s).")
+        0.3, description="Pause at the look pose before the depth image is taken (s)."
+    )
     look_again: bool = Field(
         True,
         description="Look again from the pre-grasp pose (the can close, ahead along the approach) "
-                    "and move the grasp by the correction when it exceeds ``look_again_min_m``.")
+        "and move the grasp by the correction when it exceeds ``look_again_min_m``.",
+    )
     look_again_min_m: float = Field(
-        0.002, description="Smallest correction (m) of the second look that moves the grasp.")
+        0.002, description="Smallest correction (m) of the second look that moves the grasp."
+    )
     look_again_max_m: float = Field(
         0.02,
         description="A larger correction is distrusted (a wrong point set): the first estimate "
-                    "stands, unless the fit is tight (``look_again_fit_rms_m``) and the correction "
-                    "below ``look_again_far_m``.")
+        "stands, unless the fit is tight (``look_again_fit_rms_m``) and the correction "
+        "below ``look_again_far_m``.",
+    )
     look_again_far_m: float = Field(
         0.04,
         description="Largest correction of the second look ever followed (m): the docked base "
-                    "shifts by up to a few centimetres as the arm moves.")
+        "shifts by up to a few centimetres as the arm moves.",
+    )
     look_again_fit_rms_m: float = Field(
         0.002,
         description="A correction beyond ``look_again_max_m`` is followed when the refined "
-                    "circle fits the can's side points within this RMS (m).")
+        "circle fits the can's side points within this RMS (m).",
+    )
     stall_m: float = Field(
         0.0005,
         description="Gripper feedback: the opening (m) changing less than this in a control period "
-                    "counts as stalled; after ``stall_periods`` stalled periods the grasp lifts.")
+        "counts as stalled; after ``stall_periods`` stalled periods the grasp lifts.",
+    )
     stall_periods: int = Field(
-        3, description="Stalled control periods of the gripper after which the grasp lifts.")
+        3, description="Stalled control periods of the gripper after which the grasp lifts."
+    )
     closed_by_m: float = Field(
         0.005,
         description="...counted only once the fingers have closed at least this much (they are "
-                    "moving).")
+        "moving).",
+    )
     occlusion_tolerance_m: float = Field(
         0.01,
         description="The free move keeps the arm out of the space the look's depth image did not "
-                    "see (behind a seen surface, e.g. inside the thickness of a wall seen from "
-                    "one side): a point of the hand, wrist or fingers more than this behind the "
-                    "depth the image measured along its ray is unseen (0 or less: no test).")
+        "see (behind a seen surface, e.g. inside the thickness of a wall seen from "
+        "one side): a point of the hand, wrist or fingers more than this behind the "
+        "depth the image measured along its ray is unseen (0 or less: no test).",
+    )
 
 
 @lru_cache(maxsize=2)
@@ -678,8 +799,14 @@ class IKGraspController(IKGraspOracle):
         """The shared look (:class:`~hybrid_nav.sensing.grasp.LookStage`) with this
         controller's look pose and speeds."""
         cfg = self.config
-        look = LookConfig(cfg.look_position, cfg.look_pitch_deg, cfg.look_vel,
-                          cfg.max_acc, cfg.look_settle_seconds, cfg.lookahead)
+        look = LookConfig(
+            cfg.look_position,
+            cfg.look_pitch_deg,
+            cfg.look_vel,
+            cfg.max_acc,
+            cfg.look_settle_seconds,
+            cfg.lookahead,
+        )
         urdf = planning_scene(robot_geometry(self.context)).robot.urdf_path
         return LookStage(arm_kinematics(urdf), self.context.rng, look)
 
@@ -693,8 +820,7 @@ class IKGraspController(IKGraspOracle):
         scene = planning_scene(robot_geometry(self.context))
         scene.update(seen)
         self.scene = seen
-        planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker,
-                               self.config)
+        planner = GraspPlanner(arm_kinematics(scene.robot.urdf_path), scene.checker, self.config)
         in_view = scene.within_view(view_planes(frame))
         planner.seen = in_view
         if self.config.occlusion_tolerance_m > 0:
@@ -702,8 +828,9 @@ class IKGraspController(IKGraspOracle):
             planner.seen = lambda: in_view() and unhidden()
         self._planner = planner
         # pre-grasp IK seeded from the stowed posture (elbow up), as the oracle's
-        self.plan = planner.plan_with_retry(q, seen.can, self.context.rng, self.stats,
-                                            ik_seed=ARM_STOW)
+        self.plan = planner.plan_with_retry(
+            q, seen.can, self.context.rng, self.stats, ik_seed=ARM_STOW
+        )
         if self.plan is None:
             self._failure = NO_GRASP_PLAN
 
@@ -736,8 +863,9 @@ class IKGraspController(IKGraspOracle):
         straight approach onto the correction."""
         assert self.perceived_can is not None and self.plan is not None  # the approach stage
         frame = wrist_depth_frame(self.context)
-        refined, n = refine_can(frame.depth, frame.focal_px, frame.T_base_cam,
-                                self.perceived_can, self.scene.table_z)
+        refined, n = refine_can(
+            frame.depth, frame.focal_px, frame.T_base_cam, self.perceived_can, self.scene.table_z
+        )
         self.look_again_points = n
         if refined is None:
             return
@@ -767,8 +895,11 @@ class IKGraspController(IKGraspOracle):
         if k == plan.close_start:
             self._opening_at_close = opening
         moved = closing and opening < self._opening_at_close - self.config.closed_by_m
-        if moved and self._last_opening is not None and \
-                abs(opening - self._last_opening) < self.config.stall_m:
+        if (
+            moved
+            and self._last_opening is not None
+            and abs(opening - self._last_opening) < self.config.stall_m
+        ):
             self._stalled += 1
             if self._stalled >= self.config.stall_periods:
                 self._k = plan.lift_start
@@ -783,20 +914,23 @@ class IKGraspController(IKGraspOracle):
         return self.plan is not None and self._k >= len(self.plan.q_ref)
 
 
-def _circle_fit_rms(frame: Any, centre: np.ndarray, table_z: float,
-                    window_m: float = 0.06) -> float:
+def _circle_fit_rms(
+    frame: Any, centre: np.ndarray, table_z: float, window_m: float = 0.06
+) -> float:
     """RMS (m) of the can's side points (within ``window_m`` of ``centre``, between the table
     and 1 cm below the can's top, so not its top disc) from a circle of the can's radius about
     ``centre``; inf with fewer than 30 points."""
     cfg = TabletopConfig()
     pts = back_project(frame.depth, frame.focal_px, frame.T_base_cam, cfg.max_range_m)
-    near = (np.linalg.norm(pts[:, :2] - centre[:2], axis=1) < window_m) & \
-        (pts[:, 2] > table_z + cfg.min_object_height_m) & \
-        (pts[:, 2] < table_z + cfg.can_height_m - 0.01)
+    near = (
+        (np.linalg.norm(pts[:, :2] - centre[:2], axis=1) < window_m)
+        & (pts[:, 2] > table_z + cfg.min_object_height_m)
+        & (pts[:, 2] < table_z + cfg.can_height_m - 0.01)
+    )
     if np.count_nonzero(near) < 30:
         return float("inf")
     resid = np.linalg.norm(pts[near, :2] - centre[:2], axis=1) - cfg.can_radius_m
-    return float(np.sqrt(np.mean(resid ** 2)))
+    return float(np.sqrt(np.mean(resid**2)))
 
 
 def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) -> Any:
@@ -810,8 +944,11 @@ def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) ->
     import pybullet as p
 
     names = ("panda_link5", "panda_link6", "panda_link7")
-    links = [robot.link_index[n] for n in names] + [robot.hand_link, *robot.finger_links,
-                                                    robot.grasp_link]
+    links = [robot.link_index[n] for n in names] + [
+        robot.hand_link,
+        *robot.finger_links,
+        robot.grasp_link,
+    ]
     boxed = links[:-1]
     T_wb = pose_from_pos_quat(*robot.arm_base_pose())
     T_cw = np.linalg.inv(T_wb @ np.asarray(frame.T_base_cam, dtype=float))
@@ -820,14 +957,14 @@ def unoccluded(robot: Any, frame: Any, tolerance: float, ahead: float = 0.05) ->
     depth = np.where(np.isfinite(depth), depth, 0.0)  # no return: free along the ray
     h, w = depth.shape
     f = float(frame.focal_px)
-    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)],
-                       dtype=float)[None]
+    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=float)[
+        None
+    ]
     body, client = robot.body, robot.client
     lim = np.array([w, h])
 
     def seen() -> bool:
-        states = p.getLinkStates(body, links, computeForwardKinematics=True,
-                                 physicsClientId=client)
+        states = p.getLinkStates(body, links, computeForwardKinematics=True, physicsClientId=client)
         boxes = np.array([p.getAABB(body, lk, physicsClientId=client) for lk in boxed])
         lo, span = boxes[:, :1], boxes[:, 1:] - boxes[:, :1]
         pw = np.concatenate([[st[4] for st in states], (lo + corners * span).reshape(-1, 3)])

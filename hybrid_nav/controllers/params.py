@@ -34,6 +34,7 @@ def config_params(config_cls: type[Config]) -> type[ControllerParams]:
     Returns:
         A :class:`ControllerParams` subclass named ``<Config>Params``.
     """
-    fields: dict[str, Any] = {name: (info.annotation, copy.copy(info))
-                              for name, info in config_cls.model_fields.items()}
+    fields: dict[str, Any] = {
+        name: (info.annotation, copy.copy(info)) for name, info in config_cls.model_fields.items()
+    }
     return create_model(f"{config_cls.__name__}Params", __base__=ControllerParams, **fields)

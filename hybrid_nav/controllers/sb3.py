@@ -71,13 +71,16 @@ def resolve(path: str) -> Path:
 def _space(data: dict[str, Any], key: str, where: Path) -> Any:
     entry = data.get(key)
     if not isinstance(entry, dict) or ":serialized:" not in entry:
-        raise SB3Error("path", f"{where}: not a Stable-Baselines3 model zip (no {key} in its "
-                               "'data' entry)")
+        raise SB3Error(
+            "path", f"{where}: not a Stable-Baselines3 model zip (no {key} in its 'data' entry)"
+        )
     try:
         return pickle.loads(base64.b64decode(entry[":serialized:"].encode()))
     except Exception as exc:  # noqa: BLE001 - whatever a foreign pickle raises is the file's
-        raise SB3Error("path", f"{where}: its {key} does not load ({type(exc).__name__}: "
-                               f"{exc})".splitlines()[0]) from None
+        raise SB3Error(
+            "path",
+            f"{where}: its {key} does not load ({type(exc).__name__}: {exc})".splitlines()[0],
+        ) from None
 
 
 def _infer_algo(data: dict[str, Any]) -> str | None:
@@ -108,12 +111,19 @@ def read_model(path: str) -> ModelInfo:
             raw = zf.read("data")
         data = json.loads(raw)
     except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, UnicodeDecodeError, OSError):
-        raise SB3Error("path", f"{where}: not a Stable-Baselines3 model zip (expected a zip "
-                               "with a JSON 'data' entry, as model.save writes)") from None
+        raise SB3Error(
+            "path",
+            f"{where}: not a Stable-Baselines3 model zip (expected a zip "
+            "with a JSON 'data' entry, as model.save writes)",
+        ) from None
     if not isinstance(data, dict):
         raise SB3Error("path", f"{where}: not a Stable-Baselines3 model zip")
-    return ModelInfo(where, _space(data, "observation_space", where),
-                     _space(data, "action_space", where), _infer_algo(data))
+    return ModelInfo(
+        where,
+        _space(data, "observation_space", where),
+        _space(data, "action_space", where),
+        _infer_algo(data),
+    )
 
 
 # ------------------------------------------------------------------------------ spaces
@@ -122,8 +132,9 @@ def describe_space(space: Any) -> str:
     from gymnasium import spaces
 
     if isinstance(space, spaces.Dict):
-        return "Dict(" + ", ".join(f"{k}: {describe_space(v)}" for k, v in space.spaces.items()) \
-            + ")"
+        return (
+            "Dict(" + ", ".join(f"{k}: {describe_space(v)}" for k, v in space.spaces.items()) + ")"
+        )
     if isinstance(space, spaces.Box):
         lo, hi = np.unique(space.low), np.unique(space.high)
         bounds = f" in [{lo[0]:g}, {hi[0]:g}]" if len(lo) == 1 and len(hi) == 1 else ""
@@ -141,10 +152,15 @@ def spaces_match(a: Any, b: Any) -> bool:
         return False
     if isinstance(a, spaces.Dict):
         return a.spaces.keys() == b.spaces.keys() and all(
-            spaces_match(a[k], b[k]) for k in a.spaces)
+            spaces_match(a[k], b[k]) for k in a.spaces
+        )
     if isinstance(a, spaces.Box):
-        return (a.shape == b.shape and a.dtype == b.dtype
-                and np.allclose(a.low, b.low) and np.allclose(a.high, b.high))
+        return (
+            a.shape == b.shape
+            and a.dtype == b.dtype
+            and np.allclose(a.low, b.low)
+            and np.allclose(a.high, b.high)
+        )
     if isinstance(a, spaces.Discrete):
         return int(a.n) == int(b.n) and int(a.start) == int(b.start)
     return bool(a == b)
@@ -158,13 +174,21 @@ def phase_task(phase: str, info: ModelInfo) -> Any:
         obs, act = task.spaces()
         if spaces_match(info.observation_space, obs) and spaces_match(info.action_space, act):
             return task
-    expected = " or ".join(
-        f"observation {describe_space(t.spaces()[0])} and action {describe_space(t.spaces()[1])}"
-        f" ({t.env_id})" for t in tasks) or "a phase with a task"
-    raise SB3Error("path", f"{info.path}: the model's observation "
-                           f"{describe_space(info.observation_space)} and action "
-                           f"{describe_space(info.action_space)} do not fit the {phase} "
-                           f"phase; expected {expected}")
+    expected = (
+        " or ".join(
+            f"observation {describe_space(t.spaces()[0])} "
+            f"and action {describe_space(t.spaces()[1])} ({t.env_id})"
+            for t in tasks
+        )
+        or "a phase with a task"
+    )
+    raise SB3Error(
+        "path",
+        f"{info.path}: the model's observation "
+        f"{describe_space(info.observation_space)} and action "
+        f"{describe_space(info.action_space)} do not fit the {phase} "
+        f"phase; expected {expected}",
+    )
 
 
 def check_model(phase: str, path: str, algo: str | None) -> tuple[ModelInfo, Any, str]:
@@ -177,10 +201,17 @@ def check_model(phase: str, path: str, algo: str | None) -> tuple[ModelInfo, Any
     task = phase_task(phase, info)
     name = algo.upper() if algo is not None else info.algo
     if name is None:
-        raise SB3Error("algo", f"{info.path}: cannot tell which algorithm saved the model; "
-                               f"set algo to one of {', '.join(ALGOS)}")
-    if algo is not None and info.algo is not None and name != info.algo and \
-            {name, info.algo} not in ({"TD3", "DDPG"},):
+        raise SB3Error(
+            "algo",
+            f"{info.path}: cannot tell which algorithm saved the model; "
+            f"set algo to one of {', '.join(ALGOS)}",
+        )
+    if (
+        algo is not None
+        and info.algo is not None
+        and name != info.algo
+        and {name, info.algo} not in ({"TD3", "DDPG"},)
+    ):
         raise SB3Error("algo", f"{info.path}: the model was saved by {info.algo}, not {name}")
     return info, task, name
 
@@ -190,11 +221,15 @@ class SB3Controller(Controller):
     """A Stable-Baselines3 model acting on the phase's observation (module docstring)."""
 
     class Params(ControllerParams):
-        path: str = Field(description="the SB3 model zip (model.save), relative to the current "
-                                      "working directory")
-        algo: str | None = Field(None, description="the SB3 algorithm that saved it: PPO, SAC, "
-                                                   "TD3, DQN, A2C or DDPG (default: read from "
-                                                   "the zip)")
+        path: str = Field(
+            description="the SB3 model zip (model.save), relative to the current working directory"
+        )
+        algo: str | None = Field(
+            None,
+            description="the SB3 algorithm that saved it: PPO, SAC, "
+            "TD3, DQN, A2C or DDPG (default: read from "
+            "the zip)",
+        )
 
     name = "sb3"
     persistent = True
@@ -226,8 +261,10 @@ class SB3Controller(Controller):
         try:
             import stable_baselines3
         except ImportError:
-            raise CheckpointError(f"{self.path}: the sb3 controller needs Stable-Baselines3 "
-                                  "(pip install 'hybrid_nav[sb3]')") from None
+            raise CheckpointError(
+                f"{self.path}: the sb3 controller needs Stable-Baselines3 "
+                "(pip install 'hybrid_nav[sb3]')"
+            ) from None
         cls = getattr(stable_baselines3, self.algo)
         return cls.load(str(self.path), device="cpu")
 
@@ -271,16 +308,18 @@ class SB3Grasp(SB3Controller):
     phase = "grasp"
 
     class Params(SB3Controller.Params):
-        max_steps: int = Field(250, description="control periods (20 Hz) the model acts for "
-                                                "after the look")
-        hold_s: float = Field(1.0, description="a sensed hold-and-lift this long ends the "
-                                               "grasp")
+        max_steps: int = Field(
+            250, description="control periods (20 Hz) the model acts for after the look"
+        )
+        hold_s: float = Field(1.0, description="a sensed hold-and-lift this long ends the grasp")
 
-    def __init__(self, path: str, algo: str | None = None, max_steps: int = 250,
-                 hold_s: float = 1.0) -> None:
+    def __init__(
+        self, path: str, algo: str | None = None, max_steps: int = 250, hold_s: float = 1.0
+    ) -> None:
         super().__init__(path, algo)
         # the grasp look needs pinocchio and OMPL: only a grasp controller loads them
         from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage
+
         self.max_steps, self.hold_s = int(max_steps), float(hold_s)
         self.stage = PerceivedGraspStage(GRASP)
         """The look, the perceived can, the encoding and the sensed hold."""

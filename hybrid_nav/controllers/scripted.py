@@ -28,42 +28,50 @@ from hybrid_nav.sensing.reflexes import (  # noqa: F401  (re-exported under thei
 _RAYS = slice(6, 6 + len(RAY_BEARINGS_DEG))  # layout of approach_observation
 
 
-
 class ApproachGains(Config):
     """Gains of the scripted approach: landmark bearing servo, obstacle repulsion, recovery."""
 
     k_bearing: float = Field(
-        1.6, description="Turn-rate gain on the landmark bearing (normalised omega per radian).")
+        1.6, description="Turn-rate gain on the landmark bearing (normalised omega per radian)."
+    )
     cruise: float = Field(
         0.7,
         description="Forward speed (fraction of the maximum) when the way is clear and the bearing "
-                    "small.")
+        "small.",
+    )
     stop_range_m: float = Field(
         1.45,
         description="Stop when the landmark's estimated range falls below this (docking zone), "
-                    "for the 0.6 m deep table; a deeper one (ControlContext.info "
-                    "table_depth_m) adds its extra depth.")
+        "for the 0.6 m deep table; a deeper one (ControlContext.info "
+        "table_depth_m) adds its extra depth.",
+    )
     avoid_distance: float = Field(
         0.55,
         description="Rays shorter than this (x ray range) push the robot away (obstacle "
-                    "avoidance).")
+        "avoidance).",
+    )
     k_avoid: float = Field(
         1.2,
         description="Turn-rate gain of the obstacle repulsion (normalised omega per unit of ray "
-                    "deficit).")
+        "deficit).",
+    )
     control_dt: float = Field(
         0.1,
-        description="Control period (s), for dead reckoning from the controller's own commands.")
+        description="Control period (s), for dead reckoning from the controller's own commands.",
+    )
     recover_swing_deg: float = Field(
         60.0,
         description="When the landmark is lost, head for a point this far round the landmark "
-                    "towards where it was seen from (the front of its hood).")
+        "towards where it was seen from (the front of its hood).",
+    )
     recover_radius_m: float = Field(
-        1.7, description="Radius (m) round the last seen landmark of the recovery goal point.")
+        1.7, description="Radius (m) round the last seen landmark of the recovery goal point."
+    )
     recover_steps: int = Field(
         200,
         description="Give up recovering (turn on the spot) after this many steps without the "
-                    "landmark.")
+        "landmark.",
+    )
 
 
 class ScriptedApproach(Controller):
@@ -117,8 +125,7 @@ class ScriptedApproach(Controller):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         g = self.gains
-        self._odom.integrate(self._last[0] * MAX_SPEED, self._last[1] * MAX_TURN,
-                             g.control_dt)
+        self._odom.integrate(self._last[0] * MAX_SPEED, self._last[1] * MAX_TURN, g.control_dt)
         action = self._decide(np.asarray(obs, dtype=float))
         self._last = action.astype(float)
         return action
@@ -198,27 +205,33 @@ class DockGains(Config):
     k_alpha - k_rho > 0."""
 
     k_rho: float = Field(
-        0.6,
-        description="Polar law gain on rho, the distance to the pre-dock goal (v = k_rho rho).")
+        0.6, description="Polar law gain on rho, the distance to the pre-dock goal (v = k_rho rho)."
+    )
     k_alpha: float = Field(
-        3.0, description="Polar law gain on alpha, the angle to the goal direction.")
+        3.0, description="Polar law gain on alpha, the angle to the goal direction."
+    )
     k_beta: float = Field(
-        -1.5,
-        description="Polar law gain on beta, the goal heading error (negative for stability).")
+        -1.5, description="Polar law gain on beta, the goal heading error (negative for stability)."
+    )
     pre_dock_gap: float = Field(
-        0.12, description="The pre-dock pose: this far (m) between the base's front and the face.")
+        0.12, description="The pre-dock pose: this far (m) between the base's front and the face."
+    )
     max_v: float = Field(0.3, description="Largest normalised forward speed of the alignment.")
     creep_v: float = Field(
-        0.1, description="Normalised forward speed of the final creep into contact.")
+        0.1, description="Normalised forward speed of the final creep into contact."
+    )
     lateral_tol: float = Field(
-        0.025, description="Creep into contact only when the landmark is in line within this (m).")
+        0.025, description="Creep into contact only when the landmark is in line within this (m)."
+    )
     backoff_margin: float = Field(
         0.08,
-        description="Back off until this much room beyond the need (m) before curving in again.")
+        description="Back off until this much room beyond the need (m) before curving in again.",
+    )
     half_length: float = Field(
         GEOMETRY.base_length / 2,
         description="Half the base's length (m): the base's front lies this far ahead of its "
-                    "centre.")
+        "centre.",
+    )
 
 
 class ScriptedDock(Controller):
@@ -253,8 +266,7 @@ class ScriptedDock(Controller):
         g = self.gains
         gap, normal, bearing, seen, offset, bump = (float(x) for x in obs[:6])
         if gap >= 1.9:  # face not found: turn towards the landmark
-            return np.array([0.0, np.clip(1.5 * bearing, -1, 1) if seen else 0.4],
-                            dtype=np.float32)
+            return np.array([0.0, np.clip(1.5 * bearing, -1, 1) if seen else 0.4], dtype=np.float32)
         offset = offset if seen else 0.0
         in_line = abs(offset) < g.lateral_tol
         square = abs(normal) < math.radians(3)
@@ -287,8 +299,7 @@ class ScriptedDock(Controller):
             if rho < 0.03:  # at the pre-dock point: turn on the spot to face the face
                 v, omega = 0.0, 4.0 * normal
         v = float(np.clip(v, -g.max_v, g.max_v))
-        return np.clip(np.array([v / MAX_SPEED, omega / MAX_TURN],
-                                dtype=np.float32), -1.0, 1.0)
+        return np.clip(np.array([v / MAX_SPEED, omega / MAX_TURN], dtype=np.float32), -1.0, 1.0)
 
 
 def _wrap(a: float) -> float:

@@ -53,8 +53,9 @@ N_ACTIONS = 8
 """Eight action cells, one per direction [S]."""
 
 
-def _moved(p: np.ndarray, before: tuple[float, float, float],
-           after: tuple[float, float, float]) -> np.ndarray:
+def _moved(
+    p: np.ndarray, before: tuple[float, float, float], after: tuple[float, float, float]
+) -> np.ndarray:
     """A landmark seen at ``p`` (camera frame) from camera pose ``before`` (odometry frame), as
     seen from camera pose ``after``."""
     bx, by, byaw = before
@@ -62,8 +63,9 @@ def _moved(p: np.ndarray, before: tuple[float, float, float],
     lx = bx + math.cos(byaw) * p[0] - math.sin(byaw) * p[1]
     ly = by + math.sin(byaw) * p[0] + math.cos(byaw) * p[1]
     dx, dy = lx - ax, ly - ay
-    return np.array([math.cos(ayaw) * dx + math.sin(ayaw) * dy,
-                     -math.sin(ayaw) * dx + math.cos(ayaw) * dy])
+    return np.array(
+        [math.cos(ayaw) * dx + math.sin(ayaw) * dy, -math.sin(ayaw) * dx + math.cos(ayaw) * dy]
+    )
 
 
 class FosterEquations:
@@ -84,7 +86,7 @@ class FosterEquations:
         clipped to its edge (the farthest cells keep firing)."""
         lim = self.config.extent_m
         d2 = np.sum((self.centres - np.clip(p, -lim, lim)) ** 2, axis=1)
-        return np.exp(-d2 / (2.0 * self.config.sigma_m ** 2))
+        return np.exp(-d2 / (2.0 * self.config.sigma_m**2))
 
     def critic(self, f: np.ndarray) -> float:
         """C(p) = sum_i w_i f_i(p) (equations I)."""
@@ -138,32 +140,38 @@ class PlaceCellActorCritic(FosterEquations, Learner):
     tasks: ClassVar[tuple[str, ...]] = ("approach",)
     Config: ClassVar[type] = ActorCriticConfig
 
-    def __init__(self, config: ActorCriticConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: ActorCriticConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         super().__init__(config, obs_layout, rng)
         c = config
         if c.guidance_mode not in ("replace", "add"):
             raise ConfigError(f"guidance_mode: expected replace or add, got {c.guidance_mode!r}")
         if c.guidance_motion not in ("odometry", "perceived"):
-            raise ConfigError(f"guidance_motion: expected odometry or perceived, got "
-                              f"{c.guidance_motion!r}")
+            raise ConfigError(
+                f"guidance_motion: expected odometry or perceived, got {c.guidance_motion!r}"
+            )
         if c.guidance_size not in ("sign", "progress"):
-            raise ConfigError(f"guidance_size: expected sign or progress, got "
-                              f"{c.guidance_size!r}")
+            raise ConfigError(f"guidance_size: expected sign or progress, got {c.guidance_size!r}")
         if c.guidance_target not in ("goal_state", "range"):
-            raise ConfigError(f"guidance_target: expected goal_state or range, got "
-                              f"{c.guidance_target!r}")
+            raise ConfigError(
+                f"guidance_target: expected goal_state or range, got {c.guidance_target!r}"
+            )
         axis = np.arange(-c.extent_m, c.extent_m + 1e-9, c.spacing_m)
         gx, gy = np.meshgrid(axis, axis, indexing="ij")
         self.centres = np.stack([gx.ravel(), gy.ravel()], axis=1)  # s_i, (N, 2)
         n = len(self.centres)
         self.w = rng.uniform(-c.init_scale, c.init_scale, n) if c.init_scale else np.zeros(n)
-        self.z = (rng.uniform(-c.init_scale, c.init_scale, (N_ACTIONS, n)) if c.init_scale
-                  else np.zeros((N_ACTIONS, n)))
+        self.z = (
+            rng.uniform(-c.init_scale, c.init_scale, (N_ACTIONS, n))
+            if c.init_scale
+            else np.zeros((N_ACTIONS, n))
+        )
         theta = np.radians(np.arange(N_ACTIONS) * 45.0)
         reverse = np.where(np.cos(theta) < -1e-9, -1.0, 1.0)
-        self.commands = np.stack([np.cos(theta), c.turn_gain * np.sin(theta) * reverse],
-                                 axis=1).round(6)  # (8, 2) normalised [v, omega]
+        self.commands = np.stack(
+            [np.cos(theta), c.turn_gain * np.sin(theta) * reverse], axis=1
+        ).round(6)  # (8, 2) normalised [v, omega]
         self.samples = 0
         """Learning steps taken (the slides' "samples")."""
         self.reset()
@@ -183,8 +191,11 @@ class PlaceCellActorCritic(FosterEquations, Learner):
 
     def _camera(self) -> tuple[float, float, float]:
         o = self._odom
-        return (o.x + GEOMETRY.mast_x * math.cos(o.yaw), o.y + GEOMETRY.mast_x * math.sin(o.yaw),
-                o.yaw)
+        return (
+            o.x + GEOMETRY.mast_x * math.cos(o.yaw),
+            o.y + GEOMETRY.mast_x * math.sin(o.yaw),
+            o.yaw,
+        )
 
     def _perceive(self, obs: np.ndarray, keep: bool = False) -> np.ndarray | None:
         """The perceived landmark position p (camera frame, x ahead, y left) for a new
@@ -195,16 +206,21 @@ class PlaceCellActorCritic(FosterEquations, Learner):
             p_cached, self._cached = self._cached[1], None  # observe() saw this one already
             return p_cached
         c = self.config
-        self._odom.integrate(self._last_cmd[0] * MAX_SPEED,
-                             self._last_cmd[1] * MAX_TURN, c.control_dt)
+        self._odom.integrate(
+            self._last_cmd[0] * MAX_SPEED, self._last_cmd[1] * MAX_TURN, c.control_dt
+        )
         cx, cy, yaw = self._camera()
         p: np.ndarray | None = None
         range_m = float(obs[_RANGE]) * 10.0
         if obs[_IN_SIGHT] > 0.5 and range_m > 0.0:
             bearing = math.atan2(float(obs[_SIN_B]), float(obs[_COS_B]))
             p = np.array([range_m * math.cos(bearing), range_m * math.sin(bearing)])
-            self._landmark = np.array([cx + math.cos(yaw) * p[0] - math.sin(yaw) * p[1],
-                                       cy + math.sin(yaw) * p[0] + math.cos(yaw) * p[1]])
+            self._landmark = np.array(
+                [
+                    cx + math.cos(yaw) * p[0] - math.sin(yaw) * p[1],
+                    cy + math.sin(yaw) * p[0] + math.cos(yaw) * p[1],
+                ]
+            )
             self._lost = 0
             self._side = 1.0 if p[1] >= 0 else -1.0
             d = np.array([cx, cy]) - self._landmark
@@ -214,8 +230,12 @@ class PlaceCellActorCritic(FosterEquations, Learner):
             self._lost += 1
             if self._lost <= c.memory_steps:  # dead-reckoned stand-in for the lost sighting
                 dx, dy = self._landmark[0] - cx, self._landmark[1] - cy
-                p = np.array([math.cos(yaw) * dx + math.sin(yaw) * dy,
-                              -math.sin(yaw) * dx + math.cos(yaw) * dy])
+                p = np.array(
+                    [
+                        math.cos(yaw) * dx + math.sin(yaw) * dy,
+                        -math.sin(yaw) * dx + math.cos(yaw) * dy,
+                    ]
+                )
         self._cached = (np.array(obs, copy=True), p) if keep else None
         return p
 
@@ -277,8 +297,11 @@ class PlaceCellActorCritic(FosterEquations, Learner):
         """The landmark was seen and is lost, and the search layer has not given up yet (as
         :attr:`hybrid_nav.controllers.base.Controller.searching`: in the tree, wander may hand
         this controller the wheel while it goes round to find the landmark again)."""
-        return (self._landmark is not None and self._lost > 0
-                and self._lost <= self.config.recover_steps)
+        return (
+            self._landmark is not None
+            and self._lost > 0
+            and self._lost <= self.config.recover_steps
+        )
 
     @property
     def mode(self) -> str:
@@ -324,8 +347,9 @@ class PlaceCellActorCritic(FosterEquations, Learner):
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         for key, ref in (("w", self.w), ("z", self.z)):
             if key not in weights or np.shape(weights[key]) != ref.shape:
-                raise CheckpointError(f"actor_critic weights: '{key}' missing or not of shape "
-                                      f"{ref.shape}")
+                raise CheckpointError(
+                    f"actor_critic weights: '{key}' missing or not of shape {ref.shape}"
+                )
         self.w = np.array(weights["w"], dtype=float)
         self.z = np.array(weights["z"], dtype=float)
 

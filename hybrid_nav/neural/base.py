@@ -39,20 +39,48 @@ C = TypeVar("C", bound=Config)
 _BUILTIN_LEARNERS: tuple[tuple[str, str, tuple[str, ...], str], ...] = (
     # name, "module:Class" (imported only when used, so listing names imports no torch),
     # the tasks it trains on (the class's ``tasks``), the class docstring's first line
-    ("actor_critic", "hybrid_nav.neural.actor_critic:PlaceCellActorCritic", ("approach",),
-     "Place cells -> critic C and eight action cells; TD learning with guidance (module doc)."),
-    ("cacla", "hybrid_nav.neural.cacla:Cacla", ("reach", "grasp"),
-     "CACLA with 1-3 actor/critic pairs, replay, FK pre-training, agents and joint pain."),
-    ("gaussian_ac", "hybrid_nav.neural.gaussian_ac:GaussianActorCritic", ("pointmass",),
-     "Actor N(mu(s), sigma(s)) over the 2-D force and critic v(s), updated every step."),
-    ("homing", "hybrid_nav.neural.homing:HomingLearner", ("homing",),
-     "Seed 002's combined actor/value network with two eligibility traces (module docstring)."),
-    ("mac", "hybrid_nav.neural.mac:ModularActorCritic", ("approach",),
-     "Two actor-critics: camera (X, Y) -> {U, D, PL, PR}, base (P, T) -> {F, B, RL, RR}."),
-    ("sac_her", "hybrid_nav.neural.sac_her:SacHer", ("reach", "push"),
-     "SAC (twin Q, V with target, automatic entropy) + HER, on goal-conditioned dict obs."),
-    ("sarsa", "hybrid_nav.neural.sarsa:SarsaDocking", ("dock",),
-     "Navarro-Guerrero's SARSA docking network: W (6 x L) maps state to action strength."),
+    (
+        "actor_critic",
+        "hybrid_nav.neural.actor_critic:PlaceCellActorCritic",
+        ("approach",),
+        "Place cells -> critic C and eight action cells; TD learning with guidance (module doc).",
+    ),
+    (
+        "cacla",
+        "hybrid_nav.neural.cacla:Cacla",
+        ("reach", "grasp"),
+        "CACLA with 1-3 actor/critic pairs, replay, FK pre-training, agents and joint pain.",
+    ),
+    (
+        "gaussian_ac",
+        "hybrid_nav.neural.gaussian_ac:GaussianActorCritic",
+        ("pointmass",),
+        "Actor N(mu(s), sigma(s)) over the 2-D force and critic v(s), updated every step.",
+    ),
+    (
+        "homing",
+        "hybrid_nav.neural.homing:HomingLearner",
+        ("homing",),
+        "Seed 002's combined actor/value network with two eligibility traces (module docstring).",
+    ),
+    (
+        "mac",
+        "hybrid_nav.neural.mac:ModularActorCritic",
+        ("approach",),
+        "Two actor-critics: camera (X, Y) -> {U, D, PL, PR}, base (P, T) -> {F, B, RL, RR}.",
+    ),
+    (
+        "sac_her",
+        "hybrid_nav.neural.sac_her:SacHer",
+        ("reach", "push"),
+        "SAC (twin Q, V with target, automatic entropy) + HER, on goal-conditioned dict obs.",
+    ),
+    (
+        "sarsa",
+        "hybrid_nav.neural.sarsa:SarsaDocking",
+        ("dock",),
+        "Navarro-Guerrero's SARSA docking network: W (6 x L) maps state to action strength.",
+    ),
 )
 """The package's learners. A new one is one class and one line here (or, outside the package,
 the :func:`learner` decorator in a plugin, or an entry point of the group
@@ -65,8 +93,11 @@ def register_builtins() -> None:
     torch-free module of :mod:`hybrid_nav.neural.configs`)."""
     reg = registry("learner")
     for name, entry, tasks, summary in _BUILTIN_LEARNERS:
-        reg.register(Spec("learner", name, entry, summary=summary, phases=tasks,
-                          params=LEARNER_CONFIGS[name]))
+        reg.register(
+            Spec(
+                "learner", name, entry, summary=summary, phases=tasks, params=LEARNER_CONFIGS[name]
+            )
+        )
 
 
 def learner(name: str, tasks: list[str] | tuple[str, ...]) -> Callable[[type], type]:
@@ -83,11 +114,20 @@ def learner(name: str, tasks: list[str] | tuple[str, ...]) -> Callable[[type], t
 
     def deco(cls: type) -> type:
         if not (isinstance(cls, type) and issubclass(cls, Learner)):
-            raise RegistryError(f"learner '{name}': {cls!r} is not a subclass of "
-                                f"hybrid_nav.neural.base.Learner")
+            raise RegistryError(
+                f"learner '{name}': {cls!r} is not a subclass of hybrid_nav.neural.base.Learner"
+            )
         cls.name, cls.tasks = name, tasks
-        registry("learner").register(Spec("learner", name, cls, summary=summary_of(cls),
-                                          phases=tasks, source=current_source(cls)))
+        registry("learner").register(
+            Spec(
+                "learner",
+                name,
+                cls,
+                summary=summary_of(cls),
+                phases=tasks,
+                source=current_source(cls),
+            )
+        )
         return cls
 
     return deco
@@ -189,13 +229,13 @@ class Learner:
         The default keeps nothing: a resumed run pretrains from the start."""
         return {}, {}
 
-    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]
-                               ) -> None:
+    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
         """Take up :meth:`pretrain_progress` of a stopped run, on a fresh learner built as that
         one was; the next :meth:`pretrain` goes on from there."""
 
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True
+    ) -> EpisodeStats:
         """One episode of ``env`` from ``env.reset(seed=seed)``: act, and when ``learn``,
         observe every transition. Learners with another loop (several collecting agents,
         hindsight relabelling at the end) override this."""
@@ -203,12 +243,25 @@ class Learner:
 
         def observe(step: Step) -> None:
             if learn:
-                last[0] = (self.observe(Transition(step.obs, step.action, step.reward,
-                                                    step.next_obs, step.terminated,
-                                                    step.truncated, step.info)))
+                last[0] = self.observe(
+                    Transition(
+                        step.obs,
+                        step.action,
+                        step.reward,
+                        step.next_obs,
+                        step.terminated,
+                        step.truncated,
+                        step.info,
+                    )
+                )
 
-        episode = rollout_episode(lambda obs: self.act(obs, explore=explore), env, seed,
-                                  on_reset=lambda _obs, _info: self.reset(), on_step=observe)
+        episode = rollout_episode(
+            lambda obs: self.act(obs, explore=explore),
+            env,
+            seed,
+            on_reset=lambda _obs, _info: self.reset(),
+            on_step=observe,
+        )
         info = episode.info
         if learn:
             self.end_episode(info)
@@ -225,8 +278,10 @@ def registered_learner(name: str) -> Spec:
     """The spec of learner ``name``; a one-line :class:`UsageError` names the choices."""
     spec = registry("learner").find(name)
     if spec is None:
-        raise UsageError(f"unknown learner '{name}'; expected one of "
-                         f"{', '.join(registry('learner').keys()) or 'none'}")
+        raise UsageError(
+            f"unknown learner '{name}'; expected one of "
+            f"{', '.join(registry('learner').keys()) or 'none'}"
+        )
     return spec
 
 

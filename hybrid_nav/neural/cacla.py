@@ -95,14 +95,31 @@ def _init(net: _Net, r: float) -> _Net:
 
 def make_actor(n_in: int, n_out: int, hidden: int, r: float) -> nn.Sequential:
     """Ac(s): 2 x ``hidden`` ReLU, tanh output (D2.4)."""
-    return _init(nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden),
-                               nn.ReLU(), nn.Linear(hidden, n_out), nn.Tanh()), r)
+    return _init(
+        nn.Sequential(
+            nn.Linear(n_in, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, n_out),
+            nn.Tanh(),
+        ),
+        r,
+    )
 
 
 def make_critic(n_in: int, hidden: int, r: float) -> nn.Sequential:
     """V(s): 2 x ``hidden`` tanh, linear output (D2.4)."""
-    return _init(nn.Sequential(nn.Linear(n_in, hidden), nn.Tanh(), nn.Linear(hidden, hidden),
-                               nn.Tanh(), nn.Linear(hidden, 1)), r)
+    return _init(
+        nn.Sequential(
+            nn.Linear(n_in, hidden),
+            nn.Tanh(),
+            nn.Linear(hidden, hidden),
+            nn.Tanh(),
+            nn.Linear(hidden, 1),
+        ),
+        r,
+    )
 
 
 # ----------------------------------------------------------------------------------- exploration
@@ -140,8 +157,7 @@ class Buffer:
         self.d = np.zeros((capacity, 1), np.float32)
         self.ptr, self.size = 0, 0
 
-    def add(self, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray,
-            d: float) -> None:
+    def add(self, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray, d: float) -> None:
         i = self.ptr
         self.s[i], self.a[i], self.r[i], self.s2[i], self.d[i] = s, a, r, s2, d
         self.ptr = (i + 1) % self.capacity
@@ -158,8 +174,10 @@ class Cacla(Learner):
 
     name: ClassVar[str] = "cacla"
     tasks: ClassVar[tuple[str, ...]] = ("reach", "grasp")
-    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ThesisReach-v0",
-                                           "grasp": "hybrid_nav/ThesisGrasp-v0"}
+    task_envs: ClassVar[dict[str, str]] = {
+        "reach": "hybrid_nav/ThesisReach-v0",
+        "grasp": "hybrid_nav/ThesisGrasp-v0",
+    }
     """The thesis's position task (250 x 50 ms, velocity actions, reward 4.3) and grasp
     (Grasp-v0 with 250 steps, reward 4.4, table touch -1): their own env ids, so
     ``hybrid_nav/Reach-v0`` and ``Grasp-v0`` of the other learners stay as they are."""
@@ -176,13 +194,21 @@ class Cacla(Learner):
         these defaults are on docs/learners/cacla.md.
         """
         if task == "grasp":
-            return CaclaConfig(networks=3, reward_scale=100.0, pretrain_trials=1500,
-                               pretrain_random_start=0.3, pretrain_holding_start=0.2,
-                               episodes=100, eval_every=50, eval_episodes=10)
+            return CaclaConfig(
+                networks=3,
+                reward_scale=100.0,
+                pretrain_trials=1500,
+                pretrain_random_start=0.3,
+                pretrain_holding_start=0.2,
+                episodes=100,
+                eval_every=50,
+                eval_episodes=10,
+            )
         return CaclaConfig(reward_scale=100.0)
 
-    def __init__(self, config: CaclaConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: CaclaConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         super().__init__(config, obs_layout, rng)
         cfg = config
         if cfg.agents < 1:
@@ -194,17 +220,20 @@ class Cacla(Learner):
         self.fingers = "gripper.width_m" in obs_layout
         self.n_act = len(joints) + int(self.fingers)
         self.subsets = actuator_subsets(self.n_act, cfg.networks, self.fingers)
-        self.pain_idx = np.array([i for i, n in enumerate(obs_layout) if n.startswith("pain")],
-                                 dtype=int)
+        self.pain_idx = np.array(
+            [i for i, n in enumerate(obs_layout) if n.startswith("pain")], dtype=int
+        )
         self.scale = np.array([_input_scale(n, cfg.diff_gain) for n in obs_layout], np.float32)
         if not cfg.pain:
             self.scale[self.pain_idx] = 0.0  # the ablation: no pain inputs
         with torch.random.fork_rng():  # initial weights from the run's seed, no global state
             torch.manual_seed(int(rng.integers(2**31)))
-            self.actors = [make_actor(self.n_obs, len(sub), cfg.hidden, cfg.init_range)
-                           for sub in self.subsets]
-            self.critics = [make_critic(self.n_obs, cfg.hidden, cfg.init_range)
-                            for _ in self.subsets]
+            self.actors = [
+                make_actor(self.n_obs, len(sub), cfg.hidden, cfg.init_range) for sub in self.subsets
+            ]
+            self.critics = [
+                make_critic(self.n_obs, cfg.hidden, cfg.init_range) for _ in self.subsets
+            ]
         self.opt_a = [torch.optim.SGD(a.parameters(), lr=cfg.lr_actor) for a in self.actors]
         self.opt_c = [torch.optim.SGD(c.parameters(), lr=cfg.lr_critic) for c in self.critics]
         self.behaviour = self.actors  # the actor the agent acts with (frozen copy per trial)
@@ -231,11 +260,21 @@ class Cacla(Learner):
             r = np.full(len(self.subsets), float(reward))
         else:
             cost = np.asarray(parts["action"], dtype=float)
-            base = (float(parts["distance"]) + float(parts.get("tilt", 0.0))
-                    + float(parts["failure"])) * self.config.reward_scale
-            r = np.array([base - cost[sub].sum()
-                          + (float(parts.get("fingers", 0.0)) if self.n_act - 1 in sub
-                             and self.fingers else 0.0) for sub in self.subsets])
+            base = (
+                float(parts["distance"]) + float(parts.get("tilt", 0.0)) + float(parts["failure"])
+            ) * self.config.reward_scale
+            r = np.array(
+                [
+                    base
+                    - cost[sub].sum()
+                    + (
+                        float(parts.get("fingers", 0.0))
+                        if self.n_act - 1 in sub and self.fingers
+                        else 0.0
+                    )
+                    for sub in self.subsets
+                ]
+            )
         if self.config.pain and len(self.pain_idx):
             at_limit = int(np.sum(np.asarray(next_obs)[self.pain_idx] >= self.config.pain_limit))
             r = r - self.config.pain_punishment * self.config.reward_scale * at_limit
@@ -276,13 +315,15 @@ class Cacla(Learner):
             return True
         if obs[i_seen] < 0.5:
             return False
-        off = -obs[i_d:i_d + 3] - np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])  # ee - G
-        return bool(np.hypot(off[0], off[1]) < self.config.reflex_xy
-                    and abs(off[2]) < self.config.reflex_z)
+        off = -obs[i_d : i_d + 3] - np.array([0.0, 0.0, GRASP_ABOVE_CENTRE])  # ee - G
+        return bool(
+            np.hypot(off[0], off[1]) < self.config.reflex_xy and abs(off[2]) < self.config.reflex_z
+        )
 
     # -- learning
-    def _train(self, s: torch.Tensor, a: torch.Tensor, r: torch.Tensor, s2: torch.Tensor,
-               d: torch.Tensor) -> dict[str, float]:
+    def _train(
+        self, s: torch.Tensor, a: torch.Tensor, r: torch.Tensor, s2: torch.Tensor, d: torch.Tensor
+    ) -> dict[str, float]:
         """One CACLA update of every network on a batch (rows of s, a, r, s', terminal)."""
         g = self.config.gamma
         logs = {"td_error": 0.0, "actor_updates": 0.0}
@@ -307,14 +348,17 @@ class Cacla(Learner):
         self.updates += 1
         return logs
 
-    def _learn_step(self, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray,
-                    d: bool, n_steps: int = 1) -> dict[str, float]:
+    def _learn_step(
+        self, s: np.ndarray, a: np.ndarray, r: np.ndarray, s2: np.ndarray, d: bool, n_steps: int = 1
+    ) -> dict[str, float]:
         """Store and update: online (Algorithm 1, the transition itself) or from the buffer
         (``updates_per_step`` mini-batches per collected step)."""
         cfg = self.config
         if not cfg.buffer:
-            t = [torch.as_tensor(np.asarray(x, np.float32).reshape(1, -1))
-                 for x in (self._input(s), a, r, self._input(s2), [float(d)])]
+            t = [
+                torch.as_tensor(np.asarray(x, np.float32).reshape(1, -1))
+                for x in (self._input(s), a, r, self._input(s2), [float(d)])
+            ]
             return self._train(*t)
         self.buffer.add(self._input(s), a, r, self._input(s2), float(d))
         logs: dict[str, float] = {}
@@ -328,8 +372,9 @@ class Cacla(Learner):
 
     def observe(self, t: Transition) -> dict[str, float]:
         r = self.net_rewards(t.reward, t.next_obs, t.info)
-        return self._learn_step(t.obs, t.action, r, t.next_obs, self._terminal(t.terminated),
-                                n_steps=self.config.agents)
+        return self._learn_step(
+            t.obs, t.action, r, t.next_obs, self._terminal(t.terminated), n_steps=self.config.agents
+        )
 
     def _terminal(self, terminated: bool) -> bool:
         """Whether the TD target drops ``gamma V(s')``: a terminal state that is not a failure
@@ -339,12 +384,14 @@ class Cacla(Learner):
     def end_episode(self, info: dict[str, Any]) -> None:
         """Decay sigma once per training trial (D2.6 [D])."""
         self.trials += 1
-        self.sigma = max(math.radians(self.config.sigma_min_deg),
-                         self.sigma * self.config.sigma_decay)
+        self.sigma = max(
+            math.radians(self.config.sigma_min_deg), self.sigma * self.config.sigma_decay
+        )
 
     # -- one trial (and the other agents' trials)
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True, start: str = "fixed") -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True, start: str = "fixed"
+    ) -> EpisodeStats:
         """One trial of this agent; with ``agents > 1`` and learning, the other agents run a
         trial each at the same time in their processes and their transitions join the
         buffer afterwards."""
@@ -363,11 +410,23 @@ class Cacla(Learner):
         stats.logs["sigma_deg"] = math.degrees(self.sigma)
         return stats
 
-    def _trial(self, env: Any, seed: int, explore: bool, learn: bool,
-               collect: list | None = None, start: str = "fixed") -> EpisodeStats:
+    def _trial(
+        self,
+        env: Any,
+        seed: int,
+        explore: bool,
+        learn: bool,
+        collect: list | None = None,
+        start: str = "fixed",
+    ) -> EpisodeStats:
         known = _reset_options(env)
-        opts = ({"goals": self.config.goals, "start": start} if "goals" in known
-                else {"start": start} if "start" in known else None)
+        opts = (
+            {"goals": self.config.goals, "start": start}
+            if "goals" in known
+            else {"start": start}
+            if "start" in known
+            else None
+        )
         last: list[dict[str, float]] = [{}]
         hits = [0]
 
@@ -377,14 +436,23 @@ class Cacla(Learner):
                 if collect is not None:
                     collect.append((t.obs, t.action, r, t.next_obs, self._terminal(t.terminated)))
                 else:
-                    last[0] = self._learn_step(t.obs, t.action, r, t.next_obs,
-                                               self._terminal(t.terminated),
-                                               n_steps=self.config.agents)
+                    last[0] = self._learn_step(
+                        t.obs,
+                        t.action,
+                        r,
+                        t.next_obs,
+                        self._terminal(t.terminated),
+                        n_steps=self.config.agents,
+                    )
             hits[0] += int(t.info.get("limit_hits", 0))
 
-        episode = rollout_episode(lambda obs: self.act(obs, explore=explore),
-                                  _ResetWith(env, opts), seed,
-                                  on_reset=lambda _obs, _info: self.reset(), on_step=on_step)
+        episode = rollout_episode(
+            lambda obs: self.act(obs, explore=explore),
+            _ResetWith(env, opts),
+            seed,
+            on_reset=lambda _obs, _info: self.reset(),
+            on_step=on_step,
+        )
         info = episode.info
         logs = dict(last[0])
         logs["final_distance"] = float(info.get("distance", float("nan")))
@@ -397,11 +465,15 @@ class Cacla(Learner):
     def parallel_refusal(cls, config: Any) -> str | None:
         """Why this config cannot be trained with collectors (None: it can)."""
         if not config.buffer:
-            return ("cacla with buffer=false learns online from each step (Algorithm 1); "
-                    "collecting agents need the replay buffer (buffer=true)")
+            return (
+                "cacla with buffer=false learns online from each step (Algorithm 1); "
+                "collecting agents need the replay buffer (buffer=true)"
+            )
         if config.agents > 1:
-            return (f"--set agents={config.agents} starts its own collecting processes; "
-                    f"give the agents as --workers N instead (not both)")
+            return (
+                f"--set agents={config.agents} starts its own collecting processes; "
+                f"give the agents as --workers N instead (not both)"
+            )
         return None
 
     def acting_state(self) -> dict[str, np.ndarray]:
@@ -413,28 +485,40 @@ class Cacla(Learner):
         self.load_state_dict({k: v for k, v in state.items() if k != "sigma"})
         self.sigma = float(state["sigma"][0])
 
-    def collect_episode(self, env: Any, seed: int,
-                        explore_seed: int) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
+    def collect_episode(
+        self, env: Any, seed: int, explore_seed: int
+    ) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
         """One exploring trial from the fixed start, no learning; its exploration noise from
         a generator seeded by ``explore_seed``. The transitions as arrays (s, a, per-network
         r, s', terminal)."""
         self.rng = np.random.default_rng(explore_seed)
         rows: list = []
         stats = self._trial(env, seed, explore=True, learn=False, collect=rows)
-        data = {"s": np.stack([r[0] for r in rows]), "a": np.stack([r[1] for r in rows]),
-                "r": np.stack([r[2] for r in rows]), "s2": np.stack([r[3] for r in rows]),
-                "d": np.array([r[4] for r in rows], bool)}
+        data = {
+            "s": np.stack([r[0] for r in rows]),
+            "a": np.stack([r[1] for r in rows]),
+            "r": np.stack([r[2] for r in rows]),
+            "s2": np.stack([r[3] for r in rows]),
+            "d": np.array([r[4] for r in rows], bool),
+        }
         return stats, data
 
-    def learn_from(self, data: dict[str, np.ndarray], stats: EpisodeStats,
-                   env: Any) -> dict[str, float]:
+    def learn_from(
+        self, data: dict[str, np.ndarray], stats: EpisodeStats, env: Any
+    ) -> dict[str, float]:
         """A collected trial's transitions join the buffer in order, each worth
         ``updates_per_step`` updates; then sigma decays (one trial). Returns the last
         transition's update logs and ``sigma_deg``."""
         logs: dict[str, float] = {}
         for i in range(len(data["d"])):
-            logs = self._learn_step(data["s"][i], data["a"][i], data["r"][i], data["s2"][i],
-                                    bool(data["d"][i]), n_steps=1)
+            logs = self._learn_step(
+                data["s"][i],
+                data["a"][i],
+                data["r"][i],
+                data["s2"][i],
+                bool(data["d"][i]),
+                n_steps=1,
+            )
         self.end_episode({})
         return {**logs, "sigma_deg": math.degrees(self.sigma)}
 
@@ -453,9 +537,13 @@ class Cacla(Learner):
             for i in range(n):
                 seed = int(self.rng.integers(2**31))
                 u = self.rng.random()
-                start = ("random" if u < self.config.pretrain_random_start
-                         else "holding" if u < self.config.pretrain_random_start
-                         + self.config.pretrain_holding_start else "fixed")
+                start = (
+                    "random"
+                    if u < self.config.pretrain_random_start
+                    else "holding"
+                    if u < self.config.pretrain_random_start + self.config.pretrain_holding_start
+                    else "fixed"
+                )
                 st = self.run_episode(env, seed, explore=True, learn=True, start=start)
                 succ.append(st.success)
                 dist.append(st.logs["final_distance"])
@@ -463,17 +551,24 @@ class Cacla(Learner):
                 if first is None and st.success and start != "holding":
                     first = i + 1
                 if (i + 1) % 100 == 0:
-                    print(f"cacla pretrain {i + 1}/{n}: success {np.mean(succ[-100:]):.2f} "
-                          f"distance {np.mean(dist[-100:]) * 100:.1f} cm "
-                          f"sigma {math.degrees(self.sigma):.1f} deg "
-                          f"cpu {time.process_time() - cpu0:.0f} s", file=sys.stderr, flush=True)
+                    print(
+                        f"cacla pretrain {i + 1}/{n}: success {np.mean(succ[-100:]):.2f} "
+                        f"distance {np.mean(dist[-100:]) * 100:.1f} cm "
+                        f"sigma {math.degrees(self.sigma):.1f} deg "
+                        f"cpu {time.process_time() - cpu0:.0f} s",
+                        file=sys.stderr,
+                        flush=True,
+                    )
         finally:
             env.use_physics(True)
-        return {"pretrain_trials": n, "pretrain_steps": steps,
-                "pretrain_first_success": first,
-                "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
-                "pretrain_success_last_100": float(np.mean(succ[-100:])),
-                "pretrain_distance_last_100": float(np.mean(dist[-100:]))}
+        return {
+            "pretrain_trials": n,
+            "pretrain_steps": steps,
+            "pretrain_first_success": first,
+            "pretrain_cpu_s": round(time.process_time() - cpu0, 1),
+            "pretrain_success_last_100": float(np.mean(succ[-100:])),
+            "pretrain_distance_last_100": float(np.mean(dist[-100:])),
+        }
 
     # -- agents
     def _agents(self, env: Any) -> _AgentPool:
@@ -505,25 +600,35 @@ class Cacla(Learner):
         """The actors and critics; weights that do not fit (another network count, sizes or
         task) are a one-line CheckpointError."""
         if any(k.startswith(f"actor{len(self.subsets)}.") for k in weights):
-            raise CheckpointError(f"cacla: the checkpoint has more than {len(self.subsets)} "
-                                  "networks")
+            raise CheckpointError(
+                f"cacla: the checkpoint has more than {len(self.subsets)} networks"
+            )
         for k in range(len(self.subsets)):
             for name, net in (("actor", self.actors[k]), ("critic", self.critics[k])):
-                sd = {key[len(name) + len(str(k)) + 1:]: torch.as_tensor(v)
-                      for key, v in weights.items() if key.startswith(f"{name}{k}.")}
+                sd = {
+                    key[len(name) + len(str(k)) + 1 :]: torch.as_tensor(v)
+                    for key, v in weights.items()
+                    if key.startswith(f"{name}{k}.")
+                }
                 try:
                     net.load_state_dict(sd)
                 except (RuntimeError, ValueError, KeyError):
-                    raise CheckpointError(f"cacla: the checkpoint's {name}{k} weights do not "
-                                          "fit this network (another task, size or network "
-                                          "count)") from None
+                    raise CheckpointError(
+                        f"cacla: the checkpoint's {name}{k} weights do not "
+                        "fit this network (another task, size or network "
+                        "count)"
+                    ) from None
         self.behaviour = self.actors
 
     def extra_state(self) -> dict[str, Any]:
         """The generator, sigma and counters; the replay buffer is not saved (a resumed run
         starts with an empty buffer)."""
-        return {"rng": self.rng.bit_generator.state, "sigma": self.sigma,
-                "trials": self.trials, "updates": self.updates}
+        return {
+            "rng": self.rng.bit_generator.state,
+            "sigma": self.sigma,
+            "trials": self.trials,
+            "updates": self.updates,
+        }
 
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         super().load_extra_state(extra)
@@ -535,7 +640,8 @@ class Cacla(Learner):
 def _is_joint(name: str) -> bool:
     """A joint position entry: ``q3/2pi`` (the thesis reach) or ``q[2]_rad`` (Grasp-v0)."""
     return (name.startswith("q") and name.endswith("/2pi")) or (
-        name.startswith("q[") and name.endswith("_rad"))
+        name.startswith("q[") and name.endswith("_rad")
+    )
 
 
 def _input_scale(name: str, diff_gain: float) -> float:
@@ -574,8 +680,7 @@ def _reset_options(env: Any) -> tuple[str, ...]:
 
 
 # ----------------------------------------------------------------------------------- agents
-def _agent_main(conn: Any, env_id: str, env_kwargs: dict, config: dict,
-                layout: list[str]) -> None:
+def _agent_main(conn: Any, env_id: str, env_kwargs: dict, config: dict, layout: list[str]) -> None:
     """A collecting agent's process: its own env (own PyBullet DIRECT client); per job, load
     the newest actor, run one exploring trial, send its transitions back."""
     torch.set_num_threads(1)
@@ -614,9 +719,17 @@ class _AgentPool:
         self.conns, self.procs = [], []
         for _ in range(learner.config.agents - 1):
             parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_agent_main, daemon=True,
-                               args=(child, spec.id, dict(spec.kwargs),
-                                     config_to_dict(learner.config), learner.obs_layout))
+            proc = ctx.Process(
+                target=_agent_main,
+                daemon=True,
+                args=(
+                    child,
+                    spec.id,
+                    dict(spec.kwargs),
+                    config_to_dict(learner.config),
+                    learner.obs_layout,
+                ),
+            )
             proc.start()
             self.conns.append(parent)
             self.procs.append(proc)

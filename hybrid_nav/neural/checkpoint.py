@@ -57,10 +57,18 @@ class Checkpoint:
         return layout_hash(self.obs_layout)
 
     def meta(self) -> dict[str, Any]:
-        return {"format": FORMAT, "learner": self.learner, "phase": self.phase,
-                "obs_layout": list(self.obs_layout), "obs_layout_hash": self.obs_layout_hash,
-                "config": self.config, "seed": self.seed, "metrics": self.metrics,
-                "package_version": self.package_version, "extra": self.extra}
+        return {
+            "format": FORMAT,
+            "learner": self.learner,
+            "phase": self.phase,
+            "obs_layout": list(self.obs_layout),
+            "obs_layout_hash": self.obs_layout_hash,
+            "config": self.config,
+            "seed": self.seed,
+            "metrics": self.metrics,
+            "package_version": self.package_version,
+            "extra": self.extra,
+        }
 
 
 def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> None:
@@ -78,8 +86,13 @@ def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str | None = None,
-                    obs_layout: list[str] | tuple[str, ...] | None = None) -> Checkpoint:
+def load_checkpoint(
+    path: str | Path,
+    *,
+    learner: str | None = None,
+    phase: str | None = None,
+    obs_layout: list[str] | tuple[str, ...] | None = None,
+) -> Checkpoint:
     """Read a checkpoint; check, when given, that it is for ``learner`` and ``phase`` and was
     trained on ``obs_layout``. Any problem is a one-line :class:`CheckpointError`."""
     path = Path(path)
@@ -88,8 +101,10 @@ def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str 
     try:
         loaded = np.load(path, allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy file: one bare array
-            raise CheckpointError(f"{path}: a single NumPy array (.npy), not a hybrid_nav "
-                                  f"checkpoint (.npz with metadata)")
+            raise CheckpointError(
+                f"{path}: a single NumPy array (.npy), not a hybrid_nav "
+                f"checkpoint (.npz with metadata)"
+            )
         with loaded as data:
             if _META not in data.files:
                 raise CheckpointError(f"{path}: not a hybrid_nav checkpoint (no metadata)")
@@ -97,43 +112,62 @@ def load_checkpoint(path: str | Path, *, learner: str | None = None, phase: str 
             weights = {k: np.array(data[k]) for k in data.files if k != _META}
     except CheckpointError:
         raise
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, UnicodeDecodeError,
-            RecursionError, TypeError) as exc:
+    except (
+        OSError,
+        ValueError,
+        zipfile.BadZipFile,
+        EOFError,
+        UnicodeDecodeError,
+        RecursionError,
+        TypeError,
+    ) as exc:
         raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__})") from None
     if not isinstance(meta, dict):
-        raise CheckpointError(f"{path}: checkpoint metadata is {type(meta).__name__}; "
-                              f"expected a mapping")
+        raise CheckpointError(
+            f"{path}: checkpoint metadata is {type(meta).__name__}; expected a mapping"
+        )
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: unsupported checkpoint format {meta.get('format')!r}")
     kinds = {"obs_layout": list, "config": dict, "metrics": dict, "extra": dict}
     for key, kind in kinds.items():
         if meta.get(key) is not None and not isinstance(meta[key], kind):
-            raise CheckpointError(f"{path}: checkpoint metadata '{key}' is "
-                                  f"{type(meta[key]).__name__}; expected a {kind.__name__}")
-    ckpt = Checkpoint(learner=str(meta.get("learner")), phase=str(meta.get("phase")),
-                      weights=weights, obs_layout=[str(n) for n in meta.get("obs_layout") or []],
-                      config=dict(meta.get("config") or {}), seed=meta.get("seed"),
-                      metrics=dict(meta.get("metrics") or {}), extra=dict(meta.get("extra") or {}),
-                      package_version=str(meta.get("package_version", "")))
+            raise CheckpointError(
+                f"{path}: checkpoint metadata '{key}' is "
+                f"{type(meta[key]).__name__}; expected a {kind.__name__}"
+            )
+    ckpt = Checkpoint(
+        learner=str(meta.get("learner")),
+        phase=str(meta.get("phase")),
+        weights=weights,
+        obs_layout=[str(n) for n in meta.get("obs_layout") or []],
+        config=dict(meta.get("config") or {}),
+        seed=meta.get("seed"),
+        metrics=dict(meta.get("metrics") or {}),
+        extra=dict(meta.get("extra") or {}),
+        package_version=str(meta.get("package_version", "")),
+    )
     if learner is not None and ckpt.learner != learner:
-        raise CheckpointError(f"{path}: a checkpoint of learner '{ckpt.learner}', "
-                              f"expected '{learner}'")
+        raise CheckpointError(
+            f"{path}: a checkpoint of learner '{ckpt.learner}', expected '{learner}'"
+        )
     if phase is not None and ckpt.phase != phase:
-        raise CheckpointError(f"{path}: a checkpoint for phase '{ckpt.phase}', "
-                              f"expected '{phase}'")
+        raise CheckpointError(f"{path}: a checkpoint for phase '{ckpt.phase}', expected '{phase}'")
     if obs_layout is not None:
         check_obs_layout(ckpt, obs_layout, path)
     return ckpt
 
 
-def check_obs_layout(ckpt: Checkpoint, obs_layout: list[str] | tuple[str, ...],
-                     path: str | Path) -> None:
+def check_obs_layout(
+    ckpt: Checkpoint, obs_layout: list[str] | tuple[str, ...], path: str | Path
+) -> None:
     """A one-line :class:`CheckpointError` unless ``ckpt`` (read from ``path``) was trained on
     ``obs_layout``."""
     if ckpt.obs_layout_hash != layout_hash(obs_layout):
-        raise CheckpointError(f"{path}: trained on another observation layout "
-                              f"(hash {ckpt.obs_layout_hash}, this version "
-                              f"{layout_hash(obs_layout)}); retrain it")
+        raise CheckpointError(
+            f"{path}: trained on another observation layout "
+            f"(hash {ckpt.obs_layout_hash}, this version "
+            f"{layout_hash(obs_layout)}); retrain it"
+        )
 
 
 def shipped_checkpoint(learner: str, phase: str) -> Path:
@@ -143,7 +177,9 @@ def shipped_checkpoint(learner: str, phase: str) -> Path:
 
     path = Path(str(files("hybrid_nav") / "checkpoints" / f"{learner}_{phase}.npz"))
     if not path.is_file():
-        raise CheckpointError(f"{path}: no shipped checkpoint for learner '{learner}' on "
-                              f"'{phase}'; train one with hybrid-nav train {learner} "
-                              f"--task {phase}")
+        raise CheckpointError(
+            f"{path}: no shipped checkpoint for learner '{learner}' on "
+            f"'{phase}'; train one with hybrid-nav train {learner} "
+            f"--task {phase}"
+        )
     return path

@@ -72,9 +72,17 @@ def learned_controller_specs() -> list[Spec]:
             if phase not in PHASE_SPECS:
                 continue
             cls = LearnedGraspController if phase == "grasp" else LearnedController
-            out.append(Spec("controller", lspec.name, cls, phases=(phase,),
-                            summary=f"learner {lspec.name}: {lspec.summary}".rstrip(": "),
-                            source=lspec.source, kwargs={"learner": lspec.name, "phase": phase}))
+            out.append(
+                Spec(
+                    "controller",
+                    lspec.name,
+                    cls,
+                    phases=(phase,),
+                    summary=f"learner {lspec.name}: {lspec.summary}".rstrip(": "),
+                    source=lspec.source,
+                    kwargs={"learner": lspec.name, "phase": phase},
+                )
+            )
     return out
 
 
@@ -117,8 +125,9 @@ def build_learner(learner: str, phase: str, ckpt: Checkpoint, path: str | Path |
     except CheckpointError as exc:
         raise CheckpointError(f"{where}: {exc}") from None
     except (KeyError, ValueError, TypeError, IndexError) as exc:
-        raise CheckpointError(f"{where}: weights do not fit learner '{learner}' "
-                              f"({type(exc).__name__}: {exc})") from None
+        raise CheckpointError(
+            f"{where}: weights do not fit learner '{learner}' ({type(exc).__name__}: {exc})"
+        ) from None
     agent.load_extra_state(ckpt.extra.get("learner", {}))
     return agent
 
@@ -129,11 +138,14 @@ class LearnedController(Controller):
 
     class Params(ControllerParams):
         checkpoint: str | None = Field(
-            None, description="Checkpoint file (default: the one shipped in the package).")
+            None, description="Checkpoint file (default: the one shipped in the package)."
+        )
         learning: bool = Field(
-            False, description="Keep learning online in the tree (the reward sensed by the robot).")
+            False, description="Keep learning online in the tree (the reward sensed by the robot)."
+        )
         explore: bool | None = Field(
-            None, description="Sample actions as in training (default: when learning).")
+            None, description="Sample actions as in training (default: when learning)."
+        )
 
     persistent = True
 
@@ -143,11 +155,16 @@ class LearnedController(Controller):
             path = params.checkpoint  # type: ignore[attr-defined]
             build_learner(name, phase, read_checkpoint(name, phase, path), path)
         except CheckpointError as exc:
-            raise ChoiceError(("checkpoint",) if path else (), str(exc),
-                              checkpoint=True) from None
+            raise ChoiceError(("checkpoint",) if path else (), str(exc), checkpoint=True) from None
 
-    def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
-                 learning: bool = False, explore: bool | None = None) -> None:
+    def __init__(
+        self,
+        learner: str,
+        phase: str,
+        checkpoint: str | Path | None = None,
+        learning: bool = False,
+        explore: bool | None = None,
+    ) -> None:
         self.name, self.phase = learner, phase
         self.spec = learner_spec(learner, phase)
         """The observation and action it takes (the phase's, or the learner's own variant)."""
@@ -202,8 +219,17 @@ class LearnedController(Controller):
         if self.learning and self._prev is not None:
             prev_obs, prev_action = self._prev
             reward, goal = self._reward(prev_obs, obs)
-            self.learner.observe(Transition(prev_obs, prev_action, float(reward), obs,
-                                            bool(goal), False, {"is_success": bool(goal)}))
+            self.learner.observe(
+                Transition(
+                    prev_obs,
+                    prev_action,
+                    float(reward),
+                    obs,
+                    bool(goal),
+                    False,
+                    {"is_success": bool(goal)},
+                )
+            )
             self.online["steps"] += 1
             self._ret += float(reward)
             if goal:
@@ -218,12 +244,23 @@ class LearnedController(Controller):
         """Write the learner as it is now (with what it learned online) as a checkpoint."""
         c = self.ckpt
         online = {k: v for k, v in self.online.items() if k != "returns"}
-        save_checkpoint(path, Checkpoint(
-            learner=self.name, phase=self.phase, weights=self.learner.state_dict(),
-            obs_layout=list(self.spec.obs_layout), config=c.config, seed=c.seed,
-            metrics={**c.metrics, "online": online},
-            extra={"learner": self.learner.extra_state(), "online": dict(self.online),
-                   "trained_from": str(self.source or "shipped")}))
+        save_checkpoint(
+            path,
+            Checkpoint(
+                learner=self.name,
+                phase=self.phase,
+                weights=self.learner.state_dict(),
+                obs_layout=list(self.spec.obs_layout),
+                config=c.config,
+                seed=c.seed,
+                metrics={**c.metrics, "online": online},
+                extra={
+                    "learner": self.learner.extra_state(),
+                    "online": dict(self.online),
+                    "trained_from": str(self.source or "shipped"),
+                },
+            ),
+        )
 
     def load(self, path: str | Path) -> None:
         fresh = LearnedController(self.name, self.phase, path, self.learning, self.explore)
@@ -251,19 +288,30 @@ class LearnedGraspController(LearnedController):
 
     class Params(LearnedController.Params):
         max_steps: int = Field(
-            250, description="Control periods (20 Hz) the learner acts for after the look.")
+            250, description="Control periods (20 Hz) the learner acts for after the look."
+        )
         hold_s: float = Field(
             1.0,
             description="Sensed hold-and-lift this long ends the grasp (then ``verify_lift`` "
-                        "checks it).")
+            "checks it).",
+        )
         refresh_every: int = Field(
             0,
             description="Look again every this many steps (0: once, at the look pose, as Grasp-v0 "
-                        "does).")
+            "does).",
+        )
 
-    def __init__(self, learner: str, phase: str, checkpoint: str | Path | None = None,
-                 learning: bool = False, explore: bool | None = None, max_steps: int = 250,
-                 hold_s: float = 1.0, refresh_every: int = 0) -> None:
+    def __init__(
+        self,
+        learner: str,
+        phase: str,
+        checkpoint: str | Path | None = None,
+        learning: bool = False,
+        explore: bool | None = None,
+        max_steps: int = 250,
+        hold_s: float = 1.0,
+        refresh_every: int = 0,
+    ) -> None:
         super().__init__(learner, phase, checkpoint, learning, explore)
         # the grasp look needs pinocchio and OMPL: only a grasp controller loads them
         from hybrid_nav.sensing.grasp_stage import PerceivedGraspStage

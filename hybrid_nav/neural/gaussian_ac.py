@@ -48,9 +48,9 @@ class MLP:
         self.layers: list[tuple[np.ndarray, np.ndarray]] = []
         k = 0
         for fan_in, fan_out in shapes:
-            w = self.theta[k:k + fan_in * fan_out].reshape(fan_in, fan_out)
+            w = self.theta[k : k + fan_in * fan_out].reshape(fan_in, fan_out)
             k += fan_in * fan_out
-            b = self.theta[k:k + fan_out]
+            b = self.theta[k : k + fan_out]
             k += fan_out
             bound = 1.0 / np.sqrt(fan_in)
             w[:] = rng.uniform(-bound, bound, w.shape)
@@ -70,15 +70,24 @@ class MLP:
         x, h1, h2 = acts
         g2 = (w3 @ g_out) * (1.0 - h2 * h2)  # through layer 3 and tanh
         g1 = (w2 @ g2) * (1.0 - h1 * h1)  # through layer 2 and tanh
-        return np.concatenate([np.outer(x, g1).ravel(), g1, np.outer(h1, g2).ravel(), g2,
-                               np.outer(h2, g_out).ravel(), g_out])
+        return np.concatenate(
+            [
+                np.outer(x, g1).ravel(),
+                g1,
+                np.outer(h1, g2).ravel(),
+                g2,
+                np.outer(h2, g_out).ravel(),
+                g_out,
+            ]
+        )
 
 
 class Adam:
     """Adam (Kingma & Ba 2015) on one flat parameter vector, minimising a loss."""
 
-    def __init__(self, n: int, lr: float, betas: tuple[float, float] = (0.9, 0.999),
-                 eps: float = 1e-8) -> None:
+    def __init__(
+        self, n: int, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8
+    ) -> None:
         self.lr, self.b1, self.b2, self.eps = lr, betas[0], betas[1], eps
         self.m, self.v, self.t = np.zeros(n), np.zeros(n), 0
 
@@ -88,8 +97,8 @@ class Adam:
         self.m += (1.0 - self.b1) * grad
         self.v *= self.b2
         self.v += (1.0 - self.b2) * grad * grad
-        m_hat = self.m / (1.0 - self.b1 ** self.t)
-        v_hat = self.v / (1.0 - self.b2 ** self.t)
+        m_hat = self.m / (1.0 - self.b1**self.t)
+        v_hat = self.v / (1.0 - self.b2**self.t)
         theta -= self.lr * m_hat / (np.sqrt(v_hat) + self.eps)
 
 
@@ -101,8 +110,9 @@ class GaussianActorCritic(Learner):
     tasks = ("pointmass",)
     Config = GaussianACConfig
 
-    def __init__(self, config: GaussianACConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: GaussianACConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         super().__init__(config, obs_layout, rng)
         c = config
         n_obs, self.n_act = len(obs_layout), 2
@@ -112,7 +122,7 @@ class GaussianActorCritic(Learner):
         w3 *= 0.01
         b3[: self.n_act] = 0.0
         u = (c.sigma_init - c.sigma_min) / (c.sigma_max - c.sigma_min)
-        b3[self.n_act:] = np.log(u / (1.0 - u))
+        b3[self.n_act :] = np.log(u / (1.0 - u))
         self.actor_opt = Adam(self.actor.theta.size, c.actor_lr, eps=c.adam_eps)  # alpha, Fig. 3
         self.critic_opt = Adam(self.critic.theta.size, c.critic_lr, eps=c.adam_eps)  # beta
         self.episodes_done = 0  # training episodes seen (the step-size schedule)
@@ -132,7 +142,7 @@ class GaussianActorCritic(Learner):
         c = self.config
         out, acts = self.actor.forward(s)
         mu = out[: self.n_act]
-        sig = 1.0 / (1.0 + np.exp(-out[self.n_act:]))
+        sig = 1.0 / (1.0 + np.exp(-out[self.n_act :]))
         return mu, c.sigma_min + (c.sigma_max - c.sigma_min) * sig, sig, acts
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -153,8 +163,7 @@ class GaussianActorCritic(Learner):
         delta = target - float(v[0])  # delta_t = R + gamma v(s') - v(s)
 
         # critic: L = 1/2 (TD - v(s))^2 (§3.3), dL/dv = -delta  ->  w += beta delta grad v
-        self.critic_opt.step(self.critic.theta,
-                             self.critic.backward(v_acts, np.array([-delta])))
+        self.critic_opt.step(self.critic.theta, self.critic.backward(v_acts, np.array([-delta])))
 
         # actor: L = -log pi(a|s) delta (§3.3), log pi = sum -1/2 ((a-mu)/sigma)^2 - log sigma
         mu, sigma, sig, a_acts = self._policy(s)
@@ -164,8 +173,7 @@ class GaussianActorCritic(Learner):
         d_sigma = -delta * (z * z - 1.0) / sigma  # dL/dsigma
         excess = np.abs(mu) - 1.0  # mean-bound penalty (config.mean_bound_coef)
         d_mu += 2.0 * c.mean_bound_coef * np.maximum(excess, 0.0) * np.sign(mu)
-        g_out = np.concatenate([d_mu,
-                                d_sigma * (c.sigma_max - c.sigma_min) * sig * (1.0 - sig)])
+        g_out = np.concatenate([d_mu, d_sigma * (c.sigma_max - c.sigma_min) * sig * (1.0 - sig)])
         self.actor_opt.step(self.actor.theta, self.actor.backward(a_acts, g_out))
         return {"td_error": delta, "sigma": float(sigma.mean())}
 
@@ -178,8 +186,9 @@ class GaussianActorCritic(Learner):
         c = self.config
         frac = 1.0
         if c.lr_decay_episodes > 0:
-            frac = max(c.lr_final, 1.0 - (1.0 - c.lr_final) * self.episodes_done
-                       / c.lr_decay_episodes)
+            frac = max(
+                c.lr_final, 1.0 - (1.0 - c.lr_final) * self.episodes_done / c.lr_decay_episodes
+            )
         self.actor_opt.lr, self.critic_opt.lr = c.actor_lr * frac, c.critic_lr * frac
 
     # --------------------------------------------------------------------------- state
@@ -194,8 +203,10 @@ class GaussianActorCritic(Learner):
     def state_dict(self) -> dict[str, np.ndarray]:
         """Both networks' flat weights and Adam's moments (needed for an exact resume)."""
         out: dict[str, np.ndarray] = {}
-        for tag, net, opt in (("actor", self.actor, self.actor_opt),
-                              ("critic", self.critic, self.critic_opt)):
+        for tag, net, opt in (
+            ("actor", self.actor, self.actor_opt),
+            ("critic", self.critic, self.critic_opt),
+        ):
             out[f"{tag}.theta"] = net.theta.copy()
             out[f"{tag}.adam_m"] = opt.m.copy()
             out[f"{tag}.adam_v"] = opt.v.copy()
@@ -203,12 +214,16 @@ class GaussianActorCritic(Learner):
         return out
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
-        for tag, net, opt in (("actor", self.actor, self.actor_opt),
-                              ("critic", self.critic, self.critic_opt)):
+        for tag, net, opt in (
+            ("actor", self.actor, self.actor_opt),
+            ("critic", self.critic, self.critic_opt),
+        ):
             theta = weights.get(f"{tag}.theta")
             if theta is None or theta.shape != net.theta.shape:
-                raise CheckpointError(f"gaussian_ac: weights '{tag}.theta' missing or of "
-                                      f"another network size (expected {net.theta.shape})")
+                raise CheckpointError(
+                    f"gaussian_ac: weights '{tag}.theta' missing or of "
+                    f"another network size (expected {net.theta.shape})"
+                )
             net.theta[:] = theta  # in place: the layers are views into theta
             if f"{tag}.adam_m" in weights:
                 opt.m[:] = weights[f"{tag}.adam_m"]

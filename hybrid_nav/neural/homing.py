@@ -132,14 +132,16 @@ class HomingLearner(Learner):
     Config = HomingLearnerConfig
     n_actions = 3
 
-    def __init__(self, config: HomingLearnerConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: HomingLearnerConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         super().__init__(config, obs_layout, rng)
         if config.greedy_on not in ("wq", "q"):
             raise ConfigError(f"greedy_on: expected 'wq' or 'q', got {config.greedy_on!r}")
         if config.compass_similarity not in ("phi", "nrb_a"):
-            raise ConfigError("compass_similarity: expected 'phi' or 'nrb_a', got "
-                              f"{config.compass_similarity!r}")
+            raise ConfigError(
+                f"compass_similarity: expected 'phi' or 'nrb_a', got {config.compass_similarity!r}"
+            )
         self.n_hist = len(obs_layout) // 2
         self.episodes_done = 0
         self._counts = np.zeros(4)  # actions taken this episode (a log)
@@ -161,8 +163,14 @@ class HomingLearner(Learner):
         written before the visual compass runs without it, one written before the range
         snapshot without the past-home back-off, one before the return to the best place or the
         face test without them (the fields' defaults would switch them on)."""
-        return {"compass_span": 0, "past_home_margin": 0.0, "return_to_best": 0,
-                "face_yaw_max_deg": 0.0, "sidestep_near": 0.0, **config}
+        return {
+            "compass_span": 0,
+            "past_home_margin": 0.0,
+            "return_to_best": 0,
+            "face_yaw_max_deg": 0.0,
+            "sidestep_near": 0.0,
+            **config,
+        }
 
     # --------------------------------------------------------------------------- layers
     def _build(self, n: int) -> None:
@@ -176,8 +184,8 @@ class HomingLearner(Learner):
     def phi(self, obs: np.ndarray) -> np.ndarray:
         """Eq. (1): differential RBF features of the current histogram vs the snapshot's."""
         obs = np.asarray(obs, dtype=float)
-        h, home = obs[: self.n_hist], obs[self.n_hist:]
-        return np.exp(-((h - home) ** 2) / (2.0 * self.config.rbf_sigma ** 2))
+        h, home = obs[: self.n_hist], obs[self.n_hist :]
+        return np.exp(-((h - home) ** 2) / (2.0 * self.config.rbf_sigma**2))
 
     def features(self, obs: np.ndarray, kappa: float | None = None) -> tuple[np.ndarray, float]:
         """Whitened PCA features z (eq. 2 / std) and the similarity NRB (eq. 3) with Fbar of
@@ -192,7 +200,7 @@ class HomingLearner(Learner):
         """Eq. (3): NRB, the mean of Fbar = exp(-(z - z_home)^2 / 2 kappa^2) over the whitened
         PCA features ``z`` (last axis), z_home being the home snapshot's (phi(v) = 1)."""
         z_home = (self.pca_omega @ (1.0 - self.pca_mean)) / self.pca_std
-        return np.exp(-((z - z_home) ** 2) / (2.0 * kappa ** 2)).mean(axis=-1)
+        return np.exp(-((z - z_home) ** 2) / (2.0 * kappa**2)).mean(axis=-1)
 
     def _forward(self, x: np.ndarray) -> tuple[np.ndarray, float]:
         q = _sigmoid(self.theta @ x)  # eq. (7)
@@ -316,8 +324,9 @@ class HomingLearner(Learner):
                 passed = self._scan_best >= self.scan_stop or self._range_accepts()
                 if passed and (psi is None or abs(psi) <= c.face_yaw_max_deg):
                     return STOP
-                near = passed or (self._scan_best >= self.scan_stop - c.sidestep_near
-                                  and not self._past_home())
+                near = passed or (
+                    self._scan_best >= self.scan_stop - c.sidestep_near and not self._past_home()
+                )
                 if near and self._may_sidestep(psi):
                     return self._sidestep(psi)  # type: ignore[arg-type]
             return self._back_off() if self._past_home() else 0
@@ -346,8 +355,12 @@ class HomingLearner(Learner):
         """Lost with a return left and the episode's best place farther than
         ``return_min_m`` (config ``return_to_best``)."""
         c = self.config
-        if (c.return_to_best <= self._returns or c.compass_span <= 0
-                or self._best_pose is None or self._odom is None):
+        if (
+            c.return_to_best <= self._returns
+            or c.compass_span <= 0
+            or self._best_pose is None
+            or self._odom is None
+        ):
             return False
         bx, by, _ = self._best_pose
         return math.hypot(bx - self._odom[0], by - self._odom[1]) > c.return_min_m
@@ -392,8 +405,12 @@ class HomingLearner(Learner):
         ahead = np.abs(bearings) <= c.face_sector_deg
 
         def face(distances: np.ndarray) -> Any:
-            f = fit_face(RangeReading(bearings[ahead], distances[ahead], c.ray_max_m),
-                         None, c.base_half_length, c.base_half_width)
+            f = fit_face(
+                RangeReading(bearings[ahead], distances[ahead], c.ray_max_m),
+                None,
+                c.base_half_length,
+                c.base_half_width,
+            )
             return f if f.found and f.inliers >= c.face_min_hits else None
 
         home = face(self._home_ranges)
@@ -409,8 +426,12 @@ class HomingLearner(Learner):
         """The face is turned more than ``face_yaw_max_deg`` (up to 45 degrees: the same face)
         and a sidestep is left this episode (config ``sidestep_m``)."""
         c = self.config
-        return (psi is not None and c.face_yaw_max_deg < abs(psi) <= 45.0 and c.sidestep_m > 0
-                and self._sidesteps < c.sidestep_max)
+        return (
+            psi is not None
+            and c.face_yaw_max_deg < abs(psi) <= 45.0
+            and c.sidestep_m > 0
+            and self._sidesteps < c.sidestep_max
+        )
 
     def _sidestep(self, psi: float) -> int:
         """Turn to the snapshot's heading + 90 degrees on psi's side, forward ``sidestep_m``,
@@ -433,8 +454,9 @@ class HomingLearner(Learner):
     def sense_info(self, info: dict[str, Any]) -> None:
         """:meth:`sense_ranges` and :meth:`sense_odometry` from a Homing-v0 ``info``
         (``ranges_m``, ``home_ranges_m``, ``ray_bearings_deg``, ``odometry``; absent: none)."""
-        self.sense_ranges(info.get("ranges_m"), info.get("home_ranges_m"),
-                          info.get("ray_bearings_deg"))
+        self.sense_ranges(
+            info.get("ranges_m"), info.get("home_ranges_m"), info.get("ray_bearings_deg")
+        )
         self.sense_odometry(info.get("odometry"))
 
     def _ahead(self, ranges: np.ndarray) -> float:
@@ -454,9 +476,13 @@ class HomingLearner(Learner):
         """Facing the snapshot's way with the distance ahead short of the snapshot's by more
         than ``past_home_margin`` (config): the home is behind."""
         c = self.config
-        if (c.past_home_margin <= 0 or self._ranges is None or self._home_ranges is None
-                or self._backoffs >= c.past_home_max
-                or (c.past_home_near <= 1 and self._near_best < self.scan_stop - c.past_home_near)):
+        if (
+            c.past_home_margin <= 0
+            or self._ranges is None
+            or self._home_ranges is None
+            or self._backoffs >= c.past_home_max
+            or (c.past_home_near <= 1 and self._near_best < self.scan_stop - c.past_home_near)
+        ):
             return False
         return self._ahead(self._ranges) < self._ahead(self._home_ranges) - c.past_home_margin
 
@@ -470,8 +496,9 @@ class HomingLearner(Learner):
         self._scan = homing_back_off(short, c.past_home_extra_m, c.turn_round, c.step_m)
         return self._scan.pop(0)
 
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True
+    ) -> EpisodeStats:
         """The base class's episode, the range rays and odometry of each ``info`` (the
         task's ``ranges_m``, ``home_ranges_m``, ``odometry``) handed to :meth:`sense_info`
         before each act."""
@@ -491,8 +518,9 @@ class HomingLearner(Learner):
             z2, nrb_next = self.features(t.next_obs)
             v_next = self._forward(self._inputs(z2))[1]
         near = float(self._nrb(z, c.approach_kappa)) if z.size else 0.0
-        near_next = near if t.terminated else (
-            float(self._nrb(z2, c.approach_kappa)) if z2.size else 0.0)
+        near_next = (
+            near if t.terminated else (float(self._nrb(z2, c.approach_kappa)) if z2.size else 0.0)
+        )
         r = t.reward + c.progress_reward * (near_next - near)
         if c.psi_lower <= nrb_next < c.psi_upper and not t.terminated:
             r += c.approach_reward
@@ -518,10 +546,12 @@ class HomingLearner(Learner):
     def episode_logs(self, info: dict[str, Any], terminated: bool) -> dict[str, float]:
         """The seed's counts in the logs: a stop away from home (``wrong_stop``) and a
         time-out (``timeout``)."""
-        return {"wrong_stop": float(bool(info.get("wrong_stop", False))),
-                "timeout": float(not terminated),
-                "forward_share": float(self._counts[0] / max(1.0, self._counts.sum())),
-                "home_distance_m": float(info.get("home_distance_m", math.nan))}
+        return {
+            "wrong_stop": float(bool(info.get("wrong_stop", False))),
+            "timeout": float(not terminated),
+            "forward_share": float(self._counts[0] / max(1.0, self._counts.sum())),
+            "home_distance_m": float(info.get("home_distance_m", math.nan)),
+        }
 
     # --------------------------------------------------------------------------- PCA stage
     def pretrain(self, env: Any) -> dict[str, Any]:
@@ -536,13 +566,27 @@ class HomingLearner(Learner):
         steps: list[Transition] = []
 
         def record(step: Step) -> None:
-            steps.append(Transition(step.obs, np.array(step.action), step.reward, step.next_obs,
-                                    step.terminated, step.truncated, step.info))
+            steps.append(
+                Transition(
+                    step.obs,
+                    np.array(step.action),
+                    step.reward,
+                    step.next_obs,
+                    step.terminated,
+                    step.truncated,
+                    step.info,
+                )
+            )
             phis.append(self.phi(step.next_obs))
 
-        rollout_episode(lambda _obs: int(self.rng.integers(self.n_actions)), env, seed,
-                        on_reset=lambda obs, _info: phis.append(self.phi(obs)), on_step=record,
-                        max_steps=c.explore_steps)
+        rollout_episode(
+            lambda _obs: int(self.rng.integers(self.n_actions)),
+            env,
+            seed,
+            on_reset=lambda obs, _info: phis.append(self.phi(obs)),
+            on_step=record,
+            max_steps=c.explore_steps,
+        )
         self.fit_pca(np.array(phis))
         self.calibrate_scan_stop(np.array(phis))
         for _ in range(c.explore_replay):
@@ -550,8 +594,12 @@ class HomingLearner(Learner):
             for t in steps:
                 self.observe(t)
         self.reset()
-        return {"explore_steps": c.explore_steps, "pca_components": int(self.pca_omega.shape[0]),
-                "explore_replay": c.explore_replay, "scan_stop": self.scan_stop}
+        return {
+            "explore_steps": c.explore_steps,
+            "pca_components": int(self.pca_omega.shape[0]),
+            "explore_replay": c.explore_replay,
+            "scan_stop": self.scan_stop,
+        }
 
     def nrb_of_phi(self, phis: np.ndarray) -> np.ndarray:
         """Eq. (3)'s NRB of each row of ``phis`` (eq. 1 features), through the PCA (eq. 2)."""
@@ -577,8 +625,13 @@ class HomingLearner(Learner):
         order = np.argsort(vals)[::-1]
         vals, vecs = np.clip(vals[order], 0.0, None), vecs[:, order]
         share = np.cumsum(vals) / max(float(vals.sum()), 1e-12)
-        n = int(min(c.pca_max, np.searchsorted(share, c.pca_variance) + 1,
-                    np.count_nonzero(vals > 1e-9 * max(float(vals[0]), 1e-12))))
+        n = int(
+            min(
+                c.pca_max,
+                np.searchsorted(share, c.pca_variance) + 1,
+                np.count_nonzero(vals > 1e-9 * max(float(vals[0]), 1e-12)),
+            )
+        )
         self.pca_mean = mean
         self.pca_omega = vecs[:, :n].T.copy()
         self.pca_std = np.sqrt(np.maximum(vals[:n], 1e-12))
@@ -593,9 +646,14 @@ class HomingLearner(Learner):
         self.episodes_done = int(extra.get("episodes_done", 0))
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        return {"pca.mean": self.pca_mean.copy(), "pca.omega": self.pca_omega.copy(),
-                "pca.std": self.pca_std.copy(), "theta": self.theta.copy(), "w": self.w.copy(),
-                "scan_stop": np.array([self.scan_stop])}
+        return {
+            "pca.mean": self.pca_mean.copy(),
+            "pca.omega": self.pca_omega.copy(),
+            "pca.std": self.pca_std.copy(),
+            "theta": self.theta.copy(),
+            "w": self.w.copy(),
+            "scan_stop": np.array([self.scan_stop]),
+        }
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         try:
@@ -607,9 +665,14 @@ class HomingLearner(Learner):
         except KeyError as exc:
             raise CheckpointError(f"homing: weights '{exc.args[0]}' missing") from None
         n = omega.shape[0]
-        if (omega.ndim != 2 or omega.shape[1] != self.n_hist or mean.shape != (self.n_hist,)
-                or theta.shape != (self.n_actions, n + 1) or w.shape != (self.n_actions,)
-                or std.shape != (n,)):
+        if (
+            omega.ndim != 2
+            or omega.shape[1] != self.n_hist
+            or mean.shape != (self.n_hist,)
+            or theta.shape != (self.n_actions, n + 1)
+            or w.shape != (self.n_actions,)
+            or std.shape != (n,)
+        ):
             raise CheckpointError("homing: weights of another network or histogram size")
         self.pca_mean, self.pca_omega, self.pca_std = mean, omega, std
         self.theta, self.w = theta.copy(), w.copy()
@@ -626,10 +689,14 @@ def seed_counts(stats: list[EpisodeStats]) -> dict[str, float]:
     wrong = sum(int(s.logs.get("wrong_stop", 0.0)) for s in stats)
     timeouts = sum(int(s.logs.get("timeout", 0.0)) for s in stats)
     stops = n - timeouts
-    return {"episodes": n, "wrong_stops": wrong, "timeouts": timeouts,
-            "goal_identification": 1.0 - wrong / stops if stops else 0.0,
-            "efficacy": (n - wrong - timeouts) / n if n else 0.0,
-            "mean_steps": float(np.mean([s.steps for s in stats])) if n else math.nan}
+    return {
+        "episodes": n,
+        "wrong_stops": wrong,
+        "timeouts": timeouts,
+        "goal_identification": 1.0 - wrong / stops if stops else 0.0,
+        "efficacy": (n - wrong - timeouts) / n if n else 0.0,
+        "mean_steps": float(np.mean([s.steps for s in stats])) if n else math.nan,
+    }
 
 
 def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
@@ -639,7 +706,10 @@ def load_homing_learner(checkpoint: str | None = None) -> HomingLearner:
     path = checkpoint or shipped_checkpoint("homing", "homing")
     ckpt = load_checkpoint(path, learner="homing", phase="homing", obs_layout=layout)
     config = HomingLearner.checkpoint_config(ckpt.config)
-    agent = HomingLearner(config_from_dict(HomingLearnerConfig, config, where=str(path)),
-                          layout, np.random.default_rng(0))
+    agent = HomingLearner(
+        config_from_dict(HomingLearnerConfig, config, where=str(path)),
+        layout,
+        np.random.default_rng(0),
+    )
     agent.load_state_dict(ckpt.weights)
     return agent

@@ -105,8 +105,14 @@ class Module(FosterEquations):
             return int(rng.choice(len(self.z), p=self.action_probabilities(f)))
         return int(np.argmax(self.action_cells(f)))
 
-    def learn(self, f: np.ndarray, j: int, reward: float, f_next: np.ndarray | None,
-              guidance: float | None) -> float:
+    def learn(
+        self,
+        f: np.ndarray,
+        j: int,
+        reward: float,
+        f_next: np.ndarray | None,
+        guidance: float | None,
+    ) -> float:
         """One TD step (equations I-II); ``guidance`` (when not None) replaces delta in the
         actor's update (the guidance rules, applied when R = 0)."""
         delta = self.td_error(reward, f, f_next)
@@ -127,18 +133,41 @@ class ModularActorCritic(Learner):
     phase_specs: ClassVar[dict[str, str]] = {"approach": "approach_pan_tilt"}
     """The phase observation it sees (``hybrid_nav.sensing.phases.VARIANT_SPECS``)."""
 
-    def __init__(self, config: MacConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(self, config: MacConfig, obs_layout: list[str], rng: np.random.Generator) -> None:
         super().__init__(config, obs_layout, rng)
         c = config
-        self.camera = Module(_ModuleConfig(1.0, c.camera_sigma, c.beta, c.camera_gamma,
-                                           c.critic_lr, c.actor_lr, "range", 0.0,
-                                           c.guidance_kappa, c.camera_deadband),
-                             c.camera_spacing, len(CAMERA_ACTIONS))
-        self.base = Module(_ModuleConfig(1.0, c.base_sigma, c.beta, c.base_gamma, c.critic_lr,
-                                         c.actor_lr, "goal_state", c.goal_range_m,
-                                         c.guidance_kappa, c.base_deadband),
-                           c.base_spacing, len(BASE_ACTIONS))
+        self.camera = Module(
+            _ModuleConfig(
+                1.0,
+                c.camera_sigma,
+                c.beta,
+                c.camera_gamma,
+                c.critic_lr,
+                c.actor_lr,
+                "range",
+                0.0,
+                c.guidance_kappa,
+                c.camera_deadband,
+            ),
+            c.camera_spacing,
+            len(CAMERA_ACTIONS),
+        )
+        self.base = Module(
+            _ModuleConfig(
+                1.0,
+                c.base_sigma,
+                c.beta,
+                c.base_gamma,
+                c.critic_lr,
+                c.actor_lr,
+                "goal_state",
+                c.goal_range_m,
+                c.guidance_kappa,
+                c.base_deadband,
+            ),
+            c.base_spacing,
+            len(BASE_ACTIONS),
+        )
         r = c.camera_rate
         self.camera_commands = np.array([[0.0, r], [0.0, -r], [r, 0.0], [-r, 0.0]])
         """U, D, PL, PR as [pan_rate, tilt_rate]."""
@@ -157,8 +186,12 @@ class ModularActorCritic(Learner):
     def base_input(self, obs: np.ndarray) -> np.ndarray:
         """(P, T): the servos' pan and tilt, scaled by pan_scale_deg and tilt_scale_deg."""
         c = self.config
-        return np.array([float(obs[_PAN]) * 180.0 / c.pan_scale_deg,
-                         float(obs[_TILT]) * 90.0 / c.tilt_scale_deg])
+        return np.array(
+            [
+                float(obs[_PAN]) * 180.0 / c.pan_scale_deg,
+                float(obs[_TILT]) * 90.0 / c.tilt_scale_deg,
+            ]
+        )
 
     @staticmethod
     def perceived_landmark(obs: np.ndarray) -> np.ndarray | None:
@@ -174,8 +207,9 @@ class ModularActorCritic(Learner):
     def reset(self) -> None:
         self._side = 1.0
         c = self.config
-        self._avoid_layer = AvoidLayer(Escape(c.escape_steps, c.avoid_turn,
-                                              control_dt=c.control_dt))
+        self._avoid_layer = AvoidLayer(
+            Escape(c.escape_steps, c.avoid_turn, control_dt=c.control_dt)
+        )
         self._step: tuple[str, int, int] = ("none", -1, -1)
         self._last_cmd = np.zeros(2)
         self._lost = 0
@@ -207,8 +241,9 @@ class ModularActorCritic(Learner):
         k = self._lost % (c.search_spin_steps + c.search_drive_steps)
         if k < c.search_spin_steps:
             return np.array([0.0, c.search_turn * self._side])
-        turn, speed = avoidance_turn(np.asarray(obs[_RAYS], dtype=float), c.avoid_distance,
-                                     c.avoid_gain)
+        turn, speed = avoidance_turn(
+            np.asarray(obs[_RAYS], dtype=float), c.avoid_distance, c.avoid_gain
+        )
         return np.array([0.5 * speed, float(np.clip(turn, -0.8, 0.8))])
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -225,8 +260,9 @@ class ModularActorCritic(Learner):
         if seen:
             self._side = 1.0 if obs[_SIN_B] >= 0 else -1.0
             self._seen_tilt = tilt
-            jc = self.camera.choose(self.camera.place_cells(self.camera_input(obs)), explore,
-                                    self.rng)
+            jc = self.camera.choose(
+                self.camera.place_cells(self.camera_input(obs)), explore, self.rng
+            )
             head = self.camera_commands[jc]
         else:  # search: the head back to the front, at the tilt it last saw the landmark at
             pan = float(obs[_PAN]) * 180.0
@@ -283,10 +319,10 @@ class ModularActorCritic(Learner):
                 p = self.perceived_landmark(obs)
                 if c.guidance and not goal and p is not None:
                     odo = Odometry()  # the robot's own motion this step, from its command
-                    odo.integrate(self._last_cmd[0] * MAX_SPEED,
-                                  self._last_cmd[1] * MAX_TURN, c.control_dt)
-                    gb = self.base_guidance(p, _moved(p, (0.0, 0.0, 0.0),
-                                                      (odo.x, odo.y, odo.yaw)))
+                    odo.integrate(
+                        self._last_cmd[0] * MAX_SPEED, self._last_cmd[1] * MAX_TURN, c.control_dt
+                    )
+                    gb = self.base_guidance(p, _moved(p, (0.0, 0.0, 0.0), (odo.x, odo.y, odo.yaw)))
                 logs["base_td"] = self.base.learn(fb, jb, 1.0 if goal else 0.0, fb2, gb)
         self.samples += 1
         return logs
@@ -298,8 +334,9 @@ class ModularActorCritic(Learner):
         landmark (18 degrees at 3), and turning towards it counts as closer."""
         c = self.config
         d = max(float(np.hypot(*p)), 1e-3)
-        return (c.bearing_weight * abs(math.atan2(float(p[1]), float(p[0])))
-                + abs(math.log(d / c.goal_range_m)))
+        return c.bearing_weight * abs(math.atan2(float(p[1]), float(p[0]))) + abs(
+            math.log(d / c.goal_range_m)
+        )
 
     def base_guidance(self, p: np.ndarray, p_next: np.ndarray) -> float:
         """The guidance rules for the base module: +kappa if the robot moved closer to the goal
@@ -312,15 +349,22 @@ class ModularActorCritic(Learner):
 
     # ------------------------------------------------------------------ state
     def state_dict(self) -> dict[str, np.ndarray]:
-        return {"camera_w": self.camera.w.copy(), "camera_z": self.camera.z.copy(),
-                "base_w": self.base.w.copy(), "base_z": self.base.z.copy()}
+        return {
+            "camera_w": self.camera.w.copy(),
+            "camera_z": self.camera.z.copy(),
+            "base_w": self.base.w.copy(),
+            "base_z": self.base.z.copy(),
+        }
 
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
-        for key, ref in (("camera_w", self.camera.w), ("camera_z", self.camera.z),
-                         ("base_w", self.base.w), ("base_z", self.base.z)):
+        for key, ref in (
+            ("camera_w", self.camera.w),
+            ("camera_z", self.camera.z),
+            ("base_w", self.base.w),
+            ("base_z", self.base.z),
+        ):
             if key not in weights or np.shape(weights[key]) != ref.shape:
-                raise CheckpointError(f"mac weights: '{key}' missing or not of shape "
-                                      f"{ref.shape}")
+                raise CheckpointError(f"mac weights: '{key}' missing or not of shape {ref.shape}")
         self.camera.w = np.array(weights["camera_w"], dtype=float)
         self.camera.z = np.array(weights["camera_z"], dtype=float)
         self.base.w = np.array(weights["base_w"], dtype=float)

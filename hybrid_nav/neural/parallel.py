@@ -75,8 +75,7 @@ class ParallelLearner(Protocol):
         """Act as the learner whose :meth:`acting_state` ``state`` is."""
         ...
 
-    def collect_episode(self, env: Any, seed: int, explore_seed: int) -> tuple[EpisodeStats,
-                                                                               Any]:
+    def collect_episode(self, env: Any, seed: int, explore_seed: int) -> tuple[EpisodeStats, Any]:
         """One exploring episode from ``env.reset(seed=seed)`` with the exploration generators
         seeded by ``explore_seed``, learning nothing: its stats and its transitions."""
         ...
@@ -93,11 +92,15 @@ def check_parallel_learner(cls: type, config: Any) -> None:
     ``parallel_refusal(config)`` finds nothing against the config)."""
     from hybrid_nav.errors import UsageError
 
-    if not all(hasattr(cls, m) for m in ("acting_state", "load_acting_state",
-                                          "collect_episode", "learn_from")):
-        raise UsageError(f"--workers: learner '{getattr(cls, 'name', cls.__name__)}' learns "
-                         f"from each step as it acts; parallel training needs an off-policy "
-                         f"learner with a replay buffer (sac_her, cacla)")
+    if not all(
+        hasattr(cls, m)
+        for m in ("acting_state", "load_acting_state", "collect_episode", "learn_from")
+    ):
+        raise UsageError(
+            f"--workers: learner '{getattr(cls, 'name', cls.__name__)}' learns "
+            f"from each step as it acts; parallel training needs an off-policy "
+            f"learner with a replay buffer (sac_her, cacla)"
+        )
     why = getattr(cls, "parallel_refusal", lambda _config: None)(config)
     if why:
         raise UsageError(f"--workers: {why}")
@@ -130,8 +133,7 @@ class Collector(Protocol):
         """The submitted round's episodes, in the jobs' order (waits for them)."""
         ...
 
-    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
-                 ) -> list[EpisodeStats]:
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]) -> list[EpisodeStats]:
         """Greedy episodes (no exploration, no learning) with the acting state ``state``,
         spread over the workers after the round in flight; their stats in the jobs' order."""
         ...
@@ -164,30 +166,30 @@ class InProcessCollector:
         self._jobs, self._state = list(jobs), state
 
     def results(self) -> list[Collected]:
-        out = [collect_one(self.learner, self.env_for(job.index), job, self._state)
-               for job in self._jobs]
+        out = [
+            collect_one(self.learner, self.env_for(job.index), job, self._state)
+            for job in self._jobs
+        ]
         self._jobs = []
         return out
 
-    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
-                 ) -> list[EpisodeStats]:
-        return [evaluate_one(self.learner, self.env_for(job.index), job, state)
-                for job in jobs]
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]) -> list[EpisodeStats]:
+        return [evaluate_one(self.learner, self.env_for(job.index), job, state) for job in jobs]
 
     def close(self) -> None:
         """Nothing to release (the envs are the caller's)."""
 
 
-def collect_one(learner: Any, env: Any, job: CollectJob,
-                state: dict[str, np.ndarray]) -> Collected:
+def collect_one(learner: Any, env: Any, job: CollectJob, state: dict[str, np.ndarray]) -> Collected:
     """One job on a collecting copy: load ``state``, collect the episode."""
     learner.load_acting_state(state)
     stats, data = learner.collect_episode(env, job.seed, job.explore_seed)
     return Collected(job, stats, data)
 
 
-def evaluate_one(learner: Any, env: Any, job: CollectJob,
-                 state: dict[str, np.ndarray]) -> EpisodeStats:
+def evaluate_one(
+    learner: Any, env: Any, job: CollectJob, state: dict[str, np.ndarray]
+) -> EpisodeStats:
     """One greedy episode on a collecting copy with the acting state ``state`` (what
     :func:`~hybrid_nav.neural.train.evaluate_learner` runs in the learner's process)."""
     learner.load_acting_state(state)
@@ -195,6 +197,15 @@ def evaluate_one(learner: Any, env: Any, job: CollectJob,
     return stats
 
 
-__all__ = ["Collected", "CollectJob", "Collector", "CollectorSpec", "InProcessCollector",
-           "ParallelLearner", "check_parallel_learner", "collect_one", "evaluate_one",
-           "explore_seed"]
+__all__ = [
+    "Collected",
+    "CollectJob",
+    "Collector",
+    "CollectorSpec",
+    "InProcessCollector",
+    "ParallelLearner",
+    "check_parallel_learner",
+    "collect_one",
+    "evaluate_one",
+    "explore_seed",
+]

@@ -44,8 +44,13 @@ torch.set_num_threads(1)  # two cores shared by many: one thread per process
 # ----------------------------------------------------------------------------------- networks
 def mlp(n_in: int, n_out: int, hidden: int) -> nn.Sequential:
     """2 x ``hidden`` ReLU layers (Appendix B), linear output."""
-    return nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden),
-                         nn.ReLU(), nn.Linear(hidden, n_out))
+    return nn.Sequential(
+        nn.Linear(n_in, hidden),
+        nn.ReLU(),
+        nn.Linear(hidden, hidden),
+        nn.ReLU(),
+        nn.Linear(hidden, n_out),
+    )
 
 
 class Actor(nn.Module):
@@ -60,8 +65,9 @@ class Actor(nn.Module):
         mu, log_std = self.body(x).chunk(2, dim=-1)
         return mu, log_std.clamp(self.lo, self.hi)
 
-    def sample(self, x: torch.Tensor,
-               gen: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample(
+        self, x: torch.Tensor, gen: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """Reparameterised ``a = tanh(mu + sigma z)`` and ``log pi(a|s)``: eq. (5) for the
         Gaussian, minus ``sum log(1 - tanh^2 u + 1e-6)`` for the squashing ([U] -> [D])."""
         mu, log_std = self(x)
@@ -69,7 +75,7 @@ class Actor(nn.Module):
         z = torch.randn(mu.shape, generator=gen)
         u = mu + std * z
         a = torch.tanh(u)
-        logp = (-0.5 * (z ** 2 + 2 * log_std + math.log(2 * math.pi))).sum(-1)
+        logp = (-0.5 * (z**2 + 2 * log_std + math.log(2 * math.pi))).sum(-1)
         logp = logp - torch.log(1 - a.pow(2) + 1e-6).sum(-1)
         return a, logp
 
@@ -93,7 +99,7 @@ class Normaliser:
         if self.count == 0:
             return np.zeros(self.n), np.ones(self.n)
         mean = self.sum / self.count
-        var = np.maximum(self.sumsq / self.count - mean ** 2, 1e-4)
+        var = np.maximum(self.sumsq / self.count - mean**2, 1e-4)
         return mean, np.sqrt(var)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -109,8 +115,14 @@ class ReplayBuffer:
 
     def __init__(self, capacity: int, n_obs: int, n_goal: int, n_act: int) -> None:
         self.capacity = int(capacity)
-        self.dims = {"obs": n_obs, "goal": n_goal, "act": n_act, "rew": 1,
-                     "next_obs": n_obs, "done": 1}
+        self.dims = {
+            "obs": n_obs,
+            "goal": n_goal,
+            "act": n_act,
+            "rew": 1,
+            "next_obs": n_obs,
+            "done": 1,
+        }
         self.data = {k: np.zeros((0, d), np.float32) for k, d in self.dims.items()}
         self.ptr, self.size = 0, 0
 
@@ -123,7 +135,7 @@ class ReplayBuffer:
             new = min(self.capacity, max(need, 2 * len(self.data["obs"]), 4096))
             for k, arr in self.data.items():
                 grown = np.zeros((new, self.dims[k]), np.float32)
-                grown[:len(arr)] = arr
+                grown[: len(arr)] = arr
                 self.data[k] = grown
         idx = (self.ptr + np.arange(n)) % self.capacity
         for k in self.FIELDS:
@@ -136,8 +148,7 @@ class ReplayBuffer:
         return {k: self.data[k][idx] for k in self.FIELDS}
 
 
-def her_goals(achieved: np.ndarray, k: int, strategy: str,
-              rng: np.random.Generator) -> np.ndarray:
+def her_goals(achieved: np.ndarray, k: int, strategy: str, rng: np.random.Generator) -> np.ndarray:
     """Substituted goals for each step of one episode: shape (T, k, goal_dim).
 
     ``achieved[t]`` is the achieved goal of s_t, t = 0..T. 'future' picks, for transition t,
@@ -156,8 +167,9 @@ def her_goals(achieved: np.ndarray, k: int, strategy: str,
     raise ValueError(f"unknown HER strategy {strategy!r}")
 
 
-def relabel_episode(ep: dict[str, np.ndarray], compute_reward: Any, k: int, strategy: str,
-                    rng: np.random.Generator) -> dict[str, np.ndarray]:
+def relabel_episode(
+    ep: dict[str, np.ndarray], compute_reward: Any, k: int, strategy: str, rng: np.random.Generator
+) -> dict[str, np.ndarray]:
     """Tab. 3: the episode's transitions with the original goal and with k substituted goals;
     ``r' = compute_reward(achieved_goal(s_{t+1}), g')`` (the env's own reward function)."""
     T = len(ep["act"])
@@ -172,22 +184,25 @@ def relabel_episode(ep: dict[str, np.ndarray], compute_reward: Any, k: int, stra
         "act": np.concatenate([ep["act"], rep(ep["act"])]),
         "rew": np.concatenate([np.reshape(ep["rew"], (-1, 1)), new_rew]),
         "next_obs": np.concatenate([ep["obs"][1:], rep(ep["obs"][1:])]),
-        "done": np.concatenate([np.reshape(ep["done"], (-1, 1)),
-                                rep(np.reshape(ep["done"], (-1, 1)))]),
+        "done": np.concatenate(
+            [np.reshape(ep["done"], (-1, 1)), rep(np.reshape(ep["done"], (-1, 1)))]
+        ),
     }
 
 
 # ----------------------------------------------------------------------------------- targets
-def q_target(r: torch.Tensor, d: torch.Tensor, v_next: torch.Tensor, gamma: float,
-             clip: bool) -> torch.Tensor:
+def q_target(
+    r: torch.Tensor, d: torch.Tensor, v_next: torch.Tensor, gamma: float, clip: bool
+) -> torch.Tensor:
     """Eq. (38)'s target ``y_q = r + gamma (1 - d) V_targ(s')``, clipped to the return range
     [-1 / (1 - gamma), 0] of a -1/0 reward when ``clip``."""
     y = r + gamma * (1 - d) * v_next
     return y.clamp(-1.0 / (1.0 - gamma), 0.0) if clip else y
 
 
-def v_target(q1: torch.Tensor, q2: torch.Tensor, logp: torch.Tensor,
-             alpha: torch.Tensor | float) -> torch.Tensor:
+def v_target(
+    q1: torch.Tensor, q2: torch.Tensor, logp: torch.Tensor, alpha: torch.Tensor | float
+) -> torch.Tensor:
     """Eq. (41)'s target ``y_v = min_i Q_i(s, a~) - alpha log pi(a~|s)`` (a~ fresh from pi)."""
     return torch.min(q1, q2) - alpha * logp
 
@@ -198,8 +213,10 @@ class SacHer(Learner):
 
     name: ClassVar[str] = "sac_her"
     tasks: ClassVar[tuple[str, ...]] = ("reach", "push")
-    task_envs: ClassVar[dict[str, str]] = {"reach": "hybrid_nav/ReachEE-v0",
-                                           "push": "hybrid_nav/Push-v1"}
+    task_envs: ClassVar[dict[str, str]] = {
+        "reach": "hybrid_nav/ReachEE-v0",
+        "push": "hybrid_nav/Push-v1",
+    }
     """The thesis's Reach (absolute ee target + IK, 50 steps) is its own env id, so the joint-
     delta ``hybrid_nav/Reach-v0`` of the other learners stays as it is. Push trains on
     ``Push-v1`` (delta finger actions, the marker age in the state: see
@@ -228,12 +245,14 @@ class SacHer(Learner):
         -9 (tuned for Reach's absolute targets) it is about 0.012 action units, 0.2 mm a step,
         at -3 about 1.3 mm. Far from converged (panda-gym's push takes about 1M steps)."""
         if task == "push":
-            return SacHerConfig(episodes=3600, eval_every=100, eval_episodes=20,
-                                target_entropy=-3.0)
+            return SacHerConfig(
+                episodes=3600, eval_every=100, eval_episodes=20, target_entropy=-3.0
+            )
         return SacHerConfig()
 
-    def __init__(self, config: SacHerConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: SacHerConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         super().__init__(config, obs_layout, rng)
         self.n_obs = sum(1 for n in obs_layout if n.startswith("observation["))
         self.n_goal = sum(1 for n in obs_layout if n.startswith("desired_goal["))
@@ -250,8 +269,9 @@ class SacHer(Learner):
         self.gen = torch.Generator().manual_seed(int(rng.integers(2**31)))
         self.v_targ.load_state_dict(self.v.state_dict())
         self.log_alpha = torch.tensor([math.log(cfg.alpha0)], requires_grad=True)
-        self.target_entropy = (-float(self.n_act) if cfg.target_entropy is None
-                               else float(cfg.target_entropy))
+        self.target_entropy = (
+            -float(self.n_act) if cfg.target_entropy is None else float(cfg.target_entropy)
+        )
         self.opt_actor = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr)
         self.opt_q = torch.optim.Adam([*self.q1.parameters(), *self.q2.parameters()], lr=cfg.lr)
         self.opt_v = torch.optim.Adam(self.v.parameters(), lr=cfg.lr)
@@ -280,8 +300,9 @@ class SacHer(Learner):
         return a[0].numpy().astype(np.float32)
 
     # -- one episode: collect, relabel (Tab. 3), update (Tab. 4)
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True
+    ) -> EpisodeStats:
         """Collect one episode (:meth:`_rollout`) and, when ``learn``, add it to the buffer
         and update (:meth:`learn_from`): the parts the parallel trainer runs apart."""
         stats, ep = self._rollout(env, seed, explore)
@@ -291,8 +312,9 @@ class SacHer(Learner):
             stats.logs.pop("final_distance", None)
         return stats
 
-    def _rollout(self, env: Any, seed: int, explore: bool) -> tuple[EpisodeStats,
-                                                                     dict[str, np.ndarray]]:
+    def _rollout(
+        self, env: Any, seed: int, explore: bool
+    ) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
         """One episode acting with :meth:`act`: its stats and its arrays (``obs``, ``ag``:
         T + 1 rows; ``act``, ``rew``, ``done``: T; ``goal``)."""
         ep: dict[str, list] = {"obs": [], "ag": [], "act": [], "rew": [], "done": []}
@@ -304,13 +326,22 @@ class SacHer(Learner):
             goal.append(obs["desired_goal"])
 
         def on_step(step: Step) -> None:
-            for k, v in (("obs", step.next_obs["observation"]),
-                         ("ag", step.next_obs["achieved_goal"]), ("act", step.action),
-                         ("rew", step.reward), ("done", float(step.terminated))):
+            for k, v in (
+                ("obs", step.next_obs["observation"]),
+                ("ag", step.next_obs["achieved_goal"]),
+                ("act", step.action),
+                ("rew", step.reward),
+                ("done", float(step.terminated)),
+            ):
                 ep[k].append(v)
 
-        episode = rollout_episode(lambda obs: self.act(obs, explore=explore), env, seed,
-                                  on_reset=on_reset, on_step=on_step)
+        episode = rollout_episode(
+            lambda obs: self.act(obs, explore=explore),
+            env,
+            seed,
+            on_reset=on_reset,
+            on_step=on_step,
+        )
         info = episode.info
         logs: dict[str, float] = {}
         if "distance" in info:
@@ -321,14 +352,16 @@ class SacHer(Learner):
         arr["goal"] = np.asarray(goal[0], np.float32)
         return EpisodeStats(episode.steps, episode.ret, episode.success, logs), arr
 
-    def learn_from(self, data: dict[str, np.ndarray], stats: EpisodeStats,
-                   env: Any) -> dict[str, float]:
+    def learn_from(
+        self, data: dict[str, np.ndarray], stats: EpisodeStats, env: Any
+    ) -> dict[str, float]:
         """Relabel a collected episode (Tab. 3, with ``env.compute_reward``), add it to the
         buffer and the normaliser, then make ``updates_per_episode`` updates (Tab. 4) once
         ``learning_starts`` steps are in. Returns the last update's losses and alpha."""
         self.env_steps += stats.steps
-        batch = relabel_episode(data, env.compute_reward, self.config.her_k,
-                                self.config.her_strategy, self.rng)
+        batch = relabel_episode(
+            data, env.compute_reward, self.config.her_k, self.config.her_strategy, self.rng
+        )
         self.buffer.add(batch)
         self.norm.update(np.concatenate([batch["obs"], batch["goal"]], axis=1))
         logs: dict[str, float] = {}
@@ -342,8 +375,7 @@ class SacHer(Learner):
     def acting_state(self) -> dict[str, np.ndarray]:
         """The actor, the normaliser and the step counter (random actions before
         ``learning_starts``)."""
-        w = {f"actor.{k}": t.detach().numpy().copy()
-             for k, t in self.actor.state_dict().items()}
+        w = {f"actor.{k}": t.detach().numpy().copy() for k, t in self.actor.state_dict().items()}
         w["norm.stats"] = np.concatenate([[self.norm.count], self.norm.sum, self.norm.sumsq])
         w["counters"] = np.array([self.env_steps, self.updates], np.int64)
         return w
@@ -351,8 +383,9 @@ class SacHer(Learner):
     def load_acting_state(self, state: dict[str, np.ndarray]) -> None:
         self.load_state_dict(state)
 
-    def collect_episode(self, env: Any, seed: int,
-                        explore_seed: int) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
+    def collect_episode(
+        self, env: Any, seed: int, explore_seed: int
+    ) -> tuple[EpisodeStats, dict[str, np.ndarray]]:
         """One exploring episode, no learning; the uniform actions before ``learning_starts``
         and the policy's noise come from generators seeded by ``explore_seed``."""
         self.rng = np.random.default_rng(explore_seed)
@@ -411,17 +444,30 @@ class SacHer(Learner):
             for pt, p in zip(self.v_targ.parameters(), self.v.parameters(), strict=True):
                 pt.mul_(cfg.polyak).add_((1 - cfg.polyak) * p)
         self.updates += 1
-        return {"q_loss": q_loss.item(), "v_loss": v_loss.item(), "pi_loss": pi_loss.item(),
-                "entropy": -logp.mean().item()}
+        return {
+            "q_loss": q_loss.item(),
+            "v_loss": v_loss.item(),
+            "pi_loss": pi_loss.item(),
+            "entropy": -logp.mean().item(),
+        }
 
     # -- checkpoints
     def _modules(self) -> dict[str, nn.Module]:
-        return {"actor": self.actor, "q1": self.q1, "q2": self.q2, "v": self.v,
-                "v_targ": self.v_targ}
+        return {
+            "actor": self.actor,
+            "q1": self.q1,
+            "q2": self.q2,
+            "v": self.v,
+            "v_targ": self.v_targ,
+        }
 
     def _optims(self) -> dict[str, torch.optim.Optimizer]:
-        return {"opt_actor": self.opt_actor, "opt_q": self.opt_q, "opt_v": self.opt_v,
-                "opt_alpha": self.opt_alpha}
+        return {
+            "opt_actor": self.opt_actor,
+            "opt_q": self.opt_q,
+            "opt_v": self.opt_v,
+            "opt_alpha": self.opt_alpha,
+        }
 
     def state_dict(self) -> dict[str, np.ndarray]:
         w: dict[str, np.ndarray] = {}
@@ -438,7 +484,7 @@ class SacHer(Learner):
         w["counters"] = np.array([self.env_steps, self.updates], np.int64)
         if self.buffer.size <= self.config.checkpoint_buffer_max:
             for k in ReplayBuffer.FIELDS:
-                w[f"buffer.{k}"] = self.buffer.data[k][:self.buffer.size].copy()
+                w[f"buffer.{k}"] = self.buffer.data[k][: self.buffer.size].copy()
             w["buffer.ptr"] = np.array([self.buffer.ptr], np.int64)
         return w
 
@@ -446,13 +492,16 @@ class SacHer(Learner):
         """Full checkpoints restore everything; exported ones (actor + normaliser) suffice to
         act greedily."""
         for name, m in self._modules().items():
-            sd = {k[len(name) + 1:]: torch.as_tensor(v) for k, v in weights.items()
-                  if k.startswith(name + ".")}
+            sd = {
+                k[len(name) + 1 :]: torch.as_tensor(v)
+                for k, v in weights.items()
+                if k.startswith(name + ".")
+            }
             if sd:
                 m.load_state_dict(sd)
         if "norm.stats" in weights:
             s, n = weights["norm.stats"], self.norm.n
-            self.norm.count, self.norm.sum, self.norm.sumsq = float(s[0]), s[1:1 + n], s[1 + n:]
+            self.norm.count, self.norm.sum, self.norm.sumsq = float(s[0]), s[1 : 1 + n], s[1 + n :]
         if "log_alpha" in weights:
             with torch.no_grad():
                 self.log_alpha.copy_(torch.as_tensor(weights["log_alpha"]))
@@ -471,13 +520,15 @@ class SacHer(Learner):
         if "counters" in weights:
             self.env_steps, self.updates = (int(v) for v in weights["counters"])
         if "buffer.obs" in weights:
-            self.buffer = ReplayBuffer(self.config.buffer_size, self.n_obs, self.n_goal,
-                                       self.n_act)
+            self.buffer = ReplayBuffer(self.config.buffer_size, self.n_obs, self.n_goal, self.n_act)
             self.buffer.add({k: weights[f"buffer.{k}"] for k in ReplayBuffer.FIELDS})
             self.buffer.ptr = int(weights["buffer.ptr"][0])
         elif "opt_q.0.step" in weights:
-            print("sac_her: the checkpoint holds no replay buffer (over checkpoint_buffer_max); "
-                  "resuming with an empty one", file=sys.stderr)
+            print(
+                "sac_her: the checkpoint holds no replay buffer (over checkpoint_buffer_max); "
+                "resuming with an empty one",
+                file=sys.stderr,
+            )
 
 
 def export_policy(src: str, dst: str) -> dict[str, Any]:
@@ -486,11 +537,24 @@ def export_policy(src: str, dst: str) -> dict[str, Any]:
     from hybrid_nav.neural.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 
     ck = load_checkpoint(src, learner=SacHer.name)
-    keep = {k: v for k, v in ck.weights.items()
-            if k.startswith("actor.") or k in ("norm.stats", "log_alpha")}
-    save_checkpoint(dst, Checkpoint(learner=ck.learner, phase=ck.phase, weights=keep,
-                                    obs_layout=ck.obs_layout, config=ck.config, seed=ck.seed,
-                                    metrics=ck.metrics, extra={"exported_from": str(src)}))
+    keep = {
+        k: v
+        for k, v in ck.weights.items()
+        if k.startswith("actor.") or k in ("norm.stats", "log_alpha")
+    }
+    save_checkpoint(
+        dst,
+        Checkpoint(
+            learner=ck.learner,
+            phase=ck.phase,
+            weights=keep,
+            obs_layout=ck.obs_layout,
+            config=ck.config,
+            seed=ck.seed,
+            metrics=ck.metrics,
+            extra={"exported_from": str(src)},
+        ),
+    )
     return ck.metrics
 
 

@@ -77,13 +77,17 @@ from hybrid_nav.neural.sarsa_teacher import record_teacher
 from hybrid_nav.sensing.geometry import MAX_SPEED, MAX_TURN
 from hybrid_nav.sensing.reflexes import sidestep_command
 
-ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left",
-                "sidestep_right")
+ACTION_NAMES = ("forward", "backward", "turn_left", "turn_right", "sidestep_left", "sidestep_right")
 """The six basic actions with ``lateral = "sidestep"`` (the default); with ``"arc"`` the last
 two are forward arcs left and right."""
 
-ACTING_FIELDS = ("hysteresis_gap", "hysteresis_normal_deg", "hysteresis_offset", "revisit_free",
-                 "revisit_decay")
+ACTING_FIELDS = (
+    "hysteresis_gap",
+    "hysteresis_normal_deg",
+    "hysteresis_offset",
+    "revisit_free",
+    "revisit_decay",
+)
 """The :class:`SarsaConfig` fields that change only acting without exploration (held-out
 evaluation, the tree), never learning: a checkpoint trained before they existed loads with
 their defaults, and the same training run gives the same weights whatever their values."""
@@ -96,16 +100,16 @@ class SarsaDocking(DockStateCoding, Learner):
     tasks: ClassVar[tuple[str, ...]] = ("dock",)
     Config: ClassVar[type] = SarsaConfig
 
-    def __init__(self, config: SarsaConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self, config: SarsaConfig, obs_layout: list[str], rng: np.random.Generator
+    ) -> None:
         Learner.__init__(self, config, obs_layout, rng)
         DockStateCoding.__init__(self, config)
         c = config
         if c.lateral not in ("sidestep", "arc"):
             raise ConfigError(f"sarsa: lateral '{c.lateral}'; expected sidestep or arc")
         if c.replay_next not in ("performed", "greedy"):
-            raise ConfigError(f"sarsa: replay_next '{c.replay_next}'; expected performed or "
-                              "greedy")
+            raise ConfigError(f"sarsa: replay_next '{c.replay_next}'; expected performed or greedy")
         self.W = np.full((len(ACTION_NAMES), self.n_states), float(c.w_init))
         self.learning_steps = 0
         """Weight updates (6) so far, online and off-line (teacher replay) together."""
@@ -143,13 +147,24 @@ class SarsaDocking(DockStateCoding, Learner):
         step ``k`` (a side-step is a fixed sequence of steps; the others are constant)."""
         c = self.config
         if self.is_sidestep(action):
-            return sidestep_command(k, 1.0 if action == 4 else -1.0, c.sidestep_arc_steps,
-                                    c.sidestep_speed, c.sidestep_turn_rate)
+            return sidestep_command(
+                k,
+                1.0 if action == 4 else -1.0,
+                c.sidestep_arc_steps,
+                c.sidestep_speed,
+                c.sidestep_turn_rate,
+            )
         far = float(obs[0]) > c.far_gap and float(obs[5]) < 0.5
         v = c.far_speed if far else c.speed
         w = c.far_turn_rate if far else c.turn_rate
-        cmd = {0: (v, 0.0), 1: (-v, 0.0), 2: (0.0, w), 3: (0.0, -w),
-               4: (v, c.arc_turn_rate), 5: (v, -c.arc_turn_rate)}[action]
+        cmd = {
+            0: (v, 0.0),
+            1: (-v, 0.0),
+            2: (0.0, w),
+            3: (0.0, -w),
+            4: (v, c.arc_turn_rate),
+            5: (v, -c.arc_turn_rate),
+        }[action]
         return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN], dtype=np.float32)
 
     def strengths(self, s: np.ndarray) -> np.ndarray:
@@ -182,8 +197,15 @@ class SarsaDocking(DockStateCoding, Learner):
         return int(self.rng.choice(len(h), p=p / p.sum()))
 
     # ----------------------------------------------------------------- learning (C.5)
-    def delta_rule(self, s: np.ndarray, a: int, r: float, s2: np.ndarray | None,
-                   a2: int | None, moved: bool = True) -> float:
+    def delta_rule(
+        self,
+        s: np.ndarray,
+        a: int,
+        r: float,
+        s2: np.ndarray | None,
+        a2: int | None,
+        moved: bool = True,
+    ) -> float:
         """One SARSA step: (4) Q = sum W a s; (5) delta; (6) dW = eps delta a s.
 
         ``s2 = None`` marks a terminal step (goal or punishment): delta = r - Q(s, a).
@@ -271,23 +293,22 @@ class SarsaDocking(DockStateCoding, Learner):
             return {}
         r = self.reward(t)
         if t.terminated:
-            self._trial.append((self._s, self._a, r, None, True, self._obs, None, self._idx,
-                                -1))
+            self._trial.append((self._s, self._a, r, None, True, self._obs, None, self._idx, -1))
             return {"td_error": self.delta_rule(self._s, self._a, r, None, None)}
         if t.truncated:
             return {}
         # the state as act() reads it: learning online without exploration (the tree with
         # learning: true) compares hysteresis states with hysteresis states
-        idx = (self.state_index(t.next_obs) if self._explored
-               else self._sense(t.next_obs))
+        idx = self.state_index(t.next_obs) if self._explored else self._sense(t.next_obs)
         if not self._ends(idx != self._idx, self._held, self._a):
             return {}  # the learning step goes on: same state (or held too briefly)
         s2 = self.activation(t.next_obs, idx)
         a2 = self.select(s2, explore=True)
         obs2 = np.asarray(t.next_obs, dtype=float)
         delta = self.delta_rule(self._s, self._a, r, s2, a2, moved=idx != self._idx)
-        self._trial.append((self._s, self._a, r, s2, idx != self._idx, self._obs, obs2,
-                            self._idx, idx))
+        self._trial.append(
+            (self._s, self._a, r, s2, idx != self._idx, self._obs, obs2, self._idx, idx)
+        )
         self._next = (s2, a2, idx, obs2)
         return {"td_error": delta}
 
@@ -296,7 +317,7 @@ class SarsaDocking(DockStateCoding, Learner):
         first (``replay_own`` sweeps); the temperature schedule advances."""
         c = self.config
         if self._trial:
-            self.memory = ([self._trial] + self.memory)[:max(1, c.replay_memory)]
+            self.memory = ([self._trial] + self.memory)[: max(1, c.replay_memory)]
         if c.replay_own > 0 and self.memory:
             self.replay(self.memory, c.replay_own)
         self._trial = []
@@ -311,8 +332,7 @@ class SarsaDocking(DockStateCoding, Learner):
     def _indices(self, st: tuple) -> tuple[int, int]:
         if len(st) > 8:
             return int(st[7]), int(st[8])
-        return (self.state_index(st[5]),
-                self.state_index(st[6]) if st[6] is not None else -1)
+        return (self.state_index(st[5]), self.state_index(st[6]) if st[6] is not None else -1)
 
     def _close_evaluation(self) -> None:
         """``keep_best``: the evaluation just run (the episodes without learning since the last
@@ -328,9 +348,20 @@ class SarsaDocking(DockStateCoding, Learner):
 
     def _rows(self, trials: list[list[tuple]]) -> np.ndarray:
         """Trials of learning steps as the checkpoint's rows (see ``_MEM_COLS``)."""
-        rows = [[k, *st[5], st[1], st[2], st[6] is not None, st[4],
-                 *(st[6] if st[6] is not None else np.zeros(6)), *self._indices(st)]
-                for k, trial in enumerate(trials) for st in trial]
+        rows = [
+            [
+                k,
+                *st[5],
+                st[1],
+                st[2],
+                st[6] is not None,
+                st[4],
+                *(st[6] if st[6] is not None else np.zeros(6)),
+                *self._indices(st),
+            ]
+            for k, trial in enumerate(trials)
+            for st in trial
+        ]
         return np.asarray(rows, dtype=np.float64).reshape(-1, self._MEM_COLS)
 
     def _trials(self, mem: np.ndarray) -> list[list[tuple]]:
@@ -339,13 +370,32 @@ class SarsaDocking(DockStateCoding, Learner):
         for k in np.unique(mem[:, 0]).astype(int) if len(mem) else []:
             trial = []
             for row in mem[mem[:, 0] == k]:
-                obs, a, r, has2, moved, obs2 = row[1:7], int(row[7]), float(row[8]), \
-                    bool(row[9]), bool(row[10]), row[11:17]
-                i1, i2 = ((int(row[17]), int(row[18])) if len(row) > 17 else
-                          (self.state_index(obs), self.state_index(obs2) if has2 else -1))
-                trial.append((self.activation(obs, i1), a, r,
-                              self.activation(obs2, i2) if has2 else None, moved,
-                              obs, obs2 if has2 else None, i1, i2))
+                obs, a, r, has2, moved, obs2 = (
+                    row[1:7],
+                    int(row[7]),
+                    float(row[8]),
+                    bool(row[9]),
+                    bool(row[10]),
+                    row[11:17],
+                )
+                i1, i2 = (
+                    (int(row[17]), int(row[18]))
+                    if len(row) > 17
+                    else (self.state_index(obs), self.state_index(obs2) if has2 else -1)
+                )
+                trial.append(
+                    (
+                        self.activation(obs, i1),
+                        a,
+                        r,
+                        self.activation(obs2, i2) if has2 else None,
+                        moved,
+                        obs,
+                        obs2 if has2 else None,
+                        i1,
+                        i2,
+                    )
+                )
             trials.append(trial)
         return trials
 
@@ -363,27 +413,35 @@ class SarsaDocking(DockStateCoding, Learner):
     def load_state_dict(self, weights: dict[str, np.ndarray]) -> None:
         w = np.asarray(weights.get("W"))
         if w.shape != self.W.shape:
-            raise CheckpointError(f"sarsa weights of shape {w.shape}, this config needs "
-                                  f"{self.W.shape}")
+            raise CheckpointError(
+                f"sarsa weights of shape {w.shape}, this config needs {self.W.shape}"
+            )
         self.W = w.astype(float).copy()  # the weights to act with
         self.best_W, self._train_W, self._eval_block = None, None, []
         if "W_train" in weights:  # keep_best: W is the best evaluated, W_train the last
             w_train = np.asarray(weights["W_train"])
             if w_train.shape != self.W.shape:
-                raise CheckpointError(f"sarsa W_train of shape {w_train.shape}, this config "
-                                      f"needs {self.W.shape}")
+                raise CheckpointError(
+                    f"sarsa W_train of shape {w_train.shape}, this config needs {self.W.shape}"
+                )
             self.best_W = self.W.copy()
             self._train_W = w_train.astype(float).copy()  # taken up by the next training episode
         mem = np.asarray(weights.get("memory", np.zeros((0, self._MEM_COLS))), dtype=float)
         if mem.ndim != 2 or mem.shape[1] not in (17, self._MEM_COLS):
-            raise CheckpointError(f"sarsa replay memory of shape {mem.shape}, expected "
-                                  f"(n, {self._MEM_COLS})")
+            raise CheckpointError(
+                f"sarsa replay memory of shape {mem.shape}, expected (n, {self._MEM_COLS})"
+            )
         self.memory = self._trials(mem)
 
     def extra_state(self) -> dict[str, Any]:
-        return {**super().extra_state(), "learning_steps": self.learning_steps,
-                "teacher_steps": self.teacher_steps, "episodes_done": self.episodes_done,
-                "cpu_s": self.cpu_s, "best": dict(self.best)}
+        return {
+            **super().extra_state(),
+            "learning_steps": self.learning_steps,
+            "teacher_steps": self.teacher_steps,
+            "episodes_done": self.episodes_done,
+            "cpu_s": self.cpu_s,
+            "best": dict(self.best),
+        }
 
     def load_extra_state(self, extra: dict[str, Any]) -> None:
         super().load_extra_state(extra)
@@ -392,11 +450,13 @@ class SarsaDocking(DockStateCoding, Learner):
         self.episodes_done = int(extra.get("episodes_done", 0))
         self.cpu_s = float(extra.get("cpu_s", 0.0))
         best = extra.get("best", {})
-        self.best = {"episode": int(best.get("episode", -1)),
-                     "success": float(best.get("success", -1.0)),
-                     "episodes": int(best.get("episodes", 0))}
+        self.best = {
+            "episode": int(best.get("episode", -1)),
+            "success": float(best.get("success", -1.0)),
+            "episodes": int(best.get("episodes", 0)),
+        }
         if self.best["episode"] < 0:  # written before any evaluation: export the last W, as
-            self.best_W = None        # the run straight through would
+            self.best_W = None  # the run straight through would
 
     # ----------------------------------------------------------------- supervised (C.6)
     def teacher_action(self, command: np.ndarray) -> int:
@@ -428,8 +488,11 @@ class SarsaDocking(DockStateCoding, Learner):
         self.replay(trials)
         self.cpu_s += time.process_time() - t0
         self._teacher = None
-        return {"teacher_trials": len(trials), "teacher_successes": successes,
-                "teacher_steps": self.teacher_steps}
+        return {
+            "teacher_trials": len(trials),
+            "teacher_successes": successes,
+            "teacher_steps": self.teacher_steps,
+        }
 
     def pretrain_progress(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         """The teacher trials finished so far, the generator's state and the step and CPU
@@ -439,14 +502,14 @@ class SarsaDocking(DockStateCoding, Learner):
         trials, info = self._teacher
         return dict(info), {"teacher_memory": self._rows(trials)}
 
-    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]
-                               ) -> None:
+    def load_pretrain_progress(self, info: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
         if not info:
             return
         mem = np.asarray(arrays.get("teacher_memory", np.zeros((0, self._MEM_COLS))), float)
         if mem.ndim != 2 or mem.shape[1] != self._MEM_COLS:
-            raise CheckpointError(f"sarsa teacher trials of shape {mem.shape}, expected "
-                                  f"(n, {self._MEM_COLS})")
+            raise CheckpointError(
+                f"sarsa teacher trials of shape {mem.shape}, expected (n, {self._MEM_COLS})"
+            )
         try:
             trials = self._trials(mem)
             done = int(info["trials"])
@@ -455,8 +518,9 @@ class SarsaDocking(DockStateCoding, Learner):
             self.cpu_s = float(info.get("cpu_s", 0.0))
             successes = int(info["successes"])
         except (KeyError, TypeError, ValueError) as exc:
-            raise CheckpointError(f"sarsa teacher-trial progress unreadable "
-                                  f"({type(exc).__name__})") from None
+            raise CheckpointError(
+                f"sarsa teacher-trial progress unreadable ({type(exc).__name__})"
+            ) from None
         trials += [[] for _ in range(done - len(trials))]  # trials with no learning step
         self._teacher = (trials, {**info, "successes": successes})
 
@@ -483,8 +547,9 @@ class SarsaDocking(DockStateCoding, Learner):
                         continue  # truncated: no successor to bootstrap from
                     self.delta_rule(s, a, r, s2, a2, moved=moved)
 
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True
+    ) -> EpisodeStats:
         """One episode. Without learning (the trainer's held-out evaluations, the bench) the
         soft-max draws come from a generator of the episode's seed, not the learner's: an
         evaluation then neither depends on nor changes the training run's random stream (the
@@ -507,7 +572,12 @@ class SarsaDocking(DockStateCoding, Learner):
             finally:
                 self.rng = own
             self._eval_block.append(bool(stats.success))
-        stats.logs.update({"learning_steps": float(self.learning_steps),
-                           "teacher_steps": float(self.teacher_steps),
-                           "beta": self.beta(), "cpu_s": round(self.cpu_s, 2)})
+        stats.logs.update(
+            {
+                "learning_steps": float(self.learning_steps),
+                "teacher_steps": float(self.teacher_steps),
+                "beta": self.beta(),
+                "cpu_s": round(self.cpu_s, 2),
+            }
+        )
         return stats

@@ -40,12 +40,26 @@ class DockStateCoding:
         self.lost_edges = np.radians(np.asarray(c.lost_bearing_edges_deg, dtype=float))
         self.n_lost = len(self.lost_edges) + 2  # bearing bins + landmark not seen
         self.n_states = self.n_seen + self.n_unseen + self.n_lost
-        self._grid_seen = np.stack(np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal),
-                                               np.arange(self.n_offset), indexing="ij"),
-                                   axis=-1).reshape(-1, 3).astype(float)
-        self._grid_unseen = np.stack(np.meshgrid(np.arange(self.n_gap),
-                                                 np.arange(self.n_normal), indexing="ij"),
-                                     axis=-1).reshape(-1, 2).astype(float)
+        self._grid_seen = (
+            np.stack(
+                np.meshgrid(
+                    np.arange(self.n_gap),
+                    np.arange(self.n_normal),
+                    np.arange(self.n_offset),
+                    indexing="ij",
+                ),
+                axis=-1,
+            )
+            .reshape(-1, 3)
+            .astype(float)
+        )
+        self._grid_unseen = (
+            np.stack(
+                np.meshgrid(np.arange(self.n_gap), np.arange(self.n_normal), indexing="ij"), axis=-1
+            )
+            .reshape(-1, 2)
+            .astype(float)
+        )
 
     def lost_bin(self, obs: np.ndarray) -> int | None:
         """Face lost (the gap reads the rays' "no face" value, ``lost_gap``): the landmark
@@ -67,8 +81,9 @@ class DockStateCoding:
         hi = edges[prev] + margin if prev < len(edges) else np.inf
         return prev if lo <= x <= hi else k
 
-    def bins(self, obs: np.ndarray,
-             prev: tuple[int, int, int | None] | None = None) -> tuple[int, int, int | None]:
+    def bins(
+        self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
+    ) -> tuple[int, int, int | None]:
         """The discrete state variables of a found face (gap bin, normal bin, offset bin or
         None if the landmark is unseen). With ``prev``, the bins of the previous reading, each
         variable keeps its bin until the reading passes the edge by the hysteresis margin (the
@@ -80,19 +95,28 @@ class DockStateCoding:
             g = 0
         else:
             k = int(np.searchsorted(self.gap_edges, gap))
-            g = 1 + self._hold(gap, self.gap_edges, k, None if not pg else pg - 1,
-                               c.hysteresis_gap)
-        n = self._hold(normal, self.normal_edges, int(np.searchsorted(self.normal_edges, normal)),
-                       pn, float(np.radians(c.hysteresis_normal_deg)))
+            g = 1 + self._hold(gap, self.gap_edges, k, None if not pg else pg - 1, c.hysteresis_gap)
+        n = self._hold(
+            normal,
+            self.normal_edges,
+            int(np.searchsorted(self.normal_edges, normal)),
+            pn,
+            float(np.radians(c.hysteresis_normal_deg)),
+        )
         o = None
         if seen > 0.5:
-            o = self._hold(offset, self.offset_edges,
-                           int(np.searchsorted(self.offset_edges, offset)), po,
-                           c.hysteresis_offset)
+            o = self._hold(
+                offset,
+                self.offset_edges,
+                int(np.searchsorted(self.offset_edges, offset)),
+                po,
+                c.hysteresis_offset,
+            )
         return g, n, o
 
-    def discretise(self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
-                   ) -> tuple[int, tuple[int, int, int | None] | None]:
+    def discretise(
+        self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None
+    ) -> tuple[int, tuple[int, int, int | None] | None]:
         """(the unique state value, the bins) of a reading, with hysteresis from the previous
         reading's bins ``prev`` (None: none). The bins are None when the face is lost."""
         lost = self.lost_bin(obs)
@@ -103,8 +127,7 @@ class DockStateCoding:
             return self.n_seen + g * self.n_normal + n, b
         return (g * self.n_normal + n) * self.n_offset + o, b
 
-    def state_index(self, obs: np.ndarray,
-                    prev: tuple[int, int, int | None] | None = None) -> int:
+    def state_index(self, obs: np.ndarray, prev: tuple[int, int, int | None] | None = None) -> int:
         """The unique state value of the one-hot encoding (C.3: "encoded into a unique state
         value"): face found and landmark seen, face found and landmark unseen, face lost
         (hysteresis from ``prev``, see :meth:`discretise`)."""
@@ -133,7 +156,7 @@ class DockStateCoding:
         # the bumper bin (0) is discrete: touching is not "a little closer than 3 cm"
         u_gap = 0.0 if bump > 0.5 else max(1.0, self._coordinate(gap, self.gap_edges, 1))
         u_n = self._coordinate(normal, self.normal_edges, 0)
-        two_s2 = 2.0 * self.config.sigma_bins ** 2
+        two_s2 = 2.0 * self.config.sigma_bins**2
         if seen > 0.5:
             x = np.array([u_gap, u_n, self._coordinate(offset, self.offset_edges, 0)])
             act = np.exp(-np.sum((self._grid_seen - x) ** 2, axis=1) / two_s2)
@@ -141,7 +164,7 @@ class DockStateCoding:
                 act[self._grid_seen[:, 0] != 0] = 0.0
             else:
                 act[self._grid_seen[:, 0] == 0] = 0.0
-            s[:self.n_seen] = act
+            s[: self.n_seen] = act
         else:
             x = np.array([u_gap, u_n])
             act = np.exp(-np.sum((self._grid_unseen - x) ** 2, axis=1) / two_s2)
@@ -149,5 +172,5 @@ class DockStateCoding:
                 act[self._grid_unseen[:, 0] != 0] = 0.0
             else:
                 act[self._grid_unseen[:, 0] == 0] = 0.0
-            s[self.n_seen:self.n_seen + self.n_unseen] = act
+            s[self.n_seen : self.n_seen + self.n_unseen] = act
         return s / s.sum()

@@ -38,8 +38,11 @@ class _Trial:
 
     def on_reset(self, obs: np.ndarray, info: dict[str, Any]) -> None:
         lrn = self.learner
-        self.teacher.reset(context_for(self.teacher, np.random.default_rng(self.seed),
-                                       getattr(self.env, "world", None)))
+        self.teacher.reset(
+            context_for(
+                self.teacher, np.random.default_rng(self.seed), getattr(self.env, "world", None)
+            )
+        )
         self.idx, self.held = lrn.state_index(obs), 0
         self.s, self.a = lrn.activation(obs, self.idx), lrn._teach(self.teacher.act(obs))
         self.o = np.asarray(obs, dtype=float)
@@ -51,20 +54,23 @@ class _Trial:
         lrn = self.learner
         lrn.teacher_steps += 1
         self.held += 1
-        t = Transition(step.obs, np.zeros(2), 0.0, step.next_obs, step.terminated,
-                       step.truncated, step.info)
+        t = Transition(
+            step.obs, np.zeros(2), 0.0, step.next_obs, step.terminated, step.truncated, step.info
+        )
         obs = step.next_obs
         command = self.teacher.act(obs)  # the teacher sees every step
         if step.terminated or step.truncated:
             if step.terminated:
-                self.steps.append((self.s, self.a, lrn.reward(t), None, True, self.o, None,
-                                   self.idx, -1))
+                self.steps.append(
+                    (self.s, self.a, lrn.reward(t), None, True, self.o, None, self.idx, -1)
+                )
             return
         idx2 = lrn.state_index(obs)
         if lrn._ends(idx2 != self.idx, self.held, self.a):
             s2, o2 = lrn.activation(obs, idx2), np.asarray(obs, dtype=float)
-            self.steps.append((self.s, self.a, 0.0, s2, idx2 != self.idx, self.o, o2, self.idx,
-                               idx2))
+            self.steps.append(
+                (self.s, self.a, 0.0, s2, idx2 != self.idx, self.o, o2, self.idx, idx2)
+            )
             self.s, self.a, self.idx, self.held, self.o = s2, lrn._teach(command), idx2, 0, o2
 
 
@@ -90,12 +96,17 @@ def record_teacher(learner: SarsaDocking, env: Any, n: int) -> tuple[list[list[t
     for _ in range(len(trials), n):
         seed = int(learner.rng.integers(2**31))
         trial = _Trial(learner, teacher, env, seed)
-        episode = rollout_episode(trial, env, seed, on_reset=trial.on_reset,
-                                  on_step=trial.on_step)
+        episode = rollout_episode(trial, env, seed, on_reset=trial.on_reset, on_step=trial.on_step)
         successes += int(bool(episode.info.get("is_success", False)))
         trials.append(trial.steps)
-        learner._teacher = (trials, {"trials": len(trials), "successes": successes,
-                                     "rng": learner.rng.bit_generator.state,
-                                     "teacher_steps": learner.teacher_steps,
-                                     "cpu_s": learner.cpu_s + time.process_time() - cpu0})
+        learner._teacher = (
+            trials,
+            {
+                "trials": len(trials),
+                "successes": successes,
+                "rng": learner.rng.bit_generator.state,
+                "teacher_steps": learner.teacher_steps,
+                "cpu_s": learner.cpu_s + time.process_time() - cpu0,
+            },
+        )
     return trials, successes

@@ -63,8 +63,14 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
 class ArucoCubeEstimator:
     """Find marker ``marker_id`` in an RGB image and return the cube's pose in the world."""
 
-    def __init__(self, camera: CameraModel, marker_id: int, cube_size: float,
-                 top_height: float | None = None, upright: bool = False) -> None:
+    def __init__(
+        self,
+        camera: CameraModel,
+        marker_id: int,
+        cube_size: float,
+        top_height: float | None = None,
+        upright: bool = False,
+    ) -> None:
         self.camera, self.marker_id, self.cube_size = camera, marker_id, cube_size
         self.top_height = top_height
         self.upright = upright
@@ -85,12 +91,14 @@ class ArucoCubeEstimator:
         poor PnP depth, the plane gives it exactly); PnP still gives the orientation."""
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        self.detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(DICTIONARY),
-                                                params)
+        self.detector = cv2.aruco.ArucoDetector(
+            cv2.aruco.getPredefinedDictionary(DICTIONARY), params
+        )
         h = cube_size * MARKER_FRACTION / 2
         # Marker corners in the marker frame, in ArUco's order (top-left, clockwise).
-        self.object_points = np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]],
-                                      dtype=np.float64)
+        self.object_points = np.array(
+            [[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], dtype=np.float64
+        )
 
     def estimate(self, rgb: np.ndarray) -> MarkerPose | None:
         """The cube's pose from the marker facing the camera best, or None when not seen."""
@@ -108,7 +116,8 @@ class ArucoCubeEstimator:
             # IPPE gives both poses of a small planar square (they differ by a flip of the
             # normal); with a known table plane prefer the one facing up when it fits as well.
             n_sol, rvecs, tvecs, errs = cv2.solvePnPGeneric(
-                self.object_points, pts, self.camera.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+                self.object_points, pts, self.camera.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE
+            )
             if not n_sol:
                 continue
             cands: list[tuple[float, np.ndarray, np.ndarray]] = []
@@ -140,8 +149,9 @@ class ArucoCubeEstimator:
                 best_score = score
         return best
 
-    def _upright_pose(self, cands: list, pts: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray, bool] | None:
+    def _upright_pose(
+        self, cands: list, pts: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool] | None:
         """(centre, yaw quaternion, is top face) from the first IPPE solution that fits an
         upright cube on the table (see ``upright``), or None."""
         assert self.top_height is not None

@@ -29,7 +29,7 @@ def colour_histogram(rgb: np.ndarray, bin_size: int = 2) -> np.ndarray:
     out = np.empty(3 * bins, dtype=np.float64)
     for c in range(3):
         idx = img[:, :, c].astype(np.int64).ravel() // bin_size
-        out[c * bins:(c + 1) * bins] = np.bincount(idx, minlength=bins)[:bins] / max(n, 1)
+        out[c * bins : (c + 1) * bins] = np.bincount(idx, minlength=bins)[:bins] / max(n, 1)
     return out
 
 
@@ -41,5 +41,9 @@ def strip_histograms(rgb: np.ndarray, bin_size: int = 2, strips: int = 1) -> np.
     if strips < 1 or img.ndim < 2 or img.shape[1] < strips:
         raise ValueError(f"strips {strips}: expected 1 to the image width")
     edges = np.linspace(0, img.shape[1], strips + 1).round().astype(int)
-    return np.concatenate([colour_histogram(img[:, a:b], bin_size)
-                           for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    return np.concatenate(
+        [
+            colour_histogram(img[:, a:b], bin_size)
+            for a, b in zip(edges[:-1], edges[1:], strict=True)
+        ]
+    )

@@ -99,8 +99,12 @@ def estimate_noise(rgb: np.ndarray) -> float:
         The estimated noise std in 8-bit levels.
     """
     sub = rgb[::2, :, :3]  # every other row: half the cost, plenty of pixels
-    usable = cv2.erode(cv2.inRange(np.ascontiguousarray(sub[:, :, 1]), 3, 252),
-                       np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    usable = cv2.erode(
+        cv2.inRange(np.ascontiguousarray(sub[:, :, 1]), 3, 252),
+        np.ones((3, 3), np.uint8),
+        borderType=cv2.BORDER_CONSTANT,
+        borderValue=0,
+    )
     x = sub.astype(np.int16).sum(axis=2)
     d = np.abs(2 * x[:, 1:-1] - x[:, :-2] - x[:, 2:])[usable[:, 1:-1] > 0]
     if d.size < 64:
@@ -117,9 +121,11 @@ class DetectorConfig(Config):
     """
 
     colour: tuple[float, float, float] = Field(
-        description="The landmark's rgb in 0..1 (a colour name or list is resolved).")
+        description="The landmark's rgb in 0..1 (a colour name or list is resolved)."
+    )
     hue_tol: float = Field(
-        12, description="Colour threshold: hue tolerance either side (OpenCV hue units, 0..180).")
+        12, description="Colour threshold: hue tolerance either side (OpenCV hue units, 0..180)."
+    )
     sat_min: int = Field(110, description="Colour threshold: least saturation (0..255).")
     val_min: int = Field(50, description="Colour threshold: least value (0..255).")
     open_kernel: int = Field(1, description="Morphological opening kernel size (0 or 1: none).")
@@ -130,82 +136,103 @@ class DetectorConfig(Config):
     min_fill: float = Field(
         0.82,
         description="Outline test: smallest fraction of its fitted quadrilateral a plate's hull "
-                    "fills.")
+        "fills.",
+    )
     shape_min_px: int = Field(
         5,
         description="Outline test: blobs smaller than this (either way) are too small to show "
-                    "corners.")
+        "corners.",
+    )
     shape_min_px_noisy: int = Field(
         8,
         description="Outline test: as shape_min_px in an image with pixel noise (above "
-                    "noise_floor), whose smoothing and opening round a small blob's corners.")
+        "noise_floor), whose smoothing and opening round a small blob's corners.",
+    )
     min_edge_ratio: float = Field(
         0.6,
         description="Outline test: smallest ratio of the ranges the top and bottom edges imply "
-                    "(panorama).")
+        "(panorama).",
+    )
     edge_tolerance_rows: float = Field(
-        0.5, description="Outline test: pixel quantisation allowed on the edges' rows.")
+        0.5, description="Outline test: pixel quantisation allowed on the edges' rows."
+    )
     support_rgb: tuple[float, float, float] | None = Field(
         None,
         description="Outline test: colour (0..1) of the table the plate stands on (None: not "
-                    "checked).")
+        "checked).",
+    )
     min_support: float = Field(
         0.25,
         description="Outline test: smallest fraction of the columns below the plate (those not "
-                    "hidden at the bottom edge) with the table's colour.")
+        "hidden at the bottom edge) with the table's colour.",
+    )
     support_tol: float = Field(
         0.012,
         description="Outline test: largest chromaticity difference (r, g, b over their sum) from "
-                    "the table's.")
+        "the table's.",
+    )
     min_size_ratio: float = Field(
         0.5,
         description="Outline test: smallest blob height, as a fraction of a plate's at the blob's "
-                    "own range (panorama; ``edge_tolerance_rows`` of quantisation allowed on each "
-                    "edge).")
+        "own range (panorama; ``edge_tolerance_rows`` of quantisation allowed on each "
+        "edge).",
+    )
     edge_heights: bool = Field(
         True,
         description="Outline test: check the top and bottom edges' heights (off for synthetic "
-                    "images whose rectangles are painted at arbitrary rows).")
+        "images whose rectangles are painted at arbitrary rows).",
+    )
     landmark_height_m: float = Field(
-        0.4, description="The plate's height (m), for the range from its apparent size.")
+        0.4, description="The plate's height (m), for the range from its apparent size."
+    )
     landmark_centre_z_m: float = Field(
-        0.65, description="Height (m) of the plate's centre above the floor.")
+        0.65, description="Height (m) of the plate's centre above the floor."
+    )
     camera_z_m: float = Field(1.0, description="Height (m) of the camera above the floor.")
     # noise and occlusion (issue 22)
     denoise_above: float = Field(
         6.5,
         description="Pixel noise std (8-bit levels, estimated from each image by estimate_noise) "
-                    "above which the image is smoothed (3 x 3 binomial) before thresholding.")
+        "above which the image is smoothed (3 x 3 binomial) before thresholding.",
+    )
     support_rows: int = Field(
-        4, description="Support test: how many pixel rows below the plate's bottom edge are "
-                       "averaged.")
+        4,
+        description="Support test: how many pixel rows below the plate's bottom edge are averaged.",
+    )
     # below something standing on the table in front of the plate (the can, clutter) the table
     # top shows again, where below a thing standing on the floor only floor does
     support_depth: int = Field(
         8,
         description="Support test: the table is also sought in windows starting up to this many "
-                    "rows (or the plate's height in rows, if more; half that when noisy) lower.")
+        "rows (or the plate's height in rows, if more; half that when noisy) lower.",
+    )
     support_skip: int = Field(
-        2, description="Support test: rows just below the bottom edge not read (they blend the "
-                       "plate's colour with the table's).")
+        2,
+        description="Support test: rows just below the bottom edge not read (they blend the "
+        "plate's colour with the table's).",
+    )
     # the default camera's 2 levels need neither, and a region-of-interest render (fewer flat
     # pixels to estimate from) then decides as the full panorama does
     noise_floor: float = Field(
         4.0,
         description="Estimated pixel noise std below which an image counts as noiseless (no "
-                    "opening of the mask, no noise allowance in the support test).")
+        "opening of the mask, no noise allowance in the support test).",
+    )
     floor_tol: float = Field(
         0.005,
         description="Support test: largest chromaticity difference from grey of the floor and "
-                    "walls.")
+        "walls.",
+    )
     min_hidden: float = Field(
         0.5,
         description="Support test: smallest fraction of the bottom edge's columns hidden by "
-                    "something in front for a plate not seen standing on the table.")
+        "something in front for a plate not seen standing on the table.",
+    )
     support_noise_k: float = Field(
         0.4,
         description="Support test: the chromaticity tolerance grows by this many times the noise "
-                    "left in a column's mean colour over its brightness (per channel).")
+        "left in a column's mean colour over its brightness (per channel).",
+    )
 
     @field_validator("colour", mode="before")
     @classmethod
@@ -306,8 +333,9 @@ class LandmarkDetector:
         # 16-bit labels are ~2x faster; 8-connected blobs number at most ceil(w/2)*ceil(h/2).
         self._ltype = cv2.CV_16U if ((w + 1) // 2) * ((h + 1) // 2) < 65535 else cv2.CV_32S
         self._n_pixels = float(w * h)
-        sup = np.asarray(config.support_rgb if config.support_rgb is not None else (1, 1, 1),
-                         dtype=np.float32)
+        sup = np.asarray(
+            config.support_rgb if config.support_rgb is not None else (1, 1, 1), dtype=np.float32
+        )
         self._support_chroma = sup / float(sup.sum())
         own = np.asarray(config.colour, dtype=np.float32)
         self._own_chroma = own / max(float(own.sum()), 1e-6)
@@ -431,8 +459,9 @@ class LandmarkDetector:
         clean, noise = self.denoise(rgb)
         mask = self._mask(clean, noise > 0.0)
         edges = cv2.Canny(mask, self.config.canny_low, self.config.canny_high)
-        return DetectionStages(mask=mask, edges=edges,
-                               observation=self._observe(mask, clean, noise))
+        return DetectionStages(
+            mask=mask, edges=edges, observation=self._observe(mask, clean, noise)
+        )
 
     def _seam_groups(self, labels: np.ndarray, n: int) -> list[list[int]]:
         """Groups (>= 2 labels) of components joined across the 360 degree seam (8-connected)."""
@@ -480,8 +509,9 @@ class LandmarkDetector:
         groups.sort(key=lambda g: (-g[0], g[1][0]))  # largest first, then first found
         return groups, (labels, stats, centroids)
 
-    def _observe(self, mask: np.ndarray, rgb: np.ndarray | None = None,
-                 noise: float = 0.0) -> LandmarkObservation:
+    def _observe(
+        self, mask: np.ndarray, rgb: np.ndarray | None = None, noise: float = 0.0
+    ) -> LandmarkObservation:
         """The largest blob whose outline is the plate's (:meth:`plate_like`)."""
         groups, parts = self._groups(mask)
         hidden: LandmarkObservation | None = None
@@ -501,8 +531,9 @@ class LandmarkDetector:
                     return obs
         return hidden if hidden is not None else LandmarkObservation.not_seen()
 
-    def _split(self, parts: Any, groups: list[list[int]],
-               rgb: np.ndarray) -> list[LandmarkObservation]:
+    def _split(
+        self, parts: Any, groups: list[list[int]], rgb: np.ndarray
+    ) -> list[LandmarkObservation]:
         """The parts of blobs that failed the outline test, cut along the image's own edges.
 
         A plate and a thing of its colour overlapping it in the image (a sphere in front of
@@ -532,22 +563,25 @@ class LandmarkDetector:
                 out.append(obs)
         return out
 
-    def plate_like(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
-                   noise: float = 0.0) -> bool:
+    def plate_like(
+        self, obs: LandmarkObservation, rgb: np.ndarray | None = None, noise: float = 0.0
+    ) -> bool:
         """Whether a blob's outline is the landmark plate's, not only its colour
         (:meth:`rejection` is ``None``)."""
         return self.rejection(obs, rgb, noise) is None
 
-    def rejection(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
-                  noise: float = 0.0) -> str | None:
+    def rejection(
+        self, obs: LandmarkObservation, rgb: np.ndarray | None = None, noise: float = 0.0
+    ) -> str | None:
         """Why a blob is not the landmark plate (``"shape"``, ``"border"``, ``"size"``,
         ``"horizon"``, ``"edges"`` or ``"support"``), or ``None`` when its outline is the
         plate's (:meth:`_judge`)."""
         verdict = self._judge(obs, rgb, noise)
         return None if verdict == _HIDDEN else verdict
 
-    def _judge(self, obs: LandmarkObservation, rgb: np.ndarray | None = None,
-               noise: float = 0.0) -> str | None:
+    def _judge(
+        self, obs: LandmarkObservation, rgb: np.ndarray | None = None, noise: float = 0.0
+    ) -> str | None:
         """:meth:`rejection`'s reason, or ``None`` for a plate seen standing on the table and
         ``"hidden"`` for one whose bottom edge something in front hides:
 
@@ -656,14 +690,20 @@ class LandmarkDetector:
             return None
         return max(int(round(plate_rows - h)), 0)
 
-    def _support_fraction(self, rgb: np.ndarray, obs: LandmarkObservation,
-                          noise: float = 0.0) -> float:
+    def _support_fraction(
+        self, rgb: np.ndarray, obs: LandmarkObservation, noise: float = 0.0
+    ) -> float:
         """Fraction of the columns below the plate's bottom edge that stand on the table
         (:meth:`support`'s first figure)."""
         return self.support(rgb, obs, noise)[0]
 
-    def support(self, rgb: np.ndarray, obs: LandmarkObservation, noise: float = 0.0,
-                hidden_rows: int | None = None) -> tuple[float, float]:
+    def support(
+        self,
+        rgb: np.ndarray,
+        obs: LandmarkObservation,
+        noise: float = 0.0,
+        hidden_rows: int | None = None,
+    ) -> tuple[float, float]:
         """``(supported, occluded)``: the fractions of the columns below a blob's bottom edge
         that stand on the table, and that are hidden there by something in front.
 
@@ -748,8 +788,9 @@ class LandmarkDetector:
             total = mean.sum(axis=2)
             lit = total > 90.0  # not black: a chromaticity needs light
             chroma = mean / np.maximum(total, 1.0)[..., None]
-            slack = cfg.support_noise_k * (noise_px / math.sqrt(n_avg)) / np.maximum(
-                total / 3.0, 1.0)
+            slack = (
+                cfg.support_noise_k * (noise_px / math.sqrt(n_avg)) / np.maximum(total / 3.0, 1.0)
+            )
             grey = np.abs(chroma - 1.0 / 3.0).max(axis=2)
             off_table = np.abs(chroma - self._support_chroma).max(axis=2)
             table = lit & (off_table <= cfg.support_tol + slack)
@@ -771,7 +812,7 @@ class LandmarkDetector:
         # windows of n_rows rows starting at each row after the skipped ones (rows x cols x 3)
         cs = np.concatenate([np.zeros_like(px[:1]), np.cumsum(px[skip:], axis=0)])
         band = (cs[n_rows:] - cs[:-n_rows]) / n_rows
-        valid = valid_rows[skip + n_rows - 1:]  # valid when its last row is in the image
+        valid = valid_rows[skip + n_rows - 1 :]  # valid when its last row is in the image
         table, _, _, _ = classes(band, n_rows)
         table &= valid
         # the first table window counts when no floor row comes before its end, and the rows
@@ -793,12 +834,13 @@ class LandmarkDetector:
         # the cover's colour: the mean of the rows it must span (at least _COVER_ROWS; those
         # in the image), less noisy than single rows (a dark grey obstacle is 0.02 from grey)
         n_cov = min(max(reach, _COVER_ROWS), n_all - skip)
-        inside = valid_rows[skip:skip + n_cov, :, None]
+        inside = valid_rows[skip : skip + n_cov, :, None]
         counted = np.maximum(inside.sum(axis=0), 1)
-        mean = ((px[skip:skip + n_cov] * inside).sum(axis=0) / counted)[None]
+        mean = ((px[skip : skip + n_cov] * inside).sum(axis=0) / counted)[None]
         cover_table, _, _, cover = classes(mean, int(counted.min()))
-        hidden = (valid_rows[skip] & cover[0] & ~cover_table[0]
-                  & (first_bad >= min(skip + reach, n_all)))
+        hidden = (
+            valid_rows[skip] & cover[0] & ~cover_table[0] & (first_bad >= min(skip + reach, n_all))
+        )
         return float(np.mean(standing)), float(np.mean(hidden))
 
     def _observation(self, parts: Any, group: list[int], area: int) -> LandmarkObservation:

@@ -61,48 +61,66 @@ class TabletopScene:
 
 class TabletopConfig(Config):
     can_radius_m: float = Field(
-        0.03, description="The can's radius (m) a cylinder is compared with.")
+        0.03, description="The can's radius (m) a cylinder is compared with."
+    )
     can_height_m: float = Field(
-        0.12, description="The can's height (m) a cylinder is compared with.")
+        0.12, description="The can's height (m) a cylinder is compared with."
+    )
     plane_tolerance_m: float = Field(
-        0.006, description="Points within this of the table plane are on it (m).")
+        0.006, description="Points within this of the table plane are on it (m)."
+    )
     min_object_height_m: float = Field(
-        0.012, description="Points more than this above the plane belong to objects (m).")
+        0.012, description="Points more than this above the plane belong to objects (m)."
+    )
     cell_m: float = Field(
-        0.01, description="Grid cell (m) on which object points are binned into components.")
+        0.01, description="Grid cell (m) on which object points are binned into components."
+    )
     max_range_m: float = Field(
-        2.0, description="Depth beyond this (m) is dropped before back-projection.")
+        2.0, description="Depth beyond this (m) is dropped before back-projection."
+    )
     can_height_tolerance_m: float = Field(
-        0.03, description="Largest height difference (m) of a cylinder from the can's.")
+        0.03, description="Largest height difference (m) of a cylinder from the can's."
+    )
     can_radius_tolerance_m: float = Field(
-        0.015, description="Largest radius difference (m) of a cylinder from the can's.")
+        0.015, description="Largest radius difference (m) of a cylinder from the can's."
+    )
     top_band_m: float = Field(
-        0.01, description="Points within this of a component's highest point form its top face.")
+        0.01, description="Points within this of a component's highest point form its top face."
+    )
     box_cell_m: float = Field(
-        0.015, description="Obstacles are covered by one box per occupied cell of this size.")
+        0.015, description="Obstacles are covered by one box per occupied cell of this size."
+    )
     min_disc_fill: float = Field(
         0.72,
         description="A top face is a disc when its convex hull covers this much of its enclosing "
-                    "circle.")
+        "circle.",
+    )
     circle_tolerance_m: float = Field(
         0.004,
         description="...and every point of the component lies inside that circle, give or take "
-                    "this.")
+        "this.",
+    )
     max_cylinder_radius_m: float = Field(
-        0.1, description="A top face wider than this radius (m) is no cylinder.")
+        0.1, description="A top face wider than this radius (m) is no cylinder."
+    )
     grow_m: float = Field(
-        0.008, description="Obstacle boxes are this much larger than their points' footprint.")
+        0.008, description="Obstacle boxes are this much larger than their points' footprint."
+    )
     table_beyond_m: float = Field(
-        0.6, description="How far the table is assumed to go on past what the camera saw.")
+        0.6, description="How far the table is assumed to go on past what the camera saw."
+    )
     carve_step_m: float = Field(
-        0.02, description="Free-space carving: the height step of the samples in a box's column.")
+        0.02, description="Free-space carving: the height step of the samples in a box's column."
+    )
     carve_tolerance_m: float = Field(
         0.015,
-        description="...a sample is free when the pixel's depth is beyond it by at least this.")
+        description="...a sample is free when the pixel's depth is beyond it by at least this.",
+    )
 
 
-def back_project(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
-                 max_range: float) -> np.ndarray:
+def back_project(
+    depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray, max_range: float
+) -> np.ndarray:
     """Every valid pixel of ``depth`` as a point (N x 3) in the arm base frame."""
     h, w = depth.shape
     u, v = np.meshgrid(np.arange(w) + 0.5 - w / 2, np.arange(h) + 0.5 - h / 2)
@@ -112,8 +130,9 @@ def back_project(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
     return pts @ T_base_cam[:3, :3].T + T_base_cam[:3, 3]
 
 
-def perceive_tabletop(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
-                      cfg: TabletopConfig | None = None) -> TabletopScene:
+def perceive_tabletop(
+    depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray, cfg: TabletopConfig | None = None
+) -> TabletopScene:
     """The scene on the table as seen in one depth image (see the module docstring)."""
     cfg = cfg or TabletopConfig()
     pts = back_project(depth, focal_px, T_base_cam, cfg.max_range_m)
@@ -149,13 +168,20 @@ def perceive_tabletop(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray
             for b in _shapes_of(c, table_z, cfg):
                 b.group = i
                 obstacles.append(b)
-    obstacles = [piece for b in obstacles
-                 for piece in _carve(b, depth, focal_px, T_base_cam, table_z, cfg)]
+    obstacles = [
+        piece for b in obstacles for piece in _carve(b, depth, focal_px, T_base_cam, table_z, cfg)
+    ]
     return TabletopScene(table_z, can, n_can, table, obstacles)
 
 
-def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
-           table_z: float, cfg: TabletopConfig) -> list[Box]:
+def _carve(
+    box: Box,
+    depth: np.ndarray,
+    focal_px: float,
+    T_base_cam: np.ndarray,
+    table_z: float,
+    cfg: TabletopConfig,
+) -> list[Box]:
     """The parts of an upright box's column not seen free (see the module docstring, step 4).
 
     Samples the column's centre line and its four corners every ``carve_step_m`` below the
@@ -165,14 +191,14 @@ def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
     if box.shape != "box":
         return [box]
     top = float(box.centre[2] + box.size[2] / 2)
-    heights = np.arange(top - cfg.carve_step_m, table_z + 0.5 * cfg.carve_step_m,
-                        -cfg.carve_step_m)
+    heights = np.arange(top - cfg.carve_step_m, table_z + 0.5 * cfg.carve_step_m, -cfg.carve_step_m)
     if len(heights) == 0:
         return [box]
     hx, hy = box.size[0] / 2, box.size[1] / 2
     offs = np.array([[0, 0], [-hx, -hy], [-hx, hy], [hx, -hy], [hx, hy]])
-    pts = np.array([[box.centre[0] + dx, box.centre[1] + dy, z] for z in heights
-                    for dx, dy in offs])
+    pts = np.array(
+        [[box.centre[0] + dx, box.centre[1] + dy, z] for z in heights for dx, dy in offs]
+    )
     T_cam_base = np.linalg.inv(T_base_cam)
     pc = pts @ T_cam_base[:3, :3].T + T_cam_base[:3, 3]
     h, w = depth.shape
@@ -192,9 +218,16 @@ def _carve(box: Box, depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray,
     below = np.flatnonzero(~free_at[first:]) + first
     if len(below):  # unseen again lower down: it may rest on the table
         pieces.append((table_z, heights[below[0]] + cfg.carve_step_m / 2))
-    return [Box(np.array([box.centre[0], box.centre[1], (z0 + z1) / 2]),
-                np.array([box.size[0], box.size[1], z1 - z0]), box.yaw, group=box.group)
-            for z0, z1 in pieces if z1 - z0 > 1e-3]
+    return [
+        Box(
+            np.array([box.centre[0], box.centre[1], (z0 + z1) / 2]),
+            np.array([box.size[0], box.size[1], z1 - z0]),
+            box.yaw,
+            group=box.group,
+        )
+        for z0, z1 in pieces
+        if z1 - z0 > 1e-3
+    ]
 
 
 def _top(comp: np.ndarray, cfg: TabletopConfig) -> np.ndarray:
@@ -240,8 +273,13 @@ def _shapes_of(comp: np.ndarray, table_z: float, cfg: TabletopConfig) -> list[Bo
         if r < cfg.max_cylinder_radius_m and fill > cfg.min_disc_fill and np.all(inside):
             z = float(comp[:, 2].max())
             d = 2 * r + cfg.grow_m
-            return [Box(np.array([a, b, (z + table_z) / 2]), np.array([d, d, z - table_z]),
-                        shape="cylinder")]
+            return [
+                Box(
+                    np.array([a, b, (z + table_z) / 2]),
+                    np.array([d, d, z - table_z]),
+                    shape="cylinder",
+                )
+            ]
     return _boxes_of(comp, table_z, cfg)
 
 
@@ -257,8 +295,9 @@ def _boxes_of(comp: np.ndarray, table_z: float, cfg: TabletopConfig) -> list[Box
         lo = pts[:, :2].min(axis=0) - cfg.grow_m / 2
         hi = pts[:, :2].max(axis=0) + cfg.grow_m / 2
         z = float(pts[:, 2].max())
-        boxes.append(Box(np.array([*(lo + hi) / 2, (z + table_z) / 2]),
-                         np.array([*(hi - lo), z - table_z])))
+        boxes.append(
+            Box(np.array([*(lo + hi) / 2, (z + table_z) / 2]), np.array([*(hi - lo), z - table_z]))
+        )
     return boxes
 
 
@@ -271,22 +310,32 @@ def _table_box(plane: np.ndarray, table_z: float, cfg: TabletopConfig) -> Box | 
     y0 = float(plane[:, 1].min()) - cfg.table_beyond_m
     y1 = float(plane[:, 1].max()) + cfg.table_beyond_m
     thick = 0.05
-    return Box(np.array([(x0 + x1) / 2, (y0 + y1) / 2, table_z - thick / 2]),
-               np.array([x1 - x0, y1 - y0, thick]))
+    return Box(
+        np.array([(x0 + x1) / 2, (y0 + y1) / 2, table_z - thick / 2]),
+        np.array([x1 - x0, y1 - y0, thick]),
+    )
 
 
-def refine_can(depth: np.ndarray, focal_px: float, T_base_cam: np.ndarray, can: np.ndarray,
-               table_z: float, cfg: TabletopConfig | None = None,
-               window_m: float = 0.06) -> tuple[np.ndarray | None, int]:
+def refine_can(
+    depth: np.ndarray,
+    focal_px: float,
+    T_base_cam: np.ndarray,
+    can: np.ndarray,
+    table_z: float,
+    cfg: TabletopConfig | None = None,
+    window_m: float = 0.06,
+) -> tuple[np.ndarray | None, int]:
     """A second, close look at the can (from the pre-grasp pose, along the approach): fit a
     circle of the can's known radius to the xy of the surface points near the first estimate
     ``can`` (Gauss-Newton on ``|p - c| - r``). Returns the refined centre (None when too few
     points) and the number of points used."""
     cfg = cfg or TabletopConfig()
     pts = back_project(depth, focal_px, T_base_cam, cfg.max_range_m)
-    near = (np.linalg.norm(pts[:, :2] - can[:2], axis=1) < window_m) & \
-        (pts[:, 2] > table_z + cfg.min_object_height_m) & \
-        (pts[:, 2] < table_z + cfg.can_height_m + cfg.top_band_m)
+    near = (
+        (np.linalg.norm(pts[:, :2] - can[:2], axis=1) < window_m)
+        & (pts[:, 2] > table_z + cfg.min_object_height_m)
+        & (pts[:, 2] < table_z + cfg.can_height_m + cfg.top_band_m)
+    )
     xy = pts[near, :2]
     if len(xy) < 30:
         return None, len(xy)

@@ -299,8 +299,8 @@ class ArmKinematics:
             """CPU time over the budget; the thread clock (a system call, and a chance for a
             loaded machine's scheduler to switch) is read only once the wall clock, never
             below it, is over the budget too."""
-            return (time.perf_counter() - t0 > time_budget
-                    and time.thread_time() - c0 > time_budget)
+            return time.perf_counter() - t0 > time_budget and time.thread_time() - c0 > time_budget
+
         if rng is None:
             rng = np.random.default_rng(0)
         T_t = _as_pose(target)

@@ -45,8 +45,14 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-__all__ = ["PlanResult", "plan_rrt_connect", "time_parameterise", "trapezoid_segment",
-           "path_length", "segment_is_valid"]
+__all__ = [
+    "PlanResult",
+    "plan_rrt_connect",
+    "time_parameterise",
+    "trapezoid_segment",
+    "path_length",
+    "segment_is_valid",
+]
 
 ou.setLogLevel(ou.LOG_NONE)
 # Start OMPL's random number machinery once: after that, RNG.setSeed(n) before a plan makes
@@ -82,8 +88,9 @@ def path_length(path: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
 
 
-def segment_is_valid(a: np.ndarray, b: np.ndarray, is_valid: Callable[[np.ndarray], bool],
-                     resolution: float) -> tuple[bool, int]:
+def segment_is_valid(
+    a: np.ndarray, b: np.ndarray, is_valid: Callable[[np.ndarray], bool], resolution: float
+) -> tuple[bool, int]:
     """Check the straight joint-space segment ``a -> b`` (end points excluded) at
     ``resolution`` (radians, L2), in bisection order as OMPL's ``DiscreteMotionValidator``
     does, so a blocked segment is usually rejected after a few checks.
@@ -195,10 +202,15 @@ def plan_rrt_connect(
     def profile(path: np.ndarray | None = None, plan_checks: float = 0.0) -> dict[str, float]:
         """``PlanResult.info``: with a path, the checks until it was found and its length;
         the CPU time, the repairs, and where the checks went (``checks_<phase>``)."""
-        found = ({} if path is None
-                 else {"plan_checks": float(plan_checks), "length": path_length(path)})
-        return {**found, "cpu_s": time.thread_time() - c0, "dense_repairs": float(repairs[0]),
-                **{f"checks_{key}": v for key, v in tally.items()}}
+        found = (
+            {} if path is None else {"plan_checks": float(plan_checks), "length": path_length(path)}
+        )
+        return {
+            **found,
+            "cpu_s": time.thread_time() - c0,
+            "dense_repairs": float(repairs[0]),
+            **{f"checks_{key}": v for key, v in tally.items()},
+        }
 
     if try_direct:
         ok, k = segment_is_valid(start, goal, is_valid, resolution)
@@ -206,8 +218,15 @@ def plan_rrt_connect(
         tally["direct"] = float(k)
         if ok:
             path = np.stack([start, goal])
-            return PlanResult(True, path, time.perf_counter() - t0, 0.0, "direct", counter[0],
-                              profile(path, counter[0]))
+            return PlanResult(
+                True,
+                path,
+                time.perf_counter() - t0,
+                0.0,
+                "direct",
+                counter[0],
+                profile(path, counter[0]),
+            )
 
     def checker(state) -> bool:
         for i in range(n):
@@ -227,8 +246,22 @@ def plan_rrt_connect(
         t1 = time.perf_counter()
         before = counter[0]
         out, n_checks, simp_dt, msg = _solve(
-            n, lower, upper, a, b, checker, counter, step, seed, time_limit,
-            simplify_steps, planner_range, max_checks, simplify_rounds, stretch)
+            n,
+            lower,
+            upper,
+            a,
+            b,
+            checker,
+            counter,
+            step,
+            seed,
+            time_limit,
+            simplify_steps,
+            planner_range,
+            max_checks,
+            simplify_rounds,
+            stretch,
+        )
         plan_s += time.perf_counter() - t1 - simp_dt
         simp_s += simp_dt
         first_checks[0] = first_checks[0] or n_checks
@@ -259,21 +292,29 @@ def plan_rrt_connect(
     step = coarse_resolution if coarse_resolution > resolution else resolution
     out = lazy(start, goal, step, rng_seed)
     if out is None:
-        return PlanResult(False, empty, plan_s, simp_s, messages[-1] if messages else "failed",
-                          counter[0], profile())
+        return PlanResult(
+            False,
+            empty,
+            plan_s,
+            simp_s,
+            messages[-1] if messages else "failed",
+            counter[0],
+            profile(),
+        )
     if repairs[0]:
         t1, before = time.perf_counter(), counter[0]
-        out = _resimplify(n, lower, upper, checker, out, resolution, simplify_steps,
-                          simplify_rounds, stretch)
+        out = _resimplify(
+            n, lower, upper, checker, out, resolution, simplify_steps, simplify_rounds, stretch
+        )
         simp_s += time.perf_counter() - t1
         tally["simplify"] += counter[0] - before
     out[0], out[-1] = start, goal
-    return PlanResult(True, out, plan_s, simp_s, "ok", counter[0],
-                      profile(out, first_checks[0]))
+    return PlanResult(True, out, plan_s, simp_s, "ok", counter[0], profile(out, first_checks[0]))
 
 
-def _setup(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool],
-           step: float) -> tuple[Any, Any, Any]:
+def _setup(
+    n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool], step: float
+) -> tuple[Any, Any, Any]:
     """OMPL's space (joint-limit bounds), SimpleSetup and SpaceInformation, edges checked
     every ``step`` rad."""
     space = ob.RealVectorStateSpace(n)
@@ -289,8 +330,7 @@ def _setup(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any]
     return space, ss, si
 
 
-def _simplify(si: Any, path: Any, steps: int, rounds: int, stretch: float,
-              direct: float) -> None:
+def _simplify(si: Any, path: Any, steps: int, rounds: int, stretch: float, direct: float) -> None:
     """Simplification only as needed: rounds of random shortcuts (vertex reduction, partial
     shortcuts, vertex reduction) while the path is longer than ``stretch`` times the straight
     distance ``direct``."""
@@ -311,9 +351,17 @@ def _states(path: Any, n: int) -> np.ndarray:
     return out
 
 
-def _resimplify(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[[Any], bool],
-                path: np.ndarray, resolution: float, steps: int, rounds: int,
-                stretch: float) -> np.ndarray:
+def _resimplify(
+    n: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    checker: Callable[[Any], bool],
+    path: np.ndarray,
+    resolution: float,
+    steps: int,
+    rounds: int,
+    stretch: float,
+) -> np.ndarray:
     """Simplify a way-point path again with every edge checked at ``resolution`` (after
     repairs: their detours add way-points, and the arm stops at each)."""
     space, _, si = _setup(n, lower, upper, checker, resolution)
@@ -329,11 +377,23 @@ def _resimplify(n: int, lower: np.ndarray, upper: np.ndarray, checker: Callable[
     return out
 
 
-def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
-           checker: Callable[[Any], bool], counter: list[int], step: float, rng_seed: int,
-           time_limit: float, simplify_steps: int, planner_range: float, max_checks: int,
-           simplify_rounds: int = 1, stretch: float = 0.0,
-           ) -> tuple[np.ndarray | None, int, float, str]:
+def _solve(
+    n: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    checker: Callable[[Any], bool],
+    counter: list[int],
+    step: float,
+    rng_seed: int,
+    time_limit: float,
+    simplify_steps: int,
+    planner_range: float,
+    max_checks: int,
+    simplify_rounds: int = 1,
+    stretch: float = 0.0,
+) -> tuple[np.ndarray | None, int, float, str]:
     """One RRT-Connect query and its simplification, edges checked every ``step`` rad.
     Returns ``(path or None, checks when the plan was found, simplification seconds,
     message)``."""
@@ -350,28 +410,36 @@ def _solve(n: int, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal
     deadline = time.perf_counter() + float(time_limit)
     budget = counter[0] + max_checks if max_checks > 0 else math.inf
     ptc = ob.PlannerTerminationCondition(
-        lambda: counter[0] >= budget or time.perf_counter() >= deadline)
+        lambda: counter[0] >= budget or time.perf_counter() >= deadline
+    )
     try:
         solved = ss.solve(ptc)
     except RuntimeError as exc:  # an exception inside the validity checker
         return None, counter[0], 0.0, f"validity checker raised: {exc}"
     if not (solved and ss.haveExactSolutionPath()):
-        why = (f"no path within {max_checks} checks" if counter[0] >= budget
-               else f"no path within {time_limit:.3f} s")
+        why = (
+            f"no path within {max_checks} checks"
+            if counter[0] >= budget
+            else f"no path within {time_limit:.3f} s"
+        )
         return None, counter[0], 0.0, why
     path = og.PathGeometric(ss.getSolutionPath())
     n_plan_checks = counter[0]
     t1 = time.perf_counter()
-    _simplify(si, path, simplify_steps, simplify_rounds, stretch,
-              float(np.linalg.norm(goal - start)))
+    _simplify(
+        si, path, simplify_steps, simplify_rounds, stretch, float(np.linalg.norm(goal - start))
+    )
     simp_s = time.perf_counter() - t1
     out = _states(path, n)
     del path
     return out, n_plan_checks, simp_s, "ok"
 
 
-def trapezoid_segment(distance: float, max_vel: float, max_acc: float,
-                      ) -> tuple[float, float, float]:
+def trapezoid_segment(
+    distance: float,
+    max_vel: float,
+    max_acc: float,
+) -> tuple[float, float, float]:
     """Timing of a rest-to-rest move over ``distance`` (scalar, >= 0).
 
     Returns ``(t_acc, t_cruise, v_peak)``: accelerate at ``max_acc`` for ``t_acc``, cruise at
@@ -388,20 +456,27 @@ def trapezoid_segment(distance: float, max_vel: float, max_acc: float,
     return t_acc, (distance - max_vel * t_acc) / max_vel, max_vel
 
 
-def _trapezoid_position(t: np.ndarray, t_acc: float, t_cruise: float, v: float,
-                        distance: float) -> np.ndarray:
+def _trapezoid_position(
+    t: np.ndarray, t_acc: float, t_cruise: float, v: float, distance: float
+) -> np.ndarray:
     """Arc length s(t) of the trapezoidal profile (piecewise quadratic / linear)."""
     a = v / t_acc if t_acc > 0 else 0.0
     t_total = 2 * t_acc + t_cruise
     s = np.where(
-        t < t_acc, 0.5 * a * t**2,
-        np.where(t < t_acc + t_cruise, 0.5 * a * t_acc**2 + v * (t - t_acc),
-                 distance - 0.5 * a * np.clip(t_total - t, 0.0, None) ** 2))
+        t < t_acc,
+        0.5 * a * t**2,
+        np.where(
+            t < t_acc + t_cruise,
+            0.5 * a * t_acc**2 + v * (t - t_acc),
+            distance - 0.5 * a * np.clip(t_total - t, 0.0, None) ** 2,
+        ),
+    )
     return np.clip(s, 0.0, distance)
 
 
-def time_parameterise(path: np.ndarray, max_vel: float | np.ndarray, max_acc: float | np.ndarray,
-                      dt: float) -> np.ndarray:
+def time_parameterise(
+    path: np.ndarray, max_vel: float | np.ndarray, max_acc: float | np.ndarray, dt: float
+) -> np.ndarray:
     """Sample a way-point path every ``dt`` seconds, stopping at each way-point.
 
     Each straight segment ``q_a -> q_b`` follows a trapezoidal velocity profile in its

@@ -26,19 +26,42 @@ if TYPE_CHECKING:
 
 RUN_FINISHED = ("results.json",)
 """A folder holding one of these has a run in it (finished or stopped)."""
-RUN_OUTPUTS = ("results.json", "ticks.jsonl", "tree.dot", "tree.svg", "tree.png",
-               "timeline_*.png", "path_*.png", "report.html", "report_*.html", "*.rrd",
-               "scenario.yaml", "run.json", "replay_*.json", "*.btlog")
+RUN_OUTPUTS = (
+    "results.json",
+    "ticks.jsonl",
+    "tree.dot",
+    "tree.svg",
+    "tree.png",
+    "timeline_*.png",
+    "path_*.png",
+    "report.html",
+    "report_*.html",
+    "*.rrd",
+    "scenario.yaml",
+    "run.json",
+    "replay_*.json",
+    "*.btlog",
+)
 """What a run writes into its folder (and ``overwrite`` removes first)."""
 
 
-def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | None = None,
-                 out: str | Path | None = None, gui: bool = False, progress: bool = True,
-                 record_ticks: bool = True, plots: bool = True,
-                 on_tick: Callable[[Any], Any] | None = None, episode: int | None = None,
-                 overwrite: bool = False, resume: bool = False, report: bool = True,
-                 record: tuple[str, ...] = (), executor: Executor | None = None,
-                 ) -> dict[str, Any]:
+def run_scenario(
+    scenario: Scenario,
+    episodes: int | None = None,
+    seed: int | None = None,
+    out: str | Path | None = None,
+    gui: bool = False,
+    progress: bool = True,
+    record_ticks: bool = True,
+    plots: bool = True,
+    on_tick: Callable[[Any], Any] | None = None,
+    episode: int | None = None,
+    overwrite: bool = False,
+    resume: bool = False,
+    report: bool = True,
+    record: tuple[str, ...] = (),
+    executor: Executor | None = None,
+) -> dict[str, Any]:
     """Run the episodes of ``scenario`` and return the results document (results.json's).
 
     Args:
@@ -96,13 +119,29 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
             raise ValueError(f"episode index {episode}: expected 0 or more")
         seeds = [(episode, episode_seeds(base_seed, episode + 1)[episode])]
     if out is None:
-        return _run_episodes(scenario, seeds, None, gui, progress, record_ticks, plots, [], [],
-                             on_tick, executor=executor)
+        return _run_episodes(
+            scenario,
+            seeds,
+            None,
+            gui,
+            progress,
+            record_ticks,
+            plots,
+            [],
+            [],
+            on_tick,
+            executor=executor,
+        )
     out_dir = Path(out)
     outputs = RUN_OUTPUTS + tuple(_online_checkpoints(out_dir))
-    with OutputFolder(out_dir, finished=RUN_FINISHED, outputs=outputs, overwrite=overwrite,
-                      resume=resume, hint="pass --resume to continue it or --overwrite to "
-                                          "replace it") as folder:
+    with OutputFolder(
+        out_dir,
+        finished=RUN_FINISHED,
+        outputs=outputs,
+        overwrite=overwrite,
+        resume=resume,
+        hint="pass --resume to continue it or --overwrite to replace it",
+    ) as folder:
         done: list[dict[str, Any]] = []
         ticks: list[dict[str, Any]] = []
         if resume and folder.earlier:
@@ -111,10 +150,30 @@ def run_scenario(scenario: Scenario, episodes: int | None = None, seed: int | No
         from hybrid_nav.runner.replay import RunRecord
 
         last = max(i for i, _ in seeds)  # what replay needs: the run's seeds by episode index
-        run_record = RunRecord(out_dir, scenario, base_seed, episode_seeds(base_seed, last + 1),
-                               TICK_HZ, keep=len(done))
-        return _run_episodes(scenario, seeds, out_dir, gui, progress, record_ticks, plots,
-                             done, ticks, on_tick, report, record, run_record, executor)
+        run_record = RunRecord(
+            out_dir,
+            scenario,
+            base_seed,
+            episode_seeds(base_seed, last + 1),
+            TICK_HZ,
+            keep=len(done),
+        )
+        return _run_episodes(
+            scenario,
+            seeds,
+            out_dir,
+            gui,
+            progress,
+            record_ticks,
+            plots,
+            done,
+            ticks,
+            on_tick,
+            report,
+            record,
+            run_record,
+            executor,
+        )
 
 
 def _online_checkpoints(out_dir: Path) -> list[str]:
@@ -123,14 +182,18 @@ def _online_checkpoints(out_dir: Path) -> list[str]:
 
     try:
         doc = json.loads((out_dir / "results.json").read_text(encoding="utf-8"))
-        return [Path(p).name for p in (doc.get("checkpoints") or {}).values()
-                if Path(p).parent == out_dir]
+        return [
+            Path(p).name
+            for p in (doc.get("checkpoints") or {}).values()
+            if Path(p).parent == out_dir
+        ]
     except (OSError, ValueError, AttributeError, TypeError):
         return []
 
 
-def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
-               record_ticks: bool) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+def _resumable(
+    scenario: Scenario, out_dir: Path, seeds: list[int], record_ticks: bool
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The finished episodes (and their ticks) of the stopped run in ``out_dir``, checked to
     be the first episodes of this one; a :class:`UsageError` otherwise."""
     import json
@@ -142,18 +205,27 @@ def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
         name, requested = doc["scenario"], int(doc.get("episodes_requested", len(episodes)))
         got = [int(e["seed"]) for e in episodes]
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise UsageError(f"--resume: {path} is not a results file this version can continue "
-                         f"({type(exc).__name__}); pass --overwrite to replace it") from None
-    if name != scenario.name or requested != len(seeds) or got != seeds[:len(got)]:
-        raise UsageError(f"--resume: {path} is a run of '{name}' with {requested} episodes "
-                         f"from other seeds; expected '{scenario.name}' with {len(seeds)} "
-                         f"(same --seed and --episodes), or pass --overwrite")
-    learning = [p for p in ("approach", "dock", "grasp")
-                if getattr(scenario.controllers, p).params.get("learning")]
+        raise UsageError(
+            f"--resume: {path} is not a results file this version can continue "
+            f"({type(exc).__name__}); pass --overwrite to replace it"
+        ) from None
+    if name != scenario.name or requested != len(seeds) or got != seeds[: len(got)]:
+        raise UsageError(
+            f"--resume: {path} is a run of '{name}' with {requested} episodes "
+            f"from other seeds; expected '{scenario.name}' with {len(seeds)} "
+            f"(same --seed and --episodes), or pass --overwrite"
+        )
+    learning = [
+        p
+        for p in ("approach", "dock", "grasp")
+        if getattr(scenario.controllers, p).params.get("learning")
+    ]
     if learning and len(got) < len(seeds):
-        raise UsageError(f"--resume: the {', '.join(learning)} controller learns online, whose "
-                         f"state between episodes a resumed run cannot restore; pass "
-                         f"--overwrite to start again")
+        raise UsageError(
+            f"--resume: the {', '.join(learning)} controller learns online, whose "
+            f"state between episodes a resumed run cannot restore; pass "
+            f"--overwrite to start again"
+        )
     ticks: list[dict[str, Any]] = []
     if record_ticks and (out_dir / "ticks.jsonl").exists():
         for line in (out_dir / "ticks.jsonl").read_text(encoding="utf-8").splitlines():
@@ -161,18 +233,31 @@ def _resumable(scenario: Scenario, out_dir: Path, seeds: list[int],
                 row = json.loads(line)
             except ValueError:
                 continue  # a torn line: that episode is redone
-            if isinstance(row, dict) and isinstance(row.get("episode"), int) \
-                    and row["episode"] < len(got):
+            if (
+                isinstance(row, dict)
+                and isinstance(row.get("episode"), int)
+                and row["episode"] < len(got)
+            ):
                 ticks.append(row)
     return episodes, ticks
 
 
-def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Path | None,
-                  gui: bool, progress: bool, record_ticks: bool, plots: bool,
-                  results: list[dict[str, Any]], ticks: list[dict[str, Any]],
-                  on_tick: Callable[[Any], Any] | None = None, report: bool = False,
-                  record: tuple[str, ...] = (), run_record: Any = None,
-                  executor: Executor | None = None) -> dict[str, Any]:
+def _run_episodes(
+    scenario: Scenario,
+    seeds: list[tuple[int, int]],
+    out_dir: Path | None,
+    gui: bool,
+    progress: bool,
+    record_ticks: bool,
+    plots: bool,
+    results: list[dict[str, Any]],
+    ticks: list[dict[str, Any]],
+    on_tick: Callable[[Any], Any] | None = None,
+    report: bool = False,
+    record: tuple[str, ...] = (),
+    run_record: Any = None,
+    executor: Executor | None = None,
+) -> dict[str, Any]:
     """Run the episodes of ``seeds`` (``(index, seed)`` pairs) after the ``results`` already
     done; write the outputs into ``out_dir`` (held by the caller) after every episode."""
     from tqdm import tqdm
@@ -197,18 +282,33 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
         write_tree_files(apply_substitutions(scenario_tree(scenario), scenario), out_dir)
         write_results(out_dir, results_document(scenario.name, results, n, rule))
     successes = sum(1 for e in results if e["success"])
-    bar = tqdm(total=n, initial=len(results), desc=scenario.name, unit="ep",
-               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+    bar = tqdm(
+        total=n,
+        initial=len(results),
+        desc=scenario.name,
+        unit="ep",
+        disable=not progress,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
     kept: dict[str, Any] = {}  # controllers learning across the episodes of this run
     if executor is None:
         executor = InProcessExecutor(kept=kept, gui=gui, on_tick=on_tick)
-    jobs = [EpisodeJob(scenario, episode_seed, i, record_ticks=record_ticks,
-                       top_view=(plots or report or rerun) and out_dir is not None,
-                       options={"capture_frames": report,
-                                "rerun": out_dir / f"episode_{i}.rrd" if rerun and out_dir
-                                else None,
-                                "rerun_live": rerun and "spawn" in record})
-            for i, episode_seed in seeds[len(results):]]
+    jobs = [
+        EpisodeJob(
+            scenario,
+            episode_seed,
+            i,
+            record_ticks=record_ticks,
+            top_view=(plots or report or rerun) and out_dir is not None,
+            options={
+                "capture_frames": report,
+                "rerun": out_dir / f"episode_{i}.rrd" if rerun and out_dir else None,
+                "rerun_live": rerun and "spawn" in record,
+            },
+        )
+        for i, episode_seed in seeds[len(results) :]
+    ]
     try:
         for k, outcome in enumerate(executor.imap(jobs), start=len(results)):
             res, i = outcome.result, outcome.job.index
@@ -226,13 +326,22 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
                     write_ticks(out_dir, ticks)
                 if plots and outcome.ran:
                     write_timeline(out_dir / f"timeline_{i}.png", results[-1], scenario.name)
-                    write_top_path(out_dir / f"path_{i}.png", results[-1], res.path,
-                                   res.top_view, scenario.world.arena.size, scenario.name)
+                    write_top_path(
+                        out_dir / f"path_{i}.png",
+                        results[-1],
+                        res.path,
+                        res.top_view,
+                        scenario.world.arena.size,
+                        scenario.name,
+                    )
                 if report and outcome.ran:
                     _write_report(out_dir, scenario, res, results)
                 write_results(out_dir, results_document(scenario.name, results, n, rule))
-            bar.set_postfix(success=f"{successes}/{k + 1}", last=res.failure or "ok",
-                            rtf=f"{res.real_time_factor:.1f}")
+            bar.set_postfix(
+                success=f"{successes}/{k + 1}",
+                last=res.failure or "ok",
+                rtf=f"{res.real_time_factor:.1f}",
+            )
             bar.update(1)
     finally:
         bar.close()
@@ -245,14 +354,22 @@ def _run_episodes(scenario: Scenario, seeds: list[tuple[int, int]], out_dir: Pat
     return doc
 
 
-def _write_report(out_dir: Path, scenario: Scenario, res: Any,
-                  results: list[dict[str, Any]]) -> None:
+def _write_report(
+    out_dir: Path, scenario: Scenario, res: Any, results: list[dict[str, Any]]
+) -> None:
     """``report_I.html`` of the episode just run and the run's index ``report.html``."""
     from hybrid_nav.runner.report import write_index, write_report
 
-    write_report(out_dir / f"report_{res.index}.html", f"{scenario.name}: episode {res.index}",
-                 results[-1], res.tree, res.ticks, res.frames, res.top_view,
-                 scenario.world.arena.size)
+    write_report(
+        out_dir / f"report_{res.index}.html",
+        f"{scenario.name}: episode {res.index}",
+        results[-1],
+        res.tree,
+        res.ticks,
+        res.frames,
+        res.top_view,
+        scenario.world.arena.size,
+    )
     write_index(out_dir / "report.html", scenario.name, results)
 
 
@@ -267,8 +384,10 @@ def check_display(gui: bool) -> None:
     """A PyBullet window needs a display: ``gui`` on Linux without ``DISPLAY`` is a one-line
     :class:`~hybrid_nav.errors.UsageError`."""
     if gui and not has_display():
-        raise UsageError("--gui: no display (DISPLAY is not set); run without --gui, or set "
-                         "DISPLAY (e.g. under xvfb-run)")
+        raise UsageError(
+            "--gui: no display (DISPLAY is not set); run without --gui, or set "
+            "DISPLAY (e.g. under xvfb-run)"
+        )
 
 
 def save_learned(kept: dict[str, Any], out_dir: Path) -> dict[str, str]:

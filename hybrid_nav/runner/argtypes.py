@@ -44,9 +44,18 @@ def non_negative(text: str) -> int:
 
 def add_executor_options(p: argparse.ArgumentParser) -> None:
     """``--workers N`` and ``--address`` (:mod:`hybrid_nav.runner.executor`)."""
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="episodes at once (default 1: in this process, without Ray; N > 1: "
-                   "Ray tasks; with --address: the cluster's CPUs)")
-    p.add_argument("--address", default="local", metavar="HOST:PORT",
-                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
-                   "head node of a running Ray cluster (ray start --head)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="episodes at once (default 1: in this process, without Ray; N > 1: "
+        "Ray tasks; with --address: the cluster's CPUs)",
+    )
+    p.add_argument(
+        "--address",
+        default="local",
+        metavar="HOST:PORT",
+        help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
+        "head node of a running Ray cluster (ray start --head)",
+    )

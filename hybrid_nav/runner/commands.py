@@ -44,11 +44,14 @@ def _check_spawn(args: argparse.Namespace) -> None:
     from hybrid_nav.runner import has_display
 
     if "rerun" not in (args.record or ()):
-        raise UsageError("--spawn: expected --record rerun with it (the viewer shows that "
-                         "recording live)")
+        raise UsageError(
+            "--spawn: expected --record rerun with it (the viewer shows that recording live)"
+        )
     if not has_display():
-        raise UsageError("--spawn: no display (DISPLAY is not set) for the Rerun viewer; run "
-                         "without --spawn and open episode_I.rrd with `rerun` where there is one")
+        raise UsageError(
+            "--spawn: no display (DISPLAY is not set) for the Rerun viewer; run "
+            "without --spawn and open episode_I.rrd with `rerun` where there is one"
+        )
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -72,17 +75,27 @@ def cmd_run(args: argparse.Namespace) -> int:
     stopped = _Stopped()
     try:
         with stopped:
-            doc = run_scenario(scenario, episodes=args.episodes, seed=args.seed, out=out,
-                               gui=args.gui, progress=not args.quiet, episode=args.episode,
-                               overwrite=args.overwrite, resume=args.resume,
-                               report=not args.no_report,
-                               record=tuple(args.record or ()) + (("spawn",) if args.spawn
-                                                                  else ()),
-                               executor=executor)
+            doc = run_scenario(
+                scenario,
+                episodes=args.episodes,
+                seed=args.seed,
+                out=out,
+                gui=args.gui,
+                progress=not args.quiet,
+                episode=args.episode,
+                overwrite=args.overwrite,
+                resume=args.resume,
+                report=not args.no_report,
+                record=tuple(args.record or ()) + (("spawn",) if args.spawn else ()),
+                executor=executor,
+            )
     except KeyboardInterrupt:
         done = _episodes_done(out / "results.json")
-        print(f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
-              f"episodes (complete: false); continue with --resume", file=sys.stderr)
+        print(
+            f"hybrid-nav: interrupted; {out / 'results.json'} holds {done} finished "
+            f"episodes (complete: false); continue with --resume",
+            file=sys.stderr,
+        )
         return 128 + stopped.signum
     finally:
         if executor is not None:
@@ -90,11 +103,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     n = len(doc["episodes"])
     if args.episode is not None:
         e = doc["episodes"][0]
-        print(f"{scenario.name}: episode {e['index']} (seed {e['seed']}): "
-              f"{'succeeded' if e['success'] else 'failed: ' + str(e['failure'])}")
+        print(
+            f"{scenario.name}: episode {e['index']} (seed {e['seed']}): "
+            f"{'succeeded' if e['success'] else 'failed: ' + str(e['failure'])}"
+        )
     ok = sum(e["success"] for e in doc["episodes"])
-    print(f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
-          f" outputs in {out}")
+    print(
+        f"{scenario.name}: {ok}/{n} episodes succeeded (success rate {doc['success_rate']:.2f});"
+        f" outputs in {out}"
+    )
     for phase, path in doc.get("checkpoints", {}).items():
         print(f"{phase}: updated checkpoint (learned online) {path}")
     summary = failure_summary(doc["episodes"])
@@ -169,8 +186,10 @@ def cmd_sample_worlds(args: argparse.Namespace) -> int:
     cfg = SamplerConfig.wide() if args.wide else None
     scenarios = sample_scenarios(args.n, args.seed, cfg, episodes=args.episodes)
     paths = write_scenarios(scenarios, args.out)
-    print(f"wrote {len(paths)} sampled {'wide ' if args.wide else ''}scenarios (sampler seeds "
-          f"{args.seed}..{args.seed + args.n - 1}) to {args.out}")
+    print(
+        f"wrote {len(paths)} sampled {'wide ' if args.wide else ''}scenarios (sampler seeds "
+        f"{args.seed}..{args.seed + args.n - 1}) to {args.out}"
+    )
     return 0
 
 
@@ -231,8 +250,9 @@ def format_library(entries: list[dict], markdown: bool = False) -> str:
                     if len(default) > 40:
                         default = "(see `hybrid-nav behaviours --json`)"
                     kind_md = str(p["type"]).replace("|", "\\|")  # "str | None" in a table cell
-                    lines.append(f"| `{p['name']}` | {kind_md} | `{default}` | "
-                                 f"{p['description']} |")
+                    lines.append(
+                        f"| `{p['name']}` | {kind_md} | `{default}` | {p['description']} |"
+                    )
                 lines.append("")
             continue
         source = e.get("source", "hybrid_nav")
@@ -258,8 +278,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
     else:
         tree = "inline"
     rule = " + ".join(c.name for c in scenario.success or default_choices(root))
-    print(f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes; "
-          f"success {rule})")
+    print(
+        f"{scenario.source}: ok (tree {tree}, {nodes} nodes; {scenario.episodes} episodes; "
+        f"success {rule})"
+    )
     return 0
 
 
@@ -268,9 +290,12 @@ def scenario_json_schema() -> dict:
     :class:`hybrid_nav.scenario.Scenario` (``source`` is the loader's, not a YAML key)."""
     schema = Scenario.model_json_schema()
     schema.get("properties", {}).pop("source", None)
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
-            "$id": "https://hybrid-nav.invalid/scenario.schema.json",
-            **schema, "title": "hybrid_nav scenario"}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "https://hybrid-nav.invalid/scenario.schema.json",
+        **schema,
+        "title": "hybrid_nav scenario",
+    }
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
@@ -285,37 +310,67 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("schema", help="print the scenario file's JSON Schema (for editors)",
-                       description="The JSON Schema of a scenario YAML file, every field "
-                       "described; point an editor's YAML language server at it.")
+    p = sub.add_parser(
+        "schema",
+        help="print the scenario file's JSON Schema (for editors)",
+        description="The JSON Schema of a scenario YAML file, every field "
+        "described; point an editor's YAML language server at it.",
+    )
     p.add_argument("--out", default=None, help="write it to this file (default: stdout)")
     p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("run", help="run a scenario's episodes and write results")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--episodes", type=argtypes.positive, default=None,
-                   help="number of episodes (default: file)")
+    p.add_argument(
+        "--episodes",
+        type=argtypes.positive,
+        default=None,
+        help="number of episodes (default: file)",
+    )
     p.add_argument("--seed", type=argtypes.seed, default=None, help="base seed (default: file)")
-    p.add_argument("--out", default=None,
-                   help="output directory (default: out/NAME, NAME made a safe folder name)")
-    p.add_argument("--episode", type=int, default=None, metavar="I",
-                   help="rerun only episode I of the run, with its own seed (to reproduce a "
-                   "failure); results.json then holds that episode")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output directory (default: out/NAME, NAME made a safe folder name)",
+    )
+    p.add_argument(
+        "--episode",
+        type=int,
+        default=None,
+        metavar="I",
+        help="rerun only episode I of the run, with its own seed (to reproduce a "
+        "failure); results.json then holds that episode",
+    )
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--overwrite", action="store_true",
-                   help="replace the run already in --out (its outputs are removed first)")
-    g.add_argument("--resume", action="store_true",
-                   help="continue the stopped run in --out: keep its finished episodes, run "
-                   "the rest (same scenario, --seed and --episodes)")
+    g.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run already in --out (its outputs are removed first)",
+    )
+    g.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the stopped run in --out: keep its finished episodes, run "
+        "the rest (same scenario, --seed and --episodes)",
+    )
     p.add_argument("--gui", action="store_true", help="open a PyBullet window")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--no-report", action="store_true",
-                   help="no HTML report (report.html, report_I.html)")
-    p.add_argument("--record", action="append", choices=("rerun",), default=None,
-                   help="also record each episode: rerun = episode_I.rrd (open with `rerun`)")
-    p.add_argument("--spawn", action="store_true",
-                   help="with --record rerun: also stream each episode live to a Rerun viewer "
-                   "started for it (needs a display)")
+    p.add_argument(
+        "--no-report", action="store_true", help="no HTML report (report.html, report_I.html)"
+    )
+    p.add_argument(
+        "--record",
+        action="append",
+        choices=("rerun",),
+        default=None,
+        help="also record each episode: rerun = episode_I.rrd (open with `rerun`)",
+    )
+    p.add_argument(
+        "--spawn",
+        action="store_true",
+        help="with --record rerun: also stream each episode live to a Rerun viewer "
+        "started for it (needs a display)",
+    )
     add_executor_options(p)
     p.set_defaults(func=cmd_run)
     add_plugin_argument(p)
@@ -324,9 +379,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("tree", help="show or draw a scenario's behaviour tree")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--format", choices=("ascii", "dot", "svg", "png", "btcpp"), default="ascii",
-                   help="btcpp: BehaviorTree.CPP v4 XML for Groot2 (load it back with "
-                   "'tree: {file: FILE.xml}')")
+    p.add_argument(
+        "--format",
+        choices=("ascii", "dot", "svg", "png", "btcpp"),
+        default="ascii",
+        help="btcpp: BehaviorTree.CPP v4 XML for Groot2 (load it back with "
+        "'tree: {file: FILE.xml}')",
+    )
     p.add_argument("--out", default=None, help="output file (default: stdout; tree.svg/png)")
     p.set_defaults(func=cmd_tree)
     add_plugin_argument(p)
@@ -337,23 +396,28 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_behaviours)
     add_plugin_argument(p)
 
-    p = sub.add_parser("sample-worlds", help="write N random valid scenario files",
-                       description="Sample N random worlds (arena, table pose, landmark colour, "
-                       "obstacles, distractors, decoys) as scenario YAML files; world i comes "
-                       "from sampler seed S + i.")
+    p = sub.add_parser(
+        "sample-worlds",
+        help="write N random valid scenario files",
+        description="Sample N random worlds (arena, table pose, landmark colour, "
+        "obstacles, distractors, decoys) as scenario YAML files; world i comes "
+        "from sampler seed S + i.",
+    )
     p.add_argument("--n", type=argtypes.positive, required=True, help="number of worlds")
     p.add_argument("--seed", type=argtypes.seed, default=0, help="first sampler seed (default 0)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--episodes", type=argtypes.positive, default=1,
-                   help="episodes per scenario file")
-    p.add_argument("--wide", action="store_true",
-                   help="the wider ranges (SamplerConfig.wide(): sensor noise, table sizes, "
-                   "tight docks, narrow passages, long walls, arenas to 14 m, clutter)")
+    p.add_argument(
+        "--episodes", type=argtypes.positive, default=1, help="episodes per scenario file"
+    )
+    p.add_argument(
+        "--wide",
+        action="store_true",
+        help="the wider ranges (SamplerConfig.wide(): sensor noise, table sizes, "
+        "tight docks, narrow passages, long walls, arenas to 14 m, clutter)",
+    )
     p.set_defaults(func=cmd_sample_worlds)
 
     p = sub.add_parser("validate", help="check a scenario file and its tree")
     p.add_argument("scenario", help="scenario YAML file")
     p.set_defaults(func=cmd_validate)
     add_plugin_argument(p)
-
-

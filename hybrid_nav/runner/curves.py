@@ -61,20 +61,25 @@ class Panel:
     legend: str | None = "best"
 
 
-def moving_average(x: Sequence[float], y: Sequence[float], window: int
-                   ) -> tuple[np.ndarray, np.ndarray, int]:
+def moving_average(
+    x: Sequence[float], y: Sequence[float], window: int
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The mean of each ``window`` consecutive values of ``y`` (fewer when there are fewer),
     placed at the last x of each window. Returns ``(x, mean, k)`` with ``k`` the window used."""
     xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     k = max(1, min(int(window), len(ys)))
     if len(ys) == 0:
         return xs, ys, k
-    return xs[k - 1:], np.convolve(ys, np.ones(k) / k, "valid"), k
+    return xs[k - 1 :], np.convolve(ys, np.ones(k) / k, "valid"), k
 
 
-def write_curves(path: str | Path, panels: Sequence[Panel], title: str = "",
-                 xlabel: str = "training episode",
-                 figsize: tuple[float, float] = (7.0, 5.0)) -> Path:
+def write_curves(
+    path: str | Path,
+    panels: Sequence[Panel],
+    title: str = "",
+    xlabel: str = "training episode",
+    figsize: tuple[float, float] = (7.0, 5.0),
+) -> Path:
     """Draw ``panels`` (top to bottom, x shared) and write the PNG to ``path`` atomically.
 
     Args:

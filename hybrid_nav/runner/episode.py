@@ -64,8 +64,7 @@ class TickSensors:
         percept: the blackboard's ``/percept`` (a :class:`~hybrid_nav.readings.NavPercept`).
     """
 
-    __slots__ = ("_arm_q", "_bumper", "_frames", "_gripper", "_landmarks", "_odometry",
-                 "percept")
+    __slots__ = ("_arm_q", "_bumper", "_frames", "_gripper", "_landmarks", "_odometry", "percept")
 
     def __init__(self, facade: Any, percept: Any) -> None:
         self.percept = percept
@@ -139,8 +138,9 @@ OnTick = Callable[[Tick], Any]
 
 def episode_seeds(seed: int, episodes: int) -> list[int]:
     """Per-episode seeds derived from the scenario seed (stable across runs and machines)."""
-    return [int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0])
-            for i in range(episodes)]
+    return [
+        int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0]) for i in range(episodes)
+    ]
 
 
 @dataclass
@@ -186,7 +186,7 @@ class EpisodeResult:
     @property
     def recovered(self) -> bool | None:
         """Whether the episode succeeded after a fault (None without faults)."""
-        return (self.success if self.faults else None)
+        return self.success if self.faults else None
 
     @property
     def real_time_factor(self) -> float:
@@ -246,8 +246,10 @@ def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
     py = y + mx * math.sin(yaw) + range_m * math.sin(a)
     best, best_d = None, 0.6
     plates = [("table", world.table)] + [
-        (f"decoys[{i}]", f) for i, (f, d) in enumerate(zip(world.decoy_frames, world.spec.decoys,
-                                                          strict=True)) if d.landmark]
+        (f"decoys[{i}]", f)
+        for i, (f, d) in enumerate(zip(world.decoy_frames, world.spec.decoys, strict=True))
+        if d.landmark
+    ]
     for name, frame in plates:
         d = math.dist((px, py), frame.to_world(world._plate_x(frame), 0.0))
         if d < best_d:
@@ -255,13 +257,22 @@ def station_seen(world: Any, bearing_deg: float, range_m: float) -> str | None:
     return best
 
 
-def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False,
-                tick_hz: float = TICK_HZ, record_ticks: bool = True,
-                tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
-                kept: dict[str, Any] | None = None, top_view: bool = False,
-                on_tick: OnTick | None = None, capture_frames: bool = False,
-                rerun: str | Path | None = None, rerun_live: bool = False,
-                switch_at_tick: tuple[int, Scenario] | None = None) -> EpisodeResult:
+def run_episode(
+    scenario: Scenario,
+    seed: int,
+    index: int = 0,
+    gui: bool = False,
+    tick_hz: float = TICK_HZ,
+    record_ticks: bool = True,
+    tree_factory: Callable[[Scenario], py_trees.behaviour.Behaviour] | None = None,
+    kept: dict[str, Any] | None = None,
+    top_view: bool = False,
+    on_tick: OnTick | None = None,
+    capture_frames: bool = False,
+    rerun: str | Path | None = None,
+    rerun_live: bool = False,
+    switch_at_tick: tuple[int, Scenario] | None = None,
+) -> EpisodeResult:
     """Run one episode of ``scenario`` with ``seed``; a failed episode is a result, not an error.
 
     ``kept`` holds the run's controllers that live across episodes (learning online). With
@@ -300,12 +311,16 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
 
             top_image = render_top_view(world.client, scenario.world.arena.size)
         period = 1.0 / tick_hz
-        ctx = SimEpisode(world, scenario.controllers.model_dump(), rng, tick_period=period,
-                         kept=kept)
+        ctx = SimEpisode(
+            world, scenario.controllers.model_dump(), rng, tick_period=period, kept=kept
+        )
         # the world's faults draw from their own generator: the episode's other random
         # choices are the same with and without them
-        faults = FaultInjector(world, list(scenario.faults),
-                               np.random.default_rng(np.random.SeedSequence([int(seed), 7])))
+        faults = FaultInjector(
+            world,
+            list(scenario.faults),
+            np.random.default_rng(np.random.SeedSequence([int(seed), 7])),
+        )
         checks: list[dict[str, Any]] = []
         grasps: list[dict[str, Any]] = []
         afar: list[dict[str, Any]] = []
@@ -320,9 +335,16 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         if rerun is not None and trace is not None:
             from hybrid_nav.runner.rerun_log import RerunRecorder
 
-            rrec = RerunRecorder(rerun, ctx, trace.structure, top_image,
-                                 scenario.world.arena.size, faults.log,
-                                 f"{scenario.name}_{index}", live=rerun_live)
+            rrec = RerunRecorder(
+                rerun,
+                ctx,
+                trace.structure,
+                top_image,
+                scenario.world.arena.size,
+                faults.log,
+                f"{scenario.name}_{index}",
+                live=rerun_live,
+            )
         steps_per_tick = max(1, int(round(period / world.dt)))
         bb = py_trees.blackboard.Blackboard
         max_sim = scenario.limits.max_sim_seconds
@@ -351,15 +373,21 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
                 t_s, bearing, rng_m = ctx.afar_log[len(afar)]
                 afar.append({"t_s": round(t_s, 4), "station": station_seen(world, bearing, rng_m)})
             if record_ticks:
-                ticks.append({
-                    "episode": index, "tick": k, "t": round(t, 4), "status": status.name,
-                    "running": running_path(root), "phase": bb.get("/phase"),
-                    "landmark": _round(bb.get("/landmark")),
-                    "forward_landmark": _round(bb.get("/forward_landmark")),
-                    "failure": bb.get("/failure"),
-                    "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
-                    **trace.delta(),
-                })
+                ticks.append(
+                    {
+                        "episode": index,
+                        "tick": k,
+                        "t": round(t, 4),
+                        "status": status.name,
+                        "running": running_path(root),
+                        "phase": bb.get("/phase"),
+                        "landmark": _round(bb.get("/landmark")),
+                        "forward_landmark": _round(bb.get("/forward_landmark")),
+                        "failure": bb.get("/failure"),
+                        "pose": [round(x, 4), round(y, 4), round(math.degrees(yaw), 2)],
+                        **trace.delta(),
+                    }
+                )
                 if frames is not None:
                     frames.capture(k)
                 if rrec is not None:
@@ -368,10 +396,20 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
             if snapshot is not None and snapshot is not home_snapshot:  # home is here (truth)
                 home_snapshot, truth.home = snapshot, (x, y, yaw)
             if on_tick is not None:
-                view = MappingProxyType({key: v for key, v in bb.storage.items()
-                                         if key != "/episode"})
-                on_tick(Tick(index, k, round(t, 6), root, status.name, view,
-                             TickSensors(ctx.facade, bb.storage.get("/percept"))))
+                view = MappingProxyType(
+                    {key: v for key, v in bb.storage.items() if key != "/episode"}
+                )
+                on_tick(
+                    Tick(
+                        index,
+                        k,
+                        round(t, 6),
+                        root,
+                        status.name,
+                        view,
+                        TickSensors(ctx.facade, bb.storage.get("/percept")),
+                    )
+                )
             k += 1
             world.step(max(0, steps_per_tick - ctx.steps_this_tick))
             # the success rule, on ground truth after the physics of this tick
@@ -402,24 +440,48 @@ def run_episode(scenario: Scenario, seed: int, index: int = 0, gui: bool = False
         sim_s = world.time
         phases = [seg.as_dict() for seg in ctx.segments]
         if rrec is not None:
-            rrec.close({"sim_seconds": sim_s, "success": success, "failure": failure,
-                        "failure_detail": detail or failure}, path)
+            rrec.close(
+                {
+                    "sim_seconds": sim_s,
+                    "success": success,
+                    "failure": failure,
+                    "failure_detail": detail or failure,
+                },
+                path,
+            )
             rrec = None
     finally:
         if rrec is not None:
             rrec.discard()
         world.close()
         reset_blackboard(None)
-    return EpisodeResult(index, seed, success, phases, sim_s, time.perf_counter() - wall0,
-                         failure, ticks, failure_detail=detail or failure, path=path,
-                         top_view=top_image, faults=faults.log, checks=checks, grasps=grasps,
-                         afar=afar, counters=dict(ctx.counters), rule=rule_record(conditions),
-                         conditions=[{"name": c.name, "met": ok} for c, ok in verdicts],
-                         tree=trace.structure if trace is not None else [], frames=frames)
+    return EpisodeResult(
+        index,
+        seed,
+        success,
+        phases,
+        sim_s,
+        time.perf_counter() - wall0,
+        failure,
+        ticks,
+        failure_detail=detail or failure,
+        path=path,
+        top_view=top_image,
+        faults=faults.log,
+        checks=checks,
+        grasps=grasps,
+        afar=afar,
+        counters=dict(ctx.counters),
+        rule=rule_record(conditions),
+        conditions=[{"name": c.name, "met": ok} for c, ok in verdicts],
+        tree=trace.structure if trace is not None else [],
+        frames=frames,
+    )
 
 
-def _recorders(root: py_trees.behaviour.Behaviour, ctx: Any, record_ticks: bool,
-               capture_frames: bool) -> tuple[Any, Any]:
+def _recorders(
+    root: py_trees.behaviour.Behaviour, ctx: Any, record_ticks: bool, capture_frames: bool
+) -> tuple[Any, Any]:
     """The node-status trace (with ``record_ticks``) and the frame capture (with both)."""
     from hybrid_nav.runner.recording import StatusTrace
 
@@ -432,8 +494,13 @@ def _recorders(root: py_trees.behaviour.Behaviour, ctx: Any, record_ticks: bool,
     return trace, frames
 
 
-def _score(segments: list[Any], world: Any, scored: dict[int, dict[str, Any]],
-           checks: list[dict[str, Any]], grasps: list[dict[str, Any]]) -> None:
+def _score(
+    segments: list[Any],
+    world: Any,
+    scored: dict[int, dict[str, Any]],
+    checks: list[dict[str, Any]],
+    grasps: list[dict[str, Any]],
+) -> None:
     """Ground-truth scoring of Phase IV and grasps: where the robot really stands when a sensor
     check or a grasp starts (the docked pose), and the check's verdict when it ends."""
     for i, seg in enumerate(segments):
@@ -459,5 +526,16 @@ def _pace(wall0: float, sim_t: float) -> None:
         time.sleep(ahead)
 
 
-__all__ = ["DOCKED_REACH_M", "EpisodeResult", "OnTick", "Tick", "TickSensors", "episode_seeds",
-           "landmark_summary", "run_episode", "running_path", "station_at", "station_seen"]
+__all__ = [
+    "DOCKED_REACH_M",
+    "EpisodeResult",
+    "OnTick",
+    "Tick",
+    "TickSensors",
+    "episode_seeds",
+    "landmark_summary",
+    "run_episode",
+    "running_path",
+    "station_at",
+    "station_seen",
+]

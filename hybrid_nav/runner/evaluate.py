@@ -61,10 +61,14 @@ def controller_episode(env: Any, ctrl: Any, seed: int) -> Episode:
     (the controller's context draws from ``default_rng(seed)``), until the env ends it or the
     controller is done with a success."""
     return rollout_episode(
-        ctrl.act, env, seed,
+        ctrl.act,
+        env,
+        seed,
         on_reset=lambda _obs, _info: ctrl.reset(
-            context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None))),
-        stop=lambda info: bool(ctrl.done and info.get("is_success", False)))
+            context_for(ctrl, np.random.default_rng(seed), getattr(env, "world", None))
+        ),
+        stop=lambda info: bool(ctrl.done and info.get("is_success", False)),
+    )
 
 
 def run_episode(env: Any, ctrl: Any, seed: int) -> tuple[dict[str, Any], int]:
@@ -79,16 +83,26 @@ def learner_episode(agent: Any, env: Any, seed: int) -> Episode:
     t0, c0 = time.perf_counter(), time.process_time()
     seen = env if isinstance(env, _LastInfo) else _LastInfo(env)
     stats = agent.run_episode(seen, seed, explore=False, learn=False)
-    return Episode(seed=seed, steps=int(stats.steps), ret=float(stats.ret),
-                   success=bool(stats.success), terminated=seen.terminated,
-                   info=dict(seen.info),
-                   wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
-                   logs=dict(stats.logs))
+    return Episode(
+        seed=seed,
+        steps=int(stats.steps),
+        ret=float(stats.ret),
+        success=bool(stats.success),
+        terminated=seen.terminated,
+        info=dict(seen.info),
+        wall_s=time.perf_counter() - t0,
+        cpu_s=time.process_time() - c0,
+        logs=dict(stats.logs),
+    )
 
 
-def run_episodes(one: Callable[[int], Episode], seeds: list[int], desc: str,
-                 progress: bool = True,
-                 after: Callable[[Episode], None] | None = None) -> list[Episode]:
+def run_episodes(
+    one: Callable[[int], Episode],
+    seeds: list[int],
+    desc: str,
+    progress: bool = True,
+    after: Callable[[Episode], None] | None = None,
+) -> list[Episode]:
     """``one(seed)`` for each seed in order, with a progress bar showing the success so far;
     ``after`` sees each finished episode (a controller's planning statistics)."""
     episodes: list[Episode] = []
@@ -101,9 +115,15 @@ def run_episodes(one: Callable[[int], Episode], seeds: list[int], desc: str,
     return episodes
 
 
-def summary(task: str, controller: str, seed: int, checkpoint: str | None,
-            episodes: list[Episode], wall_s: float,
-            extra: dict[str, Any] | None = None) -> dict[str, Any]:
+def summary(
+    task: str,
+    controller: str,
+    seed: int,
+    checkpoint: str | None,
+    episodes: list[Episode],
+    wall_s: float,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """The evaluation summary of ``episodes`` (the module docstring lists its keys); ``extra``
     (planning statistics) is added after the episode figures."""
     distances = [float(e.info["distance_m"]) for e in episodes if "distance_m" in e.info]
@@ -124,16 +144,26 @@ def summary(task: str, controller: str, seed: int, checkpoint: str | None,
     return out
 
 
-def evaluate(task: str, controller: str, episodes: int, seed: int,
-             scenario: str | Scenario | None = None, progress: bool = True,
-             checkpoint: str | None = None, world: Any = None) -> dict[str, Any]:
+def evaluate(
+    task: str,
+    controller: str,
+    episodes: int,
+    seed: int,
+    scenario: str | Scenario | None = None,
+    progress: bool = True,
+    checkpoint: str | None = None,
+    world: Any = None,
+) -> dict[str, Any]:
     """Run ``episodes`` seeded episodes of ``task`` with ``controller`` (greedy; a learned one
     from ``checkpoint`` when given); return the summary. The world is ``world`` (a
     ``WorldSpec``, e.g. a sampled one) or that of the ``scenario`` (a file or a
     :class:`Scenario`; default: the task's). Episode ``i`` runs seed ``seed + i``."""
     if world is None and scenario is not None:
-        world = (scenario.world if isinstance(scenario, Scenario)
-                 else load_scenario(scenario, controllers=False).world)
+        world = (
+            scenario.world
+            if isinstance(scenario, Scenario)
+            else load_scenario(scenario, controllers=False).world
+        )
     if task not in PHASES or controller not in {n for _, n in available(task)}:
         # a learner's own task (pointmass, push, ...), or a learner of a phase's task that is
         # no controller of it (sac_her's reach runs on its own ReachEE-v0)
@@ -153,9 +183,13 @@ def evaluate(task: str, controller: str, episodes: int, seed: int,
                 plan_s.append(float(stats.plan_seconds))
 
     t0 = time.perf_counter()
-    eps = run_episodes(lambda s: controller_episode(env, ctrl, s),
-                       list(range(seed, seed + episodes)), f"eval {task}/{controller}",
-                       progress, after=planning)
+    eps = run_episodes(
+        lambda s: controller_episode(env, ctrl, s),
+        list(range(seed, seed + episodes)),
+        f"eval {task}/{controller}",
+        progress,
+        after=planning,
+    )
     wall = time.perf_counter() - t0
     env.close()
     extra: dict[str, Any] = {}
@@ -175,8 +209,7 @@ def checkpoint_params(task: str, controller: str, checkpoint: str | None) -> dic
     from hybrid_nav.controllers.base import controller_entry
 
     fields = controller_entry(task, controller).load().Params.model_fields
-    return {"path" if "path" in fields and "checkpoint" not in fields else "checkpoint":
-            checkpoint}
+    return {"path" if "path" in fields and "checkpoint" not in fields else "checkpoint": checkpoint}
 
 
 def task_learners(task: str) -> list[str]:
@@ -187,8 +220,15 @@ def task_learners(task: str) -> list[str]:
     return [n for n in registry("learner").keys() if task in learner_tasks(n)]
 
 
-def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: Any = None,
-                     checkpoint: str | None = None, progress: bool = True) -> dict[str, Any]:
+def evaluate_learner(
+    task: str,
+    learner: str,
+    episodes: int,
+    seed: int,
+    world: Any = None,
+    checkpoint: str | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
     """The greedy policy of ``learner`` (its shipped checkpoint, or ``checkpoint``) on a task
     that is no controller phase (``pointmass``, ...): ``episodes`` episodes seeded ``seed + i``."""
     from hybrid_nav.neural.base import config_from_dict, learner_class
@@ -206,13 +246,18 @@ def evaluate_learner(task: str, learner: str, episodes: int, seed: int, world: A
     layout = obs_layout_of(env)
     check_obs_layout(ckpt, layout, path)
     stored = cls.checkpoint_config(ckpt.config)  # older files' missing fields
-    agent = cls(config_from_dict(cls.Config, stored, where=str(path)), layout,
-                np.random.default_rng(seed))
+    agent = cls(
+        config_from_dict(cls.Config, stored, where=str(path)), layout, np.random.default_rng(seed)
+    )
     agent.load_state_dict(ckpt.weights)
     t0 = time.perf_counter()
     seen = _LastInfo(env)
-    eps = run_episodes(lambda s: learner_episode(agent, seen, s),
-                       list(range(seed, seed + episodes)), f"eval {task}/{learner}", progress)
+    eps = run_episodes(
+        lambda s: learner_episode(agent, seen, s),
+        list(range(seed, seed + episodes)),
+        f"eval {task}/{learner}",
+        progress,
+    )
     wall = time.perf_counter() - t0
     env.close()
     return summary(task, learner, seed, str(path), eps, wall)
@@ -222,12 +267,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from hybrid_nav.controllers.base import ChoiceError, check_choice
     from hybrid_nav.errors import CheckpointError, UsageError
 
-    names = ([n for p, n in available(args.task)] if args.task in PHASES else [])
+    names = [n for p, n in available(args.task)] if args.task in PHASES else []
     is_controller = args.controller in names  # else a learner run on its own task's env
     names += [n for n in task_learners(args.task) if n not in names]
     if args.controller not in names:
-        raise UsageError(f"--controller: unknown {args.task} controller '{args.controller}'; "
-                         f"expected one of {', '.join(names) or 'none'}")
+        raise UsageError(
+            f"--controller: unknown {args.task} controller '{args.controller}'; "
+            f"expected one of {', '.join(names) or 'none'}"
+        )
     if args.episodes < 1:
         raise UsageError("--episodes: expected a positive number of episodes")
     if args.json:  # before the evaluation, not after it
@@ -239,46 +286,70 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             raise UsageError(f"--checkpoint {args.checkpoint}: no such file")
     if args.checkpoint is not None and is_controller:
         try:
-            check_choice(args.task, args.controller,
-                         checkpoint_params(args.task, args.controller, args.checkpoint))
+            check_choice(
+                args.task,
+                args.controller,
+                checkpoint_params(args.task, args.controller, args.checkpoint),
+            )
         except ChoiceError as exc:
             if exc.checkpoint:
                 raise CheckpointError(f"--checkpoint {exc.msg}") from None
             if not exc.msg.startswith("unknown key"):
                 raise UsageError(f"--checkpoint {args.checkpoint}: {exc.msg}") from None
-            raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' takes "
-                             "no checkpoint") from None
+            raise UsageError(
+                f"--checkpoint: {args.task} controller '{args.controller}' takes no checkpoint"
+            ) from None
     if args.checkpoint is None and is_controller:
         from hybrid_nav.controllers.base import controller_entry
 
         fields = controller_entry(args.task, args.controller).load().Params.model_fields
         if any(f.is_required() for f in fields.values()):
-            raise UsageError(f"--checkpoint: {args.task} controller '{args.controller}' needs "
-                             "a model file")
-    summary = evaluate(args.task, args.controller, args.episodes, args.seed, args.scenario,
-                       progress=not args.quiet, checkpoint=args.checkpoint)
+            raise UsageError(
+                f"--checkpoint: {args.task} controller '{args.controller}' needs a model file"
+            )
+    summary = evaluate(
+        args.task,
+        args.controller,
+        args.episodes,
+        args.seed,
+        args.scenario,
+        progress=not args.quiet,
+        checkpoint=args.checkpoint,
+    )
     if args.json:
         atomic_write_json(Path(args.json), summary)
-    print(f"{args.task}/{args.controller}: success {summary['success_rate']:.1%} over "
-          f"{summary['episodes']} episodes")
+    print(
+        f"{args.task}/{args.controller}: success {summary['success_rate']:.1%} over "
+        f"{summary['episodes']} episodes"
+    )
     return 0
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("eval", help="evaluate a controller on a phase task",
-                       description="Run N seeded episodes of a phase task with a controller and "
-                       "write a JSON summary.")
+    p = sub.add_parser(
+        "eval",
+        help="evaluate a controller on a phase task",
+        description="Run N seeded episodes of a phase task with a controller and "
+        "write a JSON summary.",
+    )
     p.add_argument("task", choices=sorted(TASK_IDS))
-    p.add_argument("--controller", required=True,
-                   help="registered controller name (scripted, ik, or a learner's name)")
-    p.add_argument("--checkpoint", default=None,
-                   help="a learned controller's checkpoint (default: the shipped one)")
+    p.add_argument(
+        "--controller",
+        required=True,
+        help="registered controller name (scripted, ik, or a learner's name)",
+    )
+    p.add_argument(
+        "--checkpoint",
+        default=None,
+        help="a learned controller's checkpoint (default: the shipped one)",
+    )
     p.add_argument("--episodes", type=argtypes.positive, default=10)
     p.add_argument("--seed", type=argtypes.seed, default=0)
     p.add_argument("--json", help="write the summary here")
     p.add_argument("--scenario", help="scenario whose world to use (default: lecture)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--no-progress", dest="quiet", action="store_true",
-                   help=argparse.SUPPRESS)  # deprecated alias of --quiet
+    p.add_argument(
+        "--no-progress", dest="quiet", action="store_true", help=argparse.SUPPRESS
+    )  # deprecated alias of --quiet
     p.set_defaults(func=_cmd_eval)
     add_plugin_argument(p)

@@ -129,16 +129,30 @@ class InProcessExecutor(Executor):
 
     def imap(self, jobs: Iterable[EpisodeJob], ordered: bool = True) -> Iterator[EpisodeOutcome]:
         for job in jobs:
-            res = run_episode(job.scenario, job.seed, index=job.index, gui=self.gui,
-                              record_ticks=job.record_ticks, kept=self.kept,
-                              top_view=job.top_view, on_tick=self.on_tick, **job.options)
+            res = run_episode(
+                job.scenario,
+                job.seed,
+                index=job.index,
+                gui=self.gui,
+                record_ticks=job.record_ticks,
+                kept=self.kept,
+                top_view=job.top_view,
+                on_tick=self.on_tick,
+                **job.options,
+            )
             yield EpisodeOutcome(job, res)
 
 
 def _run_here(job: EpisodeJob) -> EpisodeResult:
     """One episode of ``job`` in this process, as a Ray task would run it."""
-    return run_episode(job.scenario, job.seed, index=job.index, record_ticks=job.record_ticks,
-                       top_view=job.top_view, **job.options)
+    return run_episode(
+        job.scenario,
+        job.seed,
+        index=job.index,
+        record_ticks=job.record_ticks,
+        top_view=job.top_view,
+        **job.options,
+    )
 
 
 def _run_job(job: EpisodeJob) -> tuple[EpisodeResult, str]:
@@ -170,8 +184,10 @@ def parse_address(address: str) -> tuple[str, int] | None:
         return None
     host, sep, port = address.rpartition(":")
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise UsageError(f"--address {address}: expected 'local' or HOST:PORT of a Ray head "
-                         f"node (ray start --head --port PORT)")
+        raise UsageError(
+            f"--address {address}: expected 'local' or HOST:PORT of a Ray head "
+            f"node (ray start --head --port PORT)"
+        )
     return host.strip("[]"), int(port)
 
 
@@ -188,9 +204,11 @@ def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
         reason = exc.strerror or type(exc).__name__
         if isinstance(exc, TimeoutError | socket.timeout):
             reason = f"no answer within {timeout_s:g} s"
-        raise UsageError(f"--address {address}: cannot reach a Ray head node there "
-                         f"({reason}); start one with 'ray start --head --port "
-                         f"{hp[1]}'") from None
+        raise UsageError(
+            f"--address {address}: cannot reach a Ray head node there "
+            f"({reason}); start one with 'ray start --head --port "
+            f"{hp[1]}'"
+        ) from None
 
 
 @dataclass
@@ -222,8 +240,7 @@ class RayExecutor(Executor):
         if self.start_in_background and self.address == "local" and not ray.is_initialized():
             # Ray's processes die with the thread that started them (their parent-death
             # signal), so the thread stays until close()
-            threading.Thread(target=self._start_and_keep, daemon=True,
-                             name="ray-start").start()
+            threading.Thread(target=self._start_and_keep, daemon=True, name="ray-start").start()
         else:
             self._start()
 
@@ -244,8 +261,12 @@ class RayExecutor(Executor):
     def _start(self) -> None:
         import ray
 
-        kwargs: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.ERROR,
-                                      log_to_driver=False, configure_logging=True)
+        kwargs: dict[str, Any] = dict(
+            include_dashboard=False,
+            logging_level=logging.ERROR,
+            log_to_driver=False,
+            configure_logging=True,
+        )
         if ray.is_initialized():  # someone else's Ray in this process: use it, leave it be
             pass
         elif self.address == "local":
@@ -253,20 +274,29 @@ class RayExecutor(Executor):
             # installed copy of another version)
             root = str(Path(hybrid_nav.__file__).resolve().parents[1])
             path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-            ray.init(num_cpus=self.workers, _node_ip_address="127.0.0.1",
-                     runtime_env={"env_vars": {"PYTHONPATH": path}}, **kwargs)
+            ray.init(
+                num_cpus=self.workers,
+                _node_ip_address="127.0.0.1",
+                runtime_env={"env_vars": {"PYTHONPATH": path}},
+                **kwargs,
+            )
             self._started = True
         else:
             try:
                 ray.init(address=self.address, **kwargs)
-            except (ConnectionError, RuntimeError, TimeoutError,
-                    ray.exceptions.RayError) as exc:  # refused, versions, authentication
+            except (
+                ConnectionError,
+                RuntimeError,
+                TimeoutError,
+                ray.exceptions.RayError,
+            ) as exc:  # refused, versions, authentication
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-                raise UsageError(f"--address {self.address}: cannot join the Ray cluster "
-                                 f"({type(exc).__name__}: {first[:160]}); is it a Ray head "
-                                 f"of the same Ray version, and is its auth token this "
-                                 f"machine's (~/.ray/auth_token or RAY_AUTH_TOKEN_PATH)?"
-                                 ) from None
+                raise UsageError(
+                    f"--address {self.address}: cannot join the Ray cluster "
+                    f"({type(exc).__name__}: {first[:160]}); is it a Ray head "
+                    f"of the same Ray version, and is its auth token this "
+                    f"machine's (~/.ray/auth_token or RAY_AUTH_TOKEN_PATH)?"
+                ) from None
             self._started = True
         self._remote = ray.remote(max_retries=1, num_cpus=1)(_run_job)
         self._node_ips = {n["NodeID"]: n.get("NodeManagerAddress", "") for n in ray.nodes()}
@@ -313,10 +343,13 @@ class RayExecutor(Executor):
                 if isinstance(cause, BaseException):
                     raise cause from None
                 raise
-            except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError,
-                    ray.exceptions.ObjectLostError, ray.exceptions.LocalRayletDiedError) as exc:
-                outcome = EpisodeOutcome(job, died(job, time.perf_counter() - t0, exc),
-                                         ran=False)
+            except (
+                ray.exceptions.WorkerCrashedError,
+                ray.exceptions.NodeDiedError,
+                ray.exceptions.ObjectLostError,
+                ray.exceptions.LocalRayletDiedError,
+            ) as exc:
+                outcome = EpisodeOutcome(job, died(job, time.perf_counter() - t0, exc), ran=False)
             if not ordered:
                 yield outcome
                 continue
@@ -345,9 +378,16 @@ class RayExecutor(Executor):
 def died(job: EpisodeJob, wall_s: float, exc: BaseException) -> EpisodeResult:
     """The failure record of an episode whose worker died on both tries."""
     reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return EpisodeResult(job.index, job.seed, False, [], 0.0, max(wall_s, 1e-9), WORKER_DIED,
-                         failure_detail=f"the worker running it died twice "
-                                        f"({type(exc).__name__}: {reason[:200]})")
+    return EpisodeResult(
+        job.index,
+        job.seed,
+        False,
+        [],
+        0.0,
+        max(wall_s, 1e-9),
+        WORKER_DIED,
+        failure_detail=f"the worker running it died twice ({type(exc).__name__}: {reason[:200]})",
+    )
 
 
 def check_workers(workers: int | None) -> None:
@@ -381,13 +421,20 @@ def check_parallel(scenario: Scenario, workers: int, where: str = "") -> None:
     learners = online_learners(scenario)
     if learners:
         prefix = f"{where}: " if where else ""
-        raise UsageError(f"{prefix}--workers {workers}: controller {', '.join(learners)} "
-                         f"learns online across episodes; run it with --workers 1")
+        raise UsageError(
+            f"{prefix}--workers {workers}: controller {', '.join(learners)} "
+            f"learns online across episodes; run it with --workers 1"
+        )
 
 
-def make_executor(workers: int | None = 1, address: str = "local", *,
-                  kept: dict[str, Any] | None = None, gui: bool = False,
-                  on_tick: Callable[[Any], Any] | None = None) -> Executor:
+def make_executor(
+    workers: int | None = 1,
+    address: str = "local",
+    *,
+    kept: dict[str, Any] | None = None,
+    gui: bool = False,
+    on_tick: Callable[[Any], Any] | None = None,
+) -> Executor:
     """The executor for ``--workers`` and ``--address`` (see the module docstring).
 
     Args:
@@ -418,6 +465,17 @@ def make_executor(workers: int | None = 1, address: str = "local", *,
     return RayExecutor(int(workers), address=address, start_in_background=True)
 
 
-__all__ = ["WORKER_DIED", "EpisodeJob", "EpisodeOutcome", "Executor", "InProcessExecutor",
-           "RayExecutor", "check_parallel", "check_reachable", "check_workers", "make_executor",
-           "online_learners", "parse_address"]
+__all__ = [
+    "WORKER_DIED",
+    "EpisodeJob",
+    "EpisodeOutcome",
+    "Executor",
+    "InProcessExecutor",
+    "RayExecutor",
+    "check_parallel",
+    "check_reachable",
+    "check_workers",
+    "make_executor",
+    "online_learners",
+    "parse_address",
+]

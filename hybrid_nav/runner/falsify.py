@@ -89,56 +89,79 @@ class SearchSpace(Config):
     inclusive); ``low == high`` fixes the value; a tuple of names is a set of choices."""
 
     arena_side_m: tuple[float, float] = Field(
-        (4.5, 10.0), description="Side of the (square) arena (m).")
-    obstacles: tuple[int, int] = Field((0, 6), description="Number of box obstacles asked of "
-                                                          "the sampler (it places what fits).")
+        (4.5, 10.0), description="Side of the (square) arena (m)."
+    )
+    obstacles: tuple[int, int] = Field(
+        (0, 6), description="Number of box obstacles asked of the sampler (it places what fits)."
+    )
     distractors: tuple[int, int] = Field((0, 4), description="Number of coloured distractors.")
     decoys: tuple[int, int] = Field((0, 2), description="Number of decoy stations.")
     near_hue_p: tuple[float, float] = Field(
-        (0.0, 1.0), description="Probability that a distractor takes a hue near the landmark's.")
+        (0.0, 1.0), description="Probability that a distractor takes a hue near the landmark's."
+    )
     lookalike_decoy_p: tuple[float, float] = Field(
-        (0.0, 0.0), description="Probability that a decoy carries a look-alike plate.")
+        (0.0, 0.0), description="Probability that a decoy carries a look-alike plate."
+    )
     landmark: tuple[str, ...] = Field(
-        ("named", "rgb"), description="Landmark colour: a named colour or a random saturated "
-                                      "RGB (drawn from the layout seed).")
+        ("named", "rgb"),
+        description="Landmark colour: a named colour or a random saturated "
+        "RGB (drawn from the layout seed).",
+    )
     noise_image: tuple[float, float] = Field(
-        (0.0, 8.0), description="Cameras' pixel noise (8-bit levels, standard deviation).")
+        (0.0, 8.0), description="Cameras' pixel noise (8-bit levels, standard deviation)."
+    )
     noise_rays_m: tuple[float, float] = Field(
-        (0.0, 0.02), description="Range rays' noise (m, standard deviation).")
+        (0.0, 0.02), description="Range rays' noise (m, standard deviation)."
+    )
     noise_odometry: tuple[float, float] = Field(
-        (0.0, 0.04), description="Relative wheel-travel error of the odometry.")
+        (0.0, 0.04), description="Relative wheel-travel error of the odometry."
+    )
     faults: tuple[int, int] = Field((0, 2), description="Number of faults.")
     fault_kinds: tuple[str, ...] = Field(FAULT_KINDS, description="Fault kinds to choose from.")
     fault_phases: tuple[str, ...] = Field(
-        ("wander", "approach", "dock", "grasp"),
-        description="Phases a fault is timed from.")
+        ("wander", "approach", "dock", "grasp"), description="Phases a fault is timed from."
+    )
     fault_after_s: tuple[float, float] = Field(
-        (0.0, 15.0), description="Simulated seconds into the phase when a fault fires.")
+        (0.0, 15.0), description="Simulated seconds into the phase when a fault fires."
+    )
     fault_duration_s: tuple[float, float] = Field(
-        (0.5, 8.0), description="How long an occlusion or camera dropout lasts (s).")
+        (0.5, 8.0), description="How long an occlusion or camera dropout lasts (s)."
+    )
     push_force_n: tuple[float, float] = Field(
-        (50.0, 400.0), description="A push's force (N; it lasts 0.2 s).")
+        (50.0, 400.0), description="A push's force (N; it lasts 0.2 s)."
+    )
     layout_seeds: int = Field(
-        1_000_000, ge=1, description="The layout seed (table pose and yaw, object places, "
-                                     "sizes and colours) is drawn from 0..layout_seeds-1.")
+        1_000_000,
+        ge=1,
+        description="The layout seed (table pose and yaw, object places, "
+        "sizes and colours) is drawn from 0..layout_seeds-1.",
+    )
 
     @model_validator(mode="after")
     def _ranges(self) -> SearchSpace:
         for name in type(self).model_fields:
             value = getattr(self, name)
-            if isinstance(value, tuple) and len(value) == 2 and all(
-                    isinstance(v, int | float) for v in value) and value[0] > value[1]:
-                raise ValueError(f"{name}: expected (low, high) with low <= high, got "
-                                 f"{list(value)}")
+            if (
+                isinstance(value, tuple)
+                and len(value) == 2
+                and all(isinstance(v, int | float) for v in value)
+                and value[0] > value[1]
+            ):
+                raise ValueError(
+                    f"{name}: expected (low, high) with low <= high, got {list(value)}"
+                )
             if isinstance(value, tuple) and not value:
                 raise ValueError(f"{name}: expected at least one choice")
         if min(self.arena_side_m) < 4.5:
-            raise ValueError("arena_side_m: expected sides of at least 4.5 m (the sampler "
-                             "needs room for the table and its docking area)")
+            raise ValueError(
+                "arena_side_m: expected sides of at least 4.5 m (the sampler "
+                "needs room for the table and its docking area)"
+            )
         bad = [k for k in self.fault_kinds if k not in FAULT_KINDS]
         if bad:
-            raise ValueError(f"fault_kinds: unknown {bad[0]!r}; expected some of "
-                             f"{', '.join(FAULT_KINDS)}")
+            raise ValueError(
+                f"fault_kinds: unknown {bad[0]!r}; expected some of {', '.join(FAULT_KINDS)}"
+            )
         bad = [k for k in self.landmark if k not in ("named", "rgb")]
         if bad:
             raise ValueError(f"landmark: unknown {bad[0]!r}; expected 'named' and/or 'rgb'")
@@ -188,17 +211,18 @@ class Proposal:
             p[f"fault_{i}_phase"] = self.choice(f"fault_{i}_phase", s.fault_phases)
             p[f"fault_{i}_after_s"] = self.num(f"fault_{i}_after_s", s.fault_after_s)
             if kind in ("occlude", "camera_dropout"):
-                p[f"fault_{i}_duration_s"] = self.num(f"fault_{i}_duration_s",
-                                                      s.fault_duration_s)
+                p[f"fault_{i}_duration_s"] = self.num(f"fault_{i}_duration_s", s.fault_duration_s)
             elif kind == "push":
                 p[f"fault_{i}_force_n"] = self.num(f"fault_{i}_force_n", s.push_force_n)
-                p[f"fault_{i}_direction_deg"] = self.num(f"fault_{i}_direction_deg",
-                                                         (-180.0, 180.0))
+                p[f"fault_{i}_direction_deg"] = self.num(
+                    f"fault_{i}_direction_deg", (-180.0, 180.0)
+                )
         return p
 
 
-def world_and_faults(params: dict[str, Any],
-                     max_sim_seconds: float) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def world_and_faults(
+    params: dict[str, Any], max_sim_seconds: float
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The ``world:`` mapping and ``faults:`` list of a point of the search space: the world
     from :func:`~hybrid_nav.sim.sampling.sample_world` (seeded with ``layout_seed``, the
     counts and probabilities fixed by ``params``), the noise and faults from ``params``."""
@@ -207,20 +231,27 @@ def world_and_faults(params: dict[str, Any],
     side = round(float(params["arena_side_m"]), 3)
     cfg = SamplerConfig(
         arena_side_m=(side, side),
-        obstacles=(params["obstacles"],) * 2, distractors=(params["distractors"],) * 2,
-        decoys=(params["decoys"],) * 2, near_hue_p=float(params["near_hue_p"]),
+        obstacles=(params["obstacles"],) * 2,
+        distractors=(params["distractors"],) * 2,
+        decoys=(params["decoys"],) * 2,
+        near_hue_p=float(params["near_hue_p"]),
         lookalike_decoy_p=float(params["lookalike_decoy_p"]),
         named_landmark_p=1.0 if params["landmark"] == "named" else 0.0,
-        max_sim_seconds=max_sim_seconds)
+        max_sim_seconds=max_sim_seconds,
+    )
     world = sample_world(np.random.default_rng(int(params["layout_seed"])), cfg)
-    world["robot"]["noise"] = {"image": round(float(params["noise_image"]), 3),
-                               "rays_m": round(float(params["noise_rays_m"]), 4),
-                               "odometry": round(float(params["noise_odometry"]), 4)}
+    world["robot"]["noise"] = {
+        "image": round(float(params["noise_image"]), 3),
+        "rays_m": round(float(params["noise_rays_m"]), 4),
+        "odometry": round(float(params["noise_odometry"]), 4),
+    }
     faults = []
     for i in range(int(params["faults"])):
-        f: dict[str, Any] = {"kind": params[f"fault_{i}_kind"],
-                             "phase": params[f"fault_{i}_phase"],
-                             "after_s": round(float(params[f"fault_{i}_after_s"]), 2)}
+        f: dict[str, Any] = {
+            "kind": params[f"fault_{i}_kind"],
+            "phase": params[f"fault_{i}_phase"],
+            "after_s": round(float(params[f"fault_{i}_after_s"]), 2),
+        }
         for key in ("duration_s", "force_n", "direction_deg"):
             if f"fault_{i}_{key}" in params:
                 f[key] = round(float(params[f"fault_{i}_{key}"]), 2)
@@ -232,24 +263,33 @@ def base_data(scenario: Scenario) -> dict[str, Any]:
     """What a falsified scenario keeps of the base scenario (plain data): tree, controllers,
     success rule, substitutions, plugins and limits; relative file references (a BT.CPP tree,
     ``.py`` plugins) made absolute, so the written file loads from anywhere."""
-    raw = scenario.raw if isinstance(scenario.raw, dict) else scenario.model_dump(
-        mode="json", exclude_none=True)
+    raw = (
+        scenario.raw
+        if isinstance(scenario.raw, dict)
+        else scenario.model_dump(mode="json", exclude_none=True)
+    )
     raw = json.loads(json.dumps(raw))
     here = Path(scenario.source).parent if scenario.source != "<memory>" else Path.cwd()
-    out: dict[str, Any] = {k: raw[k] for k in ("tree", "controllers", "success",
-                                               "substitutions", "plugins") if k in raw}
+    out: dict[str, Any] = {
+        k: raw[k]
+        for k in ("tree", "controllers", "success", "substitutions", "plugins")
+        if k in raw
+    }
     tree = out.get("tree")
     if isinstance(tree, dict) and list(tree) == ["file"] and not Path(tree["file"]).is_absolute():
         out["tree"] = {"file": str((here / tree["file"]).resolve())}
     if "plugins" in out:
-        out["plugins"] = [str((here / p).resolve()) if str(p).endswith(".py")
-                          and not Path(p).is_absolute() else p for p in out["plugins"]]
+        out["plugins"] = [
+            str((here / p).resolve()) if str(p).endswith(".py") and not Path(p).is_absolute() else p
+            for p in out["plugins"]
+        ]
     out["limits"] = {"max_sim_seconds": float(scenario.limits.max_sim_seconds)}
     return out
 
 
-def make_scenario_data(base: dict[str, Any], name: str, seed: int, world: dict[str, Any],
-                       faults: list[dict[str, Any]]) -> dict[str, Any]:
+def make_scenario_data(
+    base: dict[str, Any], name: str, seed: int, world: dict[str, Any], faults: list[dict[str, Any]]
+) -> dict[str, Any]:
     """A one-episode scenario (plain data, YAML-ready) of ``base`` with ``world`` and
     ``faults``, run from scenario seed ``seed``."""
     data: dict[str, Any] = {"name": name, "seed": int(seed), "world": copy.deepcopy(world)}
@@ -262,6 +302,7 @@ def make_scenario_data(base: dict[str, Any], name: str, seed: int, world: dict[s
 
 
 # --- the one place episodes run -------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class EpisodeJob:
@@ -296,10 +337,10 @@ def run_jobs_in_process(jobs: Sequence[EpisodeJob]) -> list[EpisodeOutcome]:
     for job in jobs:
         scenario = parse_scenario(job.data, f"<{job.data.get('name', 'falsify')}>")
         seed = episode_seeds(int(job.data["seed"]), job.episode + 1)[job.episode]
-        res = run_episode(scenario, seed, index=job.episode, record_ticks=False,
-                          top_view=job.top_view)
-        out.append(EpisodeOutcome(res.as_dict(), res.path if job.top_view else [],
-                                  res.top_view))
+        res = run_episode(
+            scenario, seed, index=job.episode, record_ticks=False, top_view=job.top_view
+        )
+        out.append(EpisodeOutcome(res.as_dict(), res.path if job.top_view else [], res.top_view))
     return out
 
 
@@ -311,20 +352,28 @@ def executor_jobs(executor: Any) -> RunJobs:
     from hybrid_nav.runner.executor import EpisodeJob as ExecutorJob
 
     def run(jobs: Sequence[EpisodeJob]) -> list[EpisodeOutcome]:
-        batch = [ExecutorJob(parse_scenario(j.data, f"<{j.data.get('name', 'falsify')}>"),
-                             episode_seeds(int(j.data["seed"]), j.episode + 1)[j.episode],
-                             j.episode, top_view=j.top_view) for j in jobs]
+        batch = [
+            ExecutorJob(
+                parse_scenario(j.data, f"<{j.data.get('name', 'falsify')}>"),
+                episode_seeds(int(j.data["seed"]), j.episode + 1)[j.episode],
+                j.episode,
+                top_view=j.top_view,
+            )
+            for j in jobs
+        ]
         out = []
         for got in executor.imap(batch, ordered=True):
             res = got.result
-            out.append(EpisodeOutcome(res.as_dict(), res.path if got.job.top_view else [],
-                                      res.top_view))
+            out.append(
+                EpisodeOutcome(res.as_dict(), res.path if got.job.top_view else [], res.top_view)
+            )
         return out
 
     return run
 
 
 # --- scoring --------------------------------------------------------------------------------
+
 
 def failure_score(result: dict[str, Any], max_sim_seconds: float) -> float:
     """The objective falsification maximises: 1.0 for a failed episode, else
@@ -340,8 +389,11 @@ def failure_key(result: dict[str, Any]) -> str:
     (``SIM_TIMEOUT: # sim s reached in phase wander``)."""
     reason = str(result.get("failure_detail") or "")
     reason = re.sub(r"-?\d+(\.\d+)?", "#", reason)
-    return f"{result['failure']}: {reason}" if reason and reason != result["failure"] \
+    return (
+        f"{result['failure']}: {reason}"
+        if reason and reason != result["failure"]
         else str(result["failure"])
+    )
 
 
 def _seed_of(seed: int, trial: int) -> int:
@@ -350,11 +402,14 @@ def _seed_of(seed: int, trial: int) -> int:
 
 
 def _counts(world: dict[str, Any], faults: list[Any]) -> dict[str, int]:
-    return {**{k: len(world.get(k) or []) for k in REMOVABLE if k != "faults"},
-            "faults": len(faults)}
+    return {
+        **{k: len(world.get(k) or []) for k in REMOVABLE if k != "faults"},
+        "faults": len(faults),
+    }
 
 
 # --- the search -----------------------------------------------------------------------------
+
 
 @dataclass(eq=False)
 class _Failure:
@@ -377,12 +432,23 @@ class _Failure:
     reproduce: dict[str, Any] | None = None
 
     def record(self) -> dict[str, Any]:
-        return {"key": self.key, "code": self.code, "reason": self.reason, "trial": self.trial,
-                "scenario_seed": self.seed, "occurrences_in_search": self.occurrences,
-                "params": self.params, "minimised": self.minimised, "removed": self.removed,
-                "kept": self.kept, "untried": self.untried,
-                "objects_left": _counts(self.world, self.faults),
-                "file": self.file, "picture": self.picture, "reproduce": self.reproduce}
+        return {
+            "key": self.key,
+            "code": self.code,
+            "reason": self.reason,
+            "trial": self.trial,
+            "scenario_seed": self.seed,
+            "occurrences_in_search": self.occurrences,
+            "params": self.params,
+            "minimised": self.minimised,
+            "removed": self.removed,
+            "kept": self.kept,
+            "untried": self.untried,
+            "objects_left": _counts(self.world, self.faults),
+            "file": self.file,
+            "picture": self.picture,
+            "reproduce": self.reproduce,
+        }
 
 
 class Falsifier:
@@ -404,10 +470,21 @@ class Falsifier:
             executor's workers; 1: strictly sequential, each point told before the next).
     """
 
-    def __init__(self, scenario: Scenario, budget: int, seed: int, out: Path,
-                 space: SearchSpace | None = None, random: bool = False, reproduce: int = 5,
-                 search_fraction: float = 0.6, progress: bool = True,
-                 run_jobs: RunJobs | None = None, command: str = "", batch: int = 1) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        budget: int,
+        seed: int,
+        out: Path,
+        space: SearchSpace | None = None,
+        random: bool = False,
+        reproduce: int = 5,
+        search_fraction: float = 0.6,
+        progress: bool = True,
+        run_jobs: RunJobs | None = None,
+        command: str = "",
+        batch: int = 1,
+    ) -> None:
         import optuna
 
         self.scenario, self.budget, self.seed, self.out = scenario, int(budget), int(seed), out
@@ -422,9 +499,11 @@ class Falsifier:
         self.base = base_data(scenario)
         self.max_sim = float(scenario.limits.max_sim_seconds)
         optuna.logging.set_verbosity(optuna.logging.WARNING)
-        sampler = (optuna.samplers.RandomSampler(seed=self.seed) if random
-                   else optuna.samplers.TPESampler(seed=self.seed,
-                                                   n_startup_trials=self.startup_trials))
+        sampler = (
+            optuna.samplers.RandomSampler(seed=self.seed)
+            if random
+            else optuna.samplers.TPESampler(seed=self.seed, n_startup_trials=self.startup_trials)
+        )
         self.study = optuna.create_study(direction="maximize", sampler=sampler)
         self.episodes: list[dict[str, Any]] = []
         self.failures: list[_Failure] = []
@@ -445,8 +524,14 @@ class Falsifier:
         """Spend the budget; write the outputs; return the ``falsify.json`` document."""
         from tqdm import tqdm
 
-        self._bar = tqdm(total=self.budget, desc=f"falsify {self.scenario.name}", unit="ep",
-                         disable=not self._progress, file=sys.stderr, dynamic_ncols=True)
+        self._bar = tqdm(
+            total=self.budget,
+            desc=f"falsify {self.scenario.name}",
+            unit="ep",
+            disable=not self._progress,
+            file=sys.stderr,
+            dynamic_ncols=True,
+        )
         try:
             while self.left > 0:
                 pending = next((f for f in self.failures if f.minimised == "pending"), None)
@@ -467,23 +552,34 @@ class Falsifier:
 
     # -- episodes
 
-    def _run(self, jobs: list[EpisodeJob], role: str,
-             extra: list[dict[str, Any]]) -> list[EpisodeOutcome]:
+    def _run(
+        self, jobs: list[EpisodeJob], role: str, extra: list[dict[str, Any]]
+    ) -> list[EpisodeOutcome]:
         outcomes = self.run_jobs(jobs)
         for job, got, more in zip(jobs, outcomes, extra, strict=True):
             r = got.result
-            self.episodes.append({
-                "n": self.used, "role": role, "scenario_seed": int(job.data["seed"]),
-                "episode": job.episode, "episode_seed": int(r["seed"]),
-                "success": bool(r["success"]), "failure": r["failure"],
-                "reason": r.get("failure_detail"), "sim_seconds": r["sim_seconds"],
-                "wall_seconds": r["wall_seconds"],
-                "score": failure_score(r, self.max_sim),
-                "objects": _counts(job.data["world"], job.data.get("faults") or []),
-                "faults_fired": [f["kind"] for f in r.get("faults") or []], **more})
+            self.episodes.append(
+                {
+                    "n": self.used,
+                    "role": role,
+                    "scenario_seed": int(job.data["seed"]),
+                    "episode": job.episode,
+                    "episode_seed": int(r["seed"]),
+                    "success": bool(r["success"]),
+                    "failure": r["failure"],
+                    "reason": r.get("failure_detail"),
+                    "sim_seconds": r["sim_seconds"],
+                    "wall_seconds": r["wall_seconds"],
+                    "score": failure_score(r, self.max_sim),
+                    "objects": _counts(job.data["world"], job.data.get("faults") or []),
+                    "faults_fired": [f["kind"] for f in r.get("faults") or []],
+                    **more,
+                }
+            )
             self._bar.update(1)
-        self._bar.set_postfix(failed=f"{self.search_failed}/{self.trials}",
-                              distinct=len(self.failures))
+        self._bar.set_postfix(
+            failed=f"{self.search_failed}/{self.trials}", distinct=len(self.failures)
+        )
         self._write(self.document(), final=False)
         return outcomes
 
@@ -498,13 +594,16 @@ class Falsifier:
             self.trials += 1
             world, faults = world_and_faults(params, self.max_sim)
             seed = _seed_of(self.seed, t)
-            data = make_scenario_data(self.base, f"{self.scenario.name}_trial_{t}", seed,
-                                      world, faults)
+            data = make_scenario_data(
+                self.base, f"{self.scenario.name}_trial_{t}", seed, world, faults
+            )
             asked.append((trial, t, params, seed, world, faults, data))
-        outcomes = self._run([EpisodeJob(a[-1]) for a in asked], "search",
-                             [{"trial": a[1], "params": a[2]} for a in asked])
-        for (trial, t, params, seed, world, faults, _), got in zip(asked, outcomes,
-                                                                  strict=True):
+        outcomes = self._run(
+            [EpisodeJob(a[-1]) for a in asked],
+            "search",
+            [{"trial": a[1], "params": a[2]} for a in asked],
+        )
+        for (trial, t, params, seed, world, faults, _), got in zip(asked, outcomes, strict=True):
             r = got.result
             self.study.tell(trial, failure_score(r, self.max_sim))
             if r["success"] or r["failure"] == WORKER_DIED:
@@ -515,12 +614,23 @@ class Falsifier:
             if known is not None:
                 known.occurrences += 1
                 continue
-            self.failures.append(_Failure(len(self.failures), key, str(r["failure"]),
-                                          str(r.get("failure_detail") or r["failure"]), t,
-                                          seed, world, faults, params))
+            self.failures.append(
+                _Failure(
+                    len(self.failures),
+                    key,
+                    str(r["failure"]),
+                    str(r.get("failure_detail") or r["failure"]),
+                    t,
+                    seed,
+                    world,
+                    faults,
+                    params,
+                )
+            )
 
-    def _candidate(self, f: _Failure, world: dict[str, Any],
-                   faults: list[dict[str, Any]]) -> dict[str, Any]:
+    def _candidate(
+        self, f: _Failure, world: dict[str, Any], faults: list[dict[str, Any]]
+    ) -> dict[str, Any]:
         name = f"falsify_{self.scenario.name}_{f.index}_{f.code.lower()}"
         return make_scenario_data(self.base, name, f.seed, world, faults)
 
@@ -551,8 +661,9 @@ class Falsifier:
                 if not world[kind]:
                     del world[kind]
             data = self._candidate(f, world, faults)
-            got = self._run([EpisodeJob(data)], "minimise",
-                            [{"failure_index": f.index, "removed": label}])[0]
+            got = self._run(
+                [EpisodeJob(data)], "minimise", [{"failure_index": f.index, "removed": label}]
+            )[0]
             r = got.result
             if not r["success"] and r["failure"] == f.code:
                 f.world, f.faults = world, faults
@@ -571,12 +682,15 @@ class Falsifier:
             return
         data = self._candidate(f, f.world, f.faults)
         jobs = [EpisodeJob(data, episode=i, top_view=(i == 0)) for i in range(n)]
-        outcomes = self._run(jobs, "reproduce",
-                             [{"failure_index": f.index} for _ in jobs])
+        outcomes = self._run(jobs, "reproduce", [{"failure_index": f.index} for _ in jobs])
         codes = [o.result["failure"] for o in outcomes]
-        f.reproduce = {"episodes": n, "failed_same_code": sum(c == f.code for c in codes),
-                       "episode_0_same_code": codes[0] == f.code, "codes": codes,
-                       "reasons": [o.result.get("failure_detail") for o in outcomes]}
+        f.reproduce = {
+            "episodes": n,
+            "failed_same_code": sum(c == f.code for c in codes),
+            "episode_0_same_code": codes[0] == f.code,
+            "codes": codes,
+            "reasons": [o.result.get("failure_detail") for o in outcomes],
+        }
         self._write_failure(f, outcomes[0])
 
     # -- outputs
@@ -591,34 +705,50 @@ class Falsifier:
         stem = f"{i:02d}_{f.code.lower()}"
         path = self.out / "failures" / f"{stem}.yaml"
         body = scenario_yaml(data).split("\n", 1)[1]
-        header = (f"# found by hybrid-nav falsify ({'random' if self.random else 'TPE'} search, "
-                  f"seed {self.seed}), trial {f.trial}: {f.code}: {f.reason}\n"
-                  f"# minimised ({f.minimised}): removed {', '.join(f.removed) or 'nothing'}\n"
-                  f"# reproduce: hybrid-nav run {path.name} (episode 0 fails with {f.code})\n")
+        header = (
+            f"# found by hybrid-nav falsify ({'random' if self.random else 'TPE'} search, "
+            f"seed {self.seed}), trial {f.trial}: {f.code}: {f.reason}\n"
+            f"# minimised ({f.minimised}): removed {', '.join(f.removed) or 'nothing'}\n"
+            f"# reproduce: hybrid-nav run {path.name} (episode 0 fails with {f.code})\n"
+        )
         atomic_write_text(path, header + body)
         f.file = str(Path("failures") / path.name)
         if first is not None:
             from hybrid_nav.runner.plots import write_top_path
 
             size = tuple(data["world"]["arena"]["size"])
-            write_top_path(self.out / "failures" / f"{stem}.png", first.result, first.path,
-                           first.top_view, size, data["name"])
+            write_top_path(
+                self.out / "failures" / f"{stem}.png",
+                first.result,
+                first.path,
+                first.top_view,
+                size,
+                data["name"],
+            )
             f.picture = str(Path("failures") / f"{stem}.png")
 
     def document(self) -> dict[str, Any]:
         search = [e for e in self.episodes if e["role"] == "search"]
         failed = [e for e in search if not e["success"]]
         return {
-            "scenario": self.scenario.name, "source": self.scenario.source,
-            "sampler": "random" if self.random else "tpe", "seed": self.seed,
-            "budget": self.budget, "episodes_used": self.used,
-            "episodes_by_role": {r: sum(1 for e in self.episodes if e["role"] == r)
-                                 for r in ("search", "minimise", "reproduce")},
-            "search_fraction_episodes": self.n_search, "reproduce_episodes": self.reproduce,
-            "max_sim_seconds": self.max_sim, "space": self.space.model_dump(mode="json"),
+            "scenario": self.scenario.name,
+            "source": self.scenario.source,
+            "sampler": "random" if self.random else "tpe",
+            "seed": self.seed,
+            "budget": self.budget,
+            "episodes_used": self.used,
+            "episodes_by_role": {
+                r: sum(1 for e in self.episodes if e["role"] == r)
+                for r in ("search", "minimise", "reproduce")
+            },
+            "search_fraction_episodes": self.n_search,
+            "reproduce_episodes": self.reproduce,
+            "max_sim_seconds": self.max_sim,
+            "space": self.space.model_dump(mode="json"),
             "search_failures": len(failed),
-            "failures_per_100_search_episodes": (round(100 * len(failed) / len(search), 2)
-                                                 if search else None),
+            "failures_per_100_search_episodes": (
+                round(100 * len(failed) / len(search), 2) if search else None
+            ),
             "failure_codes": _tally(e["failure"] for e in failed),
             "failures": [f.record() for f in self.failures],
             "files": [f.file for f in self.failures if f.file],
@@ -652,37 +782,54 @@ def report_markdown(doc: dict[str, Any], command: str = "") -> str:
         f"{doc['sampler'].upper()} search (seed {doc['seed']}), budget {doc['budget']} "
         f"episodes: {roles['search']} search, {roles['minimise']} minimisation, "
         f"{roles['reproduce']} reproduction. Search episodes that failed: "
-        f"{doc['search_failures']} ({doc['failures_per_100_search_episodes']} per 100).", "",
-        "| failure code | search episodes |", "| --- | --- |",
+        f"{doc['search_failures']} ({doc['failures_per_100_search_episodes']} per 100).",
+        "",
+        "| failure code | search episodes |",
+        "| --- | --- |",
     ]
     lines += [f"| `{c}` | {n} |" for c, n in doc["failure_codes"].items()] or ["| none | 0 |"]
     lines.append("")
     for i, f in enumerate(doc["failures"]):
         rep = f.get("reproduce") or {}
-        lines += [f"## {i}. `{f['code']}`: {f['reason']}", "",
-                  f"- first seen in search trial {f['trial']} (scenario seed "
-                  f"{f['scenario_seed']}); {f['occurrences_in_search']} search episode(s) "
-                  f"failed this way",
-                  f"- minimised ({f['minimised']}): removed {', '.join(f['removed']) or 'nothing'};"
-                  f" left {', '.join(f'{k} {v}' for k, v in f['objects_left'].items())}"]
+        lines += [
+            f"## {i}. `{f['code']}`: {f['reason']}",
+            "",
+            f"- first seen in search trial {f['trial']} (scenario seed "
+            f"{f['scenario_seed']}); {f['occurrences_in_search']} search episode(s) "
+            f"failed this way",
+            f"- minimised ({f['minimised']}): removed {', '.join(f['removed']) or 'nothing'};"
+            f" left {', '.join(f'{k} {v}' for k, v in f['objects_left'].items())}",
+        ]
         if f.get("file"):
-            lines.append(f"- scenario: [`{f['file']}`]({f['file']}) (`hybrid-nav run "
-                         f"{f['file']}`)")
+            lines.append(f"- scenario: [`{f['file']}`]({f['file']}) (`hybrid-nav run {f['file']}`)")
         if rep:
-            lines.append(f"- reproduces: {rep['failed_same_code']}/{rep['episodes']} episode "
-                         f"seeds fail with `{f['code']}` (episode 0, the file's own: "
-                         f"{'yes' if rep.get('episode_0_same_code') else 'no'})")
+            lines.append(
+                f"- reproduces: {rep['failed_same_code']}/{rep['episodes']} episode "
+                f"seeds fail with `{f['code']}` (episode 0, the file's own: "
+                f"{'yes' if rep.get('episode_0_same_code') else 'no'})"
+            )
         if f.get("picture"):
             lines += ["", f"![path of {f['file']}]({f['picture']})"]
         lines.append("")
     return "\n".join(lines)
 
 
-def falsify(scenario: Scenario, budget: int, seed: int, out: str | Path,
-            space: SearchSpace | None = None, random: bool = False, reproduce: int = 5,
-            search_fraction: float = 0.6, progress: bool = True, overwrite: bool = False,
-            run_jobs: RunJobs | None = None, command: str = "", workers: int = 1,
-            address: str = "local") -> dict[str, Any]:
+def falsify(
+    scenario: Scenario,
+    budget: int,
+    seed: int,
+    out: str | Path,
+    space: SearchSpace | None = None,
+    random: bool = False,
+    reproduce: int = 5,
+    search_fraction: float = 0.6,
+    progress: bool = True,
+    overwrite: bool = False,
+    run_jobs: RunJobs | None = None,
+    command: str = "",
+    workers: int = 1,
+    address: str = "local",
+) -> dict[str, Any]:
     """Search ``space`` for worlds where ``scenario``'s tree and controllers fail, within
     ``budget`` episodes (see the module docstring); write the outputs into ``out``.
 
@@ -717,27 +864,53 @@ def falsify(scenario: Scenario, budget: int, seed: int, out: str | Path,
     if int(budget) < 1:
         raise UsageError(f"--budget: expected a positive number of episodes, got {budget}")
     if not 0.0 < float(search_fraction) <= 1.0:
-        raise UsageError(f"--search-fraction: expected a number in (0, 1], got "
-                         f"{search_fraction}")
+        raise UsageError(f"--search-fraction: expected a number in (0, 1], got {search_fraction}")
     if int(reproduce) < 1:
-        raise UsageError(f"--reproduce: expected a positive number of episodes, got "
-                         f"{reproduce}")
+        raise UsageError(f"--reproduce: expected a positive number of episodes, got {reproduce}")
     if isinstance(workers, bool) or int(workers) < 1:
         raise UsageError(f"--workers {workers}: expected a positive number of workers")
-    with OutputFolder(Path(out), finished=("falsify.json",), outputs=FALSIFY_OUTPUTS,
-                      overwrite=overwrite, hint="pass --overwrite to replace it"):
+    with OutputFolder(
+        Path(out),
+        finished=("falsify.json",),
+        outputs=FALSIFY_OUTPUTS,
+        overwrite=overwrite,
+        hint="pass --overwrite to replace it",
+    ):
         if run_jobs is not None or (int(workers) == 1 and address == "local"):
-            return Falsifier(scenario, budget, seed, Path(out), space, random, reproduce,
-                             search_fraction, progress, run_jobs, command).run()
+            return Falsifier(
+                scenario,
+                budget,
+                seed,
+                Path(out),
+                space,
+                random,
+                reproduce,
+                search_fraction,
+                progress,
+                run_jobs,
+                command,
+            ).run()
         try:
             from hybrid_nav.runner.executor import make_executor
         except ImportError:  # pragma: no cover - a build without the executor
-            raise UsageError("--workers/--address: this build has no executor "
-                             "(hybrid_nav.runner.executor)") from None
+            raise UsageError(
+                "--workers/--address: this build has no executor (hybrid_nav.runner.executor)"
+            ) from None
         with make_executor(int(workers), address) as ex:
-            return Falsifier(scenario, budget, seed, Path(out), space, random, reproduce,
-                             search_fraction, progress, executor_jobs(ex), command,
-                             batch=ex.workers).run()
+            return Falsifier(
+                scenario,
+                budget,
+                seed,
+                Path(out),
+                space,
+                random,
+                reproduce,
+                search_fraction,
+                progress,
+                executor_jobs(ex),
+                command,
+                batch=ex.workers,
+            ).run()
 
 
 def load_space(path: str | Path) -> SearchSpace:
@@ -752,13 +925,13 @@ def load_space(path: str | Path) -> SearchSpace:
     except OSError as exc:
         raise UsageError(f"--space {path}: cannot read file ({exc.strerror or exc})") from None
     except yaml.YAMLError as exc:
-        raise UsageError(f"--space {path}: malformed YAML ({' '.join(str(exc).split())})") \
-            from None
+        raise UsageError(f"--space {path}: malformed YAML ({' '.join(str(exc).split())})") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise UsageError(f"--space {path}: expected a mapping of search-space keys, got "
-                         f"{type(data).__name__}")
+        raise UsageError(
+            f"--space {path}: expected a mapping of search-space keys, got {type(data).__name__}"
+        )
     return validate_config(SearchSpace, data, where=f"--space {path}")
 
 
@@ -767,23 +940,41 @@ def cmd_falsify(args: Any) -> int:
 
     scenario, _ = _load(args.scenario, substitutions=True)
     space = load_space(args.space) if args.space else None
-    command = (f"hybrid-nav falsify --scenario {args.scenario} --budget {args.budget} "
-               f"--seed {args.seed} --out {args.out}" + (" --random" if args.random else ""))
-    doc = falsify(scenario, args.budget, args.seed, args.out, space=space, random=args.random,
-                  reproduce=args.reproduce, search_fraction=args.search_fraction,
-                  progress=not args.quiet, overwrite=args.overwrite, command=command,
-                  workers=args.workers, address=args.address)
+    command = (
+        f"hybrid-nav falsify --scenario {args.scenario} --budget {args.budget} "
+        f"--seed {args.seed} --out {args.out}" + (" --random" if args.random else "")
+    )
+    doc = falsify(
+        scenario,
+        args.budget,
+        args.seed,
+        args.out,
+        space=space,
+        random=args.random,
+        reproduce=args.reproduce,
+        search_fraction=args.search_fraction,
+        progress=not args.quiet,
+        overwrite=args.overwrite,
+        command=command,
+        workers=args.workers,
+        address=args.address,
+    )
     roles = doc["episodes_by_role"]
-    print(f"{scenario.name}: {doc['sampler']} search, {doc['episodes_used']} episodes "
-          f"({roles['search']} search, {roles['minimise']} minimise, {roles['reproduce']} "
-          f"reproduce); {doc['search_failures']} search episodes failed, "
-          f"{len(doc['failures'])} distinct failures; outputs in {args.out}")
+    print(
+        f"{scenario.name}: {doc['sampler']} search, {doc['episodes_used']} episodes "
+        f"({roles['search']} search, {roles['minimise']} minimise, {roles['reproduce']} "
+        f"reproduce); {doc['search_failures']} search episodes failed, "
+        f"{len(doc['failures'])} distinct failures; outputs in {args.out}"
+    )
     for f in doc["failures"]:
         rep = f.get("reproduce") or {}
-        shown = (f"reproduces {rep['failed_same_code']}/{rep['episodes']}" if rep
-                 else "not reproduced")
-        print(f"  {f['code']}: {f['reason']} -> {f['file'] or '(not written)'} "
-              f"({f['minimised']}; {shown})")
+        shown = (
+            f"reproduces {rep['failed_same_code']}/{rep['episodes']}" if rep else "not reproduced"
+        )
+        print(
+            f"  {f['code']}: {f['reason']} -> {f['file'] or '(not written)'} "
+            f"({f['minimised']}; {shown})"
+        )
     return 0
 
 
@@ -792,36 +983,79 @@ def add_parsers(sub: Any) -> None:
     from hybrid_nav.runner import argtypes
 
     p = sub.add_parser(
-        "falsify", help="search for worlds where a scenario's tree and controllers fail",
+        "falsify",
+        help="search for worlds where a scenario's tree and controllers fail",
         description="Search the world sampler's parameters and faults (Optuna TPE, or "
         "--random) for worlds where the scenario's tree and controllers fail; minimise each "
         "failing world and write it as a scenario under OUT/failures/, with OUT/falsify.json "
-        "and the report OUT/falsify.md. The budget counts every episode run.")
-    p.add_argument("--scenario", required=True,
-                   help="scenario name (e.g. lecture) or YAML file: the tree and controllers")
-    p.add_argument("--budget", type=argtypes.positive, required=True,
-                   help="episodes in all (search + minimisation + reproduction)")
+        "and the report OUT/falsify.md. The budget counts every episode run.",
+    )
+    p.add_argument(
+        "--scenario",
+        required=True,
+        help="scenario name (e.g. lecture) or YAML file: the tree and controllers",
+    )
+    p.add_argument(
+        "--budget",
+        type=argtypes.positive,
+        required=True,
+        help="episodes in all (search + minimisation + reproduction)",
+    )
     p.add_argument("--seed", type=argtypes.seed, default=0, help="search seed (default 0)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--random", action="store_true",
-                   help="plain random sampling of the same space instead of TPE")
-    p.add_argument("--space", default=None,
-                   help="YAML mapping overriding the search space's bounds (see docs/falsify.md)")
-    p.add_argument("--reproduce", type=argtypes.positive, default=5,
-                   help="episode seeds per reproduction check (default 5)")
-    p.add_argument("--search-fraction", type=float, default=0.6,
-                   help="share of the budget searched before minimising (default 0.6)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an earlier falsification in --out")
-    p.add_argument("--workers", type=int, default=1,
-                   help="episodes at once (Ray; default 1: in this process, no Ray)")
-    p.add_argument("--address", default="local",
-                   help="'local' (default) or HOST:PORT of a Ray cluster's head")
+    p.add_argument(
+        "--random",
+        action="store_true",
+        help="plain random sampling of the same space instead of TPE",
+    )
+    p.add_argument(
+        "--space",
+        default=None,
+        help="YAML mapping overriding the search space's bounds (see docs/falsify.md)",
+    )
+    p.add_argument(
+        "--reproduce",
+        type=argtypes.positive,
+        default=5,
+        help="episode seeds per reproduction check (default 5)",
+    )
+    p.add_argument(
+        "--search-fraction",
+        type=float,
+        default=0.6,
+        help="share of the budget searched before minimising (default 0.6)",
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier falsification in --out"
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="episodes at once (Ray; default 1: in this process, no Ray)",
+    )
+    p.add_argument(
+        "--address", default="local", help="'local' (default) or HOST:PORT of a Ray cluster's head"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_falsify)
     add_plugin_argument(p)
 
 
-__all__ = ["EpisodeJob", "EpisodeOutcome", "Falsifier", "executor_jobs", "Proposal", "SearchSpace",
-           "add_parsers", "base_data", "failure_key", "failure_score", "falsify",
-           "load_space", "make_scenario_data", "run_jobs_in_process", "world_and_faults"]
+__all__ = [
+    "EpisodeJob",
+    "EpisodeOutcome",
+    "Falsifier",
+    "executor_jobs",
+    "Proposal",
+    "SearchSpace",
+    "add_parsers",
+    "base_data",
+    "failure_key",
+    "failure_score",
+    "falsify",
+    "load_space",
+    "make_scenario_data",
+    "run_jobs_in_process",
+    "world_and_faults",
+]

@@ -91,8 +91,7 @@ class LookAlikes(EpisodeContext):
         cy = y + self.world.robot.geometry.forward_camera_x * math.sin(yaw)
         height = self.landmark_height(percept)
         plate = (cx + dist * math.cos(yaw + bearing), cy + dist * math.sin(yaw + bearing))
-        self.rejected.add(plate, None if height is None else height[0], self._turned,
-                          self._travel)
+        self.rejected.add(plate, None if height is None else height[0], self._turned, self._travel)
 
     def _camera_xy(self) -> tuple[float, float, float]:
         """The omni camera's position and the robot's heading, odometry frame."""
@@ -105,8 +104,15 @@ class LookAlikes(EpisodeContext):
         if not self.rejected:
             return False
         cx, cy, yaw = self._camera_xy()
-        return self.rejected.excludes((cx, cy), yaw, obs.bearing_deg, self._turned, self._travel,
-                                      obs.elevation_deg, self.world.robot.geometry.camera_height)
+        return self.rejected.excludes(
+            (cx, cy),
+            yaw,
+            obs.bearing_deg,
+            self._turned,
+            self._travel,
+            obs.elevation_deg,
+            self.world.robot.geometry.camera_height,
+        )
 
     def design_plate_height(self) -> float:
         """The landmark plate's centre height above the floor by design (the scenario's table
@@ -114,8 +120,9 @@ class LookAlikes(EpisodeContext):
         spec = self.world.spec
         return float(spec.table.size[2]) + float(spec.landmark.size[2]) / 2
 
-    def plate_height_afar(self, obs: LandmarkObservation, ranges: RangeReading
-                          ) -> tuple[float, float, float] | None:
+    def plate_height_afar(
+        self, obs: LandmarkObservation, ranges: RangeReading
+    ) -> tuple[float, float, float] | None:
         """(measured, expected, range) of an omni sighting's plate, judged from afar: the
         plate's height above the floor from the omni camera's elevation of the blob centre and
         the plate's distance along its bearing, which the range rays give (Phase IV's test
@@ -137,7 +144,8 @@ class LookAlikes(EpisodeContext):
         rb = np.radians(ranges.bearings_deg)
         d = np.asarray(ranges.distances, float)
         pts = ray_origins(ranges.bearings_deg) + d[:, None] * np.stack(
-            [np.cos(rb), np.sin(rb)], axis=1)
+            [np.cos(rb), np.sin(rb)], axis=1
+        )
         hit = d < ranges.max_range - 1e-6
         alpha = np.arctan2(pts[:, 1], pts[:, 0] - g.mast_x)
         for i in range(len(d) - 1):

@@ -53,8 +53,9 @@ class _CollectorActor:
             for ref in plugins:
                 load_plugin(ref)
         cls = learner_class(spec.learner)
-        self.learner = cls(config_from_dict(cls.Config, spec.config), spec.obs_layout,
-                           np.random.default_rng(0))
+        self.learner = cls(
+            config_from_dict(cls.Config, spec.config), spec.obs_layout, np.random.default_rng(0)
+        )
         self.envs = _Envs(spec.task, spec.worlds, spec.max_steps, spec.env_id)
 
     def collect(self, job: CollectJob, state: dict[str, np.ndarray]) -> Collected:
@@ -102,21 +103,22 @@ class RayCollector:
         import ray
 
         ref = ray.put(state)
-        self._refs = [self.actors[i % self.workers].collect.remote(job, ref)
-                      for i, job in enumerate(jobs)]
+        self._refs = [
+            self.actors[i % self.workers].collect.remote(job, ref) for i, job in enumerate(jobs)
+        ]
 
     def results(self) -> list[Collected]:
         refs, self._refs = self._refs, []
         return self._get(refs)
 
-    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]
-                 ) -> list[EpisodeStats]:
+    def evaluate(self, jobs: list[CollectJob], state: dict[str, np.ndarray]) -> list[EpisodeStats]:
         """Greedy episodes on the actors, queued after the round in flight."""
         import ray
 
         ref = ray.put(state)
-        return self._get([self.actors[i % self.workers].evaluate.remote(job, ref)
-                          for i, job in enumerate(jobs)])
+        return self._get(
+            [self.actors[i % self.workers].evaluate.remote(job, ref) for i, job in enumerate(jobs)]
+        )
 
     def _get(self, refs: list[Any]) -> list[Any]:
         import ray
@@ -131,9 +133,11 @@ class RayCollector:
             raise
         except RayActorError as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-            raise CollectorDied(f"--workers: a collecting worker died twice on one episode "
-                                f"({type(exc).__name__}: {first[:160]}); the last checkpoint "
-                                f"stays, --resume goes on from it") from None
+            raise CollectorDied(
+                f"--workers: a collecting worker died twice on one episode "
+                f"({type(exc).__name__}: {first[:160]}); the last checkpoint "
+                f"stays, --resume goes on from it"
+            ) from None
 
     def close(self) -> None:
         """Shut down the Ray this collector started or joined (its actors end with it; a
@@ -147,8 +151,9 @@ class RayCollector:
         self._ray.close()
 
 
-def ray_collector(workers: int | None, address: str = "local"
-                  ) -> Callable[[CollectorSpec], Collector]:
+def ray_collector(
+    workers: int | None, address: str = "local"
+) -> Callable[[CollectorSpec], Collector]:
     """A :attr:`~hybrid_nav.neural.train.TrainOptions.collector` factory for ``--workers``
     and ``--address`` (checked here: one line, exit 2, for ``--workers 0`` or a malformed
     address)."""

@@ -38,8 +38,13 @@ class Peer:
 
     def train_record(self) -> dict[str, Any]:
         """The training figures of a result (seconds rounded to 0.1)."""
-        return {"algo": self.algo, "env_steps": self.env_steps, "seed": self.seed,
-                "train_wall_s": round(self.wall_s, 1), "train_cpu_s": round(self.cpu_s, 1)}
+        return {
+            "algo": self.algo,
+            "env_steps": self.env_steps,
+            "seed": self.seed,
+            "train_wall_s": round(self.wall_s, 1),
+            "train_cpu_s": round(self.cpu_s, 1),
+        }
 
     def policy(self) -> Any:
         """The greedy policy (:func:`peer_policy`)."""
@@ -56,8 +61,16 @@ def peer_policy(model: Any) -> Any:
     return act
 
 
-def train_peer(algo: str, env: Any, steps: int, seed: int, *, threads: int | None = 1,
-               policy: str = "MlpPolicy", **kwargs: Any) -> Peer:
+def train_peer(
+    algo: str,
+    env: Any,
+    steps: int,
+    seed: int,
+    *,
+    threads: int | None = 1,
+    policy: str = "MlpPolicy",
+    **kwargs: Any,
+) -> Peer:
     """Build ``stable_baselines3.<algo>(policy, env, seed=seed, verbose=0, device="cpu",
     **kwargs)`` and train it for ``steps`` env steps.
 
@@ -83,5 +96,11 @@ def train_peer(algo: str, env: Any, steps: int, seed: int, *, threads: int | Non
     model = cls(policy, env, seed=seed, verbose=0, device="cpu", **kwargs)
     t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=int(steps))
-    return Peer(model=model, algo=algo, env_steps=int(steps), seed=seed,
-                wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0)
+    return Peer(
+        model=model,
+        algo=algo,
+        env_steps=int(steps),
+        seed=seed,
+        wall_s=time.perf_counter() - t0,
+        cpu_s=time.process_time() - c0,
+    )

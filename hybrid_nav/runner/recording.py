@@ -39,9 +39,12 @@ from hybrid_nav.fileio import atomic_write_bytes, atomic_write_json, atomic_writ
 WALL_FIELDS = ("wall_seconds", "real_time_factor")
 
 
-def results_document(scenario_name: str, episodes: list[dict[str, Any]],
-                     requested: int | None = None,
-                     rule: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+def results_document(
+    scenario_name: str,
+    episodes: list[dict[str, Any]],
+    requested: int | None = None,
+    rule: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """The results of the ``episodes`` done so far out of ``requested`` (default: as many as
     done), scored by ``rule`` (the success conditions, ``success_rule``). ``complete`` is true
     once every requested episode is done; a run that was stopped leaves ``complete: false``
@@ -49,10 +52,15 @@ def results_document(scenario_name: str, episodes: list[dict[str, Any]],
     n = len(episodes)
     requested = n if requested is None else int(requested)
     rate = sum(1 for e in episodes if e["success"]) / n if n else 0.0
-    return {"scenario": scenario_name, "complete": n >= requested,
-            "episodes_requested": requested, "episodes_done": n,
-            "success_rule": list(rule or []),
-            "success_rate": round(rate, 4), "episodes": episodes}
+    return {
+        "scenario": scenario_name,
+        "complete": n >= requested,
+        "episodes_requested": requested,
+        "episodes_done": n,
+        "success_rule": list(rule or []),
+        "success_rate": round(rate, 4),
+        "episodes": episodes,
+    }
 
 
 def write_results(out: Path, doc: dict[str, Any]) -> Path:
@@ -82,8 +90,15 @@ def tree_structure(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
     number; ``children`` = their ids). The same tree gives the same ids in every run."""
     nodes = _preorder(root)
     index = {id(n): i for i, n in enumerate(nodes)}
-    return [{"id": i, "name": n.name, "type": type(n).__name__,
-             "children": [index[id(c)] for c in n.children]} for i, n in enumerate(nodes)]
+    return [
+        {
+            "id": i,
+            "name": n.name,
+            "type": type(n).__name__,
+            "children": [index[id(c)] for c in n.children],
+        }
+        for i, n in enumerate(nodes)
+    ]
 
 
 def _preorder(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
@@ -124,8 +139,9 @@ def json_safe(value: Any, depth: int = 0) -> Any:
             return {"len": len(value)}
         return [json_safe(v, depth + 1) for v in value]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: json_safe(getattr(value, f.name), depth + 1)
-                for f in dataclasses.fields(value)}
+        return {
+            f.name: json_safe(getattr(value, f.name), depth + 1) for f in dataclasses.fields(value)
+        }
     return f"<{type(value).__name__}>"
 
 
@@ -138,8 +154,11 @@ class StatusTrace:
     :func:`json_safe` value changed (all keys but ``skipped``: :data:`BB_SKIPPED` and
     :data:`BB_IN_RECORD` by default); empty parts are left out."""
 
-    def __init__(self, root: py_trees.behaviour.Behaviour,
-                 skipped: tuple[str, ...] = BB_SKIPPED + BB_IN_RECORD) -> None:
+    def __init__(
+        self,
+        root: py_trees.behaviour.Behaviour,
+        skipped: tuple[str, ...] = BB_SKIPPED + BB_IN_RECORD,
+    ) -> None:
         self.nodes = _preorder(root)
         self.structure = tree_structure(root)
         self.skipped = set(skipped)
@@ -183,8 +202,10 @@ def tree_record(episode: int, structure: list[dict[str, Any]]) -> dict[str, Any]
 
 def strip_wall_fields(doc: dict[str, Any]) -> dict[str, Any]:
     """A results document without the wall-clock fields (for determinism checks)."""
-    return {**doc, "episodes": [{k: v for k, v in e.items() if k not in WALL_FIELDS}
-                                for e in doc["episodes"]]}
+    return {
+        **doc,
+        "episodes": [{k: v for k, v in e.items() if k not in WALL_FIELDS} for e in doc["episodes"]],
+    }
 
 
 # ------------------------------------------------------------------------------ tree dumps
@@ -213,8 +234,10 @@ def write_tree_files(root: py_trees.behaviour.Behaviour, out: Path) -> list[Path
     written = [out / "tree.dot"]
     atomic_write_text(written[0], tree_dot(root))
     if not have_graphviz():
-        print("hybrid-nav: warning: graphviz 'dot' not found; tree.svg/tree.png skipped",
-              file=sys.stderr)
+        print(
+            "hybrid-nav: warning: graphviz 'dot' not found; tree.svg/tree.png skipped",
+            file=sys.stderr,
+        )
         return written
     for fmt in ("svg", "png"):
         path = out / f"tree.{fmt}"

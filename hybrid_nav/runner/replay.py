@@ -58,6 +58,7 @@ def resolved_scenario(scenario: Scenario) -> dict[str, Any]:
     tree and plugin files as absolute paths (``parse_scenario`` of it, from any folder, gives the
     same scenario)."""
     from hybrid_nav.behaviours.yaml_tree import expand_files
+
     data = scenario.model_dump(mode="json")
     data["tree"] = expand_files(scenario.tree, scenario.source)
     base = Path(scenario.source).parent if scenario.source != "<memory>" else None
@@ -69,18 +70,31 @@ class RunRecord:
     """Writes ``scenario.yaml`` and ``run.json`` into a run folder and keeps ``run.json``
     current after each episode (atomically)."""
 
-    def __init__(self, out: str | Path, scenario: Scenario, base_seed: int,
-                 seeds: list[int], tick_hz: float, keep: int = 0) -> None:
+    def __init__(
+        self,
+        out: str | Path,
+        scenario: Scenario,
+        base_seed: int,
+        seeds: list[int],
+        tick_hz: float,
+        keep: int = 0,
+    ) -> None:
         self.out = Path(out)
         self.doc: dict[str, Any] = {
-            "format": FORMAT, "scenario": SCENARIO_FILE, "source": scenario.source,
-            "seed": int(base_seed), "seeds": [int(s) for s in seeds],
-            "tick_hz": float(tick_hz), "ticks": [], "kept": [],
+            "format": FORMAT,
+            "scenario": SCENARIO_FILE,
+            "source": scenario.source,
+            "seed": int(base_seed),
+            "seeds": [int(s) for s in seeds],
+            "tick_hz": float(tick_hz),
+            "ticks": [],
+            "kept": [],
         }
         if keep:  # a resumed run: the finished episodes' tick counts from the run.json it had
             self.doc["ticks"] = self._earlier_ticks()[:keep]
-        atomic_write_text(self.out / SCENARIO_FILE,
-                          yaml.safe_dump(resolved_scenario(scenario), sort_keys=False))
+        atomic_write_text(
+            self.out / SCENARIO_FILE, yaml.safe_dump(resolved_scenario(scenario), sort_keys=False)
+        )
         self.write()
 
     def _earlier_ticks(self) -> list[Any]:
@@ -113,16 +127,21 @@ class Run:
         self.path = Path(path)
         where = str(self.path)
         if not self.path.is_dir():
-            raise ReplayError(f"{where}: no such run folder (expected the --out folder of "
-                              "'hybrid-nav run')")
+            raise ReplayError(
+                f"{where}: no such run folder (expected the --out folder of 'hybrid-nav run')"
+            )
         results = self.path / "results.json"
         record = self.path / RUN_FILE
         if not results.is_file():
-            raise ReplayError(f"{where}: not a run folder: no results.json (expected the --out "
-                              "folder of 'hybrid-nav run')")
+            raise ReplayError(
+                f"{where}: not a run folder: no results.json (expected the --out "
+                "folder of 'hybrid-nav run')"
+            )
         if not record.is_file() or not (self.path / SCENARIO_FILE).is_file():
-            raise ReplayError(f"{where}: no {RUN_FILE} / {SCENARIO_FILE} (expected a run "
-                              "written by a hybrid-nav with replay; run it again)")
+            raise ReplayError(
+                f"{where}: no {RUN_FILE} / {SCENARIO_FILE} (expected a run "
+                "written by a hybrid-nav with replay; run it again)"
+            )
         self.results = self._json(results)
         self.record = self._json(record)
         if not isinstance(self.record, dict) or self.record.get("format") != FORMAT:
@@ -156,8 +175,7 @@ class Run:
         n = len(self.episodes)
         if not 0 <= index < n:
             held = f"episodes 0..{n - 1}" if n else "no episodes"
-            raise ReplayError(f"{self.path}: --episode {index}: not in this run (it holds "
-                              f"{held})")
+            raise ReplayError(f"{self.path}: --episode {index}: not in this run (it holds {held})")
         return self.episodes[index]
 
     def seed(self, index: int) -> int:
@@ -231,8 +249,9 @@ def _logged_tree(logs: list[Any]) -> Any:
     return factory
 
 
-def replay_episode(run_dir: str | Path, index: int, write: bool = True,
-                   btlog: bool = False) -> dict[str, Any]:
+def replay_episode(
+    run_dir: str | Path, index: int, write: bool = True, btlog: bool = False
+) -> dict[str, Any]:
     """Re-run episode ``index`` of the run in ``run_dir`` from its recorded scenario and seed;
     returns (and with ``write`` saves as ``RUN_DIR/replay_I.json``) ``{episode, seed,
     reproduced, differences, recorded, replayed}``. With ``btlog`` also writes the tree's
@@ -245,16 +264,30 @@ def replay_episode(run_dir: str | Path, index: int, write: bool = True,
     seed = run.seed(index)
     kept = _warm_up(run, scenario, index)
     logs: list[Any] = []
-    res = run_episode(scenario, seed, index=index, record_ticks=False, kept=kept,
-                      tree_factory=_logged_tree(logs) if btlog else None)
+    res = run_episode(
+        scenario,
+        seed,
+        index=index,
+        record_ticks=False,
+        kept=kept,
+        tree_factory=_logged_tree(logs) if btlog else None,
+    )
     if logs:
         logs[0].snapshot(res.sim_seconds)  # the statuses the episode's end left
         atomic_write_bytes(run.path / f"episode_{index}.btlog", logs[0].to_bytes())
     replayed = res.as_dict()
     diffs = differences(outcome(recorded), outcome(replayed))
-    doc = {"run": str(run.path), "episode": index, "seed": seed, "reproduced": not diffs,
-           "differences": diffs, "recorded": outcome(recorded), "replayed": outcome(replayed),
-           "ticks": len(res.path), "wall_seconds": round(res.wall_seconds, 3)}
+    doc = {
+        "run": str(run.path),
+        "episode": index,
+        "seed": seed,
+        "reproduced": not diffs,
+        "differences": diffs,
+        "recorded": outcome(recorded),
+        "replayed": outcome(replayed),
+        "ticks": len(res.path),
+        "wall_seconds": round(res.wall_seconds, 3),
+    }
     if write:
         atomic_write_json(run.path / f"replay_{index}.json", doc)
     return doc
@@ -290,8 +323,9 @@ def parse_sets(items: list[str]) -> list[tuple[str, Any]]:
         try:
             value = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            raise ReplayError(f"--set {item}: the value is not YAML ({exc.__class__.__name__})"
-                              ) from None
+            raise ReplayError(
+                f"--set {item}: the value is not YAML ({exc.__class__.__name__})"
+            ) from None
         out.append((key.strip(), value))
     return out
 
@@ -303,38 +337,45 @@ def apply_sets(data: dict[str, Any], sets: list[tuple[str, Any]], source: str) -
     for key, value in sets:
         parts = _split_key(key)
         if parts[0] in ("seed", "episodes"):
-            raise ReplayError(f"--set {key}: the episode's seed is the run's; expected a key of "
-                              "world, tree, controllers, limits or faults")
+            raise ReplayError(
+                f"--set {key}: the episode's seed is the run's; expected a key of "
+                "world, tree, controllers, limits or faults"
+            )
         node: Any = data
         for depth, part in enumerate(parts):
             last = depth == len(parts) - 1
-            at = ".".join(str(p) for p in parts[:depth + 1])
+            at = ".".join(str(p) for p in parts[: depth + 1])
             if isinstance(node, dict) and isinstance(part, str):
-                controller_param = (depth == 2 and parts[0] == "controllers")
+                controller_param = depth == 2 and parts[0] == "controllers"
                 if part not in node and not (last and controller_param):
                     keys = ", ".join(map(str, node)) or "none"
-                    raise ReplayError(f"{source}: --set {key}: no key '{at}'; expected one of "
-                                      f"{keys}")
+                    raise ReplayError(
+                        f"{source}: --set {key}: no key '{at}'; expected one of {keys}"
+                    )
                 if last:
                     node[part] = value
                 else:
                     node = node[part]
             elif isinstance(node, list) and isinstance(part, int):
                 if not 0 <= part < len(node):
-                    raise ReplayError(f"{source}: --set {key}: no item '{at}' (the list has "
-                                      f"{len(node)})")
+                    raise ReplayError(
+                        f"{source}: --set {key}: no item '{at}' (the list has {len(node)})"
+                    )
                 if last:
                     node[part] = value
                 else:
                     node = node[part]
             else:
-                raise ReplayError(f"{source}: --set {key}: '{at}' does not exist (its parent "
-                                  f"is {type(node).__name__})")
+                raise ReplayError(
+                    f"{source}: --set {key}: '{at}' does not exist (its parent "
+                    f"is {type(node).__name__})"
+                )
     return data
 
 
-def counterfactual(run_dir: str | Path, index: int, from_tick: int, sets: list[str],
-                   write: bool = True) -> dict[str, Any]:
+def counterfactual(
+    run_dir: str | Path, index: int, from_tick: int, sets: list[str], write: bool = True
+) -> dict[str, Any]:
     """Episode ``index`` re-run exactly to tick ``from_tick``, then with ``sets`` applied to
     its scenario; returns (and with ``write`` saves as ``RUN_DIR/replay_I_from_N.json``) the
     recorded outcome beside the new one. ``sets``: ``KEY=VALUE`` strings (:func:`parse_sets`).
@@ -347,8 +388,10 @@ def counterfactual(run_dir: str | Path, index: int, from_tick: int, sets: list[s
     if from_tick < 0:
         raise ReplayError(f"--from-tick {from_tick}: expected a tick >= 0")
     if ticks is not None and from_tick >= ticks:
-        raise ReplayError(f"{run.path}: --from-tick {from_tick}: beyond episode {index}, which "
-                          f"ran ticks 0..{ticks - 1}")
+        raise ReplayError(
+            f"{run.path}: --from-tick {from_tick}: beyond episode {index}, which "
+            f"ran ticks 0..{ticks - 1}"
+        )
     parsed = parse_sets(list(sets))
     source = str(run.scenario_file)
     data = run.scenario_data()
@@ -362,26 +405,43 @@ def counterfactual(run_dir: str | Path, index: int, from_tick: int, sets: list[s
     if from_tick > 0:
         for key, _ in parsed:
             if _split_key(key)[0] not in SWITCHABLE:
-                raise ReplayError(f"--set {key}: cannot change from tick {from_tick} (the "
-                                  "world is built at tick 0); expected --from-tick 0 or a key "
-                                  f"of {', '.join(SWITCHABLE)}")
+                raise ReplayError(
+                    f"--set {key}: cannot change from tick {from_tick} (the "
+                    "world is built at tick 0); expected --from-tick 0 or a key "
+                    f"of {', '.join(SWITCHABLE)}"
+                )
     seed = run.seed(index)
     kept = _warm_up(run, original, index)
     if from_tick == 0:
         res = run_episode(changed, seed, index=index, record_ticks=True, kept=kept)
     else:
-        res = run_episode(original, seed, index=index, record_ticks=True, kept=kept,
-                          switch_at_tick=(from_tick, changed))
+        res = run_episode(
+            original,
+            seed,
+            index=index,
+            record_ticks=True,
+            kept=kept,
+            switch_at_tick=(from_tick, changed),
+        )
     if from_tick >= len(res.path):
-        raise ReplayError(f"{run.path}: --from-tick {from_tick}: beyond episode {index}, which "
-                          f"ran ticks 0..{len(res.path) - 1}")
+        raise ReplayError(
+            f"{run.path}: --from-tick {from_tick}: beyond episode {index}, which "
+            f"ran ticks 0..{len(res.path) - 1}"
+        )
     new = res.as_dict()
     doc = {
-        "run": str(run.path), "episode": index, "seed": seed, "from_tick": from_tick,
-        "from_t_s": res.path[from_tick][0], "set": {k: v for k, v in parsed},
-        "original": outcome(recorded), "new": outcome(new),
-        "differences": [{"key": d["key"], "original": d["recorded"], "new": d["replayed"]}
-                        for d in differences(outcome(recorded), outcome(new))],
+        "run": str(run.path),
+        "episode": index,
+        "seed": seed,
+        "from_tick": from_tick,
+        "from_t_s": res.path[from_tick][0],
+        "set": {k: v for k, v in parsed},
+        "original": outcome(recorded),
+        "new": outcome(new),
+        "differences": [
+            {"key": d["key"], "original": d["recorded"], "new": d["replayed"]}
+            for d in differences(outcome(recorded), outcome(new))
+        ],
         "ticks": {"original": ticks, "new": len(res.path)},
     }
     if write:
@@ -392,8 +452,7 @@ def counterfactual(run_dir: str | Path, index: int, from_tick: int, sets: list[s
 # ------------------------------------------------------------------------------ CLI
 def _describe(o: dict[str, Any]) -> str:
     phases = o.get("phases") or []
-    names = ",".join(p.get("name", "?") for p in phases[:12]) + ("..." if len(phases) > 12
-                                                                  else "")
+    names = ",".join(p.get("name", "?") for p in phases[:12]) + ("..." if len(phases) > 12 else "")
     verdict = "success" if o.get("success") else f"failure {o.get('failure')}"
     return f"{verdict}, {o.get('sim_seconds')} sim s, {len(phases)} phases ({names})"
 
@@ -407,14 +466,20 @@ def cmd_replay(args: Any) -> int:
         doc = replay_episode(args.run_dir, args.episode, btlog=args.btlog)
         out = Path(args.run_dir) / f"replay_{args.episode}.json"
         if doc["reproduced"]:
-            print(f"episode {args.episode} (seed {doc['seed']}): reproduced: "
-                  f"{_describe(doc['replayed'])}; wrote {out}")
+            print(
+                f"episode {args.episode} (seed {doc['seed']}): reproduced: "
+                f"{_describe(doc['replayed'])}; wrote {out}"
+            )
             return 0
-        print(f"episode {args.episode} (seed {doc['seed']}): NOT reproduced, "
-              f"{len(doc['differences'])} differences; wrote {out}")
+        print(
+            f"episode {args.episode} (seed {doc['seed']}): NOT reproduced, "
+            f"{len(doc['differences'])} differences; wrote {out}"
+        )
         for d in doc["differences"][:10]:
-            print(f"  {d['key']}: recorded {json.dumps(d['recorded'])}, replayed "
-                  f"{json.dumps(d['replayed'])}")
+            print(
+                f"  {d['key']}: recorded {json.dumps(d['recorded'])}, replayed "
+                f"{json.dumps(d['replayed'])}"
+            )
         return 1
     tick = args.from_tick or 0
     doc = counterfactual(args.run_dir, args.episode, tick, list(args.set or []))
@@ -429,24 +494,47 @@ def cmd_replay(args: Any) -> int:
 
 def add_parsers(sub: Any) -> None:
     p = sub.add_parser(
-        "replay", help="re-run a run's episode (exactly, or from a tick with changes)",
+        "replay",
+        help="re-run a run's episode (exactly, or from a tick with changes)",
         description="Re-run episode I of a run folder from its recorded scenario and seed and "
         "check the outcome is the recorded one (RUN_DIR/replay_I.json); with --from-tick N "
         "and/or --set KEY=VALUE, re-run it exactly to tick N, then with the change, and write "
-        "both outcomes (RUN_DIR/replay_I_from_N.json).")
+        "both outcomes (RUN_DIR/replay_I_from_N.json).",
+    )
     p.add_argument("run_dir", help="the --out folder of 'hybrid-nav run'")
     p.add_argument("--episode", type=int, required=True, help="episode index (0-based)")
-    p.add_argument("--from-tick", type=int, default=None,
-                   help="switch to the changed scenario at this tick (default 0 with --set)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="a scenario key to change, e.g. controllers.dock=sarsa (repeatable; "
-                   "YAML values)")
-    p.add_argument("--btlog", action="store_true",
-                   help="also write RUN_DIR/episode_I.btlog: the tree's status transitions for "
-                   "Groot2's log replay (simulated time)")
+    p.add_argument(
+        "--from-tick",
+        type=int,
+        default=None,
+        help="switch to the changed scenario at this tick (default 0 with --set)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a scenario key to change, e.g. controllers.dock=sarsa (repeatable; YAML values)",
+    )
+    p.add_argument(
+        "--btlog",
+        action="store_true",
+        help="also write RUN_DIR/episode_I.btlog: the tree's status transitions for "
+        "Groot2's log replay (simulated time)",
+    )
     p.set_defaults(func=cmd_replay)
 
 
-__all__ = ["COMPARED", "ReplayError", "Run", "RunRecord", "apply_sets", "counterfactual",
-           "differences", "parse_sets", "replay_episode", "resolved_scenario",
-           "switch_scenario"]
+__all__ = [
+    "COMPARED",
+    "ReplayError",
+    "Run",
+    "RunRecord",
+    "apply_sets",
+    "counterfactual",
+    "differences",
+    "parse_sets",
+    "replay_episode",
+    "resolved_scenario",
+    "switch_scenario",
+]

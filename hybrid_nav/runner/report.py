@@ -87,10 +87,12 @@ class FrameCapture:
         """Record the frames of tick ``tick`` (ticks are captured in order, each once)."""
         del tick  # the position in the lists is the tick
         s = self.sensors
-        self.omni.append(self._index("omni", getattr(s, "last_omni_frame", None),
-                                     OMNI_JPEG_QUALITY))
-        self.forward.append(self._index("forward", getattr(s, "last_forward_frame", None),
-                                        FORWARD_JPEG_QUALITY))
+        self.omni.append(
+            self._index("omni", getattr(s, "last_omni_frame", None), OMNI_JPEG_QUALITY)
+        )
+        self.forward.append(
+            self._index("forward", getattr(s, "last_forward_frame", None), FORWARD_JPEG_QUALITY)
+        )
 
 
 def _finite(value: Any) -> Any:
@@ -125,16 +127,26 @@ def _marks(episode: dict[str, Any], ticks: list[dict[str, Any]]) -> list[dict[st
             marks.append({"t": float(tk["t"]), "kind": "failure", "label": f"/failure = {code}"})
         last = code
     if not episode.get("success") and ticks:
-        marks.append({"t": float(ticks[-1]["t"]), "kind": "failure",
-                      "label": f"episode failed: {episode.get('failure')}"})
+        marks.append(
+            {
+                "t": float(ticks[-1]["t"]),
+                "kind": "failure",
+                "label": f"episode failed: {episode.get('failure')}",
+            }
+        )
     marks.sort(key=lambda m: m["t"])
     return marks
 
 
-def report_html(title: str, episode: dict[str, Any], structure: list[dict[str, Any]],
-                ticks: list[dict[str, Any]], frames: FrameCapture | None = None,
-                top_view: np.ndarray | None = None,
-                arena_size: tuple[float, float] = (6.0, 6.0)) -> str:
+def report_html(
+    title: str,
+    episode: dict[str, Any],
+    structure: list[dict[str, Any]],
+    ticks: list[dict[str, Any]],
+    frames: FrameCapture | None = None,
+    top_view: np.ndarray | None = None,
+    arena_size: tuple[float, float] = (6.0, 6.0),
+) -> str:
     """The page of one episode as a string (see the module's docstring).
 
     Args:
@@ -149,8 +161,25 @@ def report_html(title: str, episode: dict[str, Any], structure: list[dict[str, A
     """
     import cv2
 
-    slim = [{k: tk[k] for k in ("t", "status", "running", "phase", "pose", "failure", "landmark",
-                                "forward_landmark", "nodes", "bb") if k in tk} for tk in ticks]
+    slim = [
+        {
+            k: tk[k]
+            for k in (
+                "t",
+                "status",
+                "running",
+                "phase",
+                "pose",
+                "failure",
+                "landmark",
+                "forward_landmark",
+                "nodes",
+                "bb",
+            )
+            if k in tk
+        }
+        for tk in ticks
+    ]
     top = None
     if top_view is not None:
         img = np.ascontiguousarray(np.asarray(top_view)[..., :3][..., ::-1])
@@ -177,18 +206,28 @@ def report_html(title: str, episode: dict[str, Any], structure: list[dict[str, A
     blob = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False)
     blob = blob.replace("</", "<\\/")
     # the data last: nothing in it is taken for a placeholder
-    return (_PAGE.replace("__TITLE__", html.escape(title))
-            .replace("__SCRIPT__", _SCRIPT).replace("__DATA__", blob))
+    return (
+        _PAGE.replace("__TITLE__", html.escape(title))
+        .replace("__SCRIPT__", _SCRIPT)
+        .replace("__DATA__", blob)
+    )
 
 
-def write_report(path: str | Path, title: str, episode: dict[str, Any],
-                 structure: list[dict[str, Any]], ticks: list[dict[str, Any]],
-                 frames: FrameCapture | None = None, top_view: np.ndarray | None = None,
-                 arena_size: tuple[float, float] = (6.0, 6.0)) -> Path:
+def write_report(
+    path: str | Path,
+    title: str,
+    episode: dict[str, Any],
+    structure: list[dict[str, Any]],
+    ticks: list[dict[str, Any]],
+    frames: FrameCapture | None = None,
+    top_view: np.ndarray | None = None,
+    arena_size: tuple[float, float] = (6.0, 6.0),
+) -> Path:
     """Write :func:`report_html` to ``path`` atomically; returns the path."""
     path = Path(path)
-    atomic_write_text(path, report_html(title, episode, structure, ticks, frames, top_view,
-                                        arena_size))
+    atomic_write_text(
+        path, report_html(title, episode, structure, ticks, frames, top_view, arena_size)
+    )
     return path
 
 
@@ -197,12 +236,17 @@ def write_index(path: str | Path, scenario_name: str, episodes: list[dict[str, A
     outcome, sim seconds and failure."""
     rows = []
     for i, e in enumerate(episodes):
-        verdict = "success" if e["success"] else html.escape(
-            f"{e.get('failure')}: {e.get('failure_detail') or ''}".rstrip(": "))
+        verdict = (
+            "success"
+            if e["success"]
+            else html.escape(f"{e.get('failure')}: {e.get('failure_detail') or ''}".rstrip(": "))
+        )
         colour = STATUS_COLOURS["SUCCESS" if e["success"] else "FAILURE"]
-        rows.append(f'<tr><td><a href="report_{i}.html">episode {i}</a></td>'
-                    f'<td>{e["seed"]}</td><td style="color:{colour}">{verdict}</td>'
-                    f'<td>{e["sim_seconds"]:.1f}</td></tr>')
+        rows.append(
+            f'<tr><td><a href="report_{i}.html">episode {i}</a></td>'
+            f'<td>{e["seed"]}</td><td style="color:{colour}">{verdict}</td>'
+            f"<td>{e['sim_seconds']:.1f}</td></tr>"
+        )
     n = len(episodes)
     ok = sum(1 for e in episodes if e["success"])
     name = html.escape(scenario_name)

@@ -56,10 +56,17 @@ class RerunRecorder:
         name: the recording's name (scenario and episode).
     """
 
-    def __init__(self, path: str | Path, ctx: Any, structure: list[dict[str, Any]],
-                 top_view: np.ndarray | None, arena_size: tuple[float, float],
-                 faults: list[dict[str, Any]], name: str = "episode",
-                 live: bool = False) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        ctx: Any,
+        structure: list[dict[str, Any]],
+        top_view: np.ndarray | None,
+        arena_size: tuple[float, float],
+        faults: list[dict[str, Any]],
+        name: str = "episode",
+        live: bool = False,
+    ) -> None:
         import rerun as rr
 
         self.rr = rr
@@ -91,8 +98,13 @@ class RerunRecorder:
         self._wrap_actions(ctx)
         rec = self.rec
         if top_view is not None:
-            rec.log("top/arena", rr.EncodedImage(contents=_jpeg(np.asarray(top_view), 80, 4096),
-                                                 media_type="image/jpeg"), static=True)
+            rec.log(
+                "top/arena",
+                rr.EncodedImage(
+                    contents=_jpeg(np.asarray(top_view), 80, 4096), media_type="image/jpeg"
+                ),
+                static=True,
+            )
         edges = [(str(n["id"]), str(c)) for n in structure for c in n["children"]]
         rec.log("tree", rr.GraphEdges(edges=edges, graph_type="directed"), static=True)
 
@@ -102,12 +114,14 @@ class RerunRecorder:
         drive = getattr(ctx, "drive", None)
         grasp = getattr(ctx, "apply_grasp", None)
         if drive is not None:
+
             def recorded_drive(v: float, omega: float) -> None:
                 self._action = (float(v), float(omega))
                 drive(v, omega)
 
             ctx.drive = recorded_drive
         if grasp is not None:
+
             def recorded_grasp(action: np.ndarray) -> None:
                 self._grasp = np.asarray(action, dtype=float).copy()
                 grasp(action)
@@ -142,8 +156,9 @@ class RerunRecorder:
         ranges = getattr(self._percept(), "ranges", None)
         if ranges is not None:
             strips = []
-            for b, d in zip(np.asarray(ranges.bearings_deg), np.asarray(ranges.distances),
-                            strict=False):
+            for b, d in zip(
+                np.asarray(ranges.bearings_deg), np.asarray(ranges.distances), strict=False
+            ):
                 a = yaw + math.radians(float(b))
                 r = (float(d) + 0.3) * s
                 strips.append(((u, v), (u + r * math.cos(a), v - r * math.sin(a))))
@@ -165,8 +180,10 @@ class RerunRecorder:
             board["/" + key] = record.get(key)
         if any(self._board.get(key, object()) != val for key, val in board.items()):
             self._board.update(board)
-            self._row("blackboard", "\n".join(f"{key}: {json.dumps(val)}" for key, val in
-                                               sorted(self._board.items())))
+            self._row(
+                "blackboard",
+                "\n".join(f"{key}: {json.dumps(val)}" for key, val in sorted(self._board.items())),
+            )
 
     def _percept(self) -> Any:
         import py_trees
@@ -176,11 +193,16 @@ class RerunRecorder:
     def _cameras(self) -> None:
         sensors = getattr(self.ctx, "sensors", None)
         percept = self._percept()
-        for kind, attr, quality in (("omni", "last_omni_frame", OMNI_JPEG_QUALITY),
-                                    ("forward", "last_forward_frame", FORWARD_JPEG_QUALITY)):
+        for kind, attr, quality in (
+            ("omni", "last_omni_frame", OMNI_JPEG_QUALITY),
+            ("forward", "last_forward_frame", FORWARD_JPEG_QUALITY),
+        ):
             frame = getattr(sensors, attr, None)
-            if frame is None or getattr(frame, "rgb", None) is None or \
-                    self._frames.get(kind) is frame:
+            if (
+                frame is None
+                or getattr(frame, "rgb", None) is None
+                or self._frames.get(kind) is frame
+            ):
                 continue
             self._frames[kind] = frame
             self._row(f"camera/{kind}", _jpeg(np.asarray(frame.rgb), quality, 4096))
@@ -216,44 +238,51 @@ class RerunRecorder:
         labels = [n["name"] for n in self.structure]
         for entity, rows in self._rows.items():
             times = np.array([r[0] for r in rows])
-            indexes = [rr.TimeColumn("sim_time", duration=times),
-                       rr.TimeColumn("tick", sequence=np.array([r[1] for r in rows]))]
+            indexes = [
+                rr.TimeColumn("sim_time", duration=times),
+                rr.TimeColumn("tick", sequence=np.array([r[1] for r in rows])),
+            ]
             vals = [r[2] for r in rows]
             n = len(rows)
             if entity.startswith("camera/") and not entity.endswith("/outline"):
-                cols = rr.EncodedImage.columns(blob=[v[0] for v in vals],
-                                               media_type=["image/jpeg"] * n)
+                cols = rr.EncodedImage.columns(
+                    blob=[v[0] for v in vals], media_type=["image/jpeg"] * n
+                )
             elif entity.endswith("/outline") or entity == "top/rays":
                 cols = rr.LineStrips2D.columns(
-                    strips=[strip for v in vals for strip in v[0]]).partition(
-                    [len(v[0]) for v in vals])
+                    strips=[strip for v in vals for strip in v[0]]
+                ).partition([len(v[0]) for v in vals])
             elif entity == "top/robot":
-                cols = rr.Arrows2D.columns(origins=[v[0] for v in vals],
-                                           vectors=[v[1] for v in vals],
-                                           colors=[(0, 0, 0)] * n)
+                cols = rr.Arrows2D.columns(
+                    origins=[v[0] for v in vals],
+                    vectors=[v[1] for v in vals],
+                    colors=[(0, 0, 0)] * n,
+                )
             elif entity == "controller/grasp":
                 cols = rr.Scalars.columns(scalars=[x for v in vals for x in v[0]]).partition(
-                    [len(v[0]) for v in vals])
+                    [len(v[0]) for v in vals]
+                )
             elif entity.startswith("controller/"):
                 cols = rr.Scalars.columns(scalars=[v[0] for v in vals])
             elif entity == "tree":
                 cols = rr.GraphNodes.columns(
-                    node_ids=ids * n, labels=labels * n,
+                    node_ids=ids * n,
+                    labels=labels * n,
                     colors=[colours.get(st, (97, 97, 97)) for v in vals for st in v[0]],
                 ).partition([len(ids)] * n)
             elif entity == "blackboard":
                 cols = rr.TextDocument.columns(text=[v[0] for v in vals])
             elif entity == "events":
-                cols = rr.TextLog.columns(text=[v[0] for v in vals],
-                                          level=[v[1] for v in vals])
+                cols = rr.TextLog.columns(text=[v[0] for v in vals], level=[v[1] for v in vals])
             else:  # pragma: no cover - every entity above is handled
                 raise ValueError(f"no columns for {entity}")
             rec.send_columns(entity, indexes=indexes, columns=cols)
         self._rows.clear()
 
     # ------------------------------------------------------------------ end
-    def close(self, episode: dict[str, Any] | None,
-              path: list[tuple[float, float, float, str | None]]) -> Path:
+    def close(
+        self, episode: dict[str, Any] | None, path: list[tuple[float, float, float, str | None]]
+    ) -> Path:
         """Log the path by phase, the faults and the outcome; write the file; returns it."""
         rr, rec = self.rr, self.rec
         if rec is None:
@@ -263,24 +292,27 @@ class RerunRecorder:
             start = 0
             for k in range(1, len(path) + 1):
                 if k == len(path) or path[k][3] != path[start][3]:
-                    strips.append([self._top(x, y) for _, x, y, _ in path[max(start - 1, 0):k]])
+                    strips.append([self._top(x, y) for _, x, y, _ in path[max(start - 1, 0) : k]])
                     colours.append(_rgb(PHASE_COLOURS.get(path[start][3], "#212121")))
                     start = k
             rec.log("top/path", rr.LineStrips2D(strips, colors=colours), static=True)
             times = np.array([p[0] for p in path])
             hits = []
             for f in self.faults:
-                j = int(np.clip(np.searchsorted(times, float(f.get("t_s", 0.0))), 0,
-                                len(path) - 1))
+                j = int(np.clip(np.searchsorted(times, float(f.get("t_s", 0.0))), 0, len(path) - 1))
                 hits.append(self._top(path[j][1], path[j][2]))
             if hits:
-                rec.log("top/faults", rr.Points2D(hits, colors=[[255, 235, 59]], radii=6),
-                        static=True)
+                rec.log(
+                    "top/faults", rr.Points2D(hits, colors=[[255, 235, 59]], radii=6), static=True
+                )
         if episode is not None:
             self._t = float(episode["sim_seconds"])
             self._k += 1
-            verdict = "success" if episode["success"] else (
-                f"failure {episode['failure']}: {episode.get('failure_detail') or ''}")
+            verdict = (
+                "success"
+                if episode["success"]
+                else (f"failure {episode['failure']}: {episode.get('failure_detail') or ''}")
+            )
             self._row("events", f"episode {verdict}", "INFO" if episode["success"] else "ERROR")
         self._send()
         rec.flush()

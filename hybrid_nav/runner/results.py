@@ -32,9 +32,16 @@ from typing import Any
 
 from hybrid_nav.fileio import atomic_write_text
 
-__all__ = ["Clock", "emit", "git_state", "provenance", "result_text", "script_argv",
-           "seed_ranges",
-           "write_result"]
+__all__ = [
+    "Clock",
+    "emit",
+    "git_state",
+    "provenance",
+    "result_text",
+    "script_argv",
+    "seed_ranges",
+    "write_result",
+]
 
 PROVENANCE_KEY = "provenance"
 """The key of the provenance record in a result document."""
@@ -70,11 +77,23 @@ def git_state(where: str | Path | None = None) -> tuple[str | None, bool | None]
     missing."""
     root = Path(where) if where is not None else Path(__file__).resolve().parents[2]
     try:
-        sha = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain",
-                                "--untracked-files=no"], capture_output=True, text=True,
-                               timeout=10, check=True).stdout.strip() != ""
+        sha = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = (
+            subprocess.run(
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+            ).stdout.strip()
+            != ""
+        )
     except (OSError, subprocess.SubprocessError):
         return None, None
     return (sha or None), (dirty if sha else None)
@@ -105,8 +124,9 @@ def script_argv(script: str | Path, argv: Sequence[str] | None) -> list[str]:
     return [shown, *argv]
 
 
-def provenance(seeds: Sequence[int] | None, clock: Clock,
-               argv: Sequence[str] | None = None) -> dict[str, Any]:
+def provenance(
+    seeds: Sequence[int] | None, clock: Clock, argv: Sequence[str] | None = None
+) -> dict[str, Any]:
     """The provenance record of a result (see the module docstring).
 
     Args:
@@ -121,26 +141,40 @@ def provenance(seeds: Sequence[int] | None, clock: Clock,
 
     sha, dirty = git_state()
     args = list(sys.argv if argv is None else argv)
-    return {"git_sha": sha, "git_dirty": dirty,
-            "seeds": None if seeds is None else seed_ranges(seeds),
-            "wall_s": round(clock.wall_s, 3), "cpu_s": round(clock.cpu_s, 3),
-            "command": shlex.join(["python", *args]) if args else "",
-            "python": platform.python_version(),
-            "hybrid_nav": getattr(hybrid_nav, "__version__", None),
-            "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
+    return {
+        "git_sha": sha,
+        "git_dirty": dirty,
+        "seeds": None if seeds is None else seed_ranges(seeds),
+        "wall_s": round(clock.wall_s, 3),
+        "cpu_s": round(clock.cpu_s, 3),
+        "command": shlex.join(["python", *args]) if args else "",
+        "python": platform.python_version(),
+        "hybrid_nav": getattr(hybrid_nav, "__version__", None),
+        "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
 
 
-def result_text(result: dict[str, Any], seeds: Sequence[int] | None, clock: Clock,
-                argv: Sequence[str] | None = None, indent: int | None = 2) -> str:
+def result_text(
+    result: dict[str, Any],
+    seeds: Sequence[int] | None,
+    clock: Clock,
+    argv: Sequence[str] | None = None,
+    indent: int | None = 2,
+) -> str:
     """``result`` with its provenance (under :data:`PROVENANCE_KEY`, last) as JSON text."""
     doc = {k: v for k, v in result.items() if k != PROVENANCE_KEY}
     doc[PROVENANCE_KEY] = provenance(seeds, clock, argv)
     return json.dumps(doc, indent=indent) + "\n"
 
 
-def write_result(path: str | Path, result: dict[str, Any], seeds: Sequence[int] | None,
-                 clock: Clock, argv: Sequence[str] | None = None,
-                 indent: int | None = 2) -> str:
+def write_result(
+    path: str | Path,
+    result: dict[str, Any],
+    seeds: Sequence[int] | None,
+    clock: Clock,
+    argv: Sequence[str] | None = None,
+    indent: int | None = 2,
+) -> str:
     """Write ``result`` with its provenance to ``path`` atomically; return the text written.
 
     Args:
@@ -156,9 +190,14 @@ def write_result(path: str | Path, result: dict[str, Any], seeds: Sequence[int] 
     return text
 
 
-def emit(result: dict[str, Any], seeds: Sequence[int] | None, clock: Clock,
-         path: str | Path | None = None, argv: Sequence[str] | None = None,
-         indent: int | None = 2) -> str:
+def emit(
+    result: dict[str, Any],
+    seeds: Sequence[int] | None,
+    clock: Clock,
+    path: str | Path | None = None,
+    argv: Sequence[str] | None = None,
+    indent: int | None = 2,
+) -> str:
     """Print ``result`` with its provenance as JSON on stdout (a bench script's output) and,
     with ``path``, write the same text there atomically. Returns the text."""
     text = result_text(result, seeds, clock, argv, indent)

@@ -36,15 +36,21 @@ if TYPE_CHECKING:
 class SimEpisode(LookAlikes):
     """The context of one simulated episode: a :class:`World`, its sensors and controllers."""
 
-    def __init__(self, world: World, controllers: Mapping[str, Any] | None = None,
-                 rng: np.random.Generator | None = None, tick_period: float = 0.1,
-                 sensors: NavSensors | None = None,
-                 kept: dict[str, Controller] | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        controllers: Mapping[str, Any] | None = None,
+        rng: np.random.Generator | None = None,
+        tick_period: float = 0.1,
+        sensors: NavSensors | None = None,
+        kept: dict[str, Controller] | None = None,
+    ) -> None:
         """``controllers``: phase -> ``name`` or ``{name: NAME, PARAM: VALUE}`` (a scenario's
         choice). ``kept``: a run's controllers that live across episodes (``persistent`` ones,
         such as a learner learning online), shared by the episodes of one run."""
-        super().__init__(rng=rng if rng is not None else np.random.default_rng(0),
-                         tick_period=tick_period)
+        super().__init__(
+            rng=rng if rng is not None else np.random.default_rng(0), tick_period=tick_period
+        )
         # the simulator only with a world (validating a scenario imports this module)
         from hybrid_nav.sensing.sensors import NavSensors
         from hybrid_nav.sim.robot import Robot
@@ -109,8 +115,9 @@ class SimEpisode(LookAlikes):
         if omni:
             # omni == "fallback": only when the forward camera misses the landmark (Dock-v0's
             # way); a rejected station needs the panorama, so then the omni camera renders
-            percept = sensors.sense(keep_image=bool(self.rejected), forward=forward,
-                                    omni_fallback=omni == "fallback")
+            percept = sensors.sense(
+                keep_image=bool(self.rejected), forward=forward, omni_fallback=omni == "fallback"
+            )
             if self.rejected and percept.panorama is not None:  # skip rejected stations' blobs
                 candidates = sensors.detector.detect_all(percept.panorama)
                 percept.panorama = None
@@ -118,19 +125,32 @@ class SimEpisode(LookAlikes):
                 candidates = [percept.landmark] if percept.landmark.in_sight else []
             fresh = omni is True  # a panorama rendered now (the fallback may reuse the last)
             percept.landmark = next(
-                (c for c in candidates if not self._at_rejected(c)
-                 and not (fresh and self._look_alike_afar(c, percept.ranges))),
-                LandmarkObservation.not_seen())
+                (
+                    c
+                    for c in candidates
+                    if not self._at_rejected(c)
+                    and not (fresh and self._look_alike_afar(c, percept.ranges))
+                ),
+                LandmarkObservation.not_seen(),
+            )
             self._last_landmark = percept.landmark
         else:
             robot = self.world.robot
             fwd = sensors.forward_landmark() if forward else None
-            percept = NavPercept(self._last_landmark, robot.ranges(), robot.bumper_contacts(),
-                                 self.world.time, None, fwd)
-        self._sensor_port.publish(getattr(sensors, "last_omni_frame", None) if omni else None,
-                                  getattr(sensors, "last_forward_frame", None) if forward
-                                  else None,
-                                  percept.landmark if omni else None, percept.forward)
+            percept = NavPercept(
+                self._last_landmark,
+                robot.ranges(),
+                robot.bumper_contacts(),
+                self.world.time,
+                None,
+                fwd,
+            )
+        self._sensor_port.publish(
+            getattr(sensors, "last_omni_frame", None) if omni else None,
+            getattr(sensors, "last_forward_frame", None) if forward else None,
+            percept.landmark if omni else None,
+            percept.forward,
+        )
         return percept
 
     def drive(self, v: float, omega: float) -> None:
@@ -147,8 +167,9 @@ class SimEpisode(LookAlikes):
             choice = self.controller_names.get(phase)
             if choice is None:
                 raise KeyError(f"no controller configured for phase '{phase}'")
-            self._controllers[phase] = controller_from_choice(phase, choice, self.kept,
-                                                              self.control_context)
+            self._controllers[phase] = controller_from_choice(
+                phase, choice, self.kept, self.control_context
+            )
         return self._controllers[phase]
 
     def approach_obs(self, percept: NavPercept) -> np.ndarray:
@@ -159,8 +180,9 @@ class SimEpisode(LookAlikes):
         if ctrl is None and self.controller_names.get("approach") is not None:
             ctrl = self.controller("approach")
         if getattr(ctrl, "spec", APPROACH) is PAN_TILT_APPROACH:
-            return PAN_TILT_APPROACH.encode(self._pan_tilt().sense(), percept.ranges,
-                                            percept.bumper)
+            return PAN_TILT_APPROACH.encode(
+                self._pan_tilt().sense(), percept.ranges, percept.bumper
+            )
         return APPROACH.encode(percept)
 
     def _pan_tilt(self) -> Any:
@@ -199,8 +221,9 @@ class SimEpisode(LookAlikes):
     def gripper(self) -> GripperReading:
         return self.world.robot.gripper()
 
-    def staging_goal(self, percept: NavPercept, standoff: float
-                     ) -> tuple[float, float, float] | None:
+    def staging_goal(
+        self, percept: NavPercept, standoff: float
+    ) -> tuple[float, float, float] | None:
         gap, normal, found = self.face(percept)
         if not found:
             return None

@@ -157,8 +157,9 @@ class SweepSpec(_Strict):
     @model_validator(mode="after")
     def _one_base(self) -> SweepSpec:
         if (self.scenario is None) == (self.worlds is None):
-            raise ValueError("give exactly one of scenario: (a name or path) and worlds: "
-                             "{sampler_seed, n}")
+            raise ValueError(
+                "give exactly one of scenario: (a name or path) and worlds: {sampler_seed, n}"
+            )
         if self.grid is not None and self.random is not None:
             raise ValueError("give grid: or random:, not both")
         return self
@@ -195,19 +196,27 @@ def load_spec(path: str | Path) -> SweepSpec:
         where = f" (line {mark.line + 1})" if mark is not None else ""
         raise SweepError(f"{source}: <yaml>{where}: malformed YAML") from None
     if not isinstance(data, dict):
-        raise SweepError(f"{source}: <top>: expected a mapping with scenario: or worlds:, "
-                         f"grid: or random:, seeds:, episodes:")
+        raise SweepError(
+            f"{source}: <top>: expected a mapping with scenario: or worlds:, "
+            f"grid: or random:, seeds:, episodes:"
+        )
     try:
         return SweepSpec.model_validate(dict(data))
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and (
-            "[" in p or p in {"int", "float", "list", "dict", "str", "Range"})))
+        loc = tuple(
+            p
+            for p in err["loc"]
+            if not (
+                isinstance(p, str)
+                and ("[" in p or p in {"int", "float", "list", "dict", "str", "Range"})
+            )
+        )
         msg = _pydantic_message(err)
         if loc[:1] == ("seeds",):
             msg = "expected a positive count of seeds or a list of integer seeds"
         if err["type"] == "extra_forbidden" and len(loc) == 1:
-            msg = ("unknown key; expected one of " + ", ".join(SweepSpec.model_fields))
+            msg = "unknown key; expected one of " + ", ".join(SweepSpec.model_fields)
         raise SweepError(error_line(source, loc, msg, data)) from None
 
 
@@ -220,8 +229,10 @@ def set_key(data: dict[str, Any], key: str, value: Any) -> None:
     for depth, part in enumerate(parts[:-1]):
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
-                raise KeyError(f"{'.'.join(parts[:depth + 1])}: no list item {part} "
-                               f"(the base has {len(node)})")
+                raise KeyError(
+                    f"{'.'.join(parts[: depth + 1])}: no list item {part} "
+                    f"(the base has {len(node)})"
+                )
             node = node[int(part)]
             continue
         child = node.get(part)
@@ -230,7 +241,7 @@ def set_key(data: dict[str, Any], key: str, value: Any) -> None:
         elif isinstance(child, str) and depth == 1 and parts[0] == "controllers":
             child = node[part] = {"name": child}
         elif not isinstance(child, dict | list):
-            raise KeyError(f"{'.'.join(parts[:depth + 1])}: is {child!r}, not a mapping")
+            raise KeyError(f"{'.'.join(parts[: depth + 1])}: is {child!r}, not a mapping")
         node = child
     last = parts[-1]
     if isinstance(node, list):
@@ -256,8 +267,7 @@ def _draw(rng: Any, choice: Range | list[Any]) -> Any:
     integer = isinstance(choice.low, int) and isinstance(choice.high, int)
     if choice.log:
         value = math.exp(float(rng.uniform(math.log(choice.low), math.log(choice.high))))
-        return min(max(round(value), choice.low), choice.high) if integer else float(
-            f"{value:.6g}")
+        return min(max(round(value), choice.low), choice.high) if integer else float(f"{value:.6g}")
     if integer:
         return int(rng.integers(choice.low, choice.high + 1))
     return round(float(rng.uniform(choice.low, choice.high)), 6)
@@ -278,23 +288,25 @@ def grid_params(spec: SweepSpec) -> list[dict[str, Any]]:
     are listed, ``random.n`` draws, or one empty cell."""
     if spec.grid is not None:
         keys = list(spec.grid)
-        return [dict(zip(keys, combo, strict=True))
-                for combo in itertools.product(*(spec.grid[k] for k in keys))]
+        return [
+            dict(zip(keys, combo, strict=True))
+            for combo in itertools.product(*(spec.grid[k] for k in keys))
+        ]
     if spec.random is not None:
         return draw_space(spec.random.space, spec.random.n, spec.random.seed)
     return [{}]
 
 
-def base_scenarios(spec: SweepSpec, spec_path: str) -> list[tuple[dict[str, Any], dict[str, Any],
-                                                                   str]]:
+def base_scenarios(
+    spec: SweepSpec, spec_path: str
+) -> list[tuple[dict[str, Any], dict[str, Any], str]]:
     """``(params, data, source)`` of each base: the named scenario, or each sampled world
     (its params ``{"world": NAME}``)."""
     if spec.worlds is not None:
         from hybrid_nav.sim.sampling import sample_scenarios
 
         worlds = sample_scenarios(spec.worlds.n, spec.worlds.sampler_seed)
-        return [({"world": d["name"]}, _plain(d), f"<sampled world {d['seed']}>")
-                for d in worlds]
+        return [({"world": d["name"]}, _plain(d), f"<sampled world {d['seed']}>") for d in worlds]
     name = str(spec.scenario)
     path = Path(name)
     if not path.is_absolute() and not path.exists() and len(path.parts) > 1:
@@ -348,8 +360,9 @@ def portable(cell: Cell) -> dict[str, Any]:
 
 def cell_id(cell: Cell, seeds: list[int], episodes: int) -> str:
     """A stable id of what a cell runs: its scenario data, seeds and episodes per seed."""
-    blob = json.dumps({"scenario": cell.data, "seeds": seeds, "episodes": episodes},
-                      sort_keys=True, default=str)
+    blob = json.dumps(
+        {"scenario": cell.data, "seeds": seeds, "episodes": episodes}, sort_keys=True, default=str
+    )
     return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
 
@@ -372,9 +385,14 @@ def cell_record(cell: Cell) -> dict[str, Any]:
     k = sum(1 for e in eps if e["success"])
     rtfs = [e["rtf"] for e in eps if e["rtf"] is not None]
     return {
-        "id": cell.id, "index": cell.index, "params": cell.params,
-        "scenario": cell.scenario.name, "n": n, "successes": k,
-        "success_rate": round(k / n, 4) if n else 0.0, "ci95": list(wilson(k, n)),
+        "id": cell.id,
+        "index": cell.index,
+        "params": cell.params,
+        "scenario": cell.scenario.name,
+        "n": n,
+        "successes": k,
+        "success_rate": round(k / n, 4) if n else 0.0,
+        "ci95": list(wilson(k, n)),
         "median_rtf": round(statistics.median(rtfs), 3) if rtfs else None,
         "failures": dict(Counter(e["failure"] for e in eps if not e["success"]).most_common()),
         "episodes": eps,
@@ -384,16 +402,33 @@ def cell_record(cell: Cell) -> dict[str, Any]:
 def episode_record(outcome: Any) -> dict[str, Any]:
     res = outcome.result
     run_seed = outcome.job.key[1]
-    return {"seed": run_seed, "index": res.index, "episode_seed": res.seed,
-            "success": bool(res.success), "failure": res.failure,
-            "failure_detail": res.failure_detail, "sim_seconds": round(res.sim_seconds, 3),
-            "rtf": round(res.real_time_factor, 3) if outcome.ran else None,
-            "node": outcome.node, "node_ip": outcome.node_ip}
+    return {
+        "seed": run_seed,
+        "index": res.index,
+        "episode_seed": res.seed,
+        "success": bool(res.success),
+        "failure": res.failure,
+        "failure_detail": res.failure_detail,
+        "sim_seconds": round(res.sim_seconds, 3),
+        "rtf": round(res.real_time_factor, 3) if outcome.ran else None,
+        "node": outcome.node,
+        "node_ip": outcome.node_ip,
+    }
 
 
 # ---------------------------------------------------------------------------------- outputs
-CSV_FIELDS = ("index", "id", "params", "n", "successes", "success_rate", "ci95_low",
-              "ci95_high", "median_rtf", "failures")
+CSV_FIELDS = (
+    "index",
+    "id",
+    "params",
+    "n",
+    "successes",
+    "success_rate",
+    "ci95_low",
+    "ci95_high",
+    "median_rtf",
+    "failures",
+)
 
 
 def sweep_csv(records: list[dict[str, Any]]) -> str:
@@ -402,9 +437,20 @@ def sweep_csv(records: list[dict[str, Any]]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_FIELDS)
     for r in records:
-        w.writerow([r["index"], r["id"], json.dumps(r["params"]), r["n"], r["successes"],
-                    r["success_rate"], r["ci95"][0], r["ci95"][1], r["median_rtf"],
-                    json.dumps(r["failures"])])
+        w.writerow(
+            [
+                r["index"],
+                r["id"],
+                json.dumps(r["params"]),
+                r["n"],
+                r["successes"],
+                r["success_rate"],
+                r["ci95"][0],
+                r["ci95"][1],
+                r["median_rtf"],
+                json.dumps(r["failures"]),
+            ]
+        )
     return buf.getvalue()
 
 
@@ -424,8 +470,14 @@ def sweep_png(path: Path, records: list[dict[str, Any]], title: str) -> None:
     ax.bar(xs, rates, color="#1565c0", alpha=0.8)
     ax.errorbar(xs, rates, yerr=[lo, hi], fmt="none", ecolor="black", capsize=4)
     ax.set_xticks(xs)
-    ax.set_xticklabels(["\n".join(f"{k.split('.')[-1]}={v}" for k, v in r["params"].items())
-                        or "base" for r in records], fontsize=7, rotation=0)
+    ax.set_xticklabels(
+        [
+            "\n".join(f"{k.split('.')[-1]}={v}" for k, v in r["params"].items()) or "base"
+            for r in records
+        ],
+        fontsize=7,
+        rotation=0,
+    )
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate (95 % Wilson interval)")
     ax.set_title(title)
@@ -434,8 +486,13 @@ def sweep_png(path: Path, records: list[dict[str, Any]], title: str) -> None:
 
 
 # ---------------------------------------------------------------------------------- running
-def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
-              address: str = "local", progress: bool = True) -> dict[str, Any]:
+def run_sweep(
+    spec_path: str | Path,
+    out: str | Path,
+    workers: int | None = 1,
+    address: str = "local",
+    progress: bool = True,
+) -> dict[str, Any]:
     """Run (or resume) the sweep of ``spec_path`` into ``out`` and return sweep.json's document.
 
     Args:
@@ -472,8 +529,11 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
     for cell in cells:
         cell.id = cell_id(cell, seeds, spec.episodes)
         if parallel:
-            check_parallel(cell.scenario, workers or 2,
-                           where=f"{spec_path}: cell {cell.index} ({_params_text(cell.params)})")
+            check_parallel(
+                cell.scenario,
+                workers or 2,
+                where=f"{spec_path}: cell {cell.index} ({_params_text(cell.params)})",
+            )
     check_reachable(address)
     out_dir = Path(out)
     cells_dir = out_dir / "cells"
@@ -492,30 +552,49 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
     per_cell = len(seeds) * spec.episodes
     jobs = []
     for cell in todo:
-        atomic_write_text(cells_dir / f"{cell.id}.yaml",
-                          yaml.safe_dump(portable(cell), sort_keys=False,
-                                         default_flow_style=None, width=100))
+        atomic_write_text(
+            cells_dir / f"{cell.id}.yaml",
+            yaml.safe_dump(portable(cell), sort_keys=False, default_flow_style=None, width=100),
+        )
         for s in seeds:
             for i, es in enumerate(episode_seeds(s, spec.episodes)):
                 jobs.append(EpisodeJob(cell.scenario, es, i, key=(cell.index, s)))
     title = spec.name or Path(spec_path).stem
-    doc: dict[str, Any] = {"spec": spec_path, "name": title, "backend": "inprocess",
-                           "workers": workers, "address": address, "seeds": seeds,
-                           "episodes_per_seed": spec.episodes}
+    doc: dict[str, Any] = {
+        "spec": spec_path,
+        "name": title,
+        "backend": "inprocess",
+        "workers": workers,
+        "address": address,
+        "seeds": seeds,
+        "episodes_per_seed": spec.episodes,
+    }
 
     def write_all(complete: bool) -> None:
         recs = [records[c.index] for c in cells if c.index in records]
         nodes = Counter(e["node"] for r in recs for e in r["episodes"])
-        doc.update(complete=complete, cells_done=len(recs), cells_total=len(cells),
-                   nodes=dict(nodes.most_common()) if any(nodes) else {}, cells=recs)
+        doc.update(
+            complete=complete,
+            cells_done=len(recs),
+            cells_total=len(cells),
+            nodes=dict(nodes.most_common()) if any(nodes) else {},
+            cells=recs,
+        )
         atomic_write_json(out_dir / "sweep.json", doc)
         atomic_write_text(out_dir / "sweep.csv", sweep_csv(recs))
 
     by_index = {c.index: c for c in cells}
     skipped = len(records)
     doc["skipped"] = skipped
-    bar = tqdm(total=len(cells) * per_cell, initial=skipped * per_cell, desc=title, unit="ep",
-               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+    bar = tqdm(
+        total=len(cells) * per_cell,
+        initial=skipped * per_cell,
+        desc=title,
+        unit="ep",
+        disable=not progress,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
     bar.set_postfix(cells=f"{skipped}/{len(cells)}")
     executor = None
     try:
@@ -538,8 +617,10 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
         elif (out_dir / "sweep.json").is_file():  # keep the backend that ran the cells
             try:
                 old = json.loads((out_dir / "sweep.json").read_text())
-                doc["backend"], doc["workers"] = old.get("backend", "inprocess"), old.get(
-                    "workers", workers)
+                doc["backend"], doc["workers"] = (
+                    old.get("backend", "inprocess"),
+                    old.get("workers", workers),
+                )
             except (OSError, json.JSONDecodeError):
                 pass
     finally:
@@ -553,28 +634,35 @@ def run_sweep(spec_path: str | Path, out: str | Path, workers: int | None = 1,
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    doc = run_sweep(args.spec, args.out, workers=args.workers, address=args.address,
-                    progress=not args.quiet)
+    doc = run_sweep(
+        args.spec, args.out, workers=args.workers, address=args.address, progress=not args.quiet
+    )
     cells = doc["cells"]
-    print(f"{doc['name']}: {len(cells)} cells ({doc['skipped']} already done), "
-          f"{sum(c['n'] for c in cells)} episodes on {doc['backend']} "
-          f"(workers {doc['workers']}); outputs in {args.out}")
+    print(
+        f"{doc['name']}: {len(cells)} cells ({doc['skipped']} already done), "
+        f"{sum(c['n'] for c in cells)} episodes on {doc['backend']} "
+        f"(workers {doc['workers']}); outputs in {args.out}"
+    )
     for c in cells:
         lo, hi = c["ci95"]
-        print(f"  cell {c['index']}: {_params_text(c['params'])}: success {c['successes']}/"
-              f"{c['n']} ({c['success_rate']:.2f}, 95 % CI {lo:.2f}-{hi:.2f})")
+        print(
+            f"  cell {c['index']}: {_params_text(c['params'])}: success {c['successes']}/"
+            f"{c['n']} ({c['success_rate']:.2f}, 95 % CI {lo:.2f}-{hi:.2f})"
+        )
     if len(doc.get("nodes", {})) > 1:
-        print("  episodes per node: " + ", ".join(f"{k[:8]}: {v}"
-                                                   for k, v in doc["nodes"].items()))
+        print("  episodes per node: " + ", ".join(f"{k[:8]}: {v}" for k, v in doc["nodes"].items()))
     return 0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` sub-command."""
-    p = sub.add_parser("sweep", help="run a scenario over a grid of its keys, seeds and worlds",
-                       description="Run every cell of a sweep SPEC (a base scenario, the keys "
-                       "to vary, seeds and episodes per seed) and write sweep.json, sweep.csv "
-                       "and sweep.png; run again to resume (finished cells are skipped).")
+    p = sub.add_parser(
+        "sweep",
+        help="run a scenario over a grid of its keys, seeds and worlds",
+        description="Run every cell of a sweep SPEC (a base scenario, the keys "
+        "to vary, seeds and episodes per seed) and write sweep.json, sweep.csv "
+        "and sweep.png; run again to resume (finished cells are skipped).",
+    )
     p.add_argument("spec", help="sweep SPEC (YAML)")
     p.add_argument("--out", required=True, help="output directory (also the resume state)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -582,6 +670,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
-__all__ = ["Range", "RandomSpec", "SweepError", "SweepSpec", "build_cells", "cell_id",
-           "draw_space", "grid_params", "load_spec",
-           "run_sweep", "set_key", "wilson"]
+__all__ = [
+    "Range",
+    "RandomSpec",
+    "SweepError",
+    "SweepSpec",
+    "build_cells",
+    "cell_id",
+    "draw_space",
+    "grid_params",
+    "load_spec",
+    "run_sweep",
+    "set_key",
+    "wilson",
+]

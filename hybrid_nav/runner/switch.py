@@ -17,8 +17,9 @@ from hybrid_nav.behaviours.base import ControllerLeaf
 from hybrid_nav.scenario import Scenario
 
 
-def switch_scenario(new: Scenario, old: Scenario, ctx: Any, root: Any, tree: Any,
-                    faults: Any) -> tuple[Any, Any]:
+def switch_scenario(
+    new: Scenario, old: Scenario, ctx: Any, root: Any, tree: Any, faults: Any
+) -> tuple[Any, Any]:
     """At the start of a tick, go on with ``new`` instead of ``old`` (``run_episode``'s
     ``switch_at_tick``). Changed controllers replace the episode's (a running controller leaf
     takes the new one, reset); changed faults keep the fired state of those unchanged; a
@@ -33,8 +34,11 @@ def switch_scenario(new: Scenario, old: Scenario, ctx: Any, root: Any, tree: Any
             if ctx.kept is not None:
                 ctx.kept.pop(phase, None)
         for node in root.iterate():
-            if (isinstance(node, ControllerLeaf) and node.status == Status.RUNNING
-                    and node.params.controller in changed):
+            if (
+                isinstance(node, ControllerLeaf)
+                and node.status == Status.RUNNING
+                and node.params.controller in changed
+            ):
                 node._ctrl = ctx.controller(node.params.controller)
                 node._ctrl.reset(ctx.control_context(node._ctrl))
     if list(new.faults) != list(old.faults):

@@ -52,30 +52,55 @@ UPSCALE = 3
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    show = sub.add_parser("show", help="write top.png, omni.png and forward.png of a scenario",
-                          description="Render a scenario: top-down view, panorama with the "
-                          "detected landmark outline, forward camera.")
+    show = sub.add_parser(
+        "show",
+        help="write top.png, omni.png and forward.png of a scenario",
+        description="Render a scenario: top-down view, panorama with the "
+        "detected landmark outline, forward camera.",
+    )
     show.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
     show.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    show.add_argument("--seed", type=argtypes.seed, default=None,
-                      help="seed for a random robot start (default: the scenario's seed)")
+    show.add_argument(
+        "--seed",
+        type=argtypes.seed,
+        default=None,
+        help="seed for a random robot start (default: the scenario's seed)",
+    )
     show.set_defaults(func=cmd_show)
 
-    perceive = sub.add_parser("perceive", help="measure landmark perception at random poses",
-                              description="Render the panorama at N random collision-free "
-                              "poses, detect the landmark and compare with the segmentation "
-                              "ground truth; writes DIR/perception.json and example PNGs.")
+    perceive = sub.add_parser(
+        "perceive",
+        help="measure landmark perception at random poses",
+        description="Render the panorama at N random collision-free "
+        "poses, detect the landmark and compare with the segmentation "
+        "ground truth; writes DIR/perception.json and example PNGs.",
+    )
     perceive.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    perceive.add_argument("--samples", type=argtypes.positive, default=200, metavar="N",
-                          help="number of random poses (default 200)")
-    perceive.add_argument("--seed", type=argtypes.seed, default=None,
-                          help="seed of the pose sampler (default: the scenario's seed)")
+    perceive.add_argument(
+        "--samples",
+        type=argtypes.positive,
+        default=200,
+        metavar="N",
+        help="number of random poses (default 200)",
+    )
+    perceive.add_argument(
+        "--seed",
+        type=argtypes.seed,
+        default=None,
+        help="seed of the pose sampler (default: the scenario's seed)",
+    )
     perceive.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    perceive.add_argument("--examples", type=argtypes.non_negative, default=4, metavar="K",
-                          help="number of example panoramas to write (default 4)")
+    perceive.add_argument(
+        "--examples",
+        type=argtypes.non_negative,
+        default=4,
+        metavar="K",
+        help="number of example panoramas to write (default 4)",
+    )
     perceive.add_argument("--quiet", action="store_true", help="no progress bar")
-    perceive.add_argument("--no-progress", dest="quiet", action="store_true",
-                          help=argparse.SUPPRESS)  # deprecated alias of --quiet
+    perceive.add_argument(
+        "--no-progress", dest="quiet", action="store_true", help=argparse.SUPPRESS
+    )  # deprecated alias of --quiet
     perceive.set_defaults(func=cmd_perceive)
 
 
@@ -142,10 +167,15 @@ def cmd_show(args: argparse.Namespace) -> int:
     atomic_write_png(out / "top.png", top)
     atomic_write_png(out / "omni.png", omni)
     atomic_write_png(out / "forward.png", enlarge(forward, 2))
-    seen = (f"landmark at bearing {obs.bearing_deg:.1f} deg, range {obs.range_m:.2f} m"
-            if obs.in_sight else "landmark not in sight")
-    print(f"robot at x={pose[0]:.2f} y={pose[1]:.2f} yaw={math.degrees(pose[2]):.0f} deg; "
-          f"{seen}; wrote {out}/top.png, omni.png, forward.png")
+    seen = (
+        f"landmark at bearing {obs.bearing_deg:.1f} deg, range {obs.range_m:.2f} m"
+        if obs.in_sight
+        else "landmark not in sight"
+    )
+    print(
+        f"robot at x={pose[0]:.2f} y={pose[1]:.2f} yaw={math.degrees(pose[2]):.0f} deg; "
+        f"{seen}; wrote {out}/top.png, omni.png, forward.png"
+    )
     return 0
 
 
@@ -179,8 +209,9 @@ def _figures(samples: list[PerceptionSample], suffix: str) -> dict[str, Any]:
     tp = sum(s.true_positive for s in det)
     positives = sum(s.truth_in_sight for s in samples)
     errs = np.array([s.bearing_error_deg for s in det if s.bearing_error_deg is not None])
-    errs_c = np.array([s.bearing_error_centre_deg for s in det
-                       if s.bearing_error_centre_deg is not None])
+    errs_c = np.array(
+        [s.bearing_error_centre_deg for s in det if s.bearing_error_centre_deg is not None]
+    )
 
     def stat(a: np.ndarray, q: float) -> float | None:
         return round(float(np.percentile(a, q)), 3) if a.size else None
@@ -207,9 +238,14 @@ class Example:
     segmentation: np.ndarray
 
 
-def evaluate_perception(world: Any, sensors: Any, rng: np.random.Generator, samples: int,
-                        progress: bool = False, keep_examples: int = 0,
-                        ) -> tuple[dict[str, Any], list[PerceptionSample], list[Example]]:
+def evaluate_perception(
+    world: Any,
+    sensors: Any,
+    rng: np.random.Generator,
+    samples: int,
+    progress: bool = False,
+    keep_examples: int = 0,
+) -> tuple[dict[str, Any], list[PerceptionSample], list[Example]]:
     """Run the perception evaluation (see the module docstring) in an existing world.
 
     Returns the summary figures, the per-sample records and up to ``keep_examples`` frames with
@@ -240,18 +276,26 @@ def evaluate_perception(world: Any, sensors: Any, rng: np.random.Generator, samp
         assert seg is not None
         visible = int((seg == landmark).sum())
         centre_bearing, dist = world.landmark_bearing()
-        unocc = int((unoccluded_segmentation(world, omni, landmark) == landmark).sum()) \
-            if visible else 0
+        unocc = (
+            int((unoccluded_segmentation(world, omni, landmark) == landmark).sum())
+            if visible
+            else 0
+        )
         frac = visible / unocc if unocc else 0.0
         truth = pixel_bearing(seg, landmark, model) if visible else None
         err = angdiff(obs.bearing_deg, truth) if obs.in_sight and truth is not None else None
         err_c = angdiff(obs.bearing_deg, centre_bearing) if obs.in_sight and visible else None
         rec = PerceptionSample(
-            index=i, pose=tuple(round(v, 4) for v in pose), distance_m=round(dist, 4),
-            truth_in_sight=visible > 0, visible_px=visible, unoccluded_px=unocc,
+            index=i,
+            pose=tuple(round(v, 4) for v in pose),
+            distance_m=round(dist, 4),
+            truth_in_sight=visible > 0,
+            visible_px=visible,
+            unoccluded_px=unocc,
             visible_fraction=round(min(frac, 1.0), 4),
             truth_bearing_deg=None if truth is None else round(truth, 3),
-            centre_bearing_deg=round(centre_bearing, 3), detected=obs.in_sight,
+            centre_bearing_deg=round(centre_bearing, 3),
+            detected=obs.in_sight,
             bearing_deg=round(obs.bearing_deg, 3) if obs.in_sight else None,
             bearing_error_deg=None if err is None else round(err, 3),
             bearing_error_centre_deg=None if err_c is None else round(err_c, 3),
@@ -271,24 +315,35 @@ def evaluate_perception(world: Any, sensors: Any, rng: np.random.Generator, samp
     summary.update(_figures(records, "_all"))
     absent = [r for r in records if not r.truth_in_sight]
     wrong = sum(r.detected for r in absent)
-    summary.update({  # frames without the landmark: every detection there is a false positive
-        "absent_samples": len(absent), "absent_detections": wrong,
-        "absent_correct_rejection": round(1 - wrong / len(absent), 4) if absent else None,
-    })
-    summary.update({
-        "ms_render": round(1e3 * t_render / n, 3),
-        "ms_render_segmentation": round(1e3 * t_seg / n, 3),
-        "ms_detect": round(1e3 * t_detect / n, 3),
-        "panorama": [model.width, model.height],
-        "subset": {"max_distance_m": EVAL_RANGE_M, "min_visible_fraction": MIN_VISIBLE_FRACTION,
-                   "true_positive_bearing_deg": TP_BEARING_DEG},
-    })
+    summary.update(
+        {  # frames without the landmark: every detection there is a false positive
+            "absent_samples": len(absent),
+            "absent_detections": wrong,
+            "absent_correct_rejection": round(1 - wrong / len(absent), 4) if absent else None,
+        }
+    )
+    summary.update(
+        {
+            "ms_render": round(1e3 * t_render / n, 3),
+            "ms_render_segmentation": round(1e3 * t_seg / n, 3),
+            "ms_detect": round(1e3 * t_detect / n, 3),
+            "panorama": [model.width, model.height],
+            "subset": {
+                "max_distance_m": EVAL_RANGE_M,
+                "min_visible_fraction": MIN_VISIBLE_FRACTION,
+                "true_positive_bearing_deg": TP_BEARING_DEG,
+            },
+        }
+    )
     return summary, records, examples + failures
 
 
 def _worst(records: list[PerceptionSample], limit: int = 10) -> list[dict[str, Any]]:
-    bad = [r for r in records if (r.detected and not r.true_positive)
-           or (r.truth_in_sight and not r.detected)]
+    bad = [
+        r
+        for r in records
+        if (r.detected and not r.true_positive) or (r.truth_in_sight and not r.detected)
+    ]
     bad.sort(key=lambda r: (not r.in_subset, -(r.visible_px)))
     return [{**asdict(r), "in_subset": r.in_subset} for r in bad[:limit]]
 
@@ -323,23 +378,35 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     with World(scenario.world) as world:
         sensors = NavSensors(world)
         summary, records, examples = evaluate_perception(
-            world, sensors, np.random.default_rng(seed), args.samples,
-            progress=not args.quiet, keep_examples=args.examples)
+            world,
+            sensors,
+            np.random.default_rng(seed),
+            args.samples,
+            progress=not args.quiet,
+            keep_examples=args.examples,
+        )
         images: list[str] = []
         for ex in examples:
             kind = "example" if ex.sample.true_positive else "failure"
             images += _write_example(out, f"{kind}_{ex.sample.index:04d}", ex, sensors.detector)
-    summary = {"scenario": scenario.source, "seed": seed, **summary,
-               "worst": _worst(records), "images": images}
+    summary = {
+        "scenario": scenario.source,
+        "seed": seed,
+        **summary,
+        "worst": _worst(records),
+        "images": images,
+    }
     atomic_write_json(out / "perception.json", summary)
     fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
-    print(f"{args.samples} samples ({summary['subset_samples']} within {EVAL_RANGE_M:g} m and "
-          f"at least half visible): precision {fmt(summary['precision'])}, recall "
-          f"{fmt(summary['recall'])}, median bearing error "
-          f"{fmt(summary['median_bearing_error_deg'])} deg; all samples: precision "
-          f"{fmt(summary['precision_all'])}, recall {fmt(summary['recall_all'])}; landmark "
-          f"absent: {summary['absent_detections']} false detections in "
-          f"{summary['absent_samples']} frames; "
-          f"render {summary['ms_render']:.2f} ms + detect {summary['ms_detect']:.2f} ms per "
-          f"frame; wrote {out / 'perception.json'}")
+    print(
+        f"{args.samples} samples ({summary['subset_samples']} within {EVAL_RANGE_M:g} m and "
+        f"at least half visible): precision {fmt(summary['precision'])}, recall "
+        f"{fmt(summary['recall'])}, median bearing error "
+        f"{fmt(summary['median_bearing_error_deg'])} deg; all samples: precision "
+        f"{fmt(summary['precision_all'])}, recall {fmt(summary['recall_all'])}; landmark "
+        f"absent: {summary['absent_detections']} false detections in "
+        f"{summary['absent_samples']} frames; "
+        f"render {summary['ms_render']:.2f} ms + detect {summary['ms_detect']:.2f} ms per "
+        f"frame; wrote {out / 'perception.json'}"
+    )
     return 0

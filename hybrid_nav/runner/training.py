@@ -23,8 +23,9 @@ def training_worlds(n: int, seed: int) -> list[Any]:
     """``n`` sampled worlds to train on (:mod:`hybrid_nav.sim.sampling`), from their own range."""
     from hybrid_nav.sim.sampling import sample_scenarios, to_scenario
 
-    return [to_scenario(d).world
-            for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))]
+    return [
+        to_scenario(d).world for d in sample_scenarios(n, TRAINING_WORLD_SEEDS + 1000 * int(seed))
+    ]
 
 
 def config_file_sets(path: str | None) -> list[str]:
@@ -46,8 +47,9 @@ def config_file_sets(path: str | None) -> list[str]:
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise UsageError(f"--config {path}: expected a mapping of learner options, got "
-                         f"{type(data).__name__}")
+        raise UsageError(
+            f"--config {path}: expected a mapping of learner options, got {type(data).__name__}"
+        )
     return [f"{k}={json.dumps(v)}" for k, v in data.items()]
 
 
@@ -87,25 +89,36 @@ def _cmd_train(args: argparse.Namespace) -> int:
             raise UsageError("--worlds: expected a positive number of worlds")
         worlds = training_worlds(args.worlds, args.seed)
     try:
-        summary = train(TrainOptions(learner=args.learner, task=args.task, out=Path(args.out),
-                                     episodes=args.episodes, seed=args.seed,
-                                     overrides=sets, resume=args.resume,
-                                     overwrite=args.overwrite,
-                                     checkpoint_every=args.checkpoint_every,
-                                     eval_every=args.eval_every,
-                                     eval_episodes=args.eval_episodes,
-                                     progress=not args.quiet, worlds=worlds,
-                                     collector=collector,
-                                     max_episode_steps=args.max_episode_steps))
+        summary = train(
+            TrainOptions(
+                learner=args.learner,
+                task=args.task,
+                out=Path(args.out),
+                episodes=args.episodes,
+                seed=args.seed,
+                overrides=sets,
+                resume=args.resume,
+                overwrite=args.overwrite,
+                checkpoint_every=args.checkpoint_every,
+                eval_every=args.eval_every,
+                eval_episodes=args.eval_episodes,
+                progress=not args.quiet,
+                worlds=worlds,
+                collector=collector,
+                max_episode_steps=args.max_episode_steps,
+            )
+        )
     except TrainingStopped as stop:
         import sys
 
         print(f"hybrid-nav: {stop}; continue with --resume", file=sys.stderr)
         return 128 + int(stop.signum)
     ev = summary.get("eval") or {}
-    print(f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
-          f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
-          f"checkpoint {Path(args.out) / 'checkpoint.npz'}")
+    print(
+        f"{args.learner}/{args.task}: {summary['episodes']} episodes, {summary['steps']} steps, "
+        f"{summary['wall_s']:.0f} s; held-out success {ev.get('success', float('nan')):.1%}; "
+        f"checkpoint {Path(args.out) / 'checkpoint.npz'}"
+    )
     return 0
 
 
@@ -130,8 +143,10 @@ def format_learner_configs(names: list[str]) -> str:
         if model is None or not hasattr(model, "model_fields"):
             lines.append("(no documented config)\n")
             continue
-        lines.append(f"Config `{model.__module__}:{model.__name__}`; set a field with "
-                     f"`hybrid-nav train {name} --set FIELD=VALUE`.\n")
+        lines.append(
+            f"Config `{model.__module__}:{model.__name__}`; set a field with "
+            f"`hybrid-nav train {name} --set FIELD=VALUE`.\n"
+        )
         lines.append("| field | type | default | description |")
         lines.append("| --- | --- | --- | --- |")
         for field, kind, _, desc in fields_table(model):
@@ -171,65 +186,111 @@ def _cmd_learners(args: argparse.Namespace) -> int:
                 path = shipped_checkpoint(name, task)
                 m = load_checkpoint(path).metrics
                 ev = (m.get("eval") or {}).get("success")
-                shown = (f"{ev:.0%} success in the trainer's last held-out eval"
-                         if isinstance(ev, float) else "no eval")
-                print(f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
-                      f"episodes, {shown})")
+                shown = (
+                    f"{ev:.0%} success in the trainer's last held-out eval"
+                    if isinstance(ev, float)
+                    else "no eval"
+                )
+                print(
+                    f"    {task}: shipped checkpoint {path.name} ({m.get('episodes')} "
+                    f"episodes, {shown})"
+                )
             except CheckpointError:
                 print(f"    {task}: no shipped checkpoint")
-    print("controllers: " + "; ".join(
-        f"{phase}: {', '.join(n for p, n in available(phase))}"
-        for phase in ("approach", "dock", "grasp")))
+    print(
+        "controllers: "
+        + "; ".join(
+            f"{phase}: {', '.join(n for p, n in available(phase))}"
+            for phase in ("approach", "dock", "grasp")
+        )
+    )
     return 0
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learners", help="list the learners, their tasks and shipped checkpoints")
-    p.add_argument("--markdown", action="store_true",
-                   help="document every learner's config fields as Markdown tables")
+    p.add_argument(
+        "--markdown",
+        action="store_true",
+        help="document every learner's config fields as Markdown tables",
+    )
     p.set_defaults(func=_cmd_learners)
     add_plugin_argument(p)
 
-    p = sub.add_parser("train", help="train a learner on a phase task",
-                       description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
-                       "eval.jsonl, learning_curve.png and config.yaml into --out. Ctrl-C or "
-                       "SIGTERM saves a checkpoint (after the running episode; at once in "
-                       "teacher trials and other pretraining) that --resume continues.")
+    p = sub.add_parser(
+        "train",
+        help="train a learner on a phase task",
+        description="Train LEARNER on TASK; write checkpoint.npz, metrics.jsonl, "
+        "eval.jsonl, learning_curve.png and config.yaml into --out. Ctrl-C or "
+        "SIGTERM saves a checkpoint (after the running episode; at once in "
+        "teacher trials and other pretraining) that --resume continues.",
+    )
     p.add_argument("learner", help="learner name (e.g. actor_critic, sarsa)")
     p.add_argument("--task", required=True, help="task to train on (e.g. approach, dock)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--episodes", type=argtypes.positive, default=None,
-                   help="training episodes (default: the learner's config)")
+    p.add_argument(
+        "--episodes",
+        type=argtypes.positive,
+        default=None,
+        help="training episodes (default: the learner's config)",
+    )
     p.add_argument("--seed", type=argtypes.seed, default=0)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--scenario", help="train on this scenario's world")
     g.add_argument("--worlds", type=argtypes.positive, help="train on N sampled worlds")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
-    g.add_argument("--overwrite", action="store_true",
-                   help="replace the run already in --out (its outputs are removed first)")
-    p.add_argument("--checkpoint-every", type=argtypes.positive, default=50, metavar="K",
-                   help="save a checkpoint every K episodes (default 50; also at the end and "
-                   "on SIGINT/SIGTERM)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override a learner option (repeatable)")
-    p.add_argument("--config", default=None, metavar="FILE",
-                   help="YAML mapping of learner options (e.g. tune's best.yaml), applied "
-                   "before --set")
-    p.add_argument("--max-episode-steps", type=argtypes.positive, default=None,
-                   help="the task's episode limit (default: the task's own)")
-    p.add_argument("--eval-every", type=argtypes.positive, default=None,
-                   help="episodes between evaluations")
-    p.add_argument("--eval-episodes", type=argtypes.positive, default=None,
-                   help="held-out eval episodes")
+    g.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run already in --out (its outputs are removed first)",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=argtypes.positive,
+        default=50,
+        metavar="K",
+        help="save a checkpoint every K episodes (default 50; also at the end and "
+        "on SIGINT/SIGTERM)",
+    )
+    p.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", help="override a learner option (repeatable)"
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="YAML mapping of learner options (e.g. tune's best.yaml), applied before --set",
+    )
+    p.add_argument(
+        "--max-episode-steps",
+        type=argtypes.positive,
+        default=None,
+        help="the task's episode limit (default: the task's own)",
+    )
+    p.add_argument(
+        "--eval-every", type=argtypes.positive, default=None, help="episodes between evaluations"
+    )
+    p.add_argument(
+        "--eval-episodes", type=argtypes.positive, default=None, help="held-out eval episodes"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="collecting agents (default 1: one process, each episode collected "
-                   "and learnt from in turn; N > 1, sac_her and cacla: N Ray actors collect "
-                   "rounds of N episodes while this process learns; with --address: the "
-                   "cluster's CPUs)")
-    p.add_argument("--address", default="local", metavar="HOST:PORT",
-                   help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
-                   "head node of a running Ray cluster (ray start --head)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="collecting agents (default 1: one process, each episode collected "
+        "and learnt from in turn; N > 1, sac_her and cacla: N Ray actors collect "
+        "rounds of N episodes while this process learns; with --address: the "
+        "cluster's CPUs)",
+    )
+    p.add_argument(
+        "--address",
+        default="local",
+        metavar="HOST:PORT",
+        help="'local' (default: Ray started here on 127.0.0.1 when N > 1) or the "
+        "head node of a running Ray cluster (ray start --head)",
+    )
     p.set_defaults(func=_cmd_train)
     add_plugin_argument(p)

@@ -28,8 +28,6 @@ def _footprint_radius(depth: float, width: float) -> float:
     return 0.5 * math.hypot(depth, width)
 
 
-
-
 def check_layout(world: WorldSpec) -> None:
     """The table, obstacles, decoys and distractors inside the arena and clear of each other,
     a fixed start clear of them all, the can and the clutter on the table top; a
@@ -49,11 +47,13 @@ def check_layout(world: WorldSpec) -> None:
     obstacles = [_Rect(o.position, o.size, o.yaw_deg) for o in world.obstacles]
     for i, ob in enumerate(world.obstacles):
         if outside(ob.position, ob.size):
-            raise _GeomError(("obstacles", i, "position"),
-                             "expected the obstacle to lie inside the arena")
+            raise _GeomError(
+                ("obstacles", i, "position"), "expected the obstacle to lie inside the arena"
+            )
         if math.dist(ob.position, t.position) < _footprint_radius(*ob.size[:2]) + tr:
-            raise _GeomError(("obstacles", i, "position"),
-                             "expected the obstacle not to overlap the table")
+            raise _GeomError(
+                ("obstacles", i, "position"), "expected the obstacle not to overlap the table"
+            )
     decoys = [_Rect(d.position, d.size, d.yaw_deg) for d in world.decoys]
     for i, rect in enumerate(decoys):
         loc: tuple[str | int, ...] = ("decoys", i, "position")
@@ -74,8 +74,7 @@ def check_layout(world: WorldSpec) -> None:
         for what, rects in (("obstacles", obstacles), ("decoys", decoys)):
             for j, other in enumerate(rects):
                 if distractors[i].overlaps(other):
-                    raise _GeomError(loc, f"expected the distractor not to overlap "
-                                          f"{what}[{j}]")
+                    raise _GeomError(loc, f"expected the distractor not to overlap {what}[{j}]")
     if isinstance(world.robot.start, tuple):
         x, y, yaw = world.robot.start
         loc = ("robot", "start")
@@ -83,15 +82,24 @@ def check_layout(world: WorldSpec) -> None:
             raise _GeomError(loc, "expected a start inside the arena")
         robot = _Rect((x, y), ROBOT_BASE_SIZE, yaw, margin=0.02)
         if robot.overlaps(table):
-            raise _GeomError(loc, "expected a start clear of the table (the robot's base "
-                                  f"is {ROBOT_BASE_SIZE[0]} x {ROBOT_BASE_SIZE[1]} m)")
-        for what, rects in (("obstacles", obstacles), ("distractors", distractors),
-                            ("decoys", decoys)):
+            raise _GeomError(
+                loc,
+                "expected a start clear of the table (the robot's base "
+                f"is {ROBOT_BASE_SIZE[0]} x {ROBOT_BASE_SIZE[1]} m)",
+            )
+        for what, rects in (
+            ("obstacles", obstacles),
+            ("distractors", distractors),
+            ("decoys", decoys),
+        ):
             for j, other in enumerate(rects):
                 if robot.overlaps(other):
-                    raise _GeomError(loc, f"expected a start clear of {what}[{j}] (the "
-                                          f"robot's base is {ROBOT_BASE_SIZE[0]} x "
-                                          f"{ROBOT_BASE_SIZE[1]} m)")
+                    raise _GeomError(
+                        loc,
+                        f"expected a start clear of {what}[{j}] (the "
+                        f"robot's base is {ROBOT_BASE_SIZE[0]} x "
+                        f"{ROBOT_BASE_SIZE[1]} m)",
+                    )
 
 
 def check_clutter(world: WorldSpec) -> None:
@@ -103,24 +111,30 @@ def check_clutter(world: WorldSpec) -> None:
         back, lat = world.can.offset
         r = CAN_RADIUS_M
         if back - r < 0 or back + r > depth or abs(lat) + r > width / 2:
-            raise _GeomError(("can", "offset"),
-                             f"expected the can on the table top (its centre {r:g} m or "
-                             f"more inside: {r:g}..{depth - r:g} m behind the front edge, "
-                             f"within +-{width / 2 - r:g} m)")
+            raise _GeomError(
+                ("can", "offset"),
+                f"expected the can on the table top (its centre {r:g} m or "
+                f"more inside: {r:g}..{depth - r:g} m behind the front edge, "
+                f"within +-{width / 2 - r:g} m)",
+            )
     rects: list[_Rect] = []
     for i, c in enumerate(world.clutter):
         loc = ("clutter", i, "offset")
         back, lat = c.offset
         d, w = c.footprint()
         if back - d / 2 < 0 or back + d / 2 > depth or abs(lat) + w / 2 > width / 2:
-            raise _GeomError(loc, f"expected the clutter on the table top (0..{depth:g} m "
-                                  f"behind the front edge, within +-{width / 2:g} m)")
+            raise _GeomError(
+                loc,
+                f"expected the clutter on the table top (0..{depth:g} m "
+                f"behind the front edge, within +-{width / 2:g} m)",
+            )
         rect = _Rect((back, lat), (d, w), 0.0)
         if world.can.offset != "random":
             can = _Rect(tuple(world.can.offset), (2 * CAN_RADIUS_M,) * 2, 0.0, margin=0.01)
             if rect.overlaps(can):
-                raise _GeomError(loc, "expected the clutter not to overlap the can "
-                                      "(1 cm clear of it)")
+                raise _GeomError(
+                    loc, "expected the clutter not to overlap the can (1 cm clear of it)"
+                )
         for j, other in enumerate(rects):
             if rect.overlaps(other):
                 raise _GeomError(loc, f"expected the clutter not to overlap clutter[{j}]")
@@ -130,16 +144,23 @@ def check_clutter(world: WorldSpec) -> None:
 class _Rect:
     """An oriented rectangle on the floor (centre, depth x width, yaw), for overlap checks."""
 
-    def __init__(self, centre: tuple[float, float], size: tuple[float, ...], yaw_deg: float,
-                 margin: float = 0.0) -> None:
+    def __init__(
+        self,
+        centre: tuple[float, float],
+        size: tuple[float, ...],
+        yaw_deg: float,
+        margin: float = 0.0,
+    ) -> None:
         self.centre = (float(centre[0]), float(centre[1]))
         self.half = (size[0] / 2 + margin, size[1] / 2 + margin)
         a = math.radians(yaw_deg)
         self.axes = ((math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a)))
 
     def _radius_along(self, axis: tuple[float, float]) -> float:
-        return sum(h * abs(ax[0] * axis[0] + ax[1] * axis[1])
-                   for h, ax in zip(self.half, self.axes, strict=True))
+        return sum(
+            h * abs(ax[0] * axis[0] + ax[1] * axis[1])
+            for h, ax in zip(self.half, self.axes, strict=True)
+        )
 
     def overlaps(self, other: _Rect) -> bool:
         """Separating-axis test: overlapping unless some edge normal separates the two."""

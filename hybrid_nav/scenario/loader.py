@@ -20,7 +20,6 @@ class ScenarioError(HybridNavError):
     """A user's mistake in a scenario file: the message is one line naming file, key and line."""
 
 
-
 def _kind(value: Any) -> str:
     """How YAML spelled a value, for error messages: ``'6'`` is a string, ``true`` a boolean."""
     if isinstance(value, bool):
@@ -49,7 +48,6 @@ def _is_finite(value: Any) -> bool:
         return _is_number(value) and math.isfinite(float(value))
     except OverflowError:
         return False
-
 
 
 MAX_FILE_BYTES = 4 * 1024 * 1024
@@ -96,20 +94,26 @@ def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict[str,
         line = key_node.start_mark.line + 1
         if not isinstance(key_node, yaml.ScalarNode):
             what = "a list" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
-            mapping.problems.append((f"<{what} key>", line,
-                                     f"a key that is {what}; expected a name (string)"))
+            mapping.problems.append(
+                (f"<{what} key>", line, f"a key that is {what}; expected a name (string)")
+            )
             continue
         key = loader.construct_object(key_node, deep=True)
         if not isinstance(key, str):
             shown = _kind(key) if not isinstance(key, _TooLarge) else repr(key)
-            mapping.problems.append((f"<key {key_node.value[:30]!s}>", line,
-                                     f"a key that is {shown}; expected a name (string): "
-                                     f"quote it"))
+            mapping.problems.append(
+                (
+                    f"<key {key_node.value[:30]!s}>",
+                    line,
+                    f"a key that is {shown}; expected a name (string): quote it",
+                )
+            )
             continue
         if id(key_node) in explicit:
             if key in first_line:
-                mapping.problems.append((key, line, f"duplicate key (first at line "
-                                                    f"{first_line[key]})"))
+                mapping.problems.append(
+                    (key, line, f"duplicate key (first at line {first_line[key]})")
+                )
                 continue
             first_line[key] = line
         mapping[key] = loader.construct_object(value_node, deep=True)
@@ -166,8 +170,10 @@ def _check_loaded(data: Any, source: str) -> None:
         for k, v in items:
             count += walk(v, (*loc, k), depth + 1)
             if count > MAX_NODES:
-                fail(loc, f"more than {MAX_NODES} values (YAML aliases counted each time "
-                          f"they are used)")
+                fail(
+                    loc,
+                    f"more than {MAX_NODES} values (YAML aliases counted each time they are used)",
+                )
         on_path.discard(key)
         verified[key] = (depth, count)
         return count
@@ -213,7 +219,6 @@ def error_line(source: str, loc: tuple[Any, ...], msg: str, data: Any = None) ->
     return f"{source}: {format_loc(loc)}{where}: {msg}"
 
 
-
 def packaged_scenario(name: str) -> Path | None:
     """The scenario ``NAME`` (or ``NAME.yaml``) shipped in the package (``hybrid_nav/scenarios``,
     found through importlib.resources, so an installed wheel has them), or None."""
@@ -224,9 +229,13 @@ def packaged_scenario(name: str) -> Path | None:
     return path if path.is_file() else None
 
 
-_FILE_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-               (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
-               (stat.S_ISBLK, "a block device"))
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
 
 
 def read_scenario_text(path: str | Path) -> str:
@@ -248,8 +257,10 @@ def read_scenario_text(path: str | Path) -> str:
             chunks.append(chunk)
             size += len(chunk)
             if size > MAX_FILE_BYTES:
-                raise ScenarioError(f"{source}: expected a scenario file of at most "
-                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
+                raise ScenarioError(
+                    f"{source}: expected a scenario file of at most "
+                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB"
+                )
     except OSError as exc:
         raise ScenarioError(f"{source}: cannot read file ({exc.strerror})") from None
     finally:
@@ -258,10 +269,12 @@ def read_scenario_text(path: str | Path) -> str:
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise ScenarioError(f"{source}: <file> (line {line}): not UTF-8 text (byte "
-                            f"0x{raw[exc.start]:02x} at offset {exc.start}); expected a UTF-8 "
-                            f"YAML file") from None
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            f"{source}: <file> (line {line}): not UTF-8 text (byte "
+            f"0x{raw[exc.start]:02x} at offset {exc.start}); expected a UTF-8 "
+            f"YAML file"
+        ) from None
 
 
 def _code(character: Any) -> int:
@@ -290,22 +303,26 @@ def load_yaml_text(text: str, source: str) -> Any:
     recorded ones included, is a one-line :class:`ScenarioError` with the line."""
     line = _flow_too_deep(text, 3 * MAX_DEPTH)
     if line is not None:
-        raise ScenarioError(f"{source}: <yaml> (line {line}): brackets nested deeper than "
-                            f"{3 * MAX_DEPTH} levels; expected at most {MAX_DEPTH}")
+        raise ScenarioError(
+            f"{source}: <yaml> (line {line}): brackets nested deeper than "
+            f"{3 * MAX_DEPTH} levels; expected at most {MAX_DEPTH}"
+        )
     try:
         data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.reader.ReaderError as exc:
-        line = text[:exc.position].count("\n") + 1
-        raise ScenarioError(f"{source}: <yaml> (line {line}): malformed YAML: character "
-                            f"#x{_code(exc.character):04x} is not allowed") from None
+        line = text[: exc.position].count("\n") + 1
+        raise ScenarioError(
+            f"{source}: <yaml> (line {line}): malformed YAML: character "
+            f"#x{_code(exc.character):04x} is not allowed"
+        ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "malformed YAML"
         raise ScenarioError(f"{source}: <yaml>{where}: malformed YAML: {problem}") from None
     except RecursionError:
-        raise ScenarioError(f"{source}: <yaml>: nested too deeply to read; expected at most "
-                            f"{MAX_DEPTH} levels") from None
+        raise ScenarioError(
+            f"{source}: <yaml>: nested too deeply to read; expected at most {MAX_DEPTH} levels"
+        ) from None
     _check_loaded(data, source)
     return data
-

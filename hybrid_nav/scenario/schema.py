@@ -31,9 +31,13 @@ from hybrid_nav.success import SuccessSpecError, parse_choices, validate_choice
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=False, allow_inf_nan=False,
-                              use_attribute_docstrings=True)
-
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=False,
+        frozen=False,
+        allow_inf_nan=False,
+        use_attribute_docstrings=True,
+    )
 
 
 def _number(value: Any) -> Any:
@@ -93,10 +97,12 @@ def _pair_or_random(what: str) -> Any:
             return value
         if isinstance(value, list | tuple) and len(value) == 2 and all(map(_is_number, value)):
             if not all(map(_is_finite, value)):
-                raise ValueError(f"expected 'random' or {what} of finite numbers, got "
-                                 f"{_kind(value)}")
+                raise ValueError(
+                    f"expected 'random' or {what} of finite numbers, got {_kind(value)}"
+                )
             return (float(value[0]), float(value[1]))
         raise ValueError(f"expected 'random' or {what}, got {_kind(value)}")
+
     return check
 
 
@@ -105,8 +111,9 @@ def _start(value: Any) -> Any:
         return value
     if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_number, value)):
         if not all(map(_is_finite, value)):
-            raise ValueError(f"expected 'random' or [x, y, yaw_deg] of finite numbers, got "
-                             f"{_kind(value)}")
+            raise ValueError(
+                f"expected 'random' or [x, y, yaw_deg] of finite numbers, got {_kind(value)}"
+            )
         return tuple(float(v) for v in value)
     raise ValueError(f"expected 'random' or [x, y, yaw_deg], got {_kind(value)}")
 
@@ -119,16 +126,24 @@ def _colour(value: Any) -> Any:
     if isinstance(value, list | tuple) and all(map(_is_finite, value)):
         resolve_colour(value)  # ValueError for a wrong length or a value outside 0..1
         return [float(c) for c in value]
-    raise ValueError(f"expected a colour name ({', '.join(NAMED_COLOURS)}) or [r, g, b] in "
-                     f"0..1, got {_kind(value)}")
+    raise ValueError(
+        f"expected a colour name ({', '.join(NAMED_COLOURS)}) or [r, g, b] in "
+        f"0..1, got {_kind(value)}"
+    )
 
 
 Colour = Annotated[str | list[float], BeforeValidator(_colour)]
-Start = Annotated[Any, BeforeValidator(
-    _start, json_schema_input_type=Literal["random"] | tuple[float, float, float])]
-CanOffset = Annotated[Any, BeforeValidator(_pair_or_random("[behind, lateral]"),
-                                           json_schema_input_type=Literal["random"]
-                                           | tuple[float, float])]
+Start = Annotated[
+    Any,
+    BeforeValidator(_start, json_schema_input_type=Literal["random"] | tuple[float, float, float]),
+]
+CanOffset = Annotated[
+    Any,
+    BeforeValidator(
+        _pair_or_random("[behind, lateral]"),
+        json_schema_input_type=Literal["random"] | tuple[float, float],
+    ),
+]
 
 
 class PostersSpec(_Strict):
@@ -179,8 +194,9 @@ def _base(value: Any) -> Any:
     return value
 
 
-Base = Annotated[str, BeforeValidator(
-    _base, json_schema_input_type=Literal["diff_drive", "planar"])]
+Base = Annotated[
+    str, BeforeValidator(_base, json_schema_input_type=Literal["diff_drive", "planar"])
+]
 
 
 class NoiseSpec(_Strict):
@@ -208,12 +224,14 @@ platform's camera alignment (mount, field of view, pan and tilt limits, home til
 def _name_or_mapping(key: str, expected: str) -> Callable[[Any], Any]:
     """A field validator: a bare string stands for ``{key: string}``; a mapping passes; anything
     else is "expected ``expected``, got ..."."""
+
     def coerce(value: Any) -> Any:
         if isinstance(value, str):
             return {key: value}
         if not isinstance(value, dict):
             raise ValueError(f"expected {expected}, got {_kind(value)}")
         return value
+
     return coerce
 
 
@@ -241,20 +259,27 @@ class CameraSpec(_Strict):
         low, high, default = PAN_TILT_PLATFORMS[self.platform]
         if self.kind == "omni":
             if self.height_m is not None:
-                raise _GeomError(("height_m",), "expected no height_m for the omni camera "
-                                                "(it is a pan_tilt camera's key)")
+                raise _GeomError(
+                    ("height_m",),
+                    "expected no height_m for the omni camera (it is a pan_tilt camera's key)",
+                )
             return self
         if self.height_m is None:
             self.height_m = default
         elif not low <= self.height_m <= high:
-            raise _GeomError(("height_m",), f"expected the {self.platform}'s pan/tilt camera "
-                                            f"height between {low:g} and {high:g} m, got "
-                                            f"{self.height_m:g}")
+            raise _GeomError(
+                ("height_m",),
+                f"expected the {self.platform}'s pan/tilt camera "
+                f"height between {low:g} and {high:g} m, got "
+                f"{self.height_m:g}",
+            )
         return self
 
 
-Camera = Annotated[CameraSpec, BeforeValidator(
-    _camera, json_schema_input_type=Literal["omni", "pan_tilt"] | CameraSpec)]
+Camera = Annotated[
+    CameraSpec,
+    BeforeValidator(_camera, json_schema_input_type=Literal["omni", "pan_tilt"] | CameraSpec),
+]
 
 
 class RobotSpec(_Strict):
@@ -394,8 +419,7 @@ class WorldSpec(_Strict):
 
 
 FAULT_KINDS = ("kidnap", "push", "occlude", "camera_dropout")
-PHASES = ("wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
-          "retreat")
+PHASES = ("wander", "approach", "staging", "align", "dock", "check", "grasp", "verify", "retreat")
 """The phase segment names the behaviours record (``LibraryBehaviour.phase``; a test keeps
 them equal): a fault is triggered ``after_s`` sim seconds into a segment of its ``phase``."""
 
@@ -415,8 +439,9 @@ class FaultSpec(_Strict):
 
     kind: Literal["kidnap", "push", "occlude", "camera_dropout"]
     """``kidnap``, ``push``, ``occlude`` or ``camera_dropout``."""
-    phase: Literal["wander", "approach", "staging", "align", "dock", "check", "grasp", "verify",
-                   "retreat"]
+    phase: Literal[
+        "wander", "approach", "staging", "align", "dock", "check", "grasp", "verify", "retreat"
+    ]
     """The phase segment whose start the fault is timed from."""
     after_s: Num = Field(0.0, ge=0)
     """Simulated seconds into a segment of ``phase`` when the fault happens."""
@@ -430,15 +455,20 @@ class FaultSpec(_Strict):
 
     @model_validator(mode="after")
     def _params(self) -> FaultSpec:
-        extra = {"kidnap": ("duration_s", "force_n", "direction_deg"),
-                 "occlude": ("force_n", "direction_deg"),
-                 "camera_dropout": ("force_n", "direction_deg"),
-                 "push": ()}[self.kind]
+        extra = {
+            "kidnap": ("duration_s", "force_n", "direction_deg"),
+            "occlude": ("force_n", "direction_deg"),
+            "camera_dropout": ("force_n", "direction_deg"),
+            "push": (),
+        }[self.kind]
         for key in extra:
             if getattr(self, key) is not None:
                 raise _GeomError((key,), f"not a parameter of a {self.kind} fault")
-        defaults = {"push": {"duration_s": 0.2, "force_n": 150.0, "direction_deg": 90.0},
-                    "occlude": {"duration_s": 6.0}, "camera_dropout": {"duration_s": 3.0}}
+        defaults = {
+            "push": {"duration_s": 0.2, "force_n": 150.0, "direction_deg": 90.0},
+            "occlude": {"duration_s": 6.0},
+            "camera_dropout": {"duration_s": 3.0},
+        }
         for key, val in defaults.get(self.kind, {}).items():
             if getattr(self, key) is None:
                 setattr(self, key, val)
@@ -494,8 +524,7 @@ class LimitsSpec(_Strict):
     """An episode ends (timed out) after this many simulated seconds."""
 
 
-_controller_choice = _name_or_mapping("name",
-                                     "a controller name or a mapping {name: NAME, ...}")
+_controller_choice = _name_or_mapping("name", "a controller name or a mapping {name: NAME, ...}")
 
 
 class ControllerChoice(_Strict):
@@ -512,8 +541,10 @@ class ControllerChoice(_Strict):
         return dict(self.model_extra or {})
 
 
-Choice = Annotated[ControllerChoice, BeforeValidator(
-    _controller_choice, json_schema_input_type=str | ControllerChoice)]
+Choice = Annotated[
+    ControllerChoice,
+    BeforeValidator(_controller_choice, json_schema_input_type=str | ControllerChoice),
+]
 
 
 class ControllersSpec(_Strict):
@@ -536,12 +567,30 @@ def _success(value: Any) -> Any:
         raise _GeomError(exc.loc, exc.msg) from None
 
 
-_SUCCESS_ITEM = {"anyOf": [{"type": "string"},
-                           {"type": "object", "minProperties": 1, "maxProperties": 1,
-                            "additionalProperties": {"type": ["object", "null"]}}]}
-Success = Annotated[Any, BeforeValidator(_success), WithJsonSchema(
-    {"anyOf": [_SUCCESS_ITEM, {"type": "array", "items": _SUCCESS_ITEM, "minItems": 1},
-               {"type": "null"}]})]
+_SUCCESS_ITEM = {
+    "anyOf": [
+        {"type": "string"},
+        {
+            "type": "object",
+            "minProperties": 1,
+            "maxProperties": 1,
+            "additionalProperties": {"type": ["object", "null"]},
+        },
+    ]
+}
+Success = Annotated[
+    Any,
+    BeforeValidator(_success),
+    WithJsonSchema(
+        {
+            "anyOf": [
+                _SUCCESS_ITEM,
+                {"type": "array", "items": _SUCCESS_ITEM, "minItems": 1},
+                {"type": "null"},
+            ]
+        }
+    ),
+]
 
 
 class Scenario(_Strict):
@@ -586,7 +635,6 @@ class Scenario(_Strict):
     def raw(self) -> Any:
         """The YAML data as loaded (mappings remember their lines), for later error messages."""
         return self._raw
-
 
 
 def _pydantic_message(err: Mapping[str, Any]) -> str:
@@ -684,9 +732,14 @@ def _check_controllers(scenario: Scenario, data: Any, source: str) -> None:
             if not path.is_absolute() and source != "<memory>":
                 path = Path(source).parent / path
             if not path.is_file():
-                raise ScenarioError(error_line(source, (*base, "checkpoint"),
-                                               f"no such checkpoint file '{ckpt}' ({path})",
-                                               data))
+                raise ScenarioError(
+                    error_line(
+                        source,
+                        (*base, "checkpoint"),
+                        f"no such checkpoint file '{ckpt}' ({path})",
+                        data,
+                    )
+                )
             extra = choice.model_extra  # a dict: extra="allow"
             assert extra is not None
             extra["checkpoint"] = str(path)
@@ -705,12 +758,20 @@ def _load_plugins(data: dict[str, Any], source: str) -> None:
     if plugins is None:
         return
     if not isinstance(plugins, list):
-        raise ScenarioError(error_line(source, ("plugins",), "expected a list of plugin modules "
-                                       "or .py files", data))
+        raise ScenarioError(
+            error_line(source, ("plugins",), "expected a list of plugin modules or .py files", data)
+        )
     base = Path(source).parent if source != "<memory>" else None
     for i, ref in enumerate(plugins):
         if not isinstance(ref, str) or not ref.strip():
-            raise ScenarioError(error_line(source, ("plugins", i), "expected a module name or "
-                                           f"a path to a .py file, got {_kind(ref)}", data))
-        load_plugin(ref, base,
-                    where=error_line(source, ("plugins", i), "", data).removesuffix(": "))
+            raise ScenarioError(
+                error_line(
+                    source,
+                    ("plugins", i),
+                    f"expected a module name or a path to a .py file, got {_kind(ref)}",
+                    data,
+                )
+            )
+        load_plugin(
+            ref, base, where=error_line(source, ("plugins", i), "", data).removesuffix(": ")
+        )

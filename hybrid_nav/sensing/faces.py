@@ -48,16 +48,25 @@ def ray_points(ranges: RangeReading, half_length: float, half_width: float) -> n
     hit = ranges.distances < ranges.max_range - 1e-6
     c, s = np.abs(np.cos(b)), np.abs(np.sin(b))
     with np.errstate(divide="ignore"):
-        edge = np.minimum(np.where(c > 1e-6, (half_length + 0.005) / c, np.inf),
-                          np.where(s > 1e-6, (half_width + 0.005) / s, np.inf))
+        edge = np.minimum(
+            np.where(c > 1e-6, (half_length + 0.005) / c, np.inf),
+            np.where(s > 1e-6, (half_width + 0.005) / s, np.inf),
+        )
     r = ranges.distances + edge
     pts = np.stack([r * np.cos(b), r * np.sin(b)], axis=1)
     return pts[hit]
 
 
-def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_length: float,
-             half_width: float, camera_x: float = 0.0, setback: float = 0.0,
-             tol: float = 0.03, table_half_width: float | None = None) -> FaceEstimate:
+def fit_face(
+    ranges: RangeReading,
+    landmark_bearing_deg: float | None,
+    half_length: float,
+    half_width: float,
+    camera_x: float = 0.0,
+    setback: float = 0.0,
+    tol: float = 0.03,
+    table_half_width: float | None = None,
+) -> FaceEstimate:
     """Find the table face: the straight run of ray hits that the landmark's bearing crosses.
 
     A deterministic RANSAC: every pair of hit points proposes a line, whose inliers are the hits
@@ -102,8 +111,9 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     best = int(cand[np.argmax(count[cand])])
     if table_half_width is not None and lm_dir is not None and count[best] >= 3:
         # the other face of a corner: at right angles (within 15 degrees)
-        others = cand[(np.abs(nrm[cand] @ nrm[best]) < math.sin(math.radians(15)))
-                      & (count[cand] >= 3)]
+        others = cand[
+            (np.abs(nrm[cand] @ nrm[best]) < math.sin(math.radians(15))) & (count[cand] >= 3)
+        ]
         if len(others):
             other = int(others[np.argmax(count[others])])
             f1 = _refit(pts[inl[best]], cam, lm_dir, setback, int(count[best]))
@@ -114,8 +124,9 @@ def fit_face(ranges: RangeReading, landmark_bearing_deg: float | None, half_leng
     return _refit(pts[inl[best]], cam, lm_dir, setback, int(count[best]))
 
 
-def _contiguous_runs(pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray,
-                     seeds: np.ndarray) -> np.ndarray:
+def _contiguous_runs(
+    pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray, seeds: np.ndarray
+) -> np.ndarray:
     """For each proposed line (row of ``inliers``, normal ``nrm``, through point ``seeds``):
     the inliers in one unbroken run with its seed point: a line through the table's face and
     a box that happens to stand in line with it are two runs, not one face.
@@ -140,8 +151,14 @@ def _contiguous_runs(pts: np.ndarray, inliers: np.ndarray, nrm: np.ndarray,
     return out
 
 
-def _corner_residual(front: FaceEstimate, side: FaceEstimate, cam: np.ndarray,
-                     lm_dir: np.ndarray, setback: float, half_width: float) -> float:
+def _corner_residual(
+    front: FaceEstimate,
+    side: FaceEstimate,
+    cam: np.ndarray,
+    lm_dir: np.ndarray,
+    setback: float,
+    half_width: float,
+) -> float:
     """How badly "``front`` is the front face, ``side`` a side face" explains the bearing:
     the landmark placed ``setback`` behind ``front`` on the bearing line should stand
     ``half_width`` inside ``side``."""
@@ -154,8 +171,9 @@ def _corner_residual(front: FaceEstimate, side: FaceEstimate, cam: np.ndarray,
     return abs(float(landmark @ ns) - side.distance - half_width)
 
 
-def _refit(sel: np.ndarray, cam: np.ndarray, lm_dir: np.ndarray | None, setback: float,
-           count: int) -> FaceEstimate:
+def _refit(
+    sel: np.ndarray, cam: np.ndarray, lm_dir: np.ndarray | None, setback: float, count: int
+) -> FaceEstimate:
     """Total-least-squares line through ``sel``; the landmark's offset along it."""
     centre = sel.mean(axis=0)
     _, _, vt = np.linalg.svd(sel - centre)
@@ -172,9 +190,15 @@ def _refit(sel: np.ndarray, cam: np.ndarray, lm_dir: np.ndarray | None, setback:
     return FaceEstimate(True, math.atan2(normal[1], normal[0]), dist, offset, count)
 
 
-def _rays_cross(start: np.ndarray, direction: np.ndarray, pts: np.ndarray,
-                inliers: np.ndarray, nrm: np.ndarray, origin: np.ndarray,
-                slack: float = 0.15) -> np.ndarray:
+def _rays_cross(
+    start: np.ndarray,
+    direction: np.ndarray,
+    pts: np.ndarray,
+    inliers: np.ndarray,
+    nrm: np.ndarray,
+    origin: np.ndarray,
+    slack: float = 0.15,
+) -> np.ndarray:
     """For each line (normal ``nrm[k]`` through ``origin[k]``): whether the ray
     ``start + s * direction`` (s > 0) meets it within ``slack`` of the span of its inliers."""
     denom = nrm @ direction

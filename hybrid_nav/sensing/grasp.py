@@ -82,8 +82,9 @@ def look_pose(cfg: LookConfig) -> np.ndarray:
     return T
 
 
-def look_configuration(kin: ArmKinematics, cfg: LookConfig, q_seed: np.ndarray,
-                       rng: np.random.Generator) -> np.ndarray:
+def look_configuration(
+    kin: ArmKinematics, cfg: LookConfig, q_seed: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
     """Joint angles of the look pose (IK from ``q_seed``; ``q_seed`` itself when it fails)."""
     res = kin.ik(look_pose(cfg), q_seed=q_seed, rng=rng, time_budget=0.05)
     return res.q if res.success else np.asarray(q_seed, dtype=float)
@@ -99,8 +100,14 @@ def default_look_configuration(urdf_path: str, cfg: LookConfig | None = None) ->
     """The look configuration reached from the stowed arm (deterministic, cached): where
     Grasp-v0's episodes start."""
     cfg = cfg or LookConfig()
-    key = (tuple(cfg.look_position), cfg.look_pitch_deg, cfg.look_vel, cfg.max_acc,
-           cfg.look_settle_seconds, cfg.lookahead)
+    key = (
+        tuple(cfg.look_position),
+        cfg.look_pitch_deg,
+        cfg.look_vel,
+        cfg.max_acc,
+        cfg.look_settle_seconds,
+        cfg.lookahead,
+    )
     return _default_look_q(urdf_path, key).copy()
 
 
@@ -135,8 +142,11 @@ def view_planes(frame: DepthFrame) -> list[tuple[np.ndarray, np.ndarray]]:
     near = rows[1] if far == rows[0] else rows[0]
     centre = ray(w / 2, h / 2)
     out = []
-    for a, b in ((ray(0.0, far), ray(w - 1.0, far)), (ray(0.0, far), ray(0.0, near)),
-                 (ray(w - 1.0, far), ray(w - 1.0, near))):
+    for a, b in (
+        (ray(0.0, far), ray(w - 1.0, far)),
+        (ray(0.0, far), ray(0.0, near)),
+        (ray(w - 1.0, far), ray(w - 1.0, near)),
+    ):
         n = np.cross(a, b)
         n = -n if n @ centre > 0 else n
         out.append((c, n / np.linalg.norm(n)))
@@ -151,8 +161,13 @@ class LookStage:
     returns None once the hand is there, and the caller calls :meth:`perceive`.
     """
 
-    def __init__(self, kin: ArmKinematics, rng: np.random.Generator,
-                 cfg: LookConfig | None = None, q_look: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        kin: ArmKinematics,
+        rng: np.random.Generator,
+        cfg: LookConfig | None = None,
+        q_look: np.ndarray | None = None,
+    ) -> None:
         self.kin, self.rng, self.cfg = kin, rng, cfg or LookConfig()
         self.q_look = q_look
         """The look configuration to go to (default: IK of :func:`look_pose` from where the
@@ -162,8 +177,11 @@ class LookStage:
 
     def _trajectory(self, q: np.ndarray) -> np.ndarray:
         cfg = self.cfg
-        q_look = (look_configuration(self.kin, cfg, q, self.rng) if self.q_look is None
-                  else np.asarray(self.q_look, dtype=float))
+        q_look = (
+            look_configuration(self.kin, cfg, q, self.rng)
+            if self.q_look is None
+            else np.asarray(self.q_look, dtype=float)
+        )
         move = time_parameterise(np.stack([q, q_look]), cfg.look_vel, cfg.max_acc, CONTROL_DT)
         settle = np.repeat(q_look[None], int(round(cfg.look_settle_seconds / CONTROL_DT)), 0)
         return np.concatenate([move, settle])
@@ -178,8 +196,7 @@ class LookStage:
             return None
         q_cmd = self._path[min(self._k + self.cfg.lookahead, n - 1)]
         self._k += 1
-        return np.concatenate([np.clip((q_cmd - q) / JOINT_STEP, -1, 1), [1.0]]).astype(
-            np.float32)
+        return np.concatenate([np.clip((q_cmd - q) / JOINT_STEP, -1, 1), [1.0]]).astype(np.float32)
 
     @staticmethod
     def perceive(sensors: WristDepthSensor) -> TabletopScene:

@@ -76,16 +76,20 @@ class PerceivedGraspStage:
     def done(self, max_steps: int, hold_s: float) -> bool:
         """Failed, ``max_steps`` encoded steps taken, or a sensed hold-and-lift for ``hold_s``
         seconds (of :data:`CONTROL_DT` periods)."""
-        return (self.failure is not None or self.steps >= max_steps
-                or self.held >= int(round(hold_s / CONTROL_DT)))
+        return (
+            self.failure is not None
+            or self.steps >= max_steps
+            or self.held >= int(round(hold_s / CONTROL_DT))
+        )
 
     def _perceive(self, sensors: Any) -> None:
         seen = perceive(sensors)
         if seen.can is not None:
             self.can = np.asarray(seen.can, dtype=float)
 
-    def step(self, obs: ArrayLike, context: ControlContext | None
-             ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def step(
+        self, obs: ArrayLike, context: ControlContext | None
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
         """One control period.
 
         Args:
@@ -103,14 +107,17 @@ class PerceivedGraspStage:
             encoded = o
         else:
             if context is None:
-                raise ValueError("a grasp observation that is not encoded needs the control "
-                                 "context (the sensor facade)")
+                raise ValueError(
+                    "a grasp observation that is not encoded needs the control "
+                    "context (the sensor facade)"
+                )
             sensors = context.sensors
             if not self.looked:
                 if self._look is None:
                     urdf = sensors.arm_urdf
-                    self._look = LookStage(arm_kinematics(urdf), context.rng,
-                                           q_look=default_look_configuration(urdf))
+                    self._look = LookStage(
+                        arm_kinematics(urdf), context.rng, q_look=default_look_configuration(urdf)
+                    )
                 action = self._look.action(o[:7])
                 if action is not None:
                     return action, None

@@ -45,11 +45,13 @@ DOCK_OBS_DIM = 6
 def approach_observation(percept: NavPercept) -> np.ndarray:
     """The 26-float approach observation (layout in the module docstring)."""
     r = percept.ranges
-    return np.concatenate([
-        percept.landmark.as_vector().astype(np.float32),
-        (r.distances / r.max_range).astype(np.float32),
-        np.array([1.0 if percept.bumper else 0.0], dtype=np.float32),
-    ])
+    return np.concatenate(
+        [
+            percept.landmark.as_vector().astype(np.float32),
+            (r.distances / r.max_range).astype(np.float32),
+            np.array([1.0 if percept.bumper else 0.0], dtype=np.float32),
+        ]
+    )
 
 
 def dock_observation(world: World, percept: NavPercept) -> np.ndarray:
@@ -58,27 +60,49 @@ def dock_observation(world: World, percept: NavPercept) -> np.ndarray:
     lm, cam_x = percept.landmark, g.mast_x
     if percept.forward is not None and percept.forward.in_sight:
         lm, cam_x = percept.forward, g.forward_camera_x
-    face = fit_face(percept.ranges, lm.bearing_deg if lm.in_sight else None,
-                    g.base_length / 2, g.base_width / 2, camera_x=cam_x,
-                    setback=world.landmark_setback, table_half_width=world.table.width / 2)
+    face = fit_face(
+        percept.ranges,
+        lm.bearing_deg if lm.in_sight else None,
+        g.base_length / 2,
+        g.base_width / 2,
+        camera_x=cam_x,
+        setback=world.landmark_setback,
+        table_half_width=world.table.width / 2,
+    )
     bearing = math.radians(lm.bearing_deg) if lm.in_sight else 0.0
     bump = 1.0 if percept.bumper else 0.0
     if not face.found:
-        return np.array([percept.ranges.max_range, 0.0, bearing, float(lm.in_sight), 0.0, bump],
-                        dtype=np.float32)
-    return np.array([face.distance - g.base_length / 2, face.normal, bearing, float(lm.in_sight),
-                     face.landmark_offset, bump], dtype=np.float32)
+        return np.array(
+            [percept.ranges.max_range, 0.0, bearing, float(lm.in_sight), 0.0, bump],
+            dtype=np.float32,
+        )
+    return np.array(
+        [
+            face.distance - g.base_length / 2,
+            face.normal,
+            bearing,
+            float(lm.in_sight),
+            face.landmark_offset,
+            bump,
+        ],
+        dtype=np.float32,
+    )
 
 
-def pan_tilt_observation(pt: PanTiltPercept, ranges: RangeReading,
-                         bumper: list[BumperContact]) -> np.ndarray:
+def pan_tilt_observation(
+    pt: PanTiltPercept, ranges: RangeReading, bumper: list[BumperContact]
+) -> np.ndarray:
     """The 29-float pan/tilt approach observation (layout in the module docstring)."""
     head = np.array([0.0, 0.0, 0.0, 0.0, pt.pan_deg / 180.0, pt.tilt_deg / 90.0, 0.0, 0.0, 0.0])
     lm = pt.landmark
     if lm.in_sight:
         b = math.radians(pt.bearing_deg)
         head[:4] = (1.0, pt.x, pt.y, min(lm.apparent_size * 10.0, 1.0))
-        head[6:] = (math.sin(b), math.cos(b), 0.0 if math.isnan(pt.range_m) else
-                    min(pt.range_m / 10.0, 1.0))
-    return np.concatenate([head, ranges.distances / ranges.max_range,
-                           [1.0 if bumper else 0.0]]).astype(np.float32)
+        head[6:] = (
+            math.sin(b),
+            math.cos(b),
+            0.0 if math.isnan(pt.range_m) else min(pt.range_m / 10.0, 1.0),
+        )
+    return np.concatenate(
+        [head, ranges.distances / ranges.max_range, [1.0 if bumper else 0.0]]
+    ).astype(np.float32)

@@ -77,18 +77,26 @@ class PhaseSpec:
         return np.clip(raw, np.asarray(self.low, np.float32), np.asarray(self.high, np.float32))
 
     def clip_action(self, action: ArrayLike) -> np.ndarray:
-        clipped: np.ndarray = np.clip(np.asarray(action, dtype=float), self.action_low,
-                                      self.action_high)
+        clipped: np.ndarray = np.clip(
+            np.asarray(action, dtype=float), self.action_low, self.action_high
+        )
         return clipped
 
     def observation_space(self) -> spaces.Box:
-        return spaces.Box(np.asarray(self.low, np.float32), np.asarray(self.high, np.float32),
-                          shape=(self.obs_dim,), dtype=np.float32)
+        return spaces.Box(
+            np.asarray(self.low, np.float32),
+            np.asarray(self.high, np.float32),
+            shape=(self.obs_dim,),
+            dtype=np.float32,
+        )
 
     def action_space(self) -> spaces.Box:
-        return spaces.Box(np.asarray(self.action_low, np.float32),
-                          np.asarray(self.action_high, np.float32),
-                          shape=(len(self.action_layout),), dtype=np.float32)
+        return spaces.Box(
+            np.asarray(self.action_low, np.float32),
+            np.asarray(self.action_high, np.float32),
+            shape=(len(self.action_layout),),
+            dtype=np.float32,
+        )
 
     def index(self, name: str) -> int:
         return self.obs_layout.index(name)
@@ -99,10 +107,17 @@ class PhaseSpec:
 
 
 # ------------------------------------------------------------------------------------ approach
-_LANDMARK = ("landmark.in_sight", "landmark.sin_bearing", "landmark.cos_bearing",
-             "landmark.elevation_per_90", "landmark.size_x100", "landmark.range_per_10m")
-APPROACH_LAYOUT = (_LANDMARK + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG)
-                   + ("bumper",))
+_LANDMARK = (
+    "landmark.in_sight",
+    "landmark.sin_bearing",
+    "landmark.cos_bearing",
+    "landmark.elevation_per_90",
+    "landmark.size_x100",
+    "landmark.range_per_10m",
+)
+APPROACH_LAYOUT = (
+    _LANDMARK + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG) + ("bumper",)
+)
 
 APPROACH_GOAL_RANGE_M = 1.4
 """Sensed approach goal: the landmark at most this far (its range estimate), within
@@ -114,8 +129,9 @@ def _encode_approach(percept: NavPercept) -> np.ndarray:
     return approach_observation(percept)
 
 
-def _landmark_progress_reward(obs: np.ndarray, nxt: np.ndarray, sin_i: int, cos_i: int,
-                              range_i: int) -> tuple[float, bool]:
+def _landmark_progress_reward(
+    obs: np.ndarray, nxt: np.ndarray, sin_i: int, cos_i: int, range_i: int
+) -> tuple[float, bool]:
     """Metres of perceived landmark range gained (the task rewards metres gained towards the
     docking zone), -0.01 a step, -0.1 in contact, -0.05 with the landmark out of sight, +10 at
     the sensed goal. Entry 0 is "in sight", the last the bumper; ``sin_i``, ``cos_i`` and
@@ -127,8 +143,10 @@ def _landmark_progress_reward(obs: np.ndarray, nxt: np.ndarray, sin_i: int, cos_
     if not seen2:
         return reward - 0.05, False
     bearing = math.degrees(math.atan2(nxt[sin_i], nxt[cos_i]))
-    goal = (0 < 10.0 * nxt[range_i] <= APPROACH_GOAL_RANGE_M
-            and abs(bearing) <= APPROACH_GOAL_BEARING_DEG)
+    goal = (
+        0 < 10.0 * nxt[range_i] <= APPROACH_GOAL_RANGE_M
+        and abs(bearing) <= APPROACH_GOAL_BEARING_DEG
+    )
     return reward + (10.0 if goal else 0.0), bool(goal)
 
 
@@ -138,13 +156,23 @@ def _approach_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
 
 
 APPROACH = PhaseSpec(
-    phase="approach", obs_layout=APPROACH_LAYOUT,
-    low=(-1.0,) * len(APPROACH_LAYOUT), high=(1.0,) * len(APPROACH_LAYOUT),
-    _encode=_encode_approach, _reward=_approach_reward)
+    phase="approach",
+    obs_layout=APPROACH_LAYOUT,
+    low=(-1.0,) * len(APPROACH_LAYOUT),
+    high=(1.0,) * len(APPROACH_LAYOUT),
+    _encode=_encode_approach,
+    _reward=_approach_reward,
+)
 
 # ---------------------------------------------------------------------------------------- dock
-DOCK_LAYOUT = ("face.gap_m", "face.normal_rad", "landmark.bearing_rad", "landmark.in_sight",
-               "face.landmark_offset_m", "bumper")
+DOCK_LAYOUT = (
+    "face.gap_m",
+    "face.normal_rad",
+    "landmark.bearing_rad",
+    "landmark.in_sight",
+    "face.landmark_offset_m",
+    "bumper",
+)
 DOCK_HIGH = (2.0, math.pi, math.pi, 1.0, 2.0, 1.0)
 
 DOCK_GOAL_GAP_M = 0.01
@@ -176,19 +204,35 @@ def _dock_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
 
 
 DOCK = PhaseSpec(
-    phase="dock", obs_layout=DOCK_LAYOUT,
-    low=tuple(-h for h in DOCK_HIGH), high=DOCK_HIGH,
-    _encode=_encode_dock, _reward=_dock_reward)
+    phase="dock",
+    obs_layout=DOCK_LAYOUT,
+    low=tuple(-h for h in DOCK_HIGH),
+    high=DOCK_HIGH,
+    _encode=_encode_dock,
+    _reward=_dock_reward,
+)
 
 # -------------------------------------------------------------- approach through a pan/tilt camera
-PAN_TILT_LAYOUT = (("pt.in_sight", "pt.x_image", "pt.y_image", "pt.size_x10", "pt.pan_per_180",
-                    "pt.tilt_per_90", "landmark.sin_bearing", "landmark.cos_bearing",
-                    "landmark.range_per_10m")
-                   + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG) + ("bumper",))
+PAN_TILT_LAYOUT = (
+    (
+        "pt.in_sight",
+        "pt.x_image",
+        "pt.y_image",
+        "pt.size_x10",
+        "pt.pan_per_180",
+        "pt.tilt_per_90",
+        "landmark.sin_bearing",
+        "landmark.cos_bearing",
+        "landmark.range_per_10m",
+    )
+    + tuple(f"ray[{b:+d}deg]_per_range" for b in RAY_BEARINGS_DEG)
+    + ("bumper",)
+)
 
 
-def _encode_pan_tilt(pt: PanTiltPercept, ranges: RangeReading,
-                     bumper: list[BumperContact]) -> np.ndarray:
+def _encode_pan_tilt(
+    pt: PanTiltPercept, ranges: RangeReading, bumper: list[BumperContact]
+) -> np.ndarray:
     return pan_tilt_observation(pt, ranges, bumper)
 
 
@@ -199,21 +243,37 @@ def _pan_tilt_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
 
 
 PAN_TILT_APPROACH = PhaseSpec(
-    phase="approach", obs_layout=PAN_TILT_LAYOUT,
-    low=(-1.0,) * len(PAN_TILT_LAYOUT), high=(1.0,) * len(PAN_TILT_LAYOUT),
-    _encode=_encode_pan_tilt, _reward=_pan_tilt_reward,
-    action_layout=("v", "omega", "pan_rate", "tilt_rate"), action_low=(-1.0,) * 4,
-    action_high=(1.0,) * 4)
+    phase="approach",
+    obs_layout=PAN_TILT_LAYOUT,
+    low=(-1.0,) * len(PAN_TILT_LAYOUT),
+    high=(1.0,) * len(PAN_TILT_LAYOUT),
+    _encode=_encode_pan_tilt,
+    _reward=_pan_tilt_reward,
+    action_layout=("v", "omega", "pan_rate", "tilt_rate"),
+    action_low=(-1.0,) * 4,
+    action_high=(1.0,) * 4,
+)
 """The approach seen through the pan/tilt camera (``hybrid_nav.tasks.pan_tilt``), for the
 modular actor-critic: ``encode(pan_tilt_percept, ranges, bumper)``; the action adds the head's
 pan and tilt rates to ``[v, omega]``."""
 
 
 # --------------------------------------------------------------------------------------- grasp
-GRASP_LAYOUT = (tuple(f"q[{i}]_rad" for i in range(7))
-                + ("gripper.width_m", "gripper.force_left_per_20n", "gripper.force_right_per_20n",
-                   "ee.x_m", "ee.y_m", "ee.z_m", "can.x_m", "can.y_m", "can.z_m",
-                   "can_minus_ee.x_m", "can_minus_ee.y_m", "can_minus_ee.z_m", "can.seen"))
+GRASP_LAYOUT = tuple(f"q[{i}]_rad" for i in range(7)) + (
+    "gripper.width_m",
+    "gripper.force_left_per_20n",
+    "gripper.force_right_per_20n",
+    "ee.x_m",
+    "ee.y_m",
+    "ee.z_m",
+    "can.x_m",
+    "can.y_m",
+    "can.z_m",
+    "can_minus_ee.x_m",
+    "can_minus_ee.y_m",
+    "can_minus_ee.z_m",
+    "can.seen",
+)
 """The grasp observation (``hybrid_nav/Grasp-v0`` and learned grasp controllers in the tree):
 the robot's own sensors only. Joint angles (encoders), the gripper's width and finger motor
 forces, the end effector by forward kinematics of the measured joints, and the can as the
@@ -232,9 +292,14 @@ HOLD_FORCE = 0.25
 """...with both finger motors pushing at least this fraction of their effort."""
 
 
-def grasp_features(q: np.ndarray, width: float, forces: tuple[float, float],
-                   can: np.ndarray | None, urdf_path: str,
-                   ee: np.ndarray | None = None) -> np.ndarray:
+def grasp_features(
+    q: np.ndarray,
+    width: float,
+    forces: tuple[float, float],
+    can: np.ndarray | None,
+    urdf_path: str,
+    ee: np.ndarray | None = None,
+) -> np.ndarray:
     """The raw grasp observation (see :data:`GRASP_LAYOUT`): joint
     angles, gripper width and finger forces (per :data:`FINGER_EFFORT_N`), the end effector
     by forward kinematics of the measured joints (``ee``: that position when the caller has
@@ -255,8 +320,13 @@ def grasp_features(q: np.ndarray, width: float, forces: tuple[float, float],
     return np.concatenate([q, [width], f, ee, c, d, [1.0 if seen else 0.0]])
 
 
-def _encode_grasp(q: np.ndarray, gripper: GripperReading, can: np.ndarray | None,
-                  urdf_path: str, ee: np.ndarray | None = None) -> np.ndarray:
+def _encode_grasp(
+    q: np.ndarray,
+    gripper: GripperReading,
+    can: np.ndarray | None,
+    urdf_path: str,
+    ee: np.ndarray | None = None,
+) -> np.ndarray:
     """``(q, gripper reading with width and forces, perceived can or None, arm URDF[, the end
     effector by forward kinematics of q when the caller has it])``."""
     forces = (float(gripper.forces[0]), float(gripper.forces[1]))
@@ -276,19 +346,28 @@ def _grasp_reward(obs: np.ndarray, nxt: np.ndarray) -> tuple[float, bool]:
     end effector's height above the perceived can centre; the goal: held and risen 5 cm."""
     seen = nxt[GRASP_LAYOUT.index("can.seen")] > 0.5
     c = GRASP_LAYOUT.index("can_minus_ee.x_m")
-    dist = float(np.linalg.norm(nxt[c:c + 3])) if seen else 0.0
+    dist = float(np.linalg.norm(nxt[c : c + 3])) if seen else 0.0
     held = grasp_holding(nxt)
-    rise = float(nxt[GRASP_LAYOUT.index("ee.z_m")] - nxt[GRASP_LAYOUT.index("can.z_m")]) \
-        if seen else 0.0
+    rise = (
+        float(nxt[GRASP_LAYOUT.index("ee.z_m")] - nxt[GRASP_LAYOUT.index("can.z_m")])
+        if seen
+        else 0.0
+    )
     lifted = float(np.clip(rise / GRASP_LIFT_M, 0.0, 1.0)) if held else 0.0
     return -dist + 0.25 * held + 5.0 * lifted, bool(held and rise >= GRASP_LIFT_M)
 
 
 GRASP = PhaseSpec(
-    phase="grasp", obs_layout=GRASP_LAYOUT, low=GRASP_LOW, high=GRASP_HIGH,
-    _encode=_encode_grasp, _reward=_grasp_reward,
+    phase="grasp",
+    obs_layout=GRASP_LAYOUT,
+    low=GRASP_LOW,
+    high=GRASP_HIGH,
+    _encode=_encode_grasp,
+    _reward=_grasp_reward,
     action_layout=tuple(f"dq[{i}]_per_0.05rad" for i in range(7)) + ("gripper_open",),
-    action_low=(-1.0,) * 8, action_high=(1.0,) * 8)
+    action_low=(-1.0,) * 8,
+    action_high=(1.0,) * 8,
+)
 
 PHASE_SPECS: dict[str, PhaseSpec] = {"approach": APPROACH, "dock": DOCK, "grasp": GRASP}
 """The phases whose observation the tree and the tasks share (learned controllers need one)."""
@@ -302,8 +381,9 @@ def phase_spec(phase: str) -> PhaseSpec:
     try:
         return PHASE_SPECS[phase]
     except KeyError:
-        raise KeyError(f"no PhaseSpec for phase '{phase}'; expected one of "
-                       f"{', '.join(PHASE_SPECS)}") from None
+        raise KeyError(
+            f"no PhaseSpec for phase '{phase}'; expected one of {', '.join(PHASE_SPECS)}"
+        ) from None
 
 
 # --------------------------------------------------------------------------------------- reach
@@ -317,11 +397,13 @@ def reach_spaces() -> tuple[spaces.Dict, spaces.Box]:
     entries: 7 joint angles, the end effector and its velocity; 3-d achieved and desired
     goals) and 7 normalised joint deltas in [-1, 1]."""
     lim = REACH_OBS_LIMIT
-    obs = spaces.Dict({
-        "observation": spaces.Box(-lim, lim, (13,), np.float32),
-        "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-    })
+    obs = spaces.Dict(
+        {
+            "observation": spaces.Box(-lim, lim, (13,), np.float32),
+            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+        }
+    )
     return obs, spaces.Box(-1.0, 1.0, (7,), np.float32)
 
 
@@ -342,8 +424,10 @@ class PhaseTask:
 
 
 PHASE_TASKS: dict[str, tuple[PhaseTask, ...]] = {
-    "approach": (PhaseTask("approach", "hybrid_nav/Approach-v0", APPROACH),
-                 PhaseTask("approach", "hybrid_nav/ApproachPanTilt-v0", PAN_TILT_APPROACH)),
+    "approach": (
+        PhaseTask("approach", "hybrid_nav/Approach-v0", APPROACH),
+        PhaseTask("approach", "hybrid_nav/ApproachPanTilt-v0", PAN_TILT_APPROACH),
+    ),
     "dock": (PhaseTask("dock", "hybrid_nav/Dock-v0", DOCK),),
     "reach": (PhaseTask("reach", "hybrid_nav/Reach-v0", None),),
     "grasp": (PhaseTask("grasp", "hybrid_nav/Grasp-v0", GRASP),),

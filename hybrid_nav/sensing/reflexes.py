@@ -141,8 +141,9 @@ class Escape:
             if corridor >= need:
                 self.left -= 1
                 self._driving = True
-                return np.array([self.drive_speed * min(1.0, corridor / self.corridor_m),
-                                 0.3 * turn])
+                return np.array(
+                    [self.drive_speed * min(1.0, corridor / self.corridor_m), 0.3 * turn]
+                )
         elif speed >= self.clear_speed:
             self.left -= 1  # clear ahead: drive on to get past it
             return np.array([0.6 * speed, 0.3 * turn])
@@ -189,10 +190,15 @@ class StallBackOff:
         """This step's ``[v, omega]`` while :attr:`active`; ``landmark``: its perceived
         position (robot frame, x ahead, y left), or None."""
         self.left -= 1
-        bearing = math.atan2(float(landmark[1]), float(landmark[0])) if landmark is not None \
-            else 0.0
-        return np.array([-self.back_speed, float(np.clip(self.turn_gain * bearing,
-                                                         -self.max_turn, self.max_turn))])
+        bearing = (
+            math.atan2(float(landmark[1]), float(landmark[0])) if landmark is not None else 0.0
+        )
+        return np.array(
+            [
+                -self.back_speed,
+                float(np.clip(self.turn_gain * bearing, -self.max_turn, self.max_turn)),
+            ]
+        )
 
 
 @dataclass
@@ -204,8 +210,15 @@ class AvoidLayer:
     escape: Escape
     stall: StallBackOff = field(default_factory=StallBackOff)
 
-    def command(self, rays: np.ndarray, turn: float, speed: float, blocked: bool,
-                bumped: bool, landmark: np.ndarray | None) -> np.ndarray | None:
+    def command(
+        self,
+        rays: np.ndarray,
+        turn: float,
+        speed: float,
+        blocked: bool,
+        bumped: bool,
+        landmark: np.ndarray | None,
+    ) -> np.ndarray | None:
         """This step's ``[v, omega]``, or None when the way is clear (the other layers act).
         ``rays``, ``turn``, ``speed``: the normalised rays and their :func:`avoidance_turn`;
         ``blocked``: the caller's reason to escape; ``bumped``: the bumper (counted for a
@@ -223,8 +236,9 @@ class AvoidLayer:
 
 
 # ------------------------------------------------------------------------ fixed manoeuvres
-def sidestep_command(k: int, side: float, arc_steps: int, speed: float,
-                     turn_rate: float) -> np.ndarray:
+def sidestep_command(
+    k: int, side: float, arc_steps: int, speed: float, turn_rate: float
+) -> np.ndarray:
     """Control step ``k`` of a differential base's sidestep: two backward arcs of opposite
     curvature, ``arc_steps`` control steps each, then straight ahead.
 
@@ -240,12 +254,11 @@ def sidestep_command(k: int, side: float, arc_steps: int, speed: float,
     """
     n = arc_steps
     v, w = speed, turn_rate
-    cmd = ((-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0))
+    cmd = (-v, -side * w) if k < n else (-v, side * w) if k < 2 * n else (v, 0.0)
     return np.array([cmd[0] / MAX_SPEED, cmd[1] / MAX_TURN], dtype=np.float32)
 
 
-def homing_sidestep(psi_deg: float, turn_round: int, sidestep_m: float,
-                    step_m: float) -> list[int]:
+def homing_sidestep(psi_deg: float, turn_round: int, sidestep_m: float, step_m: float) -> list[int]:
     """The homing learner's sidestep, as its discrete motions (0 forward, 1 left, 2 right):
     turn to the snapshot's heading + 90 degrees on ``psi_deg``'s side, forward ``sidestep_m``,
     turn back to the snapshot's heading.

@@ -46,8 +46,12 @@ a quarter of the approach panorama's pixels, ample for a landmark within 1.5 m."
 class NavSensors:
     """The robot's navigation senses: omni camera + landmark detector, rays, bumper."""
 
-    def __init__(self, world: World, ground_truth: bool = False,
-                 forward_px: tuple[int, int] = FORWARD_CAMERA_PX) -> None:
+    def __init__(
+        self,
+        world: World,
+        ground_truth: bool = False,
+        forward_px: tuple[int, int] = FORWARD_CAMERA_PX,
+    ) -> None:
         self.world = world
         self.ground_truth = ground_truth
         self.last_omni_frame: Frame | None = None
@@ -56,13 +60,20 @@ class NavSensors:
         self.forward = ForwardCamera(world.robot, *forward_px)
         g = world.robot.geometry
         lm = world.spec.landmark
-        cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
-                             landmark_centre_z_m=world.table.height + lm.size[2] / 2,
-                             camera_z_m=g.camera_height, support_rgb=TABLE_RGBA[:3])
+        cfg = DetectorConfig(
+            colour=world.landmark_rgb,
+            landmark_height_m=lm.size[2],
+            landmark_centre_z_m=world.table.height + lm.size[2] / 2,
+            camera_z_m=g.camera_height,
+            support_rgb=TABLE_RGBA[:3],
+        )
         self.detector = LandmarkDetector(cfg, self.omni.model)
-        fcfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
-                              landmark_centre_z_m=world.table.height + lm.size[2] / 2,
-                              camera_z_m=g.forward_camera_height)
+        fcfg = DetectorConfig(
+            colour=world.landmark_rgb,
+            landmark_height_m=lm.size[2],
+            landmark_centre_z_m=world.table.height + lm.size[2] / 2,
+            camera_z_m=g.forward_camera_height,
+        )
         self.forward_detector = LandmarkDetector(fcfg, self.forward.model)
         pw, ph, fw = FALLBACK_OMNI_PX
         self.omni_fallback = OmniCamera(world.robot, PanoramaModel(pw, ph), face_width=fw)
@@ -86,8 +97,13 @@ class NavSensors:
         blob's edge with what lies behind it: ``bench/bench_envs.py --accuracy``). They cover
         most of each face's pixels, and TinyRenderer's cost is per drawn pixel."""
 
-    def sense(self, keep_image: bool = False, forward: bool = False,
-              omni_fallback: bool = False, track: bool = False) -> NavPercept:
+    def sense(
+        self,
+        keep_image: bool = False,
+        forward: bool = False,
+        omni_fallback: bool = False,
+        track: bool = False,
+    ) -> NavPercept:
         """Render and detect (omni camera, and the forward camera when ``forward``), cast the
         range rays and read the bumper.
 
@@ -107,8 +123,9 @@ class NavSensors:
         fwd = self.forward_landmark(track=track) if forward else None
         if omni_fallback and fwd is not None and not keep_image and not self.ground_truth:
             if not fwd.in_sight:
-                self._last_omni, _ = self._detect_tracked(self.omni_fallback,
-                                                          self.fallback_detector, track)
+                self._last_omni, _ = self._detect_tracked(
+                    self.omni_fallback, self.fallback_detector, track
+                )
             landmark, pano = self._last_omni, None
         elif not self.ground_truth and not keep_image:
             landmark, frame = self._detect_tracked(self.omni, self.detector, track)
@@ -126,8 +143,7 @@ class NavSensors:
                 self._remember(self.omni, landmark)
             self._last_omni = landmark
             pano = frame.rgb if keep_image else None
-        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper_contacts(), w.time, pano,
-                          fwd)
+        return NavPercept(landmark, w.robot.ranges(), w.robot.bumper_contacts(), w.time, pano, fwd)
 
     def _remember(self, cam: OmniCamera, obs: LandmarkObservation) -> None:
         if obs.in_sight:
@@ -145,8 +161,9 @@ class NavSensors:
         t = self.world.time
         self._track = {k: (b, h, yaw, t) for k, (b, h, yaw, _) in self._track.items()}
 
-    def _detect_tracked(self, cam: OmniCamera, detector: LandmarkDetector,
-                        track: bool) -> tuple[LandmarkObservation, Frame]:
+    def _detect_tracked(
+        self, cam: OmniCamera, detector: LandmarkDetector, track: bool
+    ) -> tuple[LandmarkObservation, Frame]:
         """Detect the landmark with ``cam``; with ``track``, first on the faces around its
         predicted bearing (the last sighting's, minus the turn since then measured by wheel
         odometry, widened by the blob's half width and :data:`TRACK_MARGIN_DEG`). The result
@@ -162,18 +179,21 @@ class NavSensors:
             span = half + TRACK_MARGIN_DEG
             faces = cam.faces_covering(pred - span, pred + span)
             if len(faces) < 4:
-                frame = cam.render(faces=faces, below_deg=self.roi_below_deg,
-                                   hide=self.roi_hidden)
+                frame = cam.render(faces=faces, below_deg=self.roi_below_deg, hide=self.roi_hidden)
                 obs = detector.detect(frame.rgb)
                 if obs.in_sight:
                     edge = obs.width_deg / 2 + TRACK_EDGE_DEG
-                    if set(cam.faces_covering(obs.bearing_deg - edge,
-                                              obs.bearing_deg + edge)) <= set(faces):
+                    if set(
+                        cam.faces_covering(obs.bearing_deg - edge, obs.bearing_deg + edge)
+                    ) <= set(faces):
                         self.tracked_renders += 1
                         self._remember(cam, obs)
                         return obs, frame
-        frame = (cam.render(below_deg=self.roi_below_deg, hide=self.roi_hidden) if track
-                 else cam.render())
+        frame = (
+            cam.render(below_deg=self.roi_below_deg, hide=self.roi_hidden)
+            if track
+            else cam.render()
+        )
         obs = detector.detect(frame.rgb)
         self.full_renders += 1
         self._remember(cam, obs)
@@ -207,8 +227,9 @@ class NavSensors:
         return self.forward_detector.detect(frame.rgb)
 
 
-def landmark_top_elevation_deg(cfg: DetectorConfig, el_max_deg: float,
-                               nearest_m: float = 0.3) -> float | None:
+def landmark_top_elevation_deg(
+    cfg: DetectorConfig, el_max_deg: float, nearest_m: float = 0.3
+) -> float | None:
     """The highest elevation (deg) the plate's top edge shows at from the camera, at any
     range from ``nearest_m`` out: 0 (the horizon, approached from below far away) when the
     camera is above the plate's top, else its elevation at ``nearest_m``; ``None`` when that
@@ -227,9 +248,12 @@ class PanTiltSensors:
         lm = world.spec.landmark
         self.landmark_z = world.table.height + lm.size[2] / 2
         self.plate_h = lm.size[2]
-        cfg = DetectorConfig(colour=world.landmark_rgb, landmark_height_m=lm.size[2],
-                             landmark_centre_z_m=self.landmark_z,
-                             camera_z_m=self.camera.head.height_m)
+        cfg = DetectorConfig(
+            colour=world.landmark_rgb,
+            landmark_height_m=lm.size[2],
+            landmark_centre_z_m=self.landmark_z,
+            camera_z_m=self.camera.head.height_m,
+        )
         self.detector = LandmarkDetector(cfg, self.camera.model)
         self.last_frame: Frame | None = None
 
@@ -252,5 +276,12 @@ class PanTiltSensors:
         else:  # nearly level: from the plate's angular height (rows x degrees per row)
             h = math.radians(max(obs.bbox_px[3], 1) * m.vfov_deg / m.height)
             rng = self.plate_h / (2.0 * math.tan(h / 2))
-        return PanTiltPercept(obs, pan, tilt, float(np.clip(x, -1, 1)), float(np.clip(y, -1, 1)),
-                              float(bearing), float(rng))
+        return PanTiltPercept(
+            obs,
+            pan,
+            tilt,
+            float(np.clip(x, -1, 1)),
+            float(np.clip(y, -1, 1)),
+            float(bearing),
+            float(rng),
+        )

@@ -44,8 +44,13 @@ def _inertial(mass: float, ixx: float, iyy: float, izz: float, z: float = 0.0) -
     )
 
 
-def _box_link(name: str, size: tuple[float, float, float], xyz: tuple[float, float, float],
-              rgba: str, mass: float) -> str:
+def _box_link(
+    name: str,
+    size: tuple[float, float, float],
+    xyz: tuple[float, float, float],
+    rgba: str,
+    mass: float,
+) -> str:
     sx, sy, sz = size
     ixx = mass * (sy**2 + sz**2) / 12
     iyy = mass * (sx**2 + sz**2) / 12
@@ -120,8 +125,13 @@ def _base_urdf(g: RobotGeometry) -> str:
         raise ValueError(f"unknown base '{g.base}'; expected one of {', '.join(BASES)}")
     parts = [
         *(_planar_joints() if g.base == "planar" else []),
-        _box_link("base_link", (g.base_length, g.base_width, g.base_height), (0, 0, zc),
-                  "0.25 0.27 0.30 1", 30.0 if g.base == "planar" else g.diff_drive_mass),
+        _box_link(
+            "base_link",
+            (g.base_length, g.base_width, g.base_height),
+            (0, 0, zc),
+            "0.25 0.27 0.30 1",
+            30.0 if g.base == "planar" else g.diff_drive_mass,
+        ),
         f'<link name="mast_link">{_inertial(0.5, 1e-3, 1e-3, 1e-4, mast_len / 2)}'
         f'<visual><origin xyz="0 0 {mast_len / 2}"/><geometry><cylinder radius="0.02" '
         f'length="{mast_len}"/></geometry><material name="mast_m"><color rgba="0.6 0.6 0.6 1"/>'

@@ -45,17 +45,33 @@ def _decode_segmentation(seg: np.ndarray) -> np.ndarray:
     return out.astype(np.int32)
 
 
-def _render(client: int, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, width: int,
-            height: int, vfov_deg: float, segmentation: bool,
-            proj: tuple[float, ...] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+def _render(
+    client: int,
+    eye: np.ndarray,
+    forward: np.ndarray,
+    up: np.ndarray,
+    width: int,
+    height: int,
+    vfov_deg: float,
+    segmentation: bool,
+    proj: tuple[float, ...] | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
     view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
     if proj is None:
         proj = p.computeProjectionMatrixFOV(vfov_deg, width / height, _NEAR, _FAR)
-    flags = (p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation
-             else p.ER_NO_SEGMENTATION_MASK)
-    _, _, rgba, _, seg = p.getCameraImage(width, height, view, proj, shadow=0,
-                                          renderer=p.ER_TINY_RENDERER, flags=flags,
-                                          physicsClientId=client)
+    flags = (
+        p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
+    )
+    _, _, rgba, _, seg = p.getCameraImage(
+        width,
+        height,
+        view,
+        proj,
+        shadow=0,
+        renderer=p.ER_TINY_RENDERER,
+        flags=flags,
+        physicsClientId=client,
+    )
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
     mask = _decode_segmentation(np.asarray(seg).reshape(height, width)) if segmentation else None
     return rgb, mask
@@ -64,8 +80,9 @@ def _render(client: int, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, w
 class OmniCamera:
     """Equirectangular panorama from four faces; bearings follow :class:`PanoramaModel`."""
 
-    def __init__(self, robot: Robot, model: PanoramaModel | None = None,
-                 face_width: int = OMNI_FACE_WIDTH) -> None:
+    def __init__(
+        self, robot: Robot, model: PanoramaModel | None = None, face_width: int = OMNI_FACE_WIDTH
+    ) -> None:
         self.robot = robot
         self.model = model or PanoramaModel()
         m = self.model
@@ -106,8 +123,10 @@ class OmniCamera:
         self.idx_y = np.clip(np.round(row), 0, h - 1).astype(np.intp)
         # the panorama columns each face fills (the face of a column depends on its bearing only)
         self._face_cols = [np.flatnonzero(k[0] == f) for f in range(4)]
-        self._face_maps = [(np.ascontiguousarray(self.map_x[:, c]),
-                            np.ascontiguousarray(self.map_y[:, c])) for c in self._face_cols]
+        self._face_maps = [
+            (np.ascontiguousarray(self.map_x[:, c]), np.ascontiguousarray(self.map_y[:, c]))
+            for c in self._face_cols
+        ]
 
     @staticmethod
     def face_of(bearing_deg: float) -> int:
@@ -123,9 +142,13 @@ class OmniCamera:
         steps = np.append(np.arange(lo_deg, hi_deg, 5.0), hi_deg)
         return tuple(sorted({self.face_of(float(b)) for b in steps}))
 
-    def render(self, segmentation: bool = False,
-               faces: tuple[int, ...] | None = None, below_deg: float | None = None,
-               hide: tuple[int, ...] = ()) -> Frame:
+    def render(
+        self,
+        segmentation: bool = False,
+        faces: tuple[int, ...] | None = None,
+        below_deg: float | None = None,
+        hide: tuple[int, ...] = (),
+    ) -> Frame:
         """Render the panorama from the mast (the robot hidden from its own view); black while
         the camera drops out (``robot.camera_blind``; the segmentation stays ground truth).
 
@@ -141,12 +164,14 @@ class OmniCamera:
         if faces is not None and len(set(faces)) == 4:
             faces = None
         if robot.camera_blind and not segmentation:
-            return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8),
-                         faces=faces)
+            return Frame(np.zeros((self.model.height, self.model.width, 3), np.uint8), faces=faces)
         if faces is not None or below_deg is not None or hide:
-            return self._render_faces(tuple(sorted(set(faces if faces is not None
-                                                       else range(4)))),
-                                      segmentation, below_deg, tuple(hide))
+            return self._render_faces(
+                tuple(sorted(set(faces if faces is not None else range(4)))),
+                segmentation,
+                below_deg,
+                tuple(hide),
+            )
         cam, _ = robot.link_pose(robot.omni_link)
         _, _, yaw = robot.pose()
         rgbs, segs = [], []
@@ -155,8 +180,16 @@ class OmniCamera:
             for k in range(4):
                 a = yaw + k * math.pi / 2 + _TILT
                 fwd = np.array([math.cos(a), math.sin(a), _TILT])
-                rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
-                                   self.face_w, self.face_h, self.vfov_deg, segmentation)
+                rgb, seg = _render(
+                    robot.client,
+                    cam,
+                    fwd,
+                    np.array([0.0, 0.0, 1.0]),
+                    self.face_w,
+                    self.face_h,
+                    self.vfov_deg,
+                    segmentation,
+                )
                 rgbs.append(rgb)
                 segs.append(seg)
         finally:
@@ -187,8 +220,13 @@ class OmniCamera:
             hit = self._rows_cache[key] = (v0, r0)
         return hit
 
-    def _render_faces(self, faces: tuple[int, ...], segmentation: bool,
-                      below_deg: float | None = None, hide: tuple[int, ...] = ()) -> Frame:
+    def _render_faces(
+        self,
+        faces: tuple[int, ...],
+        segmentation: bool,
+        below_deg: float | None = None,
+        hide: tuple[int, ...] = (),
+    ) -> Frame:
         """:meth:`render` of some faces (and rows) only: each face rendered (from face row
         ``r0`` down: an off-centre frustum, the same pixels as the full face's rows), remapped
         into its own panorama columns (rows ``v0..``) and noised there, as the full panorama
@@ -207,11 +245,20 @@ class OmniCamera:
             for k in faces:
                 a = yaw + k * math.pi / 2 + _TILT
                 fwd = np.array([math.cos(a), math.sin(a), _TILT])
-                rgb, seg = _render(robot.client, cam, fwd, np.array([0.0, 0.0, 1.0]),
-                                   w, h - r0, self.vfov_deg, segmentation, proj)
-                atlas[r0:, k * w:(k + 1) * w] = rgb
+                rgb, seg = _render(
+                    robot.client,
+                    cam,
+                    fwd,
+                    np.array([0.0, 0.0, 1.0]),
+                    w,
+                    h - r0,
+                    self.vfov_deg,
+                    segmentation,
+                    proj,
+                )
+                atlas[r0:, k * w : (k + 1) * w] = rgb
                 if seg_atlas is not None and seg is not None:
-                    seg_atlas[r0:, k * w:(k + 1) * w] = seg
+                    seg_atlas[r0:, k * w : (k + 1) * w] = seg
         finally:
             _show_bodies(robot.client, hidden)
             robot.set_hidden(False)
@@ -219,14 +266,19 @@ class OmniCamera:
         if not robot.camera_blind:
             if len(faces) == 4:  # one remap and one noise draw for the whole panorama
                 pano[v0:] = robot.sensors.image_noise(
-                    cv2.remap(atlas, self.map_x[v0:], self.map_y[v0:], cv2.INTER_LINEAR))
+                    cv2.remap(atlas, self.map_x[v0:], self.map_y[v0:], cv2.INTER_LINEAR)
+                )
             else:
                 for k in faces:
                     mx, my = self._face_maps[k]
-                    pano[v0:, self._face_cols[k]] = cv2.remap(atlas, mx[v0:], my[v0:],
-                                                              cv2.INTER_LINEAR)
-                cols = (self._face_cols[faces[0]] if len(faces) == 1
-                        else np.concatenate([self._face_cols[k] for k in faces]))
+                    pano[v0:, self._face_cols[k]] = cv2.remap(
+                        atlas, mx[v0:], my[v0:], cv2.INTER_LINEAR
+                    )
+                cols = (
+                    self._face_cols[faces[0]]
+                    if len(faces) == 1
+                    else np.concatenate([self._face_cols[k] for k in faces])
+                )
                 pano[v0:, cols] = robot.sensors.image_noise(pano[v0:, cols])
         seg_pano = None
         if seg_atlas is not None:
@@ -247,8 +299,9 @@ class OmniCamera:
             w, h = self.face_w, self.face_h
             tv = math.tan(math.radians(self.vfov_deg / 2))
             th = tv * w / h  # computeProjectionMatrixFOV's aspect: w / h
-            proj = p.computeProjectionMatrix(-_NEAR * th, _NEAR * th, -_NEAR * tv,
-                                             _NEAR * tv * (1.0 - 2.0 * r0 / h), _NEAR, _FAR)
+            proj = p.computeProjectionMatrix(
+                -_NEAR * th, _NEAR * th, -_NEAR * tv, _NEAR * tv * (1.0 - 2.0 * r0 / h), _NEAR, _FAR
+            )
             self._proj_cache[r0] = proj
         return proj
 
@@ -257,8 +310,11 @@ Shape = tuple[int, int, list[float]]
 """A drawn link: ``(body, link, rgba)``."""
 
 
-def _hide_bodies(client: int, entries: Iterable[int | Shape],
-                 cache: dict[int, list[tuple[int, list[float]]]] | None = None) -> list[Shape]:
+def _hide_bodies(
+    client: int,
+    entries: Iterable[int | Shape],
+    cache: dict[int, list[tuple[int, list[float]]]] | None = None,
+) -> list[Shape]:
     """Make ``entries`` invisible (alpha 0; TinyRenderer then skips them): a body id hides
     every link of the body (their colours read once into ``cache``; without one, on every
     call), a ``(body, link, rgba)`` entry that one link. Returns the hidden links for
@@ -270,8 +326,9 @@ def _hide_bodies(client: int, entries: Iterable[int | Shape],
             hidden.append(b)
             continue
         if b not in cache:
-            cache[b] = [(int(v[1]), list(v[7])) for v in p.getVisualShapeData(
-                b, physicsClientId=client)]
+            cache[b] = [
+                (int(v[1]), list(v[7])) for v in p.getVisualShapeData(b, physicsClientId=client)
+            ]
         hidden += [(b, link, rgba) for link, rgba in cache[b]]
     for body, link, rgba in hidden:
         p.changeVisualShape(body, link, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
@@ -287,8 +344,9 @@ def _show_bodies(client: int, hidden: Iterable[Shape]) -> None:
 class ForwardCamera:
     """A perspective camera at the front of the base, pitched slightly down."""
 
-    def __init__(self, robot: Robot, width: int = 160, height: int = 120,
-                 hfov_deg: float = 70.0) -> None:
+    def __init__(
+        self, robot: Robot, width: int = 160, height: int = 120, hfov_deg: float = 70.0
+    ) -> None:
         self.robot = robot
         self.model = PinholeModel(width, height, hfov_deg)
         self.width, self.height = width, height
@@ -296,8 +354,9 @@ class ForwardCamera:
         self.vfov_deg = math.degrees(2 * math.atan(tan_h * height / width))
         self._hide_rgba: dict[int, list[tuple[int, list[float]]]] = {}
 
-    def render(self, segmentation: bool = False, hide: tuple[int, ...] = (),
-               noise: bool = True) -> Frame:
+    def render(
+        self, segmentation: bool = False, hide: tuple[int, ...] = (), noise: bool = True
+    ) -> Frame:
         """Render the forward view; black while the camera drops out (``robot.camera_blind``).
         ``hide``: bodies not drawn (as :meth:`OmniCamera.render`). ``noise=False``: without
         the camera's pixel noise (no draw from the sensors' generator: a view for display)."""
@@ -308,15 +367,18 @@ class ForwardCamera:
         _, _, yaw = robot.pose()
         pitch = math.radians(robot.geometry.forward_camera_pitch_deg)
         a = yaw + _TILT
-        fwd = np.array([math.cos(a) * math.cos(pitch), math.sin(a) * math.cos(pitch),
-                        -math.sin(pitch) + _TILT])
-        up = np.array([math.cos(a) * math.sin(pitch), math.sin(a) * math.sin(pitch),
-                       math.cos(pitch)])
+        fwd = np.array(
+            [math.cos(a) * math.cos(pitch), math.sin(a) * math.cos(pitch), -math.sin(pitch) + _TILT]
+        )
+        up = np.array(
+            [math.cos(a) * math.sin(pitch), math.sin(a) * math.sin(pitch), math.cos(pitch)]
+        )
         robot.set_hidden(True)
         hidden = _hide_bodies(robot.client, tuple(hide), self._hide_rgba)
         try:
-            rgb, seg = _render(robot.client, cam, fwd, up, self.width, self.height,
-                               self.vfov_deg, segmentation)
+            rgb, seg = _render(
+                robot.client, cam, fwd, up, self.width, self.height, self.vfov_deg, segmentation
+            )
         finally:
             _show_bodies(robot.client, hidden)
             robot.set_hidden(False)
@@ -341,9 +403,16 @@ def render_top_view(client: int, arena_size: tuple[float, float], pixels: int = 
     eye = np.array([0.0, 0.0, height])
     view = p.computeViewMatrix(eye.tolist(), [0.0, 1e-3, 0.0], [0.0, 1.0, 0.0])
     proj = p.computeProjectionMatrixFOV(fov, 1.0, 1.0, 20.0)
-    _, _, rgba, _, _ = p.getCameraImage(pixels, pixels, view, proj, shadow=0,
-                                        renderer=p.ER_TINY_RENDERER,
-                                        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    _, _, rgba, _, _ = p.getCameraImage(
+        pixels,
+        pixels,
+        view,
+        proj,
+        shadow=0,
+        renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_NO_SEGMENTATION_MASK,
+        physicsClientId=client,
+    )
     return np.asarray(rgba, dtype=np.uint8).reshape(pixels, pixels, 4)[:, :, :3]
 
 
@@ -355,8 +424,14 @@ class WristCamera:
     a self-filter that removes the robot's own points from the depth image.
     """
 
-    def __init__(self, robot: Robot, width: int = 160, height: int = 120,
-                 hfov_deg: float = 70.0, offset_m: float = 0.06) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        width: int = 160,
+        height: int = 120,
+        hfov_deg: float = 70.0,
+        offset_m: float = 0.06,
+    ) -> None:
         self.robot = robot
         self.width, self.height = width, height
         self.model = PinholeModel(width, height, hfov_deg)
@@ -375,14 +450,24 @@ class WristCamera:
         view = p.computeViewMatrix(eye.tolist(), (eye + fwd).tolist(), up.tolist())
         proj = p.computeProjectionMatrixFOV(vfov, W / H, _NEAR, _FAR)
         if robot.camera_blind:
-            return DepthFrame(np.zeros((H, W, 3), np.uint8), np.full((H, W), np.inf),
-                              self.model.focal_px, np.eye(4))
+            return DepthFrame(
+                np.zeros((H, W, 3), np.uint8),
+                np.full((H, W), np.inf),
+                self.model.focal_px,
+                np.eye(4),
+            )
         robot.set_hidden(True)
         try:
-            _, _, rgba, zbuf, _ = p.getCameraImage(W, H, view, proj, shadow=0,
-                                                   renderer=p.ER_TINY_RENDERER,
-                                                   flags=p.ER_NO_SEGMENTATION_MASK,
-                                                   physicsClientId=robot.client)
+            _, _, rgba, zbuf, _ = p.getCameraImage(
+                W,
+                H,
+                view,
+                proj,
+                shadow=0,
+                renderer=p.ER_TINY_RENDERER,
+                flags=p.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=robot.client,
+            )
         finally:
             robot.set_hidden(False)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(H, W, 4)[:, :, :3]
@@ -408,8 +493,9 @@ class PanTiltCamera:
     mount (``mount_x`` along the base, ``height_m`` above the floor), turned by the head's pan
     (about the vertical) and tilt (up positive). The robot's links are hidden while it renders."""
 
-    def __init__(self, robot: Robot, width: int = PAN_TILT_PX[0],
-                 height: int = PAN_TILT_PX[1]) -> None:
+    def __init__(
+        self, robot: Robot, width: int = PAN_TILT_PX[0], height: int = PAN_TILT_PX[1]
+    ) -> None:
         if robot.pan_tilt is None:
             raise ValueError("the robot carries no pan/tilt camera (world.robot.camera)")
         self.robot = robot
@@ -436,8 +522,16 @@ class PanTiltCamera:
         up = np.array([-math.cos(a) * math.sin(t), -math.sin(a) * math.sin(t), math.cos(t)])
         robot.set_hidden(True)
         try:
-            rgb, seg = _render(robot.client, self.eye(), fwd, up, self.width, self.height,
-                               self.vfov_deg, segmentation)
+            rgb, seg = _render(
+                robot.client,
+                self.eye(),
+                fwd,
+                up,
+                self.width,
+                self.height,
+                self.vfov_deg,
+                segmentation,
+            )
         finally:
             robot.set_hidden(False)
         if robot.camera_blind:

@@ -65,8 +65,13 @@ class ArmCollisionChecker:
             fingers where they are.
     """
 
-    def __init__(self, world, margin: float = 0.01, self_margin: float = 0.0,
-                 fingers: float | None = FINGER_OPEN) -> None:
+    def __init__(
+        self,
+        world,
+        margin: float = 0.01,
+        self_margin: float = 0.0,
+        fingers: float | None = FINGER_OPEN,
+    ) -> None:
         self.world = world
         self.robot = world.robot
         self.client = world.client
@@ -81,27 +86,30 @@ class ArmCollisionChecker:
         self._set_joints = [*self.arm_joints, *self.finger_joints]
         links = [r.link_index[f"panda_link{i}"] for i in range(8)]
         links += [r.link_index["panda_hand"], *r.finger_links]
-        self.arm_links = [lk for lk in links
-                          if p.getCollisionShapeData(r.body, lk, physicsClientId=c)]
+        self.arm_links = [
+            lk for lk in links if p.getCollisionShapeData(r.body, lk, physicsClientId=c)
+        ]
         self._arm_link_set = frozenset(self.arm_links)
         g = r.geometry
         mast_len = g.camera_height - g.base_top
-        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.02, height=mast_len,
-                                       physicsClientId=c)
-        self._ghost_mast = p.createMultiBody(0.0, shape, -1, basePosition=_PARK,
-                                             physicsClientId=c)
+        shape = p.createCollisionShape(
+            p.GEOM_CYLINDER, radius=0.02, height=mast_len, physicsClientId=c
+        )
+        self._ghost_mast = p.createMultiBody(0.0, shape, -1, basePosition=_PARK, physicsClientId=c)
         # collision group/mask 0: the ghost never touches anything in the physics
         p.setCollisionFilterGroupMask(self._ghost_mast, -1, 0, 0, physicsClientId=c)
         self._mast_len = mast_len
         key = (r.urdf_path, tuple(self.arm_links), r.base_link, self.self_margin)
         if key not in _PAIR_CACHE:
-            _PAIR_CACHE[key] = _self_collision_pairs(c, r.body, tuple(self.arm_links),
-                                                     r.base_link, self.self_margin)
+            _PAIR_CACHE[key] = _self_collision_pairs(
+                c, r.body, tuple(self.arm_links), r.base_link, self.self_margin
+            )
         self._self_pairs = np.array(_PAIR_CACHE[key], dtype=int).reshape(-1, 2)
         # row index of every link in the AABB array
         self._row = {lk: i for i, lk in enumerate([*self.arm_links, r.base_link])}
-        self._pair_rows = np.array([[self._row[a], self._row[b]] for a, b in self._self_pairs],
-                                   dtype=int).reshape(-1, 2)
+        self._pair_rows = np.array(
+            [[self._row[a], self._row[b]] for a, b in self._self_pairs], dtype=int
+        ).reshape(-1, 2)
         self._pair_base = np.any(self._self_pairs == r.base_link, axis=1)
         self._aabb_links = [*self.arm_links, r.base_link]
         self._depth = 0
@@ -123,10 +131,13 @@ class ArmCollisionChecker:
         return _SavedState(tuple(js), tuple(s[0] for s in st), tuple(s[1] for s in st))
 
     def restore(self, saved: _SavedState) -> None:
-        p.resetJointStatesMultiDof(self.robot.body, list(saved.joints),
-                                   [[x] for x in saved.positions],
-                                   targetVelocities=[[v] for v in saved.velocities],
-                                   physicsClientId=self.client)
+        p.resetJointStatesMultiDof(
+            self.robot.body,
+            list(saved.joints),
+            [[x] for x in saved.positions],
+            targetVelocities=[[v] for v in saved.velocities],
+            physicsClientId=self.client,
+        )
 
     @contextmanager
     def preserved_state(self) -> Iterator[ArmCollisionChecker]:
@@ -142,8 +153,9 @@ class ArmCollisionChecker:
             self.restore(saved)
             self._depth -= 1
             if self._depth == 0:
-                p.resetBasePositionAndOrientation(self._ghost_mast, _PARK, (0, 0, 0, 1),
-                                                  physicsClientId=self.client)
+                p.resetBasePositionAndOrientation(
+                    self._ghost_mast, _PARK, (0, 0, 0, 1), physicsClientId=self.client
+                )
 
     def sync(self) -> None:
         """Put the ghost mast on the robot's mast; cache the environment bodies' AABBs.
@@ -155,8 +167,7 @@ class ArmCollisionChecker:
         pos, orn = r.link_pose(r.link_index["mast_link"])
         rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
         centre = np.asarray(pos) + rot[:, 2] * (self._mast_len / 2)
-        p.resetBasePositionAndOrientation(self._ghost_mast, centre.tolist(), orn,
-                                          physicsClientId=c)
+        p.resetBasePositionAndOrientation(self._ghost_mast, centre.tolist(), orn, physicsClientId=c)
         b = self.world.bodies
         env = [*self.world.static_bodies, b.floor, self._ghost_mast]
         self._env = env
@@ -206,8 +217,9 @@ class ArmCollisionChecker:
             rows.append((i, can_row))
             kinds.append(1)
             queries.append((self.world.bodies.can, lk, -1))
-        for (la, lb), (ra, rb), base in zip(self._self_pairs, self._pair_rows, self._pair_base,
-                                            strict=True):  # kind 2: base (margin), 3: self
+        for (la, lb), (ra, rb), base in zip(
+            self._self_pairs, self._pair_rows, self._pair_base, strict=True
+        ):  # kind 2: base (margin), 3: self
             rows.append((int(ra), int(rb)))
             kinds.append(2 if base else 3)
             queries.append((self.robot.body, int(la), int(lb)))
@@ -215,14 +227,19 @@ class ArmCollisionChecker:
         self._rows_a, self._rows_b = r[:, 0], r[:, 1]
         self._kinds = np.array(kinds, dtype=int)
         self._queries = queries
-        self._static_boxes = np.concatenate([self._env_aabb.reshape(-1, 2, 3),
-                                             self._can_aabb.reshape(1, 2, 3)])
+        self._static_boxes = np.concatenate(
+            [self._env_aabb.reshape(-1, 2, 3), self._can_aabb.reshape(1, 2, 3)]
+        )
 
     def _check(self, q: np.ndarray, can_margin: float | None) -> bool:
         c, body = self.client, self.robot.body
         self.set_arm(q)
-        boxes = np.concatenate([np.array([p.getAABB(body, lk, physicsClientId=c)
-                                          for lk in self._aabb_links]), self._static_boxes])
+        boxes = np.concatenate(
+            [
+                np.array([p.getAABB(body, lk, physicsClientId=c) for lk in self._aabb_links]),
+                self._static_boxes,
+            ]
+        )
         m = self.margin
         cm = -1e9 if can_margin is None else (m if can_margin < 0 else float(can_margin))
         kind_margin = np.array([m, cm, m, self.self_margin])
@@ -231,8 +248,9 @@ class ArmCollisionChecker:
         # always near the table, only to throw those points away), the can, the self pairs
         dist = kind_margin[self._kinds][:, None]
         a, b = boxes[self._rows_a], boxes[self._rows_b]
-        hit = np.flatnonzero(np.all((a[:, 0] <= b[:, 1] + dist) & (a[:, 1] >= b[:, 0] - dist),
-                                    axis=1))
+        hit = np.flatnonzero(
+            np.all((a[:, 0] <= b[:, 1] + dist) & (a[:, 1] >= b[:, 0] - dist), axis=1)
+        )
         queries, kinds = self._queries, self._kinds
         for i in hit.tolist():
             other, la, lb = queries[i]
@@ -240,14 +258,16 @@ class ArmCollisionChecker:
             if lb < 0:
                 pts = p.getClosestPoints(body, other, d, linkIndexA=la, physicsClientId=c)
             else:
-                pts = p.getClosestPoints(body, body, d, linkIndexA=la, linkIndexB=lb,
-                                         physicsClientId=c)
+                pts = p.getClosestPoints(
+                    body, body, d, linkIndexA=la, linkIndexB=lb, physicsClientId=c
+                )
             if pts:
                 return False
         return True
 
-    def path_is_valid(self, path: np.ndarray, resolution: float = 0.01,
-                      can_margin: float | None = -1.0) -> bool:
+    def path_is_valid(
+        self, path: np.ndarray, resolution: float = 0.01, can_margin: float | None = -1.0
+    ) -> bool:
         """Check every segment of a joint-space path densely (steps of ``resolution`` rad)."""
         path = np.asarray(path, dtype=float)
         for q in densify(path, resolution):
@@ -283,11 +303,17 @@ _PAIR_CACHE: dict[tuple, tuple[tuple[int, int], ...]] = {}
 """Self-collision pairs per (URDF, arm links, base link, margin): computed once a process."""
 
 
-def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], base_link: int,
-                          self_margin: float, samples: int = 200,
-                          always: float = 0.9, never_samples: int = 2000,
-                          never_margin: float = NEVER_MARGIN,
-                          ) -> tuple[tuple[int, int], ...]:
+def _self_collision_pairs(
+    client: int,
+    body: int,
+    arm_links: tuple[int, ...],
+    base_link: int,
+    self_margin: float,
+    samples: int = 200,
+    always: float = 0.9,
+    never_samples: int = 2000,
+    never_margin: float = NEVER_MARGIN,
+) -> tuple[tuple[int, int], ...]:
     """Link pairs worth checking for self-collision (MoveIt Setup Assistant's rule).
 
     Disabled: a link and its parent (fixed collision-less links in between collapsed), the two
@@ -347,15 +373,19 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
 
     def distance(pair: tuple[int, int]) -> float:
         """The pair's closest distance, or inf when farther than ``reach``."""
-        pts = p.getClosestPoints(body, body, reach, linkIndexA=pair[0], linkIndexB=pair[1],
-                                 physicsClientId=c)
+        pts = p.getClosestPoints(
+            body, body, reach, linkIndexA=pair[0], linkIndexB=pair[1], physicsClientId=c
+        )
         return min((pt[8] for pt in pts), default=np.inf)
 
     try:
         for k, q in enumerate([*default_poses, *qs]):
-            p.resetJointStatesMultiDof(body, arm_j + fin_j,
-                                       [[float(x)] for x in q] + [[FINGER_OPEN]] * 2,
-                                       physicsClientId=c)
+            p.resetJointStatesMultiDof(
+                body,
+                arm_j + fin_j,
+                [[float(x)] for x in q] + [[FINGER_OPEN]] * 2,
+                physicsClientId=c,
+            )
             counted = k < len(default_poses) + samples
             for i, pr in enumerate(cand):
                 if not counted and near[i]:
@@ -368,8 +398,13 @@ def _self_collision_pairs(client: int, body: int, arm_links: tuple[int, ...], ba
                 elif counted:
                     hits[i] += t
     finally:
-        p.resetJointStatesMultiDof(body, arm_j + fin_j, [[s[0]] for s in saved],
-                                   targetVelocities=[[s[1]] for s in saved], physicsClientId=c)
+        p.resetJointStatesMultiDof(
+            body,
+            arm_j + fin_j,
+            [[s[0]] for s in saved],
+            targetVelocities=[[s[1]] for s in saved],
+            physicsClientId=c,
+        )
     keep = (~default_hit) & (hits < always * samples) & near
     return tuple(pr for pr, k in zip(cand, keep, strict=True) if k)
 

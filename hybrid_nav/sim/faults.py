@@ -69,13 +69,20 @@ class FaultInjector:
             running = [s for s in segments if s.name == f.spec.phase and s.end_s is None]
             if running and t - running[-1].start_s >= f.spec.after_s - 1e-9:
                 f.fired = True
-                self.log.append({"kind": f.spec.kind, "phase": f.spec.phase,
-                                 "t_s": round(t, 4), "params": f.spec.params(),
-                                 **self._fire(f.spec)})
+                self.log.append(
+                    {
+                        "kind": f.spec.kind,
+                        "phase": f.spec.phase,
+                        "t_s": round(t, 4),
+                        "params": f.spec.params(),
+                        **self._fire(f.spec),
+                    }
+                )
                 if f.spec.duration_s is not None:
                     # a push is scored (how far it moved the base) once the base has settled
-                    f.ends_at = t + f.spec.duration_s + (PUSH_SETTLE_S if f.spec.kind == "push"
-                                                         else 0.0)
+                    f.ends_at = (
+                        t + f.spec.duration_s + (PUSH_SETTLE_S if f.spec.kind == "push" else 0.0)
+                    )
 
     @property
     def first_fault_s(self) -> float | None:
@@ -90,8 +97,11 @@ class FaultInjector:
             return {"to": [round(x, 3), round(y, 3), round(math.degrees(yaw), 1)]}
         if spec.kind == "push":
             # FaultSpec requires these of a push
-            assert (spec.direction_deg is not None and spec.force_n is not None
-                    and spec.duration_s is not None)
+            assert (
+                spec.direction_deg is not None
+                and spec.force_n is not None
+                and spec.duration_s is not None
+            )
             x, y, yaw = robot.pose()
             self._push_from = (x, y)
             a = yaw + math.radians(float(spec.direction_deg))

@@ -36,8 +36,9 @@ def only_visible(world: World, keep: Iterable[int]) -> Iterator[None]:
             for shape in p.getVisualShapeData(body, physicsClientId=c):
                 link, rgba = shape[1], shape[7]
                 saved.append((body, link, rgba))
-                p.changeVisualShape(body, link, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0],
-                                    physicsClientId=c)
+                p.changeVisualShape(
+                    body, link, rgbaColor=[rgba[0], rgba[1], rgba[2], 0.0], physicsClientId=c
+                )
         yield
     finally:
         for body, link, rgba in saved:

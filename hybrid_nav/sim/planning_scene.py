@@ -35,17 +35,24 @@ class _Bodies:
 class PlanningScene:
     """A collision world for the planner, rebuilt from each perception (see the module doc)."""
 
-    def __init__(self, geometry: RobotGeometry = GEOMETRY, can_radius: float = 0.03,
-                 can_height: float = 0.12, margin: float = 0.004) -> None:
+    def __init__(
+        self,
+        geometry: RobotGeometry = GEOMETRY,
+        can_radius: float = 0.03,
+        can_height: float = 0.12,
+        margin: float = 0.004,
+    ) -> None:
         self.client = p.connect(p.DIRECT)
         c = self.client
         self.robot = Robot(c, geometry)
         self.bodies = _Bodies()
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[20, 20, 0.05], physicsClientId=c)
-        self.bodies.floor = p.createMultiBody(0.0, col, -1, basePosition=[0, 0, -0.05],
-                                              physicsClientId=c)
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=can_radius, height=can_height,
-                                     physicsClientId=c)
+        self.bodies.floor = p.createMultiBody(
+            0.0, col, -1, basePosition=[0, 0, -0.05], physicsClientId=c
+        )
+        col = p.createCollisionShape(
+            p.GEOM_CYLINDER, radius=can_radius, height=can_height, physicsClientId=c
+        )
         self.bodies.can = p.createMultiBody(0.0, col, -1, basePosition=_PARK, physicsClientId=c)
         bp, bq = self.robot.arm_base_pose()
         self._T_wb = pose_matrix(bp, bq)
@@ -82,29 +89,46 @@ class PlanningScene:
         for box in singles:
             half = [max(float(s) / 2, 0.005) for s in box.size]
             if box.shape == "cylinder":
-                col = p.createCollisionShape(p.GEOM_CYLINDER, radius=half[0],
-                                             height=2 * half[2], physicsClientId=c)
+                col = p.createCollisionShape(
+                    p.GEOM_CYLINDER, radius=half[0], height=2 * half[2], physicsClientId=c
+                )
             else:
                 col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-            self.bodies.objects.append(p.createMultiBody(
-                0.0, col, -1, basePosition=self._to_world(box.centre),
-                baseOrientation=self._yaw_quat(box.yaw), physicsClientId=c))
+            self.bodies.objects.append(
+                p.createMultiBody(
+                    0.0,
+                    col,
+                    -1,
+                    basePosition=self._to_world(box.centre),
+                    baseOrientation=self._yaw_quat(box.yaw),
+                    physicsClientId=c,
+                )
+            )
         for members in groups.values():
             ref = np.mean([b.centre for b in members], axis=0)
             col = p.createCollisionShapeArray(
                 [p.GEOM_BOX] * len(members),
                 halfExtents=[[max(float(s) / 2, 0.005) for s in b.size] for b in members],
                 collisionFramePositions=[(b.centre - ref).tolist() for b in members],
-                physicsClientId=c)
-            self.bodies.objects.append(p.createMultiBody(
-                0.0, col, -1, basePosition=self._to_world(ref),
-                baseOrientation=self._yaw_quat(0.0), physicsClientId=c))
+                physicsClientId=c,
+            )
+            self.bodies.objects.append(
+                p.createMultiBody(
+                    0.0,
+                    col,
+                    -1,
+                    basePosition=self._to_world(ref),
+                    baseOrientation=self._yaw_quat(0.0),
+                    physicsClientId=c,
+                )
+            )
         pos = self._to_world(scene.can) if scene.can is not None else list(_PARK)
         p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=c)
         self.checker.sync()
 
-    def within_view(self, planes: list[tuple[np.ndarray, np.ndarray]],
-                    margin: float = 0.02, ahead: float = 0.05) -> Any:
+    def within_view(
+        self, planes: list[tuple[np.ndarray, np.ndarray]], margin: float = 0.02, ahead: float = 0.05
+    ) -> Any:
         """``() -> bool``: whether the hand of the scene's robot (as the checker last set it:
         the origins of its hand and grasp target) is at least ``margin`` on the seen side of
         every plane ``(c, n)`` (arm base frame; see
@@ -122,8 +146,9 @@ class PlanningScene:
         x_ahead = cs[0][0] + ahead
 
         def seen() -> bool:
-            states = p.getLinkStates(r.body, links, computeForwardKinematics=True,
-                                     physicsClientId=r.client)
+            states = p.getLinkStates(
+                r.body, links, computeForwardKinematics=True, physicsClientId=r.client
+            )
             pb = np.array([st[4] for st in states]) @ R_bw.T + t_bw  # link frames, base frame
             out = (pb @ ns.T > nc).any(axis=1) & (pb[:, 0] > x_ahead)
             return not bool(out.any())

@@ -34,16 +34,16 @@ _TILT = 1e-3  # keep views off exact axis alignment (TinyRenderer can hang other
 def marker_texture(marker_id: int, pixels: int = 256) -> bytes:
     """PNG bytes of marker ``marker_id`` centred on a white square (a cube-face texture)."""
     inner = int(round(pixels * MARKER_FRACTION))
-    marker = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
-                                           marker_id, inner)
+    marker = cv2.aruco.generateImageMarker(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), marker_id, inner
+    )
     img = np.full((pixels, pixels), 255, np.uint8)
     o = (pixels - inner) // 2
-    img[o:o + inner, o:o + inner] = marker
+    img[o : o + inner, o : o + inner] = marker
     ok, buf = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_GRAY2RGB))
     if not ok:
         raise RuntimeError("could not encode the marker texture")
     return buf.tobytes()
-
 
 
 def _cache_dir() -> Path:
@@ -61,9 +61,12 @@ def _cube_obj(size: float) -> Path:
         return path
     h = size / 2
     faces = [  # outward normal, then two in-face axes (u, v) so that u x v = normal
-        ((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
-        ((1, 0, 0), (0, 1, 0), (0, 0, 1)), ((-1, 0, 0), (0, -1, 0), (0, 0, 1)),
-        ((0, 1, 0), (-1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+        ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+        ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
+        ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+        ((-1, 0, 0), (0, -1, 0), (0, 0, 1)),
+        ((0, 1, 0), (-1, 0, 0), (0, 0, 1)),
+        ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
     ]
     lines = ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1"]
     fl = []
@@ -83,28 +86,44 @@ def _cube_obj(size: float) -> Path:
 class MarkedCube:
     """A dynamic cube whose every face shows ArUco marker ``marker_id`` (white-bordered)."""
 
-    def __init__(self, client: int, marker_id: int = 7, size: float = CUBE_SIZE,
-                 mass: float = CUBE_MASS) -> None:
+    def __init__(
+        self, client: int, marker_id: int = 7, size: float = CUBE_SIZE, mass: float = CUBE_MASS
+    ) -> None:
         self.client, self.size, self.marker_id = client, size, marker_id
         half = [size / 2] * 3
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
-        vis = p.createVisualShape(p.GEOM_MESH, fileName=str(_cube_obj(size)),
-                                  rgbaColor=[1, 1, 1, 1], physicsClientId=client)
-        self.body = p.createMultiBody(mass, col, vis, basePosition=[0, 0, -1],
-                                      physicsClientId=client)
-        p.changeDynamics(self.body, -1, lateralFriction=0.5, spinningFriction=0.001,
-                         rollingFriction=0.0, physicsClientId=client)
+        vis = p.createVisualShape(
+            p.GEOM_MESH,
+            fileName=str(_cube_obj(size)),
+            rgbaColor=[1, 1, 1, 1],
+            physicsClientId=client,
+        )
+        self.body = p.createMultiBody(
+            mass, col, vis, basePosition=[0, 0, -1], physicsClientId=client
+        )
+        p.changeDynamics(
+            self.body,
+            -1,
+            lateralFriction=0.5,
+            spinningFriction=0.001,
+            rollingFriction=0.0,
+            physicsClientId=client,
+        )
         png = _cache_dir() / f"aruco_4x4_50_id{marker_id}.png"
         if not png.exists():
             atomic_write_bytes(png, marker_texture(marker_id))
         tex = p.loadTexture(str(png), physicsClientId=client)
-        p.changeVisualShape(self.body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1],
-                            physicsClientId=client)
+        p.changeVisualShape(
+            self.body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=client
+        )
 
     def place(self, pos: np.ndarray, yaw: float) -> None:
-        p.resetBasePositionAndOrientation(self.body, [float(v) for v in pos],
-                                          p.getQuaternionFromEuler([0, 0, yaw]),
-                                          physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(
+            self.body,
+            [float(v) for v in pos],
+            p.getQuaternionFromEuler([0, 0, yaw]),
+            physicsClientId=self.client,
+        )
         p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
 
     def pose_oracle(self) -> tuple[np.ndarray, np.ndarray]:
@@ -138,10 +157,10 @@ class FixedCamera:
         right = np.cross(fwd, up0)
         right /= np.linalg.norm(right)
         self.up = np.cross(right, fwd)
-        self._view = p.computeViewMatrix(self.eye.tolist(), self.target.tolist(),
-                                         self.up.tolist())
-        self._proj = p.computeProjectionMatrixFOV(self.vfov_deg, self.width / self.height,
-                                                  self.near, self.far)
+        self._view = p.computeViewMatrix(self.eye.tolist(), self.target.tolist(), self.up.tolist())
+        self._proj = p.computeProjectionMatrixFOV(
+            self.vfov_deg, self.width / self.height, self.near, self.far
+        )
         # Camera frame (OpenCV: x right, y down, z forward) expressed in the world.
         R_wc = np.column_stack([right, -self.up, fwd])
         fy = (self.height / 2) / math.tan(math.radians(self.vfov_deg) / 2)
@@ -167,15 +186,25 @@ class FixedCamera:
     def outside_view(self, lo: np.ndarray, hi: np.ndarray, margin: float = 0.02) -> bool:
         """Whether the box [lo, hi] (world, grown by ``margin``) lies wholly outside the view
         frustum: all 8 corners beyond one of its planes (near, far, the four image edges)."""
-        corners = np.array([[x, y, z] for x in (lo[0] - margin, hi[0] + margin)
-                            for y in (lo[1] - margin, hi[1] + margin)
-                            for z in (lo[2] - margin, hi[2] + margin)])
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (lo[0] - margin, hi[0] + margin)
+                for y in (lo[1] - margin, hi[1] + margin)
+                for z in (lo[2] - margin, hi[2] + margin)
+            ]
+        )
         pc = (corners - self.t_wc) @ self.R_wc  # camera frame (x right, y down, z forward)
         x, y, z = pc[:, 0], pc[:, 1], pc[:, 2]
         f, cx, cy = self.K[0, 0], self.K[0, 2], self.K[1, 2]
-        planes = (z < self.near, z > self.far,
-                  x < z * (-0.5 - cx) / f, x > z * (self.width - 0.5 - cx) / f,
-                  y < z * (-0.5 - cy) / f, y > z * (self.height - 0.5 - cy) / f)
+        planes = (
+            z < self.near,
+            z > self.far,
+            x < z * (-0.5 - cx) / f,
+            x > z * (self.width - 0.5 - cx) / f,
+            y < z * (-0.5 - cy) / f,
+            y > z * (self.height - 0.5 - cy) / f,
+        )
         return any(bool(np.all(pl)) for pl in planes)
 
     def render(self) -> np.ndarray:
@@ -195,9 +224,15 @@ class FixedCamera:
         hidden = _hide_bodies(c, culled)
         try:
             _, _, rgba_img, _, _ = p.getCameraImage(
-                self.width, self.height, self._view, self._proj, shadow=0,
-                renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
-                physicsClientId=c)
+                self.width,
+                self.height,
+                self._view,
+                self._proj,
+                shadow=0,
+                renderer=p.ER_TINY_RENDERER,
+                flags=p.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=c,
+            )
         finally:
             _show_bodies(c, hidden)
         return np.asarray(rgba_img, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]

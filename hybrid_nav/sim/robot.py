@@ -47,8 +47,17 @@ FINGER_OPEN = 0.04
 FINGER_CLOSED = 0.0
 
 
-__all__ = ["ARM_STOW", "PAN_TILT_PLATFORMS", "BumperContact", "GripperReading", "PanTiltHead",
-           "PanTiltPlatform", "RangeReading", "Robot", "SensorNoise"]
+__all__ = [
+    "ARM_STOW",
+    "PAN_TILT_PLATFORMS",
+    "BumperContact",
+    "GripperReading",
+    "PanTiltHead",
+    "PanTiltPlatform",
+    "RangeReading",
+    "Robot",
+    "SensorNoise",
+]
 
 
 @dataclass(frozen=True)
@@ -76,12 +85,14 @@ class PanTiltPlatform:
 PAN_TILT_PLATFORMS: dict[str, PanTiltPlatform] = {
     # PeopleBot: a Canon VC-C4 on the top deck, at the front (pan +-100, tilt -30..+90 deg,
     # 47.5 deg at the wide end); the landmark (0.45-0.85 m up) is seen looking down
-    "peoplebot": PanTiltPlatform("peoplebot", (0.8, 1.5), 1.1, 0.15, 48.0, (-100.0, 100.0),
-                                 (-30.0, 90.0), -12.0),
+    "peoplebot": PanTiltPlatform(
+        "peoplebot", (0.8, 1.5), 1.1, 0.15, 48.0, (-100.0, 100.0), (-30.0, 90.0), -12.0
+    ),
     # Aibo ERS-7: the camera in the nose of the head (56.9 x 45.2 deg; head pan +-93, tilt
     # and nod together -75..+45); the landmark is seen looking up
-    "aibo": PanTiltPlatform("aibo", (0.15, 0.4), 0.25, 0.30, 57.0, (-90.0, 90.0),
-                            (-75.0, 45.0), 10.0),
+    "aibo": PanTiltPlatform(
+        "aibo", (0.15, 0.4), 0.25, 0.30, 57.0, (-90.0, 90.0), (-75.0, 45.0), 10.0
+    ),
 }
 """The two platforms (their heights as ``hybrid_nav.scenario.PAN_TILT_PLATFORMS``)."""
 
@@ -120,8 +131,7 @@ class PanTiltHead:
         pf = self.platform
         step = pf.max_rate_deg_s * dt
         self.pan_deg = float(np.clip(self.pan_deg + self._rate[0] * step, *pf.pan_limits_deg))
-        self.tilt_deg = float(np.clip(self.tilt_deg + self._rate[1] * step,
-                                      *pf.tilt_limits_deg))
+        self.tilt_deg = float(np.clip(self.tilt_deg + self._rate[1] * step, *pf.tilt_limits_deg))
 
 
 class Robot:
@@ -142,15 +152,23 @@ class Robot:
     """Tyres on a smooth floor: PyBullet multiplies the two bodies' coefficients, 0.5 on the
     0.5 floor; a stalled wheel spins (and its encoder counts travel that did not happen)."""
 
-    def __init__(self, client: int, geometry: RobotGeometry = GEOMETRY,
-                 noise: SensorNoise = NO_NOISE, rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self,
+        client: int,
+        geometry: RobotGeometry = GEOMETRY,
+        noise: SensorNoise = NO_NOISE,
+        rng: np.random.Generator | None = None,
+    ) -> None:
         self.client = client
         self.geometry = geometry
         self.planar = geometry.base == "planar"
         self.urdf_path = robot_urdf_path(geometry)
         self.body = p.loadURDF(
-            self.urdf_path, basePosition=[0, 0, 0], useFixedBase=self.planar,
-            flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client,
+            self.urdf_path,
+            basePosition=[0, 0, 0],
+            useFixedBase=self.planar,
+            flags=p.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
         )
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
@@ -158,8 +176,8 @@ class Robot:
             info = p.getJointInfo(self.body, j, physicsClientId=client)
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
-        self.base_joints = ([self.joint_index[n] for n in BASE_JOINTS] if self.planar else [])
-        self.wheel_joints = ([] if self.planar else [self.joint_index[n] for n in WHEEL_JOINTS])
+        self.base_joints = [self.joint_index[n] for n in BASE_JOINTS] if self.planar else []
+        self.wheel_joints = [] if self.planar else [self.joint_index[n] for n in WHEEL_JOINTS]
         self.arm_joints = [self.joint_index[n] for n in PANDA_JOINTS]
         self.finger_joints = [self.joint_index[n] for n in FINGER_JOINTS]
         self.base_link = self.link_index.get("base_link", -1)  # the root on a diff drive
@@ -167,40 +185,69 @@ class Robot:
         self.forward_link = self.link_index["forward_camera_link"]
         self.hand_link = self.link_index["panda_hand"]
         self.grasp_link = self.link_index["panda_grasptarget"]
-        self.finger_links = [self.link_index["panda_leftfinger"],
-                             self.link_index["panda_rightfinger"]]
-        self.arm_lower = np.array([p.getJointInfo(self.body, j, physicsClientId=client)[8]
-                                   for j in self.arm_joints])
-        self.arm_upper = np.array([p.getJointInfo(self.body, j, physicsClientId=client)[9]
-                                   for j in self.arm_joints])
+        self.finger_links = [
+            self.link_index["panda_leftfinger"],
+            self.link_index["panda_rightfinger"],
+        ]
+        self.arm_lower = np.array(
+            [p.getJointInfo(self.body, j, physicsClientId=client)[8] for j in self.arm_joints]
+        )
+        self.arm_upper = np.array(
+            [p.getJointInfo(self.body, j, physicsClientId=client)[9] for j in self.arm_joints]
+        )
         # motor limits as the Panda's URDF gives them (effort: 87 / 12 N m, fingers 20 N)
-        self.arm_effort = [float(p.getJointInfo(self.body, j, physicsClientId=client)[10])
-                           for j in self.arm_joints]
-        self.finger_effort = float(min(p.getJointInfo(self.body, j, physicsClientId=client)[10]
-                                       for j in self.finger_joints))
+        self.arm_effort = [
+            float(p.getJointInfo(self.body, j, physicsClientId=client)[10]) for j in self.arm_joints
+        ]
+        self.finger_effort = float(
+            min(
+                p.getJointInfo(self.body, j, physicsClientId=client)[10] for j in self.finger_joints
+            )
+        )
         for link in self.finger_links:
-            p.changeDynamics(self.body, link, lateralFriction=1.5, spinningFriction=0.01,
-                             frictionAnchor=True, physicsClientId=client)
+            p.changeDynamics(
+                self.body,
+                link,
+                lateralFriction=1.5,
+                spinningFriction=0.01,
+                frictionAnchor=True,
+                physicsClientId=client,
+            )
         # Arm links must not collide with the base they are bolted to.
         for link in [self.link_index["panda_link0"], self.link_index["panda_link1"]]:
-            p.setCollisionFilterPair(self.body, self.body, self.base_link, link, 0,
-                                     physicsClientId=client)
+            p.setCollisionFilterPair(
+                self.body, self.body, self.base_link, link, 0, physicsClientId=client
+            )
         self._visual_rgba = {
             v[1]: v[7] for v in p.getVisualShapeData(self.body, physicsClientId=client)
         }
         self._hidden = False
-        self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1,
-                                                        physicsClientId=client)[3])
+        self._inertial_offset = tuple(p.getDynamicsInfo(self.body, -1, physicsClientId=client)[3])
         self._wheel_target: tuple[float, ...] = (0.0, 0.0)
         self._wheel_cmd: tuple[float, ...] = (0.0, 0.0)
         if not self.planar:
             self._setup_wheels()
         g = geometry
-        self.sensors = BodySensors(_Layout(
-            client, self.body, self.base_link, self.base_joints, self.wheel_joints,
-            self.arm_joints, self.finger_joints, g.base_length / 2, g.base_width / 2,
-            g.ground_clearance + g.base_height * 0.5, g.wheel_radius, g.wheel_track,
-            self._inertial_offset, self.planar), noise, rng)
+        self.sensors = BodySensors(
+            _Layout(
+                client,
+                self.body,
+                self.base_link,
+                self.base_joints,
+                self.wheel_joints,
+                self.arm_joints,
+                self.finger_joints,
+                g.base_length / 2,
+                g.base_width / 2,
+                g.ground_clearance + g.base_height * 0.5,
+                g.wheel_radius,
+                g.wheel_track,
+                self._inertial_offset,
+                self.planar,
+            ),
+            noise,
+            rng,
+        )
         """The robot's own sensors: the only thing its decision path reads."""
         self.camera_blind = False
         """Set by a ``camera_dropout`` fault: both cameras give black images."""
@@ -211,17 +258,35 @@ class Robot:
     def _setup_wheels(self) -> None:
         c = self.client
         for j in self.wheel_joints:
-            p.changeDynamics(self.body, j, lateralFriction=self.WHEEL_FRICTION,
-                             rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
+            p.changeDynamics(
+                self.body,
+                j,
+                lateralFriction=self.WHEEL_FRICTION,
+                rollingFriction=0.0,
+                spinningFriction=0.0,
+                physicsClientId=c,
+            )
             p.changeDynamics(self.body, j, jointDamping=0.0, physicsClientId=c)
         for name in ("caster_front_link", "caster_rear_link"):
             # a ball caster: rolls freely in every direction
-            p.changeDynamics(self.body, self.link_index[name], lateralFriction=0.0,
-                             rollingFriction=0.0, spinningFriction=0.0, physicsClientId=c)
+            p.changeDynamics(
+                self.body,
+                self.link_index[name],
+                lateralFriction=0.0,
+                rollingFriction=0.0,
+                spinningFriction=0.0,
+                physicsClientId=c,
+            )
 
     # ------------------------------------------------------------------------------- base
-    def reset_pose(self, x: float, y: float, yaw: float, arm: np.ndarray | None = None,
-                   reset_odometry: bool = True) -> None:
+    def reset_pose(
+        self,
+        x: float,
+        y: float,
+        yaw: float,
+        arm: np.ndarray | None = None,
+        reset_odometry: bool = True,
+    ) -> None:
         """Teleport the base (and put the arm in ``arm`` or the stowed pose), at rest.
 
         The odometry starts afresh at (0, 0, 0) unless ``reset_odometry`` is False (a kidnapped
@@ -239,9 +304,14 @@ class Robot:
             for j in self.wheel_joints:
                 p.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=c)
             self._wheel_target = self._wheel_cmd = (0.0, 0.0)
-            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=[0.0, 0.0],
-                                        forces=[self.WHEEL_TORQUE] * 2, physicsClientId=c)
+            p.setJointMotorControlArray(
+                self.body,
+                self.wheel_joints,
+                p.VELOCITY_CONTROL,
+                targetVelocities=[0.0, 0.0],
+                forces=[self.WHEEL_TORQUE] * 2,
+                physicsClientId=c,
+            )
         q = ARM_STOW if arm is None else arm
         for j, val in zip(self.arm_joints, q, strict=True):
             p.resetJointState(self.body, j, float(val), 0.0, physicsClientId=c)
@@ -267,9 +337,12 @@ class Robot:
             return
         yaw = self.pose()[2]
         p.setJointMotorControlArray(
-            self.body, self.base_joints, p.VELOCITY_CONTROL,
+            self.body,
+            self.base_joints,
+            p.VELOCITY_CONTROL,
             targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), omega],
-            forces=[600.0, 600.0, 500.0], physicsClientId=c,
+            forces=[600.0, 600.0, 500.0],
+            physicsClientId=c,
         )
 
     def pose(self) -> tuple[float, float, float]:
@@ -298,19 +371,26 @@ class Robot:
             step = self.WHEEL_ACCEL * dt / self.geometry.wheel_radius
             self._wheel_cmd = tuple(
                 c + float(np.clip(t - c, -step, step))
-                for c, t in zip(self._wheel_cmd, self._wheel_target, strict=True))
-            p.setJointMotorControlArray(self.body, self.wheel_joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=list(self._wheel_cmd),
-                                        forces=[self.WHEEL_TORQUE] * 2,
-                                        physicsClientId=self.client)
+                for c, t in zip(self._wheel_cmd, self._wheel_target, strict=True)
+            )
+            p.setJointMotorControlArray(
+                self.body,
+                self.wheel_joints,
+                p.VELOCITY_CONTROL,
+                targetVelocities=list(self._wheel_cmd),
+                forces=[self.WHEEL_TORQUE] * 2,
+                physicsClientId=self.client,
+            )
 
     def base_com(self) -> np.ndarray:
         """Ground truth: the base body's centre of mass in the world (where a push acts)."""
         if self.planar:
-            return np.asarray(p.getLinkState(self.body, self.base_link,
-                                             physicsClientId=self.client)[0])
-        return np.asarray(p.getBasePositionAndOrientation(self.body,
-                                                          physicsClientId=self.client)[0])
+            return np.asarray(
+                p.getLinkState(self.body, self.base_link, physicsClientId=self.client)[0]
+            )
+        return np.asarray(
+            p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0]
+        )
 
     def bumper_contacts(self) -> list[BumperContact]:
         """The bumper as the robot feels it: contact points and directions, no body ids."""
@@ -318,8 +398,9 @@ class Robot:
 
     def bumper(self, ignore: set[int] | None = None) -> list[int]:
         """Ground truth: bodies touching the base, excluding ``ignore`` (for scoring/rewards)."""
-        pts = p.getContactPoints(bodyA=self.body, linkIndexA=self.base_link,
-                                 physicsClientId=self.client)
+        pts = p.getContactPoints(
+            bodyA=self.body, linkIndexA=self.base_link, physicsClientId=self.client
+        )
         ignore = ignore or set()
         return sorted({pt[2] for pt in pts if pt[2] != self.body and pt[2] not in ignore})
 
@@ -343,17 +424,31 @@ class Robot:
         if max_velocity is not None:
             kwargs["maxVelocity"] = max_velocity
         for j, val, effort in zip(self.arm_joints, q, self.arm_effort, strict=True):
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=float(val),
-                                    force=effort, positionGain=0.3, velocityGain=1.0,
-                                    physicsClientId=self.client, **kwargs)
+            p.setJointMotorControl2(
+                self.body,
+                j,
+                p.POSITION_CONTROL,
+                targetPosition=float(val),
+                force=effort,
+                positionGain=0.3,
+                velocityGain=1.0,
+                physicsClientId=self.client,
+                **kwargs,
+            )
 
     def set_gripper(self, opening: float, force: float | None = None) -> None:
         """Command each finger to ``opening`` metres from the centre (0 closed, 0.04 open),
         with the URDF's finger effort unless ``force`` is given."""
         force = self.finger_effort if force is None else force
         for j in self.finger_joints:
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=opening,
-                                    force=force, physicsClientId=self.client)
+            p.setJointMotorControl2(
+                self.body,
+                j,
+                p.POSITION_CONTROL,
+                targetPosition=opening,
+                force=force,
+                physicsClientId=self.client,
+            )
 
     def gripper_opening(self) -> float:
         states = p.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)
@@ -369,8 +464,9 @@ class Robot:
             pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
             rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
             return np.asarray(pos) - rot @ np.asarray(self._inertial_offset), np.asarray(orn)
-        st = p.getLinkState(self.body, link, computeForwardKinematics=True,
-                            physicsClientId=self.client)
+        st = p.getLinkState(
+            self.body, link, computeForwardKinematics=True, physicsClientId=self.client
+        )
         return np.array(st[4]), np.array(st[5])
 
     def arm_base_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -380,8 +476,9 @@ class Robot:
         """Ground truth: number of fingers touching ``body`` (for scoring)."""
         n = 0
         for link in self.finger_links:
-            if p.getContactPoints(bodyA=self.body, bodyB=body, linkIndexA=link,
-                                  physicsClientId=self.client):
+            if p.getContactPoints(
+                bodyA=self.body, bodyB=body, linkIndexA=link, physicsClientId=self.client
+            ):
                 n += 1
         return n
 

@@ -55,106 +55,148 @@ class SamplerConfig(Config):
     """Bounds of the sampled worlds (metres, degrees, counts)."""
 
     arena_side_m: tuple[float, float] = Field(
-        (4.5, 10.0), description="Range of each arena side, width and depth drawn apart (m).")
+        (4.5, 10.0), description="Range of each arena side, width and depth drawn apart (m)."
+    )
     table_wall_margin_m: float = Field(
-        0.8, description="Smallest gap between the table's footprint and any wall.")
+        0.8, description="Smallest gap between the table's footprint and any wall."
+    )
     table_size: tuple[float, float, float] = Field(
         (0.6, 0.8, 0.45),
-        description="The table's depth, width and height (m), as ``TableSpec``'s default.")
+        description="The table's depth, width and height (m), as ``TableSpec``'s default.",
+    )
     dock_area_depth_m: float = Field(
         1.4,
         description="Depth of the free floor in front of the table's face (staging at 0.5 m from "
-                    "the face, plus room for the base to turn there).")
+        "the face, plus room for the base to turn there).",
+    )
     dock_area_margin_m: float = Field(
-        0.3, description="How much wider than the table the free docking area is, on each side.")
+        0.3, description="How much wider than the table the free docking area is, on each side."
+    )
     dock_area_wall_margin_m: float = Field(
-        0.1, description="Smallest gap between the free docking area and any wall (m).")
+        0.1, description="Smallest gap between the free docking area and any wall (m)."
+    )
     obstacles: tuple[int, int] = Field(
-        (0, 6), description="Range (inclusive) of the number of box obstacles.")
+        (0, 6), description="Range (inclusive) of the number of box obstacles."
+    )
     obstacle_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
-        ( (0.2, 0.7), (0.2, 0.7), (0.3, 0.8)),
-        description="Ranges of an obstacle's depth, width and height (m).")
+        ((0.2, 0.7), (0.2, 0.7), (0.3, 0.8)),
+        description="Ranges of an obstacle's depth, width and height (m).",
+    )
     distractors: tuple[int, int] = Field(
-        (0, 4), description="Range (inclusive) of the number of coloured distractors.")
+        (0, 4), description="Range (inclusive) of the number of coloured distractors."
+    )
     distractor_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
-        ( (0.2, 0.4), (0.2, 0.4), (0.4, 0.8)),
-        description="Ranges of a distractor's depth, width and height (m).")
+        ((0.2, 0.4), (0.2, 0.4), (0.4, 0.8)),
+        description="Ranges of a distractor's depth, width and height (m).",
+    )
     decoys: tuple[int, int] = Field(
-        (0, 2), description="Range (inclusive) of the number of decoy stations.")
+        (0, 2), description="Range (inclusive) of the number of decoy stations."
+    )
     decoy_height_m: tuple[float, float] = Field(
-        (0.2, 0.35), description="Range of a decoy's height (m; lower than the table).")
+        (0.2, 0.35), description="Range of a decoy's height (m; lower than the table)."
+    )
     passage_m: float = Field(
         0.7,
-        description="Smallest gap between any two bodies on the floor (the base is 0.5 m wide).")
+        description="Smallest gap between any two bodies on the floor (the base is 0.5 m wide).",
+    )
     named_landmark_p: float = Field(
         0.5,
         description="Probability that the landmark is a named colour (else a random saturated "
-                    "RGB).")
+        "RGB).",
+    )
     near_hue_p: float = Field(
-        0.5, description="Probability that a distractor takes a hue near the landmark's.")
+        0.5, description="Probability that a distractor takes a hue near the landmark's."
+    )
     min_hue_separation: float = Field(
         20.0,
         description="OpenCV hue units (0..180) between a distractor's hue and the landmark's, at "
-                    "least.")
+        "least.",
+    )
     near_hue_band: float = Field(
-        14.0, description="A near hue lies within this many units beyond ``min_hue_separation``.")
+        14.0, description="A near hue lies within this many units beyond ``min_hue_separation``."
+    )
     distractor_shapes: tuple[str, ...] = Field(
         ("box", "cylinder", "sphere"),
         description="Shapes a distractor may take (a sphere's or cylinder's diameter is the "
-                    "smaller side of the footprint it was placed with).")
+        "smaller side of the footprint it was placed with).",
+    )
     # Off by default.
     same_colour_p: float = Field(
         0.0,
         description="Probability that a distractor takes the landmark's own colour (another shape "
-                    "than the plate: only the outline tells them apart).")
+        "than the plate: only the outline tells them apart).",
+    )
     # Off by default.
     lookalike_decoy_p: float = Field(
         0.0,
-        description="Probability that a decoy carries a look-alike plate (``decoys[].landmark``).")
+        description="Probability that a decoy carries a look-alike plate (``decoys[].landmark``).",
+    )
     max_tries: int = Field(
         200,
         description="Placement attempts per object (and per arena) before a sampled world is given "
-                    "up.")
+        "up.",
+    )
     max_sim_seconds: float = Field(
-        180.0, description="The sampled scenario's ``limits.max_sim_seconds``.")
+        180.0, description="The sampled scenario's ``limits.max_sim_seconds``."
+    )
     # The wider ranges (issue 22), off by default: None or 0 leaves a world as it was drawn
     # before they existed (byte for byte, since nothing more is drawn).
     noise_image: tuple[float, float] | None = Field(
-        None, description="Range of the cameras' pixel noise std (8-bit levels); None: the "
-                          "scenario default (2).")
+        None,
+        description="Range of the cameras' pixel noise std (8-bit levels); None: the "
+        "scenario default (2).",
+    )
     noise_rays_m: tuple[float, float] | None = Field(
-        None, description="Range of the range rays' noise std (m); None: the scenario default.")
+        None, description="Range of the range rays' noise std (m); None: the scenario default."
+    )
     noise_odometry: tuple[float, float] | None = Field(
-        None, description="Range of the relative odometry error; None: the scenario default.")
-    table_size_range: tuple[tuple[float, float], tuple[float, float],
-                            tuple[float, float]] | None = Field(
-        None, description="Ranges of the table's depth, width and height (m); None: the fixed "
-                          "``table_size``.")
+        None, description="Range of the relative odometry error; None: the scenario default."
+    )
+    table_size_range: (
+        tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None
+    ) = Field(
+        None,
+        description="Ranges of the table's depth, width and height (m); None: the fixed "
+        "``table_size``.",
+    )
     tight_dock_p: float = Field(
-        0.0, ge=0.0, le=1.0,
+        0.0,
+        ge=0.0,
+        le=1.0,
         description="Probability that the table's face looks at a wall from "
-                    "``tight_dock_m`` away (else it is placed anywhere).")
+        "``tight_dock_m`` away (else it is placed anywhere).",
+    )
     tight_dock_m: tuple[float, float] = Field(
-        (1.1, 1.4), description="Range of the distance from a tight docking face to the wall it "
-                                "faces (m).")
+        (1.1, 1.4),
+        description="Range of the distance from a tight docking face to the wall it faces (m).",
+    )
     long_walls: tuple[int, int] = Field(
-        (0, 0), description="Range (inclusive) of the number of long walls standing near the "
-                            "table, across the view of its face.")
+        (0, 0),
+        description="Range (inclusive) of the number of long walls standing near the "
+        "table, across the view of its face.",
+    )
     long_wall_length_m: tuple[float, float] = Field(
-        (2.0, 4.0), description="Range of a long wall's length (m).")
+        (2.0, 4.0), description="Range of a long wall's length (m)."
+    )
     long_wall_height_m: tuple[float, float] = Field(
-        (1.2, 1.5), description="Range of a long wall's height (m; above the 1 m camera).")
+        (1.2, 1.5), description="Range of a long wall's height (m; above the 1 m camera)."
+    )
     long_wall_distance_m: tuple[float, float] = Field(
-        (1.6, 3.0), description="Range of the distance from the table's centre to a long wall's "
-                                "centre (m).")
+        (1.6, 3.0),
+        description="Range of the distance from the table's centre to a long wall's centre (m).",
+    )
     long_wall_end_margin_m: float = Field(
-        0.8, description="Smallest gap between a long wall and any arena wall (m), so that no "
-                         "wall cuts the arena in two.")
+        0.8,
+        description="Smallest gap between a long wall and any arena wall (m), so that no "
+        "wall cuts the arena in two.",
+    )
     clutter: tuple[int, int] = Field(
-        (0, 0), description="Range (inclusive) of the number of objects on the table top.")
+        (0, 0), description="Range (inclusive) of the number of objects on the table top."
+    )
     clutter_size: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = Field(
         ((0.04, 0.08), (0.04, 0.08), (0.08, 0.22)),
-        description="Ranges of a clutter object's depth, width and height (m).")
+        description="Ranges of a clutter object's depth, width and height (m).",
+    )
 
     @classmethod
     def wide(cls, **changes: Any) -> SamplerConfig:
@@ -163,11 +205,18 @@ class SamplerConfig(Config):
         from a wall, passages down to 0.6 m, long walls up to 4 m near the table, arenas up to
         14 m and clutter on the table (``changes`` override any of these)."""
         base: dict[str, Any] = dict(
-            arena_side_m=(4.5, 14.0), noise_image=(0.0, 8.0), noise_rays_m=(0.0, 0.02),
+            arena_side_m=(4.5, 14.0),
+            noise_image=(0.0, 8.0),
+            noise_rays_m=(0.0, 0.02),
             noise_odometry=(0.0, 0.04),
             table_size_range=((0.5, 0.9), (0.7, 1.4), (0.4, 0.7)),
-            tight_dock_p=0.3, passage_m=0.6, long_walls=(0, 2),
-            obstacles=(0, 8), clutter=(0, 3), max_sim_seconds=240.0)
+            tight_dock_p=0.3,
+            passage_m=0.6,
+            long_walls=(0, 2),
+            obstacles=(0, 8),
+            clutter=(0, 3),
+            max_sim_seconds=240.0,
+        )
         base.update(changes)
         return cls(**base)
 
@@ -194,8 +243,9 @@ def _landmark_colour(rng: np.random.Generator, cfg: SamplerConfig) -> str | list
     return _hsv_rgb(rng.uniform(0, 180), rng.uniform(0.8, 0.92), rng.uniform(0.8, 0.92))
 
 
-def _distractor_colour(rng: np.random.Generator, landmark_hue: float,
-                       cfg: SamplerConfig) -> list[float]:
+def _distractor_colour(
+    rng: np.random.Generator, landmark_hue: float, cfg: SamplerConfig
+) -> list[float]:
     """A saturated colour whose hue is at least ``min_hue_separation`` from the landmark's:
     near (just beyond the margin, either side) or anywhere else."""
     sep = cfg.min_hue_separation
@@ -218,9 +268,14 @@ _WALL_NORMALS = ((1.0, 0.0, 180.0), (-1.0, 0.0, 0.0), (0.0, 1.0, -90.0), (0.0, -
 """The arena walls as (outward normal x, y; the table yaw whose face looks at that wall)."""
 
 
-def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
-                  cfg: SamplerConfig, size: tuple[float, float] | None = None,
-                  tight: bool = False) -> tuple[dict[str, Any], _Rect, _Rect] | None:
+def _sample_table(
+    rng: np.random.Generator,
+    half_w: float,
+    half_d: float,
+    cfg: SamplerConfig,
+    size: tuple[float, float] | None = None,
+    tight: bool = False,
+) -> tuple[dict[str, Any], _Rect, _Rect] | None:
     """The table's pose (and its footprint and free docking area), or None after
     ``max_tries``. ``size``: its depth and width (default ``cfg.table_size``). ``tight``: its
     face looks at a wall (yaw within 15 degrees) from ``cfg.tight_dock_m`` away."""
@@ -263,9 +318,14 @@ def _sample_table(rng: np.random.Generator, half_w: float, half_d: float,
     return None
 
 
-def _sample_long_wall(rng: np.random.Generator, half_w: float, half_d: float,
-                      table_spec: dict[str, Any], keep_clear: list[_Rect],
-                      cfg: SamplerConfig) -> dict[str, Any] | None:
+def _sample_long_wall(
+    rng: np.random.Generator,
+    half_w: float,
+    half_d: float,
+    table_spec: dict[str, Any],
+    keep_clear: list[_Rect],
+    cfg: SamplerConfig,
+) -> dict[str, Any] | None:
     """A long, high, thin wall near the table, across the line of sight to its face (within
     90 degrees of the face's normal), so that most of the arena does not see the plate: clear
     of every body by ``passage_m`` and of the arena walls by ``long_wall_end_margin_m``."""
@@ -298,9 +358,17 @@ def _sample_long_wall(rng: np.random.Generator, half_w: float, half_d: float,
     return None
 
 
-def _place(rng: np.random.Generator, half_w: float, half_d: float, size: Sequence[float],
-           yawed: bool, keep_clear: list[_Rect], cfg: SamplerConfig,
-           table_centre: tuple[float, float], table_radius: float) -> tuple[_Rect, float] | None:
+def _place(
+    rng: np.random.Generator,
+    half_w: float,
+    half_d: float,
+    size: Sequence[float],
+    yawed: bool,
+    keep_clear: list[_Rect],
+    cfg: SamplerConfig,
+    table_centre: tuple[float, float],
+    table_radius: float,
+) -> tuple[_Rect, float] | None:
     """A free floor position for a body of ``size``: inside the arena, ``passage_m`` clear of
     every rectangle in ``keep_clear`` and of the table's footprint circle (as validated)."""
     radius = 0.5 * math.hypot(size[0], size[1]) + 0.01  # + rounding to mm
@@ -353,7 +421,9 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
         "robot": {"start": "random"},
         "table": table_spec,
         "landmark": {"colour": landmark},
-        "obstacles": [], "distractors": [], "decoys": [],
+        "obstacles": [],
+        "distractors": [],
+        "decoys": [],
     }
 
     def size_from(bounds: Any) -> list[float]:
@@ -371,13 +441,13 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
 
     if cfg.long_walls[1] > 0:
         for _ in range(int(rng.integers(cfg.long_walls[0], cfg.long_walls[1] + 1))):
-            got_wall = _sample_long_wall(rng, w / 2, d / 2, {**table_spec, "_size": table_size},
-                                         keep_clear, cfg)
+            got_wall = _sample_long_wall(
+                rng, w / 2, d / 2, {**table_spec, "_size": table_size}, keep_clear, cfg
+            )
             if got_wall is not None:
                 world["obstacles"].append(got_wall)
     for _ in range(int(rng.integers(cfg.decoys[0], cfg.decoys[1] + 1))):
-        size = [table_size[0], table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)),
-                                                    3)]
+        size = [table_size[0], table_size[1], round(float(rng.uniform(*cfg.decoy_height_m)), 3)]
         if (got := place(size, True)) is not None:
             world["decoys"].append({"position": got[0], "yaw_deg": got[1], "size": size})
     for _ in range(int(rng.integers(cfg.obstacles[0], cfg.obstacles[1] + 1))):
@@ -387,9 +457,9 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
     for _ in range(int(rng.integers(cfg.distractors[0], cfg.distractors[1] + 1))):
         size = size_from(cfg.distractor_size)
         if (got := place(size, False)) is not None:
-            world["distractors"].append({"position": got[0],
-                                         "colour": _distractor_colour(rng, lm_hue, cfg),
-                                         "size": size})
+            world["distractors"].append(
+                {"position": got[0], "colour": _distractor_colour(rng, lm_hue, cfg), "size": size}
+            )
     _dress(world, landmark, cfg, rng.spawn(1)[0])
     _extras(world, table_size, cfg, rng)
     for key in ("obstacles", "distractors", "decoys"):
@@ -398,8 +468,9 @@ def sample_world(rng: np.random.Generator, cfg: SamplerConfig | None = None) -> 
     return world
 
 
-def _dress(world: dict[str, Any], landmark: Any, cfg: SamplerConfig,
-           rng: np.random.Generator) -> None:
+def _dress(
+    world: dict[str, Any], landmark: Any, cfg: SamplerConfig, rng: np.random.Generator
+) -> None:
     """Distractor shapes (and optionally the landmark's colour), look-alike decoy plates, drawn
     from their own generator so the layout of a seed does not depend on these options."""
     for d in world["distractors"]:
@@ -407,8 +478,7 @@ def _dress(world: dict[str, Any], landmark: Any, cfg: SamplerConfig,
         if shape != "box":
             d["shape"] = shape
             diameter = min(d["size"][:2])  # shrink, never grow: stays where it was placed
-            d["size"] = ([diameter] * 3 if shape == "sphere"
-                         else [diameter, diameter, d["size"][2]])
+            d["size"] = [diameter] * 3 if shape == "sphere" else [diameter, diameter, d["size"][2]]
         if rng.random() < cfg.same_colour_p:
             d["colour"] = landmark
     for dec in world["decoys"]:
@@ -416,26 +486,35 @@ def _dress(world: dict[str, Any], landmark: Any, cfg: SamplerConfig,
             dec["landmark"] = True
 
 
-def _extras(world: dict[str, Any], table_size: tuple[float, ...], cfg: SamplerConfig,
-            rng: np.random.Generator) -> None:
+def _extras(
+    world: dict[str, Any],
+    table_size: tuple[float, ...],
+    cfg: SamplerConfig,
+    rng: np.random.Generator,
+) -> None:
     """Sensor noise and clutter on the table, when their ranges are switched on (nothing is
     drawn otherwise)."""
     noise = {}
-    for key, bounds, digits in (("image", cfg.noise_image, 2), ("rays_m", cfg.noise_rays_m, 4),
-                                ("odometry", cfg.noise_odometry, 4)):
+    for key, bounds, digits in (
+        ("image", cfg.noise_image, 2),
+        ("rays_m", cfg.noise_rays_m, 4),
+        ("odometry", cfg.noise_odometry, 4),
+    ):
         if bounds is not None:
             noise[key] = round(float(rng.uniform(*bounds)), digits)
     if noise:
         world["robot"]["noise"] = noise
     if cfg.clutter[1] > 0:
-        clutter = _sample_clutter(rng, table_size, int(rng.integers(cfg.clutter[0],
-                                                                    cfg.clutter[1] + 1)), cfg)
+        clutter = _sample_clutter(
+            rng, table_size, int(rng.integers(cfg.clutter[0], cfg.clutter[1] + 1)), cfg
+        )
         if clutter:
             world["clutter"] = clutter
 
 
-def _sample_clutter(rng: np.random.Generator, table_size: tuple[float, ...], n: int,
-                    cfg: SamplerConfig) -> list[dict[str, Any]]:
+def _sample_clutter(
+    rng: np.random.Generator, table_size: tuple[float, ...], n: int, cfg: SamplerConfig
+) -> list[dict[str, Any]]:
     """Up to ``n`` objects on the table top (offsets in the table frame as ``can.offset``),
     2 cm or more clear of the can (at its default offset), of each other and of the
     landmark's hood at the back; in front of the hood one may hide part of the plate."""
@@ -454,8 +533,9 @@ def _sample_clutter(rng: np.random.Generator, table_size: tuple[float, ...], n: 
             shape = "cylinder" if rng.random() < 0.5 else "box"
             fd, fw = (max(size[:2]),) * 2 if shape == "cylinder" else (size[0], size[1])
             back = round(float(rng.uniform(fd / 2 + 0.01, depth - fd / 2 - 0.01)), 3)
-            lat = round(float(rng.uniform(-width / 2 + fw / 2 + 0.01, width / 2 - fw / 2 - 0.01)),
-                        3)
+            lat = round(
+                float(rng.uniform(-width / 2 + fw / 2 + 0.01, width / 2 - fw / 2 - 0.01)), 3
+            )
             rect = _Rect((back, lat), (fd, fw), 0.0)
             hood = _Rect((depth - hood_depth / 2, 0.0), (hood_depth, 2 * hood_half_w), 0.0)
             if rect.overlaps(can) or rect.overlaps(hood):
@@ -468,9 +548,14 @@ def _sample_clutter(rng: np.random.Generator, table_size: tuple[float, ...], n: 
     return out
 
 
-def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | None = None,
-                    episodes: int = 1, controllers: dict[str, str] | None = None,
-                    tree: str | dict[str, Any] = "lecture") -> dict[str, Any]:
+def sample_scenario(
+    seed: int,
+    cfg: SamplerConfig | None = None,
+    name: str | None = None,
+    episodes: int = 1,
+    controllers: dict[str, str] | None = None,
+    tree: str | dict[str, Any] = "lecture",
+) -> dict[str, Any]:
     """The scenario of sampler seed ``seed`` as a plain dict (YAML-ready), validated."""
     cfg = cfg or SamplerConfig()
     rng = np.random.default_rng(int(seed))
@@ -479,8 +564,9 @@ def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | Non
         "seed": int(seed),
         "world": sample_world(rng, cfg),
         "tree": tree,
-        "controllers": dict(controllers or {"approach": "scripted", "dock": "scripted",
-                                            "grasp": "ik"}),
+        "controllers": dict(
+            controllers or {"approach": "scripted", "dock": "scripted", "grasp": "ik"}
+        ),
         "episodes": int(episodes),
         "limits": {"max_sim_seconds": float(cfg.max_sim_seconds)},
     }
@@ -488,8 +574,9 @@ def sample_scenario(seed: int, cfg: SamplerConfig | None = None, name: str | Non
     return data
 
 
-def sample_scenarios(n: int, seed: int, cfg: SamplerConfig | None = None,
-                     **kwargs: Any) -> list[dict[str, Any]]:
+def sample_scenarios(
+    n: int, seed: int, cfg: SamplerConfig | None = None, **kwargs: Any
+) -> list[dict[str, Any]]:
     """``n`` scenarios: world ``i`` from sampler seed ``seed + i``."""
     return [sample_scenario(world_seed(seed, i), cfg, **kwargs) for i in range(int(n))]
 
@@ -517,5 +604,14 @@ def write_scenarios(scenarios: list[dict[str, Any]], out: str | Path) -> list[Pa
     return paths
 
 
-__all__ = ["SamplerConfig", "hue_distance", "sample_scenario", "sample_scenarios",
-           "sample_world", "scenario_yaml", "to_scenario", "world_seed", "write_scenarios"]
+__all__ = [
+    "SamplerConfig",
+    "hue_distance",
+    "sample_scenario",
+    "sample_scenarios",
+    "sample_world",
+    "scenario_yaml",
+    "to_scenario",
+    "world_seed",
+    "write_scenarios",
+]

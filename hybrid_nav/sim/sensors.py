@@ -37,8 +37,17 @@ from hybrid_nav.readings import BumperContact, GripperReading, RangeReading
 from hybrid_nav.sealed import RobotSensors, seal
 from hybrid_nav.sim.camera import ForwardCamera, WristCamera
 
-__all__ = ["BodySensors", "BumperContact", "GripperReading", "NO_NOISE", "RangeReading",
-           "RobotSensors", "SensorNoise", "SensorPort", "WheelOdometry"]
+__all__ = [
+    "BodySensors",
+    "BumperContact",
+    "GripperReading",
+    "NO_NOISE",
+    "RangeReading",
+    "RobotSensors",
+    "SensorNoise",
+    "SensorPort",
+    "WheelOdometry",
+]
 
 
 @dataclass(frozen=True)
@@ -114,8 +123,9 @@ class BodySensors:
     RAY_INSET = 0.03
     """Rays start this far inside the base outline (m): see :meth:`ranges`."""
 
-    def __init__(self, layout: _Layout, noise: SensorNoise = NO_NOISE,
-                 rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self, layout: _Layout, noise: SensorNoise = NO_NOISE, rng: np.random.Generator | None = None
+    ) -> None:
         self._l = layout
         self.noise = noise
         self._rng = rng if rng is not None else np.random.default_rng(0)
@@ -131,8 +141,11 @@ class BodySensors:
             self.noise = noise
         self._rng = rng
         s = self.noise.odometry
-        self._scale = ((1.0 + float(rng.normal(0.0, s)), 1.0 + float(rng.normal(0.0, s)))
-                       if s > 0 else (1.0, 1.0))
+        self._scale = (
+            (1.0 + float(rng.normal(0.0, s)), 1.0 + float(rng.normal(0.0, s)))
+            if s > 0
+            else (1.0, 1.0)
+        )
 
     # ------------------------------------------------------------------ the body's own frame
     def _frame(self) -> tuple[float, float, float]:
@@ -159,19 +172,29 @@ class BodySensors:
         x, y, yaw = self._frame()
         inset = self.RAY_INSET
         if self._ray_edge is None:  # the outline's distance along each ray (fixed)
-            self._ray_edge = np.array([_edge_distance(b, lay.half_length, lay.half_width)
-                                       for b in np.radians(self.RAY_BEARINGS_DEG)]) - inset
+            self._ray_edge = (
+                np.array(
+                    [
+                        _edge_distance(b, lay.half_length, lay.half_width)
+                        for b in np.radians(self.RAY_BEARINGS_DEG)
+                    ]
+                )
+                - inset
+            )
         a = yaw + np.radians(self.RAY_BEARINGS_DEG)
         d = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
         starts = np.array([x, y, lay.ray_z]) + d * self._ray_edge[:, None]
         ends = starts + d * (self.RAY_RANGE + inset)
         hits = p.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=lay.client)
-        dist = np.array([max(0.0, h[2] * (self.RAY_RANGE + inset) - inset) if h[0] >= 0
-                         else self.RAY_RANGE for h in hits])
+        dist = np.array(
+            [
+                max(0.0, h[2] * (self.RAY_RANGE + inset) - inset) if h[0] >= 0 else self.RAY_RANGE
+                for h in hits
+            ]
+        )
         if self.noise.rays_m > 0:
             hit = dist < self.RAY_RANGE
-            dist = np.where(hit, dist + self._rng.normal(0.0, self.noise.rays_m, dist.shape),
-                            dist)
+            dist = np.where(hit, dist + self._rng.normal(0.0, self.noise.rays_m, dist.shape), dist)
             dist = np.clip(dist, 0.0, self.RAY_RANGE)
         return RangeReading(self.RAY_BEARINGS_DEG.copy(), dist, self.RAY_RANGE)
 
@@ -179,8 +202,9 @@ class BodySensors:
     def bumper(self) -> list[BumperContact]:
         """Contacts on the base (any body), in the robot frame; no body ids."""
         lay = self._l
-        pts = p.getContactPoints(bodyA=lay.body, linkIndexA=lay.base_link,
-                                 physicsClientId=lay.client)
+        pts = p.getContactPoints(
+            bodyA=lay.body, linkIndexA=lay.base_link, physicsClientId=lay.client
+        )
         x, y, yaw = self._frame()
         c, s = math.cos(yaw), math.sin(yaw)
         out = []
@@ -193,9 +217,13 @@ class BodySensors:
             norm = math.hypot(nx, ny)
             if norm < 1e-6:
                 continue
-            out.append(BumperContact((c * px + s * py, -s * px + c * py),
-                                     ((c * nx + s * ny) / norm, (-s * nx + c * ny) / norm),
-                                     float(pt[9])))
+            out.append(
+                BumperContact(
+                    (c * px + s * py, -s * px + c * py),
+                    ((c * nx + s * ny) / norm, (-s * nx + c * ny) / norm),
+                    float(pt[9]),
+                )
+            )
         return out
 
     # ------------------------------------------------------------------ wheel odometry
@@ -250,8 +278,7 @@ class BodySensors:
         position motors push with up to their force limit against whatever stops them."""
         lay = self._l
         st = p.getJointStates(lay.body, lay.finger_joints, physicsClientId=lay.client)
-        return GripperReading(float(st[0][0] + st[1][0]),
-                              (float(-st[0][3]), float(-st[1][3])))
+        return GripperReading(float(st[0][0] + st[1][0]), (float(-st[0][3]), float(-st[1][3])))
 
     # ------------------------------------------------------------------ cameras
     def image_noise(self, rgb: np.ndarray) -> np.ndarray:
@@ -262,7 +289,8 @@ class BodySensors:
         # k drawn by table lookup from 16-bit uniforms (3.5x faster than normals, the same
         # distribution to 2^-16)
         n = _rounded_gaussian_table(self.noise.image)[
-            self._rng.integers(0, 65536, rgb.shape, dtype=np.uint16)]
+            self._rng.integers(0, 65536, rgb.shape, dtype=np.uint16)
+        ]
         n += rgb
         np.clip(n, 0, 255, out=n)
         return n.astype(np.uint8)
@@ -367,8 +395,13 @@ class SensorPort:
     def forward_landmark(self) -> object:
         return self._latest.forward_landmark
 
-    def publish(self, omni: object = None, forward: object = None, omni_landmark: object = None,
-                forward_landmark: object = None) -> None:
+    def publish(
+        self,
+        omni: object = None,
+        forward: object = None,
+        omni_landmark: object = None,
+        forward_landmark: object = None,
+    ) -> None:
         """The episode's sensing step hands over what the cameras just produced."""
         lt = self._latest
         if omni is not None:

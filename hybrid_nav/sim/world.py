@@ -41,7 +41,8 @@ class WorldConfig(Config):
 
     physics_hz: float = Field(120.0, description="Physics steps per simulated second.")
     solver_iterations: int = Field(
-        20, description="PyBullet constraint solver iterations per step.")
+        20, description="PyBullet constraint solver iterations per step."
+    )
     gravity: float = Field(-9.81, description="Gravity along z (m/s^2).")
 
 
@@ -77,9 +78,11 @@ POSTER_HUE_CLEARANCE = 30.0
 landmark detector (hue tolerance 12) never takes a poster for the landmark."""
 
 
-def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
-                                                tuple[float, float, float],
-                                                tuple[float, float, float]]]:
+def poster_layout(
+    spec: WorldSpec,
+) -> list[
+    tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+]:
     """The posters of ``spec.arena.posters`` as (centre, box size, rgb), drawn from its seed.
 
     Each poster picks a wall (weighted by the wall's length), a place along it, a width and a
@@ -105,13 +108,13 @@ def poster_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
         z = float(rng.uniform(z_lo, max(z_lo, h_wall - 0.02 - height / 2)))
         rgb = _poster_colour(rng, land_hue)
         t = 0.004 + 0.001 * i  # thickness: proud of the wall, later posters in front
-        if wall == 0:    # north (+y) wall, inner face at y = d/2
+        if wall == 0:  # north (+y) wall, inner face at y = d/2
             centre, size = (along, d / 2 - t / 2, z), (width, t, height)
         elif wall == 1:  # south (-y)
             centre, size = (along, -d / 2 + t / 2, z), (width, t, height)
         elif wall == 2:  # east (+x)
             centre, size = (w / 2 - t / 2, along, z), (t, width, height)
-        else:            # west (-x)
+        else:  # west (-x)
             centre, size = (-w / 2 + t / 2, along, z), (t, width, height)
         out.append((centre, size, rgb))
     return out
@@ -131,9 +134,11 @@ def _poster_colour(rng: np.random.Generator, land_hue: float) -> tuple[float, fl
     return float(r), float(g), float(b)
 
 
-def rug_layout(spec: WorldSpec) -> list[tuple[tuple[float, float, float],
-                                             tuple[float, float, float],
-                                             tuple[float, float, float]]]:
+def rug_layout(
+    spec: WorldSpec,
+) -> list[
+    tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+]:
     """The rugs of ``spec.arena.rugs`` as (centre, box size, rgb), drawn from its seed: a place
     on the floor inside the walls, two sides, a yaw-free rectangle, a colour as the posters'.
     Later rugs lie a little above earlier ones."""
@@ -179,8 +184,9 @@ class Bodies:
 class World:
     """The simulated world: bodies, robot, clock. Every random choice takes a Generator."""
 
-    def __init__(self, spec: WorldSpec, config: WorldConfig | None = None,
-                 gui: bool = False) -> None:
+    def __init__(
+        self, spec: WorldSpec, config: WorldConfig | None = None, gui: bool = False
+    ) -> None:
         self.spec = spec
         self.config = config or WorldConfig()
         self.client = p.connect(p.GUI if gui else p.DIRECT)
@@ -188,21 +194,28 @@ class World:
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, self.config.gravity, physicsClientId=c)
         self.dt = 1.0 / self.config.physics_hz
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt,
-                                    numSolverIterations=self.config.solver_iterations,
-                                    deterministicOverlappingPairs=1, physicsClientId=c)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt,
+            numSolverIterations=self.config.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
         if gui:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=c)
         self.bodies = Bodies()
         self.landmark_rgb = resolve_colour(spec.landmark.colour)
         t = spec.table
-        self.table = TableFrame(t.position[0], t.position[1], math.radians(t.yaw_deg),
-                                t.size[0], t.size[1], t.size[2])
+        self.table = TableFrame(
+            t.position[0], t.position[1], math.radians(t.yaw_deg), t.size[0], t.size[1], t.size[2]
+        )
         self._build_static()
         rs = spec.robot
-        self.robot = Robot(c, replace(GEOMETRY, base=rs.base),
-                           SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
-                           np.random.default_rng(0))
+        self.robot = Robot(
+            c,
+            replace(GEOMETRY, base=rs.base),
+            SensorNoise(rs.noise.rays_m, rs.noise.image, rs.noise.odometry),
+            np.random.default_rng(0),
+        )
         cam = getattr(rs, "camera", None)
         if cam is not None and cam.kind == "pan_tilt":
             self.robot.mount_pan_tilt(cam.platform, cam.height_m)
@@ -213,15 +226,26 @@ class World:
         self.place_can()
 
     # ------------------------------------------------------------------------------- building
-    def _box(self, size: tuple[float, float, float], pos: tuple[float, float, float],
-             rgba: tuple[float, float, float, float], yaw: float = 0.0, mass: float = 0.0) -> int:
+    def _box(
+        self,
+        size: tuple[float, float, float],
+        pos: tuple[float, float, float],
+        rgba: tuple[float, float, float, float],
+        yaw: float = 0.0,
+        mass: float = 0.0,
+    ) -> int:
         half = [s / 2 for s in size]
         c = self.client
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=c)
-        return p.createMultiBody(mass, col, vis, basePosition=pos,
-                                 baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
-                                 physicsClientId=c)
+        return p.createMultiBody(
+            mass,
+            col,
+            vis,
+            basePosition=pos,
+            baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
+            physicsClientId=c,
+        )
 
     def _build_static(self) -> None:
         s = self.spec
@@ -238,21 +262,39 @@ class World:
         ]
         b.posters = [self._poster(*poster) for poster in poster_layout(s) + rug_layout(s)]
         t = self.table
-        b.table = self._box((t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA,
-                            yaw=t.yaw)
+        b.table = self._box(
+            (t.depth, t.width, t.height), (t.x, t.y, t.height / 2), TABLE_RGBA, yaw=t.yaw
+        )
         b.landmark, b.landmark_hood = self._build_landmark(t)
         self.landmark_setback = self._plate_x(t) + t.depth / 2
         """How far the plate stands behind the table's front face (m)."""
         for ob in s.obstacles:
-            b.obstacles.append(self._box(ob.size, (ob.position[0], ob.position[1], ob.size[2] / 2),
-                                         OBSTACLE_RGBA, yaw=math.radians(ob.yaw_deg)))
+            b.obstacles.append(
+                self._box(
+                    ob.size,
+                    (ob.position[0], ob.position[1], ob.size[2] / 2),
+                    OBSTACLE_RGBA,
+                    yaw=math.radians(ob.yaw_deg),
+                )
+            )
         for dec in s.decoys:  # false-positive docking stations: table-grey, lower
-            b.decoys.append(self._box(dec.size, (dec.position[0], dec.position[1],
-                                                 dec.size[2] / 2), TABLE_RGBA,
-                                      yaw=math.radians(dec.yaw_deg)))
+            b.decoys.append(
+                self._box(
+                    dec.size,
+                    (dec.position[0], dec.position[1], dec.size[2] / 2),
+                    TABLE_RGBA,
+                    yaw=math.radians(dec.yaw_deg),
+                )
+            )
             if dec.landmark:  # a look-alike plate in a hood, on the decoy's lower top
-                frame = TableFrame(dec.position[0], dec.position[1], math.radians(dec.yaw_deg),
-                                   dec.size[0], dec.size[1], dec.size[2])
+                frame = TableFrame(
+                    dec.position[0],
+                    dec.position[1],
+                    math.radians(dec.yaw_deg),
+                    dec.size[0],
+                    dec.size[1],
+                    dec.size[2],
+                )
                 plate, hood = self._build_landmark(frame)
                 b.decoy_landmarks.append(plate)
                 b.decoy_hoods.extend(hood)
@@ -262,28 +304,52 @@ class World:
         t = self.table
         for item in s.clutter:  # objects on the table top, in the table frame
             xy = t.to_world(-t.depth / 2 + item.offset[0], item.offset[1])
-            b.clutter.append(self._shape(item.shape, item.size, xy, CLUTTER_RGBA, z0=t.height,
-                                         yaw=t.yaw))
+            b.clutter.append(
+                self._shape(item.shape, item.size, xy, CLUTTER_RGBA, z0=t.height, yaw=t.yaw)
+            )
         c = self.client
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT,
-                                     physicsClientId=c)
-        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=CAN_RADIUS, length=CAN_HEIGHT,
-                                  rgbaColor=CAN_RGBA, physicsClientId=c)
+        col = p.createCollisionShape(
+            p.GEOM_CYLINDER, radius=CAN_RADIUS, height=CAN_HEIGHT, physicsClientId=c
+        )
+        vis = p.createVisualShape(
+            p.GEOM_CYLINDER,
+            radius=CAN_RADIUS,
+            length=CAN_HEIGHT,
+            rgbaColor=CAN_RGBA,
+            physicsClientId=c,
+        )
         b.can = p.createMultiBody(CAN_MASS, col, vis, basePosition=[0, 0, 1], physicsClientId=c)
-        p.changeDynamics(b.can, -1, lateralFriction=1.2, spinningFriction=0.005,
-                         rollingFriction=0.0005, physicsClientId=c)
+        p.changeDynamics(
+            b.can,
+            -1,
+            lateralFriction=1.2,
+            spinningFriction=0.005,
+            rollingFriction=0.0005,
+            physicsClientId=c,
+        )
 
-    def _poster(self, centre: tuple[float, float, float], size: tuple[float, float, float],
-                rgb: tuple[float, float, float]) -> int:
+    def _poster(
+        self,
+        centre: tuple[float, float, float],
+        size: tuple[float, float, float],
+        rgb: tuple[float, float, float],
+    ) -> int:
         """A visual-only box (no collision shape: rays, bumper and contacts ignore it)."""
         c = self.client
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[v / 2 for v in size],
-                                  rgbaColor=(*rgb, 1.0), physicsClientId=c)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[v / 2 for v in size], rgbaColor=(*rgb, 1.0), physicsClientId=c
+        )
         return p.createMultiBody(0.0, -1, vis, basePosition=centre, physicsClientId=c)
 
-    def _shape(self, shape: str, size: tuple[float, float, float], xy: tuple[float, float],
-               rgba: tuple[float, float, float, float], z0: float = 0.0,
-               yaw: float = 0.0) -> int:
+    def _shape(
+        self,
+        shape: str,
+        size: tuple[float, float, float],
+        xy: tuple[float, float],
+        rgba: tuple[float, float, float, float],
+        z0: float = 0.0,
+        yaw: float = 0.0,
+    ) -> int:
         """A static box, upright cylinder or sphere standing at height ``z0`` (the floor) at
         ``xy``."""
         if shape == "box":
@@ -292,16 +358,18 @@ class World:
         if shape == "cylinder":
             r, h = max(size[0], size[1]) / 2, size[2]
             col = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
-            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=h, rgbaColor=rgba,
-                                      physicsClientId=c)
+            vis = p.createVisualShape(
+                p.GEOM_CYLINDER, radius=r, length=h, rgbaColor=rgba, physicsClientId=c
+            )
             z = h / 2
         else:
             r = max(size) / 2
             col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=c)
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
             z = r
-        return p.createMultiBody(0.0, col, vis, basePosition=(xy[0], xy[1], z0 + z),
-                                 physicsClientId=c)
+        return p.createMultiBody(
+            0.0, col, vis, basePosition=(xy[0], xy[1], z0 + z), physicsClientId=c
+        )
 
     _PLATE = 0.02
     _STAND = 0.04
@@ -324,21 +392,37 @@ class World:
         stand = self._STAND
         lx = self._plate_x(t)
         x_plate, y_plate = t.to_world(lx, 0.0)
-        landmark = self._box((plate, lw - 0.006, lh), (x_plate, y_plate, t.height + lh / 2),
-                             (*self.landmark_rgb, 1.0), yaw=t.yaw)
+        landmark = self._box(
+            (plate, lw - 0.006, lh),
+            (x_plate, y_plate, t.height + lh / 2),
+            (*self.landmark_rgb, 1.0),
+            yaw=t.yaw,
+        )
         hood_h = lh + 0.03
         sx, sy = t.to_world(back - stand / 2, 0.0)
-        hood = [self._box((stand, lw + 0.06, hood_h), (sx, sy, t.height + hood_h / 2),
-                          TABLE_RGBA, yaw=t.yaw)]
+        hood = [
+            self._box(
+                (stand, lw + 0.06, hood_h), (sx, sy, t.height + hood_h / 2), TABLE_RGBA, yaw=t.yaw
+            )
+        ]
         # a roof, so the plate's top edge does not show from the side
         rx, ry = t.to_world(back - (depth + stand) / 2, 0.0)
-        hood.append(self._box((depth + stand, lw + 0.06, 0.02), (rx, ry, t.height + hood_h + 0.01),
-                              TABLE_RGBA, yaw=t.yaw))
+        hood.append(
+            self._box(
+                (depth + stand, lw + 0.06, 0.02),
+                (rx, ry, t.height + hood_h + 0.01),
+                TABLE_RGBA,
+                yaw=t.yaw,
+            )
+        )
         lx_panel = back - stand - depth / 2
         for side in (-1, 1):
             px, py = t.to_world(lx_panel, side * (lw / 2 + 0.015))
-            hood.append(self._box((depth, 0.03, hood_h), (px, py, t.height + hood_h / 2),
-                                  TABLE_RGBA, yaw=t.yaw))
+            hood.append(
+                self._box(
+                    (depth, 0.03, hood_h), (px, py, t.height + hood_h / 2), TABLE_RGBA, yaw=t.yaw
+                )
+            )
         return landmark, hood
 
     @property
@@ -349,14 +433,26 @@ class World:
     @property
     def static_bodies(self) -> list[int]:
         b = self.bodies
-        return [*b.walls, b.table, b.landmark, *b.landmark_hood, *b.obstacles, *b.distractors,
-                *b.decoys, *b.decoy_landmarks, *b.decoy_hoods, *b.clutter]
+        return [
+            *b.walls,
+            b.table,
+            b.landmark,
+            *b.landmark_hood,
+            *b.obstacles,
+            *b.distractors,
+            *b.decoys,
+            *b.decoy_landmarks,
+            *b.decoy_hoods,
+            *b.clutter,
+        ]
 
     @property
     def decoy_frames(self) -> list[TableFrame]:
         """Each decoy's pose and size, as a :class:`TableFrame` (for scoring dockings)."""
-        return [TableFrame(d.position[0], d.position[1], math.radians(d.yaw_deg), *d.size)
-                for d in self.spec.decoys]
+        return [
+            TableFrame(d.position[0], d.position[1], math.radians(d.yaw_deg), *d.size)
+            for d in self.spec.decoys
+        ]
 
     # ------------------------------------------------------------------------------- faults
     def push(self, force_xy: tuple[float, float], duration_s: float) -> None:
@@ -365,20 +461,25 @@ class World:
         last = self.steps + max(1, int(round(duration_s / self.dt)))
         self._push = (np.array([force_xy[0], force_xy[1], 0.0]), last)
 
-    def show_panel(self, centre: tuple[float, float], yaw: float, size: tuple[float, float, float]
-                   ) -> None:
+    def show_panel(
+        self, centre: tuple[float, float], yaw: float, size: tuple[float, float, float]
+    ) -> None:
         """Stand the opaque (and solid) occluding panel at ``centre``, facing ``yaw``."""
         c = self.client
         if self.bodies.panel < 0:
             self.bodies.panel = self._box(size, (0.0, 0.0, -5.0), WALL_RGBA)
-        p.resetBasePositionAndOrientation(self.bodies.panel, (centre[0], centre[1], size[2] / 2),
-                                          p.getQuaternionFromEuler([0, 0, yaw]),
-                                          physicsClientId=c)
+        p.resetBasePositionAndOrientation(
+            self.bodies.panel,
+            (centre[0], centre[1], size[2] / 2),
+            p.getQuaternionFromEuler([0, 0, yaw]),
+            physicsClientId=c,
+        )
 
     def hide_panel(self) -> None:
         if self.bodies.panel >= 0:
-            p.resetBasePositionAndOrientation(self.bodies.panel, (0.0, 0.0, -5.0), (0, 0, 0, 1),
-                                              physicsClientId=self.client)
+            p.resetBasePositionAndOrientation(
+                self.bodies.panel, (0.0, 0.0, -5.0), (0, 0, 0, 1), physicsClientId=self.client
+            )
 
     # ------------------------------------------------------------------------------- can
     def place_can(self, offset: tuple[float, float] | None = None) -> np.ndarray:
@@ -389,8 +490,9 @@ class World:
         t = self.table
         x, y = t.to_world(-t.depth / 2 + back, lat)
         pos = [x, y, t.height + CAN_HEIGHT / 2 + 1e-4]
-        p.resetBasePositionAndOrientation(self.bodies.can, pos, [0, 0, 0, 1],
-                                          physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(
+            self.bodies.can, pos, [0, 0, 0, 1], physicsClientId=self.client
+        )
         p.resetBaseVelocity(self.bodies.can, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
         return np.array(pos)
 
@@ -399,9 +501,11 @@ class World:
         clutter on the table."""
         for _ in range(200):
             back, lat = float(rng.uniform(0.08, 0.24)), float(rng.uniform(-0.15, 0.15))
-            if all(abs(back - c.offset[0]) > c.footprint()[0] / 2 + CAN_RADIUS + 0.02
-                   or abs(lat - c.offset[1]) > c.footprint()[1] / 2 + CAN_RADIUS + 0.02
-                   for c in self.spec.clutter):
+            if all(
+                abs(back - c.offset[0]) > c.footprint()[0] / 2 + CAN_RADIUS + 0.02
+                or abs(lat - c.offset[1]) > c.footprint()[1] / 2 + CAN_RADIUS + 0.02
+                for c in self.spec.clutter
+            ):
                 return back, lat
         return back, lat
 
@@ -428,8 +532,14 @@ class World:
                     self._push = None
                 else:
                     at = robot.base_com()
-                    p.applyExternalForce(robot.body, robot.base_link, force.tolist(),
-                                         at.tolist(), p.WORLD_FRAME, physicsClientId=self.client)
+                    p.applyExternalForce(
+                        robot.body,
+                        robot.base_link,
+                        force.tolist(),
+                        at.tolist(),
+                        p.WORLD_FRAME,
+                        physicsClientId=self.client,
+                    )
             p.stepSimulation(physicsClientId=self.client)
             robot.after_step(self.dt)  # encoders and wheel speed ramps tick with the physics
             self.steps += 1
@@ -451,9 +561,13 @@ class World:
                 return True
         return False
 
-    def random_robot_pose(self, rng: np.random.Generator, clearance: float = 0.1,
-                          max_tries: int = 500, reset_odometry: bool = True,
-                          ) -> tuple[float, float, float]:
+    def random_robot_pose(
+        self,
+        rng: np.random.Generator,
+        clearance: float = 0.1,
+        max_tries: int = 500,
+        reset_odometry: bool = True,
+    ) -> tuple[float, float, float]:
         """A collision-free base pose, uniform over the arena (landmark not guaranteed visible).
         ``reset_odometry=False``: the robot's odometry does not learn it was moved (kidnap)."""
         w, d = self.spec.arena.size

@@ -38,45 +38,103 @@ from hybrid_nav.registry import Spec
 
 
 def _task(env_id: str, entry_point: str, max_episode_steps: int, summary: str) -> Spec:
-    return Spec("task", env_id, entry_point, summary=summary,
-                metadata={"max_episode_steps": max_episode_steps})
+    return Spec(
+        "task",
+        env_id,
+        entry_point,
+        summary=summary,
+        metadata={"max_episode_steps": max_episode_steps},
+    )
 
 
 TASK_SPECS: tuple[Spec, ...] = (
-    _task("hybrid_nav/Approach-v0", "hybrid_nav.tasks.navigation:ApproachEnv", 600,
-          "Phase II: from the landmark in sight to the docking zone"),
-    _task("hybrid_nav/Dock-v0", "hybrid_nav.tasks.navigation:DockEnv", 300,
-          "Phase III: from the staging area to docked square at the table"),
-    _task("hybrid_nav/Reach-v0", "hybrid_nav.tasks.arm:ReachEnv", 100,
-          "Docked arm: reach a sampled point with the grasp target (joint deltas)"),
-    _task("hybrid_nav/Grasp-v0", "hybrid_nav.tasks.arm:GraspEnv", 400,
-          "Docked arm: grasp the perceived can and lift it 5 cm"),
-    _task("hybrid_nav/ReachEE-v0", "hybrid_nav.tasks.ee_target:ReachEEEnv", 50,
-          "Docked arm, goal-conditioned: move the end effector to a goal (seed 003 reach)"),
-    _task("hybrid_nav/Push-v0", "hybrid_nav.tasks.ee_target:PushEnv", 50,
-          "Docked arm, goal-conditioned: push a marked block to a goal (seed 003, thesis)"),
-    _task("hybrid_nav/Push-v1", "hybrid_nav.tasks.ee_target:PushV1Env", 50,
-          "Push-v0 with a delta action and the marker's age in the observation"),
-    _task("hybrid_nav/PointMass-v0", "hybrid_nav.tasks.pointmass:PointMassEnv", 1800,
-          "Seed 001's point mass between walls with a bar in the middle"),
-    _task("hybrid_nav/ThesisReach-v0", "hybrid_nav.tasks.thesis_reach:ThesisReachEnv", 250,
-          "Seed 004's reach of the docked arm"),
-    _task("hybrid_nav/ThesisGrasp-v0", "hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv", 250,
-          "Seed 004's grasp of the docked arm"),
-    _task("hybrid_nav/Homing-v0", "hybrid_nav.tasks.homing:HomingEnv", 500,
-          "Seed 002's visual homing from colour histograms (discrete actions)"),
-    _task("hybrid_nav/ApproachPanTilt-v0", "hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv", 600,
-          "The approach seen through a pan/tilt camera (the modular actor-critic)"),
+    _task(
+        "hybrid_nav/Approach-v0",
+        "hybrid_nav.tasks.navigation:ApproachEnv",
+        600,
+        "Phase II: from the landmark in sight to the docking zone",
+    ),
+    _task(
+        "hybrid_nav/Dock-v0",
+        "hybrid_nav.tasks.navigation:DockEnv",
+        300,
+        "Phase III: from the staging area to docked square at the table",
+    ),
+    _task(
+        "hybrid_nav/Reach-v0",
+        "hybrid_nav.tasks.arm:ReachEnv",
+        100,
+        "Docked arm: reach a sampled point with the grasp target (joint deltas)",
+    ),
+    _task(
+        "hybrid_nav/Grasp-v0",
+        "hybrid_nav.tasks.arm:GraspEnv",
+        400,
+        "Docked arm: grasp the perceived can and lift it 5 cm",
+    ),
+    _task(
+        "hybrid_nav/ReachEE-v0",
+        "hybrid_nav.tasks.ee_target:ReachEEEnv",
+        50,
+        "Docked arm, goal-conditioned: move the end effector to a goal (seed 003 reach)",
+    ),
+    _task(
+        "hybrid_nav/Push-v0",
+        "hybrid_nav.tasks.ee_target:PushEnv",
+        50,
+        "Docked arm, goal-conditioned: push a marked block to a goal (seed 003, thesis)",
+    ),
+    _task(
+        "hybrid_nav/Push-v1",
+        "hybrid_nav.tasks.ee_target:PushV1Env",
+        50,
+        "Push-v0 with a delta action and the marker's age in the observation",
+    ),
+    _task(
+        "hybrid_nav/PointMass-v0",
+        "hybrid_nav.tasks.pointmass:PointMassEnv",
+        1800,
+        "Seed 001's point mass between walls with a bar in the middle",
+    ),
+    _task(
+        "hybrid_nav/ThesisReach-v0",
+        "hybrid_nav.tasks.thesis_reach:ThesisReachEnv",
+        250,
+        "Seed 004's reach of the docked arm",
+    ),
+    _task(
+        "hybrid_nav/ThesisGrasp-v0",
+        "hybrid_nav.tasks.thesis_grasp:ThesisGraspEnv",
+        250,
+        "Seed 004's grasp of the docked arm",
+    ),
+    _task(
+        "hybrid_nav/Homing-v0",
+        "hybrid_nav.tasks.homing:HomingEnv",
+        500,
+        "Seed 002's visual homing from colour histograms (discrete actions)",
+    ),
+    _task(
+        "hybrid_nav/ApproachPanTilt-v0",
+        "hybrid_nav.tasks.pan_tilt:ApproachPanTiltEnv",
+        600,
+        "The approach seen through a pan/tilt camera (the modular actor-critic)",
+    ),
 )
 """The package's tasks, one registry record each."""
 
 ENVS: MappingProxyType[str, Spec] = MappingProxyType({s.name: s for s in TASK_SPECS})
 """Gymnasium id -> its task spec."""
 
-TASK_IDS = {"approach": "hybrid_nav/Approach-v0", "dock": "hybrid_nav/Dock-v0",
-            "reach": "hybrid_nav/Reach-v0", "grasp": "hybrid_nav/Grasp-v0",
-            "push": "hybrid_nav/Push-v0", "pointmass": "hybrid_nav/PointMass-v0",
-            "homing": "hybrid_nav/Homing-v0"}
+TASK_IDS = {
+    "approach": "hybrid_nav/Approach-v0",
+    "dock": "hybrid_nav/Dock-v0",
+    "reach": "hybrid_nav/Reach-v0",
+    "grasp": "hybrid_nav/Grasp-v0",
+    "push": "hybrid_nav/Push-v0",
+    "pointmass": "hybrid_nav/PointMass-v0",
+    "homing": "hybrid_nav/Homing-v0",
+}
 """A phase or learner task name -> the Gymnasium id of its task."""
 
 
@@ -89,8 +147,7 @@ def register_task_specs() -> None:
 
 
 _BUILTIN = "hybrid_nav.tasks:register_task_specs"
-_registry.BUILTINS["task"] = tuple(dict.fromkeys((*_registry.BUILTINS.get("task", ()),
-                                                  _BUILTIN)))
+_registry.BUILTINS["task"] = tuple(dict.fromkeys((*_registry.BUILTINS.get("task", ()), _BUILTIN)))
 _registry.configure("task", (_BUILTIN,))
 
 
@@ -102,13 +159,22 @@ def register_envs() -> None:
     for spec in _registry.registry("task"):
         if spec.name not in gym.registry:
             steps = spec.metadata.get("max_episode_steps")
-            gym.register(id=spec.name, entry_point=spec.entry_point,
-                         max_episode_steps=int(steps) if steps is not None else None,
-                         kwargs=dict(spec.kwargs))
+            gym.register(
+                id=spec.name,
+                entry_point=spec.entry_point,
+                max_episode_steps=int(steps) if steps is not None else None,
+                kwargs=dict(spec.kwargs),
+            )
 
 
-WORLD_KWARG = {"approach": "scenario", "dock": "scenario", "reach": "world_spec",
-               "grasp": "world_spec", "push": "world_spec", "homing": "scenario"}
+WORLD_KWARG = {
+    "approach": "scenario",
+    "dock": "scenario",
+    "reach": "world_spec",
+    "grasp": "world_spec",
+    "push": "world_spec",
+    "homing": "scenario",
+}
 """The constructor keyword each task takes its world under (tasks without a world: absent)."""
 
 

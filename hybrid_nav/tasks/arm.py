@@ -94,8 +94,9 @@ class DockedArm:
     joint-delta action.
     """
 
-    def __init__(self, spec: WorldSpec | None = None, gui: bool = False,
-                 control_hz: float = CONTROL_HZ) -> None:
+    def __init__(
+        self, spec: WorldSpec | None = None, gui: bool = False, control_hz: float = CONTROL_HZ
+    ) -> None:
         self.world = World(spec or WorldSpec(), gui=gui)
         self.robot = self.world.robot
         self.physics_steps = max(1, int(round(self.world.config.physics_hz / control_hz)))
@@ -176,8 +177,9 @@ class ReachTask:
         d = np.linalg.norm(np.asarray(achieved) - np.asarray(desired), axis=-1)
         return d < self.tolerance
 
-    def compute_reward(self, achieved: np.ndarray, desired: np.ndarray,
-                       info: Any = None) -> np.ndarray | float:
+    def compute_reward(
+        self, achieved: np.ndarray, desired: np.ndarray, info: Any = None
+    ) -> np.ndarray | float:
         """Vectorised over leading axes (HER relabels batches): -1/0 or -distance."""
         d = np.linalg.norm(np.asarray(achieved) - np.asarray(desired), axis=-1)
         if self.reward_type == "sparse":
@@ -246,10 +248,15 @@ class ReachEnv(ArmRenderMixin, gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
-    def __init__(self, reward_type: str = "sparse", max_steps: int = 100,
-                 world_spec: WorldSpec | None = None, render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        reward_type: str = "sparse",
+        max_steps: int = 100,
+        world_spec: WorldSpec | None = None,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         self.sim = DockedArm(world_spec)
         self.task = ReachTask(reward_type)
@@ -271,8 +278,9 @@ class ReachEnv(ArmRenderMixin, gym.Env):
             "desired_goal": self.goal.astype(np.float32),
         }
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict]:
         super().reset(seed=seed)
         self.sim.reset(ARM_READY, REACH_CAN_OFFSET)
         self.goal = self.task.sample_goal(self.np_random)
@@ -294,8 +302,9 @@ class ReachEnv(ArmRenderMixin, gym.Env):
         truncated = self._steps >= self.max_steps
         return obs, reward, success, truncated, info
 
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
-                       info: Any = None) -> np.ndarray | float:
+    def compute_reward(
+        self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any = None
+    ) -> np.ndarray | float:
         return self.task.compute_reward(achieved_goal, desired_goal, info)
 
     def close(self) -> None:
@@ -307,21 +316,31 @@ class GraspEnv(ArmRenderMixin, gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
-    def __init__(self, max_steps: int = 400, world_spec: WorldSpec | None = None,
-                 start: str = "look", success: str = "lift",
-                 reward: str | GraspReward = "shaped", fail_on_surface: bool = False,
-                 surface_reward: float = -1.0, refresh_every: int = 0,
-                 control_hz: float = CONTROL_HZ, render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        max_steps: int = 400,
+        world_spec: WorldSpec | None = None,
+        start: str = "look",
+        success: str = "lift",
+        reward: str | GraspReward = "shaped",
+        fail_on_surface: bool = False,
+        surface_reward: float = -1.0,
+        refresh_every: int = 0,
+        control_hz: float = CONTROL_HZ,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         if start not in ("look", "stow"):
             raise ValueError(f"start must be 'look' or 'stow', not {start!r}")
         if success not in ("lift", "touch"):
             raise ValueError(f"success must be 'lift' or 'touch', not {success!r}")
         if not callable(reward) and reward not in GRASP_REWARDS:
-            raise ValueError(f"unknown grasp reward {reward!r}; expected a callable or one of "
-                             f"{', '.join(sorted(GRASP_REWARDS))}")
+            raise ValueError(
+                f"unknown grasp reward {reward!r}; expected a callable or one of "
+                f"{', '.join(sorted(GRASP_REWARDS))}"
+            )
         self.sim = DockedArm(world_spec, control_hz=control_hz)
         self.task = GraspTask()
         self.spec_phase = GRASP
@@ -364,9 +383,12 @@ class GraspEnv(ArmRenderMixin, gym.Env):
     def _privileged(self) -> dict[str, Any]:
         """Ground truth for rewards, a privileged critic and scoring (never the actor)."""
         s = self.sim
-        return {"can": s.can_position(), "ee": s.ee_position(),
-                "lift": self.world.can_lift_height(),
-                "contacts": int(s.robot.finger_contacts(self.world.bodies.can))}
+        return {
+            "can": s.can_position(),
+            "ee": s.ee_position(),
+            "lift": self.world.can_lift_height(),
+            "contacts": int(s.robot.finger_contacts(self.world.bodies.can)),
+        }
 
     def _start_arm(self) -> np.ndarray:
         """The arm's configuration at reset: the look pose, or stowed (``start='stow'``)."""
@@ -386,8 +408,9 @@ class GraspEnv(ArmRenderMixin, gym.Env):
     def _surface_contact(self) -> bool:
         return bool(bodies_touched(self.sim.robot, self._surface_links, self._surfaces))
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         offset = (options or {}).get("can_offset")
         if offset is None:
@@ -398,10 +421,15 @@ class GraspEnv(ArmRenderMixin, gym.Env):
         self._steps = 0
         self._held_steps = 0
         priv = self._privileged()
-        return self._obs(), {"is_success": False, "touch_success": False,
-                             "lift_success": False, "lift": priv["lift"],
-                             "can_offset": self.can_offset, "privileged": priv,
-                             "perceived_can": self.perceived_can}
+        return self._obs(), {
+            "is_success": False,
+            "touch_success": False,
+            "lift_success": False,
+            "lift": priv["lift"],
+            "can_offset": self.can_offset,
+            "privileged": priv,
+            "perceived_can": self.perceived_can,
+        }
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         a = GRASP.clip_action(action)
@@ -417,10 +445,17 @@ class GraspEnv(ArmRenderMixin, gym.Env):
         lift_ok = self._held_steps >= self.hold_steps
         surface = self.fail_on_surface and self._surface_contact()
         success = (touch if self.success_kind == "touch" else lift_ok) and not surface
-        info = {"is_success": bool(success), "touch_success": bool(touch),
-                "lift_success": bool(lift_ok), "lift": float(priv["lift"]),
-                "contacts": priv["contacts"], "held_seconds": self._held_steps / self.control_hz,
-                "surface_contact": bool(surface), "steps": self._steps, "privileged": priv}
+        info = {
+            "is_success": bool(success),
+            "touch_success": bool(touch),
+            "lift_success": bool(lift_ok),
+            "lift": float(priv["lift"]),
+            "contacts": priv["contacts"],
+            "held_seconds": self._held_steps / self.control_hz,
+            "surface_contact": bool(surface),
+            "steps": self._steps,
+            "privileged": priv,
+        }
         reward = self.surface_reward if surface else float(self.reward_fn(obs, a, info))
         terminated = bool(success or surface)
         truncated = self._steps >= self.max_steps and not terminated
@@ -443,13 +478,17 @@ of the centre line (m; the fingertips are 0.28 m above the table there)."""
 STOW_CLEAR_HEIGHT = 0.26
 
 
-def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
-                    gap: tuple[float, float] = (0.04, 0.08),
-                    can_box: tuple[tuple[float, float], tuple[float, float]] = ((0.10, 0.22),
-                                                                               (-0.12, 0.12)),
-                    others_back: float = 0.42, others_lat: float = 0.19,
-                    others_clear: float = 0.08, along: str = "front",
-                    tries: int = 500) -> tuple[WorldSpec, tuple[float, float]]:
+def blocking_layout(
+    spec: WorldSpec,
+    rng: np.random.Generator,
+    gap: tuple[float, float] = (0.04, 0.08),
+    can_box: tuple[tuple[float, float], tuple[float, float]] = ((0.10, 0.22), (-0.12, 0.12)),
+    others_back: float = 0.42,
+    others_lat: float = 0.19,
+    others_clear: float = 0.08,
+    along: str = "front",
+    tries: int = 500,
+) -> tuple[WorldSpec, tuple[float, float]]:
     """A world like ``spec`` with its clutter re-placed around a sampled can so that the arm's
     way in is blocked: ``clutter[0]`` (the blocker) stands in front of the can (towards the
     table's front edge, where the docked arm reaches in from), ``gap`` metres clear of it,
@@ -476,8 +515,11 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
         n = np.array([-u[1], u[0]])
         reach = r_can + float(rng.uniform(*gap)) + 0.5 * float(np.hypot(d0 * u[0], w0 * u[1]))
         centre = can - reach * u + float(rng.uniform(-0.5, 0.5)) * w0 * n
-        if (first.size[2] > STOW_CLEAR_HEIGHT and centre[0] - d0 / 2 < STOW_KEEP_OUT[0]
-                and abs(centre[1]) - w0 / 2 < STOW_KEEP_OUT[1]):
+        if (
+            first.size[2] > STOW_CLEAR_HEIGHT
+            and centre[0] - d0 / 2 < STOW_KEEP_OUT[0]
+            and abs(centre[1]) - w0 / 2 < STOW_KEEP_OUT[1]
+        ):
             continue  # it would stand where the stowed hand hangs over the table
         placed = [(centre, (d0, w0))]
         ok = True
@@ -485,15 +527,26 @@ def blocking_layout(spec: WorldSpec, rng: np.random.Generator,
             d, w = item.footprint()
             for _ in range(100):
                 lat = min(others_lat, width / 2) - w / 2
-                c = np.array([rng.uniform(d / 2 + 0.01, min(others_back, depth) - d / 2),
-                              rng.uniform(-lat, lat)])
-                clear_can = (abs(c[0] - can[0]) > d / 2 + r_can + others_clear
-                             or abs(c[1] - can[1]) > w / 2 + r_can + others_clear)
-                clear = all(abs(c[0] - q[0]) > (d + s[0]) / 2 + 0.02
-                            or abs(c[1] - q[1]) > (w + s[1]) / 2 + 0.02 for q, s in placed)
-                stow_free = (item.size[2] <= STOW_CLEAR_HEIGHT
-                             or c[0] - d / 2 >= STOW_KEEP_OUT[0]
-                             or abs(c[1]) - w / 2 >= STOW_KEEP_OUT[1])
+                c = np.array(
+                    [
+                        rng.uniform(d / 2 + 0.01, min(others_back, depth) - d / 2),
+                        rng.uniform(-lat, lat),
+                    ]
+                )
+                clear_can = (
+                    abs(c[0] - can[0]) > d / 2 + r_can + others_clear
+                    or abs(c[1] - can[1]) > w / 2 + r_can + others_clear
+                )
+                clear = all(
+                    abs(c[0] - q[0]) > (d + s[0]) / 2 + 0.02
+                    or abs(c[1] - q[1]) > (w + s[1]) / 2 + 0.02
+                    for q, s in placed
+                )
+                stow_free = (
+                    item.size[2] <= STOW_CLEAR_HEIGHT
+                    or c[0] - d / 2 >= STOW_KEEP_OUT[0]
+                    or abs(c[1]) - w / 2 >= STOW_KEEP_OUT[1]
+                )
                 if clear_can and clear and stow_free:
                     placed.append((c, (d, w)))
                     break

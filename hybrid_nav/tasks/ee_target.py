@@ -77,8 +77,10 @@ jump of the target and ring for about a second."""
 REACH_ACTION_BOX = (np.array([0.25, -0.25, 0.17]), np.array([0.60, 0.25, 0.50]))
 """The workspace cuboid of the Reach action (eq. 46-47's role; [D] scaled to the Panda's reach,
 a little larger than the goal box so every goal lies strictly inside)."""
-PUSH_ACTION_BOX = (np.array([0.27, -0.15, TABLE_TOP_Z + 0.012]),
-                   np.array([0.57, 0.15, TABLE_TOP_Z + 0.08]))
+PUSH_ACTION_BOX = (
+    np.array([0.27, -0.15, TABLE_TOP_Z + 0.012]),
+    np.array([0.57, 0.15, TABLE_TOP_Z + 0.08]),
+)
 """Push action cuboid (eq. 48's role, [D]): 30 x 30 cm around :data:`PUSH_CENTRE` (the start
 and goal ranges plus room to get behind the cube), and only 7 cm high: the lowest target keeps
 the closed fingertips just clear of the table, so the finger meets the 4 cm cube at mid
@@ -142,10 +144,16 @@ def scale_action(action: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> np.n
 class _EETargetArm:
     """The docked arm driven by absolute gripper targets through IK (shared by both tasks)."""
 
-    def __init__(self, spec: WorldSpec | None, box: tuple[np.ndarray, np.ndarray],
-                 hold_steps: int, max_joint_velocity: float | None = None,
-                 ik_seed: np.ndarray = ARM_READY, settle: bool = True,
-                 max_ee_step: float | None = None) -> None:
+    def __init__(
+        self,
+        spec: WorldSpec | None,
+        box: tuple[np.ndarray, np.ndarray],
+        hold_steps: int,
+        max_joint_velocity: float | None = None,
+        ik_seed: np.ndarray = ARM_READY,
+        settle: bool = True,
+        max_ee_step: float | None = None,
+    ) -> None:
         self.sim = DockedArm(spec)
         self.robot = self.sim.robot
         self.kin = _kinematics(self.robot.urdf_path)
@@ -191,15 +199,25 @@ class _EETargetArm:
         T = np.eye(4)
         T[:3, :3] = self.orientation
         T[:3, 3] = target
-        res = self.kin.ik(T, q_seed=self.ik_seed, rng=rng, pos_tol=2e-4, rot_tol=2e-2,
-                          max_restarts=4, time_budget=1.0, n_cache_seeds=4)
+        res = self.kin.ik(
+            T,
+            q_seed=self.ik_seed,
+            rng=rng,
+            pos_tol=2e-4,
+            rot_tol=2e-2,
+            max_restarts=4,
+            time_budget=1.0,
+            n_cache_seeds=4,
+        )
         # (bounded by iterations, not by the wall clock: a loaded machine must not change the
         # episode)
         self.ik_calls += 1
         self.ik_ok += int(res.success)
         self.ik_seconds += res.seconds
-        self.robot.set_arm_targets(np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
-                                   max_velocity=self.max_joint_velocity)
+        self.robot.set_arm_targets(
+            np.clip(res.q, self.robot.arm_lower, self.robot.arm_upper),
+            max_velocity=self.max_joint_velocity,
+        )
         q = self.robot.arm_q()
         for _ in range(max(1, SETTLE_MAX_STEPS // self.hold_steps) if self.settle else 1):
             self.sim.world.step(self.hold_steps)
@@ -220,17 +238,20 @@ class _GoalArmEnv(ArmRenderMixin, gym.Env):
         self.task = ReachTask("sparse", tolerance=tolerance)
         self.max_steps = int(max_steps)
         lim = 10.0
-        self.observation_space = spaces.Dict({
-            "observation": spaces.Box(-lim, lim, (obs_dim,), np.float32),
-            "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
-            "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "observation": spaces.Box(-lim, lim, (obs_dim,), np.float32),
+                "achieved_goal": spaces.Box(-lim, lim, (3,), np.float32),
+                "desired_goal": spaces.Box(-lim, lim, (3,), np.float32),
+            }
+        )
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.goal = np.zeros(3)
         self._steps = 0
 
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
-                       info: Any = None) -> np.ndarray | float:
+    def compute_reward(
+        self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any = None
+    ) -> np.ndarray | float:
         """Eq. (45) at the task's tolerance, vectorised over leading axes (HER relabels
         batches)."""
         return self.task.compute_reward(achieved_goal, desired_goal, info)
@@ -244,13 +265,22 @@ class ReachEEEnv(_GoalArmEnv):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 120.0 / HOLD_STEPS_REACH}
 
-    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
-                 tolerance: float = 0.005, render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        max_steps: int = EPISODE_STEPS,
+        world_spec: WorldSpec | None = None,
+        tolerance: float = 0.005,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
-        self.arm = _EETargetArm(world_spec, REACH_ACTION_BOX, HOLD_STEPS_REACH,
-                                max_joint_velocity=REACH_MAX_JOINT_VELOCITY)
+        self.arm = _EETargetArm(
+            world_spec,
+            REACH_ACTION_BOX,
+            HOLD_STEPS_REACH,
+            max_joint_velocity=REACH_MAX_JOINT_VELOCITY,
+        )
         self._init_goal_spaces(7, tolerance, max_steps)
 
     @property
@@ -259,12 +289,15 @@ class ReachEEEnv(_GoalArmEnv):
 
     def _obs(self) -> dict[str, np.ndarray]:
         ee, quat = self.arm.ee_pose()
-        return {"observation": np.concatenate([ee, quat]).astype(np.float32),
-                "achieved_goal": ee.astype(np.float32),
-                "desired_goal": self.goal.astype(np.float32)}
+        return {
+            "observation": np.concatenate([ee, quat]).astype(np.float32),
+            "achieved_goal": ee.astype(np.float32),
+            "desired_goal": self.goal.astype(np.float32),
+        }
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict]:
         super().reset(seed=seed)
         self.arm.sim.reset(ARM_READY, REACH_CAN_OFFSET)
         self.goal = self.task.sample_goal(self.np_random)
@@ -283,12 +316,17 @@ class ReachEEEnv(_GoalArmEnv):
         return obs, reward, False, self._steps >= self.max_steps, info
 
 
-
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     x1, y1, z1, w1 = a
     x2, y2, z2, w2 = b
-    return np.array([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
+    return np.array(
+        [
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        ]
+    )
 
 
 def angular_velocity(q_prev: np.ndarray, q_now: np.ndarray, dt: float) -> np.ndarray:
@@ -324,15 +362,17 @@ class PushConfig(Config):
     action: Literal["absolute", "delta"] = Field(
         "delta",
         description="``absolute``: eq. (48)'s target in :data:`PUSH_ACTION_BOX`, then the 1.5 "
-                    "cm-per-step trajectory cap (:data:`PUSH_MAX_EE_STEP`).")
+        "cm-per-step trajectory cap (:data:`PUSH_MAX_EE_STEP`).",
+    )
     # [D] Why: the finger hides the marker while pushing, the held estimate is then stale, and
     # nothing in the 26-d state says so.
     marker_age: bool = Field(
         True,
         description="Append the cube estimate's age (steps since the marker was last seen, / and "
-                    "capped at :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take "
-                    "the cube's finite-difference velocity over the whole interval since the last "
-                    "sighting instead of over one step.")
+        "capped at :data:`MARKER_AGE_CAP`) to the observation (27 entries), and take "
+        "the cube's finite-difference velocity over the whole interval since the last "
+        "sighting instead of over one step.",
+    )
 
     @classmethod
     def thesis(cls) -> PushConfig:
@@ -346,32 +386,52 @@ class PushEnv(_GoalArmEnv):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 120.0 / HOLD_STEPS_PUSH}
 
-    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
-                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
-                 config: PushConfig | None = None, render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        max_steps: int = EPISODE_STEPS,
+        world_spec: WorldSpec | None = None,
+        tolerance: float = PUSH_TOLERANCE,
+        marker_id: int = 7,
+        config: PushConfig | None = None,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         self.config = config if config is not None else PushConfig.thesis()
         if self.config.action not in ("absolute", "delta"):
-            raise ConfigError(f"PushConfig.action: expected 'absolute' or 'delta', "
-                              f"got {self.config.action!r}")
-        self.arm = _EETargetArm(world_spec, PUSH_ACTION_BOX, HOLD_STEPS_PUSH,
-                                max_joint_velocity=PUSH_MAX_JOINT_VELOCITY, settle=False,
-                                max_ee_step=PUSH_MAX_EE_STEP)
+            raise ConfigError(
+                f"PushConfig.action: expected 'absolute' or 'delta', got {self.config.action!r}"
+            )
+        self.arm = _EETargetArm(
+            world_spec,
+            PUSH_ACTION_BOX,
+            HOLD_STEPS_PUSH,
+            max_joint_velocity=PUSH_MAX_JOINT_VELOCITY,
+            settle=False,
+            max_ee_step=PUSH_MAX_EE_STEP,
+        )
         sim = self.arm.sim
         self.dt = HOLD_STEPS_PUSH * sim.world.dt
         self.cube = MarkedCube(sim.world.client, marker_id=marker_id)
         sim._snapshot = WorldSnapshot(sim.world)  # the snapshot must know the cube
         sim.reset(ARM_READY, REACH_CAN_OFFSET)
         centre = np.array([*PUSH_CENTRE, TABLE_TOP_Z])
-        self.camera = FixedCamera(sim.world.client, self._to_world(CAMERA_EYE),
-                                  self._to_world(centre), cull=True, **PUSH_CAMERA)
+        self.camera = FixedCamera(
+            sim.world.client,
+            self._to_world(CAMERA_EYE),
+            self._to_world(centre),
+            cull=True,
+            **PUSH_CAMERA,
+        )
         cam = self.camera
         self.estimator = ArucoCubeEstimator(
-            CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc), marker_id, CUBE_SIZE,
+            CameraModel(K=cam.K, R_wc=cam.R_wc, t_wc=cam.t_wc),
+            marker_id,
+            CUBE_SIZE,
             top_height=float(self._to_world(np.array([0, 0, TABLE_TOP_Z + CUBE_SIZE]))[2]),
-            upright=True)
+            upright=True,
+        )
         self._init_goal_spaces(27 if self.config.marker_age else 26, tolerance, max_steps)
         self._start_q: np.ndarray | None = None
         self._age = 0
@@ -405,11 +465,15 @@ class PushEnv(_GoalArmEnv):
         if self.config.marker_age:
             parts.append([min(self._age, MARKER_AGE_CAP) / MARKER_AGE_CAP])
         state = np.concatenate(parts)
-        return {"observation": state.astype(np.float32), "achieved_goal": cp.astype(np.float32),
-                "desired_goal": self.goal.astype(np.float32)}
+        return {
+            "observation": state.astype(np.float32),
+            "achieved_goal": cp.astype(np.float32),
+            "desired_goal": self.goal.astype(np.float32),
+        }
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict]:
         super().reset(seed=seed)
         rng = self.np_random
         sim = self.arm.sim
@@ -425,8 +489,10 @@ class PushEnv(_GoalArmEnv):
         self.arm.robot.set_gripper(FINGER_CLOSED)
         cube_xy = PUSH_CENTRE + rng.uniform(-PUSH_CUBE_RANGE, PUSH_CUBE_RANGE)
         yaw = float(rng.uniform(-np.pi / 4, np.pi / 4))
-        self.cube.place(self._to_world(np.array([*cube_xy, TABLE_TOP_Z + CUBE_SIZE / 2 + 1e-4])),
-                        yaw + float(np.arctan2(sim._base_R[1, 0], sim._base_R[0, 0])))
+        self.cube.place(
+            self._to_world(np.array([*cube_xy, TABLE_TOP_Z + CUBE_SIZE / 2 + 1e-4])),
+            yaw + float(np.arctan2(sim._base_R[1, 0], sim._base_R[0, 0])),
+        )
         z = TABLE_TOP_Z + CUBE_SIZE / 2
         while True:  # a goal at least 2 tolerances away from the start
             goal_xy = PUSH_CENTRE + rng.uniform(-PUSH_GOAL_RANGE, PUSH_GOAL_RANGE)
@@ -471,8 +537,9 @@ class PushEnv(_GoalArmEnv):
             span = (self._age + 1) * self.dt
             moved = seen and self._sighted
             self._cube_v = (self._cube_p - self._seen_p) / span if moved else np.zeros(3)
-            self._cube_w = (angular_velocity(self._seen_q, self._cube_q, span) if moved
-                            else np.zeros(3))
+            self._cube_w = (
+                angular_velocity(self._seen_q, self._cube_q, span) if moved else np.zeros(3)
+            )
             self._age = 0 if seen else self._age + 1
             if seen:
                 self._seen_p, self._seen_q, self._sighted = self._cube_p, self._cube_q, True
@@ -485,9 +552,13 @@ class PushEnv(_GoalArmEnv):
         obs = self._obs()
         truth = self.cube_position_oracle()
         d_true = float(np.linalg.norm(truth - self.goal))
-        info = {"is_success": d_true < self.task.tolerance, "distance": d_true,
-                "pose_error": float(np.linalg.norm(truth - self._cube_p)) if seen else float("nan"),
-                "marker_seen": seen, "ik_ok": ik_ok}
+        info = {
+            "is_success": d_true < self.task.tolerance,
+            "distance": d_true,
+            "pose_error": float(np.linalg.norm(truth - self._cube_p)) if seen else float("nan"),
+            "marker_seen": seen,
+            "ik_ok": ik_ok,
+        }
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         return obs, reward, False, self._steps >= self.max_steps, info
 
@@ -496,11 +567,24 @@ class PushV1Env(PushEnv):
     """``hybrid_nav/Push-v1``: Push with :class:`PushConfig`'s defaults (delta actions, the
     marker age in a 27-d state); what ``sac_her`` trains on for ``push``."""
 
-    def __init__(self, max_steps: int = EPISODE_STEPS, world_spec: WorldSpec | None = None,
-                 tolerance: float = PUSH_TOLERANCE, marker_id: int = 7,
-                 config: PushConfig | None = None, render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
-        super().__init__(max_steps, world_spec, tolerance, marker_id,
-                         config if config is not None else PushConfig(), render_mode,
-                         render_camera, render_size)
+    def __init__(
+        self,
+        max_steps: int = EPISODE_STEPS,
+        world_spec: WorldSpec | None = None,
+        tolerance: float = PUSH_TOLERANCE,
+        marker_id: int = 7,
+        config: PushConfig | None = None,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
+        super().__init__(
+            max_steps,
+            world_spec,
+            tolerance,
+            marker_id,
+            config if config is not None else PushConfig(),
+            render_mode,
+            render_camera,
+            render_size,
+        )

@@ -110,62 +110,75 @@ class HomingConfig(Config):
     home: tuple[float, float, float] = Field(
         (0.6, -0.6, 0.0),
         description="Home pose x, y (m), yaw (deg) [U]; [D] in the homing world, 1.1 m in front of "
-                    "the table and facing it (the red plate in view), with room around for the "
-                    "U-shaped abduction.")
+        "the table and facing it (the red plate in view), with room around for the "
+        "U-shaped abduction.",
+    )
     home_radius_m: float = Field(
         0.5,
         description="A stop counts as home within this distance of the home position [U] (the seed "
-                    "verified \"what the robot has registered as a target\" by eye; its robot was "
-                    "about 0.3 m long).")
+        'verified "what the robot has registered as a target" by eye; its robot was '
+        "about 0.3 m long).",
+    )
     forward_m: float = Field(0.15, description="Length of a forward step [U].")
     # [D] 7.5: with the two-strip histograms NRB at the home falls to 0.44 at 10 degrees off the
     # home heading, so headings a multiple of 15 degrees from the abducted one were often too far
     # off for the goal test (15 before the strips).
     turn_deg: float = Field(
-        7.5, description="Angle of a left or right turn [U] (left and right equal [S]).")
+        7.5, description="Angle of a left or right turn [U] (left and right equal [S])."
+    )
     step_s: float = Field(0.5, description="Simulated seconds one motion takes [D].")
     reflex_m: float = Field(
         0.25,
         description="The obstacle reflex fires on a forward step with a range ray (within +-30 "
-                    "degrees of ahead) shorter than this [D].")
+        "degrees of ahead) shorter than this [D].",
+    )
     reflex_back_m: float = Field(0.1, description="How far the reflex backs off [D].")
     step_cost: float = Field(
         0.0005,
         description="Cost of every step [D] (500 steps cost 0.25: returns stay in the value unit's "
-                    "range).")
+        "range).",
+    )
     turn_cost: float = Field(
         0.002,
-        description="Cost of a turn (instead of the step cost) [D]: \"a higher cost ... with "
-                    "turning\" (four times a forward step's: 0.001 let a spin in place cost next "
-                    "to nothing).")
+        description='Cost of a turn (instead of the step cost) [D]: "a higher cost ... with '
+        "turning\" (four times a forward step's: 0.001 let a spin in place cost next "
+        "to nothing).",
+    )
     reflex_cost: float = Field(0.02, description="Punishment when the reflex fires [D].")
     goal_reward: float = Field(
-        1.0, description="Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``.")
+        1.0, description="Goal reward at 0 steps [D]; it falls linearly to 0 at ``max_steps``."
+    )
     # The seed's approach reward comes from the robot's own similarity (the learner's).
     progress_reward: float = Field(
         0.0,
         description="Reward per metre the robot gets nearer home in a step (ground truth, a "
-                    "training signal only, as Approach-v0's progress reward) [D]: off.")
+        "training signal only, as Approach-v0's progress reward) [D]: off.",
+    )
     wrong_stop_cost: float = Field(
         0.0,
         description="Reward of a stop away from home [D]: none (it ends the episode without the "
-                    "goal reward).")
+        "goal reward).",
+    )
     leg1_m: tuple[float, float] = Field(
-        (0.4, 0.8), description="Range of the U's first straight backward leg [D].")
+        (0.4, 0.8), description="Range of the U's first straight backward leg [D]."
+    )
     # As driven, the half circle is commanded at 0.4 m/s and a turn rate of 0.4 / R, which the base
     # clips at ``Robot.MAX_TURN`` (1.5 rad/s): the arc turns only 1.5 pi R / 0.4 rad, 34-81 degrees
     # for these radii, so the "U" is a hook (a J) that leaves the robot 0.7-1.2 m behind the home,
     # turned 35-85 degrees from its heading, not facing straight away (the seed: "as far and
     # disoriented ... as possible"; docs/learners/homing.md has why not a true U).
     radius_m: tuple[float, float] = Field(
-        (0.05, 0.12), description="Range of the U's half-circle radius [D].")
+        (0.05, 0.12), description="Range of the U's half-circle radius [D]."
+    )
     leg2_m: tuple[float, float] = Field(
         (0.1, 0.3),
         description="Range of the U's last straight backward leg [D] (our base is 0.6 m long; the "
-                    "seed's Lego robot was about half that in an arena of a few metres).")
+        "seed's Lego robot was about half that in an arena of a few metres).",
+    )
     start_jitter_m: float = Field(
         0.15,
-        description="The first episode's start: home plus up to this offset in x and y [D] ...")
+        description="The first episode's start: home plus up to this offset in x and y [D] ...",
+    )
     start_jitter_deg: float = Field(15.0, description="... and up to this heading offset [D].")
     # A whole-image histogram hardly tells where in the picture a colour is, so a view 0.5-0.6 m
     # beside the home, turned back towards the table, matched the snapshot as well as the home's
@@ -175,8 +188,9 @@ class HomingConfig(Config):
     strips: int = Field(
         STRIPS,
         description="Vertical strips of the picture, each with its own colour histogram [D]; a "
-                    "named deviation: the seed's feature is the whole image's histogram "
-                    "(``strips=1``).")
+        "named deviation: the seed's feature is the whole image's histogram "
+        "(``strips=1``).",
+    )
     # After a time-out (or an episode cut short) the robot is first put back at the jittered home
     # pose [D]: a time-out can leave it anywhere, and chaining from there made every later episode
     # start across the arena. Only an episode begun by a seeded ``reset(seed=...)`` is chained
@@ -185,7 +199,8 @@ class HomingConfig(Config):
     chain_episodes: bool = Field(
         True,
         description="Abduct from where the last episode's stop left the robot (the seed's "
-                    "protocol) [S]; False: from the jittered home pose every episode.")
+        "protocol) [S]; False: from the jittered home pose every episode.",
+    )
 
 
 class HomingEnv(RenderMixin, gym.Env):
@@ -193,10 +208,15 @@ class HomingEnv(RenderMixin, gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
-                 max_steps: int = 500, config: HomingConfig | None = None,
-                 render_mode: str | None = None, render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        scenario: str | Path | Scenario | WorldSpec | None = None,
+        max_steps: int = 500,
+        config: HomingConfig | None = None,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         self.cfg = config or HomingConfig()
         self.max_steps = int(max_steps)
@@ -240,9 +260,12 @@ class HomingEnv(RenderMixin, gym.Env):
         """The range rays, in ``info``: now (``ranges_m``) and at the home pose when the
         snapshot was taken (``home_ranges_m``), and the wheel odometry's pose (``odometry``):
         the robot's own sensors, beside the picture."""
-        return {"ranges_m": self._ranges(), "home_ranges_m": self.home_ranges.copy(),
-                "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float),
-                "odometry": self.world.robot.odometry()}
+        return {
+            "ranges_m": self._ranges(),
+            "home_ranges_m": self.home_ranges.copy(),
+            "ray_bearings_deg": np.array(self.world.robot.RAY_BEARINGS_DEG, dtype=float),
+            "odometry": self.world.robot.odometry(),
+        }
 
     def home_distance(self) -> float:
         """Ground truth: the robot's distance to the home position (scoring only)."""
@@ -275,21 +298,23 @@ class HomingEnv(RenderMixin, gym.Env):
         self._drive(-speed, 0.0, leg2 / speed)
 
     # ------------------------------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         rng = self.np_random
         c = self.cfg
         if seed is not None:  # the camera's pixel noise and the wheels' miscalibration
             self.world.seed_sensors(np.random.default_rng(np.random.SeedSequence([seed, 1])))
-        if (self._episodes == 0 or not c.chain_episodes or not self._stopped
-                or not self._seeded):
+        if self._episodes == 0 or not c.chain_episodes or not self._stopped or not self._seeded:
             self._snapshot.restore()
             hx, hy, hyaw = c.home
             j, jd = c.start_jitter_m, c.start_jitter_deg
-            self.world.robot.reset_pose(hx + float(rng.uniform(-j, j)),
-                                        hy + float(rng.uniform(-j, j)),
-                                        math.radians(hyaw + float(rng.uniform(-jd, jd))))
+            self.world.robot.reset_pose(
+                hx + float(rng.uniform(-j, j)),
+                hy + float(rng.uniform(-j, j)),
+                math.radians(hyaw + float(rng.uniform(-jd, jd))),
+            )
             self.world.step(2)
         self._abduct(rng)
         self.world.reset_clock()
@@ -298,8 +323,11 @@ class HomingEnv(RenderMixin, gym.Env):
         self._stopped = False
         self._seeded = seed is not None
         self._dist = self.home_distance()
-        return self._observe(), {"is_success": False, "home_distance_m": self._dist,
-                                 **self._sensed()}
+        return self._observe(), {
+            "is_success": False,
+            "home_distance_m": self._dist,
+            **self._sensed(),
+        }
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         c = self.cfg
@@ -312,12 +340,24 @@ class HomingEnv(RenderMixin, gym.Env):
             self._stopped = True
             d = self.home_distance()
             home = d < c.home_radius_m
-            reward = (c.goal_reward * (1.0 - self._steps / self.max_steps) if home
-                      else -c.wrong_stop_cost)
-            info = {"is_success": home, "wrong_stop": not home, "stopped": True,
-                    "reflex": False, "home_distance_m": d, **self._sensed()}
-            return (np.concatenate([self._hist, self.home_hist]).astype(np.float32),
-                    float(reward), True, False, info)
+            reward = (
+                c.goal_reward * (1.0 - self._steps / self.max_steps) if home else -c.wrong_stop_cost
+            )
+            info = {
+                "is_success": home,
+                "wrong_stop": not home,
+                "stopped": True,
+                "reflex": False,
+                "home_distance_m": d,
+                **self._sensed(),
+            }
+            return (
+                np.concatenate([self._hist, self.home_hist]).astype(np.float32),
+                float(reward),
+                True,
+                False,
+                info,
+            )
         if a == FORWARD:
             if self._ahead_blocked():
                 reflex = True
@@ -335,9 +375,20 @@ class HomingEnv(RenderMixin, gym.Env):
         self._dist = d
         obs = self._observe()
         truncated = self._steps >= self.max_steps
-        return obs, float(reward), False, bool(truncated), {
-            "is_success": False, "wrong_stop": False, "stopped": False, "reflex": reflex,
-            "home_distance_m": self.home_distance(), **self._sensed()}
+        return (
+            obs,
+            float(reward),
+            False,
+            bool(truncated),
+            {
+                "is_success": False,
+                "wrong_stop": False,
+                "stopped": False,
+                "reflex": reflex,
+                "home_distance_m": self.home_distance(),
+                **self._sensed(),
+            },
+        )
 
     def _robot_view(self) -> np.ndarray:
         """The robot's own camera: the last picture the task's observation was made from."""

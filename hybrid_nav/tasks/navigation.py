@@ -67,8 +67,9 @@ def world_spec_from(scenario: str | Path | Scenario | WorldSpec | None) -> World
     ``planar`` base (fast, no slip: for training; pass a scenario for its own base)."""
     if scenario is None:
         default = packaged_scenario("lecture")
-        world = (load_scenario(default, controllers=False).world if default is not None
-                 else WorldSpec())
+        world = (
+            load_scenario(default, controllers=False).world if default is not None else WorldSpec()
+        )
         world.robot.base = "planar"
         return world
     if isinstance(scenario, WorldSpec):
@@ -89,11 +90,16 @@ class _BaseNavEnv(RenderMixin, gym.Env):
     spec_phase: PhaseSpec
     """The phase's observation and action (shared with the behaviour tree)."""
 
-    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
-                 ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        scenario: str | Path | Scenario | WorldSpec | None = None,
+        ground_truth: bool = False,
+        max_steps: int = 600,
+        render_mode: str | None = None,
+        physics_hz: float = NAV_PHYSICS_HZ,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         self.world = World(world_spec_from(scenario), WorldConfig(physics_hz=physics_hz))
         self.sensors = NavSensors(self.world, ground_truth=ground_truth)
@@ -121,9 +127,11 @@ class _BaseNavEnv(RenderMixin, gym.Env):
         apply_base_action(self.world.robot, action)
         self.world.step(self._substeps)
         self._steps += 1
-        self._percept = self.sensors.sense(forward=self.uses_forward_camera,
-                                           omni_fallback=self.uses_forward_camera,
-                                           track=self.track_landmark)
+        self._percept = self.sensors.sense(
+            forward=self.uses_forward_camera,
+            omni_fallback=self.uses_forward_camera,
+            track=self.track_landmark,
+        )
 
     uses_forward_camera = False
     track_landmark = True
@@ -153,13 +161,19 @@ class ApproachEnv(_BaseNavEnv):
 
     spec_phase = APPROACH
 
-    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
-                 ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz,
-                         render_camera, render_size)
+    def __init__(
+        self,
+        scenario: str | Path | Scenario | WorldSpec | None = None,
+        ground_truth: bool = False,
+        max_steps: int = 600,
+        render_mode: str | None = None,
+        physics_hz: float = NAV_PHYSICS_HZ,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
+        super().__init__(
+            scenario, ground_truth, max_steps, render_mode, physics_hz, render_camera, render_size
+        )
         self._progress = 0.0
 
     def _zone_distance(self) -> float:
@@ -168,8 +182,9 @@ class ApproachEnv(_BaseNavEnv):
         staging = -t.depth / 2 - 0.8
         return math.hypot(lx - staging, ly)
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self._seed_sensors(seed)
         rng = self.np_random
@@ -194,9 +209,11 @@ class ApproachEnv(_BaseNavEnv):
         return bool(self.percept.bumper)
 
     def _info(self) -> dict[str, Any]:
-        return {"is_success": in_docking_zone(self.world),
-                "distance_m": self._zone_distance(),
-                "landmark_in_sight": bool(self.percept.landmark.in_sight)}
+        return {
+            "is_success": in_docking_zone(self.world),
+            "distance_m": self._zone_distance(),
+            "landmark_in_sight": bool(self.percept.landmark.in_sight),
+        }
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._advance(action)
@@ -219,13 +236,19 @@ class DockEnv(_BaseNavEnv):
     uses_forward_camera = True
     spec_phase = DOCK
 
-    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
-                 ground_truth: bool = False, max_steps: int = 300,
-                 render_mode: str | None = None,
-                 physics_hz: float = NAV_PHYSICS_HZ, render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
-        super().__init__(scenario, ground_truth, max_steps, render_mode, physics_hz,
-                         render_camera, render_size)
+    def __init__(
+        self,
+        scenario: str | Path | Scenario | WorldSpec | None = None,
+        ground_truth: bool = False,
+        max_steps: int = 300,
+        render_mode: str | None = None,
+        physics_hz: float = NAV_PHYSICS_HZ,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
+        super().__init__(
+            scenario, ground_truth, max_steps, render_mode, physics_hz, render_camera, render_size
+        )
         self._err = 0.0
 
     def _error(self) -> float:
@@ -241,8 +264,9 @@ class DockEnv(_BaseNavEnv):
         x, y = t.to_world(-t.depth / 2 - gap - half, lateral)
         return x, y, t.yaw + heading
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self._seed_sensors(seed)
         w = self.world
@@ -269,9 +293,12 @@ class DockEnv(_BaseNavEnv):
     def _info(self) -> dict[str, Any]:
         along, lateral, yaw = docking_error(self.world)
         touching = self.world.bodies.table in self.world.robot.bumper()  # truth, for the reward
-        return {"is_success": bool(is_docked(self.world) and touching),
-                "distance_m": math.hypot(along, lateral), "heading_error_deg": math.degrees(yaw),
-                "touching": touching}
+        return {
+            "is_success": bool(is_docked(self.world) and touching),
+            "distance_m": math.hypot(along, lateral),
+            "heading_error_deg": math.degrees(yaw),
+            "touching": touching,
+        }
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._advance(action)

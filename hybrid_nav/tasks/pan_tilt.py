@@ -62,12 +62,23 @@ class ApproachPanTiltEnv(ApproachEnv):
 
     spec_phase = PAN_TILT_APPROACH
 
-    def __init__(self, scenario: str | Path | Scenario | WorldSpec | None = None,
-                 ground_truth: bool = False, max_steps: int = 600,
-                 render_mode: str | None = None, render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
-        super().__init__(with_pan_tilt(world_spec_from(scenario)), ground_truth, max_steps,
-                         render_mode, render_camera=render_camera, render_size=render_size)
+    def __init__(
+        self,
+        scenario: str | Path | Scenario | WorldSpec | None = None,
+        ground_truth: bool = False,
+        max_steps: int = 600,
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
+        super().__init__(
+            with_pan_tilt(world_spec_from(scenario)),
+            ground_truth,
+            max_steps,
+            render_mode,
+            render_camera=render_camera,
+            render_size=render_size,
+        )
         self.pan_tilt = PanTiltSensors(self.world)
         self._pt: PanTiltPercept | None = None
 
@@ -83,8 +94,9 @@ class ApproachPanTiltEnv(ApproachEnv):
     def platform(self) -> str:
         return self.head.platform.name
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         head = self.head
         for attempt in range(50):
             self._pt = None
@@ -92,8 +104,9 @@ class ApproachPanTiltEnv(ApproachEnv):
             # the start must also show the landmark to the pan/tilt camera turned towards the
             # omni camera's bearing (the hood hides it from the side; the cameras sit apart)
             head.reset()
-            head.pan_deg = float(np.clip(self.percept.landmark.bearing_deg,
-                                         *head.platform.pan_limits_deg))
+            head.pan_deg = float(
+                np.clip(self.percept.landmark.bearing_deg, *head.platform.pan_limits_deg)
+            )
             if self.pan_tilt.sense().landmark.in_sight:
                 break
         head.reset()

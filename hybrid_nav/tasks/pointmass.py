@@ -55,18 +55,22 @@ class PointMassConfig(Config):
 
     dt: float = Field(0.1, description="Euler step (s), seed §1.")
     noise_std: float = Field(
-        0.1, description="Disturbance force std per axis, N(0, 0.1) of §1 read as a std [D].")
+        0.1, description="Disturbance force std per axis, N(0, 0.1) of §1 read as a std [D]."
+    )
     force_scale: float = Field(
         1.0,
         description="Force per unit action (N on a unit mass) [D]: crossing the course takes ~3-4 "
-                    "s.")
+        "s.",
+    )
     bounds: tuple[float, float, float, float] = Field(
         (-1.0, 1.0, -1.0, 1.0),
-        description="Workspace walls x_min, x_max, y_min, y_max [D] (spec E.2).")
+        description="Workspace walls x_min, x_max, y_min, y_max [D] (spec E.2).",
+    )
     obstacle: tuple[float, float, float, float] = Field(
         (-0.1, 0.1, -0.5, 0.5),
         description="The bar in the middle, x_min, x_max, y_min, y_max [D] (0.2 x 1.0 centred at "
-                    "the origin).")
+        "the origin).",
+    )
     goal: tuple[float, float] = Field((0.8, 0.0), description="Goal position, seed §2.")
     goal_radius: float = Field(0.1, description="Success radius (the seed's epsilon 0.1), §2.")
     # Kept small beside the time penalty: the seed notes that a distance-dominated reward parks the
@@ -74,7 +78,8 @@ class PointMassConfig(Config):
     w_dist: float = Field(0.1, description="Linear distance-to-goal penalty per step [D].")
     w_time: float = Field(0.1, description="Time penalty per step [D].")
     goal_reward: float = Field(
-        10.0, description="Reward on reaching the goal (the seed's implied third term) [D].")
+        10.0, description="Reward on reaching the goal (the seed's implied third term) [D]."
+    )
 
 
 def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -91,9 +96,14 @@ class PointMassEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     obs_layout = list(OBS_LAYOUT)
 
-    def __init__(self, max_steps: int = 1800, config: PointMassConfig | None = None,
-                 spawn_box: tuple[float, float, float, float] | None = None,
-                 render_mode: str | None = None, render_size: int = 120) -> None:
+    def __init__(
+        self,
+        max_steps: int = 1800,
+        config: PointMassConfig | None = None,
+        spawn_box: tuple[float, float, float, float] | None = None,
+        render_mode: str | None = None,
+        render_size: int = 120,
+    ) -> None:
         """``spawn_box`` (x_min, x_max, y_min, y_max) narrows the uniform spawn region (tests
         and figures use it); by default spawns cover the whole free workspace.
         ``render_mode="rgb_array"``: :meth:`render` draws the course from above
@@ -110,7 +120,8 @@ class PointMassEnv(gym.Env):
         self.observation_space = spaces.Box(
             low=np.array([self.cfg.bounds[0], self.cfg.bounds[2], -vmax, -vmax], np.float32),
             high=np.array([self.cfg.bounds[1], self.cfg.bounds[3], vmax, vmax], np.float32),
-            dtype=np.float32)
+            dtype=np.float32,
+        )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.pos = np.zeros(2)
         self.vel = np.zeros(2)
@@ -153,8 +164,9 @@ class PointMassEnv(gym.Env):
         return img
 
     # ------------------------------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         """Uniform spawn over the free part of ``spawn_box``, at rest (seed §2). ``options``
         may give ``{"pos": (x, y)}`` to start at a chosen free point (spawn maps)."""
         super().reset(seed=seed)
@@ -195,5 +207,10 @@ class PointMassEnv(gym.Env):
         success = _segment_distance(self.goal, old_pos, new_pos) < c.goal_radius
         reward = -c.w_dist * d - c.w_time + (c.goal_reward if success else 0.0)
         truncated = self._steps >= self.max_steps and not success
-        return self._obs(), float(reward), bool(success), bool(truncated), {
-            "is_success": bool(success), "distance": d}
+        return (
+            self._obs(),
+            float(reward),
+            bool(success),
+            bool(truncated),
+            {"is_success": bool(success), "distance": d},
+        )

@@ -32,8 +32,12 @@ class RenderMixin:
     render_camera: str
     render_size: tuple[int, int]
 
-    def _init_render(self, render_mode: str | None, render_camera: str = "scene",
-                     render_size: tuple[int, int] | None = None) -> None:
+    def _init_render(
+        self,
+        render_mode: str | None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         """Check and keep the render options.
 
         Raises:
@@ -43,12 +47,12 @@ class RenderMixin:
         if render_mode is not None and render_mode not in modes:
             raise ValueError(f"render_mode {render_mode!r}: expected None or one of {modes}")
         if render_camera not in RENDER_CAMERAS:
-            raise ValueError(f"render_camera {render_camera!r}: expected one of "
-                             f"{', '.join(RENDER_CAMERAS)}")
+            raise ValueError(
+                f"render_camera {render_camera!r}: expected one of {', '.join(RENDER_CAMERAS)}"
+            )
         self.render_mode = render_mode
         self.render_camera = render_camera
-        self.render_size = (int(render_size[0]), int(render_size[1])) if render_size \
-            else SCENE_PX
+        self.render_size = (int(render_size[0]), int(render_size[1])) if render_size else SCENE_PX
         self._view_camera: Any = None
 
     def _render_world(self) -> Any:
@@ -71,8 +75,9 @@ class RenderMixin:
         if self.render_camera == "robot":
             return self._robot_view()
         world = self._render_world()
-        return render_scene(world.client, world.robot.pose(), *self.render_size,
-                            camera=self._scene_camera())
+        return render_scene(
+            world.client, world.robot.pose(), *self.render_size, camera=self._scene_camera()
+        )
 
 
 class ArmRenderMixin(RenderMixin):

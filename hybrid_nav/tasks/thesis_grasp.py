@@ -94,8 +94,12 @@ def thesis_grasp_reward(obs: np.ndarray, action: np.ndarray, info: dict) -> floa
     closure = float(np.clip(1.0 - float(obs[_WIDTH]) / FULL_OPEN, 0.0, 1.0))
     sgn = 1.0 if d <= NEAR else -1.0
     costs = C3 * np.square(np.asarray(action, dtype=float))
-    parts = {"distance": -C1 * d, "fingers": sgn * C2 * closure, "action": costs.tolist(),
-             "failure": 0.0}
+    parts = {
+        "distance": -C1 * d,
+        "fingers": sgn * C2 * closure,
+        "action": costs.tolist(),
+        "failure": 0.0,
+    }
     info["reward_parts"] = parts
     return parts["distance"] + parts["fingers"] - float(costs.sum())
 
@@ -133,9 +137,13 @@ def make_staged_reward(urdf_path: str):  # noqa: ANN201 - a GraspReward
         d = float(np.linalg.norm(ee - can))
         closure = float(np.clip(1.0 - float(obs[_WIDTH]) / FULL_OPEN, 0.0, 1.0))
         costs = C3 * np.square(np.asarray(action, dtype=float))
-        parts = {"distance": dist_term, "tilt": -C_TILT * hand_tilt(obs[:7], urdf_path),
-                 "fingers": (1.0 if d <= NEAR else -1.0) * C2 * closure,
-                 "action": costs.tolist(), "failure": 0.0}
+        parts = {
+            "distance": dist_term,
+            "tilt": -C_TILT * hand_tilt(obs[:7], urdf_path),
+            "fingers": (1.0 if d <= NEAR else -1.0) * C2 * closure,
+            "action": costs.tolist(),
+            "failure": 0.0,
+        }
         info["reward_parts"] = parts
         return parts["distance"] + parts["tilt"] + parts["fingers"] - float(costs.sum())
 
@@ -149,12 +157,14 @@ class ThesisGraspEnv(GraspEnv):
     """``hybrid_nav/ThesisGrasp-v0``: Grasp-v0 with the thesis's steps, reward and failure, and a
     physics-free mode for the pre-training (see the module docstring)."""
 
-    def __init__(self, max_steps: int = 250, success: str = "lift",
-                 reward: Any = "staged", **kwargs: Any) -> None:
+    def __init__(
+        self, max_steps: int = 250, success: str = "lift", reward: Any = "staged", **kwargs: Any
+    ) -> None:
         kwargs.setdefault("fail_on_surface", True)
         staged = reward == "staged"
-        super().__init__(max_steps=max_steps, success=success,
-                         reward="shaped" if staged else reward, **kwargs)
+        super().__init__(
+            max_steps=max_steps, success=success, reward="shaped" if staged else reward, **kwargs
+        )
         if staged:
             self.reward_fn = make_staged_reward(self._urdf)
         self.reward_name = reward if isinstance(reward, str) else "callable"
@@ -214,15 +224,23 @@ class ThesisGraspEnv(GraspEnv):
 
     def _fk_obs(self) -> np.ndarray:
         forces = (20.0, 20.0) if self._held else (0.0, 0.0)  # 1 or 0, x 20
-        return GRASP.encode(self._q, GripperReading(self._width, forces),
-                            self.perceived_can, self._urdf, self._ee_pose()[:3, 3])
+        return GRASP.encode(
+            self._q,
+            GripperReading(self._width, forces),
+            self.perceived_can,
+            self._urdf,
+            self._ee_pose()[:3, 3],
+        )
 
     def _fk_privileged(self) -> dict[str, Any]:
         """The held can has both finger pads on it (``contacts`` 2: GraspEnv's touch); a can
         not held stands on the table (``lift`` 0), so GraspEnv's lift count is the held one."""
-        return {"can": self._fk_can.copy(), "ee": self._ee_pose()[:3, 3].copy(),
-                "lift": float(self._fk_can[2] - self._fk_rest[2]),
-                "contacts": 2 if self._held else 0}
+        return {
+            "can": self._fk_can.copy(),
+            "ee": self._ee_pose()[:3, 3].copy(),
+            "lift": float(self._fk_can[2] - self._fk_rest[2]),
+            "contacts": 2 if self._held else 0,
+        }
 
     def _fk_start(self, start: str) -> None:
         q_look = default_look_configuration(self._urdf)
@@ -230,15 +248,18 @@ class ThesisGraspEnv(GraspEnv):
         self._q = q_look.copy()
         if start == "random":
             for _ in range(100):
-                q = np.clip(q_look + self.np_random.uniform(-START_SPREAD, START_SPREAD, 7),
-                            lo, hi)
+                q = np.clip(q_look + self.np_random.uniform(-START_SPREAD, START_SPREAD, 7), lo, hi)
                 if self._kin.fk(q)[2, 3] > TABLE_TOP_Z + 2 * FK_TABLE_CLEARANCE + 0.05:
                     self._q = q
                     break
         elif start == "holding":
-            cands = [T for T in grasp_candidates(self._fk_can, CAN_RADIUS, CAN_HEIGHT,
-                                                 n_yaw=8, n_pitch=2, rng=self.np_random)
-                     if T[2, 2] < -0.99]
+            cands = [
+                T
+                for T in grasp_candidates(
+                    self._fk_can, CAN_RADIUS, CAN_HEIGHT, n_yaw=8, n_pitch=2, rng=self.np_random
+                )
+                if T[2, 2] < -0.99
+            ]
             T = cands[int(self.np_random.integers(len(cands)))]
             res = self._kin.ik(T, q_seed=q_look, rng=self.np_random, time_budget=0.05)
             if res.success:
@@ -265,8 +286,10 @@ class ThesisGraspEnv(GraspEnv):
             self._width = min(FULL_OPEN, self._width + FK_FINGER_SPEED)
         elif not self._held:
             grasp = grasp_point(self._fk_can)
-            between = (float(np.hypot(*(ee0[:2] - grasp[:2]))) < FK_HOLD_XY
-                       and abs(float(ee0[2] - grasp[2])) < FK_HOLD_Z)
+            between = (
+                float(np.hypot(*(ee0[:2] - grasp[:2]))) < FK_HOLD_XY
+                and abs(float(ee0[2] - grasp[2])) < FK_HOLD_Z
+            )
             if between and self._width > FK_HOLD_WIDTH:
                 self._width = max(FK_HOLD_WIDTH, self._width - FK_FINGER_SPEED)
                 self._held = self._width <= FK_HOLD_WIDTH
@@ -279,8 +302,13 @@ class ThesisGraspEnv(GraspEnv):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         obs, reward, terminated, truncated, info = super().step(action)
         if info["surface_contact"]:
-            info["reward_parts"] = {"distance": 0.0, "tilt": 0.0, "fingers": 0.0,
-                                    "action": [0.0] * 8, "failure": self.surface_reward}
+            info["reward_parts"] = {
+                "distance": 0.0,
+                "tilt": 0.0,
+                "fingers": 0.0,
+                "action": [0.0] * 8,
+                "failure": self.surface_reward,
+            }
         info["distance"] = _grasp_distance(info["privileged"])
         info["failed"] = bool(info["surface_contact"])
         return obs, reward, terminated, truncated, info

@@ -81,10 +81,13 @@ TABLE_CLEARANCE = 0.02
 """FK mode: the fingertips reach about 1 cm below the grasp point; 2 cm above the top fails."""
 _LINKS = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 
-OBS_LAYOUT: list[str] = ([f"q{j + 1}/2pi" for j in range(N_JOINTS)]
-                         + [f"ee_{a}" for a in "xyz"] + [f"goal_{a}" for a in "xyz"]
-                         + [f"goal_minus_ee_{a}" for a in "xyz"]
-                         + [f"pain{j + 1}" for j in range(N_JOINTS)])
+OBS_LAYOUT: list[str] = (
+    [f"q{j + 1}/2pi" for j in range(N_JOINTS)]
+    + [f"ee_{a}" for a in "xyz"]
+    + [f"goal_{a}" for a in "xyz"]
+    + [f"goal_minus_ee_{a}" for a in "xyz"]
+    + [f"pain{j + 1}" for j in range(N_JOINTS)]
+)
 PAIN_SLICE = slice(OBS_LAYOUT.index("pain1"), OBS_LAYOUT.index("pain1") + N_JOINTS)
 
 
@@ -93,8 +96,9 @@ def kinematics(urdf_path: str) -> ArmKinematics:
     return ArmKinematics(ArmSpec(urdf_path), n_seed_cache=0)
 
 
-def joint_pain(q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-               kappa: float = PAIN_KAPPA) -> np.ndarray:
+def joint_pain(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, kappa: float = PAIN_KAPPA
+) -> np.ndarray:
     """Seed 000's exponential joint pain (spec D1.2 [D]):
     ``exp(kappa (|q - mid| / half - 1))``, clipped to [0, 1]."""
     mid, half = 0.5 * (lower + upper), 0.5 * (upper - lower)
@@ -104,8 +108,11 @@ def joint_pain(q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
 def reach_reward(dist: float, action: np.ndarray, failed: bool) -> tuple[float, dict]:
     """Reward (4.3) ``-c1 d - c2 sum a_i^2`` plus -1 on a failure, and its parts."""
     costs = C2 * np.square(np.asarray(action, dtype=float))
-    parts = {"distance": -C1 * dist, "action": costs.tolist(),
-             "failure": FAIL_REWARD if failed else 0.0}
+    parts = {
+        "distance": -C1 * dist,
+        "action": costs.tolist(),
+        "failure": FAIL_REWARD if failed else 0.0,
+    }
     return parts["distance"] - float(costs.sum()) + parts["failure"], parts
 
 
@@ -115,10 +122,15 @@ class ThesisReachEnv(ArmRenderMixin, gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
     obs_layout = OBS_LAYOUT
 
-    def __init__(self, max_steps: int = MAX_STEPS, world_spec: WorldSpec | None = None,
-                 goals: str = "random", render_mode: str | None = None,
-                 render_camera: str = "scene",
-                 render_size: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        max_steps: int = MAX_STEPS,
+        world_spec: WorldSpec | None = None,
+        goals: str = "random",
+        render_mode: str | None = None,
+        render_camera: str = "scene",
+        render_size: tuple[int, int] | None = None,
+    ) -> None:
         self._init_render(render_mode, render_camera, render_size)
         if goals not in ("random", "fixed", "near"):
             raise ValueError(f"goals must be 'random', 'fixed' or 'near', not {goals!r}")
@@ -156,8 +168,15 @@ class ThesisReachEnv(ArmRenderMixin, gym.Env):
     def _obs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ee = self.kin.fk(q)[:3, 3]  # the robot's model of itself on its joint encoders
         qj = q[:N_JOINTS]
-        obs = np.concatenate([qj / (2 * math.pi), ee, self.goal, self.goal - ee,
-                              joint_pain(qj, self.lower, self.upper)])
+        obs = np.concatenate(
+            [
+                qj / (2 * math.pi),
+                ee,
+                self.goal,
+                self.goal - ee,
+                joint_pain(qj, self.lower, self.upper),
+            ]
+        )
         return obs.astype(np.float32), ee
 
     def _true_ee(self, ee_fk: np.ndarray) -> np.ndarray:
@@ -170,8 +189,9 @@ class ThesisReachEnv(ArmRenderMixin, gym.Env):
         return bool(bodies_touched(self.sim.robot, self._touch_links, self._touch_bodies))
 
     # -- gym
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         goals = (options or {}).get("goals", self.goals)
         if goals in ("fixed", "near"):
@@ -185,8 +205,11 @@ class ThesisReachEnv(ArmRenderMixin, gym.Env):
         if not self.physics and (options or {}).get("start") == "random":
             for _ in range(100):
                 q = ARM_READY.copy()
-                q[:N_JOINTS] = np.clip(q[:N_JOINTS] + self.np_random.uniform(
-                    -START_SPREAD, START_SPREAD, N_JOINTS), self.lower, self.upper)
+                q[:N_JOINTS] = np.clip(
+                    q[:N_JOINTS] + self.np_random.uniform(-START_SPREAD, START_SPREAD, N_JOINTS),
+                    self.lower,
+                    self.upper,
+                )
                 if self.kin.fk(q)[2, 3] > TABLE_TOP_Z + 2 * TABLE_CLEARANCE:
                     self.q = q
                     break
@@ -209,8 +232,13 @@ class ThesisReachEnv(ArmRenderMixin, gym.Env):
         failed = self._touching(ee)
         reward, parts = reach_reward(d, a, failed)
         hits = int(np.sum(obs[PAIN_SLICE] >= PAIN_AT_LIMIT))
-        info = {"is_success": bool(d < TOLERANCE and not failed), "distance": d,
-                "limit_hits": hits, "failed": failed, "reward_parts": parts}
+        info = {
+            "is_success": bool(d < TOLERANCE and not failed),
+            "distance": d,
+            "limit_hits": hits,
+            "failed": failed,
+            "reward_parts": parts,
+        }
         truncated = self._steps >= self.max_steps and not failed
         return obs, float(reward), bool(failed), bool(truncated), info
 

@@ -101,8 +101,13 @@ class FakeEpisode(EpisodeContext):
         for b, dist in s.get("rays", {}).items():
             d[list(BEARINGS).index(b)] = dist
         fwd = s.get("forward", landmark(0.0, 1.0)) if forward else None
-        return Percept(s.get("landmark", landmark()), RangeReading(BEARINGS, d, 2.0),
-                       s.get("bumper", []), self.t, fwd)
+        return Percept(
+            s.get("landmark", landmark()),
+            RangeReading(BEARINGS, d, 2.0),
+            s.get("bumper", []),
+            self.t,
+            fwd,
+        )
 
     def advance(self, seconds: float) -> None:
         self.t += seconds
@@ -121,8 +126,16 @@ class FakeEpisode(EpisodeContext):
 
     def dock_obs(self, percept):
         s = self.now()
-        return np.array([s.get("gap", 0.5), math.radians(s.get("normal_deg", 0.0)), 0, 1, 0,
-                         1.0 if percept.bumper else 0.0])
+        return np.array(
+            [
+                s.get("gap", 0.5),
+                math.radians(s.get("normal_deg", 0.0)),
+                0,
+                1,
+                0,
+                1.0 if percept.bumper else 0.0,
+            ]
+        )
 
     def face(self, percept):
         s = self.now()
@@ -184,14 +197,29 @@ def lecture(**params):
 # ------------------------------------------------------------------------------ registry
 def test_registry_lists_library_with_params():
     names = {e["name"] for e in describe()}
-    for n in ("take_omni_picture", "landmark_in_sight", "wander", "approach", "at_table",
-              "phase1_approach_staging", "phase2_align", "dock", "sensor_check", "grasp",
-              "verify_lift", "retreat", "wait", "lecture", "charging"):
+    for n in (
+        "take_omni_picture",
+        "landmark_in_sight",
+        "wander",
+        "approach",
+        "at_table",
+        "phase1_approach_staging",
+        "phase2_align",
+        "dock",
+        "sensor_check",
+        "grasp",
+        "verify_lift",
+        "retreat",
+        "wait",
+        "lecture",
+        "charging",
+    ):
         assert n in names
     wander = next(e for e in describe() if e["name"] == "wander")
     assert wander["summary"].startswith("Wander and avoid obstacles")
     assert {"name": "max_seconds", "default": 120.0}.items() <= next(
-        p for p in wander["params"] if p["name"] == "max_seconds").items()
+        p for p in wander["params"] if p["name"] == "max_seconds"
+    ).items()
     for e in describe():
         if e["kind"] == "behaviour":
             assert "Reads" in e["doc"] or "reads" in e["doc"], e["name"]
@@ -261,8 +289,9 @@ def test_landmark_lost_holds_the_approach_for_hold_s_then_wanders(ctx):
 def test_landmark_lost_returns_to_wander_within_one_tick(ctx):
     """With ``hold_s: 0`` the lecture's rule literally: the first tick without the landmark
     wanders."""
-    ctx.script = lambda t: {"landmark": landmark(10.0, 4.0) if t < 0.55 else None} \
-        if t < 0.55 else {}
+    ctx.script = lambda t: (
+        {"landmark": landmark(10.0, 4.0) if t < 0.55 else None} if t < 0.55 else {}
+    )
     root = lecture(landmark_in_sight={"hold_s": 0.0})
     trace = ticker(root, ctx, 10)
     leaves = [leaf for _, _, leaf in trace]
@@ -297,8 +326,14 @@ def test_at_table_hands_over_to_docking_then_check_grasp_verify(ctx):
     ctx.controllers["grasp"].done = True
     trace = ticker(root, ctx, 30)
     assert trace[-1][1] == Status.SUCCESS
-    assert [s.name for s in ctx.segments] == ["approach", "align", "dock", "check", "grasp",
-                                              "verify"]
+    assert [s.name for s in ctx.segments] == [
+        "approach",
+        "align",
+        "dock",
+        "check",
+        "grasp",
+        "verify",
+    ]
     assert [s.status for s in ctx.segments] == ["SUCCESS"] * 6
     verify = ctx.segments[-1]
     assert verify.end_s - verify.start_s == pytest.approx(1.0, abs=0.11)
@@ -333,13 +368,15 @@ def test_approach_timeout_on_sim_clock(ctx):
 
 
 def wander_tree(**params):
-    return build_tree({"sequence": {"memory": False, "children": [
-        "take_omni_picture", {"wander": params}]}})
+    return build_tree(
+        {"sequence": {"memory": False, "children": ["take_omni_picture", {"wander": params}]}}
+    )
 
 
 def test_wander_avoids_obstacle_ahead(ctx):
-    ctx.script = lambda t: {"rays": {0.0: 0.3, 10.0: 0.3, -10.0: 0.3, 20.0: 0.35, -20.0: 0.5,
-                                     -60.0: 0.4}}
+    ctx.script = lambda t: {
+        "rays": {0.0: 0.3, 10.0: 0.3, -10.0: 0.3, 20.0: 0.35, -20.0: 0.5, -60.0: 0.4}
+    }
     root = wander_tree(explore=False)
     ticker(root, ctx, 1)
     _, v, omega = ctx.drives[-1]
@@ -397,15 +434,19 @@ def false_positive_script(t):
     # back-off the second dock reaches contact
     if t < 0.15:
         return {"landmark": landmark(0.0, 3.0)}
-    return {"landmark": landmark(0.0, 1.4), "gap": 0.2 if t < 3.0 else 0.0,
-            "bumper": [] if t < 3.0 else PRESSED}
+    return {
+        "landmark": landmark(0.0, 1.4),
+        "gap": 0.2 if t < 3.0 else 0.0,
+        "bumper": [] if t < 3.0 else PRESSED,
+    }
 
 
 def test_production_dock_has_no_false_positive_parameter():
     assert "early_success_distance_m" not in Dock.Params.model_fields
     with pytest.raises(ScenarioError, match="early_success_distance_m: unknown parameter"):
-        scenario_tree(parse_scenario(
-            {"tree": {"lecture": {"dock": {"early_success_distance_m": 0.25}}}}))
+        scenario_tree(
+            parse_scenario({"tree": {"lecture": {"dock": {"early_success_distance_m": 0.25}}}})
+        )
 
 
 def test_sensor_check_catches_false_positive_and_redocks(ctx, early_dock):
@@ -414,8 +455,12 @@ def test_sensor_check_catches_false_positive_and_redocks(ctx, early_dock):
     root = lecture()
     ticker(root, ctx, 60)
     names = [(s.name, s.status) for s in ctx.segments if s.name != "align"]
-    assert names[:4] == [("approach", "SUCCESS"), ("dock", "SUCCESS"), ("check", "FAILURE"),
-                         ("dock", "SUCCESS")]
+    assert names[:4] == [
+        ("approach", "SUCCESS"),
+        ("dock", "SUCCESS"),
+        ("check", "FAILURE"),
+        ("dock", "SUCCESS"),
+    ]
     assert names[4] == ("check", "SUCCESS")
     assert [s.name for s in ctx.segments].count("align") == 2  # re-staged before re-docking
     assert ctx.counters["false_positives"] == 1
@@ -600,27 +645,41 @@ def test_builtin_tree_with_params_inline():
 def test_every_decorator_builds():
     for kind in DECORATORS:
         body = {"child": "success", "attempts": 2, "count": 2, "seconds": 1, "hz": 5}
-        keep = {"retry": ("attempts",), "repeat": ("count",), "timeout": ("seconds",),
-                "rate": ("hz",)}.get(kind, ())
+        keep = {
+            "retry": ("attempts",),
+            "repeat": ("count",),
+            "timeout": ("seconds",),
+            "rate": ("hz",),
+        }.get(kind, ())
         node = build_tree({kind: {k: v for k, v in body.items() if k == "child" or k in keep}})
         assert node.children[0].name == "success"
 
 
 BAD = [
     ("tree: lectur\n", "tree (line 1): unknown behaviour 'lectur'"),
-    ("tree:\n  sequence:\n    children:\n      - wander: {speedd: 1}\n",
-     "tree.sequence.children[0].wander.speedd (line 4): unknown parameter of 'wander'"),
-    ("tree:\n  sequence:\n    children:\n      - wander: {speed: fast}\n",
-     "tree.sequence.children[0].wander.speed (line 4):"),
-    ("tree:\n  selector:\n    memory: 3\n    children: [wander]\n",
-     "tree.selector.memory (line 3): expected true or false"),
+    (
+        "tree:\n  sequence:\n    children:\n      - wander: {speedd: 1}\n",
+        "tree.sequence.children[0].wander.speedd (line 4): unknown parameter of 'wander'",
+    ),
+    (
+        "tree:\n  sequence:\n    children:\n      - wander: {speed: fast}\n",
+        "tree.sequence.children[0].wander.speed (line 4):",
+    ),
+    (
+        "tree:\n  selector:\n    memory: 3\n    children: [wander]\n",
+        "tree.selector.memory (line 3): expected true or false",
+    ),
     ("tree:\n  sequence: {children: []}\n", "tree.sequence.children (line 2): expected"),
     ("tree:\n  retry: {attempts: 0, child: wander}\n", "tree.retry.attempts (line 2)"),
-    ("tree:\n  timeout: {seconds: 1, failure: OOPS, child: wander}\n",
-     "tree.timeout.failure (line 2): unknown failure code"),
+    (
+        "tree:\n  timeout: {seconds: 1, failure: OOPS, child: wander}\n",
+        "tree.timeout.failure (line 2): unknown failure code",
+    ),
     ("tree:\n  lecture: {dock: {timeout_s: -1}}\n", "tree.lecture.dock.timeout_s (line 2)"),
-    ("tree:\n  sequence:\n    children:\n      - frobnicate\n",
-     "tree.sequence.children[0] (line 3): unknown behaviour 'frobnicate'"),
+    (
+        "tree:\n  sequence:\n    children:\n      - frobnicate\n",
+        "tree.sequence.children[0] (line 3): unknown behaviour 'frobnicate'",
+    ),
 ]
 
 
@@ -649,8 +708,9 @@ def test_tree_dumps(tmp_path: Path, capsys):
 
     if shutil.which("dot"):
         for fmt in ("svg", "png"):
-            assert main(["tree", str(scen), "--format", fmt,
-                         "--out", str(tmp_path / f"t.{fmt}")]) == 0
+            assert (
+                main(["tree", str(scen), "--format", fmt, "--out", str(tmp_path / f"t.{fmt}")]) == 0
+            )
         assert (tmp_path / "t.svg").read_text().lstrip().startswith("<?xml")
         assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
 

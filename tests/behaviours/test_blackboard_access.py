@@ -24,9 +24,14 @@ class _Sneaky(LibraryBehaviour):
 
 
 def _library() -> dict[str, type[LibraryBehaviour]]:
-    return {e.name: e.entry_point for e in all_entries() if e.kind == "behaviour"
-            and isinstance(e.entry_point, type) and issubclass(e.entry_point, LibraryBehaviour)
-            and e.source == "hybrid_nav"}
+    return {
+        e.name: e.entry_point
+        for e in all_entries()
+        if e.kind == "behaviour"
+        and isinstance(e.entry_point, type)
+        and issubclass(e.entry_point, LibraryBehaviour)
+        and e.source == "hybrid_nav"
+    }
 
 
 def _access(node: LibraryBehaviour) -> dict[str, str]:
@@ -45,11 +50,15 @@ def _clean_blackboard() -> Iterator[None]:
 def test_writing_an_unregistered_key_is_access_denied() -> None:
     Blackboard.enable_activity_stream()
     node = _Sneaky("sneaky")
-    with pytest.raises(AttributeError, match="client 'sneaky' does not have write access to "
-                                             "'/landmark'"):
+    with pytest.raises(
+        AttributeError, match="client 'sneaky' does not have write access to '/landmark'"
+    ):
         node.tick_once()
-    denied = [a for a in Blackboard.activity_stream.data
-              if a.activity_type == ActivityType.ACCESS_DENIED.value]
+    denied = [
+        a
+        for a in Blackboard.activity_stream.data
+        if a.activity_type == ActivityType.ACCESS_DENIED.value
+    ]
     assert [(a.key, a.client_name) for a in denied] == [("/landmark", "sneaky")]
     assert Blackboard.get("/landmark") is None  # nothing was written
 
@@ -66,19 +75,41 @@ def test_each_behaviour_registers_only_its_keys() -> None:
     library = _library()
     assert len(library) >= 15
     expected = {
-        "take_omni_picture": {"/episode": "read", "/percept": "write", "/landmark": "write",
-                              "/sighting": "write", "/moved_at": "write"},
+        "take_omni_picture": {
+            "/episode": "read",
+            "/percept": "write",
+            "/landmark": "write",
+            "/sighting": "write",
+            "/moved_at": "write",
+        },
         "landmark_in_sight": {"/episode": "read", "/percept": "read"},
         "at_table": {"/episode": "read", "/percept": "read"},
-        "wander": {"/episode": "read", "/percept": "read", "/sighting": "read",
-                   "/moved_at": "read", "/phase": "write", "/failure": "write",
-                   "/failure_detail": "write"},
+        "wander": {
+            "/episode": "read",
+            "/percept": "read",
+            "/sighting": "read",
+            "/moved_at": "read",
+            "/phase": "write",
+            "/failure": "write",
+            "/failure_detail": "write",
+        },
         "approach": {"/episode": "read", "/percept": "read", "/phase": "write"},
-        "dock": {"/episode": "read", "/percept": "write", "/landmark": "write",
-                 "/forward_landmark": "write", "/phase": "write", "/failure": "write",
-                 "/failure_detail": "write"},
-        "verify_lift": {"/episode": "read", "/grasp_check": "write", "/phase": "write",
-                        "/failure": "write", "/failure_detail": "write"},
+        "dock": {
+            "/episode": "read",
+            "/percept": "write",
+            "/landmark": "write",
+            "/forward_landmark": "write",
+            "/phase": "write",
+            "/failure": "write",
+            "/failure_detail": "write",
+        },
+        "verify_lift": {
+            "/episode": "read",
+            "/grasp_check": "write",
+            "/phase": "write",
+            "/failure": "write",
+            "/failure_detail": "write",
+        },
         "retreat": {"/episode": "read", "/phase": "write"},
         "wait": {"/episode": "read"},
         "stop_robot": {"/episode": "read"},
@@ -88,8 +119,9 @@ def test_each_behaviour_registers_only_its_keys() -> None:
     everything = {"/" + k for k in KEYS}
     for name, cls in library.items():
         got = _access(make(name))
-        assert got == {k: "read" if a == Access.READ else "write"
-                       for k, a in cls.blackboard_access().items()}, name
+        assert got == {
+            k: "read" if a == Access.READ else "write" for k, a in cls.blackboard_access().items()
+        }, name
         assert got["/episode"] == "read", name
         assert set(got) != everything, f"{name} registers every key"
         written = {k for k, a in got.items() if a == "write"}
@@ -100,8 +132,12 @@ def test_each_behaviour_registers_only_its_keys() -> None:
 
 def _source(cls: type) -> list[str]:
     """The source lines of ``cls`` and its package bases below LibraryBehaviour."""
-    return [line for c in cls.__mro__ if c.__module__.startswith("hybrid_nav.behaviours.")
-            and c.__name__ != "LibraryBehaviour" for line in inspect.getsource(c).splitlines()]
+    return [
+        line
+        for c in cls.__mro__
+        if c.__module__.startswith("hybrid_nav.behaviours.") and c.__name__ != "LibraryBehaviour"
+        for line in inspect.getsource(c).splitlines()
+    ]
 
 
 def test_a_tree_of_them_ticks_with_its_own_keys() -> None:
@@ -111,6 +147,10 @@ def test_a_tree_of_them_ticks_with_its_own_keys() -> None:
         nodes = [n for n in root.iterate() if isinstance(n, LibraryBehaviour)]
         assert nodes
         for n in nodes:
-            assert set(_access(n)) <= {*("/" + k for k in KEYS), "/sighting", "/moved_at",
-                                       "/home_snapshot"}, n.name
+            assert set(_access(n)) <= {
+                *("/" + k for k in KEYS),
+                "/sighting",
+                "/moved_at",
+                "/home_snapshot",
+            }, n.name
         assert isinstance(root, py_trees.behaviour.Behaviour)

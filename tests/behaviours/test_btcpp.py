@@ -16,8 +16,9 @@ from hybrid_nav.runner.recording import tree_ascii
 from hybrid_nav.scenario import ScenarioError, load_scenario
 from tests.helpers import ROOT
 
-SCENARIOS = sorted([*(ROOT / "scenarios").glob("*.yaml"),
-                    *(ROOT / "hybrid_nav" / "scenarios").glob("*.yaml")])
+SCENARIOS = sorted(
+    [*(ROOT / "scenarios").glob("*.yaml"), *(ROOT / "hybrid_nav" / "scenarios").glob("*.yaml")]
+)
 
 HAND = """<?xml version="1.0"?>
 <root BTCPP_format="4" main_tree_to_execute="Fetch">
@@ -79,8 +80,16 @@ def test_export_vocabulary_and_nodes_model() -> None:
     assert doc.tag == "root" and doc.get("BTCPP_format") == "4"
     assert [e.tag for e in doc if e.tag != ET.Comment] == ["BehaviorTree", "TreeNodesModel"]
     tags = {e.tag for e in doc.find("BehaviorTree").iter()}
-    assert {"Sequence", "ReactiveSequence", "ReactiveFallback", "RetryUntilSuccessful",
-            "Timeout", "dock", "wander", "at_table"} <= tags
+    assert {
+        "Sequence",
+        "ReactiveSequence",
+        "ReactiveFallback",
+        "RetryUntilSuccessful",
+        "Timeout",
+        "dock",
+        "wander",
+        "at_table",
+    } <= tags
     timeout = doc.find(".//Timeout")
     assert timeout.get("msec") == "150000" and timeout.get("failure") == "APPROACH_TIMEOUT"
     dock = doc.find(".//dock")
@@ -132,43 +141,68 @@ def test_cli_export_import_export(tmp_path: Path, capsys: pytest.CaptureFixture)
 
 
 BAD = [
-    ('<root BTCPP_format="4"><BehaviorTree ID="a">\n<fly/></BehaviorTree></root>',
-     "bad.xml: <fly> (line 2): unknown node ID 'fly'; expected one of"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a">\n\n<dock speed="1"/></BehaviorTree></root>',
-     "bad.xml: <dock> port 'speed' (line 3): unknown port of dock; expected name, controller"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a">\n<dock timeout_s="soon"/>'
-     '</BehaviorTree></root>',
-     "bad.xml: <dock> port 'timeout_s' (line 2): expected double"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a">\n<dock omni="maybe"/></BehaviorTree></root>',
-     "bad.xml: <dock> port 'omni' (line 2): expected bool"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a">\n<Timeout msec="-5"><dock/></Timeout>'
-     '</BehaviorTree></root>',
-     "bad.xml: <Timeout> port 'msec' (line 2): expected a positive number, got '-5'"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a"><Timeout msec="9" failure="OOPS"><dock/>'
-     '</Timeout></BehaviorTree></root>',
-     "bad.xml: <Timeout> port 'failure' (line 1): unknown failure code 'OOPS'"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a"><Sequence memory="true"><dock/></Sequence>'
-     '</BehaviorTree></root>',
-     "bad.xml: <Sequence> port 'memory' (line 1): unknown port of Sequence; expected name"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a"><Parallel failure_count="2"><dock/><wait/>'
-     '</Parallel></BehaviorTree></root>',
-     "bad.xml: <Parallel> port 'failure_count' (line 1): expected 1"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a"><Inverter/></BehaviorTree></root>',
-     "bad.xml: <Inverter> (line 1): expected Inverter to have exactly one child, got 0"),
-    ('<root BTCPP_format="4"><BehaviorTree ID="a"><Sequence>\n<dock>\n</Sequence>'
-     '</BehaviorTree></root>',
-     "bad.xml (line 3): malformed XML: mismatched tag"),
-    ('<root BTCPP_format="3"><BehaviorTree ID="a"><dock/></BehaviorTree></root>',
-     "bad.xml: <root> attribute 'BTCPP_format' (line 1): expected BTCPP_format=\"4\""),
-    ('<root><BehaviorTree ID="a"><dock/></BehaviorTree><BehaviorTree ID="b"><dock/>'
-     '</BehaviorTree></root>',
-     "bad.xml: <root> attribute 'main_tree_to_execute' (line 1): expected main_tree_to_"),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a">\n<fly/></BehaviorTree></root>',
+        "bad.xml: <fly> (line 2): unknown node ID 'fly'; expected one of",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a">\n\n<dock speed="1"/></BehaviorTree></root>',
+        "bad.xml: <dock> port 'speed' (line 3): unknown port of dock; expected name, controller",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a">\n<dock timeout_s="soon"/>'
+        "</BehaviorTree></root>",
+        "bad.xml: <dock> port 'timeout_s' (line 2): expected double",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a">\n<dock omni="maybe"/></BehaviorTree></root>',
+        "bad.xml: <dock> port 'omni' (line 2): expected bool",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a">\n<Timeout msec="-5"><dock/></Timeout>'
+        "</BehaviorTree></root>",
+        "bad.xml: <Timeout> port 'msec' (line 2): expected a positive number, got '-5'",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a"><Timeout msec="9" failure="OOPS"><dock/>'
+        "</Timeout></BehaviorTree></root>",
+        "bad.xml: <Timeout> port 'failure' (line 1): unknown failure code 'OOPS'",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a"><Sequence memory="true"><dock/></Sequence>'
+        "</BehaviorTree></root>",
+        "bad.xml: <Sequence> port 'memory' (line 1): unknown port of Sequence; expected name",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a"><Parallel failure_count="2"><dock/><wait/>'
+        "</Parallel></BehaviorTree></root>",
+        "bad.xml: <Parallel> port 'failure_count' (line 1): expected 1",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a"><Inverter/></BehaviorTree></root>',
+        "bad.xml: <Inverter> (line 1): expected Inverter to have exactly one child, got 0",
+    ),
+    (
+        '<root BTCPP_format="4"><BehaviorTree ID="a"><Sequence>\n<dock>\n</Sequence>'
+        "</BehaviorTree></root>",
+        "bad.xml (line 3): malformed XML: mismatched tag",
+    ),
+    (
+        '<root BTCPP_format="3"><BehaviorTree ID="a"><dock/></BehaviorTree></root>',
+        "bad.xml: <root> attribute 'BTCPP_format' (line 1): expected BTCPP_format=\"4\"",
+    ),
+    (
+        '<root><BehaviorTree ID="a"><dock/></BehaviorTree><BehaviorTree ID="b"><dock/>'
+        "</BehaviorTree></root>",
+        "bad.xml: <root> attribute 'main_tree_to_execute' (line 1): expected main_tree_to_",
+    ),
 ]
 
 
 @pytest.mark.parametrize(("text", "message"), BAD)
-def test_bad_xml_is_one_line(tmp_path: Path, text: str, message: str,
-                             capsys: pytest.CaptureFixture) -> None:
+def test_bad_xml_is_one_line(
+    tmp_path: Path, text: str, message: str, capsys: pytest.CaptureFixture
+) -> None:
     (tmp_path / "bad.xml").write_text(text)
     (tmp_path / "s.yaml").write_text("tree: {file: bad.xml}\n")
     assert main(["validate", str(tmp_path / "s.yaml")]) == 2
@@ -187,19 +221,24 @@ def test_missing_tree_file_is_one_line(tmp_path: Path) -> None:
 def test_cli_exit_status_and_no_traceback(tmp_path: Path) -> None:
     (tmp_path / "bad.xml").write_text("<root><BehaviorTree ID='a'><nope/></BehaviorTree></root>")
     (tmp_path / "s.yaml").write_text("tree: {file: bad.xml}\n")
-    proc = subprocess.run([sys.executable, "-m", "hybrid_nav.cli", "validate",
-                           str(tmp_path / "s.yaml")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hybrid_nav.cli", "validate", str(tmp_path / "s.yaml")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "unknown node ID 'nope'" in proc.stderr
 
 
 def test_xml_file_as_a_node_of_an_inline_tree(tmp_path: Path) -> None:
-    sub = build_tree({"sequence": {"name": "dock then check", "children": ["dock",
-                                                                        "sensor_check"]}})
+    sub = build_tree(
+        {"sequence": {"name": "dock then check", "children": ["dock", "sensor_check"]}}
+    )
     (tmp_path / "sub.xml").write_text(to_xml(sub))
     (tmp_path / "s.yaml").write_text(
         "tree:\n  sequence:\n    name: outer\n    children:\n"
-        "      - take_omni_picture\n      - retry: {attempts: 2, child: {file: sub.xml}}\n")
+        "      - take_omni_picture\n      - retry: {attempts: 2, child: {file: sub.xml}}\n"
+    )
     root = scenario_tree(load_scenario(tmp_path / "s.yaml", controllers=False))
     names = [n.name for n in root.iterate()]
     assert names[-1] == "outer" and "dock then check" in names and "sensor_check" in names

@@ -8,8 +8,11 @@ from hybrid_nav.behaviours.context import EpisodeContext, EpisodeView
 
 
 def _members(cls: type) -> set[str]:
-    return {n for n, v in vars(cls).items()
-            if not n.startswith("_") and (callable(v) or isinstance(v, property))}
+    return {
+        n
+        for n, v in vars(cls).items()
+        if not n.startswith("_") and (callable(v) or isinstance(v, property))
+    }
 
 
 def test_the_view_is_what_the_sealed_handle_offers() -> None:
@@ -21,7 +24,6 @@ def test_the_view_is_what_the_sealed_handle_offers() -> None:
 
 def test_every_member_of_the_view_has_a_base_implementation() -> None:
     ctx = EpisodeContext()
-    missing = [n for n in _members(EpisodeView) if not hasattr(type(ctx), n)
-               and n not in vars(ctx)]
+    missing = [n for n in _members(EpisodeView) if not hasattr(type(ctx), n) and n not in vars(ctx)]
     assert missing == []
     assert ctx.facade is None and ctx.count("x", 2.0) == 2.0 and ctx.rejections == 0

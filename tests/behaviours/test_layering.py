@@ -34,8 +34,12 @@ def _banned(name: str) -> bool:
 def test_no_behaviours_module_imports_the_simulator_or_the_runner() -> None:
     files = sorted(PACKAGE.rglob("*.py"))
     assert len(files) > 10
-    bad = [f"{f.relative_to(ROOT)}:{line} imports {name}"
-           for f in files for line, name in _imports(f) if _banned(name)]
+    bad = [
+        f"{f.relative_to(ROOT)}:{line} imports {name}"
+        for f in files
+        for line, name in _imports(f)
+        if _banned(name)
+    ]
     assert not bad, "\n".join(bad)
 
 
@@ -44,14 +48,19 @@ def test_the_scan_sees_a_lazy_import(tmp_path: Path) -> None:
     path = tmp_path / "probe.py"
     path.write_text("def f():\n    from hybrid_nav.sim.robot import Robot\n    return Robot\n")
     assert [n for _, n in _imports(path) if _banned(n)] == [
-        "hybrid_nav.sim.robot", "hybrid_nav.sim.robot.Robot"]
+        "hybrid_nav.sim.robot",
+        "hybrid_nav.sim.robot.Robot",
+    ]
 
 
 def test_building_and_describing_trees_loads_no_simulator() -> None:
-    code = ("import sys; from hybrid_nav.behaviours import build_tree, describe; "
-            "describe(); build_tree('lecture'); build_tree('charging'); "
-            "print(sorted(m for m in sys.modules if m.startswith(('hybrid_nav.sim', "
-            "'hybrid_nav.runner', 'pybullet'))))")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, check=True).stdout.strip()
+    code = (
+        "import sys; from hybrid_nav.behaviours import build_tree, describe; "
+        "describe(); build_tree('lecture'); build_tree('charging'); "
+        "print(sorted(m for m in sys.modules if m.startswith(('hybrid_nav.sim', "
+        "'hybrid_nav.runner', 'pybullet'))))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert out == "[]", out

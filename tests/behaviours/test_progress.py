@@ -42,8 +42,9 @@ def test_quiet_on_a_real_episode_that_makes_progress():
 
 def test_steady_approach_and_flicker_do_not_fire():
     # 60 s closing in at 5 cm/s, the landmark lost for 2 s every 5 s (alternation with progress)
-    ticks = [[round(i * TICK, 2), None if (i // 20) % 5 == 4 else 6.0 - 0.005 * i]
-             for i in range(600)]
+    ticks = [
+        [round(i * TICK, 2), None if (i // 20) % 5 == 4 else 6.0 - 0.005 * i] for i in range(600)
+    ]
     assert replay(ticks) == []
 
 
@@ -72,8 +73,7 @@ def test_the_lecture_tree_has_the_condition_before_the_approach():
 
     root = lecture_tree("lecture", LectureParams())
     seq = next(n for n in root.iterate() if n.name == "approach while in sight")
-    assert [c.name for c in seq.children] == ["landmark in sight?", "making progress?",
-                                              "approach"]
+    assert [c.name for c in seq.children] == ["landmark in sight?", "making progress?", "approach"]
     assert isinstance(seq.children[1], MakingProgress)
 
 
@@ -86,8 +86,9 @@ def test_a_big_table_is_reached_without_alternating():
     from tests.helpers import ROOT
 
     sc = load_scenario(ROOT / "scenarios" / "lecture.yaml")
-    world = sc.world.model_copy(update={"table": sc.world.table.model_copy(
-        update={"size": (0.8, 1.2, 0.55)})})
+    world = sc.world.model_copy(
+        update={"table": sc.world.table.model_copy(update={"size": (0.8, 1.2, 0.55)})}
+    )
     sc = sc.model_copy(update={"world": world})
     res = run_episode(sc, series("loop")["seed"], record_ticks=False)
     assert res.success, (res.failure, res.failure_detail)
@@ -118,12 +119,23 @@ def test_the_condition_keeps_the_approach_off_after_a_loop():
         prm = ProgressParams()
         from hybrid_nav.behaviours.perception import LandmarkInSight, TakeOmniPicture
 
-        seq = py_trees.composites.Sequence("approach while in sight", memory=False, children=[
-            LandmarkInSight("landmark in sight?"), MakingProgress("making progress?", prm),
-            Runs("approach")])
-        root = py_trees.composites.Sequence("reach", memory=False, children=[
-            TakeOmniPicture("take omni picture"),
-            py_trees.composites.Selector("go", memory=False, children=[seq, Runs("wander")])])
+        seq = py_trees.composites.Sequence(
+            "approach while in sight",
+            memory=False,
+            children=[
+                LandmarkInSight("landmark in sight?"),
+                MakingProgress("making progress?", prm),
+                Runs("approach"),
+            ],
+        )
+        root = py_trees.composites.Sequence(
+            "reach",
+            memory=False,
+            children=[
+                TakeOmniPicture("take omni picture"),
+                py_trees.composites.Selector("go", memory=False, children=[seq, Runs("wander")]),
+            ],
+        )
         tips = []
         for _ in range(1500):
             root.tick_once()

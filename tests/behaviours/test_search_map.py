@@ -22,10 +22,16 @@ def cast(pose, boxes, max_range=2.0):
     for k, b in enumerate(BEARINGS):
         dx, dy = math.cos(yaw + b), math.sin(yaw + b)
         for x0, y0, x1, y1 in boxes:
-            tx = sorted(((x0 - x) / dx, (x1 - x) / dx)) if abs(dx) > 1e-9 else (
-                (-math.inf, math.inf) if x0 <= x <= x1 else (math.inf, -math.inf))
-            ty = sorted(((y0 - y) / dy, (y1 - y) / dy)) if abs(dy) > 1e-9 else (
-                (-math.inf, math.inf) if y0 <= y <= y1 else (math.inf, -math.inf))
+            tx = (
+                sorted(((x0 - x) / dx, (x1 - x) / dx))
+                if abs(dx) > 1e-9
+                else ((-math.inf, math.inf) if x0 <= x <= x1 else (math.inf, -math.inf))
+            )
+            ty = (
+                sorted(((y0 - y) / dy, (y1 - y) / dy))
+                if abs(dy) > 1e-9
+                else ((-math.inf, math.inf) if y0 <= y <= y1 else (math.inf, -math.inf))
+            )
             t0, t1 = max(tx[0], ty[0]), min(tx[1], ty[1])
             if t1 >= max(t0, 0.0) and t0 >= 0.0:
                 out[k] = min(out[k], t0)
@@ -35,8 +41,12 @@ def cast(pose, boxes, max_range=2.0):
 def room(side=6.0, inner=None):
     """Four 0.1 m walls round a ``side`` square centred on the origin, plus ``inner`` boxes."""
     h = side / 2
-    walls = [(-h - 0.1, -h - 0.1, h + 0.1, -h), (-h - 0.1, h, h + 0.1, h + 0.1),
-             (-h - 0.1, -h, -h, h), (h, -h, h + 0.1, h)]
+    walls = [
+        (-h - 0.1, -h - 0.1, h + 0.1, -h),
+        (-h - 0.1, h, h + 0.1, h + 0.1),
+        (-h - 0.1, -h, -h, h),
+        (h, -h, h + 0.1, h),
+    ]
     return walls + list(inner or [])
 
 
@@ -89,8 +99,10 @@ def explore(boxes, seconds, explore_on=True, seed=0):
                 plan = m.plan(tuple(pose), t)
                 goal, path = plan if plan else (None, [])
                 replan = t + 1.0
-            target = next((w for w in path if math.hypot(w[0] - pose[0], w[1] - pose[1]) >= 0.6),
-                          path[-1] if path else (pose[0] + 1, pose[1]))
+            target = next(
+                (w for w in path if math.hypot(w[0] - pose[0], w[1] - pose[1]) >= 0.6),
+                path[-1] if path else (pose[0] + 1, pose[1]),
+            )
             err = math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]
             err = (err + math.pi) % (2 * math.pi) - math.pi
             v, w = 0.5 * max(0.0, math.cos(err)) ** 2, float(np.clip(2.0 * err, -1.5, 1.5))
@@ -110,8 +122,16 @@ def test_exploring_reaches_the_front_of_a_far_table_and_keeps_off_obstacles():
     search reaches the wedge in front of it (within 2.5 m of the face, in front of it), whence
     the plate would be seen, and never drives into anything."""
     table = (2.6, 1.4, 3.2, 2.2)  # front face at x = 2.6, facing -x
-    boxes = room(8.0, [table, (0.0, -0.5, 0.6, 0.3), (-2.0, 1.0, -1.5, 1.6),
-                       (1.2, -2.5, 1.7, -1.8), (-0.5, 2.3, 0.2, 2.8)])
+    boxes = room(
+        8.0,
+        [
+            table,
+            (0.0, -0.5, 0.6, 0.3),
+            (-2.0, 1.0, -1.5, 1.6),
+            (1.2, -2.5, 1.7, -1.8),
+            (-0.5, 2.3, 0.2, 2.8),
+        ],
+    )
     _, poses = explore(boxes, 90.0)
     ahead = 2.6 - poses[:, 0]
     in_front = (ahead > 0.3) & (ahead < 2.5) & (np.abs(poses[:, 1] - 1.8) < ahead)

@@ -81,11 +81,23 @@ def test_from_afar_a_station_is_remembered_after_several_readings_at_one_place()
 # ------------------------------------------------------------------------------ from afar
 @pytest.fixture(scope="module")
 def world():
-    s = parse_scenario({"world": {
-        "arena": {"size": [9.0, 9.0]}, "table": {"position": [2.0, 2.5], "yaw_deg": 0},
-        "decoys": [{"position": [-2.0, -1.5], "yaw_deg": 180, "landmark": True,
-                    "size": [0.6, 0.8, 0.3]}]},
-        "controllers": {"approach": "scripted", "dock": "scripted", "grasp": "ik"}})
+    s = parse_scenario(
+        {
+            "world": {
+                "arena": {"size": [9.0, 9.0]},
+                "table": {"position": [2.0, 2.5], "yaw_deg": 0},
+                "decoys": [
+                    {
+                        "position": [-2.0, -1.5],
+                        "yaw_deg": 180,
+                        "landmark": True,
+                        "size": [0.6, 0.8, 0.3],
+                    }
+                ],
+            },
+            "controllers": {"approach": "scripted", "dock": "scripted", "grasp": "ik"},
+        }
+    )
     with World(s.world) as w:
         w.seed_sensors(np.random.default_rng(3))
         yield w
@@ -98,7 +110,7 @@ def test_a_low_plate_is_told_apart_from_afar_and_the_table_is_not(world, station
     and hidden; the table's plate, seen the same way, is never hidden."""
     ctx = SimEpisode(world, {"approach": "scripted"}, np.random.default_rng(0))
     sb = world.landmark_setback
-    px, py, normal = ((1.7 + sb, 2.5, -1.0) if station == "table" else (-1.7 - sb, -1.5, 1.0))
+    px, py, normal = (1.7 + sb, 2.5, -1.0) if station == "table" else (-1.7 - sb, -1.5, 1.0)
     seen = []
     for dist, off_deg in [(2.2, 10.0), (1.9, 5.0), (1.7, 0.0), (1.5, -5.0), (1.4, -10.0)]:
         a = math.radians(off_deg)

@@ -31,8 +31,9 @@ substitutions:
 """
 
 
-def write(tmp_path: Path, rules: str, tree: str = "lecture", limit: float = 60,
-          name: str = "subst") -> Path:
+def write(
+    tmp_path: Path, rules: str, tree: str = "lecture", limit: float = 60, name: str = "subst"
+) -> Path:
     text = SCENARIO.format(tree=tree, limit=limit, rules=rules or "  []")
     return write_scenario(tmp_path, text, f"{name}.yaml")
 
@@ -46,8 +47,9 @@ def test_forcing_the_dock_to_success_goes_on_to_the_grasp(tmp_path: Path):
     """A dock that must finish in 0.5 s fails the episode (DOCK_FAILED); forced to SUCCESS
     (and the sensor check with it: the robot is not docked), the tree goes on to the grasp."""
     tree = "{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}"
-    plain = run_episode(load_scenario(write(tmp_path, "", tree, name="plain")), seed=3,
-                        record_ticks=False)
+    plain = run_episode(
+        load_scenario(write(tmp_path, "", tree, name="plain")), seed=3, record_ticks=False
+    )
     assert plain.failure == "DOCK_FAILED"
     assert "grasp" not in {n for n, _ in phases(plain)}
     rules = "  - {node: dock, status: SUCCESS}\n  - {node: sensor check, status: SUCCESS}"
@@ -67,11 +69,11 @@ def test_forcing_the_dock_to_success_goes_on_to_the_grasp(tmp_path: Path):
 def test_forcing_a_condition_to_failure_changes_the_path(tmp_path: Path):
     """``landmark in sight?`` forced to FAILURE for 3 s: the robot wanders instead of
     approaching, then approaches when the window closes."""
-    plain = run_episode(load_scenario(write(tmp_path, "", limit=5, name="plain")), seed=3,
-                        record_ticks=False)
+    plain = run_episode(
+        load_scenario(write(tmp_path, "", limit=5, name="plain")), seed=3, record_ticks=False
+    )
     rules = "  - {node: 'landmark in sight?', status: FAILURE, duration_s: 3}"
-    forced = run_episode(load_scenario(write(tmp_path, rules, limit=5)), seed=3,
-                         record_ticks=False)
+    forced = run_episode(load_scenario(write(tmp_path, rules, limit=5)), seed=3, record_ticks=False)
     assert phases(plain)[0][0] == "approach" and "wander" not in {n for n, _ in phases(plain)}
     assert phases(forced)[0][0] == "wander"
     assert phases(forced)[0][1] == "INTERRUPTED" and phases(forced)[1][0] == "approach"
@@ -84,9 +86,11 @@ def test_replacing_a_node_by_a_behaviour(tmp_path: Path):
     """The dock replaced by the library's dock with a 0.5 s timeout: the episode fails there,
     every attempt."""
     rules = "  - {node: dock, behaviour: {dock: {timeout_s: 0.5}}}"
-    res = run_episode(load_scenario(write(tmp_path, rules,
-                                          "{lecture: {dock_attempts: 2}}")), seed=3,
-                      record_ticks=False)
+    res = run_episode(
+        load_scenario(write(tmp_path, rules, "{lecture: {dock_attempts: 2}}")),
+        seed=3,
+        record_ticks=False,
+    )
     assert res.failure == "DOCK_FAILED", res.failure_detail
     docks = [p for p in res.phases if p["name"] == "dock"]
     assert len(docks) == 2 and all(p["status"] == "FAILURE" for p in docks)
@@ -117,19 +121,31 @@ def test_forced_window_after_some_running_time():
     assert seen[3][2] == "INVALID"  # the running child was stopped when the window opened
 
 
-@pytest.mark.parametrize(("rule", "where", "message"), [
-    ("{node: dok, status: SUCCESS}", "substitutions[0].node (line 12)", "no node named"),
-    ("{node: 'zz*', status: SUCCESS}", "substitutions[0].node (line 12)", "matching 'zz*'"),
-    ("{node: dock, status: DONE}", "substitutions[0].status", "expected one of SUCCESS"),
-    ("{node: dock, behaviour: docker}", "substitutions[0].behaviour", "unknown behaviour"),
-    ("{node: dock, behaviour: {dock: {speed: 2}}}", "substitutions[0].behaviour.dock.speed",
-     "unknown parameter"),
-    ("{node: dock}", "substitutions[0] (line 12)", "expected one of 'status' or 'behaviour'"),
-    ("{node: dock, status: FAILURE, failure: OOPS}", "substitutions[0].failure",
-     "unknown failure code"),
-    ("{node: dock, behaviour: wander, after_s: 1}", "substitutions[0].after_s",
-     "only a forced 'status'"),
-])
+@pytest.mark.parametrize(
+    ("rule", "where", "message"),
+    [
+        ("{node: dok, status: SUCCESS}", "substitutions[0].node (line 12)", "no node named"),
+        ("{node: 'zz*', status: SUCCESS}", "substitutions[0].node (line 12)", "matching 'zz*'"),
+        ("{node: dock, status: DONE}", "substitutions[0].status", "expected one of SUCCESS"),
+        ("{node: dock, behaviour: docker}", "substitutions[0].behaviour", "unknown behaviour"),
+        (
+            "{node: dock, behaviour: {dock: {speed: 2}}}",
+            "substitutions[0].behaviour.dock.speed",
+            "unknown parameter",
+        ),
+        ("{node: dock}", "substitutions[0] (line 12)", "expected one of 'status' or 'behaviour'"),
+        (
+            "{node: dock, status: FAILURE, failure: OOPS}",
+            "substitutions[0].failure",
+            "unknown failure code",
+        ),
+        (
+            "{node: dock, behaviour: wander, after_s: 1}",
+            "substitutions[0].after_s",
+            "only a forced 'status'",
+        ),
+    ],
+)
 def test_validate_names_the_rule(tmp_path: Path, capsys, rule: str, where: str, message: str):
     from hybrid_nav.cli import main
 
@@ -144,7 +160,10 @@ def test_validate_names_the_rule(tmp_path: Path, capsys, rule: str, where: str, 
 def test_validate_accepts_globs(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 
-    path = write(tmp_path, "  - {node: '*check*', status: SUCCESS}\n"
-                           "  - {node: wander, behaviour: {wander: {speed: 0.3}}}")
+    path = write(
+        tmp_path,
+        "  - {node: '*check*', status: SUCCESS}\n"
+        "  - {node: wander, behaviour: {wander: {speed: 0.3}}}",
+    )
     assert main(["validate", str(path)]) == 0
     assert "ok" in capsys.readouterr().out

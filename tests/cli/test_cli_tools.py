@@ -27,14 +27,34 @@ def test_show_writes_three_images(tmp_path: Path, capsys: pytest.CaptureFixture[
 
 def test_perceive_writes_json_and_images(tmp_path: Path) -> None:
     out = tmp_path / "perc"
-    rc = main(["perceive", str(LECTURE), "--samples", "5", "--seed", "1", "--out", str(out),
-               "--no-progress"])
+    rc = main(
+        [
+            "perceive",
+            str(LECTURE),
+            "--samples",
+            "5",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     data = json.loads((out / "perception.json").read_text())
-    for key in ("samples", "precision", "recall", "median_bearing_error_deg",
-                "p95_bearing_error_deg", "precision_all", "recall_all",
-                "median_bearing_error_deg_all", "p95_bearing_error_deg_all", "ms_render",
-                "ms_detect"):
+    for key in (
+        "samples",
+        "precision",
+        "recall",
+        "median_bearing_error_deg",
+        "p95_bearing_error_deg",
+        "precision_all",
+        "recall_all",
+        "median_bearing_error_deg_all",
+        "p95_bearing_error_deg_all",
+        "ms_render",
+        "ms_detect",
+    ):
         assert key in data, key
     assert data["samples"] == 5 and data["ms_render"] > 0 and data["ms_detect"] > 0
     assert data["images"], "example images are listed"
@@ -48,8 +68,24 @@ def test_perceive_same_seed_same_figures(tmp_path: Path) -> None:
     figures = []
     for run in ("a", "b"):
         out = tmp_path / run
-        assert main(["perceive", str(LECTURE), "--samples", "3", "--seed", "2", "--out",
-                     str(out), "--no-progress", "--examples", "0"]) == 0
+        assert (
+            main(
+                [
+                    "perceive",
+                    str(LECTURE),
+                    "--samples",
+                    "3",
+                    "--seed",
+                    "2",
+                    "--out",
+                    str(out),
+                    "--no-progress",
+                    "--examples",
+                    "0",
+                ]
+            )
+            == 0
+        )
         data = json.loads((out / "perception.json").read_text())
         figures.append({k: v for k, v in data.items() if not k.startswith("ms_")})
     assert figures[0] == figures[1]
@@ -67,8 +103,11 @@ def test_a_closed_pipe_ends_quietly() -> None:
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "hybrid_nav.cli", "behaviours"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hybrid_nav.cli", "behaviours"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     assert proc.stdout is not None and proc.stderr is not None
     proc.stdout.close()
     err = proc.stderr.read().decode()
@@ -76,8 +115,8 @@ def test_a_closed_pipe_ends_quietly() -> None:
 
 
 def test_gui_without_a_display_is_one_line_before_any_work(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str],
-        monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     import sys
 
     if not sys.platform.startswith("linux"):
@@ -92,14 +131,17 @@ def test_gui_without_a_display_is_one_line_before_any_work(
 
 @pytest.mark.slow
 def test_run_episode_reruns_one_episode_with_its_own_seed(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from hybrid_nav.runner.recording import strip_wall_fields
 
     path = tmp_path / "s.yaml"
-    path.write_text("name: s\nseed: 4\nepisodes: 3\nworld: {robot: {start: random}}\n"
-                    "tree: {sequence: {children: [take_omni_picture, {wait: {seconds: 0.3}}]}}\n"
-                    "success: {at_pose: {x: 0, y: 0, tolerance_m: 1.5}}\n"
-                    "limits: {max_sim_seconds: 2}\n")
+    path.write_text(
+        "name: s\nseed: 4\nepisodes: 3\nworld: {robot: {start: random}}\n"
+        "tree: {sequence: {children: [take_omni_picture, {wait: {seconds: 0.3}}]}}\n"
+        "success: {at_pose: {x: 0, y: 0, tolerance_m: 1.5}}\n"
+        "limits: {max_sim_seconds: 2}\n"
+    )
     assert main(["run", str(path), "--out", str(tmp_path / "all"), "--quiet"]) == 0
     full = strip_wall_fields(json.loads((tmp_path / "all" / "results.json").read_text()))
     assert len({e["seed"] for e in full["episodes"]}) == 3

@@ -35,54 +35,97 @@ world:
 BAD_SCENARIOS = {
     "nan arena": ("world: {arena: {size: [.nan, 6.0]}}\n", "world.arena.size[0]", "finite"),
     "inf arena": ("world: {arena: {size: [6.0, .inf]}}\n", "world.arena.size[1]", "finite"),
-    "nan position": ("world: {table: {position: [.nan, 0.0]}}\n", "world.table.position",
-                     "finite"),
-    "inf obstacle": ("world: {obstacles: [{position: [-.inf, 0.0]}]}\n",
-                     "world.obstacles[0].position", "finite"),
+    "nan position": ("world: {table: {position: [.nan, 0.0]}}\n", "world.table.position", "finite"),
+    "inf obstacle": (
+        "world: {obstacles: [{position: [-.inf, 0.0]}]}\n",
+        "world.obstacles[0].position",
+        "finite",
+    ),
     "nan yaw": ("world: {table: {yaw_deg: .nan}}\n", "world.table.yaw_deg", "finite"),
-    "negative table": ("world: {table: {size: [0.6, -0.8, 0.45]}}\n", "world.table.size[1]",
-                       "> 0"),
+    "negative table": ("world: {table: {size: [0.6, -0.8, 0.45]}}\n", "world.table.size[1]", "> 0"),
     "zero table": ("world: {table: {size: [0.0, 0.8, 0.45]}}\n", "world.table.size[0]", "> 0"),
-    "zero obstacle": ("world: {obstacles: [{position: [0.5, 1.0], size: [0.4, 0, 0.5]}]}\n",
-                      "world.obstacles[0].size[1]", "> 0"),
-    "negative distractor": ("world: {distractors: [{position: [-1.5, -2.0], colour: blue, "
-                            "size: [0.3, 0.3, -0.6]}]}\n", "world.distractors[0].size[2]",
-                            "> 0"),
-    "negative decoy": ("world: {decoys: [{position: [-1.5, 1.5], size: [-0.6, 0.8, 0.3]}]}\n",
-                       "world.decoys[0].size[0]", "> 0"),
-    "zero landmark": ("world: {landmark: {size: [0.25, 0.0, 0.4]}}\n",
-                      "world.landmark.size[1]", "> 0"),
-    "negative clutter": ("world: {clutter: [{offset: [0.3, 0.1], size: [0.05, -0.05, 0.1]}]}\n",
-                         "world.clutter[0].size[1]", "> 0"),
-    "inf fault time": ("faults: [{kind: kidnap, phase: approach, after_s: .inf}]\n",
-                       "faults[0].after_s", "finite"),
-    "negative fault time": ("faults: [{kind: kidnap, phase: approach, after_s: -1}]\n",
-                            "faults[0].after_s", "greater than or equal to 0"),
-    "nan fault duration": ("faults: [{kind: occlude, phase: approach, duration_s: .nan}]\n",
-                           "faults[0].duration_s", "finite"),
-    "inf max_sim_seconds": ("limits: {max_sim_seconds: .inf}\n", "limits.max_sim_seconds",
-                            "finite"),
-    "nan noise": ("world: {robot: {noise: {image: .nan}}}\n", "world.robot.noise.image",
-                  "finite"),
+    "zero obstacle": (
+        "world: {obstacles: [{position: [0.5, 1.0], size: [0.4, 0, 0.5]}]}\n",
+        "world.obstacles[0].size[1]",
+        "> 0",
+    ),
+    "negative distractor": (
+        "world: {distractors: [{position: [-1.5, -2.0], colour: blue, size: [0.3, 0.3, -0.6]}]}\n",
+        "world.distractors[0].size[2]",
+        "> 0",
+    ),
+    "negative decoy": (
+        "world: {decoys: [{position: [-1.5, 1.5], size: [-0.6, 0.8, 0.3]}]}\n",
+        "world.decoys[0].size[0]",
+        "> 0",
+    ),
+    "zero landmark": (
+        "world: {landmark: {size: [0.25, 0.0, 0.4]}}\n",
+        "world.landmark.size[1]",
+        "> 0",
+    ),
+    "negative clutter": (
+        "world: {clutter: [{offset: [0.3, 0.1], size: [0.05, -0.05, 0.1]}]}\n",
+        "world.clutter[0].size[1]",
+        "> 0",
+    ),
+    "inf fault time": (
+        "faults: [{kind: kidnap, phase: approach, after_s: .inf}]\n",
+        "faults[0].after_s",
+        "finite",
+    ),
+    "negative fault time": (
+        "faults: [{kind: kidnap, phase: approach, after_s: -1}]\n",
+        "faults[0].after_s",
+        "greater than or equal to 0",
+    ),
+    "nan fault duration": (
+        "faults: [{kind: occlude, phase: approach, duration_s: .nan}]\n",
+        "faults[0].duration_s",
+        "finite",
+    ),
+    "inf max_sim_seconds": (
+        "limits: {max_sim_seconds: .inf}\n",
+        "limits.max_sim_seconds",
+        "finite",
+    ),
+    "nan noise": ("world: {robot: {noise: {image: .nan}}}\n", "world.robot.noise.image", "finite"),
     "negative seed": ("seed: -1\n", "seed (line 1)", "from 0 to 2**63 - 1"),
-    "negative poster seed": ("world: {arena: {posters: {count: 3, seed: -4}}}\n",
-                             "world.arena.posters.seed", "seed"),
+    "negative poster seed": (
+        "world: {arena: {posters: {count: 3, seed: -4}}}\n",
+        "world.arena.posters.seed",
+        "seed",
+    ),
     "huge seed": ("seed: 99999999999999999999\n", "seed (line 1)", "between -2**63"),
     "5000-digit integer": ("seed: " + "7" * 5000 + "\n", "seed (line 1)", "5000 digits"),
     "huge hex": ("episodes: 0x" + "f" * 3000 + "\n", "episodes (line 1)", "digits"),
-    "position outside": ("world: {table: {position: [9.0, 0.0]}}\n", "world.table.position",
-                         "inside the arena"),
-    "start outside": ("world: {robot: {start: [0.0, 40.0, 0.0]}}\n", "world.robot.start",
-                      "inside the arena"),
-    "start nan": ("world: {robot: {start: [0.0, .nan, 0.0]}}\n", "world.robot.start",
-                  "finite"),
-    "can off the table": ("world: {can: {offset: [0.9, 0.0]}}\n", "world.can.offset",
-                          "on the table top"),
-    "colour nan": ("world: {landmark: {colour: [1.0, .nan, 0.0]}}\n", "world.landmark.colour",
-                   "colour"),
+    "position outside": (
+        "world: {table: {position: [9.0, 0.0]}}\n",
+        "world.table.position",
+        "inside the arena",
+    ),
+    "start outside": (
+        "world: {robot: {start: [0.0, 40.0, 0.0]}}\n",
+        "world.robot.start",
+        "inside the arena",
+    ),
+    "start nan": ("world: {robot: {start: [0.0, .nan, 0.0]}}\n", "world.robot.start", "finite"),
+    "can off the table": (
+        "world: {can: {offset: [0.9, 0.0]}}\n",
+        "world.can.offset",
+        "on the table top",
+    ),
+    "colour nan": (
+        "world: {landmark: {colour: [1.0, .nan, 0.0]}}\n",
+        "world.landmark.colour",
+        "colour",
+    ),
     "duplicate key": ("seed: 1\nseed: 2\n", "seed (line 2)", "duplicate key (first at line 1)"),
-    "nested duplicate": ("world:\n  table: {position: [2.0, 0.0]}\n  table: {yaw_deg: 3}\n",
-                         "world.table (line 3)", "duplicate key"),
+    "nested duplicate": (
+        "world:\n  table: {position: [2.0, 0.0]}\n  table: {yaw_deg: 3}\n",
+        "world.table (line 3)",
+        "duplicate key",
+    ),
     "list as a key": ("[1, 2]: 3\n", "(line 1)", "a key that is a list"),
     "number as a key": ("world: {1: 2}\n", "world", "a key that is 1"),
     "boolean as a key": ("on: 1\n", "(line 1)", "boolean true"),
@@ -90,10 +133,16 @@ BAD_SCENARIOS = {
     "nested 50 deep": ("tree: " + "{a: " * 50 + "1" + "}" * 50 + "\n", "tree.a.a", "nested"),
     "alias that holds itself": ("&a [1, *a]\n", "[1]", "contains itself"),
     "mapping alias that holds itself": ("tree: &a [1, *a]\n", "(line 1)", "recursive"),
-    "nan tree parameter": ("tree: {lecture: {dock: {timeout_s: .nan}}}\n",
-                           "tree.lecture.dock.timeout_s", "(line 1)"),
-    "nan controller parameter": ("controllers: {approach: {name: scripted, cruise: .nan}}\n",
-                                 "controllers.approach.cruise", "nan"),
+    "nan tree parameter": (
+        "tree: {lecture: {dock: {timeout_s: .nan}}}\n",
+        "tree.lecture.dock.timeout_s",
+        "(line 1)",
+    ),
+    "nan controller parameter": (
+        "controllers: {approach: {name: scripted, cruise: .nan}}\n",
+        "controllers.approach.cruise",
+        "nan",
+    ),
     "non-printable key": ('"a\\nb": 1\n', "a\\nb", "unknown key"),
 }
 
@@ -113,13 +162,15 @@ def test_the_base_of_the_probes_is_valid(tmp_path: Path, capsys) -> None:
     assert main(["validate", str(path)]) == 0
 
 
-@pytest.mark.parametrize("raw, expected", [
-    (b"name: caf\xe9\n", "not UTF-8 text (byte 0xe9 at offset 9)"),
-    (b"name: x\nseed: 1\n\xff\xfe\n", "(line 3): not UTF-8"),
-    (b"name: x\x00\n", "#x0000 is not allowed"),
-])
-def test_unreadable_text_is_one_line(raw: bytes, expected: str, tmp_path: Path,
-                                     capsys) -> None:
+@pytest.mark.parametrize(
+    "raw, expected",
+    [
+        (b"name: caf\xe9\n", "not UTF-8 text (byte 0xe9 at offset 9)"),
+        (b"name: x\nseed: 1\n\xff\xfe\n", "(line 3): not UTF-8"),
+        (b"name: x\x00\n", "#x0000 is not allowed"),
+    ],
+)
+def test_unreadable_text_is_one_line(raw: bytes, expected: str, tmp_path: Path, capsys) -> None:
     path = tmp_path / "bytes.yaml"
     path.write_bytes(raw)
     assert main(["validate", str(path)]) == 2
@@ -155,21 +206,46 @@ def test_the_two_scenario_folders_agree() -> None:
 
 
 # ---------------------------------------------------------------------------------- the CLI
-@pytest.mark.parametrize("argv, expected", [
-    (["run", "lecture", "--seed", "-1"], "argument --seed: expected a seed from 0"),
-    (["run", "lecture", "--episodes", "0"], "argument --episodes: expected a positive"),
-    (["run", "lecture", "--seed", "1e3"], "expected a seed (an integer >= 0), got '1e3'"),
-    (["eval", "grasp", "--controller", "ik", "--episodes", "-3"], "--episodes"),
-    (["eval", "grasp", "--controller", "ik", "--seed", "-1"], "--seed"),
-    (["train", "gaussian_ac", "--task", "pointmass", "--out", "x", "--checkpoint-every", "0"],
-     "--checkpoint-every"),
-    (["train", "gaussian_ac", "--task", "pointmass", "--out", "x", "--resume", "--overwrite"],
-     "not allowed with"),
-    (["perceive", "lecture", "--out", "x", "--examples", "-1"], "--examples"),
-    (["sample-worlds", "--n", "0", "--out", "x"], "--n"),
-    (["nonsense"], "invalid choice"),
-    ([], "required"),
-])
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (["run", "lecture", "--seed", "-1"], "argument --seed: expected a seed from 0"),
+        (["run", "lecture", "--episodes", "0"], "argument --episodes: expected a positive"),
+        (["run", "lecture", "--seed", "1e3"], "expected a seed (an integer >= 0), got '1e3'"),
+        (["eval", "grasp", "--controller", "ik", "--episodes", "-3"], "--episodes"),
+        (["eval", "grasp", "--controller", "ik", "--seed", "-1"], "--seed"),
+        (
+            [
+                "train",
+                "gaussian_ac",
+                "--task",
+                "pointmass",
+                "--out",
+                "x",
+                "--checkpoint-every",
+                "0",
+            ],
+            "--checkpoint-every",
+        ),
+        (
+            [
+                "train",
+                "gaussian_ac",
+                "--task",
+                "pointmass",
+                "--out",
+                "x",
+                "--resume",
+                "--overwrite",
+            ],
+            "not allowed with",
+        ),
+        (["perceive", "lecture", "--out", "x", "--examples", "-1"], "--examples"),
+        (["sample-worlds", "--n", "0", "--out", "x"], "--n"),
+        (["nonsense"], "invalid choice"),
+        ([], "required"),
+    ],
+)
 def test_cli_mistakes_are_one_line(argv: list[str], expected: str, capsys) -> None:
     assert main(argv) == 2
     one_line_error(capsys, expected)
@@ -182,27 +258,75 @@ def test_out_that_is_a_file_or_unwritable_is_refused_first(tmp_path: Path, capsy
     one_line_error(capsys, "--out", "exists and is not a folder")
     assert main(["run", "lecture", "--out", str(afile / "sub"), "--quiet"]) == 2
     one_line_error(capsys, "--out", "cannot create folder")
-    assert main(["train", "gaussian_ac", "--task", "pointmass", "--out", str(afile),
-                 "--episodes", "1", "--quiet"]) == 2
+    assert (
+        main(
+            [
+                "train",
+                "gaussian_ac",
+                "--task",
+                "pointmass",
+                "--out",
+                str(afile),
+                "--episodes",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 2
+    )
     one_line_error(capsys, "--out", "not a folder")
     t0 = time.perf_counter()
-    assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--episodes", "1000",
-                 "--json", str(afile / "e.json"), "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "eval",
+                "pointmass",
+                "--controller",
+                "gaussian_ac",
+                "--episodes",
+                "1000",
+                "--json",
+                str(afile / "e.json"),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     assert time.perf_counter() - t0 < 10  # refused before 1000 episodes, not after
     one_line_error(capsys, "--json", "is not a folder")
-    assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--json", str(tmp_path),
-                 "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "eval",
+                "pointmass",
+                "--controller",
+                "gaussian_ac",
+                "--json",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     one_line_error(capsys, "--json", "is a folder")
     assert main(["tree", "lecture", "--out", str(afile / "t.txt")]) == 2
     one_line_error(capsys, "--out")
 
 
 # --------------------------------------------------------------------------- output folders
-@pytest.mark.parametrize("name, folder", [
-    ("/etc/passwd", "_etc_passwd"), ("../../x", "_.._x"), ("..", "scenario"),
-    ("a/b", "a_b"), ("lecture", "lecture"), ("", "scenario"), (".hidden", "hidden"),
-    ("x" * 300, "x" * 100),
-])
+@pytest.mark.parametrize(
+    "name, folder",
+    [
+        ("/etc/passwd", "_etc_passwd"),
+        ("../../x", "_.._x"),
+        ("..", "scenario"),
+        ("a/b", "a_b"),
+        ("lecture", "lecture"),
+        ("", "scenario"),
+        (".hidden", "hidden"),
+        ("x" * 300, "x" * 100),
+    ],
+)
 def test_default_out_stays_inside_out(name: str, folder: str, tmp_path: Path) -> None:
     from hybrid_nav.outdir import default_out
 
@@ -216,11 +340,26 @@ def test_a_busy_folder_is_refused(tmp_path: Path, capsys) -> None:
 
     out = tmp_path / "busy"
     with OutputFolder(out, finished=(), outputs=()):
-        with pytest.raises(UsageError, match=f"in use by another run or train \\(process "
-                                             f"{os.getpid()}\\)"):
+        with pytest.raises(
+            UsageError, match=f"in use by another run or train \\(process {os.getpid()}\\)"
+        ):
             OutputFolder(out, finished=(), outputs=()).acquire()
-        assert main(["train", "gaussian_ac", "--task", "pointmass", "--out", str(out),
-                     "--episodes", "1", "--quiet"]) == 2
+        assert (
+            main(
+                [
+                    "train",
+                    "gaussian_ac",
+                    "--task",
+                    "pointmass",
+                    "--out",
+                    str(out),
+                    "--episodes",
+                    "1",
+                    "--quiet",
+                ]
+            )
+            == 2
+        )
         one_line_error(capsys, str(out), "in use")
         assert main(["run", "lecture", "--out", str(out), "--quiet"]) == 2
         one_line_error(capsys, str(out), "in use")
@@ -257,8 +396,19 @@ def test_finished_folder_needs_overwrite_or_resume(tmp_path: Path) -> None:
 
 
 # ------------------------------------------------------------------------------- checkpoints
-TRAIN = ["train", "gaussian_ac", "--task", "pointmass", "--seed", "3", "--quiet",
-         "--eval-every", "100", "--eval-episodes", "1"]
+TRAIN = [
+    "train",
+    "gaussian_ac",
+    "--task",
+    "pointmass",
+    "--seed",
+    "3",
+    "--quiet",
+    "--eval-every",
+    "100",
+    "--eval-episodes",
+    "1",
+]
 
 
 def _rows(out: Path) -> list[dict]:
@@ -270,8 +420,9 @@ def _checkpoint(path: Path, meta: object, weights: dict | None = None) -> None:
     import io
 
     buf = io.BytesIO()
-    np.savez(buf, __meta__=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
-             **(weights or {}))
+    np.savez(
+        buf, __meta__=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **(weights or {})
+    )
     path.write_bytes(buf.getvalue())
 
 
@@ -280,16 +431,47 @@ def test_bad_checkpoints_are_one_line(tmp_path: Path, capsys) -> None:
     _checkpoint(ck, [1, 2, 3])
     npy = tmp_path / "weights.npy"
     np.save(npy, np.zeros(3))
-    for path, expected in ((ck, "metadata is list; expected a mapping"),
-                           (npy, "a single NumPy array (.npy)")):
-        assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--checkpoint",
-                     str(path), "--episodes", "1", "--no-progress"]) == 2
+    for path, expected in (
+        (ck, "metadata is list; expected a mapping"),
+        (npy, "a single NumPy array (.npy)"),
+    ):
+        assert (
+            main(
+                [
+                    "eval",
+                    "pointmass",
+                    "--controller",
+                    "gaussian_ac",
+                    "--checkpoint",
+                    str(path),
+                    "--episodes",
+                    "1",
+                    "--no-progress",
+                ]
+            )
+            == 2
+        )
         one_line_error(capsys, str(path), expected)
     wrong = tmp_path / "wrong.npz"
-    _checkpoint(wrong, {"format": 1, "learner": "gaussian_ac", "phase": "pointmass",
-                        "obs_layout": {"a": 1}})
-    assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--checkpoint",
-                 str(wrong), "--episodes", "1", "--no-progress"]) == 2
+    _checkpoint(
+        wrong, {"format": 1, "learner": "gaussian_ac", "phase": "pointmass", "obs_layout": {"a": 1}}
+    )
+    assert (
+        main(
+            [
+                "eval",
+                "pointmass",
+                "--controller",
+                "gaussian_ac",
+                "--checkpoint",
+                str(wrong),
+                "--episodes",
+                "1",
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     one_line_error(capsys, "obs_layout")
 
 
@@ -342,14 +524,17 @@ def test_checkpoint_every_sets_the_interval(tmp_path: Path, monkeypatch) -> None
         real(path, ckpt)
 
     monkeypatch.setattr(train_mod, "save_checkpoint", spy)
-    assert main([*TRAIN, "--out", str(tmp_path / "a"), "--episodes", "5",
-                 "--checkpoint-every", "2"]) == 0
+    assert (
+        main([*TRAIN, "--out", str(tmp_path / "a"), "--episodes", "5", "--checkpoint-every", "2"])
+        == 0
+    )
     assert saved == [2, 4, 5]
 
 
 def _signal_when(predicate, signum: int = signal.SIGINT, timeout: float = 60.0) -> None:
     """Send ``signum`` to this process once ``predicate()`` holds (from a helper thread; the
     handler runs in the main thread)."""
+
     def watch() -> None:
         t0 = time.perf_counter()
         while time.perf_counter() - t0 < timeout:
@@ -368,11 +553,11 @@ def _lines(path: Path) -> int:
         return 0
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT,
-                                    pytest.param(signal.SIGTERM, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)]
+)
 @pytest.mark.slow
-def test_signal_saves_a_checkpoint_and_resume_goes_on(signum: int, tmp_path: Path,
-                                                      capsys) -> None:
+def test_signal_saves_a_checkpoint_and_resume_goes_on(signum: int, tmp_path: Path, capsys) -> None:
     """SIGINT or SIGTERM mid-run: the checkpoint of the episodes done is saved (exit 128 + N);
     --resume to a few more episodes gives what one run straight through gives."""
     from hybrid_nav.neural.checkpoint import load_checkpoint
@@ -398,9 +583,19 @@ def test_sarsa_stopped_in_teacher_trials_keeps_them(tmp_path: Path, capsys) -> N
     from hybrid_nav.neural.train import TrainingStopped, TrainOptions, train
 
     def opts(out: Path, trials: int, resume: bool = False) -> TrainOptions:
-        return TrainOptions("sarsa", "dock", out, episodes=1, seed=2, resume=resume,
-                            overrides=[f"teacher_trials={trials}"], eval_every=5,
-                            eval_episodes=1, progress=False, max_episode_steps=30)
+        return TrainOptions(
+            "sarsa",
+            "dock",
+            out,
+            episodes=1,
+            seed=2,
+            resume=resume,
+            overrides=[f"teacher_trials={trials}"],
+            eval_every=5,
+            eval_episodes=1,
+            progress=False,
+            max_episode_steps=30,
+        )
 
     split = tmp_path / "split"
     t_config: list[float] = []
@@ -429,8 +624,10 @@ def test_sarsa_stopped_in_teacher_trials_keeps_them(tmp_path: Path, capsys) -> N
     assert a.extra["trainer"]["pretrain"] == b.extra["trainer"]["pretrain"]
 
     def rows(out: Path) -> list[dict]:
-        return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")}
-                for r in map(json.loads, (out / "metrics.jsonl").read_text().splitlines())]
+        return [
+            {k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")}
+            for r in map(json.loads, (out / "metrics.jsonl").read_text().splitlines())
+        ]
 
     assert rows(split) == rows(straight)
 
@@ -478,8 +675,9 @@ limits: {{max_sim_seconds: 0.5}}
 
 
 @pytest.mark.slow
-def test_run_stopped_keeps_finished_episodes_and_resume_completes(tmp_path: Path, capsys,
-                                                                  monkeypatch) -> None:
+def test_run_stopped_keeps_finished_episodes_and_resume_completes(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
     """Ctrl-C after the first episode: results.json says complete false with the finished
     episodes and their plots; --resume runs the rest; --overwrite starts again."""
     from hybrid_nav.runner.recording import strip_wall_fields
@@ -506,15 +704,13 @@ def test_run_stopped_keeps_finished_episodes_and_resume_completes(tmp_path: Path
     capsys.readouterr()
     assert main(["run", str(path), "--quiet"]) == 2
     one_line_error(capsys, "holds earlier work", "--resume")
-    assert main(["run", str(path), "--quiet", "--episodes", "2",
-                 "--resume"]) == 2
+    assert main(["run", str(path), "--quiet", "--episodes", "2", "--resume"]) == 2
     one_line_error(capsys, "--resume", "with 3 episodes")
     assert main(["run", str(path), "--quiet", "--resume"]) == 0
     resumed = json.loads((out / "results.json").read_text())
     assert resumed["complete"] and resumed["episodes_done"] == 3
     assert resumed["episodes"][:k] == doc["episodes"]
-    assert main(["run", str(path), "--quiet", "--overwrite",
-                 "--episodes", "1"]) == 0
+    assert main(["run", str(path), "--quiet", "--overwrite", "--episodes", "1"]) == 0
     again = json.loads((out / "results.json").read_text())
     assert again["complete"] and again["episodes_done"] == 1
     assert strip_wall_fields(again)["episodes"] == strip_wall_fields(resumed)["episodes"][:1]

@@ -19,8 +19,9 @@ from hybrid_nav.sim.robot import Robot
 _B = np.radians(Robot.RAY_BEARINGS_DEG)
 
 
-def _rays(segments: list[tuple[tuple[float, float], tuple[float, float]]],
-          yaw: float) -> np.ndarray:
+def _rays(
+    segments: list[tuple[tuple[float, float], tuple[float, float]]], yaw: float
+) -> np.ndarray:
     """Normalised rays of a base at the origin heading ``yaw`` among wall ``segments``
     (world frame); rays start on the base's outline, as the robot's."""
     from hybrid_nav.sim.assets import GEOMETRY

@@ -26,8 +26,7 @@ def _train(env_id: str, steps: int, path: Path) -> Path:
     torch.set_num_threads(1)
     env = gym.make(env_id)
     try:
-        model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0,
-                    device="cpu")
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
         model.learn(total_timesteps=steps)
         model.save(str(path))
     finally:
@@ -39,12 +38,15 @@ def _train(env_id: str, steps: int, path: Path) -> Path:
 @pytest.fixture(scope="module")
 def models(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("sb3")
-    return {"dock": _train("hybrid_nav/Dock-v0", 128, d / "ppo_dock.zip"),
-            "pointmass": _train("hybrid_nav/PointMass-v0", 64, d / "ppo_pointmass.zip")}
+    return {
+        "dock": _train("hybrid_nav/Dock-v0", 128, d / "ppo_dock.zip"),
+        "pointmass": _train("hybrid_nav/PointMass-v0", 64, d / "ppo_pointmass.zip"),
+    }
 
 
-def _scenario(tmp_path: Path, dock: object, start: tuple[float, float, float] | None = None,
-              **extra: object) -> Path:
+def _scenario(
+    tmp_path: Path, dock: object, start: tuple[float, float, float] | None = None, **extra: object
+) -> Path:
     lecture = packaged_scenario("lecture")
     assert lecture is not None
     data = yaml.safe_load(lecture.read_text(encoding="utf-8"))
@@ -66,12 +68,13 @@ def test_validate_accepts_a_model_of_the_dock_task(models, tmp_path, capsys):
 def test_validating_imports_neither_sb3_nor_torch(models, tmp_path):
     """Reading the model's spaces needs no SB3, torch or PyBullet (a fresh interpreter)."""
     path = _scenario(tmp_path, {"name": "sb3", "path": str(models["dock"])})
-    code = ("import sys; from hybrid_nav.scenario import load_scenario; "
-            f"load_scenario({str(path)!r}); "
-            "bad = [m for m in ('torch', 'stable_baselines3', 'pybullet') if m in sys.modules]; "
-            "print(bad); sys.exit(1 if bad else 0)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=60)
+    code = (
+        "import sys; from hybrid_nav.scenario import load_scenario; "
+        f"load_scenario({str(path)!r}); "
+        "bad = [m for m in ('torch', 'stable_baselines3', 'pybullet') if m in sys.modules]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stdout + done.stderr
 
 
@@ -104,18 +107,20 @@ def test_a_model_that_does_not_fit_is_one_line(case, models, tmp_path, capsys):
     assert str(path) in lines[0] and key in lines[0] and expect in lines[0], lines[0]
 
 
-def test_a_relative_path_is_relative_to_the_working_directory(models, tmp_path, monkeypatch,
-                                                              capsys):
+def test_a_relative_path_is_relative_to_the_working_directory(
+    models, tmp_path, monkeypatch, capsys
+):
     monkeypatch.chdir(models["dock"].parent)
     path = _scenario(tmp_path, {"name": "sb3", "path": models["dock"].name})
     assert main(["validate", str(path)]) == 0, capsys.readouterr().err
 
 
 def test_importing_the_module_imports_no_sb3():
-    code = ("import sys, hybrid_nav.controllers.sb3; "
-            "sys.exit(1 if {'torch', 'stable_baselines3'} & set(sys.modules) else 0)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=60)
+    code = (
+        "import sys, hybrid_nav.controllers.sb3; "
+        "sys.exit(1 if {'torch', 'stable_baselines3'} & set(sys.modules) else 0)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
 
 
@@ -128,8 +133,9 @@ def test_it_acts_as_the_model_predicts(models):
     model = PPO.load(str(models["dock"]), device="cpu")
     obs = np.random.default_rng(0).uniform(-1, 1, 6).astype(np.float32)
     assert ctrl.env_id == "hybrid_nav/Dock-v0"
-    np.testing.assert_allclose(ctrl.act(obs), np.clip(model.predict(obs, deterministic=True)[0],
-                                                      -1, 1))
+    np.testing.assert_allclose(
+        ctrl.act(obs), np.clip(model.predict(obs, deterministic=True)[0], -1, 1)
+    )
 
 
 @pytest.mark.slow
@@ -139,8 +145,12 @@ def test_the_lecture_tree_runs_it_in_the_dock_phase(models, tmp_path):
     from hybrid_nav.controllers.sb3 import SB3Dock
     from hybrid_nav.runner.episode import run_episode
 
-    path = _scenario(tmp_path, {"name": "sb3", "path": str(models["dock"]), "algo": "PPO"},
-                     start=(0.8, 0.2, 5.0), limits={"max_sim_seconds": 30})
+    path = _scenario(
+        tmp_path,
+        {"name": "sb3", "path": str(models["dock"]), "algo": "PPO"},
+        start=(0.8, 0.2, 5.0),
+        limits={"max_sim_seconds": 30},
+    )
     scenario = load_scenario(path)
     kept: dict = {}
     res = run_episode(scenario, 0, record_ticks=False, kept=kept)
@@ -153,8 +163,21 @@ def test_the_lecture_tree_runs_it_in_the_dock_phase(models, tmp_path):
 @pytest.mark.slow
 def test_eval_runs_it_on_its_task(models, tmp_path, capsys):
     out = tmp_path / "eval.json"
-    rc = main(["eval", "dock", "--controller", "sb3", "--checkpoint", str(models["dock"]),
-               "--episodes", "1", "--no-progress", "--json", str(out)])
+    rc = main(
+        [
+            "eval",
+            "dock",
+            "--controller",
+            "sb3",
+            "--checkpoint",
+            str(models["dock"]),
+            "--episodes",
+            "1",
+            "--no-progress",
+            "--json",
+            str(out),
+        ]
+    )
     assert rc == 0, capsys.readouterr().err
     assert "dock/sb3: success" in capsys.readouterr().out and out.is_file()
 

@@ -82,8 +82,9 @@ def test_td_error_and_updates_on_a_hand_computed_example():
 
 
 def test_observe_learns_the_critic_from_delta_and_the_actor_from_guidance():
-    ac = small(guidance_kappa=0.1, goal_range_m=0.0, guidance_target="range",
-               guidance_motion="perceived")
+    ac = small(
+        guidance_kappa=0.1, goal_range_m=0.0, guidance_target="range", guidance_motion="perceived"
+    )
     ac.reset()
     o1, o2 = obs_at(0.5, 0.0), obs_at(0.3, 0.0)  # the landmark got nearer
     a = ac.act(o1)
@@ -189,12 +190,15 @@ def test_bad_config_values():
 
 
 def test_checkpoint_round_trip(tmp_path: Path):
-    ac = PlaceCellActorCritic(ActorCriticConfig(init_scale=0.3), LAYOUT,
-                              np.random.default_rng(3))
+    ac = PlaceCellActorCritic(ActorCriticConfig(init_scale=0.3), LAYOUT, np.random.default_rng(3))
     ac.samples = 17
     path = tmp_path / "ac.npz"
-    save_checkpoint(path, Checkpoint("actor_critic", "approach", ac.state_dict(), LAYOUT,
-                                     extra={"learner": ac.extra_state()}))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            "actor_critic", "approach", ac.state_dict(), LAYOUT, extra={"learner": ac.extra_state()}
+        ),
+    )
     ck = load_checkpoint(path, learner="actor_critic", phase="approach")
     other = PlaceCellActorCritic(ActorCriticConfig(), LAYOUT, np.random.default_rng(9))
     other.load_state_dict(ck.weights)
@@ -235,8 +239,11 @@ def test_short_training_run_learns(tmp_path: Path):
         held_out = range(500, 512)
 
         def greedy() -> float:
-            return float(np.mean([ac.run_episode(env, s, explore=False, learn=False).success
-                                  for s in held_out]))
+            return float(
+                np.mean(
+                    [ac.run_episode(env, s, explore=False, learn=False).success for s in held_out]
+                )
+            )
 
         before = greedy()
         for ep in range(25):

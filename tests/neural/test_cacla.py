@@ -25,8 +25,14 @@ def env():
 
 def _mean_distance(learner: Cacla, env, goals: str) -> float:
     learner.config.goals = goals
-    return float(np.mean([learner.run_episode(env, s, explore=False, learn=False)
-                          .logs["final_distance"] for s in EVAL_SEEDS]))
+    return float(
+        np.mean(
+            [
+                learner.run_episode(env, s, explore=False, learn=False).logs["final_distance"]
+                for s in EVAL_SEEDS
+            ]
+        )
+    )
 
 
 @pytest.mark.slow
@@ -67,8 +73,9 @@ def test_networks_split_the_actuators_and_get_their_own_rewards(env):
     assert actuator_subsets(8, 3, True) == [[0, 1], [2, 3], [4, 5, 6, 7]]  # Table 5.10
     learner = Cacla(CaclaConfig(networks=3), list(env.obs_layout), np.random.default_rng(0))
     assert len(learner.actors) == 3 and learner.act(env.reset(seed=0)[0]).shape == (6,)
-    info = {"reward_parts": {"distance": -0.1, "failure": 0.0,
-                             "action": [0.2, 0.0, 0.0, 0.0, 0.0, 0.8]}}
+    info = {
+        "reward_parts": {"distance": -0.1, "failure": 0.0, "action": [0.2, 0.0, 0.0, 0.0, 0.0, 0.8]}
+    }
     obs = np.zeros(len(OBS_LAYOUT), np.float32)
     np.testing.assert_allclose(learner.net_rewards(-1.1, obs, info), [-0.3, -0.1, -0.9])
     reach = Cacla.default_config("reach")  # the distance in cm, the action cost c2 as it is
@@ -108,9 +115,16 @@ def test_ou_exploration_is_the_decayed_sum_and_respects_the_probability():
 def test_checkpoint_round_trip(env, tmp_path):
     learner = Cacla(CaclaConfig(networks=2), list(env.obs_layout), np.random.default_rng(1))
     path = tmp_path / "c.npz"
-    save_checkpoint(path, Checkpoint(learner="cacla", phase="reach",
-                                     weights=learner.state_dict(), obs_layout=list(OBS_LAYOUT),
-                                     extra={"learner": learner.extra_state()}))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            learner="cacla",
+            phase="reach",
+            weights=learner.state_dict(),
+            obs_layout=list(OBS_LAYOUT),
+            extra={"learner": learner.extra_state()},
+        ),
+    )
     ck = load_checkpoint(path, learner="cacla", phase="reach", obs_layout=OBS_LAYOUT)
     other = Cacla(CaclaConfig(networks=2), list(env.obs_layout), np.random.default_rng(9))
     other.load_state_dict(ck.weights)
@@ -137,12 +151,12 @@ def test_two_agents_fill_one_buffer(env):
 
 
 def test_unknown_set_option_is_one_line_exit_2(capsys, tmp_path):
-    rc = main(["train", "cacla", "--task", "reach", "--out", str(tmp_path),
-               "--set", "no_such_option=1"])
+    rc = main(
+        ["train", "cacla", "--task", "reach", "--out", str(tmp_path), "--set", "no_such_option=1"]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "no_such_option" in err[0]
-    rc = main(["train", "cacla", "--task", "reach", "--out", str(tmp_path),
-               "--set", "networks=4"])
+    rc = main(["train", "cacla", "--task", "reach", "--out", str(tmp_path), "--set", "networks=4"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "networks" in err[0]
 
@@ -152,15 +166,17 @@ def test_grasp_trial_with_three_networks_and_reward_4_4():
     three networks act and learn; only the finger network gets the finger term."""
     env = make_env("grasp", env_id="hybrid_nav/ThesisGrasp-v0", max_steps=8)
     try:
-        learner = Cacla(Cacla.default_config("grasp"), list(env.obs_layout),
-                        np.random.default_rng(0))
+        learner = Cacla(
+            Cacla.default_config("grasp"), list(env.obs_layout), np.random.default_rng(0)
+        )
         assert [len(s) for s in learner.subsets] == [2, 2, 4]
         obs, _ = env.reset(seed=0)
         obs, r, term, trunc, info = env.step(learner.act(obs))
         parts = info["reward_parts"]
         nets = learner.net_rewards(r, obs, info)
         assert nets[2] - nets[0] == pytest.approx(
-            parts["fingers"] + sum(parts["action"][:2]) - sum(parts["action"][4:]), abs=1e-4)
+            parts["fingers"] + sum(parts["action"][:2]) - sum(parts["action"][4:]), abs=1e-4
+        )
         stats = learner.run_episode(env, 1)
         assert stats.steps <= 8 and learner.buffer.size == stats.steps
     finally:

@@ -38,8 +38,9 @@ def _shipped() -> Cacla | None:
     from hybrid_nav.neural.base import config_from_dict
     from hybrid_nav.neural.cacla import CaclaConfig
 
-    learner = Cacla(config_from_dict(CaclaConfig, ck.config), list(GRASP.obs_layout),
-                    np.random.default_rng(0))
+    learner = Cacla(
+        config_from_dict(CaclaConfig, ck.config), list(GRASP.obs_layout), np.random.default_rng(0)
+    )
     learner.load_state_dict(ck.weights)
     return learner
 
@@ -75,13 +76,12 @@ def test_fk_mode_holds_only_between_the_fingers_and_the_can_rises_with_the_hand(
 
 
 def test_gripper_reflex_closes_at_the_perceived_grasp_point_only():
-    learner = Cacla(Cacla.default_config("grasp"), list(GRASP.obs_layout),
-                    np.random.default_rng(0))
+    learner = Cacla(Cacla.default_config("grasp"), list(GRASP.obs_layout), np.random.default_rng(0))
     obs = np.zeros(len(GRASP.obs_layout), np.float32)
     obs[7] = 0.08  # open
     obs[GRASP.index("can.seen")] = 1.0
     i = GRASP.index("can_minus_ee.x_m")
-    obs[i:i + 3] = [0.0, 0.0, -GRASP_ABOVE_CENTRE]  # the hand at the grasp point
+    obs[i : i + 3] = [0.0, 0.0, -GRASP_ABOVE_CENTRE]  # the hand at the grasp point
     assert learner.act(obs, explore=True)[7] == -1.0
     obs[i] = 0.03  # 3 cm beside it
     assert learner.act(obs, explore=True)[7] == 1.0
@@ -92,10 +92,8 @@ def test_gripper_reflex_closes_at_the_perceived_grasp_point_only():
 def test_physics_surface_touch_gives_reward_parts(env):
     """A failure in physics has its parts too (so each network gets -1 scaled, not the
     unscaled total)."""
-    learner = Cacla(Cacla.default_config("grasp"), list(GRASP.obs_layout),
-                    np.random.default_rng(0))
-    parts = {"distance": 0.0, "tilt": 0.0, "fingers": 0.0, "action": [0.0] * 8,
-             "failure": -1.0}
+    learner = Cacla(Cacla.default_config("grasp"), list(GRASP.obs_layout), np.random.default_rng(0))
+    parts = {"distance": 0.0, "tilt": 0.0, "fingers": 0.0, "action": [0.0] * 8, "failure": -1.0}
     r = learner.net_rewards(-1.0, np.zeros(len(GRASP.obs_layout)), {"reward_parts": parts})
     assert np.allclose(r, -learner.config.reward_scale)
 
@@ -129,8 +127,14 @@ def test_shipped_checkpoint_lifts_in_the_real_trees_grasp_leaf():
 
 
 def _fk_distance(learner: Cacla, env, seeds) -> float:
-    return float(np.mean([learner.run_episode(env, s, explore=False, learn=False)
-                          .logs["final_distance"] for s in seeds]))
+    return float(
+        np.mean(
+            [
+                learner.run_episode(env, s, explore=False, learn=False).logs["final_distance"]
+                for s in seeds
+            ]
+        )
+    )
 
 
 @pytest.mark.slow
@@ -161,11 +165,27 @@ def test_train_grasp_from_the_cli(tmp_path):
     from hybrid_nav.cli import main
 
     out = tmp_path / "g"
-    rc = main(["train", "cacla", "--task", "grasp", "--out", str(out), "--quiet",
-               "--episodes", "1", "--eval-episodes", "1", "--set", "pretrain_trials=2"])
+    rc = main(
+        [
+            "train",
+            "cacla",
+            "--task",
+            "grasp",
+            "--out",
+            str(out),
+            "--quiet",
+            "--episodes",
+            "1",
+            "--eval-episodes",
+            "1",
+            "--set",
+            "pretrain_trials=2",
+        ]
+    )
     assert rc == 0
-    ck = load_checkpoint(out / "checkpoint.npz", learner="cacla", phase="grasp",
-                         obs_layout=GRASP.obs_layout)
+    ck = load_checkpoint(
+        out / "checkpoint.npz", learner="cacla", phase="grasp", obs_layout=GRASP.obs_layout
+    )
     pre = ck.extra["trainer"]["pretrain"]
     assert pre["pretrain_trials"] == 2 and pre["pretrain_steps"] > 0
 
@@ -175,8 +195,9 @@ def test_same_seed_same_weights():
     of every start kind, then physics trials) end with the same weights, bit for bit."""
 
     env = make_env("grasp", env_id=GRASP_ENV, max_steps=15)
-    cfg = Cacla.default_config("grasp").replace(pretrain_trials=4, pretrain_random_start=0.4,
-                  pretrain_holding_start=0.4, batch_size=16)
+    cfg = Cacla.default_config("grasp").replace(
+        pretrain_trials=4, pretrain_random_start=0.4, pretrain_holding_start=0.4, batch_size=16
+    )
     weights = []
     try:
         for _ in range(2):

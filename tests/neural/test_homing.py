@@ -51,7 +51,8 @@ def test_task_snapshot_abduction_and_stop(env):
     _, r, term, trunc, info = env.step(LEFT)
     assert not term and r == pytest.approx(-env.cfg.turn_cost, abs=0.003)  # + a little progress
     assert math.remainder(env.world.robot.pose()[2] - x0[2], 2 * math.pi) == pytest.approx(
-        math.radians(env.cfg.turn_deg), abs=math.radians(3))
+        math.radians(env.cfg.turn_deg), abs=math.radians(3)
+    )
     _, r, term, _, info = env.step(STOP)  # a stop away from home: a wrong goal, no reward
     assert term and info["wrong_stop"] and not info["is_success"] and r == 0.0
     # the next episode abducts from where the stop left the robot: seeded, reproducible
@@ -81,8 +82,9 @@ def test_short_training_beats_the_untrained_network_on_the_same_seeds():
     episodes and 4 seeds the outcome turned on the sensors' noise draws (both ways)."""
     # the network's own learning: the compass's +-90 degree look round would take half of
     # these 100-step episodes (with it, bench figures: README's homing section)
-    cfg = HomingLearnerConfig(episodes=20, decay_start=6, explore_steps=150,
-                              scan_stop_quantile=0.0, compass_span=0)
+    cfg = HomingLearnerConfig(
+        episodes=20, decay_start=6, explore_steps=150, scan_stop_quantile=0.0, compass_span=0
+    )
     env = HomingEnv(max_steps=100)
     try:
         learner = HomingLearner(cfg, env.obs_layout, np.random.default_rng(0))
@@ -108,9 +110,11 @@ def test_short_training_beats_the_untrained_network_on_the_same_seeds():
 def test_seed_counts_follow_the_seed():
     from hybrid_nav.neural.base import EpisodeStats
 
-    stats = ([EpisodeStats(10, 0, True, {"wrong_stop": 0.0, "timeout": 0.0})] * 36
-             + [EpisodeStats(50, 0, False, {"wrong_stop": 1.0, "timeout": 0.0})] * 2
-             + [EpisodeStats(500, 0, False, {"wrong_stop": 0.0, "timeout": 1.0})] * 2)
+    stats = (
+        [EpisodeStats(10, 0, True, {"wrong_stop": 0.0, "timeout": 0.0})] * 36
+        + [EpisodeStats(50, 0, False, {"wrong_stop": 1.0, "timeout": 0.0})] * 2
+        + [EpisodeStats(500, 0, False, {"wrong_stop": 0.0, "timeout": 1.0})] * 2
+    )
     c = seed_counts(stats)
     assert c["goal_identification"] == pytest.approx(1 - 2 / 38)  # seed: 94.7 %
     assert c["efficacy"] == pytest.approx(0.9)  # seed: 90 %
@@ -121,8 +125,9 @@ def test_checkpoint_round_trip(tmp_path, env):
     learner = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(1))
     learner.fit_pca(np.random.default_rng(2).random((50, learner.n_hist)))
     path = tmp_path / "h.npz"
-    save_checkpoint(path, Checkpoint("homing", "homing", learner.state_dict(),
-                                     obs_layout=env.obs_layout))
+    save_checkpoint(
+        path, Checkpoint("homing", "homing", learner.state_dict(), obs_layout=env.obs_layout)
+    )
     ck = load_checkpoint(path, learner="homing", phase="homing", obs_layout=env.obs_layout)
     other = HomingLearner(HomingLearnerConfig(), env.obs_layout, np.random.default_rng(9))
     other.load_state_dict(ck.weights)
@@ -143,7 +148,8 @@ def test_scan_stop_calibrated_from_the_exploratory_walk(tmp_path, env):
     nrb = learner.nrb_of_phi(phis)
     obs = np.concatenate([rng.random(learner.n_hist) * 0.1, np.zeros(learner.n_hist)])
     assert learner.nrb_of_phi(learner.phi(obs)[None])[0] == pytest.approx(
-        learner.features(obs)[1])  # the same eq. (3)
+        learner.features(obs)[1]
+    )  # the same eq. (3)
     broad = max(0.5, float(np.quantile(nrb, 0.99)) + 0.3)
     assert learner.calibrate_scan_stop(phis) == pytest.approx(broad)
     learner.calibrate_scan_stop(np.ones((5, learner.n_hist)))  # NRB 1 everywhere: strict
@@ -155,15 +161,17 @@ def test_scan_stop_calibrated_from_the_exploratory_walk(tmp_path, env):
     del weights["scan_stop"]
     other.load_state_dict(weights)
     assert other.scan_stop == 0.5
-    off = HomingLearner(HomingLearnerConfig(scan_stop_quantile=0.0), env.obs_layout,
-                        np.random.default_rng(1))
+    off = HomingLearner(
+        HomingLearnerConfig(scan_stop_quantile=0.0), env.obs_layout, np.random.default_rng(1)
+    )
     off.fit_pca(phis)
     assert off.calibrate_scan_stop(phis) == 0.5
 
 
 def test_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
-    code = main(["train", "homing", "--task", "homing", "--out", str(tmp_path),
-                 "--set", "no_such_key=1"])
+    code = main(
+        ["train", "homing", "--task", "homing", "--out", str(tmp_path), "--set", "no_such_key=1"]
+    )
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and "no_such_key" in err
 
@@ -185,9 +193,15 @@ def test_home_behaviour_in_a_tree_returns_to_the_remembered_place():
         world.robot.reset_pose(x, y, math.radians(yaw))
         ctx = SimEpisode(world, {})
         reset_blackboard(ctx)
-        root = py_trees.composites.Sequence("go and come back", memory=True, children=[
-            registry.make("remember_home"), registry.make("retreat", distance_m=0.6),
-            registry.make("home", max_steps=120)])
+        root = py_trees.composites.Sequence(
+            "go and come back",
+            memory=True,
+            children=[
+                registry.make("remember_home"),
+                registry.make("retreat", distance_m=0.6),
+                registry.make("home", max_steps=120),
+            ],
+        )
         tree = py_trees.trees.BehaviourTree(root)
         away = None
         for _ in range(4000):
@@ -210,13 +224,14 @@ def test_goal_tests_and_no_reversal():
     """The goal test fires at NRB >= psi_upper, and just after a forward step lowered NRB from
     a peak >= psi_peak (not after a turn, not below psi_peak); the greedy policy never takes
     the turn that undoes the last one."""
-    learner = HomingLearner(HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0, compass_span=0),
-                            [f"x{i}" for i in range(8)],
-                            np.random.default_rng(0))
+    learner = HomingLearner(
+        HomingLearnerConfig(psi_peak=0.55, scan_trigger=0.0, compass_span=0),
+        [f"x{i}" for i in range(8)],
+        np.random.default_rng(0),
+    )
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     seq: list[float] = []
-    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
-                                                seq.pop(0))
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), seq.pop(0))
     learner.theta[:] = 0.0
     learner.theta[:, -1] = [-1.0, 1.0, 0.9]  # greedy: left, then right
     learner.w[:] = 1.0
@@ -257,16 +272,35 @@ def test_heading_scan_near_home():
 
     # headings 0, -1, -2, -1, 0, +1, +2: best +1 (0.55): back one right, stop
     assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.55, 0.5, 0.55]) == [
-        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, STOP]
+        FORWARD,
+        RIGHT,
+        RIGHT,
+        LEFT,
+        LEFT,
+        LEFT,
+        LEFT,
+        RIGHT,
+        STOP,
+    ]
     # best -1 (0.45 < scan_stop): back three right, then forward
     assert run([0.2, 0.4, 0.45, 0.3, 0.44, 0.4, 0.3, 0.2, 0.3, 0.4, 0.45]) == [
-        FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, FORWARD]
+        FORWARD,
+        RIGHT,
+        RIGHT,
+        LEFT,
+        LEFT,
+        LEFT,
+        LEFT,
+        RIGHT,
+        RIGHT,
+        RIGHT,
+        FORWARD,
+    ]
     # below scan_trigger: no scan
     assert run([0.2, 0.3, 0.3]) == [FORWARD] * 3
 
 
-FIRST_COMPASS = [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD,
-                 FORWARD]
+FIRST_COMPASS = [RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT, RIGHT, FORWARD, FORWARD]
 """The first compass look-round of :func:`_first_compass`: best at heading -2, back four right,
 then forward."""
 
@@ -331,13 +365,18 @@ def test_compass_turns_the_abducted_robot_towards_the_home_heading(env):
 def _scan_learner(**kw: float) -> tuple[HomingLearner, list[float]]:
     """A learner whose NRB is a scripted sequence and whose network says forward (the face
     test off unless ``face_yaw_max_deg`` is given: these rays are no straight face)."""
-    cfg = HomingLearnerConfig(psi_peak=0.0, scan_trigger=0.35, scan_stop=0.5, scan_span=2,
-                              compass_span=0, **{"face_yaw_max_deg": 0.0, **kw})
+    cfg = HomingLearnerConfig(
+        psi_peak=0.0,
+        scan_trigger=0.35,
+        scan_stop=0.5,
+        scan_span=2,
+        compass_span=0,
+        **{"face_yaw_max_deg": 0.0, **kw},
+    )
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     seq: list[float] = []
-    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]),
-                                                seq.pop(0))
+    learner.features = lambda obs, kappa=None: (np.zeros(learner.pca_omega.shape[0]), seq.pop(0))
     learner.theta[:] = 0.0
     learner.theta[:, -1] = [1.0, -1.0, -1.0]  # the network's choice: forward
     learner.w[:] = 1.0
@@ -383,8 +422,13 @@ def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
     ceil((0.4 + past_home_extra_m) / step_m) steps, turn round again; at most past_home_max
     times an episode, and only after a near-home scan whose best came within past_home_near
     of scan_stop. past_home_margin 0: off, the robot steps forward into the table."""
-    learner, seq = _scan_learner(range_stop_slack=0.0, past_home_margin=0.25,
-                                 past_home_extra_m=0.2, turn_round=4, past_home_max=1)
+    learner, seq = _scan_learner(
+        range_stop_slack=0.0,
+        past_home_margin=0.25,
+        past_home_extra_m=0.2,
+        turn_round=4,
+        past_home_max=1,
+    )
     scan = [FORWARD, RIGHT, RIGHT, LEFT, LEFT, LEFT, LEFT, RIGHT, RIGHT, RIGHT]
     acts = _run_scan(learner, seq, 0.4)
     acts += [int(learner.act(np.zeros(8), explore=False)) for _ in range(4 + 4 + 4)]
@@ -401,9 +445,13 @@ def test_past_home_the_robot_turns_round_drives_back_and_turns_round_again():
 def test_past_home_backs_off_at_most_past_home_max_times_an_episode(max_backoffs):
     """After a back-off, the next action is the network's (forward); a second scan past home
     in the same episode backs off again only while past_home_max allows."""
-    learner, seq = _scan_learner(range_stop_slack=0.0, past_home_margin=0.25,
-                                 past_home_extra_m=0.2, turn_round=4,
-                                 past_home_max=max_backoffs)
+    learner, seq = _scan_learner(
+        range_stop_slack=0.0,
+        past_home_margin=0.25,
+        past_home_extra_m=0.2,
+        turn_round=4,
+        past_home_max=max_backoffs,
+    )
     _run_scan(learner, seq, 0.4)
     after = [int(learner.act(np.zeros(8), explore=False)) for _ in range(13)]
     assert after[-1] == FORWARD and learner._backoffs == 1
@@ -443,8 +491,16 @@ def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_tra
     newer = ("compass_span", "past_home_margin", "return_to_best", "face_yaw_max_deg")
     old = {k: v for k, v in shipped.config.items() if k not in newer}
     path = tmp_path / "old_homing.npz"
-    save_checkpoint(path, Checkpoint(learner="homing", phase="homing", weights=shipped.weights,
-                                     obs_layout=shipped.obs_layout, config=old))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            learner="homing",
+            phase="homing",
+            weights=shipped.weights,
+            obs_layout=shipped.obs_layout,
+            config=old,
+        ),
+    )
     agent = load_homing_learner(str(path))
     assert agent.config.compass_span == 0 and agent.config.past_home_margin == 0
     assert agent.config.return_to_best == 0 and agent.config.face_yaw_max_deg == 0
@@ -454,14 +510,20 @@ def test_a_checkpoint_from_before_the_compass_and_the_range_snapshot_acts_as_tra
     assert HomingLearner.checkpoint_config(old)["past_home_margin"] == 0
 
 
-def _lost_walk(return_to_best: int,
-               compass_span: int = 2) -> list[tuple[int, tuple[float, float, float], bool]]:
+def _lost_walk(
+    return_to_best: int, compass_span: int = 2
+) -> list[tuple[int, tuple[float, float, float], bool]]:
     """A robot whose compass similarity (mean phi) peaks where it starts, at heading 0, and
     falls with the distance from there and the heading off 0; its network drives forward, away.
     Odometry is the motions' kinematics (0.15 m, 7.5 degrees). Returns (motion, pose before,
     whether the compass look-round runs)."""
-    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=compass_span, compass_patience=4,
-                              past_home_margin=0.0, return_to_best=return_to_best)
+    cfg = HomingLearnerConfig(
+        scan_trigger=0.0,
+        compass_span=compass_span,
+        compass_patience=4,
+        past_home_margin=0.0,
+        return_to_best=return_to_best,
+    )
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     pose = [0.0, 0.0, 0.0]
@@ -485,8 +547,9 @@ def _lost_walk(return_to_best: int,
             pose[0] += 0.15 * math.cos(pose[2])
             pose[1] += 0.15 * math.sin(pose[2])
         elif a in (LEFT, RIGHT):
-            pose[2] = math.remainder(pose[2] + math.radians(7.5 if a == LEFT else -7.5),
-                                     2 * math.pi)
+            pose[2] = math.remainder(
+                pose[2] + math.radians(7.5 if a == LEFT else -7.5), 2 * math.pi
+            )
     return out
 
 
@@ -548,15 +611,15 @@ def test_face_test_refuses_a_stop_turned_from_the_snapshot_and_sidesteps():
     acts = _face_scan(15.0)
     assert STOP not in acts
     i = acts.index(FORWARD, 2)  # the scan (rights, lefts, back to the best), then the sidestep
-    assert acts[i - 11] != LEFT and acts[i - 10: i] == [LEFT] * 10  # (90 - 15) / 7.5 turns
-    assert acts[i: i + 2] == [FORWARD] * 2
-    assert acts[i + 2: i + 14] == [RIGHT] * 12 and acts[i + 14] == RIGHT  # then the scan
+    assert acts[i - 11] != LEFT and acts[i - 10 : i] == [LEFT] * 10  # (90 - 15) / 7.5 turns
+    assert acts[i : i + 2] == [FORWARD] * 2
+    assert acts[i + 2 : i + 14] == [RIGHT] * 12 and acts[i + 14] == RIGHT  # then the scan
     assert _face_scan(15.0, face_yaw_max_deg=0.0)[-1] == STOP  # off: the stop stands
     acts = _face_scan(-15.0)  # turned right: the sidestep goes right
     i = acts.index(FORWARD, 2)
     # two rights back to the scan's best heading, then the sidestep's ten
-    assert acts[i - 13] != RIGHT and acts[i - 12: i] == [RIGHT] * 12
-    assert acts[i + 2: i + 14] == [LEFT] * 12
+    assert acts[i - 13] != RIGHT and acts[i - 12 : i] == [RIGHT] * 12
+    assert acts[i + 2 : i + 14] == [LEFT] * 12
 
 
 def test_beside_the_home_under_scan_stop_the_robot_sidesteps():
@@ -565,8 +628,8 @@ def test_beside_the_home_under_scan_stop_the_robot_sidesteps():
     steps over; turned 5 degrees, or the best far under scan_stop, it steps forward."""
     acts = _face_scan(15.0, peak=0.4)
     i = acts.index(FORWARD, 2)
-    assert acts[i - 11] != LEFT and acts[i - 10: i] == [LEFT] * 10
-    assert acts[i: i + 2] == [FORWARD] * 2
+    assert acts[i - 11] != LEFT and acts[i - 10 : i] == [LEFT] * 10
+    assert acts[i : i + 2] == [FORWARD] * 2
     assert _face_scan(5.0, peak=0.4)[-1] == FORWARD
     assert LEFT not in _face_scan(15.0, peak=0.4, sidestep_near=0.05)[-12:]
 
@@ -581,8 +644,13 @@ def test_no_return_to_the_best_place_without_the_compass():
 def test_compass_on_nrb_a_ranks_headings_by_the_pca_similarity():
     """compass_similarity "nrb_a": the compass turns to the heading of the largest NRB_a (eq. 3
     through this run's PCA, approach_kappa wide), not mean phi."""
-    cfg = HomingLearnerConfig(scan_trigger=0.0, compass_span=2, compass_patience=0,
-                              compass_similarity="nrb_a", return_to_best=0)
+    cfg = HomingLearnerConfig(
+        scan_trigger=0.0,
+        compass_span=2,
+        compass_patience=0,
+        compass_similarity="nrb_a",
+        return_to_best=0,
+    )
     learner = HomingLearner(cfg, [f"x{i}" for i in range(8)], np.random.default_rng(0))
     learner.fit_pca(np.random.default_rng(1).random((40, 4)))
     n = learner.pca_omega.shape[0]

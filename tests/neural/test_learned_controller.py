@@ -39,10 +39,13 @@ that names a torch learner)."""
 TORCH_LEARNERS = ("cacla", "sac_her")
 """The learners built on torch: validating a scenario that names one may import torch."""
 
-ENTRIES = [(e.phases[0], e.name) for e in learned_controller_specs()
-           # learners that see the phase through the phase's own PhaseSpec (the modular
-           # actor-critic sees the approach through its pan/tilt camera: tests/neural/test_mac.py)
-           if not learner_class(e.name).phase_specs.get(e.phases[0])]
+ENTRIES = [
+    (e.phases[0], e.name)
+    for e in learned_controller_specs()
+    # learners that see the phase through the phase's own PhaseSpec (the modular
+    # actor-critic sees the approach through its pan/tilt camera: tests/neural/test_mac.py)
+    if not learner_class(e.name).phase_specs.get(e.phases[0])
+]
 if not ENTRIES:
     pytest.skip("no learner of a controller phase registered yet", allow_module_level=True)
 NAV_ENTRIES = [e for e in ENTRIES if e[0] in ("approach", "dock")]
@@ -50,8 +53,9 @@ NAV_ENTRIES = [e for e in ENTRIES if e[0] in ("approach", "dock")]
 real tree by its learner's tests)."""
 
 
-def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
-                     meta: dict | None = None) -> Path:
+def fresh_checkpoint(
+    path: Path, name: str, phase: str, seed: int = 0, meta: dict | None = None
+) -> Path:
     """A checkpoint of the learner as built (its own initial weights and config); ``meta``
     overrides the learner, phase or observation layout it claims."""
     cls = learner_class(name)
@@ -59,9 +63,16 @@ def fresh_checkpoint(path: Path, name: str, phase: str, seed: int = 0,
     learner = cls(cls.Config(), list(spec.obs_layout), np.random.default_rng(seed))
     fields = {"learner": name, "phase": phase, "obs_layout": list(spec.obs_layout)} | (meta or {})
     weights = fields.pop("weights", None)
-    save_checkpoint(path, Checkpoint(weights=learner.state_dict() if weights is None else weights,
-                                     config=config_to_dict(learner.config), seed=seed,
-                                     extra={"learner": learner.extra_state()}, **fields))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            weights=learner.state_dict() if weights is None else weights,
+            config=config_to_dict(learner.config),
+            seed=seed,
+            extra={"learner": learner.extra_state()},
+            **fields,
+        ),
+    )
     return path
 
 
@@ -91,8 +102,9 @@ def test_checkpoint_round_trip_through_the_controller(tmp_path, phase, name):
         a = ctrl.act(obs_for(phase, rng))
         assert a.shape == (len(phase_spec(phase).action_layout),) and np.all(np.abs(a) <= 1.0)
     ctrl.save(tmp_path / "again.npz")
-    back = load_checkpoint(tmp_path / "again.npz", learner=name, phase=phase,
-                           obs_layout=phase_spec(phase).obs_layout)
+    back = load_checkpoint(
+        tmp_path / "again.npz", learner=name, phase=phase, obs_layout=phase_spec(phase).obs_layout
+    )
     for k, v in ctrl.learner.state_dict().items():
         np.testing.assert_array_equal(back.weights[k], v)
 
@@ -118,9 +130,13 @@ def bad_checkpoint(tmp_path: Path, case: str, name: str, phase: str) -> Path:
     return path
 
 
-MESSAGES = {"corrupt": "corrupt checkpoint", "learner": "a checkpoint of learner 'someone_else'",
-            "phase": "a checkpoint for phase", "layout": "trained on another observation layout",
-            "weights": "weights.npz: "}
+MESSAGES = {
+    "corrupt": "corrupt checkpoint",
+    "learner": "a checkpoint of learner 'someone_else'",
+    "phase": "a checkpoint for phase",
+    "layout": "trained on another observation layout",
+    "weights": "weights.npz: ",
+}
 
 
 @pytest.mark.parametrize("case", BAD)
@@ -130,14 +146,17 @@ def test_bad_checkpoint_is_one_line_exit_2(tmp_path, capsys, phase, name, case):
     with pytest.raises(CheckpointError, match=MESSAGES[case]):
         make_controller(phase, name, checkpoint=str(path))
     scen = tmp_path / "s.yaml"
-    scen.write_text(f"name: s\ncontrollers:\n  {phase}:\n    name: {name}\n"
-                    f"    checkpoint: {path.name}\n")
+    scen.write_text(
+        f"name: s\ncontrollers:\n  {phase}:\n    name: {name}\n    checkpoint: {path.name}\n"
+    )
     assert main(["validate", str(scen)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0, err
     assert f"s.yaml: controllers.{phase}.checkpoint (line 5): " in err and MESSAGES[case] in err
-    assert main(["eval", phase, "--controller", name, "--checkpoint", str(path),
-                 "--episodes", "1"]) == 2
+    assert (
+        main(["eval", phase, "--controller", name, "--checkpoint", str(path), "--episodes", "1"])
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and MESSAGES[case] in err, err
 
@@ -169,8 +188,7 @@ def approaching(t: float) -> dict:
 
 def docking(t: float) -> dict:
     """At the table from the start, the face closing slowly, never square (dock runs on)."""
-    return {"landmark": landmark(3.0, 1.2), "gap": max(0.05, 0.5 - 0.02 * t),
-            "normal_deg": 12.0}
+    return {"landmark": landmark(3.0, 1.2), "gap": max(0.05, 0.5 - 0.02 * t), "normal_deg": 12.0}
 
 
 @pytest.mark.parametrize("phase, name", NAV_ENTRIES)
@@ -201,8 +219,12 @@ def docked_in_the_end(t: float) -> dict:
     """At the table, the face closing and squaring up until the bumper touches (the sensed
     dock goal, which ends a learning episode: SARSA learns from its goal reward)."""
     gap = max(0.0, 0.5 - 0.1 * t)
-    return {"landmark": landmark(2.0, 1.2), "gap": gap, "normal_deg": max(0.0, 12.0 - 3.0 * t),
-            "bumper": PRESSED if gap == 0.0 else []}
+    return {
+        "landmark": landmark(2.0, 1.2),
+        "gap": gap,
+        "normal_deg": max(0.0, 12.0 - 3.0 * t),
+        "bumper": PRESSED if gap == 0.0 else [],
+    }
 
 
 @pytest.mark.parametrize("phase, name", NAV_ENTRIES)
@@ -224,8 +246,9 @@ def test_learning_true_updates_online_from_the_sensed_reward(tmp_path, phase, na
     after = ctrl.learner.state_dict()
     assert any(not np.array_equal(before[k], after[k]) for k in before), "nothing learned"
     ctrl.save(tmp_path / "online.npz")
-    ck = load_checkpoint(tmp_path / "online.npz", learner=name, phase=phase,
-                         obs_layout=phase_spec(phase).obs_layout)
+    ck = load_checkpoint(
+        tmp_path / "online.npz", learner=name, phase=phase, obs_layout=phase_spec(phase).obs_layout
+    )
     assert ck.metrics["online"]["steps"] == ctrl.online["steps"]
 
 
@@ -257,24 +280,34 @@ limits: {{max_sim_seconds: 4}}
     assert ck.extra["trained_from"] == str(ckpt)
 
 
-SHIPPED = [(p, n) for p, n in ENTRIES
-           if (ROOT / "hybrid_nav" / "checkpoints" / f"{n}_{p}.npz").is_file()]
+SHIPPED = [
+    (p, n) for p, n in ENTRIES if (ROOT / "hybrid_nav" / "checkpoints" / f"{n}_{p}.npz").is_file()
+]
 
 
-@pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
-                    reason="the actor_critic and sarsa checkpoints are not shipped yet")
+@pytest.mark.skipif(
+    not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
+    reason="the actor_critic and sarsa checkpoints are not shipped yet",
+)
 def test_learned_scenario_validates_without_torch():
     """Validating (and showing the tree of) the learned scenario builds its numpy learners
     (actor_critic, sarsa) to check their checkpoints, and imports no torch, no simulator and
     no OMPL."""
-    code = ("import sys\nfrom hybrid_nav.cli import main\n"
-            f"assert main(['validate', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
-            "assert main(['validate', 'learned.yaml']) == 0\n"
-            f"assert main(['tree', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
-            f"print('HEAVY', sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})))\n"
-            "print('SIM', sorted(m for m in sys.modules if m.startswith('hybrid_nav.sim')))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
+    code = (
+        "import sys\nfrom hybrid_nav.cli import main\n"
+        f"assert main(['validate', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
+        "assert main(['validate', 'learned.yaml']) == 0\n"
+        f"assert main(['tree', {str(ROOT / 'scenarios/learned.yaml')!r}]) == 0\n"
+        f"print('HEAVY', sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})))\n"
+        "print('SIM', sorted(m for m in sys.modules if m.startswith('hybrid_nav.sim')))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     assert "HEAVY []" in out.stdout and "SIM []" in out.stdout, out.stdout
 
@@ -303,16 +336,26 @@ def test_every_packaged_scenario_validates_without_the_simulator():
 
     paths = sorted((ROOT / "scenarios").glob("*.yaml"), key=lambda p: (torch_learner(p), p.name))
     assert len(paths) >= 10
-    code = ("import sys\nfrom hybrid_nav.cli import main\n"
-            f"for path in {[str(p) for p in paths]!r}:\n"
-            "    assert main(['validate', path]) == 0, path\n"
-            "    print('HEAVY', path, sorted({m.split('.')[0] for m in sys.modules}\n"
-            f"                                & set({HEAVY!r})))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=240)
+    code = (
+        "import sys\nfrom hybrid_nav.cli import main\n"
+        f"for path in {[str(p) for p in paths]!r}:\n"
+        "    assert main(['validate', path]) == 0, path\n"
+        "    print('HEAVY', path, sorted({m.split('.')[0] for m in sys.modules}\n"
+        f"                                & set({HEAVY!r})))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        timeout=240,
+    )
     assert out.returncode == 0, out.stderr
-    heavy = {line.split()[1]: line.split(" ", 2)[2] for line in out.stdout.splitlines()
-             if line.startswith("HEAVY ")}
+    heavy = {
+        line.split()[1]: line.split(" ", 2)[2]
+        for line in out.stdout.splitlines()
+        if line.startswith("HEAVY ")
+    }
     assert set(heavy) == {str(p) for p in paths}
     for path in paths:
         allowed = "['torch']" if torch_learner(path) else "[]"
@@ -340,8 +383,10 @@ def test_a_kept_controller_starts_each_episode_afresh(tmp_path, phase, name):
     assert ctrl.searching == bool(getattr(ctrl.learner, "searching", False))
 
 
-@pytest.mark.skipif(not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
-                    reason="the actor_critic and sarsa checkpoints are not shipped yet")
+@pytest.mark.skipif(
+    not {("approach", "actor_critic"), ("dock", "sarsa")} <= set(SHIPPED),
+    reason="the actor_critic and sarsa checkpoints are not shipped yet",
+)
 @pytest.mark.slow
 def test_lecture_tree_end_to_end_with_the_shipped_learned_leaves(tmp_path):
     """controllers: {approach: actor_critic, dock: sarsa, grasp: ik} with the shipped

@@ -48,13 +48,20 @@ def test_camera_key_defaults_and_heights():
     assert parse_scenario({}, controllers=False).world.robot.camera.kind == "omni"
 
 
-@pytest.mark.parametrize("camera, key, expected", [
-    ({"kind": "pan_tilt", "platform": "aibo", "height_m": 1.1}, "height_m", "between 0.15 and 0.4"),
-    ({"kind": "pan_tilt", "height_m": 0.3}, "height_m", "between 0.8 and 1.5"),
-    ({"kind": "pan_tilt", "platform": "nao"}, "platform", "peoplebot or aibo"),
-    ({"kind": "omni", "height_m": 1.0}, "height_m", "no height_m"),
-    ({"kind": "fisheye"}, "kind", "omni or pan_tilt"),
-])
+@pytest.mark.parametrize(
+    "camera, key, expected",
+    [
+        (
+            {"kind": "pan_tilt", "platform": "aibo", "height_m": 1.1},
+            "height_m",
+            "between 0.15 and 0.4",
+        ),
+        ({"kind": "pan_tilt", "height_m": 0.3}, "height_m", "between 0.8 and 1.5"),
+        ({"kind": "pan_tilt", "platform": "nao"}, "platform", "peoplebot or aibo"),
+        ({"kind": "omni", "height_m": 1.0}, "height_m", "no height_m"),
+        ({"kind": "fisheye"}, "kind", "omni or pan_tilt"),
+    ],
+)
 def test_bad_camera_is_one_line_naming_the_key(camera, key, expected):
     with pytest.raises(ScenarioError) as err:
         parse_scenario({"world": {"robot": {"camera": camera}}}, "s.yaml", controllers=False)
@@ -70,15 +77,30 @@ def test_cli_bad_pan_tilt_height_exits_2_with_one_line(tmp_path, capsys):
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "world.robot.camera.height_m" in err, err
-    assert main(["eval", "approach", "--controller", "mac", "--scenario", str(path),
-                 "--episodes", "1"]) == 2
+    assert (
+        main(
+            ["eval", "approach", "--controller", "mac", "--scenario", str(path), "--episodes", "1"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "between 0.15 and 0.4" in err, err
 
 
 def test_cli_unknown_set_key_exits_2_with_one_line(tmp_path, capsys):
-    rc = main(["train", "mac", "--task", "approach", "--out", str(tmp_path / "o"), "--set",
-               "no_such_option=1", "--quiet"])
+    rc = main(
+        [
+            "train",
+            "mac",
+            "--task",
+            "approach",
+            "--out",
+            str(tmp_path / "o"),
+            "--set",
+            "no_such_option=1",
+            "--quiet",
+        ]
+    )
     assert rc == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "no_such_option" in err and "camera_rate" in err, err
@@ -98,7 +120,8 @@ def test_pan_tilt_camera_sees_and_follows_the_landmark(platform):
         assert pt.landmark.in_sight and abs(pt.x) < 0.1 and abs(pt.bearing_deg) < 3.0
         # the tall camera looks down on the plate, the short one up (camera alignments)
         elev = head.tilt_deg + env.pan_tilt.camera.model.elevation_of_pixel(
-            *pt.landmark.centroid_px)
+            *pt.landmark.centroid_px
+        )
         assert (elev < 0) == (platform == "peoplebot")
         true = float(np.hypot(*(w.landmark_centre[:2] - env.pan_tilt.camera.eye()[:2])))
         assert abs(pt.range_m - true) < 0.25 * true, (pt.range_m, true)
@@ -106,8 +129,7 @@ def test_pan_tilt_camera_sees_and_follows_the_landmark(platform):
         w.step(12)
         moved = env.pan_tilt.sense()
         assert head.pan_deg == pytest.approx(6.0, abs=0.6)
-        assert moved.x > pt.x + 0.1 and moved.bearing_deg == pytest.approx(pt.bearing_deg,
-                                                                             abs=1.5)
+        assert moved.x > pt.x + 0.1 and moved.bearing_deg == pytest.approx(pt.bearing_deg, abs=1.5)
         w.step(12)  # the rate command lapsed after one control period
         assert head.pan_deg == pytest.approx(6.0, abs=0.6)
     finally:
@@ -165,8 +187,9 @@ def test_base_guidance_prefers_turning_to_a_landmark_off_to_the_side():
     ahead = np.array([2.0, 0.05])
     forward = np.array([-0.04, 0.0])
     turn_left = 0.045  # one RL step
-    rot = np.array([[math.cos(turn_left), math.sin(turn_left)],
-                    [-math.sin(turn_left), math.cos(turn_left)]])
+    rot = np.array(
+        [[math.cos(turn_left), math.sin(turn_left)], [-math.sin(turn_left), math.cos(turn_left)]]
+    )
     assert agent.base_guidance(side, side + forward) < 0  # driving on with it to the side
     assert agent.base_guidance(side, rot @ side) > 0  # turning towards it
     assert agent.base_guidance(ahead, ahead + forward) > 0  # driving at it
@@ -179,8 +202,20 @@ def test_short_training_run_learns(tmp_path):
     held-out seeds."""
     world = world_of("peoplebot")
     run = tmp_path / "run"
-    train(TrainOptions("mac", "approach", run, episodes=8, seed=3, worlds=[world],
-                       eval_every=100, eval_episodes=1, progress=False, max_episode_steps=150))
+    train(
+        TrainOptions(
+            "mac",
+            "approach",
+            run,
+            episodes=8,
+            seed=3,
+            worlds=[world],
+            eval_every=100,
+            eval_episodes=1,
+            progress=False,
+            max_episode_steps=150,
+        )
+    )
     ck = load_checkpoint(run / "checkpoint.npz")
     env = make_env("approach", world, env_id=ENV_ID, max_steps=150)
     trained = ModularActorCritic(MacConfig(), list(env.obs_layout), np.random.default_rng(0))

@@ -82,8 +82,7 @@ def test_goal_terminates_with_the_goal_reward():
 
 
 def _greedy_success(learner, env, seeds):
-    return np.mean([learner.run_episode(env, s, explore=False, learn=False).success
-                    for s in seeds])
+    return np.mean([learner.run_episode(env, s, explore=False, learn=False).success for s in seeds])
 
 
 @pytest.mark.slow
@@ -96,8 +95,9 @@ def test_one_step_actor_critic_learns_from_nearby_spawns():
     held_out = range(1000, 1030)
     before, after = [], []
     for seed in range(4):
-        learner = GaussianActorCritic(GaussianACConfig(), env.obs_layout,
-                                      np.random.default_rng(seed))
+        learner = GaussianActorCritic(
+            GaussianACConfig(), env.obs_layout, np.random.default_rng(seed)
+        )
         before.append(_greedy_success(learner, env, held_out))
         for ep in range(30):
             learner.run_episode(env, ep)
@@ -110,10 +110,11 @@ def test_checkpoint_round_trip_restores_the_policy(tmp_path):
     learner = GaussianActorCritic(GaussianACConfig(), env.obs_layout, np.random.default_rng(5))
     learner.run_episode(env, 0)  # some updates, so Adam has moments
     path = tmp_path / "ck.npz"
-    save_checkpoint(path, Checkpoint("gaussian_ac", "pointmass", learner.state_dict(),
-                                     obs_layout=env.obs_layout))
-    ck = load_checkpoint(path, learner="gaussian_ac", phase="pointmass",
-                         obs_layout=env.obs_layout)
+    save_checkpoint(
+        path,
+        Checkpoint("gaussian_ac", "pointmass", learner.state_dict(), obs_layout=env.obs_layout),
+    )
+    ck = load_checkpoint(path, learner="gaussian_ac", phase="pointmass", obs_layout=env.obs_layout)
     other = GaussianActorCritic(GaussianACConfig(), env.obs_layout, np.random.default_rng(9))
     other.load_state_dict(ck.weights)
     obs = np.array([-0.5, 0.3, 0.1, -0.2], np.float32)
@@ -132,8 +133,19 @@ def _metrics(out):
 
 @pytest.mark.slow
 def test_cli_train_resumed_equals_straight_through(tmp_path):
-    common = ["train", "gaussian_ac", "--task", "pointmass", "--seed", "3", "--quiet",
-              "--eval-every", "10", "--eval-episodes", "1"]
+    common = [
+        "train",
+        "gaussian_ac",
+        "--task",
+        "pointmass",
+        "--seed",
+        "3",
+        "--quiet",
+        "--eval-every",
+        "10",
+        "--eval-episodes",
+        "1",
+    ]
     straight, split = tmp_path / "straight", tmp_path / "split"
     assert main([*common, "--out", str(straight), "--episodes", "3"]) == 0
     assert main([*common, "--out", str(split), "--episodes", "2"]) == 0
@@ -147,8 +159,20 @@ def test_cli_train_resumed_equals_straight_through(tmp_path):
 
 
 def test_cli_bad_set_key_is_one_line_exit_2(tmp_path, capsys):
-    rc = main(["train", "gaussian_ac", "--task", "pointmass", "--out", str(tmp_path / "x"),
-               "--episodes", "1", "--set", "no_such_key=1"])
+    rc = main(
+        [
+            "train",
+            "gaussian_ac",
+            "--task",
+            "pointmass",
+            "--out",
+            str(tmp_path / "x"),
+            "--episodes",
+            "1",
+            "--set",
+            "no_such_key=1",
+        ]
+    )
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and "no_such_key" in err
 
@@ -160,8 +184,24 @@ def test_eval_cli_runs_the_shipped_checkpoint(tmp_path):
     from hybrid_nav.cli import main
 
     out = tmp_path / "eval.json"
-    assert main(["eval", "pointmass", "--controller", "gaussian_ac", "--episodes", "5",
-                 "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "pointmass",
+                "--controller",
+                "gaussian_ac",
+                "--episodes",
+                "5",
+                "--seed",
+                "31000",
+                "--json",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     doc = json.loads(out.read_text())
     assert doc["episodes"] == 5 and doc["success_rate"] >= 0.8
     assert main(["eval", "pointmass", "--controller", "nope", "--episodes", "1"]) == 2

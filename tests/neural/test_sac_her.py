@@ -37,8 +37,13 @@ def _layout(env) -> list[str]:
 
 def _episode(env, seed: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     obs, _ = env.reset(seed=seed)
-    ep = {"obs": [obs["observation"]], "ag": [obs["achieved_goal"]], "act": [], "rew": [],
-          "done": []}
+    ep = {
+        "obs": [obs["observation"]],
+        "ag": [obs["achieved_goal"]],
+        "act": [],
+        "rew": [],
+        "done": [],
+    }
     for _ in range(env.max_steps):
         a = rng.uniform(-1, 1, 3)
         obs, r, term, trunc, _ = env.step(a)
@@ -85,10 +90,10 @@ def test_her_relabelled_reward_is_compute_reward_of_the_achieved_goal(reach_env)
     np.testing.assert_allclose(batch["next_obs"][T:], np.repeat(ep["obs"][1:], k, axis=0))
     for t in range(T):
         for j in range(k):
-            later = ep["ag"][t + 1:]
+            later = ep["ag"][t + 1 :]
             assert np.any(np.all(later == g[t * k + j], axis=1))
     # the last transition's future is s_T only: its relabelled reward is success (0)
-    assert np.all(batch["rew"][T + (T - 1) * k:, 0] == 0.0)
+    assert np.all(batch["rew"][T + (T - 1) * k :, 0] == 0.0)
     # 'segments': the four segment ends, the last one s_T
     seg = her_goals(ep["ag"], 4, "segments", np.random.default_rng(2))
     assert seg.shape == (T, 4, 3) and np.all(seg[:, -1] == ep["ag"][-1])
@@ -99,10 +104,12 @@ def test_sac_targets_on_a_hand_checked_batch():
     d = torch.tensor([0.0, 1.0, 0.0])
     v_next = torch.tensor([-2.0, -3.0, -150.0])
     # y = r + 0.99 (1 - d) V': -1 - 1.98, 0 (terminal), -1 - 148.5 clipped to -100
-    np.testing.assert_allclose(q_target(r, d, v_next, 0.99, clip=True).numpy(),
-                               [-2.98, 0.0, -100.0], rtol=1e-6)
-    np.testing.assert_allclose(q_target(r, d, v_next, 0.99, clip=False).numpy()[2], -149.5,
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        q_target(r, d, v_next, 0.99, clip=True).numpy(), [-2.98, 0.0, -100.0], rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        q_target(r, d, v_next, 0.99, clip=False).numpy()[2], -149.5, rtol=1e-6
+    )
     q1, q2 = torch.tensor([-1.0, -5.0]), torch.tensor([-2.0, -4.0])
     logp = torch.tensor([0.5, -1.0])
     # y_v = min(Q1, Q2) - alpha log pi with alpha 0.2: -2 - 0.1, -5 + 0.2
@@ -111,8 +118,11 @@ def test_sac_targets_on_a_hand_checked_batch():
 
 def test_squashed_gaussian_log_likelihood_matches_torch_distributions():
     cfg = SacHerConfig(hidden=8)
-    learner = SacHer(cfg, [f"observation[{i}]" for i in range(10)]
-                     + [f"desired_goal[{i}]" for i in range(3)], np.random.default_rng(0))
+    learner = SacHer(
+        cfg,
+        [f"observation[{i}]" for i in range(10)] + [f"desired_goal[{i}]" for i in range(3)],
+        np.random.default_rng(0),
+    )
     x = torch.randn(5, 13, generator=torch.Generator().manual_seed(0))
     a, logp = learner.actor.sample(x, torch.Generator().manual_seed(1))
     mu, log_std = learner.actor(x)
@@ -144,8 +154,7 @@ def _tiny(cfg: SacHerConfig, **kw) -> SacHerConfig:
 
 @pytest.mark.slow
 def test_checkpoint_round_trip_and_export(reach_env, tmp_path):
-    cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50,
-                updates_per_episode=3)
+    cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50, updates_per_episode=3)
     layout = _layout(reach_env)
     a = SacHer(cfg, layout, np.random.default_rng(4))
     reach_env.max_steps = 20
@@ -155,8 +164,10 @@ def test_checkpoint_round_trip_and_export(reach_env, tmp_path):
     finally:
         reach_env.max_steps = 50
     path = tmp_path / "c.npz"
-    save_checkpoint(path, Checkpoint("sac_her", "reach", a.state_dict(), layout,
-                                     extra={"learner": a.extra_state()}))
+    save_checkpoint(
+        path,
+        Checkpoint("sac_her", "reach", a.state_dict(), layout, extra={"learner": a.extra_state()}),
+    )
     ck = load_checkpoint(path, learner="sac_her", phase="reach", obs_layout=layout)
     b = SacHer(cfg, layout, np.random.default_rng(99))
     b.load_state_dict(ck.weights)
@@ -180,8 +191,7 @@ def test_checkpoint_with_an_empty_buffer_loads(reach_env):
     """A run resumed from a checkpoint over ``checkpoint_buffer_max`` goes on with an empty
     buffer and, closed at once, writes an empty one: loading that for evaluation (bench,
     ``hybrid-nav eval``) gives the policy, not a crash."""
-    cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50,
-                updates_per_episode=3)
+    cfg = _tiny(SacHerConfig(), hidden=16, batch_size=32, learning_starts=50, updates_per_episode=3)
     layout = _layout(reach_env)
     a = SacHer(cfg, layout, np.random.default_rng(4))
     weights = a.state_dict()
@@ -204,8 +214,14 @@ def test_the_default_push_run_checkpoints_keep_its_whole_buffer():
     layout = [f"observation[{i}]" for i in range(4)] + [f"desired_goal[{i}]" for i in range(3)]
     cfg = _tiny(SacHerConfig(), hidden=8, checkpoint_buffer_max=10)
     a = SacHer(cfg, layout, np.random.default_rng(0))
-    batch = {"obs": np.ones((10, 4)), "goal": np.ones((10, 3)), "act": np.ones((10, 3)),
-             "rew": -np.ones((10, 1)), "next_obs": np.ones((10, 4)), "done": np.zeros((10, 1))}
+    batch = {
+        "obs": np.ones((10, 4)),
+        "goal": np.ones((10, 3)),
+        "act": np.ones((10, 3)),
+        "rew": -np.ones((10, 1)),
+        "next_obs": np.ones((10, 4)),
+        "done": np.zeros((10, 1)),
+    }
     a.buffer.add(batch)
     assert len(a.state_dict()["buffer.obs"]) == 10
     a.buffer.add(batch)
@@ -232,8 +248,9 @@ def test_short_training_learns_to_reach_a_nearby_goal(reach_env):
     env.max_steps = 10
     env.task.tolerance = 0.05
     try:
-        cfg = _tiny(SacHerConfig(), hidden=64, batch_size=64, learning_starts=100,
-                    updates_per_episode=40)
+        cfg = _tiny(
+            SacHerConfig(), hidden=64, batch_size=64, learning_starts=100, updates_per_episode=40
+        )
         learner = SacHer(cfg, _layout(env), np.random.default_rng(0))
         held_out = range(1000, 1006)
         before = _final_distance(learner, env, held_out)
@@ -257,17 +274,31 @@ def test_resumed_run_ends_with_the_same_metrics(tmp_path):
     sets = ["hidden=16", "batch_size=16", "learning_starts=20", "updates_per_episode=3"]
 
     def run(out, episodes, resume=False):
-        return train(TrainOptions(learner="sac_her", task="reach", out=out, episodes=episodes,
-                                  overrides=sets, resume=resume, eval_every=3, eval_episodes=1,
-                                  checkpoint_every=2, progress=False, max_episode_steps=10))
+        return train(
+            TrainOptions(
+                learner="sac_her",
+                task="reach",
+                out=out,
+                episodes=episodes,
+                overrides=sets,
+                resume=resume,
+                eval_every=3,
+                eval_episodes=1,
+                checkpoint_every=2,
+                progress=False,
+                max_episode_steps=10,
+            )
+        )
 
     run(tmp_path / "a", 3)
     run(tmp_path / "b", 2)
     run(tmp_path / "b", 3, resume=True)
 
     def rows(d):
-        return [{k: v for k, v in json.loads(line).items() if k != "wall_s"}
-                for line in (d / "metrics.jsonl").read_text().splitlines()]
+        return [
+            {k: v for k, v in json.loads(line).items() if k != "wall_s"}
+            for line in (d / "metrics.jsonl").read_text().splitlines()
+        ]
 
     assert rows(tmp_path / "a") == rows(tmp_path / "b")
     assert len(rows(tmp_path / "a")) == 3
@@ -281,7 +312,22 @@ def test_eval_reach_runs_the_shipped_sac_her_on_its_own_env(tmp_path):
     from hybrid_nav.cli import main
 
     out = tmp_path / "e.json"
-    assert main(["eval", "reach", "--controller", "sac_her", "--episodes", "2", "--seed",
-                 "12345", "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "reach",
+                "--controller",
+                "sac_her",
+                "--episodes",
+                "2",
+                "--seed",
+                "12345",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     res = json.loads(out.read_text())
     assert res["controller"] == "sac_her" and res["episodes"] == 2 and res["mean_steps"] == 50

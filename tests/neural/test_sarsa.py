@@ -62,9 +62,12 @@ def test_supervised_update_goes_towards_the_action_into_a_known_state():
 
 def test_one_hot_state_is_unique_per_bin():
     lrn = _learner()
-    seen = {lrn.state_index(_obs(g, math.radians(n), o))
-            for g in (0.01, 0.05, 0.1, 0.2, 0.4, 0.8) for n in (-20, -8, -4, 0, 4, 8, 20)
-            for o in (-0.2, -0.1, -0.04, 0.0, 0.04, 0.1, 0.2)}
+    seen = {
+        lrn.state_index(_obs(g, math.radians(n), o))
+        for g in (0.01, 0.05, 0.1, 0.2, 0.4, 0.8)
+        for n in (-20, -8, -4, 0, 4, 8, 20)
+        for o in (-0.2, -0.1, -0.04, 0.0, 0.04, 0.1, 0.2)
+    }
     assert len(seen) == 6 * 7 * 7
     assert lrn.state_index(_obs(bump=1.0, gap=0.0)) not in seen
     assert lrn.state_index(_obs(seen=0.0)) >= lrn.n_seen
@@ -106,8 +109,10 @@ def test_hysteresis_keeps_a_bin_until_the_reading_passes_its_edge_by_the_margin(
 def test_face_lost_has_states_of_its_own_by_landmark_bearing():
     lrn = _learner()
     found = lrn.state_index(_obs(gap=0.95, normal=0.0, offset=0.0))  # far, square, in line
-    lost = [np.array([2.0, 0.0, math.radians(b), 1.0, 0.0, 0.0], dtype=np.float32)
-            for b in (-40, -15, -5, 0, 5, 15, 40)]
+    lost = [
+        np.array([2.0, 0.0, math.radians(b), 1.0, 0.0, 0.0], dtype=np.float32)
+        for b in (-40, -15, -5, 0, 5, 15, 40)
+    ]
     idx = [lrn.state_index(o) for o in lost]
     unseen = lrn.state_index(np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float32))
     assert len(set(idx + [unseen])) == 8 == lrn.n_lost
@@ -117,8 +122,16 @@ def test_face_lost_has_states_of_its_own_by_landmark_bearing():
     assert g.sum() == 1.0 and g[idx[3]] == 1.0
 
 
-@pytest.mark.parametrize("obs", [_obs(), _obs(0.05, 0.05, -0.03), _obs(0.9, -0.4, 0.3),
-                                 _obs(seen=0.0), _obs(0.0, 0.01, 0.01, bump=1.0)])
+@pytest.mark.parametrize(
+    "obs",
+    [
+        _obs(),
+        _obs(0.05, 0.05, -0.03),
+        _obs(0.9, -0.4, 0.3),
+        _obs(seen=0.0),
+        _obs(0.0, 0.01, 0.01, bump=1.0),
+    ],
+)
 def test_gaussian_activation_is_normalised_and_peaks_at_the_active_state(obs):
     lrn = _learner(gaussian=True, sigma_bins=1.0)
     s = lrn.activation(obs)
@@ -141,16 +154,26 @@ def test_checkpoint_round_trip(tmp_path):
     lrn = _learner()
     lrn.W = np.random.default_rng(3).normal(size=lrn.W.shape)
     path = tmp_path / "sarsa.npz"
-    save_checkpoint(path, Checkpoint("sarsa", "dock", lrn.state_dict(), LAYOUT,
-                                     {"gamma": 0.9}, 0, {}, {"learner": lrn.extra_state()}))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            "sarsa",
+            "dock",
+            lrn.state_dict(),
+            LAYOUT,
+            {"gamma": 0.9},
+            0,
+            {},
+            {"learner": lrn.extra_state()},
+        ),
+    )
     ck = load_checkpoint(path, learner="sarsa", phase="dock", obs_layout=LAYOUT)
     other = _learner()
     other.load_state_dict(ck.weights)
     other.load_extra_state(ck.extra["learner"])
     np.testing.assert_array_equal(other.W, lrn.W)
     for obs in (_obs(), _obs(0.05, 0.1, 0.02), _obs(seen=0.0)):
-        np.testing.assert_array_equal(other.act(obs, explore=False),
-                                      lrn.act(obs, explore=False))
+        np.testing.assert_array_equal(other.act(obs, explore=False), lrn.act(obs, explore=False))
 
 
 class _NearTable:
@@ -165,8 +188,7 @@ class _NearTable:
     def reset(self, seed: int):
         rng = np.random.default_rng(seed)
         t, half = self.world.table, self.world.robot.geometry.base_length / 2
-        x, y = t.to_world(-t.depth / 2 - rng.uniform(0.10, 0.25) - half,
-                          rng.uniform(-0.03, 0.03))
+        x, y = t.to_world(-t.depth / 2 - rng.uniform(0.10, 0.25) - half, rng.uniform(-0.03, 0.03))
         yaw = t.yaw + math.radians(rng.uniform(-8.0, 8.0))
         return self.env.reset(seed=seed, options={"pose": (x, y, yaw)})
 
@@ -181,8 +203,7 @@ def test_short_training_run_learns():
     cfg = SarsaConfig(teacher_trials=6)  # supervised: six teacher trials, then its own
 
     def success(lrn):
-        return np.mean([lrn.run_episode(env, s, explore=False, learn=False).success
-                        for s in seeds])
+        return np.mean([lrn.run_episode(env, s, explore=False, learn=False).success for s in seeds])
 
     untrained = SarsaDocking(cfg, LAYOUT, np.random.default_rng(1))
     base = success(untrained)
@@ -199,17 +220,33 @@ def test_short_training_run_learns():
 def test_replay_memory_survives_a_checkpoint(tmp_path):
     lrn = _learner(replay_memory=2, gaussian=True)
     o1, o2, o3 = _obs(0.2, 0.05, 0.03), _obs(0.1, 0.02, 0.01), _obs(0.0, 0.0, 0.0, bump=1.0)
-    step = lambda o, a, r, o2, moved: (lrn.activation(o), a, r,  # noqa: E731
-                                       None if o2 is None else lrn.activation(o2), moved,
-                                       o.astype(float), None if o2 is None else o2.astype(float))
-    for trial in ([step(o1, 0, 0.0, o2, True), step(o2, 4, 1.0, None, True)],
-                  [step(o2, 1, 0.0, o3, True)], [step(o3, 2, -1.0, None, True)]):
+
+    def step(o, a, r, o2, moved):
+        return (
+            lrn.activation(o),
+            a,
+            r,
+            None if o2 is None else lrn.activation(o2),
+            moved,
+            o.astype(float),
+            None if o2 is None else o2.astype(float),
+        )
+
+    for trial in (
+        [step(o1, 0, 0.0, o2, True), step(o2, 4, 1.0, None, True)],
+        [step(o2, 1, 0.0, o3, True)],
+        [step(o3, 2, -1.0, None, True)],
+    ):
         lrn._trial = trial
         lrn.end_episode({})
     assert len(lrn.memory) == 2 and lrn.episodes_done == 3  # the oldest episode dropped
     path = tmp_path / "sarsa.npz"
-    save_checkpoint(path, Checkpoint("sarsa", "dock", lrn.state_dict(), LAYOUT, {}, 0, {},
-                                     {"learner": lrn.extra_state()}))
+    save_checkpoint(
+        path,
+        Checkpoint(
+            "sarsa", "dock", lrn.state_dict(), LAYOUT, {}, 0, {}, {"learner": lrn.extra_state()}
+        ),
+    )
     ck = load_checkpoint(path)
     other = _learner(replay_memory=2, gaussian=True)
     other.load_state_dict(ck.weights)
@@ -319,10 +356,18 @@ def test_training_is_deterministic_for_a_seed():
     runs = []
     # the second run acts with other acting-only fields (hysteresis, revisit schedule): they
     # do not touch learning, so the weights are the same
-    for acting in ({}, {"hysteresis_offset": 0.03, "hysteresis_normal_deg": 3.0,
-                        "revisit_free": 1, "revisit_decay": 0.1}):
-        lrn = SarsaDocking(SarsaConfig(teacher_trials=3, **acting), LAYOUT,
-                           np.random.default_rng(1))
+    for acting in (
+        {},
+        {
+            "hysteresis_offset": 0.03,
+            "hysteresis_normal_deg": 3.0,
+            "revisit_free": 1,
+            "revisit_decay": 0.1,
+        },
+    ):
+        lrn = SarsaDocking(
+            SarsaConfig(teacher_trials=3, **acting), LAYOUT, np.random.default_rng(1)
+        )
         lrn.pretrain(env)
         for ep in range(2):
             lrn.run_episode(env, 300 + ep)
@@ -352,9 +397,16 @@ def test_keep_best_exports_the_best_evaluated_weights_and_resumes_from_the_last(
     for k in range(3):  # as the trainer does: a training episode, then an evaluation
         lrn.run_episode(env, 300 + k)
         ws.append(lrn.W.copy())
-        rates.append(float(np.mean([lrn.run_episode(env, 900 + i, explore=False,
-                                                    learn=False).success
-                                    for i in range(4)])))
+        rates.append(
+            float(
+                np.mean(
+                    [
+                        lrn.run_episode(env, 900 + i, explore=False, learn=False).success
+                        for i in range(4)
+                    ]
+                )
+            )
+        )
     assert len(set(rates)) > 1, rates  # seeded: the evaluations differ
     best = max(k for k in range(3) if rates[k] == max(rates))
     weights, extra = lrn.state_dict(), lrn.extra_state()

@@ -62,8 +62,10 @@ def test_wrist_camera_finds_can_and_clutter(clutter_env):
     t = env.unwrapped.world.table
     cyl = base.to_base(np.array([*t.to_world(-t.depth / 2 + 0.06, -0.16), t.height]))
     cyls = [b for b in scene.obstacles if b.shape == "cylinder"]
-    assert any(np.linalg.norm(b.centre[:2] - cyl[:2]) < 0.01 and abs(b.size[0] - 0.06) < 0.015
-               for b in cyls), [(b.centre, b.size) for b in cyls]
+    assert any(
+        np.linalg.norm(b.centre[:2] - cyl[:2]) < 0.01 and abs(b.size[0] - 0.06) < 0.015
+        for b in cyls
+    ), [(b.centre, b.size) for b in cyls]
     # and something covers the wall behind the can
     wall = base.to_base(np.array([*t.to_world(-t.depth / 2 + 0.33, 0.05), t.height]))
     assert any(np.linalg.norm(b.centre[:2] - wall[:2]) < 0.16 for b in scene.obstacles)
@@ -93,20 +95,33 @@ def test_urdf_motor_limits(clutter_env):
     assert robot.finger_effort == 20.0
 
 
-@pytest.mark.parametrize("clutter, expected", [
-    ("[{offset: [0.7, 0.0], size: [0.05, 0.05, 0.1]}]", "world.clutter[0].offset (line"),
-    ("[{offset: [0.15, 0.02], size: [0.05, 0.05, 0.1]}]", "not to overlap the can"),
-    ("[{offset: [0.15, 0.39], size: [0.05, 0.05, 0.1]}]", "on the table top"),
-    ("[{offset: [0.02, -0.2], size: [0.06, 0.06, 0.1], shape: cylinder}]", "on the table top"),
-    ("[{offset: [0.3, 0.0], size: [0.05, 0.05, 0.1]}, {offset: [0.32, 0.02], "
-     "size: [0.05, 0.05, 0.1]}]", "world.clutter[1].offset"),
-    ("[{offset: [0.15, 0.3], size: [0.05, 0.05, 0.1], shape: sphere}]", "world.clutter[0].shape"),
-    ("[{offset: [0.15, 0.3], size: [0.05, 0.0, 0.1]}]", "world.clutter[0].size"),
-])
+@pytest.mark.parametrize(
+    "clutter, expected",
+    [
+        ("[{offset: [0.7, 0.0], size: [0.05, 0.05, 0.1]}]", "world.clutter[0].offset (line"),
+        ("[{offset: [0.15, 0.02], size: [0.05, 0.05, 0.1]}]", "not to overlap the can"),
+        ("[{offset: [0.15, 0.39], size: [0.05, 0.05, 0.1]}]", "on the table top"),
+        ("[{offset: [0.02, -0.2], size: [0.06, 0.06, 0.1], shape: cylinder}]", "on the table top"),
+        (
+            "[{offset: [0.3, 0.0], size: [0.05, 0.05, 0.1]}, {offset: [0.32, 0.02], "
+            "size: [0.05, 0.05, 0.1]}]",
+            "world.clutter[1].offset",
+        ),
+        (
+            "[{offset: [0.15, 0.3], size: [0.05, 0.05, 0.1], shape: sphere}]",
+            "world.clutter[0].shape",
+        ),
+        ("[{offset: [0.15, 0.3], size: [0.05, 0.0, 0.1]}]", "world.clutter[0].size"),
+    ],
+)
 def test_bad_clutter_is_one_line_exit_2(tmp_path, clutter, expected):
     f = tmp_path / "bad.yaml"
     f.write_text(f"name: bad\nworld:\n  can: {{offset: [0.15, 0.0]}}\n  clutter: {clutter}\n")
-    r = subprocess.run([sys.executable, "-m", "hybrid_nav.cli", "validate", str(f)],
-                       capture_output=True, text=True, cwd=ROOT)
+    r = subprocess.run(
+        [sys.executable, "-m", "hybrid_nav.cli", "validate", str(f)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert r.returncode == 2, r.stderr
     assert expected in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

@@ -17,10 +17,17 @@ from tests.helpers import ROOT
 
 
 def scene(shape: str, size: list[float]) -> World:
-    spec = parse_scenario({"world": {
-        "table": {"position": [2.0, 0.0]}, "landmark": {"colour": "red"},
-        "distractors": [{"position": [0.0, 1.5], "colour": "red", "shape": shape,
-                         "size": size}]}})
+    spec = parse_scenario(
+        {
+            "world": {
+                "table": {"position": [2.0, 0.0]},
+                "landmark": {"colour": "red"},
+                "distractors": [
+                    {"position": [0.0, 1.5], "colour": "red", "shape": shape, "size": size}
+                ],
+            }
+        }
+    )
     return World(spec.world)
 
 
@@ -29,9 +36,10 @@ def colour_only(det: LandmarkDetector) -> LandmarkDetector:
     return LandmarkDetector(cfg, det.camera)
 
 
-@pytest.mark.parametrize(("shape", "size"), [("sphere", [0.5, 0.5, 0.5]),
-                                             ("cylinder", [0.4, 0.4, 0.6]),
-                                             ("box", [0.4, 0.4, 0.5])])
+@pytest.mark.parametrize(
+    ("shape", "size"),
+    [("sphere", [0.5, 0.5, 0.5]), ("cylinder", [0.4, 0.4, 0.6]), ("box", [0.4, 0.4, 0.5])],
+)
 def test_same_colour_other_shape_is_rejected_and_the_plate_accepted(shape, size):
     with scene(shape, size) as w:
         sensors = NavSensors(w)
@@ -48,8 +56,7 @@ def test_same_colour_other_shape_is_rejected_and_the_plate_accepted(shape, size)
         assert len(found) == 1  # the distractor is not plate-like at all
         # behind the table's hood only the distractor is in view: nothing is reported
         w.robot.reset_pose(2.5, 1.7, math.pi)
-        assert not (sensors.omni.render(segmentation=True).segmentation
-                    == w.bodies.landmark).any()
+        assert not (sensors.omni.render(segmentation=True).segmentation == w.bodies.landmark).any()
         rgb = sensors.omni.render().rgb
         assert colour_only(sensors.detector).detect(rgb).in_sight
         assert not sensors.detector.detect(rgb).in_sight
@@ -80,8 +87,24 @@ def test_perceive_on_same_colour_shapes_reports_absent_frames(tmp_path):
 
     shapes = ROOT / "scenarios" / "shapes.yaml"
     out = tmp_path / "perc"
-    assert main(["perceive", str(shapes), "--samples", "12", "--seed", "3", "--out", str(out),
-                 "--no-progress", "--examples", "0"]) == 0
+    assert (
+        main(
+            [
+                "perceive",
+                str(shapes),
+                "--samples",
+                "12",
+                "--seed",
+                "3",
+                "--out",
+                str(out),
+                "--no-progress",
+                "--examples",
+                "0",
+            ]
+        )
+        == 0
+    )
     data = json.loads((out / "perception.json").read_text())
     assert data["absent_samples"] + data["positives_all"] == 12
     assert data["absent_detections"] == 0 and data["absent_correct_rejection"] in (1.0, None)

@@ -311,6 +311,7 @@ def test_a_sliver_far_shorter_than_a_plate_at_its_range_is_rejected(range_m: flo
     paint(img, gen, cfg.colour, 100, 12, row - 1, 3)
     sliver = det.detect(finish(img, gen))
     assert not sliver.in_sight
-    off = LandmarkDetector(DetectorConfig(colour=NAMED_COLOURS["red"], min_edge_ratio=0.0,
-                                          min_size_ratio=0.0), PANO)
+    off = LandmarkDetector(
+        DetectorConfig(colour=NAMED_COLOURS["red"], min_edge_ratio=0.0, min_size_ratio=0.0), PANO
+    )
     assert off.detect(finish(img, np.random.default_rng(3))).in_sight  # colour and shape alone

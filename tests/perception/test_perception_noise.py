@@ -33,9 +33,8 @@ def cols(width_m: float, r: float, centre: float = CENTRE_COL) -> tuple[int, int
     return int(round(centre - half)), int(round(centre + half))
 
 
-def fill(img: np.ndarray, r0: float, r1: float, c0: int, c1: int, rgb: tuple,
-         shade: float) -> None:
-    img[int(round(r0)):int(round(r1)), c0:c1] = np.asarray(rgb) * 255.0 * shade
+def fill(img: np.ndarray, r0: float, r1: float, c0: int, c1: int, rgb: tuple, shade: float) -> None:
+    img[int(round(r0)) : int(round(r1)), c0:c1] = np.asarray(rgb) * 255.0 * shade
 
 
 def scene(thing: str = "plate", occlusion: str = "none") -> np.ndarray:
@@ -58,7 +57,7 @@ def scene(thing: str = "plate", occlusion: str = "none") -> np.ndarray:
     if thing == "plate":
         fill(img, top, bot, p0, p1, red, 0.85)
     elif thing == "disc":  # a sphere 0.5 m across on the floor beside the table, 1.6 m away
-        rr, cc = np.mgrid[:PANO.height, :PANO.width]
+        rr, cc = np.mgrid[: PANO.height, : PANO.width]
         d0, d1 = cols(0.5, 1.6, CENTRE_COL - 40)
         dtop, dbot = row(0.5, 1.6), row(0.0, 1.6)
         cy, cx, ry, rx = (dtop + dbot) / 2, (d0 + d1 - 1) / 2, (dbot - dtop) / 2, (d1 - d0) / 2
@@ -68,12 +67,20 @@ def scene(thing: str = "plate", occlusion: str = "none") -> np.ndarray:
         fill(img, top, row(0.0, RANGE), b0, b1, red, 0.85)
     if occlusion == "side":  # a tall box on the table in front of the plate's right half
         near = RANGE - 0.25
-        fill(img, row(CENTRE_Z + PLATE_H / 2 + 0.05, near), row(TABLE_Z, near),
-             (p0 + p1) // 2, p1 + 1, CLUTTER, 0.8)
+        fill(
+            img,
+            row(CENTRE_Z + PLATE_H / 2 + 0.05, near),
+            row(TABLE_Z, near),
+            (p0 + p1) // 2,
+            p1 + 1,
+            CLUTTER,
+            0.8,
+        )
     elif occlusion == "bottom":  # a lower box hiding the middle of the plate's bottom
         near, w = RANGE - 0.25, p1 - p0
-        fill(img, top + 0.4 * (bot - top), row(TABLE_Z, near), p0 + w // 4, p1 - w // 4,
-             CLUTTER, 0.8)
+        fill(
+            img, top + 0.4 * (bot - top), row(TABLE_Z, near), p0 + w // 4, p1 - w // 4, CLUTTER, 0.8
+        )
     return img
 
 
@@ -83,8 +90,13 @@ def noisy(img: np.ndarray, sigma: float, seed: int) -> np.ndarray:
 
 
 def detector() -> LandmarkDetector:
-    cfg = DetectorConfig(colour=NAMED_COLOURS["red"], landmark_height_m=PLATE_H,
-                         landmark_centre_z_m=CENTRE_Z, camera_z_m=CAM_Z, support_rgb=TABLE)
+    cfg = DetectorConfig(
+        colour=NAMED_COLOURS["red"],
+        landmark_height_m=PLATE_H,
+        landmark_centre_z_m=CENTRE_Z,
+        camera_z_m=CAM_Z,
+        support_rgb=TABLE,
+    )
     return LandmarkDetector(cfg, PANO)
 
 

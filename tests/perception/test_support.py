@@ -39,11 +39,19 @@ def cols(width_m: float, r: float, centre: float = CENTRE_COL) -> tuple[int, int
     return int(round(centre - half)), int(round(centre + half))
 
 
-def fill(img: np.ndarray, z0: float, z1: float, r: float, c: tuple[int, int], rgb: tuple,
-         shade: float, r1: float | None = None) -> None:
+def fill(
+    img: np.ndarray,
+    z0: float,
+    z1: float,
+    r: float,
+    c: tuple[int, int],
+    rgb: tuple,
+    shade: float,
+    r1: float | None = None,
+) -> None:
     """Paint heights ``z0 > z1`` at range ``r`` (the lower one at ``r1`` if given)."""
     a, b = row(z0, r), row(z1, r if r1 is None else r1)
-    img[int(round(a)):int(round(b)), c[0]:c[1]] = np.asarray(rgb) * 255.0 * shade
+    img[int(round(a)) : int(round(b)), c[0] : c[1]] = np.asarray(rgb) * 255.0 * shade
 
 
 def room() -> np.ndarray:
@@ -102,8 +110,13 @@ def noisy(img: np.ndarray, sigma: float, seed: int) -> np.ndarray:
 
 
 def detector() -> LandmarkDetector:
-    cfg = DetectorConfig(colour=RED, landmark_height_m=PLATE_H, landmark_centre_z_m=CENTRE_Z,
-                         camera_z_m=CAM_Z, support_rgb=TABLE)
+    cfg = DetectorConfig(
+        colour=RED,
+        landmark_height_m=PLATE_H,
+        landmark_centre_z_m=CENTRE_Z,
+        camera_z_m=CAM_Z,
+        support_rgb=TABLE,
+    )
     return LandmarkDetector(cfg, PANO)
 
 
@@ -146,9 +159,11 @@ def test_the_scenes_are_what_they_say():
     c = CENTRE_COL
     bottom = int(np.flatnonzero(is_red(img)[:, c]).max())
     floor = np.asarray(FLOOR) * 255 * 0.8
-    assert (np.abs(img[bottom + 1:bottom + 4, c] - floor).sum(axis=1) < 1).all()
+    assert (np.abs(img[bottom + 1 : bottom + 4, c] - floor).sum(axis=1) < 1).all()
     img = far_plate()
     bottom = int(np.flatnonzero(is_red(img)[:, c]).max())
-    tab = [np.abs(img[r, c] / img[r, c].sum() - np.asarray(TABLE) / sum(TABLE)).max() < 0.01
-           for r in range(bottom + 1, PANO.height)]
+    tab = [
+        np.abs(img[r, c] / img[r, c].sum() - np.asarray(TABLE) / sum(TABLE)).max() < 0.01
+        for r in range(bottom + 1, PANO.height)
+    ]
     assert sum(tab[:6]) == 3

@@ -109,8 +109,17 @@ def test_planned_path_is_collision_free(docked_world):
         # a goal that needs a real plan: from the pre-grasp pose over to the other side
         goal = np.array([1.2, 0.4, 0.3, -1.6, 0.0, 2.0, 0.785])
         assert checker.is_valid(goal)
-        res = plan_rrt_connect(plan.q_pregrasp, goal, kin.lower, kin.upper, checker.is_valid,
-                               rng_seed=7, time_limit=2.0, resolution=0.02, try_direct=False)
+        res = plan_rrt_connect(
+            plan.q_pregrasp,
+            goal,
+            kin.lower,
+            kin.upper,
+            checker.is_valid,
+            rng_seed=7,
+            time_limit=2.0,
+            resolution=0.02,
+            try_direct=False,
+        )
         assert res.success and len(res.path) >= 2
         np.testing.assert_allclose(res.path[0], plan.q_pregrasp)
         np.testing.assert_allclose(res.path[-1], goal)
@@ -118,8 +127,7 @@ def test_planned_path_is_collision_free(docked_world):
         assert all(exact.is_valid(q) for q in dense)
         # and the executed reference of the grasp plan (free move only: the can is grasped)
         n_move = int(np.argmax(plan.gripper < 0))
-        assert all(exact.is_valid(q, can_margin=None) for q in densify(plan.q_ref[:n_move],
-                                                                          0.005))
+        assert all(exact.is_valid(q, can_margin=None) for q in densify(plan.q_ref[:n_move], 0.005))
     checker.remove()
     exact.remove()
 
@@ -129,8 +137,18 @@ def test_plan_reproducible(docked_world):
     kin = arm_kinematics(docked_world.robot.urdf_path)
     goal = np.array([1.2, 0.4, 0.3, -1.6, 0.0, 2.0, 0.785])
     with checker.preserved_state():
-        a, b = (plan_rrt_connect(ARM_STOW, goal, kin.lower, kin.upper, checker.is_valid,
-                                 rng_seed=11, try_direct=False) for _ in range(2))
+        a, b = (
+            plan_rrt_connect(
+                ARM_STOW,
+                goal,
+                kin.lower,
+                kin.upper,
+                checker.is_valid,
+                rng_seed=11,
+                try_direct=False,
+            )
+            for _ in range(2)
+        )
     assert a.success and b.success
     np.testing.assert_allclose(a.path, b.path)
     checker.remove()
@@ -214,10 +232,17 @@ def test_sac_her_trains_on_reach():
     register_arm_envs()
     register_arm_envs()  # idempotent
     env = gym.make("hybrid_nav/Reach-v0")
-    model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
-                replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
-                learning_starts=100, batch_size=64, seed=0, device="cpu",
-                policy_kwargs={"net_arch": [64, 64]})
+    model = SAC(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        learning_starts=100,
+        batch_size=64,
+        seed=0,
+        device="cpu",
+        policy_kwargs={"net_arch": [64, 64]},
+    )
     try:
         model.learn(total_timesteps=200)
         assert model.replay_buffer.size() > 0

@@ -50,8 +50,9 @@ def test_free_move_keeps_out_of_what_the_look_did_not_see(env):
         hits = 0
         for q in free:
             checker.set_arm(q)
-            hits += any(p.getClosestPoints(robot.body, b, 0.0, physicsClientId=robot.client)
-                        for b in hood)
+            hits += any(
+                p.getClosestPoints(robot.body, b, 0.0, physicsClientId=robot.client) for b in hood
+            )
     assert hits == 0
     # without the test (and taking the first trajectory, however long) it goes through
     off = make_controller("grasp", "ik", occlusion_tolerance_m=0.0, max_trajectory_seconds=1e3)
@@ -60,8 +61,9 @@ def test_free_move_keeps_out_of_what_the_look_did_not_see(env):
         through = 0
         for q in off.plan.q_ref[: off.plan.approach_start]:
             checker.set_arm(q)
-            through += any(p.getClosestPoints(robot.body, b, 0.0,
-                                              physicsClientId=robot.client) for b in hood)
+            through += any(
+                p.getClosestPoints(robot.body, b, 0.0, physicsClientId=robot.client) for b in hood
+            )
     assert through > 0
     info, _ = run_episode(env, ctrl, 9123)
     assert info["is_success"]

@@ -28,9 +28,19 @@ def dense_valid(path: np.ndarray, step: float = 0.001) -> bool:
 def test_lazy_plan_never_crosses_a_thin_wall():
     repairs = 0
     for seed in range(6):
-        res = plan_rrt_connect(START, GOAL, LOWER, UPPER, thin_wall, rng_seed=seed,
-                               resolution=0.004, coarse_resolution=0.3, simplify_steps=4,
-                               simplify_rounds=2, stretch=1.1)
+        res = plan_rrt_connect(
+            START,
+            GOAL,
+            LOWER,
+            UPPER,
+            thin_wall,
+            rng_seed=seed,
+            resolution=0.004,
+            coarse_resolution=0.3,
+            simplify_steps=4,
+            simplify_rounds=2,
+            stretch=1.1,
+        )
         assert res.success, res.message
         np.testing.assert_allclose(res.path[0], START)
         np.testing.assert_allclose(res.path[-1], GOAL)
@@ -48,9 +58,20 @@ def test_coarse_checking_costs_fewer_checks():
         return not (abs(q[0]) < 0.15 and q[1] < 0.6)
 
     def total(coarse: float) -> int:
-        return sum(plan_rrt_connect(START, GOAL, LOWER, UPPER, thick_wall, rng_seed=s,
-                                    resolution=0.004, coarse_resolution=coarse,
-                                    simplify_steps=4).checks for s in range(4))
+        return sum(
+            plan_rrt_connect(
+                START,
+                GOAL,
+                LOWER,
+                UPPER,
+                thick_wall,
+                rng_seed=s,
+                resolution=0.004,
+                coarse_resolution=coarse,
+                simplify_steps=4,
+            ).checks
+            for s in range(4)
+        )
 
     assert total(0.04) < 0.5 * total(0.0)
 
@@ -59,8 +80,17 @@ def test_check_budget_ends_an_impossible_query():
     def boxed_in(q: np.ndarray) -> bool:  # the goal sits in a closed ring
         return not (0.15 < np.linalg.norm(q - GOAL) < 0.2)
 
-    res = plan_rrt_connect(START, GOAL, LOWER, UPPER, boxed_in, rng_seed=3, time_limit=30.0,
-                           resolution=0.01, max_checks=2000)
+    res = plan_rrt_connect(
+        START,
+        GOAL,
+        LOWER,
+        UPPER,
+        boxed_in,
+        rng_seed=3,
+        time_limit=30.0,
+        resolution=0.01,
+        max_checks=2000,
+    )
     assert not res.success
     assert "2000 checks" in res.message
     assert res.checks < 2000 + 500  # stops soon after the budget (one extension's checks)

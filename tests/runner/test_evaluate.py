@@ -16,10 +16,15 @@ def _learner() -> GaussianActorCritic:
     from hybrid_nav.neural.base import config_from_dict
     from hybrid_nav.neural.configs.gaussian_ac import GaussianACConfig
 
-    ck = load_checkpoint(shipped_checkpoint("gaussian_ac", "pointmass"), learner="gaussian_ac",
-                         phase="pointmass", obs_layout=PointMassEnv.obs_layout)
-    agent = GaussianActorCritic(config_from_dict(GaussianACConfig, ck.config), ck.obs_layout,
-                                np.random.default_rng(0))
+    ck = load_checkpoint(
+        shipped_checkpoint("gaussian_ac", "pointmass"),
+        learner="gaussian_ac",
+        phase="pointmass",
+        obs_layout=PointMassEnv.obs_layout,
+    )
+    agent = GaussianActorCritic(
+        config_from_dict(GaussianACConfig, ck.config), ck.obs_layout, np.random.default_rng(0)
+    )
     agent.load_state_dict(ck.weights)
     return agent
 
@@ -35,15 +40,25 @@ def test_a_learner_episode_is_its_run_episode_with_the_last_info():
 
 def test_the_summary_of_both_paths_has_the_same_keys():
     learned = evaluate("pointmass", "gaussian_ac", 3, 10, progress=False)
-    eps = run_episodes(lambda s: learner_episode(_learner(), PointMassEnv(), s), [10, 11, 12],
-                       "x", progress=False)
+    eps = run_episodes(
+        lambda s: learner_episode(_learner(), PointMassEnv(), s), [10, 11, 12], "x", progress=False
+    )
     again = summary("pointmass", "gaussian_ac", 10, learned["checkpoint"], eps, 0.0)
     strip = {"wall_seconds"}
     assert {k: v for k, v in learned.items() if k not in strip} == {
-        k: v for k, v in again.items() if k not in strip}
+        k: v for k, v in again.items() if k not in strip
+    }
     assert {"success_rate", "mean_steps", "mean_return", "episodes"} <= set(learned)
     empty = summary("dock", "scripted", 0, None, [], 0.0, {"ik_solve_rate": 1.0})
     assert empty["success_rate"] == 0.0 and empty["ik_solve_rate"] == 1.0
-    one = Episode(seed=1, steps=4, ret=2.0, success=True, terminated=True,
-                  info={"distance_m": 0.25}, wall_s=0.0, cpu_s=0.0)
+    one = Episode(
+        seed=1,
+        steps=4,
+        ret=2.0,
+        success=True,
+        terminated=True,
+        info={"distance_m": 0.25},
+        wall_s=0.0,
+        cpu_s=0.0,
+    )
     assert summary("dock", "scripted", 1, None, [one, one], 1.0)["mean_final_distance_m"] == 0.25

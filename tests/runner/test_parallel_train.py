@@ -20,28 +20,55 @@ from hybrid_nav.neural.checkpoint import load_checkpoint
 from hybrid_nav.neural.train import TrainOptions, in_process_collector, train
 
 TINY = {
-    "sac_reach": dict(learner="sac_her", task="reach", episodes=4, eval_every=2,
-                      eval_episodes=1, checkpoint_every=2, max_episode_steps=10,
-                      overrides=["hidden=16", "batch_size=16", "learning_starts=20",
-                                 "updates_per_episode=3"]),
-    "sac_push": dict(learner="sac_her", task="push", episodes=3, eval_every=3,
-                     eval_episodes=1, checkpoint_every=3, max_episode_steps=10,
-                     overrides=["hidden=16", "batch_size=16", "learning_starts=10",
-                                "updates_per_episode=3"]),
-    "cacla_reach": dict(learner="cacla", task="reach", episodes=3, eval_every=3,
-                        eval_episodes=1, checkpoint_every=3, max_episode_steps=20,
-                        overrides=["hidden=16", "batch_size=8", "pretrain_trials=2"]),
-    "cacla_reach_2agents": dict(learner="cacla", task="reach", episodes=2, eval_every=2,
-                                eval_episodes=1, checkpoint_every=2, max_episode_steps=20,
-                                overrides=["hidden=16", "batch_size=8", "pretrain_trials=2",
-                                           "agents=2"]),
+    "sac_reach": dict(
+        learner="sac_her",
+        task="reach",
+        episodes=4,
+        eval_every=2,
+        eval_episodes=1,
+        checkpoint_every=2,
+        max_episode_steps=10,
+        overrides=["hidden=16", "batch_size=16", "learning_starts=20", "updates_per_episode=3"],
+    ),
+    "sac_push": dict(
+        learner="sac_her",
+        task="push",
+        episodes=3,
+        eval_every=3,
+        eval_episodes=1,
+        checkpoint_every=3,
+        max_episode_steps=10,
+        overrides=["hidden=16", "batch_size=16", "learning_starts=10", "updates_per_episode=3"],
+    ),
+    "cacla_reach": dict(
+        learner="cacla",
+        task="reach",
+        episodes=3,
+        eval_every=3,
+        eval_episodes=1,
+        checkpoint_every=3,
+        max_episode_steps=20,
+        overrides=["hidden=16", "batch_size=8", "pretrain_trials=2"],
+    ),
+    "cacla_reach_2agents": dict(
+        learner="cacla",
+        task="reach",
+        episodes=2,
+        eval_every=2,
+        eval_episodes=1,
+        checkpoint_every=2,
+        max_episode_steps=20,
+        overrides=["hidden=16", "batch_size=8", "pretrain_trials=2", "agents=2"],
+    ),
 }
 """Short seeded runs (seed 0) of the learners that train with workers."""
 
-BEFORE = {"sac_reach": "a4ce13f5b3534f150d6a2ec78d3cad8a",
-          "sac_push": "0bc67a04f7972936d1f932eb86329f37",
-          "cacla_reach": "319773cccc1e6e5a7efd371b1557f515",
-          "cacla_reach_2agents": "add544f05d493993c90c0e760d78c42b"}
+BEFORE = {
+    "sac_reach": "a4ce13f5b3534f150d6a2ec78d3cad8a",
+    "sac_push": "0bc67a04f7972936d1f932eb86329f37",
+    "cacla_reach": "319773cccc1e6e5a7efd371b1557f515",
+    "cacla_reach_2agents": "add544f05d493993c90c0e760d78c42b",
+}
 """:func:`run_digest` of the :data:`TINY` runs made with the trainer and learners of commit
 6f017d8, before ``--workers`` existed (torch 2.13.0 on this machine's CPU; a float that
 differs by one ulp changes a digest)."""
@@ -65,8 +92,10 @@ def run_digest(out: Path) -> str:
 
 
 def _rows(out: Path, name: str = "metrics.jsonl") -> list[dict]:
-    return [{k: v for k, v in json.loads(line).items() if k != "wall_s"}
-            for line in (out / name).read_text().splitlines()]
+    return [
+        {k: v for k, v in json.loads(line).items() if k != "wall_s"}
+        for line in (out / name).read_text().splitlines()
+    ]
 
 
 def _run(out: Path, name: str, workers: int = 1, **kw) -> Path:
@@ -76,10 +105,15 @@ def _run(out: Path, name: str, workers: int = 1, **kw) -> Path:
     return out
 
 
-@pytest.mark.parametrize("name", ["cacla_reach",
-                                  pytest.param("sac_push", marks=pytest.mark.slow),
-                                  pytest.param("sac_reach", marks=pytest.mark.slow),
-                                  pytest.param("cacla_reach_2agents", marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "cacla_reach",
+        pytest.param("sac_push", marks=pytest.mark.slow),
+        pytest.param("sac_reach", marks=pytest.mark.slow),
+        pytest.param("cacla_reach_2agents", marks=pytest.mark.slow),
+    ],
+)
 def test_workers_1_is_the_run_before_workers_bit_for_bit(name: str, tmp_path: Path):
     """The default (one process) gives the checkpoint arrays, learner state and metrics of
     the code before ``--workers`` (stored digests), now that the learners' episodes go
@@ -91,10 +125,27 @@ def test_cli_workers_1_trains_in_process_without_a_collector(tmp_path: Path, mon
     import hybrid_nav.neural.train as train_mod
 
     seen: list = []
-    monkeypatch.setattr(train_mod, "train", lambda opts: seen.append(opts) or {
-        "episodes": 0, "steps": 0, "wall_s": 0.0, "eval": None})
-    assert main(["train", "cacla", "--task", "reach", "--out", str(tmp_path / "a"),
-                 "--workers", "1", "--quiet"]) == 0
+    monkeypatch.setattr(
+        train_mod,
+        "train",
+        lambda opts: seen.append(opts) or {"episodes": 0, "steps": 0, "wall_s": 0.0, "eval": None},
+    )
+    assert (
+        main(
+            [
+                "train",
+                "cacla",
+                "--task",
+                "reach",
+                "--out",
+                str(tmp_path / "a"),
+                "--workers",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert seen and seen[0].collector is None
 
 
@@ -106,7 +157,7 @@ def test_workers_2_schedule_is_reproducible_and_its_own(tmp_path: Path):
     b = run_digest(_run(tmp_path / "b", "cacla_reach", workers=2))
     assert a == b != BEFORE["cacla_reach"]
     assert [r["episode"] for r in _rows(tmp_path / "a")] == [0, 1, 2]
-    assert ((tmp_path / "a" / "config.yaml").read_text().count("workers: 2") == 1)
+    assert (tmp_path / "a" / "config.yaml").read_text().count("workers: 2") == 1
 
 
 @pytest.mark.slow
@@ -135,16 +186,31 @@ def test_sac_her_workers_2_learns_to_reach(tmp_path: Path):
     from hybrid_nav.tasks import make_env
 
     out = tmp_path / "r"
-    train(TrainOptions(learner="sac_her", task="reach", out=out, episodes=60, eval_every=60,
-                       eval_episodes=1, max_episode_steps=10, progress=False,
-                       overrides=["hidden=64", "batch_size=64", "learning_starts=100",
-                                  "updates_per_episode=40"],
-                       collector=in_process_collector(2)))
+    train(
+        TrainOptions(
+            learner="sac_her",
+            task="reach",
+            out=out,
+            episodes=60,
+            eval_every=60,
+            eval_episodes=1,
+            max_episode_steps=10,
+            progress=False,
+            overrides=[
+                "hidden=64",
+                "batch_size=64",
+                "learning_starts=100",
+                "updates_per_episode=40",
+            ],
+            collector=in_process_collector(2),
+        )
+    )
     ck = load_checkpoint(out / "checkpoint.npz")
     env = make_env("reach", env_id="hybrid_nav/ReachEE-v0", max_steps=10)
     cfg = config_from_dict(SacHerConfig, ck.config)
-    untrained = SacHer(cfg, obs_layout_of(env), np.random.default_rng(
-        np.random.SeedSequence([0, 7])))
+    untrained = SacHer(
+        cfg, obs_layout_of(env), np.random.default_rng(np.random.SeedSequence([0, 7]))
+    )
     trained = SacHer(cfg, obs_layout_of(env), np.random.default_rng(0))
     trained.load_state_dict(ck.weights)
     seeds = [episode_seed(0, EVAL_SEED_OFFSET + 100 + i) for i in range(6)]
@@ -175,11 +241,26 @@ def test_bad_workers_and_addresses_are_one_line_exit_2(tmp_path: Path, capsys):
         err = capsys.readouterr().err.strip()
         assert err.startswith("hybrid-nav: error: ") and msg in err and "\n" not in err, err
     for learner, task, sets, msg in (
-            ("actor_critic", "approach", [], "learns from each step"),
-            ("cacla", "reach", ["--set", "agents=2"], "not both"),
-            ("cacla", "reach", ["--set", "buffer=false"], "buffer=true")):
-        assert main(["train", learner, "--task", task, "--out", str(tmp_path / learner),
-                     "--workers", "2", *sets]) == 2
+        ("actor_critic", "approach", [], "learns from each step"),
+        ("cacla", "reach", ["--set", "agents=2"], "not both"),
+        ("cacla", "reach", ["--set", "buffer=false"], "buffer=true"),
+    ):
+        assert (
+            main(
+                [
+                    "train",
+                    learner,
+                    "--task",
+                    task,
+                    "--out",
+                    str(tmp_path / learner),
+                    "--workers",
+                    "2",
+                    *sets,
+                ]
+            )
+            == 2
+        )
         err = capsys.readouterr().err.strip()
         assert msg in err and "\n" not in err, err
         assert not (tmp_path / learner).exists()
@@ -195,15 +276,27 @@ def test_ray_workers_2_equals_the_in_process_schedule(tmp_path: Path):
         pytest.skip("needs unshare, ip and the right to make namespaces")
     sets = " ".join(f"--set {s}" for s in TINY["sac_reach"]["overrides"])
     out = tmp_path / "ray"
-    proc = isolated(f"{sys.executable} -m hybrid_nav.cli train sac_her --task reach --out {out} "
-                    f"--episodes 4 --eval-every 2 --eval-episodes 1 --checkpoint-every 2 "
-                    f"{sets} --workers 2 --quiet")
+    proc = isolated(
+        f"{sys.executable} -m hybrid_nav.cli train sac_her --task reach --out {out} "
+        f"--episodes 4 --eval-every 2 --eval-episodes 1 --checkpoint-every 2 "
+        f"{sets} --workers 2 --quiet"
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     ref = tmp_path / "ref"
-    train(TrainOptions(learner="sac_her", task="reach", out=ref, episodes=4, eval_every=2,
-                       eval_episodes=1, checkpoint_every=2, progress=False,
-                       overrides=TINY["sac_reach"]["overrides"],
-                       collector=in_process_collector(2)))
+    train(
+        TrainOptions(
+            learner="sac_her",
+            task="reach",
+            out=ref,
+            episodes=4,
+            eval_every=2,
+            eval_episodes=1,
+            checkpoint_every=2,
+            progress=False,
+            overrides=TINY["sac_reach"]["overrides"],
+            collector=in_process_collector(2),
+        )
+    )
     assert run_digest(out) == run_digest(ref)
 
 

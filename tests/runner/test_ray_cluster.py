@@ -53,12 +53,17 @@ def test_two_node_cluster_runs_a_sweep_on_both_nodes(tmp_path: Path, short_tmp: 
     scen = tmp_path / "short.yaml"
     scen.write_text(SCENARIO.replace("max_sim_seconds: 4", "max_sim_seconds: 3"))
     spec = tmp_path / "spec.yaml"
-    spec.write_text(f"scenario: {scen}\ngrid:\n  world.robot.noise.image: [0, 4]\n"
-                    f"seeds: [0, 1, 2]\nepisodes: 1\n")
+    spec.write_text(
+        f"scenario: {scen}\ngrid:\n  world.robot.noise.image: [0, 4]\n"
+        f"seeds: [0, 1, 2]\nepisodes: 1\n"
+    )
     out = tmp_path / "out"
-    script = _cluster_script(short_tmp, f"{sys.executable} -m hybrid_nav.cli sweep {spec} "
-                                       f"--address 127.0.0.1:6390 --workers 2 --out {out} "
-                                       f"--quiet")
+    script = _cluster_script(
+        short_tmp,
+        f"{sys.executable} -m hybrid_nav.cli sweep {spec} "
+        f"--address 127.0.0.1:6390 --workers 2 --out {out} "
+        f"--quiet",
+    )
     proc = isolated(script, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
     doc = json.loads((out / "sweep.json").read_text())

@@ -72,8 +72,20 @@ def test_replay_reports_differences(run_dir: Path, tmp_path: Path) -> None:
 
 
 def test_counterfactual_from_tick(run_dir: Path, capsys: pytest.CaptureFixture) -> None:
-    code = main(["replay", str(run_dir), "--episode", "1", "--from-tick", "40",
-                 "--set", "controllers.dock=sarsa", "--set", "limits.max_sim_seconds=11"])
+    code = main(
+        [
+            "replay",
+            str(run_dir),
+            "--episode",
+            "1",
+            "--from-tick",
+            "40",
+            "--set",
+            "controllers.dock=sarsa",
+            "--set",
+            "limits.max_sim_seconds=11",
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "original:" in out and "new:" in out
@@ -84,9 +96,8 @@ def test_counterfactual_from_tick(run_dir: Path, capsys: pytest.CaptureFixture) 
     assert doc["new"]["sim_seconds"] == pytest.approx(11.0)
     assert {"key": "sim_seconds", "original": 8.0, "new": 11.0} in doc["differences"]
     # the episode up to tick 40 is the recorded one: phases that ended before it are equal
-    early = [p for p in doc["original"]["phases"] if p["end_s"] is not None
-             and p["end_s"] <= 4.0]
-    assert doc["new"]["phases"][:len(early)] == early
+    early = [p for p in doc["original"]["phases"] if p["end_s"] is not None and p["end_s"] <= 4.0]
+    assert doc["new"]["phases"][: len(early)] == early
 
 
 @pytest.mark.slow
@@ -95,22 +106,33 @@ def test_counterfactual_without_change_is_the_episode(run_dir: Path) -> None:
     assert doc["differences"] == [] and doc["new"] == doc["original"]
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["--episode", "2"], "--episode 2: not in this run (it holds episodes 0..1)"),
-    (["--episode", "0", "--from-tick", "100000"], "--from-tick 100000: beyond episode 0"),
-    (["--episode", "0", "--set", "controllers.dokc=sarsa"],
-     "--set controllers.dokc: no key 'controllers.dokc'; expected one of approach, dock, grasp"),
-    (["--episode", "0", "--set", "limits.max_sim=3"], "no key 'limits.max_sim'"),
-    (["--episode", "0", "--set", "controllers.dock=nosuch"],
-     "controllers.dock: unknown dock controller 'nosuch'"),
-    (["--episode", "0", "--from-tick", "5", "--set", "world.table.yaw_deg=30"],
-     "--set world.table.yaw_deg: cannot change from tick 5"),
-    (["--episode", "0", "--set", "seed=4"], "--set seed: the episode's seed is the run's"),
-    (["--episode", "0", "--set", "oops"], "--set oops: expected KEY=VALUE"),
-])
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--episode", "2"], "--episode 2: not in this run (it holds episodes 0..1)"),
+        (["--episode", "0", "--from-tick", "100000"], "--from-tick 100000: beyond episode 0"),
+        (
+            ["--episode", "0", "--set", "controllers.dokc=sarsa"],
+            "--set controllers.dokc: no key 'controllers.dokc'; "
+            "expected one of approach, dock, grasp",
+        ),
+        (["--episode", "0", "--set", "limits.max_sim=3"], "no key 'limits.max_sim'"),
+        (
+            ["--episode", "0", "--set", "controllers.dock=nosuch"],
+            "controllers.dock: unknown dock controller 'nosuch'",
+        ),
+        (
+            ["--episode", "0", "--from-tick", "5", "--set", "world.table.yaw_deg=30"],
+            "--set world.table.yaw_deg: cannot change from tick 5",
+        ),
+        (["--episode", "0", "--set", "seed=4"], "--set seed: the episode's seed is the run's"),
+        (["--episode", "0", "--set", "oops"], "--set oops: expected KEY=VALUE"),
+    ],
+)
 @pytest.mark.slow
-def test_bad_replay_requests_are_one_line(run_dir: Path, argv: list[str], message: str,
-                                          capsys: pytest.CaptureFixture) -> None:
+def test_bad_replay_requests_are_one_line(
+    run_dir: Path, argv: list[str], message: str, capsys: pytest.CaptureFixture
+) -> None:
     assert main(["replay", str(run_dir), *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
@@ -162,8 +184,7 @@ def test_replay_writes_a_groot2_btlog(run_dir: Path) -> None:
     assert first == 0 and transitions
     times = [t for t, _, _ in transitions]
     assert times == sorted(times) and times[-1] <= 8_000_000
-    assert all(1 <= uid <= len(names) and status in (0, 1, 2, 3)
-               for _, uid, status in transitions)
+    assert all(1 <= uid <= len(names) and status in (0, 1, 2, 3) for _, uid, status in transitions)
     # the first tick: the root runs, the omni picture is taken (SUCCESS)
     at_zero = {names[uid - 1]: status for t, uid, status in transitions if t == 0}
     assert at_zero["lecture"] == 1 and at_zero["take omni picture"] == 2
@@ -181,7 +202,8 @@ def test_replay_after_online_learning_reruns_the_earlier_episodes(tmp_path: Path
     # what episode 0 learned, so its replay re-runs episode 0 first
     (tmp_path / "learn.yaml").write_text(
         "name: learn\nseed: 5\nepisodes: 2\nlimits: {max_sim_seconds: 5}\n"
-        "controllers: {approach: {name: actor_critic, learning: true}}\n")
+        "controllers: {approach: {name: actor_critic, learning: true}}\n"
+    )
     out = tmp_path / "run"
     run_scenario(load_scenario(tmp_path / "learn.yaml"), out=out, progress=False, plots=False)
     assert json.loads((out / "run.json").read_text())["kept"] == ["approach"]
@@ -192,10 +214,19 @@ def test_replay_after_online_learning_reruns_the_earlier_episodes(tmp_path: Path
 def test_set_paths() -> None:
     from hybrid_nav.runner.replay import ReplayError, apply_sets, parse_sets
 
-    data = {"faults": [{"after_s": 1}], "controllers": {"dock": {"name": "scripted"}},
-            "limits": {"max_sim_seconds": 180}}
-    sets = parse_sets(["faults.0.after_s=3", "controllers.dock.learning=true",
-                       "limits.max_sim_seconds=2.5", "controllers.grasp={name: ik}"])
+    data = {
+        "faults": [{"after_s": 1}],
+        "controllers": {"dock": {"name": "scripted"}},
+        "limits": {"max_sim_seconds": 180},
+    }
+    sets = parse_sets(
+        [
+            "faults.0.after_s=3",
+            "controllers.dock.learning=true",
+            "limits.max_sim_seconds=2.5",
+            "controllers.grasp={name: ik}",
+        ]
+    )
     with pytest.raises(ReplayError, match=r"no key 'controllers.grasp'"):
         apply_sets(data, sets, "s.yaml")
     out = apply_sets(data, sets[:3], "s.yaml")
@@ -214,16 +245,22 @@ def test_a_running_controller_leaf_takes_the_new_controller(run_dir: Path) -> No
 
     run = Run(run_dir)
     original = run.scenario()
-    changed = parse_scenario(apply_sets(run.scenario_data(),
-                                        parse_sets(["controllers.approach=actor_critic"]), "s"))
+    changed = parse_scenario(
+        apply_sets(run.scenario_data(), parse_sets(["controllers.approach=actor_critic"]), "s")
+    )
     roots = []
 
     def capture(scenario):
         roots.append(scenario_tree(scenario))
         return roots[-1]
 
-    res = run_episode(original, run.seed(0), record_ticks=False, tree_factory=capture,
-                      switch_at_tick=(20, changed))
+    res = run_episode(
+        original,
+        run.seed(0),
+        record_ticks=False,
+        tree_factory=capture,
+        switch_at_tick=(20, changed),
+    )
     approach = next(n for n in roots[0].iterate() if n.name == "approach")
     # the approach ran through tick 20 (one phase segment), with the learned controller after
     assert res.phases[0]["name"] == "approach" and res.phases[0]["end_s"] > 2.0

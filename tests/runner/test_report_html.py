@@ -19,9 +19,17 @@ from hybrid_nav.scenario import load_scenario
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--window-size=1500,1000")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1500,1000",
+)
 
 SCENARIO = """
 name: {name}
@@ -49,8 +57,10 @@ def _run(tmp: Path, name: str, tree: str) -> Path:
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("report")
-    return {"ok": _run(tmp, "ok", "lecture"),
-            "fail": _run(tmp, "fail", "{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}")}
+    return {
+        "ok": _run(tmp, "ok", "lecture"),
+        "fail": _run(tmp, "fail", "{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}"),
+    }
 
 
 def _data(page: str) -> dict:
@@ -81,8 +91,10 @@ def _browser(tmp: Path):
     from selenium.webdriver.chrome.service import Service
 
     if not (Path(CHROMIUM).exists() and Path(CHROMEDRIVER).exists()):
-        pytest.skip("chromium / chromedriver not installed (Debian: apt-get install chromium "
-                    "chromium-driver; `make test` does it)")
+        pytest.skip(
+            "chromium / chromedriver not installed (Debian: apt-get install chromium "
+            "chromium-driver; `make test` does it)"
+        )
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
     for flag in FLAGS:
@@ -111,12 +123,18 @@ def test_slider_moves_the_tree_and_the_robot(runs: dict[str, Path], tmp_path: Pa
         assert driver.execute_script("return window.report.ticks") == len(data["ticks"])
         slider = driver.find_element("id", "slider")
         assert slider.get_attribute("value") == "0"
-        first = (_fill(driver, grasp), driver.find_element("id", "robot").get_attribute(
-            "transform"), driver.find_element("id", "omni").get_attribute("src"))
+        first = (
+            _fill(driver, grasp),
+            driver.find_element("id", "robot").get_attribute("transform"),
+            driver.find_element("id", "omni").get_attribute("src"),
+        )
         slider.send_keys(Keys.END)  # the user drags the slider to the last tick
         assert slider.get_attribute("value") == str(len(data["ticks"]) - 1)
-        last = (_fill(driver, grasp), driver.find_element("id", "robot").get_attribute(
-            "transform"), driver.find_element("id", "omni").get_attribute("src"))
+        last = (
+            _fill(driver, grasp),
+            driver.find_element("id", "robot").get_attribute("transform"),
+            driver.find_element("id", "omni").get_attribute("src"),
+        )
         colours = data["status_colours"]
         assert first[0] == colours["INVALID"] and last[0] == colours["SUCCESS"]
         assert first[1] != last[1] and first[2] != last[2]

@@ -22,9 +22,23 @@ faults:
   - {kind: push, phase: approach, after_s: 1, force_n: 150, duration_s: 0.2}
 """
 
-ENTITIES = {"/camera/omni", "/camera/omni/outline", "/camera/forward", "/camera/forward/outline",
-            "/top/arena", "/top/robot", "/top/rays", "/top/path", "/top/faults", "/tree",
-            "/events", "/controller/v", "/controller/omega", "/controller/grasp", "/blackboard"}
+ENTITIES = {
+    "/camera/omni",
+    "/camera/omni/outline",
+    "/camera/forward",
+    "/camera/forward/outline",
+    "/top/arena",
+    "/top/robot",
+    "/top/rays",
+    "/top/path",
+    "/top/faults",
+    "/tree",
+    "/events",
+    "/controller/v",
+    "/controller/omega",
+    "/controller/grasp",
+    "/blackboard",
+}
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +49,10 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp / "rr.yaml"
     path.write_text(SCENARIO)
     out = tmp / "out"
-    assert main(["run", str(path), "--out", str(out), "--quiet", "--no-report",
-                 "--record", "rerun"]) == 0
+    assert (
+        main(["run", str(path), "--out", str(out), "--quiet", "--no-report", "--record", "rerun"])
+        == 0
+    )
     return out
 
 
@@ -96,8 +112,9 @@ def test_spawn_needs_record_rerun_and_a_display(tmp_path, capsys, monkeypatch):
     assert main(["run", "lecture", "--spawn", "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "--spawn: expected --record rerun" in err, err
-    assert main(["run", "lecture", "--record", "rerun", "--spawn", "--out", str(out),
-                 "--quiet"]) == 2
+    assert (
+        main(["run", "lecture", "--record", "rerun", "--spawn", "--out", str(out), "--quiet"]) == 2
+    )
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "--spawn: no display" in err, err
     assert not out.exists()

@@ -14,16 +14,30 @@ from hybrid_nav.fileio import temp_files
 from hybrid_nav.runner.results import Clock, emit, git_state, seed_ranges, write_result
 from tests.helpers import ROOT
 
-FIELDS = {"git_sha", "git_dirty", "seeds", "wall_s", "cpu_s", "command", "python", "hybrid_nav",
-          "finished_utc"}
+FIELDS = {
+    "git_sha",
+    "git_dirty",
+    "seeds",
+    "wall_s",
+    "cpu_s",
+    "command",
+    "python",
+    "hybrid_nav",
+    "finished_utc",
+}
 
 
 def test_a_written_result_carries_its_provenance(tmp_path):
     clock = Clock()
     sum(i * i for i in range(200_000))  # some CPU time to measure
     path = tmp_path / "sub" / "r.json"
-    text = write_result(path, {"success_rate": 0.5, "provenance": "stale"}, [3, 4, 5, 9],
-                        clock, argv=["bench/x.py", "--seed", "3", "a b"])
+    text = write_result(
+        path,
+        {"success_rate": 0.5, "provenance": "stale"},
+        [3, 4, 5, 9],
+        clock,
+        argv=["bench/x.py", "--seed", "3", "a b"],
+    )
     doc = json.loads(path.read_text())
     assert text == path.read_text()
     assert doc["success_rate"] == 0.5
@@ -34,8 +48,9 @@ def test_a_written_result_carries_its_provenance(tmp_path):
     assert prov["command"] == "python bench/x.py --seed 3 'a b'"
     assert shlex.split(prov["command"])[-1] == "a b"
     assert prov["wall_s"] >= 0 and prov["cpu_s"] > 0
-    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                          text=True)
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
+    )
     if head.returncode == 0:  # a git checkout: the commit that ran
         assert prov["git_sha"] == head.stdout.strip() and isinstance(prov["git_dirty"], bool)
 

@@ -50,15 +50,37 @@ def test_run_command_writes_outputs_and_episode_succeeds(tmp_path: Path, capsys)
     out = tmp_path / "out"
     assert main(["run", str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
     doc = json.loads((out / "results.json").read_text())
-    assert set(doc) == {"scenario", "complete", "episodes_requested", "episodes_done",
-                        "success_rule", "success_rate", "episodes"}
+    assert set(doc) == {
+        "scenario",
+        "complete",
+        "episodes_requested",
+        "episodes_done",
+        "success_rule",
+        "success_rate",
+        "episodes",
+    }
     assert doc["complete"] and doc["episodes_requested"] == doc["episodes_done"] == 1
-    assert doc["success_rule"] == [{"name": "can_lifted",
-                                    "params": {"height_m": 0.05, "hold_s": 1.0}}]
+    assert doc["success_rule"] == [
+        {"name": "can_lifted", "params": {"height_m": 0.05, "hold_s": 1.0}}
+    ]
     ep = doc["episodes"][0]
-    assert set(ep) == {"index", "seed", "success", "phases", "sim_seconds", "wall_seconds",
-                       "real_time_factor", "failure", "failure_detail", "faults", "recovered",
-                       "checks", "grasps", "afar", "success_conditions"}
+    assert set(ep) == {
+        "index",
+        "seed",
+        "success",
+        "phases",
+        "sim_seconds",
+        "wall_seconds",
+        "real_time_factor",
+        "failure",
+        "failure_detail",
+        "faults",
+        "recovered",
+        "checks",
+        "grasps",
+        "afar",
+        "success_conditions",
+    }
     assert ep["index"] == 0 and ep["success_conditions"] == [{"name": "can_lifted", "met": True}]
     assert ep["faults"] == [] and ep["recovered"] is None and ep["afar"] == []
     assert [c["station"] for c in ep["checks"]] == ["table"] and ep["checks"][0]["accepted"]
@@ -102,17 +124,17 @@ def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
     from hybrid_nav.runner.sim_episode import SimEpisode
 
     monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
-    scenario = load_scenario(ROOT / "scenarios"
-                             / "false_positive.yaml")
+    scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")
     assert scenario.world.decoys and scenario.world.decoys[0].landmark
     index = 0
-    res = run_episode(scenario, seed=episode_seeds(scenario.seed, scenario.episodes)[index],
-                      index=index)
+    res = run_episode(
+        scenario, seed=episode_seeds(scenario.seed, scenario.episodes)[index], index=index
+    )
     phases = [(p["name"], p["status"]) for p in res.phases]
     first_check = phases.index(("check", "FAILURE"))
     assert ("dock", "SUCCESS") in phases[:first_check]
-    assert ("dock", "SUCCESS") in phases[first_check + 1:]
-    assert ("check", "SUCCESS") in phases[first_check + 1:]
+    assert ("dock", "SUCCESS") in phases[first_check + 1 :]
+    assert ("check", "SUCCESS") in phases[first_check + 1 :]
     assert "SENSOR_CHECK_FAILED" in {t["failure"] for t in res.ticks}
     assert [c["station"] for c in res.checks] == ["decoys[0]", "table"]
     assert res.success and res.failure is None, phases
@@ -120,8 +142,11 @@ def test_false_positive_is_caught_by_the_sensor_check(monkeypatch):
 
 def test_sim_timeout_is_a_result_not_an_error(tmp_path: Path):
     path = tmp_path / "tiny.yaml"
-    path.write_text(SCENARIO.format(name="tiny", tree="lecture").replace(
-        "max_sim_seconds: 90", "max_sim_seconds: 1.0"))
+    path.write_text(
+        SCENARIO.format(name="tiny", tree="lecture").replace(
+            "max_sim_seconds: 90", "max_sim_seconds: 1.0"
+        )
+    )
     res = run_episode(load_scenario(path), seed=1, record_ticks=False)
     assert not res.success and res.failure == "SIM_TIMEOUT"
     assert res.sim_seconds == pytest.approx(1.0)
@@ -135,8 +160,9 @@ def test_failure_detail_reaches_results_and_summary(tmp_path: Path, capsys):
     from hybrid_nav.cli import main
 
     path = tmp_path / "quick.yaml"
-    path.write_text(SCENARIO.format(
-        name="quick", tree="{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}"))
+    path.write_text(
+        SCENARIO.format(name="quick", tree="{lecture: {dock_attempts: 1, dock: {timeout_s: 0.5}}}")
+    )
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
     ep = json.loads((out / "results.json").read_text())["episodes"][0]
@@ -153,8 +179,13 @@ def test_failure_detail_reaches_results_and_summary(tmp_path: Path, capsys):
 def test_path_figure_marks_faults():
     from hybrid_nav.runner.plots import top_path_png
 
-    episode = {"seed": 1, "success": False, "failure": "DOCK_FAILED",
-               "failure_detail": "x", "faults": [{"kind": "push", "t_s": 1.0}]}
+    episode = {
+        "seed": 1,
+        "success": False,
+        "failure": "DOCK_FAILED",
+        "failure_detail": "x",
+        "faults": [{"kind": "push", "t_s": 1.0}],
+    }
     path = [(0.1 * k, 0.1 * k, 0.0, "approach" if k < 10 else "dock") for k in range(20)]
     with_fault = top_path_png(episode, path, None, (6.0, 6.0))
     without = top_path_png({**episode, "faults": []}, path, None, (6.0, 6.0))
@@ -170,4 +201,3 @@ def test_bad_scenario_exit_2(tmp_path: Path, capsys):
     err = capsys.readouterr().err
     assert "tree.lecture.dock.timeout (line 2)" in err
     assert not (tmp_path / "o").exists()
-

@@ -15,10 +15,20 @@ from hybrid_nav.runner.recording import StatusTrace, json_safe, tree_structure
 def _tree() -> py_trees.behaviour.Behaviour:
     # succeeds on its third tick: a queue that runs twice, then the selector
     count = py_trees.behaviours.StatusQueue(
-        "queue", queue=[Status.RUNNING, Status.RUNNING, Status.SUCCESS], eventually=None)
-    return py_trees.composites.Sequence("root", memory=True, children=[
-        count, py_trees.composites.Selector("pick", memory=False, children=[
-            py_trees.behaviours.Failure("no"), py_trees.behaviours.Success("yes")])])
+        "queue", queue=[Status.RUNNING, Status.RUNNING, Status.SUCCESS], eventually=None
+    )
+    return py_trees.composites.Sequence(
+        "root",
+        memory=True,
+        children=[
+            count,
+            py_trees.composites.Selector(
+                "pick",
+                memory=False,
+                children=[py_trees.behaviours.Failure("no"), py_trees.behaviours.Success("yes")],
+            ),
+        ],
+    )
 
 
 def test_structure_is_pre_order_and_stable():
@@ -55,8 +65,12 @@ def test_deltas_hold_only_changes_and_rebuild_every_status():
     assert deltas[0]["bb"]["/count"] == 0 and "/count" not in deltas[1].get("bb", {})
     assert deltas[2]["bb"] == {"/count": 1}
     assert all("/phase" not in d.get("bb", {}) for d in deltas)
-    assert deltas[0]["bb"]["/big"] == {"shape": [10, 10], "dtype": "float64", "min": 0.0,
-                                       "max": 0.0}
+    assert deltas[0]["bb"]["/big"] == {
+        "shape": [10, 10],
+        "dtype": "float64",
+        "min": 0.0,
+        "max": 0.0,
+    }
     ids = {c["id"] for c in deltas[2]["nodes"]}
     assert ids == {0, 1, 2, 3, 4}  # root succeeded: every node got a status that tick
     py_trees.blackboard.Blackboard.clear()
@@ -75,9 +89,18 @@ def test_report_data_has_no_nan():
     from hybrid_nav.runner.report import report_html
 
     tree = [{"id": 0, "name": "__DATA__ </script>", "type": "Success", "children": []}]
-    ticks = [{"t": 0.0, "status": "SUCCESS", "running": None, "phase": None,
-              "pose": [0.0, 0.0, 0.0], "failure": None, "landmark": {"range_m": float("nan")},
-              "nodes": [{"id": 0, "name": "x", "status": "SUCCESS"}]}]
+    ticks = [
+        {
+            "t": 0.0,
+            "status": "SUCCESS",
+            "running": None,
+            "phase": None,
+            "pose": [0.0, 0.0, 0.0],
+            "failure": None,
+            "landmark": {"range_m": float("nan")},
+            "nodes": [{"id": 0, "name": "x", "status": "SUCCESS"}],
+        }
+    ]
     episode = {"seed": 1, "success": True, "phases": [], "sim_seconds": 0.1, "faults": []}
     page = report_html("t", episode, tree, ticks)
     assert "NaN" not in page and '"range_m":null' in page

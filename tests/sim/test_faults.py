@@ -29,25 +29,51 @@ class Seg:
 
 # ------------------------------------------------------------------------------ validation
 BAD = {
-    "unknown kind": ("faults:\n  - {kind: teleport, phase: approach}\n", "faults[0].kind",
-                     "expected one of kidnap, push, occlude or camera_dropout"),
-    "unknown phase": ("faults:\n  - {kind: kidnap, phase: flying}\n", "faults[0].phase",
-                      "expected one of wander, approach"),
-    "negative duration": ("faults:\n  - {kind: occlude, phase: approach, duration_s: -1}\n",
-                          "faults[0].duration_s", "greater than or equal to 0"),
-    "negative after": ("faults:\n  - {kind: kidnap, phase: approach, after_s: -2}\n",
-                       "faults[0].after_s", "greater than or equal to 0"),
-    "zero force": ("faults:\n  - {kind: push, phase: dock, force_n: 0}\n", "faults[0].force_n",
-                   "greater than 0"),
-    "foreign param": ("faults:\n  - {kind: kidnap, phase: approach, force_n: 10}\n",
-                      "faults[0].force_n", "not a parameter of a kidnap fault"),
-    "unknown fault key": ("faults:\n  - {kind: kidnap, phase: approach, when: 3}\n",
-                          "faults[0].when", "unknown key"),
-    "decoy landmark": ("world:\n  decoys:\n    - {position: [-1.5, 1.5], landmark: 1}\n",
-                       "world.decoys[0].landmark", "expected true or false"),
-    "distractor shape": ("world:\n  distractors:\n    - {position: [-1.5, 1.5], colour: red, "
-                         "shape: cone}\n", "world.distractors[0].shape",
-                         "expected one of box, cylinder or sphere"),
+    "unknown kind": (
+        "faults:\n  - {kind: teleport, phase: approach}\n",
+        "faults[0].kind",
+        "expected one of kidnap, push, occlude or camera_dropout",
+    ),
+    "unknown phase": (
+        "faults:\n  - {kind: kidnap, phase: flying}\n",
+        "faults[0].phase",
+        "expected one of wander, approach",
+    ),
+    "negative duration": (
+        "faults:\n  - {kind: occlude, phase: approach, duration_s: -1}\n",
+        "faults[0].duration_s",
+        "greater than or equal to 0",
+    ),
+    "negative after": (
+        "faults:\n  - {kind: kidnap, phase: approach, after_s: -2}\n",
+        "faults[0].after_s",
+        "greater than or equal to 0",
+    ),
+    "zero force": (
+        "faults:\n  - {kind: push, phase: dock, force_n: 0}\n",
+        "faults[0].force_n",
+        "greater than 0",
+    ),
+    "foreign param": (
+        "faults:\n  - {kind: kidnap, phase: approach, force_n: 10}\n",
+        "faults[0].force_n",
+        "not a parameter of a kidnap fault",
+    ),
+    "unknown fault key": (
+        "faults:\n  - {kind: kidnap, phase: approach, when: 3}\n",
+        "faults[0].when",
+        "unknown key",
+    ),
+    "decoy landmark": (
+        "world:\n  decoys:\n    - {position: [-1.5, 1.5], landmark: 1}\n",
+        "world.decoys[0].landmark",
+        "expected true or false",
+    ),
+    "distractor shape": (
+        "world:\n  distractors:\n    - {position: [-1.5, 1.5], colour: red, shape: cone}\n",
+        "world.distractors[0].shape",
+        "expected one of box, cylinder or sphere",
+    ),
 }
 
 
@@ -64,17 +90,30 @@ def test_bad_fault_decoy_shape_keys_are_one_line_exit_2(case, tmp_path, capsys):
 
 
 def test_fault_defaults_and_params():
-    s = parse_scenario({"faults": [{"kind": "push", "phase": "dock", "after_s": 1},
-                                   {"kind": "camera_dropout", "phase": "approach"}]})
-    assert s.faults[0].params() == {"after_s": 1.0, "duration_s": 0.2, "force_n": 150.0,
-                                    "direction_deg": 90.0}
+    s = parse_scenario(
+        {
+            "faults": [
+                {"kind": "push", "phase": "dock", "after_s": 1},
+                {"kind": "camera_dropout", "phase": "approach"},
+            ]
+        }
+    )
+    assert s.faults[0].params() == {
+        "after_s": 1.0,
+        "duration_s": 0.2,
+        "force_n": 150.0,
+        "direction_deg": 90.0,
+    }
     assert s.faults[1].duration_s == 3.0
 
 
 def test_fault_phases_are_the_behaviours_phase_names():
-    phases = {cls.phase for module in (perception, wander, approach, dock, grasp, leaves)
-              for cls in vars(module).values()
-              if isinstance(cls, type) and issubclass(cls, LibraryBehaviour) and cls.phase}
+    phases = {
+        cls.phase
+        for module in (perception, wander, approach, dock, grasp, leaves)
+        for cls in vars(module).values()
+        if isinstance(cls, type) and issubclass(cls, LibraryBehaviour) and cls.phase
+    }
     assert phases == set(PHASES)
 
 
@@ -104,8 +143,9 @@ def test_fault_fires_once_by_phase_and_time():
 
 
 def test_kidnap_teleports_to_a_free_pose():
-    w, inj = world_with([{"kind": "kidnap", "phase": "approach"}],
-                        obstacles=[{"position": [0.5, 1.0]}])
+    w, inj = world_with(
+        [{"kind": "kidnap", "phase": "approach"}], obstacles=[{"position": [0.5, 1.0]}]
+    )
     with w:
         w.robot.reset_pose(-1.5, -1.0, 0.0)
         inj.update([Seg("approach", 0.0)])
@@ -117,8 +157,9 @@ def test_kidnap_teleports_to_a_free_pose():
 
 def test_push_moves_the_robot_sideways():
     # the planar base's 600 N velocity motors hold against 150 N; a force beyond them slides it
-    w, inj = world_with([{"kind": "push", "phase": "dock", "force_n": 1500, "duration_s": 0.2,
-                          "direction_deg": 90}])
+    w, inj = world_with(
+        [{"kind": "push", "phase": "dock", "force_n": 1500, "duration_s": 0.2, "direction_deg": 90}]
+    )
     with w:
         w.robot.reset_pose(-1.0, -1.0, 0.0)
         w.step(5)
@@ -165,8 +206,9 @@ def test_camera_dropout_blanks_both_cameras_for_its_duration():
 def test_results_list_faults_and_recovery(tmp_path, capsys):
     path = tmp_path / "fault.yaml"
     text = (ROOT / "scenarios" / "lecture.yaml").read_text(encoding="utf-8")
-    text = text.replace("episodes: 10", "episodes: 1").replace("max_sim_seconds: 180",
-                                                               "max_sim_seconds: 4")
+    text = text.replace("episodes: 10", "episodes: 1").replace(
+        "max_sim_seconds: 180", "max_sim_seconds: 4"
+    )
     text = text.replace("{start: random}", "{start: [-1.0, -0.5, 0.0]}")  # the table ahead
     text += "faults:\n  - {kind: camera_dropout, phase: approach, after_s: 0.5, duration_s: 1}\n"
     path.write_text(text, encoding="utf-8")
@@ -180,8 +222,9 @@ def test_results_list_faults_and_recovery(tmp_path, capsys):
 
 # ------------------------------------------------------------------------------ decoys
 def test_look_alike_decoy_builds_a_plate_in_the_landmark_colour():
-    s = parse_scenario({"world": {"decoys": [{"position": [-2.0, -1.2], "yaw_deg": 180,
-                                              "landmark": True}]}})
+    s = parse_scenario(
+        {"world": {"decoys": [{"position": [-2.0, -1.2], "yaw_deg": 180, "landmark": True}]}}
+    )
     with World(s.world) as w:
         assert len(w.bodies.decoy_landmarks) == 1 and len(w.bodies.decoy_hoods) == 4
         sensors = NavSensors(w)
@@ -200,8 +243,9 @@ def test_phase_iv_catches_a_docking_at_a_look_alike_decoy(monkeypatch):
     monkeypatch.setattr(SimEpisode, "_look_alike_afar", lambda self, obs, ranges: False)
     scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")
     index = 4
-    res = run_episode(scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index,
-                      record_ticks=False)
+    res = run_episode(
+        scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index, record_ticks=False
+    )
     assert res.checks[0]["station"] == "decoys[0]" and res.checks[0]["accepted"] is False
     assert res.checks[-1] == {**res.checks[-1], "station": "table", "accepted": True}
     assert res.grasps and all(g["station"] == "table" for g in res.grasps)
@@ -215,8 +259,9 @@ def test_the_look_alike_is_told_apart_from_afar_and_never_docked_at():
     to the table and docks only there."""
     scenario = load_scenario(ROOT / "scenarios" / "false_positive.yaml")
     index = 4
-    res = run_episode(scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index,
-                      record_ticks=False)
+    res = run_episode(
+        scenario, seed=episode_seeds(scenario.seed, 5)[index], index=index, record_ticks=False
+    )
     assert [a["station"] for a in res.afar] == ["decoys[0]"]
     assert res.checks and all(c["station"] == "table" for c in res.checks)
     assert res.success, res.phases

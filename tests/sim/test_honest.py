@@ -40,8 +40,9 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _relative(p0: tuple[float, float, float], p1: tuple[float, float, float]
-              ) -> tuple[float, float, float]:
+def _relative(
+    p0: tuple[float, float, float], p1: tuple[float, float, float]
+) -> tuple[float, float, float]:
     """``p1`` in the frame of ``p0``."""
     c, s = math.cos(p0[2]), math.sin(p0[2])
     dx, dy = p1[0] - p0[0], p1[1] - p0[1]
@@ -58,8 +59,13 @@ def test_diff_drive_odometry_drifts_but_tracks() -> None:
         r.sensors.reset_odometry()
         true0 = r.pose()
         # a loop: ahead, turn, ahead, turn, ahead (about 3.5 m and 200 degrees)
-        for v, om, secs in ((0.5, 0.0, 3.0), (0.0, 1.0, 1.5), (0.5, 0.0, 2.0),
-                            (0.2, 0.6, 2.0), (0.4, 0.0, 1.5)):
+        for v, om, secs in (
+            (0.5, 0.0, 3.0),
+            (0.0, 1.0, 1.5),
+            (0.5, 0.0, 2.0),
+            (0.2, 0.6, 2.0),
+            (0.4, 0.0, 1.5),
+        ):
             for _ in range(int(secs * 120)):
                 r.drive(v, om)
                 w.step(1)
@@ -91,8 +97,14 @@ def test_diff_drive_slips_when_pushed_and_when_stalled() -> None:
         # a hard sideways shove (wheels holding still): the tyres slide, the encoders see nothing
         for _ in range(36):
             r.drive(0.0, 0.0)
-            p.applyExternalForce(r.body, -1, [0.0, 1800.0, 0.0], [0.0, 0.0, 0.0],
-                                 p.LINK_FRAME, physicsClientId=w.client)
+            p.applyExternalForce(
+                r.body,
+                -1,
+                [0.0, 1800.0, 0.0],
+                [0.0, 0.0, 0.0],
+                p.LINK_FRAME,
+                physicsClientId=w.client,
+            )
             w.step(1)
         w.step(60)
         moved = _relative(before, r.pose())
@@ -234,8 +246,15 @@ def test_verify_lift_from_the_gripper_empty_close_fails() -> None:
 
 
 # ------------------------------------------------------------------------------ the guard
-_STOP = frozenset(sys.stdlib_module_names) | {"numpy", "py_trees", "pydantic", "pydantic_core",
-                                              "typing_extensions", "_pytest", "pytest"}
+_STOP = frozenset(sys.stdlib_module_names) | {
+    "numpy",
+    "py_trees",
+    "pydantic",
+    "pydantic_core",
+    "typing_extensions",
+    "_pytest",
+    "pytest",
+}
 """Modules whose dicts (and classes) the walk does not enter: they hold no simulator."""
 
 
@@ -288,8 +307,12 @@ def _children(obj: object) -> list[tuple[str, object]]:
     if isinstance(obj, types.FunctionType):
         if _stopped(_module_name(obj)):
             return []
-        out += [(".__globals__", obj.__globals__), (".__defaults__", obj.__defaults__),
-                (".__kwdefaults__", obj.__kwdefaults__), (".__dict__", obj.__dict__)]
+        out += [
+            (".__globals__", obj.__globals__),
+            (".__defaults__", obj.__defaults__),
+            (".__kwdefaults__", obj.__kwdefaults__),
+            (".__dict__", obj.__dict__),
+        ]
         for name, cell in zip(obj.__code__.co_freevars, obj.__closure__ or (), strict=True):
             try:
                 out.append((f".__closure__[{name}]", cell.cell_contents))
@@ -298,7 +321,8 @@ def _children(obj: object) -> list[tuple[str, object]]:
         return out
     if isinstance(obj, (types.MethodType, types.BuiltinMethodType, types.MethodWrapperType)):
         return [(".__self__", getattr(obj, "__self__", None))] + (
-            [(".__func__", obj.__func__)] if isinstance(obj, types.MethodType) else [])
+            [(".__func__", obj.__func__)] if isinstance(obj, types.MethodType) else []
+        )
     if isinstance(obj, property):
         return [(".fget", obj.fget), (".fset", obj.fset), (".fdel", obj.fdel)]
     if isinstance(obj, (classmethod, staticmethod)):
@@ -311,7 +335,8 @@ def _children(obj: object) -> list[tuple[str, object]]:
         if _stopped(obj.__module__):
             return []
         return [(f".{k}", v) for k, v in vars(obj).items()] + [
-            (f".__bases__[{i}]", b) for i, b in enumerate(obj.__bases__) if b is not object]
+            (f".__bases__[{i}]", b) for i, b in enumerate(obj.__bases__) if b is not object
+        ]
     if isinstance(obj, np.ndarray):
         return [("[item]", v) for v in obj.ravel()] if obj.dtype == object else []
     out.append(("(type)", type(obj)))
@@ -374,13 +399,15 @@ def test_the_guard_finds_routes_it_is_shown() -> None:
     """The guard itself: routes through a slot, a closure, a function's globals, a bound
     method, a property's getter and a weak reference are all found."""
     with _world("planar") as w:
+
         class Slotted:
             __slots__ = ("hidden",)
 
         held = Slotted()
         held.hidden = {"deep": [w.client, (w.robot.sensors,)]}
-        assert _routes(held, "h") == ["h.hidden['deep'][1][0] -> an instance of "
-                                      "hybrid_nav.sim.sensors.BodySensors"]
+        assert _routes(held, "h") == [
+            "h.hidden['deep'][1][0] -> an instance of hybrid_nav.sim.sensors.BodySensors"
+        ]
         robot = w.robot
 
         def closure() -> object:
@@ -411,37 +438,59 @@ def test_nothing_reachable_from_the_decision_path_leads_to_the_simulator() -> No
             ctx.sense(forward=True)
             handle = Blackboard.get("/episode")
             roots: dict[str, object] = {"/episode": handle}
-            for phase, name in (("approach", "scripted"), ("dock", "scripted"),
-                                ("approach", "actor_critic"), ("dock", "sarsa"),
-                                ("grasp", "ik")):
+            for phase, name in (
+                ("approach", "scripted"),
+                ("dock", "scripted"),
+                ("approach", "actor_critic"),
+                ("dock", "sarsa"),
+                ("grasp", "ik"),
+            ):
                 ctrl = make_controller(phase, name)
                 assert not is_privileged(ctrl)
                 roots[f"{phase}.{name}.context"] = ctx.control_context(ctrl)
                 roots[f"context_for({phase}.{name})"] = context_for(ctrl, rng, w)
             roots["ctx.controller('approach').context"] = ctx.control_context(
-                ctx.controller("approach"))
+                ctx.controller("approach")
+            )
             # what their calls return is plain data too (hybrid_nav.readings, numpy, perception)
             percept = handle.sense(forward=True)
             s = handle.facade
-            roots.update({
-                "sense()": percept, "sense(omni=False)": handle.sense(omni=False, forward=True),
-                "ranges()": s.ranges(), "bumper()": s.bumper(), "odometry()": s.odometry(),
-                "arm_q()": s.arm_q(), "gripper()": s.gripper(), "omni_frame()": s.omni_frame(),
-                "forward_frame()": s.forward_frame(), "omni_landmark()": s.omni_landmark(),
-                "forward_landmark()": s.forward_landmark(), "wrist_depth()": s.wrist_depth(),
-                "forward_picture()": s.forward_picture(160, 120), "geometry": s.geometry,
-                "approach_obs()": handle.approach_obs(percept),
-                "dock_obs()": handle.dock_obs(percept), "face()": handle.face(percept),
-                "staging_goal()": handle.staging_goal(percept, 0.3),
-                "landmark_height()": handle.landmark_height(percept),
-                "grasp_obs()": handle.grasp_obs(), "gripper() (ctx)": handle.gripper(),
-                "segments": handle.segments, "counters": handle.counters})
+            roots.update(
+                {
+                    "sense()": percept,
+                    "sense(omni=False)": handle.sense(omni=False, forward=True),
+                    "ranges()": s.ranges(),
+                    "bumper()": s.bumper(),
+                    "odometry()": s.odometry(),
+                    "arm_q()": s.arm_q(),
+                    "gripper()": s.gripper(),
+                    "omni_frame()": s.omni_frame(),
+                    "forward_frame()": s.forward_frame(),
+                    "omni_landmark()": s.omni_landmark(),
+                    "forward_landmark()": s.forward_landmark(),
+                    "wrist_depth()": s.wrist_depth(),
+                    "forward_picture()": s.forward_picture(160, 120),
+                    "geometry": s.geometry,
+                    "approach_obs()": handle.approach_obs(percept),
+                    "dock_obs()": handle.dock_obs(percept),
+                    "face()": handle.face(percept),
+                    "staging_goal()": handle.staging_goal(percept, 0.3),
+                    "landmark_height()": handle.landmark_height(percept),
+                    "grasp_obs()": handle.grasp_obs(),
+                    "gripper() (ctx)": handle.gripper(),
+                    "segments": handle.segments,
+                    "counters": handle.counters,
+                }
+            )
             routes = [r for label, root in roots.items() for r in _routes(root, label)]
             assert not routes, "\n".join(routes)
             # the controllers a behaviour is handed: their own code may import the simulator's
             # modules, but nothing in them leads to its live objects
-            live = [r for phase in ("approach", "dock", "grasp")
-                    for r in _routes(handle.controller(phase), phase, banned=_live)]
+            live = [
+                r
+                for phase in ("approach", "dock", "grasp")
+                for r in _routes(handle.controller(phase), phase, banned=_live)
+            ]
             assert not live, "\n".join(live)
             # and what they decide from is all there
             assert handle.time == ctx.time and handle.rng is ctx.rng
@@ -492,14 +541,14 @@ def test_facade_hides_the_world_from_non_privileged_controllers() -> None:
         assert not [o for o in _reachable(cc) if isinstance(o, banned)]
         # a privileged baseline does get the world
         oracle = make_controller("grasp", "ik_oracle")
-        assert is_privileged(oracle) and context_for(oracle, np.random.default_rng(0),
-                                                     w).world is w
+        assert is_privileged(oracle) and context_for(oracle, np.random.default_rng(0), w).world is w
 
 
 # ------------------------------------------------------------------------------ ground truth
 def test_ground_truth_ablation_respects_occlusion() -> None:
-    spec = WorldSpec.model_validate({"obstacles": [{"position": [0.6, 0.0],
-                                                    "size": [0.3, 1.0, 1.6]}]})
+    spec = WorldSpec.model_validate(
+        {"obstacles": [{"position": [0.6, 0.0], "size": [0.3, 1.0, 1.6]}]}
+    )
     spec.robot.base = "planar"
     with World(spec) as w:
         gt = NavSensors(w, ground_truth=True)
@@ -520,18 +569,25 @@ def test_ground_truth_ablation_respects_occlusion() -> None:
 
 # ------------------------------------------------------------------------------ scenario keys
 def test_scenario_base_and_noise_keys(tmp_path: Path) -> None:
-    ok = parse_scenario({"world": {"robot": {"base": "diff_drive",
-                                             "noise": {"rays_m": 0.0, "image": 1.5}}}})
+    ok = parse_scenario(
+        {"world": {"robot": {"base": "diff_drive", "noise": {"rays_m": 0.0, "image": 1.5}}}}
+    )
     assert ok.world.robot.base == "diff_drive"
     assert ok.world.robot.noise.rays_m == 0.0 and ok.world.robot.noise.odometry == 0.01
     cases = [
-        ("world:\n  robot:\n    base: tank\n", "world.robot.base (line 3): expected "
-         "'diff_drive' or 'planar', got string 'tank'"),
+        (
+            "world:\n  robot:\n    base: tank\n",
+            "world.robot.base (line 3): expected 'diff_drive' or 'planar', got string 'tank'",
+        ),
         ("world:\n  robot:\n    noise: {rays_m: -0.1}\n", "world.robot.noise.rays_m (line 3)"),
-        ("world:\n  robot:\n    noise:\n      odometry: true\n",
-         "world.robot.noise.odometry (line 4): expected a number, got boolean true"),
-        ("world:\n  robot:\n    noise: {wheels: 1}\n",
-         "world.robot.noise.wheels (line 3): unknown key"),
+        (
+            "world:\n  robot:\n    noise:\n      odometry: true\n",
+            "world.robot.noise.odometry (line 4): expected a number, got boolean true",
+        ),
+        (
+            "world:\n  robot:\n    noise: {wheels: 1}\n",
+            "world.robot.noise.wheels (line 3): unknown key",
+        ),
     ]
     for text, expected in cases:
         path = tmp_path / "bad.yaml"

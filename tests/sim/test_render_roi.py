@@ -67,8 +67,11 @@ def test_table_noise_is_the_rounded_gaussian():
     table = _rounded_gaussian_table(2.0)
     k, counts = np.unique(table, return_counts=True)
     p = counts / counts.sum()
-    phi = [0.5 * (1 + math.erf((x + 0.5) / (2.0 * math.sqrt(2)))) -
-           0.5 * (1 + math.erf((x - 0.5) / (2.0 * math.sqrt(2)))) for x in k]
+    phi = [
+        0.5 * (1 + math.erf((x + 0.5) / (2.0 * math.sqrt(2))))
+        - 0.5 * (1 + math.erf((x - 0.5) / (2.0 * math.sqrt(2))))
+        for x in k
+    ]
     np.testing.assert_allclose(p, phi, atol=2e-5)
     assert abs(float((k * p).sum())) < 1e-4
 
@@ -118,11 +121,13 @@ def test_the_plate_never_shows_above_the_region_of_interest():
     from hybrid_nav.perception import DetectorConfig
     from hybrid_nav.sensing.sensors import landmark_top_elevation_deg
 
-    cfg = DetectorConfig(colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65,
-                         camera_z_m=1.0)
+    cfg = DetectorConfig(
+        colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65, camera_z_m=1.0
+    )
     assert landmark_top_elevation_deg(cfg, 40.0) == 0.0  # the mast is above the plate's top
-    low = DetectorConfig(colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65,
-                         camera_z_m=0.7)
+    low = DetectorConfig(
+        colour="red", landmark_height_m=0.4, landmark_centre_z_m=0.65, camera_z_m=0.7
+    )
     top = landmark_top_elevation_deg(low, 40.0)
     assert top == pytest.approx(math.degrees(math.atan2(0.15, 0.3)))
     assert landmark_top_elevation_deg(low, 20.0) is None  # above the panorama: every row

@@ -30,11 +30,17 @@ def test_same_seed_same_world_and_world_independent_of_count():
 def test_sampler_needs_no_pybullet():
     import subprocess
 
-    code = ("import sys; import hybrid_nav.sim.sampling as s; s.sample_scenarios(3, 0); "
-            "sys.exit(int('pybullet' in sys.modules))")
+    code = (
+        "import sys; import hybrid_nav.sim.sampling as s; s.sample_scenarios(3, 0); "
+        "sys.exit(int('pybullet' in sys.modules))"
+    )
     root = ROOT
-    assert subprocess.run([sys.executable, "-c", code], cwd=root,
-                          env={"PYTHONPATH": str(root)}).returncode == 0
+    assert (
+        subprocess.run(
+            [sys.executable, "-c", code], cwd=root, env={"PYTHONPATH": str(root)}
+        ).returncode
+        == 0
+    )
 
 
 def test_sampled_worlds_validate_and_respect_the_bounds():
@@ -58,11 +64,16 @@ def test_sampled_worlds_validate_and_respect_the_bounds():
         # the docking area in front of the face is free of every other body
         a = math.radians(t.yaw_deg)
         along = t.size[0] / 2 + cfg.dock_area_depth_m / 2
-        area = _Rect((t.position[0] - along * math.cos(a), t.position[1] - along * math.sin(a)),
-                     (cfg.dock_area_depth_m, t.size[1] + 2 * cfg.dock_area_margin_m), t.yaw_deg)
-        bodies = ([_Rect(o.position, o.size, o.yaw_deg) for o in w.obstacles]
-                  + [_Rect(d.position, d.size, d.yaw_deg) for d in w.decoys]
-                  + [_Rect(d.position, d.size, 0.0) for d in w.distractors])
+        area = _Rect(
+            (t.position[0] - along * math.cos(a), t.position[1] - along * math.sin(a)),
+            (cfg.dock_area_depth_m, t.size[1] + 2 * cfg.dock_area_margin_m),
+            t.yaw_deg,
+        )
+        bodies = (
+            [_Rect(o.position, o.size, o.yaw_deg) for o in w.obstacles]
+            + [_Rect(d.position, d.size, d.yaw_deg) for d in w.decoys]
+            + [_Rect(d.position, d.size, 0.0) for d in w.distractors]
+        )
         assert not any(area.overlaps(b) for b in bodies)
         # distractors keep their hue margin from the landmark
         lm_hue = rgb_to_hsv_target(resolve_colour(w.landmark.colour))[0]
@@ -91,11 +102,13 @@ def test_shapes_and_options_do_not_move_the_layout():
     cfg = SamplerConfig(same_colour_p=1.0, lookalike_decoy_p=1.0)
     dressed = [sample_scenario(s, cfg)["world"] for s in range(3, 40)]
     assert [d["position"] for d in dressed[0].get("distractors", [])] == [
-        d["position"] for d in plain.get("distractors", [])]
+        d["position"] for d in plain.get("distractors", [])
+    ]
     distractors = [d for w in dressed for d in w.get("distractors", [])]
     assert {d.get("shape", "box") for d in distractors} == {"box", "cylinder", "sphere"}
-    assert all(d["colour"] == w["landmark"]["colour"] for w in dressed
-               for d in w.get("distractors", []))
+    assert all(
+        d["colour"] == w["landmark"]["colour"] for w in dressed for d in w.get("distractors", [])
+    )
     assert all(dec["landmark"] is True for w in dressed for dec in w.get("decoys", []))
     for w in dressed:
         parse_scenario({"world": w})
@@ -166,8 +179,19 @@ def _face_wall_gap(t, half_w: float, half_d: float) -> float:
 
 def test_wide_preset_ranges_are_honoured():
     cfg = SamplerConfig.wide()
-    seen = {"arena": [], "image": [], "rays": [], "odo": [], "depth": [], "width": [],
-            "height": [], "gap": [], "walls": [], "clutter": 0, "passage": []}
+    seen = {
+        "arena": [],
+        "image": [],
+        "rays": [],
+        "odo": [],
+        "depth": [],
+        "width": [],
+        "height": [],
+        "gap": [],
+        "walls": [],
+        "clutter": 0,
+        "passage": [],
+    }
     for data in sample_scenarios(200, 0, cfg):
         w = parse_scenario(data).world  # every wide world validates
         half_w, half_d = w.arena.size[0] / 2, w.arena.size[1] / 2
@@ -193,11 +217,13 @@ def test_wide_preset_ranges_are_honoured():
                 assert abs(o.position[0]) + ex <= half_w - 0.8 + 1e-6
                 assert abs(o.position[1]) + ey <= half_d - 0.8 + 1e-6
         seen["clutter"] += len(w.clutter)  # clutter validated on the table, clear of the can
-        bodies = ([_Rect(o.position, o.size, o.yaw_deg) for o in w.obstacles]
-                  + [_Rect(d.position, d.size, d.yaw_deg) for d in w.decoys]
-                  + [_Rect(d.position, d.size, 0.0) for d in w.distractors])
+        bodies = (
+            [_Rect(o.position, o.size, o.yaw_deg) for o in w.obstacles]
+            + [_Rect(d.position, d.size, d.yaw_deg) for d in w.decoys]
+            + [_Rect(d.position, d.size, 0.0) for d in w.distractors]
+        )
         for i, a in enumerate(bodies):  # passages of at least 0.6 m between floor bodies
-            for b in bodies[i + 1:]:
+            for b in bodies[i + 1 :]:
                 grown = _Rect(a.centre, (0.0, 0.0), 0.0, margin=0.0)
                 grown.half, grown.axes = (a.half[0] + 0.3 - 1e-6, a.half[1] + 0.3 - 1e-6), a.axes
                 other = _Rect(b.centre, (0.0, 0.0), 0.0)

@@ -157,8 +157,11 @@ def test_unoccluded_ground_truth_restores_colours(world: World) -> None:
     finally:
         world.robot.sensors.reseed(np.random.default_rng(0), noise)
     assert set(np.unique(alone)) <= {-1, world.bodies.landmark}
-    assert (alone == world.bodies.landmark).sum() >= (before.segmentation ==
-                                                      world.bodies.landmark).sum() > 0
+    assert (
+        (alone == world.bodies.landmark).sum()
+        >= (before.segmentation == world.bodies.landmark).sum()
+        > 0
+    )
     assert np.array_equal(before.rgb, after.rgb)
     assert np.array_equal(before.segmentation, after.segmentation)
 
@@ -173,14 +176,21 @@ def random_scene(rng: np.random.Generator) -> Scenario:
         data = {
             "name": "random",
             "world": {
-                "table": {"position": [float(v) for v in rng.uniform(-2.2, 2.2, 2)],
-                          "yaw_deg": float(rng.uniform(-180, 180))},
+                "table": {
+                    "position": [float(v) for v in rng.uniform(-2.2, 2.2, 2)],
+                    "yaw_deg": float(rng.uniform(-180, 180)),
+                },
                 "landmark": {"colour": colour},
-                "obstacles": [{"position": [float(v) for v in rng.uniform(-2.5, 2.5, 2)]}
-                              for _ in range(2)],
-                "distractors": [{"position": [float(v) for v in rng.uniform(-2.6, 2.6, 2)],
-                                 "colour": others[int(rng.integers(len(others)))]}
-                                for _ in range(4)],
+                "obstacles": [
+                    {"position": [float(v) for v in rng.uniform(-2.5, 2.5, 2)]} for _ in range(2)
+                ],
+                "distractors": [
+                    {
+                        "position": [float(v) for v in rng.uniform(-2.6, 2.6, 2)],
+                        "colour": others[int(rng.integers(len(others)))],
+                    }
+                    for _ in range(4)
+                ],
             },
         }
         try:
@@ -201,8 +211,10 @@ def test_perception_precision_recall_on_random_scenes_with_distractors() -> None
         subset += [r for r in records if r.in_subset]
         all_det += sum(r.detected for r in records)
         # a distractor taken for the landmark: a detection far from the landmark's direction
-        confused += sum(r.detected and abs((r.bearing_deg - r.centre_bearing_deg + 180) % 360
-                                           - 180) > 10 for r in records)
+        confused += sum(
+            r.detected and abs((r.bearing_deg - r.centre_bearing_deg + 180) % 360 - 180) > 10
+            for r in records
+        )
     assert len(subset) >= 5, "enough samples with the landmark in range and visible"
     det = [r for r in subset if r.detected]
     tp = sum(r.true_positive for r in subset)
@@ -215,8 +227,9 @@ def test_perception_precision_recall_on_random_scenes_with_distractors() -> None
 
 
 def test_perception_in_lecture_scene(world: World) -> None:
-    summary, records, _ = evaluate_perception(world, NavSensors(world),
-                                              np.random.default_rng(3), 40)
+    summary, records, _ = evaluate_perception(
+        world, NavSensors(world), np.random.default_rng(3), 40
+    )
     assert summary["subset_samples"] >= 8
     assert summary["precision"] >= 0.95 and summary["recall"] >= 0.9
     assert summary["precision_all"] >= 0.95
@@ -256,14 +269,20 @@ def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None
     from hybrid_nav.sim.world import POSTER_HUE_CLEARANCE, poster_layout, rug_layout
 
     bare = WorldSpec(arena={"wall_height": 1.2})
-    spec = WorldSpec(arena={"wall_height": 1.2, "posters": {"count": 40, "seed": 5},
-                            "rugs": {"count": 10, "seed": 1}})
+    spec = WorldSpec(
+        arena={
+            "wall_height": 1.2,
+            "posters": {"count": 40, "seed": 5},
+            "rugs": {"count": 10, "seed": 1},
+        }
+    )
     layout = poster_layout(spec)
     assert len(layout) == 40 and layout == poster_layout(spec)
     assert layout != poster_layout(WorldSpec(arena={"posters": {"count": 40, "seed": 6}}))
     rugs = rug_layout(spec)
-    assert len(rugs) == 10 and all(abs(c[0]) <= 3 and abs(c[1]) <= 3 and c[2] < 0.01
-                                   for c, _, _ in rugs)
+    assert len(rugs) == 10 and all(
+        abs(c[0]) <= 3 and abs(c[1]) <= 3 and c[2] < 0.01 for c, _, _ in rugs
+    )
     for _, _, rgb in layout + rugs:
         gap = abs(rgb_to_hsv_target(rgb)[0] - rgb_to_hsv_target(NAMED_COLOURS["red"])[0])
         assert min(gap, 180 - gap) >= POSTER_HUE_CLEARANCE - 1e-6
@@ -286,7 +305,8 @@ def test_wall_posters_are_seeded_visual_only_and_clear_of_the_landmark() -> None
             lm = sensors.sense().landmark
             if lm.in_sight:
                 seen += 1
-                true = math.degrees(math.atan2(w.landmark_centre[1] + 1.0,
-                                               w.landmark_centre[0] + 1.0))
+                true = math.degrees(
+                    math.atan2(w.landmark_centre[1] + 1.0, w.landmark_centre[0] + 1.0)
+                )
                 assert angdiff(lm.bearing_deg, true - 45.0 * k) < 10.0
         assert seen > 0

@@ -36,8 +36,9 @@ def test_no_omni_render_while_the_forward_camera_sees_the_landmark(env, monkeypa
     # the omni landmark of both cameras rendered does not change the observation
     omni = NavSensors(env.world).sense(forward=True).landmark
     assert omni.in_sight
-    np.testing.assert_array_equal(dock_observation(env.world, p),
-                                  dock_observation(env.world, replace(p, landmark=omni)))
+    np.testing.assert_array_equal(
+        dock_observation(env.world, p), dock_observation(env.world, replace(p, landmark=omni))
+    )
 
 
 def test_fallback_omni_finds_the_landmark_out_of_the_forward_view(env):

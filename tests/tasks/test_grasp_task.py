@@ -28,7 +28,7 @@ def env():
 
 
 def _can(obs: np.ndarray) -> np.ndarray:
-    return obs[GRASP.index("can.x_m"):GRASP.index("can.z_m") + 1]
+    return obs[GRASP.index("can.x_m") : GRASP.index("can.z_m") + 1]
 
 
 def test_observation_is_the_perceived_can_not_the_true_one(env):
@@ -41,8 +41,9 @@ def test_observation_is_the_perceived_can_not_the_true_one(env):
     # move the real can 5 cm: the observation keeps what the camera saw at the look
     w = env.world
     pos, orn = p.getBasePositionAndOrientation(w.bodies.can, physicsClientId=w.client)
-    p.resetBasePositionAndOrientation(w.bodies.can, [pos[0], pos[1] + 0.05, pos[2]], orn,
-                                      physicsClientId=w.client)
+    p.resetBasePositionAndOrientation(
+        w.bodies.can, [pos[0], pos[1] + 0.05, pos[2]], orn, physicsClientId=w.client
+    )
     obs2, *_ = env.step(np.r_[np.zeros(7), 1.0])
     np.testing.assert_allclose(_can(obs2), _can(obs), atol=1e-6)
     assert np.linalg.norm(_can(obs2) - env.sim.can_position()) > 0.04
@@ -54,8 +55,9 @@ def test_refresh_follows_the_can():
         obs, _ = e.reset(seed=5)
         w = e.world
         pos, orn = p.getBasePositionAndOrientation(w.bodies.can, physicsClientId=w.client)
-        p.resetBasePositionAndOrientation(w.bodies.can, [pos[0], pos[1] + 0.05, pos[2]], orn,
-                                          physicsClientId=w.client)
+        p.resetBasePositionAndOrientation(
+            w.bodies.can, [pos[0], pos[1] + 0.05, pos[2]], orn, physicsClientId=w.client
+        )
         obs2, *_ = e.step(np.r_[np.zeros(7), 1.0])
         assert np.linalg.norm(_can(obs2) - e.sim.can_position()) < 0.006
     finally:
@@ -85,8 +87,9 @@ def test_tree_look_and_encoding_match_the_task(env):
         assert prop.shape == (10,)  # q, width, forces: no ground truth
         g = sensor_facade(world.robot).gripper()
         env2.perceived_can = seen.can  # what the task encodes with the same perception
-        np.testing.assert_allclose(GRASP.encode(prop[:7], g, seen.can, urdf), env2._obs(),
-                                   atol=1e-6)
+        np.testing.assert_allclose(
+            GRASP.encode(prop[:7], g, seen.can, urdf), env2._obs(), atol=1e-6
+        )
     finally:
         env2.close()
 
@@ -157,13 +160,17 @@ def test_blocking_layout_is_valid_and_blocks_the_way_in():
         assert 0.04 - 1e-9 <= gap <= 0.08 + 1e-9 and abs(lat - can[1]) <= w / 2 + 1e-9
         for item in world.clutter[1:]:  # beside and behind, not crowding the can
             dd, ww = item.footprint()
-            assert (abs(item.offset[0] - can[0]) > dd / 2 + 0.03 + 0.08 - 1e-9
-                    or abs(item.offset[1] - can[1]) > ww / 2 + 0.03 + 0.08 - 1e-9)
+            assert (
+                abs(item.offset[0] - can[0]) > dd / 2 + 0.03 + 0.08 - 1e-9
+                or abs(item.offset[1] - can[1]) > ww / 2 + 0.03 + 0.08 - 1e-9
+            )
         for item in world.clutter:  # nothing tall under the stowed hand
             dd, ww = item.footprint()
             if item.size[2] > STOW_CLEAR_HEIGHT:
-                assert (item.offset[0] - dd / 2 >= STOW_KEEP_OUT[0]
-                        or abs(item.offset[1]) - ww / 2 >= STOW_KEEP_OUT[1])
+                assert (
+                    item.offset[0] - dd / 2 >= STOW_KEEP_OUT[0]
+                    or abs(item.offset[1]) - ww / 2 >= STOW_KEEP_OUT[1]
+                )
     # the same seed, the same layout
     a, _ = blocking_layout(spec, np.random.default_rng(3))
     b, _ = blocking_layout(spec, np.random.default_rng(3))
@@ -187,11 +194,16 @@ def test_perception_carves_free_space_under_the_landmark_hood(env):
     env.reset(seed=0)
     seen = perceive(env.sensors)
     w = env.world
-    lo, hi = (env.sim.to_base(np.array(v)) for v in
-              p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client))  # the roof
+    lo, hi = (
+        env.sim.to_base(np.array(v))
+        for v in p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client)
+    )  # the roof
     plate = env.sim.to_base(np.array(p.getAABB(w.bodies.landmark, physicsClientId=w.client)[0]))
-    under = [b for b in seen.obstacles  # between the roof's front edge and the plate
-             if lo[0] <= b.centre[0] < plate[0] - 0.01 and abs(b.centre[1]) < 0.1]
+    under = [
+        b
+        for b in seen.obstacles  # between the roof's front edge and the plate
+        if lo[0] <= b.centre[0] < plate[0] - 0.01 and abs(b.centre[1]) < 0.1
+    ]
     assert under, "the roof's front edge is in view"
     roof_bottom = min(lo[2], hi[2])
     low = [(b.centre, b.size) for b in under if b.centre[2] - b.size[2] / 2 < roof_bottom - 0.03]
@@ -212,7 +224,9 @@ def test_view_planes_bound_what_the_look_saw(env):
     can = info["privileged"]["can"]
     assert not beyond(can + [0.0, 0.0, 0.15]) and not beyond([0.40, 0.0, 0.30])
     w = env.world
-    lo, hi = (env.sim.to_base(np.array(v)) for v in
-              p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client))  # the roof
+    lo, hi = (
+        env.sim.to_base(np.array(v))
+        for v in p.getAABB(w.bodies.landmark_hood[1], physicsClientId=w.client)
+    )  # the roof
     assert beyond([lo[0], 0.1, min(lo[2], hi[2])])
     assert beyond([0.45, 0.45, 0.30])

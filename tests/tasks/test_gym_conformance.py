@@ -18,8 +18,10 @@ IDS = [s.name for s in registry("task") if s.name.startswith("hybrid_nav/")]
 ALLOWED_WARNINGS = {
     # the point mass's velocity is unbounded (walls stop it, nothing else): SB3 accepts an
     # unbounded Box, Gymnasium's checker warns about the infinite bounds
-    "hybrid_nav/PointMass-v0": ("observation space minimum value is -infinity",
-                                "observation space maximum value is infinity"),
+    "hybrid_nav/PointMass-v0": (
+        "observation space minimum value is -infinity",
+        "observation space maximum value is infinity",
+    ),
 }
 """Checker warnings an id may raise (and why); any other warning fails the test."""
 
@@ -58,13 +60,13 @@ def test_task_conforms(env_id: str) -> None:
     finally:
         env.close()
     allowed = ALLOWED_WARNINGS.get(env_id, ())
-    unexpected = [str(w.message) for w in caught
-                  if not any(a in str(w.message) for a in allowed)]
+    unexpected = [str(w.message) for w in caught if not any(a in str(w.message) for a in allowed)]
     assert not unexpected, unexpected
 
 
-@pytest.mark.parametrize("env_id", ["hybrid_nav/Dock-v0", "hybrid_nav/Grasp-v0",
-                                    "hybrid_nav/Homing-v0"])
+@pytest.mark.parametrize(
+    "env_id", ["hybrid_nav/Dock-v0", "hybrid_nav/Grasp-v0", "hybrid_nav/Homing-v0"]
+)
 def test_render_shows_the_robots_camera_on_request(env_id: str) -> None:
     scene = _make(env_id, render_mode="rgb_array", render_size=(64, 48)).unwrapped
     robot = _make(env_id, render_mode="rgb_array", render_camera="robot").unwrapped
@@ -84,8 +86,7 @@ def test_rendering_does_not_change_an_episode() -> None:
     """The scene camera draws no random number: the same seed and actions give the same
     observations with and without a render every step."""
     plain = _make("hybrid_nav/Dock-v0").unwrapped
-    shown = _make("hybrid_nav/Dock-v0", render_mode="rgb_array",
-                  render_size=(32, 24)).unwrapped
+    shown = _make("hybrid_nav/Dock-v0", render_mode="rgb_array", render_size=(32, 24)).unwrapped
     try:
         obs = [plain.reset(seed=4)[0]], [shown.reset(seed=4)[0]]
         for action in np.random.default_rng(0).uniform(-1, 1, (5, 2)).astype(np.float32):

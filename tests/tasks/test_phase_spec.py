@@ -85,7 +85,9 @@ def test_sensed_rewards_come_from_observations_only():
     r, goal = DOCK.sensed_reward(d0, d1)
     assert r == pytest.approx(0.1 + 0.03 + 0.3 * 0.05 - 0.01) and not goal
     docked = np.array([0.0, math.radians(1.0), 0.0, 1, 0.0, 1])
-    assert DOCK.sensed_reward(d1, docked) == (pytest.approx(DOCK.sensed_reward(d1, docked)[0]),
-                                              True)
+    assert DOCK.sensed_reward(d1, docked) == (
+        pytest.approx(DOCK.sensed_reward(d1, docked)[0]),
+        True,
+    )
     crooked = np.array([0.0, math.radians(20.0), 0.0, 1, 0.0, 1])
     assert DOCK.sensed_reward(d1, crooked)[0] < -4

@@ -71,8 +71,9 @@ def test_marker_age_counts_hidden_steps_and_velocity_spans_the_gap(env):
         np.testing.assert_allclose(ages, [0.1, 0.2, 0.3], atol=1e-6)
         pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=c)
         shift = env.arm.sim._base_R @ np.array([0.02, 0.0, 0.0])  # 2 cm along base x, unseen
-        p.resetBasePositionAndOrientation(body, np.add(pos, shift).tolist(), quat,
-                                          physicsClientId=c)
+        p.resetBasePositionAndOrientation(
+            body, np.add(pos, shift).tolist(), quat, physicsClientId=c
+        )
     finally:
         p.changeVisualShape(body, -1, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
     obs, _, _, _, info = env.step(np.zeros(3))
@@ -92,15 +93,34 @@ def test_eval_cli_runs_the_shipped_push_checkpoint_on_its_own_env(tmp_path):
     from hybrid_nav.cli import main
     from hybrid_nav.neural.sac_her import SacHer
 
-    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(26)]) \
+    assert (
+        SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(26)])
         == "hybrid_nav/Push-v0"
-    assert SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(27)]) \
+    )
+    assert (
+        SacHer.task_env_for_checkpoint("push", [f"observation[{i}]" for i in range(27)])
         == "hybrid_nav/Push-v1"
+    )
     out = tmp_path / "eval.json"
-    assert main(["eval", "push", "--controller", "sac_her", "--episodes", "1",
-                 "--seed", "31000", "--json", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "push",
+                "--controller",
+                "sac_her",
+                "--episodes",
+                "1",
+                "--seed",
+                "31000",
+                "--json",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert json.loads(out.read_text())["episodes"] == 1
-
 
 
 def test_an_unknown_push_action_interface_is_a_config_error():

@@ -47,9 +47,16 @@ def test_finger_goes_straight_to_a_far_target_at_the_speed_cap(push_env):
 def test_frustum_culling_leaves_the_image_unchanged(push_env):
     env = push_env
     cam = env.camera
-    plain = FixedCamera(env.world.client, cam.eye, cam.target - np.array([1e-3, 1e-3, 0]),
-                        width=cam.width, height=cam.height, vfov_deg=cam.vfov_deg,
-                        far=cam.far, cull=False)
+    plain = FixedCamera(
+        env.world.client,
+        cam.eye,
+        cam.target - np.array([1e-3, 1e-3, 0]),
+        width=cam.width,
+        height=cam.height,
+        vfov_deg=cam.vfov_deg,
+        far=cam.far,
+        cull=False,
+    )
     assert np.allclose(plain.K, cam.K) and np.allclose(plain.R_wc, cam.R_wc)
     rng = np.random.default_rng(0)
     env.reset(seed=5)

@@ -77,8 +77,14 @@ def test_face_fit_measures_the_table(dock_env):
         p = dock_env._percept
         g = dock_env.world.robot.geometry
         assert p.forward.in_sight  # Dock-v0 reads the forward camera (omni only as fallback)
-        face = fit_face(p.ranges, p.forward.bearing_deg, g.base_length / 2, g.base_width / 2,
-                        camera_x=g.forward_camera_x, setback=dock_env.world.landmark_setback)
+        face = fit_face(
+            p.ranges,
+            p.forward.bearing_deg,
+            g.base_length / 2,
+            g.base_width / 2,
+            camera_x=g.forward_camera_x,
+            setback=dock_env.world.landmark_setback,
+        )
         along, lateral, yaw = docking_error(dock_env.world)
         assert face.found
         assert abs(face.normal + yaw) < math.radians(3)
@@ -98,8 +104,21 @@ def test_sb3_runs_unchanged_on_dock():
 
 def test_eval_cli_writes_summary(tmp_path, capsys):
     out = tmp_path / "dock.json"
-    rc = main(["eval", "dock", "--controller", "scripted", "--episodes", "2", "--seed", "0",
-               "--json", str(out), "--no-progress"])
+    rc = main(
+        [
+            "eval",
+            "dock",
+            "--controller",
+            "scripted",
+            "--episodes",
+            "2",
+            "--seed",
+            "0",
+            "--json",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     data = json.loads(out.read_text())
     for key in ("success_rate", "episodes", "mean_steps", "mean_final_distance_m"):
@@ -162,8 +181,17 @@ def test_face_fit_ignores_a_box_standing_in_line_with_the_face():
     near = [2.0, 2.0, 2.0, 2.0, 2.0, 1.923, 0.489, 0.493, 0.51, 0.542, 0.595] + [2.0] * 8
     with_box = list(near)
     with_box[1] = 1.988  # the ray at -80 degrees hits the distractor
-    fits = [fit_face(RangeReading(Robot.RAY_BEARINGS_DEG.copy(), np.array(d), 2.0),
-                     math.degrees(-0.172), 0.3, 0.25, camera_x=-0.18, setback=0.527,
-                     table_half_width=0.4) for d in (near, with_box)]
+    fits = [
+        fit_face(
+            RangeReading(Robot.RAY_BEARINGS_DEG.copy(), np.array(d), 2.0),
+            math.degrees(-0.172),
+            0.3,
+            0.25,
+            camera_x=-0.18,
+            setback=0.527,
+            table_half_width=0.4,
+        )
+        for d in (near, with_box)
+    ]
     assert fits[0].inliers == fits[1].inliers == 5
     assert fits[1].normal == pytest.approx(fits[0].normal, abs=1e-9)

@@ -25,11 +25,13 @@ class BackOffOdometry(py_trees.behaviour.Behaviour):
     ``distance_m`` from where the behaviour started; FAILURE after ``timeout_s`` sim seconds.
     """
 
-    def __init__(self, name: str,
-                 distance_m: Annotated[float, Field(gt=0, description="how far to reverse (m)")]
-                 = 0.4,
-                 speed: Annotated[float, Field(gt=0, le=1, description="normalised speed")] = 0.3,
-                 timeout_s: float = 10.0) -> None:
+    def __init__(
+        self,
+        name: str,
+        distance_m: Annotated[float, Field(gt=0, description="how far to reverse (m)")] = 0.4,
+        speed: Annotated[float, Field(gt=0, le=1, description="normalised speed")] = 0.3,
+        timeout_s: float = 10.0,
+    ) -> None:
         super().__init__(name=name)
         self.distance_m, self.speed, self.timeout_s = distance_m, speed, timeout_s
         self.bb = self.attach_blackboard_client(name=name)

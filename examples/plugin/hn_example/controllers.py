@@ -24,8 +24,9 @@ class GentleDock(hybrid_nav.Controller):
         min_factor: float = Field(0.4, gt=0, le=1, description="speed factor at contact")
         max_v: float = Field(0.3, gt=0, le=1, description="the scripted dock's top speed")
 
-    def __init__(self, slow_within_m: float = 0.3, min_factor: float = 0.4,
-                 max_v: float = 0.3) -> None:
+    def __init__(
+        self, slow_within_m: float = 0.3, min_factor: float = 0.4, max_v: float = 0.3
+    ) -> None:
         self.slow_within_m, self.min_factor = slow_within_m, min_factor
         self.inner = hybrid_nav.make_controller("dock", "scripted", max_v=max_v)
 

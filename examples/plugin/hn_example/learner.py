@@ -25,10 +25,12 @@ from hybrid_nav.neural.base import EpisodeStats
 class ArsConfig(hybrid_nav.Config):
     """The learner's options (``--set KEY=VALUE``)."""
 
-    episodes: int = Field(30, ge=1, description="Training episodes (each runs 2 x directions "
-                                                "rollouts).")
-    eval_every: int = Field(10, ge=1, description="Episodes between held-out greedy "
-                                                  "evaluations (trainer).")
+    episodes: int = Field(
+        30, ge=1, description="Training episodes (each runs 2 x directions rollouts)."
+    )
+    eval_every: int = Field(
+        10, ge=1, description="Episodes between held-out greedy evaluations (trainer)."
+    )
     eval_episodes: int = Field(10, ge=1, description="Held-out episodes per evaluation.")
     directions: int = Field(2, ge=1, description="Perturbation directions per update.")
     step_size: float = Field(0.2, gt=0, description="Step of the normalised update.")
@@ -41,8 +43,7 @@ class ArsLinear(hybrid_nav.Learner):
 
     Config = ArsConfig
 
-    def __init__(self, config: ArsConfig, obs_layout: list[str],
-                 rng: np.random.Generator) -> None:
+    def __init__(self, config: ArsConfig, obs_layout: list[str], rng: np.random.Generator) -> None:
         super().__init__(config, obs_layout, rng)
         self.theta = np.zeros((2, len(obs_layout) + 1))
 
@@ -63,25 +64,34 @@ class ArsLinear(hybrid_nav.Learner):
             if terminated or truncated:
                 return total, steps, bool(info.get("is_success", False))
 
-    def run_episode(self, env: Any, seed: int, explore: bool = True,
-                    learn: bool = True) -> EpisodeStats:
+    def run_episode(
+        self, env: Any, seed: int, explore: bool = True, learn: bool = True
+    ) -> EpisodeStats:
         if not learn:
             ret, steps, success = self._rollout(env, seed, self.theta)
             return EpisodeStats(steps, ret, success)
         c = self.config
         deltas = self.rng.standard_normal((c.directions, *self.theta.shape))
-        results = [(self._rollout(env, seed, self.theta + c.noise * d),
-                    self._rollout(env, seed, self.theta - c.noise * d)) for d in deltas]
+        results = [
+            (
+                self._rollout(env, seed, self.theta + c.noise * d),
+                self._rollout(env, seed, self.theta - c.noise * d),
+            )
+            for d in deltas
+        ]
         plus = np.array([p[0] for p, _ in results])
         minus = np.array([m[0] for _, m in results])
         scale = float(np.std(np.concatenate([plus, minus]))) or 1.0
         self.theta = self.theta + c.step_size / (c.directions * scale) * np.tensordot(
-            plus - minus, deltas, axes=1)
+            plus - minus, deltas, axes=1
+        )
         rollouts = [r for pair in results for r in pair]
-        return EpisodeStats(steps=sum(r[1] for r in rollouts),
-                            ret=float(np.mean([r[0] for r in rollouts])),
-                            success=bool(np.mean([r[2] for r in rollouts]) >= 0.5),
-                            logs={"reward_std": scale})
+        return EpisodeStats(
+            steps=sum(r[1] for r in rollouts),
+            ret=float(np.mean([r[0] for r in rollouts])),
+            success=bool(np.mean([r[2] for r in rollouts]) >= 0.5),
+            logs={"reward_std": scale},
+        )
 
     def state_dict(self) -> dict[str, np.ndarray]:
         return {"theta": self.theta.copy()}

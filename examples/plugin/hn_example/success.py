@@ -14,8 +14,14 @@ import hybrid_nav
 
 
 @hybrid_nav.success_condition("parked")
-def parked(truth: Any, *, min_gap_m: float = 0.2, max_gap_m: float = 0.8, max_off_m: float = 0.3,
-           max_yaw_deg: float = 25.0) -> bool:
+def parked(
+    truth: Any,
+    *,
+    min_gap_m: float = 0.2,
+    max_gap_m: float = 0.8,
+    max_off_m: float = 0.3,
+    max_yaw_deg: float = 25.0,
+) -> bool:
     """The robot ends parked in front of the table (a gap in range, facing it)."""
     world = truth.world
     x, y, yaw = truth.pose()

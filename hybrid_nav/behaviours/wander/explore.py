@@ -54,16 +54,16 @@ class Explore(LibraryBehaviour):
         b = p.ranges.bearings_deg
         d = p.ranges.distances
         origins = self._ray_origins(b)
-        if prm.relocalise and self._loss.observe(*self._map.disagreement(
-                pose, origins, np.radians(b), d, p.ranges.max_range)):
+        if prm.relocalise and self._loss.observe(
+            *self._map.disagreement(pose, origins, np.radians(b), d, p.ranges.max_range)
+        ):
             self._forget(t)
         if not self._loss.holding:
             self._map.update(pose, origins, np.radians(b), d, p.ranges.max_range, t)
 
     def _start_map(self) -> None:
         prm = self.params
-        self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m,
-                                              forget_s=prm.forget_s))
+        self._map = SearchMap(SearchMapConfig(ring_bonus_m=prm.ring_bonus_m, forget_s=prm.forget_s))
         self._map_ctx = self.ctx
         self._goal = None
         self._path = []
@@ -98,8 +98,9 @@ class Explore(LibraryBehaviour):
         where it was seen (the brief circling of a table at viewing range), starting on the line
         it was seen on and stepping ``return_step_deg`` either side in turn; one circle per
         sighting. None without a fresh sighting or when every point on it is cut off."""
-        sighting: Sighting | None = (self.bb.get("/sighting") if self.bb.exists("/sighting")
-                                     else None)
+        sighting: Sighting | None = (
+            self.bb.get("/sighting") if self.bb.exists("/sighting") else None
+        )
         if sighting is not None and sighting["t"] > self._returned:
             self._returned = sighting["t"]
             (lx, ly), (fx, fy) = sighting["landmark_xy"], sighting["from_xy"]
@@ -114,8 +115,9 @@ class Explore(LibraryBehaviour):
                 return plan
         return None
 
-    def _explore(self, pose: tuple[float, float, float], front: float, left: float,
-                 right: float) -> bool:
+    def _explore(
+        self, pose: tuple[float, float, float], front: float, left: float, right: float
+    ) -> bool:
         """One tick of heading for the search map's goal; False when it has none (patrol)."""
         ctx, prm = self.ctx, self.params
         t = ctx.time
@@ -169,7 +171,8 @@ class Explore(LibraryBehaviour):
             ctx.drive(0.0, 0.8 * self._turn_dir)
             return True
         slow = min(1.0, front / (2.0 * prm.avoid_distance_m))
-        v = prm.speed * max(0.0, math.cos(err)) ** 2 * slow if front >= prm.explore_stop_m \
-            else 0.0  # something near ahead, the path elsewhere: turn on the spot
+        v = (
+            prm.speed * max(0.0, math.cos(err)) ** 2 * slow if front >= prm.explore_stop_m else 0.0
+        )  # something near ahead, the path elsewhere: turn on the spot
         ctx.drive(v, float(np.clip(1.5 * err, -1.0, 1.0)))
         return True

@@ -30,8 +30,10 @@ class RandomWalk(LibraryBehaviour):
             self._omega = float(ctx.rng.uniform(-prm.turn, prm.turn))
             self._next_turn = t + prm.turn_period_s
         # keep off side walls: bias away from the nearer side
-        side = (float(np.min(d[b >= 45])) if np.any(b >= 45) else 9.0,
-                float(np.min(d[b <= -45])) if np.any(b <= -45) else 9.0)
+        side = (
+            float(np.min(d[b >= 45])) if np.any(b >= 45) else 9.0,
+            float(np.min(d[b <= -45])) if np.any(b <= -45) else 9.0,
+        )
         bias = 0.0
         if min(side) < 0.5 * prm.avoid_distance_m:
             bias = -0.4 if side[0] < side[1] else 0.4
