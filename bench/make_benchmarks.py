@@ -522,7 +522,7 @@ TABLES = [
         [
             Row(
                 "generalise_6000_quiet.json",
-                "python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 6000 --jobs 1",
+                "python bench/bench_generalise.py --worlds 50 --episodes 2 --seed 6000 --workers 2",
                 _tree,
             ),
             Row(
