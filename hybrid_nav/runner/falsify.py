@@ -860,6 +860,7 @@ def falsify(
     """
     from hybrid_nav.errors import UsageError
     from hybrid_nav.outdir import OutputFolder
+    from hybrid_nav.runner.executor import check_workers, make_executor
 
     if int(budget) < 1:
         raise UsageError(f"--budget: expected a positive number of episodes, got {budget}")
@@ -867,8 +868,7 @@ def falsify(
         raise UsageError(f"--search-fraction: expected a number in (0, 1], got {search_fraction}")
     if int(reproduce) < 1:
         raise UsageError(f"--reproduce: expected a positive number of episodes, got {reproduce}")
-    if isinstance(workers, bool) or int(workers) < 1:
-        raise UsageError(f"--workers {workers}: expected a positive number of workers")
+    check_workers(workers)
     with OutputFolder(
         Path(out),
         finished=("falsify.json",),
@@ -876,41 +876,27 @@ def falsify(
         overwrite=overwrite,
         hint="pass --overwrite to replace it",
     ):
+
+        def falsify(jobs: Any, batch: int = 1) -> dict[str, Any]:
+            return Falsifier(
+                scenario,
+                budget,
+                seed,
+                Path(out),
+                space,
+                random,
+                reproduce,
+                search_fraction,
+                progress,
+                jobs,
+                command,
+                batch=batch,
+            ).run()
+
         if run_jobs is not None or (int(workers) == 1 and address == "local"):
-            return Falsifier(
-                scenario,
-                budget,
-                seed,
-                Path(out),
-                space,
-                random,
-                reproduce,
-                search_fraction,
-                progress,
-                run_jobs,
-                command,
-            ).run()
-        try:
-            from hybrid_nav.runner.executor import make_executor
-        except ImportError:  # pragma: no cover - a build without the executor
-            raise UsageError(
-                "--workers/--address: this build has no executor (hybrid_nav.runner.executor)"
-            ) from None
+            return falsify(run_jobs)
         with make_executor(int(workers), address) as ex:
-            return Falsifier(
-                scenario,
-                budget,
-                seed,
-                Path(out),
-                space,
-                random,
-                reproduce,
-                search_fraction,
-                progress,
-                executor_jobs(ex),
-                command,
-                batch=ex.workers,
-            ).run()
+            return falsify(executor_jobs(ex), batch=ex.workers)
 
 
 def load_space(path: str | Path) -> SearchSpace:
