@@ -182,19 +182,26 @@ class Cell:
 
 
 # ---------------------------------------------------------------------------------- the spec
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep SPEC (:class:`SweepError`, one line, on any mistake)."""
-    source = str(path)
+def read_yaml(path: str | Path, source: str, error: type[Exception]) -> Any:
+    """The YAML document in ``path``, read with the line-tracking loader (so an error can name
+    a key's line); ``error`` with one line naming ``source`` when the file cannot be read or
+    is not YAML."""
     try:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
-        raise SweepError(f"{source}: cannot read file ({exc.strerror})") from None
+        raise error(f"{source}: cannot read file ({exc.strerror or exc})") from None
     try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise SweepError(f"{source}: <yaml>{where}: malformed YAML") from None
+        raise error(f"{source}: <yaml>{where}: malformed YAML") from None
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep SPEC (:class:`SweepError`, one line, on any mistake)."""
+    source = str(path)
+    data = read_yaml(path, source, SweepError)
     if not isinstance(data, dict):
         raise SweepError(
             f"{source}: <top>: expected a mapping with scenario: or worlds:, "

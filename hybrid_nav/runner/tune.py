@@ -195,23 +195,13 @@ def load_space(path: str | Path, model: Any) -> tuple[dict[str, Any], dict[str, 
             key, a range with ``high < low``, a range on a field that is not a number, a bound
             or a choice the config model refuses (one line).
     """
-    import yaml
     from pydantic import ValidationError
 
-    from hybrid_nav.runner.sweep import RandomSpec, Range
-    from hybrid_nav.scenario import _LineLoader, _pydantic_message, error_line
+    from hybrid_nav.runner.sweep import RandomSpec, Range, read_yaml
+    from hybrid_nav.scenario import _pydantic_message, error_line
 
     source = f"--space {path}"
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise TuneError(f"{source}: cannot read file ({exc.strerror or exc})") from None
-    try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise TuneError(f"{source}: <yaml>{where}: malformed YAML") from None
+    data = read_yaml(path, source, TuneError)
     if data is None:
         data = {}
     if not isinstance(data, dict):
