@@ -311,22 +311,15 @@ class RayExecutor(Executor):
         pending.reverse()
         inflight: dict[Any, tuple[int, EpisodeJob, float]] = {}
         ready: dict[int, EpisodeOutcome] = {}
-        submitted = 0
-        next_out = 0
-        here: list[tuple[int, EpisodeJob, EpisodeResult]] = []
+        here: list[tuple[EpisodeJob, EpisodeResult]] = []
         while pending and not self._up.is_set():  # Ray still starting: run episodes here
             job = pending.pop()
-            here.append((submitted, job, _run_here(job)))
-            submitted += 1
+            here.append((job, _run_here(job)))
         self._wait_up()
         node = ray.get_runtime_context().get_node_id() if here else ""
-        for k, job, res in here:
-            ready[k] = EpisodeOutcome(job, res, node, self._node_ip(node))
-        while next_out in ready and ordered:
-            yield ready.pop(next_out)
-            next_out += 1
-        if not ordered:
-            yield from (ready.pop(k) for k in sorted(ready))
+        for job, res in here:  # the first jobs, in order either way
+            yield EpisodeOutcome(job, res, node, self._node_ip(node))
+        submitted = next_out = len(here)
         while pending or inflight:
             while pending and len(inflight) < self.workers:
                 job = pending.pop()
